@@ -1,0 +1,1 @@
+"""ROS 2 layer: the only part of dh_kinematics that imports rclpy or message types."""

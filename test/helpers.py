@@ -1,0 +1,49 @@
+"""Shared test helpers: seeded random rotations and sign-aware quaternion comparison."""
+
+import numpy as np
+
+
+def random_quaternions(rng, n):
+    """Return n uniformly distributed unit quaternions (x, y, z, w), shape (n, 4)."""
+    q = rng.normal(size=(n, 4))
+    return q / np.linalg.norm(q, axis=1)[:, None]
+
+
+def random_rotations(rng, n):
+    """Return n uniformly distributed rotation matrices, shape (n, 3, 3), built without our code.
+
+    Rodrigues' formula written out independently: R = I + sin t K + (1 - cos t) K^2.
+    """
+    k = rng.normal(size=(n, 3))
+    k /= np.linalg.norm(k, axis=1)[:, None]
+    t = rng.uniform(0.0, np.pi, size=n)
+    K = np.zeros((n, 3, 3))
+    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
+    K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = k[:, 2], -k[:, 1], k[:, 0]
+    return np.eye(3) + np.sin(t)[:, None, None] * K + (1 - np.cos(t))[:, None, None] * (K @ K)
+
+
+def random_transforms(rng, n, scale=2.0):
+    """Return n random homogeneous transforms, shape (n, 4, 4)."""
+    T = np.zeros((n, 4, 4))
+    T[:, :3, :3] = random_rotations(rng, n)
+    T[:, :3, 3] = rng.uniform(-scale, scale, size=(n, 3))
+    T[:, 3, 3] = 1.0
+    return T
+
+
+def assert_same_rotation_quaternion(q1, q2, atol=1e-12):
+    """Assert that q1 and q2, shape (..., 4), are the same rotation (q and -q are equal)."""
+    q1, q2 = np.asarray(q1), np.asarray(q2)
+    d = np.minimum(np.abs(q1 - q2).max(axis=-1), np.abs(q1 + q2).max(axis=-1))
+    assert d.max(initial=0.0) <= atol, f'quaternions differ by {d.max():.3g}'
+
+
+def rot(axis, t):
+    """Return the basic rotation written out by hand from the book (eq. 2.2, 2.6, 2.7)."""
+    c, s = np.cos(t), np.sin(t)
+    return {
+        'x': np.array([[1, 0, 0], [0, c, -s], [0, s, c]]),
+        'y': np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]),
+        'z': np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]),
+    }[axis]
