@@ -15,7 +15,6 @@ setup(
         ('share/' + package_name + '/config', glob('config/*.yaml')),
         ('share/' + package_name + '/launch', glob('launch/*')),
     ],
-    package_data={package_name: ['robots/*.yaml']},
     install_requires=['setuptools', 'numpy', 'numba', 'PyYAML'],
     zip_safe=True,
     maintainer='dh_kinematics maintainers',

@@ -1,0 +1,150 @@
+"""Forward kinematics of every frame, relative transforms and the geometric Jacobian (ch. 3).
+
+All functions take one joint vector ``(n,)`` or a batch ``(..., n)`` (radians for revolute,
+metres for prismatic joints). The compiled kernels live in :mod:`dh_kinematics._kernels`.
+"""
+
+import numpy as np
+
+from . import _kernels
+from .transforms.homogeneous import invert_transform
+
+
+def _as_q(robot, q):
+    q = np.asarray(q, dtype=np.float64)
+    if q.ndim == 0 or q.shape[-1] != robot.n:
+        raise ValueError(f'q: expected {robot.n} joint values for {robot.name} '
+                         f'({", ".join(robot.joint_names)}), got shape {q.shape}')
+    return q
+
+
+def _raise_bad(robot, q, bad):
+    j = bad % robot.n
+    raise ValueError(f'q: joint {robot.joints[j].name!r} is {q.flat[bad]} (not finite)')
+
+
+def _run(robot, q, single, batch, *extra):
+    """Call a kernel on one configuration or a batch; ValueError names a non-finite joint."""
+    q = _as_q(robot, q)
+    if q.ndim == 1:
+        out, bad = single(q, *robot.kernel_args, *extra)
+    else:
+        q2 = np.ascontiguousarray(q.reshape(-1, robot.n))
+        out, bad = batch(q2, *robot.kernel_args, *extra)
+        out = out.reshape(q.shape[:-1] + out.shape[1:])
+    if bad >= 0:
+        _raise_bad(robot, q, bad)
+    return out
+
+
+def link_transforms(robot, q):
+    """Return the link transforms A_1(q_1) .. A_n(q_n) (eq. 3.2, 3.10).
+
+    Parameters
+    ----------
+    robot : Robot
+    q : array_like, shape (..., n)
+
+    Returns
+    -------
+    A : ndarray, shape (..., n, 4, 4)
+        ``A[..., i - 1]`` is A_i = T_i^{i-1}.
+
+    """
+    q = _as_q(robot, q)
+    q2 = np.ascontiguousarray(q.reshape(-1, robot.n))
+    bad = _kernels.first_bad(q2)
+    if bad >= 0:
+        _raise_bad(robot, q2, bad)
+    A = _kernels.link_transforms(q2, robot.params, robot.modified)
+    return A.reshape(q.shape[:-1] + A.shape[1:])
+
+
+def forward_kinematics(robot, q, world=False):
+    """Return every frame in the base frame: T_0^0 = I, T_1^0, ..., T_n^0, then the tool.
+
+    T_i^0 = A_1 ... A_i (eq. 3.3, 3.5); the tool frame, when the robot has one, is
+    T_n^0 T_tool^n. Frame names are ``robot.frame_names``.
+
+    Parameters
+    ----------
+    robot : Robot
+    q : array_like, shape (..., n)
+    world : bool
+        Premultiply by the robot's fixed world -> base transform (if it has one).
+
+    Returns
+    -------
+    T_0_i : ndarray, shape (..., n + 1, 4, 4), or (..., n + 2, 4, 4) with a tool
+
+    """
+    T = _run(robot, q, _kernels.fk_single, _kernels.fk_batch)
+    if world and robot.T_world_base is not None:
+        T = robot.T_world_base @ T
+    return T
+
+
+def end_pose(robot, q):
+    """Return the end frame (tool, or frame n without a tool) in the base frame, (..., 4, 4)."""
+    return forward_kinematics(robot, q)[..., -1, :, :]
+
+
+def relative_transform(robot, q, i, j):
+    """Return T_j^i, the pose of frame j in frame i (eq. 3.3), for frame indices or names.
+
+    ``T_j^i = A_{i+1} ... A_j`` for i < j, ``I`` for i = j and ``(T_i^j)^-1`` for i > j.
+    Indices count as in :attr:`Robot.frame_names` (0 = base, n + 1 = tool).
+
+    Returns
+    -------
+    T_i_j : ndarray, shape (..., 4, 4)
+
+    """
+    i = robot.frame_index(i) if isinstance(i, str) else int(i)
+    j = robot.frame_index(j) if isinstance(j, str) else int(j)
+    m = len(robot.frame_names)
+    for name, v in (('i', i), ('j', j)):
+        if not 0 <= v < m:
+            raise ValueError(f'{name}: frame index {v} out of range 0..{m - 1}')
+    T = forward_kinematics(robot, q)
+    return invert_transform(T[..., i, :, :], check=False) @ T[..., j, :, :]
+
+
+def jacobian(robot, q, frame='base'):
+    """Return the geometric Jacobian J(q), shape (..., 6, n), of the end frame's origin.
+
+    Rows 0-2 map joint velocities to the linear velocity of the end frame's origin (tool
+    frame, or frame n without a tool), rows 3-5 to the angular velocity (Spong sec. 4.6: columns
+    z_{i-1} x (o_n - o_{i-1}), z_{i-1} for revolute and z_{i-1}, 0 for prismatic joints).
+
+    Parameters
+    ----------
+    robot : Robot
+    q : array_like, shape (..., n)
+    frame : {'base', 'tool'}
+        Coordinates of both velocity halves: the base frame 0, or the end frame itself.
+
+    """
+    if frame not in ('base', 'tool'):
+        raise ValueError(f"frame: expected 'base' or 'tool', got {frame!r}")
+    return _run(robot, q, _kernels.jacobian_single, _kernels.jacobian_batch, frame == 'tool')
+
+
+def manipulability(robot, q):
+    """Return Yoshikawa's manipulability, the product of the singular values of J, (...).
+
+    Equal to sqrt(det(J J^T)) for n >= 6 and to sqrt(det(J^T J)) for n < 6; zero exactly at a
+    singular configuration.
+    """
+    s = np.linalg.svd(jacobian(robot, q), compute_uv=False)
+    return np.prod(s, axis=-1)
+
+
+def is_singular(robot, q, tol=1e-6):
+    """Return True where J(q) loses rank: its smallest singular value is below ``tol``.
+
+    For n >= 6 that is a loss of end-effector mobility; for n < 6 a loss of joint-space rank
+    (two joint columns becoming dependent). Shape (...).
+    """
+    s = np.linalg.svd(jacobian(robot, q), compute_uv=False)
+    return s[..., -1] < tol

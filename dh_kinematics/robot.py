@@ -1,0 +1,220 @@
+"""The robot model: an immutable DH table with joint limits and fixed base / tool transforms.
+
+Built by :mod:`dh_kinematics.robot_yaml` from a YAML file, or directly in code. Everything is
+in SI units (metres, radians) here; degrees and millimetres exist only in the YAML file.
+"""
+
+from dataclasses import dataclass, field
+from typing import Optional, Tuple
+
+import numpy as np
+
+REVOLUTE = 'revolute'
+PRISMATIC = 'prismatic'
+STANDARD = 'standard'
+MODIFIED = 'modified'
+
+
+class RobotModelError(ValueError):
+    """A robot description is invalid; the message names the file, joint and field."""
+
+
+@dataclass(frozen=True)
+class Joint:
+    """One row of the DH table (Spong eq. 3.10) plus the joint's limits.
+
+    Under the standard convention (Spong) ``a`` and ``alpha`` are a_i, alpha_i of link i; under
+    the modified convention (Craig) they are a_{i-1}, alpha_{i-1}. For a revolute joint
+    theta_i = q_i + theta and d_i = d; for a prismatic joint d_i = q_i + d and theta_i = theta.
+    """
+
+    name: str
+    type: str
+    a: float
+    alpha: float
+    d: float
+    theta: float
+    lower: float
+    upper: float
+    frame: str
+    velocity: Optional[float] = None
+
+    @property
+    def is_prismatic(self):
+        """True for a prismatic joint (q_i = d_i, eq. 3.1)."""
+        return self.type == PRISMATIC
+
+
+def _exact_cos_sin(angle):
+    """cos and sin of a DH twist, exact (0, +-1) at multiples of pi/2 as in the book's tables."""
+    k = angle / (np.pi / 2)
+    if abs(k - round(k)) < 1e-12:
+        return [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)][int(round(k)) % 4]
+    return float(np.cos(angle)), float(np.sin(angle))
+
+
+def _frozen(a):
+    a = np.array(a, dtype=np.float64)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True)
+class Robot:
+    """An immutable serial robot described by DH parameters.
+
+    Attributes
+    ----------
+    name : str
+    convention : str
+        ``'standard'`` (Spong eq. 3.10) or ``'modified'`` (Craig).
+    joints : tuple of Joint
+        In chain order; joint i moves frame i.
+    base_frame : str
+        Name of frame 0.
+    world_frame : str
+        Name of the frame that ``T_world_base`` is relative to.
+    T_world_base : ndarray (4, 4) or None
+        Fixed transform of frame 0 in the world frame.
+    T_n_tool : ndarray (4, 4) or None
+        Fixed transform of the tool frame in frame n.
+    tool_frame : str or None
+    source : str
+        Where the model came from (a path, or ``'<string>'``); used in error messages.
+
+    """
+
+    name: str
+    convention: str
+    joints: Tuple[Joint, ...]
+    base_frame: str = 'base_link'
+    world_frame: str = 'world'
+    T_world_base: Optional[np.ndarray] = None
+    T_n_tool: Optional[np.ndarray] = None
+    tool_frame: Optional[str] = None
+    source: str = '<code>'
+    description: str = ''
+    # Arrays for the numba kernels, derived once in __post_init__.
+    params: np.ndarray = field(init=False, repr=False, compare=False)
+    kernel_args: tuple = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        if self.convention not in (STANDARD, MODIFIED):
+            raise RobotModelError(f'{self.source}: robot.convention: {self.convention!r} is not '
+                                  "'standard' or 'modified'")
+        if not self.joints:
+            raise RobotModelError(f'{self.source}: joints: a robot needs at least one joint')
+        object.__setattr__(self, 'joints', tuple(self.joints))
+        for key in ('T_world_base', 'T_n_tool'):
+            v = getattr(self, key)
+            if v is not None:
+                object.__setattr__(self, key, _frozen(v))
+        if (self.T_n_tool is None) != (self.tool_frame is None):
+            raise RobotModelError(f'{self.source}: robot.tool_frame: needed exactly when a '
+                                  'tool transform is given')
+        names = [self.base_frame] + [j.frame for j in self.joints] + \
+            ([self.tool_frame] if self.tool_frame else []) + \
+            ([self.world_frame] if self.T_world_base is not None else [])
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise RobotModelError(f'{self.source}: frame names must be unique, repeated: {dup}')
+        jn = [j.name for j in self.joints]
+        dup = sorted({n for n in jn if jn.count(n) > 1})
+        if dup:
+            raise RobotModelError(f'{self.source}: joint names must be unique, repeated: {dup}')
+        rows = []
+        for j in self.joints:
+            ca, sa = _exact_cos_sin(j.alpha)
+            rows.append([j.a, ca, sa, j.d, j.theta, 1.0 if j.is_prismatic else 0.0])
+        object.__setattr__(self, 'params', _frozen(rows))
+        has_tool = self.T_n_tool is not None
+        object.__setattr__(self, 'kernel_args', (
+            self.params, self.convention == MODIFIED,
+            self.T_n_tool if has_tool else _frozen(np.eye(4)), has_tool))
+
+    # -- derived views ---------------------------------------------------------------------
+    @property
+    def n(self):
+        """Number of joints (degrees of freedom)."""
+        return len(self.joints)
+
+    @property
+    def joint_names(self):
+        """Joint names in chain order."""
+        return tuple(j.name for j in self.joints)
+
+    @property
+    def frame_names(self):
+        """Names of the frames returned by FK: frame 0 (base) .. frame n, then the tool."""
+        return (self.base_frame,) + tuple(j.frame for j in self.joints) + \
+            ((self.tool_frame,) if self.tool_frame else ())
+
+    @property
+    def lower(self):
+        """Lower joint limits, shape (n,)."""
+        return _frozen([j.lower for j in self.joints])
+
+    @property
+    def upper(self):
+        """Upper joint limits, shape (n,)."""
+        return _frozen([j.upper for j in self.joints])
+
+    @property
+    def is_prismatic(self):
+        """Boolean mask of prismatic joints, shape (n,)."""
+        return np.array([j.is_prismatic for j in self.joints])
+
+    @property
+    def modified(self):
+        """True for Craig's modified DH convention."""
+        return self.convention == MODIFIED
+
+    def joint_index(self, name):
+        """Return the index of joint ``name``; RobotModelError if the robot has no such joint."""
+        for i, j in enumerate(self.joints):
+            if j.name == name:
+                return i
+        raise RobotModelError(f'{self.name}: no joint named {name!r} (joints: '
+                              f'{", ".join(self.joint_names)})')
+
+    def frame_index(self, name):
+        """Return the index of frame ``name`` in :attr:`frame_names`."""
+        try:
+            return self.frame_names.index(name)
+        except ValueError:
+            raise RobotModelError(f'{self.name}: no frame named {name!r} (frames: '
+                                  f'{", ".join(self.frame_names)})') from None
+
+    # -- joint limits ----------------------------------------------------------------------
+    def check_joint_vector(self, q, name='q'):
+        """Return q as float64 ``(..., n)``; ValueError for a wrong length or non-finite values."""
+        q = np.asarray(q, dtype=np.float64)
+        if q.ndim == 0 or q.shape[-1] != self.n:
+            raise ValueError(f'{name}: expected {self.n} joint values for {self.name} '
+                             f'({", ".join(self.joint_names)}), got shape {q.shape}')
+        if not np.isfinite(q).all():
+            i = tuple(np.argwhere(~np.isfinite(q))[0].tolist())
+            raise ValueError(f'{name}: joint {self.joints[i[-1]].name!r} is {q[i]} (not finite)')
+        return q
+
+    def within_limits(self, q, tol=0.0):
+        """Return True where every joint of q, shape ``(..., n)``, is within its limits."""
+        q = self.check_joint_vector(q)
+        return ((q >= self.lower - tol) & (q <= self.upper + tol)).all(axis=-1)
+
+    def limit_violations(self, q, tol=0.0):
+        """Describe each joint of a single q outside its limits, e.g. ``"elbow: 3.2 > 3.14"``."""
+        q = self.check_joint_vector(q)
+        if q.ndim != 1:
+            raise ValueError(f'q: expected one joint vector of shape ({self.n},), got {q.shape}')
+        out = []
+        for j, v in zip(self.joints, q):
+            if v < j.lower - tol:
+                out.append(f'{j.name}: {v:.6g} < lower limit {j.lower:.6g}')
+            elif v > j.upper + tol:
+                out.append(f'{j.name}: {v:.6g} > upper limit {j.upper:.6g}')
+        return out
+
+    def clip_to_limits(self, q):
+        """Return q clipped into the joint limits."""
+        return np.clip(self.check_joint_vector(q), self.lower, self.upper)
