@@ -40,7 +40,7 @@ def dh_matrix(q, row, modified, A):
 
 @numba.njit(**_JIT)
 def _affine_product(P, B, out):
-    """out = P B for homogeneous transforms (last rows 0 0 0 1), eq. 2.62."""
+    """Write the product P B of homogeneous transforms into out (last rows 0 0 0 1), eq. 2.62."""
     for r in range(3):
         p0, p1, p2 = P[r, 0], P[r, 1], P[r, 2]
         for c in range(4):

@@ -106,8 +106,13 @@ def relative_transform(robot, q, i, j):
     for name, v in (('i', i), ('j', j)):
         if not 0 <= v < m:
             raise ValueError(f'{name}: frame index {v} out of range 0..{m - 1}')
-    T = forward_kinematics(robot, q)
-    return invert_transform(T[..., i, :, :], check=False) @ T[..., j, :, :]
+    if i > j:
+        return invert_transform(relative_transform(robot, q, j, i), check=False)
+    A = link_transforms(robot, q)
+    T = np.broadcast_to(np.eye(4), A.shape[:-3] + (4, 4)).copy()
+    for k in range(i, j):
+        T = T @ (A[..., k, :, :] if k < robot.n else robot.T_n_tool)
+    return T
 
 
 def jacobian(robot, q, frame='base'):
@@ -130,21 +135,33 @@ def jacobian(robot, q, frame='base'):
     return _run(robot, q, _kernels.jacobian_single, _kernels.jacobian_batch, frame == 'tool')
 
 
-def manipulability(robot, q):
+def _task_jacobian(robot, q, rows):
+    J = jacobian(robot, q)
+    return J if rows is None else J[..., list(rows), :]
+
+
+def manipulability(robot, q, rows=None):
     """Return Yoshikawa's manipulability, the product of the singular values of J, (...).
 
-    Equal to sqrt(det(J J^T)) for n >= 6 and to sqrt(det(J^T J)) for n < 6; zero exactly at a
-    singular configuration.
+    Equal to sqrt(det(J J^T)) for a square or wide J and to sqrt(det(J^T J)) for a tall one;
+    zero exactly at a singular configuration.
+
+    Parameters
+    ----------
+    rows : sequence of int, optional
+        Task-space rows of J to keep (0-2 linear x, y, z, 3-5 angular). For an arm that works in
+        a subspace, e.g. ``(0, 1)`` for a planar arm, whose manipulability is then
+        a1 a2 |sin theta2|. Default: all six.
+
     """
-    s = np.linalg.svd(jacobian(robot, q), compute_uv=False)
+    s = np.linalg.svd(_task_jacobian(robot, q, rows), compute_uv=False)
     return np.prod(s, axis=-1)
 
 
-def is_singular(robot, q, tol=1e-6):
-    """Return True where J(q) loses rank: its smallest singular value is below ``tol``.
+def is_singular(robot, q, tol=1e-6, rows=None):
+    """Return True where J(q) (or its task rows, see :func:`manipulability`) loses rank.
 
-    For n >= 6 that is a loss of end-effector mobility; for n < 6 a loss of joint-space rank
-    (two joint columns becoming dependent). Shape (...).
+    Singular means the smallest singular value is below ``tol``. Shape (...).
     """
-    s = np.linalg.svd(jacobian(robot, q), compute_uv=False)
+    s = np.linalg.svd(_task_jacobian(robot, q, rows), compute_uv=False)
     return s[..., -1] < tol

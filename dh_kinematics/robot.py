@@ -46,7 +46,7 @@ class Joint:
 
 
 def _exact_cos_sin(angle):
-    """cos and sin of a DH twist, exact (0, +-1) at multiples of pi/2 as in the book's tables."""
+    """Return cos and sin of a DH twist, exact (0, +-1) at multiples of pi/2 as in the book."""
     k = angle / (np.pi / 2)
     if abs(k - round(k)) < 1e-12:
         return [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)][int(round(k)) % 4]
