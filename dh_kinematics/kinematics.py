@@ -37,6 +37,19 @@ def _run(robot, q, single, batch, *extra):
     return out
 
 
+def warm_up(robot):
+    """Compile or load every single-configuration kernel now, not on the first request.
+
+    numba compiles on first use (or loads its cache, about 0.1 s); a node calls this at start so
+    that its first IK request does not spend its time budget there.
+    """
+    q = np.clip(np.zeros(robot.n), robot.lower, robot.upper)
+    link_transforms(robot, q)
+    forward_kinematics(robot, q)
+    jacobian(robot, q)
+    jacobian(robot, q, frame='tool')
+
+
 def link_transforms(robot, q):
     """Return the link transforms A_1(q_1) .. A_n(q_n) (eq. 3.2, 3.10).
 

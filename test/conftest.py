@@ -13,14 +13,21 @@ os.environ.setdefault('ROS_DOMAIN_ID', str(100 + os.getpid() % 100))
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
 
-@pytest.fixture
-def ros_node():
-    """Yield an rclpy node in this process (rclpy initialized for the test)."""
+@pytest.fixture(scope='session')
+def rclpy_session():
+    """Initialize rclpy once for the whole test session."""
     import rclpy
     rclpy.init()
+    yield
+    rclpy.try_shutdown()
+
+
+@pytest.fixture
+def ros_node(rclpy_session):
+    """Yield an rclpy node in this process."""
+    import rclpy
     node = rclpy.create_node('dh_kinematics_test_client')
     try:
         yield node
     finally:
         node.destroy_node()
-        rclpy.try_shutdown()

@@ -1,0 +1,142 @@
+"""Joint states -> the model's q vector: name mapping, merging and validation, without ROS.
+
+The node feeds every ``sensor_msgs/JointState`` through :class:`JointStateMerger` as plain
+lists; the mapping from names to indices is computed once per model. Policy (documented in the
+README):
+
+* Partial messages (arm and gripper from different publishers) are merged; for a joint named
+  in several messages the latest accepted message wins.
+* Names the robot does not have are ignored (reported once per name).
+* A message is rejected whole, with a reason naming the field and value, when its names repeat,
+  its name and position arrays differ in length, or a position of a robot joint is NaN / inf.
+* Positions outside the joint limits are accepted (the robot is where it is) and reported.
+* A stamp older than the last accepted one for the same joint is rejected (it would publish
+  old data as new), unless it is more than ``reset_after`` seconds older: that is a clock
+  reset (a simulation restart) and the history starts again.
+"""
+
+from dataclasses import dataclass, field
+import math
+from typing import Dict, List, Optional, Sequence
+
+import numpy as np
+
+
+@dataclass
+class MergeResult:
+    """Outcome of one message: accepted or not, with human-readable notes."""
+
+    accepted: bool
+    reason: str = ''
+    updated: List[int] = field(default_factory=list)
+    unknown: List[str] = field(default_factory=list)
+    out_of_limits: List[str] = field(default_factory=list)
+    clock_reset: bool = False
+
+
+class JointStateMerger:
+    """Keep the latest position of every joint of one robot, merged from JointState messages.
+
+    Parameters
+    ----------
+    robot : Robot
+    remap : dict, optional
+        Incoming joint name -> the model's joint name (e.g. a prefixed driver's names).
+    reset_after : float
+        A stamp this many seconds older than the last one counts as a clock reset.
+
+    """
+
+    def __init__(self, robot, remap: Optional[Dict[str, str]] = None, reset_after=1.0):
+        self.robot = robot
+        self.reset_after = reset_after
+        remap = dict(remap or {})
+        names = {n: i for i, n in enumerate(robot.joint_names)}
+        for src, dst in remap.items():
+            if dst not in names:
+                raise ValueError(f'joint remap {src!r} -> {dst!r}: the robot has no joint '
+                                 f'{dst!r} (joints: {", ".join(robot.joint_names)})')
+        # incoming name -> index, computed once; remapped names shadow the model's own
+        self._index = {n: i for n, i in names.items() if n not in remap.values()}
+        self._index.update({src: names[dst] for src, dst in remap.items()})
+        self.q = np.full(robot.n, np.nan)
+        self.stamps = np.full(robot.n, -math.inf)
+
+    @property
+    def complete(self):
+        """True once every joint has a position."""
+        return bool(np.isfinite(self.q).all())
+
+    @property
+    def missing(self):
+        """Names of the joints that have no position yet."""
+        return [self.robot.joint_names[i] for i in np.flatnonzero(~np.isfinite(self.q))]
+
+    def update(self, names: Sequence[str], positions: Sequence[float], stamp: float):
+        """Merge one message (stamp in seconds); return a :class:`MergeResult`."""
+        names = list(names)
+        if not names:
+            return MergeResult(False, 'empty JointState (no names)')
+        if len(positions) != len(names):
+            return MergeResult(False, f'name has {len(names)} entries but position has '
+                                      f'{len(positions)}')
+        seen = set()
+        for n in names:
+            if n in seen:
+                return MergeResult(False, f'joint name {n!r} appears twice in name')
+            seen.add(n)
+        idx, vals, unknown = [], [], []
+        for n, p in zip(names, positions):
+            i = self._index.get(n)
+            if i is None:
+                unknown.append(n)
+                continue
+            p = float(p)
+            if not math.isfinite(p):
+                return MergeResult(False, f'position of joint {n!r} is {p}')
+            idx.append(i)
+            vals.append(p)
+        if not idx:
+            return MergeResult(False, 'no joint of this robot in the message (names: '
+                                      f'{", ".join(names[:8])})', unknown=unknown)
+        last = self.stamps[idx].max()
+        reset = False
+        if stamp < last:
+            if last - stamp <= self.reset_after:
+                return MergeResult(False, f'stamp {stamp:.9f} is older than the last accepted '
+                                          f'{last:.9f} for these joints', unknown=unknown)
+            reset = True
+            self.stamps[:] = -math.inf
+        self.q[idx] = vals
+        self.stamps[idx] = stamp
+        out = [f'{self.robot.joint_names[i]}={v:.6g}' for i, v in zip(idx, vals)
+               if not self.robot.joints[i].lower <= v <= self.robot.joints[i].upper]
+        return MergeResult(True, updated=idx, unknown=unknown, out_of_limits=out,
+                           clock_reset=reset)
+
+    def joint_vector(self, names: Sequence[str], positions: Sequence[float], fallback=None):
+        """Return a full q from a (seed-like) name/position list, for service requests.
+
+        Every robot joint must be given, unless ``fallback`` (a full q) supplies the missing
+        ones. Raises ValueError naming the problem.
+        """
+        names = list(names)
+        if len(positions) != len(names):
+            raise ValueError(f'name has {len(names)} entries but position has {len(positions)}')
+        q = np.full(self.robot.n, np.nan) if fallback is None else np.array(fallback, float)
+        seen = set()
+        for n, p in zip(names, positions):
+            if n in seen:
+                raise ValueError(f'joint name {n!r} appears twice')
+            seen.add(n)
+            i = self._index.get(n)
+            if i is None:
+                raise ValueError(f'unknown joint {n!r} (joints: '
+                                 f'{", ".join(self.robot.joint_names)})')
+            if not math.isfinite(float(p)):
+                raise ValueError(f'position of joint {n!r} is {float(p)}')
+            q[i] = float(p)
+        missing = [self.robot.joint_names[i] for i in np.flatnonzero(~np.isfinite(q))]
+        if missing:
+            raise ValueError(f'no position for joint(s) {", ".join(missing)}')
+        return q

@@ -1,0 +1,67 @@
+"""Demo joint-state source: a smooth trajectory inside the joint limits of a robot.
+
+Each joint follows q_i(t) = c_i + r_i sin(2 pi f_i t + phi_i) with centre c_i and amplitude
+r_i = 0.4 x the (range clipped to +-pi) half-width, so it never leaves its limits.
+"""
+
+import signal
+import sys
+
+import numpy as np
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from ..robot_yaml import DEFAULT_ROBOT, load_robot
+
+
+def demo_trajectory(robot, t):
+    """Return q(t), shape (n,): smooth, periodic, within the limits."""
+    lo = np.maximum(robot.lower, -np.pi)
+    hi = np.minimum(robot.upper, np.pi)
+    c, r = (lo + hi) / 2, 0.4 * (hi - lo) / 2
+    k = np.arange(robot.n)
+    f = 0.05 + 0.02 * k
+    return c + r * np.sin(2 * np.pi * f * t + 0.7 * k)
+
+
+class DemoJointStates(Node):
+    """Publishes demo_trajectory on ``joint_states`` at ``rate`` Hz."""
+
+    def __init__(self):
+        super().__init__('demo_joint_states')
+        self.declare_parameter('robot_config', DEFAULT_ROBOT)
+        self.declare_parameter('rate', 50.0)
+        self.robot = load_robot(self.get_parameter('robot_config').value)
+        self.pub = self.create_publisher(JointState, 'joint_states', 10)
+        self.t0 = self.get_clock().now()
+        self.create_timer(1.0 / self.get_parameter('rate').value, self._tick)
+
+    def _tick(self):
+        now = self.get_clock().now()
+        msg = JointState()
+        msg.header.stamp = now.to_msg()
+        msg.name = list(self.robot.joint_names)
+        msg.position = [float(v) for v in demo_trajectory(self.robot,
+                                                          (now - self.t0).nanoseconds * 1e-9)]
+        self.pub.publish(msg)
+
+
+def main(args=None):
+    """Run the demo publisher until SIGINT."""
+    rclpy.init(args=args)
+    node = DemoJointStates()
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not break cleanup
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

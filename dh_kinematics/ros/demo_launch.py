@@ -1,0 +1,100 @@
+"""The README's run command: the node + the demo joint-state source + a live tool-pose line.
+
+Starts the installed ``dh_kinematics_node`` (or ``python -m dh_kinematics.ros.node`` where it
+is not installed) and ``demo_joint_states`` as child processes, prints the end-effector pose
+as it arrives (one line refreshed in place on a terminal, one line a second otherwise), and
+stops both cleanly on Ctrl-C.
+"""
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import time
+
+from geometry_msgs.msg import PoseStamped
+import rclpy
+from rclpy.executors import ExternalShutdownException
+
+from ..robot_yaml import DEFAULT_ROBOT
+
+
+def _executable(name, module):
+    try:
+        from ament_index_python.packages import get_package_prefix
+        path = os.path.join(get_package_prefix('dh_kinematics'), 'lib', 'dh_kinematics', name)
+        if os.access(path, os.X_OK):
+            return [path]
+    except Exception:  # noqa: B902 -- not installed in an ament prefix: run the module
+        pass
+    return [sys.executable, '-m', module]
+
+
+def format_pose(msg):
+    """Return one line: frame, position (m) and quaternion (x, y, z, w)."""
+    p, o = msg.pose.position, msg.pose.orientation
+    return (f'{msg.header.frame_id} -> tool: xyz = ({p.x:+.4f}, {p.y:+.4f}, {p.z:+.4f}) m  '
+            f'q_xyzw = ({o.x:+.4f}, {o.y:+.4f}, {o.z:+.4f}, {o.w:+.4f})')
+
+
+def main(argv=None):
+    """Run the demo until SIGINT / SIGTERM."""
+    ap = argparse.ArgumentParser(description='dh_kinematics demo: node + demo joint states')
+    ap.add_argument('--robot', default=DEFAULT_ROBOT, help='shipped robot name or YAML path')
+    ap.add_argument('--rate', type=float, default=50.0, help='demo joint-state rate, Hz')
+    args, ros_args = ap.parse_known_args(argv)
+    robot_arg = ['-p', f'robot_config:={args.robot}']
+    # own sessions: Ctrl-C reaches only this process, which stops each child exactly once
+    children = [
+        subprocess.Popen(_executable('dh_kinematics_node', 'dh_kinematics.ros.node') +
+                         ['--ros-args', *robot_arg, *ros_args], start_new_session=True),
+        subprocess.Popen(_executable('demo_joint_states', 'dh_kinematics.ros.demo') +
+                         ['--ros-args', *robot_arg, '-p', f'rate:={args.rate}'],
+                         start_new_session=True),
+    ]
+    signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
+    rclpy.init()
+    node = rclpy.create_node('dh_kinematics_demo_display')
+    tty = sys.stdout.isatty()
+    state = {'n': 0, 'last': 0.0}
+
+    def show(msg):
+        state['n'] += 1
+        now = time.monotonic()
+        if tty:
+            sys.stdout.write('\r' + format_pose(msg) + f'  [{state["n"]} poses]\x1b[K')
+            sys.stdout.flush()
+        elif now - state['last'] >= 1.0:
+            state['last'] = now
+            print(format_pose(msg), flush=True)
+
+    node.create_subscription(PoseStamped, '/dh_kinematics/end_effector_pose', show, 10)
+    print(f'dh_kinematics demo: robot {args.robot}; Ctrl-C to stop', flush=True)
+    code = 0
+    try:
+        while all(c.poll() is None for c in children):
+            rclpy.spin_once(node, timeout_sec=0.1)
+        code = next(c.returncode for c in children if c.poll() is not None)
+        print(f'\na child process exited with status {code}', file=sys.stderr)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        for c in children:
+            if c.poll() is None:
+                c.send_signal(signal.SIGINT)
+        for c in children:
+            try:
+                c.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                c.kill()
+        node.destroy_node()
+        rclpy.try_shutdown()
+        if tty:
+            print()
+    print('dh_kinematics demo stopped', flush=True)
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,463 @@
+"""The dh_kinematics node: joint states in, every DH frame out as /tf and poses; IK and FK.
+
+A thin layer: it converts messages and calls the core (``robot_yaml``, ``joint_state``,
+``kinematics``, ``ik``, ``urdf``). The parameter/topic/service contract is in the README.
+"""
+
+from dataclasses import dataclass, replace
+import math
+import signal
+import sys
+import threading
+from typing import Optional
+
+from dh_kinematics_interfaces.msg import KinematicsErrorCode
+from dh_kinematics_interfaces.srv import ComputeFK, SolveIK
+from geometry_msgs.msg import PoseArray, PoseStamped
+import numpy as np
+from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
+                                SetParametersResult)
+import rclpy
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.exceptions import ParameterUninitializedException
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, qos_profile_sensor_data, QoSProfile,
+                       ReliabilityPolicy)
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from tf2_msgs.msg import TFMessage
+
+from .conversions import (matrix_from_pose, pose_from_matrix, seconds_from_duration,
+                          transform_stamped)
+from ..ik import IKStatus, Prefer, solve_ik_numeric
+from ..joint_state import JointStateMerger
+from ..kinematics import forward_kinematics, link_transforms, warm_up
+from ..robot import RobotModelError
+from ..robot_yaml import DEFAULT_ROBOT, load_robot
+from ..transforms.homogeneous import invert_transform
+from ..urdf import joint_link_name, robot_to_urdf
+
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                     history=HistoryPolicy.KEEP_LAST)
+TF_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                    durability=DurabilityPolicy.VOLATILE, history=HistoryPolicy.KEEP_LAST)
+
+STATUS_CODES = {
+    IKStatus.SUCCESS: KinematicsErrorCode.SUCCESS,
+    IKStatus.NO_SOLUTION: KinematicsErrorCode.NO_IK_SOLUTION,
+    IKStatus.TIMED_OUT: KinematicsErrorCode.TIMED_OUT,
+    IKStatus.JOINT_LIMITS: KinematicsErrorCode.JOINT_LIMITS_VIOLATED,
+    IKStatus.INVALID_REQUEST: KinematicsErrorCode.INVALID_REQUEST,
+}
+
+
+class RequestError(Exception):
+    """A service request that cannot be served: an error code and a message."""
+
+    def __init__(self, code, message):
+        super().__init__(message)
+        self.code = code
+
+
+@dataclass
+class RobotState:
+    """Everything derived from one robot configuration; swapped whole on a parameter change."""
+
+    robot: object
+    merger: JointStateMerger
+    prefix: str
+    tf_names: tuple          # prefixed frame names: base, frame 1..n, tool
+    world: Optional[str]     # prefixed world frame, if the robot has a base transform
+    motion_names: tuple      # prefixed URDF motion links (standard DH), else ()
+    F_inv: np.ndarray        # (n, 4, 4): (Trans_x,a Rot_x,alpha)^-1 per joint (standard DH)
+    urdf: str
+
+
+def parse_remap(entries):
+    """Parse ``['incoming:model', ...]`` into a dict; ValueError names a bad entry."""
+    out = {}
+    for e in entries or []:
+        src, sep, dst = e.partition(':')
+        if not sep or not src or not dst:
+            raise ValueError(f"joint_name_remap entry {e!r} is not 'incoming_name:model_name'")
+        out[src] = dst
+    return out
+
+
+def build_state(robot_config, prefix, tool_frame, remap):
+    """Load and check a robot with the given options; RobotModelError / ValueError if bad."""
+    robot = load_robot(robot_config)
+    if tool_frame:
+        if robot.T_n_tool is None:
+            raise ValueError(f'tool_frame {tool_frame!r}: robot {robot.name} has no tool '
+                             'transform to name (add robot.tool to its YAML file)')
+        robot = replace(robot, tool_frame=tool_frame)
+    merger = JointStateMerger(robot, parse_remap(remap))
+    names = tuple(prefix + n for n in robot.frame_names)
+    F_inv = np.zeros((robot.n, 4, 4))
+    motion = ()
+    if not robot.modified:
+        motion = tuple(prefix + joint_link_name(robot, i) for i in range(1, robot.n + 1))
+        for i, j in enumerate(robot.joints):
+            ca, sa = math.cos(j.alpha), math.sin(j.alpha)
+            F = np.array([[1, 0, 0, j.a], [0, ca, -sa, 0], [0, sa, ca, 0], [0, 0, 0, 1.0]])
+            F_inv[i] = invert_transform(F, check=False)
+    world = prefix + robot.world_frame if robot.T_world_base is not None else None
+    warm_up(robot)
+    return RobotState(robot, merger, prefix, names, world, motion, F_inv, robot_to_urdf(robot))
+
+
+def _descriptor(description, read_only=False, lo=None, hi=None, ptype=None):
+    d = ParameterDescriptor(description=description, read_only=read_only)
+    if ptype is not None:
+        d.type = ptype
+    if lo is not None:
+        d.floating_point_range = [FloatingPointRange(from_value=lo, to_value=hi, step=0.0)]
+    return d
+
+
+class DhKinematicsNode(Node):
+    """Publishes every DH frame of one robot from joint states; serves IK and FK."""
+
+    def __init__(self, **kwargs):
+        super().__init__('dh_kinematics', **kwargs)
+        P = ParameterType
+        self.declare_parameter('robot_config', DEFAULT_ROBOT, _descriptor(
+            'Robot YAML file path, or the name of a shipped robot (config/<name>.yaml). A '
+            'change at run time is validated first; a bad robot is rejected and the old kept.'))
+        self.declare_parameter('frame_prefix', '', _descriptor(
+            'Prefix for every published frame name (e.g. "left/"), as robot_state_publisher.'))
+        self.declare_parameter('publish_tf', True, _descriptor(
+            'Publish /tf and /tf_static (poses and robot_description are always published).'))
+        self.declare_parameter('publish_frequency', 0.0, _descriptor(
+            'Largest output rate in Hz; 0 publishes on every joint state message.', lo=0.0,
+            hi=10000.0))
+        self.declare_parameter('ignore_timestamp', False, _descriptor(
+            'Stamp outputs with the node clock instead of the JointState stamp, and accept '
+            'stamps that go backwards.'))
+        self.declare_parameter('joint_name_remap', Parameter.Type.STRING_ARRAY, _descriptor(
+            "Incoming joint names mapped to the model's, as 'incoming:model' entries.",
+            ptype=P.PARAMETER_STRING_ARRAY))
+        self.declare_parameter('tool_frame', '', _descriptor(
+            "Name of the tool frame, overriding the robot file's tool_frame."))
+        self.declare_parameter('default_ik_timeout', 0.05, _descriptor(
+            'IK time budget in seconds when a request gives none.', lo=1e-6, hi=3600.0))
+        self.declare_parameter('default_position_tolerance', 1e-6, _descriptor(
+            'IK position tolerance in metres when a request gives none.', lo=1e-12, hi=1.0))
+        self.declare_parameter('default_orientation_tolerance', 1e-6, _descriptor(
+            'IK orientation tolerance in radians when a request gives none.', lo=1e-12, hi=3.2))
+
+        self._lock = threading.Lock()
+        self._state = build_state(*self._state_params())
+        self._warned_zero_stamp = False
+        self._warned_unknown = set()
+        self._pending = None  # stamp of data not yet published (publish_frequency > 0)
+        self._timer = None
+
+        self._cb_js = MutuallyExclusiveCallbackGroup()
+        self._cb_ik = MutuallyExclusiveCallbackGroup()
+        self._cb_fk = MutuallyExclusiveCallbackGroup()
+        self._pub_tf = self.create_publisher(TFMessage, '/tf', TF_QOS)
+        self._pub_static = self.create_publisher(TFMessage, '/tf_static', LATCHED)
+        self._pub_poses = self.create_publisher(PoseArray, '~/poses', 10)
+        self._pub_ee = self.create_publisher(PoseStamped, '~/end_effector_pose', 10)
+        self._pub_description = self.create_publisher(String, 'robot_description', LATCHED)
+        self.create_subscription(JointState, 'joint_states', self._on_joint_state,
+                                 qos_profile_sensor_data, callback_group=self._cb_js)
+        self.create_service(SolveIK, '~/solve_ik', self._on_solve_ik, callback_group=self._cb_ik)
+        self.create_service(ComputeFK, '~/compute_fk', self._on_compute_fk,
+                            callback_group=self._cb_fk)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self._set_rate(self.get_parameter('publish_frequency').value)
+        self._publish_fixed(self._state)
+        r = self._state.robot
+        self.get_logger().info(f'robot {r.name} ({r.n} joints, {r.convention} DH) from '
+                               f'{r.source}; frames {", ".join(self._state.tf_names)}')
+
+    # -- parameters ------------------------------------------------------------------------
+    def _param(self, name, overrides=None):
+        if overrides and name in overrides:
+            return overrides[name]
+        try:
+            return self.get_parameter(name).value
+        except ParameterUninitializedException:  # a STRING_ARRAY declared without a default
+            return None
+
+    def _state_params(self, overrides=None):
+        return (self._param('robot_config', overrides), self._param('frame_prefix', overrides),
+                self._param('tool_frame', overrides),
+                self._param('joint_name_remap', overrides) or [])
+
+    def _on_set_parameters(self, params):
+        changes = {p.name: p.value for p in params}
+        if {'robot_config', 'frame_prefix', 'tool_frame', 'joint_name_remap'} & set(changes):
+            try:
+                state = build_state(*self._state_params(changes))
+            except (RobotModelError, ValueError) as exc:
+                self.get_logger().error(f'parameter change rejected, robot kept: {exc}')
+                return SetParametersResult(successful=False, reason=str(exc))
+            with self._lock:
+                self._state = state
+            self._publish_fixed(state)
+            self.get_logger().info(f'robot now {state.robot.name} from {state.robot.source}')
+        if 'publish_frequency' in changes:
+            self._set_rate(changes['publish_frequency'])
+        return SetParametersResult(successful=True)
+
+    def _set_rate(self, hz):
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+            self._timer = None
+        if hz > 0:
+            self._timer = self.create_timer(1.0 / hz, self._on_timer, callback_group=self._cb_js)
+
+    # -- publishing ------------------------------------------------------------------------
+    def _publish_fixed(self, state):
+        """Publish robot_description and all fixed frames in one /tf_static message."""
+        self._pub_description.publish(String(data=state.urdf))
+        if not self.get_parameter('publish_tf').value:
+            return
+        r, stamp = state.robot, self.get_clock().now().to_msg()
+        static = []
+        if r.T_world_base is not None:
+            static.append(transform_stamped(r.T_world_base, state.world, state.tf_names[0],
+                                            stamp))
+        if r.T_n_tool is not None:
+            static.append(transform_stamped(r.T_n_tool, state.tf_names[r.n],
+                                            state.tf_names[r.n + 1], stamp))
+        if static:
+            self._pub_static.publish(TFMessage(transforms=static))
+
+    def _publish(self, state, stamp):
+        robot, merger = state.robot, state.merger
+        known = np.isfinite(merger.q)
+        q = np.where(known, merger.q, 0.0)
+        if self.get_parameter('publish_tf').value:
+            A = link_transforms(robot, q)
+            tfs = []
+            for i in np.flatnonzero(known):
+                parent = state.tf_names[i]
+                tfs.append(transform_stamped(A[i], parent, state.tf_names[i + 1], stamp))
+                if state.motion_names:  # the URDF's link that carries joint i's motion
+                    tfs.append(transform_stamped(A[i] @ state.F_inv[i], parent,
+                                                 state.motion_names[i], stamp))
+            self._pub_tf.publish(TFMessage(transforms=tfs))
+        if not known.all():
+            self.get_logger().warning(f'waiting for joint(s) {", ".join(merger.missing)} '
+                                      'before publishing poses', throttle_duration_sec=5.0)
+            return
+        T = forward_kinematics(robot, q)
+        poses = PoseArray()
+        poses.header.stamp, poses.header.frame_id = stamp, state.tf_names[0]
+        poses.poses = [pose_from_matrix(Ti) for Ti in T[1:]]
+        self._pub_poses.publish(poses)
+        ee = PoseStamped()
+        ee.header = poses.header
+        ee.pose = poses.poses[-1]
+        self._pub_ee.publish(ee)
+
+    def _on_timer(self):
+        try:
+            with self._lock:
+                state, stamp, self._pending = self._state, self._pending, None
+            if stamp is not None:
+                self._publish(state, stamp)
+        except Exception as exc:  # noqa: B902 -- the node must keep serving
+            self.get_logger().error(f'publishing failed: {exc!r}', throttle_duration_sec=5.0)
+
+    def _on_joint_state(self, msg):
+        try:
+            self._handle_joint_state(msg)
+        except Exception as exc:  # noqa: B902 -- the node must keep serving
+            self.get_logger().error(f'joint state not processed: {exc!r}',
+                                    throttle_duration_sec=5.0)
+
+    def _handle_joint_state(self, msg):
+        log = self.get_logger()
+        stamp = msg.header.stamp
+        if self.get_parameter('ignore_timestamp').value:
+            stamp = self.get_clock().now().to_msg()
+        elif stamp.sec == 0 and stamp.nanosec == 0:
+            stamp = self.get_clock().now().to_msg()
+            if not self._warned_zero_stamp:
+                self._warned_zero_stamp = True
+                log.warning('JointState with a zero stamp: stamping with the node clock '
+                            '(set ignore_timestamp to silence this)')
+        with self._lock:
+            state = self._state
+            res = state.merger.update(msg.name, msg.position, stamp.sec + stamp.nanosec * 1e-9)
+            if res.accepted and self._timer is not None:
+                self._pending = stamp
+        for n in res.unknown:
+            if n not in self._warned_unknown:
+                self._warned_unknown.add(n)
+                log.warning(f'ignoring joint {n!r}: robot {state.robot.name} has no such joint')
+        if not res.accepted:
+            log.warning(f'JointState rejected: {res.reason}', throttle_duration_sec=2.0)
+            return
+        if res.clock_reset:
+            log.warning('JointState stamp jumped back: treating it as a clock reset')
+        if res.out_of_limits:
+            log.warning(f'joint position(s) outside the limits (published as received): '
+                        f'{", ".join(res.out_of_limits)}', throttle_duration_sec=5.0)
+        if self._timer is None:
+            self._publish(state, stamp)
+
+    # -- services --------------------------------------------------------------------------
+    def _frame_index(self, state, name, code=KinematicsErrorCode.INVALID_LINK_NAME):
+        """Index into frame_names of a frame given with or without the prefix; -1 = world."""
+        bare = name[len(state.prefix):] if state.prefix and name.startswith(state.prefix) \
+            else name
+        if state.robot.T_world_base is not None and bare == state.robot.world_frame:
+            return -1
+        try:
+            return state.robot.frame_names.index(bare)
+        except ValueError:
+            known = list(state.tf_names) + ([state.world] if state.world else [])
+            raise RequestError(code, f'unknown frame {name!r} (known: {", ".join(known)})') \
+                from None
+
+    def _frame_in_base(self, state, T_all, index):
+        if index == -1:
+            return invert_transform(state.robot.T_world_base, check=False)
+        return T_all[index]
+
+    def _joint_vector(self, state, js, what):
+        with self._lock:
+            latest = state.merger.q.copy()
+        if not js.name and not js.position:
+            if not np.isfinite(latest).all():
+                raise RequestError(KinematicsErrorCode.INVALID_ROBOT_STATE,
+                                   f'{what} is empty and no complete joint state has been '
+                                   f'received yet (missing: {", ".join(state.merger.missing)})')
+            return latest
+        try:
+            return state.merger.joint_vector(js.name, js.position)
+        except ValueError as exc:
+            raise RequestError(KinematicsErrorCode.INVALID_ROBOT_STATE, f'{what}: {exc}') \
+                from None
+
+    def _serve(self, fn, request, response):
+        try:
+            fn(request, response)
+        except RequestError as exc:
+            response.error_code.val = exc.code
+            response.message = str(exc)
+            self.get_logger().warning(f'request refused: {exc}', throttle_duration_sec=1.0)
+        except Exception as exc:  # noqa: B902 -- the node must keep serving
+            response.error_code.val = KinematicsErrorCode.FAILURE
+            response.message = f'internal error: {exc!r}'
+            self.get_logger().error(response.message)
+        return response
+
+    def _on_compute_fk(self, request, response):
+        return self._serve(self._compute_fk, request, response)
+
+    def _compute_fk(self, request, response):
+        state = self._state
+        q = self._joint_vector(state, request.robot_state, 'robot_state')
+        T_all = forward_kinematics(state.robot, q)
+        ref = request.header.frame_id or state.tf_names[0]
+        T_ref = self._frame_in_base(state, T_all, self._frame_index(
+            state, ref, KinematicsErrorCode.FRAME_TRANSFORM_FAILURE))
+        T_ref_inv = invert_transform(T_ref, check=False)
+        names = list(request.fk_link_names) or list(state.tf_names[1:])
+        stamp = self.get_clock().now().to_msg()
+        for name in names:
+            T = T_ref_inv @ self._frame_in_base(state, T_all, self._frame_index(state, name))
+            p = PoseStamped()
+            p.header.stamp = stamp
+            p.header.frame_id = ref if ref.startswith(state.prefix) else state.prefix + ref
+            p.pose = pose_from_matrix(T)
+            response.pose_stamped.append(p)
+            response.fk_link_names.append(name)
+        response.error_code.val = KinematicsErrorCode.SUCCESS
+
+    def _on_solve_ik(self, request, response):
+        return self._serve(self._solve_ik, request, response)
+
+    def _solve_ik(self, request, response):
+        state = self._state
+        robot = state.robot
+        bad = KinematicsErrorCode.INVALID_REQUEST
+        if request.ik_link_name and self._frame_index(state, request.ik_link_name) != \
+                len(robot.frame_names) - 1:
+            raise RequestError(KinematicsErrorCode.INVALID_LINK_NAME,
+                               f'ik_link_name {request.ik_link_name!r}: only the end frame '
+                               f'{state.tf_names[-1]!r} can be solved for')
+        try:
+            seed = self._joint_vector(state, request.seed, 'seed')
+        except RequestError:
+            if request.seed.name or request.seed.position:
+                raise
+            seed = (robot.lower + robot.upper) / 2  # nothing received yet
+        try:
+            T_f_target = matrix_from_pose(request.target.pose, 'target.pose')
+        except ValueError as exc:
+            raise RequestError(bad, str(exc)) from None
+        frame = request.target.header.frame_id or state.tf_names[0]
+        idx = self._frame_index(state, frame, KinematicsErrorCode.FRAME_TRANSFORM_FAILURE)
+        T_0_target = self._frame_in_base(state, forward_kinematics(robot, seed), idx) @ T_f_target
+        timeout = seconds_from_duration(request.timeout)
+        if request.timeout.sec < 0 or not math.isfinite(timeout):
+            raise RequestError(bad, f'timeout is negative ({timeout} s)')
+        timeout = timeout or self.get_parameter('default_ik_timeout').value
+        tols = []
+        for field, default in (('position_tolerance', 'default_position_tolerance'),
+                               ('orientation_tolerance', 'default_orientation_tolerance')):
+            v = getattr(request, field)
+            if not math.isfinite(v) or v < 0:
+                raise RequestError(bad, f'{field} must be >= 0 (0 = default), got {v}')
+            tols.append(v or self.get_parameter(default).value)
+        if request.prefer not in (0, 1, 2):
+            raise RequestError(bad, f'prefer must be 0, 1 or 2, got {request.prefer}')
+        res = solve_ik_numeric(robot, T_0_target, seed=seed, timeout=timeout,
+                               position_tolerance=tols[0], orientation_tolerance=tols[1],
+                               position_only=request.position_only,
+                               prefer=Prefer(request.prefer))
+        response.error_code.val = STATUS_CODES[res.status]
+        response.message = res.message
+        response.solver = res.solver
+        response.position_error = float(res.position_error)
+        response.orientation_error = float(res.orientation_error)
+        response.solution = self._joint_state(robot, res.q)
+        if request.all_solutions:
+            response.solutions = [self._joint_state(robot, s) for s in res.solutions]
+            response.within_limits = [bool(b) for b in res.within_limits]
+
+    @staticmethod
+    def _joint_state(robot, q):
+        js = JointState()
+        js.name = list(robot.joint_names)
+        js.position = [float(v) for v in q]
+        return js
+
+
+def main(args=None):
+    """Run the node until SIGINT / SIGTERM; exit status 1 with one fatal line on a bad robot."""
+    rclpy.init(args=args)
+    try:
+        node = DhKinematicsNode()
+    except (RobotModelError, ValueError) as exc:
+        rclpy.logging.get_logger('dh_kinematics').fatal(f'cannot start: {exc}')
+        rclpy.try_shutdown()
+        return 1
+    executor = MultiThreadedExecutor(num_threads=4)
+    executor.add_node(node)
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not break cleanup
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,67 @@
+"""Helpers for the node tests: start the real executable, spin until a condition holds."""
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+
+def node_command():
+    """Return the installed dh_kinematics_node executable, else ``python -m`` of the module."""
+    try:
+        from ament_index_python.packages import get_package_prefix
+        path = os.path.join(get_package_prefix('dh_kinematics'), 'lib', 'dh_kinematics',
+                            'dh_kinematics_node')
+        if os.access(path, os.X_OK):
+            return [path]
+    except Exception:  # noqa: B902
+        pass
+    return [sys.executable, '-m', 'dh_kinematics.ros.node']
+
+
+def start_node(*ros_args, stderr=subprocess.PIPE):
+    """Start the node with ``--ros-args`` arguments; return the Popen."""
+    return subprocess.Popen(node_command() + ['--ros-args', *ros_args], stdout=subprocess.PIPE,
+                            stderr=stderr, text=True)
+
+
+def stop(proc, timeout=10):
+    """SIGINT the process, wait, return (returncode, stdout, stderr)."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+    try:
+        out, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, err = proc.communicate()
+    return proc.returncode, out, err
+
+
+def spin_until(node, predicate, timeout=10.0):
+    """Spin ``node`` until ``predicate()`` is true; return whether it became true."""
+    import rclpy
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        rclpy.spin_once(node, timeout_sec=0.02)
+    return predicate()
+
+
+def call(node, client, request, timeout=10.0):
+    """Call a service and spin until the response arrives; return it (or raise)."""
+    assert client.wait_for_service(timeout_sec=timeout), f'{client.srv_name} not available'
+    future = client.call_async(request)
+    assert spin_until(node, future.done, timeout), f'{client.srv_name}: no response'
+    return future.result()
+
+
+def has_launch_ros():
+    """Return True where launch_ros (and ros2 launch) can be imported."""
+    try:
+        import launch_ros  # noqa: F401
+        return shutil.which('ros2') is not None
+    except ImportError:
+        return False

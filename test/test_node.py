@@ -1,0 +1,458 @@
+"""The node as users run it: a real process, real topics and services, checked against the core."""
+
+import math
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from dh_kinematics import kinematics as kin
+from dh_kinematics.robot_yaml import load_robot
+from dh_kinematics.transforms import quaternion_from_matrix, transform_from_position_quaternion
+from ros_helpers import call, spin_until, start_node, stop
+
+pytestmark = pytest.mark.ros
+
+ROBOT = load_robot('ur5e')
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+@pytest.fixture(scope='module')
+def node_proc():
+    p = start_node('-p', 'robot_config:=ur5e')
+    yield p
+    code, out, err = stop(p)
+    assert code == 0, err
+    assert 'Traceback' not in err, err
+
+
+class Client:
+    """A test-side node with subscriptions to everything the node publishes."""
+
+    def __init__(self, ns='/dh_kinematics'):
+        import rclpy
+        from dh_kinematics_interfaces.srv import ComputeFK, SolveIK
+        from geometry_msgs.msg import PoseArray, PoseStamped
+        from rclpy.qos import DurabilityPolicy, QoSProfile
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import String
+        from tf2_msgs.msg import TFMessage
+        self.node = rclpy.create_node('node_test_client')
+        latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.msgs = {k: [] for k in ('tf', 'static', 'poses', 'ee', 'description')}
+        sub = self.node.create_subscription
+        sub(TFMessage, '/tf', self.msgs['tf'].append, 100)
+        sub(TFMessage, '/tf_static', self.msgs['static'].append, latched)
+        sub(PoseArray, f'{ns}/poses', self.msgs['poses'].append, 10)
+        sub(PoseStamped, f'{ns}/end_effector_pose', self.msgs['ee'].append, 10)
+        sub(String, 'robot_description', self.msgs['description'].append, latched)
+        self.pub = self.node.create_publisher(JointState, 'joint_states', 10)
+        self.ik = self.node.create_client(SolveIK, f'{ns}/solve_ik')
+        self.fk = self.node.create_client(ComputeFK, f'{ns}/compute_fk')
+        self.JointState = JointState
+
+    def clear(self):
+        for v in self.msgs.values():
+            v.clear()
+
+    def send(self, names, positions, stamp=(5, 250)):
+        js = self.JointState(name=list(names), position=[float(p) for p in positions])
+        js.header.stamp.sec, js.header.stamp.nanosec = stamp
+        self.pub.publish(js)
+
+    def spin_until(self, pred, timeout=10.0):
+        return spin_until(self.node, pred, timeout)
+
+
+@pytest.fixture(scope='module')
+def client(node_proc, rclpy_session):
+    c = Client()
+    assert c.ik.wait_for_service(timeout_sec=20), 'node did not come up'
+    assert c.spin_until(lambda: c.pub.get_subscription_count() > 0)
+    yield c
+    c.node.destroy_node()
+
+
+def _matrix(pose):
+    p, o = pose.position, pose.orientation
+    return transform_from_position_quaternion([p.x, p.y, p.z], [o.x, o.y, o.z, o.w])
+
+
+def _tf_matrix(t):
+    tr, r = t.transform.translation, t.transform.rotation
+    return transform_from_position_quaternion([tr.x, tr.y, tr.z], [r.x, r.y, r.z, r.w])
+
+
+STAMP = [100]
+
+
+def _next_stamp():
+    STAMP[0] += 1
+    return (STAMP[0], 250)
+
+
+def _send_and_wait(client, q, names=None):
+    client.clear()
+    stamp = _next_stamp()
+    client.send(names or ROBOT.joint_names, q, stamp)
+    ok = client.spin_until(lambda: any(m.header.stamp.sec == stamp[0] for m in
+                                       client.msgs['poses']))
+    return ok, stamp
+
+
+def test_joint_state_in_tf_and_poses_out_equal_the_core(client):
+    q = np.array([0.3, -1.1, 1.4, -0.2, 0.9, -2.5])
+    ok, stamp = _send_and_wait(client, q)
+    assert ok, 'no PoseArray received'
+    T = kin.forward_kinematics(ROBOT, q)
+    poses = [m for m in client.msgs['poses'] if m.header.stamp.sec == stamp[0]][0]
+    assert poses.header.frame_id == 'base_link'
+    assert poses.header.stamp.nanosec == 250                 # the message's stamp is kept
+    assert len(poses.poses) == ROBOT.n + 1                   # frames 1..n, then the tool
+    for i, pose in enumerate(poses.poses, start=1):
+        assert np.abs(_matrix(pose) - T[i]).max() < 1e-12
+    assert client.spin_until(lambda: any(m.header.stamp.sec == stamp[0]
+                                         for m in client.msgs['ee']))
+    ee = [m for m in client.msgs['ee'] if m.header.stamp.sec == stamp[0]][0]
+    assert np.abs(_matrix(ee.pose) - T[-1]).max() < 1e-12
+    tf = [m for m in client.msgs['tf'] if m.transforms[0].header.stamp.sec == stamp[0]][0]
+    by_child = {t.child_frame_id: t for t in tf.transforms}
+    A = kin.link_transforms(ROBOT, q)
+    for i in range(ROBOT.n):
+        t = by_child[ROBOT.frame_names[i + 1]]
+        assert t.header.frame_id == ROBOT.frame_names[i]
+        assert np.abs(_tf_matrix(t) - A[i]).max() < 1e-12
+    o = poses.poses[0].orientation   # REP 103: x, y, z, w; canonical w >= 0
+    assert o.w >= 0 and abs(math.sqrt(o.x ** 2 + o.y ** 2 + o.z ** 2 + o.w ** 2) - 1) < 1e-12
+
+
+def test_static_frames_and_robot_description(client):
+    assert client.spin_until(lambda: client.msgs['static'] and client.msgs['description'])
+    static = client.msgs['static'][-1].transforms
+    assert [(t.header.frame_id, t.child_frame_id) for t in static] == [('wrist_3_link', 'tool0')]
+    urdf = client.msgs['description'][-1].data
+    assert urdf.startswith('<?xml') and '<robot name="ur5e">' in urdf
+    assert all(f'<link name="{f}">' in urdf for f in ROBOT.frame_names)
+
+
+def test_partial_messages_are_merged(client):
+    q = np.array([0.1, -0.9, 1.0, 0.4, -0.6, 0.2])
+    client.send(ROBOT.joint_names[:3], q[:3], _next_stamp())
+    ok, stamp = _send_and_wait(client, q[3:], names=ROBOT.joint_names[3:])
+    assert ok
+    pose = [m for m in client.msgs['poses'] if m.header.stamp.sec == stamp[0]][0].poses[-1]
+    assert np.abs(_matrix(pose) - kin.end_pose(ROBOT, q)).max() < 1e-12
+
+
+@pytest.mark.parametrize('names,positions', [
+    (['shoulder_pan_joint', 'shoulder_pan_joint'], [0.0, 1.0]),     # duplicate names
+    (list(ROBOT.joint_names), [0.0] * 5),                          # lengths differ
+    (list(ROBOT.joint_names), [0.0, 0.0, float('nan'), 0, 0, 0]),  # NaN
+    (list(ROBOT.joint_names), [0.0, float('inf'), 0, 0, 0, 0]),    # inf
+    ([], []),                                                      # empty
+    (['not_a_joint'], [1.0]),                                      # unknown only
+])
+def test_bad_joint_states_are_rejected_and_the_node_keeps_serving(client, names, positions):
+    q = np.array([0.2, -0.7, 0.5, 0.3, 0.1, 0.0])
+    assert _send_and_wait(client, q)[0]
+    client.clear()
+    bad_stamp = _next_stamp()
+    client.send(names, positions, bad_stamp)
+    client.spin_until(lambda: False, timeout=0.3)
+    # nothing was published for the bad message
+    assert not any(m.header.stamp.sec == bad_stamp[0] for m in client.msgs['poses'])
+    # and the node still answers correctly
+    q2 = q + 0.1
+    ok, stamp = _send_and_wait(client, q2)
+    assert ok
+    pose = [m for m in client.msgs['poses'] if m.header.stamp.sec == stamp[0]][0].poses[-1]
+    assert np.abs(_matrix(pose) - kin.end_pose(ROBOT, q2)).max() < 1e-12
+
+
+def test_unknown_joint_names_are_ignored_beside_known_ones(client):
+    q = np.array([0.5, -0.5, 0.5, -0.5, 0.5, -0.5])
+    ok, stamp = _send_and_wait(client, list(q) + [0.7],
+                               names=list(ROBOT.joint_names) + ['gripper_finger_joint'])
+    assert ok
+
+
+def test_stamp_going_backwards_is_rejected(client):
+    q = np.array([0.1, -0.2, 0.3, -0.4, 0.5, -0.6])
+    ok, stamp = _send_and_wait(client, q)
+    assert ok
+    client.clear()
+    client.send(ROBOT.joint_names, q + 0.2, (stamp[0], 100))     # 150 ns older
+    client.spin_until(lambda: False, timeout=0.3)
+    assert not client.msgs['poses']
+
+
+def test_positions_outside_limits_are_published_as_received(client):
+    q = np.array([0.0, 0.0, 3.5, 0.0, 0.0, 0.0])    # elbow limit is +-pi
+    ok, stamp = _send_and_wait(client, q)
+    assert ok
+    pose = [m for m in client.msgs['poses'] if m.header.stamp.sec == stamp[0]][0].poses[-1]
+    assert np.abs(_matrix(pose) - kin.end_pose(ROBOT, q)).max() < 1e-12
+
+
+def test_zero_stamp_gets_the_node_clock(client):
+    client.clear()
+    client.send(ROBOT.joint_names, np.zeros(6), (0, 0))
+    assert client.spin_until(lambda: client.msgs['poses'])
+    now = time.time()
+    s = client.msgs['poses'][-1].header.stamp
+    assert abs(s.sec + s.nanosec * 1e-9 - now) < 10
+
+
+def _fk_request(names=(), q=None, frame=''):
+    from dh_kinematics_interfaces.srv import ComputeFK
+    req = ComputeFK.Request()
+    req.header.frame_id = frame
+    req.fk_link_names = list(names)
+    if q is not None:
+        req.robot_state.name = list(ROBOT.joint_names)
+        req.robot_state.position = [float(v) for v in q]
+    return req
+
+
+def test_compute_fk_round_trip(client):
+    from dh_kinematics_interfaces.msg import KinematicsErrorCode as E
+    q = np.array([-0.4, -1.2, 0.8, 0.3, 1.1, 0.6])
+    res = call(client.node, client.fk, _fk_request(q=q))
+    assert res.error_code.val == E.SUCCESS, res.message
+    T = kin.forward_kinematics(ROBOT, q)
+    assert list(res.fk_link_names) == list(ROBOT.frame_names[1:])
+    for i, p in enumerate(res.pose_stamped, start=1):
+        assert p.header.frame_id == 'base_link'
+        assert np.abs(_matrix(p.pose) - T[i]).max() < 1e-12
+    # in another frame: the tool expressed in forearm_link
+    res = call(client.node, client.fk, _fk_request(['tool0'], q, frame='forearm_link'))
+    assert res.error_code.val == E.SUCCESS
+    assert np.abs(_matrix(res.pose_stamped[0].pose) -
+                  np.linalg.inv(T[3]) @ T[-1]).max() < 1e-12
+
+
+@pytest.mark.parametrize('req_args,code,text', [
+    (dict(names=['nope'], q=np.zeros(6)), 'INVALID_LINK_NAME', "unknown frame 'nope'"),
+    (dict(q=np.zeros(6), frame='map'), 'FRAME_TRANSFORM_FAILURE', "unknown frame 'map'"),
+])
+def test_compute_fk_errors(client, req_args, code, text):
+    from dh_kinematics_interfaces.msg import KinematicsErrorCode as E
+    res = call(client.node, client.fk, _fk_request(**req_args))
+    assert res.error_code.val == getattr(E, code)
+    assert text in res.message
+
+
+def test_compute_fk_bad_robot_state(client):
+    from dh_kinematics_interfaces.msg import KinematicsErrorCode as E
+    req = _fk_request()
+    req.robot_state.name = ['shoulder_pan_joint', 'bogus']
+    req.robot_state.position = [0.0, 1.0]
+    res = call(client.node, client.fk, req)
+    assert res.error_code.val == E.INVALID_ROBOT_STATE and "unknown joint 'bogus'" in res.message
+    req.robot_state.name = list(ROBOT.joint_names)
+    req.robot_state.position = [0.0] * 5
+    res = call(client.node, client.fk, req)
+    assert res.error_code.val == E.INVALID_ROBOT_STATE and 'position has 5' in res.message
+
+
+def _ik_request(T=None, seed=None, **fields):
+    from dh_kinematics_interfaces.srv import SolveIK
+    req = SolveIK.Request()
+    if T is not None:
+        p = req.target.pose
+        p.position.x, p.position.y, p.position.z = (float(v) for v in T[:3, 3])
+        q = quaternion_from_matrix(T[:3, :3])
+        p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w = (float(v)
+                                                                              for v in q)
+    if seed is not None:
+        req.seed.name = list(ROBOT.joint_names)
+        req.seed.position = [float(v) for v in seed]
+    for k, v in fields.items():
+        setattr(req, k, v)
+    return req
+
+
+def test_solve_ik_round_trip(client):
+    from dh_kinematics_interfaces.msg import KinematicsErrorCode as E
+    q = np.array([0.4, -1.0, 1.3, -0.8, 1.2, 0.5])
+    T = kin.end_pose(ROBOT, q)
+    req = _ik_request(T, seed=q + 0.2)
+    req.timeout.nanosec = 500_000_000
+    res = call(client.node, client.ik, req)
+    assert res.error_code.val == E.SUCCESS, res.message
+    q_sol = np.array(res.solution.position)
+    assert list(res.solution.name) == list(ROBOT.joint_names)
+    T_sol = kin.end_pose(ROBOT, q_sol)
+    assert np.linalg.norm(T_sol[:3, 3] - T[:3, 3]) <= 1e-6
+    assert res.position_error <= 1e-6 and res.orientation_error <= 1e-6
+
+
+def test_solve_ik_unreachable_is_a_failure_within_the_timeout(client):
+    from dh_kinematics_interfaces.msg import KinematicsErrorCode as E
+    T = np.eye(4)
+    T[:3, 3] = [3.0, 0.0, 0.5]          # the UR5e reaches about 1 m
+    res = call(client.node, client.ik, _ik_request(T, seed=np.zeros(6)))
+    assert res.error_code.val == E.NO_IK_SOLUTION
+    assert res.position_error > 1.0
+    # reachable position, impossible orientation tolerance within a tiny timeout -> TIMED_OUT
+    q = np.array([0.4, -1.0, 1.3, -0.8, 1.2, 0.5])
+    req = _ik_request(kin.end_pose(ROBOT, q), seed=-q)
+    req.timeout.nanosec = 100_000    # 0.1 ms
+    t0 = time.monotonic()
+    res = call(client.node, client.ik, req)
+    assert time.monotonic() - t0 < 2.0
+    assert res.error_code.val in (E.TIMED_OUT, E.SUCCESS)
+
+
+@pytest.mark.parametrize('mutate,text', [
+    (lambda r: setattr(r.target.pose.orientation, 'w', 2.0), 'not a unit quaternion'),
+    (lambda r: setattr(r.target.pose.position, 'x', float('nan')),
+     'target.pose.position.x is nan'),
+    (lambda r: setattr(r, 'position_tolerance', -1.0), 'position_tolerance must be >= 0'),
+    (lambda r: setattr(r, 'orientation_tolerance', float('inf')), 'orientation_tolerance'),
+    (lambda r: setattr(r, 'prefer', 7), 'prefer must be 0, 1 or 2'),
+])
+def test_solve_ik_malformed_requests(client, mutate, text):
+    from dh_kinematics_interfaces.msg import KinematicsErrorCode as E
+    req = _ik_request(kin.end_pose(ROBOT, np.zeros(6)), seed=np.zeros(6))
+    mutate(req)
+    res = call(client.node, client.ik, req)
+    assert res.error_code.val == E.INVALID_REQUEST, res.message
+    assert text in res.message
+
+
+def test_solve_ik_bad_seed_and_frame(client):
+    from dh_kinematics_interfaces.msg import KinematicsErrorCode as E
+    req = _ik_request(kin.end_pose(ROBOT, np.zeros(6)))
+    req.seed.name = list(ROBOT.joint_names[:5])
+    req.seed.position = [0.0] * 5
+    res = call(client.node, client.ik, req)
+    assert res.error_code.val == E.INVALID_ROBOT_STATE, res.message
+    req = _ik_request(kin.end_pose(ROBOT, np.zeros(6)), seed=np.zeros(6))
+    req.target.header.frame_id = 'odom'
+    res = call(client.node, client.ik, req)
+    assert res.error_code.val == E.FRAME_TRANSFORM_FAILURE and "'odom'" in res.message
+
+
+def _set_param(client, name, value):
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+    cli = client.node.create_client(SetParameters, '/dh_kinematics/set_parameters')
+    req = SetParameters.Request()
+    req.parameters = [Parameter(name=name, value=ParameterValue(
+        type=ParameterType.PARAMETER_STRING, string_value=value))]
+    res = call(client.node, cli, req)
+    client.node.destroy_client(cli)
+    return res.results[0]
+
+
+def test_robot_change_at_run_time_validates_first(client, tmp_path):
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('robot: {name: x}\njoints: []\n')
+    r = _set_param(client, 'robot_config', str(bad))
+    assert not r.successful and 'bad.yaml' in r.reason
+    # the old robot still serves
+    q = np.array([0.2, -0.3, 0.4, -0.5, 0.6, -0.7])
+    assert _send_and_wait(client, q)[0]
+    # a good robot is taken, and its description republished
+    client.clear()
+    r = _set_param(client, 'robot_config', 'ur10e')
+    assert r.successful, r.reason
+    assert client.spin_until(lambda: client.msgs['description'] and
+                             '<robot name="ur10e">' in client.msgs['description'][-1].data)
+    ur10 = load_robot('ur10e')
+    ok, stamp = _send_and_wait(client, q)
+    assert ok
+    pose = [m for m in client.msgs['poses'] if m.header.stamp.sec == stamp[0]][0].poses[-1]
+    assert np.abs(_matrix(pose) - kin.end_pose(ur10, q)).max() < 1e-12
+    assert _set_param(client, 'robot_config', 'ur5e').successful
+
+
+def test_bad_robot_at_start_is_one_fatal_line_and_exit_1(tmp_path):
+    bad = tmp_path / 'broken.yaml'
+    bad.write_text('robot:\n  name: x\n  convention: craig\n  units: {length: m, angle: rad}\n'
+                   'joints: [{name: j}]\n')
+    p = start_node('-p', f'robot_config:={bad}')
+    code, out, err = stop(p, timeout=20) if p.wait(timeout=20) is None else (p.returncode,) + \
+        p.communicate()
+    assert code == 1
+    fatal = [ln for ln in err.splitlines() if 'FATAL' in ln]
+    assert len(fatal) == 1 and "robot.convention: 'craig'" in fatal[0], err
+    assert 'Traceback' not in err
+
+
+def test_two_robots_side_by_side_under_namespaces(rclpy_session):
+    import rclpy
+    from geometry_msgs.msg import PoseArray
+    from tf2_msgs.msg import TFMessage
+    from sensor_msgs.msg import JointState
+    procs = [start_node('-r', '__ns:=/left', '-p', 'frame_prefix:=left/', '-p',
+                        'robot_config:=ur5e'),
+             start_node('-r', '__ns:=/right', '-p', 'frame_prefix:=right/', '-p',
+                        'robot_config:=panda')]
+    node = rclpy.create_node('two_robot_client')
+    try:
+        got = {'left': [], 'right': [], 'tf': []}
+        node.create_subscription(PoseArray, '/left/dh_kinematics/poses', got['left'].append, 10)
+        node.create_subscription(PoseArray, '/right/dh_kinematics/poses', got['right'].append,
+                                 10)
+        node.create_subscription(TFMessage, '/tf', got['tf'].append, 100)
+        pubs = {side: node.create_publisher(JointState, f'/{side}/joint_states', 10)
+                for side in ('left', 'right')}
+        assert spin_until(node, lambda: all(p.get_subscription_count() for p in pubs.values()),
+                          20)
+        panda = load_robot('panda')
+        qs = {'left': np.full(6, 0.3), 'right': (panda.lower + panda.upper) / 2}
+        robots = {'left': ROBOT, 'right': panda}
+
+        def send():
+            for side, pub in pubs.items():
+                js = JointState(name=list(robots[side].joint_names),
+                                position=[float(v) for v in qs[side]])
+                js.header.stamp = node.get_clock().now().to_msg()
+                pub.publish(js)
+            children = {t.child_frame_id for m in got['tf'] for t in m.transforms}
+            return bool(got['left'] and got['right']) and \
+                {'left/wrist_3_link', 'right/panda_link7'} <= children
+        assert spin_until(node, send, 20)
+        for side in ('left', 'right'):
+            msg = got[side][-1]
+            assert msg.header.frame_id == f'{side}/{robots[side].base_frame}'
+            assert np.abs(_matrix(msg.poses[-1]) -
+                          kin.end_pose(robots[side], qs[side])).max() < 1e-12
+    finally:
+        node.destroy_node()
+        for p in procs:
+            code, _, err = stop(p)
+            assert code == 0, err
+
+
+def test_sigint_stops_cleanly():
+    p = start_node()
+    time.sleep(2.0)
+    code, out, err = stop(p)
+    assert code == 0
+    assert 'Traceback' not in err and 'KeyboardInterrupt' not in err
+
+
+def test_launch_file_is_valid_python():
+    src = open(os.path.join(os.path.dirname(HERE), 'launch', 'dh_kinematics_launch.py')).read()
+    compile(src, 'dh_kinematics_launch.py', 'exec')
+
+
+@pytest.mark.skipif(subprocess.run([sys.executable, '-c', 'import launch_ros'],
+                                   capture_output=True).returncode != 0,
+                    reason='launch_ros is not installed (it is not on PyPI); the launch file '
+                           'is exercised where a real ROS install provides it')
+def test_launch_file_starts_the_node():
+    from launch import LaunchDescription  # noqa: F401
+    import importlib.util
+    spec = importlib.util.spec_from_file_location(
+        'dh_launch', os.path.join(os.path.dirname(HERE), 'launch', 'dh_kinematics_launch.py'))
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    ld = mod.generate_launch_description()
+    assert ld.entities
