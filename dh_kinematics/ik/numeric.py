@@ -20,6 +20,12 @@ DEFAULT_POSITION_TOLERANCE = 1e-6
 DEFAULT_ORIENTATION_TOLERANCE = 1e-6
 
 
+def warm_up(robot):
+    """Load (or compile) every kernel the solver uses, so no request pays for it."""
+    q = np.clip(np.zeros(robot.n), robot.lower, robot.upper)
+    solve_ik_numeric(robot, end_pose(robot, q), seed=q, timeout=1.0)
+
+
 def reach_bound(robot):
     """Upper bound of the distance from o_0 to the end frame's origin, metres."""
     r = 0.0

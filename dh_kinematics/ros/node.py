@@ -32,6 +32,7 @@ from tf2_msgs.msg import TFMessage
 from .conversions import (matrix_from_pose, pose_from_matrix, seconds_from_duration,
                           transform_stamped)
 from ..ik import IKStatus, Prefer, solve_ik_numeric
+from ..ik.numeric import warm_up as warm_up_ik
 from ..joint_state import JointStateMerger
 from ..kinematics import forward_kinematics, link_transforms, warm_up
 from ..robot import RobotModelError
@@ -107,6 +108,7 @@ def build_state(robot_config, prefix, tool_frame, remap):
             F_inv[i] = invert_transform(F, check=False)
     world = prefix + robot.world_frame if robot.T_world_base is not None else None
     warm_up(robot)
+    warm_up_ik(robot)
     return RobotState(robot, merger, prefix, names, world, motion, F_inv, robot_to_urdf(robot))
 
 

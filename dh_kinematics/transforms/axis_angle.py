@@ -2,28 +2,13 @@
 
 import numpy as np
 
+from . import _kernels as _k
 from .rotations import skew
-from .validation import as_array, check_rotation_matrix
+from .validation import (as_array, check_rotation_matrix, flat_batch, ORTHONORMALITY_TOL,
+                         raise_first_bad)
 
 #: An axis shorter than this cannot be normalized.
 AXIS_NORM_MIN = 1e-12
-
-
-def _rodrigues(k, c, s):
-    """R_{k,theta} = c I + s S(k) + (1 - c) k k^T for unit k (eq. 2.46); c, s shape (...)."""
-    v = 1.0 - c
-    kx, ky, kz = k[..., 0], k[..., 1], k[..., 2]
-    R = np.empty(k.shape[:-1] + (3, 3))
-    R[..., 0, 0] = kx * kx * v + c
-    R[..., 0, 1] = kx * ky * v - kz * s
-    R[..., 0, 2] = kx * kz * v + ky * s
-    R[..., 1, 0] = kx * ky * v + kz * s
-    R[..., 1, 1] = ky * ky * v + c
-    R[..., 1, 2] = ky * kz * v - kx * s
-    R[..., 2, 0] = kx * kz * v - ky * s
-    R[..., 2, 1] = ky * kz * v + kx * s
-    R[..., 2, 2] = kz * kz * v + c
-    return R
 
 
 def matrix_from_axis_angle(axis, angle):
@@ -46,17 +31,20 @@ def matrix_from_axis_angle(axis, angle):
         A zero axis with a non-zero angle (the rotation is undefined), or non-finite input.
 
     """
-    k = as_array(axis, 'axis', (3,))
-    t = as_array(angle, 'angle', ())
-    n = np.linalg.norm(k, axis=-1)
-    shape = np.broadcast_shapes(n.shape, t.shape)
-    zero = n < AXIS_NORM_MIN
-    if (np.broadcast_to(zero, shape) & (np.broadcast_to(t, shape) != 0.0)).any():
+    k, kb = flat_batch(axis, 'axis', (3,))
+    t, tb = flat_batch(angle, 'angle', ())
+    shape = np.broadcast_shapes(kb, tb)
+    if kb != shape or tb != shape:
+        k = np.ascontiguousarray(np.broadcast_to(k.reshape(kb + (3,)), shape + (3,))
+                                 .reshape(-1, 3))
+        t = np.ascontiguousarray(np.broadcast_to(t.reshape(tb), shape).reshape(-1))
+    R, bad = _k.matrix_from_axis_angle(k, t)
+    if bad >= 0:
+        as_array(axis, 'axis', (3,))
+        as_array(angle, 'angle', ())
         raise ValueError(f'axis: zero-length axis (|k| < {AXIS_NORM_MIN:g}) with a non-zero '
                          'angle: the rotation is undefined')
-    k = np.where(zero[..., None], np.array([0.0, 0.0, 1.0]), k / np.where(zero, 1.0, n)[..., None])
-    k = np.broadcast_to(k, shape + (3,))
-    return _rodrigues(k, np.broadcast_to(np.cos(t), shape), np.broadcast_to(np.sin(t), shape))
+    return R.reshape(shape + (3, 3))
 
 
 def axis_angle_from_matrix(R, check=True):
@@ -82,29 +70,12 @@ def axis_angle_from_matrix(R, check=True):
     angle : ndarray, shape (...)
 
     """
-    R = check_rotation_matrix(R) if check else as_array(R, 'R', (3, 3))
-    v = np.stack([R[..., 2, 1] - R[..., 1, 2],
-                  R[..., 0, 2] - R[..., 2, 0],
-                  R[..., 1, 0] - R[..., 0, 1]], axis=-1)
-    c = 0.5 * (R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2] - 1.0)
-    vn = np.linalg.norm(v, axis=-1)
-    theta = np.arctan2(0.5 * vn, c)
-    # Axis from the skew part, fine while sin(theta) is not small relative to 1 - cos(theta).
-    k = v / np.where(vn > 0.0, vn, 1.0)[..., None]
-    k = np.where((vn > 0.0)[..., None], k, np.array([0.0, 0.0, 1.0]))
-    wide = c < 0.0
-    if wide.any():
-        Rw, cw, vw = R[wide], c[wide], v[wide]
-        B = 0.5 * (Rw + np.swapaxes(Rw, -1, -2))
-        B[..., [0, 1, 2], [0, 1, 2]] -= cw[..., None]
-        i = np.argmax(B[..., [0, 1, 2], [0, 1, 2]], axis=-1)
-        col = np.take_along_axis(B, i[..., None, None], axis=-1)[..., 0]
-        kw = col / np.linalg.norm(col, axis=-1)[..., None]
-        flip = np.einsum('...i,...i->...', kw, vw) < 0.0
-        kw[flip] *= -1.0
-        k = k.copy()
-        k[wide] = kw
-    return k, theta
+    Rf, batch = flat_batch(R, 'R', (3, 3))
+    out, bad = _k.axis_angle_from_matrix(Rf, check, ORTHONORMALITY_TOL)
+    if bad >= 0:
+        raise_first_bad(check_rotation_matrix, R, 'R', bad)
+    out = out.reshape(batch + (4,))
+    return out[..., :3], out[..., 3]
 
 
 def matrix_from_rotation_vector(r):

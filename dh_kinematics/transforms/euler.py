@@ -7,7 +7,9 @@ The formulas below are the book's, written with numpy's argument order.
 
 import numpy as np
 
-from .validation import as_array, check_rotation_matrix
+from . import _kernels as _k
+from .validation import (as_array, check_rotation_matrix, flat_batch, ORTHONORMALITY_TOL,
+                         raise_first_bad)
 
 #: Below this value of sin(theta) (ZYZ) or cos(pitch) (RPY) the first angle is set to 0.
 SINGULAR_TOL = 1e-15
@@ -26,21 +28,11 @@ def matrix_from_euler_zyz(angles):
     R : ndarray, shape (..., 3, 3)
 
     """
-    a = as_array(angles, 'angles', (3,))
-    cf, sf = np.cos(a[..., 0]), np.sin(a[..., 0])
-    ct, st = np.cos(a[..., 1]), np.sin(a[..., 1])
-    cp, sp = np.cos(a[..., 2]), np.sin(a[..., 2])
-    R = np.empty(a.shape[:-1] + (3, 3))
-    R[..., 0, 0] = cf * ct * cp - sf * sp
-    R[..., 0, 1] = -cf * ct * sp - sf * cp
-    R[..., 0, 2] = cf * st
-    R[..., 1, 0] = sf * ct * cp + cf * sp
-    R[..., 1, 1] = -sf * ct * sp + cf * cp
-    R[..., 1, 2] = sf * st
-    R[..., 2, 0] = -st * cp
-    R[..., 2, 1] = st * sp
-    R[..., 2, 2] = ct
-    return R
+    a, batch = flat_batch(angles, 'angles', (3,))
+    R, bad = _k.matrix_from_euler_zyz(a)
+    if bad >= 0:
+        raise_first_bad(lambda x, n: as_array(x, n, (3,)), angles, 'angles', bad)
+    return R.reshape(batch + (3, 3))
 
 
 def euler_zyz_from_matrix(R, check=True):
@@ -68,16 +60,11 @@ def euler_zyz_from_matrix(R, check=True):
     angles : ndarray, shape (..., 3)
 
     """
-    R = check_rotation_matrix(R) if check else as_array(R, 'R', (3, 3))
-    r13, r23 = R[..., 0, 2], R[..., 1, 2]
-    singular = np.hypot(r13, r23) < SINGULAR_TOL
-    phi = np.where(singular, 0.0, np.arctan2(r23, r13))                 # eq. 2.31
-    cf, sf = np.cos(phi), np.sin(phi)
-    # abs: only differs from the plain value below SINGULAR_TOL, where it keeps theta >= 0
-    theta = np.arctan2(np.abs(cf * r13 + sf * r23), R[..., 2, 2])       # eq. 2.29
-    psi = np.arctan2(cf * R[..., 1, 0] - sf * R[..., 0, 0],             # eq. 2.32 / 2.36 / 2.38
-                     cf * R[..., 1, 1] - sf * R[..., 0, 1])
-    return np.stack([phi, theta, psi], axis=-1)
+    Rf, batch = flat_batch(R, 'R', (3, 3))
+    out, bad = _k.euler_zyz_from_matrix(Rf, check, ORTHONORMALITY_TOL, SINGULAR_TOL)
+    if bad >= 0:
+        raise_first_bad(check_rotation_matrix, R, 'R', bad)
+    return out.reshape(batch + (3,))
 
 
 def matrix_from_rpy(rpy):

@@ -6,9 +6,11 @@ to frame 0: P^0 = T_1^0 P^1 (eq. 2.67). Variable names carry both frames: ``T_0_
 
 import numpy as np
 
+from . import _kernels as _k
 from .quaternions import matrix_from_quaternion, quaternion_from_matrix
 from .rotations import matrix_from_rot_x, matrix_from_rot_y, matrix_from_rot_z
-from .validation import as_array, check_rotation_matrix, check_transform
+from .validation import (as_array, check_rotation_matrix, check_transform, flat_batch,
+                         ORTHONORMALITY_TOL, raise_first_bad)
 
 
 def transform_from_rotation_translation(R, d, check=True):
@@ -57,13 +59,11 @@ def invert_transform(T, check=True):
     T_inv : ndarray, shape (..., 4, 4)
 
     """
-    T = check_transform(T) if check else as_array(T, 'T', (4, 4))
-    Rt = np.swapaxes(T[..., :3, :3], -1, -2)
-    out = np.zeros(T.shape)
-    out[..., :3, :3] = Rt
-    out[..., :3, 3] = -np.einsum('...ij,...j->...i', Rt, T[..., :3, 3])
-    out[..., 3, 3] = 1.0
-    return out
+    Tf, batch = flat_batch(T, 'T', (4, 4))
+    out, bad = _k.invert_transform(Tf, check, ORTHONORMALITY_TOL)
+    if bad >= 0:
+        raise_first_bad(check_transform, T, 'T', bad)
+    return out.reshape(batch + (4, 4))
 
 
 def compose_transforms(*transforms):

@@ -10,7 +10,9 @@ from a matrix give w >= 0 (and, when w = 0, the largest of |x|, |y|, |z| positiv
 
 import numpy as np
 
-from .validation import as_array, check_rotation_matrix, UNIT_NORM_TOL
+from . import _kernels as _k
+from .validation import (as_array, check_rotation_matrix, flat_batch, ORTHONORMALITY_TOL,
+                         raise_first_bad, UNIT_NORM_TOL)
 
 
 def check_unit_quaternion(q, name='q', tol=UNIT_NORM_TOL):
@@ -69,22 +71,11 @@ def matrix_from_quaternion(q, check=True):
     R : ndarray, shape (..., 3, 3)
 
     """
-    q = check_unit_quaternion(q) if check else as_array(q, 'q', (4,))
-    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    xx, yy, zz = x * x, y * y, z * z
-    xy, xz, yz = x * y, x * z, y * z
-    wx, wy, wz = w * x, w * y, w * z
-    R = np.empty(q.shape[:-1] + (3, 3))
-    R[..., 0, 0] = 1.0 - 2.0 * (yy + zz)
-    R[..., 0, 1] = 2.0 * (xy - wz)
-    R[..., 0, 2] = 2.0 * (xz + wy)
-    R[..., 1, 0] = 2.0 * (xy + wz)
-    R[..., 1, 1] = 1.0 - 2.0 * (xx + zz)
-    R[..., 1, 2] = 2.0 * (yz - wx)
-    R[..., 2, 0] = 2.0 * (xz - wy)
-    R[..., 2, 1] = 2.0 * (yz + wx)
-    R[..., 2, 2] = 1.0 - 2.0 * (xx + yy)
-    return R
+    qf, batch = flat_batch(q, 'q', (4,))
+    R, bad = _k.matrix_from_quaternion(qf, check, UNIT_NORM_TOL)
+    if bad >= 0:
+        raise_first_bad(check_unit_quaternion, q, 'q', bad)
+    return R.reshape(batch + (3, 3))
 
 
 def quaternion_from_matrix(R, check=True):
@@ -105,35 +96,11 @@ def quaternion_from_matrix(R, check=True):
     q : ndarray, shape (..., 4)
 
     """
-    R = check_rotation_matrix(R) if check else as_array(R, 'R', (3, 3))
-    r11, r22, r33 = R[..., 0, 0], R[..., 1, 1], R[..., 2, 2]
-    tr = r11 + r22 + r33
-    # 4 * (w^2, x^2, y^2, z^2) up to the common term; argmax picks Shepperd's branch.
-    d = np.stack([tr, r11, r22, r33], axis=-1)
-    branch = np.argmax(d, axis=-1)
-    s21, s12 = R[..., 1, 0] + R[..., 0, 1], R[..., 2, 1] - R[..., 1, 2]
-    s13, s31 = R[..., 0, 2] - R[..., 2, 0], R[..., 2, 0] + R[..., 0, 2]
-    s32, d21 = R[..., 2, 1] + R[..., 1, 2], R[..., 1, 0] - R[..., 0, 1]
-    q = np.empty(R.shape[:-2] + (4,))
-    # branch 0: w largest
-    t = np.sqrt(np.maximum(1.0 + tr, 0.0)) * 2.0                      # 4w
-    tw = np.where(t > 0, t, 1.0)
-    q0 = np.stack([s12 / tw, s13 / tw, d21 / tw, 0.25 * t], axis=-1)
-    # branch 1: x largest
-    t = np.sqrt(np.maximum(1.0 + 2.0 * r11 - tr, 0.0)) * 2.0          # 4x
-    tx = np.where(t > 0, t, 1.0)
-    q1 = np.stack([0.25 * t, s21 / tx, s31 / tx, s12 / tx], axis=-1)
-    # branch 2: y largest
-    t = np.sqrt(np.maximum(1.0 + 2.0 * r22 - tr, 0.0)) * 2.0          # 4y
-    ty = np.where(t > 0, t, 1.0)
-    q2 = np.stack([s21 / ty, 0.25 * t, s32 / ty, s13 / ty], axis=-1)
-    # branch 3: z largest
-    t = np.sqrt(np.maximum(1.0 + 2.0 * r33 - tr, 0.0)) * 2.0          # 4z
-    tz = np.where(t > 0, t, 1.0)
-    q3 = np.stack([s31 / tz, s32 / tz, 0.25 * t, d21 / tz], axis=-1)
-    b = branch[..., None]
-    q = np.where(b == 0, q0, np.where(b == 1, q1, np.where(b == 2, q2, q3)))
-    return quaternion_canonical(q)
+    Rf, batch = flat_batch(R, 'R', (3, 3))
+    q, bad = _k.quaternion_from_matrix(Rf, check, ORTHONORMALITY_TOL)
+    if bad >= 0:
+        raise_first_bad(check_rotation_matrix, R, 'R', bad)
+    return q.reshape(batch + (4,))
 
 
 def quaternion_conjugate(q):

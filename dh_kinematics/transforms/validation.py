@@ -120,3 +120,29 @@ def check_transform(T, name='T', tol=ORTHONORMALITY_TOL):
                          f'{T[i][3].tolist()}, expected [0, 0, 0, 1]')
     check_rotation_matrix(T[..., :3, :3], name=f'{name}[..., :3, :3]', tol=tol)
     return T
+
+
+def flat_batch(x, name, trailing):
+    """Return (x as a C-contiguous float64 ``(N, *trailing)`` array, batch shape).
+
+    For the compiled kernels: shape errors are raised here, value errors by the kernels'
+    checks (then re-raised with the precise message by the numpy checks above).
+    """
+    if isinstance(x, np.ndarray) and x.dtype == np.float64:
+        a = x
+    else:
+        try:
+            a = np.asarray(x, dtype=np.float64)
+        except (TypeError, ValueError):
+            as_array(x, name, trailing)  # raises the type error
+    k = len(trailing)
+    if a.ndim < k or a.shape[a.ndim - k:] != tuple(trailing):
+        as_array(x, name, trailing)  # raises the shape (or type) error
+    batch = a.shape[:a.ndim - k]
+    return np.ascontiguousarray(a.reshape((-1,) + tuple(trailing))), batch
+
+
+def raise_first_bad(check, x, name, bad):
+    """Raise the precise ValueError for element ``bad`` of a batch that a kernel rejected."""
+    check(x, name)
+    raise ValueError(f'{name}: invalid value at flat batch index {bad}')
