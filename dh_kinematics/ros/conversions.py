@@ -31,6 +31,25 @@ def transform_from_matrix(T):
     return msg
 
 
+def set_pose_fields(poses, T):
+    """Write the transforms T (k, 4, 4) into k existing Pose messages (one batch conversion)."""
+    p, q = position_quaternion_from_transform(T, check=False)
+    for pose, pi, qi in zip(poses, p.tolist(), q.tolist()):
+        pos, o = pose.position, pose.orientation
+        pos.x, pos.y, pos.z = pi
+        o.x, o.y, o.z, o.w = qi
+
+
+def set_transform_fields(transforms, T, stamp):
+    """Write T (k, 4, 4) and the stamp into k existing TransformStamped messages."""
+    p, q = position_quaternion_from_transform(T, check=False)
+    for t, pi, qi in zip(transforms, p.tolist(), q.tolist()):
+        t.header.stamp = stamp
+        tr, r = t.transform.translation, t.transform.rotation
+        tr.x, tr.y, tr.z = pi
+        r.x, r.y, r.z, r.w = qi
+
+
 def transform_stamped(T, parent, child, stamp):
     """Return a TransformStamped of child in parent."""
     msg = TransformStamped()

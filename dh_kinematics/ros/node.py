@@ -20,7 +20,8 @@ from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, Paramet
 import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.exceptions import ParameterUninitializedException
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import (ExternalShutdownException, MultiThreadedExecutor,
+                             SingleThreadedExecutor)
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, qos_profile_sensor_data, QoSProfile,
@@ -30,7 +31,7 @@ from std_msgs.msg import String
 from tf2_msgs.msg import TFMessage
 
 from .conversions import (matrix_from_pose, pose_from_matrix, seconds_from_duration,
-                          transform_stamped)
+                          set_pose_fields, set_transform_fields, transform_stamped)
 from ..ik import IKStatus, Prefer, solve_ik_numeric
 from ..ik.numeric import warm_up as warm_up_ik
 from ..joint_state import JointStateMerger
@@ -75,6 +76,9 @@ class RobotState:
     motion_names: tuple      # prefixed URDF motion links (standard DH), else ()
     F_inv: np.ndarray        # (n, 4, 4): (Trans_x,a Rot_x,alpha)^-1 per joint (standard DH)
     urdf: str
+    # Messages built once per robot and refilled for every output (frame ids never change).
+    tf_out: list = None      # per joint: [T_{i-1}^i] or [T_{i-1}^i, motion link] TransformStamped
+    poses_out: PoseArray = None
 
 
 def parse_remap(entries):
@@ -109,7 +113,16 @@ def build_state(robot_config, prefix, tool_frame, remap):
     world = prefix + robot.world_frame if robot.T_world_base is not None else None
     warm_up(robot)
     warm_up_ik(robot)
-    return RobotState(robot, merger, prefix, names, world, motion, F_inv, robot_to_urdf(robot))
+    tf_out = []
+    for i in range(robot.n):
+        per_joint = [transform_stamped(np.eye(4), names[i], names[i + 1], None)]
+        if motion:
+            per_joint.append(transform_stamped(np.eye(4), names[i], motion[i], None))
+        tf_out.append(per_joint)
+    poses_out = PoseArray(poses=[pose_from_matrix(np.eye(4)) for _ in names[1:]])
+    poses_out.header.frame_id = names[0]
+    return RobotState(robot, merger, prefix, names, world, motion, F_inv, robot_to_urdf(robot),
+                      tf_out, poses_out)
 
 
 def _descriptor(description, read_only=False, lo=None, hi=None, ptype=None):
@@ -119,6 +132,22 @@ def _descriptor(description, read_only=False, lo=None, hi=None, ptype=None):
     if lo is not None:
         d.floating_point_range = [FloatingPointRange(from_value=lo, to_value=hi, step=0.0)]
     return d
+
+
+class StreamNode(Node):
+    """The node that carries the joint_states subscription and the streamed outputs.
+
+    It has no parameter or type-description services, so its wait set holds one subscription
+    (and the rate timer), and a SingleThreadedExecutor of its own serves it in a thread. Topic
+    names come resolved from the owner; global ROS arguments (remaps) are not applied twice.
+    """
+
+    def __init__(self, owner):
+        super().__init__(owner.get_name() + '_stream', namespace=owner.get_namespace(),
+                         context=owner.context, start_parameter_services=False,
+                         use_global_arguments=False, enable_rosout=False,
+                         parameter_overrides=[Parameter('start_type_description_service',
+                                                        value=False)])
 
 
 class DhKinematicsNode(Node):
@@ -154,21 +183,29 @@ class DhKinematicsNode(Node):
 
         self._lock = threading.Lock()
         self._state = build_state(*self._state_params())
+        # read on every message: kept in attributes, updated by _on_set_parameters
+        self._publish_tf = self.get_parameter('publish_tf').value
+        self._ignore_timestamp = self.get_parameter('ignore_timestamp').value
         self._warned_zero_stamp = False
         self._warned_unknown = set()
         self._pending = None  # stamp of data not yet published (publish_frequency > 0)
         self._timer = None
 
-        self._cb_js = MutuallyExclusiveCallbackGroup()
         self._cb_ik = MutuallyExclusiveCallbackGroup()
         self._cb_fk = MutuallyExclusiveCallbackGroup()
-        self._pub_tf = self.create_publisher(TFMessage, '/tf', TF_QOS)
+        # The joint-state -> /tf path runs on its own node and executor thread (see
+        # StreamNode): rclpy's MultiThreadedExecutor costs ~1 ms per callback, which alone
+        # would cap the output below 1 kHz. Names are resolved here, so remaps apply.
+        self.io = StreamNode(self)
+        self._pub_tf = self.io.create_publisher(TFMessage, '/tf', TF_QOS)
         self._pub_static = self.create_publisher(TFMessage, '/tf_static', LATCHED)
-        self._pub_poses = self.create_publisher(PoseArray, '~/poses', 10)
-        self._pub_ee = self.create_publisher(PoseStamped, '~/end_effector_pose', 10)
+        self._pub_poses = self.io.create_publisher(PoseArray, self.resolve_topic_name('~/poses'),
+                                                   10)
+        self._pub_ee = self.io.create_publisher(
+            PoseStamped, self.resolve_topic_name('~/end_effector_pose'), 10)
         self._pub_description = self.create_publisher(String, 'robot_description', LATCHED)
-        self.create_subscription(JointState, 'joint_states', self._on_joint_state,
-                                 qos_profile_sensor_data, callback_group=self._cb_js)
+        self.io.create_subscription(JointState, self.resolve_topic_name('joint_states'),
+                                    self._on_joint_state, qos_profile_sensor_data)
         self.create_service(SolveIK, '~/solve_ik', self._on_solve_ik, callback_group=self._cb_ik)
         self.create_service(ComputeFK, '~/compute_fk', self._on_compute_fk,
                             callback_group=self._cb_fk)
@@ -207,20 +244,22 @@ class DhKinematicsNode(Node):
             self.get_logger().info(f'robot now {state.robot.name} from {state.robot.source}')
         if 'publish_frequency' in changes:
             self._set_rate(changes['publish_frequency'])
+        self._publish_tf = changes.get('publish_tf', self._publish_tf)
+        self._ignore_timestamp = changes.get('ignore_timestamp', self._ignore_timestamp)
         return SetParametersResult(successful=True)
 
     def _set_rate(self, hz):
         if self._timer is not None:
-            self.destroy_timer(self._timer)
+            self.io.destroy_timer(self._timer)
             self._timer = None
         if hz > 0:
-            self._timer = self.create_timer(1.0 / hz, self._on_timer, callback_group=self._cb_js)
+            self._timer = self.io.create_timer(1.0 / hz, self._on_timer)
 
     # -- publishing ------------------------------------------------------------------------
     def _publish_fixed(self, state):
         """Publish robot_description and all fixed frames in one /tf_static message."""
         self._pub_description.publish(String(data=state.urdf))
-        if not self.get_parameter('publish_tf').value:
+        if not self.get_parameter('publish_tf').value:  # not cached yet during __init__
             return
         r, stamp = state.robot, self.get_clock().now().to_msg()
         static = []
@@ -237,29 +276,24 @@ class DhKinematicsNode(Node):
         robot, merger = state.robot, state.merger
         known = np.isfinite(merger.q)
         q = np.where(known, merger.q, 0.0)
-        if self.get_parameter('publish_tf').value:
+        if self._publish_tf:
             A = link_transforms(robot, q)
-            tfs = []
-            for i in np.flatnonzero(known):
-                parent = state.tf_names[i]
-                tfs.append(transform_stamped(A[i], parent, state.tf_names[i + 1], stamp))
-                if state.motion_names:  # the URDF's link that carries joint i's motion
-                    tfs.append(transform_stamped(A[i] @ state.F_inv[i], parent,
-                                                 state.motion_names[i], stamp))
-            self._pub_tf.publish(TFMessage(transforms=tfs))
+            if state.motion_names:  # also the URDF's links that carry each joint's motion
+                A = np.stack([A, A @ state.F_inv], axis=1).reshape(-1, 4, 4)
+            per = 2 if state.motion_names else 1
+            idx = np.flatnonzero(np.repeat(known, per))
+            msgs = [m for i in np.flatnonzero(known) for m in state.tf_out[i]]
+            set_transform_fields(msgs, A[idx], stamp)
+            self._pub_tf.publish(TFMessage(transforms=msgs))
         if not known.all():
             self.get_logger().warning(f'waiting for joint(s) {", ".join(merger.missing)} '
                                       'before publishing poses', throttle_duration_sec=5.0)
             return
-        T = forward_kinematics(robot, q)
-        poses = PoseArray()
-        poses.header.stamp, poses.header.frame_id = stamp, state.tf_names[0]
-        poses.poses = [pose_from_matrix(Ti) for Ti in T[1:]]
+        poses = state.poses_out
+        set_pose_fields(poses.poses, forward_kinematics(robot, q)[1:])
+        poses.header.stamp = stamp
         self._pub_poses.publish(poses)
-        ee = PoseStamped()
-        ee.header = poses.header
-        ee.pose = poses.poses[-1]
-        self._pub_ee.publish(ee)
+        self._pub_ee.publish(PoseStamped(header=poses.header, pose=poses.poses[-1]))
 
     def _on_timer(self):
         try:
@@ -280,7 +314,7 @@ class DhKinematicsNode(Node):
     def _handle_joint_state(self, msg):
         log = self.get_logger()
         stamp = msg.header.stamp
-        if self.get_parameter('ignore_timestamp').value:
+        if self._ignore_timestamp:
             stamp = self.get_clock().now().to_msg()
         elif stamp.sec == 0 and stamp.nanosec == 0:
             stamp = self.get_clock().now().to_msg()
@@ -438,6 +472,13 @@ class DhKinematicsNode(Node):
         return js
 
 
+def _spin_quietly(executor):
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+
+
 def main(args=None):
     """Run the node until SIGINT / SIGTERM; exit status 1 with one fatal line on a bad robot."""
     rclpy.init(args=args)
@@ -447,8 +488,13 @@ def main(args=None):
         rclpy.logging.get_logger('dh_kinematics').fatal(f'cannot start: {exc}')
         rclpy.try_shutdown()
         return 1
-    executor = MultiThreadedExecutor(num_threads=4)
+    executor = MultiThreadedExecutor(num_threads=3)
     executor.add_node(node)
+    stream = SingleThreadedExecutor()
+    stream.add_node(node.io)
+    stream_thread = threading.Thread(target=_spin_quietly, args=(stream,), daemon=True,
+                                     name='dh_kinematics_stream')
+    stream_thread.start()
     try:
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -456,6 +502,9 @@ def main(args=None):
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not break cleanup
         executor.shutdown()
+        stream.shutdown()
+        stream_thread.join(timeout=5)
+        node.io.destroy_node()
         node.destroy_node()
         rclpy.try_shutdown()
     return 0

@@ -1,0 +1,165 @@
+"""Node throughput and latency: JointState in, TFMessage out, measured from another process.
+
+Starts ``dh_kinematics_node`` (default robot iiwa14, 7 DOF) as a child process, publishes
+JointState at a fixed rate from this process (stamp = send time), and receives /tf and
+~/end_effector_pose here. Reports messages sent / received, end-to-end latency (receive time
+minus stamp) p50 / p99 / max, the node's CPU use, and the IK service round trip. ``--sweep``
+raises the rate until messages are lost or p99 exceeds 1 ms.
+
+    python bench/bench_node.py --seconds 60 --rate 1000
+"""
+
+import argparse
+import os
+import signal
+import struct
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(os.path.dirname(HERE), 'test'))
+
+from ros_helpers import call, node_command  # noqa: E402
+
+
+def cpu_seconds(pid):
+    """User + system CPU time of a process, from /proc."""
+    with open(f'/proc/{pid}/stat') as f:
+        fields = f.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def run_rate(node, pub, robot, rate, seconds, received, lock):
+    """Publish at ``rate`` for ``seconds``; return (sent, stats dict)."""
+    from sensor_msgs.msg import JointState
+    from dh_kinematics.ros.demo import demo_trajectory
+    with lock:
+        received.clear()
+    period = 1.0 / rate
+    n = int(rate * seconds)
+    t_start = time.perf_counter()
+    names = list(robot.joint_names)
+    for k in range(n):
+        delay = t_start + k * period - time.perf_counter()
+        if delay > 0:
+            time.sleep(delay)  # no busy wait: the node needs the cores
+        js = JointState(name=names, position=[float(v) for v in
+                                              demo_trajectory(robot, k * period)])
+        t = time.time_ns()
+        js.header.stamp.sec, js.header.stamp.nanosec = divmod(t, 1_000_000_000)
+        pub.publish(js)
+    time.sleep(0.5)  # let the last messages arrive
+    with lock:
+        lat = np.array(received, dtype=float)
+    stats = {'sent': n, 'received': len(lat),
+             'p50_us': float(np.percentile(lat, 50)) / 1e3 if len(lat) else float('nan'),
+             'p99_us': float(np.percentile(lat, 99)) / 1e3 if len(lat) else float('nan'),
+             'max_us': float(lat.max()) / 1e3 if len(lat) else float('nan')}
+    return stats
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--robot', default='iiwa14')
+    ap.add_argument('--rate', type=float, default=1000.0)
+    ap.add_argument('--seconds', type=float, default=60.0)
+    ap.add_argument('--sweep', action='store_true', help='find the highest sustained rate')
+    ap.add_argument('--ik-calls', type=int, default=200)
+    args = ap.parse_args(argv)
+
+    os.environ.setdefault('ROS_DOMAIN_ID', str(150 + os.getpid() % 50))
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+    from tf2_msgs.msg import TFMessage
+    from dh_kinematics_interfaces.srv import SolveIK
+    from dh_kinematics.kinematics import end_pose
+    from dh_kinematics.robot_yaml import load_robot
+    from dh_kinematics.transforms import quaternion_from_matrix
+
+    robot = load_robot(args.robot)
+    proc = subprocess.Popen(node_command() + ['--ros-args', '-p', f'robot_config:={args.robot}'],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    rclpy.init()
+    node = rclpy.create_node('bench_node_client')
+    rx = rclpy.create_node('bench_node_receiver')
+    received, lock = [], threading.Lock()
+
+    def on_tf(raw):
+        # raw CDR: 4-byte encapsulation, uint32 sequence length, then the first transform's
+        # header.stamp (int32 sec, uint32 nanosec); no deserialization, so the receiver keeps up
+        t = time.time_ns()
+        sec, nsec = struct.unpack_from('<iI', raw, 8)
+        with lock:
+            received.append(t - (sec * 1_000_000_000 + nsec))
+    rx.create_subscription(TFMessage, '/tf', on_tf,
+                           QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE),
+                           raw=True)
+    ex = SingleThreadedExecutor()
+    ex.add_node(rx)
+    spinner = threading.Thread(target=ex.spin, daemon=True)
+    spinner.start()
+    pub = node.create_publisher(JointState, 'joint_states', 1000)
+    ik = node.create_client(SolveIK, '/dh_kinematics/solve_ik')
+    try:
+        assert ik.wait_for_service(timeout_sec=30), 'node did not start'
+        deadline = time.monotonic() + 10
+        while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        run_rate(node, pub, robot, 200, 1.0, received, lock)  # warm-up
+        rates = [args.rate] if not args.sweep else [500, 1000, 2000, 3000, 4000, 6000, 8000]
+        print('| rate (Hz) | seconds | sent | received | p50 latency | p99 latency | max | '
+              'node CPU |\n|---|---|---|---|---|---|---|---|')
+        best = None
+        for rate in rates:
+            c0, w0 = cpu_seconds(proc.pid), time.monotonic()
+            s = run_rate(node, pub, robot, rate, args.seconds, received, lock)
+            cpu = (cpu_seconds(proc.pid) - c0) / (time.monotonic() - w0)
+            print(f'| {rate:.0f} | {args.seconds:g} | {s["sent"]} | {s["received"]} | '
+                  f'{s["p50_us"]:.0f} us | {s["p99_us"]:.0f} us | {s["max_us"]:.0f} us | '
+                  f'{100 * cpu:.0f} % |', flush=True)
+            if s['received'] == s['sent'] and s['p99_us'] < 1000:
+                best = rate
+            elif args.sweep:
+                break
+        if args.sweep:
+            print(f'\nhighest rate with no loss and p99 < 1 ms: {best} Hz')
+        rng = np.random.default_rng(0)
+        lo, hi = np.maximum(robot.lower, -np.pi), np.minimum(robot.upper, np.pi)
+        times, ok = [], 0
+        for _ in range(args.ik_calls):
+            q = rng.uniform(lo, hi)
+            T = end_pose(robot, q)
+            req = SolveIK.Request()
+            p = req.target.pose
+            p.position.x, p.position.y, p.position.z = (float(v) for v in T[:3, 3])
+            (p.orientation.x, p.orientation.y, p.orientation.z,
+             p.orientation.w) = (float(v) for v in quaternion_from_matrix(T[:3, :3]))
+            req.seed.name = list(robot.joint_names)
+            req.seed.position = [float(v) for v in rng.uniform(lo, hi)]
+            req.timeout.nanosec = 50_000_000
+            t0 = time.perf_counter()
+            res = call(node, ik, req)
+            times.append(time.perf_counter() - t0)
+            ok += res.error_code.val == 1
+        t = np.array(times) * 1e3
+        print(f'\nIK service round trip ({args.ik_calls} random reachable targets, random seeds, '
+              f'50 ms timeout): solved {ok}, median {np.median(t):.2f} ms, '
+              f'p95 {np.percentile(t, 95):.2f} ms')
+    finally:
+        ex.shutdown()
+        rx.destroy_node()
+        node.destroy_node()
+        rclpy.try_shutdown()
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=10)
+
+
+if __name__ == '__main__':
+    main()
