@@ -7,7 +7,7 @@ import sys
 import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-PATHS = ['dh_kinematics', 'test', 'bench', 'launch', 'setup.py']
+PATHS = ['dh_kinematics', 'test', 'bench', 'launch', 'docs', 'setup.py']
 
 
 def _run(args):

@@ -456,3 +456,16 @@ def test_launch_file_starts_the_node():
     spec.loader.exec_module(mod)
     ld = mod.generate_launch_description()
     assert ld.entities
+
+
+def test_documented_ik_client_example(client):
+    """docs/examples/ik_client.py runs against the node and its answer reaches the target."""
+    ex = os.path.join(os.path.dirname(HERE), 'docs', 'examples', 'ik_client.py')
+    r = subprocess.run([sys.executable, ex, '0.4', '0.2', '0.3'], capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 0, r.stdout + r.stderr
+    q = [float(ln.split('=')[1].split()[0]) for ln in r.stdout.splitlines() if ' rad' in ln and
+         '=' in ln]
+    T = kin.end_pose(ROBOT, q)
+    np.testing.assert_allclose(T[:3, 3], [0.4, 0.2, 0.3], atol=1e-6)
+    np.testing.assert_allclose(T[:3, 2], [0, 0, -1], atol=1e-6)   # tool z points down

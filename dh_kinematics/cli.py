@@ -1,0 +1,320 @@
+"""``dh-kinematics``: the command line (works without ROS).
+
+    dh-kinematics check ROBOT
+    dh-kinematics fk ROBOT --q Q1 .. Qn [--deg] [--matrix] [--json] | --q-file FILE
+    dh-kinematics ik ROBOT --position X Y Z --quaternion QX QY QZ QW [--seed ..] [--all] [--json]
+    dh-kinematics urdf ROBOT [-o FILE]
+    dh-kinematics plot ROBOT --q .. -o arm.png
+    dh-kinematics bench [--quick]
+
+ROBOT is a YAML path or a shipped robot name. Exit status: 0 success, 1 a failed check or IK
+without solution, 2 bad input (one line on stderr naming what is wrong).
+"""
+
+import argparse
+import csv
+import json
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+
+from .robot import RobotModelError
+from .robot_yaml import load_robot, shipped_robots
+
+DEG = math.pi / 180.0
+
+
+class UsageError(Exception):
+    """Bad command-line input: exit status 2 with one line."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        raise UsageError(message)
+
+
+def _robot(name):
+    try:
+        return load_robot(name)
+    except RobotModelError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def _joint_values(robot, values, deg, what='--q'):
+    q = np.array(values, dtype=float)
+    if q.shape != (robot.n,):
+        raise UsageError(f'{what}: {robot.name} has {robot.n} joints '
+                         f'({", ".join(robot.joint_names)}), got {q.size} values')
+    if not np.isfinite(q).all():
+        raise UsageError(f'{what}: values must be finite, got {values}')
+    if deg:  # degrees only for revolute joints; prismatic values stay metres
+        q = np.where(robot.is_prismatic, q, q * DEG)
+    return q
+
+
+def _read_rows(path, width, what):
+    try:
+        with open(path, newline='') as f:
+            rows = [r for r in csv.reader(f, skipinitialspace=True) if r and
+                    not r[0].lstrip().startswith('#')]
+    except OSError as exc:
+        raise UsageError(f'{what} {path}: {exc.strerror}') from None
+    out = []
+    for i, r in enumerate(rows, start=1):
+        if len(r) == 1:
+            r = r[0].split()
+        try:
+            v = [float(x) for x in r]
+        except ValueError:
+            raise UsageError(f'{what} {path}: line {i}: not numbers: {",".join(r)}') from None
+        if len(v) != width:
+            raise UsageError(f'{what} {path}: line {i}: expected {width} values, got {len(v)}')
+        out.append(v)
+    if not out:
+        raise UsageError(f'{what} {path}: no rows')
+    return out
+
+
+# -- check --------------------------------------------------------------------------------
+def _fmt(x):
+    return f'{x:.6g}'
+
+
+def dh_table(robot):
+    """Return the DH table as the book prints it (Table 3.1 ...), joint variables starred."""
+    unit = 'a_{i-1}' if robot.modified else 'a_i'
+    al = 'alpha_{i-1}' if robot.modified else 'alpha_i'
+    head = ['Link', f'{unit} (m)', f'{al} (deg)', 'd_i (m)', 'theta_i (deg)', 'type',
+            'limits', 'frame']
+    rows = []
+    for i, j in enumerate(robot.joints, start=1):
+        theta = _fmt(j.theta / DEG)
+        d = _fmt(j.d)
+        if j.is_prismatic:
+            d = f'd_{i}*' + (f' + {d}' if j.d else '')
+            lim = f'[{_fmt(j.lower)}, {_fmt(j.upper)}] m'
+        else:
+            theta = f'theta_{i}*' + (f' + {theta}' if j.theta else '')
+            lim = f'[{_fmt(j.lower / DEG)}, {_fmt(j.upper / DEG)}] deg'
+        rows.append([str(i), _fmt(j.a), _fmt(j.alpha / DEG), d, theta, j.type, lim, j.frame])
+    w = [max(len(r[k]) for r in rows + [head]) for k in range(len(head))]
+    line = '  '.join(h.ljust(w[k]) for k, h in enumerate(head))
+    out = [line, '-' * len(line)]
+    out += ['  '.join(c.ljust(w[k]) for k, c in enumerate(r)) for r in rows]
+    return '\n'.join(out) + '\n* joint variable'
+
+
+def cmd_check(args):
+    try:
+        robot = load_robot(args.robot)
+    except RobotModelError as exc:
+        print(f'invalid: {exc}', file=sys.stderr)
+        return 1
+    conv = 'modified DH (Craig)' if robot.modified else 'standard DH (Spong eq. 3.10)'
+    print(f'{robot.name}: {robot.n} joints, {conv}, from {robot.source}')
+    print(f'frames: {" -> ".join(robot.frame_names)}')
+    print(dh_table(robot))
+    return 0
+
+
+# -- fk -----------------------------------------------------------------------------------
+def _frames_json(robot, T):
+    return {'robot': robot.name, 'frames': [{'name': n, 'matrix': Ti.tolist()}
+                                            for n, Ti in zip(robot.frame_names, T)]}
+
+
+def _print_frames(robot, T, matrix):
+    from .transforms import position_quaternion_from_transform
+    p, q = position_quaternion_from_transform(T, check=False)
+    w = max(len(n) for n in robot.frame_names)
+    for name, pi, qi, Ti in zip(robot.frame_names, p, q, T):
+        print(f'{name.ljust(w)}  xyz = ({pi[0]:+.6f}, {pi[1]:+.6f}, {pi[2]:+.6f}) m  '
+              f'q_xyzw = ({qi[0]:+.6f}, {qi[1]:+.6f}, {qi[2]:+.6f}, {qi[3]:+.6f})')
+        if matrix:
+            for row in Ti:
+                print('    [' + ', '.join(f'{v:+.9f}' for v in row) + ']')
+
+
+def cmd_fk(args):
+    from .kinematics import forward_kinematics
+    robot = _robot(args.robot)
+    if (args.q is None) == (args.q_file is None):
+        raise UsageError('fk: give exactly one of --q or --q-file')
+    if args.q is not None:
+        Q = _joint_values(robot, args.q, args.deg)[None]
+    else:
+        Q = np.array([_joint_values(robot, r, args.deg, f'--q-file line {i}')
+                      for i, r in enumerate(_read_rows(args.q_file, robot.n, '--q-file'), 1)])
+    T = forward_kinematics(robot, Q)
+    for k, Tk in enumerate(T):
+        if args.json:
+            print(json.dumps(_frames_json(robot, Tk)))
+        else:
+            if len(T) > 1:
+                print(f'# configuration {k + 1}')
+            _print_frames(robot, Tk, args.matrix)
+    return 0
+
+
+# -- ik -----------------------------------------------------------------------------------
+def _solve_one(robot, pos, quat, seed, args):
+    from .ik import solve_ik_numeric
+    from .transforms import check_unit_quaternion, transform_from_position_quaternion
+    try:
+        check_unit_quaternion(quat, '--quaternion')
+        T = transform_from_position_quaternion(pos, quat)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    res = solve_ik_numeric(robot, T, seed=seed, timeout=args.timeout,
+                           position_only=args.position_only)
+    sols = res.solutions if args.all else ([res.q] if res.success else [])
+    return {'success': res.success,
+            'solutions': [[float(v) for v in s] for s in sols],
+            'error': None if res.success else res.message,
+            'position_error': float(res.position_error),
+            'orientation_error': float(res.orientation_error)}
+
+
+def cmd_ik(args):
+    robot = _robot(args.robot)
+    seed = None if args.seed is None else _joint_values(robot, args.seed, args.deg, '--seed')
+    if args.pose_file is not None:
+        if args.position is not None or args.quaternion is not None:
+            raise UsageError('ik: give either --pose-file or --position/--quaternion')
+        poses = _read_rows(args.pose_file, 7, '--pose-file')
+    else:
+        if args.position is None or args.quaternion is None:
+            raise UsageError('ik: --position X Y Z and --quaternion QX QY QZ QW are required')
+        poses = [list(args.position) + list(args.quaternion)]
+    failed = False
+    for k, row in enumerate(poses):
+        if not np.isfinite(row).all():
+            raise UsageError(f'pose {k + 1}: values must be finite')
+        out = _solve_one(robot, row[:3], row[3:], seed, args)
+        failed |= not out['success']
+        if args.json:
+            print(json.dumps({k: out[k] for k in ('success', 'solutions', 'error')}))
+            continue
+        if len(poses) > 1:
+            print(f'# pose {k + 1}')
+        if out['success']:
+            for s in out['solutions']:
+                vals = [v / DEG if not p and args.deg else v
+                        for v, p in zip(s, robot.is_prismatic)]
+                print(' '.join(f'{v:+.9f}' for v in vals))
+            print(f'# residual {out["position_error"]:.3g} m, {out["orientation_error"]:.3g} '
+                  'rad', file=sys.stderr)
+        else:
+            print(f'no solution: {out["error"]}', file=sys.stderr)
+    return 1 if failed else 0
+
+
+# -- urdf, plot, bench ---------------------------------------------------------------------
+def cmd_urdf(args):
+    from .urdf import robot_to_urdf
+    text = robot_to_urdf(_robot(args.robot))
+    if args.output:
+        with open(args.output, 'w') as f:
+            f.write(text)
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+def cmd_plot(args):
+    robot = _robot(args.robot)
+    q = _joint_values(robot, args.q, args.deg) if args.q is not None else \
+        np.clip(np.zeros(robot.n), robot.lower, robot.upper)
+    from .plot import plot_robot
+    plot_robot(robot, q, args.output, title=args.title)
+    print(f'wrote {args.output}')
+    return 0
+
+
+def cmd_bench(args):
+    here = os.path.dirname(os.path.realpath(__file__))
+    bench = os.path.join(os.path.dirname(here), 'bench')
+    if not os.path.isdir(bench):
+        raise UsageError(f'bench: the benchmark scripts are not installed (looked in {bench}); '
+                         'run from a source checkout')
+    scripts = ['bench_transforms.py', 'bench_fk.py', 'bench_ik.py', 'bench_node.py']
+    extra = {'bench_transforms.py': ['--batch', '10000'] if args.quick else [],
+             'bench_fk.py': ['--batch', '1000'] if args.quick else [],
+             'bench_node.py': ['--seconds', '5' if args.quick else '60']}
+    code = 0
+    for s in scripts:
+        path = os.path.join(bench, s)
+        if os.path.exists(path):
+            print(f'## {s}', flush=True)
+            code |= subprocess.call([sys.executable, path] + extra.get(s, []))
+    return code
+
+
+def build_parser():
+    p = _Parser(prog='dh-kinematics', description='Denavit-Hartenberg kinematics tools. '
+                'Robots: a YAML path or one of ' + ', '.join(shipped_robots()))
+    sub = p.add_subparsers(dest='command', required=True, parser_class=_Parser)
+    c = sub.add_parser('check', help='validate a robot file and print its DH table')
+    c.add_argument('robot')
+    c.set_defaults(func=cmd_check)
+
+    def angles(sp):
+        sp.add_argument('--deg', action='store_true',
+                        help='revolute joint values in degrees (default radians)')
+
+    f = sub.add_parser('fk', help='forward kinematics of every frame')
+    f.add_argument('robot')
+    f.add_argument('--q', nargs='+', type=float, help='joint values')
+    f.add_argument('--q-file', help='CSV, one configuration per line (batch)')
+    f.add_argument('--matrix', action='store_true', help='also print the 4 x 4 matrices')
+    f.add_argument('--json', action='store_true', help='one JSON object per configuration')
+    angles(f)
+    f.set_defaults(func=cmd_fk)
+    k = sub.add_parser('ik', help='inverse kinematics of the end frame')
+    k.add_argument('robot')
+    k.add_argument('--position', nargs=3, type=float, metavar=('X', 'Y', 'Z'))
+    k.add_argument('--quaternion', nargs=4, type=float, metavar=('QX', 'QY', 'QZ', 'QW'))
+    k.add_argument('--pose-file', help='CSV: x y z qx qy qz qw per line (batch)')
+    k.add_argument('--seed', nargs='+', type=float, help='start / reference joint values')
+    k.add_argument('--all', action='store_true', help='print every solution found')
+    k.add_argument('--json', action='store_true')
+    k.add_argument('--timeout', type=float, default=0.2, help='seconds per pose (default 0.2)')
+    k.add_argument('--position-only', action='store_true', help='ignore the orientation')
+    angles(k)
+    k.set_defaults(func=cmd_ik)
+    u = sub.add_parser('urdf', help='write the URDF generated from the DH table')
+    u.add_argument('robot')
+    u.add_argument('-o', '--output', help='file (default: stdout)')
+    u.set_defaults(func=cmd_urdf)
+    pl = sub.add_parser('plot', help='draw the arm and its frames (matplotlib)')
+    pl.add_argument('robot')
+    pl.add_argument('--q', nargs='+', type=float, help='joint values (default: zero, clipped)')
+    pl.add_argument('-o', '--output', required=True, help='image file, e.g. arm.png')
+    pl.add_argument('--title', default=None)
+    angles(pl)
+    pl.set_defaults(func=cmd_plot)
+    b = sub.add_parser('bench', help='run the benchmarks in bench/')
+    b.add_argument('--quick', action='store_true', help='small batches, short runs')
+    b.set_defaults(func=cmd_bench)
+    return p
+
+
+def main(argv=None):
+    """Entry point of the ``dh-kinematics`` console script."""
+    try:
+        args = build_parser().parse_args(argv)
+        if getattr(args, 'timeout', 1.0) <= 0:
+            raise UsageError(f'--timeout must be positive, got {args.timeout}')
+        return args.func(args)
+    except UsageError as exc:
+        print(f'dh-kinematics: error: {exc}', file=sys.stderr)
+        return 2
+    except BrokenPipeError:
+        return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,188 @@
+"""The dh-kinematics command line: every command and flag, JSON checked against the core."""
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from dh_kinematics import kinematics as kin
+from dh_kinematics.cli import main
+from dh_kinematics.robot_yaml import load_robot
+from dh_kinematics.transforms import quaternion_from_matrix
+
+UR = load_robot('ur5e')
+
+
+def _num(x):
+    return repr(float(x))
+
+
+def run(capsys, *args):
+    code = main(list(args))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_check_prints_the_dh_table(capsys):
+    code, out, _ = run(capsys, 'check', 'stanford_arm')
+    assert code == 0
+    assert 'stanford_arm: 6 joints, standard DH (Spong eq. 3.10)' in out
+    assert 'd_3*' in out and 'theta_1*' in out and 'theta_3*' not in out   # joint 3 prismatic
+    assert '* joint variable' in out
+    code, out, _ = run(capsys, 'check', 'panda')
+    assert code == 0 and 'modified DH (Craig)' in out and 'a_{i-1} (m)' in out
+
+
+def test_check_invalid_file_exit_1(capsys, tmp_path):
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('robot: {name: x, convention: standard, units: {length: m, angle: rad}}\n'
+                   'joints: [{name: j, type: revolute, a: 0, alpha: 0, d: 0, theta: x, '
+                   'limits: {lower: 0, upper: 1}, frame: f}]\n')
+    code, _, err = run(capsys, 'check', str(bad))
+    assert code == 1
+    assert "joints[0] (j): theta: expected a number, got 'x'" in err
+
+
+def test_fk_json_matches_the_core(capsys):
+    q = [0.1, -0.5, 0.7, 0.2, -0.3, 0.9]
+    code, out, _ = run(capsys, 'fk', 'ur5e', '--q', *map(str, q), '--json')
+    assert code == 0
+    doc = json.loads(out)
+    assert doc['robot'] == 'ur5e'
+    assert [f['name'] for f in doc['frames']] == list(UR.frame_names)
+    np.testing.assert_allclose([f['matrix'] for f in doc['frames']],
+                               kin.forward_kinematics(UR, q), atol=1e-15)
+
+
+def test_fk_degrees_text_and_matrix(capsys):
+    code, out, _ = run(capsys, 'fk', 'ur5e', '--q', '0', '-90', '90', '0', '45', '0', '--deg',
+                       '--matrix')
+    assert code == 0
+    T = kin.end_pose(UR, np.radians([0, -90, 90, 0, 45, 0]))
+    last = [ln for ln in out.splitlines() if ln.startswith('tool0')][0]
+    assert f'{T[0, 3]:+.6f}' in last
+    q = quaternion_from_matrix(T[:3, :3])
+    assert f'{q[3]:+.6f}' in last
+    assert out.count('    [') == 4 * len(UR.frame_names)
+
+
+def test_fk_batch_file(capsys, tmp_path):
+    Q = np.random.default_rng(1).uniform(-1, 1, (5, 6))
+    f = tmp_path / 'q.csv'
+    f.write_text('# q1..q6\n' + '\n'.join(','.join(map(_num, r)) for r in Q) + '\n')
+    code, out, _ = run(capsys, 'fk', 'ur5e', '--q-file', str(f), '--json')
+    assert code == 0
+    docs = [json.loads(ln) for ln in out.splitlines()]
+    assert len(docs) == 5
+    for d, q in zip(docs, Q):
+        np.testing.assert_allclose(d['frames'][-1]['matrix'], kin.end_pose(UR, q), atol=1e-15)
+
+
+def _pose_args(T):
+    q = quaternion_from_matrix(T[:3, :3])
+    return ['--position', *map(_num, T[:3, 3]), '--quaternion', *map(_num, q)]
+
+
+def test_ik_json_solution_reaches_the_target(capsys):
+    q = np.array([0.3, -1.2, 1.1, -0.4, 0.8, 0.2])
+    T = kin.end_pose(UR, q)
+    code, out, _ = run(capsys, 'ik', 'ur5e', *_pose_args(T), '--seed', *map(str, q + 0.1),
+                       '--json')
+    assert code == 0
+    doc = json.loads(out)
+    assert doc['success'] is True and doc['error'] is None and len(doc['solutions']) == 1
+    T_sol = kin.end_pose(UR, doc['solutions'][0])
+    assert np.linalg.norm(T_sol[:3, 3] - T[:3, 3]) < 1e-6
+
+
+def test_ik_unreachable_exit_1(capsys):
+    code, out, err = run(capsys, 'ik', 'ur5e', '--position', '5', '0', '0', '--quaternion',
+                         '0', '0', '0', '1', '--json')
+    assert code == 1
+    doc = json.loads(out)
+    assert doc['success'] is False and doc['solutions'] == [] and 'reach' in doc['error']
+    code, out, err = run(capsys, 'ik', 'ur5e', '--position', '5', '0', '0', '--quaternion',
+                         '0', '0', '0', '1')
+    assert code == 1 and 'no solution' in err
+
+
+def test_ik_all_and_pose_file(capsys, tmp_path):
+    rng = np.random.default_rng(2)
+    rows = []
+    for _ in range(3):
+        T = kin.end_pose(UR, rng.uniform(-2, 2, 6))
+        rows.append(list(T[:3, 3]) + list(quaternion_from_matrix(T[:3, :3])))
+    f = tmp_path / 'poses.csv'
+    f.write_text('\n'.join(' '.join(map(_num, r)) for r in rows) + '\n')
+    code, out, _ = run(capsys, 'ik', 'ur5e', '--pose-file', str(f), '--json', '--all')
+    docs = [json.loads(ln) for ln in out.splitlines()]
+    assert len(docs) == 3
+    for d, r in zip(docs, rows):
+        if d['success']:
+            for s in d['solutions']:
+                assert np.linalg.norm(kin.end_pose(UR, s)[:3, 3] - r[:3]) < 1e-6
+    assert code == (0 if all(d['success'] for d in docs) else 1)
+
+
+@pytest.mark.parametrize('args,text', [
+    (['fk', 'ur5e', '--q', '1', '2'], 'ur5e has 6 joints'),
+    (['fk', 'no_robot', '--q', '0'], 'neither a file nor a shipped robot'),
+    (['fk', 'ur5e'], 'exactly one of --q or --q-file'),
+    (['fk', 'ur5e', '--q', '0', '0', '0', '0', '0', 'nan'], 'values must be finite'),
+    (['fk', 'ur5e', '--q', 'a'], "invalid float value: 'a'"),
+    (['ik', 'ur5e', '--position', '0', '0', '0', '--quaternion', '0', '0', '0', '2'],
+     'not a unit quaternion'),
+    (['ik', 'ur5e', '--position', '0', '0', '0'], '--quaternion QX QY QZ QW are required'),
+    (['ik', 'ur5e', '--position', '0', '0', '0.5', '--quaternion', '0', '0', '0', '1',
+      '--timeout', '0'], '--timeout must be positive'),
+    (['ik', 'ur5e', '--position', '0', '0', '0.5', '--quaternion', '0', '0', '0', '1',
+      '--seed', '1'], '--seed: ur5e has 6 joints'),
+    (['fk', 'ur5e', '--q-file', '/no/such/file.csv'], 'No such file'),
+    (['frobnicate'], "invalid choice: 'frobnicate'"),
+])
+def test_bad_input_one_line_exit_2(capsys, args, text):
+    code, out, err = run(capsys, *args)
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith('dh-kinematics: error: '), err
+    assert text in lines[0]
+
+
+def test_urdf_to_file_and_stdout(capsys, tmp_path):
+    out_file = tmp_path / 'ur5e.urdf'
+    assert run(capsys, 'urdf', 'ur5e', '-o', str(out_file))[0] == 0
+    text = out_file.read_text()
+    assert '<robot name="ur5e">' in text
+    code, out, _ = run(capsys, 'urdf', 'panda')
+    assert code == 0 and '<robot name="panda">' in out
+
+
+def test_plot_writes_a_png(capsys, tmp_path):
+    png = tmp_path / 'arm.png'
+    code, out, _ = run(capsys, 'plot', 'ur5e', '--q', '0', '-90', '90', '-90', '-90', '0',
+                       '--deg', '-o', str(png))
+    assert code == 0
+    data = png.read_bytes()
+    assert data[:8] == b'\x89PNG\r\n\x1a\n' and len(data) > 20_000
+
+
+def test_console_script_entry_point():
+    """The installed dh-kinematics executable runs without ROS in its environment."""
+    try:
+        from ament_index_python.packages import get_package_prefix
+        exe = os.path.join(get_package_prefix('dh_kinematics'), 'lib', 'dh_kinematics',
+                           'dh-kinematics')
+    except Exception:  # noqa: B902
+        exe = None
+    cmd = [exe] if exe and os.access(exe, os.X_OK) else \
+        [sys.executable, '-m', 'dh_kinematics.cli']
+    env = {k: v for k, v in os.environ.items() if not k.startswith(('ROS_', 'RMW_'))}
+    r = subprocess.run(cmd + ['fk', 'spong_planar_elbow', '--q', '0', '90', '--deg', '--json'],
+                       capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stderr
+    frames = json.loads(r.stdout)['frames']
+    np.testing.assert_allclose(np.array(frames[-1]['matrix'])[:3, 3], [1.0, 0.8, 0.0],
+                               atol=1e-15)
