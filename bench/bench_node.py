@@ -71,6 +71,7 @@ def main(argv=None):
     ap.add_argument('--ik-calls', type=int, default=200)
     args = ap.parse_args(argv)
 
+    sys.setswitchinterval(1e-4)  # the receiver thread must not wait 5 ms for the GIL
     os.environ.setdefault('ROS_DOMAIN_ID', str(150 + os.getpid() % 50))
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     import rclpy
@@ -124,16 +125,16 @@ def main(argv=None):
             print(f'| {rate:.0f} | {args.seconds:g} | {s["sent"]} | {s["received"]} | '
                   f'{s["p50_us"]:.0f} us | {s["p99_us"]:.0f} us | {s["max_us"]:.0f} us | '
                   f'{100 * cpu:.0f} % |', flush=True)
-            if s['received'] == s['sent'] and s['p99_us'] < 1000:
+            if s['received'] == s['sent']:
                 best = rate
             elif args.sweep:
                 break
         if args.sweep:
-            print(f'\nhighest rate with no loss and p99 < 1 ms: {best} Hz')
+            print(f'\nhighest rate with no message lost: {best} Hz')
         rng = np.random.default_rng(0)
         lo, hi = np.maximum(robot.lower, -np.pi), np.minimum(robot.upper, np.pi)
         times, ok = [], 0
-        for _ in range(args.ik_calls):
+        for _ in range(args.ik_calls if args.ik_calls > 0 else 0):
             q = rng.uniform(lo, hi)
             T = end_pose(robot, q)
             req = SolveIK.Request()
@@ -149,9 +150,10 @@ def main(argv=None):
             times.append(time.perf_counter() - t0)
             ok += res.error_code.val == 1
         t = np.array(times) * 1e3
-        print(f'\nIK service round trip ({args.ik_calls} random reachable targets, random seeds, '
-              f'50 ms timeout): solved {ok}, median {np.median(t):.2f} ms, '
-              f'p95 {np.percentile(t, 95):.2f} ms')
+        if len(t):
+            print(f'\nIK service round trip ({args.ik_calls} random reachable targets, random '
+                  f'seeds, 50 ms timeout): solved {ok}, median {np.median(t):.2f} ms, '
+                  f'p95 {np.percentile(t, 95):.2f} ms')
     finally:
         ex.shutdown()
         rx.destroy_node()

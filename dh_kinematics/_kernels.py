@@ -83,9 +83,26 @@ def _fk_into(qk, params, modified, T_tool, has_tool, A, out):
         _affine_product(out[n], T_tool, out[n + 1])
 
 
+def pack(params, modified, T_tool, has_tool):
+    """Pack a model's kernel arguments into one flat array (one argument = cheaper calls).
+
+    Layout: the (n, 6) DH rows, the 4 x 4 tool transform, then the flags modified, has_tool.
+    """
+    return np.concatenate([params.ravel(), T_tool.ravel(),
+                           [1.0 if modified else 0.0, 1.0 if has_tool else 0.0]])
+
+
 @numba.njit(**_JIT)
-def fk_single(q, params, modified, T_tool, has_tool):
+def _unpack(n, packed):
+    params = packed[:6 * n].reshape((n, 6))
+    T_tool = packed[6 * n:6 * n + 16].reshape((4, 4))
+    return params, packed[6 * n + 16] != 0.0, T_tool, packed[6 * n + 17] != 0.0
+
+
+@numba.njit(**_JIT)
+def fk_single(q, packed):
     """All frames of one configuration q (n,): returns ((m, 4, 4), index of a bad q or -1)."""
+    params, modified, T_tool, has_tool = _unpack(q.shape[0], packed)
     bad = first_bad(q)
     out = np.empty((q.shape[0] + 1 + (1 if has_tool else 0), 4, 4))
     if bad < 0:
@@ -169,9 +186,10 @@ def _jacobian_of(qk, params, modified, T_tool, has_tool, in_tool_frame, frames, 
 
 
 @numba.njit(**_JIT)
-def jacobian_single(q, params, modified, T_tool, has_tool, in_tool_frame):
+def jacobian_single(q, packed, in_tool_frame):
     """Geometric Jacobian (6, n) of one configuration, and the index of a bad q or -1."""
     n = q.shape[0]
+    params, modified, T_tool, has_tool = _unpack(n, packed)
     bad = first_bad(q)
     J = np.empty((6, n))
     if bad < 0:

@@ -23,18 +23,17 @@ def _raise_bad(robot, q, bad):
     raise ValueError(f'q: joint {robot.joints[j].name!r} is {q.flat[bad]} (not finite)')
 
 
-def _run(robot, q, single, batch, *extra):
-    """Call a kernel on one configuration or a batch; ValueError names a non-finite joint."""
+def _run_batch(robot, q, batch, *extra):
+    """Call a batch kernel on q (..., n); ValueError names a wrong shape or non-finite joint.
+
+    Single configurations take the fast paths in the callers; a wrong shape ends up here.
+    """
     q = _as_q(robot, q)
-    if q.ndim == 1:
-        out, bad = single(q, *robot.kernel_args, *extra)
-    else:
-        q2 = np.ascontiguousarray(q.reshape(-1, robot.n))
-        out, bad = batch(q2, *robot.kernel_args, *extra)
-        out = out.reshape(q.shape[:-1] + out.shape[1:])
+    q2 = np.ascontiguousarray(q.reshape(-1, robot.n))
+    out, bad = batch(q2, *robot.kernel_args, *extra)
     if bad >= 0:
         _raise_bad(robot, q, bad)
-    return out
+    return out.reshape(q.shape[:-1] + out.shape[1:])
 
 
 def warm_up(robot):
@@ -91,7 +90,13 @@ def forward_kinematics(robot, q, world=False):
     T_0_i : ndarray, shape (..., n + 1, 4, 4), or (..., n + 2, 4, 4) with a tool
 
     """
-    T = _run(robot, q, _kernels.fk_single, _kernels.fk_batch)
+    q = np.asarray(q, dtype=np.float64)
+    if q.shape == robot.q_shape:  # the single-call fast path, ~0.4 us of Python
+        T, bad = _kernels.fk_single(q, robot.kernel_pack)
+        if bad >= 0:
+            _raise_bad(robot, q, bad)
+    else:
+        T = _run_batch(robot, q, _kernels.fk_batch)
     if world and robot.T_world_base is not None:
         T = robot.T_world_base @ T
     return T
@@ -145,7 +150,13 @@ def jacobian(robot, q, frame='base'):
     """
     if frame not in ('base', 'tool'):
         raise ValueError(f"frame: expected 'base' or 'tool', got {frame!r}")
-    return _run(robot, q, _kernels.jacobian_single, _kernels.jacobian_batch, frame == 'tool')
+    q = np.asarray(q, dtype=np.float64)
+    if q.shape == robot.q_shape:
+        J, bad = _kernels.jacobian_single(q, robot.kernel_pack, frame == 'tool')
+        if bad >= 0:
+            _raise_bad(robot, q, bad)
+        return J
+    return _run_batch(robot, q, _kernels.jacobian_batch, frame == 'tool')
 
 
 def _task_jacobian(robot, q, rows):

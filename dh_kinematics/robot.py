@@ -9,6 +9,8 @@ from typing import Optional, Tuple
 
 import numpy as np
 
+from ._kernels import pack
+
 REVOLUTE = 'revolute'
 PRISMATIC = 'prismatic'
 STANDARD = 'standard'
@@ -97,6 +99,12 @@ class Robot:
     # Arrays for the numba kernels, derived once in __post_init__.
     params: np.ndarray = field(init=False, repr=False, compare=False)
     kernel_args: tuple = field(init=False, repr=False, compare=False)
+    kernel_pack: np.ndarray = field(init=False, repr=False, compare=False)
+    q_shape: tuple = field(init=False, repr=False, compare=False)
+    #: Lower and upper joint limits, shape (n,); boolean mask of prismatic joints.
+    lower: np.ndarray = field(init=False, repr=False, compare=False)
+    upper: np.ndarray = field(init=False, repr=False, compare=False)
+    is_prismatic: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         if self.convention not in (STANDARD, MODIFIED):
@@ -131,6 +139,13 @@ class Robot:
         object.__setattr__(self, 'kernel_args', (
             self.params, self.convention == MODIFIED,
             self.T_n_tool if has_tool else _frozen(np.eye(4)), has_tool))
+        object.__setattr__(self, 'kernel_pack', _frozen(pack(*self.kernel_args)))
+        object.__setattr__(self, 'q_shape', (len(self.joints),))
+        object.__setattr__(self, 'lower', _frozen([j.lower for j in self.joints]))
+        object.__setattr__(self, 'upper', _frozen([j.upper for j in self.joints]))
+        mask = np.array([j.is_prismatic for j in self.joints])
+        mask.setflags(write=False)
+        object.__setattr__(self, 'is_prismatic', mask)
 
     # -- derived views ---------------------------------------------------------------------
     @property
@@ -148,21 +163,6 @@ class Robot:
         """Names of the frames returned by FK: frame 0 (base) .. frame n, then the tool."""
         return (self.base_frame,) + tuple(j.frame for j in self.joints) + \
             ((self.tool_frame,) if self.tool_frame else ())
-
-    @property
-    def lower(self):
-        """Lower joint limits, shape (n,)."""
-        return _frozen([j.lower for j in self.joints])
-
-    @property
-    def upper(self):
-        """Upper joint limits, shape (n,)."""
-        return _frozen([j.upper for j in self.joints])
-
-    @property
-    def is_prismatic(self):
-        """Boolean mask of prismatic joints, shape (n,)."""
-        return np.array([j.is_prismatic for j in self.joints])
 
     @property
     def modified(self):

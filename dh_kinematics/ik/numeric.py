@@ -11,9 +11,10 @@ import time
 
 import numpy as np
 
+from . import _kernels as _k
 from .pose_error import pose_error
 from .result import IKResult, IKStatus, Prefer
-from ..kinematics import end_pose, jacobian, manipulability
+from ..kinematics import end_pose, manipulability
 from ..transforms.validation import as_array, check_transform
 
 DEFAULT_POSITION_TOLERANCE = 1e-6
@@ -113,14 +114,13 @@ def solve_ik_numeric(robot, T_0_target, seed=None, timeout=0.05,
         as_array(seed, 'seed', (robot.n,)), 'seed')
     rng = np.random.default_rng(0) if rng is None else rng
     deadline = t0 + timeout
-    rows = slice(0, 3) if position_only else slice(0, 6)
-    w = np.ones(6)
-    w[3:] = orientation_weight
-    w = w[rows]
+    w6 = np.ones(6)
+    w6[3:] = 0.0 if position_only else orientation_weight ** 2
+    tol_p, tol_o = float(position_tolerance), float(orientation_tolerance)
 
     def errors(q):
-        e, ep, eo = pose_error(end_pose(robot, q), T)
-        return e[rows], float(ep), float(eo)
+        _, ep, eo = pose_error(end_pose(robot, q), T)
+        return float(ep), float(eo)
 
     def ok(ep, eo):
         return ep <= position_tolerance and (position_only or eo <= orientation_tolerance)
@@ -128,55 +128,36 @@ def solve_ik_numeric(robot, T_0_target, seed=None, timeout=0.05,
     dist = float(np.linalg.norm(T[:3, 3]))
     if dist > reach_bound(robot) * (1 + 1e-9) + position_tolerance:
         q = np.clip(seed, lo, hi)
-        _, ep, eo = errors(q)
+        ep, eo = errors(q)
         return IKResult(IKStatus.NO_SOLUTION, q, ep, eo, f'target is {dist:.6g} m from the base '
                         f'origin, beyond the reach bound {reach_bound(robot):.6g} m',
                         solver='numeric:lm')
 
+    T = np.ascontiguousarray(T)
     best = (math.inf, None, math.inf, math.inf)     # (cost, q, ep, eo)
     found = []
     iters = 0
     timed_out = False
     for attempt in range(max_attempts):
-        q = np.clip(seed if attempt == 0 else rng.uniform(lo, hi), lo, hi)
-        e, ep, eo = errors(q)
-        lam = 1e-3
-        for _ in range(max_iterations):
-            iters += 1
-            cost = float(e @ (w * e))
-            if cost < best[0]:
-                best = (cost, q, ep, eo)
-            if ok(ep, eo):
-                break
-            if time.perf_counter() > deadline:
-                timed_out = True
-                break
-            J = jacobian(robot, q)[rows]
-            JtW = J.T * w
-            g = JtW @ e
-            H = JtW @ J
-            dq = np.linalg.solve(H + lam * np.eye(robot.n), g)
-            q_new = np.clip(q + dq, lo, hi)
-            e_new, ep_new, eo_new = errors(q_new)
-            if float(e_new @ (w * e_new)) < cost:
-                q, e, ep, eo = q_new, e_new, ep_new, eo_new
-                lam = max(lam / 2, 1e-9)
-            else:
-                lam *= 10
-                if lam > 1e8:
-                    break
-        if ok(ep, eo):
+        q0 = np.clip(seed if attempt == 0 else rng.uniform(lo, hi), lo, hi)
+        q, ep, eo, it, ok_ = _k.lm_attempt(q0, robot.kernel_pack, T, lo, hi, w6, tol_p, tol_o,
+                                           position_only, max_iterations)
+        iters += it
+        cost = ep * ep + (0.0 if position_only else (orientation_weight * eo) ** 2)
+        if cost < best[0]:
+            best = (cost, q, ep, eo)
+        if ok_:
             found.append(_wrap_toward(robot, q, seed))
             if prefer is Prefer.CLOSEST_TO_SEED:
                 break
-        if timed_out or time.perf_counter() > deadline:
+        if time.perf_counter() > deadline:
             timed_out = not found or prefer is Prefer.CLOSEST_TO_SEED
             break
     if found:
         found.sort(key=lambda s: _score(robot, s, seed, prefer))
         q = found[0]
         # never lie: the answer is re-checked with FK before it is called a success
-        _, ep, eo = errors(q)
+        ep, eo = errors(q)
         if ok(ep, eo) and robot.within_limits(q):
             return IKResult(IKStatus.SUCCESS, q, ep, eo, 'solved', solutions=found,
                             within_limits=[bool(robot.within_limits(s)) for s in found],

@@ -1,8 +1,9 @@
-"""The pose error between a reached and a target frame, written once for every IK solver."""
+"""The pose error between a reached and a target frame (one formula, in ``ik._kernels``)."""
 
 import numpy as np
 
-from ..transforms.axis_angle import rotation_vector_from_matrix
+from ._kernels import pose_error_batch
+from ..transforms.validation import as_array
 
 
 def pose_error(T_0_reached, T_0_target):
@@ -13,7 +14,8 @@ def pose_error(T_0_reached, T_0_target):
 
     Parameters
     ----------
-    T_0_reached, T_0_target : ndarray, shape (..., 4, 4)
+    T_0_reached, T_0_target : array_like, shape (..., 4, 4)
+        Broadcast against each other.
 
     Returns
     -------
@@ -22,8 +24,10 @@ def pose_error(T_0_reached, T_0_target):
     orientation_error : ndarray, shape (...)
 
     """
-    e_p = T_0_target[..., :3, 3] - T_0_reached[..., :3, 3]
-    R_res = T_0_target[..., :3, :3] @ np.swapaxes(T_0_reached[..., :3, :3], -1, -2)
-    e_o = rotation_vector_from_matrix(R_res, check=False)
-    return (np.concatenate([e_p, e_o], axis=-1), np.linalg.norm(e_p, axis=-1),
-            np.linalg.norm(e_o, axis=-1))
+    a = as_array(T_0_reached, 'T_0_reached', (4, 4))
+    b = as_array(T_0_target, 'T_0_target', (4, 4))
+    shape = np.broadcast_shapes(a.shape[:-2], b.shape[:-2])
+    a = np.ascontiguousarray(np.broadcast_to(a, shape + (4, 4)).reshape(-1, 4, 4))
+    b = np.ascontiguousarray(np.broadcast_to(b, shape + (4, 4)).reshape(-1, 4, 4))
+    e, ep, eo = pose_error_batch(a, b)
+    return e.reshape(shape + (6,)), ep.reshape(shape), eo.reshape(shape)

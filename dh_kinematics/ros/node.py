@@ -44,6 +44,11 @@ from ..urdf import joint_link_name, robot_to_urdf
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL,
                      history=HistoryPolicy.KEEP_LAST)
+# Sensor-data QoS (best effort, volatile) as robot_state_publisher, with a deeper queue than
+# the profile's 5 so that a 1 kHz stream survives a short stall (garbage collection, a service).
+JOINT_STATE_QOS = QoSProfile(depth=50, reliability=qos_profile_sensor_data.reliability,
+                             durability=qos_profile_sensor_data.durability,
+                             history=HistoryPolicy.KEEP_LAST)
 TF_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                     durability=DurabilityPolicy.VOLATILE, history=HistoryPolicy.KEEP_LAST)
 
@@ -205,7 +210,7 @@ class DhKinematicsNode(Node):
             PoseStamped, self.resolve_topic_name('~/end_effector_pose'), 10)
         self._pub_description = self.create_publisher(String, 'robot_description', LATCHED)
         self.io.create_subscription(JointState, self.resolve_topic_name('joint_states'),
-                                    self._on_joint_state, qos_profile_sensor_data)
+                                    self._on_joint_state, JOINT_STATE_QOS)
         self.create_service(SolveIK, '~/solve_ik', self._on_solve_ik, callback_group=self._cb_ik)
         self.create_service(ComputeFK, '~/compute_fk', self._on_compute_fk,
                             callback_group=self._cb_fk)
@@ -482,6 +487,9 @@ def _spin_quietly(executor):
 def main(args=None):
     """Run the node until SIGINT / SIGTERM; exit status 1 with one fatal line on a bad robot."""
     rclpy.init(args=args)
+    # The stream thread must get the GIL within ~0.1 ms when a service thread runs Python
+    # (the default switch interval is 5 ms, which would show up in the /tf latency).
+    sys.setswitchinterval(1e-4)
     try:
         node = DhKinematicsNode()
     except (RobotModelError, ValueError) as exc:

@@ -176,6 +176,12 @@ def _transform_ok(T, tol):
             and abs(T[3, 3] - 1.0) <= tol and rotation_ok(T[:3, :3], tol))
 
 
+@numba.njit(**_JIT)
+def transform_ok(T, tol):
+    """Return True if the single 4 x 4 T passes :func:`validation.check_transform`."""
+    return _transform_ok(T, tol)
+
+
 # -- drivers: (N, ...) in, (out, first bad index) back; threads for large batches ---------------
 # Each op has one element kernel above; the driver below is the same loop for all of them,
 # written out per op because numba cannot cache a loop that takes a kernel as an argument.

@@ -111,6 +111,10 @@ def check_transform(T, name='T', tol=ORTHONORMALITY_TOL):
     T : ndarray, shape (..., 4, 4), float64
 
     """
+    if isinstance(T, np.ndarray) and T.shape == (4, 4) and T.dtype == np.float64:
+        from ._kernels import transform_ok  # the common single-transform case, ~1 us
+        if transform_ok(np.ascontiguousarray(T), tol):
+            return T
     T = as_array(T, name, (4, 4))
     row = np.abs(T[..., 3, :] - np.array([0.0, 0.0, 0.0, 1.0])).max(axis=-1)
     if (row > tol).any():
