@@ -29,7 +29,7 @@ def rtb_robot(robot):
         cls = {(False, False): rtb.RevoluteDH, (False, True): rtb.PrismaticDH,
                (True, False): rtb.RevoluteMDH, (True, True): rtb.PrismaticMDH}[
             (robot.modified, j.is_prismatic)]
-        kw = dict(a=j.a, alpha=j.alpha)
+        kw = dict(a=j.a, alpha=j.alpha, qlim=[j.lower, j.upper])
         if j.is_prismatic:
             kw.update(theta=j.theta, offset=j.d)
         else:

@@ -161,15 +161,14 @@ def cmd_fk(args):
 
 # -- ik -----------------------------------------------------------------------------------
 def _solve_one(robot, pos, quat, seed, args):
-    from .ik import solve_ik_numeric
+    from .ik import solve_ik
     from .transforms import check_unit_quaternion, transform_from_position_quaternion
     try:
         check_unit_quaternion(quat, '--quaternion')
         T = transform_from_position_quaternion(pos, quat)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
-    res = solve_ik_numeric(robot, T, seed=seed, timeout=args.timeout,
-                           position_only=args.position_only)
+    res = solve_ik(robot, T, seed=seed, timeout=args.timeout, position_only=args.position_only)
     sols = res.solutions if args.all else ([res.q] if res.success else [])
     return {'success': res.success,
             'solutions': [[float(v) for v in s] for s in sols],

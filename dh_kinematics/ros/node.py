@@ -32,7 +32,7 @@ from tf2_msgs.msg import TFMessage
 
 from .conversions import (matrix_from_pose, pose_from_matrix, seconds_from_duration,
                           set_pose_fields, set_transform_fields, transform_stamped)
-from ..ik import IKStatus, Prefer, solve_ik_numeric
+from ..ik import IKStatus, Prefer, solve_ik
 from ..ik.numeric import warm_up as warm_up_ik
 from ..joint_state import JointStateMerger
 from ..kinematics import forward_kinematics, link_transforms, warm_up
@@ -455,10 +455,9 @@ class DhKinematicsNode(Node):
             tols.append(v or self.get_parameter(default).value)
         if request.prefer not in (0, 1, 2):
             raise RequestError(bad, f'prefer must be 0, 1 or 2, got {request.prefer}')
-        res = solve_ik_numeric(robot, T_0_target, seed=seed, timeout=timeout,
-                               position_tolerance=tols[0], orientation_tolerance=tols[1],
-                               position_only=request.position_only,
-                               prefer=Prefer(request.prefer))
+        res = solve_ik(robot, T_0_target, seed=seed, timeout=timeout,
+                       position_tolerance=tols[0], orientation_tolerance=tols[1],
+                       position_only=request.position_only, prefer=Prefer(request.prefer))
         response.error_code.val = STATUS_CODES[res.status]
         response.message = res.message
         response.solver = res.solver

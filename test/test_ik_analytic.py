@@ -1,0 +1,87 @@
+"""Closed-form IK: chosen from the DH structure; the solution set contains the generating joints."""
+
+import numpy as np
+import pytest
+
+from dh_kinematics import kinematics as kin
+from dh_kinematics.ik import IKStatus, solve_analytic, solve_ik, structure
+from dh_kinematics.robot import Joint, Robot
+from dh_kinematics.robot_yaml import load_robot
+
+
+def _angle_diff(a, b):
+    return np.abs((np.asarray(a) - b + np.pi) % (2 * np.pi) - np.pi).max()
+
+
+def test_structure_comes_from_the_table_not_the_name():
+    assert structure(load_robot('ur5e')) == 'ur'
+    assert structure(load_robot('ur10e')) == 'ur'
+    assert structure(load_robot('spong_planar_elbow')) == 'planar_2r'
+    for name in ('panda', 'iiwa14', 'scara', 'spong_cylindrical'):
+        assert structure(load_robot(name)) is None
+    # a UR-shaped table under another name is recognised; a changed twist is not
+    ur = load_robot('ur5e')
+    renamed = Robot('my_arm', 'standard', ur.joints, T_n_tool=ur.T_n_tool, tool_frame='t')
+    assert structure(renamed) == 'ur'
+    j = ur.joints
+    twisted = Robot('x', 'standard', (j[0], j[1], j[2], Joint(
+        j[3].name, 'revolute', 0.0, -np.pi / 2, j[3].d, 0.0, -6, 6, j[3].frame)) + j[4:])
+    assert structure(twisted) is None
+
+
+@pytest.mark.parametrize('name', ['ur5e', 'ur10e'])
+def test_ur_closed_form_contains_the_generating_joints(name):
+    r = load_robot(name)
+    rng = np.random.default_rng(11)
+    counts = []
+    for q in rng.uniform(-np.pi, np.pi, size=(2000, 6)):
+        q[2] = rng.uniform(-np.pi, np.pi)
+        T = kin.end_pose(r, q)
+        kind, sols = solve_analytic(r, T)
+        assert kind == 'ur'
+        assert min(_angle_diff(s, q) for s in sols) < 1e-7
+        err = np.abs(kin.end_pose(r, np.array(sols)) - T).max()
+        assert err < 1e-9
+        counts.append(len(sols))
+    assert max(counts) == 8 and np.mean(counts) > 6
+
+
+def test_planar_elbow_up_and_down_example_3_1():
+    r = load_robot('spong_planar_elbow')
+    q = np.array([0.4, 1.1])
+    kind, sols = solve_analytic(r, kin.end_pose(r, q))
+    assert kind == 'planar_2r' and len(sols) == 2
+    assert min(_angle_diff(s, q) for s in sols) < 1e-12
+    # the other branch mirrors the elbow: theta2 -> -theta2
+    other = [s for s in sols if _angle_diff(s, q) > 1e-6][0]
+    assert other[1] == pytest.approx(-q[1], abs=1e-12)
+    # fully stretched: a single (double) solution
+    kind, sols = solve_analytic(r, kin.end_pose(r, [0.3, 0.0]))
+    assert all(_angle_diff(s, [0.3, 0.0]) < 1e-7 for s in sols)
+    # out of reach: none
+    T = np.eye(4)
+    T[0, 3] = 5.0
+    assert solve_analytic(r, T) == ('planar_2r', [])
+
+
+def test_solve_ik_uses_the_closed_form_and_orders_by_seed():
+    r = load_robot('ur5e')
+    q = np.array([0.5, -1.3, 1.6, -0.9, 1.2, -0.4])
+    T = kin.end_pose(r, q)
+    res = solve_ik(r, T, seed=q + 0.01)
+    assert res.success and res.solver == 'analytic:ur'
+    assert np.abs(res.q - q).max() < 1e-7        # closest to the seed first
+    assert len(res.solutions) == 8 and all(res.within_limits)
+    d = [np.linalg.norm(s - q) for s in res.solutions]
+    assert d == sorted(d)
+
+
+def test_joint_limits_status_when_no_solution_is_inside():
+    ur = load_robot('ur5e')
+    tight = tuple(Joint(j.name, j.type, j.a, j.alpha, j.d, j.theta, -0.01, 0.01, j.frame)
+                  for j in ur.joints)
+    r = Robot('tight', 'standard', tight, T_n_tool=ur.T_n_tool, tool_frame='tool0')
+    T = kin.end_pose(ur, [0.5, -1.3, 1.6, -0.9, 1.2, -0.4])
+    res = solve_ik(r, T, timeout=0.01)
+    assert res.status is IKStatus.JOINT_LIMITS and not res.success
+    assert res.solutions and not any(res.within_limits)
