@@ -14,8 +14,8 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from bench_fk import rtb_robot  # noqa: E402
-from dh_kinematics import kinematics as kin  # noqa: E402
+from bench_fk import rtb_robot  # noqa: E402, I100
+from dh_kinematics import kinematics as kin  # noqa: E402, I201
 from dh_kinematics.ik import solve_ik_numeric  # noqa: E402
 from dh_kinematics.robot_yaml import load_robot  # noqa: E402
 from dh_kinematics.transforms import rotation_vector_from_matrix  # noqa: E402
@@ -24,7 +24,7 @@ ROBOTS = ('ur5e', 'puma560', 'panda', 'iiwa14')
 
 
 def ok(robot, q, T):
-    """The common success test: 1e-6 m, 1e-6 rad, within limits."""
+    """Return the common success test: 1e-6 m, 1e-6 rad, within limits."""
     if q is None or not np.isfinite(q).all():
         return False
     Ts = kin.end_pose(robot, q)

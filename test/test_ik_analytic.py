@@ -1,4 +1,4 @@
-"""Closed-form IK: chosen from the DH structure; the solution set contains the generating joints."""
+"""Closed-form IK: picked from the DH structure; the solutions include the generating joints."""
 
 import numpy as np
 import pytest

@@ -469,3 +469,53 @@ def test_documented_ik_client_example(client):
     T = kin.end_pose(ROBOT, q)
     np.testing.assert_allclose(T[:3, 3], [0.4, 0.2, 0.3], atol=1e-6)
     np.testing.assert_allclose(T[:3, 2], [0, 0, -1], atol=1e-6)   # tool z points down
+
+
+def test_slow_ik_call_does_not_stall_tf(rclpy_session):
+    """While an IK call spends its whole 1.5 s budget, joint states still come out as /tf."""
+    from dh_kinematics_interfaces.msg import KinematicsErrorCode as E
+    from dh_kinematics_interfaces.srv import SolveIK
+    p = start_node('-r', '__ns:=/stall', '-p', 'robot_config:=panda')
+    panda = load_robot('panda')
+    c = Client(ns='/stall/dh_kinematics')
+    c.pub = c.node.create_publisher(c.JointState, '/stall/joint_states', 10)
+    c.ik = c.node.create_client(SolveIK, '/stall/dh_kinematics/solve_ik')
+    try:
+        assert c.ik.wait_for_service(timeout_sec=20)
+        assert c.spin_until(lambda: c.pub.get_subscription_count() > 0)
+        q = (panda.lower + panda.upper) / 2
+        # PREFER_MANIPULABILITY keeps searching a redundant arm's solutions until the deadline
+        req = SolveIK.Request(prefer=SolveIK.Request.PREFER_MANIPULABILITY)
+        T = kin.end_pose(panda, q)
+        req.target.pose = _pose_msg(T)
+        req.timeout.sec, req.timeout.nanosec = 1, 500_000_000
+        future = c.ik.call_async(req)
+        t0 = time.monotonic()
+        got = []
+        while not future.done() and time.monotonic() - t0 < 10:
+            stamp = _next_stamp()
+            c.clear()
+            c.send(panda.joint_names, q, stamp)
+            if c.spin_until(lambda: any(m.transforms and m.transforms[0].header.stamp.sec ==
+                                        stamp[0] for m in c.msgs['tf']), timeout=0.5):
+                got.append(time.monotonic() - t0)
+        elapsed = time.monotonic() - t0
+        res = future.result()
+        assert res.error_code.val == E.SUCCESS, res.message
+        assert elapsed >= 1.4                       # the call really took its budget
+        during = [s for s in got if s < elapsed - 0.05]
+        assert len(during) >= 10, got               # /tf answered all along
+        assert max(np.diff([0.0] + during)) < 0.6
+    finally:
+        c.node.destroy_node()
+        code, _, err = stop(p)
+        assert code == 0, err
+
+
+def _pose_msg(T):
+    from geometry_msgs.msg import Pose
+    p = Pose()
+    p.position.x, p.position.y, p.position.z = (float(v) for v in T[:3, 3])
+    (p.orientation.x, p.orientation.y, p.orientation.z,
+     p.orientation.w) = (float(v) for v in quaternion_from_matrix(T[:3, :3]))
+    return p

@@ -138,7 +138,10 @@ def solve_ik_numeric(robot, T_0_target, seed=None, timeout=0.05,
     found = []
     iters = 0
     timed_out = False
-    for attempt in range(max_attempts):
+    # CLOSEST_TO_SEED stops at the first solution or after max_attempts; the other solve
+    # types keep collecting solutions until the deadline (TRAC-IK's Distance vs Manip modes)
+    attempts = max_attempts if prefer is Prefer.CLOSEST_TO_SEED else 2 ** 62
+    for attempt in range(attempts):
         q0 = np.clip(seed if attempt == 0 else rng.uniform(lo, hi), lo, hi)
         q, ep, eo, it, ok_ = _k.lm_attempt(q0, robot.kernel_pack, T, lo, hi, w6, tol_p, tol_o,
                                            position_only, max_iterations)
