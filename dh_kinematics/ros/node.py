@@ -508,11 +508,14 @@ def main(args=None):
         pass
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not break cleanup
-        executor.shutdown()
-        stream.shutdown()
-        stream_thread.join(timeout=5)
-        node.io.destroy_node()
-        node.destroy_node()
+        # Stop the publishing thread first, then the services; destroy the nodes only once no
+        # executor can touch them (destroying entities under a waiting executor can crash).
+        stream.shutdown(timeout_sec=10)
+        stream_thread.join(timeout=10)
+        executor.shutdown(timeout_sec=10)
+        if not stream_thread.is_alive():
+            node.io.destroy_node()
+            node.destroy_node()
         rclpy.try_shutdown()
     return 0
 

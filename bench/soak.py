@@ -1,0 +1,184 @@
+"""Soak: the node under 1 kHz JointState for minutes, with IK clients in parallel.
+
+Node: iiwa14 (7 DOF, numerical IK). This process publishes joint states and receives /tf
+(raw), as bench_node.py; a second process runs ``--clients`` IK client threads, a third of them
+asking impossible targets with long (0.5 s) timeouts. Reports per minute: sent, received,
+p50 / p99 latency; and the node's resident memory at start and end.
+
+    python bench/soak.py --minutes 10
+"""
+
+import argparse
+import os
+import signal
+import struct
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(os.path.dirname(HERE), 'test'))
+
+from ros_helpers import node_command  # noqa: E402
+
+
+def rss_mb(pid):
+    """Resident set size of a process in MB, from /proc."""
+    with open(f'/proc/{pid}/status') as f:
+        for line in f:
+            if line.startswith('VmRSS:'):
+                return int(line.split()[1]) / 1024
+    return float('nan')
+
+
+def ik_clients(n, seconds):
+    """Run n IK client threads against the node for ``seconds``; print counts at the end."""
+    import rclpy
+    from rclpy.executors import MultiThreadedExecutor
+    from dh_kinematics_interfaces.srv import SolveIK
+    from dh_kinematics.kinematics import end_pose
+    from dh_kinematics.robot_yaml import load_robot
+    from dh_kinematics.transforms import quaternion_from_matrix
+    rclpy.init()
+    node = rclpy.create_node('soak_ik_clients')
+    ex = MultiThreadedExecutor(num_threads=2)
+    ex.add_node(node)
+    threading.Thread(target=ex.spin, daemon=True).start()
+    robot = load_robot('iiwa14')
+    stats = {'calls': 0, 'codes': {}}
+    lock = threading.Lock()
+
+    def worker(k):
+        cli = node.create_client(SolveIK, '/dh_kinematics/solve_ik')
+        cli.wait_for_service(timeout_sec=30)
+        rng = np.random.default_rng(k)
+        lo, hi = np.maximum(robot.lower, -np.pi), np.minimum(robot.upper, np.pi)
+        t_end = time.monotonic() + seconds
+        while time.monotonic() < t_end:
+            req = SolveIK.Request()
+            impossible = k % 3 == 0
+            T = end_pose(robot, rng.uniform(lo, hi))
+            if impossible:
+                T[:3, 3] = [0.0, 0.0, -1.0]        # below the base, past full stretch
+                req.timeout.nanosec = 500_000_000
+            else:
+                req.timeout.nanosec = 20_000_000
+            p = req.target.pose
+            p.position.x, p.position.y, p.position.z = (float(v) for v in T[:3, 3])
+            (p.orientation.x, p.orientation.y, p.orientation.z,
+             p.orientation.w) = (float(v) for v in quaternion_from_matrix(T[:3, :3]))
+            req.seed.name = list(robot.joint_names)
+            req.seed.position = [float(v) for v in rng.uniform(lo, hi)]
+            res = cli.call(req, timeout_sec=5.0)
+            with lock:
+                stats['calls'] += 1
+                code = None if res is None else res.error_code.val
+                stats['codes'][code] = stats['codes'].get(code, 0) + 1
+    threads = [threading.Thread(target=worker, args=(k,)) for k in range(n)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    print(f'IK clients: {stats["calls"]} calls, result codes {stats["codes"]}', flush=True)
+    ex.shutdown()
+    rclpy.try_shutdown()
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--minutes', type=float, default=10.0)
+    ap.add_argument('--rate', type=float, default=1000.0)
+    ap.add_argument('--clients', type=int, default=3)
+    ap.add_argument('--ik-clients-only', type=float, default=None, help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.ik_clients_only is not None:
+        return ik_clients(args.clients, args.ik_clients_only)
+
+    sys.setswitchinterval(1e-4)
+    os.environ.setdefault('ROS_DOMAIN_ID', str(200 + os.getpid() % 30))
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+    from tf2_msgs.msg import TFMessage
+    from dh_kinematics.robot_yaml import load_robot
+    from dh_kinematics.ros.demo import demo_trajectory
+
+    robot = load_robot('iiwa14')
+    node_p = subprocess.Popen(node_command() + ['--ros-args', '-p', 'robot_config:=iiwa14'],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    rclpy.init()
+    node = rclpy.create_node('soak_publisher')
+    rx = rclpy.create_node('soak_receiver')
+    lat, lock = [], threading.Lock()
+
+    def on_tf(raw):
+        t = time.time_ns()
+        sec, nsec = struct.unpack_from('<iI', raw, 8)
+        with lock:
+            lat.append(t - (sec * 1_000_000_000 + nsec))
+    rx.create_subscription(TFMessage, '/tf', on_tf,
+                           QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE),
+                           raw=True)
+    ex = SingleThreadedExecutor()
+    ex.add_node(rx)
+    threading.Thread(target=ex.spin, daemon=True).start()
+    pub = node.create_publisher(JointState, 'joint_states', 1000)
+    deadline = time.monotonic() + 30
+    while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    time.sleep(1.0)
+    seconds = args.minutes * 60
+    clients = subprocess.Popen([sys.executable, __file__, '--clients', str(args.clients),
+                                '--ik-clients-only', str(seconds)], text=True,
+                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    rss0 = rss_mb(node_p.pid)
+    print('| minute | sent | received | p50 latency | p99 latency | max | node RSS |')
+    print('|---|---|---|---|---|---|---|')
+    names = list(robot.joint_names)
+    period = 1.0 / args.rate
+    t_start = time.perf_counter()
+    k = 0
+    total_sent = total_recv = 0
+    for minute in range(int(np.ceil(args.minutes))):
+        with lock:
+            lat.clear()
+        t_end = t_start + min(seconds, (minute + 1) * 60)
+        sent = 0
+        while time.perf_counter() < t_end:
+            delay = t_start + k * period - time.perf_counter()
+            if delay > 0:
+                time.sleep(delay)
+            js = JointState(name=names, position=[float(v) for v in
+                                                  demo_trajectory(robot, k * period)])
+            js.header.stamp.sec, js.header.stamp.nanosec = divmod(time.time_ns(),
+                                                                  1_000_000_000)
+            pub.publish(js)
+            k += 1
+            sent += 1
+        time.sleep(0.2)
+        with lock:
+            a = np.array(lat, dtype=float) / 1e3
+        total_sent += sent
+        total_recv += len(a)
+        print(f'| {minute + 1} | {sent} | {len(a)} | {np.percentile(a, 50):.0f} us | '
+              f'{np.percentile(a, 99):.0f} us | {a.max():.0f} us | '
+              f'{rss_mb(node_p.pid):.1f} MB |', flush=True)
+    out, _ = clients.communicate(timeout=60)
+    alive = node_p.poll() is None
+    print(f'\nnode RSS start {rss0:.1f} MB, end {rss_mb(node_p.pid):.1f} MB; node alive at the '
+          f'end: {alive}; joint states sent {total_sent}, /tf received {total_recv}')
+    print(out.strip())
+    ex.shutdown()
+    rclpy.try_shutdown()
+    node_p.send_signal(signal.SIGINT)
+    node_p.wait(timeout=20)
+    print(f'node exit status after SIGINT: {node_p.returncode}')
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,278 @@
+"""Reliability, the fast part: fuzzed inputs, faults and numerical edge cases (issue 8).
+
+Long runs (the 10-minute soak, 10,000+ fuzz cases per input) are ``bench/soak.py`` and
+``bench/fuzz.py``; results in docs/reliability.md.
+"""
+
+import math
+import os
+import signal
+import time
+
+import numpy as np
+import pytest
+
+from dh_kinematics import kinematics as kin
+from dh_kinematics.ik import solve_ik
+from dh_kinematics.joint_state import JointStateMerger
+from dh_kinematics.robot_yaml import load_robot, shipped_robots
+from ros_helpers import call, spin_until, start_node, stop
+
+HOSTILE = [0.0, -0.0, 1.0, -1.0, math.pi, -math.pi, 1e308, -1e308, 5e-324, -5e-324, 1e-310,
+           float('nan'), float('inf'), float('-inf'), 1e6, float(2 ** 53)]
+
+
+def random_joint_state(rng, robot):
+    """A hostile JointState as (names, positions): random names, lengths and values."""
+    pool = list(robot.joint_names) + ['', 'x', 'gripper', robot.joint_names[0] + ' ', 'é']
+    k = int(rng.integers(0, len(pool) + 3))
+    names = [pool[int(i)] for i in rng.integers(0, len(pool), k)]
+    m = k if rng.random() < 0.8 else int(rng.integers(0, k + 3))
+    vals = [HOSTILE[int(i)] if rng.random() < 0.3 else float(rng.normal(0, 3))
+            for i in rng.integers(0, len(HOSTILE), m)]
+    return names, vals
+
+
+def test_merger_fuzz_10000_cases_never_raises_never_stores_garbage():
+    rng = np.random.default_rng(8)
+    robot = load_robot('ur5e')
+    m = JointStateMerger(robot)
+    accepted = 0
+    for i in range(10_000):
+        names, vals = random_joint_state(rng, robot)
+        res = m.update(names, vals, stamp=float(i))
+        if res.accepted:
+            accepted += 1
+            assert all(0 <= j < robot.n for j in res.updated)
+        else:
+            assert res.reason
+        assert not np.isinf(m.q).any()                # NaN = not yet known; never inf
+        assert np.isnan(m.q).any() or np.isfinite(kin.end_pose(robot, m.q)).all()
+    assert 500 < accepted < 9_500
+
+
+@pytest.mark.parametrize('name', shipped_robots())
+def test_numerical_edge_cases_never_produce_nan(name):
+    r = load_robot(name)
+    rng = np.random.default_rng(3)
+    qs = [np.zeros(r.n), r.lower.copy(), r.upper.copy(), np.full(r.n, np.pi),
+          np.full(r.n, -np.pi), np.full(r.n, np.nextafter(np.pi, 0)), np.full(r.n, 1e6),
+          np.full(r.n, -1e6), np.full(r.n, 5e-324), np.full(r.n, 1e-300)]
+    qs += list(rng.uniform(-1e4, 1e4, (50, r.n)))
+    Q = np.array(qs)
+    T = kin.forward_kinematics(r, Q)
+    J = kin.jacobian(r, Q)
+    assert np.isfinite(T).all() and np.isfinite(J).all()
+    # the rotation parts stay rotations even for huge angles
+    R = T[..., :3, :3]
+    err = np.abs(np.swapaxes(R, -1, -2) @ R - np.eye(3)).max()
+    assert err < 1e-9
+    assert np.isfinite(kin.manipulability(r, Q)).all()
+
+
+def test_ik_at_singularities_and_tiny_links_returns_finite_answers():
+    from dh_kinematics.robot import Joint, Robot
+    tiny = Robot('tiny', 'standard', tuple(
+        Joint(f'j{i}', 'revolute', 1e-9, a, 1e-9, 0.0, -np.pi, np.pi, f'l{i}')
+        for i, a in enumerate((np.pi / 2, 0.0, np.pi / 2, -np.pi / 2, np.pi / 2, 0.0))))
+    for r, q in ((tiny, np.full(6, 0.3)), (load_robot('ur5e'), np.zeros(6)),
+                 (load_robot('puma560'), np.zeros(6)), (load_robot('panda'), np.zeros(7))):
+        res = solve_ik(r, kin.end_pose(r, q), seed=q + 0.1, timeout=0.05)
+        assert np.isfinite(res.q).all()
+        assert np.isfinite(res.position_error) and np.isfinite(res.orientation_error)
+        if res.success:
+            assert np.linalg.norm(kin.end_pose(r, res.q)[:3, 3] - kin.end_pose(r, q)[:3, 3]) \
+                <= 1e-6
+
+
+# -- the node ------------------------------------------------------------------------------
+@pytest.fixture(scope='module')
+def fuzz_node():
+    p = start_node('-r', '__ns:=/fuzz', '-p', 'robot_config:=ur5e')
+    yield p
+    code, _, err = stop(p)
+    assert code == 0, err
+
+
+@pytest.fixture(scope='module')
+def fuzz_client(fuzz_node, rclpy_session):
+    import rclpy
+    from dh_kinematics_interfaces.srv import ComputeFK, SolveIK
+    from geometry_msgs.msg import PoseArray
+    from sensor_msgs.msg import JointState
+    node = rclpy.create_node('fuzz_client')
+    c = type('C', (), {})()
+    c.node, c.poses = node, []
+    node.create_subscription(PoseArray, '/fuzz/dh_kinematics/poses', c.poses.append, 1000)
+    c.pub = node.create_publisher(JointState, '/fuzz/joint_states', 1000)
+    c.ik = node.create_client(SolveIK, '/fuzz/dh_kinematics/solve_ik')
+    c.fk = node.create_client(ComputeFK, '/fuzz/dh_kinematics/compute_fk')
+    c.JointState = JointState
+    assert c.ik.wait_for_service(timeout_sec=20)
+    assert spin_until(node, lambda: c.pub.get_subscription_count() > 0)
+    yield c
+    node.destroy_node()
+
+
+def _pose_ok(pose):
+    v = [pose.position.x, pose.position.y, pose.position.z, pose.orientation.x,
+         pose.orientation.y, pose.orientation.z, pose.orientation.w]
+    return all(math.isfinite(x) for x in v) and abs(sum(x * x for x in v[3:]) - 1) < 1e-9
+
+
+def test_node_joint_state_fuzz_no_wrong_pose_and_still_serving(fuzz_client):
+    c = fuzz_client
+    robot = load_robot('ur5e')
+    rng = np.random.default_rng(21)
+    sent = {}
+    for i in range(3000):
+        names, vals = random_joint_state(rng, robot)
+        js = c.JointState(name=names, position=vals)
+        js.header.stamp.sec, js.header.stamp.nanosec = 1000 + i, 0
+        if sorted(names) == sorted(robot.joint_names) and len(vals) == len(names) and \
+                all(math.isfinite(v) for v in vals):
+            sent[1000 + i] = dict(zip(names, vals))
+        c.pub.publish(js)
+        if i % 50 == 0:
+            rclpy_spin(c.node)
+    # a final clean message, then every published pose is checked
+    q = np.array([0.1, -0.2, 0.3, -0.4, 0.5, -0.6])
+    js = c.JointState(name=list(robot.joint_names), position=list(q))
+    js.header.stamp.sec = 10_000
+    assert spin_until(c.node, lambda: c.pub.publish(js) or any(
+        m.header.stamp.sec == 10_000 for m in c.poses), 10)
+    for m in c.poses:
+        assert all(_pose_ok(p) for p in m.poses)
+        full = sent.get(m.header.stamp.sec)
+        if full is not None:   # a complete, clean message: its pose is exactly the core's FK
+            qq = np.array([full[n] for n in robot.joint_names])
+            T = kin.end_pose(robot, qq)
+            p = m.poses[-1].position
+            assert np.allclose([p.x, p.y, p.z], T[:3, 3], atol=1e-9), m.header.stamp.sec
+    last = [m for m in c.poses if m.header.stamp.sec == 10_000][0]
+    p = last.poses[-1].position
+    assert np.allclose([p.x, p.y, p.z], kin.end_pose(robot, q)[:3, 3], atol=1e-12)
+
+
+def rclpy_spin(node, n=5):
+    import rclpy
+    for _ in range(n):
+        rclpy.spin_once(node, timeout_sec=0)
+
+
+def _random_float(rng):
+    return HOSTILE[int(rng.integers(len(HOSTILE)))] if rng.random() < 0.3 else \
+        float(rng.normal(0, 1))
+
+
+def test_node_service_request_fuzz(fuzz_client):
+    from dh_kinematics_interfaces.msg import KinematicsErrorCode as E
+    from dh_kinematics_interfaces.srv import ComputeFK, SolveIK
+    c = fuzz_client
+    robot = load_robot('ur5e')
+    rng = np.random.default_rng(5)
+    frames = ['', 'base_link', 'tool0', 'forearm_link', 'nope', '/fuzz/x', 'é']
+    codes = {getattr(E, k) for k in dir(E) if k.isupper() and isinstance(getattr(E, k), int)}
+    seen = set()
+    for i in range(300):
+        if i % 2:
+            req = SolveIK.Request()
+            p = req.target.pose
+            p.position.x, p.position.y, p.position.z = (_random_float(rng) for _ in range(3))
+            (p.orientation.x, p.orientation.y, p.orientation.z,
+             p.orientation.w) = (_random_float(rng) for _ in range(4))
+            req.target.header.frame_id = frames[int(rng.integers(len(frames)))]
+            req.ik_link_name = frames[int(rng.integers(len(frames)))] if rng.random() < 0.2 \
+                else ''
+            req.timeout.nanosec = int(rng.integers(0, 10_000_000))
+            req.position_tolerance = abs(_random_float(rng)) if rng.random() < 0.5 else 0.0
+            req.orientation_tolerance = _random_float(rng) if rng.random() < 0.2 else 0.0
+            req.position_only = bool(rng.random() < 0.2)
+            req.all_solutions = bool(rng.random() < 0.5)
+            req.prefer = int(rng.integers(0, 4))
+            cli = c.ik
+        else:
+            req = ComputeFK.Request()
+            req.header.frame_id = frames[int(rng.integers(len(frames)))]
+            req.fk_link_names = [frames[int(j)] for j in rng.integers(0, len(frames),
+                                                                        int(rng.integers(0, 3)))]
+            cli = c.fk
+        if rng.random() < 0.7:
+            k = int(rng.integers(0, robot.n + 2))
+            names = list(robot.joint_names[:k]) + (['zz'] if rng.random() < 0.2 else [])
+            state = req.seed if i % 2 else req.robot_state
+            state.name = names
+            state.position = [_random_float(rng) for _ in range(len(names))]
+        if os.environ.get('DH_FUZZ_DEBUG'):
+            print(i, req, flush=True)
+        res = call(c.node, cli, req)
+        assert res.error_code.val in codes, res.error_code.val
+        if res.error_code.val != E.SUCCESS:
+            assert res.message
+        else:
+            poses = [res.solution] if i % 2 else []
+            for js in poses:
+                assert all(math.isfinite(v) for v in js.position)
+        seen.add(res.error_code.val)
+    assert len(seen) >= 4, seen
+    # still serving correctly
+    q = np.array([0.3, -1.0, 1.2, -0.5, 0.8, 0.1])
+    req = ComputeFK.Request(fk_link_names=['tool0'])
+    req.robot_state.name, req.robot_state.position = list(robot.joint_names), list(q)
+    res = call(c.node, c.fk, req)
+    p = res.pose_stamped[0].pose.position
+    assert np.allclose([p.x, p.y, p.z], kin.end_pose(robot, q)[:3, 3], atol=1e-12)
+
+
+def test_conflicting_publishers_latest_wins_and_a_dead_publisher_can_return(fuzz_client):
+    c = fuzz_client
+    robot = load_robot('ur5e')
+    other = c.node.create_publisher(c.JointState, '/fuzz/joint_states', 10)
+    assert spin_until(c.node, lambda: other.get_subscription_count() > 0)
+    qa, qb = np.full(6, 0.2), np.full(6, -0.3)
+    for pub, q, s in ((c.pub, qa, 20_001), (other, qb, 20_002)):
+        js = c.JointState(name=list(robot.joint_names), position=list(q))
+        js.header.stamp.sec = s
+        pub.publish(js)
+    assert spin_until(c.node, lambda: any(m.header.stamp.sec == 20_002 for m in c.poses))
+    m = [m for m in c.poses if m.header.stamp.sec == 20_002][0]
+    assert np.allclose([m.poses[-1].position.x], kin.end_pose(robot, qb)[0, 3], atol=1e-12)
+    # the second publisher dies and a new one appears: the node keeps going
+    c.node.destroy_publisher(other)
+    again = c.node.create_publisher(c.JointState, '/fuzz/joint_states', 10)
+    assert spin_until(c.node, lambda: again.get_subscription_count() > 0)
+    js = c.JointState(name=list(robot.joint_names), position=list(qa))
+    js.header.stamp.sec = 20_003
+    assert spin_until(c.node, lambda: again.publish(js) or any(
+        m.header.stamp.sec == 20_003 for m in c.poses))
+    c.node.destroy_publisher(again)
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
+def test_signal_during_an_ik_call_exits_cleanly(rclpy_session, sig):
+    import rclpy
+    from dh_kinematics_interfaces.srv import SolveIK
+    p = start_node('-r', f'__ns:=/sig{int(sig)}', '-p', 'robot_config:=panda')
+    node = rclpy.create_node('sig_client')
+    try:
+        cli = node.create_client(SolveIK, f'/sig{int(sig)}/dh_kinematics/solve_ik')
+        assert cli.wait_for_service(timeout_sec=20)
+        panda = load_robot('panda')
+        T = kin.end_pose(panda, (panda.lower + panda.upper) / 2)
+        req = SolveIK.Request(prefer=SolveIK.Request.PREFER_MANIPULABILITY)
+        req.target.pose.position.x, req.target.pose.position.y, req.target.pose.position.z = \
+            (float(v) for v in T[:3, 3])
+        req.target.pose.orientation.w = 1.0
+        req.timeout.sec = 5
+        cli.call_async(req)
+        time.sleep(0.5)                                  # the call is running now
+        t0 = time.monotonic()
+        os.kill(p.pid, sig)
+        code, _, err = stop(p, timeout=15)
+        assert time.monotonic() - t0 < 10
+        assert code == 0, err
+        assert 'Traceback' not in err, err
+    finally:
+        node.destroy_node()
+        if p.poll() is None:
+            p.kill()
