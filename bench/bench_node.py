@@ -12,33 +12,25 @@ raises the rate until messages are lost or p99 exceeds 1 ms.
 import argparse
 import os
 import signal
-import struct
 import subprocess
 import sys
-import threading
 import time
 
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(os.path.dirname(HERE), 'test'))
+sys.path.insert(0, HERE)
 
+from common import cpu_seconds, TfLatencyProbe  # noqa: E402, I100
 from ros_helpers import call, node_command  # noqa: E402
 
 
-def cpu_seconds(pid):
-    """User + system CPU time of a process, from /proc."""
-    with open(f'/proc/{pid}/stat') as f:
-        fields = f.read().rsplit(')', 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
-
-
-def run_rate(node, pub, robot, rate, seconds, received, lock):
+def run_rate(pub, robot, rate, seconds, probe):
     """Publish at ``rate`` for ``seconds``; return (sent, stats dict)."""
     from sensor_msgs.msg import JointState
     from dh_kinematics.ros.demo import demo_trajectory
-    with lock:
-        received.clear()
+    probe.take()
     period = 1.0 / rate
     n = int(rate * seconds)
     t_start = time.perf_counter()
@@ -53,8 +45,7 @@ def run_rate(node, pub, robot, rate, seconds, received, lock):
         js.header.stamp.sec, js.header.stamp.nanosec = divmod(t, 1_000_000_000)
         pub.publish(js)
     time.sleep(0.5)  # let the last messages arrive
-    with lock:
-        lat = np.array(received, dtype=float)
+    lat = np.array(probe.take(), dtype=float)
     stats = {'sent': n, 'received': len(lat),
              'p50_us': float(np.percentile(lat, 50)) / 1e3 if len(lat) else float('nan'),
              'p99_us': float(np.percentile(lat, 99)) / 1e3 if len(lat) else float('nan'),
@@ -75,10 +66,7 @@ def main(argv=None):
     os.environ.setdefault('ROS_DOMAIN_ID', str(150 + os.getpid() % 50))
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
-    from tf2_msgs.msg import TFMessage
     from dh_kinematics_interfaces.srv import SolveIK
     from dh_kinematics.kinematics import end_pose
     from dh_kinematics.robot_yaml import load_robot
@@ -89,23 +77,7 @@ def main(argv=None):
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     rclpy.init()
     node = rclpy.create_node('bench_node_client')
-    rx = rclpy.create_node('bench_node_receiver')
-    received, lock = [], threading.Lock()
-
-    def on_tf(raw):
-        # raw CDR: 4-byte encapsulation, uint32 sequence length, then the first transform's
-        # header.stamp (int32 sec, uint32 nanosec); no deserialization, so the receiver keeps up
-        t = time.time_ns()
-        sec, nsec = struct.unpack_from('<iI', raw, 8)
-        with lock:
-            received.append(t - (sec * 1_000_000_000 + nsec))
-    rx.create_subscription(TFMessage, '/tf', on_tf,
-                           QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE),
-                           raw=True)
-    ex = SingleThreadedExecutor()
-    ex.add_node(rx)
-    spinner = threading.Thread(target=ex.spin, daemon=True)
-    spinner.start()
+    probe = TfLatencyProbe('bench_node_receiver')
     pub = node.create_publisher(JointState, 'joint_states', 1000)
     ik = node.create_client(SolveIK, '/dh_kinematics/solve_ik')
     try:
@@ -113,14 +85,14 @@ def main(argv=None):
         deadline = time.monotonic() + 10
         while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
             time.sleep(0.05)
-        run_rate(node, pub, robot, 200, 1.0, received, lock)  # warm-up
+        run_rate(pub, robot, 200, 1.0, probe)  # warm-up
         rates = [args.rate] if not args.sweep else [500, 1000, 2000, 3000, 4000, 6000, 8000]
         print('| rate (Hz) | seconds | sent | received | p50 latency | p99 latency | max | '
               'node CPU |\n|---|---|---|---|---|---|---|---|')
         best = None
         for rate in rates:
             c0, w0 = cpu_seconds(proc.pid), time.monotonic()
-            s = run_rate(node, pub, robot, rate, args.seconds, received, lock)
+            s = run_rate(pub, robot, rate, args.seconds, probe)
             cpu = (cpu_seconds(proc.pid) - c0) / (time.monotonic() - w0)
             print(f'| {rate:.0f} | {args.seconds:g} | {s["sent"]} | {s["received"]} | '
                   f'{s["p50_us"]:.0f} us | {s["p99_us"]:.0f} us | {s["max_us"]:.0f} us | '
@@ -155,8 +127,7 @@ def main(argv=None):
                   f'seeds, 50 ms timeout): solved {ok}, median {np.median(t):.2f} ms, '
                   f'p95 {np.percentile(t, 95):.2f} ms')
     finally:
-        ex.shutdown()
-        rx.destroy_node()
+        probe.close()
         node.destroy_node()
         rclpy.try_shutdown()
         proc.send_signal(signal.SIGINT)

@@ -40,3 +40,55 @@ def ratio_table(title, rows, peers, ours='dh_kinematics'):
             cells.append('n/a' if t is None else f'{fmt_time(t)} ({t / t0:.1f}x)')
         lines.append(f'| {op} | {fmt_time(t0)} | ' + ' | '.join(cells) + ' |')
     return '\n'.join(lines)
+
+
+class TfLatencyProbe:
+    """Receive /tf in a thread of its own and record receive time - stamp (ns) per message.
+
+    The subscription is raw: the first transform's header.stamp is read straight from the CDR
+    bytes (4-byte encapsulation, uint32 sequence length, then int32 sec, uint32 nanosec), so the
+    probe keeps up with kHz streams without deserializing messages.
+    """
+
+    def __init__(self, name='tf_latency_probe'):
+        import struct
+        import threading
+        import time
+
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from tf2_msgs.msg import TFMessage
+        self.lock = threading.Lock()
+        self.latencies = []
+        self.node = rclpy.create_node(name)
+
+        def on_tf(raw):
+            t = time.time_ns()
+            sec, nsec = struct.unpack_from('<iI', raw, 8)
+            with self.lock:
+                self.latencies.append(t - (sec * 1_000_000_000 + nsec))
+        self.node.create_subscription(TFMessage, '/tf', on_tf, QoSProfile(
+            depth=5000, reliability=ReliabilityPolicy.RELIABLE), raw=True)
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+        threading.Thread(target=self.executor.spin, daemon=True).start()
+
+    def take(self):
+        """Return the latencies recorded since the last call (ns) and clear them."""
+        with self.lock:
+            out, self.latencies = self.latencies, []
+        return out
+
+    def close(self):
+        """Stop the thread and destroy the node."""
+        self.executor.shutdown()
+        self.node.destroy_node()
+
+
+def cpu_seconds(pid):
+    """User + system CPU time of a process, from /proc."""
+    import os
+    with open(f'/proc/{pid}/stat') as f:
+        fields = f.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')

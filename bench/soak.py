@@ -11,7 +11,6 @@ p50 / p99 latency; and the node's resident memory at start and end.
 import argparse
 import os
 import signal
-import struct
 import subprocess
 import sys
 import threading
@@ -21,7 +20,9 @@ import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(os.path.dirname(HERE), 'test'))
+sys.path.insert(0, HERE)
 
+from common import TfLatencyProbe  # noqa: E402, I100
 from ros_helpers import node_command  # noqa: E402
 
 
@@ -101,10 +102,7 @@ def main(argv=None):
     os.environ.setdefault('ROS_DOMAIN_ID', str(200 + os.getpid() % 30))
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
-    from tf2_msgs.msg import TFMessage
     from dh_kinematics.robot_yaml import load_robot
     from dh_kinematics.ros.demo import demo_trajectory
 
@@ -113,20 +111,7 @@ def main(argv=None):
                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     rclpy.init()
     node = rclpy.create_node('soak_publisher')
-    rx = rclpy.create_node('soak_receiver')
-    lat, lock = [], threading.Lock()
-
-    def on_tf(raw):
-        t = time.time_ns()
-        sec, nsec = struct.unpack_from('<iI', raw, 8)
-        with lock:
-            lat.append(t - (sec * 1_000_000_000 + nsec))
-    rx.create_subscription(TFMessage, '/tf', on_tf,
-                           QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE),
-                           raw=True)
-    ex = SingleThreadedExecutor()
-    ex.add_node(rx)
-    threading.Thread(target=ex.spin, daemon=True).start()
+    probe = TfLatencyProbe('soak_receiver')
     pub = node.create_publisher(JointState, 'joint_states', 1000)
     deadline = time.monotonic() + 30
     while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
@@ -145,8 +130,7 @@ def main(argv=None):
     k = 0
     total_sent = total_recv = 0
     for minute in range(int(np.ceil(args.minutes))):
-        with lock:
-            lat.clear()
+        probe.take()
         t_end = t_start + min(seconds, (minute + 1) * 60)
         sent = 0
         while time.perf_counter() < t_end:
@@ -161,8 +145,7 @@ def main(argv=None):
             k += 1
             sent += 1
         time.sleep(0.2)
-        with lock:
-            a = np.array(lat, dtype=float) / 1e3
+        a = np.array(probe.take(), dtype=float) / 1e3
         total_sent += sent
         total_recv += len(a)
         print(f'| {minute + 1} | {sent} | {len(a)} | {np.percentile(a, 50):.0f} us | '
@@ -173,7 +156,7 @@ def main(argv=None):
     print(f'\nnode RSS start {rss0:.1f} MB, end {rss_mb(node_p.pid):.1f} MB; node alive at the '
           f'end: {alive}; joint states sent {total_sent}, /tf received {total_recv}')
     print(out.strip())
-    ex.shutdown()
+    probe.close()
     rclpy.try_shutdown()
     node_p.send_signal(signal.SIGINT)
     node_p.wait(timeout=20)

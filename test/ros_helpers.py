@@ -21,10 +21,17 @@ def node_command():
     return [sys.executable, '-m', 'dh_kinematics.ros.node']
 
 
+def _die_with_parent():
+    """Child-side: get SIGTERM when the test process dies, so no node outlives a crash."""
+    import ctypes
+    PR_SET_PDEATHSIG = 1
+    ctypes.CDLL('libc.so.6', use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
 def start_node(*ros_args, stderr=subprocess.PIPE):
     """Start the node with ``--ros-args`` arguments; return the Popen."""
     return subprocess.Popen(node_command() + ['--ros-args', *ros_args], stdout=subprocess.PIPE,
-                            stderr=stderr, text=True)
+                            stderr=stderr, text=True, preexec_fn=_die_with_parent)
 
 
 def stop(proc, timeout=10):

@@ -94,24 +94,31 @@ def fuzz_node():
     assert code == 0, err
 
 
+class FuzzClient:
+    """Publisher, pose subscriber and service clients for a node under namespace ``ns``."""
+
+    def __init__(self, ns='/fuzz'):
+        import rclpy
+        from dh_kinematics_interfaces.srv import ComputeFK, SolveIK
+        from geometry_msgs.msg import PoseArray
+        from sensor_msgs.msg import JointState
+        self.node = rclpy.create_node('fuzz_client')
+        self.poses = []
+        self.node.create_subscription(PoseArray, f'{ns}/dh_kinematics/poses', self.poses.append,
+                                      1000)
+        self.pub = self.node.create_publisher(JointState, f'{ns}/joint_states', 1000)
+        self.ik = self.node.create_client(SolveIK, f'{ns}/dh_kinematics/solve_ik')
+        self.fk = self.node.create_client(ComputeFK, f'{ns}/dh_kinematics/compute_fk')
+        self.JointState = JointState
+        assert self.ik.wait_for_service(timeout_sec=20)
+        assert spin_until(self.node, lambda: self.pub.get_subscription_count() > 0)
+
+
 @pytest.fixture(scope='module')
 def fuzz_client(fuzz_node, rclpy_session):
-    import rclpy
-    from dh_kinematics_interfaces.srv import ComputeFK, SolveIK
-    from geometry_msgs.msg import PoseArray
-    from sensor_msgs.msg import JointState
-    node = rclpy.create_node('fuzz_client')
-    c = type('C', (), {})()
-    c.node, c.poses = node, []
-    node.create_subscription(PoseArray, '/fuzz/dh_kinematics/poses', c.poses.append, 1000)
-    c.pub = node.create_publisher(JointState, '/fuzz/joint_states', 1000)
-    c.ik = node.create_client(SolveIK, '/fuzz/dh_kinematics/solve_ik')
-    c.fk = node.create_client(ComputeFK, '/fuzz/dh_kinematics/compute_fk')
-    c.JointState = JointState
-    assert c.ik.wait_for_service(timeout_sec=20)
-    assert spin_until(node, lambda: c.pub.get_subscription_count() > 0)
+    c = FuzzClient()
     yield c
-    node.destroy_node()
+    c.node.destroy_node()
 
 
 def _pose_ok(pose):
@@ -166,15 +173,23 @@ def _random_float(rng):
 
 
 def test_node_service_request_fuzz(fuzz_client):
+    seen = request_fuzz(fuzz_client, 300, seed=5)
+    assert len(seen) >= 4, seen
+
+
+def request_fuzz(c, n, seed):
+    """Send n hostile SolveIK / ComputeFK requests; check each answer; return the codes seen.
+
+    Afterwards the node must still compute FK correctly.
+    """
     from dh_kinematics_interfaces.msg import KinematicsErrorCode as E
     from dh_kinematics_interfaces.srv import ComputeFK, SolveIK
-    c = fuzz_client
     robot = load_robot('ur5e')
-    rng = np.random.default_rng(5)
+    rng = np.random.default_rng(seed)
     frames = ['', 'base_link', 'tool0', 'forearm_link', 'nope', '/fuzz/x', 'é']
     codes = {getattr(E, k) for k in dir(E) if k.isupper() and isinstance(getattr(E, k), int)}
     seen = set()
-    for i in range(300):
+    for i in range(n):
         if i % 2:
             req = SolveIK.Request()
             p = req.target.pose
@@ -194,8 +209,8 @@ def test_node_service_request_fuzz(fuzz_client):
         else:
             req = ComputeFK.Request()
             req.header.frame_id = frames[int(rng.integers(len(frames)))]
-            req.fk_link_names = [frames[int(j)] for j in rng.integers(0, len(frames),
-                                                                        int(rng.integers(0, 3)))]
+            k = int(rng.integers(0, 3))
+            req.fk_link_names = [frames[int(j)] for j in rng.integers(0, len(frames), k)]
             cli = c.fk
         if rng.random() < 0.7:
             k = int(rng.integers(0, robot.n + 2))
@@ -214,7 +229,6 @@ def test_node_service_request_fuzz(fuzz_client):
             for js in poses:
                 assert all(math.isfinite(v) for v in js.position)
         seen.add(res.error_code.val)
-    assert len(seen) >= 4, seen
     # still serving correctly
     q = np.array([0.3, -1.0, 1.2, -0.5, 0.8, 0.1])
     req = ComputeFK.Request(fk_link_names=['tool0'])
@@ -222,6 +236,7 @@ def test_node_service_request_fuzz(fuzz_client):
     res = call(c.node, c.fk, req)
     p = res.pose_stamped[0].pose.position
     assert np.allclose([p.x, p.y, p.z], kin.end_pose(robot, q)[:3, 3], atol=1e-12)
+    return seen
 
 
 def test_conflicting_publishers_latest_wins_and_a_dead_publisher_can_return(fuzz_client):

@@ -3,7 +3,7 @@
 import math
 
 from builtin_interfaces.msg import Duration, Time
-from geometry_msgs.msg import Pose, Transform, TransformStamped
+from geometry_msgs.msg import Pose, TransformStamped
 import numpy as np
 
 from ..transforms.homogeneous import position_quaternion_from_transform
@@ -13,21 +13,8 @@ from ..transforms.validation import UNIT_NORM_TOL
 
 def pose_from_matrix(T):
     """Return a geometry_msgs/Pose for a 4 x 4 transform."""
-    p, q = position_quaternion_from_transform(T, check=False)
     msg = Pose()
-    msg.position.x, msg.position.y, msg.position.z = (float(v) for v in p)
-    (msg.orientation.x, msg.orientation.y, msg.orientation.z,
-     msg.orientation.w) = (float(v) for v in q)
-    return msg
-
-
-def transform_from_matrix(T):
-    """Return a geometry_msgs/Transform for a 4 x 4 transform."""
-    p, q = position_quaternion_from_transform(T, check=False)
-    msg = Transform()
-    msg.translation.x, msg.translation.y, msg.translation.z = (float(v) for v in p)
-    (msg.rotation.x, msg.rotation.y, msg.rotation.z,
-     msg.rotation.w) = (float(v) for v in q)
+    set_pose_fields([msg], np.asarray(T)[None])
     return msg
 
 
@@ -51,12 +38,11 @@ def set_transform_fields(transforms, T, stamp):
 
 
 def transform_stamped(T, parent, child, stamp):
-    """Return a TransformStamped of child in parent."""
+    """Return a TransformStamped of child in parent (``stamp`` None: zero, set later)."""
     msg = TransformStamped()
-    msg.header.stamp = stamp
     msg.header.frame_id = parent
     msg.child_frame_id = child
-    msg.transform = transform_from_matrix(T)
+    set_transform_fields([msg], np.asarray(T)[None], stamp if stamp is not None else Time())
     return msg
 
 

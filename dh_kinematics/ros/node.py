@@ -5,6 +5,7 @@ A thin layer: it converts messages and calls the core (``robot_yaml``, ``joint_s
 """
 
 from dataclasses import dataclass, replace
+import faulthandler
 import math
 import signal
 import sys
@@ -32,8 +33,8 @@ from tf2_msgs.msg import TFMessage
 
 from .conversions import (matrix_from_pose, pose_from_matrix, seconds_from_duration,
                           set_pose_fields, set_transform_fields, transform_stamped)
-from ..ik import IKStatus, Prefer, solve_ik
-from ..ik.numeric import warm_up as warm_up_ik
+from .ik_worker import IKWorker, ShuttingDown
+from ..ik import IKStatus, Prefer
 from ..joint_state import JointStateMerger
 from ..kinematics import forward_kinematics, link_transforms, warm_up
 from ..robot import RobotModelError
@@ -117,7 +118,6 @@ def build_state(robot_config, prefix, tool_frame, remap):
             F_inv[i] = invert_transform(F, check=False)
     world = prefix + robot.world_frame if robot.T_world_base is not None else None
     warm_up(robot)
-    warm_up_ik(robot)
     tf_out = []
     for i in range(robot.n):
         per_joint = [transform_stamped(np.eye(4), names[i], names[i + 1], None)]
@@ -188,6 +188,7 @@ class DhKinematicsNode(Node):
 
         self._lock = threading.Lock()
         self._state = build_state(*self._state_params())
+        self._ik_worker = IKWorker()
         # read on every message: kept in attributes, updated by _on_set_parameters
         self._publish_tf = self.get_parameter('publish_tf').value
         self._ignore_timestamp = self.get_parameter('ignore_timestamp').value
@@ -388,6 +389,9 @@ class DhKinematicsNode(Node):
             response.error_code.val = exc.code
             response.message = str(exc)
             self.get_logger().warning(f'request refused: {exc}', throttle_duration_sec=1.0)
+        except ShuttingDown as exc:
+            response.error_code.val = KinematicsErrorCode.FAILURE
+            response.message = str(exc)
         except Exception as exc:  # noqa: B902 -- the node must keep serving
             response.error_code.val = KinematicsErrorCode.FAILURE
             response.message = f'internal error: {exc!r}'
@@ -455,9 +459,10 @@ class DhKinematicsNode(Node):
             tols.append(v or self.get_parameter(default).value)
         if request.prefer not in (0, 1, 2):
             raise RequestError(bad, f'prefer must be 0, 1 or 2, got {request.prefer}')
-        res = solve_ik(robot, T_0_target, seed=seed, timeout=timeout,
-                       position_tolerance=tols[0], orientation_tolerance=tols[1],
-                       position_only=request.position_only, prefer=Prefer(request.prefer))
+        res = self._ik_worker.solve(robot, T_0_target, seed=seed, timeout=timeout,
+                                    position_tolerance=tols[0], orientation_tolerance=tols[1],
+                                    position_only=request.position_only,
+                                    prefer=Prefer(request.prefer))
         response.error_code.val = STATUS_CODES[res.status]
         response.message = res.message
         response.solver = res.solver
@@ -481,10 +486,14 @@ def _spin_quietly(executor):
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:  # noqa: B902 -- expected only while the context shuts down
+        if executor.context.ok():
+            raise
 
 
 def main(args=None):
     """Run the node until SIGINT / SIGTERM; exit status 1 with one fatal line on a bad robot."""
+    faulthandler.enable()  # a crash prints every thread's Python stack
     rclpy.init(args=args)
     # The stream thread must get the GIL within ~0.1 ms when a service thread runs Python
     # (the default switch interval is 5 ms, which would show up in the /tf latency).
@@ -510,6 +519,7 @@ def main(args=None):
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not break cleanup
         # Stop the publishing thread first, then the services; destroy the nodes only once no
         # executor can touch them (destroying entities under a waiting executor can crash).
+        node._ik_worker.shutdown()
         stream.shutdown(timeout_sec=10)
         stream_thread.join(timeout=10)
         executor.shutdown(timeout_sec=10)

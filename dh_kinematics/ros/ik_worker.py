@@ -1,0 +1,70 @@
+"""IK in a worker process, so that a long IK call never holds the node's GIL.
+
+The numerical solver runs Python between its compiled attempts; in the node's own process that
+competes with the joint-state -> /tf thread for the GIL, and under parallel IK load /tf lost
+messages and its latency grew to tens of milliseconds (docs/reliability.md). The worker is a
+spawned process (no fork of a process with DDS threads) that imports only the core.
+"""
+
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+import multiprocessing
+import signal
+
+from ..ik import solve_ik
+
+
+class ShuttingDown(RuntimeError):
+    """The worker was stopped while a request waited for it."""
+
+
+def _init_worker():
+    """Worker start: ignore Ctrl-C (the node stops the pool) and load the kernels."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        import ctypes
+        ctypes.CDLL('libc.so.6').prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG: die with the node
+    except OSError:
+        pass
+    from ..ik.numeric import warm_up
+    from ..robot_yaml import load_robot
+    warm_up(load_robot('ur5e'))
+
+
+def _solve(robot, T, kwargs):
+    return solve_ik(robot, T, **kwargs)
+
+
+class IKWorker:
+    """One worker process serving :func:`dh_kinematics.ik.solve_ik` calls."""
+
+    def __init__(self):
+        self._ctx = multiprocessing.get_context('spawn')
+        self._closed = False
+        self._pool = self._new_pool()
+
+    def _new_pool(self):
+        pool = ProcessPoolExecutor(max_workers=1, mp_context=self._ctx,
+                                   initializer=_init_worker)
+        pool.submit(int)  # start the process now, not on the first request
+        return pool
+
+    def solve(self, robot, T, **kwargs):
+        """Solve in the worker; same arguments and result as ``solve_ik``."""
+        timeout = kwargs.get('timeout', 0.05)
+        try:
+            return self._pool.submit(_solve, robot, T, kwargs).result(timeout=timeout + 30.0)
+        except BrokenProcessPool:
+            if self._closed:
+                raise ShuttingDown('the node is shutting down') from None
+            self._pool = self._new_pool()
+            raise RuntimeError('the IK worker process died; it was restarted') from None
+
+    def shutdown(self):
+        """Stop the worker process now, even in the middle of a long IK call."""
+        self._closed = True
+        # ProcessPoolExecutor has no public kill; terminating its process first makes the
+        # joining shutdown below return at once instead of after the running call's timeout
+        for p in list(getattr(self._pool, '_processes', {}).values()):
+            p.terminate()
+        self._pool.shutdown(wait=True, cancel_futures=True)
