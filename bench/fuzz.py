@@ -76,7 +76,7 @@ def fuzz_node(n, rng):
     """Drive a live node with n hostile JointStates and n // 10 hostile service requests."""
     import rclpy
     from ros_helpers import start_node, stop
-    os.environ.setdefault('ROS_DOMAIN_ID', str(230 + os.getpid() % 20))
+    os.environ.setdefault('ROS_DOMAIN_ID', str(60 + os.getpid() % 40))
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     p = start_node('-r', '__ns:=/fuzz', '-p', 'robot_config:=ur5e')
     rclpy.init()

@@ -99,7 +99,7 @@ def main(argv=None):
         return ik_clients(args.clients, args.ik_clients_only)
 
     sys.setswitchinterval(1e-4)
-    os.environ.setdefault('ROS_DOMAIN_ID', str(200 + os.getpid() % 30))
+    os.environ.setdefault('ROS_DOMAIN_ID', str(20 + os.getpid() % 40))
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     import rclpy
     from sensor_msgs.msg import JointState
