@@ -70,7 +70,7 @@ def main(argv=None):
     from dh_kinematics_interfaces.srv import SolveIK
     from dh_kinematics.kinematics import end_pose
     from dh_kinematics.robot_yaml import load_robot
-    from dh_kinematics.transforms import quaternion_from_matrix
+    from dh_kinematics.ros.conversions import pose_from_matrix
 
     robot = load_robot(args.robot)
     proc = subprocess.Popen(node_command() + ['--ros-args', '-p', f'robot_config:={args.robot}'],
@@ -110,10 +110,7 @@ def main(argv=None):
             q = rng.uniform(lo, hi)
             T = end_pose(robot, q)
             req = SolveIK.Request()
-            p = req.target.pose
-            p.position.x, p.position.y, p.position.z = (float(v) for v in T[:3, 3])
-            (p.orientation.x, p.orientation.y, p.orientation.z,
-             p.orientation.w) = (float(v) for v in quaternion_from_matrix(T[:3, :3]))
+            req.target.pose = pose_from_matrix(T)
             req.seed.name = list(robot.joint_names)
             req.seed.position = [float(v) for v in rng.uniform(lo, hi)]
             req.timeout.nanosec = 50_000_000

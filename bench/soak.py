@@ -42,7 +42,7 @@ def ik_clients(n, seconds):
     from dh_kinematics_interfaces.srv import SolveIK
     from dh_kinematics.kinematics import end_pose
     from dh_kinematics.robot_yaml import load_robot
-    from dh_kinematics.transforms import quaternion_from_matrix
+    from dh_kinematics.ros.conversions import pose_from_matrix
     rclpy.init()
     node = rclpy.create_node('soak_ik_clients')
     ex = MultiThreadedExecutor(num_threads=2)
@@ -67,10 +67,7 @@ def ik_clients(n, seconds):
                 req.timeout.nanosec = 500_000_000
             else:
                 req.timeout.nanosec = 20_000_000
-            p = req.target.pose
-            p.position.x, p.position.y, p.position.z = (float(v) for v in T[:3, 3])
-            (p.orientation.x, p.orientation.y, p.orientation.z,
-             p.orientation.w) = (float(v) for v in quaternion_from_matrix(T[:3, :3]))
+            req.target.pose = pose_from_matrix(T)
             req.seed.name = list(robot.joint_names)
             req.seed.position = [float(v) for v in rng.uniform(lo, hi)]
             res = cli.call(req, timeout_sec=5.0)

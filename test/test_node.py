@@ -11,7 +11,7 @@ import pytest
 
 from dh_kinematics import kinematics as kin
 from dh_kinematics.robot_yaml import load_robot
-from dh_kinematics.transforms import quaternion_from_matrix, transform_from_position_quaternion
+from dh_kinematics.transforms import transform_from_position_quaternion
 from ros_helpers import call, spin_until, start_node, stop
 
 pytestmark = pytest.mark.ros
@@ -262,11 +262,7 @@ def _ik_request(T=None, seed=None, **fields):
     from dh_kinematics_interfaces.srv import SolveIK
     req = SolveIK.Request()
     if T is not None:
-        p = req.target.pose
-        p.position.x, p.position.y, p.position.z = (float(v) for v in T[:3, 3])
-        q = quaternion_from_matrix(T[:3, :3])
-        p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w = (float(v)
-                                                                              for v in q)
+        req.target.pose = _pose_msg(T)
     if seed is not None:
         req.seed.name = list(ROBOT.joint_names)
         req.seed.position = [float(v) for v in seed]
@@ -513,9 +509,5 @@ def test_slow_ik_call_does_not_stall_tf(rclpy_session):
 
 
 def _pose_msg(T):
-    from geometry_msgs.msg import Pose
-    p = Pose()
-    p.position.x, p.position.y, p.position.z = (float(v) for v in T[:3, 3])
-    (p.orientation.x, p.orientation.y, p.orientation.z,
-     p.orientation.w) = (float(v) for v in quaternion_from_matrix(T[:3, :3]))
-    return p
+    from dh_kinematics.ros.conversions import pose_from_matrix
+    return pose_from_matrix(T)

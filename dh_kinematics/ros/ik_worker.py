@@ -9,6 +9,7 @@ spawned process (no fork of a process with DDS threads) that imports only the co
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 import multiprocessing
+import os
 import signal
 
 from ..ik import solve_ik
@@ -21,6 +22,12 @@ class ShuttingDown(RuntimeError):
 def _init_worker():
     """Worker start: ignore Ctrl-C (the node stops the pool) and load the kernels."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # below the node's priority: a CPU-bound IK search must not take the core that the
+    # joint-state -> /tf thread needs (the stream is latency-critical, IK is request/response)
+    try:
+        os.nice(5)
+    except OSError:
+        pass
     try:
         import ctypes
         ctypes.CDLL('libc.so.6').prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG: die with the node
