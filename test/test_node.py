@@ -480,6 +480,10 @@ def test_slow_ik_call_does_not_stall_tf(rclpy_session):
         assert c.ik.wait_for_service(timeout_sec=20)
         assert c.spin_until(lambda: c.pub.get_subscription_count() > 0)
         q = (panda.lower + panda.upper) / 2
+        # a first, quick call: the IK worker process has started and loaded its kernels
+        warm = SolveIK.Request()
+        warm.target.pose = _pose_msg(kin.end_pose(panda, q))
+        assert call(c.node, c.ik, warm, timeout=30).error_code.val == E.SUCCESS
         # PREFER_MANIPULABILITY keeps searching a redundant arm's solutions until the deadline
         req = SolveIK.Request(prefer=SolveIK.Request.PREFER_MANIPULABILITY)
         T = kin.end_pose(panda, q)
