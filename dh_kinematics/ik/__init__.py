@@ -1,10 +1,11 @@
 """Inverse kinematics: pose error, result type and solvers (pure numpy / numba, no ROS)."""
 
 from .analytic import solve_analytic, structure
+from .batch import BatchIKResult, solve_ik_batch
 from .numeric import solve_ik_numeric
 from .pose_error import pose_error
 from .result import IKResult, IKStatus, Prefer
 from .solve import solve_ik
 
-__all__ = ['IKResult', 'IKStatus', 'Prefer', 'pose_error', 'solve_analytic', 'solve_ik',
-           'solve_ik_numeric', 'structure']
+__all__ = ['BatchIKResult', 'IKResult', 'IKStatus', 'Prefer', 'pose_error', 'solve_analytic',
+           'solve_ik', 'solve_ik_batch', 'solve_ik_numeric', 'structure']

@@ -139,3 +139,48 @@ def lm_attempt(q0, packed, T_target, lo, hi, w, tol_p, tol_o, position_only, max
             _fk_into(q, params, modified, T_tool, has_tool, A, frames)  # restore frames of q
             break
     return q, ep, eo, it, ep <= tol_p and (position_only or eo <= tol_o)
+
+
+@numba.njit(**_JIT)
+def _solve_one(q0, packed, T, lo, hi, w, tol_p, tol_o, position_only, max_iterations,
+               restarts):
+    """lm_attempt from q0, then up to ``restarts`` random starts within [lo, hi]."""
+    q, ep, eo, it, ok = lm_attempt(q0, packed, T, lo, hi, w, tol_p, tol_o, position_only,
+                                   max_iterations)
+    k = 0
+    while not ok and k < restarts:
+        start = lo + np.random.random(lo.shape[0]) * (hi - lo)
+        q2, ep2, eo2, it2, ok2 = lm_attempt(start, packed, T, lo, hi, w, tol_p, tol_o,
+                                            position_only, max_iterations)
+        if ok2 or ep2 + eo2 < ep + eo:
+            q, ep, eo, ok = q2, ep2, eo2, ok2
+        k += 1
+    return q, ep, eo, ok
+
+
+@numba.njit(parallel=True, **_JIT)
+def lm_batch(Q0, packed, T, lo, hi, w, tol_p, tol_o, position_only, max_iterations,
+             restarts, seed, path):
+    """Solve N targets T (N, 4, 4) from seeds Q0 (N, n): (Q, |e_p|, |e_o|, ok), each (N, ...).
+
+    ``path``: targets are consecutive poses of one path; each is solved on one thread from
+    the previous solution (warm start, continuous branches). Otherwise targets are independent
+    and spread over the threads.
+    """
+    N, n = Q0.shape
+    Q = np.empty((N, n))
+    ep, eo = np.empty(N), np.empty(N)
+    ok = np.zeros(N, dtype=np.bool_)
+    if path:
+        np.random.seed(seed)
+        q = Q0[0].copy()
+        for k in range(N):
+            q, ep[k], eo[k], ok[k] = _solve_one(q, packed, T[k], lo, hi, w, tol_p, tol_o,
+                                                position_only, max_iterations, restarts)
+            Q[k] = q
+        return Q, ep, eo, ok
+    for k in numba.prange(N):
+        np.random.seed(seed + k)  # reproducible whatever the thread that takes target k
+        Q[k], ep[k], eo[k], ok[k] = _solve_one(Q0[k], packed, T[k], lo, hi, w, tol_p, tol_o,
+                                               position_only, max_iterations, restarts)
+    return Q, ep, eo, ok

@@ -1,0 +1,74 @@
+"""Batch IK: many targets in one call (a workspace sample, or a Cartesian path)."""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _kernels as _k
+from .numeric import DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_POSITION_TOLERANCE
+from .pose_error import pose_error
+from ..kinematics import end_pose
+from ..transforms.validation import as_array, check_transform
+
+
+@dataclass
+class BatchIKResult:
+    """Per target: joints ``q`` (N, n), ``success`` (N,), and the residuals (N,) of ``q``.
+
+    ``success[k]`` is True only when FK of ``q[k]`` meets both tolerances and ``q[k]`` is within
+    the joint limits (checked after the solver, as for single calls).
+    """
+
+    q: np.ndarray
+    success: np.ndarray
+    position_error: np.ndarray
+    orientation_error: np.ndarray
+
+
+def solve_ik_batch(robot, T_0_targets, seeds=None, path=False,
+                   position_tolerance=DEFAULT_POSITION_TOLERANCE,
+                   orientation_tolerance=DEFAULT_ORIENTATION_TOLERANCE, position_only=False,
+                   restarts=50, max_iterations=100, seed=0):
+    """Solve IK for every target of ``T_0_targets`` (N, 4, 4) in one compiled call.
+
+    Parameters
+    ----------
+    seeds : array_like (N, n) or (n,), optional
+        Start of each target (a single vector is used for all); default the middle of the
+        limits. With ``path=True`` only the first seed is used.
+    path : bool
+        The targets are consecutive poses of one path: solve in order, each from the previous
+        solution, so the joints follow one continuous branch. Otherwise targets are independent
+        and solved in parallel.
+    restarts : int
+        Random restarts within the limits per target when the seed's attempt fails (there is
+        no wall-clock limit inside a batch; this and ``max_iterations`` bound the work).
+    seed : int
+        Seed of the random restarts (results are reproducible).
+
+    """
+    T = check_transform(T_0_targets, 'targets')
+    if T.ndim != 3:
+        raise ValueError(f'targets: expected shape (N, 4, 4), got {T.shape}')
+    for name, v in (('position_tolerance', position_tolerance),
+                    ('orientation_tolerance', orientation_tolerance)):
+        if not (np.isfinite(v) and v > 0):
+            raise ValueError(f'{name}: must be a positive finite number, got {v!r}')
+    N = T.shape[0]
+    lo, hi = robot.lower, robot.upper
+    if seeds is None:
+        Q0 = np.broadcast_to((lo + hi) / 2, (N, robot.n))
+    else:
+        Q0 = robot.check_joint_vector(as_array(seeds, 'seeds', (robot.n,)), 'seeds')
+        Q0 = np.broadcast_to(Q0, (N, robot.n))
+    w = np.ones(6)
+    w[3:] = 0.0 if position_only else 1.0
+    Q, _, _, _ = _k.lm_batch(np.ascontiguousarray(Q0, dtype=float), robot.kernel_pack,
+                             np.ascontiguousarray(T), lo, hi, w, float(position_tolerance),
+                             float(orientation_tolerance), bool(position_only),
+                             int(max_iterations), int(restarts), int(seed), bool(path))
+    # never lie: success is decided by FK of the answers, not by the solver's own flag
+    _, ep, eo = pose_error(end_pose(robot, Q), T)
+    ok = (ep <= position_tolerance) & (position_only | (eo <= orientation_tolerance)) & \
+        robot.within_limits(Q)
+    return BatchIKResult(Q, ok, ep, eo)

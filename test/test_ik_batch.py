@@ -1,0 +1,67 @@
+"""Batch IK: many targets in one call; every success verified here with FK."""
+
+import numpy as np
+import pytest
+
+from dh_kinematics import kinematics as kin
+from dh_kinematics.ik import solve_ik_batch
+from dh_kinematics.robot_yaml import load_robot
+from dh_kinematics.transforms import rotation_vector_from_matrix
+
+
+@pytest.mark.parametrize('name', ['ur5e', 'panda', 'puma560', 'iiwa14'])
+def test_workspace_sample(name):
+    r = load_robot(name)
+    rng = np.random.default_rng(4)
+    lo, hi = np.maximum(r.lower, -np.pi), np.minimum(r.upper, np.pi)
+    Q = rng.uniform(lo, hi, (500, r.n))
+    T = kin.end_pose(r, Q)
+    res = solve_ik_batch(r, T, seeds=rng.uniform(lo, hi, (500, r.n)))
+    assert res.q.shape == (500, r.n) and res.success.shape == (500,)
+    assert res.success.mean() >= 0.99, res.success.mean()
+    Ts = kin.end_pose(r, res.q[res.success])
+    assert np.linalg.norm(Ts[:, :3, 3] - T[res.success, :3, 3], axis=1).max() <= 1e-6
+    R = np.swapaxes(Ts[:, :3, :3], 1, 2) @ T[res.success, :3, :3]
+    assert np.linalg.norm(rotation_vector_from_matrix(R), axis=1).max() <= 1e-6
+    assert r.within_limits(res.q[res.success]).all()
+    # the flag never lies: failures really miss the tolerance or the limits
+    bad = ~res.success
+    if bad.any():
+        miss = (res.position_error[bad] > 1e-6) | (res.orientation_error[bad] > 1e-6) | \
+            ~r.within_limits(res.q[bad])
+        assert miss.all()
+    # reproducible
+    again = solve_ik_batch(r, T[:20], seeds=np.full(r.n, 0.1))
+    np.testing.assert_array_equal(again.q, solve_ik_batch(r, T[:20], seeds=np.full(r.n, 0.1)).q)
+
+
+def test_cartesian_path_follows_one_branch():
+    r = load_robot('panda')
+    q0 = np.array([0.1, -0.4, 0.2, -2.0, 0.1, 1.7, 0.5])
+    T0 = kin.end_pose(r, q0)
+    P = np.repeat(T0[None], 300, axis=0)
+    P[:, 1, 3] += np.linspace(0.0, 0.15, 300)           # 15 cm along y, 0.5 mm steps
+    res = solve_ik_batch(r, P, seeds=q0, path=True)
+    assert res.success.all()
+    assert np.abs(np.diff(res.q, axis=0)).max() < 0.05  # continuous joints, no branch jumps
+    assert np.abs(res.q[0] - q0).max() < 1e-3
+
+
+def test_position_only_for_a_planar_arm():
+    r = load_robot('spong_planar_elbow')
+    Q = np.random.default_rng(2).uniform(-3, 3, (200, 2))
+    res = solve_ik_batch(r, kin.end_pose(r, Q), position_only=True)
+    assert res.success.mean() >= 0.99
+
+
+@pytest.mark.parametrize('kwargs,match', [
+    (dict(T=np.eye(4)), r'expected shape \(N, 4, 4\)'),
+    (dict(T=np.full((3, 4, 4), np.nan)), 'NaN'),
+    (dict(seeds=np.zeros(5)), r'seeds: expected shape'),
+    (dict(position_tolerance=0.0), 'position_tolerance: must be a positive'),
+])
+def test_bad_input(kwargs, match):
+    r = load_robot('ur5e')
+    T = kwargs.pop('T', kin.end_pose(r, np.zeros((3, 6))))
+    with pytest.raises(ValueError, match=match):
+        solve_ik_batch(r, T, **kwargs)
