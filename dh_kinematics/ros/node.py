@@ -516,18 +516,30 @@ def main(args=None):
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not break cleanup
-        # Stop the publishing thread first, then the services; destroy the nodes only once no
-        # executor can touch them (destroying entities under a waiting executor can crash).
-        node._ik_worker.shutdown()
-        stream.shutdown(timeout_sec=10)
-        stream_thread.join(timeout=10)
-        executor.shutdown(timeout_sec=10)
-        if not stream_thread.is_alive():
-            node.io.destroy_node()
-            node.destroy_node()
-        rclpy.try_shutdown()
+        # A second Ctrl-C (or SIGTERM after SIGINT) can arrive before the handlers are reset:
+        # every step is idempotent, so cleanup simply starts again.
+        while True:
+            try:
+                _shutdown(node, executor, stream, stream_thread)
+                break
+            except KeyboardInterrupt:
+                continue
     return 0
+
+
+def _shutdown(node, executor, stream, stream_thread):
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, signal.SIG_IGN)
+    # Stop the publishing thread first, then the services; destroy the nodes only once no
+    # executor can touch them (destroying entities under a waiting executor can crash).
+    node._ik_worker.shutdown()
+    stream.shutdown(timeout_sec=10)
+    stream_thread.join(timeout=10)
+    executor.shutdown(timeout_sec=10)
+    if not stream_thread.is_alive():
+        node.io.destroy_node()  # destroy_node is idempotent
+        node.destroy_node()
+    rclpy.try_shutdown()
 
 
 if __name__ == '__main__':
