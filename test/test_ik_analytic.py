@@ -17,7 +17,8 @@ def test_structure_comes_from_the_table_not_the_name():
     assert structure(load_robot('ur5e')) == 'ur'
     assert structure(load_robot('ur10e')) == 'ur'
     assert structure(load_robot('spong_planar_elbow')) == 'planar_2r'
-    for name in ('panda', 'iiwa14', 'scara', 'spong_cylindrical'):
+    assert structure(load_robot('puma560')) == 'spherical_wrist'
+    for name in ('panda', 'iiwa14', 'scara', 'spong_cylindrical', 'stanford_arm'):
         assert structure(load_robot(name)) is None
     # a UR-shaped table under another name is recognised; a changed twist is not
     ur = load_robot('ur5e')
@@ -29,21 +30,32 @@ def test_structure_comes_from_the_table_not_the_name():
     assert structure(twisted) is None
 
 
-@pytest.mark.parametrize('name', ['ur5e', 'ur10e'])
-def test_ur_closed_form_contains_the_generating_joints(name):
+@pytest.mark.parametrize('name,kind', [('ur5e', 'ur'), ('ur10e', 'ur'),
+                                       ('puma560', 'spherical_wrist')])
+def test_closed_form_contains_the_generating_joints(name, kind):
     r = load_robot(name)
     rng = np.random.default_rng(11)
     counts = []
     for q in rng.uniform(-np.pi, np.pi, size=(2000, 6)):
         q[2] = rng.uniform(-np.pi, np.pi)
         T = kin.end_pose(r, q)
-        kind, sols = solve_analytic(r, T)
-        assert kind == 'ur'
+        got, sols = solve_analytic(r, T)
+        assert got == kind
         assert min(_angle_diff(s, q) for s in sols) < 1e-7
         err = np.abs(kin.end_pose(r, np.array(sols)) - T).max()
         assert err < 1e-9
         counts.append(len(sols))
     assert max(counts) == 8 and np.mean(counts) > 6
+
+
+def test_spherical_wrist_singularity_keeps_the_seed_wrist_angle():
+    r = load_robot('puma560')
+    q = np.array([0.3, -0.4, 0.5, 0.7, 0.0, -0.2])      # theta_5 = 0: axes 4 and 6 aligned
+    T = kin.end_pose(r, q)
+    res = solve_ik(r, T, seed=q)
+    assert res.success and res.solver == 'analytic:spherical_wrist'
+    assert np.abs(res.q - q).max() < 1e-7              # theta_4 taken from the seed
+    assert np.abs(kin.end_pose(r, np.array(res.solutions)) - T).max() < 1e-9
 
 
 def test_planar_elbow_up_and_down_example_3_1():

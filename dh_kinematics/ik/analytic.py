@@ -7,6 +7,9 @@ Structures recognised (standard DH, all revolute):
 * ``ur``: three parallel axes, the UR family's table alpha = (90, 0, 0, 90, -90, 0) deg with
   a_1 = a_4 = a_5 = a_6 = 0 and d_2 = d_3 = 0: up to 8 solutions (shoulder left/right x
   wrist up/down x elbow up/down).
+* ``spherical_wrist``: PUMA-type arms, alpha_1 = +-90 with a_1 = 0, alpha_2 = 0, alpha_3 =
+  +-90, and a spherical wrist (a_4 = a_5 = a_6 = 0, d_5 = 0, alpha_5 = -alpha_4 = -+90):
+  kinematic decoupling, up to 8 solutions.
 
 Solutions are DH angles theta_i turned into joint values q_i = theta_i - offset_i and wrapped
 into (-pi, pi]; :func:`dh_kinematics.ik.solve.solve_ik` adds 2 pi where the limits allow and
@@ -44,6 +47,11 @@ def structure(robot):
             all(_is(js[i].a, 0.0) for i in (0, 3, 4, 5)) and _is(js[1].d, 0.0) and \
             _is(js[2].d, 0.0):
         return 'ur'
+    if robot.n == 6 and _is(abs(js[0].alpha), hp) and _is(js[0].a, 0.0) and \
+            _is(js[1].alpha, 0.0) and _is(abs(js[2].alpha), hp) and abs(js[1].a) > _EPS and \
+            _is(abs(js[3].alpha), hp) and _is(js[4].alpha, -js[3].alpha) and \
+            all(_is(js[i].a, 0.0) for i in (3, 4, 5)) and _is(js[4].d, 0.0):
+        return 'spherical_wrist'
     return None
 
 
@@ -108,6 +116,46 @@ def _ur(robot, T_0_6, theta6_free):
     return sols
 
 
+def _spherical_wrist(robot, T_0_6, theta4_free):
+    """PUMA-type arm (alpha_1, alpha_3 = +-90, alpha_2 = 0) with a spherical wrist.
+
+    Kinematic decoupling (Spong sec. 3.3): the wrist centre o_c = o_6 - d_6 z_6 = o_4 fixes
+    theta_1 (o_c . z_1 = d_2 + d_3), then theta_2, theta_3 as a 2R problem in frame 1 with the
+    second link (a_3, d_4) of length hypot(a_3, d_4); R_6^3 = R_3^0^T R_6^0 =
+    R_{z,theta4} R_{y,-s theta5} R_{z,theta6} (s = sin alpha_4) gives the wrist angles as ZYZ
+    Euler angles (eq. 2.27-2.34), both branches: up to 4 x 2 = 8 solutions.
+    """
+    from ..transforms.euler import euler_zyz_from_matrix
+    js = robot.joints
+    d1, a2, a3, d4, d6 = js[0].d, js[1].a, js[2].a, js[3].d, js[5].d
+    s1a, s3a, s4a = math.sin(js[0].alpha), math.sin(js[2].alpha), math.sin(js[3].alpha)
+    off = (js[1].d + js[2].d) / s1a
+    pc = T_0_6[:3, 3] - d6 * T_0_6[:3, 2]
+    px, py, pz = pc[0], pc[1], pc[2] - d1
+    r = math.hypot(px, py)
+    if r < abs(off) - 1e-12 or r < _EPS:
+        return []
+    phi = math.atan2(py, px)
+    base = math.asin(max(-1.0, min(1.0, off / r)))
+    L, beta = math.hypot(a3, d4), math.atan2(s3a * d4, a3)
+    offsets = np.array([j.theta for j in js])
+    sols = []
+    for t1 in (phi + base, phi + math.pi - base):
+        X = px * math.cos(t1) + py * math.sin(t1)          # p . x_1
+        Y = s1a * pz                                       # p . y_1, y_1 = (0, 0, s1a)
+        for t2, t in _two_link(X, Y, a2, L):
+            t3 = t + beta
+            q = np.array([t1, t2, t3, 0.0, 0.0, 0.0]) - offsets
+            A = link_transforms(robot, q)
+            R03 = (A[0] @ A[1] @ A[2])[:3, :3]
+            f, th, p = euler_zyz_from_matrix(R03.T @ T_0_6[:3, :3], check=False)
+            if th < 1e-10:
+                f, p = theta4_free, p + f - theta4_free   # wrist singular: keep theta_4
+            sols.append(np.array([t1, t2, t3, f, -s4a * th, p]))
+            sols.append(np.array([t1, t2, t3, f + math.pi, s4a * th, p + math.pi]))
+    return sols
+
+
 def solve_analytic(robot, T_0_end, seed=None):
     """Return (structure name, list of joint vectors) reaching T_0_end, or (None, []).
 
@@ -125,6 +173,9 @@ def solve_analytic(robot, T_0_end, seed=None):
     if kind == 'ur':
         free = 0.0 if seed is None else float(seed[5]) + offsets[5]
         thetas = _ur(robot, T, free)
+    elif kind == 'spherical_wrist':
+        free = 0.0 if seed is None else float(seed[3]) + offsets[3]
+        thetas = _spherical_wrist(robot, T, free)
     else:
         thetas = _planar(robot, T)
     return kind, [np.array([_wrap(t) for t in th - offsets]) for th in thetas]
