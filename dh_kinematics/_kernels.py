@@ -125,9 +125,10 @@ def _fk_rows(q, params, modified, T_tool, has_tool, out, lo, hi):
 
 
 @numba.njit(parallel=True, **_JIT)
-def fk_batch(q, params, modified, T_tool, has_tool):
+def fk_batch(q, packed):
     """All frames for each row of q (N, n): ((N, m, 4, 4), flat index of a bad q or -1)."""
     N, n = q.shape
+    params, modified, T_tool, has_tool = _unpack(n, packed)
     bad = first_bad(q)
     out = np.empty((N, n + 1 + (1 if has_tool else 0), 4, 4))
     if bad >= 0:
@@ -210,9 +211,10 @@ def _jacobian_rows(q, params, modified, T_tool, has_tool, in_tool_frame, out, lo
 
 
 @numba.njit(parallel=True, **_JIT)
-def jacobian_batch(q, params, modified, T_tool, has_tool, in_tool_frame):
+def jacobian_batch(q, packed, in_tool_frame):
     """Geometric Jacobians (N, 6, n) for each row of q, and the flat index of a bad q or -1."""
     N, n = q.shape
+    params, modified, T_tool, has_tool = _unpack(n, packed)
     bad = first_bad(q)
     out = np.empty((N, 6, n))
     if bad >= 0:

@@ -30,7 +30,7 @@ def _run_batch(robot, q, batch, *extra):
     """
     q = _as_q(robot, q)
     q2 = np.ascontiguousarray(q.reshape(-1, robot.n))
-    out, bad = batch(q2, *robot.kernel_args, *extra)
+    out, bad = batch(q2, robot.kernel_pack, *extra)
     if bad >= 0:
         _raise_bad(robot, q, bad)
     return out.reshape(q.shape[:-1] + out.shape[1:])

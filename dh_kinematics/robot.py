@@ -98,7 +98,6 @@ class Robot:
     description: str = ''
     # Arrays for the numba kernels, derived once in __post_init__.
     params: np.ndarray = field(init=False, repr=False, compare=False)
-    kernel_args: tuple = field(init=False, repr=False, compare=False)
     kernel_pack: np.ndarray = field(init=False, repr=False, compare=False)
     q_shape: tuple = field(init=False, repr=False, compare=False)
     #: Lower and upper joint limits, shape (n,); boolean mask of prismatic joints.
@@ -136,10 +135,9 @@ class Robot:
             rows.append([j.a, ca, sa, j.d, j.theta, 1.0 if j.is_prismatic else 0.0])
         object.__setattr__(self, 'params', _frozen(rows))
         has_tool = self.T_n_tool is not None
-        object.__setattr__(self, 'kernel_args', (
+        object.__setattr__(self, 'kernel_pack', _frozen(pack(
             self.params, self.convention == MODIFIED,
-            self.T_n_tool if has_tool else _frozen(np.eye(4)), has_tool))
-        object.__setattr__(self, 'kernel_pack', _frozen(pack(*self.kernel_args)))
+            self.T_n_tool if has_tool else np.eye(4), has_tool)))
         object.__setattr__(self, 'q_shape', (len(self.joints),))
         object.__setattr__(self, 'lower', _frozen([j.lower for j in self.joints]))
         object.__setattr__(self, 'upper', _frozen([j.upper for j in self.joints]))
