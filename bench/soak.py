@@ -49,7 +49,7 @@ def ik_clients(n, seconds):
     ex.add_node(node)
     threading.Thread(target=ex.spin, daemon=True).start()
     robot = load_robot('iiwa14')
-    stats = {'calls': 0, 'codes': {}}
+    stats = {'calls': 0, 'codes': {}, 'over': []}  # over: round trip - timeout, seconds
     lock = threading.Lock()
 
     def worker(k):
@@ -70,8 +70,11 @@ def ik_clients(n, seconds):
             req.target.pose = pose_from_matrix(T)
             req.seed.name = list(robot.joint_names)
             req.seed.position = [float(v) for v in rng.uniform(lo, hi)]
+            t0 = time.monotonic()
             res = cli.call(req, timeout_sec=5.0)
+            dt = time.monotonic() - t0
             with lock:
+                stats['over'].append(dt - req.timeout.nanosec * 1e-9)
                 stats['calls'] += 1
                 code = None if res is None else res.error_code.val
                 stats['codes'][code] = stats['codes'].get(code, 0) + 1
@@ -80,7 +83,10 @@ def ik_clients(n, seconds):
         t.start()
     for t in threads:
         t.join()
-    print(f'IK clients: {stats["calls"]} calls, result codes {stats["codes"]}', flush=True)
+    over = np.array(stats['over']) * 1e3
+    print(f'IK clients: {stats["calls"]} calls, result codes {stats["codes"]}; round trip '
+          f'minus requested timeout: median {np.median(over):.2f} ms, p99 '
+          f'{np.percentile(over, 99):.2f} ms, max {over.max():.2f} ms', flush=True)
     ex.shutdown()
     rclpy.try_shutdown()
 

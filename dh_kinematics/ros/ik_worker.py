@@ -15,6 +15,12 @@ import signal
 from ..ik import solve_ik
 
 
+#: Worker processes: concurrent IK requests run in parallel up to this many. One core is left
+#: to the joint-state stream: on the 2-core machine two busy workers cost /tf 26 % of a 1 kHz
+#: stream (one worker: about 1 %), docs/reliability.md.
+IK_WORKERS = max(1, min(2, (os.cpu_count() or 1) - 1))
+
+
 class ShuttingDown(RuntimeError):
     """The worker was stopped while a request waited for it."""
 
@@ -43,7 +49,7 @@ def _solve(robot, T, kwargs):
 
 
 class IKWorker:
-    """One worker process serving :func:`dh_kinematics.ik.solve_ik` calls."""
+    """A pool of :data:`IK_WORKERS` processes serving :func:`dh_kinematics.ik.solve_ik`."""
 
     def __init__(self):
         self._ctx = multiprocessing.get_context('spawn')
@@ -51,9 +57,10 @@ class IKWorker:
         self._pool = self._new_pool()
 
     def _new_pool(self):
-        pool = ProcessPoolExecutor(max_workers=1, mp_context=self._ctx,
+        pool = ProcessPoolExecutor(max_workers=IK_WORKERS, mp_context=self._ctx,
                                    initializer=_init_worker)
-        pool.submit(int)  # start the process now, not on the first request
+        for _ in range(IK_WORKERS):
+            pool.submit(int)  # start the processes now, not on the first requests
         return pool
 
     def solve(self, robot, T, **kwargs):

@@ -19,7 +19,7 @@ import numpy as np
 from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
                                 SetParametersResult)
 import rclpy
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.exceptions import ParameterUninitializedException
 from rclpy.executors import (ExternalShutdownException, MultiThreadedExecutor,
                              SingleThreadedExecutor)
@@ -33,7 +33,7 @@ from tf2_msgs.msg import TFMessage
 
 from .conversions import (matrix_from_pose, pose_from_matrix, seconds_from_duration,
                           set_pose_fields, set_transform_fields, transform_stamped)
-from .ik_worker import IKWorker, ShuttingDown
+from .ik_worker import IK_WORKERS, IKWorker, ShuttingDown
 from ..ik import IKStatus, Prefer
 from ..joint_state import JointStateMerger
 from ..kinematics import forward_kinematics, link_transforms, warm_up
@@ -197,7 +197,9 @@ class DhKinematicsNode(Node):
         self._pending = None  # stamp of data not yet published (publish_frequency > 0)
         self._timer = None
 
-        self._cb_ik = MutuallyExclusiveCallbackGroup()
+        # reentrant: concurrent IK requests run side by side in the worker processes instead
+        # of queueing behind a long one (each request's timeout is then its own)
+        self._cb_ik = ReentrantCallbackGroup()
         self._cb_fk = MutuallyExclusiveCallbackGroup()
         # The joint-state -> /tf path runs on its own node and executor thread (see
         # StreamNode): rclpy's MultiThreadedExecutor costs ~1 ms per callback, which alone
@@ -504,7 +506,7 @@ def main(args=None):
         rclpy.logging.get_logger('dh_kinematics').fatal(f'cannot start: {exc}')
         rclpy.try_shutdown()
         return 1
-    executor = MultiThreadedExecutor(num_threads=3)
+    executor = MultiThreadedExecutor(num_threads=2 + IK_WORKERS)
     executor.add_node(node)
     stream = SingleThreadedExecutor()
     stream.add_node(node.io)
