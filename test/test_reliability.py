@@ -291,3 +291,41 @@ def test_signal_during_an_ik_call_exits_cleanly(rclpy_session, sig):
         node.destroy_node()
         if p.poll() is None:
             p.kill()
+
+
+def test_a_queued_ik_request_still_honours_its_timeout(rclpy_session):
+    """A short request behind a long one (all workers busy) answers within its own budget."""
+    import rclpy
+    from dh_kinematics_interfaces.msg import KinematicsErrorCode as E
+    from dh_kinematics_interfaces.srv import SolveIK
+    from dh_kinematics.ros.conversions import pose_from_matrix
+    p = start_node('-r', '__ns:=/queue', '-p', 'robot_config:=panda')
+    node = rclpy.create_node('queue_client')
+    try:
+        cli = node.create_client(SolveIK, '/queue/dh_kinematics/solve_ik')
+        assert cli.wait_for_service(timeout_sec=20)
+        panda = load_robot('panda')
+        q = (panda.lower + panda.upper) / 2
+        warm = SolveIK.Request()
+        warm.target.pose = pose_from_matrix(kin.end_pose(panda, q))
+        assert call(node, cli, warm, timeout=30).error_code.val == E.SUCCESS
+        longs = []
+        for _ in range(2):   # occupy every worker (1 on 2 cores, 2 on more)
+            req = SolveIK.Request(prefer=SolveIK.Request.PREFER_MANIPULABILITY)
+            req.target.pose = warm.target.pose
+            req.timeout.sec = 2
+            longs.append(cli.call_async(req))
+        spin_until(node, lambda: False, timeout=0.3)
+        short = SolveIK.Request(prefer=SolveIK.Request.PREFER_MANIPULABILITY)
+        short.target.pose = warm.target.pose
+        short.timeout.nanosec = 100_000_000
+        t0 = time.monotonic()
+        res = call(node, cli, short)
+        elapsed = time.monotonic() - t0
+        assert res.error_code.val in (E.SUCCESS, E.TIMED_OUT), res.message
+        assert elapsed < 0.1 + 0.25, elapsed          # its own budget plus a small margin
+        assert spin_until(node, lambda: all(f.done() for f in longs), timeout=10)
+    finally:
+        node.destroy_node()
+        code, _, err = stop(p)
+        assert code == 0, err

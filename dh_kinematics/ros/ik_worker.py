@@ -11,8 +11,16 @@ from concurrent.futures.process import BrokenProcessPool
 import multiprocessing
 import os
 import signal
+import threading
+import time
 
-from ..ik import solve_ik
+import numpy as np
+
+from ..ik import IKResult, IKStatus, pose_error, solve_ik
+from ..kinematics import end_pose
+
+#: Extra wait past a request's deadline before a still-queued request is cancelled, seconds.
+QUEUE_GRACE = 0.02
 
 
 #: Worker processes: concurrent IK requests run in parallel up to this many. One core is left
@@ -44,8 +52,19 @@ def _init_worker():
     warm_up(load_robot('ur5e'))
 
 
-def _solve(robot, T, kwargs):
-    return solve_ik(robot, T, **kwargs)
+def _solve(robot, T, kwargs, deadline):
+    # the budget counts from the request's arrival at the node (CLOCK_MONOTONIC is shared by
+    # all processes), so time spent queued for a worker is not given again
+    remaining = deadline - time.monotonic()
+    if remaining <= 0.0:
+        return _timed_out(robot, T, kwargs.get('seed'), 'timed out waiting for an IK worker')
+    return solve_ik(robot, T, **dict(kwargs, timeout=remaining))
+
+
+def _timed_out(robot, T, seed, message):
+    q = (robot.lower + robot.upper) / 2 if seed is None else np.asarray(seed, dtype=float)
+    _, ep, eo = pose_error(end_pose(robot, q), T)
+    return IKResult(IKStatus.TIMED_OUT, q, float(ep), float(eo), message, solver='none')
 
 
 class IKWorker:
@@ -54,25 +73,40 @@ class IKWorker:
     def __init__(self):
         self._ctx = multiprocessing.get_context('spawn')
         self._closed = False
+        self._free = threading.Semaphore(IK_WORKERS)
         self._pool = self._new_pool()
 
     def _new_pool(self):
         pool = ProcessPoolExecutor(max_workers=IK_WORKERS, mp_context=self._ctx,
                                    initializer=_init_worker)
-        for _ in range(IK_WORKERS):
-            pool.submit(int)  # start the processes now, not on the first requests
+        # start the processes and load their kernels now (about 2 s), so that the service
+        # is only advertised once a request can be served within its timeout
+        for f in [pool.submit(int) for _ in range(IK_WORKERS)]:
+            f.result(timeout=120)
         return pool
 
-    def solve(self, robot, T, **kwargs):
-        """Solve in the worker; same arguments and result as ``solve_ik``."""
-        timeout = kwargs.get('timeout', 0.05)
+    def solve(self, robot, T, timeout=0.05, **kwargs):
+        """Solve in a worker; same arguments and result as ``solve_ik``.
+
+        ``timeout`` is the whole budget from now, including any wait for a free worker: a
+        request still queued at its deadline is cancelled and answered TIMED_OUT.
+        """
+        deadline = time.monotonic() + timeout
+        # the wait for a free worker is here, not in the pool's own queue (whose items cannot
+        # be cancelled once handed to a process), so a request's deadline holds while queued
+        if not self._free.acquire(timeout=timeout + QUEUE_GRACE):
+            return _timed_out(robot, T, kwargs.get('seed'), f'timed out after {timeout:.6g} s '
+                              'waiting for an IK worker (all busy with other requests)')
         try:
-            return self._pool.submit(_solve, robot, T, kwargs).result(timeout=timeout + 30.0)
+            return self._pool.submit(_solve, robot, T, kwargs, deadline).result(
+                timeout=timeout + 30.0)
         except BrokenProcessPool:
             if self._closed:
                 raise ShuttingDown('the node is shutting down') from None
             self._pool = self._new_pool()
             raise RuntimeError('the IK worker process died; it was restarted') from None
+        finally:
+            self._free.release()
 
     def shutdown(self):
         """Stop the worker process now, even in the middle of a long IK call."""
