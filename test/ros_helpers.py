@@ -1,7 +1,6 @@
 """Helpers for the node tests: start the real executable, spin until a condition holds."""
 
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -63,12 +62,3 @@ def call(node, client, request, timeout=10.0):
     future = client.call_async(request)
     assert spin_until(node, future.done, timeout), f'{client.srv_name}: no response'
     return future.result()
-
-
-def has_launch_ros():
-    """Return True where launch_ros (and ros2 launch) can be imported."""
-    try:
-        import launch_ros  # noqa: F401
-        return shutil.which('ros2') is not None
-    except ImportError:
-        return False

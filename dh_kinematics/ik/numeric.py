@@ -125,12 +125,12 @@ def solve_ik_numeric(robot, T_0_target, seed=None, timeout=0.05,
     def ok(ep, eo):
         return ep <= position_tolerance and (position_only or eo <= orientation_tolerance)
 
-    dist = float(np.linalg.norm(T[:3, 3]))
-    if dist > reach_bound(robot) * (1 + 1e-9) + position_tolerance:
+    dist, reach = float(np.linalg.norm(T[:3, 3])), reach_bound(robot)
+    if dist > reach * (1 + 1e-9) + position_tolerance:
         q = np.clip(seed, lo, hi)
         ep, eo = errors(q)
         return IKResult(IKStatus.NO_SOLUTION, q, ep, eo, f'target is {dist:.6g} m from the base '
-                        f'origin, beyond the reach bound {reach_bound(robot):.6g} m',
+                        f'origin, beyond the reach bound {reach:.6g} m',
                         solver='numeric:lm')
 
     T = np.ascontiguousarray(T)

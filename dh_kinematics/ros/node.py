@@ -32,7 +32,8 @@ from std_msgs.msg import String
 from tf2_msgs.msg import TFMessage
 
 from .conversions import (matrix_from_pose, pose_from_matrix, seconds_from_duration,
-                          set_pose_fields, set_transform_fields, transform_stamped)
+                          seconds_from_time, set_pose_fields, set_transform_fields,
+                          transform_stamped)
 from .ik_worker import IK_WORKERS, IKWorker, ShuttingDown
 from ..ik import IKStatus, Prefer
 from ..joint_state import JointStateMerger
@@ -332,7 +333,7 @@ class DhKinematicsNode(Node):
                             '(set ignore_timestamp to silence this)')
         with self._lock:
             state = self._state
-            res = state.merger.update(msg.name, msg.position, stamp.sec + stamp.nanosec * 1e-9)
+            res = state.merger.update(msg.name, msg.position, seconds_from_time(stamp))
             if res.accepted and self._timer is not None:
                 self._pending = stamp
         for n in res.unknown:
