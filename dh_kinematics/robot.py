@@ -5,6 +5,7 @@ in SI units (metres, radians) here; degrees and millimetres exist only in the YA
 """
 
 from dataclasses import dataclass, field
+import math
 from typing import Optional, Tuple
 
 import numpy as np
@@ -104,6 +105,9 @@ class Robot:
     lower: np.ndarray = field(init=False, repr=False, compare=False)
     upper: np.ndarray = field(init=False, repr=False, compare=False)
     is_prismatic: np.ndarray = field(init=False, repr=False, compare=False)
+    #: Upper bound of the distance from o_0 to the end frame's origin over the joint limits,
+    #: metres: the sum of the links' reaches hypot(a_i, |d_i|) plus the tool offset.
+    reach: float = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         if self.convention not in (STANDARD, MODIFIED):
@@ -144,6 +148,11 @@ class Robot:
         mask = np.array([j.is_prismatic for j in self.joints])
         mask.setflags(write=False)
         object.__setattr__(self, 'is_prismatic', mask)
+        reach = sum(math.hypot(j.a, max(abs(j.d), abs(j.d + j.lower), abs(j.d + j.upper))
+                               if j.is_prismatic else abs(j.d)) for j in self.joints)
+        if has_tool:
+            reach += float(np.linalg.norm(self.T_n_tool[:3, 3]))
+        object.__setattr__(self, 'reach', reach)
 
     # -- derived views ---------------------------------------------------------------------
     @property

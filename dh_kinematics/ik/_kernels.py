@@ -72,34 +72,41 @@ def _solve_spd(H, g, L, x):
     return True
 
 
-@numba.njit(**_JIT)
-def lm_attempt(q0, packed, T_target, lo, hi, w, tol_p, tol_o, position_only, max_iterations):
-    """One damped least-squares attempt from q0; returns (q, |e_p|, |e_o|, iterations, ok).
+#: Damping factor lambda_0 of W_N = lambda_0 E I (Chan & Lawrence 1988, RTB's "chan" LM).
+LAMBDA_0 = 0.1
+_TWO_PI = 2.0 * math.pi
 
-    Minimizes e^T W e over q within [lo, hi] (clipped steps), W = diag(w) (w[3:] = 0 for
-    position only), with Levenberg-Marquardt damping adapted per step.
+
+@numba.njit(**_JIT)
+def lm_attempt(q, packed, T_target, lo, hi, w, tol_p, tol_o, position_only, max_iterations):
+    """One damped least-squares attempt, updating q (n,) in place.
+
+    Each step solves (J^T W J + lambda_0 E I) dq = J^T W e with E = e^T W e / 2, W = diag(w)
+    (w[3:] = 0 for position only): damping that vanishes at the solution, so the last steps
+    are Gauss-Newton. Revolute joints move freely (their limits are met afterwards by 2 pi
+    shifts, :func:`wrap_into_limits`); prismatic joints are clipped into [lo, hi].
+    Returns (|e_p|, |e_o|, iterations, converged).
     """
-    n = q0.shape[0]
+    n = q.shape[0]
     params, modified, T_tool, has_tool = _unpack(n, packed)
     m = n + 1 + (1 if has_tool else 0)
     frames, A = np.empty((m, 4, 4)), np.empty((4, 4))
     J, H, L = np.empty((6, n)), np.empty((n, n)), np.empty((n, n))
     g, dq = np.empty(n), np.empty(n)
-    e, e_new = np.empty(6), np.empty(6)
+    e = np.empty(6)
     tmp3, aa = np.empty((3, 3)), np.empty(4)
-    q = np.minimum(np.maximum(q0, lo), hi)
-    q_new = q.copy()
-    _fk_into(q, params, modified, T_tool, has_tool, A, frames)
-    ep, eo = pose_error_into(frames[m - 1], T_target, tmp3, aa, e)
-    cost = 0.0
-    for r in range(6):
-        cost += w[r] * e[r] * e[r]
-    lam = 1e-3
     it = 0
-    while it < max_iterations:
+    while True:
+        _fk_into(q, params, modified, T_tool, has_tool, A, frames)
+        ep, eo = pose_error_into(frames[m - 1], T_target, tmp3, aa, e)
         if ep <= tol_p and (position_only or eo <= tol_o):
-            return q, ep, eo, it, True
+            return ep, eo, it, True
+        if it >= max_iterations or not (math.isfinite(ep) and math.isfinite(eo)):
+            return ep, eo, it, False
         it += 1
+        E = 0.0
+        for r in range(6):
+            E += 0.5 * w[r] * e[r] * e[r]
         _jacobian_into(frames, params, modified, J)
         for i in range(n):
             s = 0.0
@@ -112,50 +119,89 @@ def lm_attempt(q0, packed, T_target, lo, hi, w, tol_p, tol_o, position_only, max
                     s += J[r, i] * w[r] * J[r, j]
                 H[i, j] = s
                 H[j, i] = s
-        improved = False
-        while lam < 1e8:
-            for i in range(n):
-                H[i, i] += lam
-            okc = _solve_spd(H, g, L, dq)
-            for i in range(n):
-                H[i, i] -= lam
-            if okc:
-                for i in range(n):
-                    q_new[i] = min(max(q[i] + dq[i], lo[i]), hi[i])
-                _fk_into(q_new, params, modified, T_tool, has_tool, A, frames)
-                ep_new, eo_new = pose_error_into(frames[m - 1], T_target, tmp3, aa, e_new)
-                c_new = 0.0
-                for r in range(6):
-                    c_new += w[r] * e_new[r] * e_new[r]
-                if c_new < cost:
-                    q[:] = q_new
-                    e[:] = e_new
-                    ep, eo, cost = ep_new, eo_new, c_new
-                    lam = max(lam * 0.5, 1e-9)
-                    improved = True
-                    break
-            lam *= 10.0
-        if not improved:
-            _fk_into(q, params, modified, T_tool, has_tool, A, frames)  # restore frames of q
-            break
-    return q, ep, eo, it, ep <= tol_p and (position_only or eo <= tol_o)
+            H[i, i] += LAMBDA_0 * E + 1e-12
+        if not _solve_spd(H, g, L, dq):
+            return ep, eo, it, False
+        for i in range(n):
+            q[i] += dq[i]
+            if params[i, 5] != 0.0:
+                q[i] = min(max(q[i], lo[i]), hi[i])
 
 
 @numba.njit(**_JIT)
-def _solve_one(q0, packed, T, lo, hi, w, tol_p, tol_o, position_only, max_iterations,
-               restarts):
-    """lm_attempt from q0, then up to ``restarts`` random starts within [lo, hi]."""
-    q, ep, eo, it, ok = lm_attempt(q0, packed, T, lo, hi, w, tol_p, tol_o, position_only,
-                                   max_iterations)
-    k = 0
-    while not ok and k < restarts:
-        start = lo + np.random.random(lo.shape[0]) * (hi - lo)
-        q2, ep2, eo2, it2, ok2 = lm_attempt(start, packed, T, lo, hi, w, tol_p, tol_o,
-                                            position_only, max_iterations)
-        if ok2 or ep2 + eo2 < ep + eo:
-            q, ep, eo, ok = q2, ep2, eo2, ok2
-        k += 1
-    return q, ep, eo, ok
+def wrap_into_limits(q, seed, lo, hi, packed):
+    """Shift revolute joints of q by multiples of 2 pi into [lo, hi], each nearest the seed.
+
+    Returns False (q partly shifted) when some joint has no such shift or is not finite.
+    """
+    n = q.shape[0]
+    for i in range(n):
+        v = q[i]
+        if not math.isfinite(v):
+            return False
+        if packed[6 * i + 5] != 0.0:                 # prismatic: no shift
+            if v < lo[i] or v > hi[i]:
+                return False
+            continue
+        k_lo = math.ceil((lo[i] - v) / _TWO_PI)
+        k_hi = math.floor((hi[i] - v) / _TWO_PI)
+        if k_lo > k_hi:
+            return False
+        k = min(max(round((seed[i] - v) / _TWO_PI), k_lo), k_hi)
+        v += k * _TWO_PI
+        q[i] = min(max(v, lo[i]), hi[i])             # rounding of v + 2 pi k at a limit
+    return True
+
+
+@numba.njit(**_JIT)
+def end_error(q, packed, T_target):
+    """(|e_p|, |e_o|) of the end frame of q against T_target: the final check of an answer."""
+    n = q.shape[0]
+    params, modified, T_tool, has_tool = _unpack(n, packed)
+    m = n + 1 + (1 if has_tool else 0)
+    frames = np.empty((m, 4, 4))
+    _fk_into(q, params, modified, T_tool, has_tool, np.empty((4, 4)), frames)
+    return pose_error_into(frames[m - 1], T_target, np.empty((3, 3)), np.empty(4), np.empty(6))
+
+
+@numba.njit(**_JIT)
+def random_start(lo, hi, rs_base, k, q):
+    """Attempt k's start: uniform within [lo, hi], the same for a given (rs_base, k)."""
+    np.random.seed((rs_base + 7919 * k) % 4294967296)
+    for i in range(q.shape[0]):
+        q[i] = lo[i] + np.random.random() * (hi[i] - lo[i])
+
+
+@numba.njit(**_JIT)
+def lm_solve(seed, packed, T, lo, hi, w, tol_p, tol_o, position_only, max_iterations,
+             first, last, rs_base):
+    """Attempts first .. last - 1 (0: from the seed, k: from random_start k) until one succeeds.
+
+    Success means converged, shifted into the limits nearest the seed and re-checked with FK.
+    Returns (q, |e_p|, |e_o|, iterations, next attempt, ok); without success, q is the attempt
+    with the smallest residual (not shifted into the limits).
+    """
+    n = seed.shape[0]
+    q = np.empty(n)
+    best = seed.copy()
+    best_ep, best_eo = math.inf, math.inf
+    iters = 0
+    for k in range(first, last):
+        if k == 0:
+            q[:] = seed
+        else:
+            random_start(lo, hi, rs_base, k, q)
+        ep, eo, it, conv = lm_attempt(q, packed, T, lo, hi, w, tol_p, tol_o, position_only,
+                                      max_iterations)
+        iters += it
+        if conv and wrap_into_limits(q, seed, lo, hi, packed):
+            ep, eo = end_error(q, packed, T)
+            if ep <= tol_p and (position_only or eo <= tol_o):
+                return q, ep, eo, iters, k + 1, True
+        if ep + eo < best_ep + best_eo:
+            best[:] = q
+            best_ep, best_eo = ep, eo
+    return best, best_ep, best_eo, iters, last, False
 
 
 @numba.njit(parallel=True, **_JIT)
@@ -172,15 +218,15 @@ def lm_batch(Q0, packed, T, lo, hi, w, tol_p, tol_o, position_only, max_iteratio
     ep, eo = np.empty(N), np.empty(N)
     ok = np.zeros(N, dtype=np.bool_)
     if path:
-        np.random.seed(seed)
         q = Q0[0].copy()
         for k in range(N):
-            q, ep[k], eo[k], ok[k] = _solve_one(q, packed, T[k], lo, hi, w, tol_p, tol_o,
-                                                position_only, max_iterations, restarts)
+            q, ep[k], eo[k], _, _, ok[k] = lm_solve(q, packed, T[k], lo, hi, w, tol_p, tol_o,
+                                                    position_only, max_iterations, 0,
+                                                    restarts + 1, seed + 1000003 * k)
             Q[k] = q
         return Q, ep, eo, ok
     for k in numba.prange(N):
-        np.random.seed(seed + k)  # reproducible whatever the thread that takes target k
-        Q[k], ep[k], eo[k], ok[k] = _solve_one(Q0[k], packed, T[k], lo, hi, w, tol_p, tol_o,
-                                               position_only, max_iterations, restarts)
+        Q[k], ep[k], eo[k], _, _, ok[k] = lm_solve(Q0[k], packed, T[k], lo, hi, w, tol_p, tol_o,
+                                                   position_only, max_iterations, 0,
+                                                   restarts + 1, seed + 1000003 * k)
     return Q, ep, eo, ok

@@ -1,9 +1,15 @@
 """Numerical IK for any serial chain: Levenberg-Marquardt with joint limits and restarts.
 
-Each iteration solves (J^T W J + lambda I) dq = J^T W e for the geometric Jacobian J and the
-pose error e (:func:`~dh_kinematics.ik.pose_error.pose_error`), clips q + dq into the joint
-limits and adapts lambda (accept and halve it when the error drops, else grow it tenfold).
-When an attempt stalls it restarts from a random configuration within the limits (seeded).
+Each iteration solves (J^T W J + lambda_0 E I) dq = J^T W e for the geometric Jacobian J, the
+pose error e (:func:`~dh_kinematics.ik.pose_error.pose_error`) and E = e^T W e / 2 (damping
+proportional to the error, Chan & Lawrence 1988, as roboticstoolbox's ``ik_LM``): far from
+the target it is a short gradient-like step, near it a Gauss-Newton step, so an attempt
+converges in ~10 iterations or fails fast. Revolute joints are unbounded during the
+iterations and shifted by 2 pi into the limits afterwards (nearest the seed); prismatic
+joints are clipped. An attempt that does not converge within ``max_iterations``, or lands
+outside the limits, is followed by one from a random configuration within the limits
+(reproducible: attempt k always starts from the same point). Everything per attempt is
+compiled (:mod:`._kernels`); Python only checks the arguments, the clock and the result.
 """
 
 import math
@@ -12,7 +18,6 @@ import time
 import numpy as np
 
 from . import _kernels as _k
-from .pose_error import pose_error
 from .result import IKResult, IKStatus, Prefer
 from ..kinematics import end_pose, manipulability
 from ..transforms.validation import as_array, check_transform
@@ -27,31 +32,13 @@ def warm_up(robot):
     solve_ik_numeric(robot, end_pose(robot, q), seed=q, timeout=1.0)
 
 
-def reach_bound(robot):
-    """Upper bound of the distance from o_0 to the end frame's origin, metres."""
-    r = 0.0
-    for j in robot.joints:
-        d = max(abs(j.d), abs(j.d + j.lower), abs(j.d + j.upper)) if j.is_prismatic else abs(j.d)
-        r += math.hypot(j.a, d)
-    if robot.T_n_tool is not None:
-        r += float(np.linalg.norm(robot.T_n_tool[:3, 3]))
-    return r
-
-
 def _wrap_toward(robot, q, seed):
-    """Shift revolute joints by multiples of 2 pi toward the seed, staying within limits."""
-    q = q.copy()
-    for i, j in enumerate(robot.joints):
-        if j.is_prismatic:
-            continue
-        k = np.round((seed[i] - q[i]) / (2 * np.pi))
-        cand = q[i] + 2 * np.pi * k
-        if j.lower <= cand <= j.upper:
-            q[i] = cand
-        while q[i] > j.upper:
-            q[i] -= 2 * np.pi
-        while q[i] < j.lower:
-            q[i] += 2 * np.pi
+    """Shift revolute joints by multiples of 2 pi toward the seed, within limits where possible."""
+    q = np.array(q, dtype=float)
+    if not _k.wrap_into_limits(q, seed, robot.lower, robot.upper, robot.kernel_pack):
+        q = np.array(q, dtype=float)   # no shift puts q inside: nearest the seed, unbounded
+        rev = ~robot.is_prismatic
+        q[rev] += 2 * np.pi * np.round((seed[rev] - q[rev]) / (2 * np.pi))
     return q
 
 
@@ -68,7 +55,7 @@ def solve_ik_numeric(robot, T_0_target, seed=None, timeout=0.05,
                      position_tolerance=DEFAULT_POSITION_TOLERANCE,
                      orientation_tolerance=DEFAULT_ORIENTATION_TOLERANCE,
                      position_only=False, orientation_weight=1.0, prefer=Prefer.CLOSEST_TO_SEED,
-                     max_iterations=100, max_attempts=200, rng=None):
+                     max_iterations=30, max_attempts=200, rng=None):
     """Solve IK for the end frame (tool, or frame n) reaching ``T_0_target`` (base frame).
 
     Parameters
@@ -95,7 +82,7 @@ def solve_ik_numeric(robot, T_0_target, seed=None, timeout=0.05,
     max_iterations, max_attempts : int
         Per-attempt iteration cap and number of starts (seed + random restarts).
     rng : numpy Generator, optional
-        Source of random restarts (seeded default for repeatable results).
+        Draws the seed of the random restarts; default: a fixed seed (repeatable results).
 
     Returns
     -------
@@ -103,7 +90,7 @@ def solve_ik_numeric(robot, T_0_target, seed=None, timeout=0.05,
 
     """
     t0 = time.perf_counter()
-    T = check_transform(T_0_target, 'target')
+    T = np.ascontiguousarray(check_transform(T_0_target, 'target'))
     for name, v in (('position_tolerance', position_tolerance),
                     ('orientation_tolerance', orientation_tolerance),
                     ('timeout', timeout), ('orientation_weight', orientation_weight)):
@@ -112,61 +99,63 @@ def solve_ik_numeric(robot, T_0_target, seed=None, timeout=0.05,
     lo, hi = robot.lower, robot.upper
     seed = (lo + hi) / 2 if seed is None else robot.check_joint_vector(
         as_array(seed, 'seed', (robot.n,)), 'seed')
-    rng = np.random.default_rng(0) if rng is None else rng
     deadline = t0 + timeout
     w6 = np.ones(6)
     w6[3:] = 0.0 if position_only else orientation_weight ** 2
     tol_p, tol_o = float(position_tolerance), float(orientation_tolerance)
 
-    def errors(q):
-        _, ep, eo = pose_error(end_pose(robot, q), T)
-        return float(ep), float(eo)
-
-    def ok(ep, eo):
-        return ep <= position_tolerance and (position_only or eo <= orientation_tolerance)
-
-    dist, reach = float(np.linalg.norm(T[:3, 3])), reach_bound(robot)
-    if dist > reach * (1 + 1e-9) + position_tolerance:
+    dist = math.sqrt(T[0, 3] ** 2 + T[1, 3] ** 2 + T[2, 3] ** 2)
+    if dist > robot.reach * (1 + 1e-9) + tol_p:
         q = np.clip(seed, lo, hi)
-        ep, eo = errors(q)
+        ep, eo = _k.end_error(q, robot.kernel_pack, T)
         return IKResult(IKStatus.NO_SOLUTION, q, ep, eo, f'target is {dist:.6g} m from the base '
-                        f'origin, beyond the reach bound {reach:.6g} m',
+                        f'origin, beyond the reach bound {robot.reach:.6g} m',
                         solver='numeric:lm')
 
-    T = np.ascontiguousarray(T)
-    best = (math.inf, None, math.inf, math.inf)     # (cost, q, ep, eo)
+    rs_base = 0 if rng is None else int(rng.integers(2 ** 32))
+    best = (math.inf, seed, math.inf, math.inf)     # (cost, q, ep, eo)
     found = []
-    iters = 0
+    iters, k, chunk = 0, 0, 4
     timed_out = False
     # CLOSEST_TO_SEED stops at the first solution or after max_attempts; the other solve
-    # types keep collecting solutions until the deadline (TRAC-IK's Distance vs Manip modes)
+    # types keep collecting solutions until the deadline (TRAC-IK's Distance vs Manip modes).
+    # Attempts run in compiled chunks; the chunk grows while half the remaining time allows.
     attempts = max_attempts if prefer is Prefer.CLOSEST_TO_SEED else 2 ** 62
-    for attempt in range(attempts):
-        q0 = np.clip(seed if attempt == 0 else rng.uniform(lo, hi), lo, hi)
-        q, ep, eo, it, ok_ = _k.lm_attempt(q0, robot.kernel_pack, T, lo, hi, w6, tol_p, tol_o,
-                                           position_only, max_iterations)
+    while k < attempts:
+        t1 = time.perf_counter()
+        last = min(k + chunk, attempts)
+        q, ep, eo, it, nxt, ok_ = _k.lm_solve(seed, robot.kernel_pack, T, lo, hi, w6, tol_p,
+                                              tol_o, position_only, max_iterations, k, last,
+                                              rs_base)
         iters += it
-        cost = ep * ep + (0.0 if position_only else (orientation_weight * eo) ** 2)
-        if cost < best[0]:
-            best = (cost, q, ep, eo)
+        now = time.perf_counter()
+        per_attempt = (now - t1) / (nxt - k)
+        k = nxt
         if ok_:
-            found.append(_wrap_toward(robot, q, seed))
+            found.append(q)
             if prefer is Prefer.CLOSEST_TO_SEED:
                 break
-        if time.perf_counter() > deadline:
+        else:
+            cost = ep * ep + (0.0 if position_only else (orientation_weight * eo) ** 2)
+            if cost < best[0]:
+                best = (cost, q, ep, eo)
+        if now > deadline:
             timed_out = not found or prefer is Prefer.CLOSEST_TO_SEED
             break
+        chunk = int(min(64, max(1, 0.5 * (deadline - now) / per_attempt)))
     if found:
-        found.sort(key=lambda s: _score(robot, s, seed, prefer))
+        # each answer was shifted into the limits and re-checked with FK inside lm_solve
+        if len(found) > 1:
+            found.sort(key=lambda s: _score(robot, s, seed, prefer))
         q = found[0]
-        # never lie: the answer is re-checked with FK before it is called a success
-        ep, eo = errors(q)
-        if ok(ep, eo) and robot.within_limits(q):
-            return IKResult(IKStatus.SUCCESS, q, ep, eo, 'solved', solutions=found,
-                            within_limits=[bool(robot.within_limits(s)) for s in found],
-                            iterations=iters, solver='numeric:lm')
+        ep, eo = _k.end_error(q, robot.kernel_pack, T)
+        return IKResult(IKStatus.SUCCESS, q, ep, eo, 'solved', solutions=found,
+                        within_limits=[True] * len(found), iterations=iters,
+                        solver='numeric:lm')
     _, q, ep, eo = best
+    if not math.isfinite(ep + eo):
+        ep, eo = _k.end_error(q, robot.kernel_pack, T)
     status = IKStatus.TIMED_OUT if timed_out else IKStatus.NO_SOLUTION
-    what = 'timed out' if timed_out else f'no solution in {max_attempts} attempts'
+    what = 'timed out' if timed_out else f'no solution in {k} attempts'
     return IKResult(status, q, ep, eo, f'{what} after {time.perf_counter() - t0:.4g} s; best '
                     f'residual {ep:.3g} m, {eo:.3g} rad', iterations=iters, solver='numeric:lm')
