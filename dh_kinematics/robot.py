@@ -10,7 +10,7 @@ from typing import Optional, Tuple
 
 import numpy as np
 
-from ._kernels import pack
+from ._kernels import first_bad, pack
 
 REVOLUTE = 'revolute'
 PRISMATIC = 'prismatic'
@@ -195,6 +195,9 @@ class Robot:
     # -- joint limits ----------------------------------------------------------------------
     def check_joint_vector(self, q, name='q'):
         """Return q as float64 ``(..., n)``; ValueError for a wrong length or non-finite values."""
+        if type(q) is np.ndarray and q.dtype == np.float64 and q.shape == self.q_shape and \
+                first_bad(q) < 0:
+            return q                                 # the common case, ~0.3 us
         q = np.asarray(q, dtype=np.float64)
         if q.ndim == 0 or q.shape[-1] != self.n:
             raise ValueError(f'{name}: expected {self.n} joint values for {self.name} '

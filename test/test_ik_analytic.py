@@ -9,8 +9,11 @@ from dh_kinematics.robot import Joint, Robot
 from dh_kinematics.robot_yaml import load_robot
 
 
-def _angle_diff(a, b):
-    return np.abs((np.asarray(a) - b + np.pi) % (2 * np.pi) - np.pi).max()
+def _angle_diff(a, b, prismatic=None):
+    d = np.abs((np.asarray(a) - b + np.pi) % (2 * np.pi) - np.pi)
+    if prismatic is not None:
+        d[..., prismatic] = np.abs(np.asarray(a) - b)[..., prismatic]
+    return d.max()
 
 
 def test_structure_comes_from_the_table_not_the_name():
@@ -18,7 +21,8 @@ def test_structure_comes_from_the_table_not_the_name():
     assert structure(load_robot('ur10e')) == 'ur'
     assert structure(load_robot('spong_planar_elbow')) == 'planar_2r'
     assert structure(load_robot('puma560')) == 'spherical_wrist'
-    for name in ('panda', 'iiwa14', 'scara', 'spong_cylindrical', 'stanford_arm'):
+    assert structure(load_robot('stanford_arm')) == 'rrp_spherical_wrist'
+    for name in ('panda', 'iiwa14', 'scara', 'spong_cylindrical'):
         assert structure(load_robot(name)) is None
     # a UR-shaped table under another name is recognised; a changed twist is not
     ur = load_robot('ur5e')
@@ -31,21 +35,46 @@ def test_structure_comes_from_the_table_not_the_name():
 
 
 @pytest.mark.parametrize('name,kind', [('ur5e', 'ur'), ('ur10e', 'ur'),
-                                       ('puma560', 'spherical_wrist')])
+                                       ('puma560', 'spherical_wrist'),
+                                       ('stanford_arm', 'rrp_spherical_wrist')])
 def test_closed_form_contains_the_generating_joints(name, kind):
     r = load_robot(name)
     rng = np.random.default_rng(11)
+    lo = np.where(r.is_prismatic, r.lower, -np.pi)
+    hi = np.where(r.is_prismatic, r.upper, np.pi)
     counts = []
-    for q in rng.uniform(-np.pi, np.pi, size=(2000, 6)):
-        q[2] = rng.uniform(-np.pi, np.pi)
+    for q in rng.uniform(lo, hi, size=(2000, 6)):
         T = kin.end_pose(r, q)
         got, sols = solve_analytic(r, T)
         assert got == kind
-        assert min(_angle_diff(s, q) for s in sols) < 1e-7
+        assert min(_angle_diff(s, q, r.is_prismatic) for s in sols) < 1e-7
         err = np.abs(kin.end_pose(r, np.array(sols)) - T).max()
         assert err < 1e-9
         counts.append(len(sols))
     assert max(counts) == 8 and np.mean(counts) > 6
+
+
+def test_stanford_arm_closed_form_by_hand():
+    # Spong sec. 3.3.2 with this table (a_i = 0, alpha_1 = -90, alpha_2 = 90): the wrist
+    # centre is o_c = (-d2 s1 + d3 s2 c1, d2 c1 + d3 s2 s1, d1 + d3 c2), derived by hand
+    r = load_robot('stanford_arm')
+    d1, d2, d6 = r.joints[0].d, r.joints[1].d, r.joints[5].d
+    t1, t2, d3 = 0.4, 0.7, 0.8
+    q = np.array([t1, t2, d3, 0.3, -0.5, 0.2])
+    T = kin.end_pose(r, q)
+    oc = T[:3, 3] - d6 * T[:3, 2]
+    s1, c1, s2, c2 = np.sin(t1), np.cos(t1), np.sin(t2), np.cos(t2)
+    np.testing.assert_allclose(oc, [-d2 * s1 + d3 * s2 * c1, d2 * c1 + d3 * s2 * s1,
+                                    d1 + d3 * c2], atol=1e-15)
+    res = solve_ik(r, T, seed=q + 0.01)
+    assert res.success and res.solver == 'analytic:rrp_spherical_wrist'
+    assert np.abs(res.q - q).max() < 1e-9
+    # 8 solutions: d3 = +-|o_c - o_2| with two theta_1 each, times two wrist branches;
+    # only those with d3 within the stroke are within the limits
+    assert len(res.solutions) == 8
+    for s, inside in zip(res.solutions, res.within_limits):
+        assert abs(abs(s[2]) - d3) < 1e-9
+        assert inside == bool(r.within_limits(s))
 
 
 def test_spherical_wrist_singularity_keeps_the_seed_wrist_angle():

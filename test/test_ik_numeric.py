@@ -105,7 +105,7 @@ def test_solve_types_and_seed_preference():
     (dict(position_tolerance=0.0), 'position_tolerance: must be a positive'),
     (dict(orientation_tolerance=-1e-3), 'orientation_tolerance: must be a positive'),
     (dict(timeout=float('nan')), 'timeout: must be a positive'),
-    (dict(seed=np.zeros(5)), r'seed: expected shape \(\.\.\., 6\)'),
+    (dict(seed=np.zeros(5)), r'seed: expected 6 joint values for ur5e .* got shape \(5,\)'),
     (dict(seed=[0, 0, np.nan, 0, 0, 0]), 'seed: contains NaN'),
 ])
 def test_bad_arguments(kwargs, match):

@@ -154,14 +154,20 @@ def wrap_into_limits(q, seed, lo, hi, packed):
 
 
 @numba.njit(**_JIT)
+def end_error_into(q, packed, T_target, frames, A, tmp3, aa, e):
+    """(|e_p|, |e_o|) of the end frame of q against T_target, with scratch arrays as above."""
+    params, modified, T_tool, has_tool = _unpack(q.shape[0], packed)
+    _fk_into(q, params, modified, T_tool, has_tool, A, frames)
+    return pose_error_into(frames[frames.shape[0] - 1], T_target, tmp3, aa, e)
+
+
+@numba.njit(**_JIT)
 def end_error(q, packed, T_target):
     """(|e_p|, |e_o|) of the end frame of q against T_target: the final check of an answer."""
     n = q.shape[0]
-    params, modified, T_tool, has_tool = _unpack(n, packed)
-    m = n + 1 + (1 if has_tool else 0)
-    frames = np.empty((m, 4, 4))
-    _fk_into(q, params, modified, T_tool, has_tool, np.empty((4, 4)), frames)
-    return pose_error_into(frames[m - 1], T_target, np.empty((3, 3)), np.empty(4), np.empty(6))
+    m = n + 1 + (1 if packed[6 * n + 17] != 0.0 else 0)
+    return end_error_into(q, packed, T_target, np.empty((m, 4, 4)), np.empty((4, 4)),
+                          np.empty((3, 3)), np.empty(4), np.empty(6))
 
 
 @numba.njit(**_JIT)
@@ -175,7 +181,7 @@ def random_start(lo, hi, rs_base, k, q):
 @numba.njit(**_JIT)
 def lm_solve(seed, packed, T, lo, hi, w, tol_p, tol_o, position_only, max_iterations,
              first, last, rs_base):
-    """Attempts first .. last - 1 (0: from the seed, k: from random_start k) until one succeeds.
+    """Run attempts first .. last - 1 (0: the seed, k: random_start k) until one succeeds.
 
     Success means converged, shifted into the limits nearest the seed and re-checked with FK.
     Returns (q, |e_p|, |e_o|, iterations, next attempt, ok); without success, q is the attempt

@@ -5,7 +5,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _kernels as _k
-from .numeric import DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_POSITION_TOLERANCE
+from .numeric import check_positive, DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_POSITION_TOLERANCE
 from .pose_error import pose_error
 from ..kinematics import end_pose
 from ..transforms.validation import as_array, check_transform
@@ -28,7 +28,7 @@ class BatchIKResult:
 def solve_ik_batch(robot, T_0_targets, seeds=None, path=False,
                    position_tolerance=DEFAULT_POSITION_TOLERANCE,
                    orientation_tolerance=DEFAULT_ORIENTATION_TOLERANCE, position_only=False,
-                   restarts=50, max_iterations=100, seed=0):
+                   restarts=50, max_iterations=30, seed=0):
     """Solve IK for every target of ``T_0_targets`` (N, 4, 4) in one compiled call.
 
     Parameters
@@ -50,10 +50,8 @@ def solve_ik_batch(robot, T_0_targets, seeds=None, path=False,
     T = check_transform(T_0_targets, 'targets')
     if T.ndim != 3:
         raise ValueError(f'targets: expected shape (N, 4, 4), got {T.shape}')
-    for name, v in (('position_tolerance', position_tolerance),
-                    ('orientation_tolerance', orientation_tolerance)):
-        if not (np.isfinite(v) and v > 0):
-            raise ValueError(f'{name}: must be a positive finite number, got {v!r}')
+    check_positive(position_tolerance=position_tolerance,
+                   orientation_tolerance=orientation_tolerance)
     N = T.shape[0]
     lo, hi = robot.lower, robot.upper
     if seeds is None:

@@ -32,14 +32,20 @@ def warm_up(robot):
     solve_ik_numeric(robot, end_pose(robot, q), seed=q, timeout=1.0)
 
 
-def _wrap_toward(robot, q, seed):
-    """Shift revolute joints by multiples of 2 pi toward the seed, within limits where possible."""
-    q = np.array(q, dtype=float)
-    if not _k.wrap_into_limits(q, seed, robot.lower, robot.upper, robot.kernel_pack):
-        q = np.array(q, dtype=float)   # no shift puts q inside: nearest the seed, unbounded
-        rev = ~robot.is_prismatic
-        q[rev] += 2 * np.pi * np.round((seed[rev] - q[rev]) / (2 * np.pi))
-    return q
+def seed_vector(robot, seed):
+    """Return the checked seed (n,); the middle of the joint limits when None."""
+    if seed is None:
+        return (robot.lower + robot.upper) / 2
+    if type(seed) is not np.ndarray:
+        seed = as_array(seed, 'seed', (robot.n,))
+    return robot.check_joint_vector(seed, 'seed')
+
+
+def check_positive(**values):
+    """Raise ValueError naming the first argument that is not a positive finite number."""
+    for name, v in values.items():
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            raise ValueError(f'{name}: must be a positive finite number, got {v!r}')
 
 
 def _score(robot, q, seed, prefer):
@@ -91,14 +97,11 @@ def solve_ik_numeric(robot, T_0_target, seed=None, timeout=0.05,
     """
     t0 = time.perf_counter()
     T = np.ascontiguousarray(check_transform(T_0_target, 'target'))
-    for name, v in (('position_tolerance', position_tolerance),
-                    ('orientation_tolerance', orientation_tolerance),
-                    ('timeout', timeout), ('orientation_weight', orientation_weight)):
-        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-            raise ValueError(f'{name}: must be a positive finite number, got {v!r}')
+    check_positive(position_tolerance=position_tolerance,
+                   orientation_tolerance=orientation_tolerance, timeout=timeout,
+                   orientation_weight=orientation_weight)
     lo, hi = robot.lower, robot.upper
-    seed = (lo + hi) / 2 if seed is None else robot.check_joint_vector(
-        as_array(seed, 'seed', (robot.n,)), 'seed')
+    seed = seed_vector(robot, seed)
     deadline = t0 + timeout
     w6 = np.ones(6)
     w6[3:] = 0.0 if position_only else orientation_weight ** 2
