@@ -40,6 +40,30 @@ def rtb_robot(robot):
     return rtb.DHRobot(links, name=robot.name, tool=SE3(tool, check=False))
 
 
+def pinocchio_model(robot):
+    """Return (pinocchio model from our URDF export, frame id of the end frame)."""
+    import pinocchio as pin
+    model = pin.buildModelFromXML(robot_to_urdf(robot))
+    return model, model.getFrameId(robot.frame_names[-1])
+
+
+def ikpy_chain(robot):
+    """Return (ikpy chain from our URDF export, mask of its active links)."""
+    import ikpy.chain
+    import tempfile
+    with tempfile.NamedTemporaryFile('w', suffix='.urdf', delete=False) as f:
+        f.write(robot_to_urdf(robot))
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter('ignore')
+            chain = ikpy.chain.Chain.from_urdf_file(f.name, base_elements=[robot.base_frame])
+    finally:
+        os.unlink(f.name)
+    active = np.array([lk.joint_type != 'fixed' for lk in chain.links])
+    chain.active_links_mask = active
+    return chain, active
+
+
 def peers_for(robot, q, Q):
     """Return {peer: {op: callable or None}} for the peers that are installed."""
     out = {}
@@ -56,9 +80,8 @@ def peers_for(robot, q, Q):
     urdf = robot_to_urdf(robot)
     try:
         import pinocchio as pin
-        model = pin.buildModelFromXML(urdf)
+        model, end = pinocchio_model(robot)
         data = model.createData()
-        end = model.getFrameId(robot.frame_names[-1])
 
         def pin_fk():
             pin.forwardKinematics(model, data, q)
@@ -85,15 +108,7 @@ def peers_for(robot, q, Q):
     except Exception as exc:  # noqa: B902 -- a peer that cannot load this URDF is skipped
         print(f'# kinpy skipped ({exc!r})', file=sys.stderr)
     try:
-        import ikpy.chain
-        import tempfile
-        with tempfile.NamedTemporaryFile('w', suffix='.urdf', delete=False) as f:
-            f.write(urdf)
-        with warnings.catch_warnings():
-            warnings.simplefilter('ignore')
-            ichain = ikpy.chain.Chain.from_urdf_file(f.name, base_elements=[robot.base_frame])
-        os.unlink(f.name)
-        active = np.array([lk.joint_type != 'fixed' for lk in ichain.links])
+        ichain, active = ikpy_chain(robot)
         full = np.zeros(len(ichain.links))
 
         def ikpy_fk():

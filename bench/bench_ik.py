@@ -1,65 +1,144 @@
-"""Benchmark IK against roboticstoolbox-python's compiled ik_LM on the same targets and seeds.
+"""Benchmark IK against roboticstoolbox-python, ikpy and a pinocchio CLIK on the same targets.
 
-Success for every solver is judged here the same way: position error < 1e-6 m, rotation
-error < 1e-6 rad and joints within limits. RTB's ``tol`` bounds the squared error, so it is run
-with tol = 1e-13 (its default 1e-6 would let ~1 mm through while reporting success).
+Targets are the FK poses of random in-limit joint vectors; every solver gets the same targets
+and the same independent random seeds. Success is judged here, the same way for everyone, by
+our FK: position error < 1e-6 m, rotation error < 1e-6 rad and joints within limits (revolute
+joints of every answer are first shifted by 2 pi into the limits where possible, so a solver
+that ignores limits is not penalised for a full turn). RTB's ``tol`` bounds the squared error
+E = e^T e / 2, so RTB runs with tol = 1e-13 (its default 1e-6 would let ~1 mm through while
+reporting success). Times are per call, all attempts included; the slow Python solvers run on
+the first ``--slow`` targets only.
 """
 
 import argparse
 import os
 import sys
 import time
+import warnings
 
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from bench_fk import rtb_robot  # noqa: E402, I100
+from bench_fk import ikpy_chain, pinocchio_model, rtb_robot  # noqa: E402, I100
 from dh_kinematics import kinematics as kin  # noqa: E402, I201
-from dh_kinematics.ik import solve_ik_numeric  # noqa: E402
+from dh_kinematics.ik import solve_ik, solve_ik_numeric, structure  # noqa: E402
+from dh_kinematics.ik._kernels import wrap_into_limits  # noqa: E402
 from dh_kinematics.robot_yaml import load_robot  # noqa: E402
 from dh_kinematics.transforms import rotation_vector_from_matrix  # noqa: E402
 
-ROBOTS = ('ur5e', 'puma560', 'panda', 'iiwa14')
+ROBOTS = ('ur5e', 'puma560', 'stanford_arm', 'panda', 'iiwa14')
+CAP = 0.005
 
 
 def ok(robot, q, T):
-    """Return the common success test: 1e-6 m, 1e-6 rad, within limits."""
-    if q is None or not np.isfinite(q).all():
+    """Return the common success test: 1e-6 m, 1e-6 rad, within limits (after 2 pi shifts)."""
+    if q is None:
         return False
+    q = np.array(q, dtype=float)
+    if q.shape != (robot.n,) or not np.isfinite(q).all():
+        return False
+    wrap_into_limits(q, q.copy(), robot.lower, robot.upper, robot.kernel_pack)
     Ts = kin.end_pose(robot, q)
     ang = np.linalg.norm(rotation_vector_from_matrix(Ts[:3, :3].T @ T[:3, :3]))
     return (np.linalg.norm(Ts[:3, 3] - T[:3, 3]) < 1e-6 and ang < 1e-6
             and bool(robot.within_limits(q)))
 
 
-def run(n=1000, cap=0.005):
-    """Return a markdown table: robot, solver, solve rate, median / p95 time."""
-    lines = ['| robot | solver | solved | median | p95 |', '|---|---|---|---|---|']
+def pinocchio_clik(robot):
+    """Pinocchio's documented CLIK loop (examples/inverse-kinematics.py), eps 1e-7."""
+    import pinocchio as pin
+    model, fid = pinocchio_model(robot)
+    data = model.createData()
+
+    def solve(T, q0, eps=1e-7, it_max=1000, dt=1e-1, damp=1e-12):
+        oMdes = pin.SE3(T[:3, :3].copy(), T[:3, 3].copy())
+        q = q0.copy()
+        for _ in range(it_max):
+            pin.framesForwardKinematics(model, data, q)
+            iMd = data.oMf[fid].actInv(oMdes)
+            err = pin.log(iMd).vector
+            if np.linalg.norm(err) < eps:
+                return q
+            J = -pin.Jlog6(iMd.inverse()) @ pin.computeFrameJacobian(model, data, q, fid)
+            v = -J.T @ np.linalg.solve(J @ J.T + damp * np.eye(6), err)
+            q = pin.integrate(model, q, v * dt)
+        return q
+    return solve
+
+
+def ikpy_solver(robot):
+    """Ikpy's inverse_kinematics_frame with orientation_mode 'all' (scipy least squares)."""
+    chain, active = ikpy_chain(robot)
+    full = np.zeros(len(chain.links))
+
+    def solve(T, q0):
+        full[active] = q0
+        with warnings.catch_warnings():
+            warnings.simplefilter('ignore')
+            out = chain.inverse_kinematics_frame(T, initial_position=full,
+                                                 orientation_mode='all')
+        return out[active]
+    return solve
+
+
+def solvers_for(robot):
+    """Return {label: (solve(T, seed) -> q, slow)} for ours and every installed peer."""
+    out = {}
+    kind = structure(robot)
+    if kind is not None:
+        out[f'dh_kinematics solve_ik (analytic:{kind})'] = (
+            lambda T, s: solve_ik(robot, T, seed=s, timeout=CAP).q, False)
+    out['dh_kinematics numeric (5 ms cap)'] = (
+        lambda T, s: solve_ik_numeric(robot, T, seed=s, timeout=CAP).q, False)
+    try:
+        r = rtb_robot(robot)
+        ets = r.ets()
+        kw = dict(tol=1e-13, joint_limits=True, ilimit=30, slimit=100)
+        out['RTB ik_LM (C), tol 1e-13'] = (lambda T, s: ets.ik_LM(T, q0=s, **kw)[0], False)
+        out['RTB ik_NR (C), tol 1e-13'] = (lambda T, s: ets.ik_NR(T, q0=s, **kw)[0], False)
+        out['RTB ik_GN (C), tol 1e-13'] = (lambda T, s: ets.ik_GN(T, q0=s, **kw)[0], False)
+        from spatialmath import SE3
+        out['RTB ikine_LM (Python), tol 1e-13'] = (lambda T, s: r.ikine_LM(
+            SE3(T, check=False), q0=s, **kw).q, True)
+    except ImportError:
+        print('# roboticstoolbox not installed', file=sys.stderr)
+    for label, make in (('ikpy', ikpy_solver), ('pinocchio CLIK (Python loop)', pinocchio_clik)):
+        try:
+            out[label] = (make(robot), True)
+        except Exception as exc:  # noqa: B902 -- a peer that is missing or cannot load the URDF
+            print(f'# {label} skipped ({exc!r})', file=sys.stderr)
+    return out
+
+
+def run(n=1000, slow=100):
+    """Return a markdown table: robot, solver, targets, solve rate, median / p95 time."""
+    lines = ['| robot | solver | targets | solved | median | p95 |',
+             '|---|---|---|---|---|---|']
     for name in ROBOTS:
         robot = load_robot(name)
         rng = np.random.default_rng(7)
         lo, hi = np.maximum(robot.lower, -np.pi), np.minimum(robot.upper, np.pi)
         Q, seeds = rng.uniform(lo, hi, (n, robot.n)), rng.uniform(lo, hi, (n, robot.n))
         targets = kin.end_pose(robot, Q)
-        solvers = {'dh_kinematics numeric (5 ms cap)': lambda T, s: solve_ik_numeric(
-            robot, T, seed=s, timeout=cap).q}
-        try:
-            ets = rtb_robot(robot).ets()
-            solvers['RTB ik_LM (C), tol 1e-13'] = lambda T, s: ets.ik_LM(
-                T, q0=s, tol=1e-13, joint_limits=True, ilimit=30, slimit=100)[0]
-        except ImportError:
-            print('# roboticstoolbox not installed', file=sys.stderr)
-        for label, solve in solvers.items():
-            solve(targets[0], seeds[0])  # warm up
+        for label, (solve, is_slow) in solvers_for(robot).items():
+            m = min(n, slow) if is_slow else n
+            try:
+                solve(targets[0], seeds[0])  # warm up
+            except Exception as exc:  # noqa: B902
+                print(f'# {label} failed on {name}: {exc!r}', file=sys.stderr)
+                continue
             times, good = [], 0
-            for T, s in zip(targets, seeds):
+            for T, s in zip(targets[:m], seeds[:m]):
                 t0 = time.perf_counter()
-                q = solve(T, s)
+                try:
+                    q = solve(T, s)
+                except Exception:  # noqa: B902 -- a peer's failure counts as unsolved
+                    q = None
                 times.append(time.perf_counter() - t0)
                 good += ok(robot, q, T)
             t = np.array(times) * 1e3
-            lines.append(f'| {name} | {label} | {100 * good / n:.1f} % | '
+            lines.append(f'| {name} | {label} | {m} | {100 * good / m:.1f} % | '
                          f'{np.median(t):.3f} ms | {np.percentile(t, 95):.3f} ms |')
             print(lines[-1], file=sys.stderr, flush=True)
     return '\n'.join(lines)
@@ -68,8 +147,10 @@ def run(n=1000, cap=0.005):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('-n', type=int, default=1000, help='targets per robot')
+    ap.add_argument('--slow', type=int, default=100,
+                    help='targets per robot for the Python solvers (ikpy, CLIK, ikine_LM)')
     args = ap.parse_args(argv)
-    print(run(args.n))
+    print(run(args.n, args.slow))
 
 
 if __name__ == '__main__':

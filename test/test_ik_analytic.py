@@ -7,6 +7,7 @@ from dh_kinematics import kinematics as kin
 from dh_kinematics.ik import IKStatus, solve_analytic, solve_ik, structure
 from dh_kinematics.robot import Joint, Robot
 from dh_kinematics.robot_yaml import load_robot
+from dh_kinematics.transforms import rotation_vector_from_matrix
 
 
 def _angle_diff(a, b, prismatic=None):
@@ -126,3 +127,31 @@ def test_joint_limits_status_when_no_solution_is_inside():
     res = solve_ik(r, T, timeout=0.01)
     assert res.status is IKStatus.JOINT_LIMITS and not res.success
     assert res.solutions and not any(res.within_limits)
+
+
+@pytest.mark.parametrize('name,q,solver', [
+    ('ur5e', [0.3, -1.0, 1.2, -0.5, 0.0, 0.1], 'analytic'),    # wrist singular: q5 = 0
+    ('ur5e', [0.3, -1.0, 0.0, -0.5, 0.8, 0.1], 'analytic'),    # elbow fully stretched: q3 = 0
+    # upright, stretched and wrist singular at once: the solutions form a 1-D family in which
+    # q6 sets o_4 (o_4 = o_5 - d_5 z_4 turns with q6), so the seed's q6 leaves the stretched
+    # arm out of reach; the numerical solver answers
+    ('ur5e', [0.0, -np.pi / 2, 0.0, -np.pi / 2, 0.0, 0.0], 'numeric'),
+    ('puma560', [0.3, -0.4, 0.5, 0.7, 0.0, -0.2], 'analytic'),  # wrist singular: q5 = 0
+    ('puma560', [0.2, 0.3, -np.arctan2(0.0203, 0.4318), 0.1, 0.5, 0.2], 'analytic'),  # stretched
+    ('stanford_arm', [0.4, 0.0, 0.8, 0.3, 0.5, 0.2], 'analytic'),  # q2 = 0: o_c on the z_0 axis
+    ('stanford_arm', [0.4, 0.7, 0.8, 0.3, 0.0, 0.2], 'analytic'),  # wrist singular: q5 = 0
+])
+def test_closed_forms_at_singular_configurations(name, q, solver):
+    r = load_robot(name)
+    q = np.array(q)
+    T = kin.end_pose(r, q)
+    res = solve_ik(r, T, seed=q + 0.01)
+    assert res.success and res.solver.startswith(solver + ':'), res.message
+    # every returned solution reaches the target (FK here, errors computed independently):
+    # to rounding for a closed form, within the 1e-6 tolerances for the numerical solver
+    tol = 1e-9 if solver == 'analytic' else 1e-6
+    for s in res.solutions:
+        P = kin.end_pose(r, s)
+        assert np.linalg.norm(P[:3, 3] - T[:3, 3]) < tol
+        assert np.linalg.norm(rotation_vector_from_matrix(P[:3, :3].T @ T[:3, :3])) < tol
+    assert r.within_limits(res.q)

@@ -87,9 +87,10 @@ def _ur(params, T, theta6_free, Th):
         xz1 = T[0, 0] * s1 - T[1, 0] * c1                  # x_6 . z_1 = s5 c6
         yz1 = T[0, 1] * s1 - T[1, 1] * c1                  # y_6 . z_1 = -s5 s6
         t5a = math.acos(c5)
-        for t5 in (t5a, -t5a):
-            if t5 == -t5a and t5a == 0.0:
-                break
+        for b in range(2):
+            if b == 1 and t5a == 0.0:
+                break                                     # wrist singular: one theta_5
+            t5 = t5a if b == 0 else -t5a
             s5 = math.sin(t5)
             t6 = theta6_free if abs(s5) < 1e-10 else math.atan2(-yz1 / s5, xz1 / s5)
             dh_matrix(_q(t1, params[0]), params[0], False, A1)
@@ -193,9 +194,10 @@ def _rrp_spherical_wrist(params, T, theta4_free, Th):
     v = -s1a * s2a * (pz - d1)                            # D c2
     phi = math.atan2(py, px)
     k = 0
-    for u in (u0, -u0):
-        if k > 0 and u0 == 0.0:
-            break
+    for b in range(2):
+        if b == 1 and u0 == 0.0:
+            break                                         # o_c over the z_0 axis
+        u = u0 if b == 0 else -u0
         t1 = phi - math.atan2(-s1a * d2, u)
         D0 = math.hypot(u, v)
         if D0 < _EPS:

@@ -19,17 +19,11 @@ import numpy as np
 
 from . import _kernels as _k
 from .result import IKResult, IKStatus, Prefer
-from ..kinematics import end_pose, manipulability
+from ..kinematics import manipulability
 from ..transforms.validation import as_array, check_transform
 
 DEFAULT_POSITION_TOLERANCE = 1e-6
 DEFAULT_ORIENTATION_TOLERANCE = 1e-6
-
-
-def warm_up(robot):
-    """Load (or compile) every kernel the solver uses, so no request pays for it."""
-    q = np.clip(np.zeros(robot.n), robot.lower, robot.upper)
-    solve_ik_numeric(robot, end_pose(robot, q), seed=q, timeout=1.0)
 
 
 def seed_vector(robot, seed):

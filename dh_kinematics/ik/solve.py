@@ -9,7 +9,16 @@ from .analytic import structure, STRUCTURES
 from .numeric import (_score, check_positive, DEFAULT_ORIENTATION_TOLERANCE,
                       DEFAULT_POSITION_TOLERANCE, seed_vector, solve_ik_numeric)
 from .result import IKResult, IKStatus, Prefer
+from ..kinematics import end_pose
 from ..transforms.validation import check_transform
+
+
+def warm_up(robot):
+    """Load (or compile) every kernel of the IK solvers, so that no request pays for it."""
+    q = np.clip(np.zeros(robot.n), robot.lower, robot.upper)
+    T = end_pose(robot, q)
+    solve_ik(robot, T, seed=q, timeout=1.0)
+    solve_ik_numeric(robot, T, seed=q, timeout=1.0)
 
 
 def solve_ik(robot, T_0_target, seed=None, timeout=0.05,

@@ -47,7 +47,7 @@ def _init_worker():
         ctypes.CDLL('libc.so.6').prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG: die with the node
     except OSError:
         pass
-    from ..ik.numeric import warm_up
+    from ..ik.solve import warm_up
     from ..robot_yaml import load_robot
     warm_up(load_robot('ur5e'))
 
