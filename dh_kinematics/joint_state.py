@@ -61,6 +61,9 @@ class JointStateMerger:
         self._index.update({src: names[dst] for src, dst in remap.items()})
         self.q = np.full(robot.n, np.nan)
         self.stamps = np.full(robot.n, -math.inf)
+        # the name layout of the last valid message: publishers repeat theirs every time
+        self._layout = (None, None, None, None)   # (names, robot indices, message indices,
+        #                                            unknown names)
 
     @property
     def complete(self):
@@ -72,33 +75,49 @@ class JointStateMerger:
         """Names of the joints that have no position yet."""
         return [self.robot.joint_names[i] for i in np.flatnonzero(~np.isfinite(self.q))]
 
-    def update(self, names: Sequence[str], positions: Sequence[float], stamp: float):
-        """Merge one message (stamp in seconds); return a :class:`MergeResult`."""
-        names = list(names)
+    def _map_names(self, names):
+        """Return (robot indices, message indices, unknown names) or a rejecting MergeResult."""
+        if names == self._layout[0]:
+            return self._layout[1:]
         if not names:
             return MergeResult(False, 'empty JointState (no names)')
-        if len(positions) != len(names):
-            return MergeResult(False, f'name has {len(names)} entries but position has '
-                                      f'{len(positions)}')
         seen = set()
         for n in names:
             if n in seen:
                 return MergeResult(False, f'joint name {n!r} appears twice in name')
             seen.add(n)
-        idx, vals, unknown = [], [], []
-        for n, p in zip(names, positions):
+        idx, at, unknown = [], [], []
+        for k, n in enumerate(names):
             i = self._index.get(n)
             if i is None:
                 unknown.append(n)
-                continue
-            p = float(p)
-            if not math.isfinite(p):
-                return MergeResult(False, f'position of joint {n!r} is {p}')
-            idx.append(i)
-            vals.append(p)
+            else:
+                idx.append(i)
+                at.append(k)
         if not idx:
             return MergeResult(False, 'no joint of this robot in the message (names: '
                                       f'{", ".join(names[:8])})', unknown=unknown)
+        self._layout = (names, np.array(idx), np.array(at), unknown)
+        return self._layout[1:]
+
+    def update(self, names: Sequence[str], positions: Sequence[float], stamp: float):
+        """Merge one message (stamp in seconds); return a :class:`MergeResult`."""
+        names = list(names)
+        if len(positions) != len(names):
+            return MergeResult(False, f'name has {len(names)} entries but position has '
+                                      f'{len(positions)}')
+        mapped = self._map_names(names)
+        if isinstance(mapped, MergeResult):
+            return mapped
+        idx, at, unknown = mapped
+        try:
+            vals = np.asarray(positions, dtype=np.float64)[at]
+        except (TypeError, ValueError):
+            vals = np.array([float(positions[k]) for k in at])
+        bad = ~np.isfinite(vals)
+        if bad.any():
+            k = int(np.flatnonzero(bad)[0])
+            return MergeResult(False, f'position of joint {names[at[k]]!r} is {vals[k]}')
         last = self.stamps[idx].max()
         reset = False
         if stamp < last:
@@ -109,9 +128,12 @@ class JointStateMerger:
             self.stamps[:] = -math.inf
         self.q[idx] = vals
         self.stamps[idx] = stamp
-        out = [f'{self.robot.joint_names[i]}={v:.6g}' for i, v in zip(idx, vals)
-               if not self.robot.joints[i].lower <= v <= self.robot.joints[i].upper]
-        return MergeResult(True, updated=idx, unknown=unknown, out_of_limits=out,
+        lo, hi = self.robot.lower[idx], self.robot.upper[idx]
+        out = []
+        if ((vals < lo) | (vals > hi)).any():
+            out = [f'{self.robot.joint_names[i]}={v:.6g}' for i, v in zip(idx, vals.tolist())
+                   if not self.robot.joints[i].lower <= v <= self.robot.joints[i].upper]
+        return MergeResult(True, updated=idx.tolist(), unknown=unknown, out_of_limits=out,
                            clock_reset=reset)
 
     def joint_vector(self, names: Sequence[str], positions: Sequence[float], fallback=None):

@@ -4,6 +4,7 @@ A thin layer: it converts messages and calls the core (``robot_yaml``, ``joint_s
 ``kinematics``, ``ik``, ``urdf``). The parameter/topic/service contract is in the README.
 """
 
+import copy
 from dataclasses import dataclass, replace
 import faulthandler
 import math
@@ -12,6 +13,7 @@ import sys
 import threading
 from typing import Optional
 
+from builtin_interfaces.msg import Time
 from dh_kinematics_interfaces.msg import KinematicsErrorCode
 from dh_kinematics_interfaces.srv import ComputeFK, SolveIK
 from geometry_msgs.msg import PoseArray, PoseStamped
@@ -21,8 +23,7 @@ from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, Paramet
 import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.exceptions import ParameterUninitializedException
-from rclpy.executors import (ExternalShutdownException, MultiThreadedExecutor,
-                             SingleThreadedExecutor)
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, qos_profile_sensor_data, QoSProfile,
@@ -35,6 +36,8 @@ from .conversions import (matrix_from_pose, pose_from_matrix, seconds_from_durat
                           seconds_from_time, set_pose_fields, set_transform_fields,
                           transform_stamped)
 from .ik_worker import IK_WORKERS, IKWorker, ShuttingDown
+from .serialized import SerializedTemplate, StreamTemplates
+from .stream import StreamLoop
 from ..ik import IKStatus, Prefer
 from ..joint_state import JointStateMerger
 from ..kinematics import forward_kinematics, link_transforms, warm_up
@@ -86,6 +89,8 @@ class RobotState:
     # Messages built once per robot and refilled for every output (frame ids never change).
     tf_out: list = None      # per joint: [T_{i-1}^i] or [T_{i-1}^i, motion link] TransformStamped
     poses_out: PoseArray = None
+    # The same three outputs pre-serialized (see .serialized); None: publish messages.
+    raw: Optional[StreamTemplates] = None
 
 
 def parse_remap(entries):
@@ -127,8 +132,48 @@ def build_state(robot_config, prefix, tool_frame, remap):
         tf_out.append(per_joint)
     poses_out = PoseArray(poses=[pose_from_matrix(np.eye(4)) for _ in names[1:]])
     poses_out.header.frame_id = names[0]
-    return RobotState(robot, merger, prefix, names, world, motion, F_inv, robot_to_urdf(robot),
-                      tf_out, poses_out)
+    state = RobotState(robot, merger, prefix, names, world, motion, F_inv, robot_to_urdf(robot),
+                       tf_out, poses_out)
+    _add_templates(state)
+    return state
+
+
+def _fill_transforms(msg, values, stamps):
+    for t, v, (sec, nsec) in zip(msg.transforms, values.tolist(), stamps):
+        t.header.stamp = Time(sec=sec, nanosec=nsec)
+        tr, r = t.transform.translation, t.transform.rotation
+        tr.x, tr.y, tr.z, r.x, r.y, r.z, r.w = v
+
+
+def _fill_poses(msg, values, stamps):
+    msg.header.stamp = Time(sec=stamps[0][0], nanosec=stamps[0][1])
+    for pose, v in zip(msg.poses if hasattr(msg, 'poses') else [msg.pose], values.tolist()):
+        pos, o = pose.position, pose.orientation
+        pos.x, pos.y, pos.z, o.x, o.y, o.z, o.w = v
+
+
+def _tf_transforms(state, q):
+    """Return the /tf transforms in tf_out order: A_i and (standard DH) its URDF link."""
+    A = link_transforms(state.robot, q)
+    if state.motion_names:
+        A = np.stack([A, A @ state.F_inv], axis=1).reshape(-1, 4, 4)
+    return A
+
+
+def _add_templates(state):
+    """Pre-serialize /tf, ~/poses and ~/end_effector_pose; left None where that fails."""
+    tfs = [copy.deepcopy(m) for per_joint in state.tf_out for m in per_joint]
+    ee = PoseStamped()
+    ee.header.frame_id = state.poses_out.header.frame_id
+    try:
+        state.raw = StreamTemplates(
+            state.robot, state.F_inv, bool(state.motion_names),
+            SerializedTemplate(TFMessage(transforms=tfs), _fill_transforms, len(tfs), len(tfs)),
+            SerializedTemplate(copy.deepcopy(state.poses_out), _fill_poses,
+                               len(state.poses_out.poses), 1),
+            SerializedTemplate(ee, _fill_poses, 1, 1))
+    except ValueError:
+        state.raw = None
 
 
 def _descriptor(description, read_only=False, lo=None, hi=None, ptype=None):
@@ -143,9 +188,9 @@ def _descriptor(description, read_only=False, lo=None, hi=None, ptype=None):
 class StreamNode(Node):
     """The node that carries the joint_states subscription and the streamed outputs.
 
-    It has no parameter or type-description services, so its wait set holds one subscription
-    (and the rate timer), and a SingleThreadedExecutor of its own serves it in a thread. Topic
-    names come resolved from the owner; global ROS arguments (remaps) are not applied twice.
+    It has no parameter or type-description services; its one subscription is served by a
+    :class:`~.stream.StreamLoop` thread, not by an executor. Topic names come resolved from
+    the owner; global ROS arguments (remaps) are not applied twice.
     """
 
     def __init__(self, owner):
@@ -196,15 +241,15 @@ class DhKinematicsNode(Node):
         self._warned_zero_stamp = False
         self._warned_unknown = set()
         self._pending = None  # stamp of data not yet published (publish_frequency > 0)
-        self._timer = None
+        self._rate_capped = False
 
         # reentrant: concurrent IK requests run side by side in the worker processes instead
         # of queueing behind a long one (each request's timeout is then its own)
         self._cb_ik = ReentrantCallbackGroup()
         self._cb_fk = MutuallyExclusiveCallbackGroup()
-        # The joint-state -> /tf path runs on its own node and executor thread (see
-        # StreamNode): rclpy's MultiThreadedExecutor costs ~1 ms per callback, which alone
-        # would cap the output below 1 kHz. Names are resolved here, so remaps apply.
+        # The joint-state -> /tf path runs on its own node and thread (StreamNode, StreamLoop):
+        # rclpy's MultiThreadedExecutor costs ~1 ms per callback, which alone would cap the
+        # output below 1 kHz. Names are resolved here, so remaps apply.
         self.io = StreamNode(self)
         self._pub_tf = self.io.create_publisher(TFMessage, '/tf', TF_QOS)
         self._pub_static = self.create_publisher(TFMessage, '/tf_static', LATCHED)
@@ -213,8 +258,9 @@ class DhKinematicsNode(Node):
         self._pub_ee = self.io.create_publisher(
             PoseStamped, self.resolve_topic_name('~/end_effector_pose'), 10)
         self._pub_description = self.create_publisher(String, 'robot_description', LATCHED)
-        self.io.create_subscription(JointState, self.resolve_topic_name('joint_states'),
-                                    self._on_joint_state, JOINT_STATE_QOS)
+        sub = self.io.create_subscription(JointState, self.resolve_topic_name('joint_states'),
+                                          self._on_joint_state, JOINT_STATE_QOS)
+        self.stream = StreamLoop(self.io, sub, self._on_joint_state, self._on_timer)
         self.create_service(SolveIK, '~/solve_ik', self._on_solve_ik, callback_group=self._cb_ik)
         self.create_service(ComputeFK, '~/compute_fk', self._on_compute_fk,
                             callback_group=self._cb_fk)
@@ -258,11 +304,8 @@ class DhKinematicsNode(Node):
         return SetParametersResult(successful=True)
 
     def _set_rate(self, hz):
-        if self._timer is not None:
-            self.io.destroy_timer(self._timer)
-            self._timer = None
-        if hz > 0:
-            self._timer = self.io.create_timer(1.0 / hz, self._on_timer)
+        self._rate_capped = hz > 0
+        self.stream.set_period(1.0 / hz if hz > 0 else 0.0)
 
     # -- publishing ------------------------------------------------------------------------
     def _publish_fixed(self, state):
@@ -284,11 +327,16 @@ class DhKinematicsNode(Node):
     def _publish(self, state, stamp):
         robot, merger = state.robot, state.merger
         known = np.isfinite(merger.q)
+        if known.all() and state.raw is not None:
+            tf, poses, ee = state.raw.serialize(merger.q, (stamp.sec, stamp.nanosec))
+            if self._publish_tf:
+                self._pub_tf.publish(tf)
+            self._pub_poses.publish(poses)
+            self._pub_ee.publish(ee)
+            return
         q = np.where(known, merger.q, 0.0)
         if self._publish_tf:
-            A = link_transforms(robot, q)
-            if state.motion_names:  # also the URDF's links that carry each joint's motion
-                A = np.stack([A, A @ state.F_inv], axis=1).reshape(-1, 4, 4)
+            A = _tf_transforms(state, q)
             per = 2 if state.motion_names else 1
             idx = np.flatnonzero(np.repeat(known, per))
             msgs = [m for i in np.flatnonzero(known) for m in state.tf_out[i]]
@@ -334,7 +382,7 @@ class DhKinematicsNode(Node):
         with self._lock:
             state = self._state
             res = state.merger.update(msg.name, msg.position, seconds_from_time(stamp))
-            if res.accepted and self._timer is not None:
+            if res.accepted and self._rate_capped:
                 self._pending = stamp
         for n in res.unknown:
             if n not in self._warned_unknown:
@@ -348,7 +396,7 @@ class DhKinematicsNode(Node):
         if res.out_of_limits:
             log.warning(f'joint position(s) outside the limits (published as received): '
                         f'{", ".join(res.out_of_limits)}', throttle_duration_sec=5.0)
-        if self._timer is None:
+        if not self._rate_capped:
             self._publish(state, stamp)
 
     # -- services --------------------------------------------------------------------------
@@ -484,16 +532,6 @@ class DhKinematicsNode(Node):
         return js
 
 
-def _spin_quietly(executor):
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:  # noqa: B902 -- expected only while the context shuts down
-        if executor.context.ok():
-            raise
-
-
 def main(args=None):
     """Run the node until SIGINT / SIGTERM; exit status 1 with one fatal line on a bad robot."""
     faulthandler.enable()  # a crash prints every thread's Python stack
@@ -509,11 +547,7 @@ def main(args=None):
         return 1
     executor = MultiThreadedExecutor(num_threads=2 + IK_WORKERS)
     executor.add_node(node)
-    stream = SingleThreadedExecutor()
-    stream.add_node(node.io)
-    stream_thread = threading.Thread(target=_spin_quietly, args=(stream,), daemon=True,
-                                     name='dh_kinematics_stream')
-    stream_thread.start()
+    node.stream.start()
     try:
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -523,23 +557,22 @@ def main(args=None):
         # every step is idempotent, so cleanup simply starts again.
         while True:
             try:
-                _shutdown(node, executor, stream, stream_thread)
+                _shutdown(node, executor)
                 break
             except KeyboardInterrupt:
                 continue
     return 0
 
 
-def _shutdown(node, executor, stream, stream_thread):
+def _shutdown(node, executor):
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, signal.SIG_IGN)
     # Stop the publishing thread first, then the services; destroy the nodes only once no
     # executor can touch them (destroying entities under a waiting executor can crash).
     node._ik_worker.shutdown()
-    stream.shutdown(timeout_sec=10)
-    stream_thread.join(timeout=10)
+    stream_stopped = node.stream.shutdown(timeout=10)
     executor.shutdown(timeout_sec=10)
-    if not stream_thread.is_alive():
+    if stream_stopped:
         node.io.destroy_node()  # destroy_node is idempotent
         node.destroy_node()
     rclpy.try_shutdown()
