@@ -338,8 +338,10 @@ def _set_param(client, name, value):
     from rcl_interfaces.srv import SetParameters
     cli = client.node.create_client(SetParameters, '/dh_kinematics/set_parameters')
     req = SetParameters.Request()
-    req.parameters = [Parameter(name=name, value=ParameterValue(
-        type=ParameterType.PARAMETER_STRING, string_value=value))]
+    v = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value) \
+        if isinstance(value, float) else \
+        ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value)
+    req.parameters = [Parameter(name=name, value=v)]
     res = call(client.node, cli, req)
     client.node.destroy_client(cli)
     return res.results[0]
@@ -365,6 +367,34 @@ def test_robot_change_at_run_time_validates_first(client, tmp_path):
     pose = [m for m in client.msgs['poses'] if m.header.stamp.sec == stamp[0]][0].poses[-1]
     assert np.abs(_matrix(pose) - kin.end_pose(ur10, q)).max() < 1e-12
     assert _set_param(client, 'robot_config', 'ur5e').successful
+
+
+def test_publish_frequency_caps_the_rate_and_publishes_the_latest(client):
+    def stream(n, period):
+        client.clear()
+        first = STAMP[0] + 1
+        t0 = time.monotonic()
+        for k in range(n):
+            q = np.full(6, 0.001 * k)
+            client.send(ROBOT.joint_names, q, _next_stamp())
+            client.spin_until(lambda: False, timeout=period)
+        elapsed = time.monotonic() - t0
+        client.spin_until(lambda: False, timeout=0.3)
+        return q, [m for m in client.msgs['poses'] if m.header.stamp.sec >= first], elapsed
+    assert _set_param(client, 'publish_frequency', 20.0).successful
+    try:
+        q, got, elapsed = stream(250, 0.004)
+        # 20 Hz over the stream's duration (not one output per input), the last output
+        # carrying the latest input
+        expected = 20 * elapsed
+        assert 0.6 * expected <= len(got) <= 1.3 * expected + 2, (len(got), elapsed)
+        assert len(got) < 250 / 2
+        assert np.abs(_matrix(got[-1].poses[-1]) - kin.end_pose(ROBOT, q)).max() < 1e-12
+        assert got[-1].header.stamp.sec == STAMP[0]
+    finally:
+        assert _set_param(client, 'publish_frequency', 0.0).successful
+    q, got, _ = stream(20, 0.02)              # back to one output per message
+    assert len(got) == 20
 
 
 def test_bad_robot_at_start_is_one_fatal_line_and_exit_1(tmp_path):
