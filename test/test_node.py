@@ -456,9 +456,16 @@ def test_two_robots_side_by_side_under_namespaces(rclpy_session):
             assert code == 0, err
 
 
-def test_sigint_stops_cleanly():
-    p = start_node()
-    time.sleep(2.0)
+def test_sigint_stops_cleanly(rclpy_session):
+    import rclpy
+    from dh_kinematics_interfaces.srv import SolveIK
+    p = start_node('-r', '__ns:=/sigint')
+    node = rclpy.create_node('sigint_client')
+    try:
+        assert node.create_client(SolveIK, '/sigint/dh_kinematics/solve_ik').wait_for_service(
+            timeout_sec=20), 'node did not come up'
+    finally:
+        node.destroy_node()
     code, out, err = stop(p)
     assert code == 0
     assert 'Traceback' not in err and 'KeyboardInterrupt' not in err

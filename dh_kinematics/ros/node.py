@@ -545,6 +545,9 @@ def main(args=None):
         rclpy.logging.get_logger('dh_kinematics').fatal(f'cannot start: {exc}')
         rclpy.try_shutdown()
         return 1
+    except (KeyboardInterrupt, ExternalShutdownException):   # Ctrl-C while starting
+        rclpy.try_shutdown()
+        return 0
     executor = MultiThreadedExecutor(num_threads=2 + IK_WORKERS)
     executor.add_node(node)
     node.stream.start()
