@@ -22,7 +22,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(os.path.dirname(HERE), 'test'))
 sys.path.insert(0, HERE)
 
-from common import cpu_seconds, TfLatencyProbe  # noqa: E402, I100
+from common import cpu_seconds, freeze_gc, TfLatencyProbe  # noqa: E402, I100
 from ros_helpers import call, node_command  # noqa: E402
 
 
@@ -86,6 +86,7 @@ def main(argv=None):
         while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
             time.sleep(0.05)
         run_rate(pub, robot, 200, 1.0, probe)  # warm-up
+        freeze_gc()
         rates = [args.rate] if not args.sweep else [500, 1000, 2000, 3000, 4000, 6000, 8000]
         print('| rate (Hz) | seconds | sent | received | p50 latency | p99 latency | max | '
               'node CPU |\n|---|---|---|---|---|---|---|---|')

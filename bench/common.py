@@ -42,6 +42,17 @@ def ratio_table(title, rows, peers, ours='dh_kinematics'):
     return '\n'.join(lines)
 
 
+def freeze_gc():
+    """Make every object so far permanent for the garbage collector (no ms pauses later).
+
+    The node does the same after start-up; the measuring process must not add pauses of its
+    own to the latencies it records.
+    """
+    import gc
+    gc.collect()
+    gc.freeze()
+
+
 class TfLatencyProbe:
     """Receive /tf in a thread of its own and record receive time - stamp (ns) per message.
 

@@ -22,7 +22,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(os.path.dirname(HERE), 'test'))
 sys.path.insert(0, HERE)
 
-from common import TfLatencyProbe  # noqa: E402, I100
+from common import freeze_gc, TfLatencyProbe  # noqa: E402, I100
 from ros_helpers import node_command  # noqa: E402
 
 
@@ -120,6 +120,7 @@ def main(argv=None):
     while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
         time.sleep(0.05)
     time.sleep(1.0)
+    freeze_gc()
     seconds = args.minutes * 60
     clients = subprocess.Popen([sys.executable, __file__, '--clients', str(args.clients),
                                 '--ik-clients-only', str(seconds)], text=True,

@@ -7,6 +7,7 @@ A thin layer: it converts messages and calls the core (``robot_yaml``, ``joint_s
 import copy
 from dataclasses import dataclass, replace
 import faulthandler
+import gc
 import math
 import signal
 import sys
@@ -550,6 +551,10 @@ def main(args=None):
         return 0
     executor = MultiThreadedExecutor(num_threads=2 + IK_WORKERS)
     executor.add_node(node)
+    # Everything loaded so far (rclpy, numba, numpy: ~1.4e5 objects) is permanent: without
+    # this a full collection walks it all, a 38 ms pause (measured) in the /tf stream.
+    gc.collect()
+    gc.freeze()
     node.stream.start()
     try:
         executor.spin()
