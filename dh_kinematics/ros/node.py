@@ -540,6 +540,7 @@ def main(args=None):
     # The stream thread must get the GIL within ~0.1 ms when a service thread runs Python
     # (the default switch interval is 5 ms, which would show up in the /tf latency).
     sys.setswitchinterval(1e-4)
+    executor = MultiThreadedExecutor(num_threads=2 + IK_WORKERS)
     try:
         node = DhKinematicsNode()
     except (RobotModelError, ValueError) as exc:
@@ -549,14 +550,13 @@ def main(args=None):
     except (KeyboardInterrupt, ExternalShutdownException):   # Ctrl-C while starting
         rclpy.try_shutdown()
         return 0
-    executor = MultiThreadedExecutor(num_threads=2 + IK_WORKERS)
-    executor.add_node(node)
-    # Everything loaded so far (rclpy, numba, numpy: ~1.4e5 objects) is permanent: without
-    # this a full collection walks it all, a 38 ms pause (measured) in the /tf stream.
-    gc.collect()
-    gc.freeze()
-    node.stream.start()
     try:
+        executor.add_node(node)
+        # Everything loaded so far (rclpy, numba, numpy: ~1.4e5 objects) is permanent:
+        # without this a full collection walks it all, a 38 ms pause (measured) in /tf.
+        gc.collect()
+        gc.freeze()
+        node.stream.start()
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
