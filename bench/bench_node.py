@@ -60,6 +60,8 @@ def main(argv=None):
     ap.add_argument('--seconds', type=float, default=60.0)
     ap.add_argument('--sweep', action='store_true', help='find the highest sustained rate')
     ap.add_argument('--ik-calls', type=int, default=200)
+    ap.add_argument('--stream-priority', type=int, default=0,
+                    help="the node's stream_priority parameter (SCHED_FIFO, 0: off)")
     args = ap.parse_args(argv)
 
     sys.setswitchinterval(1e-4)  # the receiver thread must not wait 5 ms for the GIL
@@ -73,7 +75,8 @@ def main(argv=None):
     from dh_kinematics.ros.conversions import pose_from_matrix
 
     robot = load_robot(args.robot)
-    proc = subprocess.Popen(node_command() + ['--ros-args', '-p', f'robot_config:={args.robot}'],
+    proc = subprocess.Popen(node_command() + ['--ros-args', '-p', f'robot_config:={args.robot}',
+                                              '-p', f'stream_priority:={args.stream_priority}'],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     rclpy.init()
     node = rclpy.create_node('bench_node_client')

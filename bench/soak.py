@@ -96,6 +96,8 @@ def main(argv=None):
     ap.add_argument('--minutes', type=float, default=10.0)
     ap.add_argument('--rate', type=float, default=1000.0)
     ap.add_argument('--clients', type=int, default=3)
+    ap.add_argument('--stream-priority', type=int, default=0,
+                    help="the node's stream_priority parameter (SCHED_FIFO, 0: off)")
     ap.add_argument('--ik-clients-only', type=float, default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.ik_clients_only is not None:
@@ -110,7 +112,8 @@ def main(argv=None):
     from dh_kinematics.ros.demo import demo_trajectory
 
     robot = load_robot('iiwa14')
-    node_p = subprocess.Popen(node_command() + ['--ros-args', '-p', 'robot_config:=iiwa14'],
+    node_p = subprocess.Popen(node_command() + ['--ros-args', '-p', 'robot_config:=iiwa14', '-p',
+                                                f'stream_priority:={args.stream_priority}'],
                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     rclpy.init()
     node = rclpy.create_node('soak_publisher')

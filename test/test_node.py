@@ -471,6 +471,41 @@ def test_sigint_stops_cleanly(rclpy_session):
     assert 'Traceback' not in err and 'KeyboardInterrupt' not in err
 
 
+def _may_use_sched_fifo():
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+    except OSError:
+        return False
+    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    return True
+
+
+def test_stream_priority_puts_only_the_stream_thread_under_sched_fifo(rclpy_session):
+    import rclpy
+    from dh_kinematics_interfaces.srv import SolveIK
+    p = start_node('-r', '__ns:=/rt', '-p', 'stream_priority:=7')
+    node = rclpy.create_node('rt_client')
+    try:
+        assert node.create_client(SolveIK, '/rt/dh_kinematics/solve_ik').wait_for_service(
+            timeout_sec=20), 'node did not come up'
+        time.sleep(0.5)
+        policies = []
+        for tid in os.listdir(f'/proc/{p.pid}/task'):
+            with open(f'/proc/{p.pid}/task/{tid}/stat') as f:
+                fields = f.read().rsplit(')', 1)[1].split()
+            policies.append((int(fields[37]), int(fields[38])))   # rt_priority, policy
+    finally:
+        node.destroy_node()
+    code, out, err = stop(p)
+    assert code == 0, err
+    if _may_use_sched_fifo():
+        assert policies.count((7, os.SCHED_FIFO)) == 1, policies   # the stream thread only
+        assert 'stream thread at SCHED_FIFO priority 7' in err
+    else:
+        assert all(pol == os.SCHED_OTHER for _, pol in policies)
+        assert 'stream_priority 7: cannot use SCHED_FIFO' in err
+
+
 def test_launch_file_is_valid_python():
     src = open(os.path.join(os.path.dirname(HERE), 'launch', 'dh_kinematics_launch.py')).read()
     compile(src, 'dh_kinematics_launch.py', 'exec')

@@ -10,7 +10,7 @@ import math
 import numba
 import numpy as np
 
-from ._kernels import _TWO_PI, end_error_into, wrap_into_limits
+from ._kernels import _TWO_PI, end_error_into, solution_score, wrap_into_limits
 from .._kernels import _affine_product, _unpack, dh_matrix
 from ..transforms._kernels import _euler_zyz_from_matrix, _invert_transform
 
@@ -287,16 +287,7 @@ def solutions(kind, packed, T_0_end, seed, lo, hi, tol_p, tol_o, position_only,
         if dup:
             continue
         # insertion into the ordered list
-        if farthest_from_limits:
-            sc = math.inf
-            for i in range(n):
-                span = max(hi[i] - lo[i], 1e-12)
-                sc = min(sc, min(q[i] - lo[i], hi[i] - q[i]) / span)
-            sc = -sc
-        else:
-            sc = 0.0
-            for i in range(n):
-                sc += (q[i] - seed[i]) ** 2
+        sc = solution_score(q, seed, lo, hi, farthest_from_limits)
         j = m
         while j > 0 and score[j - 1] > sc:
             out[j] = out[j - 1]

@@ -154,6 +154,25 @@ def wrap_into_limits(q, seed, lo, hi, packed):
 
 
 @numba.njit(**_JIT)
+def solution_score(q, seed, lo, hi, farthest_from_limits):
+    """Return the order key of a solution (smaller first).
+
+    The squared distance to the seed, or with ``farthest_from_limits`` minus the smallest
+    margin to a limit relative to the joint's range.
+    """
+    if farthest_from_limits:
+        sc = math.inf
+        for i in range(q.shape[0]):
+            span = max(hi[i] - lo[i], 1e-12)
+            sc = min(sc, min(q[i] - lo[i], hi[i] - q[i]) / span)
+        return -sc
+    sc = 0.0
+    for i in range(q.shape[0]):
+        sc += (q[i] - seed[i]) ** 2
+    return sc
+
+
+@numba.njit(**_JIT)
 def end_error_into(q, packed, T_target, frames, A, tmp3, aa, e):
     """(|e_p|, |e_o|) of the end frame of q against T_target, with scratch arrays as above."""
     params, modified, T_tool, has_tool = _unpack(q.shape[0], packed)

@@ -24,6 +24,8 @@ from ..transforms.validation import as_array, check_transform
 
 DEFAULT_POSITION_TOLERANCE = 1e-6
 DEFAULT_ORIENTATION_TOLERANCE = 1e-6
+#: Most solutions kept by the solve types that search until the deadline (the best ones).
+MAX_SOLUTIONS = 32
 
 
 def seed_vector(robot, seed):
@@ -43,12 +45,10 @@ def check_positive(**values):
 
 
 def _score(robot, q, seed, prefer):
-    if prefer is Prefer.CLOSEST_TO_SEED:
-        return float(np.sum((q - seed) ** 2))
-    if prefer is Prefer.FARTHEST_FROM_LIMITS:
-        span = np.maximum(robot.upper - robot.lower, 1e-12)
-        return -float(np.min(np.minimum(q - robot.lower, robot.upper - q) / span))
-    return -float(manipulability(robot, q))
+    if prefer is Prefer.MANIPULABILITY:
+        return -float(manipulability(robot, q))
+    return _k.solution_score(q, seed, robot.lower, robot.upper,
+                             prefer is Prefer.FARTHEST_FROM_LIMITS)
 
 
 def solve_ik_numeric(robot, T_0_target, seed=None, timeout=0.05,
@@ -78,7 +78,8 @@ def solve_ik_numeric(robot, T_0_target, seed=None, timeout=0.05,
         Weight of the orientation rows relative to position (metres per radian).
     prefer : Prefer
         CLOSEST_TO_SEED returns the first solution (searched from the seed outwards); the other
-        two keep searching until ``timeout`` and return the best solution found.
+        two keep searching until ``timeout`` and return the best solution found (with up to
+        :data:`MAX_SOLUTIONS` distinct ones, best first, in ``solutions``).
     max_iterations, max_attempts : int
         Per-attempt iteration cap and number of starts (seed + random restarts).
     rng : numpy Generator, optional
@@ -129,9 +130,15 @@ def solve_ik_numeric(robot, T_0_target, seed=None, timeout=0.05,
         per_attempt = (now - t1) / (nxt - k)
         k = nxt
         if ok_:
-            found.append(q)
             if prefer is Prefer.CLOSEST_TO_SEED:
+                found.append((0.0, q))
                 break
+            # scored now, within the budget, and only the best distinct ones are kept, so
+            # that nothing after the deadline grows with the number of solutions found
+            if all(np.abs(q - s).max() > 1e-6 for _, s in found):
+                found.append((_score(robot, q, seed, prefer), q))
+                if len(found) > 2 * MAX_SOLUTIONS:
+                    found = sorted(found, key=lambda e: e[0])[:MAX_SOLUTIONS]
         else:
             cost = ep * ep + (0.0 if position_only else (orientation_weight * eo) ** 2)
             if cost < best[0]:
@@ -141,14 +148,15 @@ def solve_ik_numeric(robot, T_0_target, seed=None, timeout=0.05,
             break
         chunk = int(min(64, max(1, 0.5 * (deadline - now) / per_attempt)))
     if found:
-        # each answer was shifted into the limits and re-checked with FK inside lm_solve
-        if len(found) > 1:
-            found.sort(key=lambda s: _score(robot, s, seed, prefer))
+        # each answer was shifted into the limits and checked with FK inside lm_solve; the
+        # reported residual is computed again here, and a success must meet the tolerances
+        found = [s for _, s in sorted(found, key=lambda e: e[0])[:MAX_SOLUTIONS]]
         q = found[0]
         ep, eo = _k.end_error(q, robot.kernel_pack, T)
-        return IKResult(IKStatus.SUCCESS, q, ep, eo, 'solved', solutions=found,
-                        within_limits=[True] * len(found), iterations=iters,
-                        solver='numeric:lm')
+        if ep <= tol_p and (position_only or eo <= tol_o):
+            return IKResult(IKStatus.SUCCESS, q, ep, eo, 'solved', solutions=found,
+                            within_limits=[True] * len(found), iterations=iters,
+                            solver='numeric:lm')
     _, q, ep, eo = best
     if not math.isfinite(ep + eo):
         ep, eo = _k.end_error(q, robot.kernel_pack, T)

@@ -8,17 +8,24 @@ from . import _analytic_kernels as _ak
 from .analytic import structure, STRUCTURES
 from .numeric import (_score, check_positive, DEFAULT_ORIENTATION_TOLERANCE,
                       DEFAULT_POSITION_TOLERANCE, seed_vector, solve_ik_numeric)
+from .pose_error import pose_error
 from .result import IKResult, IKStatus, Prefer
 from ..kinematics import end_pose
 from ..transforms.validation import check_transform
 
 
 def warm_up(robot):
-    """Load (or compile) every kernel of the IK solvers, so that no request pays for it."""
+    """Load (or compile) every kernel of single-target IK, so that no request pays for it.
+
+    A kernel first used in the middle of serving would load from numba's cache (~0.1 s) or,
+    with a cold cache, compile (seconds), far past a request's timeout.
+    """
     q = np.clip(np.zeros(robot.n), robot.lower, robot.upper)
     T = end_pose(robot, q)
-    solve_ik(robot, T, seed=q, timeout=1.0)
-    solve_ik_numeric(robot, T, seed=q, timeout=1.0)
+    for prefer in Prefer:
+        solve_ik(robot, T, seed=q, timeout=0.01, prefer=prefer)
+        solve_ik_numeric(robot, T, seed=q, timeout=0.01, prefer=prefer)
+    pose_error(T, T)
 
 
 def solve_ik(robot, T_0_target, seed=None, timeout=0.05,

@@ -16,11 +16,14 @@ import time
 
 import numpy as np
 
-from ..ik import IKResult, IKStatus, pose_error, solve_ik
-from ..kinematics import end_pose
+from ..ik import IKResult, IKStatus, solve_ik
+from ..ik._kernels import end_error
 
 #: Extra wait past a request's deadline before a still-queued request is cancelled, seconds.
 QUEUE_GRACE = 0.02
+#: Extra wait past a request's deadline for a worker's answer, seconds: a worker that is later
+#: than this (stalled by the machine) gets its request answered TIMED_OUT by the node.
+LATE_GRACE = 0.05
 
 
 #: Worker processes: concurrent IK requests run in parallel up to this many. One core is left
@@ -63,8 +66,9 @@ def _solve(robot, T, kwargs, deadline):
 
 def _timed_out(robot, T, seed, message):
     q = (robot.lower + robot.upper) / 2 if seed is None else np.asarray(seed, dtype=float)
-    _, ep, eo = pose_error(end_pose(robot, q), T)
-    return IKResult(IKStatus.TIMED_OUT, q, float(ep), float(eo), message, solver='none')
+    ep, eo = end_error(np.ascontiguousarray(q, dtype=float), robot.kernel_pack,
+                       np.ascontiguousarray(T, dtype=float))
+    return IKResult(IKStatus.TIMED_OUT, q, ep, eo, message, solver='none')
 
 
 class IKWorker:
@@ -98,15 +102,25 @@ class IKWorker:
             return _timed_out(robot, T, kwargs.get('seed'), f'timed out after {timeout:.6g} s '
                               'waiting for an IK worker (all busy with other requests)')
         try:
-            return self._pool.submit(_solve, robot, T, kwargs, deadline).result(
-                timeout=timeout + 30.0)
+            future = self._pool.submit(_solve, robot, T, kwargs, deadline)
         except BrokenProcessPool:
-            if self._closed:
-                raise ShuttingDown('the node is shutting down') from None
-            self._pool = self._new_pool()
-            raise RuntimeError('the IK worker process died; it was restarted') from None
-        finally:
             self._free.release()
+            return self._restart()
+        # the worker is free again when it finishes, not when the node stops waiting for it
+        future.add_done_callback(lambda _: self._free.release())
+        try:
+            return future.result(timeout=max(0.0, deadline - time.monotonic()) + LATE_GRACE)
+        except TimeoutError:
+            return _timed_out(robot, T, kwargs.get('seed'), f'the IK worker did not answer '
+                              f'within the {timeout:.6g} s timeout (machine overloaded)')
+        except BrokenProcessPool:
+            return self._restart()
+
+    def _restart(self):
+        if self._closed:
+            raise ShuttingDown('the node is shutting down') from None
+        self._pool = self._new_pool()
+        raise RuntimeError('the IK worker process died; it was restarted') from None
 
     def shutdown(self):
         """Stop the worker process now, even in the middle of a long IK call."""

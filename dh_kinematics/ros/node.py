@@ -19,8 +19,8 @@ from dh_kinematics_interfaces.msg import KinematicsErrorCode
 from dh_kinematics_interfaces.srv import ComputeFK, SolveIK
 from geometry_msgs.msg import PoseArray, PoseStamped
 import numpy as np
-from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
-                                SetParametersResult)
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                ParameterType, SetParametersResult)
 import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.exceptions import ParameterUninitializedException
@@ -40,6 +40,7 @@ from .ik_worker import IK_WORKERS, IKWorker, ShuttingDown
 from .serialized import SerializedTemplate, StreamTemplates
 from .stream import StreamLoop
 from ..ik import IKStatus, Prefer
+from ..ik.solve import warm_up as warm_up_ik
 from ..joint_state import JointStateMerger
 from ..kinematics import forward_kinematics, link_transforms, warm_up
 from ..robot import RobotModelError
@@ -125,6 +126,7 @@ def build_state(robot_config, prefix, tool_frame, remap):
             F_inv[i] = invert_transform(F, check=False)
     world = prefix + robot.world_frame if robot.T_world_base is not None else None
     warm_up(robot)
+    warm_up_ik(robot)   # for the TIMED_OUT answers the node itself computes
     tf_out = []
     for i in range(robot.n):
         per_joint = [transform_stamped(np.eye(4), names[i], names[i + 1], None)]
@@ -181,7 +183,9 @@ def _descriptor(description, read_only=False, lo=None, hi=None, ptype=None):
     d = ParameterDescriptor(description=description, read_only=read_only)
     if ptype is not None:
         d.type = ptype
-    if lo is not None:
+    if isinstance(lo, int):
+        d.integer_range = [IntegerRange(from_value=lo, to_value=hi, step=1)]
+    elif lo is not None:
         d.floating_point_range = [FloatingPointRange(from_value=lo, to_value=hi, step=0.0)]
     return d
 
@@ -232,6 +236,11 @@ class DhKinematicsNode(Node):
             'IK position tolerance in metres when a request gives none.', lo=1e-12, hi=1.0))
         self.declare_parameter('default_orientation_tolerance', 1e-6, _descriptor(
             'IK orientation tolerance in radians when a request gives none.', lo=1e-12, hi=3.2))
+        self.declare_parameter('stream_priority', 0, _descriptor(
+            'SCHED_FIFO priority (1-99) of the joint_states -> /tf thread, like the '
+            'thread_priority of ros2_control (needs CAP_SYS_NICE or an rtprio limit); 0: normal '
+            'scheduling.',
+            read_only=True, lo=0, hi=99))
 
         self._lock = threading.Lock()
         self._state = build_state(*self._state_params())
@@ -261,7 +270,8 @@ class DhKinematicsNode(Node):
         self._pub_description = self.create_publisher(String, 'robot_description', LATCHED)
         sub = self.io.create_subscription(JointState, self.resolve_topic_name('joint_states'),
                                           self._on_joint_state, JOINT_STATE_QOS)
-        self.stream = StreamLoop(self.io, sub, self._on_joint_state, self._on_timer)
+        self.stream = StreamLoop(self.io, sub, self._on_joint_state, self._on_timer,
+                                 priority=self.get_parameter('stream_priority').value)
         self.create_service(SolveIK, '~/solve_ik', self._on_solve_ik, callback_group=self._cb_ik)
         self.create_service(ComputeFK, '~/compute_fk', self._on_compute_fk,
                             callback_group=self._cb_fk)

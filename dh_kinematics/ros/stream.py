@@ -8,6 +8,7 @@ instead of rebuilt) and calls the handlers directly. Services stay on the node's
 MultiThreadedExecutor.
 """
 
+import os
 import threading
 import time
 
@@ -20,16 +21,19 @@ class StreamLoop:
     """Serve ``subscription`` of ``node`` in a thread: ``on_message(msg)`` per message.
 
     With ``period`` > 0 (seconds), ``on_tick()`` also runs every period (the publish-rate
-    cap); :meth:`set_period` changes it at run time. Exceptions of the handlers are theirs
-    to catch; the loop ends on :meth:`shutdown` or when the context shuts down.
+    cap); :meth:`set_period` changes it at run time. ``priority`` > 0 runs the thread under
+    SCHED_FIFO at that priority where the process may (else a warning, normal scheduling).
+    Exceptions of the handlers are theirs to catch; the loop ends on :meth:`shutdown` or when
+    the context shuts down.
     """
 
-    def __init__(self, node, subscription, on_message, on_tick):
+    def __init__(self, node, subscription, on_message, on_tick, priority=0):
         self._node, self._sub = node, subscription
         self._on_message, self._on_tick = on_message, on_tick
         self._wake = node.create_guard_condition(lambda: None)
         self._ws = _rclpy.WaitSet(1, 1, 0, 0, 0, 0, node.context.handle)
         self._period = 0.0
+        self._priority = int(priority)
         self._running = False
         self._thread = threading.Thread(target=self._run, daemon=True,
                                         name=node.get_name() + '_loop')
@@ -53,7 +57,20 @@ class StreamLoop:
         self._thread.join(timeout)
         return not self._thread.is_alive()
 
+    def _set_priority(self):
+        log = self._node.get_logger()
+        try:
+            # pid 0 is the calling thread on Linux
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self._priority))
+        except (AttributeError, OSError) as exc:
+            log.warning(f'stream_priority {self._priority}: cannot use SCHED_FIFO ({exc}); '
+                        'the stream thread keeps normal scheduling')
+            return
+        log.info(f'stream thread at SCHED_FIFO priority {self._priority}')
+
     def _run(self):
+        if self._priority > 0:
+            self._set_priority()
         ws, sub, msg_type = self._ws, self._sub, self._sub.msg_type
         next_tick = None
         try:
