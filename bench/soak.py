@@ -166,8 +166,10 @@ def main(argv=None):
     probe.close()
     rclpy.try_shutdown()
     node_p.send_signal(signal.SIGINT)
-    node_p.wait(timeout=20)
-    print(f'node exit status after SIGINT: {node_p.returncode}')
+    _, err = node_p.communicate(timeout=20)
+    counts = [line for line in err.splitlines() if 'outputs published' in line]
+    print(f'node exit status after SIGINT: {node_p.returncode}; node log: '
+          f'{counts[-1].split("]: ")[-1] if counts else "no counts"}')
 
 
 if __name__ == '__main__':

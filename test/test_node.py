@@ -469,6 +469,7 @@ def test_sigint_stops_cleanly(rclpy_session):
     code, out, err = stop(p)
     assert code == 0
     assert 'Traceback' not in err and 'KeyboardInterrupt' not in err
+    assert '0 joint_states messages taken, 0 outputs published' in err
 
 
 def _may_use_sched_fifo():

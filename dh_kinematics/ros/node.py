@@ -252,6 +252,8 @@ class DhKinematicsNode(Node):
         self._warned_unknown = set()
         self._pending = None  # stamp of data not yet published (publish_frequency > 0)
         self._rate_capped = False
+        #: joint_states messages taken, and outputs published (logged at shutdown)
+        self.counts = {'joint_states': 0, 'outputs': 0}
 
         # reentrant: concurrent IK requests run side by side in the worker processes instead
         # of queueing behind a long one (each request's timeout is then its own)
@@ -338,6 +340,7 @@ class DhKinematicsNode(Node):
     def _publish(self, state, stamp):
         robot, merger = state.robot, state.merger
         known = np.isfinite(merger.q)
+        self.counts['outputs'] += 1
         if known.all() and state.raw is not None:
             tf, poses, ee = state.raw.serialize(merger.q, (stamp.sec, stamp.nanosec))
             if self._publish_tf:
@@ -373,6 +376,7 @@ class DhKinematicsNode(Node):
             self.get_logger().error(f'publishing failed: {exc!r}', throttle_duration_sec=5.0)
 
     def _on_joint_state(self, msg):
+        self.counts['joint_states'] += 1
         try:
             self._handle_joint_state(msg)
         except Exception as exc:  # noqa: B902 -- the node must keep serving
@@ -589,6 +593,8 @@ def _shutdown(node, executor):
     # executor can touch them (destroying entities under a waiting executor can crash).
     node._ik_worker.shutdown()
     stream_stopped = node.stream.shutdown(timeout=10)
+    node.get_logger().info(f'{node.counts["joint_states"]} joint_states messages taken, '
+                           f'{node.counts["outputs"]} outputs published')
     executor.shutdown(timeout_sec=10)
     if stream_stopped:
         node.io.destroy_node()  # destroy_node is idempotent
