@@ -52,8 +52,9 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL,
                      history=HistoryPolicy.KEEP_LAST)
 # Sensor-data QoS (best effort, volatile) as robot_state_publisher, with a deeper queue than
-# the profile's 5 so that a 1 kHz stream survives a short stall (garbage collection, a service).
-JOINT_STATE_QOS = QoSProfile(depth=50, reliability=qos_profile_sensor_data.reliability,
+# the profile's 5: a 1 kHz stream survives a 0.2 s stall of the stream thread (the soak under
+# IK load saw stalls up to 0.11 s, which overflowed a depth of 50).
+JOINT_STATE_QOS = QoSProfile(depth=200, reliability=qos_profile_sensor_data.reliability,
                              durability=qos_profile_sensor_data.durability,
                              history=HistoryPolicy.KEEP_LAST)
 TF_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
