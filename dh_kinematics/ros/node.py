@@ -126,8 +126,11 @@ def build_state(robot_config, prefix, tool_frame, remap):
             F = np.array([[1, 0, 0, j.a], [0, ca, -sa, 0], [0, sa, ca, 0], [0, 0, 0, 1.0]])
             F_inv[i] = invert_transform(F, check=False)
     world = prefix + robot.world_frame if robot.T_world_base is not None else None
+    # load every kernel now: one first used while serving would stall /tf while it loads (or,
+    # with a cold numba cache, compiles for seconds)
     warm_up(robot)
     warm_up_ik(robot)   # for the TIMED_OUT answers the node itself computes
+    matrix_from_pose(pose_from_matrix(invert_transform(np.eye(4), check=False)))  # services
     tf_out = []
     for i in range(robot.n):
         per_joint = [transform_stamped(np.eye(4), names[i], names[i + 1], None)]
@@ -178,6 +181,11 @@ def _add_templates(state):
             SerializedTemplate(ee, _fill_poses, 1, 1))
     except ValueError:
         state.raw = None
+        return
+    # compile (first run) or load the output kernel now: on the first message it stalled the
+    # stream for 1.6 s and lost 1,433 joint states (soak with a cold numba cache)
+    state.raw.serialize(np.clip(np.zeros(state.robot.n), state.robot.lower, state.robot.upper),
+                        (0, 0))
 
 
 def _descriptor(description, read_only=False, lo=None, hi=None, ptype=None):

@@ -5,10 +5,10 @@ TFMessage of 15 transforms). The streamed outputs change only in their stamps an
 each is serialized once per robot, with a unique sentinel in every slot that changes, and the
 sentinels' byte offsets are found in the result. Publishing is then one compiled call that
 computes the transforms and writes them into copies of those bytes, and ``publish(bytes)``
-(rclpy's raw path). The layout is whatever the
-middleware's serializer produced; nothing here encodes CDR by hand, and a layout that does not
-match the assumptions (one match per sentinel, 7 contiguous doubles per pose, little-endian
-host and stream) raises at construction, so the caller can keep the message path.
+(rclpy's raw path). The layout is whatever the middleware's serializer produced; nothing here
+encodes CDR by hand, and a layout that does not match the assumptions (one match per
+sentinel, 7 contiguous doubles per pose, little-endian host and stream) raises at
+construction, so the caller can keep the message path.
 """
 
 import struct
