@@ -10,6 +10,7 @@ from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 import multiprocessing
 import os
+import pickle
 import signal
 import threading
 import time
@@ -52,7 +53,11 @@ def _init_worker():
         pass
     from ..ik.solve import warm_up
     from ..robot_yaml import load_robot
-    warm_up(load_robot('ur5e'))
+    robot = load_robot('ur5e')
+    warm_up(robot)
+    # requests bring their robot pickled, and unpickled arrays are writable where the loaded
+    # model's are read-only: another numba signature, compiled for seconds on a cold cache
+    warm_up(pickle.loads(pickle.dumps(robot)))
 
 
 def _solve(robot, T, kwargs, deadline):
