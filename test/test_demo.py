@@ -30,7 +30,8 @@ def test_run_command_shows_live_tool_pose_and_stops_on_sigint():
     p = subprocess.Popen([sys.executable, '-m', 'dh_kinematics.ros.demo_launch'],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     lines = []
-    deadline = time.monotonic() + 30
+    # generous: in a fresh clone this is the first node start, which compiles every kernel
+    deadline = time.monotonic() + 90
     try:
         while time.monotonic() < deadline and len([ln for ln in lines if LINE.search(ln)]) < 3:
             ln = p.stdout.readline()

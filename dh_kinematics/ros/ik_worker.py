@@ -69,6 +69,11 @@ def _solve(robot, T, kwargs, deadline):
     return solve_ik(robot, T, **dict(kwargs, timeout=remaining))
 
 
+def warm_up_timed_out(robot):
+    """Load the kernel of the TIMED_OUT answers that the node computes without a worker."""
+    _timed_out(robot, np.eye(4), None, '')
+
+
 def _timed_out(robot, T, seed, message):
     q = (robot.lower + robot.upper) / 2 if seed is None else np.asarray(seed, dtype=float)
     ep, eo = end_error(np.ascontiguousarray(q, dtype=float), robot.kernel_pack,

@@ -36,11 +36,10 @@ from tf2_msgs.msg import TFMessage
 from .conversions import (matrix_from_pose, pose_from_matrix, seconds_from_duration,
                           seconds_from_time, set_pose_fields, set_transform_fields,
                           transform_stamped)
-from .ik_worker import IK_WORKERS, IKWorker, ShuttingDown
+from .ik_worker import IK_WORKERS, IKWorker, ShuttingDown, warm_up_timed_out
 from .serialized import SerializedTemplate, StreamTemplates
 from .stream import StreamLoop
 from ..ik import IKStatus, Prefer
-from ..ik.solve import warm_up as warm_up_ik
 from ..joint_state import JointStateMerger
 from ..kinematics import forward_kinematics, link_transforms, warm_up
 from ..robot import RobotModelError
@@ -129,7 +128,7 @@ def build_state(robot_config, prefix, tool_frame, remap):
     # load every kernel now: one first used while serving would stall /tf while it loads (or,
     # with a cold numba cache, compiles for seconds)
     warm_up(robot)
-    warm_up_ik(robot)   # for the TIMED_OUT answers the node itself computes
+    warm_up_timed_out(robot)   # the node's own IK answers (IK itself runs in the workers)
     matrix_from_pose(pose_from_matrix(invert_transform(np.eye(4), check=False)))  # services
     tf_out = []
     for i in range(robot.n):
