@@ -601,8 +601,9 @@ def _shutdown(node, executor):
     # executor can touch them (destroying entities under a waiting executor can crash).
     node._ik_worker.shutdown()
     stream_stopped = node.stream.shutdown(timeout=10)
-    node.get_logger().info(f'{node.counts["joint_states"]} joint_states messages taken, '
-                           f'{node.counts["outputs"]} outputs published')
+    # the stream node's logger: no rosout, whose publisher Ctrl-C has already invalidated
+    node.io.get_logger().info(f'{node.counts["joint_states"]} joint_states messages taken, '
+                              f'{node.counts["outputs"]} outputs published')
     executor.shutdown(timeout_sec=10)
     if stream_stopped:
         node.io.destroy_node()  # destroy_node is idempotent
