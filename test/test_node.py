@@ -467,9 +467,9 @@ def test_sigint_stops_cleanly(rclpy_session):
     finally:
         node.destroy_node()
     code, out, err = stop(p)
-    assert code == 0
-    assert 'Traceback' not in err and 'KeyboardInterrupt' not in err
-    assert '0 joint_states messages taken, 0 outputs published' in err
+    assert code == 0, err
+    assert 'Traceback' not in err and 'KeyboardInterrupt' not in err, err
+    assert '0 joint_states messages taken, 0 outputs published' in err, err
 
 
 def _may_use_sched_fifo():

@@ -282,15 +282,16 @@ class DhKinematicsNode(Node):
                                           self._on_joint_state, JOINT_STATE_QOS)
         self.stream = StreamLoop(self.io, sub, self._on_joint_state, self._on_timer,
                                  priority=self.get_parameter('stream_priority').value)
-        self.create_service(SolveIK, '~/solve_ik', self._on_solve_ik, callback_group=self._cb_ik)
-        self.create_service(ComputeFK, '~/compute_fk', self._on_compute_fk,
-                            callback_group=self._cb_fk)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._set_rate(self.get_parameter('publish_frequency').value)
         self._publish_fixed(self._state)
         r = self._state.robot
         self.get_logger().info(f'robot {r.name} ({r.n} joints, {r.convention} DH) from '
                                f'{r.source}; frames {", ".join(self._state.tf_names)}')
+        # last: a client that sees the services finds the node fully constructed
+        self.create_service(SolveIK, '~/solve_ik', self._on_solve_ik, callback_group=self._cb_ik)
+        self.create_service(ComputeFK, '~/compute_fk', self._on_compute_fk,
+                            callback_group=self._cb_fk)
 
     # -- parameters ------------------------------------------------------------------------
     def _param(self, name, overrides=None):
