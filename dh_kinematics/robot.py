@@ -154,6 +154,14 @@ class Robot:
             reach += float(np.linalg.norm(self.T_n_tool[:3, 3]))
         object.__setattr__(self, 'reach', reach)
 
+    def __setstate__(self, state):
+        # unpickled arrays come back writable: keep the model immutable in every process
+        # (and the numba kernels on the one read-only signature they were warmed for)
+        for v in state.values():
+            if isinstance(v, np.ndarray):
+                v.setflags(write=False)
+        self.__dict__.update(state)
+
     # -- derived views ---------------------------------------------------------------------
     @property
     def n(self):

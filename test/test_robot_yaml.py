@@ -265,3 +265,11 @@ def test_fuzzed_mutations_raise_only_the_documented_error():
             assert np.isfinite(r.params).all()
             assert all(j.lower <= j.upper for j in r.joints)
     assert outcomes['rejected'] > 1000 and outcomes['ok'] > 10, outcomes
+
+
+def test_a_pickled_robot_stays_immutable():
+    import pickle
+    r = pickle.loads(pickle.dumps(load_robot('ur5e')))
+    for a in (r.params, r.kernel_pack, r.lower, r.upper, r.is_prismatic, r.T_n_tool):
+        assert not a.flags.writeable
+    np.testing.assert_array_equal(r.kernel_pack, load_robot('ur5e').kernel_pack)

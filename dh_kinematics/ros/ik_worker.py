@@ -10,7 +10,6 @@ from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 import multiprocessing
 import os
-import pickle
 import signal
 import threading
 import time
@@ -53,11 +52,7 @@ def _init_worker():
         pass
     from ..ik.solve import warm_up
     from ..robot_yaml import load_robot
-    robot = load_robot('ur5e')
-    warm_up(robot)
-    # requests bring their robot pickled, and unpickled arrays are writable where the loaded
-    # model's are read-only: another numba signature, compiled for seconds on a cold cache
-    warm_up(pickle.loads(pickle.dumps(robot)))
+    warm_up(load_robot('ur5e'))
 
 
 def _solve(robot, T, kwargs, deadline):

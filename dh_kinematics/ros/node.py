@@ -259,7 +259,6 @@ class DhKinematicsNode(Node):
         self._warned_zero_stamp = False
         self._warned_unknown = set()
         self._pending = None  # stamp of data not yet published (publish_frequency > 0)
-        self._rate_capped = False
         #: joint_states messages taken, and outputs published (logged at shutdown)
         self.counts = {'joint_states': 0, 'outputs': 0}
 
@@ -326,7 +325,6 @@ class DhKinematicsNode(Node):
         return SetParametersResult(successful=True)
 
     def _set_rate(self, hz):
-        self._rate_capped = hz > 0
         self.stream.set_period(1.0 / hz if hz > 0 else 0.0)
 
     # -- publishing ------------------------------------------------------------------------
@@ -406,7 +404,7 @@ class DhKinematicsNode(Node):
         with self._lock:
             state = self._state
             res = state.merger.update(msg.name, msg.position, seconds_from_time(stamp))
-            if res.accepted and self._rate_capped:
+            if res.accepted and self.stream.period > 0:
                 self._pending = stamp
         for n in res.unknown:
             if n not in self._warned_unknown:
@@ -420,7 +418,7 @@ class DhKinematicsNode(Node):
         if res.out_of_limits:
             log.warning(f'joint position(s) outside the limits (published as received): '
                         f'{", ".join(res.out_of_limits)}', throttle_duration_sec=5.0)
-        if not self._rate_capped:
+        if self.stream.period == 0:
             self._publish(state, stamp)
 
     # -- services --------------------------------------------------------------------------

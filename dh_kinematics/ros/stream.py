@@ -43,6 +43,11 @@ class StreamLoop:
         self._running = True
         self._thread.start()
 
+    @property
+    def period(self):
+        """Seconds between ``on_tick`` calls; 0: no tick."""
+        return self._period
+
     def set_period(self, period):
         """Run ``on_tick`` every ``period`` seconds from now on (0: never)."""
         self._period = float(period)
