@@ -3,7 +3,8 @@
 Node: iiwa14 (7 DOF, numerical IK). This process publishes joint states and receives /tf
 (raw), as bench_node.py; a second process runs ``--clients`` IK client threads, a third of them
 asking impossible targets with long (0.5 s) timeouts. Reports per minute: sent, received,
-p50 / p99 latency; and the node's resident memory at start and end.
+p50 / p99 latency; the longest catch-up burst (messages published back to back after the
+publisher fell behind its schedule); and the node's resident memory at start and end.
 
     python bench/soak.py --minutes 10
 """
@@ -47,7 +48,8 @@ def ik_clients(n, seconds):
     node = rclpy.create_node('soak_ik_clients')
     ex = MultiThreadedExecutor(num_threads=2)
     ex.add_node(node)
-    threading.Thread(target=ex.spin, daemon=True).start()
+    spinner = threading.Thread(target=ex.spin, daemon=True)
+    spinner.start()
     robot = load_robot('iiwa14')
     stats = {'calls': 0, 'codes': {}, 'over': []}  # over: round trip - timeout, seconds
     lock = threading.Lock()
@@ -88,6 +90,8 @@ def ik_clients(n, seconds):
           f'minus requested timeout: median {np.median(over):.2f} ms, p99 '
           f'{np.percentile(over, 99):.2f} ms, max {over.max():.2f} ms', flush=True)
     ex.shutdown()
+    spinner.join(10)     # else the interpreter exits under a waiting executor thread
+    node.destroy_node()
     rclpy.try_shutdown()
 
 
@@ -129,8 +133,9 @@ def main(argv=None):
                                 '--ik-clients-only', str(seconds)], text=True,
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     rss0 = rss_mb(node_p.pid)
-    print('| minute | sent | received | p50 latency | p99 latency | max | node RSS |')
-    print('|---|---|---|---|---|---|---|')
+    print('| minute | sent | received | p50 latency | p99 latency | max | longest catch-up '
+          'burst | node RSS |')
+    print('|---|---|---|---|---|---|---|---|')
     names = list(robot.joint_names)
     period = 1.0 / args.rate
     t_start = time.perf_counter()
@@ -139,11 +144,15 @@ def main(argv=None):
     for minute in range(int(np.ceil(args.minutes))):
         probe.take()
         t_end = t_start + min(seconds, (minute + 1) * 60)
-        sent = 0
+        sent = run = longest = 0
         while time.perf_counter() < t_end:
             delay = t_start + k * period - time.perf_counter()
             if delay > 0:
                 time.sleep(delay)
+                run = 0
+            else:                       # behind schedule: catching up back to back
+                run += 1
+                longest = max(longest, run)
             js = JointState(name=names, position=[float(v) for v in
                                                   demo_trajectory(robot, k * period)])
             js.header.stamp.sec, js.header.stamp.nanosec = divmod(time.time_ns(),
@@ -156,7 +165,7 @@ def main(argv=None):
         total_sent += sent
         total_recv += len(a)
         print(f'| {minute + 1} | {sent} | {len(a)} | {np.percentile(a, 50):.0f} us | '
-              f'{np.percentile(a, 99):.0f} us | {a.max():.0f} us | '
+              f'{np.percentile(a, 99):.0f} us | {a.max():.0f} us | {longest} | '
               f'{rss_mb(node_p.pid):.1f} MB |', flush=True)
     out, _ = clients.communicate(timeout=60)
     alive = node_p.poll() is None

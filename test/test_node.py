@@ -469,7 +469,9 @@ def test_sigint_stops_cleanly(rclpy_session):
     code, out, err = stop(p)
     assert code == 0, err
     assert 'Traceback' not in err and 'KeyboardInterrupt' not in err, err
-    assert '0 joint_states messages taken, 0 outputs published' in err, err
+    assert ('0 joint_states messages taken, 0 outputs published, 0 dropped before taken (0 '
+            'reported lost by the middleware, 0 overflows with several publishers); largest '
+            'backlog 0 of 1000') in err, err
 
 
 def _may_use_sched_fifo():

@@ -329,3 +329,84 @@ def test_a_queued_ik_request_still_honours_its_timeout(rclpy_session):
         node.destroy_node()
         code, _, err = stop(p)
         assert code == 0, err
+
+
+def _shutdown_counts(err):
+    """The node's shutdown line: taken, published, dropped, lost, overflows, largest backlog."""
+    import re
+    m = re.search(r'(\d+) joint_states messages taken, (\d+) outputs published, (\d+) dropped '
+                  r'before taken \((\d+) reported lost by the middleware, (\d+) overflows with '
+                  r'several publishers\); largest backlog (\d+) of 1000', err)
+    assert m, err
+    return dict(zip(('taken', 'published', 'dropped', 'lost', 'overflows', 'backlog'),
+                    (int(v) for v in m.groups())))
+
+
+class _Bursts:
+    """Publish bursts of numbered joint states back to back at a node under ``ns``."""
+
+    def __init__(self, ns):
+        import rclpy
+        from sensor_msgs.msg import JointState
+        self.JointState = JointState
+        self.proc = start_node('-r', f'__ns:={ns}', '-p', 'robot_config:=ur5e')
+        self.node = rclpy.create_node('burst_publisher')
+        self.names = list(load_robot('ur5e').joint_names)
+        self.pub = self.node.create_publisher(JointState, f'{ns}/joint_states', 10)
+        assert spin_until(self.node, lambda: self.pub.get_subscription_count() > 0, 20)
+        time.sleep(1.0)
+        self.sent = 0
+
+    def burst(self, n):
+        for _ in range(n):
+            js = self.JointState(name=self.names, position=[0.1] * 6)
+            js.header.stamp.sec = 1000 + self.sent
+            self.pub.publish(js)
+            self.sent += 1
+
+    def stop(self):
+        self.node.destroy_node()
+        code, _, err = stop(self.proc)
+        assert code == 0, err
+        return _shutdown_counts(err), err
+
+
+def test_a_burst_within_the_history_depth_is_published_whole(rclpy_session):
+    """800 joint states back to back (~20 ms): each one gets its output, none is dropped."""
+    b = _Bursts('/burst')
+    try:
+        for _ in range(3):
+            b.burst(800)
+            time.sleep(0.5)
+    finally:
+        counts, err = b.stop()
+    assert counts['taken'] == counts['published'] == b.sent == 2400, err
+    assert counts['dropped'] == counts['lost'] == counts['overflows'] == 0, err
+    assert 'dropped before the node took them' not in err, err
+
+
+@pytest.mark.skipif(os.environ.get('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp') !=
+                    'rmw_fastrtps_cpp', reason='the transport loss provoked is Fast DDS')
+def test_joint_states_dropped_while_the_node_is_stalled_are_counted(rclpy_session):
+    """A node the OS stops (SIGSTOP) misses most of a burst, says so and counts each one."""
+    b = _Bursts('/stall')
+    try:
+        b.burst(50)
+        time.sleep(0.5)
+        os.kill(b.proc.pid, signal.SIGSTOP)     # receive threads and all: nothing is taken
+        try:
+            b.burst(3000)
+            time.sleep(0.2)
+        finally:
+            os.kill(b.proc.pid, signal.SIGCONT)
+        time.sleep(1.0)
+        b.burst(50)
+        time.sleep(1.0)
+    finally:
+        counts, err = b.stop()
+    # the transport's queue overflowed (the middleware reports that part lost) and what it
+    # still held overflowed the history: every message is either taken or counted dropped
+    assert counts['taken'] + counts['dropped'] == b.sent, err
+    assert 0 < counts['lost'] <= counts['dropped'] and counts['overflows'] == 0, err
+    assert counts['taken'] >= 100 and counts['published'] == counts['taken'], err
+    assert 'the middleware lost' in err and 'dropped before the node took them' in err, err

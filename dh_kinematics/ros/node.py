@@ -23,6 +23,7 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
                                 ParameterType, SetParametersResult)
 import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.exceptions import ParameterUninitializedException
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
@@ -53,7 +54,7 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
 # Sensor-data QoS (best effort, volatile) as robot_state_publisher, with a deeper queue than
 # the profile's 5: a 1 kHz stream survives a 0.2 s stall of the stream thread (the soak under
 # IK load saw stalls up to 0.11 s, which overflowed a depth of 50).
-JOINT_STATE_QOS = QoSProfile(depth=200, reliability=qos_profile_sensor_data.reliability,
+JOINT_STATE_QOS = QoSProfile(depth=1000, reliability=qos_profile_sensor_data.reliability,
                              durability=qos_profile_sensor_data.durability,
                              history=HistoryPolicy.KEEP_LAST)
 TF_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
@@ -259,8 +260,12 @@ class DhKinematicsNode(Node):
         self._warned_zero_stamp = False
         self._warned_unknown = set()
         self._pending = None  # stamp of data not yet published (publish_frequency > 0)
-        #: joint_states messages taken, and outputs published (logged at shutdown)
-        self.counts = {'joint_states': 0, 'outputs': 0}
+        #: joint_states messages taken, outputs published; joint_states messages dropped
+        #: before the node took them (publication sequence gaps), the part of those the
+        #: middleware itself reports lost, and history overflows seen with several publishers
+        #: (an unknown number dropped). Logged at shutdown.
+        self.counts = {'joint_states': 0, 'outputs': 0, 'dropped': 0, 'lost': 0,
+                       'overflows': 0}
 
         # reentrant: concurrent IK requests run side by side in the worker processes instead
         # of queueing behind a long one (each request's timeout is then its own)
@@ -277,10 +282,13 @@ class DhKinematicsNode(Node):
         self._pub_ee = self.io.create_publisher(
             PoseStamped, self.resolve_topic_name('~/end_effector_pose'), 10)
         self._pub_description = self.create_publisher(String, 'robot_description', LATCHED)
-        sub = self.io.create_subscription(JointState, self.resolve_topic_name('joint_states'),
-                                          self._on_joint_state, JOINT_STATE_QOS)
+        sub = self.io.create_subscription(
+            JointState, self.resolve_topic_name('joint_states'), self._on_joint_state,
+            JOINT_STATE_QOS,
+            event_callbacks=SubscriptionEventCallbacks(message_lost=self._on_joint_states_lost))
         self.stream = StreamLoop(self.io, sub, self._on_joint_state, self._on_timer,
-                                 priority=self.get_parameter('stream_priority').value)
+                                 priority=self.get_parameter('stream_priority').value,
+                                 on_dropped=self._on_joint_states_dropped)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._set_rate(self.get_parameter('publish_frequency').value)
         self._publish_fixed(self._state)
@@ -389,6 +397,28 @@ class DhKinematicsNode(Node):
         except Exception as exc:  # noqa: B902 -- the node must keep serving
             self.get_logger().error(f'joint state not processed: {exc!r}',
                                     throttle_duration_sec=5.0)
+
+    def _on_joint_states_lost(self, info):
+        # best-effort input the transport dropped (a starved receive thread, a full queue);
+        # the same messages show up as a sequence gap (_on_joint_states_dropped) when taken
+        self.counts['lost'] = info.total_count
+        self.get_logger().warning(
+            f'joint_states: the middleware lost {info.total_count_change} '
+            f'({info.total_count} in total); the machine may be overloaded',
+            throttle_duration_sec=5.0)
+
+    def _on_joint_states_dropped(self, n):
+        c = self.counts
+        if n is None:
+            c['overflows'] += 1
+            what = f'the history of {JOINT_STATE_QOS.depth} overflowed (several publishers)'
+        else:
+            c['dropped'] += n
+            what = f'{n} skipped ({c["dropped"]} in total)'
+        self.get_logger().warning(
+            f'joint_states dropped before the node took them: {what}; no output for them. '
+            'The machine may be overloaded, or the publisher bursts',
+            throttle_duration_sec=5.0)
 
     def _handle_joint_state(self, msg):
         log = self.get_logger()
@@ -601,8 +631,12 @@ def _shutdown(node, executor):
     node._ik_worker.shutdown()
     stream_stopped = node.stream.shutdown(timeout=10)
     # the stream node's logger: no rosout, whose publisher Ctrl-C has already invalidated
-    node.io.get_logger().info(f'{node.counts["joint_states"]} joint_states messages taken, '
-                              f'{node.counts["outputs"]} outputs published')
+    c = node.counts
+    node.io.get_logger().info(
+        f'{c["joint_states"]} joint_states messages taken, {c["outputs"]} outputs published, '
+        f'{c["dropped"]} dropped before taken ({c["lost"]} reported lost by the middleware, '
+        f'{c["overflows"]} overflows with several publishers); largest backlog '
+        f'{node.stream.max_backlog} of {JOINT_STATE_QOS.depth}')
     executor.shutdown(timeout_sec=10)
     if stream_stopped:
         node.io.destroy_node()  # destroy_node is idempotent

@@ -8,6 +8,7 @@ instead of rebuilt) and calls the handlers directly. Services stay on the node's
 MultiThreadedExecutor.
 """
 
+import contextlib
 import os
 import threading
 import time
@@ -23,15 +24,27 @@ class StreamLoop:
     With ``period`` > 0 (seconds), ``on_tick()`` also runs every period (the publish-rate
     cap); :meth:`set_period` changes it at run time. ``priority`` > 0 runs the thread under
     SCHED_FIFO at that priority where the process may (else a warning, normal scheduling).
-    Exceptions of the handlers are theirs to catch; the loop ends on :meth:`shutdown` or when
-    the context shuts down.
+    The subscription's QoS event handlers (``event_callbacks``: message lost, incompatible
+    QoS) are served by the loop too, since no executor sees this node.
+
+    ``on_dropped(n)`` reports messages that never reached ``on_message``, whether the
+    transport or the subscription's history (a burst or a stall longer than its depth) dropped
+    them: with one publisher, ``n`` is the gap in its publication sequence numbers; with
+    several, ``n`` is None after a wake-up that found the whole history queued.
+    :attr:`max_backlog` is the most messages taken in one wake-up. Exceptions of the handlers
+    are theirs to catch; the loop ends on :meth:`shutdown` or when the context shuts down.
     """
 
-    def __init__(self, node, subscription, on_message, on_tick, priority=0):
+    def __init__(self, node, subscription, on_message, on_tick, priority=0, on_dropped=None):
         self._node, self._sub = node, subscription
         self._on_message, self._on_tick = on_message, on_tick
+        self._on_dropped = on_dropped or (lambda n: None)
+        self._depth = subscription.qos_profile.depth
+        self._gaps = SequenceGaps(subscription.get_publisher_count)
         self._wake = node.create_guard_condition(lambda: None)
-        self._ws = _rclpy.WaitSet(1, 1, 0, 0, 0, 0, node.context.handle)
+        self._events = list(subscription.event_handlers)
+        self._ws = _rclpy.WaitSet(1, 1, 0, 0, 0, len(self._events), node.context.handle)
+        self.max_backlog = 0
         self._period = 0.0
         self._priority = int(priority)
         self._running = False
@@ -73,13 +86,29 @@ class StreamLoop:
             return
         log.info(f'stream thread at SCHED_FIFO priority {self._priority}')
 
+    def _take_all(self, handle, msg_type):
+        gaps, n = self._gaps, 0
+        taken = handle.take_message(msg_type, False)
+        while taken is not None:
+            n += 1
+            missing = gaps.missing(taken[1]['publication_sequence_number'])
+            if missing:
+                self._on_dropped(missing)
+            self._on_message(taken[0])
+            taken = handle.take_message(msg_type, False)
+        self.max_backlog = max(self.max_backlog, n)
+        if n >= self._depth and not gaps.single_publisher():
+            self._on_dropped(None)
+
     def _run(self):
         if self._priority > 0:
             self._set_priority()
         ws, sub, msg_type = self._ws, self._sub, self._sub.msg_type
         next_tick = None
         try:
-            with sub.handle, self._wake.handle:
+            with sub.handle, self._wake.handle, contextlib.ExitStack() as held:
+                for handler in self._events:
+                    held.enter_context(handler)
                 while self._running and self._node.context.ok():
                     period = self._period
                     wait_ns = _IDLE_WAIT_NS
@@ -97,12 +126,54 @@ class StreamLoop:
                     ws.clear_entities()
                     ws.add_subscription(sub.handle)
                     ws.add_guard_condition(self._wake.handle)
+                    for handler in self._events:
+                        handler.add_to_wait_set(ws)
                     ws.wait(wait_ns)
                     if ws.is_ready('subscription', 0):
-                        taken = sub.handle.take_message(msg_type, False)
-                        while taken is not None:
-                            self._on_message(taken[0])
-                            taken = sub.handle.take_message(msg_type, False)
+                        self._take_all(sub.handle, msg_type)
+                    for handler in self._events:
+                        if handler.is_ready(ws):
+                            data = handler.take_data()
+                            if data is not None:
+                                handler.callback(data)
         except Exception:  # noqa: B902 -- expected only while the context shuts down
             if self._node.context.ok() and self._running:
                 raise
+
+
+class SequenceGaps:
+    """Messages missing between consecutive publication sequence numbers of one publisher.
+
+    The sequence numbers of several publishers interleave, so gaps count only while
+    ``publisher_count()`` is 1; it is asked on an irregular number only, at most once a
+    second while it is above 1.
+    """
+
+    RECHECK = 1.0   # seconds
+
+    def __init__(self, publisher_count):
+        self._publisher_count = publisher_count
+        self._last = 0
+        self._several_until = 0.0
+
+    def single_publisher(self):
+        """Whether exactly one publisher is matched now (cached while there are several)."""
+        now = time.monotonic()
+        if now < self._several_until:
+            return False
+        if self._publisher_count() == 1:
+            return True
+        self._several_until = now + self.RECHECK
+        return False
+
+    def missing(self, seq):
+        """Account for sequence number ``seq`` (None: unknown); return how many were skipped."""
+        last = self._last
+        if seq is None or seq == last + 1:
+            self._last = seq or 0
+            return 0
+        self._last = seq
+        # a restarted publisher begins again at 1; the first message seen may be any number
+        if last == 0 or seq <= last or not self.single_publisher():
+            return 0
+        return seq - last - 1
