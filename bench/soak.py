@@ -119,6 +119,9 @@ def main(argv=None):
     node_p = subprocess.Popen(node_command() + ['--ros-args', '-p', 'robot_config:=iiwa14', '-p',
                                                 f'stream_priority:={args.stream_priority}'],
                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    node_log = []     # drained all along: a full pipe would block the node's logging
+    log_reader = threading.Thread(target=lambda: node_log.extend(node_p.stderr), daemon=True)
+    log_reader.start()
     rclpy.init()
     node = rclpy.create_node('soak_publisher')
     probe = TfLatencyProbe('soak_receiver')
@@ -175,10 +178,16 @@ def main(argv=None):
     probe.close()
     rclpy.try_shutdown()
     node_p.send_signal(signal.SIGINT)
-    _, err = node_p.communicate(timeout=20)
+    node_p.wait(timeout=20)
+    log_reader.join(5)
+    err = ''.join(node_log)
+    warnings = [line for line in node_log if line.startswith('[WARN]')]
+    print(f'node warnings: {len(warnings)}' + ''.join(f'\n  {w.strip()}' for w in warnings[:10]))
     counts = [line for line in err.splitlines() if 'outputs published' in line]
     print(f'node exit status after SIGINT: {node_p.returncode}; node log: '
           f'{counts[-1].split("]: ")[-1] if counts else "no counts"}')
+    if node_p.returncode != 0:
+        print('node log, last lines:\n' + '\n'.join(err.splitlines()[-30:]))
 
 
 if __name__ == '__main__':

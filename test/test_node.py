@@ -483,8 +483,9 @@ def _may_use_sched_fifo():
     return True
 
 
-def test_stream_priority_puts_only_the_stream_thread_under_sched_fifo(rclpy_session):
+def test_stream_priority_puts_the_stream_and_receive_threads_under_sched_fifo(rclpy_session):
     import rclpy
+    from dh_kinematics.ros.stream import RECEIVE_THREAD, THREAD_NAME, thread_names
     from dh_kinematics_interfaces.srv import SolveIK
     p = start_node('-r', '__ns:=/rt', '-p', 'stream_priority:=7')
     node = rclpy.create_node('rt_client')
@@ -492,20 +493,24 @@ def test_stream_priority_puts_only_the_stream_thread_under_sched_fifo(rclpy_sess
         assert node.create_client(SolveIK, '/rt/dh_kinematics/solve_ik').wait_for_service(
             timeout_sec=20), 'node did not come up'
         time.sleep(0.5)
-        policies = []
-        for tid in os.listdir(f'/proc/{p.pid}/task'):
+        threads = {}   # name -> [(rt_priority, policy)]
+        for tid, name in thread_names(p.pid).items():
             with open(f'/proc/{p.pid}/task/{tid}/stat') as f:
                 fields = f.read().rsplit(')', 1)[1].split()
-            policies.append((int(fields[37]), int(fields[38])))   # rt_priority, policy
+            threads.setdefault(name, []).append((int(fields[37]), int(fields[38])))
     finally:
         node.destroy_node()
     code, out, err = stop(p)
     assert code == 0, err
+    receivers = [n for n in threads if RECEIVE_THREAD.fullmatch(n)]
+    assert THREAD_NAME in threads and receivers, threads
     if _may_use_sched_fifo():
-        assert policies.count((7, os.SCHED_FIFO)) == 1, policies   # the stream thread only
-        assert 'stream thread at SCHED_FIFO priority 7' in err
+        fifo = {n for n, v in threads.items() if (7, os.SCHED_FIFO) in v}
+        assert fifo == {THREAD_NAME, *receivers}, threads
+        assert all(v == [(7, os.SCHED_FIFO)] for n, v in threads.items() if n in fifo), threads
+        assert 'stream thread and middleware receive threads (dds.' in err, err
     else:
-        assert all(pol == os.SCHED_OTHER for _, pol in policies)
+        assert all(pol == os.SCHED_OTHER for v in threads.values() for _, pol in v)
         assert 'stream_priority 7: cannot use SCHED_FIFO' in err
 
 

@@ -410,3 +410,46 @@ def test_joint_states_dropped_while_the_node_is_stalled_are_counted(rclpy_sessio
     assert 0 < counts['lost'] <= counts['dropped'] and counts['overflows'] == 0, err
     assert counts['taken'] >= 100 and counts['published'] == counts['taken'], err
     assert 'the middleware lost' in err and 'dropped before the node took them' in err, err
+
+
+def test_bad_robot_files_while_traffic_flows_leave_no_gap(rclpy_session, tmp_path):
+    """Rejected robot changes under a 500 Hz stream: every joint state still gets its output."""
+    import threading
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+    import rclpy
+    bad = [tmp_path / 'empty.yaml', tmp_path / 'garbage.yaml', tmp_path / 'missing.yaml']
+    bad[0].write_text('robot: {name: x}\njoints: []\n')
+    bad[1].write_bytes(b'\x00\xff{[: not yaml')
+    b = _Bursts('/swap')
+    done = threading.Event()
+
+    def stream():
+        while not done.is_set():
+            b.burst(1)
+            time.sleep(0.002)
+    thread = threading.Thread(target=stream)
+    client = rclpy.create_node('swap_parameters')
+    try:
+        cli = client.create_client(SetParameters, '/swap/dh_kinematics/set_parameters')
+        thread.start()
+        time.sleep(0.3)
+        during = [b.sent]
+        for path in bad * 5:
+            req = SetParameters.Request(parameters=[Parameter(
+                name='robot_config', value=ParameterValue(type=ParameterType.PARAMETER_STRING,
+                                                          string_value=str(path)))])
+            res = call(client, cli, req)
+            assert not res.results[0].successful and path.name in res.results[0].reason
+            time.sleep(0.01)
+        during.append(b.sent)
+        time.sleep(0.3)
+    finally:
+        done.set()
+        thread.join()
+        client.destroy_node()
+        time.sleep(0.5)
+        counts, err = b.stop()
+    assert during[1] - during[0] > 30, during     # the stream flowed through the changes
+    assert counts['taken'] == counts['published'] == b.sent, err
+    assert counts['dropped'] == 0 and err.count('parameter change rejected') == 15, err

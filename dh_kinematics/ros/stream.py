@@ -9,7 +9,9 @@ MultiThreadedExecutor.
 """
 
 import contextlib
+import ctypes
 import os
+import re
 import threading
 import time
 
@@ -17,13 +19,40 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 
 _IDLE_WAIT_NS = 1_000_000_000   # without a tick: wake once a second to notice shutdown
 
+#: Name of the stream thread in the OS (``top -H``, ``/proc/<pid>/task/*/comm``).
+THREAD_NAME = 'dh_stream'
+#: The middleware threads that deliver received messages to subscriptions: Fast DDS (2.13+)
+#: names its transport reception threads dds.shm.<port> and dds.udp.<port>, Cyclone DDS
+#: recv, recvUC and recvMC.
+RECEIVE_THREAD = re.compile(r'dds\.(shm|udp)\.\d+|recv(UC|MC)?')
+
+
+def thread_names(pid='self'):
+    """``{tid: name}`` of the threads of a process, from /proc."""
+    names = {}
+    for tid in os.listdir(f'/proc/{pid}/task'):
+        try:
+            with open(f'/proc/{pid}/task/{tid}/comm') as f:
+                names[int(tid)] = f.read().strip()
+        except OSError:        # the thread ended meanwhile
+            pass
+    return names
+
+
+def _name_this_thread(name):
+    try:
+        ctypes.CDLL(None).prctl(15, name.encode()[:15])    # PR_SET_NAME
+    except (OSError, AttributeError):
+        pass
+
 
 class StreamLoop:
     """Serve ``subscription`` of ``node`` in a thread: ``on_message(msg)`` per message.
 
     With ``period`` > 0 (seconds), ``on_tick()`` also runs every period (the publish-rate
-    cap); :meth:`set_period` changes it at run time. ``priority`` > 0 runs the thread under
-    SCHED_FIFO at that priority where the process may (else a warning, normal scheduling).
+    cap); :meth:`set_period` changes it at run time. ``priority`` > 0 runs the thread, and the
+    middleware threads that receive for it (:data:`RECEIVE_THREAD`), under SCHED_FIFO at that
+    priority where the process may (else a warning, normal scheduling).
     The subscription's QoS event handlers (``event_callbacks``: message lost, incompatible
     QoS) are served by the loop too, since no executor sees this node.
 
@@ -76,15 +105,26 @@ class StreamLoop:
         return not self._thread.is_alive()
 
     def _set_priority(self):
-        log = self._node.get_logger()
+        # The middleware's reception threads feed the subscription's history: left at normal
+        # scheduling they are what a loaded machine starves (stream_priority alone lost more
+        # joint states in the soak than default scheduling, docs/reliability.md).
+        log, param = self._node.get_logger(), os.sched_param(self._priority)
         try:
-            # pid 0 is the calling thread on Linux
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self._priority))
+            os.sched_setscheduler(0, os.SCHED_FIFO, param)    # pid 0: the calling thread
         except (AttributeError, OSError) as exc:
             log.warning(f'stream_priority {self._priority}: cannot use SCHED_FIFO ({exc}); '
                         'the stream thread keeps normal scheduling')
             return
-        log.info(f'stream thread at SCHED_FIFO priority {self._priority}')
+        receivers = []
+        for tid, name in sorted(thread_names().items()):
+            if RECEIVE_THREAD.fullmatch(name):
+                try:
+                    os.sched_setscheduler(tid, os.SCHED_FIFO, param)
+                    receivers.append(name)
+                except OSError as exc:
+                    log.warning(f'stream_priority: thread {name} keeps its scheduling ({exc})')
+        log.info(f'stream thread and middleware receive threads ({", ".join(receivers)}) at '
+                 f'SCHED_FIFO priority {self._priority}')
 
     def _take_all(self, handle, msg_type):
         gaps, n = self._gaps, 0
@@ -101,6 +141,7 @@ class StreamLoop:
             self._on_dropped(None)
 
     def _run(self):
+        _name_this_thread(THREAD_NAME)
         if self._priority > 0:
             self._set_priority()
         ws, sub, msg_type = self._ws, self._sub, self._sub.msg_type
