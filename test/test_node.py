@@ -474,6 +474,49 @@ def test_sigint_stops_cleanly(rclpy_session):
             'backlog 0 of 1000') in err, err
 
 
+class _FakeExecutor:
+    """An executor whose spin raises like rclpy's when a callback failed (first ``fails``)."""
+
+    def __init__(self, fails, then=None, dies=False):
+        self.calls, self.fails, self.then, self.alive, self.dies = 0, fails, then, True, dies
+        self.context = self
+
+    def ok(self):
+        return self.alive
+
+    def spin(self):
+        self.calls += 1
+        if self.calls <= self.fails:
+            self.alive = not self.dies
+            raise RuntimeError(f'failed to send response #{self.calls}')
+        if self.then is not None:
+            raise self.then
+        self.alive = False       # the context shuts down: spin returns
+
+
+class _Log:
+    def __init__(self):
+        self.errors = []
+
+    def error(self, msg, **kwargs):
+        self.errors.append(msg)
+
+
+def test_a_callback_exception_is_logged_and_spinning_goes_on():
+    from rclpy.executors import ExternalShutdownException
+    from dh_kinematics.ros.node import spin
+    ex, log = _FakeExecutor(2), _Log()
+    spin(ex, log)
+    assert ex.calls == 3 and len(log.errors) == 2
+    assert 'RuntimeError: failed to send response #2' in log.errors[1]
+    with pytest.raises(ExternalShutdownException):
+        spin(_FakeExecutor(1, then=ExternalShutdownException()), _Log())
+    # raised while the context shuts down (SIGINT racing the wait): a quiet end
+    ex, log = _FakeExecutor(1, dies=True), _Log()
+    spin(ex, log)
+    assert ex.calls == 1 and log.errors == []
+
+
 def _may_use_sched_fifo():
     try:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))

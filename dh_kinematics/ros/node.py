@@ -12,6 +12,7 @@ import math
 import signal
 import sys
 import threading
+import traceback
 from typing import Optional
 
 from builtin_interfaces.msg import Time
@@ -608,7 +609,7 @@ def main(args=None):
         gc.collect()
         gc.freeze()
         node.stream.start()
-        executor.spin()
+        spin(executor, node.get_logger())
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
@@ -621,6 +622,25 @@ def main(args=None):
             except KeyboardInterrupt:
                 continue
     return 0
+
+
+def spin(executor, logger):
+    """Spin until shutdown; an exception escaping a callback is logged and spinning goes on.
+
+    rclpy's executors re-raise a callback's exception from ``spin``: a failed ``send_response``
+    to a vanished client, say, would otherwise end the node. An exception once the context is
+    shut down ends spinning quietly: the shutdown raced the executor.
+    """
+    while executor.context.ok():
+        try:
+            executor.spin()
+        except (KeyboardInterrupt, ExternalShutdownException):
+            raise
+        except Exception:  # noqa: B902 -- the node keeps serving
+            if not executor.context.ok():
+                return   # raised by the shutdown itself (a signal racing the executor's wait)
+            logger.error(f'callback failed, still serving:\n{traceback.format_exc()}',
+                         throttle_duration_sec=1.0)
 
 
 def _shutdown(node, executor):
