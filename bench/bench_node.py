@@ -14,6 +14,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import numpy as np
@@ -78,6 +79,9 @@ def main(argv=None):
     proc = subprocess.Popen(node_command() + ['--ros-args', '-p', f'robot_config:={args.robot}',
                                               '-p', f'stream_priority:={args.stream_priority}'],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    node_log = []     # drained all along: a full pipe would block the node's logging
+    log_reader = threading.Thread(target=lambda: node_log.extend(proc.stderr), daemon=True)
+    log_reader.start()
     rclpy.init()
     node = rclpy.create_node('bench_node_client')
     probe = TfLatencyProbe('bench_node_receiver')
@@ -133,6 +137,10 @@ def main(argv=None):
         rclpy.try_shutdown()
         proc.send_signal(signal.SIGINT)
         proc.wait(timeout=10)
+        log_reader.join(5)
+        # the node's own accounting over the whole run (warm-up included): where any loss was
+        counts = [line for line in node_log if 'outputs published' in line]
+        print(f'\nnode log: {counts[-1].split("]: ")[-1].strip() if counts else "no counts"}')
 
 
 if __name__ == '__main__':
