@@ -372,15 +372,20 @@ class _Bursts:
 
 
 def test_a_burst_within_the_history_depth_is_published_whole(rclpy_session):
-    """800 joint states back to back (~20 ms): each one gets its output, none is dropped."""
+    """450 joint states back to back (~10 ms): each one gets its output, none is dropped.
+
+    Beyond the 200 of the former history depth, and within both the history (1000) and the
+    middleware's shared-memory queue (Fast DDS: 512), so even a receive thread descheduled for
+    the whole burst drops nothing.
+    """
     b = _Bursts('/burst')
     try:
         for _ in range(3):
-            b.burst(800)
+            b.burst(450)
             time.sleep(0.5)
     finally:
         counts, err = b.stop()
-    assert counts['taken'] == counts['published'] == b.sent == 2400, err
+    assert counts['taken'] == counts['published'] == b.sent == 1350, err
     assert counts['dropped'] == counts['lost'] == counts['overflows'] == 0, err
     assert 'dropped before the node took them' not in err, err
 
