@@ -470,8 +470,7 @@ def test_sigint_stops_cleanly(rclpy_session):
     assert code == 0, err
     assert 'Traceback' not in err and 'KeyboardInterrupt' not in err, err
     assert ('0 joint_states messages taken, 0 outputs published, 0 dropped before taken (0 '
-            'reported lost by the middleware, 0 overflows with several publishers); largest '
-            'backlog 0 of 1000') in err, err
+            'reported lost by the middleware); largest backlog 0 (history depth 1000)') in err, err
 
 
 class _FakeExecutor:

@@ -332,13 +332,13 @@ def test_a_queued_ik_request_still_honours_its_timeout(rclpy_session):
 
 
 def _shutdown_counts(err):
-    """The node's shutdown line: taken, published, dropped, lost, overflows, largest backlog."""
+    """The node's shutdown line: taken, published, dropped, lost, largest backlog."""
     import re
     m = re.search(r'(\d+) joint_states messages taken, (\d+) outputs published, (\d+) dropped '
-                  r'before taken \((\d+) reported lost by the middleware, (\d+) overflows with '
-                  r'several publishers\); largest backlog (\d+) of 1000', err)
+                  r'before taken \((\d+) reported lost by the middleware\); largest backlog '
+                  r'(\d+) \(history depth 1000\)', err)
     assert m, err
-    return dict(zip(('taken', 'published', 'dropped', 'lost', 'overflows', 'backlog'),
+    return dict(zip(('taken', 'published', 'dropped', 'lost', 'backlog'),
                     (int(v) for v in m.groups())))
 
 
@@ -386,7 +386,7 @@ def test_a_burst_within_the_history_depth_is_published_whole(rclpy_session):
     finally:
         counts, err = b.stop()
     assert counts['taken'] == counts['published'] == b.sent == 1350, err
-    assert counts['dropped'] == counts['lost'] == counts['overflows'] == 0, err
+    assert counts['dropped'] == counts['lost'] == 0, err
     assert 'dropped before the node took them' not in err, err
 
 
@@ -412,9 +412,9 @@ def test_joint_states_dropped_while_the_node_is_stalled_are_counted(rclpy_sessio
     # the transport's queue overflowed (the middleware reports that part lost) and what it
     # still held overflowed the history: every message is either taken or counted dropped
     assert counts['taken'] + counts['dropped'] == b.sent, err
-    assert 0 < counts['lost'] <= counts['dropped'] and counts['overflows'] == 0, err
+    assert 0 < counts['lost'] <= counts['dropped'], err
     assert counts['taken'] >= 100 and counts['published'] == counts['taken'], err
-    assert 'the middleware lost' in err and 'dropped before the node took them' in err, err
+    assert 'the middleware lost' in err and 'messages dropped before the node took' in err, err
 
 
 def test_bad_robot_files_while_traffic_flows_leave_no_gap(rclpy_session, tmp_path):

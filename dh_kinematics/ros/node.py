@@ -262,11 +262,9 @@ class DhKinematicsNode(Node):
         self._warned_unknown = set()
         self._pending = None  # stamp of data not yet published (publish_frequency > 0)
         #: joint_states messages taken, outputs published; joint_states messages dropped
-        #: before the node took them (publication sequence gaps), the part of those the
-        #: middleware itself reports lost, and history overflows seen with several publishers
-        #: (an unknown number dropped). Logged at shutdown.
-        self.counts = {'joint_states': 0, 'outputs': 0, 'dropped': 0, 'lost': 0,
-                       'overflows': 0}
+        #: before the node took them (publication sequence gaps of a single publisher), and
+        #: those the middleware itself reports lost. Logged at shutdown.
+        self.counts = {'joint_states': 0, 'outputs': 0, 'dropped': 0, 'lost': 0}
 
         # reentrant: concurrent IK requests run side by side in the worker processes instead
         # of queueing behind a long one (each request's timeout is then its own)
@@ -410,16 +408,11 @@ class DhKinematicsNode(Node):
 
     def _on_joint_states_dropped(self, n):
         c = self.counts
-        if n is None:
-            c['overflows'] += 1
-            what = f'the history of {JOINT_STATE_QOS.depth} overflowed (several publishers)'
-        else:
-            c['dropped'] += n
-            what = f'{n} skipped ({c["dropped"]} in total)'
+        c['dropped'] += n
         self.get_logger().warning(
-            f'joint_states dropped before the node took them: {what}; no output for them. '
-            'The machine may be overloaded, or the publisher bursts',
-            throttle_duration_sec=5.0)
+            f'joint_states: {n} messages dropped before the node took them ({c["dropped"]} in '
+            'total), no output for them; the machine may be overloaded, or the publisher '
+            'bursts beyond the history depth', throttle_duration_sec=5.0)
 
     def _handle_joint_state(self, msg):
         log = self.get_logger()
@@ -654,9 +647,8 @@ def _shutdown(node, executor):
     c = node.counts
     node.io.get_logger().info(
         f'{c["joint_states"]} joint_states messages taken, {c["outputs"]} outputs published, '
-        f'{c["dropped"]} dropped before taken ({c["lost"]} reported lost by the middleware, '
-        f'{c["overflows"]} overflows with several publishers); largest backlog '
-        f'{node.stream.max_backlog} of {JOINT_STATE_QOS.depth}')
+        f'{c["dropped"]} dropped before taken ({c["lost"]} reported lost by the middleware); '
+        f'largest backlog {node.stream.max_backlog} (history depth {JOINT_STATE_QOS.depth})')
     executor.shutdown(timeout_sec=10)
     if stream_stopped:
         node.io.destroy_node()  # destroy_node is idempotent

@@ -56,10 +56,10 @@ class StreamLoop:
     The subscription's QoS event handlers (``event_callbacks``: message lost, incompatible
     QoS) are served by the loop too, since no executor sees this node.
 
-    ``on_dropped(n)`` reports messages that never reached ``on_message``, whether the
+    ``on_dropped(n)`` reports ``n`` messages that never reached ``on_message``, whether the
     transport or the subscription's history (a burst or a stall longer than its depth) dropped
-    them: with one publisher, ``n`` is the gap in its publication sequence numbers; with
-    several, ``n`` is None after a wake-up that found the whole history queued.
+    them: the gaps in the publication sequence numbers while one publisher is matched. (With
+    several, their numbers interleave and rclpy gives no publisher id: not counted.)
     :attr:`max_backlog` is the most messages taken in one wake-up. Exceptions of the handlers
     are theirs to catch; the loop ends on :meth:`shutdown` or when the context shuts down.
     """
@@ -137,8 +137,6 @@ class StreamLoop:
             self._on_message(taken[0])
             taken = handle.take_message(msg_type, False)
         self.max_backlog = max(self.max_backlog, n)
-        if n >= self._depth and not gaps.single_publisher():
-            self._on_dropped(None)
 
     def _run(self):
         _name_this_thread(THREAD_NAME)
