@@ -68,7 +68,6 @@ class StreamLoop:
         self._node, self._sub = node, subscription
         self._on_message, self._on_tick = on_message, on_tick
         self._on_dropped = on_dropped or (lambda n: None)
-        self._depth = subscription.qos_profile.depth
         self._gaps = SequenceGaps(subscription.get_publisher_count)
         self._wake = node.create_guard_condition(lambda: None)
         self._events = list(subscription.event_handlers)
