@@ -286,7 +286,7 @@ def test_signal_during_an_ik_call_exits_cleanly(rclpy_session, sig):
         code, _, err = stop(p, timeout=15)
         assert time.monotonic() - t0 < 10
         assert code == 0, err
-        assert 'Traceback' not in err, err
+        assert 'Traceback' not in err and '[ERROR]' not in err, err
     finally:
         node.destroy_node()
         if p.poll() is None:
@@ -458,3 +458,47 @@ def test_bad_robot_files_while_traffic_flows_leave_no_gap(rclpy_session, tmp_pat
     assert during[1] - during[0] > 30, during     # the stream flowed through the changes
     assert counts['taken'] == counts['published'] == b.sent, err
     assert counts['dropped'] == 0 and err.count('parameter change rejected') == 15, err
+
+
+def test_sigint_under_stream_and_ik_load_exits_without_errors(rclpy_session):
+    """Ctrl-C while joint states stream and IK requests pour in: exit 0, no error logged.
+
+    Requests still arriving or queued at shutdown are answered FAILURE 'shutting down', and a
+    joint state caught by the shutdown is not an error (both were logged as errors once).
+    """
+    import rclpy
+    from dh_kinematics_interfaces.srv import SolveIK
+    from sensor_msgs.msg import JointState
+    p = start_node('-r', '__ns:=/load', '-p', 'robot_config:=iiwa14')
+    node = rclpy.create_node('load_clients')
+    robot = load_robot('iiwa14')
+    rng = np.random.default_rng(3)
+    try:
+        cli = node.create_client(SolveIK, '/load/dh_kinematics/solve_ik')
+        pub = node.create_publisher(JointState, '/load/joint_states', 10)
+        assert cli.wait_for_service(timeout_sec=20)
+        pending, k, interrupted = [], 0, False
+        t_sigint = time.monotonic() + 2.0 + rng.uniform(0, 0.5)
+        while time.monotonic() < t_sigint + 1.0 and p.poll() is None:
+            if not interrupted and time.monotonic() > t_sigint:
+                p.send_signal(signal.SIGINT)   # and keep the load coming while it stops
+                interrupted = True
+            js = JointState(name=list(robot.joint_names), position=[0.1] * 7)
+            js.header.stamp.sec = 1 + k
+            pub.publish(js)
+            k += 1
+            pending = [f for f in pending if not f.done()]
+            while len(pending) < 6:           # more requests than workers: some queue
+                req = SolveIK.Request()
+                req.target.pose.position.z = -1.0      # unreachable: searches to the deadline
+                req.target.pose.orientation.w = 1.0
+                req.timeout.nanosec = 100_000_000
+                pending.append(cli.call_async(req))
+            rclpy.spin_once(node, timeout_sec=0.002)
+        code, _, err = stop(p, timeout=20)
+    finally:
+        node.destroy_node()
+        if p.poll() is None:
+            p.kill()
+    assert interrupted and code == 0, err
+    assert 'Traceback' not in err and '[ERROR]' not in err, err

@@ -6,7 +6,7 @@ messages and its latency grew to tens of milliseconds (docs/reliability.md). The
 spawned process (no fork of a process with DDS threads) that imports only the core.
 """
 
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import CancelledError, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 import multiprocessing
 import os
@@ -111,6 +111,11 @@ class IKWorker:
         except BrokenProcessPool:
             self._free.release()
             return self._restart()
+        except RuntimeError:             # 'cannot schedule new futures after shutdown'
+            self._free.release()
+            if self._closed:
+                raise ShuttingDown('the node is shutting down') from None
+            raise
         # the worker is free again when it finishes, not when the node stops waiting for it
         future.add_done_callback(lambda _: self._free.release())
         try:
@@ -120,6 +125,8 @@ class IKWorker:
                               f'within the {timeout:.6g} s timeout (machine overloaded)')
         except BrokenProcessPool:
             return self._restart()
+        except CancelledError:           # shutdown() cancelled it while queued
+            raise ShuttingDown('the node is shutting down') from None
 
     def _restart(self):
         if self._closed:

@@ -394,6 +394,8 @@ class DhKinematicsNode(Node):
         try:
             self._handle_joint_state(msg)
         except Exception as exc:  # noqa: B902 -- the node must keep serving
+            if not self.context.ok():
+                return  # Ctrl-C invalidated the publishers before the stream thread stopped
             self.get_logger().error(f'joint state not processed: {exc!r}',
                                     throttle_duration_sec=5.0)
 
