@@ -53,8 +53,8 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL,
                      history=HistoryPolicy.KEEP_LAST)
 # Sensor-data QoS (best effort, volatile) as robot_state_publisher, with a deeper queue than
-# the profile's 5: a 1 kHz stream survives a 0.2 s stall of the stream thread (the soak under
-# IK load saw stalls up to 0.11 s, which overflowed a depth of 50).
+# the profile's 5: a 1 kHz stream survives a 1 s stall, and a publisher's catch-up burst of up
+# to 1000 (the soak's, 212-366 back to back, overflowed a depth of 200; docs/reliability.md).
 JOINT_STATE_QOS = QoSProfile(depth=1000, reliability=qos_profile_sensor_data.reliability,
                              durability=qos_profile_sensor_data.durability,
                              history=HistoryPolicy.KEEP_LAST)
@@ -247,9 +247,9 @@ class DhKinematicsNode(Node):
         self.declare_parameter('default_orientation_tolerance', 1e-6, _descriptor(
             'IK orientation tolerance in radians when a request gives none.', lo=1e-12, hi=3.2))
         self.declare_parameter('stream_priority', 0, _descriptor(
-            'SCHED_FIFO priority (1-99) of the joint_states -> /tf thread, like the '
-            'thread_priority of ros2_control (needs CAP_SYS_NICE or an rtprio limit); 0: normal '
-            'scheduling.',
+            'SCHED_FIFO priority (1-99) of the joint_states -> /tf thread and the '
+            "middleware's receive threads, like the thread_priority of ros2_control (needs "
+            'CAP_SYS_NICE or an rtprio limit); 0: normal scheduling.',
             read_only=True, lo=0, hi=99))
 
         self._lock = threading.Lock()
@@ -387,17 +387,19 @@ class DhKinematicsNode(Node):
             if stamp is not None:
                 self._publish(state, stamp)
         except Exception as exc:  # noqa: B902 -- the node must keep serving
-            self.get_logger().error(f'publishing failed: {exc!r}', throttle_duration_sec=5.0)
+            self._stream_error('publishing failed', exc)
 
     def _on_joint_state(self, msg):
         self.counts['joint_states'] += 1
         try:
             self._handle_joint_state(msg)
         except Exception as exc:  # noqa: B902 -- the node must keep serving
-            if not self.context.ok():
-                return  # Ctrl-C invalidated the publishers before the stream thread stopped
-            self.get_logger().error(f'joint state not processed: {exc!r}',
-                                    throttle_duration_sec=5.0)
+            self._stream_error('joint state not processed', exc)
+
+    def _stream_error(self, what, exc):
+        # after Ctrl-C the publishers are invalid before the stream thread stops: not an error
+        if self.context.ok():
+            self.get_logger().error(f'{what}: {exc!r}', throttle_duration_sec=5.0)
 
     def _on_joint_states_lost(self, info):
         # best-effort input the transport dropped (a starved receive thread, a full queue);
