@@ -11,10 +11,7 @@ raises the rate until messages are lost or p99 exceeds 1 ms.
 
 import argparse
 import os
-import signal
-import subprocess
 import sys
-import threading
 import time
 
 import numpy as np
@@ -23,8 +20,8 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(os.path.dirname(HERE), 'test'))
 sys.path.insert(0, HERE)
 
-from common import cpu_seconds, freeze_gc, TfLatencyProbe  # noqa: E402, I100
-from ros_helpers import call, node_command  # noqa: E402
+from common import cpu_seconds, freeze_gc, NodeUnderTest, TfLatencyProbe  # noqa: E402, I100
+from ros_helpers import call  # noqa: E402
 
 
 def run_rate(pub, robot, rate, seconds, probe):
@@ -76,12 +73,7 @@ def main(argv=None):
     from dh_kinematics.ros.conversions import pose_from_matrix
 
     robot = load_robot(args.robot)
-    proc = subprocess.Popen(node_command() + ['--ros-args', '-p', f'robot_config:={args.robot}',
-                                              '-p', f'stream_priority:={args.stream_priority}'],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    node_log = []     # drained all along: a full pipe would block the node's logging
-    log_reader = threading.Thread(target=lambda: node_log.extend(proc.stderr), daemon=True)
-    log_reader.start()
+    under_test = NodeUnderTest(args.robot, args.stream_priority)
     rclpy.init()
     node = rclpy.create_node('bench_node_client')
     probe = TfLatencyProbe('bench_node_receiver')
@@ -99,9 +91,9 @@ def main(argv=None):
               'node CPU |\n|---|---|---|---|---|---|---|---|')
         best = None
         for rate in rates:
-            c0, w0 = cpu_seconds(proc.pid), time.monotonic()
+            c0, w0 = cpu_seconds(under_test.pid), time.monotonic()
             s = run_rate(pub, robot, rate, args.seconds, probe)
-            cpu = (cpu_seconds(proc.pid) - c0) / (time.monotonic() - w0)
+            cpu = (cpu_seconds(under_test.pid) - c0) / (time.monotonic() - w0)
             print(f'| {rate:.0f} | {args.seconds:g} | {s["sent"]} | {s["received"]} | '
                   f'{s["p50_us"]:.0f} us | {s["p99_us"]:.0f} us | {s["max_us"]:.0f} us | '
                   f'{100 * cpu:.0f} % |', flush=True)
@@ -135,12 +127,9 @@ def main(argv=None):
         probe.close()
         node.destroy_node()
         rclpy.try_shutdown()
-        proc.send_signal(signal.SIGINT)
-        proc.wait(timeout=10)
-        log_reader.join(5)
+        under_test.stop(timeout=10)
         # the node's own accounting over the whole run (warm-up included): where any loss was
-        counts = [line for line in node_log if 'outputs published' in line]
-        print(f'\nnode log: {counts[-1].split("]: ")[-1].strip() if counts else "no counts"}')
+        print(f'\nnode log: {under_test.counts()}')
 
 
 if __name__ == '__main__':

@@ -42,6 +42,40 @@ def ratio_table(title, rows, peers, ours='dh_kinematics'):
     return '\n'.join(lines)
 
 
+class NodeUnderTest:
+    """The dh_kinematics node started for a benchmark, its log drained all along.
+
+    A stderr pipe read only at the end would fill and block the node's logging.
+    """
+
+    def __init__(self, robot, stream_priority=0):
+        import subprocess
+        import threading
+        from ros_helpers import node_command
+        self.proc = subprocess.Popen(
+            node_command() + ['--ros-args', '-p', f'robot_config:={robot}', '-p',
+                              f'stream_priority:={stream_priority}'],
+            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        self.pid = self.proc.pid
+        self.log = []
+        self._reader = threading.Thread(target=lambda: self.log.extend(self.proc.stderr),
+                                        daemon=True)
+        self._reader.start()
+
+    def stop(self, timeout=20):
+        """SIGINT the node, wait for it; return its exit status."""
+        import signal
+        self.proc.send_signal(signal.SIGINT)
+        self.proc.wait(timeout=timeout)
+        self._reader.join(5)
+        return self.proc.returncode
+
+    def counts(self):
+        """Return the node's own accounting line at shutdown (taken, published, dropped...)."""
+        lines = [line for line in self.log if 'outputs published' in line]
+        return lines[-1].split(']: ')[-1].strip() if lines else 'no counts'
+
+
 def freeze_gc():
     """Make every object so far permanent for the garbage collector (no ms pauses later).
 

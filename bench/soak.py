@@ -11,7 +11,6 @@ publisher fell behind its schedule); and the node's resident memory at start and
 
 import argparse
 import os
-import signal
 import subprocess
 import sys
 import threading
@@ -23,8 +22,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(os.path.dirname(HERE), 'test'))
 sys.path.insert(0, HERE)
 
-from common import freeze_gc, TfLatencyProbe  # noqa: E402, I100
-from ros_helpers import node_command  # noqa: E402
+from common import freeze_gc, NodeUnderTest, TfLatencyProbe  # noqa: E402, I100
 
 
 def rss_mb(pid):
@@ -116,12 +114,7 @@ def main(argv=None):
     from dh_kinematics.ros.demo import demo_trajectory
 
     robot = load_robot('iiwa14')
-    node_p = subprocess.Popen(node_command() + ['--ros-args', '-p', 'robot_config:=iiwa14', '-p',
-                                                f'stream_priority:={args.stream_priority}'],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    node_log = []     # drained all along: a full pipe would block the node's logging
-    log_reader = threading.Thread(target=lambda: node_log.extend(node_p.stderr), daemon=True)
-    log_reader.start()
+    node_p = NodeUnderTest('iiwa14', args.stream_priority)
     rclpy.init()
     node = rclpy.create_node('soak_publisher')
     probe = TfLatencyProbe('soak_receiver')
@@ -171,23 +164,18 @@ def main(argv=None):
               f'{np.percentile(a, 99):.0f} us | {a.max():.0f} us | {longest} | '
               f'{rss_mb(node_p.pid):.1f} MB |', flush=True)
     out, _ = clients.communicate(timeout=60)
-    alive = node_p.poll() is None
+    alive = node_p.proc.poll() is None
     print(f'\nnode RSS start {rss0:.1f} MB, end {rss_mb(node_p.pid):.1f} MB; node alive at the '
           f'end: {alive}; joint states sent {total_sent}, /tf received {total_recv}')
     print(out.strip())
     probe.close()
     rclpy.try_shutdown()
-    node_p.send_signal(signal.SIGINT)
-    node_p.wait(timeout=20)
-    log_reader.join(5)
-    err = ''.join(node_log)
-    warnings = [line for line in node_log if line.startswith('[WARN]')]
+    code = node_p.stop()
+    warnings = [line for line in node_p.log if line.startswith('[WARN]')]
     print(f'node warnings: {len(warnings)}' + ''.join(f'\n  {w.strip()}' for w in warnings[:10]))
-    counts = [line for line in err.splitlines() if 'outputs published' in line]
-    print(f'node exit status after SIGINT: {node_p.returncode}; node log: '
-          f'{counts[-1].split("]: ")[-1] if counts else "no counts"}')
-    if node_p.returncode != 0:
-        print('node log, last lines:\n' + '\n'.join(err.splitlines()[-30:]))
+    print(f'node exit status after SIGINT: {code}; node log: {node_p.counts()}')
+    if code != 0:
+        print('node log, last lines:\n' + ''.join(node_p.log[-30:]))
 
 
 if __name__ == '__main__':
