@@ -4,7 +4,6 @@ Each joint follows q_i(t) = c_i + r_i sin(2 pi f_i t + phi_i) with centre c_i an
 r_i = 0.4 x the (range clipped to +-pi) half-width, so it never leaves its limits.
 """
 
-import signal
 import sys
 
 import numpy as np
@@ -13,6 +12,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
+from .stop_signals import ignore_stop_signals
 from ..robot_yaml import DEFAULT_ROBOT, load_robot
 
 
@@ -57,7 +57,7 @@ def main(args=None):
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not break cleanup
+        ignore_stop_signals()  # a second Ctrl-C must not break cleanup
         node.destroy_node()
         rclpy.try_shutdown()
     return 0

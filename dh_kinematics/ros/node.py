@@ -9,7 +9,6 @@ from dataclasses import dataclass, replace
 import faulthandler
 import gc
 import math
-import signal
 import sys
 import threading
 import traceback
@@ -40,6 +39,7 @@ from .conversions import (matrix_from_pose, pose_from_matrix, seconds_from_durat
                           transform_stamped)
 from .ik_worker import IK_WORKERS, IKWorker, ShuttingDown, warm_up_timed_out
 from .serialized import SerializedTemplate, StreamTemplates
+from .stop_signals import ignore_stop_signals
 from .stream import StreamLoop
 from ..ik import IKStatus, Prefer
 from ..joint_state import JointStateMerger
@@ -641,8 +641,7 @@ def spin(executor, logger):
 
 
 def _shutdown(node, executor):
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, signal.SIG_IGN)
+    ignore_stop_signals()
     # Stop the publishing thread first, then the services; destroy the nodes only once no
     # executor can touch them (destroying entities under a waiting executor can crash).
     node._ik_worker.shutdown()
