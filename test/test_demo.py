@@ -51,3 +51,37 @@ def test_run_command_shows_live_tool_pose_and_stops_on_sigint():
     assert p.returncode == 0, err
     assert 'dh_kinematics demo stopped' in out
     assert 'Traceback' not in err, err
+
+
+_CONTEXT_SHUT_DOWN_BETWEEN_WAITS = """
+import rclpy
+from dh_kinematics.ros.demo_launch import _spin_until_stopped
+rclpy.init()
+node = rclpy.create_node('demo_display_race')
+rclpy.spin_once(node, timeout_sec=0.01)
+context = rclpy.get_default_context()
+with context.handle:
+    context.handle.shutdown()    # what rclpy's signal handler does, before KeyboardInterrupt
+
+
+class Running:
+    def poll(self):
+        return None
+
+
+print('status', _spin_until_stopped(node, [Running()]))
+"""
+
+
+def test_a_signal_between_two_waits_of_the_display_loop_stops_it_cleanly():
+    """Ctrl-C shutting the context down before spin_once makes its timer: exit status 0.
+
+    spin_once then raises RCLError 'failed to create timer: the given context is not valid'
+    before the KeyboardInterrupt arrives; that ended ``./dev run`` with a traceback and status 1
+    (the run-command test above failed so in 3 of 4 full-suite runs).
+    """
+    proc = subprocess.run([sys.executable, '-c', _CONTEXT_SHUT_DOWN_BETWEEN_WAITS],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines() == ['status 0']
+    assert 'RCLError' not in proc.stderr, proc.stderr

@@ -17,6 +17,7 @@ from geometry_msgs.msg import PoseStamped
 import rclpy
 from rclpy.executors import ExternalShutdownException
 
+from .stop_signals import ignore_stop_signals
 from ..robot_yaml import DEFAULT_ROBOT
 
 
@@ -36,6 +37,22 @@ def format_pose(msg):
     p, o = msg.pose.position, msg.pose.orientation
     return (f'{msg.header.frame_id} -> tool: xyz = ({p.x:+.4f}, {p.y:+.4f}, {p.z:+.4f}) m  '
             f'q_xyzw = ({o.x:+.4f}, {o.y:+.4f}, {o.z:+.4f}, {o.w:+.4f})')
+
+
+def _spin_until_stopped(node, children):
+    """Spin until Ctrl-C / SIGTERM (return 0) or until a child exits (return its status)."""
+    try:
+        while all(c.poll() is None for c in children):
+            rclpy.spin_once(node, timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 0
+    except Exception:  # noqa: B902 -- e.g. RCLError 'failed to create timer'
+        if rclpy.ok():
+            raise
+        return 0     # the signal shut the context down between two waits of spin_once
+    code = next(c.returncode for c in children if c.poll() is not None)
+    print(f'\na child process exited with status {code}', file=sys.stderr)
+    return code
 
 
 def main(argv=None):
@@ -71,15 +88,10 @@ def main(argv=None):
 
     node.create_subscription(PoseStamped, '/dh_kinematics/end_effector_pose', show, 10)
     print(f'dh_kinematics demo: robot {args.robot}; Ctrl-C to stop', flush=True)
-    code = 0
     try:
-        while all(c.poll() is None for c in children):
-            rclpy.spin_once(node, timeout_sec=0.1)
-        code = next(c.returncode for c in children if c.poll() is not None)
-        print(f'\na child process exited with status {code}', file=sys.stderr)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        code = _spin_until_stopped(node, children)
     finally:
+        ignore_stop_signals()  # stop each child exactly once, whatever arrives meanwhile
         for c in children:
             if c.poll() is None:
                 c.send_signal(signal.SIGINT)

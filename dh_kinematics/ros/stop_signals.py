@@ -13,7 +13,14 @@ def ignore_stop_signals(signals=(signal.SIGINT, signal.SIGTERM)):
     A Python handler that does nothing, not ``SIG_IGN``: a signal caught just before the switch
     (a SIGTERM followed at once by Ctrl-C, say) is handed to the interpreter's handler after
     it, and when that is ``SIG_IGN`` the interpreter prints "OSError: Signal 2 ignored due to
-    race condition" with a traceback in the middle of a clean shutdown.
+    race condition" with a traceback in the middle of a clean shutdown. A Ctrl-C still pending
+    from before raises KeyboardInterrupt in ``signal.signal``: the switch is simply made again,
+    so that once this returns no stop signal can interrupt the cleanup.
     """
-    for sig in signals:
-        signal.signal(sig, _do_nothing)
+    while True:
+        try:
+            for sig in signals:
+                signal.signal(sig, _do_nothing)
+            return
+        except KeyboardInterrupt:
+            continue
