@@ -1,6 +1,5 @@
 """A stop signal during cleanup does nothing, even one caught just before the switch."""
 
-import os
 import subprocess
 import sys
 import textwrap
@@ -32,16 +31,10 @@ _LATE_SIGNAL = textwrap.dedent("""
 """)
 
 
-def _run(mode):
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([root, os.environ.get('PYTHONPATH', '')]))
-    return subprocess.run([sys.executable, '-c', _LATE_SIGNAL, mode], capture_output=True,
-                          text=True, timeout=60, env=env)
-
-
 @pytest.mark.parametrize('mode', ['SIG_IGN', 'ignore_stop_signals'])
 def test_a_signal_caught_before_the_switch_is_dropped_quietly_only_by_ignore_stop_signals(mode):
-    proc = _run(mode)
+    proc = subprocess.run([sys.executable, '-c', _LATE_SIGNAL, mode], capture_output=True,
+                          text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout == 'still running\n'
     if mode == 'SIG_IGN':     # the failure mode itself, reproduced: the test can see it

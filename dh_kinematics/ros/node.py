@@ -610,8 +610,8 @@ def main(args=None):
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        # A second Ctrl-C (or SIGTERM after SIGINT) can arrive before the handlers are reset:
-        # every step is idempotent, so cleanup simply starts again.
+        # A second Ctrl-C (or SIGTERM after SIGINT) can still land in the few bytecodes before
+        # ignore_stop_signals takes over: every step is idempotent, so cleanup starts again.
         while True:
             try:
                 _shutdown(node, executor)
