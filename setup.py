@@ -16,6 +16,7 @@ setup(
         ('share/' + package_name + '/launch', glob('launch/*')),
     ],
     install_requires=['setuptools', 'numpy', 'numba', 'PyYAML'],
+    package_data={package_name: ['py.typed']},
     zip_safe=True,
     maintainer='dh_kinematics maintainers',
     maintainer_email='dh-kinematics@example.com',

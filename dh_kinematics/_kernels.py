@@ -2,7 +2,10 @@
 
 Each formula exists once, here; :mod:`dh_kinematics.kinematics` is the checked, documented
 interface to it. Kernels take plain float arrays: ``params`` is the model's ``(n, 6)`` table
-of rows (a, cos alpha, sin alpha, d, theta offset, prismatic flag).
+of rows (a, cos alpha, sin alpha, d, theta offset, prismatic flag), and ``packed`` the
+model's :attr:`~dh_kinematics.robot.Robot.kernel_pack`, whose layout is named below
+(:func:`pack`, :func:`_unpack`, :func:`is_prismatic_at`, :func:`has_tool_at`,
+:func:`n_frames`); nothing else reads its offsets.
 """
 
 import math
@@ -22,7 +25,7 @@ def dh_matrix(q, row, modified, A):
     a and alpha being a_{i-1} and alpha_{i-1} (the product of Example 2.10).
     """
     a, ca, sa, d, theta = row[0], row[1], row[2], row[3], row[4]
-    if row[5] != 0.0:
+    if row[PRISMATIC_COLUMN] != 0.0:
         d = d + q
     else:
         theta = theta + q
@@ -83,20 +86,48 @@ def _fk_into(qk, params, modified, T_tool, has_tool, A, out):
         _affine_product(out[n], T_tool, out[n + 1])
 
 
+#: Layout of ``kernel_pack``: n rows of ROW_SIZE DH values (column PRISMATIC_COLUMN is the
+#: prismatic flag), the 4 x 4 tool transform, then the flags modified and has_tool.
+ROW_SIZE = 6
+PRISMATIC_COLUMN = 5
+_TOOL_SIZE = 16
+
+
 def pack(params, modified, T_tool, has_tool):
     """Pack a model's kernel arguments into one flat array (one argument = cheaper calls).
 
-    Layout: the (n, 6) DH rows, the 4 x 4 tool transform, then the flags modified, has_tool.
+    Layout: the (n, ROW_SIZE) DH rows, the 4 x 4 tool transform, then the flags modified,
+    has_tool.
     """
     return np.concatenate([params.ravel(), T_tool.ravel(),
                            [1.0 if modified else 0.0, 1.0 if has_tool else 0.0]])
 
 
 @numba.njit(**_JIT)
+def n_frames(n, has_tool):
+    """Return how many frames FK gives: T_0^0 .. T_n^0, plus the tool frame if there is one."""
+    return n + 1 + (1 if has_tool else 0)
+
+
+@numba.njit(**_JIT)
+def is_prismatic_at(packed, i):
+    """Whether joint i (0-based) of a packed model is prismatic."""
+    return packed[ROW_SIZE * i + PRISMATIC_COLUMN] != 0.0
+
+
+@numba.njit(**_JIT)
+def has_tool_at(packed, n):
+    """Whether a packed model of n joints has a tool transform."""
+    return packed[ROW_SIZE * n + _TOOL_SIZE + 1] != 0.0
+
+
+@numba.njit(**_JIT)
 def _unpack(n, packed):
-    params = packed[:6 * n].reshape((n, 6))
-    T_tool = packed[6 * n:6 * n + 16].reshape((4, 4))
-    return params, packed[6 * n + 16] != 0.0, T_tool, packed[6 * n + 17] != 0.0
+    """Return (params (n, 6), modified, T_tool (4, 4), has_tool) views of a packed model."""
+    rows = ROW_SIZE * n
+    params = packed[:rows].reshape((n, ROW_SIZE))
+    T_tool = packed[rows:rows + _TOOL_SIZE].reshape((4, 4))
+    return params, packed[rows + _TOOL_SIZE] != 0.0, T_tool, has_tool_at(packed, n)
 
 
 @numba.njit(**_JIT)
@@ -104,7 +135,7 @@ def fk_single(q, packed):
     """All frames of one configuration q (n,): returns ((m, 4, 4), index of a bad q or -1)."""
     params, modified, T_tool, has_tool = _unpack(q.shape[0], packed)
     bad = first_bad(q)
-    out = np.empty((q.shape[0] + 1 + (1 if has_tool else 0), 4, 4))
+    out = np.empty((n_frames(q.shape[0], has_tool), 4, 4))
     if bad < 0:
         A = np.empty((4, 4))
         _fk_into(q, params, modified, T_tool, has_tool, A, out)
@@ -130,7 +161,7 @@ def fk_batch(q, packed):
     N, n = q.shape
     params, modified, T_tool, has_tool = _unpack(n, packed)
     bad = first_bad(q)
-    out = np.empty((N, n + 1 + (1 if has_tool else 0), 4, 4))
+    out = np.empty((N, n_frames(n, has_tool), 4, 4))
     if bad >= 0:
         return out, bad
     if N < PARALLEL_MIN_BATCH:
@@ -157,7 +188,7 @@ def _jacobian_into(frames, params, modified, J):
     for i in range(n):
         f = i + 1 if modified else i
         zx, zy, zz = frames[f, 0, 2], frames[f, 1, 2], frames[f, 2, 2]
-        if params[i, 5] != 0.0:
+        if params[i, PRISMATIC_COLUMN] != 0.0:
             J[0, i], J[1, i], J[2, i] = zx, zy, zz
             J[3, i], J[4, i], J[5, i] = 0.0, 0.0, 0.0
         else:
@@ -194,7 +225,7 @@ def jacobian_single(q, packed, in_tool_frame):
     bad = first_bad(q)
     J = np.empty((6, n))
     if bad < 0:
-        frames = np.empty((n + 1 + (1 if has_tool else 0), 4, 4))
+        frames = np.empty((n_frames(n, has_tool), 4, 4))
         _jacobian_of(q, params, modified, T_tool, has_tool, in_tool_frame, frames,
                      np.empty((4, 4)), np.empty((6, n)), J)
     return J, bad
@@ -203,7 +234,7 @@ def jacobian_single(q, packed, in_tool_frame):
 @numba.njit(**_JIT)
 def _jacobian_rows(q, params, modified, T_tool, has_tool, in_tool_frame, out, lo, hi):
     n = q.shape[1]
-    frames = np.empty((n + 1 + (1 if has_tool else 0), 4, 4))
+    frames = np.empty((n_frames(n, has_tool), 4, 4))
     A, tmp = np.empty((4, 4)), np.empty((6, n))
     for k in range(lo, hi):
         _jacobian_of(q[k], params, modified, T_tool, has_tool, in_tool_frame, frames, A, tmp,

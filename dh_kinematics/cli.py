@@ -226,7 +226,7 @@ def cmd_urdf(args):
 def cmd_plot(args):
     robot = _robot(args.robot)
     q = _joint_values(robot, args.q, args.deg) if args.q is not None else \
-        np.clip(np.zeros(robot.n), robot.lower, robot.upper)
+        robot.q_home
     from .plot import plot_robot
     plot_robot(robot, q, args.output, title=args.title)
     print(f'wrote {args.output}')

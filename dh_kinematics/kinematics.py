@@ -4,9 +4,13 @@ All functions take one joint vector ``(n,)`` or a batch ``(..., n)`` (radians fo
 metres for prismatic joints). The compiled kernels live in :mod:`dh_kinematics._kernels`.
 """
 
+from typing import Optional, Sequence, Union
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import _kernels
+from .robot import Robot
 from .transforms.homogeneous import invert_transform
 
 
@@ -36,20 +40,20 @@ def _run_batch(robot, q, batch, *extra):
     return out.reshape(q.shape[:-1] + out.shape[1:])
 
 
-def warm_up(robot):
+def warm_up(robot: Robot) -> None:
     """Compile or load every single-configuration kernel now, not on the first request.
 
     numba compiles on first use (or loads its cache, about 0.1 s); a node calls this at start so
     that its first IK request does not spend its time budget there.
     """
-    q = np.clip(np.zeros(robot.n), robot.lower, robot.upper)
+    q = robot.q_home
     link_transforms(robot, q)
     forward_kinematics(robot, q)
     jacobian(robot, q)
     jacobian(robot, q, frame='tool')
 
 
-def link_transforms(robot, q):
+def link_transforms(robot: Robot, q: ArrayLike) -> np.ndarray:
     """Return the link transforms A_1(q_1) .. A_n(q_n) (eq. 3.2, 3.10).
 
     Parameters
@@ -72,7 +76,7 @@ def link_transforms(robot, q):
     return A.reshape(q.shape[:-1] + A.shape[1:])
 
 
-def forward_kinematics(robot, q, world=False):
+def forward_kinematics(robot: Robot, q: ArrayLike, world: bool = False) -> np.ndarray:
     """Return every frame in the base frame: T_0^0 = I, T_1^0, ..., T_n^0, then the tool.
 
     T_i^0 = A_1 ... A_i (eq. 3.3, 3.5); the tool frame, when the robot has one, is
@@ -102,12 +106,13 @@ def forward_kinematics(robot, q, world=False):
     return T
 
 
-def end_pose(robot, q):
+def end_pose(robot: Robot, q: ArrayLike) -> np.ndarray:
     """Return the end frame (tool, or frame n without a tool) in the base frame, (..., 4, 4)."""
     return forward_kinematics(robot, q)[..., -1, :, :]
 
 
-def relative_transform(robot, q, i, j):
+def relative_transform(robot: Robot, q: ArrayLike, i: Union[int, str],
+                       j: Union[int, str]) -> np.ndarray:
     """Return T_j^i, the pose of frame j in frame i (eq. 3.3), for frame indices or names.
 
     ``T_j^i = A_{i+1} ... A_j`` for i < j, ``I`` for i = j and ``(T_i^j)^-1`` for i > j.
@@ -133,7 +138,7 @@ def relative_transform(robot, q, i, j):
     return T
 
 
-def jacobian(robot, q, frame='base'):
+def jacobian(robot: Robot, q: ArrayLike, frame: str = 'base') -> np.ndarray:
     """Return the geometric Jacobian J(q), shape (..., 6, n), of the end frame's origin.
 
     Rows 0-2 map joint velocities to the linear velocity of the end frame's origin (tool
@@ -164,7 +169,8 @@ def _task_jacobian(robot, q, rows):
     return J if rows is None else J[..., list(rows), :]
 
 
-def manipulability(robot, q, rows=None):
+def manipulability(robot: Robot, q: ArrayLike,
+                   rows: Optional[Sequence[int]] = None) -> np.ndarray:
     """Return Yoshikawa's manipulability, the product of the singular values of J, (...).
 
     Equal to sqrt(det(J J^T)) for a square or wide J and to sqrt(det(J^T J)) for a tall one;
@@ -182,7 +188,8 @@ def manipulability(robot, q, rows=None):
     return np.prod(s, axis=-1)
 
 
-def is_singular(robot, q, tol=1e-6, rows=None):
+def is_singular(robot: Robot, q: ArrayLike, tol: float = 1e-6,
+                rows: Optional[Sequence[int]] = None) -> np.ndarray:
     """Return True where J(q) (or its task rows, see :func:`manipulability`) loses rank.
 
     Singular means the smallest singular value is below ``tol``. Shape (...).

@@ -200,7 +200,22 @@ class Robot:
             raise RobotModelError(f'{self.name}: no frame named {name!r} (frames: '
                                   f'{", ".join(self.frame_names)})') from None
 
+    @property
+    def n_frames(self):
+        """Number of frames FK returns: frame 0 .. frame n, plus the tool frame."""
+        return len(self.frame_names)
+
     # -- joint limits ----------------------------------------------------------------------
+    @property
+    def q_middle(self):
+        """The middle of the joint limits, (n,): the default IK seed."""
+        return (self.lower + self.upper) / 2
+
+    @property
+    def q_home(self):
+        """Zero clipped into the joint limits, (n,): the configuration kernels are warmed at."""
+        return np.clip(np.zeros(self.n), self.lower, self.upper)
+
     def check_joint_vector(self, q, name='q'):
         """Return q as float64 ``(..., n)``; ValueError for a wrong length or non-finite values."""
         if type(q) is np.ndarray and q.dtype == np.float64 and q.shape == self.q_shape and \

@@ -9,6 +9,7 @@ The schema is documented in ``docs/robot_yaml.md``.
 import math
 import os
 import re
+from typing import Union
 
 import numpy as np
 import yaml
@@ -244,7 +245,7 @@ def resolve_robot_path(name_or_path):
                           f'{", ".join(shipped_robots())})')
 
 
-def load_robot(name_or_path=DEFAULT_ROBOT):
+def load_robot(name_or_path: Union[str, os.PathLike] = DEFAULT_ROBOT) -> Robot:
     """Load a robot from a YAML file path or the name of a shipped robot."""
     path = resolve_robot_path(name_or_path)
     try:

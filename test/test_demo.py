@@ -9,21 +9,9 @@ import time
 import numpy as np
 import pytest
 
-from dh_kinematics.robot_yaml import load_robot
-from dh_kinematics.ros.demo import demo_trajectory
-
 pytestmark = pytest.mark.ros
 
 LINE = re.compile(r'base_link -> tool: xyz = \(([-+.\d]+), ([-+.\d]+), ([-+.\d]+)\) m')
-
-
-def test_demo_trajectory_stays_within_limits_and_moves():
-    for name in ('ur5e', 'panda', 'iiwa14', 'scara', 'stanford_arm'):
-        r = load_robot(name)
-        Q = np.array([demo_trajectory(r, t) for t in np.linspace(0, 120, 2000)])
-        assert r.within_limits(Q).all(), name
-        span = np.minimum(r.upper, np.pi) - np.maximum(r.lower, -np.pi)
-        assert (Q.max(axis=0) - Q.min(axis=0) > 0.3 * span).all(), name
 
 
 def test_run_command_shows_live_tool_pose_and_stops_on_sigint():

@@ -127,6 +127,7 @@ def _pose_ok(pose):
     return all(math.isfinite(x) for x in v) and abs(sum(x * x for x in v[3:]) - 1) < 1e-9
 
 
+@pytest.mark.ros
 def test_node_joint_state_fuzz_no_wrong_pose_and_still_serving(fuzz_client):
     c = fuzz_client
     robot = load_robot('ur5e')
@@ -172,6 +173,7 @@ def _random_float(rng):
         float(rng.normal(0, 1))
 
 
+@pytest.mark.ros
 def test_node_service_request_fuzz(fuzz_client):
     seen = request_fuzz(fuzz_client, 300, seed=5)
     assert len(seen) >= 4, seen
@@ -239,6 +241,7 @@ def request_fuzz(c, n, seed):
     return seen
 
 
+@pytest.mark.ros
 def test_conflicting_publishers_latest_wins_and_a_dead_publisher_can_return(fuzz_client):
     c = fuzz_client
     robot = load_robot('ur5e')
@@ -263,6 +266,7 @@ def test_conflicting_publishers_latest_wins_and_a_dead_publisher_can_return(fuzz
     c.node.destroy_publisher(again)
 
 
+@pytest.mark.ros
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
 def test_signal_during_an_ik_call_exits_cleanly(rclpy_session, sig):
     import rclpy
@@ -293,6 +297,7 @@ def test_signal_during_an_ik_call_exits_cleanly(rclpy_session, sig):
             p.kill()
 
 
+@pytest.mark.ros
 def test_a_queued_ik_request_still_honours_its_timeout(rclpy_session):
     """A short request behind a long one (all workers busy) answers within its own budget."""
     import rclpy
@@ -371,6 +376,7 @@ class _Bursts:
         return _shutdown_counts(err), err
 
 
+@pytest.mark.ros
 def test_a_burst_within_the_history_depth_is_published_whole(rclpy_session):
     """450 joint states back to back (~10 ms): each one gets its output, none is dropped.
 
@@ -392,6 +398,7 @@ def test_a_burst_within_the_history_depth_is_published_whole(rclpy_session):
 
 @pytest.mark.skipif(os.environ.get('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp') !=
                     'rmw_fastrtps_cpp', reason='the transport loss provoked is Fast DDS')
+@pytest.mark.ros
 def test_joint_states_dropped_while_the_node_is_stalled_are_counted(rclpy_session):
     """A node the OS stops (SIGSTOP) misses most of a burst, says so and counts each one."""
     b = _Bursts('/stall')
@@ -417,6 +424,7 @@ def test_joint_states_dropped_while_the_node_is_stalled_are_counted(rclpy_sessio
     assert 'the middleware lost' in err and 'messages dropped before the node took' in err, err
 
 
+@pytest.mark.ros
 def test_bad_robot_files_while_traffic_flows_leave_no_gap(rclpy_session, tmp_path):
     """Rejected robot changes under a 500 Hz stream: every joint state still gets its output."""
     import threading
@@ -460,6 +468,7 @@ def test_bad_robot_files_while_traffic_flows_leave_no_gap(rclpy_session, tmp_pat
     assert counts['dropped'] == 0 and err.count('parameter change rejected') == 15, err
 
 
+@pytest.mark.ros
 def test_sigint_under_stream_and_ik_load_exits_without_errors(rclpy_session):
     """Ctrl-C while joint states stream and IK requests pour in: exit 0, no error logged.
 

@@ -11,13 +11,16 @@ import numba
 import numpy as np
 
 from ._kernels import _TWO_PI, end_error_into, solution_score, wrap_into_limits
-from .._kernels import _affine_product, _unpack, dh_matrix
+from .._kernels import (_affine_product, _unpack, dh_matrix, has_tool_at, is_prismatic_at,
+                        n_frames, PRISMATIC_COLUMN)
 from ..transforms._kernels import _euler_zyz_from_matrix, _invert_transform
 
 _JIT = dict(cache=True, nogil=True, fastmath=False, error_model='numpy')
 _EPS = 1e-9
-#: Structure codes of :func:`solutions` (names in :data:`.analytic.STRUCTURES`).
+#: Family codes of :func:`candidates` / :func:`solutions` (the registry with their names and
+#: recognizers is :data:`.analytic.FAMILIES`).
 PLANAR_2R, PLANAR_3R, UR, SPHERICAL_WRIST, RRP_SPHERICAL_WRIST = 1, 2, 3, 4, 5
+CODES = (PLANAR_2R, PLANAR_3R, UR, SPHERICAL_WRIST, RRP_SPHERICAL_WRIST)
 MAX_SOLUTIONS = 8
 
 
@@ -137,7 +140,8 @@ def _R03(params, Th, k):
     A, B, C = np.empty((4, 4)), np.empty((4, 4)), np.empty((4, 4))
     q = np.empty(3)
     for i in range(3):
-        q[i] = Th[k, i] - (params[i, 3] if params[i, 5] != 0.0 else params[i, 4])
+        prismatic = params[i, PRISMATIC_COLUMN] != 0.0
+        q[i] = Th[k, i] - (params[i, 3] if prismatic else params[i, 4])
     dh_matrix(q[0], params[0], False, A)
     dh_matrix(q[1], params[1], False, B)
     _affine_product(A, B, C)
@@ -233,12 +237,14 @@ def candidates(kind, packed, T_0_end, seed):
         k = _ur(params, T, seed[5] + params[5, 4], Th)
     elif kind == SPHERICAL_WRIST:
         k = _spherical_wrist(params, T, seed[3] + params[3, 4], Th)
-    else:
+    elif kind == RRP_SPHERICAL_WRIST:
         k = _rrp_spherical_wrist(params, T, seed[3] + params[3, 4], Th)
+    else:
+        raise ValueError('candidates: unknown analytic family code')
     Q = Th[:k]
     for s in range(k):
         for i in range(n):
-            if params[i, 5] != 0.0:
+            if params[i, PRISMATIC_COLUMN] != 0.0:
                 Q[s, i] = Th[s, i] - params[i, 3]
             else:
                 t = Th[s, i] - params[i, 4]
@@ -262,7 +268,7 @@ def solutions(kind, packed, T_0_end, seed, lo, hi, tol_p, tol_o, position_only,
     ep, eo, score = np.empty(k), np.empty(k), np.empty(k)
     inside = np.zeros(k, dtype=np.bool_)
     q = np.empty(n)
-    frames = np.empty((n + 1 + (1 if packed[6 * n + 17] != 0.0 else 0), 4, 4))
+    frames = np.empty((n_frames(n, has_tool_at(packed, n)), 4, 4))
     A, tmp3, aa, e = np.empty((4, 4)), np.empty((3, 3)), np.empty(4), np.empty(6)
     m = 0
     for s in range(k):
@@ -271,7 +277,7 @@ def solutions(kind, packed, T_0_end, seed, lo, hi, tol_p, tol_o, position_only,
         if not ins:
             for i in range(n):
                 q[i] = Q[s, i]
-                if packed[6 * i + 5] == 0.0:
+                if not is_prismatic_at(packed, i):
                     q[i] += _TWO_PI * round((seed[i] - q[i]) / _TWO_PI)
         e_p, e_o = end_error_into(q, packed, T_0_end, frames, A, tmp3, aa, e)
         if not (e_p <= tol_p and (position_only or e_o <= tol_o)):

@@ -9,7 +9,8 @@ import math
 import numba
 import numpy as np
 
-from .._kernels import _fk_into, _jacobian_into, _unpack
+from .._kernels import (_fk_into, _jacobian_into, _unpack, has_tool_at, is_prismatic_at,
+                        n_frames, PRISMATIC_COLUMN)
 from ..transforms._kernels import _axis_angle_from_matrix
 
 _JIT = dict(cache=True, nogil=True, fastmath=False, error_model='numpy')
@@ -89,7 +90,7 @@ def lm_attempt(q, packed, T_target, lo, hi, w, tol_p, tol_o, position_only, max_
     """
     n = q.shape[0]
     params, modified, T_tool, has_tool = _unpack(n, packed)
-    m = n + 1 + (1 if has_tool else 0)
+    m = n_frames(n, has_tool)
     frames, A = np.empty((m, 4, 4)), np.empty((4, 4))
     J, H, L = np.empty((6, n)), np.empty((n, n)), np.empty((n, n))
     g, dq = np.empty(n), np.empty(n)
@@ -124,7 +125,7 @@ def lm_attempt(q, packed, T_target, lo, hi, w, tol_p, tol_o, position_only, max_
             return ep, eo, it, False
         for i in range(n):
             q[i] += dq[i]
-            if params[i, 5] != 0.0:
+            if params[i, PRISMATIC_COLUMN] != 0.0:
                 q[i] = min(max(q[i], lo[i]), hi[i])
 
 
@@ -139,7 +140,7 @@ def wrap_into_limits(q, seed, lo, hi, packed):
         v = q[i]
         if not math.isfinite(v):
             return False
-        if packed[6 * i + 5] != 0.0:                 # prismatic: no shift
+        if is_prismatic_at(packed, i):               # prismatic: no shift
             if v < lo[i] or v > hi[i]:
                 return False
             continue
@@ -184,7 +185,7 @@ def end_error_into(q, packed, T_target, frames, A, tmp3, aa, e):
 def end_error(q, packed, T_target):
     """(|e_p|, |e_o|) of the end frame of q against T_target: the final check of an answer."""
     n = q.shape[0]
-    m = n + 1 + (1 if packed[6 * n + 17] != 0.0 else 0)
+    m = n_frames(n, has_tool_at(packed, n))
     return end_error_into(q, packed, T_target, np.empty((m, 4, 4)), np.empty((4, 4)),
                           np.empty((3, 3)), np.empty(4), np.empty(6))
 

@@ -27,17 +27,17 @@ T_4^1 = A_1^-1 T_6^0 A_6^-1 A_5^-1 leaves a planar 2R problem for theta_2, theta
 theta_234 = theta_2 + theta_3 + theta_4.
 """
 
+from dataclasses import dataclass
 import math
+from typing import Callable, List, Optional, Tuple
 
 import numpy as np
 
 from . import _analytic_kernels as _ak
+from ..robot import Robot
 
 _EPS = 1e-9
-#: Structure names and their kernel codes.
-STRUCTURES = {'planar_2r': _ak.PLANAR_2R, 'planar_3r': _ak.PLANAR_3R, 'ur': _ak.UR,
-              'spherical_wrist': _ak.SPHERICAL_WRIST,
-              'rrp_spherical_wrist': _ak.RRP_SPHERICAL_WRIST}
+_HP = math.pi / 2
 
 
 def _is(x, v):
@@ -46,14 +46,79 @@ def _is(x, v):
 
 def _spherical_wrist(js):
     return all(_is(js[i].a, 0.0) for i in (3, 4, 5)) and _is(js[4].d, 0.0) and \
-        _is(abs(js[3].alpha), math.pi / 2) and _is(js[4].alpha, -js[3].alpha) and \
+        _is(abs(js[3].alpha), _HP) and _is(js[4].alpha, -js[3].alpha) and \
         _is(js[5].alpha, 0.0) and not any(js[i].is_prismatic for i in (3, 4, 5))
+
+
+def _planar(n):
+    def recognize(robot):
+        js = robot.joints
+        return robot.n == n and not any(j.is_prismatic for j in js) and \
+            all(_is(j.alpha, 0.0) for j in js) and all(abs(j.a) > _EPS for j in js[:2])
+    return recognize
+
+
+def _is_ur(robot):
+    js = robot.joints
+    return robot.n == 6 and not any(j.is_prismatic for j in js) and \
+        all(_is(j.alpha, a) for j, a in zip(js, (_HP, 0, 0, _HP, -_HP, 0))) and \
+        all(_is(js[i].a, 0.0) for i in (0, 3, 4, 5)) and _is(js[1].d, 0.0) and \
+        _is(js[2].d, 0.0)
+
+
+def _is_rrr_spherical_wrist(robot):
+    js = robot.joints
+    return robot.n == 6 and _spherical_wrist(js) and \
+        not any(js[i].is_prismatic for i in (0, 1, 2)) and _is(abs(js[0].alpha), _HP) and \
+        _is(js[0].a, 0.0) and _is(js[1].alpha, 0.0) and _is(abs(js[2].alpha), _HP) and \
+        abs(js[1].a) > _EPS
+
+
+def _is_rrp_spherical_wrist(robot):
+    js = robot.joints
+    return robot.n == 6 and _spherical_wrist(js) and not js[0].is_prismatic and \
+        not js[1].is_prismatic and js[2].is_prismatic and \
+        all(_is(js[i].a, 0.0) for i in (0, 1, 2)) and _is(abs(js[0].alpha), _HP) and \
+        _is(abs(js[1].alpha), _HP) and _is(js[2].alpha, 0.0)
+
+
+@dataclass(frozen=True)
+class Family:
+    """One closed form: its name, its kernel's code in :mod:`._analytic_kernels`, its test.
+
+    ``recognize(robot)`` looks only at the DH table (standard convention), never the name.
+    """
+
+    name: str
+    code: int
+    recognize: Callable[[Robot], bool]
+
+
+#: The closed forms, tried in this order. Adding a family: a kernel and its code in
+#: :mod:`._analytic_kernels` (with its branch in ``candidates``), and a row here.
+FAMILIES: Tuple[Family, ...] = (
+    Family('planar_2r', _ak.PLANAR_2R, _planar(2)),
+    Family('planar_3r', _ak.PLANAR_3R, _planar(3)),
+    Family('ur', _ak.UR, _is_ur),
+    Family('spherical_wrist', _ak.SPHERICAL_WRIST, _is_rrr_spherical_wrist),
+    Family('rrp_spherical_wrist', _ak.RRP_SPHERICAL_WRIST, _is_rrp_spherical_wrist),
+)
+_BY_NAME = {f.name: f for f in FAMILIES}
+
+
+def family(name: str) -> Family:
+    """Return the registered family ``name``; ValueError (listing the names) if unknown."""
+    try:
+        return _BY_NAME[name]
+    except KeyError:
+        raise ValueError(f'unknown analytic IK family {name!r} (known: '
+                         f'{", ".join(_BY_NAME)})') from None
 
 
 _cache = {}
 
 
-def structure(robot):
+def structure(robot: Robot) -> Optional[str]:
     """Return the name of the closed form that applies to ``robot``, or None (cached)."""
     key = robot.kernel_pack.tobytes()
     if key not in _cache:
@@ -66,29 +131,14 @@ def structure(robot):
 def _structure(robot):
     if robot.modified:
         return None
-    js, hp = robot.joints, math.pi / 2
-    prismatic = [j.is_prismatic for j in js]
-    if robot.n in (2, 3) and not any(prismatic) and all(_is(j.alpha, 0.0) for j in js) and \
-            all(abs(j.a) > _EPS for j in js[:2]):
-        return f'planar_{robot.n}r'
-    if robot.n != 6:
-        return None
-    if not any(prismatic) and all(_is(j.alpha, a) for j, a in zip(js, (hp, 0, 0, hp, -hp, 0))) \
-            and all(_is(js[i].a, 0.0) for i in (0, 3, 4, 5)) and _is(js[1].d, 0.0) and \
-            _is(js[2].d, 0.0):
-        return 'ur'
-    if not _spherical_wrist(js) or prismatic[0] or prismatic[1]:
-        return None
-    if not prismatic[2] and _is(abs(js[0].alpha), hp) and _is(js[0].a, 0.0) and \
-            _is(js[1].alpha, 0.0) and _is(abs(js[2].alpha), hp) and abs(js[1].a) > _EPS:
-        return 'spherical_wrist'
-    if prismatic[2] and all(_is(js[i].a, 0.0) for i in (0, 1, 2)) and \
-            _is(abs(js[0].alpha), hp) and _is(abs(js[1].alpha), hp) and _is(js[2].alpha, 0.0):
-        return 'rrp_spherical_wrist'
+    for f in FAMILIES:
+        if f.recognize(robot):
+            return f.name
     return None
 
 
-def solve_analytic(robot, T_0_end, seed=None):
+def solve_analytic(robot: Robot, T_0_end: np.ndarray,
+                   seed: Optional[np.ndarray] = None) -> Tuple[Optional[str], List[np.ndarray]]:
     """Return (structure name, list of joint vectors) reaching T_0_end, or (None, []).
 
     ``T_0_end`` is the end frame (tool, or frame n) in frame 0. Revolute joints are in
@@ -100,6 +150,6 @@ def solve_analytic(robot, T_0_end, seed=None):
     if kind is None:
         return None, []
     seed = np.zeros(robot.n) if seed is None else np.asarray(seed, dtype=float)
-    Q = _ak.candidates(STRUCTURES[kind], robot.kernel_pack,
+    Q = _ak.candidates(family(kind).code, robot.kernel_pack,
                        np.ascontiguousarray(T_0_end, dtype=float), seed)
     return kind, list(Q)

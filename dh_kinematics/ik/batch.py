@@ -2,12 +2,17 @@
 
 from dataclasses import dataclass
 
+from typing import Optional
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import _kernels as _k
-from .numeric import check_positive, DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_POSITION_TOLERANCE
+from .numeric import check_positive
 from .pose_error import pose_error
+from .result import DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_POSITION_TOLERANCE
 from ..kinematics import end_pose
+from ..robot import Robot
 from ..transforms.validation import as_array, check_transform
 
 
@@ -25,10 +30,11 @@ class BatchIKResult:
     orientation_error: np.ndarray
 
 
-def solve_ik_batch(robot, T_0_targets, seeds=None, path=False,
-                   position_tolerance=DEFAULT_POSITION_TOLERANCE,
-                   orientation_tolerance=DEFAULT_ORIENTATION_TOLERANCE, position_only=False,
-                   restarts=50, max_iterations=30, seed=0):
+def solve_ik_batch(robot: Robot, T_0_targets: ArrayLike, seeds: Optional[ArrayLike] = None,
+                   path: bool = False, position_tolerance: float = DEFAULT_POSITION_TOLERANCE,
+                   orientation_tolerance: float = DEFAULT_ORIENTATION_TOLERANCE,
+                   position_only: bool = False, restarts: int = 50, max_iterations: int = 30,
+                   seed: int = 0) -> BatchIKResult:
     """Solve IK for every target of ``T_0_targets`` (N, 4, 4) in one compiled call.
 
     Parameters
@@ -55,7 +61,7 @@ def solve_ik_batch(robot, T_0_targets, seeds=None, path=False,
     N = T.shape[0]
     lo, hi = robot.lower, robot.upper
     if seeds is None:
-        Q0 = np.broadcast_to((lo + hi) / 2, (N, robot.n))
+        Q0 = np.broadcast_to(robot.q_middle, (N, robot.n))
     else:
         Q0 = robot.check_joint_vector(as_array(seeds, 'seeds', (robot.n,)), 'seeds')
         Q0 = np.broadcast_to(Q0, (N, robot.n))

@@ -15,15 +15,18 @@ compiled (:mod:`._kernels`); Python only checks the arguments, the clock and the
 import math
 import time
 
+from typing import Optional
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import _kernels as _k
-from .result import IKResult, IKStatus, Prefer
+from .result import (DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_POSITION_TOLERANCE,
+                     DEFAULT_TIMEOUT, IKResult, IKStatus, Prefer)
 from ..kinematics import manipulability
+from ..robot import Robot
 from ..transforms.validation import as_array, check_transform
 
-DEFAULT_POSITION_TOLERANCE = 1e-6
-DEFAULT_ORIENTATION_TOLERANCE = 1e-6
 #: Most solutions kept by the solve types that search until the deadline (the best ones).
 MAX_SOLUTIONS = 32
 
@@ -31,7 +34,7 @@ MAX_SOLUTIONS = 32
 def seed_vector(robot, seed):
     """Return the checked seed (n,); the middle of the joint limits when None."""
     if seed is None:
-        return (robot.lower + robot.upper) / 2
+        return robot.q_middle
     if type(seed) is not np.ndarray:
         seed = as_array(seed, 'seed', (robot.n,))
     return robot.check_joint_vector(seed, 'seed')
@@ -51,11 +54,14 @@ def _score(robot, q, seed, prefer):
                              prefer is Prefer.FARTHEST_FROM_LIMITS)
 
 
-def solve_ik_numeric(robot, T_0_target, seed=None, timeout=0.05,
-                     position_tolerance=DEFAULT_POSITION_TOLERANCE,
-                     orientation_tolerance=DEFAULT_ORIENTATION_TOLERANCE,
-                     position_only=False, orientation_weight=1.0, prefer=Prefer.CLOSEST_TO_SEED,
-                     max_iterations=30, max_attempts=200, rng=None):
+def solve_ik_numeric(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = None,
+                     timeout: float = DEFAULT_TIMEOUT,
+                     position_tolerance: float = DEFAULT_POSITION_TOLERANCE,
+                     orientation_tolerance: float = DEFAULT_ORIENTATION_TOLERANCE,
+                     position_only: bool = False, orientation_weight: float = 1.0,
+                     prefer: Prefer = Prefer.CLOSEST_TO_SEED, max_iterations: int = 30,
+                     max_attempts: int = 200,
+                     rng: Optional[np.random.Generator] = None) -> IKResult:
     """Solve IK for the end frame (tool, or frame n) reaching ``T_0_target`` (base frame).
 
     Parameters

@@ -7,6 +7,12 @@ from typing import List
 import numpy as np
 
 
+#: Defaults of every IK entry point (and of the node's parameters): seconds, metres, radians.
+DEFAULT_TIMEOUT = 0.05
+DEFAULT_POSITION_TOLERANCE = 1e-6
+DEFAULT_ORIENTATION_TOLERANCE = 1e-6
+
+
 class IKStatus(enum.Enum):
     """Named outcomes; the ROS layer maps them to KinematicsErrorCode values."""
 

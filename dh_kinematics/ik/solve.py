@@ -2,25 +2,29 @@
 
 import time
 
+from typing import Optional
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import _analytic_kernels as _ak
-from .analytic import structure, STRUCTURES
-from .numeric import (_score, check_positive, DEFAULT_ORIENTATION_TOLERANCE,
-                      DEFAULT_POSITION_TOLERANCE, seed_vector, solve_ik_numeric)
+from .analytic import family, structure
+from .numeric import _score, check_positive, seed_vector, solve_ik_numeric
 from .pose_error import pose_error
-from .result import IKResult, IKStatus, Prefer
+from .result import (DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_POSITION_TOLERANCE,
+                     DEFAULT_TIMEOUT, IKResult, IKStatus, Prefer)
 from ..kinematics import end_pose
+from ..robot import Robot
 from ..transforms.validation import check_transform
 
 
-def warm_up(robot):
+def warm_up(robot: Robot) -> None:
     """Load (or compile) every kernel of single-target IK, so that no request pays for it.
 
     A kernel first used in the middle of serving would load from numba's cache (~0.1 s) or,
     with a cold cache, compile (seconds), far past a request's timeout.
     """
-    q = np.clip(np.zeros(robot.n), robot.lower, robot.upper)
+    q = robot.q_home
     T = end_pose(robot, q)
     for prefer in Prefer:
         solve_ik(robot, T, seed=q, timeout=0.01, prefer=prefer)
@@ -28,10 +32,12 @@ def warm_up(robot):
     pose_error(T, T)
 
 
-def solve_ik(robot, T_0_target, seed=None, timeout=0.05,
-             position_tolerance=DEFAULT_POSITION_TOLERANCE,
-             orientation_tolerance=DEFAULT_ORIENTATION_TOLERANCE, position_only=False,
-             prefer=Prefer.CLOSEST_TO_SEED, rng=None):
+def solve_ik(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = None,
+             timeout: float = DEFAULT_TIMEOUT,
+             position_tolerance: float = DEFAULT_POSITION_TOLERANCE,
+             orientation_tolerance: float = DEFAULT_ORIENTATION_TOLERANCE,
+             position_only: bool = False, prefer: Prefer = Prefer.CLOSEST_TO_SEED,
+             rng: Optional[np.random.Generator] = None) -> IKResult:
     """Solve IK for the end frame; every analytic solution where the structure allows.
 
     With a closed form (:mod:`.analytic`) all of its solutions are returned in
@@ -53,7 +59,7 @@ def solve_ik(robot, T_0_target, seed=None, timeout=0.05,
     seed_v = seed_vector(robot, seed)
     check_positive(position_tolerance=position_tolerance,
                    orientation_tolerance=orientation_tolerance, timeout=timeout)
-    Q, ep, eo, inside = _ak.solutions(STRUCTURES[kind], robot.kernel_pack, T, seed_v,
+    Q, ep, eo, inside = _ak.solutions(family(kind).code, robot.kernel_pack, T, seed_v,
                                       robot.lower, robot.upper, float(position_tolerance),
                                       float(orientation_tolerance), bool(position_only),
                                       prefer is Prefer.FARTHEST_FROM_LIMITS)

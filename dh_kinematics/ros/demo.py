@@ -1,29 +1,15 @@
-"""Demo joint-state source: a smooth trajectory inside the joint limits of a robot.
-
-Each joint follows q_i(t) = c_i + r_i sin(2 pi f_i t + phi_i) with centre c_i and amplitude
-r_i = 0.4 x the (range clipped to +-pi) half-width, so it never leaves its limits.
-"""
+"""Demo joint-state source: publishes :func:`~dh_kinematics.demo_motion.demo_trajectory`."""
 
 import sys
 
-import numpy as np
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from .stop_signals import ignore_stop_signals
+from ..demo_motion import demo_trajectory
 from ..robot_yaml import DEFAULT_ROBOT, load_robot
-
-
-def demo_trajectory(robot, t):
-    """Return q(t), shape (n,): smooth, periodic, within the limits."""
-    lo = np.maximum(robot.lower, -np.pi)
-    hi = np.minimum(robot.upper, np.pi)
-    c, r = (lo + hi) / 2, 0.4 * (hi - lo) / 2
-    k = np.arange(robot.n)
-    f = 0.05 + 0.02 * k
-    return c + r * np.sin(2 * np.pi * f * t + 0.7 * k)
 
 
 class DemoJointStates(Node):

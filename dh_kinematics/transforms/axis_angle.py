@@ -1,6 +1,9 @@
 """Axis-angle and rotation-vector representations (Spong sec. 2.5.3, eq. 2.46-2.54)."""
 
+from typing import Tuple
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import _kernels as _k
 from .rotations import skew
@@ -11,7 +14,7 @@ from .validation import (as_array, check_rotation_matrix, flat_batch, ORTHONORMA
 AXIS_NORM_MIN = 1e-12
 
 
-def matrix_from_axis_angle(axis, angle):
+def matrix_from_axis_angle(axis: ArrayLike, angle: ArrayLike) -> np.ndarray:
     """Return R_{k,theta}, the rotation by ``angle`` about ``axis`` (Rodrigues, eq. 2.46).
 
     Parameters
@@ -47,7 +50,7 @@ def matrix_from_axis_angle(axis, angle):
     return R.reshape(shape + (3, 3))
 
 
-def axis_angle_from_matrix(R, check=True):
+def axis_angle_from_matrix(R: ArrayLike, check: bool = True) -> Tuple[np.ndarray, np.ndarray]:
     """Return the equivalent axis k and angle theta of R (eq. 2.48, 2.49).
 
     theta is in [0, pi]. The book's theta = arccos((Tr R - 1) / 2) and k = v / (2 sin theta),
@@ -78,7 +81,7 @@ def axis_angle_from_matrix(R, check=True):
     return out[..., :3], out[..., 3]
 
 
-def matrix_from_rotation_vector(r):
+def matrix_from_rotation_vector(r: ArrayLike) -> np.ndarray:
     """Return the rotation of the rotation vector r = theta k (eq. 2.54).
 
     R = I + (sin theta / theta) S(r) + ((1 - cos theta) / theta^2) S(r)^2, eq. 2.46 written
@@ -106,7 +109,7 @@ def matrix_from_rotation_vector(r):
     return R
 
 
-def rotation_vector_from_matrix(R, check=True):
+def rotation_vector_from_matrix(R: ArrayLike, check: bool = True) -> np.ndarray:
     """Return r = theta k (eq. 2.54) of R, with |r| = theta in [0, pi].
 
     Parameters

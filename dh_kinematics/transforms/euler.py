@@ -6,6 +6,7 @@ The formulas below are the book's, written with numpy's argument order.
 """
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import _kernels as _k
 from .validation import (as_array, check_rotation_matrix, flat_batch, ORTHONORMALITY_TOL,
@@ -15,7 +16,7 @@ from .validation import (as_array, check_rotation_matrix, flat_batch, ORTHONORMA
 SINGULAR_TOL = 1e-15
 
 
-def matrix_from_euler_zyz(angles):
+def matrix_from_euler_zyz(angles: ArrayLike) -> np.ndarray:
     """Return R_ZYZ = R_{z,phi} R_{y,theta} R_{z,psi} (eq. 2.27).
 
     Parameters
@@ -35,7 +36,7 @@ def matrix_from_euler_zyz(angles):
     return R.reshape(batch + (3, 3))
 
 
-def euler_zyz_from_matrix(R, check=True):
+def euler_zyz_from_matrix(R: ArrayLike, check: bool = True) -> np.ndarray:
     """Return the ZYZ Euler angles (phi, theta, psi) of R (eq. 2.29, 2.31, 2.32, 2.36, 2.38).
 
     Of the two solutions the one with sin(theta) >= 0 is returned (eq. 2.29), so theta is in
@@ -67,7 +68,7 @@ def euler_zyz_from_matrix(R, check=True):
     return out.reshape(batch + (3,))
 
 
-def matrix_from_rpy(rpy):
+def matrix_from_rpy(rpy: ArrayLike) -> np.ndarray:
     """Return R_XYZ = R_{z,yaw} R_{y,pitch} R_{x,roll} (eq. 2.39).
 
     The book calls the angle about x_0 yaw (psi) and the one about z_0 roll (phi); ROS and URDF
@@ -101,7 +102,7 @@ def matrix_from_rpy(rpy):
     return R
 
 
-def rpy_from_matrix(R, check=True):
+def rpy_from_matrix(R: ArrayLike, check: bool = True) -> np.ndarray:
     """Return (roll about x, pitch about y, yaw about z) of R, the inverse of eq. 2.39.
 
     Pitch is in [-pi/2, pi/2], roll and yaw in (-pi, pi]. At gimbal lock (cos(pitch) = 0) only

@@ -4,7 +4,10 @@ A transform T = [[R, d], [0, 1]] (eq. 2.63), shape ``(..., 4, 4)``, maps coordin
 to frame 0: P^0 = T_1^0 P^1 (eq. 2.67). Variable names carry both frames: ``T_0_1`` is T_1^0.
 """
 
+from typing import Tuple
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import _kernels as _k
 from .quaternions import matrix_from_quaternion, quaternion_from_matrix
@@ -13,7 +16,8 @@ from .validation import (as_array, check_rotation_matrix, check_transform, flat_
                          ORTHONORMALITY_TOL, raise_first_bad)
 
 
-def transform_from_rotation_translation(R, d, check=True):
+def transform_from_rotation_translation(R: ArrayLike, d: ArrayLike,
+                                        check: bool = True) -> np.ndarray:
     """Return T = [[R, d], [0, 1]] (eq. 2.63).
 
     Parameters
@@ -39,13 +43,14 @@ def transform_from_rotation_translation(R, d, check=True):
     return T
 
 
-def rotation_translation_from_transform(T, check=True):
+def rotation_translation_from_transform(T: ArrayLike,
+                                        check: bool = True) -> Tuple[np.ndarray, np.ndarray]:
     """Split T (eq. 2.63) into R, shape ``(..., 3, 3)``, and d, shape ``(..., 3)`` (copies)."""
     T = check_transform(T) if check else as_array(T, 'T', (4, 4))
     return T[..., :3, :3].copy(), T[..., :3, 3].copy()
 
 
-def invert_transform(T, check=True):
+def invert_transform(T: ArrayLike, check: bool = True) -> np.ndarray:
     """Return T^-1 = [[R^T, -R^T d], [0, 1]] (eq. 2.64), exact for any T in SE(3).
 
     Parameters
@@ -66,7 +71,7 @@ def invert_transform(T, check=True):
     return out.reshape(batch + (4, 4))
 
 
-def compose_transforms(*transforms):
+def compose_transforms(*transforms: ArrayLike) -> np.ndarray:
     """Return the product T_1 T_2 ... T_k (composition about current frames, eq. 2.62, 3.3).
 
     ``compose_transforms(T_0_1, T_1_2)`` is T_2^0. For a motion H about the fixed frame use
@@ -90,7 +95,7 @@ def compose_transforms(*transforms):
     return out
 
 
-def transform_points(T_0_1, p_1):
+def transform_points(T_0_1: ArrayLike, p_1: ArrayLike) -> np.ndarray:
     """Map points from frame 1 to frame 0: p^0 = R_1^0 p^1 + d_1^0 (eq. 2.55, 2.67).
 
     Parameters
@@ -110,7 +115,8 @@ def transform_points(T_0_1, p_1):
     return np.einsum('...ij,...j->...i', T[..., :3, :3], p) + T[..., :3, 3]
 
 
-def transform_from_position_quaternion(position, quaternion, check=True):
+def transform_from_position_quaternion(position: ArrayLike, quaternion: ArrayLike,
+                                       check: bool = True) -> np.ndarray:
     """Return T from a position (x, y, z) and a unit quaternion (x, y, z, w) (eq. 2.63).
 
     Parameters
@@ -129,13 +135,14 @@ def transform_from_position_quaternion(position, quaternion, check=True):
     return transform_from_rotation_translation(R, position, check=False)
 
 
-def position_quaternion_from_transform(T, check=True):
+def position_quaternion_from_transform(T: ArrayLike,
+                                       check: bool = True) -> Tuple[np.ndarray, np.ndarray]:
     """Return (position ``(..., 3)``, quaternion ``(..., 4)`` x, y, z, w with w >= 0) of T."""
     T = check_transform(T) if check else as_array(T, 'T', (4, 4))
     return T[..., :3, 3].copy(), quaternion_from_matrix(T[..., :3, :3], check=False)
 
 
-def transform_from_translation(d):
+def transform_from_translation(d: ArrayLike) -> np.ndarray:
     """Return the pure translation Trans(d) (eq. 2.68-2.70 combined); d shape ``(..., 3)``."""
     d = as_array(d, 'd', (3,))
     T = np.zeros(d.shape[:-1] + (4, 4))
@@ -151,16 +158,16 @@ def _rot(R):
     return T
 
 
-def transform_from_rot_x(alpha):
+def transform_from_rot_x(alpha: ArrayLike) -> np.ndarray:
     """Return Rot_{x,alpha} (eq. 2.68); alpha shape ``(...)`` gives ``(..., 4, 4)``."""
     return _rot(matrix_from_rot_x(alpha))
 
 
-def transform_from_rot_y(beta):
+def transform_from_rot_y(beta: ArrayLike) -> np.ndarray:
     """Return Rot_{y,beta} (eq. 2.69); beta shape ``(...)`` gives ``(..., 4, 4)``."""
     return _rot(matrix_from_rot_y(beta))
 
 
-def transform_from_rot_z(gamma):
+def transform_from_rot_z(gamma: ArrayLike) -> np.ndarray:
     """Return Rot_{z,gamma} (eq. 2.70); gamma shape ``(...)`` gives ``(..., 4, 4)``."""
     return _rot(matrix_from_rot_z(gamma))

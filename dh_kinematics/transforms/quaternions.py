@@ -9,13 +9,14 @@ from a matrix give w >= 0 (and, when w = 0, the largest of |x|, |y|, |z| positiv
 """
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import _kernels as _k
 from .validation import (as_array, check_rotation_matrix, flat_batch, ORTHONORMALITY_TOL,
                          raise_first_bad, UNIT_NORM_TOL)
 
 
-def check_unit_quaternion(q, name='q', tol=UNIT_NORM_TOL):
+def check_unit_quaternion(q: ArrayLike, name: str = 'q', tol: float = UNIT_NORM_TOL) -> np.ndarray:
     """Check that q, shape ``(..., 4)`` (x, y, z, w), has unit norm within ``tol``.
 
     Raises
@@ -36,7 +37,7 @@ def check_unit_quaternion(q, name='q', tol=UNIT_NORM_TOL):
     return q
 
 
-def quaternion_normalize(q):
+def quaternion_normalize(q: ArrayLike) -> np.ndarray:
     """Return q / |q|; shape ``(..., 4)``. Raises ValueError for a (near) zero quaternion."""
     q = as_array(q, 'q', (4,))
     n = np.linalg.norm(q, axis=-1)
@@ -45,7 +46,7 @@ def quaternion_normalize(q):
     return q / n[..., None]
 
 
-def quaternion_canonical(q):
+def quaternion_canonical(q: ArrayLike) -> np.ndarray:
     """Return the sign of q with w >= 0 (w = 0: largest |x|, |y|, |z| positive); ``(..., 4)``."""
     q = as_array(q, 'q', (4,))
     big = np.take_along_axis(q[..., :3], np.argmax(np.abs(q[..., :3]), axis=-1)[..., None],
@@ -54,7 +55,7 @@ def quaternion_canonical(q):
     return np.where(neg[..., None], -q, q)
 
 
-def matrix_from_quaternion(q, check=True):
+def matrix_from_quaternion(q: ArrayLike, check: bool = True) -> np.ndarray:
     """Return the rotation matrix of the unit quaternion q = (x, y, z, w) (problem 2-28).
 
     R = (w^2 - |u|^2) I + 2 u u^T + 2 w S(u) with u = (x, y, z): eq. 2.46 with
@@ -78,7 +79,7 @@ def matrix_from_quaternion(q, check=True):
     return R.reshape(batch + (3, 3))
 
 
-def quaternion_from_matrix(R, check=True):
+def quaternion_from_matrix(R: ArrayLike, check: bool = True) -> np.ndarray:
     """Return the unit quaternion (x, y, z, w) of R, canonical sign (problem 2-29).
 
     Shepperd's method: of 4w^2 = 1 + Tr R, 4x^2 = 1 + 2 r11 - Tr R, ... the largest is taken
@@ -103,13 +104,13 @@ def quaternion_from_matrix(R, check=True):
     return q.reshape(batch + (4,))
 
 
-def quaternion_conjugate(q):
+def quaternion_conjugate(q: ArrayLike) -> np.ndarray:
     """Return Q* = (-x, -y, -z, w), the inverse of a unit quaternion (problem 2-32)."""
     q = as_array(q, 'q', (4,))
     return q * np.array([-1.0, -1.0, -1.0, 1.0])
 
 
-def quaternion_multiply(q1, q2):
+def quaternion_multiply(q1: ArrayLike, q2: ArrayLike) -> np.ndarray:
     """Return the product Z = X Y of quaternions in (x, y, z, w) order (problem 2-30).
 
     z0 = x0 y0 - x . y and z = x0 y + y0 x + x cross y, with scalar parts x0, y0. The product
@@ -134,7 +135,7 @@ def quaternion_multiply(q1, q2):
     return np.concatenate([vec, w], axis=-1)
 
 
-def quaternion_rotate_vector(q, v):
+def quaternion_rotate_vector(q: ArrayLike, v: ArrayLike) -> np.ndarray:
     """Rotate v by the unit quaternion q: the vector part of Q (0, v) Q* (problem 2-33).
 
     Parameters
@@ -154,7 +155,7 @@ def quaternion_rotate_vector(q, v):
     return v + w * t + np.cross(u, t)
 
 
-def quaternion_slerp(q0, q1, t):
+def quaternion_slerp(q0: ArrayLike, q1: ArrayLike, t: ArrayLike) -> np.ndarray:
     """Spherical linear interpolation from q0 (t = 0) to q1 (t = 1) along the shorter arc.
 
     q(t) = sin((1 - t) W) / sin W q0 + sin(t W) / sin W q1 with cos W = q0 . q1 (q1 negated

@@ -5,11 +5,12 @@ float64 arrays: angles ``(...)`` give matrices ``(..., 3, 3)``.
 """
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .validation import as_array, check_rotation_matrix
 
 
-def matrix_from_rot_x(theta):
+def matrix_from_rot_x(theta: ArrayLike) -> np.ndarray:
     """Return the basic rotation R_{x,theta} (eq. 2.6).
 
     Parameters
@@ -33,7 +34,7 @@ def matrix_from_rot_x(theta):
     return R
 
 
-def matrix_from_rot_y(theta):
+def matrix_from_rot_y(theta: ArrayLike) -> np.ndarray:
     """Return the basic rotation R_{y,theta} (eq. 2.7); shapes as in :func:`matrix_from_rot_x`."""
     t = as_array(theta, 'theta', ())
     c, s = np.cos(t), np.sin(t)
@@ -46,7 +47,7 @@ def matrix_from_rot_y(theta):
     return R
 
 
-def matrix_from_rot_z(theta):
+def matrix_from_rot_z(theta: ArrayLike) -> np.ndarray:
     """Return the basic rotation R_{z,theta} (eq. 2.2); shapes as in :func:`matrix_from_rot_x`."""
     t = as_array(theta, 'theta', ())
     c, s = np.cos(t), np.sin(t)
@@ -59,7 +60,7 @@ def matrix_from_rot_z(theta):
     return R
 
 
-def skew(v):
+def skew(v: ArrayLike) -> np.ndarray:
     """Return the skew-symmetric matrix S(v) with S(v) w = v x w.
 
     Parameters
@@ -82,7 +83,7 @@ def skew(v):
     return S
 
 
-def vector_from_skew(S, tol=1e-9):
+def vector_from_skew(S: ArrayLike, tol: float = 1e-9) -> np.ndarray:
     """Return v from a skew-symmetric S = S(v), the inverse of :func:`skew`.
 
     Parameters
@@ -103,7 +104,7 @@ def vector_from_skew(S, tol=1e-9):
     return np.stack([S[..., 2, 1], S[..., 0, 2], S[..., 1, 0]], axis=-1)
 
 
-def similarity_transform(A, R_0_1):
+def similarity_transform(A: ArrayLike, R_0_1: ArrayLike) -> np.ndarray:
     """Express a linear map A given in frame 0 in frame 1: B = (R_1^0)^-1 A R_1^0 (eq. 2.12).
 
     Parameters
@@ -123,7 +124,7 @@ def similarity_transform(A, R_0_1):
     return np.swapaxes(R, -1, -2) @ A @ R
 
 
-def compose_about_current_frame(R_0_1, R_1_2):
+def compose_about_current_frame(R_0_1: ArrayLike, R_1_2: ArrayLike) -> np.ndarray:
     """Rotate by R_1_2 about the current frame: R_2^0 = R_1^0 R (post-multiply, eq. 2.17/2.22).
 
     Parameters
@@ -141,7 +142,7 @@ def compose_about_current_frame(R_0_1, R_1_2):
     return check_rotation_matrix(R_0_1, 'R_0_1') @ check_rotation_matrix(R_1_2, 'R_1_2')
 
 
-def compose_about_fixed_frame(R_0_1, R):
+def compose_about_fixed_frame(R_0_1: ArrayLike, R: ArrayLike) -> np.ndarray:
     """Rotate by R about the fixed frame 0: R_2^0 = R R_1^0 (pre-multiply, eq. 2.20/2.23).
 
     Parameters
@@ -159,7 +160,7 @@ def compose_about_fixed_frame(R_0_1, R):
     return check_rotation_matrix(R, 'R') @ check_rotation_matrix(R_0_1, 'R_0_1')
 
 
-def project_to_so3(M):
+def project_to_so3(M: ArrayLike) -> np.ndarray:
     """Return the rotation matrix nearest to M in the Frobenius norm (polar decomposition).
 
     Use it to re-orthonormalize a matrix that drifted, e.g. after many products or when it
