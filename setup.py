@@ -25,7 +25,7 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'dh_kinematics_node = dh_kinematics.ros.node:main',
+            'dh_kinematics_node = dh_kinematics.ros.main:main',
             'demo_joint_states = dh_kinematics.ros.demo:main',
             'dh-kinematics = dh_kinematics.cli:main',
         ],

@@ -13,6 +13,8 @@ import math
 import numba
 import numpy as np
 
+from .transforms._kernels import _quaternion_from_matrix
+
 _JIT = dict(cache=True, nogil=True, fastmath=False, error_model='numpy')
 
 
@@ -258,3 +260,44 @@ def jacobian_batch(q, packed, in_tool_frame):
             _jacobian_rows(q, params, modified, T_tool, has_tool, in_tool_frame, out, c * step,
                            min(N, (c + 1) * step))
     return out, bad
+
+
+@numba.njit(**_JIT)
+def _pose_row(T, quat, out):
+    """Write x, y, z, qx, qy, qz, qw (REP 103, w >= 0) of the transform T into out (7,)."""
+    out[0], out[1], out[2] = T[0, 3], T[1, 3], T[2, 3]
+    _quaternion_from_matrix(T, quat)
+    out[3], out[4], out[5], out[6] = quat[0], quat[1], quat[2], quat[3]
+
+
+@numba.njit(**_JIT)
+def stream_values(q, packed, F_inv, motion):
+    """Values of everything a robot streams for one q (n,): ((k, 7) /tf rows, (m, 7) poses).
+
+    /tf rows: A_i (frame i-1 -> frame i, eq. 3.10) per joint, each followed, when ``motion``,
+    by A_i F_i^-1 (the joint's URDF motion link). Pose rows: T_1^0 .. T_n^0 (and the tool),
+    eq. 3.3. Each row is x, y, z, qx, qy, qz, qw. The layout is
+    :class:`dh_kinematics.outputs.OutputLayout`.
+    """
+    n = q.shape[0]
+    params, modified, T_tool, has_tool = _unpack(n, packed)
+    per = 2 if motion else 1
+    tf = np.empty((per * n, 7))
+    frames = np.empty((n_frames(n, has_tool), 4, 4))
+    poses = np.empty((frames.shape[0] - 1, 7))
+    A, AF, quat = np.empty((4, 4)), np.empty((4, 4)), np.empty(4)
+    for r in range(4):
+        for c in range(4):
+            frames[0, r, c] = 1.0 if r == c else 0.0
+    for i in range(n):
+        dh_matrix(q[i], params[i], modified, A)
+        _pose_row(A, quat, tf[per * i])
+        if motion:
+            _affine_product(A, F_inv[i], AF)
+            _pose_row(AF, quat, tf[2 * i + 1])
+        _affine_product(frames[i], A, frames[i + 1])
+    if has_tool:
+        _affine_product(frames[n], T_tool, frames[n + 1])
+    for f in range(1, frames.shape[0]):
+        _pose_row(frames[f], quat, poses[f - 1])
+    return tf, poses

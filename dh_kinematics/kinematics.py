@@ -76,6 +76,25 @@ def link_transforms(robot: Robot, q: ArrayLike) -> np.ndarray:
     return A.reshape(q.shape[:-1] + A.shape[1:])
 
 
+def fixed_link_factors(robot: Robot) -> np.ndarray:
+    """Return F_i = Trans_{x,a_i} Rot_{x,alpha_i}, (n, 4, 4), of a standard-DH robot.
+
+    Eq. 3.10 splits A_i = [Rot_{z,theta_i} Trans_{z,d_i}] F_i: the bracket is the joint's motion
+    about z_{i-1}, F_i does not depend on q. The URDF export uses F_i as the fixed joint from
+    the link ``<frame_i>_joint`` to frame i, and the node streams that link as A_i F_i^-1.
+    Cos and sin of alpha_i are the model's (exact at multiples of pi/2).
+    """
+    if robot.modified:
+        raise ValueError(f'{robot.name}: the F_i split is defined for standard DH only '
+                         "(Craig's A_i is a URDF joint as it is)")
+    F = np.zeros((robot.n, 4, 4))
+    a, ca, sa = robot.params[:, 0], robot.params[:, 1], robot.params[:, 2]
+    F[:, 0, 0], F[:, 0, 3] = 1.0, a
+    F[:, 1, 1], F[:, 1, 2], F[:, 2, 1], F[:, 2, 2] = ca, -sa, sa, ca
+    F[:, 3, 3] = 1.0
+    return F
+
+
 def forward_kinematics(robot: Robot, q: ArrayLike, world: bool = False) -> np.ndarray:
     """Return every frame in the base frame: T_0^0 = I, T_1^0, ..., T_n^0, then the tool.
 

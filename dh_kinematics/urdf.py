@@ -13,7 +13,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from .kinematics import link_transforms
+from .kinematics import fixed_link_factors, link_transforms
 from .transforms.euler import rpy_from_matrix
 from .transforms.homogeneous import invert_transform
 
@@ -79,6 +79,7 @@ def robot_to_urdf(robot):
     A0 = link_transforms(robot, np.zeros(robot.n))  # A_i(0): URDF origins are at q = 0
     visuals = {name: [_sphere()] for name in robot.frame_names}
     visuals[robot.base_frame] = [_sphere(0.04)]
+    F = None if robot.modified else fixed_link_factors(robot)
     joints = []
     if robot.T_world_base is not None:
         visuals[robot.world_frame] = []
@@ -98,7 +99,7 @@ def robot_to_urdf(robot):
             joints.append(_joint(j.name, jtype, parent, mid,
                                  _origin((0.0, 0.0, j.d), (0.0, 0.0, j.theta)), _limit(j)))
             joints.append(_joint(f'{mid}_to_{j.frame}', 'fixed', mid, j.frame,
-                                 _origin((j.a, 0.0, 0.0), (j.alpha, 0.0, 0.0))))
+                                 _origin_of(F[i - 1])))
             visuals[j.frame].append(_segment(invert_transform(A0[i - 1], check=False)[:3, 3]))
     if robot.tool_frame:
         joints.append(_joint(f'{robot.joints[-1].frame}_to_{robot.tool_frame}', 'fixed',

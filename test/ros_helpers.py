@@ -17,7 +17,7 @@ def node_command():
             return [path]
     except Exception:  # noqa: B902
         pass
-    return [sys.executable, '-m', 'dh_kinematics.ros.node']
+    return [sys.executable, '-m', 'dh_kinematics.ros.main']
 
 
 def _die_with_parent():

@@ -469,7 +469,8 @@ def test_sigint_stops_cleanly(rclpy_session):
     code, out, err = stop(p)
     assert code == 0, err
     assert 'Traceback' not in err and 'KeyboardInterrupt' not in err, err
-    assert ('0 joint_states messages taken, 0 outputs published, 0 dropped before taken (0 '
+    assert ('0 joint_states messages taken, 0 outputs published, 0 skipped for fresher ones, '
+            '0 dropped before taken (0 '
             'reported lost by the middleware); largest backlog 0 (history depth 1000)') in err, err
 
 
@@ -503,7 +504,7 @@ class _Log:
 
 def test_a_callback_exception_is_logged_and_spinning_goes_on():
     from rclpy.executors import ExternalShutdownException
-    from dh_kinematics.ros.node import spin
+    from dh_kinematics.ros.main import spin
     ex, log = _FakeExecutor(2), _Log()
     spin(ex, log)
     assert ex.calls == 3 and len(log.errors) == 2

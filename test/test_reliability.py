@@ -16,6 +16,7 @@ from dh_kinematics import kinematics as kin
 from dh_kinematics.ik import solve_ik
 from dh_kinematics.joint_state import JointStateMerger
 from dh_kinematics.robot_yaml import load_robot, shipped_robots
+from dh_kinematics.transforms import matrix_from_quaternion
 from ros_helpers import call, spin_until, start_node, stop
 
 HOSTILE = [0.0, -0.0, 1.0, -1.0, math.pi, -math.pi, 1e308, -1e308, 5e-324, -5e-324, 1e-310,
@@ -337,13 +338,13 @@ def test_a_queued_ik_request_still_honours_its_timeout(rclpy_session):
 
 
 def _shutdown_counts(err):
-    """The node's shutdown line: taken, published, dropped, lost, largest backlog."""
+    """The node's shutdown line: taken, published, skipped, dropped, lost, largest backlog."""
     import re
-    m = re.search(r'(\d+) joint_states messages taken, (\d+) outputs published, (\d+) dropped '
-                  r'before taken \((\d+) reported lost by the middleware\); largest backlog '
-                  r'(\d+) \(history depth 1000\)', err)
+    m = re.search(r'(\d+) joint_states messages taken, (\d+) outputs published, (\d+) skipped '
+                  r'for fresher ones, (\d+) dropped before taken \((\d+) reported lost by the '
+                  r'middleware\); largest backlog (\d+) \(history depth 1000\)', err)
     assert m, err
-    return dict(zip(('taken', 'published', 'dropped', 'lost', 'backlog'),
+    return dict(zip(('taken', 'published', 'skipped', 'dropped', 'lost', 'backlog'),
                     (int(v) for v in m.groups())))
 
 
@@ -377,12 +378,13 @@ class _Bursts:
 
 
 @pytest.mark.ros
-def test_a_burst_within_the_history_depth_is_published_whole(rclpy_session):
-    """450 joint states back to back (~10 ms): each one gets its output, none is dropped.
+def test_a_burst_within_the_history_depth_is_taken_whole(rclpy_session):
+    """450 joint states back to back (~10 ms): each one is taken and merged, none dropped.
 
     Beyond the 200 of the former history depth, and within both the history (1000) and the
     middleware's shared-memory queue (Fast DDS: 512), so even a receive thread descheduled for
-    the whole burst drops nothing.
+    the whole burst drops nothing. Each is published unless it was already older than
+    FRESHNESS when taken (a node descheduled meanwhile); the newest always is.
     """
     b = _Bursts('/burst')
     try:
@@ -391,7 +393,9 @@ def test_a_burst_within_the_history_depth_is_published_whole(rclpy_session):
             time.sleep(0.5)
     finally:
         counts, err = b.stop()
-    assert counts['taken'] == counts['published'] == b.sent == 1350, err
+    assert counts['taken'] == b.sent == 1350, err
+    assert counts['published'] + counts['skipped'] == counts['taken'], err
+    assert counts['published'] >= 3, err
     assert counts['dropped'] == counts['lost'] == 0, err
     assert 'dropped before the node took them' not in err, err
 
@@ -420,8 +424,55 @@ def test_joint_states_dropped_while_the_node_is_stalled_are_counted(rclpy_sessio
     # still held overflowed the history: every message is either taken or counted dropped
     assert counts['taken'] + counts['dropped'] == b.sent, err
     assert 0 < counts['lost'] <= counts['dropped'], err
-    assert counts['taken'] >= 100 and counts['published'] == counts['taken'], err
+    assert counts['taken'] >= 100, err
+    assert counts['published'] + counts['skipped'] == counts['taken'], err
     assert 'the middleware lost' in err and 'messages dropped before the node took' in err, err
+
+
+@pytest.mark.ros
+def test_a_backlog_is_merged_and_only_the_fresh_end_published(rclpy_session):
+    """Joint states queued during a stall: merged in order, the stale ones skipped, counted.
+
+    While the node is stopped, 400 joint states are sent over 0.4 s, alternating between the
+    first and the last three joints (two partial publishers' worth); on resuming it takes
+    them in one wake-up, publishes only those sent within FRESHNESS (20 ms) of the newest,
+    and the last pose it publishes is the merge of the newest of both halves.
+    """
+    from geometry_msgs.msg import PoseStamped
+    robot = load_robot('ur5e')
+    b = _Bursts('/fresh')
+    got = []
+    b.node.create_subscription(PoseStamped, '/fresh/dh_kinematics/end_effector_pose',
+                               got.append, 100)
+    names = list(robot.joint_names)
+    q_of = [np.linspace(-1, 1, 6) * (1 + k / 400) for k in range(400)]
+    try:
+        b.burst(1)                               # every joint known
+        time.sleep(0.5)
+        os.kill(b.proc.pid, signal.SIGSTOP)
+        try:
+            for k in range(400):
+                half = slice(0, 3) if k % 2 == 0 else slice(3, 6)
+                js = b.JointState(name=names[half], position=q_of[k][half].tolist())
+                js.header.stamp.sec = 2000 + k
+                b.pub.publish(js)
+                b.sent += 1
+                time.sleep(0.001)
+        finally:
+            os.kill(b.proc.pid, signal.SIGCONT)
+        assert spin_until(b.node, lambda: any(m.header.stamp.sec == 2399 for m in got), 10)
+    finally:
+        counts, err = b.stop()
+    assert counts['taken'] == b.sent and counts['dropped'] == 0, err
+    assert counts['published'] + counts['skipped'] == counts['taken'], err
+    assert counts['skipped'] >= 300, err         # ~0.4 s of backlog, 20 ms of it published
+    last = [m for m in got if m.header.stamp.sec == 2399][-1]
+    q = np.concatenate([q_of[398][:3], q_of[399][3:]])
+    p, o = last.pose.position, last.pose.orientation
+    T = kin.end_pose(robot, q)
+    assert np.allclose([p.x, p.y, p.z], T[:3, 3], atol=1e-12), (p, T)
+    assert np.allclose(matrix_from_quaternion([o.x, o.y, o.z, o.w]), T[:3, :3], atol=1e-12)
+    assert max(m.header.stamp.sec for m in got) == 2399
 
 
 @pytest.mark.ros
@@ -464,7 +515,8 @@ def test_bad_robot_files_while_traffic_flows_leave_no_gap(rclpy_session, tmp_pat
         time.sleep(0.5)
         counts, err = b.stop()
     assert during[1] - during[0] > 30, during     # the stream flowed through the changes
-    assert counts['taken'] == counts['published'] == b.sent, err
+    assert counts['taken'] == b.sent, err
+    assert counts['published'] + counts['skipped'] == counts['taken'], err
     assert counts['dropped'] == 0 and err.count('parameter change rejected') == 15, err
 
 

@@ -5,7 +5,8 @@ from .batch import BatchIKResult, solve_ik_batch
 from .numeric import solve_ik_numeric
 from .pose_error import pose_error
 from .result import IKResult, IKStatus, Prefer
-from .solve import solve_ik
+from .solve import solve_closed_form, solve_ik
 
 __all__ = ['BatchIKResult', 'IKResult', 'IKStatus', 'Prefer', 'pose_error', 'solve_analytic',
-           'solve_ik', 'solve_ik_batch', 'solve_ik_numeric', 'structure']
+           'solve_closed_form', 'solve_ik', 'solve_ik_batch', 'solve_ik_numeric',
+           'structure']

@@ -1,6 +1,6 @@
 """The README's run command: the node + the demo joint-state source + a live tool-pose line.
 
-Starts the installed ``dh_kinematics_node`` (or ``python -m dh_kinematics.ros.node`` where it
+Starts the installed ``dh_kinematics_node`` (or ``python -m dh_kinematics.ros.main`` where it
 is not installed) and ``demo_joint_states`` as child processes, prints the end-effector pose
 as it arrives (one line refreshed in place on a terminal, one line a second otherwise), and
 stops both cleanly on Ctrl-C.
@@ -64,7 +64,7 @@ def main(argv=None):
     robot_arg = ['-p', f'robot_config:={args.robot}']
     # own sessions: Ctrl-C reaches only this process, which stops each child exactly once
     children = [
-        subprocess.Popen(_executable('dh_kinematics_node', 'dh_kinematics.ros.node') +
+        subprocess.Popen(_executable('dh_kinematics_node', 'dh_kinematics.ros.main') +
                          ['--ros-args', *robot_arg, *ros_args], start_new_session=True),
         subprocess.Popen(_executable('demo_joint_states', 'dh_kinematics.ros.demo') +
                          ['--ros-args', *robot_arg, '-p', f'rate:={args.rate}'],

@@ -1,24 +1,37 @@
-"""The joint-state -> /tf thread: one subscription served by a minimal wait loop.
+"""joint_states in -> the newest merged state -> /tf and poses out, on a thread of its own.
 
 rclpy's executors spend ~0.25 ms of Python per callback (measured here with a no-op callback
 at 1 kHz: 26 % of a core for the SingleThreadedExecutor, 8 % for this loop including the
 message's deserialization). The stream has exactly one subscription and an optional rate
-tick, so it waits on a wait set of its own (the same rcl wait set the executors build, reused
-instead of rebuilt) and calls the handlers directly. Services stay on the node's
-MultiThreadedExecutor.
+tick, so :class:`StreamLoop` waits on a wait set of its own (:mod:`.rclpy_adapter`) and calls
+the handlers directly; services stay on the node's MultiThreadedExecutor.
+
+Freshness over backlog: each wake-up takes every queued joint state first, merges all of
+them in order (partial states from several publishers still combine), and publishes the
+newest and those sent less than :data:`FRESHNESS` before it; older ones are skipped and
+counted.
+At a rate the node sustains nothing is skipped; past it, /tf shows where the robot is now,
+not where it was seconds ago.
 """
 
-import contextlib
 import ctypes
 import os
 import re
 import threading
 import time
 
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+import numpy as np
+
+from .conversions import seconds_from_time
+from .rclpy_adapter import SubscriptionWaiter
+from ..outputs import output_values
 
 _IDLE_WAIT_NS = 1_000_000_000   # without a tick: wake once a second to notice shutdown
-
+#: A joint state sent this long (seconds) before the newest one taken with it is merged but
+#: not published. 20 ms: the stream keeps up at its sustained rate with bursts
+#: well inside it (largest backlog at 1 kHz: tens of messages, a few ms), and the age of /tf
+#: under overload stays near it.
+FRESHNESS = 0.020
 #: Name of the stream thread in the OS (``top -H``, ``/proc/<pid>/task/*/comm``).
 THREAD_NAME = 'dh_stream'
 #: The middleware threads that deliver received messages to subscriptions: Fast DDS (2.13+)
@@ -47,16 +60,17 @@ def _name_this_thread(name):
 
 
 class StreamLoop:
-    """Serve ``subscription`` of ``node`` in a thread: ``on_message(msg)`` per message.
+    """Serve ``subscription`` of ``node`` in a thread: ``on_batch(batch)`` per wake-up.
 
-    With ``period`` > 0 (seconds), ``on_tick()`` also runs every period (the publish-rate
-    cap); :meth:`set_period` changes it at run time. ``priority`` > 0 runs the thread, and the
-    middleware threads that receive for it (:data:`RECEIVE_THREAD`), under SCHED_FIFO at that
-    priority where the process may (else a warning, normal scheduling).
-    The subscription's QoS event handlers (``event_callbacks``: message lost, incompatible
-    QoS) are served by the loop too, since no executor sees this node.
+    ``batch`` is the list of (message, info) taken in one wake-up, oldest first (at most
+    ``max_batch``). With ``period`` > 0 (seconds), ``on_tick()`` also runs every period (the
+    publish-rate cap); :meth:`set_period` changes it at run time. ``priority`` > 0 runs the
+    thread, and the middleware threads that receive for it (:data:`RECEIVE_THREAD`), under
+    SCHED_FIFO at that priority where the process may (else a warning, normal scheduling).
+    The subscription's QoS event handlers (message lost, incompatible QoS) are served by the
+    loop too, since no executor sees this node.
 
-    ``on_dropped(n)`` reports ``n`` messages that never reached ``on_message``, whether the
+    ``on_dropped(n)`` reports ``n`` messages that never reached the loop, whether the
     transport or the subscription's history (a burst or a stall longer than its depth) dropped
     them: the gaps in the publication sequence numbers while one publisher is matched. (With
     several, their numbers interleave and rclpy gives no publisher id: not counted.)
@@ -64,14 +78,15 @@ class StreamLoop:
     are theirs to catch; the loop ends on :meth:`shutdown` or when the context shuts down.
     """
 
-    def __init__(self, node, subscription, on_message, on_tick, priority=0, on_dropped=None):
+    def __init__(self, node, subscription, on_batch, on_tick, priority=0, on_dropped=None,
+                 max_batch=1000):
         self._node, self._sub = node, subscription
-        self._on_message, self._on_tick = on_message, on_tick
+        self._on_batch, self._on_tick = on_batch, on_tick
         self._on_dropped = on_dropped or (lambda n: None)
         self._gaps = SequenceGaps(subscription.get_publisher_count)
         self._wake = node.create_guard_condition(lambda: None)
-        self._events = list(subscription.event_handlers)
-        self._ws = _rclpy.WaitSet(1, 1, 0, 0, 0, len(self._events), node.context.handle)
+        self._waiter = SubscriptionWaiter(node, subscription, self._wake)
+        self._max_batch = max_batch
         self.max_backlog = 0
         self._period = 0.0
         self._priority = int(priority)
@@ -125,28 +140,28 @@ class StreamLoop:
         log.info(f'stream thread and middleware receive threads ({", ".join(receivers)}) at '
                  f'SCHED_FIFO priority {self._priority}')
 
-    def _take_all(self, handle, msg_type):
-        gaps, n = self._gaps, 0
-        taken = handle.take_message(msg_type, False)
-        while taken is not None:
-            n += 1
+    def _take_batch(self):
+        gaps, batch, take = self._gaps, [], self._waiter.take
+        while len(batch) < self._max_batch:
+            taken = take()
+            if taken is None:
+                break
             missing = gaps.missing(taken[1]['publication_sequence_number'])
             if missing:
                 self._on_dropped(missing)
-            self._on_message(taken[0])
-            taken = handle.take_message(msg_type, False)
-        self.max_backlog = max(self.max_backlog, n)
+            batch.append(taken)
+        self.max_backlog = max(self.max_backlog, len(batch))
+        if batch:
+            self._on_batch(batch)
 
     def _run(self):
         _name_this_thread(THREAD_NAME)
         if self._priority > 0:
             self._set_priority()
-        ws, sub, msg_type = self._ws, self._sub, self._sub.msg_type
+        waiter = self._waiter
         next_tick = None
         try:
-            with sub.handle, self._wake.handle, contextlib.ExitStack() as held:
-                for handler in self._events:
-                    held.enter_context(handler)
+            with waiter.held():
                 while self._running and self._node.context.ok():
                     period = self._period
                     wait_ns = _IDLE_WAIT_NS
@@ -161,19 +176,9 @@ class StreamLoop:
                         wait_ns = max(0, int((next_tick - time.monotonic()) * 1e9))
                     else:
                         next_tick = None
-                    ws.clear_entities()
-                    ws.add_subscription(sub.handle)
-                    ws.add_guard_condition(self._wake.handle)
-                    for handler in self._events:
-                        handler.add_to_wait_set(ws)
-                    ws.wait(wait_ns)
-                    if ws.is_ready('subscription', 0):
-                        self._take_all(sub.handle, msg_type)
-                    for handler in self._events:
-                        if handler.is_ready(ws):
-                            data = handler.take_data()
-                            if data is not None:
-                                handler.callback(data)
+                    if waiter.wait(wait_ns):
+                        self._take_batch()
+                    waiter.serve_events()
         except Exception:  # noqa: B902 -- expected only while the context shuts down
             if self._node.context.ok() and self._running:
                 raise
@@ -215,3 +220,159 @@ class SequenceGaps:
         if last == 0 or seq <= last or not self.single_publisher():
             return 0
         return seq - last - 1
+
+
+class Streamer:
+    """The stream's policy: joint states -> merged q -> output values -> writer -> publish.
+
+    ``publishers`` are the (``/tf``, ``~/poses``, ``~/end_effector_pose``) publishers; the
+    node sets :attr:`state` (a :class:`~.robot_state.RobotState`) and :attr:`config` (a
+    :class:`~.params.Config`) and reads :attr:`counts`. :meth:`on_batch` and :meth:`on_tick`
+    are the :class:`StreamLoop`'s handlers. Exceptions are logged, never raised: the node
+    keeps serving.
+    """
+
+    def __init__(self, state, config, publishers, logger, clock, context_ok):
+        self.state, self.config = state, config
+        self._pub_tf, self._pub_poses, self._pub_ee = publishers
+        self._log, self._clock, self._context_ok = logger, clock, context_ok
+        #: guards the mergers' q against the services' copies
+        self.lock = threading.Lock()
+        self.rate_capped = False
+        self._pending = None           # stamp of merged data not yet published (rate cap)
+        self._warned_zero_stamp = False
+        self._warned_unknown = set()
+        #: joint_states messages taken; outputs published; accepted joint states merged but
+        #: not published because a fresher one was queued; joint_states messages dropped
+        #: before the node took them (publication sequence gaps of a single publisher), and
+        #: those the middleware itself reports lost. Logged at shutdown.
+        self.counts = {'joint_states': 0, 'outputs': 0, 'skipped': 0, 'dropped': 0,
+                       'lost': 0}
+
+    def latest_q(self, state):
+        """Return a copy of the merged joint vector of ``state`` (NaN where not received yet)."""
+        with self.lock:
+            return state.merger.q.copy()
+
+    # -- the loop's handlers ---------------------------------------------------------------
+    def on_batch(self, batch):
+        """Merge every (message, info) of one wake-up; publish the fresh ones and the newest."""
+        # age relative to the newest message taken, on the publishers' clock (source stamps
+        # of the middleware): a backlog in the transport or in the history shows up alike
+        fresh_after = max(info.get('source_timestamp') or 0 for _, info in batch) - \
+            int(FRESHNESS * 1e9)
+        last, pending, counts = len(batch) - 1, None, self.counts
+        for k, (msg, info) in enumerate(batch):
+            counts['joint_states'] += 1
+            try:
+                stamp = self._merge(msg)
+                if stamp is None:
+                    continue
+                if self.rate_capped:
+                    self._pending = stamp
+                elif k == last or (info.get('source_timestamp') or fresh_after) >= fresh_after:
+                    self._publish(self.state, stamp)
+                    pending = None
+                else:
+                    pending = stamp
+                    counts['skipped'] += 1
+            except Exception as exc:  # noqa: B902 -- the node must keep serving
+                self._error('joint state not processed', exc)
+        if pending is not None:      # the newest accepted state, when the last was rejected
+            counts['skipped'] -= 1
+            try:
+                self._publish(self.state, pending)
+            except Exception as exc:  # noqa: B902
+                self._error('publishing failed', exc)
+
+    def on_tick(self):
+        """Publish the merged state if anything new arrived (publish_frequency > 0)."""
+        try:
+            with self.lock:
+                stamp, self._pending = self._pending, None
+            if stamp is not None:
+                self._publish(self.state, stamp)
+        except Exception as exc:  # noqa: B902 -- the node must keep serving
+            self._error('publishing failed', exc)
+
+    def on_lost(self, info):
+        """Count and warn: the middleware lost joint_states messages (its QoS event)."""
+        # best-effort input the transport dropped (a starved receive thread, a full queue);
+        # the same messages show up as a sequence gap (on_dropped) when taken
+        self.counts['lost'] = info.total_count
+        self._log.warning(f'joint_states: the middleware lost {info.total_count_change} '
+                          f'({info.total_count} in total); the machine may be overloaded',
+                          throttle_duration_sec=5.0)
+
+    def on_dropped(self, n):
+        """Messages the loop saw missing from the publisher's sequence numbers."""
+        c = self.counts
+        c['dropped'] += n
+        self._log.warning(
+            f'joint_states: {n} messages dropped before the node took them ({c["dropped"]} in '
+            'total), no output for them; the machine may be overloaded, or the publisher '
+            'bursts beyond the history depth', throttle_duration_sec=5.0)
+
+    def summary(self, max_backlog, depth):
+        """Return the accounting line logged at shutdown."""
+        c = self.counts
+        return (f'{c["joint_states"]} joint_states messages taken, {c["outputs"]} outputs '
+                f'published, {c["skipped"]} skipped for fresher ones, {c["dropped"]} dropped '
+                f'before taken ({c["lost"]} reported lost by the middleware); largest backlog '
+                f'{max_backlog} (history depth {depth})')
+
+    # -- policy ----------------------------------------------------------------------------
+    def _error(self, what, exc):
+        # after Ctrl-C the publishers are invalid before the stream thread stops: not an error
+        if self._context_ok():
+            self._log.error(f'{what}: {exc!r}', throttle_duration_sec=5.0)
+
+    def _merge(self, msg):
+        """Merge one JointState; return its output stamp (sec, nanosec), or None if rejected."""
+        log, config = self._log, self.config
+        stamp = msg.header.stamp
+        if config.ignore_timestamp:
+            stamp = self._clock.now().to_msg()
+        elif stamp.sec == 0 and stamp.nanosec == 0:
+            stamp = self._clock.now().to_msg()
+            if not self._warned_zero_stamp:
+                self._warned_zero_stamp = True
+                log.warning('JointState with a zero stamp: stamping with the node clock '
+                            '(set ignore_timestamp to silence this)')
+        state = self.state
+        with self.lock:
+            res = state.merger.update(msg.name, msg.position, seconds_from_time(stamp))
+        for n in res.unknown:
+            if n not in self._warned_unknown:
+                self._warned_unknown.add(n)
+                log.warning(f'ignoring joint {n!r}: robot {state.robot.name} has no such joint')
+        if not res.accepted:
+            log.warning(f'JointState rejected: {res.reason}', throttle_duration_sec=2.0)
+            return None
+        if res.clock_reset:
+            log.warning('JointState stamp jumped back: treating it as a clock reset')
+        if res.out_of_limits:
+            log.warning(f'joint position(s) outside the limits (published as received): '
+                        f'{", ".join(res.out_of_limits)}', throttle_duration_sec=5.0)
+        return (stamp.sec, stamp.nanosec)
+
+    def _publish(self, state, stamp):
+        merger, layout, writer = state.merger, state.layout, state.writer
+        q = merger.q
+        known = np.isfinite(q)
+        self.counts['outputs'] += 1
+        publish_tf = self.config.publish_tf
+        if known.all():
+            tf, poses, ee = writer.write(*output_values(layout, q), stamp)
+            if publish_tf:
+                self._pub_tf.publish(tf)
+            self._pub_poses.publish(poses)
+            self._pub_ee.publish(ee)
+            return
+        # a /tf transform depends on its own joint only: publish those of the known joints
+        rows = np.flatnonzero(known[layout.tf_joint])
+        if publish_tf and len(rows):
+            tf_values, _ = output_values(layout, np.where(known, q, 0.0))
+            self._pub_tf.publish(writer.write(tf_values, None, stamp, tuple(rows))[0])
+        self._log.warning(f'waiting for joint(s) {", ".join(merger.missing)} before '
+                          'publishing poses', throttle_duration_sec=5.0)

@@ -1,0 +1,251 @@
+"""Numerical IK off the node's GIL, in worker processes that no client can monopolise.
+
+The numerical solver runs Python between its compiled attempts; in the node's own process
+that competes with the joint-state -> /tf thread for the GIL (docs/reliability.md). So it
+runs in spawned worker processes (no fork of a process with DDS threads) that import only
+the core. Availability, whatever the clients ask:
+
+* two lanes: requests with a timeout up to :data:`SHORT_LANE_MAX` go to the short lane's
+  process, longer ones to the long lane's, which runs at a lower priority (nice 15 against
+  5): a client's 10 s search cannot take the CPU from the 50 ms requests of others;
+* in each lane every request runs on a thread of its own (up to :data:`LANE_THREADS` at once;
+  the compiled attempts release the GIL), so requests share the CPU instead of queueing
+  behind each other: no request waits for another one to end;
+* the node never blocks on a worker: :meth:`IKPool.submit` returns at once and the answer
+  comes back through a callback, so the executor's threads stay free for other requests,
+  services and parameters;
+* every request ends by its deadline: a worker later than ``timeout + LATE_GRACE`` (a stalled
+  machine) is answered TIMED_OUT by the node, and the request's own timeout counts from its
+  arrival, queueing included. The node's ``max_ik_timeout`` bounds how long any request can
+  occupy a thread.
+"""
+
+import itertools
+import multiprocessing
+import os
+import signal
+import sys
+import threading
+import time
+
+import numpy as np
+
+from ..ik import IKResult, IKStatus
+from ..ik._kernels import end_error
+
+#: Requests with a timeout up to this many seconds use the short lane.
+SHORT_LANE_MAX = 0.25
+#: Requests run at once in one lane (each on a thread of the lane's process).
+LANE_THREADS = 4
+#: Extra wait past a request's deadline for a worker's answer, seconds: a worker later than
+#: this (stalled by the machine) gets its request answered TIMED_OUT by the node.
+LATE_GRACE = 0.05
+#: nice value of each lane's process: below the node (the stream is latency-critical, IK is
+#: request/response), the long lane below the short one.
+LANE_NICE = {'short': 5, 'long': 15}
+
+
+class ShuttingDown(RuntimeError):
+    """The pool was stopped while a request was in it."""
+
+
+class WorkerDied(RuntimeError):
+    """The worker process of a lane ended while a request was in it (it is restarted)."""
+
+
+def timed_out(robot, T, seed, message):
+    """Return a TIMED_OUT IKResult for the seed (the middle of the limits when None)."""
+    q = robot.q_middle if seed is None else np.asarray(seed, dtype=float)
+    ep, eo = end_error(np.ascontiguousarray(q, dtype=float), robot.kernel_pack,
+                       np.ascontiguousarray(T, dtype=float))
+    return IKResult(IKStatus.TIMED_OUT, q, ep, eo, message, solver='none')
+
+
+def warm_up_timed_out(robot):
+    """Load the kernel of the TIMED_OUT answers that the node computes itself."""
+    timed_out(robot, np.eye(4), None, '')
+
+
+def _solve(robot, T, kwargs, deadline):
+    from ..ik import solve_ik
+    # the budget counts from the request's arrival at the node (CLOCK_MONOTONIC is shared by
+    # all processes), so time spent queued in the lane is not given again
+    remaining = deadline - time.monotonic()
+    if remaining <= 0.0:
+        return timed_out(robot, T, kwargs.get('seed'), 'timed out waiting in the IK lane '
+                         f'(all {LANE_THREADS} threads busy with other requests)')
+    return solve_ik(robot, T, **dict(kwargs, timeout=remaining))
+
+
+def _worker_main(conn, nice, threads):
+    """Serve a lane in its process: each request on a thread, answers sent back as (id, result)."""
+    from concurrent.futures import ThreadPoolExecutor
+    signal.signal(signal.SIGINT, signal.SIG_IGN)     # the node stops the pool
+    try:
+        os.nice(nice)
+    except OSError:
+        pass
+    try:
+        import ctypes
+        ctypes.CDLL('libc.so.6').prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG: die with the node
+    except OSError:
+        pass
+    sys.setswitchinterval(1e-4)     # requests' Python parts take turns quickly
+    from ..ik.solve import warm_up
+    from ..robot_yaml import load_robot
+    warm_up(load_robot('ur5e'))     # the kernels' signatures are the same for every robot
+    send_lock = threading.Lock()
+
+    def run(rid, robot, T, kwargs, deadline):
+        try:
+            out = _solve(robot, T, kwargs, deadline)
+        except Exception as exc:  # noqa: B902 -- reported to the node, the lane keeps going
+            out = RuntimeError(f'IK failed in the worker: {exc!r}')
+        with send_lock:
+            conn.send((rid, out))
+
+    conn.send(('ready', os.getpid()))
+    pool = ThreadPoolExecutor(max_workers=threads)
+    while True:
+        try:
+            item = conn.recv()
+        except (EOFError, OSError):
+            break
+        if item is None:
+            break
+        pool.submit(run, *item)
+
+
+class _Lane:
+    """One worker process, its pipe, and the requests in it."""
+
+    def __init__(self, ctx, name, nice, threads):
+        self.name, self._ctx, self._nice, self._threads = name, ctx, nice, threads
+        self._lock = threading.Lock()
+        self._pending = {}          # id -> (deadline, on_done, robot, T, seed)
+        self._closed = False
+        self._start()
+
+    def _start(self):
+        parent, child = self._ctx.Pipe()
+        self.proc = self._ctx.Process(target=_worker_main, name=f'dh_ik_{self.name}',
+                                      args=(child, self._nice, self._threads), daemon=True)
+        self.proc.start()
+        child.close()
+        # the kernels load now (about 2 s), so that the service is only advertised once a
+        # request can be served within its timeout
+        if not parent.poll(120):
+            raise RuntimeError(f'IK {self.name} lane: the worker did not start within 120 s')
+        parent.recv()
+        self._conn = parent
+        self._send_lock = threading.Lock()
+        self._reader = threading.Thread(target=self._read, args=(parent, self.proc),
+                                        name=f'dh_ik_{self.name}_reader', daemon=True)
+        self._reader.start()
+
+    @property
+    def busy(self):
+        """Requests in the lane now."""
+        return len(self._pending)
+
+    def submit(self, rid, problem, deadline, on_done):
+        with self._lock:
+            if self._closed:
+                raise ShuttingDown('the node is shutting down')
+            self._pending[rid] = (deadline, on_done, problem.robot, problem.T_0_target,
+                                  problem.seed)
+            conn, send_lock = self._conn, self._send_lock
+        try:
+            with send_lock:
+                conn.send((rid, problem.robot, problem.T_0_target, problem.kwargs(), deadline))
+        except (OSError, ValueError):         # the worker died meanwhile: _read reports it
+            pass
+
+    def _finish(self, rid, outcome):
+        with self._lock:
+            entry = self._pending.pop(rid, None)
+        if entry is not None:
+            entry[1](outcome)
+
+    def _expire(self):
+        now = time.monotonic()
+        with self._lock:
+            late = [(rid, e) for rid, e in self._pending.items() if now > e[0] + LATE_GRACE]
+            for rid, _ in late:
+                del self._pending[rid]
+        for rid, (deadline, on_done, robot, T, seed) in late:
+            on_done(timed_out(robot, T, seed, 'the IK worker did not answer within the '
+                              'timeout (machine overloaded)'))
+
+    def _next_wake(self):
+        with self._lock:
+            deadlines = [e[0] for e in self._pending.values()]
+        # at most LATE_GRACE: a request submitted meanwhile cannot wake this thread
+        if not deadlines:
+            return LATE_GRACE
+        return min(LATE_GRACE, max(0.0, min(deadlines) + LATE_GRACE - time.monotonic()) + 1e-3)
+
+    def _read(self, conn, proc):
+        while True:
+            try:
+                if conn.poll(self._next_wake()):
+                    rid, outcome = conn.recv()
+                    self._finish(rid, outcome)
+                self._expire()
+            except (EOFError, OSError):
+                break
+        # the worker ended: fail what was in it, then restart it unless the pool is closing
+        with self._lock:
+            pending, self._pending = self._pending, {}
+            closed = self._closed
+        err = ShuttingDown('the node is shutting down') if closed else \
+            WorkerDied(f'the IK {self.name} lane worker (pid {proc.pid}) died; restarted')
+        for _, on_done, *_ in pending.values():
+            on_done(err)
+        if not closed:
+            try:
+                self._start()
+            except RuntimeError:
+                pass
+
+    def shutdown(self):
+        with self._lock:
+            self._closed = True
+        # terminate: a request in the middle of a long search would otherwise end only at its
+        # deadline
+        self.proc.terminate()
+        self.proc.join(5)
+        try:
+            self._conn.close()
+        except OSError:
+            pass
+        self._reader.join(5)
+
+
+class IKPool:
+    """The two IK lanes; :meth:`submit` never blocks."""
+
+    def __init__(self, threads=LANE_THREADS):
+        ctx = multiprocessing.get_context('spawn')
+        self._ids = itertools.count()
+        self.lanes = {name: _Lane(ctx, name, nice, threads) for name, nice in LANE_NICE.items()}
+
+    @staticmethod
+    def lane_of(timeout):
+        """Return the lane a request with this timeout goes to."""
+        return 'short' if timeout <= SHORT_LANE_MAX else 'long'
+
+    def submit(self, problem, on_done):
+        """Solve an :class:`~.services.IKProblem` in its lane; ``on_done(result or error)``.
+
+        ``on_done`` runs on a reader thread with an IKResult, or with a ShuttingDown /
+        WorkerDied / RuntimeError instance. The timeout counts from now.
+        """
+        deadline = time.monotonic() + problem.timeout
+        self.lanes[self.lane_of(problem.timeout)].submit(next(self._ids), problem, deadline,
+                                                         on_done)
+
+    def shutdown(self):
+        """Stop the workers now, even in the middle of long IK calls."""
+        for lane in self.lanes.values():
+            lane.shutdown()

@@ -1,0 +1,222 @@
+"""Service requests -> core calls -> responses, as plain functions (no node, no graph).
+
+Each function takes the robot state, the node's :class:`~.params.Config` and the latest
+joint vector as arguments, so tests call them with request objects alone. A request that
+cannot be served raises :class:`RequestError` (an error code and a message naming the field
+and value); :func:`refuse` writes it into the response.
+"""
+
+from dataclasses import dataclass
+import math
+
+from dh_kinematics_interfaces.msg import KinematicsErrorCode
+from geometry_msgs.msg import PoseStamped
+import numpy as np
+from sensor_msgs.msg import JointState
+
+from .conversions import matrix_from_pose, pose_from_matrix, seconds_from_duration
+from ..ik import IKStatus, Prefer
+from ..kinematics import forward_kinematics
+from ..transforms.homogeneous import invert_transform
+
+Codes = KinematicsErrorCode
+
+#: IK outcomes as KinematicsErrorCode values (MoveIt's where MoveIt has the code).
+STATUS_CODES = {
+    IKStatus.SUCCESS: Codes.SUCCESS,
+    IKStatus.NO_SOLUTION: Codes.NO_IK_SOLUTION,
+    IKStatus.TIMED_OUT: Codes.TIMED_OUT,
+    IKStatus.JOINT_LIMITS: Codes.JOINT_LIMITS_VIOLATED,
+    IKStatus.INVALID_REQUEST: Codes.INVALID_REQUEST,
+}
+
+
+class RequestError(Exception):
+    """A service request that cannot be served: an error code and a message."""
+
+    def __init__(self, code, message):
+        super().__init__(message)
+        self.code = code
+
+
+def refuse(response, exc):
+    """Write a RequestError's code and message into a response; return the response."""
+    response.error_code.val = exc.code
+    response.message = str(exc)
+    return response
+
+
+# -- frames and joint vectors --------------------------------------------------------------
+def frame_index(state, name, code=Codes.INVALID_LINK_NAME):
+    """Index into frame_names of a frame given with or without the prefix; -1 = world."""
+    layout, robot = state.layout, state.robot
+    prefix = layout.prefix
+    bare = name[len(prefix):] if prefix and name.startswith(prefix) else name
+    if robot.T_world_base is not None and bare == robot.world_frame:
+        return -1
+    try:
+        return robot.frame_names.index(bare)
+    except ValueError:
+        known = (layout.base,) + layout.poses + ((layout.world,) if layout.world else ())
+        raise RequestError(code, f'unknown frame {name!r} (known: {", ".join(known)})') \
+            from None
+
+
+def frame_in_base(state, T_all, index):
+    """T of frame ``index`` (-1: the world frame) in the base frame, from all frames T_all."""
+    if index == -1:
+        return invert_transform(state.robot.T_world_base, check=False)
+    return T_all[index]
+
+
+def joint_vector(state, js, what, latest):
+    """Return the full q of a JointState field (empty: the latest joint state); RequestError."""
+    if not js.name and not js.position:
+        if not np.isfinite(latest).all():
+            raise RequestError(Codes.INVALID_ROBOT_STATE,
+                               f'{what} is empty and no complete joint state has been '
+                               f'received yet (missing: {", ".join(state.merger.missing)})')
+        return latest
+    try:
+        return state.merger.joint_vector(js.name, js.position)
+    except ValueError as exc:
+        raise RequestError(Codes.INVALID_ROBOT_STATE, f'{what}: {exc}') from None
+
+
+def joint_state(robot, q):
+    """Return a JointState with the robot's joint names and positions q."""
+    js = JointState()
+    js.name = list(robot.joint_names)
+    js.position = [float(v) for v in q]
+    return js
+
+
+# -- ComputeFK -----------------------------------------------------------------------------
+def compute_fk(state, latest, request, response, stamp):
+    """Fill a ComputeFK response: poses of fk_link_names in header.frame_id."""
+    q = joint_vector(state, request.robot_state, 'robot_state', latest)
+    T_all = forward_kinematics(state.robot, q)
+    ref = request.header.frame_id or state.layout.base
+    T_ref = frame_in_base(state, T_all, frame_index(state, ref, Codes.FRAME_TRANSFORM_FAILURE))
+    T_ref_inv = invert_transform(T_ref, check=False)
+    prefix = state.layout.prefix
+    names = list(request.fk_link_names) or list(state.layout.poses)
+    for name in names:
+        T = T_ref_inv @ frame_in_base(state, T_all, frame_index(state, name))
+        p = PoseStamped()
+        p.header.stamp = stamp
+        p.header.frame_id = ref if ref.startswith(prefix) else prefix + ref
+        p.pose = pose_from_matrix(T)
+        response.pose_stamped.append(p)
+        response.fk_link_names.append(name)
+    response.error_code.val = Codes.SUCCESS
+    return response
+
+
+# -- SolveIK -------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class IKProblem:
+    """A checked IK request: the arguments of :func:`dh_kinematics.ik.solve_ik`."""
+
+    robot: object
+    T_0_target: np.ndarray
+    seed: np.ndarray
+    timeout: float
+    position_tolerance: float
+    orientation_tolerance: float
+    position_only: bool
+    prefer: Prefer
+
+    def kwargs(self):
+        """Keyword arguments of solve_ik (all but robot and target)."""
+        return dict(seed=self.seed, timeout=self.timeout,
+                    position_tolerance=self.position_tolerance,
+                    orientation_tolerance=self.orientation_tolerance,
+                    position_only=self.position_only, prefer=self.prefer)
+
+
+def ik_timeout(config, duration, field='timeout'):
+    """Seconds of a request's Duration (0: the default); RequestError beyond the limits."""
+    timeout = seconds_from_duration(duration)
+    if duration.sec < 0 or not math.isfinite(timeout):
+        raise RequestError(Codes.INVALID_REQUEST, f'{field} is negative ({timeout} s)')
+    timeout = timeout or config.default_ik_timeout
+    if timeout > config.max_ik_timeout:
+        raise RequestError(Codes.INVALID_REQUEST,
+                           f'{field} {timeout:g} s exceeds max_ik_timeout '
+                           f'{config.max_ik_timeout:g} s (a parameter of the node)')
+    return timeout
+
+
+def ik_tolerances(config, position, orientation):
+    """Return the request's tolerances (0: the defaults); RequestError for negative or NaN."""
+    tols = []
+    for field, v, default in (('position_tolerance', position,
+                               config.default_position_tolerance),
+                              ('orientation_tolerance', orientation,
+                               config.default_orientation_tolerance)):
+        if not math.isfinite(v) or v < 0:
+            raise RequestError(Codes.INVALID_REQUEST,
+                               f'{field} must be >= 0 (0 = default), got {v}')
+        tols.append(v or default)
+    return tols
+
+
+def ik_seed(state, js, latest):
+    """Return the seed of a request: its joint state, else the latest one, else the middle."""
+    try:
+        return joint_vector(state, js, 'seed', latest)
+    except RequestError:
+        if js.name or js.position:
+            raise
+        return state.robot.q_middle          # nothing received yet
+
+
+def ik_target(state, pose_stamped, seed, field='target'):
+    """T_0_target of a PoseStamped in any known frame; RequestError names a bad field."""
+    try:
+        T_f_target = matrix_from_pose(pose_stamped.pose, f'{field}.pose')
+    except ValueError as exc:
+        raise RequestError(Codes.INVALID_REQUEST, str(exc)) from None
+    frame = pose_stamped.header.frame_id or state.layout.base
+    idx = frame_index(state, frame, Codes.FRAME_TRANSFORM_FAILURE)
+    # a frame that moves (frame i of the arm) is taken at the seed, as MoveIt does
+    return frame_in_base(state, forward_kinematics(state.robot, seed), idx) @ T_f_target
+
+
+def check_end_link(state, name, field='ik_link_name'):
+    """Raise RequestError unless ``name`` is empty or the end frame (all IK solves for)."""
+    robot = state.robot
+    if name and frame_index(state, name) != len(robot.frame_names) - 1:
+        raise RequestError(Codes.INVALID_LINK_NAME,
+                           f'{field} {name!r}: only the end frame {state.layout.poses[-1]!r} '
+                           'can be solved for')
+
+
+def ik_problem(state, config, latest, request):
+    """Check a SolveIK request; return its :class:`IKProblem` or raise RequestError."""
+    check_end_link(state, request.ik_link_name)
+    seed = ik_seed(state, request.seed, latest)
+    T_0_target = ik_target(state, request.target, seed)
+    timeout = ik_timeout(config, request.timeout)
+    tol_p, tol_o = ik_tolerances(config, request.position_tolerance,
+                                 request.orientation_tolerance)
+    if request.prefer not in (0, 1, 2):
+        raise RequestError(Codes.INVALID_REQUEST,
+                           f'prefer must be 0, 1 or 2, got {request.prefer}')
+    return IKProblem(state.robot, T_0_target, seed, timeout, tol_p, tol_o,
+                     bool(request.position_only), Prefer(request.prefer))
+
+
+def solve_ik_response(response, robot, result, all_solutions):
+    """Fill a SolveIK response from an IKResult; return the response."""
+    response.error_code.val = STATUS_CODES[result.status]
+    response.message = result.message
+    response.solver = result.solver
+    response.position_error = float(result.position_error)
+    response.orientation_error = float(result.orientation_error)
+    response.solution = joint_state(robot, result.q)
+    if all_solutions:
+        response.solutions = [joint_state(robot, s) for s in result.solutions]
+        response.within_limits = [bool(b) for b in result.within_limits]
+    return response

@@ -1,0 +1,214 @@
+"""The streamed output values into ROS messages, or into pre-serialized bytes. No kinematics.
+
+Both writers take the rows of :func:`dh_kinematics.outputs.output_values` (x, y, z, qx, qy,
+qz, qw per transform) for one :class:`~dh_kinematics.outputs.OutputLayout` and return the
+three streamed outputs: ``/tf`` (TFMessage), ``~/poses`` (PoseArray) and
+``~/end_effector_pose`` (PoseStamped). :class:`MessageWriter` fills message objects;
+:class:`BytesWriter` patches bytes that the middleware's own serializer produced once, which
+is what the 1 kHz stream publishes (rclpy converts and serializes a message field by field on
+every publish, ~60 us for a TFMessage of 15 transforms). Both give the same bytes on the
+wire (a test asserts it).
+"""
+
+from collections import OrderedDict
+import struct
+import sys
+
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Pose, PoseArray, PoseStamped, TransformStamped
+import numba
+import numpy as np
+from rclpy.serialization import serialize_message
+from tf2_msgs.msg import TFMessage
+
+_ROW_BYTES = 7 * 8        # x y z, then qx qy qz qw: one run of 7 float64
+_JIT = dict(cache=True, nogil=True, fastmath=False, error_model='numpy')
+#: Partial /tf templates kept per BytesWriter (one per set of known joints seen).
+PARTIAL_TEMPLATES = 8
+
+
+def _set_stamp(header, stamp):
+    header.stamp = Time(sec=stamp[0], nanosec=stamp[1])
+
+
+def _set_pose(pose, row):
+    pos, o = pose.position, pose.orientation
+    pos.x, pos.y, pos.z, o.x, o.y, o.z, o.w = row
+
+
+class MessageWriter:
+    """Fills message objects built once per layout (frame ids never change).
+
+    The returned messages are reused by the next call: publish them before calling again.
+    """
+
+    def __init__(self, layout):
+        self.layout = layout
+        self._transforms = []
+        for parent, child in layout.tf:
+            t = TransformStamped()
+            t.header.frame_id, t.child_frame_id = parent, child
+            self._transforms.append(t)
+        self._poses = PoseArray(poses=[Pose() for _ in layout.poses])
+        self._poses.header.frame_id = layout.base
+        self._ee = PoseStamped()
+        self._ee.header.frame_id = layout.base
+
+    def tf(self, values, stamp, rows=None):
+        """Return the TFMessage of the ``rows`` (indices into layout.tf; None: all)."""
+        rows = range(len(self._transforms)) if rows is None else rows
+        out = []
+        for i in rows:
+            t = self._transforms[i]
+            _set_stamp(t.header, stamp)
+            tr, r = t.transform.translation, t.transform.rotation
+            tr.x, tr.y, tr.z, r.x, r.y, r.z, r.w = values[i].tolist()
+            out.append(t)
+        return TFMessage(transforms=out)
+
+    def poses(self, values, stamp):
+        """Return the PoseArray of the pose rows (frame 1 .. n, tool)."""
+        _set_stamp(self._poses.header, stamp)
+        for pose, row in zip(self._poses.poses, values.tolist()):
+            _set_pose(pose, row)
+        return self._poses
+
+    def end_effector(self, values, stamp):
+        """Return the PoseStamped of the last pose row (the end frame)."""
+        _set_stamp(self._ee.header, stamp)
+        _set_pose(self._ee.pose, values[-1].tolist())
+        return self._ee
+
+    def write(self, tf_values, pose_values, stamp, tf_rows=None):
+        """Return (tf, poses, end effector); the last two None when pose_values is None."""
+        tf = self.tf(tf_values, stamp, tf_rows)
+        if pose_values is None:
+            return tf, None, None
+        return tf, self.poses(pose_values, stamp), self.end_effector(pose_values, stamp)
+
+
+@numba.njit(**_JIT)
+def _patched(template, row_at, rows, values, stamp_at, sec, nanosec):
+    """Copy of template with values[rows[i]] at byte row_at[i] and the stamp at stamp_at."""
+    out = template.copy()
+    src = values.ravel().view(np.uint8)
+    for i in range(row_at.shape[0]):
+        s = rows[i] * _ROW_BYTES
+        for b in range(_ROW_BYTES):
+            out[row_at[i] + b] = src[s + b]
+    st = np.empty(2, dtype=np.uint32)
+    st[0], st[1] = np.uint32(sec & 0xFFFFFFFF), np.uint32(nanosec)   # int32 sec: two's complement
+    sb = st.view(np.uint8)
+    for j in range(stamp_at.shape[0]):
+        for b in range(8):
+            out[stamp_at[j] + b] = sb[b]
+    return out
+
+
+def _sentinel(k, j):
+    return 1.0e300 + k * 1.0e290 + j * 1.0e288   # never a real pose value, distinct for all k, j
+
+
+_SENTINEL_STAMP = (0x5EC0DEAD, 0x7A5EBEEF)
+
+
+class _Template:
+    """A message serialized once with sentinels, and the byte offsets where they landed.
+
+    ``build(values (k, 7), stamp)`` returns the message. A layout that does not match the
+    assumptions (one match per value sentinel, 7 contiguous doubles per row, little-endian
+    host and stream, ``stamps`` stamp slots) raises ValueError.
+    """
+
+    def __init__(self, build, k, stamps, rows):
+        if sys.byteorder != 'little':
+            raise ValueError('big-endian host')
+        values = np.array([[_sentinel(i, j) for j in range(7)] for i in range(k)]).reshape(k, 7)
+        raw = serialize_message(build(values, _SENTINEL_STAMP))
+        if raw[:2] != b'\x00\x01':            # encapsulation: plain CDR, little-endian
+            raise ValueError(f'encapsulation {raw[:4]!r} is not CDR_LE')
+        row_at = []
+        for i in range(k):
+            pattern = values[i].tobytes()
+            at = raw.find(pattern)
+            if at < 0 or raw.find(pattern, at + 1) >= 0:
+                raise ValueError(f'row {i} is not 7 contiguous doubles found exactly once')
+            row_at.append(at)
+        pattern, stamp_at, at = struct.pack('<iI', *_SENTINEL_STAMP), [], raw.find(
+            struct.pack('<iI', *_SENTINEL_STAMP))
+        while at >= 0:
+            stamp_at.append(at)
+            at = raw.find(pattern, at + 1)
+        if len(stamp_at) != stamps:
+            raise ValueError(f'{len(stamp_at)} stamp slots found, {stamps} expected')
+        self._bytes = np.frombuffer(raw, dtype=np.uint8).copy()
+        self._row_at = np.array(row_at, dtype=np.int64)
+        self._rows = np.array(rows, dtype=np.int64)
+        self._stamp_at = np.array(stamp_at, dtype=np.int64)
+
+    def fill(self, values, stamp):
+        """Return the bytes with ``values`` (at least max(rows) + 1 rows) and the stamp."""
+        return _patched(self._bytes, self._row_at, self._rows, values, self._stamp_at,
+                        stamp[0], stamp[1]).tobytes()
+
+
+class BytesWriter:
+    """Pre-serialized outputs of one layout, patched with new values and stamps.
+
+    Same interface and the same bytes as :class:`MessageWriter` serialized. The layout is
+    whatever the middleware's serializer produced; nothing here encodes CDR by hand.
+    Construction raises ValueError where the serializer's layout does not fit (the caller
+    then publishes messages, :func:`make_writer`).
+    """
+
+    def __init__(self, layout):
+        self.layout = layout
+        self._messages = MessageWriter(layout)
+        k, m = len(layout.tf), len(layout.poses)
+        self._tf = self._tf_template(tuple(range(k)))
+        self._poses = _Template(self._messages.poses, m, 1, range(m))
+        self._ee = _Template(self._messages.end_effector, 1, 1, [m - 1])
+        self._partial = OrderedDict()
+        # load (or compile) the patch kernel now, not on the first joint state
+        zeros = np.zeros((max(k, m), 7))
+        self.write(zeros[:k], zeros[:m], (0, 0))
+
+    def _tf_template(self, rows):
+        k = len(self.layout.tf)
+
+        def build(values, stamp):       # slot i of the message is layout row rows[i]
+            full = np.zeros((k, 7))
+            full[list(rows)] = values
+            return self._messages.tf(full, stamp, rows)
+        return _Template(build, len(rows), len(rows), rows)
+
+    def _partial_tf(self, rows):
+        rows = tuple(int(i) for i in rows)
+        t = self._partial.get(rows)
+        if t is None:
+            t = self._partial[rows] = self._tf_template(rows)
+            if len(self._partial) > PARTIAL_TEMPLATES:
+                self._partial.popitem(last=False)
+        else:
+            self._partial.move_to_end(rows)
+        return t
+
+    def write(self, tf_values, pose_values, stamp, tf_rows=None):
+        """Return (tf, poses, end effector) bytes; the last two None without pose_values."""
+        tf_values = np.ascontiguousarray(tf_values, dtype=np.float64)
+        template = self._tf if tf_rows is None else self._partial_tf(tf_rows)
+        tf = template.fill(tf_values, stamp)
+        if pose_values is None:
+            return tf, None, None
+        pose_values = np.ascontiguousarray(pose_values, dtype=np.float64)
+        return tf, self._poses.fill(pose_values, stamp), self._ee.fill(pose_values, stamp)
+
+
+def make_writer(layout, log_warning):
+    """Return a :class:`BytesWriter`, or a :class:`MessageWriter` with a logged reason."""
+    try:
+        return BytesWriter(layout)
+    except ValueError as exc:
+        log_warning(f'pre-serialized outputs unavailable for {layout.robot.name} ({exc}); '
+                    'publishing messages (slower)')
+        return MessageWriter(layout)
