@@ -48,13 +48,13 @@ class NodeUnderTest:
     A stderr pipe read only at the end would fill and block the node's logging.
     """
 
-    def __init__(self, robot, stream_priority=0):
+    def __init__(self, robot, stream_priority=0, extra=()):
         import subprocess
         import threading
-        from ros_helpers import node_command
+        from dh_kinematics.ros.executables import command
         self.proc = subprocess.Popen(
-            node_command() + ['--ros-args', '-p', f'robot_config:={robot}', '-p',
-                              f'stream_priority:={stream_priority}'],
+            command('dh_kinematics_node') + ['--ros-args', '-p', f'robot_config:={robot}', '-p',
+                                             f'stream_priority:={stream_priority}', *extra],
             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         self.pid = self.proc.pid
         self.log = []
@@ -137,3 +137,22 @@ def cpu_seconds(pid):
     with open(f'/proc/{pid}/stat') as f:
         fields = f.read().rsplit(')', 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def spin_until_done(node, done, timeout):
+    """Spin ``node`` until ``done()`` or ``timeout`` seconds; return ``done()``."""
+    import time
+
+    import rclpy
+    end = time.monotonic() + timeout
+    while not done() and time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=min(0.01, max(0.0, end - time.monotonic())))
+    return done()
+
+
+def call_service(node, client, request, timeout=10.0):
+    """Call a service from a benchmark; return the response (AssertionError on no answer)."""
+    assert client.wait_for_service(timeout_sec=timeout), f'{client.srv_name} not available'
+    future = client.call_async(request)
+    assert spin_until_done(node, future.done, timeout), f'{client.srv_name}: no response'
+    return future.result()

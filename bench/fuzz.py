@@ -18,14 +18,12 @@ import time
 import numpy as np
 import yaml
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.join(os.path.dirname(HERE), 'test'))
+from dh_kinematics.joint_state import JointStateMerger
+from dh_kinematics.robot import RobotModelError
+from dh_kinematics.robot_yaml import load_robot, robot_from_dict, shipped_robots
+from dh_kinematics.testing import HOSTILE, mutate_robot_dict, random_joint_state
 
-import test_reliability as tr  # noqa: E402, I100
-from test_robot_yaml import _mutations  # noqa: E402
-from dh_kinematics.joint_state import JointStateMerger  # noqa: E402, I100, I201
-from dh_kinematics.robot import RobotModelError  # noqa: E402
-from dh_kinematics.robot_yaml import load_robot, robot_from_dict, shipped_robots  # noqa: E402
+HERE = os.path.dirname(os.path.abspath(__file__))
 
 
 def fuzz_yaml(n, rng):
@@ -36,7 +34,7 @@ def fuzz_yaml(n, rng):
         if i % 10 == 9:   # a random structure
             data = {'robot': {'name': 'x', 'convention': 'standard',
                               'units': {'length': 'm', 'angle': 'rad'}},
-                    'joints': [{k: tr.HOSTILE[int(rng.integers(len(tr.HOSTILE)))]
+                    'joints': [{k: HOSTILE[int(rng.integers(len(HOSTILE)))]
                                 for k in rng.choice(['name', 'type', 'a', 'alpha', 'd', 'theta',
                                                      'frame', 'limits', 'zz'], 5)}
                                for _ in range(int(rng.integers(0, 4)))]}
@@ -44,7 +42,7 @@ def fuzz_yaml(n, rng):
             data = copy.deepcopy(bases[int(rng.integers(len(bases)))])
             for _ in range(int(rng.integers(1, 4))):
                 try:
-                    _mutations(rng, data)
+                    mutate_robot_dict(rng, data)
                 except (KeyError, IndexError, TypeError):
                     break
         try:
@@ -63,7 +61,7 @@ def fuzz_merger(n, rng):
     m = JointStateMerger(robot)
     acc = bad = 0
     for i in range(n):
-        names, vals = tr.random_joint_state(rng, robot)
+        names, vals = random_joint_state(rng, robot)
         try:
             acc += m.update(names, vals, float(i)).accepted
             assert not np.isinf(m.q).any()
@@ -72,32 +70,22 @@ def fuzz_merger(n, rng):
     return n, acc, n - acc, bad
 
 
-def fuzz_node(n, rng):
-    """Drive a live node with n hostile JointStates and n // 10 hostile service requests."""
-    import rclpy
-    from ros_helpers import start_node, stop
-    os.environ.setdefault('ROS_DOMAIN_ID', str(60 + os.getpid() % 40))
-    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    p = start_node('-r', '__ns:=/fuzz', '-p', 'robot_config:=ur5e')
-    rclpy.init()
-    c = tr.FuzzClient('/fuzz')
+def fuzz_node(n):
+    """Run the live-node fuzz tests of test_reliability with n hostile JointStates.
+
+    They send n hostile JointStates and n // 10 hostile SolveIK / ComputeFK requests to a
+    node process, check every published pose and answer, and that the node still computes
+    FK correctly afterwards. Returns (pytest's exit status, its summary line, seconds).
+    """
+    import subprocess
     t0 = time.monotonic()
-    robot = load_robot('ur5e')
-    for i in range(n):
-        names, vals = tr.random_joint_state(rng, robot)
-        js = c.JointState(name=names, position=vals)
-        js.header.stamp.sec = 1000 + i
-        c.pub.publish(js)
-        if i % 20 == 0:
-            tr.rclpy_spin(c.node)
-    time.sleep(0.5)
-    tr.rclpy_spin(c.node, 200)
-    wrong = sum(not all(tr._pose_ok(q) for q in m.poses) for m in c.poses)
-    codes = tr.request_fuzz(c, n // 10, seed=int(rng.integers(1 << 30)))  # asserts inside
-    c.node.destroy_node()
-    rclpy.try_shutdown()
-    code, _, err = stop(p)
-    return n, len(c.poses), wrong, sorted(codes), code, time.monotonic() - t0, 'Traceback' in err
+    env = dict(os.environ, DH_KINEMATICS_FUZZ_CASES=str(n))
+    proc = subprocess.run([sys.executable, '-m', 'pytest', '-q', '-p', 'no:cacheprovider',
+                           '-m', 'ros', '-k', 'fuzz',
+                           os.path.join(os.path.dirname(HERE), 'test', 'test_reliability.py')],
+                          env=env, capture_output=True, text=True)
+    lines = proc.stdout.strip().splitlines()
+    return proc.returncode, lines[-1] if lines else proc.stderr[-500:], time.monotonic() - t0
 
 
 def main(argv=None):
@@ -110,13 +98,11 @@ def main(argv=None):
     for label, f in (('robot YAML', fuzz_yaml), ('JointState (core merger)', fuzz_merger)):
         n, ok, rej, bad = f(args.cases, rng)
         print(f'| {label} | {n} | {ok} | {rej} | {bad} |', flush=True)
-    n, published, wrong, codes, code, dt, tb = fuzz_node(args.cases, rng)
-    print(f'\nlive node: {n} hostile JointStates and {n // 10} hostile SolveIK/ComputeFK '
-          f'requests in {dt:.1f} s; {published} PoseArrays published, {wrong} with a '
-          f'non-finite or non-unit pose; every request answered with a defined code (seen: '
-          f'{codes}) and correct FK afterwards; exit status after SIGINT {code}; traceback in '
-          f'its log: {tb}')
-    return 0 if (wrong == 0 and code == 0 and not tb) else 1
+    code, summary, dt = fuzz_node(args.cases)
+    print(f'\nlive node ({args.cases} hostile JointStates, {args.cases // 10} hostile '
+          f'SolveIK/ComputeFK requests; every pose and answer checked by the tests): {summary} '
+          f'in {dt:.1f} s')
+    return code
 
 
 if __name__ == '__main__':

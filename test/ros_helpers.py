@@ -1,23 +1,14 @@
 """Helpers for the node tests: start the real executable, spin until a condition holds."""
 
-import os
 import signal
 import subprocess
-import sys
 import time
 
 
 def node_command():
     """Return the installed dh_kinematics_node executable, else ``python -m`` of the module."""
-    try:
-        from ament_index_python.packages import get_package_prefix
-        path = os.path.join(get_package_prefix('dh_kinematics'), 'lib', 'dh_kinematics',
-                            'dh_kinematics_node')
-        if os.access(path, os.X_OK):
-            return [path]
-    except Exception:  # noqa: B902
-        pass
-    return [sys.executable, '-m', 'dh_kinematics.ros.main']
+    from dh_kinematics.ros.executables import command
+    return command('dh_kinematics_node')
 
 
 def _die_with_parent():

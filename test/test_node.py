@@ -638,3 +638,65 @@ def test_slow_ik_call_does_not_stall_tf(rclpy_session):
 def _pose_msg(T):
     from dh_kinematics.ros.conversions import pose_from_matrix
     return pose_from_matrix(T)
+
+
+def _set_parameter_on(node, service, name, value):
+    """Set one parameter of a node through its set_parameters service; return the result."""
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+    cli = node.create_client(SetParameters, service)
+    kinds = {bool: ('PARAMETER_BOOL', 'bool_value'), float: ('PARAMETER_DOUBLE', 'double_value'),
+             str: ('PARAMETER_STRING', 'string_value')}
+    kind, field = kinds[type(value)]
+    v = ParameterValue(type=getattr(ParameterType, kind), **{field: value})
+    res = call(node, cli, SetParameters.Request(parameters=[Parameter(name=name, value=v)]))
+    node.destroy_client(cli)
+    return res.results[0]
+
+
+def test_tf_static_follows_publish_tf_and_the_tool_frame(rclpy_session):
+    """publish_tf false -> true publishes /tf_static then (it never did); a new tool name too."""
+    import rclpy
+    from rclpy.qos import DurabilityPolicy, QoSProfile
+    from tf2_msgs.msg import TFMessage
+    p = start_node('-r', '__ns:=/static', '-p', 'robot_config:=ur5e', '-p', 'publish_tf:=false',
+                   '-p', 'frame_prefix:=s/')
+    node = rclpy.create_node('static_client')
+    static = []
+    latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    # /tf_static is global: keep only this node's frames (other test nodes latch theirs)
+    node.create_subscription(TFMessage, '/tf_static', lambda m: static.append(m) if any(
+        t.child_frame_id.startswith('s/') for t in m.transforms) else None, latched)
+    service = '/static/dh_kinematics/set_parameters'
+    try:
+        from rcl_interfaces.srv import SetParameters
+        assert node.create_client(SetParameters, service).wait_for_service(timeout_sec=30)
+        spin_until(node, lambda: False, 1.0)
+        assert static == []                          # off: nothing latched
+        assert _set_parameter_on(node, service, 'publish_tf', True).successful
+        assert spin_until(node, lambda: static, 10)
+        pairs = [(t.header.frame_id, t.child_frame_id) for t in static[-1].transforms]
+        assert pairs == [('s/wrist_3_link', 's/tool0')]
+        T = _tf_matrix(static[-1].transforms[0])
+        assert np.abs(T - ROBOT.T_n_tool).max() < 1e-12
+        static.clear()
+        assert _set_parameter_on(node, service, 'tool_frame', 'gripper').successful
+        assert spin_until(node, lambda: static, 10)
+        assert [(t.header.frame_id, t.child_frame_id) for t in static[-1].transforms] == \
+            [('s/wrist_3_link', 's/gripper')]
+        # an inconsistent change is refused whole, naming both values
+        r = _set_parameter_on(node, service, 'default_ik_timeout', 20.0)
+        assert not r.successful and 'max_ik_timeout 10 s' in r.reason, r.reason
+    finally:
+        node.destroy_node()
+        code, _, err = stop(p)
+        assert code == 0, err
+
+
+def test_timeout_above_max_ik_timeout_is_refused(client):
+    from dh_kinematics_interfaces.msg import KinematicsErrorCode as E
+    req = _ik_request(kin.end_pose(ROBOT, np.zeros(6)), seed=np.zeros(6))
+    req.timeout.sec = 11
+    res = call(client.node, client.ik, req)
+    assert res.error_code.val == E.INVALID_REQUEST
+    assert 'timeout 11 s exceeds max_ik_timeout 10 s' in res.message, res.message

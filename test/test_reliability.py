@@ -16,22 +16,13 @@ from dh_kinematics import kinematics as kin
 from dh_kinematics.ik import solve_ik
 from dh_kinematics.joint_state import JointStateMerger
 from dh_kinematics.robot_yaml import load_robot, shipped_robots
+from dh_kinematics.testing import random_float, random_joint_state
 from dh_kinematics.transforms import matrix_from_quaternion
 from ros_helpers import call, spin_until, start_node, stop
 
-HOSTILE = [0.0, -0.0, 1.0, -1.0, math.pi, -math.pi, 1e308, -1e308, 5e-324, -5e-324, 1e-310,
-           float('nan'), float('inf'), float('-inf'), 1e6, float(2 ** 53)]
-
-
-def random_joint_state(rng, robot):
-    """A hostile JointState as (names, positions): random names, lengths and values."""
-    pool = list(robot.joint_names) + ['', 'x', 'gripper', robot.joint_names[0] + ' ', 'é']
-    k = int(rng.integers(0, len(pool) + 3))
-    names = [pool[int(i)] for i in rng.integers(0, len(pool), k)]
-    m = k if rng.random() < 0.8 else int(rng.integers(0, k + 3))
-    vals = [HOSTILE[int(i)] if rng.random() < 0.3 else float(rng.normal(0, 3))
-            for i in rng.integers(0, len(HOSTILE), m)]
-    return names, vals
+#: Hostile JointStates sent to a live node (bench/fuzz.py raises it for the long campaign);
+#: a tenth as many hostile service requests.
+FUZZ_CASES = int(os.environ.get('DH_KINEMATICS_FUZZ_CASES', 3000))
 
 
 def test_merger_fuzz_10000_cases_never_raises_never_stores_garbage():
@@ -134,7 +125,7 @@ def test_node_joint_state_fuzz_no_wrong_pose_and_still_serving(fuzz_client):
     robot = load_robot('ur5e')
     rng = np.random.default_rng(21)
     sent = {}
-    for i in range(3000):
+    for i in range(FUZZ_CASES):
         names, vals = random_joint_state(rng, robot)
         js = c.JointState(name=names, position=vals)
         js.header.stamp.sec, js.header.stamp.nanosec = 1000 + i, 0
@@ -169,14 +160,9 @@ def rclpy_spin(node, n=5):
         rclpy.spin_once(node, timeout_sec=0)
 
 
-def _random_float(rng):
-    return HOSTILE[int(rng.integers(len(HOSTILE)))] if rng.random() < 0.3 else \
-        float(rng.normal(0, 1))
-
-
 @pytest.mark.ros
 def test_node_service_request_fuzz(fuzz_client):
-    seen = request_fuzz(fuzz_client, 300, seed=5)
+    seen = request_fuzz(fuzz_client, FUZZ_CASES // 10, seed=5)
     assert len(seen) >= 4, seen
 
 
@@ -196,15 +182,15 @@ def request_fuzz(c, n, seed):
         if i % 2:
             req = SolveIK.Request()
             p = req.target.pose
-            p.position.x, p.position.y, p.position.z = (_random_float(rng) for _ in range(3))
+            p.position.x, p.position.y, p.position.z = (random_float(rng) for _ in range(3))
             (p.orientation.x, p.orientation.y, p.orientation.z,
-             p.orientation.w) = (_random_float(rng) for _ in range(4))
+             p.orientation.w) = (random_float(rng) for _ in range(4))
             req.target.header.frame_id = frames[int(rng.integers(len(frames)))]
             req.ik_link_name = frames[int(rng.integers(len(frames)))] if rng.random() < 0.2 \
                 else ''
             req.timeout.nanosec = int(rng.integers(0, 10_000_000))
-            req.position_tolerance = abs(_random_float(rng)) if rng.random() < 0.5 else 0.0
-            req.orientation_tolerance = _random_float(rng) if rng.random() < 0.2 else 0.0
+            req.position_tolerance = abs(random_float(rng)) if rng.random() < 0.5 else 0.0
+            req.orientation_tolerance = random_float(rng) if rng.random() < 0.2 else 0.0
             req.position_only = bool(rng.random() < 0.2)
             req.all_solutions = bool(rng.random() < 0.5)
             req.prefer = int(rng.integers(0, 4))
@@ -220,7 +206,7 @@ def request_fuzz(c, n, seed):
             names = list(robot.joint_names[:k]) + (['zz'] if rng.random() < 0.2 else [])
             state = req.seed if i % 2 else req.robot_state
             state.name = names
-            state.position = [_random_float(rng) for _ in range(len(names))]
+            state.position = [random_float(rng) for _ in range(len(names))]
         if os.environ.get('DH_FUZZ_DEBUG'):
             print(i, req, flush=True)
         res = call(c.node, cli, req)

@@ -10,6 +10,7 @@ import yaml
 from dh_kinematics.robot import RobotModelError
 from dh_kinematics.robot_yaml import (load_robot, robot_from_dict, robot_from_yaml_string,
                                       robot_to_yaml_string, shipped_robots)
+from dh_kinematics.testing import mutate_robot_dict
 
 GOOD = """
 robot:
@@ -213,37 +214,6 @@ def test_missing_file_and_unknown_robot():
         load_robot('no_such_robot')
 
 
-def _mutations(rng, data):
-    """One random structural mutation of the parsed file (for fuzzing)."""
-    values = [None, True, 0, -1, 1e308, float('nan'), float('inf'), 'x', '', [], {}, [1, 2, 3],
-              {'a': 1}, 0.5, -360, 1e-300]
-    paths = []
-
-    def walk(node, path):
-        if isinstance(node, dict):
-            for k, v in node.items():
-                paths.append(path + [k])
-                walk(v, path + [k])
-        elif isinstance(node, list):
-            for i, v in enumerate(node):
-                paths.append(path + [i])
-                walk(v, path + [i])
-    walk(data, [])
-    path = paths[rng.integers(len(paths))]
-    parent = data
-    for k in path[:-1]:
-        parent = parent[k]
-    op = rng.integers(3)
-    if op == 0:
-        parent[path[-1]] = values[rng.integers(len(values))]
-    elif op == 1:
-        del parent[path[-1]]
-    elif isinstance(parent, dict):
-        parent['k' + str(rng.integers(100))] = values[rng.integers(len(values))]
-    else:
-        parent.append(copy.deepcopy(parent[0]) if parent else None)
-
-
 def test_fuzzed_mutations_raise_only_the_documented_error():
     rng = np.random.default_rng(42)
     base = yaml.safe_load(GOOD)
@@ -252,7 +222,7 @@ def test_fuzzed_mutations_raise_only_the_documented_error():
         data = copy.deepcopy(base)
         for _ in range(rng.integers(1, 4)):
             try:
-                _mutations(rng, data)
+                mutate_robot_dict(rng, data)
             except (KeyError, IndexError, TypeError):
                 break
         try:

@@ -7,7 +7,6 @@ stops both cleanly on Ctrl-C.
 """
 
 import argparse
-import os
 import signal
 import subprocess
 import sys
@@ -17,19 +16,9 @@ from geometry_msgs.msg import PoseStamped
 import rclpy
 from rclpy.executors import ExternalShutdownException
 
+from .executables import command
 from .stop_signals import ignore_stop_signals
 from ..robot_yaml import DEFAULT_ROBOT
-
-
-def _executable(name, module):
-    try:
-        from ament_index_python.packages import get_package_prefix
-        path = os.path.join(get_package_prefix('dh_kinematics'), 'lib', 'dh_kinematics', name)
-        if os.access(path, os.X_OK):
-            return [path]
-    except Exception:  # noqa: B902 -- not installed in an ament prefix: run the module
-        pass
-    return [sys.executable, '-m', module]
 
 
 def format_pose(msg):
@@ -64,9 +53,9 @@ def main(argv=None):
     robot_arg = ['-p', f'robot_config:={args.robot}']
     # own sessions: Ctrl-C reaches only this process, which stops each child exactly once
     children = [
-        subprocess.Popen(_executable('dh_kinematics_node', 'dh_kinematics.ros.main') +
+        subprocess.Popen(command('dh_kinematics_node') +
                          ['--ros-args', *robot_arg, *ros_args], start_new_session=True),
-        subprocess.Popen(_executable('demo_joint_states', 'dh_kinematics.ros.demo') +
+        subprocess.Popen(command('demo_joint_states') +
                          ['--ros-args', *robot_arg, '-p', f'rate:={args.rate}'],
                          start_new_session=True),
     ]

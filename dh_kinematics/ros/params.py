@@ -119,6 +119,13 @@ def _value(name, value):
     return value
 
 
+def defaults(**overrides):
+    """Return the Config of the table's defaults, with some values replaced."""
+    values = {p.name: p.default for p in PARAMETERS}
+    values.update(overrides)
+    return Config(**values).check()
+
+
 def declare(node):
     """Declare every parameter of the table on ``node``; return the Config they give."""
     values = {}

@@ -1,0 +1,59 @@
+"""Hostile inputs for fuzzing the core and the node: used by the tests and bench/fuzz.py.
+
+Seeded generators only (numpy ``Generator`` in, values out); nothing here checks anything.
+"""
+
+import copy
+import math
+
+#: Floats that break careless code: signed zeros, extremes, subnormals, NaN, infinities.
+HOSTILE = [0.0, -0.0, 1.0, -1.0, math.pi, -math.pi, 1e308, -1e308, 5e-324, -5e-324, 1e-310,
+           float('nan'), float('inf'), float('-inf'), 1e6, float(2 ** 53)]
+
+
+def random_joint_state(rng, robot):
+    """Return a hostile JointState as (names, positions): random names, lengths and values."""
+    pool = list(robot.joint_names) + ['', 'x', 'gripper', robot.joint_names[0] + ' ', 'é']
+    k = int(rng.integers(0, len(pool) + 3))
+    names = [pool[int(i)] for i in rng.integers(0, len(pool), k)]
+    m = k if rng.random() < 0.8 else int(rng.integers(0, k + 3))
+    vals = [HOSTILE[int(i)] if rng.random() < 0.3 else float(rng.normal(0, 3))
+            for i in rng.integers(0, len(HOSTILE), m)]
+    return names, vals
+
+
+def random_float(rng):
+    """Return a hostile float 30 % of the time, else a normal one."""
+    return HOSTILE[int(rng.integers(len(HOSTILE)))] if rng.random() < 0.3 else \
+        float(rng.normal(0, 1))
+
+
+def mutate_robot_dict(rng, data):
+    """Apply one random structural mutation to a parsed robot file ``data`` (in place)."""
+    values = [None, True, 0, -1, 1e308, float('nan'), float('inf'), 'x', '', [], {}, [1, 2, 3],
+              {'a': 1}, 0.5, -360, 1e-300]
+    paths = []
+
+    def walk(node, path):
+        if isinstance(node, dict):
+            for k, v in node.items():
+                paths.append(path + [k])
+                walk(v, path + [k])
+        elif isinstance(node, list):
+            for i, v in enumerate(node):
+                paths.append(path + [i])
+                walk(v, path + [i])
+    walk(data, [])
+    path = paths[rng.integers(len(paths))]
+    parent = data
+    for k in path[:-1]:
+        parent = parent[k]
+    op = rng.integers(3)
+    if op == 0:
+        parent[path[-1]] = values[rng.integers(len(values))]
+    elif op == 1:
+        del parent[path[-1]]
+    elif isinstance(parent, dict):
+        parent['k' + str(rng.integers(100))] = values[rng.integers(len(values))]
+    else:
+        parent.append(copy.deepcopy(parent[0]) if parent else None)
