@@ -17,38 +17,10 @@ import time
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.join(os.path.dirname(HERE), 'test'))
 sys.path.insert(0, HERE)
 
-from common import cpu_seconds, freeze_gc, NodeUnderTest, TfLatencyProbe  # noqa: E402, I100
-from ros_helpers import call  # noqa: E402
-
-
-def run_rate(pub, robot, rate, seconds, probe):
-    """Publish at ``rate`` for ``seconds``; return (sent, stats dict)."""
-    from sensor_msgs.msg import JointState
-    from dh_kinematics.ros.demo import demo_trajectory
-    probe.take()
-    period = 1.0 / rate
-    n = int(rate * seconds)
-    t_start = time.perf_counter()
-    names = list(robot.joint_names)
-    for k in range(n):
-        delay = t_start + k * period - time.perf_counter()
-        if delay > 0:
-            time.sleep(delay)  # no busy wait: the node needs the cores
-        js = JointState(name=names, position=[float(v) for v in
-                                              demo_trajectory(robot, k * period)])
-        t = time.time_ns()
-        js.header.stamp.sec, js.header.stamp.nanosec = divmod(t, 1_000_000_000)
-        pub.publish(js)
-    time.sleep(0.5)  # let the last messages arrive
-    lat = np.array(probe.take(), dtype=float)
-    stats = {'sent': n, 'received': len(lat),
-             'p50_us': float(np.percentile(lat, 50)) / 1e3 if len(lat) else float('nan'),
-             'p99_us': float(np.percentile(lat, 99)) / 1e3 if len(lat) else float('nan'),
-             'max_us': float(lat.max()) / 1e3 if len(lat) else float('nan')}
-    return stats
+from common import (call_service, cpu_seconds, freeze_gc, NodeUnderTest,  # noqa: E402
+                    run_rate, TfLatencyProbe)
 
 
 def main(argv=None):
@@ -115,7 +87,7 @@ def main(argv=None):
             req.seed.position = [float(v) for v in rng.uniform(lo, hi)]
             req.timeout.nanosec = 50_000_000
             t0 = time.perf_counter()
-            res = call(node, ik, req)
+            res = call_service(node, ik, req)
             times.append(time.perf_counter() - t0)
             ok += res.error_code.val == 1
         t = np.array(times) * 1e3

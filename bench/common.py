@@ -1,6 +1,9 @@
-"""Timing helpers shared by the benchmark scripts: best-of-repeats, ratio tables."""
+"""Helpers shared by the benchmark scripts: timing, ratio tables, the node under test."""
 
+import time
 import timeit
+
+import numpy as np
 
 
 def best_time(fn, number=None, repeat=5, budget=0.2):
@@ -48,13 +51,14 @@ class NodeUnderTest:
     A stderr pipe read only at the end would fill and block the node's logging.
     """
 
-    def __init__(self, robot, stream_priority=0, extra=()):
+    def __init__(self, robot, stream_priority=0, extra=(), prefix=()):
         import subprocess
         import threading
         from dh_kinematics.ros.executables import command
+        args = ['--ros-args', '-p', f'robot_config:={robot}', '-p',
+                f'stream_priority:={stream_priority}', *extra]
         self.proc = subprocess.Popen(
-            command('dh_kinematics_node') + ['--ros-args', '-p', f'robot_config:={robot}', '-p',
-                                             f'stream_priority:={stream_priority}', *extra],
+            list(prefix) + command('dh_kinematics_node') + args,
             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         self.pid = self.proc.pid
         self.log = []
@@ -88,36 +92,47 @@ def freeze_gc():
 
 
 class TfLatencyProbe:
-    """Receive /tf in a thread of its own and record receive time - stamp (ns) per message.
+    """Receive /tf on a thread of its own and record receive time - stamp (ns) per message.
 
-    The subscription is raw: the first transform's header.stamp is read straight from the CDR
-    bytes (4-byte encapsulation, uint32 sequence length, then int32 sec, uint32 nanosec), so the
-    probe keeps up with kHz streams without deserializing messages.
+    No executor (rclpy's cost ~0.1-0.25 ms a callback, which capped the probe near 4 kHz): a
+    wait loop takes the serialized bytes through the node's own :mod:`rclpy_adapter`, and the
+    first transform's header.stamp is read straight from the CDR bytes (4-byte encapsulation,
+    uint32 sequence length, then int32 sec, uint32 nanosec).
     """
 
     def __init__(self, name='tf_latency_probe'):
         import struct
         import threading
-        import time
 
         import rclpy
-        from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         from tf2_msgs.msg import TFMessage
+        from dh_kinematics.ros.rclpy_adapter import SubscriptionWaiter
         self.lock = threading.Lock()
         self.latencies = []
         self.node = rclpy.create_node(name)
+        sub = self.node.create_subscription(TFMessage, '/tf', lambda m: None, QoSProfile(
+            depth=5000, reliability=ReliabilityPolicy.RELIABLE))
+        self._guard = self.node.create_guard_condition(lambda: None)
+        self._waiter = SubscriptionWaiter(self.node, sub, self._guard, raw=True)
+        self._running = True
 
-        def on_tf(raw):
-            t = time.time_ns()
-            sec, nsec = struct.unpack_from('<iI', raw, 8)
-            with self.lock:
-                self.latencies.append(t - (sec * 1_000_000_000 + nsec))
-        self.node.create_subscription(TFMessage, '/tf', on_tf, QoSProfile(
-            depth=5000, reliability=ReliabilityPolicy.RELIABLE), raw=True)
-        self.executor = SingleThreadedExecutor()
-        self.executor.add_node(self.node)
-        threading.Thread(target=self.executor.spin, daemon=True).start()
+        def loop():
+            unpack, out = struct.unpack_from, []
+            with self._waiter.held():
+                while self._running:
+                    if not self._waiter.wait(100_000_000):
+                        continue
+                    taken = self._waiter.take()
+                    while taken is not None:
+                        sec, nsec = unpack('<iI', taken[0], 8)
+                        out.append(time.time_ns() - (sec * 1_000_000_000 + nsec))
+                        taken = self._waiter.take()
+                    with self.lock:
+                        self.latencies.extend(out)
+                    out.clear()
+        self._thread = threading.Thread(target=loop, daemon=True)
+        self._thread.start()
 
     def take(self):
         """Return the latencies recorded since the last call (ns) and clear them."""
@@ -127,7 +142,9 @@ class TfLatencyProbe:
 
     def close(self):
         """Stop the thread and destroy the node."""
-        self.executor.shutdown()
+        self._running = False
+        self._guard.trigger()
+        self._thread.join(5)
         self.node.destroy_node()
 
 
@@ -156,3 +173,35 @@ def call_service(node, client, request, timeout=10.0):
     future = client.call_async(request)
     assert spin_until_done(node, future.done, timeout), f'{client.srv_name}: no response'
     return future.result()
+
+
+def run_rate(pub, robot, rate, seconds, probe):
+    """Publish JointState at ``rate`` for ``seconds`` (stamp = send time); return stats.
+
+    Stats: sent, received (/tf messages), seconds the sending took, and the /tf latency
+    (receive time - stamp) p50 / p99 / max in microseconds.
+    """
+    from sensor_msgs.msg import JointState
+    from dh_kinematics.demo_motion import demo_trajectory
+    probe.take()
+    period = 1.0 / rate
+    n = int(rate * seconds)
+    t_start = time.perf_counter()
+    names = list(robot.joint_names)
+    for k in range(n):
+        delay = t_start + k * period - time.perf_counter()
+        if delay > 0:
+            time.sleep(delay)  # no busy wait: the node needs the cores
+        js = JointState(name=names, position=[float(v) for v in
+                                              demo_trajectory(robot, k * period)])
+        t = time.time_ns()
+        js.header.stamp.sec, js.header.stamp.nanosec = divmod(t, 1_000_000_000)
+        pub.publish(js)
+    sent_for = time.perf_counter() - t_start
+    time.sleep(0.5)  # let the last messages arrive
+    lat = np.array(probe.take(), dtype=float)
+    stats = {'sent': n, 'received': len(lat), 'seconds': sent_for,
+             'p50_us': float(np.percentile(lat, 50)) / 1e3 if len(lat) else float('nan'),
+             'p99_us': float(np.percentile(lat, 99)) / 1e3 if len(lat) else float('nan'),
+             'max_us': float(lat.max()) / 1e3 if len(lat) else float('nan')}
+    return stats

@@ -58,8 +58,9 @@ class SubscriptionWaiter:
     The same rcl wait set the executors build, built once and reused.
     """
 
-    def __init__(self, node, subscription, guard):
+    def __init__(self, node, subscription, guard, raw=False):
         check_contract(subscription)
+        self._raw = bool(raw)
         self._sub, self._guard = subscription, guard
         self._events = list(subscription.event_handlers)
         self._ws = _rclpy.WaitSet(1, 1, 0, 0, 0, len(self._events), node.context.handle)
@@ -85,8 +86,11 @@ class SubscriptionWaiter:
         return ws.is_ready('subscription', 0)
 
     def take(self):
-        """Return (message, info dict) of the next queued message, or None."""
-        return self._sub.handle.take_message(self._msg_type, False)
+        """Return (message, info dict) of the next queued message, or None.
+
+        The message is its serialized bytes when the waiter was made with ``raw=True``.
+        """
+        return self._sub.handle.take_message(self._msg_type, self._raw)
 
     def serve_events(self):
         """Run the callbacks of the QoS events that are ready (message lost, ...)."""

@@ -8,8 +8,8 @@ the handlers directly; services stay on the node's MultiThreadedExecutor.
 
 Freshness over backlog: each wake-up takes every queued joint state first, merges all of
 them in order (partial states from several publishers still combine), and publishes the
-newest and those sent less than :data:`FRESHNESS` before it; older ones are skipped and
-counted.
+newest and those younger than :data:`FRESHNESS` when their turn comes; older ones are
+skipped and counted.
 At a rate the node sustains nothing is skipped; past it, /tf shows where the robot is now,
 not where it was seconds ago.
 """
@@ -27,8 +27,9 @@ from .rclpy_adapter import SubscriptionWaiter
 from ..outputs import output_values
 
 _IDLE_WAIT_NS = 1_000_000_000   # without a tick: wake once a second to notice shutdown
-#: A joint state sent this long (seconds) before the newest one taken with it is merged but
-#: not published. 20 ms: the stream keeps up at its sustained rate with bursts
+#: A joint state older than this (seconds) when its turn comes, with a newer one taken, is
+#: merged but not published (age: :func:`_age_ns`). 20 ms: the stream keeps up at its
+#: sustained rate with bursts
 #: well inside it (largest backlog at 1 kHz: tens of messages, a few ms), and the age of /tf
 #: under overload stays near it.
 FRESHNESS = 0.020
@@ -222,6 +223,18 @@ class SequenceGaps:
         return seq - last - 1
 
 
+def _age_ns(info, newest_sent):
+    """How old a taken message is now, in ns, on clocks that need not agree with each other.
+
+    The larger of the time since the middleware received it (this machine's clock: a backlog
+    in the history) and how long before the newest message of the batch it was sent (the
+    publisher's clock: a backlog in the transport). Unknown stamps count as fresh.
+    """
+    received, sent = info.get('received_timestamp') or 0, info.get('source_timestamp') or 0
+    age = time.time_ns() - received if received else 0
+    return max(age, newest_sent - sent if sent else 0)
+
+
 class Streamer:
     """The stream's policy: joint states -> merged q -> output values -> writer -> publish.
 
@@ -257,10 +270,8 @@ class Streamer:
     # -- the loop's handlers ---------------------------------------------------------------
     def on_batch(self, batch):
         """Merge every (message, info) of one wake-up; publish the fresh ones and the newest."""
-        # age relative to the newest message taken, on the publishers' clock (source stamps
-        # of the middleware): a backlog in the transport or in the history shows up alike
-        fresh_after = max(info.get('source_timestamp') or 0 for _, info in batch) - \
-            int(FRESHNESS * 1e9)
+        window = int(FRESHNESS * 1e9)
+        newest_sent = max(info.get('source_timestamp') or 0 for _, info in batch)
         last, pending, counts = len(batch) - 1, None, self.counts
         for k, (msg, info) in enumerate(batch):
             counts['joint_states'] += 1
@@ -270,7 +281,7 @@ class Streamer:
                     continue
                 if self.rate_capped:
                     self._pending = stamp
-                elif k == last or (info.get('source_timestamp') or fresh_after) >= fresh_after:
+                elif k == last or _age_ns(info, newest_sent) <= window:
                     self._publish(self.state, stamp)
                     pending = None
                 else:
