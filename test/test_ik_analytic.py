@@ -155,3 +155,15 @@ def test_closed_forms_at_singular_configurations(name, q, solver):
         assert np.linalg.norm(P[:3, 3] - T[:3, 3]) < tol
         assert np.linalg.norm(rotation_vector_from_matrix(P[:3, :3].T @ T[:3, :3])) < tol
     assert r.within_limits(res.q)
+
+
+def test_family_registry_is_consistent_and_an_unknown_code_raises():
+    from dh_kinematics.ik import _analytic_kernels as ak
+    from dh_kinematics.ik.analytic import family, FAMILIES
+    assert len({f.name for f in FAMILIES}) == len({f.code for f in FAMILIES}) == len(FAMILIES)
+    assert sorted(f.code for f in FAMILIES) == sorted(ak.CODES)
+    with pytest.raises(ValueError, match="unknown analytic IK family 'nope'"):
+        family('nope')
+    r = load_robot('ur5e')
+    with pytest.raises(ValueError, match='unknown analytic family code'):
+        ak.candidates(99, r.kernel_pack, np.eye(4), np.zeros(6))

@@ -244,3 +244,34 @@ def test_world_transform_and_batch_shapes():
     big = random_q(r, np.random.default_rng(7), 500)  # parallel path
     np.testing.assert_array_equal(kin.forward_kinematics(r, big)[123],
                                   kin.forward_kinematics(r, big[123]))
+
+
+@pytest.mark.parametrize('name', ROBOTS)
+def test_kernel_pack_layout_helpers_agree_with_the_model(name):
+    from dh_kinematics import _kernels
+    r = load_robot(name)
+    has_tool = r.T_n_tool is not None
+    assert _kernels.has_tool_at(r.kernel_pack, r.n) == has_tool
+    assert _kernels.n_frames(r.n, has_tool) == r.n_frames == len(kin.forward_kinematics(
+        r, r.q_home))
+    assert [_kernels.is_prismatic_at(r.kernel_pack, i) for i in range(r.n)] == \
+        [j.is_prismatic for j in r.joints]
+
+
+@pytest.mark.parametrize('name', [n for n in ROBOTS if load_robot(n).convention == 'standard'])
+def test_fixed_link_factors_split_eq_3_10(name):
+    """A_i = Rot_{z,theta} Trans_{z,d} F_i with F_i = Trans_{x,a} Rot_{x,alpha}, by hand."""
+    r = load_robot(name)
+    q = np.random.default_rng(2).uniform(np.maximum(r.lower, -3), np.minimum(r.upper, 3))
+    A, F = kin.link_transforms(r, q), kin.fixed_link_factors(r)
+    for i, j in enumerate(r.joints):
+        th, d = (j.theta, j.d + q[i]) if j.is_prismatic else (j.theta + q[i], j.d)
+        M = np.eye(4)
+        M[:3, :3] = rot('z', th)
+        M[2, 3] = d
+        Fi = np.eye(4)
+        Fi[:3, :3], Fi[0, 3] = rot('x', j.alpha), j.a
+        np.testing.assert_allclose(F[i], Fi, atol=1e-15)
+        np.testing.assert_allclose(M @ F[i], A[i], atol=1e-12)
+    with pytest.raises(ValueError, match='standard DH only'):
+        kin.fixed_link_factors(load_robot('panda'))

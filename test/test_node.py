@@ -293,14 +293,13 @@ def test_solve_ik_unreachable_is_a_failure_within_the_timeout(client):
     res = call(client.node, client.ik, _ik_request(T, seed=np.zeros(6)))
     assert res.error_code.val == E.NO_IK_SOLUTION
     assert res.position_error > 1.0
-    # reachable position, impossible orientation tolerance within a tiny timeout -> TIMED_OUT
+    # a closed form is no search: it answers (in microseconds) whatever the timeout; the
+    # numerical TIMED_OUT is test_reliability's test_ik_stays_available_under_long_searches
     q = np.array([0.4, -1.0, 1.3, -0.8, 1.2, 0.5])
     req = _ik_request(kin.end_pose(ROBOT, q), seed=-q)
     req.timeout.nanosec = 100_000    # 0.1 ms
-    t0 = time.monotonic()
     res = call(client.node, client.ik, req)
-    assert time.monotonic() - t0 < 2.0
-    assert res.error_code.val in (E.TIMED_OUT, E.SUCCESS)
+    assert res.error_code.val == E.SUCCESS and res.solver == 'analytic:ur', res.message
 
 
 @pytest.mark.parametrize('mutate,text', [
@@ -557,9 +556,34 @@ def test_stream_priority_puts_the_stream_and_receive_threads_under_sched_fifo(rc
         assert 'stream_priority 7: cannot use SCHED_FIFO' in err
 
 
-def test_launch_file_is_valid_python():
-    src = open(os.path.join(os.path.dirname(HERE), 'launch', 'dh_kinematics_launch.py')).read()
-    compile(src, 'dh_kinematics_launch.py', 'exec')
+def test_launch_file_matches_the_node_contract():
+    """What the launch file starts exists: executables, node name, parameters, defaults.
+
+    Read from its syntax tree (launch_ros has no PyPI wheel; with it installed the test
+    below also runs it).
+    """
+    import ast
+    from dh_kinematics.ros import params
+    root = os.path.dirname(HERE)
+    tree = ast.parse(open(os.path.join(root, 'launch', 'dh_kinematics_launch.py')).read())
+    setup = open(os.path.join(root, 'setup.py')).read()
+    calls = [n for n in ast.walk(tree) if isinstance(n, ast.Call) and
+             isinstance(n.func, ast.Name)]
+    kw = [{k.arg: k.value for k in c.keywords} for c in calls if c.func.id == 'Node']
+    assert [ast.literal_eval(k['executable']) for k in kw] == ['dh_kinematics_node',
+                                                               'demo_joint_states']
+    for k in kw:
+        assert f"'{ast.literal_eval(k['executable'])} = " in setup
+    assert ast.literal_eval(kw[0]['name']) == 'dh_kinematics'
+    declared = {p.name: p.default for p in params.PARAMETERS}
+    for d in kw[0]['parameters'].elts:
+        for key in d.keys:
+            assert ast.literal_eval(key) in declared, ast.literal_eval(key)
+    args = {ast.literal_eval(c.args[0]): {k.arg: ast.literal_eval(k.value)
+                                          for k in c.keywords}
+            for c in calls if c.func.id == 'DeclareLaunchArgument'}
+    for name in ('robot_config', 'frame_prefix'):
+        assert args[name]['default_value'] == declared[name], name
 
 
 @pytest.mark.skipif(subprocess.run([sys.executable, '-c', 'import launch_ros'],

@@ -549,3 +549,60 @@ def test_sigint_under_stream_and_ik_load_exits_without_errors(rclpy_session):
             p.kill()
     assert interrupted and code == 0, err
     assert 'Traceback' not in err and '[ERROR]' not in err, err
+
+
+@pytest.mark.ros
+def test_ik_stays_available_under_long_searches(rclpy_session):
+    """Two clients keep 4 s searches in flight: short requests still answer within 1 s.
+
+    Panda (numerical IK). Ordinary 0.05 s requests come back SUCCESS, an unattainable
+    tolerance TIMED_OUT by its 2 ms deadline, ComputeFK keeps answering, and the long
+    searches (prefer manipulability: they search until the deadline) return SUCCESS.
+    """
+    import rclpy
+    from dh_kinematics_interfaces.msg import KinematicsErrorCode as E
+    from dh_kinematics_interfaces.srv import ComputeFK, SolveIK
+    from dh_kinematics.ros.conversions import pose_from_matrix
+    panda = load_robot('panda')
+    p = start_node('-r', '__ns:=/avail', '-p', 'robot_config:=panda')
+    node = rclpy.create_node('availability_client')
+    ik = node.create_client(SolveIK, '/avail/dh_kinematics/solve_ik')
+    fk = node.create_client(ComputeFK, '/avail/dh_kinematics/compute_fk')
+    rng = np.random.default_rng(4)
+    lo, hi = np.maximum(panda.lower, -np.pi), np.minimum(panda.upper, np.pi)
+
+    def request(seconds, prefer=0, tol=0.0):
+        req = SolveIK.Request()
+        req.target.pose = pose_from_matrix(kin.end_pose(panda, rng.uniform(lo, hi)))
+        req.seed.name = list(panda.joint_names)
+        req.seed.position = rng.uniform(lo, hi).tolist()
+        req.timeout.sec, req.timeout.nanosec = divmod(int(seconds * 1e9), 1_000_000_000)
+        req.prefer, req.position_tolerance, req.orientation_tolerance = prefer, tol, tol
+        return req
+    try:
+        assert ik.wait_for_service(timeout_sec=60)
+        long = [ik.call_async(request(4.0, prefer=2)) for _ in range(2)]
+        t_long = time.monotonic()
+        spin_until(node, lambda: False, 0.3)
+        for _ in range(10):
+            t0 = time.monotonic()
+            res = call(node, ik, request(0.05))
+            assert res.error_code.val == E.SUCCESS, res.message
+            assert time.monotonic() - t0 < 1.0
+            t0 = time.monotonic()
+            res = call(node, fk, ComputeFK.Request(robot_state=request(0.05).seed))
+            assert res.error_code.val == E.SUCCESS and time.monotonic() - t0 < 1.0
+        t0 = time.monotonic()
+        # tolerances below rounding: the search runs into its 2 ms deadline (its 200 attempts
+        # take over 10 ms)
+        res = call(node, ik, request(0.002, tol=1e-300))
+        assert res.error_code.val == E.TIMED_OUT, res.message
+        assert 0.002 <= time.monotonic() - t0 < 1.0
+        assert not all(f.done() for f in long)           # still searching meanwhile
+        assert spin_until(node, lambda: all(f.done() for f in long), 6.0)
+        assert time.monotonic() - t_long >= 4.0
+        assert [f.result().error_code.val for f in long] == [E.SUCCESS] * 2
+    finally:
+        node.destroy_node()
+        code, _, err = stop(p)
+        assert code == 0, err
