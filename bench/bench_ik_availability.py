@@ -22,7 +22,7 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 
-from common import NodeUnderTest, spin_until_done  # noqa: E402
+from common import NodeUnderTest, spin_for  # noqa: E402
 
 
 def main(argv=None):
@@ -66,17 +66,17 @@ def main(argv=None):
         assert ik.wait_for_service(timeout_sec=60), 'node did not start'
         in_flight = [(ik.call_async(request(args.long_timeout, 2)), time.monotonic())
                      for _ in range(args.long)]
-        spin_until_done(node, lambda: False, 0.5)    # the long searches are running
+        spin_for(node, 0.5)    # the long searches are running
         for _ in range(args.short):
             t0 = time.monotonic()
             f = ik.call_async(request(0.05, 0))
-            spin_until_done(node, f.done, 5.0)
+            rclpy.spin_until_future_complete(node, f, timeout_sec=5.0)
             short.append((time.monotonic() - t0, f.result().error_code.val if f.done() else None))
             for cli, req in ((fk, ComputeFK.Request(robot_state=request(0.05, 0).seed)),
                              (get, GetParameters.Request(names=['max_ik_timeout']))):
                 t0 = time.monotonic()
                 g = cli.call_async(req)
-                spin_until_done(node, g.done, 5.0)
+                rclpy.spin_until_future_complete(node, g, timeout_sec=5.0)
                 others.append((time.monotonic() - t0, g.done()))
             for k, (lf, started) in enumerate(in_flight):       # keep every long one going
                 if lf.done():
@@ -84,7 +84,7 @@ def main(argv=None):
                     long_codes[code] = long_codes.get(code, 0) + 1
                     in_flight[k] = (ik.call_async(request(args.long_timeout, 2)),
                                     time.monotonic())
-            spin_until_done(node, lambda: False, args.gap)
+            spin_for(node, args.gap)
         still = sum(1 for lf, _ in in_flight if not lf.done())
     finally:
         node.destroy_node()

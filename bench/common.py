@@ -156,22 +156,21 @@ def cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
-def spin_until_done(node, done, timeout):
-    """Spin ``node`` until ``done()`` or ``timeout`` seconds; return ``done()``."""
-    import time
-
+def spin_for(node, seconds):
+    """Serve ``node``'s callbacks for ``seconds``."""
     import rclpy
-    end = time.monotonic() + timeout
-    while not done() and time.monotonic() < end:
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
         rclpy.spin_once(node, timeout_sec=min(0.01, max(0.0, end - time.monotonic())))
-    return done()
 
 
 def call_service(node, client, request, timeout=10.0):
     """Call a service from a benchmark; return the response (AssertionError on no answer)."""
+    import rclpy
     assert client.wait_for_service(timeout_sec=timeout), f'{client.srv_name} not available'
     future = client.call_async(request)
-    assert spin_until_done(node, future.done, timeout), f'{client.srv_name}: no response'
+    rclpy.spin_until_future_complete(node, future, timeout_sec=timeout)
+    assert future.done(), f'{client.srv_name}: no response'
     return future.result()
 
 
