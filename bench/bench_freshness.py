@@ -25,18 +25,18 @@ sys.path.insert(0, HERE)
 
 from common import freeze_gc, NodeUnderTest, run_rate, TfLatencyProbe  # noqa: E402
 
-COUNTS = re.compile(r'(\d+) joint_states messages taken, (\d+) outputs published, (\d+) '
-                    r'skipped for fresher ones, (\d+) dropped')
+COUNTS = re.compile(r'(\d+) joint_states messages taken, (\d+) outputs published, (?:(\d+) '
+                    r'skipped for fresher ones, )?(\d+) dropped')   # (builds before 13: none)
 
 
-def run(robot, rate, seconds, contend):
+def run(robot, rate, seconds, contend, cmd=None):
     """One node, one rate: return (stats, taken, published, skipped, dropped)."""
     import rclpy
     from sensor_msgs.msg import JointState
     prefix = ['taskset', '-c', '1'] if contend else []
     hog = subprocess.Popen(prefix + [sys.executable, '-c', 'while True: pass']) if contend \
         else None
-    under_test = NodeUnderTest(robot.name, prefix=prefix)
+    under_test = NodeUnderTest(robot.name, prefix=prefix, cmd=cmd)
     node = rclpy.create_node('bench_freshness')
     probe = TfLatencyProbe('bench_freshness_probe')
     pub = node.create_publisher(JointState, 'joint_states', 1000)
@@ -56,7 +56,7 @@ def run(robot, rate, seconds, contend):
             hog.kill()
             hog.wait()
     m = COUNTS.search(under_test.counts())
-    counts = tuple(int(v) for v in m.groups()) if m else (-1,) * 4
+    counts = tuple(int(v or 0) for v in m.groups()) if m else (-1,) * 4
     return (stats,) + counts
 
 
@@ -68,6 +68,8 @@ def main(argv=None):
                     default=[250, 500, 750, 1000, 1500, 2000, 3000, 4000])
     ap.add_argument('--sustained', type=float, help='skip the search: R in Hz')
     ap.add_argument('--no-contend', dest='contend', action='store_false')
+    ap.add_argument('--node-cmd', help='a shell command that runs another build of the node '
+                    '(for a comparison in the same run); ROS arguments are appended')
     args = ap.parse_args(argv)
     sys.setswitchinterval(1e-4)
     os.sched_setaffinity(0, {0})
@@ -83,12 +85,13 @@ def main(argv=None):
     print(head, flush=True)
 
     def row(phase, rate, seconds):
-        s, taken, published, skipped, dropped = run(robot, rate, seconds, args.contend)
+        s, taken, published, skipped, dropped = run(robot, rate, seconds, args.contend, cmd)
         print(f'| {phase} | {rate:.0f} | {s["sent"]} | {s["sent"] / s["seconds"]:.0f} | '
               f'{s["received"]} | {s["p50_us"] / 1e3:.1f} ms | {s["p99_us"] / 1e3:.1f} ms | '
               f'{s["max_us"] / 1e3:.1f} ms | {taken} | {published} | {skipped} | {dropped} |',
               flush=True)
         return s, skipped, dropped
+    cmd = ['bash', '-c', args.node_cmd + ' "$@"', 'node'] if args.node_cmd else None
     R = args.sustained
     if R is None:
         for rate in args.rates:

@@ -32,6 +32,8 @@ def main(argv=None):
     ap.add_argument('--ik-calls', type=int, default=200)
     ap.add_argument('--stream-priority', type=int, default=0,
                     help="the node's stream_priority parameter (SCHED_FIFO, 0: off)")
+    ap.add_argument('--node-cmd', help='a shell command that runs another build of the node '
+                    '(for a comparison in the same run); ROS arguments are appended')
     args = ap.parse_args(argv)
 
     sys.setswitchinterval(1e-4)  # the receiver thread must not wait 5 ms for the GIL
@@ -45,7 +47,8 @@ def main(argv=None):
     from dh_kinematics.ros.conversions import pose_from_matrix
 
     robot = load_robot(args.robot)
-    under_test = NodeUnderTest(args.robot, args.stream_priority)
+    cmd = ['bash', '-c', args.node_cmd + ' "$@"', 'node'] if args.node_cmd else None
+    under_test = NodeUnderTest(args.robot, args.stream_priority, cmd=cmd)
     rclpy.init()
     node = rclpy.create_node('bench_node_client')
     probe = TfLatencyProbe('bench_node_receiver')

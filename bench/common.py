@@ -51,14 +51,14 @@ class NodeUnderTest:
     A stderr pipe read only at the end would fill and block the node's logging.
     """
 
-    def __init__(self, robot, stream_priority=0, extra=(), prefix=()):
+    def __init__(self, robot, stream_priority=0, extra=(), prefix=(), cmd=None):
         import subprocess
         import threading
         from dh_kinematics.ros.executables import command
         args = ['--ros-args', '-p', f'robot_config:={robot}', '-p',
                 f'stream_priority:={stream_priority}', *extra]
         self.proc = subprocess.Popen(
-            list(prefix) + command('dh_kinematics_node') + args,
+            list(prefix) + (list(cmd) if cmd else command('dh_kinematics_node')) + args,
             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         self.pid = self.proc.pid
         self.log = []

@@ -3,7 +3,9 @@
 Node: iiwa14 (7 DOF, numerical IK). This process publishes joint states and receives /tf
 (raw), as bench_node.py; a second process runs ``--clients`` IK client threads, a third of them
 asking impossible targets with long (0.5 s) timeouts. Reports per minute: sent, received,
-p50 / p99 latency; the longest catch-up burst (messages published back to back after the
+p50 / p99 latency (receive time - stamp of the joint state: with the publisher sending
+continuously, the age of /tf relative to the newest joint state, issue 13's freshness
+figure); the longest catch-up burst (messages published back to back after the
 publisher fell behind its schedule); and the node's resident memory at start and end.
 
     python bench/soak.py --minutes 10
@@ -19,7 +21,6 @@ import time
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.join(os.path.dirname(HERE), 'test'))
 sys.path.insert(0, HERE)
 
 from common import freeze_gc, NodeUnderTest, TfLatencyProbe  # noqa: E402, I100
@@ -111,7 +112,7 @@ def main(argv=None):
     import rclpy
     from sensor_msgs.msg import JointState
     from dh_kinematics.robot_yaml import load_robot
-    from dh_kinematics.ros.demo import demo_trajectory
+    from dh_kinematics.demo_motion import demo_trajectory
 
     robot = load_robot('iiwa14')
     node_p = NodeUnderTest('iiwa14', args.stream_priority)

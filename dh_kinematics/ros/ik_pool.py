@@ -30,8 +30,8 @@ import time
 
 import numpy as np
 
-from ..ik import IKResult, IKStatus
-from ..ik._kernels import end_error
+from ..ik import IKResult, IKStatus, pose_error
+from ..kinematics import end_pose
 
 #: Requests with a timeout up to this many seconds use the short lane.
 SHORT_LANE_MAX = 0.25
@@ -56,9 +56,8 @@ class WorkerDied(RuntimeError):
 def timed_out(robot, T, seed, message):
     """Return a TIMED_OUT IKResult for the seed (the middle of the limits when None)."""
     q = robot.q_middle if seed is None else np.asarray(seed, dtype=float)
-    ep, eo = end_error(np.ascontiguousarray(q, dtype=float), robot.kernel_pack,
-                       np.ascontiguousarray(T, dtype=float))
-    return IKResult(IKStatus.TIMED_OUT, q, ep, eo, message, solver='none')
+    _, ep, eo = pose_error(end_pose(robot, q), T)
+    return IKResult(IKStatus.TIMED_OUT, q, float(ep), float(eo), message, solver='none')
 
 
 def warm_up_timed_out(robot):
