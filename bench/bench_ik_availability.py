@@ -32,6 +32,8 @@ def main(argv=None):
     ap.add_argument('--long-timeout', type=float, default=10.0)
     ap.add_argument('--short', type=int, default=20, help='ordinary requests to time')
     ap.add_argument('--gap', type=float, default=0.2, help='seconds between ordinary requests')
+    ap.add_argument('--node-cmd', help='a shell command that runs another build of the node '
+                    '(for a comparison in the same run); ROS arguments are appended')
     args = ap.parse_args(argv)
     os.environ.setdefault('ROS_DOMAIN_ID', str(150 + os.getpid() % 50))
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
@@ -55,7 +57,8 @@ def main(argv=None):
         req.prefer = prefer
         return req
 
-    under_test = NodeUnderTest(args.robot)
+    under_test = NodeUnderTest(args.robot, cmd=['bash', '-c', args.node_cmd + ' "$@"', 'node']
+                               if args.node_cmd else None)
     rclpy.init()
     node = rclpy.create_node('bench_ik_availability')
     ik = node.create_client(SolveIK, '/dh_kinematics/solve_ik')
@@ -71,7 +74,8 @@ def main(argv=None):
             t0 = time.monotonic()
             f = ik.call_async(request(0.05, 0))
             rclpy.spin_until_future_complete(node, f, timeout_sec=5.0)
-            short.append((time.monotonic() - t0, f.result().error_code.val if f.done() else None))
+            short.append((time.monotonic() - t0, f.result().error_code.val if f.done() else
+                          None))
             for cli, req in ((fk, ComputeFK.Request(robot_state=request(0.05, 0).seed)),
                              (get, GetParameters.Request(names=['max_ik_timeout']))):
                 t0 = time.monotonic()
