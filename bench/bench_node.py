@@ -42,6 +42,7 @@ def main(argv=None):
     import rclpy
     from sensor_msgs.msg import JointState
     from dh_kinematics_interfaces.srv import SolveIK
+    from moveit_msgs.srv import GetPositionIK
     from dh_kinematics.kinematics import end_pose
     from dh_kinematics.robot_yaml import load_robot
     from dh_kinematics.ros.conversions import pose_from_matrix
@@ -80,24 +81,42 @@ def main(argv=None):
             print(f'\nhighest rate with no message lost: {best} Hz')
         rng = np.random.default_rng(0)
         lo, hi = np.maximum(robot.lower, -np.pi), np.minimum(robot.upper, np.pi)
-        times, ok = [], 0
-        for _ in range(args.ik_calls if args.ik_calls > 0 else 0):
-            q = rng.uniform(lo, hi)
-            T = end_pose(robot, q)
-            req = SolveIK.Request()
-            req.target.pose = pose_from_matrix(T)
-            req.seed.name = list(robot.joint_names)
-            req.seed.position = [float(v) for v in rng.uniform(lo, hi)]
-            req.timeout.nanosec = 50_000_000
-            t0 = time.perf_counter()
-            res = call_service(node, ik, req)
-            times.append(time.perf_counter() - t0)
-            ok += res.error_code.val == 1
-        t = np.array(times) * 1e3
-        if len(t):
-            print(f'\nIK service round trip ({args.ik_calls} random reachable targets, random '
-                  f'seeds, 50 ms timeout): solved {ok}, median {np.median(t):.2f} ms, '
-                  f'p95 {np.percentile(t, 95):.2f} ms')
+        n_ik = max(args.ik_calls, 0)
+        targets = [(end_pose(robot, rng.uniform(lo, hi)), rng.uniform(lo, hi))
+                   for _ in range(n_ik)]
+        moveit = node.create_client(GetPositionIK, '/dh_kinematics/moveit/compute_ik') \
+            if not args.node_cmd else None
+        kinds = ['SolveIK'] + (['GetPositionIK (MoveIt)'] if moveit is not None else [])
+        times = {k: [] for k in kinds}
+        ok = dict.fromkeys(kinds, 0)
+        for n, (T, seed) in enumerate(targets):
+            # interleaved, the order alternating: both see the same machine
+            for kind in (kinds if n % 2 else kinds[::-1]):
+                if kind == 'SolveIK':
+                    req, cli = SolveIK.Request(), ik
+                    req.target.pose = pose_from_matrix(T)
+                    js = req.seed
+                    req.timeout.nanosec = 50_000_000
+                else:
+                    req, cli = GetPositionIK.Request(), moveit
+                    r = req.ik_request
+                    r.group_name, r.ik_link_name = robot.name, robot.frame_names[-1]
+                    r.pose_stamped.header.frame_id = robot.base_frame
+                    r.pose_stamped.pose = pose_from_matrix(T)
+                    r.avoid_collisions = True
+                    r.timeout.nanosec = 50_000_000
+                    js = r.robot_state.joint_state
+                js.name, js.position = list(robot.joint_names), [float(v) for v in seed]
+                t0 = time.perf_counter()
+                res = call_service(node, cli, req)
+                times[kind].append(time.perf_counter() - t0)
+                ok[kind] += res.error_code.val == 1
+        rows = [f'| {k} | {ok[k]} of {n_ik} | {np.median(times[k]) * 1e3:.2f} ms | '
+                f'{np.percentile(times[k], 95) * 1e3:.2f} ms |' for k in kinds if times[k]]
+        if n_ik:
+            print(f'\nIK service round trip ({n_ik} random reachable targets, random seeds, '
+                  '50 ms timeout, the same targets for both):\n\n| service | solved | median '
+                  '| p95 |\n|---|---|---|---|\n' + '\n'.join(rows))
     finally:
         probe.close()
         node.destroy_node()

@@ -136,6 +136,10 @@ class JointStateMerger:
         return MergeResult(True, updated=idx.tolist(), unknown=unknown, out_of_limits=out,
                            clock_reset=reset)
 
+    def index_of(self, name: str) -> Optional[int]:
+        """Return the robot joint index an incoming name maps to (remaps applied), or None."""
+        return self._index.get(name)
+
     def joint_vector(self, names: Sequence[str], positions: Sequence[float], fallback=None):
         """Return a full q from a (seed-like) name/position list, for service requests.
 

@@ -62,3 +62,44 @@ def test_tf_message_type_hash_is_jazzys(ros_node):
     assert str(info[0].topic_type_hash) == \
         'RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087'
     ros_node.destroy_publisher(pub)
+
+
+#: Jazzy's type hashes (moveit_msgs 2.6.0, object_recognition_msgs 2.0.0).
+MOVEIT_HASHES = {
+    'moveit_msgs/srv/GetPositionIK':
+        'RIHS01_054ed6f6f71a09b01b5246c5d80beb4dacc6f444f58df039849c76292933e9e3',
+    'moveit_msgs/srv/GetPositionFK':
+        'RIHS01_2f16ec361a135d84b85a29385abeb9eeb025e39c09038bd6b2826645edc7edad',
+    'moveit_msgs/msg/PositionIKRequest':
+        'RIHS01_200709be614f71f4d11d0bdd672785db28d27f7a10b516d9b961706a0c7f6d7d',
+    'moveit_msgs/msg/RobotState':
+        'RIHS01_7c516dc15713e545cb2836c5ca745fbdcfcc10de4855a41c83e6b4bf1afc3f83',
+    'moveit_msgs/msg/MoveItErrorCodes':
+        'RIHS01_dcda8a9950cf6dd6ac221c2c0d2509f52f136afa0403dd19beacdf07e83e4a07',
+    'object_recognition_msgs/msg/ObjectType':
+        'RIHS01_5eb3ee3976403366d7c50d7dbee8bec96b3bced1e752674a7194a35841632134',
+}
+
+
+@pytest.mark.parametrize('name', sorted(MOVEIT_HASHES))
+def test_moveit_interface_type_hashes_are_jazzys(name, ros_node):
+    """The stand-in (or real) moveit_msgs / object_recognition_msgs types hash as Jazzy's.
+
+    Messages: the hash on the wire (a publisher's endpoint info); services: the hash rosidl
+    wrote into the installed interface description.
+    """
+    import importlib
+    import json
+    import os
+    from ament_index_python.packages import get_package_share_directory
+    pkg, kind, type_name = name.split('/')
+    if kind == 'msg':
+        msg = getattr(importlib.import_module(f'{pkg}.msg'), type_name)
+        topic = f'smoke/hash_{type_name}'
+        pub = ros_node.create_publisher(msg, topic, 1)
+        assert str(ros_node.get_publishers_info_by_topic(topic)[0].topic_type_hash) == \
+            MOVEIT_HASHES[name]
+        ros_node.destroy_publisher(pub)
+    with open(os.path.join(get_package_share_directory(pkg), kind, type_name + '.json')) as f:
+        hashes = {h['type_name']: h['hash_string'] for h in json.load(f)['type_hashes']}
+    assert hashes[name] == MOVEIT_HASHES[name]

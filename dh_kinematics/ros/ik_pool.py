@@ -133,9 +133,13 @@ class _Lane:
         child.close()
         # the kernels load now (about 2 s), so that the service is only advertised once a
         # request can be served within its timeout
-        if not parent.poll(120):
-            raise RuntimeError(f'IK {self.name} lane: the worker did not start within 120 s')
-        parent.recv()
+        try:
+            if not parent.poll(120):
+                raise RuntimeError(f'IK {self.name} lane: the worker did not start in 120 s')
+            parent.recv()
+        except (EOFError, OSError):
+            raise RuntimeError(f'IK {self.name} lane: the worker process ended while starting '
+                               f'(exit status {self.proc.exitcode})') from None
         self._conn = parent
         self._send_lock = threading.Lock()
         self._reader = threading.Thread(target=self._read, args=(parent, self.proc),

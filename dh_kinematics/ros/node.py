@@ -4,7 +4,8 @@
   is the one place where a change takes effect;
 * :mod:`.robot_state`: robot, joint-state merger, output layout and writer, URDF;
 * :mod:`.stream`: joint_states -> newest merged state -> /tf and poses, on its own thread;
-* :mod:`.services`: request -> core -> response, plain functions;
+* :mod:`.services`, :mod:`.moveit_services`: request -> core -> response, plain functions
+  (our SolveIK / ComputeFK, and MoveIt's GetPositionIK / GetPositionFK);
 * :mod:`.ik_pool`: numerical IK in worker processes; closed forms answer in the node;
 * :mod:`.main`: process set-up, spin, shutdown.
 
@@ -14,6 +15,7 @@ The parameter / topic / service contract is in the README.
 from dh_kinematics_interfaces.msg import KinematicsErrorCode
 from dh_kinematics_interfaces.srv import ComputeFK, SolveIK
 from geometry_msgs.msg import PoseArray, PoseStamped
+from moveit_msgs.srv import GetPositionFK, GetPositionIK
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.event_handler import SubscriptionEventCallbacks
@@ -26,7 +28,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from tf2_msgs.msg import TFMessage
 
-from . import params, services
+from . import moveit_services, params, services
 from .conversions import transform_stamped
 from .ik_pool import IKPool, ShuttingDown, warm_up_timed_out, WorkerDied
 from .rclpy_adapter import check_contract
@@ -107,6 +109,13 @@ class DhKinematicsNode(Node):
                             callback_group=ReentrantCallbackGroup())
         self.create_service(ComputeFK, '~/compute_fk', self._on_compute_fk,
                             callback_group=MutuallyExclusiveCallbackGroup())
+        # MoveIt's types under names of their own: move_group's /compute_ik and /compute_fk
+        # may run in the same stack (remap to them where there is no move_group)
+        self.create_service(GetPositionIK, '~/moveit/compute_ik', self._on_moveit_ik,
+                            callback_group=ReentrantCallbackGroup())
+        self.create_service(GetPositionFK, '~/moveit/compute_fk', self._on_moveit_fk,
+                            callback_group=MutuallyExclusiveCallbackGroup())
+        self._warned = set()
 
     # -- parameters ------------------------------------------------------------------------
     def _on_set_parameters(self, parameters):
@@ -177,19 +186,69 @@ class DhKinematicsNode(Node):
         except Exception as exc:  # noqa: B902 -- the node must keep serving
             return self._failed(response, exc)
 
+    async def _solve(self, p):
+        """Return the IKResult of an IKProblem: a closed form here, a search in the pool."""
+        # a closed form answers in microseconds: here, without a worker
+        result = solve_closed_form(p.robot, p.T_0_target, p.seed, p.position_tolerance,
+                                   p.orientation_tolerance, p.position_only, p.prefer)
+        if result is None:
+            result = await self._solve_in_pool(p)
+        return result
+
     async def _on_solve_ik(self, request, response):
         state = self._state
         try:
             p = services.ik_problem(state, self.config, self.streamer.latest_q(state), request)
-            # a closed form answers in microseconds: here, without a worker
-            result = solve_closed_form(p.robot, p.T_0_target, p.seed, p.position_tolerance,
-                                       p.orientation_tolerance, p.position_only, p.prefer)
-            if result is None:
-                result = await self._solve_in_pool(p)
-            return services.solve_ik_response(response, state.robot, result,
+            return services.solve_ik_response(response, state.robot, await self._solve(p),
                                               request.all_solutions)
         except Exception as exc:  # noqa: B902 -- the node must keep serving
             return self._failed(response, exc)
+
+    def _warn_once(self, key, message):
+        if key not in self._warned:
+            self._warned.add(key)
+            self.get_logger().warning(message)
+
+    def _ignored(self, names):
+        for n in names:
+            self._warn_once(('joint', n), f'MoveIt robot_state: ignoring joint {n!r} (not in '
+                            f'robot {self._state.robot.name})')
+
+    def _failed_moveit(self, response, exc):
+        """Answer a MoveIt request that raised: its code, or FAILURE naming the cause."""
+        if isinstance(exc, RequestError):
+            self.get_logger().warning(f'request refused: {exc}', throttle_duration_sec=1.0)
+            return moveit_services.refuse(response, exc)
+        message = str(exc) if isinstance(exc, (ShuttingDown, WorkerDied)) else \
+            f'internal error: {exc!r}'
+        if not isinstance(exc, (ShuttingDown, WorkerDied)):
+            self.get_logger().error(message)
+        moveit_services.set_error(response.error_code, KinematicsErrorCode.FAILURE, message)
+        return response
+
+    async def _on_moveit_ik(self, request, response):
+        state = self._state
+        try:
+            p, ignored = moveit_services.ik_problem(state, self.config,
+                                                    self.streamer.latest_q(state), request)
+            self._ignored(ignored)
+            if request.ik_request.avoid_collisions:
+                self._warn_once('avoid_collisions', 'GetPositionIK avoid_collisions: this node '
+                                'has no collision model; solutions are not collision-checked')
+            return moveit_services.ik_response(response, state.robot, await self._solve(p))
+        except Exception as exc:  # noqa: B902 -- the node must keep serving
+            return self._failed_moveit(response, exc)
+
+    def _on_moveit_fk(self, request, response):
+        state = self._state
+        try:
+            response, ignored = moveit_services.compute_fk(
+                state, self.streamer.latest_q(state), request, response,
+                self.get_clock().now().to_msg())
+            self._ignored(ignored)
+            return response
+        except Exception as exc:  # noqa: B902 -- the node must keep serving
+            return self._failed_moveit(response, exc)
 
     def _solve_in_pool(self, problem):
         """Return an rclpy Future of the pool's answer: awaiting it holds no executor thread."""

@@ -73,6 +73,9 @@ PARAMETERS: Tuple[Param, ...] = (
           'IK position tolerance in metres when a request gives none.', 1e-12, 1.0),
     Param('default_orientation_tolerance', DEFAULT_ORIENTATION_TOLERANCE,
           'IK orientation tolerance in radians when a request gives none.', 1e-12, 3.2),
+    Param('move_group', '',
+          "Planning group name that MoveIt's GetPositionIK requests must give (group_name); "
+          "empty: the robot's name."),
     Param('stream_priority', 0,
           'SCHED_FIFO priority (1-99) of the joint_states -> /tf thread and the '
           "middleware's receive threads, like the thread_priority of ros2_control (needs "
@@ -95,6 +98,7 @@ class Config:
     max_ik_timeout: float
     default_position_tolerance: float
     default_orientation_tolerance: float
+    move_group: str
     stream_priority: int
 
     def check(self):

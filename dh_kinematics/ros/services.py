@@ -92,21 +92,33 @@ def joint_state(robot, q):
 
 
 # -- ComputeFK -----------------------------------------------------------------------------
-def compute_fk(state, latest, request, response, stamp):
-    """Fill a ComputeFK response: poses of fk_link_names in header.frame_id."""
-    q = joint_vector(state, request.robot_state, 'robot_state', latest)
+def fk_poses(state, q, ref, names, stamp):
+    """Return PoseStamped of the frames ``names`` (empty: all) in frame ``ref`` for q.
+
+    ``ref`` empty: the base. RequestError FRAME_TRANSFORM_FAILURE for an unknown ``ref``,
+    INVALID_LINK_NAME for an unknown name; frame names with or without the prefix.
+    """
     T_all = forward_kinematics(state.robot, q)
-    ref = request.header.frame_id or state.layout.base
+    ref = ref or state.layout.base
     T_ref = frame_in_base(state, T_all, frame_index(state, ref, Codes.FRAME_TRANSFORM_FAILURE))
     T_ref_inv = invert_transform(T_ref, check=False)
     prefix = state.layout.prefix
-    names = list(request.fk_link_names) or list(state.layout.poses)
-    for name in names:
+    out = []
+    for name in names or state.layout.poses:
         T = T_ref_inv @ frame_in_base(state, T_all, frame_index(state, name))
         p = PoseStamped()
         p.header.stamp = stamp
         p.header.frame_id = ref if ref.startswith(prefix) else prefix + ref
         p.pose = pose_from_matrix(T)
+        out.append((name, p))
+    return out
+
+
+def compute_fk(state, latest, request, response, stamp):
+    """Fill a ComputeFK response: poses of fk_link_names in header.frame_id."""
+    q = joint_vector(state, request.robot_state, 'robot_state', latest)
+    for name, p in fk_poses(state, q, request.header.frame_id, list(request.fk_link_names),
+                            stamp):
         response.pose_stamped.append(p)
         response.fk_link_names.append(name)
     response.error_code.val = Codes.SUCCESS
