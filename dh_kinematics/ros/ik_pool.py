@@ -76,10 +76,15 @@ def _solve(robot, T, kwargs, deadline):
     return solve_ik(robot, T, **dict(kwargs, timeout=remaining))
 
 
-def _worker_main(conn, nice, threads):
+def _worker_main(conn, name, nice, threads):
     """Serve a lane in its process: each request on a thread, answers sent back as (id, result)."""
     from concurrent.futures import ThreadPoolExecutor
     signal.signal(signal.SIGINT, signal.SIG_IGN)     # the node stops the pool
+    try:
+        import ctypes
+        ctypes.CDLL(None).prctl(15, name.encode()[:15])   # PR_SET_NAME: dh_ik_short in top
+    except (OSError, AttributeError):
+        pass
     try:
         os.nice(nice)
     except OSError:
@@ -123,16 +128,27 @@ class _Lane:
         self._lock = threading.Lock()
         self._pending = {}          # id -> (deadline, on_done, robot, T, seed)
         self._closed = False
-        self._start()
+        self._spawn()
 
     def _start(self):
+        self._spawn()
+        self.wait_ready()
+
+    def _spawn(self):
         parent, child = self._ctx.Pipe()
+        self._new_conn = parent
         self.proc = self._ctx.Process(target=_worker_main, name=f'dh_ik_{self.name}',
-                                      args=(child, self._nice, self._threads), daemon=True)
+                                      args=(child, f'dh_ik_{self.name}', self._nice,
+                                            self._threads), daemon=True)
         self.proc.start()
         child.close()
-        # the kernels load now (about 2 s), so that the service is only advertised once a
-        # request can be served within its timeout
+
+    def wait_ready(self):
+        """Wait until the spawned worker has loaded its kernels (about 2 s), then serve it.
+
+        So the service is only advertised once a request can be served within its timeout.
+        """
+        parent = self._new_conn
         try:
             if not parent.poll(120):
                 raise RuntimeError(f'IK {self.name} lane: the worker did not start in 120 s')
@@ -231,7 +247,10 @@ class IKPool:
     def __init__(self, threads=LANE_THREADS):
         ctx = multiprocessing.get_context('spawn')
         self._ids = itertools.count()
+        # both processes start at once, then both are waited for
         self.lanes = {name: _Lane(ctx, name, nice, threads) for name, nice in LANE_NICE.items()}
+        for lane in self.lanes.values():
+            lane.wait_ready()
 
     @staticmethod
     def lane_of(timeout):
