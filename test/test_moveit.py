@@ -41,9 +41,11 @@ def nodes(rclpy_session):
         assert ik.wait_for_service(timeout_sec=60), ik.srv_name
     yield node, clients
     node.destroy_node()
-    for p in procs.values():
+    for name, p in procs.items():
         code, _, err = stop(p)
         assert code == 0, err
+        if name in ROBOTS:   # every plugin request sets avoid_collisions: warned once
+            assert err.count('has no collision model') == 1, err
 
 
 def _pose_stamped(T, frame):
@@ -215,3 +217,25 @@ def test_get_position_fk_matches_the_core(nodes):
     req.fk_link_names, req.header.frame_id = [], 'map'
     res = call(node, fk, req)
     assert res.error_code.val == M.FRAME_TRANSFORM_FAILURE
+
+
+def test_one_tip_in_the_vectors_and_a_deadline_in_the_lane(nodes):
+    from moveit_msgs.msg import MoveItErrorCodes as M
+    node, clients = nodes
+    robot = load_robot('panda')
+    q = (robot.lower + robot.upper) / 2 - 0.3
+    T = kin.end_pose(robot, q)
+    req = plugin_request(robot, T, q + 0.1)
+    r = req.ik_request
+    r.ik_link_names, r.pose_stamped_vector = [r.ik_link_name], [r.pose_stamped]
+    r.ik_link_name, r.pose_stamped = '', type(r.pose_stamped)()    # only the vectors
+    res = call(node, clients['panda'][0], req)
+    assert res.error_code.val == M.SUCCESS, res.error_code.message
+    np.testing.assert_allclose(kin.end_pose(robot, _q(robot, res.solution.joint_state)), T,
+                               atol=1e-6)
+    # a 1 us budget is over before a worker thread takes the search: TIMED_OUT, named
+    req = plugin_request(robot, T, q + 0.1)
+    req.ik_request.timeout.sec, req.ik_request.timeout.nanosec = 0, 1000
+    res = call(node, clients['panda'][0], req)
+    assert res.error_code.val == M.TIMED_OUT, res.error_code.message
+    assert 'timed out' in res.error_code.message

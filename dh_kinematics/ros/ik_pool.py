@@ -71,8 +71,9 @@ def _solve(robot, T, kwargs, deadline):
     # all processes), so time spent queued in the lane is not given again
     remaining = deadline - time.monotonic()
     if remaining <= 0.0:
-        return timed_out(robot, T, kwargs.get('seed'), 'timed out waiting in the IK lane '
-                         f'(all {LANE_THREADS} threads busy with other requests)')
+        return timed_out(robot, T, kwargs.get('seed'), 'timed out before a worker thread '
+                         f'took the request (the timeout of {kwargs.get("timeout", 0):.6g} s '
+                         f'counts from its arrival; {LANE_THREADS} threads a lane)')
     return solve_ik(robot, T, **dict(kwargs, timeout=remaining))
 
 
