@@ -4,6 +4,7 @@
     dh-kinematics fk ROBOT --q Q1 .. Qn [--deg] [--matrix] [--json] | --q-file FILE
     dh-kinematics ik ROBOT --position X Y Z --quaternion QX QY QZ QW [--seed ..] [--all] [--json]
     dh-kinematics urdf ROBOT [-o FILE]
+    dh-kinematics from-urdf URDF [--base LINK] [--tip LINK] [--convention C] [-o FILE]
     dh-kinematics plot ROBOT --q .. -o arm.png
     dh-kinematics bench [--quick]
 
@@ -117,6 +118,10 @@ def cmd_check(args):
     print(f'{robot.name}: {robot.n} joints, {conv}, from {robot.source}')
     print(f'frames: {" -> ".join(robot.frame_names)}')
     print(dh_table(robot))
+    from .ik import structure
+    kind = structure(robot)
+    print(f'analytic IK: {kind} (closed form, all solutions)' if kind else
+          'analytic IK: none (numerical solver)')
     return 0
 
 
@@ -223,6 +228,30 @@ def cmd_urdf(args):
     return 0
 
 
+def cmd_from_urdf(args):
+    from .robot_yaml import robot_to_yaml_string
+    from .urdf_import import robot_from_urdf
+    try:
+        with open(args.urdf) as f:
+            text = f.read()
+    except OSError as exc:
+        raise UsageError(f'{args.urdf}: {exc.strerror}') from None
+    try:
+        robot = robot_from_urdf(text, base=args.base, tip=args.tip, convention=args.convention,
+                                source=args.urdf, name=args.name)
+    except RobotModelError as exc:
+        raise UsageError(str(exc)) from None
+    out = robot_to_yaml_string(robot)
+    if args.output:
+        with open(args.output, 'w') as f:
+            f.write(out)
+        print(f'wrote {args.output}: {robot.n} joints, {robot.world_frame} -> '
+              f'{robot.tool_frame}', file=sys.stderr)
+    else:
+        sys.stdout.write(out)
+    return 0
+
+
 def cmd_plot(args):
     robot = _robot(args.robot)
     q = _joint_values(robot, args.q, args.deg) if args.q is not None else \
@@ -288,6 +317,15 @@ def build_parser():
     u.add_argument('robot')
     u.add_argument('-o', '--output', help='file (default: stdout)')
     u.set_defaults(func=cmd_urdf)
+    fu = sub.add_parser('from-urdf', help="the DH table (robot YAML) of a URDF's chain, by "
+                        "Spong's frame assignment (sec. 3.2.2)")
+    fu.add_argument('urdf', help='URDF file')
+    fu.add_argument('--base', help='first link of the chain (default: the root)')
+    fu.add_argument('--tip', help='last link (default: the only leaf)')
+    fu.add_argument('--convention', choices=('standard', 'modified'), default='standard')
+    fu.add_argument('--name', help="robot name (default: the URDF's)")
+    fu.add_argument('-o', '--output', help='YAML file (default: stdout)')
+    fu.set_defaults(func=cmd_from_urdf)
     pl = sub.add_parser('plot', help='draw the arm and its frames (matplotlib)')
     pl.add_argument('robot')
     pl.add_argument('--q', nargs='+', type=float, help='joint values (default: zero, clipped)')
