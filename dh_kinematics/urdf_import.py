@@ -24,7 +24,7 @@ Degenerate cases, decided the same way every time:
 * prismatic joints: the axis is the line through the joint origin along its direction.
 
 Fixed joints inside the chain fold into the neighbouring transforms; a continuous joint gets
-the limits [-2 pi, 2 pi]. Angles within 1e-12 of 0, +-pi/2, +-pi and lengths within 1e-12 of 0
+the limits [-2 pi, 2 pi]. Angles within 1e-13 of 0, +-pi/2, +-pi and lengths within 1e-13 of 0
 are written exactly. The result is a :class:`~dh_kinematics.robot.Robot` whose FK equals the
 URDF's (tests: to 1e-12).
 """
@@ -40,7 +40,7 @@ from .robot import Joint, PRISMATIC, REVOLUTE, Robot, RobotModelError
 from .transforms.euler import matrix_from_rpy
 
 _TOL = 1e-9            # axes this close to parallel / intersecting are treated as such
-_SNAP = 1e-12
+_SNAP = 1e-13          # values this close to 0, +-pi/2, +-pi (+-1 in matrices) are exact
 CONTINUOUS_LIMIT = 2 * math.pi
 
 
@@ -194,7 +194,7 @@ def _common_normal(p1, u1, p2, u2, prev_origin, prev_x):
         dist = float(np.linalg.norm(d))
         if dist < _TOL:                       # coincident: keep the previous x
             x = prev_x - np.dot(prev_x, u1) * u1
-            return f1, f1, x / np.linalg.norm(x)
+            return f1, f2, x / np.linalg.norm(x)
         return f1, f2, d / dist
     # closest points of two skew lines
     r = p1 - p2
@@ -205,7 +205,8 @@ def _common_normal(p1, u1, p2, u2, prev_origin, prev_x):
     f1, f2 = p1 + t1 * u1, p2 + t2 * u2
     gap = f2 - f1
     if float(np.linalg.norm(gap)) < _TOL:     # intersecting: x = z1 x z2
-        return f1, f1, w / s
+        # f1 and f2 stay each on its own line: a tiny real gap is kept in a, not lost
+        return f1, f2, w / s
     return f1, f2, gap / np.linalg.norm(gap)
 
 

@@ -186,3 +186,44 @@ def test_cli_writes_a_yaml_that_check_reports_with_its_family(tmp_path):
     assert p.returncode == 0, p.stderr
     p = subprocess.run(run + ['check', str(out)], capture_output=True, text=True, timeout=120)
     assert p.returncode == 0 and 'analytic IK: spherical_wrist' in p.stdout, p.stdout
+
+
+def _third_party(rel):
+    """A URDF shipped by example-robot-data (PyPI), which no one here wrote."""
+    from importlib.metadata import distribution
+    root = distribution('example-robot-data').locate_file(
+        'cmeel.prefix/share/example-robot-data/robots')
+    with open(root / rel) as f:
+        return f.read()
+
+
+@pytest.mark.parametrize('rel,base,tip,n,family', [
+    ('panda_description/urdf/panda.urdf', None, 'panda_link8', 7, None),     # 7-DOF
+    ('xarm_description/urdf/xarm7.urdf', None, None, 7, None),
+    ('so_arm_description/urdf/so100.urdf', None, 'gripper', 5, None),       # 5-DOF
+    ('ur_description/urdf/ur5_robot.urdf', None, 'tool0', 6, 'ur'),
+    ('kinova_description/robots/kinova.urdf', None, 'j2s6s200_end_effector', 6, None),
+    ('z1_description/urdf/z1.urdf', None, None, 7, None),
+    # one arm of a two-arm robot: a chain inside a tree
+    ('baxter_description/urdf/baxter.urdf', None, 'left_gripper', 7, None),
+    ('double_pendulum_description/urdf/double_pendulum_continuous.urdf', None, None, 2, None),
+])
+@pytest.mark.parametrize('convention', ['standard', 'modified'])
+def test_third_party_urdfs_against_a_urdf_library(rel, base, tip, n, family, convention):
+    text = _third_party(rel)
+    m = robot_from_urdf(text, base=base, tip=tip, convention=convention, source=rel)
+    assert m.n == n
+    if convention == 'standard':
+        assert structure(m) == family
+    urdf = yourdfpy.URDF.load(io.BytesIO(text.encode()), build_scene_graph=True,
+                              load_meshes=False)
+    order = list(urdf.actuated_joint_names)
+    rng = np.random.default_rng(6)
+    for q in rng.uniform(np.maximum(m.lower, -np.pi), np.minimum(m.upper, np.pi), size=(30, n)):
+        cfg = np.zeros(len(order))
+        for name, v in zip(m.joint_names, q):
+            cfg[order.index(name)] = v
+        urdf.update_cfg(cfg)
+        T_ref = urdf.get_transform(m.tool_frame, m.world_frame)
+        T = kin.forward_kinematics(m, q, world=True)[-1]
+        assert np.abs(T - T_ref).max() < 1e-12, (rel, q)
