@@ -14,6 +14,8 @@ setup(
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
         ('share/' + package_name + '/launch', glob('launch/*')),
+        # dh-kinematics on the PATH once the workspace is sourced (colcon adds bin/)
+        ('bin', ['scripts/dh-kinematics']),
     ],
     install_requires=['setuptools', 'numpy', 'numba', 'PyYAML'],
     package_data={package_name: ['py.typed']},

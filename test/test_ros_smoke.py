@@ -103,3 +103,15 @@ def test_moveit_interface_type_hashes_are_jazzys(name, ros_node):
     with open(os.path.join(get_package_share_directory(pkg), kind, type_name + '.json')) as f:
         hashes = {h['type_name']: h['hash_string'] for h in json.load(f)['type_hashes']}
     assert hashes[name] == MOVEIT_HASHES[name]
+
+
+def test_dh_kinematics_is_on_the_path_of_the_sourced_workspace():
+    """After sourcing install/setup.bash, ``dh-kinematics`` is a command (no ros2 run)."""
+    import shutil
+    import subprocess
+    from ament_index_python.packages import get_package_prefix
+    exe = shutil.which('dh-kinematics')
+    assert exe is not None, 'dh-kinematics is not on PATH'
+    assert exe.startswith(get_package_prefix('dh_kinematics')), exe
+    r = subprocess.run([exe, 'check', 'ur5e'], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and 'analytic IK: ur' in r.stdout, r.stderr

@@ -227,3 +227,24 @@ def test_third_party_urdfs_against_a_urdf_library(rel, base, tip, n, family, con
         T_ref = urdf.get_transform(m.tool_frame, m.world_frame)
         T = kin.forward_kinematics(m, q, world=True)[-1]
         assert np.abs(T - T_ref).max() < 1e-12, (rel, q)
+
+
+def test_the_worked_example_in_the_docs_holds():
+    import os
+    root = os.path.join(os.path.dirname(__file__), '..')
+    text = open(os.path.join(root, 'docs', 'examples', 'elbow.urdf')).read()
+    m = robot_from_urdf(text)
+    assert _rows(m) == [(0.0, HP, 0.0, 0.0), (-0.4, 0.0, 0.0, 0.0), (0.35, 0.0, 0.0, math.pi)]
+    np.testing.assert_array_equal(m.T_world_base, [[-1, 0, 0, 0], [0, -1, 0, 0], [0, 0, 1, 0.4],
+                                                   [0, 0, 0, 1]])
+    np.testing.assert_array_equal(m.T_n_tool, [[1, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0],
+                                               [0, 0, 0, 1]])
+    doc = open(os.path.join(root, 'docs', 'robot_yaml.md')).read()
+    block = doc[doc.index('```yaml\nrobot:\n  name: elbow'):].split('```')[1][len('yaml\n'):]
+    documented = robot_from_yaml_string(block)
+    q = np.array([0.3, -0.5, 1.1])
+    assert np.abs(kin.forward_kinematics(documented, q, world=True) -
+                  kin.forward_kinematics(m, q, world=True)).max() < 1e-15
+    # and the URDF itself (yourdfpy) agrees
+    T_ref = _urdf_fk(text, q, 'base_link', 'tool', m.joint_names)
+    assert np.abs(kin.forward_kinematics(m, q, world=True)[-1] - T_ref).max() < 1e-12
