@@ -271,31 +271,32 @@ def _pose_row(T, quat, out):
 
 
 @numba.njit(**_JIT)
-def stream_values(q, packed, F_inv, motion):
+def stream_values(q, packed, tf_joint, tf_left, tf_right):
     """Values of everything a robot streams for one q (n,): ((k, 7) /tf rows, (m, 7) poses).
 
-    /tf rows: A_i (frame i-1 -> frame i, eq. 3.10) per joint, each followed, when ``motion``,
-    by A_i F_i^-1 (the joint's URDF motion link). Pose rows: T_1^0 .. T_n^0 (and the tool),
-    eq. 3.3. Each row is x, y, z, qx, qy, qz, qw. The layout is
-    :class:`dh_kinematics.outputs.OutputLayout`.
+    /tf row r is L_r A_j(q_j) R_r with j = tf_joint[r] (A_j of eq. 3.10, L and R constant: the
+    identity for a link transform, R = F_j^-1 for a URDF motion link, the URDF link frames of
+    an imported robot). Pose rows: T_1^0 .. T_n^0 (and the tool), eq. 3.3. Each row is x, y,
+    z, qx, qy, qz, qw. The layout is :class:`dh_kinematics.outputs.OutputLayout`.
     """
     n = q.shape[0]
     params, modified, T_tool, has_tool = _unpack(n, packed)
-    per = 2 if motion else 1
-    tf = np.empty((per * n, 7))
+    k = tf_joint.shape[0]
+    tf = np.empty((k, 7))
+    A = np.empty((n, 4, 4))
     frames = np.empty((n_frames(n, has_tool), 4, 4))
     poses = np.empty((frames.shape[0] - 1, 7))
-    A, AF, quat = np.empty((4, 4)), np.empty((4, 4)), np.empty(4)
+    LA, LAR, quat = np.empty((4, 4)), np.empty((4, 4)), np.empty(4)
     for r in range(4):
         for c in range(4):
             frames[0, r, c] = 1.0 if r == c else 0.0
     for i in range(n):
-        dh_matrix(q[i], params[i], modified, A)
-        _pose_row(A, quat, tf[per * i])
-        if motion:
-            _affine_product(A, F_inv[i], AF)
-            _pose_row(AF, quat, tf[2 * i + 1])
-        _affine_product(frames[i], A, frames[i + 1])
+        dh_matrix(q[i], params[i], modified, A[i])
+        _affine_product(frames[i], A[i], frames[i + 1])
+    for r in range(k):
+        _affine_product(tf_left[r], A[tf_joint[r]], LA)
+        _affine_product(LA, tf_right[r], LAR)
+        _pose_row(LAR, quat, tf[r])
     if has_tool:
         _affine_product(frames[n], T_tool, frames[n + 1])
     for f in range(1, frames.shape[0]):

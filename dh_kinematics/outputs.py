@@ -9,7 +9,8 @@ robot and the frame prefix:
 * ``~/poses``: T_1^0 .. T_n^0 and the tool frame (eq. 3.3) in the base frame;
 * ``~/end_effector_pose``: the last of them;
 
-plus the fixed frames for ``/tf_static``. :func:`output_layout` says which; :func:`output_values`
+plus the fixed frames for ``/tf_static``; for a robot imported from a URDF, also the URDF's own
+links. :func:`output_layout` says which; :func:`output_values`
 computes all values in one compiled call. Writers (ROS messages, pre-serialized bytes) only
 copy these values into place.
 """
@@ -49,8 +50,10 @@ class OutputLayout:
     static : tuple of (parent, child, T (4, 4))
         Fixed frames for ``/tf_static``: world -> base, frame n -> tool (where the robot has
         them).
-    F_inv : ndarray (n, 4, 4)
-        F_i^-1 per joint (standard DH; zeros and unused under the modified convention).
+    tf_left, tf_right : ndarray (k, 4, 4)
+        Constant factors of each ``/tf`` row: the row is L A_j(q_j) R (the identity for a link
+        transform, R = F_j^-1 for a URDF motion link, the URDF link frames of a robot imported
+        from a URDF).
 
     """
 
@@ -61,12 +64,9 @@ class OutputLayout:
     tf_joint: np.ndarray
     poses: Tuple[str, ...]
     static: Tuple[Tuple[str, str, np.ndarray], ...]
-    F_inv: np.ndarray
-
-    @property
-    def motion(self) -> bool:
-        """True when /tf carries the URDF motion link of every joint (standard DH)."""
-        return not self.robot.modified
+    tf_left: np.ndarray
+    tf_right: np.ndarray
+    urdf: object = None        # the URDFFrames of a robot imported from a URDF, else None
 
     @property
     def world(self) -> Optional[str]:
@@ -75,12 +75,26 @@ class OutputLayout:
             else None
 
 
-def output_layout(robot: Robot, prefix: str = '') -> OutputLayout:
-    """Return the layout of everything ``robot`` streams, frame names prefixed by ``prefix``."""
+def _frozen(rows):
+    a = np.ascontiguousarray(rows, dtype=np.float64).reshape(-1, 4, 4)
+    a.setflags(write=False)
+    return a
+
+
+def output_layout(robot: Robot, prefix: str = '', urdf=None) -> OutputLayout:
+    """Return the layout of everything ``robot`` streams, frame names prefixed by ``prefix``.
+
+    ``urdf``: the :class:`~dh_kinematics.urdf_import.URDFFrames` of a robot imported from a
+    URDF: /tf then carries the URDF's own links (every link of the chain under its URDF name)
+    besides the DH frames, and /tf_static its fixed links; the DH frames' names
+    (``<link>_dh``) cannot clash with them, and the DH tool (the tip link) is not published
+    twice.
+    """
     names = tuple(prefix + f for f in robot.frame_names)
-    tf, tf_joint = [], []
-    F_inv = np.zeros((robot.n, 4, 4))
-    if not robot.modified:
+    tf, tf_joint, left, right = [], [], [], []
+    eye = np.eye(4)
+    F_inv = None
+    if not robot.modified and urdf is None:
         F = fixed_link_factors(robot)
         # F_i^-1 = Rot_{x,-alpha} Trans_{x,-a} (eq. 2.64), written with the same cos and sin
         F_inv = np.transpose(F, (0, 2, 1)).copy()
@@ -89,19 +103,51 @@ def output_layout(robot: Robot, prefix: str = '') -> OutputLayout:
     for i in range(robot.n):
         tf.append((names[i], names[i + 1]))
         tf_joint.append(i)
-        if not robot.modified:
+        left.append(eye)
+        right.append(eye)
+        if F_inv is not None:
             tf.append((names[i], prefix + joint_link_name(robot, i + 1)))
             tf_joint.append(i)
+            left.append(eye)
+            right.append(F_inv[i])
     static = []
     if robot.T_world_base is not None:
         static.append((prefix + robot.world_frame, names[0], robot.T_world_base))
-    if robot.T_n_tool is not None:
+    if urdf is None and robot.T_n_tool is not None:
         static.append((names[robot.n], names[robot.n + 1], robot.T_n_tool))
-    F_inv.setflags(write=False)
+    if urdf is not None:
+        for parent, child, j, L, R in urdf.moving:
+            tf.append((prefix + parent, prefix + child))
+            tf_joint.append(j)
+            left.append(L)
+            right.append(R)
+        static += [(prefix + p, prefix + c, T) for p, c, T in urdf.static]
     joints = np.array(tf_joint, dtype=np.int64)
     joints.setflags(write=False)
     return OutputLayout(robot, prefix, names[0], tuple(tf), joints, names[1:], tuple(static),
-                        F_inv)
+                        _frozen(left), _frozen(right), urdf)
+
+
+def urdf_link_poses(layout: OutputLayout, T_0: np.ndarray) -> dict:
+    """Return {URDF link: T (4, 4) in DH frame 0} of an imported robot, from its frames T_0.
+
+    ``T_0`` are the DH frames (forward_kinematics); a link carried by DH frame j is
+    T_0^{j} C_j (C_j constant), a fixed link its parent's pose times the joint's origin.
+    Empty for a robot that did not come from a URDF.
+    """
+    robot, urdf = layout.robot, layout.urdf
+    if urdf is None:
+        return {}
+    T_world_0 = robot.T_world_base
+    poses = {robot.world_frame: np.linalg.inv(T_world_0) if T_world_0 is not None else
+             np.eye(4)}
+    for parent, child, j, L, R in urdf.moving:
+        poses.setdefault(parent, T_0[j] @ np.linalg.inv(L))
+        poses[child] = T_0[j + 1] @ R
+    for parent, child, T in urdf.static:        # chain order, then attached: parents first
+        if parent in poses:
+            poses[child] = poses[parent] @ T
+    return poses
 
 
 def output_values(layout: OutputLayout, q: ArrayLike) -> Tuple[np.ndarray, np.ndarray]:
@@ -112,7 +158,8 @@ def output_values(layout: OutputLayout, q: ArrayLike) -> Tuple[np.ndarray, np.nd
     so the rows of known joints are right for any value of the unknown ones).
     """
     q = np.ascontiguousarray(q, dtype=np.float64)
-    return _kernels.stream_values(q, layout.robot.kernel_pack, layout.F_inv, layout.motion)
+    return _kernels.stream_values(q, layout.robot.kernel_pack, layout.tf_joint, layout.tf_left,
+                                  layout.tf_right)
 
 
 def warm_up(layout: OutputLayout) -> None:

@@ -378,3 +378,53 @@ def urdf_chain_info(text, base=None, tip=None, source='<urdf>') -> Tuple[str, st
     _, links, joints = parse_urdf(text, source)
     b, t, path = chain(links, joints, base, tip, source)
     return b, t, [j.name for j in path if j.type != 'fixed']
+
+
+@dataclass(frozen=True)
+class URDFFrames:
+    """The URDF links of an imported robot, as the node streams them.
+
+    ``moving``: per movable joint of the chain (parent link, child link, joint index j, L, R)
+    with T_parent^child(q) = L A_j(q_j) R (L = P_j^-1, R = C_j: the constant transforms from the
+    DH frames j-1 and j to the URDF links that carry them). ``static``: (parent, child, T) of
+    every fixed joint of the chain and of the links fixed to it (flanges, camera mounts), as
+    robot_state_publisher publishes them. ``off_chain``: movable joints not on the chain.
+    """
+
+    moving: Tuple[Tuple[str, str, int, np.ndarray, np.ndarray], ...]
+    static: Tuple[Tuple[str, str, np.ndarray], ...]
+    off_chain: Tuple[str, ...]
+
+
+def urdf_frames(text, robot, base=None, tip=None, source='<urdf>') -> URDFFrames:
+    """Return the :class:`URDFFrames` of ``robot``, imported from URDF text by robot_from_urdf."""
+    from .kinematics import forward_kinematics
+    _, links, joints = parse_urdf(text, source)
+    base, tip, path = chain(links, joints, base, tip, source)
+    T_dh = forward_kinematics(robot, np.zeros(robot.n), world=True)    # world = base link
+    T_link, T = {base: np.eye(4)}, np.eye(4)
+    moving, static, k = [], [], 0
+    for j in path:
+        T_parent = T
+        T = T @ j.T_parent_joint
+        T_link[j.child] = T
+        if j.type == 'fixed':
+            static.append((j.parent, j.child, _snapped(j.T_parent_joint)))
+            continue
+        L = _inv(_inv(T_dh[k]) @ T_parent)          # P_j^-1: DH frame j-1 -> parent link
+        R = _inv(T_dh[k + 1]) @ T                   # C_j: DH frame j -> child link
+        moving.append((j.parent, j.child, k, _snapped(L), _snapped(R)))
+        k += 1
+    on_chain = set(T_link)
+    attached, added = set(on_chain), True
+    while added:                                    # links fixed to the chain, transitively
+        added = False
+        for j in joints:
+            if j.type == 'fixed' and j.parent in attached and j.child not in attached:
+                attached.add(j.child)
+                static.append((j.parent, j.child, _snapped(j.T_parent_joint)))
+                added = True
+    chain_names = {j.name for j in path}
+    off = tuple(sorted(j.name for j in joints if j.type != 'fixed' and
+                       j.name not in chain_names))
+    return URDFFrames(tuple(moving), tuple(static), off)

@@ -51,6 +51,10 @@ PARAMETERS: Tuple[Param, ...] = (
     Param('robot_config', DEFAULT_ROBOT,
           'Robot YAML file path, or the name of a shipped robot (config/<name>.yaml). A '
           'change at run time is validated first; a bad robot is rejected and the old kept.'),
+    Param('base_link', '',
+          'URDF robot_config only: first link of the chain (empty: the root link).'),
+    Param('tip_link', '',
+          'URDF robot_config only: last link of the chain (empty: the only leaf).'),
     Param('frame_prefix', '',
           'Prefix for every published frame name (e.g. "left/"), as robot_state_publisher.'),
     Param('publish_tf', True,
@@ -88,6 +92,8 @@ class Config:
     """The node's parameter values (see :data:`PARAMETERS`), immutable."""
 
     robot_config: str
+    base_link: str
+    tip_link: str
     frame_prefix: str
     publish_tf: bool
     publish_frequency: float
@@ -110,7 +116,8 @@ class Config:
 
 
 #: Parameters whose change builds a new robot state (and republishes the fixed frames).
-ROBOT_FIELDS = ('robot_config', 'frame_prefix', 'tool_frame', 'joint_name_remap')
+ROBOT_FIELDS = ('robot_config', 'base_link', 'tip_link', 'frame_prefix', 'tool_frame',
+                'joint_name_remap')
 #: Parameters whose change republishes /tf_static and robot_description.
 FIXED_FRAME_FIELDS = ROBOT_FIELDS + ('publish_tf',)
 

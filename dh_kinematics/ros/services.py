@@ -17,6 +17,7 @@ from sensor_msgs.msg import JointState
 from .conversions import matrix_from_pose, pose_from_matrix, seconds_from_duration
 from ..ik import IKStatus, Prefer
 from ..kinematics import forward_kinematics
+from ..outputs import urdf_link_poses
 from ..transforms.homogeneous import invert_transform
 
 Codes = KinematicsErrorCode
@@ -48,7 +49,10 @@ def refuse(response, exc):
 
 # -- frames and joint vectors --------------------------------------------------------------
 def frame_index(state, name, code=Codes.INVALID_LINK_NAME):
-    """Index into frame_names of a frame given with or without the prefix; -1 = world."""
+    """Index into frame_names of a frame given with or without the prefix; -1 = world.
+
+    A URDF link of an imported robot (not a DH frame) comes back as its bare name.
+    """
     layout, robot = state.layout, state.robot
     prefix = layout.prefix
     bare = name[len(prefix):] if prefix and name.startswith(prefix) else name
@@ -57,13 +61,28 @@ def frame_index(state, name, code=Codes.INVALID_LINK_NAME):
     try:
         return robot.frame_names.index(bare)
     except ValueError:
-        known = (layout.base,) + layout.poses + ((layout.world,) if layout.world else ())
+        links = urdf_links(state)
+        if bare in links:
+            return bare
+        known = (layout.base,) + layout.poses + ((layout.world,) if layout.world else ()) + \
+            tuple(prefix + n for n in sorted(links))
         raise RequestError(code, f'unknown frame {name!r} (known: {", ".join(known)})') \
             from None
 
 
+def urdf_links(state):
+    """Return the URDF link names an imported robot has (empty for a YAML robot)."""
+    urdf = state.layout.urdf
+    if urdf is None:
+        return set()
+    return {p for p, _, _, _, _ in urdf.moving} | {c for _, c, _, _, _ in urdf.moving} | \
+        {p for p, _, _ in urdf.static} | {c for _, c, _ in urdf.static}
+
+
 def frame_in_base(state, T_all, index):
-    """T of frame ``index`` (-1: the world frame) in the base frame, from all frames T_all."""
+    """T of frame ``index`` (-1: the world frame; a name: a URDF link) in the base frame."""
+    if isinstance(index, str):
+        return urdf_link_poses(state.layout, T_all)[index]
     if index == -1:
         return invert_transform(state.robot.T_world_base, check=False)
     return T_all[index]
