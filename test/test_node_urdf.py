@@ -32,6 +32,18 @@ def _ur5_urdf(tmp_path):
     return str(path), text
 
 
+def _urdf_at(text, names, q):
+    """The URDF in yourdfpy (an independent URDF library) with joints names at q."""
+    urdf = yourdfpy.URDF.load(io.BytesIO(text.encode()), build_scene_graph=True,
+                              load_meshes=False)
+    order = list(urdf.actuated_joint_names)
+    cfg = np.zeros(len(order))
+    for n, v in zip(names, q):
+        cfg[order.index(n)] = v
+    urdf.update_cfg(cfg)
+    return urdf
+
+
 def _tree(messages):
     """child -> (parent, T) from TFMessages, the latest of each."""
     tree = {}
@@ -98,12 +110,7 @@ def test_node_on_a_urdf_publishes_its_links(rclpy_session, tmp_path):
     assert desc[-1].data == text                         # the original file, meshes intact
     assert 'movable joints off the chain world -> tool0 are not published: finger_joint' \
         in err, err
-    urdf = yourdfpy.URDF.load(io.BytesIO(text.encode()), build_scene_graph=True,
-                              load_meshes=False)
-    cfg = np.zeros(len(urdf.actuated_joint_names))
-    for n, v in zip(names, q):
-        cfg[list(urdf.actuated_joint_names).index(n)] = v
-    urdf.update_cfg(cfg)
+    urdf = _urdf_at(text, names, q)
     tree = _tree(static + tf)
     for target, source in [('world', 'tool0'), ('base_link', 'wrist_3_link'),
                            ('shoulder_link', 'camera'), ('upper_arm_link', 'ee_link'),
@@ -137,12 +144,7 @@ def test_services_take_urdf_links_and_a_bad_urdf_keeps_the_old_robot(rclpy_sessi
         req.robot_state.name, req.robot_state.position = names, q.tolist()
         res = call(node, fk, req)
         assert res.error_code.val == 1, res.message
-        urdf = yourdfpy.URDF.load(io.BytesIO(text.encode()), build_scene_graph=True,
-                                  load_meshes=False)
-        cfg = np.zeros(len(urdf.actuated_joint_names))
-        for n, v in zip(names, q):
-            cfg[list(urdf.actuated_joint_names).index(n)] = v
-        urdf.update_cfg(cfg)
+        urdf = _urdf_at(text, names, q)
         for link, ps in zip(['camera', 'tool0'], res.pose_stamped):
             o, t = ps.pose.orientation, ps.pose.position
             T = transform_from_position_quaternion([t.x, t.y, t.z], [o.x, o.y, o.z, o.w])
