@@ -216,8 +216,12 @@ def config_dirs():
         dirs.append(os.path.join(get_package_share_directory('dh_kinematics'), 'config'))
     except Exception:  # noqa: B902 -- no ament index: plain Python use
         pass
+    import site
     import sys
-    dirs.append(os.path.join(sys.prefix, 'share', 'dh_kinematics', 'config'))
+    # pip's data_files: share/ under the environment's prefix, the user base (--user), or
+    # beside the package (--target)
+    for prefix in (sys.prefix, site.getuserbase(), os.path.dirname(here)):
+        dirs.append(os.path.join(prefix, 'share', 'dh_kinematics', 'config'))
     return [d for d in dirs if os.path.isdir(d)]
 
 

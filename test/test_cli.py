@@ -186,3 +186,30 @@ def test_console_script_entry_point():
     frames = json.loads(r.stdout)['frames']
     np.testing.assert_allclose(np.array(frames[-1]['matrix'])[:3, 3], [1.0, 0.8, 0.0],
                                atol=1e-15)
+
+
+def test_pip_install_puts_dh_kinematics_on_the_path(tmp_path):
+    """``pip install .`` installs the package and the dh-kinematics command (no ROS needed)."""
+    import shutil
+    root = os.path.join(os.path.dirname(__file__), '..')
+    src = tmp_path / 'src'            # a copy: setuptools writes build/ and egg-info there
+    src.mkdir()
+    for name in ('setup.py', 'setup.cfg', 'package.xml'):
+        shutil.copy(os.path.join(root, name), src / name)
+    for name in ('dh_kinematics', 'config', 'launch', 'resource', 'scripts'):
+        shutil.copytree(os.path.join(root, name), src / name,
+                        ignore=shutil.ignore_patterns('__pycache__', '*.pyc'))
+    target = tmp_path / 'site'
+    r = subprocess.run([sys.executable, '-m', 'pip', 'install', '-q', '--no-deps',
+                        '--no-build-isolation', '--no-compile', '--disable-pip-version-check',
+                        '--target', str(target), str(src)], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    exe = target / 'bin' / 'dh-kinematics'
+    assert exe.exists(), sorted(os.listdir(target))
+    assert (target / 'dh_kinematics' / 'py.typed').exists()
+    env = {k: v for k, v in os.environ.items() if not k.startswith(('ROS_', 'RMW_'))}
+    env['PYTHONPATH'] = str(target)
+    r = subprocess.run([str(exe), 'check', 'ur5e'], capture_output=True, text=True, env=env,
+                       timeout=120, cwd=str(tmp_path))
+    assert r.returncode == 0 and 'analytic IK: ur' in r.stdout, r.stderr
