@@ -167,3 +167,34 @@ def test_family_registry_is_consistent_and_an_unknown_code_raises():
     r = load_robot('ur5e')
     with pytest.raises(ValueError, match='unknown analytic family code'):
         ak.candidates(99, r.kernel_pack, np.eye(4), np.zeros(6))
+
+
+@pytest.mark.parametrize('signs', [(1, 1, 1), (-1, -1, 1), (-1, 1, -1), (1, -1, -1)])
+def test_industrial_arms_with_a_shoulder_offset(signs):
+    """KUKA / ABB / Fanuc-type tables (a_1, a_3, d_4 != 0, spherical wrist), sign variants.
+
+    Dimensions of a 16 kg-class industrial arm (a_1 = 0.26, a_2 = 0.68, a_3 = 0.035,
+    d_1 = 0.675, d_4 = 0.67, d_6 = 0.158 m, KUKA KR 16-like; not a vendor table), the alpha
+    signs of the conventions in use. The generating joints are in the solution set, every
+    solution passes FK.
+    """
+    s1, s3, s4 = signs
+    hp = np.pi / 2
+    rows = [(0.26, s1 * hp, 0.675), (0.68, 0.0, 0.0), (0.035, s3 * hp, 0.0),
+            (0.0, s4 * hp, 0.67), (0.0, -s4 * hp, 0.0), (0.0, 0.0, 0.158)]
+    r = Robot('industrial', 'standard', tuple(
+        Joint(f'j{i}', 'revolute', a, al, d, 0.0, -np.pi, np.pi, f'l{i}')
+        for i, (a, al, d) in enumerate(rows, start=1)))
+    assert structure(r) == 'spherical_wrist'
+    rng = np.random.default_rng(3)
+    counts = []
+    for q in rng.uniform(-np.pi, np.pi, size=(2000, 6)):
+        T = kin.end_pose(r, q)
+        got, sols = solve_analytic(r, T)
+        assert got == 'spherical_wrist'
+        assert min(_angle_diff(s, q, r.is_prismatic) for s in sols) < 1e-7
+        assert np.abs(kin.end_pose(r, np.array(sols)) - T).max() < 1e-9
+        counts.append(len(sols))
+    assert max(counts) == 8
+    res = solve_ik(r, kin.end_pose(r, np.full(6, 0.4)), seed=np.zeros(6))
+    assert res.success and res.solver == 'analytic:spherical_wrist' and len(res.solutions) >= 4

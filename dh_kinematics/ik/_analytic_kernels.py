@@ -152,8 +152,15 @@ def _R03(params, Th, k):
 
 @numba.njit(**_JIT)
 def _spherical_wrist(params, T, theta4_free, Th):
-    """PUMA-type arm: wrist centre -> theta_1 and a 2R problem for theta_2, theta_3."""
-    d1, a2, a3, d4, d6 = params[0, 3], params[1, 0], params[2, 0], params[3, 3], params[5, 3]
+    """PUMA- and industrial-type arm: wrist centre -> theta_1, then a 2R problem in frame 1.
+
+    The wrist centre p (relative to o_0 + d_1 z_0) has p . z_1 = d_2 + d_3 (the lateral offset,
+    which o_1 does not change), giving theta_1; in frame 1, whose origin is a_1 along x_1 (the
+    shoulder offset of KUKA / ABB / Fanuc arms), X = p . x_1 - a_1 and Y = p . y_1 are reached
+    by links a_2 and |(a_3, d_4)|.
+    """
+    a1, d1, a2, a3 = params[0, 0], params[0, 3], params[1, 0], params[2, 0]
+    d4, d6 = params[3, 3], params[5, 3]
     s1a, s3a = params[0, 2], params[2, 2]
     off = (params[1, 3] + params[2, 3]) / s1a
     px, py, pz = T[0, 3] - d6 * T[0, 2], T[1, 3] - d6 * T[1, 2], T[2, 3] - d6 * T[2, 2] - d1
@@ -166,7 +173,7 @@ def _spherical_wrist(params, T, theta4_free, Th):
     tt = np.empty((2, 2))
     k = 0
     for t1 in (phi + base, phi + math.pi - base):
-        X = px * math.cos(t1) + py * math.sin(t1)          # p . x_1
+        X = px * math.cos(t1) + py * math.sin(t1) - a1     # (p - o_1) . x_1
         Y = s1a * pz                                       # p . y_1, y_1 = (0, 0, s1a)
         m = _two_link(X, Y, a2, L, tt)
         for i in range(m):

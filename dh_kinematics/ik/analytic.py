@@ -8,8 +8,9 @@ Structures recognised (standard DH; the closed forms are compiled, :mod:`._analy
 * ``ur``: three parallel axes, the UR family's table alpha = (90, 0, 0, 90, -90, 0) deg with
   a_1 = a_4 = a_5 = a_6 = 0 and d_2 = d_3 = 0: up to 8 solutions (shoulder left/right x
   wrist up/down x elbow up/down).
-* ``spherical_wrist``: PUMA-type arms (R R R), alpha_1 = +-90 with a_1 = 0, alpha_2 = 0,
-  alpha_3 = +-90, and a spherical wrist: kinematic decoupling, up to 8 solutions.
+* ``spherical_wrist``: PUMA-type arms (R R R), alpha_1 = +-90, alpha_2 = 0, alpha_3 = +-90,
+  and a spherical wrist: kinematic decoupling, up to 8 solutions; a shoulder offset a_1 (the
+  ortho-parallel KUKA / ABB / Fanuc arms) and an elbow offset a_3 are part of it.
 * ``rrp_spherical_wrist``: Stanford-type arms (R R P, Spong Example 3.5), a_1 = a_2 = a_3 = 0,
   alpha_1, alpha_2 = +-90, alpha_3 = 0, and a spherical wrist: up to 4 arm solutions (two of
   them with d_3 of the other sign, usually outside the stroke) x 2 wrist branches.
@@ -70,8 +71,7 @@ def _is_rrr_spherical_wrist(robot):
     js = robot.joints
     return robot.n == 6 and _spherical_wrist(js) and \
         not any(js[i].is_prismatic for i in (0, 1, 2)) and _is(abs(js[0].alpha), _HP) and \
-        _is(js[0].a, 0.0) and _is(js[1].alpha, 0.0) and _is(abs(js[2].alpha), _HP) and \
-        abs(js[1].a) > _EPS
+        _is(js[1].alpha, 0.0) and _is(abs(js[2].alpha), _HP) and abs(js[1].a) > _EPS
 
 
 def _is_rrp_spherical_wrist(robot):
