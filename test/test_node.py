@@ -693,8 +693,11 @@ def test_tf_static_follows_publish_tf_and_the_tool_frame(rclpy_session):
         t.child_frame_id.startswith('s/') for t in m.transforms) else None, latched)
     service = '/static/dh_kinematics/set_parameters'
     try:
-        from rcl_interfaces.srv import SetParameters
-        assert node.create_client(SetParameters, service).wait_for_service(timeout_sec=30)
+        from dh_kinematics_interfaces.srv import SolveIK
+        # the parameter services exist from the node's first line; solve_ik is created last,
+        # once the node is fully built and about to spin
+        assert node.create_client(SolveIK, '/static/dh_kinematics/solve_ik').wait_for_service(
+            timeout_sec=60)
         spin_until(node, lambda: False, 1.0)
         assert static == []                          # off: nothing latched
         assert _set_parameter_on(node, service, 'publish_tf', True).successful
