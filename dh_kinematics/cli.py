@@ -119,9 +119,13 @@ def cmd_check(args):
     print(f'frames: {" -> ".join(robot.frame_names)}')
     print(dh_table(robot))
     from .ik import structure
+    from .ik.analytic import explain
     kind = structure(robot)
     print(f'analytic IK: {kind} (closed form, all solutions)' if kind else
           'analytic IK: none (numerical solver)')
+    for name, why in explain(robot):
+        if why:
+            print(f'  not {name}: {why}')
     return 0
 
 

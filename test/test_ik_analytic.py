@@ -198,3 +198,19 @@ def test_industrial_arms_with_a_shoulder_offset(signs):
     assert max(counts) == 8
     res = solve_ik(r, kin.end_pose(r, np.full(6, 0.4)), seed=np.zeros(6))
     assert res.success and res.solver == 'analytic:spherical_wrist' and len(res.solutions) >= 4
+
+
+def test_explain_names_the_first_requirement_each_family_misses():
+    from dh_kinematics.ik.analytic import explain
+    why = dict(explain(load_robot('ur5e')))
+    assert why['ur'] is None
+    assert why['planar_2r'] == 'needs 2 joints (has 6)'
+    assert why['spherical_wrist'] == 'needs alpha_3 = +-90 deg (has 0 deg)'   # UR: parallel
+    # a UR with its wrist offset broken by 5 cm: which requirement, and by how much
+    r = load_robot('ur5e')
+    joints = list(r.joints)
+    joints[4] = Joint(**{**joints[4].__dict__, 'a': 0.05})
+    bent = Robot('bent', 'standard', tuple(joints))
+    assert structure(bent) is None
+    assert dict(explain(bent))['ur'] == 'needs a_5 = 0 (has 0.05 m)'
+    assert dict(explain(load_robot('panda')))['ur'] == 'needs standard DH (has modified)'

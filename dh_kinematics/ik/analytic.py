@@ -45,53 +45,108 @@ def _is(x, v):
     return abs(x - v) < 1e-12
 
 
-def _spherical_wrist(js):
-    return all(_is(js[i].a, 0.0) for i in (3, 4, 5)) and _is(js[4].d, 0.0) and \
-        _is(abs(js[3].alpha), _HP) and _is(js[4].alpha, -js[3].alpha) and \
-        _is(js[5].alpha, 0.0) and not any(js[i].is_prismatic for i in (3, 4, 5))
+def _deg(x):
+    return f'{math.degrees(x):.6g} deg'
+
+
+def _cond(text, ok, got):
+    """Return a requirement: (what it needs, whether the table meets it, what it has)."""
+    return text, bool(ok), got
+
+
+def _alpha(js, i, v, signed=True):
+    a = js[i].alpha
+    ok = _is(a, v) if signed else _is(abs(a), abs(v))
+    return _cond(f'alpha_{i + 1} = {"" if signed else "+-"}{_deg(v)}', ok, _deg(a))
+
+
+def _length(js, i, field, zero=True):
+    v = getattr(js[i], field)
+    return _cond(f'{field}_{i + 1} {"=" if zero else "!="} 0', _is(v, 0.0) if zero else
+                 abs(v) > _EPS, f'{v:.6g} m')
+
+
+def _kinds(js, pattern):
+    got = ''.join('P' if j.is_prismatic else 'R' for j in js)[:len(pattern)]
+    return _cond(f'joints {pattern}', got == pattern, got)
+
+
+def _wrist(js):
+    """Spherical wrist: axes 4, 5, 6 through one point (a_4 = a_5 = a_6 = 0, d_5 = 0, ...)."""
+    return [_kinds(js[3:], 'RRR'), _length(js, 3, 'a'), _length(js, 4, 'a'),
+            _length(js, 5, 'a'), _length(js, 4, 'd'), _alpha(js, 3, _HP, signed=False),
+            _cond('alpha_5 = -alpha_4', _is(js[4].alpha, -js[3].alpha), _deg(js[4].alpha)),
+            _alpha(js, 5, 0.0)]
+
+
+def _n(robot, n):
+    return [_cond('standard DH', not robot.modified, robot.convention),
+            _cond(f'{n} joints', robot.n == n, str(robot.n))]
 
 
 def _planar(n):
-    def recognize(robot):
+    def conditions(robot):
+        head = _n(robot, n)
+        if not all(ok for _, ok, _ in head):
+            return head
         js = robot.joints
-        return robot.n == n and not any(j.is_prismatic for j in js) and \
-            all(_is(j.alpha, 0.0) for j in js) and all(abs(j.a) > _EPS for j in js[:2])
-    return recognize
+        return head + [_kinds(js, 'R' * n)] + [_alpha(js, i, 0.0) for i in range(n)] + \
+            [_length(js, i, 'a', zero=False) for i in range(2)]
+    return conditions
 
 
-def _is_ur(robot):
+def _ur(robot):
+    head = _n(robot, 6)
+    if not all(ok for _, ok, _ in head):
+        return head
     js = robot.joints
-    return robot.n == 6 and not any(j.is_prismatic for j in js) and \
-        all(_is(j.alpha, a) for j, a in zip(js, (_HP, 0, 0, _HP, -_HP, 0))) and \
-        all(_is(js[i].a, 0.0) for i in (0, 3, 4, 5)) and _is(js[1].d, 0.0) and \
-        _is(js[2].d, 0.0)
+    return head + [_kinds(js, 'RRRRRR')] + \
+        [_alpha(js, i, v) for i, v in enumerate((_HP, 0.0, 0.0, _HP, -_HP, 0.0))] + \
+        [_length(js, i, 'a') for i in (0, 3, 4, 5)] + [_length(js, i, 'd') for i in (1, 2)]
 
 
-def _is_rrr_spherical_wrist(robot):
+def _rrr_spherical_wrist(robot):
+    head = _n(robot, 6)
+    if not all(ok for _, ok, _ in head):
+        return head
     js = robot.joints
-    return robot.n == 6 and _spherical_wrist(js) and \
-        not any(js[i].is_prismatic for i in (0, 1, 2)) and _is(abs(js[0].alpha), _HP) and \
-        _is(js[1].alpha, 0.0) and _is(abs(js[2].alpha), _HP) and abs(js[1].a) > _EPS
+    return head + [_kinds(js, 'RRR'), _alpha(js, 0, _HP, signed=False), _alpha(js, 1, 0.0),
+                   _alpha(js, 2, _HP, signed=False), _length(js, 1, 'a', zero=False)] + \
+        _wrist(js)
 
 
-def _is_rrp_spherical_wrist(robot):
+def _rrp_spherical_wrist(robot):
+    head = _n(robot, 6)
+    if not all(ok for _, ok, _ in head):
+        return head
     js = robot.joints
-    return robot.n == 6 and _spherical_wrist(js) and not js[0].is_prismatic and \
-        not js[1].is_prismatic and js[2].is_prismatic and \
-        all(_is(js[i].a, 0.0) for i in (0, 1, 2)) and _is(abs(js[0].alpha), _HP) and \
-        _is(abs(js[1].alpha), _HP) and _is(js[2].alpha, 0.0)
+    return head + [_kinds(js, 'RRP')] + [_length(js, i, 'a') for i in range(3)] + \
+        [_alpha(js, 0, _HP, signed=False), _alpha(js, 1, _HP, signed=False),
+         _alpha(js, 2, 0.0)] + _wrist(js)
 
 
 @dataclass(frozen=True)
 class Family:
     """One closed form: its name, its kernel's code in :mod:`._analytic_kernels`, its test.
 
-    ``recognize(robot)`` looks only at the DH table (standard convention), never the name.
+    ``conditions(robot)`` lists what the family needs of the DH table, never of the name:
+    (requirement, met, what the table has) triples; the family applies when all are met.
     """
 
     name: str
     code: int
-    recognize: Callable[[Robot], bool]
+    conditions: Callable[[Robot], List[Tuple[str, bool, str]]]
+
+    def recognize(self, robot: Robot) -> bool:
+        """Whether the family's closed form applies to ``robot``."""
+        return all(ok for _, ok, _ in self.conditions(robot))
+
+    def why_not(self, robot: Robot) -> Optional[str]:
+        """Return the first requirement the table misses (``needs a_5 = 0 (has 0.05 m)``)."""
+        for text, ok, got in self.conditions(robot):
+            if not ok:
+                return f'needs {text} (has {got})'
+        return None
 
 
 #: The closed forms, tried in this order. Adding a family: a kernel and its code in
@@ -99,9 +154,9 @@ class Family:
 FAMILIES: Tuple[Family, ...] = (
     Family('planar_2r', _ak.PLANAR_2R, _planar(2)),
     Family('planar_3r', _ak.PLANAR_3R, _planar(3)),
-    Family('ur', _ak.UR, _is_ur),
-    Family('spherical_wrist', _ak.SPHERICAL_WRIST, _is_rrr_spherical_wrist),
-    Family('rrp_spherical_wrist', _ak.RRP_SPHERICAL_WRIST, _is_rrp_spherical_wrist),
+    Family('ur', _ak.UR, _ur),
+    Family('spherical_wrist', _ak.SPHERICAL_WRIST, _rrr_spherical_wrist),
+    Family('rrp_spherical_wrist', _ak.RRP_SPHERICAL_WRIST, _rrp_spherical_wrist),
 )
 _BY_NAME = {f.name: f for f in FAMILIES}
 
@@ -128,9 +183,12 @@ def structure(robot: Robot) -> Optional[str]:
     return _cache[key]
 
 
+def explain(robot: Robot) -> List[Tuple[str, Optional[str]]]:
+    """Return (family, None if it applies else the first requirement the table misses)."""
+    return [(f.name, f.why_not(robot)) for f in FAMILIES]
+
+
 def _structure(robot):
-    if robot.modified:
-        return None
     for f in FAMILIES:
         if f.recognize(robot):
             return f.name
