@@ -287,18 +287,13 @@ def stream_values(q, packed, tf_joint, tf_left, tf_right):
     frames = np.empty((n_frames(n, has_tool), 4, 4))
     poses = np.empty((frames.shape[0] - 1, 7))
     LA, LAR, quat = np.empty((4, 4)), np.empty((4, 4)), np.empty(4)
-    for r in range(4):
-        for c in range(4):
-            frames[0, r, c] = 1.0 if r == c else 0.0
     for i in range(n):
         dh_matrix(q[i], params[i], modified, A[i])
-        _affine_product(frames[i], A[i], frames[i + 1])
     for r in range(k):
         _affine_product(tf_left[r], A[tf_joint[r]], LA)
         _affine_product(LA, tf_right[r], LAR)
         _pose_row(LAR, quat, tf[r])
-    if has_tool:
-        _affine_product(frames[n], T_tool, frames[n + 1])
+    _fk_into(q, params, modified, T_tool, has_tool, LA, frames)     # the one FK product
     for f in range(1, frames.shape[0]):
         _pose_row(frames[f], quat, poses[f - 1])
     return tf, poses

@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike
 from . import _kernels
 from .kinematics import fixed_link_factors
 from .robot import Robot
+from .transforms.homogeneous import invert_transform
 from .urdf import joint_link_name
 
 #: Columns of a value row: position, then the unit quaternion (REP 103 order, w >= 0).
@@ -95,11 +96,7 @@ def output_layout(robot: Robot, prefix: str = '', urdf=None) -> OutputLayout:
     eye = np.eye(4)
     F_inv = None
     if not robot.modified and urdf is None:
-        F = fixed_link_factors(robot)
-        # F_i^-1 = Rot_{x,-alpha} Trans_{x,-a} (eq. 2.64), written with the same cos and sin
-        F_inv = np.transpose(F, (0, 2, 1)).copy()
-        F_inv[:, 3, :3] = 0.0
-        F_inv[:, :3, 3] = -np.einsum('kji,kj->ki', F[:, :3, :3], F[:, :3, 3])
+        F_inv = invert_transform(fixed_link_factors(robot), check=False)   # eq. 2.64
     for i in range(robot.n):
         tf.append((names[i], names[i + 1]))
         tf_joint.append(i)
@@ -139,10 +136,10 @@ def urdf_link_poses(layout: OutputLayout, T_0: np.ndarray) -> dict:
     if urdf is None:
         return {}
     T_world_0 = robot.T_world_base
-    poses = {robot.world_frame: np.linalg.inv(T_world_0) if T_world_0 is not None else
-             np.eye(4)}
+    poses = {robot.world_frame: invert_transform(T_world_0, check=False)
+             if T_world_0 is not None else np.eye(4)}
     for parent, child, j, L, R in urdf.moving:
-        poses.setdefault(parent, T_0[j] @ np.linalg.inv(L))
+        poses.setdefault(parent, T_0[j] @ invert_transform(L, check=False))
         poses[child] = T_0[j + 1] @ R
     for parent, child, T in urdf.static:        # chain order, then attached: parents first
         if parent in poses:

@@ -31,13 +31,14 @@ URDF's (tests: to 1e-12).
 
 from dataclasses import dataclass
 import math
-from typing import List, Optional, Tuple
+from typing import Optional, Tuple
 import xml.etree.ElementTree as ET
 
 import numpy as np
 
 from .robot import Joint, PRISMATIC, REVOLUTE, Robot, RobotModelError
 from .transforms.euler import matrix_from_rpy
+from .transforms.homogeneous import invert_transform
 
 _TOL = 1e-9            # axes this close to parallel / intersecting are treated as such
 _SNAP = 1e-13          # values this close to 0, +-pi/2, +-pi (+-1 in matrices) are exact
@@ -217,29 +218,22 @@ def _frame(o, z, x):
     return T
 
 
-def _params(F_prev, F):
-    """Return (a, alpha, d, theta) of the standard row from frame F_prev to F (eq. 3.10)."""
+def _signed_angle(u, v, about):
+    """Return the angle from u to v about the unit axis ``about`` (both normal to it)."""
+    return math.atan2(float(np.dot(np.cross(u, v), about)), float(np.dot(u, v)))
+
+
+def _params(F_prev, F, modified):
+    """Return (a, alpha, d, theta) of the row from frame F_prev to F.
+
+    Standard (eq. 3.10): a and alpha along / about the new x_i, d along z_{i-1}. Modified
+    (Craig): a_{i-1} and alpha_{i-1} along / about the old x_{i-1}, d_i along the new z_i.
+    """
     xp, zp, op = F_prev[:3, 0], F_prev[:3, 2], F_prev[:3, 3]
     x, z, o = F[:3, 0], F[:3, 2], F[:3, 3]
-    theta = math.atan2(float(np.dot(np.cross(xp, x), zp)), float(np.dot(xp, x)))
-    alpha = math.atan2(float(np.dot(np.cross(zp, z), x)), float(np.dot(zp, z)))
-    return (float(np.dot(o - op, x)), alpha, float(np.dot(o - op, zp)), theta)
-
-
-def _params_modified(F_prev, F):
-    """Return (a_{i-1}, alpha_{i-1}, d_i, theta_i) of the Craig row from F_prev to F."""
-    xp, zp, op = F_prev[:3, 0], F_prev[:3, 2], F_prev[:3, 3]
-    x, z, o = F[:3, 0], F[:3, 2], F[:3, 3]
-    alpha = math.atan2(float(np.dot(np.cross(zp, z), xp)), float(np.dot(zp, z)))
-    theta = math.atan2(float(np.dot(np.cross(xp, x), z)), float(np.dot(xp, x)))
-    return (float(np.dot(o - op, xp)), alpha, float(np.dot(o - op, z)), theta)
-
-
-def _inv(T):
-    out = np.eye(4)
-    out[:3, :3] = T[:3, :3].T
-    out[:3, 3] = -T[:3, :3].T @ T[:3, 3]
-    return out
+    x_a, z_d = (xp, z) if modified else (x, zp)
+    return (float(np.dot(o - op, x_a)), _signed_angle(zp, z, x_a), float(np.dot(o - op, z_d)),
+            _signed_angle(xp, x, z_d))
 
 
 def robot_from_urdf(text, base=None, tip=None, convention='standard', source='<urdf>',
@@ -251,6 +245,12 @@ def robot_from_urdf(text, base=None, tip=None, convention='standard', source='<u
     ``<child link of joint i>_dh`` (``<base>_dh`` for frame 0), which no URDF link can clash
     with unless it already has that name. URDFError names what is wrong.
     """
+    return import_urdf(text, base, tip, convention, source, name)[0]
+
+
+def import_urdf(text, base=None, tip=None, convention='standard', source='<urdf>',
+                name=None) -> Tuple[Robot, 'URDFFrames']:
+    """Return (the robot of :func:`robot_from_urdf`, its :class:`URDFFrames`), parsed once."""
     if convention not in ('standard', 'modified'):
         raise URDFError(f'convention: {convention!r} is not standard or modified')
     robot_name, links, joints = parse_urdf(text, source)
@@ -258,28 +258,21 @@ def robot_from_urdf(text, base=None, tip=None, convention='standard', source='<u
     movable = [j for j in path if j.type != 'fixed']
     if not movable:
         raise URDFError(f'{source}: no movable joint between {base!r} and {tip!r}')
-    # joint frames at q = 0 in the base link, and the tip
-    T, axes, T_joint = np.eye(4), [], []
+    # joint axes at q = 0 in the base link, and the tip
+    T, axes = np.eye(4), []
     for j in path:
         T = T @ j.T_parent_joint
         if j.type != 'fixed':
-            T_joint.append(T.copy())
             axes.append((T[:3, 3].copy(), T[:3, :3] @ j.axis))
     T_tip = T
     n = len(movable)
-    names = [f'{j.child}_dh' for j in movable]
-    if convention == 'standard':
-        F = _standard_frames(axes, T_tip)
-        rows = [_params(F[i], F[i + 1]) for i in range(n)]
-        frame0 = f'{base}_dh'
-    else:
-        F = _modified_frames(axes)
-        # Craig's frame 0 coincides with frame 1 at q = 0
-        rows = [_params_modified(F[i], F[i + 1]) for i in range(n)]
-        frame0 = f'{base}_dh'
-    taken = set(links)
+    modified = convention == 'modified'
+    # Craig's frame 0 coincides with frame 1 at q = 0
+    F = _modified_frames(axes) if modified else _standard_frames(axes, T_tip)
+    rows = [_params(F[i], F[i + 1], modified) for i in range(n)]
+    frame0, names = f'{base}_dh', [f'{j.child}_dh' for j in movable]
     for nm in [frame0] + names:
-        if nm in taken:
+        if nm in links:
             raise URDFError(f'{source}: the DH frame name {nm!r} is already a URDF link')
     out = []
     for j, nm, (a, alpha, d, theta) in zip(movable, names, rows):
@@ -290,10 +283,11 @@ def robot_from_urdf(text, base=None, tip=None, convention='standard', source='<u
                          _snap_angle(alpha), _snap_length(d), _snap_angle(theta), lo, hi, nm,
                          j.velocity))
     T_base_0 = _snapped(F[0])
-    T_n_tip = _snapped(_inv(F[n]) @ T_tip)
-    return Robot(name or robot_name, convention, tuple(out), base_frame=frame0,
-                 world_frame=base, T_world_base=T_base_0, T_n_tool=T_n_tip, tool_frame=tip,
-                 source=source, description=f'from {source}: chain {base} -> {tip}')
+    T_n_tip = _snapped(invert_transform(F[n], check=False) @ T_tip)
+    robot = Robot(name or robot_name, convention, tuple(out), base_frame=frame0,
+                  world_frame=base, T_world_base=T_base_0, T_n_tool=T_n_tip, tool_frame=tip,
+                  source=source, description=f'from {source}: chain {base} -> {tip}')
+    return robot, _urdf_frames(joints, path, base, robot)
 
 
 def _snapped(T):
@@ -373,13 +367,6 @@ def _any_normal(u):
     raise AssertionError('unreachable')
 
 
-def urdf_chain_info(text, base=None, tip=None, source='<urdf>') -> Tuple[str, str, List[str]]:
-    """Return (base link, tip link, names of the chain's movable joints) of URDF text."""
-    _, links, joints = parse_urdf(text, source)
-    b, t, path = chain(links, joints, base, tip, source)
-    return b, t, [j.name for j in path if j.type != 'fixed']
-
-
 @dataclass(frozen=True)
 class URDFFrames:
     """The URDF links of an imported robot, as the node streams them.
@@ -395,12 +382,15 @@ class URDFFrames:
     static: Tuple[Tuple[str, str, np.ndarray], ...]
     off_chain: Tuple[str, ...]
 
+    @property
+    def links(self) -> frozenset:
+        """Every URDF link these frames publish."""
+        return frozenset(n for p, c, *_ in self.moving + self.static for n in (p, c))
 
-def urdf_frames(text, robot, base=None, tip=None, source='<urdf>') -> URDFFrames:
-    """Return the :class:`URDFFrames` of ``robot``, imported from URDF text by robot_from_urdf."""
+
+def _urdf_frames(joints, path, base, robot):
+    """Return the :class:`URDFFrames` of ``robot``, imported from the chain ``path``."""
     from .kinematics import forward_kinematics
-    _, links, joints = parse_urdf(text, source)
-    base, tip, path = chain(links, joints, base, tip, source)
     T_dh = forward_kinematics(robot, np.zeros(robot.n), world=True)    # world = base link
     T_link, T = {base: np.eye(4)}, np.eye(4)
     moving, static, k = [], [], 0
@@ -411,12 +401,12 @@ def urdf_frames(text, robot, base=None, tip=None, source='<urdf>') -> URDFFrames
         if j.type == 'fixed':
             static.append((j.parent, j.child, _snapped(j.T_parent_joint)))
             continue
-        L = _inv(_inv(T_dh[k]) @ T_parent)          # P_j^-1: DH frame j-1 -> parent link
-        R = _inv(T_dh[k + 1]) @ T                   # C_j: DH frame j -> child link
+        # P_j^-1 (parent link -> DH frame j-1) and C_j (DH frame j -> child link)
+        L = invert_transform(T_parent, check=False) @ T_dh[k]
+        R = invert_transform(T_dh[k + 1], check=False) @ T
         moving.append((j.parent, j.child, k, _snapped(L), _snapped(R)))
         k += 1
-    on_chain = set(T_link)
-    attached, added = set(on_chain), True
+    attached, added = set(T_link), True
     while added:                                    # links fixed to the chain, transitively
         added = False
         for j in joints:

@@ -16,7 +16,7 @@ kinematics plugin ``srv_kinematics_plugin/SrvKinematicsPlugin`` and pymoveit2 se
 * tolerances are the node's defaults (MoveIt's request has none): success only when FK of the
   answer meets them.
 
-Plain functions, as :mod:`.services`; codes are MoveItErrorCodes values.
+Plain functions, as :mod:`.services`; codes are MoveItErrorCodes values (:func:`set_error`).
 """
 
 from dataclasses import replace
@@ -46,16 +46,15 @@ def group_name(config, robot):
     return config.move_group or robot.name
 
 
-def set_error(error_code, code, message=''):
-    """Fill a MoveItErrorCodes from a KinematicsErrorCode value (or a MoveIt-only code)."""
-    error_code.val = TO_MOVEIT.get(code, code)
-    error_code.message = message
-    error_code.source = SOURCE
+def set_error(response, code, message=''):
+    """Fill a response's MoveItErrorCodes (code, message, source); return the response.
 
-
-def refuse(response, exc):
-    """Write a RequestError into a GetPositionIK / GetPositionFK response; return it."""
-    set_error(response.error_code, exc.code, str(exc))
+    ``code`` is a KinematicsErrorCode value (mapped by :data:`TO_MOVEIT`) or a MoveIt-only code.
+    """
+    e = response.error_code
+    e.val = TO_MOVEIT.get(code, code)
+    e.message = message
+    e.source = SOURCE
     return response
 
 
@@ -146,7 +145,7 @@ def ik_problem(state, config, latest, request):
 def ik_response(response, robot, result):
     """Fill a GetPositionIK response from an IKResult; return it."""
     code = services.STATUS_CODES[result.status]
-    set_error(response.error_code, code, result.message)
+    set_error(response, code, result.message)
     if code == Codes.SUCCESS:
         response.solution.joint_state = services.joint_state(robot, result.q)
     return response
@@ -159,5 +158,5 @@ def compute_fk(state, latest, request, response, stamp):
                                      list(request.fk_link_names), stamp):
         response.pose_stamped.append(p)
         response.fk_link_names.append(name)
-    set_error(response.error_code, Codes.SUCCESS)
+    set_error(response, Codes.SUCCESS)
     return response, ignored

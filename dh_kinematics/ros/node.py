@@ -165,18 +165,20 @@ class DhKinematicsNode(Node):
             self._pub_static.publish(TFMessage(transforms=static))
 
     # -- services --------------------------------------------------------------------------
-    def _failed(self, response, exc):
-        """Answer a request that raised: its error code, or FAILURE naming the cause."""
+    def _failed(self, response, exc, set_error=services.set_error):
+        """Answer a request that raised: its error code, or FAILURE naming the cause.
+
+        ``set_error(response, code, message)`` writes them in the response's own form (ours,
+        or MoveIt's :func:`.moveit_services.set_error`).
+        """
         if isinstance(exc, RequestError):
             self.get_logger().warning(f'request refused: {exc}', throttle_duration_sec=1.0)
-            return services.refuse(response, exc)
-        response.error_code.val = KinematicsErrorCode.FAILURE
+            return set_error(response, exc.code, str(exc))
         if isinstance(exc, (ShuttingDown, WorkerDied)):
-            response.message = str(exc)
-        else:
-            response.message = f'internal error: {exc!r}'
-            self.get_logger().error(response.message)
-        return response
+            return set_error(response, KinematicsErrorCode.FAILURE, str(exc))
+        message = f'internal error: {exc!r}'
+        self.get_logger().error(message)
+        return set_error(response, KinematicsErrorCode.FAILURE, message)
 
     def _on_compute_fk(self, request, response):
         state = self._state
@@ -214,18 +216,6 @@ class DhKinematicsNode(Node):
             self._warn_once(('joint', n), f'MoveIt robot_state: ignoring joint {n!r} (not in '
                             f'robot {self._state.robot.name})')
 
-    def _failed_moveit(self, response, exc):
-        """Answer a MoveIt request that raised: its code, or FAILURE naming the cause."""
-        if isinstance(exc, RequestError):
-            self.get_logger().warning(f'request refused: {exc}', throttle_duration_sec=1.0)
-            return moveit_services.refuse(response, exc)
-        message = str(exc) if isinstance(exc, (ShuttingDown, WorkerDied)) else \
-            f'internal error: {exc!r}'
-        if not isinstance(exc, (ShuttingDown, WorkerDied)):
-            self.get_logger().error(message)
-        moveit_services.set_error(response.error_code, KinematicsErrorCode.FAILURE, message)
-        return response
-
     async def _on_moveit_ik(self, request, response):
         state = self._state
         try:
@@ -237,7 +227,7 @@ class DhKinematicsNode(Node):
                                 'has no collision model; solutions are not collision-checked')
             return moveit_services.ik_response(response, state.robot, await self._solve(p))
         except Exception as exc:  # noqa: B902 -- the node must keep serving
-            return self._failed_moveit(response, exc)
+            return self._failed(response, exc, moveit_services.set_error)
 
     def _on_moveit_fk(self, request, response):
         state = self._state
@@ -248,7 +238,7 @@ class DhKinematicsNode(Node):
             self._ignored(ignored)
             return response
         except Exception as exc:  # noqa: B902 -- the node must keep serving
-            return self._failed_moveit(response, exc)
+            return self._failed(response, exc, moveit_services.set_error)
 
     def _solve_in_pool(self, problem):
         """Return an rclpy Future of the pool's answer: awaiting it holds no executor thread."""

@@ -3,7 +3,7 @@
 Each function takes the robot state, the node's :class:`~.params.Config` and the latest
 joint vector as arguments, so tests call them with request objects alone. A request that
 cannot be served raises :class:`RequestError` (an error code and a message naming the field
-and value); :func:`refuse` writes it into the response.
+and value); :func:`set_error` writes a code and message into a response.
 """
 
 from dataclasses import dataclass
@@ -40,10 +40,10 @@ class RequestError(Exception):
         self.code = code
 
 
-def refuse(response, exc):
-    """Write a RequestError's code and message into a response; return the response."""
-    response.error_code.val = exc.code
-    response.message = str(exc)
+def set_error(response, code, message):
+    """Write a code and message into a SolveIK / ComputeFK response; return the response."""
+    response.error_code.val = code
+    response.message = message
     return response
 
 
@@ -61,22 +61,13 @@ def frame_index(state, name, code=Codes.INVALID_LINK_NAME):
     try:
         return robot.frame_names.index(bare)
     except ValueError:
-        links = urdf_links(state)
+        links = state.layout.urdf.links if state.layout.urdf is not None else frozenset()
         if bare in links:
             return bare
         known = (layout.base,) + layout.poses + ((layout.world,) if layout.world else ()) + \
             tuple(prefix + n for n in sorted(links))
         raise RequestError(code, f'unknown frame {name!r} (known: {", ".join(known)})') \
             from None
-
-
-def urdf_links(state):
-    """Return the URDF link names an imported robot has (empty for a YAML robot)."""
-    urdf = state.layout.urdf
-    if urdf is None:
-        return set()
-    return {p for p, _, _, _, _ in urdf.moving} | {c for _, c, _, _, _ in urdf.moving} | \
-        {p for p, _, _ in urdf.static} | {c for _, c, _ in urdf.static}
 
 
 def frame_in_base(state, T_all, index):

@@ -299,8 +299,8 @@ class Streamer:
     def on_tick(self):
         """Publish the merged state if anything new arrived (publish_frequency > 0)."""
         try:
-            with self.lock:
-                stamp, self._pending = self._pending, None
+            # on_batch sets _pending on this same (stream) thread: no lock needed
+            stamp, self._pending = self._pending, None
             if stamp is not None:
                 self._publish(self.state, stamp)
         except Exception as exc:  # noqa: B902 -- the node must keep serving

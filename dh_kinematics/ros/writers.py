@@ -134,8 +134,8 @@ class _Template:
             if at < 0 or raw.find(pattern, at + 1) >= 0:
                 raise ValueError(f'row {i} is not 7 contiguous doubles found exactly once')
             row_at.append(at)
-        pattern, stamp_at, at = struct.pack('<iI', *_SENTINEL_STAMP), [], raw.find(
-            struct.pack('<iI', *_SENTINEL_STAMP))
+        pattern, stamp_at = struct.pack('<iI', *_SENTINEL_STAMP), []
+        at = raw.find(pattern)
         while at >= 0:
             stamp_at.append(at)
             at = raw.find(pattern, at + 1)
