@@ -428,13 +428,17 @@ def test_a_backlog_is_merged_and_only_the_fresh_end_published(rclpy_session):
     robot = load_robot('ur5e')
     b = _Bursts('/fresh')
     got = []
-    b.node.create_subscription(PoseStamped, '/fresh/dh_kinematics/end_effector_pose',
-                               got.append, 100)
+    ee = b.node.create_subscription(PoseStamped, '/fresh/dh_kinematics/end_effector_pose',
+                                    got.append, 100)
     names = list(robot.joint_names)
     q_of = [np.linspace(-1, 1, 6) * (1 + k / 400) for k in range(400)]
     try:
+        # the pose subscription matched and served before the stop: what the node publishes
+        # right after it resumes must not be lost to discovery still under way (seen once in a
+        # full fresh-clone run)
+        assert spin_until(b.node, lambda: ee.get_publisher_count() > 0, 20)
         b.burst(1)                               # every joint known
-        time.sleep(0.5)
+        assert spin_until(b.node, lambda: any(m.header.stamp.sec == 1000 for m in got), 10)
         os.kill(b.proc.pid, signal.SIGSTOP)
         try:
             for k in range(400):
@@ -446,9 +450,10 @@ def test_a_backlog_is_merged_and_only_the_fresh_end_published(rclpy_session):
                 time.sleep(0.001)
         finally:
             os.kill(b.proc.pid, signal.SIGCONT)
-        assert spin_until(b.node, lambda: any(m.header.stamp.sec == 2399 for m in got), 10)
+        arrived = spin_until(b.node, lambda: any(m.header.stamp.sec == 2399 for m in got), 10)
     finally:
         counts, err = b.stop()
+    assert arrived, err
     assert counts['taken'] == b.sent and counts['dropped'] == 0, err
     assert counts['published'] + counts['skipped'] == counts['taken'], err
     assert counts['skipped'] >= 300, err         # ~0.4 s of backlog, 20 ms of it published
