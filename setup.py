@@ -1,14 +1,30 @@
 """ament_python package definition of dh_kinematics."""
 from glob import glob
 
-from setuptools import find_packages, setup
+import numpy
+from setuptools import Extension, find_packages, setup
 
 package_name = 'dh_kinematics'
+
+# The compiled kernels: one C++17 extension over the CPython and NumPy C APIs (no other
+# native dependency), built by `pip install .` and by colcon (ament_python runs setup.py).
+# -ffp-contract=off: no fused multiply-add, so results do not depend on the CPU the build ran
+# on; no -ffast-math (NaN checks and IEEE results are part of the contract).
+native = Extension(
+    package_name + '._native',
+    sources=['native/module.cpp'],
+    depends=sorted(glob('native/*.hpp')),
+    include_dirs=['native', numpy.get_include()],
+    language='c++',
+    extra_compile_args=['-std=c++17', '-O2', '-ffp-contract=off', '-fno-math-errno',
+                        '-fvisibility=hidden', '-Wall', '-Wextra'],
+)
 
 setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(exclude=['test', 'test.*', 'bench', 'bench.*']),
+    ext_modules=[native],
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
@@ -17,9 +33,9 @@ setup(
         # dh-kinematics on the PATH once the workspace is sourced (colcon adds bin/)
         ('bin', ['scripts/dh-kinematics']),
     ],
-    install_requires=['setuptools', 'numpy', 'numba', 'PyYAML'],
+    install_requires=['setuptools', 'numpy', 'PyYAML'],
     package_data={package_name: ['py.typed']},
-    zip_safe=True,
+    zip_safe=False,
     maintainer='dh_kinematics maintainers',
     maintainer_email='dh-kinematics@example.com',
     description='Denavit-Hartenberg forward and inverse kinematics node for ROS 2.',

@@ -22,8 +22,8 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 from bench_fk import ikpy_chain, pinocchio_model, rtb_robot  # noqa: E402, I100
 from dh_kinematics import kinematics as kin  # noqa: E402, I201
+from dh_kinematics._native import wrap_into_limits  # noqa: E402
 from dh_kinematics.ik import solve_ik, solve_ik_numeric, structure  # noqa: E402
-from dh_kinematics.ik._kernels import wrap_into_limits  # noqa: E402
 from dh_kinematics.robot_yaml import load_robot  # noqa: E402
 from dh_kinematics.transforms import rotation_vector_from_matrix  # noqa: E402
 

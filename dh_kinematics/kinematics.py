@@ -1,7 +1,8 @@
 """Forward kinematics of every frame, relative transforms and the geometric Jacobian (ch. 3).
 
 All functions take one joint vector ``(n,)`` or a batch ``(..., n)`` (radians for revolute,
-metres for prismatic joints). The compiled kernels live in :mod:`dh_kinematics._kernels`.
+metres for prismatic joints). The compiled kernels are C++ in :mod:`dh_kinematics._native`
+(``native/chain.hpp``).
 """
 
 from typing import Optional, Sequence, Union
@@ -9,7 +10,7 @@ from typing import Optional, Sequence, Union
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import _kernels
+from . import _native as _kernels
 from .robot import Robot
 from .transforms.homogeneous import invert_transform
 
@@ -41,10 +42,11 @@ def _run_batch(robot, q, batch, *extra):
 
 
 def warm_up(robot: Robot) -> None:
-    """Compile or load every single-configuration kernel now, not on the first request.
+    """Run every single-configuration kernel once, before the first request.
 
-    numba compiles on first use (or loads its cache, about 0.1 s); a node calls this at start so
-    that its first IK request does not spend its time budget there.
+    The kernels are compiled at install time, so nothing is compiled here; the first calls
+    only fault in the extension's pages and fill the CPU caches (microseconds). A node calls
+    this at start so that its first request is as fast as the later ones.
     """
     q = robot.q_home
     link_transforms(robot, q)

@@ -21,7 +21,7 @@ from typing import Optional, Tuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import _kernels
+from . import _native as _kernels
 from .kinematics import fixed_link_factors
 from .robot import Robot
 from .transforms.homogeneous import invert_transform
@@ -160,5 +160,5 @@ def output_values(layout: OutputLayout, q: ArrayLike) -> Tuple[np.ndarray, np.nd
 
 
 def warm_up(layout: OutputLayout) -> None:
-    """Load (or compile) the output kernel now, not on the first joint state."""
+    """Run the output kernel once, before the first joint state."""
     output_values(layout, layout.robot.q_home)

@@ -10,7 +10,8 @@ from typing import Optional, Tuple
 
 import numpy as np
 
-from ._kernels import first_bad, pack
+from ._kernels import pack
+from ._native import first_bad
 
 REVOLUTE = 'revolute'
 PRISMATIC = 'prismatic'
@@ -97,7 +98,7 @@ class Robot:
     tool_frame: Optional[str] = None
     source: str = '<code>'
     description: str = ''
-    # Arrays for the numba kernels, derived once in __post_init__.
+    # Arrays for the compiled kernels, derived once in __post_init__.
     params: np.ndarray = field(init=False, repr=False, compare=False)
     kernel_pack: np.ndarray = field(init=False, repr=False, compare=False)
     q_shape: tuple = field(init=False, repr=False, compare=False)
@@ -156,7 +157,6 @@ class Robot:
 
     def __setstate__(self, state):
         # unpickled arrays come back writable: keep the model immutable in every process
-        # (and the numba kernels on the one read-only signature they were warmed for)
         for v in state.values():
             if isinstance(v, np.ndarray):
                 v.setflags(write=False)

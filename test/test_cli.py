@@ -194,11 +194,11 @@ def test_pip_install_puts_dh_kinematics_on_the_path(tmp_path):
     root = os.path.join(os.path.dirname(__file__), '..')
     src = tmp_path / 'src'            # a copy: setuptools writes build/ and egg-info there
     src.mkdir()
-    for name in ('setup.py', 'setup.cfg', 'package.xml'):
+    for name in ('setup.py', 'setup.cfg', 'package.xml', 'pyproject.toml'):
         shutil.copy(os.path.join(root, name), src / name)
-    for name in ('dh_kinematics', 'config', 'launch', 'resource', 'scripts'):
+    for name in ('dh_kinematics', 'native', 'config', 'launch', 'resource', 'scripts'):
         shutil.copytree(os.path.join(root, name), src / name,
-                        ignore=shutil.ignore_patterns('__pycache__', '*.pyc'))
+                        ignore=shutil.ignore_patterns('__pycache__', '*.pyc', '*.so'))
     target = tmp_path / 'site'
     r = subprocess.run([sys.executable, '-m', 'pip', 'install', '-q', '--no-deps',
                         '--no-build-isolation', '--no-compile', '--disable-pip-version-check',
@@ -213,3 +213,8 @@ def test_pip_install_puts_dh_kinematics_on_the_path(tmp_path):
     r = subprocess.run([str(exe), 'check', 'ur5e'], capture_output=True, text=True, env=env,
                        timeout=120, cwd=str(tmp_path))
     assert r.returncode == 0 and 'analytic IK: ur' in r.stdout, r.stderr
+    # the native extension was compiled by the install, and is the one imported
+    r = subprocess.run([sys.executable, '-c', 'import dh_kinematics._native as n; '
+                        'print(n.__file__)'], capture_output=True, text=True, env=env,
+                       timeout=60, cwd=str(tmp_path))
+    assert r.returncode == 0 and r.stdout.startswith(str(target / 'dh_kinematics')), r.stderr

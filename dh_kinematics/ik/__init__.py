@@ -1,4 +1,4 @@
-"""Inverse kinematics: pose error, result type and solvers (pure numpy / numba, no ROS)."""
+"""Inverse kinematics: pose error, result type and solvers (numpy and native kernels, no ROS)."""
 
 from .analytic import solve_analytic, structure
 from .batch import BatchIKResult, solve_ik_batch

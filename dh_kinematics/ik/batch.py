@@ -7,10 +7,10 @@ from typing import Optional
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import _kernels as _k
 from .numeric import check_positive
 from .pose_error import pose_error
 from .result import DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_POSITION_TOLERANCE
+from .. import _native as _k
 from ..kinematics import end_pose
 from ..robot import Robot
 from ..transforms.validation import as_array, check_transform

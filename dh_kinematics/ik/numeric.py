@@ -9,7 +9,7 @@ iterations and shifted by 2 pi into the limits afterwards (nearest the seed); pr
 joints are clipped. An attempt that does not converge within ``max_iterations``, or lands
 outside the limits, is followed by one from a random configuration within the limits
 (reproducible: attempt k always starts from the same point). Everything per attempt is
-compiled (:mod:`._kernels`); Python only checks the arguments, the clock and the result.
+compiled (``native/ik_numeric.hpp``); Python only checks the arguments, the clock and the result.
 """
 
 import math
@@ -20,9 +20,9 @@ from typing import Optional
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import _kernels as _k
 from .result import (DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_POSITION_TOLERANCE,
                      DEFAULT_TIMEOUT, IKResult, IKStatus, Prefer)
+from .. import _native as _k
 from ..kinematics import manipulability
 from ..robot import Robot
 from ..transforms.validation import as_array, check_transform

@@ -1,8 +1,8 @@
-"""The pose error between a reached and a target frame (one formula, in ``ik._kernels``)."""
+"""The pose error between a reached and a target frame (one formula, ``native/ik_numeric.hpp``)."""
 
 import numpy as np
 
-from ._kernels import pose_error_batch
+from .._native import pose_error_batch
 from ..transforms.validation import as_array
 
 

@@ -19,10 +19,10 @@ from ..transforms.validation import check_transform
 
 
 def warm_up(robot: Robot) -> None:
-    """Load (or compile) every kernel of single-target IK, so that no request pays for it.
+    """Run every path of single-target IK once, so that no request is the first.
 
-    A kernel first used in the middle of serving would load from numba's cache (~0.1 s) or,
-    with a cold cache, compile (seconds), far past a request's timeout.
+    The kernels are compiled at install time; what a first call still pays is Python's own
+    first pass (enum members, caches) and the CPU caches, well under a millisecond.
     """
     q = robot.q_home
     T = end_pose(robot, q)
@@ -33,7 +33,7 @@ def warm_up(robot: Robot) -> None:
 
 
 def warm_up_closed_form(robot: Robot) -> None:
-    """Load (or compile) the kernels of :func:`solve_closed_form` (for the node's own use)."""
+    """Run :func:`solve_closed_form` once on every path (for the node's own use)."""
     q = robot.q_home
     T = end_pose(robot, q)
     for prefer in Prefer:

@@ -36,7 +36,7 @@ def main(args=None):
         return 0
     try:
         executor.add_node(node)
-        # Everything loaded so far (rclpy, numba, numpy: ~1.4e5 objects) is permanent:
+        # Everything loaded so far (rclpy, numpy, messages: ~1e5 objects) is permanent:
         # without this a full collection walks it all, a 38 ms pause (measured) in /tf.
         gc.collect()
         gc.freeze()

@@ -42,8 +42,8 @@ def build_state(config, log_warning=print):
     A ``.urdf`` robot_config is converted (:mod:`dh_kinematics.urdf_import`, the chain from
     base_link to tip_link): /tf then carries the URDF's links, robot_description the file.
 
-    Every kernel the node itself runs is loaded here: one first used while serving would
-    stall /tf while it loads (or, with a cold numba cache, compiles for seconds).
+    Every kernel the node itself runs is run once here, so that no request or joint state is
+    the first (the kernels are compiled at install time; a first call costs microseconds).
     """
     robot, frames, description = _load(config, log_warning)
     if config.tool_frame and frames is not None:

@@ -16,13 +16,12 @@ import sys
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Pose, PoseArray, PoseStamped, TransformStamped
-import numba
 import numpy as np
 from rclpy.serialization import serialize_message
 from tf2_msgs.msg import TFMessage
 
-_ROW_BYTES = 7 * 8        # x y z, then qx qy qz qw: one run of 7 float64
-_JIT = dict(cache=True, nogil=True, fastmath=False, error_model='numpy')
+from .._native import patched
+
 #: Partial /tf templates kept per BytesWriter (one per set of known joints seen).
 PARTIAL_TEMPLATES = 8
 
@@ -87,24 +86,6 @@ class MessageWriter:
         return tf, self.poses(pose_values, stamp), self.end_effector(pose_values, stamp)
 
 
-@numba.njit(**_JIT)
-def _patched(template, row_at, rows, values, stamp_at, sec, nanosec):
-    """Copy of template with values[rows[i]] at byte row_at[i] and the stamp at stamp_at."""
-    out = template.copy()
-    src = values.ravel().view(np.uint8)
-    for i in range(row_at.shape[0]):
-        s = rows[i] * _ROW_BYTES
-        for b in range(_ROW_BYTES):
-            out[row_at[i] + b] = src[s + b]
-    st = np.empty(2, dtype=np.uint32)
-    st[0], st[1] = np.uint32(sec & 0xFFFFFFFF), np.uint32(nanosec)   # int32 sec: two's complement
-    sb = st.view(np.uint8)
-    for j in range(stamp_at.shape[0]):
-        for b in range(8):
-            out[stamp_at[j] + b] = sb[b]
-    return out
-
-
 def _sentinel(k, j):
     return 1.0e300 + k * 1.0e290 + j * 1.0e288   # never a real pose value, distinct for all k, j
 
@@ -148,8 +129,8 @@ class _Template:
 
     def fill(self, values, stamp):
         """Return the bytes with ``values`` (at least max(rows) + 1 rows) and the stamp."""
-        return _patched(self._bytes, self._row_at, self._rows, values, self._stamp_at,
-                        stamp[0], stamp[1]).tobytes()
+        return patched(self._bytes, self._row_at, self._rows, values, self._stamp_at,
+                       stamp[0], stamp[1])
 
 
 class BytesWriter:
@@ -169,7 +150,7 @@ class BytesWriter:
         self._poses = _Template(self._messages.poses, m, 1, range(m))
         self._ee = _Template(self._messages.end_effector, 1, 1, [m - 1])
         self._partial = OrderedDict()
-        # load (or compile) the patch kernel now, not on the first joint state
+        # every path once now, not on the first joint state
         zeros = np.zeros((max(k, m), 7))
         self.write(zeros[:k], zeros[:m], (0, 0))
 

@@ -5,10 +5,10 @@ from typing import Tuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import _kernels as _k
 from .rotations import skew
 from .validation import (as_array, check_rotation_matrix, flat_batch, ORTHONORMALITY_TOL,
                          raise_first_bad)
+from .. import _native as _k
 
 #: An axis shorter than this cannot be normalized.
 AXIS_NORM_MIN = 1e-12

@@ -8,9 +8,9 @@ The formulas below are the book's, written with numpy's argument order.
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import _kernels as _k
 from .validation import (as_array, check_rotation_matrix, flat_batch, ORTHONORMALITY_TOL,
                          raise_first_bad)
+from .. import _native as _k
 
 #: Below this value of sin(theta) (ZYZ) or cos(pitch) (RPY) the first angle is set to 0.
 SINGULAR_TOL = 1e-15

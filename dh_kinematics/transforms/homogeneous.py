@@ -9,11 +9,11 @@ from typing import Tuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import _kernels as _k
 from .quaternions import matrix_from_quaternion, quaternion_from_matrix
 from .rotations import matrix_from_rot_x, matrix_from_rot_y, matrix_from_rot_z
 from .validation import (as_array, check_rotation_matrix, check_transform, flat_batch,
                          ORTHONORMALITY_TOL, raise_first_bad)
+from .. import _native as _k
 
 
 def transform_from_rotation_translation(R: ArrayLike, d: ArrayLike,

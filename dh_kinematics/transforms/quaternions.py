@@ -11,9 +11,9 @@ from a matrix give w >= 0 (and, when w = 0, the largest of |x|, |y|, |z| positiv
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import _kernels as _k
 from .validation import (as_array, check_rotation_matrix, flat_batch, ORTHONORMALITY_TOL,
                          raise_first_bad, UNIT_NORM_TOL)
+from .. import _native as _k
 
 
 def check_unit_quaternion(q: ArrayLike, name: str = 'q', tol: float = UNIT_NORM_TOL) -> np.ndarray:

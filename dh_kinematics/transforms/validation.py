@@ -7,6 +7,8 @@ producing silent garbage.
 
 import numpy as np
 
+from .. import _native
+
 #: Largest accepted entry of |R^T R - I| for a matrix to count as a rotation (float32 data from
 #: a sensor passes, a matrix with a scaled or sheared column does not).
 ORTHONORMALITY_TOL = 1e-6
@@ -112,8 +114,7 @@ def check_transform(T, name='T', tol=ORTHONORMALITY_TOL):
 
     """
     if isinstance(T, np.ndarray) and T.shape == (4, 4) and T.dtype == np.float64:
-        from ._kernels import transform_ok  # the common single-transform case, ~1 us
-        if transform_ok(np.ascontiguousarray(T), tol):
+        if _native.transform_ok(np.ascontiguousarray(T), tol):
             return T
     T = as_array(T, name, (4, 4))
     row = np.abs(T[..., 3, :] - np.array([0.0, 0.0, 0.0, 1.0])).max(axis=-1)

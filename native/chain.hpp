@@ -1,0 +1,126 @@
+// Chapter 3 kernels: the link transform A_i (eq. 3.10), the FK product (eq. 3.3, 3.5) and the
+// geometric Jacobian, over the model's packed DH table.
+#pragma once
+
+#include "transforms.hpp"
+
+namespace dhk {
+
+// Layout of Robot.kernel_pack: n rows of ROW_SIZE DH values (a, cos alpha, sin alpha, d,
+// theta offset, prismatic flag), the 4 x 4 tool transform, then the flags modified, has_tool.
+constexpr long ROW_SIZE = 6;
+constexpr long PRISMATIC_COLUMN = 5;
+constexpr long TOOL_SIZE = 16;
+constexpr long PACK_EXTRA = TOOL_SIZE + 2;
+
+inline long pack_size(long n) { return ROW_SIZE * n + PACK_EXTRA; }
+inline long n_frames(long n, bool has_tool) { return n + 1 + (has_tool ? 1 : 0); }
+
+struct Model {
+  long n;
+  const double* params;   // (n, ROW_SIZE)
+  bool modified;
+  const double* T_tool;   // (4, 4)
+  bool has_tool;
+  long frames() const { return n_frames(n, has_tool); }
+  const double* row(long i) const { return params + ROW_SIZE * i; }
+  bool prismatic(long i) const { return params[ROW_SIZE * i + PRISMATIC_COLUMN] != 0.0; }
+};
+
+inline Model unpack(long n, const double* packed) {
+  long rows = ROW_SIZE * n;
+  return Model{n, packed, packed[rows + TOOL_SIZE] != 0.0, packed + rows,
+               packed[rows + TOOL_SIZE + 1] != 0.0};
+}
+
+// A_i(q) into A (4 x 4). Standard (Spong eq. 3.10): Rot_{z,theta} Trans_{z,d} Trans_{x,a}
+// Rot_{x,alpha}. Modified (Craig): Rot_{x,alpha} Trans_{x,a} Rot_{z,theta} Trans_{z,d}, the
+// row's a and alpha being a_{i-1}, alpha_{i-1} (the product of Example 2.10).
+inline void dh_matrix(double q, const double* row, bool modified, double* A) {
+  double a = row[0], ca = row[1], sa = row[2], d = row[3], theta = row[4];
+  if (row[PRISMATIC_COLUMN] != 0.0) d = d + q;
+  else theta = theta + q;
+  double ct = std::cos(theta), st = std::sin(theta);
+  if (modified) {
+    A[0] = ct;      A[1] = -st;     A[2] = 0.0;  A[3] = a;
+    A[4] = st * ca; A[5] = ct * ca; A[6] = -sa;  A[7] = -sa * d;
+    A[8] = st * sa; A[9] = ct * sa; A[10] = ca;  A[11] = ca * d;
+  } else {
+    A[0] = ct;  A[1] = -st * ca; A[2] = st * sa;  A[3] = a * ct;
+    A[4] = st;  A[5] = ct * ca;  A[6] = -ct * sa; A[7] = a * st;
+    A[8] = 0.0; A[9] = sa;       A[10] = ca;      A[11] = d;
+  }
+  A[12] = 0.0; A[13] = 0.0; A[14] = 0.0; A[15] = 1.0;
+}
+
+// out = P B for homogeneous transforms (eq. 2.62); out must not alias P or B.
+inline void affine_product(const double* P, const double* B, double* out) {
+  for (int r = 0; r < 3; ++r) {
+    double p0 = P[4 * r], p1 = P[4 * r + 1], p2 = P[4 * r + 2];
+    for (int c = 0; c < 4; ++c) out[4 * r + c] = p0 * B[c] + p1 * B[4 + c] + p2 * B[8 + c];
+    out[4 * r + 3] += P[4 * r + 3];
+  }
+  out[12] = 0.0; out[13] = 0.0; out[14] = 0.0; out[15] = 1.0;
+}
+
+// Index of the first non-finite entry of x, or -1.
+inline long first_bad(const double* x, long size) {
+  for (long i = 0; i < size; ++i)
+    if (!std::isfinite(x[i])) return i;
+  return -1;
+}
+
+// frames (m, 4, 4) = T_0^0 = I, T_1^0 .. T_n^0 (eq. 3.3, 3.5), then the tool; A is scratch.
+inline void fk_into(const double* q, const Model& M, double* A, double* frames) {
+  for (int k = 0; k < 16; ++k) frames[k] = (k % 5 == 0) ? 1.0 : 0.0;
+  for (long i = 0; i < M.n; ++i) {
+    dh_matrix(q[i], M.row(i), M.modified, A);
+    affine_product(frames + 16 * i, A, frames + 16 * (i + 1));
+  }
+  if (M.has_tool) affine_product(frames + 16 * M.n, M.T_tool, frames + 16 * (M.n + 1));
+}
+
+// Geometric Jacobian J (6, n) at the origin of the last frame, from all frames. Column i:
+// (z x (o_e - o), z) for a revolute joint and (z, 0) for a prismatic one, z and o the joint's
+// axis and a point on it: z_{i-1}, o_{i-1} (frame i - 1) under the standard convention (Spong
+// sec. 4.6), z_i, o_i (frame i) under the modified one.
+inline void jacobian_into(const double* frames, long m, const Model& M, double* J) {
+  long n = M.n;
+  const double* E = frames + 16 * (m - 1);
+  double ox = E[3], oy = E[7], oz = E[11];
+  for (long i = 0; i < n; ++i) {
+    const double* F = frames + 16 * (M.modified ? i + 1 : i);
+    double zx = F[2], zy = F[6], zz = F[10];
+    if (M.prismatic(i)) {
+      J[i] = zx; J[n + i] = zy; J[2 * n + i] = zz;
+      J[3 * n + i] = 0.0; J[4 * n + i] = 0.0; J[5 * n + i] = 0.0;
+    } else {
+      double rx = ox - F[3], ry = oy - F[7], rz = oz - F[11];
+      J[i] = zy * rz - zz * ry;
+      J[n + i] = zz * rx - zx * rz;
+      J[2 * n + i] = zx * ry - zy * rx;
+      J[3 * n + i] = zx; J[4 * n + i] = zy; J[5 * n + i] = zz;
+    }
+  }
+}
+
+// J of q into J (6, n); in_tool_frame: both halves in the end frame, [R^T 0; 0 R^T] J.
+// frames (m, 4, 4), A (4, 4) and tmp (6, n) are scratch.
+inline void jacobian_of(const double* q, const Model& M, bool in_tool_frame, double* frames,
+                        double* A, double* tmp, double* J) {
+  long m = M.frames(), n = M.n;
+  fk_into(q, M, A, frames);
+  if (!in_tool_frame) {
+    jacobian_into(frames, m, M, J);
+    return;
+  }
+  jacobian_into(frames, m, M, tmp);
+  const double* E = frames + 16 * (m - 1);
+  for (int h = 0; h < 2; ++h)
+    for (int r = 0; r < 3; ++r)
+      for (long c = 0; c < n; ++c)
+        J[(3 * h + r) * n + c] = (E[r] * tmp[3 * h * n + c] + E[4 + r] * tmp[(3 * h + 1) * n + c]
+                                  + E[8 + r] * tmp[(3 * h + 2) * n + c]);
+}
+
+}  // namespace dhk

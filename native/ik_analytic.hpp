@@ -1,0 +1,308 @@
+// Closed-form IK: every solution of a pose, shifted into the limits and checked with FK.
+//
+// The derivations are in dh_kinematics.ik.analytic, which recognises the structures and calls
+// these. Candidates are joint values q (not DH angles): q_i = theta_i - theta offset_i for a
+// revolute joint and q_i = d_i - d offset_i for a prismatic one. Th is a (MAX_SOLUTIONS, n)
+// row-major table of DH angles (or d_3 for a prismatic joint 3).
+#pragma once
+
+#include "ik_numeric.hpp"
+
+namespace dhk {
+
+// Family codes of candidates / solutions (dh_kinematics.ik.analytic.FAMILIES has their names
+// and recognizers); NEEDS_JOINTS is the number of joints each kernel reads.
+enum Family : long { PLANAR_2R = 1, PLANAR_3R = 2, UR = 3, SPHERICAL_WRIST = 4,
+                     RRP_SPHERICAL_WRIST = 5 };
+constexpr long FAMILY_CODES[] = {PLANAR_2R, PLANAR_3R, UR, SPHERICAL_WRIST, RRP_SPHERICAL_WRIST};
+inline long family_joints(long kind) {
+  switch (kind) {
+    case PLANAR_2R: return 2;
+    case PLANAR_3R: return 3;
+    case UR: case SPHERICAL_WRIST: case RRP_SPHERICAL_WRIST: return 6;
+    default: return -1;
+  }
+}
+constexpr long MAX_SOLUTIONS = 8;
+constexpr double EPS = 1e-9;
+
+struct Table {
+  double* p;
+  long n;
+  double& operator()(long k, long i) const { return p[k * n + i]; }
+};
+
+inline double param(const Model& M, long i, long c) { return M.params[ROW_SIZE * i + c]; }
+
+// (theta_1, theta_2) rows of out (2 x 2) with a1 (c1, s1) + a2 (c12, s12) = (x, y): Spong
+// Example 3.1 (law of cosines, elbow down and up). Returns the number of rows (0-2).
+inline long two_link(double x, double y, double a1, double a2, double out[2][2]) {
+  double c2 = (x * x + y * y - a1 * a1 - a2 * a2) / (2 * a1 * a2);
+  if (!(-1 - 1e-12 <= c2 && c2 <= 1 + 1e-12)) return 0;
+  c2 = std::min(1.0, std::max(-1.0, c2));
+  double s2 = std::sqrt(1 - c2 * c2);
+  long k = 0;
+  for (double s : {s2, -s2}) {
+    if (k == 1 && s2 == 0.0) break;           // fully stretched or folded: one solution
+    out[k][1] = std::atan2(s, c2);
+    out[k][0] = std::atan2(y, x) - std::atan2(a2 * s, a1 + a2 * c2);
+    k += 1;
+  }
+  return k;
+}
+
+inline long planar(const Model& M, const double* T, bool three, Table Th) {
+  double a1 = param(M, 0, 0), a2 = param(M, 1, 0);
+  double x = T[3], y = T[7];
+  double phi = std::atan2(T[4], T[0]);
+  if (three) {
+    double a3 = param(M, 2, 0);
+    x = x - a3 * std::cos(phi);
+    y = y - a3 * std::sin(phi);
+  }
+  double tt[2][2];
+  long k = two_link(x, y, a1, a2, tt);
+  for (long i = 0; i < k; ++i) {
+    Th(i, 0) = tt[i][0];
+    Th(i, 1) = tt[i][1];
+    if (three) Th(i, 2) = phi - tt[i][0] - tt[i][1];
+  }
+  return k;
+}
+
+// Joint value of a revolute joint i from its DH angle theta.
+inline double joint_of(double theta, const Model& M, long i) { return theta - param(M, i, 4); }
+
+// UR-type arm: theta_1 from the wrist point, theta_5, theta_6, then a 2R problem.
+inline long ur(const Model& M, const double* T, double theta6_free, Table Th) {
+  double a2 = param(M, 1, 0), a3 = param(M, 2, 0), d4 = param(M, 3, 3), d6 = param(M, 5, 3);
+  double px = T[3] - d6 * T[2], py = T[7] - d6 * T[6];
+  double r = std::hypot(px, py);
+  if (r < std::fabs(d4) - 1e-12 || r < EPS) return 0;
+  double phi = std::atan2(py, px);
+  double base = std::asin(std::max(-1.0, std::min(1.0, d4 / r)));
+  double A1[16], A5[16], A6[16], I1[16], I5[16], I6[16], Mx[16], T14[16], tt[2][2];
+  long k = 0;
+  for (double t1 : {phi + base, phi + M_PI - base}) {
+    double s1 = std::sin(t1), c1 = std::cos(t1);
+    double c5 = T[2] * s1 - T[6] * c1;                  // z_6 . z_1 = c5
+    if (std::fabs(c5) > 1 + 1e-12) continue;
+    c5 = std::max(-1.0, std::min(1.0, c5));
+    double xz1 = T[0] * s1 - T[4] * c1;                 // x_6 . z_1 = s5 c6
+    double yz1 = T[1] * s1 - T[5] * c1;                 // y_6 . z_1 = -s5 s6
+    double t5a = std::acos(c5);
+    for (int b = 0; b < 2; ++b) {
+      if (b == 1 && t5a == 0.0) break;                 // wrist singular: one theta_5
+      double t5 = b == 0 ? t5a : -t5a;
+      double s5 = std::sin(t5);
+      double t6 = std::fabs(s5) < 1e-10 ? theta6_free : std::atan2(-yz1 / s5, xz1 / s5);
+      dh_matrix(joint_of(t1, M, 0), M.row(0), false, A1);
+      dh_matrix(joint_of(t5, M, 4), M.row(4), false, A5);
+      dh_matrix(joint_of(t6, M, 5), M.row(5), false, A6);
+      invert_transform(m4(A1), w4(I1));
+      invert_transform(m4(A5), w4(I5));
+      invert_transform(m4(A6), w4(I6));
+      affine_product(I1, T, Mx);                        // T_4^1 = A_1^-1 T_6^0 A_6^-1 A_5^-1
+      affine_product(Mx, I6, T14);
+      affine_product(T14, I5, Mx);
+      double t234 = std::atan2(Mx[4], Mx[0]);
+      long m = two_link(Mx[3], Mx[7], a2, a3, tt);
+      for (long i = 0; i < m; ++i) {
+        Th(k, 0) = t1; Th(k, 1) = tt[i][0]; Th(k, 2) = tt[i][1];
+        Th(k, 3) = t234 - tt[i][0] - tt[i][1]; Th(k, 4) = t5; Th(k, 5) = t6;
+        k += 1;
+      }
+    }
+  }
+  return k;
+}
+
+// Rows k, k + 1 of Th: theta_4..6 from R_6^3 = R_3^0^T R_6^0 as ZYZ angles (eq. 2.29-2.38).
+// R_6^3 = R_{z,theta4} R_{y,-s theta5} R_{z,theta6} (s = sin alpha_4); both branches (theta_5,
+// theta_4 + pi, theta_6 + pi). At the wrist singularity theta_4 = theta4_free.
+inline void wrist(const Model& M, const double* T, CMat R03, double theta4_free, Table Th,
+                  long k) {
+  double R36[9], zyz[3];
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c)
+      R36[3 * r + c] = R03(0, r) * T[c] + R03(1, r) * T[4 + c] + R03(2, r) * T[8 + c];
+  euler_zyz_from_matrix(m3(R36), 1e-15, zyz);
+  double f = zyz[0], th = zyz[1], p = zyz[2];
+  if (th < 1e-10) {
+    p = p + f - theta4_free;
+    f = theta4_free;
+  }
+  double s4a = param(M, 3, 2);
+  Th(k, 3) = f; Th(k, 4) = -s4a * th; Th(k, 5) = p;
+  Th(k + 1, 3) = f + M_PI; Th(k + 1, 4) = s4a * th; Th(k + 1, 5) = p + M_PI;
+}
+
+// T_3^0 (into out) of the arm angles in row k of Th (joint 3 prismatic or revolute).
+inline void T03(const Model& M, Table Th, long k, double* out) {
+  double A[16], B[16], C[16], q[3];
+  for (long i = 0; i < 3; ++i)
+    q[i] = Th(k, i) - (M.prismatic(i) ? param(M, i, 3) : param(M, i, 4));
+  dh_matrix(q[0], M.row(0), false, A);
+  dh_matrix(q[1], M.row(1), false, B);
+  affine_product(A, B, C);
+  dh_matrix(q[2], M.row(2), false, A);
+  affine_product(C, A, out);
+}
+
+// PUMA- and industrial-type arm: wrist centre -> theta_1, then a 2R problem in frame 1. The
+// wrist centre p (relative to o_0 + d_1 z_0) has p . z_1 = d_2 + d_3 (the lateral offset,
+// which o_1 does not change), giving theta_1; in frame 1, whose origin is a_1 along x_1 (the
+// shoulder offset of KUKA / ABB / Fanuc arms), X = p . x_1 - a_1 and Y = p . y_1 are reached by
+// links a_2 and |(a_3, d_4)|.
+inline long spherical_wrist(const Model& M, const double* T, double theta4_free, Table Th) {
+  double a1 = param(M, 0, 0), d1 = param(M, 0, 3), a2 = param(M, 1, 0), a3 = param(M, 2, 0);
+  double d4 = param(M, 3, 3), d6 = param(M, 5, 3);
+  double s1a = param(M, 0, 2), s3a = param(M, 2, 2);
+  double off = (param(M, 1, 3) + param(M, 2, 3)) / s1a;
+  double px = T[3] - d6 * T[2], py = T[7] - d6 * T[6], pz = T[11] - d6 * T[10] - d1;
+  double r = std::hypot(px, py);
+  if (r < std::fabs(off) - 1e-12 || r < EPS) return 0;
+  double phi = std::atan2(py, px);
+  double base = std::asin(std::max(-1.0, std::min(1.0, off / r)));
+  double L = std::hypot(a3, d4), beta = std::atan2(s3a * d4, a3);
+  double tt[2][2], R[16];
+  long k = 0;
+  for (double t1 : {phi + base, phi + M_PI - base}) {
+    double X = px * std::cos(t1) + py * std::sin(t1) - a1;   // (p - o_1) . x_1
+    double Y = s1a * pz;                                     // p . y_1, y_1 = (0, 0, s1a)
+    long m = two_link(X, Y, a2, L, tt);
+    for (long i = 0; i < m; ++i) {
+      Th(k, 0) = t1; Th(k, 1) = tt[i][0]; Th(k, 2) = tt[i][1] + beta;
+      Th(k + 1, 0) = Th(k, 0); Th(k + 1, 1) = Th(k, 1); Th(k + 1, 2) = Th(k, 2);
+      T03(M, Th, k, R);
+      wrist(M, T, m4(R), theta4_free, Th, k);
+      k += 2;
+    }
+  }
+  return k;
+}
+
+// Stanford-type arm (R R P, a_1..3 = 0, alpha_1, alpha_2 = +-90, alpha_3 = 0). With sigma_i =
+// sin alpha_i, z_1 = (sigma_1 s1, -sigma_1 c1, 0) and z_2 = (sigma_2 s2 c1, sigma_2 s2 s1,
+// -sigma_1 sigma_2 c2), the wrist centre is o_c = o_1 + d_2 z_1 + D z_2 with D = d_3 + d_4
+// (Spong sec. 3.3.2, spherical configuration). In frame 0 its (x, y) is R_{z,theta1} (u,
+// -sigma_1 d_2) with u = sigma_2 D s2 = +-sqrt(r^2 - d_2^2), giving theta_1; D c2 = -sigma_1
+// sigma_2 (z_c - d_1) and D = +-|(u, D c2)| give theta_2 and d_3. Up to 4 arm solutions x 2
+// wrist branches.
+inline long rrp_spherical_wrist(const Model& M, const double* T, double theta4_free, Table Th) {
+  double d1 = param(M, 0, 3), d2 = param(M, 1, 3), d4 = param(M, 3, 3), d6 = param(M, 5, 3);
+  double s1a = param(M, 0, 2), s2a = param(M, 1, 2);
+  double px = T[3] - d6 * T[2], py = T[7] - d6 * T[6], pz = T[11] - d6 * T[10];
+  double r2 = px * px + py * py;
+  if (r2 < d2 * d2 - 1e-12) return 0;
+  double u0 = std::sqrt(std::max(0.0, r2 - d2 * d2));
+  double v = -s1a * s2a * (pz - d1);                       // D c2
+  double phi = std::atan2(py, px);
+  double R[16];
+  long k = 0;
+  for (int b = 0; b < 2; ++b) {
+    if (b == 1 && u0 == 0.0) break;                         // o_c over the z_0 axis
+    double u = b == 0 ? u0 : -u0;
+    double t1 = phi - std::atan2(-s1a * d2, u);
+    double D0 = std::hypot(u, v);
+    if (D0 < EPS) continue;
+    for (double D : {D0, -D0}) {
+      double t2 = std::atan2(s2a * u / D, v / D);
+      Th(k, 0) = t1; Th(k, 1) = t2; Th(k, 2) = D - d4;
+      Th(k + 1, 0) = t1; Th(k + 1, 1) = t2; Th(k + 1, 2) = D - d4;
+      T03(M, Th, k, R);
+      wrist(M, T, m4(R), theta4_free, Th, k);
+      k += 2;
+    }
+  }
+  return k;
+}
+
+// Raw closed-form joint vectors into Q (MAX_SOLUTIONS, n) of the end pose T_0_end (tool
+// removed here); returns their number, or -1 for an unknown code. Revolute values are wrapped
+// into (-pi, pi]; not yet checked, may repeat at singularities. M.n >= family_joints(kind).
+inline long candidates(long kind, const Model& M, const double* T_0_end, const double* seed,
+                       double* Q) {
+  long n = M.n;
+  double T[16];
+  if (M.has_tool) {
+    double inv[16];
+    invert_transform(m4(M.T_tool), w4(inv));
+    affine_product(T_0_end, inv, T);
+  } else {
+    for (int i = 0; i < 16; ++i) T[i] = T_0_end[i];
+  }
+  for (long i = 0; i < MAX_SOLUTIONS * n; ++i) Q[i] = 0.0;
+  Table Th{Q, n};
+  long k;
+  switch (kind) {
+    case PLANAR_2R: case PLANAR_3R: k = planar(M, T, kind == PLANAR_3R, Th); break;
+    case UR: k = ur(M, T, seed[5] + param(M, 5, 4), Th); break;
+    case SPHERICAL_WRIST: k = spherical_wrist(M, T, seed[3] + param(M, 3, 4), Th); break;
+    case RRP_SPHERICAL_WRIST: k = rrp_spherical_wrist(M, T, seed[3] + param(M, 3, 4), Th); break;
+    default: return -1;
+  }
+  for (long s = 0; s < k; ++s)
+    for (long i = 0; i < n; ++i) {
+      if (M.prismatic(i)) {
+        Th(s, i) = Th(s, i) - param(M, i, 3);
+      } else {
+        double t = Th(s, i) - param(M, i, 4);
+        Th(s, i) = t - TWO_PI * std::floor((t + M_PI) / TWO_PI);
+      }
+    }
+  return k;
+}
+
+// Every distinct closed-form solution meeting the tolerances, best first, into out (k, n),
+// ep, eo, inside (k each; room for MAX_SOLUTIONS). Each revolute joint is shifted by 2 pi into
+// the limits nearest the seed (or, when no shift fits, just nearest the seed), then checked
+// with FK. Order: distance to the seed, or the normalized margin to the nearest limit (largest
+// first) when farthest_from_limits. Returns the number of solutions, or -1 (unknown code).
+inline long solutions(long kind, const Model& M, const double* T_0_end, const double* seed,
+                      const double* lo, const double* hi, double tol_p, double tol_o,
+                      bool position_only, bool farthest_from_limits, double* out, double* ep,
+                      double* eo, bool* inside) {
+  long n = M.n;
+  std::vector<double> Q(MAX_SOLUTIONS * n);
+  long k = candidates(kind, M, T_0_end, seed, Q.data());
+  if (k < 0) return -1;
+  Scratch s(M);
+  double* q = s.q.data();
+  double score[MAX_SOLUTIONS];
+  long m = 0;
+  for (long c = 0; c < k; ++c) {
+    const double* Qc = Q.data() + c * n;
+    for (long i = 0; i < n; ++i) q[i] = Qc[i];
+    bool ins = wrap_into_limits(q, seed, lo, hi, M);
+    if (!ins) {
+      for (long i = 0; i < n; ++i) {
+        q[i] = Qc[i];
+        if (!M.prismatic(i)) q[i] += TWO_PI * std::nearbyint((seed[i] - q[i]) / TWO_PI);
+      }
+    }
+    double e_p, e_o;
+    end_error_into(q, M, T_0_end, s, e_p, e_o);
+    if (!(e_p <= tol_p && (position_only || e_o <= tol_o))) continue;
+    bool dup = false;
+    for (long t = 0; t < m && !dup; ++t) {
+      double dmax = 0.0;
+      for (long i = 0; i < n; ++i) dmax = std::max(dmax, std::fabs(out[t * n + i] - q[i]));
+      dup = dmax <= 1e-9;
+    }
+    if (dup) continue;
+    double sc = solution_score(q, seed, lo, hi, n, farthest_from_limits);
+    long j = m;                                   // insertion into the ordered list
+    while (j > 0 && score[j - 1] > sc) {
+      for (long i = 0; i < n; ++i) out[j * n + i] = out[(j - 1) * n + i];
+      ep[j] = ep[j - 1]; eo[j] = eo[j - 1]; score[j] = score[j - 1]; inside[j] = inside[j - 1];
+      j -= 1;
+    }
+    for (long i = 0; i < n; ++i) out[j * n + i] = q[i];
+    ep[j] = e_p; eo[j] = e_o; score[j] = sc; inside[j] = ins;
+    m += 1;
+  }
+  return m;
+}
+
+}  // namespace dhk

@@ -1,0 +1,222 @@
+// Numerical IK: the pose error and damped least-squares (Levenberg-Marquardt) attempts, with
+// restarts, 2 pi shifts into the limits and the final FK check. The method is documented in
+// dh_kinematics.ik.numeric; the FK product, the Jacobian and the log map are the chain's and
+// the transforms' kernels.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "chain.hpp"
+
+namespace dhk {
+
+constexpr double TWO_PI = 2.0 * M_PI;
+constexpr double INF = std::numeric_limits<double>::infinity();
+// Damping factor lambda_0 of W_N = lambda_0 E I (Chan & Lawrence 1988, RTB's "chan" LM).
+constexpr double LAMBDA_0 = 0.1;
+
+// e = (p_t - p, r(R_t R^T)) into e (6); returns |e_p| in ep, |e_o| in eo.
+inline void pose_error_into(const double* T, const double* Tt, double* e, double& ep,
+                            double& eo) {
+  double tmp3[9], aa[4];
+  for (int r = 0; r < 3; ++r) {
+    e[r] = Tt[4 * r + 3] - T[4 * r + 3];
+    for (int c = 0; c < 3; ++c)
+      tmp3[3 * r + c] = (Tt[4 * r] * T[4 * c] + Tt[4 * r + 1] * T[4 * c + 1]
+                         + Tt[4 * r + 2] * T[4 * c + 2]);
+  }
+  axis_angle_from_matrix(m3(tmp3), aa);
+  for (int r = 0; r < 3; ++r) e[3 + r] = aa[r] * aa[3];
+  ep = std::sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+  eo = std::fabs(aa[3]);
+}
+
+// Solve H x = g (n x n, symmetric positive definite) by Cholesky into L; false if not SPD.
+inline bool solve_spd(const double* H, const double* g, double* L, double* x, long n) {
+  for (long i = 0; i < n; ++i)
+    for (long j = 0; j <= i; ++j) {
+      double s = H[i * n + j];
+      for (long k = 0; k < j; ++k) s -= L[i * n + k] * L[j * n + k];
+      if (i == j) {
+        if (s <= 0.0) return false;
+        L[i * n + i] = std::sqrt(s);
+      } else {
+        L[i * n + j] = s / L[j * n + j];
+      }
+    }
+  for (long i = 0; i < n; ++i) {          // L y = g
+    double s = g[i];
+    for (long k = 0; k < i; ++k) s -= L[i * n + k] * x[k];
+    x[i] = s / L[i * n + i];
+  }
+  for (long i = n - 1; i >= 0; --i) {     // L^T x = y
+    double s = x[i];
+    for (long k = i + 1; k < n; ++k) s -= L[k * n + i] * x[k];
+    x[i] = s / L[i * n + i];
+  }
+  return true;
+}
+
+// Scratch arrays of one solver thread, sized for a model once.
+struct Scratch {
+  std::vector<double> frames, A, J, H, L, g, dq, e, q;
+  explicit Scratch(const Model& M)
+      : frames(16 * M.frames()), A(16), J(6 * M.n), H(M.n * M.n), L(M.n * M.n), g(M.n),
+        dq(M.n), e(6), q(M.n) {}
+};
+
+// (|e_p|, |e_o|) of the end frame of q against Tt.
+inline void end_error_into(const double* q, const Model& M, const double* Tt, Scratch& s,
+                           double& ep, double& eo) {
+  fk_into(q, M, s.A.data(), s.frames.data());
+  pose_error_into(s.frames.data() + 16 * (M.frames() - 1), Tt, s.e.data(), ep, eo);
+}
+
+struct Attempt {
+  double ep, eo;
+  long iterations;
+  bool converged;
+};
+
+// One damped least-squares attempt, updating q (n) in place. Each step solves
+// (J^T W J + lambda_0 E I) dq = J^T W e with E = e^T W e / 2, W = diag(w): damping that
+// vanishes at the solution. Revolute joints move freely (limits are met by 2 pi shifts
+// afterwards); prismatic joints are clipped into [lo, hi].
+inline Attempt lm_attempt(double* q, const Model& M, const double* Tt, const double* lo,
+                          const double* hi, const double* w, double tol_p, double tol_o,
+                          bool position_only, long max_iterations, Scratch& s) {
+  long n = M.n, m = M.frames();
+  double* J = s.J.data();
+  double* H = s.H.data();
+  double* e = s.e.data();
+  long it = 0;
+  while (true) {
+    fk_into(q, M, s.A.data(), s.frames.data());
+    double ep, eo;
+    pose_error_into(s.frames.data() + 16 * (m - 1), Tt, e, ep, eo);
+    if (ep <= tol_p && (position_only || eo <= tol_o)) return {ep, eo, it, true};
+    if (it >= max_iterations || !(std::isfinite(ep) && std::isfinite(eo)))
+      return {ep, eo, it, false};
+    it += 1;
+    double E = 0.0;
+    for (int r = 0; r < 6; ++r) E += 0.5 * w[r] * e[r] * e[r];
+    jacobian_into(s.frames.data(), m, M, J);
+    for (long i = 0; i < n; ++i) {
+      double v = 0.0;
+      for (int r = 0; r < 6; ++r) v += J[r * n + i] * w[r] * e[r];
+      s.g[i] = v;
+      for (long j = 0; j <= i; ++j) {
+        v = 0.0;
+        for (int r = 0; r < 6; ++r) v += J[r * n + i] * w[r] * J[r * n + j];
+        H[i * n + j] = v;
+        H[j * n + i] = v;
+      }
+      H[i * n + i] += LAMBDA_0 * E + 1e-12;
+    }
+    if (!solve_spd(H, s.g.data(), s.L.data(), s.dq.data(), n)) return {ep, eo, it, false};
+    for (long i = 0; i < n; ++i) {
+      q[i] += s.dq[i];
+      if (M.prismatic(i)) q[i] = std::min(std::max(q[i], lo[i]), hi[i]);
+    }
+  }
+}
+
+// Shift revolute joints of q by multiples of 2 pi into [lo, hi], each nearest the seed.
+// False (q partly shifted) when some joint has no such shift or is not finite.
+inline bool wrap_into_limits(double* q, const double* seed, const double* lo, const double* hi,
+                             const Model& M) {
+  for (long i = 0; i < M.n; ++i) {
+    double v = q[i];
+    if (!std::isfinite(v)) return false;
+    if (M.prismatic(i)) {
+      if (v < lo[i] || v > hi[i]) return false;
+      continue;
+    }
+    double k_lo = std::ceil((lo[i] - v) / TWO_PI);
+    double k_hi = std::floor((hi[i] - v) / TWO_PI);
+    if (k_lo > k_hi) return false;
+    double k = std::min(std::max(std::nearbyint((seed[i] - v) / TWO_PI), k_lo), k_hi);
+    v += k * TWO_PI;
+    q[i] = std::min(std::max(v, lo[i]), hi[i]);   // rounding of v + 2 pi k at a limit
+  }
+  return true;
+}
+
+// Order key of a solution (smaller first): squared distance to the seed, or with
+// farthest_from_limits minus the smallest margin to a limit relative to the joint's range.
+inline double solution_score(const double* q, const double* seed, const double* lo,
+                             const double* hi, long n, bool farthest_from_limits) {
+  if (farthest_from_limits) {
+    double sc = INF;
+    for (long i = 0; i < n; ++i) {
+      double span = std::max(hi[i] - lo[i], 1e-12);
+      sc = std::min(sc, std::min(q[i] - lo[i], hi[i] - q[i]) / span);
+    }
+    return -sc;
+  }
+  double sc = 0.0;
+  for (long i = 0; i < n; ++i) sc += (q[i] - seed[i]) * (q[i] - seed[i]);
+  return sc;
+}
+
+// Attempt k's start: uniform within [lo, hi], the same for a given (rs_base, k). The stream
+// is MT19937 seeded with (rs_base + 7919 k) mod 2^32, doubles as numpy's legacy random().
+inline void random_start(const double* lo, const double* hi, int64_t rs_base, int64_t k,
+                         double* q, long n) {
+  int64_t s = (rs_base + 7919 * k) % 4294967296LL;
+  if (s < 0) s += 4294967296LL;                 // Python's modulo
+  std::mt19937 g(static_cast<uint32_t>(s));
+  for (long i = 0; i < n; ++i) {
+    uint32_t a = g() >> 5, b = g() >> 6;
+    double u = (a * 67108864.0 + b) / 9007199254740992.0;
+    q[i] = lo[i] + u * (hi[i] - lo[i]);
+  }
+}
+
+struct Solve {
+  double ep, eo;
+  long iterations, next;
+  bool ok;
+};
+
+// Attempts first .. last - 1 (0: the seed, k: random_start k) until one succeeds: converged,
+// shifted into the limits nearest the seed and re-checked with FK. q_out gets the answer or,
+// without success, the attempt with the smallest residual (not shifted into the limits).
+inline Solve lm_solve(const double* seed, const Model& M, const double* Tt, const double* lo,
+                      const double* hi, const double* w, double tol_p, double tol_o,
+                      bool position_only, long max_iterations, int64_t first, int64_t last,
+                      int64_t rs_base, double* q_out, Scratch& s) {
+  long n = M.n;
+  double* q = s.q.data();
+  for (long i = 0; i < n; ++i) q_out[i] = seed[i];
+  double best_ep = INF, best_eo = INF;
+  long iters = 0;
+  for (int64_t k = first; k < last; ++k) {
+    if (k == 0) {
+      for (long i = 0; i < n; ++i) q[i] = seed[i];
+    } else {
+      random_start(lo, hi, rs_base, k, q, n);
+    }
+    Attempt a = lm_attempt(q, M, Tt, lo, hi, w, tol_p, tol_o, position_only, max_iterations, s);
+    iters += a.iterations;
+    double ep = a.ep, eo = a.eo;
+    if (a.converged && wrap_into_limits(q, seed, lo, hi, M)) {
+      end_error_into(q, M, Tt, s, ep, eo);
+      if (ep <= tol_p && (position_only || eo <= tol_o)) {
+        for (long i = 0; i < n; ++i) q_out[i] = q[i];
+        return {ep, eo, iters, k + 1, true};
+      }
+    }
+    if (ep + eo < best_ep + best_eo) {
+      for (long i = 0; i < n; ++i) q_out[i] = q[i];
+      best_ep = ep;
+      best_eo = eo;
+    }
+  }
+  return {best_ep, best_eo, iters, last, false};
+}
+
+}  // namespace dhk

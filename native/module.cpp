@@ -1,0 +1,826 @@
+// dh_kinematics._native: the compiled kernels' CPython binding (C API + NumPy C API).
+//
+// Every entry point checks its arguments (count, dtype, shape, and the sizes the kernels will
+// index with) and raises TypeError / ValueError naming the function and the argument, so that
+// no call from Python can read or write out of bounds. Arrays are used in place when they are
+// C-contiguous, aligned, native-endian and of the right dtype, otherwise converted (numpy's
+// safe casting: a float array for an int argument is refused). Batch entry points release
+// the GIL and split large batches over threads (parallel.hpp). Signatures mirror the Python
+// modules that call them: dh_kinematics._kernels, dh_kinematics.ik._kernels,
+// dh_kinematics.ik._analytic_kernels, dh_kinematics.transforms._kernels.
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
+#include <numpy/arrayobject.h>
+
+#include <array>
+#include <iterator>
+#include <string>
+#include <vector>
+
+#include "ik_analytic.hpp"
+#include "parallel.hpp"
+#include "stream.hpp"
+
+using namespace dhk;
+
+namespace {
+
+// Batches below these sizes run on the calling thread (starting a thread costs ~30 us).
+constexpr long TRANSFORM_MIN_PARALLEL = 8192;
+constexpr long CHAIN_MIN_PARALLEL = 1024;
+constexpr long IK_MIN_PARALLEL = 4;
+
+// An owned reference to a C-contiguous, aligned, native-endian array.
+struct Arr {
+  PyArrayObject* a = nullptr;
+  Arr() = default;
+  Arr(const Arr&) = delete;
+  Arr& operator=(const Arr&) = delete;
+  ~Arr() { Py_XDECREF(a); }
+  double* d() const { return static_cast<double*>(PyArray_DATA(a)); }
+  int64_t* i64() const { return static_cast<int64_t*>(PyArray_DATA(a)); }
+  uint8_t* u8() const { return static_cast<uint8_t*>(PyArray_DATA(a)); }
+  bool* b() const { return static_cast<bool*>(PyArray_DATA(a)); }
+  long dim(int i) const { return static_cast<long>(PyArray_DIM(a, i)); }
+  int ndim() const { return PyArray_NDIM(a); }
+  long size() const { return static_cast<long>(PyArray_SIZE(a)); }
+  PyObject* release() {
+    PyObject* o = reinterpret_cast<PyObject*>(a);
+    a = nullptr;
+    return o;
+  }
+};
+
+// Re-raise the current exception with "fn: name: " in front of its message.
+void prefix_error(const char* fn, const char* name) {
+  PyObject *type, *value, *tb;
+  PyErr_Fetch(&type, &value, &tb);
+  PyErr_NormalizeException(&type, &value, &tb);
+  PyObject* msg = value ? PyObject_Str(value) : nullptr;
+  if (msg) PyErr_Format(type ? type : PyExc_TypeError, "%s: %s: %U", fn, name, msg);
+  else PyErr_Format(PyExc_TypeError, "%s: %s: invalid argument", fn, name);
+  Py_XDECREF(msg);
+  Py_XDECREF(type);
+  Py_XDECREF(value);
+  Py_XDECREF(tb);
+}
+
+std::string shape_text(const long* dims, int nd) {
+  std::string s = "(";
+  for (int i = 0; i < nd; ++i) {
+    if (i) s += ", ";
+    s += dims[i] < 0 ? std::string("N") : std::to_string(dims[i]);
+  }
+  return s + (nd == 1 ? ",)" : ")");
+}
+
+// Take o as an array of dtype typenum, of any shape.
+bool convert(PyObject* o, int typenum, const char* fn, const char* name, Arr& out) {
+  if (PyArray_Check(o)) {
+    auto* a = reinterpret_cast<PyArrayObject*>(o);
+    if (PyArray_TYPE(a) == typenum && PyArray_ISCARRAY_RO(a) && PyArray_ISNOTSWAPPED(a)) {
+      Py_INCREF(o);
+      out.a = a;
+      return true;
+    }
+  }
+  out.a = reinterpret_cast<PyArrayObject*>(PyArray_FROM_OTF(o, typenum, NPY_ARRAY_IN_ARRAY));
+  if (!out.a) prefix_error(fn, name);
+  return out.a != nullptr;
+}
+
+// Take o as an array of dtype typenum whose shape matches want (-1: any extent there).
+bool take(PyObject* o, int typenum, std::initializer_list<long> want, const char* fn,
+          const char* name, Arr& out) {
+  if (!convert(o, typenum, fn, name, out)) return false;
+  int nd = static_cast<int>(want.size());
+  bool ok = out.ndim() == nd;
+  for (int i = 0; ok && i < nd; ++i) {
+    long w = want.begin()[i];
+    ok = w < 0 || out.dim(i) == w;
+  }
+  if (!ok) {
+    std::vector<long> got(out.ndim());
+    for (int i = 0; i < out.ndim(); ++i) got[i] = out.dim(i);
+    PyErr_Format(PyExc_ValueError, "%s: %s: expected shape %s, got %s", fn, name,
+                 shape_text(want.begin(), nd).c_str(), shape_text(got.data(), out.ndim()).c_str());
+    return false;
+  }
+  return true;
+}
+
+bool take_f64(PyObject* o, std::initializer_list<long> want, const char* fn, const char* name,
+              Arr& out) {
+  return take(o, NPY_DOUBLE, want, fn, name, out);
+}
+
+bool take_double(PyObject* o, const char* fn, const char* name, double& v) {
+  v = PyFloat_AsDouble(o);
+  if (v == -1.0 && PyErr_Occurred()) {
+    prefix_error(fn, name);
+    return false;
+  }
+  return true;
+}
+
+bool take_bool(PyObject* o, const char* fn, const char* name, bool& v) {
+  int r = PyObject_IsTrue(o);
+  if (r < 0) {
+    prefix_error(fn, name);
+    return false;
+  }
+  v = r != 0;
+  return true;
+}
+
+bool take_int(PyObject* o, const char* fn, const char* name, int64_t& v) {
+  long long r = PyLong_AsLongLong(o);
+  if (r == -1 && PyErr_Occurred()) {
+    prefix_error(fn, name);
+    return false;
+  }
+  v = r;
+  return true;
+}
+
+bool nargs_is(const char* fn, Py_ssize_t nargs, Py_ssize_t want) {
+  if (nargs == want) return true;
+  PyErr_Format(PyExc_TypeError, "%s() takes %zd arguments (%zd given)", fn, want, nargs);
+  return false;
+}
+
+// The model of a packed table for n joints; ValueError if the pack does not have that size.
+bool take_model(PyObject* o, long n, const char* fn, Arr& packed, Model& M) {
+  if (!take_f64(o, {-1}, fn, "packed", packed)) return false;
+  if (packed.size() != pack_size(n)) {
+    PyErr_Format(PyExc_ValueError,
+                 "%s: packed: expected %ld values (6 n + 18) for n = %ld joints, got %ld", fn,
+                 pack_size(n), n, packed.size());
+    return false;
+  }
+  M = unpack(n, packed.d());
+  return true;
+}
+
+bool new_array(std::initializer_list<npy_intp> dims, int typenum, Arr& out) {
+  out.a = reinterpret_cast<PyArrayObject*>(
+      PyArray_SimpleNew(static_cast<int>(dims.size()), const_cast<npy_intp*>(dims.begin()),
+                        typenum));
+  return out.a != nullptr;
+}
+
+PyObject* tuple_of(std::initializer_list<PyObject*> items) {   // steals the items
+  PyObject* t = PyTuple_New(static_cast<Py_ssize_t>(items.size()));
+  Py_ssize_t i = 0;
+  for (PyObject* o : items) {
+    if (!o || !t) {
+      for (PyObject* p : items) Py_XDECREF(p);
+      Py_XDECREF(t);
+      return nullptr;
+    }
+  }
+  for (PyObject* o : items) PyTuple_SET_ITEM(t, i++, o);
+  return t;
+}
+
+// Releases the GIL for its lifetime when asked to.
+class NoGil {
+ public:
+  explicit NoGil(bool release) : state_(release ? PyEval_SaveThread() : nullptr) {}
+  ~NoGil() {
+    if (state_) PyEval_RestoreThread(state_);
+  }
+  NoGil(const NoGil&) = delete;
+  NoGil& operator=(const NoGil&) = delete;
+
+ private:
+  PyThreadState* state_;
+};
+
+PyObject* out_of_memory(const char* fn) {
+  return PyErr_Format(PyExc_MemoryError, "%s: out of memory for the worker threads' scratch",
+                      fn);
+}
+
+// -- transforms: (N, ...) in, ((N, ...) out, index of the first element failing its check) --
+
+template <class F>
+PyObject* map_rows(const char* fn, PyObject* x, const char* name, std::array<long, 2> in_shape,
+                   int in_nd, std::array<long, 2> out_shape, int out_nd, F elem) {
+  Arr a, out;
+  bool ok = in_nd == 1 ? take_f64(x, {-1, in_shape[0]}, fn, name, a)
+                       : take_f64(x, {-1, in_shape[0], in_shape[1]}, fn, name, a);
+  if (!ok) return nullptr;
+  long N = a.dim(0);
+  long in_size = in_nd == 1 ? in_shape[0] : in_shape[0] * in_shape[1];
+  long out_size = out_nd == 1 ? out_shape[0] : out_shape[0] * out_shape[1];
+  ok = out_nd == 1 ? new_array({N, out_shape[0]}, NPY_DOUBLE, out)
+                   : new_array({N, out_shape[0], out_shape[1]}, NPY_DOUBLE, out);
+  if (!ok) return nullptr;
+  std::vector<long> bad(MAX_CHUNKS, -1);
+  const double* src = a.d();
+  double* dst = out.d();
+  {
+    NoGil nogil(N >= TRANSFORM_MIN_PARALLEL);
+    parallel_for(N, TRANSFORM_MIN_PARALLEL, [&](long c, long lo, long hi) {
+      for (long k = lo; k < hi; ++k)
+        if (!elem(src + k * in_size, dst + k * out_size, k)) {
+          bad[c] = k;
+          return;
+        }
+    });
+  }
+  long first = -1;
+  for (long b : bad)
+    if (b >= 0) {
+      first = b;
+      break;
+    }
+  return tuple_of({out.release(), PyLong_FromLong(first)});
+}
+
+bool take_check_tol(PyObject* const* args, const char* fn, bool& check, double& tol) {
+  return take_bool(args[1], fn, "check", check) && take_double(args[2], fn, "tol", tol);
+}
+
+PyObject* py_quaternion_from_matrix(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "quaternion_from_matrix";
+  bool check;
+  double tol;
+  if (!nargs_is(fn, nargs, 3) || !take_check_tol(args, fn, check, tol)) return nullptr;
+  return map_rows(fn, args[0], "R", {3, 3}, 2, {4, 0}, 1, [=](const double* R, double* q, long) {
+    if (check && !rotation_ok(m3(R), tol)) return false;
+    quaternion_from_matrix(m3(R), q);
+    return true;
+  });
+}
+
+PyObject* py_matrix_from_quaternion(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "matrix_from_quaternion";
+  bool check;
+  double tol;
+  if (!nargs_is(fn, nargs, 3) || !take_check_tol(args, fn, check, tol)) return nullptr;
+  return map_rows(fn, args[0], "q", {4, 0}, 1, {3, 3}, 2, [=](const double* q, double* R, long) {
+    if (check) {
+      if (!all_finite(q, 4)) return false;
+      double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+      if (std::fabs(n - 1.0) > tol) return false;
+    }
+    matrix_from_quaternion(q, w3(R));
+    return true;
+  });
+}
+
+PyObject* py_axis_angle_from_matrix(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "axis_angle_from_matrix";
+  bool check;
+  double tol;
+  if (!nargs_is(fn, nargs, 3) || !take_check_tol(args, fn, check, tol)) return nullptr;
+  return map_rows(fn, args[0], "R", {3, 3}, 2, {4, 0}, 1, [=](const double* R, double* o, long) {
+    if (check && !rotation_ok(m3(R), tol)) return false;
+    axis_angle_from_matrix(m3(R), o);
+    return true;
+  });
+}
+
+PyObject* py_matrix_from_axis_angle(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "matrix_from_axis_angle";
+  Arr theta;
+  if (!nargs_is(fn, nargs, 2) || !take_f64(args[1], {-1}, fn, "theta", theta)) return nullptr;
+  const double* t = theta.d();
+  long n_theta = theta.size();
+  PyObject* k_obj = args[0];
+  {
+    Arr k;   // the row count must match theta's before any row is read
+    if (!take_f64(k_obj, {-1, 3}, fn, "k", k)) return nullptr;
+    if (k.dim(0) != n_theta)
+      return PyErr_Format(PyExc_ValueError, "%s: k has %ld rows, theta %ld values", fn,
+                          k.dim(0), n_theta);
+  }
+  return map_rows(fn, k_obj, "k", {3, 0}, 1, {3, 3}, 2, [=](const double* k, double* R, long i) {
+    if (!(all_finite(k, 3) && std::isfinite(t[i]))) return false;
+    if (t[i] != 0.0 && k[0] * k[0] + k[1] * k[1] + k[2] * k[2] < 1e-24) return false;
+    matrix_from_axis_angle(k, t[i], w3(R));
+    return true;
+  });
+}
+
+PyObject* py_euler_zyz_from_matrix(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "euler_zyz_from_matrix";
+  bool check;
+  double tol, singular_tol;
+  if (!nargs_is(fn, nargs, 4) || !take_check_tol(args, fn, check, tol) ||
+      !take_double(args[3], fn, "singular_tol", singular_tol))
+    return nullptr;
+  return map_rows(fn, args[0], "R", {3, 3}, 2, {3, 0}, 1, [=](const double* R, double* o, long) {
+    if (check && !rotation_ok(m3(R), tol)) return false;
+    euler_zyz_from_matrix(m3(R), singular_tol, o);
+    return true;
+  });
+}
+
+PyObject* py_matrix_from_euler_zyz(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "matrix_from_euler_zyz";
+  if (!nargs_is(fn, nargs, 1)) return nullptr;
+  return map_rows(fn, args[0], "a", {3, 0}, 1, {3, 3}, 2, [](const double* a, double* R, long) {
+    if (!all_finite(a, 3)) return false;
+    matrix_from_euler_zyz(a, w3(R));
+    return true;
+  });
+}
+
+PyObject* py_invert_transform(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "invert_transform";
+  bool check;
+  double tol;
+  if (!nargs_is(fn, nargs, 3) || !take_check_tol(args, fn, check, tol)) return nullptr;
+  return map_rows(fn, args[0], "T", {4, 4}, 2, {4, 4}, 2, [=](const double* T, double* o, long) {
+    if (check && !transform_ok(m4(T), tol)) return false;
+    invert_transform(m4(T), w4(o));
+    return true;
+  });
+}
+
+PyObject* py_transform_ok(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "transform_ok";
+  Arr T;
+  double tol;
+  if (!nargs_is(fn, nargs, 2) || !take_f64(args[0], {4, 4}, fn, "T", T) ||
+      !take_double(args[1], fn, "tol", tol))
+    return nullptr;
+  return PyBool_FromLong(transform_ok(m4(T.d()), tol));
+}
+
+// -- chain ---------------------------------------------------------------------------------
+
+PyObject* py_first_bad(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "first_bad";
+  Arr q;
+  if (!nargs_is(fn, nargs, 1)) return nullptr;
+  if (!convert(args[0], NPY_DOUBLE, fn, "q", q)) return nullptr;
+  return PyLong_FromLong(first_bad(q.d(), q.size()));
+}
+
+PyObject* py_link_transforms(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "link_transforms";
+  Arr q, params, out;
+  bool modified;
+  if (!nargs_is(fn, nargs, 3) || !take_f64(args[0], {-1, -1}, fn, "q", q)) return nullptr;
+  long N = q.dim(0), n = q.dim(1);
+  if (!take_f64(args[1], {n, ROW_SIZE}, fn, "params", params) ||
+      !take_bool(args[2], fn, "modified", modified) || !new_array({N, n, 4, 4}, NPY_DOUBLE, out))
+    return nullptr;
+  const double *Q = q.d(), *P = params.d();
+  double* A = out.d();
+  NoGil nogil(N * n >= CHAIN_MIN_PARALLEL);
+  parallel_for(N * n, CHAIN_MIN_PARALLEL, [&](long, long lo, long hi) {
+    for (long k = lo; k < hi; ++k) dh_matrix(Q[k], P + ROW_SIZE * (k % n), modified, A + 16 * k);
+  });
+  return out.release();
+}
+
+PyObject* py_fk_single(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "fk_single";
+  Arr q, packed, out;
+  Model M;
+  if (!nargs_is(fn, nargs, 2) || !take_f64(args[0], {-1}, fn, "q", q) ||
+      !take_model(args[1], q.dim(0), fn, packed, M) ||
+      !new_array({M.frames(), 4, 4}, NPY_DOUBLE, out))
+    return nullptr;
+  long bad = first_bad(q.d(), M.n);
+  if (bad < 0) {
+    double A[16];
+    fk_into(q.d(), M, A, out.d());
+  }
+  return tuple_of({out.release(), PyLong_FromLong(bad)});
+}
+
+PyObject* py_fk_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "fk_batch";
+  Arr q, packed, out;
+  Model M;
+  if (!nargs_is(fn, nargs, 2) || !take_f64(args[0], {-1, -1}, fn, "q", q) ||
+      !take_model(args[1], q.dim(1), fn, packed, M))
+    return nullptr;
+  long N = q.dim(0), m = M.frames();
+  if (!new_array({N, m, 4, 4}, NPY_DOUBLE, out)) return nullptr;
+  long bad = first_bad(q.d(), q.size());
+  if (bad < 0) {
+    const double* Q = q.d();
+    double* T = out.d();
+    NoGil nogil(N >= CHAIN_MIN_PARALLEL);
+    parallel_for(N, CHAIN_MIN_PARALLEL, [&](long, long lo, long hi) {
+      double A[16];
+      for (long k = lo; k < hi; ++k) fk_into(Q + M.n * k, M, A, T + 16 * m * k);
+    });
+  }
+  return tuple_of({out.release(), PyLong_FromLong(bad)});
+}
+
+PyObject* py_jacobian_single(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "jacobian_single";
+  Arr q, packed, out;
+  Model M;
+  bool in_tool;
+  if (!nargs_is(fn, nargs, 3) || !take_f64(args[0], {-1}, fn, "q", q) ||
+      !take_model(args[1], q.dim(0), fn, packed, M) ||
+      !take_bool(args[2], fn, "in_tool_frame", in_tool) ||
+      !new_array({6, M.n}, NPY_DOUBLE, out))
+    return nullptr;
+  long bad = first_bad(q.d(), M.n);
+  if (bad < 0) {
+    std::vector<double> frames(16 * M.frames()), tmp(6 * M.n);
+    double A[16];
+    jacobian_of(q.d(), M, in_tool, frames.data(), A, tmp.data(), out.d());
+  }
+  return tuple_of({out.release(), PyLong_FromLong(bad)});
+}
+
+PyObject* py_jacobian_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "jacobian_batch";
+  Arr q, packed, out;
+  Model M;
+  bool in_tool;
+  if (!nargs_is(fn, nargs, 3) || !take_f64(args[0], {-1, -1}, fn, "q", q) ||
+      !take_model(args[1], q.dim(1), fn, packed, M) ||
+      !take_bool(args[2], fn, "in_tool_frame", in_tool))
+    return nullptr;
+  long N = q.dim(0), n = M.n;
+  if (!new_array({N, 6, n}, NPY_DOUBLE, out)) return nullptr;
+  long bad = first_bad(q.d(), q.size());
+  bool ok = true;
+  if (bad < 0) {
+    const double* Q = q.d();
+    double* J = out.d();
+    NoGil nogil(N >= CHAIN_MIN_PARALLEL);
+    ok = parallel_for(N, CHAIN_MIN_PARALLEL, [&](long, long lo, long hi) {
+      std::vector<double> frames(16 * M.frames()), tmp(6 * n);
+      double A[16];
+      for (long k = lo; k < hi; ++k)
+        jacobian_of(Q + n * k, M, in_tool, frames.data(), A, tmp.data(), J + 6 * n * k);
+    });
+  }
+  if (!ok) return out_of_memory(fn);
+  return tuple_of({out.release(), PyLong_FromLong(bad)});
+}
+
+PyObject* py_stream_values(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "stream_values";
+  Arr q, packed, joint, left, right, tf, poses;
+  Model M;
+  if (!nargs_is(fn, nargs, 5) || !take_f64(args[0], {-1}, fn, "q", q) ||
+      !take_model(args[1], q.dim(0), fn, packed, M) ||
+      !take(args[2], NPY_INT64, {-1}, fn, "tf_joint", joint))
+    return nullptr;
+  long k = joint.dim(0);
+  if (!take_f64(args[3], {k, 4, 4}, fn, "tf_left", left) ||
+      !take_f64(args[4], {k, 4, 4}, fn, "tf_right", right))
+    return nullptr;
+  for (long r = 0; r < k; ++r)
+    if (joint.i64()[r] < 0 || joint.i64()[r] >= M.n)
+      return PyErr_Format(PyExc_ValueError, "%s: tf_joint[%ld] = %lld is not a joint index "
+                          "0..%ld", fn, r, static_cast<long long>(joint.i64()[r]), M.n - 1);
+  if (!new_array({k, VALUE_COLUMNS}, NPY_DOUBLE, tf) ||
+      !new_array({M.frames() - 1, VALUE_COLUMNS}, NPY_DOUBLE, poses))
+    return nullptr;
+  stream_values(q.d(), M, joint.i64(), k, left.d(), right.d(), tf.d(), poses.d());
+  return tuple_of({tf.release(), poses.release()});
+}
+
+// -- numerical IK --------------------------------------------------------------------------
+
+PyObject* py_pose_error_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "pose_error_batch";
+  Arr T, Tt, e, ep, eo;
+  if (!nargs_is(fn, nargs, 2) || !take_f64(args[0], {-1, 4, 4}, fn, "T", T) ||
+      !take_f64(args[1], {T.dim(0), 4, 4}, fn, "T_target", Tt))
+    return nullptr;
+  long N = T.dim(0);
+  if (!new_array({N, 6}, NPY_DOUBLE, e) || !new_array({N}, NPY_DOUBLE, ep) ||
+      !new_array({N}, NPY_DOUBLE, eo))
+    return nullptr;
+  {
+    NoGil nogil(N >= CHAIN_MIN_PARALLEL);
+    parallel_for(N, CHAIN_MIN_PARALLEL, [&](long, long lo, long hi) {
+      for (long k = lo; k < hi; ++k)
+        pose_error_into(T.d() + 16 * k, Tt.d() + 16 * k, e.d() + 6 * k, ep.d()[k], eo.d()[k]);
+    });
+  }
+  return tuple_of({e.release(), ep.release(), eo.release()});
+}
+
+// q, seed, lo, hi of one model: each (n,)
+bool take_vectors(PyObject* const* args, std::initializer_list<const char*> names, long n,
+                  const char* fn, Arr* out) {
+  int i = 0;
+  for (const char* name : names) {
+    if (!take_f64(args[i], {n}, fn, name, out[i])) return false;
+    ++i;
+  }
+  return true;
+}
+
+PyObject* py_end_error(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "end_error";
+  Arr q, packed, T;
+  Model M;
+  if (!nargs_is(fn, nargs, 3) || !take_f64(args[0], {-1}, fn, "q", q) ||
+      !take_model(args[1], q.dim(0), fn, packed, M) ||
+      !take_f64(args[2], {4, 4}, fn, "T_target", T))
+    return nullptr;
+  Scratch s(M);
+  double ep, eo;
+  end_error_into(q.d(), M, T.d(), s, ep, eo);
+  return tuple_of({PyFloat_FromDouble(ep), PyFloat_FromDouble(eo)});
+}
+
+PyObject* py_solution_score(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "solution_score";
+  Arr v[4];
+  bool far;
+  if (!nargs_is(fn, nargs, 5) || !take_f64(args[0], {-1}, fn, "q", v[0]) ||
+      !take_vectors(args + 1, {"seed", "lo", "hi"}, v[0].dim(0), fn, v + 1) ||
+      !take_bool(args[4], fn, "farthest_from_limits", far))
+    return nullptr;
+  return PyFloat_FromDouble(
+      solution_score(v[0].d(), v[1].d(), v[2].d(), v[3].d(), v[0].dim(0), far));
+}
+
+PyObject* py_wrap_into_limits(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "wrap_into_limits";
+  if (!nargs_is(fn, nargs, 5)) return nullptr;
+  auto* qa = reinterpret_cast<PyArrayObject*>(args[0]);
+  if (!PyArray_Check(args[0]) || PyArray_TYPE(qa) != NPY_DOUBLE || PyArray_NDIM(qa) != 1 ||
+      !PyArray_ISCARRAY(qa) || !PyArray_ISNOTSWAPPED(qa))
+    return PyErr_Format(PyExc_TypeError, "%s: q: expected a writable C-contiguous float64 "
+                        "array of shape (n,) (it is shifted in place)", fn);
+  long n = static_cast<long>(PyArray_DIM(qa, 0));
+  Arr v[3], packed;
+  Model M;
+  if (!take_vectors(args + 1, {"seed", "lo", "hi"}, n, fn, v) ||
+      !take_model(args[4], n, fn, packed, M))
+    return nullptr;
+  bool ok = wrap_into_limits(static_cast<double*>(PyArray_DATA(qa)), v[0].d(), v[1].d(),
+                             v[2].d(), M);
+  return PyBool_FromLong(ok);
+}
+
+// The arguments lm_solve and lm_batch share after the targets: lo, hi, w, tol_p, tol_o,
+// position_only, max_iterations.
+struct LmArgs {
+  Arr lo, hi, w;
+  double tol_p, tol_o;
+  bool position_only;
+  int64_t max_iterations;
+  bool take(PyObject* const* a, long n, const char* fn) {
+    return (take_f64(a[0], {n}, fn, "lo", lo) && take_f64(a[1], {n}, fn, "hi", hi) &&
+            take_f64(a[2], {6}, fn, "w", w) && take_double(a[3], fn, "tol_p", tol_p) &&
+            take_double(a[4], fn, "tol_o", tol_o) &&
+            take_bool(a[5], fn, "position_only", position_only) &&
+            take_int(a[6], fn, "max_iterations", max_iterations));
+  }
+};
+
+PyObject* py_lm_solve(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "lm_solve";
+  Arr seed, packed, T, q;
+  Model M;
+  LmArgs a;
+  int64_t first, last, rs_base;
+  if (!nargs_is(fn, nargs, 13) || !take_f64(args[0], {-1}, fn, "seed", seed) ||
+      !take_model(args[1], seed.dim(0), fn, packed, M) ||
+      !take_f64(args[2], {4, 4}, fn, "T_target", T) || !a.take(args + 3, M.n, fn) ||
+      !take_int(args[10], fn, "first", first) || !take_int(args[11], fn, "last", last) ||
+      !take_int(args[12], fn, "rs_base", rs_base) || !new_array({M.n}, NPY_DOUBLE, q))
+    return nullptr;
+  Solve r;
+  try {
+    NoGil nogil(true);
+    Scratch s(M);
+    r = lm_solve(seed.d(), M, T.d(), a.lo.d(), a.hi.d(), a.w.d(), a.tol_p, a.tol_o,
+                 a.position_only, a.max_iterations, first, last, rs_base, q.d(), s);
+  } catch (const std::bad_alloc&) {
+    return PyErr_NoMemory();
+  }
+  return tuple_of({q.release(), PyFloat_FromDouble(r.ep), PyFloat_FromDouble(r.eo),
+                   PyLong_FromLong(r.iterations), PyLong_FromLong(r.next), PyBool_FromLong(r.ok)});
+}
+
+PyObject* py_lm_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "lm_batch";
+  Arr Q0, packed, T, Q, ep, eo, ok;
+  Model M;
+  LmArgs a;
+  int64_t restarts, seed;
+  bool path;
+  if (!nargs_is(fn, nargs, 13) || !take_f64(args[0], {-1, -1}, fn, "Q0", Q0) ||
+      !take_model(args[1], Q0.dim(1), fn, packed, M) ||
+      !take_f64(args[2], {Q0.dim(0), 4, 4}, fn, "T", T) || !a.take(args + 3, M.n, fn) ||
+      !take_int(args[10], fn, "restarts", restarts) || !take_int(args[11], fn, "seed", seed) ||
+      !take_bool(args[12], fn, "path", path))
+    return nullptr;
+  long N = Q0.dim(0), n = M.n;
+  if (!new_array({N, n}, NPY_DOUBLE, Q) || !new_array({N}, NPY_DOUBLE, ep) ||
+      !new_array({N}, NPY_DOUBLE, eo) || !new_array({N}, NPY_BOOL, ok))
+    return nullptr;
+  const double *q0 = Q0.d(), *Tt = T.d();
+  double *q = Q.d(), *e_p = ep.d(), *e_o = eo.d();
+  bool* okv = ok.b();
+  auto one = [&](long k, const double* start, Scratch& s) {
+    Solve r = lm_solve(start, M, Tt + 16 * k, a.lo.d(), a.hi.d(), a.w.d(), a.tol_p, a.tol_o,
+                       a.position_only, a.max_iterations, 0, restarts + 1, seed + 1000003 * k,
+                       q + n * k, s);
+    e_p[k] = r.ep;
+    e_o[k] = r.eo;
+    okv[k] = r.ok;
+  };
+  bool done;
+  {
+    NoGil nogil(true);
+    if (path) {   // consecutive poses of one path: one thread, each from the previous answer
+      done = parallel_for(N, N + 1, [&](long, long lo, long hi) {
+        Scratch s(M);
+        for (long k = lo; k < hi; ++k) one(k, k == 0 ? q0 : q + n * (k - 1), s);
+      });
+    } else {
+      done = parallel_for(N, IK_MIN_PARALLEL, [&](long, long lo, long hi) {
+        Scratch s(M);
+        for (long k = lo; k < hi; ++k) one(k, q0 + n * k, s);
+      });
+    }
+  }
+  if (!done) return out_of_memory(fn);
+  return tuple_of({Q.release(), ep.release(), eo.release(), ok.release()});
+}
+
+// -- closed forms --------------------------------------------------------------------------
+
+bool take_family(PyObject* kind_obj, long n, const char* fn, int64_t& kind) {
+  if (!take_int(kind_obj, fn, "kind", kind)) return false;
+  long need = family_joints(kind);
+  if (need < 0) {
+    PyErr_Format(PyExc_ValueError, "%s: unknown analytic family code %lld", fn,
+                 static_cast<long long>(kind));
+    return false;
+  }
+  if (n != need) {
+    PyErr_Format(PyExc_ValueError, "%s: family code %lld solves %ld joints, the model has %ld",
+                 fn, static_cast<long long>(kind), need, n);
+    return false;
+  }
+  return true;
+}
+
+PyObject* py_candidates(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "candidates";
+  Arr seed, packed, T, Q;
+  Model M;
+  int64_t kind;
+  if (!nargs_is(fn, nargs, 4) || !take_f64(args[3], {-1}, fn, "seed", seed) ||
+      !take_family(args[0], seed.dim(0), fn, kind) ||
+      !take_model(args[1], seed.dim(0), fn, packed, M) ||
+      !take_f64(args[2], {4, 4}, fn, "T_0_end", T))
+    return nullptr;
+  std::vector<double> buf(MAX_SOLUTIONS * M.n);
+  long k = candidates(kind, M, T.d(), seed.d(), buf.data());
+  if (!new_array({k, M.n}, NPY_DOUBLE, Q)) return nullptr;
+  std::copy(buf.begin(), buf.begin() + k * M.n, Q.d());
+  return Q.release();
+}
+
+PyObject* py_solutions(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "solutions";
+  Arr v[3], packed, T, Q, ep, eo, inside;
+  Model M;
+  int64_t kind;
+  double tol_p, tol_o;
+  bool position_only, far;
+  if (!nargs_is(fn, nargs, 10) || !take_f64(args[3], {-1}, fn, "seed", v[0])) return nullptr;
+  long n = v[0].dim(0);
+  if (!take_family(args[0], n, fn, kind) || !take_model(args[1], n, fn, packed, M) ||
+      !take_f64(args[2], {4, 4}, fn, "T_0_end", T) ||
+      !take_vectors(args + 4, {"lo", "hi"}, n, fn, v + 1) ||
+      !take_double(args[6], fn, "tol_p", tol_p) || !take_double(args[7], fn, "tol_o", tol_o) ||
+      !take_bool(args[8], fn, "position_only", position_only) ||
+      !take_bool(args[9], fn, "farthest_from_limits", far))
+    return nullptr;
+  std::vector<double> out(MAX_SOLUTIONS * n), e_p(MAX_SOLUTIONS), e_o(MAX_SOLUTIONS);
+  bool ins[MAX_SOLUTIONS];
+  long m = solutions(kind, M, T.d(), v[0].d(), v[1].d(), v[2].d(), tol_p, tol_o, position_only,
+                     far, out.data(), e_p.data(), e_o.data(), ins);
+  if (!new_array({m, n}, NPY_DOUBLE, Q) || !new_array({m}, NPY_DOUBLE, ep) ||
+      !new_array({m}, NPY_DOUBLE, eo) || !new_array({m}, NPY_BOOL, inside))
+    return nullptr;
+  std::copy(out.begin(), out.begin() + m * n, Q.d());
+  std::copy(e_p.begin(), e_p.begin() + m, ep.d());
+  std::copy(e_o.begin(), e_o.begin() + m, eo.d());
+  std::copy(ins, ins + m, inside.b());
+  return tuple_of({Q.release(), ep.release(), eo.release(), inside.release()});
+}
+
+// -- pre-serialized messages ---------------------------------------------------------------
+
+PyObject* py_patched(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "patched";
+  Arr tmpl, row_at, rows, values, stamp_at;
+  int64_t sec, nanosec;
+  if (!nargs_is(fn, nargs, 7) || !take(args[0], NPY_UINT8, {-1}, fn, "template", tmpl) ||
+      !take(args[1], NPY_INT64, {-1}, fn, "row_at", row_at) ||
+      !take(args[2], NPY_INT64, {row_at.dim(0)}, fn, "rows", rows) ||
+      !take_f64(args[3], {-1, VALUE_COLUMNS}, fn, "values", values) ||
+      !take(args[4], NPY_INT64, {-1}, fn, "stamp_at", stamp_at) ||
+      !take_int(args[5], fn, "sec", sec) || !take_int(args[6], fn, "nanosec", nanosec))
+    return nullptr;
+  long size = tmpl.size();
+  for (long i = 0; i < row_at.dim(0); ++i) {
+    int64_t at = row_at.i64()[i], r = rows.i64()[i];
+    if (at < 0 || at + ROW_BYTES > size || r < 0 || r >= values.dim(0))
+      return PyErr_Format(PyExc_ValueError, "%s: row %ld: value row %lld at byte %lld does not "
+                          "fit (%ld value rows, %ld bytes)", fn, i, static_cast<long long>(r),
+                          static_cast<long long>(at), values.dim(0), size);
+  }
+  for (long j = 0; j < stamp_at.dim(0); ++j) {
+    int64_t at = stamp_at.i64()[j];
+    if (at < 0 || at + 8 > size)
+      return PyErr_Format(PyExc_ValueError, "%s: stamp_at[%ld] = %lld outside %ld bytes", fn, j,
+                          static_cast<long long>(at), size);
+  }
+  PyObject* out = PyBytes_FromStringAndSize(nullptr, size);
+  if (!out) return nullptr;
+  patch(tmpl.u8(), size, row_at.i64(), rows.i64(), row_at.dim(0), values.d(), stamp_at.i64(),
+        stamp_at.dim(0), sec, nanosec, reinterpret_cast<uint8_t*>(PyBytes_AS_STRING(out)));
+  return out;
+}
+
+PyObject* py_num_threads(PyObject*, PyObject* const*, Py_ssize_t nargs) {
+  if (!nargs_is("num_threads", nargs, 0)) return nullptr;
+  return PyLong_FromLong(available_threads());
+}
+
+#define FAST(name, doc) \
+  { #name, reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)(void)>(py_##name)), \
+    METH_FASTCALL, doc }
+
+PyMethodDef methods[] = {
+    FAST(quaternion_from_matrix, "(R (N, 3, 3), check, tol) -> ((N, 4) x y z w, first bad)"),
+    FAST(matrix_from_quaternion, "(q (N, 4), check, tol) -> ((N, 3, 3), first bad)"),
+    FAST(axis_angle_from_matrix, "(R (N, 3, 3), check, tol) -> ((N, 4) kx ky kz theta, bad)"),
+    FAST(matrix_from_axis_angle, "(k (N, 3), theta (N,)) -> ((N, 3, 3), first bad)"),
+    FAST(euler_zyz_from_matrix, "(R (N, 3, 3), check, tol, singular_tol) -> ((N, 3), bad)"),
+    FAST(matrix_from_euler_zyz, "(a (N, 3)) -> ((N, 3, 3), first bad)"),
+    FAST(invert_transform, "(T (N, 4, 4), check, tol) -> ((N, 4, 4), first bad)"),
+    FAST(transform_ok, "(T (4, 4), tol) -> whether T is a homogeneous transform within tol"),
+    FAST(first_bad, "(x) -> flat index of the first non-finite entry, or -1"),
+    FAST(link_transforms, "(q (N, n), params (n, 6), modified) -> A (N, n, 4, 4), eq. 3.10"),
+    FAST(fk_single, "(q (n,), packed) -> (frames (m, 4, 4), index of a bad q or -1)"),
+    FAST(fk_batch, "(q (N, n), packed) -> (frames (N, m, 4, 4), flat index of a bad q or -1)"),
+    FAST(jacobian_single, "(q (n,), packed, in_tool_frame) -> (J (6, n), bad)"),
+    FAST(jacobian_batch, "(q (N, n), packed, in_tool_frame) -> (J (N, 6, n), bad)"),
+    FAST(stream_values, "(q, packed, tf_joint, tf_left, tf_right) -> (tf (k, 7), poses)"),
+    FAST(pose_error_batch, "(T (N, 4, 4), T_target (N, 4, 4)) -> (e (N, 6), |e_p|, |e_o|)"),
+    FAST(end_error, "(q, packed, T_target) -> (|e_p|, |e_o|) of the end frame"),
+    FAST(solution_score, "(q, seed, lo, hi, farthest_from_limits) -> order key"),
+    FAST(wrap_into_limits, "(q, seed, lo, hi, packed) -> shifted into the limits (q in place)"),
+    FAST(lm_solve, "(seed, packed, T, lo, hi, w, tol_p, tol_o, position_only, max_iterations, "
+                   "first, last, rs_base) -> (q, |e_p|, |e_o|, iterations, next, ok)"),
+    FAST(lm_batch, "(Q0, packed, T, lo, hi, w, tol_p, tol_o, position_only, max_iterations, "
+                   "restarts, seed, path) -> (Q, |e_p|, |e_o|, ok)"),
+    FAST(candidates, "(kind, packed, T_0_end, seed) -> raw closed-form joint vectors (k, n)"),
+    FAST(solutions, "(kind, packed, T_0_end, seed, lo, hi, tol_p, tol_o, position_only, "
+                    "farthest_from_limits) -> (Q, |e_p|, |e_o|, within limits)"),
+    FAST(patched, "(template, row_at, rows, values, stamp_at, sec, nanosec) -> bytes"),
+    FAST(num_threads, "() -> threads a large batch is split over"),
+    {nullptr, nullptr, 0, nullptr}};
+
+PyModuleDef module = {PyModuleDef_HEAD_INIT, "_native",
+                      "Compiled kernels of dh_kinematics (C++17, CPython and NumPy C API).", -1,
+                      methods, nullptr, nullptr, nullptr, nullptr};
+
+}  // namespace
+
+PyMODINIT_FUNC PyInit__native(void) {
+  import_array();
+  PyObject* m = PyModule_Create(&module);
+  if (!m) return nullptr;
+  PyObject* codes = PyTuple_New(std::size(FAMILY_CODES));
+  if (!codes) return nullptr;
+  for (size_t i = 0; i < std::size(FAMILY_CODES); ++i)
+    PyTuple_SET_ITEM(codes, i, PyLong_FromLong(FAMILY_CODES[i]));
+  if (PyModule_AddIntConstant(m, "ROW_SIZE", ROW_SIZE) < 0 ||
+      PyModule_AddIntConstant(m, "PRISMATIC_COLUMN", PRISMATIC_COLUMN) < 0 ||
+      PyModule_AddIntConstant(m, "TOOL_SIZE", TOOL_SIZE) < 0 ||
+      PyModule_AddIntConstant(m, "MAX_SOLUTIONS", MAX_SOLUTIONS) < 0 ||
+      PyModule_AddIntConstant(m, "PLANAR_2R", PLANAR_2R) < 0 ||
+      PyModule_AddIntConstant(m, "PLANAR_3R", PLANAR_3R) < 0 ||
+      PyModule_AddIntConstant(m, "UR", UR) < 0 ||
+      PyModule_AddIntConstant(m, "SPHERICAL_WRIST", SPHERICAL_WRIST) < 0 ||
+      PyModule_AddIntConstant(m, "RRP_SPHERICAL_WRIST", RRP_SPHERICAL_WRIST) < 0 ||
+      PyModule_AddIntConstant(m, "VALUE_COLUMNS", VALUE_COLUMNS) < 0 ||
+      PyModule_AddObject(m, "CODES", codes) < 0 ||
+      PyModule_AddObject(m, "LAMBDA_0", PyFloat_FromDouble(LAMBDA_0)) < 0) {
+    Py_DECREF(m);
+    return nullptr;
+  }
+  return m;
+}

@@ -1,0 +1,54 @@
+// The values the node streams for one joint vector, and the patching of pre-serialized
+// messages with them (dh_kinematics.outputs, dh_kinematics.ros.writers).
+#pragma once
+
+#include <cstdint>
+#include <cstring>
+#include <vector>
+
+#include "chain.hpp"
+
+namespace dhk {
+
+constexpr long VALUE_COLUMNS = 7;     // x, y, z, qx, qy, qz, qw
+constexpr long ROW_BYTES = VALUE_COLUMNS * 8;
+
+// x, y, z, qx, qy, qz, qw (REP 103, w >= 0) of the transform T into out (7).
+inline void pose_row(const double* T, double* out) {
+  out[0] = T[3]; out[1] = T[7]; out[2] = T[11];
+  quaternion_from_matrix(m4(T), out + 3);
+}
+
+// /tf row r = L_r A_j(q_j) R_r with j = tf_joint[r] (A_j of eq. 3.10; L and R constant) into
+// tf (k, 7), and the poses T_1^0 .. T_n^0 (and the tool), eq. 3.3, into poses (m - 1, 7).
+// tf_joint[r] must be in [0, n).
+inline void stream_values(const double* q, const Model& M, const int64_t* tf_joint, long k,
+                          const double* tf_left, const double* tf_right, double* tf,
+                          double* poses) {
+  long n = M.n, m = M.frames();
+  std::vector<double> A(16 * n), frames(16 * m);
+  double LA[16], LAR[16];
+  for (long i = 0; i < n; ++i) dh_matrix(q[i], M.row(i), M.modified, A.data() + 16 * i);
+  for (long r = 0; r < k; ++r) {
+    affine_product(tf_left + 16 * r, A.data() + 16 * tf_joint[r], LA);
+    affine_product(LA, tf_right + 16 * r, LAR);
+    pose_row(LAR, tf + VALUE_COLUMNS * r);
+  }
+  fk_into(q, M, LA, frames.data());                 // the one FK product
+  for (long f = 1; f < m; ++f) pose_row(frames.data() + 16 * f, poses + VALUE_COLUMNS * (f - 1));
+}
+
+// out = template with row rows[i] of values (7 doubles, little-endian host) at byte row_at[i]
+// and the stamp (int32 sec as two's complement, uint32 nanosec) at each stamp_at[j]. Offsets
+// are checked by the caller.
+inline void patch(const uint8_t* tmpl, long size, const int64_t* row_at, const int64_t* rows,
+                  long n_rows, const double* values, const int64_t* stamp_at, long n_stamps,
+                  int64_t sec, int64_t nanosec, uint8_t* out) {
+  std::memcpy(out, tmpl, size);
+  for (long i = 0; i < n_rows; ++i)
+    std::memcpy(out + row_at[i], values + VALUE_COLUMNS * rows[i], ROW_BYTES);
+  uint32_t st[2] = {static_cast<uint32_t>(sec), static_cast<uint32_t>(nanosec)};
+  for (long j = 0; j < n_stamps; ++j) std::memcpy(out + stamp_at[j], st, 8);
+}
+
+}  // namespace dhk
