@@ -10,6 +10,9 @@
   <maintainer email="dh-kinematics@example.com">dh_kinematics maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- the native extension (native/, C++17) is compiled by setup.py against these -->
+  <build_depend>python3-dev</build_depend>
+  <build_depend>python3-numpy</build_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>std_msgs</exec_depend>
@@ -20,7 +23,6 @@
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>dh_kinematics_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

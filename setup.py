@@ -1,10 +1,15 @@
 """ament_python package definition of dh_kinematics."""
 from glob import glob
+import os
 
 import numpy
 from setuptools import Extension, find_packages, setup
 
 package_name = 'dh_kinematics'
+# colcon runs this file through a symlink in build/dh_kinematics: sources are found from the
+# real checkout
+ROOT = os.path.dirname(os.path.realpath(__file__))
+NATIVE = os.path.join(ROOT, 'native')
 
 # The compiled kernels: one C++17 extension over the CPython and NumPy C APIs (no other
 # native dependency), built by `pip install .` and by colcon (ament_python runs setup.py).
@@ -12,9 +17,9 @@ package_name = 'dh_kinematics'
 # on; no -ffast-math (NaN checks and IEEE results are part of the contract).
 native = Extension(
     package_name + '._native',
-    sources=['native/module.cpp'],
-    depends=sorted(glob('native/*.hpp')),
-    include_dirs=['native', numpy.get_include()],
+    sources=[os.path.join(NATIVE, 'module.cpp')],
+    depends=sorted(glob(os.path.join(NATIVE, '*.hpp'))),
+    include_dirs=[NATIVE, numpy.get_include()],
     language='c++',
     extra_compile_args=['-std=c++17', '-O2', '-ffp-contract=off', '-fno-math-errno',
                         '-fvisibility=hidden', '-Wall', '-Wextra'],

@@ -52,10 +52,15 @@ struct Arr {
   }
 };
 
-// Re-raise the current exception with "fn: name: " in front of its message.
+// Re-raise the current TypeError / ValueError with "fn: name: " in front of its message
+// (others, MemoryError among them, pass unchanged).
 void prefix_error(const char* fn, const char* name) {
   PyObject *type, *value, *tb;
   PyErr_Fetch(&type, &value, &tb);
+  if (type != PyExc_TypeError && type != PyExc_ValueError) {
+    PyErr_Restore(type, value, tb);
+    return;
+  }
   PyErr_NormalizeException(&type, &value, &tb);
   PyObject* msg = value ? PyObject_Str(value) : nullptr;
   if (msg) PyErr_Format(type ? type : PyExc_TypeError, "%s: %s: %U", fn, name, msg);

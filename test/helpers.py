@@ -1,6 +1,13 @@
-"""Shared test helpers: seeded random rotations and sign-aware quaternion comparison."""
+"""Shared test helpers: seeded random joints and rotations, sign-aware quaternion comparison."""
 
 import numpy as np
+
+
+def random_q(robot, rng, n):
+    """Return n joint vectors (n, robot.n) uniform within the limits, clipped to +-2 pi."""
+    lo = np.maximum(robot.lower, -2 * np.pi)
+    hi = np.minimum(robot.upper, 2 * np.pi)
+    return rng.uniform(lo, hi, size=(n, robot.n))
 
 
 def random_quaternions(rng, n):

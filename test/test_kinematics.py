@@ -7,7 +7,7 @@ from dh_kinematics import kinematics as kin
 from dh_kinematics.robot import Joint, Robot
 from dh_kinematics.robot_yaml import load_robot, shipped_robots
 from dh_kinematics.transforms import rotation_vector_from_matrix
-from helpers import rot
+from helpers import random_q, rot
 
 ROBOTS = shipped_robots()
 
@@ -37,12 +37,6 @@ def independent_fk(robot, q):
     if robot.T_n_tool is not None:
         out.append(T @ robot.T_n_tool)
     return np.array(out)
-
-
-def random_q(robot, rng, n):
-    lo = np.maximum(robot.lower, -2 * np.pi)
-    hi = np.minimum(robot.upper, 2 * np.pi)
-    return rng.uniform(lo, hi, size=(n, robot.n))
 
 
 def planar(a1, a2):

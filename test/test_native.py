@@ -1,0 +1,217 @@
+"""The native extension's binding edges: array layouts, dtypes, shapes, NaN, size, threads.
+
+The public functions convert their input before calling the extension; these tests call both
+the public API and the extension directly, which must refuse (never crash on, never misread)
+whatever it is given. Expected values come from the same call on a plain C-contiguous float64
+copy, or from the documented conversion rules.
+"""
+
+import threading
+
+import numpy as np
+import pytest
+
+from dh_kinematics import _native, kinematics as kin
+from dh_kinematics.ik import solve_ik, solve_ik_batch
+from dh_kinematics.robot_yaml import load_robot
+from dh_kinematics.transforms import matrix_from_axis_angle, quaternion_from_matrix
+from dh_kinematics.transforms.validation import ORTHONORMALITY_TOL
+from helpers import random_q
+
+
+@pytest.fixture(scope='module')
+def ur5e():
+    return load_robot('ur5e')
+
+
+def test_non_contiguous_and_read_only_arrays_give_the_same_results(ur5e):
+    Q = random_q(ur5e, np.random.default_rng(0), 40)
+    ref = kin.forward_kinematics(ur5e, Q)
+    wide = np.zeros((40, 2 * ur5e.n))
+    wide[:, ::2] = Q
+    strided = wide[:, ::2]                          # every other column: not contiguous
+    assert not strided.flags.c_contiguous
+    np.testing.assert_array_equal(kin.forward_kinematics(ur5e, strided), ref)
+    np.testing.assert_array_equal(kin.forward_kinematics(ur5e, strided[7]), ref[7])
+    fortran = np.asfortranarray(Q)
+    np.testing.assert_array_equal(kin.forward_kinematics(ur5e, fortran), ref)
+    frozen = Q.copy()
+    frozen.setflags(write=False)
+    np.testing.assert_array_equal(kin.forward_kinematics(ur5e, frozen), ref)
+    np.testing.assert_array_equal(kin.jacobian(ur5e, strided[3]), kin.jacobian(ur5e, Q[3]))
+    # the extension itself, handed the strided view directly, copies it
+    T, bad = _native.fk_batch(strided, ur5e.kernel_pack)
+    assert bad == -1
+    np.testing.assert_array_equal(T, ref)
+    big_endian = Q.astype('>f8')
+    np.testing.assert_array_equal(_native.fk_batch(big_endian, ur5e.kernel_pack)[0], ref)
+
+
+def test_dtypes_are_converted_safely_or_refused_with_the_argument_named(ur5e):
+    q = np.array([0, 1, 0, -1, 0, 1])
+    ref = kin.forward_kinematics(ur5e, q.astype(float))
+    np.testing.assert_array_equal(kin.forward_kinematics(ur5e, q), ref)          # int64
+    np.testing.assert_array_equal(kin.forward_kinematics(ur5e, q.tolist()), ref)  # list
+    np.testing.assert_array_equal(_native.fk_single(q.astype(np.float32), ur5e.kernel_pack)[0],
+                                  ref)
+    with pytest.raises(TypeError, match='fk_single: q: .*complex'):
+        _native.fk_single(q.astype(complex), ur5e.kernel_pack)
+    with pytest.raises((TypeError, ValueError), match='fk_single: q'):
+        _native.fk_single(np.array(['a'] * 6), ur5e.kernel_pack)
+    with pytest.raises(TypeError, match='fk_single: q'):
+        _native.fk_single(object(), ur5e.kernel_pack)
+    with pytest.raises(TypeError, match=r'fk_single\(\) takes 2 arguments \(1 given\)'):
+        _native.fk_single(q)
+    # an int argument refuses a float array (no silent truncation of indices)
+    layout_joint = np.zeros(1)
+    with pytest.raises(TypeError, match='stream_values: tf_joint'):
+        _native.stream_values(q.astype(float), ur5e.kernel_pack, layout_joint,
+                              np.eye(4)[None], np.eye(4)[None])
+
+
+def test_shapes_and_sizes_the_kernels_index_with_are_checked(ur5e):
+    q = np.zeros(6)
+    with pytest.raises(ValueError, match=r'fk_single: packed: expected 54 values .* got 53'):
+        _native.fk_single(q, ur5e.kernel_pack[:-1])
+    with pytest.raises(ValueError, match=r'fk_single: packed: expected 48 values .* n = 5'):
+        _native.fk_single(q[:5], ur5e.kernel_pack)
+    with pytest.raises(ValueError, match=r'fk_batch: q: expected shape \(N, N\), got \(6,\)'):
+        _native.fk_batch(q, ur5e.kernel_pack)
+    with pytest.raises(ValueError, match=r'end_error: T_target: expected shape \(4, 4\)'):
+        _native.end_error(q, ur5e.kernel_pack, np.eye(3))
+    with pytest.raises(ValueError, match=r'solution_score: hi: expected shape \(6,\)'):
+        _native.solution_score(q, q, q, q[:5], False)
+    with pytest.raises(ValueError, match=r'lm_batch: T: expected shape \(3, 4, 4\)'):
+        _native.lm_batch(np.zeros((3, 6)), ur5e.kernel_pack, np.zeros((2, 4, 4)), ur5e.lower,
+                         ur5e.upper, np.ones(6), 1e-6, 1e-6, False, 10, 0, 0, False)
+    with pytest.raises(ValueError, match=r'tf_joint\[0\] = 6 is not a joint index 0\.\.5'):
+        _native.stream_values(q, ur5e.kernel_pack, np.array([6]), np.eye(4)[None],
+                              np.eye(4)[None])
+    with pytest.raises(ValueError, match='candidates: family code 3 solves 6 joints, the '
+                                         'model has 2'):
+        _native.candidates(_native.UR, load_robot('spong_planar_elbow').kernel_pack, np.eye(4),
+                           np.zeros(2))
+    with pytest.raises(ValueError, match='matrix_from_axis_angle: k has 2 rows, theta 3'):
+        _native.matrix_from_axis_angle(np.ones((2, 3)), np.ones(3))
+    template = np.zeros(100, dtype=np.uint8)
+    with pytest.raises(ValueError, match='patched: row 0: value row 0 at byte 50 does not fit'):
+        _native.patched(template, np.array([50]), np.array([0]), np.zeros((1, 7)),
+                        np.array([], dtype=np.int64), 0, 0)
+    with pytest.raises(ValueError, match=r'patched: stamp_at\[0\] = 95 outside 100 bytes'):
+        _native.patched(template, np.array([0]), np.array([0]), np.zeros((1, 7)),
+                        np.array([95]), 0, 0)
+    with pytest.raises(TypeError, match='wrap_into_limits: q: expected a writable'):
+        frozen = np.zeros(6)
+        frozen.setflags(write=False)
+        _native.wrap_into_limits(frozen, q, ur5e.lower, ur5e.upper, ur5e.kernel_pack)
+
+
+def test_patched_writes_values_and_a_twos_complement_stamp_where_told():
+    template = np.arange(120, dtype=np.uint8)
+    values = np.arange(14, dtype=float).reshape(2, 7)
+    out = _native.patched(template, np.array([4, 64]), np.array([1, 0]), values,
+                          np.array([112]), -2, 7)
+    raw = np.frombuffer(out, dtype=np.uint8)
+    np.testing.assert_array_equal(np.frombuffer(out[4:60], dtype='<f8'), values[1])
+    np.testing.assert_array_equal(np.frombuffer(out[64:120], dtype='<f8')[:6], values[0, :6])
+    assert out[112:120] == (2 ** 32 - 2).to_bytes(4, 'little') + (7).to_bytes(4, 'little')
+    np.testing.assert_array_equal(raw[:4], template[:4])
+    np.testing.assert_array_equal(raw[60:64], template[60:64])
+
+
+def test_nan_is_reported_by_its_flat_index_and_by_joint_name(ur5e):
+    Q = np.zeros((5, 6))
+    Q[3, 2] = np.nan
+    Q[4, 0] = np.inf
+    assert _native.fk_batch(Q, ur5e.kernel_pack)[1] == 3 * 6 + 2
+    assert _native.jacobian_batch(Q, ur5e.kernel_pack, False)[1] == 20
+    assert _native.first_bad(Q.reshape(5, 3, 2)) == 20
+    with pytest.raises(ValueError, match=r"q: joint 'elbow_joint' is nan \(not finite\)"):
+        kin.forward_kinematics(ur5e, Q)
+    # a large transform batch (split over threads) reports the first bad element overall
+    R = np.tile(np.eye(3), (50_000, 1, 1))
+    R[40_000, 0, 0] = np.nan
+    R[30_000] *= 2.0
+    assert _native.quaternion_from_matrix(R, True, ORTHONORMALITY_TOL)[1] == 30_000
+
+
+def test_batches_too_large_to_allocate_raise_memory_error(ur5e):
+    huge = np.broadcast_to(np.zeros(6), (2 ** 40, 6))    # no memory behind it
+    with pytest.raises(MemoryError):
+        _native.fk_batch(huge, ur5e.kernel_pack)          # the input copy fails
+    with pytest.raises((MemoryError, ValueError)):
+        kin.forward_kinematics(ur5e, huge)
+    assert kin.forward_kinematics(ur5e, np.zeros(6)).shape == (8, 4, 4)   # still serving
+
+
+def test_a_large_batch_split_over_threads_equals_single_calls(ur5e):
+    Q = random_q(ur5e, np.random.default_rng(3), 100_000)
+    T = kin.forward_kinematics(ur5e, Q)
+    J = kin.jacobian(ur5e, Q[:5_000])
+    for k in (0, 1, 49_999, 50_000, 77_777, 99_999):
+        np.testing.assert_array_equal(T[k], kin.forward_kinematics(ur5e, Q[k]))
+    for k in (0, 2_500, 4_999):
+        np.testing.assert_array_equal(J[k], kin.jacobian(ur5e, Q[k]))
+
+
+def test_calls_from_several_threads_at_once_match_sequential_calls():
+    robots = [load_robot(n) for n in ('ur5e', 'panda', 'puma560', 'stanford_arm')]
+    rng = np.random.default_rng(5)
+    work = []
+    for r in robots:
+        Q = random_q(r, rng, 30)
+        work.append((r, Q, kin.end_pose(r, Q)))
+    R = matrix_from_axis_angle(rng.normal(size=(20_000, 3)), rng.uniform(-3, 3, 20_000))
+
+    def run(r, Q, T):
+        out = [kin.forward_kinematics(r, Q), kin.jacobian(r, Q[0]), quaternion_from_matrix(R)]
+        out += [solve_ik(r, T[k], seed=Q[(k + 1) % len(Q)], rng=np.random.default_rng(k)).q
+                for k in range(10)]
+        out.append(solve_ik_batch(r, T[:8], seed=1).q)
+        return out
+
+    expected = [run(*w) for w in work]
+    results, errors = {}, []
+
+    def worker(i):
+        try:
+            for _ in range(3):
+                results.setdefault(i, []).append(run(*work[i % len(work)]))
+        except Exception as exc:  # noqa: B902 -- reported below
+            errors.append(exc)
+
+    threads = [threading.Thread(target=worker, args=(i,)) for i in range(8)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not errors
+    for i, runs in results.items():
+        for got in runs:
+            for a, b in zip(got, expected[i % len(work)]):
+                np.testing.assert_array_equal(a, b)
+
+
+def test_a_long_batch_releases_the_gil(ur5e):
+    """Python keeps running while a batch IK call is in progress in another thread.
+
+    Were the GIL held through the compiled call, the counting loop could not run between the
+    solver's start and its end (no tick), apart from the microseconds of Python around it.
+    """
+    rng = np.random.default_rng(1)
+    T = kin.end_pose(ur5e, random_q(ur5e, rng, 400))
+    T[:, :3, 3] *= 1.5                        # mostly unreachable: every restart is tried
+    started, done, ticks = threading.Event(), threading.Event(), []
+
+    def solve():
+        started.set()
+        solve_ik_batch(ur5e, T, restarts=20, seed=0)
+        done.set()
+
+    t = threading.Thread(target=solve)
+    t.start()
+    started.wait()
+    while not done.is_set():
+        ticks.append(1)
+    t.join()
+    assert len(ticks) > 10_000
