@@ -26,9 +26,10 @@ using namespace dhk;
 
 namespace {
 
-// Batches below these sizes run on the calling thread (starting a thread costs ~30 us).
-constexpr long TRANSFORM_MIN_PARALLEL = 8192;
-constexpr long CHAIN_MIN_PARALLEL = 1024;
+// Batches below these sizes run on the calling thread: waking a worker costs more than it
+// saves (crossover measured on 2 cores: about 500 FK configurations).
+constexpr long TRANSFORM_MIN_PARALLEL = 4096;
+constexpr long CHAIN_MIN_PARALLEL = 512;
 constexpr long IK_MIN_PARALLEL = 4;
 
 // An owned reference to a C-contiguous, aligned, native-endian array.

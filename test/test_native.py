@@ -6,7 +6,9 @@ whatever it is given. Expected values come from the same call on a plain C-conti
 copy, or from the documented conversion rules.
 """
 
+import os
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -152,6 +154,26 @@ def test_a_large_batch_split_over_threads_equals_single_calls(ur5e):
         np.testing.assert_array_equal(T[k], kin.forward_kinematics(ur5e, Q[k]))
     for k in (0, 2_500, 4_999):
         np.testing.assert_array_equal(J[k], kin.jacobian(ur5e, Q[k]))
+
+
+def test_a_forked_child_runs_parallel_batches_on_its_own_threads(ur5e):
+    """The parent's worker threads do not exist in a fork: the child must not wait for them."""
+    Q = random_q(ur5e, np.random.default_rng(4), 5_000)
+    ref = kin.forward_kinematics(ur5e, Q)             # the parent's pool is running now
+    pid = os.fork()
+    if pid == 0:                                      # pragma: no cover (the child)
+        ok = np.array_equal(kin.forward_kinematics(ur5e, Q), ref)
+        os._exit(0 if ok else 1)
+    deadline = time.monotonic() + 60
+    while True:
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done or time.monotonic() > deadline:
+            break
+        time.sleep(0.01)
+    if not done:
+        os.kill(pid, 9)
+        os.waitpid(pid, 0)
+    assert done and os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0
 
 
 def test_calls_from_several_threads_at_once_match_sequential_calls():
