@@ -98,7 +98,7 @@ def _worker_main(conn, name, nice, threads):
     sys.setswitchinterval(1e-4)     # requests' Python parts take turns quickly
     from ..ik.solve import warm_up
     from ..robot_yaml import load_robot
-    warm_up(load_robot('ur5e'))     # the kernels' signatures are the same for every robot
+    warm_up(load_robot('ur5e'))     # every solver path once (Python's first pass; no compiling)
     send_lock = threading.Lock()
 
     def run(rid, robot, T, kwargs, deadline):
@@ -145,7 +145,7 @@ class _Lane:
         child.close()
 
     def wait_ready(self):
-        """Wait until the spawned worker has loaded its kernels (about 2 s), then serve it.
+        """Wait until the spawned worker has imported the core and run its solvers, then use it.
 
         So the service is only advertised once a request can be served within its timeout.
         """
