@@ -21,7 +21,7 @@ native = Extension(
     depends=sorted(glob(os.path.join(NATIVE, '*.hpp'))),
     include_dirs=[NATIVE, numpy.get_include()],
     language='c++',
-    extra_compile_args=['-std=c++17', '-O2', '-ffp-contract=off', '-fno-math-errno',
+    extra_compile_args=['-std=c++17', '-O3', '-ffp-contract=off', '-fno-math-errno',
                         '-fvisibility=hidden', '-Wall', '-Wextra'],
 )
 

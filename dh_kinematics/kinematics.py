@@ -28,17 +28,18 @@ def _raise_bad(robot, q, bad):
     raise ValueError(f'q: joint {robot.joints[j].name!r} is {q.flat[bad]} (not finite)')
 
 
-def _run_batch(robot, q, batch, *extra):
-    """Call a batch kernel on q (..., n); ValueError names a wrong shape or non-finite joint.
+def _checked(robot, q, kernel, *extra):
+    """Call a kernel the kernel refused, or that numpy must convert, on q as before.
 
-    Single configurations take the fast paths in the callers; a wrong shape ends up here.
+    The kernels take float64-convertible (..., n) and raise a bare ValueError / TypeError for
+    anything else; this path converts q as ``np.asarray(q, float64)`` does and raises the
+    precise ValueError (the joint's name, or the expected shape).
     """
     q = _as_q(robot, q)
-    q2 = np.ascontiguousarray(q.reshape(-1, robot.n))
-    out, bad = batch(q2, robot.kernel_pack, *extra)
+    bad = _kernels.first_bad(q)
     if bad >= 0:
         _raise_bad(robot, q, bad)
-    return out.reshape(q.shape[:-1] + out.shape[1:])
+    return kernel(q, robot.kernel_pack, *extra)
 
 
 def warm_up(robot: Robot) -> None:
@@ -115,13 +116,10 @@ def forward_kinematics(robot: Robot, q: ArrayLike, world: bool = False) -> np.nd
     T_0_i : ndarray, shape (..., n + 1, 4, 4), or (..., n + 2, 4, 4) with a tool
 
     """
-    q = np.asarray(q, dtype=np.float64)
-    if q.shape == robot.q_shape:  # the single-call fast path, ~0.4 us of Python
-        T, bad = _kernels.fk_single(q, robot.kernel_pack)
-        if bad >= 0:
-            _raise_bad(robot, q, bad)
-    else:
-        T = _run_batch(robot, q, _kernels.fk_batch)
+    try:
+        T = _kernels.forward_kinematics(q, robot.kernel_pack)   # ~0.1 us of Python around it
+    except (TypeError, ValueError):
+        T = _checked(robot, q, _kernels.forward_kinematics)
     if world and robot.T_world_base is not None:
         T = robot.T_world_base @ T
     return T
@@ -129,7 +127,8 @@ def forward_kinematics(robot: Robot, q: ArrayLike, world: bool = False) -> np.nd
 
 def end_pose(robot: Robot, q: ArrayLike) -> np.ndarray:
     """Return the end frame (tool, or frame n without a tool) in the base frame, (..., 4, 4)."""
-    return forward_kinematics(robot, q)[..., -1, :, :]
+    T = forward_kinematics(robot, q)
+    return T[-1] if T.ndim == 3 else T[..., -1, :, :]
 
 
 def relative_transform(robot: Robot, q: ArrayLike, i: Union[int, str],
@@ -176,13 +175,10 @@ def jacobian(robot: Robot, q: ArrayLike, frame: str = 'base') -> np.ndarray:
     """
     if frame not in ('base', 'tool'):
         raise ValueError(f"frame: expected 'base' or 'tool', got {frame!r}")
-    q = np.asarray(q, dtype=np.float64)
-    if q.shape == robot.q_shape:
-        J, bad = _kernels.jacobian_single(q, robot.kernel_pack, frame == 'tool')
-        if bad >= 0:
-            _raise_bad(robot, q, bad)
-        return J
-    return _run_batch(robot, q, _kernels.jacobian_batch, frame == 'tool')
+    try:
+        return _kernels.jacobian(q, robot.kernel_pack, frame == 'tool')
+    except (TypeError, ValueError):
+        return _checked(robot, q, _kernels.jacobian, frame == 'tool')
 
 
 def _task_jacobian(robot, q, rows):

@@ -36,7 +36,8 @@ inline Model unpack(long n, const double* packed) {
 // A_i(q) into A (4 x 4). Standard (Spong eq. 3.10): Rot_{z,theta} Trans_{z,d} Trans_{x,a}
 // Rot_{x,alpha}. Modified (Craig): Rot_{x,alpha} Trans_{x,a} Rot_{z,theta} Trans_{z,d}, the
 // row's a and alpha being a_{i-1}, alpha_{i-1} (the product of Example 2.10).
-inline void dh_matrix(double q, const double* row, bool modified, double* A) {
+inline void dh_matrix(double q, const double* __restrict row, bool modified,
+                      double* __restrict A) {
   double a = row[0], ca = row[1], sa = row[2], d = row[3], theta = row[4];
   if (row[PRISMATIC_COLUMN] != 0.0) d = d + q;
   else theta = theta + q;
@@ -54,7 +55,8 @@ inline void dh_matrix(double q, const double* row, bool modified, double* A) {
 }
 
 // out = P B for homogeneous transforms (eq. 2.62); out must not alias P or B.
-inline void affine_product(const double* P, const double* B, double* out) {
+inline void affine_product(const double* __restrict P, const double* __restrict B,
+                           double* __restrict out) {
   for (int r = 0; r < 3; ++r) {
     double p0 = P[4 * r], p1 = P[4 * r + 1], p2 = P[4 * r + 2];
     for (int c = 0; c < 4; ++c) out[4 * r + c] = p0 * B[c] + p1 * B[4 + c] + p2 * B[8 + c];

@@ -386,79 +386,84 @@ PyObject* py_link_transforms(PyObject*, PyObject* const* args, Py_ssize_t nargs)
   return out.release();
 }
 
-PyObject* py_fk_single(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
-  const char* fn = "fk_single";
-  Arr q, packed, out;
-  Model M;
-  if (!nargs_is(fn, nargs, 2) || !take_f64(args[0], {-1}, fn, "q", q) ||
-      !take_model(args[1], q.dim(0), fn, packed, M) ||
-      !new_array({M.frames(), 4, 4}, NPY_DOUBLE, out))
-    return nullptr;
-  long bad = first_bad(q.d(), M.n);
-  if (bad < 0) {
-    double A[16];
-    fk_into(q.d(), M, A, out.d());
+// The model of a packed table whose size gives n (6 n + 18 values).
+bool take_packed(PyObject* o, const char* fn, Arr& packed, Model& M) {
+  if (!take_f64(o, {-1}, fn, "packed", packed)) return false;
+  long rest = packed.size() - PACK_EXTRA;
+  if (rest < ROW_SIZE || rest % ROW_SIZE != 0) {
+    PyErr_Format(PyExc_ValueError, "%s: packed: %ld values is not 6 n + 18 for any n >= 1", fn,
+                 packed.size());
+    return false;
   }
-  return tuple_of({out.release(), PyLong_FromLong(bad)});
+  M = unpack(rest / ROW_SIZE, packed.d());
+  return true;
 }
 
-PyObject* py_fk_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
-  const char* fn = "fk_batch";
-  Arr q, packed, out;
-  Model M;
-  if (!nargs_is(fn, nargs, 2) || !take_f64(args[0], {-1, -1}, fn, "q", q) ||
-      !take_model(args[1], q.dim(1), fn, packed, M))
-    return nullptr;
-  long N = q.dim(0), m = M.frames();
-  if (!new_array({N, m, 4, 4}, NPY_DOUBLE, out)) return nullptr;
+// q (..., n) of the model as an array; its count of configurations in N. ValueError for
+// another last extent or a non-finite value (the caller then finds the joint to name).
+bool take_q(PyObject* o, const Model& M, const char* fn, Arr& q, long& N) {
+  if (!convert(o, NPY_DOUBLE, fn, "q", q)) return false;
+  if (q.ndim() < 1 || q.dim(q.ndim() - 1) != M.n) {
+    PyErr_Format(PyExc_ValueError, "%s: q: expected shape (..., %ld)", fn, M.n);
+    return false;
+  }
   long bad = first_bad(q.d(), q.size());
-  if (bad < 0) {
-    const double* Q = q.d();
-    double* T = out.d();
-    NoGil nogil(N >= CHAIN_MIN_PARALLEL);
-    parallel_for(N, CHAIN_MIN_PARALLEL, [&](long, long lo, long hi) {
-      double A[16];
-      for (long k = lo; k < hi; ++k) fk_into(Q + M.n * k, M, A, T + 16 * m * k);
-    });
+  if (bad >= 0) {
+    PyErr_Format(PyExc_ValueError, "%s: q: flat index %ld is not finite", fn, bad);
+    return false;
   }
-  return tuple_of({out.release(), PyLong_FromLong(bad)});
+  N = q.size() / M.n;
+  return true;
 }
 
-PyObject* py_jacobian_single(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
-  const char* fn = "jacobian_single";
-  Arr q, packed, out;
+// A new float64 array of shape q.shape[:-1] + tail.
+PyObject* new_batch(const Arr& q, std::initializer_list<npy_intp> tail) {
+  npy_intp dims[NPY_MAXDIMS];
+  int nd = q.ndim() - 1;
+  if (nd + static_cast<int>(tail.size()) > NPY_MAXDIMS)
+    return PyErr_Format(PyExc_ValueError, "q: too many dimensions (%d)", q.ndim());
+  std::copy(PyArray_DIMS(q.a), PyArray_DIMS(q.a) + nd, dims);
+  std::copy(tail.begin(), tail.end(), dims + nd);
+  return PyArray_SimpleNew(nd + static_cast<int>(tail.size()), dims, NPY_DOUBLE);
+}
+
+PyObject* py_forward_kinematics(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "forward_kinematics";
+  Arr packed, q, out;
   Model M;
-  bool in_tool;
-  if (!nargs_is(fn, nargs, 3) || !take_f64(args[0], {-1}, fn, "q", q) ||
-      !take_model(args[1], q.dim(0), fn, packed, M) ||
-      !take_bool(args[2], fn, "in_tool_frame", in_tool) ||
-      !new_array({6, M.n}, NPY_DOUBLE, out))
+  long N;
+  if (!nargs_is(fn, nargs, 2) || !take_packed(args[1], fn, packed, M) ||
+      !take_q(args[0], M, fn, q, N))
     return nullptr;
-  long bad = first_bad(q.d(), M.n);
-  if (bad < 0) {
-    std::vector<double> frames(16 * M.frames()), tmp(6 * M.n);
+  long m = M.frames();
+  out.a = reinterpret_cast<PyArrayObject*>(new_batch(q, {m, 4, 4}));
+  if (!out.a) return nullptr;
+  const double* Q = q.d();
+  double* T = out.d();
+  NoGil nogil(N >= CHAIN_MIN_PARALLEL);
+  parallel_for(N, CHAIN_MIN_PARALLEL, [&](long, long lo, long hi) {
     double A[16];
-    jacobian_of(q.d(), M, in_tool, frames.data(), A, tmp.data(), out.d());
-  }
-  return tuple_of({out.release(), PyLong_FromLong(bad)});
+    for (long k = lo; k < hi; ++k) fk_into(Q + M.n * k, M, A, T + 16 * m * k);
+  });
+  return out.release();
 }
 
-PyObject* py_jacobian_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
-  const char* fn = "jacobian_batch";
-  Arr q, packed, out;
+PyObject* py_jacobian(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "jacobian";
+  Arr packed, q, out;
   Model M;
+  long N;
   bool in_tool;
-  if (!nargs_is(fn, nargs, 3) || !take_f64(args[0], {-1, -1}, fn, "q", q) ||
-      !take_model(args[1], q.dim(1), fn, packed, M) ||
-      !take_bool(args[2], fn, "in_tool_frame", in_tool))
+  if (!nargs_is(fn, nargs, 3) || !take_packed(args[1], fn, packed, M) ||
+      !take_q(args[0], M, fn, q, N) || !take_bool(args[2], fn, "in_tool_frame", in_tool))
     return nullptr;
-  long N = q.dim(0), n = M.n;
-  if (!new_array({N, 6, n}, NPY_DOUBLE, out)) return nullptr;
-  long bad = first_bad(q.d(), q.size());
-  bool ok = true;
-  if (bad < 0) {
-    const double* Q = q.d();
-    double* J = out.d();
+  long n = M.n;
+  out.a = reinterpret_cast<PyArrayObject*>(new_batch(q, {6, n}));
+  if (!out.a) return nullptr;
+  const double* Q = q.d();
+  double* J = out.d();
+  bool ok;
+  {
     NoGil nogil(N >= CHAIN_MIN_PARALLEL);
     ok = parallel_for(N, CHAIN_MIN_PARALLEL, [&](long, long lo, long hi) {
       std::vector<double> frames(16 * M.frames()), tmp(6 * n);
@@ -468,7 +473,7 @@ PyObject* py_jacobian_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs) 
     });
   }
   if (!ok) return out_of_memory(fn);
-  return tuple_of({out.release(), PyLong_FromLong(bad)});
+  return out.release();
 }
 
 PyObject* py_stream_values(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
@@ -779,10 +784,8 @@ PyMethodDef methods[] = {
     FAST(transform_ok, "(T (4, 4), tol) -> whether T is a homogeneous transform within tol"),
     FAST(first_bad, "(x) -> flat index of the first non-finite entry, or -1"),
     FAST(link_transforms, "(q (N, n), params (n, 6), modified) -> A (N, n, 4, 4), eq. 3.10"),
-    FAST(fk_single, "(q (n,), packed) -> (frames (m, 4, 4), index of a bad q or -1)"),
-    FAST(fk_batch, "(q (N, n), packed) -> (frames (N, m, 4, 4), flat index of a bad q or -1)"),
-    FAST(jacobian_single, "(q (n,), packed, in_tool_frame) -> (J (6, n), bad)"),
-    FAST(jacobian_batch, "(q (N, n), packed, in_tool_frame) -> (J (N, 6, n), bad)"),
+    FAST(forward_kinematics, "(q (..., n), packed) -> frames (..., m, 4, 4), eq. 3.3"),
+    FAST(jacobian, "(q (..., n), packed, in_tool_frame) -> J (..., 6, n)"),
     FAST(stream_values, "(q, packed, tf_joint, tf_left, tf_right) -> (tf (k, 7), poses)"),
     FAST(pose_error_batch, "(T (N, 4, 4), T_target (N, 4, 4)) -> (e (N, 6), |e_p|, |e_o|)"),
     FAST(end_error, "(q, packed, T_target) -> (|e_p|, |e_o|) of the end frame"),

@@ -5,8 +5,8 @@
 // thousand FK configurations takes). One batch uses the pool at a time; a call that finds it
 // busy (another Python thread's batch, the GIL being released) runs on its own thread instead
 // of waiting. A forked child starts a new pool (the parent's threads do not exist there). The
-// thread count is the CPUs this process may run on (sched_getaffinity), or
-// DH_KINEMATICS_NUM_THREADS.
+// thread count is the CPUs this process may run on when it first splits a batch
+// (sched_getaffinity), or DH_KINEMATICS_NUM_THREADS.
 #pragma once
 
 #include <pthread.h>
@@ -23,14 +23,19 @@
 
 namespace dhk {
 
+// Read once: a syscall per batch would cost more than a small batch's arithmetic.
 inline long available_threads() {
-  if (const char* env = std::getenv("DH_KINEMATICS_NUM_THREADS")) {
-    long v = std::strtol(env, nullptr, 10);
-    if (v >= 1) return v;
-  }
-  cpu_set_t set;
-  if (sched_getaffinity(0, sizeof(set), &set) == 0) return std::max(1, CPU_COUNT(&set));
-  return std::max(1u, std::thread::hardware_concurrency());
+  static const long threads = [] {
+    if (const char* env = std::getenv("DH_KINEMATICS_NUM_THREADS")) {
+      long v = std::strtol(env, nullptr, 10);
+      if (v >= 1) return v;
+    }
+    cpu_set_t set;
+    if (sched_getaffinity(0, sizeof(set), &set) == 0) return static_cast<long>(
+        std::max(1, CPU_COUNT(&set)));
+    return static_cast<long>(std::max(1u, std::thread::hardware_concurrency()));
+  }();
+  return threads;
 }
 
 class Pool {
@@ -117,8 +122,16 @@ constexpr long MAX_CHUNKS = 64;
 // still ran.
 template <class F>
 bool parallel_for(long N, long min_parallel, F&& fn) {
-  long chunks = N < min_parallel ? 1 : std::min(MAX_CHUNKS, N);
-  long step = chunks > 0 ? (N + chunks - 1) / chunks : 0;
+  if (N < min_parallel || available_threads() <= 1) {   // the common small call: no pool
+    try {
+      fn(0, 0, N);
+      return true;
+    } catch (...) {
+      return false;
+    }
+  }
+  long chunks = std::min(MAX_CHUNKS, N);
+  long step = (N + chunks - 1) / chunks;
   std::atomic<long> next{0};
   std::atomic<bool> failed{false};
   std::function<void()> work = [&]() {
@@ -132,9 +145,7 @@ bool parallel_for(long N, long min_parallel, F&& fn) {
       }
     }
   };
-  long threads = std::min(available_threads(), chunks);
-  if (threads <= 1) work();
-  else pool().run(threads, work);
+  pool().run(std::min(available_threads(), chunks), work);
   return !failed;
 }
 

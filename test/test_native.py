@@ -42,11 +42,9 @@ def test_non_contiguous_and_read_only_arrays_give_the_same_results(ur5e):
     np.testing.assert_array_equal(kin.forward_kinematics(ur5e, frozen), ref)
     np.testing.assert_array_equal(kin.jacobian(ur5e, strided[3]), kin.jacobian(ur5e, Q[3]))
     # the extension itself, handed the strided view directly, copies it
-    T, bad = _native.fk_batch(strided, ur5e.kernel_pack)
-    assert bad == -1
-    np.testing.assert_array_equal(T, ref)
+    np.testing.assert_array_equal(_native.forward_kinematics(strided, ur5e.kernel_pack), ref)
     big_endian = Q.astype('>f8')
-    np.testing.assert_array_equal(_native.fk_batch(big_endian, ur5e.kernel_pack)[0], ref)
+    np.testing.assert_array_equal(_native.forward_kinematics(big_endian, ur5e.kernel_pack), ref)
 
 
 def test_dtypes_are_converted_safely_or_refused_with_the_argument_named(ur5e):
@@ -54,16 +52,19 @@ def test_dtypes_are_converted_safely_or_refused_with_the_argument_named(ur5e):
     ref = kin.forward_kinematics(ur5e, q.astype(float))
     np.testing.assert_array_equal(kin.forward_kinematics(ur5e, q), ref)          # int64
     np.testing.assert_array_equal(kin.forward_kinematics(ur5e, q.tolist()), ref)  # list
-    np.testing.assert_array_equal(_native.fk_single(q.astype(np.float32), ur5e.kernel_pack)[0],
-                                  ref)
-    with pytest.raises(TypeError, match='fk_single: q: .*complex'):
-        _native.fk_single(q.astype(complex), ur5e.kernel_pack)
-    with pytest.raises((TypeError, ValueError), match='fk_single: q'):
-        _native.fk_single(np.array(['a'] * 6), ur5e.kernel_pack)
-    with pytest.raises(TypeError, match='fk_single: q'):
-        _native.fk_single(object(), ur5e.kernel_pack)
-    with pytest.raises(TypeError, match=r'fk_single\(\) takes 2 arguments \(1 given\)'):
-        _native.fk_single(q)
+    fk = _native.forward_kinematics
+    np.testing.assert_array_equal(fk(q.astype(np.float32), ur5e.kernel_pack), ref)
+    with pytest.raises(TypeError, match='forward_kinematics: q: .*complex'):
+        fk(q.astype(complex), ur5e.kernel_pack)
+    with pytest.raises((TypeError, ValueError), match='forward_kinematics: q'):
+        fk(np.array(['a'] * 6), ur5e.kernel_pack)
+    with pytest.raises((TypeError, ValueError), match='forward_kinematics: q'):
+        fk(object(), ur5e.kernel_pack)
+    with pytest.raises(TypeError, match=r'forward_kinematics\(\) takes 2 arguments \(1 given\)'):
+        fk(q)
+    # the public function converts as np.asarray(q, float64) does, as before
+    with pytest.warns(np.exceptions.ComplexWarning):
+        np.testing.assert_array_equal(kin.forward_kinematics(ur5e, q.astype(complex)), ref)
     # an int argument refuses a float array (no silent truncation of indices)
     layout_joint = np.zeros(1)
     with pytest.raises(TypeError, match='stream_values: tf_joint'):
@@ -73,12 +74,14 @@ def test_dtypes_are_converted_safely_or_refused_with_the_argument_named(ur5e):
 
 def test_shapes_and_sizes_the_kernels_index_with_are_checked(ur5e):
     q = np.zeros(6)
-    with pytest.raises(ValueError, match=r'fk_single: packed: expected 54 values .* got 53'):
-        _native.fk_single(q, ur5e.kernel_pack[:-1])
-    with pytest.raises(ValueError, match=r'fk_single: packed: expected 48 values .* n = 5'):
-        _native.fk_single(q[:5], ur5e.kernel_pack)
-    with pytest.raises(ValueError, match=r'fk_batch: q: expected shape \(N, N\), got \(6,\)'):
-        _native.fk_batch(q, ur5e.kernel_pack)
+    with pytest.raises(ValueError, match=r'forward_kinematics: packed: 53 values is not 6 n'):
+        _native.forward_kinematics(q, ur5e.kernel_pack[:-1])
+    with pytest.raises(ValueError, match=r'forward_kinematics: q: expected shape \(\.\.\., 6\)'):
+        _native.forward_kinematics(q[:5], ur5e.kernel_pack)
+    with pytest.raises(ValueError, match=r'jacobian: q: expected shape \(\.\.\., 6\)'):
+        _native.jacobian(np.float64(1.0), ur5e.kernel_pack, False)
+    with pytest.raises(ValueError, match=r'end_error: packed: expected 48 values .* n = 5'):
+        _native.end_error(q[:5], ur5e.kernel_pack, np.eye(4))
     with pytest.raises(ValueError, match=r'end_error: T_target: expected shape \(4, 4\)'):
         _native.end_error(q, ur5e.kernel_pack, np.eye(3))
     with pytest.raises(ValueError, match=r'solution_score: hi: expected shape \(6,\)'):
@@ -125,8 +128,10 @@ def test_nan_is_reported_by_its_flat_index_and_by_joint_name(ur5e):
     Q = np.zeros((5, 6))
     Q[3, 2] = np.nan
     Q[4, 0] = np.inf
-    assert _native.fk_batch(Q, ur5e.kernel_pack)[1] == 3 * 6 + 2
-    assert _native.jacobian_batch(Q, ur5e.kernel_pack, False)[1] == 20
+    with pytest.raises(ValueError, match='forward_kinematics: q: flat index 20 is not finite'):
+        _native.forward_kinematics(Q, ur5e.kernel_pack)
+    with pytest.raises(ValueError, match='jacobian: q: flat index 20 is not finite'):
+        _native.jacobian(Q, ur5e.kernel_pack, False)
     assert _native.first_bad(Q.reshape(5, 3, 2)) == 20
     with pytest.raises(ValueError, match=r"q: joint 'elbow_joint' is nan \(not finite\)"):
         kin.forward_kinematics(ur5e, Q)
@@ -140,7 +145,7 @@ def test_nan_is_reported_by_its_flat_index_and_by_joint_name(ur5e):
 def test_batches_too_large_to_allocate_raise_memory_error(ur5e):
     huge = np.broadcast_to(np.zeros(6), (2 ** 40, 6))    # no memory behind it
     with pytest.raises(MemoryError):
-        _native.fk_batch(huge, ur5e.kernel_pack)          # the input copy fails
+        _native.forward_kinematics(huge, ur5e.kernel_pack)   # the input copy fails
     with pytest.raises((MemoryError, ValueError)):
         kin.forward_kinematics(ur5e, huge)
     assert kin.forward_kinematics(ur5e, np.zeros(6)).shape == (8, 4, 4)   # still serving
