@@ -437,8 +437,13 @@ def test_a_backlog_is_merged_and_only_the_fresh_end_published(rclpy_session):
         # right after it resumes must not be lost to discovery still under way (seen once in a
         # full fresh-clone run)
         assert spin_until(b.node, lambda: ee.get_publisher_count() > 0, 20)
-        b.burst(1)                               # every joint known
-        assert spin_until(b.node, lambda: any(m.header.stamp.sec == 1000 for m in got), 10)
+        # every joint known; repeated until a pose arrives (the node's side of the pose topic
+        # may match this subscription after its first publish: seen in a fresh-clone run)
+        deadline = time.monotonic() + 20
+        while not got and time.monotonic() < deadline:
+            b.burst(1)
+            spin_until(b.node, lambda: bool(got), 0.5)
+        assert got, 'no pose for a complete joint state in 20 s'
         os.kill(b.proc.pid, signal.SIGSTOP)
         try:
             for k in range(400):
