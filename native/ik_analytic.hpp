@@ -6,24 +6,30 @@
 // row-major table of DH angles (or d_3 for a prismatic joint 3).
 #pragma once
 
-#include "ik_numeric.hpp"
+#include "ik_geometric.hpp"
 
 namespace dhk {
 
 // Family codes of candidates / solutions (dh_kinematics.ik.analytic.FAMILIES has their names
 // and recognizers); NEEDS_JOINTS is the number of joints each kernel reads.
+// Codes from WRIST_2_3_PARALLEL on are the geometric families of ik_geometric.hpp.
 enum Family : long { PLANAR_2R = 1, PLANAR_3R = 2, UR = 3, SPHERICAL_WRIST = 4,
-                     RRP_SPHERICAL_WRIST = 5 };
-constexpr long FAMILY_CODES[] = {PLANAR_2R, PLANAR_3R, UR, SPHERICAL_WRIST, RRP_SPHERICAL_WRIST};
+                     RRP_SPHERICAL_WRIST = 5, WRIST_2_3_PARALLEL = 6,
+                     WRIST_1_2_INTERSECTING = 7, THREE_PARALLEL = 8, SCARA = 9,
+                     CYLINDRICAL = 10, CARTESIAN = 11 };
+constexpr long FAMILY_CODES[] = {PLANAR_2R, PLANAR_3R, UR, SPHERICAL_WRIST, RRP_SPHERICAL_WRIST,
+                                 WRIST_2_3_PARALLEL, WRIST_1_2_INTERSECTING, THREE_PARALLEL,
+                                 SCARA, CYLINDRICAL, CARTESIAN};
 inline long family_joints(long kind) {
   switch (kind) {
-    case PLANAR_2R: return 2;
+    case PLANAR_2R: case CYLINDRICAL: case CARTESIAN: return kind == PLANAR_2R ? 2 : 3;
     case PLANAR_3R: return 3;
-    case UR: case SPHERICAL_WRIST: case RRP_SPHERICAL_WRIST: return 6;
+    case SCARA: return 4;
+    case UR: case SPHERICAL_WRIST: case RRP_SPHERICAL_WRIST: case WRIST_2_3_PARALLEL:
+    case WRIST_1_2_INTERSECTING: case THREE_PARALLEL: return 6;
     default: return -1;
   }
 }
-constexpr long MAX_SOLUTIONS = 8;
 constexpr double EPS = 1e-9;
 
 struct Table {
@@ -221,9 +227,37 @@ inline long rrp_spherical_wrist(const Model& M, const double* T, double theta4_f
 // Raw closed-form joint vectors into Q (MAX_SOLUTIONS, n) of the end pose T_0_end (tool
 // removed here); returns their number, or -1 for an unknown code. Revolute values are wrapped
 // into (-pi, pi]; not yet checked, may repeat at singularities. M.n >= family_joints(kind).
+inline long geometric_candidates(long kind, const Model& M, const double* T_0_end,
+                                 const double* seed, double* Q) {
+  Chain C;
+  chain_of(M, C);
+  Motion G = motion_of(C, T_0_end);
+  long k;
+  switch (kind) {
+    case WRIST_2_3_PARALLEL: k = wrist_2_3_parallel(C, G, seed, Q); break;
+    case WRIST_1_2_INTERSECTING: k = wrist_1_2_intersecting(C, G, seed, Q); break;
+    case THREE_PARALLEL: k = three_parallel(C, G, seed, Q); break;
+    case SCARA: k = scara(C, G, seed, Q); break;
+    case CYLINDRICAL: k = cylindrical(C, G, seed, Q); break;
+    case CARTESIAN: k = cartesian(C, G, Q); break;
+    default: return -1;
+  }
+  for (long s = 0; s < k; ++s)
+    for (long i = 0; i < M.n; ++i)
+      if (!M.prismatic(i)) {
+        double t = Q[s * M.n + i];
+        Q[s * M.n + i] = t - TWO_PI * std::floor((t + M_PI) / TWO_PI);
+      }
+  return k;
+}
+
 inline long candidates(long kind, const Model& M, const double* T_0_end, const double* seed,
                        double* Q) {
   long n = M.n;
+  if (kind >= WRIST_2_3_PARALLEL) {
+    for (long i = 0; i < MAX_SOLUTIONS * n; ++i) Q[i] = 0.0;
+    return geometric_candidates(kind, M, T_0_end, seed, Q);
+  }
   double T[16];
   if (M.has_tool) {
     double inv[16];

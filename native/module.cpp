@@ -825,6 +825,12 @@ PyMODINIT_FUNC PyInit__native(void) {
       PyModule_AddIntConstant(m, "UR", UR) < 0 ||
       PyModule_AddIntConstant(m, "SPHERICAL_WRIST", SPHERICAL_WRIST) < 0 ||
       PyModule_AddIntConstant(m, "RRP_SPHERICAL_WRIST", RRP_SPHERICAL_WRIST) < 0 ||
+      PyModule_AddIntConstant(m, "WRIST_2_3_PARALLEL", WRIST_2_3_PARALLEL) < 0 ||
+      PyModule_AddIntConstant(m, "WRIST_1_2_INTERSECTING", WRIST_1_2_INTERSECTING) < 0 ||
+      PyModule_AddIntConstant(m, "THREE_PARALLEL", THREE_PARALLEL) < 0 ||
+      PyModule_AddIntConstant(m, "SCARA", SCARA) < 0 ||
+      PyModule_AddIntConstant(m, "CYLINDRICAL", CYLINDRICAL) < 0 ||
+      PyModule_AddIntConstant(m, "CARTESIAN", CARTESIAN) < 0 ||
       PyModule_AddIntConstant(m, "VALUE_COLUMNS", VALUE_COLUMNS) < 0 ||
       PyModule_AddObject(m, "CODES", codes) < 0 ||
       PyModule_AddObject(m, "LAMBDA_0", PyFloat_FromDouble(LAMBDA_0)) < 0) {

@@ -1,0 +1,411 @@
+// Closed-form IK from the joint axes' geometry: the chain as axes and points at q = 0 (the
+// product-of-exponentials form of the FK of eq. 3.3) and the Paden-Kahan subproblems.
+//
+// Independent of how the table is written (standard or modified DH, signs of alpha, theta
+// and d offsets, base and tool transforms): only where the axes are matters. The families
+// (which axes intersect or are parallel) are recognised in dh_kinematics.ik.analytic; a
+// kernel here assumes its family's structure and returns raw candidates, which
+// ik_analytic.hpp's solutions() checks with FK like every closed form.
+#pragma once
+
+#include <array>
+
+#include "ik_numeric.hpp"
+
+namespace dhk {
+
+using Vec = std::array<double, 3>;
+inline Vec operator+(const Vec& a, const Vec& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
+inline Vec operator-(const Vec& a, const Vec& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+inline Vec operator*(double s, const Vec& a) { return {s * a[0], s * a[1], s * a[2]}; }
+inline double dot(const Vec& a, const Vec& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+inline Vec cross(const Vec& a, const Vec& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+inline double norm(const Vec& a) { return std::sqrt(dot(a, a)); }
+inline Vec perp(const Vec& a, const Vec& k) { return a - dot(a, k) * k; }   // across unit k
+
+// Rodrigues (eq. 2.46): p rotated by t about the unit axis k through the origin.
+inline Vec rotate(const Vec& k, double t, const Vec& p) {
+  double c = std::cos(t), s = std::sin(t);
+  return c * p + s * cross(k, p) + ((1.0 - c) * dot(k, p)) * k;
+}
+
+// 3 x 3 row-major rotations
+struct Rot {
+  double m[9];
+  Vec operator*(const Vec& v) const {
+    return {m[0] * v[0] + m[1] * v[1] + m[2] * v[2], m[3] * v[0] + m[4] * v[1] + m[5] * v[2],
+            m[6] * v[0] + m[7] * v[1] + m[8] * v[2]};
+  }
+  Vec t(const Vec& v) const {          // R^T v
+    return {m[0] * v[0] + m[3] * v[1] + m[6] * v[2], m[1] * v[0] + m[4] * v[1] + m[7] * v[2],
+            m[2] * v[0] + m[5] * v[1] + m[8] * v[2]};
+  }
+};
+
+constexpr long MAX_AXES = 8;
+constexpr long MAX_SOLUTIONS = 8;   // rows of a candidate table
+
+// Joint axes at q = 0 in frame 0: direction h_i, a point r_i on it (the joint's frame origin),
+// and the end frame M (tool included).
+struct Chain {
+  long n;
+  Vec h[MAX_AXES], r[MAX_AXES];
+  bool prismatic[MAX_AXES];
+  double M[16];
+};
+
+inline void chain_of(const Model& model, Chain& C) {
+  long m = model.frames();
+  std::vector<double> frames(16 * m), q(model.n, 0.0);
+  double A[16];
+  fk_into(q.data(), model, A, frames.data());
+  C.n = model.n;
+  for (long i = 0; i < model.n; ++i) {
+    const double* F = frames.data() + 16 * (model.modified ? i + 1 : i);   // z_{i-1} or z_i
+    C.h[i] = {F[2], F[6], F[10]};
+    C.r[i] = {F[3], F[7], F[11]};
+    C.prismatic[i] = model.prismatic(i);
+  }
+  std::copy(frames.data() + 16 * (m - 1), frames.data() + 16 * m, C.M);
+}
+
+// The point x moved by joint i at value q, and the direction v turned by it.
+inline Vec move(const Chain& C, long i, double q, const Vec& x) {
+  return C.prismatic[i] ? x + q * C.h[i] : C.r[i] + rotate(C.h[i], q, x - C.r[i]);
+}
+inline Vec turn(const Chain& C, long i, double q, const Vec& v) {
+  return C.prismatic[i] ? v : rotate(C.h[i], q, v);
+}
+
+// The closest point of line (r1, h1) to line (r2, h2), midway between them (not parallel).
+inline Vec meeting_point(const Vec& r1, const Vec& h1, const Vec& r2, const Vec& h2) {
+  Vec w = r1 - r2;
+  double b = dot(h1, h2), d = dot(h1, w), e = dot(h2, w), den = 1.0 - b * b;
+  double s = (b * e - d) / den, t = (e - b * d) / den;
+  return 0.5 * ((r1 + s * h1) + (r2 + t * h2));
+}
+
+// -- Paden-Kahan subproblems (axes are unit vectors through the origin) -----------------------
+
+// SP1: the angle turning p about k onto q (their components along k ignored); `fallback`
+// when either has none across k (the angle is free there: a singular configuration).
+inline double sp1(const Vec& p, const Vec& q, const Vec& k, double fallback) {
+  Vec pp = perp(p, k), qp = perp(q, k);
+  if (norm(pp) < 1e-12 || norm(qp) < 1e-12) return fallback;
+  return std::atan2(dot(k, cross(pp, qp)), dot(pp, qp));
+}
+
+// Clamp a cosine that rounding pushed just past +-1; false if it is really out of range.
+inline bool cosine(double& c) {
+  if (c > 1.0 + 1e-9 || c < -1.0 - 1e-9 || !std::isfinite(c)) return false;
+  c = std::min(1.0, std::max(-1.0, c));
+  return true;
+}
+
+// Both angles phi +- acos(c) into t (one when they coincide); returns their number.
+inline int pair(double phi, double c, double t[2]) {
+  double a = std::acos(c);
+  t[0] = phi + a;
+  if (a == 0.0) return 1;
+  t[1] = phi - a;
+  return 2;
+}
+
+// SP2: (t1, t2) with rot(k1, t1) rot(k2, t2) p = q, k1 and k2 not parallel; 0-2 pairs. The
+// middle vector c = rot(k2, t2) p = rot(k1, -t1) q has k1 . c = k1 . q, k2 . c = k2 . p and
+// |c| = |p|: c = a k1 + b k2 + g (k1 x k2). t1 = fallback1 where c lies along k1.
+inline int sp2(const Vec& p, const Vec& q, const Vec& k1, const Vec& k2, double fallback1,
+               double t1[2], double t2[2]) {
+  double k12 = dot(k1, k2);
+  Vec n = cross(k1, k2);
+  double nn = dot(n, n);
+  if (nn < 1e-20) return 0;
+  double a = (dot(k1, q) - k12 * dot(k2, p)) / nn;
+  double b = (dot(k2, p) - k12 * dot(k1, q)) / nn;
+  double g2 = (dot(p, p) - a * a - b * b - 2.0 * a * b * k12) / nn;
+  if (g2 < -1e-9 * std::max(1.0, dot(p, p))) return 0;
+  double g = std::sqrt(std::max(0.0, g2));
+  int count = g > 0.0 ? 2 : 1;
+  for (int j = 0; j < count; ++j) {
+    Vec c = a * k1 + b * k2 + (j == 0 ? g : -g) * n;
+    t2[j] = sp1(p, c, k2, 0.0);
+    t1[j] = sp1(c, q, k1, fallback1);
+  }
+  return count;
+}
+
+// SP3: t with |rot(k, t) p - q| = d; 0-2.
+inline int sp3(const Vec& p, const Vec& q, const Vec& k, double d, double t[2]) {
+  Vec pp = perp(p, k), qp = perp(q, k);
+  double np = norm(pp), nq = norm(qp), dk = dot(k, p - q);
+  if (np < 1e-12 || nq < 1e-12) return 0;
+  double c = (np * np + nq * nq + dk * dk - d * d) / (2.0 * np * nq);
+  if (!cosine(c)) return 0;
+  return pair(std::atan2(dot(k, cross(pp, qp)), dot(pp, qp)), c, t);
+}
+
+// SP4: t with h . rot(k, t) p = d; 0-2. rot(k, t) p = (k . p) k + cos t p_perp + sin t k x p.
+inline int sp4(const Vec& h, const Vec& p, const Vec& k, double d, double t[2]) {
+  double A = dot(h, perp(p, k)), B = dot(h, cross(k, p));
+  double R = std::hypot(A, B);
+  if (R < 1e-12) return 0;
+  double c = (d - dot(k, p) * dot(h, k)) / R;
+  if (!cosine(c)) return 0;
+  return pair(std::atan2(B, A), c, t);
+}
+
+// -- the target --------------------------------------------------------------------------------
+
+// G = T_target M^-1, the motion the joints must produce: G x = R x + p.
+struct Motion {
+  Rot R;
+  Vec p;
+  Vec operator()(const Vec& x) const { return R * x + p; }
+};
+
+inline Motion motion_of(const Chain& C, const double* T) {
+  Motion G;
+  const double* M = C.M;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c)
+      G.R.m[3 * r + c] = T[4 * r] * M[4 * c] + T[4 * r + 1] * M[4 * c + 1]
+                         + T[4 * r + 2] * M[4 * c + 2];
+  Vec pM = {M[3], M[7], M[11]}, pT = {T[3], T[7], T[11]};
+  G.p = pT - G.R * pM;
+  return G;
+}
+
+// The rotation the joints from `first` on must still produce, after joints 0..first-1 at q.
+inline Rot remaining_rotation(const Chain& C, const Motion& G, const double* q, long first) {
+  Rot W;
+  for (int c = 0; c < 3; ++c) {
+    Vec col = {G.R.m[c], G.R.m[3 + c], G.R.m[6 + c]};
+    for (long i = 0; i < first; ++i) col = turn(C, i, -q[i], col);   // R_first^T..R_1^T R_G
+    W.m[c] = col[0];
+    W.m[3 + c] = col[1];
+    W.m[6 + c] = col[2];
+  }
+  return W;
+}
+
+// A unit vector across the unit vector k.
+inline Vec across(const Vec& k) {
+  Vec e = std::fabs(k[0]) < 0.9 ? Vec{1.0, 0.0, 0.0} : Vec{0.0, 1.0, 0.0};
+  Vec v = perp(e, k);
+  return (1.0 / norm(v)) * v;
+}
+
+// Wrist: joints w, w + 1, w + 2 (axes through one point) produce the rotation W:
+// rot(h_a, q_a) rot(h_b, q_b) rot(h_c, q_c) = W. SP2 for (q_a, q_b) from W h_c, SP1 for q_c.
+// Appends up to two rows to Q (copies of row `base` with the wrist filled); returns them.
+inline int wrist(const Chain& C, long w, const Rot& W, double free_a, double* Q, long n,
+                 long base, long& k) {
+  const Vec &ha = C.h[w], &hb = C.h[w + 1], &hc = C.h[w + 2];
+  double ta[2], tb[2];
+  int m = sp2(hc, W * hc, ha, hb, free_a, ta, tb);
+  Vec v = across(hc);
+  for (int j = 0; j < m && k < MAX_SOLUTIONS; ++j) {
+    double* row = Q + n * k;
+    if (row != Q + n * base) std::copy(Q + n * base, Q + n * (base + 1), row);
+    Vec target = rotate(hb, -tb[j], rotate(ha, -ta[j], W * v));
+    row[w] = ta[j];
+    row[w + 1] = tb[j];
+    row[w + 2] = sp1(v, target, hc, 0.0);
+    ++k;
+  }
+  return m;
+}
+
+// The point on the line (r, h) level with x along h.
+inline Vec level(const Vec& r, const Vec& h, const Vec& x) { return r + dot(h, x - r) * h; }
+
+// -- families ---------------------------------------------------------------------------------
+
+// Axes 4, 5, 6 meet at c0 (spherical wrist) and axes 2 and 3 are parallel (axis 1 is not):
+// PUMA, KUKA, ABB, Fanuc, Staubli... with any offsets. Rotations about axes parallel to h_2
+// keep the h_2 component of a point, so h_2 . g_1^-1(c) = h_2 . c0 gives q_1 (SP4); the
+// distance of g_3 c0 from axis 2 gives q_3 (SP3), then q_2 (SP1) and the wrist.
+inline long wrist_2_3_parallel(const Chain& C, const Motion& G, const double* seed, double* Q) {
+  long n = C.n, k = 0;
+  Vec c0 = meeting_point(C.r[3], C.h[3], C.r[4], C.h[4]);
+  Vec ct = G(c0);
+  const Vec &h1 = C.h[0], &h2 = C.h[1], &r1 = C.r[0], &r2 = C.r[1];
+  double t1[2], t3[2];
+  int n1 = sp4(ct - r1, h2, h1, dot(h2, c0 - r1), t1);
+  for (int a = 0; a < n1; ++a) {
+    Vec u = r1 + rotate(h1, -t1[a], ct - r1);                 // g_1^-1 c_t
+    Vec r2u = level(r2, h2, u);
+    int n3 = sp3(c0 - C.r[2], r2u - C.r[2], C.h[2], norm(perp(u - r2, h2)), t3);
+    for (int b = 0; b < n3 && k < MAX_SOLUTIONS; ++b) {
+      double* row = Q + n * k;
+      std::copy(seed, seed + n, row);
+      row[0] = t1[a];
+      row[2] = t3[b];
+      Vec x = move(C, 2, t3[b], c0);
+      row[1] = sp1(x - r2, u - r2, h2, seed[1]);
+      Rot W = remaining_rotation(C, G, row, 3);
+      long base = k;
+      wrist(C, 3, W, seed[3], Q, n, base, k);
+    }
+  }
+  return k;
+}
+
+// Axes 4, 5, 6 meet at c0 and axes 1 and 2 meet at s: g_1, g_2 keep s, so |g_3 c0 - s| =
+// |c_t - s| gives q_3 (SP3), SP2 gives q_1 and q_2, then the wrist.
+inline long wrist_1_2_intersecting(const Chain& C, const Motion& G, const double* seed,
+                                   double* Q) {
+  long n = C.n, k = 0;
+  Vec c0 = meeting_point(C.r[3], C.h[3], C.r[4], C.h[4]);
+  Vec s = meeting_point(C.r[0], C.h[0], C.r[1], C.h[1]);
+  Vec ct = G(c0);
+  double t3[2], t1[2], t2[2];
+  int n3;
+  if (C.prismatic[2]) {                      // |c0 + q3 h3 - s| = |c_t - s|: a quadratic
+    Vec a = c0 - s;
+    const Vec& h3 = C.h[2];
+    double B = dot(a, h3), D = B * B - dot(a, a) + dot(ct - s, ct - s);
+    if (D < -1e-12) return 0;
+    double root = std::sqrt(std::max(0.0, D));
+    t3[0] = -B + root;
+    t3[1] = -B - root;
+    n3 = root > 0.0 ? 2 : 1;
+  } else {
+    n3 = sp3(c0 - C.r[2], s - C.r[2], C.h[2], norm(ct - s), t3);
+  }
+  for (int b = 0; b < n3; ++b) {
+    Vec x = move(C, 2, t3[b], c0);
+    int n12 = sp2(x - s, ct - s, C.h[0], C.h[1], seed[0], t1, t2);
+    for (int a = 0; a < n12 && k < MAX_SOLUTIONS; ++a) {
+      double* row = Q + n * k;
+      std::copy(seed, seed + n, row);
+      row[0] = t1[a];
+      row[1] = t2[a];
+      row[2] = t3[b];
+      Rot W = remaining_rotation(C, G, row, 3);
+      long base = k;
+      wrist(C, 3, W, seed[3], Q, n, base, k);
+    }
+  }
+  return k;
+}
+
+// Axes 2, 3, 4 parallel (direction h, signs s_i = h_i . h) and axes 5, 6 meeting at w0: UR
+// and its clones, any offsets. g_2..g_4 keep h components: h . g_1^-1(w_t) = h . w0 gives q_1
+// (SP4); h . R_1^T R_G h_6 = h . rot(h_5, q_5) h_6 gives q_5 (SP4); h^T R_1^T R_G =
+// h^T R_5 R_6 gives q_6 (SP1); R_234 (an angle about h) and the point of axis 4 leave a planar
+// 2R problem for q_2, q_3 (SP3, SP1), and q_4 = (angle - s_2 q_2 - s_3 q_3) / s_4.
+inline long three_parallel(const Chain& C, const Motion& G, const double* seed, double* Q) {
+  long n = C.n, k = 0;
+  const Vec& h = C.h[1];
+  double s3 = dot(C.h[2], h) > 0 ? 1.0 : -1.0, s4 = dot(C.h[3], h) > 0 ? 1.0 : -1.0;
+  Vec w0 = meeting_point(C.r[4], C.h[4], C.r[5], C.h[5]);
+  Vec wt = G(w0);
+  const Vec &h1 = C.h[0], &r1 = C.r[0], &h5 = C.h[4], &h6 = C.h[5];
+  double t1[2], t5[2], t3[2];
+  int n1 = sp4(wt - r1, h, h1, dot(h, w0 - r1), t1);
+  Vec v = across(h);
+  for (int a = 0; a < n1; ++a) {
+    Vec u = r1 + rotate(h1, -t1[a], wt - r1);                 // g_1^-1 w_t
+    Vec g6 = rotate(h1, -t1[a], G.R * h6);                    // R_1^T R_G h_6
+    int n5 = sp4(h, h6, h5, dot(h, g6), t5);
+    for (int b = 0; b < n5; ++b) {
+      // R_6^T R_5^T h = R_G^T R_1 h
+      Vec lhs = rotate(h5, -t5[b], h);
+      Vec rhs = G.R.t(rotate(h1, t1[a], h));
+      double t6 = -sp1(lhs, rhs, h6, -seed[5]);
+      // R_234 = R_1^T R_G R_6^T R_5^T: its angle about h, from v
+      Vec Rv = rotate(h1, -t1[a], G.R * rotate(h6, -t6, rotate(h5, -t5[b], v)));
+      double phi = sp1(v, Rv, h, 0.0);
+      Vec v4 = u - rotate(h, phi, w0 - C.r[3]);               // where the point r_4 must go
+      Vec r2v = level(C.r[1], h, v4);
+      int n3 = sp3(C.r[3] - C.r[2], r2v - C.r[2], C.h[2], norm(perp(v4 - C.r[1], h)), t3);
+      for (int c = 0; c < n3 && k < MAX_SOLUTIONS; ++c) {
+        double* row = Q + n * k;
+        Vec x = move(C, 2, t3[c], C.r[3]);
+        double t2 = sp1(x - C.r[1], v4 - C.r[1], h, seed[1]);
+        row[0] = t1[a];
+        row[1] = t2;
+        row[2] = t3[c];
+        row[3] = (phi - t2 - s3 * t3[c]) * s4;
+        row[4] = t5[b];
+        row[5] = t6;
+        ++k;
+      }
+    }
+  }
+  return k;
+}
+
+// R R P R with axes 1, 2, 4 parallel and the prismatic axis 3 along them (SCARA, Spong
+// Example 3.3): q_3 from the height of the point of axis 4, a planar 2R problem for q_1, q_2
+// (SP3, SP1), q_4 from the remaining angle about the common direction.
+inline long scara(const Chain& C, const Motion& G, const double* seed, double* Q) {
+  long n = C.n, k = 0;
+  const Vec& h = C.h[0];
+  double s2 = dot(C.h[1], h) > 0 ? 1.0 : -1.0, s4 = dot(C.h[3], h) > 0 ? 1.0 : -1.0;
+  Vec w0 = C.r[3];
+  Vec wt = G(w0);
+  double q3 = (dot(h, wt - w0)) / dot(h, C.h[2]);
+  Vec x0 = w0 + q3 * C.h[2];
+  Vec r1w = level(C.r[0], h, wt);
+  double t2[2];
+  int n2 = sp3(x0 - C.r[1], r1w - C.r[1], C.h[1], norm(perp(wt - C.r[0], h)), t2);
+  Vec v = across(h);
+  double phi = sp1(v, G.R * v, h, 0.0);
+  for (int b = 0; b < n2 && k < MAX_SOLUTIONS; ++b) {
+    double* row = Q + n * k;
+    Vec x = move(C, 1, t2[b], x0);
+    double t1 = sp1(x - C.r[0], wt - C.r[0], h, seed[0]);
+    row[0] = t1;
+    row[1] = t2[b];
+    row[2] = q3;
+    row[3] = (phi - t1 - s2 * t2[b]) * s4;
+    ++k;
+  }
+  return k;
+}
+
+// R P P with the first prismatic axis along the revolute one and the second across it
+// (Spong's cylindrical arm, Example 3.2): q_2 from the height, q_3 from the distance to axis
+// 1 (a quadratic), q_1 (SP1). The end frame's origin is placed; its orientation follows q_1.
+inline long cylindrical(const Chain& C, const Motion& G, const double* seed, double* Q) {
+  long n = C.n, k = 0;
+  const Vec &h1 = C.h[0], &r1 = C.r[0];
+  Vec p0 = {C.M[3], C.M[7], C.M[11]};
+  Vec pt = G(p0);
+  double q2 = dot(h1, pt - p0) / dot(h1, C.h[1]);
+  Vec a = perp(p0 + q2 * C.h[1] - r1, h1), b = perp(C.h[2], h1);
+  double D2 = dot(perp(pt - r1, h1), perp(pt - r1, h1));
+  double A = dot(b, b), B = dot(a, b), Cc = dot(a, a) - D2;
+  double disc = B * B - A * Cc;
+  if (A < 1e-20 || disc < -1e-12) return 0;
+  double root = std::sqrt(std::max(0.0, disc));
+  for (double q3 : {(-B + root) / A, (-B - root) / A}) {
+    if (k == 1 && root == 0.0) break;
+    double* row = Q + n * k;
+    Vec x = p0 + q2 * C.h[1] + q3 * C.h[2];
+    row[0] = sp1(x - r1, pt - r1, h1, seed[0]);
+    row[1] = q2;
+    row[2] = q3;
+    ++k;
+  }
+  return k;
+}
+
+// P P P: p_t = p_0 + q_1 h_1 + q_2 h_2 + q_3 h_3, a 3 x 3 linear system (Cramer's rule).
+inline long cartesian(const Chain& C, const Motion& G, double* Q) {
+  Vec p0 = {C.M[3], C.M[7], C.M[11]};
+  Vec d = G(p0) - p0;
+  const Vec &a = C.h[0], &b = C.h[1], &c = C.h[2];
+  double det = dot(a, cross(b, c));
+  if (std::fabs(det) < 1e-12) return 0;
+  Q[0] = dot(d, cross(b, c)) / det;
+  Q[1] = dot(a, cross(d, c)) / det;
+  Q[2] = dot(a, cross(b, d)) / det;
+  return 1;
+}
+
+}  // namespace dhk
