@@ -23,16 +23,23 @@ def test_structure_comes_from_the_table_not_the_name():
     assert structure(load_robot('spong_planar_elbow')) == 'planar_2r'
     assert structure(load_robot('puma560')) == 'spherical_wrist'
     assert structure(load_robot('stanford_arm')) == 'rrp_spherical_wrist'
-    for name in ('panda', 'iiwa14', 'scara', 'spong_cylindrical'):
+    assert structure(load_robot('scara')) == 'scara'
+    assert structure(load_robot('spong_cylindrical')) == 'cylindrical'
+    for name in ('panda', 'iiwa14'):
         assert structure(load_robot(name)) is None
-    # a UR-shaped table under another name is recognised; a changed twist is not
+    # a UR-shaped table under another name is recognised; a twist of the other sign is the
+    # same geometry (three parallel axes) to the geometric recognizer; one that tilts axis 3
+    # out of parallel leaves no closed form
     ur = load_robot('ur5e')
     renamed = Robot('my_arm', 'standard', ur.joints, T_n_tool=ur.T_n_tool, tool_frame='t')
     assert structure(renamed) == 'ur'
     j = ur.joints
     twisted = Robot('x', 'standard', (j[0], j[1], j[2], Joint(
         j[3].name, 'revolute', 0.0, -np.pi / 2, j[3].d, 0.0, -6, 6, j[3].frame)) + j[4:])
-    assert structure(twisted) is None
+    assert structure(twisted) == 'three_parallel'
+    tilted = Robot('x', 'standard', (j[0], Joint(
+        j[1].name, 'revolute', j[1].a, 0.3, 0.0, 0.0, -6, 6, j[1].frame)) + j[2:])
+    assert structure(tilted) is None
 
 
 @pytest.mark.parametrize('name,kind', [('ur5e', 'ur'), ('ur10e', 'ur'),

@@ -125,6 +125,114 @@ def _rrp_spherical_wrist(robot):
          _alpha(js, 2, 0.0)] + _wrist(js)
 
 
+# -- geometric families: where the joint axes are at q = 0, whatever the table's convention ----
+
+#: Axes closer than this (metres; radians for directions) count as meeting / parallel.
+GEOMETRY_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Axes:
+    """The joint axes at q = 0 in frame 0: unit directions h (n, 3), points r (n, 3) on them."""
+
+    h: np.ndarray
+    r: np.ndarray
+    kinds: str
+
+
+def axes_at_zero(robot: Robot) -> Axes:
+    """Return the joint axes at q = 0: z_{i-1} through o_{i-1} (standard), z_i through o_i."""
+    from ..kinematics import forward_kinematics
+    F = forward_kinematics(robot, np.zeros(robot.n))
+    off = 1 if robot.modified else 0
+    idx = [i + off for i in range(robot.n)]
+    return Axes(F[idx, :3, 2], F[idx, :3, 3],
+                ''.join('P' if j.is_prismatic else 'R' for j in robot.joints))
+
+
+def _sin(ax, i, j):
+    return float(np.linalg.norm(np.cross(ax.h[i], ax.h[j])))
+
+
+def _gap(ax, i, j):
+    """Distance between axis lines i and j (for parallel lines, between the lines)."""
+    n = np.cross(ax.h[i], ax.h[j])
+    w = ax.r[j] - ax.r[i]
+    if np.linalg.norm(n) < GEOMETRY_TOL:
+        return float(np.linalg.norm(w - np.dot(w, ax.h[i]) * ax.h[i]))
+    return float(abs(np.dot(w, n)) / np.linalg.norm(n))
+
+
+def _meet(ax, i, j):
+    """Return the point where axes i and j meet (their closest points' midpoint)."""
+    b, w = np.dot(ax.h[i], ax.h[j]), ax.r[i] - ax.r[j]
+    d, e = np.dot(ax.h[i], w), np.dot(ax.h[j], w)
+    s, t = (b * e - d) / (1 - b * b), (e - b * d) / (1 - b * b)
+    return 0.5 * (ax.r[i] + s * ax.h[i] + ax.r[j] + t * ax.h[j])
+
+
+def _angle(x):
+    return f'{math.degrees(math.asin(min(1.0, x))):.3g} deg apart'
+
+
+def _parallel(ax, *ids):
+    i = ids[0]
+    worst = max(_sin(ax, i, j) for j in ids[1:])
+    names = ', '.join(str(k + 1) for k in ids)
+    return _cond(f'axes {names} parallel', worst < GEOMETRY_TOL, _angle(worst))
+
+
+def _not_parallel(ax, i, j):
+    x = _sin(ax, i, j)
+    return _cond(f'axes {i + 1} and {j + 1} not parallel', x > 1e-6, _angle(x))
+
+
+def _across(ax, i, j):
+    x = abs(float(np.dot(ax.h[i], ax.h[j])))
+    return _cond(f'axis {j + 1} at right angles to axis {i + 1}', x < GEOMETRY_TOL,
+                 f'{math.degrees(math.acos(min(1.0, x))):.6g} deg')
+
+
+def _intersect(ax, i, j):
+    if _sin(ax, i, j) < 1e-6:
+        return _cond(f'axes {i + 1} and {j + 1} meet', False, 'parallel axes')
+    g = _gap(ax, i, j)
+    return _cond(f'axes {i + 1} and {j + 1} meet', g < GEOMETRY_TOL, f'{g:.3g} m apart')
+
+
+def _meet3(ax, i, j, k):
+    """Axes i, j, k through one point (a spherical wrist)."""
+    head = [_not_parallel(ax, i, j), _not_parallel(ax, j, k), _intersect(ax, i, j)]
+    if not all(ok for _, ok, _ in head):
+        return head
+    c = _meet(ax, i, j)
+    w = c - ax.r[k]
+    g = float(np.linalg.norm(w - np.dot(w, ax.h[k]) * ax.h[k]))
+    return head + [_cond(f'axes {i + 1}, {j + 1}, {k + 1} meet at one point (spherical wrist)',
+                         g < GEOMETRY_TOL, f'axis {k + 1} passes {g:.3g} m from the meeting '
+                         f'point of {i + 1} and {j + 1}')]
+
+
+def _geometric(n, kinds, test):
+    """Return a family's conditions: n joints of the given kinds, then ``test(axes)``."""
+    def conditions(robot):
+        head = [_cond(f'{n} joints', robot.n == n, str(robot.n))]
+        if robot.n != n:
+            return head
+        ax = axes_at_zero(robot)
+        head.append(_cond(f'joints {kinds}', all(k in '?' + a for k, a in zip(kinds, ax.kinds))
+                          if '?' in kinds else ax.kinds == kinds, ax.kinds))
+        if not head[-1][1]:
+            return head
+        return head + test(ax)
+    return conditions
+
+
+def _det(ax):
+    d = abs(float(np.linalg.det(ax.h[:3])))
+    return [_cond('axes 1, 2, 3 independent', d > 1e-6, f'det {d:.3g}')]
+
+
 @dataclass(frozen=True)
 class Family:
     """One closed form: its name, its kernel's code in :mod:`._analytic_kernels`, its test.
@@ -157,6 +265,18 @@ FAMILIES: Tuple[Family, ...] = (
     Family('ur', _ak.UR, _ur),
     Family('spherical_wrist', _ak.SPHERICAL_WRIST, _rrr_spherical_wrist),
     Family('rrp_spherical_wrist', _ak.RRP_SPHERICAL_WRIST, _rrp_spherical_wrist),
+    # geometric: from the axes at q = 0, for any convention, signs and offsets
+    Family('wrist_2_3_parallel', _ak.WRIST_2_3_PARALLEL, _geometric(6, 'RRRRRR', lambda ax: [
+        _not_parallel(ax, 0, 1), _parallel(ax, 1, 2)] + _meet3(ax, 3, 4, 5))),
+    Family('wrist_1_2_intersecting', _ak.WRIST_1_2_INTERSECTING, _geometric(
+        6, 'RR?RRR', lambda ax: [_intersect(ax, 0, 1)] + _meet3(ax, 3, 4, 5))),
+    Family('three_parallel', _ak.THREE_PARALLEL, _geometric(6, 'RRRRRR', lambda ax: [
+        _not_parallel(ax, 0, 1), _parallel(ax, 1, 2, 3), _not_parallel(ax, 1, 4),
+        _intersect(ax, 4, 5)])),
+    Family('scara', _ak.SCARA, _geometric(4, 'RRPR', lambda ax: [_parallel(ax, 0, 1, 2, 3)])),
+    Family('cylindrical', _ak.CYLINDRICAL, _geometric(3, 'RPP', lambda ax: [
+        _parallel(ax, 0, 1), _across(ax, 0, 2)])),
+    Family('cartesian', _ak.CARTESIAN, _geometric(3, 'PPP', _det)),
 )
 _BY_NAME = {f.name: f for f in FAMILIES}
 
