@@ -234,6 +234,10 @@ inline long wrist_2_3_parallel(const Chain& C, const Motion& G, const double* se
   const Vec &h1 = C.h[0], &h2 = C.h[1], &r1 = C.r[0], &r2 = C.r[1];
   double t1[2], t3[2];
   int n1 = sp4(ct - r1, h2, h1, dot(h2, c0 - r1), t1);
+  if (norm(perp(ct - r1, h1)) < 1e-9) {      // wrist centre on axis 1: q_1 is free
+    t1[0] = seed[0];
+    n1 = 1;
+  }
   for (int a = 0; a < n1; ++a) {
     Vec u = r1 + rotate(h1, -t1[a], ct - r1);                 // g_1^-1 c_t
     Vec r2u = level(r2, h2, u);

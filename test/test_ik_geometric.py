@@ -1,0 +1,255 @@
+"""Geometric closed forms (issue 16) on real arms' public DH tables, cross-checked with EAIK.
+
+Tables are written out here from robotics-toolbox-python 1.1 (``roboticstoolbox/models/DH``:
+KR5.py, IRB140.py, UR3.py, Stanford.py, Cobra600.py; P. Corke, the models' own sources cited
+there), with their own sign conventions and offsets. For each: the family is recognised from
+the axes, 2,000 random configurations give solution sets that contain the generating joints,
+every solution passes FK, and every solution EAIK (an independent subproblem solver, PyPI
+``eaik``, test-only) finds within the limits is one of ours. Singular configurations and
+near-miss tables are checked with FK.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from dh_kinematics import kinematics as kin
+from dh_kinematics.ik import solve_ik
+from dh_kinematics.ik.analytic import explain, GEOMETRY_TOL, structure
+from dh_kinematics.robot import Joint, Robot
+from dh_kinematics.urdf import robot_to_urdf
+from dh_kinematics.urdf_import import robot_from_urdf
+
+HP = math.pi / 2
+DEG = math.pi / 180
+
+
+def _robot(name, rows, limits, kinds=None, convention='standard'):
+    """Rows (a, alpha, d, theta offset); limits (lower, upper) per joint."""
+    joints = []
+    for i, ((a, alpha, d, theta), (lo, hi)) in enumerate(zip(rows, limits)):
+        kind = 'revolute' if kinds is None else kinds[i]
+        joints.append(Joint(f'joint{i + 1}', kind, a, alpha, d, theta, lo, hi, f'link{i + 1}'))
+    return Robot(name, convention, tuple(joints))
+
+
+def kuka_kr5():
+    """KUKA KR5 (RTB KR5.py): alpha_6 = 180 deg, d_4 and d_6 negative."""
+    return _robot('kuka_kr5', [(0.18, -HP, 0.4, 0), (0.6, 0, 0, 0), (0.12, HP, 0, 0),
+                               (0, -HP, -0.62, 0), (0, HP, 0, 0), (0, math.pi, -0.115, 0)],
+                  [(-155 * DEG, 155 * DEG), (-180 * DEG, 65 * DEG), (-15 * DEG, 158 * DEG),
+                   (-350 * DEG, 350 * DEG), (-130 * DEG, 130 * DEG), (-350 * DEG, 350 * DEG)])
+
+
+def abb_irb140():
+    """ABB IRB 140 (RTB IRB140.py)."""
+    return _robot('abb_irb140', [(0.07, -HP, 0.352, 0), (0.36, 0, 0, 0), (0, -HP, 0, 0),
+                                 (0, HP, 0.38, 0), (0, -HP, 0, 0), (0, 0, 0.065, 0)],
+                  [(-180 * DEG, 180 * DEG), (-100 * DEG, 100 * DEG), (-220 * DEG, 60 * DEG),
+                   (-200 * DEG, 200 * DEG), (-120 * DEG, 120 * DEG), (-400 * DEG, 400 * DEG)])
+
+
+def ur3():
+    """Universal Robots UR3 (RTB UR3.py), with the theta offsets some drivers use."""
+    return _robot('ur3', [(0, HP, 0.1519, 0), (-0.24365, 0, 0, -HP), (-0.21325, 0, 0, 0),
+                          (0, HP, 0.11235, -HP), (0, -HP, 0.08535, 0), (0, 0, 0.0819, 0)],
+                  [(-2 * math.pi, 2 * math.pi)] * 6)
+
+
+def ur3_mirrored():
+    """UR3 written with every twist of the other sign (a convention some tables use)."""
+    r = ur3()
+    return Robot('ur3_mirrored', 'standard', tuple(Joint(
+        j.name, j.type, j.a, -j.alpha, j.d, j.theta, j.lower, j.upper, j.frame)
+        for j in r.joints))
+
+
+def stanford_rtb():
+    """Stanford arm as RTB models it (Stanford.py): prismatic joint 3 with a_3 = 0.0203 m and
+    theta_3 = -90 deg, which the DH-table family rrp_spherical_wrist does not accept.
+    """
+    return _robot('stanford_rtb', [(0, -HP, 0.412, 0), (0, HP, 0.154, 0), (0.0203, 0, 0, -HP),
+                                   (0, -HP, 0, 0), (0, HP, 0, 0), (0, 0, 0, 0)],
+                  [(-170 * DEG, 170 * DEG), (-170 * DEG, 170 * DEG), (0.3048, 1.27),
+                   (-170 * DEG, 170 * DEG), (-90 * DEG, 90 * DEG), (-170 * DEG, 170 * DEG)],
+                  kinds=['revolute', 'revolute', 'prismatic', 'revolute', 'revolute',
+                         'revolute'])
+
+
+def cobra600():
+    """Adept Cobra 600 SCARA (RTB Cobra600.py)."""
+    return _robot('cobra600', [(0.325, 0, 0.387, 0), (0.275, math.pi, 0, 0), (0, 0, 0, 0),
+                               (0, 0, 0, 0)],
+                  [(-50 * DEG, 50 * DEG), (-88 * DEG, 88 * DEG), (0, 0.21),
+                   (-math.pi, math.pi)], kinds=['revolute', 'revolute', 'prismatic', 'revolute'])
+
+
+def modified(robot):
+    """The same arm in Craig's convention (through our URDF export and import)."""
+    return robot_from_urdf(robot_to_urdf(robot), convention='modified')
+
+
+ARMS = [
+    (kuka_kr5, 'wrist_2_3_parallel'),
+    (abb_irb140, 'spherical_wrist'),            # the DH-table family comes first
+    (ur3, 'ur'),
+    (ur3_mirrored, 'three_parallel'),
+    (stanford_rtb, 'wrist_1_2_intersecting'),
+    (cobra600, 'scara'),
+    (lambda: modified(kuka_kr5()), 'wrist_2_3_parallel'),
+    (lambda: modified(ur3()), 'three_parallel'),
+]
+
+
+def _wrapped(robot, a, b):
+    d = np.asarray(a) - np.asarray(b)
+    return np.abs(np.where(robot.is_prismatic, d, (d + np.pi) % (2 * np.pi) - np.pi)).max()
+
+
+def _pose_error(robot, q, T):
+    P = kin.end_pose(robot, q)
+    rot = np.linalg.norm(P[:3, :3] - T[:3, :3])
+    return max(float(np.linalg.norm(P[:3, 3] - T[:3, 3])), float(rot))
+
+
+def _eaik(robot):
+    """EAIK's model of a standard-DH, all-revolute, tool-less table, or None."""
+    eaik = pytest.importorskip('eaik.IK_DH')
+    if robot.modified or robot.is_prismatic.any() or robot.T_n_tool is not None:
+        return None
+    js = robot.joints
+    return eaik.DhRobot(np.array([j.alpha for j in js]), np.array([j.a for j in js]),
+                        np.array([j.d for j in js]))
+
+
+@pytest.mark.parametrize('make,family', ARMS)
+def test_real_arms_are_recognised_and_every_solution_is_found(make, family):
+    r = make()
+    assert structure(r) == family, explain(r)
+    theta = np.array([0.0 if j.is_prismatic else j.theta for j in r.joints])
+    bot = _eaik(r)
+    rng = np.random.default_rng(16)
+    lo, hi = np.maximum(r.lower, -np.pi), np.minimum(r.upper, np.pi)
+    eaik_checked = 0
+    for _ in range(2000):
+        q = rng.uniform(lo, hi)
+        T = kin.end_pose(r, q)
+        res = solve_ik(r, T, seed=rng.uniform(lo, hi))
+        assert res.solver == 'analytic:' + family
+        assert res.success, res.message
+        sols = res.solutions
+        for s in sols:                                  # no solution of ours fails FK
+            assert _pose_error(r, s, T) < 1e-9
+        assert min(_wrapped(r, s, q) for s in sols) < 1e-7   # the generating joints
+        if bot is not None:
+            found = bot.IK(T)
+            for qe, ls in zip(np.atleast_2d(found.Q), found.is_LS):
+                if ls:
+                    continue
+                qo = np.asarray(qe) - theta             # EAIK's angle is theta_i itself
+                if not r.within_limits(qo) and not r.within_limits(
+                        (qo + np.pi) % (2 * np.pi) - np.pi):
+                    continue
+                if _pose_error(r, qo, T) > 1e-7:        # EAIK does not check its answers
+                    continue
+                assert min(_wrapped(r, s, qo) for s in sols) < 1e-6, (q, qo)
+                eaik_checked += 1
+    if bot is not None:
+        assert eaik_checked > 2000
+
+
+@pytest.mark.parametrize('make,family,q', [
+    (kuka_kr5, 'wrist_2_3_parallel', [0.3, -0.5, 0.8, 0.4, 0.0, -0.2]),       # wrist: q5 = 0
+    (abb_irb140, 'spherical_wrist', [0.2, 0.3, -0.6, 1.0, 0.0, 0.5]),         # wrist
+    (lambda: modified(abb_irb140()), 'wrist_2_3_parallel', [0.2, 0.0, -HP, 0.4, 0.7, 0.1]),
+    (ur3_mirrored, 'three_parallel', [0.3, -1.0, 0.9, 0.2, 0.0, 0.4]),        # axes 4, 6 aligned
+    (ur3_mirrored, 'three_parallel', [0.3, -1.0, 0.0, 0.2, 0.6, 0.4]),        # elbow stretched
+    (stanford_rtb, 'wrist_1_2_intersecting', [0.4, 0.5, 0.6, 0.3, 0.0, 0.2]),  # wrist
+    (cobra600, 'scara', [0.3, 0.0, 0.1, 0.5]),                                # arm stretched
+])
+def test_singular_configurations_are_solved_with_fk_checked_answers(make, family, q):
+    r = make()
+    assert structure(r) == family
+    T = kin.end_pose(r, q)
+    res = solve_ik(r, T, seed=np.asarray(q) + 0.05)
+    assert res.success and res.solver == 'analytic:' + family, res.message
+    for s in res.solutions:
+        assert _pose_error(r, s, T) < 1e-9
+    # at a wrist singularity q4 and q6 trade off; the seed's q4 is kept
+    assert _pose_error(r, res.q, T) < 1e-9
+
+
+def test_a_shoulder_singular_target_over_axis_1():
+    """Wrist centre on axis 1 (KR5 has a shoulder offset, IRB 140 too; a PUMA-like table
+    without one puts the wrist centre on axis 1): q_1 is free, the answers still pass FK.
+    """
+    rows = [(0, -HP, 0.4, 0), (0.6, 0, 0, 0), (0, HP, 0, 0), (0, -HP, 0.6, 0), (0, HP, 0, 0),
+            (0, 0, 0.1, 0)]
+    r = _robot('no_offset', rows, [(-math.pi, math.pi)] * 6)
+    r = modified(r)                             # the geometric kernel, not the DH-table one
+    assert structure(r) == 'wrist_2_3_parallel'
+    q = np.array([0.0, -HP, HP, 0.3, 0.5, 0.1])       # upper arm up, forearm along axis 1
+    T = kin.end_pose(r, q)
+    res = solve_ik(r, T, seed=q + 0.1)
+    assert res.success
+    for s in res.solutions:
+        assert _pose_error(r, s, T) < 1e-9
+
+
+@pytest.mark.parametrize('miss', [1e-12, 1e-8, 1e-6])
+def test_near_miss_tables_are_solved_exactly_or_numerically_never_wrongly(miss):
+    """A wrist whose axes pass `miss` apart (a_5 = miss): recognised below GEOMETRY_TOL and
+    solved within the tolerance, or left to the numerical solver; never a wrong pose.
+    """
+    rows = [(0.18, -HP, 0.4, 0), (0.6, 0, 0, 0), (0.12, HP, 0, 0),
+            (0, -HP, -0.62, 0), (miss, HP, 0, 0), (0, math.pi, -0.115, 0)]
+    r = _robot('near', rows, [(-math.pi, math.pi)] * 6)
+    fam = structure(r)
+    assert fam == ('wrist_2_3_parallel' if miss < GEOMETRY_TOL else None)
+    if fam is None:
+        assert 'passes' in dict(explain(r))['wrist_2_3_parallel']
+    rng = np.random.default_rng(int(-math.log10(miss)))
+    for _ in range(50):
+        q = rng.uniform(-2.5, 2.5, 6)
+        T = kin.end_pose(r, q)
+        res = solve_ik(r, T, seed=q + rng.normal(0, 0.3, 6), timeout=0.5)
+        if res.success:
+            assert res.position_error <= 1e-6 and res.orientation_error <= 1e-6
+            assert _pose_error(r, res.q, T) < 1e-5
+            for s in res.solutions or [res.q]:
+                assert _pose_error(r, s, T) < 1e-5
+
+
+def test_cylindrical_and_cartesian_arms_place_the_end_point():
+    """Spong Example 3.2's cylindrical arm (shipped) and a Cartesian P P P arm."""
+    from dh_kinematics.robot_yaml import load_robot
+    r = load_robot('spong_cylindrical')
+    assert structure(r) == 'cylindrical'
+    q = np.array([0.7, 0.4, 0.5])
+    T = kin.end_pose(r, q)
+    res = solve_ik(r, T, seed=np.zeros(3))
+    assert res.success and res.solver == 'analytic:cylindrical'
+    np.testing.assert_allclose(res.q, q, atol=1e-12)
+    # position only: both radial directions reach the point (q_1 + pi with q_3 -> -q_3 lies
+    # outside q_3's stroke [0.1, 0.8], so only the generating one is within the limits)
+    res = solve_ik(r, T, seed=np.zeros(3), position_only=True)
+    assert res.success and len(res.solutions) >= 1
+    cart = _robot('cartesian', [(0, -HP, 0.3, 0), (0, -HP, 0, -HP), (0, 0, 0.1, 0)],
+                  [(0.0, 1.0)] * 3, kinds=['prismatic'] * 3)
+    assert structure(cart) == 'cartesian'
+    q = np.array([0.2, 0.5, 0.7])
+    T = kin.end_pose(cart, q)
+    res = solve_ik(cart, T)
+    assert res.success and res.solver == 'analytic:cartesian'
+    np.testing.assert_allclose(res.q, q, atol=1e-12)
+
+
+def test_check_says_which_axes_miss_and_by_how_much():
+    from dh_kinematics.robot_yaml import load_robot
+    why = dict(explain(load_robot('ur5e')))
+    assert why['wrist_2_3_parallel'].startswith('needs axes 2, 3 parallel') or \
+        'meet at one point' in why['wrist_2_3_parallel']
+    assert 'm from the meeting point of 4 and 5' in why['wrist_1_2_intersecting']
+    why = dict(explain(load_robot('panda')))
+    assert why['wrist_2_3_parallel'] == 'needs 6 joints (has 7)'
