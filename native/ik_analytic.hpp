@@ -227,37 +227,48 @@ inline long rrp_spherical_wrist(const Model& M, const double* T, double theta4_f
 // Raw closed-form joint vectors into Q (MAX_SOLUTIONS, n) of the end pose T_0_end (tool
 // removed here); returns their number, or -1 for an unknown code. Revolute values are wrapped
 // into (-pi, pi]; not yet checked, may repeat at singularities. M.n >= family_joints(kind).
+// Candidates of a geometric family, optionally with joint `free` held at `v` (the family then
+// describes the other n - 1 joints: a 7-DOF arm's free joint, as IKFast's and EAIK's).
 inline long geometric_candidates(long kind, const Model& M, const double* T_0_end,
-                                 const double* seed, double* Q) {
+                                 const double* seed, double* Q, long free = -1, double v = 0.0) {
   Chain C;
-  chain_of(M, C);
+  chain_of(M, C, free, v);
   Motion G = motion_of(C, T_0_end);
+  long n = M.n, nr = C.n;
+  double s[MAX_AXES], R[MAX_SOLUTIONS * MAX_AXES];
+  for (long i = 0, j = 0; i < n; ++i)
+    if (i != free) s[j++] = seed[i];
+  double* out = free >= 0 ? R : Q;
   long k;
   switch (kind) {
-    case WRIST_2_3_PARALLEL: k = wrist_2_3_parallel(C, G, seed, Q); break;
-    case WRIST_1_2_INTERSECTING: k = wrist_1_2_intersecting(C, G, seed, Q); break;
-    case THREE_PARALLEL: k = three_parallel(C, G, seed, Q); break;
-    case SCARA: k = scara(C, G, seed, Q); break;
-    case CYLINDRICAL: k = cylindrical(C, G, seed, Q); break;
-    case CARTESIAN: k = cartesian(C, G, Q); break;
+    case WRIST_2_3_PARALLEL: k = wrist_2_3_parallel(C, G, s, out); break;
+    case WRIST_1_2_INTERSECTING: k = wrist_1_2_intersecting(C, G, s, out); break;
+    case THREE_PARALLEL: k = three_parallel(C, G, s, out); break;
+    case SCARA: k = scara(C, G, s, out); break;
+    case CYLINDRICAL: k = cylindrical(C, G, s, out); break;
+    case CARTESIAN: k = cartesian(C, G, out); break;
     default: return -1;
   }
-  for (long s = 0; s < k; ++s)
-    for (long i = 0; i < M.n; ++i)
+  if (free >= 0)
+    for (long row = 0; row < k; ++row)
+      for (long i = 0, j = 0; i < n; ++i) Q[row * n + i] = i == free ? v : R[row * nr + j++];
+  for (long row = 0; row < k; ++row)
+    for (long i = 0; i < n; ++i)
       if (!M.prismatic(i)) {
-        double t = Q[s * M.n + i];
-        Q[s * M.n + i] = t - TWO_PI * std::floor((t + M_PI) / TWO_PI);
+        double t = Q[row * n + i];
+        Q[row * n + i] = t - TWO_PI * std::floor((t + M_PI) / TWO_PI);
       }
   return k;
 }
 
 inline long candidates(long kind, const Model& M, const double* T_0_end, const double* seed,
-                       double* Q) {
+                       double* Q, long free = -1, double v = 0.0) {
   long n = M.n;
   if (kind >= WRIST_2_3_PARALLEL) {
     for (long i = 0; i < MAX_SOLUTIONS * n; ++i) Q[i] = 0.0;
-    return geometric_candidates(kind, M, T_0_end, seed, Q);
+    return geometric_candidates(kind, M, T_0_end, seed, Q, free, v);
   }
+  if (free >= 0) return -1;
   double T[16];
   if (M.has_tool) {
     double inv[16];
@@ -296,10 +307,10 @@ inline long candidates(long kind, const Model& M, const double* T_0_end, const d
 inline long solutions(long kind, const Model& M, const double* T_0_end, const double* seed,
                       const double* lo, const double* hi, double tol_p, double tol_o,
                       bool position_only, bool farthest_from_limits, double* out, double* ep,
-                      double* eo, bool* inside) {
+                      double* eo, bool* inside, long free = -1, double v = 0.0) {
   long n = M.n;
   std::vector<double> Q(MAX_SOLUTIONS * n);
-  long k = candidates(kind, M, T_0_end, seed, Q.data());
+  long k = candidates(kind, M, T_0_end, seed, Q.data(), free, v);
   if (k < 0) return -1;
   Scratch s(M);
   double* q = s.q.data();

@@ -56,17 +56,23 @@ struct Chain {
   double M[16];
 };
 
-inline void chain_of(const Model& model, Chain& C) {
+// The chain's axes at the configuration where joint `free` (if >= 0) has the value v and every
+// other joint is 0, without joint `free`: the product of exponentials can start from any
+// configuration, so this is the chain of the other joints with joint `free` held at v.
+inline void chain_of(const Model& model, Chain& C, long free = -1, double v = 0.0) {
   long m = model.frames();
   std::vector<double> frames(16 * m), q(model.n, 0.0);
+  if (free >= 0) q[free] = v;
   double A[16];
   fk_into(q.data(), model, A, frames.data());
-  C.n = model.n;
+  C.n = 0;
   for (long i = 0; i < model.n; ++i) {
+    if (i == free) continue;
     const double* F = frames.data() + 16 * (model.modified ? i + 1 : i);   // z_{i-1} or z_i
-    C.h[i] = {F[2], F[6], F[10]};
-    C.r[i] = {F[3], F[7], F[11]};
-    C.prismatic[i] = model.prismatic(i);
+    C.h[C.n] = {F[2], F[6], F[10]};
+    C.r[C.n] = {F[3], F[7], F[11]};
+    C.prismatic[C.n] = model.prismatic(i);
+    ++C.n;
   }
   std::copy(frames.data() + 16 * (m - 1), frames.data() + 16 * m, C.M);
 }

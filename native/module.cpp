@@ -667,7 +667,7 @@ PyObject* py_lm_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
 
 // -- closed forms --------------------------------------------------------------------------
 
-bool take_family(PyObject* kind_obj, long n, const char* fn, int64_t& kind) {
+bool take_family(PyObject* kind_obj, long n, const char* fn, int64_t& kind, long free) {
   if (!take_int(kind_obj, fn, "kind", kind)) return false;
   long need = family_joints(kind);
   if (need < 0) {
@@ -675,11 +675,40 @@ bool take_family(PyObject* kind_obj, long n, const char* fn, int64_t& kind) {
                  static_cast<long long>(kind));
     return false;
   }
-  if (n != need) {
-    PyErr_Format(PyExc_ValueError, "%s: family code %lld solves %ld joints, the model has %ld",
-                 fn, static_cast<long long>(kind), need, n);
+  if (free >= 0 && kind < WRIST_2_3_PARALLEL) {
+    PyErr_Format(PyExc_ValueError, "%s: family code %lld takes no free joint", fn,
+                 static_cast<long long>(kind));
     return false;
   }
+  if (n - (free >= 0 ? 1 : 0) != need) {
+    PyErr_Format(PyExc_ValueError, "%s: family code %lld solves %ld joints, the model has %ld%s",
+                 fn, static_cast<long long>(kind), need, n, free >= 0 ? " (one held)" : "");
+    return false;
+  }
+  return true;
+}
+
+// The optional (free_index, free_value) after a call's fixed arguments: index -1, none.
+bool take_free(PyObject* const* args, Py_ssize_t nargs, Py_ssize_t fixed, long n,
+               const char* fn, long& free, double& v) {
+  free = -1;
+  v = 0.0;
+  if (nargs != fixed && nargs != fixed + 2) {
+    PyErr_Format(PyExc_TypeError, "%s() takes %zd or %zd arguments (%zd given)", fn, fixed,
+                 fixed + 2, nargs);
+    return false;
+  }
+  if (nargs == fixed) return true;
+  int64_t f;
+  if (!take_int(args[fixed], fn, "free_index", f) ||
+      !take_double(args[fixed + 1], fn, "free_value", v))
+    return false;
+  if (f < -1 || f >= n || !std::isfinite(v)) {
+    PyErr_Format(PyExc_ValueError, "%s: free joint %lld = %g: not a joint index 0..%ld with a "
+                 "finite value", fn, static_cast<long long>(f), v, n - 1);
+    return false;
+  }
+  free = static_cast<long>(f);
   return true;
 }
 
@@ -688,13 +717,17 @@ PyObject* py_candidates(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   Arr seed, packed, T, Q;
   Model M;
   int64_t kind;
-  if (!nargs_is(fn, nargs, 4) || !take_f64(args[3], {-1}, fn, "seed", seed) ||
-      !take_family(args[0], seed.dim(0), fn, kind) ||
+  long free;
+  double v;
+  if (nargs < 4) return PyErr_Format(PyExc_TypeError, "%s() takes 4 or 6 arguments", fn);
+  if (!take_f64(args[3], {-1}, fn, "seed", seed) ||
+      !take_free(args, nargs, 4, seed.dim(0), fn, free, v) ||
+      !take_family(args[0], seed.dim(0), fn, kind, free) ||
       !take_model(args[1], seed.dim(0), fn, packed, M) ||
       !take_f64(args[2], {4, 4}, fn, "T_0_end", T))
     return nullptr;
   std::vector<double> buf(MAX_SOLUTIONS * M.n);
-  long k = candidates(kind, M, T.d(), seed.d(), buf.data());
+  long k = candidates(kind, M, T.d(), seed.d(), buf.data(), free, v);
   if (!new_array({k, M.n}, NPY_DOUBLE, Q)) return nullptr;
   std::copy(buf.begin(), buf.begin() + k * M.n, Q.d());
   return Q.release();
@@ -702,24 +735,26 @@ PyObject* py_candidates(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
 
 PyObject* py_solutions(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   const char* fn = "solutions";
-  Arr v[3], packed, T, Q, ep, eo, inside;
+  Arr v3[3], packed, T, Q, ep, eo, inside;
   Model M;
   int64_t kind;
-  double tol_p, tol_o;
+  double tol_p, tol_o, v;
   bool position_only, far;
-  if (!nargs_is(fn, nargs, 10) || !take_f64(args[3], {-1}, fn, "seed", v[0])) return nullptr;
-  long n = v[0].dim(0);
-  if (!take_family(args[0], n, fn, kind) || !take_model(args[1], n, fn, packed, M) ||
-      !take_f64(args[2], {4, 4}, fn, "T_0_end", T) ||
-      !take_vectors(args + 4, {"lo", "hi"}, n, fn, v + 1) ||
+  long free;
+  if (nargs < 10) return PyErr_Format(PyExc_TypeError, "%s() takes 10 or 12 arguments", fn);
+  if (!take_f64(args[3], {-1}, fn, "seed", v3[0])) return nullptr;
+  long n = v3[0].dim(0);
+  if (!take_free(args, nargs, 10, n, fn, free, v) || !take_family(args[0], n, fn, kind, free) ||
+      !take_model(args[1], n, fn, packed, M) || !take_f64(args[2], {4, 4}, fn, "T_0_end", T) ||
+      !take_vectors(args + 4, {"lo", "hi"}, n, fn, v3 + 1) ||
       !take_double(args[6], fn, "tol_p", tol_p) || !take_double(args[7], fn, "tol_o", tol_o) ||
       !take_bool(args[8], fn, "position_only", position_only) ||
       !take_bool(args[9], fn, "farthest_from_limits", far))
     return nullptr;
   std::vector<double> out(MAX_SOLUTIONS * n), e_p(MAX_SOLUTIONS), e_o(MAX_SOLUTIONS);
   bool ins[MAX_SOLUTIONS];
-  long m = solutions(kind, M, T.d(), v[0].d(), v[1].d(), v[2].d(), tol_p, tol_o, position_only,
-                     far, out.data(), e_p.data(), e_o.data(), ins);
+  long m = solutions(kind, M, T.d(), v3[0].d(), v3[1].d(), v3[2].d(), tol_p, tol_o,
+                     position_only, far, out.data(), e_p.data(), e_o.data(), ins, free, v);
   if (!new_array({m, n}, NPY_DOUBLE, Q) || !new_array({m}, NPY_DOUBLE, ep) ||
       !new_array({m}, NPY_DOUBLE, eo) || !new_array({m}, NPY_BOOL, inside))
     return nullptr;
@@ -795,9 +830,11 @@ PyMethodDef methods[] = {
                    "first, last, rs_base) -> (q, |e_p|, |e_o|, iterations, next, ok)"),
     FAST(lm_batch, "(Q0, packed, T, lo, hi, w, tol_p, tol_o, position_only, max_iterations, "
                    "restarts, seed, path) -> (Q, |e_p|, |e_o|, ok)"),
-    FAST(candidates, "(kind, packed, T_0_end, seed) -> raw closed-form joint vectors (k, n)"),
+    FAST(candidates, "(kind, packed, T_0_end, seed[, free_index, free_value]) -> raw "
+                     "closed-form joint vectors (k, n)"),
     FAST(solutions, "(kind, packed, T_0_end, seed, lo, hi, tol_p, tol_o, position_only, "
-                    "farthest_from_limits) -> (Q, |e_p|, |e_o|, within limits)"),
+                    "farthest_from_limits[, free_index, free_value]) -> (Q, |e_p|, |e_o|, "
+                    "within limits)"),
     FAST(patched, "(template, row_at, rows, values, stamp_at, sec, nanosec) -> bytes"),
     FAST(num_threads, "() -> threads a large batch is split over"),
     {nullptr, nullptr, 0, nullptr}};

@@ -253,3 +253,60 @@ def test_check_says_which_axes_miss_and_by_how_much():
     assert 'm from the meeting point of 4 and 5' in why['wrist_1_2_intersecting']
     why = dict(explain(load_robot('panda')))
     assert why['wrist_2_3_parallel'] == 'needs 6 joints (has 7)'
+
+
+def test_a_7_dof_arm_with_its_free_joint_held_has_every_solution():
+    """KUKA iiwa 14 (shipped; standard DH from the manufacturer's dimensions): with joint 3
+    held, axes 1, 2 meet at the shoulder and 5, 6, 7 at the wrist. 2,000 random
+    configurations: the generating joints among the solutions at its q_3, all FK-checked,
+    every in-limit EAIK solution (its ``fixed_axes``) among ours.
+    """
+    from dh_kinematics.ik.analytic import free_joint_structure
+    from dh_kinematics.robot_yaml import load_robot
+    eaik = pytest.importorskip('eaik.IK_DH')
+    r = load_robot('iiwa14')
+    assert structure(r) is None
+    assert free_joint_structure(r) == (2, 'wrist_1_2_intersecting')
+    assert free_joint_structure(load_robot('panda')) is None
+    js = r.joints
+    T_tool_inv = np.linalg.inv(r.T_n_tool)
+    rng = np.random.default_rng(7)
+    lo, hi = np.maximum(r.lower, -np.pi), np.minimum(r.upper, np.pi)
+    checked = 0
+    for _ in range(2000):
+        q = rng.uniform(lo, hi)
+        T = kin.end_pose(r, q)
+        res = solve_ik(r, T, seed=rng.uniform(lo, hi), free_value=q[2])
+        assert res.success and res.solver == 'analytic:wrist_1_2_intersecting'
+        for s in res.solutions:
+            assert abs((s[2] - q[2] + np.pi) % (2 * np.pi) - np.pi) < 1e-12   # held
+            assert _pose_error(r, s, T) < 1e-9
+        assert min(_wrapped(r, s, q) for s in res.solutions) < 1e-7
+        bot = eaik.DhRobot(np.array([j.alpha for j in js]), np.array([j.a for j in js]),
+                           np.array([j.d for j in js]), fixed_axes=[(2, float(q[2]))])
+        found = bot.IK(T @ T_tool_inv)
+        for qe, ls in zip(np.atleast_2d(found.Q), found.is_LS):
+            qe = (np.asarray(qe) + np.pi) % (2 * np.pi) - np.pi
+            if ls or not r.within_limits(qe) or _pose_error(r, qe, T) > 1e-7:
+                continue
+            assert min(_wrapped(r, s, qe) for s in res.solutions) < 1e-6
+            checked += 1
+    assert checked > 2000
+
+
+def test_a_7_dof_arm_without_a_free_value_searches_its_free_joint():
+    from dh_kinematics.robot_yaml import load_robot
+    r = load_robot('iiwa14')
+    rng = np.random.default_rng(8)
+    lo, hi = np.maximum(r.lower, -np.pi), np.minimum(r.upper, np.pi)
+    for _ in range(200):
+        q = rng.uniform(lo, hi)
+        T = kin.end_pose(r, q)
+        res = solve_ik(r, T, seed=q + rng.normal(0, 0.2, 7))
+        assert res.success
+        assert _pose_error(r, res.q, T) < 1e-9 and r.within_limits(res.q)
+    with pytest.raises(ValueError, match='free_value: 3.0 is outside the limits of '
+                                         'iiwa_joint_3'):
+        solve_ik(r, T, free_value=3.0)
+    with pytest.raises(ValueError, match='free_value: ur5e has no free joint'):
+        solve_ik(load_robot('ur5e'), np.eye(4), free_value=0.1)

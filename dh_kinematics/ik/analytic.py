@@ -140,14 +140,22 @@ class Axes:
     kinds: str
 
 
-def axes_at_zero(robot: Robot) -> Axes:
-    """Return the joint axes at q = 0: z_{i-1} through o_{i-1} (standard), z_i through o_i."""
+def axes_at_zero(robot: Robot, held: Optional[int] = None, value: float = 0.0) -> Axes:
+    """Return the joint axes at q = 0: z_{i-1} through o_{i-1} (standard), z_i through o_i.
+
+    With ``held``: the axes of the other joints where joint ``held`` has ``value`` (the chain
+    they form with that joint fixed, as in ``native/ik_geometric.hpp``'s ``chain_of``).
+    """
     from ..kinematics import forward_kinematics
-    F = forward_kinematics(robot, np.zeros(robot.n))
+    q = np.zeros(robot.n)
+    if held is not None:
+        q[held] = value
+    F = forward_kinematics(robot, q)
     off = 1 if robot.modified else 0
-    idx = [i + off for i in range(robot.n)]
+    idx = [i + off for i in range(robot.n) if i != held]
+    kinds = [j for i, j in enumerate(robot.joints) if i != held]
     return Axes(F[idx, :3, 2], F[idx, :3, 3],
-                ''.join('P' if j.is_prismatic else 'R' for j in robot.joints))
+                ''.join('P' if j.is_prismatic else 'R' for j in kinds))
 
 
 def _sin(ax, i, j):
@@ -213,19 +221,60 @@ def _meet3(ax, i, j, k):
                          f'point of {i + 1} and {j + 1}')]
 
 
-def _geometric(n, kinds, test):
-    """Return a family's conditions: n joints of the given kinds, then ``test(axes)``."""
-    def conditions(robot):
-        head = [_cond(f'{n} joints', robot.n == n, str(robot.n))]
-        if robot.n != n:
+class _Geometric:
+    """A geometric family's conditions: n joints of the given kinds, then ``test(axes)``.
+
+    Called with a robot (its axes at q = 0), or through :meth:`on_axes` with the axes of a
+    chain with one joint held (:func:`free_joint_structure`).
+    """
+
+    def __init__(self, n, kinds, test):
+        self.n, self.kinds, self.test = n, kinds, test
+
+    def __call__(self, robot):
+        head = [_cond(f'{self.n} joints', robot.n == self.n, str(robot.n))]
+        return head if robot.n != self.n else self.on_axes(axes_at_zero(robot))
+
+    def on_axes(self, ax):
+        """Return the conditions on the axes of an n-joint chain."""
+        head = [_cond(f'{self.n} joints', len(ax.kinds) == self.n, str(len(ax.kinds)))]
+        if not head[0][1]:
             return head
-        ax = axes_at_zero(robot)
-        head.append(_cond(f'joints {kinds}', all(k in '?' + a for k, a in zip(kinds, ax.kinds))
-                          if '?' in kinds else ax.kinds == kinds, ax.kinds))
-        if not head[-1][1]:
-            return head
-        return head + test(ax)
-    return conditions
+        ok = all(k == '?' or k == a for k, a in zip(self.kinds, ax.kinds))
+        head.append(_cond(f'joints {self.kinds}', ok, ax.kinds))
+        return head if not ok else head + self.test(ax)
+
+
+_geometric = _Geometric
+
+
+def _off_axis(ax, k, point, what):
+    """Axis k misses ``point`` (else turning it does not move the point: no solution)."""
+    w = point - ax.r[k]
+    g = float(np.linalg.norm(w - np.dot(w, ax.h[k]) * ax.h[k]))
+    return _cond(f'axis {k + 1} off the {what}', g > 1e-6, f'{g:.3g} m from it')
+
+
+def _wrist_2_3(ax):
+    head = [_not_parallel(ax, 0, 1), _parallel(ax, 1, 2)] + _meet3(ax, 3, 4, 5)
+    if not all(ok for _, ok, _ in head):
+        return head
+    return head + [_off_axis(ax, 2, _meet(ax, 3, 4), 'wrist centre')]
+
+
+def _wrist_1_2(ax):
+    head = [_intersect(ax, 0, 1)] + _meet3(ax, 3, 4, 5)
+    if not all(ok for _, ok, _ in head) or ax.kinds[2] == 'P':
+        return head
+    return head + [_off_axis(ax, 2, _meet(ax, 0, 1), 'shoulder point (axes 1 and 2)')]
+
+
+def _three_parallel(ax):
+    head = [_not_parallel(ax, 0, 1), _parallel(ax, 1, 2, 3), _not_parallel(ax, 1, 4),
+            _intersect(ax, 4, 5)]
+    if not all(ok for _, ok, _ in head):
+        return head
+    return head + [_off_axis(ax, 2, ax.r[3], 'axis 4')]
 
 
 def _det(ax):
@@ -266,13 +315,10 @@ FAMILIES: Tuple[Family, ...] = (
     Family('spherical_wrist', _ak.SPHERICAL_WRIST, _rrr_spherical_wrist),
     Family('rrp_spherical_wrist', _ak.RRP_SPHERICAL_WRIST, _rrp_spherical_wrist),
     # geometric: from the axes at q = 0, for any convention, signs and offsets
-    Family('wrist_2_3_parallel', _ak.WRIST_2_3_PARALLEL, _geometric(6, 'RRRRRR', lambda ax: [
-        _not_parallel(ax, 0, 1), _parallel(ax, 1, 2)] + _meet3(ax, 3, 4, 5))),
-    Family('wrist_1_2_intersecting', _ak.WRIST_1_2_INTERSECTING, _geometric(
-        6, 'RR?RRR', lambda ax: [_intersect(ax, 0, 1)] + _meet3(ax, 3, 4, 5))),
-    Family('three_parallel', _ak.THREE_PARALLEL, _geometric(6, 'RRRRRR', lambda ax: [
-        _not_parallel(ax, 0, 1), _parallel(ax, 1, 2, 3), _not_parallel(ax, 1, 4),
-        _intersect(ax, 4, 5)])),
+    Family('wrist_2_3_parallel', _ak.WRIST_2_3_PARALLEL, _geometric(6, 'RRRRRR', _wrist_2_3)),
+    Family('wrist_1_2_intersecting', _ak.WRIST_1_2_INTERSECTING,
+           _geometric(6, 'RR?RRR', _wrist_1_2)),
+    Family('three_parallel', _ak.THREE_PARALLEL, _geometric(6, 'RRRRRR', _three_parallel)),
     Family('scara', _ak.SCARA, _geometric(4, 'RRPR', lambda ax: [_parallel(ax, 0, 1, 2, 3)])),
     Family('cylindrical', _ak.CYLINDRICAL, _geometric(3, 'RPP', lambda ax: [
         _parallel(ax, 0, 1), _across(ax, 0, 2)])),
@@ -301,6 +347,40 @@ def structure(robot: Robot) -> Optional[str]:
             _cache.clear()
         _cache[key] = _structure(robot)
     return _cache[key]
+
+
+#: Values a held joint is tried at: a chain that decomposes at all of them does so for any.
+_HELD_VALUES = (0.0, 0.7, -1.9)
+_free_cache = {}
+
+
+def free_joint_structure(robot: Robot) -> Optional[Tuple[int, str]]:
+    """Return (joint index, family) of a 7-DOF arm's free joint, or None; cached.
+
+    With that joint held at any value, the other joints form the family's chain.
+
+    For the KUKA iiwa: joint 3 (index 2), ``wrist_1_2_intersecting`` (axes 1 and 2 meet at
+    the shoulder, axes 5, 6, 7 at the wrist, whatever joint 3's value).
+    """
+    key = robot.kernel_pack.tobytes()
+    if key not in _free_cache:
+        if len(_free_cache) > 256:
+            _free_cache.clear()
+        _free_cache[key] = _free_structure(robot)
+    return _free_cache[key]
+
+
+def _free_structure(robot):
+    if structure(robot) is not None or robot.n != 7:
+        return None
+    for k in sorted(range(robot.n), key=lambda k: abs(k - 3)):     # middle joints first
+        for f in FAMILIES:
+            cond = f.conditions
+            if isinstance(cond, _Geometric) and all(
+                    all(ok for _, ok, _ in cond.on_axes(axes_at_zero(robot, k, v)))
+                    for v in _HELD_VALUES):
+                return k, f.name
+    return None
 
 
 def explain(robot: Robot) -> List[Tuple[str, Optional[str]]]:

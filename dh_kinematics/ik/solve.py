@@ -1,5 +1,6 @@
 """One IK entry point: the closed form where the structure allows, else the numerical solver."""
 
+import math
 import time
 
 from typing import Optional
@@ -8,7 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _analytic_kernels as _ak
-from .analytic import family, structure
+from .analytic import family, free_joint_structure, structure
 from .numeric import _score, check_positive, seed_vector, solve_ik_numeric
 from .pose_error import pose_error
 from .result import (DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_POSITION_TOLERANCE,
@@ -44,15 +45,29 @@ def solve_closed_form(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayL
                       position_tolerance: float = DEFAULT_POSITION_TOLERANCE,
                       orientation_tolerance: float = DEFAULT_ORIENTATION_TOLERANCE,
                       position_only: bool = False,
-                      prefer: Prefer = Prefer.CLOSEST_TO_SEED) -> Optional[IKResult]:
+                      prefer: Prefer = Prefer.CLOSEST_TO_SEED,
+                      free_value: Optional[float] = None) -> Optional[IKResult]:
     """Solve by the robot's closed form alone; None when it has none or it finds nothing.
 
     Takes microseconds and no timeout: the part of :func:`solve_ik` that a caller can run
     where a numerical search must not (the node's own process). Arguments as there.
+    ``free_value``: for a 7-DOF arm with a free joint (:func:`.analytic.free_joint_structure`,
+    e.g. the iiwa's joint 3), the value it is held at; every solution with that value.
     """
-    kind = structure(robot)
-    if kind is None:
-        return None
+    kind, held = structure(robot), ()
+    if kind is None or free_value is not None:
+        free = free_joint_structure(robot)
+        if free_value is None or free is None:
+            if free_value is not None:
+                raise ValueError(f'free_value: {robot.name} has no free joint (only a 7-DOF arm '
+                                 'whose other joints decompose with one held has one)')
+            return None
+        v = float(free_value)
+        if not (math.isfinite(v) and robot.lower[free[0]] <= v <= robot.upper[free[0]]):
+            name = robot.joints[free[0]].name
+            raise ValueError(f'free_value: {v} is outside the limits of {name} '
+                             f'[{robot.lower[free[0]]:g}, {robot.upper[free[0]]:g}]')
+        held, kind = (free[0], v), free[1]
     T = np.ascontiguousarray(check_transform(T_0_target, 'target'))
     seed_v = seed_vector(robot, seed)
     check_positive(position_tolerance=position_tolerance,
@@ -60,7 +75,7 @@ def solve_closed_form(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayL
     Q, ep, eo, inside = _ak.solutions(family(kind).code, robot.kernel_pack, T, seed_v,
                                       robot.lower, robot.upper, float(position_tolerance),
                                       float(orientation_tolerance), bool(position_only),
-                                      prefer is Prefer.FARTHEST_FROM_LIMITS)
+                                      prefer is Prefer.FARTHEST_FROM_LIMITS, *held)
     if not len(Q):
         return None
     if prefer is Prefer.MANIPULABILITY:
@@ -76,12 +91,32 @@ def solve_closed_form(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayL
                     solutions=sols, within_limits=flags, solver=solver)
 
 
+#: Step of the free-joint search of :func:`solve_ik` (radians, or metres for a prismatic joint).
+FREE_STEP = 0.05
+
+
+def _search_free_joint(robot, T, seed, k, deadline, args):
+    """Return the solve at the first value of joint k (from the seed's out) with an answer."""
+    lo, hi, v0 = robot.lower[k], robot.upper[k], min(max(seed[k], robot.lower[k]),
+                                                     robot.upper[k])
+    for i in range(int((hi - lo) / FREE_STEP) + 2):
+        if time.perf_counter() > deadline:
+            return None
+        for v in ((v0,) if i == 0 else (v0 + i * FREE_STEP, v0 - i * FREE_STEP)):
+            if lo <= v <= hi:
+                res = solve_closed_form(robot, T, seed, *args, free_value=v)
+                if res is not None and res.success:
+                    return res
+    return None
+
+
 def solve_ik(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = None,
              timeout: float = DEFAULT_TIMEOUT,
              position_tolerance: float = DEFAULT_POSITION_TOLERANCE,
              orientation_tolerance: float = DEFAULT_ORIENTATION_TOLERANCE,
              position_only: bool = False, prefer: Prefer = Prefer.CLOSEST_TO_SEED,
-             rng: Optional[np.random.Generator] = None) -> IKResult:
+             rng: Optional[np.random.Generator] = None,
+             free_value: Optional[float] = None) -> IKResult:
     """Solve IK for the end frame; every analytic solution where the structure allows.
 
     With a closed form (:mod:`.analytic`) all of its solutions are returned in
@@ -91,13 +126,26 @@ def solve_ik(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = No
     solutions exist but none is within the limits. Without a closed form, or when it finds
     nothing (a numerical edge), :func:`.numeric.solve_ik_numeric` runs with the remaining
     time. Arguments as there.
+
+    A 7-DOF arm with a free joint (:func:`.analytic.free_joint_structure`): with
+    ``free_value`` every solution with the free joint held there (:func:`solve_closed_form`);
+    without, the free joint is searched from the seed's value outwards (steps of
+    :data:`FREE_STEP` within its limits, until the timeout) and the first value with a
+    solution within the limits gives the answer and its solutions.
     """
     t0 = time.perf_counter()
     check_positive(timeout=timeout)
     res = solve_closed_form(robot, T_0_target, seed, position_tolerance, orientation_tolerance,
-                            position_only, prefer)
+                            position_only, prefer, free_value)
     if res is not None:
         return res
+    free = free_joint_structure(robot) if free_value is None else None
+    if free is not None:
+        res = _search_free_joint(robot, T_0_target, seed_vector(robot, seed), free[0],
+                                 t0 + timeout, (position_tolerance, orientation_tolerance,
+                                                position_only, prefer))
+        if res is not None:
+            return res
     remaining = max(timeout - (time.perf_counter() - t0), 1e-6)
     return solve_ik_numeric(robot, T_0_target, seed=seed, timeout=remaining,
                             position_tolerance=position_tolerance,
