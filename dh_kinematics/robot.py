@@ -106,6 +106,8 @@ class Robot:
     lower: np.ndarray = field(init=False, repr=False, compare=False)
     upper: np.ndarray = field(init=False, repr=False, compare=False)
     is_prismatic: np.ndarray = field(init=False, repr=False, compare=False)
+    #: The middle of the limits, read-only (the default IK seed; :attr:`q_middle` is a copy).
+    q_mid: np.ndarray = field(init=False, repr=False, compare=False)
     #: Upper bound of the distance from o_0 to the end frame's origin over the joint limits,
     #: metres: the sum of the links' reaches hypot(a_i, |d_i|) plus the tool offset.
     reach: float = field(init=False, repr=False, compare=False)
@@ -149,6 +151,7 @@ class Robot:
         mask = np.array([j.is_prismatic for j in self.joints])
         mask.setflags(write=False)
         object.__setattr__(self, 'is_prismatic', mask)
+        object.__setattr__(self, 'q_mid', _frozen((self.lower + self.upper) / 2))
         reach = sum(math.hypot(j.a, max(abs(j.d), abs(j.d + j.lower), abs(j.d + j.upper))
                                if j.is_prismatic else abs(j.d)) for j in self.joints)
         if has_tool:

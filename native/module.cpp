@@ -765,6 +765,59 @@ PyObject* py_solutions(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   return tuple_of({Q.release(), ep.release(), eo.release(), inside.release()});
 }
 
+// For each target k of T (N, 4, 4): the best closed-form solution within the limits
+// (closest to seeds[k], or with path to the previous answer), and whether there is one.
+PyObject* py_solutions_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "solutions_batch";
+  Arr seeds, packed, T, lo, hi, Q, found;
+  Model M;
+  int64_t kind;
+  double tol_p, tol_o;
+  bool position_only, path;
+  if (!nargs_is(fn, nargs, 10) || !take_f64(args[3], {-1, -1}, fn, "seeds", seeds)) return nullptr;
+  long N = seeds.dim(0), n = seeds.dim(1);
+  if (!take_family(args[0], n, fn, kind, -1) || !take_model(args[1], n, fn, packed, M) ||
+      !take_f64(args[2], {N, 4, 4}, fn, "T", T) || !take_f64(args[4], {n}, fn, "lo", lo) ||
+      !take_f64(args[5], {n}, fn, "hi", hi) || !take_double(args[6], fn, "tol_p", tol_p) ||
+      !take_double(args[7], fn, "tol_o", tol_o) ||
+      !take_bool(args[8], fn, "position_only", position_only) ||
+      !take_bool(args[9], fn, "path", path) || !new_array({N, n}, NPY_DOUBLE, Q) ||
+      !new_array({N}, NPY_BOOL, found))
+    return nullptr;
+  const double *Tt = T.d(), *S = seeds.d(), *L = lo.d(), *H = hi.d();
+  double* q = Q.d();
+  bool* ok = found.b();
+  auto one = [&](long k, const double* seed) {
+    double out[MAX_SOLUTIONS * MAX_AXES], ep[MAX_SOLUTIONS], eo[MAX_SOLUTIONS];
+    bool ins[MAX_SOLUTIONS];
+    long m = solutions(kind, M, Tt + 16 * k, seed, L, H, tol_p, tol_o, position_only, false,
+                       out, ep, eo, ins);
+    ok[k] = false;
+    std::copy(seed, seed + n, q + n * k);
+    for (long s = 0; s < m; ++s)
+      if (ins[s]) {
+        std::copy(out + n * s, out + n * (s + 1), q + n * k);
+        ok[k] = true;
+        break;
+      }
+  };
+  bool done;
+  {
+    NoGil nogil(N >= 16);
+    if (path) {
+      done = parallel_for(N, N + 1, [&](long, long lo_, long hi_) {
+        for (long k = lo_; k < hi_; ++k) one(k, k == 0 ? S : q + n * (k - 1));
+      });
+    } else {
+      done = parallel_for(N, CHAIN_MIN_PARALLEL, [&](long, long lo_, long hi_) {
+        for (long k = lo_; k < hi_; ++k) one(k, S + n * k);
+      });
+    }
+  }
+  if (!done) return out_of_memory(fn);
+  return tuple_of({Q.release(), found.release()});
+}
+
 // -- pre-serialized messages ---------------------------------------------------------------
 
 PyObject* py_patched(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
@@ -835,6 +888,8 @@ PyMethodDef methods[] = {
     FAST(solutions, "(kind, packed, T_0_end, seed, lo, hi, tol_p, tol_o, position_only, "
                     "farthest_from_limits[, free_index, free_value]) -> (Q, |e_p|, |e_o|, "
                     "within limits)"),
+    FAST(solutions_batch, "(kind, packed, T (N, 4, 4), seeds (N, n), lo, hi, tol_p, tol_o, "
+                          "position_only, path) -> (Q (N, n), found (N,))"),
     FAST(patched, "(template, row_at, rows, values, stamp_at, sec, nanosec) -> bytes"),
     FAST(num_threads, "() -> threads a large batch is split over"),
     {nullptr, nullptr, 0, nullptr}};

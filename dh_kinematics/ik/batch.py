@@ -7,6 +7,7 @@ from typing import Optional
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .analytic import family, structure
 from .numeric import check_positive
 from .pose_error import pose_error
 from .result import DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_POSITION_TOLERANCE
@@ -37,6 +38,10 @@ def solve_ik_batch(robot: Robot, T_0_targets: ArrayLike, seeds: Optional[ArrayLi
                    seed: int = 0) -> BatchIKResult:
     """Solve IK for every target of ``T_0_targets`` (N, 4, 4) in one compiled call.
 
+    A robot with a closed form (:mod:`.analytic`) gets, per target, its solution within the
+    limits closest to the seed (or, with ``path``, to the previous answer); targets it has no
+    such solution for (and robots without a closed form) go to the numerical solver.
+
     Parameters
     ----------
     seeds : array_like (N, n) or (n,), optional
@@ -65,12 +70,26 @@ def solve_ik_batch(robot: Robot, T_0_targets: ArrayLike, seeds: Optional[ArrayLi
     else:
         Q0 = robot.check_joint_vector(as_array(seeds, 'seeds', (robot.n,)), 'seeds')
         Q0 = np.broadcast_to(Q0, (N, robot.n))
-    w = np.ones(6)
-    w[3:] = 0.0 if position_only else 1.0
-    Q, _, _, _ = _k.lm_batch(np.ascontiguousarray(Q0, dtype=float), robot.kernel_pack,
-                             np.ascontiguousarray(T), lo, hi, w, float(position_tolerance),
-                             float(orientation_tolerance), bool(position_only),
-                             int(max_iterations), int(restarts), int(seed), bool(path))
+    Q0, T = np.ascontiguousarray(Q0, dtype=float), np.ascontiguousarray(T)
+    args = (lo, hi, float(position_tolerance), float(orientation_tolerance), bool(position_only))
+    kind = structure(robot)
+    if kind is not None:                 # every target's closed form, in one compiled call
+        Q, found = _k.solutions_batch(family(kind).code, robot.kernel_pack, T, Q0, *args,
+                                      bool(path))
+        rest = np.flatnonzero(~found)
+    else:
+        Q, rest = None, np.arange(N)
+    if len(rest):
+        w = np.ones(6)
+        w[3:] = 0.0 if position_only else 1.0
+        Qn, _, _, _ = _k.lm_batch(np.ascontiguousarray(Q0[rest]), robot.kernel_pack,
+                                  np.ascontiguousarray(T[rest]), lo, hi, w, *args[2:],
+                                  int(max_iterations), int(restarts), int(seed),
+                                  bool(path) and kind is None)
+        if Q is None:
+            Q = Qn
+        else:
+            Q[rest] = Qn
     # never lie: success is decided by FK of the answers, not by the solver's own flag
     _, ep, eo = pose_error(end_pose(robot, Q), T)
     ok = (ep <= position_tolerance) & (position_only | (eo <= orientation_tolerance)) & \

@@ -34,7 +34,7 @@ MAX_SOLUTIONS = 32
 def seed_vector(robot, seed):
     """Return the checked seed (n,); the middle of the joint limits when None."""
     if seed is None:
-        return robot.q_middle
+        return robot.q_mid
     if type(seed) is not np.ndarray:
         seed = as_array(seed, 'seed', (robot.n,))
     return robot.check_joint_vector(seed, 'seed')

@@ -70,8 +70,10 @@ def solve_closed_form(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayL
         held, kind = (free[0], v), free[1]
     T = np.ascontiguousarray(check_transform(T_0_target, 'target'))
     seed_v = seed_vector(robot, seed)
-    check_positive(position_tolerance=position_tolerance,
-                   orientation_tolerance=orientation_tolerance)
+    if position_tolerance is not DEFAULT_POSITION_TOLERANCE or \
+            orientation_tolerance is not DEFAULT_ORIENTATION_TOLERANCE:
+        check_positive(position_tolerance=position_tolerance,
+                       orientation_tolerance=orientation_tolerance)
     Q, ep, eo, inside = _ak.solutions(family(kind).code, robot.kernel_pack, T, seed_v,
                                       robot.lower, robot.upper, float(position_tolerance),
                                       float(orientation_tolerance), bool(position_only),
