@@ -24,10 +24,11 @@ from bench_fk import ikpy_chain, pinocchio_model, rtb_robot  # noqa: E402, I100
 from dh_kinematics import kinematics as kin  # noqa: E402, I201
 from dh_kinematics._native import wrap_into_limits  # noqa: E402
 from dh_kinematics.ik import solve_ik, solve_ik_numeric, structure  # noqa: E402
+from dh_kinematics.ik.analytic import free_joint_structure  # noqa: E402
 from dh_kinematics.robot_yaml import load_robot  # noqa: E402
 from dh_kinematics.transforms import rotation_vector_from_matrix  # noqa: E402
 
-ROBOTS = ('ur5e', 'puma560', 'stanford_arm', 'panda', 'iiwa14')
+ROBOTS = ('ur5e', 'puma560', 'kuka_kr5', 'stanford_arm', 'panda', 'iiwa14')
 CAP = 0.005
 
 
@@ -36,6 +37,8 @@ def ok(robot, q, T):
     if q is None:
         return False
     q = np.array(q, dtype=float)
+    if q.ndim == 2:                     # every solution of a closed form: any one counts
+        return any(ok(robot, row, T) for row in q)
     if q.shape != (robot.n,) or not np.isfinite(q).all():
         return False
     wrap_into_limits(q, q.copy(), robot.lower, robot.upper, robot.kernel_pack)
@@ -82,13 +85,38 @@ def ikpy_solver(robot):
     return solve
 
 
+def eaik_robot(robot):
+    """EAIK's DhRobot of a standard-DH, all-revolute 6R table, or None (not installed / other)."""
+    try:
+        from eaik.IK_DH import DhRobot
+    except ImportError:
+        return None
+    if robot.modified or robot.is_prismatic.any() or robot.n != 6 or \
+            any(j.theta != 0 for j in robot.joints):
+        return None
+    js = robot.joints
+    bot = DhRobot(np.array([j.alpha for j in js]), np.array([j.a for j in js]),
+                  np.array([j.d for j in js]))
+    bot.T_tool_inv = np.linalg.inv(robot.T_n_tool) if robot.T_n_tool is not None else np.eye(4)
+    return bot
+
+
 def solvers_for(robot):
-    """Return {label: (solve(T, seed) -> q, slow)} for ours and every installed peer."""
+    """Return {label: (solve(T, seed) -> q, slow[, prepare(targets)])} for ours and peers."""
     out = {}
     kind = structure(robot)
     if kind is not None:
         out[f'dh_kinematics solve_ik (analytic:{kind})'] = (
             lambda T, s: solve_ik(robot, T, seed=s, timeout=CAP).q, False)
+    elif robot.n == 7 and free_joint_structure(robot) is not None:
+        k, fam = free_joint_structure(robot)
+        out[f'dh_kinematics solve_ik (analytic:{fam}, joint {k + 1} searched)'] = (
+            lambda T, s: solve_ik(robot, T, seed=s, timeout=CAP).q, False)
+    bot = eaik_robot(robot)
+    if bot is not None:
+        # its targets are frame 6 (tool removed before the timing)
+        out['EAIK 1.2 IK (its call alone, all solutions, no FK check)'] = (
+            lambda T, s: bot.IK(T).Q, False, lambda targets: targets @ bot.T_tool_inv)
     out['dh_kinematics numeric (5 ms cap)'] = (
         lambda T, s: solve_ik_numeric(robot, T, seed=s, timeout=CAP).q, False)
     try:
@@ -121,18 +149,19 @@ def run(n=1000, slow=100):
         lo, hi = np.maximum(robot.lower, -np.pi), np.minimum(robot.upper, np.pi)
         Q, seeds = rng.uniform(lo, hi, (n, robot.n)), rng.uniform(lo, hi, (n, robot.n))
         targets = kin.end_pose(robot, Q)
-        for label, (solve, is_slow) in solvers_for(robot).items():
+        for label, (solve, is_slow, *prep) in solvers_for(robot).items():
             m = min(n, slow) if is_slow else n
+            given = prep[0](targets) if prep else targets
             try:
-                solve(targets[0], seeds[0])  # warm up
+                solve(given[0], seeds[0])  # warm up
             except Exception as exc:  # noqa: B902
                 print(f'# {label} failed on {name}: {exc!r}', file=sys.stderr)
                 continue
             times, good = [], 0
-            for T, s in zip(targets[:m], seeds[:m]):
+            for T, Tg, s in zip(targets[:m], given[:m], seeds[:m]):
                 t0 = time.perf_counter()
                 try:
-                    q = solve(T, s)
+                    q = solve(Tg, s)
                 except Exception:  # noqa: B902 -- a peer's failure counts as unsolved
                     q = None
                 times.append(time.perf_counter() - t0)

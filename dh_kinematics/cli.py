@@ -119,10 +119,15 @@ def cmd_check(args):
     print(f'frames: {" -> ".join(robot.frame_names)}')
     print(dh_table(robot))
     from .ik import structure
-    from .ik.analytic import explain
-    kind = structure(robot)
-    print(f'analytic IK: {kind} (closed form, all solutions)' if kind else
-          'analytic IK: none (numerical solver)')
+    from .ik.analytic import explain, free_joint_structure
+    kind, free = structure(robot), free_joint_structure(robot)
+    if kind:
+        print(f'analytic IK: {kind} (closed form, all solutions)')
+    elif free:
+        print(f'analytic IK: {free[1]} with {robot.joints[free[0]].name} held (free joint: all '
+              'solutions for a given value; searched when none is given)')
+    else:
+        print('analytic IK: none (numerical solver)')
     for name, why in explain(robot):
         if why:
             print(f'  not {name}: {why}')
