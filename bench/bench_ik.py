@@ -86,7 +86,7 @@ def ikpy_solver(robot):
 
 
 def eaik_robot(robot):
-    """EAIK's DhRobot of a standard-DH, all-revolute 6R table, or None (not installed / other)."""
+    """Return EAIK's DhRobot of a standard-DH, all-revolute 6R table, or None."""
     try:
         from eaik.IK_DH import DhRobot
     except ImportError:

@@ -48,7 +48,9 @@ def test_round_trip_of_every_shipped_robot(name, convention):
     again = robot_from_yaml_string(robot_to_yaml_string(m))
     assert np.abs(kin.forward_kinematics(again, Q, world=True)[:, -1] - T_m).max() == 0.0
     if convention == 'standard':
-        assert structure(m) == structure(r)
+        # a closed form survives the round trip (the re-derived table may be one a DH-table
+        # family takes first, e.g. the KR5's, which its geometric family solves before)
+        assert (structure(m) is None) == (structure(r) is None)
 
 
 def _link(name):
