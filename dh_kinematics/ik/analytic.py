@@ -336,17 +336,22 @@ def family(name: str) -> Family:
                          f'{", ".join(_BY_NAME)})') from None
 
 
+def _cached(cache, robot, compute):
+    """Return compute(robot), once per table (keyed by its kernel_pack; at most 256 kept)."""
+    key = robot.kernel_pack.tobytes()
+    if key not in cache:
+        if len(cache) > 256:
+            cache.clear()
+        cache[key] = compute(robot)
+    return cache[key]
+
+
 _cache = {}
 
 
 def structure(robot: Robot) -> Optional[str]:
     """Return the name of the closed form that applies to ``robot``, or None (cached)."""
-    key = robot.kernel_pack.tobytes()
-    if key not in _cache:
-        if len(_cache) > 256:
-            _cache.clear()
-        _cache[key] = _structure(robot)
-    return _cache[key]
+    return _cached(_cache, robot, _structure)
 
 
 #: Values a held joint is tried at: a chain that decomposes at all of them does so for any.
@@ -362,12 +367,7 @@ def free_joint_structure(robot: Robot) -> Optional[Tuple[int, str]]:
     For the KUKA iiwa: joint 3 (index 2), ``wrist_1_2_intersecting`` (axes 1 and 2 meet at
     the shoulder, axes 5, 6, 7 at the wrist, whatever joint 3's value).
     """
-    key = robot.kernel_pack.tobytes()
-    if key not in _free_cache:
-        if len(_free_cache) > 256:
-            _free_cache.clear()
-        _free_cache[key] = _free_structure(robot)
-    return _free_cache[key]
+    return _cached(_free_cache, robot, _free_structure)
 
 
 def _free_structure(robot):
