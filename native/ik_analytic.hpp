@@ -16,17 +16,20 @@ namespace dhk {
 enum Family : long { PLANAR_2R = 1, PLANAR_3R = 2, UR = 3, SPHERICAL_WRIST = 4,
                      RRP_SPHERICAL_WRIST = 5, WRIST_2_3_PARALLEL = 6,
                      WRIST_1_2_INTERSECTING = 7, THREE_PARALLEL = 8, SCARA = 9,
-                     CYLINDRICAL = 10, CARTESIAN = 11 };
+                     CYLINDRICAL = 10, CARTESIAN = 11, BASE_WRIST_4_5_PARALLEL = 12,
+                     BASE_WRIST_5_6_INTERSECTING = 13 };
 constexpr long FAMILY_CODES[] = {PLANAR_2R, PLANAR_3R, UR, SPHERICAL_WRIST, RRP_SPHERICAL_WRIST,
                                  WRIST_2_3_PARALLEL, WRIST_1_2_INTERSECTING, THREE_PARALLEL,
-                                 SCARA, CYLINDRICAL, CARTESIAN};
+                                 SCARA, CYLINDRICAL, CARTESIAN, BASE_WRIST_4_5_PARALLEL,
+                                 BASE_WRIST_5_6_INTERSECTING};
 inline long family_joints(long kind) {
   switch (kind) {
     case PLANAR_2R: case CYLINDRICAL: case CARTESIAN: return kind == PLANAR_2R ? 2 : 3;
     case PLANAR_3R: return 3;
     case SCARA: return 4;
     case UR: case SPHERICAL_WRIST: case RRP_SPHERICAL_WRIST: case WRIST_2_3_PARALLEL:
-    case WRIST_1_2_INTERSECTING: case THREE_PARALLEL: return 6;
+    case WRIST_1_2_INTERSECTING: case THREE_PARALLEL: case BASE_WRIST_4_5_PARALLEL:
+    case BASE_WRIST_5_6_INTERSECTING: return 6;
     default: return -1;
   }
 }
@@ -240,6 +243,20 @@ inline long geometric_candidates(long kind, const Model& M, const double* T_0_en
     if (i != free) s[j++] = seed[i];
   double* out = free >= 0 ? R : Q;
   long k;
+  if (kind == BASE_WRIST_4_5_PARALLEL || kind == BASE_WRIST_5_6_INTERSECTING) {
+    Chain Cr;
+    Motion Gr;
+    reversed(C, G, Cr, Gr);
+    double sr[MAX_AXES];
+    for (long i = 0; i < nr; ++i) sr[i] = -s[nr - 1 - i];
+    k = kind == BASE_WRIST_4_5_PARALLEL ? wrist_2_3_parallel(Cr, Gr, sr, out)
+                                        : wrist_1_2_intersecting(Cr, Gr, sr, out);
+    for (long row = 0; row < k; ++row) {
+      double* x = out + row * nr;
+      std::reverse(x, x + nr);
+      for (long i = 0; i < nr; ++i) x[i] = -x[i];
+    }
+  } else {
   switch (kind) {
     case WRIST_2_3_PARALLEL: k = wrist_2_3_parallel(C, G, s, out); break;
     case WRIST_1_2_INTERSECTING: k = wrist_1_2_intersecting(C, G, s, out); break;
@@ -248,6 +265,7 @@ inline long geometric_candidates(long kind, const Model& M, const double* T_0_en
     case CYLINDRICAL: k = cylindrical(C, G, s, out); break;
     case CARTESIAN: k = cartesian(C, G, out); break;
     default: return -1;
+  }
   }
   if (free >= 0)
     for (long row = 0; row < k; ++row)
@@ -348,6 +366,39 @@ inline long solutions(long kind, const Model& M, const double* T_0_end, const do
     m += 1;
   }
   return m;
+}
+
+// The first of solutions()'s answers within the limits (closest to the seed), into q_out;
+// false if there is none. Cheaper: candidates are shifted and scored first, then checked with
+// FK in that order, and the first that passes is the answer (batches need only that one).
+inline bool best_solution(long kind, const Model& M, const double* T_0_end, const double* seed,
+                          const double* lo, const double* hi, double tol_p, double tol_o,
+                          bool position_only, double* q_out, Scratch& s) {
+  long n = M.n;
+  double Q[MAX_SOLUTIONS * MAX_AXES], score[MAX_SOLUTIONS];
+  long order[MAX_SOLUTIONS], m = 0;
+  long k = candidates(kind, M, T_0_end, seed, Q);
+  for (long c = 0; c < k; ++c) {
+    if (!wrap_into_limits(Q + n * c, seed, lo, hi, M)) continue;
+    double sc = solution_score(Q + n * c, seed, lo, hi, n, false);
+    long j = m++;
+    for (; j > 0 && score[j - 1] > sc; --j) {
+      score[j] = score[j - 1];
+      order[j] = order[j - 1];
+    }
+    score[j] = sc;
+    order[j] = c;
+  }
+  for (long j = 0; j < m; ++j) {
+    const double* q = Q + n * order[j];
+    double e_p, e_o;
+    end_error_into(q, M, T_0_end, s, e_p, e_o);
+    if (e_p <= tol_p && (position_only || e_o <= tol_o)) {
+      std::copy(q, q + n, q_out);
+      return true;
+    }
+  }
+  return false;
 }
 
 }  // namespace dhk

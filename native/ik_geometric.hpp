@@ -227,6 +227,23 @@ inline int wrist(const Chain& C, long w, const Rot& W, double free_a, double* Q,
 // The point on the line (r, h) level with x along h.
 inline Vec level(const Vec& r, const Vec& h, const Vec& x) { return r + dot(h, x - r) * h; }
 
+// The chain read from the end: joints n..1 on the same axes, and the motion G^-1 (with
+// M = I), since G^-1 = g_n(-q_n) ... g_1(-q_1). A family of the reversed chain solves arms
+// whose first joints have the structure (first three axes meeting at a point); its angles
+// are the original ones negated, in reverse order.
+inline void reversed(const Chain& C, const Motion& G, Chain& R, Motion& Gr) {
+  R.n = C.n;
+  for (long i = 0; i < C.n; ++i) {
+    R.h[i] = C.h[C.n - 1 - i];
+    R.r[i] = C.r[C.n - 1 - i];
+    R.prismatic[i] = C.prismatic[C.n - 1 - i];
+  }
+  for (int k = 0; k < 16; ++k) R.M[k] = (k % 5 == 0) ? 1.0 : 0.0;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) Gr.R.m[3 * r + c] = G.R.m[3 * c + r];
+  Gr.p = -1.0 * (Gr.R * G.p);
+}
+
 // -- families ---------------------------------------------------------------------------------
 
 // Axes 4, 5, 6 meet at c0 (spherical wrist) and axes 2 and 3 are parallel (axis 1 is not):

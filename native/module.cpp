@@ -787,30 +787,23 @@ PyObject* py_solutions_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs)
   const double *Tt = T.d(), *S = seeds.d(), *L = lo.d(), *H = hi.d();
   double* q = Q.d();
   bool* ok = found.b();
-  auto one = [&](long k, const double* seed) {
-    double out[MAX_SOLUTIONS * MAX_AXES], ep[MAX_SOLUTIONS], eo[MAX_SOLUTIONS];
-    bool ins[MAX_SOLUTIONS];
-    long m = solutions(kind, M, Tt + 16 * k, seed, L, H, tol_p, tol_o, position_only, false,
-                       out, ep, eo, ins);
-    ok[k] = false;
-    std::copy(seed, seed + n, q + n * k);
-    for (long s = 0; s < m; ++s)
-      if (ins[s]) {
-        std::copy(out + n * s, out + n * (s + 1), q + n * k);
-        ok[k] = true;
-        break;
-      }
+  auto one = [&](long k, const double* seed, Scratch& s) {
+    ok[k] = best_solution(kind, M, Tt + 16 * k, seed, L, H, tol_p, tol_o, position_only,
+                          q + n * k, s);
+    if (!ok[k]) std::copy(seed, seed + n, q + n * k);
   };
   bool done;
   {
     NoGil nogil(N >= 16);
     if (path) {
       done = parallel_for(N, N + 1, [&](long, long lo_, long hi_) {
-        for (long k = lo_; k < hi_; ++k) one(k, k == 0 ? S : q + n * (k - 1));
+        Scratch s(M);
+        for (long k = lo_; k < hi_; ++k) one(k, k == 0 ? S : q + n * (k - 1), s);
       });
     } else {
       done = parallel_for(N, CHAIN_MIN_PARALLEL, [&](long, long lo_, long hi_) {
-        for (long k = lo_; k < hi_; ++k) one(k, S + n * k);
+        Scratch s(M);
+        for (long k = lo_; k < hi_; ++k) one(k, S + n * k, s);
       });
     }
   }
@@ -923,6 +916,8 @@ PyMODINIT_FUNC PyInit__native(void) {
       PyModule_AddIntConstant(m, "SCARA", SCARA) < 0 ||
       PyModule_AddIntConstant(m, "CYLINDRICAL", CYLINDRICAL) < 0 ||
       PyModule_AddIntConstant(m, "CARTESIAN", CARTESIAN) < 0 ||
+      PyModule_AddIntConstant(m, "BASE_WRIST_4_5_PARALLEL", BASE_WRIST_4_5_PARALLEL) < 0 ||
+      PyModule_AddIntConstant(m, "BASE_WRIST_5_6_INTERSECTING", BASE_WRIST_5_6_INTERSECTING) < 0 ||
       PyModule_AddIntConstant(m, "VALUE_COLUMNS", VALUE_COLUMNS) < 0 ||
       PyModule_AddObject(m, "CODES", codes) < 0 ||
       PyModule_AddObject(m, "LAMBDA_0", PyFloat_FromDouble(LAMBDA_0)) < 0) {

@@ -267,7 +267,6 @@ def test_a_7_dof_arm_with_its_free_joint_held_has_every_solution():
     r = load_robot('iiwa14')
     assert structure(r) is None
     assert free_joint_structure(r) == (2, 'wrist_1_2_intersecting')
-    assert free_joint_structure(load_robot('panda')) is None
     js = r.joints
     T_tool_inv = np.linalg.inv(r.T_n_tool)
     rng = np.random.default_rng(7)
@@ -310,3 +309,50 @@ def test_a_7_dof_arm_without_a_free_value_searches_its_free_joint():
         solve_ik(r, T, free_value=3.0)
     with pytest.raises(ValueError, match='free_value: ur5e has no free joint'):
         solve_ik(load_robot('ur5e'), np.eye(4), free_value=0.1)
+
+
+def test_the_panda_has_a_closed_form_with_joint_7_held():
+    """Franka Panda (shipped, Craig's table from Franka's documentation): with joint 7 held,
+    axes 1, 2, 3 meet at the shoulder and axes 5 and 6 meet (base_wrist_5_6_intersecting, the
+    family read from the end). 2,000 configurations: the generating joints among the
+    solutions, every solution FK-checked; the search without a value solves them all.
+    """
+    from dh_kinematics.ik.analytic import free_joint_structure
+    from dh_kinematics.robot_yaml import load_robot
+    r = load_robot('panda')
+    assert free_joint_structure(r) == (6, 'base_wrist_5_6_intersecting')
+    rng = np.random.default_rng(9)
+    for k in range(2000):
+        q = rng.uniform(r.lower, r.upper)
+        T = kin.end_pose(r, q)
+        res = solve_ik(r, T, free_value=q[6])
+        assert res.success and res.solver == 'analytic:base_wrist_5_6_intersecting'
+        for s in res.solutions:
+            assert _pose_error(r, s, T) < 1e-9
+        assert min(_wrapped(r, s, q) for s in res.solutions) < 1e-7
+        if k < 200:
+            found = solve_ik(r, T, seed=q + rng.normal(0, 0.2, 7))
+            assert found.success and _pose_error(r, found.q, T) < 1e-9
+
+
+@pytest.mark.parametrize('rows,family', [
+    # axes 1, 2, 3 meet (a spherical shoulder), axes 4 || 5: wrist_2_3_parallel read from the end
+    ([(0, -HP, 0.4, 0), (0, HP, 0, 0), (0, -HP, 0.3, 0), (0.5, 0, 0, 0), (0.4, HP, 0, 0),
+      (0, 0, 0.1, 0)], 'base_wrist_4_5_parallel'),
+    # axes 1, 2, 3 meet, axes 5 and 6 meet
+    ([(0, -HP, 0.4, 0), (0, HP, 0, 0), (0, -HP, 0.3, 0), (0.3, HP, 0.2, 0), (0, -HP, 0.1, 0),
+      (0, 0, 0.1, 0)], 'base_wrist_5_6_intersecting'),
+])
+def test_arms_whose_first_three_axes_meet(rows, family):
+    """Hand-made tables (no vendor's): the families solved on the chain read from the end."""
+    r = _robot('base_wrist', rows, [(-math.pi, math.pi)] * 6)
+    assert structure(r) == family
+    rng = np.random.default_rng(12)
+    for _ in range(2000):
+        q = rng.uniform(-math.pi, math.pi, 6)
+        T = kin.end_pose(r, q)
+        res = solve_ik(r, T, seed=rng.uniform(-math.pi, math.pi, 6))
+        assert res.success and res.solver == 'analytic:' + family
+        for s in res.solutions:
+            assert _pose_error(r, s, T) < 1e-9
+        assert min(_wrapped(r, s, q) for s in res.solutions) < 1e-7

@@ -216,7 +216,8 @@ def _meet3(ax, i, j, k):
     c = _meet(ax, i, j)
     w = c - ax.r[k]
     g = float(np.linalg.norm(w - np.dot(w, ax.h[k]) * ax.h[k]))
-    return head + [_cond(f'axes {i + 1}, {j + 1}, {k + 1} meet at one point (spherical wrist)',
+    what = ' (spherical wrist)' if i == 3 else ''
+    return head + [_cond(f'axes {i + 1}, {j + 1}, {k + 1} meet at one point{what}',
                          g < GEOMETRY_TOL, f'axis {k + 1} passes {g:.3g} m from the meeting '
                          f'point of {i + 1} and {j + 1}')]
 
@@ -277,6 +278,22 @@ def _three_parallel(ax):
     return head + [_off_axis(ax, 2, ax.r[3], 'axis 4')]
 
 
+def _base_wrist_4_5(ax):
+    """Return wrist_2_3_parallel's conditions read from the end: axes 1, 2, 3 meet, 4 || 5."""
+    head = _meet3(ax, 0, 1, 2) + [_parallel(ax, 3, 4), _not_parallel(ax, 4, 5)]
+    if not all(ok for _, ok, _ in head):
+        return head
+    return head + [_off_axis(ax, 3, _meet(ax, 0, 1), 'meeting point of axes 1, 2, 3')]
+
+
+def _base_wrist_5_6(ax):
+    """Return wrist_1_2_intersecting's conditions read from the end: 1, 2, 3 meet, 5 and 6 meet."""
+    head = _meet3(ax, 0, 1, 2) + [_intersect(ax, 4, 5)]
+    if not all(ok for _, ok, _ in head) or ax.kinds[3] == 'P':
+        return head
+    return head + [_off_axis(ax, 3, _meet(ax, 4, 5), 'meeting point of axes 5 and 6')]
+
+
 def _det(ax):
     d = abs(float(np.linalg.det(ax.h[:3])))
     return [_cond('axes 1, 2, 3 independent', d > 1e-6, f'det {d:.3g}')]
@@ -319,6 +336,10 @@ FAMILIES: Tuple[Family, ...] = (
     Family('wrist_1_2_intersecting', _ak.WRIST_1_2_INTERSECTING,
            _geometric(6, 'RR?RRR', _wrist_1_2)),
     Family('three_parallel', _ak.THREE_PARALLEL, _geometric(6, 'RRRRRR', _three_parallel)),
+    Family('base_wrist_4_5_parallel', _ak.BASE_WRIST_4_5_PARALLEL,
+           _geometric(6, 'RRRRRR', _base_wrist_4_5)),
+    Family('base_wrist_5_6_intersecting', _ak.BASE_WRIST_5_6_INTERSECTING,
+           _geometric(6, 'RRR?RR', _base_wrist_5_6)),
     Family('scara', _ak.SCARA, _geometric(4, 'RRPR', lambda ax: [_parallel(ax, 0, 1, 2, 3)])),
     Family('cylindrical', _ak.CYLINDRICAL, _geometric(3, 'RPP', lambda ax: [
         _parallel(ax, 0, 1), _across(ax, 0, 2)])),
