@@ -14,6 +14,7 @@ import argparse
 import os
 import sys
 import time
+import timeit
 import warnings
 
 import numpy as np
@@ -23,7 +24,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from bench_fk import ikpy_chain, pinocchio_model, rtb_robot  # noqa: E402, I100
 from dh_kinematics import kinematics as kin  # noqa: E402, I201
 from dh_kinematics._native import wrap_into_limits  # noqa: E402
-from dh_kinematics.ik import solve_ik, solve_ik_numeric, structure  # noqa: E402
+from dh_kinematics.ik import solve_ik, solve_ik_batch, solve_ik_numeric, structure  # noqa: E402, E501
 from dh_kinematics.ik.analytic import free_joint_structure  # noqa: E402
 from dh_kinematics.robot_yaml import load_robot  # noqa: E402
 from dh_kinematics.transforms import rotation_vector_from_matrix  # noqa: E402
@@ -173,6 +174,29 @@ def run(n=1000, slow=100):
     return '\n'.join(lines)
 
 
+def run_batch(n=10_000, repeat=5):
+    """Return a markdown table: solve_ik_batch's closed form vs EAIK's IK in a Python loop."""
+    lines = ['| robot (closed form) | targets | solve_ik_batch solved | per target | EAIK loop, '
+             'per target (x ours) |', '|---|---|---|---|---|']
+    for name in ROBOTS:
+        robot = load_robot(name)
+        bot = eaik_robot(robot)
+        if structure(robot) is None or bot is None:
+            continue
+        rng = np.random.default_rng(3)
+        lo, hi = np.maximum(robot.lower, -np.pi), np.minimum(robot.upper, np.pi)
+        targets = kin.end_pose(robot, rng.uniform(lo, hi, (n, robot.n)))
+        frame6 = targets @ bot.T_tool_inv
+        ours = min(timeit.repeat(lambda: solve_ik_batch(robot, targets), number=1,
+                                 repeat=repeat)) / n
+        peer = min(timeit.repeat(lambda: [bot.IK(T) for T in frame6], number=1,
+                                 repeat=repeat)) / n
+        solved = solve_ik_batch(robot, targets).success.mean()
+        lines.append(f'| {name} ({structure(robot)}) | {n} | {100 * solved:.1f} % | '
+                     f'{ours * 1e6:.2f} us | {peer * 1e6:.2f} us ({peer / ours:.1f}x) |')
+    return '\n'.join(lines)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('-n', type=int, default=1000, help='targets per robot')
@@ -180,6 +204,8 @@ def main(argv=None):
                     help='targets per robot for the Python solvers (ikpy, CLIK, ikine_LM)')
     args = ap.parse_args(argv)
     print(run(args.n, args.slow))
+    print()
+    print(run_batch())
 
 
 if __name__ == '__main__':
