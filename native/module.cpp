@@ -358,6 +358,21 @@ PyObject* py_transform_ok(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   return PyBool_FromLong(transform_ok(m4(T.d()), tol));
 }
 
+// Index of the first of T (N, 4, 4) that is not a homogeneous transform within tol, or -1.
+PyObject* py_first_bad_transform(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "first_bad_transform";
+  Arr T;
+  double tol;
+  if (!nargs_is(fn, nargs, 2) || !take_f64(args[0], {-1, 4, 4}, fn, "T", T) ||
+      !take_double(args[1], fn, "tol", tol))
+    return nullptr;
+  long N = T.dim(0), bad = -1;
+  const double* p = T.d();
+  for (long k = 0; k < N && bad < 0; ++k)
+    if (!transform_ok(m4(p + 16 * k), tol)) bad = k;
+  return PyLong_FromLong(bad);
+}
+
 // -- chain ---------------------------------------------------------------------------------
 
 PyObject* py_first_bad(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
@@ -863,6 +878,7 @@ PyMethodDef methods[] = {
     FAST(matrix_from_euler_zyz, "(a (N, 3)) -> ((N, 3, 3), first bad)"),
     FAST(invert_transform, "(T (N, 4, 4), check, tol) -> ((N, 4, 4), first bad)"),
     FAST(transform_ok, "(T (4, 4), tol) -> whether T is a homogeneous transform within tol"),
+    FAST(first_bad_transform, "(T (N, 4, 4), tol) -> index of the first non-transform, or -1"),
     FAST(first_bad, "(x) -> flat index of the first non-finite entry, or -1"),
     FAST(link_transforms, "(q (N, n), params (n, 6), modified) -> A (N, n, 4, 4), eq. 3.10"),
     FAST(forward_kinematics, "(q (..., n), packed) -> frames (..., m, 4, 4), eq. 3.3"),

@@ -113,9 +113,13 @@ def check_transform(T, name='T', tol=ORTHONORMALITY_TOL):
     T : ndarray, shape (..., 4, 4), float64
 
     """
-    if isinstance(T, np.ndarray) and T.shape == (4, 4) and T.dtype == np.float64:
-        if _native.transform_ok(np.ascontiguousarray(T), tol):
-            return T
+    if isinstance(T, np.ndarray) and T.dtype == np.float64:
+        if T.shape == (4, 4):                   # the common cases, compiled
+            if _native.transform_ok(np.ascontiguousarray(T), tol):
+                return T
+        elif T.ndim == 3 and T.shape[1:] == (4, 4):
+            if _native.first_bad_transform(T, tol) < 0:
+                return T
     T = as_array(T, name, (4, 4))
     row = np.abs(T[..., 3, :] - np.array([0.0, 0.0, 0.0, 1.0])).max(axis=-1)
     if (row > tol).any():
