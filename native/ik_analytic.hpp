@@ -331,7 +331,7 @@ inline long solutions(long kind, const Model& M, const double* T_0_end, const do
   long k = candidates(kind, M, T_0_end, seed, Q.data(), free, v);
   if (k < 0) return -1;
   Scratch s(M);
-  double* q = s.q.data();
+  double* q = s.q;
   double score[MAX_SOLUTIONS];
   long m = 0;
   for (long c = 0; c < k; ++c) {

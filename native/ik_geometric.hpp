@@ -61,20 +61,19 @@ struct Chain {
 // configuration, so this is the chain of the other joints with joint `free` held at v.
 inline void chain_of(const Model& model, Chain& C, long free = -1, double v = 0.0) {
   long m = model.frames();
-  std::vector<double> frames(16 * m), q(model.n, 0.0);
+  double frames[16 * (MAX_AXES + 2)], q[MAX_AXES] = {0.0}, A[16];   // model.n <= MAX_AXES
   if (free >= 0) q[free] = v;
-  double A[16];
-  fk_into(q.data(), model, A, frames.data());
+  fk_into(q, model, A, frames);
   C.n = 0;
   for (long i = 0; i < model.n; ++i) {
     if (i == free) continue;
-    const double* F = frames.data() + 16 * (model.modified ? i + 1 : i);   // z_{i-1} or z_i
+    const double* F = frames + 16 * (model.modified ? i + 1 : i);   // z_{i-1} or z_i
     C.h[C.n] = {F[2], F[6], F[10]};
     C.r[C.n] = {F[3], F[7], F[11]};
     C.prismatic[C.n] = model.prismatic(i);
     ++C.n;
   }
-  std::copy(frames.data() + 16 * (m - 1), frames.data() + 16 * m, C.M);
+  std::copy(frames + 16 * (m - 1), frames + 16 * m, C.M);
 }
 
 // The point x moved by joint i at value q, and the direction v turned by it.

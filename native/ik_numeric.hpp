@@ -60,19 +60,39 @@ inline bool solve_spd(const double* H, const double* g, double* L, double* x, lo
   return true;
 }
 
-// Scratch arrays of one solver thread, sized for a model once.
+// Scratch arrays of one solver thread, sized for a model once: on the stack for arms of up to
+// a dozen joints (no allocation per call), on the heap beyond.
 struct Scratch {
-  std::vector<double> frames, A, J, H, L, g, dq, e, q;
-  explicit Scratch(const Model& M)
-      : frames(16 * M.frames()), A(16), J(6 * M.n), H(M.n * M.n), L(M.n * M.n), g(M.n),
-        dq(M.n), e(6), q(M.n) {}
+  static constexpr long INLINE = 640;
+  double inline_[INLINE];
+  std::vector<double> heap;
+  double *frames, *A, *J, *H, *L, *g, *dq, *e, *q;
+  explicit Scratch(const Model& M) {
+    long n = M.n, need = 16 * M.frames() + 16 + 6 * n + 2 * n * n + 3 * n + 6;
+    double* p = inline_;
+    if (need > INLINE) {
+      heap.resize(need);
+      p = heap.data();
+    }
+    frames = p;
+    A = frames + 16 * M.frames();
+    J = A + 16;
+    H = J + 6 * n;
+    L = H + n * n;
+    g = L + n * n;
+    dq = g + n;
+    e = dq + n;
+    q = e + 6;
+  }
+  Scratch(const Scratch&) = delete;
+  Scratch& operator=(const Scratch&) = delete;
 };
 
 // (|e_p|, |e_o|) of the end frame of q against Tt.
 inline void end_error_into(const double* q, const Model& M, const double* Tt, Scratch& s,
                            double& ep, double& eo) {
-  fk_into(q, M, s.A.data(), s.frames.data());
-  pose_error_into(s.frames.data() + 16 * (M.frames() - 1), Tt, s.e.data(), ep, eo);
+  fk_into(q, M, s.A, s.frames);
+  pose_error_into(s.frames + 16 * (M.frames() - 1), Tt, s.e, ep, eo);
 }
 
 struct Attempt {
@@ -89,21 +109,21 @@ inline Attempt lm_attempt(double* q, const Model& M, const double* Tt, const dou
                           const double* hi, const double* w, double tol_p, double tol_o,
                           bool position_only, long max_iterations, Scratch& s) {
   long n = M.n, m = M.frames();
-  double* J = s.J.data();
-  double* H = s.H.data();
-  double* e = s.e.data();
+  double* J = s.J;
+  double* H = s.H;
+  double* e = s.e;
   long it = 0;
   while (true) {
-    fk_into(q, M, s.A.data(), s.frames.data());
+    fk_into(q, M, s.A, s.frames);
     double ep, eo;
-    pose_error_into(s.frames.data() + 16 * (m - 1), Tt, e, ep, eo);
+    pose_error_into(s.frames + 16 * (m - 1), Tt, e, ep, eo);
     if (ep <= tol_p && (position_only || eo <= tol_o)) return {ep, eo, it, true};
     if (it >= max_iterations || !(std::isfinite(ep) && std::isfinite(eo)))
       return {ep, eo, it, false};
     it += 1;
     double E = 0.0;
     for (int r = 0; r < 6; ++r) E += 0.5 * w[r] * e[r] * e[r];
-    jacobian_into(s.frames.data(), m, M, J);
+    jacobian_into(s.frames, m, M, J);
     for (long i = 0; i < n; ++i) {
       double v = 0.0;
       for (int r = 0; r < 6; ++r) v += J[r * n + i] * w[r] * e[r];
@@ -116,7 +136,7 @@ inline Attempt lm_attempt(double* q, const Model& M, const double* Tt, const dou
       }
       H[i * n + i] += LAMBDA_0 * E + 1e-12;
     }
-    if (!solve_spd(H, s.g.data(), s.L.data(), s.dq.data(), n)) return {ep, eo, it, false};
+    if (!solve_spd(H, s.g, s.L, s.dq, n)) return {ep, eo, it, false};
     for (long i = 0; i < n; ++i) {
       q[i] += s.dq[i];
       if (M.prismatic(i)) q[i] = std::min(std::max(q[i], lo[i]), hi[i]);
@@ -190,7 +210,7 @@ inline Solve lm_solve(const double* seed, const Model& M, const double* Tt, cons
                       bool position_only, long max_iterations, int64_t first, int64_t last,
                       int64_t rs_base, double* q_out, Scratch& s) {
   long n = M.n;
-  double* q = s.q.data();
+  double* q = s.q;
   for (long i = 0; i < n; ++i) q_out[i] = seed[i];
   double best_ep = INF, best_eo = INF;
   long iters = 0;
