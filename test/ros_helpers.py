@@ -53,3 +53,21 @@ def call(node, client, request, timeout=10.0):
     future = client.call_async(request)
     assert spin_until(node, future.done, timeout), f'{client.srv_name}: no response'
     return future.result()
+
+
+def numeric_panda(tmp_path):
+    """Return the path of a Panda whose IK has no closed form (for long numerical searches).
+
+    The shipped Panda has one with joint 7 held (axes 1, 2, 3 meet, axes 5 and 6 meet); moving
+    axis 6 1 cm off axis 5 (a_5 = 0.01 m) leaves the numerical solver, whose manipulability
+    search uses its whole budget.
+    """
+    import pathlib
+    root = pathlib.Path(__file__).resolve().parent.parent
+    text = (root / 'config' / 'panda.yaml').read_text()
+    skewed = text.replace('{name: panda_joint6, type: revolute, a: 0,',
+                          '{name: panda_joint6, type: revolute, a: 0.01,')
+    assert skewed != text
+    path = tmp_path / 'panda_numeric.yaml'
+    path.write_text(skewed)
+    return str(path)

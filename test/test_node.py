@@ -12,7 +12,7 @@ import pytest
 from dh_kinematics import kinematics as kin
 from dh_kinematics.robot_yaml import load_robot
 from dh_kinematics.transforms import transform_from_position_quaternion
-from ros_helpers import call, spin_until, start_node, stop
+from ros_helpers import call, numeric_panda, spin_until, start_node, stop
 
 pytestmark = pytest.mark.ros
 
@@ -614,12 +614,13 @@ def test_documented_ik_client_example(client):
     np.testing.assert_allclose(T[:3, 2], [0, 0, -1], atol=1e-6)   # tool z points down
 
 
-def test_slow_ik_call_does_not_stall_tf(rclpy_session):
+def test_slow_ik_call_does_not_stall_tf(rclpy_session, tmp_path):
     """While an IK call spends its whole 1.5 s budget, joint states still come out as /tf."""
     from dh_kinematics_interfaces.msg import KinematicsErrorCode as E
     from dh_kinematics_interfaces.srv import SolveIK
-    p = start_node('-r', '__ns:=/stall', '-p', 'robot_config:=panda')
-    panda = load_robot('panda')
+    path = numeric_panda(tmp_path)                # no closed form: the search takes its budget
+    p = start_node('-r', '__ns:=/stall', '-p', f'robot_config:={path}')
+    panda = load_robot(path)
     c = Client(ns='/stall/dh_kinematics')
     c.pub = c.node.create_publisher(c.JointState, '/stall/joint_states', 10)
     c.ik = c.node.create_client(SolveIK, '/stall/dh_kinematics/solve_ik')

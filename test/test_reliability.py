@@ -18,7 +18,7 @@ from dh_kinematics.joint_state import JointStateMerger
 from dh_kinematics.robot_yaml import load_robot, shipped_robots
 from dh_kinematics.testing import random_float, random_joint_state
 from dh_kinematics.transforms import matrix_from_quaternion
-from ros_helpers import call, spin_until, start_node, stop
+from ros_helpers import call, numeric_panda, spin_until, start_node, stop
 
 #: Hostile JointStates sent to a live node (bench/fuzz.py raises it for the long campaign);
 #: a tenth as many hostile service requests.
@@ -255,15 +255,16 @@ def test_conflicting_publishers_latest_wins_and_a_dead_publisher_can_return(fuzz
 
 @pytest.mark.ros
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
-def test_signal_during_an_ik_call_exits_cleanly(rclpy_session, sig):
+def test_signal_during_an_ik_call_exits_cleanly(rclpy_session, sig, tmp_path):
     import rclpy
     from dh_kinematics_interfaces.srv import SolveIK
-    p = start_node('-r', f'__ns:=/sig{int(sig)}', '-p', 'robot_config:=panda')
+    path = numeric_panda(tmp_path)                # no closed form: the call runs for seconds
+    p = start_node('-r', f'__ns:=/sig{int(sig)}', '-p', f'robot_config:={path}')
     node = rclpy.create_node('sig_client')
     try:
         cli = node.create_client(SolveIK, f'/sig{int(sig)}/dh_kinematics/solve_ik')
         assert cli.wait_for_service(timeout_sec=20)
-        panda = load_robot('panda')
+        panda = load_robot(path)
         T = kin.end_pose(panda, (panda.lower + panda.upper) / 2)
         req = SolveIK.Request(prefer=SolveIK.Request.PREFER_MANIPULABILITY)
         req.target.pose.position.x, req.target.pose.position.y, req.target.pose.position.z = \
@@ -285,18 +286,19 @@ def test_signal_during_an_ik_call_exits_cleanly(rclpy_session, sig):
 
 
 @pytest.mark.ros
-def test_a_queued_ik_request_still_honours_its_timeout(rclpy_session):
+def test_a_queued_ik_request_still_honours_its_timeout(rclpy_session, tmp_path):
     """A short request behind a long one (all workers busy) answers within its own budget."""
     import rclpy
     from dh_kinematics_interfaces.msg import KinematicsErrorCode as E
     from dh_kinematics_interfaces.srv import SolveIK
     from dh_kinematics.ros.conversions import pose_from_matrix
-    p = start_node('-r', '__ns:=/queue', '-p', 'robot_config:=panda')
+    path = numeric_panda(tmp_path)                # no closed form: searches take their budget
+    p = start_node('-r', '__ns:=/queue', '-p', f'robot_config:={path}')
     node = rclpy.create_node('queue_client')
     try:
         cli = node.create_client(SolveIK, '/queue/dh_kinematics/solve_ik')
         assert cli.wait_for_service(timeout_sec=20)
-        panda = load_robot('panda')
+        panda = load_robot(path)
         q = (panda.lower + panda.upper) / 2
         warm = SolveIK.Request()
         warm.target.pose = pose_from_matrix(kin.end_pose(panda, q))
@@ -562,7 +564,7 @@ def test_sigint_under_stream_and_ik_load_exits_without_errors(rclpy_session):
 
 
 @pytest.mark.ros
-def test_ik_stays_available_under_long_searches(rclpy_session):
+def test_ik_stays_available_under_long_searches(rclpy_session, tmp_path):
     """Two clients keep 4 s searches in flight: short requests still answer within 1 s.
 
     Panda (numerical IK). Ordinary 0.05 s requests come back SUCCESS, an unattainable
@@ -573,8 +575,9 @@ def test_ik_stays_available_under_long_searches(rclpy_session):
     from dh_kinematics_interfaces.msg import KinematicsErrorCode as E
     from dh_kinematics_interfaces.srv import ComputeFK, SolveIK
     from dh_kinematics.ros.conversions import pose_from_matrix
-    panda = load_robot('panda')
-    p = start_node('-r', '__ns:=/avail', '-p', 'robot_config:=panda')
+    path = numeric_panda(tmp_path)                # no closed form: searches take their budget
+    panda = load_robot(path)
+    p = start_node('-r', '__ns:=/avail', '-p', f'robot_config:={path}')
     node = rclpy.create_node('availability_client')
     ik = node.create_client(SolveIK, '/avail/dh_kinematics/solve_ik')
     fk = node.create_client(ComputeFK, '/avail/dh_kinematics/compute_fk')
