@@ -27,7 +27,10 @@ from common import NodeUnderTest, spin_for  # noqa: E402
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument('--robot', default='panda')
+    ap.add_argument('--robot', default='panda',
+                    help='robot name or YAML; it must have no closed form for the searches to '
+                    'last (the shipped Panda has one since issue 16, by its free joint 7: use '
+                    'a variant such as test/ros_helpers.numeric_panda writes)')
     ap.add_argument('--long', type=int, default=3, help='clients keeping a long search')
     ap.add_argument('--long-timeout', type=float, default=10.0)
     ap.add_argument('--short', type=int, default=20, help='ordinary requests to time')
