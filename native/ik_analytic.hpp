@@ -234,6 +234,7 @@ inline long rrp_spherical_wrist(const Model& M, const double* T, double theta4_f
 // describes the other n - 1 joints: a 7-DOF arm's free joint, as IKFast's and EAIK's).
 inline long geometric_candidates(long kind, const Model& M, const double* T_0_end,
                                  const double* seed, double* Q, long free = -1, double v = 0.0) {
+  if (M.n > MAX_AXES - 1) return 0;          // the chain arrays' size (families have <= 7)
   Chain C;
   chain_of(M, C, free, v);
   Motion G = motion_of(C, T_0_end);

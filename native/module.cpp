@@ -91,6 +91,10 @@ bool convert(PyObject* o, int typenum, const char* fn, const char* name, Arr& ou
       return true;
     }
   }
+  if (PyComplex_Check(o) || PyArray_IsScalar(o, ComplexFloating)) {   // numpy would warn only
+    PyErr_Format(PyExc_TypeError, "%s: %s: expected real numbers, got a complex one", fn, name);
+    return false;
+  }
   out.a = reinterpret_cast<PyArrayObject*>(PyArray_FROM_OTF(o, typenum, NPY_ARRAY_IN_ARRAY));
   if (!out.a) prefix_error(fn, name);
   return out.a != nullptr;
@@ -122,6 +126,11 @@ bool take_f64(PyObject* o, std::initializer_list<long> want, const char* fn, con
 }
 
 bool take_double(PyObject* o, const char* fn, const char* name, double& v) {
+  if (PyComplex_Check(o) || PyArray_IsScalar(o, ComplexFloating) ||
+      (PyArray_Check(o) && PyArray_ISCOMPLEX(reinterpret_cast<PyArrayObject*>(o)))) {
+    PyErr_Format(PyExc_TypeError, "%s: %s: expected a real number, got a complex one", fn, name);
+    return false;
+  }
   v = PyFloat_AsDouble(o);
   if (v == -1.0 && PyErr_Occurred()) {
     prefix_error(fn, name);

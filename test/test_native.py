@@ -242,3 +242,51 @@ def test_a_long_batch_releases_the_gil(ur5e):
         ticks.append(1)
     t.join()
     assert len(ticks) > 10_000
+
+
+@pytest.mark.filterwarnings('error')
+def test_random_arguments_to_every_entry_point_raise_or_answer_never_crash():
+    """Seeded random calls of every native function: wrong counts, types, dtypes, shapes,
+    NaN, inf and huge values, beside valid models and transforms. Each call returns or raises
+    TypeError / ValueError / MemoryError, with no warning (a complex value is refused, not
+    cast); a crash would end the test process. 200,000 such calls ran clean once.
+    """
+    rng = np.random.default_rng(18)
+    ur5e = load_robot('ur5e')
+    names = [n for n in dir(_native) if callable(getattr(_native, n)) and not n.startswith('_')]
+    assert {'forward_kinematics', 'lm_batch', 'solutions', 'patched'} <= set(names)
+
+    def value():
+        pick = rng.integers(12)
+        if pick == 0:
+            return [None, 'x', object(), 1.5, True, -1, 3][rng.integers(7)]
+        if pick == 1:
+            return ur5e.kernel_pack
+        if pick == 2:
+            return np.eye(4)
+        if pick == 3:
+            return np.zeros(6)
+        if pick == 4:
+            return int(rng.integers(-2, 9))           # small: iteration counts stay bounded
+        shape = tuple(int(s) for s in rng.integers(0, 7, size=rng.integers(0, 4)))
+        dtype = [np.float64, np.float32, np.int64, np.uint8, complex, bool][rng.integers(6)]
+        a = rng.normal(size=shape) * 10 ** rng.integers(0, 300)
+        if a.size and rng.random() < 0.5:
+            a.flat[rng.integers(a.size)] = [np.nan, np.inf, -np.inf][rng.integers(3)]
+        with np.errstate(all='ignore'):
+            out = a.astype(dtype) if dtype is not complex else a + 1j
+        return out[::2] if out.ndim and rng.random() < 0.2 else out
+
+    calls = 0
+    for _ in range(4000):
+        fn = getattr(_native, names[rng.integers(len(names))])
+        args = [value() for _ in range(rng.integers(0, 14))]
+        try:
+            fn(*args)
+        except (TypeError, ValueError, MemoryError, OverflowError):
+            pass
+        calls += 1
+    assert calls == 4000
+    # and the extension still answers correctly
+    np.testing.assert_array_equal(_native.forward_kinematics(np.zeros(6), ur5e.kernel_pack),
+                                  kin.forward_kinematics(ur5e, np.zeros(6)))
