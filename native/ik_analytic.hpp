@@ -17,11 +17,11 @@ enum Family : long { PLANAR_2R = 1, PLANAR_3R = 2, UR = 3, SPHERICAL_WRIST = 4,
                      RRP_SPHERICAL_WRIST = 5, WRIST_2_3_PARALLEL = 6,
                      WRIST_1_2_INTERSECTING = 7, THREE_PARALLEL = 8, SCARA = 9,
                      CYLINDRICAL = 10, CARTESIAN = 11, BASE_WRIST_4_5_PARALLEL = 12,
-                     BASE_WRIST_5_6_INTERSECTING = 13 };
+                     BASE_WRIST_5_6_INTERSECTING = 13, WRIST_GENERAL = 14 };
 constexpr long FAMILY_CODES[] = {PLANAR_2R, PLANAR_3R, UR, SPHERICAL_WRIST, RRP_SPHERICAL_WRIST,
                                  WRIST_2_3_PARALLEL, WRIST_1_2_INTERSECTING, THREE_PARALLEL,
                                  SCARA, CYLINDRICAL, CARTESIAN, BASE_WRIST_4_5_PARALLEL,
-                                 BASE_WRIST_5_6_INTERSECTING};
+                                 BASE_WRIST_5_6_INTERSECTING, WRIST_GENERAL};
 inline long family_joints(long kind) {
   switch (kind) {
     case PLANAR_2R: case CYLINDRICAL: case CARTESIAN: return kind == PLANAR_2R ? 2 : 3;
@@ -29,7 +29,7 @@ inline long family_joints(long kind) {
     case SCARA: return 4;
     case UR: case SPHERICAL_WRIST: case RRP_SPHERICAL_WRIST: case WRIST_2_3_PARALLEL:
     case WRIST_1_2_INTERSECTING: case THREE_PARALLEL: case BASE_WRIST_4_5_PARALLEL:
-    case BASE_WRIST_5_6_INTERSECTING: return 6;
+    case BASE_WRIST_5_6_INTERSECTING: case WRIST_GENERAL: return 6;
     default: return -1;
   }
 }
@@ -261,6 +261,7 @@ inline long geometric_candidates(long kind, const Model& M, const double* T_0_en
   switch (kind) {
     case WRIST_2_3_PARALLEL: k = wrist_2_3_parallel(C, G, s, out); break;
     case WRIST_1_2_INTERSECTING: k = wrist_1_2_intersecting(C, G, s, out); break;
+    case WRIST_GENERAL: k = wrist_general(C, G, s, out); break;
     case THREE_PARALLEL: k = three_parallel(C, G, s, out); break;
     case SCARA: k = scara(C, G, s, out); break;
     case CYLINDRICAL: k = cylindrical(C, G, s, out); break;

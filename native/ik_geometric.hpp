@@ -9,6 +9,7 @@
 #pragma once
 
 #include <array>
+#include <utility>
 
 #include "ik_numeric.hpp"
 
@@ -275,6 +276,160 @@ inline long wrist_2_3_parallel(const Chain& C, const Motion& G, const double* se
       long base = k;
       wrist(C, 3, W, seed[3], Q, n, base, k);
     }
+  }
+  return k;
+}
+
+// Axes 4, 5, 6 meet at c0, any positioning arm (Pieper's condition; axis 1 not parallel to
+// axis 2). Rotating about axis 1 keeps a point's height h_1 . (x - r_1) and its distance to
+// r_1, so u = g_2 g_3 c0 must have those of c_t: two equations a_i c_2 + b_i s_2 = g_i whose
+// coefficients are affine in (cos q_3, sin q_3). Eliminating q_2 leaves a trigonometric
+// polynomial of degree 4 in q_3 (Pieper's quartic), whose roots are bracketed on a grid and
+// refined by bisection; q_2 then solves the 2 x 2 system, q_1 is SP1, and the wrist as above.
+struct PieperRow {
+  double a, b, g;
+};
+
+inline void pieper_rows(const Chain& C, const Vec& c0, const Vec& ct, double q3, PieperRow& e1,
+                        PieperRow& e2) {
+  const Vec &h1 = C.h[0], &r1 = C.r[0], &h2 = C.h[1], &r2 = C.r[1];
+  Vec v = move(C, 2, q3, c0) - r2;                 // w - r_2, w = g_3 c0
+  Vec vpar = dot(v, h2) * h2, vperp = v - vpar, hv = cross(h2, v);
+  Vec d = r2 - r1, t = ct - r1;
+  // height: h1 . (d + R_2 v) = h1 . t
+  e1 = {dot(h1, vperp), dot(h1, hv), dot(h1, t) - dot(h1, d) - dot(h1, vpar)};
+  // distance: |v|^2 + |d|^2 + 2 d . R_2 v = |t|^2
+  e2 = {2.0 * dot(d, vperp), 2.0 * dot(d, hv),
+        dot(t, t) - dot(v, v) - dot(d, d) - 2.0 * dot(d, vpar)};
+}
+
+inline double pieper_residual(const Chain& C, const Vec& c0, const Vec& ct, double q3) {
+  PieperRow e1, e2;
+  pieper_rows(C, c0, ct, q3, e1, e2);
+  double det = e1.a * e2.b - e2.a * e1.b;
+  double x = e1.g * e2.b - e2.g * e1.b, y = e1.a * e2.g - e2.a * e1.g;
+  return x * x + y * y - det * det;                 // zero where (c_2, s_2) is a unit vector
+}
+
+// A trigonometric polynomial of degree 4, sum a_k cos kx + b_k sin kx, and its derivative.
+struct Trig4 {
+  double a[5], b[5];
+  double value(double x, double& slope) const {
+    double c = std::cos(x), s = std::sin(x), ck = 1.0, sk = 0.0, f = a[0];
+    slope = 0.0;
+    for (int k = 1; k <= 4; ++k) {
+      double t = ck * c - sk * s;
+      sk = sk * c + ck * s;
+      ck = t;
+      f += a[k] * ck + b[k] * sk;
+      slope += k * (b[k] * ck - a[k] * sk);
+    }
+    return f;
+  }
+};
+
+constexpr int PIEPER_GRID = 180;
+
+// The real roots of p in [-pi, pi): sign changes on a grid (its points turned by a rotation,
+// no trigonometric call each), refined by safeguarded Newton steps; two roots within a step
+// and double roots are found at the extremum between (where the slope changes sign).
+inline int trig4_roots(const Trig4& p, double* roots, int most) {
+  double scale = 0.0, d;
+  for (int k = 0; k <= 4; ++k)
+    scale = std::max(scale, std::max(std::fabs(p.a[k]), std::fabs(p.b[k])));
+  if (scale == 0.0) return 0;
+  constexpr int N = PIEPER_GRID;
+  double step = TWO_PI / N, cs = std::cos(step), sn = std::sin(step), f[N + 1], g[N + 1];
+  double c = -1.0, s = 0.0;                       // x = -pi
+  for (int i = 0; i <= N; ++i) {
+    double ck = 1.0, sk = 0.0, v = p.a[0], slope = 0.0;
+    for (int k = 1; k <= 4; ++k) {
+      double t = ck * c - sk * s;
+      sk = sk * c + ck * s;
+      ck = t;
+      v += p.a[k] * ck + p.b[k] * sk;
+      slope += k * (p.b[k] * ck - p.a[k] * sk);
+    }
+    f[i] = v;
+    g[i] = slope;
+    double t = c * cs - s * sn;
+    s = s * cs + c * sn;
+    c = t;
+  }
+  // a root of p (on_slope: of p') in [a, b], where it changes sign
+  auto refine = [&](double a, double b, bool on_slope) {
+    auto h = [&](double x) {
+      double sl, v = p.value(x, sl);
+      if (!on_slope) return std::make_pair(v, sl);
+      double e = 1e-7, sp, sm;                    // p'' by a central difference
+      p.value(x + e, sp);
+      p.value(x - e, sm);
+      return std::make_pair(sl, (sp - sm) / (2 * e));
+    };
+    double fa = h(a).first, x = 0.5 * (a + b);
+    for (int it = 0; it < 60; ++it) {
+      auto [fx, dx] = h(x);
+      if (fx == 0.0) return x;
+      if ((fx < 0.0) == (fa < 0.0)) { a = x; fa = fx; } else { b = x; }
+      double xn = dx != 0.0 ? x - fx / dx : 0.5 * (a + b);
+      if (!(xn > a && xn < b)) xn = 0.5 * (a + b);   // Newton left the bracket: bisect
+      if (std::fabs(xn - x) < 1e-15 * std::max(1.0, std::fabs(x)) || b - a < 1e-15) return xn;
+      x = xn;
+    }
+    return x;
+  };
+  int n = 0;
+  for (int i = 0; i < N && n < most; ++i) {
+    double x0 = -M_PI + i * step;
+    if (f[i] == 0.0) {
+      roots[n++] = x0;
+    } else if ((f[i] < 0.0) != (f[i + 1] < 0.0) && f[i + 1] != 0.0) {
+      roots[n++] = refine(x0, x0 + step, false);
+    } else if ((g[i] < 0.0) != (g[i + 1] < 0.0)) {      // an extremum in between
+      double x = refine(x0, x0 + step, true), fx = p.value(x, d);
+      if ((fx < 0.0) != (f[i] < 0.0) && n + 1 < most) {   // two roots within the step
+        roots[n++] = refine(x0, x, false);
+        roots[n++] = refine(x, x0 + step, false);
+      } else if (std::fabs(fx) < 1e-9 * scale) {          // touching zero: a double root
+        roots[n++] = x;
+      }
+    }
+  }
+  return n;
+}
+
+inline long wrist_general(const Chain& C, const Motion& G, const double* seed, double* Q) {
+  long n = C.n, k = 0;
+  Vec c0 = meeting_point(C.r[3], C.h[3], C.r[4], C.h[4]);
+  Vec ct = G(c0);
+  Trig4 p = {};                                    // exact from 9 samples (degree 4 < 9 / 2)
+  for (int j = 0; j < 9; ++j) {
+    double x = TWO_PI * j / 9.0, fj = pieper_residual(C, c0, ct, x);
+    p.a[0] += fj / 9.0;
+    for (int m = 1; m <= 4; ++m) {
+      p.a[m] += 2.0 * fj * std::cos(m * x) / 9.0;
+      p.b[m] += 2.0 * fj * std::sin(m * x) / 9.0;
+    }
+  }
+  double roots[16];
+  int nr = trig4_roots(p, roots, 16);
+  const Vec &h1 = C.h[0], &r1 = C.r[0], &h2 = C.h[1], &r2 = C.r[1];
+  for (int j = 0; j < nr && k < MAX_SOLUTIONS; ++j) {
+    double q3 = roots[j];
+    PieperRow e1, e2;
+    pieper_rows(C, c0, ct, q3, e1, e2);
+    double det = e1.a * e2.b - e2.a * e1.b;
+    if (std::fabs(det) < 1e-14) continue;
+    double q2 = std::atan2((e1.a * e2.g - e2.a * e1.g) / det, (e1.g * e2.b - e2.g * e1.b) / det);
+    Vec u = r2 + rotate(h2, q2, move(C, 2, q3, c0) - r2);
+    double* row = Q + n * k;
+    std::copy(seed, seed + n, row);
+    row[0] = sp1(u - r1, ct - r1, h1, seed[0]);
+    row[1] = q2;
+    row[2] = q3;
+    Rot W = remaining_rotation(C, G, row, 3);
+    long base = k;
+    wrist(C, 3, W, seed[3], Q, n, base, k);
   }
   return k;
 }

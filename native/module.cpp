@@ -943,6 +943,7 @@ PyMODINIT_FUNC PyInit__native(void) {
       PyModule_AddIntConstant(m, "CARTESIAN", CARTESIAN) < 0 ||
       PyModule_AddIntConstant(m, "BASE_WRIST_4_5_PARALLEL", BASE_WRIST_4_5_PARALLEL) < 0 ||
       PyModule_AddIntConstant(m, "BASE_WRIST_5_6_INTERSECTING", BASE_WRIST_5_6_INTERSECTING) < 0 ||
+      PyModule_AddIntConstant(m, "WRIST_GENERAL", WRIST_GENERAL) < 0 ||
       PyModule_AddIntConstant(m, "VALUE_COLUMNS", VALUE_COLUMNS) < 0 ||
       PyModule_AddObject(m, "CODES", codes) < 0 ||
       PyModule_AddObject(m, "LAMBDA_0", PyFloat_FromDouble(LAMBDA_0)) < 0) {

@@ -356,3 +356,38 @@ def test_arms_whose_first_three_axes_meet(rows, family):
         for s in res.solutions:
             assert _pose_error(r, s, T) < 1e-9
         assert min(_wrapped(r, s, q) for s in res.solutions) < 1e-7
+
+
+@pytest.mark.parametrize('table_seed', [5, 6, 7])
+def test_pieper_general_case_against_eaik(table_seed):
+    """Spherical wrist on a positioning arm with no parallel or meeting axes (random link
+    lengths and twists, seeded): Pieper's quartic (wrist_general). 2,000 configurations: the
+    generating joints among the solutions, all FK-checked, every in-limit EAIK solution
+    (EAIK's 6R-SPHERICAL_NO_PARALLEL_NO_INTERSECTING) among ours.
+    """
+    pytest.importorskip('eaik.IK_DH')
+    g = np.random.default_rng(table_seed)
+    rows = [(g.uniform(0.05, 0.4), g.uniform(-math.pi, math.pi), g.uniform(0.05, 0.4), 0)
+            for _ in range(3)] + [(0, HP, 0.4, 0), (0, -HP, 0, 0), (0, 0, 0.1, 0)]
+    r = _robot('pieper', rows, [(-math.pi, math.pi)] * 6)
+    assert structure(r) == 'wrist_general', explain(r)
+    bot = _eaik(r)
+    rng = np.random.default_rng(table_seed + 100)
+    checked = 0
+    for _ in range(2000):
+        q = rng.uniform(-math.pi, math.pi, 6)
+        T = kin.end_pose(r, q)
+        res = solve_ik(r, T, seed=rng.uniform(-math.pi, math.pi, 6))
+        assert res.success and res.solver == 'analytic:wrist_general'
+        for s in res.solutions:
+            assert _pose_error(r, s, T) < 1e-9
+        assert min(_wrapped(r, s, q) for s in res.solutions) < 1e-7
+        # EAIK marks this family's answers least-squares and returns wrong ones beside the
+        # right: its answers that pass FK must be ours
+        for qe in np.atleast_2d(bot.IK(T).Q):
+            if _pose_error(r, qe, T) > 1e-7:
+                continue
+            # near a positioning singularity 1e-7 of pose is more than 1e-6 of joint angle
+            assert min(_wrapped(r, s, qe) for s in res.solutions) < 1e-4
+            checked += 1
+    assert checked > 2000

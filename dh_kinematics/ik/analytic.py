@@ -294,6 +294,14 @@ def _base_wrist_5_6(ax):
     return head + [_off_axis(ax, 3, _meet(ax, 4, 5), 'meeting point of axes 5 and 6')]
 
 
+def _wrist_general(ax):
+    """Return Pieper's condition alone: axes 4, 5, 6 meet; axis 1 not parallel to axis 2."""
+    head = [_not_parallel(ax, 0, 1)] + _meet3(ax, 3, 4, 5)
+    if not all(ok for _, ok, _ in head):
+        return head
+    return head + [_off_axis(ax, 2, _meet(ax, 3, 4), 'wrist centre')]
+
+
 def _det(ax):
     d = abs(float(np.linalg.det(ax.h[:3])))
     return [_cond('axes 1, 2, 3 independent', d > 1e-6, f'det {d:.3g}')]
@@ -340,6 +348,8 @@ FAMILIES: Tuple[Family, ...] = (
            _geometric(6, 'RRRRRR', _base_wrist_4_5)),
     Family('base_wrist_5_6_intersecting', _ak.BASE_WRIST_5_6_INTERSECTING,
            _geometric(6, 'RRR?RR', _base_wrist_5_6)),
+    # Pieper's general case last among the 6R wrists: its root search costs more
+    Family('wrist_general', _ak.WRIST_GENERAL, _geometric(6, 'RRRRRR', _wrist_general)),
     Family('scara', _ak.SCARA, _geometric(4, 'RRPR', lambda ax: [_parallel(ax, 0, 1, 2, 3)])),
     Family('cylindrical', _ak.CYLINDRICAL, _geometric(3, 'RPP', lambda ax: [
         _parallel(ax, 0, 1), _across(ax, 0, 2)])),
