@@ -382,7 +382,12 @@ _cache = {}
 
 def structure(robot: Robot) -> Optional[str]:
     """Return the name of the closed form that applies to ``robot``, or None (cached)."""
-    return _cached(_cache, robot, _structure)
+    try:
+        return robot.__dict__['_structure']       # the model is immutable: once per object
+    except KeyError:
+        kind = _cached(_cache, robot, _structure)
+        robot.__dict__['_structure'] = kind
+        return kind
 
 
 #: Values a held joint is tried at: a chain that decomposes at all of them does so for any.

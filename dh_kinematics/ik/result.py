@@ -31,7 +31,7 @@ class Prefer(enum.Enum):
     MANIPULABILITY = 2
 
 
-@dataclass
+@dataclass(slots=True)
 class IKResult:
     """Outcome of an IK call.
 

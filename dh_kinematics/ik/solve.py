@@ -136,7 +136,8 @@ def solve_ik(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = No
     solution within the limits gives the answer and its solutions.
     """
     t0 = time.perf_counter()
-    check_positive(timeout=timeout)
+    if timeout is not DEFAULT_TIMEOUT:
+        check_positive(timeout=timeout)
     res = solve_closed_form(robot, T_0_target, seed, position_tolerance, orientation_tolerance,
                             position_only, prefer, free_value)
     if res is not None:
