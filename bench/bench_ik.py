@@ -102,6 +102,40 @@ def eaik_robot(robot):
     return bot
 
 
+_IKGEO_FAMILY = {'ur': 'three_parallel_two_intersecting',
+                 'three_parallel': 'three_parallel_two_intersecting',
+                 'spherical_wrist': 'spherical_two_parallel',
+                 'wrist_2_3_parallel': 'spherical_two_parallel',
+                 'wrist_1_2_intersecting': 'spherical_two_intersecting',
+                 'wrist_general': 'spherical'}
+
+
+def ikgeo_robot(robot):
+    """Return (ik-geo's robot, its zero-configuration rotation) for a 6R family it has, or None.
+
+    ik-geo takes the axes h_i and the offsets p_{i-1,i} at q = 0 (its frames keep the base's
+    orientation, so targets are given as R M^T, transposed: its row order), with the points of
+    a spherical wrist's axes (or of UR's axes 5 and 6) at their meeting point.
+    """
+    try:
+        from ik_geo import Robot as IkGeo
+    except ImportError:
+        return None
+    from dh_kinematics.ik.analytic import _meet, axes_at_zero
+    fam = _IKGEO_FAMILY.get(structure(robot) or '')
+    if fam is None or robot.is_prismatic.any():
+        return None
+    ax = axes_at_zero(robot)
+    M = kin.end_pose(robot, np.zeros(6))
+    pts = [np.zeros(3)] + list(ax.r) + [M[:3, 3]]
+    if fam.startswith('spherical'):
+        pts[4] = pts[5] = pts[6] = _meet(ax, 3, 4)
+    else:
+        pts[5] = pts[6] = _meet(ax, 4, 5)
+    P = [list(map(float, pts[i + 1] - pts[i])) for i in range(7)]
+    return getattr(IkGeo, fam)([list(map(float, h)) for h in ax.h], P), M[:3, :3]
+
+
 def solvers_for(robot):
     """Return {label: (solve(T, seed) -> q, slow[, prepare(targets)])} for ours and peers."""
     out = {}
@@ -118,6 +152,13 @@ def solvers_for(robot):
         # its targets are frame 6 (tool removed before the timing)
         out['EAIK 1.2 IK (its call alone, all solutions, no FK check)'] = (
             lambda T, s: bot.IK(T).Q, False, lambda targets: targets @ bot.T_tool_inv)
+    geo = ikgeo_robot(robot)
+    if geo is not None:
+        g, R_M = geo
+        out['ik-geo get_ik (its call alone, all solutions, no FK check)'] = (
+            lambda T, s: np.array([q for q, ls in g.get_ik(*T) if not ls]).reshape(-1, 6),
+            False, lambda targets: [((T[:3, :3] @ R_M.T).T.tolist(), T[:3, 3].tolist())
+                                    for T in targets])
     out['dh_kinematics numeric (5 ms cap)'] = (
         lambda T, s: solve_ik_numeric(robot, T, seed=s, timeout=CAP).q, False)
     try:

@@ -93,22 +93,40 @@ def solve_closed_form(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayL
                     solutions=sols, within_limits=flags, solver=solver)
 
 
-#: Step of the free-joint search of :func:`solve_ik` (radians, or metres for a prismatic joint).
+#: Finest step of the free-joint search of :func:`solve_ik` (radians, or metres).
 FREE_STEP = 0.05
+
+
+def _free_values(v0, lo, hi):
+    """Yield the free joint's values to try: the seed's, then coarse to fine.
+
+    Steps 0.8 rad halving down to FREE_STEP, each pass nearest the seed's value first and
+    only values not tried before.
+    """
+    yield v0
+    step, levels = 0.8, []
+    while step >= FREE_STEP * 0.99:
+        levels.append(step)
+        step /= 2
+    for i, step in enumerate(levels):
+        k = 1
+        while v0 + k * step <= hi or v0 - k * step >= lo:
+            if i == 0 or k % 2:                       # new at this level
+                for v in (v0 + k * step, v0 - k * step):
+                    if lo <= v <= hi:
+                        yield v
+            k += 1
 
 
 def _search_free_joint(robot, T, seed, k, deadline, args):
     """Return the solve at the first value of joint k (from the seed's out) with an answer."""
-    lo, hi, v0 = robot.lower[k], robot.upper[k], min(max(seed[k], robot.lower[k]),
-                                                     robot.upper[k])
-    for i in range(int((hi - lo) / FREE_STEP) + 2):
+    lo, hi = robot.lower[k], robot.upper[k]
+    for v in _free_values(min(max(seed[k], lo), hi), lo, hi):
         if time.perf_counter() > deadline:
             return None
-        for v in ((v0,) if i == 0 else (v0 + i * FREE_STEP, v0 - i * FREE_STEP)):
-            if lo <= v <= hi:
-                res = solve_closed_form(robot, T, seed, *args, free_value=v)
-                if res is not None and res.success:
-                    return res
+        res = solve_closed_form(robot, T, seed, *args, free_value=v)
+        if res is not None and res.success:
+            return res
     return None
 
 
@@ -131,9 +149,9 @@ def solve_ik(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = No
 
     A 7-DOF arm with a free joint (:func:`.analytic.free_joint_structure`): with
     ``free_value`` every solution with the free joint held there (:func:`solve_closed_form`);
-    without, the free joint is searched from the seed's value outwards (steps of
-    :data:`FREE_STEP` within its limits, until the timeout) and the first value with a
-    solution within the limits gives the answer and its solutions.
+    without, the free joint is searched from the seed's value outwards, coarse to fine
+    (down to :data:`FREE_STEP`, within its limits, until the timeout), and the first value
+    with a solution within the limits gives the answer and its solutions.
     """
     t0 = time.perf_counter()
     if timeout is not DEFAULT_TIMEOUT:
