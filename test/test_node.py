@@ -728,3 +728,37 @@ def test_timeout_above_max_ik_timeout_is_refused(client):
     res = call(client.node, client.ik, req)
     assert res.error_code.val == E.INVALID_REQUEST
     assert 'timeout 11 s exceeds max_ik_timeout 10 s' in res.message, res.message
+
+
+@pytest.mark.parametrize('robot_name,solver,q', [
+    ('kuka_kr5', 'analytic:wrist_2_3_parallel', [0.3, -0.5, 0.8, 0.4, 0.6, -0.2]),
+    ('panda', 'analytic:base_wrist_5_6_intersecting', [0.3, -0.5, 0.2, -2.0, 0.1, 1.8, 0.4]),
+])
+def test_the_node_serves_the_geometric_closed_forms(rclpy_session, robot_name, solver, q):
+    """SolveIK with all_solutions on a KR5 (geometric family, answered in the node) and a
+    Panda (its free joint searched in the IK worker): every solution reaches the target.
+    """
+    from dh_kinematics_interfaces.msg import KinematicsErrorCode as E
+    from dh_kinematics_interfaces.srv import SolveIK
+    robot = load_robot(robot_name)
+    p = start_node('-r', f'__ns:=/geo_{robot_name}', '-p', f'robot_config:={robot_name}')
+    c = Client(ns=f'/geo_{robot_name}/dh_kinematics')
+    cli = c.node.create_client(SolveIK, f'/geo_{robot_name}/dh_kinematics/solve_ik')
+    try:
+        assert cli.wait_for_service(timeout_sec=30)
+        T = kin.end_pose(robot, q)
+        req = SolveIK.Request(all_solutions=True)
+        req.target.pose = _pose_msg(T)
+        req.seed.name = list(robot.joint_names)
+        req.seed.position = [float(v) + 0.1 for v in q]
+        req.timeout.nanosec = 500_000_000
+        res = call(c.node, cli, req, timeout=30)
+        assert res.error_code.val == E.SUCCESS, res.message
+        assert res.solver == solver and len(res.solutions) >= 2
+        for js in res.solutions:
+            P = kin.end_pose(robot, np.array(js.position))
+            assert np.abs(P - T).max() < 1e-9
+    finally:
+        c.node.destroy_node()
+        code, _, err = stop(p)
+    assert code == 0, err
