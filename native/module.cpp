@@ -14,6 +14,7 @@
 #include <numpy/arrayobject.h>
 
 #include <array>
+#include <chrono>
 #include <iterator>
 #include <string>
 #include <vector>
@@ -789,6 +790,53 @@ PyObject* py_solutions(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   return tuple_of({Q.release(), ep.release(), eo.release(), inside.release()});
 }
 
+// The first of `values` for which joint `free_index` held there gives a closed-form solution
+// within the limits, or -1; -2 when `budget` seconds ran out first (the free-joint search of
+// solve_ik, one compiled loop instead of a Python call per value).
+PyObject* py_free_search(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "free_search";
+  Arr seed, packed, T, lo, hi, values;
+  Model M;
+  int64_t kind, free;
+  double tol_p, tol_o, budget;
+  bool position_only;
+  if (!nargs_is(fn, nargs, 12) || !take_f64(args[3], {-1}, fn, "seed", seed) ||
+      !take_int(args[9], fn, "free_index", free))
+    return nullptr;
+  long n = seed.dim(0);
+  if (free < 0 || free >= n)
+    return PyErr_Format(PyExc_ValueError, "%s: free_index %lld is not a joint index 0..%ld",
+                        fn, static_cast<long long>(free), n - 1);
+  if (!take_family(args[0], n, fn, kind, free) || !take_model(args[1], n, fn, packed, M) ||
+      !take_f64(args[2], {4, 4}, fn, "T_0_end", T) || !take_f64(args[4], {n}, fn, "lo", lo) ||
+      !take_f64(args[5], {n}, fn, "hi", hi) || !take_double(args[6], fn, "tol_p", tol_p) ||
+      !take_double(args[7], fn, "tol_o", tol_o) ||
+      !take_bool(args[8], fn, "position_only", position_only) ||
+      !take_f64(args[10], {-1}, fn, "values", values) ||
+      !take_double(args[11], fn, "budget", budget))
+    return nullptr;
+  long found = -1;
+  {
+    NoGil nogil(true);
+    auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(budget);
+    double out[MAX_SOLUTIONS * MAX_AXES], ep[MAX_SOLUTIONS], eo[MAX_SOLUTIONS];
+    bool ins[MAX_SOLUTIONS];
+    for (long i = 0; i < values.size() && found == -1; ++i) {
+      if (i > 0 && std::chrono::steady_clock::now() > end) {
+        found = -2;
+        break;
+      }
+      double v = values.d()[i];
+      if (!std::isfinite(v)) continue;
+      long m = solutions(kind, M, T.d(), seed.d(), lo.d(), hi.d(), tol_p, tol_o, position_only,
+                         false, out, ep, eo, ins, static_cast<long>(free), v);
+      for (long j = 0; j < m && found == -1; ++j)
+        if (ins[j]) found = i;
+    }
+  }
+  return PyLong_FromLong(found);
+}
+
 // For each target k of T (N, 4, 4): the best closed-form solution within the limits
 // (closest to seeds[k], or with path to the previous answer), and whether there is one.
 PyObject* py_solutions_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
@@ -906,6 +954,9 @@ PyMethodDef methods[] = {
     FAST(solutions, "(kind, packed, T_0_end, seed, lo, hi, tol_p, tol_o, position_only, "
                     "farthest_from_limits[, free_index, free_value]) -> (Q, |e_p|, |e_o|, "
                     "within limits)"),
+    FAST(free_search, "(kind, packed, T, seed, lo, hi, tol_p, tol_o, position_only, "
+                      "free_index, values, budget) -> first value index with a solution, -1 "
+                      "(none), -2 (out of time)"),
     FAST(solutions_batch, "(kind, packed, T (N, 4, 4), seeds (N, n), lo, hi, tol_p, tol_o, "
                           "position_only, path) -> (Q (N, n), found (N,))"),
     FAST(patched, "(template, row_at, rows, values, stamp_at, sec, nanosec) -> bytes"),

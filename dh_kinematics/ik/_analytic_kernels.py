@@ -15,7 +15,7 @@ an unknown code or a model with another number of joints.
 """
 
 from .._native import (BASE_WRIST_4_5_PARALLEL, BASE_WRIST_5_6_INTERSECTING, candidates,
-                       CARTESIAN, CODES, CYLINDRICAL, MAX_SOLUTIONS, PLANAR_2R,
+                       CARTESIAN, CODES, CYLINDRICAL, free_search, MAX_SOLUTIONS, PLANAR_2R,
                        PLANAR_3R, RRP_SPHERICAL_WRIST, SCARA, solutions, SPHERICAL_WRIST,
                        THREE_PARALLEL, UR, WRIST_1_2_INTERSECTING, WRIST_2_3_PARALLEL,
                        WRIST_GENERAL)
@@ -23,4 +23,4 @@ from .._native import (BASE_WRIST_4_5_PARALLEL, BASE_WRIST_5_6_INTERSECTING, can
 __all__ = ['BASE_WRIST_4_5_PARALLEL', 'BASE_WRIST_5_6_INTERSECTING', 'CARTESIAN', 'CODES',
            'CYLINDRICAL', 'MAX_SOLUTIONS', 'PLANAR_2R', 'PLANAR_3R', 'RRP_SPHERICAL_WRIST',
            'SCARA', 'SPHERICAL_WRIST', 'THREE_PARALLEL', 'UR', 'WRIST_1_2_INTERSECTING',
-           'WRIST_2_3_PARALLEL', 'WRIST_GENERAL', 'candidates', 'solutions']
+           'WRIST_2_3_PARALLEL', 'WRIST_GENERAL', 'candidates', 'free_search', 'solutions']

@@ -118,16 +118,42 @@ def _free_values(v0, lo, hi):
             k += 1
 
 
+_offsets = {}
+
+
+def _free_offsets(span):
+    """Offsets from the seed's value in :func:`_free_values`'s order, up to +-span (cached)."""
+    key = round(span, 9)
+    if key not in _offsets:
+        if len(_offsets) > 64:
+            _offsets.clear()
+        _offsets[key] = np.fromiter(_free_values(0.0, -span, span), dtype=float)
+    return _offsets[key]
+
+
 def _search_free_joint(robot, T, seed, k, deadline, args):
-    """Return the solve at the first value of joint k (from the seed's out) with an answer."""
+    """Return the solve at the first value of joint k (from the seed's out) with an answer.
+
+    The seed's value first; the others in one compiled loop (``free_search``), then the value
+    it found is solved.
+    """
     lo, hi = robot.lower[k], robot.upper[k]
-    for v in _free_values(min(max(seed[k], lo), hi), lo, hi):
-        if time.perf_counter() > deadline:
-            return None
-        res = solve_closed_form(robot, T, seed, *args, free_value=v)
-        if res is not None and res.success:
-            return res
-    return None
+    v0 = min(max(seed[k], lo), hi)
+    res = solve_closed_form(robot, T, seed, *args, free_value=v0)   # mostly enough
+    if res is not None and res.success:
+        return res
+    values = v0 + _free_offsets(hi - lo)[1:]
+    values = values[(values >= lo) & (values <= hi)]
+    tol_p, tol_o, position_only, prefer = args
+    T = np.ascontiguousarray(check_transform(T, 'target'))
+    i = _ak.free_search(family(free_joint_structure(robot)[1]).code, robot.kernel_pack, T,
+                        seed, robot.lower, robot.upper, float(tol_p), float(tol_o),
+                        bool(position_only), k, values,
+                        max(0.0, deadline - time.perf_counter()))
+    if i < 0:
+        return None
+    res = solve_closed_form(robot, T, seed, *args, free_value=float(values[i]))
+    return res if res is not None and res.success else None
 
 
 def solve_ik(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = None,
