@@ -141,6 +141,10 @@ bool take_double(PyObject* o, const char* fn, const char* name, double& v) {
 }
 
 bool take_bool(PyObject* o, const char* fn, const char* name, bool& v) {
+  if (PyArray_Check(o) && PyArray_SIZE(reinterpret_cast<PyArrayObject*>(o)) != 1) {
+    PyErr_Format(PyExc_TypeError, "%s: %s: expected one truth value, got an array", fn, name);
+    return false;
+  }
   int r = PyObject_IsTrue(o);
   if (r < 0) {
     prefix_error(fn, name);
