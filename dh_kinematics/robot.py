@@ -211,8 +211,8 @@ class Robot:
     # -- joint limits ----------------------------------------------------------------------
     @property
     def q_middle(self):
-        """The middle of the joint limits, (n,): the default IK seed."""
-        return (self.lower + self.upper) / 2
+        """The middle of the joint limits, (n,): the default IK seed (a writable copy)."""
+        return self.q_mid.copy()
 
     @property
     def q_home(self):

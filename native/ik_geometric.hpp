@@ -246,12 +246,25 @@ inline void reversed(const Chain& C, const Motion& G, Chain& R, Motion& Gr) {
 
 // -- families ---------------------------------------------------------------------------------
 
+// Row k of Q: the seed with the arm's joints q1, q2, q3, then the wrist's up to two solutions
+// for the rotation those leave (rows k, k + 1; k advances past them).
+inline void arm_then_wrist(const Chain& C, const Motion& G, const double* seed, double q1,
+                           double q2, double q3, double* Q, long& k) {
+  long n = C.n, base = k;
+  double* row = Q + n * k;
+  std::copy(seed, seed + n, row);
+  row[0] = q1;
+  row[1] = q2;
+  row[2] = q3;
+  wrist(C, 3, remaining_rotation(C, G, row, 3), seed[3], Q, n, base, k);
+}
+
 // Axes 4, 5, 6 meet at c0 (spherical wrist) and axes 2 and 3 are parallel (axis 1 is not):
 // PUMA, KUKA, ABB, Fanuc, Staubli... with any offsets. Rotations about axes parallel to h_2
 // keep the h_2 component of a point, so h_2 . g_1^-1(c) = h_2 . c0 gives q_1 (SP4); the
 // distance of g_3 c0 from axis 2 gives q_3 (SP3), then q_2 (SP1) and the wrist.
 inline long wrist_2_3_parallel(const Chain& C, const Motion& G, const double* seed, double* Q) {
-  long n = C.n, k = 0;
+  long k = 0;
   Vec c0 = meeting_point(C.r[3], C.h[3], C.r[4], C.h[4]);
   Vec ct = G(c0);
   const Vec &h1 = C.h[0], &h2 = C.h[1], &r1 = C.r[0], &r2 = C.r[1];
@@ -266,15 +279,8 @@ inline long wrist_2_3_parallel(const Chain& C, const Motion& G, const double* se
     Vec r2u = level(r2, h2, u);
     int n3 = sp3(c0 - C.r[2], r2u - C.r[2], C.h[2], norm(perp(u - r2, h2)), t3);
     for (int b = 0; b < n3 && k < MAX_SOLUTIONS; ++b) {
-      double* row = Q + n * k;
-      std::copy(seed, seed + n, row);
-      row[0] = t1[a];
-      row[2] = t3[b];
       Vec x = move(C, 2, t3[b], c0);
-      row[1] = sp1(x - r2, u - r2, h2, seed[1]);
-      Rot W = remaining_rotation(C, G, row, 3);
-      long base = k;
-      wrist(C, 3, W, seed[3], Q, n, base, k);
+      arm_then_wrist(C, G, seed, t1[a], sp1(x - r2, u - r2, h2, seed[1]), t3[b], Q, k);
     }
   }
   return k;
@@ -399,7 +405,7 @@ inline int trig4_roots(const Trig4& p, double* roots, int most) {
 }
 
 inline long wrist_general(const Chain& C, const Motion& G, const double* seed, double* Q) {
-  long n = C.n, k = 0;
+  long k = 0;
   Vec c0 = meeting_point(C.r[3], C.h[3], C.r[4], C.h[4]);
   Vec ct = G(c0);
   Trig4 p = {};                                    // exact from 9 samples (degree 4 < 9 / 2)
@@ -422,14 +428,7 @@ inline long wrist_general(const Chain& C, const Motion& G, const double* seed, d
     if (std::fabs(det) < 1e-14) continue;
     double q2 = std::atan2((e1.a * e2.g - e2.a * e1.g) / det, (e1.g * e2.b - e2.g * e1.b) / det);
     Vec u = r2 + rotate(h2, q2, move(C, 2, q3, c0) - r2);
-    double* row = Q + n * k;
-    std::copy(seed, seed + n, row);
-    row[0] = sp1(u - r1, ct - r1, h1, seed[0]);
-    row[1] = q2;
-    row[2] = q3;
-    Rot W = remaining_rotation(C, G, row, 3);
-    long base = k;
-    wrist(C, 3, W, seed[3], Q, n, base, k);
+    arm_then_wrist(C, G, seed, sp1(u - r1, ct - r1, h1, seed[0]), q2, q3, Q, k);
   }
   return k;
 }
@@ -438,7 +437,7 @@ inline long wrist_general(const Chain& C, const Motion& G, const double* seed, d
 // |c_t - s| gives q_3 (SP3), SP2 gives q_1 and q_2, then the wrist.
 inline long wrist_1_2_intersecting(const Chain& C, const Motion& G, const double* seed,
                                    double* Q) {
-  long n = C.n, k = 0;
+  long k = 0;
   Vec c0 = meeting_point(C.r[3], C.h[3], C.r[4], C.h[4]);
   Vec s = meeting_point(C.r[0], C.h[0], C.r[1], C.h[1]);
   Vec ct = G(c0);
@@ -459,16 +458,8 @@ inline long wrist_1_2_intersecting(const Chain& C, const Motion& G, const double
   for (int b = 0; b < n3; ++b) {
     Vec x = move(C, 2, t3[b], c0);
     int n12 = sp2(x - s, ct - s, C.h[0], C.h[1], seed[0], t1, t2);
-    for (int a = 0; a < n12 && k < MAX_SOLUTIONS; ++a) {
-      double* row = Q + n * k;
-      std::copy(seed, seed + n, row);
-      row[0] = t1[a];
-      row[1] = t2[a];
-      row[2] = t3[b];
-      Rot W = remaining_rotation(C, G, row, 3);
-      long base = k;
-      wrist(C, 3, W, seed[3], Q, n, base, k);
-    }
+    for (int a = 0; a < n12 && k < MAX_SOLUTIONS; ++a)
+      arm_then_wrist(C, G, seed, t1[a], t2[a], t3[b], Q, k);
   }
   return k;
 }

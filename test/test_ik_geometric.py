@@ -113,6 +113,13 @@ def _pose_error(robot, q, T):
     return max(float(np.linalg.norm(P[:3, 3] - T[:3, 3])), float(rot))
 
 
+def _assert_solutions(r, solutions, T, q):
+    """Every solution reaches T (FK to 1e-9) and the generating joints q are among them."""
+    for s in solutions:
+        assert _pose_error(r, s, T) < 1e-9
+    assert min(_wrapped(r, s, q) for s in solutions) < 1e-7
+
+
 def _eaik(robot):
     """EAIK's model of a standard-DH, all-revolute, tool-less table, or None."""
     eaik = pytest.importorskip('eaik.IK_DH')
@@ -139,9 +146,7 @@ def test_real_arms_are_recognised_and_every_solution_is_found(make, family):
         assert res.solver == 'analytic:' + family
         assert res.success, res.message
         sols = res.solutions
-        for s in sols:                                  # no solution of ours fails FK
-            assert _pose_error(r, s, T) < 1e-9
-        assert min(_wrapped(r, s, q) for s in sols) < 1e-7   # the generating joints
+        _assert_solutions(r, sols, T, q)          # no solution of ours fails FK
         if bot is not None:
             found = bot.IK(T)
             for qe, ls in zip(np.atleast_2d(found.Q), found.is_LS):
@@ -279,8 +284,7 @@ def test_a_7_dof_arm_with_its_free_joint_held_has_every_solution():
         assert res.success and res.solver == 'analytic:wrist_1_2_intersecting'
         for s in res.solutions:
             assert abs((s[2] - q[2] + np.pi) % (2 * np.pi) - np.pi) < 1e-12   # held
-            assert _pose_error(r, s, T) < 1e-9
-        assert min(_wrapped(r, s, q) for s in res.solutions) < 1e-7
+        _assert_solutions(r, res.solutions, T, q)
         bot = eaik.DhRobot(np.array([j.alpha for j in js]), np.array([j.a for j in js]),
                            np.array([j.d for j in js]), fixed_axes=[(2, float(q[2]))])
         found = bot.IK(T @ T_tool_inv)
@@ -327,9 +331,7 @@ def test_the_panda_has_a_closed_form_with_joint_7_held():
         T = kin.end_pose(r, q)
         res = solve_ik(r, T, free_value=q[6])
         assert res.success and res.solver == 'analytic:base_wrist_5_6_intersecting'
-        for s in res.solutions:
-            assert _pose_error(r, s, T) < 1e-9
-        assert min(_wrapped(r, s, q) for s in res.solutions) < 1e-7
+        _assert_solutions(r, res.solutions, T, q)
         if k < 200:
             found = solve_ik(r, T, seed=q + rng.normal(0, 0.2, 7))
             assert found.success and _pose_error(r, found.q, T) < 1e-9
@@ -353,9 +355,7 @@ def test_arms_whose_first_three_axes_meet(rows, family):
         T = kin.end_pose(r, q)
         res = solve_ik(r, T, seed=rng.uniform(-math.pi, math.pi, 6))
         assert res.success and res.solver == 'analytic:' + family
-        for s in res.solutions:
-            assert _pose_error(r, s, T) < 1e-9
-        assert min(_wrapped(r, s, q) for s in res.solutions) < 1e-7
+        _assert_solutions(r, res.solutions, T, q)
 
 
 @pytest.mark.parametrize('table_seed', [5, 6, 7])
@@ -379,9 +379,7 @@ def test_pieper_general_case_against_eaik(table_seed):
         T = kin.end_pose(r, q)
         res = solve_ik(r, T, seed=rng.uniform(-math.pi, math.pi, 6))
         assert res.success and res.solver == 'analytic:wrist_general'
-        for s in res.solutions:
-            assert _pose_error(r, s, T) < 1e-9
-        assert min(_wrapped(r, s, q) for s in res.solutions) < 1e-7
+        _assert_solutions(r, res.solutions, T, q)
         # EAIK marks this family's answers least-squares and returns wrong ones beside the
         # right: its answers that pass FK must be ours
         for qe in np.atleast_2d(bot.IK(T).Q):

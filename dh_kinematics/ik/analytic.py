@@ -162,13 +162,18 @@ def _sin(ax, i, j):
     return float(np.linalg.norm(np.cross(ax.h[i], ax.h[j])))
 
 
+def _to_axis(ax, k, point):
+    """Return the distance of ``point`` from the line of axis k."""
+    w = point - ax.r[k]
+    return float(np.linalg.norm(w - np.dot(w, ax.h[k]) * ax.h[k]))
+
+
 def _gap(ax, i, j):
     """Distance between axis lines i and j (for parallel lines, between the lines)."""
     n = np.cross(ax.h[i], ax.h[j])
-    w = ax.r[j] - ax.r[i]
     if np.linalg.norm(n) < GEOMETRY_TOL:
-        return float(np.linalg.norm(w - np.dot(w, ax.h[i]) * ax.h[i]))
-    return float(abs(np.dot(w, n)) / np.linalg.norm(n))
+        return _to_axis(ax, i, ax.r[j])
+    return float(abs(np.dot(ax.r[j] - ax.r[i], n)) / np.linalg.norm(n))
 
 
 def _meet(ax, i, j):
@@ -213,9 +218,7 @@ def _meet3(ax, i, j, k):
     head = [_not_parallel(ax, i, j), _not_parallel(ax, j, k), _intersect(ax, i, j)]
     if not all(ok for _, ok, _ in head):
         return head
-    c = _meet(ax, i, j)
-    w = c - ax.r[k]
-    g = float(np.linalg.norm(w - np.dot(w, ax.h[k]) * ax.h[k]))
+    g = _to_axis(ax, k, _meet(ax, i, j))
     what = ' (spherical wrist)' if i == 3 else ''
     return head + [_cond(f'axes {i + 1}, {j + 1}, {k + 1} meet at one point{what}',
                          g < GEOMETRY_TOL, f'axis {k + 1} passes {g:.3g} m from the meeting '
@@ -233,8 +236,9 @@ class _Geometric:
         self.n, self.kinds, self.test = n, kinds, test
 
     def __call__(self, robot):
-        head = [_cond(f'{self.n} joints', robot.n == self.n, str(robot.n))]
-        return head if robot.n != self.n else self.on_axes(axes_at_zero(robot))
+        if robot.n != self.n:
+            return [_cond(f'{self.n} joints', False, str(robot.n))]
+        return self.on_axes(_cached(_axes_cache, robot, axes_at_zero))
 
     def on_axes(self, ax):
         """Return the conditions on the axes of an n-joint chain."""
@@ -246,13 +250,9 @@ class _Geometric:
         return head if not ok else head + self.test(ax)
 
 
-_geometric = _Geometric
-
-
 def _off_axis(ax, k, point, what):
     """Axis k misses ``point`` (else turning it does not move the point: no solution)."""
-    w = point - ax.r[k]
-    g = float(np.linalg.norm(w - np.dot(w, ax.h[k]) * ax.h[k]))
+    g = _to_axis(ax, k, point)
     return _cond(f'axis {k + 1} off the {what}', g > 1e-6, f'{g:.3g} m from it')
 
 
@@ -340,20 +340,20 @@ FAMILIES: Tuple[Family, ...] = (
     Family('spherical_wrist', _ak.SPHERICAL_WRIST, _rrr_spherical_wrist),
     Family('rrp_spherical_wrist', _ak.RRP_SPHERICAL_WRIST, _rrp_spherical_wrist),
     # geometric: from the axes at q = 0, for any convention, signs and offsets
-    Family('wrist_2_3_parallel', _ak.WRIST_2_3_PARALLEL, _geometric(6, 'RRRRRR', _wrist_2_3)),
+    Family('wrist_2_3_parallel', _ak.WRIST_2_3_PARALLEL, _Geometric(6, 'RRRRRR', _wrist_2_3)),
     Family('wrist_1_2_intersecting', _ak.WRIST_1_2_INTERSECTING,
-           _geometric(6, 'RR?RRR', _wrist_1_2)),
-    Family('three_parallel', _ak.THREE_PARALLEL, _geometric(6, 'RRRRRR', _three_parallel)),
+           _Geometric(6, 'RR?RRR', _wrist_1_2)),
+    Family('three_parallel', _ak.THREE_PARALLEL, _Geometric(6, 'RRRRRR', _three_parallel)),
     Family('base_wrist_4_5_parallel', _ak.BASE_WRIST_4_5_PARALLEL,
-           _geometric(6, 'RRRRRR', _base_wrist_4_5)),
+           _Geometric(6, 'RRRRRR', _base_wrist_4_5)),
     Family('base_wrist_5_6_intersecting', _ak.BASE_WRIST_5_6_INTERSECTING,
-           _geometric(6, 'RRR?RR', _base_wrist_5_6)),
+           _Geometric(6, 'RRR?RR', _base_wrist_5_6)),
     # Pieper's general case last among the 6R wrists: its root search costs more
-    Family('wrist_general', _ak.WRIST_GENERAL, _geometric(6, 'RRRRRR', _wrist_general)),
-    Family('scara', _ak.SCARA, _geometric(4, 'RRPR', lambda ax: [_parallel(ax, 0, 1, 2, 3)])),
-    Family('cylindrical', _ak.CYLINDRICAL, _geometric(3, 'RPP', lambda ax: [
+    Family('wrist_general', _ak.WRIST_GENERAL, _Geometric(6, 'RRRRRR', _wrist_general)),
+    Family('scara', _ak.SCARA, _Geometric(4, 'RRPR', lambda ax: [_parallel(ax, 0, 1, 2, 3)])),
+    Family('cylindrical', _ak.CYLINDRICAL, _Geometric(3, 'RPP', lambda ax: [
         _parallel(ax, 0, 1), _across(ax, 0, 2)])),
-    Family('cartesian', _ak.CARTESIAN, _geometric(3, 'PPP', _det)),
+    Family('cartesian', _ak.CARTESIAN, _Geometric(3, 'PPP', _det)),
 )
 _BY_NAME = {f.name: f for f in FAMILIES}
 
@@ -368,26 +368,31 @@ def family(name: str) -> Family:
 
 
 def _cached(cache, robot, compute):
-    """Return compute(robot), once per table (keyed by its kernel_pack; at most 256 kept)."""
+    """Return compute(robot), once per robot object and once per table.
+
+    The model is immutable, so the answer is kept on the object (one dict lookup for the hot
+    path), and by table (its kernel_pack; at most 256 kept) for equal models loaded again.
+    """
+    attr = '_cached_' + compute.__name__
+    try:
+        return robot.__dict__[attr]
+    except KeyError:
+        pass
     key = robot.kernel_pack.tobytes()
     if key not in cache:
         if len(cache) > 256:
             cache.clear()
         cache[key] = compute(robot)
+    robot.__dict__[attr] = cache[key]
     return cache[key]
 
 
-_cache = {}
+_cache, _axes_cache = {}, {}
 
 
 def structure(robot: Robot) -> Optional[str]:
     """Return the name of the closed form that applies to ``robot``, or None (cached)."""
-    try:
-        return robot.__dict__['_structure']       # the model is immutable: once per object
-    except KeyError:
-        kind = _cached(_cache, robot, _structure)
-        robot.__dict__['_structure'] = kind
-        return kind
+    return _cached(_cache, robot, _structure)
 
 
 #: Values a held joint is tried at: a chain that decomposes at all of them does so for any.

@@ -97,57 +97,46 @@ def solve_closed_form(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayL
 FREE_STEP = 0.05
 
 
-def _free_values(v0, lo, hi):
-    """Yield the free joint's values to try: the seed's, then coarse to fine.
-
-    Steps 0.8 rad halving down to FREE_STEP, each pass nearest the seed's value first and
-    only values not tried before.
-    """
-    yield v0
-    step, levels = 0.8, []
-    while step >= FREE_STEP * 0.99:
-        levels.append(step)
-        step /= 2
-    for i, step in enumerate(levels):
-        k = 1
-        while v0 + k * step <= hi or v0 - k * step >= lo:
-            if i == 0 or k % 2:                       # new at this level
-                for v in (v0 + k * step, v0 - k * step):
-                    if lo <= v <= hi:
-                        yield v
-            k += 1
-
-
 _offsets = {}
 
 
 def _free_offsets(span):
-    """Offsets from the seed's value in :func:`_free_values`'s order, up to +-span (cached)."""
+    """Return the free joint's offsets from the seed's value to try, up to +-span (cached).
+
+    Coarse to fine: steps of 0.8 rad halving down to FREE_STEP, each pass nearest the seed's
+    value first and only offsets not tried before.
+    """
     key = round(span, 9)
     if key not in _offsets:
         if len(_offsets) > 64:
             _offsets.clear()
-        _offsets[key] = np.fromiter(_free_values(0.0, -span, span), dtype=float)
+        out, step, first = [], 0.8, True
+        while step >= FREE_STEP * 0.99:
+            for k in range(1, int(span / step) + 1):
+                if first or k % 2:                    # new at this level
+                    out += [k * step, -k * step]
+            step, first = step / 2, False
+        _offsets[key] = np.array(out)
     return _offsets[key]
 
 
-def _search_free_joint(robot, T, seed, k, deadline, args):
-    """Return the solve at the first value of joint k (from the seed's out) with an answer.
+def _search_free_joint(robot, T, seed, free, deadline, args):
+    """Return the solve at the first value of the free joint (from the seed's out) with an answer.
 
     The seed's value first; the others in one compiled loop (``free_search``), then the value
-    it found is solved.
+    it found is solved. ``free`` is :func:`.analytic.free_joint_structure`'s (joint, family).
     """
+    k, kind = free
     lo, hi = robot.lower[k], robot.upper[k]
     v0 = min(max(seed[k], lo), hi)
     res = solve_closed_form(robot, T, seed, *args, free_value=v0)   # mostly enough
     if res is not None and res.success:
         return res
-    values = v0 + _free_offsets(hi - lo)[1:]
+    values = v0 + _free_offsets(hi - lo)
     values = values[(values >= lo) & (values <= hi)]
-    tol_p, tol_o, position_only, prefer = args
-    T = np.ascontiguousarray(check_transform(T, 'target'))
-    i = _ak.free_search(family(free_joint_structure(robot)[1]).code, robot.kernel_pack, T,
-                        seed, robot.lower, robot.upper, float(tol_p), float(tol_o),
+    tol_p, tol_o, position_only, _ = args
+    i = _ak.free_search(family(kind).code, robot.kernel_pack, np.ascontiguousarray(T), seed,
+                        robot.lower, robot.upper, float(tol_p), float(tol_o),
                         bool(position_only), k, values,
                         max(0.0, deadline - time.perf_counter()))
     if i < 0:
@@ -188,7 +177,7 @@ def solve_ik(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = No
         return res
     free = free_joint_structure(robot) if free_value is None else None
     if free is not None:
-        res = _search_free_joint(robot, T_0_target, seed_vector(robot, seed), free[0],
+        res = _search_free_joint(robot, T_0_target, seed_vector(robot, seed), free,
                                  t0 + timeout, (position_tolerance, orientation_tolerance,
                                                 position_only, prefer))
         if res is not None:
