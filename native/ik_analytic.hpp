@@ -41,6 +41,12 @@ struct Table {
   double& operator()(long k, long i) const { return p[k * n + i]; }
 };
 
+// t wrapped into [-pi, pi) (most candidates are already: atan2's; no division for those).
+inline double wrap_angle(double t) {
+  if (-M_PI <= t && t < M_PI) return t;
+  return t - TWO_PI * floor_of((t + M_PI) / TWO_PI);
+}
+
 inline double param(const Model& M, long i, long c) { return M.params[ROW_SIZE * i + c]; }
 
 // (theta_1, theta_2) rows of out (2 x 2) with a1 (c1, s1) + a2 (c12, s12) = (x, y): Spong
@@ -229,14 +235,13 @@ inline long rrp_spherical_wrist(const Model& M, const double* T, double theta4_f
 
 // Raw closed-form joint vectors into Q (MAX_SOLUTIONS, n) of the end pose T_0_end (tool
 // removed here); returns their number, or -1 for an unknown code. Revolute values are wrapped
-// into (-pi, pi]; not yet checked, may repeat at singularities. M.n >= family_joints(kind).
+// into [-pi, pi); not yet checked, may repeat at singularities. M.n >= family_joints(kind).
 // Candidates of a geometric family, optionally with joint `free` held at `v` (the family then
 // describes the other n - 1 joints: a 7-DOF arm's free joint, as IKFast's and EAIK's).
 inline long geometric_candidates(long kind, const Model& M, const double* T_0_end,
                                  const double* seed, double* Q, long free = -1, double v = 0.0) {
   if (M.n > MAX_AXES - 1) return 0;          // the chain arrays' size (families have <= 7)
-  Chain C;
-  chain_of(M, C, free, v);
+  const Chain& C = cached_chain(M, free, v);
   Motion G = motion_of(C, T_0_end);
   long n = M.n, nr = C.n;
   double s[MAX_AXES], R[MAX_SOLUTIONS * MAX_AXES];
@@ -276,7 +281,7 @@ inline long geometric_candidates(long kind, const Model& M, const double* T_0_en
     for (long i = 0; i < n; ++i)
       if (!M.prismatic(i)) {
         double t = Q[row * n + i];
-        Q[row * n + i] = t - TWO_PI * std::floor((t + M_PI) / TWO_PI);
+        Q[row * n + i] = wrap_angle(t);
       }
   return k;
 }
@@ -313,7 +318,7 @@ inline long candidates(long kind, const Model& M, const double* T_0_end, const d
         Th(s, i) = Th(s, i) - param(M, i, 3);
       } else {
         double t = Th(s, i) - param(M, i, 4);
-        Th(s, i) = t - TWO_PI * std::floor((t + M_PI) / TWO_PI);
+        Th(s, i) = wrap_angle(t);
       }
     }
   return k;
@@ -328,26 +333,27 @@ inline long solutions(long kind, const Model& M, const double* T_0_end, const do
                       const double* lo, const double* hi, double tol_p, double tol_o,
                       bool position_only, bool farthest_from_limits, double* out, double* ep,
                       double* eo, bool* inside, long free = -1, double v = 0.0) {
-  long n = M.n;
-  std::vector<double> Q(MAX_SOLUTIONS * n);
-  long k = candidates(kind, M, T_0_end, seed, Q.data(), free, v);
+  long n = M.n;                          // <= MAX_AXES - 1 (family_joints, plus one held)
+  double Q[MAX_SOLUTIONS * MAX_AXES], last[MAX_AXES];
+  long k = candidates(kind, M, T_0_end, seed, Q, free, v), valid = 0;
   if (k < 0) return -1;
   Scratch s(M);
   double* q = s.q;
   double score[MAX_SOLUTIONS];
   long m = 0;
   for (long c = 0; c < k; ++c) {
-    const double* Qc = Q.data() + c * n;
+    const double* Qc = Q + c * n;
     for (long i = 0; i < n; ++i) q[i] = Qc[i];
     bool ins = wrap_into_limits(q, seed, lo, hi, M);
     if (!ins) {
       for (long i = 0; i < n; ++i) {
         q[i] = Qc[i];
-        if (!M.prismatic(i)) q[i] += TWO_PI * std::nearbyint((seed[i] - q[i]) / TWO_PI);
+        if (!M.prismatic(i)) q[i] += TWO_PI * round_even((seed[i] - q[i]) / TWO_PI);
       }
     }
     double e_p, e_o;
-    end_error_into(q, M, T_0_end, s, e_p, e_o);
+    fk_from_prefix(q, M, s.A, s.frames, last, valid);
+    error_norms(s.frames + 16 * (M.frames() - 1), T_0_end, e_p, e_o);
     if (!(e_p <= tol_p && (position_only || e_o <= tol_o))) continue;
     bool dup = false;
     for (long t = 0; t < m && !dup; ++t) {

@@ -26,11 +26,19 @@ inline Vec cross(const Vec& a, const Vec& b) {
 inline double norm(const Vec& a) { return std::sqrt(dot(a, a)); }
 inline Vec perp(const Vec& a, const Vec& k) { return a - dot(a, k) * k; }   // across unit k
 
-// Rodrigues (eq. 2.46): p rotated by t about the unit axis k through the origin.
-inline Vec rotate(const Vec& k, double t, const Vec& p) {
-  double c = std::cos(t), s = std::sin(t);
-  return c * p + s * cross(k, p) + ((1.0 - c) * dot(k, p)) * k;
+// An angle by its cosine and sine, so that a rotation by an angle just solved for (from the
+// atan2 arguments) or used several times costs no further trigonometric call.
+struct CS {
+  double c, s;
+  CS operator-() const { return {c, -s}; }
+};
+inline CS cs_of(double t) { return {std::cos(t), std::sin(t)}; }
+
+// Rodrigues (eq. 2.46): p rotated by the angle (c, s) about the unit axis k through the origin.
+inline Vec rotate(const Vec& k, CS a, const Vec& p) {
+  return a.c * p + a.s * cross(k, p) + ((1.0 - a.c) * dot(k, p)) * k;
 }
+inline Vec rotate(const Vec& k, double t, const Vec& p) { return rotate(k, cs_of(t), p); }
 
 // 3 x 3 row-major rotations
 struct Rot {
@@ -55,7 +63,13 @@ struct Chain {
   Vec h[MAX_AXES], r[MAX_AXES];
   bool prismatic[MAX_AXES];
   double M[16];
+  // zyz[w]: axes w, w + 1, w + 2 are revolute, h_w and h_{w+2} parallel (sign sigma[w]) and
+  // both perpendicular to h_{w+1} (to rounding), so that wrist w is solved as ZYZ angles.
+  bool zyz[MAX_AXES];
+  double sigma[MAX_AXES];
 };
+
+inline void mark_wrists(Chain& C);
 
 // The chain's axes at the configuration where joint `free` (if >= 0) has the value v and every
 // other joint is 0, without joint `free`: the product of exponentials can start from any
@@ -75,6 +89,42 @@ inline void chain_of(const Model& model, Chain& C, long free = -1, double v = 0.
     ++C.n;
   }
   std::copy(frames + 16 * (m - 1), frames + 16 * m, C.M);
+  mark_wrists(C);
+}
+
+// C.zyz and C.sigma from its axes.
+inline void mark_wrists(Chain& C) {
+  for (long w = 0; w < C.n; ++w) {
+    C.zyz[w] = false;
+    if (w + 2 >= C.n || C.prismatic[w] || C.prismatic[w + 1] || C.prismatic[w + 2]) continue;
+    const Vec &a = C.h[w], &b = C.h[w + 1], &c = C.h[w + 2];
+    C.zyz[w] = std::fabs(dot(a, b)) < 1e-12 && std::fabs(dot(b, c)) < 1e-12 &&
+               norm(cross(a, c)) < 1e-12;
+    C.sigma[w] = dot(a, c) > 0.0 ? 1.0 : -1.0;
+  }
+}
+
+// chain_of's chain, kept per thread for the last model (and held joint) it was built for:
+// a robot's calls reuse it, the key being the packed table's contents.
+inline const Chain& cached_chain(const Model& model, long free = -1, double v = 0.0) {
+  struct Entry {
+    double key[ROW_SIZE * MAX_AXES + PACK_EXTRA];
+    long size = -1, free = -2;
+    double v = 0.0;
+    Chain C;
+  };
+  thread_local Entry e;
+  long size = pack_size(model.n);
+  bool hit = size == e.size && free == e.free && (free < 0 || v == e.v) &&
+             std::memcmp(e.key, model.params, sizeof(double) * size) == 0;
+  if (!hit) {
+    chain_of(model, e.C, free, v);
+    std::copy(model.params, model.params + size, e.key);
+    e.size = size;
+    e.free = free;
+    e.v = v;
+  }
+  return e.C;
 }
 
 // The point x moved by joint i at value q, and the direction v turned by it.
@@ -97,10 +147,19 @@ inline Vec meeting_point(const Vec& r1, const Vec& h1, const Vec& r2, const Vec&
 
 // SP1: the angle turning p about k onto q (their components along k ignored); `fallback`
 // when either has none across k (the angle is free there: a singular configuration).
-inline double sp1(const Vec& p, const Vec& q, const Vec& k, double fallback) {
+// With cs: also the angle's cosine and sine (from the atan2 arguments).
+inline double sp1(const Vec& p, const Vec& q, const Vec& k, double fallback, CS* cs = nullptr) {
   Vec pp = perp(p, k), qp = perp(q, k);
-  if (norm(pp) < 1e-12 || norm(qp) < 1e-12) return fallback;
-  return std::atan2(dot(k, cross(pp, qp)), dot(pp, qp));
+  if (norm(pp) < 1e-12 || norm(qp) < 1e-12) {
+    if (cs) *cs = cs_of(fallback);
+    return fallback;
+  }
+  double y = dot(k, cross(pp, qp)), x = dot(pp, qp);
+  if (cs) {
+    double r = std::sqrt(x * x + y * y);
+    *cs = {x / r, y / r};
+  }
+  return std::atan2(y, x);
 }
 
 // Clamp a cosine that rounding pushed just past +-1; false if it is really out of range.
@@ -123,7 +182,7 @@ inline int pair(double phi, double c, double t[2]) {
 // middle vector c = rot(k2, t2) p = rot(k1, -t1) q has k1 . c = k1 . q, k2 . c = k2 . p and
 // |c| = |p|: c = a k1 + b k2 + g (k1 x k2). t1 = fallback1 where c lies along k1.
 inline int sp2(const Vec& p, const Vec& q, const Vec& k1, const Vec& k2, double fallback1,
-               double t1[2], double t2[2]) {
+               double t1[2], double t2[2], CS cs1[2], CS cs2[2]) {
   double k12 = dot(k1, k2);
   Vec n = cross(k1, k2);
   double nn = dot(n, n);
@@ -136,8 +195,8 @@ inline int sp2(const Vec& p, const Vec& q, const Vec& k1, const Vec& k2, double 
   int count = g > 0.0 ? 2 : 1;
   for (int j = 0; j < count; ++j) {
     Vec c = a * k1 + b * k2 + (j == 0 ? g : -g) * n;
-    t2[j] = sp1(p, c, k2, 0.0);
-    t1[j] = sp1(c, q, k1, fallback1);
+    t2[j] = sp1(p, c, k2, 0.0, cs2 + j);
+    t1[j] = sp1(c, q, k1, fallback1, cs1 + j);
   }
   return count;
 }
@@ -186,9 +245,12 @@ inline Motion motion_of(const Chain& C, const double* T) {
 // The rotation the joints from `first` on must still produce, after joints 0..first-1 at q.
 inline Rot remaining_rotation(const Chain& C, const Motion& G, const double* q, long first) {
   Rot W;
+  CS back[MAX_AXES];
+  for (long i = 0; i < first; ++i) back[i] = cs_of(-q[i]);
   for (int c = 0; c < 3; ++c) {
     Vec col = {G.R.m[c], G.R.m[3 + c], G.R.m[6 + c]};
-    for (long i = 0; i < first; ++i) col = turn(C, i, -q[i], col);   // R_first^T..R_1^T R_G
+    for (long i = 0; i < first; ++i)                       // R_first^T..R_1^T R_G
+      if (!C.prismatic[i]) col = rotate(C.h[i], back[i], col);
     W.m[c] = col[0];
     W.m[3 + c] = col[1];
     W.m[6 + c] = col[2];
@@ -203,19 +265,68 @@ inline Vec across(const Vec& k) {
   return (1.0 / norm(v)) * v;
 }
 
+// The wrist of wrist() when C.zyz[w]: in the basis x = h_b x h_a, y = h_b, z = h_a, the
+// rotation is R_z(q_a) R_y(q_b) R_z(sigma q_c) = B^T W B, ZYZ Euler angles (Spong eq.
+// 2.27-2.29) with the second solution (q_a + pi, -q_b, q_c + pi); at q_b = 0 or pi only the
+// sum or difference of q_a and q_c is fixed and q_a = free_a.
+inline int wrist_zyz(const Chain& C, long w, const Rot& W, double free_a, double* Q, long n,
+                     long base, long& k) {
+  const Vec &z = C.h[w], &y = C.h[w + 1];
+  Vec x = cross(y, z);
+  const Vec* B[3] = {&x, &y, &z};
+  double L[9];                                          // B^T W B
+  for (int j = 0; j < 3; ++j) {
+    Vec Wb = W * *B[j];
+    for (int i = 0; i < 3; ++i) L[3 * i + j] = dot(*B[i], Wb);
+  }
+  double sigma = C.sigma[w], sb = std::sqrt(L[2] * L[2] + L[5] * L[5]), cb = L[8];
+  double a[2], b[2], c[2];
+  int m;
+  if (sb > 1e-12) {
+    a[0] = std::atan2(L[5], L[2]);
+    b[0] = std::atan2(sb, cb);
+    c[0] = std::atan2(L[7], -L[6]);
+    a[1] = a[0] + M_PI;
+    b[1] = -b[0];
+    c[1] = c[0] + M_PI;
+    m = 2;
+  } else if (cb > 0.0) {                               // R_z(q_a + sigma q_c)
+    a[0] = free_a;
+    b[0] = 0.0;
+    c[0] = std::atan2(L[3], L[0]) - free_a;
+    m = 1;
+  } else {                                             // R_z(q_a - sigma q_c) R_y(pi)
+    a[0] = free_a;
+    b[0] = M_PI;
+    c[0] = free_a - std::atan2(-L[3], -L[0]);
+    m = 1;
+  }
+  for (int j = 0; j < m && k < MAX_SOLUTIONS; ++j) {
+    double* row = Q + n * k;
+    if (row != Q + n * base) std::copy(Q + n * base, Q + n * (base + 1), row);
+    row[w] = a[j];
+    row[w + 1] = b[j];
+    row[w + 2] = sigma * c[j];
+    ++k;
+  }
+  return m;
+}
+
 // Wrist: joints w, w + 1, w + 2 (axes through one point) produce the rotation W:
 // rot(h_a, q_a) rot(h_b, q_b) rot(h_c, q_c) = W. SP2 for (q_a, q_b) from W h_c, SP1 for q_c.
 // Appends up to two rows to Q (copies of row `base` with the wrist filled); returns them.
 inline int wrist(const Chain& C, long w, const Rot& W, double free_a, double* Q, long n,
                  long base, long& k) {
+  if (C.zyz[w]) return wrist_zyz(C, w, W, free_a, Q, n, base, k);
   const Vec &ha = C.h[w], &hb = C.h[w + 1], &hc = C.h[w + 2];
   double ta[2], tb[2];
-  int m = sp2(hc, W * hc, ha, hb, free_a, ta, tb);
+  CS ca[2], cb[2];
+  int m = sp2(hc, W * hc, ha, hb, free_a, ta, tb, ca, cb);
   Vec v = across(hc);
   for (int j = 0; j < m && k < MAX_SOLUTIONS; ++j) {
     double* row = Q + n * k;
     if (row != Q + n * base) std::copy(Q + n * base, Q + n * (base + 1), row);
-    Vec target = rotate(hb, -tb[j], rotate(ha, -ta[j], W * v));
+    Vec target = rotate(hb, -cb[j], rotate(ha, -ca[j], W * v));
     row[w] = ta[j];
     row[w + 1] = tb[j];
     row[w + 2] = sp1(v, target, hc, 0.0);
@@ -238,6 +349,7 @@ inline void reversed(const Chain& C, const Motion& G, Chain& R, Motion& Gr) {
     R.r[i] = C.r[C.n - 1 - i];
     R.prismatic[i] = C.prismatic[C.n - 1 - i];
   }
+  mark_wrists(R);
   for (int k = 0; k < 16; ++k) R.M[k] = (k % 5 == 0) ? 1.0 : 0.0;
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c) Gr.R.m[3 * r + c] = G.R.m[3 * c + r];
@@ -457,7 +569,8 @@ inline long wrist_1_2_intersecting(const Chain& C, const Motion& G, const double
   }
   for (int b = 0; b < n3; ++b) {
     Vec x = move(C, 2, t3[b], c0);
-    int n12 = sp2(x - s, ct - s, C.h[0], C.h[1], seed[0], t1, t2);
+    CS c1[2], c2[2];
+    int n12 = sp2(x - s, ct - s, C.h[0], C.h[1], seed[0], t1, t2, c1, c2);
     for (int a = 0; a < n12 && k < MAX_SOLUTIONS; ++a)
       arm_then_wrist(C, G, seed, t1[a], t2[a], t3[b], Q, k);
   }
@@ -480,18 +593,21 @@ inline long three_parallel(const Chain& C, const Motion& G, const double* seed, 
   int n1 = sp4(wt - r1, h, h1, dot(h, w0 - r1), t1);
   Vec v = across(h);
   for (int a = 0; a < n1; ++a) {
-    Vec u = r1 + rotate(h1, -t1[a], wt - r1);                 // g_1^-1 w_t
-    Vec g6 = rotate(h1, -t1[a], G.R * h6);                    // R_1^T R_G h_6
+    CS c1 = cs_of(t1[a]);
+    Vec u = r1 + rotate(h1, -c1, wt - r1);                    // g_1^-1 w_t
+    Vec g6 = rotate(h1, -c1, G.R * h6);                       // R_1^T R_G h_6
     int n5 = sp4(h, h6, h5, dot(h, g6), t5);
     for (int b = 0; b < n5; ++b) {
       // R_6^T R_5^T h = R_G^T R_1 h
-      Vec lhs = rotate(h5, -t5[b], h);
-      Vec rhs = G.R.t(rotate(h1, t1[a], h));
-      double t6 = -sp1(lhs, rhs, h6, -seed[5]);
+      CS c5 = cs_of(t5[b]), c6;
+      Vec lhs = rotate(h5, -c5, h);
+      Vec rhs = G.R.t(rotate(h1, c1, h));
+      double t6 = -sp1(lhs, rhs, h6, -seed[5], &c6);        // c6: the angle -t6
       // R_234 = R_1^T R_G R_6^T R_5^T: its angle about h, from v
-      Vec Rv = rotate(h1, -t1[a], G.R * rotate(h6, -t6, rotate(h5, -t5[b], v)));
-      double phi = sp1(v, Rv, h, 0.0);
-      Vec v4 = u - rotate(h, phi, w0 - C.r[3]);               // where the point r_4 must go
+      Vec Rv = rotate(h1, -c1, G.R * rotate(h6, c6, rotate(h5, -c5, v)));
+      CS cphi;
+      double phi = sp1(v, Rv, h, 0.0, &cphi);
+      Vec v4 = u - rotate(h, cphi, w0 - C.r[3]);              // where the point r_4 must go
       Vec r2v = level(C.r[1], h, v4);
       int n3 = sp3(C.r[3] - C.r[2], r2v - C.r[2], C.h[2], norm(perp(v4 - C.r[1], h)), t3);
       for (int c = 0; c < n3 && k < MAX_SOLUTIONS; ++c) {

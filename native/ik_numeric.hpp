@@ -15,6 +15,23 @@ namespace dhk {
 
 constexpr double TWO_PI = 2.0 * M_PI;
 constexpr double INF = std::numeric_limits<double>::infinity();
+// Exact std::nearbyint (default rounding: to nearest, ties to even), std::floor and std::ceil
+// without a library call (x86-64's baseline has no rounding instruction): adding and
+// subtracting 2^52 drops the fraction (|x| < 2^52; larger doubles are integers).
+inline double round_even(double x) {
+  constexpr double B = 4503599627370496.0;
+  if (!(std::fabs(x) < B)) return x;
+  return x >= 0.0 ? (x + B) - B : (x - B) + B;
+}
+inline double floor_of(double x) {
+  double r = round_even(x);
+  return r > x ? r - 1.0 : r;
+}
+inline double ceil_of(double x) {
+  double r = round_even(x);
+  return r < x ? r + 1.0 : r;
+}
+
 // Damping factor lambda_0 of W_N = lambda_0 E I (Chan & Lawrence 1988, RTB's "chan" LM).
 constexpr double LAMBDA_0 = 0.1;
 
@@ -88,6 +105,21 @@ struct Scratch {
   Scratch& operator=(const Scratch&) = delete;
 };
 
+// (|e_p|, |e_o|) of the pose T against Tt: pose_error_into's, without the error vector.
+inline void error_norms(const double* T, const double* Tt, double& ep, double& eo) {
+  double d[3], R[9];
+  for (int r = 0; r < 3; ++r) {
+    d[r] = Tt[4 * r + 3] - T[4 * r + 3];
+    for (int c = 0; c < 3; ++c)
+      R[3 * r + c] = (Tt[4 * r] * T[4 * c] + Tt[4 * r + 1] * T[4 * c + 1]
+                      + Tt[4 * r + 2] * T[4 * c + 2]);
+  }
+  double vx = R[7] - R[5], vy = R[2] - R[6], vz = R[3] - R[1];
+  double c = 0.5 * (R[0] + R[4] + R[8] - 1.0);
+  eo = std::fabs(std::atan2(0.5 * std::sqrt(vx * vx + vy * vy + vz * vz), c));
+  ep = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+}
+
 // (|e_p|, |e_o|) of the end frame of q against Tt.
 inline void end_error_into(const double* q, const Model& M, const double* Tt, Scratch& s,
                            double& ep, double& eo) {
@@ -155,10 +187,11 @@ inline bool wrap_into_limits(double* q, const double* seed, const double* lo, co
       if (v < lo[i] || v > hi[i]) return false;
       continue;
     }
-    double k_lo = std::ceil((lo[i] - v) / TWO_PI);
-    double k_hi = std::floor((hi[i] - v) / TWO_PI);
+    if (lo[i] <= v && v <= hi[i] && std::fabs(seed[i] - v) < M_PI) continue;   // k = 0 below
+    double k_lo = ceil_of((lo[i] - v) / TWO_PI);
+    double k_hi = floor_of((hi[i] - v) / TWO_PI);
     if (k_lo > k_hi) return false;
-    double k = std::min(std::max(std::nearbyint((seed[i] - v) / TWO_PI), k_lo), k_hi);
+    double k = std::min(std::max(round_even((seed[i] - v) / TWO_PI), k_lo), k_hi);
     v += k * TWO_PI;
     q[i] = std::min(std::max(v, lo[i]), hi[i]);   // rounding of v + 2 pi k at a limit
   }

@@ -794,6 +794,71 @@ PyObject* py_solutions(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   return tuple_of({Q.release(), ep.release(), eo.release(), inside.release()});
 }
 
+// An exact float64, C-contiguous, aligned, native-endian array of this shape (no copy).
+bool plain(PyObject* o, std::initializer_list<long> shape) {
+  if (!PyArray_CheckExact(o)) return false;
+  auto* a = reinterpret_cast<PyArrayObject*>(o);
+  if (PyArray_TYPE(a) != NPY_DOUBLE || !PyArray_ISCARRAY_RO(a) || !PyArray_ISNOTSWAPPED(a) ||
+      PyArray_NDIM(a) != static_cast<int>(shape.size()))
+    return false;
+  int i = 0;
+  for (long d : shape)
+    if (PyArray_DIM(a, i++) != d) return false;
+  return true;
+}
+
+// solve_closed_form's one call: None unless T is a plain (4, 4) homogeneous transform within
+// tol and seed a plain finite (n,) vector, n the length of lo (the caller then checks them
+// with its messages and calls again); else (Q (m, n), within limits [m bools], index of the answer (the first within
+// the limits, else 0; -1 when m = 0), its |e_p|, its |e_o|), as solutions() orders them.
+PyObject* py_solve(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "solve";
+  Arr v2[2], packed, Q;
+  Model M;
+  int64_t kind, free_i;
+  double tol_p, tol_o, v, tol;
+  bool position_only, far;
+  if (!nargs_is(fn, nargs, 13) || !take_double(args[12], fn, "tol", tol)) return nullptr;
+  if (!take_f64(args[4], {-1}, fn, "lo", v2[0])) return nullptr;
+  long n = v2[0].dim(0);                         // the model's joints; seed must have as many
+  if (!plain(args[2], {4, 4}) || !plain(args[3], {n})) Py_RETURN_NONE;
+  const double* T = static_cast<const double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(args[2])));
+  const double* seed = static_cast<const double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(args[3])));
+  if (!transform_ok(m4(T), tol) || first_bad(seed, n) >= 0) Py_RETURN_NONE;
+  if (!take_int(args[10], fn, "free_index", free_i) ||
+      !take_double(args[11], fn, "free_value", v))
+    return nullptr;
+  if (free_i < -1 || free_i >= n || !std::isfinite(v))
+    return PyErr_Format(PyExc_ValueError, "%s: free joint %lld = %g: not a joint index -1..%ld "
+                        "with a finite value", fn, static_cast<long long>(free_i), v, n - 1);
+  long free = static_cast<long>(free_i);
+  if (!take_family(args[0], n, fn, kind, free) || !take_model(args[1], n, fn, packed, M) ||
+      !take_f64(args[5], {n}, fn, "hi", v2[1]) ||
+      !take_double(args[6], fn, "tol_p", tol_p) || !take_double(args[7], fn, "tol_o", tol_o) ||
+      !take_bool(args[8], fn, "position_only", position_only) ||
+      !take_bool(args[9], fn, "farthest_from_limits", far))
+    return nullptr;
+  double out[MAX_SOLUTIONS * MAX_AXES], e_p[MAX_SOLUTIONS], e_o[MAX_SOLUTIONS];
+  bool ins[MAX_SOLUTIONS];
+  long m = solutions(kind, M, T, seed, v2[0].d(), v2[1].d(), tol_p, tol_o, position_only, far,
+                     out, e_p, e_o, ins, free, v);
+  if (!new_array({m, n}, NPY_DOUBLE, Q)) return nullptr;
+  std::copy(out, out + m * n, Q.d());
+  long i = m > 0 ? 0 : -1;
+  while (i >= 0 && i < m && !ins[i]) ++i;
+  if (i == m) i = 0;
+  PyObject* flags = PyList_New(m);
+  if (!flags) return nullptr;
+  for (long j = 0; j < m; ++j) {
+    PyObject* b = ins[j] ? Py_True : Py_False;
+    Py_INCREF(b);
+    PyList_SET_ITEM(flags, j, b);
+  }
+  return tuple_of({Q.release(), flags, PyLong_FromLong(i),
+                   PyFloat_FromDouble(i >= 0 ? e_p[i] : 0.0),
+                   PyFloat_FromDouble(i >= 0 ? e_o[i] : 0.0)});
+}
+
 // The first of `values` for which joint `free_index` held there gives a closed-form solution
 // within the limits, or -1; -2 when `budget` seconds ran out first (the free-joint search of
 // solve_ik, one compiled loop instead of a Python call per value).
@@ -955,6 +1020,9 @@ PyMethodDef methods[] = {
                    "restarts, seed, path) -> (Q, |e_p|, |e_o|, ok)"),
     FAST(candidates, "(kind, packed, T_0_end, seed[, free_index, free_value]) -> raw "
                      "closed-form joint vectors (k, n)"),
+    FAST(solve, "(kind, packed, T_0_end, seed, lo, hi, tol_p, tol_o, position_only, "
+                "farthest_from_limits, free_index, free_value, tol) -> None, or (Q, within "
+                "limits, answer index, |e_p|, |e_o|)"),
     FAST(solutions, "(kind, packed, T_0_end, seed, lo, hi, tol_p, tol_o, position_only, "
                     "farthest_from_limits[, free_index, free_value]) -> (Q, |e_p|, |e_o|, "
                     "within limits)"),

@@ -42,6 +42,16 @@ def kuka_kr5():
                    (-350 * DEG, 350 * DEG), (-130 * DEG, 130 * DEG), (-350 * DEG, 350 * DEG)])
 
 
+def kr5_flipped_wrist():
+    """KR5 with alpha_5 = -90 deg (axis 6 opposite axis 4 at q = 0) and joint 5 free to +-180
+    deg, so that both wrist singularities (q_5 = 0 and q_5 = 180 deg) are reachable.
+    """
+    r = kuka_kr5()
+    js = list(r.joints)
+    js[4] = Joint('joint5', 'revolute', 0, -HP, 0, 0, -math.pi, math.pi, 'link5')
+    return Robot('kr5_flipped_wrist', 'standard', tuple(js))
+
+
 def abb_irb140():
     """ABB IRB 140 (RTB IRB140.py)."""
     return _robot('abb_irb140', [(0.07, -HP, 0.352, 0), (0.36, 0, 0, 0), (0, -HP, 0, 0),
@@ -92,6 +102,7 @@ def modified(robot):
 
 ARMS = [
     (kuka_kr5, 'wrist_2_3_parallel'),
+    (kr5_flipped_wrist, 'wrist_2_3_parallel'),
     (abb_irb140, 'spherical_wrist'),            # the DH-table family comes first
     (ur3, 'ur'),
     (ur3_mirrored, 'three_parallel'),
@@ -166,6 +177,8 @@ def test_real_arms_are_recognised_and_every_solution_is_found(make, family):
 
 @pytest.mark.parametrize('make,family,q', [
     (kuka_kr5, 'wrist_2_3_parallel', [0.3, -0.5, 0.8, 0.4, 0.0, -0.2]),       # wrist: q5 = 0
+    (kr5_flipped_wrist, 'wrist_2_3_parallel', [0.3, -0.5, 0.8, 0.4, 0.0, -0.2]),
+    (kr5_flipped_wrist, 'wrist_2_3_parallel', [0.3, -0.5, 0.8, 0.4, math.pi, -0.2]),
     (abb_irb140, 'spherical_wrist', [0.2, 0.3, -0.6, 1.0, 0.0, 0.5]),         # wrist
     (lambda: modified(abb_irb140()), 'wrist_2_3_parallel', [0.2, 0.0, -HP, 0.4, 0.7, 0.1]),
     (ur3_mirrored, 'three_parallel', [0.3, -1.0, 0.9, 0.2, 0.0, 0.4]),        # axes 4, 6 aligned

@@ -290,3 +290,43 @@ def test_random_arguments_to_every_entry_point_raise_or_answer_never_crash():
     # and the extension still answers correctly
     np.testing.assert_array_equal(_native.forward_kinematics(np.zeros(6), ur5e.kernel_pack),
                                   kin.forward_kinematics(ur5e, np.zeros(6)))
+
+
+def test_solve_refuses_what_it_does_not_check_itself_and_otherwise_equals_solutions(ur5e):
+    """``solve`` (solve_closed_form's one call) answers None for a target or seed it would
+    have to convert or that fails its check, so that the caller's checks name the field; its
+    answers are ``solutions``' (same rows, flags and errors of the answer).
+    """
+    q = np.array([0.3, -1.1, 1.2, -0.4, 0.8, 0.2])
+    T = kin.end_pose(ur5e, q)
+    tail = (ur5e.lower, ur5e.upper, 1e-6, 1e-6, False, False, -1, 0.0, ORTHONORMALITY_TOL)
+
+    def solve(T, seed):
+        return _native.solve(_native.UR, ur5e.kernel_pack, T, seed, *tail)
+
+    bad_rotation = T.copy()
+    bad_rotation[0, 0] += 1e-3
+    Sub = type('Sub', (np.ndarray,), {})
+    nan_seed = q.copy()
+    nan_seed[2] = np.nan
+    for target, seed in [(T.tolist(), q), (T.astype(np.float32), q), (T.T, q), (T[:3], q),
+                         (bad_rotation, q), (T, q.tolist()), (T, nan_seed), (T, q[:5]),
+                         (T, q.astype(np.float32)), (T.view(Sub), q), (T, q.view(Sub))]:
+        assert solve(target, seed) is None
+    Q, flags, i, ep, eo = solve(T, q + 0.05)
+    Qs, eps, eos, inside = _native.solutions(_native.UR, ur5e.kernel_pack, T, q + 0.05,
+                                             *tail[:6])
+    np.testing.assert_array_equal(Q, Qs)
+    assert flags == inside.tolist() and i == flags.index(True)
+    assert (ep, eo) == (eps[i], eos[i]) and ep < 1e-12
+    assert np.abs(Q[i] - q).max() < 1e-9                      # the seed's neighbour first
+    far = T.copy()
+    far[:3, 3] = [5.0, 0.0, 0.0]                                # out of reach: no solution
+    Qf, flags_f, i_f, _, _ = solve(far, q)
+    assert Qf.shape == (0, 6) and flags_f == [] and i_f == -1
+    with pytest.raises(ValueError, match='solve: unknown analytic family code 99'):
+        _native.solve(99, ur5e.kernel_pack, T, q, *tail)
+    with pytest.raises(ValueError, match='solve: free joint 9'):
+        _native.solve(_native.UR, ur5e.kernel_pack, T, q, *tail[:6], 9, 0.0, 1e-6)
+    with pytest.raises(TypeError, match=r'solve\(\) takes 13 arguments'):
+        _native.solve(_native.UR, ur5e.kernel_pack, T, q)

@@ -7,7 +7,7 @@ is :data:`.analytic.FAMILIES`) and calls :func:`candidates`; :mod:`.solve` calls
 offset_i for a revolute joint and q_i = d_i - d offset_i for a prismatic one.
 
 ``candidates(code, packed, T_0_end, seed)`` returns the raw joint vectors (k, n), revolute
-values wrapped into (-pi, pi], not yet checked. ``solutions(code, packed, T_0_end, seed, lo,
+values wrapped into [-pi, pi), not yet checked. ``solutions(code, packed, T_0_end, seed, lo,
 hi, tol_p, tol_o, position_only, farthest_from_limits)`` returns every distinct solution
 meeting the tolerances, shifted by 2 pi into the limits nearest the seed and checked with FK,
 best first: (Q (k, n), |e_p| (k,), |e_o| (k,), within limits (k,)). Both raise ValueError for

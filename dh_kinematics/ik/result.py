@@ -1,8 +1,7 @@
 """The IK result type: success only when FK of the answer meets the tolerances."""
 
-from dataclasses import dataclass, field
 import enum
-from typing import List
+from typing import List, Optional, Union
 
 import numpy as np
 
@@ -31,26 +30,58 @@ class Prefer(enum.Enum):
     MANIPULABILITY = 2
 
 
-@dataclass(slots=True)
 class IKResult:
     """Outcome of an IK call.
 
     ``position_error`` is the distance |p_reached - p_target| in metres and
     ``orientation_error`` the angle of the residual rotation R_reached^T R_target in radians,
-    both of ``q`` (the best attempt when the call failed).
+    both of ``q`` (the best attempt when the call failed). ``solutions`` lists every solution
+    found (a closed form's all, ordered as asked), ``within_limits`` flags each;
+    ``solution_array`` is the same (k, n) without a Python object per row (a closed form's
+    hot path fills only that one; the list is made on first use).
     """
 
-    status: IKStatus
-    q: np.ndarray
-    position_error: float
-    orientation_error: float
-    message: str = ''
-    solutions: List[np.ndarray] = field(default_factory=list)
-    within_limits: List[bool] = field(default_factory=list)
-    iterations: int = 0
-    solver: str = ''
+    __slots__ = ('status', 'q', 'position_error', 'orientation_error', 'message', '_solutions',
+                 'within_limits', 'iterations', 'solver')
+
+    def __init__(self, status: IKStatus, q: np.ndarray, position_error: float,
+                 orientation_error: float, message: str = '',
+                 solutions: Union[List[np.ndarray], np.ndarray] = (),
+                 within_limits: Optional[List[bool]] = None, iterations: int = 0,
+                 solver: str = ''):
+        self.status = status
+        self.q = q
+        self.position_error = position_error
+        self.orientation_error = orientation_error
+        self.message = message
+        self._solutions = solutions
+        self.within_limits = [] if within_limits is None else within_limits
+        self.iterations = iterations
+        self.solver = solver
 
     @property
     def success(self):
         """True exactly when status is SUCCESS."""
         return self.status is IKStatus.SUCCESS
+
+    @property
+    def solutions(self) -> List[np.ndarray]:
+        """Every solution found, each an (n,) array (a list; [] when there are none)."""
+        if type(self._solutions) is not list:
+            self._solutions = list(self._solutions)
+        return self._solutions
+
+    @property
+    def solution_array(self) -> np.ndarray:
+        """The solutions as one (k, n) array (k = 0 when there are none)."""
+        S = self._solutions
+        if isinstance(S, np.ndarray):
+            return S
+        return np.array(S, dtype=float).reshape(len(S), len(self.q))
+
+    def __repr__(self):
+        return (f'IKResult(status={self.status}, q={self.q!r}, '
+                f'position_error={self.position_error!r}, '
+                f'orientation_error={self.orientation_error!r}, message={self.message!r}, '
+                f'solutions={len(self._solutions)}, within_limits={self.within_limits!r}, '
+                f'iterations={self.iterations!r}, solver={self.solver!r})')

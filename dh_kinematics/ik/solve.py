@@ -14,9 +14,10 @@ from .numeric import _score, check_positive, seed_vector, solve_ik_numeric
 from .pose_error import pose_error
 from .result import (DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_POSITION_TOLERANCE,
                      DEFAULT_TIMEOUT, IKResult, IKStatus, Prefer)
+from .. import _native as _k
 from ..kinematics import end_pose
 from ..robot import Robot
-from ..transforms.validation import check_transform
+from ..transforms.validation import check_transform, ORTHONORMALITY_TOL
 
 
 def warm_up(robot: Robot) -> None:
@@ -41,6 +42,22 @@ def warm_up_closed_form(robot: Robot) -> None:
         solve_closed_form(robot, T, seed=q, prefer=prefer)
 
 
+def _closed_form(robot):
+    """Return (family code, solver name) of the robot's closed form, or None (cached)."""
+    try:
+        return robot.__dict__['_closed_form_plan']
+    except KeyError:
+        kind = structure(robot)
+        plan = None if kind is None else (family(kind).code, 'analytic:' + kind)
+        robot.__dict__['_closed_form_plan'] = plan
+        return plan
+
+
+def _positive(v):
+    """Return True when v is a positive finite float (the common case, checked fast)."""
+    return type(v) is float and 0.0 < v < math.inf
+
+
 def solve_closed_form(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = None,
                       position_tolerance: float = DEFAULT_POSITION_TOLERANCE,
                       orientation_tolerance: float = DEFAULT_ORIENTATION_TOLERANCE,
@@ -53,44 +70,56 @@ def solve_closed_form(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayL
     where a numerical search must not (the node's own process). Arguments as there.
     ``free_value``: for a 7-DOF arm with a free joint (:func:`.analytic.free_joint_structure`,
     e.g. the iiwa's joint 3), the value it is held at; every solution with that value.
+
+    One compiled call (``_native.solve``) checks the target and the seed, solves, checks every
+    solution with FK, shifts and orders them; only when it refuses an argument are the checks
+    with their messages run here.
     """
-    kind, held = structure(robot), ()
-    if kind is None or free_value is not None:
+    plan = _closed_form(robot)
+    free_index, v = -1, 0.0
+    if plan is None or free_value is not None:
         free = free_joint_structure(robot)
         if free_value is None or free is None:
             if free_value is not None:
                 raise ValueError(f'free_value: {robot.name} has no free joint (only a 7-DOF arm '
                                  'whose other joints decompose with one held has one)')
             return None
-        v = float(free_value)
-        if not (math.isfinite(v) and robot.lower[free[0]] <= v <= robot.upper[free[0]]):
-            name = robot.joints[free[0]].name
+        free_index, v = free[0], float(free_value)
+        if not (math.isfinite(v) and robot.lower[free_index] <= v <= robot.upper[free_index]):
+            name = robot.joints[free_index].name
             raise ValueError(f'free_value: {v} is outside the limits of {name} '
-                             f'[{robot.lower[free[0]]:g}, {robot.upper[free[0]]:g}]')
-        held, kind = (free[0], v), free[1]
-    T = np.ascontiguousarray(check_transform(T_0_target, 'target'))
-    seed_v = seed_vector(robot, seed)
-    if position_tolerance is not DEFAULT_POSITION_TOLERANCE or \
-            orientation_tolerance is not DEFAULT_ORIENTATION_TOLERANCE:
+                             f'[{robot.lower[free_index]:g}, {robot.upper[free_index]:g}]')
+        plan = (family(free[1]).code, 'analytic:' + free[1])
+    if not (position_tolerance is DEFAULT_POSITION_TOLERANCE or _positive(position_tolerance)) \
+            or not (orientation_tolerance is DEFAULT_ORIENTATION_TOLERANCE or
+                    _positive(orientation_tolerance)):
         check_positive(position_tolerance=position_tolerance,
                        orientation_tolerance=orientation_tolerance)
-    Q, ep, eo, inside = _ak.solutions(family(kind).code, robot.kernel_pack, T, seed_v,
-                                      robot.lower, robot.upper, float(position_tolerance),
-                                      float(orientation_tolerance), bool(position_only),
-                                      prefer is Prefer.FARTHEST_FROM_LIMITS, *held)
-    if not len(Q):
+    far = prefer is Prefer.FARTHEST_FROM_LIMITS
+    r = _k.solve(plan[0], robot.kernel_pack, T_0_target, robot.q_mid if seed is None else seed,
+                 robot.lower, robot.upper, position_tolerance, orientation_tolerance,
+                 position_only, far, free_index, v, ORTHONORMALITY_TOL)
+    if r is None:                        # refused: check here, with the field named
+        T_0_target = np.ascontiguousarray(check_transform(T_0_target, 'target'))
+        seed = np.ascontiguousarray(seed_vector(robot, seed))
+        r = _k.solve(plan[0], robot.kernel_pack, T_0_target, seed, robot.lower, robot.upper,
+                     float(position_tolerance), float(orientation_tolerance),
+                     bool(position_only), far, free_index, v, ORTHONORMALITY_TOL)
+        if r is None:
+            raise ValueError(f'target: not a homogeneous transform: {T_0_target.tolist()}')
+    Q, flags, i, ep, eo = r
+    if i < 0:
         return None
     if prefer is Prefer.MANIPULABILITY:
+        seed_v = seed_vector(robot, seed)
         order = np.argsort([_score(robot, q, seed_v, prefer) for q in Q], kind='stable')
-        Q, ep, eo, inside = Q[order], ep[order], eo[order], inside[order]
-    sols, flags, solver = list(Q), inside.tolist(), 'analytic:' + kind
-    if True in flags:
-        i = flags.index(True)
-        return IKResult(IKStatus.SUCCESS, Q[i], float(ep[i]), float(eo[i]), 'solved',
-                        solutions=sols, within_limits=flags, solver=solver)
-    return IKResult(IKStatus.JOINT_LIMITS, Q[0], float(ep[0]), float(eo[0]),
-                    f'{len(sols)} solution(s), none within the joint limits',
-                    solutions=sols, within_limits=flags, solver=solver)
+        Q, flags = Q[order], [flags[j] for j in order]
+        i = flags.index(True) if True in flags else 0
+        ep, eo = _k.end_error(Q[i], robot.kernel_pack, np.ascontiguousarray(T_0_target))
+    if flags[i]:
+        return IKResult(IKStatus.SUCCESS, Q[i], ep, eo, 'solved', Q, flags, 0, plan[1])
+    return IKResult(IKStatus.JOINT_LIMITS, Q[0], ep, eo,
+                    f'{len(Q)} solution(s), none within the joint limits', Q, flags, 0, plan[1])
 
 
 #: Finest step of the free-joint search of :func:`solve_ik` (radians, or metres).
@@ -169,7 +198,7 @@ def solve_ik(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = No
     with a solution within the limits gives the answer and its solutions.
     """
     t0 = time.perf_counter()
-    if timeout is not DEFAULT_TIMEOUT:
+    if not _positive(timeout):
         check_positive(timeout=timeout)
     res = solve_closed_form(robot, T_0_target, seed, position_tolerance, orientation_tolerance,
                             position_only, prefer, free_value)
