@@ -67,6 +67,35 @@ inline void affine_product(const double* __restrict P, const double* __restrict 
   out[12] = 0.0; out[13] = 0.0; out[14] = 0.0; out[15] = 1.0;
 }
 
+// out = P A_i(q) without forming A_i: the products of eq. 3.10 (or the modified form) written
+// out per row, a third fewer operations than dh_matrix then affine_product. out must not
+// alias P.
+inline void link_product(const double* __restrict P, double q, const double* __restrict row,
+                         bool modified, double* __restrict out) {
+  double a = row[0], ca = row[1], sa = row[2], d = row[3], theta = row[4];
+  if (row[PRISMATIC_COLUMN] != 0.0) d = d + q;
+  else theta = theta + q;
+  double ct = std::cos(theta), st = std::sin(theta);
+  for (int r = 0; r < 3; ++r) {
+    double p0 = P[4 * r], p1 = P[4 * r + 1], p2 = P[4 * r + 2], p3 = P[4 * r + 3];
+    double* o = out + 4 * r;
+    if (modified) {      // A = [ct -st 0 a; st ca, ct ca, -sa, -sa d; st sa, ct sa, ca, ca d]
+      double u = p1 * ca + p2 * sa, w = p2 * ca - p1 * sa;
+      o[0] = p0 * ct + u * st;
+      o[1] = u * ct - p0 * st;
+      o[2] = w;
+      o[3] = p0 * a + w * d + p3;
+    } else {             // A = [ct, -st ca, st sa, a ct; st, ct ca, -ct sa, a st; 0 sa ca d]
+      double x = p0 * ct + p1 * st, u = p1 * ct - p0 * st;
+      o[0] = x;
+      o[1] = u * ca + p2 * sa;
+      o[2] = p2 * ca - u * sa;
+      o[3] = x * a + p2 * d + p3;
+    }
+  }
+  out[12] = 0.0; out[13] = 0.0; out[14] = 0.0; out[15] = 1.0;
+}
+
 // Index of the first non-finite entry of x, or -1.
 inline long first_bad(const double* x, long size) {
   for (long i = 0; i < size; ++i)
@@ -74,13 +103,11 @@ inline long first_bad(const double* x, long size) {
   return -1;
 }
 
-// frames (m, 4, 4) = T_0^0 = I, T_1^0 .. T_n^0 (eq. 3.3, 3.5), then the tool; A is scratch.
-inline void fk_into(const double* q, const Model& M, double* A, double* frames) {
+// frames (m, 4, 4) = T_0^0 = I, T_1^0 .. T_n^0 (eq. 3.3, 3.5), then the tool.
+inline void fk_into(const double* q, const Model& M, double* frames) {
   for (int k = 0; k < 16; ++k) frames[k] = (k % 5 == 0) ? 1.0 : 0.0;
-  for (long i = 0; i < M.n; ++i) {
-    dh_matrix(q[i], M.row(i), M.modified, A);
-    affine_product(frames + 16 * i, A, frames + 16 * (i + 1));
-  }
+  for (long i = 0; i < M.n; ++i)
+    link_product(frames + 16 * i, q[i], M.row(i), M.modified, frames + 16 * (i + 1));
   if (M.has_tool) affine_product(frames + 16 * M.n, M.T_tool, frames + 16 * (M.n + 1));
 }
 
@@ -88,14 +115,13 @@ inline void fk_into(const double* q, const Model& M, double* A, double* frames) 
 // joints they cover, 0 for none): frames from the first joint where q differs from last are
 // recomputed, so the result is bit for bit fk_into's. Updates last and valid. Closed-form
 // solutions share their first joints in pairs (the two wrist branches of one arm solution).
-inline void fk_from_prefix(const double* q, const Model& M, double* A, double* frames,
+inline void fk_from_prefix(const double* q, const Model& M, double* frames,
                            double* last, long& valid) {
   long j = 0;
   while (j < valid && std::memcmp(q + j, last + j, sizeof(double)) == 0) ++j;
   if (j == 0) for (int k = 0; k < 16; ++k) frames[k] = (k % 5 == 0) ? 1.0 : 0.0;
   for (long i = j; i < M.n; ++i) {
-    dh_matrix(q[i], M.row(i), M.modified, A);
-    affine_product(frames + 16 * i, A, frames + 16 * (i + 1));
+    link_product(frames + 16 * i, q[i], M.row(i), M.modified, frames + 16 * (i + 1));
     last[i] = q[i];
   }
   valid = M.n;
@@ -127,11 +153,11 @@ inline void jacobian_into(const double* frames, long m, const Model& M, double* 
 }
 
 // J of q into J (6, n); in_tool_frame: both halves in the end frame, [R^T 0; 0 R^T] J.
-// frames (m, 4, 4), A (4, 4) and tmp (6, n) are scratch.
+// frames (m, 4, 4) and tmp (6, n) are scratch.
 inline void jacobian_of(const double* q, const Model& M, bool in_tool_frame, double* frames,
-                        double* A, double* tmp, double* J) {
+                        double* tmp, double* J) {
   long m = M.frames(), n = M.n;
-  fk_into(q, M, A, frames);
+  fk_into(q, M, frames);
   if (!in_tool_frame) {
     jacobian_into(frames, m, M, J);
     return;

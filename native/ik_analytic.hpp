@@ -344,22 +344,16 @@ inline long solutions(long kind, const Model& M, const double* T_0_end, const do
   for (long c = 0; c < k; ++c) {
     const double* Qc = Q + c * n;
     for (long i = 0; i < n; ++i) q[i] = Qc[i];
-    bool ins = wrap_into_limits(q, seed, lo, hi, M);
-    if (!ins) {
-      for (long i = 0; i < n; ++i) {
-        q[i] = Qc[i];
-        if (!M.prismatic(i)) q[i] += TWO_PI * round_even((seed[i] - q[i]) / TWO_PI);
-      }
-    }
+    bool ins = shift_into_limits(q, seed, lo, hi, M);
     double e_p, e_o;
-    fk_from_prefix(q, M, s.A, s.frames, last, valid);
+    fk_from_prefix(q, M, s.frames, last, valid);
     error_norms(s.frames + 16 * (M.frames() - 1), T_0_end, e_p, e_o);
     if (!(e_p <= tol_p && (position_only || e_o <= tol_o))) continue;
-    bool dup = false;
+    bool dup = false;                             // within 1e-9 of one kept (singular)
     for (long t = 0; t < m && !dup; ++t) {
-      double dmax = 0.0;
-      for (long i = 0; i < n; ++i) dmax = std::max(dmax, std::fabs(out[t * n + i] - q[i]));
-      dup = dmax <= 1e-9;
+      long i = 0;
+      while (i < n && std::fabs(out[t * n + i] - q[i]) <= 1e-9) ++i;
+      dup = i == n;
     }
     if (dup) continue;
     double sc = solution_score(q, seed, lo, hi, n, farthest_from_limits);
@@ -387,7 +381,7 @@ inline bool best_solution(long kind, const Model& M, const double* T_0_end, cons
   long order[MAX_SOLUTIONS], m = 0;
   long k = candidates(kind, M, T_0_end, seed, Q);
   for (long c = 0; c < k; ++c) {
-    if (!wrap_into_limits(Q + n * c, seed, lo, hi, M)) continue;
+    if (!shift_into_limits(Q + n * c, seed, lo, hi, M)) continue;
     double sc = solution_score(Q + n * c, seed, lo, hi, n, false);
     long j = m++;
     for (; j > 0 && score[j - 1] > sc; --j) {

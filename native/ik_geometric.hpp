@@ -76,9 +76,9 @@ inline void mark_wrists(Chain& C);
 // configuration, so this is the chain of the other joints with joint `free` held at v.
 inline void chain_of(const Model& model, Chain& C, long free = -1, double v = 0.0) {
   long m = model.frames();
-  double frames[16 * (MAX_AXES + 2)], q[MAX_AXES] = {0.0}, A[16];   // model.n <= MAX_AXES
+  double frames[16 * (MAX_AXES + 2)], q[MAX_AXES] = {0.0};   // model.n <= MAX_AXES
   if (free >= 0) q[free] = v;
-  fk_into(q, model, A, frames);
+  fk_into(q, model, frames);
   C.n = 0;
   for (long i = 0; i < model.n; ++i) {
     if (i == free) continue;

@@ -14,22 +14,24 @@
 namespace dhk {
 
 constexpr double TWO_PI = 2.0 * M_PI;
+constexpr double INV_TWO_PI = 1.0 / TWO_PI;
+constexpr long MAX_JOINTS_SHIFTED = 16;     // shift_into_limits' size (closed forms: <= 7)
 constexpr double INF = std::numeric_limits<double>::infinity();
 // Exact std::nearbyint (default rounding: to nearest, ties to even), std::floor and std::ceil
 // without a library call (x86-64's baseline has no rounding instruction): adding and
 // subtracting 2^52 drops the fraction (|x| < 2^52; larger doubles are integers).
+// No branch either (random seeds make branches unpredictable): the sign is put back after.
 inline double round_even(double x) {
-  constexpr double B = 4503599627370496.0;
-  if (!(std::fabs(x) < B)) return x;
-  return x >= 0.0 ? (x + B) - B : (x - B) + B;
+  constexpr double B = 4503599627370496.0;     // for |x| >= 2^52 the sum and difference are exact
+  return std::copysign((std::fabs(x) + B) - B, x);
 }
 inline double floor_of(double x) {
   double r = round_even(x);
-  return r > x ? r - 1.0 : r;
+  return r - static_cast<double>(r > x);
 }
 inline double ceil_of(double x) {
   double r = round_even(x);
-  return r < x ? r + 1.0 : r;
+  return r + static_cast<double>(r < x);
 }
 
 // Damping factor lambda_0 of W_N = lambda_0 E I (Chan & Lawrence 1988, RTB's "chan" LM).
@@ -83,17 +85,16 @@ struct Scratch {
   static constexpr long INLINE = 640;
   double inline_[INLINE];
   std::vector<double> heap;
-  double *frames, *A, *J, *H, *L, *g, *dq, *e, *q;
+  double *frames, *J, *H, *L, *g, *dq, *e, *q;
   explicit Scratch(const Model& M) {
-    long n = M.n, need = 16 * M.frames() + 16 + 6 * n + 2 * n * n + 3 * n + 6;
+    long n = M.n, need = 16 * M.frames() + 6 * n + 2 * n * n + 3 * n + 6;
     double* p = inline_;
     if (need > INLINE) {
       heap.resize(need);
       p = heap.data();
     }
     frames = p;
-    A = frames + 16 * M.frames();
-    J = A + 16;
+    J = frames + 16 * M.frames();
     H = J + 6 * n;
     L = H + n * n;
     g = L + n * n;
@@ -123,7 +124,7 @@ inline void error_norms(const double* T, const double* Tt, double& ep, double& e
 // (|e_p|, |e_o|) of the end frame of q against Tt.
 inline void end_error_into(const double* q, const Model& M, const double* Tt, Scratch& s,
                            double& ep, double& eo) {
-  fk_into(q, M, s.A, s.frames);
+  fk_into(q, M, s.frames);
   pose_error_into(s.frames + 16 * (M.frames() - 1), Tt, s.e, ep, eo);
 }
 
@@ -146,7 +147,7 @@ inline Attempt lm_attempt(double* q, const Model& M, const double* Tt, const dou
   double* e = s.e;
   long it = 0;
   while (true) {
-    fk_into(q, M, s.A, s.frames);
+    fk_into(q, M, s.frames);
     double ep, eo;
     pose_error_into(s.frames + 16 * (m - 1), Tt, e, ep, eo);
     if (ep <= tol_p && (position_only || eo <= tol_o)) return {ep, eo, it, true};
@@ -176,6 +177,29 @@ inline Attempt lm_attempt(double* q, const Model& M, const double* Tt, const dou
   }
 }
 
+// The closed forms' shift, without a data-dependent branch: each revolute joint of q by the
+// multiple of 2 pi that puts it within [lo, hi] nearest the seed, and true; or, when some
+// joint has no such shift (or is not finite), each just nearest the seed, and false.
+inline bool shift_into_limits(double* q, const double* seed, const double* lo, const double* hi,
+                              const Model& M) {
+  double near[MAX_JOINTS_SHIFTED];
+  bool all = true;
+  for (long i = 0; i < M.n; ++i) {
+    double v = q[i];
+    bool prismatic = M.prismatic(i);
+    double k0 = prismatic ? 0.0 : round_even((seed[i] - v) * INV_TWO_PI);
+    double k_lo = prismatic ? 0.0 : ceil_of((lo[i] - v) * INV_TWO_PI);
+    double k_hi = prismatic ? 0.0 : floor_of((hi[i] - v) * INV_TWO_PI);
+    double w = v + std::min(std::max(k0, k_lo), k_hi) * TWO_PI;
+    near[i] = v + k0 * TWO_PI;
+    bool in_range = (lo[i] <= v) & (v <= hi[i]);
+    all &= std::isfinite(v) & (k_lo <= k_hi) & (prismatic ? in_range : true);
+    q[i] = std::min(std::max(w, lo[i]), hi[i]);   // rounding of v + 2 pi k at a limit
+  }
+  if (!all) std::copy(near, near + M.n, q);
+  return all;
+}
+
 // Shift revolute joints of q by multiples of 2 pi into [lo, hi], each nearest the seed.
 // False (q partly shifted) when some joint has no such shift or is not finite.
 inline bool wrap_into_limits(double* q, const double* seed, const double* lo, const double* hi,
@@ -187,13 +211,15 @@ inline bool wrap_into_limits(double* q, const double* seed, const double* lo, co
       if (v < lo[i] || v > hi[i]) return false;
       continue;
     }
-    if (lo[i] <= v && v <= hi[i] && std::fabs(seed[i] - v) < M_PI) continue;   // k = 0 below
-    double k_lo = ceil_of((lo[i] - v) / TWO_PI);
-    double k_hi = floor_of((hi[i] - v) / TWO_PI);
-    if (k_lo > k_hi) return false;
-    double k = std::min(std::max(round_even((seed[i] - v) / TWO_PI), k_lo), k_hi);
-    v += k * TWO_PI;
-    q[i] = std::min(std::max(v, lo[i]), hi[i]);   // rounding of v + 2 pi k at a limit
+    double k = round_even((seed[i] - v) * INV_TWO_PI), w = v + k * TWO_PI;
+    if (!(lo[i] <= w && w <= hi[i])) {             // the nearest turn is outside: clamp k
+      double k_lo = ceil_of((lo[i] - v) * INV_TWO_PI);
+      double k_hi = floor_of((hi[i] - v) * INV_TWO_PI);
+      if (k_lo > k_hi) return false;
+      k = std::min(std::max(k, k_lo), k_hi);
+      w = v + k * TWO_PI;
+    }
+    q[i] = std::min(std::max(w, lo[i]), hi[i]);   // rounding of v + 2 pi k at a limit
   }
   return true;
 }

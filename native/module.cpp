@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "ik_analytic.hpp"
+#include "ik_result.hpp"
 #include "parallel.hpp"
 #include "stream.hpp"
 
@@ -471,8 +472,7 @@ PyObject* py_forward_kinematics(PyObject*, PyObject* const* args, Py_ssize_t nar
   double* T = out.d();
   NoGil nogil(N >= CHAIN_MIN_PARALLEL);
   parallel_for(N, CHAIN_MIN_PARALLEL, [&](long, long lo, long hi) {
-    double A[16];
-    for (long k = lo; k < hi; ++k) fk_into(Q + M.n * k, M, A, T + 16 * m * k);
+    for (long k = lo; k < hi; ++k) fk_into(Q + M.n * k, M, T + 16 * m * k);
   });
   return out.release();
 }
@@ -496,9 +496,8 @@ PyObject* py_jacobian(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
     NoGil nogil(N >= CHAIN_MIN_PARALLEL);
     ok = parallel_for(N, CHAIN_MIN_PARALLEL, [&](long, long lo, long hi) {
       std::vector<double> frames(16 * M.frames()), tmp(6 * n);
-      double A[16];
       for (long k = lo; k < hi; ++k)
-        jacobian_of(Q + n * k, M, in_tool, frames.data(), A, tmp.data(), J + 6 * n * k);
+        jacobian_of(Q + n * k, M, in_tool, frames.data(), tmp.data(), J + 6 * n * k);
     });
   }
   if (!ok) return out_of_memory(fn);
@@ -807,24 +806,28 @@ bool plain(PyObject* o, std::initializer_list<long> shape) {
   return true;
 }
 
-// solve_closed_form's one call: None unless T is a plain (4, 4) homogeneous transform within
+// solve_closed_form's one call. False unless T is a plain (4, 4) homogeneous transform within
 // tol and seed a plain finite (n,) vector, n the length of lo (the caller then checks them
-// with its messages and calls again); else (Q (m, n), within limits [m bools], index of the answer (the first within
-// the limits, else 0; -1 when m = 0), its |e_p|, its |e_o|), as solutions() orders them.
+// with its messages and calls again); None when the closed form finds no solution; else the
+// IKResult (the class set_ik_result registered) with every solution as solutions() orders
+// them, the answer q (a copy) being the first within the limits (SUCCESS), or the first
+// (JOINT_LIMITS) when none is.
 PyObject* py_solve(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   const char* fn = "solve";
-  Arr v2[2], packed, Q;
+  Arr v2[2], packed, Q, q;
   Model M;
   int64_t kind, free_i;
   double tol_p, tol_o, v, tol;
   bool position_only, far;
-  if (!nargs_is(fn, nargs, 13) || !take_double(args[12], fn, "tol", tol)) return nullptr;
+  if (!nargs_is(fn, nargs, 14) || !take_double(args[12], fn, "tol", tol)) return nullptr;
+  if (!PyUnicode_Check(args[13]))
+    return PyErr_Format(PyExc_TypeError, "%s: solver: expected a str", fn);
   if (!take_f64(args[4], {-1}, fn, "lo", v2[0])) return nullptr;
   long n = v2[0].dim(0);                         // the model's joints; seed must have as many
-  if (!plain(args[2], {4, 4}) || !plain(args[3], {n})) Py_RETURN_NONE;
+  if (!plain(args[2], {4, 4}) || !plain(args[3], {n})) Py_RETURN_FALSE;
   const double* T = static_cast<const double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(args[2])));
   const double* seed = static_cast<const double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(args[3])));
-  if (!transform_ok(m4(T), tol) || first_bad(seed, n) >= 0) Py_RETURN_NONE;
+  if (!transform_ok(m4(T), tol) || first_bad(seed, n) >= 0) Py_RETURN_FALSE;
   if (!take_int(args[10], fn, "free_index", free_i) ||
       !take_double(args[11], fn, "free_value", v))
     return nullptr;
@@ -838,15 +841,20 @@ PyObject* py_solve(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
       !take_bool(args[8], fn, "position_only", position_only) ||
       !take_bool(args[9], fn, "farthest_from_limits", far))
     return nullptr;
+  const IKResultKind& R = ik_result_kind;
+  if (!R.type) return PyErr_Format(PyExc_RuntimeError, "%s: IKResult is not registered", fn);
   double out[MAX_SOLUTIONS * MAX_AXES], e_p[MAX_SOLUTIONS], e_o[MAX_SOLUTIONS];
   bool ins[MAX_SOLUTIONS];
   long m = solutions(kind, M, T, seed, v2[0].d(), v2[1].d(), tol_p, tol_o, position_only, far,
                      out, e_p, e_o, ins, free, v);
-  if (!new_array({m, n}, NPY_DOUBLE, Q)) return nullptr;
+  if (m <= 0) Py_RETURN_NONE;
+  long i = 0;
+  while (i < m && !ins[i]) ++i;
+  bool success = i < m;
+  if (!success) i = 0;
+  if (!new_array({m, n}, NPY_DOUBLE, Q) || !new_array({n}, NPY_DOUBLE, q)) return nullptr;
   std::copy(out, out + m * n, Q.d());
-  long i = m > 0 ? 0 : -1;
-  while (i >= 0 && i < m && !ins[i]) ++i;
-  if (i == m) i = 0;
+  std::copy(out + i * n, out + (i + 1) * n, q.d());
   PyObject* flags = PyList_New(m);
   if (!flags) return nullptr;
   for (long j = 0; j < m; ++j) {
@@ -854,9 +862,37 @@ PyObject* py_solve(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
     Py_INCREF(b);
     PyList_SET_ITEM(flags, j, b);
   }
-  return tuple_of({Q.release(), flags, PyLong_FromLong(i),
-                   PyFloat_FromDouble(i >= 0 ? e_p[i] : 0.0),
-                   PyFloat_FromDouble(i >= 0 ? e_o[i] : 0.0)});
+  PyObject* status = success ? R.success : R.joint_limits;
+  PyObject* message = success ? R.solved : PyUnicode_FromFormat(
+      "%ld solution(s), none within the joint limits", m);
+  Py_INCREF(status);
+  if (success) Py_INCREF(message);
+  Py_INCREF(args[13]);
+  return new_ik_result({status, q.release(), PyFloat_FromDouble(e_p[i]),
+                        PyFloat_FromDouble(e_o[i]), message, Q.release(), flags,
+                        PyLong_FromLong(0), args[13]});
+}
+
+// set_ik_result(cls, SUCCESS, JOINT_LIMITS): the IKResult class solve() returns (a subclass of
+// IKResultBase) and its two statuses.
+PyObject* py_set_ik_result(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "set_ik_result";
+  if (!nargs_is(fn, nargs, 3)) return nullptr;
+  if (!PyType_Check(args[0]) ||
+      !PyType_IsSubtype(reinterpret_cast<PyTypeObject*>(args[0]), &ik_result_base_type))
+    return PyErr_Format(PyExc_TypeError, "%s: cls: expected a subclass of IKResultBase", fn);
+  PyObject* solved = PyUnicode_InternFromString("solved");
+  if (!solved) return nullptr;
+  IKResultKind& R = ik_result_kind;
+  Py_XDECREF(reinterpret_cast<PyObject*>(R.type));
+  Py_XDECREF(R.success);
+  Py_XDECREF(R.joint_limits);
+  Py_XDECREF(R.solved);
+  Py_INCREF(args[0]);
+  Py_INCREF(args[1]);
+  Py_INCREF(args[2]);
+  R = {reinterpret_cast<PyTypeObject*>(args[0]), args[1], args[2], solved};
+  Py_RETURN_NONE;
 }
 
 // The first of `values` for which joint `free_index` held there gives a closed-form solution
@@ -1021,8 +1057,9 @@ PyMethodDef methods[] = {
     FAST(candidates, "(kind, packed, T_0_end, seed[, free_index, free_value]) -> raw "
                      "closed-form joint vectors (k, n)"),
     FAST(solve, "(kind, packed, T_0_end, seed, lo, hi, tol_p, tol_o, position_only, "
-                "farthest_from_limits, free_index, free_value, tol) -> None, or (Q, within "
-                "limits, answer index, |e_p|, |e_o|)"),
+                "farthest_from_limits, free_index, free_value, tol, solver) -> IKResult, None "
+                "(no solution) or False (an argument to check first)"),
+    FAST(set_ik_result, "(cls, SUCCESS, JOINT_LIMITS): the IKResult class solve() returns"),
     FAST(solutions, "(kind, packed, T_0_end, seed, lo, hi, tol_p, tol_o, position_only, "
                     "farthest_from_limits[, free_index, free_value]) -> (Q, |e_p|, |e_o|, "
                     "within limits)"),
@@ -1043,8 +1080,15 @@ PyModuleDef module = {PyModuleDef_HEAD_INIT, "_native",
 
 PyMODINIT_FUNC PyInit__native(void) {
   import_array();
+  if (PyType_Ready(&ik_result_base_type) < 0) return nullptr;
   PyObject* m = PyModule_Create(&module);
   if (!m) return nullptr;
+  Py_INCREF(&ik_result_base_type);
+  if (PyModule_AddObject(m, "IKResultBase", reinterpret_cast<PyObject*>(&ik_result_base_type)) < 0) {
+    Py_DECREF(&ik_result_base_type);
+    Py_DECREF(m);
+    return nullptr;
+  }
   PyObject* codes = PyTuple_New(std::size(FAMILY_CODES));
   if (!codes) return nullptr;
   for (size_t i = 0; i < std::size(FAMILY_CODES); ++i)

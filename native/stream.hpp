@@ -34,7 +34,7 @@ inline void stream_values(const double* q, const Model& M, const int64_t* tf_joi
     affine_product(LA, tf_right + 16 * r, LAR);
     pose_row(LAR, tf + VALUE_COLUMNS * r);
   }
-  fk_into(q, M, LA, frames.data());                 // the one FK product
+  fk_into(q, M, frames.data());                     // the one FK product
   for (long f = 1; f < m; ++f) pose_row(frames.data() + 16 * f, poses + VALUE_COLUMNS * (f - 1));
 }
 

@@ -7,6 +7,7 @@ copy, or from the documented conversion rules.
 """
 
 import os
+import sys
 import threading
 import time
 
@@ -14,7 +15,7 @@ import numpy as np
 import pytest
 
 from dh_kinematics import _native, kinematics as kin
-from dh_kinematics.ik import solve_ik, solve_ik_batch
+from dh_kinematics.ik import IKResult, IKStatus, solve_ik, solve_ik_batch
 from dh_kinematics.robot_yaml import load_robot
 from dh_kinematics.transforms import matrix_from_axis_angle, quaternion_from_matrix
 from dh_kinematics.transforms.validation import ORTHONORMALITY_TOL
@@ -293,16 +294,17 @@ def test_random_arguments_to_every_entry_point_raise_or_answer_never_crash():
 
 
 def test_solve_refuses_what_it_does_not_check_itself_and_otherwise_equals_solutions(ur5e):
-    """``solve`` (solve_closed_form's one call) answers None for a target or seed it would
+    """``solve`` (solve_closed_form's one call) answers False for a target or seed it would
     have to convert or that fails its check, so that the caller's checks name the field; its
-    answers are ``solutions``' (same rows, flags and errors of the answer).
+    answers are ``solutions``' (same rows, flags and errors of the answer) in an IKResult.
     """
     q = np.array([0.3, -1.1, 1.2, -0.4, 0.8, 0.2])
     T = kin.end_pose(ur5e, q)
-    tail = (ur5e.lower, ur5e.upper, 1e-6, 1e-6, False, False, -1, 0.0, ORTHONORMALITY_TOL)
+    tail = (ur5e.lower, ur5e.upper, 1e-6, 1e-6, False, False, -1, 0.0, ORTHONORMALITY_TOL,
+            'analytic:ur')
 
-    def solve(T, seed):
-        return _native.solve(_native.UR, ur5e.kernel_pack, T, seed, *tail)
+    def solve(T, seed, lo=ur5e.lower, hi=ur5e.upper):
+        return _native.solve(_native.UR, ur5e.kernel_pack, T, seed, lo, hi, *tail[2:])
 
     bad_rotation = T.copy()
     bad_rotation[0, 0] += 1e-3
@@ -312,21 +314,74 @@ def test_solve_refuses_what_it_does_not_check_itself_and_otherwise_equals_soluti
     for target, seed in [(T.tolist(), q), (T.astype(np.float32), q), (T.T, q), (T[:3], q),
                          (bad_rotation, q), (T, q.tolist()), (T, nan_seed), (T, q[:5]),
                          (T, q.astype(np.float32)), (T.view(Sub), q), (T, q.view(Sub))]:
-        assert solve(target, seed) is None
-    Q, flags, i, ep, eo = solve(T, q + 0.05)
+        assert solve(target, seed) is False
+    res = solve(T, q + 0.05)
     Qs, eps, eos, inside = _native.solutions(_native.UR, ur5e.kernel_pack, T, q + 0.05,
                                              *tail[:6])
-    np.testing.assert_array_equal(Q, Qs)
-    assert flags == inside.tolist() and i == flags.index(True)
-    assert (ep, eo) == (eps[i], eos[i]) and ep < 1e-12
-    assert np.abs(Q[i] - q).max() < 1e-9                      # the seed's neighbour first
+    assert type(res) is IKResult and res.status is IKStatus.SUCCESS and res.solver == tail[-1]
+    np.testing.assert_array_equal(res.solution_array, Qs)
+    i = res.within_limits.index(True)
+    assert res.within_limits == inside.tolist() and res.message == 'solved'
+    assert (res.position_error, res.orientation_error) == (eps[i], eos[i]) < (1e-12, 1)
+    np.testing.assert_array_equal(res.q, Qs[i])
+    assert np.abs(res.q - q).max() < 1e-9                     # the seed's neighbour first
+    res.q[0] = 9.0                                            # q is its own array
+    assert res.solution_array[i, 0] != 9.0
+    narrow = solve(T, q, ur5e.lower / 100, ur5e.upper / 100)   # solutions, none in limits
+    assert narrow.status is IKStatus.JOINT_LIMITS and not any(narrow.within_limits)
+    assert narrow.message == f'{len(narrow.solutions)} solution(s), none within the joint limits'
+    np.testing.assert_array_equal(narrow.q, narrow.solutions[0])
     far = T.copy()
     far[:3, 3] = [5.0, 0.0, 0.0]                                # out of reach: no solution
-    Qf, flags_f, i_f, _, _ = solve(far, q)
-    assert Qf.shape == (0, 6) and flags_f == [] and i_f == -1
+    assert solve(far, q) is None
     with pytest.raises(ValueError, match='solve: unknown analytic family code 99'):
         _native.solve(99, ur5e.kernel_pack, T, q, *tail)
     with pytest.raises(ValueError, match='solve: free joint 9'):
-        _native.solve(_native.UR, ur5e.kernel_pack, T, q, *tail[:6], 9, 0.0, 1e-6)
-    with pytest.raises(TypeError, match=r'solve\(\) takes 13 arguments'):
+        _native.solve(_native.UR, ur5e.kernel_pack, T, q, *tail[:6], 9, 0.0, 1e-6, 'x')
+    with pytest.raises(TypeError, match=r'solve\(\) takes 14 arguments'):
         _native.solve(_native.UR, ur5e.kernel_pack, T, q)
+    with pytest.raises(TypeError, match='set_ik_result: cls: expected a subclass'):
+        _native.set_ik_result(dict, IKStatus.SUCCESS, IKStatus.JOINT_LIMITS)
+
+
+def test_ik_results_are_built_by_keyword_pickled_and_collected():
+    """The compiled base of IKResult: the constructor's defaults and keywords, pickling (the
+    IK worker processes send results back), and no leak through reference cycles.
+    """
+    import gc
+    import pickle
+    import weakref
+    r = IKResult(IKStatus.NO_SOLUTION, np.zeros(3), 0.5, 0.25)
+    assert (r.message, r.solutions, r.within_limits, r.iterations, r.solver) == ('', [], [], 0, '')
+    assert r.solution_array.shape == (0, 3) and not r.success
+    r2 = IKResult(IKStatus.SUCCESS, np.ones(2), 0.0, 0.0, 'ok', solutions=[np.ones(2)],
+                  within_limits=[True], iterations=4, solver='numeric')
+    back = pickle.loads(pickle.dumps(r2))
+    assert back.success and back.solver == 'numeric' and back.iterations == 4
+    np.testing.assert_array_equal(back.solution_array, [[1.0, 1.0]])
+    with pytest.raises(TypeError):
+        IKResult(IKStatus.SUCCESS, np.ones(2))
+    with pytest.raises(TypeError):
+        IKResult(IKStatus.SUCCESS, np.ones(2), 0.0, 0.0, bogus=1)
+
+    # every reference taken is given back: the class's, the status's, the solver name's
+    ur5e = load_robot('ur5e')
+    T, solver = kin.end_pose(ur5e, np.full(6, 0.3)), 'analytic:ur'
+    args = (ur5e.kernel_pack, T, np.zeros(6), ur5e.lower, ur5e.upper, 1e-6, 1e-6, False, False,
+            -1, 0.0, ORTHONORMALITY_TOL, solver)
+    counts = [sys.getrefcount(o) for o in (IKResult, IKStatus.SUCCESS, solver)]
+    for _ in range(1000):
+        assert _native.solve(_native.UR, *args).success
+        IKResult(IKStatus.SUCCESS, T, 0.0, 0.0, solver=solver)
+    assert [sys.getrefcount(o) for o in (IKResult, IKStatus.SUCCESS, solver)] == counts
+
+    class Box:
+        pass
+
+    box = Box()
+    cyc = IKResult(IKStatus.SUCCESS, box, 0.0, 0.0)
+    box.result = cyc                                            # a cycle through the result
+    alive = weakref.ref(box)
+    del box, cyc
+    gc.collect()
+    assert alive() is None

@@ -1,9 +1,11 @@
 """The IK result type: success only when FK of the answer meets the tolerances."""
 
 import enum
-from typing import List, Optional, Union
+from typing import List
 
 import numpy as np
+
+from .. import _native
 
 
 #: Defaults of every IK entry point (and of the node's parameters): seconds, metres, radians.
@@ -30,34 +32,22 @@ class Prefer(enum.Enum):
     MANIPULABILITY = 2
 
 
-class IKResult:
+class IKResult(_native.IKResultBase):
     """Outcome of an IK call.
 
-    ``position_error`` is the distance |p_reached - p_target| in metres and
-    ``orientation_error`` the angle of the residual rotation R_reached^T R_target in radians,
-    both of ``q`` (the best attempt when the call failed). ``solutions`` lists every solution
-    found (a closed form's all, ordered as asked), ``within_limits`` flags each;
-    ``solution_array`` is the same (k, n) without a Python object per row (a closed form's
-    hot path fills only that one; the list is made on first use).
+    ``IKResult(status, q, position_error, orientation_error, message='', solutions=(),
+    within_limits=None, iterations=0, solver='')``. ``position_error`` is the distance
+    |p_reached - p_target| in metres and ``orientation_error`` the angle of the residual
+    rotation R_reached^T R_target in radians, both of ``q`` (the best attempt when the call
+    failed). ``solutions`` lists every solution found (a closed form's all, ordered as asked),
+    ``within_limits`` flags each; ``solution_array`` is the same as one (k, n) array.
+
+    The fields live in the compiled base class, so that a closed form's one compiled call
+    returns a finished result (``solutions`` is kept as that call's (k, n) array; the list is
+    made on first use): no Python code runs per result or per solution on that path.
     """
 
-    __slots__ = ('status', 'q', 'position_error', 'orientation_error', 'message', '_solutions',
-                 'within_limits', 'iterations', 'solver')
-
-    def __init__(self, status: IKStatus, q: np.ndarray, position_error: float,
-                 orientation_error: float, message: str = '',
-                 solutions: Union[List[np.ndarray], np.ndarray] = (),
-                 within_limits: Optional[List[bool]] = None, iterations: int = 0,
-                 solver: str = ''):
-        self.status = status
-        self.q = q
-        self.position_error = position_error
-        self.orientation_error = orientation_error
-        self.message = message
-        self._solutions = solutions
-        self.within_limits = [] if within_limits is None else within_limits
-        self.iterations = iterations
-        self.solver = solver
+    __slots__ = ()
 
     @property
     def success(self):
@@ -79,9 +69,17 @@ class IKResult:
             return S
         return np.array(S, dtype=float).reshape(len(S), len(self.q))
 
+    def __reduce__(self):
+        return (IKResult, (self.status, self.q, self.position_error, self.orientation_error,
+                           self.message, self._solutions, self.within_limits, self.iterations,
+                           self.solver))
+
     def __repr__(self):
         return (f'IKResult(status={self.status}, q={self.q!r}, '
                 f'position_error={self.position_error!r}, '
                 f'orientation_error={self.orientation_error!r}, message={self.message!r}, '
                 f'solutions={len(self._solutions)}, within_limits={self.within_limits!r}, '
                 f'iterations={self.iterations!r}, solver={self.solver!r})')
+
+
+_native.set_ik_result(IKResult, IKStatus.SUCCESS, IKStatus.JOINT_LIMITS)

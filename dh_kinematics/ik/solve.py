@@ -13,7 +13,7 @@ from .analytic import family, free_joint_structure, structure
 from .numeric import _score, check_positive, seed_vector, solve_ik_numeric
 from .pose_error import pose_error
 from .result import (DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_POSITION_TOLERANCE,
-                     DEFAULT_TIMEOUT, IKResult, IKStatus, Prefer)
+                     DEFAULT_TIMEOUT, IKResult, Prefer)
 from .. import _native as _k
 from ..kinematics import end_pose
 from ..robot import Robot
@@ -95,31 +95,28 @@ def solve_closed_form(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayL
                     _positive(orientation_tolerance)):
         check_positive(position_tolerance=position_tolerance,
                        orientation_tolerance=orientation_tolerance)
-    far = prefer is Prefer.FARTHEST_FROM_LIMITS
-    r = _k.solve(plan[0], robot.kernel_pack, T_0_target, robot.q_mid if seed is None else seed,
-                 robot.lower, robot.upper, position_tolerance, orientation_tolerance,
-                 position_only, far, free_index, v, ORTHONORMALITY_TOL)
-    if r is None:                        # refused: check here, with the field named
+    far, solver = prefer is Prefer.FARTHEST_FROM_LIMITS, plan[1]
+    res = _k.solve(plan[0], robot.kernel_pack, T_0_target,
+                   robot.q_mid if seed is None else seed, robot.lower, robot.upper,
+                   position_tolerance, orientation_tolerance, position_only, far, free_index, v,
+                   ORTHONORMALITY_TOL, solver)
+    if res is False:                     # refused: check here, with the field named
         T_0_target = np.ascontiguousarray(check_transform(T_0_target, 'target'))
         seed = np.ascontiguousarray(seed_vector(robot, seed))
-        r = _k.solve(plan[0], robot.kernel_pack, T_0_target, seed, robot.lower, robot.upper,
-                     float(position_tolerance), float(orientation_tolerance),
-                     bool(position_only), far, free_index, v, ORTHONORMALITY_TOL)
-        if r is None:
+        res = _k.solve(plan[0], robot.kernel_pack, T_0_target, seed, robot.lower, robot.upper,
+                       float(position_tolerance), float(orientation_tolerance),
+                       bool(position_only), far, free_index, v, ORTHONORMALITY_TOL, solver)
+        if res is False:
             raise ValueError(f'target: not a homogeneous transform: {T_0_target.tolist()}')
-    Q, flags, i, ep, eo = r
-    if i < 0:
-        return None
-    if prefer is Prefer.MANIPULABILITY:
-        seed_v = seed_vector(robot, seed)
-        order = np.argsort([_score(robot, q, seed_v, prefer) for q in Q], kind='stable')
-        Q, flags = Q[order], [flags[j] for j in order]
-        i = flags.index(True) if True in flags else 0
-        ep, eo = _k.end_error(Q[i], robot.kernel_pack, np.ascontiguousarray(T_0_target))
-    if flags[i]:
-        return IKResult(IKStatus.SUCCESS, Q[i], ep, eo, 'solved', Q, flags, 0, plan[1])
-    return IKResult(IKStatus.JOINT_LIMITS, Q[0], ep, eo,
-                    f'{len(Q)} solution(s), none within the joint limits', Q, flags, 0, plan[1])
+    if res is None or prefer is not Prefer.MANIPULABILITY:
+        return res
+    seed_v = seed_vector(robot, seed)
+    Q, flags = res.solution_array, res.within_limits
+    order = np.argsort([_score(robot, q, seed_v, prefer) for q in Q], kind='stable')
+    Q, flags = Q[order], [flags[j] for j in order]
+    i = flags.index(True) if True in flags else 0
+    ep, eo = _k.end_error(Q[i], robot.kernel_pack, np.ascontiguousarray(T_0_target, float))
+    return IKResult(res.status, Q[i].copy(), ep, eo, res.message, Q, flags, 0, solver)
 
 
 #: Finest step of the free-joint search of :func:`solve_ik` (radians, or metres).
