@@ -181,17 +181,22 @@ def solvers_for(robot):
     return out
 
 
-def run(n=1000, slow=100):
-    """Return a markdown table: robot, solver, targets, solve rate, median / p95 time."""
+def run(n=1000, slow=100, robots=ROBOTS, only=None):
+    """Return a markdown table: robot, solver, targets, solve rate, median / p95 time.
+
+    ``only``: solvers whose label contains one of these strings (default all).
+    """
     lines = ['| robot | solver | targets | solved | median | p95 |',
              '|---|---|---|---|---|---|']
-    for name in ROBOTS:
+    for name in robots:
         robot = load_robot(name)
         rng = np.random.default_rng(7)
         lo, hi = np.maximum(robot.lower, -np.pi), np.minimum(robot.upper, np.pi)
         Q, seeds = rng.uniform(lo, hi, (n, robot.n)), rng.uniform(lo, hi, (n, robot.n))
         targets = kin.end_pose(robot, Q)
         for label, (solve, is_slow, *prep) in solvers_for(robot).items():
+            if only and not any(o in label for o in only):
+                continue
             m = min(n, slow) if is_slow else n
             given = prep[0](targets) if prep else targets
             try:
@@ -210,16 +215,16 @@ def run(n=1000, slow=100):
                 good += ok(robot, q, T)
             t = np.array(times) * 1e3
             lines.append(f'| {name} | {label} | {m} | {100 * good / m:.1f} % | '
-                         f'{np.median(t):.3f} ms | {np.percentile(t, 95):.3f} ms |')
+                         f'{np.median(t):.4f} ms | {np.percentile(t, 95):.4f} ms |')
             print(lines[-1], file=sys.stderr, flush=True)
     return '\n'.join(lines)
 
 
-def run_batch(n=10_000, repeat=5):
+def run_batch(n=10_000, repeat=5, robots=ROBOTS):
     """Return a markdown table: solve_ik_batch's closed form vs EAIK's IK in a Python loop."""
     lines = ['| robot (closed form) | targets | solve_ik_batch solved | per target | EAIK loop, '
              'per target (x ours) |', '|---|---|---|---|---|']
-    for name in ROBOTS:
+    for name in robots:
         robot = load_robot(name)
         bot = eaik_robot(robot)
         if structure(robot) is None or bot is None:
@@ -243,10 +248,12 @@ def main(argv=None):
     ap.add_argument('-n', type=int, default=1000, help='targets per robot')
     ap.add_argument('--slow', type=int, default=100,
                     help='targets per robot for the Python solvers (ikpy, CLIK, ikine_LM)')
+    ap.add_argument('--robots', nargs='+', default=ROBOTS, help='robots (default all)')
+    ap.add_argument('--only', nargs='+', help='solvers whose label contains one of these')
     args = ap.parse_args(argv)
-    print(run(args.n, args.slow))
+    print(run(args.n, args.slow, args.robots, args.only))
     print()
-    print(run_batch())
+    print(run_batch(robots=args.robots))
 
 
 if __name__ == '__main__':

@@ -370,12 +370,13 @@ inline long solutions(long kind, const Model& M, const double* T_0_end, const do
   return m;
 }
 
-// The first of solutions()'s answers within the limits (closest to the seed), into q_out;
-// false if there is none. Cheaper: candidates are shifted and scored first, then checked with
+// The first of solutions()'s answers within the limits (closest to the seed), into q_out,
+// and its errors; false (errors inf) if there is none. Cheaper: candidates are shifted and scored first, then checked with
 // FK in that order, and the first that passes is the answer (batches need only that one).
 inline bool best_solution(long kind, const Model& M, const double* T_0_end, const double* seed,
                           const double* lo, const double* hi, double tol_p, double tol_o,
-                          bool position_only, double* q_out, Scratch& s) {
+                          bool position_only, double* q_out, double& ep, double& eo,
+                          Scratch& s) {
   long n = M.n;
   double Q[MAX_SOLUTIONS * MAX_AXES], score[MAX_SOLUTIONS];
   long order[MAX_SOLUTIONS], m = 0;
@@ -393,13 +394,14 @@ inline bool best_solution(long kind, const Model& M, const double* T_0_end, cons
   }
   for (long j = 0; j < m; ++j) {
     const double* q = Q + n * order[j];
-    double e_p, e_o;
-    end_error_into(q, M, T_0_end, s, e_p, e_o);
-    if (e_p <= tol_p && (position_only || e_o <= tol_o)) {
+    fk_into(q, M, s.frames);
+    error_norms(s.frames + 16 * (M.frames() - 1), T_0_end, ep, eo);
+    if (ep <= tol_p && (position_only || eo <= tol_o)) {
       std::copy(q, q + n, q_out);
       return true;
     }
   }
+  ep = eo = INF;
   return false;
 }
 

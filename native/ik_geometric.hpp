@@ -243,10 +243,12 @@ inline Motion motion_of(const Chain& C, const double* T) {
 }
 
 // The rotation the joints from `first` on must still produce, after joints 0..first-1 at q.
-inline Rot remaining_rotation(const Chain& C, const Motion& G, const double* q, long first) {
+// cs: the cosines and sines of q[0..first) when the caller has them (else computed here).
+inline Rot remaining_rotation(const Chain& C, const Motion& G, const double* q, long first,
+                              const CS* cs = nullptr) {
   Rot W;
   CS back[MAX_AXES];
-  for (long i = 0; i < first; ++i) back[i] = cs_of(-q[i]);
+  for (long i = 0; i < first; ++i) back[i] = cs ? -cs[i] : cs_of(-q[i]);
   for (int c = 0; c < 3; ++c) {
     Vec col = {G.R.m[c], G.R.m[3 + c], G.R.m[6 + c]};
     for (long i = 0; i < first; ++i)                       // R_first^T..R_1^T R_G
@@ -361,14 +363,14 @@ inline void reversed(const Chain& C, const Motion& G, Chain& R, Motion& Gr) {
 // Row k of Q: the seed with the arm's joints q1, q2, q3, then the wrist's up to two solutions
 // for the rotation those leave (rows k, k + 1; k advances past them).
 inline void arm_then_wrist(const Chain& C, const Motion& G, const double* seed, double q1,
-                           double q2, double q3, double* Q, long& k) {
+                           double q2, double q3, double* Q, long& k, const CS* cs = nullptr) {
   long n = C.n, base = k;
   double* row = Q + n * k;
   std::copy(seed, seed + n, row);
   row[0] = q1;
   row[1] = q2;
   row[2] = q3;
-  wrist(C, 3, remaining_rotation(C, G, row, 3), seed[3], Q, n, base, k);
+  wrist(C, 3, remaining_rotation(C, G, row, 3, cs), seed[3], Q, n, base, k);
 }
 
 // Axes 4, 5, 6 meet at c0 (spherical wrist) and axes 2 and 3 are parallel (axis 1 is not):
@@ -387,12 +389,16 @@ inline long wrist_2_3_parallel(const Chain& C, const Motion& G, const double* se
     n1 = 1;
   }
   for (int a = 0; a < n1; ++a) {
-    Vec u = r1 + rotate(h1, -t1[a], ct - r1);                 // g_1^-1 c_t
+    CS cs[3];                                                  // of q_1, q_2, q_3
+    cs[0] = cs_of(t1[a]);
+    Vec u = r1 + rotate(h1, -cs[0], ct - r1);                  // g_1^-1 c_t
     Vec r2u = level(r2, h2, u);
     int n3 = sp3(c0 - C.r[2], r2u - C.r[2], C.h[2], norm(perp(u - r2, h2)), t3);
     for (int b = 0; b < n3 && k < MAX_SOLUTIONS; ++b) {
-      Vec x = move(C, 2, t3[b], c0);
-      arm_then_wrist(C, G, seed, t1[a], sp1(x - r2, u - r2, h2, seed[1]), t3[b], Q, k);
+      cs[2] = cs_of(t3[b]);
+      Vec x = C.r[2] + rotate(C.h[2], cs[2], c0 - C.r[2]);    // g_3 c0 (joint 3 revolute)
+      double q2 = sp1(x - r2, u - r2, h2, seed[1], cs + 1);
+      arm_then_wrist(C, G, seed, t1[a], q2, t3[b], Q, k, cs);
     }
   }
   return k;

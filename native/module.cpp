@@ -943,10 +943,11 @@ PyObject* py_free_search(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
 }
 
 // For each target k of T (N, 4, 4): the best closed-form solution within the limits
-// (closest to seeds[k], or with path to the previous answer), and whether there is one.
+// (closest to seeds[k], or with path to the previous answer), whether there is one, and its
+// FK errors |e_p|, |e_o| (inf where there is none).
 PyObject* py_solutions_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   const char* fn = "solutions_batch";
-  Arr seeds, packed, T, lo, hi, Q, found;
+  Arr seeds, packed, T, lo, hi, Q, found, ep, eo;
   Model M;
   int64_t kind;
   double tol_p, tol_o;
@@ -959,14 +960,15 @@ PyObject* py_solutions_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs)
       !take_double(args[7], fn, "tol_o", tol_o) ||
       !take_bool(args[8], fn, "position_only", position_only) ||
       !take_bool(args[9], fn, "path", path) || !new_array({N, n}, NPY_DOUBLE, Q) ||
-      !new_array({N}, NPY_BOOL, found))
+      !new_array({N}, NPY_BOOL, found) || !new_array({N}, NPY_DOUBLE, ep) ||
+      !new_array({N}, NPY_DOUBLE, eo))
     return nullptr;
   const double *Tt = T.d(), *S = seeds.d(), *L = lo.d(), *H = hi.d();
-  double* q = Q.d();
+  double *q = Q.d(), *e_p = ep.d(), *e_o = eo.d();
   bool* ok = found.b();
   auto one = [&](long k, const double* seed, Scratch& s) {
     ok[k] = best_solution(kind, M, Tt + 16 * k, seed, L, H, tol_p, tol_o, position_only,
-                          q + n * k, s);
+                          q + n * k, e_p[k], e_o[k], s);
     if (!ok[k]) std::copy(seed, seed + n, q + n * k);
   };
   bool done;
@@ -985,7 +987,7 @@ PyObject* py_solutions_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs)
     }
   }
   if (!done) return out_of_memory(fn);
-  return tuple_of({Q.release(), found.release()});
+  return tuple_of({Q.release(), found.release(), ep.release(), eo.release()});
 }
 
 // -- pre-serialized messages ---------------------------------------------------------------
@@ -1067,7 +1069,7 @@ PyMethodDef methods[] = {
                       "free_index, values, budget) -> first value index with a solution, -1 "
                       "(none), -2 (out of time)"),
     FAST(solutions_batch, "(kind, packed, T (N, 4, 4), seeds (N, n), lo, hi, tol_p, tol_o, "
-                          "position_only, path) -> (Q (N, n), found (N,))"),
+                          "position_only, path) -> (Q (N, n), found (N,), |e_p|, |e_o|)"),
     FAST(patched, "(template, row_at, rows, values, stamp_at, sec, nanosec) -> bytes"),
     FAST(num_threads, "() -> threads a large batch is split over"),
     {nullptr, nullptr, 0, nullptr}};

@@ -9,10 +9,8 @@ from numpy.typing import ArrayLike
 
 from .analytic import family, structure
 from .numeric import check_positive
-from .pose_error import pose_error
 from .result import DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_POSITION_TOLERANCE
 from .. import _native as _k
-from ..kinematics import end_pose
 from ..robot import Robot
 from ..transforms.validation import as_array, check_transform
 
@@ -74,24 +72,22 @@ def solve_ik_batch(robot: Robot, T_0_targets: ArrayLike, seeds: Optional[ArrayLi
     args = (lo, hi, float(position_tolerance), float(orientation_tolerance), bool(position_only))
     kind = structure(robot)
     if kind is not None:                 # every target's closed form, in one compiled call
-        Q, found = _k.solutions_batch(family(kind).code, robot.kernel_pack, T, Q0, *args,
-                                      bool(path))
-        rest = np.flatnonzero(~found)
+        Q, ok, ep, eo = _k.solutions_batch(family(kind).code, robot.kernel_pack, T, Q0, *args,
+                                           bool(path))
+        rest = np.flatnonzero(~ok)
     else:
         Q, rest = None, np.arange(N)
     if len(rest):
         w = np.ones(6)
         w[3:] = 0.0 if position_only else 1.0
-        Qn, _, _, _ = _k.lm_batch(np.ascontiguousarray(Q0[rest]), robot.kernel_pack,
-                                  np.ascontiguousarray(T[rest]), lo, hi, w, *args[2:],
-                                  int(max_iterations), int(restarts), int(seed),
-                                  bool(path) and kind is None)
+        Qn, epn, eon, okn = _k.lm_batch(np.ascontiguousarray(Q0[rest]), robot.kernel_pack,
+                                        np.ascontiguousarray(T[rest]), lo, hi, w, *args[2:],
+                                        int(max_iterations), int(restarts), int(seed),
+                                        bool(path) and kind is None)
         if Q is None:
-            Q = Qn
+            Q, ok, ep, eo = Qn, okn, epn, eon
         else:
-            Q[rest] = Qn
-    # never lie: success is decided by FK of the answers, not by the solver's own flag
-    _, ep, eo = pose_error(end_pose(robot, Q), T)
-    ok = (ep <= position_tolerance) & (position_only | (eo <= orientation_tolerance)) & \
-        robot.within_limits(Q)
+            Q[rest], ok[rest], ep[rest], eo[rest] = Qn, okn, epn, eon
+    # success is the kernels' FK check of each answer (the same fk and tolerances as
+    # pose_error), after the shift into the limits; never the solver's convergence alone
     return BatchIKResult(Q, ok, ep, eo)

@@ -43,19 +43,26 @@ def warm_up_closed_form(robot: Robot) -> None:
 
 
 def _closed_form(robot):
-    """Return (family code, solver name) of the robot's closed form, or None (cached)."""
+    """Return (code, kernel_pack, lower, upper, q_mid, solver name) of the robot's closed form,
+    or None (cached on the robot: the arguments of every compiled call in one lookup).
+    """
     try:
         return robot.__dict__['_closed_form_plan']
     except KeyError:
         kind = structure(robot)
-        plan = None if kind is None else (family(kind).code, 'analytic:' + kind)
+        plan = None if kind is None else (family(kind).code, robot.kernel_pack, robot.lower,
+                                          robot.upper, robot.q_mid, 'analytic:' + kind)
         robot.__dict__['_closed_form_plan'] = plan
         return plan
 
 
 def _positive(v):
     """Return True when v is a positive finite float (the common case, checked fast)."""
-    return type(v) is float and 0.0 < v < math.inf
+    return type(v) is float and 0.0 < v < _INF
+
+
+_INF, _FAR, _MANIPULABILITY = math.inf, Prefer.FARTHEST_FROM_LIMITS, Prefer.MANIPULABILITY
+_TOL_P, _TOL_O = DEFAULT_POSITION_TOLERANCE, DEFAULT_ORIENTATION_TOLERANCE
 
 
 def solve_closed_form(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = None,
@@ -75,8 +82,7 @@ def solve_closed_form(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayL
     solution with FK, shifts and orders them; only when it refuses an argument are the checks
     with their messages run here.
     """
-    plan = _closed_form(robot)
-    free_index, v = -1, 0.0
+    plan, free_index, v = _closed_form(robot), -1, 0.0
     if plan is None or free_value is not None:
         free = free_joint_structure(robot)
         if free_value is None or free is None:
@@ -89,33 +95,32 @@ def solve_closed_form(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayL
             name = robot.joints[free_index].name
             raise ValueError(f'free_value: {v} is outside the limits of {name} '
                              f'[{robot.lower[free_index]:g}, {robot.upper[free_index]:g}]')
-        plan = (family(free[1]).code, 'analytic:' + free[1])
-    if not (position_tolerance is DEFAULT_POSITION_TOLERANCE or _positive(position_tolerance)) \
-            or not (orientation_tolerance is DEFAULT_ORIENTATION_TOLERANCE or
-                    _positive(orientation_tolerance)):
+        plan = (family(free[1]).code, robot.kernel_pack, robot.lower, robot.upper, robot.q_mid,
+                'analytic:' + free[1])
+    if not ((position_tolerance is _TOL_P or _positive(position_tolerance)) and
+            (orientation_tolerance is _TOL_O or _positive(orientation_tolerance))):
         check_positive(position_tolerance=position_tolerance,
                        orientation_tolerance=orientation_tolerance)
-    far, solver = prefer is Prefer.FARTHEST_FROM_LIMITS, plan[1]
-    res = _k.solve(plan[0], robot.kernel_pack, T_0_target,
-                   robot.q_mid if seed is None else seed, robot.lower, robot.upper,
-                   position_tolerance, orientation_tolerance, position_only, far, free_index, v,
-                   ORTHONORMALITY_TOL, solver)
+    code, pack, lo, hi, q_mid, solver = plan
+    res = _k.solve(code, pack, T_0_target, q_mid if seed is None else seed, lo, hi,
+                   position_tolerance, orientation_tolerance, position_only, prefer is _FAR,
+                   free_index, v, ORTHONORMALITY_TOL, solver)
     if res is False:                     # refused: check here, with the field named
         T_0_target = np.ascontiguousarray(check_transform(T_0_target, 'target'))
         seed = np.ascontiguousarray(seed_vector(robot, seed))
-        res = _k.solve(plan[0], robot.kernel_pack, T_0_target, seed, robot.lower, robot.upper,
-                       float(position_tolerance), float(orientation_tolerance),
-                       bool(position_only), far, free_index, v, ORTHONORMALITY_TOL, solver)
+        res = _k.solve(code, pack, T_0_target, seed, lo, hi, float(position_tolerance),
+                       float(orientation_tolerance), bool(position_only), prefer is _FAR,
+                       free_index, v, ORTHONORMALITY_TOL, solver)
         if res is False:
             raise ValueError(f'target: not a homogeneous transform: {T_0_target.tolist()}')
-    if res is None or prefer is not Prefer.MANIPULABILITY:
+    if res is None or prefer is not _MANIPULABILITY:
         return res
     seed_v = seed_vector(robot, seed)
     Q, flags = res.solution_array, res.within_limits
     order = np.argsort([_score(robot, q, seed_v, prefer) for q in Q], kind='stable')
     Q, flags = Q[order], [flags[j] for j in order]
     i = flags.index(True) if True in flags else 0
-    ep, eo = _k.end_error(Q[i], robot.kernel_pack, np.ascontiguousarray(T_0_target, float))
+    ep, eo = _k.end_error(Q[i], pack, np.ascontiguousarray(T_0_target, float))
     return IKResult(res.status, Q[i].copy(), ep, eo, res.message, Q, flags, 0, solver)
 
 
@@ -195,7 +200,7 @@ def solve_ik(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = No
     with a solution within the limits gives the answer and its solutions.
     """
     t0 = time.perf_counter()
-    if not _positive(timeout):
+    if not (type(timeout) is float and 0.0 < timeout < _INF):
         check_positive(timeout=timeout)
     res = solve_closed_form(robot, T_0_target, seed, position_tolerance, orientation_tolerance,
                             position_only, prefer, free_value)
