@@ -43,8 +43,9 @@ def warm_up_closed_form(robot: Robot) -> None:
 
 
 def _closed_form(robot):
-    """Return (code, kernel_pack, lower, upper, q_mid, solver name) of the robot's closed form,
-    or None (cached on the robot: the arguments of every compiled call in one lookup).
+    """Return the robot's closed form: (code, pack, lower, upper, q_mid, solver), or None.
+
+    Cached on the robot: the constant arguments of every compiled call in one lookup.
     """
     try:
         return robot.__dict__['_closed_form_plan']
