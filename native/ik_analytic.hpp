@@ -329,26 +329,29 @@ inline long candidates(long kind, const Model& M, const double* T_0_end, const d
 // the limits nearest the seed (or, when no shift fits, just nearest the seed), then checked
 // with FK. Order: distance to the seed, or the normalized margin to the nearest limit (largest
 // first) when farthest_from_limits. Returns the number of solutions, or -1 (unknown code).
+// With answer_only, |e_o| is computed only for the answer (the first within the limits, else
+// the first), NaN for the others: the atan2 of each check is mostly not needed.
 inline long solutions(long kind, const Model& M, const double* T_0_end, const double* seed,
                       const double* lo, const double* hi, double tol_p, double tol_o,
                       bool position_only, bool farthest_from_limits, double* out, double* ep,
-                      double* eo, bool* inside, long free = -1, double v = 0.0) {
+                      double* eo, bool* inside, long free = -1, double v = 0.0,
+                      bool answer_only = false) {
   long n = M.n;                          // <= MAX_AXES - 1 (family_joints, plus one held)
   double Q[MAX_SOLUTIONS * MAX_AXES], last[MAX_AXES];
   long k = candidates(kind, M, T_0_end, seed, Q, free, v), valid = 0;
   if (k < 0) return -1;
   Scratch s(M);
   double* q = s.q;
-  double score[MAX_SOLUTIONS];
+  double score[MAX_SOLUTIONS], rs[MAX_SOLUTIONS], rc[MAX_SOLUTIONS];   // rotation (sin, cos)
   long m = 0;
   for (long c = 0; c < k; ++c) {
     const double* Qc = Q + c * n;
     for (long i = 0; i < n; ++i) q[i] = Qc[i];
     bool ins = shift_into_limits(q, seed, lo, hi, M);
-    double e_p, e_o;
+    double e_p, e_s, e_c;
     fk_from_prefix(q, M, s.frames, last, valid);
-    error_norms(s.frames + 16 * (M.frames() - 1), T_0_end, e_p, e_o);
-    if (!(e_p <= tol_p && (position_only || e_o <= tol_o))) continue;
+    error_parts(s.frames + 16 * (M.frames() - 1), T_0_end, e_p, e_s, e_c);
+    if (!(e_p <= tol_p && (position_only || within_angle(e_s, e_c, tol_o)))) continue;
     bool dup = false;                             // within 1e-9 of one kept (singular)
     for (long t = 0; t < m && !dup; ++t) {
       long i = 0;
@@ -360,13 +363,19 @@ inline long solutions(long kind, const Model& M, const double* T_0_end, const do
     long j = m;                                   // insertion into the ordered list
     while (j > 0 && score[j - 1] > sc) {
       for (long i = 0; i < n; ++i) out[j * n + i] = out[(j - 1) * n + i];
-      ep[j] = ep[j - 1]; eo[j] = eo[j - 1]; score[j] = score[j - 1]; inside[j] = inside[j - 1];
+      ep[j] = ep[j - 1]; rs[j] = rs[j - 1]; rc[j] = rc[j - 1]; score[j] = score[j - 1];
+      inside[j] = inside[j - 1];
       j -= 1;
     }
     for (long i = 0; i < n; ++i) out[j * n + i] = q[i];
-    ep[j] = e_p; eo[j] = e_o; score[j] = sc; inside[j] = ins;
+    ep[j] = e_p; rs[j] = e_s; rc[j] = e_c; score[j] = sc; inside[j] = ins;
     m += 1;
   }
+  long answer = 0;
+  while (answer < m && !inside[answer]) ++answer;
+  if (answer == m) answer = 0;
+  for (long j = 0; j < m; ++j)
+    eo[j] = !answer_only || j == answer ? std::fabs(std::atan2(rs[j], rc[j])) : NAN;
   return m;
 }
 

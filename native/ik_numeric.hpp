@@ -121,6 +121,28 @@ inline void error_norms(const double* T, const double* Tt, double& ep, double& e
   ep = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
 }
 
+// The parts of error_norms: |e_p| and the residual rotation's (sin, cos) of its angle halved
+// the sine, so that |e_o| = atan2(s, c) (computed only where it is needed, see within_angle).
+inline void error_parts(const double* T, const double* Tt, double& ep, double& s, double& c) {
+  double d[3], R[9];
+  for (int r = 0; r < 3; ++r) {
+    d[r] = Tt[4 * r + 3] - T[4 * r + 3];
+    for (int k = 0; k < 3; ++k)
+      R[3 * r + k] = (Tt[4 * r] * T[4 * k] + Tt[4 * r + 1] * T[4 * k + 1]
+                      + Tt[4 * r + 2] * T[4 * k + 2]);
+  }
+  double vx = R[7] - R[5], vy = R[2] - R[6], vz = R[3] - R[1];
+  c = 0.5 * (R[0] + R[4] + R[8] - 1.0);
+  s = 0.5 * std::sqrt(vx * vx + vy * vy + vz * vz);
+  ep = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+}
+
+// atan2(s, c) <= tol for s >= 0, mostly without the atan2: atan x <= x, so s <= c tol with
+// c > 0 is enough (where it is not, atan2 decides).
+inline bool within_angle(double s, double c, double tol) {
+  return (c > 0.0 && s <= c * tol) || std::atan2(s, c) <= tol;
+}
+
 // (|e_p|, |e_o|) of the end frame of q against Tt.
 inline void end_error_into(const double* q, const Model& M, const double* Tt, Scratch& s,
                            double& ep, double& eo) {

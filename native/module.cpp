@@ -846,7 +846,7 @@ PyObject* py_solve(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   double out[MAX_SOLUTIONS * MAX_AXES], e_p[MAX_SOLUTIONS], e_o[MAX_SOLUTIONS];
   bool ins[MAX_SOLUTIONS];
   long m = solutions(kind, M, T, seed, v2[0].d(), v2[1].d(), tol_p, tol_o, position_only, far,
-                     out, e_p, e_o, ins, free, v);
+                     out, e_p, e_o, ins, free, v, true);
   if (m <= 0) Py_RETURN_NONE;
   long i = 0;
   while (i < m && !ins[i]) ++i;
@@ -934,7 +934,7 @@ PyObject* py_free_search(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
       double v = values.d()[i];
       if (!std::isfinite(v)) continue;
       long m = solutions(kind, M, T.d(), seed.d(), lo.d(), hi.d(), tol_p, tol_o, position_only,
-                         false, out, ep, eo, ins, static_cast<long>(free), v);
+                         false, out, ep, eo, ins, static_cast<long>(free), v, true);
       for (long j = 0; j < m && found == -1; ++j)
         if (ins[j]) found = i;
     }
