@@ -6,6 +6,7 @@
     dh-kinematics urdf ROBOT [-o FILE]
     dh-kinematics from-urdf URDF [--base LINK] [--tip LINK] [--convention C] [-o FILE]
     dh-kinematics plot ROBOT --q .. -o arm.png
+    dh-kinematics bag IN OUT --robot ROBOT [--joint-states TOPIC] [--storage mcap|sqlite3]
     dh-kinematics bench [--quick]
 
 ROBOT is a YAML path or a shipped robot name. Exit status: 0 success, 1 a failed check or IK
@@ -290,6 +291,46 @@ def cmd_bench(args):
     return code
 
 
+def _bag_robot(args):
+    """Return the robot of ``--robot``: a YAML name or path, or a URDF (its chain's table)."""
+    if not args.robot.endswith('.urdf'):
+        return _robot(args.robot), None
+    from .urdf_import import import_urdf, URDFError
+    try:
+        with open(args.robot) as f:
+            text = f.read()
+        return import_urdf(text, base=args.base_link, tip=args.tip_link, source=args.robot)
+    except OSError as exc:
+        raise UsageError(f'{args.robot}: cannot read the URDF ({exc.strerror})') from None
+    except URDFError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def _progress(done, total):
+    if sys.stderr.isatty():
+        width = 30
+        filled = width * done // max(total, 1)
+        print(f'\r[{"#" * filled}{"." * (width - filled)}] {done:,} / {total:,} messages',
+              end='', file=sys.stderr, flush=True)
+        if done >= total:
+            print(file=sys.stderr)
+
+
+def cmd_bag(args):
+    """Convert a rosbag2 of joint states: every original message plus the node's outputs."""
+    from .bag import BagError, convert_bag
+    from .joint_state import parse_remap
+    robot, frames = _bag_robot(args)
+    try:
+        summary = convert_bag(args.input, args.output, robot, args.joint_states,
+                              args.node_name, args.frame_prefix, parse_remap(args.remap),
+                              args.ignore_timestamp, args.storage, frames, _progress)
+    except (BagError, ValueError) as exc:
+        raise UsageError(str(exc)) from None
+    print('\n'.join(summary.lines()))
+    return 0
+
+
 def build_parser():
     p = _Parser(prog='dh-kinematics', description='Denavit-Hartenberg kinematics tools. '
                 'Robots: a YAML path or one of ' + ', '.join(shipped_robots()))
@@ -342,6 +383,24 @@ def build_parser():
     pl.add_argument('--title', default=None)
     angles(pl)
     pl.set_defaults(func=cmd_plot)
+    bg = sub.add_parser('bag', help='a rosbag2 of joint states -> the same bag plus /tf, '
+                        '/tf_static, poses and end_effector_pose, as the node would publish')
+    bg.add_argument('input', help='rosbag2 directory (sqlite3 or mcap)')
+    bg.add_argument('output', help='new rosbag2 directory (must not exist)')
+    bg.add_argument('--robot', required=True, help='robot YAML (name or path) or a .urdf')
+    bg.add_argument('--base-link', help='first link of a URDF robot (default: the root)')
+    bg.add_argument('--tip-link', help='last link of a URDF robot (default: the only leaf)')
+    bg.add_argument('--joint-states', default='/joint_states', help='JointState topic')
+    bg.add_argument('--node-name', default='dh_kinematics',
+                    help='the node whose ~/poses, ~/end_effector_pose are written')
+    bg.add_argument('--frame-prefix', default='', help="as the node's frame_prefix")
+    bg.add_argument('--remap', nargs='*', default=[], metavar='INCOMING:MODEL',
+                    help="joint name remaps, as the node's joint_name_remap")
+    bg.add_argument('--ignore-timestamp', action='store_true',
+                    help='stamp outputs with the recording time, not the JointState stamp')
+    bg.add_argument('--storage', choices=('sqlite3', 'mcap'),
+                    help="output storage (default: the input's)")
+    bg.set_defaults(func=cmd_bag)
     b = sub.add_parser('bench', help='run the benchmarks in bench/')
     b.add_argument('--quick', action='store_true', help='small batches, short runs')
     b.set_defaults(func=cmd_bench)

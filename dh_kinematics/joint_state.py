@@ -166,3 +166,14 @@ class JointStateMerger:
         if missing:
             raise ValueError(f'no position for joint(s) {", ".join(missing)}')
         return q
+
+
+def parse_remap(entries):
+    """Parse ``['incoming:model', ...]`` into a dict; ValueError names a bad entry."""
+    out = {}
+    for e in entries or []:
+        src, sep, dst = e.partition(':')
+        if not sep or not src or not dst:
+            raise ValueError(f"joint_name_remap entry {e!r} is not 'incoming_name:model_name'")
+        out[src] = dst
+    return out

@@ -159,6 +159,20 @@ def output_values(layout: OutputLayout, q: ArrayLike) -> Tuple[np.ndarray, np.nd
                                   layout.tf_right)
 
 
+def output_values_batch(layout: OutputLayout, Q: ArrayLike) -> Tuple[np.ndarray, np.ndarray]:
+    """Return :func:`output_values` of every row of Q (N, n): (tf (N, k, 7), poses (N, m, 7)).
+
+    One compiled call over threads; each row's values are bit for bit those of
+    :func:`output_values` (the same kernel), so an offline conversion publishes what the node
+    would.
+    """
+    Q = np.ascontiguousarray(Q, dtype=np.float64)
+    if Q.ndim != 2:
+        raise ValueError(f'Q: expected shape (N, {layout.robot.n}), got {Q.shape}')
+    return _kernels.stream_values(Q, layout.robot.kernel_pack, layout.tf_joint, layout.tf_left,
+                                  layout.tf_right)
+
+
 def warm_up(layout: OutputLayout) -> None:
     """Run the output kernel once, before the first joint state."""
     output_values(layout, layout.robot.q_home)

@@ -504,12 +504,19 @@ PyObject* py_jacobian(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   return out.release();
 }
 
+// q (n,) or a batch Q (N, n): the values of one joint state, or of each of N (in parallel);
+// outputs (k, 7), (m - 1, 7) or (N, k, 7), (N, m - 1, 7).
 PyObject* py_stream_values(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   const char* fn = "stream_values";
   Arr q, packed, joint, left, right, tf, poses;
   Model M;
-  if (!nargs_is(fn, nargs, 5) || !take_f64(args[0], {-1}, fn, "q", q) ||
-      !take_model(args[1], q.dim(0), fn, packed, M) ||
+  if (!nargs_is(fn, nargs, 5) || !convert(args[0], NPY_DOUBLE, fn, "q", q)) return nullptr;
+  if (q.ndim() != 1 && q.ndim() != 2)
+    return PyErr_Format(PyExc_ValueError, "%s: q: expected shape (n,) or (N, n), got %d "
+                        "dimensions", fn, q.ndim());
+  bool batch = q.ndim() == 2;
+  long N = batch ? q.dim(0) : 1, n = q.dim(q.ndim() - 1);
+  if (!take_model(args[1], n, fn, packed, M) ||
       !take(args[2], NPY_INT64, {-1}, fn, "tf_joint", joint))
     return nullptr;
   long k = joint.dim(0);
@@ -520,10 +527,24 @@ PyObject* py_stream_values(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
     if (joint.i64()[r] < 0 || joint.i64()[r] >= M.n)
       return PyErr_Format(PyExc_ValueError, "%s: tf_joint[%ld] = %lld is not a joint index "
                           "0..%ld", fn, r, static_cast<long long>(joint.i64()[r]), M.n - 1);
-  if (!new_array({k, VALUE_COLUMNS}, NPY_DOUBLE, tf) ||
-      !new_array({M.frames() - 1, VALUE_COLUMNS}, NPY_DOUBLE, poses))
-    return nullptr;
-  stream_values(q.d(), M, joint.i64(), k, left.d(), right.d(), tf.d(), poses.d());
+  long m = M.frames() - 1;
+  bool made = batch ? new_array({N, k, VALUE_COLUMNS}, NPY_DOUBLE, tf) &&
+                          new_array({N, m, VALUE_COLUMNS}, NPY_DOUBLE, poses)
+                    : new_array({k, VALUE_COLUMNS}, NPY_DOUBLE, tf) &&
+                          new_array({m, VALUE_COLUMNS}, NPY_DOUBLE, poses);
+  if (!made) return nullptr;
+  const double* Q = q.d();
+  double *T = tf.d(), *P = poses.d();
+  bool ok;
+  {
+    NoGil nogil(N >= CHAIN_MIN_PARALLEL);
+    ok = parallel_for(N, CHAIN_MIN_PARALLEL, [&](long, long lo, long hi) {
+      for (long j = lo; j < hi; ++j)
+        stream_values(Q + n * j, M, joint.i64(), k, left.d(), right.d(),
+                      T + VALUE_COLUMNS * k * j, P + VALUE_COLUMNS * m * j);
+    });
+  }
+  if (!ok) return out_of_memory(fn);
   return tuple_of({tf.release(), poses.release()});
 }
 
@@ -1047,7 +1068,8 @@ PyMethodDef methods[] = {
     FAST(link_transforms, "(q (N, n), params (n, 6), modified) -> A (N, n, 4, 4), eq. 3.10"),
     FAST(forward_kinematics, "(q (..., n), packed) -> frames (..., m, 4, 4), eq. 3.3"),
     FAST(jacobian, "(q (..., n), packed, in_tool_frame) -> J (..., 6, n)"),
-    FAST(stream_values, "(q, packed, tf_joint, tf_left, tf_right) -> (tf (k, 7), poses)"),
+    FAST(stream_values, "(q (n,) or (N, n), packed, tf_joint, tf_left, tf_right) -> (tf "
+                        "(k, 7), poses (m - 1, 7)), with a leading N for a batch"),
     FAST(pose_error_batch, "(T (N, 4, 4), T_target (N, 4, 4)) -> (e (N, 6), |e_p|, |e_o|)"),
     FAST(end_error, "(q, packed, T_target) -> (|e_p|, |e_o|) of the end frame"),
     FAST(solution_score, "(q, seed, lo, hi, farthest_from_limits) -> order key"),

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from dh_kinematics import kinematics as kin
-from dh_kinematics.outputs import output_layout, output_values
+from dh_kinematics.outputs import output_layout, output_values, output_values_batch
 from dh_kinematics.robot_yaml import load_robot, shipped_robots
 from dh_kinematics.transforms import matrix_from_quaternion
 from helpers import rot
@@ -49,3 +49,18 @@ def test_static_frames():
     assert [(p, c) for p, c, _ in static] == [('x/wrist_3_link', 'x/tool0')]
     np.testing.assert_array_equal(static[0][2], r.T_n_tool)
     assert output_layout(load_robot('stanford_arm')).static == ()
+
+
+@pytest.mark.parametrize('name', ['ur5e', 'iiwa14', 'stanford_arm'])
+def test_batch_values_are_the_single_values_bit_for_bit(name):
+    r = load_robot(name)
+    layout = output_layout(r)
+    Q = np.random.default_rng(4).uniform(np.maximum(r.lower, -3), np.minimum(r.upper, 3),
+                                         (700, r.n))          # above the threads' threshold
+    tf, poses = output_values_batch(layout, Q)
+    for k in (0, 1, 350, 699):
+        one_tf, one_poses = output_values(layout, Q[k])
+        np.testing.assert_array_equal(tf[k], one_tf)
+        np.testing.assert_array_equal(poses[k], one_poses)
+    with pytest.raises(ValueError, match=r'Q: expected shape \(N, '):
+        output_values_batch(layout, Q[0])

@@ -4,7 +4,7 @@ from dataclasses import dataclass, replace
 
 from .writers import make_writer
 from ..ik.solve import warm_up_closed_form
-from ..joint_state import JointStateMerger
+from ..joint_state import JointStateMerger, parse_remap
 from ..kinematics import warm_up
 from ..outputs import output_layout, OutputLayout
 from ..outputs import warm_up as warm_up_outputs
@@ -23,17 +23,6 @@ class RobotState:
     layout: OutputLayout
     writer: object            # a writers.BytesWriter, or a MessageWriter
     urdf: str
-
-
-def parse_remap(entries):
-    """Parse ``['incoming:model', ...]`` into a dict; ValueError names a bad entry."""
-    out = {}
-    for e in entries or []:
-        src, sep, dst = e.partition(':')
-        if not sep or not src or not dst:
-            raise ValueError(f"joint_name_remap entry {e!r} is not 'incoming_name:model_name'")
-        out[src] = dst
-    return out
 
 
 def build_state(config, log_warning=print):

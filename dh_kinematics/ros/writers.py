@@ -11,8 +11,6 @@ wire (a test asserts it).
 """
 
 from collections import OrderedDict
-import struct
-import sys
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Pose, PoseArray, PoseStamped, TransformStamped
@@ -20,7 +18,7 @@ import numpy as np
 from rclpy.serialization import serialize_message
 from tf2_msgs.msg import TFMessage
 
-from .._native import patched
+from ..serialized import Template
 
 #: Partial /tf templates kept per BytesWriter (one per set of known joints seen).
 PARTIAL_TEMPLATES = 8
@@ -86,51 +84,10 @@ class MessageWriter:
         return tf, self.poses(pose_values, stamp), self.end_effector(pose_values, stamp)
 
 
-def _sentinel(k, j):
-    return 1.0e300 + k * 1.0e290 + j * 1.0e288   # never a real pose value, distinct for all k, j
-
-
-_SENTINEL_STAMP = (0x5EC0DEAD, 0x7A5EBEEF)
-
-
-class _Template:
-    """A message serialized once with sentinels, and the byte offsets where they landed.
-
-    ``build(values (k, 7), stamp)`` returns the message. A layout that does not match the
-    assumptions (one match per value sentinel, 7 contiguous doubles per row, little-endian
-    host and stream, ``stamps`` stamp slots) raises ValueError.
-    """
-
-    def __init__(self, build, k, stamps, rows):
-        if sys.byteorder != 'little':
-            raise ValueError('big-endian host')
-        values = np.array([[_sentinel(i, j) for j in range(7)] for i in range(k)]).reshape(k, 7)
-        raw = serialize_message(build(values, _SENTINEL_STAMP))
-        if raw[:2] != b'\x00\x01':            # encapsulation: plain CDR, little-endian
-            raise ValueError(f'encapsulation {raw[:4]!r} is not CDR_LE')
-        row_at = []
-        for i in range(k):
-            pattern = values[i].tobytes()
-            at = raw.find(pattern)
-            if at < 0 or raw.find(pattern, at + 1) >= 0:
-                raise ValueError(f'row {i} is not 7 contiguous doubles found exactly once')
-            row_at.append(at)
-        pattern, stamp_at = struct.pack('<iI', *_SENTINEL_STAMP), []
-        at = raw.find(pattern)
-        while at >= 0:
-            stamp_at.append(at)
-            at = raw.find(pattern, at + 1)
-        if len(stamp_at) != stamps:
-            raise ValueError(f'{len(stamp_at)} stamp slots found, {stamps} expected')
-        self._bytes = np.frombuffer(raw, dtype=np.uint8).copy()
-        self._row_at = np.array(row_at, dtype=np.int64)
-        self._rows = np.array(rows, dtype=np.int64)
-        self._stamp_at = np.array(stamp_at, dtype=np.int64)
-
-    def fill(self, values, stamp):
-        """Return the bytes with ``values`` (at least max(rows) + 1 rows) and the stamp."""
-        return patched(self._bytes, self._row_at, self._rows, values, self._stamp_at,
-                       stamp[0], stamp[1])
+def _template(build, k, stamps, rows):
+    """Return a :class:`~dh_kinematics.serialized.Template` of the message ``build`` fills."""
+    return Template(lambda values, stamp: serialize_message(build(values, stamp)), k, stamps,
+                    rows)
 
 
 class BytesWriter:
@@ -147,8 +104,8 @@ class BytesWriter:
         self._messages = MessageWriter(layout)
         k, m = len(layout.tf), len(layout.poses)
         self._tf = self._tf_template(tuple(range(k)))
-        self._poses = _Template(self._messages.poses, m, 1, range(m))
-        self._ee = _Template(self._messages.end_effector, 1, 1, [m - 1])
+        self._poses = _template(self._messages.poses, m, 1, range(m))
+        self._ee = _template(self._messages.end_effector, 1, 1, [m - 1])
         self._partial = OrderedDict()
         # every path once now, not on the first joint state
         zeros = np.zeros((max(k, m), 7))
@@ -161,7 +118,7 @@ class BytesWriter:
             full = np.zeros((k, 7))
             full[list(rows)] = values
             return self._messages.tf(full, stamp, rows)
-        return _Template(build, len(rows), len(rows), rows)
+        return _template(build, len(rows), len(rows), rows)
 
     def _partial_tf(self, rows):
         rows = tuple(int(i) for i in rows)

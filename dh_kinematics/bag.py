@@ -1,0 +1,434 @@
+"""Recorded joint states -> /tf, /tf_static, poses and end_effector_pose, offline (no ROS).
+
+:func:`convert_bag` reads a rosbag2 (sqlite3 or MCAP storage, with the ``rosbags`` library)
+and writes a new one with every original message plus, for each joint state, what the node
+would have published for it: the same merging of partial messages (:class:`JointStateMerger`,
+remaps, rejection reasons), the same stamps (the JointState's; its recording time for a zero
+stamp or with ``ignore_timestamp``, where the node would take its clock), the same values
+(:func:`~dh_kinematics.outputs.output_values_batch`, bit for bit the node's kernel) and the
+same bytes (messages serialized once by rosbags and patched, :mod:`.serialized`). Outputs are
+logged at the recording time of their joint state, in time order with the original messages.
+The output appears only when complete: it is written beside OUT and renamed at the end.
+"""
+
+from collections import Counter
+from dataclasses import dataclass, field
+import os
+from pathlib import Path
+import shutil
+import struct
+import time
+from typing import Callable, Dict, List, Optional
+
+import numpy as np
+
+from .joint_state import JointStateMerger
+from .outputs import output_layout, output_values_batch, OutputLayout
+from .robot import Robot
+from .serialized import Template
+from .transforms.homogeneous import position_quaternion_from_transform
+
+JOINT_STATE = 'sensor_msgs/msg/JointState'
+TF_MESSAGE = 'tf2_msgs/msg/TFMessage'
+POSE_ARRAY = 'geometry_msgs/msg/PoseArray'
+POSE_STAMPED = 'geometry_msgs/msg/PoseStamped'
+#: Joint states whose outputs are computed in one compiled call.
+CHUNK = 4096
+
+
+class BagError(Exception):
+    """Input the conversion cannot use (one line naming it); nothing is written."""
+
+
+@dataclass
+class BagSummary:
+    """What a conversion read and wrote."""
+
+    messages_in: int = 0
+    messages_out: int = 0
+    joint_states: int = 0
+    #: joint states with every joint known: /tf, poses and end_effector_pose written
+    complete: int = 0
+    #: accepted joint states before every joint was known: /tf of the known joints only
+    partial: int = 0
+    #: rejected joint states by reason (the node's log line without values)
+    rejected: Counter = field(default_factory=Counter)
+    seconds: float = 0.0
+
+    def lines(self) -> List[str]:
+        """Return the summary as the CLI prints it."""
+        out = [f'{self.messages_in} messages in, {self.messages_out} out; '
+               f'{self.joint_states} joint states: {self.complete} with all outputs, '
+               f'{self.partial} partial (/tf of the known joints), '
+               f'{sum(self.rejected.values())} rejected; {self.seconds:.1f} s']
+        out += [f'  rejected {n}x: {reason}' for reason, n in self.rejected.most_common()]
+        return out
+
+
+def _typestore():
+    try:
+        from rosbags.typesys import get_typestore, Stores
+    except ImportError:
+        raise BagError('the bag command needs the rosbags library: pip install rosbags') \
+            from None
+    return get_typestore(Stores.ROS2_JAZZY)
+
+
+def _align(pos, n):
+    """Round pos (counted from the CDR header's start; 4 header bytes) up to n."""
+    return 4 + ((pos - 4 + n - 1) & ~(n - 1))
+
+
+class JointStateParser:
+    """sensor_msgs/JointState from CDR bytes: (names, positions (k,), sec, nanosec).
+
+    Little-endian CDR is read directly, the name list reused while its bytes repeat (a
+    publisher's layout never changes); anything else goes to rosbags' deserializer. Raises
+    ValueError for bytes that are not a JointState.
+    """
+
+    def __init__(self, typestore):
+        self._typestore = typestore
+        self._names_raw, self._names, self._after = None, None, 0
+
+    def __call__(self, raw):
+        """Return (names, positions, sec, nanosec) of one message."""
+        raw = bytes(raw)
+        if raw[:2] == b'\x00\x01':
+            try:
+                return self._little_endian(raw)
+            except (struct.error, ValueError, IndexError, UnicodeDecodeError):
+                pass                       # let the full deserializer say what is wrong
+        try:
+            m = self._typestore.deserialize_cdr(raw, JOINT_STATE)
+        except Exception as exc:  # noqa: B902 -- any failure of the bytes is a bad message
+            raise ValueError(f'not a JointState ({type(exc).__name__}: {exc})') from None
+        return (list(m.name), np.asarray(m.position, dtype=np.float64), m.header.stamp.sec,
+                m.header.stamp.nanosec)
+
+    def _little_endian(self, raw):
+        sec, nanosec = struct.unpack_from('<iI', raw, 4)
+        (n,) = struct.unpack_from('<I', raw, 12)
+        start = _align(16 + n, 4)          # after header.frame_id
+        (count,) = struct.unpack_from('<I', raw, start)
+        if count > len(raw):
+            raise ValueError('name count past the end')
+        pos = start + 4
+        if self._names is not None and raw.startswith(self._names_raw, start):
+            names, pos = self._names, start + len(self._names_raw)
+        else:
+            names = []
+            for _ in range(count):
+                (n,) = struct.unpack_from('<I', raw, pos)
+                if n < 1 or pos + 4 + n > len(raw) or raw[pos + 3 + n] != 0:
+                    raise ValueError('bad string')
+                names.append(raw[pos + 4:pos + 3 + n].decode())
+                pos = _align(pos + 4 + n, 4)
+            self._names_raw, self._names = raw[start:pos], names
+        (k,) = struct.unpack_from('<I', raw, pos)
+        at = _align(pos + 4, 8) if k else pos + 4
+        if at + 8 * k > len(raw):
+            raise ValueError('position past the end')
+        return names, np.frombuffer(raw, '<f8', k, at), sec, nanosec
+
+
+class OutputSerializer:
+    """The node's three outputs for a layout as CDR bytes, from rosbags' serializer."""
+
+    def __init__(self, layout: OutputLayout, typestore):
+        self.layout, self._ts = layout, typestore
+        T = typestore.types
+        self._Time, self._Header = T['builtin_interfaces/msg/Time'], T['std_msgs/msg/Header']
+        self._Vector3, self._Quaternion = T['geometry_msgs/msg/Vector3'], \
+            T['geometry_msgs/msg/Quaternion']
+        self._Point, self._Pose = T['geometry_msgs/msg/Point'], T['geometry_msgs/msg/Pose']
+        self._Transform = T['geometry_msgs/msg/Transform']
+        self._TransformStamped = T['geometry_msgs/msg/TransformStamped']
+        self._TFMessage, self._PoseArray = T[TF_MESSAGE], T[POSE_ARRAY]
+        self._PoseStamped = T[POSE_STAMPED]
+        k, m = len(layout.tf), len(layout.poses)
+        self._tf = self._tf_template(tuple(range(k)))
+        self._partial: Dict[tuple, Template] = {}
+        self._poses = Template(self._serialize_poses, m, 1, range(m))
+        self._ee = Template(self._serialize_ee, 1, 1, [m - 1])
+
+    def _header(self, stamp, frame):
+        return self._Header(stamp=self._Time(sec=int(stamp[0]), nanosec=int(stamp[1])),
+                            frame_id=frame)
+
+    def _pose(self, row):
+        x, y, z, qx, qy, qz, qw = (float(v) for v in row)
+        return self._Pose(position=self._Point(x=x, y=y, z=z),
+                          orientation=self._Quaternion(x=qx, y=qy, z=qz, w=qw))
+
+    def tf_message(self, frames, values, stamp):
+        """CDR of a TFMessage of (parent, child) frames with value rows (x y z qx qy qz qw)."""
+        transforms = []
+        for (parent, child), row in zip(frames, values):
+            x, y, z, qx, qy, qz, qw = (float(v) for v in row)
+            transforms.append(self._TransformStamped(
+                header=self._header(stamp, parent), child_frame_id=child,
+                transform=self._Transform(translation=self._Vector3(x=x, y=y, z=z),
+                                          rotation=self._Quaternion(x=qx, y=qy, z=qz, w=qw))))
+        return self._ts.serialize_cdr(self._TFMessage(transforms=transforms), TF_MESSAGE)
+
+    def _tf_template(self, rows):
+        frames = [self.layout.tf[i] for i in rows]
+        return Template(lambda values, stamp: self.tf_message(frames, values, stamp),
+                        len(rows), len(rows), rows)
+
+    def _serialize_poses(self, values, stamp):
+        msg = self._PoseArray(header=self._header(stamp, self.layout.base),
+                              poses=[self._pose(r) for r in values])
+        return self._ts.serialize_cdr(msg, POSE_ARRAY)
+
+    def _serialize_ee(self, values, stamp):
+        msg = self._PoseStamped(header=self._header(stamp, self.layout.base),
+                                pose=self._pose(values[0]))
+        return self._ts.serialize_cdr(msg, POSE_STAMPED)
+
+    def tf(self, values, stamp, rows=None):
+        """CDR of /tf: every row, or the given ones (a tuple of layout.tf indices)."""
+        if rows is None:
+            return self._tf.fill(values, stamp)
+        t = self._partial.get(rows)
+        if t is None:
+            t = self._partial[rows] = self._tf_template(rows)
+        return t.fill(values, stamp)
+
+    def poses(self, values, stamp):
+        """CDR of ~/poses."""
+        return self._poses.fill(values, stamp)
+
+    def end_effector(self, values, stamp):
+        """CDR of ~/end_effector_pose."""
+        return self._ee.fill(values, stamp)
+
+    def static(self, stamp):
+        """CDR of the one /tf_static message (None when the robot has no fixed frames)."""
+        if not self.layout.static:
+            return None
+        T = np.array([t for _, _, t in self.layout.static])
+        p, q = position_quaternion_from_transform(T, check=False)
+        return self.tf_message([(a, b) for a, b, _ in self.layout.static], np.hstack([p, q]),
+                               stamp)
+
+
+def _storage_of(reader):
+    """'mcap' or 'sqlite3': the input's storage (its files' reader)."""
+    inner = getattr(reader.storage, 'storages', None) or [reader.storage]
+    return 'mcap' if any('mcap' in type(x).__name__.lower() for x in inner) else 'sqlite3'
+
+
+def _open_reader(src):
+    try:
+        from rosbags.rosbag2 import Reader
+    except ImportError:
+        raise BagError('the bag command needs the rosbags library: pip install rosbags') \
+            from None
+    if not Path(src).exists():
+        raise BagError(f'{src}: no such file or directory')
+    try:
+        reader = Reader(Path(src))
+        reader.open()
+    except Exception as exc:  # noqa: B902 -- rosbags raises its own errors and OS / SQL ones
+        detail = ' '.join(str(exc).split())       # one line (YAML errors span several)
+        raise BagError(f'{src}: not a readable rosbag2 ({type(exc).__name__}: {detail})') \
+            from None
+    return reader
+
+
+def convert_bag(src, dst, robot: Robot, joint_states: str = '/joint_states',
+                node_name: str = 'dh_kinematics', frame_prefix: str = '',
+                remap: Optional[Dict[str, str]] = None, ignore_timestamp: bool = False,
+                storage: Optional[str] = None, urdf_frames=None,
+                progress: Optional[Callable[[int, int], None]] = None) -> BagSummary:
+    """Write ``dst``: ``src`` with the node's outputs for each joint state; return a summary.
+
+    Parameters
+    ----------
+    src, dst : path
+        The input rosbag2 (a directory, sqlite3 or MCAP) and the output, which must not exist.
+    robot : Robot
+    joint_states : str
+        The sensor_msgs/JointState topic.
+    node_name : str
+        The node whose ``~/poses`` and ``~/end_effector_pose`` are written (``/NAME/poses``).
+    frame_prefix, remap, ignore_timestamp, urdf_frames
+        As the node's parameters ``frame_prefix``, ``joint_name_remap`` (incoming -> model),
+        ``ignore_timestamp``, and the frames of a robot imported from a URDF.
+    storage : 'sqlite3' or 'mcap', optional
+        The output's storage (default: the input's).
+    progress : callable(done, total), optional
+        Called with messages read so far.
+
+    Raises
+    ------
+    BagError
+        Unreadable input, no such topic, output topics already in the input, dst existing;
+        nothing is left at dst.
+
+    """
+    t_begin = time.perf_counter()
+    typestore = _typestore()
+    from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, \
+        QosReliability, QosTime
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    dst = Path(dst)
+    if dst.exists():
+        raise BagError(f'{dst}: exists (the output must be a new path)')
+    if storage not in (None, 'sqlite3', 'mcap'):
+        raise BagError(f'storage: {storage!r} is not sqlite3 or mcap')
+    layout = output_layout(robot, frame_prefix, urdf_frames)
+    merger = JointStateMerger(robot, remap)          # ValueError for a bad remap
+    reader = _open_reader(src)
+    try:
+        by_topic = {c.topic: c for c in reader.connections}
+        conn = by_topic.get(joint_states)
+        if conn is None:
+            raise BagError(f'{src}: no topic {joint_states} (topics: '
+                           f'{", ".join(sorted(by_topic)) or "none"})')
+        if conn.msgtype != JOINT_STATE:
+            raise BagError(f'{src}: {joint_states} is {conn.msgtype}, not {JOINT_STATE}')
+        base = '/' + node_name.strip('/')
+        topics = {'tf': '/tf', 'static': '/tf_static', 'poses': base + '/poses',
+                  'ee': base + '/end_effector_pose'}
+        clash = sorted(t for t in topics.values() if t in by_topic)
+        if clash:
+            raise BagError(f'{src}: already has {", ".join(clash)} (convert the bag it was '
+                           'recorded from, or remove those topics)')
+        storage = storage or _storage_of(reader)
+        # written in a hidden directory beside dst (its files named as dst's), moved at the end
+        tmp = dst.parent / f'.{dst.name}.partial-{os.getpid()}'
+        shutil.rmtree(tmp, ignore_errors=True)
+        plugin = StoragePlugin.MCAP if storage == 'mcap' else StoragePlugin.SQLITE3
+        try:
+            tmp.mkdir(parents=True)
+            summary = _convert(reader, Writer(tmp / dst.name, version=9, storage_plugin=plugin),
+                               conn, layout, merger, typestore, topics, ignore_timestamp,
+                               progress, (Qos, QosDurability, QosHistory, QosLiveliness,
+                                          QosReliability, QosTime))
+            os.rename(tmp / dst.name, dst)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+    finally:
+        reader.close()
+    summary.seconds = time.perf_counter() - t_begin
+    return summary
+
+
+def _latched(q):
+    """Return the offered QoS of /tf_static: reliable, transient local, keep last 1."""
+    Qos, Durability, History, Liveliness, Reliability, QosTime = q
+    never = QosTime(sec=2147483647, nsec=4294967295)
+    return [Qos(History.KEEP_LAST, 1, Reliability.RELIABLE, Durability.TRANSIENT_LOCAL, never,
+                never, Liveliness.AUTOMATIC, never, False)]
+
+
+def _convert(reader, writer, js_conn, layout, merger, typestore, topics, ignore_timestamp,
+             progress, qos):
+    s = BagSummary()
+    out = OutputSerializer(layout, typestore)
+    parse = JointStateParser(typestore)
+    total = sum(c.msgcount for c in reader.connections)
+    with writer:
+        copied = {}
+        for c in reader.connections:
+            ext = c.ext
+            copied[c.id] = writer.add_connection(
+                c.topic, c.msgtype, msgdef=c.msgdef.data or None, rihs01=c.digest or None,
+                serialization_format=getattr(ext, 'serialization_format', 'cdr'),
+                offered_qos_profiles=getattr(ext, 'offered_qos_profiles', ()))
+        tf_c = writer.add_connection(topics['tf'], TF_MESSAGE, typestore=typestore)
+        static_c = writer.add_connection(topics['static'], TF_MESSAGE, typestore=typestore,
+                                         offered_qos_profiles=_latched(qos))
+        poses_c = writer.add_connection(topics['poses'], POSE_ARRAY, typestore=typestore)
+        ee_c = writer.add_connection(topics['ee'], POSE_STAMPED, typestore=typestore)
+        conns = (tf_c, poses_c, ee_c)
+        chunk = []          # (timestamp, connection, raw) or (timestamp, None, output index)
+        pending = []        # (stamp, q, known rows or None)
+        static_done = False
+
+        def flush():
+            if pending:
+                Q = np.array([q for _, q, _ in pending])
+                tf_v, pose_v = output_values_batch(layout, Q)
+            for t, c, item in chunk:
+                if c is not None:
+                    writer.write(c, t, item)
+                    continue
+                stamp, _, rows = pending[item]
+                if rows is None:
+                    data = (out.tf(tf_v[item], stamp), out.poses(pose_v[item], stamp),
+                            out.end_effector(pose_v[item], stamp))
+                else:
+                    data = (out.tf(tf_v[item], stamp, rows),)
+                for cc, d in zip(conns, data):
+                    writer.write(cc, t, d)
+                    s.messages_out += 1
+            chunk.clear()
+            pending.clear()
+
+        for c, t, raw in reader.messages():
+            s.messages_in += 1
+            if not static_done:
+                static_done = True
+                static = out.static((t // 1_000_000_000, t % 1_000_000_000))
+                if static is not None:
+                    chunk.append((t, static_c, static))
+                    s.messages_out += 1
+            chunk.append((t, copied[c.id], raw))
+            s.messages_out += 1
+            if c.id == js_conn.id:
+                s.joint_states += 1
+                _joint_state(raw, t, parse, merger, layout, ignore_timestamp, s, chunk,
+                             pending)
+                if len(pending) >= CHUNK:
+                    flush()
+            if progress is not None and s.messages_in % 65536 == 0:
+                progress(s.messages_in, total)
+        flush()
+    if progress is not None:
+        progress(s.messages_in, total)
+    return s
+
+
+def _joint_state(raw, t, parse, merger, layout, ignore_timestamp, s, chunk, pending):
+    """Merge one recorded JointState as the node does; queue its outputs."""
+    try:
+        names, positions, sec, nanosec = parse(raw)
+    except ValueError as exc:
+        s.rejected[f'corrupt JointState: {exc}'] += 1
+        return
+    if ignore_timestamp or (sec == 0 and nanosec == 0):
+        sec, nanosec = t // 1_000_000_000, t % 1_000_000_000       # the node's clock, then
+    res = merger.update(names, positions, sec + nanosec * 1e-9)
+    if not res.accepted:
+        s.rejected[_reason(res.reason)] += 1
+        return
+    q = merger.q
+    known = np.isfinite(q)
+    if known.all():
+        rows = None
+        s.complete += 1
+    else:
+        rows = tuple(np.flatnonzero(known[layout.tf_joint]).tolist())
+        s.partial += 1
+        if not rows:
+            return
+        q = np.where(known, q, 0.0)
+    chunk.append((t, None, len(pending)))
+    pending.append(((sec, nanosec), q.copy(), rows))
+
+
+_REASONS = (('appears twice', 'a joint name appears twice'),
+            ('entries but position has', 'name and position differ in length'),
+            ('is older than', 'stamp older than the last accepted for its joints'),
+            ('position of joint', 'a position is not finite'),
+            ('no joint of this robot', 'no joint of this robot in the message'),
+            ('empty JointState', 'empty JointState (no names)'))
+
+
+def _reason(text):
+    """Return the kind of a rejection, without its values (for counting)."""
+    return next((label for key, label in _REASONS if key in text), text)
