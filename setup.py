@@ -39,7 +39,7 @@ setup(
         ('bin', ['scripts/dh-kinematics']),
     ],
     install_requires=['setuptools', 'numpy', 'PyYAML'],
-    extras_require={'bag': ['rosbags>=0.10']},
+    extras_require={'bag': ['rosbags>=0.10'], 'view': ['viser>=1.0']},
     package_data={package_name: ['py.typed']},
     zip_safe=False,
     maintainer='dh_kinematics maintainers',

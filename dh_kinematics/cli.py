@@ -7,6 +7,7 @@
     dh-kinematics from-urdf URDF [--base LINK] [--tip LINK] [--convention C] [-o FILE]
     dh-kinematics plot ROBOT --q .. -o arm.png
     dh-kinematics bag IN OUT --robot ROBOT [--joint-states TOPIC] [--storage mcap|sqlite3]
+    dh-kinematics view ROBOT [--port 8080] [--follow [TOPIC]]
     dh-kinematics bench [--quick]
 
 ROBOT is a YAML path or a shipped robot name. Exit status: 0 success, 1 a failed check or IK
@@ -331,6 +332,38 @@ def cmd_bag(args):
     return 0
 
 
+def cmd_view(args):
+    """Serve the arm in a browser until Ctrl-C: FK sliders, an IK target, or --follow."""
+    robot = _robot(args.robot)
+    if not 0 < args.port < 65536:
+        raise UsageError(f'--port must be 1-65535, got {args.port}')
+    from .view import serve
+    try:
+        server, view = serve(robot, args.host, args.port)
+    except RuntimeError as exc:
+        raise UsageError(str(exc)) from None
+    except OSError as exc:
+        raise UsageError(f'--host {args.host} --port {args.port}: cannot listen '
+                         f'({exc.strerror})') from None
+    # (a port in use: viser takes the next free one, printed here)
+    print(f'view: http://{args.host}:{server.get_port()}', flush=True)
+    try:
+        if args.follow:
+            try:
+                from .ros.follow import follow
+            except ImportError as exc:
+                raise UsageError(f'--follow needs ROS 2 (rclpy): {exc}') from None
+            follow(view, args.follow)
+        else:
+            import threading
+            threading.Event().wait()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        server.stop()
+    return 0
+
+
 def build_parser():
     p = _Parser(prog='dh-kinematics', description='Denavit-Hartenberg kinematics tools. '
                 'Robots: a YAML path or one of ' + ', '.join(shipped_robots()))
@@ -401,6 +434,14 @@ def build_parser():
     bg.add_argument('--storage', choices=('sqlite3', 'mcap'),
                     help="output storage (default: the input's)")
     bg.set_defaults(func=cmd_bag)
+    v = sub.add_parser('view', help='the arm in a browser: joint sliders (FK), a draggable '
+                       'IK target, or a running robot (--follow)')
+    v.add_argument('robot')
+    v.add_argument('--port', type=int, default=8080, help='HTTP port (default 8080)')
+    v.add_argument('--host', default='127.0.0.1', help='address to serve on (default: local)')
+    v.add_argument('--follow', nargs='?', const='/joint_states', metavar='TOPIC',
+                   help='draw the joint states of a running robot (needs ROS 2)')
+    v.set_defaults(func=cmd_view)
     b = sub.add_parser('bench', help='run the benchmarks in bench/')
     b.add_argument('--quick', action='store_true', help='small batches, short runs')
     b.set_defaults(func=cmd_bench)

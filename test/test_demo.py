@@ -15,9 +15,15 @@ LINE = re.compile(r'base_link -> tool: xyz = \(([-+.\d]+), ([-+.\d]+), ([-+.\d]+
 
 
 def test_run_command_shows_live_tool_pose_and_stops_on_sigint():
-    p = subprocess.Popen([sys.executable, '-m', 'dh_kinematics.ros.demo_launch'],
+    import socket
+    import urllib.request
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        port = s.getsockname()[1]
+    p = subprocess.Popen([sys.executable, '-m', 'dh_kinematics.ros.demo_launch',
+                          '--view-port', str(port)],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    lines = []
+    lines, page = [], None
     # generous: in a fresh clone this is the first node start, which compiles every kernel
     deadline = time.monotonic() + 90
     try:
@@ -26,6 +32,9 @@ def test_run_command_shows_live_tool_pose_and_stops_on_sigint():
             if not ln:
                 break
             lines.append(ln)
+            if page is None and f'view: http://127.0.0.1:{port}' in ln:   # the browser view
+                with urllib.request.urlopen(f'http://127.0.0.1:{port}', timeout=10) as r:
+                    page = (r.status, r.read(2000).decode(errors='replace'))
     finally:
         p.send_signal(signal.SIGINT)
         out, err = p.communicate(timeout=30)
@@ -38,6 +47,7 @@ def test_run_command_shows_live_tool_pose_and_stops_on_sigint():
     assert np.abs(np.diff(xyz, axis=0)).max() > 1e-4
     assert p.returncode == 0, err
     assert 'dh_kinematics demo stopped' in out
+    assert page is not None and page[0] == 200 and '<html' in page[1].lower(), (lines, page)
     assert 'Traceback' not in err, err
 
 

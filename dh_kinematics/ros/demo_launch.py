@@ -2,8 +2,9 @@
 
 Starts the installed ``dh_kinematics_node`` (or ``python -m dh_kinematics.ros.main`` where it
 is not installed) and ``demo_joint_states`` as child processes, prints the end-effector pose
-as it arrives (one line refreshed in place on a terminal, one line a second otherwise), and
-stops both cleanly on Ctrl-C.
+as it arrives (one line refreshed in place on a terminal, one line a second otherwise), serves
+the browser view of the arm following the joint states (:mod:`dh_kinematics.view`, where viser
+is installed; ``--no-view`` turns it off), and stops everything cleanly on Ctrl-C.
 """
 
 import argparse
@@ -44,11 +45,29 @@ def _spin_until_stopped(node, children):
     return code
 
 
+def _start_view(node, robot_name, port):
+    """Serve the view following /joint_states; return the server, or None (a line why)."""
+    try:
+        from .follow import subscribe
+        from ..robot_yaml import load_robot
+        from ..view import serve
+        server, view = serve(load_robot(robot_name), port=port)
+    except (RuntimeError, OSError) as exc:      # viser missing, the port taken
+        print(f'(no browser view: {exc}; --no-view hides this)', flush=True)
+        return None
+    subscribe(node, view)
+    print(f'view: http://127.0.0.1:{server.get_port()}  (the arm, live; drag the tool for IK)',
+          flush=True)
+    return server
+
+
 def main(argv=None):
     """Run the demo until SIGINT / SIGTERM."""
     ap = argparse.ArgumentParser(description='dh_kinematics demo: node + demo joint states')
     ap.add_argument('--robot', default=DEFAULT_ROBOT, help='shipped robot name or YAML path')
     ap.add_argument('--rate', type=float, default=50.0, help='demo joint-state rate, Hz')
+    ap.add_argument('--no-view', action='store_true', help='no browser view')
+    ap.add_argument('--view-port', type=int, default=8080, help='browser view port')
     args, ros_args = ap.parse_known_args(argv)
     robot_arg = ['-p', f'robot_config:={args.robot}']
     # own sessions: Ctrl-C reaches only this process, which stops each child exactly once
@@ -77,6 +96,7 @@ def main(argv=None):
 
     node.create_subscription(PoseStamped, '/dh_kinematics/end_effector_pose', show, 10)
     print(f'dh_kinematics demo: robot {args.robot}; Ctrl-C to stop', flush=True)
+    server = None if args.no_view else _start_view(node, args.robot, args.view_port)
     try:
         code = _spin_until_stopped(node, children)
     finally:
@@ -91,6 +111,8 @@ def main(argv=None):
                 c.kill()
         node.destroy_node()
         rclpy.try_shutdown()
+        if server is not None:
+            server.stop()
         if tty:
             print()
     print('dh_kinematics demo stopped', flush=True)
