@@ -37,16 +37,21 @@ inline double ceil_of(double x) {
 // Damping factor lambda_0 of W_N = lambda_0 E I (Chan & Lawrence 1988, RTB's "chan" LM).
 constexpr double LAMBDA_0 = 0.1;
 
+// The residual of the pose T against the target Tt: d = p_t - p (3) and R = R_t R^T (3 x 3).
+inline void residual(const double* T, const double* Tt, double* d, double* R) {
+  for (int r = 0; r < 3; ++r) {
+    d[r] = Tt[4 * r + 3] - T[4 * r + 3];
+    for (int c = 0; c < 3; ++c)
+      R[3 * r + c] = (Tt[4 * r] * T[4 * c] + Tt[4 * r + 1] * T[4 * c + 1]
+                      + Tt[4 * r + 2] * T[4 * c + 2]);
+  }
+}
+
 // e = (p_t - p, r(R_t R^T)) into e (6); returns |e_p| in ep, |e_o| in eo.
 inline void pose_error_into(const double* T, const double* Tt, double* e, double& ep,
                             double& eo) {
   double tmp3[9], aa[4];
-  for (int r = 0; r < 3; ++r) {
-    e[r] = Tt[4 * r + 3] - T[4 * r + 3];
-    for (int c = 0; c < 3; ++c)
-      tmp3[3 * r + c] = (Tt[4 * r] * T[4 * c] + Tt[4 * r + 1] * T[4 * c + 1]
-                         + Tt[4 * r + 2] * T[4 * c + 2]);
-  }
+  residual(T, Tt, e, tmp3);
   axis_angle_from_matrix(m3(tmp3), aa);
   for (int r = 0; r < 3; ++r) e[3 + r] = aa[r] * aa[3];
   ep = std::sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
@@ -106,35 +111,23 @@ struct Scratch {
   Scratch& operator=(const Scratch&) = delete;
 };
 
-// (|e_p|, |e_o|) of the pose T against Tt: pose_error_into's, without the error vector.
-inline void error_norms(const double* T, const double* Tt, double& ep, double& eo) {
-  double d[3], R[9];
-  for (int r = 0; r < 3; ++r) {
-    d[r] = Tt[4 * r + 3] - T[4 * r + 3];
-    for (int c = 0; c < 3; ++c)
-      R[3 * r + c] = (Tt[4 * r] * T[4 * c] + Tt[4 * r + 1] * T[4 * c + 1]
-                      + Tt[4 * r + 2] * T[4 * c + 2]);
-  }
-  double vx = R[7] - R[5], vy = R[2] - R[6], vz = R[3] - R[1];
-  double c = 0.5 * (R[0] + R[4] + R[8] - 1.0);
-  eo = std::fabs(std::atan2(0.5 * std::sqrt(vx * vx + vy * vy + vz * vz), c));
-  ep = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-}
-
-// The parts of error_norms: |e_p| and the residual rotation's (sin, cos) of its angle halved
-// the sine, so that |e_o| = atan2(s, c) (computed only where it is needed, see within_angle).
+// |e_p| of the pose T against Tt, and the residual rotation's angle as atan2(s, c) (s >= 0):
+// the parts of pose_error_into's norms, so that the angle's atan2 is taken only where it is
+// needed (see within_angle).
 inline void error_parts(const double* T, const double* Tt, double& ep, double& s, double& c) {
   double d[3], R[9];
-  for (int r = 0; r < 3; ++r) {
-    d[r] = Tt[4 * r + 3] - T[4 * r + 3];
-    for (int k = 0; k < 3; ++k)
-      R[3 * r + k] = (Tt[4 * r] * T[4 * k] + Tt[4 * r + 1] * T[4 * k + 1]
-                      + Tt[4 * r + 2] * T[4 * k + 2]);
-  }
+  residual(T, Tt, d, R);
   double vx = R[7] - R[5], vy = R[2] - R[6], vz = R[3] - R[1];
   c = 0.5 * (R[0] + R[4] + R[8] - 1.0);
   s = 0.5 * std::sqrt(vx * vx + vy * vy + vz * vz);
   ep = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+}
+
+// (|e_p|, |e_o|) of the pose T against Tt: pose_error_into's, without the error vector.
+inline void error_norms(const double* T, const double* Tt, double& ep, double& eo) {
+  double s, c;
+  error_parts(T, Tt, ep, s, c);
+  eo = std::fabs(std::atan2(s, c));
 }
 
 // atan2(s, c) <= tol for s >= 0, mostly without the atan2: atan x <= x, so s <= c tol with
