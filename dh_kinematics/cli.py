@@ -292,7 +292,7 @@ def cmd_bench(args):
     return code
 
 
-def _bag_robot(args):
+def _robot_or_urdf(args):
     """Return the robot of ``--robot``: a YAML name or path, or a URDF (its chain's table)."""
     if not args.robot.endswith('.urdf'):
         return _robot(args.robot), None
@@ -321,7 +321,7 @@ def cmd_bag(args):
     """Convert a rosbag2 of joint states: every original message plus the node's outputs."""
     from .bag import BagError, convert_bag
     from .joint_state import parse_remap
-    robot, frames = _bag_robot(args)
+    robot, frames = _robot_or_urdf(args)
     try:
         summary = convert_bag(args.input, args.output, robot, args.joint_states,
                               args.node_name, args.frame_prefix, parse_remap(args.remap),
@@ -334,7 +334,7 @@ def cmd_bag(args):
 
 def cmd_view(args):
     """Serve the arm in a browser until Ctrl-C: FK sliders, an IK target, or --follow."""
-    robot = _robot(args.robot)
+    robot, _ = _robot_or_urdf(args)
     if not 0 < args.port < 65536:
         raise UsageError(f'--port must be 1-65535, got {args.port}')
     from .view import serve
@@ -436,7 +436,9 @@ def build_parser():
     bg.set_defaults(func=cmd_bag)
     v = sub.add_parser('view', help='the arm in a browser: joint sliders (FK), a draggable '
                        'IK target, or a running robot (--follow)')
-    v.add_argument('robot')
+    v.add_argument('robot', help='robot YAML (name or path) or a .urdf (its chain)')
+    v.add_argument('--base-link', help='first link of a URDF robot (default: the root)')
+    v.add_argument('--tip-link', help='last link of a URDF robot (default: the only leaf)')
     v.add_argument('--port', type=int, default=8080, help='HTTP port (default 8080)')
     v.add_argument('--host', default='127.0.0.1', help='address to serve on (default: local)')
     v.add_argument('--follow', nargs='?', const='/joint_states', metavar='TOPIC',

@@ -183,3 +183,26 @@ def test_view_command_bad_input_is_one_line_exit_2(capsys, args, text):
     assert cli.main(args) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and text in err[0], err
+
+
+def test_view_command_takes_a_urdf_and_names_a_bad_one(tmp_path, capsys):
+    from dh_kinematics import cli
+    bad = tmp_path / 'bad.urdf'
+    bad.write_text('<robot name="x"><link name="a"/></robot>')
+    assert cli.main(['view', str(bad)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and 'bad.urdf' in err[0], err
+
+
+def test_a_robot_from_a_urdf_is_drawn_from_its_dh_frames():
+    from dh_kinematics.urdf_import import import_urdf
+    with open(os.path.join(DOCS, 'examples', 'elbow.urdf')) as f:
+        robot, _ = import_urdf(f.read(), source='elbow.urdf')
+    server, view = serve(robot, port=free_port())
+    try:
+        q = np.full(robot.n, 0.4)
+        view.set_q(q)
+        for f, T in zip(view.frames, kin.forward_kinematics(robot, q)):
+            np.testing.assert_allclose(f.position, T[:3, 3], atol=1e-12)
+    finally:
+        server.stop()
