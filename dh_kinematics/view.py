@@ -119,20 +119,28 @@ class ArmView:
 
     # -- IK --------------------------------------------------------------------------------
     def target_pose(self):
-        """Return the gizmo's pose T (4, 4) in the base frame."""
-        w, x, y, z = np.asarray(self.target.wxyz, dtype=float) / np.linalg.norm(self.target.wxyz)
+        """Return the gizmo's pose T (4, 4) in the base frame (ValueError if it is none)."""
+        p, wxyz = np.asarray(self.target.position, float), np.asarray(self.target.wxyz, float)
+        if not (np.isfinite(p).all() and np.isfinite(wxyz).all() and np.linalg.norm(wxyz) > 0):
+            raise ValueError(f'target: the gizmo is at position {p.tolist()}, orientation '
+                             f'(w, x, y, z) {wxyz.tolist()}: not a pose')
+        w, x, y, z = wxyz / np.linalg.norm(wxyz)
         return transform_from_position_quaternion(self.target.position, [x, y, z, w],
                                                   check=False)
 
     def solve_for_target(self, timeout=0.05):
         """Solve IK for the gizmo's pose from the current joints; draw the answer.
 
-        Returns the :class:`~dh_kinematics.ik.IKResult`; on failure the arm stays and the
-        status line says why.
+        Returns the :class:`~dh_kinematics.ik.IKResult` (None for a target that is not a
+        pose); on failure the arm stays and the status line says why.
         """
         with self._lock:
-            T = self.target_pose()
-            res = solve_ik(self.robot, T, seed=self.q, timeout=timeout)
+            try:
+                T = self.target_pose()
+                res = solve_ik(self.robot, T, seed=self.q, timeout=timeout)
+            except ValueError as exc:        # a gizmo pose that is not a transform (NaN)
+                self.status.content = f'no IK solution: {exc}'
+                return None
             if not res.success:
                 self.status.content = f'no IK solution: {res.message} ' \
                     f'(position error {res.position_error:.3g} m)'

@@ -72,6 +72,9 @@ def test_the_drawing_is_fk_and_the_target_is_solved(ur5e_view):
     assert not view.solve_for_target().success
     np.testing.assert_array_equal(view.q, before)
     assert view.status.content.startswith('no IK solution')
+    view.target.position = (np.nan, 0.0, 0.0)                # a broken client: named, no crash
+    assert view.solve_for_target() is None and 'target' in view.status.content
+    np.testing.assert_array_equal(view.q, before)
 
 
 def _driver(width=1000, height=700):
