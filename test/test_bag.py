@@ -322,3 +322,23 @@ def test_the_cli_prints_a_summary_and_converts(tmp_path, capsys):
     assert f'{len(msgs)} messages in' in out and '1 partial' in out
     assert 'rejected 1x: a position is not finite' not in out     # n=30: no bad message
     check_outputs(robot, read_bag(tmp_path / 'out'), expected)
+
+
+def test_a_urdf_robot_gets_its_urdf_links_on_tf_as_the_node_publishes_them(tmp_path, capsys):
+    from dh_kinematics.urdf_import import import_urdf
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'docs', 'examples',
+                        'elbow.urdf')
+    with open(path) as f:
+        robot, frames = import_urdf(f.read(), source=path)
+    msgs, expected = scenario(robot, n=40, seed=8)
+    src = write_bag(tmp_path / 'in', 'mcap', msgs)
+    assert cli.main(['bag', str(src), str(tmp_path / 'out'), '--robot', path]) == 0
+    got = read_bag(tmp_path / 'out')
+    layout = output_layout(robot, '', frames)
+    t, m, _ = got['/tf'][-1]
+    assert [(x.header.frame_id, x.child_frame_id) for x in m.transforms] == list(layout.tf)
+    assert any(child in {c for _, c, _, _, _ in frames.moving} for _, child in layout.tf)
+    q = expected[-1][2]
+    for pose, T in zip(got['/dh_kinematics/poses'][-1][1].poses,
+                       kin.forward_kinematics(robot, q)[1:]):
+        np.testing.assert_allclose(_T(pose.position, pose.orientation), T, atol=1e-12)
