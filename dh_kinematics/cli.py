@@ -337,7 +337,7 @@ def cmd_view(args):
     robot, _ = _robot_or_urdf(args)
     if not 0 < args.port < 65536:
         raise UsageError(f'--port must be 1-65535, got {args.port}')
-    from .view import serve
+    from .view import serve, stop
     try:
         server, view = serve(robot, args.host, args.port)
     except RuntimeError as exc:
@@ -360,7 +360,7 @@ def cmd_view(args):
     except KeyboardInterrupt:
         pass
     finally:
-        server.stop()
+        stop(server)
     return 0
 
 

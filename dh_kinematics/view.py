@@ -9,6 +9,8 @@ among all the closed form's solutions. FK and IK are the library's; nothing here
 (``dh-kinematics view``; the node's live joint states with ``--follow``).
 """
 
+import contextlib
+import io
 import math
 import threading
 from typing import Optional
@@ -176,7 +178,8 @@ def serve(robot: Robot, host='127.0.0.1', port=8080, q=None):
         import viser
     except ImportError:
         raise RuntimeError('the view needs the viser package: pip install viser') from None
-    server = viser.ViserServer(host=host, port=port, verbose=False)
+    with contextlib.redirect_stdout(io.StringIO()):     # viser's banner: the caller prints
+        server = viser.ViserServer(host=host, port=port, verbose=False)
     server.scene.set_up_direction('+z')
     view = ArmView(server, robot, q)
 
@@ -186,3 +189,9 @@ def serve(robot: Robot, host='127.0.0.1', port=8080, q=None):
         client.camera.position = (1.4 * r, -1.4 * r, 1.0 * r)
         client.camera.look_at = (0.0, 0.0, 0.25 * r)
     return server, view
+
+
+def stop(server):
+    """Stop a server of :func:`serve` (without viser's own line about it)."""
+    with contextlib.redirect_stdout(io.StringIO()):
+        server.stop()

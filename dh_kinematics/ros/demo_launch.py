@@ -112,7 +112,8 @@ def main(argv=None):
         node.destroy_node()
         rclpy.try_shutdown()
         if server is not None:
-            server.stop()
+            from ..view import stop
+            stop(server)
         if tty:
             print()
     print('dh_kinematics demo stopped', flush=True)
