@@ -339,7 +339,8 @@ def cmd_view(args):
         raise UsageError(f'--port must be 1-65535, got {args.port}')
     from .view import serve, stop
     try:
-        server, view = serve(robot, args.host, args.port)
+        server, view = serve(robot, args.host, args.port,
+                             urdf_path=args.robot if args.robot.endswith('.urdf') else None)
     except RuntimeError as exc:
         raise UsageError(str(exc)) from None
     except OSError as exc:

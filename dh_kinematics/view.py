@@ -3,15 +3,17 @@
 :class:`ArmView` draws a robot in a ``viser`` scene: the links as segments between the frame
 origins o_0 .. o_n (and the tool), the frames T_i^0 (eq. 3.3) as axes that a checkbox hides,
 one slider per joint (degrees for revolute joints, metres for prismatic ones), and a
-transform gizmo at the end frame. Dragging the gizmo runs :func:`~dh_kinematics.ik.solve_ik`
-from the current joints and shows the answer, or the reason there is none; a dropdown picks
-among all the closed form's solutions. FK and IK are the library's; nothing here needs ROS
-(``dh-kinematics view``; the node's live joint states with ``--follow``).
+transform gizmo at the end frame; a robot imported from a URDF also shows the URDF's meshes.
+Dragging the gizmo runs :func:`~dh_kinematics.ik.solve_ik` from the current joints and shows
+the answer, or the reason there is none; a dropdown picks among all the closed form's
+solutions. FK and IK are the library's; nothing here needs ROS (``dh-kinematics view``; the
+node's live joint states with ``--follow``).
 """
 
 import contextlib
 import io
 import math
+import os
 import threading
 from typing import Optional
 
@@ -40,8 +42,8 @@ class ArmView:
     per joint, the frames' checkbox, the IK solutions' dropdown and a status line.
     """
 
-    def __init__(self, server, robot: Robot, q: Optional[np.ndarray] = None):
-        self.server, self.robot = server, robot
+    def __init__(self, server, robot: Robot, q: Optional[np.ndarray] = None, meshes=None):
+        self.server, self.robot, self.meshes = server, robot, meshes
         self._lock = threading.RLock()
         self._quiet = False                 # True while the view itself moves the sliders
         self.q = np.array(robot.q_home if q is None else q, dtype=float)
@@ -99,6 +101,8 @@ class ArmView:
             for f, pi, qi in zip(self.frames, p, quat):
                 f.position, f.wxyz = pi, _wxyz(qi)
             self.links.points = self._segments(q)
+            if self.meshes is not None:
+                self.meshes.set_q(q)
             self._quiet = True
             try:
                 for s, j, v in zip(self.sliders, self.robot.joints, q):
@@ -169,10 +173,71 @@ class ArmView:
             self.set_q(self.solutions[k], move_target=False)
 
 
-def serve(robot: Robot, host='127.0.0.1', port=8080, q=None):
+def resolve_mesh_path(uri, urdf_path):
+    """Return the file of a URDF mesh ``uri`` (package://, file:// or relative).
+
+    ``package://PKG/rest`` is looked for in a directory named PKG above the URDF file (a
+    description package's own layout), then in the share directories of AMENT_PREFIX_PATH and
+    ROS_PACKAGE_PATH; the URI unchanged when none has it.
+    """
+    here = os.path.dirname(os.path.abspath(urdf_path))
+    if uri.startswith('file://'):
+        return uri[len('file://'):]
+    if not uri.startswith('package://'):
+        return uri if os.path.isabs(uri) else os.path.join(here, uri)
+    pkg, _, rest = uri[len('package://'):].partition('/')
+    d = here
+    while True:
+        if os.path.basename(d) == pkg and os.path.exists(os.path.join(d, rest)):
+            return os.path.join(d, rest)
+        parent = os.path.dirname(d)
+        if parent == d:
+            break
+        d = parent
+    roots = [os.path.join(p, 'share') for p in os.environ.get('AMENT_PREFIX_PATH', '').split(
+        os.pathsep) if p] + [p for p in os.environ.get('ROS_PACKAGE_PATH', '').split(os.pathsep)
+                             if p]
+    for root in roots:
+        if os.path.exists(os.path.join(root, pkg, rest)):
+            return os.path.join(root, pkg, rest)
+    return uri
+
+
+class URDFMeshes:
+    """A URDF robot's visual meshes in the scene, posed by the view's joints.
+
+    The meshes hang under a frame at T_base_0^-1 (the URDF's base link seen from DH frame 0,
+    the scene's frame); viser's URDF support (with yourdfpy) poses the links, the view's q
+    mapped to the URDF's actuated joints by name.
+    """
+
+    def __init__(self, server, robot: Robot, urdf_path):
+        import yourdfpy
+        from viser.extras import ViserUrdf
+        self.robot = robot
+        self.urdf = yourdfpy.URDF.load(
+            urdf_path, load_meshes=True, build_scene_graph=True,
+            filename_handler=lambda fname: resolve_mesh_path(fname, urdf_path))
+        T_0_base = np.eye(4) if robot.T_world_base is None else \
+            np.linalg.inv(robot.T_world_base)
+        p, quat = position_quaternion_from_transform(T_0_base, check=False)
+        server.scene.add_frame('/urdf', show_axes=False, position=p, wxyz=_wxyz(quat))
+        self.meshes = ViserUrdf(server, self.urdf, root_node_name='/urdf')
+        self._index = {name: i for i, name in enumerate(robot.joint_names)}
+
+    def set_q(self, q):
+        """Pose the links at the view's q (URDF joints off the chain stay at 0)."""
+        cfg = [float(q[self._index[n]]) if n in self._index else 0.0
+               for n in self.meshes.get_actuated_joint_names()]
+        self.meshes.update_cfg(np.array(cfg))
+
+
+def serve(robot: Robot, host='127.0.0.1', port=8080, q=None, urdf_path=None):
     """Start a viser server with the robot's :class:`ArmView`; return (server, view).
 
-    Raises RuntimeError naming the missing package when viser is not installed.
+    ``urdf_path``: the URDF a robot was imported from, whose meshes are then drawn too
+    (:class:`URDFMeshes`). Raises RuntimeError naming the missing package when viser (or,
+    for meshes, yourdfpy) is not installed.
     """
     try:
         import viser
@@ -181,7 +246,15 @@ def serve(robot: Robot, host='127.0.0.1', port=8080, q=None):
     with contextlib.redirect_stdout(io.StringIO()):     # viser's banner: the caller prints
         server = viser.ViserServer(host=host, port=port, verbose=False)
     server.scene.set_up_direction('+z')
-    view = ArmView(server, robot, q)
+    meshes = None
+    if urdf_path is not None:
+        try:
+            meshes = URDFMeshes(server, robot, urdf_path)
+        except ImportError as exc:
+            stop(server)
+            raise RuntimeError(f'the meshes need yourdfpy: pip install yourdfpy ({exc})') \
+                from None
+    view = ArmView(server, robot, q, meshes)
 
     @server.on_client_connect
     def _(client):                      # look at the arm from its front, a little above it

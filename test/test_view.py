@@ -209,3 +209,28 @@ def test_a_robot_from_a_urdf_is_drawn_from_its_dh_frames():
             np.testing.assert_allclose(f.position, T[:3, 3], atol=1e-12)
     finally:
         server.stop()
+
+
+def test_a_urdf_robot_shows_its_meshes_posed_by_the_view(tmp_path):
+    """The UR5 of example-robot-data (its meshes by package://): yourdfpy, which poses the
+    meshes, puts the tool where the DH chain says, for the view's joints.
+    """
+    pytest.importorskip('yourdfpy')
+    from importlib.metadata import distribution
+    from dh_kinematics.urdf_import import import_urdf
+    root = distribution('example-robot-data').locate_file(
+        'cmeel.prefix/share/example-robot-data/robots')
+    path = str(root / 'ur_description' / 'urdf' / 'ur5_robot.urdf')
+    with open(path) as f:
+        robot, _ = import_urdf(f.read(), tip='tool0', source=path)
+    server, view = serve(robot, port=free_port(), urdf_path=path)
+    try:
+        assert view.meshes is not None and len(view.meshes.urdf.scene.geometry) > 5
+        q = np.array([0.4, -1.1, 1.3, -0.6, 0.8, 0.3])
+        view.set_q(q)
+        T_urdf = view.meshes.urdf.get_transform('tool0', robot.world_frame)
+        T_dh = robot.T_world_base @ kin.end_pose(robot, q)
+        np.testing.assert_allclose(T_urdf, T_dh, atol=1e-9)
+    finally:
+        server.stop()
+    assert 'example-robot-data' in path
