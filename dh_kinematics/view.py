@@ -6,7 +6,7 @@ one slider per joint (degrees for revolute joints, metres for prismatic ones), a
 transform gizmo at the end frame; a robot imported from a URDF also shows the URDF's meshes.
 Dragging the gizmo runs :func:`~dh_kinematics.ik.solve_ik` from the current joints and shows
 the answer, or the reason there is none; a dropdown picks among all the closed form's
-solutions. FK and IK are the library's; nothing here needs ROS (``dh-kinematics view``; the
+solutions (those outside the limits marked). FK and IK are the library's; nothing here needs ROS (``dh-kinematics view``; the
 node's live joint states with ``--follow``).
 """
 
@@ -151,18 +151,21 @@ class ArmView:
                 self.status.content = f'no IK solution: {res.message} ' \
                     f'(position error {res.position_error:.3g} m)'
                 return res
-            self.solutions = [np.array(s) for s, ok in zip(res.solutions, res.within_limits)
-                              if ok] or [res.q]
-            labels = [f'{k + 1} of {len(self.solutions)}' for k in range(len(self.solutions))]
+            self.solutions = [np.array(s) for s in res.solutions] or [res.q]
+            flags = res.within_limits or [True] * len(self.solutions)
+            labels = [f'{k + 1} of {len(self.solutions)}' + ('' if ok else ' (outside limits)')
+                      for k, ok in enumerate(flags)]
+            answer = next((k for k, sol in enumerate(self.solutions)
+                           if np.array_equal(sol, res.q)), 0)
             self._quiet = True
             try:
                 self.choice.options = labels
-                self.choice.value = labels[0]
+                self.choice.value = labels[answer]      # the answer: the first within limits
             finally:
                 self._quiet = False
             self.set_q(res.q, move_target=False)
-            self.status.content = f'{res.solver}: {len(self.solutions)} solution(s) within ' \
-                f'the limits, position error {res.position_error:.2g} m'
+            self.status.content = f'{res.solver}: {len(self.solutions)} solution(s), ' \
+                f'{sum(flags)} within the limits, position error {res.position_error:.2g} m'
             return res
 
     def _pick(self, label):
