@@ -6,8 +6,8 @@ one slider per joint (degrees for revolute joints, metres for prismatic ones), a
 transform gizmo at the end frame; a robot imported from a URDF also shows the URDF's meshes.
 Dragging the gizmo runs :func:`~dh_kinematics.ik.solve_ik` from the current joints and shows
 the answer, or the reason there is none; a dropdown picks among all the closed form's
-solutions (those outside the limits marked). FK and IK are the library's; nothing here needs ROS (``dh-kinematics view``; the
-node's live joint states with ``--follow``).
+solutions (those outside the limits marked). FK and IK are the library's; nothing here needs
+ROS (``dh-kinematics view``; the node's live joint states with ``--follow``).
 """
 
 import contextlib
