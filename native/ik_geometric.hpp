@@ -228,6 +228,9 @@ struct Motion {
   Rot R;
   Vec p;
   Vec operator()(const Vec& x) const { return R * x + p; }
+  // R b_j of the wrist basis at joint 4 (zyz_matrix), made once per target when first needed
+  mutable bool rb_ready = false;
+  mutable Vec RB[3];
 };
 
 inline Motion motion_of(const Chain& C, const double* T) {
@@ -271,6 +274,9 @@ inline Vec across(const Vec& k) {
 // rotation is R_z(q_a) R_y(q_b) R_z(sigma q_c) = B^T W B, ZYZ Euler angles (Spong eq.
 // 2.27-2.29) with the second solution (q_a + pi, -q_b, q_c + pi); at q_b = 0 or pi only the
 // sum or difference of q_a and q_c is fixed and q_a = free_a.
+inline int zyz_rows(const Chain& C, long w, const double* L, double free_a, double* Q, long n,
+                    long base, long& k);
+
 inline int wrist_zyz(const Chain& C, long w, const Rot& W, double free_a, double* Q, long n,
                      long base, long& k) {
   const Vec &z = C.h[w], &y = C.h[w + 1];
@@ -281,6 +287,12 @@ inline int wrist_zyz(const Chain& C, long w, const Rot& W, double free_a, double
     Vec Wb = W * *B[j];
     for (int i = 0; i < 3; ++i) L[3 * i + j] = dot(*B[i], Wb);
   }
+  return zyz_rows(C, w, L, free_a, Q, n, base, k);
+}
+
+// The rows of wrist_zyz from L = B^T W B.
+inline int zyz_rows(const Chain& C, long w, const double* L, double free_a, double* Q, long n,
+                    long base, long& k) {
   double sigma = C.sigma[w], sb = std::sqrt(L[2] * L[2] + L[5] * L[5]), cb = L[8];
   double a[2], b[2], c[2];
   int m;
@@ -362,6 +374,24 @@ inline void reversed(const Chain& C, const Motion& G, Chain& R, Motion& Gr) {
 
 // Row k of Q: the seed with the arm's joints q1, q2, q3, then the wrist's up to two solutions
 // for the rotation those leave (rows k, k + 1; k advances past them).
+// wrist_zyz's B^T W B for the wrist at joint 4 without forming W = R_3^T R_2^T R_1^T R_G:
+// entry (i, j) is (R_1 R_2 R_3 b_i) . (R_G b_j), the basis turned by the arm's joints (their
+// cosines and sines cs) against R_G b_j, which is made once per target.
+inline void zyz_matrix(const Chain& C, const Motion& G, const CS* cs, double* L) {
+  const Vec &z = C.h[3], &y = C.h[4];
+  const Vec B[3] = {cross(y, z), y, z};
+  if (!G.rb_ready) {
+    for (int j = 0; j < 3; ++j) G.RB[j] = G.R * B[j];
+    G.rb_ready = true;
+  }
+  for (int i = 0; i < 3; ++i) {
+    Vec v = B[i];
+    for (long a = 2; a >= 0; --a)                  // R_3 first
+      if (!C.prismatic[a]) v = rotate(C.h[a], cs[a], v);
+    for (int j = 0; j < 3; ++j) L[3 * i + j] = dot(v, G.RB[j]);
+  }
+}
+
 inline void arm_then_wrist(const Chain& C, const Motion& G, const double* seed, double q1,
                            double q2, double q3, double* Q, long& k, const CS* cs = nullptr) {
   long n = C.n, base = k;
@@ -370,7 +400,18 @@ inline void arm_then_wrist(const Chain& C, const Motion& G, const double* seed, 
   row[0] = q1;
   row[1] = q2;
   row[2] = q3;
-  wrist(C, 3, remaining_rotation(C, G, row, 3, cs), seed[3], Q, n, base, k);
+  if (!C.zyz[3]) {
+    wrist(C, 3, remaining_rotation(C, G, row, 3, cs), seed[3], Q, n, base, k);
+    return;
+  }
+  CS own[3];
+  if (!cs) {
+    for (int a = 0; a < 3; ++a) own[a] = cs_of(row[a]);
+    cs = own;
+  }
+  double L[9];
+  zyz_matrix(C, G, cs, L);
+  zyz_rows(C, 3, L, seed[3], Q, n, base, k);
 }
 
 // Axes 4, 5, 6 meet at c0 (spherical wrist) and axes 2 and 3 are parallel (axis 1 is not):
