@@ -270,27 +270,11 @@ inline Vec across(const Vec& k) {
   return (1.0 / norm(v)) * v;
 }
 
-// The wrist of wrist() when C.zyz[w]: in the basis x = h_b x h_a, y = h_b, z = h_a, the
-// rotation is R_z(q_a) R_y(q_b) R_z(sigma q_c) = B^T W B, ZYZ Euler angles (Spong eq.
-// 2.27-2.29) with the second solution (q_a + pi, -q_b, q_c + pi); at q_b = 0 or pi only the
-// sum or difference of q_a and q_c is fixed and q_a = free_a.
-inline int zyz_rows(const Chain& C, long w, const double* L, double free_a, double* Q, long n,
-                    long base, long& k);
-
-inline int wrist_zyz(const Chain& C, long w, const Rot& W, double free_a, double* Q, long n,
-                     long base, long& k) {
-  const Vec &z = C.h[w], &y = C.h[w + 1];
-  Vec x = cross(y, z);
-  const Vec* B[3] = {&x, &y, &z};
-  double L[9];                                          // B^T W B
-  for (int j = 0; j < 3; ++j) {
-    Vec Wb = W * *B[j];
-    for (int i = 0; i < 3; ++i) L[3 * i + j] = dot(*B[i], Wb);
-  }
-  return zyz_rows(C, w, L, free_a, Q, n, base, k);
-}
-
-// The rows of wrist_zyz from L = B^T W B.
+// The rows of a wrist with C.zyz[w] (arm_then_wrist): in the basis x = h_b x h_a, y = h_b,
+// z = h_a, the rotation W the wrist must produce is R_z(q_a) R_y(q_b) R_z(sigma q_c) =
+// B^T W B = L (zyz_matrix), ZYZ Euler angles (Spong eq. 2.27-2.29) with the second solution
+// (q_a + pi, -q_b, q_c + pi); at q_b = 0 or pi only the sum or difference of q_a and q_c is
+// fixed and q_a = free_a. Appends the rows to Q as wrist() does.
 inline int zyz_rows(const Chain& C, long w, const double* L, double free_a, double* Q, long n,
                     long base, long& k) {
   double sigma = C.sigma[w], sb = std::sqrt(L[2] * L[2] + L[5] * L[5]), cb = L[8];
@@ -331,7 +315,6 @@ inline int zyz_rows(const Chain& C, long w, const double* L, double free_a, doub
 // Appends up to two rows to Q (copies of row `base` with the wrist filled); returns them.
 inline int wrist(const Chain& C, long w, const Rot& W, double free_a, double* Q, long n,
                  long base, long& k) {
-  if (C.zyz[w]) return wrist_zyz(C, w, W, free_a, Q, n, base, k);
   const Vec &ha = C.h[w], &hb = C.h[w + 1], &hc = C.h[w + 2];
   double ta[2], tb[2];
   CS ca[2], cb[2];
@@ -374,7 +357,7 @@ inline void reversed(const Chain& C, const Motion& G, Chain& R, Motion& Gr) {
 
 // Row k of Q: the seed with the arm's joints q1, q2, q3, then the wrist's up to two solutions
 // for the rotation those leave (rows k, k + 1; k advances past them).
-// wrist_zyz's B^T W B for the wrist at joint 4 without forming W = R_3^T R_2^T R_1^T R_G:
+// zyz_rows' L = B^T W B for the wrist at joint 4 without forming W = R_3^T R_2^T R_1^T R_G:
 // entry (i, j) is (R_1 R_2 R_3 b_i) . (R_G b_j), the basis turned by the arm's joints (their
 // cosines and sines cs) against R_G b_j, which is made once per target.
 inline void zyz_matrix(const Chain& C, const Motion& G, const CS* cs, double* L) {
