@@ -221,11 +221,7 @@ def _storage_of(reader):
 
 
 def _open_reader(src):
-    try:
-        from rosbags.rosbag2 import Reader
-    except ImportError:
-        raise BagError('the bag command needs the rosbags library: pip install rosbags') \
-            from None
+    from rosbags.rosbag2 import Reader      # present: convert_bag asked _typestore() first
     if not Path(src).exists():
         raise BagError(f'{src}: no such file or directory')
     try:
@@ -271,8 +267,6 @@ def convert_bag(src, dst, robot: Robot, joint_states: str = '/joint_states',
     """
     t_begin = time.perf_counter()
     typestore = _typestore()
-    from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, \
-        QosReliability, QosTime
     from rosbags.rosbag2 import StoragePlugin, Writer
     dst = Path(dst)
     if dst.exists():
@@ -306,8 +300,7 @@ def convert_bag(src, dst, robot: Robot, joint_states: str = '/joint_states',
             tmp.mkdir(parents=True)
             summary = _convert(reader, Writer(tmp / dst.name, version=9, storage_plugin=plugin),
                                conn, layout, merger, typestore, topics, ignore_timestamp,
-                               progress, (Qos, QosDurability, QosHistory, QosLiveliness,
-                                          QosReliability, QosTime))
+                               progress)
             os.rename(tmp / dst.name, dst)
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
@@ -317,16 +310,17 @@ def convert_bag(src, dst, robot: Robot, joint_states: str = '/joint_states',
     return summary
 
 
-def _latched(q):
+def _latched():
     """Return the offered QoS of /tf_static: reliable, transient local, keep last 1."""
-    Qos, Durability, History, Liveliness, Reliability, QosTime = q
+    from rosbags.interfaces import Qos, QosDurability as Durability, QosHistory as History, \
+        QosLiveliness as Liveliness, QosReliability as Reliability, QosTime
     never = QosTime(sec=2147483647, nsec=4294967295)
     return [Qos(History.KEEP_LAST, 1, Reliability.RELIABLE, Durability.TRANSIENT_LOCAL, never,
                 never, Liveliness.AUTOMATIC, never, False)]
 
 
 def _convert(reader, writer, js_conn, layout, merger, typestore, topics, ignore_timestamp,
-             progress, qos):
+             progress):
     s = BagSummary()
     out = OutputSerializer(layout, typestore)
     parse = JointStateParser(typestore)
@@ -341,7 +335,7 @@ def _convert(reader, writer, js_conn, layout, merger, typestore, topics, ignore_
                 offered_qos_profiles=getattr(ext, 'offered_qos_profiles', ()))
         tf_c = writer.add_connection(topics['tf'], TF_MESSAGE, typestore=typestore)
         static_c = writer.add_connection(topics['static'], TF_MESSAGE, typestore=typestore,
-                                         offered_qos_profiles=_latched(qos))
+                                         offered_qos_profiles=_latched())
         poses_c = writer.add_connection(topics['poses'], POSE_ARRAY, typestore=typestore)
         ee_c = writer.add_connection(topics['ee'], POSE_STAMPED, typestore=typestore)
         conns = (tf_c, poses_c, ee_c)

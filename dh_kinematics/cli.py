@@ -296,15 +296,12 @@ def _robot_or_urdf(args):
     """Return the robot of ``--robot``: a YAML name or path, or a URDF (its chain's table)."""
     if not args.robot.endswith('.urdf'):
         return _robot(args.robot), None
-    from .urdf_import import import_urdf, URDFError
+    from .urdf_import import read_urdf
     try:
-        with open(args.robot) as f:
-            text = f.read()
-        return import_urdf(text, base=args.base_link, tip=args.tip_link, source=args.robot)
-    except OSError as exc:
-        raise UsageError(f'{args.robot}: cannot read the URDF ({exc.strerror})') from None
-    except URDFError as exc:
+        robot, frames, _ = read_urdf(args.robot, args.base_link, args.tip_link)
+    except ValueError as exc:                 # unreadable, or a URDFError
         raise UsageError(str(exc)) from None
+    return robot, frames
 
 
 def _progress(done, total):
@@ -377,6 +374,10 @@ def build_parser():
         sp.add_argument('--deg', action='store_true',
                         help='revolute joint values in degrees (default radians)')
 
+    def urdf_chain(sp):
+        sp.add_argument('--base-link', help='first link of a URDF robot (default: the root)')
+        sp.add_argument('--tip-link', help='last link of a URDF robot (default: the only leaf)')
+
     f = sub.add_parser('fk', help='forward kinematics of every frame')
     f.add_argument('robot')
     f.add_argument('--q', nargs='+', type=float, help='joint values')
@@ -422,8 +423,7 @@ def build_parser():
     bg.add_argument('input', help='rosbag2 directory (sqlite3 or mcap)')
     bg.add_argument('output', help='new rosbag2 directory (must not exist)')
     bg.add_argument('--robot', required=True, help='robot YAML (name or path) or a .urdf')
-    bg.add_argument('--base-link', help='first link of a URDF robot (default: the root)')
-    bg.add_argument('--tip-link', help='last link of a URDF robot (default: the only leaf)')
+    urdf_chain(bg)
     bg.add_argument('--joint-states', default='/joint_states', help='JointState topic')
     bg.add_argument('--node-name', default='dh_kinematics',
                     help='the node whose ~/poses, ~/end_effector_pose are written')
@@ -438,8 +438,7 @@ def build_parser():
     v = sub.add_parser('view', help='the arm in a browser: joint sliders (FK), a draggable '
                        'IK target, or a running robot (--follow)')
     v.add_argument('robot', help='robot YAML (name or path) or a .urdf (its chain)')
-    v.add_argument('--base-link', help='first link of a URDF robot (default: the root)')
-    v.add_argument('--tip-link', help='last link of a URDF robot (default: the only leaf)')
+    urdf_chain(v)
     v.add_argument('--port', type=int, default=8080, help='HTTP port (default 8080)')
     v.add_argument('--host', default='127.0.0.1', help='address to serve on (default: local)')
     v.add_argument('--follow', nargs='?', const='/joint_states', metavar='TOPIC',

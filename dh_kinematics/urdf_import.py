@@ -248,6 +248,20 @@ def robot_from_urdf(text, base=None, tip=None, convention='standard', source='<u
     return import_urdf(text, base, tip, convention, source, name)[0]
 
 
+def read_urdf(path, base=None, tip=None) -> Tuple[Robot, 'URDFFrames', str]:
+    """Return (robot, :class:`URDFFrames`, the URDF text) of a URDF file's chain.
+
+    ValueError names the path when the file cannot be read; URDFError as import_urdf.
+    """
+    try:
+        with open(path) as f:
+            text = f.read()
+    except OSError as exc:
+        raise ValueError(f'{path}: cannot read the URDF ({exc.strerror})') from None
+    robot, frames = import_urdf(text, base=base, tip=tip, source=path)
+    return robot, frames, text
+
+
 def import_urdf(text, base=None, tip=None, convention='standard', source='<urdf>',
                 name=None) -> Tuple[Robot, 'URDFFrames']:
     """Return (the robot of :func:`robot_from_urdf`, its :class:`URDFFrames`), parsed once."""

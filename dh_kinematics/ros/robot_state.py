@@ -11,7 +11,7 @@ from ..outputs import warm_up as warm_up_outputs
 from ..robot import Robot
 from ..robot_yaml import load_robot
 from ..urdf import robot_to_urdf
-from ..urdf_import import import_urdf
+from ..urdf_import import read_urdf
 
 
 @dataclass(frozen=True)
@@ -57,13 +57,7 @@ def _load(config, log_warning):
     path = config.robot_config
     if not path.endswith('.urdf'):
         return load_robot(path), None, None
-    try:
-        with open(path) as f:
-            text = f.read()
-    except OSError as exc:
-        raise ValueError(f'{path}: cannot read the URDF ({exc.strerror})') from None
-    base, tip = config.base_link or None, config.tip_link or None
-    robot, frames = import_urdf(text, base=base, tip=tip, source=path)
+    robot, frames, text = read_urdf(path, config.base_link or None, config.tip_link or None)
     if frames.off_chain:
         log_warning(f'{path}: movable joints off the chain {robot.world_frame} -> '
                     f'{robot.tool_frame} are not published: {", ".join(frames.off_chain)}')
