@@ -329,8 +329,15 @@ inline long candidates(long kind, const Model& M, const double* T_0_end, const d
 // the limits nearest the seed (or, when no shift fits, just nearest the seed), then checked
 // with FK. Order: distance to the seed, or the normalized margin to the nearest limit (largest
 // first) when farthest_from_limits. Returns the number of solutions, or -1 (unknown code).
-// With answer_only, |e_o| is computed only for the answer (the first within the limits, else
-// the first), NaN for the others: the atan2 of each check is mostly not needed.
+// The answer among m ordered solutions: the first within the limits, else the first (m > 0).
+inline long answer_of(const bool* inside, long m) {
+  long i = 0;
+  while (i < m && !inside[i]) ++i;
+  return i < m ? i : 0;
+}
+
+// With answer_only, |e_o| is computed only for the answer (answer_of), NaN for the others:
+// the atan2 of each check is mostly not needed.
 inline long solutions(long kind, const Model& M, const double* T_0_end, const double* seed,
                       const double* lo, const double* hi, double tol_p, double tol_o,
                       bool position_only, bool farthest_from_limits, double* out, double* ep,
@@ -371,9 +378,7 @@ inline long solutions(long kind, const Model& M, const double* T_0_end, const do
     ep[j] = e_p; rs[j] = e_s; rc[j] = e_c; score[j] = sc; inside[j] = ins;
     m += 1;
   }
-  long answer = 0;
-  while (answer < m && !inside[answer]) ++answer;
-  if (answer == m) answer = 0;
+  long answer = m > 0 ? answer_of(inside, m) : 0;
   for (long j = 0; j < m; ++j)
     eo[j] = !answer_only || j == answer ? std::fabs(std::atan2(rs[j], rc[j])) : NAN;
   return m;

@@ -869,10 +869,8 @@ PyObject* py_solve(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   long m = solutions(kind, M, T, seed, v2[0].d(), v2[1].d(), tol_p, tol_o, position_only, far,
                      out, e_p, e_o, ins, free, v, true);
   if (m <= 0) Py_RETURN_NONE;
-  long i = 0;
-  while (i < m && !ins[i]) ++i;
-  bool success = i < m;
-  if (!success) i = 0;
+  long i = answer_of(ins, m);
+  bool success = ins[i];
   if (!new_array({m, n}, NPY_DOUBLE, Q) || !new_array({n}, NPY_DOUBLE, q)) return nullptr;
   std::copy(out, out + m * n, Q.d());
   std::copy(out + i * n, out + (i + 1) * n, q.d());
