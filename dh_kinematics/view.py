@@ -56,13 +56,15 @@ class ArmView:
         self.frames = [scene.add_frame(f'/arm/{name}', axes_length=self._axes,
                                        axes_radius=self._axes / 15)
                        for name in robot.frame_names]
-        self.links = scene.add_line_segments('/arm/links', self._segments(self.q),
-                                             LINK_COLOR, thickness=reach / 60)
+        self.links = scene.add_line_segments(
+            '/arm/links', self._segments(kin.forward_kinematics(robot, self.q)), LINK_COLOR,
+            thickness=reach / 60)
         self.show_frames = gui.add_checkbox('frame axes', initial_value=True)
         self.show_frames.on_update(lambda _: self._set_frames_visible(self.show_frames.value))
         self.sliders = []
-        for i, j in enumerate(robot.joints):
-            scale = 1.0 if j.is_prismatic else 1 / DEG
+        # slider value per joint value: metres for prismatic joints, degrees for revolute ones
+        self._scales = [1.0 if j.is_prismatic else 1 / DEG for j in robot.joints]
+        for i, (j, scale) in enumerate(zip(robot.joints, self._scales)):
             unit = 'm' if j.is_prismatic else 'deg'
             lo, hi = (max(j.lower, -10.0), min(j.upper, 10.0)) if j.is_prismatic else \
                 (max(j.lower, -2 * math.pi), min(j.upper, 2 * math.pi))
@@ -83,8 +85,10 @@ class ArmView:
         self.set_q(self.q)
 
     # -- drawing ---------------------------------------------------------------------------
-    def _segments(self, q):
-        o = kin.forward_kinematics(self.robot, q)[:, :3, 3]
+    @staticmethod
+    def _segments(T):
+        """Return the links: segments between consecutive frame origins of T (m, 4, 4)."""
+        o = T[:, :3, 3]
         return np.stack([o[:-1], o[1:]], axis=1)
 
     def _set_frames_visible(self, visible):
@@ -100,14 +104,13 @@ class ArmView:
             p, quat = position_quaternion_from_transform(T, check=False)
             for f, pi, qi in zip(self.frames, p, quat):
                 f.position, f.wxyz = pi, _wxyz(qi)
-            self.links.points = self._segments(q)
+            self.links.points = self._segments(T)
             if self.meshes is not None:
                 self.meshes.set_q(q)
             self._quiet = True
             try:
-                for s, j, v in zip(self.sliders, self.robot.joints, q):
-                    value = float(v) if j.is_prismatic else float(v) / DEG
-                    s.value = min(max(value, s.min), s.max)
+                for s, scale, v in zip(self.sliders, self._scales, q):
+                    s.value = min(max(float(v) * scale, s.min), s.max)
             finally:
                 self._quiet = False
             if move_target:
@@ -131,8 +134,7 @@ class ArmView:
             raise ValueError(f'target: the gizmo is at position {p.tolist()}, orientation '
                              f'(w, x, y, z) {wxyz.tolist()}: not a pose')
         w, x, y, z = wxyz / np.linalg.norm(wxyz)
-        return transform_from_position_quaternion(self.target.position, [x, y, z, w],
-                                                  check=False)
+        return transform_from_position_quaternion(p, [x, y, z, w], check=False)
 
     def solve_for_target(self, timeout=0.05):
         """Solve IK for the gizmo's pose from the current joints; draw the answer.
