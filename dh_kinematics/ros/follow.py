@@ -1,12 +1,11 @@
 """``dh-kinematics view --follow``: a running robot's joint states drawn in the browser view."""
 
-import time
-
 import numpy as np
 
+from .conversions import seconds_from_time
 from ..joint_state import JointStateMerger
 
-#: Redraws per second at most (a 1 kHz stream is drawn at this rate, newest first).
+#: Redraws per second at most (a 1 kHz stream is drawn at this rate, the newest state).
 RATE = 30.0
 
 
@@ -14,27 +13,29 @@ def subscribe(node, view, topic='/joint_states'):
     """Subscribe ``node`` to ``topic``: its JointStates merged and drawn in ``view``.
 
     Messages are merged as the node merges them (partial ones combine, bad ones are skipped
-    with a warning); the view is redrawn at most :data:`RATE` times a second, once every joint
-    is known.
+    with a warning); a timer redraws the view :data:`RATE` times a second when a new merged
+    state with every joint known has come, so the last one is always drawn.
     """
     from rclpy.qos import qos_profile_sensor_data
     from sensor_msgs.msg import JointState
     merger = JointStateMerger(view.robot)
-    last = [0.0]
+    fresh = [False]
 
     def on_state(msg):
-        res = merger.update(msg.name, msg.position,
-                            msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+        res = merger.update(msg.name, msg.position, seconds_from_time(msg.header.stamp))
         if not res.accepted:
             node.get_logger().warning(f'JointState skipped: {res.reason}',
                                       throttle_duration_sec=5.0)
             return
-        now = time.monotonic()
-        if merger.complete and now - last[0] >= 1.0 / RATE:
-            last[0] = now
+        fresh[0] = fresh[0] or merger.complete
+
+    def draw():
+        if fresh[0]:
+            fresh[0] = False
             view.set_q(np.array(merger.q))
             view.status.content = f'following {topic}'
 
+    node.create_timer(1.0 / RATE, draw)
     return node.create_subscription(JointState, topic, on_state, qos_profile_sensor_data)
 
 
