@@ -52,7 +52,7 @@ def _start_view(node, robot_name, port):
         from ..robot_yaml import load_robot
         from ..view import serve
         server, view = serve(load_robot(robot_name), port=port)
-    except (RuntimeError, OSError) as exc:      # viser missing, the port taken
+    except (RuntimeError, OSError, ValueError) as exc:   # viser missing, no host, bad robot
         print(f'(no browser view: {exc}; --no-view hides this)', flush=True)
         return None
     subscribe(node, view)
