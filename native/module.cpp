@@ -737,6 +737,21 @@ bool take_family(PyObject* kind_obj, long n, const char* fn, int64_t& kind, long
   return true;
 }
 
+// (free_index, free_value) at args[0], args[1]: a joint index of n (or -1, none) and a finite
+// value.
+bool take_free_pair(PyObject* const* args, long n, const char* fn, long& free, double& v) {
+  int64_t f;
+  if (!take_int(args[0], fn, "free_index", f) || !take_double(args[1], fn, "free_value", v))
+    return false;
+  if (f < -1 || f >= n || !std::isfinite(v)) {
+    PyErr_Format(PyExc_ValueError, "%s: free joint %lld = %g: not a joint index 0..%ld with a "
+                 "finite value", fn, static_cast<long long>(f), v, n - 1);
+    return false;
+  }
+  free = static_cast<long>(f);
+  return true;
+}
+
 // The optional (free_index, free_value) after a call's fixed arguments: index -1, none.
 bool take_free(PyObject* const* args, Py_ssize_t nargs, Py_ssize_t fixed, long n,
                const char* fn, long& free, double& v) {
@@ -747,18 +762,7 @@ bool take_free(PyObject* const* args, Py_ssize_t nargs, Py_ssize_t fixed, long n
                  fixed + 2, nargs);
     return false;
   }
-  if (nargs == fixed) return true;
-  int64_t f;
-  if (!take_int(args[fixed], fn, "free_index", f) ||
-      !take_double(args[fixed + 1], fn, "free_value", v))
-    return false;
-  if (f < -1 || f >= n || !std::isfinite(v)) {
-    PyErr_Format(PyExc_ValueError, "%s: free joint %lld = %g: not a joint index 0..%ld with a "
-                 "finite value", fn, static_cast<long long>(f), v, n - 1);
-    return false;
-  }
-  free = static_cast<long>(f);
-  return true;
+  return nargs == fixed || take_free_pair(args + fixed, n, fn, free, v);
 }
 
 PyObject* py_candidates(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
@@ -837,7 +841,8 @@ PyObject* py_solve(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   const char* fn = "solve";
   Arr v2[2], packed, Q, q;
   Model M;
-  int64_t kind, free_i;
+  int64_t kind;
+  long free;
   double tol_p, tol_o, v, tol;
   bool position_only, far;
   if (!nargs_is(fn, nargs, 14) || !take_double(args[12], fn, "tol", tol)) return nullptr;
@@ -849,14 +854,7 @@ PyObject* py_solve(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   const double* T = static_cast<const double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(args[2])));
   const double* seed = static_cast<const double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(args[3])));
   if (!transform_ok(m4(T), tol) || first_bad(seed, n) >= 0) Py_RETURN_FALSE;
-  if (!take_int(args[10], fn, "free_index", free_i) ||
-      !take_double(args[11], fn, "free_value", v))
-    return nullptr;
-  if (free_i < -1 || free_i >= n || !std::isfinite(v))
-    return PyErr_Format(PyExc_ValueError, "%s: free joint %lld = %g: not a joint index -1..%ld "
-                        "with a finite value", fn, static_cast<long long>(free_i), v, n - 1);
-  long free = static_cast<long>(free_i);
-  if (!take_family(args[0], n, fn, kind, free) || !take_model(args[1], n, fn, packed, M) ||
+  if (!take_free_pair(args + 10, n, fn, free, v) || !take_family(args[0], n, fn, kind, free) || !take_model(args[1], n, fn, packed, M) ||
       !take_f64(args[5], {n}, fn, "hi", v2[1]) ||
       !take_double(args[6], fn, "tol_p", tol_p) || !take_double(args[7], fn, "tol_o", tol_o) ||
       !take_bool(args[8], fn, "position_only", position_only) ||
