@@ -851,11 +851,13 @@ PyObject* py_solve(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   if (!take_f64(args[4], {-1}, fn, "lo", v2[0])) return nullptr;
   long n = v2[0].dim(0);                         // the model's joints; seed must have as many
   if (!plain(args[2], {4, 4}) || !plain(args[3], {n})) Py_RETURN_FALSE;
-  const double* T = static_cast<const double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(args[2])));
-  const double* seed = static_cast<const double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(args[3])));
+  auto data = [](PyObject* o) {
+    return static_cast<const double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(o)));
+  };
+  const double *T = data(args[2]), *seed = data(args[3]);
   if (!transform_ok(m4(T), tol) || first_bad(seed, n) >= 0) Py_RETURN_FALSE;
-  if (!take_free_pair(args + 10, n, fn, free, v) || !take_family(args[0], n, fn, kind, free) || !take_model(args[1], n, fn, packed, M) ||
-      !take_f64(args[5], {n}, fn, "hi", v2[1]) ||
+  if (!take_free_pair(args + 10, n, fn, free, v) || !take_family(args[0], n, fn, kind, free) ||
+      !take_model(args[1], n, fn, packed, M) || !take_f64(args[5], {n}, fn, "hi", v2[1]) ||
       !take_double(args[6], fn, "tol_p", tol_p) || !take_double(args[7], fn, "tol_o", tol_o) ||
       !take_bool(args[8], fn, "position_only", position_only) ||
       !take_bool(args[9], fn, "farthest_from_limits", far))
