@@ -385,8 +385,9 @@ inline long solutions(long kind, const Model& M, const double* T_0_end, const do
 }
 
 // The first of solutions()'s answers within the limits (closest to the seed), into q_out,
-// and its errors; false (errors inf) if there is none. Cheaper: candidates are shifted and scored first, then checked with
-// FK in that order, and the first that passes is the answer (batches need only that one).
+// and its errors; false (errors inf) if there is none. Cheaper: candidates are shifted and
+// scored first, then checked with FK in that order, and the first that passes is the answer
+// (batches need only that one).
 inline bool best_solution(long kind, const Model& M, const double* T_0_end, const double* seed,
                           const double* lo, const double* hi, double tol_p, double tol_o,
                           bool position_only, double* q_out, double& ep, double& eo,

@@ -1106,7 +1106,8 @@ PyMODINIT_FUNC PyInit__native(void) {
   PyObject* m = PyModule_Create(&module);
   if (!m) return nullptr;
   Py_INCREF(&ik_result_base_type);
-  if (PyModule_AddObject(m, "IKResultBase", reinterpret_cast<PyObject*>(&ik_result_base_type)) < 0) {
+  auto* base = reinterpret_cast<PyObject*>(&ik_result_base_type);
+  if (PyModule_AddObject(m, "IKResultBase", base) < 0) {
     Py_DECREF(&ik_result_base_type);
     Py_DECREF(m);
     return nullptr;
