@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "transforms.hpp"
+#include "trig.hpp"
 
 namespace dhk {
 
@@ -78,12 +79,11 @@ inline void affine_product(const double* __restrict P, const double* __restrict 
 // out = P A_i(q) without forming A_i: the products of eq. 3.10 (or the modified form) written
 // out per row, a third fewer operations than dh_matrix then affine_product. out must not
 // alias P.
-inline void link_product(const double* __restrict P, double q, const double* __restrict row,
-                         bool modified, double* __restrict out) {
-  double a = row[0], ca = row[1], sa = row[2], d = row[3], theta = row[4];
-  if (row[PRISMATIC_COLUMN] != 0.0) d = d + q;
-  else theta = theta + q;
-  double ct = std::cos(theta), st = std::sin(theta);
+// link_product with theta given by (ct, st) and the link's offset d (d + q if prismatic).
+inline void link_product_cs(const double* __restrict P, double ct, double st, double d,
+                            const double* __restrict row, bool modified,
+                            double* __restrict out) {
+  double a = row[0], ca = row[1], sa = row[2];
   for (int r = 0; r < 3; ++r) {
     double p0 = P[4 * r], p1 = P[4 * r + 1], p2 = P[4 * r + 2], p3 = P[4 * r + 3];
     double* o = out + 4 * r;
@@ -102,6 +102,21 @@ inline void link_product(const double* __restrict P, double q, const double* __r
     }
   }
   out[12] = 0.0; out[13] = 0.0; out[14] = 0.0; out[15] = 1.0;
+}
+
+// theta and d of joint value q on a link's row (eq. 3.10: q is theta or d, plus the row's).
+inline void link_variables(double q, const double* row, double& theta, double& d) {
+  theta = row[4];
+  d = row[3];
+  if (row[PRISMATIC_COLUMN] != 0.0) d = d + q;
+  else theta = theta + q;
+}
+
+inline void link_product(const double* __restrict P, double q, const double* __restrict row,
+                         bool modified, double* __restrict out) {
+  double theta, d;
+  link_variables(q, row, theta, d);
+  link_product_cs(P, std::cos(theta), std::sin(theta), d, row, modified, out);
 }
 
 // Index of the first non-finite entry of x, or -1.

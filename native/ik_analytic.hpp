@@ -51,12 +51,20 @@ inline double param(const Model& M, long i, long c) { return M.params[ROW_SIZE *
 
 // (theta_1, theta_2) rows of out (2 x 2) with a1 (c1, s1) + a2 (c12, s12) = (x, y): Spong
 // Example 3.1 (law of cosines, elbow down and up). Returns the number of rows (0-2).
+// The law of cosines of two_link: (c2, s2 >= 0) of the elbow down theta_2; false where
+// (x, y) is out of reach.
+inline bool elbow(double x, double y, double a1, double a2, double& c2, double& s2) {
+  c2 = (x * x + y * y - a1 * a1 - a2 * a2) / (2 * a1 * a2);
+  if (!(-1 - 1e-12 <= c2 && c2 <= 1 + 1e-12)) return false;
+  c2 = std::min(1.0, std::max(-1.0, c2));
+  s2 = std::sqrt(1 - c2 * c2);
+  return true;
+}
+
 inline long two_link(double x, double y, double a1, double a2, double out[2][2],
                      CS cs[2][2] = nullptr) {
-  double c2 = (x * x + y * y - a1 * a1 - a2 * a2) / (2 * a1 * a2);
-  if (!(-1 - 1e-12 <= c2 && c2 <= 1 + 1e-12)) return 0;
-  c2 = std::min(1.0, std::max(-1.0, c2));
-  double s2 = std::sqrt(1 - c2 * c2);
+  double c2, s2;
+  if (!elbow(x, y, a1, a2, c2, s2)) return 0;
   // the elbow down and up solutions differ in the sign of s2 alone; atan2 is odd in y
   double to_point = std::atan2(y, x), t2 = std::atan2(s2, c2);
   double lean = std::atan2(a2 * s2, a1 + a2 * c2);
@@ -102,40 +110,59 @@ inline double joint_of(double theta, const Model& M, long i) { return theta - pa
 // UR-type arm: theta_1 from the wrist point, theta_5, theta_6, then a 2R problem in
 // T_4^1 = A_1^-1 T_6^0 (A_5 A_6)^-1 = A_2 A_3 A_4, of which only the entries the 2R problem
 // reads are formed: x_4 . (x_1, y_1) (theta_2 + theta_3 + theta_4) and o_4 in frame 1.
+// Every quantity is carried as its (cos, sin) pair, from the triangle's sides; the 22 angles
+// are taken at the end, in one atan2_n.
 inline long ur(const Model& M, const double* T, double theta6_free, Table Th) {
   double a2 = param(M, 1, 0), a3 = param(M, 2, 0), d4 = param(M, 3, 3), d6 = param(M, 5, 3);
   double a1 = param(M, 0, 0), ca1 = param(M, 0, 1), sa1 = param(M, 0, 2), d1 = param(M, 0, 3);
   double px = T[3] - d6 * T[2], py = T[7] - d6 * T[6];
   double r = std::hypot(px, py);
   if (r < std::fabs(d4) - 1e-12 || r < EPS) return 0;
-  double phi = std::atan2(py, px);
-  double base = std::asin(std::max(-1.0, std::min(1.0, d4 / r)));
-  double A5[12], A6[12], W[16], tt[2][2];
-  long k = 0;
-  for (double t1 : {phi + base, phi + M_PI - base}) {
-    double s1 = std::sin(t1), c1 = std::cos(t1);
+  // theta_1 = phi + beta or phi + pi - beta, phi the wrist point's azimuth, sin beta = d4 / r
+  double sb = std::max(-1.0, std::min(1.0, d4 / r)), cb = std::sqrt((1 - sb) * (1 + sb));
+  double cp = px / r, sp = py / r;
+  CS t1cs[2] = {{cp * cb - sp * sb, sp * cb + cp * sb}, {-(cp * cb + sp * sb), cp * sb - sp * cb}};
+  // atan2 arguments (Y, X): theta_1 (0, 1), theta_5 (2, 3), theta_6 (4, 5) of each theta_1;
+  // per branch j = 2 theta_1 + wrist, at 6 + 4 j: theta_234, the 2R problem's azimuth, its
+  // theta_3 and its lean (two_link's to_point, t2, lean)
+  double Y[22], X[22], ang[22], c2[4], s2[4], A5[12], A6[12], W[16];
+  bool wrist_singular[2], ok[4] = {false, false, false, false};
+  for (int a = 0; a < 2; ++a) {
+    double c1 = t1cs[a].c, s1 = t1cs[a].s;
+    Y[a] = s1; X[a] = c1;
     double c5 = T[2] * s1 - T[6] * c1;                  // z_6 . z_1 = c5
+    Y[2 + a] = 0.0; X[2 + a] = 1.0; Y[4 + a] = 0.0; X[4 + a] = 1.0;
+    for (int j = 2 * a; j < 2 * a + 2; ++j)
+      for (int e = 0; e < 4; ++e) { Y[6 + 4 * j + e] = 0.0; X[6 + 4 * j + e] = 1.0; }
     if (std::fabs(c5) > 1 + 1e-12) continue;
     c5 = std::max(-1.0, std::min(1.0, c5));
+    double s5 = std::sqrt((1 - c5) * (1 + c5));         // theta_5 = acos c5, in [0, pi]
     double xz1 = T[0] * s1 - T[4] * c1;                 // x_6 . z_1 = s5 c6
     double yz1 = T[1] * s1 - T[5] * c1;                 // y_6 . z_1 = -s5 s6
-    double t5a = std::acos(c5), s5a = std::sin(t5a), c5a = std::cos(t5a);
-    // theta_6 of theta_5 = t5a; for -t5a, s5 changes sign and theta_6 turns by pi
-    double t6a = std::fabs(s5a) < 1e-10 ? theta6_free : std::atan2(-yz1 / s5a, xz1 / s5a);
-    double c6a = std::cos(t6a), s6a = std::sin(t6a);
+    Y[2 + a] = s5; X[2 + a] = c5;
+    // theta_6 of theta_5 = acos c5; for -acos c5, s5 changes sign and theta_6 turns by pi
+    wrist_singular[a] = s5 < 1e-10;
+    CS c6;
+    if (wrist_singular[a]) {
+      trig::sincos(theta6_free, c6.s, c6.c);
+    } else {
+      double h = std::hypot(xz1, yz1);
+      c6 = {xz1 / h, -yz1 / h};
+      Y[4 + a] = -yz1; X[4 + a] = xz1;
+    }
     // rows 0, 1 of A_1^-1 = R_1^T (x - o_1): x_1 and y_1 of frame 1
     double x1[3] = {c1, s1, 0.0}, y1[3] = {-s1 * ca1, c1 * ca1, sa1};
     double o1[3] = {a1 * c1, a1 * s1, d1};
     for (int b = 0; b < 2; ++b) {
-      if (b == 1 && t5a == 0.0) break;                 // wrist singular: one theta_5
-      bool flip = b == 1 && std::fabs(s5a) >= 1e-10;
-      double t5 = b == 0 ? t5a : -t5a, t6 = flip ? t6a + M_PI : t6a;
-      dh_matrix_cs(c5a, b == 0 ? s5a : -s5a, param(M, 4, 3), M.row(4), A5);
-      dh_matrix_cs(flip ? -c6a : c6a, flip ? -s6a : s6a, param(M, 5, 3), M.row(5), A6);
+      if (b == 1 && c5 == 1.0) break;                   // wrist singular: one theta_5
+      bool flip = b == 1 && !wrist_singular[a];
+      int j = 2 * a + b;
+      dh_matrix_cs(c5, b == 0 ? s5 : -s5, param(M, 4, 3), M.row(4), A5);
+      dh_matrix_cs(flip ? -c6.c : c6.c, flip ? -c6.s : c6.s, param(M, 5, 3), M.row(5), A6);
       affine_product(A5, A6, W);                        // A_5 A_6 = T_6^4
       // (T_6^4)^-1 = [R^T, -R^T p]: its x column is R's first row; its origin -R^T p
       double u[3], v[3], w[3];
-      for (int j = 0; j < 3; ++j) w[j] = -(W[j] * W[3] + W[4 + j] * W[7] + W[8 + j] * W[11]);
+      for (int i = 0; i < 3; ++i) w[i] = -(W[i] * W[3] + W[4 + i] * W[7] + W[8 + i] * W[11]);
       for (int i = 0; i < 3; ++i) {
         const double* Ti = T + 4 * i;
         u[i] = Ti[0] * W[0] + Ti[1] * W[1] + Ti[2] * W[2];             // x_4 in frame 0
@@ -143,15 +170,34 @@ inline long ur(const Model& M, const double* T, double theta6_free, Table Th) {
       }
       double m0 = x1[0] * u[0] + x1[1] * u[1] + x1[2] * u[2];
       double m4 = y1[0] * u[0] + y1[1] * u[1] + y1[2] * u[2];
-      double X = x1[0] * v[0] + x1[1] * v[1] + x1[2] * v[2];
-      double Y = y1[0] * v[0] + y1[1] * v[1] + y1[2] * v[2];
-      double t234 = std::atan2(m4, m0);
-      long m = two_link(X, Y, a2, a3, tt);
-      for (long i = 0; i < m; ++i) {
-        Th(k, 0) = t1; Th(k, 1) = tt[i][0]; Th(k, 2) = tt[i][1];
-        Th(k, 3) = t234 - tt[i][0] - tt[i][1]; Th(k, 4) = t5; Th(k, 5) = t6;
-        k += 1;
-      }
+      double PX = x1[0] * v[0] + x1[1] * v[1] + x1[2] * v[2];
+      double PY = y1[0] * v[0] + y1[1] * v[1] + y1[2] * v[2];
+      double* y = Y + 6 + 4 * j;
+      double* x = X + 6 + 4 * j;
+      y[0] = m4; x[0] = m0;
+      if (!elbow(PX, PY, a2, a3, c2[j], s2[j])) continue;
+      ok[j] = true;
+      y[1] = PY; x[1] = PX;                             // two_link's to_point, t2, lean
+      y[2] = s2[j]; x[2] = c2[j];
+      y[3] = a3 * s2[j]; x[3] = a2 + a3 * c2[j];
+    }
+  }
+  trig::atan2_n(Y, X, ang, 22);
+  long k = 0;
+  for (int j = 0; j < 4; ++j) {
+    if (!ok[j]) continue;
+    int a = j / 2, b = j % 2;
+    bool flip = b == 1 && !wrist_singular[a];
+    double t1 = ang[a], t5 = b == 0 ? ang[2 + a] : -ang[2 + a];
+    double t6 = wrist_singular[a] ? theta6_free : ang[4 + a];
+    if (flip) t6 += M_PI;
+    const double* g = ang + 6 + 4 * j;                // t234, to_point, t2, lean
+    double tt[2][2] = {{g[1] - g[3], g[2]}, {g[1] + g[3], -g[2]}};
+    long m = s2[j] == 0.0 ? 1 : 2;
+    for (long i = 0; i < m; ++i) {
+      Th(k, 0) = t1; Th(k, 1) = tt[i][0]; Th(k, 2) = tt[i][1];
+      Th(k, 3) = g[0] - tt[i][0] - tt[i][1]; Th(k, 4) = t5; Th(k, 5) = t6;
+      k += 1;
     }
   }
   return k;
@@ -271,6 +317,19 @@ inline long rrp_spherical_wrist(const Model& M, const double* T, double theta4_f
     }
   }
   return k;
+}
+
+// fk_into with the sines and cosines of trig::sincos_n (within 1 ulp of libm's, all joints
+// at once): the closed forms' FK check of the answer they return.
+inline void fk_check_into(const double* q, const Model& M, double* frames) {
+  double theta[MAX_AXES], d[MAX_AXES], st[MAX_AXES], ct[MAX_AXES];
+  for (long i = 0; i < M.n; ++i) link_variables(q[i], M.row(i), theta[i], d[i]);
+  trig::sincos_n(theta, st, ct, M.n);
+  for (int k = 0; k < 16; ++k) frames[k] = (k % 5 == 0) ? 1.0 : 0.0;
+  for (long i = 0; i < M.n; ++i)
+    link_product_cs(frames + 16 * i, ct[i], st[i], d[i], M.row(i), M.modified,
+                    frames + 16 * (i + 1));
+  if (M.has_tool) affine_product(frames + 16 * M.n, M.T_tool, frames + 16 * (M.n + 1));
 }
 
 // Raw closed-form joint vectors into Q (MAX_SOLUTIONS, n) of the end pose T_0_end (tool
@@ -449,7 +508,7 @@ inline bool best_solution(long kind, const Model& M, const double* T_0_end, cons
   }
   for (long j = 0; j < m; ++j) {
     const double* q = Q + n * order[j];
-    fk_into(q, M, s.frames);
+    fk_check_into(q, M, s.frames);
     error_norms(s.frames + 16 * (M.frames() - 1), T_0_end, ep, eo);
     if (ep <= tol_p && (position_only || eo <= tol_o)) {
       std::copy(q, q + n, q_out);

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "chain.hpp"
+#include "trig.hpp"
 
 namespace dhk {
 
@@ -17,23 +18,6 @@ constexpr double TWO_PI = 2.0 * M_PI;
 constexpr double INV_TWO_PI = 1.0 / TWO_PI;
 constexpr long MAX_JOINTS_SHIFTED = 16;     // shift_into_limits' size (closed forms: <= 7)
 constexpr double INF = std::numeric_limits<double>::infinity();
-// Exact std::nearbyint (default rounding: to nearest, ties to even), std::floor and std::ceil
-// without a library call (x86-64's baseline has no rounding instruction): adding and
-// subtracting 2^52 drops the fraction (|x| < 2^52; larger doubles are integers).
-// No branch either (random seeds make branches unpredictable): the sign is put back after.
-inline double round_even(double x) {
-  constexpr double B = 4503599627370496.0;     // for |x| >= 2^52 the sum and difference are exact
-  return std::copysign((std::fabs(x) + B) - B, x);
-}
-inline double floor_of(double x) {
-  double r = round_even(x);
-  return r - static_cast<double>(r > x);
-}
-inline double ceil_of(double x) {
-  double r = round_even(x);
-  return r + static_cast<double>(r < x);
-}
-
 // Damping factor lambda_0 of W_N = lambda_0 E I (Chan & Lawrence 1988, RTB's "chan" LM).
 constexpr double LAMBDA_0 = 0.1;
 

@@ -626,6 +626,34 @@ PyObject* py_wrap_into_limits(PyObject*, PyObject* const* args, Py_ssize_t nargs
   return PyBool_FromLong(ok);
 }
 
+// The closed forms' own atan2 and sincos (trig.hpp), for their accuracy tests: atan2 of
+// y, x (N,) (vector and scalar forms) and sin, cos of x (N,) (vector and scalar forms).
+PyObject* py_trig_atan2(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "trig_atan2";
+  Arr y, x, v, s;
+  if (!nargs_is(fn, nargs, 2) || !take_f64(args[0], {-1}, fn, "y", y)) return nullptr;
+  long N = y.dim(0);
+  if (!take_f64(args[1], {N}, fn, "x", x) || !new_array({N}, NPY_DOUBLE, v) ||
+      !new_array({N}, NPY_DOUBLE, s))
+    return nullptr;
+  trig::atan2_n(y.d(), x.d(), v.d(), N);
+  for (long i = 0; i < N; ++i) s.d()[i] = trig::atan2(y.d()[i], x.d()[i]);
+  return tuple_of({v.release(), s.release()});
+}
+
+PyObject* py_trig_sincos(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "trig_sincos";
+  Arr x, vs, vc, ss, sc;
+  if (!nargs_is(fn, nargs, 1) || !take_f64(args[0], {-1}, fn, "x", x)) return nullptr;
+  long N = x.dim(0);
+  if (!new_array({N}, NPY_DOUBLE, vs) || !new_array({N}, NPY_DOUBLE, vc) ||
+      !new_array({N}, NPY_DOUBLE, ss) || !new_array({N}, NPY_DOUBLE, sc))
+    return nullptr;
+  trig::sincos_n(x.d(), vs.d(), vc.d(), N);
+  for (long i = 0; i < N; ++i) trig::sincos(x.d()[i], ss.d()[i], sc.d()[i]);
+  return tuple_of({vs.release(), vc.release(), ss.release(), sc.release()});
+}
+
 // The arguments lm_solve and lm_batch share after the targets: lo, hi, w, tol_p, tol_o,
 // position_only, max_iterations.
 struct LmArgs {
@@ -1071,6 +1099,8 @@ PyMethodDef methods[] = {
     FAST(pose_error_batch, "(T (N, 4, 4), T_target (N, 4, 4)) -> (e (N, 6), |e_p|, |e_o|)"),
     FAST(end_error, "(q, packed, T_target) -> (|e_p|, |e_o|) of the end frame"),
     FAST(solution_score, "(q, seed, lo, hi, farthest_from_limits) -> order key"),
+    FAST(trig_atan2, "(y, x) -> (vector atan2, scalar atan2): the closed forms' own"),
+    FAST(trig_sincos, "(x) -> (vector sin, cos, scalar sin, cos): the closed forms' own"),
     FAST(wrap_into_limits, "(q, seed, lo, hi, packed) -> shifted into the limits (q in place)"),
     FAST(lm_solve, "(seed, packed, T, lo, hi, w, tol_p, tol_o, position_only, max_iterations, "
                    "first, last, rs_base) -> (q, |e_p|, |e_o|, iterations, next, ok)"),

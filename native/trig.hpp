@@ -1,0 +1,280 @@
+// atan2, sin and cos for the closed-form IK kernels: inline, branch-free, within 1 ulp.
+//
+// libm's atan2 and sincos are calls the compiler cannot see into or overlap, and they were
+// most of a closed-form solution's time (about 80 % of the UR kernel's candidates). These
+// are the textbook constructions with fdlibm's minimax coefficients (Sun Microsystems,
+// 1993: "Permission to use, copy, modify, and distribute this software is freely granted,
+// provided that this notice is preserved"), rearranged so that each call is one straight
+// line of arithmetic: range reduction by selects instead of branches, one division in
+// atan2. Their error against the correctly rounded value is at most 1 ulp over the domain
+// the kernels use (test_native_trig.py measures it against libm on millions of arguments);
+// arguments outside it (|x| >= 2^19 pi/2 for sin / cos, zero, huge, tiny, infinite or NaN
+// arguments for atan2) go to libm. Public FK, the transforms and the FK checks keep libm.
+#pragma once
+
+// V4 arguments of always_inline functions never cross a call: the ABI note does not apply
+#pragma GCC diagnostic ignored "-Wpsabi"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+
+namespace dhk {
+
+// Exact std::nearbyint (default rounding: to nearest, ties to even), std::floor and std::ceil
+// without a library call (x86-64's baseline has no rounding instruction): adding and
+// subtracting 2^52 drops the fraction (|x| < 2^52; larger doubles are integers).
+// No branch either (random seeds make branches unpredictable): the sign is put back after.
+inline double round_even(double x) {
+  constexpr double B = 4503599627370496.0;     // for |x| >= 2^52 the sum and difference are exact
+  return std::copysign((std::fabs(x) + B) - B, x);
+}
+inline double floor_of(double x) {
+  double r = round_even(x);
+  return r - static_cast<double>(r > x);
+}
+inline double ceil_of(double x) {
+  double r = round_even(x);
+  return r + static_cast<double>(r < x);
+}
+
+namespace trig {
+
+inline double from_bits(uint64_t b) {
+  double d;
+  std::memcpy(&d, &b, sizeof d);
+  return d;
+}
+
+// atan on |z| < 7/16: z + z^3 P(z^2), fdlibm's aT[] (s_atan.c).
+const double AT0 = from_bits(0x3FD555555555550DULL), AT1 = from_bits(0xBFC999999998EBC4ULL),
+             AT2 = from_bits(0x3FC24924920083FFULL), AT3 = from_bits(0xBFBC71C6FE231671ULL),
+             AT4 = from_bits(0x3FB745CDC54C206EULL), AT5 = from_bits(0xBFB3B0F2AF749A6DULL),
+             AT6 = from_bits(0x3FB10D66A0D03D51ULL), AT7 = from_bits(0xBFADDE2D52DEFD9AULL),
+             AT8 = from_bits(0x3FA97B4B24760DEBULL), AT9 = from_bits(0xBFA2B4442C6A6C2FULL),
+             AT10 = from_bits(0x3F90AD3AE322DA11ULL);
+// Both forms of each function are one template over the lane type: double (masks bool) or
+// V4 (four doubles, masks M4), so the vector results are the scalar ones bit for bit. GCC's
+// vector extension lowers V4 to AVX2 or to pairs of SSE2 instructions (the same IEEE
+// operations: -ffp-contract=off keeps out FMA, so no CPU changes a result).
+typedef double V4 __attribute__((vector_size(32)));
+typedef decltype(V4{} < V4{}) M4;                      // what comparisons give
+#define DHK_INLINE inline __attribute__((always_inline))
+
+template <class V> DHK_INLINE V splat(double c) { return V{} + c; }
+template <> DHK_INLINE double splat<double>(double c) { return c; }
+
+// a where m, else b, by bit masks: compilers turn ?: on doubles into branches, which random
+// arguments mispredict.
+DHK_INLINE double sel(bool m, double a, double b) {
+  uint64_t ua, ub, mm = -static_cast<uint64_t>(m);
+  std::memcpy(&ua, &a, sizeof a);
+  std::memcpy(&ub, &b, sizeof b);
+  uint64_t u = (ua & mm) | (ub & ~mm);
+  std::memcpy(&a, &u, sizeof a);
+  return a;
+}
+DHK_INLINE V4 sel(M4 m, V4 a, V4 b) { return m ? a : b; }
+
+constexpr uint64_t SIGN = 0x8000000000000000ULL;
+DHK_INLINE double bits_xor(double x, uint64_t b) {
+  uint64_t u;
+  std::memcpy(&u, &x, sizeof x);
+  u ^= b;
+  std::memcpy(&x, &u, sizeof x);
+  return x;
+}
+// x with its sign flipped where m; |x|; x with y's sign; whether x's sign bit is set.
+DHK_INLINE double negate_if(bool m, double x) { return bits_xor(x, static_cast<uint64_t>(m) << 63); }
+DHK_INLINE V4 negate_if(M4 m, V4 x) { return (V4)((M4)x ^ (m & (int64_t)SIGN)); }
+DHK_INLINE double abs_of(double x) { return std::fabs(x); }
+DHK_INLINE V4 abs_of(V4 x) { return (V4)((M4)x & (int64_t)~SIGN); }
+DHK_INLINE double copysign_of(double x, double y) { return std::copysign(x, y); }
+DHK_INLINE V4 copysign_of(V4 x, V4 y) {
+  return (V4)(((M4)x & (int64_t)~SIGN) | ((M4)y & (int64_t)SIGN));
+}
+DHK_INLINE bool sign_of(double x) { return std::signbit(x); }
+DHK_INLINE M4 sign_of(V4 x) { return (M4)x < 0; }
+DHK_INLINE bool and_not(bool a, bool b) { return a && !b; }
+DHK_INLINE M4 and_not(M4 a, M4 b) { return a & ~b; }
+
+// atan c (hi, lo) for c = 1/2, 1 (fdlibm's atanhi, atanlo); pi/2 and pi as hi + lo.
+constexpr double ATAN_HALF_HI = 4.63647609000806093515e-01, ATAN_HALF_LO = 2.26987774529616870924e-17,
+                 PIO4_HI = 7.85398163397448278999e-01, PIO4_LO = 3.06161699786838301793e-17,
+                 PIO2_HI = 1.57079632679489655800e+00, PIO2_LO = 6.12323399573676603587e-17,
+                 PI_HI = 3.14159265358979311600e+00, PI_LO = 1.22464679914735317723e-16;
+
+// atan2(y, x) where |x|, |y| are within 2^-1000 .. 2^1000 (the callers check). With t =
+// min(|x|, |y|) / max(|x|, |y|) in [0, 1], atan t is reduced to |z| < 7/16 by atan t =
+// atan c + atan((t - c) / (1 + c t)) for c = 0, 1/2 or 1 (as fdlibm's atan), z formed from |x|
+// and |y| in one division; then the octant: |atan2| = r, pi/2 - r, pi/2 + r (x < 0) or pi - r
+// (x < 0), one rounding of base + (+-r + lo), and y's sign.
+template <class V> DHK_INLINE V atan2_core(V y, V x) {
+  V ax = abs_of(x), ay = abs_of(y), zero = splat<V>(0.0), one = splat<V>(1.0);
+  auto swap = ay > ax;
+  V num = sel(swap, ax, ay), den = sel(swap, ay, ax);
+  auto half = 16 * num >= 7 * den, whole = 16 * num >= 11 * den;     // c >= 1/2, c = 1
+  // z = (t - c) / (1 + c t) = (num - c den) / (den + c num), doubled for c = 1/2
+  V two = sel(and_not(half, whole), splat<V>(2.0), one), has = sel(half, one, zero);
+  V z = (two * num - has * den) / (two * den + has * num);
+  V s = z * z, w = s * s;
+  V s1 = s * (AT0 + w * (AT2 + w * (AT4 + w * (AT6 + w * (AT8 + w * AT10)))));
+  V s2 = w * (AT1 + w * (AT3 + w * (AT5 + w * (AT7 + w * AT9))));
+  V hi = sel(whole, splat<V>(PIO4_HI), sel(half, splat<V>(ATAN_HALF_HI), zero));
+  V lo = sel(whole, splat<V>(PIO4_LO), sel(half, splat<V>(ATAN_HALF_LO), zero));
+  V r = hi - ((z * (s1 + s2) - lo) - z);                        // atan t, in [0, pi/4]
+  auto neg = sign_of(x);
+  V base_hi = sel(swap, splat<V>(PIO2_HI), sel(neg, splat<V>(PI_HI), zero));
+  V base_lo = sel(swap, splat<V>(PIO2_LO), sel(neg, splat<V>(PI_LO), zero));
+  return copysign_of(base_hi + (negate_if(swap != neg, r) + base_lo), y);
+}
+
+// Whether atan2_core serves (y, x): also false for NaN. Zeros, infinities and extreme
+// ratios are rare; libm keeps its rules for them.
+DHK_INLINE bool atan2_in_domain(double y, double x) {
+  double ax = std::fabs(x), ay = std::fabs(y);
+  return ax <= 0x1p+1000 && ay <= 0x1p+1000 && std::max(ax, ay) >= 0x1p-1000;
+}
+
+// atan2(y, x), within 1 ulp.
+inline double atan2(double y, double x) {
+  return atan2_in_domain(y, x) ? atan2_core(y, x) : std::atan2(y, x);
+}
+
+// sin and cos on [-pi/4, pi/4] of x + y (y the reduction's tail): fdlibm's k_sin.c and
+// FreeBSD's k_cos.c (Bruce Evans' form, no branch).
+const double S1 = from_bits(0xBFC5555555555549ULL), S2 = from_bits(0x3F8111111110F8A6ULL),
+             S3 = from_bits(0xBF2A01A019C161D5ULL), S4 = from_bits(0x3EC71DE357B1FE7DULL),
+             S5 = from_bits(0xBE5AE5E68A2B9CEBULL), S6 = from_bits(0x3DE5D93A5ACFD57CULL);
+const double C1 = from_bits(0x3FA555555555554CULL), C2 = from_bits(0xBF56C16C16C15177ULL),
+             C3 = from_bits(0x3EFA01A019CB1590ULL), C4 = from_bits(0xBE927E4F809C52ADULL),
+             C5 = from_bits(0x3E21EE9EBDB4B1C4ULL), C6 = from_bits(0xBDA8FAE9BE8838D4ULL);
+
+template <class V> DHK_INLINE V kernel_sin(V x, V y) {
+  V z = x * x, w = z * z, v = z * x;
+  V r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+  return x - ((z * (0.5 * y - v * r) - y) - v * S1);
+}
+
+template <class V> DHK_INLINE V kernel_cos(V x, V y) {
+  V z = x * x, w = z * z;
+  V r = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+  V hz = 0.5 * z, v = 1.0 - hz;
+  return v + (((1.0 - v) - hz) + (z * r - x * y));
+}
+
+// 2/pi and pi/2 in three 33-bit parts plus a tail (fdlibm's e_rem_pio2.c): k * part is exact
+// for |k| < 2^20, so x - k pi/2 keeps 118 bits of pi/2, enough at every double below 2^19
+// pi/2 (the worst case, closest to a multiple of pi/2, loses 61).
+const double INV_PIO2 = from_bits(0x3FE45F306DC9C883ULL),
+             PIO2_1 = from_bits(0x3FF921FB54400000ULL), PIO2_2 = from_bits(0x3DD0B4611A600000ULL),
+             PIO2_2T = from_bits(0x3BA3198A2E037073ULL), PIO2_3 = from_bits(0x3BA3198A2E000000ULL),
+             PIO2_3T = from_bits(0x397B839A252049C1ULL);
+constexpr double SINCOS_LIMIT = 0x1p19 * 1.5707963267948966;
+constexpr double ROUND = 4503599627370496.0;                 // 2^52, as round_even
+
+DHK_INLINE long long quadrant(double k) { return static_cast<long long>(k) & 3; }
+DHK_INLINE M4 quadrant(V4 k) { return __builtin_convertvector(k, M4) & 3; }
+
+// sin x and cos x for |x| < SINCOS_LIMIT: x = k pi/2 + (r0 + r1), |r0 + r1| <= pi/4, then
+// the quadrant k mod 4 picks (+-sin r, +-cos r).
+template <class V> DHK_INLINE void sincos_core(V x, V& s, V& c) {
+  V ax = abs_of(x * INV_PIO2);
+  V k = copysign_of((ax + ROUND) - ROUND, x);                 // round_even(x 2 / pi)
+  V r = x - k * PIO2_1;
+  V w = k * PIO2_2, t = r;
+  r = t - w;
+  w = k * PIO2_2T - ((t - r) - w);
+  t = r;
+  V w3 = k * PIO2_3;
+  r = t - w3;
+  w = k * PIO2_3T - ((t - r) - w3);
+  V r0 = r - w, r1 = (r - r0) - w;
+  V sr = kernel_sin(r0, r1), cr = kernel_cos(r0, r1);
+  auto q = quadrant(k);
+  auto odd = (q & 1) != 0;
+  s = negate_if((q & 2) != 0, sel(odd, cr, sr));
+  c = negate_if(((q + 1) & 2) != 0, sel(odd, sr, cr));
+}
+
+// sin x and cos x, within 1 ulp.
+inline void sincos(double x, double& s, double& c) {
+  if (std::fabs(x) < SINCOS_LIMIT) {
+    sincos_core(x, s, c);
+  } else {                                                     // also NaN and infinities
+    s = std::sin(x);
+    c = std::cos(x);
+  }
+}
+
+inline double sin(double x) {
+  double s, c;
+  sincos(x, s, c);
+  return s;
+}
+
+inline double cos(double x) {
+  double s, c;
+  sincos(x, s, c);
+  return c;
+}
+
+// Four lanes at a time, on AVX2 where the CPU has it (chosen once, at load), else SSE2.
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define DHK_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define DHK_CLONES
+#endif
+
+DHK_INLINE V4 load4(const double* p) {
+  V4 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+DHK_INLINE void store4(double* p, V4 v) { std::memcpy(p, &v, sizeof v); }
+DHK_INLINE bool all_of(M4 m) { return (m[0] & m[1] & m[2] & m[3]) != 0; }
+
+// out[i] = atan2(y[i], x[i]) for i < n, as atan2 (bit for bit).
+DHK_CLONES inline void atan2_n(const double* y, const double* x, double* out, long n) {
+  long i = 0;
+  for (; i + 4 <= n; i += 4) {
+    V4 vy = load4(y + i), vx = load4(x + i), ax = abs_of(vx), ay = abs_of(vy);
+    if (all_of((ax <= 0x1p+1000) & (ay <= 0x1p+1000) & ((ax >= 0x1p-1000) | (ay >= 0x1p-1000))))
+      store4(out + i, atan2_core(vy, vx));
+    else
+      for (long j = i; j < i + 4; ++j) out[j] = atan2(y[j], x[j]);
+  }
+  if (i < n) {                                   // the rest, padded to four lanes
+    double yy[4] = {1, 1, 1, 1}, xx[4] = {1, 1, 1, 1}, r[4];
+    std::copy(y + i, y + n, yy);
+    std::copy(x + i, x + n, xx);
+    atan2_n(yy, xx, r, 4);
+    std::copy(r, r + (n - i), out + i);
+  }
+}
+
+// s[i], c[i] = sin x[i], cos x[i] for i < n, as sincos (bit for bit).
+DHK_CLONES inline void sincos_n(const double* x, double* s, double* c, long n) {
+  long i = 0;
+  for (; i + 4 <= n; i += 4) {
+    V4 vx = load4(x + i), vs, vc;
+    if (all_of(abs_of(vx) < SINCOS_LIMIT)) {
+      sincos_core(vx, vs, vc);
+      store4(s + i, vs);
+      store4(c + i, vc);
+    } else {
+      for (long j = i; j < i + 4; ++j) sincos(x[j], s[j], c[j]);
+    }
+  }
+  if (i < n) {
+    double xx[4] = {0, 0, 0, 0}, ss[4], cc[4];
+    std::copy(x + i, x + n, xx);
+    sincos_n(xx, ss, cc, 4);
+    std::copy(ss, ss + (n - i), s + i);
+    std::copy(cc, cc + (n - i), c + i);
+  }
+}
+
+}  // namespace trig
+}  // namespace dhk
