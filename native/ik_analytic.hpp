@@ -49,8 +49,6 @@ inline double wrap_angle(double t) {
 
 inline double param(const Model& M, long i, long c) { return M.params[ROW_SIZE * i + c]; }
 
-// (theta_1, theta_2) rows of out (2 x 2) with a1 (c1, s1) + a2 (c12, s12) = (x, y): Spong
-// Example 3.1 (law of cosines, elbow down and up). Returns the number of rows (0-2).
 // The law of cosines of two_link: (c2, s2 >= 0) of the elbow down theta_2; false where
 // (x, y) is out of reach.
 inline bool elbow(double x, double y, double a1, double a2, double& c2, double& s2) {
@@ -61,18 +59,16 @@ inline bool elbow(double x, double y, double a1, double a2, double& c2, double& 
   return true;
 }
 
-inline long two_link(double x, double y, double a1, double a2, double out[2][2],
-                     CS cs[2][2] = nullptr) {
+// two_link's three atan2 arguments (Y[0..2], X[0..2]: the direction to the point, theta_2
+// elbow down, the lean of link 2), the angles' (cos, sin) into cs if given; returns the
+// number of solutions (0-2).
+inline long two_link_args(double x, double y, double a1, double a2, double* Y, double* X,
+                          CS cs[2][2] = nullptr) {
   double c2, s2;
   if (!elbow(x, y, a1, a2, c2, s2)) return 0;
-  // the elbow down and up solutions differ in the sign of s2 alone; atan2 is odd in y
-  double to_point = std::atan2(y, x), t2 = std::atan2(s2, c2);
-  double lean = std::atan2(a2 * s2, a1 + a2 * c2);
-  out[0][1] = t2;
-  out[0][0] = to_point - lean;
-  long k = s2 == 0.0 ? 1 : 2;                 // fully stretched or folded: one solution
-  out[1][1] = -t2;
-  out[1][0] = to_point + lean;
+  Y[0] = y; X[0] = x;
+  Y[1] = s2; X[1] = c2;
+  Y[2] = a2 * s2; X[2] = a1 + a2 * c2;
   if (cs) {                                   // the angles' (cos, sin), from the same sides
     double r = std::hypot(x, y), u = a1 + a2 * c2, v = a2 * s2, rho = std::hypot(u, v);
     double cp = r > 0 ? x / r : 1.0, sp = r > 0 ? y / r : 0.0;
@@ -82,6 +78,26 @@ inline long two_link(double x, double y, double a1, double a2, double out[2][2],
     cs[1][0] = {cp * cl - sp * sl, sp * cl + cp * sl};
     cs[1][1] = {c2, -s2};
   }
+  return s2 == 0.0 ? 1 : 2;                   // fully stretched or folded: one solution
+}
+
+// The (theta_1, theta_2) rows of two_link from its three angles g: elbow down and up differ
+// in the sign of s2 alone, and atan2 is odd in y.
+inline void two_link_rows(const double* g, double out[2][2]) {
+  out[0][0] = g[0] - g[2];
+  out[0][1] = g[1];
+  out[1][0] = g[0] + g[2];
+  out[1][1] = -g[1];
+}
+
+// (theta_1, theta_2) rows of out (2 x 2) with a1 (c1, s1) + a2 (c12, s12) = (x, y): Spong
+// Example 3.1 (law of cosines, elbow down and up). Returns the number of rows (0-2).
+inline long two_link(double x, double y, double a1, double a2, double out[2][2]) {
+  double Y[3], X[3], g[3];
+  long k = two_link_args(x, y, a1, a2, Y, X);
+  if (k == 0) return 0;
+  trig::atan2_n(Y, X, g, 3);
+  two_link_rows(g, out);
   return k;
 }
 
@@ -107,6 +123,15 @@ inline long planar(const Model& M, const double* T, bool three, Table Th) {
 // Joint value of a revolute joint i from its DH angle theta.
 inline double joint_of(double theta, const Model& M, long i) { return theta - param(M, i, 4); }
 
+// (cos, sin) of theta_1 = phi + beta and phi + pi - beta, phi the azimuth of (px, py) (r its
+// length) and sin beta = off / r: the two shoulder solutions of p . z_1 = off.
+inline void shoulder_pair(double px, double py, double r, double off, CS out[2]) {
+  double sb = std::max(-1.0, std::min(1.0, off / r)), cb = std::sqrt((1 - sb) * (1 + sb));
+  double cp = px / r, sp = py / r;
+  out[0] = {cp * cb - sp * sb, sp * cb + cp * sb};
+  out[1] = {-(cp * cb + sp * sb), cp * sb - sp * cb};
+}
+
 // UR-type arm: theta_1 from the wrist point, theta_5, theta_6, then a 2R problem in
 // T_4^1 = A_1^-1 T_6^0 (A_5 A_6)^-1 = A_2 A_3 A_4, of which only the entries the 2R problem
 // reads are formed: x_4 . (x_1, y_1) (theta_2 + theta_3 + theta_4) and o_4 in frame 1.
@@ -118,15 +143,14 @@ inline long ur(const Model& M, const double* T, double theta6_free, Table Th) {
   double px = T[3] - d6 * T[2], py = T[7] - d6 * T[6];
   double r = std::hypot(px, py);
   if (r < std::fabs(d4) - 1e-12 || r < EPS) return 0;
-  // theta_1 = phi + beta or phi + pi - beta, phi the wrist point's azimuth, sin beta = d4 / r
-  double sb = std::max(-1.0, std::min(1.0, d4 / r)), cb = std::sqrt((1 - sb) * (1 + sb));
-  double cp = px / r, sp = py / r;
-  CS t1cs[2] = {{cp * cb - sp * sb, sp * cb + cp * sb}, {-(cp * cb + sp * sb), cp * sb - sp * cb}};
+  CS t1cs[2];
+  shoulder_pair(px, py, r, d4, t1cs);
   // atan2 arguments (Y, X): theta_1 (0, 1), theta_5 (2, 3), theta_6 (4, 5) of each theta_1;
   // per branch j = 2 theta_1 + wrist, at 6 + 4 j: theta_234, the 2R problem's azimuth, its
   // theta_3 and its lean (two_link's to_point, t2, lean)
-  double Y[22], X[22], ang[22], c2[4], s2[4], A5[12], A6[12], W[16];
-  bool wrist_singular[2], ok[4] = {false, false, false, false};
+  double Y[22], X[22], ang[22], A5[12], A6[12], W[16];
+  bool wrist_singular[2];
+  long rows[4] = {0, 0, 0, 0};
   for (int a = 0; a < 2; ++a) {
     double c1 = t1cs[a].c, s1 = t1cs[a].s;
     Y[a] = s1; X[a] = c1;
@@ -175,26 +199,22 @@ inline long ur(const Model& M, const double* T, double theta6_free, Table Th) {
       double* y = Y + 6 + 4 * j;
       double* x = X + 6 + 4 * j;
       y[0] = m4; x[0] = m0;
-      if (!elbow(PX, PY, a2, a3, c2[j], s2[j])) continue;
-      ok[j] = true;
-      y[1] = PY; x[1] = PX;                             // two_link's to_point, t2, lean
-      y[2] = s2[j]; x[2] = c2[j];
-      y[3] = a3 * s2[j]; x[3] = a2 + a3 * c2[j];
+      rows[j] = two_link_args(PX, PY, a2, a3, y + 1, x + 1);
     }
   }
   trig::atan2_n(Y, X, ang, 22);
   long k = 0;
   for (int j = 0; j < 4; ++j) {
-    if (!ok[j]) continue;
+    if (rows[j] == 0) continue;
     int a = j / 2, b = j % 2;
     bool flip = b == 1 && !wrist_singular[a];
     double t1 = ang[a], t5 = b == 0 ? ang[2 + a] : -ang[2 + a];
     double t6 = wrist_singular[a] ? theta6_free : ang[4 + a];
     if (flip) t6 += M_PI;
-    const double* g = ang + 6 + 4 * j;                // t234, to_point, t2, lean
-    double tt[2][2] = {{g[1] - g[3], g[2]}, {g[1] + g[3], -g[2]}};
-    long m = s2[j] == 0.0 ? 1 : 2;
-    for (long i = 0; i < m; ++i) {
+    const double* g = ang + 6 + 4 * j;                // t234, then two_link's three
+    double tt[2][2];
+    two_link_rows(g + 1, tt);
+    for (long i = 0; i < rows[j]; ++i) {
       Th(k, 0) = t1; Th(k, 1) = tt[i][0]; Th(k, 2) = tt[i][1];
       Th(k, 3) = g[0] - tt[i][0] - tt[i][1]; Th(k, 4) = t5; Th(k, 5) = t6;
       k += 1;
@@ -203,17 +223,26 @@ inline long ur(const Model& M, const double* T, double theta6_free, Table Th) {
   return k;
 }
 
-// Rows k, k + 1 of Th: theta_4..6 from R_6^3 = R_3^0^T R_6^0 as ZYZ angles (eq. 2.29-2.38).
-// R_6^3 = R_{z,theta4} R_{y,-s theta5} R_{z,theta6} (s = sin alpha_4); both branches (theta_5,
-// theta_4 + pi, theta_6 + pi). At the wrist singularity theta_4 = theta4_free.
-inline void wrist(const Model& M, const double* T, CMat R03, double theta4_free, Table Th,
-                  long k) {
-  double R36[9], zyz[3];
+// The three atan2 arguments (Y, X) of the ZYZ angles (eq. 2.29-2.38) of R_6^3 = R_3^0^T
+// R_6^0 (phi = 0 where |(r13, r23)| < 1e-15), as euler_zyz_from_matrix forms them.
+inline void wrist_args(const double* T, CMat R03, double* Y, double* X) {
+  double R[9];
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c)
-      R36[3 * r + c] = R03(0, r) * T[c] + R03(1, r) * T[4 + c] + R03(2, r) * T[8 + c];
-  euler_zyz_from_matrix(m3(R36), 1e-15, zyz);
-  double f = zyz[0], th = zyz[1], p = zyz[2];
+      R[3 * r + c] = R03(0, r) * T[c] + R03(1, r) * T[4 + c] + R03(2, r) * T[8 + c];
+  double r13 = R[2], r23 = R[5], h = std::hypot(r13, r23);
+  bool singular = h < 1e-15;
+  double cf = singular ? 1.0 : r13 / h, sf = singular ? 0.0 : r23 / h;
+  Y[0] = singular ? 0.0 : r23; X[0] = singular ? 1.0 : r13;
+  Y[1] = std::fabs(cf * r13 + sf * r23); X[1] = R[8];
+  Y[2] = cf * R[3] - sf * R[0]; X[2] = cf * R[4] - sf * R[1];
+}
+
+// Rows k, k + 1 of Th: theta_4..6 from the ZYZ angles g of R_6^3 = R_{z,theta4}
+// R_{y,-s theta5} R_{z,theta6} (s = sin alpha_4); both branches (theta_5, theta_4 + pi,
+// theta_6 + pi). At the wrist singularity theta_4 = theta4_free.
+inline void wrist_rows(const Model& M, const double* g, double theta4_free, Table Th, long k) {
+  double f = g[0], th = g[1], p = g[2];
   if (th < 1e-10) {
     p = p + f - theta4_free;
     f = theta4_free;
@@ -221,6 +250,14 @@ inline void wrist(const Model& M, const double* T, CMat R03, double theta4_free,
   double s4a = param(M, 3, 2);
   Th(k, 3) = f; Th(k, 4) = -s4a * th; Th(k, 5) = p;
   Th(k + 1, 3) = f + M_PI; Th(k + 1, 4) = s4a * th; Th(k + 1, 5) = p + M_PI;
+}
+
+inline void wrist(const Model& M, const double* T, CMat R03, double theta4_free, Table Th,
+                  long k) {
+  double Y[3], X[3], g[3];
+  wrist_args(T, R03, Y, X);
+  trig::atan2_n(Y, X, g, 3);
+  wrist_rows(M, g, theta4_free, Th, k);
 }
 
 // T_3^0 (into out) of the arm angles in row k of Th (joint 3 prismatic or revolute).
@@ -259,24 +296,39 @@ inline long spherical_wrist(const Model& M, const double* T, double theta4_free,
   double px = T[3] - d6 * T[2], py = T[7] - d6 * T[6], pz = T[11] - d6 * T[10] - d1;
   double r = std::hypot(px, py);
   if (r < std::fabs(off) - 1e-12 || r < EPS) return 0;
-  double phi = std::atan2(py, px);
-  double base = std::asin(std::max(-1.0, std::min(1.0, off / r)));
-  double L = std::hypot(a3, d4), beta = std::atan2(s3a * d4, a3);
+  CS t1cs[2];
+  shoulder_pair(px, py, r, off, t1cs);
+  double L = std::hypot(a3, d4);
   CS b{a3 / L, s3a * d4 / L};                                // beta's (cos, sin)
-  double tt[2][2], R[16];
+  // atan2 arguments (Y, X): theta_1 (0, 1); per theta_1 a, two_link's three (2 + 3 a); per
+  // arm solution i of a, the wrist's three (8 + 3 (2 a + i)); beta (20)
+  double Y[21], X[21], ang[21], R[16];
+  long rows[2];
   CS cs[2][2];
-  long k = 0;
-  for (double t1 : {phi + base, phi + M_PI - base}) {
-    CS c1{std::cos(t1), std::sin(t1)};
-    double X = px * c1.c + py * c1.s - a1;                   // (p - o_1) . x_1
-    double Y = s1a * pz;                                     // p . y_1, y_1 = (0, 0, s1a)
-    long m = two_link(X, Y, a2, L, tt, cs);
-    for (long i = 0; i < m; ++i) {
-      Th(k, 0) = t1; Th(k, 1) = tt[i][0]; Th(k, 2) = tt[i][1] + beta;
-      Th(k + 1, 0) = Th(k, 0); Th(k + 1, 1) = Th(k, 1); Th(k + 1, 2) = Th(k, 2);
+  std::fill(Y, Y + 21, 0.0);
+  std::fill(X, X + 21, 1.0);
+  Y[20] = s3a * d4; X[20] = a3;
+  for (int a = 0; a < 2; ++a) {
+    CS c1 = t1cs[a];
+    Y[a] = c1.s; X[a] = c1.c;
+    double PX = px * c1.c + py * c1.s - a1;                  // (p - o_1) . x_1
+    double PY = s1a * pz;                                    // p . y_1, y_1 = (0, 0, s1a)
+    rows[a] = two_link_args(PX, PY, a2, L, Y + 2 + 3 * a, X + 2 + 3 * a, cs);
+    for (long i = 0; i < rows[a]; ++i) {
       CS c3{b.c * cs[i][1].c - b.s * cs[i][1].s, b.s * cs[i][1].c + b.c * cs[i][1].s};
       T03_cs(M, c1, cs[i][0], c3, R);
-      wrist(M, T, m4(R), theta4_free, Th, k);
+      wrist_args(T, m4(R), Y + 8 + 3 * (2 * a + i), X + 8 + 3 * (2 * a + i));
+    }
+  }
+  trig::atan2_n(Y, X, ang, 21);
+  double tt[2][2], beta = ang[20];
+  long k = 0;
+  for (int a = 0; a < 2; ++a) {
+    two_link_rows(ang + 2 + 3 * a, tt);
+    for (long i = 0; i < rows[a]; ++i) {
+      Th(k, 0) = ang[a]; Th(k, 1) = tt[i][0]; Th(k, 2) = tt[i][1] + beta;
+      Th(k + 1, 0) = Th(k, 0); Th(k + 1, 1) = Th(k, 1); Th(k + 1, 2) = Th(k, 2);
+      wrist_rows(M, ang + 8 + 3 * (2 * a + i), theta4_free, Th, k);
       k += 2;
     }
   }

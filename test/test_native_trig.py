@@ -69,7 +69,7 @@ def test_sincos_within_one_ulp_of_libm():
     assert np.array_equal(vc.view(np.int64), sc.view(np.int64))
 
 
-@pytest.mark.filterwarnings("ignore:invalid value encountered")
+@pytest.mark.filterwarnings('ignore:invalid value encountered')
 @pytest.mark.parametrize('x', [0.0, -0.0, 1e-300, 1e6, -3e9, 1e300, np.inf, -np.inf, np.nan])
 def test_sincos_special_arguments_are_libms(x):
     # a lane outside the reduction's range sends its block of four to the scalar form
