@@ -233,10 +233,11 @@ def run_batch(n=10_000, repeat=5, robots=ROBOTS):
         lo, hi = np.maximum(robot.lower, -np.pi), np.minimum(robot.upper, np.pi)
         targets = kin.end_pose(robot, rng.uniform(lo, hi, (n, robot.n)))
         frame6 = targets @ bot.T_tool_inv
-        ours = min(timeit.repeat(lambda: solve_ik_batch(robot, targets), number=1,
-                                 repeat=repeat)) / n
-        peer = min(timeit.repeat(lambda: [bot.IK(T) for T in frame6], number=1,
-                                 repeat=repeat)) / n
+        # interleaved, so that the machine's speed drifting between runs moves both alike
+        ours = peer = np.inf
+        for _ in range(repeat):
+            ours = min(ours, timeit.timeit(lambda: solve_ik_batch(robot, targets), number=1) / n)
+            peer = min(peer, timeit.timeit(lambda: [bot.IK(T) for T in frame6], number=1) / n)
         solved = solve_ik_batch(robot, targets).success.mean()
         lines.append(f'| {name} ({structure(robot)}) | {n} | {100 * solved:.1f} % | '
                      f'{ours * 1e6:.2f} us | {peer * 1e6:.2f} us ({peer / ours:.1f}x) |')

@@ -70,7 +70,7 @@ inline long two_link_args(double x, double y, double a1, double a2, double* Y, d
   Y[1] = s2; X[1] = c2;
   Y[2] = a2 * s2; X[2] = a1 + a2 * c2;
   if (cs) {                                   // the angles' (cos, sin), from the same sides
-    double r = std::hypot(x, y), u = a1 + a2 * c2, v = a2 * s2, rho = std::hypot(u, v);
+    double r = trig::norm2(x, y), u = a1 + a2 * c2, v = a2 * s2, rho = trig::norm2(u, v);
     double cp = r > 0 ? x / r : 1.0, sp = r > 0 ? y / r : 0.0;
     double cl = rho > 0 ? u / rho : 1.0, sl = rho > 0 ? v / rho : 0.0;
     cs[0][0] = {cp * cl + sp * sl, sp * cl - cp * sl};
@@ -141,7 +141,7 @@ inline long ur(const Model& M, const double* T, double theta6_free, Table Th) {
   double a2 = param(M, 1, 0), a3 = param(M, 2, 0), d4 = param(M, 3, 3), d6 = param(M, 5, 3);
   double a1 = param(M, 0, 0), ca1 = param(M, 0, 1), sa1 = param(M, 0, 2), d1 = param(M, 0, 3);
   double px = T[3] - d6 * T[2], py = T[7] - d6 * T[6];
-  double r = std::hypot(px, py);
+  double r = trig::norm2(px, py);
   if (r < std::fabs(d4) - 1e-12 || r < EPS) return 0;
   CS t1cs[2];
   shoulder_pair(px, py, r, d4, t1cs);
@@ -170,7 +170,7 @@ inline long ur(const Model& M, const double* T, double theta6_free, Table Th) {
     if (wrist_singular[a]) {
       trig::sincos(theta6_free, c6.s, c6.c);
     } else {
-      double h = std::hypot(xz1, yz1);
+      double h = trig::norm2(xz1, yz1);
       c6 = {xz1 / h, -yz1 / h};
       Y[4 + a] = -yz1; X[4 + a] = xz1;
     }
@@ -230,7 +230,7 @@ inline void wrist_args(const double* T, CMat R03, double* Y, double* X) {
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c)
       R[3 * r + c] = R03(0, r) * T[c] + R03(1, r) * T[4 + c] + R03(2, r) * T[8 + c];
-  double r13 = R[2], r23 = R[5], h = std::hypot(r13, r23);
+  double r13 = R[2], r23 = R[5], h = trig::norm2(r13, r23);
   bool singular = h < 1e-15;
   double cf = singular ? 1.0 : r13 / h, sf = singular ? 0.0 : r23 / h;
   Y[0] = singular ? 0.0 : r23; X[0] = singular ? 1.0 : r13;
@@ -294,11 +294,11 @@ inline long spherical_wrist(const Model& M, const double* T, double theta4_free,
   double s1a = param(M, 0, 2), s3a = param(M, 2, 2);
   double off = (param(M, 1, 3) + param(M, 2, 3)) / s1a;
   double px = T[3] - d6 * T[2], py = T[7] - d6 * T[6], pz = T[11] - d6 * T[10] - d1;
-  double r = std::hypot(px, py);
+  double r = trig::norm2(px, py);
   if (r < std::fabs(off) - 1e-12 || r < EPS) return 0;
   CS t1cs[2];
   shoulder_pair(px, py, r, off, t1cs);
-  double L = std::hypot(a3, d4);
+  double L = trig::norm2(a3, d4);
   CS b{a3 / L, s3a * d4 / L};                                // beta's (cos, sin)
   // atan2 arguments (Y, X): theta_1 (0, 1); per theta_1 a, two_link's three (2 + 3 a); per
   // arm solution i of a, the wrist's three (8 + 3 (2 a + i)); beta (20)
@@ -357,7 +357,7 @@ inline long rrp_spherical_wrist(const Model& M, const double* T, double theta4_f
     if (b == 1 && u0 == 0.0) break;                         // o_c over the z_0 axis
     double u = b == 0 ? u0 : -u0;
     double t1 = phi - std::atan2(-s1a * d2, u);
-    double D0 = std::hypot(u, v);
+    double D0 = trig::norm2(u, v);
     if (D0 < EPS) continue;
     for (double D : {D0, -D0}) {
       double t2 = std::atan2(s2a * u / D, v / D);
@@ -547,8 +547,10 @@ inline bool best_solution(long kind, const Model& M, const double* T_0_end, cons
   double Q[MAX_SOLUTIONS * MAX_AXES], score[MAX_SOLUTIONS];
   long order[MAX_SOLUTIONS], m = 0;
   long k = candidates(kind, M, T_0_end, seed, Q);
+  bool inside[MAX_SOLUTIONS];
+  shift_rows_into_limits(Q, k, seed, lo, hi, M, inside);
   for (long c = 0; c < k; ++c) {
-    if (!shift_into_limits(Q + n * c, seed, lo, hi, M)) continue;
+    if (!inside[c]) continue;
     double sc = solution_score(Q + n * c, seed, lo, hi, n, false);
     long j = m++;
     for (; j > 0 && score[j - 1] > sc; --j) {

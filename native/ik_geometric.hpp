@@ -214,7 +214,7 @@ inline int sp3(const Vec& p, const Vec& q, const Vec& k, double d, double t[2]) 
 // SP4: t with h . rot(k, t) p = d; 0-2. rot(k, t) p = (k . p) k + cos t p_perp + sin t k x p.
 inline int sp4(const Vec& h, const Vec& p, const Vec& k, double d, double t[2]) {
   double A = dot(h, perp(p, k)), B = dot(h, cross(k, p));
-  double R = std::hypot(A, B);
+  double R = trig::norm2(A, B);
   if (R < 1e-12) return 0;
   double c = (d - dot(k, p) * dot(h, k)) / R;
   if (!cosine(c)) return 0;

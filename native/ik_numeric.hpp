@@ -176,6 +176,23 @@ inline Attempt lm_attempt(double* q, const Model& M, const double* Tt, const dou
   }
 }
 
+// One joint's 2 pi shift, lane by lane (double, or four candidates' values as trig::V4): into
+// w the value v + 2 pi k within [lo, hi] nearest the seed (prismatic: v itself), into near
+// just the one nearest the seed; the mask says where w is valid (v finite, some turn fits, a
+// prismatic v within its limits).
+template <class V, class Mask>
+DHK_INLINE Mask shift_lane(V v, V seed, V lo, V hi, Mask prismatic, V& w, V& near) {
+  using namespace trig;
+  V zero = splat<V>(0.0);
+  V k0 = sel(prismatic, zero, round_even((seed - v) * INV_TWO_PI));
+  V k_lo = sel(prismatic, zero, ceil_of((lo - v) * INV_TWO_PI));
+  V k_hi = sel(prismatic, zero, floor_of((hi - v) * INV_TWO_PI));
+  near = v + k0 * TWO_PI;
+  w = min_of(max_of(v + min_of(max_of(k0, k_lo), k_hi) * TWO_PI, lo), hi);  // a limit's rounding
+  auto fits = (lo <= v) & (v <= hi);
+  return (v - v == 0.0) & (k_lo <= k_hi) & (fits | !prismatic);             // v - v: finite
+}
+
 // The closed forms' shift, without a data-dependent branch: each revolute joint of q by the
 // multiple of 2 pi that puts it within [lo, hi] nearest the seed, and true; or, when some
 // joint has no such shift (or is not finite), each just nearest the seed, and false.
@@ -188,22 +205,51 @@ inline bool shift_into_limits(double* q, const double* seed, const double* lo, c
   for (long i = 0; i < M.n; ++i)
     unshifted &= (lo[i] <= q[i]) & (q[i] <= hi[i]) & (std::fabs(seed[i] - q[i]) <= M_PI);
   if (unshifted) return true;
-  double near[MAX_JOINTS_SHIFTED];
+  double near[MAX_JOINTS_SHIFTED], w[MAX_JOINTS_SHIFTED];
   bool all = true;
-  for (long i = 0; i < M.n; ++i) {
-    double v = q[i];
-    bool prismatic = M.prismatic(i);
-    double k0 = prismatic ? 0.0 : round_even((seed[i] - v) * INV_TWO_PI);
-    double k_lo = prismatic ? 0.0 : ceil_of((lo[i] - v) * INV_TWO_PI);
-    double k_hi = prismatic ? 0.0 : floor_of((hi[i] - v) * INV_TWO_PI);
-    double w = v + std::min(std::max(k0, k_lo), k_hi) * TWO_PI;
-    near[i] = v + k0 * TWO_PI;
-    bool in_range = (lo[i] <= v) & (v <= hi[i]);
-    all &= std::isfinite(v) & (k_lo <= k_hi) & (prismatic ? in_range : true);
-    q[i] = std::min(std::max(w, lo[i]), hi[i]);   // rounding of v + 2 pi k at a limit
-  }
-  if (!all) std::copy(near, near + M.n, q);
+  for (long i = 0; i < M.n; ++i)
+    all &= shift_lane(q[i], seed[i], lo[i], hi[i], M.prismatic(i), w[i], near[i]);
+  std::copy(all ? w : near, (all ? w : near) + M.n, q);
   return all;
+}
+
+// shift_into_limits of each row of Q (k, n), k <= MAX_ROWS_SHIFTED, its result into inside:
+// each joint's column, four rows at a time.
+constexpr long MAX_ROWS_SHIFTED = 16;
+DHK_CLONES inline void shift_rows_into_limits(double* Q, long k, const double* seed,
+                                              const double* lo, const double* hi,
+                                              const Model& M, bool* inside) {
+  using namespace trig;
+  long n = M.n, blocks = (k + 3) / 4;
+  bool unshifted = true;                          // as in shift_into_limits: q stays
+  for (long c = 0; c < k; ++c)
+    for (long i = 0; i < n; ++i) {
+      double v = Q[c * n + i];
+      unshifted &= (lo[i] <= v) & (v <= hi[i]) & (std::fabs(seed[i] - v) <= M_PI);
+    }
+  if (unshifted) {
+    std::fill(inside, inside + k, true);
+    return;
+  }
+  double col[MAX_ROWS_SHIFTED], w[MAX_JOINTS_SHIFTED][MAX_ROWS_SHIFTED],
+      near[MAX_JOINTS_SHIFTED][MAX_ROWS_SHIFTED];
+  M4 ok[MAX_ROWS_SHIFTED / 4];
+  for (long b = 0; b < blocks; ++b) ok[b] = V4{} == V4{};
+  for (long i = 0; i < n; ++i) {
+    for (long c = 0; c < 4 * blocks; ++c) col[c] = c < k ? Q[c * n + i] : seed[i];
+    M4 prismatic = splat<V4>(M.prismatic(i) ? 1.0 : 0.0) != 0.0;
+    for (long b = 0; b < blocks; ++b) {
+      V4 vw, vn;
+      ok[b] &= shift_lane(load4(col + 4 * b), splat<V4>(seed[i]), splat<V4>(lo[i]),
+                          splat<V4>(hi[i]), prismatic, vw, vn);
+      store4(w[i] + 4 * b, vw);
+      store4(near[i] + 4 * b, vn);
+    }
+  }
+  for (long c = 0; c < k; ++c) {
+    inside[c] = ok[c / 4][c % 4] != 0;
+    for (long i = 0; i < n; ++i) Q[c * n + i] = inside[c] ? w[i][c] : near[i][c];
+  }
 }
 
 // Shift revolute joints of q by multiples of 2 pi into [lo, hi], each nearest the seed.

@@ -22,23 +22,6 @@
 
 namespace dhk {
 
-// Exact std::nearbyint (default rounding: to nearest, ties to even), std::floor and std::ceil
-// without a library call (x86-64's baseline has no rounding instruction): adding and
-// subtracting 2^52 drops the fraction (|x| < 2^52; larger doubles are integers).
-// No branch either (random seeds make branches unpredictable): the sign is put back after.
-inline double round_even(double x) {
-  constexpr double B = 4503599627370496.0;     // for |x| >= 2^52 the sum and difference are exact
-  return std::copysign((std::fabs(x) + B) - B, x);
-}
-inline double floor_of(double x) {
-  double r = round_even(x);
-  return r - static_cast<double>(r > x);
-}
-inline double ceil_of(double x) {
-  double r = round_even(x);
-  return r + static_cast<double>(r < x);
-}
-
 namespace trig {
 
 inline double from_bits(uint64_t b) {
@@ -98,6 +81,40 @@ DHK_INLINE bool sign_of(double x) { return std::signbit(x); }
 DHK_INLINE M4 sign_of(V4 x) { return (M4)x < 0; }
 DHK_INLINE bool and_not(bool a, bool b) { return a && !b; }
 DHK_INLINE M4 and_not(M4 a, M4 b) { return a & ~b; }
+// std::min and std::max, lane by lane, with their results at NaN and signed zeros.
+DHK_INLINE double min_of(double a, double b) { return std::min(a, b); }
+DHK_INLINE double max_of(double a, double b) { return std::max(a, b); }
+DHK_INLINE V4 min_of(V4 a, V4 b) { return sel(b < a, b, a); }
+DHK_INLINE V4 max_of(V4 a, V4 b) { return sel(a < b, b, a); }
+DHK_INLINE V4 load4(const double* p) {
+  V4 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+DHK_INLINE void store4(double* p, V4 v) { std::memcpy(p, &v, sizeof v); }
+DHK_INLINE bool all_of(M4 m) { return (m[0] & m[1] & m[2] & m[3]) != 0; }
+
+}  // namespace trig
+
+// Exact std::nearbyint (default rounding: to nearest, ties to even), std::floor and std::ceil
+// without a library call (x86-64's baseline has no rounding instruction): adding and
+// subtracting 2^52 drops the fraction (|x| < 2^52; larger doubles are integers).
+// No branch either (random seeds make branches unpredictable): the sign is put back after.
+// Lane types as trig's: double or trig::V4.
+template <class V> DHK_INLINE V round_even(V x) {
+  constexpr double B = 4503599627370496.0;     // for |x| >= 2^52 the sum and difference are exact
+  return trig::copysign_of((trig::abs_of(x) + B) - B, x);
+}
+template <class V> DHK_INLINE V floor_of(V x) {
+  V r = round_even(x);
+  return r - trig::sel(r > x, trig::splat<V>(1.0), trig::splat<V>(0.0));
+}
+template <class V> DHK_INLINE V ceil_of(V x) {
+  V r = round_even(x);
+  return r + trig::sel(r < x, trig::splat<V>(1.0), trig::splat<V>(0.0));
+}
+
+namespace trig {
 
 // atan c (hi, lo) for c = 1/2, 1 (fdlibm's atanhi, atanlo); pi/2 and pi as hi + lo.
 constexpr double ATAN_HALF_HI = 4.63647609000806093515e-01, ATAN_HALF_LO = 2.26987774529616870924e-17,
@@ -172,7 +189,6 @@ const double INV_PIO2 = from_bits(0x3FE45F306DC9C883ULL),
              PIO2_2T = from_bits(0x3BA3198A2E037073ULL), PIO2_3 = from_bits(0x3BA3198A2E000000ULL),
              PIO2_3T = from_bits(0x397B839A252049C1ULL);
 constexpr double SINCOS_LIMIT = 0x1p19 * 1.5707963267948966;
-constexpr double ROUND = 4503599627370496.0;                 // 2^52, as round_even
 
 DHK_INLINE long long quadrant(double k) { return static_cast<long long>(k) & 3; }
 DHK_INLINE M4 quadrant(V4 k) { return __builtin_convertvector(k, M4) & 3; }
@@ -180,8 +196,7 @@ DHK_INLINE M4 quadrant(V4 k) { return __builtin_convertvector(k, M4) & 3; }
 // sin x and cos x for |x| < SINCOS_LIMIT: x = k pi/2 + (r0 + r1), |r0 + r1| <= pi/4, then
 // the quadrant k mod 4 picks (+-sin r, +-cos r).
 template <class V> DHK_INLINE void sincos_core(V x, V& s, V& c) {
-  V ax = abs_of(x * INV_PIO2);
-  V k = copysign_of((ax + ROUND) - ROUND, x);                 // round_even(x 2 / pi)
+  V k = round_even(x * INV_PIO2);
   V r = x - k * PIO2_1;
   V w = k * PIO2_2, t = r;
   r = t - w;
@@ -220,20 +235,17 @@ inline double cos(double x) {
   return c;
 }
 
+// |(x, y)| without std::hypot's guard against overflow and underflow (a call, and a fifth
+// of a closed form's time): the kernels' lengths are metres and unit-vector components,
+// far from 1e154 and 1e-154. Within 1 ulp of hypot.
+inline double norm2(double x, double y) { return std::sqrt(x * x + y * y); }
+
 // Four lanes at a time, on AVX2 where the CPU has it (chosen once, at load), else SSE2.
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define DHK_CLONES __attribute__((target_clones("avx2", "default")))
 #else
 #define DHK_CLONES
 #endif
-
-DHK_INLINE V4 load4(const double* p) {
-  V4 v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-DHK_INLINE void store4(double* p, V4 v) { std::memcpy(p, &v, sizeof v); }
-DHK_INLINE bool all_of(M4 m) { return (m[0] & m[1] & m[2] & m[3]) != 0; }
 
 // out[i] = atan2(y[i], x[i]) for i < n, as atan2 (bit for bit).
 DHK_CLONES inline void atan2_n(const double* y, const double* x, double* out, long n) {
