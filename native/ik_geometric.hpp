@@ -145,21 +145,53 @@ inline Vec meeting_point(const Vec& r1, const Vec& h1, const Vec& r2, const Vec&
 
 // -- Paden-Kahan subproblems (axes are unit vectors through the origin) -----------------------
 
+// Deferred atan2: a kernel queues each angle's atan2 arguments, solves the whole queue in one
+// trig::atan2_n, then reads its angles as offset + si ang_i + sj ang_j (phi +- acos c, a + pi,
+// ...: the same roundings as adding the angles at once). Its cosines and sines come from the
+// same sides, so no angle is needed before the end.
+constexpr long MAX_DEFERRED = 48;
+struct Atan2Queue {
+  double Y[MAX_DEFERRED], X[MAX_DEFERRED], ang[MAX_DEFERRED];
+  long m = 0;
+  long add(double y, double x) {
+    Y[m] = y;
+    X[m] = x;
+    return m++;
+  }
+  void run() { trig::atan2_n(Y, X, ang, m); }
+};
+
+struct Lazy {
+  long i = -1, j = -1;                 // queue slots, or -1
+  double si = 1.0, sj = 1.0, offset = 0.0;
+  double of(const Atan2Queue& A) const {
+    double v = i < 0 ? offset : offset != 0.0 ? offset + si * A.ang[i] : si * A.ang[i];
+    return j >= 0 ? v + sj * A.ang[j] : v;
+  }
+};
+inline Lazy known(double v) { return Lazy{-1, -1, 1.0, 1.0, v}; }
+
 // SP1: the angle turning p about k onto q (their components along k ignored); `fallback`
-// when either has none across k (the angle is free there: a singular configuration).
-// With cs: also the angle's cosine and sine (from the atan2 arguments).
-inline double sp1(const Vec& p, const Vec& q, const Vec& k, double fallback, CS* cs = nullptr) {
+// when either has none across k (the angle is free there: a singular configuration); also
+// its cosine and sine (from the atan2 arguments).
+inline Lazy sp1_defer(const Vec& p, const Vec& q, const Vec& k, double fallback,
+                      Atan2Queue& A, CS& cs) {
   Vec pp = perp(p, k), qp = perp(q, k);
   if (norm(pp) < 1e-12 || norm(qp) < 1e-12) {
-    if (cs) *cs = cs_of(fallback);
-    return fallback;
+    cs = cs_of(fallback);
+    return known(fallback);
   }
-  double y = dot(k, cross(pp, qp)), x = dot(pp, qp);
-  if (cs) {
-    double r = std::sqrt(x * x + y * y);
-    *cs = {x / r, y / r};
-  }
-  return std::atan2(y, x);
+  double y = dot(k, cross(pp, qp)), x = dot(pp, qp), r = std::sqrt(x * x + y * y);
+  cs = {x / r, y / r};
+  return Lazy{A.add(y, x)};
+}
+
+inline double sp1(const Vec& p, const Vec& q, const Vec& k, double fallback, CS* cs = nullptr) {
+  Atan2Queue A;
+  CS own;
+  Lazy t = sp1_defer(p, q, k, fallback, A, cs ? *cs : own);
+  A.run();
+  return t.of(A);
 }
 
 // Clamp a cosine that rounding pushed just past +-1; false if it is really out of range.
@@ -169,13 +201,24 @@ inline bool cosine(double& c) {
   return true;
 }
 
-// Both angles phi +- acos(c) into t (one when they coincide); returns their number.
-inline int pair(double phi, double c, double t[2]) {
-  double a = std::acos(c);
-  t[0] = phi + a;
-  if (a == 0.0) return 1;
-  t[1] = phi - a;
+// Both angles phi +- acos(c) into t, phi = atan2(y, x), with their (cos, sin) (one when they
+// coincide); returns their number.
+inline int pair_defer(double y, double x, double c, Atan2Queue& A, Lazy t[2], CS cs[2]) {
+  double sa = std::sqrt((1 - c) * (1 + c)), r = std::sqrt(x * x + y * y);
+  double cp = r > 0 ? x / r : 1.0, sp = r > 0 ? y / r : 0.0;
+  long phi = A.add(y, x), a = A.add(sa, c);           // acos c = atan2(sin, c)
+  t[0] = Lazy{phi, a, 1.0, 1.0};
+  cs[0] = {cp * c - sp * sa, sp * c + cp * sa};
+  if (c == 1.0) return 1;                             // acos c = 0
+  t[1] = Lazy{phi, a, 1.0, -1.0};
+  cs[1] = {cp * c + sp * sa, sp * c - cp * sa};
   return 2;
+}
+
+// The eager form of a deferred pair: angles into t.
+inline int pair_now(int m, const Lazy L[2], const Atan2Queue& A, double t[2]) {
+  for (int j = 0; j < m; ++j) t[j] = L[j].of(A);
+  return m;
 }
 
 // SP2: (t1, t2) with rot(k1, t1) rot(k2, t2) p = q, k1 and k2 not parallel; 0-2 pairs. The
@@ -193,32 +236,57 @@ inline int sp2(const Vec& p, const Vec& q, const Vec& k1, const Vec& k2, double 
   if (g2 < -1e-9 * std::max(1.0, dot(p, p))) return 0;
   double g = std::sqrt(std::max(0.0, g2));
   int count = g > 0.0 ? 2 : 1;
+  Atan2Queue A;
+  Lazy L1[2], L2[2];
   for (int j = 0; j < count; ++j) {
     Vec c = a * k1 + b * k2 + (j == 0 ? g : -g) * n;
-    t2[j] = sp1(p, c, k2, 0.0, cs2 + j);
-    t1[j] = sp1(c, q, k1, fallback1, cs1 + j);
+    L2[j] = sp1_defer(p, c, k2, 0.0, A, cs2[j]);
+    L1[j] = sp1_defer(c, q, k1, fallback1, A, cs1[j]);
   }
+  A.run();
+  pair_now(count, L1, A, t1);
+  pair_now(count, L2, A, t2);
   return count;
 }
 
 // SP3: t with |rot(k, t) p - q| = d; 0-2.
-inline int sp3(const Vec& p, const Vec& q, const Vec& k, double d, double t[2]) {
+inline int sp3_defer(const Vec& p, const Vec& q, const Vec& k, double d, Atan2Queue& A,
+                     Lazy t[2], CS cs[2]) {
   Vec pp = perp(p, k), qp = perp(q, k);
   double np = norm(pp), nq = norm(qp), dk = dot(k, p - q);
   if (np < 1e-12 || nq < 1e-12) return 0;
   double c = (np * np + nq * nq + dk * dk - d * d) / (2.0 * np * nq);
   if (!cosine(c)) return 0;
-  return pair(std::atan2(dot(k, cross(pp, qp)), dot(pp, qp)), c, t);
+  return pair_defer(dot(k, cross(pp, qp)), dot(pp, qp), c, A, t, cs);
+}
+
+inline int sp3(const Vec& p, const Vec& q, const Vec& k, double d, double t[2]) {
+  Atan2Queue A;
+  Lazy L[2];
+  CS cs[2];
+  int m = sp3_defer(p, q, k, d, A, L, cs);
+  A.run();
+  return pair_now(m, L, A, t);
 }
 
 // SP4: t with h . rot(k, t) p = d; 0-2. rot(k, t) p = (k . p) k + cos t p_perp + sin t k x p.
-inline int sp4(const Vec& h, const Vec& p, const Vec& k, double d, double t[2]) {
-  double A = dot(h, perp(p, k)), B = dot(h, cross(k, p));
-  double R = trig::norm2(A, B);
+inline int sp4_defer(const Vec& h, const Vec& p, const Vec& k, double d, Atan2Queue& A,
+                     Lazy t[2], CS cs[2]) {
+  double A_ = dot(h, perp(p, k)), B = dot(h, cross(k, p));
+  double R = trig::norm2(A_, B);
   if (R < 1e-12) return 0;
   double c = (d - dot(k, p) * dot(h, k)) / R;
   if (!cosine(c)) return 0;
-  return pair(std::atan2(B, A), c, t);
+  return pair_defer(B, A_, c, A, t, cs);
+}
+
+inline int sp4(const Vec& h, const Vec& p, const Vec& k, double d, double t[2]) {
+  Atan2Queue A;
+  Lazy L[2];
+  CS cs[2];
+  int m = sp4_defer(h, p, k, d, A, L, cs);
+  A.run();
+  return pair_now(m, L, A, t);
 }
 
 // -- the target --------------------------------------------------------------------------------
@@ -274,40 +342,58 @@ inline Vec across(const Vec& k) {
 // z = h_a, the rotation W the wrist must produce is R_z(q_a) R_y(q_b) R_z(sigma q_c) =
 // B^T W B = L (zyz_matrix), ZYZ Euler angles (Spong eq. 2.27-2.29) with the second solution
 // (q_a + pi, -q_b, q_c + pi); at q_b = 0 or pi only the sum or difference of q_a and q_c is
-// fixed and q_a = free_a. Appends the rows to Q as wrist() does.
-inline int zyz_rows(const Chain& C, long w, const double* L, double free_a, double* Q, long n,
-                    long base, long& k) {
-  double sigma = C.sigma[w], sb = std::sqrt(L[2] * L[2] + L[5] * L[5]), cb = L[8];
-  double a[2], b[2], c[2];
+// fixed and q_a = free_a. zyz_defer queues their atan2s; zyz_emit appends the rows to Q as
+// wrist() does.
+struct ZyzRows {
+  Lazy a[2], b[2], c[2];
   int m;
+};
+
+inline void zyz_defer(const double* L, double free_a, Atan2Queue& A, ZyzRows& z) {
+  double sb = std::sqrt(L[2] * L[2] + L[5] * L[5]), cb = L[8];
   if (sb > 1e-12) {
-    a[0] = std::atan2(L[5], L[2]);
-    b[0] = std::atan2(sb, cb);
-    c[0] = std::atan2(L[7], -L[6]);
-    a[1] = a[0] + M_PI;
-    b[1] = -b[0];
-    c[1] = c[0] + M_PI;
-    m = 2;
+    long a = A.add(L[5], L[2]), b = A.add(sb, cb), c = A.add(L[7], -L[6]);
+    z.a[0] = Lazy{a};
+    z.b[0] = Lazy{b};
+    z.c[0] = Lazy{c};
+    z.a[1] = Lazy{a, -1, 1.0, 1.0, M_PI};
+    z.b[1] = Lazy{b, -1, -1.0};
+    z.c[1] = Lazy{c, -1, 1.0, 1.0, M_PI};
+    z.m = 2;
   } else if (cb > 0.0) {                               // R_z(q_a + sigma q_c)
-    a[0] = free_a;
-    b[0] = 0.0;
-    c[0] = std::atan2(L[3], L[0]) - free_a;
-    m = 1;
+    z.a[0] = known(free_a);
+    z.b[0] = known(0.0);
+    z.c[0] = Lazy{A.add(L[3], L[0]), -1, 1.0, 1.0, -free_a};
+    z.m = 1;
   } else {                                             // R_z(q_a - sigma q_c) R_y(pi)
-    a[0] = free_a;
-    b[0] = M_PI;
-    c[0] = free_a - std::atan2(-L[3], -L[0]);
-    m = 1;
+    z.a[0] = known(free_a);
+    z.b[0] = known(M_PI);
+    z.c[0] = Lazy{A.add(-L[3], -L[0]), -1, -1.0, 1.0, free_a};
+    z.m = 1;
   }
-  for (int j = 0; j < m && k < MAX_SOLUTIONS; ++j) {
+}
+
+inline int zyz_emit(const Chain& C, long w, const ZyzRows& z, const Atan2Queue& A, double* Q,
+                    long n, long base, long& k) {
+  double sigma = C.sigma[w];
+  for (int j = 0; j < z.m && k < MAX_SOLUTIONS; ++j) {
     double* row = Q + n * k;
     if (row != Q + n * base) std::copy(Q + n * base, Q + n * (base + 1), row);
-    row[w] = a[j];
-    row[w + 1] = b[j];
-    row[w + 2] = sigma * c[j];
+    row[w] = z.a[j].of(A);
+    row[w + 1] = z.b[j].of(A);
+    row[w + 2] = sigma * z.c[j].of(A);
     ++k;
   }
-  return m;
+  return z.m;
+}
+
+inline int zyz_rows(const Chain& C, long w, const double* L, double free_a, double* Q, long n,
+                    long base, long& k) {
+  Atan2Queue A;
+  ZyzRows z;
+  zyz_defer(L, free_a, A, z);
+  A.run();
+  return zyz_emit(C, w, z, A, Q, n, base, k);
 }
 
 // Wrist: joints w, w + 1, w + 2 (axes through one point) produce the rotation W:
@@ -402,28 +488,56 @@ inline void arm_then_wrist(const Chain& C, const Motion& G, const double* seed, 
 // keep the h_2 component of a point, so h_2 . g_1^-1(c) = h_2 . c0 gives q_1 (SP4); the
 // distance of g_3 c0 from axis 2 gives q_3 (SP3), then q_2 (SP1) and the wrist.
 inline long wrist_2_3_parallel(const Chain& C, const Motion& G, const double* seed, double* Q) {
-  long k = 0;
   Vec c0 = meeting_point(C.r[3], C.h[3], C.r[4], C.h[4]);
   Vec ct = G(c0);
   const Vec &h1 = C.h[0], &h2 = C.h[1], &r1 = C.r[0], &r2 = C.r[1];
-  double t1[2], t3[2];
-  int n1 = sp4(ct - r1, h2, h1, dot(h2, c0 - r1), t1);
+  // every atan2 of the up to 4 arm solutions and their wrists, in one queue
+  Atan2Queue A;
+  Lazy t1[2], t3[2];
+  CS c1[2], c3[2];
+  int n1 = sp4_defer(ct - r1, h2, h1, dot(h2, c0 - r1), A, t1, c1);
   if (norm(perp(ct - r1, h1)) < 1e-9) {      // wrist centre on axis 1: q_1 is free
-    t1[0] = seed[0];
+    t1[0] = known(seed[0]);
+    c1[0] = cs_of(seed[0]);
     n1 = 1;
   }
-  for (int a = 0; a < n1; ++a) {
+  struct Arm {
+    Lazy q[3];
     CS cs[3];                                                  // of q_1, q_2, q_3
-    cs[0] = cs_of(t1[a]);
-    Vec u = r1 + rotate(h1, -cs[0], ct - r1);                  // g_1^-1 c_t
+    ZyzRows wrist;
+  } arms[4];
+  long m = 0;
+  for (int a = 0; a < n1; ++a) {
+    Vec u = r1 + rotate(h1, -c1[a], ct - r1);                  // g_1^-1 c_t
     Vec r2u = level(r2, h2, u);
-    int n3 = sp3(c0 - C.r[2], r2u - C.r[2], C.h[2], norm(perp(u - r2, h2)), t3);
-    for (int b = 0; b < n3 && k < MAX_SOLUTIONS; ++b) {
-      cs[2] = cs_of(t3[b]);
-      Vec x = C.r[2] + rotate(C.h[2], cs[2], c0 - C.r[2]);    // g_3 c0 (joint 3 revolute)
-      double q2 = sp1(x - r2, u - r2, h2, seed[1], cs + 1);
-      arm_then_wrist(C, G, seed, t1[a], q2, t3[b], Q, k, cs);
+    int n3 = sp3_defer(c0 - C.r[2], r2u - C.r[2], C.h[2], norm(perp(u - r2, h2)), A, t3, c3);
+    for (int b = 0; b < n3; ++b) {
+      Arm& arm = arms[m++];
+      arm.q[0] = t1[a];
+      arm.q[2] = t3[b];
+      arm.cs[0] = c1[a];
+      arm.cs[2] = c3[b];
+      Vec x = C.r[2] + rotate(C.h[2], c3[b], c0 - C.r[2]);    // g_3 c0 (joint 3 revolute)
+      arm.q[1] = sp1_defer(x - r2, u - r2, h2, seed[1], A, arm.cs[1]);
+      if (C.zyz[3]) {
+        double L[9];
+        zyz_matrix(C, G, arm.cs, L);
+        zyz_defer(L, seed[3], A, arm.wrist);
+      }
     }
+  }
+  A.run();
+  long k = 0, n = C.n;
+  for (long j = 0; j < m && k < MAX_SOLUTIONS; ++j) {
+    const Arm& arm = arms[j];
+    long base = k;
+    double* row = Q + n * k;
+    std::copy(seed, seed + n, row);
+    for (int i = 0; i < 3; ++i) row[i] = arm.q[i].of(A);
+    if (C.zyz[3])
+      zyz_emit(C, 3, arm.wrist, A, Q, n, base, k);
+    else
+      wrist(C, 3, remaining_rotation(C, G, row, 3, arm.cs), seed[3], Q, n, base, k);
   }
   return k;
 }
