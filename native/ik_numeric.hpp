@@ -228,7 +228,7 @@ DHK_CLONES inline void shift_rows_into_limits(double* Q, long k, const double* s
       unshifted &= (lo[i] <= v) & (v <= hi[i]) & (std::fabs(seed[i] - v) <= M_PI);
     }
   if (unshifted) {
-    std::fill(inside, inside + k, true);
+    for (long c = 0; c < k; ++c) inside[c] = true;
     return;
   }
   double col[MAX_ROWS_SHIFTED], w[MAX_JOINTS_SHIFTED][MAX_ROWS_SHIFTED],
@@ -248,7 +248,7 @@ DHK_CLONES inline void shift_rows_into_limits(double* Q, long k, const double* s
   }
   for (long c = 0; c < k; ++c) {
     inside[c] = ok[c / 4][c % 4] != 0;
-    for (long i = 0; i < n; ++i) Q[c * n + i] = inside[c] ? w[i][c] : near[i][c];
+    for (long i = 0; i < n; ++i) Q[c * n + i] = sel(inside[c], w[i][c], near[i][c]);
   }
 }
 

@@ -257,12 +257,15 @@ DHK_CLONES inline void atan2_n(const double* y, const double* x, double* out, lo
     else
       for (long j = i; j < i + 4; ++j) out[j] = atan2(y[j], x[j]);
   }
-  if (i < n) {                                   // the rest, padded to four lanes
-    double yy[4] = {1, 1, 1, 1}, xx[4] = {1, 1, 1, 1}, r[4];
-    std::copy(y + i, y + n, yy);
-    std::copy(x + i, x + n, xx);
+  if (i < n) {                // the rest, padded to four lanes (fixed-length loops: no memmove)
+    double yy[4], xx[4], r[4];
+    for (long j = 0; j < 4; ++j) {
+      yy[j] = i + j < n ? y[i + j] : 1.0;
+      xx[j] = i + j < n ? x[i + j] : 1.0;
+    }
     atan2_n(yy, xx, r, 4);
-    std::copy(r, r + (n - i), out + i);
+    for (long j = 0; j < 4; ++j)
+      if (i + j < n) out[i + j] = r[j];
   }
 }
 
@@ -280,11 +283,14 @@ DHK_CLONES inline void sincos_n(const double* x, double* s, double* c, long n) {
     }
   }
   if (i < n) {
-    double xx[4] = {0, 0, 0, 0}, ss[4], cc[4];
-    std::copy(x + i, x + n, xx);
+    double xx[4], ss[4], cc[4];
+    for (long j = 0; j < 4; ++j) xx[j] = i + j < n ? x[i + j] : 0.0;
     sincos_n(xx, ss, cc, 4);
-    std::copy(ss, ss + (n - i), s + i);
-    std::copy(cc, cc + (n - i), c + i);
+    for (long j = 0; j < 4; ++j)
+      if (i + j < n) {
+        s[i + j] = ss[j];
+        c[i + j] = cc[j];
+      }
   }
 }
 
