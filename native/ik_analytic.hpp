@@ -453,7 +453,10 @@ inline long candidates(long kind, const Model& M, const double* T_0_end, const d
   } else {
     for (int i = 0; i < 16; ++i) T[i] = T_0_end[i];
   }
-  for (long i = 0; i < MAX_SOLUTIONS * n; ++i) Q[i] = 0.0;
+  // the kernels write every row they return, up to their family's joints (a library
+  // memset per target otherwise)
+  if (n > family_joints(kind))
+    for (long i = 0; i < MAX_SOLUTIONS * n; ++i) Q[i] = 0.0;
   Table Th{Q, n};
   long k;
   switch (kind) {
@@ -549,6 +552,25 @@ inline bool best_solution(long kind, const Model& M, const double* T_0_end, cons
   long k = candidates(kind, M, T_0_end, seed, Q);
   bool inside[MAX_SOLUTIONS];
   shift_rows_into_limits(Q, k, seed, lo, hi, M, inside);
+  // the closest first, without sorting: it is almost always the answer (the first of the
+  // order below; among equal scores the first candidate, as the stable sort)
+  long best = -1;
+  double best_score = INF;
+  for (long c = 0; c < k; ++c) {
+    double sc = solution_score(Q + n * c, seed, lo, hi, n, false);
+    bool better = inside[c] && sc < best_score;
+    best = better ? c : best;
+    best_score = trig::sel(better, sc, best_score);
+  }
+  if (best >= 0) {
+    const double* q = Q + n * best;
+    fk_check_into(q, M, s.frames);
+    error_norms(s.frames + 16 * (M.frames() - 1), T_0_end, ep, eo);
+    if (ep <= tol_p && (position_only || eo <= tol_o)) {
+      for (long i = 0; i < n; ++i) q_out[i] = q[i];
+      return true;
+    }
+  }
   for (long c = 0; c < k; ++c) {
     if (!inside[c]) continue;
     double sc = solution_score(Q + n * c, seed, lo, hi, n, false);
