@@ -220,36 +220,38 @@ DHK_CLONES inline void shift_rows_into_limits(double* Q, long k, const double* s
                                               const double* lo, const double* hi,
                                               const Model& M, bool* inside) {
   using namespace trig;
+  constexpr long B = MAX_ROWS_SHIFTED / 4;
   long n = M.n, blocks = (k + 3) / 4;
-  bool unshifted = true;                          // as in shift_into_limits: q stays
-  for (long c = 0; c < k; ++c)
-    for (long i = 0; i < n; ++i) {
-      double v = Q[c * n + i];
-      unshifted &= (lo[i] <= v) & (v <= hi[i]) & (std::fabs(seed[i] - v) <= M_PI);
+  V4 col[MAX_JOINTS_SHIFTED][B], w[MAX_JOINTS_SHIFTED][B], near[MAX_JOINTS_SHIFTED][B];
+  M4 yes = V4{} == V4{}, unshifted = yes, ok[B];
+  for (long i = 0; i < n; ++i)
+    for (long b = 0; b < blocks; ++b) {
+      // the column's values one by one (padded with the seed): a vector load of values just
+      // stored one by one would wait for them to leave the store buffer
+      double e[4];
+      for (long j = 0; j < 4; ++j) e[j] = 4 * b + j < k ? Q[(4 * b + j) * n + i] : seed[i];
+      V4 v = {e[0], e[1], e[2], e[3]};
+      col[i][b] = v;
+      // as in shift_into_limits: within the limits and within pi of the seed, v stays
+      unshifted &= (lo[i] <= v) & (v <= hi[i]) & (abs_of(seed[i] - v) <= M_PI);
     }
-  if (unshifted) {
+  if (all_of(unshifted)) {
     for (long c = 0; c < k; ++c) inside[c] = true;
     return;
   }
-  double col[MAX_ROWS_SHIFTED], w[MAX_JOINTS_SHIFTED][MAX_ROWS_SHIFTED],
-      near[MAX_JOINTS_SHIFTED][MAX_ROWS_SHIFTED];
-  M4 ok[MAX_ROWS_SHIFTED / 4];
-  for (long b = 0; b < blocks; ++b) ok[b] = V4{} == V4{};
+  for (long b = 0; b < blocks; ++b) ok[b] = yes;
   for (long i = 0; i < n; ++i) {
-    for (long c = 0; c < 4 * blocks; ++c) col[c] = c < k ? Q[c * n + i] : seed[i];
     M4 prismatic = splat<V4>(M.prismatic(i) ? 1.0 : 0.0) != 0.0;
+    for (long b = 0; b < blocks; ++b)
+      ok[b] &= shift_lane(col[i][b], splat<V4>(seed[i]), splat<V4>(lo[i]), splat<V4>(hi[i]),
+                          prismatic, w[i][b], near[i][b]);
+  }
+  for (long i = 0; i < n; ++i)
     for (long b = 0; b < blocks; ++b) {
-      V4 vw, vn;
-      ok[b] &= shift_lane(load4(col + 4 * b), splat<V4>(seed[i]), splat<V4>(lo[i]),
-                          splat<V4>(hi[i]), prismatic, vw, vn);
-      store4(w[i] + 4 * b, vw);
-      store4(near[i] + 4 * b, vn);
+      V4 f = sel(ok[b], w[i][b], near[i][b]);
+      for (long j = 0; j < 4 && 4 * b + j < k; ++j) Q[(4 * b + j) * n + i] = f[j];
     }
-  }
-  for (long c = 0; c < k; ++c) {
-    inside[c] = ok[c / 4][c % 4] != 0;
-    for (long i = 0; i < n; ++i) Q[c * n + i] = sel(inside[c], w[i][c], near[i][c]);
-  }
+  for (long c = 0; c < k; ++c) inside[c] = ok[c / 4][c % 4] != 0;
 }
 
 // Shift revolute joints of q by multiples of 2 pi into [lo, hi], each nearest the seed.

@@ -24,19 +24,15 @@ namespace dhk {
 
 namespace trig {
 
-inline double from_bits(uint64_t b) {
-  double d;
-  std::memcpy(&d, &b, sizeof d);
-  return d;
-}
 
-// atan on |z| < 7/16: z + z^3 P(z^2), fdlibm's aT[] (s_atan.c).
-const double AT0 = from_bits(0x3FD555555555550DULL), AT1 = from_bits(0xBFC999999998EBC4ULL),
-             AT2 = from_bits(0x3FC24924920083FFULL), AT3 = from_bits(0xBFBC71C6FE231671ULL),
-             AT4 = from_bits(0x3FB745CDC54C206EULL), AT5 = from_bits(0xBFB3B0F2AF749A6DULL),
-             AT6 = from_bits(0x3FB10D66A0D03D51ULL), AT7 = from_bits(0xBFADDE2D52DEFD9AULL),
-             AT8 = from_bits(0x3FA97B4B24760DEBULL), AT9 = from_bits(0xBFA2B4442C6A6C2FULL),
-             AT10 = from_bits(0x3F90AD3AE322DA11ULL);
+// atan on |z| < 7/16: z + z^3 P(z^2), fdlibm's aT[] (s_atan.c). The constants here are
+// fdlibm's bit patterns, written as hexadecimal floating literals (exact).
+constexpr double AT0 = 0x1.555555555550dp-2, AT1 = -0x1.999999998ebc4p-3,
+             AT2 = 0x1.24924920083ffp-3, AT3 = -0x1.c71c6fe231671p-4,
+             AT4 = 0x1.745cdc54c206ep-4, AT5 = -0x1.3b0f2af749a6dp-4,
+             AT6 = 0x1.10d66a0d03d51p-4, AT7 = -0x1.dde2d52defd9ap-5,
+             AT8 = 0x1.97b4b24760debp-5, AT9 = -0x1.2b4442c6a6c2fp-5,
+             AT10 = 0x1.0ad3ae322da11p-6;
 // Both forms of each function are one template over the lane type: double (masks bool) or
 // V4 (four doubles, masks M4), so the vector results are the scalar ones bit for bit. GCC's
 // vector extension lowers V4 to AVX2 or to pairs of SSE2 instructions (the same IEEE
@@ -86,9 +82,10 @@ DHK_INLINE double min_of(double a, double b) { return std::min(a, b); }
 DHK_INLINE double max_of(double a, double b) { return std::max(a, b); }
 DHK_INLINE V4 min_of(V4 a, V4 b) { return sel(b < a, b, a); }
 DHK_INLINE V4 max_of(V4 a, V4 b) { return sel(a < b, b, a); }
+// Four doubles, read one by one: the callers mostly just stored them one by one, and a wide
+// load of narrower stores still in the store buffer waits for them to drain.
 DHK_INLINE V4 load4(const double* p) {
-  V4 v;
-  std::memcpy(&v, p, sizeof v);
+  V4 v = {p[0], p[1], p[2], p[3]};
   return v;
 }
 DHK_INLINE void store4(double* p, V4 v) { std::memcpy(p, &v, sizeof v); }
@@ -161,12 +158,12 @@ inline double atan2(double y, double x) {
 
 // sin and cos on [-pi/4, pi/4] of x + y (y the reduction's tail): fdlibm's k_sin.c and
 // FreeBSD's k_cos.c (Bruce Evans' form, no branch).
-const double S1 = from_bits(0xBFC5555555555549ULL), S2 = from_bits(0x3F8111111110F8A6ULL),
-             S3 = from_bits(0xBF2A01A019C161D5ULL), S4 = from_bits(0x3EC71DE357B1FE7DULL),
-             S5 = from_bits(0xBE5AE5E68A2B9CEBULL), S6 = from_bits(0x3DE5D93A5ACFD57CULL);
-const double C1 = from_bits(0x3FA555555555554CULL), C2 = from_bits(0xBF56C16C16C15177ULL),
-             C3 = from_bits(0x3EFA01A019CB1590ULL), C4 = from_bits(0xBE927E4F809C52ADULL),
-             C5 = from_bits(0x3E21EE9EBDB4B1C4ULL), C6 = from_bits(0xBDA8FAE9BE8838D4ULL);
+constexpr double S1 = -0x1.5555555555549p-3, S2 = 0x1.111111110f8a6p-7,
+             S3 = -0x1.a01a019c161d5p-13, S4 = 0x1.71de357b1fe7dp-19,
+             S5 = -0x1.ae5e68a2b9cebp-26, S6 = 0x1.5d93a5acfd57cp-33;
+constexpr double C1 = 0x1.555555555554cp-5, C2 = -0x1.6c16c16c15177p-10,
+             C3 = 0x1.a01a019cb1590p-16, C4 = -0x1.27e4f809c52adp-22,
+             C5 = 0x1.1ee9ebdb4b1c4p-29, C6 = -0x1.8fae9be8838d4p-37;
 
 template <class V> DHK_INLINE V kernel_sin(V x, V y) {
   V z = x * x, w = z * z, v = z * x;
@@ -184,10 +181,10 @@ template <class V> DHK_INLINE V kernel_cos(V x, V y) {
 // 2/pi and pi/2 in three 33-bit parts plus a tail (fdlibm's e_rem_pio2.c): k * part is exact
 // for |k| < 2^20, so x - k pi/2 keeps 118 bits of pi/2, enough at every double below 2^19
 // pi/2 (the worst case, closest to a multiple of pi/2, loses 61).
-const double INV_PIO2 = from_bits(0x3FE45F306DC9C883ULL),
-             PIO2_1 = from_bits(0x3FF921FB54400000ULL), PIO2_2 = from_bits(0x3DD0B4611A600000ULL),
-             PIO2_2T = from_bits(0x3BA3198A2E037073ULL), PIO2_3 = from_bits(0x3BA3198A2E000000ULL),
-             PIO2_3T = from_bits(0x397B839A252049C1ULL);
+constexpr double INV_PIO2 = 0x1.45f306dc9c883p-1,
+             PIO2_1 = 0x1.921fb54400000p+0, PIO2_2 = 0x1.0b4611a600000p-34,
+             PIO2_2T = 0x1.3198a2e037073p-69, PIO2_3 = 0x1.3198a2e000000p-69,
+             PIO2_3T = 0x1.b839a252049c1p-104;
 constexpr double SINCOS_LIMIT = 0x1p19 * 1.5707963267948966;
 
 DHK_INLINE long long quadrant(double k) { return static_cast<long long>(k) & 3; }
