@@ -67,6 +67,10 @@ struct Chain {
   // both perpendicular to h_{w+1} (to rounding), so that wrist w is solved as ZYZ angles.
   bool zyz[MAX_AXES];
   double sigma[MAX_AXES];
+  // zyz_matrix's wrist basis at joint 4, b = (h_5 x h_4, h_5, h_4), and of each b_i the parts
+  // h_3 x b_i and h_3 . b_i of its rotation about axis 3 (Rodrigues, eq. 2.46)
+  Vec wb[3], wb_cross[3];
+  double wb_dot[3];
 };
 
 inline void mark_wrists(Chain& C);
@@ -101,6 +105,16 @@ inline void mark_wrists(Chain& C) {
     C.zyz[w] = std::fabs(dot(a, b)) < 1e-12 && std::fabs(dot(b, c)) < 1e-12 &&
                norm(cross(a, c)) < 1e-12;
     C.sigma[w] = dot(a, c) > 0.0 ? 1.0 : -1.0;
+  }
+  if (C.n >= 5) {
+    const Vec &z = C.h[3], &y = C.h[4];
+    C.wb[0] = cross(y, z);
+    C.wb[1] = y;
+    C.wb[2] = z;
+    for (int i = 0; i < 3; ++i) {
+      C.wb_cross[i] = cross(C.h[2], C.wb[i]);
+      C.wb_dot[i] = dot(C.h[2], C.wb[i]);
+    }
   }
 }
 
@@ -296,9 +310,11 @@ struct Motion {
   Rot R;
   Vec p;
   Vec operator()(const Vec& x) const { return R * x + p; }
-  // R b_j of the wrist basis at joint 4 (zyz_matrix), made once per target when first needed
-  mutable bool rb_ready = false;
-  mutable Vec RB[3];
+  // R b_j of the wrist basis at joint 4 (zyz_matrix), made once per target when first needed,
+  // and R_1^T R b_j for the last theta_1 it was asked for (arm solutions come in pairs)
+  mutable bool rb_ready = false, n_ready = false;
+  mutable Vec RB[3], N[3];
+  mutable CS n_cs;
 };
 
 inline Motion motion_of(const Chain& C, const double* T) {
@@ -444,21 +460,28 @@ inline void reversed(const Chain& C, const Motion& G, Chain& R, Motion& Gr) {
 // Row k of Q: the seed with the arm's joints q1, q2, q3, then the wrist's up to two solutions
 // for the rotation those leave (rows k, k + 1; k advances past them).
 // zyz_rows' L = B^T W B for the wrist at joint 4 without forming W = R_3^T R_2^T R_1^T R_G:
-// entry (i, j) is (R_1 R_2 R_3 b_i) . (R_G b_j), the basis turned by the arm's joints (their
-// cosines and sines cs) against R_G b_j, which is made once per target.
+// entry (i, j) is (R_3 b_i) . (R_2^T R_1^T R_G b_j), the basis turned by joint 3 (from the
+// chain's parts of its Rodrigues formula) against R_G b_j turned back by joints 1 and 2 (their
+// cosines and sines cs); R_G b_j is made once per target, R_1^T R_G b_j once per theta_1.
 inline void zyz_matrix(const Chain& C, const Motion& G, const CS* cs, double* L) {
-  const Vec &z = C.h[3], &y = C.h[4];
-  const Vec B[3] = {cross(y, z), y, z};
   if (!G.rb_ready) {
-    for (int j = 0; j < 3; ++j) G.RB[j] = G.R * B[j];
+    for (int j = 0; j < 3; ++j) G.RB[j] = G.R * C.wb[j];
     G.rb_ready = true;
   }
-  for (int i = 0; i < 3; ++i) {
-    Vec v = B[i];
-    for (long a = 2; a >= 0; --a)                  // R_3 first
-      if (!C.prismatic[a]) v = rotate(C.h[a], cs[a], v);
-    for (int j = 0; j < 3; ++j) L[3 * i + j] = dot(v, G.RB[j]);
+  if (!G.n_ready || G.n_cs.c != cs[0].c || G.n_cs.s != cs[0].s) {
+    for (int j = 0; j < 3; ++j) G.N[j] = C.prismatic[0] ? G.RB[j] : rotate(C.h[0], -cs[0], G.RB[j]);
+    G.n_cs = cs[0];
+    G.n_ready = true;
   }
+  Vec P[3], U[3];
+  for (int j = 0; j < 3; ++j) P[j] = C.prismatic[1] ? G.N[j] : rotate(C.h[1], -cs[1], G.N[j]);
+  for (int i = 0; i < 3; ++i) {
+    const CS& a = cs[2];
+    U[i] = C.prismatic[2] ? C.wb[i]
+                          : a.c * C.wb[i] + a.s * C.wb_cross[i] + ((1.0 - a.c) * C.wb_dot[i]) * C.h[2];
+  }
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) L[3 * i + j] = dot(U[i], P[j]);
 }
 
 inline void arm_then_wrist(const Chain& C, const Motion& G, const double* seed, double q1,
