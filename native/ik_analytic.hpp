@@ -41,13 +41,33 @@ struct Table {
   double& operator()(long k, long i) const { return p[k * n + i]; }
 };
 
-// t wrapped into [-pi, pi) (most candidates are already: atan2's; no division for those).
-inline double wrap_angle(double t) {
-  if (-M_PI <= t && t < M_PI) return t;
-  return t - TWO_PI * floor_of((t + M_PI) / TWO_PI);
+inline double param(const Model& M, long i, long c) { return M.params[ROW_SIZE * i + c]; }
+
+// t wrapped into [-pi, pi) (t itself where it is already, as most of atan2's are).
+template <class V> DHK_INLINE V wrap_angle(V t) {
+  auto inside = (-M_PI <= t) & (t < M_PI);
+  return trig::sel(inside, t, t - TWO_PI * floor_of((t + M_PI) / TWO_PI));
 }
 
-inline double param(const Model& M, long i, long c) { return M.params[ROW_SIZE * i + c]; }
+// Rows 0..k-1 of the candidate table Q (k, n) as joint values: less each joint's offset
+// (theta's for a revolute joint, d's for a prismatic one; none when !dh, the values being
+// joint values already), revolute ones wrapped as wrap_angle does. Each joint's column, four
+// rows at a time, the lanes as wrap_angle's formula.
+DHK_CLONES inline void joint_values_of(double* Q, long k, const Model& M, bool dh) {
+  using namespace trig;
+  long n = M.n;
+  for (long i = 0; i < n; ++i) {
+    bool prismatic = M.prismatic(i);
+    double off = dh ? param(M, i, prismatic ? 3 : 4) : 0.0;
+    for (long b = 0; b < k; b += 4) {
+      double e[4];
+      for (long j = 0; j < 4; ++j) e[j] = b + j < k ? Q[(b + j) * n + i] : 0.0;
+      V4 t = V4{e[0], e[1], e[2], e[3]} - off;
+      if (!prismatic) t = wrap_angle(t);
+      for (long j = 0; j < 4 && b + j < k; ++j) Q[(b + j) * n + i] = t[j];
+    }
+  }
+}
 
 // The law of cosines of two_link: (c2, s2 >= 0) of the elbow down theta_2; false where
 // (x, y) is out of reach.
@@ -225,17 +245,26 @@ inline long ur(const Model& M, const double* T, double theta6_free, Table Th) {
 
 // The three atan2 arguments (Y, X) of the ZYZ angles (eq. 2.29-2.38) of R_6^3 = R_3^0^T
 // R_6^0 (phi = 0 where |(r13, r23)| < 1e-15), as euler_zyz_from_matrix forms them.
-inline void wrist_args(const double* T, CMat R03, double* Y, double* X) {
-  double R[9];
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c)
-      R[3 * r + c] = R03(0, r) * T[c] + R03(1, r) * T[4 + c] + R03(2, r) * T[8 + c];
+inline void zyz_args(const double* R, double* Y, double* X) {
   double r13 = R[2], r23 = R[5], h = trig::norm2(r13, r23);
   bool singular = h < 1e-15;
   double cf = singular ? 1.0 : r13 / h, sf = singular ? 0.0 : r23 / h;
   Y[0] = singular ? 0.0 : r23; X[0] = singular ? 1.0 : r13;
   Y[1] = std::fabs(cf * r13 + sf * r23); X[1] = R[8];
   Y[2] = cf * R[3] - sf * R[0]; X[2] = cf * R[4] - sf * R[1];
+}
+
+// R^T B of 3 x 3 blocks: P's rows p (stride sp) and B's (stride sb) into out (3 x 3).
+inline void transpose_product(const double* P, long sp, const double* B, long sb, double* out) {
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c)
+      out[3 * r + c] = P[r] * B[c] + P[sp + r] * B[sb + c] + P[2 * sp + r] * B[2 * sb + c];
+}
+
+inline void wrist_args(const double* T, CMat R03, double* Y, double* X) {
+  double R[9];
+  transpose_product(R03.p, R03.s, T, 4, R);                   // R_6^3 = R_3^0^T R_6^0
+  zyz_args(R, Y, X);
 }
 
 // Rows k, k + 1 of Th: theta_4..6 from the ZYZ angles g of R_6^3 = R_{z,theta4}
@@ -272,15 +301,12 @@ inline void T03(const Model& M, Table Th, long k, double* out) {
   affine_product(C, A, out);
 }
 
-// T_3^0 = A_1 A_2 A_3 (eq. 3.10; into out, 4 x 4) of three revolute joints' DH angles given
-// by (cos, sin).
-inline void T03_cs(const Model& M, CS t1, CS t2, CS t3, double* out) {
-  double A[12], B[12], P[16];
-  dh_matrix_cs(t1.c, t1.s, param(M, 0, 3), M.row(0), A);
-  dh_matrix_cs(t2.c, t2.s, param(M, 1, 3), M.row(1), B);
-  affine_product(A, B, P);
-  dh_matrix_cs(t3.c, t3.s, param(M, 2, 3), M.row(2), A);
-  affine_product(P, A, out);
+// The rotation R_{z,theta} R_{x,alpha} (3 x 3) of a standard A_i (eq. 3.10), theta by (cos, sin).
+inline void link_rotation(CS t, const double* row, double* R) {
+  double ca = row[1], sa = row[2];
+  R[0] = t.c; R[1] = -t.s * ca; R[2] = t.s * sa;
+  R[3] = t.s; R[4] = t.c * ca;  R[5] = -t.c * sa;
+  R[6] = 0.0; R[7] = sa;        R[8] = ca;
 }
 
 // PUMA- and industrial-type arm: wrist centre -> theta_1, then a 2R problem in frame 1. The
@@ -302,7 +328,7 @@ inline long spherical_wrist(const Model& M, const double* T, double theta4_free,
   CS b{a3 / L, s3a * d4 / L};                                // beta's (cos, sin)
   // atan2 arguments (Y, X): theta_1 (0, 1); per theta_1 a, two_link's three (2 + 3 a); per
   // arm solution i of a, the wrist's three (8 + 3 (2 a + i)); beta (20)
-  double Y[21], X[21], ang[21], R[16];
+  double Y[21], X[21], ang[21];
   long rows[2];
   CS cs[2][2];
   std::fill(Y, Y + 21, 0.0);
@@ -314,10 +340,20 @@ inline long spherical_wrist(const Model& M, const double* T, double theta4_free,
     double PX = px * c1.c + py * c1.s - a1;                  // (p - o_1) . x_1
     double PY = s1a * pz;                                    // p . y_1, y_1 = (0, 0, s1a)
     rows[a] = two_link_args(PX, PY, a2, L, Y + 2 + 3 * a, X + 2 + 3 * a, cs);
+    // R_6^3 = (R_2^1 R_3^2)^T (R_1^0^T R_6^0), the second factor shared by both elbows
+    double R1[9], R12[9], R23[9], G[9], W[9], R36[9];
+    link_rotation(c1, M.row(0), R1);
+    transpose_product(R1, 3, T, 4, W);
     for (long i = 0; i < rows[a]; ++i) {
       CS c3{b.c * cs[i][1].c - b.s * cs[i][1].s, b.s * cs[i][1].c + b.c * cs[i][1].s};
-      T03_cs(M, c1, cs[i][0], c3, R);
-      wrist_args(T, m4(R), Y + 8 + 3 * (2 * a + i), X + 8 + 3 * (2 * a + i));
+      link_rotation(cs[i][0], M.row(1), R12);
+      link_rotation(c3, M.row(2), R23);
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c)
+          G[3 * r + c] = R12[3 * r] * R23[c] + R12[3 * r + 1] * R23[3 + c] +
+                         R12[3 * r + 2] * R23[6 + c];
+      transpose_product(G, 3, W, 3, R36);
+      zyz_args(R36, Y + 8 + 3 * (2 * a + i), X + 8 + 3 * (2 * a + i));
     }
   }
   trig::atan2_n(Y, X, ang, 21);
@@ -428,12 +464,7 @@ inline long geometric_candidates(long kind, const Model& M, const double* T_0_en
   if (free >= 0)
     for (long row = 0; row < k; ++row)
       for (long i = 0, j = 0; i < n; ++i) Q[row * n + i] = i == free ? v : R[row * nr + j++];
-  for (long row = 0; row < k; ++row)
-    for (long i = 0; i < n; ++i)
-      if (!M.prismatic(i)) {
-        double t = Q[row * n + i];
-        Q[row * n + i] = wrap_angle(t);
-      }
+  joint_values_of(Q, k, M, false);
   return k;
 }
 
@@ -466,15 +497,7 @@ inline long candidates(long kind, const Model& M, const double* T_0_end, const d
     case RRP_SPHERICAL_WRIST: k = rrp_spherical_wrist(M, T, seed[3] + param(M, 3, 4), Th); break;
     default: return -1;
   }
-  for (long s = 0; s < k; ++s)
-    for (long i = 0; i < n; ++i) {
-      if (M.prismatic(i)) {
-        Th(s, i) = Th(s, i) - param(M, i, 3);
-      } else {
-        double t = Th(s, i) - param(M, i, 4);
-        Th(s, i) = wrap_angle(t);
-      }
-    }
+  joint_values_of(Q, k, M, true);
   return k;
 }
 

@@ -223,7 +223,7 @@ DHK_CLONES inline void shift_rows_into_limits(double* Q, long k, const double* s
   constexpr long B = MAX_ROWS_SHIFTED / 4;
   long n = M.n, blocks = (k + 3) / 4;
   V4 col[MAX_JOINTS_SHIFTED][B], w[MAX_JOINTS_SHIFTED][B], near[MAX_JOINTS_SHIFTED][B];
-  M4 yes = V4{} == V4{}, unshifted = yes, ok[B];
+  M4 yes = V4{} == V4{}, unshifted = yes, ok[B], stays[MAX_JOINTS_SHIFTED][B];
   for (long i = 0; i < n; ++i)
     for (long b = 0; b < blocks; ++b) {
       // the column's values one by one (padded with the seed): a vector load of values just
@@ -233,7 +233,8 @@ DHK_CLONES inline void shift_rows_into_limits(double* Q, long k, const double* s
       V4 v = {e[0], e[1], e[2], e[3]};
       col[i][b] = v;
       // as in shift_into_limits: within the limits and within pi of the seed, v stays
-      unshifted &= (lo[i] <= v) & (v <= hi[i]) & (abs_of(seed[i] - v) <= M_PI);
+      stays[i][b] = (lo[i] <= v) & (v <= hi[i]) & (abs_of(seed[i] - v) <= M_PI);
+      unshifted &= stays[i][b];
     }
   if (all_of(unshifted)) {
     for (long c = 0; c < k; ++c) inside[c] = true;
@@ -242,9 +243,14 @@ DHK_CLONES inline void shift_rows_into_limits(double* Q, long k, const double* s
   for (long b = 0; b < blocks; ++b) ok[b] = yes;
   for (long i = 0; i < n; ++i) {
     M4 prismatic = splat<V4>(M.prismatic(i) ? 1.0 : 0.0) != 0.0;
-    for (long b = 0; b < blocks; ++b)
+    for (long b = 0; b < blocks; ++b) {
+      if (all_of(stays[i][b])) {        // the formula's answer too (w = near = v, valid)
+        w[i][b] = near[i][b] = col[i][b];
+        continue;
+      }
       ok[b] &= shift_lane(col[i][b], splat<V4>(seed[i]), splat<V4>(lo[i]), splat<V4>(hi[i]),
                           prismatic, w[i][b], near[i][b]);
+    }
   }
   for (long i = 0; i < n; ++i)
     for (long b = 0; b < blocks; ++b) {
