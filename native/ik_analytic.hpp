@@ -60,11 +60,18 @@ DHK_CLONES inline void joint_values_of(double* Q, long k, const Model& M, bool d
     bool prismatic = M.prismatic(i);
     double off = dh ? param(M, i, prismatic ? 3 : 4) : 0.0;
     for (long b = 0; b < k; b += 4) {
-      double e[4];
-      for (long j = 0; j < 4; ++j) e[j] = b + j < k ? Q[(b + j) * n + i] : 0.0;
-      V4 t = V4{e[0], e[1], e[2], e[3]} - off;
+      double* q = Q + b * n + i;
+      V4 t;
+      if (b + 4 <= k) {
+        t = V4{q[0], q[n], q[2 * n], q[3 * n]};
+      } else {
+        double e[4];
+        for (long j = 0; j < 4; ++j) e[j] = b + j < k ? q[j * n] : 0.0;
+        t = V4{e[0], e[1], e[2], e[3]};
+      }
+      t = t - off;
       if (!prismatic) t = wrap_angle(t);
-      for (long j = 0; j < 4 && b + j < k; ++j) Q[(b + j) * n + i] = t[j];
+      for (long j = 0; j < 4 && b + j < k; ++j) q[j * n] = t[j];
     }
   }
 }
@@ -331,7 +338,7 @@ inline long spherical_wrist(const Model& M, const double* T, double theta4_free,
   double Y[21], X[21], ang[21];
   long rows[2];
   CS cs[2][2];
-  std::fill(Y, Y + 21, 0.0);
+  std::fill(Y, Y + 21, 1.0);                                 // unused: any in-domain pair
   std::fill(X, X + 21, 1.0);
   Y[20] = s3a * d4; X[20] = a3;
   for (int a = 0; a < 2; ++a) {
@@ -471,10 +478,11 @@ inline long geometric_candidates(long kind, const Model& M, const double* T_0_en
 inline long candidates(long kind, const Model& M, const double* T_0_end, const double* seed,
                        double* Q, long free = -1, double v = 0.0) {
   long n = M.n;
-  if (kind >= WRIST_2_3_PARALLEL) {
+  // the kernels write every row they return, up to their family's joints (a library
+  // memset per target otherwise)
+  if (n > family_joints(kind))
     for (long i = 0; i < MAX_SOLUTIONS * n; ++i) Q[i] = 0.0;
-    return geometric_candidates(kind, M, T_0_end, seed, Q, free, v);
-  }
+  if (kind >= WRIST_2_3_PARALLEL) return geometric_candidates(kind, M, T_0_end, seed, Q, free, v);
   if (free >= 0) return -1;
   double T[16];
   if (M.has_tool) {
@@ -484,10 +492,6 @@ inline long candidates(long kind, const Model& M, const double* T_0_end, const d
   } else {
     for (int i = 0; i < 16; ++i) T[i] = T_0_end[i];
   }
-  // the kernels write every row they return, up to their family's joints (a library
-  // memset per target otherwise)
-  if (n > family_joints(kind))
-    for (long i = 0; i < MAX_SOLUTIONS * n; ++i) Q[i] = 0.0;
   Table Th{Q, n};
   long k;
   switch (kind) {

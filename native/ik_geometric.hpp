@@ -56,6 +56,14 @@ struct Rot {
 constexpr long MAX_AXES = 8;
 constexpr long MAX_SOLUTIONS = 8;   // rows of a candidate table
 
+// dst[0..n) = src[0..n), n <= MAX_AXES, in a loop of fixed length: a library memcpy per
+// candidate row otherwise.
+inline void copy_row(const double* src, long n, double* dst) {
+#pragma GCC unroll 8
+  for (long i = 0; i < MAX_AXES; ++i)
+    if (i < n) dst[i] = src[i];
+}
+
 // Joint axes at q = 0 in frame 0: direction h_i, a point r_i on it (the joint's frame origin),
 // and the end frame M (tool included).
 struct Chain {
@@ -394,7 +402,7 @@ inline int zyz_emit(const Chain& C, long w, const ZyzRows& z, const Atan2Queue& 
   double sigma = C.sigma[w];
   for (int j = 0; j < z.m && k < MAX_SOLUTIONS; ++j) {
     double* row = Q + n * k;
-    if (row != Q + n * base) std::copy(Q + n * base, Q + n * (base + 1), row);
+    if (row != Q + n * base) copy_row(Q + n * base, n, row);
     row[w] = z.a[j].of(A);
     row[w + 1] = z.b[j].of(A);
     row[w + 2] = sigma * z.c[j].of(A);
@@ -424,7 +432,7 @@ inline int wrist(const Chain& C, long w, const Rot& W, double free_a, double* Q,
   Vec v = across(hc);
   for (int j = 0; j < m && k < MAX_SOLUTIONS; ++j) {
     double* row = Q + n * k;
-    if (row != Q + n * base) std::copy(Q + n * base, Q + n * (base + 1), row);
+    if (row != Q + n * base) copy_row(Q + n * base, n, row);
     Vec target = rotate(hb, -cb[j], rotate(ha, -ca[j], W * v));
     row[w] = ta[j];
     row[w + 1] = tb[j];
@@ -488,7 +496,7 @@ inline void arm_then_wrist(const Chain& C, const Motion& G, const double* seed, 
                            double q2, double q3, double* Q, long& k, const CS* cs = nullptr) {
   long n = C.n, base = k;
   double* row = Q + n * k;
-  std::copy(seed, seed + n, row);
+  copy_row(seed, n, row);
   row[0] = q1;
   row[1] = q2;
   row[2] = q3;
@@ -555,7 +563,7 @@ inline long wrist_2_3_parallel(const Chain& C, const Motion& G, const double* se
     const Arm& arm = arms[j];
     long base = k;
     double* row = Q + n * k;
-    std::copy(seed, seed + n, row);
+    copy_row(seed, n, row);
     for (int i = 0; i < 3; ++i) row[i] = arm.q[i].of(A);
     if (C.zyz[3])
       zyz_emit(C, 3, arm.wrist, A, Q, n, base, k);

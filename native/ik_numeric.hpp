@@ -244,16 +244,14 @@ DHK_CLONES inline void shift_rows_into_limits(double* Q, long k, const double* s
   for (long i = 0; i < n; ++i) {
     M4 prismatic = splat<V4>(M.prismatic(i) ? 1.0 : 0.0) != 0.0;
     for (long b = 0; b < blocks; ++b) {
-      if (all_of(stays[i][b])) {        // the formula's answer too (w = near = v, valid)
-        w[i][b] = near[i][b] = col[i][b];
-        continue;
-      }
+      if (all_of(stays[i][b])) continue;   // the formula's answer too: w = near = v, valid
       ok[b] &= shift_lane(col[i][b], splat<V4>(seed[i]), splat<V4>(lo[i]), splat<V4>(hi[i]),
                           prismatic, w[i][b], near[i][b]);
     }
   }
   for (long i = 0; i < n; ++i)
     for (long b = 0; b < blocks; ++b) {
+      if (all_of(stays[i][b])) continue;          // w = near = v: q as it is
       V4 f = sel(ok[b], w[i][b], near[i][b]);
       for (long j = 0; j < 4 && 4 * b + j < k; ++j) Q[(4 * b + j) * n + i] = f[j];
     }
