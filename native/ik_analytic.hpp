@@ -182,9 +182,10 @@ inline long ur(const Model& M, const double* T, double theta6_free, Table Th) {
     double c1 = t1cs[a].c, s1 = t1cs[a].s;
     Y[a] = s1; X[a] = c1;
     double c5 = T[2] * s1 - T[6] * c1;                  // z_6 . z_1 = c5
-    Y[2 + a] = 0.0; X[2 + a] = 1.0; Y[4 + a] = 0.0; X[4 + a] = 1.0;
+    // unused slots: any in-domain pair (1, 1; not 0, which the compiler makes a memset call)
+    Y[2 + a] = 1.0; X[2 + a] = 1.0; Y[4 + a] = 1.0; X[4 + a] = 1.0;
     for (int j = 2 * a; j < 2 * a + 2; ++j)
-      for (int e = 0; e < 4; ++e) { Y[6 + 4 * j + e] = 0.0; X[6 + 4 * j + e] = 1.0; }
+      for (int e = 0; e < 4; ++e) { Y[6 + 4 * j + e] = 1.0; X[6 + 4 * j + e] = 1.0; }
     if (std::fabs(c5) > 1 + 1e-12) continue;
     c5 = std::max(-1.0, std::min(1.0, c5));
     double s5 = std::sqrt((1 - c5) * (1 + c5));         // theta_5 = acos c5, in [0, pi]

@@ -183,15 +183,19 @@ struct Atan2Queue {
   void run() { trig::atan2_n(Y, X, ang, m); }
 };
 
+// (no member initializers: tables of them are built per target and filled as solved)
 struct Lazy {
-  long i = -1, j = -1;                 // queue slots, or -1
-  double si = 1.0, sj = 1.0, offset = 0.0;
+  long i, j;                           // queue slots, or -1
+  double si, sj, offset;
   double of(const Atan2Queue& A) const {
     double v = i < 0 ? offset : offset != 0.0 ? offset + si * A.ang[i] : si * A.ang[i];
     return j >= 0 ? v + sj * A.ang[j] : v;
   }
 };
-inline Lazy known(double v) { return Lazy{-1, -1, 1.0, 1.0, v}; }
+inline Lazy lazy(long i, long j = -1, double si = 1.0, double sj = 1.0, double offset = 0.0) {
+  return Lazy{i, j, si, sj, offset};
+}
+inline Lazy known(double v) { return lazy(-1, -1, 1.0, 1.0, v); }
 
 // SP1: the angle turning p about k onto q (their components along k ignored); `fallback`
 // when either has none across k (the angle is free there: a singular configuration); also
@@ -205,7 +209,7 @@ inline Lazy sp1_defer(const Vec& p, const Vec& q, const Vec& k, double fallback,
   }
   double y = dot(k, cross(pp, qp)), x = dot(pp, qp), r = std::sqrt(x * x + y * y);
   cs = {x / r, y / r};
-  return Lazy{A.add(y, x)};
+  return lazy(A.add(y, x));
 }
 
 inline double sp1(const Vec& p, const Vec& q, const Vec& k, double fallback, CS* cs = nullptr) {
@@ -229,10 +233,10 @@ inline int pair_defer(double y, double x, double c, Atan2Queue& A, Lazy t[2], CS
   double sa = std::sqrt((1 - c) * (1 + c)), r = std::sqrt(x * x + y * y);
   double cp = r > 0 ? x / r : 1.0, sp = r > 0 ? y / r : 0.0;
   long phi = A.add(y, x), a = A.add(sa, c);           // acos c = atan2(sin, c)
-  t[0] = Lazy{phi, a, 1.0, 1.0};
+  t[0] = lazy(phi, a, 1.0, 1.0);
   cs[0] = {cp * c - sp * sa, sp * c + cp * sa};
   if (c == 1.0) return 1;                             // acos c = 0
-  t[1] = Lazy{phi, a, 1.0, -1.0};
+  t[1] = lazy(phi, a, 1.0, -1.0);
   cs[1] = {cp * c + sp * sa, sp * c - cp * sa};
   return 2;
 }
@@ -377,22 +381,22 @@ inline void zyz_defer(const double* L, double free_a, Atan2Queue& A, ZyzRows& z)
   double sb = std::sqrt(L[2] * L[2] + L[5] * L[5]), cb = L[8];
   if (sb > 1e-12) {
     long a = A.add(L[5], L[2]), b = A.add(sb, cb), c = A.add(L[7], -L[6]);
-    z.a[0] = Lazy{a};
-    z.b[0] = Lazy{b};
-    z.c[0] = Lazy{c};
-    z.a[1] = Lazy{a, -1, 1.0, 1.0, M_PI};
-    z.b[1] = Lazy{b, -1, -1.0};
-    z.c[1] = Lazy{c, -1, 1.0, 1.0, M_PI};
+    z.a[0] = lazy(a);
+    z.b[0] = lazy(b);
+    z.c[0] = lazy(c);
+    z.a[1] = lazy(a, -1, 1.0, 1.0, M_PI);
+    z.b[1] = lazy(b, -1, -1.0);
+    z.c[1] = lazy(c, -1, 1.0, 1.0, M_PI);
     z.m = 2;
   } else if (cb > 0.0) {                               // R_z(q_a + sigma q_c)
     z.a[0] = known(free_a);
     z.b[0] = known(0.0);
-    z.c[0] = Lazy{A.add(L[3], L[0]), -1, 1.0, 1.0, -free_a};
+    z.c[0] = lazy(A.add(L[3], L[0]), -1, 1.0, 1.0, -free_a);
     z.m = 1;
   } else {                                             // R_z(q_a - sigma q_c) R_y(pi)
     z.a[0] = known(free_a);
     z.b[0] = known(M_PI);
-    z.c[0] = Lazy{A.add(-L[3], -L[0]), -1, -1.0, 1.0, free_a};
+    z.c[0] = lazy(A.add(-L[3], -L[0]), -1, -1.0, 1.0, free_a);
     z.m = 1;
   }
 }
