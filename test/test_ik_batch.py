@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from dh_kinematics import kinematics as kin
-from dh_kinematics.ik import solve_ik_batch
+from dh_kinematics.ik import solve_ik, solve_ik_batch, structure
 from dh_kinematics.robot_yaml import load_robot
 from dh_kinematics.transforms import rotation_vector_from_matrix
 
@@ -33,6 +33,30 @@ def test_workspace_sample(name):
     # reproducible
     again = solve_ik_batch(r, T[:20], seeds=np.full(r.n, 0.1))
     np.testing.assert_array_equal(again.q, solve_ik_batch(r, T[:20], seeds=np.full(r.n, 0.1)).q)
+
+
+@pytest.mark.parametrize('name', ['ur5e', 'puma560', 'kuka_kr5', 'stanford_arm', 'scara',
+                                  'spong_cylindrical', 'spong_planar_elbow'])
+def test_batch_answer_is_solve_ik_answer(name):
+    # two paths to one answer: the batch's kernel shifts all candidates at once and checks
+    # the closest first; solve_ik shifts, checks and orders every solution
+    r = load_robot(name)
+    assert structure(r) is not None
+    rng = np.random.default_rng(9)
+    lo, hi = np.maximum(r.lower, -2 * np.pi), np.minimum(r.upper, 2 * np.pi)
+    T = kin.end_pose(r, rng.uniform(lo, hi, (300, r.n)))
+    seeds = rng.uniform(lo, hi, (300, r.n))
+    batch = solve_ik_batch(r, T, seeds=seeds)
+    shifted = 0
+    for k in range(300):
+        one = solve_ik(r, T[k], seed=seeds[k])
+        assert batch.success[k] == (one.success and one.solver.startswith('analytic'))
+        if batch.success[k]:
+            np.testing.assert_array_equal(batch.q[k], one.q)
+            shifted += bool(np.any(np.abs(one.q) > np.pi))
+    assert batch.success.mean() > 0.5
+    if name in ('ur5e', 'kuka_kr5', 'puma560'):      # limits beyond +-pi: some answers shifted
+        assert shifted > 0
 
 
 def test_cartesian_path_follows_one_branch():
