@@ -381,11 +381,21 @@ PyObject* py_first_bad_transform(PyObject*, PyObject* const* args, Py_ssize_t na
   if (!nargs_is(fn, nargs, 2) || !take_f64(args[0], {-1, 4, 4}, fn, "T", T) ||
       !take_double(args[1], fn, "tol", tol))
     return nullptr;
-  long N = T.dim(0), bad = -1;
+  long N = T.dim(0), first[MAX_CHUNKS];
   const double* p = T.d();
-  for (long k = 0; k < N && bad < 0; ++k)
-    if (!transform_ok(m4(p + 16 * k), tol)) bad = k;
-  return PyLong_FromLong(bad);
+  std::fill(first, first + MAX_CHUNKS, N);
+  {                                  // each chunk its first bad transform; the least of them
+    NoGil nogil(N >= 4 * CHAIN_MIN_PARALLEL);
+    parallel_for(N, 4 * CHAIN_MIN_PARALLEL, [&](long c, long lo, long hi) {
+      for (long k = lo; k < hi; ++k)
+        if (!transform_ok(m4(p + 16 * k), tol)) {
+          first[c] = k;
+          return;
+        }
+    });
+  }
+  long bad = *std::min_element(first, first + MAX_CHUNKS);
+  return PyLong_FromLong(bad < N ? bad : -1);
 }
 
 // -- chain ---------------------------------------------------------------------------------

@@ -244,50 +244,40 @@ inline double norm2(double x, double y) { return std::sqrt(x * x + y * y); }
 #define DHK_CLONES
 #endif
 
+// The four lanes at p + i: read whole where all are there, else padded with `pad` (a
+// partial block at the end of the array).
+DHK_INLINE V4 lanes(const double* p, long i, long n, double pad) {
+  if (i + 4 <= n) return load4(p + i);
+  double e[4];
+  for (long j = 0; j < 4; ++j) e[j] = i + j < n ? p[i + j] : pad;
+  return V4{e[0], e[1], e[2], e[3]};
+}
+DHK_INLINE void put_lanes(double* p, long i, long n, V4 v) {
+  for (long j = 0; j < 4 && i + j < n; ++j) p[i + j] = v[j];
+}
+
 // out[i] = atan2(y[i], x[i]) for i < n, as atan2 (bit for bit).
 DHK_CLONES inline void atan2_n(const double* y, const double* x, double* out, long n) {
-  long i = 0;
-  for (; i + 4 <= n; i += 4) {
-    V4 vy = load4(y + i), vx = load4(x + i), ax = abs_of(vx), ay = abs_of(vy);
+  for (long i = 0; i < n; i += 4) {
+    V4 vy = lanes(y, i, n, 1.0), vx = lanes(x, i, n, 1.0), ax = abs_of(vx), ay = abs_of(vy);
     if (all_of((ax <= 0x1p+1000) & (ay <= 0x1p+1000) & ((ax >= 0x1p-1000) | (ay >= 0x1p-1000))))
-      store4(out + i, atan2_core(vy, vx));
+      put_lanes(out, i, n, atan2_core(vy, vx));
     else
-      for (long j = i; j < i + 4; ++j) out[j] = atan2(y[j], x[j]);
-  }
-  if (i < n) {                // the rest, padded to four lanes (fixed-length loops: no memmove)
-    double yy[4], xx[4], r[4];
-    for (long j = 0; j < 4; ++j) {
-      yy[j] = i + j < n ? y[i + j] : 1.0;
-      xx[j] = i + j < n ? x[i + j] : 1.0;
-    }
-    atan2_n(yy, xx, r, 4);
-    for (long j = 0; j < 4; ++j)
-      if (i + j < n) out[i + j] = r[j];
+      for (long j = i; j < i + 4 && j < n; ++j) out[j] = atan2(y[j], x[j]);
   }
 }
 
 // s[i], c[i] = sin x[i], cos x[i] for i < n, as sincos (bit for bit).
 DHK_CLONES inline void sincos_n(const double* x, double* s, double* c, long n) {
-  long i = 0;
-  for (; i + 4 <= n; i += 4) {
-    V4 vx = load4(x + i), vs, vc;
+  for (long i = 0; i < n; i += 4) {
+    V4 vx = lanes(x, i, n, 0.0), vs, vc;
     if (all_of(abs_of(vx) < SINCOS_LIMIT)) {
       sincos_core(vx, vs, vc);
-      store4(s + i, vs);
-      store4(c + i, vc);
+      put_lanes(s, i, n, vs);
+      put_lanes(c, i, n, vc);
     } else {
-      for (long j = i; j < i + 4; ++j) sincos(x[j], s[j], c[j]);
+      for (long j = i; j < i + 4 && j < n; ++j) sincos(x[j], s[j], c[j]);
     }
-  }
-  if (i < n) {
-    double xx[4], ss[4], cc[4];
-    for (long j = 0; j < 4; ++j) xx[j] = i + j < n ? x[i + j] : 0.0;
-    sincos_n(xx, ss, cc, 4);
-    for (long j = 0; j < 4; ++j)
-      if (i + j < n) {
-        s[i + j] = ss[j];
-        c[i + j] = cc[j];
-      }
   }
 }
 
