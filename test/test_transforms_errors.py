@@ -100,3 +100,13 @@ def test_projection_rejects_rank_deficient():
 def test_compose_needs_a_transform():
     with pytest.raises(ValueError, match=r'at least one'):
         tf.compose_transforms()
+
+
+@pytest.mark.parametrize('bad', [[0], [6999, 9000], [2047, 2048, 9999], []])
+def test_first_bad_transform_of_a_large_batch(bad):
+    # the compiled check splits large batches over threads; the answer is still the first
+    from dh_kinematics import _native
+    T = np.tile(np.eye(4), (10_000, 1, 1))
+    for k in bad:
+        T[k, 0, 1] = 0.5
+    assert _native.first_bad_transform(T, 1e-9) == (min(bad) if bad else -1)
