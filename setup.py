@@ -14,7 +14,10 @@ NATIVE = os.path.join(ROOT, 'native')
 # The compiled kernels: one C++17 extension over the CPython and NumPy C APIs (no other
 # native dependency), built by `pip install .` and by colcon (ament_python runs setup.py).
 # -ffp-contract=off: no fused multiply-add, so results do not depend on the CPU the build ran
-# on; no -ffast-math (NaN checks and IEEE results are part of the contract).
+# on (nor on the one it runs on: the four-lane kernels, AVX2 where the CPU has it, do the
+# same IEEE operations); no -ffast-math (NaN checks and IEEE results are part of the
+# contract). -Wno-psabi: the four-lane values never cross a call (always inlined), so GCC's
+# note on their calling convention does not apply.
 native = Extension(
     package_name + '._native',
     sources=[os.path.join(NATIVE, 'module.cpp')],
@@ -22,7 +25,7 @@ native = Extension(
     include_dirs=[NATIVE, numpy.get_include()],
     language='c++',
     extra_compile_args=['-std=c++17', '-O3', '-ffp-contract=off', '-fno-math-errno',
-                        '-fvisibility=hidden', '-Wall', '-Wextra'],
+                        '-fvisibility=hidden', '-Wall', '-Wextra', '-Wno-psabi'],
 )
 
 setup(

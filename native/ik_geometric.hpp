@@ -241,10 +241,21 @@ inline int pair_defer(double y, double x, double c, Atan2Queue& A, Lazy t[2], CS
   return 2;
 }
 
-// The eager form of a deferred pair: angles into t.
-inline int pair_now(int m, const Lazy L[2], const Atan2Queue& A, double t[2]) {
+// The angles of a deferred pair into t.
+inline int pair_of(int m, const Lazy L[2], const Atan2Queue& A, double t[2]) {
   for (int j = 0; j < m; ++j) t[j] = L[j].of(A);
   return m;
+}
+
+// The eager form of a subproblem's deferred pair (defer(A, L, cs) -> their number): angles
+// into t.
+template <class Defer> inline int pair_now(Defer defer, double t[2]) {
+  Atan2Queue A;
+  Lazy L[2];
+  CS cs[2];
+  int m = defer(A, L, cs);
+  A.run();
+  return pair_of(m, L, A, t);
 }
 
 // SP2: (t1, t2) with rot(k1, t1) rot(k2, t2) p = q, k1 and k2 not parallel; 0-2 pairs. The
@@ -270,8 +281,8 @@ inline int sp2(const Vec& p, const Vec& q, const Vec& k1, const Vec& k2, double 
     L1[j] = sp1_defer(c, q, k1, fallback1, A, cs1[j]);
   }
   A.run();
-  pair_now(count, L1, A, t1);
-  pair_now(count, L2, A, t2);
+  pair_of(count, L1, A, t1);
+  pair_of(count, L2, A, t2);
   return count;
 }
 
@@ -287,12 +298,8 @@ inline int sp3_defer(const Vec& p, const Vec& q, const Vec& k, double d, Atan2Qu
 }
 
 inline int sp3(const Vec& p, const Vec& q, const Vec& k, double d, double t[2]) {
-  Atan2Queue A;
-  Lazy L[2];
-  CS cs[2];
-  int m = sp3_defer(p, q, k, d, A, L, cs);
-  A.run();
-  return pair_now(m, L, A, t);
+  return pair_now([&](Atan2Queue& A, Lazy* L, CS* cs) { return sp3_defer(p, q, k, d, A, L, cs); },
+                  t);
 }
 
 // SP4: t with h . rot(k, t) p = d; 0-2. rot(k, t) p = (k . p) k + cos t p_perp + sin t k x p.
@@ -307,12 +314,8 @@ inline int sp4_defer(const Vec& h, const Vec& p, const Vec& k, double d, Atan2Qu
 }
 
 inline int sp4(const Vec& h, const Vec& p, const Vec& k, double d, double t[2]) {
-  Atan2Queue A;
-  Lazy L[2];
-  CS cs[2];
-  int m = sp4_defer(h, p, k, d, A, L, cs);
-  A.run();
-  return pair_now(m, L, A, t);
+  return pair_now([&](Atan2Queue& A, Lazy* L, CS* cs) { return sp4_defer(h, p, k, d, A, L, cs); },
+                  t);
 }
 
 // -- the target --------------------------------------------------------------------------------
@@ -481,16 +484,18 @@ inline void zyz_matrix(const Chain& C, const Motion& G, const CS* cs, double* L)
     G.rb_ready = true;
   }
   if (!G.n_ready || G.n_cs.c != cs[0].c || G.n_cs.s != cs[0].s) {
-    for (int j = 0; j < 3; ++j) G.N[j] = C.prismatic[0] ? G.RB[j] : rotate(C.h[0], -cs[0], G.RB[j]);
+    for (int j = 0; j < 3; ++j)
+      G.N[j] = C.prismatic[0] ? G.RB[j] : rotate(C.h[0], -cs[0], G.RB[j]);
     G.n_cs = cs[0];
     G.n_ready = true;
   }
   Vec P[3], U[3];
   for (int j = 0; j < 3; ++j) P[j] = C.prismatic[1] ? G.N[j] : rotate(C.h[1], -cs[1], G.N[j]);
   for (int i = 0; i < 3; ++i) {
-    const CS& a = cs[2];
-    U[i] = C.prismatic[2] ? C.wb[i]
-                          : a.c * C.wb[i] + a.s * C.wb_cross[i] + ((1.0 - a.c) * C.wb_dot[i]) * C.h[2];
+    const CS& a = cs[2];                        // rotate(h_3, a, b_i), its parts kept
+    U[i] = C.prismatic[2]
+               ? C.wb[i]
+               : a.c * C.wb[i] + a.s * C.wb_cross[i] + ((1.0 - a.c) * C.wb_dot[i]) * C.h[2];
   }
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) L[3 * i + j] = dot(U[i], P[j]);

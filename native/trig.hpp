@@ -1,4 +1,5 @@
-// atan2, sin and cos for the closed-form IK kernels: inline, branch-free, within 1 ulp.
+// The closed-form IK kernels' arithmetic over lanes: atan2, sin and cos within 1 ulp, and
+// the exact rounding the 2 pi shifts use, each one formula for a double or four at once.
 //
 // libm's atan2 and sincos are calls the compiler cannot see into or overlap, and they were
 // most of a closed-form solution's time (about 80 % of the UR kernel's candidates). These
@@ -9,11 +10,11 @@
 // atan2. Their error against the correctly rounded value is at most 1 ulp over the domain
 // the kernels use (test_native_trig.py measures it against libm on millions of arguments);
 // arguments outside it (|x| >= 2^19 pi/2 for sin / cos, zero, huge, tiny, infinite or NaN
-// arguments for atan2) go to libm. Public FK, the transforms and the FK checks keep libm.
+// arguments for atan2) go to libm. The kernels queue their atan2 arguments and take them
+// four at a time (atan2_n); the batch's FK check takes its sines and cosines the same way
+// (sincos_n). Public FK, the transforms, the numerical solver and solve_ik's checks keep
+// libm.
 #pragma once
-
-// V4 arguments of always_inline functions never cross a call: the ABI note does not apply
-#pragma GCC diagnostic ignored "-Wpsabi"
 
 #include <algorithm>
 #include <cmath>
@@ -21,18 +22,8 @@
 #include <cstring>
 
 namespace dhk {
-
 namespace trig {
 
-
-// atan on |z| < 7/16: z + z^3 P(z^2), fdlibm's aT[] (s_atan.c). The constants here are
-// fdlibm's bit patterns, written as hexadecimal floating literals (exact).
-constexpr double AT0 = 0x1.555555555550dp-2, AT1 = -0x1.999999998ebc4p-3,
-             AT2 = 0x1.24924920083ffp-3, AT3 = -0x1.c71c6fe231671p-4,
-             AT4 = 0x1.745cdc54c206ep-4, AT5 = -0x1.3b0f2af749a6dp-4,
-             AT6 = 0x1.10d66a0d03d51p-4, AT7 = -0x1.dde2d52defd9ap-5,
-             AT8 = 0x1.97b4b24760debp-5, AT9 = -0x1.2b4442c6a6c2fp-5,
-             AT10 = 0x1.0ad3ae322da11p-6;
 // Both forms of each function are one template over the lane type: double (masks bool) or
 // V4 (four doubles, masks M4), so the vector results are the scalar ones bit for bit. GCC's
 // vector extension lowers V4 to AVX2 or to pairs of SSE2 instructions (the same IEEE
@@ -65,7 +56,9 @@ DHK_INLINE double bits_xor(double x, uint64_t b) {
   return x;
 }
 // x with its sign flipped where m; |x|; x with y's sign; whether x's sign bit is set.
-DHK_INLINE double negate_if(bool m, double x) { return bits_xor(x, static_cast<uint64_t>(m) << 63); }
+DHK_INLINE double negate_if(bool m, double x) {
+  return bits_xor(x, static_cast<uint64_t>(m) << 63);
+}
 DHK_INLINE V4 negate_if(M4 m, V4 x) { return (V4)((M4)x ^ (m & (int64_t)SIGN)); }
 DHK_INLINE double abs_of(double x) { return std::fabs(x); }
 DHK_INLINE V4 abs_of(V4 x) { return (V4)((M4)x & (int64_t)~SIGN); }
@@ -113,8 +106,17 @@ template <class V> DHK_INLINE V ceil_of(V x) {
 
 namespace trig {
 
+// atan on |z| < 7/16: z + z^3 P(z^2), fdlibm's aT[] (s_atan.c). The constants here are
+// fdlibm's bit patterns, written as hexadecimal floating literals (exact).
+constexpr double AT0 = 0x1.555555555550dp-2, AT1 = -0x1.999999998ebc4p-3,
+             AT2 = 0x1.24924920083ffp-3, AT3 = -0x1.c71c6fe231671p-4,
+             AT4 = 0x1.745cdc54c206ep-4, AT5 = -0x1.3b0f2af749a6dp-4,
+             AT6 = 0x1.10d66a0d03d51p-4, AT7 = -0x1.dde2d52defd9ap-5,
+             AT8 = 0x1.97b4b24760debp-5, AT9 = -0x1.2b4442c6a6c2fp-5,
+             AT10 = 0x1.0ad3ae322da11p-6;
 // atan c (hi, lo) for c = 1/2, 1 (fdlibm's atanhi, atanlo); pi/2 and pi as hi + lo.
-constexpr double ATAN_HALF_HI = 4.63647609000806093515e-01, ATAN_HALF_LO = 2.26987774529616870924e-17,
+constexpr double ATAN_HALF_HI = 4.63647609000806093515e-01,
+                 ATAN_HALF_LO = 2.26987774529616870924e-17,
                  PIO4_HI = 7.85398163397448278999e-01, PIO4_LO = 3.06161699786838301793e-17,
                  PIO2_HI = 1.57079632679489655800e+00, PIO2_LO = 6.12323399573676603587e-17,
                  PI_HI = 3.14159265358979311600e+00, PI_LO = 1.22464679914735317723e-16;
@@ -237,8 +239,9 @@ inline double cos(double x) {
 // far from 1e154 and 1e-154. Within 1 ulp of hypot.
 inline double norm2(double x, double y) { return std::sqrt(x * x + y * y); }
 
-// Four lanes at a time, on AVX2 where the CPU has it (chosen once, at load), else SSE2.
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+// Four lanes at a time, on AVX2 where the CPU has it (chosen once, at load, through an ifunc:
+// glibc's x86-64 Linux), else SSE2 (or the target's own vector instructions).
+#if defined(__x86_64__) && defined(__linux__) && (defined(__GNUC__) || defined(__clang__))
 #define DHK_CLONES __attribute__((target_clones("avx2", "default")))
 #else
 #define DHK_CLONES
