@@ -415,17 +415,55 @@ inline long rrp_spherical_wrist(const Model& M, const double* T, double theta4_f
   return k;
 }
 
-// fk_into with the sines and cosines of trig::sincos_n (within 1 ulp of libm's, all joints
-// at once): the closed forms' FK check of the answer they return.
-inline void fk_check_into(const double* q, const Model& M, double* frames) {
-  double theta[MAX_AXES], d[MAX_AXES], st[MAX_AXES], ct[MAX_AXES];
+// The end frame E (4 x 4) of q, as fk_into's last frame but with the sines and cosines of
+// trig::sincos_n (within 1 ulp of libm's, all joints at once): the batch's FK check of the
+// answer it returns. The three rows of the running product T_i^0 are the lanes of its four
+// columns, each link multiplied in as link_product_cs does row by row (the same operations
+// per lane, so the same bits).
+DHK_CLONES inline void fk_check_end(const double* q, const Model& M, double* E) {
+  using namespace trig;
+  double theta[MAX_AXES] = {}, d[MAX_AXES], st[MAX_AXES], ct[MAX_AXES];
   for (long i = 0; i < M.n; ++i) link_variables(q[i], M.row(i), theta[i], d[i]);
-  trig::sincos_n(theta, st, ct, M.n);
-  for (int k = 0; k < 16; ++k) frames[k] = (k % 5 == 0) ? 1.0 : 0.0;
-  for (long i = 0; i < M.n; ++i)
-    link_product_cs(frames + 16 * i, ct[i], st[i], d[i], M.row(i), M.modified,
-                    frames + 16 * (i + 1));
-  if (M.has_tool) affine_product(frames + 16 * M.n, M.T_tool, frames + 16 * (M.n + 1));
+  sincos_n(theta, st, ct, M.n);
+  V4 c0 = {1.0, 0.0, 0.0, 0.0}, c1 = {0.0, 1.0, 0.0, 0.0}, c2 = {0.0, 0.0, 1.0, 0.0}, c3 = {};
+  for (long i = 0; i < M.n; ++i) {
+    const double* row = M.row(i);
+    double a = row[0], ca = row[1], sa = row[2];
+    if (M.modified) {    // A = [ct -st 0 a; st ca, ct ca, -sa, -sa d; st sa, ct sa, ca, ca d]
+      V4 u = c1 * ca + c2 * sa, w = c2 * ca - c1 * sa;
+      V4 x = c0 * ct[i] + u * st[i];
+      c1 = u * ct[i] - c0 * st[i];
+      c3 = c0 * a + w * d[i] + c3;
+      c0 = x;
+      c2 = w;
+    } else {             // A = [ct, -st ca, st sa, a ct; st, ct ca, -ct sa, a st; 0 sa ca d]
+      V4 x = c0 * ct[i] + c1 * st[i], u = c1 * ct[i] - c0 * st[i];
+      V4 z = c2 * ca - u * sa;
+      c1 = u * ca + c2 * sa;
+      c3 = x * a + c2 * d[i] + c3;
+      c0 = x;
+      c2 = z;
+    }
+  }
+  double F[16];
+  for (int r = 0; r < 3; ++r) {
+    F[4 * r] = c0[r];
+    F[4 * r + 1] = c1[r];
+    F[4 * r + 2] = c2[r];
+    F[4 * r + 3] = c3[r];
+  }
+  F[12] = 0.0; F[13] = 0.0; F[14] = 0.0; F[15] = 1.0;
+  if (M.has_tool)
+    affine_product(F, M.T_tool, E);
+  else
+    std::memcpy(E, F, sizeof F);
+}
+
+// (|e_p|, |e_o|) of the pose E against Tt, as error_norms (its angle by trig::atan2).
+inline void check_errors(const double* E, const double* Tt, double& ep, double& eo) {
+  double s, c;
+  error_parts(E, Tt, ep, s, c);
+  eo = std::fabs(trig::atan2(s, c));
 }
 
 // Raw closed-form joint vectors into Q (MAX_SOLUTIONS, n) of the end pose T_0_end (tool
@@ -572,8 +610,7 @@ inline long solutions(long kind, const Model& M, const double* T_0_end, const do
 // (batches need only that one).
 inline bool best_solution(long kind, const Model& M, const double* T_0_end, const double* seed,
                           const double* lo, const double* hi, double tol_p, double tol_o,
-                          bool position_only, double* q_out, double& ep, double& eo,
-                          Scratch& s) {
+                          bool position_only, double* q_out, double& ep, double& eo) {
   long n = M.n;
   double Q[MAX_SOLUTIONS * MAX_AXES], score[MAX_SOLUTIONS];
   long order[MAX_SOLUTIONS], m = 0;
@@ -592,8 +629,9 @@ inline bool best_solution(long kind, const Model& M, const double* T_0_end, cons
   }
   if (best >= 0) {
     const double* q = Q + n * best;
-    fk_check_into(q, M, s.frames);
-    error_norms(s.frames + 16 * (M.frames() - 1), T_0_end, ep, eo);
+    double E[16];
+    fk_check_end(q, M, E);
+    check_errors(E, T_0_end, ep, eo);
     if (ep <= tol_p && (position_only || eo <= tol_o)) {
       for (long i = 0; i < n; ++i) q_out[i] = q[i];
       return true;
@@ -612,8 +650,9 @@ inline bool best_solution(long kind, const Model& M, const double* T_0_end, cons
   }
   for (long j = 0; j < m; ++j) {
     const double* q = Q + n * order[j];
-    fk_check_into(q, M, s.frames);
-    error_norms(s.frames + 16 * (M.frames() - 1), T_0_end, ep, eo);
+    double E[16];
+    fk_check_end(q, M, E);
+    check_errors(E, T_0_end, ep, eo);
     if (ep <= tol_p && (position_only || eo <= tol_o)) {
       std::copy(q, q + n, q_out);
       return true;

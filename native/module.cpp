@@ -1023,9 +1023,9 @@ PyObject* py_solutions_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs)
   const double *Tt = T.d(), *S = seeds.d(), *L = lo.d(), *H = hi.d();
   double *q = Q.d(), *e_p = ep.d(), *e_o = eo.d();
   bool* ok = found.b();
-  auto one = [&](long k, const double* seed, Scratch& s) {
+  auto one = [&](long k, const double* seed) {
     ok[k] = best_solution(kind, M, Tt + 16 * k, seed, L, H, tol_p, tol_o, position_only,
-                          q + n * k, e_p[k], e_o[k], s);
+                          q + n * k, e_p[k], e_o[k]);
     if (!ok[k]) std::copy(seed, seed + n, q + n * k);
   };
   bool done;
@@ -1033,13 +1033,11 @@ PyObject* py_solutions_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs)
     NoGil nogil(N >= 16);
     if (path) {
       done = parallel_for(N, N + 1, [&](long, long lo_, long hi_) {
-        Scratch s(M);
-        for (long k = lo_; k < hi_; ++k) one(k, k == 0 ? S : q + n * (k - 1), s);
+        for (long k = lo_; k < hi_; ++k) one(k, k == 0 ? S : q + n * (k - 1));
       });
     } else {
       done = parallel_for(N, CHAIN_MIN_PARALLEL, [&](long, long lo_, long hi_) {
-        Scratch s(M);
-        for (long k = lo_; k < hi_; ++k) one(k, S + n * k, s);
+        for (long k = lo_; k < hi_; ++k) one(k, S + n * k);
       });
     }
   }
