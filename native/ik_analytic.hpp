@@ -175,7 +175,8 @@ inline long ur(const Model& M, const double* T, double theta6_free, Table Th) {
   // atan2 arguments (Y, X): theta_1 (0, 1), theta_5 (2, 3), theta_6 (4, 5) of each theta_1;
   // per branch j = 2 theta_1 + wrist, at 6 + 4 j: theta_234, the 2R problem's azimuth, its
   // theta_3 and its lean (two_link's to_point, t2, lean)
-  double Y[22], X[22], ang[22], A5[12], A6[12], W[16];
+  double Y[24], X[24], ang[24], A5[12], A6[12], W[16];      // 22, padded to whole blocks
+  Y[22] = Y[23] = X[22] = X[23] = 1.0;
   bool wrist_singular[2];
   long rows[4] = {0, 0, 0, 0};
   for (int a = 0; a < 2; ++a) {
@@ -230,7 +231,7 @@ inline long ur(const Model& M, const double* T, double theta6_free, Table Th) {
       rows[j] = two_link_args(PX, PY, a2, a3, y + 1, x + 1);
     }
   }
-  trig::atan2_n(Y, X, ang, 22);
+  trig::atan2_n(Y, X, ang, 24);
   long k = 0;
   for (int j = 0; j < 4; ++j) {
     if (rows[j] == 0) continue;
@@ -336,11 +337,11 @@ inline long spherical_wrist(const Model& M, const double* T, double theta4_free,
   CS b{a3 / L, s3a * d4 / L};                                // beta's (cos, sin)
   // atan2 arguments (Y, X): theta_1 (0, 1); per theta_1 a, two_link's three (2 + 3 a); per
   // arm solution i of a, the wrist's three (8 + 3 (2 a + i)); beta (20)
-  double Y[21], X[21], ang[21];
+  double Y[24], X[24], ang[24];                            // 21, padded to whole blocks
   long rows[2];
   CS cs[2][2];
-  std::fill(Y, Y + 21, 1.0);                                 // unused: any in-domain pair
-  std::fill(X, X + 21, 1.0);
+  std::fill(Y, Y + 24, 1.0);                                 // unused: any in-domain pair
+  std::fill(X, X + 24, 1.0);
   Y[20] = s3a * d4; X[20] = a3;
   for (int a = 0; a < 2; ++a) {
     CS c1 = t1cs[a];
@@ -364,7 +365,7 @@ inline long spherical_wrist(const Model& M, const double* T, double theta4_free,
       zyz_args(R36, Y + 8 + 3 * (2 * a + i), X + 8 + 3 * (2 * a + i));
     }
   }
-  trig::atan2_n(Y, X, ang, 21);
+  trig::atan2_n(Y, X, ang, 24);
   double tt[2][2], beta = ang[20];
   long k = 0;
   for (int a = 0; a < 2; ++a) {

@@ -180,7 +180,11 @@ struct Atan2Queue {
     X[m] = x;
     return m++;
   }
-  void run() { trig::atan2_n(Y, X, ang, m); }
+  void run() {                          // padded to whole blocks of four
+    long w = (m + 3) / 4 * 4;
+    for (long i = m; i < w; ++i) Y[i] = X[i] = 1.0;
+    trig::atan2_n(Y, X, ang, w);
+  }
 };
 
 // (no member initializers: tables of them are built per target and filled as solved)
