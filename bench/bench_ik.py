@@ -220,7 +220,7 @@ def run(n=1000, slow=100, robots=ROBOTS, only=None):
     return '\n'.join(lines)
 
 
-def run_batch(n=10_000, repeat=5, robots=ROBOTS):
+def run_batch(n=10_000, repeat=11, robots=ROBOTS):
     """Return a markdown table: solve_ik_batch's closed form vs EAIK's IK in a Python loop."""
     lines = ['| robot (closed form) | targets | solve_ik_batch solved | per target | EAIK loop, '
              'per target (x ours) |', '|---|---|---|---|---|']
