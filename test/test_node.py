@@ -461,8 +461,13 @@ def test_sigint_stops_cleanly(rclpy_session):
     p = start_node('-r', '__ns:=/sigint')
     node = rclpy.create_node('sigint_client')
     try:
-        assert node.create_client(SolveIK, '/sigint/dh_kinematics/solve_ik').wait_for_service(
-            timeout_sec=20), 'node did not come up'
+        client = node.create_client(SolveIK, '/sigint/dh_kinematics/solve_ik')
+        assert client.wait_for_service(timeout_sec=20), 'node did not come up'
+        # an answer, not just a discovered service: the node has finished starting and spins
+        # (a SIGINT during its constructor ends it before it has anything to account for)
+        q = (ROBOT.lower + ROBOT.upper) / 2
+        res = call(node, client, _ik_request(kin.end_pose(ROBOT, q)), timeout=30)
+        assert len(res.solution.position) == ROBOT.n
     finally:
         node.destroy_node()
     code, out, err = stop(p)
