@@ -263,7 +263,8 @@ inline void zyz_args(const double* R, double* Y, double* X) {
   Y[2] = cf * R[3] - sf * R[0]; X[2] = cf * R[4] - sf * R[1];
 }
 
-// R^T B of 3 x 3 blocks: P's rows p (stride sp) and B's (stride sb) into out (3 x 3).
+// P^T B of 3 x 3 blocks (P's rows sp apart, B's sb apart: 3 for a rotation, 4 for a
+// transform's) into out (3 x 3).
 inline void transpose_product(const double* P, long sp, const double* B, long sb, double* out) {
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c)
@@ -460,7 +461,7 @@ DHK_CLONES inline void fk_check_end(const double* q, const Model& M, double* E) 
     std::memcpy(E, F, sizeof F);
 }
 
-// (|e_p|, |e_o|) of the pose E against Tt, as error_norms (its angle by trig::atan2).
+// (|e_p|, |e_o|) of the pose E against Tt, as pose_error_into's (its angle by trig::atan2).
 inline void check_errors(const double* E, const double* Tt, double& ep, double& eo) {
   double s, c;
   error_parts(E, Tt, ep, s, c);

@@ -107,13 +107,6 @@ inline void error_parts(const double* T, const double* Tt, double& ep, double& s
   ep = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
 }
 
-// (|e_p|, |e_o|) of the pose T against Tt: pose_error_into's, without the error vector.
-inline void error_norms(const double* T, const double* Tt, double& ep, double& eo) {
-  double s, c;
-  error_parts(T, Tt, ep, s, c);
-  eo = std::fabs(std::atan2(s, c));
-}
-
 // atan2(s, c) <= tol for s >= 0, mostly without the atan2: atan x <= x, so s <= c tol with
 // c > 0 is enough (where it is not, atan2 decides).
 inline bool within_angle(double s, double c, double tol) {

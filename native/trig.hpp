@@ -81,7 +81,6 @@ DHK_INLINE V4 load4(const double* p) {
   V4 v = {p[0], p[1], p[2], p[3]};
   return v;
 }
-DHK_INLINE void store4(double* p, V4 v) { std::memcpy(p, &v, sizeof v); }
 DHK_INLINE bool all_of(M4 m) { return (m[0] & m[1] & m[2] & m[3]) != 0; }
 
 }  // namespace trig
@@ -220,18 +219,6 @@ inline void sincos(double x, double& s, double& c) {
     s = std::sin(x);
     c = std::cos(x);
   }
-}
-
-inline double sin(double x) {
-  double s, c;
-  sincos(x, s, c);
-  return s;
-}
-
-inline double cos(double x) {
-  double s, c;
-  sincos(x, s, c);
-  return c;
 }
 
 // |(x, y)| without std::hypot's guard against overflow and underflow (a call, and a fifth
