@@ -1001,48 +1001,68 @@ PyObject* py_free_search(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
 
 // For each target k of T (N, 4, 4): the best closed-form solution within the limits
 // (closest to seeds[k], or with path to the previous answer), whether there is one, and its
-// FK errors |e_p|, |e_o| (inf where there is none).
+// FK errors |e_p|, |e_o| (inf where there is none). seeds (N, n), or (1, n): one for all.
+// With check_tol > 0 each target is also checked as transform_ok(T_k, check_tol) in its own
+// thread (the caller's check_transform, without a pass of its own); the last result is the
+// first target that fails it, or -1 (that target is not solved: the caller raises).
 PyObject* py_solutions_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   const char* fn = "solutions_batch";
   Arr seeds, packed, T, lo, hi, Q, found, ep, eo;
   Model M;
   int64_t kind;
-  double tol_p, tol_o;
+  double tol_p, tol_o, check_tol;
   bool position_only, path;
-  if (!nargs_is(fn, nargs, 10) || !take_f64(args[3], {-1, -1}, fn, "seeds", seeds)) return nullptr;
-  long N = seeds.dim(0), n = seeds.dim(1);
+  if (!nargs_is(fn, nargs, 11) || !take_f64(args[3], {-1, -1}, fn, "seeds", seeds) ||
+      !take_f64(args[2], {-1, 4, 4}, fn, "T", T))
+    return nullptr;
+  long N = T.dim(0), n = seeds.dim(1);
+  if (seeds.dim(0) != N && seeds.dim(0) != 1)
+    return PyErr_Format(PyExc_ValueError, "%s: seeds: expected %ld rows or 1, got %ld", fn, N,
+                        seeds.dim(0));
   if (!take_family(args[0], n, fn, kind, -1) || !take_model(args[1], n, fn, packed, M) ||
-      !take_f64(args[2], {N, 4, 4}, fn, "T", T) || !take_f64(args[4], {n}, fn, "lo", lo) ||
+      !take_f64(args[4], {n}, fn, "lo", lo) ||
       !take_f64(args[5], {n}, fn, "hi", hi) || !take_double(args[6], fn, "tol_p", tol_p) ||
       !take_double(args[7], fn, "tol_o", tol_o) ||
       !take_bool(args[8], fn, "position_only", position_only) ||
-      !take_bool(args[9], fn, "path", path) || !new_array({N, n}, NPY_DOUBLE, Q) ||
+      !take_bool(args[9], fn, "path", path) ||
+      !take_double(args[10], fn, "check_tol", check_tol) || !new_array({N, n}, NPY_DOUBLE, Q) ||
       !new_array({N}, NPY_BOOL, found) || !new_array({N}, NPY_DOUBLE, ep) ||
       !new_array({N}, NPY_DOUBLE, eo))
     return nullptr;
   const double *Tt = T.d(), *S = seeds.d(), *L = lo.d(), *H = hi.d();
   double *q = Q.d(), *e_p = ep.d(), *e_o = eo.d();
   bool* ok = found.b();
-  auto one = [&](long k, const double* seed) {
-    ok[k] = best_solution(kind, M, Tt + 16 * k, seed, L, H, tol_p, tol_o, position_only,
-                          q + n * k, e_p[k], e_o[k]);
+  long seed_step = seeds.dim(0) == 1 ? 0 : n, first[MAX_CHUNKS];
+  std::fill(first, first + MAX_CHUNKS, N);
+  // false for a target that fails the check (the chunk's first such is recorded)
+  auto one = [&](long c, long k, const double* seed) {
+    if (check_tol > 0.0 && !transform_ok(m4(Tt + 16 * k), check_tol)) {
+      first[c] = std::min(first[c], k);
+      ok[k] = false;
+      e_p[k] = e_o[k] = INF;
+    } else {
+      ok[k] = best_solution(kind, M, Tt + 16 * k, seed, L, H, tol_p, tol_o, position_only,
+                            q + n * k, e_p[k], e_o[k]);
+    }
     if (!ok[k]) std::copy(seed, seed + n, q + n * k);
   };
   bool done;
   {
     NoGil nogil(N >= 16);
     if (path) {
-      done = parallel_for(N, N + 1, [&](long, long lo_, long hi_) {
-        for (long k = lo_; k < hi_; ++k) one(k, k == 0 ? S : q + n * (k - 1));
+      done = parallel_for(N, N + 1, [&](long c, long lo_, long hi_) {
+        for (long k = lo_; k < hi_; ++k) one(c, k, k == 0 ? S : q + n * (k - 1));
       });
     } else {
-      done = parallel_for(N, CHAIN_MIN_PARALLEL, [&](long, long lo_, long hi_) {
-        for (long k = lo_; k < hi_; ++k) one(k, S + n * k);
+      done = parallel_for(N, CHAIN_MIN_PARALLEL, [&](long c, long lo_, long hi_) {
+        for (long k = lo_; k < hi_; ++k) one(c, k, S + seed_step * k);
       });
     }
   }
   if (!done) return out_of_memory(fn);
-  return tuple_of({Q.release(), found.release(), ep.release(), eo.release()});
+  long bad = *std::min_element(first, first + MAX_CHUNKS);
+  return tuple_of({Q.release(), found.release(), ep.release(), eo.release(),
+                   PyLong_FromLong(bad < N ? bad : -1)});
 }
 
 // -- pre-serialized messages ---------------------------------------------------------------
@@ -1126,8 +1146,9 @@ PyMethodDef methods[] = {
     FAST(free_search, "(kind, packed, T, seed, lo, hi, tol_p, tol_o, position_only, "
                       "free_index, values, budget) -> first value index with a solution, -1 "
                       "(none), -2 (out of time)"),
-    FAST(solutions_batch, "(kind, packed, T (N, 4, 4), seeds (N, n), lo, hi, tol_p, tol_o, "
-                          "position_only, path) -> (Q (N, n), found (N,), |e_p|, |e_o|)"),
+    FAST(solutions_batch, "(kind, packed, T (N, 4, 4), seeds (N or 1, n), lo, hi, tol_p, tol_o, "
+                          "position_only, path, check_tol) -> (Q (N, n), found (N,), |e_p|, "
+                          "|e_o|, first bad target or -1)"),
     FAST(patched, "(template, row_at, rows, values, stamp_at, sec, nanosec) -> bytes"),
     FAST(num_threads, "() -> threads a large batch is split over"),
     {nullptr, nullptr, 0, nullptr}};

@@ -33,11 +33,17 @@ inline bool all_finite(const double* x, long n) {
   return true;
 }
 
-// True if R is finite, orthonormal within tol and has det >= 0.
-inline bool rotation_ok(CMat R, double tol) {
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j)
-      if (!std::isfinite(R(i, j))) return false;
+// Whether every entry of the r x c block of M is finite, without a branch per entry:
+// x - x is 0 for a finite x, NaN for an infinite or NaN one.
+inline bool block_finite(CMat M, int r, int c) {
+  double z = 0.0;
+  for (int i = 0; i < r; ++i)
+    for (int j = 0; j < c; ++j) z += M(i, j) - M(i, j);
+  return z == 0.0;
+}
+
+// rotation_ok for a block already known to be finite.
+inline bool finite_rotation_ok(CMat R, double tol) {
   for (int i = 0; i < 3; ++i)
     for (int j = i; j < 3; ++j) {
       double s = R(0, i) * R(0, j) + R(1, i) * R(1, j) + R(2, i) * R(2, j);
@@ -47,6 +53,11 @@ inline bool rotation_ok(CMat R, double tol) {
                 - R(0, 1) * (R(1, 0) * R(2, 2) - R(1, 2) * R(2, 0))
                 + R(0, 2) * (R(1, 0) * R(2, 1) - R(1, 1) * R(2, 0)));
   return det >= 0.0;
+}
+
+// True if R is finite, orthonormal within tol and has det >= 0.
+inline bool rotation_ok(CMat R, double tol) {
+  return block_finite(R, 3, 3) && finite_rotation_ok(R, tol);
 }
 
 // x, y, z, w of R (Shepperd's branch on the largest of trace and diagonal), canonical sign:
@@ -175,11 +186,9 @@ inline void invert_transform(CMat T, Mat out) {
 }
 
 inline bool transform_ok(CMat T, double tol) {
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c)
-      if (!std::isfinite(T(r, c))) return false;
-  return (std::fabs(T(3, 0)) <= tol && std::fabs(T(3, 1)) <= tol && std::fabs(T(3, 2)) <= tol
-          && std::fabs(T(3, 3) - 1.0) <= tol && rotation_ok(T, tol));
+  return block_finite(T, 4, 4) && std::fabs(T(3, 0)) <= tol && std::fabs(T(3, 1)) <= tol &&
+         std::fabs(T(3, 2)) <= tol && std::fabs(T(3, 3) - 1.0) <= tol &&
+         finite_rotation_ok(T, tol);
 }
 
 }  // namespace dhk

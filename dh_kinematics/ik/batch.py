@@ -12,7 +12,7 @@ from .numeric import check_positive
 from .result import DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_POSITION_TOLERANCE
 from .. import _native as _k
 from ..robot import Robot
-from ..transforms.validation import as_array, check_transform
+from ..transforms.validation import as_array, check_transform, ORTHONORMALITY_TOL
 
 
 @dataclass
@@ -56,7 +56,14 @@ def solve_ik_batch(robot: Robot, T_0_targets: ArrayLike, seeds: Optional[ArrayLi
         Seed of the random restarts (results are reproducible).
 
     """
-    T = check_transform(T_0_targets, 'targets')
+    kind = structure(robot)
+    T = T_0_targets
+    # a float64 (N, 4, 4) batch for a closed form is checked by the compiled call itself,
+    # target by target on its threads (check_transform then only words the error)
+    in_kernel = kind is not None and isinstance(T, np.ndarray) and T.dtype == np.float64 and \
+        T.ndim == 3 and T.shape[1:] == (4, 4)
+    if not in_kernel:
+        T = check_transform(T, 'targets')
     if T.ndim != 3:
         raise ValueError(f'targets: expected shape (N, 4, 4), got {T.shape}')
     check_positive(position_tolerance=position_tolerance,
@@ -64,23 +71,29 @@ def solve_ik_batch(robot: Robot, T_0_targets: ArrayLike, seeds: Optional[ArrayLi
     N = T.shape[0]
     lo, hi = robot.lower, robot.upper
     if seeds is None:
-        Q0 = np.broadcast_to(robot.q_middle, (N, robot.n))
+        Q0 = robot.q_middle[None, :]
     else:
         Q0 = robot.check_joint_vector(as_array(seeds, 'seeds', (robot.n,)), 'seeds')
-        Q0 = np.broadcast_to(Q0, (N, robot.n))
-    Q0, T = np.ascontiguousarray(Q0, dtype=float), np.ascontiguousarray(T)
+        Q0 = Q0.reshape(-1, robot.n)
+    # one seed for all is passed as one row; the numerical solver's rows are taken from it
+    Q0 = np.ascontiguousarray(Q0 if len(Q0) == 1 else np.broadcast_to(Q0, (N, robot.n)),
+                              dtype=float)
+    T = np.ascontiguousarray(T)
     args = (lo, hi, float(position_tolerance), float(orientation_tolerance), bool(position_only))
-    kind = structure(robot)
     if kind is not None:                 # every target's closed form, in one compiled call
-        Q, ok, ep, eo = _k.solutions_batch(family(kind).code, robot.kernel_pack, T, Q0, *args,
-                                           bool(path))
+        Q, ok, ep, eo, bad = _k.solutions_batch(family(kind).code, robot.kernel_pack, T, Q0,
+                                                *args, bool(path),
+                                                ORTHONORMALITY_TOL if in_kernel else 0.0)
+        if bad >= 0:
+            check_transform(T, 'targets')          # raises, naming the first bad target
         rest = np.flatnonzero(~ok)
     else:
         Q, rest = None, np.arange(N)
     if len(rest):
         w = np.ones(6)
         w[3:] = 0.0 if position_only else 1.0
-        Qn, epn, eon, okn = _k.lm_batch(np.ascontiguousarray(Q0[rest]), robot.kernel_pack,
+        Qn, epn, eon, okn = _k.lm_batch(np.ascontiguousarray(np.broadcast_to(Q0, (N, robot.n))
+                                                             [rest]), robot.kernel_pack,
                                         np.ascontiguousarray(T[rest]), lo, hi, w, *args[2:],
                                         int(max_iterations), int(restarts), int(seed),
                                         bool(path) and kind is None)
