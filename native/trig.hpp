@@ -228,10 +228,13 @@ inline double norm2(double x, double y) { return std::sqrt(x * x + y * y); }
 
 // Four lanes at a time, on AVX2 where the CPU has it (chosen once, at load, through an ifunc:
 // glibc's x86-64 Linux), else SSE2 (or the target's own vector instructions).
+// (A build may define DHK_CLONES itself: empty for the baseline instructions alone.)
+#ifndef DHK_CLONES
 #if defined(__x86_64__) && defined(__GLIBC__) && (defined(__GNUC__) || defined(__clang__))
 #define DHK_CLONES __attribute__((target_clones("avx2", "default")))
 #else
 #define DHK_CLONES
+#endif
 #endif
 
 // The four lanes at p + i: read whole where all are there, else padded with `pad` (a
