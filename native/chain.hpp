@@ -79,27 +79,42 @@ inline void affine_product(const double* __restrict P, const double* __restrict 
 // out = P A_i(q) without forming A_i: the products of eq. 3.10 (or the modified form) written
 // out per row, a third fewer operations than dh_matrix then affine_product. out must not
 // alias P.
+// One row (p0, p1, p2, p3) of P times A_i, in place, theta given by (ct, st) and the link's
+// offset d (d + q if prismatic). Lane type as trig's: a double (link_product_cs, row by row)
+// or the three rows at once (fk_check_end), the same operations either way.
+template <class V>
+DHK_INLINE void link_step(V& p0, V& p1, V& p2, V& p3, double ct, double st, double d,
+                          const double* __restrict row, bool modified) {
+  double a = row[0], ca = row[1], sa = row[2];
+  if (modified) {      // A = [ct -st 0 a; st ca, ct ca, -sa, -sa d; st sa, ct sa, ca, ca d]
+    V u = p1 * ca + p2 * sa, w = p2 * ca - p1 * sa;
+    V x = p0 * ct + u * st;
+    p1 = u * ct - p0 * st;
+    p3 = p0 * a + w * d + p3;
+    p0 = x;
+    p2 = w;
+  } else {             // A = [ct, -st ca, st sa, a ct; st, ct ca, -ct sa, a st; 0 sa ca d]
+    V x = p0 * ct + p1 * st, u = p1 * ct - p0 * st;
+    V z = p2 * ca - u * sa;
+    p1 = u * ca + p2 * sa;
+    p3 = x * a + p2 * d + p3;
+    p0 = x;
+    p2 = z;
+  }
+}
+
 // link_product with theta given by (ct, st) and the link's offset d (d + q if prismatic).
 inline void link_product_cs(const double* __restrict P, double ct, double st, double d,
                             const double* __restrict row, bool modified,
                             double* __restrict out) {
-  double a = row[0], ca = row[1], sa = row[2];
   for (int r = 0; r < 3; ++r) {
     double p0 = P[4 * r], p1 = P[4 * r + 1], p2 = P[4 * r + 2], p3 = P[4 * r + 3];
+    link_step(p0, p1, p2, p3, ct, st, d, row, modified);
     double* o = out + 4 * r;
-    if (modified) {      // A = [ct -st 0 a; st ca, ct ca, -sa, -sa d; st sa, ct sa, ca, ca d]
-      double u = p1 * ca + p2 * sa, w = p2 * ca - p1 * sa;
-      o[0] = p0 * ct + u * st;
-      o[1] = u * ct - p0 * st;
-      o[2] = w;
-      o[3] = p0 * a + w * d + p3;
-    } else {             // A = [ct, -st ca, st sa, a ct; st, ct ca, -ct sa, a st; 0 sa ca d]
-      double x = p0 * ct + p1 * st, u = p1 * ct - p0 * st;
-      o[0] = x;
-      o[1] = u * ca + p2 * sa;
-      o[2] = p2 * ca - u * sa;
-      o[3] = x * a + p2 * d + p3;
-    }
+    o[0] = p0;
+    o[1] = p1;
+    o[2] = p2;
+    o[3] = p3;
   }
   out[12] = 0.0; out[13] = 0.0; out[14] = 0.0; out[15] = 1.0;
 }

@@ -420,33 +420,16 @@ inline long rrp_spherical_wrist(const Model& M, const double* T, double theta4_f
 // The end frame E (4 x 4) of q, as fk_into's last frame but with the sines and cosines of
 // trig::sincos_n (within 1 ulp of libm's, all joints at once): the batch's FK check of the
 // answer it returns. The three rows of the running product T_i^0 are the lanes of its four
-// columns, each link multiplied in as link_product_cs does row by row (the same operations
-// per lane, so the same bits).
+// columns, each link multiplied in by link_step, which link_product_cs applies row by row
+// (so the same bits).
 DHK_CLONES inline void fk_check_end(const double* q, const Model& M, double* E) {
   using namespace trig;
   double theta[MAX_AXES] = {}, d[MAX_AXES], st[MAX_AXES], ct[MAX_AXES];
   for (long i = 0; i < M.n; ++i) link_variables(q[i], M.row(i), theta[i], d[i]);
   sincos_n(theta, st, ct, M.n);
   V4 c0 = {1.0, 0.0, 0.0, 0.0}, c1 = {0.0, 1.0, 0.0, 0.0}, c2 = {0.0, 0.0, 1.0, 0.0}, c3 = {};
-  for (long i = 0; i < M.n; ++i) {
-    const double* row = M.row(i);
-    double a = row[0], ca = row[1], sa = row[2];
-    if (M.modified) {    // A = [ct -st 0 a; st ca, ct ca, -sa, -sa d; st sa, ct sa, ca, ca d]
-      V4 u = c1 * ca + c2 * sa, w = c2 * ca - c1 * sa;
-      V4 x = c0 * ct[i] + u * st[i];
-      c1 = u * ct[i] - c0 * st[i];
-      c3 = c0 * a + w * d[i] + c3;
-      c0 = x;
-      c2 = w;
-    } else {             // A = [ct, -st ca, st sa, a ct; st, ct ca, -ct sa, a st; 0 sa ca d]
-      V4 x = c0 * ct[i] + c1 * st[i], u = c1 * ct[i] - c0 * st[i];
-      V4 z = c2 * ca - u * sa;
-      c1 = u * ca + c2 * sa;
-      c3 = x * a + c2 * d[i] + c3;
-      c0 = x;
-      c2 = z;
-    }
-  }
+  for (long i = 0; i < M.n; ++i)
+    link_step(c0, c1, c2, c3, ct[i], st[i], d[i], M.row(i), M.modified);
   double F[16];
   for (int r = 0; r < 3; ++r) {
     F[4 * r] = c0[r];
