@@ -60,18 +60,8 @@ DHK_CLONES inline void joint_values_of(double* Q, long k, const Model& M, bool d
     bool prismatic = M.prismatic(i);
     double off = dh ? param(M, i, prismatic ? 3 : 4) : 0.0;
     for (long b = 0; b < k; b += 4) {
-      double* q = Q + b * n + i;
-      V4 t;
-      if (b + 4 <= k) {
-        t = V4{q[0], q[n], q[2 * n], q[3 * n]};
-      } else {
-        double e[4];
-        for (long j = 0; j < 4; ++j) e[j] = b + j < k ? q[j * n] : 0.0;
-        t = V4{e[0], e[1], e[2], e[3]};
-      }
-      t = t - off;
-      if (!prismatic) t = wrap_angle(t);
-      for (long j = 0; j < 4 && b + j < k; ++j) q[j * n] = t[j];
+      V4 t = lanes(Q + i, b, k, 0.0, n) - off;
+      put_lanes(Q + i, b, k, prismatic ? t : wrap_angle(t), n);
     }
   }
 }

@@ -186,17 +186,21 @@ DHK_INLINE Mask shift_lane(V v, V seed, V lo, V hi, Mask prismatic, V& w, V& nea
   return (v - v == 0.0) & (k_lo <= k_hi) & (fits | !prismatic);             // v - v: finite
 }
 
+// Whether v, within [lo, hi] and within pi of the seed, needs no 2 pi shift: k = 0 is then
+// the nearest turn (round_even(x) = 0 for |x| <= 1/2) and in the limits, so shift_lane gives
+// v itself (w = near = v, valid). Lanes as shift_lane's.
+template <class V> DHK_INLINE auto stays_put(V v, double seed, double lo, double hi) {
+  return (lo <= v) & (v <= hi) & (trig::abs_of(seed - v) <= M_PI);
+}
+
 // The closed forms' shift, without a data-dependent branch: each revolute joint of q by the
 // multiple of 2 pi that puts it within [lo, hi] nearest the seed, and true; or, when some
 // joint has no such shift (or is not finite), each just nearest the seed, and false.
 inline bool shift_into_limits(double* q, const double* seed, const double* lo, const double* hi,
                               const Model& M) {
-  // Most candidates need no shift: within the limits and within pi of the seed, k = 0 is the
-  // nearest turn (round_even(x) = 0 for |x| <= 1/2) and in the limits, so q stays as it is,
-  // exactly what the loop below would give.
+  // most candidates need no shift (stays_put: exactly what the loop below would give)
   bool unshifted = true;
-  for (long i = 0; i < M.n; ++i)
-    unshifted &= (lo[i] <= q[i]) & (q[i] <= hi[i]) & (std::fabs(seed[i] - q[i]) <= M_PI);
+  for (long i = 0; i < M.n; ++i) unshifted &= stays_put(q[i], seed[i], lo[i], hi[i]);
   if (unshifted) return true;
   double near[MAX_JOINTS_SHIFTED], w[MAX_JOINTS_SHIFTED];
   bool all = true;
@@ -219,14 +223,8 @@ DHK_CLONES inline void shift_rows_into_limits(double* Q, long k, const double* s
   M4 yes = V4{} == V4{}, unshifted = yes, ok[B], stays[MAX_JOINTS_SHIFTED][B];
   for (long i = 0; i < n; ++i)
     for (long b = 0; b < blocks; ++b) {
-      // the column's values one by one (padded with the seed): a vector load of values just
-      // stored one by one would wait for them to leave the store buffer
-      double e[4];
-      for (long j = 0; j < 4; ++j) e[j] = 4 * b + j < k ? Q[(4 * b + j) * n + i] : seed[i];
-      V4 v = {e[0], e[1], e[2], e[3]};
-      col[i][b] = v;
-      // as in shift_into_limits: within the limits and within pi of the seed, v stays
-      stays[i][b] = (lo[i] <= v) & (v <= hi[i]) & (abs_of(seed[i] - v) <= M_PI);
+      col[i][b] = lanes(Q + i, 4 * b, k, seed[i], n);      // padded with the seed
+      stays[i][b] = stays_put(col[i][b], seed[i], lo[i], hi[i]);
       unshifted &= stays[i][b];
     }
   if (all_of(unshifted)) {
@@ -237,16 +235,15 @@ DHK_CLONES inline void shift_rows_into_limits(double* Q, long k, const double* s
   for (long i = 0; i < n; ++i) {
     M4 prismatic = splat<V4>(M.prismatic(i) ? 1.0 : 0.0) != 0.0;
     for (long b = 0; b < blocks; ++b) {
-      if (all_of(stays[i][b])) continue;   // the formula's answer too: w = near = v, valid
+      if (all_of(stays[i][b])) continue;   // stays_put: the formula's answer is v
       ok[b] &= shift_lane(col[i][b], splat<V4>(seed[i]), splat<V4>(lo[i]), splat<V4>(hi[i]),
                           prismatic, w[i][b], near[i][b]);
     }
   }
   for (long i = 0; i < n; ++i)
     for (long b = 0; b < blocks; ++b) {
-      if (all_of(stays[i][b])) continue;          // w = near = v: q as it is
-      V4 f = sel(ok[b], w[i][b], near[i][b]);
-      for (long j = 0; j < 4 && 4 * b + j < k; ++j) Q[(4 * b + j) * n + i] = f[j];
+      if (all_of(stays[i][b])) continue;          // q as it is
+      put_lanes(Q + i, 4 * b, k, sel(ok[b], w[i][b], near[i][b]), n);
     }
   for (long c = 0; c < k; ++c) inside[c] = ok[c / 4][c % 4] != 0;
 }

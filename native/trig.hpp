@@ -75,12 +75,6 @@ DHK_INLINE double min_of(double a, double b) { return std::min(a, b); }
 DHK_INLINE double max_of(double a, double b) { return std::max(a, b); }
 DHK_INLINE V4 min_of(V4 a, V4 b) { return sel(b < a, b, a); }
 DHK_INLINE V4 max_of(V4 a, V4 b) { return sel(a < b, b, a); }
-// Four doubles, read one by one: the callers mostly just stored them one by one, and a wide
-// load of narrower stores still in the store buffer waits for them to drain.
-DHK_INLINE V4 load4(const double* p) {
-  V4 v = {p[0], p[1], p[2], p[3]};
-  return v;
-}
 DHK_INLINE bool all_of(M4 m) { return (m[0] & m[1] & m[2] & m[3]) != 0; }
 
 }  // namespace trig
@@ -147,9 +141,9 @@ template <class V> DHK_INLINE V atan2_core(V y, V x) {
 
 // Whether atan2_core serves (y, x): also false for NaN. Zeros, infinities and extreme
 // ratios are rare; libm keeps its rules for them.
-DHK_INLINE bool atan2_in_domain(double y, double x) {
-  double ax = std::fabs(x), ay = std::fabs(y);
-  return ax <= 0x1p+1000 && ay <= 0x1p+1000 && std::max(ax, ay) >= 0x1p-1000;
+template <class V> DHK_INLINE auto atan2_in_domain(V y, V x) {
+  V ax = abs_of(x), ay = abs_of(y);
+  return (ax <= 0x1p+1000) & (ay <= 0x1p+1000) & ((ax >= 0x1p-1000) | (ay >= 0x1p-1000));
 }
 
 // atan2(y, x), within 1 ulp.
@@ -237,23 +231,26 @@ inline double norm2(double x, double y) { return std::sqrt(x * x + y * y); }
 #endif
 #endif
 
-// The four lanes at p + i: read whole where all are there, else padded with `pad` (a
-// partial block at the end of the array).
-DHK_INLINE V4 lanes(const double* p, long i, long n, double pad) {
-  if (i + 4 <= n) return load4(p + i);
-  double e[4];
-  for (long j = 0; j < 4; ++j) e[j] = i + j < n ? p[i + j] : pad;
-  return V4{e[0], e[1], e[2], e[3]};
+// Elements i .. i + 3 of an array of n, `stride` doubles apart (a table's column), as four
+// lanes: read one by one (the callers mostly just stored them one by one, and a wide load of
+// narrower stores still in the store buffer waits for them to drain), padded with `pad` past
+// the end; put_lanes writes back those within the array.
+DHK_INLINE V4 lanes(const double* p, long i, long n, double pad, long stride = 1) {
+  const double* e = p + i * stride;
+  if (i + 4 <= n) return V4{e[0], e[stride], e[2 * stride], e[3 * stride]};
+  double f[4];
+  for (long j = 0; j < 4; ++j) f[j] = i + j < n ? e[j * stride] : pad;
+  return V4{f[0], f[1], f[2], f[3]};
 }
-DHK_INLINE void put_lanes(double* p, long i, long n, V4 v) {
-  for (long j = 0; j < 4 && i + j < n; ++j) p[i + j] = v[j];
+DHK_INLINE void put_lanes(double* p, long i, long n, V4 v, long stride = 1) {
+  for (long j = 0; j < 4 && i + j < n; ++j) p[(i + j) * stride] = v[j];
 }
 
 // out[i] = atan2(y[i], x[i]) for i < n, as atan2 (bit for bit).
 DHK_CLONES inline void atan2_n(const double* y, const double* x, double* out, long n) {
   for (long i = 0; i < n; i += 4) {
-    V4 vy = lanes(y, i, n, 1.0), vx = lanes(x, i, n, 1.0), ax = abs_of(vx), ay = abs_of(vy);
-    if (all_of((ax <= 0x1p+1000) & (ay <= 0x1p+1000) & ((ax >= 0x1p-1000) | (ay >= 0x1p-1000))))
+    V4 vy = lanes(y, i, n, 1.0), vx = lanes(x, i, n, 1.0);
+    if (all_of(atan2_in_domain(vy, vx)))
       put_lanes(out, i, n, atan2_core(vy, vx));
     else
       for (long j = i; j < i + 4 && j < n; ++j) out[j] = atan2(y[j], x[j]);
