@@ -588,51 +588,39 @@ inline bool best_solution(long kind, const Model& M, const double* T_0_end, cons
                           bool position_only, double* q_out, double& ep, double& eo) {
   long n = M.n;
   double Q[MAX_SOLUTIONS * MAX_AXES], score[MAX_SOLUTIONS];
-  long order[MAX_SOLUTIONS], m = 0;
-  long k = candidates(kind, M, T_0_end, seed, Q);
   bool inside[MAX_SOLUTIONS];
+  long k = candidates(kind, M, T_0_end, seed, Q);
   shift_rows_into_limits(Q, k, seed, lo, hi, M, inside);
+  auto answer = [&](long c) {            // candidate c, if it passes its FK check
+    const double* q = Q + n * c;
+    double E[16];
+    fk_check_end(q, M, E);
+    check_errors(E, T_0_end, ep, eo);
+    if (!(ep <= tol_p && (position_only || eo <= tol_o))) return false;
+    for (long i = 0; i < n; ++i) q_out[i] = q[i];
+    return true;
+  };
   // the closest first, without sorting: it is almost always the answer (the first of the
-  // order below; among equal scores the first candidate, as the stable sort)
+  // order below; among equal scores the first candidate, as a stable sort)
   long best = -1;
-  double best_score = INF;
+  double best_score = INF;                // score[best], kept apart for a branch-free loop
   for (long c = 0; c < k; ++c) {
-    double sc = solution_score(Q + n * c, seed, lo, hi, n, false);
+    double sc = score[c] = solution_score(Q + n * c, seed, lo, hi, n, false);
     bool better = inside[c] && sc < best_score;
     best = better ? c : best;
     best_score = trig::sel(better, sc, best_score);
   }
-  if (best >= 0) {
-    const double* q = Q + n * best;
-    double E[16];
-    fk_check_end(q, M, E);
-    check_errors(E, T_0_end, ep, eo);
-    if (ep <= tol_p && (position_only || eo <= tol_o)) {
-      for (long i = 0; i < n; ++i) q_out[i] = q[i];
-      return true;
-    }
-  }
+  if (best >= 0 && answer(best)) return true;
+  // it failed its check: the others within the limits, closest first
+  long order[MAX_SOLUTIONS], m = 0;
   for (long c = 0; c < k; ++c) {
-    if (!inside[c]) continue;
-    double sc = solution_score(Q + n * c, seed, lo, hi, n, false);
+    if (!inside[c] || c == best) continue;
     long j = m++;
-    for (; j > 0 && score[j - 1] > sc; --j) {
-      score[j] = score[j - 1];
-      order[j] = order[j - 1];
-    }
-    score[j] = sc;
+    for (; j > 0 && score[order[j - 1]] > score[c]; --j) order[j] = order[j - 1];
     order[j] = c;
   }
-  for (long j = 0; j < m; ++j) {
-    const double* q = Q + n * order[j];
-    double E[16];
-    fk_check_end(q, M, E);
-    check_errors(E, T_0_end, ep, eo);
-    if (ep <= tol_p && (position_only || eo <= tol_o)) {
-      std::copy(q, q + n, q_out);
-      return true;
-    }
-  }
+  for (long j = 0; j < m; ++j)
+    if (answer(order[j])) return true;
   ep = eo = INF;
   return false;
 }
