@@ -301,14 +301,6 @@ inline void T03(const Model& M, Table Th, long k, double* out) {
   affine_product(C, A, out);
 }
 
-// The rotation R_{z,theta} R_{x,alpha} (3 x 3) of a standard A_i (eq. 3.10), theta by (cos, sin).
-inline void link_rotation(CS t, const double* row, double* R) {
-  double ca = row[1], sa = row[2];
-  R[0] = t.c; R[1] = -t.s * ca; R[2] = t.s * sa;
-  R[3] = t.s; R[4] = t.c * ca;  R[5] = -t.c * sa;
-  R[6] = 0.0; R[7] = sa;        R[8] = ca;
-}
-
 // PUMA- and industrial-type arm: wrist centre -> theta_1, then a 2R problem in frame 1. The
 // wrist centre p (relative to o_0 + d_1 z_0) has p . z_1 = d_2 + d_3 (the lateral offset,
 // which o_1 does not change), giving theta_1; in frame 1, whose origin is a_1 along x_1 (the
@@ -341,18 +333,15 @@ inline long spherical_wrist(const Model& M, const double* T, double theta4_free,
     double PY = s1a * pz;                                    // p . y_1, y_1 = (0, 0, s1a)
     rows[a] = two_link_args(PX, PY, a2, L, Y + 2 + 3 * a, X + 2 + 3 * a, cs);
     // R_6^3 = (R_2^1 R_3^2)^T (R_1^0^T R_6^0), the second factor shared by both elbows
-    double R1[9], R12[9], R23[9], G[9], W[9], R36[9];
-    link_rotation(c1, M.row(0), R1);
-    transpose_product(R1, 3, T, 4, W);
+    double A1[12], A2[12], A3[12], T13[16], W[9], R36[9];
+    dh_matrix_cs(c1.c, c1.s, param(M, 0, 3), M.row(0), A1);
+    transpose_product(A1, 4, T, 4, W);
     for (long i = 0; i < rows[a]; ++i) {
       CS c3{b.c * cs[i][1].c - b.s * cs[i][1].s, b.s * cs[i][1].c + b.c * cs[i][1].s};
-      link_rotation(cs[i][0], M.row(1), R12);
-      link_rotation(c3, M.row(2), R23);
-      for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c)
-          G[3 * r + c] = R12[3 * r] * R23[c] + R12[3 * r + 1] * R23[3 + c] +
-                         R12[3 * r + 2] * R23[6 + c];
-      transpose_product(G, 3, W, 3, R36);
+      dh_matrix_cs(cs[i][0].c, cs[i][0].s, param(M, 1, 3), M.row(1), A2);
+      dh_matrix_cs(c3.c, c3.s, param(M, 2, 3), M.row(2), A3);
+      affine_product(A2, A3, T13);                            // T_3^1 = A_2 A_3
+      transpose_product(T13, 4, W, 3, R36);
       zyz_args(R36, Y + 8 + 3 * (2 * a + i), X + 8 + 3 * (2 * a + i));
     }
   }
