@@ -505,14 +505,21 @@ inline void zyz_matrix(const Chain& C, const Motion& G, const CS* cs, double* L)
     for (int j = 0; j < 3; ++j) L[3 * i + j] = dot(U[i], P[j]);
 }
 
-inline void arm_then_wrist(const Chain& C, const Motion& G, const double* seed, double q1,
-                           double q2, double q3, double* Q, long& k, const CS* cs = nullptr) {
-  long n = C.n, base = k;
+// Row k of Q: the seed with the arm's joints q1, q2, q3 (the first of its wrist's rows).
+inline double* arm_row(const double* seed, double q1, double q2, double q3, double* Q, long n,
+                       long k) {
   double* row = Q + n * k;
   copy_row(seed, n, row);
   row[0] = q1;
   row[1] = q2;
   row[2] = q3;
+  return row;
+}
+
+inline void arm_then_wrist(const Chain& C, const Motion& G, const double* seed, double q1,
+                           double q2, double q3, double* Q, long& k, const CS* cs = nullptr) {
+  long n = C.n, base = k;
+  double* row = arm_row(seed, q1, q2, q3, Q, n, k);
   if (!C.zyz[3]) {
     wrist(C, 3, remaining_rotation(C, G, row, 3, cs), seed[3], Q, n, base, k);
     return;
@@ -574,14 +581,13 @@ inline long wrist_2_3_parallel(const Chain& C, const Motion& G, const double* se
   long k = 0, n = C.n;
   for (long j = 0; j < m && k < MAX_SOLUTIONS; ++j) {
     const Arm& arm = arms[j];
-    long base = k;
-    double* row = Q + n * k;
-    copy_row(seed, n, row);
-    for (int i = 0; i < 3; ++i) row[i] = arm.q[i].of(A);
-    if (C.zyz[3])
-      zyz_emit(C, 3, arm.wrist, A, Q, n, base, k);
-    else
-      wrist(C, 3, remaining_rotation(C, G, row, 3, arm.cs), seed[3], Q, n, base, k);
+    double q1 = arm.q[0].of(A), q2 = arm.q[1].of(A), q3 = arm.q[2].of(A);
+    if (C.zyz[3]) {
+      arm_row(seed, q1, q2, q3, Q, n, k);
+      zyz_emit(C, 3, arm.wrist, A, Q, n, k, k);
+    } else {
+      arm_then_wrist(C, G, seed, q1, q2, q3, Q, k, arm.cs);
+    }
   }
   return k;
 }
