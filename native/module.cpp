@@ -381,21 +381,20 @@ PyObject* py_first_bad_transform(PyObject*, PyObject* const* args, Py_ssize_t na
   if (!nargs_is(fn, nargs, 2) || !take_f64(args[0], {-1, 4, 4}, fn, "T", T) ||
       !take_double(args[1], fn, "tol", tol))
     return nullptr;
-  long N = T.dim(0), first[MAX_CHUNKS];
+  long N = T.dim(0);
   const double* p = T.d();
-  std::fill(first, first + MAX_CHUNKS, N);
-  {                                  // each chunk its first bad transform; the least of them
+  FirstIndex bad(N);
+  {
     NoGil nogil(N >= 4 * CHAIN_MIN_PARALLEL);
     parallel_for(N, 4 * CHAIN_MIN_PARALLEL, [&](long c, long lo, long hi) {
       for (long k = lo; k < hi; ++k)
         if (!transform_ok(m4(p + 16 * k), tol)) {
-          first[c] = k;
+          bad.note(c, k);
           return;
         }
     });
   }
-  long bad = *std::min_element(first, first + MAX_CHUNKS);
-  return PyLong_FromLong(bad < N ? bad : -1);
+  return PyLong_FromLong(bad.get());
 }
 
 // -- chain ---------------------------------------------------------------------------------
@@ -1032,12 +1031,12 @@ PyObject* py_solutions_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs)
   const double *Tt = T.d(), *S = seeds.d(), *L = lo.d(), *H = hi.d();
   double *q = Q.d(), *e_p = ep.d(), *e_o = eo.d();
   bool* ok = found.b();
-  long seed_step = seeds.dim(0) == 1 ? 0 : n, first[MAX_CHUNKS];
-  std::fill(first, first + MAX_CHUNKS, N);
-  // false for a target that fails the check (the chunk's first such is recorded)
+  long seed_step = seeds.dim(0) == 1 ? 0 : n;
+  FirstIndex bad(N);
+  // false for a target that fails the check (the chunk's first such is noted)
   auto one = [&](long c, long k, const double* seed) {
     if (check_tol > 0.0 && !transform_ok(m4(Tt + 16 * k), check_tol)) {
-      first[c] = std::min(first[c], k);
+      bad.note(c, k);
       ok[k] = false;
       e_p[k] = e_o[k] = INF;
     } else {
@@ -1060,9 +1059,8 @@ PyObject* py_solutions_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs)
     }
   }
   if (!done) return out_of_memory(fn);
-  long bad = *std::min_element(first, first + MAX_CHUNKS);
   return tuple_of({Q.release(), found.release(), ep.release(), eo.release(),
-                   PyLong_FromLong(bad < N ? bad : -1)});
+                   PyLong_FromLong(bad.get())});
 }
 
 // -- pre-serialized messages ---------------------------------------------------------------

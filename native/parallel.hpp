@@ -149,4 +149,19 @@ bool parallel_for(long N, long min_parallel, F&& fn) {
   return !failed;
 }
 
+// The first index a search over a batch split by parallel_for finds, or -1: each chunk
+// notes its own (its chunks cover the batch in order, so the least is the first overall).
+class FirstIndex {
+ public:
+  explicit FirstIndex(long N) : N_(N) { std::fill(first_, first_ + MAX_CHUNKS, N); }
+  void note(long chunk, long k) { first_[chunk] = std::min(first_[chunk], k); }
+  long get() const {
+    long f = *std::min_element(first_, first_ + MAX_CHUNKS);
+    return f < N_ ? f : -1;
+  }
+
+ private:
+  long N_, first_[MAX_CHUNKS];
+};
+
 }  // namespace dhk
