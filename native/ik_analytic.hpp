@@ -137,9 +137,6 @@ inline long planar(const Model& M, const double* T, bool three, Table Th) {
   return k;
 }
 
-// Joint value of a revolute joint i from its DH angle theta.
-inline double joint_of(double theta, const Model& M, long i) { return theta - param(M, i, 4); }
-
 // (cos, sin) of theta_1 = phi + beta and phi + pi - beta, phi the azimuth of (px, py) (r its
 // length) and sin beta = off / r: the two shoulder solutions of p . z_1 = off.
 inline void shoulder_pair(double px, double py, double r, double off, CS out[2]) {
