@@ -475,6 +475,67 @@ inline long geometric_candidates(long kind, const Model& M, const double* T_0_en
   return k;
 }
 
+// The raw candidates of a DH-table kernel (Q as candidates'), for the end T (tool removed).
+inline long dh_candidates(long kind, const Model& M, const double* T, const double* seed,
+                          double* Q) {
+  Table Th{Q, M.n};
+  switch (kind) {
+    case PLANAR_2R: case PLANAR_3R: return planar(M, T, kind == PLANAR_3R, Th);
+    case UR: return ur(M, T, seed[5] + param(M, 5, 4), Th);
+    case SPHERICAL_WRIST: return spherical_wrist(M, T, seed[3] + param(M, 3, 4), Th);
+    case RRP_SPHERICAL_WRIST: return rrp_spherical_wrist(M, T, seed[3] + param(M, 3, 4), Th);
+    default: return -1;
+  }
+}
+
+// The table a DH-table kernel solves: M itself, or (with `fold`, standard DH, and a last link
+// with a_n != 0 or alpha_n != 0) M with a_n = alpha_n = 0, A_n's fixed part Trans_{x,a_n}
+// Rot_{x,alpha_n} then belonging to the tool: T_n^0 = T_{n'}^0 Trans_{x,a_n} Rot_{x,alpha_n}.
+// solved_end gives the end of that table for a target T_0_end: T_0_end (T_x Rot_x T_tool)^-1.
+// Tables that write the flange as alpha_6 = 180 deg (the KUKA KR5's) are then the same arm.
+struct Flange {
+  double params[ROW_SIZE * MAX_AXES];
+  Model model;
+  // whether M's last link has a fixed part (standard DH, a_n != 0 or alpha_n != 0)
+  static bool needed(const Model& M) {
+    const double* last = M.row(M.n - 1);
+    return !M.modified && (last[0] != 0.0 || last[1] != 1.0 || last[2] != 0.0);
+  }
+  explicit Flange(const Model& M) : model(M) {
+    std::copy(M.params, M.params + ROW_SIZE * M.n, params);
+    double* row = params + ROW_SIZE * (M.n - 1);
+    row[0] = 0.0;
+    row[1] = 1.0;
+    row[2] = 0.0;
+    model.params = params;
+  }
+  // T_0_end (Trans_{x,a_n} Rot_{x,alpha_n} T_tool)^-1 into T
+  static void solved_end(const Model& M, const double* T_0_end, double* T) {
+    const double* last = M.row(M.n - 1);
+    double X[16] = {1, 0, 0, last[0], 0, last[1], -last[2], 0, 0, last[2], last[1], 0,
+                    0, 0, 0, 1}, E[16], inv[16];
+    if (M.has_tool)
+      affine_product(X, M.T_tool, E);
+    else
+      std::copy(X, X + 16, E);
+    invert_transform(m4(E), w4(inv));
+    affine_product(T_0_end, inv, T);
+  }
+};
+
+// candidates() of a 6R table whose last link has a fixed part (Flange). Kept out of line: the
+// common path inlines its kernel into the caller.
+__attribute__((noinline)) inline long flange_candidates(long kind, const Model& M,
+                                                        const double* T_0_end,
+                                                        const double* seed, double* Q) {
+  double T[16];
+  Flange::solved_end(M, T_0_end, T);
+  Flange F(M);
+  long k = dh_candidates(kind, F.model, T, seed, Q);
+  joint_values_of(Q, k, M, true);
+  return k;
+}
+
 inline long candidates(long kind, const Model& M, const double* T_0_end, const double* seed,
                        double* Q, long free = -1, double v = 0.0) {
   long n = M.n;
@@ -484,6 +545,10 @@ inline long candidates(long kind, const Model& M, const double* T_0_end, const d
     for (long i = 0; i < MAX_SOLUTIONS * n; ++i) Q[i] = 0.0;
   if (kind >= WRIST_2_3_PARALLEL) return geometric_candidates(kind, M, T_0_end, seed, Q, free, v);
   if (free >= 0) return -1;
+  // the 6R kernels' tables end in a_6 = alpha_6 = 0: A_6's fixed part Trans_{x,a_6}
+  // Rot_{x,alpha_6} (eq. 3.10) goes with the tool (Flange)
+  bool six = kind == UR || kind == SPHERICAL_WRIST || kind == RRP_SPHERICAL_WRIST;
+  if (six && Flange::needed(M)) return flange_candidates(kind, M, T_0_end, seed, Q);
   double T[16];
   if (M.has_tool) {
     double inv[16];
@@ -492,15 +557,8 @@ inline long candidates(long kind, const Model& M, const double* T_0_end, const d
   } else {
     for (int i = 0; i < 16; ++i) T[i] = T_0_end[i];
   }
-  Table Th{Q, n};
-  long k;
-  switch (kind) {
-    case PLANAR_2R: case PLANAR_3R: k = planar(M, T, kind == PLANAR_3R, Th); break;
-    case UR: k = ur(M, T, seed[5] + param(M, 5, 4), Th); break;
-    case SPHERICAL_WRIST: k = spherical_wrist(M, T, seed[3] + param(M, 3, 4), Th); break;
-    case RRP_SPHERICAL_WRIST: k = rrp_spherical_wrist(M, T, seed[3] + param(M, 3, 4), Th); break;
-    default: return -1;
-  }
+  long k = dh_candidates(kind, M, T, seed, Q);
+  if (k < 0) return -1;
   joint_values_of(Q, k, M, true);
   return k;
 }

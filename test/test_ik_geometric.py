@@ -15,8 +15,9 @@ import numpy as np
 import pytest
 
 from dh_kinematics import kinematics as kin
+from dh_kinematics.ik import _analytic_kernels as _ak
 from dh_kinematics.ik import solve_ik
-from dh_kinematics.ik.analytic import explain, GEOMETRY_TOL, structure
+from dh_kinematics.ik.analytic import explain, family, GEOMETRY_TOL, structure
 from dh_kinematics.robot import Joint, Robot
 from dh_kinematics.urdf import robot_to_urdf
 from dh_kinematics.urdf_import import robot_from_urdf
@@ -87,6 +88,14 @@ def stanford_rtb():
                          'revolute'])
 
 
+def ur3_flange():
+    """UR3 whose last link carries the flange: alpha_6 = 180 deg and a_6 = 0.03 m."""
+    js = list(ur3().joints)
+    j = js[5]
+    js[5] = Joint(j.name, j.type, 0.03, math.pi, j.d, j.theta, j.lower, j.upper, j.frame)
+    return Robot('ur3_flange', 'standard', tuple(js))
+
+
 def cobra600():
     """Adept Cobra 600 SCARA (RTB Cobra600.py)."""
     return _robot('cobra600', [(0.325, 0, 0.387, 0), (0.275, math.pi, 0, 0), (0, 0, 0, 0),
@@ -101,7 +110,8 @@ def modified(robot):
 
 
 ARMS = [
-    (kuka_kr5, 'wrist_2_3_parallel'),
+    (kuka_kr5, 'spherical_wrist'),              # alpha_6 = 180 deg: taken with the tool
+    (ur3_flange, 'ur'),
     (kr5_flipped_wrist, 'wrist_2_3_parallel'),
     (abb_irb140, 'spherical_wrist'),            # the DH-table family comes first
     (ur3, 'ur'),
@@ -175,8 +185,29 @@ def test_real_arms_are_recognised_and_every_solution_is_found(make, family):
         assert eaik_checked > 2000
 
 
+@pytest.mark.parametrize('make', [kuka_kr5, ur3_flange])
+def test_a_flange_taken_with_the_tool_gives_the_geometric_kernels_solutions(make):
+    """The DH-table kernel on a table ending in alpha_6 = 180 deg (its A_6's fixed part moved
+    into the tool) and the geometric kernel, which reads only the axes, give the same set.
+    """
+    r = make()
+    fam = structure(r)
+    geo = 'wrist_2_3_parallel' if fam == 'spherical_wrist' else 'three_parallel'
+    assert family(geo).recognize(r)
+    rng = np.random.default_rng(6)
+    for _ in range(300):
+        q = rng.uniform(np.maximum(r.lower, -np.pi), np.minimum(r.upper, np.pi))
+        T = kin.end_pose(r, q)
+        ours, theirs = (_ak.candidates(family(f).code, r.kernel_pack, T, q) for f in (fam, geo))
+        assert len(ours) == len(theirs)
+        assert min(_wrapped(r, a, q) for a in ours) < 1e-7
+        for a in ours:
+            assert _pose_error(r, a, T) < 1e-9
+            assert min(_wrapped(r, a, b) for b in theirs) < 1e-8
+
+
 @pytest.mark.parametrize('make,family,q', [
-    (kuka_kr5, 'wrist_2_3_parallel', [0.3, -0.5, 0.8, 0.4, 0.0, -0.2]),       # wrist: q5 = 0
+    (kuka_kr5, 'spherical_wrist', [0.3, -0.5, 0.8, 0.4, 0.0, -0.2]),          # wrist: q5 = 0
     (kr5_flipped_wrist, 'wrist_2_3_parallel', [0.3, -0.5, 0.8, 0.4, 0.0, -0.2]),
     (kr5_flipped_wrist, 'wrist_2_3_parallel', [0.3, -0.5, 0.8, 0.4, math.pi, -0.2]),
     (abb_irb140, 'spherical_wrist', [0.2, 0.3, -0.6, 1.0, 0.0, 0.5]),         # wrist

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from dh_kinematics import kinematics as kin
-from dh_kinematics.robot_yaml import load_robot
+from dh_kinematics.ik.analytic import structure
+from dh_kinematics.robot_yaml import load_robot, resolve_robot_path
 from dh_kinematics.transforms import transform_from_position_quaternion
 from ros_helpers import call, numeric_panda, spin_until, start_node, stop
 
@@ -736,17 +737,27 @@ def test_timeout_above_max_ik_timeout_is_refused(client):
 
 
 @pytest.mark.parametrize('robot_name,solver,q', [
-    ('kuka_kr5', 'analytic:wrist_2_3_parallel', [0.3, -0.5, 0.8, 0.4, 0.6, -0.2]),
+    ('kr5_flipped_wrist', 'analytic:wrist_2_3_parallel', [0.3, -0.5, 0.8, 0.4, 0.6, -0.2]),
     ('panda', 'analytic:base_wrist_5_6_intersecting', [0.3, -0.5, 0.2, -2.0, 0.1, 1.8, 0.4]),
 ])
-def test_the_node_serves_the_geometric_closed_forms(rclpy_session, robot_name, solver, q):
-    """SolveIK with all_solutions on a KR5 (geometric family, answered in the node) and a
-    Panda (its free joint searched in the IK worker): every solution reaches the target.
+def test_the_node_serves_the_geometric_closed_forms(rclpy_session, tmp_path, robot_name, solver,
+                                                    q):
+    """SolveIK with all_solutions on a KR5 whose alpha_5 = -90 deg turns axis 6 against axis
+    4 (geometric family, answered in the node) and a Panda (its free joint searched in the IK
+    worker): every solution reaches the target.
     """
     from dh_kinematics_interfaces.msg import KinematicsErrorCode as E
     from dh_kinematics_interfaces.srv import SolveIK
-    robot = load_robot(robot_name)
-    p = start_node('-r', f'__ns:=/geo_{robot_name}', '-p', f'robot_config:={robot_name}')
+    config = robot_name
+    if robot_name == 'kr5_flipped_wrist':
+        with open(resolve_robot_path('kuka_kr5'), encoding='utf-8') as f:
+            head, joint5, tail = f.read().rpartition('alpha: 90, d: 0,')
+        assert joint5
+        config = tmp_path / 'kr5_flipped_wrist.yaml'
+        config.write_text(head + 'alpha: -90, d: 0,' + tail)
+        assert structure(load_robot(config)) == 'wrist_2_3_parallel'
+    robot = load_robot(config)
+    p = start_node('-r', f'__ns:=/geo_{robot_name}', '-p', f'robot_config:={config}')
     c = Client(ns=f'/geo_{robot_name}/dh_kinematics')
     cli = c.node.create_client(SolveIK, f'/geo_{robot_name}/dh_kinematics/solve_ik')
     try:

@@ -5,8 +5,8 @@ Structures recognised (standard DH; the closed forms are compiled, :mod:`._analy
 * ``planar_2r`` / ``planar_3r``: every alpha_i = 0, all revolute (Spong Example 3.1's elbow
   manipulator): the law of cosines gives elbow up / elbow down; 3R adds the orientation
   phi = theta_123.
-* ``ur``: three parallel axes, the UR family's table alpha = (90, 0, 0, 90, -90, 0) deg with
-  a_1 = a_4 = a_5 = a_6 = 0 and d_2 = d_3 = 0: up to 8 solutions (shoulder left/right x
+* ``ur``: three parallel axes, the UR family's table alpha_1..5 = (90, 0, 0, 90, -90) deg with
+  a_1 = a_4 = a_5 = 0 and d_2 = d_3 = 0: up to 8 solutions (shoulder left/right x
   wrist up/down x elbow up/down).
 * ``spherical_wrist``: PUMA-type arms (R R R), alpha_1 = +-90, alpha_2 = 0, alpha_3 = +-90,
   and a spherical wrist: kinematic decoupling, up to 8 solutions; a shoulder offset a_1 (the
@@ -15,8 +15,8 @@ Structures recognised (standard DH; the closed forms are compiled, :mod:`._analy
   alpha_1, alpha_2 = +-90, alpha_3 = 0, and a spherical wrist: up to 4 arm solutions (two of
   them with d_3 of the other sign, usually outside the stroke) x 2 wrist branches.
 
-The spherical wrist is a_4 = a_5 = a_6 = 0, d_5 = 0, alpha_4 = +-90, alpha_5 = -alpha_4,
-alpha_6 = 0: the wrist centre o_c = o_6 - d_6 z_6 (eq. 3.40) fixes the arm joints, and
+The spherical wrist is a_4 = a_5 = 0, d_5 = 0, alpha_4 = +-90, alpha_5 = -alpha_4: the
+wrist centre o_c = o_6 - d_6 z_6 (eq. 3.40) fixes the arm joints, and
 R_6^3 = R_3^0^T R_6^0 = R_{z,theta4} R_{y,-s theta5} R_{z,theta6} (s = sin alpha_4) gives the
 wrist angles as ZYZ Euler angles (eq. 2.27-2.38), both branches. At the wrist singularity
 (theta_5 = 0) theta_4 is kept from the seed.
@@ -26,6 +26,11 @@ wrist point o_5 = o_6 - d_6 z_6 lies at distance d_4 from the arm plane, o_5 . z
 giving theta_1; the z_1-row of R_6^1 is (s5 c6, -s5 s6, c5), giving theta_5 and theta_6;
 T_4^1 = A_1^-1 T_6^0 A_6^-1 A_5^-1 leaves a planar 2R problem for theta_2, theta_3 and
 theta_234 = theta_2 + theta_3 + theta_4.
+
+In these 6R tables a_6 and alpha_6 are free: A_6 = Rot_{z,theta6} Trans_{z,d6} Trans_{x,a6}
+Rot_{x,alpha6} (eq. 3.10) ends in a fixed part, which the kernels take with the tool (the
+derivations above are for a_6 = alpha_6 = 0, solving for T_0_end (Trans_{x,a6} Rot_{x,alpha6}
+T_tool)^-1). A flange written as alpha_6 = 180 deg (the KUKA KR5's table) is the same arm.
 """
 
 from dataclasses import dataclass
@@ -72,11 +77,14 @@ def _kinds(js, pattern):
 
 
 def _wrist(js):
-    """Spherical wrist: axes 4, 5, 6 through one point (a_4 = a_5 = a_6 = 0, d_5 = 0, ...)."""
+    """Spherical wrist: axes 4, 5, 6 through one point (a_4 = a_5 = 0, d_5 = 0, ...).
+
+    a_6 and alpha_6 are free: A_6's fixed part Trans_{x,a_6} Rot_{x,alpha_6} is taken with
+    the tool (a flange written as alpha_6 = 180 deg, as in the KUKA KR5's table).
+    """
     return [_kinds(js[3:], 'RRR'), _length(js, 3, 'a'), _length(js, 4, 'a'),
-            _length(js, 5, 'a'), _length(js, 4, 'd'), _alpha(js, 3, _HP, signed=False),
-            _cond('alpha_5 = -alpha_4', _is(js[4].alpha, -js[3].alpha), _deg(js[4].alpha)),
-            _alpha(js, 5, 0.0)]
+            _length(js, 4, 'd'), _alpha(js, 3, _HP, signed=False),
+            _cond('alpha_5 = -alpha_4', _is(js[4].alpha, -js[3].alpha), _deg(js[4].alpha))]
 
 
 def _n(robot, n):
@@ -101,8 +109,8 @@ def _ur(robot):
         return head
     js = robot.joints
     return head + [_kinds(js, 'RRRRRR')] + \
-        [_alpha(js, i, v) for i, v in enumerate((_HP, 0.0, 0.0, _HP, -_HP, 0.0))] + \
-        [_length(js, i, 'a') for i in (0, 3, 4, 5)] + [_length(js, i, 'd') for i in (1, 2)]
+        [_alpha(js, i, v) for i, v in enumerate((_HP, 0.0, 0.0, _HP, -_HP))] + \
+        [_length(js, i, 'a') for i in (0, 3, 4)] + [_length(js, i, 'd') for i in (1, 2)]
 
 
 def _rrr_spherical_wrist(robot):
