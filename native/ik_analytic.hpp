@@ -151,7 +151,8 @@ inline void shoulder_pair(double px, double py, double r, double off, CS out[2])
 // reads are formed: x_4 . (x_1, y_1) (theta_2 + theta_3 + theta_4) and o_4 in frame 1.
 // Every quantity is carried as its (cos, sin) pair, from the triangle's sides; the 22 angles
 // are taken at the end, in one atan2_n.
-inline long ur(const Model& M, const double* T, double theta6_free, Table Th) {
+inline long ur(const Model& M, const double* T, double theta6_free, Table Th,
+               const double* last) {
   double a2 = param(M, 1, 0), a3 = param(M, 2, 0), d4 = param(M, 3, 3), d6 = param(M, 5, 3);
   double a1 = param(M, 0, 0), ca1 = param(M, 0, 1), sa1 = param(M, 0, 2), d1 = param(M, 0, 3);
   double px = T[3] - d6 * T[2], py = T[7] - d6 * T[6];
@@ -198,7 +199,7 @@ inline long ur(const Model& M, const double* T, double theta6_free, Table Th) {
       bool flip = b == 1 && !wrist_singular[a];
       int j = 2 * a + b;
       dh_matrix_cs(c5, b == 0 ? s5 : -s5, param(M, 4, 3), M.row(4), A5);
-      dh_matrix_cs(flip ? -c6.c : c6.c, flip ? -c6.s : c6.s, param(M, 5, 3), M.row(5), A6);
+      dh_matrix_cs(flip ? -c6.c : c6.c, flip ? -c6.s : c6.s, param(M, 5, 3), last, A6);
       affine_product(A5, A6, W);                        // A_5 A_6 = T_6^4
       // (T_6^4)^-1 = [R^T, -R^T p]: its x column is R's first row; its origin -R^T p
       double u[3], v[3], w[3];
@@ -298,6 +299,24 @@ inline void T03(const Model& M, Table Th, long k, double* out) {
   affine_product(C, A, out);
 }
 
+// R_6^3 = (R_3^1)^T W (W = R_1^0^T R_6^0, 3 x 3) of the elbow angles (c2, c3), row3 being
+// link 3's DH row. The family has alpha_2 = 0, which the model holds as exactly (1, 0) (Robot
+// rounds twists within 1e-12 of a multiple of 90 deg to them; the recognizer's tolerance is
+// 1e-12): R_3^1 = R_{z,theta2+theta3} R_{x,alpha3}, so R_6^3 = R_{x,alpha3}^T
+// (R_{z,theta23}^T W), of which only the entries zyz_args reads (rows 1 and 2, r33) are formed.
+inline void elbow_wrist_rotation(CS c2, CS c3, const double* row3, const double* W,
+                                 double* R36) {
+  double c = c2.c * c3.c - c2.s * c3.s, s = c2.s * c3.c + c2.c * c3.s;     // theta_23
+  double ca = row3[1], sa = row3[2], U1[3];
+  for (int j = 0; j < 3; ++j) {
+    R36[j] = c * W[j] + s * W[3 + j];
+    U1[j] = c * W[3 + j] - s * W[j];
+    R36[3 + j] = ca * U1[j] + sa * W[6 + j];
+  }
+  R36[6] = R36[7] = NAN;                                    // read by no case of zyz_args
+  R36[8] = ca * W[8] - sa * U1[2];
+}
+
 // PUMA- and industrial-type arm: wrist centre -> theta_1, then a 2R problem in frame 1. The
 // wrist centre p (relative to o_0 + d_1 z_0) has p . z_1 = d_2 + d_3 (the lateral offset,
 // which o_1 does not change), giving theta_1; in frame 1, whose origin is a_1 along x_1 (the
@@ -329,16 +348,14 @@ inline long spherical_wrist(const Model& M, const double* T, double theta4_free,
     double PX = px * c1.c + py * c1.s - a1;                  // (p - o_1) . x_1
     double PY = s1a * pz;                                    // p . y_1, y_1 = (0, 0, s1a)
     rows[a] = two_link_args(PX, PY, a2, L, Y + 2 + 3 * a, X + 2 + 3 * a, cs);
-    // R_6^3 = (R_2^1 R_3^2)^T (R_1^0^T R_6^0), the second factor shared by both elbows
-    double A1[12], A2[12], A3[12], T13[16], W[9], R36[9];
+    // R_6^3 = (R_3^1)^T (R_1^0^T R_6^0), the second factor shared by both elbows
+    double A1[12], W[9], R36[9];
     dh_matrix_cs(c1.c, c1.s, param(M, 0, 3), M.row(0), A1);
     transpose_product(A1, 4, T, 4, W);
     for (long i = 0; i < rows[a]; ++i) {
+      CS c2 = cs[i][0];
       CS c3{b.c * cs[i][1].c - b.s * cs[i][1].s, b.s * cs[i][1].c + b.c * cs[i][1].s};
-      dh_matrix_cs(cs[i][0].c, cs[i][0].s, param(M, 1, 3), M.row(1), A2);
-      dh_matrix_cs(c3.c, c3.s, param(M, 2, 3), M.row(2), A3);
-      affine_product(A2, A3, T13);                            // T_3^1 = A_2 A_3
-      transpose_product(T13, 4, W, 3, R36);
+      elbow_wrist_rotation(c2, c3, M.row(2), W, R36);
       zyz_args(R36, Y + 8 + 3 * (2 * a + i), X + 8 + 3 * (2 * a + i));
     }
   }
@@ -475,65 +492,45 @@ inline long geometric_candidates(long kind, const Model& M, const double* T_0_en
   return k;
 }
 
-// The raw candidates of a DH-table kernel (Q as candidates'), for the end T (tool removed).
-inline long dh_candidates(long kind, const Model& M, const double* T, const double* seed,
-                          double* Q) {
-  Table Th{Q, M.n};
-  switch (kind) {
-    case PLANAR_2R: case PLANAR_3R: return planar(M, T, kind == PLANAR_3R, Th);
-    case UR: return ur(M, T, seed[5] + param(M, 5, 4), Th);
-    case SPHERICAL_WRIST: return spherical_wrist(M, T, seed[3] + param(M, 3, 4), Th);
-    case RRP_SPHERICAL_WRIST: return rrp_spherical_wrist(M, T, seed[3] + param(M, 3, 4), Th);
-    default: return -1;
-  }
-}
-
-// The table a DH-table kernel solves: M itself, or (with `fold`, standard DH, and a last link
-// with a_n != 0 or alpha_n != 0) M with a_n = alpha_n = 0, A_n's fixed part Trans_{x,a_n}
-// Rot_{x,alpha_n} then belonging to the tool: T_n^0 = T_{n'}^0 Trans_{x,a_n} Rot_{x,alpha_n}.
-// solved_end gives the end of that table for a target T_0_end: T_0_end (T_x Rot_x T_tool)^-1.
-// Tables that write the flange as alpha_6 = 180 deg (the KUKA KR5's) are then the same arm.
+// A 6R table's last link with a fixed part (standard DH, a_6 != 0 or alpha_6 != 0): the
+// kernels solve the table with a_6 = alpha_6 = 0, A_6's fixed part Trans_{x,a_6}
+// Rot_{x,alpha_6} (eq. 3.10) then belonging to the tool, T_6^0 = T_{6'}^0 Trans_{x,a_6}
+// Rot_{x,alpha_6}: for a target T_0_end they solve T_0_end (Trans_x Rot_x T_tool)^-1. Only
+// the UR kernel reads A_6 itself (its row, `last`, then that of a_6 = alpha_6 = 0). Tables
+// that write the flange as alpha_6 = 180 deg (the KUKA KR5's) are then the same arm.
 struct Flange {
-  double params[ROW_SIZE * MAX_AXES];
-  Model model;
-  // whether M's last link has a fixed part (standard DH, a_n != 0 or alpha_n != 0)
-  static bool needed(const Model& M) {
-    const double* last = M.row(M.n - 1);
-    return !M.modified && (last[0] != 0.0 || last[1] != 1.0 || last[2] != 0.0);
+  double last[ROW_SIZE];
+  bool folded;
+  Flange(const Model& M, bool six) {
+    const double* row = M.row(M.n - 1);
+    folded = six && !M.modified && (row[0] != 0.0 || row[1] != 1.0 || row[2] != 0.0);
+    std::copy(row, row + ROW_SIZE, last);
+    if (!folded) return;
+    last[0] = 0.0;
+    last[1] = 1.0;
+    last[2] = 0.0;
   }
-  explicit Flange(const Model& M) : model(M) {
-    std::copy(M.params, M.params + ROW_SIZE * M.n, params);
-    double* row = params + ROW_SIZE * (M.n - 1);
-    row[0] = 0.0;
-    row[1] = 1.0;
-    row[2] = 0.0;
-    model.params = params;
+};
+
+// The end frame the DH-table kernels solve for, into T: T_0_end less the tool and the flange.
+inline void kernel_end(const Model& M, const Flange& F, const double* T_0_end, double* T) {
+  if (!F.folded && !M.has_tool) {
+    std::copy(T_0_end, T_0_end + 16, T);
+    return;
   }
-  // T_0_end (Trans_{x,a_n} Rot_{x,alpha_n} T_tool)^-1 into T
-  static void solved_end(const Model& M, const double* T_0_end, double* T) {
-    const double* last = M.row(M.n - 1);
-    double X[16] = {1, 0, 0, last[0], 0, last[1], -last[2], 0, 0, last[2], last[1], 0,
-                    0, 0, 0, 1}, E[16], inv[16];
+  double E[16], inv[16];
+  if (F.folded) {
+    const double* row = M.row(M.n - 1);
+    double X[16] = {1, 0, 0, row[0], 0, row[1], -row[2], 0, 0, row[2], row[1], 0, 0, 0, 0, 1};
     if (M.has_tool)
       affine_product(X, M.T_tool, E);
     else
       std::copy(X, X + 16, E);
-    invert_transform(m4(E), w4(inv));
-    affine_product(T_0_end, inv, T);
+  } else {
+    std::copy(M.T_tool, M.T_tool + 16, E);
   }
-};
-
-// candidates() of a 6R table whose last link has a fixed part (Flange). Kept out of line: the
-// common path inlines its kernel into the caller.
-__attribute__((noinline)) inline long flange_candidates(long kind, const Model& M,
-                                                        const double* T_0_end,
-                                                        const double* seed, double* Q) {
-  double T[16];
-  Flange::solved_end(M, T_0_end, T);
-  Flange F(M);
-  long k = dh_candidates(kind, F.model, T, seed, Q);
-  joint_values_of(Q, k, M, true);
-  return k;
+  invert_transform(m4(E), w4(inv));
+  affine_product(T_0_end, inv, T);
 }
 
 inline long candidates(long kind, const Model& M, const double* T_0_end, const double* seed,
@@ -545,20 +542,19 @@ inline long candidates(long kind, const Model& M, const double* T_0_end, const d
     for (long i = 0; i < MAX_SOLUTIONS * n; ++i) Q[i] = 0.0;
   if (kind >= WRIST_2_3_PARALLEL) return geometric_candidates(kind, M, T_0_end, seed, Q, free, v);
   if (free >= 0) return -1;
-  // the 6R kernels' tables end in a_6 = alpha_6 = 0: A_6's fixed part Trans_{x,a_6}
-  // Rot_{x,alpha_6} (eq. 3.10) goes with the tool (Flange)
   bool six = kind == UR || kind == SPHERICAL_WRIST || kind == RRP_SPHERICAL_WRIST;
-  if (six && Flange::needed(M)) return flange_candidates(kind, M, T_0_end, seed, Q);
+  Flange F(M, six);
   double T[16];
-  if (M.has_tool) {
-    double inv[16];
-    invert_transform(m4(M.T_tool), w4(inv));
-    affine_product(T_0_end, inv, T);
-  } else {
-    for (int i = 0; i < 16; ++i) T[i] = T_0_end[i];
+  kernel_end(M, F, T_0_end, T);
+  Table Th{Q, n};
+  long k;
+  switch (kind) {
+    case PLANAR_2R: case PLANAR_3R: k = planar(M, T, kind == PLANAR_3R, Th); break;
+    case UR: k = ur(M, T, seed[5] + param(M, 5, 4), Th, F.last); break;
+    case SPHERICAL_WRIST: k = spherical_wrist(M, T, seed[3] + param(M, 3, 4), Th); break;
+    case RRP_SPHERICAL_WRIST: k = rrp_spherical_wrist(M, T, seed[3] + param(M, 3, 4), Th); break;
+    default: return -1;
   }
-  long k = dh_candidates(kind, M, T, seed, Q);
-  if (k < 0) return -1;
   joint_values_of(Q, k, M, true);
   return k;
 }
