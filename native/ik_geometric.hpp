@@ -16,8 +16,12 @@
 namespace dhk {
 
 using Vec = std::array<double, 3>;
-inline Vec operator+(const Vec& a, const Vec& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-inline Vec operator-(const Vec& a, const Vec& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+inline Vec operator+(const Vec& a, const Vec& b) {
+  return {a[0] + b[0], a[1] + b[1], a[2] + b[2]};
+}
+inline Vec operator-(const Vec& a, const Vec& b) {
+  return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+}
 inline Vec operator*(double s, const Vec& a) { return {s * a[0], s * a[1], s * a[2]}; }
 inline double dot(const Vec& a, const Vec& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 inline Vec cross(const Vec& a, const Vec& b) {
@@ -79,9 +83,19 @@ struct Chain {
   // h_3 x b_i and h_3 . b_i of its rotation about axis 3 (Rodrigues, eq. 2.46)
   Vec wb[3], wb_cross[3];
   double wb_dot[3];
+  // wrist_2_3_parallel's parts that depend on the chain alone: the wrist centre c0 (axes 4
+  // and 5 meeting), p3 = c0 - r_3 with h_3 x p3, h_3 . p3, its part across h_3 (pp3, its
+  // length, h_3 x pp3), and SP4's h_2 across h_1, h_1 x h_2, h_1 . h_2, h_2 . (c0 - r_1)
+  Vec c0, p3, h3_p3, pp3, h3_pp3, h2_across1, h1_h2;
+  double d3, np3, k12, d4;
+  // revolute axes 2 and 3 exactly parallel, h_3 = sigma23 h_2: R_2 R_3 is one rotation about
+  // h_2 (zyz_matrix)
+  bool parallel23;
+  double sigma23;
 };
 
 inline void mark_wrists(Chain& C);
+inline Vec meeting_point(const Vec& r1, const Vec& h1, const Vec& r2, const Vec& h2);
 
 // The chain's axes at the configuration where joint `free` (if >= 0) has the value v and every
 // other joint is 0, without joint `free`: the product of exponentials can start from any
@@ -113,6 +127,29 @@ inline void mark_wrists(Chain& C) {
     C.zyz[w] = std::fabs(dot(a, b)) < 1e-12 && std::fabs(dot(b, c)) < 1e-12 &&
                norm(cross(a, c)) < 1e-12;
     C.sigma[w] = dot(a, c) > 0.0 ? 1.0 : -1.0;
+  }
+  C.parallel23 = false;
+  if (C.n >= 3 && !C.prismatic[1] && !C.prismatic[2]) {
+    for (double sg : {1.0, -1.0})
+      if (C.h[2][0] == sg * C.h[1][0] && C.h[2][1] == sg * C.h[1][1] &&
+          C.h[2][2] == sg * C.h[1][2]) {
+        C.parallel23 = true;
+        C.sigma23 = sg;
+      }
+  }
+  if (C.n >= 6) {
+    C.c0 = meeting_point(C.r[3], C.h[3], C.r[4], C.h[4]);    // NaN where 4 || 5: unused
+    const Vec& h3 = C.h[2];
+    C.p3 = C.c0 - C.r[2];
+    C.h3_p3 = cross(h3, C.p3);
+    C.d3 = dot(h3, C.p3);
+    C.pp3 = perp(C.p3, h3);
+    C.np3 = norm(C.pp3);
+    C.h3_pp3 = cross(h3, C.pp3);
+    C.h2_across1 = perp(C.h[1], C.h[0]);
+    C.h1_h2 = cross(C.h[0], C.h[1]);
+    C.k12 = dot(C.h[0], C.h[1]);
+    C.d4 = dot(C.h[1], C.c0 - C.r[0]);
   }
   if (C.n >= 5) {
     const Vec &z = C.h[3], &y = C.h[4];
@@ -384,9 +421,13 @@ struct ZyzRows {
   int m;
 };
 
+// Whether q_b is away from 0 and pi (zyz_defer's first case, which reads L's column 3 and
+// row 3 alone).
+inline bool zyz_regular(const double* L) { return std::sqrt(L[2] * L[2] + L[5] * L[5]) > 1e-12; }
+
 inline void zyz_defer(const double* L, double free_a, Atan2Queue& A, ZyzRows& z) {
   double sb = std::sqrt(L[2] * L[2] + L[5] * L[5]), cb = L[8];
-  if (sb > 1e-12) {
+  if (zyz_regular(L)) {
     long a = A.add(L[5], L[2]), b = A.add(sb, cb), c = A.add(L[7], -L[6]);
     z.a[0] = lazy(a);
     z.b[0] = lazy(b);
@@ -479,9 +520,11 @@ inline void reversed(const Chain& C, const Motion& G, Chain& R, Motion& Gr) {
 // Row k of Q: the seed with the arm's joints q1, q2, q3, then the wrist's up to two solutions
 // for the rotation those leave (rows k, k + 1; k advances past them).
 // zyz_rows' L = B^T W B for the wrist at joint 4 without forming W = R_3^T R_2^T R_1^T R_G:
-// entry (i, j) is (R_3 b_i) . (R_2^T R_1^T R_G b_j), the basis turned by joint 3 (from the
-// chain's parts of its Rodrigues formula) against R_G b_j turned back by joints 1 and 2 (their
-// cosines and sines cs); R_G b_j is made once per target, R_1^T R_G b_j once per theta_1.
+// entry (i, j) is b_i . (R_3^T R_2^T N_j) = (R_2 R_3 b_i) . N_j with N_j = R_1^T R_G b_j (R_G
+// b_j made once per target, N_j once per theta_1; the joints' cosines and sines in cs), R_2
+// R_3 being one rotation about h_2 by q_2 + sigma q_3 where the axes are exactly parallel.
+// Only the entries zyz_defer reads are formed: column 3 and row 3, and L_11, L_21 where q_b
+// is 0 or pi (zyz_regular); the others are NaN.
 inline void zyz_matrix(const Chain& C, const Motion& G, const CS* cs, double* L) {
   if (!G.rb_ready) {
     for (int j = 0; j < 3; ++j) G.RB[j] = G.R * C.wb[j];
@@ -493,16 +536,40 @@ inline void zyz_matrix(const Chain& C, const Motion& G, const CS* cs, double* L)
     G.n_cs = cs[0];
     G.n_ready = true;
   }
-  Vec P[3], U[3];
-  for (int j = 0; j < 3; ++j) P[j] = C.prismatic[1] ? G.N[j] : rotate(C.h[1], -cs[1], G.N[j]);
-  for (int i = 0; i < 3; ++i) {
-    const CS& a = cs[2];                        // rotate(h_3, a, b_i), its parts kept
-    U[i] = C.prismatic[2]
-               ? C.wb[i]
-               : a.c * C.wb[i] + a.s * C.wb_cross[i] + ((1.0 - a.c) * C.wb_dot[i]) * C.h[2];
+  const Vec *b = C.wb, *N = G.N;
+  L[1] = L[4] = NAN;
+  if (C.parallel23) {
+    CS a{cs[1].c * cs[2].c - C.sigma23 * cs[1].s * cs[2].s,
+         cs[1].s * cs[2].c + C.sigma23 * cs[1].c * cs[2].s};        // q_2 + sigma q_3
+    Vec V = rotate(C.h[1], -a, N[2]), Z = rotate(C.h[1], a, b[2]);
+    for (int i = 0; i < 3; ++i) L[3 * i + 2] = dot(b[i], V);
+    L[6] = dot(Z, N[0]);
+    L[7] = dot(Z, N[1]);
+    L[0] = L[3] = NAN;
+    if (zyz_regular(L)) return;
+    Vec V0 = rotate(C.h[1], -a, N[0]);
+    L[0] = dot(b[0], V0);
+    L[3] = dot(b[1], V0);
+    return;
   }
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) L[3 * i + j] = dot(U[i], P[j]);
+  auto back2 = [&](const Vec& v) { return C.prismatic[1] ? v : rotate(C.h[1], -cs[1], v); };
+  auto turn3 = [&](int i) {                 // R_3 b_i, from the chain's Rodrigues parts
+    const CS& a = cs[2];
+    return C.prismatic[2]
+               ? b[i]
+               : a.c * b[i] + a.s * C.wb_cross[i] + ((1.0 - a.c) * C.wb_dot[i]) * C.h[2];
+  };
+  Vec V = back2(N[2]);
+  if (!C.prismatic[2]) V = rotate(C.h[2], -cs[2], V);
+  for (int i = 0; i < 3; ++i) L[3 * i + 2] = dot(b[i], V);
+  Vec Z = C.prismatic[1] ? turn3(2) : rotate(C.h[1], cs[1], turn3(2));
+  L[6] = dot(Z, N[0]);
+  L[7] = dot(Z, N[1]);
+  L[0] = L[3] = NAN;
+  if (zyz_regular(L)) return;
+  Vec P0 = back2(N[0]);
+  L[0] = dot(turn3(0), P0);
+  L[3] = dot(turn3(1), P0);
 }
 
 // Row k of Q: the seed with the arm's joints q1, q2, q3 (the first of its wrist's rows).
@@ -539,19 +606,25 @@ inline void arm_then_wrist(const Chain& C, const Motion& G, const double* seed, 
 // keep the h_2 component of a point, so h_2 . g_1^-1(c) = h_2 . c0 gives q_1 (SP4); the
 // distance of g_3 c0 from axis 2 gives q_3 (SP3), then q_2 (SP1) and the wrist.
 inline long wrist_2_3_parallel(const Chain& C, const Motion& G, const double* seed, double* Q) {
-  Vec c0 = meeting_point(C.r[3], C.h[3], C.r[4], C.h[4]);
-  Vec ct = G(c0);
-  const Vec &h1 = C.h[0], &h2 = C.h[1], &r1 = C.r[0], &r2 = C.r[1];
+  const Vec &h1 = C.h[0], &h2 = C.h[1], &h3 = C.h[2], &r1 = C.r[0], &r2 = C.r[1];
+  Vec t = G(C.c0) - r1;                                        // c_t - r_1
+  double th1 = dot(h1, t);
   // every atan2 of the up to 4 arm solutions and their wrists, in one queue
   Atan2Queue A;
   Lazy t1[2], t3[2];
   CS c1[2], c3[2];
-  int n1 = sp4_defer(ct - r1, h2, h1, dot(h2, c0 - r1), A, t1, c1);
-  if (norm(perp(ct - r1, h1)) < 1e-9) {      // wrist centre on axis 1: q_1 is free
+  int n1 = 0;
+  {                                    // SP4 (h_2 . g_1^-1 c_t = h_2 . c0), the chain's parts kept
+    double a = dot(t, C.h2_across1), b = dot(t, C.h1_h2), R = trig::norm2(a, b);
+    double c = R < 1e-12 ? 2.0 : (C.d4 - C.k12 * th1) / R;
+    if (cosine(c)) n1 = pair_defer(b, a, c, A, t1, c1);
+  }
+  if (norm(t - th1 * h1) < 1e-9) {      // wrist centre on axis 1: q_1 is free
     t1[0] = known(seed[0]);
     c1[0] = cs_of(seed[0]);
     n1 = 1;
   }
+  Vec h1_t = cross(h1, t);
   struct Arm {
     Lazy q[3];
     CS cs[3];                                                  // of q_1, q_2, q_3
@@ -559,17 +632,28 @@ inline long wrist_2_3_parallel(const Chain& C, const Motion& G, const double* se
   } arms[4];
   long m = 0;
   for (int a = 0; a < n1; ++a) {
-    Vec u = r1 + rotate(h1, -c1[a], ct - r1);                  // g_1^-1 c_t
-    Vec r2u = level(r2, h2, u);
-    int n3 = sp3_defer(c0 - C.r[2], r2u - C.r[2], C.h[2], norm(perp(u - r2, h2)), A, t3, c3);
+    const CS& e = c1[a];                                       // u = g_1^-1 c_t (Rodrigues)
+    Vec w = (r1 - r2) + (e.c * t - e.s * h1_t + ((1.0 - e.c) * th1) * h1);   // u - r_2
+    double wh = dot(h2, w);
+    Vec w_across = w - wh * h2;                                // of axis 2
+    // SP3: |g_3 c0 - r_2u| = |u across axis 2|, r_2u = r_2 + wh h_2 (u's level on axis 2)
+    Vec q3 = (r2 - C.r[2]) + wh * h2, q3_across = q3 - dot(h3, q3) * h3;
+    double nq = norm(q3_across), dk = C.d3 - dot(h3, q3), dist = norm(w_across);
+    int n3 = 0;
+    if (C.np3 >= 1e-12 && nq >= 1e-12) {
+      double c = (C.np3 * C.np3 + nq * nq + dk * dk - dist * dist) / (2.0 * C.np3 * nq);
+      if (cosine(c))
+        n3 = pair_defer(dot(C.h3_pp3, q3_across), dot(C.pp3, q3_across), c, A, t3, c3);
+    }
     for (int b = 0; b < n3; ++b) {
       Arm& arm = arms[m++];
       arm.q[0] = t1[a];
       arm.q[2] = t3[b];
       arm.cs[0] = c1[a];
       arm.cs[2] = c3[b];
-      Vec x = C.r[2] + rotate(C.h[2], c3[b], c0 - C.r[2]);    // g_3 c0 (joint 3 revolute)
-      arm.q[1] = sp1_defer(x - r2, u - r2, h2, seed[1], A, arm.cs[1]);
+      const CS& f = c3[b];                                     // g_3 c0 - r_2 (Rodrigues)
+      Vec x = (C.r[2] - r2) + (f.c * C.p3 + f.s * C.h3_p3 + ((1.0 - f.c) * C.d3) * h3);
+      arm.q[1] = sp1_defer(x, w, h2, seed[1], A, arm.cs[1]);
       if (C.zyz[3]) {
         double L[9];
         zyz_matrix(C, G, arm.cs, L);
