@@ -861,46 +861,57 @@ inline long wrist_1_2_intersecting(const Chain& C, const Motion& G, const double
 // h^T R_5 R_6 gives q_6 (SP1); R_234 (an angle about h) and the point of axis 4 leave a planar
 // 2R problem for q_2, q_3 (SP3, SP1), and q_4 = (angle - s_2 q_2 - s_3 q_3) / s_4.
 inline long three_parallel(const Chain& C, const Motion& G, const double* seed, double* Q) {
-  long n = C.n, k = 0;
+  long n = C.n;
   const Vec& h = C.h[1];
   double s3 = dot(C.h[2], h) > 0 ? 1.0 : -1.0, s4 = dot(C.h[3], h) > 0 ? 1.0 : -1.0;
   Vec w0 = meeting_point(C.r[4], C.h[4], C.r[5], C.h[5]);
-  Vec wt = G(w0);
+  Vec wt = G(w0), Rh6 = G.R * C.h[5];
   const Vec &h1 = C.h[0], &r1 = C.r[0], &h5 = C.h[4], &h6 = C.h[5];
-  double t1[2], t5[2], t3[2];
-  int n1 = sp4(wt - r1, h, h1, dot(h, w0 - r1), t1);
+  // every atan2 of the up to 8 solutions in one queue; each angle's (cos, sin) from its sides
+  Atan2Queue A;
+  Lazy t1[2], t5[2], t3[2];
+  CS c1[2], c5[2], c3[2];
+  struct Row {
+    Lazy q1, q2, q3, q5, tau6, phi;             // tau6 = -q_6
+  } rows[MAX_SOLUTIONS];
+  long k = 0;
+  int n1 = sp4_defer(wt - r1, h, h1, dot(h, w0 - r1), A, t1, c1);
   Vec v = across(h);
   for (int a = 0; a < n1; ++a) {
-    CS c1 = cs_of(t1[a]);
-    Vec u = r1 + rotate(h1, -c1, wt - r1);                    // g_1^-1 w_t
-    Vec g6 = rotate(h1, -c1, G.R * h6);                       // R_1^T R_G h_6
-    int n5 = sp4(h, h6, h5, dot(h, g6), t5);
+    Vec u = r1 + rotate(h1, -c1[a], wt - r1);                 // g_1^-1 w_t
+    Vec g6 = rotate(h1, -c1[a], Rh6);                         // R_1^T R_G h_6
+    Vec rhs = G.R.t(rotate(h1, c1[a], h));
+    int n5 = sp4_defer(h, h6, h5, dot(h, g6), A, t5, c5);
     for (int b = 0; b < n5; ++b) {
       // R_6^T R_5^T h = R_G^T R_1 h
-      CS c5 = cs_of(t5[b]), c6;
-      Vec lhs = rotate(h5, -c5, h);
-      Vec rhs = G.R.t(rotate(h1, c1, h));
-      double t6 = -sp1(lhs, rhs, h6, -seed[5], &c6);        // c6: the angle -t6
+      CS c6, cphi;                                            // c6: the angle -q_6
+      Lazy tau6 = sp1_defer(rotate(h5, -c5[b], h), rhs, h6, -seed[5], A, c6);
       // R_234 = R_1^T R_G R_6^T R_5^T: its angle about h, from v
-      Vec Rv = rotate(h1, -c1, G.R * rotate(h6, c6, rotate(h5, -c5, v)));
-      CS cphi;
-      double phi = sp1(v, Rv, h, 0.0, &cphi);
+      Vec Rv = rotate(h1, -c1[a], G.R * rotate(h6, c6, rotate(h5, -c5[b], v)));
+      Lazy phi = sp1_defer(v, Rv, h, 0.0, A, cphi);
       Vec v4 = u - rotate(h, cphi, w0 - C.r[3]);              // where the point r_4 must go
       Vec r2v = level(C.r[1], h, v4);
-      int n3 = sp3(C.r[3] - C.r[2], r2v - C.r[2], C.h[2], norm(perp(v4 - C.r[1], h)), t3);
+      int n3 = sp3_defer(C.r[3] - C.r[2], r2v - C.r[2], C.h[2], norm(perp(v4 - C.r[1], h)), A,
+                         t3, c3);
       for (int c = 0; c < n3 && k < MAX_SOLUTIONS; ++c) {
-        double* row = Q + n * k;
-        Vec x = move(C, 2, t3[c], C.r[3]);
-        double t2 = sp1(x - C.r[1], v4 - C.r[1], h, seed[1]);
-        row[0] = t1[a];
-        row[1] = t2;
-        row[2] = t3[c];
-        row[3] = (phi - t2 - s3 * t3[c]) * s4;
-        row[4] = t5[b];
-        row[5] = t6;
-        ++k;
+        Vec x = C.r[2] + rotate(C.h[2], c3[c], C.r[3] - C.r[2]);   // g_3 r_4
+        CS c2;
+        rows[k++] = {t1[a], sp1_defer(x - C.r[1], v4 - C.r[1], h, seed[1], A, c2), t3[c],
+                     t5[b], tau6, phi};
       }
     }
+  }
+  A.run();
+  for (long j = 0; j < k; ++j) {
+    const Row& r = rows[j];
+    double* row = Q + n * j;
+    double q2 = r.q2.of(A), q3 = r.q3.of(A);
+    row[0] = r.q1.of(A);
+    row[1] = q2;
+    row[2] = q3;
+    row[3] = (r.phi.of(A) - q2 - s3 * q3) * s4;
+    row[4] = r.q5.of(A);
+    row[5] = -r.tau6.of(A);
   }
   return k;
 }
