@@ -121,10 +121,12 @@ def cmd_check(args):
     print(f'frames: {" -> ".join(robot.frame_names)}')
     print(dh_table(robot))
     from .ik import structure
-    from .ik.analytic import explain, free_joint_structure
+    from .ik.analytic import explain, family, free_joint_structure
     kind, free = structure(robot), free_joint_structure(robot)
     if kind:
-        print(f'analytic IK: {kind} (closed form, all solutions)')
+        via = '' if family(kind).recognize(robot) else \
+            '; on the standard DH table rebuilt from its axes'
+        print(f'analytic IK: {kind} (closed form, all solutions{via})')
     elif free:
         print(f'analytic IK: {free[1]} with {robot.joints[free[0]].name} held (free joint: all '
               'solutions for a given value; searched when none is given)')

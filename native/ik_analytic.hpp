@@ -322,27 +322,35 @@ inline void elbow_wrist_rotation(CS c2, CS c3, const double* row3, const double*
 // which o_1 does not change), giving theta_1; in frame 1, whose origin is a_1 along x_1 (the
 // shoulder offset of KUKA / ABB / Fanuc arms), X = p . x_1 - a_1 and Y = p . y_1 are reached by
 // links a_2 and |(a_3, d_4)|.
-inline long spherical_wrist(const Model& M, const double* T, double theta4_free, Table Th) {
+inline long spherical_wrist(const Model& M, const double* T, double theta1_free,
+                            double theta4_free, Table Th) {
   double a1 = param(M, 0, 0), d1 = param(M, 0, 3), a2 = param(M, 1, 0), a3 = param(M, 2, 0);
   double d4 = param(M, 3, 3), d6 = param(M, 5, 3);
   double s1a = param(M, 0, 2), s3a = param(M, 2, 2);
   double off = (param(M, 1, 3) + param(M, 2, 3)) / s1a;
   double px = T[3] - d6 * T[2], py = T[7] - d6 * T[6], pz = T[11] - d6 * T[10] - d1;
   double r = trig::norm2(px, py);
-  if (r < std::fabs(off) - 1e-12 || r < EPS) return 0;
+  if (r < std::fabs(off) - 1e-12) return 0;
   CS t1cs[2];
-  shoulder_pair(px, py, r, off, t1cs);
+  int n1 = 2;
+  if (r < EPS) {                  // wrist centre on axis 1 (no lateral offset): theta_1 free
+    if (std::fabs(off) > EPS) return 0;
+    trig::sincos(theta1_free, t1cs[0].s, t1cs[0].c);
+    n1 = 1;
+  } else {
+    shoulder_pair(px, py, r, off, t1cs);
+  }
   double L = trig::norm2(a3, d4);
   CS b{a3 / L, s3a * d4 / L};                                // beta's (cos, sin)
   // atan2 arguments (Y, X): theta_1 (0, 1); per theta_1 a, two_link's three (2 + 3 a); per
   // arm solution i of a, the wrist's three (8 + 3 (2 a + i)); beta (20)
   double Y[24], X[24], ang[24];                            // 21, padded to whole blocks
-  long rows[2];
+  long rows[2] = {0, 0};
   CS cs[2][2];
   std::fill(Y, Y + 24, 1.0);                                 // unused: any in-domain pair
   std::fill(X, X + 24, 1.0);
   Y[20] = s3a * d4; X[20] = a3;
-  for (int a = 0; a < 2; ++a) {
+  for (int a = 0; a < n1; ++a) {
     CS c1 = t1cs[a];
     Y[a] = c1.s; X[a] = c1.c;
     double PX = px * c1.c + py * c1.s - a1;                  // (p - o_1) . x_1
@@ -362,7 +370,7 @@ inline long spherical_wrist(const Model& M, const double* T, double theta4_free,
   trig::atan2_n(Y, X, ang, 24);
   double tt[2][2], beta = ang[20];
   long k = 0;
-  for (int a = 0; a < 2; ++a) {
+  for (int a = 0; a < n1; ++a) {
     two_link_rows(ang + 2 + 3 * a, tt);
     for (long i = 0; i < rows[a]; ++i) {
       Th(k, 0) = ang[a]; Th(k, 1) = tt[i][0]; Th(k, 2) = tt[i][1] + beta;
@@ -533,15 +541,10 @@ inline void kernel_end(const Model& M, const Flange& F, const double* T_0_end, d
   affine_product(T_0_end, inv, T);
 }
 
-inline long candidates(long kind, const Model& M, const double* T_0_end, const double* seed,
-                       double* Q, long free = -1, double v = 0.0) {
+// candidates() of a DH-table kernel (kind < WRIST_2_3_PARALLEL) on M's own table.
+inline long dh_candidates(long kind, const Model& M, const double* T_0_end, const double* seed,
+                          double* Q) {
   long n = M.n;
-  // the kernels write every row they return, up to their family's joints (a library
-  // memset per target otherwise)
-  if (n > family_joints(kind))
-    for (long i = 0; i < MAX_SOLUTIONS * n; ++i) Q[i] = 0.0;
-  if (kind >= WRIST_2_3_PARALLEL) return geometric_candidates(kind, M, T_0_end, seed, Q, free, v);
-  if (free >= 0) return -1;
   bool six = kind == UR || kind == SPHERICAL_WRIST || kind == RRP_SPHERICAL_WRIST;
   Flange F(M, six);
   double T[16];
@@ -551,11 +554,35 @@ inline long candidates(long kind, const Model& M, const double* T_0_end, const d
   switch (kind) {
     case PLANAR_2R: case PLANAR_3R: k = planar(M, T, kind == PLANAR_3R, Th); break;
     case UR: k = ur(M, T, seed[5] + param(M, 5, 4), Th, F.last); break;
-    case SPHERICAL_WRIST: k = spherical_wrist(M, T, seed[3] + param(M, 3, 4), Th); break;
+    case SPHERICAL_WRIST:
+      k = spherical_wrist(M, T, seed[0] + param(M, 0, 4), seed[3] + param(M, 3, 4), Th);
+      break;
     case RRP_SPHERICAL_WRIST: k = rrp_spherical_wrist(M, T, seed[3] + param(M, 3, 4), Th); break;
     default: return -1;
   }
   joint_values_of(Q, k, M, true);
+  return k;
+}
+
+inline long candidates(long kind, const Model& M, const double* T_0_end, const double* seed,
+                       double* Q, long free = -1, double v = 0.0) {
+  long n = M.n;
+  // the kernels write every row they return, up to their family's joints (a library
+  // memset per target otherwise)
+  if (n > family_joints(kind))
+    for (long i = 0; i < MAX_SOLUTIONS * n; ++i) Q[i] = 0.0;
+  if (kind >= WRIST_2_3_PARALLEL) return geometric_candidates(kind, M, T_0_end, seed, Q, free, v);
+  if (free >= 0) return -1;
+  if (!M.canon) return dh_candidates(kind, M, T_0_end, seed, Q);
+  // the table rebuilt from the axes: its end frame (T_0_end less its tool), its variables
+  // s_i q_i, the seed's too
+  const double* s = canonical_signs(M);
+  double seed_c[MAX_AXES] = {}, T[16];
+  for (long i = 0; i < n; ++i) seed_c[i] = s[i] * seed[i];
+  affine_product(T_0_end, canonical_tool_inverse(M), T);
+  long k = dh_candidates(kind, canonical_model(M), T, seed_c, Q);
+  for (long c = 0; c < k; ++c)
+    for (long i = 0; i < n; ++i) Q[c * n + i] *= s[i];
   return k;
 }
 

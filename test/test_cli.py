@@ -36,6 +36,22 @@ def test_check_prints_the_dh_table(capsys):
     assert code == 0 and 'modified DH (Craig)' in out and 'a_{i-1} (m)' in out
 
 
+def test_check_says_when_the_closed_form_reads_the_rebuilt_table(capsys, tmp_path):
+    """The KR5 in Craig's convention: spherical_wrist through the table rebuilt from its axes
+    (the DH-table family's own conditions are not met by a modified table)."""
+    from dh_kinematics.robot_yaml import robot_to_yaml_string
+    from test_ik_geometric import kr5_modified
+    path = tmp_path / 'kr5_modified.yaml'
+    path.write_text(robot_to_yaml_string(kr5_modified()))
+    code, out, _ = run(capsys, 'check', str(path))
+    assert code == 0
+    assert 'analytic IK: spherical_wrist (closed form, all solutions; on the standard DH ' \
+        'table rebuilt from its axes)' in out
+    assert 'not spherical_wrist' not in out and 'needs standard DH (has modified)' in out
+    code, out, _ = run(capsys, 'check', 'kuka_kr5')
+    assert 'analytic IK: spherical_wrist (closed form, all solutions)' in out
+
+
 def test_check_invalid_file_exit_1(capsys, tmp_path):
     bad = tmp_path / 'bad.yaml'
     bad.write_text('robot: {name: x, convention: standard, units: {length: m, angle: rad}}\n'

@@ -28,15 +28,18 @@ def test_structure_comes_from_the_table_not_the_name():
     for name in ('panda', 'iiwa14'):
         assert structure(load_robot(name)) is None
     # a UR-shaped table under another name is recognised; a twist of the other sign is the
-    # same geometry (three parallel axes) to the geometric recognizer; one that tilts axis 3
-    # out of parallel leaves no closed form
+    # same arm (its table rebuilt from the axes is UR's);
+    # one that tilts axis 3 out of parallel leaves no closed form
     ur = load_robot('ur5e')
     renamed = Robot('my_arm', 'standard', ur.joints, T_n_tool=ur.T_n_tool, tool_frame='t')
     assert structure(renamed) == 'ur'
     j = ur.joints
     twisted = Robot('x', 'standard', (j[0], j[1], j[2], Joint(
         j[3].name, 'revolute', 0.0, -np.pi / 2, j[3].d, 0.0, -6, 6, j[3].frame)) + j[4:])
-    assert structure(twisted) == 'three_parallel'
+    assert structure(twisted) == 'ur'
+    from dh_kinematics.ik.analytic import family, rebuilt_table
+    assert family('three_parallel').recognize(twisted)
+    assert family('ur').recognize(rebuilt_table(twisted).robot)
     tilted = Robot('x', 'standard', (j[0], Joint(
         j[1].name, 'revolute', j[1].a, 0.3, 0.0, 0.0, -6, 6, j[1].frame)) + j[2:])
     assert structure(tilted) is None

@@ -17,7 +17,8 @@ import pytest
 from dh_kinematics import kinematics as kin
 from dh_kinematics.ik import _analytic_kernels as _ak
 from dh_kinematics.ik import solve_ik
-from dh_kinematics.ik.analytic import explain, family, GEOMETRY_TOL, structure
+from dh_kinematics.ik.analytic import (_Geometric, closed_form_pack, explain, FAMILIES, family,
+                                       GEOMETRY_TOL, structure)
 from dh_kinematics.robot import Joint, Robot
 from dh_kinematics.urdf import robot_to_urdf
 from dh_kinematics.urdf_import import robot_from_urdf
@@ -88,6 +89,16 @@ def stanford_rtb():
                          'revolute'])
 
 
+def kr5_elbow_reversed():
+    """KR5 with alpha_2 = 180 deg: axis 3 points against axis 2, so joint 3 turns the other
+    way about the rebuilt table's z_2 (its sign -1 there).
+    """
+    js = list(kuka_kr5().joints)
+    j = js[1]
+    js[1] = Joint(j.name, j.type, j.a, math.pi, j.d, j.theta, j.lower, j.upper, j.frame)
+    return Robot('kr5_elbow_reversed', 'standard', tuple(js))
+
+
 def ur3_flange():
     """UR3 whose last link carries the flange: alpha_6 = 180 deg and a_6 = 0.03 m."""
     js = list(ur3().joints)
@@ -109,18 +120,40 @@ def modified(robot):
     return robot_from_urdf(robot_to_urdf(robot), convention='modified')
 
 
+def kr5_modified():
+    """KR5 in Craig's convention."""
+    return modified(kuka_kr5())
+
+
+def ur3_modified():
+    """UR3 in Craig's convention."""
+    return modified(ur3())
+
+
+# DH-table families first: on the robot's own table, or on the table rebuilt from its axes
+# (other twist signs, Craig's convention: dh_kinematics.ik.canonical)
 ARMS = [
     (kuka_kr5, 'spherical_wrist'),              # alpha_6 = 180 deg: taken with the tool
     (ur3_flange, 'ur'),
-    (kr5_flipped_wrist, 'wrist_2_3_parallel'),
-    (abb_irb140, 'spherical_wrist'),            # the DH-table family comes first
+    (kr5_flipped_wrist, 'spherical_wrist'),     # rebuilt table
+    (kr5_elbow_reversed, 'spherical_wrist'),    # rebuilt table, joint 3's sign -1
+    (abb_irb140, 'spherical_wrist'),
     (ur3, 'ur'),
-    (ur3_mirrored, 'three_parallel'),
+    (ur3_mirrored, 'ur'),                       # rebuilt table
     (stanford_rtb, 'wrist_1_2_intersecting'),
     (cobra600, 'scara'),
-    (lambda: modified(kuka_kr5()), 'wrist_2_3_parallel'),
-    (lambda: modified(ur3()), 'three_parallel'),
+    (kr5_modified, 'spherical_wrist'),          # rebuilt table
+    (ur3_modified, 'ur'),                       # rebuilt table
 ]
+
+
+FAMILY_CODE = {f.name: f.code for f in FAMILIES}
+
+
+def _geometric_family(r):
+    """The first geometric family (read from the axes alone) that applies to r, or None."""
+    return next((f.name for f in FAMILIES if isinstance(f.conditions, _Geometric) and
+                 f.recognize(r)), None)
 
 
 def _wrapped(robot, a, b):
@@ -185,20 +218,26 @@ def test_real_arms_are_recognised_and_every_solution_is_found(make, family):
         assert eaik_checked > 2000
 
 
-@pytest.mark.parametrize('make', [kuka_kr5, ur3_flange])
-def test_a_flange_taken_with_the_tool_gives_the_geometric_kernels_solutions(make):
-    """The DH-table kernel on a table ending in alpha_6 = 180 deg (its A_6's fixed part moved
-    into the tool) and the geometric kernel, which reads only the axes, give the same set.
+@pytest.mark.parametrize('make,geo', [
+    (kuka_kr5, 'wrist_2_3_parallel'), (ur3_flange, 'three_parallel'),      # flange folded
+    (kr5_flipped_wrist, 'wrist_2_3_parallel'), (ur3_mirrored, 'three_parallel'),   # rebuilt
+    (kr5_elbow_reversed, 'wrist_2_3_parallel'),
+    (kr5_modified, 'wrist_2_3_parallel'), (ur3_modified, 'three_parallel'),
+    (abb_irb140, 'wrist_2_3_parallel')])
+def test_the_dh_table_kernels_give_the_geometric_kernels_solutions(make, geo):
+    """Two methods, one set: the DH-table kernel (on the robot's table with its A_6's fixed
+    part moved into the tool, or on the table rebuilt from its axes, with its joint signs)
+    and the geometric kernel, which reads only the axes and the subproblems.
     """
     r = make()
     fam = structure(r)
-    geo = 'wrist_2_3_parallel' if fam == 'spherical_wrist' else 'three_parallel'
-    assert family(geo).recognize(r)
+    assert not isinstance(family(fam).conditions, _Geometric) and _geometric_family(r) == geo
     rng = np.random.default_rng(6)
     for _ in range(300):
         q = rng.uniform(np.maximum(r.lower, -np.pi), np.minimum(r.upper, np.pi))
         T = kin.end_pose(r, q)
-        ours, theirs = (_ak.candidates(family(f).code, r.kernel_pack, T, q) for f in (fam, geo))
+        ours = _ak.candidates(family(fam).code, closed_form_pack(r), T, q)
+        theirs = _ak.candidates(family(geo).code, r.kernel_pack, T, q)
         assert len(ours) == len(theirs)
         assert min(_wrapped(r, a, q) for a in ours) < 1e-7
         for a in ours:
@@ -208,12 +247,12 @@ def test_a_flange_taken_with_the_tool_gives_the_geometric_kernels_solutions(make
 
 @pytest.mark.parametrize('make,family,q', [
     (kuka_kr5, 'spherical_wrist', [0.3, -0.5, 0.8, 0.4, 0.0, -0.2]),          # wrist: q5 = 0
-    (kr5_flipped_wrist, 'wrist_2_3_parallel', [0.3, -0.5, 0.8, 0.4, 0.0, -0.2]),
-    (kr5_flipped_wrist, 'wrist_2_3_parallel', [0.3, -0.5, 0.8, 0.4, math.pi, -0.2]),
+    (kr5_flipped_wrist, 'spherical_wrist', [0.3, -0.5, 0.8, 0.4, 0.0, -0.2]),
+    (kr5_flipped_wrist, 'spherical_wrist', [0.3, -0.5, 0.8, 0.4, math.pi, -0.2]),
     (abb_irb140, 'spherical_wrist', [0.2, 0.3, -0.6, 1.0, 0.0, 0.5]),         # wrist
-    (lambda: modified(abb_irb140()), 'wrist_2_3_parallel', [0.2, 0.0, -HP, 0.4, 0.7, 0.1]),
-    (ur3_mirrored, 'three_parallel', [0.3, -1.0, 0.9, 0.2, 0.0, 0.4]),        # axes 4, 6 aligned
-    (ur3_mirrored, 'three_parallel', [0.3, -1.0, 0.0, 0.2, 0.6, 0.4]),        # elbow stretched
+    (lambda: modified(abb_irb140()), 'spherical_wrist', [0.2, 0.0, -HP, 0.4, 0.7, 0.1]),
+    (ur3_mirrored, 'ur', [0.3, -1.0, 0.9, 0.2, 0.0, 0.4]),        # axes 4, 6 aligned
+    (ur3_mirrored, 'ur', [0.3, -1.0, 0.0, 0.2, 0.6, 0.4]),        # elbow stretched
     (stanford_rtb, 'wrist_1_2_intersecting', [0.4, 0.5, 0.6, 0.3, 0.0, 0.2]),  # wrist
     (cobra600, 'scara', [0.3, 0.0, 0.1, 0.5]),                                # arm stretched
 ])
@@ -227,23 +266,32 @@ def test_singular_configurations_are_solved_with_fk_checked_answers(make, family
         assert _pose_error(r, s, T) < 1e-9
     # at a wrist singularity q4 and q6 trade off; the seed's q4 is kept
     assert _pose_error(r, res.q, T) < 1e-9
+    geo = _geometric_family(r)              # the same configuration by the axes' kernel
+    if geo is not None and geo != family:
+        sols = _ak.candidates(FAMILY_CODE[geo], r.kernel_pack, T, np.asarray(q) + 0.05)
+        assert len(sols) and all(_pose_error(r, s, T) < 1e-9 for s in sols)
 
 
 def test_a_shoulder_singular_target_over_axis_1():
     """Wrist centre on axis 1 (KR5 has a shoulder offset, IRB 140 too; a PUMA-like table
-    without one puts the wrist centre on axis 1): q_1 is free, the answers still pass FK.
+    without one puts the wrist centre on axis 1): q_1 is free (the seed's), the answers pass
+    FK; by the DH-table kernel (the table as written, and in Craig's form through the table
+    rebuilt from its axes) and by the geometric kernel.
     """
     rows = [(0, -HP, 0.4, 0), (0.6, 0, 0, 0), (0, HP, 0, 0), (0, -HP, 0.6, 0), (0, HP, 0, 0),
             (0, 0, 0.1, 0)]
-    r = _robot('no_offset', rows, [(-math.pi, math.pi)] * 6)
-    r = modified(r)                             # the geometric kernel, not the DH-table one
-    assert structure(r) == 'wrist_2_3_parallel'
     q = np.array([0.0, -HP, HP, 0.3, 0.5, 0.1])       # upper arm up, forearm along axis 1
-    T = kin.end_pose(r, q)
-    res = solve_ik(r, T, seed=q + 0.1)
-    assert res.success
-    for s in res.solutions:
-        assert _pose_error(r, s, T) < 1e-9
+    table = _robot('no_offset', rows, [(-math.pi, math.pi)] * 6)
+    for r in (table, modified(table)):
+        assert structure(r) == 'spherical_wrist' and _geometric_family(r) == 'wrist_2_3_parallel'
+        T = kin.end_pose(r, q)
+        res = solve_ik(r, T, seed=q + 0.1)
+        assert res.success and res.solver == 'analytic:spherical_wrist'
+        assert abs(res.q[0] - (q[0] + 0.1)) < 1e-12             # q_1 kept from the seed
+        for s in res.solutions:
+            assert _pose_error(r, s, T) < 1e-9
+        sols = _ak.candidates(FAMILY_CODE['wrist_2_3_parallel'], r.kernel_pack, T, q + 0.1)
+        assert len(sols) and all(_pose_error(r, s, T) < 1e-9 for s in sols)
 
 
 @pytest.mark.parametrize('miss', [1e-12, 1e-8, 1e-6])
@@ -255,7 +303,8 @@ def test_near_miss_tables_are_solved_exactly_or_numerically_never_wrongly(miss):
             (0, -HP, -0.62, 0), (miss, HP, 0, 0), (0, math.pi, -0.115, 0)]
     r = _robot('near', rows, [(-math.pi, math.pi)] * 6)
     fam = structure(r)
-    assert fam == ('wrist_2_3_parallel' if miss < GEOMETRY_TOL else None)
+    assert (fam is not None) == (miss < GEOMETRY_TOL)
+    assert family('wrist_2_3_parallel').recognize(r) == (miss < GEOMETRY_TOL)
     if fam is None:
         assert 'passes' in dict(explain(r))['wrist_2_3_parallel']
     rng = np.random.default_rng(int(-math.log10(miss)))

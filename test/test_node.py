@@ -11,7 +11,7 @@ import pytest
 
 from dh_kinematics import kinematics as kin
 from dh_kinematics.ik.analytic import structure
-from dh_kinematics.robot_yaml import load_robot, resolve_robot_path
+from dh_kinematics.robot_yaml import load_robot
 from dh_kinematics.transforms import transform_from_position_quaternion
 from ros_helpers import call, numeric_panda, spin_until, start_node, stop
 
@@ -736,25 +736,44 @@ def test_timeout_above_max_ik_timeout_is_refused(client):
     assert 'timeout 11 s exceeds max_ik_timeout 10 s' in res.message, res.message
 
 
+# KR5-type arm in Craig's convention on a tilted base (alpha_0 = 90 deg: axis 1 across the
+# base's z, so no standard table starts at its base and the geometric kernel serves it)
+KR5_TILTED = """robot:
+  name: kr5_tilted
+  convention: modified
+  units: {length: m, angle: deg}
+joints:
+  - {name: joint1, type: revolute, a: 0, alpha: 90, d: 0.4, theta: 0,
+     limits: {lower: -155, upper: 155}, frame: link1}
+  - {name: joint2, type: revolute, a: 0.18, alpha: -90, d: 0, theta: 0,
+     limits: {lower: -180, upper: 65}, frame: link2}
+  - {name: joint3, type: revolute, a: 0.6, alpha: 0, d: 0, theta: 0,
+     limits: {lower: -15, upper: 158}, frame: link3}
+  - {name: joint4, type: revolute, a: 0.12, alpha: 90, d: -0.62, theta: 0,
+     limits: {lower: -350, upper: 350}, frame: link4}
+  - {name: joint5, type: revolute, a: 0, alpha: -90, d: 0, theta: 0,
+     limits: {lower: -130, upper: 130}, frame: link5}
+  - {name: joint6, type: revolute, a: 0, alpha: 90, d: 0, theta: 0,
+     limits: {lower: -350, upper: 350}, frame: link6}
+"""
+
+
 @pytest.mark.parametrize('robot_name,solver,q', [
-    ('kr5_flipped_wrist', 'analytic:wrist_2_3_parallel', [0.3, -0.5, 0.8, 0.4, 0.6, -0.2]),
+    ('kr5_tilted', 'analytic:wrist_2_3_parallel', [0.3, -0.5, 0.8, 0.4, 0.6, -0.2]),
     ('panda', 'analytic:base_wrist_5_6_intersecting', [0.3, -0.5, 0.2, -2.0, 0.1, 1.8, 0.4]),
 ])
 def test_the_node_serves_the_geometric_closed_forms(rclpy_session, tmp_path, robot_name, solver,
                                                     q):
-    """SolveIK with all_solutions on a KR5 whose alpha_5 = -90 deg turns axis 6 against axis
-    4 (geometric family, answered in the node) and a Panda (its free joint searched in the IK
-    worker): every solution reaches the target.
+    """SolveIK with all_solutions on a KR5-type arm on a tilted base (geometric family,
+    answered in the node) and a Panda (its free joint searched in the IK worker): every
+    solution reaches the target.
     """
     from dh_kinematics_interfaces.msg import KinematicsErrorCode as E
     from dh_kinematics_interfaces.srv import SolveIK
     config = robot_name
-    if robot_name == 'kr5_flipped_wrist':
-        with open(resolve_robot_path('kuka_kr5'), encoding='utf-8') as f:
-            head, joint5, tail = f.read().rpartition('alpha: 90, d: 0,')
-        assert joint5
-        config = tmp_path / 'kr5_flipped_wrist.yaml'
-        config.write_text(head + 'alpha: -90, d: 0,' + tail)
+    if robot_name == 'kr5_tilted':
+        config = tmp_path / 'kr5_tilted.yaml'
+        config.write_text(KR5_TILTED)
         assert structure(load_robot(config)) == 'wrist_2_3_parallel'
     robot = load_robot(config)
     p = start_node('-r', f'__ns:=/geo_{robot_name}', '-p', f'robot_config:={config}')

@@ -395,12 +395,29 @@ def _cached(cache, robot, compute):
     return cache[key]
 
 
-_cache, _axes_cache = {}, {}
+_cache, _axes_cache, _canonical_cache = {}, {}, {}
 
 
 def structure(robot: Robot) -> Optional[str]:
     """Return the name of the closed form that applies to ``robot``, or None (cached)."""
-    return _cached(_cache, robot, _structure)
+    route = _cached(_cache, robot, _closed_form_route)
+    return None if route is None else route[0]
+
+
+def closed_form_pack(robot: Robot) -> np.ndarray:
+    """Return the model the closed-form kernels take for ``robot`` (its structure's).
+
+    ``robot.kernel_pack``, or, where a DH-table family applies to the table rebuilt from the
+    axes (:mod:`.canonical`) and not to the robot's own, that pack with the rebuilt table.
+    """
+    route = _cached(_cache, robot, _closed_form_route)
+    return robot.kernel_pack if route is None else route[1]
+
+
+def rebuilt_table(robot: Robot):
+    """Return the standard DH table rebuilt from a 6R arm's axes (:mod:`.canonical`), or None."""
+    from .canonical import canonical_table
+    return _cached(_canonical_cache, robot, canonical_table)
 
 
 #: Values a held joint is tried at: a chain that decomposes at all of them does so for any.
@@ -432,15 +449,32 @@ def _free_structure(robot):
     return None
 
 
+def _applies_rebuilt(f, robot):
+    """Whether DH-table family f applies to the table rebuilt from the robot's axes."""
+    if isinstance(f.conditions, _Geometric):
+        return False
+    canon = rebuilt_table(robot)
+    return canon is not None and f.recognize(canon.robot)
+
+
 def explain(robot: Robot) -> List[Tuple[str, Optional[str]]]:
-    """Return (family, None if it applies else the first requirement the table misses)."""
-    return [(f.name, f.why_not(robot)) for f in FAMILIES]
+    """Return (family, None if it applies else the first requirement the table misses).
+
+    A DH-table family that applies to the table rebuilt from the axes (:mod:`.canonical`),
+    not to the robot's own, applies.
+    """
+    return [(f.name, None if _applies_rebuilt(f, robot) else f.why_not(robot))
+            for f in FAMILIES]
 
 
-def _structure(robot):
+def _closed_form_route(robot):
+    """Return (family name, kernel pack) of the first family that applies, or None."""
+    from .canonical import ik_pack
     for f in FAMILIES:
         if f.recognize(robot):
-            return f.name
+            return f.name, robot.kernel_pack
+        if _applies_rebuilt(f, robot):
+            return f.name, ik_pack(robot, rebuilt_table(robot))
     return None
 
 
@@ -457,6 +491,6 @@ def solve_analytic(robot: Robot, T_0_end: np.ndarray,
     if kind is None:
         return None, []
     seed = np.zeros(robot.n) if seed is None else np.asarray(seed, dtype=float)
-    Q = _ak.candidates(family(kind).code, robot.kernel_pack,
+    Q = _ak.candidates(family(kind).code, closed_form_pack(robot),
                        np.ascontiguousarray(T_0_end, dtype=float), seed)
     return kind, list(Q)

@@ -7,7 +7,7 @@ from typing import Optional
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .analytic import family, structure
+from .analytic import closed_form_pack, family, structure
 from .numeric import check_positive
 from .result import DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_POSITION_TOLERANCE
 from .. import _native as _k
@@ -81,8 +81,8 @@ def solve_ik_batch(robot: Robot, T_0_targets: ArrayLike, seeds: Optional[ArrayLi
     T = np.ascontiguousarray(T)
     args = (lo, hi, float(position_tolerance), float(orientation_tolerance), bool(position_only))
     if kind is not None:                 # every target's closed form, in one compiled call
-        Q, ok, ep, eo, bad = _k.solutions_batch(family(kind).code, robot.kernel_pack, T, Q0,
-                                                *args, bool(path),
+        Q, ok, ep, eo, bad = _k.solutions_batch(family(kind).code, closed_form_pack(robot), T,
+                                                Q0, *args, bool(path),
                                                 ORTHONORMALITY_TOL if in_kernel else 0.0)
         if bad >= 0:
             check_transform(T, 'targets')          # raises, naming the first bad target

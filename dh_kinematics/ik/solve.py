@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _analytic_kernels as _ak
-from .analytic import family, free_joint_structure, structure
+from .analytic import closed_form_pack, family, free_joint_structure, structure
 from .numeric import _score, check_positive, seed_vector, solve_ik_numeric
 from .pose_error import pose_error
 from .result import (DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_POSITION_TOLERANCE,
@@ -51,8 +51,9 @@ def _closed_form(robot):
         return robot.__dict__['_closed_form_plan']
     except KeyError:
         kind = structure(robot)
-        plan = None if kind is None else (family(kind).code, robot.kernel_pack, robot.lower,
-                                          robot.upper, robot.q_mid, 'analytic:' + kind)
+        plan = None if kind is None else (family(kind).code, closed_form_pack(robot),
+                                          robot.lower, robot.upper, robot.q_mid,
+                                          'analytic:' + kind)
         robot.__dict__['_closed_form_plan'] = plan
         return plan
 

@@ -1,0 +1,140 @@
+"""A 6R arm's standard DH table read from its axes: the DH-table closed forms for any convention.
+
+The DH-table families of :mod:`.analytic` (``ur``, ``spherical_wrist``) read a standard table
+with their own sign pattern (alpha_2 = 0, alpha_5 = -alpha_4, ...). The same arm written in
+Craig's convention, with other alpha signs, or imported from a URDF has another table and
+would go to the slower geometric kernels. Here the table is rebuilt from where the axes are at
+q = 0 (Spong sec. 3.2's construction, eq. 3.10): frame 0 is the base (so its z must lie along
+axis 1, through the origin), z_i along axis i + 1, x_i along the common normal of z_{i-1} and
+z_i, with the sign choices that give the families' pattern (z_i along z_{i-1} where the axes
+are parallel, x_5 giving alpha_5 = -alpha_4). A joint whose z_{i-1} points against its axis
+turns the other way: its DH variable is -q_i (``signs``). Frame 6 keeps z_5 and x_5; the rest
+of the end frame is the tool.
+
+The rebuilt table is kept only if its FK reproduces the robot's end frame (1e-12 m / rad on
+random configurations). The kernels solve it and map the joints back (q_i = s_i
+(theta_i - theta offset_i)); every answer is still checked with the robot's own FK.
+"""
+
+from dataclasses import dataclass
+import math
+from typing import Optional
+
+import numpy as np
+
+from .. import _kernels
+from ..robot import Joint, Robot
+
+#: Directions closer than this (radians) count as parallel / perpendicular; lengths (metres).
+_TOL = 1e-12
+
+
+@dataclass(frozen=True)
+class Canonical:
+    """The standard DH model of an arm's axes and the direction s_i (+-1) of each joint in it."""
+
+    robot: Robot
+    signs: np.ndarray
+
+
+def _unit(v):
+    return v / np.linalg.norm(v)
+
+
+def _frames(h, r):
+    """Return (signs, [(z_i, x_i, o_i)] for frames 0..5) of the axes h (6, 3), r (6, 3)."""
+    ez = np.array([0.0, 0.0, 1.0])
+    if np.linalg.norm(np.cross(h[0], ez)) > _TOL:
+        return None
+    if np.linalg.norm(r[0] - np.dot(r[0], ez) * ez) > _TOL:      # axis 1 misses the origin
+        return None
+    signs = np.ones(6)
+    signs[0] = 1.0 if h[0] @ ez > 0 else -1.0
+    frames = [(ez, np.array([1.0, 0.0, 0.0]), np.zeros(3))]
+    alpha_prev = 0.0
+    for i in range(1, 6):
+        zp, xp, op = frames[-1]
+        u = h[i]
+        c = np.cross(zp, u)
+        if np.linalg.norm(c) < _TOL:                      # parallel: z_i along z_{i-1}
+            signs[i] = 1.0 if u @ zp > 0 else -1.0
+            u = zp.copy()
+            w = r[i] - op
+            w = w - np.dot(w, zp) * zp
+            if np.linalg.norm(w) < _TOL:                  # the same line
+                x, o = xp.copy(), op.copy()
+            else:
+                x, o = _unit(w), op + w                   # d_i = 0
+        else:
+            x = _unit(c)
+            if i == 5 and abs(math.sin(alpha_prev)) > _TOL:
+                x = -math.copysign(1.0, math.sin(alpha_prev)) * x     # alpha_5 = -alpha_4
+            # o_i: the point of axis i + 1 on the common normal with z_{i-1}
+            b, w = np.dot(zp, u), op - r[i]
+            d, e = np.dot(zp, w), np.dot(u, w)
+            t = (e - b * d) / (1.0 - b * b)
+            o = r[i] + t * u
+        alpha_prev = math.atan2(np.dot(np.cross(zp, u), x), np.dot(zp, u))
+        frames.append((u, x, o))
+    return signs, frames
+
+
+def _rows(frames):
+    """Return the DH rows (a, alpha, d, theta offset) of links 1..5 between the frames."""
+    rows = []
+    for (zp, xp, op), (z, x, o) in zip(frames, frames[1:]):
+        alpha = math.atan2(np.dot(np.cross(zp, z), x), np.dot(zp, z))
+        theta = math.atan2(np.dot(np.cross(xp, x), zp), np.dot(xp, x))
+        rows.append((float(np.dot(o - op, x)), alpha, float(np.dot(o - op, zp)), theta))
+    return rows
+
+
+def canonical_table(robot: Robot) -> Optional[Canonical]:
+    """Return the standard DH table rebuilt from a 6R arm's axes, or None.
+
+    None for other arms, where frame 0's z is not along axis 1 through its origin, or where
+    the rebuilt table's FK misses the robot's (then the geometric kernels serve it).
+    """
+    from ..kinematics import end_pose
+    from .analytic import axes_at_zero
+    if robot.n != 6 or robot.is_prismatic.any():
+        return None
+    ax = axes_at_zero(robot)
+    got = _frames(ax.h, ax.r)
+    if got is None:
+        return None
+    signs, frames = got
+    rows = _rows(frames)
+    z5, x5, o5 = frames[-1]
+    E = end_pose(robot, np.zeros(6))
+    d6 = float(np.dot(E[:3, 3] - o5, z5))
+    rows.append((0.0, 0.0, d6, 0.0))
+    F6 = np.eye(4)
+    F6[:3, 0], F6[:3, 1], F6[:3, 2], F6[:3, 3] = x5, np.cross(z5, x5), z5, o5 + d6 * z5
+    tool = np.linalg.solve(F6, E)
+    tool[3] = (0.0, 0.0, 0.0, 1.0)
+    has_tool = not np.array_equal(tool, np.eye(4))
+    joints = tuple(Joint(f'axis{i + 1}', 'revolute', a, alpha, d, theta, -math.pi, math.pi,
+                         f'frame{i + 1}') for i, (a, alpha, d, theta) in enumerate(rows))
+    canon = Robot(robot.name + '_canonical', 'standard', joints,
+                  T_n_tool=tool if has_tool else None, tool_frame='tool' if has_tool else None)
+    rng = np.random.default_rng(0)
+    Q = rng.uniform(-math.pi, math.pi, (16, 6))
+    if np.abs(end_pose(canon, Q * signs) - end_pose(robot, Q)).max() > 1e-12 * max(
+            1.0, robot.reach):
+        return None
+    return Canonical(canon, signs)
+
+
+def ik_pack(robot: Robot, canon: Canonical) -> np.ndarray:
+    """Return the closed-form kernels' model of ``robot`` solved through ``canon``.
+
+    ``robot.kernel_pack`` (the FK check's model), then the rebuilt table's rows, the inverse
+    of its tool and the joints' signs (``native/chain.hpp``'s ``canon_size``).
+    """
+    c = canon.robot
+    tool = np.eye(4) if c.T_n_tool is None else c.T_n_tool
+    inv = np.eye(4)
+    inv[:3, :3], inv[:3, 3] = tool[:3, :3].T, -tool[:3, :3].T @ tool[:3, 3]
+    return np.concatenate([robot.kernel_pack, c.kernel_pack[:_kernels.ROW_SIZE * robot.n],
+                           inv.ravel(), canon.signs])
