@@ -220,19 +220,82 @@ def run(n=1000, slow=100, robots=ROBOTS, only=None):
     return '\n'.join(lines)
 
 
-def run_batch(n=10_000, repeat=11, robots=ROBOTS):
+#: The batch table's arms beyond the shipped ones: the KR5 in Craig's convention (through our
+#: URDF export and import: the DH-table kernel on the table rebuilt from its axes), on a base
+#: tilted by alpha_0 = 90 deg (no standard table from its base: the geometric kernel), and
+#: example-robot-data's Kinova Jaco 2 URDF (6 DOF, spherical wrist; its twists 5e-12 rad off
+#: 90 deg: the geometric kernel).
+BATCH_EXTRA = ('kuka_kr5:craig', 'kuka_kr5:tilted', 'jaco2:urdf')
+
+
+def batch_robot(name):
+    """Return a shipped robot, or one of BATCH_EXTRA (None where its package is missing)."""
+    from dh_kinematics.robot import Joint, Robot
+    from dh_kinematics.urdf import robot_to_urdf
+    from dh_kinematics.urdf_import import robot_from_urdf
+    if ':' not in name:
+        return load_robot(name)
+    base, form = name.split(':')
+    if form == 'urdf':
+        try:
+            from importlib.metadata import distribution, PackageNotFoundError
+            root = distribution('example-robot-data').locate_file(
+                'cmeel.prefix/share/example-robot-data/robots')
+        except PackageNotFoundError:
+            return None
+        with open(root / 'kinova_description/robots/kinova.urdf') as f:
+            return robot_from_urdf(f.read(), tip='j2s6s200_end_effector')
+    craig = robot_from_urdf(robot_to_urdf(load_robot(base)), convention='modified')
+    if form == 'craig':
+        return craig
+    js = list(craig.joints)
+    js[0] = Joint(**{**js[0].__dict__, 'alpha': np.pi / 2})
+    return Robot(base + '_tilted', 'modified', tuple(js), T_n_tool=craig.T_n_tool,
+                 tool_frame=craig.tool_frame)
+
+
+def eaik_any(robot):
+    """Return (EAIK's robot, targets -> its targets) for a 6R arm, or None without EAIK.
+
+    By DH where it can, else by its axes h_i and offsets p_i at q = 0 (HPRobot, whose end
+    frame keeps the base's orientation at q = 0: targets are given as R M_R^T).
+    """
+    bot = eaik_robot(robot)
+    if bot is not None:
+        return bot, lambda T: T @ bot.T_tool_inv
+    try:
+        from eaik.IK_HP import HPRobot
+    except ImportError:
+        return None
+    if robot.n != 6 or robot.is_prismatic.any():
+        return None
+    from dh_kinematics.ik.analytic import axes_at_zero
+    ax = axes_at_zero(robot)
+    M = kin.end_pose(robot, np.zeros(6))
+    P = np.vstack([ax.r[0], np.diff(ax.r, axis=0), M[:3, 3] - ax.r[-1]])
+
+    def to_hp(T):
+        T = T.copy()
+        T[:, :3, :3] = T[:, :3, :3] @ M[:3, :3].T
+        return T
+    return HPRobot(ax.h, P), to_hp
+
+
+def run_batch(n=10_000, repeat=11, robots=ROBOTS + BATCH_EXTRA):
     """Return a markdown table: solve_ik_batch's closed form vs EAIK's IK in a Python loop."""
     lines = ['| robot (closed form) | targets | solve_ik_batch solved | per target | EAIK loop, '
              'per target (x ours) |', '|---|---|---|---|---|']
     for name in robots:
-        robot = load_robot(name)
-        bot = eaik_robot(robot)
-        if structure(robot) is None or bot is None:
+        robot = batch_robot(name)
+        peer = None if robot is None else eaik_any(robot)
+        if peer is None or structure(robot) is None:
             continue
+        bot, to_peer = peer
         rng = np.random.default_rng(3)
         lo, hi = np.maximum(robot.lower, -np.pi), np.minimum(robot.upper, np.pi)
         targets = kin.end_pose(robot, rng.uniform(lo, hi, (n, robot.n)))
-        frame6 = targets @ bot.T_tool_inv
+        frame6 = to_peer(targets)
+        assert bot.IK(frame6[0]).num_solutions() > 0, name       # EAIK solves its targets
         # interleaved, so that the machine's speed drifting between runs moves both alike
         ours = peer = np.inf
         for _ in range(repeat):
@@ -254,7 +317,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     print(run(args.n, args.slow, args.robots, args.only))
     print()
-    print(run_batch(robots=args.robots))
+    print(run_batch(robots=list(dict.fromkeys(list(args.robots) + list(BATCH_EXTRA)))))
 
 
 if __name__ == '__main__':
