@@ -574,12 +574,13 @@ inline long candidates(long kind, const Model& M, const double* T_0_end, const d
   if (kind >= WRIST_2_3_PARALLEL) return geometric_candidates(kind, M, T_0_end, seed, Q, free, v);
   if (free >= 0) return -1;
   if (!M.canon) return dh_candidates(kind, M, T_0_end, seed, Q);
-  // the table rebuilt from the axes: its end frame (T_0_end less its tool), its variables
-  // s_i q_i, the seed's too
+  // the table rebuilt from the axes: its end frame (T_0_end in its frame 0, less its tool),
+  // its variables s_i q_i, the seed's too
   const double* s = canonical_signs(M);
-  double seed_c[MAX_AXES] = {}, T[16];
+  double seed_c[MAX_AXES] = {}, B[16], T[16];
   for (long i = 0; i < n; ++i) seed_c[i] = s[i] * seed[i];
-  affine_product(T_0_end, canonical_tool_inverse(M), T);
+  affine_product(canonical_base_inverse(M), T_0_end, B);
+  affine_product(B, canonical_tool_inverse(M), T);
   long k = dh_candidates(kind, canonical_model(M), T, seed_c, Q);
   for (long c = 0; c < k; ++c)
     for (long i = 0; i < n; ++i) Q[c * n + i] *= s[i];

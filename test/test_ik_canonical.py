@@ -9,23 +9,35 @@ from test_ik_geometric import (kr5_elbow_reversed, kr5_flipped_wrist, kr5_modifi
 
 from dh_kinematics import kinematics as kin
 from dh_kinematics.ik import solve_ik, solve_ik_batch
-from dh_kinematics.ik.analytic import rebuilt_table, structure
+from dh_kinematics.ik.analytic import family, rebuilt_table, structure
 from dh_kinematics.robot import Joint, Robot
 from dh_kinematics.robot_yaml import load_robot
 
 HP = math.pi / 2
 
 
+def kr5_tilted():
+    """KR5 in Craig's convention on a base tilted by alpha_0 = 90 deg (axis 1 along -y)."""
+    js = list(kr5_modified().joints)
+    js[0] = Joint(**{**js[0].__dict__, 'alpha': HP})
+    r = kr5_modified()
+    return Robot('kr5_tilted', 'modified', tuple(js), T_n_tool=r.T_n_tool,
+                 tool_frame=r.tool_frame)
+
+
 @pytest.mark.parametrize('make', [kr5_modified, kr5_flipped_wrist, kr5_elbow_reversed,
-                                  ur3_mirrored, ur3_modified, lambda: load_robot('puma560'),
-                                  lambda: load_robot('ur5e')])
+                                  kr5_tilted, ur3_mirrored, ur3_modified,
+                                  lambda: load_robot('puma560'), lambda: load_robot('ur5e')])
 def test_the_rebuilt_table_has_the_robots_fk(make):
-    """FK of the rebuilt table at s_i q_i is the robot's FK at q (200 configurations)."""
+    """T_base FK of the rebuilt table at s_i q_i is the robot's FK at q (200 configurations)."""
     r = make()
     c = rebuilt_table(r)
     assert c is not None and not c.robot.modified and set(c.signs) <= {-1.0, 1.0}
     Q = np.random.default_rng(11).uniform(-math.pi, math.pi, (200, 6))
-    assert np.abs(kin.end_pose(c.robot, Q * c.signs) - kin.end_pose(r, Q)).max() < 1e-12
+    got = c.T_base @ kin.end_pose(c.robot, Q * c.signs)
+    assert np.abs(got - kin.end_pose(r, Q)).max() < 1e-12
+    # frame 0 is the base itself where the base's z lies along axis 1 through its origin
+    assert np.array_equal(c.T_base, np.eye(4)) == (make is not kr5_tilted)
 
 
 def test_a_reversed_axis_is_a_negative_sign_and_answers_in_the_robots_joints():
@@ -44,16 +56,26 @@ def test_a_reversed_axis_is_a_negative_sign_and_answers_in_the_robots_joints():
     assert b.success[0] and np.array_equal(b.q[0], res.q)
 
 
-def test_arms_without_a_standard_table_from_their_base_keep_the_geometric_kernels():
-    """A base whose z is across axis 1 (Craig alpha_0 = 90 deg), or a near-miss of the
-    families' twists (the rebuilt table within 1e-11 of 90 deg, not within the DH-table
-    families' 1e-12), stays with the kernels that read the axes.
+def test_a_tilted_base_is_solved_in_the_rebuilt_tables_frame_0():
+    """Axis 1 across the base's z: frame 0 of the rebuilt table is a frame on axis 1
+    (T_base); targets are taken into it, the answers are the robot's joints.
     """
-    js = list(kr5_modified().joints)
-    j = js[0]
-    js[0] = Joint(j.name, j.type, j.a, HP, j.d, j.theta, j.lower, j.upper, j.frame)
-    tilted = Robot('tilted', 'modified', tuple(js))
-    assert rebuilt_table(tilted) is None and structure(tilted) == 'wrist_2_3_parallel'
+    r = kr5_tilted()
+    assert structure(r) == 'spherical_wrist' and family('wrist_2_3_parallel').recognize(r)
+    rng = np.random.default_rng(12)
+    Q = rng.uniform(np.maximum(r.lower, -math.pi), np.minimum(r.upper, math.pi), (300, 6))
+    T = kin.end_pose(r, Q)
+    b = solve_ik_batch(r, T, seeds=Q + 0.01)
+    assert b.success.all() and np.abs(b.q - Q).max() < 1e-9
+    res = solve_ik(r, T[0], seed=Q[0] + 0.01)
+    assert res.solver == 'analytic:spherical_wrist' and np.array_equal(res.q, b.q[0])
+
+
+def test_near_misses_of_the_families_twists_keep_the_geometric_kernels():
+    """A near-miss of the families' twists (the rebuilt table 5e-12 rad off 90 deg, as a
+    URDF's 10-digit angles leave: not within the DH-table families' 1e-12) stays with the
+    kernels that read the axes.
+    """
     js = list(kr5_flipped_wrist().joints)
     j = js[0]
     js[0] = Joint(j.name, j.type, j.a, j.alpha + 5e-12, j.d, j.theta, j.lower, j.upper,

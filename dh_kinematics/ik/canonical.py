@@ -4,12 +4,13 @@ The DH-table families of :mod:`.analytic` (``ur``, ``spherical_wrist``) read a s
 with their own sign pattern (alpha_2 = 0, alpha_5 = -alpha_4, ...). The same arm written in
 Craig's convention, with other alpha signs, or imported from a URDF has another table and
 would go to the slower geometric kernels. Here the table is rebuilt from where the axes are at
-q = 0 (Spong sec. 3.2's construction, eq. 3.10): frame 0 is the base (so its z must lie along
-axis 1, through the origin), z_i along axis i + 1, x_i along the common normal of z_{i-1} and
-z_i, with the sign choices that give the families' pattern (z_i along z_{i-1} where the axes
-are parallel, x_5 giving alpha_5 = -alpha_4). A joint whose z_{i-1} points against its axis
-turns the other way: its DH variable is -q_i (``signs``). Frame 6 keeps z_5 and x_5; the rest
-of the end frame is the tool.
+q = 0 (Spong sec. 3.2's construction, eq. 3.10): frame 0 is the base where its z lies along
+axis 1 through its origin, else a fixed frame on axis 1 (``T_base``); z_i along axis i + 1;
+x_i along the common normal of z_{i-1} and z_i; with the sign choices that give the
+families' pattern (z_i along z_{i-1} where the axes are parallel, x_5 giving alpha_5 =
+-alpha_4). A joint whose z_{i-1} points against its axis turns the other way: its DH
+variable is -q_i (``signs``). Frame 6 keeps z_5 and x_5; the rest of the end frame is the
+tool.
 
 The rebuilt table is kept only if its FK reproduces the robot's end frame (1e-12 m / rad on
 random configurations). The kernels solve it and map the joints back (q_i = s_i
@@ -31,26 +32,36 @@ _TOL = 1e-12
 
 @dataclass(frozen=True)
 class Canonical:
-    """The standard DH model of an arm's axes and the direction s_i (+-1) of each joint in it."""
+    """The standard DH model of an arm's axes and the direction s_i (+-1) of each joint in it.
+
+    ``T_base``: its frame 0 in the robot's base frame (the identity where the base's z lies
+    along axis 1 through its origin): T_0_end = T_base FK(s q).
+    """
 
     robot: Robot
     signs: np.ndarray
+    T_base: np.ndarray
 
 
 def _unit(v):
     return v / np.linalg.norm(v)
 
 
+def _frame_0(h1, r1):
+    """Return (sign of joint 1, z_0, x_0, o_0): the base's own axes where they fit axis 1."""
+    ez = np.array([0.0, 0.0, 1.0])
+    if np.linalg.norm(np.cross(h1, ez)) < _TOL and \
+            np.linalg.norm(r1 - np.dot(r1, ez) * ez) < _TOL:            # through the origin
+        return (1.0 if h1 @ ez > 0 else -1.0), ez, np.array([1.0, 0.0, 0.0]), np.zeros(3)
+    e = np.array([1.0, 0.0, 0.0]) if abs(h1[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    return 1.0, h1, _unit(e - np.dot(e, h1) * h1), r1 - np.dot(r1, h1) * h1
+
+
 def _frames(h, r):
     """Return (signs, [(z_i, x_i, o_i)] for frames 0..5) of the axes h (6, 3), r (6, 3)."""
-    ez = np.array([0.0, 0.0, 1.0])
-    if np.linalg.norm(np.cross(h[0], ez)) > _TOL:
-        return None
-    if np.linalg.norm(r[0] - np.dot(r[0], ez) * ez) > _TOL:      # axis 1 misses the origin
-        return None
     signs = np.ones(6)
-    signs[0] = 1.0 if h[0] @ ez > 0 else -1.0
-    frames = [(ez, np.array([1.0, 0.0, 0.0]), np.zeros(3))]
+    signs[0], z0, x0, o0 = _frame_0(h[0], r[0])
+    frames = [(z0, x0, o0)]
     alpha_prev = 0.0
     for i in range(1, 6):
         zp, xp, op = frames[-1]
@@ -92,26 +103,26 @@ def _rows(frames):
 def canonical_table(robot: Robot) -> Optional[Canonical]:
     """Return the standard DH table rebuilt from a 6R arm's axes, or None.
 
-    None for other arms, where frame 0's z is not along axis 1 through its origin, or where
-    the rebuilt table's FK misses the robot's (then the geometric kernels serve it).
+    None for other arms, or where the rebuilt table's FK misses the robot's (then the
+    geometric kernels serve it).
     """
     from ..kinematics import end_pose
     from .analytic import axes_at_zero
     if robot.n != 6 or robot.is_prismatic.any():
         return None
     ax = axes_at_zero(robot)
-    got = _frames(ax.h, ax.r)
-    if got is None:
-        return None
-    signs, frames = got
+    signs, frames = _frames(ax.h, ax.r)
     rows = _rows(frames)
+    z0, x0, o0 = frames[0]
+    B = np.eye(4)
+    B[:3, 0], B[:3, 1], B[:3, 2], B[:3, 3] = x0, np.cross(z0, x0), z0, o0
     z5, x5, o5 = frames[-1]
     E = end_pose(robot, np.zeros(6))
     d6 = float(np.dot(E[:3, 3] - o5, z5))
     rows.append((0.0, 0.0, d6, 0.0))
     F6 = np.eye(4)
     F6[:3, 0], F6[:3, 1], F6[:3, 2], F6[:3, 3] = x5, np.cross(z5, x5), z5, o5 + d6 * z5
-    tool = np.linalg.solve(F6, E)
+    tool = np.linalg.solve(F6, E)                 # F6 and E in the base frame
     tool[3] = (0.0, 0.0, 0.0, 1.0)
     has_tool = not np.array_equal(tool, np.eye(4))
     joints = tuple(Joint(f'axis{i + 1}', 'revolute', a, alpha, d, theta, -math.pi, math.pi,
@@ -120,21 +131,28 @@ def canonical_table(robot: Robot) -> Optional[Canonical]:
                   T_n_tool=tool if has_tool else None, tool_frame='tool' if has_tool else None)
     rng = np.random.default_rng(0)
     Q = rng.uniform(-math.pi, math.pi, (16, 6))
-    if np.abs(end_pose(canon, Q * signs) - end_pose(robot, Q)).max() > 1e-12 * max(
+    if np.abs(B @ end_pose(canon, Q * signs) - end_pose(robot, Q)).max() > 1e-12 * max(
             1.0, robot.reach):
         return None
-    return Canonical(canon, signs)
+    return Canonical(canon, signs, B)
 
 
 def ik_pack(robot: Robot, canon: Canonical) -> np.ndarray:
     """Return the closed-form kernels' model of ``robot`` solved through ``canon``.
 
-    ``robot.kernel_pack`` (the FK check's model), then the rebuilt table's rows, the inverse
-    of its tool and the joints' signs (``native/chain.hpp``'s ``canon_size``).
+    ``robot.kernel_pack`` (the FK check's model), then the rebuilt table's rows, the
+    inverses of its base frame and of its tool, and the joints' signs (``native/chain.hpp``'s
+    ``canon_size``).
     """
     c = canon.robot
     tool = np.eye(4) if c.T_n_tool is None else c.T_n_tool
-    inv = np.eye(4)
-    inv[:3, :3], inv[:3, 3] = tool[:3, :3].T, -tool[:3, :3].T @ tool[:3, 3]
     return np.concatenate([robot.kernel_pack, c.kernel_pack[:_kernels.ROW_SIZE * robot.n],
-                           inv.ravel(), canon.signs])
+                           _inverse(canon.T_base).ravel(), _inverse(tool).ravel(),
+                           canon.signs])
+
+
+def _inverse(T):
+    """Return the inverse of a rigid transform, [R^T, -R^T p] (exact for the identity)."""
+    inv = np.eye(4)
+    inv[:3, :3], inv[:3, 3] = T[:3, :3].T, -T[:3, :3].T @ T[:3, 3]
+    return inv
