@@ -302,8 +302,8 @@ template <class Defer> inline int pair_now(Defer defer, double t[2]) {
 // SP2: (t1, t2) with rot(k1, t1) rot(k2, t2) p = q, k1 and k2 not parallel; 0-2 pairs. The
 // middle vector c = rot(k2, t2) p = rot(k1, -t1) q has k1 . c = k1 . q, k2 . c = k2 . p and
 // |c| = |p|: c = a k1 + b k2 + g (k1 x k2). t1 = fallback1 where c lies along k1.
-inline int sp2(const Vec& p, const Vec& q, const Vec& k1, const Vec& k2, double fallback1,
-               double t1[2], double t2[2], CS cs1[2], CS cs2[2]) {
+inline int sp2_defer(const Vec& p, const Vec& q, const Vec& k1, const Vec& k2, double fallback1,
+                     Atan2Queue& A, Lazy L1[2], Lazy L2[2], CS cs1[2], CS cs2[2]) {
   double k12 = dot(k1, k2);
   Vec n = cross(k1, k2);
   double nn = dot(n, n);
@@ -314,13 +314,19 @@ inline int sp2(const Vec& p, const Vec& q, const Vec& k1, const Vec& k2, double 
   if (g2 < -1e-9 * std::max(1.0, dot(p, p))) return 0;
   double g = std::sqrt(std::max(0.0, g2));
   int count = g > 0.0 ? 2 : 1;
-  Atan2Queue A;
-  Lazy L1[2], L2[2];
   for (int j = 0; j < count; ++j) {
     Vec c = a * k1 + b * k2 + (j == 0 ? g : -g) * n;
     L2[j] = sp1_defer(p, c, k2, 0.0, A, cs2[j]);
     L1[j] = sp1_defer(c, q, k1, fallback1, A, cs1[j]);
   }
+  return count;
+}
+
+inline int sp2(const Vec& p, const Vec& q, const Vec& k1, const Vec& k2, double fallback1,
+               double t1[2], double t2[2], CS cs1[2], CS cs2[2]) {
+  Atan2Queue A;
+  Lazy L1[2], L2[2];
+  int count = sp2_defer(p, q, k1, k2, fallback1, A, L1, L2, cs1, cs2);
   A.run();
   pair_of(count, L1, A, t1);
   pair_of(count, L2, A, t2);
@@ -449,9 +455,10 @@ inline void zyz_defer(const double* L, double free_a, Atan2Queue& A, ZyzRows& z)
   }
 }
 
-inline int zyz_emit(const Chain& C, long w, const ZyzRows& z, const Atan2Queue& A, double* Q,
-                    long n, long base, long& k) {
-  double sigma = C.sigma[w];
+// Rows k.. of Q: copies of row `base` with wrist w's deferred angles (joint w + 2's times
+// sigma); k advances past them.
+inline int emit_wrist(long w, const ZyzRows& z, double sigma, const Atan2Queue& A, double* Q,
+                      long n, long base, long& k) {
   for (int j = 0; j < z.m && k < MAX_SOLUTIONS; ++j) {
     double* row = Q + n * k;
     if (row != Q + n * base) copy_row(Q + n * base, n, row);
@@ -461,6 +468,11 @@ inline int zyz_emit(const Chain& C, long w, const ZyzRows& z, const Atan2Queue& 
     ++k;
   }
   return z.m;
+}
+
+inline int zyz_emit(const Chain& C, long w, const ZyzRows& z, const Atan2Queue& A, double* Q,
+                    long n, long base, long& k) {
+  return emit_wrist(w, z, C.sigma[w], A, Q, n, base, k);
 }
 
 inline int zyz_rows(const Chain& C, long w, const double* L, double free_a, double* Q, long n,
@@ -475,23 +487,25 @@ inline int zyz_rows(const Chain& C, long w, const double* L, double free_a, doub
 // Wrist: joints w, w + 1, w + 2 (axes through one point) produce the rotation W:
 // rot(h_a, q_a) rot(h_b, q_b) rot(h_c, q_c) = W. SP2 for (q_a, q_b) from W h_c, SP1 for q_c.
 // Appends up to two rows to Q (copies of row `base` with the wrist filled); returns them.
+// Its deferred form, from W h_c and W v (v = across(h_c): all it reads of W): the angles'
+// atan2s queued in A, the rows' angles into z (emit_wrist).
+inline void wrist_defer(const Chain& C, long w, const Vec& Whc, const Vec& Wv, double free_a,
+                        Atan2Queue& A, ZyzRows& z) {
+  const Vec &ha = C.h[w], &hb = C.h[w + 1], &hc = C.h[w + 2];
+  CS ca[2], cb[2], cc;
+  z.m = sp2_defer(hc, Whc, ha, hb, free_a, A, z.a, z.b, ca, cb);
+  Vec v = across(hc);
+  for (int j = 0; j < z.m; ++j)
+    z.c[j] = sp1_defer(v, rotate(hb, -cb[j], rotate(ha, -ca[j], Wv)), hc, 0.0, A, cc);
+}
+
 inline int wrist(const Chain& C, long w, const Rot& W, double free_a, double* Q, long n,
                  long base, long& k) {
-  const Vec &ha = C.h[w], &hb = C.h[w + 1], &hc = C.h[w + 2];
-  double ta[2], tb[2];
-  CS ca[2], cb[2];
-  int m = sp2(hc, W * hc, ha, hb, free_a, ta, tb, ca, cb);
-  Vec v = across(hc);
-  for (int j = 0; j < m && k < MAX_SOLUTIONS; ++j) {
-    double* row = Q + n * k;
-    if (row != Q + n * base) copy_row(Q + n * base, n, row);
-    Vec target = rotate(hb, -cb[j], rotate(ha, -ca[j], W * v));
-    row[w] = ta[j];
-    row[w + 1] = tb[j];
-    row[w + 2] = sp1(v, target, hc, 0.0);
-    ++k;
-  }
-  return m;
+  Atan2Queue A;
+  ZyzRows z;
+  wrist_defer(C, w, W * C.h[w + 2], W * across(C.h[w + 2]), free_a, A, z);
+  A.run();
+  return emit_wrist(w, z, 1.0, A, Q, n, base, k);
 }
 
 // The point on the line (r, h) level with x along h.
@@ -625,6 +639,7 @@ inline long wrist_2_3_parallel(const Chain& C, const Motion& G, const double* se
     n1 = 1;
   }
   Vec h1_t = cross(h1, t);
+  Vec RGhc = G.R * C.h[5], RGv = G.R * across(C.h[5]);     // for a wrist not in ZYZ form
   struct Arm {
     Lazy q[3];
     CS cs[3];                                                  // of q_1, q_2, q_3
@@ -658,6 +673,13 @@ inline long wrist_2_3_parallel(const Chain& C, const Motion& G, const double* se
         double L[9];
         zyz_matrix(C, G, arm.cs, L);
         zyz_defer(L, seed[3], A, arm.wrist);
+      } else {                       // W h_6 and W v, W = R_3^T R_2^T R_1^T R_G
+        Vec Whc = RGhc, Wv = RGv;
+        for (int i = 0; i < 3; ++i) {
+          Whc = rotate(C.h[i], -arm.cs[i], Whc);
+          Wv = rotate(C.h[i], -arm.cs[i], Wv);
+        }
+        wrist_defer(C, 3, Whc, Wv, seed[3], A, arm.wrist);
       }
     }
   }
@@ -665,13 +687,8 @@ inline long wrist_2_3_parallel(const Chain& C, const Motion& G, const double* se
   long k = 0, n = C.n;
   for (long j = 0; j < m && k < MAX_SOLUTIONS; ++j) {
     const Arm& arm = arms[j];
-    double q1 = arm.q[0].of(A), q2 = arm.q[1].of(A), q3 = arm.q[2].of(A);
-    if (C.zyz[3]) {
-      arm_row(seed, q1, q2, q3, Q, n, k);
-      zyz_emit(C, 3, arm.wrist, A, Q, n, k, k);
-    } else {
-      arm_then_wrist(C, G, seed, q1, q2, q3, Q, k, arm.cs);
-    }
+    arm_row(seed, arm.q[0].of(A), arm.q[1].of(A), arm.q[2].of(A), Q, n, k);
+    emit_wrist(3, arm.wrist, C.zyz[3] ? C.sigma[3] : 1.0, A, Q, n, k, k);
   }
   return k;
 }
