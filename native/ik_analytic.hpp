@@ -332,11 +332,11 @@ inline long spherical_wrist(const Model& M, const double* T, double theta1_free,
   double r = trig::norm2(px, py);
   if (r < std::fabs(off) - 1e-12) return 0;
   CS t1cs[2];
-  int n1 = 2;
-  if (r < EPS) {                  // wrist centre on axis 1 (no lateral offset): theta_1 free
+  bool free1 = r < EPS;           // wrist centre on axis 1 (no lateral offset): theta_1 free
+  if (free1) {
     if (std::fabs(off) > EPS) return 0;
     trig::sincos(theta1_free, t1cs[0].s, t1cs[0].c);
-    n1 = 1;
+    t1cs[1] = t1cs[0];            // solved twice, kept once (the loops keep their length)
   } else {
     shoulder_pair(px, py, r, off, t1cs);
   }
@@ -345,12 +345,12 @@ inline long spherical_wrist(const Model& M, const double* T, double theta1_free,
   // atan2 arguments (Y, X): theta_1 (0, 1); per theta_1 a, two_link's three (2 + 3 a); per
   // arm solution i of a, the wrist's three (8 + 3 (2 a + i)); beta (20)
   double Y[24], X[24], ang[24];                            // 21, padded to whole blocks
-  long rows[2] = {0, 0};
+  long rows[2];
   CS cs[2][2];
   std::fill(Y, Y + 24, 1.0);                                 // unused: any in-domain pair
   std::fill(X, X + 24, 1.0);
   Y[20] = s3a * d4; X[20] = a3;
-  for (int a = 0; a < n1; ++a) {
+  for (int a = 0; a < 2; ++a) {
     CS c1 = t1cs[a];
     Y[a] = c1.s; X[a] = c1.c;
     double PX = px * c1.c + py * c1.s - a1;                  // (p - o_1) . x_1
@@ -367,10 +367,11 @@ inline long spherical_wrist(const Model& M, const double* T, double theta1_free,
       zyz_args(R36, Y + 8 + 3 * (2 * a + i), X + 8 + 3 * (2 * a + i));
     }
   }
+  if (free1) rows[1] = 0;
   trig::atan2_n(Y, X, ang, 24);
   double tt[2][2], beta = ang[20];
   long k = 0;
-  for (int a = 0; a < n1; ++a) {
+  for (int a = 0; a < 2; ++a) {
     two_link_rows(ang + 2 + 3 * a, tt);
     for (long i = 0; i < rows[a]; ++i) {
       Th(k, 0) = ang[a]; Th(k, 1) = tt[i][0]; Th(k, 2) = tt[i][1] + beta;
