@@ -31,6 +31,11 @@ In these 6R tables a_6 and alpha_6 are free: A_6 = Rot_{z,theta6} Trans_{z,d6} T
 Rot_{x,alpha6} (eq. 3.10) ends in a fixed part, which the kernels take with the tool (the
 derivations above are for a_6 = alpha_6 = 0, solving for T_0_end (Trans_{x,a6} Rot_{x,alpha6}
 T_tool)^-1). A flange written as alpha_6 = 180 deg (the KUKA KR5's table) is the same arm.
+
+A 6R arm whose own table is none of these (Craig's convention, other twist signs, a URDF
+import, a tilted base) is tried again on the standard table rebuilt from its axes
+(:mod:`.canonical`); :func:`closed_form_pack` then hands that table to the kernel. The
+geometric families below serve what neither fits.
 """
 
 from dataclasses import dataclass
