@@ -84,3 +84,48 @@ def test_near_misses_of_the_families_twists_keep_the_geometric_kernels():
     assert rebuilt_table(near) is not None and structure(near) == 'wrist_2_3_parallel'
     assert rebuilt_table(load_robot('panda')) is None             # 7 joints
     assert rebuilt_table(load_robot('stanford_arm')) is None      # a prismatic joint
+
+
+def _variant(rng, base):
+    """A random rewrite of the same arm: each twist's sign, theta offsets of 0 / +-90 / 180
+    deg (the joint's zero moved), standard or Craig's convention, a random tool.
+    """
+    js = []
+    for j in base.joints:
+        alpha = j.alpha * rng.choice([-1.0, 1.0]) if j.alpha != 0.0 else j.alpha
+        js.append(Joint(j.name, j.type, j.a, alpha, j.d, float(rng.choice([0, HP, -HP, math.pi])),
+                        j.lower, j.upper, j.frame))
+    tool = np.eye(4)
+    tool[:3, 3] = rng.uniform(-0.1, 0.1, 3)
+    c, s = math.cos(0.3), math.sin(0.3)
+    tool[:3, :3] = [[c, -s, 0], [s, c, 0], [0, 0, 1]]
+    r = Robot('variant', 'standard', tuple(js), T_n_tool=tool, tool_frame='tool')
+    if rng.random() < 0.5:
+        from dh_kinematics.urdf import robot_to_urdf
+        from dh_kinematics.urdf_import import robot_from_urdf
+        r = robot_from_urdf(robot_to_urdf(r), convention='modified')
+    return r
+
+
+@pytest.mark.parametrize('name', ['puma560', 'kuka_kr5', 'ur5e'])
+def test_rewrites_of_an_arm_are_solved_by_its_closed_form(name):
+    """20 random rewrites of each arm (twist signs, theta offsets, convention, tool), 30 poses
+    each: the arm's DH-table family still solves them (own or rebuilt table), every solution
+    passes the rewrite's own FK, the generating joints are among them.
+    """
+    rng = np.random.default_rng(sum(map(ord, name)))
+    base = load_robot(name)
+    want = structure(base)
+    for _ in range(20):
+        r = _variant(rng, base)
+        assert structure(r) == want, r.joints
+        lo, hi = np.maximum(r.lower, -math.pi), np.minimum(r.upper, math.pi)
+        for q in rng.uniform(lo, hi, (30, 6)):
+            T = kin.end_pose(r, q)
+            res = solve_ik(r, T, seed=q + 0.02)
+            assert res.solver == 'analytic:' + want and res.success
+            P = kin.end_pose(r, res.solution_array)
+            assert np.abs(P - T).max() < 1e-9
+            d = res.solution_array - q
+            d = (d + math.pi) % (2 * math.pi) - math.pi
+            assert np.abs(d).max(axis=1).min() < 1e-7

@@ -24,7 +24,7 @@ from typing import Optional
 import numpy as np
 
 from .. import _kernels
-from ..robot import Joint, Robot
+from ..robot import Joint, Robot, RobotModelError
 
 #: Directions closer than this (radians) count as parallel / perpendicular; lengths (metres).
 _TOL = 1e-12
@@ -127,8 +127,12 @@ def canonical_table(robot: Robot) -> Optional[Canonical]:
     has_tool = not np.array_equal(tool, np.eye(4))
     joints = tuple(Joint(f'axis{i + 1}', 'revolute', a, alpha, d, theta, -math.pi, math.pi,
                          f'frame{i + 1}') for i, (a, alpha, d, theta) in enumerate(rows))
-    canon = Robot(robot.name + '_canonical', 'standard', joints,
-                  T_n_tool=tool if has_tool else None, tool_frame='tool' if has_tool else None)
+    try:                          # a table no model accepts is no closed form, not an error
+        canon = Robot(robot.name + '_canonical', 'standard', joints,
+                      T_n_tool=tool if has_tool else None,
+                      tool_frame='tool' if has_tool else None)
+    except RobotModelError:
+        return None
     rng = np.random.default_rng(0)
     Q = rng.uniform(-math.pi, math.pi, (16, 6))
     if np.abs(B @ end_pose(canon, Q * signs) - end_pose(robot, Q)).max() > 1e-12 * max(
