@@ -83,7 +83,7 @@ struct Chain {
   // h_3 x b_i and h_3 . b_i of its rotation about axis 3 (Rodrigues, eq. 2.46)
   Vec wb[3], wb_cross[3];
   double wb_dot[3];
-  // wrist_2_3_parallel's parts that depend on the chain alone: the wrist centre c0 (axes 4
+  // wrist_2_3_parallel's parts that depend on the chain alone (prepare_wrist_2_3): c0 (axes 4
   // and 5 meeting), p3 = c0 - r_3 with h_3 x p3, h_3 . p3, its part across h_3 (pp3, its
   // length, h_3 x pp3), and SP4's h_2 across h_1, h_1 x h_2, h_1 . h_2, h_2 . (c0 - r_1)
   Vec c0, p3, h3_p3, pp3, h3_pp3, h2_across1, h1_h2;
@@ -95,6 +95,7 @@ struct Chain {
 };
 
 inline void mark_wrists(Chain& C);
+inline void prepare_wrist_2_3(Chain& C);
 inline Vec meeting_point(const Vec& r1, const Vec& h1, const Vec& r2, const Vec& h2);
 
 // The chain's axes at the configuration where joint `free` (if >= 0) has the value v and every
@@ -116,6 +117,7 @@ inline void chain_of(const Model& model, Chain& C, long free = -1, double v = 0.
   }
   std::copy(frames + 16 * (m - 1), frames + 16 * m, C.M);
   mark_wrists(C);
+  prepare_wrist_2_3(C);
 }
 
 // C.zyz and C.sigma from its axes.
@@ -137,6 +139,20 @@ inline void mark_wrists(Chain& C) {
         C.sigma23 = sg;
       }
   }
+  if (C.n >= 5) {
+    const Vec &z = C.h[3], &y = C.h[4];
+    C.wb[0] = cross(y, z);
+    C.wb[1] = y;
+    C.wb[2] = z;
+    for (int i = 0; i < 3; ++i) {
+      C.wb_cross[i] = cross(C.h[2], C.wb[i]);
+      C.wb_dot[i] = dot(C.h[2], C.wb[i]);
+    }
+  }
+}
+
+// The chain's parts wrist_2_3_parallel reads (Chain: c0 ... d4), for chains of 6 axes.
+inline void prepare_wrist_2_3(Chain& C) {
   if (C.n >= 6) {
     C.c0 = meeting_point(C.r[3], C.h[3], C.r[4], C.h[4]);    // NaN where 4 || 5: unused
     const Vec& h3 = C.h[2];
@@ -150,16 +166,6 @@ inline void mark_wrists(Chain& C) {
     C.h1_h2 = cross(C.h[0], C.h[1]);
     C.k12 = dot(C.h[0], C.h[1]);
     C.d4 = dot(C.h[1], C.c0 - C.r[0]);
-  }
-  if (C.n >= 5) {
-    const Vec &z = C.h[3], &y = C.h[4];
-    C.wb[0] = cross(y, z);
-    C.wb[1] = y;
-    C.wb[2] = z;
-    for (int i = 0; i < 3; ++i) {
-      C.wb_cross[i] = cross(C.h[2], C.wb[i]);
-      C.wb_dot[i] = dot(C.h[2], C.wb[i]);
-    }
   }
 }
 
