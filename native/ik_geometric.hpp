@@ -399,15 +399,23 @@ inline Motion motion_of(const Chain& C, const double* T) {
 
 // The rotation the joints from `first` on must still produce, after joints 0..first-1 at q.
 // cs: the cosines and sines of q[0..first) when the caller has them (else computed here).
+// R_first^T..R_1^T v: v turned back through joints 1..first, whose angles' (cos, sin) are cs.
+inline Vec turned_back(const Chain& C, const CS* cs, long first, Vec v) {
+  for (long i = 0; i < first; ++i)
+    if (!C.prismatic[i]) v = rotate(C.h[i], -cs[i], v);
+  return v;
+}
+
 inline Rot remaining_rotation(const Chain& C, const Motion& G, const double* q, long first,
                               const CS* cs = nullptr) {
   Rot W;
-  CS back[MAX_AXES];
-  for (long i = 0; i < first; ++i) back[i] = cs ? -cs[i] : cs_of(-q[i]);
+  CS own[MAX_AXES];
+  if (!cs) {
+    for (long i = 0; i < first; ++i) own[i] = cs_of(q[i]);
+    cs = own;
+  }
   for (int c = 0; c < 3; ++c) {
-    Vec col = {G.R.m[c], G.R.m[3 + c], G.R.m[6 + c]};
-    for (long i = 0; i < first; ++i)                       // R_first^T..R_1^T R_G
-      if (!C.prismatic[i]) col = rotate(C.h[i], back[i], col);
+    Vec col = turned_back(C, cs, first, {G.R.m[c], G.R.m[3 + c], G.R.m[6 + c]});
     W.m[c] = col[0];
     W.m[3 + c] = col[1];
     W.m[6 + c] = col[2];
@@ -680,12 +688,8 @@ inline long wrist_2_3_parallel(const Chain& C, const Motion& G, const double* se
         zyz_matrix(C, G, arm.cs, L);
         zyz_defer(L, seed[3], A, arm.wrist);
       } else {                       // W h_6 and W v, W = R_3^T R_2^T R_1^T R_G
-        Vec Whc = RGhc, Wv = RGv;
-        for (int i = 0; i < 3; ++i) {
-          Whc = rotate(C.h[i], -arm.cs[i], Whc);
-          Wv = rotate(C.h[i], -arm.cs[i], Wv);
-        }
-        wrist_defer(C, 3, Whc, Wv, seed[3], A, arm.wrist);
+        wrist_defer(C, 3, turned_back(C, arm.cs, 3, RGhc), turned_back(C, arm.cs, 3, RGv),
+                    seed[3], A, arm.wrist);
       }
     }
   }
