@@ -79,10 +79,10 @@ struct Chain {
   // both perpendicular to h_{w+1} (to rounding), so that wrist w is solved as ZYZ angles.
   bool zyz[MAX_AXES];
   double sigma[MAX_AXES];
-  // zyz_matrix's wrist basis at joint 4, b = (h_5 x h_4, h_5, h_4), and of each b_i the parts
-  // h_3 x b_i and h_3 . b_i of its rotation about axis 3 (Rodrigues, eq. 2.46)
-  Vec wb[3], wb_cross[3];
-  double wb_dot[3];
+  // zyz_matrix's wrist basis at joint 4, b = (h_5 x h_4, h_5, h_4), and of b_3 = h_4 the
+  // parts h_3 x b_3 and h_3 . b_3 of its rotation about axis 3 (Rodrigues, eq. 2.46)
+  Vec wb[3], wb_cross;
+  double wb_dot;
   // wrist_2_3_parallel's parts that depend on the chain alone (prepare_wrist_2_3): c0 (axes 4
   // and 5 meeting), p3 = c0 - r_3 with h_3 x p3, h_3 . p3, its part across h_3 (pp3, its
   // length, h_3 x pp3), and SP4's h_2 across h_1, h_1 x h_2, h_1 . h_2, h_2 . (c0 - r_1)
@@ -144,10 +144,8 @@ inline void mark_wrists(Chain& C) {
     C.wb[0] = cross(y, z);
     C.wb[1] = y;
     C.wb[2] = z;
-    for (int i = 0; i < 3; ++i) {
-      C.wb_cross[i] = cross(C.h[2], C.wb[i]);
-      C.wb_dot[i] = dot(C.h[2], C.wb[i]);
-    }
+    C.wb_cross = cross(C.h[2], C.wb[2]);
+    C.wb_dot = dot(C.h[2], C.wb[2]);
   }
 }
 
@@ -559,45 +557,38 @@ inline void zyz_matrix(const Chain& C, const Motion& G, const CS* cs, double* L)
     G.rb_ready = true;
   }
   if (!G.n_ready || G.n_cs.c != cs[0].c || G.n_cs.s != cs[0].s) {
-    for (int j = 0; j < 3; ++j)
-      G.N[j] = C.prismatic[0] ? G.RB[j] : rotate(C.h[0], -cs[0], G.RB[j]);
+    for (int j = 0; j < 3; ++j) G.N[j] = turned_back(C, cs, 1, G.RB[j]);
     G.n_cs = cs[0];
     G.n_ready = true;
   }
   const Vec *b = C.wb, *N = G.N;
-  L[1] = L[4] = NAN;
-  if (C.parallel23) {
-    CS a{cs[1].c * cs[2].c - C.sigma23 * cs[1].s * cs[2].s,
-         cs[1].s * cs[2].c + C.sigma23 * cs[1].c * cs[2].s};        // q_2 + sigma q_3
-    Vec V = rotate(C.h[1], -a, N[2]), Z = rotate(C.h[1], a, b[2]);
-    for (int i = 0; i < 3; ++i) L[3 * i + 2] = dot(b[i], V);
-    L[6] = dot(Z, N[0]);
-    L[7] = dot(Z, N[1]);
-    L[0] = L[3] = NAN;
-    if (zyz_regular(L)) return;
-    Vec V0 = rotate(C.h[1], -a, N[0]);
-    L[0] = dot(b[0], V0);
-    L[3] = dot(b[1], V0);
-    return;
-  }
-  auto back2 = [&](const Vec& v) { return C.prismatic[1] ? v : rotate(C.h[1], -cs[1], v); };
-  auto turn3 = [&](int i) {                 // R_3 b_i, from the chain's Rodrigues parts
-    const CS& a = cs[2];
-    return C.prismatic[2]
-               ? b[i]
-               : a.c * b[i] + a.s * C.wb_cross[i] + ((1.0 - a.c) * C.wb_dot[i]) * C.h[2];
+  CS a{};                                        // q_2 + sigma q_3, where exactly parallel
+  if (C.parallel23)
+    a = {cs[1].c * cs[2].c - C.sigma23 * cs[1].s * cs[2].s,
+         cs[1].s * cs[2].c + C.sigma23 * cs[1].c * cs[2].s};
+  auto back23 = [&](Vec v) {                     // R_3^T R_2^T v
+    if (C.parallel23) return rotate(C.h[1], -a, v);
+    if (!C.prismatic[1]) v = rotate(C.h[1], -cs[1], v);
+    return C.prismatic[2] ? v : rotate(C.h[2], -cs[2], v);
   };
-  Vec V = back2(N[2]);
-  if (!C.prismatic[2]) V = rotate(C.h[2], -cs[2], V);
+  Vec Z;                                         // R_2 R_3 b_3
+  if (C.parallel23) {
+    Z = rotate(C.h[1], a, b[2]);
+  } else {
+    const CS& c3 = cs[2];                        // R_3 b_3 from the chain's Rodrigues parts
+    Z = C.prismatic[2] ? b[2]
+                       : c3.c * b[2] + c3.s * C.wb_cross + ((1.0 - c3.c) * C.wb_dot) * C.h[2];
+    if (!C.prismatic[1]) Z = rotate(C.h[1], cs[1], Z);
+  }
+  Vec V = back23(N[2]);
   for (int i = 0; i < 3; ++i) L[3 * i + 2] = dot(b[i], V);
-  Vec Z = C.prismatic[1] ? turn3(2) : rotate(C.h[1], cs[1], turn3(2));
   L[6] = dot(Z, N[0]);
   L[7] = dot(Z, N[1]);
-  L[0] = L[3] = NAN;
+  L[0] = L[1] = L[3] = L[4] = NAN;
   if (zyz_regular(L)) return;
-  Vec P0 = back2(N[0]);
-  L[0] = dot(turn3(0), P0);
-  L[3] = dot(turn3(1), P0);
+  Vec V0 = back23(N[0]);
+  L[0] = dot(b[0], V0);
+  L[3] = dot(b[1], V0);
 }
 
 // Row k of Q: the seed with the arm's joints q1, q2, q3 (the first of its wrist's rows).
