@@ -110,6 +110,18 @@ _IKGEO_FAMILY = {'ur': 'three_parallel_two_intersecting',
                  'wrist_general': 'spherical'}
 
 
+def axes_and_points(robot):
+    """Return (the axes at q = 0, [base origin, a point on each axis, end origin], M).
+
+    The subproblem solvers' form (ik-geo, EAIK's HPRobot): h_i and the offsets between
+    consecutive points, M the end frame at q = 0.
+    """
+    from dh_kinematics.ik.analytic import axes_at_zero
+    ax = axes_at_zero(robot)
+    M = kin.end_pose(robot, np.zeros(robot.n))
+    return ax, [np.zeros(3)] + list(ax.r) + [M[:3, 3]], M
+
+
 def ikgeo_robot(robot):
     """Return (ik-geo's robot, its zero-configuration rotation) for a 6R family it has, or None.
 
@@ -121,13 +133,11 @@ def ikgeo_robot(robot):
         from ik_geo import Robot as IkGeo
     except ImportError:
         return None
-    from dh_kinematics.ik.analytic import _meet, axes_at_zero
+    from dh_kinematics.ik.analytic import _meet
     fam = _IKGEO_FAMILY.get(structure(robot) or '')
     if fam is None or robot.is_prismatic.any():
         return None
-    ax = axes_at_zero(robot)
-    M = kin.end_pose(robot, np.zeros(6))
-    pts = [np.zeros(3)] + list(ax.r) + [M[:3, 3]]
+    ax, pts, M = axes_and_points(robot)
     if fam.startswith('spherical'):
         pts[4] = pts[5] = pts[6] = _meet(ax, 3, 4)
     else:
@@ -269,10 +279,8 @@ def eaik_any(robot):
         return None
     if robot.n != 6 or robot.is_prismatic.any():
         return None
-    from dh_kinematics.ik.analytic import axes_at_zero
-    ax = axes_at_zero(robot)
-    M = kin.end_pose(robot, np.zeros(6))
-    P = np.vstack([ax.r[0], np.diff(ax.r, axis=0), M[:3, 3] - ax.r[-1]])
+    ax, pts, M = axes_and_points(robot)
+    P = np.diff(pts, axis=0)
 
     def to_hp(T):
         T = T.copy()
