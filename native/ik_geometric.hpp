@@ -79,10 +79,17 @@ struct Chain {
   // both perpendicular to h_{w+1} (to rounding), so that wrist w is solved as ZYZ angles.
   bool zyz[MAX_AXES];
   double sigma[MAX_AXES];
-  // zyz_matrix's wrist basis at joint 4, b = (h_5 x h_4, h_5, h_4), and of b_3 = h_4 the
-  // parts h_3 x b_3 and h_3 . b_3 of its rotation about axis 3 (Rodrigues, eq. 2.46)
-  Vec wb[3], wb_cross;
-  double wb_dot;
+  // zyz_matrix's wrist bases at joint 4, wl = B_l and wb = B_r of L = B_l^T W B_r. For a ZYZ
+  // wrist both are (h_5 x h_4, h_5, h_4); for another (GeneralWrist) B_l = (x_4, y_4, h_4)
+  // and B_r = (x_6, y_6, h_6), y_i the unit h_5 across h_i and x_i = y_i x h_i.
+  Vec wl[3], wb[3];
+  // the constants of a wrist at joint 4 not in ZYZ form (general_wrist_defer), ok when its
+  // axes are revolute and h_5 is parallel to neither h_4 nor h_6
+  struct GeneralWrist {
+    bool ok;
+    double C0, rho, e1, e2, phi, cphi, sphi;
+    double P[3][2], K[3][2][3];
+  } gw;
   // wrist_2_3_parallel's parts that depend on the chain alone (prepare_wrist_2_3): c0 (axes 4
   // and 5 meeting), p3 = c0 - r_3 with h_3 x p3, h_3 . p3, its part across h_3 (pp3, its
   // length, h_3 x pp3), and SP4's h_2 across h_1, h_1 x h_2, h_1 . h_2, h_2 . (c0 - r_1)
@@ -95,6 +102,7 @@ struct Chain {
 };
 
 inline void mark_wrists(Chain& C);
+inline void prepare_general_wrist(Chain& C);
 inline void prepare_wrist_2_3(Chain& C);
 inline Vec meeting_point(const Vec& r1, const Vec& h1, const Vec& r2, const Vec& h2);
 
@@ -139,14 +147,63 @@ inline void mark_wrists(Chain& C) {
         C.sigma23 = sg;
       }
   }
+  C.gw.ok = false;
   if (C.n >= 5) {
     const Vec &z = C.h[3], &y = C.h[4];
     C.wb[0] = cross(y, z);
     C.wb[1] = y;
     C.wb[2] = z;
-    C.wb_cross = cross(C.h[2], C.wb[2]);
-    C.wb_dot = dot(C.h[2], C.wb[2]);
+    for (int j = 0; j < 3; ++j) C.wl[j] = C.wb[j];
+    if (C.n >= 6 && !C.zyz[3]) prepare_general_wrist(C);
   }
+}
+
+// C.gw, C.wl and C.wb for the wrist at joint 4 when it is not in ZYZ form: h_a . rot(h_b,
+// q_b) h_c = C0 + A cos q_b + B sin q_b = C0 + rho cos(q_b - phi), and the parts P_k, T_k
+// of rot(h_b, q_b) h_c = P_0 + c P_1 + s P_2 (in B_l) and rot(h_b, -q_b) h_a = T_0 + c T_1
+// - s T_2 (in B_r), their x and y components.
+inline void prepare_general_wrist(Chain& C) {
+  const Vec &ha = C.h[3], &hb = C.h[4], &hc = C.h[5];
+  Vec ya = perp(hb, ha), yc = perp(hb, hc);
+  if (C.prismatic[3] || C.prismatic[4] || C.prismatic[5] || norm(ya) < 1e-9 ||
+      norm(yc) < 1e-9)
+    return;
+  ya = (1.0 / norm(ya)) * ya;
+  yc = (1.0 / norm(yc)) * yc;
+  C.wl[0] = cross(ya, ha);
+  C.wl[1] = ya;
+  C.wb[0] = cross(yc, hc);
+  C.wb[1] = yc;
+  C.wb[2] = hc;
+  Chain::GeneralWrist& g = C.gw;
+  double kbc = dot(hb, hc), kab = dot(ha, hb);
+  Vec bc = cross(hb, hc), ba = cross(hb, ha);   // (ba only for the angle t_ab)
+  // h_a . rot(h_b, q_b) h_c spans [cos(t_ab + t_bc), cos(t_ab - t_bc)] (t: the angles
+  // between the axes), so that C0 = cos t_ab cos t_bc, rho = sin t_ab sin t_bc, and the
+  // margins e1 = C0 + rho - 1, e2 = rho - C0 - 1 that decide the roots near the wrist's
+  // singular directions come from the half angles, not from differences of numbers near 1
+  double t_ab = std::atan2(norm(ba), kab), t_bc = std::atan2(norm(bc), kbc);
+  double h1 = std::sin(0.5 * (t_ab - t_bc)), h2 = std::cos(0.5 * (t_ab + t_bc));
+  g.C0 = kab * kbc;
+  g.rho = std::sin(t_ab) * std::sin(t_bc);
+  g.e1 = -2.0 * h1 * h1;
+  g.e2 = -2.0 * h2 * h2;
+  double A = dot(ha, hc) - g.C0, B = dot(ha, bc);
+  g.phi = std::atan2(B, A);
+  g.cphi = std::cos(g.phi);
+  g.sphi = std::sin(g.phi);
+  Vec P[3] = {kbc * hb, hc - kbc * hb, bc};
+  for (int k = 0; k < 3; ++k)
+    for (int i = 0; i < 2; ++i) g.P[k][i] = dot(C.wl[i], P[k]);
+  // rot(h_b, -q_b) = h_b h_b^T + c (I - h_b h_b^T) - s [h_b]x (eq. 2.46), from B_l to B_r's
+  // x and y: K_k[i][j] = r_i . (term k) l_j
+  for (int j = 0; j < 3; ++j) {
+    const Vec& l = C.wl[j];
+    Vec t[3] = {dot(hb, l) * hb, l - dot(hb, l) * hb, cross(hb, l)};
+    for (int k = 0; k < 3; ++k)
+      for (int i = 0; i < 2; ++i) g.K[k][i][j] = dot(C.wb[i], t[k]);
+  }
+  g.ok = true;
 }
 
 // The chain's parts wrist_2_3_parallel reads (Chain: c0 ... d4), for chains of 6 axes.
@@ -404,22 +461,6 @@ inline Vec turned_back(const Chain& C, const CS* cs, long first, Vec v) {
   return v;
 }
 
-inline Rot remaining_rotation(const Chain& C, const Motion& G, const double* q, long first,
-                              const CS* cs = nullptr) {
-  Rot W;
-  CS own[MAX_AXES];
-  if (!cs) {
-    for (long i = 0; i < first; ++i) own[i] = cs_of(q[i]);
-    cs = own;
-  }
-  for (int c = 0; c < 3; ++c) {
-    Vec col = turned_back(C, cs, first, {G.R.m[c], G.R.m[3 + c], G.R.m[6 + c]});
-    W.m[c] = col[0];
-    W.m[3 + c] = col[1];
-    W.m[6 + c] = col[2];
-  }
-  return W;
-}
 
 // A unit vector across the unit vector k.
 inline Vec across(const Vec& k) {
@@ -446,7 +487,11 @@ inline bool zyz_regular(const double* L) { return std::sqrt(L[2] * L[2] + L[5] *
 inline void zyz_defer(const double* L, double free_a, Atan2Queue& A, ZyzRows& z) {
   double sb = std::sqrt(L[2] * L[2] + L[5] * L[5]), cb = L[8];
   if (zyz_regular(L)) {
-    long a = A.add(L[5], L[2]), b = A.add(sb, cb), c = A.add(L[7], -L[6]);
+    // q_c from R_y(-q_b) R_z(-q_a) L e_1 = R_z(sigma q_c) e_1, not from L's row 3 alone: the
+    // errors of q_a and q_c near q_b = 0 then cancel in the pose
+    double ca = L[2] / sb, sa = L[5] / sb, x = ca * L[0] + sa * L[3];
+    long a = A.add(L[5], L[2]), b = A.add(sb, cb), c = A.add(ca * L[3] - sa * L[0],
+                                                                cb * x - sb * L[6]);
     z.a[0] = lazy(a);
     z.b[0] = lazy(b);
     z.c[0] = lazy(c);
@@ -467,6 +512,51 @@ inline void zyz_defer(const double* L, double free_a, Atan2Queue& A, ZyzRows& z)
   }
 }
 
+// A wrist at joint 4 not in ZYZ form (C.gw.ok), from zyz_matrix's L = B_l^T W B_r, columns
+// u = B_l^T W h_c and x = B_l^T W x_c. rot(h_a, q_a) rot(h_b, q_b) rot(h_c, q_c) = W gives
+// h_a . rot(h_b, q_b) h_c = u_z: q_b = phi +- beta, cos beta = (u_z - C0) / rho (SP4), its
+// sine from 1 -+ u_z = |u_xy|^2 / (1 +- u_z) so that it keeps its digits near the singular
+// directions; rot(h_a, q_a) turns rot(h_b, q_b) h_c onto W h_c (SP1 in B_l; q_a = free_a
+// where either lies along h_a), and rot(h_c, q_c) x_c = R_b^T R_a^T W x_c (in B_r: K), so
+// that q_c takes up q_a's error near the singularity.
+inline void general_wrist_defer(const Chain& C, const double* L, double free_a, Atan2Queue& A,
+                                ZyzRows& z) {
+  const Chain::GeneralWrist& g = C.gw;
+  double ux = L[2], uy = L[5], uz = L[8], su2 = ux * ux + uy * uy;
+  double om = uz > 0.0 ? su2 / (1.0 + uz) : 1.0 - uz, op = uz > 0.0 ? 1.0 + uz : su2 / (1.0 - uz);
+  double f1 = g.e1 + om, f2 = g.e2 + op, tol = 1e-9 * g.rho;
+  z.m = 0;
+  if (f1 < -tol || f2 < -tol) return;                   // out of the wrist's reach
+  double sb = std::sqrt(std::max(0.0, f1) * std::max(0.0, f2)), cb = uz - g.C0;
+  double sbeta = sb / g.rho, cbeta = cb / g.rho;
+  long b = A.add(sb, cb);
+  z.m = sb > 0.0 ? 2 : 1;
+  for (int j = 0; j < z.m; ++j) {
+    double sg = j == 0 ? 1.0 : -1.0;                    // q_b = phi + sg beta
+    double c = g.cphi * cbeta - sg * g.sphi * sbeta, s = g.sphi * cbeta + sg * g.cphi * sbeta;
+    double px = g.P[0][0] + c * g.P[1][0] + s * g.P[2][0];
+    double py = g.P[0][1] + c * g.P[1][1] + s * g.P[2][1];
+    double y = px * uy - py * ux, x = px * ux + py * uy, r = std::sqrt(x * x + y * y);
+    CS qa = cs_of(free_a);
+    if (su2 < 1e-24 || px * px + py * py < 1e-24) {
+      z.a[j] = known(free_a);
+    } else {
+      z.a[j] = lazy(A.add(y, x));
+      qa = {x / r, y / r};
+    }
+    z.b[j] = lazy(b, -1, sg, 1.0, g.phi);
+    double w[3] = {qa.c * L[0] + qa.s * L[3], qa.c * L[3] - qa.s * L[0], L[6]};   // R_a^T
+    double t[2];
+    for (int i = 0; i < 2; ++i) {
+      const double *k0 = g.K[0][i], *k1 = g.K[1][i], *k2 = g.K[2][i];
+      t[i] = (k0[0] * w[0] + k0[1] * w[1] + k0[2] * w[2]) +
+             c * (k1[0] * w[0] + k1[1] * w[1] + k1[2] * w[2]) -
+             s * (k2[0] * w[0] + k2[1] * w[1] + k2[2] * w[2]);
+    }
+    z.c[j] = lazy(A.add(t[1], t[0]));
+  }
+}
+
 // Rows k.. of Q: copies of row `base` with wrist w's deferred angles (joint w + 2's times
 // sigma); k advances past them.
 inline int emit_wrist(long w, const ZyzRows& z, double sigma, const Atan2Queue& A, double* Q,
@@ -482,42 +572,18 @@ inline int emit_wrist(long w, const ZyzRows& z, double sigma, const Atan2Queue& 
   return z.m;
 }
 
-inline int zyz_emit(const Chain& C, long w, const ZyzRows& z, const Atan2Queue& A, double* Q,
-                    long n, long base, long& k) {
-  return emit_wrist(w, z, C.sigma[w], A, Q, n, base, k);
-}
-
-inline int zyz_rows(const Chain& C, long w, const double* L, double free_a, double* Q, long n,
-                    long base, long& k) {
-  Atan2Queue A;
-  ZyzRows z;
-  zyz_defer(L, free_a, A, z);
-  A.run();
-  return zyz_emit(C, w, z, A, Q, n, base, k);
-}
-
-// Wrist: joints w, w + 1, w + 2 (axes through one point) produce the rotation W:
-// rot(h_a, q_a) rot(h_b, q_b) rot(h_c, q_c) = W. SP2 for (q_a, q_b) from W h_c, SP1 for q_c.
-// Appends up to two rows to Q (copies of row `base` with the wrist filled); returns them.
-// Its deferred form, from W h_c and W v (v = across(h_c): all it reads of W): the angles'
-// atan2s queued in A, the rows' angles into z (emit_wrist).
-inline void wrist_defer(const Chain& C, long w, const Vec& Whc, const Vec& Wv, double free_a,
-                        Atan2Queue& A, ZyzRows& z) {
-  const Vec &ha = C.h[w], &hb = C.h[w + 1], &hc = C.h[w + 2];
-  CS ca[2], cb[2], cc;
-  z.m = sp2_defer(hc, Whc, ha, hb, free_a, A, z.a, z.b, ca, cb);
-  Vec v = across(hc);
-  for (int j = 0; j < z.m; ++j)
-    z.c[j] = sp1_defer(v, rotate(hb, -cb[j], rotate(ha, -ca[j], Wv)), hc, 0.0, A, cc);
-}
-
-inline int wrist(const Chain& C, long w, const Rot& W, double free_a, double* Q, long n,
-                 long base, long& k) {
-  Atan2Queue A;
-  ZyzRows z;
-  wrist_defer(C, w, W * C.h[w + 2], W * across(C.h[w + 2]), free_a, A, z);
-  A.run();
-  return emit_wrist(w, z, 1.0, A, Q, n, base, k);
+// The wrist at joint 4 (axes 4, 5, 6 through one point) from zyz_matrix's L: ZYZ angles, or
+// the general form (no rows where axis 5 is parallel to axis 4 or 6: not a wrist). Its rows'
+// joint 6 is sigma times the queued angle (emit_wrist).
+inline double wrist4_defer(const Chain& C, const double* L, double free_a, Atan2Queue& A,
+                           ZyzRows& z) {
+  if (C.zyz[3]) {
+    zyz_defer(L, free_a, A, z);
+    return C.sigma[3];
+  }
+  z.m = 0;
+  if (C.gw.ok) general_wrist_defer(C, L, free_a, A, z);
+  return 1.0;
 }
 
 // The point on the line (r, h) level with x along h.
@@ -543,14 +609,11 @@ inline void reversed(const Chain& C, const Motion& G, Chain& R, Motion& Gr) {
 
 // -- families ---------------------------------------------------------------------------------
 
-// Row k of Q: the seed with the arm's joints q1, q2, q3, then the wrist's up to two solutions
-// for the rotation those leave (rows k, k + 1; k advances past them).
-// zyz_rows' L = B^T W B for the wrist at joint 4 without forming W = R_3^T R_2^T R_1^T R_G:
-// entry (i, j) is b_i . (R_3^T R_2^T N_j) = (R_2 R_3 b_i) . N_j with N_j = R_1^T R_G b_j (R_G
-// b_j made once per target, N_j once per theta_1; the joints' cosines and sines in cs), R_2
-// R_3 being one rotation about h_2 by q_2 + sigma q_3 where the axes are exactly parallel.
-// Only the entries zyz_defer reads are formed: column 3 and row 3, and L_11, L_21 where q_b
-// is 0 or pi (zyz_regular); the others are NaN.
+// zyz_matrix's L = B_l^T W B_r for the wrist at joint 4 without forming W = R_3^T R_2^T
+// R_1^T R_G: entry (i, j) is l_i . (R_3^T R_2^T N_j) with N_j = R_1^T R_G b_j (R_G b_j made
+// once per target, N_j once per theta_1; the joints' cosines and sines in cs), R_2 R_3 being
+// one rotation about h_2 by q_2 + sigma q_3 where the axes are exactly parallel. Only its
+// columns 1 and 3, which the wrists read, are formed; the others are NaN.
 inline void zyz_matrix(const Chain& C, const Motion& G, const CS* cs, double* L) {
   if (!G.rb_ready) {
     for (int j = 0; j < 3; ++j) G.RB[j] = G.R * C.wb[j];
@@ -561,7 +624,7 @@ inline void zyz_matrix(const Chain& C, const Motion& G, const CS* cs, double* L)
     G.n_cs = cs[0];
     G.n_ready = true;
   }
-  const Vec *b = C.wb, *N = G.N;
+  const Vec *l = C.wl, *N = G.N;
   CS a{};                                        // q_2 + sigma q_3, where exactly parallel
   if (C.parallel23)
     a = {cs[1].c * cs[2].c - C.sigma23 * cs[1].s * cs[2].s,
@@ -571,24 +634,11 @@ inline void zyz_matrix(const Chain& C, const Motion& G, const CS* cs, double* L)
     if (!C.prismatic[1]) v = rotate(C.h[1], -cs[1], v);
     return C.prismatic[2] ? v : rotate(C.h[2], -cs[2], v);
   };
-  Vec Z;                                         // R_2 R_3 b_3
-  if (C.parallel23) {
-    Z = rotate(C.h[1], a, b[2]);
-  } else {
-    const CS& c3 = cs[2];                        // R_3 b_3 from the chain's Rodrigues parts
-    Z = C.prismatic[2] ? b[2]
-                       : c3.c * b[2] + c3.s * C.wb_cross + ((1.0 - c3.c) * C.wb_dot) * C.h[2];
-    if (!C.prismatic[1]) Z = rotate(C.h[1], cs[1], Z);
+  for (int j : {0, 2}) {
+    Vec V = back23(N[j]);
+    for (int i = 0; i < 3; ++i) L[3 * i + j] = dot(l[i], V);
   }
-  Vec V = back23(N[2]);
-  for (int i = 0; i < 3; ++i) L[3 * i + 2] = dot(b[i], V);
-  L[6] = dot(Z, N[0]);
-  L[7] = dot(Z, N[1]);
-  L[0] = L[1] = L[3] = L[4] = NAN;
-  if (zyz_regular(L)) return;
-  Vec V0 = back23(N[0]);
-  L[0] = dot(b[0], V0);
-  L[3] = dot(b[1], V0);
+  L[1] = L[4] = L[7] = NAN;
 }
 
 // Row k of Q: the seed with the arm's joints q1, q2, q3 (the first of its wrist's rows).
@@ -606,10 +656,6 @@ inline void arm_then_wrist(const Chain& C, const Motion& G, const double* seed, 
                            double q2, double q3, double* Q, long& k, const CS* cs = nullptr) {
   long n = C.n, base = k;
   double* row = arm_row(seed, q1, q2, q3, Q, n, k);
-  if (!C.zyz[3]) {
-    wrist(C, 3, remaining_rotation(C, G, row, 3, cs), seed[3], Q, n, base, k);
-    return;
-  }
   CS own[3];
   if (!cs) {
     for (int a = 0; a < 3; ++a) own[a] = cs_of(row[a]);
@@ -617,7 +663,11 @@ inline void arm_then_wrist(const Chain& C, const Motion& G, const double* seed, 
   }
   double L[9];
   zyz_matrix(C, G, cs, L);
-  zyz_rows(C, 3, L, seed[3], Q, n, base, k);
+  Atan2Queue A;
+  ZyzRows z;
+  double sigma = wrist4_defer(C, L, seed[3], A, z);
+  A.run();
+  emit_wrist(3, z, sigma, A, Q, n, base, k);
 }
 
 // Axes 4, 5, 6 meet at c0 (spherical wrist) and axes 2 and 3 are parallel (axis 1 is not):
@@ -644,11 +694,11 @@ inline long wrist_2_3_parallel(const Chain& C, const Motion& G, const double* se
     n1 = 1;
   }
   Vec h1_t = cross(h1, t);
-  Vec RGhc = G.R * C.h[5], RGv = G.R * across(C.h[5]);     // for a wrist not in ZYZ form
   struct Arm {
     Lazy q[3];
     CS cs[3];                                                  // of q_1, q_2, q_3
     ZyzRows wrist;
+    double sigma;
   } arms[4];
   long m = 0;
   for (int a = 0; a < n1; ++a) {
@@ -674,14 +724,9 @@ inline long wrist_2_3_parallel(const Chain& C, const Motion& G, const double* se
       const CS& f = c3[b];                                     // g_3 c0 - r_2 (Rodrigues)
       Vec x = (C.r[2] - r2) + (f.c * C.p3 + f.s * C.h3_p3 + ((1.0 - f.c) * C.d3) * h3);
       arm.q[1] = sp1_defer(x, w, h2, seed[1], A, arm.cs[1]);
-      if (C.zyz[3]) {
-        double L[9];
-        zyz_matrix(C, G, arm.cs, L);
-        zyz_defer(L, seed[3], A, arm.wrist);
-      } else {                       // W h_6 and W v, W = R_3^T R_2^T R_1^T R_G
-        wrist_defer(C, 3, turned_back(C, arm.cs, 3, RGhc), turned_back(C, arm.cs, 3, RGv),
-                    seed[3], A, arm.wrist);
-      }
+      double L[9];
+      zyz_matrix(C, G, arm.cs, L);
+      arm.sigma = wrist4_defer(C, L, seed[3], A, arm.wrist);
     }
   }
   A.run();
@@ -689,7 +734,7 @@ inline long wrist_2_3_parallel(const Chain& C, const Motion& G, const double* se
   for (long j = 0; j < m && k < MAX_SOLUTIONS; ++j) {
     const Arm& arm = arms[j];
     arm_row(seed, arm.q[0].of(A), arm.q[1].of(A), arm.q[2].of(A), Q, n, k);
-    emit_wrist(3, arm.wrist, C.zyz[3] ? C.sigma[3] : 1.0, A, Q, n, k, k);
+    emit_wrist(3, arm.wrist, arm.sigma, A, Q, n, k, k);
   }
   return k;
 }

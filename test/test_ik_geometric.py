@@ -54,6 +54,17 @@ def kr5_flipped_wrist():
     return Robot('kr5_flipped_wrist', 'standard', tuple(js))
 
 
+def kr5_slanted_wrist():
+    """KR5 whose wrist axes meet at 60 deg (alpha_4 = -60, alpha_5 = 60 deg; hand-made from
+    the KR5): a spherical wrist not in ZYZ form, singular at q_5 = 0 (axis 6 along axis 4).
+    """
+    r = kuka_kr5()
+    js = list(r.joints)
+    js[3] = Joint('joint4', 'revolute', 0, -60 * DEG, -0.62, 0, -350 * DEG, 350 * DEG, 'link4')
+    js[4] = Joint('joint5', 'revolute', 0, 60 * DEG, 0, 0, -math.pi, math.pi, 'link5')
+    return Robot('kr5_slanted_wrist', 'standard', tuple(js))
+
+
 def abb_irb140():
     """ABB IRB 140 (RTB IRB140.py)."""
     return _robot('abb_irb140', [(0.07, -HP, 0.352, 0), (0.36, 0, 0, 0), (0, -HP, 0, 0),
@@ -141,6 +152,7 @@ ARMS = [
     (ur3, 'ur'),
     (ur3_mirrored, 'ur'),                       # rebuilt table
     (stanford_rtb, 'wrist_1_2_intersecting'),
+    (kr5_slanted_wrist, 'wrist_2_3_parallel'),
     (cobra600, 'scara'),
     (kr5_modified, 'spherical_wrist'),          # rebuilt table
     (ur3_modified, 'ur'),                       # rebuilt table
@@ -255,6 +267,8 @@ def test_the_dh_table_kernels_give_the_geometric_kernels_solutions(make, geo):
     (ur3_mirrored, 'ur', [0.3, -1.0, 0.0, 0.2, 0.6, 0.4]),        # elbow stretched
     (stanford_rtb, 'wrist_1_2_intersecting', [0.4, 0.5, 0.6, 0.3, 0.0, 0.2]),  # wrist
     (cobra600, 'scara', [0.3, 0.0, 0.1, 0.5]),                                # arm stretched
+    (kr5_slanted_wrist, 'wrist_2_3_parallel', [0.3, -0.5, 0.8, 0.4, 0.0, -0.2]),   # wrist
+    (kr5_slanted_wrist, 'wrist_2_3_parallel', [0.3, -0.5, 0.8, 0.4, 1e-5, -0.2]),  # near it
 ])
 def test_singular_configurations_are_solved_with_fk_checked_answers(make, family, q):
     r = make()
