@@ -286,6 +286,28 @@ def test_singular_configurations_are_solved_with_fk_checked_answers(make, family
         assert len(sols) and all(_pose_error(r, s, T) < 1e-9 for s in sols)
 
 
+@pytest.mark.parametrize('make', [kuka_kr5, kr5_slanted_wrist])
+@pytest.mark.parametrize('q5', [1e-3, 1e-5, 1e-7, 1e-9, 1e-11])
+def test_the_geometric_wrist_keeps_its_digits_near_its_singularity(make, q5):
+    """Near q_5 = 0 the Euler-type angles q_4 and q_6 each lose digits (as 1 / sin q_5); q_6
+    is taken from the rotation q_4 and q_5 leave, so that the pose keeps them: every candidate
+    of the geometric kernel (the ZYZ wrist of the KR5, the 60 deg wrist) within 1e-13 of the
+    target, the generating joints' q_4 + q_6 among them.
+    """
+    r = make()
+    q = np.array([0.3, -0.5, 0.8, 0.4, q5, -0.2])
+    T = kin.end_pose(r, q)
+    sols = _ak.candidates(FAMILY_CODE['wrist_2_3_parallel'], r.kernel_pack, T, q + 0.05)
+    assert len(sols) >= 4
+    assert max(_pose_error(r, s, T) for s in sols) < 1e-13
+
+    def wrap(x):
+        return (np.asarray(x) + np.pi) % (2 * np.pi) - np.pi
+
+    near = min(sols, key=lambda s: np.abs(wrap(s[:3] - q[:3])).max() + abs(wrap(s[4] - q5)))
+    assert abs(wrap(near[3] + near[5] - q[3] - q[5])) < 1e-12
+
+
 def test_a_shoulder_singular_target_over_axis_1():
     """Wrist centre on axis 1 (KR5 has a shoulder offset, IRB 140 too; a PUMA-like table
     without one puts the wrist centre on axis 1): q_1 is free (the seed's), the answers pass
