@@ -87,7 +87,7 @@ struct Chain {
   // axes are revolute and h_5 is parallel to neither h_4 nor h_6
   struct GeneralWrist {
     bool ok;
-    double C0, rho, e1, e2, phi, cphi, sphi;
+    double C0, rho, inv_rho, e1, e2, phi, cphi, sphi;
     double P[3][2], K[3][2][3];
   } gw;
   // wrist_2_3_parallel's parts that depend on the chain alone (prepare_wrist_2_3): c0 (axes 4
@@ -186,6 +186,7 @@ inline void prepare_general_wrist(Chain& C) {
   double h1 = std::sin(0.5 * (t_ab - t_bc)), h2 = std::cos(0.5 * (t_ab + t_bc));
   g.C0 = kab * kbc;
   g.rho = std::sin(t_ab) * std::sin(t_bc);
+  g.inv_rho = 1.0 / g.rho;
   g.e1 = -2.0 * h1 * h1;
   g.e2 = -2.0 * h2 * h2;
   double A = dot(ha, hc) - g.C0, B = dot(ha, bc);
@@ -305,12 +306,12 @@ inline Lazy known(double v) { return lazy(-1, -1, 1.0, 1.0, v); }
 inline Lazy sp1_defer(const Vec& p, const Vec& q, const Vec& k, double fallback,
                       Atan2Queue& A, CS& cs) {
   Vec pp = perp(p, k), qp = perp(q, k);
-  if (norm(pp) < 1e-12 || norm(qp) < 1e-12) {
+  if (dot(pp, pp) < 1e-24 || dot(qp, qp) < 1e-24) {
     cs = cs_of(fallback);
     return known(fallback);
   }
-  double y = dot(k, cross(pp, qp)), x = dot(pp, qp), r = std::sqrt(x * x + y * y);
-  cs = {x / r, y / r};
+  double y = dot(k, cross(pp, qp)), x = dot(pp, qp), inv = 1.0 / std::sqrt(x * x + y * y);
+  cs = {x * inv, y * inv};
   return lazy(A.add(y, x));
 }
 
@@ -332,8 +333,8 @@ inline bool cosine(double& c) {
 // Both angles phi +- acos(c) into t, phi = atan2(y, x), with their (cos, sin) (one when they
 // coincide); returns their number.
 inline int pair_defer(double y, double x, double c, Atan2Queue& A, Lazy t[2], CS cs[2]) {
-  double sa = std::sqrt((1 - c) * (1 + c)), r = std::sqrt(x * x + y * y);
-  double cp = r > 0 ? x / r : 1.0, sp = r > 0 ? y / r : 0.0;
+  double sa = std::sqrt((1 - c) * (1 + c)), r = std::sqrt(x * x + y * y), inv = 1.0 / r;
+  double cp = r > 0 ? x * inv : 1.0, sp = r > 0 ? y * inv : 0.0;
   long phi = A.add(y, x), a = A.add(sa, c);           // acos c = atan2(sin, c)
   t[0] = lazy(phi, a, 1.0, 1.0);
   cs[0] = {cp * c - sp * sa, sp * c + cp * sa};
@@ -523,12 +524,13 @@ inline void general_wrist_defer(const Chain& C, const double* L, double free_a, 
                                 ZyzRows& z) {
   const Chain::GeneralWrist& g = C.gw;
   double ux = L[2], uy = L[5], uz = L[8], su2 = ux * ux + uy * uy;
-  double om = uz > 0.0 ? su2 / (1.0 + uz) : 1.0 - uz, op = uz > 0.0 ? 1.0 + uz : su2 / (1.0 - uz);
-  double f1 = g.e1 + om, f2 = g.e2 + op, tol = 1e-9 * g.rho;
+  bool up = uz > 0.0;
+  double big = up ? 1.0 + uz : 1.0 - uz, small = su2 / big;    // 1 +- u_z and 1 -+ u_z
+  double f1 = g.e1 + (up ? small : big), f2 = g.e2 + (up ? big : small), tol = 1e-9 * g.rho;
   z.m = 0;
   if (f1 < -tol || f2 < -tol) return;                   // out of the wrist's reach
   double sb = std::sqrt(std::max(0.0, f1) * std::max(0.0, f2)), cb = uz - g.C0;
-  double sbeta = sb / g.rho, cbeta = cb / g.rho;
+  double sbeta = sb * g.inv_rho, cbeta = cb * g.inv_rho;
   long b = A.add(sb, cb);
   z.m = sb > 0.0 ? 2 : 1;
   for (int j = 0; j < z.m; ++j) {
@@ -536,16 +538,20 @@ inline void general_wrist_defer(const Chain& C, const double* L, double free_a, 
     double c = g.cphi * cbeta - sg * g.sphi * sbeta, s = g.sphi * cbeta + sg * g.cphi * sbeta;
     double px = g.P[0][0] + c * g.P[1][0] + s * g.P[2][0];
     double py = g.P[0][1] + c * g.P[1][1] + s * g.P[2][1];
-    double y = px * uy - py * ux, x = px * ux + py * uy, r = std::sqrt(x * x + y * y);
-    CS qa = cs_of(free_a);
+    // (x, y) = r (cos q_a, sin q_a): w = r R_a^T (W x_c in B_l), whose direction q_c reads
+    double y = px * uy - py * ux, x = px * ux + py * uy, r;
     if (su2 < 1e-24 || px * px + py * py < 1e-24) {
       z.a[j] = known(free_a);
+      CS a = cs_of(free_a);
+      x = a.c;
+      y = a.s;
+      r = 1.0;
     } else {
       z.a[j] = lazy(A.add(y, x));
-      qa = {x / r, y / r};
+      r = std::sqrt(x * x + y * y);
     }
     z.b[j] = lazy(b, -1, sg, 1.0, g.phi);
-    double w[3] = {qa.c * L[0] + qa.s * L[3], qa.c * L[3] - qa.s * L[0], L[6]};   // R_a^T
+    double w[3] = {x * L[0] + y * L[3], x * L[3] - y * L[0], r * L[6]};
     double t[2];
     for (int i = 0; i < 2; ++i) {
       const double *k0 = g.K[0][i], *k1 = g.K[1][i], *k2 = g.K[2][i];
