@@ -50,6 +50,18 @@ def test_check_says_when_the_closed_form_reads_the_rebuilt_table(capsys, tmp_pat
     assert 'not spherical_wrist' not in out and 'needs standard DH (has modified)' in out
     code, out, _ = run(capsys, 'check', 'kuka_kr5')
     assert 'analytic IK: spherical_wrist (closed form, all solutions)' in out
+    # 5e-12 rad off the family (a URDF's rounding): the rebuilt table rounded, and by how much
+    from test_ik_canonical import _kr5_off_by
+    from dh_kinematics.ik.analytic import rounded_table
+    near = _kr5_off_by(5e-12)
+    path = tmp_path / 'near.yaml'
+    path.write_text(robot_to_yaml_string(near))
+    code, out, _ = run(capsys, 'check', str(path))
+    dev = rounded_table(load_robot(path)).deviation
+    assert code == 0 and 1e-13 < dev < 1e-11
+    assert 'analytic IK: spherical_wrist (closed form, all solutions; on the standard DH ' \
+        "table rebuilt from its axes and rounded to the family's: its FK within " \
+        f"{dev:.2g} m / rad of the robot's, as its answers are of their targets)" in out
 
 
 def test_check_invalid_file_exit_1(capsys, tmp_path):

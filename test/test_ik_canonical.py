@@ -4,12 +4,14 @@ import math
 
 import numpy as np
 import pytest
-from test_ik_geometric import (kr5_elbow_reversed, kr5_flipped_wrist, kr5_modified,
-                               ur3_mirrored, ur3_modified)
+from test_ik_geometric import (FAMILY_CODE, kr5_elbow_reversed, kr5_flipped_wrist,
+                               kr5_modified, ur3_mirrored, ur3_modified)
 
 from dh_kinematics import kinematics as kin
+from dh_kinematics.ik import _analytic_kernels as _ak
 from dh_kinematics.ik import solve_ik, solve_ik_batch
-from dh_kinematics.ik.analytic import family, rebuilt_table, structure
+from dh_kinematics.ik.analytic import (closed_form_table, family, rebuilt_table, rounded_table,
+                                       structure)
 from dh_kinematics.robot import Joint, Robot
 from dh_kinematics.robot_yaml import load_robot
 
@@ -71,19 +73,54 @@ def test_a_tilted_base_is_solved_in_the_rebuilt_tables_frame_0():
     assert res.solver == 'analytic:spherical_wrist' and np.array_equal(res.q, b.q[0])
 
 
-def test_near_misses_of_the_families_twists_keep_the_geometric_kernels():
-    """A near-miss of the families' twists (the rebuilt table 5e-12 rad off 90 deg, as a
-    URDF's 10-digit angles leave: not within the DH-table families' 1e-12) stays with the
-    kernels that read the axes.
-    """
+def _kr5_off_by(miss):
+    """KR5 (its alpha_5 = -90 deg variant) with its first twist `miss` rad off -90 deg."""
     js = list(kr5_flipped_wrist().joints)
     j = js[0]
-    js[0] = Joint(j.name, j.type, j.a, j.alpha + 5e-12, j.d, j.theta, j.lower, j.upper,
+    js[0] = Joint(j.name, j.type, j.a, j.alpha + miss, j.d, j.theta, j.lower, j.upper,
                   j.frame)
-    near = Robot('near', 'standard', tuple(js))
-    assert rebuilt_table(near) is not None and structure(near) == 'wrist_2_3_parallel'
+    return Robot('near', 'standard', tuple(js))
+
+
+def test_a_table_within_round_off_of_a_family_is_solved_on_the_rounded_table():
+    """A twist 5e-12 rad off 90 deg (as a URDF's 10-digit angles leave) is not the family's to
+    1e-12, so the exact rebuilt table does not fit it; rounded to the family's pattern it does
+    (its FK 3e-12 from the robot's), and the DH-table kernel answers every target within that
+    of it (checked with the robot's own FK): 300 targets, the generating joints among the
+    solutions, the same set as the geometric kernel's. 1e-6 rad off (past SNAP_TOL) it is
+    the geometric kernel's; exact tables are never rounded.
+    """
+    near = _kr5_off_by(5e-12)
+    assert rebuilt_table(near) is not None and rebuilt_table(near).deviation == 0.0
+    assert not family('spherical_wrist').recognize(rebuilt_table(near).robot)
+    canon = closed_form_table(near)
+    assert structure(near) == 'spherical_wrist' and canon is rounded_table(near)
+    assert 1e-13 < canon.deviation < 1e-11
+    assert abs(canon.robot.joints[0].alpha) == HP                # rounded
+    rng = np.random.default_rng(4)
+    lo, hi = np.maximum(near.lower, -np.pi), np.minimum(near.upper, np.pi)
+    worst = 0.0
+    for _ in range(300):
+        q = rng.uniform(lo, hi)
+        T = kin.end_pose(near, q)
+        res = solve_ik(near, T, seed=q + 0.05)
+        assert res.success and res.solver == 'analytic:spherical_wrist'
+        for s in res.solutions:
+            worst = max(worst, np.abs(kin.end_pose(near, s) - T).max())
+        assert min(_wrapped(s, q) for s in res.solutions) < 1e-7
+        geo = _ak.candidates(FAMILY_CODE['wrist_2_3_parallel'], near.kernel_pack, T, q + 0.05)
+        assert len(geo) == len(res.solutions)
+    assert worst < 10 * canon.deviation
+    far = _kr5_off_by(1e-6)
+    assert structure(far) == 'wrist_2_3_parallel' and closed_form_table(far) is None
+    for r in (kr5_flipped_wrist(), kr5_modified(), load_robot('puma560')):
+        assert closed_form_table(r) is None or closed_form_table(r).deviation == 0.0
     assert rebuilt_table(load_robot('panda')) is None             # 7 joints
     assert rebuilt_table(load_robot('stanford_arm')) is None      # a prismatic joint
+
+
+def _wrapped(a, b):
+    return np.abs((np.asarray(a) - np.asarray(b) + np.pi) % (2 * np.pi) - np.pi).max()
 
 
 def _variant(rng, base):

@@ -736,22 +736,22 @@ def test_timeout_above_max_ik_timeout_is_refused(client):
     assert 'timeout 11 s exceeds max_ik_timeout 10 s' in res.message, res.message
 
 
-# The KR5 with its first twist 5e-12 rad off -90 deg (as a URDF's 10-digit angles leave):
-# outside the DH-table families' 1e-12, so the geometric kernel, which reads the axes, serves it
-KR5_ROUNDED = """robot:
-  name: kr5_rounded
+# The KR5 with a wrist whose axes meet at 60 deg (alpha_4 = -60, alpha_5 = 60 deg): no
+# DH-table family's, so the geometric kernel, which reads the axes, serves it
+KR5_SLANTED = """robot:
+  name: kr5_slanted
   convention: standard
   units: {length: m, angle: deg}
 joints:
-  - {name: joint1, type: revolute, a: 0.18, alpha: -89.99999999971352, d: 0.4, theta: 0,
+  - {name: joint1, type: revolute, a: 0.18, alpha: -90, d: 0.4, theta: 0,
      limits: {lower: -155, upper: 155}, frame: link1}
   - {name: joint2, type: revolute, a: 0.6, alpha: 0, d: 0, theta: 0,
      limits: {lower: -180, upper: 65}, frame: link2}
   - {name: joint3, type: revolute, a: 0.12, alpha: 90, d: 0, theta: 0,
      limits: {lower: -15, upper: 158}, frame: link3}
-  - {name: joint4, type: revolute, a: 0, alpha: -90, d: -0.62, theta: 0,
+  - {name: joint4, type: revolute, a: 0, alpha: -60, d: -0.62, theta: 0,
      limits: {lower: -350, upper: 350}, frame: link4}
-  - {name: joint5, type: revolute, a: 0, alpha: 90, d: 0, theta: 0,
+  - {name: joint5, type: revolute, a: 0, alpha: 60, d: 0, theta: 0,
      limits: {lower: -130, upper: 130}, frame: link5}
   - {name: joint6, type: revolute, a: 0, alpha: 180, d: -0.115, theta: 0,
      limits: {lower: -350, upper: 350}, frame: link6}
@@ -759,21 +759,21 @@ joints:
 
 
 @pytest.mark.parametrize('robot_name,solver,q', [
-    ('kr5_rounded', 'analytic:wrist_2_3_parallel', [0.3, -0.5, 0.8, 0.4, 0.6, -0.2]),
+    ('kr5_slanted', 'analytic:wrist_2_3_parallel', [0.3, -0.5, 0.8, 0.4, 0.6, -0.2]),
     ('panda', 'analytic:base_wrist_5_6_intersecting', [0.3, -0.5, 0.2, -2.0, 0.1, 1.8, 0.4]),
 ])
 def test_the_node_serves_the_geometric_closed_forms(rclpy_session, tmp_path, robot_name, solver,
                                                     q):
-    """SolveIK with all_solutions on a KR5 table 5e-12 rad off the DH-table family (geometric
-    family, answered in the node) and a Panda (its free joint searched in the IK worker):
+    """SolveIK with all_solutions on a KR5 with a 60 deg wrist (geometric family, answered in
+    the node) and a Panda (its free joint searched in the IK worker):
     every solution reaches the target.
     """
     from dh_kinematics_interfaces.msg import KinematicsErrorCode as E
     from dh_kinematics_interfaces.srv import SolveIK
     config = robot_name
-    if robot_name == 'kr5_rounded':
-        config = tmp_path / 'kr5_rounded.yaml'
-        config.write_text(KR5_ROUNDED)
+    if robot_name == 'kr5_slanted':
+        config = tmp_path / 'kr5_slanted.yaml'
+        config.write_text(KR5_SLANTED)
         assert structure(load_robot(config)) == 'wrist_2_3_parallel'
     robot = load_robot(config)
     p = start_node('-r', f'__ns:=/geo_{robot_name}', '-p', f'robot_config:={config}')

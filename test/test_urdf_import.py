@@ -204,8 +204,10 @@ def _third_party(rel):
     ('xarm_description/urdf/xarm7.urdf', None, None, 7, None),
     ('so_arm_description/urdf/so100.urdf', None, 'gripper', 5, None),       # 5-DOF
     ('ur_description/urdf/ur5_robot.urdf', None, 'tool0', 6, 'ur'),
+    # Jaco 2, 6 DOF with a spherical wrist: its 10-digit angles leave the twists 5e-12 rad off
+    # 90 deg, solved on the table rounded to the family's
     ('kinova_description/robots/kinova.urdf', None, 'j2s6s200_end_effector', 6,
-     'wrist_2_3_parallel'),   # Jaco 2, 6 DOF with a spherical wrist
+     'spherical_wrist'),
     ('z1_description/urdf/z1.urdf', None, None, 7, None),
     # one arm of a two-arm robot: a chain inside a tree
     ('baxter_description/urdf/baxter.urdf', None, 'left_gripper', 7, None),

@@ -34,8 +34,10 @@ T_tool)^-1). A flange written as alpha_6 = 180 deg (the KUKA KR5's table) is the
 
 A 6R arm whose own table is none of these (Craig's convention, other twist signs, a URDF
 import, a tilted base) is tried again on the standard table rebuilt from its axes
-(:mod:`.canonical`); :func:`closed_form_pack` then hands that table to the kernel. The
-geometric families below serve what neither fits.
+(:mod:`.canonical`), then on that table rounded to the family's pattern where the arm is
+within 1e-9 of it (a URDF's 10-digit angles); :func:`closed_form_pack` then hands that table
+to the kernel (:func:`closed_form_table` says which). The geometric families below serve
+what none fits.
 """
 
 from dataclasses import dataclass
@@ -400,7 +402,7 @@ def _cached(cache, robot, compute):
     return cache[key]
 
 
-_cache, _axes_cache, _canonical_cache = {}, {}, {}
+_cache, _axes_cache, _canonical_cache, _rounded_cache = {}, {}, {}, {}
 
 
 def structure(robot: Robot) -> Optional[str]:
@@ -419,10 +421,30 @@ def closed_form_pack(robot: Robot) -> np.ndarray:
     return robot.kernel_pack if route is None else route[1]
 
 
+def closed_form_table(robot: Robot):
+    """Return the rebuilt table (:class:`.canonical.Canonical`) the closed form solves.
+
+    None where it solves the robot's own table (or there is no closed form). A table rounded
+    to the family's pattern has ``deviation`` > 0: how far its FK is from the robot's, about
+    as far as its answers are from their targets.
+    """
+    route = _cached(_cache, robot, _closed_form_route)
+    return None if route is None else route[2]
+
+
 def rebuilt_table(robot: Robot):
     """Return the standard DH table rebuilt from a 6R arm's axes (:mod:`.canonical`), or None."""
     from .canonical import canonical_table
     return _cached(_canonical_cache, robot, canonical_table)
+
+
+def rounded_table(robot: Robot):
+    """Return the rebuilt table rounded to the families' pattern (:mod:`.canonical`), or None."""
+    from .canonical import canonical_table
+
+    def canonical_table_rounded(r):
+        return canonical_table(r, snap=True)
+    return _cached(_rounded_cache, robot, canonical_table_rounded)
 
 
 #: Values a held joint is tried at: a chain that decomposes at all of them does so for any.
@@ -454,12 +476,23 @@ def _free_structure(robot):
     return None
 
 
-def _applies_rebuilt(f, robot):
-    """Whether DH-table family f applies to the table rebuilt from the robot's axes."""
+def _rebuilt_for(f, robot):
+    """Return the table rebuilt from the robot's axes that DH-table family f applies to.
+
+    The exact one, else the one rounded to the family's pattern (an arm within round-off of
+    it); None where neither fits.
+    """
     if isinstance(f.conditions, _Geometric):
-        return False
-    canon = rebuilt_table(robot)
-    return canon is not None and f.recognize(canon.robot)
+        return None
+    for canon in (rebuilt_table(robot), rounded_table(robot)):
+        if canon is not None and f.recognize(canon.robot):
+            return canon
+    return None
+
+
+def _applies_rebuilt(f, robot):
+    """Whether DH-table family f applies to a table rebuilt from the robot's axes."""
+    return _rebuilt_for(f, robot) is not None
 
 
 def explain(robot: Robot) -> List[Tuple[str, Optional[str]]]:
@@ -473,13 +506,14 @@ def explain(robot: Robot) -> List[Tuple[str, Optional[str]]]:
 
 
 def _closed_form_route(robot):
-    """Return (family name, kernel pack) of the first family that applies, or None."""
+    """Return (family name, kernel pack, rebuilt table or None) of the first that applies."""
     from .canonical import ik_pack
     for f in FAMILIES:
         if f.recognize(robot):
-            return f.name, robot.kernel_pack
-        if _applies_rebuilt(f, robot):
-            return f.name, ik_pack(robot, rebuilt_table(robot))
+            return f.name, robot.kernel_pack, None
+        canon = _rebuilt_for(f, robot)
+        if canon is not None:
+            return f.name, ik_pack(robot, canon), canon
     return None
 
 

@@ -15,6 +15,14 @@ tool.
 The rebuilt table is kept only if its FK reproduces the robot's end frame (1e-12 m / rad on
 random configurations). The kernels solve it and map the joints back (q_i = s_i
 (theta_i - theta offset_i)); every answer is still checked with the robot's own FK.
+
+A URDF's rounded angles (10 digits: twists 5e-12 rad off 90 deg) leave no table of the
+families' exact pattern. With ``snap``, axes within GEOMETRY_TOL (1e-9) of parallel count as
+parallel and the rebuilt twists, a_i and d_i within it of a multiple of 90 deg or of 0 take
+that value: the family's table of an arm that is within round-off of it (its FK kept within
+1e-8 m / rad, ``deviation``). The kernels then solve the rounded table; their answers are
+about ``deviation`` from their targets (the Kinova Jaco 2's URDF: 1.4e-11), which the check
+with the robot's own FK measures and reports, as for every answer.
 """
 
 from dataclasses import dataclass
@@ -28,6 +36,11 @@ from ..robot import Joint, Robot, RobotModelError
 
 #: Directions closer than this (radians) count as parallel / perpendicular; lengths (metres).
 _TOL = 1e-12
+_HP = math.pi / 2
+#: The same for a table rounded to a family's (``snap``): the geometric families' tolerance.
+SNAP_TOL = 1e-9
+#: How far (m / rad, times max(1, reach)) a rounded table's FK may be from the robot's.
+SNAP_DEVIATION = 1e-8
 
 
 @dataclass(frozen=True)
@@ -41,44 +54,46 @@ class Canonical:
     robot: Robot
     signs: np.ndarray
     T_base: np.ndarray
+    #: the largest difference of its FK from the robot's found (m / rad); 0.0 unless snapped
+    deviation: float = 0.0
 
 
 def _unit(v):
     return v / np.linalg.norm(v)
 
 
-def _frame_0(h1, r1):
+def _frame_0(h1, r1, tol):
     """Return (sign of joint 1, z_0, x_0, o_0): the base's own axes where they fit axis 1."""
     ez = np.array([0.0, 0.0, 1.0])
-    if np.linalg.norm(np.cross(h1, ez)) < _TOL and \
-            np.linalg.norm(r1 - np.dot(r1, ez) * ez) < _TOL:            # through the origin
+    if np.linalg.norm(np.cross(h1, ez)) < tol and \
+            np.linalg.norm(r1 - np.dot(r1, ez) * ez) < tol:             # through the origin
         return (1.0 if h1 @ ez > 0 else -1.0), ez, np.array([1.0, 0.0, 0.0]), np.zeros(3)
     e = np.array([1.0, 0.0, 0.0]) if abs(h1[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     return 1.0, h1, _unit(e - np.dot(e, h1) * h1), r1 - np.dot(r1, h1) * h1
 
 
-def _frames(h, r):
+def _frames(h, r, tol=_TOL):
     """Return (signs, [(z_i, x_i, o_i)] for frames 0..5) of the axes h (6, 3), r (6, 3)."""
     signs = np.ones(6)
-    signs[0], z0, x0, o0 = _frame_0(h[0], r[0])
+    signs[0], z0, x0, o0 = _frame_0(h[0], r[0], tol)
     frames = [(z0, x0, o0)]
     alpha_prev = 0.0
     for i in range(1, 6):
         zp, xp, op = frames[-1]
         u = h[i]
         c = np.cross(zp, u)
-        if np.linalg.norm(c) < _TOL:                      # parallel: z_i along z_{i-1}
+        if np.linalg.norm(c) < tol:                       # parallel: z_i along z_{i-1}
             signs[i] = 1.0 if u @ zp > 0 else -1.0
             u = zp.copy()
             w = r[i] - op
             w = w - np.dot(w, zp) * zp
-            if np.linalg.norm(w) < _TOL:                  # the same line
+            if np.linalg.norm(w) < tol:                   # the same line
                 x, o = xp.copy(), op.copy()
             else:
                 x, o = _unit(w), op + w                   # d_i = 0
         else:
             x = _unit(c)
-            if i == 5 and abs(math.sin(alpha_prev)) > _TOL:
+            if i == 5 and abs(math.sin(alpha_prev)) > tol:
                 x = -math.copysign(1.0, math.sin(alpha_prev)) * x     # alpha_5 = -alpha_4
             # o_i: the point of axis i + 1 on the common normal with z_{i-1}
             b, w = np.dot(zp, u), op - r[i]
@@ -100,19 +115,29 @@ def _rows(frames):
     return rows
 
 
-def canonical_table(robot: Robot) -> Optional[Canonical]:
+def _rounded(x, unit):
+    """Return x as the nearest multiple of ``unit`` where it is within SNAP_TOL of it."""
+    k = round(x / unit)
+    return k * unit if abs(x - k * unit) < SNAP_TOL else x
+
+
+def canonical_table(robot: Robot, snap: bool = False) -> Optional[Canonical]:
     """Return the standard DH table rebuilt from a 6R arm's axes, or None.
 
     None for other arms, or where the rebuilt table's FK misses the robot's (then the
-    geometric kernels serve it).
+    geometric kernels serve it). With ``snap``: the table rounded to the families' pattern
+    (module docstring).
     """
     from ..kinematics import end_pose
     from .analytic import axes_at_zero
     if robot.n != 6 or robot.is_prismatic.any():
         return None
     ax = axes_at_zero(robot)
-    signs, frames = _frames(ax.h, ax.r)
+    signs, frames = _frames(ax.h, ax.r, SNAP_TOL if snap else _TOL)
     rows = _rows(frames)
+    if snap:
+        rows = [(_rounded(a, 1.0), _rounded(alpha, _HP), _rounded(d, 1.0), theta)
+                for a, alpha, d, theta in rows]
     z0, x0, o0 = frames[0]
     B = np.eye(4)
     B[:3, 0], B[:3, 1], B[:3, 2], B[:3, 3] = x0, np.cross(z0, x0), z0, o0
@@ -135,10 +160,10 @@ def canonical_table(robot: Robot) -> Optional[Canonical]:
         return None
     rng = np.random.default_rng(0)
     Q = rng.uniform(-math.pi, math.pi, (16, 6))
-    if np.abs(B @ end_pose(canon, Q * signs) - end_pose(robot, Q)).max() > 1e-12 * max(
-            1.0, robot.reach):
+    deviation = float(np.abs(B @ end_pose(canon, Q * signs) - end_pose(robot, Q)).max())
+    if deviation > (SNAP_DEVIATION if snap else 1e-12) * max(1.0, robot.reach):
         return None
-    return Canonical(canon, signs, B)
+    return Canonical(canon, signs, B, deviation if snap else 0.0)
 
 
 def ik_pack(robot: Robot, canon: Canonical) -> np.ndarray:
