@@ -232,10 +232,30 @@ def run(n=1000, slow=100, robots=ROBOTS, only=None):
 
 #: The batch table's arms beyond the shipped ones: the KR5 in Craig's convention (through our
 #: URDF export and import: the DH-table kernel on the table rebuilt from its axes), on a base
-#: tilted by alpha_0 = 90 deg (no standard table from its base: the geometric kernel), and
-#: example-robot-data's Kinova Jaco 2 URDF (6 DOF, spherical wrist; its twists 5e-12 rad off
-#: 90 deg: the geometric kernel).
-BATCH_EXTRA = ('kuka_kr5:craig', 'kuka_kr5:tilted', 'jaco2:urdf')
+#: tilted by alpha_0 = 90 deg (the table rebuilt on a frame on axis 1), example-robot-data's
+#: Kinova Jaco 2 URDF (6 DOF, spherical wrist; its twists 5e-12 rad off 90 deg: the rebuilt
+#: table rounded to the family's), and the KR5 with a 60 deg wrist (alpha_4 = -60, alpha_5 =
+#: 60 deg: no DH-table family's, the geometric kernel).
+BATCH_EXTRA = ('kuka_kr5:craig', 'kuka_kr5:tilted', 'jaco2:urdf', 'kuka_kr5:slanted')
+
+HP = np.pi / 2
+#: One hand-made 6R table (a, alpha, d, theta offset) per other geometric family, as in
+#: test_ik_geometric.py (no vendor's arm is in these families once its table is rebuilt): a
+#: UR5e with a 5 cm shoulder offset, a spherical shoulder before a spherical wrist, the
+#: first three axes meeting with axes 4 || 5 or axes 5 and 6 meeting, and Pieper's general
+#: case (twists of 40, 70, -110 deg, no axes parallel or meeting before the wrist).
+GEOMETRIC_TABLES = {
+    'three_parallel': [(0.05, HP, 0.1625, 0), (-0.425, 0, 0, 0), (-0.3922, 0, 0, 0),
+                       (0, HP, 0.1333, 0), (0, -HP, 0.0997, 0), (0, 0, 0.0996, 0)],
+    'wrist_1_2_intersecting': [(0, -HP, 0.4, 0), (0, HP, 0.15, 0), (0.5, HP, 0, 0),
+                               (0, -HP, 0.4, 0), (0, HP, 0, 0), (0, 0, 0.1, 0)],
+    'base_wrist_4_5_parallel': [(0, -HP, 0.4, 0), (0, HP, 0, 0), (0, -HP, 0.3, 0),
+                                (0.5, 0, 0, 0), (0.4, HP, 0, 0), (0, 0, 0.1, 0)],
+    'base_wrist_5_6_intersecting': [(0, -HP, 0.4, 0), (0, HP, 0, 0), (0, -HP, 0.3, 0),
+                                    (0.3, HP, 0.2, 0), (0, -HP, 0.1, 0), (0, 0, 0.1, 0)],
+    'wrist_general': [(0.2, 0.7, 0.1, 0), (0.35, 1.22, 0.15, 0), (0.1, -1.92, 0.3, 0),
+                      (0, HP, 0.4, 0), (0, -HP, 0, 0), (0, 0, 0.1, 0)],
+}
 
 
 def batch_robot(name):
@@ -246,6 +266,10 @@ def batch_robot(name):
     if ':' not in name:
         return load_robot(name)
     base, form = name.split(':')
+    if base == 'table':
+        return Robot(form, 'standard', tuple(
+            Joint(f'joint{i + 1}', 'revolute', a, alpha, d, theta, -np.pi, np.pi, f'link{i + 1}')
+            for i, (a, alpha, d, theta) in enumerate(GEOMETRIC_TABLES[form])))
     if form == 'urdf':
         try:
             from importlib.metadata import distribution, PackageNotFoundError
@@ -255,6 +279,11 @@ def batch_robot(name):
             return None
         with open(root / 'kinova_description/robots/kinova.urdf') as f:
             return robot_from_urdf(f.read(), tip='j2s6s200_end_effector')
+    if form == 'slanted':
+        js = list(load_robot(base).joints)
+        js[3] = Joint(**{**js[3].__dict__, 'alpha': -np.pi / 3})
+        js[4] = Joint(**{**js[4].__dict__, 'alpha': np.pi / 3})
+        return Robot(base + '_slanted', 'standard', tuple(js))
     craig = robot_from_urdf(robot_to_urdf(load_robot(base)), convention='modified')
     if form == 'craig':
         return craig
@@ -289,7 +318,10 @@ def eaik_any(robot):
     return HPRobot(ax.h, P), to_hp
 
 
-def run_batch(n=10_000, repeat=11, robots=ROBOTS + BATCH_EXTRA):
+GEOMETRIC_EXTRA = tuple('table:' + k for k in GEOMETRIC_TABLES)
+
+
+def run_batch(n=10_000, repeat=11, robots=ROBOTS + BATCH_EXTRA + GEOMETRIC_EXTRA):
     """Return a markdown table: solve_ik_batch's closed form vs EAIK's IK in a Python loop."""
     lines = ['| robot (closed form) | targets | solve_ik_batch solved | per target | EAIK loop, '
              'per target (x ours) |', '|---|---|---|---|---|']
@@ -325,7 +357,8 @@ def main(argv=None):
     args = ap.parse_args(argv)
     print(run(args.n, args.slow, args.robots, args.only))
     print()
-    print(run_batch(robots=list(dict.fromkeys(list(args.robots) + list(BATCH_EXTRA)))))
+    print(run_batch(robots=list(dict.fromkeys(list(args.robots) + list(BATCH_EXTRA) +
+                                              list(GEOMETRIC_EXTRA)))))
 
 
 if __name__ == '__main__':
