@@ -945,30 +945,58 @@ inline long wrist_general(const Chain& C, const Motion& G, const double* seed, d
 // |c_t - s| gives q_3 (SP3), SP2 gives q_1 and q_2, then the wrist.
 inline long wrist_1_2_intersecting(const Chain& C, const Motion& G, const double* seed,
                                    double* Q) {
-  long k = 0;
   Vec c0 = meeting_point(C.r[3], C.h[3], C.r[4], C.h[4]);
   Vec s = meeting_point(C.r[0], C.h[0], C.r[1], C.h[1]);
   Vec ct = G(c0);
-  double t3[2], t1[2], t2[2];
+  const Vec& h3 = C.h[2];
+  // every atan2 of the up to 4 arm solutions and their wrists, in one queue
+  Atan2Queue A;
+  Lazy t3[2];
+  CS c3[2];
   int n3;
   if (C.prismatic[2]) {                      // |c0 + q3 h3 - s| = |c_t - s|: a quadratic
     Vec a = c0 - s;
-    const Vec& h3 = C.h[2];
     double B = dot(a, h3), D = B * B - dot(a, a) + dot(ct - s, ct - s);
     if (D < -1e-12) return 0;
     double root = std::sqrt(std::max(0.0, D));
-    t3[0] = -B + root;
-    t3[1] = -B - root;
+    t3[0] = known(-B + root);
+    t3[1] = known(-B - root);
     n3 = root > 0.0 ? 2 : 1;
   } else {
-    n3 = sp3(c0 - C.r[2], s - C.r[2], C.h[2], norm(ct - s), t3);
+    n3 = sp3_defer(c0 - C.r[2], s - C.r[2], h3, norm(ct - s), A, t3, c3);
   }
+  struct Arm {
+    Lazy q[3];
+    CS cs[3];                                                  // of q_1, q_2, q_3
+    ZyzRows wrist;
+    double sigma;
+  } arms[4];
+  long m = 0;
   for (int b = 0; b < n3; ++b) {
-    Vec x = move(C, 2, t3[b], c0);
-    CS c1[2], c2[2];
-    int n12 = sp2(x - s, ct - s, C.h[0], C.h[1], seed[0], t1, t2, c1, c2);
-    for (int a = 0; a < n12 && k < MAX_SOLUTIONS; ++a)
-      arm_then_wrist(C, G, seed, t1[a], t2[a], t3[b], Q, k);
+    Vec x = C.prismatic[2] ? c0 + t3[b].offset * h3
+                           : C.r[2] + rotate(h3, c3[b], c0 - C.r[2]);   // g_3 c0
+    Lazy L1[2], L2[2];
+    CS cs1[2], cs2[2];
+    int n12 = sp2_defer(x - s, ct - s, C.h[0], C.h[1], seed[0], A, L1, L2, cs1, cs2);
+    for (int a = 0; a < n12; ++a) {
+      Arm& arm = arms[m++];
+      arm.q[0] = L1[a];
+      arm.q[1] = L2[a];
+      arm.q[2] = t3[b];
+      arm.cs[0] = cs1[a];
+      arm.cs[1] = cs2[a];
+      arm.cs[2] = C.prismatic[2] ? CS{1.0, 0.0} : c3[b];
+      double L[9];
+      zyz_matrix(C, G, arm.cs, L);
+      arm.sigma = wrist4_defer(C, L, seed[3], A, arm.wrist);
+    }
+  }
+  A.run();
+  long k = 0, n = C.n;
+  for (long j = 0; j < m && k < MAX_SOLUTIONS; ++j) {
+    const Arm& arm = arms[j];
+    arm_row(seed, arm.q[0].of(A), arm.q[1].of(A), arm.q[2].of(A), Q, n, k);
+    emit_wrist(3, arm.wrist, arm.sigma, A, Q, n, k, k);
   }
   return k;
 }
