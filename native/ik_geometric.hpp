@@ -1023,18 +1023,24 @@ inline long three_parallel(const Chain& C, const Motion& G, const double* seed, 
   long k = 0;
   int n1 = sp4_defer(wt - r1, h, h1, dot(h, w0 - r1), A, t1, c1);
   Vec v = across(h);
+  Vec hv = cross(h, v);
   for (int a = 0; a < n1; ++a) {
     Vec u = r1 + rotate(h1, -c1[a], wt - r1);                 // g_1^-1 w_t
     Vec g6 = rotate(h1, -c1[a], Rh6);                         // R_1^T R_G h_6
     Vec rhs = G.R.t(rotate(h1, c1[a], h));
+    // R_G^T R_1 of v and of h x v: the basis across h that R_234's angle is read in
+    Vec Bv = G.R.t(rotate(h1, c1[a], v)), Bhv = G.R.t(rotate(h1, c1[a], hv));
     int n5 = sp4_defer(h, h6, h5, dot(h, g6), A, t5, c5);
     for (int b = 0; b < n5; ++b) {
       // R_6^T R_5^T h = R_G^T R_1 h
       CS c6, cphi;                                            // c6: the angle -q_6
       Lazy tau6 = sp1_defer(rotate(h5, -c5[b], h), rhs, h6, -seed[5], A, c6);
-      // R_234 = R_1^T R_G R_6^T R_5^T: its angle about h, from v
-      Vec Rv = rotate(h1, -c1[a], G.R * rotate(h6, c6, rotate(h5, -c5[b], v)));
-      Lazy phi = sp1_defer(v, Rv, h, 0.0, A, cphi);
+      // R_234 = R_1^T R_G R_6^T R_5^T: its angle about h turns v onto R_234 v (SP1, v and
+      // h x v being a basis across h), R_234 v . b = (R_6^T R_5^T v) . (R_G^T R_1 b)
+      Vec z = rotate(h6, c6, rotate(h5, -c5[b], v));
+      double px = dot(z, Bv), py = dot(z, Bhv), pr = std::sqrt(px * px + py * py);
+      Lazy phi = pr < 1e-12 ? known(0.0) : lazy(A.add(py, px));
+      cphi = pr < 1e-12 ? CS{1.0, 0.0} : CS{px / pr, py / pr};
       Vec v4 = u - rotate(h, cphi, w0 - C.r[3]);              // where the point r_4 must go
       Vec r2v = level(C.r[1], h, v4);
       int n3 = sp3_defer(C.r[3] - C.r[2], r2v - C.r[2], C.h[2], norm(perp(v4 - C.r[1], h)), A,
