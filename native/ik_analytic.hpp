@@ -470,10 +470,8 @@ inline long geometric_candidates(long kind, const Model& M, const double* T_0_en
   double* out = free >= 0 ? R : Q;
   long k;
   if (kind == BASE_WRIST_4_5_PARALLEL || kind == BASE_WRIST_5_6_INTERSECTING) {
-    Chain Cr;
-    Motion Gr;
-    reversed(C, G, Cr, Gr);
-    if (kind == BASE_WRIST_4_5_PARALLEL) prepare_wrist_2_3(Cr);
+    const Chain& Cr = cached_chain(M, free, v, true);
+    Motion Gr = reversed_motion(G);
     double sr[MAX_AXES];
     for (long i = 0; i < nr; ++i) sr[i] = -s[nr - 1 - i];
     k = kind == BASE_WRIST_4_5_PARALLEL ? wrist_2_3_parallel(Cr, Gr, sr, out)

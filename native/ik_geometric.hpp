@@ -226,13 +226,17 @@ inline void prepare_wrist_2_3(Chain& C) {
 }
 
 // chain_of's chain, kept per thread for the last model (and held joint) it was built for:
-// a robot's calls reuse it, the key being the packed table's contents.
-inline const Chain& cached_chain(const Model& model, long free = -1, double v = 0.0) {
+// a robot's calls reuse it, the key being the packed table's contents. With `reversed`, the
+// chain read from the end (reversed_chain), made once when first asked for.
+inline void reversed_chain(const Chain& C, Chain& R);
+inline const Chain& cached_chain(const Model& model, long free = -1, double v = 0.0,
+                                 bool reversed = false) {
   struct Entry {
     double key[ROW_SIZE * MAX_AXES + PACK_EXTRA];
     long size = -1, free = -2;
     double v = 0.0;
-    Chain C;
+    Chain C, R;
+    bool has_r = false;
   };
   thread_local Entry e;
   long size = pack_size(model.n);
@@ -244,8 +248,14 @@ inline const Chain& cached_chain(const Model& model, long free = -1, double v = 
     e.size = size;
     e.free = free;
     e.v = v;
+    e.has_r = false;
   }
-  return e.C;
+  if (!reversed) return e.C;
+  if (!e.has_r) {
+    reversed_chain(e.C, e.R);
+    e.has_r = true;
+  }
+  return e.R;
 }
 
 // The point x moved by joint i at value q, and the direction v turned by it.
@@ -599,7 +609,7 @@ inline Vec level(const Vec& r, const Vec& h, const Vec& x) { return r + dot(h, x
 // M = I), since G^-1 = g_n(-q_n) ... g_1(-q_1). A family of the reversed chain solves arms
 // whose first joints have the structure (first three axes meeting at a point); its angles
 // are the original ones negated, in reverse order.
-inline void reversed(const Chain& C, const Motion& G, Chain& R, Motion& Gr) {
+inline void reversed_chain(const Chain& C, Chain& R) {
   R.n = C.n;
   for (long i = 0; i < C.n; ++i) {
     R.h[i] = C.h[C.n - 1 - i];
@@ -607,10 +617,16 @@ inline void reversed(const Chain& C, const Motion& G, Chain& R, Motion& Gr) {
     R.prismatic[i] = C.prismatic[C.n - 1 - i];
   }
   mark_wrists(R);
+  prepare_wrist_2_3(R);
   for (int k = 0; k < 16; ++k) R.M[k] = (k % 5 == 0) ? 1.0 : 0.0;
+}
+
+inline Motion reversed_motion(const Motion& G) {
+  Motion Gr;
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c) Gr.R.m[3 * r + c] = G.R.m[3 * c + r];
   Gr.p = -1.0 * (Gr.R * G.p);
+  return Gr;
 }
 
 // -- families ---------------------------------------------------------------------------------
