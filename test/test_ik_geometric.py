@@ -65,6 +65,15 @@ def kr5_slanted_wrist():
     return Robot('kr5_slanted_wrist', 'standard', tuple(js))
 
 
+def ur3_shoulder_offset():
+    """UR3 (RTB UR3.py) with a 5 cm shoulder offset a_1 (hand-made: axes 1 and 2 do not
+    meet), solved by the UR kernel, whose theta_1 does not depend on a_1.
+    """
+    js = list(ur3().joints)
+    js[0] = Joint(**{**js[0].__dict__, 'a': 0.05})
+    return Robot('ur3_shoulder_offset', 'standard', tuple(js))
+
+
 def abb_irb140():
     """ABB IRB 140 (RTB IRB140.py)."""
     return _robot('abb_irb140', [(0.07, -HP, 0.352, 0), (0.36, 0, 0, 0), (0, -HP, 0, 0),
@@ -150,6 +159,7 @@ ARMS = [
     (kr5_elbow_reversed, 'spherical_wrist'),    # rebuilt table, joint 3's sign -1
     (abb_irb140, 'spherical_wrist'),
     (ur3, 'ur'),
+    (ur3_shoulder_offset, 'ur'),
     (ur3_mirrored, 'ur'),                       # rebuilt table
     (stanford_rtb, 'wrist_1_2_intersecting'),
     (kr5_slanted_wrist, 'wrist_2_3_parallel'),
@@ -233,6 +243,7 @@ def test_real_arms_are_recognised_and_every_solution_is_found(make, family):
 @pytest.mark.parametrize('make,geo', [
     (kuka_kr5, 'wrist_2_3_parallel'), (ur3_flange, 'three_parallel'),      # flange folded
     (kr5_flipped_wrist, 'wrist_2_3_parallel'), (ur3_mirrored, 'three_parallel'),   # rebuilt
+    (ur3_shoulder_offset, 'three_parallel'),
     (kr5_elbow_reversed, 'wrist_2_3_parallel'),
     (kr5_modified, 'wrist_2_3_parallel'), (ur3_modified, 'three_parallel'),
     (abb_irb140, 'wrist_2_3_parallel')])

@@ -6,8 +6,8 @@ Structures recognised (standard DH; the closed forms are compiled, :mod:`._analy
   manipulator): the law of cosines gives elbow up / elbow down; 3R adds the orientation
   phi = theta_123.
 * ``ur``: three parallel axes, the UR family's table alpha_1..5 = (90, 0, 0, 90, -90) deg with
-  a_1 = a_4 = a_5 = 0 and d_2 = d_3 = 0: up to 8 solutions (shoulder left/right x
-  wrist up/down x elbow up/down).
+  a_4 = a_5 = 0 and d_2 = d_3 = 0 (a shoulder offset a_1 allowed): up to 8 solutions
+  (shoulder left/right x wrist up/down x elbow up/down).
 * ``spherical_wrist``: PUMA-type arms (R R R), alpha_1 = +-90, alpha_2 = 0, alpha_3 = +-90,
   and a spherical wrist: kinematic decoupling, up to 8 solutions; a shoulder offset a_1 (the
   ortho-parallel KUKA / ABB / Fanuc arms) and an elbow offset a_3 are part of it.
@@ -22,9 +22,10 @@ wrist angles as ZYZ Euler angles (eq. 2.27-2.38), both branches. At the wrist si
 (theta_5 = 0) theta_4 is kept from the seed.
 
 Derivation of ``ur`` (z_1 = (s1, -c1, 0) is the common direction of the parallel axes): the
-wrist point o_5 = o_6 - d_6 z_6 lies at distance d_4 from the arm plane, o_5 . z_1 = d_4,
-giving theta_1; the z_1-row of R_6^1 is (s5 c6, -s5 s6, c5), giving theta_5 and theta_6;
-T_4^1 = A_1^-1 T_6^0 A_6^-1 A_5^-1 leaves a planar 2R problem for theta_2, theta_3 and
+wrist point o_5 = o_6 - d_6 z_6 lies at distance d_4 from the arm plane through o_1, o_5 .
+z_1 = d_4 (o_1 = (a_1 c1, a_1 s1, d_1) has o_1 . z_1 = 0, so a shoulder offset a_1 leaves
+this as it is), giving theta_1; the z_1-row of R_6^1 is (s5 c6, -s5 s6, c5), giving theta_5
+and theta_6; T_4^1 = A_1^-1 T_6^0 A_6^-1 A_5^-1 leaves a planar 2R problem for theta_2, theta_3 and
 theta_234 = theta_2 + theta_3 + theta_4.
 
 In these 6R tables a_6 and alpha_6 are free: A_6 = Rot_{z,theta6} Trans_{z,d6} Trans_{x,a6}
@@ -117,7 +118,7 @@ def _ur(robot):
     js = robot.joints
     return head + [_kinds(js, 'RRRRRR')] + \
         [_alpha(js, i, v) for i, v in enumerate((_HP, 0.0, 0.0, _HP, -_HP))] + \
-        [_length(js, i, 'a') for i in (0, 3, 4)] + [_length(js, i, 'd') for i in (1, 2)]
+        [_length(js, i, 'a') for i in (3, 4)] + [_length(js, i, 'd') for i in (1, 2)]
 
 
 def _rrr_spherical_wrist(robot):
