@@ -300,8 +300,8 @@ struct Atan2Queue {
 struct Lazy {
   long i, j;                           // queue slots, or -1
   double si, sj, offset;
-  double of(const Atan2Queue& A) const {
-    double v = i < 0 ? offset : offset != 0.0 ? offset + si * A.ang[i] : si * A.ang[i];
+  double of(const Atan2Queue& A) const {       // (offset 0: + 0.0 changes no bit but -0.0's)
+    double v = offset + si * (i >= 0 ? A.ang[i] : 0.0);
     return j >= 0 ? v + sj * A.ang[j] : v;
   }
 };
@@ -491,16 +491,13 @@ struct ZyzRows {
   int m;
 };
 
-// Whether q_b is away from 0 and pi (zyz_defer's first case, which reads L's column 3 and
-// row 3 alone).
-inline bool zyz_regular(const double* L) { return std::sqrt(L[2] * L[2] + L[5] * L[5]) > 1e-12; }
 
 inline void zyz_defer(const double* L, double free_a, Atan2Queue& A, ZyzRows& z) {
   double sb = std::sqrt(L[2] * L[2] + L[5] * L[5]), cb = L[8];
-  if (zyz_regular(L)) {
+  if (sb > 1e-12) {                                    // q_b away from 0 and pi
     // q_c from R_y(-q_b) R_z(-q_a) L e_1 = R_z(sigma q_c) e_1, not from L's row 3 alone: the
     // errors of q_a and q_c near q_b = 0 then cancel in the pose
-    double ca = L[2] / sb, sa = L[5] / sb, x = ca * L[0] + sa * L[3];
+    double inv = 1.0 / sb, ca = L[2] * inv, sa = L[5] * inv, x = ca * L[0] + sa * L[3];
     long a = A.add(L[5], L[2]), b = A.add(sb, cb), c = A.add(ca * L[3] - sa * L[0],
                                                                 cb * x - sb * L[6]);
     z.a[0] = lazy(a);
