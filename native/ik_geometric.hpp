@@ -95,6 +95,10 @@ struct Chain {
   // length, h_3 x pp3), and SP4's h_2 across h_1, h_1 x h_2, h_1 . h_2, h_2 . (c0 - r_1)
   Vec c0, p3, h3_p3, pp3, h3_pp3, h2_across1, h1_h2;
   double d3, np3, k12, d4;
+  // wrist_1_2_intersecting's: s12 (axes 1 and 2 meeting), and of its SP3 (|g_3 c0 - s12| =
+  // d) the parts that do not depend on d: c = (sp3_sum - d^2) / sp3_den, atan2 (y, x)
+  Vec s12;
+  double sp3_sum, sp3_den, sp3_y, sp3_x;
   // revolute axes 2 and 3 exactly parallel, h_3 = sigma23 h_2: R_2 R_3 is one rotation about
   // h_2 (zyz_matrix)
   bool parallel23;
@@ -222,6 +226,13 @@ inline void prepare_wrist_2_3(Chain& C) {
     C.h1_h2 = cross(C.h[0], C.h[1]);
     C.k12 = dot(C.h[0], C.h[1]);
     C.d4 = dot(C.h[1], C.c0 - C.r[0]);
+    C.s12 = meeting_point(C.r[0], C.h[0], C.r[1], C.h[1]);  // NaN where 1 || 2: unused
+    Vec p = C.c0 - C.r[2], q = C.s12 - C.r[2], pp = perp(p, h3), qp = perp(q, h3);
+    double np = norm(pp), nq = norm(qp), dk = dot(h3, p - q);
+    C.sp3_sum = np * np + nq * nq + dk * dk;
+    C.sp3_den = np < 1e-12 || nq < 1e-12 ? 0.0 : 2.0 * np * nq;   // 0: no solution
+    C.sp3_y = dot(h3, cross(pp, qp));
+    C.sp3_x = dot(pp, qp);
   }
 }
 
@@ -958,10 +969,8 @@ inline long wrist_general(const Chain& C, const Motion& G, const double* seed, d
 // |c_t - s| gives q_3 (SP3), SP2 gives q_1 and q_2, then the wrist.
 inline long wrist_1_2_intersecting(const Chain& C, const Motion& G, const double* seed,
                                    double* Q) {
-  Vec c0 = meeting_point(C.r[3], C.h[3], C.r[4], C.h[4]);
-  Vec s = meeting_point(C.r[0], C.h[0], C.r[1], C.h[1]);
+  const Vec &c0 = C.c0, &s = C.s12, &h3 = C.h[2];
   Vec ct = G(c0);
-  const Vec& h3 = C.h[2];
   // every atan2 of the up to 4 arm solutions and their wrists, in one queue
   Atan2Queue A;
   Lazy t3[2];
@@ -975,8 +984,10 @@ inline long wrist_1_2_intersecting(const Chain& C, const Motion& G, const double
     t3[0] = known(-B + root);
     t3[1] = known(-B - root);
     n3 = root > 0.0 ? 2 : 1;
-  } else {
-    n3 = sp3_defer(c0 - C.r[2], s - C.r[2], h3, norm(ct - s), A, t3, c3);
+  } else {                                   // SP3 with the chain's parts
+    Vec e = ct - s;
+    double c = C.sp3_den > 0.0 ? (C.sp3_sum - dot(e, e)) / C.sp3_den : 2.0;
+    n3 = cosine(c) ? pair_defer(C.sp3_y, C.sp3_x, c, A, t3, c3) : 0;
   }
   struct Arm {
     Lazy q[3];
