@@ -305,7 +305,7 @@ inline void T03(const Model& M, Table Th, long k, double* out) {
 // 1e-12): R_3^1 = R_{z,theta2+theta3} R_{x,alpha3}, so R_6^3 = R_{x,alpha3}^T
 // (R_{z,theta23}^T W), of which only the entries zyz_args reads (rows 1 and 2, r33) are formed.
 inline void elbow_wrist_rotation(CS c2, CS c3, const double* row3, const double* W,
-                                 double* R36) {
+                                 double* R36, bool full = false) {
   double c = c2.c * c3.c - c2.s * c3.s, s = c2.s * c3.c + c2.c * c3.s;     // theta_23
   double ca = row3[1], sa = row3[2], U1[3];
   for (int j = 0; j < 3; ++j) {
@@ -313,8 +313,52 @@ inline void elbow_wrist_rotation(CS c2, CS c3, const double* row3, const double*
     U1[j] = c * W[3 + j] - s * W[j];
     R36[3 + j] = ca * U1[j] + sa * W[6 + j];
   }
-  R36[6] = R36[7] = NAN;                                    // read by no case of zyz_args
-  R36[8] = ca * W[8] - sa * U1[2];
+  for (int j = full ? 0 : 2; j < 3; ++j) R36[6 + j] = ca * W[6 + j] - sa * U1[j];
+  if (!full) R36[6] = R36[7] = NAN;                         // read by no case of zyz_args
+}
+
+// A spherical wrist whose twists are not the ZYZ pattern (alpha_4 = +-90 deg, alpha_5 =
+// -alpha_4): in frame 3, R_6^3 = R_z(theta4) R_x(alpha4) R_z(theta5) R_x(alpha5) R_z(theta6)
+// = rot(h_a, theta4) rot(h_b, theta5) rot(h_c, theta6) R_x(alpha4 + alpha5) with h_a = z,
+// h_b = R_x(alpha4) z, h_c = R_x(alpha4) R_x(alpha5) z: the geometric kernels' general wrist
+// (general_wrist_defer) on those axes, its constants kept per thread for the last twists.
+// From R_6^3, its L = B_l^T W B_r has column 3 B_l^T R_6^3 z and column 1 B_l^T R_6^3 x_r,
+// x_r = R_x(alpha4 + alpha5)^T x_c.
+struct DhWrist {
+  double key[4] = {NAN, NAN, NAN, NAN};                 // cos, sin of alpha_4, alpha_5
+  Chain axes;
+  Vec x_r;
+};
+
+inline const DhWrist& dh_wrist(const Model& M) {
+  thread_local DhWrist w;
+  double c4 = param(M, 3, 1), s4 = param(M, 3, 2), c5 = param(M, 4, 1), s5 = param(M, 4, 2);
+  if (w.key[0] == c4 && w.key[1] == s4 && w.key[2] == c5 && w.key[3] == s5) return w;
+  Chain& C = w.axes;
+  C.n = 6;
+  for (int i = 3; i < 6; ++i) C.prismatic[i] = false;
+  C.h[3] = {0.0, 0.0, 1.0};
+  C.h[4] = {0.0, -s4, c4};
+  C.h[5] = {0.0, -(c4 * s5 + s4 * c5), c4 * c5 - s4 * s5};
+  prepare_general_wrist(C);
+  const Vec& x = C.wb[0];                                 // R_x(-alpha5) R_x(-alpha4) x
+  Vec y = {x[0], c4 * x[1] + s4 * x[2], -s4 * x[1] + c4 * x[2]};
+  w.x_r = {y[0], c5 * y[1] + s5 * y[2], -s5 * y[1] + c5 * y[2]};
+  w.key[0] = c4; w.key[1] = s4; w.key[2] = c5; w.key[3] = s5;
+  return w;
+}
+
+// general_wrist_defer's L of R_6^3 (3 x 3, full).
+inline void dh_wrist_matrix(const DhWrist& w, const double* R, double* L) {
+  const Vec* l = w.axes.wl;
+  double z[3] = {R[2], R[5], R[8]}, x[3];
+  for (int r = 0; r < 3; ++r) x[r] = R[3 * r] * w.x_r[0] + R[3 * r + 1] * w.x_r[1] +
+                                     R[3 * r + 2] * w.x_r[2];
+  for (int i = 0; i < 3; ++i) {
+    L[3 * i + 2] = l[i][0] * z[0] + l[i][1] * z[1] + l[i][2] * z[2];
+    L[3 * i] = l[i][0] * x[0] + l[i][1] * x[1] + l[i][2] * x[2];
+    L[3 * i + 1] = NAN;
+  }
 }
 
 // PUMA- and industrial-type arm: wrist centre -> theta_1, then a 2R problem in frame 1. The
@@ -342,6 +386,12 @@ inline long spherical_wrist(const Model& M, const double* T, double theta1_free,
   }
   double L = trig::norm2(a3, d4);
   CS b{a3 / L, s3a * d4 / L};                                // beta's (cos, sin)
+  // the wrist: ZYZ angles (three atan2 for both rows), or the general form (DhWrist)
+  bool general = !(param(M, 3, 1) == 0.0 && param(M, 4, 1) == 0.0 &&
+                   param(M, 4, 2) == -param(M, 3, 2));
+  const DhWrist* gw = general ? &dh_wrist(M) : nullptr;
+  Atan2Queue Aw;
+  ZyzRows zw[4];
   // atan2 arguments (Y, X): theta_1 (0, 1); per theta_1 a, two_link's three (2 + 3 a); per
   // arm solution i of a, the wrist's three (8 + 3 (2 a + i)); beta (20)
   double Y[24], X[24], ang[24];                            // 21, padded to whole blocks
@@ -363,21 +413,36 @@ inline long spherical_wrist(const Model& M, const double* T, double theta1_free,
     for (long i = 0; i < rows[a]; ++i) {
       CS c2 = cs[i][0];
       CS c3{b.c * cs[i][1].c - b.s * cs[i][1].s, b.s * cs[i][1].c + b.c * cs[i][1].s};
-      elbow_wrist_rotation(c2, c3, M.row(2), W, R36);
-      zyz_args(R36, Y + 8 + 3 * (2 * a + i), X + 8 + 3 * (2 * a + i));
+      elbow_wrist_rotation(c2, c3, M.row(2), W, R36, general);
+      if (general) {
+        double L[9];
+        dh_wrist_matrix(*gw, R36, L);
+        general_wrist_defer(gw->axes, L, theta4_free, Aw, zw[2 * a + i]);
+      } else {
+        zyz_args(R36, Y + 8 + 3 * (2 * a + i), X + 8 + 3 * (2 * a + i));
+      }
     }
   }
   if (free1) rows[1] = 0;
   trig::atan2_n(Y, X, ang, 24);
+  if (general) Aw.run();
   double tt[2][2], beta = ang[20];
   long k = 0;
   for (int a = 0; a < 2; ++a) {
     two_link_rows(ang + 2 + 3 * a, tt);
     for (long i = 0; i < rows[a]; ++i) {
-      Th(k, 0) = ang[a]; Th(k, 1) = tt[i][0]; Th(k, 2) = tt[i][1] + beta;
-      Th(k + 1, 0) = Th(k, 0); Th(k + 1, 1) = Th(k, 1); Th(k + 1, 2) = Th(k, 2);
-      wrist_rows(M, ang + 8 + 3 * (2 * a + i), theta4_free, Th, k);
-      k += 2;
+      const ZyzRows& z = zw[2 * a + i];
+      for (int r = 0; r < (general ? z.m : 2); ++r) {
+        Th(k + r, 0) = ang[a]; Th(k + r, 1) = tt[i][0]; Th(k + r, 2) = tt[i][1] + beta;
+      }
+      if (!general) {
+        wrist_rows(M, ang + 8 + 3 * (2 * a + i), theta4_free, Th, k);
+        k += 2;
+        continue;
+      }
+      for (int r = 0; r < z.m; ++r, ++k) {
+        Th(k, 3) = z.a[r].of(Aw); Th(k, 4) = z.b[r].of(Aw); Th(k, 5) = z.c[r].of(Aw);
+      }
     }
   }
   return k;

@@ -176,6 +176,7 @@ inline void prepare_general_wrist(Chain& C) {
   yc = (1.0 / norm(yc)) * yc;
   C.wl[0] = cross(ya, ha);
   C.wl[1] = ya;
+  C.wl[2] = ha;
   C.wb[0] = cross(yc, hc);
   C.wb[1] = yc;
   C.wb[2] = hc;

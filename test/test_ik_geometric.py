@@ -56,7 +56,8 @@ def kr5_flipped_wrist():
 
 def kr5_slanted_wrist():
     """KR5 whose wrist axes meet at 60 deg (alpha_4 = -60, alpha_5 = 60 deg; hand-made from
-    the KR5): a spherical wrist not in ZYZ form, singular at q_5 = 0 (axis 6 along axis 4).
+    the KR5): a spherical wrist not in ZYZ form (spherical_wrist's general wrist), singular at
+    q_5 = 0 (axis 6 along axis 4).
     """
     r = kuka_kr5()
     js = list(r.joints)
@@ -162,7 +163,7 @@ ARMS = [
     (ur3_shoulder_offset, 'ur'),
     (ur3_mirrored, 'ur'),                       # rebuilt table
     (stanford_rtb, 'wrist_1_2_intersecting'),
-    (kr5_slanted_wrist, 'wrist_2_3_parallel'),
+    (kr5_slanted_wrist, 'spherical_wrist'),     # its general wrist
     (cobra600, 'scara'),
     (kr5_modified, 'spherical_wrist'),          # rebuilt table
     (ur3_modified, 'ur'),                       # rebuilt table
@@ -243,7 +244,7 @@ def test_real_arms_are_recognised_and_every_solution_is_found(make, family):
 @pytest.mark.parametrize('make,geo', [
     (kuka_kr5, 'wrist_2_3_parallel'), (ur3_flange, 'three_parallel'),      # flange folded
     (kr5_flipped_wrist, 'wrist_2_3_parallel'), (ur3_mirrored, 'three_parallel'),   # rebuilt
-    (ur3_shoulder_offset, 'three_parallel'),
+    (ur3_shoulder_offset, 'three_parallel'), (kr5_slanted_wrist, 'wrist_2_3_parallel'),
     (kr5_elbow_reversed, 'wrist_2_3_parallel'),
     (kr5_modified, 'wrist_2_3_parallel'), (ur3_modified, 'three_parallel'),
     (abb_irb140, 'wrist_2_3_parallel')])
@@ -278,8 +279,8 @@ def test_the_dh_table_kernels_give_the_geometric_kernels_solutions(make, geo):
     (ur3_mirrored, 'ur', [0.3, -1.0, 0.0, 0.2, 0.6, 0.4]),        # elbow stretched
     (stanford_rtb, 'wrist_1_2_intersecting', [0.4, 0.5, 0.6, 0.3, 0.0, 0.2]),  # wrist
     (cobra600, 'scara', [0.3, 0.0, 0.1, 0.5]),                                # arm stretched
-    (kr5_slanted_wrist, 'wrist_2_3_parallel', [0.3, -0.5, 0.8, 0.4, 0.0, -0.2]),   # wrist
-    (kr5_slanted_wrist, 'wrist_2_3_parallel', [0.3, -0.5, 0.8, 0.4, 1e-5, -0.2]),  # near it
+    (kr5_slanted_wrist, 'spherical_wrist', [0.3, -0.5, 0.8, 0.4, 0.0, -0.2]),      # wrist
+    (kr5_slanted_wrist, 'spherical_wrist', [0.3, -0.5, 0.8, 0.4, 1e-5, -0.2]),     # near it
 ])
 def test_singular_configurations_are_solved_with_fk_checked_answers(make, family, q):
     r = make()

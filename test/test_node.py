@@ -736,45 +736,45 @@ def test_timeout_above_max_ik_timeout_is_refused(client):
     assert 'timeout 11 s exceeds max_ik_timeout 10 s' in res.message, res.message
 
 
-# The KR5 with a wrist whose axes meet at 60 deg (alpha_4 = -60, alpha_5 = 60 deg): no
-# DH-table family's, so the geometric kernel, which reads the axes, serves it
-KR5_SLANTED = """robot:
-  name: kr5_slanted
+# Axes 1 and 2 meeting (a shoulder point) and a spherical wrist, axes 2 and 3 not parallel
+# (hand-made): no DH-table family's, so the geometric kernel, which reads the axes, serves it
+SHOULDER_WRIST = """robot:
+  name: shoulder_wrist
   convention: standard
   units: {length: m, angle: deg}
 joints:
-  - {name: joint1, type: revolute, a: 0.18, alpha: -90, d: 0.4, theta: 0,
-     limits: {lower: -155, upper: 155}, frame: link1}
-  - {name: joint2, type: revolute, a: 0.6, alpha: 0, d: 0, theta: 0,
-     limits: {lower: -180, upper: 65}, frame: link2}
-  - {name: joint3, type: revolute, a: 0.12, alpha: 90, d: 0, theta: 0,
-     limits: {lower: -15, upper: 158}, frame: link3}
-  - {name: joint4, type: revolute, a: 0, alpha: -60, d: -0.62, theta: 0,
-     limits: {lower: -350, upper: 350}, frame: link4}
-  - {name: joint5, type: revolute, a: 0, alpha: 60, d: 0, theta: 0,
-     limits: {lower: -130, upper: 130}, frame: link5}
-  - {name: joint6, type: revolute, a: 0, alpha: 180, d: -0.115, theta: 0,
-     limits: {lower: -350, upper: 350}, frame: link6}
+  - {name: joint1, type: revolute, a: 0, alpha: -90, d: 0.4, theta: 0,
+     limits: {lower: -180, upper: 180}, frame: link1}
+  - {name: joint2, type: revolute, a: 0, alpha: 90, d: 0.15, theta: 0,
+     limits: {lower: -180, upper: 180}, frame: link2}
+  - {name: joint3, type: revolute, a: 0.5, alpha: 90, d: 0, theta: 0,
+     limits: {lower: -180, upper: 180}, frame: link3}
+  - {name: joint4, type: revolute, a: 0, alpha: -90, d: 0.4, theta: 0,
+     limits: {lower: -180, upper: 180}, frame: link4}
+  - {name: joint5, type: revolute, a: 0, alpha: 90, d: 0, theta: 0,
+     limits: {lower: -180, upper: 180}, frame: link5}
+  - {name: joint6, type: revolute, a: 0, alpha: 0, d: 0.1, theta: 0,
+     limits: {lower: -180, upper: 180}, frame: link6}
 """
 
 
 @pytest.mark.parametrize('robot_name,solver,q', [
-    ('kr5_slanted', 'analytic:wrist_2_3_parallel', [0.3, -0.5, 0.8, 0.4, 0.6, -0.2]),
+    ('shoulder_wrist', 'analytic:wrist_1_2_intersecting', [0.3, -0.5, 0.8, 0.4, 0.6, -0.2]),
     ('panda', 'analytic:base_wrist_5_6_intersecting', [0.3, -0.5, 0.2, -2.0, 0.1, 1.8, 0.4]),
 ])
 def test_the_node_serves_the_geometric_closed_forms(rclpy_session, tmp_path, robot_name, solver,
                                                     q):
-    """SolveIK with all_solutions on a KR5 with a 60 deg wrist (geometric family, answered in
-    the node) and a Panda (its free joint searched in the IK worker):
-    every solution reaches the target.
+    """SolveIK with all_solutions on an arm with a shoulder point and a spherical wrist
+    (geometric family, answered in the node) and a Panda (its free joint searched in the IK
+    worker): every solution reaches the target.
     """
     from dh_kinematics_interfaces.msg import KinematicsErrorCode as E
     from dh_kinematics_interfaces.srv import SolveIK
     config = robot_name
-    if robot_name == 'kr5_slanted':
-        config = tmp_path / 'kr5_slanted.yaml'
-        config.write_text(KR5_SLANTED)
-        assert structure(load_robot(config)) == 'wrist_2_3_parallel'
+    if robot_name == 'shoulder_wrist':
+        config = tmp_path / 'shoulder_wrist.yaml'
+        config.write_text(SHOULDER_WRIST)
+        assert structure(load_robot(config)) == 'wrist_1_2_intersecting'
     robot = load_robot(config)
     p = start_node('-r', f'__ns:=/geo_{robot_name}', '-p', f'robot_config:={config}')
     c = Client(ns=f'/geo_{robot_name}/dh_kinematics')

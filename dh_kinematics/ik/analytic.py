@@ -10,7 +10,9 @@ Structures recognised (standard DH; the closed forms are compiled, :mod:`._analy
   (shoulder left/right x wrist up/down x elbow up/down).
 * ``spherical_wrist``: PUMA-type arms (R R R), alpha_1 = +-90, alpha_2 = 0, alpha_3 = +-90,
   and a spherical wrist: kinematic decoupling, up to 8 solutions; a shoulder offset a_1 (the
-  ortho-parallel KUKA / ABB / Fanuc arms) and an elbow offset a_3 are part of it.
+  ortho-parallel KUKA / ABB / Fanuc arms) and an elbow offset a_3 are part of it, and so are
+  wrists with other twists (axes 4, 5, 6 meeting at other angles: the general wrist of
+  ``native/ik_geometric.hpp``).
 * ``rrp_spherical_wrist``: Stanford-type arms (R R P, Spong Example 3.5), a_1 = a_2 = a_3 = 0,
   alpha_1, alpha_2 = +-90, alpha_3 = 0, and a spherical wrist: up to 4 arm solutions (two of
   them with d_3 of the other sign, usually outside the stroke) x 2 wrist branches.
@@ -19,7 +21,10 @@ The spherical wrist is a_4 = a_5 = 0, d_5 = 0, alpha_4 = +-90, alpha_5 = -alpha_
 wrist centre o_c = o_6 - d_6 z_6 (eq. 3.40) fixes the arm joints, and
 R_6^3 = R_3^0^T R_6^0 = R_{z,theta4} R_{y,-s theta5} R_{z,theta6} (s = sin alpha_4) gives the
 wrist angles as ZYZ Euler angles (eq. 2.27-2.38), both branches. At the wrist singularity
-(theta_5 = 0) theta_4 is kept from the seed.
+(theta_5 = 0) theta_4 is kept from the seed. With other twists (``spherical_wrist`` only),
+R_6^3 = rot(z, theta4) rot(R_x(alpha_4) z, theta5) rot(R_x(alpha_4) R_x(alpha_5) z, theta6)
+R_x(alpha_4 + alpha_5): theta_5 from z . rot(h_b, theta5) h_c = z . R_6^3 z (SP4), then
+theta_4 and theta_6 (SP1).
 
 Derivation of ``ur`` (z_1 = (s1, -c1, 0) is the common direction of the parallel axes): the
 wrist point o_5 = o_6 - d_6 z_6 lies at distance d_4 from the arm plane through o_1, o_5 .
@@ -84,15 +89,22 @@ def _kinds(js, pattern):
     return _cond(f'joints {pattern}', got == pattern, got)
 
 
-def _wrist(js):
+def _wrist(js, any_twists=False):
     """Spherical wrist: axes 4, 5, 6 through one point (a_4 = a_5 = 0, d_5 = 0, ...).
 
     a_6 and alpha_6 are free: A_6's fixed part Trans_{x,a_6} Rot_{x,alpha_6} is taken with
-    the tool (a flange written as alpha_6 = 180 deg, as in the KUKA KR5's table).
+    the tool (a flange written as alpha_6 = 180 deg, as in the KUKA KR5's table). The twists
+    are alpha_4 = +-90 deg, alpha_5 = -alpha_4 (ZYZ angles), or with ``any_twists`` any that
+    keep axis 5 off axes 4 and 6 (the kernel's general wrist).
     """
-    return [_kinds(js[3:], 'RRR'), _length(js, 3, 'a'), _length(js, 4, 'a'),
-            _length(js, 4, 'd'), _alpha(js, 3, _HP, signed=False),
-            _cond('alpha_5 = -alpha_4', _is(js[4].alpha, -js[3].alpha), _deg(js[4].alpha))]
+    head = [_kinds(js[3:], 'RRR'), _length(js, 3, 'a'), _length(js, 4, 'a'),
+            _length(js, 4, 'd')]
+    if any_twists:
+        return head + [_cond(f'alpha_{i + 1} not 0 or 180 deg', abs(math.sin(js[i].alpha)) >
+                             1e-6, _deg(js[i].alpha)) for i in (3, 4)]
+    return head + [_alpha(js, 3, _HP, signed=False),
+                   _cond('alpha_5 = -alpha_4', _is(js[4].alpha, -js[3].alpha),
+                         _deg(js[4].alpha))]
 
 
 def _n(robot, n):
@@ -121,14 +133,19 @@ def _ur(robot):
         [_length(js, i, 'a') for i in (3, 4)] + [_length(js, i, 'd') for i in (1, 2)]
 
 
-def _rrr_spherical_wrist(robot):
+def _rrr_spherical_wrist(robot, zyz=False):
     head = _n(robot, 6)
     if not all(ok for _, ok, _ in head):
         return head
     js = robot.joints
     return head + [_kinds(js, 'RRR'), _alpha(js, 0, _HP, signed=False), _alpha(js, 1, 0.0),
                    _alpha(js, 2, _HP, signed=False), _length(js, 1, 'a', zero=False)] + \
-        _wrist(js)
+        _wrist(js, any_twists=not zyz)
+
+
+def _rrr_spherical_zyz_wrist(robot):
+    """Return spherical_wrist's conditions for its ZYZ wrist (alpha_5 = -alpha_4 = +-90 deg)."""
+    return _rrr_spherical_wrist(robot, zyz=True)
 
 
 def _rrp_spherical_wrist(robot):
@@ -334,6 +351,8 @@ class Family:
     name: str
     code: int
     conditions: Callable[[Robot], List[Tuple[str, bool, str]]]
+    #: the conditions of the kernel's fastest form, tried on every table first (or None)
+    fastest: Optional[Callable[[Robot], List[Tuple[str, bool, str]]]] = None
 
     def recognize(self, robot: Robot) -> bool:
         """Whether the family's closed form applies to ``robot``."""
@@ -353,7 +372,8 @@ FAMILIES: Tuple[Family, ...] = (
     Family('planar_2r', _ak.PLANAR_2R, _planar(2)),
     Family('planar_3r', _ak.PLANAR_3R, _planar(3)),
     Family('ur', _ak.UR, _ur),
-    Family('spherical_wrist', _ak.SPHERICAL_WRIST, _rrr_spherical_wrist),
+    Family('spherical_wrist', _ak.SPHERICAL_WRIST, _rrr_spherical_wrist,
+           _rrr_spherical_zyz_wrist),
     Family('rrp_spherical_wrist', _ak.RRP_SPHERICAL_WRIST, _rrp_spherical_wrist),
     # geometric: from the axes at q = 0, for any convention, signs and offsets
     Family('wrist_2_3_parallel', _ak.WRIST_2_3_PARALLEL, _Geometric(6, 'RRRRRR', _wrist_2_3)),
@@ -477,18 +497,23 @@ def _free_structure(robot):
     return None
 
 
-def _rebuilt_for(f, robot):
+def _rebuilt_for(f, robot, fastest=False):
     """Return the table rebuilt from the robot's axes that DH-table family f applies to.
 
     The exact one, else the one rounded to the family's pattern (an arm within round-off of
-    it); None where neither fits.
+    it); None where neither fits. With ``fastest``, to f's fastest form.
     """
     if isinstance(f.conditions, _Geometric):
         return None
     for canon in (rebuilt_table(robot), rounded_table(robot)):
-        if canon is not None and f.recognize(canon.robot):
+        if canon is not None and _fits(f, canon.robot, fastest):
             return canon
     return None
+
+
+def _fits(f, robot, fastest):
+    test = f.fastest if fastest else f.conditions
+    return all(ok for _, ok, _ in test(robot))
 
 
 def _applies_rebuilt(f, robot):
@@ -507,14 +532,21 @@ def explain(robot: Robot) -> List[Tuple[str, Optional[str]]]:
 
 
 def _closed_form_route(robot):
-    """Return (family name, kernel pack, rebuilt table or None) of the first that applies."""
+    """Return (family name, kernel pack, rebuilt table or None) of the first that applies.
+
+    The families' fastest forms first (the ZYZ wrist, on the table as written or rebuilt),
+    then each family in order.
+    """
     from .canonical import ik_pack
-    for f in FAMILIES:
-        if f.recognize(robot):
-            return f.name, robot.kernel_pack, None
-        canon = _rebuilt_for(f, robot)
-        if canon is not None:
-            return f.name, ik_pack(robot, canon), canon
+    for fastest in (True, False):
+        for f in FAMILIES:
+            if fastest and f.fastest is None:
+                continue
+            if _fits(f, robot, fastest):
+                return f.name, robot.kernel_pack, None
+            canon = _rebuilt_for(f, robot, fastest)
+            if canon is not None:
+                return f.name, ik_pack(robot, canon), canon
     return None
 
 
