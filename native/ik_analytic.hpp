@@ -393,13 +393,19 @@ inline long spherical_wrist(const Model& M, const double* T, double theta1_free,
   Atan2Queue Aw;
   ZyzRows zw[4];
   // atan2 arguments (Y, X): theta_1 (0, 1); per theta_1 a, two_link's three (2 + 3 a); per
-  // arm solution i of a, the wrist's three (8 + 3 (2 a + i)); beta (20)
-  double Y[24], X[24], ang[24];                            // 21, padded to whole blocks
+  // arm solution i of a, the wrist's three (8 + 3 (2 a + i)): five blocks of four. beta =
+  // atan2(s3a d4, a3) is the model's, kept per thread for the last (as atan2_n gives it)
+  double Y[20], X[20], ang[20];
   long rows[2];
   CS cs[2][2];
-  std::fill(Y, Y + 24, 1.0);                                 // unused: any in-domain pair
-  std::fill(X, X + 24, 1.0);
-  Y[20] = s3a * d4; X[20] = a3;
+  std::fill(Y, Y + 20, 1.0);                                 // unused: any in-domain pair
+  std::fill(X, X + 20, 1.0);
+  thread_local double beta_y = NAN, beta_x = NAN, beta = 0.0;
+  if (s3a * d4 != beta_y || a3 != beta_x) {
+    beta_y = s3a * d4;
+    beta_x = a3;
+    beta = trig::atan2(beta_y, beta_x);
+  }
   for (int a = 0; a < 2; ++a) {
     CS c1 = t1cs[a];
     Y[a] = c1.s; X[a] = c1.c;
@@ -424,9 +430,9 @@ inline long spherical_wrist(const Model& M, const double* T, double theta1_free,
     }
   }
   if (free1) rows[1] = 0;
-  trig::atan2_n(Y, X, ang, 24);
+  trig::atan2_n(Y, X, ang, 20);
   if (general) Aw.run();
-  double tt[2][2], beta = ang[20];
+  double tt[2][2];
   long k = 0;
   for (int a = 0; a < 2; ++a) {
     two_link_rows(ang + 2 + 3 * a, tt);
