@@ -325,9 +325,9 @@ inline Lazy known(double v) { return lazy(-1, -1, 1.0, 1.0, v); }
 // SP1: the angle turning p about k onto q (their components along k ignored); `fallback`
 // when either has none across k (the angle is free there: a singular configuration); also
 // its cosine and sine (from the atan2 arguments).
-inline Lazy sp1_defer(const Vec& p, const Vec& q, const Vec& k, double fallback,
-                      Atan2Queue& A, CS& cs) {
-  Vec pp = perp(p, k), qp = perp(q, k);
+// (sp1_across: from p and q's parts across k, pp and qp)
+inline Lazy sp1_across(const Vec& pp, const Vec& qp, const Vec& k, double fallback,
+                       Atan2Queue& A, CS& cs) {
   if (dot(pp, pp) < 1e-24 || dot(qp, qp) < 1e-24) {
     cs = cs_of(fallback);
     return known(fallback);
@@ -335,6 +335,11 @@ inline Lazy sp1_defer(const Vec& p, const Vec& q, const Vec& k, double fallback,
   double y = dot(k, cross(pp, qp)), x = dot(pp, qp), inv = 1.0 / std::sqrt(x * x + y * y);
   cs = {x * inv, y * inv};
   return lazy(A.add(y, x));
+}
+
+inline Lazy sp1_defer(const Vec& p, const Vec& q, const Vec& k, double fallback,
+                      Atan2Queue& A, CS& cs) {
+  return sp1_across(perp(p, k), perp(q, k), k, fallback, A, cs);
 }
 
 inline double sp1(const Vec& p, const Vec& q, const Vec& k, double fallback, CS* cs = nullptr) {
@@ -388,20 +393,23 @@ template <class Defer> inline int pair_now(Defer defer, double t[2]) {
 // |c| = |p|: c = a k1 + b k2 + g (k1 x k2). t1 = fallback1 where c lies along k1.
 inline int sp2_defer(const Vec& p, const Vec& q, const Vec& k1, const Vec& k2, double fallback1,
                      Atan2Queue& A, Lazy L1[2], Lazy L2[2], CS cs1[2], CS cs2[2]) {
-  double k12 = dot(k1, k2);
+  double k12 = dot(k1, k2), k1q = dot(k1, q), k2p = dot(k2, p), pp = dot(p, p);
   Vec n = cross(k1, k2);
   double nn = dot(n, n);
   if (nn < 1e-20) return 0;
-  double a = (dot(k1, q) - k12 * dot(k2, p)) / nn;
-  double b = (dot(k2, p) - k12 * dot(k1, q)) / nn;
-  double g2 = (dot(p, p) - a * a - b * b - 2.0 * a * b * k12) / nn;
-  if (g2 < -1e-9 * std::max(1.0, dot(p, p))) return 0;
+  double a = (k1q - k12 * k2p) / nn;
+  double b = (k2p - k12 * k1q) / nn;
+  double g2 = (pp - a * a - b * b - 2.0 * a * b * k12) / nn;
+  if (g2 < -1e-9 * std::max(1.0, pp)) return 0;
   double g = std::sqrt(std::max(0.0, g2));
   int count = g > 0.0 ? 2 : 1;
+  // the parts across the axes: of p (k_2) and q (k_1) once; c's from k_2 . c = k_2 . p and
+  // k_1 . c = k_1 . q
+  Vec p2 = p - k2p * k2, q1 = q - k1q * k1;
   for (int j = 0; j < count; ++j) {
     Vec c = a * k1 + b * k2 + (j == 0 ? g : -g) * n;
-    L2[j] = sp1_defer(p, c, k2, 0.0, A, cs2[j]);
-    L1[j] = sp1_defer(c, q, k1, fallback1, A, cs1[j]);
+    L2[j] = sp1_across(p2, c - k2p * k2, k2, 0.0, A, cs2[j]);
+    L1[j] = sp1_across(c - k1q * k1, q1, k1, fallback1, A, cs1[j]);
   }
   return count;
 }
