@@ -709,6 +709,38 @@ inline void arm_then_wrist(const Chain& C, const Motion& G, const double* seed, 
   emit_wrist(3, z, sigma, A, Q, n, base, k);
 }
 
+// Up to four arm solutions (q_1..q_3 deferred) and their wrists at joint 4, whose atan2s go
+// in the caller's queue: the kernels of a positioning arm and a spherical wrist.
+struct ArmsAndWrists {
+  struct Arm {
+    Lazy q[3];
+    ZyzRows wrist;
+    double sigma;
+  } arms[4];
+  long m = 0;
+  // arm solution (q1, q2, q3), cs their (cos, sin); inlined (a call per arm costs 20 %)
+  DHK_INLINE void add(const Chain& C, const Motion& G, Lazy q1, Lazy q2, Lazy q3, const CS* cs,
+                      double free_a, Atan2Queue& A) {
+    Arm& arm = arms[m++];
+    arm.q[0] = q1;
+    arm.q[1] = q2;
+    arm.q[2] = q3;
+    double L[9];
+    zyz_matrix(C, G, cs, L);
+    arm.sigma = wrist4_defer(C, L, free_a, A, arm.wrist);
+  }
+  // their rows into Q (after A.run()); returns their number
+  long emit(const Atan2Queue& A, const double* seed, double* Q, long n) const {
+    long k = 0;
+    for (long j = 0; j < m && k < MAX_SOLUTIONS; ++j) {
+      const Arm& arm = arms[j];
+      arm_row(seed, arm.q[0].of(A), arm.q[1].of(A), arm.q[2].of(A), Q, n, k);
+      emit_wrist(3, arm.wrist, arm.sigma, A, Q, n, k, k);
+    }
+    return k;
+  }
+};
+
 // Axes 4, 5, 6 meet at c0 (spherical wrist) and axes 2 and 3 are parallel (axis 1 is not):
 // PUMA, KUKA, ABB, Fanuc, Staubli... with any offsets. Rotations about axes parallel to h_2
 // keep the h_2 component of a point, so h_2 . g_1^-1(c) = h_2 . c0 gives q_1 (SP4); the
@@ -733,13 +765,7 @@ inline long wrist_2_3_parallel(const Chain& C, const Motion& G, const double* se
     n1 = 1;
   }
   Vec h1_t = cross(h1, t);
-  struct Arm {
-    Lazy q[3];
-    CS cs[3];                                                  // of q_1, q_2, q_3
-    ZyzRows wrist;
-    double sigma;
-  } arms[4];
-  long m = 0;
+  ArmsAndWrists arms;
   for (int a = 0; a < n1; ++a) {
     const CS& e = c1[a];                                       // u = g_1^-1 c_t (Rodrigues)
     Vec w = (r1 - r2) + (e.c * t - e.s * h1_t + ((1.0 - e.c) * th1) * h1);   // u - r_2
@@ -755,27 +781,15 @@ inline long wrist_2_3_parallel(const Chain& C, const Motion& G, const double* se
         n3 = pair_defer(dot(C.h3_pp3, q3_across), dot(C.pp3, q3_across), c, A, t3, c3);
     }
     for (int b = 0; b < n3; ++b) {
-      Arm& arm = arms[m++];
-      arm.q[0] = t1[a];
-      arm.q[2] = t3[b];
-      arm.cs[0] = c1[a];
-      arm.cs[2] = c3[b];
       const CS& f = c3[b];                                     // g_3 c0 - r_2 (Rodrigues)
       Vec x = (C.r[2] - r2) + (f.c * C.p3 + f.s * C.h3_p3 + ((1.0 - f.c) * C.d3) * h3);
-      arm.q[1] = sp1_defer(x, w, h2, seed[1], A, arm.cs[1]);
-      double L[9];
-      zyz_matrix(C, G, arm.cs, L);
-      arm.sigma = wrist4_defer(C, L, seed[3], A, arm.wrist);
+      CS cs[3] = {c1[a], {}, f};
+      Lazy q2 = sp1_defer(x, w, h2, seed[1], A, cs[1]);
+      arms.add(C, G, t1[a], q2, t3[b], cs, seed[3], A);
     }
   }
   A.run();
-  long k = 0, n = C.n;
-  for (long j = 0; j < m && k < MAX_SOLUTIONS; ++j) {
-    const Arm& arm = arms[j];
-    arm_row(seed, arm.q[0].of(A), arm.q[1].of(A), arm.q[2].of(A), Q, n, k);
-    emit_wrist(3, arm.wrist, arm.sigma, A, Q, n, k, k);
-  }
-  return k;
+  return arms.emit(A, seed, Q, C.n);
 }
 
 // Axes 4, 5, 6 meet at c0, any positioning arm (Pieper's condition; axis 1 not parallel to
@@ -998,13 +1012,7 @@ inline long wrist_1_2_intersecting(const Chain& C, const Motion& G, const double
     double c = C.sp3_den > 0.0 ? (C.sp3_sum - dot(e, e)) / C.sp3_den : 2.0;
     n3 = cosine(c) ? pair_defer(C.sp3_y, C.sp3_x, c, A, t3, c3) : 0;
   }
-  struct Arm {
-    Lazy q[3];
-    CS cs[3];                                                  // of q_1, q_2, q_3
-    ZyzRows wrist;
-    double sigma;
-  } arms[4];
-  long m = 0;
+  ArmsAndWrists arms;
   for (int b = 0; b < n3; ++b) {
     Vec x = C.prismatic[2] ? c0 + t3[b].offset * h3
                            : C.r[2] + rotate(h3, c3[b], c0 - C.r[2]);   // g_3 c0
@@ -1012,26 +1020,12 @@ inline long wrist_1_2_intersecting(const Chain& C, const Motion& G, const double
     CS cs1[2], cs2[2];
     int n12 = sp2_defer(x - s, ct - s, C.h[0], C.h[1], seed[0], A, L1, L2, cs1, cs2);
     for (int a = 0; a < n12; ++a) {
-      Arm& arm = arms[m++];
-      arm.q[0] = L1[a];
-      arm.q[1] = L2[a];
-      arm.q[2] = t3[b];
-      arm.cs[0] = cs1[a];
-      arm.cs[1] = cs2[a];
-      arm.cs[2] = C.prismatic[2] ? CS{1.0, 0.0} : c3[b];
-      double L[9];
-      zyz_matrix(C, G, arm.cs, L);
-      arm.sigma = wrist4_defer(C, L, seed[3], A, arm.wrist);
+      CS cs[3] = {cs1[a], cs2[a], C.prismatic[2] ? CS{1.0, 0.0} : c3[b]};
+      arms.add(C, G, L1[a], L2[a], t3[b], cs, seed[3], A);
     }
   }
   A.run();
-  long k = 0, n = C.n;
-  for (long j = 0; j < m && k < MAX_SOLUTIONS; ++j) {
-    const Arm& arm = arms[j];
-    arm_row(seed, arm.q[0].of(A), arm.q[1].of(A), arm.q[2].of(A), Q, n, k);
-    emit_wrist(3, arm.wrist, arm.sigma, A, Q, n, k, k);
-  }
-  return k;
+  return arms.emit(A, seed, Q, C.n);
 }
 
 // Axes 2, 3, 4 parallel (direction h, signs s_i = h_i . h) and axes 5, 6 meeting at w0: UR
