@@ -430,7 +430,7 @@ inline long spherical_wrist(const Model& M, const double* T, double theta1_free,
     }
   }
   if (free1) rows[1] = 0;
-  trig::atan2_n(Y, X, ang, 20);
+  trig::atan2_n(Y, X, ang, general ? 8 : 20);                // the general wrist's are in Aw
   if (general) Aw.run();
   double tt[2][2];
   long k = 0;
