@@ -146,6 +146,90 @@ inline void shoulder_pair(double px, double py, double r, double off, CS out[2])
   out[1] = {-(cp * cb + sp * sb), cp * sb - sp * cb};
 }
 
+// ur() for the other arms with axes 2, 3, 4 parallel and axes 5 and 6 meeting (a_5 = 0):
+// twists alpha_4, alpha_5 of any angle, offsets a_4, d_2, d_3. The wrist point o_5 is
+// D = d_2 + d_3 + d_4 + d_5 cos alpha_4 from the arm plane (theta_1). z_1 . z_6 = cos
+// alpha_4 cos alpha_5 - sin alpha_4 sin alpha_5 cos theta_5 (theta_5, both signs); z_1 in
+// frame 6 is R_z(-theta_6) w, w = R_x(-alpha_5) R_z(-theta_5) R_x(-alpha_4) z (theta_6, for
+// each theta_5); the end of link 3 is o_4 - a_4 x_4 (- d_4 z_3, out of the plane).
+inline long ur_general(const Model& M, const double* T, double theta6_free, Table Th,
+                       const double* last) {
+  double a2 = param(M, 1, 0), a3 = param(M, 2, 0), a4 = param(M, 3, 0), d6 = param(M, 5, 3);
+  double a1 = param(M, 0, 0), ca1 = param(M, 0, 1), sa1 = param(M, 0, 2), d1 = param(M, 0, 3);
+  double c4a = param(M, 3, 1), s4a = param(M, 3, 2), c5a = param(M, 4, 1), s5a = param(M, 4, 2);
+  double D = param(M, 1, 3) + param(M, 2, 3) + param(M, 3, 3) + param(M, 4, 3) * c4a;
+  double px = T[3] - d6 * T[2], py = T[7] - d6 * T[6];
+  double r = trig::norm2(px, py);
+  if (r < std::fabs(D) - 1e-12 || r < EPS) return 0;
+  CS t1cs[2];
+  shoulder_pair(px, py, r, D, t1cs);
+  // atan2 arguments: theta_1 (0, 1); per branch j = 2 theta_1 + sign of theta_5, at 2 + 6 j:
+  // theta_5, theta_6, theta_234, then two_link's three
+  double Y[28], X[28], ang[28], A5[12], A6[12], W[16];
+  std::fill(Y, Y + 28, 1.0);
+  std::fill(X, X + 28, 1.0);
+  long rows[4] = {0, 0, 0, 0};
+  bool free6[4] = {false, false, false, false};
+  for (int a = 0; a < 2; ++a) {
+    double c1 = t1cs[a].c, s1 = t1cs[a].s;
+    Y[a] = s1; X[a] = c1;
+    double zz = T[2] * s1 - T[6] * c1, xz = T[0] * s1 - T[4] * c1, yz = T[1] * s1 - T[5] * c1;
+    double c5 = (c4a * c5a - zz) / (s4a * s5a);
+    if (std::fabs(c5) > 1 + 1e-12) continue;
+    c5 = std::max(-1.0, std::min(1.0, c5));
+    double s5 = std::sqrt((1 - c5) * (1 + c5));
+    double x1[3] = {c1, s1, 0.0}, y1[3] = {-s1 * ca1, c1 * ca1, sa1};
+    double o1[3] = {a1 * c1, a1 * s1, d1};
+    for (int b = 0; b < 2; ++b) {
+      if (b == 1 && s5 == 0.0) break;                   // one theta_5
+      int j = 2 * a + b;
+      double sb = b == 0 ? s5 : -s5, *y = Y + 2 + 6 * j, *x = X + 2 + 6 * j;
+      y[0] = sb; x[0] = c5;
+      double wx = s4a * sb, wy = c5a * s4a * c5 + s5a * c4a, hw = trig::norm2(wx, wy);
+      CS c6;
+      free6[j] = hw < 1e-10;                            // z_1 along z_6: theta_6 free
+      if (free6[j]) {
+        trig::sincos(theta6_free, c6.s, c6.c);
+      } else {
+        double cy = wy * xz - wx * yz, cx = wx * xz + wy * yz, h = trig::norm2(cx, cy);
+        y[1] = cy; x[1] = cx;
+        c6 = {cx / h, cy / h};
+      }
+      dh_matrix_cs(c5, sb, param(M, 4, 3), M.row(4), A5);
+      dh_matrix_cs(c6.c, c6.s, param(M, 5, 3), last, A6);
+      affine_product(A5, A6, W);                        // A_5 A_6 = T_6^4
+      double u[3], v[3], w[3];
+      for (int i = 0; i < 3; ++i) w[i] = -(W[i] * W[3] + W[4 + i] * W[7] + W[8 + i] * W[11]);
+      for (int i = 0; i < 3; ++i) {
+        const double* Ti = T + 4 * i;
+        u[i] = Ti[0] * W[0] + Ti[1] * W[1] + Ti[2] * W[2];             // x_4 in frame 0
+        v[i] = Ti[0] * w[0] + Ti[1] * w[1] + Ti[2] * w[2] + Ti[3] - o1[i];  // o_4 - o_1
+      }
+      double m0 = x1[0] * u[0] + x1[1] * u[1] + x1[2] * u[2];
+      double m4 = y1[0] * u[0] + y1[1] * u[1] + y1[2] * u[2];
+      double PX = x1[0] * v[0] + x1[1] * v[1] + x1[2] * v[2] - a4 * m0;
+      double PY = y1[0] * v[0] + y1[1] * v[1] + y1[2] * v[2] - a4 * m4;
+      y[2] = m4; x[2] = m0;
+      rows[j] = two_link_args(PX, PY, a2, a3, y + 3, x + 3);
+    }
+  }
+  trig::atan2_n(Y, X, ang, 28);
+  long k = 0;
+  for (int j = 0; j < 4; ++j) {
+    const double* g = ang + 2 + 6 * j;                // theta_5, theta_6, theta_234, two_link's
+    double tt[2][2];
+    if (rows[j] == 0) continue;
+    two_link_rows(g + 3, tt);
+    for (long i = 0; i < rows[j]; ++i) {
+      Th(k, 0) = ang[j / 2]; Th(k, 1) = tt[i][0]; Th(k, 2) = tt[i][1];
+      Th(k, 3) = g[2] - tt[i][0] - tt[i][1]; Th(k, 4) = g[0];
+      Th(k, 5) = free6[j] ? theta6_free : g[1];
+      k += 1;
+    }
+  }
+  return k;
+}
+
 // UR-type arm: theta_1 from the wrist point, theta_5, theta_6, then a 2R problem in
 // T_4^1 = A_1^-1 T_6^0 (A_5 A_6)^-1 = A_2 A_3 A_4, of which only the entries the 2R problem
 // reads are formed: x_4 . (x_1, y_1) (theta_2 + theta_3 + theta_4) and o_4 in frame 1.
@@ -624,7 +708,15 @@ inline long dh_candidates(long kind, const Model& M, const double* T_0_end, cons
   long k;
   switch (kind) {
     case PLANAR_2R: case PLANAR_3R: k = planar(M, T, kind == PLANAR_3R, Th); break;
-    case UR: k = ur(M, T, seed[5] + param(M, 5, 4), Th, F.last); break;
+    case UR: {
+      // the UR table's twists and offsets: ur(); others of the family: ur_general()
+      bool exact = param(M, 3, 1) == 0.0 && param(M, 3, 2) == 1.0 && param(M, 4, 1) == 0.0 &&
+                   param(M, 4, 2) == -1.0 && param(M, 3, 0) == 0.0 && param(M, 1, 3) == 0.0 &&
+                   param(M, 2, 3) == 0.0;
+      double t6 = seed[5] + param(M, 5, 4);
+      k = exact ? ur(M, T, t6, Th, F.last) : ur_general(M, T, t6, Th, F.last);
+      break;
+    }
     case SPHERICAL_WRIST:
       k = spherical_wrist(M, T, seed[0] + param(M, 0, 4), seed[3] + param(M, 3, 4), Th);
       break;

@@ -75,6 +75,16 @@ def ur3_shoulder_offset():
     return Robot('ur3_shoulder_offset', 'standard', tuple(js))
 
 
+def ur3_slanted():
+    """UR3 with axis 5 at 60 deg to axis 4, axes 4 and 5 3 cm apart and a 2 cm d_2
+    (hand-made): the ur kernel's general form.
+    """
+    js = list(ur3().joints)
+    js[1] = Joint(**{**js[1].__dict__, 'd': 0.02})
+    js[3] = Joint(**{**js[3].__dict__, 'alpha': 60 * DEG, 'a': 0.03})
+    return Robot('ur3_slanted', 'standard', tuple(js))
+
+
 def abb_irb140():
     """ABB IRB 140 (RTB IRB140.py)."""
     return _robot('abb_irb140', [(0.07, -HP, 0.352, 0), (0.36, 0, 0, 0), (0, -HP, 0, 0),
@@ -161,6 +171,7 @@ ARMS = [
     (abb_irb140, 'spherical_wrist'),
     (ur3, 'ur'),
     (ur3_shoulder_offset, 'ur'),
+    (ur3_slanted, 'ur'),                        # its general form
     (ur3_mirrored, 'ur'),                       # rebuilt table
     (stanford_rtb, 'wrist_1_2_intersecting'),
     (kr5_slanted_wrist, 'spherical_wrist'),     # its general wrist
@@ -245,6 +256,7 @@ def test_real_arms_are_recognised_and_every_solution_is_found(make, family):
     (kuka_kr5, 'wrist_2_3_parallel'), (ur3_flange, 'three_parallel'),      # flange folded
     (kr5_flipped_wrist, 'wrist_2_3_parallel'), (ur3_mirrored, 'three_parallel'),   # rebuilt
     (ur3_shoulder_offset, 'three_parallel'), (kr5_slanted_wrist, 'wrist_2_3_parallel'),
+    (ur3_slanted, 'three_parallel'),
     (kr5_elbow_reversed, 'wrist_2_3_parallel'),
     (kr5_modified, 'wrist_2_3_parallel'), (ur3_modified, 'three_parallel'),
     (abb_irb140, 'wrist_2_3_parallel')])
@@ -277,6 +289,8 @@ def test_the_dh_table_kernels_give_the_geometric_kernels_solutions(make, geo):
     (lambda: modified(abb_irb140()), 'spherical_wrist', [0.2, 0.0, -HP, 0.4, 0.7, 0.1]),
     (ur3_mirrored, 'ur', [0.3, -1.0, 0.9, 0.2, 0.0, 0.4]),        # axes 4, 6 aligned
     (ur3_mirrored, 'ur', [0.3, -1.0, 0.0, 0.2, 0.6, 0.4]),        # elbow stretched
+    (ur3_slanted, 'ur', [0.3, -1.0, 0.0, 0.2, 0.6, 0.4]),         # elbow stretched
+    (ur3_slanted, 'ur', [0.3, -1.0, 0.9, 0.2, 0.0, 0.4]),         # q_5 = 0
     (stanford_rtb, 'wrist_1_2_intersecting', [0.4, 0.5, 0.6, 0.3, 0.0, 0.2]),  # wrist
     (cobra600, 'scara', [0.3, 0.0, 0.1, 0.5]),                                # arm stretched
     (kr5_slanted_wrist, 'spherical_wrist', [0.3, -0.5, 0.8, 0.4, 0.0, -0.2]),      # wrist

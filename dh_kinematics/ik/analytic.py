@@ -7,7 +7,8 @@ Structures recognised (standard DH; the closed forms are compiled, :mod:`._analy
   phi = theta_123.
 * ``ur``: three parallel axes, the UR family's table alpha_1..5 = (90, 0, 0, 90, -90) deg with
   a_4 = a_5 = 0 and d_2 = d_3 = 0 (a shoulder offset a_1 allowed): up to 8 solutions
-  (shoulder left/right x wrist up/down x elbow up/down).
+  (shoulder left/right x wrist up/down x elbow up/down); also with other twists alpha_4,
+  alpha_5 and offsets a_4, d_2, d_3 (axes 5 and 6 still meeting).
 * ``spherical_wrist``: PUMA-type arms (R R R), alpha_1 = +-90, alpha_2 = 0, alpha_3 = +-90,
   and a spherical wrist: kinematic decoupling, up to 8 solutions; a shoulder offset a_1 (the
   ortho-parallel KUKA / ABB / Fanuc arms) and an elbow offset a_3 are part of it, and so are
@@ -123,14 +124,29 @@ def _planar(n):
     return conditions
 
 
-def _ur(robot):
+def _ur(robot, exact=False):
+    """Axes 2, 3, 4 parallel and axes 5, 6 meeting (a_5 = 0), alpha_1 = 90 deg.
+
+    ``exact``: the UR table's own pattern (alpha_4 = 90, alpha_5 = -90 deg, a_4 = d_2 = d_3
+    = 0), the kernel's fastest form; otherwise any twists alpha_4, alpha_5 that keep axis 5
+    off axes 4 and 6, and any a_4, d_2, d_3.
+    """
     head = _n(robot, 6)
     if not all(ok for _, ok, _ in head):
         return head
     js = robot.joints
-    return head + [_kinds(js, 'RRRRRR')] + \
-        [_alpha(js, i, v) for i, v in enumerate((_HP, 0.0, 0.0, _HP, -_HP))] + \
-        [_length(js, i, 'a') for i in (3, 4)] + [_length(js, i, 'd') for i in (1, 2)]
+    head = head + [_kinds(js, 'RRRRRR')] + \
+        [_alpha(js, i, v) for i, v in enumerate((_HP, 0.0, 0.0))] + [_length(js, 4, 'a')]
+    if exact:
+        return head + [_alpha(js, 3, _HP), _alpha(js, 4, -_HP), _length(js, 3, 'a')] + \
+            [_length(js, i, 'd') for i in (1, 2)]
+    return head + [_cond(f'alpha_{i + 1} not 0 or 180 deg', abs(math.sin(js[i].alpha)) > 1e-6,
+                         _deg(js[i].alpha)) for i in (3, 4)]
+
+
+def _ur_exact(robot):
+    """Return ur's conditions for the UR table's own pattern (its fastest form)."""
+    return _ur(robot, exact=True)
 
 
 def _rrr_spherical_wrist(robot, zyz=False):
@@ -371,7 +387,7 @@ class Family:
 FAMILIES: Tuple[Family, ...] = (
     Family('planar_2r', _ak.PLANAR_2R, _planar(2)),
     Family('planar_3r', _ak.PLANAR_3R, _planar(3)),
-    Family('ur', _ak.UR, _ur),
+    Family('ur', _ak.UR, _ur, _ur_exact),
     Family('spherical_wrist', _ak.SPHERICAL_WRIST, _rrr_spherical_wrist,
            _rrr_spherical_zyz_wrist),
     Family('rrp_spherical_wrist', _ak.RRP_SPHERICAL_WRIST, _rrp_spherical_wrist),
