@@ -242,9 +242,9 @@ HP = np.pi / 2
 #: One hand-made 6R table (a, alpha, d, theta offset) per other geometric family, as in
 #: test_ik_geometric.py (no vendor's arm is in these families once its table is rebuilt): a
 #: KR5 and a UR5e with axis 1 at 60 deg to axis 2, a spherical shoulder before a spherical
-#: wrist, the
-#: first three axes meeting with axes 4 || 5 or axes 5 and 6 meeting, and Pieper's general
-#: case (twists of 40, 70, -110 deg, no axes parallel or meeting before the wrist).
+#: wrist, the first three axes meeting with axes 4 || 5 or axes 5 and 6 meeting, and
+#: Pieper's general case (twists of 40, 70, -110 deg, no axes parallel or meeting before the
+#: wrist).
 GEOMETRIC_TABLES = {
     'wrist_2_3_parallel': [(0.18, np.pi / 3, 0.4, 0), (0.6, 0, 0, 0), (0.12, HP, 0, 0),
                            (0, -HP, -0.62, 0), (0, HP, 0, 0), (0, 0, -0.115, 0)],
