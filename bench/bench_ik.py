@@ -234,9 +234,10 @@ def run(n=1000, slow=100, robots=ROBOTS, only=None):
 #: URDF export and import: the DH-table kernel on the table rebuilt from its axes), on a base
 #: tilted by alpha_0 = 90 deg (the table rebuilt on a frame on axis 1), example-robot-data's
 #: Kinova Jaco 2 URDF (6 DOF, spherical wrist; its twists 5e-12 rad off 90 deg: the rebuilt
-#: table rounded to the family's), and the KR5 with a 60 deg wrist (alpha_4 = -60, alpha_5 =
-#: 60 deg: spherical_wrist's general wrist).
-BATCH_EXTRA = ('kuka_kr5:craig', 'kuka_kr5:tilted', 'jaco2:urdf', 'kuka_kr5:slanted')
+#: table rounded to the family's), and the KR5 and the UR5e with alpha_4 = -60, alpha_5 = 60
+#: deg (spherical_wrist's general wrist, ur's general form).
+BATCH_EXTRA = ('kuka_kr5:craig', 'kuka_kr5:tilted', 'jaco2:urdf', 'kuka_kr5:slanted',
+               'ur5e:slanted')
 
 HP = np.pi / 2
 #: One hand-made 6R table (a, alpha, d, theta offset) per other geometric family, as in
