@@ -147,8 +147,9 @@ inline void shoulder_pair(double px, double py, double r, double off, CS out[2])
 }
 
 // ur() for the other arms with axes 2, 3, 4 parallel and axes 5 and 6 meeting (a_5 = 0):
-// twists alpha_4, alpha_5 of any angle, offsets a_4, d_2, d_3. The wrist point o_5 is
-// D = d_2 + d_3 + d_4 + d_5 cos alpha_4 from the arm plane (theta_1). z_1 . z_6 = cos
+// twists alpha_1, alpha_4, alpha_5 of any angle, offsets a_4, d_2, d_3. The wrist point o_5
+// is D = d_2 + d_3 + d_4 + d_5 cos alpha_4 from the arm plane through o_1, normal z_1 =
+// (s1 sin alpha_1, -c1 sin alpha_1, cos alpha_1) (theta_1). z_1 . z_6 = cos
 // alpha_4 cos alpha_5 - sin alpha_4 sin alpha_5 cos theta_5 (theta_5, both signs); z_1 in
 // frame 6 is R_z(-theta_6) w, w = R_x(-alpha_5) R_z(-theta_5) R_x(-alpha_4) z (theta_6, for
 // each theta_5); the end of link 3 is o_4 - a_4 x_4 (- d_4 z_3, out of the plane).
@@ -158,11 +159,12 @@ inline long ur_general(const Model& M, const double* T, double theta6_free, Tabl
   double a1 = param(M, 0, 0), ca1 = param(M, 0, 1), sa1 = param(M, 0, 2), d1 = param(M, 0, 3);
   double c4a = param(M, 3, 1), s4a = param(M, 3, 2), c5a = param(M, 4, 1), s5a = param(M, 4, 2);
   double D = param(M, 1, 3) + param(M, 2, 3) + param(M, 3, 3) + param(M, 4, 3) * c4a;
-  double px = T[3] - d6 * T[2], py = T[7] - d6 * T[6];
+  double px = T[3] - d6 * T[2], py = T[7] - d6 * T[6], pz = T[11] - d6 * T[10];
+  double off = (D - ca1 * (pz - d1)) / sa1;             // s1 px - c1 py
   double r = trig::norm2(px, py);
-  if (r < std::fabs(D) - 1e-12 || r < EPS) return 0;
+  if (r < std::fabs(off) - 1e-12 || r < EPS) return 0;
   CS t1cs[2];
-  shoulder_pair(px, py, r, D, t1cs);
+  shoulder_pair(px, py, r, off, t1cs);
   // atan2 arguments: theta_1 (0, 1); per branch j = 2 theta_1 + sign of theta_5, at 2 + 6 j:
   // theta_5, theta_6, theta_234, then two_link's three
   double Y[28], X[28], ang[28], A5[12], A6[12], W[16];
@@ -173,7 +175,10 @@ inline long ur_general(const Model& M, const double* T, double theta6_free, Tabl
   for (int a = 0; a < 2; ++a) {
     double c1 = t1cs[a].c, s1 = t1cs[a].s;
     Y[a] = s1; X[a] = c1;
-    double zz = T[2] * s1 - T[6] * c1, xz = T[0] * s1 - T[4] * c1, yz = T[1] * s1 - T[5] * c1;
+    double z1[3] = {s1 * sa1, -c1 * sa1, ca1};          // z_6 . z_1, x_6 . z_1, y_6 . z_1
+    double zz = T[2] * z1[0] + T[6] * z1[1] + T[10] * z1[2];
+    double xz = T[0] * z1[0] + T[4] * z1[1] + T[8] * z1[2];
+    double yz = T[1] * z1[0] + T[5] * z1[1] + T[9] * z1[2];
     double c5 = (c4a * c5a - zz) / (s4a * s5a);
     if (std::fabs(c5) > 1 + 1e-12) continue;
     c5 = std::max(-1.0, std::min(1.0, c5));
@@ -454,9 +459,11 @@ inline long spherical_wrist(const Model& M, const double* T, double theta1_free,
                             double theta4_free, Table Th) {
   double a1 = param(M, 0, 0), d1 = param(M, 0, 3), a2 = param(M, 1, 0), a3 = param(M, 2, 0);
   double d4 = param(M, 3, 3), d6 = param(M, 5, 3);
-  double s1a = param(M, 0, 2), s3a = param(M, 2, 2);
-  double off = (param(M, 1, 3) + param(M, 2, 3)) / s1a;
+  double c1a = param(M, 0, 1), s1a = param(M, 0, 2), c3a = param(M, 2, 1), s3a = param(M, 2, 2);
   double px = T[3] - d6 * T[2], py = T[7] - d6 * T[6], pz = T[11] - d6 * T[10] - d1;
+  // p . z_1 = d_2 + d_3 + d_4 cos alpha_3, z_1 = (s1 sin alpha_1, -c1 sin alpha_1, cos
+  // alpha_1): s1 px - c1 py = off (the terms in cos alpha_i vanish for +-90 deg)
+  double off = (param(M, 1, 3) + param(M, 2, 3) + d4 * c3a - c1a * pz) / s1a;
   double r = trig::norm2(px, py);
   if (r < std::fabs(off) - 1e-12) return 0;
   CS t1cs[2];
@@ -468,7 +475,7 @@ inline long spherical_wrist(const Model& M, const double* T, double theta1_free,
   } else {
     shoulder_pair(px, py, r, off, t1cs);
   }
-  double L = trig::norm2(a3, d4);
+  double L = trig::norm2(a3, s3a * d4);                     // link 3 to the wrist centre
   CS b{a3 / L, s3a * d4 / L};                                // beta's (cos, sin)
   // the wrist: ZYZ angles (three atan2 for both rows), or the general form (DhWrist)
   bool general = !(param(M, 3, 1) == 0.0 && param(M, 4, 1) == 0.0 &&
@@ -494,7 +501,8 @@ inline long spherical_wrist(const Model& M, const double* T, double theta1_free,
     CS c1 = t1cs[a];
     Y[a] = c1.s; X[a] = c1.c;
     double PX = px * c1.c + py * c1.s - a1;                  // (p - o_1) . x_1
-    double PY = s1a * pz;                                    // p . y_1, y_1 = (0, 0, s1a)
+    // p . y_1, y_1 = (-s1 cos alpha_1, c1 cos alpha_1, sin alpha_1)
+    double PY = c1a * (py * c1.c - px * c1.s) + s1a * pz;
     rows[a] = two_link_args(PX, PY, a2, L, Y + 2 + 3 * a, X + 2 + 3 * a, cs);
     // R_6^3 = (R_3^1)^T (R_1^0^T R_6^0), the second factor shared by both elbows
     double A1[12], W[9], R36[9];
@@ -710,9 +718,9 @@ inline long dh_candidates(long kind, const Model& M, const double* T_0_end, cons
     case PLANAR_2R: case PLANAR_3R: k = planar(M, T, kind == PLANAR_3R, Th); break;
     case UR: {
       // the UR table's twists and offsets: ur(); others of the family: ur_general()
-      bool exact = param(M, 3, 1) == 0.0 && param(M, 3, 2) == 1.0 && param(M, 4, 1) == 0.0 &&
-                   param(M, 4, 2) == -1.0 && param(M, 3, 0) == 0.0 && param(M, 1, 3) == 0.0 &&
-                   param(M, 2, 3) == 0.0;
+      bool exact = param(M, 0, 1) == 0.0 && param(M, 0, 2) == 1.0 && param(M, 3, 1) == 0.0 &&
+                   param(M, 3, 2) == 1.0 && param(M, 4, 1) == 0.0 && param(M, 4, 2) == -1.0 &&
+                   param(M, 3, 0) == 0.0 && param(M, 1, 3) == 0.0 && param(M, 2, 3) == 0.0;
       double t6 = seed[5] + param(M, 5, 4);
       k = exact ? ur(M, T, t6, Th, F.last) : ur_general(M, T, t6, Th, F.last);
       break;

@@ -215,7 +215,7 @@ def test_explain_names_the_first_requirement_each_family_misses():
     why = dict(explain(load_robot('ur5e')))
     assert why['ur'] is None
     assert why['planar_2r'] == 'needs 2 joints (has 6)'
-    assert why['spherical_wrist'] == 'needs alpha_3 = +-90 deg (has 0 deg)'   # UR: parallel
+    assert why['spherical_wrist'] == 'needs alpha_3 not 0 or 180 deg (has 0 deg)'   # UR
     # a UR with its wrist offset broken by 5 cm: which requirement, and by how much
     r = load_robot('ur5e')
     joints = list(r.joints)

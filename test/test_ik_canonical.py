@@ -83,16 +83,21 @@ def _kr5_off_by(miss):
 
 
 def test_a_table_within_round_off_of_a_family_is_solved_on_the_rounded_table():
-    """A twist 5e-12 rad off 90 deg (as a URDF's 10-digit angles leave) is not the family's to
-    1e-12, so the exact rebuilt table does not fit it; rounded to the family's pattern it does
-    (its FK 3e-12 from the robot's), and the DH-table kernel answers every target within that
-    of it (checked with the robot's own FK): 300 targets, the generating joints among the
-    solutions, the same set as the geometric kernel's. 1e-6 rad off (past SNAP_TOL) it is
-    the geometric kernel's; exact tables are never rounded.
+    """A twist 5e-12 rad off 90 deg (as a URDF's 10-digit angles leave) is not the family's
+    ZYZ pattern to 1e-12, so the exact rebuilt table fits only its general form; rounded to
+    the pattern it fits the ZYZ form, tried first (its FK 3e-12 from the robot's), and the
+    DH-table kernel answers every target within that of it (checked with the robot's own
+    FK): 300 targets, the generating joints among the solutions, the same set as the
+    geometric kernel's. 1e-6 rad off (past SNAP_TOL) it is the general form's, on its own
+    table; exact tables are never rounded.
     """
     near = _kr5_off_by(5e-12)
     assert rebuilt_table(near) is not None and rebuilt_table(near).deviation == 0.0
-    assert not family('spherical_wrist').recognize(rebuilt_table(near).robot)
+    # the exact table is the family's only in its general form (the wrist's twists 5e-12
+    # off ZYZ); the ZYZ form, tried first, takes the rounded one
+    fam = family('spherical_wrist')
+    assert fam.recognize(rebuilt_table(near).robot)
+    assert not all(ok for _, ok, _ in fam.fastest(rebuilt_table(near).robot))
     canon = closed_form_table(near)
     assert structure(near) == 'spherical_wrist' and canon is rounded_table(near)
     assert 1e-13 < canon.deviation < 1e-11
@@ -112,7 +117,7 @@ def test_a_table_within_round_off_of_a_family_is_solved_on_the_rounded_table():
         assert len(geo) == len(res.solutions)
     assert worst < 10 * canon.deviation
     far = _kr5_off_by(1e-6)
-    assert structure(far) == 'wrist_2_3_parallel' and closed_form_table(far) is None
+    assert structure(far) == 'spherical_wrist' and closed_form_table(far) is None
     for r in (kr5_flipped_wrist(), kr5_modified(), load_robot('puma560')):
         assert closed_form_table(r) is None or closed_form_table(r).deviation == 0.0
     assert rebuilt_table(load_robot('panda')) is None             # 7 joints

@@ -76,10 +76,11 @@ def ur3_shoulder_offset():
 
 
 def ur3_slanted():
-    """UR3 with axis 5 at 60 deg to axis 4, axes 4 and 5 3 cm apart and a 2 cm d_2
-    (hand-made): the ur kernel's general form.
+    """UR3 with axis 2 at 75 deg to axis 1, axis 5 at 60 deg to axis 4, axes 4 and 5 3 cm
+    apart and a 2 cm d_2 (hand-made): the ur kernel's general form.
     """
     js = list(ur3().joints)
+    js[0] = Joint(**{**js[0].__dict__, 'alpha': 75 * DEG})
     js[1] = Joint(**{**js[1].__dict__, 'd': 0.02})
     js[3] = Joint(**{**js[3].__dict__, 'alpha': 60 * DEG, 'a': 0.03})
     return Robot('ur3_slanted', 'standard', tuple(js))

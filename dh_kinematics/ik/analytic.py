@@ -7,11 +7,12 @@ Structures recognised (standard DH; the closed forms are compiled, :mod:`._analy
   phi = theta_123.
 * ``ur``: three parallel axes, the UR family's table alpha_1..5 = (90, 0, 0, 90, -90) deg with
   a_4 = a_5 = 0 and d_2 = d_3 = 0 (a shoulder offset a_1 allowed): up to 8 solutions
-  (shoulder left/right x wrist up/down x elbow up/down); also with other twists alpha_4,
-  alpha_5 and offsets a_4, d_2, d_3 (axes 5 and 6 still meeting).
+  (shoulder left/right x wrist up/down x elbow up/down); also with other twists alpha_1,
+  alpha_4, alpha_5 and offsets a_4, d_2, d_3 (axes 5 and 6 still meeting).
 * ``spherical_wrist``: PUMA-type arms (R R R), alpha_1 = +-90, alpha_2 = 0, alpha_3 = +-90,
   and a spherical wrist: kinematic decoupling, up to 8 solutions; a shoulder offset a_1 (the
   ortho-parallel KUKA / ABB / Fanuc arms) and an elbow offset a_3 are part of it, and so are
+  other twists alpha_1, alpha_3 (axis 2 at any angle to axis 1, axis 4 to axis 3) and
   wrists with other twists (axes 4, 5, 6 meeting at other angles: the general wrist of
   ``native/ik_geometric.hpp``).
 * ``rrp_spherical_wrist``: Stanford-type arms (R R P, Spong Example 3.5), a_1 = a_2 = a_3 = 0,
@@ -125,23 +126,23 @@ def _planar(n):
 
 
 def _ur(robot, exact=False):
-    """Axes 2, 3, 4 parallel and axes 5, 6 meeting (a_5 = 0), alpha_1 = 90 deg.
+    """Axes 2, 3, 4 parallel (alpha_2 = alpha_3 = 0) and axes 5, 6 meeting (a_5 = 0).
 
-    ``exact``: the UR table's own pattern (alpha_4 = 90, alpha_5 = -90 deg, a_4 = d_2 = d_3
-    = 0), the kernel's fastest form; otherwise any twists alpha_4, alpha_5 that keep axis 5
-    off axes 4 and 6, and any a_4, d_2, d_3.
+    ``exact``: the UR table's own pattern (alpha_1 = alpha_4 = 90, alpha_5 = -90 deg, a_4 =
+    d_2 = d_3 = 0), the kernel's fastest form; otherwise any twists alpha_1, alpha_4, alpha_5
+    that keep axis 2 off axis 1 and axis 5 off axes 4 and 6, and any a_4, d_2, d_3.
     """
     head = _n(robot, 6)
     if not all(ok for _, ok, _ in head):
         return head
     js = robot.joints
-    head = head + [_kinds(js, 'RRRRRR')] + \
-        [_alpha(js, i, v) for i, v in enumerate((_HP, 0.0, 0.0))] + [_length(js, 4, 'a')]
+    head = head + [_kinds(js, 'RRRRRR'), _alpha(js, 1, 0.0), _alpha(js, 2, 0.0),
+                   _length(js, 4, 'a')]
     if exact:
-        return head + [_alpha(js, 3, _HP), _alpha(js, 4, -_HP), _length(js, 3, 'a')] + \
-            [_length(js, i, 'd') for i in (1, 2)]
+        return head + [_alpha(js, 0, _HP), _alpha(js, 3, _HP), _alpha(js, 4, -_HP),
+                       _length(js, 3, 'a')] + [_length(js, i, 'd') for i in (1, 2)]
     return head + [_cond(f'alpha_{i + 1} not 0 or 180 deg', abs(math.sin(js[i].alpha)) > 1e-6,
-                         _deg(js[i].alpha)) for i in (3, 4)]
+                         _deg(js[i].alpha)) for i in (0, 3, 4)]
 
 
 def _ur_exact(robot):
@@ -154,9 +155,12 @@ def _rrr_spherical_wrist(robot, zyz=False):
     if not all(ok for _, ok, _ in head):
         return head
     js = robot.joints
-    return head + [_kinds(js, 'RRR'), _alpha(js, 0, _HP, signed=False), _alpha(js, 1, 0.0),
-                   _alpha(js, 2, _HP, signed=False), _length(js, 1, 'a', zero=False)] + \
-        _wrist(js, any_twists=not zyz)
+    head = head + [_kinds(js, 'RRR'), _alpha(js, 1, 0.0), _length(js, 1, 'a', zero=False)]
+    if zyz:
+        return head + [_alpha(js, 0, _HP, signed=False), _alpha(js, 2, _HP, signed=False)] + \
+            _wrist(js)
+    return head + [_cond(f'alpha_{i + 1} not 0 or 180 deg', abs(math.sin(js[i].alpha)) > 1e-6,
+                         _deg(js[i].alpha)) for i in (0, 2)] + _wrist(js, any_twists=True)
 
 
 def _rrr_spherical_zyz_wrist(robot):
