@@ -86,6 +86,16 @@ def ur3_slanted():
     return Robot('ur3_slanted', 'standard', tuple(js))
 
 
+def kr5_skewed():
+    """KR5 with axis 2 at 60 deg to axis 1 and axis 4 at 75 deg to axis 3 (hand-made):
+    spherical_wrist with twists alpha_1, alpha_3 other than +-90 deg.
+    """
+    js = list(kuka_kr5().joints)
+    js[0] = Joint(**{**js[0].__dict__, 'alpha': -60 * DEG})
+    js[2] = Joint(**{**js[2].__dict__, 'alpha': 75 * DEG})
+    return Robot('kr5_skewed', 'standard', tuple(js))
+
+
 def abb_irb140():
     """ABB IRB 140 (RTB IRB140.py)."""
     return _robot('abb_irb140', [(0.07, -HP, 0.352, 0), (0.36, 0, 0, 0), (0, -HP, 0, 0),
@@ -176,6 +186,7 @@ ARMS = [
     (ur3_mirrored, 'ur'),                       # rebuilt table
     (stanford_rtb, 'wrist_1_2_intersecting'),
     (kr5_slanted_wrist, 'spherical_wrist'),     # its general wrist
+    (kr5_skewed, 'spherical_wrist'),
     (cobra600, 'scara'),
     (kr5_modified, 'spherical_wrist'),          # rebuilt table
     (ur3_modified, 'ur'),                       # rebuilt table
@@ -257,7 +268,7 @@ def test_real_arms_are_recognised_and_every_solution_is_found(make, family):
     (kuka_kr5, 'wrist_2_3_parallel'), (ur3_flange, 'three_parallel'),      # flange folded
     (kr5_flipped_wrist, 'wrist_2_3_parallel'), (ur3_mirrored, 'three_parallel'),   # rebuilt
     (ur3_shoulder_offset, 'three_parallel'), (kr5_slanted_wrist, 'wrist_2_3_parallel'),
-    (ur3_slanted, 'three_parallel'),
+    (ur3_slanted, 'three_parallel'), (kr5_skewed, 'wrist_2_3_parallel'),
     (kr5_elbow_reversed, 'wrist_2_3_parallel'),
     (kr5_modified, 'wrist_2_3_parallel'), (ur3_modified, 'three_parallel'),
     (abb_irb140, 'wrist_2_3_parallel')])
