@@ -159,6 +159,7 @@ inline long ur_general(const Model& M, const double* T, double theta6_free, Tabl
   double a1 = param(M, 0, 0), ca1 = param(M, 0, 1), sa1 = param(M, 0, 2), d1 = param(M, 0, 3);
   double c4a = param(M, 3, 1), s4a = param(M, 3, 2), c5a = param(M, 4, 1), s5a = param(M, 4, 2);
   double D = param(M, 1, 3) + param(M, 2, 3) + param(M, 3, 3) + param(M, 4, 3) * c4a;
+  double cos_p = c4a * c5a - s4a * s5a, cos_m = c4a * c5a + s4a * s5a;   // cos(a4 +- a5)
   double px = T[3] - d6 * T[2], py = T[7] - d6 * T[6], pz = T[11] - d6 * T[10];
   double off = (D - ca1 * (pz - d1)) / sa1;             // s1 px - c1 py
   double r = trig::norm2(px, py);
@@ -182,7 +183,14 @@ inline long ur_general(const Model& M, const double* T, double theta6_free, Tabl
     double c5 = (c4a * c5a - zz) / (s4a * s5a);
     if (std::fabs(c5) > 1 + 1e-12) continue;
     c5 = std::max(-1.0, std::min(1.0, c5));
-    double s5 = std::sqrt((1 - c5) * (1 + c5));
+    // sin theta_5 from (1 -+ c5) (s4a s5a)^2 = (cos(a4 + a5) - zz)(zz - cos(a4 - a5)), each
+    // factor as (1 -+ cos) -+ (1 -+ zz) with the small ones, 1 -+ zz = (xz^2 + yz^2) / (1 +-
+    // zz): its digits kept where axis 6 comes along +-z_1
+    double su2 = xz * xz + yz * yz, big = zz > 0.0 ? 1.0 + zz : 1.0 - zz, small = su2 / big;
+    double om = zz > 0.0 ? small : big, op = zz > 0.0 ? big : small;     // 1 - zz, 1 + zz
+    double f1 = cos_p > 0.0 ? (cos_p - 1.0) + om : (1.0 + cos_p) - op;
+    double f2 = cos_m > 0.0 ? (1.0 - cos_m) - om : op - (1.0 + cos_m);
+    double s5 = std::sqrt(std::max(0.0, f1 * f2)) / std::fabs(s4a * s5a);
     double x1[3] = {c1, s1, 0.0}, y1[3] = {-s1 * ca1, c1 * ca1, sa1};
     double o1[3] = {a1 * c1, a1 * s1, d1};
     for (int b = 0; b < 2; ++b) {
@@ -266,9 +274,11 @@ inline long ur(const Model& M, const double* T, double theta6_free, Table Th,
       for (int e = 0; e < 4; ++e) { Y[6 + 4 * j + e] = 1.0; X[6 + 4 * j + e] = 1.0; }
     if (std::fabs(c5) > 1 + 1e-12) continue;
     c5 = std::max(-1.0, std::min(1.0, c5));
-    double s5 = std::sqrt((1 - c5) * (1 + c5));         // theta_5 = acos c5, in [0, pi]
     double xz1 = T[0] * s1 - T[4] * c1;                 // x_6 . z_1 = s5 c6
     double yz1 = T[1] * s1 - T[5] * c1;                 // y_6 . z_1 = -s5 s6
+    // theta_5 in [0, pi]: its sine from those two, not sqrt(1 - c5^2), whose rounding near
+    // c5 = 1 would move theta_5 by 1e-8
+    double s5 = trig::norm2(xz1, yz1);
     Y[2 + a] = s5; X[2 + a] = c5;
     // theta_6 of theta_5 = acos c5; for -acos c5, s5 changes sign and theta_6 turns by pi
     wrist_singular[a] = s5 < 1e-10;

@@ -20,6 +20,7 @@ from dh_kinematics.ik import solve_ik
 from dh_kinematics.ik.analytic import (_Geometric, closed_form_pack, explain, FAMILIES, family,
                                        GEOMETRY_TOL, structure)
 from dh_kinematics.robot import Joint, Robot
+from dh_kinematics.robot_yaml import load_robot
 from dh_kinematics.urdf import robot_to_urdf
 from dh_kinematics.urdf_import import robot_from_urdf
 
@@ -303,6 +304,7 @@ def test_the_dh_table_kernels_give_the_geometric_kernels_solutions(make, geo):
     (ur3_mirrored, 'ur', [0.3, -1.0, 0.0, 0.2, 0.6, 0.4]),        # elbow stretched
     (ur3_slanted, 'ur', [0.3, -1.0, 0.0, 0.2, 0.6, 0.4]),         # elbow stretched
     (ur3_slanted, 'ur', [0.3, -1.0, 0.9, 0.2, 0.0, 0.4]),         # q_5 = 0
+    (lambda: ur3_offset_wrist(), 'ur', [0.3, -1.0, 0.9, 0.2, 0.0, 0.4]),   # theta_6 free
     (stanford_rtb, 'wrist_1_2_intersecting', [0.4, 0.5, 0.6, 0.3, 0.0, 0.2]),  # wrist
     (cobra600, 'scara', [0.3, 0.0, 0.1, 0.5]),                                # arm stretched
     (kr5_slanted_wrist, 'spherical_wrist', [0.3, -0.5, 0.8, 0.4, 0.0, -0.2]),      # wrist
@@ -344,6 +346,31 @@ def test_the_geometric_wrist_keeps_its_digits_near_its_singularity(make, q5):
 
     near = min(sols, key=lambda s: np.abs(wrap(s[:3] - q[:3])).max() + abs(wrap(s[4] - q5)))
     assert abs(wrap(near[3] + near[5] - q[3] - q[5])) < 1e-12
+
+
+def ur3_offset_wrist():
+    """UR3 with axes 4 and 5 3 cm apart and alpha_5 = +90 deg (hand-made): ur's general
+    form, axis 6 along the parallel axes at q_5 = 0.
+    """
+    js = [Joint(**{**j.__dict__, **({'a': 0.03} if i == 3 else {'alpha': HP} if i == 4
+                                    else {})}) for i, j in enumerate(ur3().joints)]
+    return Robot('ur3_offset_wrist', 'standard', tuple(js))
+
+
+@pytest.mark.parametrize('make', [lambda: load_robot('ur5e'), ur3_offset_wrist, ur3_slanted])
+@pytest.mark.parametrize('q5', [1e-9, 1e-7, 1e-5, math.pi - 1e-8])
+def test_the_ur_kernel_keeps_its_digits_near_its_wrist_singularity(make, q5):
+    """theta_5's sine from the parts of z_6 across z_1, not sqrt(1 - cos^2) (which moved
+    theta_5 by 1e-8 and the answers 1e-9 off their targets at q_5 = 1e-9): every solution
+    within 1e-13 of the target, on the UR table and on ur's general form.
+    """
+    r = make()
+    assert structure(r) == 'ur'
+    q = np.array([0.3, -1.0, 0.9, 0.2, q5, 0.4])
+    T = kin.end_pose(r, q)
+    res = solve_ik(r, T, seed=q + 0.05)
+    assert res.success and len(res.solutions) >= 4
+    assert max(_pose_error(r, s, T) for s in res.solutions) < 1e-13
 
 
 def test_a_shoulder_singular_target_over_axis_1():
