@@ -397,9 +397,10 @@ inline int sp2_defer(const Vec& p, const Vec& q, const Vec& k1, const Vec& k2, d
   Vec n = cross(k1, k2);
   double nn = dot(n, n);
   if (nn < 1e-20) return 0;
-  double a = (k1q - k12 * k2p) / nn;
-  double b = (k2p - k12 * k1q) / nn;
-  double g2 = (pp - a * a - b * b - 2.0 * a * b * k12) / nn;
+  double inv = 1.0 / nn;
+  double a = (k1q - k12 * k2p) * inv;
+  double b = (k2p - k12 * k1q) * inv;
+  double g2 = (pp - a * a - b * b - 2.0 * a * b * k12) * inv;
   if (g2 < -1e-9 * std::max(1.0, pp)) return 0;
   double g = std::sqrt(std::max(0.0, g2));
   int count = g > 0.0 ? 2 : 1;
@@ -513,8 +514,8 @@ struct ZyzRows {
 
 
 inline void zyz_defer(const double* L, double free_a, Atan2Queue& A, ZyzRows& z) {
-  double sb = std::sqrt(L[2] * L[2] + L[5] * L[5]), cb = L[8];
-  if (sb > 1e-12) {                                    // q_b away from 0 and pi
+  double sb2 = L[2] * L[2] + L[5] * L[5], sb = std::sqrt(sb2), cb = L[8];
+  if (sb2 > 1e-24) {                                   // q_b away from 0 and pi
     // q_c from R_y(-q_b) R_z(-q_a) L e_1 = R_z(sigma q_c) e_1, not from L's row 3 alone: the
     // errors of q_a and q_c near q_b = 0 then cancel in the pose
     double inv = 1.0 / sb, ca = L[2] * inv, sa = L[5] * inv, x = ca * L[0] + sa * L[3];
