@@ -501,12 +501,12 @@ inline Vec across(const Vec& k) {
   return (1.0 / norm(v)) * v;
 }
 
-// The rows of a wrist with C.zyz[w] (arm_then_wrist): in the basis x = h_b x h_a, y = h_b,
-// z = h_a, the rotation W the wrist must produce is R_z(q_a) R_y(q_b) R_z(sigma q_c) =
-// B^T W B = L (zyz_matrix), ZYZ Euler angles (Spong eq. 2.27-2.29) with the second solution
-// (q_a + pi, -q_b, q_c + pi); at q_b = 0 or pi only the sum or difference of q_a and q_c is
-// fixed and q_a = free_a. zyz_defer queues their atan2s; zyz_emit appends the rows to Q as
-// wrist() does.
+// The rows of a wrist with C.zyz[w]: in the basis x = h_b x h_a, y = h_b, z = h_a, the
+// rotation W the wrist must produce is R_z(q_a) R_y(q_b) R_z(sigma q_c) = B^T W B = L
+// (zyz_matrix), ZYZ Euler angles (Spong eq. 2.27-2.29) with the second solution (q_a + pi,
+// -q_b, q_c + pi); at q_b = 0 or pi only the sum or difference of q_a and q_c is fixed and
+// q_a = free_a. zyz_defer queues their atan2s (wrist4_defer picks it or the general wrist);
+// emit_wrist appends the rows to Q.
 struct ZyzRows {
   Lazy a[2], b[2], c[2];
   int m;
