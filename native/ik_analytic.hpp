@@ -146,6 +146,30 @@ inline void shoulder_pair(double px, double py, double r, double off, CS out[2])
   out[1] = {-(cp * cb + sp * sb), cp * sb - sp * cb};
 }
 
+// A UR-type arm's 2R inputs for (theta_5, theta_6): T_4^0 = T (A_5 A_6)^-1 gives x_4 and o_4;
+// in frame 1's plane (x1, y1; origin o1), (m0, m4) = x_4's (theta_234's cos and sin sides)
+// and (PX, PY) = o_4 - a_4 x_4 (the end of link 3; a_4 = 0 on the UR table).
+inline void ur_plane(const Model& M, const double* T, CS c5, CS c6, const double* last,
+                     const double* x1, const double* y1, const double* o1, double a4,
+                     double& m0, double& m4, double& PX, double& PY) {
+  double A5[12], A6[12], W[16];
+  dh_matrix_cs(c5.c, c5.s, param(M, 4, 3), M.row(4), A5);
+  dh_matrix_cs(c6.c, c6.s, param(M, 5, 3), last, A6);
+  affine_product(A5, A6, W);                        // A_5 A_6 = T_6^4
+  // (T_6^4)^-1 = [R^T, -R^T p]: its x column is R's first row; its origin -R^T p
+  double u[3], v[3], w[3];
+  for (int i = 0; i < 3; ++i) w[i] = -(W[i] * W[3] + W[4 + i] * W[7] + W[8 + i] * W[11]);
+  for (int i = 0; i < 3; ++i) {
+    const double* Ti = T + 4 * i;
+    u[i] = Ti[0] * W[0] + Ti[1] * W[1] + Ti[2] * W[2];             // x_4 in frame 0
+    v[i] = Ti[0] * w[0] + Ti[1] * w[1] + Ti[2] * w[2] + Ti[3] - o1[i];  // o_4 - o_1
+  }
+  m0 = x1[0] * u[0] + x1[1] * u[1] + x1[2] * u[2];
+  m4 = y1[0] * u[0] + y1[1] * u[1] + y1[2] * u[2];
+  PX = x1[0] * v[0] + x1[1] * v[1] + x1[2] * v[2] - a4 * m0;
+  PY = y1[0] * v[0] + y1[1] * v[1] + y1[2] * v[2] - a4 * m4;
+}
+
 // ur() for the other arms with axes 2, 3, 4 parallel and axes 5 and 6 meeting (a_5 = 0):
 // twists alpha_1, alpha_4, alpha_5 of any angle, offsets a_4, d_2, d_3. The wrist point o_5
 // is D = d_2 + d_3 + d_4 + d_5 cos alpha_4 from the arm plane through o_1, normal z_1 =
@@ -168,7 +192,7 @@ inline long ur_general(const Model& M, const double* T, double theta6_free, Tabl
   shoulder_pair(px, py, r, off, t1cs);
   // atan2 arguments: theta_1 (0, 1); per branch j = 2 theta_1 + sign of theta_5, at 2 + 6 j:
   // theta_5, theta_6, theta_234, then two_link's three
-  double Y[28], X[28], ang[28], A5[12], A6[12], W[16];
+  double Y[28], X[28], ang[28];
   std::fill(Y, Y + 28, 1.0);
   std::fill(X, X + 28, 1.0);
   long rows[4] = {0, 0, 0, 0};
@@ -208,20 +232,8 @@ inline long ur_general(const Model& M, const double* T, double theta6_free, Tabl
         y[1] = cy; x[1] = cx;
         c6 = {cx / h, cy / h};
       }
-      dh_matrix_cs(c5, sb, param(M, 4, 3), M.row(4), A5);
-      dh_matrix_cs(c6.c, c6.s, param(M, 5, 3), last, A6);
-      affine_product(A5, A6, W);                        // A_5 A_6 = T_6^4
-      double u[3], v[3], w[3];
-      for (int i = 0; i < 3; ++i) w[i] = -(W[i] * W[3] + W[4 + i] * W[7] + W[8 + i] * W[11]);
-      for (int i = 0; i < 3; ++i) {
-        const double* Ti = T + 4 * i;
-        u[i] = Ti[0] * W[0] + Ti[1] * W[1] + Ti[2] * W[2];             // x_4 in frame 0
-        v[i] = Ti[0] * w[0] + Ti[1] * w[1] + Ti[2] * w[2] + Ti[3] - o1[i];  // o_4 - o_1
-      }
-      double m0 = x1[0] * u[0] + x1[1] * u[1] + x1[2] * u[2];
-      double m4 = y1[0] * u[0] + y1[1] * u[1] + y1[2] * u[2];
-      double PX = x1[0] * v[0] + x1[1] * v[1] + x1[2] * v[2] - a4 * m0;
-      double PY = y1[0] * v[0] + y1[1] * v[1] + y1[2] * v[2] - a4 * m4;
+      double m0, m4, PX, PY;
+      ur_plane(M, T, {c5, sb}, c6, last, x1, y1, o1, a4, m0, m4, PX, PY);
       y[2] = m4; x[2] = m0;
       rows[j] = two_link_args(PX, PY, a2, a3, y + 3, x + 3);
     }
@@ -260,7 +272,7 @@ inline long ur(const Model& M, const double* T, double theta6_free, Table Th,
   // atan2 arguments (Y, X): theta_1 (0, 1), theta_5 (2, 3), theta_6 (4, 5) of each theta_1;
   // per branch j = 2 theta_1 + wrist, at 6 + 4 j: theta_234, the 2R problem's azimuth, its
   // theta_3 and its lean (two_link's to_point, t2, lean)
-  double Y[24], X[24], ang[24], A5[12], A6[12], W[16];      // 22, padded to whole blocks
+  double Y[24], X[24], ang[24];                              // 22, padded to whole blocks
   Y[22] = Y[23] = X[22] = X[23] = 1.0;
   bool wrist_singular[2];
   long rows[4] = {0, 0, 0, 0};
@@ -297,21 +309,9 @@ inline long ur(const Model& M, const double* T, double theta6_free, Table Th,
       if (b == 1 && c5 == 1.0) break;                   // wrist singular: one theta_5
       bool flip = b == 1 && !wrist_singular[a];
       int j = 2 * a + b;
-      dh_matrix_cs(c5, b == 0 ? s5 : -s5, param(M, 4, 3), M.row(4), A5);
-      dh_matrix_cs(flip ? -c6.c : c6.c, flip ? -c6.s : c6.s, param(M, 5, 3), last, A6);
-      affine_product(A5, A6, W);                        // A_5 A_6 = T_6^4
-      // (T_6^4)^-1 = [R^T, -R^T p]: its x column is R's first row; its origin -R^T p
-      double u[3], v[3], w[3];
-      for (int i = 0; i < 3; ++i) w[i] = -(W[i] * W[3] + W[4 + i] * W[7] + W[8 + i] * W[11]);
-      for (int i = 0; i < 3; ++i) {
-        const double* Ti = T + 4 * i;
-        u[i] = Ti[0] * W[0] + Ti[1] * W[1] + Ti[2] * W[2];             // x_4 in frame 0
-        v[i] = Ti[0] * w[0] + Ti[1] * w[1] + Ti[2] * w[2] + Ti[3] - o1[i];  // o_4 - o_1
-      }
-      double m0 = x1[0] * u[0] + x1[1] * u[1] + x1[2] * u[2];
-      double m4 = y1[0] * u[0] + y1[1] * u[1] + y1[2] * u[2];
-      double PX = x1[0] * v[0] + x1[1] * v[1] + x1[2] * v[2];
-      double PY = y1[0] * v[0] + y1[1] * v[1] + y1[2] * v[2];
+      double m0, m4, PX, PY;
+      CS c6b = flip ? CS{-c6.c, -c6.s} : c6;
+      ur_plane(M, T, {c5, b == 0 ? s5 : -s5}, c6b, last, x1, y1, o1, 0.0, m0, m4, PX, PY);
       double* y = Y + 6 + 4 * j;
       double* x = X + 6 + 4 * j;
       y[0] = m4; x[0] = m0;
