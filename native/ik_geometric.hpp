@@ -415,17 +415,6 @@ inline int sp2_defer(const Vec& p, const Vec& q, const Vec& k1, const Vec& k2, d
   return count;
 }
 
-inline int sp2(const Vec& p, const Vec& q, const Vec& k1, const Vec& k2, double fallback1,
-               double t1[2], double t2[2], CS cs1[2], CS cs2[2]) {
-  Atan2Queue A;
-  Lazy L1[2], L2[2];
-  int count = sp2_defer(p, q, k1, k2, fallback1, A, L1, L2, cs1, cs2);
-  A.run();
-  pair_of(count, L1, A, t1);
-  pair_of(count, L2, A, t2);
-  return count;
-}
-
 // SP3: t with |rot(k, t) p - q| = d; 0-2.
 inline int sp3_defer(const Vec& p, const Vec& q, const Vec& k, double d, Atan2Queue& A,
                      Lazy t[2], CS cs[2]) {
@@ -451,11 +440,6 @@ inline int sp4_defer(const Vec& h, const Vec& p, const Vec& k, double d, Atan2Qu
   double c = (d - dot(k, p) * dot(h, k)) / R;
   if (!cosine(c)) return 0;
   return pair_defer(B, A_, c, A, t, cs);
-}
-
-inline int sp4(const Vec& h, const Vec& p, const Vec& k, double d, double t[2]) {
-  return pair_now([&](Atan2Queue& A, Lazy* L, CS* cs) { return sp4_defer(h, p, k, d, A, L, cs); },
-                  t);
 }
 
 // -- the target --------------------------------------------------------------------------------
