@@ -127,9 +127,9 @@ def cmd_check(args):
         canon, via = closed_form_table(robot), ''
         if canon is not None:
             via = '; on the standard DH table rebuilt from its axes'
-        if canon is not None and canon.deviation > 0.0:
-            via += (f" and rounded to the family's: its FK within {canon.deviation:.2g} m / "
-                    "rad of the robot's, as its answers are of their targets")
+            if canon.deviation > 0.0:
+                via += (f" and rounded to the family's: its FK within {canon.deviation:.2g} "
+                        "m / rad of the robot's, as its answers are of their targets")
         print(f'analytic IK: {kind} (closed form, all solutions{via})')
     elif free:
         print(f'analytic IK: {free[1]} with {robot.joints[free[0]].name} held (free joint: all '

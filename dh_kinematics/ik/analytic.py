@@ -80,6 +80,12 @@ def _alpha(js, i, v, signed=True):
     return _cond(f'alpha_{i + 1} = {"" if signed else "+-"}{_deg(v)}', ok, _deg(a))
 
 
+def _twisted(js, i):
+    """Axis i + 2 off axis i + 1 (alpha_{i+1} not 0 or 180 deg), for the general forms."""
+    a = js[i].alpha
+    return _cond(f'alpha_{i + 1} not 0 or 180 deg', abs(math.sin(a)) > 1e-6, _deg(a))
+
+
 def _length(js, i, field, zero=True):
     v = getattr(js[i], field)
     return _cond(f'{field}_{i + 1} {"=" if zero else "!="} 0', _is(v, 0.0) if zero else
@@ -102,8 +108,7 @@ def _wrist(js, any_twists=False):
     head = [_kinds(js[3:], 'RRR'), _length(js, 3, 'a'), _length(js, 4, 'a'),
             _length(js, 4, 'd')]
     if any_twists:
-        return head + [_cond(f'alpha_{i + 1} not 0 or 180 deg', abs(math.sin(js[i].alpha)) >
-                             1e-6, _deg(js[i].alpha)) for i in (3, 4)]
+        return head + [_twisted(js, i) for i in (3, 4)]
     return head + [_alpha(js, 3, _HP, signed=False),
                    _cond('alpha_5 = -alpha_4', _is(js[4].alpha, -js[3].alpha),
                          _deg(js[4].alpha))]
@@ -141,8 +146,7 @@ def _ur(robot, exact=False):
     if exact:
         return head + [_alpha(js, 0, _HP), _alpha(js, 3, _HP), _alpha(js, 4, -_HP),
                        _length(js, 3, 'a')] + [_length(js, i, 'd') for i in (1, 2)]
-    return head + [_cond(f'alpha_{i + 1} not 0 or 180 deg', abs(math.sin(js[i].alpha)) > 1e-6,
-                         _deg(js[i].alpha)) for i in (0, 3, 4)]
+    return head + [_twisted(js, i) for i in (0, 3, 4)]
 
 
 def _ur_exact(robot):
@@ -159,8 +163,7 @@ def _rrr_spherical_wrist(robot, zyz=False):
     if zyz:
         return head + [_alpha(js, 0, _HP, signed=False), _alpha(js, 2, _HP, signed=False)] + \
             _wrist(js)
-    return head + [_cond(f'alpha_{i + 1} not 0 or 180 deg', abs(math.sin(js[i].alpha)) > 1e-6,
-                         _deg(js[i].alpha)) for i in (0, 2)] + _wrist(js, any_twists=True)
+    return head + [_twisted(js, i) for i in (0, 2)] + _wrist(js, any_twists=True)
 
 
 def _rrr_spherical_zyz_wrist(robot):
@@ -374,9 +377,9 @@ class Family:
     #: the conditions of the kernel's fastest form, tried on every table first (or None)
     fastest: Optional[Callable[[Robot], List[Tuple[str, bool, str]]]] = None
 
-    def recognize(self, robot: Robot) -> bool:
-        """Whether the family's closed form applies to ``robot``."""
-        return all(ok for _, ok, _ in self.conditions(robot))
+    def recognize(self, robot: Robot, fastest: bool = False) -> bool:
+        """Whether the family's closed form (with ``fastest``, its fastest form) applies."""
+        return all(ok for _, ok, _ in (self.fastest if fastest else self.conditions)(robot))
 
     def why_not(self, robot: Robot) -> Optional[str]:
         """Return the first requirement the table misses (``needs a_5 = 0 (has 0.05 m)``)."""
@@ -455,8 +458,8 @@ def structure(robot: Robot) -> Optional[str]:
 def closed_form_pack(robot: Robot) -> np.ndarray:
     """Return the model the closed-form kernels take for ``robot`` (its structure's).
 
-    ``robot.kernel_pack``, or, where a DH-table family applies to the table rebuilt from the
-    axes (:mod:`.canonical`) and not to the robot's own, that pack with the rebuilt table.
+    ``robot.kernel_pack``, or, where the closed form solves a table rebuilt from the axes
+    (:mod:`.canonical`; :func:`closed_form_table`), that pack with the rebuilt table.
     """
     route = _cached(_cache, robot, _closed_form_route)
     return robot.kernel_pack if route is None else route[1]
@@ -526,14 +529,9 @@ def _rebuilt_for(f, robot, fastest=False):
     if isinstance(f.conditions, _Geometric):
         return None
     for canon in (rebuilt_table(robot), rounded_table(robot)):
-        if canon is not None and _fits(f, canon.robot, fastest):
+        if canon is not None and f.recognize(canon.robot, fastest):
             return canon
     return None
-
-
-def _fits(f, robot, fastest):
-    test = f.fastest if fastest else f.conditions
-    return all(ok for _, ok, _ in test(robot))
 
 
 def _applies_rebuilt(f, robot):
@@ -562,7 +560,7 @@ def _closed_form_route(robot):
         for f in FAMILIES:
             if fastest and f.fastest is None:
                 continue
-            if _fits(f, robot, fastest):
+            if f.recognize(robot, fastest):
                 return f.name, robot.kernel_pack, None
             canon = _rebuilt_for(f, robot, fastest)
             if canon is not None:

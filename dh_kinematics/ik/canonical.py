@@ -31,6 +31,7 @@ from typing import Optional
 
 import numpy as np
 
+from .analytic import GEOMETRY_TOL
 from .. import _kernels
 from ..robot import Joint, Robot, RobotModelError
 
@@ -38,7 +39,7 @@ from ..robot import Joint, Robot, RobotModelError
 _TOL = 1e-12
 _HP = math.pi / 2
 #: The same for a table rounded to a family's (``snap``): the geometric families' tolerance.
-SNAP_TOL = 1e-9
+SNAP_TOL = GEOMETRY_TOL
 #: How far (m / rad, times max(1, reach)) a rounded table's FK may be from the robot's.
 SNAP_DEVIATION = 1e-8
 
