@@ -556,6 +556,134 @@ inline long spherical_wrist(const Model& M, const double* T, double theta1_free,
   return k;
 }
 
+// R <- R_z(theta)^T R and R_x(alpha)^T R (3 x 3, row-major; (c, s) of the angle): the
+// frame-by-frame product R_3^0^T R_6^0 of shoulder_wrist.
+DHK_INLINE void turn_back_z(double c, double s, double* R) {
+  for (int j = 0; j < 3; ++j) {
+    double r0 = R[j], r1 = R[3 + j];
+    R[j] = c * r0 + s * r1;
+    R[3 + j] = c * r1 - s * r0;
+  }
+}
+DHK_INLINE void turn_back_x(double c, double s, double* R) {
+  for (int j = 0; j < 3; ++j) {
+    double r1 = R[3 + j], r2 = R[6 + j];
+    R[3 + j] = c * r1 + s * r2;
+    R[6 + j] = c * r2 - s * r1;
+  }
+}
+
+// Axes 1 and 2 meeting (a_1 = 0, alpha_1 not 0 or 180 deg) and a spherical wrist, any other
+// offsets and twists of links 2 and 3 (a Stanford-type arm with a revolute joint 3). With P
+// the wrist centre less the shoulder point (0, 0, d_1), P = R_{z,theta1} (R_{x,alpha1}
+// R_{z,theta2} q), q = w_0 + R_{x,alpha2} R_{z,theta3} v, w_0 = (a_2, 0, d_2) and v = (a_3,
+// -d_4 sin alpha_3, d_3 + d_4 cos alpha_3) (eq. 3.10). |P| = |q| gives K_c c3 + K_s s3 = |P|^2
+// - K_0 with w = R_{x,alpha2}^T w_0 (theta_3, both); P's z, sin alpha_1 (s2 q_x + c2 q_y) +
+// cos alpha_1 q_z = P_z, gives theta_2 (both); then theta_1 turns (n_x, n_y), n = R_{x,alpha1}
+// R_{z,theta2} q, onto (P_x, P_y). The wrist as spherical_wrist's, on R_6^3 = R_3^0^T R_6^0
+// formed link by link. Free angles: theta_1 with the centre on axis 1, theta_2 on axis 2.
+inline long shoulder_wrist(const Model& M, const double* T, const double* free, Table Th) {
+  double d1 = param(M, 0, 3), c1a = param(M, 0, 1), s1a = param(M, 0, 2);
+  double a2 = param(M, 1, 0), c2a = param(M, 1, 1), s2a = param(M, 1, 2), d2 = param(M, 1, 3);
+  double a3 = param(M, 2, 0), c3a = param(M, 2, 1), s3a = param(M, 2, 2), d3 = param(M, 2, 3);
+  double d4 = param(M, 3, 3), d6 = param(M, 5, 3);
+  double px = T[3] - d6 * T[2], py = T[7] - d6 * T[6], pz = T[11] - d6 * T[10] - d1;
+  double vx = a3, vy = -s3a * d4, vz = d3 + c3a * d4;
+  double wx = a2, wy = s2a * d2, wz = c2a * d2;
+  double Kc = 2.0 * (wx * vx + wy * vy), Ks = 2.0 * (wy * vx - wx * vy);
+  double K0 = a2 * a2 + d2 * d2 + vx * vx + vy * vy + vz * vz + 2.0 * wz * vz;
+  double R3 = trig::norm2(Kc, Ks);
+  if (R3 < 1e-12) return 0;                 // the wrist centre or the shoulder on axis 3
+  double c = (px * px + py * py + pz * pz - K0) / R3;
+  if (!cosine(c)) return 0;
+  Atan2Queue A;
+  Lazy t3[2];
+  CS c3[2];
+  int n3 = pair_defer(Ks, Kc, c, A, t3, c3);
+  bool general = !(param(M, 3, 1) == 0.0 && param(M, 4, 1) == 0.0 &&
+                   param(M, 4, 2) == -param(M, 3, 2));
+  const DhWrist* gw = general ? &dh_wrist(M) : nullptr;
+  struct Arm {
+    Lazy t[3];
+    long wrist;                                // the ZYZ angles' first slot
+  } arms[4];
+  ZyzRows zw[4];
+  int m = 0;
+  bool on_axis1 = px * px + py * py < EPS * EPS;
+  for (int b = 0; b < n3; ++b) {
+    CS f = c3[b];
+    double ux = f.c * vx - f.s * vy, uy = f.s * vx + f.c * vy;
+    double qx = a2 + ux, qy = c2a * uy - s2a * vz, qz = d2 + s2a * uy + c2a * vz;
+    double e = (pz - c1a * qz) / s1a, rho2 = qx * qx + qy * qy;   // s2 q_x + c2 q_y = e
+    Lazy t2[2];
+    CS c2[2];
+    int n2;
+    if (rho2 < EPS * EPS) {                    // the wrist centre on axis 2: theta_2 free
+      if (std::fabs(e) > EPS) continue;
+      t2[0] = known(free[1]);
+      c2[0] = cs_of(free[1]);
+      n2 = 1;
+    } else {
+      double c = e / std::sqrt(rho2);
+      if (!cosine(c)) continue;
+      n2 = pair_defer(qx, qy, c, A, t2, c2);
+    }
+    for (int a = 0; a < n2; ++a) {
+      CS g = c2[a];
+      double nx = g.c * qx - g.s * qy, ny = c1a * (g.s * qx + g.c * qy) - s1a * qz;
+      Arm& arm = arms[m];
+      CS h;
+      if (on_axis1) {
+        arm.t[0] = known(free[0]);
+        h = cs_of(free[0]);
+      } else {
+        double y = nx * py - ny * px, x = nx * px + ny * py, inv = 1.0 / trig::norm2(x, y);
+        arm.t[0] = lazy(A.add(y, x));
+        h = {x * inv, y * inv};
+      }
+      arm.t[1] = t2[a];
+      arm.t[2] = t3[b];
+      double R[9] = {T[0], T[1], T[2], T[4], T[5], T[6], T[8], T[9], T[10]};
+      turn_back_z(h.c, h.s, R);
+      turn_back_x(c1a, s1a, R);
+      turn_back_z(g.c, g.s, R);
+      turn_back_x(c2a, s2a, R);
+      turn_back_z(f.c, f.s, R);
+      turn_back_x(c3a, s3a, R);                 // R_6^3
+      if (general) {
+        double L[9];
+        dh_wrist_matrix(*gw, R, L);
+        general_wrist_defer(gw->axes, L, free[3], A, zw[m]);
+      } else {
+        double Y[3], X[3];
+        zyz_args(R, Y, X);
+        arm.wrist = A.add(Y[0], X[0]);
+        A.add(Y[1], X[1]);
+        A.add(Y[2], X[2]);
+      }
+      ++m;
+    }
+  }
+  A.run();
+  long k = 0;
+  for (int j = 0; j < m; ++j) {
+    const Arm& arm = arms[j];
+    double t[3] = {arm.t[0].of(A), arm.t[1].of(A), arm.t[2].of(A)};
+    int rows = general ? zw[j].m : 2;
+    for (int r = 0; r < rows; ++r)
+      for (int i = 0; i < 3; ++i) Th(k + r, i) = t[i];
+    if (!general) {
+      wrist_rows(M, A.ang + arm.wrist, free[3], Th, k);
+      k += 2;
+      continue;
+    }
+    for (int r = 0; r < rows; ++r, ++k) {
+      Th(k, 3) = zw[j].a[r].of(A); Th(k, 4) = zw[j].b[r].of(A); Th(k, 5) = zw[j].c[r].of(A);
+    }
+  }
+  return k;
+}
+
 // Stanford-type arm (R R P, a_1..3 = 0, alpha_1, alpha_2 = +-90, alpha_3 = 0). With sigma_i =
 // sin alpha_i, z_1 = (sigma_1 s1, -sigma_1 c1, 0) and z_2 = (sigma_2 s2 c1, sigma_2 s2 s1,
 // -sigma_1 sigma_2 c2), the wrist centre is o_c = o_1 + d_2 z_1 + D z_2 with D = d_3 + d_4
@@ -718,7 +846,9 @@ inline void kernel_end(const Model& M, const Flange& F, const double* T_0_end, d
 inline long dh_candidates(long kind, const Model& M, const double* T_0_end, const double* seed,
                           double* Q) {
   long n = M.n;
-  bool six = kind == UR || kind == SPHERICAL_WRIST || kind == RRP_SPHERICAL_WRIST;
+  bool six = kind == UR || kind == SPHERICAL_WRIST || kind == RRP_SPHERICAL_WRIST ||
+             kind == WRIST_1_2_INTERSECTING || kind == BASE_WRIST_5_6_INTERSECTING ||
+             kind == BASE_WRIST_4_5_PARALLEL;
   Flange F(M, six);
   double T[16];
   kernel_end(M, F, T_0_end, T);
@@ -735,9 +865,15 @@ inline long dh_candidates(long kind, const Model& M, const double* T_0_end, cons
       k = exact ? ur(M, T, t6, Th, F.last) : ur_general(M, T, t6, Th, F.last);
       break;
     }
-    case SPHERICAL_WRIST:
+    case SPHERICAL_WRIST: case BASE_WRIST_4_5_PARALLEL:
       k = spherical_wrist(M, T, seed[0] + param(M, 0, 4), seed[3] + param(M, 3, 4), Th);
       break;
+    case WRIST_1_2_INTERSECTING: case BASE_WRIST_5_6_INTERSECTING: {
+      double free[4];
+      for (int i = 0; i < 4; ++i) free[i] = seed[i] + param(M, i, 4);
+      k = shoulder_wrist(M, T, free, Th);
+      break;
+    }
     case RRP_SPHERICAL_WRIST: k = rrp_spherical_wrist(M, T, seed[3] + param(M, 3, 4), Th); break;
     default: return -1;
   }
@@ -752,19 +888,38 @@ inline long candidates(long kind, const Model& M, const double* T_0_end, const d
   // memset per target otherwise)
   if (n > family_joints(kind))
     for (long i = 0; i < MAX_SOLUTIONS * n; ++i) Q[i] = 0.0;
-  if (kind >= WRIST_2_3_PARALLEL) return geometric_candidates(kind, M, T_0_end, seed, Q, free, v);
+  bool table_form = kind == WRIST_1_2_INTERSECTING || kind == BASE_WRIST_4_5_PARALLEL ||
+                    kind == BASE_WRIST_5_6_INTERSECTING;
+  if (kind >= WRIST_2_3_PARALLEL && !(table_form && M.canon && free < 0))
+    return geometric_candidates(kind, M, T_0_end, seed, Q, free, v);
   if (free >= 0) return -1;
   if (!M.canon) return dh_candidates(kind, M, T_0_end, seed, Q);
   // the table rebuilt from the axes: its end frame (T_0_end in its frame 0, less its tool),
-  // its variables s_i q_i, the seed's too
+  // its variables s_i q_i, the seed's too. The base_wrist families' table is that of the chain
+  // read from the end (dh_kinematics.ik.canonical): its end frame is read from T_0_end^-1 and
+  // its joint i is -q_{n+1-i}.
+  bool reversed = kind == BASE_WRIST_4_5_PARALLEL || kind == BASE_WRIST_5_6_INTERSECTING;
   const double* s = canonical_signs(M);
-  double seed_c[MAX_AXES] = {}, B[16], T[16];
-  for (long i = 0; i < n; ++i) seed_c[i] = s[i] * seed[i];
-  affine_product(canonical_base_inverse(M), T_0_end, B);
+  double seed_c[MAX_AXES] = {}, B[16], T[16], inv[16];
+  for (long i = 0; i < n; ++i) seed_c[i] = s[i] * (reversed ? -seed[n - 1 - i] : seed[i]);
+  const double* end = T_0_end;
+  if (reversed) {
+    invert_transform(m4(T_0_end), w4(inv));
+    end = inv;
+  }
+  affine_product(canonical_base_inverse(M), end, B);
   affine_product(B, canonical_tool_inverse(M), T);
   long k = dh_candidates(kind, canonical_model(M), T, seed_c, Q);
-  for (long c = 0; c < k; ++c)
-    for (long i = 0; i < n; ++i) Q[c * n + i] *= s[i];
+  for (long c = 0; c < k; ++c) {
+    double* row = Q + c * n;
+    for (long i = 0; i < n; ++i) row[i] *= s[i];
+    if (reversed)
+      for (long i = 0, j = n - 1; i <= j; ++i, --j) {
+        double t = row[i];
+        row[i] = -row[j];
+        row[j] = -t;
+      }
+  }
   return k;
 }
 

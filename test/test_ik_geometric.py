@@ -17,8 +17,8 @@ import pytest
 from dh_kinematics import kinematics as kin
 from dh_kinematics.ik import _analytic_kernels as _ak
 from dh_kinematics.ik import solve_ik
-from dh_kinematics.ik.analytic import (_Geometric, closed_form_pack, explain, FAMILIES, family,
-                                       GEOMETRY_TOL, structure)
+from dh_kinematics.ik.analytic import (_Geometric, closed_form_pack, closed_form_table, explain,
+                                       FAMILIES, family, GEOMETRY_TOL, structure)
 from dh_kinematics.robot import Joint, Robot
 from dh_kinematics.robot_yaml import load_robot
 from dh_kinematics.urdf import robot_to_urdf
@@ -158,6 +158,53 @@ def cobra600():
                    (-math.pi, math.pi)], kinds=['revolute', 'revolute', 'prismatic', 'revolute'])
 
 
+def shoulder_arm():
+    """Axes 1 and 2 meeting at the shoulder, joint 3 revolute with a 0.5 m link, a spherical
+    wrist (hand-made: the Stanford arm's layout with joint 3 revolute).
+    """
+    return _robot('shoulder_arm', [(0, -HP, 0.4, 0), (0, HP, 0.15, 0), (0.5, HP, 0, 0),
+                                   (0, -HP, 0.4, 0), (0, HP, 0, 0), (0, 0, 0.1, 0)],
+                  [(-math.pi, math.pi)] * 6)
+
+
+def shoulder_slanted():
+    """shoulder_arm with axis 3 at 60 deg to axis 2, axis 4 at 75 deg to axis 3, offsets
+    a_2, d_3 and a wrist whose axes meet at 60 deg (hand-made): the general forms.
+    """
+    return _robot('shoulder_slanted', [(0, -HP, 0.4, 0), (0.1, 60 * DEG, 0.15, 0.2),
+                                       (0.5, -75 * DEG, 0.05, 0), (0, -60 * DEG, 0.4, 0),
+                                       (0, 60 * DEG, 0, 0), (0, 0, 0.1, 0)],
+                  [(-math.pi, math.pi)] * 6)
+
+
+def base_wrist_4_5():
+    """Axes 1, 2, 3 meeting (a spherical shoulder) and axes 4 || 5 (hand-made):
+    wrist_2_3_parallel read from the end.
+    """
+    return _robot('base_wrist_4_5', [(0, -HP, 0.4, 0), (0, HP, 0, 0), (0, -HP, 0.3, 0),
+                                     (0.5, 0, 0, 0), (0.4, HP, 0, 0), (0, 0, 0.1, 0)],
+                  [(-math.pi, math.pi)] * 6)
+
+
+def base_wrist_5_6():
+    """Axes 1, 2, 3 meeting and axes 5 and 6 meeting (hand-made): wrist_1_2_intersecting
+    read from the end.
+    """
+    return _robot('base_wrist_5_6', [(0, -HP, 0.4, 0), (0, HP, 0, 0), (0, -HP, 0.3, 0),
+                                     (0.3, HP, 0.2, 0), (0, -HP, 0.1, 0), (0, 0, 0.1, 0)],
+                  [(-math.pi, math.pi)] * 6)
+
+
+def base_wrist_slanted():
+    """base_wrist_5_6 with its shoulder axes meeting at 60 and 75 deg and axis 5 at 50 deg
+    to axis 4 (hand-made).
+    """
+    return _robot('base_wrist_slanted', [(0, -60 * DEG, 0.4, 0), (0, 75 * DEG, 0, 0.3),
+                                         (0, -HP, 0.3, 0), (0.3, 50 * DEG, 0.2, 0),
+                                         (0, -HP, 0.1, 0), (0, 0, 0.1, 0)],
+                  [(-math.pi, math.pi)] * 6)
+
+
 def modified(robot):
     """The same arm in Craig's convention (through our URDF export and import)."""
     return robot_from_urdf(robot_to_urdf(robot), convention='modified')
@@ -191,6 +238,12 @@ ARMS = [
     (cobra600, 'scara'),
     (kr5_modified, 'spherical_wrist'),          # rebuilt table
     (ur3_modified, 'ur'),                       # rebuilt table
+    # geometric families solved by a DH-table kernel on the rebuilt table (TableForm)
+    (shoulder_arm, 'wrist_1_2_intersecting'),
+    (shoulder_slanted, 'wrist_1_2_intersecting'),
+    (base_wrist_4_5, 'base_wrist_4_5_parallel'),   # the table of the chain read from the end
+    (base_wrist_5_6, 'base_wrist_5_6_intersecting'),
+    (base_wrist_slanted, 'base_wrist_5_6_intersecting'),
 ]
 
 
@@ -292,6 +345,81 @@ def test_the_dh_table_kernels_give_the_geometric_kernels_solutions(make, geo):
         for a in ours:
             assert _pose_error(r, a, T) < 1e-9
             assert min(_wrapped(r, a, b) for b in theirs) < 1e-8
+
+
+@pytest.mark.parametrize('make,reversed', [
+    (shoulder_arm, False), (shoulder_slanted, False), (lambda: modified(shoulder_slanted()), False),
+    (base_wrist_4_5, True), (base_wrist_5_6, True), (base_wrist_slanted, True),
+    (lambda: modified(base_wrist_slanted()), True)])
+def test_table_forms_give_the_geometric_kernels_solutions(make, reversed):
+    """A geometric family's arms solved by a DH-table kernel on their rebuilt table (or on
+    that of the chain read from the end): the same solution sets as the family's geometric
+    kernel on the robot's own axes, 300 poses.
+    """
+    r = make()
+    fam = family(structure(r))
+    canon = closed_form_table(r)
+    assert isinstance(fam.conditions, _Geometric) and fam.table is not None
+    assert canon is not None and canon.reversed == reversed and canon.deviation == 0.0
+    rng = np.random.default_rng(8)
+    for _ in range(300):
+        q = rng.uniform(-math.pi, math.pi, 6)
+        T = kin.end_pose(r, q)
+        ours = _ak.candidates(fam.code, closed_form_pack(r), T, q)
+        theirs = _ak.candidates(fam.code, r.kernel_pack, T, q)
+        assert len(ours) == len(theirs)
+        assert min(_wrapped(r, a, q) for a in ours) < 1e-7
+        for a in ours:
+            assert _pose_error(r, a, T) < 1e-9
+            assert min(_wrapped(r, a, b) for b in theirs) < 1e-8
+
+
+def _stretched(r, folded=False):
+    """q_3 with the wrist centre farthest from (or nearest to) the shoulder point.
+
+    In frame 2, that point is w = (a_2, d_2 sin alpha_2, d_2 cos alpha_2) from o_2 and the
+    centre is R_z(theta_3) v, v = (a_3, -d_4 sin alpha_3, d_3 + d_4 cos alpha_3) (eq. 3.10):
+    farthest where R_z(theta_3) v's part across z_2 lies along w's.
+    """
+    (a2, al2, d2), (a3, al3, d3), d4 = [(j.a, j.alpha, j.d) for j in r.joints[1:3]] + \
+        [r.joints[3].d]
+    t = math.atan2(d2 * math.sin(al2), a2) - math.atan2(-d4 * math.sin(al3), a3)
+    return t + (math.pi if folded else 0.0) - r.joints[2].theta
+
+
+# shoulder_arm (a_2 = 0, alpha_2 = 90 deg, d_3 = 0): the centre less the shoulder point is
+# R_z(q1) R_x(-90 deg) R_z(q2) q, q = (u_x, 0, 0.15 + u_y), u = R_z(q3) (0.5, -0.4, 0); its
+# stretched and folded arms put the centre on axis 2 (u_x = 0), and q_z = 0 with q2 = 90 deg
+# puts it on axis 1
+_OVER_AXIS_1 = math.asin(-0.15 / math.hypot(0.5, 0.4)) - math.atan2(-0.4, 0.5)
+
+
+@pytest.mark.parametrize('make,q', [
+    (shoulder_arm, [0.3, 0.5, 0.6, 0.4, 0.0, -0.2]),                  # wrist: q5 = 0
+    (shoulder_arm, [0.3, 0.5, 0.6, 0.4, math.pi, -0.2]),              # q5 = 180 deg
+    (shoulder_arm, [0.3, 0.5, 'stretched', 0.4, 0.7, -0.2]),          # also on axis 2
+    (shoulder_arm, [0.3, 0.5, 'folded', 0.4, 0.7, -0.2]),             # also on axis 2
+    (shoulder_arm, [0.3, HP, _OVER_AXIS_1, 0.4, 0.7, -0.2]),          # centre on axis 1
+    (shoulder_slanted, [0.3, 0.5, 0.6, 0.4, 0.0, -0.2]),              # general wrist, q5 = 0
+    (shoulder_slanted, [0.3, 0.5, 'stretched', 0.4, 0.7, -0.2]),
+    (shoulder_slanted, [0.3, 0.5, 'folded', 0.4, 0.7, -0.2]),
+])
+def test_the_shoulder_kernels_singular_configurations(make, q):
+    """Singular configurations of wrist_1_2_intersecting's DH-table kernel: every answer
+    passes FK, and so do the geometric kernel's.
+    """
+    r = make()
+    if isinstance(q[2], str):
+        q = q[:2] + [_stretched(r, q[2] == 'folded')] + q[3:]
+    T = kin.end_pose(r, q)
+    res = solve_ik(r, T, seed=np.asarray(q) + 0.05)
+    assert res.success and res.solver == 'analytic:wrist_1_2_intersecting', res.message
+    for s in res.solutions:
+        assert _pose_error(r, s, T) < 1e-9
+    assert _pose_error(r, res.q, T) < 1e-9
+    theirs = _ak.candidates(FAMILY_CODE['wrist_1_2_intersecting'], r.kernel_pack, T,
+                            np.asarray(q) + 0.05)
+    assert len(theirs) and all(_pose_error(r, s, T) < 1e-9 for s in theirs)
 
 
 @pytest.mark.parametrize('make,family,q', [

@@ -171,6 +171,25 @@ def _rrr_spherical_zyz_wrist(robot):
     return _rrr_spherical_wrist(robot, zyz=True)
 
 
+def _shoulder_wrist(robot, zyz=False):
+    """Axes 1 and 2 meeting (a_1 = 0, alpha_1 not 0 or 180 deg) and a spherical wrist.
+
+    The table form of ``wrist_1_2_intersecting`` (``native/ik_analytic.hpp``'s
+    ``shoulder_wrist``): links 2 and 3 with any offsets and twists; ``zyz``: its ZYZ wrist.
+    """
+    head = _n(robot, 6)
+    if not all(ok for _, ok, _ in head):
+        return head
+    js = robot.joints
+    return head + [_kinds(js, 'RRR'), _length(js, 0, 'a'), _twisted(js, 0)] + \
+        _wrist(js, any_twists=not zyz)
+
+
+def _shoulder_zyz_wrist(robot):
+    """Return the shoulder-point table form's conditions for its ZYZ wrist."""
+    return _shoulder_wrist(robot, zyz=True)
+
+
 def _rrp_spherical_wrist(robot):
     head = _n(robot, 6)
     if not all(ok for _, ok, _ in head):
@@ -364,6 +383,20 @@ def _det(ax):
 
 
 @dataclass(frozen=True)
+class TableForm:
+    """A geometric family's DH-table kernel, on the table rebuilt from the arm's axes.
+
+    ``conditions`` (and its ``fastest`` form's) are those the rebuilt table must meet; with
+    ``reversed``, the table of the chain read from the end (:mod:`.canonical`). The kernel is
+    the one ``native/ik_analytic.hpp``'s ``dh_candidates`` runs for the family's code.
+    """
+
+    conditions: Callable[[Robot], List[Tuple[str, bool, str]]]
+    fastest: Optional[Callable[[Robot], List[Tuple[str, bool, str]]]] = None
+    reversed: bool = False
+
+
+@dataclass(frozen=True)
 class Family:
     """One closed form: its name, its kernel's code in :mod:`._analytic_kernels`, its test.
 
@@ -376,6 +409,8 @@ class Family:
     conditions: Callable[[Robot], List[Tuple[str, bool, str]]]
     #: the conditions of the kernel's fastest form, tried on every table first (or None)
     fastest: Optional[Callable[[Robot], List[Tuple[str, bool, str]]]] = None
+    #: a geometric family's arms whose rebuilt table has this form take its DH-table kernel
+    table: Optional[TableForm] = None
 
     def recognize(self, robot: Robot, fastest: bool = False) -> bool:
         """Whether the family's closed form (with ``fastest``, its fastest form) applies."""
@@ -401,12 +436,16 @@ FAMILIES: Tuple[Family, ...] = (
     # geometric: from the axes at q = 0, for any convention, signs and offsets
     Family('wrist_2_3_parallel', _ak.WRIST_2_3_PARALLEL, _Geometric(6, 'RRRRRR', _wrist_2_3)),
     Family('wrist_1_2_intersecting', _ak.WRIST_1_2_INTERSECTING,
-           _Geometric(6, 'RR?RRR', _wrist_1_2)),
+           _Geometric(6, 'RR?RRR', _wrist_1_2),
+           table=TableForm(_shoulder_wrist, _shoulder_zyz_wrist)),
     Family('three_parallel', _ak.THREE_PARALLEL, _Geometric(6, 'RRRRRR', _three_parallel)),
+    # read from the end: wrist_2_3_parallel's and wrist_1_2_intersecting's arms
     Family('base_wrist_4_5_parallel', _ak.BASE_WRIST_4_5_PARALLEL,
-           _Geometric(6, 'RRRRRR', _base_wrist_4_5)),
+           _Geometric(6, 'RRRRRR', _base_wrist_4_5),
+           table=TableForm(_rrr_spherical_wrist, _rrr_spherical_zyz_wrist, reversed=True)),
     Family('base_wrist_5_6_intersecting', _ak.BASE_WRIST_5_6_INTERSECTING,
-           _Geometric(6, 'RRR?RR', _base_wrist_5_6)),
+           _Geometric(6, 'RRR?RR', _base_wrist_5_6),
+           table=TableForm(_shoulder_wrist, _shoulder_zyz_wrist, reversed=True)),
     # Pieper's general case last among the 6R wrists: its root search costs more
     Family('wrist_general', _ak.WRIST_GENERAL, _Geometric(6, 'RRRRRR', _wrist_general)),
     Family('scara', _ak.SCARA, _Geometric(4, 'RRPR', lambda ax: [_parallel(ax, 0, 1, 2, 3)])),
@@ -447,6 +486,7 @@ def _cached(cache, robot, compute):
 
 
 _cache, _axes_cache, _canonical_cache, _rounded_cache = {}, {}, {}, {}
+_reversed_cache, _reversed_rounded_cache = {}, {}
 
 
 def structure(robot: Robot) -> Optional[str]:
@@ -476,18 +516,34 @@ def closed_form_table(robot: Robot):
     return None if route is None else route[2]
 
 
-def rebuilt_table(robot: Robot):
-    """Return the standard DH table rebuilt from a 6R arm's axes (:mod:`.canonical`), or None."""
+def rebuilt_table(robot: Robot, reversed: bool = False):
+    """Return the standard DH table rebuilt from a 6R arm's axes (:mod:`.canonical`), or None.
+
+    With ``reversed``: that of the chain read from the end.
+    """
     from .canonical import canonical_table
+
+    def canonical_table_reversed(r):
+        return canonical_table(r, reversed=True)
+    if reversed:
+        return _cached(_reversed_cache, robot, canonical_table_reversed)
     return _cached(_canonical_cache, robot, canonical_table)
 
 
-def rounded_table(robot: Robot):
-    """Return the rebuilt table rounded to the families' pattern (:mod:`.canonical`), or None."""
+def rounded_table(robot: Robot, reversed: bool = False):
+    """Return the rebuilt table rounded to the families' pattern (:mod:`.canonical`), or None.
+
+    With ``reversed``: that of the chain read from the end.
+    """
     from .canonical import canonical_table
 
     def canonical_table_rounded(r):
         return canonical_table(r, snap=True)
+
+    def canonical_table_reversed_rounded(r):
+        return canonical_table(r, snap=True, reversed=True)
+    if reversed:
+        return _cached(_reversed_rounded_cache, robot, canonical_table_reversed_rounded)
     return _cached(_rounded_cache, robot, canonical_table_rounded)
 
 
@@ -534,6 +590,23 @@ def _rebuilt_for(f, robot, fastest=False):
     return None
 
 
+def _table_form_for(f, robot):
+    """Return the rebuilt table a geometric family f's DH-table kernel solves, or None.
+
+    Its fastest form on the exact then the rounded table, then its other forms.
+    """
+    form = f.table
+    if form is None or not f.recognize(robot):
+        return None
+    tables = (rebuilt_table(robot, form.reversed), rounded_table(robot, form.reversed))
+    for test in (form.fastest, form.conditions):
+        for canon in tables:
+            if test is not None and canon is not None and \
+                    all(ok for _, ok, _ in test(canon.robot)):
+                return canon
+    return None
+
+
 def _applies_rebuilt(f, robot):
     """Whether DH-table family f applies to a table rebuilt from the robot's axes."""
     return _rebuilt_for(f, robot) is not None
@@ -561,6 +634,9 @@ def _closed_form_route(robot):
             if fastest and f.fastest is None:
                 continue
             if f.recognize(robot, fastest):
+                canon = None if fastest else _table_form_for(f, robot)
+                if canon is not None:
+                    return f.name, ik_pack(robot, canon), canon
                 return f.name, robot.kernel_pack, None
             canon = _rebuilt_for(f, robot, fastest)
             if canon is not None:

@@ -12,6 +12,12 @@ families' pattern (z_i along z_{i-1} where the axes are parallel, x_5 giving alp
 variable is -q_i (``signs``). Frame 6 keeps z_5 and x_5; the rest of the end frame is the
 tool.
 
+The chain read from the end can be rebuilt the same way (``reversed``): with M the end frame
+at q = 0, M T_0_end^-1 = g_6(-q_6) ... g_1(-q_1) is a chain on axes 6..1 whose end frame at
+q = 0 is the identity. An arm whose first three axes meet (the ``base_wrist`` families) is
+then a wrist-at-the-end arm, solved by the same kernels on T_0_end^-1, its joint i being
+-q_{7-i}.
+
 The rebuilt table is kept only if its FK reproduces the robot's end frame (1e-12 m / rad on
 random configurations). The kernels solve it and map the joints back (q_i = s_i
 (theta_i - theta offset_i)); every answer is still checked with the robot's own FK.
@@ -49,7 +55,8 @@ class Canonical:
     """The standard DH model of an arm's axes and the direction s_i (+-1) of each joint in it.
 
     ``T_base``: its frame 0 in the robot's base frame (the identity where the base's z lies
-    along axis 1 through its origin): T_0_end = T_base FK(s q).
+    along axis 1 through its origin): T_0_end = T_base FK(s q). With ``reversed``, the table
+    of the chain read from the end: T_0_end^-1 = T_base FK(s q'), q'_i = -q_{n+1-i}.
     """
 
     robot: Robot
@@ -57,6 +64,7 @@ class Canonical:
     T_base: np.ndarray
     #: the largest difference of its FK from the robot's found (m / rad); 0.0 unless snapped
     deviation: float = 0.0
+    reversed: bool = False
 
 
 def _unit(v):
@@ -122,19 +130,28 @@ def _rounded(x, unit):
     return k * unit if abs(x - k * unit) < SNAP_TOL else x
 
 
-def canonical_table(robot: Robot, snap: bool = False) -> Optional[Canonical]:
+def canonical_table(robot: Robot, snap: bool = False,
+                    reversed: bool = False) -> Optional[Canonical]:
     """Return the standard DH table rebuilt from a 6R arm's axes, or None.
 
     None for other arms, or where the rebuilt table's FK misses the robot's (then the
-    geometric kernels serve it). With ``snap``: the table rounded to the families' pattern
-    (module docstring).
+    geometric kernels serve it). With ``snap``: the table rounded to the families' pattern;
+    with ``reversed``: the table of the chain read from the end (module docstring).
     """
     from ..kinematics import end_pose
     from .analytic import axes_at_zero
     if robot.n != 6 or robot.is_prismatic.any():
         return None
     ax = axes_at_zero(robot)
-    signs, frames = _frames(ax.h, ax.r, SNAP_TOL if snap else _TOL)
+    M = end_pose(robot, np.zeros(6))
+    if reversed:
+        h, r, E = ax.h[::-1], ax.r[::-1], np.eye(4)
+
+        def target(Q):                                     # M T_0_end^-1 at q = -q'[::-1]
+            return M @ _inverses(end_pose(robot, -Q[:, ::-1]))
+    else:
+        h, r, E, target = ax.h, ax.r, M, lambda Q: end_pose(robot, Q)
+    signs, frames = _frames(h, r, SNAP_TOL if snap else _TOL)
     rows = _rows(frames)
     if snap:
         rows = [(_rounded(a, 1.0), _rounded(alpha, _HP), _rounded(d, 1.0), theta)
@@ -143,7 +160,6 @@ def canonical_table(robot: Robot, snap: bool = False) -> Optional[Canonical]:
     B = np.eye(4)
     B[:3, 0], B[:3, 1], B[:3, 2], B[:3, 3] = x0, np.cross(z0, x0), z0, o0
     z5, x5, o5 = frames[-1]
-    E = end_pose(robot, np.zeros(6))
     d6 = float(np.dot(E[:3, 3] - o5, z5))
     rows.append((0.0, 0.0, d6, 0.0))
     F6 = np.eye(4)
@@ -161,10 +177,11 @@ def canonical_table(robot: Robot, snap: bool = False) -> Optional[Canonical]:
         return None
     rng = np.random.default_rng(0)
     Q = rng.uniform(-math.pi, math.pi, (16, 6))
-    deviation = float(np.abs(B @ end_pose(canon, Q * signs) - end_pose(robot, Q)).max())
+    deviation = float(np.abs(B @ end_pose(canon, Q * signs) - target(Q)).max())
     if deviation > (SNAP_DEVIATION if snap else 1e-12) * max(1.0, robot.reach):
         return None
-    return Canonical(canon, signs, B, deviation if snap else 0.0)
+    return Canonical(canon, signs, _inverse(M) @ B if reversed else B,
+                     deviation if snap else 0.0, reversed)
 
 
 def ik_pack(robot: Robot, canon: Canonical) -> np.ndarray:
@@ -179,6 +196,15 @@ def ik_pack(robot: Robot, canon: Canonical) -> np.ndarray:
     return np.concatenate([robot.kernel_pack, c.kernel_pack[:_kernels.ROW_SIZE * robot.n],
                            _inverse(canon.T_base).ravel(), _inverse(tool).ravel(),
                            canon.signs])
+
+
+def _inverses(T):
+    """Return the inverses of rigid transforms T (..., 4, 4)."""
+    inv = np.zeros_like(T)
+    Rt = np.swapaxes(T[..., :3, :3], -1, -2)
+    inv[..., :3, :3], inv[..., 3, 3] = Rt, 1.0
+    inv[..., :3, 3] = -np.einsum('...ij,...j->...i', Rt, T[..., :3, 3])
+    return inv
 
 
 def _inverse(T):
