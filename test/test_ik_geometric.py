@@ -348,7 +348,8 @@ def test_the_dh_table_kernels_give_the_geometric_kernels_solutions(make, geo):
 
 
 @pytest.mark.parametrize('make,reversed', [
-    (shoulder_arm, False), (shoulder_slanted, False), (lambda: modified(shoulder_slanted()), False),
+    (shoulder_arm, False), (shoulder_slanted, False),
+    (lambda: modified(shoulder_slanted()), False),
     (base_wrist_4_5, True), (base_wrist_5_6, True), (base_wrist_slanted, True),
     (lambda: modified(base_wrist_slanted()), True)])
 def test_table_forms_give_the_geometric_kernels_solutions(make, reversed):
