@@ -582,24 +582,51 @@ DHK_INLINE void turn_back_x(double c, double s, double* R) {
 // cos alpha_1 q_z = P_z, gives theta_2 (both); then theta_1 turns (n_x, n_y), n = R_{x,alpha1}
 // R_{z,theta2} q, onto (P_x, P_y). The wrist as spherical_wrist's, on R_6^3 = R_3^0^T R_6^0
 // formed link by link. Free angles: theta_1 with the centre on axis 1, theta_2 on axis 2.
+// Its constants of links 2..4, kept per thread for the last table: v, theta_3's equation
+// (K_0, 1 / |(K_c, K_s)|; 0 where the centre or the shoulder point lies on axis 3) and the
+// angle of (K_c, K_s) with its (cos, sin).
+struct ShoulderLinks {
+  double key[9] = {NAN};
+  double vx, vy, vz, K0, inv_R, phi, cphi, sphi;
+};
+
+inline const ShoulderLinks& shoulder_links(const Model& M) {
+  thread_local ShoulderLinks k;
+  double key[9] = {param(M, 1, 0), param(M, 1, 1), param(M, 1, 2), param(M, 1, 3),
+                   param(M, 2, 0), param(M, 2, 1), param(M, 2, 2), param(M, 2, 3),
+                   param(M, 3, 3)};
+  if (std::equal(key, key + 9, k.key)) return k;
+  std::copy(key, key + 9, k.key);
+  double a2 = key[0], c2a = key[1], s2a = key[2], d2 = key[3];
+  double a3 = key[4], c3a = key[5], s3a = key[6], d3 = key[7], d4 = key[8];
+  k.vx = a3;
+  k.vy = -s3a * d4;
+  k.vz = d3 + c3a * d4;
+  double wx = a2, wy = s2a * d2, wz = c2a * d2;
+  double Kc = 2.0 * (wx * k.vx + wy * k.vy), Ks = 2.0 * (wy * k.vx - wx * k.vy);
+  k.K0 = a2 * a2 + d2 * d2 + k.vx * k.vx + k.vy * k.vy + k.vz * k.vz + 2.0 * wz * k.vz;
+  double R = trig::norm2(Kc, Ks);
+  k.inv_R = R < 1e-12 ? 0.0 : 1.0 / R;
+  k.cphi = R > 0 ? Kc / R : 1.0;
+  k.sphi = R > 0 ? Ks / R : 0.0;
+  k.phi = trig::atan2(Ks, Kc);
+  return k;
+}
+
 inline long shoulder_wrist(const Model& M, const double* T, const double* free, Table Th) {
   double d1 = param(M, 0, 3), c1a = param(M, 0, 1), s1a = param(M, 0, 2);
   double a2 = param(M, 1, 0), c2a = param(M, 1, 1), s2a = param(M, 1, 2), d2 = param(M, 1, 3);
-  double a3 = param(M, 2, 0), c3a = param(M, 2, 1), s3a = param(M, 2, 2), d3 = param(M, 2, 3);
-  double d4 = param(M, 3, 3), d6 = param(M, 5, 3);
+  double c3a = param(M, 2, 1), s3a = param(M, 2, 2), d6 = param(M, 5, 3);
+  const ShoulderLinks& K = shoulder_links(M);
   double px = T[3] - d6 * T[2], py = T[7] - d6 * T[6], pz = T[11] - d6 * T[10] - d1;
-  double vx = a3, vy = -s3a * d4, vz = d3 + c3a * d4;
-  double wx = a2, wy = s2a * d2, wz = c2a * d2;
-  double Kc = 2.0 * (wx * vx + wy * vy), Ks = 2.0 * (wy * vx - wx * vy);
-  double K0 = a2 * a2 + d2 * d2 + vx * vx + vy * vy + vz * vz + 2.0 * wz * vz;
-  double R3 = trig::norm2(Kc, Ks);
-  if (R3 < 1e-12) return 0;                 // the wrist centre or the shoulder on axis 3
-  double c = (px * px + py * py + pz * pz - K0) / R3;
+  double vx = K.vx, vy = K.vy, vz = K.vz;
+  if (K.inv_R == 0.0) return 0;             // the wrist centre or the shoulder on axis 3
+  double c = (px * px + py * py + pz * pz - K.K0) * K.inv_R;
   if (!cosine(c)) return 0;
   Atan2Queue A;
   Lazy t3[2];
   CS c3[2];
-  int n3 = pair_defer(Ks, Kc, c, A, t3, c3);
+  int n3 = pair_about(known(K.phi), K.cphi, K.sphi, c, A, t3, c3);
   bool general = !(param(M, 3, 1) == 0.0 && param(M, 4, 1) == 0.0 &&
                    param(M, 4, 2) == -param(M, 3, 2));
   const DhWrist* gw = general ? &dh_wrist(M) : nullptr;
@@ -609,7 +636,8 @@ inline long shoulder_wrist(const Model& M, const double* T, const double* free, 
   } arms[4];
   ZyzRows zw[4];
   int m = 0;
-  bool on_axis1 = px * px + py * py < EPS * EPS;
+  double r2 = px * px + py * py, inv_r2 = 1.0 / r2;
+  bool on_axis1 = r2 < EPS * EPS, far_from_axis1 = r2 > 1e-4 * (r2 + pz * pz);
   for (int b = 0; b < n3; ++b) {
     CS f = c3[b];
     double ux = f.c * vx - f.s * vy, uy = f.s * vx + f.c * vy;
@@ -624,9 +652,9 @@ inline long shoulder_wrist(const Model& M, const double* T, const double* free, 
       c2[0] = cs_of(free[1]);
       n2 = 1;
     } else {
-      double c = e / std::sqrt(rho2);
+      double rho = std::sqrt(rho2), c = e / rho;
       if (!cosine(c)) continue;
-      n2 = pair_defer(qx, qy, c, A, t2, c2);
+      n2 = pair_defer_r(qx, qy, rho, c, A, t2, c2);
     }
     for (int a = 0; a < n2; ++a) {
       CS g = c2[a];
@@ -637,7 +665,12 @@ inline long shoulder_wrist(const Model& M, const double* T, const double* free, 
         arm.t[0] = known(free[0]);
         h = cs_of(free[0]);
       } else {
-        double y = nx * py - ny * px, x = nx * px + ny * py, inv = 1.0 / trig::norm2(x, y);
+        // |(x, y)| = |n_xy| r, |n_xy| = r but for n's rounding (about 1e-16 |q|): 1 / r^2
+        // and a Newton step for 1 / |n_xy| (1 / r off by that) unless that rounding is a
+        // sizeable part of r (the centre near axis 1, its theta_1 ill-conditioned)
+        double y = nx * py - ny * px, x = nx * px + ny * py;
+        double inv = far_from_axis1 ? inv_r2 * (1.5 - 0.5 * (nx * nx + ny * ny) * inv_r2)
+                                    : 1.0 / trig::norm2(x, y);
         arm.t[0] = lazy(A.add(y, x));
         h = {x * inv, y * inv};
       }

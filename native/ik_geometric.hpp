@@ -358,17 +358,28 @@ inline bool cosine(double& c) {
 }
 
 // Both angles phi +- acos(c) into t, phi = atan2(y, x), with their (cos, sin) (one when they
-// coincide); returns their number.
-inline int pair_defer(double y, double x, double c, Atan2Queue& A, Lazy t[2], CS cs[2]) {
-  double sa = std::sqrt((1 - c) * (1 + c)), r = std::sqrt(x * x + y * y), inv = 1.0 / r;
-  double cp = r > 0 ? x * inv : 1.0, sp = r > 0 ? y * inv : 0.0;
-  long phi = A.add(y, x), a = A.add(sa, c);           // acos c = atan2(sin, c)
-  t[0] = lazy(phi, a, 1.0, 1.0);
+// coincide); returns their number. (pair_defer_r: with r = |(x, y)| known; pair_about: with
+// phi known, its (cos, sin) cp, sp.)
+inline int pair_about(Lazy phi, double cp, double sp, double c, Atan2Queue& A, Lazy t[2],
+                      CS cs[2]) {
+  double sa = std::sqrt((1 - c) * (1 + c));
+  long a = A.add(sa, c);                              // acos c = atan2(sin, c)
+  t[0] = lazy(phi.i, a, 1.0, 1.0, phi.offset);
   cs[0] = {cp * c - sp * sa, sp * c + cp * sa};
   if (c == 1.0) return 1;                             // acos c = 0
-  t[1] = lazy(phi, a, 1.0, -1.0);
+  t[1] = lazy(phi.i, a, 1.0, -1.0, phi.offset);
   cs[1] = {cp * c + sp * sa, sp * c - cp * sa};
   return 2;
+}
+
+inline int pair_defer_r(double y, double x, double r, double c, Atan2Queue& A, Lazy t[2],
+                        CS cs[2]) {
+  double inv = 1.0 / r, cp = r > 0 ? x * inv : 1.0, sp = r > 0 ? y * inv : 0.0;
+  return pair_about(lazy(A.add(y, x)), cp, sp, c, A, t, cs);
+}
+
+inline int pair_defer(double y, double x, double c, Atan2Queue& A, Lazy t[2], CS cs[2]) {
+  return pair_defer_r(y, x, std::sqrt(x * x + y * y), c, A, t, cs);
 }
 
 // The angles of a deferred pair into t.
