@@ -427,6 +427,7 @@ struct DhWrist {
   double key[4] = {NAN, NAN, NAN, NAN};                 // cos, sin of alpha_4, alpha_5
   Chain axes;
   Vec x_r;
+  double c45, inv_s45;                                  // cos a4 cos a5, 1 / (sin a4 sin a5)
 };
 
 inline const DhWrist& dh_wrist(const Model& M) {
@@ -443,8 +444,39 @@ inline const DhWrist& dh_wrist(const Model& M) {
   const Vec& x = C.wb[0];                                 // R_x(-alpha5) R_x(-alpha4) x
   Vec y = {x[0], c4 * x[1] + s4 * x[2], -s4 * x[1] + c4 * x[2]};
   w.x_r = {y[0], c5 * y[1] + s5 * y[2], -s5 * y[1] + c5 * y[2]};
+  w.c45 = c4 * c5;
+  w.inv_s45 = 1.0 / (s4 * s5);
   w.key[0] = c4; w.key[1] = s4; w.key[2] = c5; w.key[3] = s5;
   return w;
+}
+
+// The general wrist away from its singular directions (|(r13, r23)|^2 > 0.1): from R_6^3's
+// third column and row alone, as Spong's ZYZ angles (eq. 2.27-2.38) are. R_6^3 e_3 =
+// R_z(theta4) a and e_3^T R_6^3 = b^T R_z(theta6) with a = R_x(a4) R_z(theta5) R_x(a5) e_3 =
+// (s5 S, -c4 s5 C - s4 c5, c4 c5 - s4 s5 C) and b = (s4 S, s4 c5 C + c4 s5, a_z) (C, S: cos,
+// sin theta5), so r33 gives C (both signs of S), and theta4 = atan2(r23, r13) - atan2(a_y,
+// a_x), theta6 = atan2(b_y, b_x) - atan2(r32, r31); S -> -S mirrors a_x and b_x, so both
+// solutions take the same five atan2s. False where the wrist is near singular, for
+// general_wrist_defer, whose theta6 takes up theta4's error there.
+inline bool dh_general_wrist_far(const DhWrist& w, const double* R, Atan2Queue& A,
+                                 ZyzRows& z) {
+  double su2 = R[2] * R[2] + R[5] * R[5];
+  if (!(su2 > 1e-1)) return false;
+  double c4 = w.key[0], s4 = w.key[1], c5 = w.key[2], s5 = w.key[3];
+  double C = (w.c45 - R[8]) * w.inv_s45;
+  z.m = 0;
+  if (!cosine(C)) return true;                          // out of the wrist's reach
+  double S = std::sqrt((1.0 - C) * (1.0 + C));
+  long t5 = A.add(S, C), p4 = A.add(R[5], R[2]), x4 = A.add(-c4 * s5 * C - s4 * c5, s5 * S);
+  long p6 = A.add(R[7], R[6]), x6 = A.add(s4 * c5 * C + c4 * s5, s4 * S);
+  z.a[0] = lazy(p4, x4, 1.0, -1.0);                    // S > 0
+  z.b[0] = lazy(t5);
+  z.c[0] = lazy(x6, p6, 1.0, -1.0);
+  z.a[1] = lazy(p4, x4, 1.0, 1.0, -M_PI);              // -S: atan2(y, -x) = pi - atan2(y, x)
+  z.b[1] = lazy(t5, -1, -1.0);
+  z.c[1] = lazy(x6, p6, -1.0, -1.0, M_PI);
+  z.m = S > 0.0 ? 2 : 1;
+  return true;
 }
 
 // general_wrist_defer's L of R_6^3 (3 x 3, full).
@@ -524,8 +556,10 @@ inline long spherical_wrist(const Model& M, const double* T, double theta1_free,
       elbow_wrist_rotation(c2, c3, M.row(2), W, R36, general);
       if (general) {
         double L[9];
-        dh_wrist_matrix(*gw, R36, L);
-        general_wrist_defer(gw->axes, L, theta4_free, Aw, zw[2 * a + i]);
+        if (!dh_general_wrist_far(*gw, R36, Aw, zw[2 * a + i])) {
+          dh_wrist_matrix(*gw, R36, L);
+          general_wrist_defer(gw->axes, L, theta4_free, Aw, zw[2 * a + i]);
+        }
       } else {
         zyz_args(R36, Y + 8 + 3 * (2 * a + i), X + 8 + 3 * (2 * a + i));
       }
@@ -685,8 +719,10 @@ inline long shoulder_wrist(const Model& M, const double* T, const double* free, 
       turn_back_x(c3a, s3a, R);                 // R_6^3
       if (general) {
         double L[9];
-        dh_wrist_matrix(*gw, R, L);
-        general_wrist_defer(gw->axes, L, free[3], A, zw[m]);
+        if (!dh_general_wrist_far(*gw, R, A, zw[m])) {
+          dh_wrist_matrix(*gw, R, L);
+          general_wrist_defer(gw->axes, L, free[3], A, zw[m]);
+        }
       } else {
         double Y[3], X[3];
         zyz_args(R, Y, X);

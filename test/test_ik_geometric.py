@@ -477,6 +477,24 @@ def test_the_geometric_wrist_keeps_its_digits_near_its_singularity(make, q5):
     assert abs(wrap(near[3] + near[5] - q[3] - q[5])) < 1e-12
 
 
+@pytest.mark.parametrize('make', [kr5_slanted_wrist, shoulder_slanted])
+@pytest.mark.parametrize('q5', [1e-11, 1e-9, 1e-5, 0.3, 0.36, 0.45, 1.2, 2.5])
+def test_the_dh_kernels_general_wrist_keeps_its_digits(make, q5):
+    """The DH-table kernels' 60 deg wrist: from R_6^3's third column and row where
+    |(r13, r23)|^2 > 0.1 (here from q_5 = 0.4 on), else the geometric kernel's form, which keeps
+    the pose near the singularity. Every candidate within 1e-13 of the target, the generating
+    joints among them (where q_5 is not near 0, where only q_4 + q_6 is fixed).
+    """
+    r = make()
+    q = np.array([0.3, -0.5, 0.8, 0.4, q5, -0.2])
+    T = kin.end_pose(r, q)
+    sols = _ak.candidates(family(structure(r)).code, closed_form_pack(r), T, q + 0.05)
+    assert len(sols) >= 4
+    assert max(_pose_error(r, s, T) for s in sols) < 1e-13
+    if q5 > 0.1:
+        assert min(_wrapped(r, s, q) for s in sols) < 1e-12
+
+
 def ur3_offset_wrist():
     """UR3 with axes 4 and 5 3 cm apart and alpha_5 = +90 deg (hand-made): ur's general
     form, axis 6 along the parallel axes at q_5 = 0.
