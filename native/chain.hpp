@@ -170,23 +170,6 @@ inline void fk_into(const double* q, const Model& M, double* frames) {
   if (M.has_tool) affine_product(frames + 16 * M.n, M.T_tool, frames + 16 * (M.n + 1));
 }
 
-// fk_into for q, given frames already holding the FK of `last` (valid: how many of its
-// joints they cover, 0 for none): frames from the first joint where q differs from last are
-// recomputed, so the result is bit for bit fk_into's. Updates last and valid. Closed-form
-// solutions share their first joints in pairs (the two wrist branches of one arm solution).
-inline void fk_from_prefix(const double* q, const Model& M, double* frames,
-                           double* last, long& valid) {
-  long j = 0;
-  while (j < valid && std::memcmp(q + j, last + j, sizeof(double)) == 0) ++j;
-  if (j == 0) for (int k = 0; k < 16; ++k) frames[k] = (k % 5 == 0) ? 1.0 : 0.0;
-  for (long i = j; i < M.n; ++i) {
-    link_product(frames + 16 * i, q[i], M.row(i), M.modified, frames + 16 * (i + 1));
-    last[i] = q[i];
-  }
-  valid = M.n;
-  if (M.has_tool) affine_product(frames + 16 * M.n, M.T_tool, frames + 16 * (M.n + 1));
-}
-
 // Geometric Jacobian J (6, n) at the origin of the last frame, from all frames. Column i:
 // (z x (o_e - o), z) for a revolute joint and (z, 0) for a prismatic one, z and o the joint's
 // axis and a point on it: z_{i-1}, o_{i-1} (frame i - 1) under the standard convention (Spong

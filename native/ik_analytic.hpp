@@ -995,7 +995,8 @@ inline long candidates(long kind, const Model& M, const double* T_0_end, const d
 // Every distinct closed-form solution meeting the tolerances, best first, into out (k, n),
 // ep, eo, inside (k each; room for MAX_SOLUTIONS). Each revolute joint is shifted by 2 pi into
 // the limits nearest the seed (or, when no shift fits, just nearest the seed), then checked
-// with FK. Order: distance to the seed, or the normalized margin to the nearest limit (largest
+// with FK (fk_check_end: the batch's check, so both report the same errors). Order: distance
+// to the seed, or the normalized margin to the nearest limit (largest
 // first) when farthest_from_limits. Returns the number of solutions, or -1 (unknown code).
 // The answer among m ordered solutions: the first within the limits, else the first (m > 0).
 inline long answer_of(const bool* inside, long m) {
@@ -1012,20 +1013,19 @@ inline long solutions(long kind, const Model& M, const double* T_0_end, const do
                       double* eo, bool* inside, long free = -1, double v = 0.0,
                       bool answer_only = false) {
   long n = M.n;                          // <= MAX_AXES - 1 (family_joints, plus one held)
-  double Q[MAX_SOLUTIONS * MAX_AXES], last[MAX_AXES];
-  long k = candidates(kind, M, T_0_end, seed, Q, free, v), valid = 0;
+  double Q[MAX_SOLUTIONS * MAX_AXES];
+  long k = candidates(kind, M, T_0_end, seed, Q, free, v);
   if (k < 0) return -1;
-  Scratch s(M);
-  double* q = s.q;
+  bool shifted[MAX_SOLUTIONS];
+  shift_rows_into_limits(Q, k, seed, lo, hi, M, shifted);
   double score[MAX_SOLUTIONS], rs[MAX_SOLUTIONS], rc[MAX_SOLUTIONS];   // rotation (sin, cos)
   long m = 0;
   for (long c = 0; c < k; ++c) {
-    const double* Qc = Q + c * n;
-    for (long i = 0; i < n; ++i) q[i] = Qc[i];
-    bool ins = shift_into_limits(q, seed, lo, hi, M);
-    double e_p, e_s, e_c;
-    fk_from_prefix(q, M, s.frames, last, valid);
-    error_parts(s.frames + 16 * (M.frames() - 1), T_0_end, e_p, e_s, e_c);
+    const double* q = Q + c * n;
+    bool ins = shifted[c];
+    double e_p, e_s, e_c, E[16];
+    fk_check_end(q, M, E);                        // the batch's check (best_solution)
+    error_parts(E, T_0_end, e_p, e_s, e_c);
     if (!(e_p <= tol_p && (position_only || within_angle(e_s, e_c, tol_o)))) continue;
     bool dup = false;                             // within 1e-9 of one kept (singular)
     for (long t = 0; t < m && !dup; ++t) {
