@@ -996,8 +996,8 @@ inline long candidates(long kind, const Model& M, const double* T_0_end, const d
 // ep, eo, inside (k each; room for MAX_SOLUTIONS). Each revolute joint is shifted by 2 pi into
 // the limits nearest the seed (or, when no shift fits, just nearest the seed), then checked
 // with FK (fk_check_end: the batch's check, so both report the same errors). Order: distance
-// to the seed, or the normalized margin to the nearest limit (largest
-// first) when farthest_from_limits. Returns the number of solutions, or -1 (unknown code).
+// to the seed, or the normalized margin to the nearest limit (largest first) when
+// farthest_from_limits. Returns the number of solutions, or -1 (unknown code).
 // The answer among m ordered solutions: the first within the limits, else the first (m > 0).
 inline long answer_of(const bool* inside, long m) {
   long i = 0;
