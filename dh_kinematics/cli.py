@@ -127,6 +127,9 @@ def cmd_check(args):
         canon, via = closed_form_table(robot), ''
         if canon is not None:
             via = '; on the standard DH table rebuilt from its axes'
+            if canon.reversed:
+                via = ('; on the standard DH table of its chain read from the end (joints 6..1), '
+                       'rebuilt from its axes')
             if canon.deviation > 0.0:
                 via += (f" and rounded to the family's: its FK within {canon.deviation:.2g} "
                         "m / rad of the robot's, as its answers are of their targets")

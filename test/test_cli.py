@@ -64,6 +64,22 @@ def test_check_says_when_the_closed_form_reads_the_rebuilt_table(capsys, tmp_pat
         f"{dev:.2g} m / rad of the robot's, as its answers are of their targets)" in out
 
 
+def test_check_says_when_a_geometric_family_reads_a_table(capsys, tmp_path):
+    """Axes 1, 2, 3 meeting: base_wrist_5_6_intersecting, solved on the table of the chain
+    read from the end; axes 1 and 2 meeting: wrist_1_2_intersecting on the rebuilt table."""
+    from dh_kinematics.robot_yaml import robot_to_yaml_string
+    from test_ik_geometric import base_wrist_5_6, shoulder_arm
+    for make, text in [(base_wrist_5_6, 'base_wrist_5_6_intersecting (closed form, all '
+                        'solutions; on the standard DH table of its chain read from the end '
+                        '(joints 6..1), rebuilt from its axes)'),
+                       (shoulder_arm, 'wrist_1_2_intersecting (closed form, all solutions; on '
+                        'the standard DH table rebuilt from its axes)')]:
+        path = tmp_path / 'arm.yaml'
+        path.write_text(robot_to_yaml_string(make()))
+        code, out, _ = run(capsys, 'check', str(path))
+        assert code == 0 and 'analytic IK: ' + text in out, out
+
+
 def test_check_invalid_file_exit_1(capsys, tmp_path):
     bad = tmp_path / 'bad.yaml'
     bad.write_text('robot: {name: x, convention: standard, units: {length: m, angle: rad}}\n'

@@ -4,8 +4,9 @@ import math
 
 import numpy as np
 import pytest
-from test_ik_geometric import (FAMILY_CODE, kr5_elbow_reversed, kr5_flipped_wrist,
-                               kr5_modified, ur3_mirrored, ur3_modified)
+from test_ik_geometric import (base_wrist_4_5, base_wrist_5_6, base_wrist_slanted, FAMILY_CODE,
+                               kr5_elbow_reversed, kr5_flipped_wrist, kr5_modified,
+                               ur3_mirrored, ur3_modified)
 
 from dh_kinematics import kinematics as kin
 from dh_kinematics.ik import _analytic_kernels as _ak
@@ -40,6 +41,22 @@ def test_the_rebuilt_table_has_the_robots_fk(make):
     assert np.abs(got - kin.end_pose(r, Q)).max() < 1e-12
     # frame 0 is the base itself where the base's z lies along axis 1 through its origin
     assert np.array_equal(c.T_base, np.eye(4)) == (make is not kr5_tilted)
+
+
+@pytest.mark.parametrize('make', [base_wrist_4_5, base_wrist_5_6, base_wrist_slanted,
+                                  lambda: load_robot('puma560'), kr5_tilted])
+def test_the_table_read_from_the_end_has_the_inverse_fk(make):
+    """The chain read from the end (reversed): T_base FK(s q') of its table is the robot's
+    T_0_end^-1 at q = -q' reversed (200 configurations); the robot's own table is not changed.
+    """
+    r = make()
+    c = rebuilt_table(r, reversed=True)
+    assert c is not None and c.reversed and not c.robot.modified
+    Q = np.random.default_rng(12).uniform(-math.pi, math.pi, (200, 6))
+    got = c.T_base @ kin.end_pose(c.robot, Q * c.signs)
+    want = np.linalg.inv(kin.end_pose(r, -Q[:, ::-1]))
+    assert np.abs(got - want).max() < 1e-12
+    assert rebuilt_table(r) is None or not rebuilt_table(r).reversed
 
 
 def test_a_reversed_axis_is_a_negative_sign_and_answers_in_the_robots_joints():
