@@ -576,18 +576,27 @@ def _free_structure(robot):
     return None
 
 
+def _fitting(robot, test, reversed=False):
+    """Return the robot's rebuilt table that meets ``test`` (conditions), or None.
+
+    The exact one, else the one rounded to the families' pattern (an arm within round-off
+    of it); with ``reversed``, those of the chain read from the end.
+    """
+    for canon in (rebuilt_table(robot, reversed), rounded_table(robot, reversed)):
+        if canon is not None and all(ok for _, ok, _ in test(canon.robot)):
+            return canon
+    return None
+
+
 def _rebuilt_for(f, robot, fastest=False):
     """Return the table rebuilt from the robot's axes that DH-table family f applies to.
 
-    The exact one, else the one rounded to the family's pattern (an arm within round-off of
-    it); None where neither fits. With ``fastest``, to f's fastest form.
+    None where neither the exact nor the rounded one fits. With ``fastest``, to f's fastest
+    form.
     """
     if isinstance(f.conditions, _Geometric):
         return None
-    for canon in (rebuilt_table(robot), rounded_table(robot)):
-        if canon is not None and f.recognize(canon.robot, fastest):
-            return canon
-    return None
+    return _fitting(robot, f.fastest if fastest else f.conditions)
 
 
 def _table_form_for(f, robot):
@@ -598,12 +607,10 @@ def _table_form_for(f, robot):
     form = f.table
     if form is None or not f.recognize(robot):
         return None
-    tables = (rebuilt_table(robot, form.reversed), rounded_table(robot, form.reversed))
     for test in (form.fastest, form.conditions):
-        for canon in tables:
-            if test is not None and canon is not None and \
-                    all(ok for _, ok, _ in test(canon.robot)):
-                return canon
+        canon = None if test is None else _fitting(robot, test, form.reversed)
+        if canon is not None:
+            return canon
     return None
 
 

@@ -40,6 +40,7 @@ import numpy as np
 from .analytic import GEOMETRY_TOL
 from .. import _kernels
 from ..robot import Joint, Robot, RobotModelError
+from ..transforms.homogeneous import invert_transform
 
 #: Directions closer than this (radians) count as parallel / perpendicular; lengths (metres).
 _TOL = 1e-12
@@ -148,7 +149,7 @@ def canonical_table(robot: Robot, snap: bool = False,
         h, r, E = ax.h[::-1], ax.r[::-1], np.eye(4)
 
         def target(Q):                                     # M T_0_end^-1 at q = -q'[::-1]
-            return M @ _inverses(end_pose(robot, -Q[:, ::-1]))
+            return M @ invert_transform(end_pose(robot, -Q[:, ::-1]), check=False)
     else:
         h, r, E, target = ax.h, ax.r, M, lambda Q: end_pose(robot, Q)
     signs, frames = _frames(h, r, SNAP_TOL if snap else _TOL)
@@ -196,15 +197,6 @@ def ik_pack(robot: Robot, canon: Canonical) -> np.ndarray:
     return np.concatenate([robot.kernel_pack, c.kernel_pack[:_kernels.ROW_SIZE * robot.n],
                            _inverse(canon.T_base).ravel(), _inverse(tool).ravel(),
                            canon.signs])
-
-
-def _inverses(T):
-    """Return the inverses of rigid transforms T (..., 4, 4)."""
-    inv = np.zeros_like(T)
-    Rt = np.swapaxes(T[..., :3, :3], -1, -2)
-    inv[..., :3, :3], inv[..., 3, 3] = Rt, 1.0
-    inv[..., :3, 3] = -np.einsum('...ij,...j->...i', Rt, T[..., :3, 3])
-    return inv
 
 
 def _inverse(T):
