@@ -492,6 +492,16 @@ inline void dh_wrist_matrix(const DhWrist& w, const double* R, double* L) {
   }
 }
 
+// The general wrist of R_6^3: dh_general_wrist_far, else (near its singular directions)
+// general_wrist_defer.
+DHK_INLINE void dh_general_wrist(const DhWrist& w, const double* R, double free_a,
+                                 Atan2Queue& A, ZyzRows& z) {
+  if (dh_general_wrist_far(w, R, A, z)) return;
+  double L[9];
+  dh_wrist_matrix(w, R, L);
+  general_wrist_defer(w.axes, L, free_a, A, z);
+}
+
 // PUMA- and industrial-type arm: wrist centre -> theta_1, then a 2R problem in frame 1. The
 // wrist centre p (relative to o_0 + d_1 z_0) has p . z_1 = d_2 + d_3 (the lateral offset,
 // which o_1 does not change), giving theta_1; in frame 1, whose origin is a_1 along x_1 (the
@@ -555,11 +565,7 @@ inline long spherical_wrist(const Model& M, const double* T, double theta1_free,
       CS c3{b.c * cs[i][1].c - b.s * cs[i][1].s, b.s * cs[i][1].c + b.c * cs[i][1].s};
       elbow_wrist_rotation(c2, c3, M.row(2), W, R36, general);
       if (general) {
-        double L[9];
-        if (!dh_general_wrist_far(*gw, R36, Aw, zw[2 * a + i])) {
-          dh_wrist_matrix(*gw, R36, L);
-          general_wrist_defer(gw->axes, L, theta4_free, Aw, zw[2 * a + i]);
-        }
+        dh_general_wrist(*gw, R36, theta4_free, Aw, zw[2 * a + i]);
       } else {
         zyz_args(R36, Y + 8 + 3 * (2 * a + i), X + 8 + 3 * (2 * a + i));
       }
@@ -607,18 +613,9 @@ DHK_INLINE void turn_back_x(double c, double s, double* R) {
   }
 }
 
-// Axes 1 and 2 meeting (a_1 = 0, alpha_1 not 0 or 180 deg) and a spherical wrist, any other
-// offsets and twists of links 2 and 3 (a Stanford-type arm with a revolute joint 3). With P
-// the wrist centre less the shoulder point (0, 0, d_1), P = R_{z,theta1} (R_{x,alpha1}
-// R_{z,theta2} q), q = w_0 + R_{x,alpha2} R_{z,theta3} v, w_0 = (a_2, 0, d_2) and v = (a_3,
-// -d_4 sin alpha_3, d_3 + d_4 cos alpha_3) (eq. 3.10). |P| = |q| gives K_c c3 + K_s s3 = |P|^2
-// - K_0 with w = R_{x,alpha2}^T w_0 (theta_3, both); P's z, sin alpha_1 (s2 q_x + c2 q_y) +
-// cos alpha_1 q_z = P_z, gives theta_2 (both); then theta_1 turns (n_x, n_y), n = R_{x,alpha1}
-// R_{z,theta2} q, onto (P_x, P_y). The wrist as spherical_wrist's, on R_6^3 = R_3^0^T R_6^0
-// formed link by link. Free angles: theta_1 with the centre on axis 1, theta_2 on axis 2.
-// Its constants of links 2..4, kept per thread for the last table: v, theta_3's equation
-// (K_0, 1 / |(K_c, K_s)|; 0 where the centre or the shoulder point lies on axis 3) and the
-// angle of (K_c, K_s) with its (cos, sin).
+// shoulder_wrist's constants of links 2..4, kept per thread for the last table: v, theta_3's
+// equation (K_0, 1 / |(K_c, K_s)|; 0 where the centre or the shoulder point lies on axis 3)
+// and the angle of (K_c, K_s) with its (cos, sin).
 struct ShoulderLinks {
   double key[9] = {NAN};
   double vx, vy, vz, K0, inv_R, phi, cphi, sphi;
@@ -647,6 +644,15 @@ inline const ShoulderLinks& shoulder_links(const Model& M) {
   return k;
 }
 
+// Axes 1 and 2 meeting (a_1 = 0, alpha_1 not 0 or 180 deg) and a spherical wrist, any other
+// offsets and twists of links 2 and 3 (a Stanford-type arm with a revolute joint 3). With P
+// the wrist centre less the shoulder point (0, 0, d_1), P = R_{z,theta1} (R_{x,alpha1}
+// R_{z,theta2} q), q = w_0 + R_{x,alpha2} R_{z,theta3} v, w_0 = (a_2, 0, d_2) and v = (a_3,
+// -d_4 sin alpha_3, d_3 + d_4 cos alpha_3) (eq. 3.10). |P| = |q| gives K_c c3 + K_s s3 = |P|^2
+// - K_0 with w = R_{x,alpha2}^T w_0 (theta_3, both); P's z, sin alpha_1 (s2 q_x + c2 q_y) +
+// cos alpha_1 q_z = P_z, gives theta_2 (both); then theta_1 turns (n_x, n_y), n = R_{x,alpha1}
+// R_{z,theta2} q, onto (P_x, P_y). The wrist as spherical_wrist's, on R_6^3 = R_3^0^T R_6^0
+// formed link by link. Free angles: theta_1 with the centre on axis 1, theta_2 on axis 2.
 inline long shoulder_wrist(const Model& M, const double* T, const double* free, Table Th) {
   double d1 = param(M, 0, 3), c1a = param(M, 0, 1), s1a = param(M, 0, 2);
   double a2 = param(M, 1, 0), c2a = param(M, 1, 1), s2a = param(M, 1, 2), d2 = param(M, 1, 3);
@@ -718,11 +724,7 @@ inline long shoulder_wrist(const Model& M, const double* T, const double* free, 
       turn_back_z(f.c, f.s, R);
       turn_back_x(c3a, s3a, R);                 // R_6^3
       if (general) {
-        double L[9];
-        if (!dh_general_wrist_far(*gw, R, A, zw[m])) {
-          dh_wrist_matrix(*gw, R, L);
-          general_wrist_defer(gw->axes, L, free[3], A, zw[m]);
-        }
+        dh_general_wrist(*gw, R, free[3], A, zw[m]);
       } else {
         double Y[3], X[3];
         zyz_args(R, Y, X);
