@@ -89,3 +89,37 @@ def test_bad_input(kwargs, match):
     T = kwargs.pop('T', kin.end_pose(r, np.zeros((3, 6))))
     with pytest.raises(ValueError, match=match):
         solve_ik_batch(r, T, **kwargs)
+
+
+def test_the_batch_takes_the_next_solution_where_the_closest_fails_its_check():
+    """A position tolerance at the median of the answers' own errors (a few 1e-16 m): about
+    half of the closest solutions fail their FK check, and the batch's kernel then takes the
+    next closest that passes. solutions(), which checks and orders every candidate with the
+    same FK check, gives the same answer bit for bit, and no answer at all where none passes.
+    """
+    from dh_kinematics import _native
+    from dh_kinematics.ik.analytic import closed_form_pack, family
+    r = load_robot('kuka_kr5')
+    code, pack = family(structure(r)).code, closed_form_pack(r)
+    rng = np.random.default_rng(21)
+    lo, hi = np.maximum(r.lower, -np.pi), np.minimum(r.upper, np.pi)
+    T = kin.end_pose(r, rng.uniform(lo, hi, (300, r.n)))
+    seeds = rng.uniform(lo, hi, (300, r.n))
+    loose = _native.solutions_batch(code, pack, T, seeds, r.lower, r.upper, 1e-9, 1.0, False,
+                                    False, 0.0)
+    assert loose[1].all()
+    tol = float(np.median(loose[2]))
+    assert 0.0 < tol < 1e-15
+    Q, ok, ep = _native.solutions_batch(code, pack, T, seeds, r.lower, r.upper, tol, 1.0,
+                                        False, False, 0.0)[:3]
+    moved = 0
+    for k in range(300):
+        Qs, eps, _, inside = _native.solutions(code, pack, T[k], seeds[k], r.lower, r.upper,
+                                               tol, 1.0, False, False)
+        assert ok[k] == inside.any()
+        if ok[k]:
+            i = int(np.argmax(inside))
+            np.testing.assert_array_equal(Q[k], Qs[i])
+            assert ep[k] == eps[i] <= tol
+            moved += not np.array_equal(Q[k], loose[0][k])
+    assert ok.sum() > 150 and moved > 10            # the fallback ran, and often
