@@ -1058,13 +1058,14 @@ inline long solutions(long kind, const Model& M, const double* T_0_end, const do
 // and its errors; false (errors inf) if there is none. Cheaper: candidates are shifted and
 // scored first, then checked with FK in that order, and the first that passes is the answer
 // (batches need only that one).
-inline bool best_solution(long kind, const Model& M, const double* T_0_end, const double* seed,
-                          const double* lo, const double* hi, double tol_p, double tol_o,
-                          bool position_only, double* q_out, double& ep, double& eo) {
+// (best_of_candidates: the same for the k candidates Q of T_0_end, candidates()'s.)
+inline bool best_of_candidates(double* Q, long k, const Model& M, const double* T_0_end,
+                               const double* seed, const double* lo, const double* hi,
+                               double tol_p, double tol_o, bool position_only, double* q_out,
+                               double& ep, double& eo) {
   long n = M.n;
-  double Q[MAX_SOLUTIONS * MAX_AXES], score[MAX_SOLUTIONS];
+  double score[MAX_SOLUTIONS];
   bool inside[MAX_SOLUTIONS];
-  long k = candidates(kind, M, T_0_end, seed, Q);
   shift_rows_into_limits(Q, k, seed, lo, hi, M, inside);
   auto answer = [&](long c) {            // candidate c, if it passes its FK check
     const double* q = Q + n * c;
@@ -1098,6 +1099,15 @@ inline bool best_solution(long kind, const Model& M, const double* T_0_end, cons
     if (answer(order[j])) return true;
   ep = eo = INF;
   return false;
+}
+
+inline bool best_solution(long kind, const Model& M, const double* T_0_end, const double* seed,
+                          const double* lo, const double* hi, double tol_p, double tol_o,
+                          bool position_only, double* q_out, double& ep, double& eo) {
+  double Q[MAX_SOLUTIONS * MAX_AXES];
+  long k = candidates(kind, M, T_0_end, seed, Q);
+  return best_of_candidates(Q, k, M, T_0_end, seed, lo, hi, tol_p, tol_o, position_only, q_out,
+                            ep, eo);
 }
 
 }  // namespace dhk

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "ik_analytic.hpp"
+#include "ik_lanes.hpp"
 #include "ik_result.hpp"
 #include "parallel.hpp"
 #include "stream.hpp"
@@ -1054,6 +1055,33 @@ PyObject* py_solutions_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs)
     if (path) {
       done = parallel_for(N, N + 1, [&](long c, long lo_, long hi_) {
         for (long k = lo_; k < hi_; ++k) one(c, k, k == 0 ? S : q + n * (k - 1));
+      });
+    } else if (lanes4::zyz_spherical_wrist(kind, M)) {
+      // four targets at a time through the kernel (lanes4: the same answers, bit for bit)
+      done = parallel_for(N, CHAIN_MIN_PARALLEL, [&](long c, long lo_, long hi_) {
+        long k = lo_;
+        for (; k + 4 <= hi_; k += 4) {
+          bool valid = true;
+          for (long t = k; t < k + 4 && valid; ++t)
+            valid = !(check_tol > 0.0) || transform_ok(m4(Tt + 16 * t), check_tol);
+          if (!valid) {
+            for (long t = k; t < k + 4; ++t) one(c, t, S + seed_step * t);
+            continue;
+          }
+          const double* ends[4] = {Tt + 16 * k, Tt + 16 * (k + 1), Tt + 16 * (k + 2),
+                                   Tt + 16 * (k + 3)};
+          const double* sd[4];
+          double* out[4];
+          for (int t = 0; t < 4; ++t) {
+            sd[t] = S + seed_step * (k + t);
+            out[t] = q + n * (k + t);
+          }
+          lanes4::best_solutions(M, ends, sd, L, H, tol_p, tol_o, position_only, ok + k, out,
+                                 e_p + k, e_o + k);
+          for (int t = 0; t < 4; ++t)
+            if (!ok[k + t]) std::copy(sd[t], sd[t] + n, out[t]);
+        }
+        for (; k < hi_; ++k) one(c, k, S + seed_step * k);
       });
     } else {
       done = parallel_for(N, CHAIN_MIN_PARALLEL, [&](long c, long lo_, long hi_) {

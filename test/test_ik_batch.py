@@ -123,3 +123,55 @@ def test_the_batch_takes_the_next_solution_where_the_closest_fails_its_check():
             assert ep[k] == eps[i] <= tol
             moved += not np.array_equal(Q[k], loose[0][k])
     assert ok.sum() > 150 and moved > 10            # the fallback ran, and often
+
+
+def _no_offset():
+    """A PUMA-like table without shoulder offset: its wrist centre can lie on axis 1."""
+    from dh_kinematics.robot import Joint, Robot
+    hp = np.pi / 2
+    rows = [(0, -hp, 0.4), (0.6, 0, 0), (0, hp, 0), (0, -hp, 0.6), (0, hp, 0), (0, 0, 0.1)]
+    return Robot('no_offset', 'standard', tuple(
+        Joint(f'j{i + 1}', 'revolute', a, al, d, 0.0, -np.pi, np.pi, f'l{i + 1}')
+        for i, (a, al, d) in enumerate(rows)))
+
+
+@pytest.mark.parametrize('make', [lambda: load_robot('kuka_kr5'), lambda: load_robot('puma560'),
+                                  _no_offset, lambda: _modified(_no_offset()),
+                                  lambda: _modified(load_robot('kuka_kr5'))])
+def test_four_targets_at_a_time_give_the_answers_one_by_one(make):
+    """The batch runs spherical_wrist's ZYZ form four targets at a time (native/ik_lanes.hpp);
+    its answers and errors are solve_ik's bit for bit, with lanes of every kind side by
+    side: random targets, a wrist singularity (q_5 = 0), the wrist centre on axis 1 (where
+    the table allows: q_1 is the seed's), targets out of reach, in every position of a group.
+    """
+    r = make()
+    assert structure(r) == 'spherical_wrist'
+    rng = np.random.default_rng(17)
+    lo, hi = np.maximum(r.lower, -np.pi), np.minimum(r.upper, np.pi)
+    Q = rng.uniform(lo, hi, (40, r.n))
+    Q[5, 4] = 0.0
+    if r.name.startswith('no_offset'):
+        Q[9] = Q[14] = [0.0, -np.pi / 2, np.pi / 2, 0.3, 0.5, 0.1]   # forearm along axis 1
+    T = kin.end_pose(r, Q)
+    T[[2, 7, 20, 31], :3, 3] += 10.0                               # out of reach
+    seeds = rng.uniform(lo, hi, (40, r.n))
+    for order in (np.arange(40), rng.permutation(40)):
+        b = solve_ik_batch(r, T[order], seeds=seeds[order])
+        for j, k in enumerate(order):
+            one = solve_ik(r, T[k], seed=seeds[k])
+            analytic = one.success and one.solver.startswith('analytic')
+            assert b.success[j] == analytic, k
+            if analytic:
+                np.testing.assert_array_equal(b.q[j], one.q)
+                assert (b.position_error[j], b.orientation_error[j]) == \
+                    (one.position_error, one.orientation_error)
+        assert not b.success[np.isin(order, [2, 7, 20, 31])].any()
+    if r.name.startswith('no_offset'):
+        assert abs(solve_ik(r, T[9], seed=seeds[9]).q[0] - seeds[9][0]) < 1e-12
+
+
+def _modified(robot):
+    """The same arm in Craig's convention (through our URDF export and import)."""
+    from dh_kinematics.urdf import robot_to_urdf
+    from dh_kinematics.urdf_import import robot_from_urdf
+    return robot_from_urdf(robot_to_urdf(robot), convention='modified')
