@@ -458,6 +458,19 @@ inline const DhWrist& dh_wrist(const Model& M) {
 // a_x), theta6 = atan2(b_y, b_x) - atan2(r32, r31); S -> -S mirrors a_x and b_x, so both
 // solutions take the same five atan2s. False where the wrist is near singular, for
 // general_wrist_defer, whose theta6 takes up theta4's error there.
+// (far_wrist_rows: its rows from the five slots from t5 on: theta5, then theta4's two and
+// theta6's two angles.)
+inline void far_wrist_rows(long t5, double S, ZyzRows& z) {
+  long p4 = t5 + 1, x4 = t5 + 2, p6 = t5 + 3, x6 = t5 + 4;
+  z.a[0] = lazy(p4, x4, 1.0, -1.0);                    // S > 0
+  z.b[0] = lazy(t5);
+  z.c[0] = lazy(x6, p6, 1.0, -1.0);
+  z.a[1] = lazy(p4, x4, 1.0, 1.0, -M_PI);              // -S: atan2(y, -x) = pi - atan2(y, x)
+  z.b[1] = lazy(t5, -1, -1.0);
+  z.c[1] = lazy(x6, p6, -1.0, -1.0, M_PI);
+  z.m = S > 0.0 ? 2 : 1;
+}
+
 inline bool dh_general_wrist_far(const DhWrist& w, const double* R, Atan2Queue& A,
                                  ZyzRows& z) {
   double su2 = R[2] * R[2] + R[5] * R[5];
@@ -467,15 +480,12 @@ inline bool dh_general_wrist_far(const DhWrist& w, const double* R, Atan2Queue& 
   z.m = 0;
   if (!cosine(C)) return true;                          // out of the wrist's reach
   double S = std::sqrt((1.0 - C) * (1.0 + C));
-  long t5 = A.add(S, C), p4 = A.add(R[5], R[2]), x4 = A.add(-c4 * s5 * C - s4 * c5, s5 * S);
-  long p6 = A.add(R[7], R[6]), x6 = A.add(s4 * c5 * C + c4 * s5, s4 * S);
-  z.a[0] = lazy(p4, x4, 1.0, -1.0);                    // S > 0
-  z.b[0] = lazy(t5);
-  z.c[0] = lazy(x6, p6, 1.0, -1.0);
-  z.a[1] = lazy(p4, x4, 1.0, 1.0, -M_PI);              // -S: atan2(y, -x) = pi - atan2(y, x)
-  z.b[1] = lazy(t5, -1, -1.0);
-  z.c[1] = lazy(x6, p6, -1.0, -1.0, M_PI);
-  z.m = S > 0.0 ? 2 : 1;
+  long t5 = A.add(S, C);
+  A.add(R[5], R[2]);
+  A.add(-c4 * s5 * C - s4 * c5, s5 * S);
+  A.add(R[7], R[6]);
+  A.add(s4 * c5 * C + c4 * s5, s4 * S);
+  far_wrist_rows(t5, S, z);
   return true;
 }
 

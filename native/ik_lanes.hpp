@@ -33,12 +33,16 @@ DHK_INLINE V4 element(const double* const T[4], int e) {
   return V4{T[0][e], T[1][e], T[2][e], T[3][e]};
 }
 
-// spherical_wrist's candidates (its ZYZ wrist only: the caller checks the twists) of the
-// four end frames T[t] into Th[t], their numbers into k[t]; theta1_free, theta4_free per
-// target as spherical_wrist's.
+// spherical_wrist's candidates of the four end frames T[t] into Th[t], their numbers into
+// k[t]; theta1_free, theta4_free per target as spherical_wrist's. The general wrist (not
+// ZYZ) as dh_general_wrist: away from its singular directions in the lanes, near them (rare)
+// general_wrist_defer on the lane alone.
 DHK_CLONES inline void spherical_wrist(const Model& M, const double* const T[4],
                                        const double* theta1_free, const double* theta4_free,
                                        Table* Th, long* k) {
+  bool general = !(param(M, 3, 1) == 0.0 && param(M, 4, 1) == 0.0 &&
+                   param(M, 4, 2) == -param(M, 3, 2));
+  const DhWrist* gw = general ? &dh_wrist(M) : nullptr;
   double a1 = param(M, 0, 0), d1 = param(M, 0, 3), a2 = param(M, 1, 0), a3 = param(M, 2, 0);
   double d4 = param(M, 3, 3), d6 = param(M, 5, 3);
   double c1a = param(M, 0, 1), s1a = param(M, 0, 2), c3a = param(M, 2, 1), s3a = param(M, 2, 2);
@@ -67,10 +71,13 @@ DHK_CLONES inline void spherical_wrist(const Model& M, const double* const T[4],
     beta_x = a3;
     beta = trig::atan2(beta_y, beta_x);
   }
-  // spherical_wrist's 20 atan2 slots, each four lanes (unused: 1.0, any in-domain pair)
-  V4 Y[20], X[20];
-  double ang[80];
-  for (int j = 0; j < 20; ++j) Y[j] = X[j] = splat(1.0);
+  // spherical_wrist's 20 atan2 slots, each four lanes (unused: 1.0, any in-domain pair); with
+  // the general wrist its 8 arm slots and then five per arm solution (dh_general_wrist_far)
+  V4 Y[28], X[28];
+  double ang[112];
+  for (int j = 0; j < 28; ++j) Y[j] = X[j] = splat(1.0);
+  M4 far[4], reach_w[4];                                   // per arm solution 2 a + i
+  V4 S_w[4], R_w[4][9];
   V4 one = splat(1.0), zero = splat(0.0);
   M4 rows[2][2];                                           // arm solution i of theta_1 a
   for (int a = 0; a < 2; ++a) {
@@ -121,12 +128,34 @@ DHK_CLONES inline void spherical_wrist(const Model& M, const double* const T[4],
         U1[j] = c * W[3 + j] - s * W[j];
         R[3 + j] = ca3 * U1[j] + sa3 * W[6 + j];
       }
+      M4 use = rows[a][i];
+      if (general) {                                       // elbow_wrist_rotation's full R
+        for (int j = 0; j < 2; ++j) R[6 + j] = ca3 * W[6 + j] - sa3 * U1[j];
+        R[8] = ca3 * W[8] - sa3 * U1[2];
+        int w = 2 * a + i;
+        for (int j = 0; j < 9; ++j) R_w[w][j] = R[j];
+        // dh_general_wrist_far
+        double c4 = gw->key[0], s4 = gw->key[1], c5 = gw->key[2], s5 = gw->key[3];
+        V4 su2 = R[2] * R[2] + R[5] * R[5], C = (gw->c45 - R[8]) * gw->inv_s45;
+        far[w] = su2 > 1e-1;
+        reach_w[w] = (C <= 1.0 + 1e-9) & (C >= -1.0 - 1e-9);      // cosine()
+        C = min_of(one, max_of(splat(-1.0), C));
+        V4 S = sqrt_of((1.0 - C) * (1.0 + C));
+        S_w[w] = S;
+        M4 fill = use & far[w] & reach_w[w];
+        V4 y[5] = {S, R[5], -c4 * s5 * C - s4 * c5, R[7], s4 * c5 * C + c4 * s5};
+        V4 x[5] = {C, R[2], s5 * S, R[6], s4 * S};
+        for (int j = 0; j < 5; ++j) {
+          Y[8 + 5 * w + j] = sel(fill, y[j], one);
+          X[8 + 5 * w + j] = sel(fill, x[j], one);
+        }
+        continue;
+      }
       R[8] = ca3 * W[8] - sa3 * U1[2];
       // zyz_args
       V4 r13 = R[2], r23 = R[5], hh = norm2(r13, r23);
       M4 singular = hh < 1e-15;
       V4 cf = sel(singular, one, r13 / hh), sf = sel(singular, zero, r23 / hh);
-      M4 use = rows[a][i];
       V4* Yw = Y + 8 + 3 * (2 * a + i);
       V4* Xw = X + 8 + 3 * (2 * a + i);
       Yw[0] = sel(use, sel(singular, zero, r23), one);
@@ -138,19 +167,55 @@ DHK_CLONES inline void spherical_wrist(const Model& M, const double* const T[4],
     }
   }
   trig::atan2_n(reinterpret_cast<const double*>(Y), reinterpret_cast<const double*>(X), ang,
-                80);
+                general ? 112 : 80);
   for (int t = 0; t < 4; ++t) {
     Table& Tt = Th[t];
     long kt = 0;
+    // the general wrist's rows (ZyzRows) on a queue of the lane's own: its five slots per arm
+    // solution, then general_wrist_defer's where the wrist is near its singular directions
+    Atan2Queue Aq;
+    ZyzRows zw[4];
+    if (general) {
+      bool near = false;
+      for (int w = 0; w < 4; ++w) near |= lane(rows[w / 2][w % 2], t) && !lane(far[w], t);
+      Aq.m = 20;
+      for (int j = 0; j < 20; ++j) Aq.ang[j] = ang[4 * (8 + j) + t];
+      if (near)                            // Aq.run() below takes them all again
+        for (int j = 0; j < 20; ++j) {
+          Aq.Y[j] = Y[8 + j][t];
+          Aq.X[j] = X[8 + j][t];
+        }
+      for (int w = 0; w < 4; ++w) {
+        zw[w].m = 0;
+        if (!lane(rows[w / 2][w % 2], t)) continue;
+        if (!lane(far[w], t)) {
+          double R[9], L[9];
+          for (int j = 0; j < 9; ++j) R[j] = R_w[w][j][t];
+          dh_wrist_matrix(*gw, R, L);
+          general_wrist_defer(gw->axes, L, theta4_free[t], Aq, zw[w]);
+        } else if (lane(reach_w[w], t)) {
+          far_wrist_rows(5 * w, S_w[w][t], zw[w]);
+        }
+      }
+      if (near) Aq.run();                  // atan2 of the same arguments: the same angles
+    }
     for (int a = 0; a < 2; ++a) {
       double g[3] = {ang[4 * (2 + 3 * a) + t], ang[4 * (3 + 3 * a) + t],
                      ang[4 * (4 + 3 * a) + t]}, tt[2][2];
       two_link_rows(g, tt);
       for (int i = 0; i < 2; ++i) {
         if (!lane(rows[a][i], t)) continue;
-        for (int q = 0; q < 2; ++q) {
+        int r_n = general ? zw[2 * a + i].m : 2;
+        for (int q = 0; q < r_n; ++q) {
           Tt(kt + q, 0) = ang[4 * a + t]; Tt(kt + q, 1) = tt[i][0];
           Tt(kt + q, 2) = tt[i][1] + beta;
+        }
+        if (general) {
+          const ZyzRows& z = zw[2 * a + i];
+          for (int q = 0; q < z.m; ++q, ++kt) {
+            Tt(kt, 3) = z.a[q].of(Aq); Tt(kt, 4) = z.b[q].of(Aq); Tt(kt, 5) = z.c[q].of(Aq);
+          }
+          continue;
         }
         int w = 8 + 3 * (2 * a + i);
         double z[3] = {ang[4 * w + t], ang[4 * (w + 1) + t], ang[4 * (w + 2) + t]};
@@ -162,14 +227,10 @@ DHK_CLONES inline void spherical_wrist(const Model& M, const double* const T[4],
   }
 }
 
-// Whether spherical_wrist's ZYZ form serves M's table (the candidates' kernel and wrist).
-inline bool zyz_spherical_wrist(long kind, const Model& M) {
-  const Model& K = M.canon ? canonical_model(M) : M;
-  return kind == SPHERICAL_WRIST && K.n == 6 && param(K, 3, 1) == 0.0 &&
-         param(K, 4, 1) == 0.0 && param(K, 4, 2) == -param(K, 3, 2);
-}
+// Whether best_solutions serves the family kind on M: spherical_wrist on a 6-joint table.
+inline bool in_lanes(long kind, const Model& M) { return kind == SPHERICAL_WRIST && M.n == 6; }
 
-// best_solution of four targets, for the ZYZ spherical_wrist (zyz_spherical_wrist): their
+// best_solution of four targets, for spherical_wrist (in_lanes): their
 // candidates four at a time, the rest of each as best_solution's (the same answers, bit for
 // bit). ok[t], q_out (4, n), ep[t], eo[t].
 inline void best_solutions(const Model& M, const double* const T_0_end[4],

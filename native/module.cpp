@@ -1056,7 +1056,7 @@ PyObject* py_solutions_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs)
       done = parallel_for(N, N + 1, [&](long c, long lo_, long hi_) {
         for (long k = lo_; k < hi_; ++k) one(c, k, k == 0 ? S : q + n * (k - 1));
       });
-    } else if (lanes4::zyz_spherical_wrist(kind, M)) {
+    } else if (lanes4::in_lanes(kind, M)) {
       // four targets at a time through the kernel (lanes4: the same answers, bit for bit)
       done = parallel_for(N, CHAIN_MIN_PARALLEL, [&](long c, long lo_, long hi_) {
         long k = lo_;

@@ -135,21 +135,28 @@ def _no_offset():
         for i, (a, al, d) in enumerate(rows)))
 
 
+def _slanted():
+    from test_ik_geometric import kr5_slanted_wrist
+    return kr5_slanted_wrist()
+
+
 @pytest.mark.parametrize('make', [lambda: load_robot('kuka_kr5'), lambda: load_robot('puma560'),
                                   _no_offset, lambda: _modified(_no_offset()),
-                                  lambda: _modified(load_robot('kuka_kr5'))])
+                                  lambda: _modified(load_robot('kuka_kr5')), _slanted,
+                                  lambda: _modified(_slanted())])
 def test_four_targets_at_a_time_give_the_answers_one_by_one(make):
-    """The batch runs spherical_wrist's ZYZ form four targets at a time (native/ik_lanes.hpp);
-    its answers and errors are solve_ik's bit for bit, with lanes of every kind side by
-    side: random targets, a wrist singularity (q_5 = 0), the wrist centre on axis 1 (where
-    the table allows: q_1 is the seed's), targets out of reach, in every position of a group.
+    """The batch runs spherical_wrist four targets at a time (native/ik_lanes.hpp); its
+    answers and errors are solve_ik's bit for bit, with lanes of every kind side by side:
+    random targets, a wrist singularity (q_5 = 0) and wrists near one (the general wrist's
+    form there, lane by lane), the wrist centre on axis 1 (where the table allows: q_1 is the
+    seed's), targets out of reach, in every position of a group.
     """
     r = make()
     assert structure(r) == 'spherical_wrist'
     rng = np.random.default_rng(17)
     lo, hi = np.maximum(r.lower, -np.pi), np.minimum(r.upper, np.pi)
     Q = rng.uniform(lo, hi, (40, r.n))
-    Q[5, 4] = 0.0
+    Q[5, 4], Q[11, 4], Q[12, 4], Q[25, 4] = 0.0, 0.3, 1e-6, 0.35
     if r.name.startswith('no_offset'):
         Q[9] = Q[14] = [0.0, -np.pi / 2, np.pi / 2, 0.3, 0.5, 0.1]   # forearm along axis 1
     T = kin.end_pose(r, Q)
