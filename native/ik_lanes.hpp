@@ -58,9 +58,15 @@ DHK_CLONES inline void spherical_wrist(const Model& M, const double* const T[4],
     V4 cb = sqrt_of((1 - sb) * (1 + sb)), cp = px / r, sp = py / r;
     t1[0] = {cp * cb - sp * sb, sp * cb + cp * sb};
     t1[1] = {-(cp * cb + sp * sb), cp * sb - sp * cb};
-    V4 fs, fc;
-    for (int t = 0; t < 4; ++t) trig::sincos(theta1_free[t], fs[t], fc[t]);
-    for (int a = 0; a < 2; ++a) t1[a] = {sel(free1, fc, t1[a].c), sel(free1, fs, t1[a].s)};
+    for (int t = 0; t < 4; ++t) {
+      if (!lane(free1, t)) continue;
+      double fs, fc;
+      trig::sincos(theta1_free[t], fs, fc);
+      for (int a = 0; a < 2; ++a) {
+        t1[a].c[t] = fc;
+        t1[a].s[t] = fs;
+      }
+    }
   }
   double L = trig::norm2(a3, s3a * d4);
   CS b{a3 / L, s3a * d4 / L};
