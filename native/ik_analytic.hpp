@@ -428,6 +428,7 @@ struct DhWrist {
   Chain axes;
   Vec x_r;
   double c45, inv_s45;                                  // cos a4 cos a5, 1 / (sin a4 sin a5)
+  bool mirrored;                                        // alpha_5 = -alpha_4 exactly
 };
 
 inline const DhWrist& dh_wrist(const Model& M) {
@@ -446,6 +447,7 @@ inline const DhWrist& dh_wrist(const Model& M) {
   w.x_r = {y[0], c5 * y[1] + s5 * y[2], -s5 * y[1] + c5 * y[2]};
   w.c45 = c4 * c5;
   w.inv_s45 = 1.0 / (s4 * s5);
+  w.mirrored = c5 == c4 && s5 == -s4;
   w.key[0] = c4; w.key[1] = s4; w.key[2] = c5; w.key[3] = s5;
   return w;
 }
@@ -456,18 +458,25 @@ inline const DhWrist& dh_wrist(const Model& M) {
 // (s5 S, -c4 s5 C - s4 c5, c4 c5 - s4 s5 C) and b = (s4 S, s4 c5 C + c4 s5, a_z) (C, S: cos,
 // sin theta5), so r33 gives C (both signs of S), and theta4 = atan2(r23, r13) - atan2(a_y,
 // a_x), theta6 = atan2(b_y, b_x) - atan2(r32, r31); S -> -S mirrors a_x and b_x, so both
-// solutions take the same five atan2s. False where the wrist is near singular, for
+// solutions take the same five atan2s. With alpha_5 = -alpha_4, b = (-a_x, a_y): four, since
+// atan2(b_y, b_x) = pi - atan2(a_y, a_x). False where the wrist is near singular, for
 // general_wrist_defer, whose theta6 takes up theta4's error there.
-// (far_wrist_rows: its rows from the five slots from t5 on: theta5, then theta4's two and
-// theta6's two angles.)
-inline void far_wrist_rows(long t5, double S, ZyzRows& z) {
+// (far_wrist_rows: its rows from the five (mirrored: four) slots from t5 on: theta5, then
+// theta4's two and theta6's two (one) angles.)
+inline int far_wrist_slots(bool mirrored) { return mirrored ? 4 : 5; }
+inline void far_wrist_rows(long t5, double S, bool mirrored, ZyzRows& z) {
   long p4 = t5 + 1, x4 = t5 + 2, p6 = t5 + 3, x6 = t5 + 4;
   z.a[0] = lazy(p4, x4, 1.0, -1.0);                    // S > 0
   z.b[0] = lazy(t5);
-  z.c[0] = lazy(x6, p6, 1.0, -1.0);
   z.a[1] = lazy(p4, x4, 1.0, 1.0, -M_PI);              // -S: atan2(y, -x) = pi - atan2(y, x)
   z.b[1] = lazy(t5, -1, -1.0);
-  z.c[1] = lazy(x6, p6, -1.0, -1.0, M_PI);
+  if (mirrored) {                                      // atan2(b_y, b_x) = pi - x4
+    z.c[0] = lazy(x4, p6, -1.0, -1.0, M_PI);
+    z.c[1] = lazy(x4, p6, 1.0, -1.0);
+  } else {
+    z.c[0] = lazy(x6, p6, 1.0, -1.0);
+    z.c[1] = lazy(x6, p6, -1.0, -1.0, M_PI);
+  }
   z.m = S > 0.0 ? 2 : 1;
 }
 
@@ -484,8 +493,8 @@ inline bool dh_general_wrist_far(const DhWrist& w, const double* R, Atan2Queue& 
   A.add(R[5], R[2]);
   A.add(-c4 * s5 * C - s4 * c5, s5 * S);
   A.add(R[7], R[6]);
-  A.add(s4 * c5 * C + c4 * s5, s4 * S);
-  far_wrist_rows(t5, S, z);
+  if (!w.mirrored) A.add(s4 * c5 * C + c4 * s5, s4 * S);
+  far_wrist_rows(t5, S, w.mirrored, z);
   return true;
 }
 

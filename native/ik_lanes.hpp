@@ -42,6 +42,7 @@ DHK_CLONES inline void spherical_wrist(const Model& M, const double* const T[4],
   bool general = !(param(M, 3, 1) == 0.0 && param(M, 4, 1) == 0.0 &&
                    param(M, 4, 2) == -param(M, 3, 2));
   const DhWrist* gw = general ? &dh_wrist(M) : nullptr;
+  int per = general ? far_wrist_slots(gw->mirrored) : 0, wrist_slots = 4 * per;
   double a1 = param(M, 0, 0), d1 = param(M, 0, 3), a2 = param(M, 1, 0), a3 = param(M, 2, 0);
   double d4 = param(M, 3, 3), d6 = param(M, 5, 3);
   double c1a = param(M, 0, 1), s1a = param(M, 0, 2), c3a = param(M, 2, 1), s3a = param(M, 2, 2);
@@ -77,7 +78,8 @@ DHK_CLONES inline void spherical_wrist(const Model& M, const double* const T[4],
     beta = trig::atan2(beta_y, beta_x);
   }
   // spherical_wrist's 20 atan2 slots, each four lanes (unused: 1.0, any in-domain pair); with
-  // the general wrist its 8 arm slots and then five per arm solution (dh_general_wrist_far)
+  // the general wrist its 8 arm slots and then five (or four) per arm solution
+  // (dh_general_wrist_far)
   V4 Y[28], X[28];
   double ang[112];
   for (int j = 0; j < 28; ++j) Y[j] = X[j] = splat(1.0);
@@ -150,9 +152,9 @@ DHK_CLONES inline void spherical_wrist(const Model& M, const double* const T[4],
         M4 fill = use & far[w] & reach_w[w];
         V4 y[5] = {S, R[5], -c4 * s5 * C - s4 * c5, R[7], s4 * c5 * C + c4 * s5};
         V4 x[5] = {C, R[2], s5 * S, R[6], s4 * S};
-        for (int j = 0; j < 5; ++j) {
-          Y[8 + 5 * w + j] = sel(fill, y[j], one);
-          X[8 + 5 * w + j] = sel(fill, x[j], one);
+        for (int j = 0; j < per; ++j) {
+          Y[8 + per * w + j] = sel(fill, y[j], one);
+          X[8 + per * w + j] = sel(fill, x[j], one);
         }
         continue;
       }
@@ -172,7 +174,7 @@ DHK_CLONES inline void spherical_wrist(const Model& M, const double* const T[4],
     }
   }
   trig::atan2_n(reinterpret_cast<const double*>(Y), reinterpret_cast<const double*>(X), ang,
-                general ? 112 : 80);
+                general ? 4 * (8 + wrist_slots) : 80);
   for (int t = 0; t < 4; ++t) {
     Table& Tt = Th[t];
     long kt = 0;
@@ -183,10 +185,10 @@ DHK_CLONES inline void spherical_wrist(const Model& M, const double* const T[4],
     if (general) {
       bool near = false;
       for (int w = 0; w < 4; ++w) near |= lane(rows[w / 2][w % 2], t) && !lane(far[w], t);
-      Aq.m = 20;
-      for (int j = 0; j < 20; ++j) Aq.ang[j] = ang[4 * (8 + j) + t];
+      Aq.m = wrist_slots;
+      for (int j = 0; j < wrist_slots; ++j) Aq.ang[j] = ang[4 * (8 + j) + t];
       if (near)                            // Aq.run() below takes them all again
-        for (int j = 0; j < 20; ++j) {
+        for (int j = 0; j < wrist_slots; ++j) {
           Aq.Y[j] = Y[8 + j][t];
           Aq.X[j] = X[8 + j][t];
         }
@@ -199,7 +201,7 @@ DHK_CLONES inline void spherical_wrist(const Model& M, const double* const T[4],
           dh_wrist_matrix(*gw, R, L);
           general_wrist_defer(gw->axes, L, theta4_free[t], Aq, zw[w]);
         } else if (lane(reach_w[w], t)) {
-          far_wrist_rows(5 * w, S_w[w][t], zw[w]);
+          far_wrist_rows(per * w, S_w[w][t], gw->mirrored, zw[w]);
         }
       }
       if (near) Aq.run();                  // atan2 of the same arguments: the same angles

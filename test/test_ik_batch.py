@@ -140,10 +140,15 @@ def _slanted():
     return kr5_slanted_wrist()
 
 
+def _uneven():
+    from test_ik_geometric import kr5_uneven_wrist
+    return kr5_uneven_wrist()
+
+
 @pytest.mark.parametrize('make', [lambda: load_robot('kuka_kr5'), lambda: load_robot('puma560'),
                                   _no_offset, lambda: _modified(_no_offset()),
                                   lambda: _modified(load_robot('kuka_kr5')), _slanted,
-                                  lambda: _modified(_slanted())])
+                                  lambda: _modified(_slanted()), _uneven])
 def test_four_targets_at_a_time_give_the_answers_one_by_one(make):
     """The batch runs spherical_wrist four targets at a time (native/ik_lanes.hpp); its
     answers and errors are solve_ik's bit for bit, with lanes of every kind side by side:

@@ -67,6 +67,15 @@ def kr5_slanted_wrist():
     return Robot('kr5_slanted_wrist', 'standard', tuple(js))
 
 
+def kr5_uneven_wrist():
+    """KR5 whose wrist twists are alpha_4 = -60, alpha_5 = 75 deg (hand-made): the general
+    wrist without alpha_5 = -alpha_4 (its theta_6 from its own atan2), singular nowhere.
+    """
+    js = list(kr5_slanted_wrist().joints)
+    js[4] = Joint(**{**js[4].__dict__, 'alpha': 75 * DEG})
+    return Robot('kr5_uneven_wrist', 'standard', tuple(js))
+
+
 def ur3_shoulder_offset():
     """UR3 (RTB UR3.py) with a 5 cm shoulder offset a_1 (hand-made: axes 1 and 2 do not
     meet), solved by the UR kernel, whose theta_1 does not depend on a_1.
@@ -234,6 +243,7 @@ ARMS = [
     (ur3_mirrored, 'ur'),                       # rebuilt table
     (stanford_rtb, 'wrist_1_2_intersecting'),
     (kr5_slanted_wrist, 'spherical_wrist'),     # its general wrist
+    (kr5_uneven_wrist, 'spherical_wrist'),      # the general wrist, alpha_5 != -alpha_4
     (kr5_skewed, 'spherical_wrist'),
     (cobra600, 'scara'),
     (kr5_modified, 'spherical_wrist'),          # rebuilt table
@@ -477,7 +487,7 @@ def test_the_geometric_wrist_keeps_its_digits_near_its_singularity(make, q5):
     assert abs(wrap(near[3] + near[5] - q[3] - q[5])) < 1e-12
 
 
-@pytest.mark.parametrize('make', [kr5_slanted_wrist, shoulder_slanted])
+@pytest.mark.parametrize('make', [kr5_slanted_wrist, shoulder_slanted, kr5_uneven_wrist])
 @pytest.mark.parametrize('q5', [1e-11, 1e-9, 1e-5, 0.3, 0.36, 0.45, 1.2, 2.5])
 def test_the_dh_kernels_general_wrist_keeps_its_digits(make, q5):
     """The DH-table kernels' 60 deg wrist: from R_6^3's third column and row where
