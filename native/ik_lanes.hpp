@@ -1,7 +1,8 @@
-// Four targets at once: the batch's spherical_wrist with each target in a lane of trig::V4. Every lane runs spherical_wrist's operations in its order (the same IEEE
-// operations, no FMA: -ffp-contract=off), so its candidates are spherical_wrist's bit for
-// bit; the lanes only share the instructions. The kernel's scalar arithmetic is latency-bound
-// (square roots and divisions in chains), and four independent chains fill the pipeline.
+// Four targets at once: the batch's spherical_wrist with each target in a lane of trig::V4.
+// Every lane runs spherical_wrist's operations in its order (the same IEEE operations, no
+// FMA: -ffp-contract=off), so its candidates are spherical_wrist's bit for bit; the lanes
+// only share the instructions. The kernel's scalar arithmetic is latency-bound (square roots
+// and divisions in chains), and four independent chains fill the pipeline.
 #pragma once
 
 #include "ik_analytic.hpp"
