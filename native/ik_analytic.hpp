@@ -932,6 +932,14 @@ inline void kernel_end(const Model& M, const Flange& F, const double* T_0_end, d
   affine_product(T_0_end, inv, T);
 }
 
+// Whether a UR-family table has the UR table's own twists and offsets (ur(); the others of
+// the family take ur_general()).
+inline bool ur_exact(const Model& M) {
+  return param(M, 0, 1) == 0.0 && param(M, 0, 2) == 1.0 && param(M, 3, 1) == 0.0 &&
+         param(M, 3, 2) == 1.0 && param(M, 4, 1) == 0.0 && param(M, 4, 2) == -1.0 &&
+         param(M, 3, 0) == 0.0 && param(M, 1, 3) == 0.0 && param(M, 2, 3) == 0.0;
+}
+
 // candidates() of a DH-table kernel (kind < WRIST_2_3_PARALLEL) on M's own table.
 inline long dh_candidates(long kind, const Model& M, const double* T_0_end, const double* seed,
                           double* Q) {
@@ -947,12 +955,8 @@ inline long dh_candidates(long kind, const Model& M, const double* T_0_end, cons
   switch (kind) {
     case PLANAR_2R: case PLANAR_3R: k = planar(M, T, kind == PLANAR_3R, Th); break;
     case UR: {
-      // the UR table's twists and offsets: ur(); others of the family: ur_general()
-      bool exact = param(M, 0, 1) == 0.0 && param(M, 0, 2) == 1.0 && param(M, 3, 1) == 0.0 &&
-                   param(M, 3, 2) == 1.0 && param(M, 4, 1) == 0.0 && param(M, 4, 2) == -1.0 &&
-                   param(M, 3, 0) == 0.0 && param(M, 1, 3) == 0.0 && param(M, 2, 3) == 0.0;
       double t6 = seed[5] + param(M, 5, 4);
-      k = exact ? ur(M, T, t6, Th, F.last) : ur_general(M, T, t6, Th, F.last);
+      k = ur_exact(M) ? ur(M, T, t6, Th, F.last) : ur_general(M, T, t6, Th, F.last);
       break;
     }
     case SPHERICAL_WRIST: case BASE_WRIST_4_5_PARALLEL:

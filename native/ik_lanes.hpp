@@ -235,13 +235,143 @@ DHK_CLONES inline void spherical_wrist(const Model& M, const double* const T[4],
   }
 }
 
-// Whether best_solutions serves the family kind on M: spherical_wrist on a 6-joint table.
-inline bool in_lanes(long kind, const Model& M) { return kind == SPHERICAL_WRIST && M.n == 6; }
+// dh_matrix_cs (3 x 4 rows) of four angles (c, s) and a link's row.
+DHK_INLINE void dh_matrix_cs_lanes(V4 ct, V4 st, double d, const double* row, V4* A) {
+  double a = row[0], ca = row[1], sa = row[2];
+  A[0] = ct;           A[1] = -st * ca; A[2] = st * sa;  A[3] = a * ct;
+  A[4] = st;           A[5] = ct * ca;  A[6] = -ct * sa; A[7] = a * st;
+  A[8] = splat(0.0);   A[9] = splat(sa); A[10] = splat(ca); A[11] = splat(d);
+}
 
-// best_solution of four targets, for spherical_wrist (in_lanes): their
+// affine_product of four pairs of 3 x 4 rows.
+DHK_INLINE void affine_product_lanes(const V4* P, const V4* B, V4* out) {
+  for (int r = 0; r < 3; ++r) {
+    V4 p0 = P[4 * r], p1 = P[4 * r + 1], p2 = P[4 * r + 2];
+    for (int c = 0; c < 4; ++c) out[4 * r + c] = p0 * B[c] + p1 * B[4 + c] + p2 * B[8 + c];
+    out[4 * r + 3] += P[4 * r + 3];
+  }
+}
+
+// The UR kernel's candidates (ur(): the UR table's own twists and offsets, the caller checks)
+// of the four end frames T[t] into Th[t], their numbers into k[t], as spherical_wrist above.
+DHK_CLONES inline void ur(const Model& M, const double* const T[4], const double* theta6_free,
+                          Table* Th, long* k, const double* last) {
+  double a2 = param(M, 1, 0), a3 = param(M, 2, 0), d4 = param(M, 3, 3), d6 = param(M, 5, 3);
+  double a1 = param(M, 0, 0), ca1 = param(M, 0, 1), sa1 = param(M, 0, 2), d1 = param(M, 0, 3);
+  V4 one = splat(1.0), zero = splat(0.0);
+  V4 Te[12];
+  for (int e = 0; e < 12; ++e) Te[e] = element(T, e);
+  V4 px = Te[3] - d6 * Te[2], py = Te[7] - d6 * Te[6];
+  V4 r = norm2(px, py);
+  M4 out = (r < std::fabs(d4) - 1e-12) | (r < EPS);
+  CS4 t1[2];
+  {                                                        // shoulder_pair(px, py, r, d4)
+    V4 sb = max_of(splat(-1.0), min_of(one, d4 / r));
+    V4 cb = sqrt_of((1 - sb) * (1 + sb)), cp = px / r, sp = py / r;
+    t1[0] = {cp * cb - sp * sb, sp * cb + cp * sb};
+    t1[1] = {-(cp * cb + sp * sb), cp * sb - sp * cb};
+  }
+  V4 Y[24], X[24];
+  double ang[96];
+  for (int j = 0; j < 24; ++j) Y[j] = X[j] = one;
+  M4 singular[2], rows[4][2];                              // rows[j][i]: two_link's row i
+  for (int j = 0; j < 4; ++j) rows[j][0] = rows[j][1] = zero != zero;
+  for (int a = 0; a < 2; ++a) {
+    V4 c1 = t1[a].c, s1 = t1[a].s;
+    Y[a] = sel(out, one, s1); X[a] = sel(out, one, c1);   // (out: never read)
+    V4 c5 = Te[2] * s1 - Te[6] * c1;
+    M4 go = ~out & ~(abs_of(c5) > 1 + 1e-12);
+    c5 = max_of(splat(-1.0), min_of(one, c5));
+    V4 xz1 = Te[0] * s1 - Te[4] * c1, yz1 = Te[1] * s1 - Te[5] * c1;
+    V4 s5 = norm2(xz1, yz1);
+    Y[2 + a] = sel(go, s5, one); X[2 + a] = sel(go, c5, one);
+    singular[a] = s5 < 1e-10;
+    V4 h = norm2(xz1, yz1);
+    CS4 c6 = {xz1 / h, -yz1 / h};
+    M4 turn = go & ~singular[a];
+    Y[4 + a] = sel(turn, -yz1, one); X[4 + a] = sel(turn, xz1, one);
+    for (int t = 0; t < 4; ++t) {
+      if (!lane(singular[a], t)) continue;
+      double fs, fc;
+      trig::sincos(theta6_free[t], fs, fc);
+      c6.c[t] = fc;
+      c6.s[t] = fs;
+    }
+    V4 x1[3] = {c1, s1, zero}, y1[3] = {-s1 * ca1, c1 * ca1, splat(sa1)};
+    V4 o1[3] = {a1 * c1, a1 * s1, splat(d1)};
+    for (int b = 0; b < 2; ++b) {
+      M4 on = b == 1 ? go & (c5 != 1.0) : go;             // wrist singular: one theta_5
+      M4 flip = b == 1 ? ~singular[a] : zero != zero;
+      int j = 2 * a + b;
+      CS4 c6b = {sel(flip, -c6.c, c6.c), sel(flip, -c6.s, c6.s)};
+      // ur_plane(M, T, (c5, +-s5), c6b, last, x1, y1, o1, 0.0)
+      V4 A5[12], A6[12], W[12];
+      dh_matrix_cs_lanes(c5, b == 0 ? s5 : -s5, param(M, 4, 3), M.row(4), A5);
+      dh_matrix_cs_lanes(c6b.c, c6b.s, param(M, 5, 3), last, A6);
+      affine_product_lanes(A5, A6, W);
+      V4 u[3], v[3], w[3];
+      for (int i = 0; i < 3; ++i) w[i] = -(W[i] * W[3] + W[4 + i] * W[7] + W[8 + i] * W[11]);
+      for (int i = 0; i < 3; ++i) {
+        const V4* Ti = Te + 4 * i;
+        u[i] = Ti[0] * W[0] + Ti[1] * W[1] + Ti[2] * W[2];
+        v[i] = Ti[0] * w[0] + Ti[1] * w[1] + Ti[2] * w[2] + Ti[3] - o1[i];
+      }
+      V4 m0 = x1[0] * u[0] + x1[1] * u[1] + x1[2] * u[2];
+      V4 m4 = y1[0] * u[0] + y1[1] * u[1] + y1[2] * u[2];
+      V4 PX = x1[0] * v[0] + x1[1] * v[1] + x1[2] * v[2] - 0.0 * m0;
+      V4 PY = y1[0] * v[0] + y1[1] * v[1] + y1[2] * v[2] - 0.0 * m4;
+      V4* yj = Y + 6 + 4 * j;
+      V4* xj = X + 6 + 4 * j;
+      yj[0] = sel(on, m4, one); xj[0] = sel(on, m0, one);
+      // two_link_args(PX, PY, a2, a3): elbow's law of cosines and the three angles' sides
+      V4 c2 = (PX * PX + PY * PY - a2 * a2 - a3 * a3) / (2 * a2 * a3);
+      M4 reach = on & (-1 - 1e-12 <= c2) & (c2 <= 1 + 1e-12);
+      c2 = min_of(one, max_of(splat(-1.0), c2));
+      V4 s2 = sqrt_of(1 - c2 * c2);
+      yj[1] = sel(reach, PY, one); xj[1] = sel(reach, PX, one);
+      yj[2] = sel(reach, s2, one); xj[2] = sel(reach, c2, one);
+      yj[3] = sel(reach, a3 * s2, one); xj[3] = sel(reach, a2 + a3 * c2, one);
+      rows[j][0] = reach;
+      rows[j][1] = reach & (s2 != 0.0);
+    }
+  }
+  trig::atan2_n(reinterpret_cast<const double*>(Y), reinterpret_cast<const double*>(X), ang,
+                96);
+  for (int t = 0; t < 4; ++t) {
+    Table& Tt = Th[t];
+    long kt = 0;
+    for (int j = 0; j < 4; ++j) {
+      if (!lane(rows[j][0], t)) continue;
+      int a = j / 2, b = j % 2;
+      bool sing = lane(singular[a], t), flip = b == 1 && !sing;
+      double t1a = ang[4 * a + t], t5 = b == 0 ? ang[4 * (2 + a) + t] : -ang[4 * (2 + a) + t];
+      double t6 = sing ? theta6_free[t] : ang[4 * (4 + a) + t];
+      if (flip) t6 += M_PI;
+      double g[4] = {ang[4 * (6 + 4 * j) + t], ang[4 * (7 + 4 * j) + t],
+                     ang[4 * (8 + 4 * j) + t], ang[4 * (9 + 4 * j) + t]}, tt[2][2];
+      two_link_rows(g + 1, tt);
+      for (int i = 0; i < 2; ++i) {
+        if (!lane(rows[j][i], t)) continue;
+        Tt(kt, 0) = t1a; Tt(kt, 1) = tt[i][0]; Tt(kt, 2) = tt[i][1];
+        Tt(kt, 3) = g[0] - tt[i][0] - tt[i][1]; Tt(kt, 4) = t5; Tt(kt, 5) = t6;
+        kt += 1;
+      }
+    }
+    k[t] = kt;
+  }
+}
+
+// Whether best_solutions serves the family kind on M: spherical_wrist, and ur on the UR
+// table's own pattern (ur_exact), on 6-joint tables.
+inline bool in_lanes(long kind, const Model& M) {
+  const Model& K = M.canon ? canonical_model(M) : M;
+  return M.n == 6 && (kind == SPHERICAL_WRIST || (kind == UR && ur_exact(K)));
+}
+
+// best_solution of four targets, for the families in_lanes: their
 // candidates four at a time, the rest of each as best_solution's (the same answers, bit for
 // bit). ok[t], q_out (4, n), ep[t], eo[t].
-inline void best_solutions(const Model& M, const double* const T_0_end[4],
+inline void best_solutions(long kind, const Model& M, const double* const T_0_end[4],
                            const double* const seed[4], const double* lo, const double* hi,
                            double tol_p, double tol_o, bool position_only, bool* ok,
                            double* const q_out[4], double* ep, double* eo) {
@@ -249,7 +379,7 @@ inline void best_solutions(const Model& M, const double* const T_0_end[4],
   const Model& K = M.canon ? canonical_model(M) : M;
   Flange F(K, true);
   double E[4][16], Q[4][MAX_SOLUTIONS * MAX_AXES], seed_c[4][MAX_AXES] = {};
-  double th1[4], th4[4];
+  double th1[4], th4[4], th6[4];
   const double* ends[4];
   Table Th[4];
   long k[4];
@@ -269,9 +399,13 @@ inline void best_solutions(const Model& M, const double* const T_0_end[4],
     ends[t] = E[t];
     th1[t] = sd[0] + param(K, 0, 4);
     th4[t] = sd[3] + param(K, 3, 4);
+    th6[t] = sd[5] + param(K, 5, 4);
     Th[t] = Table{Q[t], n};
   }
-  spherical_wrist(K, ends, th1, th4, Th, k);
+  if (kind == UR)
+    ur(K, ends, th6, Th, k, F.last);
+  else
+    spherical_wrist(K, ends, th1, th4, Th, k);
   for (int t = 0; t < 4; ++t) {
     joint_values_of(Q[t], k[t], K, true);
     if (M.canon)

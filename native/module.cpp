@@ -1076,8 +1076,8 @@ PyObject* py_solutions_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs)
             sd[t] = S + seed_step * (k + t);
             out[t] = q + n * (k + t);
           }
-          lanes4::best_solutions(M, ends, sd, L, H, tol_p, tol_o, position_only, ok + k, out,
-                                 e_p + k, e_o + k);
+          lanes4::best_solutions(kind, M, ends, sd, L, H, tol_p, tol_o, position_only, ok + k,
+                                 out, e_p + k, e_o + k);
           for (int t = 0; t < 4; ++t)
             if (!ok[k + t]) std::copy(sd[t], sd[t] + n, out[t]);
         }

@@ -140,6 +140,11 @@ def _slanted():
     return kr5_slanted_wrist()
 
 
+def _ur3_flange():
+    from test_ik_geometric import ur3_flange
+    return ur3_flange()
+
+
 def _uneven():
     from test_ik_geometric import kr5_uneven_wrist
     return kr5_uneven_wrist()
@@ -148,16 +153,18 @@ def _uneven():
 @pytest.mark.parametrize('make', [lambda: load_robot('kuka_kr5'), lambda: load_robot('puma560'),
                                   _no_offset, lambda: _modified(_no_offset()),
                                   lambda: _modified(load_robot('kuka_kr5')), _slanted,
-                                  lambda: _modified(_slanted()), _uneven])
+                                  lambda: _modified(_slanted()), _uneven,
+                                  lambda: load_robot('ur5e'), _ur3_flange,
+                                  lambda: _modified(load_robot('ur5e'))])
 def test_four_targets_at_a_time_give_the_answers_one_by_one(make):
-    """The batch runs spherical_wrist four targets at a time (native/ik_lanes.hpp); its
-    answers and errors are solve_ik's bit for bit, with lanes of every kind side by side:
-    random targets, a wrist singularity (q_5 = 0) and wrists near one (the general wrist's
-    form there, lane by lane), the wrist centre on axis 1 (where the table allows: q_1 is the
-    seed's), targets out of reach, in every position of a group.
+    """The batch runs spherical_wrist and the UR kernel four targets at a time
+    (native/ik_lanes.hpp); its answers and errors are solve_ik's bit for bit, with lanes of
+    every kind side by side: random targets, a wrist singularity (q_5 = 0) and wrists near
+    one (the general wrist's form there, lane by lane), the wrist centre on axis 1 (where the
+    table allows: q_1 is the seed's), targets out of reach, in every position of a group.
     """
     r = make()
-    assert structure(r) == 'spherical_wrist'
+    assert structure(r) in ('spherical_wrist', 'ur')
     rng = np.random.default_rng(17)
     lo, hi = np.maximum(r.lower, -np.pi), np.minimum(r.upper, np.pi)
     Q = rng.uniform(lo, hi, (40, r.n))
