@@ -2,7 +2,9 @@
 // Every lane runs spherical_wrist's operations in its order (the same IEEE operations, no
 // FMA: -ffp-contract=off), so its candidates are spherical_wrist's bit for bit; the lanes
 // only share the instructions. The kernel's scalar arithmetic is latency-bound (square roots
-// and divisions in chains), and four independent chains fill the pipeline.
+// and divisions in chains), and four independent chains fill the pipeline. The kernels here
+// are twins of ik_analytic.hpp's: a change to one goes to the other (test_ik_batch.py's
+// four-target test compares them bit for bit).
 #pragma once
 
 #include "ik_analytic.hpp"
