@@ -259,7 +259,8 @@ inline long ur_general(const Model& M, const double* T, double theta6_free, Tabl
 // T_4^1 = A_1^-1 T_6^0 (A_5 A_6)^-1 = A_2 A_3 A_4, of which only the entries the 2R problem
 // reads are formed: x_4 . (x_1, y_1) (theta_2 + theta_3 + theta_4) and o_4 in frame 1.
 // Every quantity is carried as its (cos, sin) pair, from the triangle's sides; the 22 angles
-// are taken at the end, in one atan2_n.
+// are taken at the end, in one atan2_n. (ik_lanes.hpp has its four-target twin: change both
+// alike.)
 inline long ur(const Model& M, const double* T, double theta6_free, Table Th,
                const double* last) {
   double a2 = param(M, 1, 0), a3 = param(M, 2, 0), d4 = param(M, 3, 3), d6 = param(M, 5, 3);
@@ -525,7 +526,7 @@ DHK_INLINE void dh_general_wrist(const DhWrist& w, const double* R, double free_
 // wrist centre p (relative to o_0 + d_1 z_0) has p . z_1 = d_2 + d_3 (the lateral offset,
 // which o_1 does not change), giving theta_1; in frame 1, whose origin is a_1 along x_1 (the
 // shoulder offset of KUKA / ABB / Fanuc arms), X = p . x_1 - a_1 and Y = p . y_1 are reached by
-// links a_2 and |(a_3, d_4)|.
+// links a_2 and |(a_3, d_4)|. (ik_lanes.hpp has its four-target twin: change both alike.)
 inline long spherical_wrist(const Model& M, const double* T, double theta1_free,
                             double theta4_free, Table Th) {
   double a1 = param(M, 0, 0), d1 = param(M, 0, 3), a2 = param(M, 1, 0), a3 = param(M, 2, 0);
