@@ -417,6 +417,12 @@ inline void elbow_wrist_rotation(CS c2, CS c3, const double* row3, const double*
   if (!full) R36[6] = R36[7] = NAN;                         // read by no case of zyz_args
 }
 
+// Whether a spherical wrist's twists are the ZYZ pattern (alpha_4 = +-90 deg, alpha_5 =
+// -alpha_4), held exactly by the model (Robot rounds twists within 1e-12 of 90 deg).
+inline bool zyz_wrist(const Model& M) {
+  return param(M, 3, 1) == 0.0 && param(M, 4, 1) == 0.0 && param(M, 4, 2) == -param(M, 3, 2);
+}
+
 // A spherical wrist whose twists are not the ZYZ pattern (alpha_4 = +-90 deg, alpha_5 =
 // -alpha_4): in frame 3, R_6^3 = R_z(theta4) R_x(alpha4) R_z(theta5) R_x(alpha5) R_z(theta6)
 // = rot(h_a, theta4) rot(h_b, theta5) rot(h_c, theta6) R_x(alpha4 + alpha5) with h_a = z,
@@ -550,8 +556,7 @@ inline long spherical_wrist(const Model& M, const double* T, double theta1_free,
   double L = trig::norm2(a3, s3a * d4);                     // link 3 to the wrist centre
   CS b{a3 / L, s3a * d4 / L};                                // beta's (cos, sin)
   // the wrist: ZYZ angles (three atan2 for both rows), or the general form (DhWrist)
-  bool general = !(param(M, 3, 1) == 0.0 && param(M, 4, 1) == 0.0 &&
-                   param(M, 4, 2) == -param(M, 3, 2));
+  bool general = !zyz_wrist(M);
   const DhWrist* gw = general ? &dh_wrist(M) : nullptr;
   Atan2Queue Aw;
   ZyzRows zw[4];
@@ -687,8 +692,7 @@ inline long shoulder_wrist(const Model& M, const double* T, const double* free, 
   Lazy t3[2];
   CS c3[2];
   int n3 = pair_about(known(K.phi), K.cphi, K.sphi, c, A, t3, c3);
-  bool general = !(param(M, 3, 1) == 0.0 && param(M, 4, 1) == 0.0 &&
-                   param(M, 4, 2) == -param(M, 3, 2));
+  bool general = !zyz_wrist(M);
   const DhWrist* gw = general ? &dh_wrist(M) : nullptr;
   struct Arm {
     Lazy t[3];
@@ -976,6 +980,41 @@ inline long dh_candidates(long kind, const Model& M, const double* T_0_end, cons
   return k;
 }
 
+// A rebuilt table's (M.canon) end frame T for T_0_end (in its frame 0, less its tool; with
+// `reversed`, of T_0_end^-1) and its variables' seed, s_i seed_i (reversed: s_i
+// (-seed_{n+1-i})).
+inline void canonical_input(const Model& M, bool reversed, const double* T_0_end,
+                            const double* seed, double* T, double* seed_c) {
+  long n = M.n;
+  const double* s = canonical_signs(M);
+  double B[16], inv[16];
+  for (long i = 0; i < n; ++i) seed_c[i] = s[i] * (reversed ? -seed[n - 1 - i] : seed[i]);
+  const double* end = T_0_end;
+  if (reversed) {
+    invert_transform(m4(T_0_end), w4(inv));
+    end = inv;
+  }
+  affine_product(canonical_base_inverse(M), end, B);
+  affine_product(B, canonical_tool_inverse(M), T);
+}
+
+// The k rows of Q, the rebuilt table's joint values, as the robot's: q_i = s_i theta_i
+// (reversed: joint i from the table's n + 1 - i, negated).
+inline void canonical_output(const Model& M, bool reversed, double* Q, long k) {
+  long n = M.n;
+  const double* s = canonical_signs(M);
+  for (long c = 0; c < k; ++c) {
+    double* row = Q + c * n;
+    for (long i = 0; i < n; ++i) row[i] *= s[i];
+    if (reversed)
+      for (long i = 0, j = n - 1; i <= j; ++i, --j) {
+        double t = row[i];
+        row[i] = -row[j];
+        row[j] = -t;
+      }
+  }
+}
+
 inline long candidates(long kind, const Model& M, const double* T_0_end, const double* seed,
                        double* Q, long free = -1, double v = 0.0) {
   long n = M.n;
@@ -994,27 +1033,10 @@ inline long candidates(long kind, const Model& M, const double* T_0_end, const d
   // read from the end (dh_kinematics.ik.canonical): its end frame is read from T_0_end^-1 and
   // its joint i is -q_{n+1-i}.
   bool reversed = kind == BASE_WRIST_4_5_PARALLEL || kind == BASE_WRIST_5_6_INTERSECTING;
-  const double* s = canonical_signs(M);
-  double seed_c[MAX_AXES] = {}, B[16], T[16], inv[16];
-  for (long i = 0; i < n; ++i) seed_c[i] = s[i] * (reversed ? -seed[n - 1 - i] : seed[i]);
-  const double* end = T_0_end;
-  if (reversed) {
-    invert_transform(m4(T_0_end), w4(inv));
-    end = inv;
-  }
-  affine_product(canonical_base_inverse(M), end, B);
-  affine_product(B, canonical_tool_inverse(M), T);
+  double seed_c[MAX_AXES] = {}, T[16];
+  canonical_input(M, reversed, T_0_end, seed, T, seed_c);
   long k = dh_candidates(kind, canonical_model(M), T, seed_c, Q);
-  for (long c = 0; c < k; ++c) {
-    double* row = Q + c * n;
-    for (long i = 0; i < n; ++i) row[i] *= s[i];
-    if (reversed)
-      for (long i = 0, j = n - 1; i <= j; ++i, --j) {
-        double t = row[i];
-        row[i] = -row[j];
-        row[j] = -t;
-      }
-  }
+  canonical_output(M, reversed, Q, k);
   return k;
 }
 

@@ -42,8 +42,7 @@ DHK_INLINE V4 element(const double* const T[4], int e) {
 DHK_CLONES inline void spherical_wrist(const Model& M, const double* const T[4],
                                        const double* theta1_free, const double* theta4_free,
                                        Table* Th, long* k) {
-  bool general = !(param(M, 3, 1) == 0.0 && param(M, 4, 1) == 0.0 &&
-                   param(M, 4, 2) == -param(M, 3, 2));
+  bool general = !zyz_wrist(M);
   const DhWrist* gw = general ? &dh_wrist(M) : nullptr;
   int per = general ? far_wrist_slots(gw->mirrored) : 0, wrist_slots = 4 * per;
   double a1 = param(M, 0, 0), d1 = param(M, 0, 3), a2 = param(M, 1, 0), a3 = param(M, 2, 0);
@@ -385,14 +384,11 @@ inline void best_solutions(long kind, const Model& M, const double* const T_0_en
   const double* ends[4];
   Table Th[4];
   long k[4];
-  const double* s = M.canon ? canonical_signs(M) : nullptr;
   for (int t = 0; t < 4; ++t) {
     const double* sd = seed[t];
     if (M.canon) {                                          // as candidates()'s
-      double B[16], Tk[16];
-      for (long i = 0; i < n; ++i) seed_c[t][i] = s[i] * sd[i];
-      affine_product(canonical_base_inverse(M), T_0_end[t], B);
-      affine_product(B, canonical_tool_inverse(M), Tk);
+      double Tk[16];
+      canonical_input(M, false, T_0_end[t], sd, Tk, seed_c[t]);
       kernel_end(K, F, Tk, E[t]);
       sd = seed_c[t];
     } else {
@@ -410,9 +406,7 @@ inline void best_solutions(long kind, const Model& M, const double* const T_0_en
     spherical_wrist(K, ends, th1, th4, Th, k);
   for (int t = 0; t < 4; ++t) {
     joint_values_of(Q[t], k[t], K, true);
-    if (M.canon)
-      for (long c = 0; c < k[t]; ++c)
-        for (long i = 0; i < n; ++i) Q[t][c * n + i] *= s[i];
+    if (M.canon) canonical_output(M, false, Q[t], k[t]);
     ok[t] = best_of_candidates(Q[t], k[t], M, T_0_end[t], seed[t], lo, hi, tol_p, tol_o,
                                position_only, q_out[t], ep[t], eo[t]);
   }
