@@ -379,6 +379,24 @@ inline void wrist_rows(const Model& M, const double* g, double theta4_free, Tabl
   Th(k + 1, 3) = f + M_PI; Th(k + 1, 4) = s4a * th; Th(k + 1, 5) = p + M_PI;
 }
 
+// Rows k.. of Th for one arm solution (theta_1..3 in t) with its wrist: the ZYZ angles g
+// (wrist_rows: both branches) where z is null, else the general wrist's rows z on queue A.
+// Returns their number.
+DHK_INLINE long arm_rows(const Model& M, Table Th, long k, const double* t, const double* g,
+                         double theta4_free, const ZyzRows* z, const Atan2Queue* A) {
+  int rows = z ? z->m : 2;
+  for (int r = 0; r < rows; ++r)
+    for (int i = 0; i < 3; ++i) Th(k + r, i) = t[i];
+  if (!z) {
+    wrist_rows(M, g, theta4_free, Th, k);
+    return 2;
+  }
+  for (int r = 0; r < rows; ++r) {
+    Th(k + r, 3) = z->a[r].of(*A); Th(k + r, 4) = z->b[r].of(*A); Th(k + r, 5) = z->c[r].of(*A);
+  }
+  return rows;
+}
+
 inline void wrist(const Model& M, const double* T, CMat R03, double theta4_free, Table Th,
                   long k) {
   double Y[3], X[3], g[3];
@@ -604,18 +622,9 @@ inline long spherical_wrist(const Model& M, const double* T, double theta1_free,
   for (int a = 0; a < 2; ++a) {
     two_link_rows(ang + 2 + 3 * a, tt);
     for (long i = 0; i < rows[a]; ++i) {
-      const ZyzRows& z = zw[2 * a + i];
-      for (int r = 0; r < (general ? z.m : 2); ++r) {
-        Th(k + r, 0) = ang[a]; Th(k + r, 1) = tt[i][0]; Th(k + r, 2) = tt[i][1] + beta;
-      }
-      if (!general) {
-        wrist_rows(M, ang + 8 + 3 * (2 * a + i), theta4_free, Th, k);
-        k += 2;
-        continue;
-      }
-      for (int r = 0; r < z.m; ++r, ++k) {
-        Th(k, 3) = z.a[r].of(Aw); Th(k, 4) = z.b[r].of(Aw); Th(k, 5) = z.c[r].of(Aw);
-      }
+      double t[3] = {ang[a], tt[i][0], tt[i][1] + beta};
+      k += arm_rows(M, Th, k, t, ang + 8 + 3 * (2 * a + i), theta4_free,
+                    general ? &zw[2 * a + i] : nullptr, &Aw);
     }
   }
   return k;
@@ -764,17 +773,8 @@ inline long shoulder_wrist(const Model& M, const double* T, const double* free, 
   for (int j = 0; j < m; ++j) {
     const Arm& arm = arms[j];
     double t[3] = {arm.t[0].of(A), arm.t[1].of(A), arm.t[2].of(A)};
-    int rows = general ? zw[j].m : 2;
-    for (int r = 0; r < rows; ++r)
-      for (int i = 0; i < 3; ++i) Th(k + r, i) = t[i];
-    if (!general) {
-      wrist_rows(M, A.ang + arm.wrist, free[3], Th, k);
-      k += 2;
-      continue;
-    }
-    for (int r = 0; r < rows; ++r, ++k) {
-      Th(k, 3) = zw[j].a[r].of(A); Th(k, 4) = zw[j].b[r].of(A); Th(k, 5) = zw[j].c[r].of(A);
-    }
+    k += arm_rows(M, Th, k, t, general ? nullptr : A.ang + arm.wrist, free[3],
+                  general ? &zw[j] : nullptr, &A);
   }
   return k;
 }

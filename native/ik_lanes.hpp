@@ -214,22 +214,11 @@ DHK_CLONES inline void spherical_wrist(const Model& M, const double* const T[4],
       two_link_rows(g, tt);
       for (int i = 0; i < 2; ++i) {
         if (!lane(rows[a][i], t)) continue;
-        int r_n = general ? zw[2 * a + i].m : 2;
-        for (int q = 0; q < r_n; ++q) {
-          Tt(kt + q, 0) = ang[4 * a + t]; Tt(kt + q, 1) = tt[i][0];
-          Tt(kt + q, 2) = tt[i][1] + beta;
-        }
-        if (general) {
-          const ZyzRows& z = zw[2 * a + i];
-          for (int q = 0; q < z.m; ++q, ++kt) {
-            Tt(kt, 3) = z.a[q].of(Aq); Tt(kt, 4) = z.b[q].of(Aq); Tt(kt, 5) = z.c[q].of(Aq);
-          }
-          continue;
-        }
+        double arm[3] = {ang[4 * a + t], tt[i][0], tt[i][1] + beta};
         int w = 8 + 3 * (2 * a + i);
-        double z[3] = {ang[4 * w + t], ang[4 * (w + 1) + t], ang[4 * (w + 2) + t]};
-        wrist_rows(M, z, theta4_free[t], Tt, kt);
-        kt += 2;
+        double zyz[3] = {ang[4 * w + t], ang[4 * (w + 1) + t], ang[4 * (w + 2) + t]};
+        kt += arm_rows(M, Tt, kt, arm, zyz, theta4_free[t],
+                       general ? &zw[2 * a + i] : nullptr, &Aq);
       }
     }
     k[t] = kt;
