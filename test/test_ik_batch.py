@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from test_ik_geometric import kr5_slanted_wrist, kr5_uneven_wrist, modified, no_offset, ur3_flange
 
 from dh_kinematics import kinematics as kin
 from dh_kinematics.ik import solve_ik, solve_ik_batch, structure
@@ -125,37 +126,12 @@ def test_the_batch_takes_the_next_solution_where_the_closest_fails_its_check():
     assert ok.sum() > 150 and moved > 10            # the fallback ran, and often
 
 
-def _no_offset():
-    """A PUMA-like table without shoulder offset: its wrist centre can lie on axis 1."""
-    from dh_kinematics.robot import Joint, Robot
-    hp = np.pi / 2
-    rows = [(0, -hp, 0.4), (0.6, 0, 0), (0, hp, 0), (0, -hp, 0.6), (0, hp, 0), (0, 0, 0.1)]
-    return Robot('no_offset', 'standard', tuple(
-        Joint(f'j{i + 1}', 'revolute', a, al, d, 0.0, -np.pi, np.pi, f'l{i + 1}')
-        for i, (a, al, d) in enumerate(rows)))
-
-
-def _slanted():
-    from test_ik_geometric import kr5_slanted_wrist
-    return kr5_slanted_wrist()
-
-
-def _ur3_flange():
-    from test_ik_geometric import ur3_flange
-    return ur3_flange()
-
-
-def _uneven():
-    from test_ik_geometric import kr5_uneven_wrist
-    return kr5_uneven_wrist()
-
-
 @pytest.mark.parametrize('make', [lambda: load_robot('kuka_kr5'), lambda: load_robot('puma560'),
-                                  _no_offset, lambda: _modified(_no_offset()),
-                                  lambda: _modified(load_robot('kuka_kr5')), _slanted,
-                                  lambda: _modified(_slanted()), _uneven,
-                                  lambda: load_robot('ur5e'), _ur3_flange,
-                                  lambda: _modified(load_robot('ur5e'))])
+                                  no_offset, lambda: modified(no_offset()),
+                                  lambda: modified(load_robot('kuka_kr5')), kr5_slanted_wrist,
+                                  lambda: modified(kr5_slanted_wrist()), kr5_uneven_wrist,
+                                  lambda: load_robot('ur5e'), ur3_flange,
+                                  lambda: modified(load_robot('ur5e'))])
 def test_four_targets_at_a_time_give_the_answers_one_by_one(make):
     """The batch runs spherical_wrist and the UR kernel four targets at a time
     (native/ik_lanes.hpp); its answers and errors are solve_ik's bit for bit, with lanes of
@@ -187,10 +163,3 @@ def test_four_targets_at_a_time_give_the_answers_one_by_one(make):
         assert not b.success[np.isin(order, [2, 7, 20, 31])].any()
     if r.name.startswith('no_offset'):
         assert abs(solve_ik(r, T[9], seed=seeds[9]).q[0] - seeds[9][0]) < 1e-12
-
-
-def _modified(robot):
-    """The same arm in Craig's convention (through our URDF export and import)."""
-    from dh_kinematics.urdf import robot_to_urdf
-    from dh_kinematics.urdf_import import robot_from_urdf
-    return robot_from_urdf(robot_to_urdf(robot), convention='modified')

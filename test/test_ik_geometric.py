@@ -530,16 +530,23 @@ def test_the_ur_kernel_keeps_its_digits_near_its_wrist_singularity(make, q5):
     assert max(_pose_error(r, s, T) for s in res.solutions) < 1e-13
 
 
+def no_offset():
+    """A PUMA-like table without a shoulder offset (hand-made): its wrist centre can lie on
+    axis 1 (upper arm up, forearm along axis 1 at q = (0, -90, 90, ...) deg).
+    """
+    rows = [(0, -HP, 0.4, 0), (0.6, 0, 0, 0), (0, HP, 0, 0), (0, -HP, 0.6, 0), (0, HP, 0, 0),
+            (0, 0, 0.1, 0)]
+    return _robot('no_offset', rows, [(-math.pi, math.pi)] * 6)
+
+
 def test_a_shoulder_singular_target_over_axis_1():
     """Wrist centre on axis 1 (KR5 has a shoulder offset, IRB 140 too; a PUMA-like table
     without one puts the wrist centre on axis 1): q_1 is free (the seed's), the answers pass
     FK; by the DH-table kernel (the table as written, and in Craig's form through the table
     rebuilt from its axes) and by the geometric kernel.
     """
-    rows = [(0, -HP, 0.4, 0), (0.6, 0, 0, 0), (0, HP, 0, 0), (0, -HP, 0.6, 0), (0, HP, 0, 0),
-            (0, 0, 0.1, 0)]
     q = np.array([0.0, -HP, HP, 0.3, 0.5, 0.1])       # upper arm up, forearm along axis 1
-    table = _robot('no_offset', rows, [(-math.pi, math.pi)] * 6)
+    table = no_offset()
     for r in (table, modified(table)):
         assert structure(r) == 'spherical_wrist' and _geometric_family(r) == 'wrist_2_3_parallel'
         T = kin.end_pose(r, q)
