@@ -602,10 +602,11 @@ def _rebuilt_for(f, robot, fastest=False):
 def _table_form_for(f, robot):
     """Return the rebuilt table a geometric family f's DH-table kernel solves, or None.
 
-    Its fastest form on the exact then the rounded table, then its other forms.
+    For a robot f recognises: its fastest form on the exact then the rounded table, then its
+    other forms.
     """
     form = f.table
-    if form is None or not f.recognize(robot):
+    if form is None:
         return None
     for test in (form.fastest, form.conditions):
         canon = None if test is None else _fitting(robot, test, form.reversed)
