@@ -47,20 +47,32 @@ class JointStateMerger:
 
     """
 
-    def __init__(self, robot, remap: Optional[Dict[str, str]] = None, reset_after=1.0):
+    def __init__(self, robot, remap: Optional[Dict[str, str]] = None, reset_after=1.0,
+                 tree=None):
         self.robot = robot
         self.reset_after = reset_after
+        # the values merged: a URDF tree's variables (the chain's joints first), else the
+        # chain's joints; a tree's mimic joints are known names that set nothing
+        if tree is not None:
+            self.names, self.lower, self.upper = tree.variables, tree.lower, tree.upper
+            self.n_chain, ignored = tree.n_chain, set(tree.mimic)
+        else:
+            self.names, self.lower, self.upper = robot.joint_names, robot.lower, robot.upper
+            self.n_chain, ignored = robot.n, set()
         remap = dict(remap or {})
-        names = {n: i for i, n in enumerate(robot.joint_names)}
+        names = {n: i for i, n in enumerate(self.names)}
         for src, dst in remap.items():
-            if dst not in names:
+            if dst not in names and dst not in ignored:
                 raise ValueError(f'joint remap {src!r} -> {dst!r}: the robot has no joint '
-                                 f'{dst!r} (joints: {", ".join(robot.joint_names)})')
-        # incoming name -> index, computed once; remapped names shadow the model's own
+                                 f'{dst!r} (joints: {", ".join(self.names)})')
+        # incoming name -> index, computed once; remapped names shadow the model's own; a
+        # mimic joint's entry is ignored (its leader decides), as robot_state_publisher does
         self._index = {n: i for n, i in names.items() if n not in remap.values()}
-        self._index.update({src: names[dst] for src, dst in remap.items()})
-        self.q = np.full(robot.n, np.nan)
-        self.stamps = np.full(robot.n, -math.inf)
+        self._index.update({src: names[dst] for src, dst in remap.items() if dst in names})
+        self._ignored = (ignored - set(remap.values())) | {
+            src for src, dst in remap.items() if dst in ignored}
+        self.q = np.full(len(self.names), np.nan)
+        self.stamps = np.full(len(self.names), -math.inf)
         # the name layout of the last valid message: publishers repeat theirs every time
         self._layout = (None, None, None, None)   # (names, robot indices, message indices,
         #                                            unknown names)
@@ -73,7 +85,21 @@ class JointStateMerger:
     @property
     def missing(self):
         """Names of the joints that have no position yet."""
-        return [self.robot.joint_names[i] for i in np.flatnonzero(~np.isfinite(self.q))]
+        return [self.names[i] for i in np.flatnonzero(~np.isfinite(self.q))]
+
+    @property
+    def chain_complete(self):
+        """True once every joint of the chain has a position."""
+        return bool(np.isfinite(self.q[:self.n_chain]).all())
+
+    @property
+    def chain_missing(self):
+        """Names of the chain's joints that have no position yet."""
+        return self.missing_of(range(self.n_chain))
+
+    def missing_of(self, indices):
+        """Names of the joints among ``indices`` that have no position yet."""
+        return [self.names[i] for i in indices if not math.isfinite(self.q[i])]
 
     def _map_names(self, names):
         """Return (robot indices, message indices, unknown names) or a rejecting MergeResult."""
@@ -81,6 +107,8 @@ class JointStateMerger:
             return self._layout[1:]
         if not names:
             return MergeResult(False, 'empty JointState (no names)')
+        if not self.names:
+            return MergeResult(False, 'the robot has no movable joints (or no robot yet)')
         seen = set()
         for n in names:
             if n in seen:
@@ -90,7 +118,8 @@ class JointStateMerger:
         for k, n in enumerate(names):
             i = self._index.get(n)
             if i is None:
-                unknown.append(n)
+                if n not in self._ignored:
+                    unknown.append(n)
             else:
                 idx.append(i)
                 at.append(k)
@@ -133,17 +162,18 @@ class JointStateMerger:
             self.stamps[:] = -math.inf
         self.q[idx] = vals
         self.stamps[idx] = stamp
-        lo, hi = self.robot.lower[idx], self.robot.upper[idx]
+        lo, hi = self.lower[idx], self.upper[idx]
         out = []
         if ((vals < lo) | (vals > hi)).any():
-            out = [f'{self.robot.joint_names[i]}={v:.6g}' for i, v in zip(idx, vals.tolist())
-                   if not self.robot.joints[i].lower <= v <= self.robot.joints[i].upper]
+            out = [f'{self.names[i]}={v:.6g}' for i, v in zip(idx, vals.tolist())
+                   if not self.lower[i] <= v <= self.upper[i]]
         return MergeResult(True, updated=idx.tolist(), unknown=unknown, out_of_limits=out,
                            clock_reset=reset)
 
     def index_of(self, name: str) -> Optional[int]:
-        """Return the robot joint index an incoming name maps to (remaps applied), or None."""
-        return self._index.get(name)
+        """Return the chain joint index an incoming name maps to (remaps applied), or None."""
+        i = self._index.get(name)
+        return i if i is not None and i < self.n_chain else None
 
     def joint_vector(self, names: Sequence[str], positions: Sequence[float], fallback=None):
         """Return a full q from a (seed-like) name/position list, for service requests.
@@ -160,7 +190,7 @@ class JointStateMerger:
             if n in seen:
                 raise ValueError(f'joint name {n!r} appears twice')
             seen.add(n)
-            i = self._index.get(n)
+            i = self.index_of(n)
             if i is None:
                 raise ValueError(f'unknown joint {n!r} (joints: '
                                  f'{", ".join(self.robot.joint_names)})')

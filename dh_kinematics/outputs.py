@@ -10,9 +10,10 @@ robot and the frame prefix:
 * ``~/end_effector_pose``: the last of them;
 
 plus the fixed frames for ``/tf_static``; for a robot imported from a URDF, also the URDF's own
-links. :func:`output_layout` says which; :func:`output_values`
-computes all values in one compiled call. Writers (ROS messages, pre-serialized bytes) only
-copy these values into place.
+links, and with its :class:`~dh_kinematics.tree.Tree` every other joint of the URDF (branches,
+mimic joints, fixed joints), as robot_state_publisher publishes them. :func:`output_layout`
+says which; :func:`output_values` computes all values in one compiled call. Writers (ROS
+messages, pre-serialized bytes) only copy these values into place.
 """
 
 from dataclasses import dataclass
@@ -37,15 +38,17 @@ class OutputLayout:
 
     Attributes
     ----------
-    robot : Robot
+    robot : Robot or None
+        The DH chain; None for a URDF tree without a chain (no poses).
     prefix : str
     base : str
-        Prefixed frame 0: the frame of ``~/poses`` and ``~/end_effector_pose``.
+        Prefixed frame 0: the frame of ``~/poses`` and ``~/end_effector_pose`` (the root link
+        without a chain).
     tf : tuple of (parent, child)
-        The ``/tf`` transforms, in order (prefixed names).
+        The ``/tf`` transforms, in order (prefixed names): the chain's rows, then the tree's.
     tf_joint : ndarray (k,)
-        Index of the joint each ``/tf`` transform depends on (it can be published as soon as
-        that joint is known).
+        Index of the value (the chain's joint, or the tree's variable) each ``/tf`` transform
+        depends on (it can be published as soon as that value is known).
     poses : tuple of str
         Prefixed frames of ``~/poses``: frame 1 .. n, then the tool; the last is the end frame.
     static : tuple of (parent, child, T (4, 4))
@@ -68,12 +71,24 @@ class OutputLayout:
     tf_left: np.ndarray
     tf_right: np.ndarray
     urdf: object = None        # the URDFFrames of a robot imported from a URDF, else None
+    tree: object = None        # the URDF's whole Tree (dh_kinematics.tree), else None
 
     @property
     def world(self) -> Optional[str]:
         """Prefixed world frame, if the robot has a base transform."""
-        return self.prefix + self.robot.world_frame if self.robot.T_world_base is not None \
-            else None
+        robot = self.robot
+        return self.prefix + robot.world_frame if robot is not None and \
+            robot.T_world_base is not None else None
+
+    @property
+    def n_values(self) -> int:
+        """Length of the value vector q: the tree's variables, else the chain's joints."""
+        return len(self.tree.variables) if self.tree is not None else self.robot.n
+
+    @property
+    def value_names(self) -> Tuple[str, ...]:
+        """Names of the values of q, in order."""
+        return self.tree.variables if self.tree is not None else self.robot.joint_names
 
 
 def _frozen(rows):
@@ -82,47 +97,57 @@ def _frozen(rows):
     return a
 
 
-def output_layout(robot: Robot, prefix: str = '', urdf=None) -> OutputLayout:
+def output_layout(robot: Optional[Robot], prefix: str = '', urdf=None,
+                  tree=None) -> OutputLayout:
     """Return the layout of everything ``robot`` streams, frame names prefixed by ``prefix``.
 
     ``urdf``: the :class:`~dh_kinematics.urdf_import.URDFFrames` of a robot imported from a
     URDF: /tf then carries the URDF's own links (every link of the chain under its URDF name)
     besides the DH frames, and /tf_static its fixed links; the DH frames' names
     (``<link>_dh``) cannot clash with them, and the DH tool (the tip link) is not published
-    twice.
+    twice. ``tree``: the URDF's :class:`~dh_kinematics.tree.Tree`: /tf then carries every
+    movable joint of the URDF from the URDF's own origins and axes (the chain's links too,
+    instead of through the DH table) and /tf_static every fixed joint; ``robot`` may then be
+    None (a tree without a chain: no DH frames, no poses).
     """
-    names = tuple(prefix + f for f in robot.frame_names)
     tf, tf_joint, left, right = [], [], [], []
-    eye = np.eye(4)
-    F_inv = None
-    if not robot.modified and urdf is None:
-        F_inv = invert_transform(fixed_link_factors(robot), check=False)   # eq. 2.64
-    for i in range(robot.n):
-        tf.append((names[i], names[i + 1]))
-        tf_joint.append(i)
-        left.append(eye)
-        right.append(eye)
-        if F_inv is not None:
-            tf.append((names[i], prefix + joint_link_name(robot, i + 1)))
+    static, poses, base = [], (), prefix + (tree.root if tree is not None else '')
+    if robot is not None:
+        names = tuple(prefix + f for f in robot.frame_names)
+        base, poses = names[0], names[1:]
+        eye = np.eye(4)
+        F_inv = None
+        if not robot.modified and urdf is None:
+            F_inv = invert_transform(fixed_link_factors(robot), check=False)   # eq. 2.64
+        for i in range(robot.n):
+            tf.append((names[i], names[i + 1]))
             tf_joint.append(i)
             left.append(eye)
-            right.append(F_inv[i])
-    static = []
-    if robot.T_world_base is not None:
-        static.append((prefix + robot.world_frame, names[0], robot.T_world_base))
-    if urdf is None and robot.T_n_tool is not None:
-        static.append((names[robot.n], names[robot.n + 1], robot.T_n_tool))
-    if urdf is not None:
-        for parent, child, j, L, R in urdf.moving:
-            tf.append((prefix + parent, prefix + child))
-            tf_joint.append(j)
-            left.append(L)
-            right.append(R)
-        static += [(prefix + p, prefix + c, T) for p, c, T in urdf.static]
+            right.append(eye)
+            if F_inv is not None:
+                tf.append((names[i], prefix + joint_link_name(robot, i + 1)))
+                tf_joint.append(i)
+                left.append(eye)
+                right.append(F_inv[i])
+        if robot.T_world_base is not None:
+            static.append((prefix + robot.world_frame, names[0], robot.T_world_base))
+        if urdf is None and robot.T_n_tool is not None:
+            static.append((names[robot.n], names[robot.n + 1], robot.T_n_tool))
+        if urdf is not None and tree is None:
+            for parent, child, j, L, R in urdf.moving:
+                tf.append((prefix + parent, prefix + child))
+                tf_joint.append(j)
+                left.append(L)
+                right.append(R)
+            static += [(prefix + p, prefix + c, T) for p, c, T in urdf.static]
+    if tree is not None:
+        tf += [(prefix + p, prefix + c) for p, c, _ in tree.moving]
+        tf_joint += tree.var.tolist()
+        static += [(prefix + p, prefix + c, T) for p, c, T in tree.static]
     joints = np.array(tf_joint, dtype=np.int64)
     joints.setflags(write=False)
-    return OutputLayout(robot, prefix, names[0], tuple(tf), joints, names[1:], tuple(static),
-                        _frozen(left), _frozen(right), urdf)
+    return OutputLayout(robot, prefix, base, tuple(tf), joints, poses, tuple(static),
+                        _frozen(left), _frozen(right), urdf, tree)
 
 
 def urdf_link_poses(layout: OutputLayout, T_0: np.ndarray) -> dict:
@@ -147,20 +172,36 @@ def urdf_link_poses(layout: OutputLayout, T_0: np.ndarray) -> dict:
     return poses
 
 
-def output_values(layout: OutputLayout, q: ArrayLike) -> Tuple[np.ndarray, np.ndarray]:
-    """Return the values of the layout's outputs for q (n,): (tf (k, 7), poses (m, 7)).
+def _kernel_args(layout):
+    """Return the native stream_values' arguments after q (the layout's constant arrays)."""
+    args = layout.__dict__.get('_kernel_args')
+    if args is None:
+        tree, k = layout.tree, len(layout.tf_left)
+        if tree is None:
+            tree_rows = (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 5)),
+                         np.zeros((0, 4, 4)))
+        else:
+            tree_rows = (tree.var, tree.kind, tree.motion, tree.origin)
+        args = (None if layout.robot is None else layout.robot.kernel_pack,
+                layout.tf_joint[:k], layout.tf_left, layout.tf_right) + tree_rows
+        object.__setattr__(layout, '_kernel_args', args)
+    return args
 
-    Rows are :data:`VALUE_COLUMNS`. ``q`` must be complete and finite (the caller knows
-    which joints are missing: a /tf row depends only on the joint ``layout.tf_joint`` names,
-    so the rows of known joints are right for any value of the unknown ones).
+
+def output_values(layout: OutputLayout, q: ArrayLike) -> Tuple[np.ndarray, np.ndarray]:
+    """Return the values of the layout's outputs for q: (tf (k, 7), poses (m, 7)).
+
+    ``q`` (:attr:`OutputLayout.n_values`,): the chain's joints, then (with a tree) its other
+    variables. Rows are :data:`VALUE_COLUMNS`. ``q`` must be complete and finite (the caller
+    knows which values are missing: a /tf row depends only on the value ``layout.tf_joint``
+    names, so the rows of known values are right for any value of the unknown ones).
     """
     q = np.ascontiguousarray(q, dtype=np.float64)
-    return _kernels.stream_values(q, layout.robot.kernel_pack, layout.tf_joint, layout.tf_left,
-                                  layout.tf_right)
+    return _kernels.stream_values(q, *_kernel_args(layout))
 
 
 def output_values_batch(layout: OutputLayout, Q: ArrayLike) -> Tuple[np.ndarray, np.ndarray]:
-    """Return :func:`output_values` of every row of Q (N, n): (tf (N, k, 7), poses (N, m, 7)).
+    """Return :func:`output_values` of every row of Q (N, v): (tf (N, k, 7), poses (N, m, 7)).
 
     One compiled call over threads; each row's values are bit for bit those of
     :func:`output_values` (the same kernel), so an offline conversion publishes what the node
@@ -168,11 +209,21 @@ def output_values_batch(layout: OutputLayout, Q: ArrayLike) -> Tuple[np.ndarray,
     """
     Q = np.ascontiguousarray(Q, dtype=np.float64)
     if Q.ndim != 2:
-        raise ValueError(f'Q: expected shape (N, {layout.robot.n}), got {Q.shape}')
-    return _kernels.stream_values(Q, layout.robot.kernel_pack, layout.tf_joint, layout.tf_left,
-                                  layout.tf_right)
+        raise ValueError(f'Q: expected shape (N, {layout.n_values}), got {Q.shape}')
+    return _kernels.stream_values(Q, *_kernel_args(layout))
+
+
+def home_values(layout: OutputLayout) -> np.ndarray:
+    """Return a complete value vector: the chain's q_home, the tree's others at 0 (clipped)."""
+    q = np.zeros(layout.n_values)
+    if layout.robot is not None:
+        q[:layout.robot.n] = layout.robot.q_home
+    if layout.tree is not None:
+        t = layout.tree
+        q[t.n_chain:] = np.clip(0.0, t.lower[t.n_chain:], t.upper[t.n_chain:])
+    return q
 
 
 def warm_up(layout: OutputLayout) -> None:
     """Run the output kernel once, before the first joint state."""
-    output_values(layout, layout.robot.q_home)
+    output_values(layout, home_values(layout))

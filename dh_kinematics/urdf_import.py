@@ -62,7 +62,7 @@ class URDFJoint:
     lower: float
     upper: float
     velocity: Optional[float]
-    mimic: bool
+    mimic: Optional[Tuple[str, float, float]]   # (leader joint, multiplier, offset)
 
 
 def _floats(text, n, what):
@@ -75,8 +75,39 @@ def _floats(text, n, what):
     return v
 
 
+def _float_attr(el, name, default, what):
+    text = el.get(name)
+    if text is None:
+        return default
+    try:
+        v = float(text)
+    except ValueError:
+        raise URDFError(f'{what} {name}: {text!r} is not a number') from None
+    if not math.isfinite(v) and not (name in ('lower', 'upper') and math.isinf(v)):
+        raise URDFError(f'{what} {name}: {text!r} is not a finite number')
+    return v
+
+
+def _mimic(j, what):
+    m = j.find('mimic')
+    if m is None:
+        return None
+    leader = m.get('joint')
+    if not leader:
+        raise URDFError(f'{what} mimic: needs joint="..." (the joint it follows)')
+    return (leader, _float_attr(m, 'multiplier', 1.0, f'{what} mimic'),
+            _float_attr(m, 'offset', 0.0, f'{what} mimic'))
+
+
 def parse_urdf(text, source='<urdf>'):
-    """Return (robot name, {link name}, [URDFJoint]) of URDF text; URDFError if malformed."""
+    """Return (robot name, {link name}, [URDFJoint]) of URDF text; URDFError if malformed.
+
+    A document type declaration is refused: a URDF has none, and its entities are how an XML
+    entity bomb expands a few bytes into gigabytes.
+    """
+    if '<!DOCTYPE' in text or '<!ENTITY' in text:
+        raise URDFError(f'{source}: the XML has a document type declaration (<!DOCTYPE> / '
+                        '<!ENTITY>): refused, a URDF needs none')
     try:
         root = ET.fromstring(text)
     except ET.ParseError as exc:
@@ -106,21 +137,31 @@ def parse_urdf(text, source='<urdf>'):
         lower = upper = 0.0
         velocity = None
         if limit is not None:
-            lower = float(limit.get('lower', 0.0))
-            upper = float(limit.get('upper', 0.0))
-            velocity = float(limit.get('velocity', 0.0)) or None   # 0: not given
+            lower = _float_attr(limit, 'lower', 0.0, f'{what} limit')
+            upper = _float_attr(limit, 'upper', 0.0, f'{what} limit')
+            velocity = _float_attr(limit, 'velocity', 0.0, f'{what} limit') or None   # 0: unset
         if jtype in ('revolute', 'prismatic', 'continuous'):
             nrm = float(np.linalg.norm(axis))
             if not nrm > 0:
                 raise URDFError(f'{what}: axis {axis.tolist()} has zero length')
             axis = axis / nrm
         joints.append(URDFJoint(name, jtype, parent.get('link'), child.get('link'), T, axis,
-                                lower, upper, velocity, j.find('mimic') is not None))
+                                lower, upper, velocity, _mimic(j, what)))
+    seen, parent_of = set(), {}
     for j in joints:
+        if j.name in seen:
+            raise URDFError(f'{source}: joint name {j.name!r} appears twice')
+        seen.add(j.name)
         for link in (j.parent, j.child):
             if link not in links:
                 raise URDFError(f'{source}: joint {j.name!r} names link {link!r}, which the '
                                 'URDF does not define')
+        if j.child in parent_of:
+            raise URDFError(f'{source}: link {j.child!r} is the child of two joints '
+                            f'({parent_of[j.child]!r} and {j.name!r}): a URDF is a tree')
+        parent_of[j.child] = j.name
+    if links and all(link in parent_of for link in links):
+        raise URDFError(f'{source}: every link has a parent joint (a loop): no root link')
     return root.get('name') or 'robot', links, joints
 
 
@@ -265,9 +306,15 @@ def read_urdf(path, base=None, tip=None) -> Tuple[Robot, 'URDFFrames', str]:
 def import_urdf(text, base=None, tip=None, convention='standard', source='<urdf>',
                 name=None) -> Tuple[Robot, 'URDFFrames']:
     """Return (the robot of :func:`robot_from_urdf`, its :class:`URDFFrames`), parsed once."""
+    robot_name, links, joints = parse_urdf(text, source)
+    return import_chain(robot_name, links, joints, base, tip, convention, source, name)
+
+
+def import_chain(robot_name, links, joints, base=None, tip=None, convention='standard',
+                 source='<urdf>', name=None) -> Tuple[Robot, 'URDFFrames']:
+    """Return :func:`import_urdf`'s (robot, URDFFrames) of a parsed URDF (:func:`parse_urdf`)."""
     if convention not in ('standard', 'modified'):
         raise URDFError(f'convention: {convention!r} is not standard or modified')
-    robot_name, links, joints = parse_urdf(text, source)
     base, tip, path = chain(links, joints, base, tip, source)
     movable = [j for j in path if j.type != 'fixed']
     if not movable:

@@ -517,33 +517,56 @@ PyObject* py_jacobian(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   return out.release();
 }
 
-// q (n,) or a batch Q (N, n): the values of one joint state, or of each of N (in parallel);
-// outputs (k, 7), (m - 1, 7) or (N, k, 7), (N, m - 1, 7).
+// q (v,) or a batch Q (N, v): the values of one joint state, or of each of N (in parallel);
+// outputs (k + t, 7), (m - 1, 7) or (N, k + t, 7), (N, m - 1, 7). The chain's model (n joints:
+// q's first n values) from packed, or None for a tree without a chain (no chain rows, no
+// poses); then the tree's t rows (tree_var, tree_kind, tree_motion (t, 5), tree_origin).
 PyObject* py_stream_values(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   const char* fn = "stream_values";
-  Arr q, packed, joint, left, right, tf, poses;
-  Model M;
-  if (!nargs_is(fn, nargs, 5) || !convert(args[0], NPY_DOUBLE, fn, "q", q)) return nullptr;
+  Arr q, packed, joint, left, right, tf, poses, tvar, tkind, tmotion, torigin;
+  Model M{0, nullptr, false, nullptr, false};
+  if (!nargs_is(fn, nargs, 9) || !convert(args[0], NPY_DOUBLE, fn, "q", q)) return nullptr;
   if (q.ndim() != 1 && q.ndim() != 2)
-    return PyErr_Format(PyExc_ValueError, "%s: q: expected shape (n,) or (N, n), got %d "
+    return PyErr_Format(PyExc_ValueError, "%s: q: expected shape (v,) or (N, v), got %d "
                         "dimensions", fn, q.ndim());
   bool batch = q.ndim() == 2;
-  long N = batch ? q.dim(0) : 1, n = q.dim(q.ndim() - 1);
-  if (!take_model(args[1], n, fn, packed, M) ||
-      !take(args[2], NPY_INT64, {-1}, fn, "tf_joint", joint))
-    return nullptr;
+  long N = batch ? q.dim(0) : 1, v = q.dim(q.ndim() - 1);
+  if (args[1] != Py_None) {
+    if (!take_f64(args[1], {-1}, fn, "packed", packed)) return nullptr;
+    long n = (packed.size() - pack_size(0)) / ROW_SIZE;
+    if (n < 1 || n > v)
+      return PyErr_Format(PyExc_ValueError, "%s: packed: %ld values is not a model of 1..%ld "
+                          "joints (q has %ld values)", fn, packed.size(), v, v);
+    if (!take_model(args[1], n, fn, packed, M)) return nullptr;
+  }
+  if (!take(args[2], NPY_INT64, {-1}, fn, "tf_joint", joint)) return nullptr;
   long k = joint.dim(0);
   if (!take_f64(args[3], {k, 4, 4}, fn, "tf_left", left) ||
-      !take_f64(args[4], {k, 4, 4}, fn, "tf_right", right))
+      !take_f64(args[4], {k, 4, 4}, fn, "tf_right", right) ||
+      !take(args[5], NPY_INT64, {-1}, fn, "tree_var", tvar))
+    return nullptr;
+  long t = tvar.dim(0);
+  if (!take(args[6], NPY_INT64, {t}, fn, "tree_kind", tkind) ||
+      !take_f64(args[7], {t, 5}, fn, "tree_motion", tmotion) ||
+      !take_f64(args[8], {t, 4, 4}, fn, "tree_origin", torigin))
     return nullptr;
   for (long r = 0; r < k; ++r)
     if (joint.i64()[r] < 0 || joint.i64()[r] >= M.n)
       return PyErr_Format(PyExc_ValueError, "%s: tf_joint[%ld] = %lld is not a joint index "
                           "0..%ld", fn, r, static_cast<long long>(joint.i64()[r]), M.n - 1);
-  long m = M.frames() - 1;
-  bool made = batch ? new_array({N, k, VALUE_COLUMNS}, NPY_DOUBLE, tf) &&
+  for (long r = 0; r < t; ++r) {
+    if (tvar.i64()[r] < 0 || tvar.i64()[r] >= v)
+      return PyErr_Format(PyExc_ValueError, "%s: tree_var[%ld] = %lld is not a value index "
+                          "0..%ld", fn, r, static_cast<long long>(tvar.i64()[r]), v - 1);
+    if (tkind.i64()[r] != 0 && tkind.i64()[r] != 1)
+      return PyErr_Format(PyExc_ValueError, "%s: tree_kind[%ld] = %lld is not 0 (revolute) "
+                          "or 1 (prismatic)", fn, r, static_cast<long long>(tkind.i64()[r]));
+  }
+  TreeRows rows{t, tvar.i64(), tkind.i64(), tmotion.d(), torigin.d()};
+  long m = M.n ? M.frames() - 1 : 0, kt = k + t;
+  bool made = batch ? new_array({N, kt, VALUE_COLUMNS}, NPY_DOUBLE, tf) &&
                           new_array({N, m, VALUE_COLUMNS}, NPY_DOUBLE, poses)
-                    : new_array({k, VALUE_COLUMNS}, NPY_DOUBLE, tf) &&
+                    : new_array({kt, VALUE_COLUMNS}, NPY_DOUBLE, tf) &&
                           new_array({m, VALUE_COLUMNS}, NPY_DOUBLE, poses);
   if (!made) return nullptr;
   const double* Q = q.d();
@@ -553,8 +576,8 @@ PyObject* py_stream_values(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
     NoGil nogil(N >= CHAIN_MIN_PARALLEL);
     ok = parallel_for(N, CHAIN_MIN_PARALLEL, [&](long, long lo, long hi) {
       for (long j = lo; j < hi; ++j)
-        stream_values(Q + n * j, M, joint.i64(), k, left.d(), right.d(),
-                      T + VALUE_COLUMNS * k * j, P + VALUE_COLUMNS * m * j);
+        stream_values(Q + v * j, M, joint.i64(), k, left.d(), right.d(), rows,
+                      T + VALUE_COLUMNS * kt * j, P + VALUE_COLUMNS * m * j);
     });
   }
   if (!ok) return out_of_memory(fn);
@@ -1151,8 +1174,9 @@ PyMethodDef methods[] = {
     FAST(link_transforms, "(q (N, n), params (n, 6), modified) -> A (N, n, 4, 4), eq. 3.10"),
     FAST(forward_kinematics, "(q (..., n), packed) -> frames (..., m, 4, 4), eq. 3.3"),
     FAST(jacobian, "(q (..., n), packed, in_tool_frame) -> J (..., 6, n)"),
-    FAST(stream_values, "(q (n,) or (N, n), packed, tf_joint, tf_left, tf_right) -> (tf "
-                        "(k, 7), poses (m - 1, 7)), with a leading N for a batch"),
+    FAST(stream_values, "(q (v,) or (N, v), packed or None, tf_joint, tf_left, tf_right, "
+                        "tree_var, tree_kind, tree_motion, tree_origin) -> (tf (k + t, 7), "
+                        "poses (m - 1, 7)), with a leading N for a batch"),
     FAST(pose_error_batch, "(T (N, 4, 4), T_target (N, 4, 4)) -> (e (N, 6), |e_p|, |e_o|)"),
     FAST(end_error, "(q, packed, T_target) -> (|e_p|, |e_o|) of the end frame"),
     FAST(solution_score, "(q, seed, lo, hi, farthest_from_limits) -> order key"),

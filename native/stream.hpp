@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "chain.hpp"
+#include "transforms.hpp"
 
 namespace dhk {
 
@@ -19,13 +20,53 @@ inline void pose_row(const double* T, double* out) {
   quaternion_from_matrix(m4(T), out + 3);
 }
 
+// The rows of a URDF tree's joints off the chain (dh_kinematics.tree): row r is
+// T_parent^child = O_r M_r(v) with v = multiplier_r q[var_r] + offset_r (a mimic joint's; 1, 0
+// for an independent one) and M_r the rotation R_{u,v} about the unit axis u (Rodrigues, eq.
+// 2.46) or, for a prismatic joint, the translation v u. motion_r = (u, multiplier, offset).
+struct TreeRows {
+  long k = 0;
+  const int64_t* var = nullptr;
+  const int64_t* kind = nullptr;      // 0 revolute, 1 prismatic
+  const double* motion = nullptr;     // (k, 5)
+  const double* origin = nullptr;     // (k, 4, 4)
+};
+
+inline void tree_row(const double* q, const TreeRows& t, long r, double* out) {
+  const double* u = t.motion + 5 * r;
+  const double* O = t.origin + 16 * r;
+  double v = u[3] * q[t.var[r]] + u[4];
+  double T[16];
+  if (t.kind[r] == 0) {
+    double R[9];
+    matrix_from_axis_angle(u, v, w3(R));
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j)
+        T[4 * i + j] = O[4 * i] * R[j] + O[4 * i + 1] * R[3 + j] + O[4 * i + 2] * R[6 + j];
+      T[4 * i + 3] = O[4 * i + 3];
+    }
+  } else {
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) T[4 * i + j] = O[4 * i + j];
+      T[4 * i + 3] = O[4 * i + 3] + (O[4 * i] * u[0] + O[4 * i + 1] * u[1] +
+                                     O[4 * i + 2] * u[2]) * v;
+    }
+  }
+  pose_row(T, out);
+}
+
 // /tf row r = L_r A_j(q_j) R_r with j = tf_joint[r] (A_j of eq. 3.10; L and R constant) into
-// tf (k, 7), and the poses T_1^0 .. T_n^0 (and the tool), eq. 3.3, into poses (m - 1, 7).
-// tf_joint[r] must be in [0, n).
+// tf (k, 7), then the tree's rows into tf (k + t.k, 7), and the poses T_1^0 .. T_n^0 (and the
+// tool), eq. 3.3, into poses (m - 1, 7). tf_joint[r] must be in [0, n), t.var in [0, len q);
+// q's first n values are the chain's. A model with n = 0 (a tree without a chain) has no
+// chain rows and no poses.
 inline void stream_values(const double* q, const Model& M, const int64_t* tf_joint, long k,
-                          const double* tf_left, const double* tf_right, double* tf,
-                          double* poses) {
-  long n = M.n, m = M.frames();
+                          const double* tf_left, const double* tf_right, const TreeRows& t,
+                          double* tf, double* poses) {
+  long n = M.n;
+  for (long r = 0; r < t.k; ++r) tree_row(q, t, r, tf + VALUE_COLUMNS * (k + r));
+  if (n == 0) return;
+  long m = M.frames();
   std::vector<double> A(16 * n), frames(16 * m);
   double LA[16], LAR[16];
   for (long i = 0; i < n; ++i) dh_matrix(q[i], M.row(i), M.modified, A.data() + 16 * i);

@@ -21,6 +21,9 @@ from dh_kinematics.transforms import matrix_from_axis_angle, quaternion_from_mat
 from dh_kinematics.transforms.validation import ORTHONORMALITY_TOL
 from helpers import random_q
 
+#: stream_values' tree arguments for a layout without a URDF tree
+NO_TREE = (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 5)), np.zeros((0, 4, 4)))
+
 
 @pytest.fixture(scope='module')
 def ur5e():
@@ -70,7 +73,7 @@ def test_dtypes_are_converted_safely_or_refused_with_the_argument_named(ur5e):
     layout_joint = np.zeros(1)
     with pytest.raises(TypeError, match='stream_values: tf_joint'):
         _native.stream_values(q.astype(float), ur5e.kernel_pack, layout_joint,
-                              np.eye(4)[None], np.eye(4)[None])
+                              np.eye(4)[None], np.eye(4)[None], *NO_TREE)
 
 
 def test_shapes_and_sizes_the_kernels_index_with_are_checked(ur5e):
@@ -92,7 +95,7 @@ def test_shapes_and_sizes_the_kernels_index_with_are_checked(ur5e):
                          ur5e.upper, np.ones(6), 1e-6, 1e-6, False, 10, 0, 0, False)
     with pytest.raises(ValueError, match=r'tf_joint\[0\] = 6 is not a joint index 0\.\.5'):
         _native.stream_values(q, ur5e.kernel_pack, np.array([6]), np.eye(4)[None],
-                              np.eye(4)[None])
+                              np.eye(4)[None], *NO_TREE)
     with pytest.raises(ValueError, match='candidates: family code 3 solves 6 joints, the '
                                          'model has 2'):
         _native.candidates(_native.UR, load_robot('spong_planar_elbow').kernel_pack, np.eye(4),

@@ -91,8 +91,8 @@ def test_node_on_a_urdf_publishes_its_links(rclpy_session, tmp_path):
     node.create_subscription(String, '/urdf/robot_description', desc.append, latched)
     pub = node.create_publisher(JointState, '/urdf/joint_states', 10)
     names = ['shoulder_pan_joint', 'shoulder_lift_joint', 'elbow_joint', 'wrist_1_joint',
-             'wrist_2_joint', 'wrist_3_joint']
-    q = np.array([0.4, -1.1, 1.3, -0.6, 0.9, -2.0])
+             'wrist_2_joint', 'wrist_3_joint', 'finger_joint']
+    q = np.array([0.4, -1.1, 1.3, -0.6, 0.9, -2.0, 0.03])
     try:
         assert spin_until(node, lambda: pub.get_subscription_count() > 0, 60)
 
@@ -101,20 +101,19 @@ def test_node_on_a_urdf_publishes_its_links(rclpy_session, tmp_path):
             js.header.stamp = node.get_clock().now().to_msg()
             pub.publish(js)
             got = {t.child_frame_id for m in tf for t in m.transforms}
-            return {'wrist_3_link', 'forearm_link'} <= got and static and desc
+            return {'wrist_3_link', 'forearm_link', 'finger'} <= got and static and desc
         assert spin_until(node, send, 20)
     finally:
         node.destroy_node()
         code, _, err = stop(p)
         assert code == 0, err
     assert desc[-1].data == text                         # the original file, meshes intact
-    assert 'movable joints off the chain world -> tool0 are not published: finger_joint' \
-        in err, err
     urdf = _urdf_at(text, names, q)
     tree = _tree(static + tf)
     for target, source in [('world', 'tool0'), ('base_link', 'wrist_3_link'),
                            ('shoulder_link', 'camera'), ('upper_arm_link', 'ee_link'),
-                           ('forearm_link', 'wrist_1_link'), ('tool0', 'base')]:
+                           ('forearm_link', 'wrist_1_link'), ('tool0', 'base'),
+                           ('world', 'finger')]:    # the finger off the chain, as rsp
         T = _lookup(tree, target, source)
         assert np.abs(T - urdf.get_transform(source, target)).max() < 1e-9, (target, source)
     # the DH frames are there too, under their own names

@@ -61,8 +61,9 @@ def timed_out(robot, T, seed, message):
 
 
 def warm_up_timed_out(robot):
-    """Load the kernel of the TIMED_OUT answers that the node computes itself."""
-    timed_out(robot, np.eye(4), None, '')
+    """Load the kernel of the TIMED_OUT answers that the node computes itself (None: no chain)."""
+    if robot is not None:
+        timed_out(robot, np.eye(4), None, '')
 
 
 def _solve(robot, T, kwargs, deadline):

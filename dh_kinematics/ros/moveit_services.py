@@ -117,6 +117,7 @@ def _bounded(robot, constraints):
 
 def ik_problem(state, config, latest, request):
     """Check a GetPositionIK request; return (IKProblem, joint names ignored)."""
+    services.require_chain(state, M.INVALID_GROUP_NAME)
     r = request.ik_request
     group = group_name(config, state.robot)
     if r.group_name != group:
@@ -153,6 +154,7 @@ def ik_response(response, robot, result):
 
 def compute_fk(state, latest, request, response, stamp):
     """Fill a GetPositionFK response; return (response, joint names ignored)."""
+    services.require_chain(state, Codes.INVALID_LINK_NAME)
     q, ignored = robot_state_q(state, request.robot_state, latest)
     for name, p in services.fk_poses(state, q, request.header.frame_id,
                                      list(request.fk_link_names), stamp):

@@ -31,8 +31,9 @@ from tf2_msgs.msg import TFMessage
 from . import moveit_services, params, services
 from .conversions import transform_stamped
 from .ik_pool import IKPool, ShuttingDown, warm_up_timed_out, WorkerDied
+from .qos import overridden_qos
 from .rclpy_adapter import check_contract
-from .robot_state import build_state
+from .robot_state import build_state, waiting_state
 from .services import RequestError
 from .stream import Streamer, StreamLoop
 from ..ik import solve_closed_form
@@ -75,7 +76,12 @@ class DhKinematicsNode(Node):
         check_contract()
         log = self.get_logger()
         self.config = params.declare(self)
-        self._state = build_state(self.config, log.warning)
+        self._description_text = ''            # the last robot_description topic message
+        if self.config.robot_description_from_topic and not self.config.robot_description:
+            self._state = waiting_state(self.config, 'no robot yet: waiting for '
+                                        f'{self.resolve_topic_name("robot_description")}')
+        else:
+            self._state = build_state(self.config, log.warning)
         warm_up_timed_out(self._state.robot)   # the node's own TIMED_OUT answers
         self._pool = IKPool()
         # The joint-state -> /tf path runs on its own node and thread (StreamNode, StreamLoop):
@@ -87,12 +93,14 @@ class DhKinematicsNode(Node):
                    self.io.create_publisher(
                        PoseStamped, self.resolve_topic_name('~/end_effector_pose'), 10))
         self._pub_static = self.create_publisher(TFMessage, '/tf_static', LATCHED)
-        self._pub_description = self.create_publisher(String, 'robot_description', LATCHED)
+        if not self.config.robot_description_from_topic:
+            self._pub_description = self.create_publisher(String, 'robot_description', LATCHED)
         self.streamer = Streamer(self._state, self.config, outputs, log, self.get_clock(),
                                  self.context.ok)
+        joint_states = self.resolve_topic_name('joint_states')
         sub = self.io.create_subscription(
-            JointState, self.resolve_topic_name('joint_states'), lambda msg: None,
-            JOINT_STATE_QOS,
+            JointState, joint_states, lambda msg: None,
+            overridden_qos(self, joint_states, JOINT_STATE_QOS),
             event_callbacks=SubscriptionEventCallbacks(message_lost=self.streamer.on_lost))
         self.stream = StreamLoop(self.io, sub, self.streamer.on_batch, self.streamer.on_tick,
                                  priority=self.config.stream_priority,
@@ -100,9 +108,10 @@ class DhKinematicsNode(Node):
                                  max_batch=JOINT_STATE_QOS.depth)
         self.apply(None, self.config)
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        r = self._state.robot
-        log.info(f'robot {r.name} ({r.n} joints, {r.convention} DH) from {r.source}; frames '
-                 f'{", ".join((self._state.layout.base,) + self._state.layout.poses)}')
+        self._log_robot(self._state, 'robot')
+        if self.config.robot_description_from_topic:
+            self.create_subscription(String, 'robot_description', self._on_description,
+                                     LATCHED, callback_group=MutuallyExclusiveCallbackGroup())
         # last: a client that sees the services finds the node fully constructed. IK handlers
         # are coroutines: one waiting for a worker holds no executor thread.
         self.create_service(SolveIK, '~/solve_ik', self._on_solve_ik,
@@ -116,6 +125,40 @@ class DhKinematicsNode(Node):
         self.create_service(GetPositionFK, '~/moveit/compute_fk', self._on_moveit_fk,
                             callback_group=MutuallyExclusiveCallbackGroup())
         self._warned = set()
+
+    def _log_robot(self, state, what):
+        """Log which robot runs: its chain and frames, its tree, or why it has no chain."""
+        r, layout, log = state.robot, state.layout, self.get_logger()
+        tree = layout.tree
+        if r is not None:
+            log.info(f'{what} {r.name} ({r.n} joints, {r.convention} DH) from {r.source}; '
+                     f'frames {", ".join((layout.base,) + layout.poses)}')
+        if tree is not None:
+            log.info(f'{what} tree from {state.source}: {len(tree.variables)} joint values '
+                     f'({len(tree.mimic)} mimic joints), {len(layout.tf)} transforms on /tf, '
+                     f'{len(layout.static)} on /tf_static')
+        if r is None:
+            log.warning(f'{state.source}: {state.chain_error}; /tf carries the whole tree')
+
+    def _on_description(self, msg):
+        """Take a robot_description topic message: the new robot, or rejected (the old kept)."""
+        try:
+            state = build_state(self.config, self.get_logger().warning, msg.data)
+            warm_up_timed_out(state.robot)
+        except (RobotModelError, ValueError) as exc:
+            self.get_logger().error(f'robot_description topic: rejected, robot kept: {exc}')
+            return
+        except Exception as exc:  # noqa: B902 -- the node must keep serving
+            self.get_logger().error(f'robot_description topic: rejected, robot kept: {exc!r}')
+            return
+        self._description_text = msg.data
+        self._swap(state)
+        self._publish_fixed(state, self.config)
+
+    def _swap(self, state):
+        with self.streamer.lock:
+            self._state = self.streamer.state = state
+        self._log_robot(state, 'robot now')
 
     # -- parameters ------------------------------------------------------------------------
     def _on_set_parameters(self, parameters):
@@ -135,16 +178,17 @@ class DhKinematicsNode(Node):
         state = self._state
         if old is not None and params.changed(old, new, params.ROBOT_FIELDS):
             try:
-                state = build_state(new, self.get_logger().warning)
+                state = build_state(new, self.get_logger().warning, self._description_text)
+                warm_up_timed_out(state.robot)
             except (RobotModelError, ValueError) as exc:
                 self.get_logger().error(f'parameter change rejected, robot kept: {exc}')
                 return SetParametersResult(successful=False, reason=str(exc))
-            warm_up_timed_out(state.robot)
+            except Exception as exc:  # noqa: B902 -- the node must keep serving
+                self.get_logger().error(f'parameter change rejected, robot kept: {exc!r}')
+                return SetParametersResult(successful=False, reason=repr(exc))
         self.config, self.streamer.config = new, new
         if state is not self._state:
-            with self.streamer.lock:
-                self._state = self.streamer.state = state
-            self.get_logger().info(f'robot now {state.robot.name} from {state.robot.source}')
+            self._swap(state)
         if params.changed(old, new, ('publish_frequency',)):
             hz = new.publish_frequency
             self.streamer.rate_capped = hz > 0
@@ -155,7 +199,8 @@ class DhKinematicsNode(Node):
 
     def _publish_fixed(self, state, config):
         """Publish robot_description and all fixed frames in one /tf_static message."""
-        self._pub_description.publish(String(data=state.urdf))
+        if not config.robot_description_from_topic and state.urdf:
+            self._pub_description.publish(String(data=state.urdf))
         if not config.publish_tf:
             return
         stamp = self.get_clock().now().to_msg()
@@ -214,7 +259,7 @@ class DhKinematicsNode(Node):
     def _ignored(self, names):
         for n in names:
             self._warn_once(('joint', n), f'MoveIt robot_state: ignoring joint {n!r} (not in '
-                            f'robot {self._state.robot.name})')
+                            f'robot {self._state.name})')
 
     async def _on_moveit_ik(self, request, response):
         state = self._state

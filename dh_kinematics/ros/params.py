@@ -49,12 +49,23 @@ class Param:
 
 PARAMETERS: Tuple[Param, ...] = (
     Param('robot_config', DEFAULT_ROBOT,
-          'Robot YAML file path, or the name of a shipped robot (config/<name>.yaml). A '
-          'change at run time is validated first; a bad robot is rejected and the old kept.'),
+          'Robot YAML file path, the name of a shipped robot (config/<name>.yaml), or a .urdf '
+          'or .xacro path. A change at run time is validated first; a bad robot is rejected '
+          'and the old kept.'),
+    Param('robot_description', '',
+          "The robot's URDF XML, as robot_state_publisher takes it; when set it wins over "
+          'robot_config. A change at run time is validated first, as robot_config.'),
+    Param('robot_description_from_topic', False,
+          'Take the URDF from the robot_description topic (std_msgs/String, transient local) '
+          'that another node publishes, instead of the parameters; this node then does not '
+          'publish robot_description.', read_only=True),
+    Param('xacro_args', (),
+          "Arguments of a .xacro robot_config, as 'name:=value' entries.", string_array=True),
     Param('base_link', '',
-          'URDF robot_config only: first link of the chain (empty: the root link).'),
+          'URDF robots: first link of the chain for poses and IK (empty: the root link).'),
     Param('tip_link', '',
-          'URDF robot_config only: last link of the chain (empty: the only leaf).'),
+          'URDF robots: last link of the chain for poses and IK (empty: the only leaf; with '
+          'several, the tree is published and poses and IK answer an error).'),
     Param('frame_prefix', '',
           'Prefix for every published frame name (e.g. "left/"), as robot_state_publisher.'),
     Param('publish_tf', True,
@@ -92,6 +103,9 @@ class Config:
     """The node's parameter values (see :data:`PARAMETERS`), immutable."""
 
     robot_config: str
+    robot_description: str
+    robot_description_from_topic: bool
+    xacro_args: Tuple[str, ...]
     base_link: str
     tip_link: str
     frame_prefix: str
@@ -116,7 +130,8 @@ class Config:
 
 
 #: Parameters whose change builds a new robot state (and republishes the fixed frames).
-ROBOT_FIELDS = ('robot_config', 'base_link', 'tip_link', 'frame_prefix', 'tool_frame',
+ROBOT_FIELDS = ('robot_config', 'robot_description', 'xacro_args', 'base_link', 'tip_link',
+                'frame_prefix', 'tool_frame',
                 'joint_name_remap')
 #: Parameters whose change republishes /tf_static and robot_description.
 FIXED_FRAME_FIELDS = ROBOT_FIELDS + ('publish_tf',)
@@ -125,7 +140,7 @@ assert [p.name for p in PARAMETERS] == [f.name for f in fields(Config)]
 
 
 def _value(name, value):
-    if name == 'joint_name_remap':
+    if name in ('joint_name_remap', 'xacro_args'):
         return tuple(value or ())
     return value
 

@@ -1,41 +1,66 @@
 """Everything the node derives from one robot configuration, swapped whole on a change."""
 
 from dataclasses import dataclass, replace
+from typing import Optional
 
 from .writers import make_writer
+from ..description import Description, load_description
 from ..ik.solve import warm_up_closed_form
 from ..joint_state import JointStateMerger, parse_remap
 from ..kinematics import warm_up
 from ..outputs import output_layout, OutputLayout
 from ..outputs import warm_up as warm_up_outputs
 from ..robot import Robot
-from ..robot_yaml import load_robot
+from ..tree import build_tree
 from ..urdf import robot_to_urdf
-from ..urdf_import import read_urdf
 
 
 @dataclass(frozen=True)
 class RobotState:
-    """The robot, its joint-state merger, its output layout and writer, its URDF."""
+    """The robot, its joint-state merger, its output layout and writer, its URDF.
 
-    robot: Robot
+    ``robot`` is the chain of poses, FK and IK; None for a URDF tree without one
+    (``chain_error`` says why and lists the candidate tips).
+    """
+
+    robot: Optional[Robot]
     merger: JointStateMerger
     layout: OutputLayout
     writer: object            # a writers.BytesWriter, or a MessageWriter
     urdf: str
+    chain_error: str = ''
+    source: str = ''
+
+    @property
+    def name(self) -> str:
+        """Return the chain's name, else the URDF's source."""
+        return self.robot.name if self.robot is not None else self.source
 
 
-def build_state(config, log_warning=print):
+def load(config, description_text='', log_warning=print) -> Description:
+    """Return the :class:`~dh_kinematics.description.Description` a Config names.
+
+    ``robot_description`` (the parameter, or ``description_text`` from the topic) wins over
+    ``robot_config``; a ``.xacro`` robot_config is expanded with ``xacro_args``.
+    """
+    return load_description(config.robot_config, config.robot_description or description_text,
+                            config.base_link or None, config.tip_link or None,
+                            config.xacro_args, log_warning)
+
+
+def build_state(config, log_warning=print, description_text=''):
     """Load and check the robot of a :class:`~.params.Config`; RobotModelError / ValueError.
 
-    A ``.urdf`` robot_config is converted (:mod:`dh_kinematics.urdf_import`, the chain from
-    base_link to tip_link): /tf then carries the URDF's links, robot_description the file.
+    A URDF (``robot_description``, a ``.urdf`` or ``.xacro`` robot_config) is converted
+    (:mod:`dh_kinematics.description`: the chain from base_link to tip_link, and the whole
+    tree): /tf then carries every URDF link, robot_description the URDF.
 
     Every kernel the node itself runs is run once here, so that no request or joint state is
     the first (the kernels are compiled at install time; a first call costs microseconds).
     """
-    robot, frames, description = _load(config, log_warning)
-    if config.tool_frame and frames is not None:
+    d = load(config, description_text, log_warning)
+    robot = d.robot
+    if config.tool_frame and d.tree is not None:
         raise ValueError(f'tool_frame {config.tool_frame!r}: a URDF robot ends at its tip link '
                          '(set tip_link instead)')
     if config.tool_frame:
@@ -43,22 +68,24 @@ def build_state(config, log_warning=print):
             raise ValueError(f'tool_frame {config.tool_frame!r}: robot {robot.name} has no '
                              'tool transform to name (add robot.tool to its YAML file)')
         robot = replace(robot, tool_frame=config.tool_frame)
-    merger = JointStateMerger(robot, parse_remap(config.joint_name_remap))
-    layout = output_layout(robot, config.frame_prefix, frames)
-    warm_up(robot)
+    merger = JointStateMerger(robot, parse_remap(config.joint_name_remap), tree=d.tree)
+    layout = output_layout(robot, config.frame_prefix, d.frames, d.tree)
     warm_up_outputs(layout)
-    warm_up_closed_form(robot)          # closed-form IK runs in the node (microseconds)
+    if robot is not None:
+        warm_up(robot)
+        warm_up_closed_form(robot)          # closed-form IK runs in the node (microseconds)
     writer = make_writer(layout, log_warning)
-    return RobotState(robot, merger, layout, writer, description or robot_to_urdf(robot))
+    return RobotState(robot, merger, layout, writer, d.urdf or robot_to_urdf(robot),
+                      d.chain_error, d.source)
 
 
-def _load(config, log_warning):
-    """Return (robot, URDFFrames or None, URDF text or None) of robot_config."""
-    path = config.robot_config
-    if not path.endswith('.urdf'):
-        return load_robot(path), None, None
-    robot, frames, text = read_urdf(path, config.base_link or None, config.tip_link or None)
-    if frames.off_chain:
-        log_warning(f'{path}: movable joints off the chain {robot.world_frame} -> '
-                    f'{robot.tool_frame} are not published: {", ".join(frames.off_chain)}')
-    return robot, frames, text
+def waiting_state(config, reason):
+    """Return the state of a node that has no robot yet (``reason``: what it waits for).
+
+    No joints, no /tf rows; poses and IK answer ``reason``.
+    """
+    tree = build_tree(['(no robot)'], [])
+    merger = JointStateMerger(None, tree=tree)
+    layout = output_layout(None, config.frame_prefix, None, tree)
+    return RobotState(None, merger, layout, make_writer(layout, print), '', reason,
+                      '(no robot)')

@@ -48,6 +48,12 @@ def set_error(response, code, message):
 
 
 # -- frames and joint vectors --------------------------------------------------------------
+def require_chain(state, code=Codes.INVALID_LINK_NAME):
+    """Raise RequestError ``code`` when the robot has no chain (a URDF tree without tip_link)."""
+    if state.robot is None:
+        raise RequestError(code, state.chain_error)
+
+
 def frame_index(state, name, code=Codes.INVALID_LINK_NAME):
     """Index into frame_names of a frame given with or without the prefix; -1 = world.
 
@@ -85,7 +91,8 @@ def joint_vector(state, js, what, latest):
         if not np.isfinite(latest).all():
             raise RequestError(Codes.INVALID_ROBOT_STATE,
                                f'{what} is empty and no complete joint state has been '
-                               f'received yet (missing: {", ".join(state.merger.missing)})')
+                               f'received yet (missing: '
+                               f'{", ".join(state.merger.chain_missing)})')
         return latest
     try:
         return state.merger.joint_vector(js.name, js.position)
@@ -126,6 +133,7 @@ def fk_poses(state, q, ref, names, stamp):
 
 def compute_fk(state, latest, request, response, stamp):
     """Fill a ComputeFK response: poses of fk_link_names in header.frame_id."""
+    require_chain(state)
     q = joint_vector(state, request.robot_state, 'robot_state', latest)
     for name, p in fk_poses(state, q, request.header.frame_id, list(request.fk_link_names),
                             stamp):
@@ -217,6 +225,7 @@ def check_end_link(state, name, field='ik_link_name'):
 
 def ik_problem(state, config, latest, request):
     """Check a SolveIK request; return its :class:`IKProblem` or raise RequestError."""
+    require_chain(state)
     check_end_link(state, request.ik_link_name)
     seed = ik_seed(state, request.seed, latest)
     T_0_target = ik_target(state, request.target, seed)

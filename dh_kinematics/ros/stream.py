@@ -265,7 +265,7 @@ class Streamer:
     def latest_q(self, state):
         """Return a copy of the merged joint vector of ``state`` (NaN where not received yet)."""
         with self.lock:
-            return state.merger.q.copy()
+            return state.merger.q[:state.merger.n_chain].copy()
 
     # -- the loop's handlers ---------------------------------------------------------------
     def on_batch(self, batch):
@@ -356,7 +356,7 @@ class Streamer:
         for n in res.unknown:
             if n not in self._warned_unknown:
                 self._warned_unknown.add(n)
-                log.warning(f'ignoring joint {n!r}: robot {state.robot.name} has no such joint')
+                log.warning(f'ignoring joint {n!r}: robot {state.name} has no such joint')
         if not res.accepted:
             log.warning(f'JointState rejected: {res.reason}', throttle_duration_sec=2.0)
             return None
@@ -373,17 +373,27 @@ class Streamer:
         known = np.isfinite(q)
         self.counts['outputs'] += 1
         publish_tf = self.config.publish_tf
+        has_poses = bool(layout.poses)
         if known.all():
             tf, poses, ee = writer.write(*output_values(layout, q), stamp)
             if publish_tf:
                 self._pub_tf.publish(tf)
-            self._pub_poses.publish(poses)
-            self._pub_ee.publish(ee)
+            if has_poses:
+                self._pub_poses.publish(poses)
+                self._pub_ee.publish(ee)
             return
-        # a /tf transform depends on its own joint only: publish those of the known joints
+        # a /tf transform depends on its own value only: publish those of the known joints (a
+        # JointState naming some joints publishes those, as robot_state_publisher)
         rows = np.flatnonzero(known[layout.tf_joint])
-        if publish_tf and len(rows):
-            tf_values, _ = output_values(layout, np.where(known, q, 0.0))
-            self._pub_tf.publish(writer.write(tf_values, None, stamp, tuple(rows))[0])
-        self._log.warning(f'waiting for joint(s) {", ".join(merger.missing)} before '
-                          'publishing poses', throttle_duration_sec=5.0)
+        chain_known = has_poses and merger.chain_complete
+        if (publish_tf and len(rows)) or chain_known:
+            tf_values, pose_values = output_values(layout, np.where(known, q, 0.0))
+            if publish_tf and len(rows):
+                self._pub_tf.publish(writer.write(tf_values, None, stamp, tuple(rows))[0])
+            if chain_known:
+                poses, ee = writer.write_poses(pose_values, stamp)
+                self._pub_poses.publish(poses)
+                self._pub_ee.publish(ee)
+        if has_poses and not chain_known:
+            self._log.warning(f'waiting for joint(s) {", ".join(merger.chain_missing)} before '
+                              'publishing poses', throttle_duration_sec=5.0)

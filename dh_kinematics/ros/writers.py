@@ -81,7 +81,11 @@ class MessageWriter:
         tf = self.tf(tf_values, stamp, tf_rows)
         if pose_values is None:
             return tf, None, None
-        return tf, self.poses(pose_values, stamp), self.end_effector(pose_values, stamp)
+        return (tf,) + self.write_poses(pose_values, stamp)
+
+    def write_poses(self, pose_values, stamp):
+        """Return (poses, end effector)."""
+        return self.poses(pose_values, stamp), self.end_effector(pose_values, stamp)
 
 
 def _template(build, k, stamps, rows):
@@ -104,12 +108,14 @@ class BytesWriter:
         self._messages = MessageWriter(layout)
         k, m = len(layout.tf), len(layout.poses)
         self._tf = self._tf_template(tuple(range(k)))
-        self._poses = _template(self._messages.poses, m, 1, range(m))
-        self._ee = _template(self._messages.end_effector, 1, 1, [m - 1])
+        self._poses = self._ee = None             # a tree without a chain has no poses
+        if m:
+            self._poses = _template(self._messages.poses, m, 1, range(m))
+            self._ee = _template(self._messages.end_effector, 1, 1, [m - 1])
         self._partial = OrderedDict()
         # every path once now, not on the first joint state
         zeros = np.zeros((max(k, m), 7))
-        self.write(zeros[:k], zeros[:m], (0, 0))
+        self.write(zeros[:k], zeros[:m] if m else None, (0, 0))
 
     def _tf_template(self, rows):
         k = len(self.layout.tf)
@@ -138,8 +144,12 @@ class BytesWriter:
         tf = template.fill(tf_values, stamp)
         if pose_values is None:
             return tf, None, None
+        return (tf,) + self.write_poses(pose_values, stamp)
+
+    def write_poses(self, pose_values, stamp):
+        """Return (poses, end effector) bytes."""
         pose_values = np.ascontiguousarray(pose_values, dtype=np.float64)
-        return tf, self._poses.fill(pose_values, stamp), self._ee.fill(pose_values, stamp)
+        return self._poses.fill(pose_values, stamp), self._ee.fill(pose_values, stamp)
 
 
 def make_writer(layout, log_warning):
@@ -147,6 +157,7 @@ def make_writer(layout, log_warning):
     try:
         return BytesWriter(layout)
     except ValueError as exc:
-        log_warning(f'pre-serialized outputs unavailable for {layout.robot.name} ({exc}); '
+        name = layout.robot.name if layout.robot is not None else layout.base
+        log_warning(f'pre-serialized outputs unavailable for {name} ({exc}); '
                     'publishing messages (slower)')
         return MessageWriter(layout)
