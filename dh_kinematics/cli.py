@@ -25,7 +25,7 @@ import sys
 import numpy as np
 
 from .robot import RobotModelError
-from .robot_yaml import load_robot, shipped_robots
+from .robot_yaml import shipped_robots
 
 DEG = math.pi / 180.0
 
@@ -39,11 +39,24 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(message)
 
 
-def _robot(name):
+def _description(args):
+    """Return the Description of ``args.robot`` (YAML, .urdf or .xacro) and its chain flags."""
+    from .description import load_description
     try:
-        return load_robot(name)
-    except RobotModelError as exc:
+        return load_description(args.robot, '', getattr(args, 'base_link', None),
+                                getattr(args, 'tip_link', None),
+                                getattr(args, 'xacro_arg', None) or (),
+                                lambda m: print(f'warning: {m}', file=sys.stderr))
+    except (RobotModelError, ValueError) as exc:
         raise UsageError(str(exc)) from None
+
+
+def _robot(args):
+    """Return the chain of ``args.robot``; UsageError naming the candidate tips if none."""
+    d = _description(args)
+    if d.robot is None:
+        raise UsageError(d.chain_error)
+    return d.robot
 
 
 def _joint_values(robot, values, deg, what='--q'):
@@ -112,10 +125,20 @@ def dh_table(robot):
 
 def cmd_check(args):
     try:
-        robot = load_robot(args.robot)
-    except RobotModelError as exc:
+        d = _description(args)
+    except UsageError as exc:
         print(f'invalid: {exc}', file=sys.stderr)
         return 1
+    if d.tree is not None:
+        t = d.tree
+        print(f'{d.source}: URDF tree from {t.root}: {len(t.variables)} joint values, '
+              f'{len(t.mimic)} mimic joints, {len(t.moving)} movable and {len(t.static)} fixed '
+              f'joints' + (f'; not published (floating / planar): {", ".join(t.skipped)}'
+                           if t.skipped else ''))
+    robot = d.robot
+    if robot is None:
+        print(d.chain_error)
+        return 0
     conv = 'modified DH (Craig)' if robot.modified else 'standard DH (Spong eq. 3.10)'
     print(f'{robot.name}: {robot.n} joints, {conv}, from {robot.source}')
     print(f'frames: {" -> ".join(robot.frame_names)}')
@@ -168,7 +191,7 @@ def _print_frames(robot, T, matrix):
 
 def cmd_fk(args):
     from .kinematics import forward_kinematics
-    robot = _robot(args.robot)
+    robot = _robot(args)
     if (args.q is None) == (args.q_file is None):
         raise UsageError('fk: give exactly one of --q or --q-file')
     if args.q is not None:
@@ -216,7 +239,7 @@ def _solve_one(robot, pos, quat, seed, args):
 
 
 def cmd_ik(args):
-    robot = _robot(args.robot)
+    robot = _robot(args)
     seed = None if args.seed is None else _joint_values(robot, args.seed, args.deg, '--seed')
     if args.pose_file is not None:
         if args.position is not None or args.quaternion is not None:
@@ -252,7 +275,7 @@ def cmd_ik(args):
 # -- urdf, plot, bench ---------------------------------------------------------------------
 def cmd_urdf(args):
     from .urdf import robot_to_urdf
-    text = robot_to_urdf(_robot(args.robot))
+    text = robot_to_urdf(_robot(args))
     if args.output:
         with open(args.output, 'w') as f:
             f.write(text)
@@ -264,12 +287,9 @@ def cmd_urdf(args):
 def cmd_from_urdf(args):
     from .robot_yaml import robot_to_yaml_string
     from .urdf_import import robot_from_urdf
+    from .description import read_description_text
     try:
-        with open(args.urdf) as f:
-            text = f.read()
-    except OSError as exc:
-        raise UsageError(f'{args.urdf}: {exc.strerror}') from None
-    try:
+        text = read_description_text(args.urdf, args.xacro_arg or ())
         robot = robot_from_urdf(text, base=args.base, tip=args.tip, convention=args.convention,
                                 source=args.urdf, name=args.name)
     except RobotModelError as exc:
@@ -286,7 +306,7 @@ def cmd_from_urdf(args):
 
 
 def cmd_plot(args):
-    robot = _robot(args.robot)
+    robot = _robot(args)
     q = _joint_values(robot, args.q, args.deg) if args.q is not None else \
         robot.q_home
     from .plot import plot_robot
@@ -314,18 +334,6 @@ def cmd_bench(args):
     return code
 
 
-def _robot_or_urdf(args):
-    """Return the robot of ``--robot``: a YAML name or path, or a URDF (its chain's table)."""
-    if not args.robot.endswith('.urdf'):
-        return _robot(args.robot), None
-    from .urdf_import import read_urdf
-    try:
-        robot, frames, _ = read_urdf(args.robot, args.base_link, args.tip_link)
-    except ValueError as exc:                 # unreadable, or a URDFError
-        raise UsageError(str(exc)) from None
-    return robot, frames
-
-
 def _progress(done, total):
     if sys.stderr.isatty():
         width = 30
@@ -340,11 +348,11 @@ def cmd_bag(args):
     """Convert a rosbag2 of joint states: every original message plus the node's outputs."""
     from .bag import BagError, convert_bag
     from .joint_state import parse_remap
-    robot, frames = _robot_or_urdf(args)
+    d = _description(args)
     try:
-        summary = convert_bag(args.input, args.output, robot, args.joint_states,
+        summary = convert_bag(args.input, args.output, d.robot, args.joint_states,
                               args.node_name, args.frame_prefix, parse_remap(args.remap),
-                              args.ignore_timestamp, args.storage, frames, _progress)
+                              args.ignore_timestamp, args.storage, d.frames, _progress, d.tree)
     except (BagError, ValueError) as exc:
         raise UsageError(str(exc)) from None
     print('\n'.join(summary.lines()))
@@ -353,13 +361,14 @@ def cmd_bag(args):
 
 def cmd_view(args):
     """Serve the arm in a browser until Ctrl-C: FK sliders, an IK target, or --follow."""
-    robot, _ = _robot_or_urdf(args)
+    d = _description(args)
     if not 0 < args.port < 65536:
         raise UsageError(f'--port must be 1-65535, got {args.port}')
     from .view import serve, stop
     try:
-        server, view = serve(robot, args.host, args.port,
-                             urdf_path=args.robot if args.robot.endswith('.urdf') else None)
+        server, view = serve(d.robot, args.host, args.port,
+                             urdf_path=args.robot if args.robot.endswith('.urdf') else None,
+                             description=d if d.tree is not None else None)
     except RuntimeError as exc:
         raise UsageError(str(exc)) from None
     except OSError as exc:
@@ -389,19 +398,26 @@ def build_parser():
                 'Robots: a YAML path or one of ' + ', '.join(shipped_robots()))
     sub = p.add_subparsers(dest='command', required=True, parser_class=_Parser)
     c = sub.add_parser('check', help='validate a robot file and print its DH table')
-    c.add_argument('robot')
+    c.add_argument('robot', help='robot YAML (name or path), a .urdf or a .xacro')
     c.set_defaults(func=cmd_check)
 
     def angles(sp):
         sp.add_argument('--deg', action='store_true',
                         help='revolute joint values in degrees (default radians)')
 
+    def xacro_args(sp):
+        sp.add_argument('--xacro-arg', action='append', metavar='NAME:=VALUE',
+                        help='an argument of a .xacro robot (repeat for several)')
+
     def urdf_chain(sp):
         sp.add_argument('--base-link', help='first link of a URDF robot (default: the root)')
         sp.add_argument('--tip-link', help='last link of a URDF robot (default: the only leaf)')
+        xacro_args(sp)
 
+    urdf_chain(c)
     f = sub.add_parser('fk', help='forward kinematics of every frame')
     f.add_argument('robot')
+    urdf_chain(f)
     f.add_argument('--q', nargs='+', type=float, help='joint values')
     f.add_argument('--q-file', help='CSV, one configuration per line (batch)')
     f.add_argument('--matrix', action='store_true', help='also print the 4 x 4 matrices')
@@ -410,6 +426,7 @@ def build_parser():
     f.set_defaults(func=cmd_fk)
     k = sub.add_parser('ik', help='inverse kinematics of the end frame')
     k.add_argument('robot')
+    urdf_chain(k)
     k.add_argument('--position', nargs=3, type=float, metavar=('X', 'Y', 'Z'))
     k.add_argument('--quaternion', nargs=4, type=float, metavar=('QX', 'QY', 'QZ', 'QW'))
     k.add_argument('--pose-file', help='CSV: x y z qx qy qz qw per line (batch)')
@@ -425,11 +442,13 @@ def build_parser():
     k.set_defaults(func=cmd_ik)
     u = sub.add_parser('urdf', help='write the URDF generated from the DH table')
     u.add_argument('robot')
+    urdf_chain(u)
     u.add_argument('-o', '--output', help='file (default: stdout)')
     u.set_defaults(func=cmd_urdf)
     fu = sub.add_parser('from-urdf', help="the DH table (robot YAML) of a URDF's chain, by "
                         "Spong's frame assignment (sec. 3.2.2)")
-    fu.add_argument('urdf', help='URDF file')
+    fu.add_argument('urdf', help='URDF or .xacro file')
+    xacro_args(fu)
     fu.add_argument('--base', help='first link of the chain (default: the root)')
     fu.add_argument('--tip', help='last link (default: the only leaf)')
     fu.add_argument('--convention', choices=('standard', 'modified'), default='standard')
@@ -438,6 +457,7 @@ def build_parser():
     fu.set_defaults(func=cmd_from_urdf)
     pl = sub.add_parser('plot', help='draw the arm and its frames (matplotlib)')
     pl.add_argument('robot')
+    urdf_chain(pl)
     pl.add_argument('--q', nargs='+', type=float, help='joint values (default: zero, clipped)')
     pl.add_argument('-o', '--output', required=True, help='image file, e.g. arm.png')
     pl.add_argument('--title', default=None)
@@ -447,7 +467,8 @@ def build_parser():
                         '/tf_static, poses and end_effector_pose, as the node would publish')
     bg.add_argument('input', help='rosbag2 directory (sqlite3 or mcap)')
     bg.add_argument('output', help='new rosbag2 directory (must not exist)')
-    bg.add_argument('--robot', required=True, help='robot YAML (name or path) or a .urdf')
+    bg.add_argument('--robot', required=True,
+                    help='robot YAML (name or path), a .urdf or a .xacro')
     urdf_chain(bg)
     bg.add_argument('--joint-states', default='/joint_states', help='JointState topic')
     bg.add_argument('--node-name', default='dh_kinematics',
@@ -462,7 +483,7 @@ def build_parser():
     bg.set_defaults(func=cmd_bag)
     v = sub.add_parser('view', help='the arm in a browser: joint sliders (FK), a draggable '
                        'IK target, or a running robot (--follow)')
-    v.add_argument('robot', help='robot YAML (name or path) or a .urdf (its chain)')
+    v.add_argument('robot', help='robot YAML (name or path), a .urdf or a .xacro')
     urdf_chain(v)
     v.add_argument('--port', type=int, default=8080, help='HTTP port (default 8080)')
     v.add_argument('--host', default='127.0.0.1', help='address to serve on (default: local)')

@@ -172,6 +172,30 @@ def urdf_link_poses(layout: OutputLayout, T_0: np.ndarray) -> dict:
     return poses
 
 
+def frame_poses(layout: OutputLayout, tf_values: np.ndarray, root: str) -> dict:
+    """Return {frame: T (4, 4) in frame ``root``} chained from /tf rows and /tf_static.
+
+    What a tf listener builds from the published transforms: every frame connected to
+    ``root`` by the layout's ``/tf`` rows (values ``tf_values`` (k, 7), from
+    :func:`output_values`) and its fixed frames, parents before children.
+    """
+    from .transforms.homogeneous import transform_from_position_quaternion
+    T_tf = transform_from_position_quaternion(tf_values[:, :3], tf_values[:, 3:], check=False)
+    children: dict = {}
+    for (parent, child), T in zip(layout.tf, T_tf):
+        children.setdefault(parent, []).append((child, T))
+    for parent, child, T in layout.static:
+        children.setdefault(parent, []).append((child, T))
+    poses, todo = {root: np.eye(4)}, [root]
+    while todo:
+        parent = todo.pop()
+        for child, T in children.get(parent, ()):
+            if child not in poses:
+                poses[child] = poses[parent] @ T
+                todo.append(child)
+    return poses
+
+
 def _kernel_args(layout):
     """Return the native stream_values' arguments after q (the layout's constant arrays)."""
     args = layout.__dict__.get('_kernel_args')

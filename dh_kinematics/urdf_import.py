@@ -207,8 +207,9 @@ def chain(links, joints, base=None, tip=None, source='<urdf>'):
             raise URDFError(f'{source}: joint {j.name!r} on the chain is {j.type}: only '
                             'revolute, continuous, prismatic and fixed joints have a DH row')
         if j.mimic and j.type != 'fixed':
-            raise URDFError(f'{source}: joint {j.name!r} on the chain mimics another joint: '
-                            'a DH table has one independent value per joint')
+            raise URDFError(f'{source}: joint {j.name!r} on the chain mimics joint '
+                            f'{j.mimic[0]!r}: a DH table has one independent value per joint '
+                            '(choose a chain without it)')
         if j.type not in ('revolute', 'continuous', 'prismatic', 'fixed'):
             raise URDFError(f'{source}: joint {j.name!r} has unknown type {j.type!r}')
     return base, tip, out

@@ -3,7 +3,9 @@
 :class:`ArmView` draws a robot in a ``viser`` scene: the links as segments between the frame
 origins o_0 .. o_n (and the tool), the frames T_i^0 (eq. 3.3) as axes that a checkbox hides,
 one slider per joint (degrees for revolute joints, metres for prismatic ones), and a
-transform gizmo at the end frame; a robot imported from a URDF also shows the URDF's meshes.
+transform gizmo at the end frame; a robot imported from a URDF also shows the URDF's meshes
+and its whole tree (every link joined to its parent, a slider for every joint off the chain
+too, mimic joints following their leaders); a URDF tree without a chain has no gizmo.
 Dragging the gizmo runs :func:`~dh_kinematics.ik.solve_ik` from the current joints and shows
 the answer, or the reason there is none; a dropdown picks among all the closed form's
 solutions (those outside the limits marked). FK and IK are the library's; nothing here needs
@@ -21,13 +23,33 @@ import numpy as np
 
 from . import kinematics as kin
 from .ik import solve_ik
+from .outputs import frame_poses, home_values, output_layout, output_values
 from .robot import Robot
 from .transforms.homogeneous import position_quaternion_from_transform
 from .transforms.homogeneous import transform_from_position_quaternion
 
 #: The colour of the links (RGB), for the drawing and the screenshot tests.
 LINK_COLOR = (230, 120, 20)
+#: The colour of the URDF tree's links (RGB).
+TREE_COLOR = (90, 90, 200)
 DEG = math.pi / 180
+
+
+def slider_range(lower, upper, prismatic):
+    """Return a joint slider's (min, max, step) in its unit (m, or degrees), as people read them.
+
+    The limits rounded inward to the step (0.1 deg, 1 mm), so the slider never leaves them;
+    an unbounded joint gets one turn either way (10 m prismatic).
+    """
+    if prismatic:
+        step, lo, hi = 0.001, max(lower, -10.0), min(upper, 10.0)
+    else:
+        step, lo, hi = 0.1, max(lower, -2 * math.pi) / DEG, min(upper, 2 * math.pi) / DEG
+    lo_r, hi_r = math.ceil(round(lo / step, 6)) * step, math.floor(round(hi / step, 6)) * step
+    if lo_r > hi_r:                      # a range narrower than a step: its middle
+        lo_r = hi_r = round((lo + hi) / 2 / step) * step
+    digits = 3 if prismatic else 1
+    return round(lo_r, digits), round(hi_r, digits), step
 
 
 def _wxyz(q_xyzw):
@@ -42,47 +64,81 @@ class ArmView:
     per joint, the frames' checkbox, the IK solutions' dropdown and a status line.
     """
 
-    def __init__(self, server, robot: Robot, q: Optional[np.ndarray] = None, meshes=None):
+    def __init__(self, server, robot: Optional[Robot], q: Optional[np.ndarray] = None,
+                 meshes=None, layout=None):
         self.server, self.robot, self.meshes = server, robot, meshes
+        #: what the view draws: the robot's outputs, a URDF's whole tree among them
+        self.layout = layout if layout is not None else output_layout(robot)
+        self.tree = self.layout.tree
         self._lock = threading.RLock()
         self._quiet = False                 # True while the view itself moves the sliders
-        self.q = np.array(robot.q_home if q is None else q, dtype=float)
+        self.values = home_values(self.layout)
+        n = robot.n if robot is not None else 0
+        if q is not None:
+            self.values[:n] = q
+        self.q = self.values[:n].copy()
         self.solutions = []
-        reach = float(np.linalg.norm(kin.forward_kinematics(robot, self.q)[:, :3, 3],
-                                     axis=-1).max())
+        scene, gui = server.scene, server.gui
+        T_tree = self._tree_points(self.values)
+        reach = float(np.linalg.norm(T_tree, axis=-1).max()) if len(T_tree) else 0.0
+        if robot is not None:
+            reach = max(reach, float(np.linalg.norm(
+                kin.forward_kinematics(robot, self.q)[:, :3, 3], axis=-1).max()))
         self.reach = reach = max(reach, 0.2)       # metres from the base to the farthest frame
         self._axes = 0.12 * reach
-        scene, gui = server.scene, server.gui
-        self.frames = [scene.add_frame(f'/arm/{name}', axes_length=self._axes,
-                                       axes_radius=self._axes / 15)
-                       for name in robot.frame_names]
-        self.links = scene.add_line_segments(
-            '/arm/links', self._segments(kin.forward_kinematics(robot, self.q)), LINK_COLOR,
-            thickness=reach / 60)
+        self.frames, self.links, self.target = [], None, None
+        if robot is not None:
+            self.frames = [scene.add_frame(f'/arm/{name}', axes_length=self._axes,
+                                           axes_radius=self._axes / 15)
+                           for name in robot.frame_names]
+            self.links = scene.add_line_segments(
+                '/arm/links', self._segments(kin.forward_kinematics(robot, self.q)),
+                LINK_COLOR, thickness=reach / 60)
+        self.tree_links = None
+        if len(T_tree):
+            self.tree_links = scene.add_line_segments('/arm/tree', T_tree, TREE_COLOR,
+                                                      thickness=reach / 120)
         self.show_frames = gui.add_checkbox('frame axes', initial_value=True)
         self.show_frames.on_update(lambda _: self._set_frames_visible(self.show_frames.value))
         self.sliders = []
         # slider value per joint value: metres for prismatic joints, degrees for revolute ones
-        self._scales = [1.0 if j.is_prismatic else 1 / DEG for j in robot.joints]
-        for i, (j, scale) in enumerate(zip(robot.joints, self._scales)):
-            unit = 'm' if j.is_prismatic else 'deg'
-            lo, hi = (max(j.lower, -10.0), min(j.upper, 10.0)) if j.is_prismatic else \
-                (max(j.lower, -2 * math.pi), min(j.upper, 2 * math.pi))
-            s = gui.add_slider(f'{j.name} ({unit})', min=lo * scale, max=hi * scale,
-                               step=0.001 if j.is_prismatic else 0.1,
-                               initial_value=float(np.clip(self.q[i], lo, hi)) * scale)
+        names, lower, upper, prismatic = self._slider_joints()
+        self._scales = [1.0 if p else 1 / DEG for p in prismatic]
+        for i, (name, scale) in enumerate(zip(names, self._scales)):
+            lo, hi, step = slider_range(lower[i], upper[i], prismatic[i])
+            unit = 'm' if prismatic[i] else 'deg'
+            s = gui.add_slider(f'{name} ({unit})', min=lo, max=hi, step=step,
+                               initial_value=min(max(float(self.values[i]) * scale, lo), hi))
             s.on_update(self._slider_moved(i, scale))
             self.sliders.append(s)
-        self.status = gui.add_markdown('drag the gizmo at the tool to solve IK')
+        self.status = gui.add_markdown('drag the gizmo at the tool to solve IK' if robot
+                                       is not None else 'a URDF tree without a chain: no IK '
+                                       '(give --tip-link)')
         self.choice = gui.add_dropdown('IK solution', ['-'], initial_value='-')
         self.choice.on_update(lambda _: self._pick(self.choice.value))
-        T_end = kin.end_pose(robot, self.q)
-        p, quat = position_quaternion_from_transform(T_end, check=False)
-        self.target_scale = 2 * self._axes           # the gizmo's arrows, metres
-        self.target = scene.add_transform_controls('/target', scale=self.target_scale,
-                                                   position=p, wxyz=_wxyz(quat))
-        self.target.on_update(lambda _: self.solve_for_target())
-        self.set_q(self.q)
+        if robot is not None:
+            T_end = kin.end_pose(robot, self.q)
+            p, quat = position_quaternion_from_transform(T_end, check=False)
+            self.target_scale = 2 * self._axes           # the gizmo's arrows, metres
+            self.target = scene.add_transform_controls('/target', scale=self.target_scale,
+                                                       position=p, wxyz=_wxyz(quat))
+            self.target.on_update(lambda _: self.solve_for_target())
+        self.set_values(self.values)
+
+    def _slider_joints(self):
+        """Return (names, lower, upper, prismatic) of the slider joints: the layout's values."""
+        robot, tree = self.robot, self.tree
+        n = robot.n if robot is not None else 0
+        names = list(self.layout.value_names)
+        lower = list(robot.lower) if robot is not None else []
+        upper = list(robot.upper) if robot is not None else []
+        prismatic = [bool(p) for p in robot.is_prismatic] if robot is not None else []
+        if tree is not None:
+            kinds = {name: int(k) for (_, _, name), k in zip(tree.moving, tree.kind)}
+            lower += tree.lower[n:].tolist()
+            upper += tree.upper[n:].tolist()
+            prismatic += [kinds.get(name) == 1 for name in names[n:]]
+        return names, lower, upper, prismatic
 
     # -- drawing ---------------------------------------------------------------------------
     @staticmethod
@@ -91,38 +147,74 @@ class ArmView:
         o = T[:, :3, 3]
         return np.stack([o[:-1], o[1:]], axis=1)
 
+    def _scene_from_root(self, poses):
+        """Return T_scene_root: the scene is DH frame 0 with a chain, else the root link."""
+        robot = self.robot
+        if robot is None:
+            return np.eye(4)
+        T_root_world = poses.get(robot.world_frame, np.eye(4))
+        T_world_0 = robot.T_world_base if robot.T_world_base is not None else np.eye(4)
+        return np.linalg.inv(T_root_world @ T_world_0)
+
+    def _tree_points(self, values):
+        """Return the URDF tree's links as segments (k, 2, 3) in the scene, for ``values``."""
+        tree = self.tree
+        if tree is None:
+            return np.zeros((0, 2, 3))
+        poses = frame_poses(self.layout, output_values(self.layout, values)[0], tree.root)
+        self._T_scene_root = T = self._scene_from_root(poses)
+        edges = [(p, c) for p, c, _ in tree.moving] + [(p, c) for p, c, _ in tree.static]
+        seg = [((T @ poses[p])[:3, 3], (T @ poses[c])[:3, 3]) for p, c in edges
+               if p in poses and c in poses]
+        return np.array(seg).reshape(-1, 2, 3)
+
     def _set_frames_visible(self, visible):
         for f in self.frames:
             f.visible = bool(visible)
 
     def set_q(self, q, move_target=True):
-        """Draw the arm at q (n,): frames, links, sliders, and the target at the end frame."""
+        """Draw the arm at the chain's q (n,), the tree's other joints as they are."""
         q = self.robot.check_joint_vector(np.asarray(q, dtype=float), 'q')
+        values = self.values.copy()
+        values[:self.robot.n] = q
+        self.set_values(values, move_target)
+
+    def set_values(self, values, move_target=True):
+        """Draw the robot at ``values`` (the layout's: the chain's q, then the tree's others)."""
+        values = np.array(values, dtype=float)
+        if values.shape != (self.layout.n_values,) or not np.isfinite(values).all():
+            raise ValueError(f'values: expected {self.layout.n_values} finite values, got '
+                             f'{values.tolist()}')
+        robot = self.robot
         with self._lock:
-            self.q = q.copy()
-            T = kin.forward_kinematics(self.robot, q)
-            p, quat = position_quaternion_from_transform(T, check=False)
-            for f, pi, qi in zip(self.frames, p, quat):
-                f.position, f.wxyz = pi, _wxyz(qi)
-            self.links.points = self._segments(T)
+            self.values = values
+            if robot is not None:
+                self.q = q = values[:robot.n].copy()
+                T = kin.forward_kinematics(robot, q)
+                p, quat = position_quaternion_from_transform(T, check=False)
+                for f, pi, qi in zip(self.frames, p, quat):
+                    f.position, f.wxyz = pi, _wxyz(qi)
+                self.links.points = self._segments(T)
+            if self.tree_links is not None:
+                self.tree_links.points = self._tree_points(values)
             if self.meshes is not None:
-                self.meshes.set_q(q)
+                self.meshes.set_values(values, getattr(self, '_T_scene_root', None))
             self._quiet = True
             try:
-                for s, scale, v in zip(self.sliders, self._scales, q):
+                for s, scale, v in zip(self.sliders, self._scales, values):
                     s.value = min(max(float(v) * scale, s.min), s.max)
             finally:
                 self._quiet = False
-            if move_target:
+            if move_target and robot is not None:
                 self.target.position, self.target.wxyz = p[-1], _wxyz(quat[-1])
 
     def _slider_moved(self, i, scale):
         def moved(_):
             if self._quiet:
                 return
-            q = self.q.copy()
-            q[i] = self.sliders[i].value / scale
-            self.set_q(q)
+            values = self.values.copy()
+            values[i] = self.sliders[i].value / scale
+            self.set_values(values)
             self.status.content = 'FK of the sliders'
         return moved
 
@@ -209,57 +301,84 @@ def resolve_mesh_path(uri, urdf_path):
 
 
 class URDFMeshes:
-    """A URDF robot's visual meshes in the scene, posed by the view's joints.
+    """A URDF robot's visual meshes in the scene, posed by the view's joint values.
 
-    The meshes hang under a frame at T_base_0^-1 (the URDF's base link seen from DH frame 0,
-    the scene's frame); viser's URDF support (with yourdfpy) poses the links, the view's q
-    mapped to the URDF's actuated joints by name.
+    The meshes hang under a frame at T_scene_root (the URDF's root link in the scene's frame,
+    DH frame 0 with a chain); viser's URDF support (with yourdfpy) poses the links, every
+    actuated joint from the view's values by name (mimic joints from their leaders).
     """
 
-    def __init__(self, server, robot: Robot, urdf_path):
+    def __init__(self, server, robot: Optional[Robot], urdf_path, tree=None, text=None):
         import yourdfpy
         from viser.extras import ViserUrdf
-        self.robot = robot
+        self.robot, self.tree = robot, tree
+        where = urdf_path or os.path.join(os.getcwd(), 'robot_description.urdf')
+        source = urdf_path if text is None else io.StringIO(text)
         self.urdf = yourdfpy.URDF.load(
-            urdf_path, load_meshes=True, build_scene_graph=True,
-            filename_handler=lambda fname: resolve_mesh_path(fname, urdf_path))
-        T_0_base = np.eye(4) if robot.T_world_base is None else \
+            source, load_meshes=True, build_scene_graph=True,
+            filename_handler=lambda fname: resolve_mesh_path(fname, where))
+        T_0_base = np.eye(4) if robot is None or robot.T_world_base is None else \
             np.linalg.inv(robot.T_world_base)
         p, quat = position_quaternion_from_transform(T_0_base, check=False)
-        server.scene.add_frame('/urdf', show_axes=False, position=p, wxyz=_wxyz(quat))
+        self.root = server.scene.add_frame('/urdf', show_axes=False, position=p,
+                                           wxyz=_wxyz(quat))
         self.meshes = ViserUrdf(server, self.urdf, root_node_name='/urdf')
-        self._index = {name: i for i, name in enumerate(robot.joint_names)}
+        names = tree.variables if tree is not None else robot.joint_names
+        self._index = {name: i for i, name in enumerate(names)}
+
+    def _value(self, name, values):
+        if self.tree is not None and name in self.tree.mimic:
+            return self.tree.value(name, values)
+        i = self._index.get(name)
+        return float(values[i]) if i is not None else 0.0
+
+    def set_values(self, values, T_scene_root=None):
+        """Pose the links at the view's values; move the root to T_scene_root if given."""
+        cfg = [self._value(n, values) for n in self.meshes.get_actuated_joint_names()]
+        self.meshes.update_cfg(np.array(cfg))
+        if T_scene_root is not None:
+            p, quat = position_quaternion_from_transform(T_scene_root, check=False)
+            self.root.position, self.root.wxyz = p, _wxyz(quat)
 
     def set_q(self, q):
-        """Pose the links at the view's q (URDF joints off the chain stay at 0)."""
-        cfg = [float(q[self._index[n]]) if n in self._index else 0.0
-               for n in self.meshes.get_actuated_joint_names()]
-        self.meshes.update_cfg(np.array(cfg))
+        """Pose the links at the chain's q (URDF joints off the chain at 0)."""
+        values = np.zeros(len(self._index))
+        values[:len(q)] = q
+        self.set_values(values)
 
 
-def serve(robot: Robot, host='127.0.0.1', port=8080, q=None, urdf_path=None):
+def serve(robot: Optional[Robot], host='127.0.0.1', port=8080, q=None, urdf_path=None,
+          description=None):
     """Start a viser server with the robot's :class:`ArmView`; return (server, view).
 
     ``urdf_path``: the URDF a robot was imported from, whose meshes are then drawn too
-    (:class:`URDFMeshes`). Raises RuntimeError naming the missing package when viser (or,
-    for meshes, yourdfpy) is not installed.
+    (:class:`URDFMeshes`). ``description``: a :class:`~dh_kinematics.description.Description`
+    (its chain, possibly None, its tree and URDF text), drawn whole. Raises RuntimeError
+    naming the missing package when viser (or, for meshes, yourdfpy) is not installed.
     """
     try:
         import viser
     except ImportError:
         raise RuntimeError('the view needs the viser package: pip install viser') from None
+    layout = None
+    if description is not None:
+        robot = description.robot
+        layout = output_layout(robot, '', description.frames, description.tree)
     with contextlib.redirect_stdout(io.StringIO()):     # viser's banner: the caller prints
         server = viser.ViserServer(host=host, port=port, verbose=False)
     server.scene.set_up_direction('+z')
     meshes = None
-    if urdf_path is not None:
+    if urdf_path is not None or (description is not None and description.urdf):
         try:
-            meshes = URDFMeshes(server, robot, urdf_path)
+            meshes = URDFMeshes(server, robot, urdf_path,
+                                description.tree if description is not None else None,
+                                description.urdf if description is not None and
+                                urdf_path is None else None)
         except ImportError as exc:
             stop(server)
             raise RuntimeError(f'the meshes need yourdfpy: pip install yourdfpy ({exc})') \
                 from None
-    view = ArmView(server, robot, q, meshes)
+    view = ArmView(server, robot, q, meshes, layout)
 
     @server.on_client_connect
     def _(client):                      # look at the arm from its front, a little above it

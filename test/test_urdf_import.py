@@ -157,7 +157,7 @@ def test_a_chain_inside_a_tree_needs_a_tip():
 @pytest.mark.parametrize('text,args,message', [
     ('<robot name="x"><link name="a"/>', [], 'malformed XML'),
     (_robot(_joint('j1', 'l0', 'l1'), _joint('m', 'l1', 'l2', extra='<mimic joint="j1"/>')),
-     [], "joint 'm' on the chain mimics another joint"),
+     [], "joint 'm' on the chain mimics joint 'j1'"),
     (_robot(_joint('j1', 'l0', 'l1', jtype='floating')), [],
      "joint 'j1' on the chain is floating"),
     (_robot(_joint('j1', 'l0', 'l1', jtype='planar')), [], "joint 'j1' on the chain is planar"),

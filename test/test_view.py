@@ -191,7 +191,8 @@ def test_view_command_bad_input_is_one_line_exit_2(capsys, args, text):
 def test_view_command_takes_a_urdf_and_names_a_bad_one(tmp_path, capsys):
     from dh_kinematics import cli
     bad = tmp_path / 'bad.urdf'
-    bad.write_text('<robot name="x"><link name="a"/></robot>')
+    bad.write_text('<robot name="x"><link name="a"/><joint name="j" type="fixed">'
+                   '<parent link="a"/><child link="b"/></joint></robot>')
     assert cli.main(['view', str(bad)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and 'bad.urdf' in err[0], err

@@ -95,8 +95,10 @@ class OutputSerializer:
         k, m = len(layout.tf), len(layout.poses)
         self._tf = self._tf_template(tuple(range(k)))
         self._partial: Dict[tuple, Template] = {}
-        self._poses = Template(self._serialize_poses, m, 1, range(m))
-        self._ee = Template(self._serialize_ee, 1, 1, [m - 1])
+        self._poses = self._ee = None          # a URDF tree without a chain has no poses
+        if m:
+            self._poses = Template(self._serialize_poses, m, 1, range(m))
+            self._ee = Template(self._serialize_ee, 1, 1, [m - 1])
 
     def _header(self, stamp, frame):
         return self._Header(stamp=self._Time(sec=int(stamp[0]), nanosec=int(stamp[1])),
@@ -152,8 +154,8 @@ class OutputSerializer:
 
     @property
     def sizes(self):
-        """Bytes of /tf, ~/poses and ~/end_effector_pose of a complete state."""
-        return [self._tf.size, self._poses.size, self._ee.size]
+        """Bytes of /tf, ~/poses and ~/end_effector_pose of a complete state (or /tf alone)."""
+        return [t.size for t in (self._tf, self._poses, self._ee) if t is not None]
 
     def fill_rows(self, columns, tf_values, pose_values, sec, nanosec):
         """Fill columns [/tf, ~/poses, ~/end_effector_pose] ((N, size) each) for N states."""
@@ -195,14 +197,16 @@ def convert_bag(src, dst, robot: Robot, joint_states: str = '/joint_states',
                 node_name: str = 'dh_kinematics', frame_prefix: str = '',
                 remap: Optional[Dict[str, str]] = None, ignore_timestamp: bool = False,
                 storage: Optional[str] = None, urdf_frames=None,
-                progress: Optional[Callable[[int, int], None]] = None) -> BagSummary:
+                progress: Optional[Callable[[int, int], None]] = None,
+                tree=None) -> BagSummary:
     """Write ``dst``: ``src`` with the node's outputs for each joint state; return a summary.
 
     Parameters
     ----------
     src, dst : path
         The input rosbag2 (a directory, sqlite3 or MCAP) and the output, which must not exist.
-    robot : Robot
+    robot : Robot or None
+        The chain (None: a URDF tree without one; /tf and /tf_static only).
     joint_states : str
         The sensor_msgs/JointState topic.
     node_name : str
@@ -214,6 +218,9 @@ def convert_bag(src, dst, robot: Robot, joint_states: str = '/joint_states',
         The output's storage (default: the input's).
     progress : callable(done, total), optional
         Called with messages read so far.
+    tree : Tree, optional
+        The URDF's whole tree (:mod:`dh_kinematics.tree`): /tf and /tf_static carry every
+        joint, as the node publishes them.
 
     Raises
     ------
@@ -231,8 +238,8 @@ def convert_bag(src, dst, robot: Robot, joint_states: str = '/joint_states',
         raise BagError(f'{dst}: exists (the output must be a new path)')
     if storage not in (None, 'sqlite3', 'mcap'):
         raise BagError(f'storage: {storage!r} is not sqlite3 or mcap')
-    layout = output_layout(robot, frame_prefix, urdf_frames)
-    merger = JointStateMerger(robot, remap)          # ValueError for a bad remap
+    layout = output_layout(robot, frame_prefix, urdf_frames, tree)
+    merger = JointStateMerger(robot, remap, tree=tree)     # ValueError for a bad remap
     reader = _open_reader(src)
     try:
         by_topic = {c.topic: c for c in reader.connections}
@@ -300,9 +307,10 @@ def _convert(reader, writer, js_conn, layout, merger, typestore, topics, ignore_
         tf_c = writer.add_connection(topics['tf'], TF_MESSAGE, typestore=typestore)
         static_c = writer.add_connection(topics['static'], TF_MESSAGE, typestore=typestore,
                                          offered_qos_profiles=_latched())
-        poses_c = writer.add_connection(topics['poses'], POSE_ARRAY, typestore=typestore)
-        ee_c = writer.add_connection(topics['ee'], POSE_STAMPED, typestore=typestore)
-        outputs = (tf_c, poses_c, ee_c)
+        outputs = (tf_c,)
+        if layout.poses:                # a URDF tree without a chain has none
+            outputs += (writer.add_connection(topics['poses'], POSE_ARRAY, typestore=typestore),
+                        writer.add_connection(topics['ee'], POSE_STAMPED, typestore=typestore))
         others, js_times, js_raws = ([], [], []), [], []
         held = 0                        # bytes of the block's other messages
 
@@ -395,10 +403,13 @@ def _write_block(writer, out, others, js_c, outputs, js_times, js_raws, acc):
     for i in np.flatnonzero(~in_rows[acc.index]).tolist():
         t, stamp = int(acc.t[i]), (int(acc.sec[i]), int(acc.nanosec[i]))
         if not acc.complete[i]:
-            items.append((outputs[0], t, out.tf(tf_v[i], stamp, acc.rows[i])))
+            if acc.rows[i]:
+                items.append((outputs[0], t, out.tf(tf_v[i], stamp, acc.rows[i])))
         else:
-            items += zip(outputs, [t] * 3, (out.tf(tf_v[i], stamp), out.poses(pose_v[i], stamp),
-                                            out.end_effector(pose_v[i], stamp)))
+            items.append((outputs[0], t, out.tf(tf_v[i], stamp)))
+        if acc.poses[i]:
+            items += zip(outputs[1:], [t] * 2, (out.poses(pose_v[i], stamp),
+                                                out.end_effector(pose_v[i], stamp)))
     if items:
         writer.write_many(*map(list, zip(*items)))
     n += len(items)
@@ -411,5 +422,5 @@ def _write_block(writer, out, others, js_c, outputs, js_times, js_raws, acc):
                               np.uint8).reshape(len(rowed), size)
         out.fill_rows(columns, tf_v[rowed], pose_v[rowed], acc.sec[rowed], acc.nanosec[rowed])
         writer.write_rows((js_c, *outputs), acc.t[rowed], rows, sizes)
-        n += 4 * len(rowed)
+        n += (1 + len(outputs)) * len(rowed)
     return n

@@ -36,6 +36,8 @@ class Accepted:
     nanosec: np.ndarray     #: (a,) int64
     Q: np.ndarray           #: (a, n) merged q, 0 for joints not known yet
     complete: np.ndarray    #: (a,) bool: every joint known (all outputs)
+    #: (a,) bool: every joint of the chain known (poses written, as the node publishes them)
+    poses: np.ndarray
     #: per state: None when every joint is known (all outputs), else the layout.tf rows known
     rows: List[Optional[tuple]]
 
@@ -101,8 +103,9 @@ class RecordedJointStates:
     def block(self, raws, ts) -> Accepted:
         """Merge one block of messages: raw bytes and recording times, in order."""
         ts = np.asarray(ts, dtype=np.int64)
-        m, n = len(raws), self.merger.robot.n
+        m, n = len(raws), len(self.merger.names)
         Q = np.zeros((m, n))
+        self._chain = np.zeros(m, dtype=bool)
         sec, nanosec = np.zeros(m, dtype=np.int64), np.zeros(m, dtype=np.int64)
         keep = np.zeros(m, dtype=bool)
         rows = {}
@@ -124,7 +127,9 @@ class RecordedJointStates:
         kept = np.flatnonzero(keep)
         partial = np.zeros(m, dtype=bool)
         partial[list(rows)] = True
+        has_poses = bool(self.layout.poses)
         return Accepted(kept, ts[kept], sec[kept], nanosec[kept], Q[kept], ~partial[kept],
+                        has_poses & (~partial[kept] | self._chain[kept]),
                         [rows.get(k) for k in kept.tolist()] if rows else [None] * len(kept))
 
     def _columns(self, raws, ts, start):
@@ -160,9 +165,11 @@ class RecordedJointStates:
             return
         self.partial += j - i
         tf_rows = self._known_rows(known)
-        if tf_rows:
+        chain = self.merger.chain_complete
+        if tf_rows or chain:
             Q[i:j, ~known] = 0.0
             keep[i:j] = True
+            self._chain[i:j] = chain
             rows.update(dict.fromkeys(range(i, j), tf_rows))
 
     def _known_rows(self, known):
@@ -191,8 +198,10 @@ class RecordedJointStates:
             return True
         self.partial += 1
         tf_rows = self._known_rows(known)
-        if tf_rows:
+        chain = self.merger.chain_complete
+        if tf_rows or chain:
             Q[i], keep[i], rows[i] = np.where(known, q, 0.0), True, tf_rows
+            self._chain[i] = chain
         return True
 
 

@@ -13,12 +13,12 @@ def subscribe(node, view, topic='/joint_states'):
     """Subscribe ``node`` to ``topic``: its JointStates merged and drawn in ``view``.
 
     Messages are merged as the node merges them (partial ones combine, bad ones are skipped
-    with a warning); a timer redraws the view :data:`RATE` times a second when a new merged
-    state with every joint known has come, so the last one is always drawn.
+    with a warning); a timer redraws the view :data:`RATE` times a second when a new state was
+    merged (joints not known yet stay where they are drawn), so the last one is always drawn.
     """
     from rclpy.qos import qos_profile_sensor_data
     from sensor_msgs.msg import JointState
-    merger = JointStateMerger(view.robot)
+    merger = JointStateMerger(view.robot, tree=view.tree)
     fresh = [False]
 
     def on_state(msg):
@@ -27,12 +27,13 @@ def subscribe(node, view, topic='/joint_states'):
             node.get_logger().warning(f'JointState skipped: {res.reason}',
                                       throttle_duration_sec=5.0)
             return
-        fresh[0] = fresh[0] or merger.complete
+        fresh[0] = True
 
     def draw():
         if fresh[0]:
             fresh[0] = False
-            view.set_q(np.array(merger.q))
+            q = np.array(merger.q)
+            view.set_values(np.where(np.isfinite(q), q, view.values))
             view.status.content = f'following {topic}'
 
     node.create_timer(1.0 / RATE, draw)
