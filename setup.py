@@ -42,7 +42,7 @@ setup(
         ('bin', ['scripts/dh-kinematics']),
     ],
     install_requires=['setuptools', 'numpy', 'PyYAML'],
-    extras_require={'bag': ['rosbags>=0.10'], 'view': ['viser>=1.0']},
+    extras_require={'bag': ['rosbags>=0.10'], 'view': ['viser>=1.0'], 'xacro': ['xacro>=2']},
     package_data={package_name: ['py.typed']},
     zip_safe=False,
     maintainer='dh_kinematics maintainers',
