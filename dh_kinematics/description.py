@@ -72,8 +72,9 @@ def description_from_urdf(text: str, base_link: Optional[str] = None,
         if tip_link:
             raise
         robot = frames = None
-        error = (f'no chain for poses and IK: {exc}'.replace('give --tip', 'set tip_link')
-                 .replace('give --base', 'set base_link'))
+        error = (f'no chain for poses and IK: {exc}'
+                 .replace('give --tip', 'set tip_link (--tip-link)')
+                 .replace('give --base', 'set base_link (--base-link)'))
     chain_names = robot.joint_names if robot is not None else ()
     limits = (robot.lower, robot.upper) if robot is not None else None
     tree = build_tree(links, joints, chain_names, limits, source)

@@ -32,7 +32,9 @@ def parse_xacro_args(entries: Sequence[str]) -> Dict[str, str]:
 
 
 def _one_line(exc) -> str:
-    inner = getattr(exc, 'exc', None)          # xacro wraps the cause
+    inner = exc
+    while getattr(inner, 'exc', None) is not None:      # xacro wraps the cause, maybe twice
+        inner = inner.exc
     kind = type(inner).__name__
     if kind == 'ArgException':
         name = inner.args[0] if inner.args else '?'
@@ -41,6 +43,8 @@ def _one_line(exc) -> str:
         found = re.search(r"package '([^']*)'", str(inner))
         name = found.group(1) if found else ' '.join(str(inner).split())
         return f'$(find {name}): no package {name!r} in the ament index (AMENT_PREFIX_PATH)'
+    if kind == 'ModuleNotFoundError' and 'ament_index' in str(inner):
+        return '$(find ...) needs the ament index (ament_index_python: a ROS install)'
     return ' '.join(str(exc).split()) or type(exc).__name__
 
 
