@@ -83,6 +83,8 @@ class DhKinematicsNode(Node):
         else:
             self._state = build_state(self.config, log.warning)
         warm_up_timed_out(self._state.robot)   # the node's own TIMED_OUT answers
+        joint_states = self.resolve_topic_name('joint_states')
+        joint_state_qos = overridden_qos(self, joint_states, JOINT_STATE_QOS)
         self._pool = IKPool()
         # The joint-state -> /tf path runs on its own node and thread (StreamNode, StreamLoop):
         # rclpy's MultiThreadedExecutor costs ~1 ms per callback, which alone would cap the
@@ -97,15 +99,13 @@ class DhKinematicsNode(Node):
             self._pub_description = self.create_publisher(String, 'robot_description', LATCHED)
         self.streamer = Streamer(self._state, self.config, outputs, log, self.get_clock(),
                                  self.context.ok)
-        joint_states = self.resolve_topic_name('joint_states')
         sub = self.io.create_subscription(
-            JointState, joint_states, lambda msg: None,
-            overridden_qos(self, joint_states, JOINT_STATE_QOS),
+            JointState, joint_states, lambda msg: None, joint_state_qos,
             event_callbacks=SubscriptionEventCallbacks(message_lost=self.streamer.on_lost))
         self.stream = StreamLoop(self.io, sub, self.streamer.on_batch, self.streamer.on_tick,
                                  priority=self.config.stream_priority,
                                  on_dropped=self.streamer.on_dropped,
-                                 max_batch=JOINT_STATE_QOS.depth)
+                                 max_batch=joint_state_qos.depth)
         self.apply(None, self.config)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._log_robot(self._state, 'robot')

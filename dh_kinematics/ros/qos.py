@@ -32,7 +32,10 @@ def overridden_qos(node, topic: str, qos: QoSProfile, entity: str = 'subscriptio
         default = current if policy == 'depth' else current.name.lower()
         descriptor = ParameterDescriptor(
             description=f'{policy} for {entity} `{topic}` with id `None`', read_only=True)
-        value = node.declare_parameter(name, default, descriptor).value
+        try:
+            value = node.declare_parameter(name, default, descriptor).value
+        except Exception as exc:  # noqa: B902 -- rclpy's type errors: one line naming it
+            raise ValueError(f'{name}: {exc}') from None
         if policy == 'depth':
             if not isinstance(value, int) or value < 1:
                 raise ValueError(f'{name}: {value!r} is not a positive integer')

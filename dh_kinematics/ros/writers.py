@@ -79,7 +79,7 @@ class MessageWriter:
     def write(self, tf_values, pose_values, stamp, tf_rows=None):
         """Return (tf, poses, end effector); the last two None when pose_values is None."""
         tf = self.tf(tf_values, stamp, tf_rows)
-        if pose_values is None:
+        if pose_values is None or not self.layout.poses:
             return tf, None, None
         return (tf,) + self.write_poses(pose_values, stamp)
 
@@ -142,7 +142,7 @@ class BytesWriter:
         tf_values = np.ascontiguousarray(tf_values, dtype=np.float64)
         template = self._tf if tf_rows is None else self._partial_tf(tf_rows)
         tf = template.fill(tf_values, stamp)
-        if pose_values is None:
+        if pose_values is None or not self.layout.poses:
             return tf, None, None
         return (tf,) + self.write_poses(pose_values, stamp)
 

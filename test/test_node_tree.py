@@ -1,0 +1,249 @@
+"""The node as robot_state_publisher (issue 28): robot_description in, the whole tree on /tf.
+
+Real node processes and topics. Oracle: yourdfpy (an independent URDF library that implements
+mimic joints) on every URDF that example-robot-data ships, each link's pose chained from the
+published /tf and /tf_static as a tf listener would chain them.
+"""
+
+from importlib.metadata import distribution
+import time
+
+import numpy as np
+import pytest
+
+from ros_helpers import call, spin_until, start_node, stop
+
+pytestmark = pytest.mark.ros
+yourdfpy = pytest.importorskip('yourdfpy')
+
+rclpy = pytest.importorskip('rclpy')
+from dh_kinematics_interfaces.msg import KinematicsErrorCode  # noqa: E402
+from dh_kinematics_interfaces.srv import ComputeFK, SolveIK  # noqa: E402
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue  # noqa: E402
+from rcl_interfaces.srv import SetParameters  # noqa: E402
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import String  # noqa: E402
+from tf2_msgs.msg import TFMessage  # noqa: E402
+
+from dh_kinematics.description import description_from_urdf  # noqa: E402
+from dh_kinematics.transforms.homogeneous import transform_from_position_quaternion  # noqa
+
+ROBOTS = distribution('example-robot-data').locate_file(
+    'cmeel.prefix/share/example-robot-data/robots')
+LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                     reliability=ReliabilityPolicy.RELIABLE)
+BAXTER = (ROBOTS / 'baxter_description/urdf/baxter.urdf').read_text()
+
+
+class Listener:
+    """/tf and /tf_static as a tf listener keeps them: the latest transform of each child."""
+
+    def __init__(self, node, ns):
+        self.node, self.ns = node, ns
+        self.tf, self.static, self.static_msgs = [], {}, 0
+        node.create_subscription(TFMessage, '/tf', self.tf.append, 1000)
+        node.create_subscription(TFMessage, '/tf_static', self._on_static, LATCHED)
+        self.pub = node.create_publisher(JointState, f'{ns}/joint_states', 10)
+        self.params = node.create_client(SetParameters, f'{ns}/dh_kinematics/set_parameters')
+
+    def _on_static(self, msg):
+        self.static_msgs += 1
+        self.static = {t.child_frame_id: t for t in msg.transforms}   # one message: all
+
+    def set_param(self, name, value):
+        v = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value)
+        req = SetParameters.Request(parameters=[Parameter(name=name, value=v)])
+        return call(self.node, self.params, req, timeout=30).results[0]
+
+    def send(self, names, values, sec):
+        js = JointState(name=list(names), position=[float(v) for v in values])
+        js.header.stamp.sec = sec
+        self.pub.publish(js)
+
+    def poses(self, root, sec):
+        """Return {link: T in root} chained from the /tf messages stamped sec and /tf_static."""
+        edges = {}
+        for m in self.tf:
+            for t in m.transforms:
+                if t.header.stamp.sec == sec:
+                    edges[t.child_frame_id] = t
+        edges.update(self.static)
+        poses, grew = {root: np.eye(4)}, True
+        while grew:
+            grew = False
+            for child, t in edges.items():
+                if child not in poses and t.header.frame_id in poses:
+                    tr, r = t.transform.translation, t.transform.rotation
+                    poses[child] = poses[t.header.frame_id] @ transform_from_position_quaternion(
+                        [tr.x, tr.y, tr.z], [r.x, r.y, r.z, r.w])
+                    grew = True
+        return poses
+
+
+@pytest.fixture
+def listener(rclpy_session):
+    node = rclpy.create_node('tree_listener')
+    yield lambda ns: Listener(node, ns)
+    node.destroy_node()
+
+
+def _params_file(tmp_path, text, **more):
+    import yaml
+    params = {'robot_description': text, **more}
+    path = tmp_path / 'params.yaml'
+    path.write_text(yaml.safe_dump({'/**': {'ros__parameters': params}}))
+    return str(path)
+
+
+def test_every_example_robot_data_urdf_on_tf_equals_yourdfpy(listener, tmp_path):
+    """One node, started from a params file as a launch file starts it; each URDF set as
+    robot_description at run time; every link chained from /tf + /tf_static."""
+    ns = '/rsp_all'
+    p = start_node('-r', f'__ns:={ns}', '--params-file', _params_file(tmp_path, BAXTER))
+    lis = listener(ns)
+    rng = np.random.default_rng(280)
+    checked = 0
+    try:
+        assert spin_until(lis.node, lambda: lis.pub.get_subscription_count() > 0, 60)
+        for k, path in enumerate(sorted(ROBOTS.rglob('*.urdf'))):
+            try:
+                ref = yourdfpy.URDF.load(str(path), load_meshes=False, build_scene_graph=True,
+                                         load_collision_meshes=False)
+                d = description_from_urdf(path.read_text())
+            except Exception:  # noqa: B902 -- those test_tree checks; not an oracle here
+                continue
+            before = lis.static_msgs
+            if not d.tree.static:
+                lis.static = {}                # no /tf_static message for this robot
+            r = lis.set_param('robot_description', path.read_text())
+            assert r.successful, (path.name, r.reason)
+            if d.tree.static:
+                assert spin_until(lis.node, lambda: lis.static_msgs > before, 20), path.name
+            values = rng.uniform(-1.2, 1.2, len(d.tree.variables))
+            names = list(d.tree.variables) + sorted(d.tree.mimic)   # mimic entries: ignored
+            sent = np.concatenate([values, np.full(len(d.tree.mimic), 9.0)])
+            sec = 1000 + k
+            want = {c for _, c, _ in d.tree.moving}
+            assert spin_until(lis.node, lambda: lis.send(names, sent, sec) or want <= set(
+                lis.poses(d.tree.root, sec)) | {c for m in lis.tf for t in m.transforms
+                                                 if t.header.stamp.sec == sec
+                                                 for c in [t.child_frame_id]}, 20), path.name
+            poses = lis.poses(d.tree.root, sec)
+            ref.update_cfg({n: d.tree.value(n, values) for n in ref.actuated_joint_names})
+            for link in ref.link_map:
+                assert link in poses, (path.name, link)
+                err = np.abs(poses[link] - ref.get_transform(link, ref.base_link)).max()
+                assert err < 1e-12, (path.name, link, err)
+            lis.tf.clear()
+            checked += 1
+    finally:
+        code, _, err = stop(p)
+        assert code == 0, err[-3000:]
+    assert checked >= 60, checked
+
+
+def test_a_tree_without_a_tip_publishes_and_poses_and_ik_name_the_tips(listener, tmp_path):
+    ns = '/rsp_baxter'
+    p = start_node('-r', f'__ns:={ns}', '-p', f'robot_description:={BAXTER}')
+    lis = listener(ns)
+    node = lis.node
+    try:
+        assert spin_until(node, lambda: lis.pub.get_subscription_count() > 0, 60)
+        assert spin_until(node, lambda: lis.send(['head_pan'], [0.5], 7) or any(
+            t.child_frame_id == 'head' for m in lis.tf for t in m.transforms), 20)
+        ik = node.create_client(SolveIK, f'{ns}/dh_kinematics/solve_ik')
+        res = call(node, ik, SolveIK.Request())
+        assert res.error_code.val == KinematicsErrorCode.INVALID_LINK_NAME
+        assert 'set tip_link' in res.message and 'right_gripper' in res.message, res.message
+        fk = node.create_client(ComputeFK, f'{ns}/dh_kinematics/compute_fk')
+        res = call(node, fk, ComputeFK.Request())
+        assert res.error_code.val == KinematicsErrorCode.INVALID_LINK_NAME
+        # choosing a tip at run time gives poses and IK on that chain
+        assert lis.set_param('tip_link', 'right_gripper').successful
+        res = call(node, fk, ComputeFK.Request(fk_link_names=['right_gripper']))
+        assert res.error_code.val == KinematicsErrorCode.INVALID_ROBOT_STATE, res.message
+    finally:
+        code, _, err = stop(p)
+        assert code == 0, err
+    assert err.count('/tf carries the whole tree') == 1, err       # said once, at start
+
+
+@pytest.mark.parametrize('bad, reason', [
+    ('<robot name="x"><link name="a"/>', 'malformed XML'),
+    (BAXTER.replace('<mimic joint="r_gripper_l_finger_joint"',
+                    '<mimic joint="no_such_joint"', 1),
+     "mimics joint 'no_such_joint', which the URDF does not define"),
+    ('<robot name="x"><link name="a"/><link name="b"/><link name="c"/>'
+     '<joint name="p" type="revolute"><parent link="a"/><child link="b"/><mimic joint="q"/>'
+     '</joint><joint name="q" type="revolute"><parent link="b"/><child link="c"/>'
+     '<mimic joint="p"/></joint></robot>', 'mimic cycle: p -> q -> p'),
+    ('<?xml version="1.0"?><!DOCTYPE r [<!ENTITY a "aaaaaaaaaa"><!ENTITY b "&a;&a;&a;&a;&a;'
+     '&a;&a;&a;&a;&a;"><!ENTITY c "&b;&b;&b;&b;&b;&b;&b;&b;&b;&b;">]><robot name="&c;"/>',
+     'document type declaration'),
+])
+def test_a_bad_description_is_rejected_with_the_reason_and_the_old_robot_kept(
+        listener, tmp_path, bad, reason):
+    ns = '/rsp_bad'
+    p = start_node('-r', f'__ns:={ns}', '--params-file', _params_file(tmp_path, BAXTER))
+    lis = listener(ns)
+    try:
+        assert spin_until(lis.node, lambda: lis.pub.get_subscription_count() > 0, 60)
+        r = lis.set_param('robot_description', bad)
+        assert not r.successful and reason in r.reason, r.reason
+        # still serving the old robot
+        assert spin_until(lis.node, lambda: lis.send(['left_s0'], [0.3], 11) or any(
+            t.child_frame_id == 'left_upper_shoulder' and t.header.stamp.sec == 11
+            for m in lis.tf for t in m.transforms), 20)
+    finally:
+        code, _, err = stop(p)
+        assert code == 0, err
+
+
+def test_the_description_from_the_topic_another_node_publishes(listener, tmp_path):
+    ns = '/rsp_topic'
+    p = start_node('-r', f'__ns:={ns}', '-p', 'robot_description_from_topic:=true')
+    lis = listener(ns)
+    node = lis.node
+    pub = node.create_publisher(String, f'{ns}/robot_description', LATCHED)
+    try:
+        assert spin_until(node, lambda: lis.pub.get_subscription_count() > 0, 60)
+        ik = node.create_client(SolveIK, f'{ns}/dh_kinematics/solve_ik')
+        res = call(node, ik, SolveIK.Request())
+        assert 'waiting for' in res.message and 'robot_description' in res.message, res.message
+        pub.publish(String(data=BAXTER))
+        assert spin_until(node, lambda: lis.send(['head_pan'], [0.2], 5) or any(
+            t.child_frame_id == 'head' for m in lis.tf for t in m.transforms), 30)
+        # this node does not publish robot_description itself: only our publisher is there
+        assert len(node.get_publishers_info_by_topic(f'{ns}/robot_description')) == 1
+        pub.publish(String(data='<robot name="broken">'))       # rejected, Baxter kept
+        time.sleep(0.5)
+        lis.tf.clear()
+        assert spin_until(node, lambda: lis.send(['head_pan'], [0.4], 6) or any(
+            t.child_frame_id == 'head' and t.header.stamp.sec == 6
+            for m in lis.tf for t in m.transforms), 20)
+    finally:
+        code, _, err = stop(p)
+        assert code == 0, err
+    assert 'robot_description topic: rejected, robot kept' in err and 'malformed XML' in err
+
+
+def test_joint_states_qos_is_overridden_the_standard_rclpy_way(rclpy_session):
+    ns = '/rsp_qos'
+    p = start_node('-r', f'__ns:={ns}', '-p',
+                   'qos_overrides./rsp_qos/joint_states.subscription.reliability:=reliable')
+    node = rclpy.create_node('qos_probe')
+    try:
+        topic = f'{ns}/joint_states'
+        assert spin_until(node, lambda: node.get_subscriptions_info_by_topic(topic), 60)
+        (info,) = node.get_subscriptions_info_by_topic(topic)
+        assert info.qos_profile.reliability == ReliabilityPolicy.RELIABLE
+    finally:
+        node.destroy_node()
+        code, _, err = stop(p)
+        assert code == 0, err
+    bad = start_node('-r', '__ns:=/rsp_qos_bad', '-p',
+                     'qos_overrides./rsp_qos_bad/joint_states.subscription.reliability:=maybe')
+    code, _, err = stop(bad, timeout=60) if bad.wait(60) is None else (bad.returncode, '',
+                                                                       bad.stderr.read())
+    assert code == 1 and "reliability: 'maybe' is not one of" in err, err
