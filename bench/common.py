@@ -174,11 +174,12 @@ def call_service(node, client, request, timeout=10.0):
     return future.result()
 
 
-def run_rate(pub, robot, rate, seconds, probe):
+def run_rate(pub, robot, rate, seconds, probe, names=None, values=None):
     """Publish JointState at ``rate`` for ``seconds`` (stamp = send time); return stats.
 
     Stats: sent, received (/tf messages), seconds the sending took, and the /tf latency
-    (receive time - stamp) p50 / p99 / max in microseconds.
+    (receive time - stamp) p50 / p99 / max in microseconds. ``names`` and ``values(t)``
+    (default: the robot's joints on its demo trajectory) give other joint states.
     """
     from sensor_msgs.msg import JointState
     from dh_kinematics.demo_motion import demo_trajectory
@@ -186,13 +187,13 @@ def run_rate(pub, robot, rate, seconds, probe):
     period = 1.0 / rate
     n = int(rate * seconds)
     t_start = time.perf_counter()
-    names = list(robot.joint_names)
+    names = list(robot.joint_names) if names is None else list(names)
+    values = values or (lambda t: demo_trajectory(robot, t))
     for k in range(n):
         delay = t_start + k * period - time.perf_counter()
         if delay > 0:
             time.sleep(delay)  # no busy wait: the node needs the cores
-        js = JointState(name=names, position=[float(v) for v in
-                                              demo_trajectory(robot, k * period)])
+        js = JointState(name=names, position=[float(v) for v in values(k * period)])
         t = time.time_ns()
         js.header.stamp.sec, js.header.stamp.nanosec = divmod(t, 1_000_000_000)
         pub.publish(js)

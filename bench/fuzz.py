@@ -21,7 +21,7 @@ import yaml
 from dh_kinematics.joint_state import JointStateMerger
 from dh_kinematics.robot import RobotModelError
 from dh_kinematics.robot_yaml import load_robot, robot_from_dict, shipped_robots
-from dh_kinematics.testing import HOSTILE, mutate_robot_dict, random_joint_state
+from dh_kinematics.testing import HOSTILE, mutate_robot_dict, mutate_urdf, random_joint_state
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -50,6 +50,37 @@ def fuzz_yaml(n, rng):
             assert np.isfinite(r.params).all()
             ok += 1
         except RobotModelError:
+            rej += 1
+        except Exception:  # noqa: B902 -- counted: any other exception is a bug
+            bad += 1
+    return n, ok, rej, bad
+
+
+def fuzz_urdf(n, rng):
+    """Mutated URDFs (Baxter, the UR5, a hand-made gripper): (cases, accepted, rejected, bad)."""
+    from importlib.metadata import distribution
+    from dh_kinematics.description import description_from_urdf
+    from dh_kinematics.outputs import output_layout, output_values
+    root = distribution('example-robot-data').locate_file(
+        'cmeel.prefix/share/example-robot-data/robots')
+    bases = [(root / p).read_text() for p in ('baxter_description/urdf/baxter.urdf',
+                                             'ur_description/urdf/ur5_robot.urdf',
+                                             'panda_description/urdf/panda.urdf')]
+    ok = rej = bad = 0
+    for _ in range(n):
+        text = bases[int(rng.integers(len(bases)))]
+        for _ in range(int(rng.integers(1, 4))):
+            try:
+                text = mutate_urdf(rng, text)
+            except Exception:  # noqa: B902 -- the mutation needs well-formed XML
+                break
+        try:
+            d = description_from_urdf(text, source='fuzz.urdf')
+            layout = output_layout(d.robot, '', d.frames, d.tree)
+            tf, poses = output_values(layout, np.zeros(layout.n_values))
+            assert np.isfinite(tf).all() and np.isfinite(poses).all()
+            ok += 1
+        except (RobotModelError, ValueError):
             rej += 1
         except Exception:  # noqa: B902 -- counted: any other exception is a bug
             bad += 1
@@ -95,7 +126,8 @@ def main(argv=None):
     rng = np.random.default_rng(2026)
     print('| input | cases | accepted | rejected with a message | other exceptions |')
     print('|---|---|---|---|---|')
-    for label, f in (('robot YAML', fuzz_yaml), ('JointState (core merger)', fuzz_merger)):
+    for label, f in (('robot YAML', fuzz_yaml), ('URDF (robot_description)', fuzz_urdf),
+                     ('JointState (core merger)', fuzz_merger)):
         n, ok, rej, bad = f(args.cases, rng)
         print(f'| {label} | {n} | {ok} | {rej} | {bad} |', flush=True)
     code, summary, dt = fuzz_node(args.cases)

@@ -44,6 +44,12 @@ def mutate_robot_dict(rng, data):
                 paths.append(path + [i])
                 walk(v, path + [i])
     walk(data, [])
+    if not paths:                       # emptied by earlier mutations: give it a key back
+        if isinstance(data, dict):
+            data['k' + str(rng.integers(100))] = values[rng.integers(len(values))]
+        elif isinstance(data, list):
+            data.append(values[rng.integers(len(values))])
+        return
     path = paths[rng.integers(len(paths))]
     parent = data
     for k in path[:-1]:
@@ -57,3 +63,42 @@ def mutate_robot_dict(rng, data):
         parent['k' + str(rng.integers(100))] = values[rng.integers(len(values))]
     else:
         parent.append(copy.deepcopy(parent[0]) if parent else None)
+
+
+#: Hostile attribute values for URDF mutations.
+URDF_HOSTILE = ('', 'nan', 'inf', '-inf', '1e999', 'x', '1 2', '0 0 0 0', '0 0 0', '-1',
+                'none', 'base', '&amp;', ' ', '1e-320')
+
+
+def mutate_urdf(rng, text):
+    """Return URDF ``text`` with one random mutation: an attribute replaced, an element
+    dropped or copied, a joint type or a mimic leader changed, or the text cut short."""
+    import xml.etree.ElementTree as ET
+    op = int(rng.integers(6))
+    if op == 5:
+        return text[:int(rng.integers(len(text)))]
+    root = ET.fromstring(text)
+    nodes = list(root.iter())
+    node = nodes[int(rng.integers(len(nodes)))]
+    if op == 0 and node.attrib:
+        key = sorted(node.attrib)[int(rng.integers(len(node.attrib)))]
+        node.set(key, URDF_HOSTILE[int(rng.integers(len(URDF_HOSTILE)))])
+    elif op == 1 and node is not root:
+        parent = next(p for p in nodes if node in list(p))
+        parent.remove(node)
+    elif op == 2 and node is not root:
+        parent = next(p for p in nodes if node in list(p))
+        parent.append(copy.deepcopy(node))
+    elif op == 3:
+        joints = root.findall('joint')
+        if joints:
+            kinds = ('revolute', 'continuous', 'prismatic', 'fixed', 'floating', 'planar', 'x')
+            joints[int(rng.integers(len(joints)))].set('type',
+                                                        kinds[int(rng.integers(len(kinds)))])
+    else:
+        joints = root.findall('joint')
+        if len(joints) > 1:
+            a, b = (joints[int(i)] for i in rng.choice(len(joints), 2, replace=False))
+            ET.SubElement(a, 'mimic', joint=b.get('name') or '',
+                          multiplier=str(rng.normal()), offset=str(rng.normal()))
+    return ET.tostring(root, encoding='unicode')

@@ -72,6 +72,8 @@ def _floats(text, n, what):
         raise URDFError(f'{what}: {text!r} is not {n} numbers') from None
     if v is not None and len(v) != n:
         raise URDFError(f'{what}: {text!r} is not {n} numbers')
+    if v is not None and not all(math.isfinite(x) for x in v):
+        raise URDFError(f'{what}: {text!r} is not {n} finite numbers')
     return v
 
 

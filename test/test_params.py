@@ -16,7 +16,8 @@ def test_the_table_matches_the_config_and_the_readme():
     for p in params.PARAMETERS:
         assert f'| `{p.name}` |' in readme, f'{p.name} is not in the README parameter table'
         d = p.descriptor()
-        assert d.description and d.read_only == (p.name == 'stream_priority')
+        assert d.description and d.read_only == (p.name in ('stream_priority',
+                                                            'robot_description_from_topic'))
 
 
 def test_updated_applies_rclpy_parameters_and_checks_them():

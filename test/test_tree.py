@@ -226,3 +226,32 @@ def test_the_chain_of_a_tree_keeps_its_dh_poses_and_its_links_agree():
                                atol=1e-12)
     np.testing.assert_allclose(np.linalg.inv(T_root_world) @ poses['wrist_3_link_dh'],
                                T_dh[-2], atol=1e-12)
+
+
+def test_mutated_urdfs_load_or_raise_the_documented_error_and_the_tree_is_finite():
+    from dh_kinematics.testing import mutate_robot_dict, mutate_urdf
+    rng = np.random.default_rng(2828)
+    bases = [_gripper(), (ROBOTS / 'baxter_description/urdf/baxter.urdf').read_text(),
+             (ROBOTS / 'ur_description/urdf/ur5_robot.urdf').read_text()]
+    outcomes = {'ok': 0, 'rejected': 0}
+    for _ in range(600):
+        text = bases[int(rng.integers(len(bases)))]
+        for _ in range(int(rng.integers(1, 4))):
+            try:
+                text = mutate_urdf(rng, text)
+            except Exception:  # noqa: B902 -- the mutation itself needs well-formed XML
+                break
+        try:
+            d = description_from_urdf(text, source='fuzz.urdf')
+        except (RobotModelError, ValueError) as exc:
+            assert str(exc).startswith(('fuzz.urdf', 'no chain')), exc
+            outcomes['rejected'] += 1
+            continue
+        outcomes['ok'] += 1
+        layout = output_layout(d.robot, '', d.frames, d.tree)
+        tf, poses = output_values(layout, np.zeros(layout.n_values))
+        assert np.isfinite(tf).all() and np.isfinite(poses).all()
+    assert outcomes['ok'] > 30 and outcomes['rejected'] > 30, outcomes
+    for empty in ({}, []):                  # an emptied structure gets a key back
+        mutate_robot_dict(rng, empty)
+        assert len(empty) == 1
