@@ -33,7 +33,7 @@ def _baxter():
 
 
 def _xacro_of(urdf_path, folder):
-    """A xacro file that expands to the URDF: a property and a macro for every link."""
+    """Write a xacro file that expands to the URDF (a property, a macro for its empty links)."""
     import re
     text = open(urdf_path).read()
     if 'xmlns:xacro=' not in text:

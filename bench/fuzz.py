@@ -63,9 +63,9 @@ def fuzz_urdf(n, rng):
     from dh_kinematics.outputs import output_layout, output_values
     root = distribution('example-robot-data').locate_file(
         'cmeel.prefix/share/example-robot-data/robots')
-    bases = [(root / p).read_text() for p in ('baxter_description/urdf/baxter.urdf',
-                                             'ur_description/urdf/ur5_robot.urdf',
-                                             'panda_description/urdf/panda.urdf')]
+    bases = [(root / p).read_text() for p in (
+        'baxter_description/urdf/baxter.urdf', 'ur_description/urdf/ur5_robot.urdf',
+        'panda_description/urdf/panda.urdf')]
     ok = rej = bad = 0
     for _ in range(n):
         text = bases[int(rng.integers(len(bases)))]

@@ -71,8 +71,11 @@ URDF_HOSTILE = ('', 'nan', 'inf', '-inf', '1e999', 'x', '1 2', '0 0 0 0', '0 0 0
 
 
 def mutate_urdf(rng, text):
-    """Return URDF ``text`` with one random mutation: an attribute replaced, an element
-    dropped or copied, a joint type or a mimic leader changed, or the text cut short."""
+    """Return URDF ``text`` with one random mutation.
+
+    An attribute replaced, an element dropped or copied, a joint type or a mimic leader
+    changed, or the text cut short.
+    """
     import xml.etree.ElementTree as ET
     op = int(rng.integers(6))
     if op == 5:
@@ -93,8 +96,8 @@ def mutate_urdf(rng, text):
         joints = root.findall('joint')
         if joints:
             kinds = ('revolute', 'continuous', 'prismatic', 'fixed', 'floating', 'planar', 'x')
-            joints[int(rng.integers(len(joints)))].set('type',
-                                                        kinds[int(rng.integers(len(kinds)))])
+            kind = kinds[int(rng.integers(len(kinds)))]
+            joints[int(rng.integers(len(joints)))].set('type', kind)
     else:
         joints = root.findall('joint')
         if len(joints) > 1:

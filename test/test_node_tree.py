@@ -11,28 +11,39 @@ import time
 import numpy as np
 import pytest
 
+from dh_kinematics.description import description_from_urdf
+from dh_kinematics.transforms.homogeneous import transform_from_position_quaternion
 from ros_helpers import call, spin_until, start_node, stop
 
 pytestmark = pytest.mark.ros
 yourdfpy = pytest.importorskip('yourdfpy')
-
 rclpy = pytest.importorskip('rclpy')
-from dh_kinematics_interfaces.msg import KinematicsErrorCode  # noqa: E402
-from dh_kinematics_interfaces.srv import ComputeFK, SolveIK  # noqa: E402
-from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue  # noqa: E402
-from rcl_interfaces.srv import SetParameters  # noqa: E402
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
-from sensor_msgs.msg import JointState  # noqa: E402
-from std_msgs.msg import String  # noqa: E402
-from tf2_msgs.msg import TFMessage  # noqa: E402
 
-from dh_kinematics.description import description_from_urdf  # noqa: E402
-from dh_kinematics.transforms.homogeneous import transform_from_position_quaternion  # noqa
 
+def _ros():
+    """The ROS types these tests use (imported here: the module is collected without ROS)."""
+    from types import SimpleNamespace
+    from dh_kinematics_interfaces.msg import KinematicsErrorCode
+    from dh_kinematics_interfaces.srv import ComputeFK, SolveIK
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import String
+    from tf2_msgs.msg import TFMessage
+    return SimpleNamespace(
+        KinematicsErrorCode=KinematicsErrorCode, ComputeFK=ComputeFK, SolveIK=SolveIK,
+        Parameter=Parameter, ParameterType=ParameterType, ParameterValue=ParameterValue,
+        SetParameters=SetParameters, DurabilityPolicy=DurabilityPolicy, QoSProfile=QoSProfile,
+        ReliabilityPolicy=ReliabilityPolicy, JointState=JointState, String=String,
+        TFMessage=TFMessage)
+
+
+R = _ros()
 ROBOTS = distribution('example-robot-data').locate_file(
     'cmeel.prefix/share/example-robot-data/robots')
-LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
-                     reliability=ReliabilityPolicy.RELIABLE)
+LATCHED = R.QoSProfile(depth=1, durability=R.DurabilityPolicy.TRANSIENT_LOCAL,
+                     reliability=R.ReliabilityPolicy.RELIABLE)
 BAXTER = (ROBOTS / 'baxter_description/urdf/baxter.urdf').read_text()
 
 
@@ -42,22 +53,22 @@ class Listener:
     def __init__(self, node, ns):
         self.node, self.ns = node, ns
         self.tf, self.static, self.static_msgs = [], {}, 0
-        node.create_subscription(TFMessage, '/tf', self.tf.append, 1000)
-        node.create_subscription(TFMessage, '/tf_static', self._on_static, LATCHED)
-        self.pub = node.create_publisher(JointState, f'{ns}/joint_states', 10)
-        self.params = node.create_client(SetParameters, f'{ns}/dh_kinematics/set_parameters')
+        node.create_subscription(R.TFMessage, '/tf', self.tf.append, 1000)
+        node.create_subscription(R.TFMessage, '/tf_static', self._on_static, LATCHED)
+        self.pub = node.create_publisher(R.JointState, f'{ns}/joint_states', 10)
+        self.params = node.create_client(R.SetParameters, f'{ns}/dh_kinematics/set_parameters')
 
     def _on_static(self, msg):
         self.static_msgs += 1
         self.static = {t.child_frame_id: t for t in msg.transforms}   # one message: all
 
     def set_param(self, name, value):
-        v = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value)
-        req = SetParameters.Request(parameters=[Parameter(name=name, value=v)])
+        v = R.ParameterValue(type=R.ParameterType.PARAMETER_STRING, string_value=value)
+        req = R.SetParameters.Request(parameters=[R.Parameter(name=name, value=v)])
         return call(self.node, self.params, req, timeout=30).results[0]
 
     def send(self, names, values, sec):
-        js = JointState(name=list(names), position=[float(v) for v in values])
+        js = R.JointState(name=list(names), position=[float(v) for v in values])
         js.header.stamp.sec = sec
         self.pub.publish(js)
 
@@ -125,10 +136,12 @@ def test_every_example_robot_data_urdf_on_tf_equals_yourdfpy(listener, tmp_path)
             sent = np.concatenate([values, np.full(len(d.tree.mimic), 9.0)])
             sec = 1000 + k
             want = {c for _, c, _ in d.tree.moving}
-            assert spin_until(lis.node, lambda: lis.send(names, sent, sec) or want <= set(
-                lis.poses(d.tree.root, sec)) | {c for m in lis.tf for t in m.transforms
-                                                 if t.header.stamp.sec == sec
-                                                 for c in [t.child_frame_id]}, 20), path.name
+
+            def arrived():
+                lis.send(names, sent, sec)
+                return want <= {t.child_frame_id for m in lis.tf for t in m.transforms
+                                if t.header.stamp.sec == sec}
+            assert spin_until(lis.node, arrived, 20), path.name
             poses = lis.poses(d.tree.root, sec)
             ref.update_cfg({n: d.tree.value(n, values) for n in ref.actuated_joint_names})
             for link in ref.link_map:
@@ -152,17 +165,17 @@ def test_a_tree_without_a_tip_publishes_and_poses_and_ik_name_the_tips(listener,
         assert spin_until(node, lambda: lis.pub.get_subscription_count() > 0, 60)
         assert spin_until(node, lambda: lis.send(['head_pan'], [0.5], 7) or any(
             t.child_frame_id == 'head' for m in lis.tf for t in m.transforms), 20)
-        ik = node.create_client(SolveIK, f'{ns}/dh_kinematics/solve_ik')
-        res = call(node, ik, SolveIK.Request())
-        assert res.error_code.val == KinematicsErrorCode.INVALID_LINK_NAME
+        ik = node.create_client(R.SolveIK, f'{ns}/dh_kinematics/solve_ik')
+        res = call(node, ik, R.SolveIK.Request())
+        assert res.error_code.val == R.KinematicsErrorCode.INVALID_LINK_NAME
         assert 'set tip_link' in res.message and 'right_gripper' in res.message, res.message
-        fk = node.create_client(ComputeFK, f'{ns}/dh_kinematics/compute_fk')
-        res = call(node, fk, ComputeFK.Request())
-        assert res.error_code.val == KinematicsErrorCode.INVALID_LINK_NAME
+        fk = node.create_client(R.ComputeFK, f'{ns}/dh_kinematics/compute_fk')
+        res = call(node, fk, R.ComputeFK.Request())
+        assert res.error_code.val == R.KinematicsErrorCode.INVALID_LINK_NAME
         # choosing a tip at run time gives poses and IK on that chain
         assert lis.set_param('tip_link', 'right_gripper').successful
-        res = call(node, fk, ComputeFK.Request(fk_link_names=['right_gripper']))
-        assert res.error_code.val == KinematicsErrorCode.INVALID_ROBOT_STATE, res.message
+        res = call(node, fk, R.ComputeFK.Request(fk_link_names=['right_gripper']))
+        assert res.error_code.val == R.KinematicsErrorCode.INVALID_ROBOT_STATE, res.message
     finally:
         code, _, err = stop(p)
         assert code == 0, err
@@ -205,18 +218,18 @@ def test_the_description_from_the_topic_another_node_publishes(listener, tmp_pat
     p = start_node('-r', f'__ns:={ns}', '-p', 'robot_description_from_topic:=true')
     lis = listener(ns)
     node = lis.node
-    pub = node.create_publisher(String, f'{ns}/robot_description', LATCHED)
+    pub = node.create_publisher(R.String, f'{ns}/robot_description', LATCHED)
     try:
         assert spin_until(node, lambda: lis.pub.get_subscription_count() > 0, 60)
-        ik = node.create_client(SolveIK, f'{ns}/dh_kinematics/solve_ik')
-        res = call(node, ik, SolveIK.Request())
+        ik = node.create_client(R.SolveIK, f'{ns}/dh_kinematics/solve_ik')
+        res = call(node, ik, R.SolveIK.Request())
         assert 'waiting for' in res.message and 'robot_description' in res.message, res.message
-        pub.publish(String(data=BAXTER))
+        pub.publish(R.String(data=BAXTER))
         assert spin_until(node, lambda: lis.send(['head_pan'], [0.2], 5) or any(
             t.child_frame_id == 'head' for m in lis.tf for t in m.transforms), 30)
         # this node does not publish robot_description itself: only our publisher is there
         assert len(node.get_publishers_info_by_topic(f'{ns}/robot_description')) == 1
-        pub.publish(String(data='<robot name="broken">'))       # rejected, Baxter kept
+        pub.publish(R.String(data='<robot name="broken">'))       # rejected, Baxter kept
         time.sleep(0.5)
         lis.tf.clear()
         assert spin_until(node, lambda: lis.send(['head_pan'], [0.4], 6) or any(
@@ -237,7 +250,7 @@ def test_joint_states_qos_is_overridden_the_standard_rclpy_way(rclpy_session):
         topic = f'{ns}/joint_states'
         assert spin_until(node, lambda: node.get_subscriptions_info_by_topic(topic), 60)
         (info,) = node.get_subscriptions_info_by_topic(topic)
-        assert info.qos_profile.reliability == ReliabilityPolicy.RELIABLE
+        assert info.qos_profile.reliability == R.ReliabilityPolicy.RELIABLE
     finally:
         node.destroy_node()
         code, _, err = stop(p)
