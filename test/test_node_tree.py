@@ -43,7 +43,7 @@ R = _ros()
 ROBOTS = distribution('example-robot-data').locate_file(
     'cmeel.prefix/share/example-robot-data/robots')
 LATCHED = R.QoSProfile(depth=1, durability=R.DurabilityPolicy.TRANSIENT_LOCAL,
-                     reliability=R.ReliabilityPolicy.RELIABLE)
+                       reliability=R.ReliabilityPolicy.RELIABLE)
 BAXTER = (ROBOTS / 'baxter_description/urdf/baxter.urdf').read_text()
 
 
