@@ -383,3 +383,49 @@ def test_the_fast_joint_state_reader_agrees_with_rosbags_or_refuses(tmp_path):
             assert got[2:] == (ref.header.stamp.sec, ref.header.stamp.nanosec)
             agreed += 1
     assert agreed > 300 and checked > agreed
+
+
+def test_a_urdf_tree_in_the_bag_as_the_node_publishes_it(tmp_path):
+    """Baxter's whole tree: its right arm (the chain) from one publisher, its head and grippers
+    (a mimic entry among them, ignored) from another; every link chained from the written /tf
+    and /tf_static equals yourdfpy's, and poses are written once the chain is known."""
+    yourdfpy = pytest.importorskip('yourdfpy')
+    from importlib.metadata import distribution
+    from dh_kinematics.description import load_description
+    from dh_kinematics.transforms.homogeneous import transform_from_position_quaternion
+    path = str(distribution('example-robot-data').locate_file(
+        'cmeel.prefix/share/example-robot-data/robots/baxter_description/urdf/baxter.urdf'))
+    d = load_description(path, tip_link='right_gripper')
+    t = d.tree
+    rng = np.random.default_rng(5)
+    arm, rest = list(t.variables[:t.n_chain]), list(t.variables[t.n_chain:])
+    msgs, values = [], np.zeros(len(t.variables))
+    for k in range(20):
+        stamp = T0 + k * 10**7
+        names, idx = (arm, range(t.n_chain)) if k % 2 == 0 else \
+            (rest + ['r_gripper_r_finger_joint'], range(t.n_chain, len(t.variables)))
+        v = rng.uniform(-1, 1, len(idx))
+        values[list(idx)] = v
+        pos = list(v) + ([7.0] if k % 2 else [])               # the mimic entry: ignored
+        msgs.append((stamp, '/joint_states', JS, joint_state(names, pos, stamp)))
+    src = write_bag(tmp_path / 'in', 'sqlite3', msgs)
+    assert cli.main(['bag', str(src), str(tmp_path / 'out'), '--robot', path,
+                     '--tip-link', 'right_gripper']) == 0
+    got = read_bag(tmp_path / 'out')
+    assert len(got['/dh_kinematics/poses']) == 20       # the chain is known from the first
+    assert len(got['/tf']) == 20
+    edges = {}
+    for _, m, _ in got['/tf_static'] + got['/tf'][-2:]:
+        for x in m.transforms:
+            tr, r = x.transform.translation, x.transform.rotation
+            edges[x.child_frame_id] = (x.header.frame_id, transform_from_position_quaternion(
+                [tr.x, tr.y, tr.z], [r.x, r.y, r.z, r.w]))
+    ref = yourdfpy.URDF.load(path, load_meshes=False, build_scene_graph=True,
+                             load_collision_meshes=False)
+    ref.update_cfg({n: t.value(n, values) for n in ref.actuated_joint_names})
+    for link in ref.link_map:
+        T, cur = np.eye(4), link
+        while cur != t.root:
+            parent, T_p = edges[cur]
+            T, cur = T_p @ T, parent
+        assert np.abs(T - ref.get_transform(link, ref.base_link)).max() < 1e-12, link
