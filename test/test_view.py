@@ -235,3 +235,46 @@ def test_a_urdf_robot_shows_its_meshes_posed_by_the_view(tmp_path):
     finally:
         server.stop()
     assert 'example-robot-data' in path
+
+
+def test_slider_limits_are_rounded_inward_as_people_read_them():
+    from dh_kinematics.view import slider_range
+    # the KUKA's -166.003062 deg: within the limits, to 0.1 deg
+    assert slider_range(math.radians(-166.003062), math.radians(166.003062), False) == \
+        (-166.0, 166.0, 0.1)
+    assert slider_range(-0.0412, 0.0399, True) == (-0.041, 0.039, 0.001)
+    assert slider_range(-math.inf, math.inf, False) == (-360.0, 360.0, 0.1)
+    assert slider_range(0.10004, 0.10006, True)[:2] == (0.1, 0.1)   # narrower than a step
+
+
+def test_a_urdf_tree_is_drawn_whole_with_a_slider_per_joint(tmp_path):
+    """Baxter with its right arm as the chain: the tree's segments join every link to its
+    parent where yourdfpy puts them; the finger sliders move the fingers, mimic ones too."""
+    yourdfpy = pytest.importorskip('yourdfpy')
+    from importlib.metadata import distribution
+    from dh_kinematics.description import load_description
+    path = str(distribution('example-robot-data').locate_file(
+        'cmeel.prefix/share/example-robot-data/robots/baxter_description/urdf/baxter.urdf'))
+    d = load_description(path, tip_link='right_gripper')
+    server, view = serve(d.robot, port=free_port(), description=d)
+    try:
+        t = d.tree
+        assert [s.label.split(' (')[0] for s in view.sliders] == list(t.variables)
+        values = np.random.default_rng(3).uniform(-0.5, 0.5, len(t.variables))
+        values[t.variables.index('r_gripper_l_finger_joint')] = 0.01
+        view.set_values(values)
+        ref = yourdfpy.URDF.load(path, load_meshes=False, build_scene_graph=True,
+                                 load_collision_meshes=False)
+        ref.update_cfg({n: t.value(n, values) for n in ref.actuated_joint_names})
+        # the scene is DH frame 0: T_scene_root = (T_root_base T_base_0)^-1
+        T_root_base = ref.get_transform(d.robot.world_frame, ref.base_link)
+        T_scene_root = np.linalg.inv(T_root_base @ d.robot.T_world_base)
+        got = np.asarray(view.tree_links.points[:, 1], dtype=float)   # viser keeps float32
+        for _, child, _ in t.moving:
+            p = (T_scene_root @ ref.get_transform(child, ref.base_link))[:3, 3]
+            assert np.linalg.norm(got - p, axis=1).min() < 1e-6, child
+        # the chain's frames are the DH FK of the arm's values
+        for f, T in zip(view.frames, kin.forward_kinematics(d.robot, values[:d.robot.n])):
+            np.testing.assert_allclose(f.position, T[:3, 3], atol=1e-12)
+    finally:
+        server.stop()
