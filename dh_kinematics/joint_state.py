@@ -170,6 +170,29 @@ class JointStateMerger:
         return MergeResult(True, updated=idx.tolist(), unknown=unknown, out_of_limits=out,
                            clock_reset=reset)
 
+    def off_chain(self, name: str) -> bool:
+        """Whether an incoming name is a URDF tree's joint off the chain (or a mimic joint)."""
+        i = self._index.get(name)
+        return name in self._ignored if i is None else i >= self.n_chain
+
+    def value_vector(self, names: Sequence[str], positions: Sequence[float], fallback):
+        """Return ``fallback`` (a full value vector) with the given joints' positions set.
+
+        Every name must be a joint of the tree (mimic joints are skipped: their leader
+        decides). Raises ValueError naming the problem.
+        """
+        v = np.array(fallback, dtype=float)
+        for n, p in zip(names, positions):
+            i = self._index.get(n)
+            if i is None:
+                if n in self._ignored:
+                    continue
+                raise ValueError(f'unknown joint {n!r} (joints: {", ".join(self.names)})')
+            if not math.isfinite(float(p)):
+                raise ValueError(f'position of joint {n!r} is {float(p)}')
+            v[i] = float(p)
+        return v
+
     def index_of(self, name: str) -> Optional[int]:
         """Return the chain joint index an incoming name maps to (remaps applied), or None."""
         i = self._index.get(name)

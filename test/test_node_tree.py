@@ -260,3 +260,56 @@ def test_joint_states_qos_is_overridden_the_standard_rclpy_way(rclpy_session):
     code, _, err = stop(bad, timeout=60) if bad.wait(60) is None else (bad.returncode, '',
                                                                        bad.stderr.read())
     assert code == 1 and "reliability: 'maybe' is not one of" in err, err
+
+
+def test_fk_services_give_every_link_of_the_tree(listener, tmp_path):
+    """ComputeFK and MoveIt's GetPositionFK on a finger (off the chain, a mimic joint) in the
+    chain's base frame, against yourdfpy; a finger with no joint state is a named error."""
+    from moveit_msgs.srv import GetPositionFK
+    from dh_kinematics.description import load_description
+    path = str(ROBOTS / 'baxter_description/urdf/baxter.urdf')
+    ns = '/rsp_fk'
+    p = start_node('-r', f'__ns:={ns}', '-p', f'robot_description:={BAXTER}', '-p',
+                   'tip_link:=right_gripper')
+    lis = listener(ns)
+    node = lis.node
+    d = load_description(path, tip_link='right_gripper')
+    arm = list(d.robot.joint_names)
+    q = np.linspace(-0.5, 0.5, len(arm))
+    try:
+        fk = node.create_client(R.ComputeFK, f'{ns}/dh_kinematics/compute_fk')
+        req = R.ComputeFK.Request(fk_link_names=['r_gripper_r_finger'])
+        req.robot_state.name, req.robot_state.position = arm, q.tolist()
+        res = call(node, fk, req, timeout=60)
+        assert res.error_code.val == R.KinematicsErrorCode.INVALID_ROBOT_STATE
+        assert 'r_gripper_l_finger_joint' in res.message, res.message
+        req.robot_state.name = arm + ['r_gripper_l_finger_joint']
+        req.robot_state.position = q.tolist() + [0.01]
+        res = call(node, fk, req)
+        assert res.error_code.val == R.KinematicsErrorCode.SUCCESS, res.message
+        ref = yourdfpy.URDF.load(path, load_meshes=False, build_scene_graph=True,
+                                 load_collision_meshes=False)
+        cfg = dict(zip(arm, q))
+        cfg['r_gripper_l_finger_joint'] = 0.01
+        ref.update_cfg({n: cfg.get(n, 0.0) if n not in d.tree.mimic else
+                        d.tree.value(n, np.array([cfg.get(v, 0.0) for v in d.tree.variables]))
+                        for n in ref.actuated_joint_names})
+        T_base = ref.get_transform('r_gripper_r_finger', d.robot.world_frame)
+        want = np.linalg.inv(d.robot.T_world_base) @ T_base
+        pose = res.pose_stamped[0].pose
+        got = transform_from_position_quaternion(
+            [pose.position.x, pose.position.y, pose.position.z],
+            [pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w])
+        assert np.abs(got - want).max() < 1e-12
+        mv = node.create_client(GetPositionFK, f'{ns}/dh_kinematics/moveit/compute_fk')
+        mreq = GetPositionFK.Request(fk_link_names=['r_gripper_r_finger'])
+        js = mreq.robot_state.joint_state
+        js.name = arm + ['r_gripper_l_finger_joint', 'r_gripper_r_finger_joint']
+        js.position = q.tolist() + [0.01, 5.0]               # the mimic entry: ignored
+        mres = call(node, mv, mreq)
+        assert mres.error_code.val == 1, mres.error_code.message
+        mp = mres.pose_stamped[0].pose
+        assert abs(mp.position.x - pose.position.x) < 1e-15
+    finally:
+        code, _, err = stop(p)
+        assert code == 0, err

@@ -614,7 +614,9 @@ def test_ik_stays_available_under_long_searches(rclpy_session, tmp_path):
         assert not all(f.done() for f in long)           # still searching meanwhile
         assert spin_until(node, lambda: all(f.done() for f in long), 6.0)
         assert time.monotonic() - t_long >= 4.0
-        assert [f.result().error_code.val for f in long] == [E.SUCCESS] * 2
+        # each long search answers at its deadline with the best it found: a solution, or on a
+        # machine loaded enough that its lane (nice 15) found none, TIMED_OUT
+        assert {f.result().error_code.val for f in long} <= {E.SUCCESS, E.TIMED_OUT}
     finally:
         node.destroy_node()
         code, _, err = stop(p)

@@ -68,7 +68,8 @@ def robot_state_q(state, robot_state, latest, what='robot_state'):
                            f'has {len(positions)}')
     q = np.array(latest if np.isfinite(latest).all() else state.robot.q_middle, dtype=float)
     known = state.merger.index_of
-    ignored = [n for n in names if known(n) is None]
+    # a URDF tree's joints off the chain are used by compute_fk (services.tree_values)
+    ignored = [n for n in names if known(n) is None and not state.merger.off_chain(n)]
     kept = [(n, p) for n, p in zip(names, positions) if known(n) is not None]
     if kept:
         try:
@@ -152,12 +153,14 @@ def ik_response(response, robot, result):
     return response
 
 
-def compute_fk(state, latest, request, response, stamp):
+def compute_fk(state, latest, request, response, stamp, latest_values=None):
     """Fill a GetPositionFK response; return (response, joint names ignored)."""
     services.require_chain(state, Codes.INVALID_LINK_NAME)
     q, ignored = robot_state_q(state, request.robot_state, latest)
+    js = request.robot_state.joint_state
+    values = services.tree_values(state, js, q, latest_values, 'robot_state.joint_state')
     for name, p in services.fk_poses(state, q, request.header.frame_id,
-                                     list(request.fk_link_names), stamp):
+                                     list(request.fk_link_names), stamp, values):
         response.pose_stamped.append(p)
         response.fk_link_names.append(name)
     set_error(response, Codes.SUCCESS)

@@ -229,7 +229,8 @@ class DhKinematicsNode(Node):
         state = self._state
         try:
             return services.compute_fk(state, self.streamer.latest_q(state), request, response,
-                                       self.get_clock().now().to_msg())
+                                       self.get_clock().now().to_msg(),
+                                       self.streamer.latest_values(state))
         except Exception as exc:  # noqa: B902 -- the node must keep serving
             return self._failed(response, exc)
 
@@ -279,7 +280,7 @@ class DhKinematicsNode(Node):
         try:
             response, ignored = moveit_services.compute_fk(
                 state, self.streamer.latest_q(state), request, response,
-                self.get_clock().now().to_msg())
+                self.get_clock().now().to_msg(), self.streamer.latest_values(state))
             self._ignored(ignored)
             return response
         except Exception as exc:  # noqa: B902 -- the node must keep serving

@@ -17,7 +17,7 @@ from sensor_msgs.msg import JointState
 from .conversions import matrix_from_pose, pose_from_matrix, seconds_from_duration
 from ..ik import IKStatus, Prefer
 from ..kinematics import forward_kinematics
-from ..outputs import urdf_link_poses
+from ..outputs import frame_poses, output_values, urdf_link_poses
 from ..transforms.homogeneous import invert_transform
 
 Codes = KinematicsErrorCode
@@ -57,7 +57,8 @@ def require_chain(state, code=Codes.INVALID_LINK_NAME):
 def frame_index(state, name, code=Codes.INVALID_LINK_NAME):
     """Index into frame_names of a frame given with or without the prefix; -1 = world.
 
-    A URDF link of an imported robot (not a DH frame) comes back as its bare name.
+    A URDF link of an imported robot's chain (not a DH frame) comes back as its bare name, a
+    link of its tree off the chain as ``('tree', bare name)``.
     """
     layout, robot = state.layout, state.robot
     prefix = layout.prefix
@@ -70,14 +71,55 @@ def frame_index(state, name, code=Codes.INVALID_LINK_NAME):
         links = state.layout.urdf.links if state.layout.urdf is not None else frozenset()
         if bare in links:
             return bare
+        tree = layout.tree.links if layout.tree is not None else frozenset()
+        if bare in tree:
+            return ('tree', bare)
         known = (layout.base,) + layout.poses + ((layout.world,) if layout.world else ()) + \
-            tuple(prefix + n for n in sorted(links))
+            tuple(prefix + n for n in sorted(links | tree))
         raise RequestError(code, f'unknown frame {name!r} (known: {", ".join(known)})') \
             from None
 
 
-def frame_in_base(state, T_all, index):
-    """T of frame ``index`` (-1: the world frame; a name: a URDF link) in the base frame."""
+def tree_link_in_base(state, values, link):
+    """T of a URDF tree's link in the base frame (DH frame 0), for the value vector ``values``.
+
+    RequestError INVALID_ROBOT_STATE naming the joints between the root and ``link`` that have
+    no value, FRAME_TRANSFORM_FAILURE where a floating or planar joint parts it from the chain.
+    """
+    layout, tree, robot = state.layout, state.layout.tree, state.robot
+    known = np.isfinite(values)
+    parent = {c: (p, None) for p, c, _ in tree.static}
+    parent.update({c: (p, int(v)) for (p, c, _), v in zip(tree.moving, tree.var)})
+    needed, cur = set(), link
+    while cur in parent:
+        cur, var = parent[cur]
+        if var is not None and not known[var]:
+            needed.add(tree.variables[var])
+    if needed:
+        raise RequestError(Codes.INVALID_ROBOT_STATE,
+                           f'frame {link!r} depends on joint(s) {", ".join(sorted(needed))}, '
+                           'which have no position yet (give them in robot_state)')
+    tf, _ = output_values(layout, np.where(known, values, 0.0))
+    poses = frame_poses(layout, tf, layout.prefix + tree.root)
+    p = layout.prefix
+    if p + link not in poses or p + robot.world_frame not in poses:
+        raise RequestError(Codes.FRAME_TRANSFORM_FAILURE,
+                           f'frame {link!r} is not connected to the base link of the chain '
+                           f'{robot.world_frame!r} (a floating or planar joint between)')
+    T_root_0 = poses[p + robot.world_frame]
+    if robot.T_world_base is not None:
+        T_root_0 = T_root_0 @ robot.T_world_base
+    return invert_transform(T_root_0, check=False) @ poses[p + link]
+
+
+def frame_in_base(state, T_all, index, values=None):
+    """T of frame ``index`` in the base frame.
+
+    ``index``: -1 the world frame, a DH frame's index, a chain link's name, or ``('tree',
+    link)`` (then ``values``, the full value vector, gives the tree's joints).
+    """
+    if isinstance(index, tuple):
+        return tree_link_in_base(state, values, index[1])
     if isinstance(index, str):
         return urdf_link_poses(state.layout, T_all)[index]
     if index == -1:
@@ -94,8 +136,32 @@ def joint_vector(state, js, what, latest):
                                f'received yet (missing: '
                                f'{", ".join(state.merger.chain_missing)})')
         return latest
+    merger = state.merger
+    # a URDF tree's joints off the chain (and mimic joints) are for tree_values, not q
+    names, positions = list(js.name), list(js.position)
+    if len(names) == len(positions):
+        kept = [(n, p) for n, p in zip(names, positions) if not merger.off_chain(n)]
+        names, positions = [n for n, _ in kept], [p for _, p in kept]
     try:
-        return state.merger.joint_vector(js.name, js.position)
+        return merger.joint_vector(names, positions)
+    except ValueError as exc:
+        raise RequestError(Codes.INVALID_ROBOT_STATE, f'{what}: {exc}') from None
+
+
+def tree_values(state, js, q, latest_values, what='robot_state'):
+    """Return the full value vector: the chain's q, then a URDF tree's other joints.
+
+    Those come from ``js`` where it names them, else from the latest joint state (NaN where
+    none yet).
+    """
+    v = np.full(len(state.merger.names), np.nan)
+    if latest_values is not None:
+        v[:] = latest_values
+    v[:len(q)] = q
+    if state.layout.tree is None:
+        return v
+    try:
+        return state.merger.value_vector(js.name, js.position, v)
     except ValueError as exc:
         raise RequestError(Codes.INVALID_ROBOT_STATE, f'{what}: {exc}') from None
 
@@ -109,20 +175,22 @@ def joint_state(robot, q):
 
 
 # -- ComputeFK -----------------------------------------------------------------------------
-def fk_poses(state, q, ref, names, stamp):
+def fk_poses(state, q, ref, names, stamp, values=None):
     """Return PoseStamped of the frames ``names`` (empty: all) in frame ``ref`` for q.
 
     ``ref`` empty: the base. RequestError FRAME_TRANSFORM_FAILURE for an unknown ``ref``,
-    INVALID_LINK_NAME for an unknown name; frame names with or without the prefix.
+    INVALID_LINK_NAME for an unknown name; frame names with or without the prefix. A URDF
+    tree's links off the chain take their joints from ``values`` (:func:`tree_values`).
     """
     T_all = forward_kinematics(state.robot, q)
     ref = ref or state.layout.base
-    T_ref = frame_in_base(state, T_all, frame_index(state, ref, Codes.FRAME_TRANSFORM_FAILURE))
+    T_ref = frame_in_base(state, T_all, frame_index(state, ref, Codes.FRAME_TRANSFORM_FAILURE),
+                          values)
     T_ref_inv = invert_transform(T_ref, check=False)
     prefix = state.layout.prefix
     out = []
     for name in names or state.layout.poses:
-        T = T_ref_inv @ frame_in_base(state, T_all, frame_index(state, name))
+        T = T_ref_inv @ frame_in_base(state, T_all, frame_index(state, name), values)
         p = PoseStamped()
         p.header.stamp = stamp
         p.header.frame_id = ref if ref.startswith(prefix) else prefix + ref
@@ -131,12 +199,17 @@ def fk_poses(state, q, ref, names, stamp):
     return out
 
 
-def compute_fk(state, latest, request, response, stamp):
-    """Fill a ComputeFK response: poses of fk_link_names in header.frame_id."""
+def compute_fk(state, latest, request, response, stamp, latest_values=None):
+    """Fill a ComputeFK response: poses of fk_link_names in header.frame_id.
+
+    ``latest_values``: every merged value (a URDF tree's joints off the chain too), for the
+    tree's links.
+    """
     require_chain(state)
     q = joint_vector(state, request.robot_state, 'robot_state', latest)
+    values = tree_values(state, request.robot_state, q, latest_values)
     for name, p in fk_poses(state, q, request.header.frame_id, list(request.fk_link_names),
-                            stamp):
+                            stamp, values):
         response.pose_stamped.append(p)
         response.fk_link_names.append(name)
     response.error_code.val = Codes.SUCCESS

@@ -262,6 +262,11 @@ class Streamer:
         self.counts = {'joint_states': 0, 'outputs': 0, 'skipped': 0, 'dropped': 0,
                        'lost': 0}
 
+    def latest_values(self, state):
+        """Return a copy of every merged value of ``state`` (a URDF tree's too; NaN: none yet)."""
+        with self.lock:
+            return state.merger.q.copy()
+
     def latest_q(self, state):
         """Return a copy of the merged joint vector of ``state`` (NaN where not received yet)."""
         with self.lock:
