@@ -47,12 +47,23 @@ def spin_until(node, predicate, timeout=10.0):
     return predicate()
 
 
-def call(node, client, request, timeout=10.0):
-    """Call a service and spin until the response arrives; return it (or raise)."""
+def call(node, client, request, timeout=10.0, resend_after=5.0):
+    """Call a service and spin until the response arrives; return it (or raise).
+
+    For quick requests only: one unanswered after ``resend_after`` seconds is sent again.
+    wait_for_service sees the server's request side; on a loaded machine the response side
+    may match later, and the middleware then drops the first response (seen beside two CPU
+    hogs: a 0.5 s IK request with no response in 30 s).
+    """
     assert client.wait_for_service(timeout_sec=timeout), f'{client.srv_name} not available'
-    future = client.call_async(request)
-    assert spin_until(node, future.done, timeout), f'{client.srv_name}: no response'
-    return future.result()
+    deadline = time.monotonic() + timeout
+    while True:
+        future = client.call_async(request)
+        wait = min(resend_after, deadline - time.monotonic())
+        if spin_until(node, future.done, max(wait, 0.0)):
+            return future.result()
+        client.remove_pending_request(future)
+        assert time.monotonic() < deadline, f'{client.srv_name}: no response'
 
 
 def numeric_panda(tmp_path):
