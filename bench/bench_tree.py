@@ -171,7 +171,19 @@ def main(argv=None):
                       f'{max(v):.2f} s |')
             gap = statistics.median(starts['.xacro']) - \
                 statistics.median(starts['.urdf (expanded)'])
-            print(f'\nxacro costs {gap:+.2f} s at start (goal: within 1 s)')
+            low = min(starts['.xacro']) - min(starts['.urdf (expanded)'])
+            print(f'\nxacro costs {gap:+.2f} s at start by the medians, {low:+.2f} s by the '
+                  'minima (goal: within 1 s); the first /tf also waits for discovery, which '
+                  'varies from start to start')
+            loads = {'.xacro': [], '.urdf (expanded)': []}
+            for _ in range(20):
+                for label, path in (('.xacro', xacro_path), ('.urdf (expanded)', expanded)):
+                    t0 = time.perf_counter()
+                    load_description(path)
+                    loads[label].append(time.perf_counter() - t0)
+            x, u = (1e3 * statistics.median(loads[k]) for k in loads)
+            print(f'\nloading the robot in process (what the node does at start), median of 20: '
+                  f'.xacro {x:.1f} ms, .urdf {u:.1f} ms: xacro adds {x - u:.1f} ms')
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
