@@ -224,16 +224,20 @@ def test_the_description_from_the_topic_another_node_publishes(listener, tmp_pat
         ik = node.create_client(R.SolveIK, f'{ns}/dh_kinematics/solve_ik')
         res = call(node, ik, R.SolveIK.Request())
         assert 'waiting for' in res.message and 'robot_description' in res.message, res.message
+        # a parameter change before the first description keeps waiting (no robot_config)
+        assert lis.set_param('frame_prefix', 'tp/').successful
+        res = call(node, ik, R.SolveIK.Request())
+        assert 'waiting for' in res.message, res.message
         pub.publish(R.String(data=BAXTER))
         assert spin_until(node, lambda: lis.send(['head_pan'], [0.2], 5) or any(
-            t.child_frame_id == 'head' for m in lis.tf for t in m.transforms), 30)
+            t.child_frame_id == 'tp/head' for m in lis.tf for t in m.transforms), 30)
         # this node does not publish robot_description itself: only our publisher is there
         assert len(node.get_publishers_info_by_topic(f'{ns}/robot_description')) == 1
         pub.publish(R.String(data='<robot name="broken">'))       # rejected, Baxter kept
         time.sleep(0.5)
         lis.tf.clear()
         assert spin_until(node, lambda: lis.send(['head_pan'], [0.4], 6) or any(
-            t.child_frame_id == 'head' and t.header.stamp.sec == 6
+            t.child_frame_id == 'tp/head' and t.header.stamp.sec == 6
             for m in lis.tf for t in m.transforms), 20)
     finally:
         code, _, err = stop(p)

@@ -77,11 +77,7 @@ class DhKinematicsNode(Node):
         log = self.get_logger()
         self.config = params.declare(self)
         self._description_text = ''            # the last robot_description topic message
-        if self.config.robot_description_from_topic and not self.config.robot_description:
-            self._state = waiting_state(self.config, 'no robot yet: waiting for '
-                                        f'{self.resolve_topic_name("robot_description")}')
-        else:
-            self._state = build_state(self.config, log.warning)
+        self._state = self._build(self.config)
         warm_up_timed_out(self._state.robot)   # the node's own TIMED_OUT answers
         joint_states = self.resolve_topic_name('joint_states')
         joint_state_qos = overridden_qos(self, joint_states, JOINT_STATE_QOS)
@@ -125,6 +121,14 @@ class DhKinematicsNode(Node):
         self.create_service(GetPositionFK, '~/moveit/compute_fk', self._on_moveit_fk,
                             callback_group=MutuallyExclusiveCallbackGroup())
         self._warned = set()
+
+    def _build(self, config):
+        """Return the robot state of ``config`` (and the topic's description, if any)."""
+        if config.robot_description_from_topic and not config.robot_description and \
+                not self._description_text:
+            return waiting_state(config, 'no robot yet: waiting for '
+                                 f'{self.resolve_topic_name("robot_description")}')
+        return build_state(config, self.get_logger().warning, self._description_text)
 
     def _log_robot(self, state, what):
         """Log which robot runs: its chain and frames, its tree, or why it has no chain."""
@@ -178,7 +182,7 @@ class DhKinematicsNode(Node):
         state = self._state
         if old is not None and params.changed(old, new, params.ROBOT_FIELDS):
             try:
-                state = build_state(new, self.get_logger().warning, self._description_text)
+                state = self._build(new)
                 warm_up_timed_out(state.robot)
             except (RobotModelError, ValueError) as exc:
                 self.get_logger().error(f'parameter change rejected, robot kept: {exc}')
