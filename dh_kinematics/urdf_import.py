@@ -439,12 +439,12 @@ class URDFFrames:
     with T_parent^child(q) = L A_j(q_j) R (L = P_j^-1, R = C_j: the constant transforms from the
     DH frames j-1 and j to the URDF links that carry them). ``static``: (parent, child, T) of
     every fixed joint of the chain and of the links fixed to it (flanges, camera mounts), as
-    robot_state_publisher publishes them. ``off_chain``: movable joints not on the chain.
+    robot_state_publisher publishes them. The rest of the URDF (joints off the chain) is the
+    :class:`~dh_kinematics.tree.Tree`'s.
     """
 
     moving: Tuple[Tuple[str, str, int, np.ndarray, np.ndarray], ...]
     static: Tuple[Tuple[str, str, np.ndarray], ...]
-    off_chain: Tuple[str, ...]
 
     @property
     def links(self) -> frozenset:
@@ -478,7 +478,4 @@ def _urdf_frames(joints, path, base, robot):
                 attached.add(j.child)
                 static.append((j.parent, j.child, _snapped(j.T_parent_joint)))
                 added = True
-    chain_names = {j.name for j in path}
-    off = tuple(sorted(j.name for j in joints if j.type != 'fixed' and
-                       j.name not in chain_names))
-    return URDFFrames(tuple(moving), tuple(static), off)
+    return URDFFrames(tuple(moving), tuple(static))
