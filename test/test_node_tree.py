@@ -261,8 +261,8 @@ def test_joint_states_qos_is_overridden_the_standard_rclpy_way(rclpy_session):
         assert code == 0, err
     bad = start_node('-r', '__ns:=/rsp_qos_bad', '-p',
                      'qos_overrides./rsp_qos_bad/joint_states.subscription.reliability:=maybe')
-    code, _, err = stop(bad, timeout=60) if bad.wait(60) is None else (bad.returncode, '',
-                                                                       bad.stderr.read())
+    _, err = bad.communicate(timeout=60)            # it exits by itself
+    code = bad.returncode
     assert code == 1 and "reliability: 'maybe' is not one of" in err, err
 
 

@@ -29,10 +29,10 @@ def main(args=None):
         node = DhKinematicsNode()
     except (RobotModelError, ValueError) as exc:
         rclpy.logging.get_logger('dh_kinematics').fatal(f'cannot start: {exc}')
-        rclpy.try_shutdown()
+        _end_rclpy()
         return 1
     except (KeyboardInterrupt, ExternalShutdownException):   # Ctrl-C while starting
-        rclpy.try_shutdown()
+        _end_rclpy()
         return 0
     try:
         executor.add_node(node)
@@ -89,7 +89,16 @@ def _shutdown(node, executor):
     if stream_stopped:
         node.io.destroy_node()  # destroy_node is idempotent
         node.destroy_node()
-    rclpy.try_shutdown()
+    _end_rclpy()
+
+
+def _end_rclpy():
+    """Shut rclpy down, where rclpy's own signal handler has not already done it."""
+    try:
+        rclpy.try_shutdown()
+    except Exception:  # noqa: B902 -- RCLError 'rcl_shutdown already called': a SIGINT raced us
+        if rclpy.ok():
+            raise
 
 
 if __name__ == '__main__':
