@@ -317,3 +317,47 @@ def test_fk_services_give_every_link_of_the_tree(listener, tmp_path):
     finally:
         code, _, err = stop(p)
         assert code == 0, err
+
+
+def test_an_ik_target_in_a_link_off_the_chain(listener):
+    """Baxter's right arm solved for a target given in its torso frame (fixed, off the chain)
+    and in its head (moving: known once a joint state names head_pan)."""
+    from dh_kinematics.description import load_description
+    from dh_kinematics.kinematics import end_pose
+    from dh_kinematics.ros.conversions import pose_from_matrix
+    path = str(ROBOTS / 'baxter_description/urdf/baxter.urdf')
+    d = load_description(path, tip_link='right_gripper')
+    ref = yourdfpy.URDF.load(path, load_meshes=False, build_scene_graph=True,
+                             load_collision_meshes=False)
+    ns = '/rsp_ik'
+    p = start_node('-r', f'__ns:={ns}', '-p', f'robot_description:={BAXTER}', '-p',
+                   'tip_link:=right_gripper')
+    lis = listener(ns)
+    node = lis.node
+    q = np.array([0.3, -0.4, 0.2, 0.9, -0.3, 0.6, 0.1])
+    T_base_goal = d.robot.T_world_base @ end_pose(d.robot, q)       # in the base link
+    try:
+        ik = node.create_client(R.SolveIK, f'{ns}/dh_kinematics/solve_ik')
+        for frame, head_pan in (('torso', None), ('head', 0.4)):
+            if head_pan is not None:
+                req = R.SolveIK.Request()
+                req.target.header.frame_id = frame
+                res = call(node, ik, req, timeout=60)
+                assert res.error_code.val == R.KinematicsErrorCode.INVALID_ROBOT_STATE
+                assert 'head_pan' in res.message, res.message
+                assert spin_until(node, lambda: lis.send(['head_pan'], [head_pan], 3) or any(
+                    t.child_frame_id == 'head' for m in lis.tf for t in m.transforms), 20)
+                ref.update_cfg({n: head_pan if n == 'head_pan' else 0.0
+                                for n in ref.actuated_joint_names})
+            T_frame = ref.get_transform(frame, d.robot.world_frame)
+            req = R.SolveIK.Request()
+            req.target.header.frame_id = frame
+            req.target.pose = pose_from_matrix(np.linalg.inv(T_frame) @ T_base_goal)
+            req.seed.name, req.seed.position = list(d.robot.joint_names), (q + 0.05).tolist()
+            res = call(node, ik, req, timeout=60)
+            assert res.error_code.val == R.KinematicsErrorCode.SUCCESS, (frame, res.message)
+            got = d.robot.T_world_base @ end_pose(d.robot, np.array(res.solution.position))
+            assert np.abs(got - T_base_goal).max() < 1e-5, frame
+    finally:
+        code, _, err = stop(p)
+        assert code == 0, err

@@ -283,8 +283,13 @@ def ik_target(state, pose_stamped, seed, field='target'):
         raise RequestError(Codes.INVALID_REQUEST, str(exc)) from None
     frame = pose_stamped.header.frame_id or state.layout.base
     idx = frame_index(state, frame, Codes.FRAME_TRANSFORM_FAILURE)
-    # a frame that moves (frame i of the arm) is taken at the seed, as MoveIt does
-    return frame_in_base(state, forward_kinematics(state.robot, seed), idx) @ T_f_target
+    # a frame that moves (frame i of the arm) is taken at the seed, as MoveIt does; a URDF
+    # tree's link off the chain at the latest joint state
+    values = None
+    if isinstance(idx, tuple):
+        values = state.merger.q.copy()
+        values[:len(seed)] = seed
+    return frame_in_base(state, forward_kinematics(state.robot, seed), idx, values) @ T_f_target
 
 
 def check_end_link(state, name, field='ik_link_name'):
