@@ -417,6 +417,11 @@ def test_joint_states_dropped_while_the_node_is_stalled_are_counted(rclpy_sessio
     assert 'the middleware lost' in err and 'messages dropped before the node took' in err, err
 
 
+#: Fast DDS's shared-memory transport gives a reader up after this many seconds of not taking
+#: (SharedMemTransportDescriptor::healthy_check_timeout_ms, 1000 by default).
+SHM_HEALTH_CHECK = 1.0
+
+
 @pytest.mark.ros
 def test_a_backlog_is_merged_and_only_the_fresh_end_published(rclpy_session):
     """Joint states queued during a stall: merged in order, the stale ones skipped, counted.
@@ -424,7 +429,9 @@ def test_a_backlog_is_merged_and_only_the_fresh_end_published(rclpy_session):
     While the node is stopped, 400 joint states are sent over 0.4 s, alternating between the
     first and the last three joints (two partial publishers' worth); on resuming it takes
     them in one wake-up, publishes only those sent within FRESHNESS (20 ms) of the newest,
-    and the last pose it publishes is the merge of the newest of both halves.
+    and the last pose it publishes is the merge of the newest of both halves. On a machine
+    loaded enough that sending them took over a second, the middleware gives the stopped
+    reader up and drops them: the node must then recover and count the loss.
     """
     from geometry_msgs.msg import PoseStamped
     robot = load_robot('ur5e')
@@ -447,6 +454,7 @@ def test_a_backlog_is_merged_and_only_the_fresh_end_published(rclpy_session):
             spin_until(b.node, lambda: bool(got), 0.5)
         assert got, 'no pose for a complete joint state in 20 s'
         os.kill(b.proc.pid, signal.SIGSTOP)
+        t_stop = time.monotonic()
         try:
             for k in range(400):
                 half = slice(0, 3) if k % 2 == 0 else slice(3, 6)
@@ -457,10 +465,26 @@ def test_a_backlog_is_merged_and_only_the_fresh_end_published(rclpy_session):
                 time.sleep(0.001)
         finally:
             os.kill(b.proc.pid, signal.SIGCONT)
+            stalled = time.monotonic() - t_stop
         arrived = spin_until(b.node, lambda: any(m.header.stamp.sec == 2399 for m in got), 10)
+        if not arrived and stalled > SHM_HEALTH_CHECK:
+            # the stall outlasted Fast DDS's shared-memory health check (the publishing loop
+            # itself blocked on the stopped reader: seen beside one CPU hog, 2.5-3.5 s): the
+            # middleware gave the reader up and dropped the backlog. What the node promises
+            # then: it recovers with the next joint state and counts the loss.
+            js = b.JointState(name=names, position=q_of[399].tolist())
+            js.header.stamp.sec = 2400
+            recovered = spin_until(b.node, lambda: b.pub.publish(js) or any(
+                m.header.stamp.sec == 2400 for m in got), 10)
+            b.sent += 1
     finally:
         counts, err = b.stop()
-    assert arrived, err
+    if not arrived and stalled > SHM_HEALTH_CHECK:
+        assert recovered, err
+        assert counts['taken'] + counts['dropped'] >= b.sent - 1, err   # all taken or counted
+        assert counts['dropped'] >= 1, err
+        return
+    assert arrived, (stalled, err)
     assert counts['taken'] == b.sent and counts['dropped'] == 0, err
     assert counts['published'] + counts['skipped'] == counts['taken'], err
     assert counts['skipped'] >= 300, err         # ~0.4 s of backlog, 20 ms of it published
