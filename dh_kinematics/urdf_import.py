@@ -40,6 +40,7 @@ from .robot import Joint, PRISMATIC, REVOLUTE, Robot, RobotModelError
 from .transforms.euler import matrix_from_rpy
 from .transforms.homogeneous import invert_transform
 
+XACRO_NS = '{http://www.ros.org/wiki/xacro}'
 _TOL = 1e-9            # axes this close to parallel / intersecting are treated as such
 _SNAP = 1e-13          # values this close to 0, +-pi/2, +-pi (+-1 in matrices) are exact
 CONTINUOUS_LIMIT = 2 * math.pi
@@ -116,6 +117,12 @@ def parse_urdf(text, source='<urdf>'):
         raise URDFError(f'{source}: malformed XML ({exc})') from None
     if root.tag != 'robot':
         raise URDFError(f'{source}: the root element is <{root.tag}>, not <robot>')
+    for el in root.iter():
+        values = [v for v in el.attrib.values() if '${' in v or '$(' in v]
+        if el.tag.startswith(XACRO_NS) or values:
+            what = el.tag.replace(XACRO_NS, 'xacro:') if not values else repr(values[0])
+            raise URDFError(f'{source}: unexpanded xacro ({what}): expand it with xacro, or '
+                            'give the .xacro file as robot_config')
     links = {link.get('name') for link in root.findall('link')}
     joints = []
     for j in root.findall('joint'):

@@ -255,3 +255,14 @@ def test_mutated_urdfs_load_or_raise_the_documented_error_and_the_tree_is_finite
     for empty in ({}, []):                  # an emptied structure gets a key back
         mutate_robot_dict(rng, empty)
         assert len(empty) == 1
+
+
+def test_an_unexpanded_xacro_as_robot_description_is_refused_naming_it():
+    text = ('<robot name="r" xmlns:xacro="http://www.ros.org/wiki/xacro"><link name="a"/>'
+            '<xacro:property name="L" value="1"/></robot>')
+    with pytest.raises(URDFError, match=r'unexpanded xacro \(xacro:property\): expand it'):
+        load_description(robot_description=text)
+    text = ('<robot name="r"><link name="a"/><link name="b"/><joint name="j" type="fixed">'
+            '<parent link="a"/><child link="b"/><origin xyz="${L} 0 0"/></joint></robot>')
+    with pytest.raises(URDFError, match=r"unexpanded xacro \('\$\{L\} 0 0'\)"):
+        load_description(robot_description=text)
