@@ -239,7 +239,10 @@ def test_conflicting_publishers_latest_wins_and_a_dead_publisher_can_return(fuzz
         js = c.JointState(name=list(robot.joint_names), position=list(q))
         js.header.stamp.sec = s
         pub.publish(js)
-    assert spin_until(c.node, lambda: any(m.header.stamp.sec == 20_002 for m in c.poses))
+    # the new publisher's first message can be lost while the middleware still matches it
+    # (its subscription count is the graph's, seen once on an idle machine): sent again
+    assert spin_until(c.node, lambda: other.publish(js) or any(
+        m.header.stamp.sec == 20_002 for m in c.poses))
     m = [m for m in c.poses if m.header.stamp.sec == 20_002][0]
     assert np.allclose([m.poses[-1].position.x], kin.end_pose(robot, qb)[0, 3], atol=1e-12)
     # the second publisher dies and a new one appears: the node keeps going
