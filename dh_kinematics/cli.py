@@ -53,10 +53,10 @@ def _description(args):
 
 def _robot(args):
     """Return the chain of ``args.robot``; UsageError naming the candidate tips if none."""
-    d = _description(args)
-    if d.robot is None:
-        raise UsageError(d.chain_error)
-    return d.robot
+    try:
+        return _description(args).chain()
+    except RobotModelError as exc:
+        raise UsageError(str(exc)) from None
 
 
 def _joint_values(robot, values, deg, what='--q'):

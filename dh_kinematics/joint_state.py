@@ -95,11 +95,7 @@ class JointStateMerger:
     @property
     def chain_missing(self):
         """Names of the chain's joints that have no position yet."""
-        return self.missing_of(range(self.n_chain))
-
-    def missing_of(self, indices):
-        """Names of the joints among ``indices`` that have no position yet."""
-        return [self.names[i] for i in indices if not math.isfinite(self.q[i])]
+        return [self.names[i] for i in np.flatnonzero(~np.isfinite(self.q[:self.n_chain]))]
 
     def _map_names(self, names):
         """Return (robot indices, message indices, unknown names) or a rejecting MergeResult."""
@@ -182,16 +178,31 @@ class JointStateMerger:
         decides). Raises ValueError naming the problem.
         """
         v = np.array(fallback, dtype=float)
+        self._set_positions(v, names, positions, self._index.get, self.names)
+        return v
+
+    def _set_positions(self, v, names, positions, index, joints):
+        """Write ``positions`` into ``v`` at ``index(name)``; mimic joints are skipped.
+
+        ValueError for a length mismatch, a repeated or unknown name (listing ``joints``) or a
+        value that is not finite.
+        """
+        names = list(names)
+        if len(positions) != len(names):
+            raise ValueError(f'name has {len(names)} entries but position has {len(positions)}')
+        seen = set()
         for n, p in zip(names, positions):
-            i = self._index.get(n)
+            if n in seen:
+                raise ValueError(f'joint name {n!r} appears twice')
+            seen.add(n)
+            i = index(n)
             if i is None:
                 if n in self._ignored:
                     continue
-                raise ValueError(f'unknown joint {n!r} (joints: {", ".join(self.names)})')
+                raise ValueError(f'unknown joint {n!r} (joints: {", ".join(joints)})')
             if not math.isfinite(float(p)):
                 raise ValueError(f'position of joint {n!r} is {float(p)}')
             v[i] = float(p)
-        return v
 
     def index_of(self, name: str) -> Optional[int]:
         """Return the chain joint index an incoming name maps to (remaps applied), or None."""
@@ -204,22 +215,8 @@ class JointStateMerger:
         Every robot joint must be given, unless ``fallback`` (a full q) supplies the missing
         ones. Raises ValueError naming the problem.
         """
-        names = list(names)
-        if len(positions) != len(names):
-            raise ValueError(f'name has {len(names)} entries but position has {len(positions)}')
         q = np.full(self.robot.n, np.nan) if fallback is None else np.array(fallback, float)
-        seen = set()
-        for n, p in zip(names, positions):
-            if n in seen:
-                raise ValueError(f'joint name {n!r} appears twice')
-            seen.add(n)
-            i = self.index_of(n)
-            if i is None:
-                raise ValueError(f'unknown joint {n!r} (joints: '
-                                 f'{", ".join(self.robot.joint_names)})')
-            if not math.isfinite(float(p)):
-                raise ValueError(f'position of joint {n!r} is {float(p)}')
-            q[i] = float(p)
+        self._set_positions(q, names, positions, self.index_of, self.robot.joint_names)
         missing = [self.robot.joint_names[i] for i in np.flatnonzero(~np.isfinite(q))]
         if missing:
             raise ValueError(f'no position for joint(s) {", ".join(missing)}')

@@ -72,6 +72,8 @@ class OutputLayout:
     tf_right: np.ndarray
     urdf: object = None        # the URDFFrames of a robot imported from a URDF, else None
     tree: object = None        # the URDF's whole Tree (dh_kinematics.tree), else None
+    #: the native stream_values' arguments after q (the constant arrays above, in its order)
+    kernel_args: tuple = ()
 
     @property
     def world(self) -> Optional[str]:
@@ -146,8 +148,16 @@ def output_layout(robot: Optional[Robot], prefix: str = '', urdf=None,
         static += [(prefix + p, prefix + c, T) for p, c, T in tree.static]
     joints = np.array(tf_joint, dtype=np.int64)
     joints.setflags(write=False)
-    return OutputLayout(robot, prefix, base, tuple(tf), joints, poses, tuple(static),
-                        _frozen(left), _frozen(right), urdf, tree)
+    left, right = _frozen(left), _frozen(right)
+    if tree is None:
+        tree_rows = (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 5)),
+                     np.zeros((0, 4, 4)))
+    else:
+        tree_rows = (tree.var, tree.kind, tree.motion, tree.origin)
+    kernel_args = (None if robot is None else robot.kernel_pack, joints[:len(left)], left,
+                   right) + tree_rows
+    return OutputLayout(robot, prefix, base, tuple(tf), joints, poses, tuple(static), left,
+                        right, urdf, tree, kernel_args)
 
 
 def urdf_link_poses(layout: OutputLayout, T_0: np.ndarray) -> dict:
@@ -196,22 +206,6 @@ def frame_poses(layout: OutputLayout, tf_values: np.ndarray, root: str) -> dict:
     return poses
 
 
-def _kernel_args(layout):
-    """Return the native stream_values' arguments after q (the layout's constant arrays)."""
-    args = layout.__dict__.get('_kernel_args')
-    if args is None:
-        tree, k = layout.tree, len(layout.tf_left)
-        if tree is None:
-            tree_rows = (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 5)),
-                         np.zeros((0, 4, 4)))
-        else:
-            tree_rows = (tree.var, tree.kind, tree.motion, tree.origin)
-        args = (None if layout.robot is None else layout.robot.kernel_pack,
-                layout.tf_joint[:k], layout.tf_left, layout.tf_right) + tree_rows
-        object.__setattr__(layout, '_kernel_args', args)
-    return args
-
-
 def output_values(layout: OutputLayout, q: ArrayLike) -> Tuple[np.ndarray, np.ndarray]:
     """Return the values of the layout's outputs for q: (tf (k, 7), poses (m, 7)).
 
@@ -221,7 +215,7 @@ def output_values(layout: OutputLayout, q: ArrayLike) -> Tuple[np.ndarray, np.nd
     names, so the rows of known values are right for any value of the unknown ones).
     """
     q = np.ascontiguousarray(q, dtype=np.float64)
-    return _kernels.stream_values(q, *_kernel_args(layout))
+    return _kernels.stream_values(q, *layout.kernel_args)
 
 
 def output_values_batch(layout: OutputLayout, Q: ArrayLike) -> Tuple[np.ndarray, np.ndarray]:
@@ -234,7 +228,7 @@ def output_values_batch(layout: OutputLayout, Q: ArrayLike) -> Tuple[np.ndarray,
     Q = np.ascontiguousarray(Q, dtype=np.float64)
     if Q.ndim != 2:
         raise ValueError(f'Q: expected shape (N, {layout.n_values}), got {Q.shape}')
-    return _kernels.stream_values(Q, *_kernel_args(layout))
+    return _kernels.stream_values(Q, *layout.kernel_args)
 
 
 def home_values(layout: OutputLayout) -> np.ndarray:

@@ -129,7 +129,8 @@ def build_tree(links: Sequence[str], joints: Sequence[URDFJoint], chain: Sequenc
                chain_limits=None, source: str = '<urdf>') -> Tree:
     """Return the :class:`Tree` of a parsed URDF (:func:`~.urdf_import.parse_urdf`).
 
-    ``chain``: the DH chain's movable joints in order (they become the first variables);
+    ``chain``: the DH chain's movable joints in order (they become the first variables; a
+    chain is free of mimic joints, :func:`~.urdf_import.chain` refuses them);
     ``chain_limits``: their (lower, upper) arrays.
     """
     by_name = {j.name: j for j in joints}
@@ -152,11 +153,6 @@ def build_tree(links: Sequence[str], joints: Sequence[URDFJoint], chain: Sequenc
         raise URDFError(f'{source}: joints not connected to the root link {roots[0]!r} (a '
                         f'loop): {", ".join(lost)}')
     mimic = _resolve_mimic(by_name, source)
-    for name in chain:
-        if name in mimic:
-            raise URDFError(f'{source}: joint {name!r} on the chain mimics joint '
-                            f'{by_name[name].mimic[0]!r}: a DH table has one independent '
-                            'value per joint (choose a chain without it)')
     variables = list(chain)
     lower = list(chain_limits[0]) if chain_limits is not None else []
     upper = list(chain_limits[1]) if chain_limits is not None else []

@@ -79,7 +79,7 @@ class ArmView:
         self.q = self.values[:n].copy()
         self.solutions = []
         scene, gui = server.scene, server.gui
-        T_tree = self._tree_points(self.values)
+        T_tree, _ = self._tree_points(self.values)
         reach = float(np.linalg.norm(T_tree, axis=-1).max()) if len(T_tree) else 0.0
         if robot is not None:
             reach = max(reach, float(np.linalg.norm(
@@ -157,16 +157,19 @@ class ArmView:
         return np.linalg.inv(T_root_world @ T_world_0)
 
     def _tree_points(self, values):
-        """Return the URDF tree's links as segments (k, 2, 3) in the scene, for ``values``."""
+        """Return (the URDF tree's links as segments (k, 2, 3) in the scene, T_scene_root).
+
+        For ``values``; (no segments, None) without a tree.
+        """
         tree = self.tree
         if tree is None:
-            return np.zeros((0, 2, 3))
+            return np.zeros((0, 2, 3)), None
         poses = frame_poses(self.layout, output_values(self.layout, values)[0], tree.root)
-        self._T_scene_root = T = self._scene_from_root(poses)
+        T = self._scene_from_root(poses)
         edges = [(p, c) for p, c, _ in tree.moving] + [(p, c) for p, c, _ in tree.static]
         seg = [((T @ poses[p])[:3, 3], (T @ poses[c])[:3, 3]) for p, c in edges
                if p in poses and c in poses]
-        return np.array(seg).reshape(-1, 2, 3)
+        return np.array(seg).reshape(-1, 2, 3), T
 
     def _set_frames_visible(self, visible):
         for f in self.frames:
@@ -195,10 +198,11 @@ class ArmView:
                 for f, pi, qi in zip(self.frames, p, quat):
                     f.position, f.wxyz = pi, _wxyz(qi)
                 self.links.points = self._segments(T)
+            segments, T_scene_root = self._tree_points(values)
             if self.tree_links is not None:
-                self.tree_links.points = self._tree_points(values)
+                self.tree_links.points = segments
             if self.meshes is not None:
-                self.meshes.set_values(values, getattr(self, '_T_scene_root', None))
+                self.meshes.set_values(values, T_scene_root)
             self._quiet = True
             try:
                 for s, scale, v in zip(self.sliders, self._scales, values):
@@ -339,12 +343,6 @@ class URDFMeshes:
         if T_scene_root is not None:
             p, quat = position_quaternion_from_transform(T_scene_root, check=False)
             self.root.position, self.root.wxyz = p, _wxyz(quat)
-
-    def set_q(self, q):
-        """Pose the links at the chain's q (URDF joints off the chain at 0)."""
-        values = np.zeros(len(self._index))
-        values[:len(q)] = q
-        self.set_values(values)
 
 
 def serve(robot: Optional[Robot], host='127.0.0.1', port=8080, q=None, urdf_path=None,

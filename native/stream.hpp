@@ -20,7 +20,7 @@ inline void pose_row(const double* T, double* out) {
   quaternion_from_matrix(m4(T), out + 3);
 }
 
-// The rows of a URDF tree's joints off the chain (dh_kinematics.tree): row r is
+// The rows of a URDF tree's movable joints (dh_kinematics.tree): row r is
 // T_parent^child = O_r M_r(v) with v = multiplier_r q[var_r] + offset_r (a mimic joint's; 1, 0
 // for an independent one) and M_r the rotation R_{u,v} about the unit axis u (Rodrigues, eq.
 // 2.46) or, for a prismatic joint, the translation v u. motion_r = (u, multiplier, offset).

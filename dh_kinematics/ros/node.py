@@ -122,13 +122,29 @@ class DhKinematicsNode(Node):
                             callback_group=MutuallyExclusiveCallbackGroup())
         self._warned = set()
 
-    def _build(self, config):
-        """Return the robot state of ``config`` (and the topic's description, if any)."""
-        if config.robot_description_from_topic and not config.robot_description and \
-                not self._description_text:
+    def _build(self, config, text=None):
+        """Return the robot state of ``config`` and a topic's description ``text``.
+
+        ``text`` None: the last description taken from the topic, if any.
+        """
+        text = self._description_text if text is None else text
+        if config.robot_description_from_topic and not config.robot_description and not text:
             return waiting_state(config, 'no robot yet: waiting for '
                                  f'{self.resolve_topic_name("robot_description")}')
-        return build_state(config, self.get_logger().warning, self._description_text)
+        return build_state(config, self.get_logger().warning, text)
+
+    def _candidate(self, config, what, text=None):
+        """Return (the new robot state, None), or (None, the reason it is rejected), logged."""
+        try:
+            state = self._build(config, text)
+            warm_up_timed_out(state.robot)
+            return state, None
+        except (RobotModelError, ValueError) as exc:
+            reason = str(exc)
+        except Exception as exc:  # noqa: B902 -- the node must keep serving
+            reason = repr(exc)
+        self.get_logger().error(f'{what} rejected, robot kept: {reason}')
+        return None, reason
 
     def _log_robot(self, state, what):
         """Log which robot runs: its chain and frames, its tree, or why it has no chain."""
@@ -146,14 +162,8 @@ class DhKinematicsNode(Node):
 
     def _on_description(self, msg):
         """Take a robot_description topic message: the new robot, or rejected (the old kept)."""
-        try:
-            state = build_state(self.config, self.get_logger().warning, msg.data)
-            warm_up_timed_out(state.robot)
-        except (RobotModelError, ValueError) as exc:
-            self.get_logger().error(f'robot_description topic: rejected, robot kept: {exc}')
-            return
-        except Exception as exc:  # noqa: B902 -- the node must keep serving
-            self.get_logger().error(f'robot_description topic: rejected, robot kept: {exc!r}')
+        state, _ = self._candidate(self.config, 'robot_description topic:', msg.data)
+        if state is None:
             return
         self._description_text = msg.data
         self._swap(state)
@@ -181,15 +191,9 @@ class DhKinematicsNode(Node):
         """
         state = self._state
         if old is not None and params.changed(old, new, params.ROBOT_FIELDS):
-            try:
-                state = self._build(new)
-                warm_up_timed_out(state.robot)
-            except (RobotModelError, ValueError) as exc:
-                self.get_logger().error(f'parameter change rejected, robot kept: {exc}')
-                return SetParametersResult(successful=False, reason=str(exc))
-            except Exception as exc:  # noqa: B902 -- the node must keep serving
-                self.get_logger().error(f'parameter change rejected, robot kept: {exc!r}')
-                return SetParametersResult(successful=False, reason=repr(exc))
+            state, reason = self._candidate(new, 'parameter change')
+            if state is None:
+                return SetParametersResult(successful=False, reason=reason)
         self.config, self.streamer.config = new, new
         if state is not self._state:
             self._swap(state)

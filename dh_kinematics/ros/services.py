@@ -80,46 +80,59 @@ def frame_index(state, name, code=Codes.INVALID_LINK_NAME):
             from None
 
 
-def tree_link_in_base(state, values, link):
-    """T of a URDF tree's link in the base frame (DH frame 0), for the value vector ``values``.
+class TreeLinks:
+    """A URDF tree's links in the base frame (DH frame 0) for one value vector ``values``.
 
-    RequestError INVALID_ROBOT_STATE naming the joints between the root and ``link`` that have
-    no value, FRAME_TRANSFORM_FAILURE where a floating or planar joint parts it from the chain.
+    Calling it with a link returns T_0_link; the tree's poses are computed once, on the first
+    call. RequestError INVALID_ROBOT_STATE names the joints between the root and the link that
+    have no value, FRAME_TRANSFORM_FAILURE a link that a floating or planar joint parts from
+    the chain.
     """
-    layout, tree, robot = state.layout, state.layout.tree, state.robot
-    known = np.isfinite(values)
-    parent = {c: (p, None) for p, c, _ in tree.static}
-    parent.update({c: (p, int(v)) for (p, c, _), v in zip(tree.moving, tree.var)})
-    needed, cur = set(), link
-    while cur in parent:
-        cur, var = parent[cur]
-        if var is not None and not known[var]:
-            needed.add(tree.variables[var])
-    if needed:
-        raise RequestError(Codes.INVALID_ROBOT_STATE,
-                           f'frame {link!r} depends on joint(s) {", ".join(sorted(needed))}, '
-                           'which have no position yet (give them in robot_state)')
-    tf, _ = output_values(layout, np.where(known, values, 0.0))
-    poses = frame_poses(layout, tf, layout.prefix + tree.root)
-    p = layout.prefix
-    if p + link not in poses or p + robot.world_frame not in poses:
-        raise RequestError(Codes.FRAME_TRANSFORM_FAILURE,
-                           f'frame {link!r} is not connected to the base link of the chain '
-                           f'{robot.world_frame!r} (a floating or planar joint between)')
-    T_root_0 = poses[p + robot.world_frame]
-    if robot.T_world_base is not None:
-        T_root_0 = T_root_0 @ robot.T_world_base
-    return invert_transform(T_root_0, check=False) @ poses[p + link]
+
+    def __init__(self, state, values):
+        self.state, self.values = state, values
+        self._known = np.isfinite(values)
+        tree = state.layout.tree
+        # child link -> (parent link, the variable its joint follows, None if fixed)
+        self._parent = {c: (p, None) for p, c, _ in tree.static}
+        self._parent.update({c: (p, int(v)) for (p, c, _), v in zip(tree.moving, tree.var)})
+        self._poses = None
+
+    def __call__(self, link):
+        """Return T_0_link."""
+        layout, robot = self.state.layout, self.state.robot
+        tree, known = layout.tree, self._known
+        needed, cur = set(), link
+        while cur in self._parent:
+            cur, var = self._parent[cur]
+            if var is not None and not known[var]:
+                needed.add(tree.variables[var])
+        if needed:
+            raise RequestError(Codes.INVALID_ROBOT_STATE,
+                               f'frame {link!r} depends on joint(s) {", ".join(sorted(needed))}'
+                               ', which have no position yet (give them in robot_state)')
+        if self._poses is None:
+            tf, _ = output_values(layout, np.where(known, self.values, 0.0))
+            self._poses = frame_poses(layout, tf, layout.prefix + tree.root)
+        poses, p = self._poses, layout.prefix
+        if p + link not in poses or p + robot.world_frame not in poses:
+            raise RequestError(Codes.FRAME_TRANSFORM_FAILURE,
+                               f'frame {link!r} is not connected to the base link of the chain '
+                               f'{robot.world_frame!r} (a floating or planar joint between)')
+        T_root_0 = poses[p + robot.world_frame]
+        if robot.T_world_base is not None:
+            T_root_0 = T_root_0 @ robot.T_world_base
+        return invert_transform(T_root_0, check=False) @ poses[p + link]
 
 
-def frame_in_base(state, T_all, index, values=None):
+def frame_in_base(state, T_all, index, tree_links=None):
     """T of frame ``index`` in the base frame.
 
     ``index``: -1 the world frame, a DH frame's index, a chain link's name, or ``('tree',
-    link)`` (then ``values``, the full value vector, gives the tree's joints).
+    link)`` (then ``tree_links``, a :class:`TreeLinks`, gives it).
     """
     if isinstance(index, tuple):
-        return tree_link_in_base(state, values, index[1])
+        return tree_links(index[1])
     if isinstance(index, str):
         return urdf_link_poses(state.layout, T_all)[index]
     if index == -1:
@@ -183,14 +196,16 @@ def fk_poses(state, q, ref, names, stamp, values=None):
     tree's links off the chain take their joints from ``values`` (:func:`tree_values`).
     """
     T_all = forward_kinematics(state.robot, q)
+    tree_links = TreeLinks(state, values) if state.layout.tree is not None and \
+        values is not None else None
     ref = ref or state.layout.base
     T_ref = frame_in_base(state, T_all, frame_index(state, ref, Codes.FRAME_TRANSFORM_FAILURE),
-                          values)
+                          tree_links)
     T_ref_inv = invert_transform(T_ref, check=False)
     prefix = state.layout.prefix
     out = []
     for name in names or state.layout.poses:
-        T = T_ref_inv @ frame_in_base(state, T_all, frame_index(state, name), values)
+        T = T_ref_inv @ frame_in_base(state, T_all, frame_index(state, name), tree_links)
         p = PoseStamped()
         p.header.stamp = stamp
         p.header.frame_id = ref if ref.startswith(prefix) else prefix + ref
@@ -285,11 +300,13 @@ def ik_target(state, pose_stamped, seed, field='target'):
     idx = frame_index(state, frame, Codes.FRAME_TRANSFORM_FAILURE)
     # a frame that moves (frame i of the arm) is taken at the seed, as MoveIt does; a URDF
     # tree's link off the chain at the latest joint state
-    values = None
+    tree_links = None
     if isinstance(idx, tuple):
         values = state.merger.q.copy()
         values[:len(seed)] = seed
-    return frame_in_base(state, forward_kinematics(state.robot, seed), idx, values) @ T_f_target
+        tree_links = TreeLinks(state, values)
+    return frame_in_base(state, forward_kinematics(state.robot, seed), idx, tree_links) @ \
+        T_f_target
 
 
 def check_end_link(state, name, field='ik_link_name'):
