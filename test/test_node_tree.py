@@ -6,7 +6,6 @@ published /tf and /tf_static as a tf listener would chain them.
 """
 
 from importlib.metadata import distribution
-import time
 
 import numpy as np
 import pytest
@@ -233,8 +232,10 @@ def test_the_description_from_the_topic_another_node_publishes(listener, tmp_pat
             t.child_frame_id == 'tp/head' for m in lis.tf for t in m.transforms), 30)
         # this node does not publish robot_description itself: only our publisher is there
         assert len(node.get_publishers_info_by_topic(f'{ns}/robot_description')) == 1
-        pub.publish(R.String(data='<robot name="broken">'))       # rejected, Baxter kept
-        time.sleep(0.5)
+        # rejected, Baxter kept (one at a time: the node's reader keeps the last message only)
+        for bad in ('<robot name="broken">', ''):
+            pub.publish(R.String(data=bad))
+            spin_until(node, lambda: False, 0.5)
         lis.tf.clear()
         assert spin_until(node, lambda: lis.send(['head_pan'], [0.4], 6) or any(
             t.child_frame_id == 'tp/head' and t.header.stamp.sec == 6
@@ -243,6 +244,7 @@ def test_the_description_from_the_topic_another_node_publishes(listener, tmp_pat
         code, _, err = stop(p)
         assert code == 0, err
     assert 'robot_description topic: rejected, robot kept' in err and 'malformed XML' in err
+    assert 'rejected, robot kept: empty robot description' in err, err
 
 
 def test_joint_states_qos_is_overridden_the_standard_rclpy_way(rclpy_session):

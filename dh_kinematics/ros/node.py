@@ -162,6 +162,10 @@ class DhKinematicsNode(Node):
 
     def _on_description(self, msg):
         """Take a robot_description topic message: the new robot, or rejected (the old kept)."""
+        if not msg.data.strip():        # not "no description yet": a bad one, refused
+            self.get_logger().error('robot_description topic: rejected, robot kept: empty '
+                                    'robot description')
+            return
         state, _ = self._candidate(self.config, 'robot_description topic:', msg.data)
         if state is None:
             return
