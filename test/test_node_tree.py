@@ -310,8 +310,9 @@ def test_fk_services_give_every_link_of_the_tree(listener, tmp_path):
         mv = node.create_client(GetPositionFK, f'{ns}/dh_kinematics/moveit/compute_fk')
         mreq = GetPositionFK.Request(fk_link_names=['r_gripper_r_finger'])
         js = mreq.robot_state.joint_state
-        js.name = arm + ['r_gripper_l_finger_joint', 'r_gripper_r_finger_joint']
-        js.position = q.tolist() + [0.01, 5.0]               # the mimic entry: ignored
+        # the mimic entry ignored; a joint the robot lacks ignored too, as move_group does
+        js.name = arm + ['r_gripper_l_finger_joint', 'r_gripper_r_finger_joint', 'not_ours']
+        js.position = q.tolist() + [0.01, 5.0, 1.0]
         mres = call(node, mv, mreq)
         assert mres.error_code.val == 1, mres.error_code.message
         mp = mres.pose_stamped[0].pose

@@ -23,6 +23,7 @@ from dataclasses import replace
 
 from moveit_msgs.msg import MoveItErrorCodes as M
 import numpy as np
+from sensor_msgs.msg import JointState
 
 from . import services
 from .services import Codes, IKProblem, RequestError
@@ -56,6 +57,15 @@ def set_error(response, code, message=''):
     e.message = message
     e.source = SOURCE
     return response
+
+
+def _without(js, ignored):
+    """Return JointState ``js`` without the entries of the names ``ignored``."""
+    if not ignored:
+        return js
+    drop = set(ignored)
+    kept = [(n, p) for n, p in zip(js.name, js.position) if n not in drop]
+    return JointState(name=[n for n, _ in kept], position=[float(p) for _, p in kept])
 
 
 def robot_state_q(state, robot_state, latest, what='robot_state'):
@@ -116,8 +126,11 @@ def _bounded(robot, constraints):
     return replace(robot, joints=tuple(joints))
 
 
-def ik_problem(state, config, latest, request):
-    """Check a GetPositionIK request; return (IKProblem, joint names ignored)."""
+def ik_problem(state, config, latest, request, latest_values=None):
+    """Check a GetPositionIK request; return (IKProblem, joint names ignored).
+
+    ``latest_values``: every merged value, for a target in a URDF tree's link off the chain.
+    """
     services.require_chain(state, M.INVALID_GROUP_NAME)
     r = request.ik_request
     group = group_name(config, state.robot)
@@ -137,7 +150,8 @@ def ik_problem(state, config, latest, request):
     seed, ignored = robot_state_q(state, r.robot_state, latest, 'ik_request.robot_state')
     robot = _bounded(state.robot, r.constraints)
     T = services.ik_target(state, pose, seed, 'pose_stamped_vector[0]' if poses else
-                           'pose_stamped')
+                           'pose_stamped', _without(r.robot_state.joint_state, ignored),
+                           latest_values)
     timeout = services.ik_timeout(config, r.timeout, 'ik_request.timeout')
     return IKProblem(robot, T, seed, timeout, config.default_position_tolerance,
                      config.default_orientation_tolerance, False,
@@ -158,7 +172,8 @@ def compute_fk(state, latest, request, response, stamp, latest_values=None):
     services.require_chain(state, Codes.INVALID_LINK_NAME)
     q, ignored = robot_state_q(state, request.robot_state, latest)
     js = request.robot_state.joint_state
-    values = services.tree_values(state, js, q, latest_values, 'robot_state.joint_state')
+    values = services.tree_values(state, _without(js, ignored), q, latest_values,
+                                  'robot_state.joint_state')
     for name, p in services.fk_poses(state, q, request.header.frame_id,
                                      list(request.fk_link_names), stamp, values):
         response.pose_stamped.append(p)

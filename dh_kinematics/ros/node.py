@@ -258,7 +258,8 @@ class DhKinematicsNode(Node):
     async def _on_solve_ik(self, request, response):
         state = self._state
         try:
-            p = services.ik_problem(state, self.config, self.streamer.latest_q(state), request)
+            p = services.ik_problem(state, self.config, self.streamer.latest_q(state), request,
+                                    self.streamer.latest_values(state))
             return services.solve_ik_response(response, state.robot, await self._solve(p),
                                               request.all_solutions)
         except Exception as exc:  # noqa: B902 -- the node must keep serving
@@ -278,7 +279,8 @@ class DhKinematicsNode(Node):
         state = self._state
         try:
             p, ignored = moveit_services.ik_problem(state, self.config,
-                                                    self.streamer.latest_q(state), request)
+                                                    self.streamer.latest_q(state), request,
+                                                    self.streamer.latest_values(state))
             self._ignored(ignored)
             if request.ik_request.avoid_collisions:
                 self._warn_once('avoid_collisions', 'GetPositionIK avoid_collisions: this node '

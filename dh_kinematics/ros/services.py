@@ -290,8 +290,12 @@ def ik_seed(state, js, latest):
         return state.robot.q_middle          # nothing received yet
 
 
-def ik_target(state, pose_stamped, seed, field='target'):
-    """T_0_target of a PoseStamped in any known frame; RequestError names a bad field."""
+def ik_target(state, pose_stamped, seed, field='target', js=None, latest_values=None):
+    """T_0_target of a PoseStamped in any known frame; RequestError names a bad field.
+
+    A URDF tree's link off the chain takes its joints from the JointState ``js`` of the
+    request, else from ``latest_values`` (:func:`tree_values`).
+    """
     try:
         T_f_target = matrix_from_pose(pose_stamped.pose, f'{field}.pose')
     except ValueError as exc:
@@ -299,12 +303,11 @@ def ik_target(state, pose_stamped, seed, field='target'):
     frame = pose_stamped.header.frame_id or state.layout.base
     idx = frame_index(state, frame, Codes.FRAME_TRANSFORM_FAILURE)
     # a frame that moves (frame i of the arm) is taken at the seed, as MoveIt does; a URDF
-    # tree's link off the chain at the latest joint state
+    # tree's link off the chain at the request's or the latest joint state
     tree_links = None
     if isinstance(idx, tuple):
-        values = state.merger.q.copy()
-        values[:len(seed)] = seed
-        tree_links = TreeLinks(state, values)
+        tree_links = TreeLinks(state, tree_values(state, js if js is not None else JointState(),
+                                                  seed, latest_values))
     return frame_in_base(state, forward_kinematics(state.robot, seed), idx, tree_links) @ \
         T_f_target
 
@@ -318,12 +321,15 @@ def check_end_link(state, name, field='ik_link_name'):
                            'can be solved for')
 
 
-def ik_problem(state, config, latest, request):
-    """Check a SolveIK request; return its :class:`IKProblem` or raise RequestError."""
+def ik_problem(state, config, latest, request, latest_values=None):
+    """Check a SolveIK request; return its :class:`IKProblem` or raise RequestError.
+
+    ``latest_values``: every merged value, for a target in a URDF tree's link off the chain.
+    """
     require_chain(state)
     check_end_link(state, request.ik_link_name)
     seed = ik_seed(state, request.seed, latest)
-    T_0_target = ik_target(state, request.target, seed)
+    T_0_target = ik_target(state, request.target, seed, 'target', request.seed, latest_values)
     timeout = ik_timeout(config, request.timeout)
     tol_p, tol_o = ik_tolerances(config, request.position_tolerance,
                                  request.orientation_tolerance)
