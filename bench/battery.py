@@ -1,0 +1,231 @@
+"""A before/after battery: every closed form's single and batch IK, FK, the stream, the tables.
+
+Run it for two builds and compare, to show that a refactor changed no result bit::
+
+    git worktree add /tmp/base main && (cd /tmp/base && python setup.py build_ext --inplace)
+    PYTHONPATH=/tmp/base python bench/battery.py --save /tmp/before.npz
+    python bench/battery.py --save /tmp/after.npz
+    python bench/battery.py --compare /tmp/before.npz /tmp/after.npz
+
+The package is the one first on ``sys.path``; the arms are the shipped robots, the arms of
+that tree's ``test/test_ik_geometric.py`` (one or more per family), example-robot-data's URDF
+chains and trees. Targets per arm: FK of random configurations, singular (q_5 = 0, a
+straight elbow) and near-singular (1e-7 off) ones, unreachable (the target's position moved
+past the reach) and over-limit ones (an arm copy with halved limits). Only public entry
+points are called, so the battery itself is the same for both builds. Saved: every array and
+status, bit for bit (compared as bytes, NaN included).
+"""
+
+import argparse
+import dataclasses
+import glob
+import importlib.util
+import os
+import sys
+
+import numpy as np
+
+
+def _arms():
+    """Return [(label, robot)]: shipped configs, the families' test arms, URDF chains."""
+    import dh_kinematics
+    from dh_kinematics.robot_yaml import load_robot
+    root = os.path.dirname(os.path.dirname(os.path.abspath(dh_kinematics.__file__)))
+    out = [(os.path.basename(p), load_robot(p))
+           for p in sorted(glob.glob(os.path.join(root, 'config', '*.yaml')))
+           if not p.endswith('params.yaml')]
+    spec = importlib.util.spec_from_file_location(
+        'battery_arms', os.path.join(root, 'test', 'test_ik_geometric.py'))
+    mod = importlib.util.module_from_spec(spec)
+    sys.path.insert(0, os.path.join(root, 'test'))
+    spec.loader.exec_module(mod)
+    makers = {m.__name__: m for m, _ in mod.ARMS}
+    for name in ('kr5_modified', 'ur3_modified', 'base_wrist_4_5', 'base_wrist_5_6',
+                 'shoulder_arm', 'kr5_skewed', 'stanford_rtb', 'cobra600'):
+        makers.setdefault(name, getattr(mod, name))
+    out += [(name, make()) for name, make in sorted(makers.items())]
+    return out
+
+
+def _halved(robot):
+    """Return a copy of robot with each joint's limits halved about their middle."""
+    joints = []
+    for j in robot.joints:
+        mid, half = 0.5 * (j.lower + j.upper), 0.25 * (j.upper - j.lower)
+        joints.append(dataclasses.replace(j, lower=mid - half, upper=mid + half))
+    return dataclasses.replace(robot, name=robot.name + '_halved', joints=tuple(joints))
+
+
+def _configurations(robot, rng):
+    """Return (N, n) joint vectors: random, singular and near-singular ones."""
+    lo, hi = np.maximum(robot.lower, -3.0), np.minimum(robot.upper, 3.0)
+    Q = [rng.uniform(lo, hi) for _ in range(24)]
+    for eps in (0.0, 1e-12, 1e-7, 1e-4):
+        for k in range(robot.n):
+            q = rng.uniform(lo, hi)
+            q[k] = eps                         # q_5 = 0 is the wrist's, q_3 the elbow's
+            Q.append(q)
+    Q.append(np.zeros(robot.n))
+    return np.clip(np.array(Q), robot.lower, robot.upper)
+
+
+def _targets(robot, Q):
+    from dh_kinematics.kinematics import end_pose
+    T = end_pose(robot, Q)
+    far = T[:4].copy()
+    far[:, :3, 3] *= 10.0 * max(1.0, robot.reach) / np.maximum(
+        np.linalg.norm(far[:, :3, 3], axis=1, keepdims=True), 1e-3)
+    return np.concatenate([T, far])
+
+
+def _single(out, label, robot, T, Q):
+    from dh_kinematics.ik import solve_closed_form, solve_ik, Prefer
+    from dh_kinematics.ik.result import IKStatus  # noqa: F401  (the status names)
+    numeric = solve_closed_form(robot, T[0]) is None and robot.n > 2
+    for k in range(len(T)):
+        seed = Q[min(k, len(Q) - 1)] + 0.05
+        for prefer in Prefer:
+            if numeric and (prefer is not Prefer.CLOSEST_TO_SEED or k % 6):
+                continue
+            res = solve_ik(robot, T[k], seed=seed, timeout=5.0, prefer=prefer,
+                           rng=np.random.default_rng(k))
+            if res.solver.startswith('numeric') and (prefer is not Prefer.CLOSEST_TO_SEED or
+                                                     not res.success):
+                continue                   # a search bounded by its deadline: not repeatable
+            key = f'{label}/single/{k}/{prefer.name}'
+            out[key + '/q'] = np.asarray(res.q)
+            out[key + '/status'] = np.array(str(res.status))
+            out[key + '/errors'] = np.array([res.position_error, res.orientation_error])
+            out[key + '/solver'] = np.array(res.solver)
+            sols = getattr(res, 'solution_array', None)
+            if sols is not None and len(sols):
+                out[key + '/solutions'] = np.asarray(sols)
+                out[key + '/within'] = np.asarray(res.within_limits)
+
+
+def _batch(out, label, robot, T, Q):
+    from dh_kinematics.ik import solve_ik_batch
+    for path in (False, True):
+        r = solve_ik_batch(robot, T, seeds=Q[0] + 0.05 if path else
+                           np.concatenate([Q, Q[:4]]) + 0.05, path=path, restarts=3)
+        key = f'{label}/batch/{path}'
+        out[key + '/q'] = r.q
+        out[key + '/success'] = r.success
+        out[key + '/errors'] = np.stack([r.position_error, r.orientation_error])
+
+
+def _fk(out, label, robot, Q):
+    from dh_kinematics.kinematics import forward_kinematics, jacobian
+    out[f'{label}/fk'] = forward_kinematics(robot, Q)
+    out[f'{label}/jacobian'] = jacobian(robot, Q)
+    out[f'{label}/pack'] = robot.kernel_pack
+    from dh_kinematics.outputs import output_layout, output_values_batch
+    tf, poses = output_values_batch(output_layout(robot, prefix='p/'), Q)
+    out[f'{label}/stream/tf'], out[f'{label}/stream/poses'] = tf, poses
+
+
+def _tables(out, label, robot):
+    from dh_kinematics.ik import structure
+    out[f'{label}/structure'] = np.array(str(structure(robot)))
+    try:
+        from dh_kinematics.ik.route import plan_of
+        plan = plan_of(robot)
+        pack = None if plan is None else plan.pack
+    except ImportError:
+        from dh_kinematics.ik.analytic import closed_form_pack
+        pack = closed_form_pack(robot) if structure(robot) else None
+    if pack is not None:
+        out[f'{label}/closed_form_pack'] = pack
+
+
+def _free_joint(out, label, robot, T, Q):
+    from dh_kinematics.ik import solve_ik
+    for k in range(0, len(T), 5):
+        for v in (None, 0.3, -1.1):
+            try:
+                res = solve_ik(robot, T[k], seed=Q[min(k, len(Q) - 1)] + 0.05, free_value=v,
+                               timeout=5.0, rng=np.random.default_rng(k))
+            except ValueError as exc:
+                out[f'{label}/free/{k}/{v}/error'] = np.array(str(exc))
+                continue
+            out[f'{label}/free/{k}/{v}/q'] = np.asarray(res.q)
+            out[f'{label}/free/{k}/{v}/status'] = np.array(str(res.status))
+
+
+def _urdfs(out):
+    """Example-robot-data's URDFs: the imported chains' tables and the trees' stream values."""
+    from importlib.metadata import distribution
+    from dh_kinematics.description import description_from_urdf
+    from dh_kinematics.outputs import output_layout, output_values_batch
+    root = str(distribution('example-robot-data').locate_file(
+        'cmeel.prefix/share/example-robot-data/robots'))
+    rng = np.random.default_rng(7)
+    for path in sorted(glob.glob(os.path.join(root, '*', 'urdf', '*.urdf')))[:40]:
+        label = 'urdf/' + os.path.basename(path)
+        try:
+            with open(path) as f:
+                d = description_from_urdf(f.read(), source=path)
+        except Exception as exc:                      # noqa: BLE001  (recorded as it is)
+            out[label + '/error'] = np.array(type(exc).__name__)
+            continue
+        if d.robot is not None:
+            out[label + '/pack'] = d.robot.kernel_pack
+        layout = output_layout(d.robot, urdf=d.frames, tree=d.tree)
+        v = layout.n_values
+        if v:
+            Q = rng.uniform(np.maximum(d.tree.lower, -3.0), np.minimum(d.tree.upper, 3.0),
+                            (8, v))
+            tf, poses = output_values_batch(layout, Q)
+            out[label + '/tf'] = tf
+            out[label + '/poses'] = poses
+
+
+def run():
+    """Return the battery's results: {key: array}."""
+    rng = np.random.default_rng(2026)
+    out = {}
+    arms = _arms()
+    for label, robot in arms + [(label + '_halved', _halved(r)) for label, r in arms]:
+        Q = _configurations(robot, rng)
+        T = _targets(robot, Q)
+        _fk(out, label, robot, Q)
+        _tables(out, label, robot)
+        _single(out, label, robot, T, Q)
+        _batch(out, label, robot, T, Q)
+        if robot.n == 7:
+            _free_joint(out, label, robot, T, Q)
+    _urdfs(out)
+    return out
+
+
+def compare(a, b):
+    """Print the keys whose arrays differ (as bytes) or that only one file has; return count."""
+    A, B = np.load(a), np.load(b)
+    bad = 0
+    for key in sorted(set(A.files) | set(B.files)):
+        if key not in A.files or key not in B.files:
+            print(f'only in {"after" if key in B.files else "before"}: {key}')
+            bad += 1
+            continue
+        x, y = A[key], B[key]
+        if x.dtype != y.dtype or x.shape != y.shape or x.tobytes() != y.tobytes():
+            print(f'differs: {key}')
+            bad += 1
+    print(f'{len(set(A.files) | set(B.files))} arrays, {bad} differ')
+    return bad
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--save', help='write the results to this .npz')
+    ap.add_argument('--compare', nargs=2, metavar=('BEFORE', 'AFTER'))
+    args = ap.parse_args(argv)
+    if args.compare:
+        sys.exit(1 if compare(*args.compare) else 0)
+    out = run()
+    np.savez(args.save, **out)
+    print(f'{len(out)} arrays written to {args.save}')
+
+
+if __name__ == '__main__':
+    main()
