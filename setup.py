@@ -20,8 +20,8 @@ NATIVE = os.path.join(ROOT, 'native')
 # note on their calling convention does not apply.
 native = Extension(
     package_name + '._native',
-    sources=[os.path.join(NATIVE, 'module.cpp')],
-    depends=sorted(glob(os.path.join(NATIVE, '*.hpp'))),
+    sources=sorted(glob(os.path.join(NATIVE, 'bind', '*.cpp'))),
+    depends=sorted(glob(os.path.join(NATIVE, '**', '*.hpp'), recursive=True)),
     include_dirs=[NATIVE, numpy.get_include()],
     language='c++',
     extra_compile_args=['-std=c++17', '-O3', '-ffp-contract=off', '-fno-math-errno',

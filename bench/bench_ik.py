@@ -25,7 +25,7 @@ from bench_fk import ikpy_chain, pinocchio_model, rtb_robot  # noqa: E402, I100
 from dh_kinematics import kinematics as kin  # noqa: E402, I201
 from dh_kinematics._native import wrap_into_limits  # noqa: E402
 from dh_kinematics.ik import solve_ik, solve_ik_batch, solve_ik_numeric, structure  # noqa: E402, E501
-from dh_kinematics.ik.analytic import free_joint_structure  # noqa: E402
+from dh_kinematics.ik.route import free_joint_structure  # noqa: E402
 from dh_kinematics.robot_yaml import load_robot  # noqa: E402
 from dh_kinematics.transforms import rotation_vector_from_matrix  # noqa: E402
 
@@ -116,7 +116,7 @@ def axes_and_points(robot):
     The subproblem solvers' form (ik-geo, EAIK's HPRobot): h_i and the offsets between
     consecutive points, M the end frame at q = 0.
     """
-    from dh_kinematics.ik.analytic import axes_at_zero
+    from dh_kinematics.ik.families import axes_at_zero
     ax = axes_at_zero(robot)
     M = kin.end_pose(robot, np.zeros(robot.n))
     return ax, [np.zeros(3)] + list(ax.r) + [M[:3, 3]], M
@@ -133,7 +133,7 @@ def ikgeo_robot(robot):
         from ik_geo import Robot as IkGeo
     except ImportError:
         return None
-    from dh_kinematics.ik.analytic import _meet
+    from dh_kinematics.ik.families import _meet
     fam = _IKGEO_FAMILY.get(structure(robot) or '')
     if fam is None or robot.is_prismatic.any():
         return None

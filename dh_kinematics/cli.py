@@ -144,7 +144,7 @@ def cmd_check(args):
     print(f'frames: {" -> ".join(robot.frame_names)}')
     print(dh_table(robot))
     from .ik import structure
-    from .ik.analytic import closed_form_table, explain, free_joint_structure
+    from .ik.route import closed_form_table, explain, free_joint_structure
     kind, free = structure(robot), free_joint_structure(robot)
     if kind:
         canon, via = closed_form_table(robot), ''

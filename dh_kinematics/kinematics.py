@@ -10,7 +10,7 @@ from typing import Optional, Sequence, Union
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import _native as _kernels
+from .kernels import chain as _chain
 from .robot import Robot
 from .transforms.homogeneous import invert_transform
 
@@ -36,7 +36,7 @@ def _checked(robot, q, kernel, *extra):
     precise ValueError (the joint's name, or the expected shape).
     """
     q = _as_q(robot, q)
-    bad = _kernels.first_bad(q)
+    bad = _chain.first_bad(q)
     if bad >= 0:
         _raise_bad(robot, q, bad)
     return kernel(q, robot.kernel_pack, *extra)
@@ -72,10 +72,10 @@ def link_transforms(robot: Robot, q: ArrayLike) -> np.ndarray:
     """
     q = _as_q(robot, q)
     q2 = np.ascontiguousarray(q.reshape(-1, robot.n))
-    bad = _kernels.first_bad(q2)
+    bad = _chain.first_bad(q2)
     if bad >= 0:
         _raise_bad(robot, q2, bad)
-    A = _kernels.link_transforms(q2, robot.params, robot.modified)
+    A = _chain.link_transforms(q2, robot.params, robot.modified)
     return A.reshape(q.shape[:-1] + A.shape[1:])
 
 
@@ -117,9 +117,9 @@ def forward_kinematics(robot: Robot, q: ArrayLike, world: bool = False) -> np.nd
 
     """
     try:
-        T = _kernels.forward_kinematics(q, robot.kernel_pack)   # ~0.1 us of Python around it
+        T = _chain.forward_kinematics(q, robot.kernel_pack)   # ~0.1 us of Python around it
     except (TypeError, ValueError):
-        T = _checked(robot, q, _kernels.forward_kinematics)
+        T = _checked(robot, q, _chain.forward_kinematics)
     if world and robot.T_world_base is not None:
         T = robot.T_world_base @ T
     return T
@@ -176,9 +176,9 @@ def jacobian(robot: Robot, q: ArrayLike, frame: str = 'base') -> np.ndarray:
     if frame not in ('base', 'tool'):
         raise ValueError(f"frame: expected 'base' or 'tool', got {frame!r}")
     try:
-        return _kernels.jacobian(q, robot.kernel_pack, frame == 'tool')
+        return _chain.jacobian(q, robot.kernel_pack, frame == 'tool')
     except (TypeError, ValueError):
-        return _checked(robot, q, _kernels.jacobian, frame == 'tool')
+        return _checked(robot, q, _chain.jacobian, frame == 'tool')
 
 
 def _task_jacobian(robot, q, rows):

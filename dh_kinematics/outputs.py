@@ -22,7 +22,7 @@ from typing import Optional, Tuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import _native as _kernels
+from .kernels import stream as _stream
 from .kinematics import fixed_link_factors
 from .robot import Robot
 from .transforms.homogeneous import invert_transform
@@ -215,7 +215,7 @@ def output_values(layout: OutputLayout, q: ArrayLike) -> Tuple[np.ndarray, np.nd
     names, so the rows of known values are right for any value of the unknown ones).
     """
     q = np.ascontiguousarray(q, dtype=np.float64)
-    return _kernels.stream_values(q, *layout.kernel_args)
+    return _stream.stream_values(q, *layout.kernel_args)
 
 
 def output_values_batch(layout: OutputLayout, Q: ArrayLike) -> Tuple[np.ndarray, np.ndarray]:
@@ -228,7 +228,7 @@ def output_values_batch(layout: OutputLayout, Q: ArrayLike) -> Tuple[np.ndarray,
     Q = np.ascontiguousarray(Q, dtype=np.float64)
     if Q.ndim != 2:
         raise ValueError(f'Q: expected shape (N, {layout.n_values}), got {Q.shape}')
-    return _kernels.stream_values(Q, *layout.kernel_args)
+    return _stream.stream_values(Q, *layout.kernel_args)
 
 
 def home_values(layout: OutputLayout) -> np.ndarray:

@@ -10,8 +10,7 @@ from typing import Optional, Tuple
 
 import numpy as np
 
-from ._kernels import pack
-from ._native import first_bad
+from .kernels.chain import first_bad, pack
 
 REVOLUTE = 'revolute'
 PRISMATIC = 'prismatic'

@@ -13,7 +13,7 @@ import sys
 
 import numpy as np
 
-from ._native import patched
+from .kernels.stream import patched
 
 
 def _sentinel(k, j):

@@ -9,24 +9,16 @@ At q = 0 every movable joint of the chain gives an axis: a point p_k and a unit 
 * modified (Craig): z_i along the axis of joint i, x_i along the common normal of axes i and
   i + 1, o_i where it meets axis i.
 
-Degenerate cases, decided the same way every time:
-
-* parallel axes: the common normal through the previous origin (d chosen 0, as the book does);
-* intersecting axes: o at the intersection, x = z_{i-1} x z_i (a = 0);
-* coincident axes: x kept from the previous frame, o = the previous origin (a = 0, d = 0);
-* the direction of each x: the one within 90 degrees of the previous x (|theta offset| <= 90
-  deg; a may then be negative, as in the UR table's a_2);
-* the last frame (standard): z_n = z_{n-1} (alpha_n = 0) with o_n at the tip's origin as far as
-  d_n (along z_{n-1}) and a_n (along x_n, toward the tip) reach; under Craig's convention o_n
-  on axis n; the rest of the way to the tip link is ``robot.tool``;
-* frame 0 (standard): o_0 and x_0 at the foot and direction of the first common normal, so
-  d_1 = theta_1 = 0; everything from the base link to frame 0 goes into ``robot.base``;
-* prismatic joints: the axis is the line through the joint origin along its direction.
+The assignment and its degenerate cases (parallel, intersecting and coincident axes, the
+first and last frames) are :mod:`dh_kinematics.geometry`'s. Everything from the base link to
+frame 0 goes into ``robot.base``, the rest of the way from frame n to the tip link into
+``robot.tool``; a prismatic joint's axis is the line through the joint origin along its
+direction.
 
 Fixed joints inside the chain fold into the neighbouring transforms; a continuous joint gets
-the limits [-2 pi, 2 pi]. Angles within 1e-13 of 0, +-pi/2, +-pi and lengths within 1e-13 of 0
-are written exactly. The result is a :class:`~dh_kinematics.robot.Robot` whose FK equals the
-URDF's (tests: to 1e-12).
+the limits [-2 pi, 2 pi]. Angles within SNAP_TOL (1e-13) of 0, +-pi/2, +-pi and lengths within
+it of 0 are written exactly. The result is a :class:`~dh_kinematics.robot.Robot` whose FK
+equals the URDF's (tests: to 1e-12).
 """
 
 from dataclasses import dataclass
@@ -36,14 +28,16 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
+from .geometry import dh_row, modified_frames, snapped, snapped_matrix, standard_frames
 from .robot import Joint, PRISMATIC, REVOLUTE, Robot, RobotModelError
 from .transforms.euler import matrix_from_rpy
 from .transforms.homogeneous import invert_transform
 
 XACRO_NS = '{http://www.ros.org/wiki/xacro}'
-_TOL = 1e-9            # axes this close to parallel / intersecting are treated as such
-_SNAP = 1e-13          # values this close to 0, +-pi/2, +-pi (+-1 in matrices) are exact
 CONTINUOUS_LIMIT = 2 * math.pi
+#: The values a DH angle / length of an imported table is written as when within SNAP_TOL.
+_ANGLES = (0.0, math.pi / 2, -math.pi / 2, math.pi, -math.pi)
+_LENGTHS = (0.0,)
 
 
 class URDFError(RobotModelError):
@@ -224,69 +218,6 @@ def chain(links, joints, base=None, tip=None, source='<urdf>'):
     return base, tip, out
 
 
-def _snap_angle(a):
-    for v in (0.0, math.pi / 2, -math.pi / 2, math.pi, -math.pi):
-        if abs(a - v) < _SNAP:
-            return v
-    return a
-
-
-def _snap_length(x):
-    return 0.0 if abs(x) < _SNAP else x
-
-
-def _common_normal(p1, u1, p2, u2, prev_origin, prev_x):
-    """Return feet f1 (line 1), f2 (line 2) and the unit direction x of the normal, 1 -> 2."""
-    w = np.cross(u1, u2)
-    s = float(np.linalg.norm(w))
-    if s < _TOL:                              # parallel: the normal through prev_origin
-        f1 = p1 + np.dot(prev_origin - p1, u1) * u1
-        f2 = p2 + np.dot(f1 - p2, u2) * u2
-        d = f2 - f1
-        dist = float(np.linalg.norm(d))
-        if dist < _TOL:                       # coincident: keep the previous x
-            x = prev_x - np.dot(prev_x, u1) * u1
-            return f1, f2, x / np.linalg.norm(x)
-        return f1, f2, d / dist
-    # closest points of two skew lines
-    r = p1 - p2
-    a, b, c = np.dot(u1, u1), np.dot(u1, u2), np.dot(u2, u2)
-    d, e = np.dot(u1, r), np.dot(u2, r)
-    den = a * c - b * b
-    t1, t2 = (b * e - c * d) / den, (a * e - b * d) / den
-    f1, f2 = p1 + t1 * u1, p2 + t2 * u2
-    gap = f2 - f1
-    if float(np.linalg.norm(gap)) < _TOL:     # intersecting: x = z1 x z2
-        # f1 and f2 stay each on its own line: a tiny real gap is kept in a, not lost
-        return f1, f2, w / s
-    return f1, f2, gap / np.linalg.norm(gap)
-
-
-def _frame(o, z, x):
-    T = np.eye(4)
-    y = np.cross(z, x)
-    T[:3, 0], T[:3, 1], T[:3, 2], T[:3, 3] = x, y, z, o
-    return T
-
-
-def _signed_angle(u, v, about):
-    """Return the angle from u to v about the unit axis ``about`` (both normal to it)."""
-    return math.atan2(float(np.dot(np.cross(u, v), about)), float(np.dot(u, v)))
-
-
-def _params(F_prev, F, modified):
-    """Return (a, alpha, d, theta) of the row from frame F_prev to F.
-
-    Standard (eq. 3.10): a and alpha along / about the new x_i, d along z_{i-1}. Modified
-    (Craig): a_{i-1} and alpha_{i-1} along / about the old x_{i-1}, d_i along the new z_i.
-    """
-    xp, zp, op = F_prev[:3, 0], F_prev[:3, 2], F_prev[:3, 3]
-    x, z, o = F[:3, 0], F[:3, 2], F[:3, 3]
-    x_a, z_d = (xp, z) if modified else (x, zp)
-    return (float(np.dot(o - op, x_a)), _signed_angle(zp, z, x_a), float(np.dot(o - op, z_d)),
-            _signed_angle(xp, x, z_d))
-
-
 def robot_from_urdf(text, base=None, tip=None, convention='standard', source='<urdf>',
                     name=None) -> Robot:
     """Return the DH model of the chain from link ``base`` to link ``tip`` of URDF text.
@@ -339,8 +270,8 @@ def import_chain(robot_name, links, joints, base=None, tip=None, convention='sta
     n = len(movable)
     modified = convention == 'modified'
     # Craig's frame 0 coincides with frame 1 at q = 0
-    F = _modified_frames(axes) if modified else _standard_frames(axes, T_tip)
-    rows = [_params(F[i], F[i + 1], modified) for i in range(n)]
+    F = modified_frames(axes) if modified else standard_frames(axes, T_tip)
+    rows = [dh_row(F[i], F[i + 1], modified) for i in range(n)]
     frame0, names = f'{base}_dh', [f'{j.child}_dh' for j in movable]
     for nm in [frame0] + names:
         if nm in links:
@@ -350,92 +281,16 @@ def import_chain(robot_name, links, joints, base=None, tip=None, convention='sta
         prismatic = j.type == 'prismatic'
         lo, hi = (j.lower, j.upper) if j.type != 'continuous' else (-CONTINUOUS_LIMIT,
                                                                     CONTINUOUS_LIMIT)
-        out.append(Joint(j.name, PRISMATIC if prismatic else REVOLUTE, _snap_length(a),
-                         _snap_angle(alpha), _snap_length(d), _snap_angle(theta), lo, hi, nm,
+        out.append(Joint(j.name, PRISMATIC if prismatic else REVOLUTE, snapped(a, _LENGTHS),
+                         snapped(alpha, _ANGLES), snapped(d, _LENGTHS),
+                         snapped(theta, _ANGLES), lo, hi, nm,
                          j.velocity))
-    T_base_0 = _snapped(F[0])
-    T_n_tip = _snapped(invert_transform(F[n], check=False) @ T_tip)
+    T_base_0 = snapped_matrix(F[0])
+    T_n_tip = snapped_matrix(invert_transform(F[n], check=False) @ T_tip)
     robot = Robot(name or robot_name, convention, tuple(out), base_frame=frame0,
                   world_frame=base, T_world_base=T_base_0, T_n_tool=T_n_tip, tool_frame=tip,
                   source=source, description=f'from {source}: chain {base} -> {tip}')
     return robot, _urdf_frames(joints, path, base, robot)
-
-
-def _snapped(T):
-    T = T.copy()
-    T[np.abs(T) < _SNAP] = 0.0
-    for v in (1.0, -1.0):
-        T[np.abs(T - v) < _SNAP] = v
-    return T
-
-
-def _standard_frames(axes, T_tip):
-    """Return frames 0 .. n (4 x 4, in the base link) of Spong's assignment at q = 0."""
-    n = len(axes)
-    p0, u0 = axes[0]
-    F = [None] * (n + 1)
-    if n == 1:
-        ref = T_tip[:3, 3]
-        x = ref - p0 - np.dot(ref - p0, u0) * u0
-        x = x / np.linalg.norm(x) if np.linalg.norm(x) > _TOL else _any_normal(u0)
-        F[0] = _frame(p0, u0, x)
-    else:
-        p1, u1 = axes[1]
-        f1, _, x = _common_normal(p0, u0, p1, u1, p0, _any_normal(u0))
-        F[0] = _frame(f1, u0, x)                  # d_1 = theta_1 = 0
-    for i in range(1, n):
-        (pa, ua), (pb, ub) = axes[i - 1], axes[i]
-        o_prev, x_prev = F[i - 1][:3, 3], F[i - 1][:3, 0]
-        _, f2, x = _common_normal(pa, ua, pb, ub, o_prev, x_prev)
-        F[i] = _frame(f2, ub, _toward(x, x_prev))
-    # frame n: z_n = z_{n-1} (alpha_n = 0), its origin at the tip's origin where d_n and a_n
-    # can put it (the tip in the plane of x_n and z_{n-1}): the UR table's d_6, a planar arm's
-    # last a_n
-    z, o_prev, x_prev = F[n - 1][:3, 2], F[n - 1][:3, 3], F[n - 1][:3, 0]
-    r = T_tip[:3, 3] - o_prev
-    d = float(np.dot(r, z))
-    radial = r - d * z
-    x = radial / np.linalg.norm(radial) if np.linalg.norm(radial) > _TOL else x_prev
-    F[n] = _frame(o_prev + d * z + float(np.dot(radial, x)) * x, z, x)
-    return F
-
-
-def _modified_frames(axes):
-    """Return frames 0 .. n of Craig's assignment at q = 0 (frame 0 = frame 1)."""
-    n = len(axes)
-    F = [None] * (n + 1)
-    prev_o, prev_x = axes[0][0], _any_normal(axes[0][1])
-    for i in range(n):
-        p, u = axes[i]
-        if i + 1 < n:
-            f1, _, x = _common_normal(p, u, axes[i + 1][0], axes[i + 1][1], prev_o, prev_x)
-        else:                                     # last axis: the previous x, through it
-            f1 = p + np.dot(prev_o - p, u) * u
-            x = prev_x - np.dot(prev_x, u) * u
-            x = x / np.linalg.norm(x) if np.linalg.norm(x) > _TOL else _any_normal(u)
-        x = _toward(x, prev_x) if i else x
-        F[i + 1] = _frame(f1, u, x)
-        prev_o, prev_x = f1, x
-    F[0] = F[1].copy()
-    return F
-
-
-def _toward(x, x_prev):
-    """Return x or -x, whichever is within 90 degrees of x_prev (|theta offset| <= 90 deg).
-
-    The common normal's line is fixed by the axes; its direction is free (a negative a is a
-    valid DH length), and this choice gives the tables people write (UR: a_2 < 0).
-    """
-    return -x if float(np.dot(x, x_prev)) < -1e-12 else x
-
-
-def _any_normal(u):
-    """Return a unit vector perpendicular to u: the base x axis made perpendicular, else y."""
-    for e in (np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])):
-        v = e - np.dot(e, u) * u
-        if np.linalg.norm(v) > 0.1:
-            return v / np.linalg.norm(v)
-    raise AssertionError('unreachable')
 
 
 @dataclass(frozen=True)
@@ -470,12 +325,12 @@ def _urdf_frames(joints, path, base, robot):
         T = T @ j.T_parent_joint
         T_link[j.child] = T
         if j.type == 'fixed':
-            static.append((j.parent, j.child, _snapped(j.T_parent_joint)))
+            static.append((j.parent, j.child, snapped_matrix(j.T_parent_joint)))
             continue
         # P_j^-1 (parent link -> DH frame j-1) and C_j (DH frame j -> child link)
         L = invert_transform(T_parent, check=False) @ T_dh[k]
         R = invert_transform(T_dh[k + 1], check=False) @ T
-        moving.append((j.parent, j.child, k, _snapped(L), _snapped(R)))
+        moving.append((j.parent, j.child, k, snapped_matrix(L), snapped_matrix(R)))
         k += 1
     attached, added = set(T_link), True
     while added:                                    # links fixed to the chain, transitively
@@ -483,6 +338,6 @@ def _urdf_frames(joints, path, base, robot):
         for j in joints:
             if j.type == 'fixed' and j.parent in attached and j.child not in attached:
                 attached.add(j.child)
-                static.append((j.parent, j.child, _snapped(j.T_parent_joint)))
+                static.append((j.parent, j.child, snapped_matrix(j.T_parent_joint)))
                 added = True
     return URDFFrames(tuple(moving), tuple(static))

@@ -1,7 +1,8 @@
 // Closed-form IK: every solution of a pose, shifted into the limits and checked with FK.
 //
-// The derivations are in dh_kinematics.ik.analytic, which recognises the structures and calls
-// these. Candidates are joint values q (not DH angles): q_i = theta_i - theta offset_i for a
+// The derivations are in docs/closed_forms.md; dh_kinematics.ik.families recognises the
+// structures and dh_kinematics.ik.route chooses a robot's plan, whose code selects the kernel
+// here. Candidates are joint values q (not DH angles): q_i = theta_i - theta offset_i for a
 // revolute joint and q_i = d_i - d offset_i for a prismatic one. Th is a (MAX_SOLUTIONS, n)
 // row-major table of DH angles (or d_3 for a prismatic joint 3).
 #pragma once
@@ -10,28 +11,45 @@
 
 namespace dhk {
 
-// Family codes of candidates / solutions (dh_kinematics.ik.analytic.FAMILIES has their names
-// and recognizers); NEEDS_JOINTS is the number of joints each kernel reads.
-// Codes from WRIST_2_3_PARALLEL on are the geometric families of ik_geometric.hpp.
+// The closed forms, one row each: the name dh_kinematics.ik.families gives its recognizer,
+// the code the plan carries, the joints the kernel reads. Codes from WRIST_2_3_PARALLEL on are
+// the geometric families of ik_geometric.hpp. The extension exports the table as FAMILIES.
 enum Family : long { PLANAR_2R = 1, PLANAR_3R = 2, UR = 3, SPHERICAL_WRIST = 4,
                      RRP_SPHERICAL_WRIST = 5, WRIST_2_3_PARALLEL = 6,
                      WRIST_1_2_INTERSECTING = 7, THREE_PARALLEL = 8, SCARA = 9,
                      CYLINDRICAL = 10, CARTESIAN = 11, BASE_WRIST_4_5_PARALLEL = 12,
                      BASE_WRIST_5_6_INTERSECTING = 13, WRIST_GENERAL = 14 };
-constexpr long FAMILY_CODES[] = {PLANAR_2R, PLANAR_3R, UR, SPHERICAL_WRIST, RRP_SPHERICAL_WRIST,
-                                 WRIST_2_3_PARALLEL, WRIST_1_2_INTERSECTING, THREE_PARALLEL,
-                                 SCARA, CYLINDRICAL, CARTESIAN, BASE_WRIST_4_5_PARALLEL,
-                                 BASE_WRIST_5_6_INTERSECTING, WRIST_GENERAL};
+struct FamilyRow {
+  const char* name;
+  long code, joints;
+};
+constexpr FamilyRow FAMILY_TABLE[] = {
+    {"planar_2r", PLANAR_2R, 2},
+    {"planar_3r", PLANAR_3R, 3},
+    {"ur", UR, 6},
+    {"spherical_wrist", SPHERICAL_WRIST, 6},
+    {"rrp_spherical_wrist", RRP_SPHERICAL_WRIST, 6},
+    {"wrist_2_3_parallel", WRIST_2_3_PARALLEL, 6},
+    {"wrist_1_2_intersecting", WRIST_1_2_INTERSECTING, 6},
+    {"three_parallel", THREE_PARALLEL, 6},
+    {"scara", SCARA, 4},
+    {"cylindrical", CYLINDRICAL, 3},
+    {"cartesian", CARTESIAN, 3},
+    {"base_wrist_4_5_parallel", BASE_WRIST_4_5_PARALLEL, 6},
+    {"base_wrist_5_6_intersecting", BASE_WRIST_5_6_INTERSECTING, 6},
+    {"wrist_general", WRIST_GENERAL, 6},
+};
+constexpr long FAMILY_COUNT = sizeof(FAMILY_TABLE) / sizeof(FAMILY_TABLE[0]);
+constexpr bool codes_are_rows() {   // row k - 1 has code k: family_joints indexes by code
+  for (long i = 0; i < FAMILY_COUNT; ++i)
+    if (FAMILY_TABLE[i].code != i + 1) return false;
+  return true;
+}
+static_assert(codes_are_rows(), "FAMILY_TABLE: the codes are 1..FAMILY_COUNT in order");
+
+// The joints family `kind` solves, or -1 for an unknown code.
 inline long family_joints(long kind) {
-  switch (kind) {
-    case PLANAR_2R: case CYLINDRICAL: case CARTESIAN: return kind == PLANAR_2R ? 2 : 3;
-    case PLANAR_3R: return 3;
-    case SCARA: return 4;
-    case UR: case SPHERICAL_WRIST: case RRP_SPHERICAL_WRIST: case WRIST_2_3_PARALLEL:
-    case WRIST_1_2_INTERSECTING: case THREE_PARALLEL: case BASE_WRIST_4_5_PARALLEL:
-    case BASE_WRIST_5_6_INTERSECTING: case WRIST_GENERAL: return 6;
-    default: return -1;
-  }
+  return kind >= 1 && kind <= FAMILY_COUNT ? FAMILY_TABLE[kind - 1].joints : -1;
 }
 constexpr double EPS = 1e-9;
 

@@ -3,7 +3,7 @@
 //
 // Independent of how the table is written (standard or modified DH, signs of alpha, theta
 // and d offsets, base and tool transforms): only where the axes are matters. The families
-// (which axes intersect or are parallel) are recognised in dh_kinematics.ik.analytic; a
+// (which axes intersect or are parallel) are recognised in dh_kinematics.ik.families; a
 // kernel here assumes its family's structure and returns raw candidates, which
 // ik_analytic.hpp's solutions() checks with FK like every closed form.
 #pragma once

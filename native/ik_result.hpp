@@ -1,5 +1,5 @@
 // The base type of dh_kinematics.ik.IKResult: nine attributes in a C struct, so that the
-// closed form's one call (solve in module.cpp) returns a finished result without running
+// closed form's one call (solve in bind/bind_ik.cpp) returns a finished result without running
 // Python code (a Python __init__ costs about as much as a closed-form solve's checks).
 // dh_kinematics.ik.result subclasses it (properties, repr, pickling) and registers the
 // subclass and the two statuses solve() uses with set_ik_result.

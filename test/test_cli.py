@@ -52,7 +52,7 @@ def test_check_says_when_the_closed_form_reads_the_rebuilt_table(capsys, tmp_pat
     assert 'analytic IK: spherical_wrist (closed form, all solutions)' in out
     # 5e-12 rad off the family (a URDF's rounding): the rebuilt table rounded, and by how much
     from test_ik_canonical import _kr5_off_by
-    from dh_kinematics.ik.analytic import rounded_table
+    from dh_kinematics.ik.route import rounded_table
     near = _kr5_off_by(5e-12)
     path = tmp_path / 'near.yaml'
     path.write_text(robot_to_yaml_string(near))

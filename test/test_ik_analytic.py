@@ -37,7 +37,8 @@ def test_structure_comes_from_the_table_not_the_name():
     twisted = Robot('x', 'standard', (j[0], j[1], j[2], Joint(
         j[3].name, 'revolute', 0.0, -np.pi / 2, j[3].d, 0.0, -6, 6, j[3].frame)) + j[4:])
     assert structure(twisted) == 'ur'
-    from dh_kinematics.ik.analytic import family, rebuilt_table
+    from dh_kinematics.ik.families import family
+    from dh_kinematics.ik.route import rebuilt_table
     assert family('three_parallel').recognize(twisted)
     assert family('ur').recognize(rebuilt_table(twisted).robot)
     tilted = Robot('x', 'standard', (j[0], Joint(
@@ -168,10 +169,10 @@ def test_closed_forms_at_singular_configurations(name, q, solver):
 
 
 def test_family_registry_is_consistent_and_an_unknown_code_raises():
-    from dh_kinematics.ik import _analytic_kernels as ak
-    from dh_kinematics.ik.analytic import family, FAMILIES
+    from dh_kinematics.kernels import ik as ak
+    from dh_kinematics.ik.families import family, FAMILIES
     assert len({f.name for f in FAMILIES}) == len({f.code for f in FAMILIES}) == len(FAMILIES)
-    assert sorted(f.code for f in FAMILIES) == sorted(ak.CODES)
+    assert sorted(f.code for f in FAMILIES) == sorted(code for _, code, _ in ak.FAMILIES)
     with pytest.raises(ValueError, match="unknown analytic IK family 'nope'"):
         family('nope')
     r = load_robot('ur5e')
@@ -211,7 +212,7 @@ def test_industrial_arms_with_a_shoulder_offset(signs):
 
 
 def test_explain_names_the_first_requirement_each_family_misses():
-    from dh_kinematics.ik.analytic import explain
+    from dh_kinematics.ik.route import explain
     why = dict(explain(load_robot('ur5e')))
     assert why['ur'] is None
     assert why['planar_2r'] == 'needs 2 joints (has 6)'

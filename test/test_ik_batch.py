@@ -99,7 +99,8 @@ def test_the_batch_takes_the_next_solution_where_the_closest_fails_its_check():
     same FK check, gives the same answer bit for bit, and no answer at all where none passes.
     """
     from dh_kinematics import _native
-    from dh_kinematics.ik.analytic import closed_form_pack, family
+    from dh_kinematics.ik.families import family
+    from dh_kinematics.ik.route import closed_form_pack
     r = load_robot('kuka_kr5')
     code, pack = family(structure(r)).code, closed_form_pack(r)
     rng = np.random.default_rng(21)

@@ -9,10 +9,10 @@ from test_ik_geometric import (base_wrist_4_5, base_wrist_5_6, base_wrist_slante
                                ur3_mirrored, ur3_modified)
 
 from dh_kinematics import kinematics as kin
-from dh_kinematics.ik import _analytic_kernels as _ak
 from dh_kinematics.ik import solve_ik, solve_ik_batch
-from dh_kinematics.ik.analytic import (closed_form_table, family, rebuilt_table, rounded_table,
-                                       structure)
+from dh_kinematics.ik.families import family
+from dh_kinematics.ik.route import closed_form_table, rebuilt_table, rounded_table, structure
+from dh_kinematics.kernels import ik as _ak
 from dh_kinematics.robot import Joint, Robot
 from dh_kinematics.robot_yaml import load_robot
 

@@ -15,10 +15,11 @@ import numpy as np
 import pytest
 
 from dh_kinematics import kinematics as kin
-from dh_kinematics.ik import _analytic_kernels as _ak
+from dh_kinematics.geometry import GEOMETRY_TOL
 from dh_kinematics.ik import solve_ik
-from dh_kinematics.ik.analytic import (_Geometric, closed_form_pack, closed_form_table, explain,
-                                       FAMILIES, family, GEOMETRY_TOL, structure)
+from dh_kinematics.ik.families import _Geometric, FAMILIES, family
+from dh_kinematics.ik.route import closed_form_pack, closed_form_table, explain, structure
+from dh_kinematics.kernels import ik as _ak
 from dh_kinematics.robot import Joint, Robot
 from dh_kinematics.robot_yaml import load_robot
 from dh_kinematics.urdf import robot_to_urdf
@@ -624,7 +625,7 @@ def test_a_7_dof_arm_with_its_free_joint_held_has_every_solution():
     configurations: the generating joints among the solutions at its q_3, all FK-checked,
     every in-limit EAIK solution (its ``fixed_axes``) among ours.
     """
-    from dh_kinematics.ik.analytic import free_joint_structure
+    from dh_kinematics.ik.route import free_joint_structure
     from dh_kinematics.robot_yaml import load_robot
     eaik = pytest.importorskip('eaik.IK_DH')
     r = load_robot('iiwa14')
@@ -679,7 +680,7 @@ def test_the_panda_has_a_closed_form_with_joint_7_held():
     family read from the end). 2,000 configurations: the generating joints among the
     solutions, every solution FK-checked; the search without a value solves them all.
     """
-    from dh_kinematics.ik.analytic import free_joint_structure
+    from dh_kinematics.ik.route import free_joint_structure
     from dh_kinematics.robot_yaml import load_robot
     r = load_robot('panda')
     assert free_joint_structure(r) == (6, 'base_wrist_5_6_intersecting')

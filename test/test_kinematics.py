@@ -242,7 +242,7 @@ def test_world_transform_and_batch_shapes():
 
 @pytest.mark.parametrize('name', ROBOTS)
 def test_kernel_pack_layout_helpers_agree_with_the_model(name):
-    from dh_kinematics import _kernels
+    from dh_kinematics.kernels import chain as _kernels
     r = load_robot(name)
     has_tool = r.T_n_tool is not None
     assert _kernels.has_tool_at(r.kernel_pack, r.n) == has_tool

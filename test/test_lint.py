@@ -1,6 +1,7 @@
 """Linters as tests, with the ROS defaults (ament_flake8 / ament_pep257 configuration)."""
 
 import os
+import re
 import subprocess
 import sys
 
@@ -26,3 +27,24 @@ def test_flake8():
 def test_pep257():
     r = _run(['pydocstyle'])
     assert r.returncode == 0, f'pydocstyle found problems:\n{r.stdout}{r.stderr}'
+
+
+@pytest.mark.linter
+def test_only_the_kernel_facades_import_the_extension():
+    """Each area of native/bind has one facade in dh_kinematics/kernels; no other imports it."""
+    facades = {os.path.join('dh_kinematics', 'kernels', f'{a}.py')
+               for a in ('transforms', 'chain', 'stream', 'ik')}
+    binds = {f[len('bind_'):-len('.cpp')] for f in os.listdir(os.path.join(ROOT, 'native', 'bind'))
+             if f.startswith('bind_')}
+    assert binds == {os.path.basename(f)[:-3] for f in facades}
+    importers = set()
+    for top, _, files in os.walk(os.path.join(ROOT, 'dh_kinematics')):
+        for f in files:
+            path = os.path.join(top, f)
+            if f.endswith('.py'):
+                with open(path) as fh:
+                    text = fh.read()
+                if re.search(r'^\s*(from\s+\S*_native\s+import|from\s+\.+\s+import\s+_native|'
+                             r'import\s+\S*_native)', text, re.M):
+                    importers.add(os.path.relpath(path, ROOT))
+    assert importers == facades

@@ -21,6 +21,8 @@ from dh_kinematics.transforms import matrix_from_axis_angle, quaternion_from_mat
 from dh_kinematics.transforms.validation import ORTHONORMALITY_TOL
 from helpers import random_q
 
+UR = {name: code for name, code, _ in _native.FAMILIES}['ur']   # the UR kernel's code
+
 #: stream_values' tree arguments for a layout without a URDF tree
 NO_TREE = (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 5)), np.zeros((0, 4, 4)))
 
@@ -98,7 +100,7 @@ def test_shapes_and_sizes_the_kernels_index_with_are_checked(ur5e):
                               np.eye(4)[None], *NO_TREE)
     with pytest.raises(ValueError, match='candidates: family code 3 solves 6 joints, the '
                                          'model has 2'):
-        _native.candidates(_native.UR, load_robot('spong_planar_elbow').kernel_pack, np.eye(4),
+        _native.candidates(UR, load_robot('spong_planar_elbow').kernel_pack, np.eye(4),
                            np.zeros(2))
     with pytest.raises(ValueError, match='matrix_from_axis_angle: k has 2 rows, theta 3'):
         _native.matrix_from_axis_angle(np.ones((2, 3)), np.ones(3))
@@ -307,7 +309,7 @@ def test_solve_refuses_what_it_does_not_check_itself_and_otherwise_equals_soluti
             'analytic:ur')
 
     def solve(T, seed, lo=ur5e.lower, hi=ur5e.upper):
-        return _native.solve(_native.UR, ur5e.kernel_pack, T, seed, lo, hi, *tail[2:])
+        return _native.solve(UR, ur5e.kernel_pack, T, seed, lo, hi, *tail[2:])
 
     bad_rotation = T.copy()
     bad_rotation[0, 0] += 1e-3
@@ -319,7 +321,7 @@ def test_solve_refuses_what_it_does_not_check_itself_and_otherwise_equals_soluti
                          (T, q.astype(np.float32)), (T.view(Sub), q), (T, q.view(Sub))]:
         assert solve(target, seed) is False
     res = solve(T, q + 0.05)
-    Qs, eps, eos, inside = _native.solutions(_native.UR, ur5e.kernel_pack, T, q + 0.05,
+    Qs, eps, eos, inside = _native.solutions(UR, ur5e.kernel_pack, T, q + 0.05,
                                              *tail[:6])
     assert type(res) is IKResult and res.status is IKStatus.SUCCESS and res.solver == tail[-1]
     np.testing.assert_array_equal(res.solution_array, Qs)
@@ -340,9 +342,9 @@ def test_solve_refuses_what_it_does_not_check_itself_and_otherwise_equals_soluti
     with pytest.raises(ValueError, match='solve: unknown analytic family code 99'):
         _native.solve(99, ur5e.kernel_pack, T, q, *tail)
     with pytest.raises(ValueError, match='solve: free joint 9'):
-        _native.solve(_native.UR, ur5e.kernel_pack, T, q, *tail[:6], 9, 0.0, 1e-6, 'x')
+        _native.solve(UR, ur5e.kernel_pack, T, q, *tail[:6], 9, 0.0, 1e-6, 'x')
     with pytest.raises(TypeError, match=r'solve\(\) takes 14 arguments'):
-        _native.solve(_native.UR, ur5e.kernel_pack, T, q)
+        _native.solve(UR, ur5e.kernel_pack, T, q)
     with pytest.raises(TypeError, match='set_ik_result: cls: expected a subclass'):
         _native.set_ik_result(dict, IKStatus.SUCCESS, IKStatus.JOINT_LIMITS)
 
@@ -374,7 +376,7 @@ def test_ik_results_are_built_by_keyword_pickled_and_collected():
             -1, 0.0, ORTHONORMALITY_TOL, solver)
     counts = [sys.getrefcount(o) for o in (IKResult, IKStatus.SUCCESS, solver)]
     for _ in range(1000):
-        assert _native.solve(_native.UR, *args).success
+        assert _native.solve(UR, *args).success
         IKResult(IKStatus.SUCCESS, T, 0.0, 0.0, solver=solver)
     assert [sys.getrefcount(o) for o in (IKResult, IKStatus.SUCCESS, solver)] == counts
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from dh_kinematics import kinematics as kin
-from dh_kinematics.ik.analytic import structure
+from dh_kinematics.ik.route import structure
 from dh_kinematics.robot_yaml import load_robot
 from dh_kinematics.transforms import transform_from_position_quaternion
 from ros_helpers import call, numeric_panda, spin_until, start_node, stop

@@ -7,10 +7,10 @@ from typing import Optional
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .analytic import closed_form_pack, family, structure
 from .numeric import check_positive
 from .result import DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_POSITION_TOLERANCE
-from .. import _native as _k
+from .route import plan_of
+from ..kernels import ik as _k
 from ..robot import Robot
 from ..transforms.validation import as_array, check_transform, ORTHONORMALITY_TOL
 
@@ -36,7 +36,7 @@ def solve_ik_batch(robot: Robot, T_0_targets: ArrayLike, seeds: Optional[ArrayLi
                    seed: int = 0) -> BatchIKResult:
     """Solve IK for every target of ``T_0_targets`` (N, 4, 4) in one compiled call.
 
-    A robot with a closed form (:mod:`.analytic`) gets, per target, its solution within the
+    A robot with a closed form (:mod:`.route`) gets, per target, its solution within the
     limits closest to the seed (or, with ``path``, to the previous answer); targets it has no
     such solution for (and robots without a closed form) go to the numerical solver.
 
@@ -56,7 +56,8 @@ def solve_ik_batch(robot: Robot, T_0_targets: ArrayLike, seeds: Optional[ArrayLi
         Seed of the random restarts (results are reproducible).
 
     """
-    kind = structure(robot)
+    plan = plan_of(robot)
+    kind = None if plan is None or plan.free_index >= 0 else plan.code
     T = T_0_targets
     # a float64 (N, 4, 4) batch for a closed form is checked by the compiled call itself,
     # target by target on its threads (check_transform then only words the error)
@@ -81,8 +82,7 @@ def solve_ik_batch(robot: Robot, T_0_targets: ArrayLike, seeds: Optional[ArrayLi
     T = np.ascontiguousarray(T)
     args = (lo, hi, float(position_tolerance), float(orientation_tolerance), bool(position_only))
     if kind is not None:                 # every target's closed form, in one compiled call
-        Q, ok, ep, eo, bad = _k.solutions_batch(family(kind).code, closed_form_pack(robot), T,
-                                                Q0, *args, bool(path),
+        Q, ok, ep, eo, bad = _k.solutions_batch(plan.code, plan.pack, T, Q0, *args, bool(path),
                                                 ORTHONORMALITY_TOL if in_kernel else 0.0)
         if bad >= 0:
             check_transform(T, 'targets')          # raises, naming the first bad target

@@ -1,6 +1,6 @@
 """A 6R arm's standard DH table read from its axes: the DH-table closed forms for any convention.
 
-The DH-table families of :mod:`.analytic` (``ur``, ``spherical_wrist``) read a standard table
+The DH-table families of :mod:`.families` (``ur``, ``spherical_wrist``) read a standard table
 with their own sign pattern (alpha_2 = 0, alpha_5 = -alpha_4, ...). The same arm written in
 Craig's convention, with other alpha signs, or imported from a URDF has another table and
 would go to the slower geometric kernels. Here the table is rebuilt from where the axes are at
@@ -37,18 +37,14 @@ from typing import Optional
 
 import numpy as np
 
-from .analytic import GEOMETRY_TOL
-from .. import _kernels
+from .families import axes_at_zero
+from ..geometry import EXACT_TOL, GEOMETRY_TOL, SNAP_DEVIATION
+from ..kernels.chain import ROW_SIZE
+from ..kinematics import end_pose
 from ..robot import Joint, Robot, RobotModelError
 from ..transforms.homogeneous import invert_transform
 
-#: Directions closer than this (radians) count as parallel / perpendicular; lengths (metres).
-_TOL = 1e-12
 _HP = math.pi / 2
-#: The same for a table rounded to a family's (``snap``): the geometric families' tolerance.
-SNAP_TOL = GEOMETRY_TOL
-#: How far (m / rad, times max(1, reach)) a rounded table's FK may be from the robot's.
-SNAP_DEVIATION = 1e-8
 
 
 @dataclass(frozen=True)
@@ -82,7 +78,7 @@ def _frame_0(h1, r1, tol):
     return 1.0, h1, _unit(e - np.dot(e, h1) * h1), r1 - np.dot(r1, h1) * h1
 
 
-def _frames(h, r, tol=_TOL):
+def _frames(h, r, tol=EXACT_TOL):
     """Return (signs, [(z_i, x_i, o_i)] for frames 0..5) of the axes h (6, 3), r (6, 3)."""
     signs = np.ones(6)
     signs[0], z0, x0, o0 = _frame_0(h[0], r[0], tol)
@@ -126,9 +122,9 @@ def _rows(frames):
 
 
 def _rounded(x, unit):
-    """Return x as the nearest multiple of ``unit`` where it is within SNAP_TOL of it."""
+    """Return x as the nearest multiple of ``unit`` where it is within GEOMETRY_TOL of it."""
     k = round(x / unit)
-    return k * unit if abs(x - k * unit) < SNAP_TOL else x
+    return k * unit if abs(x - k * unit) < GEOMETRY_TOL else x
 
 
 def canonical_table(robot: Robot, snap: bool = False,
@@ -139,8 +135,6 @@ def canonical_table(robot: Robot, snap: bool = False,
     geometric kernels serve it). With ``snap``: the table rounded to the families' pattern;
     with ``reversed``: the table of the chain read from the end (module docstring).
     """
-    from ..kinematics import end_pose
-    from .analytic import axes_at_zero
     if robot.n != 6 or robot.is_prismatic.any():
         return None
     ax = axes_at_zero(robot)
@@ -152,7 +146,7 @@ def canonical_table(robot: Robot, snap: bool = False,
             return M @ invert_transform(end_pose(robot, -Q[:, ::-1]), check=False)
     else:
         h, r, E, target = ax.h, ax.r, M, lambda Q: end_pose(robot, Q)
-    signs, frames = _frames(h, r, SNAP_TOL if snap else _TOL)
+    signs, frames = _frames(h, r, GEOMETRY_TOL if snap else EXACT_TOL)
     rows = _rows(frames)
     if snap:
         rows = [(_rounded(a, 1.0), _rounded(alpha, _HP), _rounded(d, 1.0), theta)
@@ -179,7 +173,7 @@ def canonical_table(robot: Robot, snap: bool = False,
     rng = np.random.default_rng(0)
     Q = rng.uniform(-math.pi, math.pi, (16, 6))
     deviation = float(np.abs(B @ end_pose(canon, Q * signs) - target(Q)).max())
-    if deviation > (SNAP_DEVIATION if snap else 1e-12) * max(1.0, robot.reach):
+    if deviation > (SNAP_DEVIATION if snap else EXACT_TOL) * max(1.0, robot.reach):
         return None
     return Canonical(canon, signs, _inverse(M) @ B if reversed else B,
                      deviation if snap else 0.0, reversed)
@@ -194,7 +188,7 @@ def ik_pack(robot: Robot, canon: Canonical) -> np.ndarray:
     """
     c = canon.robot
     tool = np.eye(4) if c.T_n_tool is None else c.T_n_tool
-    return np.concatenate([robot.kernel_pack, c.kernel_pack[:_kernels.ROW_SIZE * robot.n],
+    return np.concatenate([robot.kernel_pack, c.kernel_pack[:ROW_SIZE * robot.n],
                            _inverse(canon.T_base).ravel(), _inverse(tool).ravel(),
                            canon.signs])
 

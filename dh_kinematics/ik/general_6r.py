@@ -27,11 +27,11 @@ from typing import Optional
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .analytic import structure
 from .numeric import seed_vector
 from .pose_error import pose_error
 from .result import DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_POSITION_TOLERANCE, IKResult, \
     IKStatus
+from .route import structure
 from .. import kinematics as kin
 from ..robot import Robot
 from ..transforms.validation import check_transform

@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike
 
 from .result import (DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_POSITION_TOLERANCE,
                      DEFAULT_TIMEOUT, IKResult, IKStatus, Prefer)
-from .. import _native as _k
+from ..kernels import ik as _k
 from ..kinematics import manipulability
 from ..robot import Robot
 from ..transforms.validation import as_array, check_transform

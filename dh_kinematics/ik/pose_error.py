@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from .._native import pose_error_batch
+from ..kernels.ik import pose_error_batch
 from ..transforms.validation import as_array
 
 

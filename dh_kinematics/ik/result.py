@@ -5,7 +5,7 @@ from typing import List
 
 import numpy as np
 
-from .. import _native
+from ..kernels import ik as _k
 
 
 #: Defaults of every IK entry point (and of the node's parameters): seconds, metres, radians.
@@ -32,7 +32,7 @@ class Prefer(enum.Enum):
     MANIPULABILITY = 2
 
 
-class IKResult(_native.IKResultBase):
+class IKResult(_k.IKResultBase):
     """Outcome of an IK call.
 
     ``IKResult(status, q, position_error, orientation_error, message='', solutions=(),
@@ -82,4 +82,4 @@ class IKResult(_native.IKResultBase):
                 f'iterations={self.iterations!r}, solver={self.solver!r})')
 
 
-_native.set_ik_result(IKResult, IKStatus.SUCCESS, IKStatus.JOINT_LIMITS)
+_k.set_ik_result(IKResult, IKStatus.SUCCESS, IKStatus.JOINT_LIMITS)

@@ -3,18 +3,17 @@
 import math
 import time
 
-from typing import Optional
+from typing import List, Optional, Tuple
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import _analytic_kernels as _ak
-from .analytic import closed_form_pack, family, free_joint_structure, structure
 from .numeric import _score, check_positive, seed_vector, solve_ik_numeric
 from .pose_error import pose_error
 from .result import (DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_POSITION_TOLERANCE,
                      DEFAULT_TIMEOUT, IKResult, Prefer)
-from .. import _native as _k
+from .route import plan_of
+from ..kernels import ik as _k
 from ..kinematics import end_pose
 from ..robot import Robot
 from ..transforms.validation import check_transform, ORTHONORMALITY_TOL
@@ -42,22 +41,6 @@ def warm_up_closed_form(robot: Robot) -> None:
         solve_closed_form(robot, T, seed=q, prefer=prefer)
 
 
-def _closed_form(robot):
-    """Return the robot's closed form: (code, pack, lower, upper, q_mid, solver), or None.
-
-    Cached on the robot: the constant arguments of every compiled call in one lookup.
-    """
-    try:
-        return robot.__dict__['_closed_form_plan']
-    except KeyError:
-        kind = structure(robot)
-        plan = None if kind is None else (family(kind).code, closed_form_pack(robot),
-                                          robot.lower, robot.upper, robot.q_mid,
-                                          'analytic:' + kind)
-        robot.__dict__['_closed_form_plan'] = plan
-        return plan
-
-
 def _positive(v):
     """Return True when v is a positive finite float (the common case, checked fast)."""
     return type(v) is float and 0.0 < v < _INF
@@ -77,33 +60,30 @@ def solve_closed_form(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayL
 
     Takes microseconds and no timeout: the part of :func:`solve_ik` that a caller can run
     where a numerical search must not (the node's own process). Arguments as there.
-    ``free_value``: for a 7-DOF arm with a free joint (:func:`.analytic.free_joint_structure`,
+    ``free_value``: for a 7-DOF arm with a free joint (:func:`.route.free_joint_structure`,
     e.g. the iiwa's joint 3), the value it is held at; every solution with that value.
 
     One compiled call (``_native.solve``) checks the target and the seed, solves, checks every
     solution with FK, shifts and orders them; only when it refuses an argument are the checks
     with their messages run here.
     """
-    plan, free_index, v = _closed_form(robot), -1, 0.0
-    if plan is None or free_value is not None:
-        free = free_joint_structure(robot)
-        if free_value is None or free is None:
+    plan, free_index, v = plan_of(robot), -1, 0.0
+    if plan is None or plan.free_index >= 0 or free_value is not None:
+        if free_value is None or plan is None or plan.free_index < 0:
             if free_value is not None:
                 raise ValueError(f'free_value: {robot.name} has no free joint (only a 7-DOF arm '
                                  'whose other joints decompose with one held has one)')
             return None
-        free_index, v = free[0], float(free_value)
+        free_index, v = plan.free_index, float(free_value)
         if not (math.isfinite(v) and robot.lower[free_index] <= v <= robot.upper[free_index]):
             name = robot.joints[free_index].name
             raise ValueError(f'free_value: {v} is outside the limits of {name} '
                              f'[{robot.lower[free_index]:g}, {robot.upper[free_index]:g}]')
-        plan = (family(free[1]).code, robot.kernel_pack, robot.lower, robot.upper, robot.q_mid,
-                'analytic:' + free[1])
     if not ((position_tolerance is _TOL_P or _positive(position_tolerance)) and
             (orientation_tolerance is _TOL_O or _positive(orientation_tolerance))):
         check_positive(position_tolerance=position_tolerance,
                        orientation_tolerance=orientation_tolerance)
-    code, pack, lo, hi, q_mid, solver = plan
+    _, code, pack, _, _, lo, hi, q_mid, solver = plan
     res = _k.solve(code, pack, T_0_target, q_mid if seed is None else seed, lo, hi,
                    position_tolerance, orientation_tolerance, position_only, prefer is _FAR,
                    free_index, v, ORTHONORMALITY_TOL, solver)
@@ -153,13 +133,13 @@ def _free_offsets(span):
     return _offsets[key]
 
 
-def _search_free_joint(robot, T, seed, free, deadline, args):
+def _search_free_joint(robot, T, seed, plan, deadline, args):
     """Return the solve at the first value of the free joint (from the seed's out) with an answer.
 
     The seed's value first; the others in one compiled loop (``free_search``), then the value
-    it found is solved. ``free`` is :func:`.analytic.free_joint_structure`'s (joint, family).
+    it found is solved. ``plan``: the arm's free-joint :class:`.route.Plan`.
     """
-    k, kind = free
+    k = plan.free_index
     lo, hi = robot.lower[k], robot.upper[k]
     v0 = min(max(seed[k], lo), hi)
     res = solve_closed_form(robot, T, seed, *args, free_value=v0)   # mostly enough
@@ -168,10 +148,9 @@ def _search_free_joint(robot, T, seed, free, deadline, args):
     values = v0 + _free_offsets(hi - lo)
     values = values[(values >= lo) & (values <= hi)]
     tol_p, tol_o, position_only, _ = args
-    i = _ak.free_search(family(kind).code, robot.kernel_pack, np.ascontiguousarray(T), seed,
-                        robot.lower, robot.upper, float(tol_p), float(tol_o),
-                        bool(position_only), k, values,
-                        max(0.0, deadline - time.perf_counter()))
+    i = _k.free_search(plan.code, plan.pack, np.ascontiguousarray(T), seed, robot.lower,
+                       robot.upper, float(tol_p), float(tol_o), bool(position_only), k, values,
+                       max(0.0, deadline - time.perf_counter()))
     if i < 0:
         return None
     res = solve_closed_form(robot, T, seed, *args, free_value=float(values[i]))
@@ -187,7 +166,7 @@ def solve_ik(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = No
              free_value: Optional[float] = None) -> IKResult:
     """Solve IK for the end frame; every analytic solution where the structure allows.
 
-    With a closed form (:mod:`.analytic`) all of its solutions are returned in
+    With a closed form (:mod:`.route`) all of its solutions are returned in
     ``result.solutions`` (each checked with FK against the tolerances; revolute joints shifted
     by 2 pi into the limits, nearest the seed), ordered by ``prefer``, with ``within_limits``
     flags; the answer ``q`` is the first one within the limits. Status JOINT_LIMITS when
@@ -195,7 +174,7 @@ def solve_ik(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = No
     nothing (a numerical edge), :func:`.numeric.solve_ik_numeric` runs with the remaining
     time. Arguments as there.
 
-    A 7-DOF arm with a free joint (:func:`.analytic.free_joint_structure`): with
+    A 7-DOF arm with a free joint (:func:`.route.free_joint_structure`): with
     ``free_value`` every solution with the free joint held there (:func:`solve_closed_form`);
     without, the free joint is searched from the seed's value outwards, coarse to fine
     (down to :data:`FREE_STEP`, within its limits, until the timeout), and the first value
@@ -208,9 +187,9 @@ def solve_ik(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = No
                             position_only, prefer, free_value)
     if res is not None:
         return res
-    free = free_joint_structure(robot) if free_value is None else None
-    if free is not None:
-        res = _search_free_joint(robot, T_0_target, seed_vector(robot, seed), free,
+    plan = plan_of(robot) if free_value is None else None
+    if plan is not None and plan.free_index >= 0:
+        res = _search_free_joint(robot, T_0_target, seed_vector(robot, seed), plan,
                                  t0 + timeout, (position_tolerance, orientation_tolerance,
                                                 position_only, prefer))
         if res is not None:
@@ -220,3 +199,20 @@ def solve_ik(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = No
                             position_tolerance=position_tolerance,
                             orientation_tolerance=orientation_tolerance,
                             position_only=position_only, prefer=prefer, rng=rng)
+
+
+def solve_analytic(robot: Robot, T_0_end: np.ndarray,
+                   seed: Optional[np.ndarray] = None) -> Tuple[Optional[str], List[np.ndarray]]:
+    """Return (structure name, list of joint vectors) reaching T_0_end, or (None, []).
+
+    ``T_0_end`` is the end frame (tool, or frame n) in frame 0. Revolute joints are in
+    (-pi, pi]. The list may contain near duplicates at singular configurations and answers
+    outside the joint limits; :func:`solve_ik` shifts them into the limits and checks each
+    with FK. ``seed`` fixes the free angle at a wrist singularity.
+    """
+    plan = plan_of(robot)
+    if plan is None or plan.free_index >= 0:
+        return None, []
+    seed = np.zeros(robot.n) if seed is None else np.asarray(seed, dtype=float)
+    Q = _k.candidates(plan.code, plan.pack, np.ascontiguousarray(T_0_end, dtype=float), seed)
+    return plan.family, list(Q)

@@ -8,7 +8,7 @@ from numpy.typing import ArrayLike
 from .rotations import skew
 from .validation import (as_array, check_rotation_matrix, flat_batch, ORTHONORMALITY_TOL,
                          raise_first_bad)
-from .. import _native as _k
+from ..kernels import transforms as _k
 
 #: An axis shorter than this cannot be normalized.
 AXIS_NORM_MIN = 1e-12

@@ -10,7 +10,7 @@ from numpy.typing import ArrayLike
 
 from .validation import (as_array, check_rotation_matrix, flat_batch, ORTHONORMALITY_TOL,
                          raise_first_bad)
-from .. import _native as _k
+from ..kernels import transforms as _k
 
 #: Below this value of sin(theta) (ZYZ) or cos(pitch) (RPY) the first angle is set to 0.
 SINGULAR_TOL = 1e-15

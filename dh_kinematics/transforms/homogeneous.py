@@ -13,7 +13,7 @@ from .quaternions import matrix_from_quaternion, quaternion_from_matrix
 from .rotations import matrix_from_rot_x, matrix_from_rot_y, matrix_from_rot_z
 from .validation import (as_array, check_rotation_matrix, check_transform, flat_batch,
                          ORTHONORMALITY_TOL, raise_first_bad)
-from .. import _native as _k
+from ..kernels import transforms as _k
 
 
 def transform_from_rotation_translation(R: ArrayLike, d: ArrayLike,

@@ -13,7 +13,7 @@ from numpy.typing import ArrayLike
 
 from .validation import (as_array, check_rotation_matrix, flat_batch, ORTHONORMALITY_TOL,
                          raise_first_bad, UNIT_NORM_TOL)
-from .. import _native as _k
+from ..kernels import transforms as _k
 
 
 def check_unit_quaternion(q: ArrayLike, name: str = 'q', tol: float = UNIT_NORM_TOL) -> np.ndarray:

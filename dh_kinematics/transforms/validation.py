@@ -7,7 +7,7 @@ producing silent garbage.
 
 import numpy as np
 
-from .. import _native
+from ..kernels import transforms as _k
 
 #: Largest accepted entry of |R^T R - I| for a matrix to count as a rotation (float32 data from
 #: a sensor passes, a matrix with a scaled or sheared column does not).
@@ -115,10 +115,10 @@ def check_transform(T, name='T', tol=ORTHONORMALITY_TOL):
     """
     if isinstance(T, np.ndarray) and T.dtype == np.float64:
         if T.shape == (4, 4):                   # the common cases, compiled
-            if _native.transform_ok(np.ascontiguousarray(T), tol):
+            if _k.transform_ok(np.ascontiguousarray(T), tol):
                 return T
         elif T.ndim == 3 and T.shape[1:] == (4, 4):
-            if _native.first_bad_transform(T, tol) < 0:
+            if _k.first_bad_transform(T, tol) < 0:
                 return T
     T = as_array(T, name, (4, 4))
     row = np.abs(T[..., 3, :] - np.array([0.0, 0.0, 0.0, 1.0])).max(axis=-1)

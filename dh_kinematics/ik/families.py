@@ -1,0 +1,429 @@
+"""The closed forms' recognizers: DH-table patterns and axis geometry, one row per family.
+
+What each family needs is a list of conditions on the DH table (the ``ur`` and
+``spherical_wrist`` patterns) or on the joint axes at q = 0 (the geometric families, for any
+convention, signs and offsets); :data:`FAMILIES` pairs each with its kernel's row in the
+extension's table (``kernels.ik.FAMILIES``). :mod:`.route` chooses a robot's family and table
+once. The derivations are in ``docs/closed_forms.md``.
+"""
+
+from dataclasses import dataclass
+import math
+from typing import Callable, List, Optional, Tuple
+
+import numpy as np
+
+from ..geometry import (distance_to_line, DISTINCT_TOL, EXACT_TOL, GEOMETRY_TOL, line_gap,
+                        meeting_point, sin_between)
+from ..kernels.ik import CODE as _CODE
+from ..kinematics import forward_kinematics
+from ..robot import Robot
+
+_HP = math.pi / 2
+
+
+_HP = math.pi / 2
+
+
+def _is(x, v):
+    return abs(x - v) < EXACT_TOL
+
+
+def _deg(x):
+    return f'{math.degrees(x):.6g} deg'
+
+
+def _cond(text, ok, got):
+    """Return a requirement: (what it needs, whether the table meets it, what it has)."""
+    return text, bool(ok), got
+
+
+def _alpha(js, i, v, signed=True):
+    a = js[i].alpha
+    ok = _is(a, v) if signed else _is(abs(a), abs(v))
+    return _cond(f'alpha_{i + 1} = {"" if signed else "+-"}{_deg(v)}', ok, _deg(a))
+
+
+def _twisted(js, i):
+    """Axis i + 2 off axis i + 1 (alpha_{i+1} not 0 or 180 deg), for the general forms."""
+    a = js[i].alpha
+    return _cond(f'alpha_{i + 1} not 0 or 180 deg', abs(math.sin(a)) > DISTINCT_TOL, _deg(a))
+
+
+def _length(js, i, field, zero=True):
+    v = getattr(js[i], field)
+    return _cond(f'{field}_{i + 1} {"=" if zero else "!="} 0', _is(v, 0.0) if zero else
+                 abs(v) > GEOMETRY_TOL, f'{v:.6g} m')
+
+
+def _kinds(js, pattern):
+    got = ''.join('P' if j.is_prismatic else 'R' for j in js)[:len(pattern)]
+    return _cond(f'joints {pattern}', got == pattern, got)
+
+
+def _wrist(js, any_twists=False):
+    """Spherical wrist: axes 4, 5, 6 through one point (a_4 = a_5 = 0, d_5 = 0, ...).
+
+    a_6 and alpha_6 are free: A_6's fixed part Trans_{x,a_6} Rot_{x,alpha_6} is taken with
+    the tool (a flange written as alpha_6 = 180 deg, as in the KUKA KR5's table). The twists
+    are alpha_4 = +-90 deg, alpha_5 = -alpha_4 (ZYZ angles), or with ``any_twists`` any that
+    keep axis 5 off axes 4 and 6 (the kernel's general wrist).
+    """
+    head = [_kinds(js[3:], 'RRR'), _length(js, 3, 'a'), _length(js, 4, 'a'),
+            _length(js, 4, 'd')]
+    if any_twists:
+        return head + [_twisted(js, i) for i in (3, 4)]
+    return head + [_alpha(js, 3, _HP, signed=False),
+                   _cond('alpha_5 = -alpha_4', _is(js[4].alpha, -js[3].alpha),
+                         _deg(js[4].alpha))]
+
+
+def _n(robot, n):
+    return [_cond('standard DH', not robot.modified, robot.convention),
+            _cond(f'{n} joints', robot.n == n, str(robot.n))]
+
+
+def _planar(n):
+    def conditions(robot):
+        head = _n(robot, n)
+        if not all(ok for _, ok, _ in head):
+            return head
+        js = robot.joints
+        return head + [_kinds(js, 'R' * n)] + [_alpha(js, i, 0.0) for i in range(n)] + \
+            [_length(js, i, 'a', zero=False) for i in range(2)]
+    return conditions
+
+
+def _ur(robot, exact=False):
+    """Axes 2, 3, 4 parallel (alpha_2 = alpha_3 = 0) and axes 5, 6 meeting (a_5 = 0).
+
+    ``exact``: the UR table's own pattern (alpha_1 = alpha_4 = 90, alpha_5 = -90 deg, a_4 =
+    d_2 = d_3 = 0), the kernel's fastest form; otherwise any twists alpha_1, alpha_4, alpha_5
+    that keep axis 2 off axis 1 and axis 5 off axes 4 and 6, and any a_4, d_2, d_3.
+    """
+    head = _n(robot, 6)
+    if not all(ok for _, ok, _ in head):
+        return head
+    js = robot.joints
+    head = head + [_kinds(js, 'RRRRRR'), _alpha(js, 1, 0.0), _alpha(js, 2, 0.0),
+                   _length(js, 4, 'a')]
+    if exact:
+        return head + [_alpha(js, 0, _HP), _alpha(js, 3, _HP), _alpha(js, 4, -_HP),
+                       _length(js, 3, 'a')] + [_length(js, i, 'd') for i in (1, 2)]
+    return head + [_twisted(js, i) for i in (0, 3, 4)]
+
+
+def _ur_exact(robot):
+    """Return ur's conditions for the UR table's own pattern (its fastest form)."""
+    return _ur(robot, exact=True)
+
+
+def _rrr_spherical_wrist(robot, zyz=False):
+    head = _n(robot, 6)
+    if not all(ok for _, ok, _ in head):
+        return head
+    js = robot.joints
+    head = head + [_kinds(js, 'RRR'), _alpha(js, 1, 0.0), _length(js, 1, 'a', zero=False)]
+    if zyz:
+        return head + [_alpha(js, 0, _HP, signed=False), _alpha(js, 2, _HP, signed=False)] + \
+            _wrist(js)
+    return head + [_twisted(js, i) for i in (0, 2)] + _wrist(js, any_twists=True)
+
+
+def _rrr_spherical_zyz_wrist(robot):
+    """Return spherical_wrist's conditions for its ZYZ wrist (alpha_5 = -alpha_4 = +-90 deg)."""
+    return _rrr_spherical_wrist(robot, zyz=True)
+
+
+def _shoulder_wrist(robot, zyz=False):
+    """Axes 1 and 2 meeting (a_1 = 0, alpha_1 not 0 or 180 deg) and a spherical wrist.
+
+    The table form of ``wrist_1_2_intersecting`` (``native/ik_analytic.hpp``'s
+    ``shoulder_wrist``): links 2 and 3 with any offsets and twists; ``zyz``: its ZYZ wrist.
+    """
+    head = _n(robot, 6)
+    if not all(ok for _, ok, _ in head):
+        return head
+    js = robot.joints
+    return head + [_kinds(js, 'RRR'), _length(js, 0, 'a'), _twisted(js, 0)] + \
+        _wrist(js, any_twists=not zyz)
+
+
+def _shoulder_zyz_wrist(robot):
+    """Return the shoulder-point table form's conditions for its ZYZ wrist."""
+    return _shoulder_wrist(robot, zyz=True)
+
+
+def _rrp_spherical_wrist(robot):
+    head = _n(robot, 6)
+    if not all(ok for _, ok, _ in head):
+        return head
+    js = robot.joints
+    return head + [_kinds(js, 'RRP')] + [_length(js, i, 'a') for i in range(3)] + \
+        [_alpha(js, 0, _HP, signed=False), _alpha(js, 1, _HP, signed=False),
+         _alpha(js, 2, 0.0)] + _wrist(js)
+
+
+# -- geometric families: where the joint axes are at q = 0, whatever the table's convention ----
+
+@dataclass(frozen=True)
+class Axes:
+    """The joint axes at q = 0 in frame 0: unit directions h (n, 3), points r (n, 3) on them."""
+
+    h: np.ndarray
+    r: np.ndarray
+    kinds: str
+
+
+def axes_at_zero(robot: Robot, held: Optional[int] = None, value: float = 0.0) -> Axes:
+    """Return the joint axes at q = 0: z_{i-1} through o_{i-1} (standard), z_i through o_i.
+
+    With ``held``: the axes of the other joints where joint ``held`` has ``value`` (the chain
+    they form with that joint fixed, as in ``native/ik_geometric.hpp``'s ``chain_of``).
+    """
+    q = np.zeros(robot.n)
+    if held is not None:
+        q[held] = value
+    F = forward_kinematics(robot, q)
+    off = 1 if robot.modified else 0
+    idx = [i + off for i in range(robot.n) if i != held]
+    kinds = [j for i, j in enumerate(robot.joints) if i != held]
+    return Axes(F[idx, :3, 2], F[idx, :3, 3],
+                ''.join('P' if j.is_prismatic else 'R' for j in kinds))
+
+
+def axes(robot: Robot) -> Axes:
+    """Return :func:`axes_at_zero` of ``robot``, once per robot object (the model is immutable)."""
+    try:
+        return robot.__dict__['_axes_at_zero']
+    except KeyError:
+        ax = robot.__dict__['_axes_at_zero'] = axes_at_zero(robot)
+        return ax
+
+
+def _sin(ax, i, j):
+    return sin_between(ax.h[i], ax.h[j])
+
+
+def _to_axis(ax, k, point):
+    """Return the distance of ``point`` from the line of axis k."""
+    return distance_to_line(point, ax.r[k], ax.h[k])
+
+
+def _gap(ax, i, j):
+    """Distance between axis lines i and j (for parallel lines, between the lines)."""
+    return line_gap(ax.r[i], ax.h[i], ax.r[j], ax.h[j])
+
+
+def _meet(ax, i, j):
+    """Return the point where axes i and j meet (their closest points' midpoint)."""
+    return meeting_point(ax.r[i], ax.h[i], ax.r[j], ax.h[j])
+
+
+def _angle(x):
+    return f'{math.degrees(math.asin(min(1.0, x))):.3g} deg apart'
+
+
+def _parallel(ax, *ids):
+    i = ids[0]
+    worst = max(_sin(ax, i, j) for j in ids[1:])
+    names = ', '.join(str(k + 1) for k in ids)
+    return _cond(f'axes {names} parallel', worst < GEOMETRY_TOL, _angle(worst))
+
+
+def _not_parallel(ax, i, j):
+    x = _sin(ax, i, j)
+    return _cond(f'axes {i + 1} and {j + 1} not parallel', x > DISTINCT_TOL, _angle(x))
+
+
+def _across(ax, i, j):
+    x = abs(float(np.dot(ax.h[i], ax.h[j])))
+    return _cond(f'axis {j + 1} at right angles to axis {i + 1}', x < GEOMETRY_TOL,
+                 f'{math.degrees(math.acos(min(1.0, x))):.6g} deg')
+
+
+def _intersect(ax, i, j):
+    if _sin(ax, i, j) < DISTINCT_TOL:
+        return _cond(f'axes {i + 1} and {j + 1} meet', False, 'parallel axes')
+    g = _gap(ax, i, j)
+    return _cond(f'axes {i + 1} and {j + 1} meet', g < GEOMETRY_TOL, f'{g:.3g} m apart')
+
+
+def _meet3(ax, i, j, k):
+    """Axes i, j, k through one point (a spherical wrist)."""
+    head = [_not_parallel(ax, i, j), _not_parallel(ax, j, k), _intersect(ax, i, j)]
+    if not all(ok for _, ok, _ in head):
+        return head
+    g = _to_axis(ax, k, _meet(ax, i, j))
+    what = ' (spherical wrist)' if i == 3 else ''
+    return head + [_cond(f'axes {i + 1}, {j + 1}, {k + 1} meet at one point{what}',
+                         g < GEOMETRY_TOL, f'axis {k + 1} passes {g:.3g} m from the meeting '
+                         f'point of {i + 1} and {j + 1}')]
+
+
+class _Geometric:
+    """A geometric family's conditions: n joints of the given kinds, then ``test(axes)``.
+
+    Called with a robot (its axes at q = 0), or through :meth:`on_axes` with the axes of a
+    chain with one joint held (:func:`free_joint_structure`).
+    """
+
+    def __init__(self, n, kinds, test):
+        self.n, self.kinds, self.test = n, kinds, test
+
+    def __call__(self, robot):
+        if robot.n != self.n:
+            return [_cond(f'{self.n} joints', False, str(robot.n))]
+        return self.on_axes(axes(robot))
+
+    def on_axes(self, ax):
+        """Return the conditions on the axes of an n-joint chain."""
+        head = [_cond(f'{self.n} joints', len(ax.kinds) == self.n, str(len(ax.kinds)))]
+        if not head[0][1]:
+            return head
+        ok = all(k == '?' or k == a for k, a in zip(self.kinds, ax.kinds))
+        head.append(_cond(f'joints {self.kinds}', ok, ax.kinds))
+        return head if not ok else head + self.test(ax)
+
+
+def _off_axis(ax, k, point, what):
+    """Axis k misses ``point`` (else turning it does not move the point: no solution)."""
+    g = _to_axis(ax, k, point)
+    return _cond(f'axis {k + 1} off the {what}', g > DISTINCT_TOL, f'{g:.3g} m from it')
+
+
+def _wrist_2_3(ax):
+    head = [_not_parallel(ax, 0, 1), _parallel(ax, 1, 2)] + _meet3(ax, 3, 4, 5)
+    if not all(ok for _, ok, _ in head):
+        return head
+    return head + [_off_axis(ax, 2, _meet(ax, 3, 4), 'wrist centre')]
+
+
+def _wrist_1_2(ax):
+    head = [_intersect(ax, 0, 1)] + _meet3(ax, 3, 4, 5)
+    if not all(ok for _, ok, _ in head) or ax.kinds[2] == 'P':
+        return head
+    return head + [_off_axis(ax, 2, _meet(ax, 0, 1), 'shoulder point (axes 1 and 2)')]
+
+
+def _three_parallel(ax):
+    head = [_not_parallel(ax, 0, 1), _parallel(ax, 1, 2, 3), _not_parallel(ax, 1, 4),
+            _intersect(ax, 4, 5)]
+    if not all(ok for _, ok, _ in head):
+        return head
+    return head + [_off_axis(ax, 2, ax.r[3], 'axis 4')]
+
+
+def _base_wrist_4_5(ax):
+    """Return wrist_2_3_parallel's conditions read from the end: axes 1, 2, 3 meet, 4 || 5."""
+    head = _meet3(ax, 0, 1, 2) + [_parallel(ax, 3, 4), _not_parallel(ax, 4, 5)]
+    if not all(ok for _, ok, _ in head):
+        return head
+    return head + [_off_axis(ax, 3, _meet(ax, 0, 1), 'meeting point of axes 1, 2, 3')]
+
+
+def _base_wrist_5_6(ax):
+    """Return wrist_1_2_intersecting's conditions read from the end: 1, 2, 3 meet, 5 and 6 meet."""
+    head = _meet3(ax, 0, 1, 2) + [_intersect(ax, 4, 5)]
+    if not all(ok for _, ok, _ in head) or ax.kinds[3] == 'P':
+        return head
+    return head + [_off_axis(ax, 3, _meet(ax, 4, 5), 'meeting point of axes 5 and 6')]
+
+
+def _wrist_general(ax):
+    """Return Pieper's condition alone: axes 4, 5, 6 meet; axis 1 not parallel to axis 2."""
+    head = [_not_parallel(ax, 0, 1)] + _meet3(ax, 3, 4, 5)
+    if not all(ok for _, ok, _ in head):
+        return head
+    return head + [_off_axis(ax, 2, _meet(ax, 3, 4), 'wrist centre')]
+
+
+def _det(ax):
+    d = abs(float(np.linalg.det(ax.h[:3])))
+    return [_cond('axes 1, 2, 3 independent', d > DISTINCT_TOL, f'det {d:.3g}')]
+
+
+@dataclass(frozen=True)
+class TableForm:
+    """A geometric family's DH-table kernel, on the table rebuilt from the arm's axes.
+
+    ``conditions`` (and its ``fastest`` form's) are those the rebuilt table must meet; with
+    ``reversed``, the table of the chain read from the end (:mod:`.canonical`). The kernel is
+    the one ``native/ik_analytic.hpp``'s ``dh_candidates`` runs for the family's code.
+    """
+
+    conditions: Callable[[Robot], List[Tuple[str, bool, str]]]
+    fastest: Optional[Callable[[Robot], List[Tuple[str, bool, str]]]] = None
+    reversed: bool = False
+
+
+@dataclass(frozen=True)
+class Family:
+    """One closed form: its name (a row of the extension's family table), its test.
+
+    ``conditions(robot)`` lists what the family needs of the DH table, never of the name:
+    (requirement, met, what the table has) triples; the family applies when all are met.
+    ``code`` is the kernel's, read from the table by name.
+    """
+
+    name: str
+    conditions: Callable[[Robot], List[Tuple[str, bool, str]]]
+    #: the conditions of the kernel's fastest form, tried on every table first (or None)
+    fastest: Optional[Callable[[Robot], List[Tuple[str, bool, str]]]] = None
+    #: a geometric family's arms whose rebuilt table has this form take its DH-table kernel
+    table: Optional[TableForm] = None
+
+    @property
+    def code(self) -> int:
+        """Return the family's kernel number, from the extension's family table."""
+        return _CODE[self.name]
+
+    def recognize(self, robot: Robot, fastest: bool = False) -> bool:
+        """Whether the family's closed form (with ``fastest``, its fastest form) applies."""
+        return all(ok for _, ok, _ in (self.fastest if fastest else self.conditions)(robot))
+
+    def why_not(self, robot: Robot) -> Optional[str]:
+        """Return the first requirement the table misses (``needs a_5 = 0 (has 0.05 m)``)."""
+        for text, ok, got in self.conditions(robot):
+            if not ok:
+                return f'needs {text} (has {got})'
+        return None
+
+
+#: The closed forms, tried in this order; each name is a row of the extension's family table
+#: (``kernels.ik.FAMILIES``: its code and joint count). Adding a family: its kernel and table
+#: row in ``native/``, its recognizer and row here, a test.
+FAMILIES: Tuple[Family, ...] = (
+    Family('planar_2r', _planar(2)),
+    Family('planar_3r', _planar(3)),
+    Family('ur', _ur, _ur_exact),
+    Family('spherical_wrist', _rrr_spherical_wrist,
+           _rrr_spherical_zyz_wrist),
+    Family('rrp_spherical_wrist', _rrp_spherical_wrist),
+    # geometric: from the axes at q = 0, for any convention, signs and offsets
+    Family('wrist_2_3_parallel', _Geometric(6, 'RRRRRR', _wrist_2_3)),
+    Family('wrist_1_2_intersecting', _Geometric(6, 'RR?RRR', _wrist_1_2),
+           table=TableForm(_shoulder_wrist, _shoulder_zyz_wrist)),
+    Family('three_parallel', _Geometric(6, 'RRRRRR', _three_parallel)),
+    # read from the end: wrist_2_3_parallel's and wrist_1_2_intersecting's arms
+    Family('base_wrist_4_5_parallel', _Geometric(6, 'RRRRRR', _base_wrist_4_5),
+           table=TableForm(_rrr_spherical_wrist, _rrr_spherical_zyz_wrist, reversed=True)),
+    Family('base_wrist_5_6_intersecting', _Geometric(6, 'RRR?RR', _base_wrist_5_6),
+           table=TableForm(_shoulder_wrist, _shoulder_zyz_wrist, reversed=True)),
+    # Pieper's general case last among the 6R wrists: its root search costs more
+    Family('wrist_general', _Geometric(6, 'RRRRRR', _wrist_general)),
+    Family('scara', _Geometric(4, 'RRPR', lambda ax: [_parallel(ax, 0, 1, 2, 3)])),
+    Family('cylindrical', _Geometric(3, 'RPP', lambda ax: [
+        _parallel(ax, 0, 1), _across(ax, 0, 2)])),
+    Family('cartesian', _Geometric(3, 'PPP', _det)),
+)
+_BY_NAME = {f.name: f for f in FAMILIES}
+
+
+def family(name: str) -> Family:
+    """Return the registered family ``name``; ValueError (listing the names) if unknown."""
+    try:
+        return _BY_NAME[name]
+    except KeyError:
+        raise ValueError(f'unknown analytic IK family {name!r} (known: '
+                         f'{", ".join(_BY_NAME)})') from None

@@ -1,0 +1,107 @@
+// The chain area: A_i (eq. 3.10), the FK product and the Jacobian (chain.hpp).
+#include "bind/args.hpp"
+
+namespace dhk {
+namespace bind {
+namespace {
+
+// -- chain ---------------------------------------------------------------------------------
+
+PyObject* py_first_bad(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "first_bad";
+  Arr q;
+  if (!nargs_is(fn, nargs, 1)) return nullptr;
+  if (!convert(args[0], NPY_DOUBLE, fn, "q", q)) return nullptr;
+  return PyLong_FromLong(first_bad(q.d(), q.size()));
+}
+
+PyObject* py_link_transforms(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "link_transforms";
+  Arr q, params, out;
+  bool modified;
+  if (!nargs_is(fn, nargs, 3) || !take_f64(args[0], {-1, -1}, fn, "q", q)) return nullptr;
+  long N = q.dim(0), n = q.dim(1);
+  if (!take_f64(args[1], {n, ROW_SIZE}, fn, "params", params) ||
+      !take_bool(args[2], fn, "modified", modified) || !new_array({N, n, 4, 4}, NPY_DOUBLE, out))
+    return nullptr;
+  const double *Q = q.d(), *P = params.d();
+  double* A = out.d();
+  NoGil nogil(N * n >= CHAIN_MIN_PARALLEL);
+  parallel_for(N * n, CHAIN_MIN_PARALLEL, [&](long, long lo, long hi) {
+    for (long k = lo; k < hi; ++k) dh_matrix(Q[k], P + ROW_SIZE * (k % n), modified, A + 16 * k);
+  });
+  return out.release();
+}
+
+PyObject* py_forward_kinematics(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "forward_kinematics";
+  Arr packed, q, out;
+  Model M;
+  long N;
+  if (!nargs_is(fn, nargs, 2) || !take_packed(args[1], fn, packed, M) ||
+      !take_q(args[0], M, fn, q, N))
+    return nullptr;
+  long m = M.frames();
+  out.a = reinterpret_cast<PyArrayObject*>(new_batch(q, {m, 4, 4}));
+  if (!out.a) return nullptr;
+  const double* Q = q.d();
+  double* T = out.d();
+  NoGil nogil(N >= CHAIN_MIN_PARALLEL);
+  parallel_for(N, CHAIN_MIN_PARALLEL, [&](long, long lo, long hi) {
+    for (long k = lo; k < hi; ++k) fk_into(Q + M.n * k, M, T + 16 * m * k);
+  });
+  return out.release();
+}
+
+PyObject* py_jacobian(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "jacobian";
+  Arr packed, q, out;
+  Model M;
+  long N;
+  bool in_tool;
+  if (!nargs_is(fn, nargs, 3) || !take_packed(args[1], fn, packed, M) ||
+      !take_q(args[0], M, fn, q, N) || !take_bool(args[2], fn, "in_tool_frame", in_tool))
+    return nullptr;
+  long n = M.n;
+  out.a = reinterpret_cast<PyArrayObject*>(new_batch(q, {6, n}));
+  if (!out.a) return nullptr;
+  const double* Q = q.d();
+  double* J = out.d();
+  bool ok;
+  {
+    NoGil nogil(N >= CHAIN_MIN_PARALLEL);
+    ok = parallel_for(N, CHAIN_MIN_PARALLEL, [&](long, long lo, long hi) {
+      std::vector<double> frames(16 * M.frames()), tmp(6 * n);
+      for (long k = lo; k < hi; ++k)
+        jacobian_of(Q + n * k, M, in_tool, frames.data(), tmp.data(), J + 6 * n * k);
+    });
+  }
+  if (!ok) return out_of_memory(fn);
+  return out.release();
+}
+
+PyObject* py_num_threads(PyObject*, PyObject* const*, Py_ssize_t nargs) {
+  if (!nargs_is("num_threads", nargs, 0)) return nullptr;
+  return PyLong_FromLong(available_threads());
+}
+
+}  // namespace
+
+PyMethodDef chain_methods[] = {
+    FAST(first_bad, "(x) -> flat index of the first non-finite entry, or -1"),
+    FAST(link_transforms, "(q (N, n), params (n, 6), modified) -> A (N, n, 4, 4), eq. 3.10"),
+    FAST(forward_kinematics, "(q (..., n), packed) -> frames (..., m, 4, 4), eq. 3.3"),
+    FAST(jacobian, "(q (..., n), packed, in_tool_frame) -> J (..., 6, n)"),
+    FAST(num_threads, "() -> threads a large batch is split over"),
+    {nullptr, nullptr, 0, nullptr}};
+
+int add_chain_constants(PyObject* m) {
+  return PyModule_AddIntConstant(m, "ROW_SIZE", ROW_SIZE) < 0 ||
+                 PyModule_AddIntConstant(m, "PRISMATIC_COLUMN", PRISMATIC_COLUMN) < 0 ||
+                 PyModule_AddIntConstant(m, "TOOL_SIZE", TOOL_SIZE) < 0
+             ? -1
+             : 0;
+}
+
+}  // namespace bind
+}  // namespace dhk

@@ -1,0 +1,604 @@
+// The IK area: the numerical solver (ik_numeric.hpp) and the closed forms (ik_analytic.hpp).
+#include "bind/args.hpp"
+#include "ik_analytic.hpp"
+#include "ik_lanes.hpp"
+#include "ik_result.hpp"
+#include <chrono>
+
+namespace dhk {
+namespace bind {
+namespace {
+
+// -- numerical IK --------------------------------------------------------------------------
+
+PyObject* py_pose_error_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "pose_error_batch";
+  Arr T, Tt, e, ep, eo;
+  if (!nargs_is(fn, nargs, 2) || !take_f64(args[0], {-1, 4, 4}, fn, "T", T) ||
+      !take_f64(args[1], {T.dim(0), 4, 4}, fn, "T_target", Tt))
+    return nullptr;
+  long N = T.dim(0);
+  if (!new_array({N, 6}, NPY_DOUBLE, e) || !new_array({N}, NPY_DOUBLE, ep) ||
+      !new_array({N}, NPY_DOUBLE, eo))
+    return nullptr;
+  {
+    NoGil nogil(N >= CHAIN_MIN_PARALLEL);
+    parallel_for(N, CHAIN_MIN_PARALLEL, [&](long, long lo, long hi) {
+      for (long k = lo; k < hi; ++k)
+        pose_error_into(T.d() + 16 * k, Tt.d() + 16 * k, e.d() + 6 * k, ep.d()[k], eo.d()[k]);
+    });
+  }
+  return tuple_of({e.release(), ep.release(), eo.release()});
+}
+
+// q, seed, lo, hi of one model: each (n,)
+bool take_vectors(PyObject* const* args, std::initializer_list<const char*> names, long n,
+                  const char* fn, Arr* out) {
+  int i = 0;
+  for (const char* name : names) {
+    if (!take_f64(args[i], {n}, fn, name, out[i])) return false;
+    ++i;
+  }
+  return true;
+}
+
+PyObject* py_end_error(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "end_error";
+  Arr q, packed, T;
+  Model M;
+  if (!nargs_is(fn, nargs, 3) || !take_f64(args[0], {-1}, fn, "q", q) ||
+      !take_model(args[1], q.dim(0), fn, packed, M) ||
+      !take_f64(args[2], {4, 4}, fn, "T_target", T))
+    return nullptr;
+  Scratch s(M);
+  double ep, eo;
+  end_error_into(q.d(), M, T.d(), s, ep, eo);
+  return tuple_of({PyFloat_FromDouble(ep), PyFloat_FromDouble(eo)});
+}
+
+PyObject* py_solution_score(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "solution_score";
+  Arr v[4];
+  bool far;
+  if (!nargs_is(fn, nargs, 5) || !take_f64(args[0], {-1}, fn, "q", v[0]) ||
+      !take_vectors(args + 1, {"seed", "lo", "hi"}, v[0].dim(0), fn, v + 1) ||
+      !take_bool(args[4], fn, "farthest_from_limits", far))
+    return nullptr;
+  return PyFloat_FromDouble(
+      solution_score(v[0].d(), v[1].d(), v[2].d(), v[3].d(), v[0].dim(0), far));
+}
+
+PyObject* py_wrap_into_limits(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "wrap_into_limits";
+  if (!nargs_is(fn, nargs, 5)) return nullptr;
+  auto* qa = reinterpret_cast<PyArrayObject*>(args[0]);
+  if (!PyArray_Check(args[0]) || PyArray_TYPE(qa) != NPY_DOUBLE || PyArray_NDIM(qa) != 1 ||
+      !PyArray_ISCARRAY(qa) || !PyArray_ISNOTSWAPPED(qa))
+    return PyErr_Format(PyExc_TypeError, "%s: q: expected a writable C-contiguous float64 "
+                        "array of shape (n,) (it is shifted in place)", fn);
+  long n = static_cast<long>(PyArray_DIM(qa, 0));
+  Arr v[3], packed;
+  Model M;
+  if (!take_vectors(args + 1, {"seed", "lo", "hi"}, n, fn, v) ||
+      !take_model(args[4], n, fn, packed, M))
+    return nullptr;
+  bool ok = wrap_into_limits(static_cast<double*>(PyArray_DATA(qa)), v[0].d(), v[1].d(),
+                             v[2].d(), M);
+  return PyBool_FromLong(ok);
+}
+
+// The closed forms' own atan2 and sincos (trig.hpp), for their accuracy tests: atan2 of
+// y, x (N,) (vector and scalar forms) and sin, cos of x (N,) (vector and scalar forms).
+PyObject* py_trig_atan2(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "trig_atan2";
+  Arr y, x, v, s;
+  if (!nargs_is(fn, nargs, 2) || !take_f64(args[0], {-1}, fn, "y", y)) return nullptr;
+  long N = y.dim(0);
+  if (!take_f64(args[1], {N}, fn, "x", x) || !new_array({N}, NPY_DOUBLE, v) ||
+      !new_array({N}, NPY_DOUBLE, s))
+    return nullptr;
+  trig::atan2_n(y.d(), x.d(), v.d(), N);
+  for (long i = 0; i < N; ++i) s.d()[i] = trig::atan2(y.d()[i], x.d()[i]);
+  return tuple_of({v.release(), s.release()});
+}
+
+PyObject* py_trig_sincos(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "trig_sincos";
+  Arr x, vs, vc, ss, sc;
+  if (!nargs_is(fn, nargs, 1) || !take_f64(args[0], {-1}, fn, "x", x)) return nullptr;
+  long N = x.dim(0);
+  if (!new_array({N}, NPY_DOUBLE, vs) || !new_array({N}, NPY_DOUBLE, vc) ||
+      !new_array({N}, NPY_DOUBLE, ss) || !new_array({N}, NPY_DOUBLE, sc))
+    return nullptr;
+  trig::sincos_n(x.d(), vs.d(), vc.d(), N);
+  for (long i = 0; i < N; ++i) trig::sincos(x.d()[i], ss.d()[i], sc.d()[i]);
+  return tuple_of({vs.release(), vc.release(), ss.release(), sc.release()});
+}
+
+// The arguments lm_solve and lm_batch share after the targets: lo, hi, w, tol_p, tol_o,
+// position_only, max_iterations.
+struct LmArgs {
+  Arr lo, hi, w;
+  double tol_p, tol_o;
+  bool position_only;
+  int64_t max_iterations;
+  bool take(PyObject* const* a, long n, const char* fn) {
+    return (take_f64(a[0], {n}, fn, "lo", lo) && take_f64(a[1], {n}, fn, "hi", hi) &&
+            take_f64(a[2], {6}, fn, "w", w) && take_double(a[3], fn, "tol_p", tol_p) &&
+            take_double(a[4], fn, "tol_o", tol_o) &&
+            take_bool(a[5], fn, "position_only", position_only) &&
+            take_int(a[6], fn, "max_iterations", max_iterations));
+  }
+};
+
+PyObject* py_lm_solve(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "lm_solve";
+  Arr seed, packed, T, q;
+  Model M;
+  LmArgs a;
+  int64_t first, last, rs_base;
+  if (!nargs_is(fn, nargs, 13) || !take_f64(args[0], {-1}, fn, "seed", seed) ||
+      !take_model(args[1], seed.dim(0), fn, packed, M) ||
+      !take_f64(args[2], {4, 4}, fn, "T_target", T) || !a.take(args + 3, M.n, fn) ||
+      !take_int(args[10], fn, "first", first) || !take_int(args[11], fn, "last", last) ||
+      !take_int(args[12], fn, "rs_base", rs_base) || !new_array({M.n}, NPY_DOUBLE, q))
+    return nullptr;
+  Solve r;
+  try {
+    NoGil nogil(true);
+    Scratch s(M);
+    r = lm_solve(seed.d(), M, T.d(), a.lo.d(), a.hi.d(), a.w.d(), a.tol_p, a.tol_o,
+                 a.position_only, a.max_iterations, first, last, rs_base, q.d(), s);
+  } catch (const std::bad_alloc&) {
+    return PyErr_NoMemory();
+  }
+  return tuple_of({q.release(), PyFloat_FromDouble(r.ep), PyFloat_FromDouble(r.eo),
+                   PyLong_FromLong(r.iterations), PyLong_FromLong(r.next), PyBool_FromLong(r.ok)});
+}
+
+PyObject* py_lm_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "lm_batch";
+  Arr Q0, packed, T, Q, ep, eo, ok;
+  Model M;
+  LmArgs a;
+  int64_t restarts, seed;
+  bool path;
+  if (!nargs_is(fn, nargs, 13) || !take_f64(args[0], {-1, -1}, fn, "Q0", Q0) ||
+      !take_model(args[1], Q0.dim(1), fn, packed, M) ||
+      !take_f64(args[2], {Q0.dim(0), 4, 4}, fn, "T", T) || !a.take(args + 3, M.n, fn) ||
+      !take_int(args[10], fn, "restarts", restarts) || !take_int(args[11], fn, "seed", seed) ||
+      !take_bool(args[12], fn, "path", path))
+    return nullptr;
+  long N = Q0.dim(0), n = M.n;
+  if (!new_array({N, n}, NPY_DOUBLE, Q) || !new_array({N}, NPY_DOUBLE, ep) ||
+      !new_array({N}, NPY_DOUBLE, eo) || !new_array({N}, NPY_BOOL, ok))
+    return nullptr;
+  const double *q0 = Q0.d(), *Tt = T.d();
+  double *q = Q.d(), *e_p = ep.d(), *e_o = eo.d();
+  bool* okv = ok.b();
+  auto one = [&](long k, const double* start, Scratch& s) {
+    Solve r = lm_solve(start, M, Tt + 16 * k, a.lo.d(), a.hi.d(), a.w.d(), a.tol_p, a.tol_o,
+                       a.position_only, a.max_iterations, 0, restarts + 1, seed + 1000003 * k,
+                       q + n * k, s);
+    e_p[k] = r.ep;
+    e_o[k] = r.eo;
+    okv[k] = r.ok;
+  };
+  bool done;
+  {
+    NoGil nogil(true);
+    if (path) {   // consecutive poses of one path: one thread, each from the previous answer
+      done = parallel_for(N, N + 1, [&](long, long lo, long hi) {
+        Scratch s(M);
+        for (long k = lo; k < hi; ++k) one(k, k == 0 ? q0 : q + n * (k - 1), s);
+      });
+    } else {
+      done = parallel_for(N, IK_MIN_PARALLEL, [&](long, long lo, long hi) {
+        Scratch s(M);
+        for (long k = lo; k < hi; ++k) one(k, q0 + n * k, s);
+      });
+    }
+  }
+  if (!done) return out_of_memory(fn);
+  return tuple_of({Q.release(), ep.release(), eo.release(), ok.release()});
+}
+
+// -- closed forms --------------------------------------------------------------------------
+
+bool take_family(PyObject* kind_obj, long n, const char* fn, int64_t& kind, long free) {
+  if (!take_int(kind_obj, fn, "kind", kind)) return false;
+  long need = family_joints(kind);
+  if (need < 0) {
+    PyErr_Format(PyExc_ValueError, "%s: unknown analytic family code %lld", fn,
+                 static_cast<long long>(kind));
+    return false;
+  }
+  if (free >= 0 && kind < WRIST_2_3_PARALLEL) {
+    PyErr_Format(PyExc_ValueError, "%s: family code %lld takes no free joint", fn,
+                 static_cast<long long>(kind));
+    return false;
+  }
+  if (n - (free >= 0 ? 1 : 0) != need) {
+    PyErr_Format(PyExc_ValueError, "%s: family code %lld solves %ld joints, the model has %ld%s",
+                 fn, static_cast<long long>(kind), need, n, free >= 0 ? " (one held)" : "");
+    return false;
+  }
+  return true;
+}
+
+// (free_index, free_value) at args[0], args[1]: a joint index of n (or -1, none) and a finite
+// value.
+bool take_free_pair(PyObject* const* args, long n, const char* fn, long& free, double& v) {
+  int64_t f;
+  if (!take_int(args[0], fn, "free_index", f) || !take_double(args[1], fn, "free_value", v))
+    return false;
+  if (f < -1 || f >= n || !std::isfinite(v)) {
+    PyErr_Format(PyExc_ValueError, "%s: free joint %lld = %g: not a joint index 0..%ld with a "
+                 "finite value", fn, static_cast<long long>(f), v, n - 1);
+    return false;
+  }
+  free = static_cast<long>(f);
+  return true;
+}
+
+// The optional (free_index, free_value) after a call's fixed arguments: index -1, none.
+bool take_free(PyObject* const* args, Py_ssize_t nargs, Py_ssize_t fixed, long n,
+               const char* fn, long& free, double& v) {
+  free = -1;
+  v = 0.0;
+  if (nargs != fixed && nargs != fixed + 2) {
+    PyErr_Format(PyExc_TypeError, "%s() takes %zd or %zd arguments (%zd given)", fn, fixed,
+                 fixed + 2, nargs);
+    return false;
+  }
+  return nargs == fixed || take_free_pair(args + fixed, n, fn, free, v);
+}
+
+PyObject* py_candidates(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "candidates";
+  Arr seed, packed, T, Q;
+  Model M;
+  int64_t kind;
+  long free;
+  double v;
+  if (nargs < 4) return PyErr_Format(PyExc_TypeError, "%s() takes 4 or 6 arguments", fn);
+  if (!take_f64(args[3], {-1}, fn, "seed", seed) ||
+      !take_free(args, nargs, 4, seed.dim(0), fn, free, v) ||
+      !take_family(args[0], seed.dim(0), fn, kind, free) ||
+      !take_model(args[1], seed.dim(0), fn, packed, M) ||
+      !take_f64(args[2], {4, 4}, fn, "T_0_end", T))
+    return nullptr;
+  std::vector<double> buf(MAX_SOLUTIONS * M.n);
+  long k = candidates(kind, M, T.d(), seed.d(), buf.data(), free, v);
+  if (!new_array({k, M.n}, NPY_DOUBLE, Q)) return nullptr;
+  std::copy(buf.begin(), buf.begin() + k * M.n, Q.d());
+  return Q.release();
+}
+
+PyObject* py_solutions(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "solutions";
+  Arr v3[3], packed, T, Q, ep, eo, inside;
+  Model M;
+  int64_t kind;
+  double tol_p, tol_o, v;
+  bool position_only, far;
+  long free;
+  if (nargs < 10) return PyErr_Format(PyExc_TypeError, "%s() takes 10 or 12 arguments", fn);
+  if (!take_f64(args[3], {-1}, fn, "seed", v3[0])) return nullptr;
+  long n = v3[0].dim(0);
+  if (!take_free(args, nargs, 10, n, fn, free, v) || !take_family(args[0], n, fn, kind, free) ||
+      !take_model(args[1], n, fn, packed, M) || !take_f64(args[2], {4, 4}, fn, "T_0_end", T) ||
+      !take_vectors(args + 4, {"lo", "hi"}, n, fn, v3 + 1) ||
+      !take_double(args[6], fn, "tol_p", tol_p) || !take_double(args[7], fn, "tol_o", tol_o) ||
+      !take_bool(args[8], fn, "position_only", position_only) ||
+      !take_bool(args[9], fn, "farthest_from_limits", far))
+    return nullptr;
+  std::vector<double> out(MAX_SOLUTIONS * n), e_p(MAX_SOLUTIONS), e_o(MAX_SOLUTIONS);
+  bool ins[MAX_SOLUTIONS];
+  long m = solutions(kind, M, T.d(), v3[0].d(), v3[1].d(), v3[2].d(), tol_p, tol_o,
+                     position_only, far, out.data(), e_p.data(), e_o.data(), ins, free, v);
+  if (!new_array({m, n}, NPY_DOUBLE, Q) || !new_array({m}, NPY_DOUBLE, ep) ||
+      !new_array({m}, NPY_DOUBLE, eo) || !new_array({m}, NPY_BOOL, inside))
+    return nullptr;
+  std::copy(out.begin(), out.begin() + m * n, Q.d());
+  std::copy(e_p.begin(), e_p.begin() + m, ep.d());
+  std::copy(e_o.begin(), e_o.begin() + m, eo.d());
+  std::copy(ins, ins + m, inside.b());
+  return tuple_of({Q.release(), ep.release(), eo.release(), inside.release()});
+}
+
+// An exact float64, C-contiguous, aligned, native-endian array of this shape (no copy).
+bool plain(PyObject* o, std::initializer_list<long> shape) {
+  if (!PyArray_CheckExact(o)) return false;
+  auto* a = reinterpret_cast<PyArrayObject*>(o);
+  if (PyArray_TYPE(a) != NPY_DOUBLE || !PyArray_ISCARRAY_RO(a) || !PyArray_ISNOTSWAPPED(a) ||
+      PyArray_NDIM(a) != static_cast<int>(shape.size()))
+    return false;
+  int i = 0;
+  for (long d : shape)
+    if (PyArray_DIM(a, i++) != d) return false;
+  return true;
+}
+
+// solve_closed_form's one call. False unless T is a plain (4, 4) homogeneous transform within
+// tol and seed a plain finite (n,) vector, n the length of lo (the caller then checks them
+// with its messages and calls again); None when the closed form finds no solution; else the
+// IKResult (the class set_ik_result registered) with every solution as solutions() orders
+// them, the answer q (a copy) being the first within the limits (SUCCESS), or the first
+// (JOINT_LIMITS) when none is.
+PyObject* py_solve(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "solve";
+  Arr v2[2], packed, Q, q;
+  Model M;
+  int64_t kind;
+  long free;
+  double tol_p, tol_o, v, tol;
+  bool position_only, far;
+  if (!nargs_is(fn, nargs, 14) || !take_double(args[12], fn, "tol", tol)) return nullptr;
+  if (!PyUnicode_Check(args[13]))
+    return PyErr_Format(PyExc_TypeError, "%s: solver: expected a str", fn);
+  if (!take_f64(args[4], {-1}, fn, "lo", v2[0])) return nullptr;
+  long n = v2[0].dim(0);                         // the model's joints; seed must have as many
+  if (!plain(args[2], {4, 4}) || !plain(args[3], {n})) Py_RETURN_FALSE;
+  auto data = [](PyObject* o) {
+    return static_cast<const double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(o)));
+  };
+  const double *T = data(args[2]), *seed = data(args[3]);
+  if (!transform_ok(m4(T), tol) || first_bad(seed, n) >= 0) Py_RETURN_FALSE;
+  if (!take_free_pair(args + 10, n, fn, free, v) || !take_family(args[0], n, fn, kind, free) ||
+      !take_model(args[1], n, fn, packed, M) || !take_f64(args[5], {n}, fn, "hi", v2[1]) ||
+      !take_double(args[6], fn, "tol_p", tol_p) || !take_double(args[7], fn, "tol_o", tol_o) ||
+      !take_bool(args[8], fn, "position_only", position_only) ||
+      !take_bool(args[9], fn, "farthest_from_limits", far))
+    return nullptr;
+  const IKResultKind& R = ik_result_kind;
+  if (!R.type) return PyErr_Format(PyExc_RuntimeError, "%s: IKResult is not registered", fn);
+  double out[MAX_SOLUTIONS * MAX_AXES], e_p[MAX_SOLUTIONS], e_o[MAX_SOLUTIONS];
+  bool ins[MAX_SOLUTIONS];
+  long m = solutions(kind, M, T, seed, v2[0].d(), v2[1].d(), tol_p, tol_o, position_only, far,
+                     out, e_p, e_o, ins, free, v, true);
+  if (m <= 0) Py_RETURN_NONE;
+  long i = answer_of(ins, m);
+  bool success = ins[i];
+  if (!new_array({m, n}, NPY_DOUBLE, Q) || !new_array({n}, NPY_DOUBLE, q)) return nullptr;
+  std::copy(out, out + m * n, Q.d());
+  std::copy(out + i * n, out + (i + 1) * n, q.d());
+  PyObject* flags = PyList_New(m);
+  if (!flags) return nullptr;
+  for (long j = 0; j < m; ++j) {
+    PyObject* b = ins[j] ? Py_True : Py_False;
+    Py_INCREF(b);
+    PyList_SET_ITEM(flags, j, b);
+  }
+  PyObject* status = success ? R.success : R.joint_limits;
+  PyObject* message = success ? R.solved : PyUnicode_FromFormat(
+      "%ld solution(s), none within the joint limits", m);
+  Py_INCREF(status);
+  if (success) Py_INCREF(message);
+  Py_INCREF(args[13]);
+  return new_ik_result({status, q.release(), PyFloat_FromDouble(e_p[i]),
+                        PyFloat_FromDouble(e_o[i]), message, Q.release(), flags,
+                        PyLong_FromLong(0), args[13]});
+}
+
+// set_ik_result(cls, SUCCESS, JOINT_LIMITS): the IKResult class solve() returns (a subclass of
+// IKResultBase) and its two statuses.
+PyObject* py_set_ik_result(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "set_ik_result";
+  if (!nargs_is(fn, nargs, 3)) return nullptr;
+  if (!PyType_Check(args[0]) ||
+      !PyType_IsSubtype(reinterpret_cast<PyTypeObject*>(args[0]), &ik_result_base_type))
+    return PyErr_Format(PyExc_TypeError, "%s: cls: expected a subclass of IKResultBase", fn);
+  PyObject* solved = PyUnicode_InternFromString("solved");
+  if (!solved) return nullptr;
+  IKResultKind& R = ik_result_kind;
+  Py_XDECREF(reinterpret_cast<PyObject*>(R.type));
+  Py_XDECREF(R.success);
+  Py_XDECREF(R.joint_limits);
+  Py_XDECREF(R.solved);
+  Py_INCREF(args[0]);
+  Py_INCREF(args[1]);
+  Py_INCREF(args[2]);
+  R = {reinterpret_cast<PyTypeObject*>(args[0]), args[1], args[2], solved};
+  Py_RETURN_NONE;
+}
+
+// The first of `values` for which joint `free_index` held there gives a closed-form solution
+// within the limits, or -1; -2 when `budget` seconds ran out first (the free-joint search of
+// solve_ik, one compiled loop instead of a Python call per value).
+PyObject* py_free_search(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "free_search";
+  Arr seed, packed, T, lo, hi, values;
+  Model M;
+  int64_t kind, free;
+  double tol_p, tol_o, budget;
+  bool position_only;
+  if (!nargs_is(fn, nargs, 12) || !take_f64(args[3], {-1}, fn, "seed", seed) ||
+      !take_int(args[9], fn, "free_index", free))
+    return nullptr;
+  long n = seed.dim(0);
+  if (free < 0 || free >= n)
+    return PyErr_Format(PyExc_ValueError, "%s: free_index %lld is not a joint index 0..%ld",
+                        fn, static_cast<long long>(free), n - 1);
+  if (!take_family(args[0], n, fn, kind, free) || !take_model(args[1], n, fn, packed, M) ||
+      !take_f64(args[2], {4, 4}, fn, "T_0_end", T) || !take_f64(args[4], {n}, fn, "lo", lo) ||
+      !take_f64(args[5], {n}, fn, "hi", hi) || !take_double(args[6], fn, "tol_p", tol_p) ||
+      !take_double(args[7], fn, "tol_o", tol_o) ||
+      !take_bool(args[8], fn, "position_only", position_only) ||
+      !take_f64(args[10], {-1}, fn, "values", values) ||
+      !take_double(args[11], fn, "budget", budget))
+    return nullptr;
+  long found = -1;
+  {
+    NoGil nogil(true);
+    auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(budget);
+    double out[MAX_SOLUTIONS * MAX_AXES], ep[MAX_SOLUTIONS], eo[MAX_SOLUTIONS];
+    bool ins[MAX_SOLUTIONS];
+    for (long i = 0; i < values.size() && found == -1; ++i) {
+      if (i > 0 && std::chrono::steady_clock::now() > end) {
+        found = -2;
+        break;
+      }
+      double v = values.d()[i];
+      if (!std::isfinite(v)) continue;
+      long m = solutions(kind, M, T.d(), seed.d(), lo.d(), hi.d(), tol_p, tol_o, position_only,
+                         false, out, ep, eo, ins, static_cast<long>(free), v, true);
+      for (long j = 0; j < m && found == -1; ++j)
+        if (ins[j]) found = i;
+    }
+  }
+  return PyLong_FromLong(found);
+}
+
+// For each target k of T (N, 4, 4): the best closed-form solution within the limits
+// (closest to seeds[k], or with path to the previous answer), whether there is one, and its
+// FK errors |e_p|, |e_o| (inf where there is none). seeds (N, n), or (1, n): one for all.
+// With check_tol > 0 each target is also checked as transform_ok(T_k, check_tol) in its own
+// thread (the caller's check_transform, without a pass of its own); the last result is the
+// first target that fails it, or -1 (that target is not solved: the caller raises).
+PyObject* py_solutions_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "solutions_batch";
+  Arr seeds, packed, T, lo, hi, Q, found, ep, eo;
+  Model M;
+  int64_t kind;
+  double tol_p, tol_o, check_tol;
+  bool position_only, path;
+  if (!nargs_is(fn, nargs, 11) || !take_f64(args[3], {-1, -1}, fn, "seeds", seeds) ||
+      !take_f64(args[2], {-1, 4, 4}, fn, "T", T))
+    return nullptr;
+  long N = T.dim(0), n = seeds.dim(1);
+  if (seeds.dim(0) != N && seeds.dim(0) != 1)
+    return PyErr_Format(PyExc_ValueError, "%s: seeds: expected %ld rows or 1, got %ld", fn, N,
+                        seeds.dim(0));
+  if (!take_family(args[0], n, fn, kind, -1) || !take_model(args[1], n, fn, packed, M) ||
+      !take_f64(args[4], {n}, fn, "lo", lo) ||
+      !take_f64(args[5], {n}, fn, "hi", hi) || !take_double(args[6], fn, "tol_p", tol_p) ||
+      !take_double(args[7], fn, "tol_o", tol_o) ||
+      !take_bool(args[8], fn, "position_only", position_only) ||
+      !take_bool(args[9], fn, "path", path) ||
+      !take_double(args[10], fn, "check_tol", check_tol) || !new_array({N, n}, NPY_DOUBLE, Q) ||
+      !new_array({N}, NPY_BOOL, found) || !new_array({N}, NPY_DOUBLE, ep) ||
+      !new_array({N}, NPY_DOUBLE, eo))
+    return nullptr;
+  const double *Tt = T.d(), *S = seeds.d(), *L = lo.d(), *H = hi.d();
+  double *q = Q.d(), *e_p = ep.d(), *e_o = eo.d();
+  bool* ok = found.b();
+  long seed_step = seeds.dim(0) == 1 ? 0 : n;
+  FirstIndex bad(N);
+  // false for a target that fails the check (the chunk's first such is noted)
+  auto one = [&](long c, long k, const double* seed) {
+    if (check_tol > 0.0 && !transform_ok(m4(Tt + 16 * k), check_tol)) {
+      bad.note(c, k);
+      ok[k] = false;
+      e_p[k] = e_o[k] = INF;
+    } else {
+      ok[k] = best_solution(kind, M, Tt + 16 * k, seed, L, H, tol_p, tol_o, position_only,
+                            q + n * k, e_p[k], e_o[k]);
+    }
+    if (!ok[k]) std::copy(seed, seed + n, q + n * k);
+  };
+  bool done;
+  {
+    NoGil nogil(N >= 16);
+    if (path) {
+      done = parallel_for(N, N + 1, [&](long c, long lo_, long hi_) {
+        for (long k = lo_; k < hi_; ++k) one(c, k, k == 0 ? S : q + n * (k - 1));
+      });
+    } else if (lanes4::in_lanes(kind, M)) {
+      // four targets at a time through the kernel (lanes4: the same answers, bit for bit)
+      done = parallel_for(N, CHAIN_MIN_PARALLEL, [&](long c, long lo_, long hi_) {
+        long k = lo_;
+        for (; k + 4 <= hi_; k += 4) {
+          bool valid = true;
+          for (long t = k; t < k + 4 && valid; ++t)
+            valid = !(check_tol > 0.0) || transform_ok(m4(Tt + 16 * t), check_tol);
+          if (!valid) {
+            for (long t = k; t < k + 4; ++t) one(c, t, S + seed_step * t);
+            continue;
+          }
+          const double* ends[4] = {Tt + 16 * k, Tt + 16 * (k + 1), Tt + 16 * (k + 2),
+                                   Tt + 16 * (k + 3)};
+          const double* sd[4];
+          double* out[4];
+          for (int t = 0; t < 4; ++t) {
+            sd[t] = S + seed_step * (k + t);
+            out[t] = q + n * (k + t);
+          }
+          lanes4::best_solutions(kind, M, ends, sd, L, H, tol_p, tol_o, position_only, ok + k,
+                                 out, e_p + k, e_o + k);
+          for (int t = 0; t < 4; ++t)
+            if (!ok[k + t]) std::copy(sd[t], sd[t] + n, out[t]);
+        }
+        for (; k < hi_; ++k) one(c, k, S + seed_step * k);
+      });
+    } else {
+      done = parallel_for(N, CHAIN_MIN_PARALLEL, [&](long c, long lo_, long hi_) {
+        for (long k = lo_; k < hi_; ++k) one(c, k, S + seed_step * k);
+      });
+    }
+  }
+  if (!done) return out_of_memory(fn);
+  return tuple_of({Q.release(), found.release(), ep.release(), eo.release(),
+                   PyLong_FromLong(bad.get())});
+}
+
+}  // namespace
+
+PyMethodDef ik_methods[] = {
+    FAST(pose_error_batch, "(T (N, 4, 4), T_target (N, 4, 4)) -> (e (N, 6), |e_p|, |e_o|)"),
+    FAST(end_error, "(q, packed, T_target) -> (|e_p|, |e_o|) of the end frame"),
+    FAST(solution_score, "(q, seed, lo, hi, farthest_from_limits) -> order key"),
+    FAST(trig_atan2, "(y, x) -> (vector atan2, scalar atan2): the closed forms' own"),
+    FAST(trig_sincos, "(x) -> (vector sin, cos, scalar sin, cos): the closed forms' own"),
+    FAST(wrap_into_limits, "(q, seed, lo, hi, packed) -> shifted into the limits (q in place)"),
+    FAST(lm_solve, "(seed, packed, T, lo, hi, w, tol_p, tol_o, position_only, max_iterations, "
+                   "first, last, rs_base) -> (q, |e_p|, |e_o|, iterations, next, ok)"),
+    FAST(lm_batch, "(Q0, packed, T, lo, hi, w, tol_p, tol_o, position_only, max_iterations, "
+                   "restarts, seed, path) -> (Q, |e_p|, |e_o|, ok)"),
+    FAST(candidates, "(kind, packed, T_0_end, seed[, free_index, free_value]) -> raw "
+                     "closed-form joint vectors (k, n)"),
+    FAST(solve, "(kind, packed, T_0_end, seed, lo, hi, tol_p, tol_o, position_only, "
+                "farthest_from_limits, free_index, free_value, tol, solver) -> IKResult, None "
+                "(no solution) or False (an argument to check first)"),
+    FAST(set_ik_result, "(cls, SUCCESS, JOINT_LIMITS): the IKResult class solve() returns"),
+    FAST(solutions, "(kind, packed, T_0_end, seed, lo, hi, tol_p, tol_o, position_only, "
+                    "farthest_from_limits[, free_index, free_value]) -> (Q, |e_p|, |e_o|, "
+                    "within limits)"),
+    FAST(free_search, "(kind, packed, T, seed, lo, hi, tol_p, tol_o, position_only, "
+                      "free_index, values, budget) -> first value index with a solution, -1 "
+                      "(none), -2 (out of time)"),
+    FAST(solutions_batch, "(kind, packed, T (N, 4, 4), seeds (N or 1, n), lo, hi, tol_p, tol_o, "
+                          "position_only, path, check_tol) -> (Q (N, n), found (N,), |e_p|, "
+                          "|e_o|, first bad target or -1)"),
+    {nullptr, nullptr, 0, nullptr}};
+
+int add_ik_constants(PyObject* m) {
+  PyObject* rows = PyTuple_New(FAMILY_COUNT);
+  if (!rows) return -1;
+  for (long i = 0; i < FAMILY_COUNT; ++i) {
+    const FamilyRow& f = FAMILY_TABLE[i];
+    PyObject* row = Py_BuildValue("(sll)", f.name, f.code, f.joints);
+    if (!row) {
+      Py_DECREF(rows);
+      return -1;
+    }
+    PyTuple_SET_ITEM(rows, i, row);
+  }
+  if (PyModule_AddObject(m, "FAMILIES", rows) < 0) {
+    Py_DECREF(rows);
+    return -1;
+  }
+  Py_INCREF(&ik_result_base_type);
+  auto* base = reinterpret_cast<PyObject*>(&ik_result_base_type);
+  if (PyModule_AddObject(m, "IKResultBase", base) < 0) {
+    Py_DECREF(&ik_result_base_type);
+    return -1;
+  }
+  return PyModule_AddIntConstant(m, "MAX_SOLUTIONS", MAX_SOLUTIONS) < 0 ||
+                 PyModule_AddObject(m, "LAMBDA_0", PyFloat_FromDouble(LAMBDA_0)) < 0
+             ? -1
+             : 0;
+}
+
+}  // namespace bind
+}  // namespace dhk
