@@ -152,6 +152,26 @@ def _free_joint(out, label, robot, T, Q):
             out[f'{label}/free/{k}/{v}/status'] = np.array(str(res.status))
 
 
+def _general_6r(out):
+    """Every solution of general 6R arms (test_ik_general_6r's random arms)."""
+    import dh_kinematics
+    from dh_kinematics.ik import solve_ik_general_6r
+    from dh_kinematics.kinematics import end_pose
+    root = os.path.dirname(os.path.dirname(os.path.abspath(dh_kinematics.__file__)))
+    spec = importlib.util.spec_from_file_location(
+        'battery_6r', os.path.join(root, 'test', 'test_ik_general_6r.py'))
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    rng = np.random.default_rng(6)
+    for a in range(4):
+        arm = mod.random_arm(rng, modified=a % 2 == 1, tool=a >= 2)
+        for k in range(3):
+            q = rng.uniform(-3.0, 3.0, 6)
+            res = solve_ik_general_6r(arm, end_pose(arm, q), seed=q + 0.05)
+            out[f'general_6r/{a}/{k}/solutions'] = np.asarray(res.solution_array)
+            out[f'general_6r/{a}/{k}/q'] = np.asarray(res.q)
+
+
 def _urdfs(out):
     """Example-robot-data's URDFs: the imported chains' tables and the trees' stream values."""
     from importlib.metadata import distribution
@@ -195,6 +215,7 @@ def run():
         if robot.n == 7:
             _free_joint(out, label, robot, T, Q)
     _urdfs(out)
+    _general_6r(out)
     return out
 
 
