@@ -57,11 +57,11 @@ def solve_ik_batch(robot: Robot, T_0_targets: ArrayLike, seeds: Optional[ArrayLi
 
     """
     plan = plan_of(robot)
-    kind = None if plan is None or plan.free_index >= 0 else plan.code
+    closed = plan is not None and plan.free_index < 0      # every target has a closed form
     T = T_0_targets
     # a float64 (N, 4, 4) batch for a closed form is checked by the compiled call itself,
     # target by target on its threads (check_transform then only words the error)
-    in_kernel = kind is not None and isinstance(T, np.ndarray) and T.dtype == np.float64 and \
+    in_kernel = closed and isinstance(T, np.ndarray) and T.dtype == np.float64 and \
         T.ndim == 3 and T.shape[1:] == (4, 4)
     if not in_kernel:
         T = check_transform(T, 'targets')
@@ -81,7 +81,7 @@ def solve_ik_batch(robot: Robot, T_0_targets: ArrayLike, seeds: Optional[ArrayLi
                               dtype=float)
     T = np.ascontiguousarray(T)
     args = (lo, hi, float(position_tolerance), float(orientation_tolerance), bool(position_only))
-    if kind is not None:                 # every target's closed form, in one compiled call
+    if closed:                           # every target's closed form, in one compiled call
         Q, ok, ep, eo, bad = _k.solutions_batch(plan.code, plan.pack, T, Q0, *args, bool(path),
                                                 ORTHONORMALITY_TOL if in_kernel else 0.0)
         if bad >= 0:
@@ -96,7 +96,7 @@ def solve_ik_batch(robot: Robot, T_0_targets: ArrayLike, seeds: Optional[ArrayLi
                                                              [rest]), robot.kernel_pack,
                                         np.ascontiguousarray(T[rest]), lo, hi, w, *args[2:],
                                         int(max_iterations), int(restarts), int(seed),
-                                        bool(path) and kind is None)
+                                        bool(path) and not closed)
         if Q is None:
             Q, ok, ep, eo = Qn, okn, epn, eon
         else:

@@ -38,7 +38,7 @@ from typing import Optional
 import numpy as np
 
 from .families import axes_at_zero
-from ..geometry import EXACT_TOL, GEOMETRY_TOL, SNAP_DEVIATION
+from ..geometry import EXACT_TOL, GEOMETRY_TOL, SNAP_DEVIATION, unit
 from ..kernels.chain import ROW_SIZE
 from ..kinematics import end_pose
 from ..robot import Joint, Robot, RobotModelError
@@ -64,10 +64,6 @@ class Canonical:
     reversed: bool = False
 
 
-def _unit(v):
-    return v / np.linalg.norm(v)
-
-
 def _frame_0(h1, r1, tol):
     """Return (sign of joint 1, z_0, x_0, o_0): the base's own axes where they fit axis 1."""
     ez = np.array([0.0, 0.0, 1.0])
@@ -75,7 +71,7 @@ def _frame_0(h1, r1, tol):
             np.linalg.norm(r1 - np.dot(r1, ez) * ez) < tol:             # through the origin
         return (1.0 if h1 @ ez > 0 else -1.0), ez, np.array([1.0, 0.0, 0.0]), np.zeros(3)
     e = np.array([1.0, 0.0, 0.0]) if abs(h1[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    return 1.0, h1, _unit(e - np.dot(e, h1) * h1), r1 - np.dot(r1, h1) * h1
+    return 1.0, h1, unit(e - np.dot(e, h1) * h1), r1 - np.dot(r1, h1) * h1
 
 
 def _frames(h, r, tol=EXACT_TOL):
@@ -96,9 +92,9 @@ def _frames(h, r, tol=EXACT_TOL):
             if np.linalg.norm(w) < tol:                   # the same line
                 x, o = xp.copy(), op.copy()
             else:
-                x, o = _unit(w), op + w                   # d_i = 0
+                x, o = unit(w), op + w                   # d_i = 0
         else:
-            x = _unit(c)
+            x = unit(c)
             if i == 5 and abs(math.sin(alpha_prev)) > tol:
                 x = -math.copysign(1.0, math.sin(alpha_prev)) * x     # alpha_5 = -alpha_4
             # o_i: the point of axis i + 1 on the common normal with z_{i-1}

@@ -1,10 +1,11 @@
 """A robot's closed form, chosen once: the family, the table it solves and the kernels' pack.
 
 :func:`plan_of` returns one frozen :class:`Plan` per robot, the only cache of the closed
-forms: everything derived from the DH table (the axes, the tables rebuilt from them, the
-family that applies) is kept per table in a :class:`_Route` (at most 256 tables), and the plan,
-with the robot's limits, on the robot object (one dict lookup on the hot path). The compiled
-entry points take the plan's fields; the C++ dispatch is a switch on its ``code``.
+forms: what is derived from the DH table (the tables rebuilt from its axes, the family that
+applies, a free joint) is kept per table in a :class:`_Route` (at most 256 tables), and the
+plan, with the robot's limits, on the robot object (one dict lookup on the hot path); the axes
+at q = 0 are kept on the robot object by :func:`.families.axes`. The compiled entry points
+take the plan's code and pack.
 
 The route: the families' fastest forms first (the ZYZ wrist, on the table as written or
 rebuilt), then each family of :data:`.families.FAMILIES` in order. A DH-table family applies
@@ -139,16 +140,14 @@ def plan_of(robot: Robot) -> Optional[Plan]:
         return robot.__dict__['_ik_plan']
     except KeyError:
         pass
-    route = _route(robot)
-    plan = None
+    route, name = _route(robot), None
     if route.closed_form is not None:
-        name, pack, canon = route.closed_form
-        plan = Plan(name, family(name).code, pack, canon, -1, robot.lower, robot.upper,
-                    robot.q_mid, 'analytic:' + name)
+        (name, pack, canon), free = route.closed_form, -1
     elif route.free_joint is not None:
-        k, name = route.free_joint
-        plan = Plan(name, family(name).code, robot.kernel_pack, None, k, robot.lower, robot.upper,
-                    robot.q_mid, 'analytic:' + name)
+        (free, name), pack, canon = route.free_joint, robot.kernel_pack, None
+    plan = None if name is None else Plan(name, family(name).code, pack, canon, free,
+                                          robot.lower, robot.upper, robot.q_mid,
+                                          'analytic:' + name)
     robot.__dict__['_ik_plan'] = plan
     return plan
 

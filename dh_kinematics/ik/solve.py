@@ -68,12 +68,14 @@ def solve_closed_form(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayL
     with their messages run here.
     """
     plan, free_index, v = plan_of(robot), -1, 0.0
-    if plan is None or plan.free_index >= 0 or free_value is not None:
-        if free_value is None or plan is None or plan.free_index < 0:
-            if free_value is not None:
-                raise ValueError(f'free_value: {robot.name} has no free joint (only a 7-DOF arm '
-                                 'whose other joints decompose with one held has one)')
+    free = plan is not None and plan.free_index >= 0
+    if free_value is None:
+        if plan is None or free:                 # none, or the free joint's value is needed
             return None
+    else:
+        if not free:
+            raise ValueError(f'free_value: {robot.name} has no free joint (only a 7-DOF arm '
+                             'whose other joints decompose with one held has one)')
         free_index, v = plan.free_index, float(free_value)
         if not (math.isfinite(v) and robot.lower[free_index] <= v <= robot.upper[free_index]):
             name = robot.joints[free_index].name

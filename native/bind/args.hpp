@@ -122,8 +122,8 @@ inline bool take(PyObject* o, int typenum, std::initializer_list<long> want, con
   return true;
 }
 
-inline bool take_f64(PyObject* o, std::initializer_list<long> want, const char* fn, const char* name,
-                     Arr& out) {
+inline bool take_f64(PyObject* o, std::initializer_list<long> want, const char* fn,
+                     const char* name, Arr& out) {
   return take(o, NPY_DOUBLE, want, fn, name, out);
 }
 
@@ -225,49 +225,6 @@ class NoGil {
 inline PyObject* out_of_memory(const char* fn) {
   return PyErr_Format(PyExc_MemoryError, "%s: out of memory for the worker threads' scratch",
                       fn);
-}
-
-// The model of a packed table whose size gives n (6 n + 18 values).
-inline bool take_packed(PyObject* o, const char* fn, Arr& packed, Model& M) {
-  if (!take_f64(o, {-1}, fn, "packed", packed)) return false;
-  long rest = packed.size() - PACK_EXTRA;
-  if (rest < ROW_SIZE || rest % ROW_SIZE != 0) {
-    PyErr_Format(PyExc_ValueError, "%s: packed: %ld values is not 6 n + 18 for any n >= 1", fn,
-                 packed.size());
-    return false;
-  }
-  M = unpack(rest / ROW_SIZE, packed.d());
-  return true;
-}
-
-// q (..., n) of the model as an array; its count of configurations in N. ValueError for
-
-// q (..., n) of the model as an array; its count of configurations in N. ValueError for
-// another last extent or a non-finite value (the caller then finds the joint to name).
-inline bool take_q(PyObject* o, const Model& M, const char* fn, Arr& q, long& N) {
-  if (!convert(o, NPY_DOUBLE, fn, "q", q)) return false;
-  if (q.ndim() < 1 || q.dim(q.ndim() - 1) != M.n) {
-    PyErr_Format(PyExc_ValueError, "%s: q: expected shape (..., %ld)", fn, M.n);
-    return false;
-  }
-  long bad = first_bad(q.d(), q.size());
-  if (bad >= 0) {
-    PyErr_Format(PyExc_ValueError, "%s: q: flat index %ld is not finite", fn, bad);
-    return false;
-  }
-  N = q.size() / M.n;
-  return true;
-}
-
-// A new float64 array of shape q.shape[:-1] + tail.
-inline PyObject* new_batch(const Arr& q, std::initializer_list<npy_intp> tail) {
-  npy_intp dims[NPY_MAXDIMS];
-  int nd = q.ndim() - 1;
-  if (nd + static_cast<int>(tail.size()) > NPY_MAXDIMS)
-    return PyErr_Format(PyExc_ValueError, "q: too many dimensions (%d)", q.ndim());
-  std::copy(PyArray_DIMS(q.a), PyArray_DIMS(q.a) + nd, dims);
-  std::copy(tail.begin(), tail.end(), dims + nd);
-  return PyArray_SimpleNew(nd + static_cast<int>(tail.size()), dims, NPY_DOUBLE);
 }
 
 #define FAST(name, doc) \

@@ -5,8 +5,6 @@ namespace dhk {
 namespace bind {
 namespace {
 
-// -- chain ---------------------------------------------------------------------------------
-
 PyObject* py_first_bad(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   const char* fn = "first_bad";
   Arr q;
@@ -31,6 +29,47 @@ PyObject* py_link_transforms(PyObject*, PyObject* const* args, Py_ssize_t nargs)
     for (long k = lo; k < hi; ++k) dh_matrix(Q[k], P + ROW_SIZE * (k % n), modified, A + 16 * k);
   });
   return out.release();
+}
+
+// The model of a packed table whose size gives n (6 n + 18 values).
+bool take_packed(PyObject* o, const char* fn, Arr& packed, Model& M) {
+  if (!take_f64(o, {-1}, fn, "packed", packed)) return false;
+  long rest = packed.size() - PACK_EXTRA;
+  if (rest < ROW_SIZE || rest % ROW_SIZE != 0) {
+    PyErr_Format(PyExc_ValueError, "%s: packed: %ld values is not 6 n + 18 for any n >= 1", fn,
+                 packed.size());
+    return false;
+  }
+  M = unpack(rest / ROW_SIZE, packed.d());
+  return true;
+}
+
+// q (..., n) of the model as an array; its count of configurations in N. ValueError for
+// another last extent or a non-finite value (the caller then finds the joint to name).
+bool take_q(PyObject* o, const Model& M, const char* fn, Arr& q, long& N) {
+  if (!convert(o, NPY_DOUBLE, fn, "q", q)) return false;
+  if (q.ndim() < 1 || q.dim(q.ndim() - 1) != M.n) {
+    PyErr_Format(PyExc_ValueError, "%s: q: expected shape (..., %ld)", fn, M.n);
+    return false;
+  }
+  long bad = first_bad(q.d(), q.size());
+  if (bad >= 0) {
+    PyErr_Format(PyExc_ValueError, "%s: q: flat index %ld is not finite", fn, bad);
+    return false;
+  }
+  N = q.size() / M.n;
+  return true;
+}
+
+// A new float64 array of shape q.shape[:-1] + tail.
+PyObject* new_batch(const Arr& q, std::initializer_list<npy_intp> tail) {
+  npy_intp dims[NPY_MAXDIMS];
+  int nd = q.ndim() - 1;
+  if (nd + static_cast<int>(tail.size()) > NPY_MAXDIMS)
+    return PyErr_Format(PyExc_ValueError, "q: too many dimensions (%d)", q.ndim());
+  std::copy(PyArray_DIMS(q.a), PyArray_DIMS(q.a) + nd, dims);
+  std::copy(tail.begin(), tail.end(), dims + nd);
+  return PyArray_SimpleNew(nd + static_cast<int>(tail.size()), dims, NPY_DOUBLE);
 }
 
 PyObject* py_forward_kinematics(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
