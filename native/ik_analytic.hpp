@@ -8,6 +8,7 @@
 #pragma once
 
 #include "ik_geometric.hpp"
+#include "tolerances.hpp"
 
 namespace dhk {
 
@@ -51,7 +52,6 @@ static_assert(codes_are_rows(), "FAMILY_TABLE: the codes are 1..FAMILY_COUNT in 
 inline long family_joints(long kind) {
   return kind >= 1 && kind <= FAMILY_COUNT ? FAMILY_TABLE[kind - 1].joints : -1;
 }
-constexpr double EPS = 1e-9;
 
 struct Table {
   double* p;
@@ -88,7 +88,7 @@ DHK_CLONES inline void joint_values_of(double* Q, long k, const Model& M, bool d
 // (x, y) is out of reach.
 inline bool elbow(double x, double y, double a1, double a2, double& c2, double& s2) {
   c2 = (x * x + y * y - a1 * a1 - a2 * a2) / (2 * a1 * a2);
-  if (!(-1 - 1e-12 <= c2 && c2 <= 1 + 1e-12)) return false;
+  if (!(-1 - ROUND_OFF <= c2 && c2 <= 1 + ROUND_OFF)) return false;
   c2 = std::min(1.0, std::max(-1.0, c2));
   s2 = std::sqrt(1 - c2 * c2);
   return true;
@@ -205,7 +205,7 @@ inline long ur_general(const Model& M, const double* T, double theta6_free, Tabl
   double px = T[3] - d6 * T[2], py = T[7] - d6 * T[6], pz = T[11] - d6 * T[10];
   double off = (D - ca1 * (pz - d1)) / sa1;             // s1 px - c1 py
   double r = trig::norm2(px, py);
-  if (r < std::fabs(off) - 1e-12 || r < EPS) return 0;
+  if (r < std::fabs(off) - ROUND_OFF || r < EPS) return 0;
   CS t1cs[2];
   shoulder_pair(px, py, r, off, t1cs);
   // atan2 arguments: theta_1 (0, 1); per branch j = 2 theta_1 + sign of theta_5, at 2 + 6 j:
@@ -223,7 +223,7 @@ inline long ur_general(const Model& M, const double* T, double theta6_free, Tabl
     double xz = T[0] * z1[0] + T[4] * z1[1] + T[8] * z1[2];
     double yz = T[1] * z1[0] + T[5] * z1[1] + T[9] * z1[2];
     double c5 = (c4a * c5a - zz) / (s4a * s5a);
-    if (std::fabs(c5) > 1 + 1e-12) continue;
+    if (std::fabs(c5) > 1 + ROUND_OFF) continue;
     c5 = std::max(-1.0, std::min(1.0, c5));
     // sin theta_5 from (1 -+ c5) (s4a s5a)^2 = (cos(a4 + a5) - zz)(zz - cos(a4 - a5)), each
     // factor as (1 -+ cos) -+ (1 -+ zz) with the small ones, 1 -+ zz = (xz^2 + yz^2) / (1 +-
@@ -242,7 +242,7 @@ inline long ur_general(const Model& M, const double* T, double theta6_free, Tabl
       y[0] = sb; x[0] = c5;
       double wx = s4a * sb, wy = c5a * s4a * c5 + s5a * c4a, hw = trig::norm2(wx, wy);
       CS c6;
-      free6[j] = hw < 1e-10;                            // z_1 along z_6: theta_6 free
+      free6[j] = hw < SINGULAR_SIN;                            // z_1 along z_6: theta_6 free
       if (free6[j]) {
         trig::sincos(theta6_free, c6.s, c6.c);
       } else {
@@ -285,7 +285,7 @@ inline long ur(const Model& M, const double* T, double theta6_free, Table Th,
   double a1 = param(M, 0, 0), ca1 = param(M, 0, 1), sa1 = param(M, 0, 2), d1 = param(M, 0, 3);
   double px = T[3] - d6 * T[2], py = T[7] - d6 * T[6];
   double r = trig::norm2(px, py);
-  if (r < std::fabs(d4) - 1e-12 || r < EPS) return 0;
+  if (r < std::fabs(d4) - ROUND_OFF || r < EPS) return 0;
   CS t1cs[2];
   shoulder_pair(px, py, r, d4, t1cs);
   // atan2 arguments (Y, X): theta_1 (0, 1), theta_5 (2, 3), theta_6 (4, 5) of each theta_1;
@@ -303,7 +303,7 @@ inline long ur(const Model& M, const double* T, double theta6_free, Table Th,
     Y[2 + a] = 1.0; X[2 + a] = 1.0; Y[4 + a] = 1.0; X[4 + a] = 1.0;
     for (int j = 2 * a; j < 2 * a + 2; ++j)
       for (int e = 0; e < 4; ++e) { Y[6 + 4 * j + e] = 1.0; X[6 + 4 * j + e] = 1.0; }
-    if (std::fabs(c5) > 1 + 1e-12) continue;
+    if (std::fabs(c5) > 1 + ROUND_OFF) continue;
     c5 = std::max(-1.0, std::min(1.0, c5));
     double xz1 = T[0] * s1 - T[4] * c1;                 // x_6 . z_1 = s5 c6
     double yz1 = T[1] * s1 - T[5] * c1;                 // y_6 . z_1 = -s5 s6
@@ -312,7 +312,7 @@ inline long ur(const Model& M, const double* T, double theta6_free, Table Th,
     double s5 = trig::norm2(xz1, yz1);
     Y[2 + a] = s5; X[2 + a] = c5;
     // theta_6 of theta_5 = acos c5; for -acos c5, s5 changes sign and theta_6 turns by pi
-    wrist_singular[a] = s5 < 1e-10;
+    wrist_singular[a] = s5 < SINGULAR_SIN;
     CS c6;
     if (wrist_singular[a]) {
       trig::sincos(theta6_free, c6.s, c6.c);
@@ -359,10 +359,10 @@ inline long ur(const Model& M, const double* T, double theta6_free, Table Th,
 }
 
 // The three atan2 arguments (Y, X) of the ZYZ angles (eq. 2.29-2.38) of R_6^3 = R_3^0^T
-// R_6^0 (phi = 0 where |(r13, r23)| < 1e-15), as euler_zyz_from_matrix forms them.
+// R_6^0 (phi = 0 where |(r13, r23)| < ZYZ_SINGULAR), as euler_zyz_from_matrix forms them.
 inline void zyz_args(const double* R, double* Y, double* X) {
   double r13 = R[2], r23 = R[5], h = trig::norm2(r13, r23);
-  bool singular = h < 1e-15;
+  bool singular = h < ZYZ_SINGULAR;
   double cf = singular ? 1.0 : r13 / h, sf = singular ? 0.0 : r23 / h;
   Y[0] = singular ? 0.0 : r23; X[0] = singular ? 1.0 : r13;
   Y[1] = std::fabs(cf * r13 + sf * r23); X[1] = R[8];
@@ -388,7 +388,7 @@ inline void wrist_args(const double* T, CMat R03, double* Y, double* X) {
 // theta_6 + pi). At the wrist singularity theta_4 = theta4_free.
 inline void wrist_rows(const Model& M, const double* g, double theta4_free, Table Th, long k) {
   double f = g[0], th = g[1], p = g[2];
-  if (th < 1e-10) {
+  if (th < SINGULAR_SIN) {
     p = p + f - theta4_free;
     f = theta4_free;
   }
@@ -526,7 +526,7 @@ inline void far_wrist_rows(long t5, double S, bool mirrored, ZyzRows& z) {
 inline bool dh_general_wrist_far(const DhWrist& w, const double* R, Atan2Queue& A,
                                  ZyzRows& z) {
   double su2 = R[2] * R[2] + R[5] * R[5];
-  if (!(su2 > 1e-1)) return false;
+  if (!(su2 > FAR_WRIST)) return false;
   double c4 = w.key[0], s4 = w.key[1], c5 = w.key[2], s5 = w.key[3];
   double C = (w.c45 - R[8]) * w.inv_s45;
   z.m = 0;
@@ -579,7 +579,7 @@ inline long spherical_wrist(const Model& M, const double* T, double theta1_free,
   // alpha_1): s1 px - c1 py = off (the terms in cos alpha_i vanish for +-90 deg)
   double off = (param(M, 1, 3) + param(M, 2, 3) + d4 * c3a - c1a * pz) / s1a;
   double r = trig::norm2(px, py);
-  if (r < std::fabs(off) - 1e-12) return 0;
+  if (r < std::fabs(off) - ROUND_OFF) return 0;
   CS t1cs[2];
   bool free1 = r < EPS;           // wrist centre on axis 1 (no lateral offset): theta_1 free
   if (free1) {
@@ -689,7 +689,7 @@ inline const ShoulderLinks& shoulder_links(const Model& M) {
   double Kc = 2.0 * (wx * k.vx + wy * k.vy), Ks = 2.0 * (wy * k.vx - wx * k.vy);
   k.K0 = a2 * a2 + d2 * d2 + k.vx * k.vx + k.vy * k.vy + k.vz * k.vz + 2.0 * wz * k.vz;
   double R = trig::norm2(Kc, Ks);
-  k.inv_R = R < 1e-12 ? 0.0 : 1.0 / R;
+  k.inv_R = R < ROUND_OFF ? 0.0 : 1.0 / R;
   k.cphi = R > 0 ? Kc / R : 1.0;
   k.sphi = R > 0 ? Ks / R : 0.0;
   k.phi = trig::atan2(Ks, Kc);
@@ -809,7 +809,7 @@ inline long rrp_spherical_wrist(const Model& M, const double* T, double theta4_f
   double s1a = param(M, 0, 2), s2a = param(M, 1, 2);
   double px = T[3] - d6 * T[2], py = T[7] - d6 * T[6], pz = T[11] - d6 * T[10];
   double r2 = px * px + py * py;
-  if (r2 < d2 * d2 - 1e-12) return 0;
+  if (r2 < d2 * d2 - ROUND_OFF) return 0;
   double u0 = std::sqrt(std::max(0.0, r2 - d2 * d2));
   double v = -s1a * s2a * (pz - d1);                       // D c2
   double phi = std::atan2(py, px);
@@ -1093,10 +1093,10 @@ inline long solutions(long kind, const Model& M, const double* T_0_end, const do
     fk_check_end(q, M, E);                        // the batch's check (best_solution)
     error_parts(E, T_0_end, e_p, e_s, e_c);
     if (!(e_p <= tol_p && (position_only || within_angle(e_s, e_c, tol_o)))) continue;
-    bool dup = false;                             // within 1e-9 of one kept (singular)
+    bool dup = false;                             // within SAME_SOLUTION of one kept
     for (long t = 0; t < m && !dup; ++t) {
       long i = 0;
-      while (i < n && std::fabs(out[t * n + i] - q[i]) <= 1e-9) ++i;
+      while (i < n && std::fabs(out[t * n + i] - q[i]) <= SAME_SOLUTION) ++i;
       dup = i == n;
     }
     if (dup) continue;

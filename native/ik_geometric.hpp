@@ -12,6 +12,7 @@
 #include <utility>
 
 #include "ik_numeric.hpp"
+#include "tolerances.hpp"
 
 namespace dhk {
 
@@ -352,7 +353,7 @@ inline double sp1(const Vec& p, const Vec& q, const Vec& k, double fallback, CS*
 
 // Clamp a cosine that rounding pushed just past +-1; false if it is really out of range.
 inline bool cosine(double& c) {
-  if (c > 1.0 + 1e-9 || c < -1.0 - 1e-9 || !std::isfinite(c)) return false;
+  if (c > 1.0 + EPS || c < -1.0 - EPS || !std::isfinite(c)) return false;
   c = std::min(1.0, std::max(-1.0, c));
   return true;
 }

@@ -52,7 +52,7 @@ DHK_CLONES inline void spherical_wrist(const Model& M, const double* const T[4],
   V4 pz = element(T, 11) - d6 * element(T, 10) - d1;
   V4 off = (splat(param(M, 1, 3) + param(M, 2, 3) + d4 * c3a) - c1a * pz) / s1a;
   V4 r = norm2(px, py);
-  M4 out = r < abs_of(off) - 1e-12;                       // spherical_wrist's first return 0
+  M4 out = r < abs_of(off) - ROUND_OFF;                       // spherical_wrist's first return 0
   M4 free1 = r < EPS;
   out = out | (free1 & (abs_of(off) > EPS));
   CS4 t1[2];
@@ -96,7 +96,7 @@ DHK_CLONES inline void spherical_wrist(const Model& M, const double* const T[4],
     V4 PY = c1a * (py * c1.c - px * c1.s) + s1a * pz;
     // two_link_args(PX, PY, a2, L): elbow's law of cosines, then the three angles' sides
     V4 c2 = (PX * PX + PY * PY - a2 * a2 - L * L) / (2 * a2 * L);
-    M4 reach = (-1 - 1e-12 <= c2) & (c2 <= 1 + 1e-12);
+    M4 reach = (-1 - ROUND_OFF <= c2) & (c2 <= 1 + ROUND_OFF);
     c2 = min_of(one, max_of(splat(-1.0), c2));
     V4 s2 = sqrt_of(1 - c2 * c2);
     V4* Ya = Y + 2 + 3 * a;
@@ -146,8 +146,8 @@ DHK_CLONES inline void spherical_wrist(const Model& M, const double* const T[4],
         // dh_general_wrist_far
         double c4 = gw->key[0], s4 = gw->key[1], c5 = gw->key[2], s5 = gw->key[3];
         V4 su2 = R[2] * R[2] + R[5] * R[5], C = (gw->c45 - R[8]) * gw->inv_s45;
-        far[w] = su2 > 1e-1;
-        reach_w[w] = (C <= 1.0 + 1e-9) & (C >= -1.0 - 1e-9);      // cosine()
+        far[w] = su2 > FAR_WRIST;
+        reach_w[w] = (C <= 1.0 + EPS) & (C >= -1.0 - EPS);      // cosine()
         C = min_of(one, max_of(splat(-1.0), C));
         V4 S = sqrt_of((1.0 - C) * (1.0 + C));
         S_w[w] = S;
@@ -163,7 +163,7 @@ DHK_CLONES inline void spherical_wrist(const Model& M, const double* const T[4],
       R[8] = ca3 * W[8] - sa3 * U1[2];
       // zyz_args
       V4 r13 = R[2], r23 = R[5], hh = norm2(r13, r23);
-      M4 singular = hh < 1e-15;
+      M4 singular = hh < ZYZ_SINGULAR;
       V4 cf = sel(singular, one, r13 / hh), sf = sel(singular, zero, r23 / hh);
       V4* Yw = Y + 8 + 3 * (2 * a + i);
       V4* Xw = X + 8 + 3 * (2 * a + i);
@@ -253,7 +253,7 @@ DHK_CLONES inline void ur(const Model& M, const double* const T[4], const double
   for (int e = 0; e < 12; ++e) Te[e] = element(T, e);
   V4 px = Te[3] - d6 * Te[2], py = Te[7] - d6 * Te[6];
   V4 r = norm2(px, py);
-  M4 out = (r < std::fabs(d4) - 1e-12) | (r < EPS);
+  M4 out = (r < std::fabs(d4) - ROUND_OFF) | (r < EPS);
   CS4 t1[2];
   {                                                        // shoulder_pair(px, py, r, d4)
     V4 sb = max_of(splat(-1.0), min_of(one, d4 / r));
@@ -270,12 +270,12 @@ DHK_CLONES inline void ur(const Model& M, const double* const T[4], const double
     V4 c1 = t1[a].c, s1 = t1[a].s;
     Y[a] = sel(out, one, s1); X[a] = sel(out, one, c1);   // (out: never read)
     V4 c5 = Te[2] * s1 - Te[6] * c1;
-    M4 go = ~out & ~(abs_of(c5) > 1 + 1e-12);
+    M4 go = ~out & ~(abs_of(c5) > 1 + ROUND_OFF);
     c5 = max_of(splat(-1.0), min_of(one, c5));
     V4 xz1 = Te[0] * s1 - Te[4] * c1, yz1 = Te[1] * s1 - Te[5] * c1;
     V4 s5 = norm2(xz1, yz1);
     Y[2 + a] = sel(go, s5, one); X[2 + a] = sel(go, c5, one);
-    singular[a] = s5 < 1e-10;
+    singular[a] = s5 < SINGULAR_SIN;
     V4 h = norm2(xz1, yz1);
     CS4 c6 = {xz1 / h, -yz1 / h};
     M4 turn = go & ~singular[a];
@@ -315,7 +315,7 @@ DHK_CLONES inline void ur(const Model& M, const double* const T[4], const double
       yj[0] = sel(on, m4, one); xj[0] = sel(on, m0, one);
       // two_link_args(PX, PY, a2, a3): elbow's law of cosines and the three angles' sides
       V4 c2 = (PX * PX + PY * PY - a2 * a2 - a3 * a3) / (2 * a2 * a3);
-      M4 reach = on & (-1 - 1e-12 <= c2) & (c2 <= 1 + 1e-12);
+      M4 reach = on & (-1 - ROUND_OFF <= c2) & (c2 <= 1 + ROUND_OFF);
       c2 = min_of(one, max_of(splat(-1.0), c2));
       V4 s2 = sqrt_of(1 - c2 * c2);
       yj[1] = sel(reach, PY, one); xj[1] = sel(reach, PX, one);
