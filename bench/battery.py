@@ -130,7 +130,7 @@ def _tables(out, label, robot):
     try:
         from dh_kinematics.ik.route import plan_of
         plan = plan_of(robot)
-        pack = None if plan is None or plan.free_index >= 0 else plan.pack
+        pack = None if plan is None or plan.free_index >= 0 else plan.form.packed
     except ImportError:
         from dh_kinematics.ik.analytic import closed_form_pack
         pack = closed_form_pack(robot) if structure(robot) else None

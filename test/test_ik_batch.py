@@ -102,22 +102,21 @@ def test_the_batch_takes_the_next_solution_where_the_closest_fails_its_check():
     from dh_kinematics.ik.families import family
     from dh_kinematics.ik.route import closed_form_pack
     r = load_robot('kuka_kr5')
-    code, pack = family(structure(r)).code, closed_form_pack(r)
+    form = (family(structure(r)).code, closed_form_pack(r), r.lower, r.upper)
     rng = np.random.default_rng(21)
     lo, hi = np.maximum(r.lower, -np.pi), np.minimum(r.upper, np.pi)
     T = kin.end_pose(r, rng.uniform(lo, hi, (300, r.n)))
     seeds = rng.uniform(lo, hi, (300, r.n))
-    loose = _native.solutions_batch(code, pack, T, seeds, r.lower, r.upper, 1e-9, 1.0, False,
-                                    False, 0.0)
+    loose = _native.solutions_batch(form, T, seeds, (1e-9, 1.0, False, False, 0.0), False)
     assert loose[1].all()
     tol = float(np.median(loose[2]))
     assert 0.0 < tol < 1e-15
-    Q, ok, ep = _native.solutions_batch(code, pack, T, seeds, r.lower, r.upper, tol, 1.0,
-                                        False, False, 0.0)[:3]
+    Q, ok, ep = _native.solutions_batch(form, T, seeds, (tol, 1.0, False, False, 0.0),
+                                        False)[:3]
     moved = 0
     for k in range(300):
-        Qs, eps, _, inside = _native.solutions(code, pack, T[k], seeds[k], r.lower, r.upper,
-                                               tol, 1.0, False, False)
+        Qs, eps, _, inside = _native.solutions(form, T[k], seeds[k],
+                                               (tol, 1.0, False, False, 0.0))
         assert ok[k] == inside.any()
         if ok[k]:
             i = int(np.argmax(inside))

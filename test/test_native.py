@@ -93,8 +93,9 @@ def test_shapes_and_sizes_the_kernels_index_with_are_checked(ur5e):
     with pytest.raises(ValueError, match=r'solution_score: hi: expected shape \(6,\)'):
         _native.solution_score(q, q, q, q[:5], False)
     with pytest.raises(ValueError, match=r'lm_batch: T: expected shape \(3, 4, 4\)'):
-        _native.lm_batch(np.zeros((3, 6)), ur5e.kernel_pack, np.zeros((2, 4, 4)), ur5e.lower,
-                         ur5e.upper, np.ones(6), 1e-6, 1e-6, False, 10, 0, 0, False)
+        _native.lm_batch(np.zeros((3, 6)), ur5e.kernel_pack, np.zeros((2, 4, 4)),
+                         (ur5e.lower, ur5e.upper, np.ones(6), 1e-6, 1e-6, False, 10), 0, 0,
+                         False)
     with pytest.raises(ValueError, match=r'tf_joint\[0\] = 6 is not a joint index 0\.\.5'):
         _native.stream_values(q, ur5e.kernel_pack, np.array([6]), np.eye(4)[None],
                               np.eye(4)[None], *NO_TREE)
@@ -305,11 +306,13 @@ def test_solve_refuses_what_it_does_not_check_itself_and_otherwise_equals_soluti
     """
     q = np.array([0.3, -1.1, 1.2, -0.4, 0.8, 0.2])
     T = kin.end_pose(ur5e, q)
-    tail = (ur5e.lower, ur5e.upper, 1e-6, 1e-6, False, False, -1, 0.0, ORTHONORMALITY_TOL,
-            'analytic:ur')
+    form = (UR, ur5e.kernel_pack, ur5e.lower, ur5e.upper)
+    tolerances = (1e-6, 1e-6, False, False, ORTHONORMALITY_TOL)
+    solver = 'analytic:ur'
 
     def solve(T, seed, lo=ur5e.lower, hi=ur5e.upper):
-        return _native.solve(UR, ur5e.kernel_pack, T, seed, lo, hi, *tail[2:])
+        return _native.solve((UR, ur5e.kernel_pack, lo, hi), T, seed, tolerances, -1, 0.0,
+                             solver)
 
     bad_rotation = T.copy()
     bad_rotation[0, 0] += 1e-3
@@ -321,9 +324,8 @@ def test_solve_refuses_what_it_does_not_check_itself_and_otherwise_equals_soluti
                          (T, q.astype(np.float32)), (T.view(Sub), q), (T, q.view(Sub))]:
         assert solve(target, seed) is False
     res = solve(T, q + 0.05)
-    Qs, eps, eos, inside = _native.solutions(UR, ur5e.kernel_pack, T, q + 0.05,
-                                             *tail[:6])
-    assert type(res) is IKResult and res.status is IKStatus.SUCCESS and res.solver == tail[-1]
+    Qs, eps, eos, inside = _native.solutions(form, T, q + 0.05, tolerances)
+    assert type(res) is IKResult and res.status is IKStatus.SUCCESS and res.solver == solver
     np.testing.assert_array_equal(res.solution_array, Qs)
     i = res.within_limits.index(True)
     assert res.within_limits == inside.tolist() and res.message == 'solved'
@@ -340,11 +342,15 @@ def test_solve_refuses_what_it_does_not_check_itself_and_otherwise_equals_soluti
     far[:3, 3] = [5.0, 0.0, 0.0]                                # out of reach: no solution
     assert solve(far, q) is None
     with pytest.raises(ValueError, match='solve: unknown analytic family code 99'):
-        _native.solve(99, ur5e.kernel_pack, T, q, *tail)
+        _native.solve((99,) + form[1:], T, q, tolerances, -1, 0.0, solver)
     with pytest.raises(ValueError, match='solve: free joint 9'):
-        _native.solve(UR, ur5e.kernel_pack, T, q, *tail[:6], 9, 0.0, 1e-6, 'x')
-    with pytest.raises(TypeError, match=r'solve\(\) takes 14 arguments'):
-        _native.solve(UR, ur5e.kernel_pack, T, q)
+        _native.solve(form, T, q, tolerances, 9, 0.0, 'x')
+    with pytest.raises(TypeError, match=r'solve\(\) takes 7 arguments'):
+        _native.solve(form, T, q)
+    with pytest.raises(TypeError, match='solve: tolerances: expected a tuple of 5 fields'):
+        _native.solve(form, T, q, tolerances[:4], -1, 0.0, solver)
+    with pytest.raises(TypeError, match='solve: form: expected a tuple of 4 fields'):
+        _native.solve(list(form), T, q, tolerances, -1, 0.0, solver)
     with pytest.raises(TypeError, match='set_ik_result: cls: expected a subclass'):
         _native.set_ik_result(dict, IKStatus.SUCCESS, IKStatus.JOINT_LIMITS)
 
@@ -372,11 +378,11 @@ def test_ik_results_are_built_by_keyword_pickled_and_collected():
     # every reference taken is given back: the class's, the status's, the solver name's
     ur5e = load_robot('ur5e')
     T, solver = kin.end_pose(ur5e, np.full(6, 0.3)), 'analytic:ur'
-    args = (ur5e.kernel_pack, T, np.zeros(6), ur5e.lower, ur5e.upper, 1e-6, 1e-6, False, False,
-            -1, 0.0, ORTHONORMALITY_TOL, solver)
+    args = ((UR, ur5e.kernel_pack, ur5e.lower, ur5e.upper), T, np.zeros(6),
+            (1e-6, 1e-6, False, False, ORTHONORMALITY_TOL), -1, 0.0, solver)
     counts = [sys.getrefcount(o) for o in (IKResult, IKStatus.SUCCESS, solver)]
     for _ in range(1000):
-        assert _native.solve(UR, *args).success
+        assert _native.solve(*args).success
         IKResult(IKStatus.SUCCESS, T, 0.0, 0.0, solver=solver)
     assert [sys.getrefcount(o) for o in (IKResult, IKStatus.SUCCESS, solver)] == counts
 

@@ -80,10 +80,11 @@ def solve_ik_batch(robot: Robot, T_0_targets: ArrayLike, seeds: Optional[ArrayLi
     Q0 = np.ascontiguousarray(Q0 if len(Q0) == 1 else np.broadcast_to(Q0, (N, robot.n)),
                               dtype=float)
     T = np.ascontiguousarray(T)
-    args = (lo, hi, float(position_tolerance), float(orientation_tolerance), bool(position_only))
+    tol_p, tol_o = float(position_tolerance), float(orientation_tolerance)
     if closed:                           # every target's closed form, in one compiled call
-        Q, ok, ep, eo, bad = _k.solutions_batch(plan.code, plan.pack, T, Q0, *args, bool(path),
-                                                ORTHONORMALITY_TOL if in_kernel else 0.0)
+        Q, ok, ep, eo, bad = _k.solutions_batch(plan.form, T, Q0, _k.Tolerances(
+            tol_p, tol_o, bool(position_only), False, ORTHONORMALITY_TOL if in_kernel else 0.0),
+            bool(path))
         if bad >= 0:
             check_transform(T, 'targets')          # raises, naming the first bad target
         rest = np.flatnonzero(~ok)
@@ -92,11 +93,12 @@ def solve_ik_batch(robot: Robot, T_0_targets: ArrayLike, seeds: Optional[ArrayLi
     if len(rest):
         w = np.ones(6)
         w[3:] = 0.0 if position_only else 1.0
-        Qn, epn, eon, okn = _k.lm_batch(np.ascontiguousarray(np.broadcast_to(Q0, (N, robot.n))
-                                                             [rest]), robot.kernel_pack,
-                                        np.ascontiguousarray(T[rest]), lo, hi, w, *args[2:],
-                                        int(max_iterations), int(restarts), int(seed),
-                                        bool(path) and not closed)
+        Qn, epn, eon, okn = _k.lm_batch(
+            np.ascontiguousarray(np.broadcast_to(Q0, (N, robot.n))[rest]), robot.kernel_pack,
+            np.ascontiguousarray(T[rest]), _k.LMOptions(lo, hi, w, tol_p, tol_o,
+                                                        bool(position_only),
+                                                        int(max_iterations)),
+            int(restarts), int(seed), bool(path) and not closed)
         if Q is None:
             Q, ok, ep, eo = Qn, okn, epn, eon
         else:

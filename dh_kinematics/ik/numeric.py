@@ -107,6 +107,7 @@ def solve_ik_numeric(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLi
     w6 = np.ones(6)
     w6[3:] = 0.0 if position_only else orientation_weight ** 2
     tol_p, tol_o = float(position_tolerance), float(orientation_tolerance)
+    options = _k.LMOptions(lo, hi, w6, tol_p, tol_o, position_only, max_iterations)
 
     dist = math.sqrt(T[0, 3] ** 2 + T[1, 3] ** 2 + T[2, 3] ** 2)
     if dist > robot.reach * (1 + 1e-9) + tol_p:
@@ -128,8 +129,7 @@ def solve_ik_numeric(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLi
     while k < attempts:
         t1 = time.perf_counter()
         last = min(k + chunk, attempts)
-        q, ep, eo, it, nxt, ok_ = _k.lm_solve(seed, robot.kernel_pack, T, lo, hi, w6, tol_p,
-                                              tol_o, position_only, max_iterations, k, last,
+        q, ep, eo, it, nxt, ok_ = _k.lm_solve(seed, robot.kernel_pack, T, options, k, last,
                                               rs_base)
         iters += it
         now = time.perf_counter()

@@ -5,7 +5,7 @@ forms: what is derived from the DH table (the tables rebuilt from its axes, the 
 applies, a free joint) is kept per table in a :class:`_Route` (at most 256 tables), and the
 plan, with the robot's limits, on the robot object (one dict lookup on the hot path); the axes
 at q = 0 are kept on the robot object by :func:`.families.axes`. The compiled entry points
-take the plan's code and pack.
+take the plan's ``form``.
 
 The route: the families' fastest forms first (the ZYZ wrist, on the table as written or
 rebuilt), then each family of :data:`.families.FAMILIES` in order. A DH-table family applies
@@ -23,23 +23,22 @@ import numpy as np
 
 from .canonical import Canonical, canonical_table, ik_pack
 from .families import _Geometric, axes_at_zero, FAMILIES, family
+from ..kernels.ik import ClosedForm
 from ..robot import Robot
 
 
 class Plan(NamedTuple):
     """A robot's closed form: what every compiled call of it takes.
 
+    ``form``: the kernels' options object (family code, pack, the robot's limits).
     ``free_index``: -1, or a 7-DOF arm's free joint (the family then solves the other six
     with it held). ``table``: the rebuilt table the kernel solves (None: the robot's own).
     """
 
     family: str
-    code: int
-    pack: np.ndarray
+    form: ClosedForm
     table: Optional[Canonical]
     free_index: int
-    lower: np.ndarray
-    upper: np.ndarray
     q_mid: np.ndarray
     solver: str
 
@@ -145,9 +144,9 @@ def plan_of(robot: Robot) -> Optional[Plan]:
         (name, pack, canon), free = route.closed_form, -1
     elif route.free_joint is not None:
         (free, name), pack, canon = route.free_joint, robot.kernel_pack, None
-    plan = None if name is None else Plan(name, family(name).code, pack, canon, free,
-                                          robot.lower, robot.upper, robot.q_mid,
-                                          'analytic:' + name)
+    plan = None if name is None else Plan(
+        name, ClosedForm(family(name).code, pack, robot.lower, robot.upper), canon, free,
+        robot.q_mid, 'analytic:' + name)
     robot.__dict__['_ik_plan'] = plan
     return plan
 
@@ -176,7 +175,7 @@ def closed_form_pack(robot: Robot) -> np.ndarray:
     (:func:`closed_form_table`), that pack with the rebuilt table.
     """
     plan = plan_of(robot)
-    return robot.kernel_pack if plan is None else plan.pack
+    return robot.kernel_pack if plan is None else plan.form.packed
 
 
 def closed_form_table(robot: Robot) -> Optional[Canonical]:

@@ -85,16 +85,18 @@ def solve_closed_form(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayL
             (orientation_tolerance is _TOL_O or _positive(orientation_tolerance))):
         check_positive(position_tolerance=position_tolerance,
                        orientation_tolerance=orientation_tolerance)
-    _, code, pack, _, _, lo, hi, q_mid, solver = plan
-    res = _k.solve(code, pack, T_0_target, q_mid if seed is None else seed, lo, hi,
-                   position_tolerance, orientation_tolerance, position_only, prefer is _FAR,
-                   free_index, v, ORTHONORMALITY_TOL, solver)
+    _, form, _, _, q_mid, solver = plan
+    # kernels.ik.Tolerances' fields, as a plain tuple (a NamedTuple costs more than the solve)
+    tolerances = (position_tolerance, orientation_tolerance, position_only, prefer is _FAR,
+                  ORTHONORMALITY_TOL)
+    res = _k.solve(form, T_0_target, q_mid if seed is None else seed, tolerances, free_index, v,
+                   solver)
     if res is False:                     # refused: check here, with the field named
         T_0_target = np.ascontiguousarray(check_transform(T_0_target, 'target'))
         seed = np.ascontiguousarray(seed_vector(robot, seed))
-        res = _k.solve(code, pack, T_0_target, seed, lo, hi, float(position_tolerance),
-                       float(orientation_tolerance), bool(position_only), prefer is _FAR,
-                       free_index, v, ORTHONORMALITY_TOL, solver)
+        res = _k.solve(form, T_0_target, seed, _k.Tolerances(
+            float(position_tolerance), float(orientation_tolerance), bool(position_only),
+            prefer is _FAR, ORTHONORMALITY_TOL), free_index, v, solver)
         if res is False:
             raise ValueError(f'target: not a homogeneous transform: {T_0_target.tolist()}')
     if res is None or prefer is not _MANIPULABILITY:
@@ -104,7 +106,7 @@ def solve_closed_form(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayL
     order = np.argsort([_score(robot, q, seed_v, prefer) for q in Q], kind='stable')
     Q, flags = Q[order], [flags[j] for j in order]
     i = flags.index(True) if True in flags else 0
-    ep, eo = _k.end_error(Q[i], pack, np.ascontiguousarray(T_0_target, float))
+    ep, eo = _k.end_error(Q[i], form.packed, np.ascontiguousarray(T_0_target, float))
     return IKResult(res.status, Q[i].copy(), ep, eo, res.message, Q, flags, 0, solver)
 
 
@@ -150,9 +152,9 @@ def _search_free_joint(robot, T, seed, plan, deadline, args):
     values = v0 + _free_offsets(hi - lo)
     values = values[(values >= lo) & (values <= hi)]
     tol_p, tol_o, position_only, _ = args
-    i = _k.free_search(plan.code, plan.pack, np.ascontiguousarray(T), seed, robot.lower,
-                       robot.upper, float(tol_p), float(tol_o), bool(position_only), k, values,
-                       max(0.0, deadline - time.perf_counter()))
+    i = _k.free_search(plan.form, np.ascontiguousarray(T), seed,
+                       _k.Tolerances(float(tol_p), float(tol_o), bool(position_only), False,
+                                     0.0), k, values, max(0.0, deadline - time.perf_counter()))
     if i < 0:
         return None
     res = solve_closed_form(robot, T, seed, *args, free_value=float(values[i]))
@@ -216,5 +218,6 @@ def solve_analytic(robot: Robot, T_0_end: np.ndarray,
     if plan is None or plan.free_index >= 0:
         return None, []
     seed = np.zeros(robot.n) if seed is None else np.asarray(seed, dtype=float)
-    Q = _k.candidates(plan.code, plan.pack, np.ascontiguousarray(T_0_end, dtype=float), seed)
+    Q = _k.candidates(plan.form.kind, plan.form.packed,
+                      np.ascontiguousarray(T_0_end, dtype=float), seed)
     return plan.family, list(Q)

@@ -16,7 +16,15 @@ farthest_from_limits)`` returns every distinct solution meeting the tolerances, 
 2 pi into the limits nearest the seed and checked with FK, best first: (Q (k, n), |e_p| (k,),
 |e_o| (k,), within limits (k,)). Both raise ValueError for an unknown code or a model with
 another number of joints.
+
+The entry points take their constant arguments as options objects, the NamedTuples below
+(any tuple of their fields in order will do: the hot path passes plain tuples):
+:class:`ClosedForm` (a robot's plan has one), :class:`Tolerances` and :class:`LMOptions`.
 """
+
+from typing import NamedTuple
+
+import numpy as np
 
 from .._native import (candidates, end_error, FAMILIES, free_search, IKResultBase, LAMBDA_0,
                        lm_batch, lm_solve, MAX_SOLUTIONS, pose_error_batch, set_ik_result,
@@ -26,7 +34,45 @@ from .._native import (candidates, end_error, FAMILIES, free_search, IKResultBas
 #: A family's code by its name (the table's first two columns).
 CODE = {name: code for name, code, _ in FAMILIES}
 
-__all__ = ['CODE', 'FAMILIES', 'IKResultBase', 'LAMBDA_0', 'MAX_SOLUTIONS', 'candidates',
-           'end_error', 'free_search', 'lm_batch', 'lm_solve', 'pose_error_batch',
-           'set_ik_result', 'solution_score', 'solutions', 'solutions_batch', 'solve',
-           'trig_atan2', 'trig_sincos', 'wrap_into_limits']
+
+class ClosedForm(NamedTuple):
+    """A robot's closed form as the kernels take it: the family code, pack and joint limits."""
+
+    kind: int
+    packed: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+
+
+class Tolerances(NamedTuple):
+    """Which closed-form solutions count and their order.
+
+    |e_p| <= tol_p and (unless position_only) |e_o| <= tol_o; ordered by the margin to the
+    limits with farthest_from_limits, else by distance to the seed (the batch and the
+    free-joint search take the closest); with check_tol > 0 each target is checked as a
+    transform within it by the kernel itself.
+    """
+
+    tol_p: float
+    tol_o: float
+    position_only: bool
+    farthest_from_limits: bool
+    check_tol: float
+
+
+class LMOptions(NamedTuple):
+    """The numerical solver's options: limits, pose-error weights (6,), tolerances, iterations."""
+
+    lo: np.ndarray
+    hi: np.ndarray
+    w: np.ndarray
+    tol_p: float
+    tol_o: float
+    position_only: bool
+    max_iterations: int
+
+
+__all__ = ['CODE', 'ClosedForm', 'FAMILIES', 'IKResultBase', 'LAMBDA_0', 'LMOptions',
+           'MAX_SOLUTIONS', 'Tolerances', 'candidates', 'end_error', 'free_search', 'lm_batch',
+           'lm_solve', 'pose_error_batch', 'set_ik_result', 'solution_score', 'solutions',
+           'solutions_batch', 'solve', 'trig_atan2', 'trig_sincos', 'wrap_into_limits']

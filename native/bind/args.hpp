@@ -165,6 +165,17 @@ inline bool take_int(PyObject* o, const char* fn, const char* name, int64_t& v) 
   return true;
 }
 
+// The n items of a tuple argument (an options object: a NamedTuple's fields), borrowed.
+inline bool take_items(PyObject* o, Py_ssize_t n, const char* fn, const char* name,
+                       PyObject** items) {
+  if (!PyTuple_Check(o) || PyTuple_GET_SIZE(o) != n) {
+    PyErr_Format(PyExc_TypeError, "%s: %s: expected a tuple of %zd fields", fn, name, n);
+    return false;
+  }
+  for (Py_ssize_t i = 0; i < n; ++i) items[i] = PyTuple_GET_ITEM(o, i);
+  return true;
+}
+
 inline bool nargs_is(const char* fn, Py_ssize_t nargs, Py_ssize_t want) {
   if (nargs == want) return true;
   PyErr_Format(PyExc_TypeError, "%s() takes %zd arguments (%zd given)", fn, want, nargs);

@@ -115,15 +115,17 @@ PyObject* py_trig_sincos(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   return tuple_of({vs.release(), vc.release(), ss.release(), sc.release()});
 }
 
-// The arguments lm_solve and lm_batch share after the targets: lo, hi, w, tol_p, tol_o,
+// kernels.ik.LMOptions, the options lm_solve and lm_batch share: lo, hi, w, tol_p, tol_o,
 // position_only, max_iterations.
 struct LmArgs {
   Arr lo, hi, w;
   double tol_p, tol_o;
   bool position_only;
   int64_t max_iterations;
-  bool take(PyObject* const* a, long n, const char* fn) {
-    return (take_f64(a[0], {n}, fn, "lo", lo) && take_f64(a[1], {n}, fn, "hi", hi) &&
+  bool take(PyObject* o, long n, const char* fn) {
+    PyObject* a[7];
+    return take_items(o, 7, fn, "options", a) && (take_f64(a[0], {n}, fn, "lo", lo) &&
+            take_f64(a[1], {n}, fn, "hi", hi) &&
             take_f64(a[2], {6}, fn, "w", w) && take_double(a[3], fn, "tol_p", tol_p) &&
             take_double(a[4], fn, "tol_o", tol_o) &&
             take_bool(a[5], fn, "position_only", position_only) &&
@@ -137,11 +139,11 @@ PyObject* py_lm_solve(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   Model M;
   LmArgs a;
   int64_t first, last, rs_base;
-  if (!nargs_is(fn, nargs, 13) || !take_f64(args[0], {-1}, fn, "seed", seed) ||
+  if (!nargs_is(fn, nargs, 7) || !take_f64(args[0], {-1}, fn, "seed", seed) ||
       !take_model(args[1], seed.dim(0), fn, packed, M) ||
-      !take_f64(args[2], {4, 4}, fn, "T_target", T) || !a.take(args + 3, M.n, fn) ||
-      !take_int(args[10], fn, "first", first) || !take_int(args[11], fn, "last", last) ||
-      !take_int(args[12], fn, "rs_base", rs_base) || !new_array({M.n}, NPY_DOUBLE, q))
+      !take_f64(args[2], {4, 4}, fn, "T_target", T) || !a.take(args[3], M.n, fn) ||
+      !take_int(args[4], fn, "first", first) || !take_int(args[5], fn, "last", last) ||
+      !take_int(args[6], fn, "rs_base", rs_base) || !new_array({M.n}, NPY_DOUBLE, q))
     return nullptr;
   Solve r;
   try {
@@ -163,11 +165,11 @@ PyObject* py_lm_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   LmArgs a;
   int64_t restarts, seed;
   bool path;
-  if (!nargs_is(fn, nargs, 13) || !take_f64(args[0], {-1, -1}, fn, "Q0", Q0) ||
+  if (!nargs_is(fn, nargs, 7) || !take_f64(args[0], {-1, -1}, fn, "Q0", Q0) ||
       !take_model(args[1], Q0.dim(1), fn, packed, M) ||
-      !take_f64(args[2], {Q0.dim(0), 4, 4}, fn, "T", T) || !a.take(args + 3, M.n, fn) ||
-      !take_int(args[10], fn, "restarts", restarts) || !take_int(args[11], fn, "seed", seed) ||
-      !take_bool(args[12], fn, "path", path))
+      !take_f64(args[2], {Q0.dim(0), 4, 4}, fn, "T", T) || !a.take(args[3], M.n, fn) ||
+      !take_int(args[4], fn, "restarts", restarts) || !take_int(args[5], fn, "seed", seed) ||
+      !take_bool(args[6], fn, "path", path))
     return nullptr;
   long N = Q0.dim(0), n = M.n;
   if (!new_array({N, n}, NPY_DOUBLE, Q) || !new_array({N}, NPY_DOUBLE, ep) ||
@@ -254,6 +256,42 @@ bool take_free(PyObject* const* args, Py_ssize_t nargs, Py_ssize_t fixed, long n
   return nargs == fixed || take_free_pair(args + fixed, n, fn, free, v);
 }
 
+// kernels.ik.ClosedForm (kind, packed, lo, hi): a robot's closed form, as its plan has it.
+// lo (n,) gives the joints; free is the joint held (or -1), checked against the family.
+struct Form {
+  int64_t kind;
+  Arr packed, lo, hi;
+  Model M;
+  PyObject* items[4];
+  bool take_limits(PyObject* o, const char* fn) {
+    return take_items(o, 4, fn, "form", items) && take_f64(items[2], {-1}, fn, "lo", lo) &&
+           take_f64(items[3], {lo.dim(0)}, fn, "hi", hi);
+  }
+  long n() const { return lo.dim(0); }
+  bool take_rest(const char* fn, long free) {
+    return take_family(items[0], n(), fn, kind, free) &&
+           take_model(items[1], n(), fn, packed, M);
+  }
+  bool take(PyObject* o, const char* fn, long free) {
+    return take_limits(o, fn) && take_rest(fn, free);
+  }
+};
+
+// kernels.ik.Tolerances (tol_p, tol_o, position_only, farthest_from_limits, check_tol): which
+// solutions count, their order, and (check_tol > 0) the check of each target as a transform.
+struct Tolerances {
+  double tol_p, tol_o, check_tol;
+  bool position_only, far;
+  bool take(PyObject* o, const char* fn) {
+    PyObject* a[5];
+    return take_items(o, 5, fn, "tolerances", a) && take_double(a[0], fn, "tol_p", tol_p) &&
+           take_double(a[1], fn, "tol_o", tol_o) &&
+           take_bool(a[2], fn, "position_only", position_only) &&
+           take_bool(a[3], fn, "farthest_from_limits", far) &&
+           take_double(a[4], fn, "check_tol", check_tol);
+  }
+};
+
 PyObject* py_candidates(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   const char* fn = "candidates";
   Arr seed, packed, T, Q;
@@ -277,26 +315,23 @@ PyObject* py_candidates(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
 
 PyObject* py_solutions(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   const char* fn = "solutions";
-  Arr v3[3], packed, T, Q, ep, eo, inside;
-  Model M;
-  int64_t kind;
-  double tol_p, tol_o, v;
-  bool position_only, far;
+  Form F;
+  Tolerances tol;
+  Arr seed, T, Q, ep, eo, inside;
+  double v;
   long free;
-  if (nargs < 10) return PyErr_Format(PyExc_TypeError, "%s() takes 10 or 12 arguments", fn);
-  if (!take_f64(args[3], {-1}, fn, "seed", v3[0])) return nullptr;
-  long n = v3[0].dim(0);
-  if (!take_free(args, nargs, 10, n, fn, free, v) || !take_family(args[0], n, fn, kind, free) ||
-      !take_model(args[1], n, fn, packed, M) || !take_f64(args[2], {4, 4}, fn, "T_0_end", T) ||
-      !take_vectors(args + 4, {"lo", "hi"}, n, fn, v3 + 1) ||
-      !take_double(args[6], fn, "tol_p", tol_p) || !take_double(args[7], fn, "tol_o", tol_o) ||
-      !take_bool(args[8], fn, "position_only", position_only) ||
-      !take_bool(args[9], fn, "farthest_from_limits", far))
+  if (nargs < 4) return PyErr_Format(PyExc_TypeError, "%s() takes 4 or 6 arguments", fn);
+  if (!F.take_limits(args[0], fn)) return nullptr;
+  long n = F.n();
+  if (!take_free(args, nargs, 4, n, fn, free, v) || !F.take_rest(fn, free) ||
+      !take_f64(args[1], {4, 4}, fn, "T_0_end", T) || !take_f64(args[2], {n}, fn, "seed", seed) ||
+      !tol.take(args[3], fn))
     return nullptr;
   std::vector<double> out(MAX_SOLUTIONS * n), e_p(MAX_SOLUTIONS), e_o(MAX_SOLUTIONS);
   bool ins[MAX_SOLUTIONS];
-  long m = solutions(kind, M, T.d(), v3[0].d(), v3[1].d(), v3[2].d(), tol_p, tol_o,
-                     position_only, far, out.data(), e_p.data(), e_o.data(), ins, free, v);
+  long m = solutions(F.kind, F.M, T.d(), seed.d(), F.lo.d(), F.hi.d(), tol.tol_p, tol.tol_o,
+                     tol.position_only, tol.far, out.data(), e_p.data(), e_o.data(), ins, free,
+                     v);
   if (!new_array({m, n}, NPY_DOUBLE, Q) || !new_array({m}, NPY_DOUBLE, ep) ||
       !new_array({m}, NPY_DOUBLE, eo) || !new_array({m}, NPY_BOOL, inside))
     return nullptr;
@@ -320,43 +355,39 @@ bool plain(PyObject* o, std::initializer_list<long> shape) {
   return true;
 }
 
-// solve_closed_form's one call. False unless T is a plain (4, 4) homogeneous transform within
-// tol and seed a plain finite (n,) vector, n the length of lo (the caller then checks them
+// solve_closed_form's one call: solve(form, T, seed, tolerances, free_index, free_value,
+// solver). False unless T is a plain (4, 4) homogeneous transform within check_tol and seed a
+// plain finite (n,) vector, n the length of lo (the caller then checks them
 // with its messages and calls again); None when the closed form finds no solution; else the
 // IKResult (the class set_ik_result registered) with every solution as solutions() orders
 // them, the answer q (a copy) being the first within the limits (SUCCESS), or the first
 // (JOINT_LIMITS) when none is.
 PyObject* py_solve(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   const char* fn = "solve";
-  Arr v2[2], packed, Q, q;
-  Model M;
-  int64_t kind;
+  Form F;
+  Tolerances tol;
+  Arr Q, q;
   long free;
-  double tol_p, tol_o, v, tol;
-  bool position_only, far;
-  if (!nargs_is(fn, nargs, 14) || !take_double(args[12], fn, "tol", tol)) return nullptr;
-  if (!PyUnicode_Check(args[13]))
+  double v;
+  if (!nargs_is(fn, nargs, 7) || !tol.take(args[3], fn)) return nullptr;
+  PyObject* solver = args[6];
+  if (!PyUnicode_Check(solver))
     return PyErr_Format(PyExc_TypeError, "%s: solver: expected a str", fn);
-  if (!take_f64(args[4], {-1}, fn, "lo", v2[0])) return nullptr;
-  long n = v2[0].dim(0);                         // the model's joints; seed must have as many
-  if (!plain(args[2], {4, 4}) || !plain(args[3], {n})) Py_RETURN_FALSE;
+  if (!F.take_limits(args[0], fn)) return nullptr;
+  long n = F.n();                                // the model's joints; seed must have as many
+  if (!plain(args[1], {4, 4}) || !plain(args[2], {n})) Py_RETURN_FALSE;
   auto data = [](PyObject* o) {
     return static_cast<const double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(o)));
   };
-  const double *T = data(args[2]), *seed = data(args[3]);
-  if (!transform_ok(m4(T), tol) || first_bad(seed, n) >= 0) Py_RETURN_FALSE;
-  if (!take_free_pair(args + 10, n, fn, free, v) || !take_family(args[0], n, fn, kind, free) ||
-      !take_model(args[1], n, fn, packed, M) || !take_f64(args[5], {n}, fn, "hi", v2[1]) ||
-      !take_double(args[6], fn, "tol_p", tol_p) || !take_double(args[7], fn, "tol_o", tol_o) ||
-      !take_bool(args[8], fn, "position_only", position_only) ||
-      !take_bool(args[9], fn, "farthest_from_limits", far))
-    return nullptr;
+  const double *T = data(args[1]), *seed = data(args[2]);
+  if (!transform_ok(m4(T), tol.check_tol) || first_bad(seed, n) >= 0) Py_RETURN_FALSE;
+  if (!take_free_pair(args + 4, n, fn, free, v) || !F.take_rest(fn, free)) return nullptr;
   const IKResultKind& R = ik_result_kind;
   if (!R.type) return PyErr_Format(PyExc_RuntimeError, "%s: IKResult is not registered", fn);
   double out[MAX_SOLUTIONS * MAX_AXES], e_p[MAX_SOLUTIONS], e_o[MAX_SOLUTIONS];
   bool ins[MAX_SOLUTIONS];
-  long m = solutions(kind, M, T, seed, v2[0].d(), v2[1].d(), tol_p, tol_o, position_only, far,
-                     out, e_p, e_o, ins, free, v, true);
+  long m = solutions(F.kind, F.M, T, seed, F.lo.d(), F.hi.d(), tol.tol_p, tol.tol_o,
+                     tol.position_only, tol.far, out, e_p, e_o, ins, free, v, true);
   if (m <= 0) Py_RETURN_NONE;
   long i = answer_of(ins, m);
   bool success = ins[i];
@@ -375,10 +406,10 @@ PyObject* py_solve(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
       "%ld solution(s), none within the joint limits", m);
   Py_INCREF(status);
   if (success) Py_INCREF(message);
-  Py_INCREF(args[13]);
+  Py_INCREF(solver);
   return new_ik_result({status, q.release(), PyFloat_FromDouble(e_p[i]),
                         PyFloat_FromDouble(e_o[i]), message, Q.release(), flags,
-                        PyLong_FromLong(0), args[13]});
+                        PyLong_FromLong(0), solver});
 }
 
 // set_ik_result(cls, SUCCESS, JOINT_LIMITS): the IKResult class solve() returns (a subclass of
@@ -403,30 +434,28 @@ PyObject* py_set_ik_result(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   Py_RETURN_NONE;
 }
 
-// The first of `values` for which joint `free_index` held there gives a closed-form solution
-// within the limits, or -1; -2 when `budget` seconds ran out first (the free-joint search of
-// solve_ik, one compiled loop instead of a Python call per value).
+// free_search(form, T_0_end, seed, tolerances, free_index, values, budget): the first of
+// `values` for which joint `free_index` held there gives a closed-form solution within the
+// limits, or -1; -2 when `budget` seconds ran out first (the free-joint search of solve_ik,
+// one compiled loop instead of a Python call per value).
 PyObject* py_free_search(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   const char* fn = "free_search";
-  Arr seed, packed, T, lo, hi, values;
-  Model M;
-  int64_t kind, free;
-  double tol_p, tol_o, budget;
-  bool position_only;
-  if (!nargs_is(fn, nargs, 12) || !take_f64(args[3], {-1}, fn, "seed", seed) ||
-      !take_int(args[9], fn, "free_index", free))
+  Form F;
+  Tolerances tol;
+  Arr seed, T, values;
+  int64_t free;
+  double budget;
+  if (!nargs_is(fn, nargs, 7) || !F.take_limits(args[0], fn) ||
+      !take_int(args[4], fn, "free_index", free))
     return nullptr;
-  long n = seed.dim(0);
+  long n = F.n();
   if (free < 0 || free >= n)
     return PyErr_Format(PyExc_ValueError, "%s: free_index %lld is not a joint index 0..%ld",
                         fn, static_cast<long long>(free), n - 1);
-  if (!take_family(args[0], n, fn, kind, free) || !take_model(args[1], n, fn, packed, M) ||
-      !take_f64(args[2], {4, 4}, fn, "T_0_end", T) || !take_f64(args[4], {n}, fn, "lo", lo) ||
-      !take_f64(args[5], {n}, fn, "hi", hi) || !take_double(args[6], fn, "tol_p", tol_p) ||
-      !take_double(args[7], fn, "tol_o", tol_o) ||
-      !take_bool(args[8], fn, "position_only", position_only) ||
-      !take_f64(args[10], {-1}, fn, "values", values) ||
-      !take_double(args[11], fn, "budget", budget))
+  if (!F.take_rest(fn, free) || !take_f64(args[1], {4, 4}, fn, "T_0_end", T) ||
+      !take_f64(args[2], {n}, fn, "seed", seed) || !tol.take(args[3], fn) ||
+      !take_f64(args[5], {-1}, fn, "values", values) ||
+      !take_double(args[6], fn, "budget", budget))
     return nullptr;
   long found = -1;
   {
@@ -441,8 +470,9 @@ PyObject* py_free_search(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
       }
       double v = values.d()[i];
       if (!std::isfinite(v)) continue;
-      long m = solutions(kind, M, T.d(), seed.d(), lo.d(), hi.d(), tol_p, tol_o, position_only,
-                         false, out, ep, eo, ins, static_cast<long>(free), v, true);
+      long m = solutions(F.kind, F.M, T.d(), seed.d(), F.lo.d(), F.hi.d(), tol.tol_p,
+                         tol.tol_o, tol.position_only, false, out, ep, eo, ins,
+                         static_cast<long>(free), v, true);
       for (long j = 0; j < m && found == -1; ++j)
         if (ins[j]) found = i;
     }
@@ -450,7 +480,8 @@ PyObject* py_free_search(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   return PyLong_FromLong(found);
 }
 
-// For each target k of T (N, 4, 4): the best closed-form solution within the limits
+// solutions_batch(form, T, seeds, tolerances, path). For each target k of T (N, 4, 4): the
+// best closed-form solution within the limits
 // (closest to seeds[k], or with path to the previous answer), whether there is one, and its
 // FK errors |e_p|, |e_o| (inf where there is none). seeds (N, n), or (1, n): one for all.
 // With check_tol > 0 each target is also checked as transform_ok(T_k, check_tol) in its own
@@ -458,29 +489,30 @@ PyObject* py_free_search(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
 // first target that fails it, or -1 (that target is not solved: the caller raises).
 PyObject* py_solutions_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   const char* fn = "solutions_batch";
-  Arr seeds, packed, T, lo, hi, Q, found, ep, eo;
-  Model M;
-  int64_t kind;
-  double tol_p, tol_o, check_tol;
-  bool position_only, path;
-  if (!nargs_is(fn, nargs, 11) || !take_f64(args[3], {-1, -1}, fn, "seeds", seeds) ||
-      !take_f64(args[2], {-1, 4, 4}, fn, "T", T))
+  Form F;
+  Tolerances tol;
+  Arr seeds, T, Q, found, ep, eo;
+  bool path;
+  if (!nargs_is(fn, nargs, 5) || !F.take(args[0], fn, -1) ||
+      !take_f64(args[1], {-1, 4, 4}, fn, "T", T) ||
+      !take_f64(args[2], {-1, F.n()}, fn, "seeds", seeds) || !tol.take(args[3], fn) ||
+      !take_bool(args[4], fn, "path", path))
     return nullptr;
-  long N = T.dim(0), n = seeds.dim(1);
+  long N = T.dim(0), n = F.n();
   if (seeds.dim(0) != N && seeds.dim(0) != 1)
     return PyErr_Format(PyExc_ValueError, "%s: seeds: expected %ld rows or 1, got %ld", fn, N,
                         seeds.dim(0));
-  if (!take_family(args[0], n, fn, kind, -1) || !take_model(args[1], n, fn, packed, M) ||
-      !take_f64(args[4], {n}, fn, "lo", lo) ||
-      !take_f64(args[5], {n}, fn, "hi", hi) || !take_double(args[6], fn, "tol_p", tol_p) ||
-      !take_double(args[7], fn, "tol_o", tol_o) ||
-      !take_bool(args[8], fn, "position_only", position_only) ||
-      !take_bool(args[9], fn, "path", path) ||
-      !take_double(args[10], fn, "check_tol", check_tol) || !new_array({N, n}, NPY_DOUBLE, Q) ||
-      !new_array({N}, NPY_BOOL, found) || !new_array({N}, NPY_DOUBLE, ep) ||
-      !new_array({N}, NPY_DOUBLE, eo))
+  if (tol.far)
+    return PyErr_Format(PyExc_ValueError, "%s: tolerances: farthest_from_limits: the batch "
+                        "gives each target's solution closest to its seed", fn);
+  if (!new_array({N, n}, NPY_DOUBLE, Q) || !new_array({N}, NPY_BOOL, found) ||
+      !new_array({N}, NPY_DOUBLE, ep) || !new_array({N}, NPY_DOUBLE, eo))
     return nullptr;
-  const double *Tt = T.d(), *S = seeds.d(), *L = lo.d(), *H = hi.d();
+  const Model& M = F.M;
+  int64_t kind = F.kind;
+  double tol_p = tol.tol_p, tol_o = tol.tol_o, check_tol = tol.check_tol;
+  bool position_only = tol.position_only;
+  const double *Tt = T.d(), *S = seeds.d(), *L = F.lo.d(), *H = F.hi.d();
   double *q = Q.d(), *e_p = ep.d(), *e_o = eo.d();
   bool* ok = found.b();
   long seed_step = seeds.dim(0) == 1 ? 0 : n;
@@ -551,25 +583,23 @@ PyMethodDef ik_methods[] = {
     FAST(trig_atan2, "(y, x) -> (vector atan2, scalar atan2): the closed forms' own"),
     FAST(trig_sincos, "(x) -> (vector sin, cos, scalar sin, cos): the closed forms' own"),
     FAST(wrap_into_limits, "(q, seed, lo, hi, packed) -> shifted into the limits (q in place)"),
-    FAST(lm_solve, "(seed, packed, T, lo, hi, w, tol_p, tol_o, position_only, max_iterations, "
-                   "first, last, rs_base) -> (q, |e_p|, |e_o|, iterations, next, ok)"),
-    FAST(lm_batch, "(Q0, packed, T, lo, hi, w, tol_p, tol_o, position_only, max_iterations, "
-                   "restarts, seed, path) -> (Q, |e_p|, |e_o|, ok)"),
+    FAST(lm_solve, "(seed, packed, T, options (lo, hi, w, tol_p, tol_o, position_only, "
+                   "max_iterations), first, last, rs_base) -> (q, |e_p|, |e_o|, iterations, "
+                   "next, ok)"),
+    FAST(lm_batch, "(Q0, packed, T, options (as lm_solve's), restarts, seed, path) -> (Q, "
+                   "|e_p|, |e_o|, ok)"),
     FAST(candidates, "(kind, packed, T_0_end, seed[, free_index, free_value]) -> raw "
                      "closed-form joint vectors (k, n)"),
-    FAST(solve, "(kind, packed, T_0_end, seed, lo, hi, tol_p, tol_o, position_only, "
-                "farthest_from_limits, free_index, free_value, tol, solver) -> IKResult, None "
-                "(no solution) or False (an argument to check first)"),
+    FAST(solve, "(form (kind, packed, lo, hi), T_0_end, seed, tolerances (tol_p, tol_o, "
+                "position_only, farthest_from_limits, check_tol), free_index, free_value, "
+                "solver) -> IKResult, None (no solution) or False (an argument to check first)"),
     FAST(set_ik_result, "(cls, SUCCESS, JOINT_LIMITS): the IKResult class solve() returns"),
-    FAST(solutions, "(kind, packed, T_0_end, seed, lo, hi, tol_p, tol_o, position_only, "
-                    "farthest_from_limits[, free_index, free_value]) -> (Q, |e_p|, |e_o|, "
-                    "within limits)"),
-    FAST(free_search, "(kind, packed, T, seed, lo, hi, tol_p, tol_o, position_only, "
-                      "free_index, values, budget) -> first value index with a solution, -1 "
-                      "(none), -2 (out of time)"),
-    FAST(solutions_batch, "(kind, packed, T (N, 4, 4), seeds (N or 1, n), lo, hi, tol_p, tol_o, "
-                          "position_only, path, check_tol) -> (Q (N, n), found (N,), |e_p|, "
-                          "|e_o|, first bad target or -1)"),
+    FAST(solutions, "(form, T_0_end, seed, tolerances[, free_index, free_value]) -> (Q, |e_p|, "
+                    "|e_o|, within limits)"),
+    FAST(free_search, "(form, T, seed, tolerances, free_index, values, budget) -> first value "
+                      "index with a solution, -1 (none), -2 (out of time)"),
+    FAST(solutions_batch, "(form, T (N, 4, 4), seeds (N or 1, n), tolerances, path) -> (Q (N, "
+                          "n), found (N,), |e_p|, |e_o|, first bad target or -1)"),
     {nullptr, nullptr, 0, nullptr}};
 
 int add_ik_constants(PyObject* m) {
