@@ -38,7 +38,8 @@ from typing import Optional
 import numpy as np
 
 from .families import axes_at_zero
-from ..geometry import EXACT_TOL, GEOMETRY_TOL, SNAP_DEVIATION, unit
+from ..geometry import (any_normal, dh_row, EXACT_TOL, frame, GEOMETRY_TOL, signed_angle,
+                        SNAP_DEVIATION, unit)
 from ..kernels.chain import ROW_SIZE
 from ..kinematics import end_pose
 from ..robot import Joint, Robot, RobotModelError
@@ -65,23 +66,28 @@ class Canonical:
 
 
 def _frame_0(h1, r1, tol):
-    """Return (sign of joint 1, z_0, x_0, o_0): the base's own axes where they fit axis 1."""
+    """Return (sign of joint 1, frame 0): the base's own axes where they fit axis 1."""
     ez = np.array([0.0, 0.0, 1.0])
     if np.linalg.norm(np.cross(h1, ez)) < tol and \
             np.linalg.norm(r1 - np.dot(r1, ez) * ez) < tol:             # through the origin
-        return (1.0 if h1 @ ez > 0 else -1.0), ez, np.array([1.0, 0.0, 0.0]), np.zeros(3)
-    e = np.array([1.0, 0.0, 0.0]) if abs(h1[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    return 1.0, h1, unit(e - np.dot(e, h1) * h1), r1 - np.dot(r1, h1) * h1
+        return (1.0 if h1 @ ez > 0 else -1.0), np.eye(4)
+    return 1.0, frame(r1 - np.dot(r1, h1) * h1, h1, any_normal(h1))
 
 
 def _frames(h, r, tol=EXACT_TOL):
-    """Return (signs, [(z_i, x_i, o_i)] for frames 0..5) of the axes h (6, 3), r (6, 3)."""
+    """Return (signs, frames 0..5 (4 x 4)) of the axes h (6, 3), r (6, 3).
+
+    Spong's assignment (:mod:`dh_kinematics.geometry`) with the families' sign choices: z_i
+    along z_{i-1} where the axes are parallel (the joint's sign then -1 if it points the other
+    way), x_5 giving alpha_5 = -alpha_4.
+    """
     signs = np.ones(6)
-    signs[0], z0, x0, o0 = _frame_0(h[0], r[0], tol)
-    frames = [(z0, x0, o0)]
+    signs[0], F0 = _frame_0(h[0], r[0], tol)
+    frames = [F0]
     alpha_prev = 0.0
     for i in range(1, 6):
-        zp, xp, op = frames[-1]
+        F = frames[-1]
+        xp, zp, op = F[:3, 0], F[:3, 2], F[:3, 3]
         u = h[i]
         c = np.cross(zp, u)
         if np.linalg.norm(c) < tol:                       # parallel: z_i along z_{i-1}
@@ -98,23 +104,14 @@ def _frames(h, r, tol=EXACT_TOL):
             if i == 5 and abs(math.sin(alpha_prev)) > tol:
                 x = -math.copysign(1.0, math.sin(alpha_prev)) * x     # alpha_5 = -alpha_4
             # o_i: the point of axis i + 1 on the common normal with z_{i-1}
+            # (geometry.closest_parameters keeps u . u, which moves these tables' last bits
+            # and with them base_wrist_slanted's answers at its singular targets)
             b, w = np.dot(zp, u), op - r[i]
             d, e = np.dot(zp, w), np.dot(u, w)
-            t = (e - b * d) / (1.0 - b * b)
-            o = r[i] + t * u
-        alpha_prev = math.atan2(np.dot(np.cross(zp, u), x), np.dot(zp, u))
-        frames.append((u, x, o))
+            o = r[i] + (e - b * d) / (1.0 - b * b) * u
+        alpha_prev = signed_angle(zp, u, x)
+        frames.append(frame(o, u, x))
     return signs, frames
-
-
-def _rows(frames):
-    """Return the DH rows (a, alpha, d, theta offset) of links 1..5 between the frames."""
-    rows = []
-    for (zp, xp, op), (z, x, o) in zip(frames, frames[1:]):
-        alpha = math.atan2(np.dot(np.cross(zp, z), x), np.dot(zp, z))
-        theta = math.atan2(np.dot(np.cross(xp, x), zp), np.dot(xp, x))
-        rows.append((float(np.dot(o - op, x)), alpha, float(np.dot(o - op, zp)), theta))
-    return rows
 
 
 def _rounded(x, unit):
@@ -143,18 +140,15 @@ def canonical_table(robot: Robot, snap: bool = False,
     else:
         h, r, E, target = ax.h, ax.r, M, lambda Q: end_pose(robot, Q)
     signs, frames = _frames(h, r, GEOMETRY_TOL if snap else EXACT_TOL)
-    rows = _rows(frames)
+    rows = [dh_row(F_prev, F) for F_prev, F in zip(frames, frames[1:])]
     if snap:
         rows = [(_rounded(a, 1.0), _rounded(alpha, _HP), _rounded(d, 1.0), theta)
                 for a, alpha, d, theta in rows]
-    z0, x0, o0 = frames[0]
-    B = np.eye(4)
-    B[:3, 0], B[:3, 1], B[:3, 2], B[:3, 3] = x0, np.cross(z0, x0), z0, o0
-    z5, x5, o5 = frames[-1]
+    B, F5 = frames[0], frames[-1]
+    x5, z5, o5 = F5[:3, 0], F5[:3, 2], F5[:3, 3]
     d6 = float(np.dot(E[:3, 3] - o5, z5))
     rows.append((0.0, 0.0, d6, 0.0))
-    F6 = np.eye(4)
-    F6[:3, 0], F6[:3, 1], F6[:3, 2], F6[:3, 3] = x5, np.cross(z5, x5), z5, o5 + d6 * z5
+    F6 = frame(o5 + d6 * z5, z5, x5)
     tool = np.linalg.solve(F6, E)                 # F6 and E in the base frame
     tool[3] = (0.0, 0.0, 0.0, 1.0)
     has_tool = not np.array_equal(tool, np.eye(4))
@@ -171,7 +165,7 @@ def canonical_table(robot: Robot, snap: bool = False,
     deviation = float(np.abs(B @ end_pose(canon, Q * signs) - target(Q)).max())
     if deviation > (SNAP_DEVIATION if snap else EXACT_TOL) * max(1.0, robot.reach):
         return None
-    return Canonical(canon, signs, _inverse(M) @ B if reversed else B,
+    return Canonical(canon, signs, invert_transform(M, check=False) @ B if reversed else B,
                      deviation if snap else 0.0, reversed)
 
 
@@ -185,12 +179,6 @@ def ik_pack(robot: Robot, canon: Canonical) -> np.ndarray:
     c = canon.robot
     tool = np.eye(4) if c.T_n_tool is None else c.T_n_tool
     return np.concatenate([robot.kernel_pack, c.kernel_pack[:ROW_SIZE * robot.n],
-                           _inverse(canon.T_base).ravel(), _inverse(tool).ravel(),
+                           invert_transform(canon.T_base, check=False).ravel(),
+                           invert_transform(tool, check=False).ravel(),
                            canon.signs])
-
-
-def _inverse(T):
-    """Return the inverse of a rigid transform, [R^T, -R^T p] (exact for the identity)."""
-    inv = np.eye(4)
-    inv[:3, :3], inv[:3, 3] = T[:3, :3].T, -T[:3, :3].T @ T[:3, 3]
-    return inv
