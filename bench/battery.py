@@ -165,11 +165,15 @@ def _general_6r(out):
     rng = np.random.default_rng(6)
     for a in range(4):
         arm = mod.random_arm(rng, modified=a % 2 == 1, tool=a >= 2)
+        if a == 3:                             # solutions outside the limits too
+            arm = dataclasses.replace(arm, joints=tuple(
+                dataclasses.replace(j, lower=-1.0, upper=1.0) for j in arm.joints))
         for k in range(3):
-            q = rng.uniform(-3.0, 3.0, 6)
+            q = rng.uniform(-1.0, 1.0, 6)
             res = solve_ik_general_6r(arm, end_pose(arm, q), seed=q + 0.05)
             out[f'general_6r/{a}/{k}/solutions'] = np.asarray(res.solution_array)
             out[f'general_6r/{a}/{k}/q'] = np.asarray(res.q)
+            out[f'general_6r/{a}/{k}/within'] = np.asarray(res.within_limits)
 
 
 def _urdfs(out):

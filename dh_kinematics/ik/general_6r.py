@@ -33,7 +33,9 @@ from .result import DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_POSITION_TOLERANCE, I
     IKStatus
 from .route import structure
 from .. import kinematics as kin
+from ..kernels import chain as _chain, ik as _k
 from ..robot import Robot
+from ..transforms.homogeneous import invert_transform
 from ..transforms.validation import check_transform
 
 # offsets of theta_3, theta_4, theta_5 (radians), any values: a solution at theta_3 = pi +
@@ -44,26 +46,11 @@ _GRID = np.array([0.0, 0.5 * np.pi, np.pi])    # (sin, cos, 1) independent on th
 REAL_TOLERANCE = 1e-6
 
 
-def _A(a, alpha, d, theta):
-    """A_i of eq. 3.10 (standard DH), for theta of any shape: (..., 4, 4)."""
+def _link(row, theta):
+    """A_i of eq. 3.10 (standard DH) of one table row, for theta of any shape: (..., 4, 4)."""
     theta = np.asarray(theta, dtype=float)
-    ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
-    out = np.zeros(theta.shape + (4, 4))
-    out[..., 0, :] = np.stack([ct, -st * ca, st * sa, a * ct], axis=-1)
-    out[..., 1, :] = np.stack([st, ct * ca, -ct * sa, a * st], axis=-1)
-    out[..., 2, 1], out[..., 2, 2], out[..., 2, 3] = sa, ca, d
-    out[..., 3, 3] = 1.0
-    return out
-
-
-def _inv(T):
-    """Inverse of homogeneous transforms (..., 4, 4) (eq. 2.63)."""
-    R, p = T[..., :3, :3], T[..., :3, 3]
-    out = np.zeros(T.shape)
-    out[..., :3, :3] = np.swapaxes(R, -1, -2)
-    out[..., :3, 3] = -np.einsum('...ji,...j->...i', R, p)
-    out[..., 3, 3] = 1.0
-    return out
+    A = _chain.link_transforms(np.ascontiguousarray(theta.reshape(-1, 1)), row[None, :], False)
+    return A.reshape(theta.shape + (4, 4))
 
 
 def _fourteen(T):
@@ -88,22 +75,23 @@ def _interpolate(values):
 
 
 def standard_chain(robot: Robot):
-    """Return (B, a, alpha, d, theta offsets): T_6^0 = B A_1 ... A_6 with standard DH A_i.
+    """Return (B, rows, theta offsets): T_6^0 = B A_1 ... A_6 with standard DH A_i.
 
-    A modified (Craig) table is rewritten: its first link's a_0, alpha_0 become the fixed B,
-    every other a_{i-1}, alpha_{i-1} moves to row i - 1, the last row's a and alpha are 0.
+    ``rows`` (6, 6) are the core's DH rows (``Robot.params``: a, cos alpha, sin alpha, d) with
+    the theta offsets taken out (A_i then takes the DH angle). A modified (Craig) table is
+    rewritten: its first link's a_0, alpha_0 become the fixed B, every other a_{i-1},
+    alpha_{i-1} moves to row i - 1, the last row's a and alpha are 0.
     """
-    js = robot.joints
-    a = np.array([j.a for j in js])
-    alpha = np.array([j.alpha for j in js])
-    d = np.array([j.d for j in js])
-    theta = np.array([j.theta for j in js])
+    P = robot.params.copy()
+    P[:, 4] = 0.0
+    theta = np.array([j.theta for j in robot.joints])
     if not robot.modified:
-        return np.eye(4), a, alpha, d, theta
-    ca, sa = np.cos(alpha[0]), np.sin(alpha[0])
-    B = np.array([[1.0, 0.0, 0.0, a[0]], [0.0, ca, -sa, 0.0], [0.0, sa, ca, 0.0],
+        return np.eye(4), P, theta
+    a0, ca, sa = P[0, :3]
+    B = np.array([[1.0, 0.0, 0.0, a0], [0.0, ca, -sa, 0.0], [0.0, sa, ca, 0.0],
                   [0.0, 0.0, 0.0, 1.0]])
-    return B, np.append(a[1:], 0.0), np.append(alpha[1:], 0.0), d, theta
+    P[:-1, :3], P[-1, :3] = P[1:, :3].copy(), (0.0, 1.0, 0.0)
+    return B, P, theta
 
 
 def general_6r_q(robot: Robot, T_0_end: ArrayLike, newton_steps: int = 4) -> np.ndarray:
@@ -126,12 +114,14 @@ def general_6r_q(robot: Robot, T_0_end: ArrayLike, newton_steps: int = 4) -> np.
         raise ValueError(f'general_6r: {robot.name} is a {kind} arm; its closed form '
                          '(solve_ik) gives every solution')
     T = np.asarray(T_0_end, dtype=float)
-    B, a, alpha, d, off = standard_chain(robot)
-    T6 = _inv(B) @ T @ (_inv(robot.T_n_tool) if robot.T_n_tool is not None else np.eye(4))
-    A = [lambda t, i=i: _A(a[i], alpha[i], d[i], t) for i in range(6)]
-    right = T6 @ _inv(A[5](0.0))       # its l and p do not depend on theta_6
+    B, rows, off = standard_chain(robot)
+    tool = np.eye(4) if robot.T_n_tool is None else robot.T_n_tool
+    T6 = invert_transform(B, check=False) @ T @ invert_transform(tool, check=False)
+    A = [lambda t, i=i: _link(rows[i], t) for i in range(6)]
+    right = T6 @ invert_transform(A[5](0.0), check=False)   # l and p do not depend on theta_6
     grid1, grid2 = np.meshgrid(_GRID, _GRID, indexing='ij')
-    Q = _interpolate(_fourteen(_inv(A[1](grid2)) @ _inv(A[0](grid1)) @ right))
+    Q = _interpolate(_fourteen(invert_transform(A[1](grid2), check=False) @
+                               invert_transform(A[0](grid1), check=False) @ right))
     Q8, q0 = Q[:, :8], Q[:, 8]
     U, sv, _ = np.linalg.svd(Q8)
     if sv[-1] < 1e-10 * sv[0]:
@@ -204,7 +194,7 @@ def _with_offsets(robot, T, T6, A, off, Q8, q0, N, offsets, newton_steps):
     x12 = np.linalg.lstsq(Q8, rhs, rcond=None)[0]          # (8, k): s1s2 s1c2 s1 c1s2 ...
     t1, t2 = np.arctan2(x12[2], x12[5]), np.arctan2(x12[6], x12[7])
     T05 = A[0](t1) @ A[1](t2) @ A[2](t3) @ A[3](t4) @ A[4](t5)
-    R56 = _inv(T05) @ T6
+    R56 = invert_transform(T05, check=False) @ T6
     t6 = np.arctan2(R56[:, 1, 0], R56[:, 0, 0])
     q = np.stack([t1, t2, t3, t4, t5, t6], axis=1) - off
     return _newton(robot, q, T, newton_steps)
@@ -218,15 +208,6 @@ def _newton(robot, Q, T, steps):
             break
         Q = Q + np.einsum('kij,kj->ki', np.linalg.pinv(kin.jacobian(robot, Q)), e)
     return Q
-
-
-def _shift(q, seed, lo, hi):
-    """Each joint by 2 pi k into [lo, hi] nearest the seed; (shifted, within limits)."""
-    k0 = np.round((seed - q) / (2 * np.pi))
-    k = np.clip(k0, np.ceil((lo - q) / (2 * np.pi)), np.floor((hi - q) / (2 * np.pi)))
-    inside = np.ceil((lo - q) / (2 * np.pi)) <= np.floor((hi - q) / (2 * np.pi))
-    w = np.where(inside, q + k * 2 * np.pi, q + k0 * 2 * np.pi)
-    return np.clip(w, lo, hi) * inside + w * ~inside, inside.all(axis=-1)
 
 
 def solve_ik_general_6r(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = None,
@@ -259,7 +240,7 @@ def solve_ik_general_6r(robot: Robot, T_0_target: ArrayLike, seed: Optional[Arra
                         f'general_6r: none of {len(cands)} candidates meets the tolerances',
                         solver='analytic:general_6r')
     Q = np.array([w for w, _, _ in good])
-    Q, inside = _shift(Q, seed, robot.lower, robot.upper)
+    Q, inside = _k.shift_into_limits(Q, seed, robot.lower, robot.upper, robot.kernel_pack)
     order = np.lexsort((((Q - seed) ** 2).sum(axis=1), ~inside))
     Q, inside = Q[order], inside[order]
     errors = [good[i][1:] for i in order]

@@ -87,6 +87,27 @@ PyObject* py_wrap_into_limits(PyObject*, PyObject* const* args, Py_ssize_t nargs
   return PyBool_FromLong(ok);
 }
 
+// shift_into_limits(Q (k, n), seed, lo, hi, packed) -> (Q shifted, within limits (k,)): the
+// closed forms' 2 pi shift (ik_numeric.hpp) of each row, for solvers outside the kernels.
+PyObject* py_shift_into_limits(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "shift_into_limits";
+  Arr Q, v[3], packed, out, inside;
+  Model M;
+  if (!nargs_is(fn, nargs, 5) || !take_f64(args[0], {-1, -1}, fn, "Q", Q)) return nullptr;
+  long k = Q.dim(0), n = Q.dim(1);
+  if (n > MAX_JOINTS_SHIFTED)
+    return PyErr_Format(PyExc_ValueError, "%s: Q: %ld joints, at most %ld", fn, n,
+                        MAX_JOINTS_SHIFTED);
+  if (!take_vectors(args + 1, {"seed", "lo", "hi"}, n, fn, v) ||
+      !take_model(args[4], n, fn, packed, M) || !new_array({k, n}, NPY_DOUBLE, out) ||
+      !new_array({k}, NPY_BOOL, inside))
+    return nullptr;
+  std::copy(Q.d(), Q.d() + k * n, out.d());
+  for (long r = 0; r < k; ++r)
+    inside.b()[r] = shift_into_limits(out.d() + r * n, v[0].d(), v[1].d(), v[2].d(), M);
+  return tuple_of({out.release(), inside.release()});
+}
+
 // The closed forms' own atan2 and sincos (trig.hpp), for their accuracy tests: atan2 of
 // y, x (N,) (vector and scalar forms) and sin, cos of x (N,) (vector and scalar forms).
 PyObject* py_trig_atan2(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
@@ -582,6 +603,8 @@ PyMethodDef ik_methods[] = {
     FAST(solution_score, "(q, seed, lo, hi, farthest_from_limits) -> order key"),
     FAST(trig_atan2, "(y, x) -> (vector atan2, scalar atan2): the closed forms' own"),
     FAST(trig_sincos, "(x) -> (vector sin, cos, scalar sin, cos): the closed forms' own"),
+    FAST(shift_into_limits, "(Q (k, n), seed, lo, hi, packed) -> (Q shifted by 2 pi into the "
+                            "limits nearest the seed, within limits (k,))"),
     FAST(wrap_into_limits, "(q, seed, lo, hi, packed) -> shifted into the limits (q in place)"),
     FAST(lm_solve, "(seed, packed, T, options (lo, hi, w, tol_p, tol_o, position_only, "
                    "max_iterations), first, last, rs_base) -> (q, |e_p|, |e_o|, iterations, "
