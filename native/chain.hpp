@@ -61,13 +61,16 @@ inline Model unpack(long n, const double* packed) {
 // Rot_{x,alpha}. Modified (Craig): Rot_{x,alpha} Trans_{x,a} Rot_{z,theta} Trans_{z,d}, the
 // row's a and alpha being a_{i-1}, alpha_{i-1} (the product of Example 2.10).
 // Rows 0-2 of a standard A_i (eq. 3.10) with DH angle theta given by (cos, sin) and offset d
-// (the row's d, or d + q for a prismatic joint); A has room for 12 or more.
-inline void dh_matrix_cs(double ct, double st, double d, const double* __restrict row,
-                         double* __restrict A) {
+// (the row's d, or d + q for a prismatic joint); A has room for 12 or more. V: double, or the
+// closed forms' four lanes (trig::V4), one target's A_i in each.
+template <class V>
+DHK_INLINE void dh_matrix_cs(V ct, V st, double d, const double* __restrict row,
+                             V* __restrict A) {
   double a = row[0], ca = row[1], sa = row[2];
-  A[0] = ct;  A[1] = -st * ca; A[2] = st * sa;  A[3] = a * ct;
-  A[4] = st;  A[5] = ct * ca;  A[6] = -ct * sa; A[7] = a * st;
-  A[8] = 0.0; A[9] = sa;       A[10] = ca;      A[11] = d;
+  A[0] = ct;                   A[1] = -st * ca;           A[2] = st * sa;
+  A[3] = a * ct;               A[4] = st;                 A[5] = ct * ca;
+  A[6] = -ct * sa;             A[7] = a * st;             A[8] = trig::splat<V>(0.0);
+  A[9] = trig::splat<V>(sa);   A[10] = trig::splat<V>(ca); A[11] = trig::splat<V>(d);
 }
 
 inline void dh_matrix(double q, const double* __restrict row, bool modified,
@@ -86,14 +89,21 @@ inline void dh_matrix(double q, const double* __restrict row, bool modified,
   A[12] = 0.0; A[13] = 0.0; A[14] = 0.0; A[15] = 1.0;
 }
 
-// out = P B for homogeneous transforms (eq. 2.62); out must not alias P or B.
-inline void affine_product(const double* __restrict P, const double* __restrict B,
-                           double* __restrict out) {
+// Rows 0-2 of P B for homogeneous transforms (eq. 2.62), of doubles or of lanes (V4);
+// out must not alias P or B.
+template <class V>
+DHK_INLINE void affine_rows(const V* __restrict P, const V* __restrict B, V* __restrict out) {
   for (int r = 0; r < 3; ++r) {
-    double p0 = P[4 * r], p1 = P[4 * r + 1], p2 = P[4 * r + 2];
+    V p0 = P[4 * r], p1 = P[4 * r + 1], p2 = P[4 * r + 2];
     for (int c = 0; c < 4; ++c) out[4 * r + c] = p0 * B[c] + p1 * B[4 + c] + p2 * B[8 + c];
     out[4 * r + 3] += P[4 * r + 3];
   }
+}
+
+// out = P B for homogeneous transforms (eq. 2.62); out must not alias P or B.
+inline void affine_product(const double* __restrict P, const double* __restrict B,
+                           double* __restrict out) {
+  affine_rows(P, B, out);
   out[12] = 0.0; out[13] = 0.0; out[14] = 0.0; out[15] = 1.0;
 }
 

@@ -225,23 +225,6 @@ DHK_CLONES inline void spherical_wrist(const Model& M, const double* const T[4],
   }
 }
 
-// dh_matrix_cs (3 x 4 rows) of four angles (c, s) and a link's row.
-DHK_INLINE void dh_matrix_cs_lanes(V4 ct, V4 st, double d, const double* row, V4* A) {
-  double a = row[0], ca = row[1], sa = row[2];
-  A[0] = ct;           A[1] = -st * ca; A[2] = st * sa;  A[3] = a * ct;
-  A[4] = st;           A[5] = ct * ca;  A[6] = -ct * sa; A[7] = a * st;
-  A[8] = splat(0.0);   A[9] = splat(sa); A[10] = splat(ca); A[11] = splat(d);
-}
-
-// affine_product of four pairs of 3 x 4 rows.
-DHK_INLINE void affine_product_lanes(const V4* P, const V4* B, V4* out) {
-  for (int r = 0; r < 3; ++r) {
-    V4 p0 = P[4 * r], p1 = P[4 * r + 1], p2 = P[4 * r + 2];
-    for (int c = 0; c < 4; ++c) out[4 * r + c] = p0 * B[c] + p1 * B[4 + c] + p2 * B[8 + c];
-    out[4 * r + 3] += P[4 * r + 3];
-  }
-}
-
 // The UR kernel's candidates (ur(): the UR table's own twists and offsets, the caller checks)
 // of the four end frames T[t] into Th[t], their numbers into k[t], as spherical_wrist above.
 DHK_CLONES inline void ur(const Model& M, const double* const T[4], const double* theta6_free,
@@ -296,9 +279,9 @@ DHK_CLONES inline void ur(const Model& M, const double* const T[4], const double
       CS4 c6b = {sel(flip, -c6.c, c6.c), sel(flip, -c6.s, c6.s)};
       // ur_plane(M, T, (c5, +-s5), c6b, last, x1, y1, o1, 0.0)
       V4 A5[12], A6[12], W[12];
-      dh_matrix_cs_lanes(c5, b == 0 ? s5 : -s5, param(M, 4, 3), M.row(4), A5);
-      dh_matrix_cs_lanes(c6b.c, c6b.s, param(M, 5, 3), last, A6);
-      affine_product_lanes(A5, A6, W);
+      dh_matrix_cs(c5, b == 0 ? s5 : -s5, param(M, 4, 3), M.row(4), A5);
+      dh_matrix_cs(c6b.c, c6b.s, param(M, 5, 3), last, A6);
+      affine_rows(A5, A6, W);
       V4 u[3], v[3], w[3];
       for (int i = 0; i < 3; ++i) w[i] = -(W[i] * W[3] + W[4 + i] * W[7] + W[8 + i] * W[11]);
       for (int i = 0; i < 3; ++i) {
