@@ -8,6 +8,8 @@
 #pragma once
 
 #include "ik_geometric.hpp"
+#include "ik/common.hpp"
+#include "ik/ur.hpp"
 #include "tolerances.hpp"
 
 namespace dhk {
@@ -53,13 +55,6 @@ inline long family_joints(long kind) {
   return kind >= 1 && kind <= FAMILY_COUNT ? FAMILY_TABLE[kind - 1].joints : -1;
 }
 
-struct Table {
-  double* p;
-  long n;
-  double& operator()(long k, long i) const { return p[k * n + i]; }
-};
-
-inline double param(const Model& M, long i, long c) { return M.params[ROW_SIZE * i + c]; }
 
 // t wrapped into [-pi, pi) (t itself where it is already, as most of atan2's are).
 template <class V> DHK_INLINE V wrap_angle(V t) {
@@ -116,14 +111,6 @@ inline long two_link_args(double x, double y, double a1, double a2, double* Y, d
   return s2 == 0.0 ? 1 : 2;                   // fully stretched or folded: one solution
 }
 
-// The (theta_1, theta_2) rows of two_link from its three angles g: elbow down and up differ
-// in the sign of s2 alone, and atan2 is odd in y.
-inline void two_link_rows(const double* g, double out[2][2]) {
-  out[0][0] = g[0] - g[2];
-  out[0][1] = g[1];
-  out[1][0] = g[0] + g[2];
-  out[1][1] = -g[1];
-}
 
 // (theta_1, theta_2) rows of out (2 x 2) with a1 (c1, s1) + a2 (c12, s12) = (x, y): Spong
 // Example 3.1 (law of cosines, elbow down and up). Returns the number of rows (0-2).
@@ -162,30 +149,6 @@ inline void shoulder_pair(double px, double py, double r, double off, CS out[2])
   double cp = px / r, sp = py / r;
   out[0] = {cp * cb - sp * sb, sp * cb + cp * sb};
   out[1] = {-(cp * cb + sp * sb), cp * sb - sp * cb};
-}
-
-// A UR-type arm's 2R inputs for (theta_5, theta_6): T_4^0 = T (A_5 A_6)^-1 gives x_4 and o_4;
-// in frame 1's plane (x1, y1; origin o1), (m0, m4) = x_4's (theta_234's cos and sin sides)
-// and (PX, PY) = o_4 - a_4 x_4 (the end of link 3; a_4 = 0 on the UR table).
-inline void ur_plane(const Model& M, const double* T, CS c5, CS c6, const double* last,
-                     const double* x1, const double* y1, const double* o1, double a4,
-                     double& m0, double& m4, double& PX, double& PY) {
-  double A5[12], A6[12], W[16];
-  dh_matrix_cs(c5.c, c5.s, param(M, 4, 3), M.row(4), A5);
-  dh_matrix_cs(c6.c, c6.s, param(M, 5, 3), last, A6);
-  affine_product(A5, A6, W);                        // A_5 A_6 = T_6^4
-  // (T_6^4)^-1 = [R^T, -R^T p]: its x column is R's first row; its origin -R^T p
-  double u[3], v[3], w[3];
-  for (int i = 0; i < 3; ++i) w[i] = -(W[i] * W[3] + W[4 + i] * W[7] + W[8 + i] * W[11]);
-  for (int i = 0; i < 3; ++i) {
-    const double* Ti = T + 4 * i;
-    u[i] = Ti[0] * W[0] + Ti[1] * W[1] + Ti[2] * W[2];             // x_4 in frame 0
-    v[i] = Ti[0] * w[0] + Ti[1] * w[1] + Ti[2] * w[2] + Ti[3] - o1[i];  // o_4 - o_1
-  }
-  m0 = x1[0] * u[0] + x1[1] * u[1] + x1[2] * u[2];
-  m4 = y1[0] * u[0] + y1[1] * u[1] + y1[2] * u[2];
-  PX = x1[0] * v[0] + x1[1] * v[1] + x1[2] * v[2] - a4 * m0;
-  PY = y1[0] * v[0] + y1[1] * v[1] + y1[2] * v[2] - a4 * m4;
 }
 
 // ur() for the other arms with axes 2, 3, 4 parallel and axes 5 and 6 meeting (a_5 = 0):
@@ -251,7 +214,7 @@ inline long ur_general(const Model& M, const double* T, double theta6_free, Tabl
         c6 = {cx / h, cy / h};
       }
       double m0, m4, PX, PY;
-      ur_plane(M, T, {c5, sb}, c6, last, x1, y1, o1, a4, m0, m4, PX, PY);
+      ur_plane(M, T, c5, sb, c6.c, c6.s, last, x1, y1, o1, a4, m0, m4, PX, PY);
       y[2] = m4; x[2] = m0;
       rows[j] = two_link_args(PX, PY, a2, a3, y + 3, x + 3);
     }
@@ -267,91 +230,6 @@ inline long ur_general(const Model& M, const double* T, double theta6_free, Tabl
       Th(k, 0) = ang[j / 2]; Th(k, 1) = tt[i][0]; Th(k, 2) = tt[i][1];
       Th(k, 3) = g[2] - tt[i][0] - tt[i][1]; Th(k, 4) = g[0];
       Th(k, 5) = free6[j] ? theta6_free : g[1];
-      k += 1;
-    }
-  }
-  return k;
-}
-
-// UR-type arm: theta_1 from the wrist point, theta_5, theta_6, then a 2R problem in
-// T_4^1 = A_1^-1 T_6^0 (A_5 A_6)^-1 = A_2 A_3 A_4, of which only the entries the 2R problem
-// reads are formed: x_4 . (x_1, y_1) (theta_2 + theta_3 + theta_4) and o_4 in frame 1.
-// Every quantity is carried as its (cos, sin) pair, from the triangle's sides; the 22 angles
-// are taken at the end, in one atan2_n. (ik_lanes.hpp has its four-target twin: change both
-// alike.)
-inline long ur(const Model& M, const double* T, double theta6_free, Table Th,
-               const double* last) {
-  double a2 = param(M, 1, 0), a3 = param(M, 2, 0), d4 = param(M, 3, 3), d6 = param(M, 5, 3);
-  double a1 = param(M, 0, 0), ca1 = param(M, 0, 1), sa1 = param(M, 0, 2), d1 = param(M, 0, 3);
-  double px = T[3] - d6 * T[2], py = T[7] - d6 * T[6];
-  double r = trig::norm2(px, py);
-  if (r < std::fabs(d4) - ROUND_OFF || r < EPS) return 0;
-  CS t1cs[2];
-  shoulder_pair(px, py, r, d4, t1cs);
-  // atan2 arguments (Y, X): theta_1 (0, 1), theta_5 (2, 3), theta_6 (4, 5) of each theta_1;
-  // per branch j = 2 theta_1 + wrist, at 6 + 4 j: theta_234, the 2R problem's azimuth, its
-  // theta_3 and its lean (two_link's to_point, t2, lean)
-  double Y[24], X[24], ang[24];                              // 22, padded to whole blocks
-  Y[22] = Y[23] = X[22] = X[23] = 1.0;
-  bool wrist_singular[2];
-  long rows[4] = {0, 0, 0, 0};
-  for (int a = 0; a < 2; ++a) {
-    double c1 = t1cs[a].c, s1 = t1cs[a].s;
-    Y[a] = s1; X[a] = c1;
-    double c5 = T[2] * s1 - T[6] * c1;                  // z_6 . z_1 = c5
-    // unused slots: any in-domain pair (1, 1; not 0, which the compiler makes a memset call)
-    Y[2 + a] = 1.0; X[2 + a] = 1.0; Y[4 + a] = 1.0; X[4 + a] = 1.0;
-    for (int j = 2 * a; j < 2 * a + 2; ++j)
-      for (int e = 0; e < 4; ++e) { Y[6 + 4 * j + e] = 1.0; X[6 + 4 * j + e] = 1.0; }
-    if (std::fabs(c5) > 1 + ROUND_OFF) continue;
-    c5 = std::max(-1.0, std::min(1.0, c5));
-    double xz1 = T[0] * s1 - T[4] * c1;                 // x_6 . z_1 = s5 c6
-    double yz1 = T[1] * s1 - T[5] * c1;                 // y_6 . z_1 = -s5 s6
-    // theta_5 in [0, pi]: its sine from those two, not sqrt(1 - c5^2), whose rounding near
-    // c5 = 1 would move theta_5 by 1e-8
-    double s5 = trig::norm2(xz1, yz1);
-    Y[2 + a] = s5; X[2 + a] = c5;
-    // theta_6 of theta_5 = acos c5; for -acos c5, s5 changes sign and theta_6 turns by pi
-    wrist_singular[a] = s5 < SINGULAR_SIN;
-    CS c6;
-    if (wrist_singular[a]) {
-      trig::sincos(theta6_free, c6.s, c6.c);
-    } else {
-      double h = trig::norm2(xz1, yz1);
-      c6 = {xz1 / h, -yz1 / h};
-      Y[4 + a] = -yz1; X[4 + a] = xz1;
-    }
-    // rows 0, 1 of A_1^-1 = R_1^T (x - o_1): x_1 and y_1 of frame 1
-    double x1[3] = {c1, s1, 0.0}, y1[3] = {-s1 * ca1, c1 * ca1, sa1};
-    double o1[3] = {a1 * c1, a1 * s1, d1};
-    for (int b = 0; b < 2; ++b) {
-      if (b == 1 && c5 == 1.0) break;                   // wrist singular: one theta_5
-      bool flip = b == 1 && !wrist_singular[a];
-      int j = 2 * a + b;
-      double m0, m4, PX, PY;
-      CS c6b = flip ? CS{-c6.c, -c6.s} : c6;
-      ur_plane(M, T, {c5, b == 0 ? s5 : -s5}, c6b, last, x1, y1, o1, 0.0, m0, m4, PX, PY);
-      double* y = Y + 6 + 4 * j;
-      double* x = X + 6 + 4 * j;
-      y[0] = m4; x[0] = m0;
-      rows[j] = two_link_args(PX, PY, a2, a3, y + 1, x + 1);
-    }
-  }
-  trig::atan2_n(Y, X, ang, 24);
-  long k = 0;
-  for (int j = 0; j < 4; ++j) {
-    if (rows[j] == 0) continue;
-    int a = j / 2, b = j % 2;
-    bool flip = b == 1 && !wrist_singular[a];
-    double t1 = ang[a], t5 = b == 0 ? ang[2 + a] : -ang[2 + a];
-    double t6 = wrist_singular[a] ? theta6_free : ang[4 + a];
-    if (flip) t6 += M_PI;
-    const double* g = ang + 6 + 4 * j;                // t234, then two_link's three
-    double tt[2][2];
-    two_link_rows(g + 1, tt);
-    for (long i = 0; i < rows[j]; ++i) {
-      Th(k, 0) = t1; Th(k, 1) = tt[i][0]; Th(k, 2) = tt[i][1];
-      Th(k, 3) = g[0] - tt[i][0] - tt[i][1]; Th(k, 4) = t5; Th(k, 5) = t6;
       k += 1;
     }
   }

@@ -1,10 +1,10 @@
-// Four targets at once: the batch's spherical_wrist with each target in a lane of trig::V4.
-// Every lane runs spherical_wrist's operations in its order (the same IEEE operations, no
-// FMA: -ffp-contract=off), so its candidates are spherical_wrist's bit for bit; the lanes
-// only share the instructions. The kernel's scalar arithmetic is latency-bound (square roots
-// and divisions in chains), and four independent chains fill the pipeline. The kernels here
-// are twins of ik_analytic.hpp's: a change to one goes to the other (test_ik_batch.py's
-// four-target test compares them bit for bit).
+// Four targets at once: the batch's spherical_wrist with each target in a lane of trig::V4,
+// and best_solutions, which runs the four-lane kernels (this one, and ur_lanes of ik/ur.hpp,
+// the UR kernel written once for one and four targets). Every lane runs spherical_wrist's
+// operations in its order (the same IEEE operations, no FMA: -ffp-contract=off), so its
+// candidates are spherical_wrist's bit for bit. This spherical_wrist is still a twin of
+// ik_analytic.hpp's: a change to one goes to the other (test_ik_batch.py's four-target test
+// compares them bit for bit) until it is written once as ik/ur.hpp's kernel is.
 #pragma once
 
 #include "ik_analytic.hpp"
@@ -225,115 +225,6 @@ DHK_CLONES inline void spherical_wrist(const Model& M, const double* const T[4],
   }
 }
 
-// The UR kernel's candidates (ur(): the UR table's own twists and offsets, the caller checks)
-// of the four end frames T[t] into Th[t], their numbers into k[t], as spherical_wrist above.
-DHK_CLONES inline void ur(const Model& M, const double* const T[4], const double* theta6_free,
-                          Table* Th, long* k, const double* last) {
-  double a2 = param(M, 1, 0), a3 = param(M, 2, 0), d4 = param(M, 3, 3), d6 = param(M, 5, 3);
-  double a1 = param(M, 0, 0), ca1 = param(M, 0, 1), sa1 = param(M, 0, 2), d1 = param(M, 0, 3);
-  V4 one = splat(1.0), zero = splat(0.0);
-  V4 Te[12];
-  for (int e = 0; e < 12; ++e) Te[e] = element(T, e);
-  V4 px = Te[3] - d6 * Te[2], py = Te[7] - d6 * Te[6];
-  V4 r = norm2(px, py);
-  M4 out = (r < std::fabs(d4) - ROUND_OFF) | (r < EPS);
-  CS4 t1[2];
-  {                                                        // shoulder_pair(px, py, r, d4)
-    V4 sb = max_of(splat(-1.0), min_of(one, d4 / r));
-    V4 cb = sqrt_of((1 - sb) * (1 + sb)), cp = px / r, sp = py / r;
-    t1[0] = {cp * cb - sp * sb, sp * cb + cp * sb};
-    t1[1] = {-(cp * cb + sp * sb), cp * sb - sp * cb};
-  }
-  V4 Y[24], X[24];
-  double ang[96];
-  for (int j = 0; j < 24; ++j) Y[j] = X[j] = one;
-  M4 singular[2], rows[4][2];                              // rows[j][i]: two_link's row i
-  for (int j = 0; j < 4; ++j) rows[j][0] = rows[j][1] = zero != zero;
-  for (int a = 0; a < 2; ++a) {
-    V4 c1 = t1[a].c, s1 = t1[a].s;
-    Y[a] = sel(out, one, s1); X[a] = sel(out, one, c1);   // (out: never read)
-    V4 c5 = Te[2] * s1 - Te[6] * c1;
-    M4 go = ~out & ~(abs_of(c5) > 1 + ROUND_OFF);
-    c5 = max_of(splat(-1.0), min_of(one, c5));
-    V4 xz1 = Te[0] * s1 - Te[4] * c1, yz1 = Te[1] * s1 - Te[5] * c1;
-    V4 s5 = norm2(xz1, yz1);
-    Y[2 + a] = sel(go, s5, one); X[2 + a] = sel(go, c5, one);
-    singular[a] = s5 < SINGULAR_SIN;
-    V4 h = norm2(xz1, yz1);
-    CS4 c6 = {xz1 / h, -yz1 / h};
-    M4 turn = go & ~singular[a];
-    Y[4 + a] = sel(turn, -yz1, one); X[4 + a] = sel(turn, xz1, one);
-    for (int t = 0; t < 4; ++t) {
-      if (!lane(singular[a], t)) continue;
-      double fs, fc;
-      trig::sincos(theta6_free[t], fs, fc);
-      c6.c[t] = fc;
-      c6.s[t] = fs;
-    }
-    V4 x1[3] = {c1, s1, zero}, y1[3] = {-s1 * ca1, c1 * ca1, splat(sa1)};
-    V4 o1[3] = {a1 * c1, a1 * s1, splat(d1)};
-    for (int b = 0; b < 2; ++b) {
-      M4 on = b == 1 ? go & (c5 != 1.0) : go;             // wrist singular: one theta_5
-      M4 flip = b == 1 ? ~singular[a] : zero != zero;
-      int j = 2 * a + b;
-      CS4 c6b = {sel(flip, -c6.c, c6.c), sel(flip, -c6.s, c6.s)};
-      // ur_plane(M, T, (c5, +-s5), c6b, last, x1, y1, o1, 0.0)
-      V4 A5[12], A6[12], W[12];
-      dh_matrix_cs(c5, b == 0 ? s5 : -s5, param(M, 4, 3), M.row(4), A5);
-      dh_matrix_cs(c6b.c, c6b.s, param(M, 5, 3), last, A6);
-      affine_rows(A5, A6, W);
-      V4 u[3], v[3], w[3];
-      for (int i = 0; i < 3; ++i) w[i] = -(W[i] * W[3] + W[4 + i] * W[7] + W[8 + i] * W[11]);
-      for (int i = 0; i < 3; ++i) {
-        const V4* Ti = Te + 4 * i;
-        u[i] = Ti[0] * W[0] + Ti[1] * W[1] + Ti[2] * W[2];
-        v[i] = Ti[0] * w[0] + Ti[1] * w[1] + Ti[2] * w[2] + Ti[3] - o1[i];
-      }
-      V4 m0 = x1[0] * u[0] + x1[1] * u[1] + x1[2] * u[2];
-      V4 m4 = y1[0] * u[0] + y1[1] * u[1] + y1[2] * u[2];
-      V4 PX = x1[0] * v[0] + x1[1] * v[1] + x1[2] * v[2] - 0.0 * m0;
-      V4 PY = y1[0] * v[0] + y1[1] * v[1] + y1[2] * v[2] - 0.0 * m4;
-      V4* yj = Y + 6 + 4 * j;
-      V4* xj = X + 6 + 4 * j;
-      yj[0] = sel(on, m4, one); xj[0] = sel(on, m0, one);
-      // two_link_args(PX, PY, a2, a3): elbow's law of cosines and the three angles' sides
-      V4 c2 = (PX * PX + PY * PY - a2 * a2 - a3 * a3) / (2 * a2 * a3);
-      M4 reach = on & (-1 - ROUND_OFF <= c2) & (c2 <= 1 + ROUND_OFF);
-      c2 = min_of(one, max_of(splat(-1.0), c2));
-      V4 s2 = sqrt_of(1 - c2 * c2);
-      yj[1] = sel(reach, PY, one); xj[1] = sel(reach, PX, one);
-      yj[2] = sel(reach, s2, one); xj[2] = sel(reach, c2, one);
-      yj[3] = sel(reach, a3 * s2, one); xj[3] = sel(reach, a2 + a3 * c2, one);
-      rows[j][0] = reach;
-      rows[j][1] = reach & (s2 != 0.0);
-    }
-  }
-  trig::atan2_n(reinterpret_cast<const double*>(Y), reinterpret_cast<const double*>(X), ang,
-                96);
-  for (int t = 0; t < 4; ++t) {
-    Table& Tt = Th[t];
-    long kt = 0;
-    for (int j = 0; j < 4; ++j) {
-      if (!lane(rows[j][0], t)) continue;
-      int a = j / 2, b = j % 2;
-      bool sing = lane(singular[a], t), flip = b == 1 && !sing;
-      double t1a = ang[4 * a + t], t5 = b == 0 ? ang[4 * (2 + a) + t] : -ang[4 * (2 + a) + t];
-      double t6 = sing ? theta6_free[t] : ang[4 * (4 + a) + t];
-      if (flip) t6 += M_PI;
-      double g[4] = {ang[4 * (6 + 4 * j) + t], ang[4 * (7 + 4 * j) + t],
-                     ang[4 * (8 + 4 * j) + t], ang[4 * (9 + 4 * j) + t]}, tt[2][2];
-      two_link_rows(g + 1, tt);
-      for (int i = 0; i < 2; ++i) {
-        if (!lane(rows[j][i], t)) continue;
-        Tt(kt, 0) = t1a; Tt(kt, 1) = tt[i][0]; Tt(kt, 2) = tt[i][1];
-        Tt(kt, 3) = g[0] - tt[i][0] - tt[i][1]; Tt(kt, 4) = t5; Tt(kt, 5) = t6;
-        kt += 1;
-      }
-    }
-    k[t] = kt;
-  }
-}
-
 // Whether best_solutions serves the family kind on M: spherical_wrist, and ur on the UR
 // table's own pattern (ur_exact), on 6-joint tables.
 inline bool in_lanes(long kind, const Model& M) {
@@ -373,7 +264,7 @@ inline void best_solutions(long kind, const Model& M, const double* const T_0_en
     Th[t] = Table{Q[t], n};
   }
   if (kind == UR)
-    ur(K, ends, th6, Th, k, F.last);
+    ur_lanes(K, ends, th6, Th, k, F.last);
   else
     spherical_wrist(K, ends, th1, th4, Th, k);
   for (int t = 0; t < 4; ++t) {

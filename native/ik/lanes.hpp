@@ -1,0 +1,46 @@
+// What a closed-form kernel needs to be written once for one target (V = double, masks bool)
+// and for four (V = trig::V4, masks trig::M4): each lane runs the same IEEE operations in the
+// same order (no FMA: -ffp-contract=off), so the four-lane instantiation gives each target
+// the one-lane answer bit for bit; the lanes only share the instructions (the kernels'
+// arithmetic is latency-bound: square roots and divisions in chains).
+#pragma once
+
+#include <cmath>
+
+#include "trig.hpp"
+
+namespace dhk {
+
+template <class V> struct Lanes;
+template <> struct Lanes<double> { static constexpr int n = 1; };
+template <> struct Lanes<trig::V4> { static constexpr int n = 4; };
+
+template <class V> using MaskOf = decltype(V{} < V{});
+
+DHK_INLINE double sqrt_of(double x) { return std::sqrt(x); }
+DHK_INLINE trig::V4 sqrt_of(trig::V4 x) {
+  return trig::V4{std::sqrt(x[0]), std::sqrt(x[1]), std::sqrt(x[2]), std::sqrt(x[3])};
+}
+// sqrt(x^2 + y^2), as trig::norm2 (not hypot)
+template <class V> DHK_INLINE V norm2_of(V x, V y) { return sqrt_of(x * x + y * y); }
+
+DHK_INLINE bool lane(bool m, int) { return m; }
+DHK_INLINE bool lane(trig::M4 m, int t) { return m[t] != 0; }
+DHK_INLINE bool not_of(bool m) { return !m; }
+DHK_INLINE trig::M4 not_of(trig::M4 m) { return ~m; }
+DHK_INLINE double& at(double& v, int) { return v; }
+DHK_INLINE double& at(trig::V4& v, int t) { return v[t]; }
+
+// Element e of the lanes' 4 x 4 transforms T[0 .. lanes - 1].
+template <class V> DHK_INLINE V element(const double* const T[], int e);
+template <> DHK_INLINE double element<double>(const double* const T[], int e) { return T[0][e]; }
+template <> DHK_INLINE trig::V4 element<trig::V4>(const double* const T[], int e) {
+  return trig::V4{T[0][e], T[1][e], T[2][e], T[3][e]};
+}
+
+// A (cos, sin) pair of each lane.
+template <class V> struct CosSin {
+  V c, s;
+};
+
+}  // namespace dhk
