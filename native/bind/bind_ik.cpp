@@ -502,9 +502,9 @@ PyObject* py_free_search(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
 }
 
 // solutions_batch(form, T, seeds, tolerances, path). For each target k of T (N, 4, 4): the
-// best closed-form solution within the limits
-// (closest to seeds[k], or with path to the previous answer), whether there is one, and its
-// FK errors |e_p|, |e_o| (inf where there is none). seeds (N, n), or (1, n): one for all.
+// best closed-form solution within the limits (closest to seeds[k], or with path to the
+// previous answer), whether there is one, and its FK errors |e_p|, |e_o| (inf where there
+// is none). seeds (N, n), or (1, n): one for all.
 // With check_tol > 0 each target is also checked as transform_ok(T_k, check_tol) in its own
 // thread (the caller's check_transform, without a pass of its own); the last result is the
 // first target that fails it, or -1 (that target is not solved: the caller raises).
