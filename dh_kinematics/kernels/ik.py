@@ -11,11 +11,11 @@ call the entry points below with it.
 Candidates are joint values q (not DH angles): q_i = theta_i - theta offset_i for a revolute
 joint and q_i = d_i - d offset_i for a prismatic one. ``candidates(code, packed, T_0_end,
 seed)`` returns the raw joint vectors (k, n), revolute values wrapped into [-pi, pi), not yet
-checked. ``solutions(code, packed, T_0_end, seed, lo, hi, tol_p, tol_o, position_only,
-farthest_from_limits)`` returns every distinct solution meeting the tolerances, shifted by
-2 pi into the limits nearest the seed and checked with FK, best first: (Q (k, n), |e_p| (k,),
-|e_o| (k,), within limits (k,)). Both raise ValueError for an unknown code or a model with
-another number of joints.
+checked. ``solutions(form, T_0_end, seed, tolerances)`` returns every distinct solution
+meeting the tolerances, shifted by 2 pi into the limits nearest the seed and checked with FK,
+best first: (Q (k, n), |e_p| (k,), |e_o| (k,), within limits (k,)). Both raise ValueError for
+an unknown code or a model with another number of joints; each function's own docstring
+gives its arguments.
 
 The entry points take their constant arguments as options objects, the NamedTuples below
 (any tuple of their fields in order will do: the hot path passes plain tuples):
