@@ -46,6 +46,8 @@ def _positive(v):
     return type(v) is float and 0.0 < v < _INF
 
 
+#: The plan fields solve_closed_form reads where a robot has no plan (no free joint either).
+_NO_PLAN = (None, None, None, -1, None, None)
 _INF, _FAR, _MANIPULABILITY = math.inf, Prefer.FARTHEST_FROM_LIMITS, Prefer.MANIPULABILITY
 _TOL_P, _TOL_O = DEFAULT_POSITION_TOLERANCE, DEFAULT_ORIENTATION_TOLERANCE
 
@@ -68,15 +70,15 @@ def solve_closed_form(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayL
     with their messages run here.
     """
     plan, free_index, v = plan_of(robot), -1, 0.0
-    free = plan is not None and plan.free_index >= 0
+    _, form, _, free, q_mid, solver = plan or _NO_PLAN
     if free_value is None:
-        if plan is None or free:                 # none, or the free joint's value is needed
+        if plan is None or free >= 0:            # none, or the free joint's value is needed
             return None
     else:
-        if not free:
+        if free < 0:
             raise ValueError(f'free_value: {robot.name} has no free joint (only a 7-DOF arm '
                              'whose other joints decompose with one held has one)')
-        free_index, v = plan.free_index, float(free_value)
+        free_index, v = free, float(free_value)
         if not (math.isfinite(v) and robot.lower[free_index] <= v <= robot.upper[free_index]):
             name = robot.joints[free_index].name
             raise ValueError(f'free_value: {v} is outside the limits of {name} '
@@ -85,7 +87,6 @@ def solve_closed_form(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayL
             (orientation_tolerance is _TOL_O or _positive(orientation_tolerance))):
         check_positive(position_tolerance=position_tolerance,
                        orientation_tolerance=orientation_tolerance)
-    _, form, _, _, q_mid, solver = plan
     # kernels.ik.Tolerances' fields, as a plain tuple (a NamedTuple costs more than the solve)
     tolerances = (position_tolerance, orientation_tolerance, position_only, prefer is _FAR,
                   ORTHONORMALITY_TOL)
