@@ -9,6 +9,7 @@
 
 #include "ik_geometric.hpp"
 #include "ik/common.hpp"
+#include "ik/lanes.hpp"
 #include "ik/ur.hpp"
 #include "tolerances.hpp"
 
@@ -142,15 +143,6 @@ inline long planar(const Model& M, const double* T, bool three, Table Th) {
   return k;
 }
 
-// (cos, sin) of theta_1 = phi + beta and phi + pi - beta, phi the azimuth of (px, py) (r its
-// length) and sin beta = off / r: the two shoulder solutions of p . z_1 = off.
-inline void shoulder_pair(double px, double py, double r, double off, CS out[2]) {
-  double sb = std::max(-1.0, std::min(1.0, off / r)), cb = std::sqrt((1 - sb) * (1 + sb));
-  double cp = px / r, sp = py / r;
-  out[0] = {cp * cb - sp * sb, sp * cb + cp * sb};
-  out[1] = {-(cp * cb + sp * sb), cp * sb - sp * cb};
-}
-
 // ur() for the other arms with axes 2, 3, 4 parallel and axes 5 and 6 meeting (a_5 = 0):
 // twists alpha_1, alpha_4, alpha_5 of any angle, offsets a_4, d_2, d_3. The wrist point o_5
 // is D = d_2 + d_3 + d_4 + d_5 cos alpha_4 from the arm plane through o_1, normal z_1 =
@@ -169,7 +161,7 @@ inline long ur_general(const Model& M, const double* T, double theta6_free, Tabl
   double off = (D - ca1 * (pz - d1)) / sa1;             // s1 px - c1 py
   double r = trig::norm2(px, py);
   if (r < std::fabs(off) - ROUND_OFF || r < EPS) return 0;
-  CS t1cs[2];
+  CosSin<double> t1cs[2];
   shoulder_pair(px, py, r, off, t1cs);
   // atan2 arguments: theta_1 (0, 1); per branch j = 2 theta_1 + sign of theta_5, at 2 + 6 j:
   // theta_5, theta_6, theta_234, then two_link's three
@@ -313,24 +305,6 @@ inline void T03(const Model& M, Table Th, long k, double* out) {
   affine_product(C, A, out);
 }
 
-// R_6^3 = (R_3^1)^T W (W = R_1^0^T R_6^0, 3 x 3) of the elbow angles (c2, c3), row3 being
-// link 3's DH row. The family has alpha_2 = 0, which the model holds as exactly (1, 0) (Robot
-// rounds twists within 1e-12 of a multiple of 90 deg to them; the recognizer's tolerance is
-// 1e-12): R_3^1 = R_{z,theta2+theta3} R_{x,alpha3}, so R_6^3 = R_{x,alpha3}^T
-// (R_{z,theta23}^T W), of which only the entries zyz_args reads (rows 1 and 2, r33) are formed.
-inline void elbow_wrist_rotation(CS c2, CS c3, const double* row3, const double* W,
-                                 double* R36, bool full = false) {
-  double c = c2.c * c3.c - c2.s * c3.s, s = c2.s * c3.c + c2.c * c3.s;     // theta_23
-  double ca = row3[1], sa = row3[2], U1[3];
-  for (int j = 0; j < 3; ++j) {
-    R36[j] = c * W[j] + s * W[3 + j];
-    U1[j] = c * W[3 + j] - s * W[j];
-    R36[3 + j] = ca * U1[j] + sa * W[6 + j];
-  }
-  for (int j = full ? 0 : 2; j < 3; ++j) R36[6 + j] = ca * W[6 + j] - sa * U1[j];
-  if (!full) R36[6] = R36[7] = NAN;                         // read by no case of zyz_args
-}
-
 // Whether a spherical wrist's twists are the ZYZ pattern (alpha_4 = +-90 deg, alpha_5 =
 // -alpha_4), held exactly by the model (Robot rounds twists within 1e-12 of 90 deg).
 inline bool zyz_wrist(const Model& M) {
@@ -446,83 +420,214 @@ DHK_INLINE void dh_general_wrist(const DhWrist& w, const double* R, double free_
 // wrist centre p (relative to o_0 + d_1 z_0) has p . z_1 = d_2 + d_3 (the lateral offset,
 // which o_1 does not change), giving theta_1; in frame 1, whose origin is a_1 along x_1 (the
 // shoulder offset of KUKA / ABB / Fanuc arms), X = p . x_1 - a_1 and Y = p . y_1 are reached by
-// links a_2 and |(a_3, d_4)|. (ik_lanes.hpp has its four-target twin: change both alike.)
-inline long spherical_wrist(const Model& M, const double* T, double theta1_free,
-                            double theta4_free, Table Th) {
+// links a_2 and |(a_3, d_4)|; R_6^3 gives the wrist.
+//
+// spherical_wrist's candidates of the lanes' end frames T[t] (tool and flange removed) into
+// Th[t], their numbers into k[t]; theta1_free[t], theta4_free[t]: theta_1 with the wrist
+// centre on axis 1, theta_4 at the wrist singularity. Written once for one target (V = double)
+// and four (V = trig::V4, the batch). The general wrist (not ZYZ): away from its singular
+// directions in closed form with the lanes (dh_general_wrist_far), near them (rare)
+// general_wrist_defer on the lane alone.
+template <class V>
+DHK_INLINE void spherical_wrist_kernel(const Model& M, const double* const T[],
+                                       const double* theta1_free, const double* theta4_free,
+                                       Table* Th, long* k) {
+  using trig::abs_of;
+  using trig::max_of;
+  using trig::min_of;
+  using trig::sel;
+  using Mask = MaskOf<V>;
+  constexpr int L = Lanes<V>::n;
+  bool general = !zyz_wrist(M);
+  const DhWrist* gw = general ? &dh_wrist(M) : nullptr;
+  int per = general ? far_wrist_slots(gw->mirrored) : 0, wrist_slots = 4 * per;
   double a1 = param(M, 0, 0), d1 = param(M, 0, 3), a2 = param(M, 1, 0), a3 = param(M, 2, 0);
   double d4 = param(M, 3, 3), d6 = param(M, 5, 3);
   double c1a = param(M, 0, 1), s1a = param(M, 0, 2), c3a = param(M, 2, 1), s3a = param(M, 2, 2);
-  double px = T[3] - d6 * T[2], py = T[7] - d6 * T[6], pz = T[11] - d6 * T[10] - d1;
-  // p . z_1 = d_2 + d_3 + d_4 cos alpha_3, z_1 = (s1 sin alpha_1, -c1 sin alpha_1, cos
-  // alpha_1): s1 px - c1 py = off (the terms in cos alpha_i vanish for +-90 deg)
-  double off = (param(M, 1, 3) + param(M, 2, 3) + d4 * c3a - c1a * pz) / s1a;
-  double r = trig::norm2(px, py);
-  if (r < std::fabs(off) - ROUND_OFF) return 0;
-  CS t1cs[2];
-  bool free1 = r < EPS;           // wrist centre on axis 1 (no lateral offset): theta_1 free
-  if (free1) {
-    if (std::fabs(off) > EPS) return 0;
-    trig::sincos(theta1_free, t1cs[0].s, t1cs[0].c);
-    t1cs[1] = t1cs[0];            // solved twice, kept once (the loops keep their length)
-  } else {
-    shoulder_pair(px, py, r, off, t1cs);
+  V px = element<V>(T, 3) - d6 * element<V>(T, 2), py = element<V>(T, 7) - d6 * element<V>(T, 6);
+  V pz = element<V>(T, 11) - d6 * element<V>(T, 10) - d1;
+  V off = (trig::splat<V>(param(M, 1, 3) + param(M, 2, 3) + d4 * c3a) - c1a * pz) / s1a;
+  V r = norm2_of(px, py);
+  Mask out = r < abs_of(off) - ROUND_OFF;                       // spherical_wrist's first return 0
+  Mask free1 = r < EPS;
+  out = out | (free1 & (abs_of(off) > EPS));
+  CosSin<V> t1[2];
+  {
+    shoulder_pair(px, py, r, off, t1);
+    for (int t = 0; t < L; ++t) {
+      if (!lane(free1, t)) continue;
+      double fs, fc;
+      trig::sincos(theta1_free[t], fs, fc);
+      for (int a = 0; a < 2; ++a) {
+        at(t1[a].c, t) = fc;
+        at(t1[a].s, t) = fs;
+      }
+    }
   }
-  double L = trig::norm2(a3, s3a * d4);                     // link 3 to the wrist centre
-  CS b{a3 / L, s3a * d4 / L};                                // beta's (cos, sin)
-  // the wrist: ZYZ angles (three atan2 for both rows), or the general form (DhWrist)
-  bool general = !zyz_wrist(M);
-  const DhWrist* gw = general ? &dh_wrist(M) : nullptr;
-  Atan2Queue Aw;
-  ZyzRows zw[4];
-  // atan2 arguments (Y, X): theta_1 (0, 1); per theta_1 a, two_link's three (2 + 3 a); per
-  // arm solution i of a, the wrist's three (8 + 3 (2 a + i)): five blocks of four. beta =
-  // atan2(s3a d4, a3) is the model's, kept per thread for the last (as atan2_n gives it)
-  double Y[20], X[20], ang[20];
-  long rows[2];
-  CS cs[2][2];
-  std::fill(Y, Y + 20, 1.0);                                 // unused: any in-domain pair
-  std::fill(X, X + 20, 1.0);
-  thread_local double beta_y = NAN, beta_x = NAN, beta = 0.0;
+  double Lk = trig::norm2(a3, s3a * d4);
+  CS b{a3 / Lk, s3a * d4 / Lk};
+  thread_local double beta_y = NAN, beta_x = NAN, beta = 0.0;    // as spherical_wrist's
   if (s3a * d4 != beta_y || a3 != beta_x) {
     beta_y = s3a * d4;
     beta_x = a3;
     beta = trig::atan2(beta_y, beta_x);
   }
+  // spherical_wrist's 20 atan2 slots, each four lanes (unused: 1.0, any in-domain pair); with
+  // the general wrist its 8 arm slots and then five (or four) per arm solution
+  // (dh_general_wrist_far)
+  V Y[28], X[28];
+  double ang[28 * L];
+  for (int j = 0; j < 28; ++j) Y[j] = X[j] = trig::splat<V>(1.0);
+  Mask far[4], reach_w[4];                                   // per arm solution 2 a + i
+  V S_w[4], R_w[4][9];
+  V one = trig::splat<V>(1.0), zero = trig::splat<V>(0.0);
+  Mask rows[2][2];                                           // arm solution i of theta_1 a
   for (int a = 0; a < 2; ++a) {
-    CS c1 = t1cs[a];
-    Y[a] = c1.s; X[a] = c1.c;
-    double PX = px * c1.c + py * c1.s - a1;                  // (p - o_1) . x_1
-    // p . y_1, y_1 = (-s1 cos alpha_1, c1 cos alpha_1, sin alpha_1)
-    double PY = c1a * (py * c1.c - px * c1.s) + s1a * pz;
-    rows[a] = two_link_args(PX, PY, a2, L, Y + 2 + 3 * a, X + 2 + 3 * a, cs);
-    // R_6^3 = (R_3^1)^T (R_1^0^T R_6^0), the second factor shared by both elbows
-    double A1[12], W[9], R36[9];
-    dh_matrix_cs(c1.c, c1.s, param(M, 0, 3), M.row(0), A1);
-    transpose_product(A1, 4, T, 4, W);
-    for (long i = 0; i < rows[a]; ++i) {
-      CS c2 = cs[i][0];
-      CS c3{b.c * cs[i][1].c - b.s * cs[i][1].s, b.s * cs[i][1].c + b.c * cs[i][1].s};
-      elbow_wrist_rotation(c2, c3, M.row(2), W, R36, general);
-      if (general) {
-        dh_general_wrist(*gw, R36, theta4_free, Aw, zw[2 * a + i]);
-      } else {
-        zyz_args(R36, Y + 8 + 3 * (2 * a + i), X + 8 + 3 * (2 * a + i));
+    CosSin<V> c1 = t1[a];
+    Y[a] = sel(out, one, c1.s); X[a] = sel(out, one, c1.c);     // (out: never read)
+    V PX = px * c1.c + py * c1.s - a1;
+    V PY = c1a * (py * c1.c - px * c1.s) + s1a * pz;
+    // two_link_args(PX, PY, a2, L): elbow's law of cosines, then the three angles' sides
+    V c2 = (PX * PX + PY * PY - a2 * a2 - Lk * Lk) / (2 * a2 * Lk);
+    Mask reach = (-1 - ROUND_OFF <= c2) & (c2 <= 1 + ROUND_OFF);
+    c2 = min_of(one, max_of(trig::splat<V>(-1.0), c2));
+    V s2 = sqrt_of(1 - c2 * c2);
+    V* Ya = Y + 2 + 3 * a;
+    V* Xa = X + 2 + 3 * a;
+    Ya[0] = sel(reach, PY, one); Xa[0] = sel(reach, PX, one);
+    Ya[1] = sel(reach, s2, one); Xa[1] = sel(reach, c2, one);
+    Ya[2] = sel(reach, Lk * s2, one); Xa[2] = sel(reach, a2 + Lk * c2, one);
+    V rr = norm2_of(PX, PY), u = a2 + Lk * c2, v = Lk * s2, rho = norm2_of(u, v);
+    V cp = sel(rr > 0, PX / rr, one), sp = sel(rr > 0, PY / rr, zero);
+    V cl = sel(rho > 0, u / rho, one), sl = sel(rho > 0, v / rho, zero);
+    CosSin<V> e[2][2] = {{{cp * cl + sp * sl, sp * cl - cp * sl}, {c2, s2}},
+                   {{cp * cl - sp * sl, sp * cl + cp * sl}, {c2, -s2}}};
+    rows[a][0] = reach & not_of(out);
+    rows[a][1] = reach & not_of(out) & (s2 != 0.0);
+    if (a == 1) {
+      rows[1][0] = rows[1][0] & not_of(free1);
+      rows[1][1] = rows[1][1] & not_of(free1);
+    }
+    // W = R_1^0^T R_6^0 (dh_matrix_cs, transpose_product)
+    const double* row0 = M.row(0);
+    double ca = row0[1], sa = row0[2];
+    V A[9] = {c1.c, -c1.s * ca, c1.s * sa, c1.s, c1.c * ca, -c1.c * sa, zero, trig::splat<V>(sa),
+               trig::splat<V>(ca)};
+    V W[9];
+    for (int rr_ = 0; rr_ < 3; ++rr_)
+      for (int cc = 0; cc < 3; ++cc)
+        W[3 * rr_ + cc] = A[rr_] * element<V>(T, cc) + A[3 + rr_] * element<V>(T, 4 + cc) +
+                          A[6 + rr_] * element<V>(T, 8 + cc);
+    const double* row3 = M.row(2);
+    double ca3 = row3[1], sa3 = row3[2];
+    for (int i = 0; i < 2; ++i) {
+      CosSin<V> g = e[i][0];
+      CosSin<V> h{b.c * e[i][1].c - b.s * e[i][1].s, b.s * e[i][1].c + b.c * e[i][1].s};
+      // R_6^3 = (R_3^1)^T W of the elbow angles (g, h): the family has alpha_2 = 0, which the
+      // model holds as exactly (1, 0) (Robot rounds twists within 1e-12 of a multiple of 90
+      // deg), so R_3^1 = R_{z,theta2+theta3} R_{x,alpha3} and R_6^3 = R_{x,alpha3}^T
+      // (R_{z,theta23}^T W), of which rows 1 and 2 and r33 are formed (all of it for the
+      // general wrist)
+      V c = g.c * h.c - g.s * h.s, s = g.s * h.c + g.c * h.s, R[9], U1[3];
+      for (int j = 0; j < 3; ++j) {
+        R[j] = c * W[j] + s * W[3 + j];
+        U1[j] = c * W[3 + j] - s * W[j];
+        R[3 + j] = ca3 * U1[j] + sa3 * W[6 + j];
+      }
+      Mask use = rows[a][i];
+      if (general) {                                       // elbow_wrist_rotation's full R
+        for (int j = 0; j < 2; ++j) R[6 + j] = ca3 * W[6 + j] - sa3 * U1[j];
+        R[8] = ca3 * W[8] - sa3 * U1[2];
+        int w = 2 * a + i;
+        for (int j = 0; j < 9; ++j) R_w[w][j] = R[j];
+        // dh_general_wrist_far
+        double c4 = gw->key[0], s4 = gw->key[1], c5 = gw->key[2], s5 = gw->key[3];
+        V su2 = R[2] * R[2] + R[5] * R[5], C = (gw->c45 - R[8]) * gw->inv_s45;
+        far[w] = su2 > FAR_WRIST;
+        reach_w[w] = (C <= 1.0 + EPS) & (C >= -1.0 - EPS);      // cosine()
+        C = min_of(one, max_of(trig::splat<V>(-1.0), C));
+        V S = sqrt_of((1.0 - C) * (1.0 + C));
+        S_w[w] = S;
+        Mask fill = use & far[w] & reach_w[w];
+        V y[5] = {S, R[5], -c4 * s5 * C - s4 * c5, R[7], s4 * c5 * C + c4 * s5};
+        V x[5] = {C, R[2], s5 * S, R[6], s4 * S};
+        for (int j = 0; j < per; ++j) {
+          Y[8 + per * w + j] = sel(fill, y[j], one);
+          X[8 + per * w + j] = sel(fill, x[j], one);
+        }
+        continue;
+      }
+      R[8] = ca3 * W[8] - sa3 * U1[2];
+      // zyz_args
+      V r13 = R[2], r23 = R[5], hh = norm2_of(r13, r23);
+      Mask singular = hh < ZYZ_SINGULAR;
+      V cf = sel(singular, one, r13 / hh), sf = sel(singular, zero, r23 / hh);
+      V* Yw = Y + 8 + 3 * (2 * a + i);
+      V* Xw = X + 8 + 3 * (2 * a + i);
+      Yw[0] = sel(use, sel(singular, zero, r23), one);
+      Xw[0] = sel(use, sel(singular, one, r13), one);
+      Yw[1] = sel(use, abs_of(cf * r13 + sf * r23), one);
+      Xw[1] = sel(use, R[8], one);
+      Yw[2] = sel(use, cf * R[3] - sf * R[0], one);
+      Xw[2] = sel(use, cf * R[4] - sf * R[1], one);
+    }
+  }
+  trig::atan2_n(reinterpret_cast<const double*>(Y), reinterpret_cast<const double*>(X), ang,
+                general ? L * (8 + wrist_slots) : 20 * L);
+  for (int t = 0; t < L; ++t) {
+    Table& Tt = Th[t];
+    long kt = 0;
+    // the general wrist's rows (ZyzRows) on a queue of the lane's own: its five slots per arm
+    // solution, then general_wrist_defer's where the wrist is near its singular directions
+    Atan2Queue Aq;
+    ZyzRows zw[4];
+    if (general) {
+      bool near = false;
+      for (int w = 0; w < 4; ++w) near |= lane(rows[w / 2][w % 2], t) && !lane(far[w], t);
+      Aq.m = wrist_slots;
+      for (int j = 0; j < wrist_slots; ++j) Aq.ang[j] = ang[L * (8 + j) + t];
+      if (near)                            // Aq.run() below takes them all again
+        for (int j = 0; j < wrist_slots; ++j) {
+          Aq.Y[j] = at(Y[8 + j], t);
+          Aq.X[j] = at(X[8 + j], t);
+        }
+      for (int w = 0; w < 4; ++w) {
+        zw[w].m = 0;
+        if (!lane(rows[w / 2][w % 2], t)) continue;
+        if (!lane(far[w], t)) {
+          double R[9], L[9];
+          for (int j = 0; j < 9; ++j) R[j] = at(R_w[w][j], t);
+          dh_wrist_matrix(*gw, R, L);
+          general_wrist_defer(gw->axes, L, theta4_free[t], Aq, zw[w]);
+        } else if (lane(reach_w[w], t)) {
+          far_wrist_rows(per * w, at(S_w[w], t), gw->mirrored, zw[w]);
+        }
+      }
+      if (near) Aq.run();                  // atan2 of the same arguments: the same angles
+    }
+    for (int a = 0; a < 2; ++a) {
+      double g[3] = {ang[L * (2 + 3 * a) + t], ang[L * (3 + 3 * a) + t],
+                     ang[L * (4 + 3 * a) + t]}, tt[2][2];
+      two_link_rows(g, tt);
+      for (int i = 0; i < 2; ++i) {
+        if (!lane(rows[a][i], t)) continue;
+        double arm[3] = {ang[L * a + t], tt[i][0], tt[i][1] + beta};
+        int w = 8 + 3 * (2 * a + i);
+        double zyz[3] = {ang[L * w + t], ang[L * (w + 1) + t], ang[L * (w + 2) + t]};
+        kt += arm_rows(M, Tt, kt, arm, zyz, theta4_free[t],
+                       general ? &zw[2 * a + i] : nullptr, &Aq);
       }
     }
+    k[t] = kt;
   }
-  if (free1) rows[1] = 0;
-  trig::atan2_n(Y, X, ang, general ? 8 : 20);                // the general wrist's are in Aw
-  if (general) Aw.run();
-  double tt[2][2];
-  long k = 0;
-  for (int a = 0; a < 2; ++a) {
-    two_link_rows(ang + 2 + 3 * a, tt);
-    for (long i = 0; i < rows[a]; ++i) {
-      double t[3] = {ang[a], tt[i][0], tt[i][1] + beta};
-      k += arm_rows(M, Th, k, t, ang + 8 + 3 * (2 * a + i), theta4_free,
-                    general ? &zw[2 * a + i] : nullptr, &Aw);
-    }
-  }
+}
+
+// One target's candidates into Th; returns their number.
+inline long spherical_wrist(const Model& M, const double* T, double theta1_free,
+                            double theta4_free, Table Th) {
+  const double* ends[1] = {T};
+  long k;
+  spherical_wrist_kernel<double>(M, ends, &theta1_free, &theta4_free, &Th, &k);
   return k;
 }
 

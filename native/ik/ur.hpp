@@ -63,12 +63,7 @@ DHK_INLINE void ur_kernel(const Model& M, const double* const T[], const double*
   V r = norm2_of(px, py);
   Mask out = (r < std::fabs(d4) - ROUND_OFF) | (r < EPS);   // the wrist point out of reach
   CosSin<V> t1[2];
-  {            // theta_1 = phi + beta, phi + pi - beta: sin beta = d4 / r, phi (px, py)'s
-    V sb = max_of(minus_one, min_of(one, d4 / r));
-    V cb = sqrt_of((1 - sb) * (1 + sb)), cp = px / r, sp = py / r;
-    t1[0] = {cp * cb - sp * sb, sp * cb + cp * sb};
-    t1[1] = {-(cp * cb + sp * sb), cp * sb - sp * cb};
-  }
+  shoulder_pair(px, py, r, trig::splat<V>(d4), t1);
   // atan2 arguments (Y, X): theta_1 (0, 1), theta_5 (2, 3), theta_6 (4, 5) of each theta_1;
   // per branch j = 2 theta_1 + wrist, at 6 + 4 j: theta_234, the 2R problem's azimuth, its
   // theta_3 and its lean (two_link's); unused slots (1, 1), any in-domain pair
