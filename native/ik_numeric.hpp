@@ -248,30 +248,6 @@ DHK_CLONES inline void shift_rows_into_limits(double* Q, long k, const double* s
   for (long c = 0; c < k; ++c) inside[c] = ok[c / 4][c % 4] != 0;
 }
 
-// Shift revolute joints of q by multiples of 2 pi into [lo, hi], each nearest the seed.
-// False (q partly shifted) when some joint has no such shift or is not finite.
-inline bool wrap_into_limits(double* q, const double* seed, const double* lo, const double* hi,
-                             const Model& M) {
-  for (long i = 0; i < M.n; ++i) {
-    double v = q[i];
-    if (!std::isfinite(v)) return false;
-    if (M.prismatic(i)) {
-      if (v < lo[i] || v > hi[i]) return false;
-      continue;
-    }
-    double k = round_even((seed[i] - v) * INV_TWO_PI), w = v + k * TWO_PI;
-    if (!(lo[i] <= w && w <= hi[i])) {             // the nearest turn is outside: clamp k
-      double k_lo = ceil_of((lo[i] - v) * INV_TWO_PI);
-      double k_hi = floor_of((hi[i] - v) * INV_TWO_PI);
-      if (k_lo > k_hi) return false;
-      k = std::min(std::max(k, k_lo), k_hi);
-      w = v + k * TWO_PI;
-    }
-    q[i] = std::min(std::max(w, lo[i]), hi[i]);   // rounding of v + 2 pi k at a limit
-  }
-  return true;
-}
-
 // Order key of a solution (smaller first): squared distance to the seed, or with
 // farthest_from_limits minus the smallest margin to a limit relative to the joint's range.
 inline double solution_score(const double* q, const double* seed, const double* lo,
@@ -310,8 +286,9 @@ struct Solve {
 };
 
 // Attempts first .. last - 1 (0: the seed, k: random_start k) until one succeeds: converged,
-// shifted into the limits nearest the seed and re-checked with FK. q_out gets the answer or,
-// without success, the attempt with the smallest residual (not shifted into the limits).
+// shifted into the limits nearest the seed (shift_into_limits, the closed forms' shift) and
+// re-checked with FK. q_out gets the answer or, without success, the attempt with the
+// smallest residual (not within the limits; a converged one shifted just nearest the seed).
 inline Solve lm_solve(const double* seed, const Model& M, const double* Tt, const double* lo,
                       const double* hi, const double* w, double tol_p, double tol_o,
                       bool position_only, long max_iterations, int64_t first, int64_t last,
@@ -330,7 +307,7 @@ inline Solve lm_solve(const double* seed, const Model& M, const double* Tt, cons
     Attempt a = lm_attempt(q, M, Tt, lo, hi, w, tol_p, tol_o, position_only, max_iterations, s);
     iters += a.iterations;
     double ep = a.ep, eo = a.eo;
-    if (a.converged && wrap_into_limits(q, seed, lo, hi, M)) {
+    if (a.converged && shift_into_limits(q, seed, lo, hi, M)) {
       end_error_into(q, M, Tt, s, ep, eo);
       if (ep <= tol_p && (position_only || eo <= tol_o)) {
         for (long i = 0; i < n; ++i) q_out[i] = q[i];

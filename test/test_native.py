@@ -112,10 +112,9 @@ def test_shapes_and_sizes_the_kernels_index_with_are_checked(ur5e):
     with pytest.raises(ValueError, match=r'patched: stamp_at\[0\] = 95 outside 100 bytes'):
         _native.patched(template, np.array([0]), np.array([0]), np.zeros((1, 7)),
                         np.array([95]), 0, 0)
-    with pytest.raises(TypeError, match='wrap_into_limits: q: expected a writable'):
-        frozen = np.zeros(6)
-        frozen.setflags(write=False)
-        _native.wrap_into_limits(frozen, q, ur5e.lower, ur5e.upper, ur5e.kernel_pack)
+    with pytest.raises(ValueError, match='shift_into_limits: Q: 17 joints, at most 16'):
+        _native.shift_into_limits(np.zeros((2, 17)), np.zeros(17), np.zeros(17), np.ones(17),
+                                  ur5e.kernel_pack)
 
 
 def test_patched_writes_values_and_a_twos_complement_stamp_where_told():

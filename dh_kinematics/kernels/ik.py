@@ -29,7 +29,7 @@ import numpy as np
 from .._native import (candidates, end_error, FAMILIES, free_search, IKResultBase, LAMBDA_0,
                        lm_batch, lm_solve, MAX_SOLUTIONS, pose_error_batch, set_ik_result,
                        shift_into_limits, solution_score, solutions, solutions_batch, solve,
-                       trig_atan2, trig_sincos, wrap_into_limits)
+                       trig_atan2, trig_sincos)
 
 #: A family's code by its name (the table's first two columns).
 CODE = {name: code for name, code, _ in FAMILIES}
@@ -76,4 +76,4 @@ __all__ = ['CODE', 'ClosedForm', 'FAMILIES', 'IKResultBase', 'LAMBDA_0', 'LMOpti
            'MAX_SOLUTIONS', 'Tolerances', 'candidates', 'end_error', 'free_search', 'lm_batch',
            'lm_solve', 'pose_error_batch', 'set_ik_result', 'shift_into_limits',
            'solution_score', 'solutions',
-           'solutions_batch', 'solve', 'trig_atan2', 'trig_sincos', 'wrap_into_limits']
+           'solutions_batch', 'solve', 'trig_atan2', 'trig_sincos']

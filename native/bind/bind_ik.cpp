@@ -68,25 +68,6 @@ PyObject* py_solution_score(PyObject*, PyObject* const* args, Py_ssize_t nargs) 
       solution_score(v[0].d(), v[1].d(), v[2].d(), v[3].d(), v[0].dim(0), far));
 }
 
-PyObject* py_wrap_into_limits(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
-  const char* fn = "wrap_into_limits";
-  if (!nargs_is(fn, nargs, 5)) return nullptr;
-  auto* qa = reinterpret_cast<PyArrayObject*>(args[0]);
-  if (!PyArray_Check(args[0]) || PyArray_TYPE(qa) != NPY_DOUBLE || PyArray_NDIM(qa) != 1 ||
-      !PyArray_ISCARRAY(qa) || !PyArray_ISNOTSWAPPED(qa))
-    return PyErr_Format(PyExc_TypeError, "%s: q: expected a writable C-contiguous float64 "
-                        "array of shape (n,) (it is shifted in place)", fn);
-  long n = static_cast<long>(PyArray_DIM(qa, 0));
-  Arr v[3], packed;
-  Model M;
-  if (!take_vectors(args + 1, {"seed", "lo", "hi"}, n, fn, v) ||
-      !take_model(args[4], n, fn, packed, M))
-    return nullptr;
-  bool ok = wrap_into_limits(static_cast<double*>(PyArray_DATA(qa)), v[0].d(), v[1].d(),
-                             v[2].d(), M);
-  return PyBool_FromLong(ok);
-}
-
 // shift_into_limits(Q (k, n), seed, lo, hi, packed) -> (Q shifted, within limits (k,)): the
 // closed forms' 2 pi shift (ik_numeric.hpp) of each row, for solvers outside the kernels.
 PyObject* py_shift_into_limits(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
@@ -605,7 +586,6 @@ PyMethodDef ik_methods[] = {
     FAST(trig_sincos, "(x) -> (vector sin, cos, scalar sin, cos): the closed forms' own"),
     FAST(shift_into_limits, "(Q (k, n), seed, lo, hi, packed) -> (Q shifted by 2 pi into the "
                             "limits nearest the seed, within limits (k,))"),
-    FAST(wrap_into_limits, "(q, seed, lo, hi, packed) -> shifted into the limits (q in place)"),
     FAST(lm_solve, "(seed, packed, T, options (lo, hi, w, tol_p, tol_o, position_only, "
                    "max_iterations), first, last, rs_base) -> (q, |e_p|, |e_o|, iterations, "
                    "next, ok)"),
