@@ -15,9 +15,18 @@
 
 namespace dhk {
 
+// What a closed-form kernel reads the arm from, chosen by dh_kinematics.ik.route with the
+// family: the robot's own DH table, the standard table rebuilt from its axes (the pack's
+// canonical model), that table of the chain read from the end (T_0_end^-1; joint i is
+// -q_{n+1-i}), or the joint axes themselves (the geometric kernels of ik_geometric.hpp).
+enum Source : long { OWN_TABLE = 0, REBUILT_TABLE = 1, REVERSED_TABLE = 2, AXES = 3 };
+constexpr const char* SOURCE_NAMES[] = {"table", "rebuilt", "reversed", "axes"};
+constexpr long SOURCE_COUNT = sizeof(SOURCE_NAMES) / sizeof(SOURCE_NAMES[0]);
+constexpr long from(Source s) { return 1L << s; }
+
 // The closed forms, one row each: the name dh_kinematics.ik.families gives its recognizer,
-// the code the plan carries, the joints the kernel reads. Codes from WRIST_2_3_PARALLEL on are
-// the geometric families of ik_geometric.hpp. The extension exports the table as FAMILIES.
+// the code the plan carries, the joints the kernel reads and the sources it solves from.
+// The extension exports the table as FAMILIES, the sources by name.
 enum Family : long { PLANAR_2R = 1, PLANAR_3R = 2, UR = 3, SPHERICAL_WRIST = 4,
                      RRP_SPHERICAL_WRIST = 5, WRIST_2_3_PARALLEL = 6,
                      WRIST_1_2_INTERSECTING = 7, THREE_PARALLEL = 8, SCARA = 9,
@@ -25,23 +34,25 @@ enum Family : long { PLANAR_2R = 1, PLANAR_3R = 2, UR = 3, SPHERICAL_WRIST = 4,
                      BASE_WRIST_5_6_INTERSECTING = 13, WRIST_GENERAL = 14 };
 struct FamilyRow {
   const char* name;
-  long code, joints;
+  long code, joints, sources;
 };
+constexpr long TABLES = from(OWN_TABLE) | from(REBUILT_TABLE);
 constexpr FamilyRow FAMILY_TABLE[] = {
-    {"planar_2r", PLANAR_2R, 2},
-    {"planar_3r", PLANAR_3R, 3},
-    {"ur", UR, 6},
-    {"spherical_wrist", SPHERICAL_WRIST, 6},
-    {"rrp_spherical_wrist", RRP_SPHERICAL_WRIST, 6},
-    {"wrist_2_3_parallel", WRIST_2_3_PARALLEL, 6},
-    {"wrist_1_2_intersecting", WRIST_1_2_INTERSECTING, 6},
-    {"three_parallel", THREE_PARALLEL, 6},
-    {"scara", SCARA, 4},
-    {"cylindrical", CYLINDRICAL, 3},
-    {"cartesian", CARTESIAN, 3},
-    {"base_wrist_4_5_parallel", BASE_WRIST_4_5_PARALLEL, 6},
-    {"base_wrist_5_6_intersecting", BASE_WRIST_5_6_INTERSECTING, 6},
-    {"wrist_general", WRIST_GENERAL, 6},
+    {"planar_2r", PLANAR_2R, 2, TABLES},
+    {"planar_3r", PLANAR_3R, 3, TABLES},
+    {"ur", UR, 6, TABLES},
+    {"spherical_wrist", SPHERICAL_WRIST, 6, TABLES},
+    {"rrp_spherical_wrist", RRP_SPHERICAL_WRIST, 6, TABLES},
+    {"wrist_2_3_parallel", WRIST_2_3_PARALLEL, 6, from(AXES)},
+    {"wrist_1_2_intersecting", WRIST_1_2_INTERSECTING, 6, from(AXES) | from(REBUILT_TABLE)},
+    {"three_parallel", THREE_PARALLEL, 6, from(AXES)},
+    {"scara", SCARA, 4, from(AXES)},
+    {"cylindrical", CYLINDRICAL, 3, from(AXES)},
+    {"cartesian", CARTESIAN, 3, from(AXES)},
+    {"base_wrist_4_5_parallel", BASE_WRIST_4_5_PARALLEL, 6, from(AXES) | from(REVERSED_TABLE)},
+    {"base_wrist_5_6_intersecting", BASE_WRIST_5_6_INTERSECTING, 6,
+     from(AXES) | from(REVERSED_TABLE)},
+    {"wrist_general", WRIST_GENERAL, 6, from(AXES)},
 };
 constexpr long FAMILY_COUNT = sizeof(FAMILY_TABLE) / sizeof(FAMILY_TABLE[0]);
 constexpr bool codes_are_rows() {   // row k - 1 has code k: family_joints indexes by code
@@ -51,9 +62,20 @@ constexpr bool codes_are_rows() {   // row k - 1 has code k: family_joints index
 }
 static_assert(codes_are_rows(), "FAMILY_TABLE: the codes are 1..FAMILY_COUNT in order");
 
+// A plan's kernel: its family and the source it solves from (FAMILY_TABLE's).
+struct Kernel {
+  long family, source;
+};
+
 // The joints family `kind` solves, or -1 for an unknown code.
 inline long family_joints(long kind) {
   return kind >= 1 && kind <= FAMILY_COUNT ? FAMILY_TABLE[kind - 1].joints : -1;
+}
+
+// Whether family `kind` solves from `source` (false for an unknown code or source).
+inline bool solves_from(long kind, long source) {
+  return family_joints(kind) > 0 && source >= 0 && source < SOURCE_COUNT &&
+         (FAMILY_TABLE[kind - 1].sources & (1L << source)) != 0;
 }
 
 
@@ -946,7 +968,7 @@ inline bool ur_exact(const Model& M) {
          param(M, 3, 0) == 0.0 && param(M, 1, 3) == 0.0 && param(M, 2, 3) == 0.0;
 }
 
-// candidates() of a DH-table kernel (kind < WRIST_2_3_PARALLEL) on M's own table.
+// candidates() of a DH-table kernel (a family solving from a table) on M's table.
 inline long dh_candidates(long kind, const Model& M, const double* T_0_end, const double* seed,
                           double* Q) {
   long n = M.n;
@@ -1016,37 +1038,30 @@ inline void canonical_output(const Model& M, bool reversed, double* Q, long k) {
   }
 }
 
-inline long candidates(long kind, const Model& M, const double* T_0_end, const double* seed,
+// The kernel's raw joint vectors (see geometric_candidates), or -1 where it does not solve
+// from that source (a table source needs no free joint; a rebuilt one, the pack's table).
+inline long candidates(Kernel K, const Model& M, const double* T_0_end, const double* seed,
                        double* Q, long free = -1, double v = 0.0) {
   long n = M.n;
   // the kernels write every row they return, up to their family's joints (a library
   // memset per target otherwise)
-  if (n > family_joints(kind))
+  if (n > family_joints(K.family))
     for (long i = 0; i < MAX_SOLUTIONS * n; ++i) Q[i] = 0.0;
-  bool table_form = kind == WRIST_1_2_INTERSECTING || kind == BASE_WRIST_4_5_PARALLEL ||
-                    kind == BASE_WRIST_5_6_INTERSECTING;
-  if (kind >= WRIST_2_3_PARALLEL && !(table_form && M.canon && free < 0))
-    return geometric_candidates(kind, M, T_0_end, seed, Q, free, v);
+  if (!solves_from(K.family, K.source)) return -1;
+  if (K.source == AXES) return geometric_candidates(K.family, M, T_0_end, seed, Q, free, v);
   if (free >= 0) return -1;
-  if (!M.canon) return dh_candidates(kind, M, T_0_end, seed, Q);
-  // the table rebuilt from the axes: its end frame (T_0_end in its frame 0, less its tool),
-  // its variables s_i q_i, the seed's too. The base_wrist families' table is that of the chain
-  // read from the end (dh_kinematics.ik.canonical): its end frame is read from T_0_end^-1 and
-  // its joint i is -q_{n+1-i}.
-  bool reversed = kind == BASE_WRIST_4_5_PARALLEL || kind == BASE_WRIST_5_6_INTERSECTING;
+  if (K.source == OWN_TABLE) return dh_candidates(K.family, M, T_0_end, seed, Q);
+  if (!M.canon) return -1;
+  // the rebuilt table (dh_kinematics.ik.canonical): its end frame (T_0_end in its frame 0,
+  // less its tool), its variables s_i q_i, the seed's too
+  bool reversed = K.source == REVERSED_TABLE;
   double seed_c[MAX_AXES] = {}, T[16];
   canonical_input(M, reversed, T_0_end, seed, T, seed_c);
-  long k = dh_candidates(kind, canonical_model(M), T, seed_c, Q);
+  long k = dh_candidates(K.family, canonical_model(M), T, seed_c, Q);
   canonical_output(M, reversed, Q, k);
   return k;
 }
 
-// Every distinct closed-form solution meeting the tolerances, best first, into out (k, n),
-// ep, eo, inside (k each; room for MAX_SOLUTIONS). Each revolute joint is shifted by 2 pi into
-// the limits nearest the seed (or, when no shift fits, just nearest the seed), then checked
-// with FK (fk_check_end: the batch's check, so both report the same errors). Order: distance
-// to the seed, or the normalized margin to the nearest limit (largest first) when
-// farthest_from_limits. Returns the number of solutions, or -1 (unknown code).
 // The answer among m ordered solutions: the first within the limits, else the first (m > 0).
 inline long answer_of(const bool* inside, long m) {
   long i = 0;
@@ -1054,16 +1069,22 @@ inline long answer_of(const bool* inside, long m) {
   return i < m ? i : 0;
 }
 
+// Every distinct closed-form solution meeting the tolerances, best first, into out (k, n),
+// ep, eo, inside (k each; room for MAX_SOLUTIONS). Each revolute joint is shifted by 2 pi into
+// the limits nearest the seed (or, when no shift fits, just nearest the seed), then checked
+// with FK (fk_check_end: the batch's check, so both report the same errors). Order: distance
+// to the seed, or the normalized margin to the nearest limit (largest first) when
+// farthest_from_limits. Returns the number of solutions, or -1 (candidates()'s).
 // With answer_only, |e_o| is computed only for the answer (answer_of), NaN for the others:
 // the atan2 of each check is mostly not needed.
-inline long solutions(long kind, const Model& M, const double* T_0_end, const double* seed,
+inline long solutions(Kernel K, const Model& M, const double* T_0_end, const double* seed,
                       const double* lo, const double* hi, double tol_p, double tol_o,
                       bool position_only, bool farthest_from_limits, double* out, double* ep,
                       double* eo, bool* inside, long free = -1, double v = 0.0,
                       bool answer_only = false) {
   long n = M.n;                          // <= MAX_AXES - 1 (family_joints, plus one held)
   double Q[MAX_SOLUTIONS * MAX_AXES];
-  long k = candidates(kind, M, T_0_end, seed, Q, free, v);
+  long k = candidates(K, M, T_0_end, seed, Q, free, v);
   if (k < 0) return -1;
   bool shifted[MAX_SOLUTIONS];
   shift_rows_into_limits(Q, k, seed, lo, hi, M, shifted);
@@ -1148,11 +1169,11 @@ inline bool best_of_candidates(double* Q, long k, const Model& M, const double* 
   return false;
 }
 
-inline bool best_solution(long kind, const Model& M, const double* T_0_end, const double* seed,
+inline bool best_solution(Kernel K, const Model& M, const double* T_0_end, const double* seed,
                           const double* lo, const double* hi, double tol_p, double tol_o,
                           bool position_only, double* q_out, double& ep, double& eo) {
   double Q[MAX_SOLUTIONS * MAX_AXES];
-  long k = candidates(kind, M, T_0_end, seed, Q);
+  long k = candidates(K, M, T_0_end, seed, Q);
   return best_of_candidates(Q, k, M, T_0_end, seed, lo, hi, tol_p, tol_o, position_only, q_out,
                             ep, eo);
 }

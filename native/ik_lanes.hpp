@@ -19,22 +19,25 @@ DHK_CLONES inline void spherical_wrist(const Model& M, const double* const T[4],
   spherical_wrist_kernel<V4>(M, T, theta1_free, theta4_free, Th, k);
 }
 
-// Whether best_solutions serves the family kind on M: spherical_wrist, and ur on the UR
-// table's own pattern (ur_exact), on 6-joint tables.
-inline bool in_lanes(long kind, const Model& M) {
-  const Model& K = M.canon ? canonical_model(M) : M;
-  return M.n == 6 && (kind == SPHERICAL_WRIST || (kind == UR && ur_exact(K)));
+// Whether best_solutions serves the kernel on M: spherical_wrist, and ur on the UR table's
+// own pattern (ur_exact), from a 6-joint table (own or rebuilt).
+inline bool in_lanes(Kernel kernel, const Model& M) {
+  bool rebuilt = kernel.source == REBUILT_TABLE && M.canon;
+  const Model& T = rebuilt ? canonical_model(M) : M;
+  return M.n == 6 && (kernel.source == OWN_TABLE || rebuilt) &&
+         (kernel.family == SPHERICAL_WRIST || (kernel.family == UR && ur_exact(T)));
 }
 
 // best_solution of four targets, for the families in_lanes: their
 // candidates four at a time, the rest of each as best_solution's (the same answers, bit for
 // bit). ok[t], q_out (4, n), ep[t], eo[t].
-inline void best_solutions(long kind, const Model& M, const double* const T_0_end[4],
+inline void best_solutions(Kernel kernel, const Model& M, const double* const T_0_end[4],
                            const double* const seed[4], const double* lo, const double* hi,
                            double tol_p, double tol_o, bool position_only, bool* ok,
                            double* const q_out[4], double* ep, double* eo) {
   long n = M.n;
-  const Model& K = M.canon ? canonical_model(M) : M;
+  bool rebuilt = kernel.source == REBUILT_TABLE;
+  const Model& K = rebuilt ? canonical_model(M) : M;
   Flange F(K, true);
   double E[4][16], Q[4][MAX_SOLUTIONS * MAX_AXES], seed_c[4][MAX_AXES] = {};
   double th1[4], th4[4], th6[4];
@@ -43,7 +46,7 @@ inline void best_solutions(long kind, const Model& M, const double* const T_0_en
   long k[4];
   for (int t = 0; t < 4; ++t) {
     const double* sd = seed[t];
-    if (M.canon) {                                          // as candidates()'s
+    if (rebuilt) {                                          // as candidates()'s
       double Tk[16];
       canonical_input(M, false, T_0_end[t], sd, Tk, seed_c[t]);
       kernel_end(K, F, Tk, E[t]);
@@ -57,13 +60,13 @@ inline void best_solutions(long kind, const Model& M, const double* const T_0_en
     th6[t] = sd[5] + param(K, 5, 4);
     Th[t] = Table{Q[t], n};
   }
-  if (kind == UR)
+  if (kernel.family == UR)
     ur_lanes(K, ends, th6, Th, k, F.last);
   else
     spherical_wrist(K, ends, th1, th4, Th, k);
   for (int t = 0; t < 4; ++t) {
     joint_values_of(Q[t], k[t], K, true);
-    if (M.canon) canonical_output(M, false, Q[t], k[t]);
+    if (rebuilt) canonical_output(M, false, Q[t], k[t]);
     ok[t] = best_of_candidates(Q[t], k[t], M, T_0_end[t], seed[t], lo, hi, tol_p, tol_o,
                                position_only, q_out[t], ep[t], eo[t]);
   }

@@ -172,12 +172,25 @@ def test_family_registry_is_consistent_and_an_unknown_code_raises():
     from dh_kinematics.kernels import ik as ak
     from dh_kinematics.ik.families import family, FAMILIES
     assert len({f.name for f in FAMILIES}) == len({f.code for f in FAMILIES}) == len(FAMILIES)
-    assert sorted(f.code for f in FAMILIES) == sorted(code for _, code, _ in ak.FAMILIES)
+    assert sorted(f.code for f in FAMILIES) == sorted(row[1] for row in ak.FAMILIES)
+    # the sources each kernel solves from, as the recognizers describe the families: a DH
+    # pattern on the table (own or rebuilt), a geometric family from the axes, and from the
+    # rebuilt table (read from the end for the base_wrist families) where it has a table form
+    from dh_kinematics.ik.families import _Geometric
+    sources = {row[0]: set(row[3]) for row in ak.FAMILIES}
+    for f in FAMILIES:
+        if not isinstance(f.conditions, _Geometric):
+            want = {'table', 'rebuilt'}
+        elif f.table is None:
+            want = {'axes'}
+        else:
+            want = {'axes', 'reversed' if f.table.reversed else 'rebuilt'}
+        assert sources[f.name] == want, f.name
     with pytest.raises(ValueError, match="unknown analytic IK family 'nope'"):
         family('nope')
     r = load_robot('ur5e')
     with pytest.raises(ValueError, match='unknown analytic family code'):
-        ak.candidates(99, r.kernel_pack, np.eye(4), np.zeros(6))
+        ak.candidates(99, ak.SOURCE['table'], r.kernel_pack, np.eye(4), np.zeros(6))
 
 
 @pytest.mark.parametrize('signs', [(1, 1, 1), (-1, -1, 1), (-1, 1, -1), (1, -1, -1)])

@@ -99,10 +99,9 @@ def test_the_batch_takes_the_next_solution_where_the_closest_fails_its_check():
     same FK check, gives the same answer bit for bit, and no answer at all where none passes.
     """
     from dh_kinematics import _native
-    from dh_kinematics.ik.families import family
-    from dh_kinematics.ik.route import closed_form_pack
+    from dh_kinematics.ik.route import plan_of
     r = load_robot('kuka_kr5')
-    form = (family(structure(r)).code, closed_form_pack(r), r.lower, r.upper)
+    form = plan_of(r).form
     rng = np.random.default_rng(21)
     lo, hi = np.maximum(r.lower, -np.pi), np.minimum(r.upper, np.pi)
     T = kin.end_pose(r, rng.uniform(lo, hi, (300, r.n)))

@@ -90,6 +90,24 @@ def test_a_tilted_base_is_solved_in_the_rebuilt_tables_frame_0():
     assert res.solver == 'analytic:spherical_wrist' and np.array_equal(res.q, b.q[0])
 
 
+def test_the_plan_names_the_table_or_axes_its_kernel_reads():
+    """The route chooses the source with the family: the robot's own table (the book's
+    PUMA-type KR5), the table rebuilt from the axes (a tilted base), that table read from the
+    end (the base_wrist families), the joint axes (a 7-DOF arm's free joint).
+    """
+    from dh_kinematics.ik.route import plan_of
+
+    def source(r):
+        plan = plan_of(r)
+        return plan.family, _ak.SOURCES[plan.form.source]
+
+    assert source(load_robot('kuka_kr5')) == ('spherical_wrist', 'table')
+    assert source(kr5_tilted()) == ('spherical_wrist', 'rebuilt')
+    assert source(base_wrist_4_5()) == ('base_wrist_4_5_parallel', 'reversed')
+    assert source(base_wrist_5_6()) == ('base_wrist_5_6_intersecting', 'reversed')
+    assert source(load_robot('iiwa14')) == ('wrist_1_2_intersecting', 'axes')
+
+
 def _kr5_off_by(miss):
     """KR5 (its alpha_5 = -90 deg variant) with its first twist `miss` rad off -90 deg."""
     js = list(kr5_flipped_wrist().joints)
@@ -130,7 +148,8 @@ def test_a_table_within_round_off_of_a_family_is_solved_on_the_rounded_table():
         for s in res.solutions:
             worst = max(worst, np.abs(kin.end_pose(near, s) - T).max())
         assert min(_wrapped(s, q) for s in res.solutions) < 1e-7
-        geo = _ak.candidates(FAMILY_CODE['wrist_2_3_parallel'], near.kernel_pack, T, q + 0.05)
+        geo = _ak.candidates(FAMILY_CODE['wrist_2_3_parallel'], _ak.SOURCE['axes'],
+                             near.kernel_pack, T, q + 0.05)
         assert len(geo) == len(res.solutions)
     assert worst < 10 * canon.deviation
     far = _kr5_off_by(1e-6)

@@ -18,7 +18,7 @@ from dh_kinematics import kinematics as kin
 from dh_kinematics.geometry import GEOMETRY_TOL
 from dh_kinematics.ik import solve_ik
 from dh_kinematics.ik.families import _Geometric, FAMILIES, family
-from dh_kinematics.ik.route import closed_form_pack, closed_form_table, explain, structure
+from dh_kinematics.ik.route import closed_form_table, explain, plan_of, structure
 from dh_kinematics.kernels import ik as _ak
 from dh_kinematics.robot import Joint, Robot
 from dh_kinematics.robot_yaml import load_robot
@@ -259,6 +259,7 @@ ARMS = [
 
 
 FAMILY_CODE = {f.name: f.code for f in FAMILIES}
+AXES = _ak.SOURCE['axes']      # the geometric kernels: read from the joint axes
 
 
 def _geometric_family(r):
@@ -349,8 +350,8 @@ def test_the_dh_table_kernels_give_the_geometric_kernels_solutions(make, geo):
     for _ in range(300):
         q = rng.uniform(np.maximum(r.lower, -np.pi), np.minimum(r.upper, np.pi))
         T = kin.end_pose(r, q)
-        ours = _ak.candidates(family(fam).code, closed_form_pack(r), T, q)
-        theirs = _ak.candidates(family(geo).code, r.kernel_pack, T, q)
+        ours = _ak.candidates(*plan_of(r).form[:3], T, q)
+        theirs = _ak.candidates(family(geo).code, AXES, r.kernel_pack, T, q)
         assert len(ours) == len(theirs)
         assert min(_wrapped(r, a, q) for a in ours) < 1e-7
         for a in ours:
@@ -377,8 +378,8 @@ def test_table_forms_give_the_geometric_kernels_solutions(make, reversed):
     for _ in range(300):
         q = rng.uniform(-math.pi, math.pi, 6)
         T = kin.end_pose(r, q)
-        ours = _ak.candidates(fam.code, closed_form_pack(r), T, q)
-        theirs = _ak.candidates(fam.code, r.kernel_pack, T, q)
+        ours = _ak.candidates(*plan_of(r).form[:3], T, q)
+        theirs = _ak.candidates(fam.code, AXES, r.kernel_pack, T, q)
         assert len(ours) == len(theirs)
         assert min(_wrapped(r, a, q) for a in ours) < 1e-7
         for a in ours:
@@ -429,7 +430,7 @@ def test_the_shoulder_kernels_singular_configurations(make, q):
     for s in res.solutions:
         assert _pose_error(r, s, T) < 1e-9
     assert _pose_error(r, res.q, T) < 1e-9
-    theirs = _ak.candidates(FAMILY_CODE['wrist_1_2_intersecting'], r.kernel_pack, T,
+    theirs = _ak.candidates(FAMILY_CODE['wrist_1_2_intersecting'], AXES, r.kernel_pack, T,
                             np.asarray(q) + 0.05)
     assert len(theirs) and all(_pose_error(r, s, T) < 1e-9 for s in theirs)
 
@@ -462,7 +463,7 @@ def test_singular_configurations_are_solved_with_fk_checked_answers(make, family
     assert _pose_error(r, res.q, T) < 1e-9
     geo = _geometric_family(r)              # the same configuration by the axes' kernel
     if geo is not None and geo != family:
-        sols = _ak.candidates(FAMILY_CODE[geo], r.kernel_pack, T, np.asarray(q) + 0.05)
+        sols = _ak.candidates(FAMILY_CODE[geo], AXES, r.kernel_pack, T, np.asarray(q) + 0.05)
         assert len(sols) and all(_pose_error(r, s, T) < 1e-9 for s in sols)
 
 
@@ -477,7 +478,7 @@ def test_the_geometric_wrist_keeps_its_digits_near_its_singularity(make, q5):
     r = make()
     q = np.array([0.3, -0.5, 0.8, 0.4, q5, -0.2])
     T = kin.end_pose(r, q)
-    sols = _ak.candidates(FAMILY_CODE['wrist_2_3_parallel'], r.kernel_pack, T, q + 0.05)
+    sols = _ak.candidates(FAMILY_CODE['wrist_2_3_parallel'], AXES, r.kernel_pack, T, q + 0.05)
     assert len(sols) >= 4
     assert max(_pose_error(r, s, T) for s in sols) < 1e-13
 
@@ -499,7 +500,7 @@ def test_the_dh_kernels_general_wrist_keeps_its_digits(make, q5):
     r = make()
     q = np.array([0.3, -0.5, 0.8, 0.4, q5, -0.2])
     T = kin.end_pose(r, q)
-    sols = _ak.candidates(family(structure(r)).code, closed_form_pack(r), T, q + 0.05)
+    sols = _ak.candidates(*plan_of(r).form[:3], T, q + 0.05)
     assert len(sols) >= 4
     assert max(_pose_error(r, s, T) for s in sols) < 1e-13
     if q5 > 0.1:
@@ -556,7 +557,7 @@ def test_a_shoulder_singular_target_over_axis_1():
         assert abs(res.q[0] - (q[0] + 0.1)) < 1e-12             # q_1 kept from the seed
         for s in res.solutions:
             assert _pose_error(r, s, T) < 1e-9
-        sols = _ak.candidates(FAMILY_CODE['wrist_2_3_parallel'], r.kernel_pack, T, q + 0.1)
+        sols = _ak.candidates(FAMILY_CODE['wrist_2_3_parallel'], AXES, r.kernel_pack, T, q + 0.1)
         assert len(sols) and all(_pose_error(r, s, T) < 1e-9 for s in sols)
 
 

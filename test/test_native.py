@@ -21,7 +21,8 @@ from dh_kinematics.transforms import matrix_from_axis_angle, quaternion_from_mat
 from dh_kinematics.transforms.validation import ORTHONORMALITY_TOL
 from helpers import random_q
 
-UR = {name: code for name, code, _ in _native.FAMILIES}['ur']   # the UR kernel's code
+UR = {row[0]: row[1] for row in _native.FAMILIES}['ur']   # the UR kernel's code
+TABLE = _native.SOURCES.index('table')                     # its source: the robot's table
 
 #: stream_values' tree arguments for a layout without a URDF tree
 NO_TREE = (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 5)), np.zeros((0, 4, 4)))
@@ -101,7 +102,7 @@ def test_shapes_and_sizes_the_kernels_index_with_are_checked(ur5e):
                               np.eye(4)[None], *NO_TREE)
     with pytest.raises(ValueError, match='candidates: family code 3 solves 6 joints, the '
                                          'model has 2'):
-        _native.candidates(UR, load_robot('spong_planar_elbow').kernel_pack, np.eye(4),
+        _native.candidates(UR, TABLE, load_robot('spong_planar_elbow').kernel_pack, np.eye(4),
                            np.zeros(2))
     with pytest.raises(ValueError, match='matrix_from_axis_angle: k has 2 rows, theta 3'):
         _native.matrix_from_axis_angle(np.ones((2, 3)), np.ones(3))
@@ -305,13 +306,13 @@ def test_solve_refuses_what_it_does_not_check_itself_and_otherwise_equals_soluti
     """
     q = np.array([0.3, -1.1, 1.2, -0.4, 0.8, 0.2])
     T = kin.end_pose(ur5e, q)
-    form = (UR, ur5e.kernel_pack, ur5e.lower, ur5e.upper)
+    form = (UR, TABLE, ur5e.kernel_pack, ur5e.lower, ur5e.upper)
     tolerances = (1e-6, 1e-6, False, False, ORTHONORMALITY_TOL)
     solver = 'analytic:ur'
 
     def solve(T, seed, lo=ur5e.lower, hi=ur5e.upper):
-        return _native.solve((UR, ur5e.kernel_pack, lo, hi), T, seed, tolerances, -1, 0.0,
-                             solver)
+        return _native.solve((UR, TABLE, ur5e.kernel_pack, lo, hi), T, seed, tolerances, -1,
+                             0.0, solver)
 
     bad_rotation = T.copy()
     bad_rotation[0, 0] += 1e-3
@@ -342,13 +343,20 @@ def test_solve_refuses_what_it_does_not_check_itself_and_otherwise_equals_soluti
     assert solve(far, q) is None
     with pytest.raises(ValueError, match='solve: unknown analytic family code 99'):
         _native.solve((99,) + form[1:], T, q, tolerances, -1, 0.0, solver)
+    sources = {name: code for code, name in enumerate(_native.SOURCES)}
+    with pytest.raises(ValueError, match='solve: family ur does not solve from source 3'):
+        _native.solve((UR, sources['axes']) + form[2:], T, q, tolerances, -1, 0.0, solver)
+    with pytest.raises(ValueError, match='solve: source rebuilt: the pack has no rebuilt table'):
+        _native.solve((UR, sources['rebuilt']) + form[2:], T, q, tolerances, -1, 0.0, solver)
+    with pytest.raises(ValueError, match='family code 3 takes no free joint from source table'):
+        _native.candidates(UR, TABLE, ur5e.kernel_pack, T, q, 2, 0.0)
     with pytest.raises(ValueError, match='solve: free joint 9'):
         _native.solve(form, T, q, tolerances, 9, 0.0, 'x')
     with pytest.raises(TypeError, match=r'solve\(\) takes 7 arguments'):
         _native.solve(form, T, q)
     with pytest.raises(TypeError, match='solve: tolerances: expected a tuple of 5 fields'):
         _native.solve(form, T, q, tolerances[:4], -1, 0.0, solver)
-    with pytest.raises(TypeError, match='solve: form: expected a tuple of 4 fields'):
+    with pytest.raises(TypeError, match='solve: form: expected a tuple of 5 fields'):
         _native.solve(list(form), T, q, tolerances, -1, 0.0, solver)
     with pytest.raises(TypeError, match='set_ik_result: cls: expected a subclass'):
         _native.set_ik_result(dict, IKStatus.SUCCESS, IKStatus.JOINT_LIMITS)
@@ -377,7 +385,7 @@ def test_ik_results_are_built_by_keyword_pickled_and_collected():
     # every reference taken is given back: the class's, the status's, the solver name's
     ur5e = load_robot('ur5e')
     T, solver = kin.end_pose(ur5e, np.full(6, 0.3)), 'analytic:ur'
-    args = ((UR, ur5e.kernel_pack, ur5e.lower, ur5e.upper), T, np.zeros(6),
+    args = ((UR, TABLE, ur5e.kernel_pack, ur5e.lower, ur5e.upper), T, np.zeros(6),
             (1e-6, 1e-6, False, False, ORTHONORMALITY_TOL), -1, 0.0, solver)
     counts = [sys.getrefcount(o) for o in (IKResult, IKStatus.SUCCESS, solver)]
     for _ in range(1000):

@@ -23,14 +23,14 @@ import numpy as np
 
 from .canonical import Canonical, canonical_table, ik_pack
 from .families import _Geometric, axes_at_zero, FAMILIES, family
-from ..kernels.ik import ClosedForm
+from ..kernels.ik import ClosedForm, SOURCE
 from ..robot import Robot
 
 
 class Plan(NamedTuple):
     """A robot's closed form: what every compiled call of it takes.
 
-    ``form``: the kernels' options object (family code, pack, the robot's limits).
+    ``form``: the kernels' options object (family code, source, pack, the robot's limits).
     ``free_index``: -1, or a 7-DOF arm's free joint (the family then solves the other six
     with it held). ``table``: the rebuilt table the kernel solves (None: the robot's own).
     """
@@ -133,6 +133,13 @@ def _route(robot) -> _Route:
     return route
 
 
+def _source(name: str, canon: Optional[Canonical]) -> str:
+    """Return what family ``name``'s kernel reads the arm from (``kernels.ik.SOURCES``)."""
+    if canon is not None:
+        return 'reversed' if canon.reversed else 'rebuilt'
+    return 'axes' if isinstance(family(name).conditions, _Geometric) else 'table'
+
+
 def plan_of(robot: Robot) -> Optional[Plan]:
     """Return the robot's :class:`Plan` (a closed form, or a 7-DOF arm's free joint), or None."""
     try:
@@ -145,8 +152,8 @@ def plan_of(robot: Robot) -> Optional[Plan]:
     elif route.free_joint is not None:
         (free, name), pack, canon = route.free_joint, robot.kernel_pack, None
     plan = None if name is None else Plan(
-        name, ClosedForm(family(name).code, pack, robot.lower, robot.upper), canon, free,
-        robot.q_mid, 'analytic:' + name)
+        name, ClosedForm(family(name).code, SOURCE[_source(name, canon)], pack, robot.lower,
+                         robot.upper), canon, free, robot.q_mid, 'analytic:' + name)
     robot.__dict__['_ik_plan'] = plan
     return plan
 

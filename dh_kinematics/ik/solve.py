@@ -219,6 +219,5 @@ def solve_analytic(robot: Robot, T_0_end: np.ndarray,
     if plan is None or plan.free_index >= 0:
         return None, []
     seed = np.zeros(robot.n) if seed is None else np.asarray(seed, dtype=float)
-    Q = _k.candidates(plan.form.kind, plan.form.packed,
-                      np.ascontiguousarray(T_0_end, dtype=float), seed)
+    Q = _k.candidates(*plan.form[:3], np.ascontiguousarray(T_0_end, dtype=float), seed)
     return plan.family, list(Q)

@@ -3,19 +3,21 @@
 The numerical solver (``native/ik_numeric.hpp``: damped least squares, the pose error, the
 shift into the limits) and the closed forms (``native/ik_analytic.hpp``,
 ``native/ik_geometric.hpp``). :data:`FAMILIES` is the closed forms' table as the extension
-exports it, one row per family: (name, code, joints the kernel reads);
+exports it, one row per family: (name, code, joints the kernel reads, the sources it solves
+from, names of :data:`SOURCES`: the robot's own DH table, the table rebuilt from its axes,
+that table read from the end, the axes);
 :mod:`dh_kinematics.ik.families` gives each name its recognizer, :mod:`dh_kinematics.ik.route`
 chooses a robot's plan, and :mod:`dh_kinematics.ik.solve` / :mod:`dh_kinematics.ik.batch`
 call the entry points below with it.
 
 Candidates are joint values q (not DH angles): q_i = theta_i - theta offset_i for a revolute
-joint and q_i = d_i - d offset_i for a prismatic one. ``candidates(code, packed, T_0_end,
-seed)`` returns the raw joint vectors (k, n), revolute values wrapped into [-pi, pi), not yet
-checked. ``solutions(form, T_0_end, seed, tolerances)`` returns every distinct solution
+joint and q_i = d_i - d offset_i for a prismatic one. ``candidates(code, source, packed,
+T_0_end, seed)`` returns the raw joint vectors (k, n), revolute values wrapped into [-pi, pi),
+not yet checked. ``solutions(form, T_0_end, seed, tolerances)`` returns every distinct solution
 meeting the tolerances, shifted by 2 pi into the limits nearest the seed and checked with FK,
 best first: (Q (k, n), |e_p| (k,), |e_o| (k,), within limits (k,)). Both raise ValueError for
-an unknown code or a model with another number of joints; each function's own docstring
-gives its arguments.
+an unknown code, a source the family does not solve from (or the pack lacks) or a model with
+another number of joints; each function's own docstring gives its arguments.
 
 The entry points take their constant arguments as options objects, the NamedTuples below
 (any tuple of their fields in order will do: the hot path passes plain tuples):
@@ -29,16 +31,24 @@ import numpy as np
 from .._native import (candidates, end_error, FAMILIES, free_search, IKResultBase, LAMBDA_0,
                        lm_batch, lm_solve, MAX_SOLUTIONS, pose_error_batch, set_ik_result,
                        shift_into_limits, solution_score, solutions, solutions_batch, solve,
-                       trig_atan2, trig_sincos)
+                       SOURCES, trig_atan2, trig_sincos)
 
 #: A family's code by its name (the table's first two columns).
-CODE = {name: code for name, code, _ in FAMILIES}
+CODE = {row[0]: row[1] for row in FAMILIES}
+
+#: A source's code by its name: what a kernel reads the arm from.
+SOURCE = {name: code for code, name in enumerate(SOURCES)}
 
 
 class ClosedForm(NamedTuple):
-    """A robot's closed form as the kernels take it: the family code, pack and joint limits."""
+    """A robot's closed form as the kernels take it.
+
+    The family code, the source it solves from (:data:`SOURCE`), the pack (with the rebuilt
+    table for a rebuilt source) and the joint limits.
+    """
 
     kind: int
+    source: int
     packed: np.ndarray
     lo: np.ndarray
     hi: np.ndarray
@@ -73,7 +83,7 @@ class LMOptions(NamedTuple):
 
 
 __all__ = ['CODE', 'ClosedForm', 'FAMILIES', 'IKResultBase', 'LAMBDA_0', 'LMOptions',
-           'MAX_SOLUTIONS', 'Tolerances', 'candidates', 'end_error', 'free_search', 'lm_batch',
-           'lm_solve', 'pose_error_batch', 'set_ik_result', 'shift_into_limits',
-           'solution_score', 'solutions',
-           'solutions_batch', 'solve', 'trig_atan2', 'trig_sincos']
+           'MAX_SOLUTIONS', 'SOURCE', 'SOURCES', 'Tolerances', 'candidates', 'end_error',
+           'free_search', 'lm_batch', 'lm_solve', 'pose_error_batch', 'set_ik_result',
+           'shift_into_limits', 'solution_score', 'solutions', 'solutions_batch', 'solve',
+           'trig_atan2', 'trig_sincos']

@@ -209,22 +209,42 @@ PyObject* py_lm_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
 
 // -- closed forms --------------------------------------------------------------------------
 
-bool take_family(PyObject* kind_obj, long n, const char* fn, int64_t& kind, long free) {
-  if (!take_int(kind_obj, fn, "kind", kind)) return false;
+// A plan's kernel (family code, source) for a model of n joints, free the joint held (or -1).
+bool take_kernel(PyObject* kind_obj, PyObject* source_obj, long n, const char* fn, Kernel& K,
+                 long free) {
+  int64_t kind, source;
+  if (!take_int(kind_obj, fn, "kind", kind) || !take_int(source_obj, fn, "source", source))
+    return false;
   long need = family_joints(kind);
   if (need < 0) {
     PyErr_Format(PyExc_ValueError, "%s: unknown analytic family code %lld", fn,
                  static_cast<long long>(kind));
     return false;
   }
-  if (free >= 0 && kind < WRIST_2_3_PARALLEL) {
-    PyErr_Format(PyExc_ValueError, "%s: family code %lld takes no free joint", fn,
-                 static_cast<long long>(kind));
+  if (!solves_from(kind, source)) {
+    PyErr_Format(PyExc_ValueError, "%s: family %s does not solve from source %lld", fn,
+                 FAMILY_TABLE[kind - 1].name, static_cast<long long>(source));
+    return false;
+  }
+  if (free >= 0 && source != AXES) {
+    PyErr_Format(PyExc_ValueError, "%s: family code %lld takes no free joint from source %s",
+                 fn, static_cast<long long>(kind), SOURCE_NAMES[source]);
     return false;
   }
   if (n - (free >= 0 ? 1 : 0) != need) {
     PyErr_Format(PyExc_ValueError, "%s: family code %lld solves %ld joints, the model has %ld%s",
                  fn, static_cast<long long>(kind), need, n, free >= 0 ? " (one held)" : "");
+    return false;
+  }
+  K = Kernel{static_cast<long>(kind), static_cast<long>(source)};
+  return true;
+}
+
+// Whether the pack has the table K solves from (a rebuilt source: its canonical model).
+bool has_source(const Kernel& K, const Model& M, const char* fn) {
+  if ((K.source == REBUILT_TABLE || K.source == REVERSED_TABLE) && !M.canon) {
+    PyErr_Format(PyExc_ValueError, "%s: source %s: the pack has no rebuilt table", fn,
+                 SOURCE_NAMES[K.source]);
     return false;
   }
   return true;
@@ -258,21 +278,21 @@ bool take_free(PyObject* const* args, Py_ssize_t nargs, Py_ssize_t fixed, long n
   return nargs == fixed || take_free_pair(args + fixed, n, fn, free, v);
 }
 
-// kernels.ik.ClosedForm (kind, packed, lo, hi): a robot's closed form, as its plan has it.
-// lo (n,) gives the joints; free is the joint held (or -1), checked against the family.
+// kernels.ik.ClosedForm (kind, source, packed, lo, hi): a robot's closed form, as its plan has
+// it. lo (n,) gives the joints; free is the joint held (or -1), checked against the kernel.
 struct Form {
-  int64_t kind;
+  Kernel K;
   Arr packed, lo, hi;
   Model M;
-  PyObject* items[4];
+  PyObject* items[5];
   bool take_limits(PyObject* o, const char* fn) {
-    return take_items(o, 4, fn, "form", items) && take_f64(items[2], {-1}, fn, "lo", lo) &&
-           take_f64(items[3], {lo.dim(0)}, fn, "hi", hi);
+    return take_items(o, 5, fn, "form", items) && take_f64(items[3], {-1}, fn, "lo", lo) &&
+           take_f64(items[4], {lo.dim(0)}, fn, "hi", hi);
   }
   long n() const { return lo.dim(0); }
   bool take_rest(const char* fn, long free) {
-    return take_family(items[0], n(), fn, kind, free) &&
-           take_model(items[1], n(), fn, packed, M);
+    return take_kernel(items[0], items[1], n(), fn, K, free) &&
+           take_model(items[2], n(), fn, packed, M) && has_source(K, M, fn);
   }
   bool take(PyObject* o, const char* fn, long free) {
     return take_limits(o, fn) && take_rest(fn, free);
@@ -298,18 +318,18 @@ PyObject* py_candidates(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   const char* fn = "candidates";
   Arr seed, packed, T, Q;
   Model M;
-  int64_t kind;
+  Kernel K;
   long free;
   double v;
-  if (nargs < 4) return PyErr_Format(PyExc_TypeError, "%s() takes 4 or 6 arguments", fn);
-  if (!take_f64(args[3], {-1}, fn, "seed", seed) ||
-      !take_free(args, nargs, 4, seed.dim(0), fn, free, v) ||
-      !take_family(args[0], seed.dim(0), fn, kind, free) ||
-      !take_model(args[1], seed.dim(0), fn, packed, M) ||
-      !take_f64(args[2], {4, 4}, fn, "T_0_end", T))
+  if (nargs < 5) return PyErr_Format(PyExc_TypeError, "%s() takes 5 or 7 arguments", fn);
+  if (!take_f64(args[4], {-1}, fn, "seed", seed) ||
+      !take_free(args, nargs, 5, seed.dim(0), fn, free, v) ||
+      !take_kernel(args[0], args[1], seed.dim(0), fn, K, free) ||
+      !take_model(args[2], seed.dim(0), fn, packed, M) || !has_source(K, M, fn) ||
+      !take_f64(args[3], {4, 4}, fn, "T_0_end", T))
     return nullptr;
   std::vector<double> buf(MAX_SOLUTIONS * M.n);
-  long k = candidates(kind, M, T.d(), seed.d(), buf.data(), free, v);
+  long k = candidates(K, M, T.d(), seed.d(), buf.data(), free, v);
   if (!new_array({k, M.n}, NPY_DOUBLE, Q)) return nullptr;
   std::copy(buf.begin(), buf.begin() + k * M.n, Q.d());
   return Q.release();
@@ -331,7 +351,7 @@ PyObject* py_solutions(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
     return nullptr;
   std::vector<double> out(MAX_SOLUTIONS * n), e_p(MAX_SOLUTIONS), e_o(MAX_SOLUTIONS);
   bool ins[MAX_SOLUTIONS];
-  long m = solutions(F.kind, F.M, T.d(), seed.d(), F.lo.d(), F.hi.d(), tol.tol_p, tol.tol_o,
+  long m = solutions(F.K, F.M, T.d(), seed.d(), F.lo.d(), F.hi.d(), tol.tol_p, tol.tol_o,
                      tol.position_only, tol.far, out.data(), e_p.data(), e_o.data(), ins, free,
                      v);
   if (!new_array({m, n}, NPY_DOUBLE, Q) || !new_array({m}, NPY_DOUBLE, ep) ||
@@ -388,7 +408,7 @@ PyObject* py_solve(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   if (!R.type) return PyErr_Format(PyExc_RuntimeError, "%s: IKResult is not registered", fn);
   double out[MAX_SOLUTIONS * MAX_AXES], e_p[MAX_SOLUTIONS], e_o[MAX_SOLUTIONS];
   bool ins[MAX_SOLUTIONS];
-  long m = solutions(F.kind, F.M, T, seed, F.lo.d(), F.hi.d(), tol.tol_p, tol.tol_o,
+  long m = solutions(F.K, F.M, T, seed, F.lo.d(), F.hi.d(), tol.tol_p, tol.tol_o,
                      tol.position_only, tol.far, out, e_p, e_o, ins, free, v, true);
   if (m <= 0) Py_RETURN_NONE;
   long i = answer_of(ins, m);
@@ -472,7 +492,7 @@ PyObject* py_free_search(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
       }
       double v = values.d()[i];
       if (!std::isfinite(v)) continue;
-      long m = solutions(F.kind, F.M, T.d(), seed.d(), F.lo.d(), F.hi.d(), tol.tol_p,
+      long m = solutions(F.K, F.M, T.d(), seed.d(), F.lo.d(), F.hi.d(), tol.tol_p,
                          tol.tol_o, tol.position_only, false, out, ep, eo, ins,
                          static_cast<long>(free), v, true);
       for (long j = 0; j < m && found == -1; ++j)
@@ -511,7 +531,7 @@ PyObject* py_solutions_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs)
       !new_array({N}, NPY_DOUBLE, ep) || !new_array({N}, NPY_DOUBLE, eo))
     return nullptr;
   const Model& M = F.M;
-  int64_t kind = F.kind;
+  Kernel K = F.K;
   double tol_p = tol.tol_p, tol_o = tol.tol_o, check_tol = tol.check_tol;
   bool position_only = tol.position_only;
   const double *Tt = T.d(), *S = seeds.d(), *L = F.lo.d(), *H = F.hi.d();
@@ -526,7 +546,7 @@ PyObject* py_solutions_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs)
       ok[k] = false;
       e_p[k] = e_o[k] = INF;
     } else {
-      ok[k] = best_solution(kind, M, Tt + 16 * k, seed, L, H, tol_p, tol_o, position_only,
+      ok[k] = best_solution(K, M, Tt + 16 * k, seed, L, H, tol_p, tol_o, position_only,
                             q + n * k, e_p[k], e_o[k]);
     }
     if (!ok[k]) std::copy(seed, seed + n, q + n * k);
@@ -538,7 +558,7 @@ PyObject* py_solutions_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs)
       done = parallel_for(N, N + 1, [&](long c, long lo_, long hi_) {
         for (long k = lo_; k < hi_; ++k) one(c, k, k == 0 ? S : q + n * (k - 1));
       });
-    } else if (lanes4::in_lanes(kind, M)) {
+    } else if (lanes4::in_lanes(K, M)) {
       // four targets at a time through the kernel (lanes4: the same answers, bit for bit)
       done = parallel_for(N, CHAIN_MIN_PARALLEL, [&](long c, long lo_, long hi_) {
         long k = lo_;
@@ -558,7 +578,7 @@ PyObject* py_solutions_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs)
             sd[t] = S + seed_step * (k + t);
             out[t] = q + n * (k + t);
           }
-          lanes4::best_solutions(kind, M, ends, sd, L, H, tol_p, tol_o, position_only, ok + k,
+          lanes4::best_solutions(K, M, ends, sd, L, H, tol_p, tol_o, position_only, ok + k,
                                  out, e_p + k, e_o + k);
           for (int t = 0; t < 4; ++t)
             if (!ok[k + t]) std::copy(sd[t], sd[t] + n, out[t]);
@@ -591,9 +611,9 @@ PyMethodDef ik_methods[] = {
                    "next, ok)"),
     FAST(lm_batch, "(Q0, packed, T, options (as lm_solve's), restarts, seed, path) -> (Q, "
                    "|e_p|, |e_o|, ok)"),
-    FAST(candidates, "(kind, packed, T_0_end, seed[, free_index, free_value]) -> raw "
+    FAST(candidates, "(kind, source, packed, T_0_end, seed[, free_index, free_value]) -> raw "
                      "closed-form joint vectors (k, n)"),
-    FAST(solve, "(form (kind, packed, lo, hi), T_0_end, seed, tolerances (tol_p, tol_o, "
+    FAST(solve, "(form (kind, source, packed, lo, hi), T_0_end, seed, tolerances (tol_p, tol_o, "
                 "position_only, farthest_from_limits, check_tol), free_index, free_value, "
                 "solver) -> IKResult, None (no solution) or False (an argument to check first)"),
     FAST(set_ik_result, "(cls, SUCCESS, JOINT_LIMITS): the IKResult class solve() returns"),
@@ -605,12 +625,29 @@ PyMethodDef ik_methods[] = {
                           "n), found (N,), |e_p|, |e_o|, first bad target or -1)"),
     {nullptr, nullptr, 0, nullptr}};
 
+// The names of the sources in the bit set `sources` (all of them: ~0), in code order.
+static PyObject* source_names(long sources) {
+  long count = 0;
+  for (long j = 0; j < SOURCE_COUNT; ++j) count += (sources >> j) & 1;
+  PyObject* names = PyTuple_New(count);
+  for (long j = 0, i = 0; names && j < SOURCE_COUNT; ++j) {
+    if (!((sources >> j) & 1)) continue;
+    PyObject* name = PyUnicode_FromString(SOURCE_NAMES[j]);
+    if (!name) {
+      Py_DECREF(names);
+      return nullptr;
+    }
+    PyTuple_SET_ITEM(names, i++, name);
+  }
+  return names;
+}
+
 int add_ik_constants(PyObject* m) {
   PyObject* rows = PyTuple_New(FAMILY_COUNT);
   if (!rows) return -1;
   for (long i = 0; i < FAMILY_COUNT; ++i) {
     const FamilyRow& f = FAMILY_TABLE[i];
-    PyObject* row = Py_BuildValue("(sll)", f.name, f.code, f.joints);
+    PyObject* row = Py_BuildValue("(sllN)", f.name, f.code, f.joints, source_names(f.sources));
     if (!row) {
       Py_DECREF(rows);
       return -1;
@@ -619,6 +656,11 @@ int add_ik_constants(PyObject* m) {
   }
   if (PyModule_AddObject(m, "FAMILIES", rows) < 0) {
     Py_DECREF(rows);
+    return -1;
+  }
+  PyObject* sources = source_names(~0L);
+  if (!sources || PyModule_AddObject(m, "SOURCES", sources) < 0) {
+    Py_XDECREF(sources);
     return -1;
   }
   Py_INCREF(&ik_result_base_type);
