@@ -138,7 +138,7 @@ def _rrr_spherical_zyz_wrist(robot):
 def _shoulder_wrist(robot, zyz=False):
     """Axes 1 and 2 meeting (a_1 = 0, alpha_1 not 0 or 180 deg) and a spherical wrist.
 
-    The table form of ``wrist_1_2_intersecting`` (``native/ik_analytic.hpp``'s
+    The table form of ``wrist_1_2_intersecting`` (``native/ik/shoulder_wrist.hpp``'s
     ``shoulder_wrist``): links 2 and 3 with any offsets and twists; ``zyz``: its ZYZ wrist.
     """
     head = _n(robot, 6)

@@ -1,5 +1,5 @@
 // The UR family's kernel on the UR table's own pattern (alpha = (90, 0, 0, 90, -90) deg,
-// a_4 = d_2 = d_3 = 0; ur_general in ik_analytic.hpp serves the family's other tables),
+// a_4 = d_2 = d_3 = 0; ur_general below serves the family's other tables),
 // written once for one target (V = double) and for four (V = trig::V4, the batch).
 //
 // z_1 = (s1, -c1, 0) is the common direction of the parallel axes 2, 3, 4. The wrist point
@@ -169,6 +169,99 @@ DHK_CLONES inline void ur_lanes(const Model& M, const double* const T[4],
                                 const double* theta6_free, Table* Th, long* k,
                                 const double* last) {
   ur_kernel<trig::V4>(M, T, theta6_free, Th, k, last);
+}
+
+// ur() for the other arms with axes 2, 3, 4 parallel and axes 5 and 6 meeting (a_5 = 0):
+// twists alpha_1, alpha_4, alpha_5 of any angle, offsets a_4, d_2, d_3. The wrist point o_5
+// is D = d_2 + d_3 + d_4 + d_5 cos alpha_4 from the arm plane through o_1, normal z_1 =
+// (s1 sin alpha_1, -c1 sin alpha_1, cos alpha_1) (theta_1). z_1 . z_6 = cos
+// alpha_4 cos alpha_5 - sin alpha_4 sin alpha_5 cos theta_5 (theta_5, both signs); z_1 in
+// frame 6 is R_z(-theta_6) w, w = R_x(-alpha_5) R_z(-theta_5) R_x(-alpha_4) z (theta_6, for
+// each theta_5); the end of link 3 is o_4 - a_4 x_4 (- d_4 z_3, out of the plane).
+inline long ur_general(const Model& M, const double* T, double theta6_free, Table Th,
+                       const double* last) {
+  double a2 = param(M, 1, 0), a3 = param(M, 2, 0), a4 = param(M, 3, 0), d6 = param(M, 5, 3);
+  double a1 = param(M, 0, 0), ca1 = param(M, 0, 1), sa1 = param(M, 0, 2), d1 = param(M, 0, 3);
+  double c4a = param(M, 3, 1), s4a = param(M, 3, 2), c5a = param(M, 4, 1), s5a = param(M, 4, 2);
+  double D = param(M, 1, 3) + param(M, 2, 3) + param(M, 3, 3) + param(M, 4, 3) * c4a;
+  double cos_p = c4a * c5a - s4a * s5a, cos_m = c4a * c5a + s4a * s5a;   // cos(a4 +- a5)
+  double px = T[3] - d6 * T[2], py = T[7] - d6 * T[6], pz = T[11] - d6 * T[10];
+  double off = (D - ca1 * (pz - d1)) / sa1;             // s1 px - c1 py
+  double r = trig::norm2(px, py);
+  if (r < std::fabs(off) - ROUND_OFF || r < EPS) return 0;
+  CosSin<double> t1cs[2];
+  shoulder_pair(px, py, r, off, t1cs);
+  // atan2 arguments: theta_1 (0, 1); per branch j = 2 theta_1 + sign of theta_5, at 2 + 6 j:
+  // theta_5, theta_6, theta_234, then two_link's three
+  double Y[28], X[28], ang[28];
+  std::fill(Y, Y + 28, 1.0);
+  std::fill(X, X + 28, 1.0);
+  long rows[4] = {0, 0, 0, 0};
+  bool free6[4] = {false, false, false, false};
+  for (int a = 0; a < 2; ++a) {
+    double c1 = t1cs[a].c, s1 = t1cs[a].s;
+    Y[a] = s1; X[a] = c1;
+    double z1[3] = {s1 * sa1, -c1 * sa1, ca1};          // z_6 . z_1, x_6 . z_1, y_6 . z_1
+    double zz = T[2] * z1[0] + T[6] * z1[1] + T[10] * z1[2];
+    double xz = T[0] * z1[0] + T[4] * z1[1] + T[8] * z1[2];
+    double yz = T[1] * z1[0] + T[5] * z1[1] + T[9] * z1[2];
+    double c5 = (c4a * c5a - zz) / (s4a * s5a);
+    if (std::fabs(c5) > 1 + ROUND_OFF) continue;
+    c5 = std::max(-1.0, std::min(1.0, c5));
+    // sin theta_5 from (1 -+ c5) (s4a s5a)^2 = (cos(a4 + a5) - zz)(zz - cos(a4 - a5)), each
+    // factor as (1 -+ cos) -+ (1 -+ zz) with the small ones, 1 -+ zz = (xz^2 + yz^2) / (1 +-
+    // zz): its digits kept where axis 6 comes along +-z_1
+    double su2 = xz * xz + yz * yz, big = zz > 0.0 ? 1.0 + zz : 1.0 - zz, small = su2 / big;
+    double om = zz > 0.0 ? small : big, op = zz > 0.0 ? big : small;     // 1 - zz, 1 + zz
+    double f1 = cos_p > 0.0 ? (cos_p - 1.0) + om : (1.0 + cos_p) - op;
+    double f2 = cos_m > 0.0 ? (1.0 - cos_m) - om : op - (1.0 + cos_m);
+    double s5 = std::sqrt(std::max(0.0, f1 * f2)) / std::fabs(s4a * s5a);
+    double x1[3] = {c1, s1, 0.0}, y1[3] = {-s1 * ca1, c1 * ca1, sa1};
+    double o1[3] = {a1 * c1, a1 * s1, d1};
+    for (int b = 0; b < 2; ++b) {
+      if (b == 1 && s5 == 0.0) break;                   // one theta_5
+      int j = 2 * a + b;
+      double sb = b == 0 ? s5 : -s5, *y = Y + 2 + 6 * j, *x = X + 2 + 6 * j;
+      y[0] = sb; x[0] = c5;
+      double wx = s4a * sb, wy = c5a * s4a * c5 + s5a * c4a, hw = trig::norm2(wx, wy);
+      CS c6;
+      free6[j] = hw < SINGULAR_SIN;                            // z_1 along z_6: theta_6 free
+      if (free6[j]) {
+        trig::sincos(theta6_free, c6.s, c6.c);
+      } else {
+        double cy = wy * xz - wx * yz, cx = wx * xz + wy * yz, h = trig::norm2(cx, cy);
+        y[1] = cy; x[1] = cx;
+        c6 = {cx / h, cy / h};
+      }
+      double m0, m4, PX, PY;
+      ur_plane(M, T, c5, sb, c6.c, c6.s, last, x1, y1, o1, a4, m0, m4, PX, PY);
+      y[2] = m4; x[2] = m0;
+      rows[j] = two_link_args(PX, PY, a2, a3, y + 3, x + 3);
+    }
+  }
+  trig::atan2_n(Y, X, ang, 28);
+  long k = 0;
+  for (int j = 0; j < 4; ++j) {
+    const double* g = ang + 2 + 6 * j;                // theta_5, theta_6, theta_234, two_link's
+    double tt[2][2];
+    if (rows[j] == 0) continue;
+    two_link_rows(g + 3, tt);
+    for (long i = 0; i < rows[j]; ++i) {
+      Th(k, 0) = ang[j / 2]; Th(k, 1) = tt[i][0]; Th(k, 2) = tt[i][1];
+      Th(k, 3) = g[2] - tt[i][0] - tt[i][1]; Th(k, 4) = g[0];
+      Th(k, 5) = free6[j] ? theta6_free : g[1];
+      k += 1;
+    }
+  }
+  return k;
+}
+
+// Whether a UR-family table has the UR table's own twists and offsets (ur(); the others of
+// the family take ur_general()).
+inline bool ur_exact(const Model& M) {
+  return param(M, 0, 1) == 0.0 && param(M, 0, 2) == 1.0 && param(M, 3, 1) == 0.0 &&
+         param(M, 3, 2) == 1.0 && param(M, 4, 1) == 0.0 && param(M, 4, 2) == -1.0 &&
+         param(M, 3, 0) == 0.0 && param(M, 1, 3) == 0.0 && param(M, 2, 3) == 0.0;
 }
 
 }  // namespace dhk
