@@ -79,13 +79,15 @@ def line_gap(p1, u1, p2, u2):
     return float(abs(np.dot(p2 - p1, n)) / np.linalg.norm(n))
 
 
-def closest_parameters(p1, u1, p2, u2):
+def closest_parameters(p1, u1, p2, u2, unit=False):
     """Return (t1, t2): p1 + t1 u1 and p2 + t2 u2 are the closest points of two skew lines.
 
-    u1 and u2 are directions, not parallel (u . u is kept: no assumption that it is 1).
+    u1 and u2 are directions, not parallel; u . u is computed unless ``unit`` says they are
+    unit vectors (u . u = 1 taken as exact: the last bits then differ from those computed).
     """
     w = p1 - p2
-    a, b, c = np.dot(u1, u1), np.dot(u1, u2), np.dot(u2, u2)
+    b = np.dot(u1, u2)
+    a, c = (1.0, 1.0) if unit else (np.dot(u1, u1), np.dot(u2, u2))
     d, e = np.dot(u1, w), np.dot(u2, w)
     den = a * c - b * b
     return (b * e - c * d) / den, (a * e - b * d) / den

@@ -38,8 +38,8 @@ from typing import Optional
 import numpy as np
 
 from .families import axes_at_zero
-from ..geometry import (any_normal, dh_row, EXACT_TOL, frame, GEOMETRY_TOL, signed_angle,
-                        SNAP_DEVIATION, unit)
+from ..geometry import (any_normal, closest_parameters, dh_row, EXACT_TOL, frame,
+                        GEOMETRY_TOL, signed_angle, SNAP_DEVIATION, unit)
 from ..kernels.chain import ROW_SIZE
 from ..kinematics import end_pose
 from ..robot import Joint, Robot, RobotModelError
@@ -103,12 +103,11 @@ def _frames(h, r, tol=EXACT_TOL):
             x = unit(c)
             if i == 5 and abs(math.sin(alpha_prev)) > tol:
                 x = -math.copysign(1.0, math.sin(alpha_prev)) * x     # alpha_5 = -alpha_4
-            # o_i: the point of axis i + 1 on the common normal with z_{i-1}
-            # (geometry.closest_parameters keeps u . u, which moves these tables' last bits
-            # and with them base_wrist_slanted's answers at its singular targets)
-            b, w = np.dot(zp, u), op - r[i]
-            d, e = np.dot(zp, w), np.dot(u, w)
-            o = r[i] + (e - b * d) / (1.0 - b * b) * u
+            # o_i: the point of axis i + 1 on the common normal with z_{i-1} (unit axes:
+            # u . u computed moves these tables' last bits and with them
+            # base_wrist_slanted's answers at its singular targets)
+            t, _ = closest_parameters(r[i], u, op, zp, unit=True)
+            o = r[i] + t * u
         alpha_prev = signed_angle(zp, u, x)
         frames.append(frame(o, u, x))
     return signs, frames
