@@ -2,6 +2,7 @@
 #include "bind/args.hpp"
 #include "ik_analytic.hpp"
 #include "ik_lanes.hpp"
+#include "ik_path.hpp"
 #include "ik_result.hpp"
 #include <chrono>
 
@@ -596,6 +597,47 @@ PyObject* py_solutions_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs)
                    PyLong_FromLong(bad.get())});
 }
 
+// branch_path(form, T (N, 4, 4), q_start (n,), tolerances, jump (n,), free_index,
+// free_value) -> (Q (reached, n), solutions per target (N,)): ik_path.hpp's continuous path
+// through every target's closed-form solutions from q_start, each joint step within jump
+// (inf: unbounded); a joint held at free_value where free_index >= 0.
+PyObject* py_branch_path(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "branch_path";
+  Form F;
+  Tolerances tol;
+  Arr T, q0, jump, Q, counts;
+  long free;
+  double v;
+  if (!nargs_is(fn, nargs, 7) || !F.take_limits(args[0], fn)) return nullptr;
+  long n = F.n();
+  if (!take_free_pair(args + 5, n, fn, free, v) || !F.take_rest(fn, free) ||
+      !take_f64(args[1], {-1, 4, 4}, fn, "T", T) || !take_f64(args[2], {n}, fn, "q_start", q0) ||
+      !tol.take(args[3], fn) || !take_f64(args[4], {n}, fn, "jump", jump))
+    return nullptr;
+  if (first_bad(q0.d(), n) >= 0)
+    return PyErr_Format(PyExc_ValueError, "%s: q_start: not finite", fn);
+  long N = T.dim(0);
+  std::vector<double> S(N * MAX_SOLUTIONS * n), out(N * n);
+  std::vector<long> count(N);
+  long reached = 0;
+  bool done;
+  {
+    NoGil nogil(N >= 16);
+    done = path_solution_sets(F.K, F.M, T.d(), N, q0.d(), F.lo.d(), F.hi.d(), tol.tol_p,
+                              tol.tol_o, tol.position_only, free, v, CHAIN_MIN_PARALLEL, S.data(),
+                              count.data());
+    if (done)
+      reached = continuous_path(F.M, S.data(), count.data(), N, q0.d(), F.lo.d(), F.hi.d(),
+                                jump.d(), out.data());
+  }
+  if (!done) return out_of_memory(fn);
+  if (!new_array({reached, n}, NPY_DOUBLE, Q) || !new_array({N}, NPY_INT64, counts))
+    return nullptr;
+  std::copy(out.begin(), out.begin() + reached * n, Q.d());
+  std::copy(count.begin(), count.end(), counts.i64());
+  return tuple_of({Q.release(), counts.release()});
+}
+
 }  // namespace
 
 PyMethodDef ik_methods[] = {
@@ -611,6 +653,8 @@ PyMethodDef ik_methods[] = {
                    "next, ok)"),
     FAST(lm_batch, "(Q0, packed, T, options (as lm_solve's), restarts, seed, path) -> (Q, "
                    "|e_p|, |e_o|, ok)"),
+    FAST(branch_path, "(form, T (N, 4, 4), q_start, tolerances, jump (n,), free_index, "
+                      "free_value) -> (Q (reached, n), solutions per target (N,))"),
     FAST(candidates, "(kind, source, packed, T_0_end, seed[, free_index, free_value]) -> raw "
                      "closed-form joint vectors (k, n)"),
     FAST(solve, "(form (kind, source, packed, lo, hi), T_0_end, seed, tolerances (tol_p, tol_o, "

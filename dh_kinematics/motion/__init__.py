@@ -1,0 +1,7 @@
+"""Cartesian motion: straight-line paths in the tool frame and their joint solutions (no ROS)."""
+
+from .interpolate import cartesian_steps, CartesianSteps, MAX_PATH_STEPS
+from .path import PathResult, solve_ik_path
+
+__all__ = ['CartesianSteps', 'MAX_PATH_STEPS', 'PathResult', 'cartesian_steps',
+           'solve_ik_path']

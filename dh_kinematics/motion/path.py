@@ -1,0 +1,254 @@
+"""Joint solutions of a Cartesian path that stay on one continuous branch.
+
+:func:`solve_ik_path` interpolates straight lines through the waypoints
+(:func:`.interpolate.cartesian_steps`, MoveIt's steps) and solves every step:
+
+- **closed form** (the arm's :class:`~dh_kinematics.ik.route.Plan`; a 7-DOF arm's free joint
+  held at its start value): every step's solution set, and the sequence from ``q_start``
+  through them that reaches the most steps with each joint step within its bound, the
+  smallest sum of squared joint steps among those (``native/ik_path.hpp``). A branch the greedy
+  choice (the solution nearest the previous one) would take into a joint limit or a dead end
+  is not taken if another reaches further.
+- **numerical** (also where a held free joint stops a 7-DOF arm's closed form): each step
+  seeded by the previous answer.
+
+Either way the path then ends before the first step that is not continuous: a joint step
+above its bound, or a joint-space step whose midpoint's pose leaves the line by more than the
+step itself (a branch change between two close poses moves the tool far off the line). With
+``jump_threshold`` > 0, MoveIt's relative test follows (a step's summed joint distance above
+``jump_threshold`` times the mean truncates the path, its fraction scaled as MoveIt scales it).
+"""
+
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .interpolate import cartesian_steps
+from ..ik.batch import solve_ik_batch
+from ..ik.numeric import check_positive
+from ..ik.result import DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_POSITION_TOLERANCE
+from ..ik.route import plan_of
+from ..kernels import ik as _k
+from ..kinematics import end_pose
+from ..robot import Robot
+from ..transforms.validation import check_transform
+
+#: The largest step of a revolute joint between two interpolated poses that can be continuous
+#: when no threshold is given (rad): a quarter turn.
+DEFAULT_REVOLUTE_JUMP = np.pi / 2
+#: The floors of the midpoint test: position (m) and rotation (rad).
+MIDPOINT_FLOOR = (1e-3, 0.02)
+
+
+@dataclass
+class PathResult:
+    """A Cartesian path's joint solution.
+
+    ``q`` (K + 1, n): the start and the K steps solved (K <= the steps interpolated);
+    ``T`` (S, 4, 4): every interpolated target, the start's pose excluded; ``fraction``: as
+    MoveIt's ``computeCartesianPath`` returns it (waypoints fully reached, plus the part of the
+    next, over the number of waypoints); ``waypoints_reached``: waypoints fully reached;
+    ``break_step``: the index into ``T`` of the first step not solved continuously, or None;
+    ``reason``: why it stopped there ('' when complete); ``solver``: ``'closed_form:<family>'``
+    or ``'numeric'``.
+    """
+
+    q: np.ndarray
+    T: np.ndarray
+    fraction: float
+    waypoints_reached: int
+    break_step: Optional[int]
+    reason: str
+    solver: str
+
+    @property
+    def complete(self) -> bool:
+        """True when every waypoint was reached."""
+        return self.break_step is None
+
+
+def _rotation_angle(R_a, R_b):
+    """Return the angle of R_a^T R_b, shape (...)."""
+    c = (np.einsum('...ij,...ij->...', R_a, R_b) - 1.0) / 2.0
+    return np.arccos(np.clip(c, -1.0, 1.0))
+
+
+def _first_off_line(robot, Q, T_all):
+    """Return the first step k whose joint-space midpoint leaves the line, or None.
+
+    ``Q`` (K + 1, n) from the start, ``T_all`` (K + 1, 4, 4) the start's pose and the targets.
+    """
+    if len(Q) < 2:
+        return None
+    E = end_pose(robot, 0.5 * (Q[:-1] + Q[1:]))
+    p_a, p_b = T_all[:-1, :3, 3], T_all[1:, :3, 3]
+    step_p = np.linalg.norm(p_b - p_a, axis=1)
+    step_o = _rotation_angle(T_all[:-1, :3, :3], T_all[1:, :3, :3])
+    off_p = np.linalg.norm(E[:, :3, 3] - 0.5 * (p_a + p_b), axis=1)
+    # the midpoint's rotation is within half a step of both ends on the slerp arc
+    off_o = np.minimum(_rotation_angle(E[:, :3, :3], T_all[:-1, :3, :3]),
+                       _rotation_angle(E[:, :3, :3], T_all[1:, :3, :3]))
+    bad = (off_p > np.maximum(step_p, MIDPOINT_FLOOR[0])) | \
+        (off_o > np.maximum(step_o, MIDPOINT_FLOOR[1]))
+    k = np.flatnonzero(bad)
+    return int(k[0]) if len(k) else None
+
+
+def _first_jump(Q, jump):
+    """Return the first step k with a joint step above ``jump`` (n,), or None."""
+    k = np.flatnonzero((np.abs(np.diff(Q, axis=0)) > jump).any(axis=1))
+    return int(k[0]) if len(k) else None
+
+
+def _relative_jump(Q, factor):
+    """Return MoveIt's relative jump index into Q (K + 1, n) (a state count), or None."""
+    if factor <= 0.0 or len(Q) < 2:
+        return None
+    dist = np.abs(np.diff(Q, axis=0)).sum(axis=1)
+    k = np.flatnonzero(dist > factor * dist.mean())
+    return int(k[0]) + 1 if len(k) else None
+
+
+def _fraction(reached, steps):
+    """Return MoveIt's fraction for ``reached`` steps solved of segments with ``steps`` each."""
+    W = len(steps)
+    if W == 0:
+        return 0.0
+    done = np.cumsum(steps)
+    full = int(np.searchsorted(done, reached, side='right'))      # segments fully reached
+    if full >= W:
+        return 1.0
+    partial = reached - (done[full - 1] if full else 0)
+    return full / W + (partial / steps[full]) / W
+
+
+def _jump_bounds(robot, revolute, prismatic):
+    """Return the per-joint step bound (n,): the thresholds given, else the defaults."""
+    rev = revolute if revolute > 0.0 else DEFAULT_REVOLUTE_JUMP
+    pri = prismatic if prismatic > 0.0 else np.inf
+    return np.where(robot.is_prismatic, pri, rev)
+
+
+def _closed_form_path(plan, T, q_start, lower, upper, tolerances, jump):
+    """Return the continuous closed-form steps (K, n) from q_start (native/ik_path.hpp)."""
+    form = plan.form._replace(lo=lower, hi=upper)
+    free = plan.free_index
+    Q, _ = _k.branch_path(form, T, q_start, tolerances, jump, free,
+                          float(q_start[free]) if free >= 0 else 0.0)
+    return Q
+
+
+def solve_ik_path(robot: Robot, waypoints: ArrayLike, q_start: ArrayLike, max_step: float = 0.01,
+                  max_rotation_step: float = 0.0, jump_threshold: float = 0.0,
+                  revolute_jump_threshold: float = 0.0, prismatic_jump_threshold: float = 0.0,
+                  lower: Optional[ArrayLike] = None, upper: Optional[ArrayLike] = None,
+                  position_tolerance: float = DEFAULT_POSITION_TOLERANCE,
+                  orientation_tolerance: float = DEFAULT_ORIENTATION_TOLERANCE) -> PathResult:
+    """Solve the straight-line path from FK(q_start) through ``waypoints`` (end frame poses).
+
+    Parameters
+    ----------
+    robot : Robot
+    waypoints : array_like, shape (W, 4, 4) or (4, 4)
+        T_base_end of each waypoint (the end frame, tool included), in the base frame.
+    q_start : array_like, shape (n,)
+        The start configuration; the path starts at its end pose.
+    max_step : float
+        The longest step in position (m), > 0 (MoveIt's ``max_step``).
+    max_rotation_step : float
+        The largest step in rotation (rad); 0: position alone sets the steps.
+    jump_threshold : float
+        MoveIt's relative jump factor (> 0 to use it; segments then take at least 10 steps).
+    revolute_jump_threshold, prismatic_jump_threshold : float
+        The largest joint step (rad, m) of a continuous path; 0: a quarter turn for revolute
+        joints, none for prismatic ones.
+    lower, upper : array_like, shape (n,), optional
+        Joint bounds for the path (MoveIt's ``path_constraints`` joint constraints), within
+        the robot's limits; default the limits.
+    position_tolerance, orientation_tolerance : float
+        The FK check of each step's solution (m, rad).
+
+    Returns
+    -------
+    PathResult
+
+    """
+    q_start = robot.check_joint_vector(np.asarray(q_start, dtype=float), 'q_start')
+    if q_start.shape != (robot.n,):
+        raise ValueError(f'q_start: expected shape ({robot.n},), got {q_start.shape}')
+    W = check_transform(waypoints, 'waypoints')
+    W = W.reshape(-1, 4, 4)
+    for name, value in (('max_step', max_step), ('max_rotation_step', max_rotation_step),
+                        ('jump_threshold', jump_threshold),
+                        ('revolute_jump_threshold', revolute_jump_threshold),
+                        ('prismatic_jump_threshold', prismatic_jump_threshold)):
+        if not (np.isfinite(value) and value >= 0.0):
+            raise ValueError(f'{name} = {value}: expected a finite value >= 0')
+    if not max_step > 0.0:
+        raise ValueError(f'max_step = {max_step}: expected > 0 (the longest step, m)')
+    check_positive(position_tolerance=position_tolerance,
+                   orientation_tolerance=orientation_tolerance)
+    lo = robot.lower if lower is None else np.maximum(robot.lower, np.asarray(lower, float))
+    hi = robot.upper if upper is None else np.minimum(robot.upper, np.asarray(upper, float))
+    if lo.shape != (robot.n,) or hi.shape != (robot.n,) or (lo > hi).any():
+        raise ValueError(f'lower, upper: expected {robot.n} bounds each, lower <= upper '
+                         'within the joint limits')
+    lo, hi = np.ascontiguousarray(lo, dtype=float), np.ascontiguousarray(hi, dtype=float)
+    T_start = end_pose(robot, q_start)
+    steps = cartesian_steps(T_start, W, float(max_step), float(max_rotation_step),
+                            10 if jump_threshold > 0.0 else 1)
+    T = np.ascontiguousarray(steps.T)
+    jump = _jump_bounds(robot, float(revolute_jump_threshold), float(prismatic_jump_threshold))
+    tol = _k.Tolerances(float(position_tolerance), float(orientation_tolerance), False, False,
+                        0.0)
+    T_all = np.concatenate([T_start[None], T])
+
+    def continuous(Q):
+        """Return (Q from the start, steps continuous, the cuts found)."""
+        Q = np.concatenate([q_start[None], Q])
+        cut = [k for k in (_first_jump(Q, jump), _first_off_line(robot, Q, T_all[:len(Q)]))
+               if k is not None]
+        return Q, min(cut) if cut else len(Q) - 1, cut
+
+    plan = plan_of(robot)
+    best = None
+    if plan is not None:
+        best = continuous(_closed_form_path(plan, T, q_start, lo, hi, tol, jump)) + (
+            'closed_form:' + plan.family,)
+    if best is None or (best[1] < len(T) and plan.free_index >= 0):
+        # numerical, or where a 7-DOF arm's held free joint stops the closed form
+        numeric = continuous(_numeric_path(robot, T, q_start, lo, hi, position_tolerance,
+                                           orientation_tolerance)) + ('numeric',)
+        if best is None or numeric[1] > best[1]:
+            best = numeric
+    Q, reached, cut, solver = best
+    reason = '' if reached >= len(T) else _reason(reached, len(Q) - 1, cut)
+    Q = Q[:reached + 1]
+    fraction = _fraction(reached, steps.steps)
+    rel = _relative_jump(Q, float(jump_threshold))
+    if rel is not None:
+        fraction *= rel / len(Q)
+        Q, reached = Q[:rel], rel - 1
+        reason = f'step {reached}: a joint-space jump (above {jump_threshold:g} x the mean step)'
+    done = int(np.searchsorted(np.cumsum(steps.steps), reached, side='right'))
+    return PathResult(Q, T, float(fraction), done, None if reached >= len(T) else reached,
+                      reason, solver)
+
+
+def _reason(reached, solved, cut):
+    """Return why the path stopped at step ``reached`` (of the ``solved`` ones)."""
+    if reached == solved:
+        return f'step {reached}: no solution continuous with the previous step within the bounds'
+    return f'step {reached}: the joints jump between steps {reached - 1} and {reached}' \
+        if reached else 'step 0: the joints jump from the start'
+
+
+def _numeric_path(robot, T, q_start, lo, hi, tol_p, tol_o):
+    """Return the steps (K, n) solved in order, each seeded by the previous, until one fails."""
+    r = solve_ik_batch(robot, T, seeds=q_start[None], path=True, position_tolerance=tol_p,
+                       orientation_tolerance=tol_o)
+    ok = r.success & (r.q >= lo).all(axis=1) & (r.q <= hi).all(axis=1)
+    bad = np.flatnonzero(~ok)
+    return r.q[:bad[0] if len(bad) else len(T)]

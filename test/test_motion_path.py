@@ -1,0 +1,174 @@
+"""Cartesian paths (dh_kinematics.motion): interpolation, continuity, fractions, bad input."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from test_ik_general_6r import random_arm
+
+from dh_kinematics import kinematics as kin
+from dh_kinematics.ik import solve_ik, solve_ik_batch
+from dh_kinematics.motion import cartesian_steps, MAX_PATH_STEPS, solve_ik_path
+from dh_kinematics.motion.path import _fraction, _relative_jump
+from dh_kinematics.robot import Robot
+from dh_kinematics.robot_yaml import load_robot
+from dh_kinematics.transforms.homogeneous import transform_from_rot_z
+
+UR_START = np.array([0.0, -1.2, 1.4, -1.7, -1.57, 0.3])
+
+
+def _moved(T, d):
+    T = T.copy()
+    T[:3, 3] += d
+    return T
+
+
+def _check_on_line(robot, res, tol=1e-9):
+    """Every returned point's FK is its interpolated target; the first point is the start."""
+    E = kin.end_pose(robot, res.q[1:])
+    assert np.abs(E - res.T[:len(E)]).max() < tol
+    assert robot.within_limits(res.q).all()
+
+
+def test_steps_are_movegroups_by_hand():
+    """0.1 m at max_step 0.03: floor(0.1 / 0.03) + 1 = 4 steps of 0.025 m; a quarter turn at
+    max_rotation_step 0.5: floor(1.5708 / 0.5) + 1 = 4 steps of pi/8; a relative jump threshold
+    asks for at least 10.
+    """
+    I = np.eye(4)
+    s = cartesian_steps(I, _moved(I, [0.1, 0.0, 0.0])[None], 0.03)
+    np.testing.assert_allclose(s.T[:, 0, 3], [0.025, 0.05, 0.075, 0.1], atol=1e-15)
+    assert list(s.steps) == [4] and list(s.segment) == [0, 0, 0, 0]
+    np.testing.assert_array_equal(s.T[:, :3, :3], np.broadcast_to(np.eye(3), (4, 3, 3)))
+    turn = transform_from_rot_z(math.pi / 2)
+    s = cartesian_steps(I, turn[None], 0.03, max_rotation_step=0.5)
+    np.testing.assert_allclose(s.T, transform_from_rot_z(np.arange(1, 5) * math.pi / 8),
+                               atol=1e-15)
+    s = cartesian_steps(I, np.stack([_moved(I, [0.01, 0, 0]), _moved(I, [0.01, 0.05, 0])]),
+                        0.03, min_steps=10)
+    assert list(s.steps) == [10, 10] and s.segment.tolist() == [0] * 10 + [1] * 10
+    np.testing.assert_allclose(s.T[-1, :3, 3], [0.01, 0.05, 0.0], atol=1e-15)
+
+
+def test_moveits_fraction_and_relative_jump_by_hand():
+    """Segments of 4 and 6 steps: 7 steps reached is the first waypoint and half the second
+    (1/2 + 3/6 / 2 = 0.75). Steps of summed joint distance 0.1, 0.1, 1.0, 0.1 with factor 2:
+    the mean is 0.325, the third step exceeds 0.65, MoveIt keeps 3 states.
+    """
+    assert _fraction(7, np.array([4, 6])) == 0.75
+    assert _fraction(4, np.array([4, 6])) == 0.5
+    assert _fraction(10, np.array([4, 6])) == 1.0
+    Q = np.cumsum([[0.0, 0.0], [0.05, 0.05], [0.1, 0.0], [0.5, -0.5], [0.0, 0.1]], axis=0)
+    assert _relative_jump(Q, 2.0) == 3
+    assert _relative_jump(Q, 4.0) is None
+
+
+def test_a_ur5e_line_at_1_mm_is_solved_on_the_line():
+    r = load_robot('ur5e')
+    T0 = kin.end_pose(r, UR_START)
+    res = solve_ik_path(r, _moved(T0, [0.0, 0.6, -0.4]), UR_START, max_step=0.001)
+    assert res.complete and res.fraction == 1.0 and res.waypoints_reached == 1
+    assert res.solver == 'closed_form:ur' and len(res.q) == len(res.T) + 1 == 722 + 1
+    np.testing.assert_array_equal(res.q[0], UR_START)
+    _check_on_line(r, res)
+    assert np.abs(np.diff(res.q, axis=0)).max() < 0.01      # 1 mm steps: small joint steps
+
+
+def _folded_elbow_case():
+    """A UR5e line tangent, at the folded elbow (theta_3 = pi), to the circle the elbow cannot
+    reach inside (radius |a_2| - |a_3|).
+
+    From the start (theta_3 = pi - 0.12) to the tangent point the elbow unfolds towards pi;
+    there both elbow branches meet, and after it one returns below pi (the cheaper next step,
+    the greedy choice) and the other goes on through it. theta_3's lower limit, just below the
+    start, stops the first 5 cm after the tangent point: the greedy path then jumps to the
+    other branch, the continuous one changes branch at the tangent point.
+    """
+    base = load_robot('ur5e')
+    q_a = np.array([0.4, -1.0, math.pi, -1.2, 1.3, 0.5])
+    F = kin.forward_kinematics(base, q_a)
+    u = F[3][:3, 3] - F[1][:3, 3]
+    t = np.cross(F[1][:3, 2], u / np.linalg.norm(u))          # in the arm plane, across it
+    T_a = kin.end_pose(base, q_a)
+    T_b, T_c = _moved(T_a, -0.05 * t), _moved(T_a, 0.2 * t)
+    sols = solve_ik(base, T_b, seed=q_a).solutions
+    q_start = max((s for s in sols if abs(s[0] - 0.4) < 1e-9 and 0 < s[2] < math.pi),
+                  key=lambda s: s[2])
+    joints = list(base.joints)
+    joints[2] = dataclasses.replace(joints[2], lower=float(q_start[2]) - 0.01, upper=2 * math.pi)
+    return Robot('ur5e_elbow_through', base.convention, tuple(joints)), q_start, \
+        np.stack([T_a, T_c])
+
+
+def test_a_line_past_the_folded_elbow_changes_branch_where_greedy_jumps():
+    robot, q_start, waypoints = _folded_elbow_case()
+    res = solve_ik_path(robot, waypoints, q_start, max_step=0.001)
+    assert res.complete and res.fraction == 1.0, res.reason
+    _check_on_line(robot, res)
+    assert np.abs(np.diff(res.q, axis=0)).max() < 0.1         # continuous, 1 mm steps
+    assert res.q[:, 2].max() > math.pi + 0.3                  # through the folded elbow
+    # the greedy choice (each step's solution nearest the previous one) jumps on this line
+    greedy = solve_ik_batch(robot, res.T, seeds=q_start[None], path=True)
+    assert greedy.success.all()
+    assert np.abs(np.diff(np.concatenate([q_start[None], greedy.q]), axis=0)).max() > 1.0
+
+
+def test_an_unreachable_middle_gives_movegroups_fraction():
+    """Three waypoints, the second 3 m away: the first segment is solved, the second up to the
+    edge of the reach; the fraction is 1/3 plus the part of the second over 3, the path's end
+    on its line, and the break named.
+    """
+    r = load_robot('ur5e')
+    T0 = kin.end_pose(r, UR_START)
+    W = np.stack([_moved(T0, [0.0, 0.1, 0.0]), _moved(T0, [0.0, 3.0, 0.0]),
+                  _moved(T0, [0.0, 0.1, 0.1])])
+    res = solve_ik_path(r, W, UR_START, max_step=0.005)
+    steps = cartesian_steps(T0, W, 0.005).steps
+    assert res.waypoints_reached == 1 and not res.complete
+    k = res.break_step
+    assert steps[0] < k < steps[0] + steps[1] and len(res.q) == k + 1
+    assert res.fraction == pytest.approx(1 / 3 + (k - steps[0]) / steps[1] / 3, abs=1e-15)
+    assert 'step %d' % k in res.reason
+    _check_on_line(r, res)
+    # the step it stops at is out of reach (no solution at all), the one before it is not
+    assert not solve_ik(r, res.T[k]).success and solve_ik(r, res.T[k - 1]).success
+
+
+def test_a_numerical_arm_is_seeded_by_the_previous_step():
+    r = random_arm(np.random.default_rng(3))
+    q0 = np.array([0.3, -0.4, 0.5, 0.2, -0.3, 0.4])
+    T0 = kin.end_pose(r, q0)
+    res = solve_ik_path(r, _moved(T0, [0.05, 0.0, 0.02]), q0, max_step=0.002)
+    assert res.solver == 'numeric'
+    assert res.fraction > 0 and len(res.q) > 1
+    _check_on_line(r, res, tol=1e-5)
+    assert np.abs(np.diff(res.q, axis=0)).max() < 0.2
+
+
+def test_panda_path_holds_the_free_joint_or_solves_numerically():
+    r = load_robot('panda')
+    q0 = np.array([0.0, -0.3, 0.0, -2.0, 0.0, 1.8, 0.7])
+    T0 = kin.end_pose(r, q0)
+    res = solve_ik_path(r, _moved(T0, [0.2, 0.1, -0.1]), q0, max_step=0.002)
+    assert res.complete, res.reason
+    _check_on_line(r, res, tol=1e-6)
+    assert np.abs(np.diff(res.q, axis=0)).max() < 0.1
+
+
+@pytest.mark.parametrize('kwargs, match', [
+    ({'max_step': 0.0}, 'max_step = 0.0: expected > 0'),
+    ({'max_step': float('nan')}, 'max_step = nan'),
+    ({'jump_threshold': -1.0}, 'jump_threshold = -1.0'),
+    ({'max_step': 1e-9}, f'more than {MAX_PATH_STEPS}'),
+    ({'q_start': np.zeros(5)}, 'q_start: expected 6 joint values'),
+    ({'q_start': np.full(6, np.nan)}, "q_start: joint 'shoulder_pan_joint' is nan"),
+    ({'waypoints': np.full((4, 4), np.nan)}, 'waypoints'),
+    ({'waypoints': np.broadcast_to(np.eye(4), (MAX_PATH_STEPS + 1, 4, 4))}, 'more than'),
+])
+def test_bad_input_is_refused_naming_the_field(kwargs, match):
+    r = load_robot('ur5e')
+    args = {'waypoints': _moved(kin.end_pose(r, UR_START), [0, 0.1, 0]), 'q_start': UR_START}
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=match):
+        solve_ik_path(r, **args)
