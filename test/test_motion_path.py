@@ -36,16 +36,16 @@ def test_steps_are_movegroups_by_hand():
     max_rotation_step 0.5: floor(1.5708 / 0.5) + 1 = 4 steps of pi/8; a relative jump threshold
     asks for at least 10.
     """
-    I = np.eye(4)
-    s = cartesian_steps(I, _moved(I, [0.1, 0.0, 0.0])[None], 0.03)
+    eye = np.eye(4)
+    s = cartesian_steps(eye, _moved(eye, [0.1, 0.0, 0.0])[None], 0.03)
     np.testing.assert_allclose(s.T[:, 0, 3], [0.025, 0.05, 0.075, 0.1], atol=1e-15)
     assert list(s.steps) == [4] and list(s.segment) == [0, 0, 0, 0]
     np.testing.assert_array_equal(s.T[:, :3, :3], np.broadcast_to(np.eye(3), (4, 3, 3)))
     turn = transform_from_rot_z(math.pi / 2)
-    s = cartesian_steps(I, turn[None], 0.03, max_rotation_step=0.5)
+    s = cartesian_steps(eye, turn[None], 0.03, max_rotation_step=0.5)
     np.testing.assert_allclose(s.T, transform_from_rot_z(np.arange(1, 5) * math.pi / 8),
                                atol=1e-15)
-    s = cartesian_steps(I, np.stack([_moved(I, [0.01, 0, 0]), _moved(I, [0.01, 0.05, 0])]),
+    s = cartesian_steps(eye, np.stack([_moved(eye, [0.01, 0, 0]), _moved(eye, [0.01, 0.05, 0])]),
                         0.03, min_steps=10)
     assert list(s.steps) == [10, 10] and s.segment.tolist() == [0] * 10 + [1] * 10
     np.testing.assert_allclose(s.T[-1, :3, 3], [0.01, 0.05, 0.0], atol=1e-15)
