@@ -272,6 +272,63 @@ def cmd_ik(args):
     return 1 if failed else 0
 
 
+# -- path ---------------------------------------------------------------------------------
+def _poses(rows, what):
+    from .transforms import check_unit_quaternion, transform_from_position_quaternion
+    out = []
+    for k, row in enumerate(rows, start=1):
+        if not np.isfinite(row).all():
+            raise UsageError(f'{what} {k}: values must be finite, got {row}')
+        try:
+            out.append(transform_from_position_quaternion(
+                row[:3], check_unit_quaternion(row[3:], f'{what} {k}: quaternion')))
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
+    return np.array(out)
+
+
+def cmd_path(args):
+    from .ik import solve_ik
+    from .motion import solve_ik_path
+    robot = _robot(args)
+    if (args.start is None) == (args.from_pose is None):
+        raise UsageError('path: give the start as --start Q... or as --from X Y Z QX QY QZ QW')
+    if (args.to is None) == (args.waypoints is None):
+        raise UsageError('path: give the waypoints as --to POSE (repeat) or --waypoints CSV')
+    if args.start is not None:
+        q_start = _joint_values(robot, args.start, args.deg, '--start')
+    else:
+        seed = None if args.seed is None else _joint_values(robot, args.seed, args.deg, '--seed')
+        res = solve_ik(robot, _poses([args.from_pose], '--from')[0], seed=seed)
+        if not res.success:
+            raise UsageError(f'--from: no start configuration: {res.message}')
+        q_start = res.q
+    rows = args.to if args.to is not None else _read_rows(args.waypoints, 7, '--waypoints')
+    waypoints = _poses(rows, '--to' if args.to is not None else '--waypoints line')
+    try:
+        res = solve_ik_path(robot, waypoints, q_start, max_step=args.max_step,
+                            max_rotation_step=args.max_rotation_step,
+                            jump_threshold=args.jump_threshold,
+                            revolute_jump_threshold=args.revolute_jump_threshold,
+                            prismatic_jump_threshold=args.prismatic_jump_threshold)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    Q = np.where(robot.is_prismatic, res.q, res.q / DEG) if args.deg else res.q
+    if args.json:
+        print(json.dumps({'complete': res.complete, 'fraction': res.fraction,
+                          'waypoints_reached': res.waypoints_reached,
+                          'break_step': res.break_step, 'reason': res.reason,
+                          'solver': res.solver, 'joint_names': list(robot.joint_names),
+                          'q': Q.tolist()}))
+    else:
+        print(','.join(robot.joint_names))
+        for q in Q:
+            print(','.join(f'{v:.12g}' for v in q))
+    print(f'# {len(res.q) - 1} of {len(res.T)} steps, fraction {res.fraction:.6g} '
+          f'({res.solver}){": " + res.reason if res.reason else ""}', file=sys.stderr)
+    return 0 if res.complete else 1
+
+
 # -- urdf, plot, bench ---------------------------------------------------------------------
 def cmd_urdf(args):
     from .urdf import robot_to_urdf
@@ -440,6 +497,31 @@ def build_parser():
                    "Raghavan and Roth's method (with --all)")
     angles(k)
     k.set_defaults(func=cmd_ik)
+    pa = sub.add_parser('path', help='joint path of straight tool lines through waypoints '
+                        '(no branch jumps); CSV (or --json) on stdout')
+    pa.add_argument('robot')
+    urdf_chain(pa)
+    pose = ('X', 'Y', 'Z', 'QX', 'QY', 'QZ', 'QW')
+    pa.add_argument('--start', nargs='+', type=float, help='start joint values')
+    pa.add_argument('--from', dest='from_pose', nargs=7, type=float, metavar=pose,
+                    help='start pose (its IK solution nearest --seed is the start)')
+    pa.add_argument('--seed', nargs='+', type=float, help='seed of the --from solution')
+    pa.add_argument('--to', nargs=7, type=float, action='append', metavar=pose,
+                    help='a waypoint (repeat for several, in order)')
+    pa.add_argument('--waypoints', help='CSV: x y z qx qy qz qw per line, in order')
+    pa.add_argument('--max-step', type=float, default=0.01,
+                    help='longest step along the line, m (default 0.01)')
+    pa.add_argument('--max-rotation-step', type=float, default=0.0,
+                    help='largest rotation step, rad (default 0: none)')
+    pa.add_argument('--jump-threshold', type=float, default=0.0,
+                    help="MoveIt's relative jump factor (default 0: off)")
+    pa.add_argument('--revolute-jump-threshold', type=float, default=0.0,
+                    help='largest revolute joint step, rad (default 0: a quarter turn)')
+    pa.add_argument('--prismatic-jump-threshold', type=float, default=0.0,
+                    help='largest prismatic joint step, m (default 0: none)')
+    pa.add_argument('--json', action='store_true', help='one JSON object')
+    angles(pa)
+    pa.set_defaults(func=cmd_path)
     u = sub.add_parser('urdf', help='write the URDF generated from the DH table')
     u.add_argument('robot')
     urdf_chain(u)

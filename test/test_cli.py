@@ -262,3 +262,52 @@ def test_pip_install_puts_dh_kinematics_on_the_path(tmp_path):
                         'print(n.__file__)'], capture_output=True, text=True, env=env,
                        timeout=60, cwd=str(tmp_path))
     assert r.returncode == 0 and r.stdout.startswith(str(target / 'dh_kinematics')), r.stderr
+
+
+def _pose7(T):
+    return [*map(_num, T[:3, 3]), *map(_num, quaternion_from_matrix(T[:3, :3]))]
+
+
+def test_path_json_ends_on_the_last_waypoint_and_csv_has_a_row_per_point(capsys, tmp_path):
+    q0 = np.array([0.0, -1.2, 1.4, -1.7, -1.57, 0.3])
+    T0 = kin.end_pose(UR, q0)
+    T1, T2 = T0.copy(), T0.copy()
+    T1[:3, 3] += [0.0, 0.2, 0.0]
+    T2[:3, 3] += [0.0, 0.2, -0.1]
+    start = ['--start', *map(str, q0)]
+    code, out, err = run(capsys, 'path', 'ur5e', *start, '--to', *_pose7(T1), '--to',
+                         *_pose7(T2), '--max-step', '0.03', '--json')
+    assert code == 0, err
+    doc = json.loads(out)
+    assert doc['complete'] and doc['fraction'] == 1.0 and doc['waypoints_reached'] == 2
+    # 0.2 m and 0.1 m at 0.03 m: floor(6.7) + 1 = 7 and floor(3.3) + 1 = 4 steps
+    assert doc['solver'] == 'closed_form:ur' and len(doc['q']) == 1 + 7 + 4
+    np.testing.assert_allclose(kin.end_pose(UR, doc['q'][-1]), T2, atol=1e-9)
+    np.testing.assert_allclose(kin.end_pose(UR, doc['q'][7]), T1, atol=1e-9)
+    f = tmp_path / 'w.csv'
+    f.write_text('# x y z qx qy qz qw\n' + ','.join(_pose7(T1)) + '\n')
+    code, out, err = run(capsys, 'path', 'ur5e', '--from', *_pose7(T0), '--seed',
+                         *map(str, np.degrees(q0)),
+                         '--waypoints', str(f), '--deg', '--max-step', '0.03')
+    assert code == 0 and 'fraction 1' in err
+    lines = out.splitlines()
+    assert lines[0] == ','.join(UR.joint_names) and len(lines) == 1 + 1 + 7
+    np.testing.assert_allclose(np.radians([float(v) for v in lines[1].split(',')]), q0,
+                               atol=1e-9)
+
+
+def test_path_out_of_reach_exits_1_and_bad_input_2(capsys):
+    q0 = ['0', '-1.2', '1.4', '-1.7', '-1.57', '0.3']
+    far = ['3', '0', '0.4', '0', '0', '0', '1']
+    code, out, err = run(capsys, 'path', 'ur5e', '--start', *q0, '--to', *far, '--json')
+    assert code == 1
+    doc = json.loads(out)
+    assert not doc['complete'] and 0 < doc['fraction'] < 1 and 'step' in doc['reason']
+    for args, match in [
+            (['--to', *far], 'give the start'),
+            (['--start', *q0], 'give the waypoints'),
+            (['--start', *q0, '--to', '0', '0', '0', '0', '0', '0', '2'], 'quaternion'),
+            (['--start', *q0, '--to', *far, '--max-step', '0'], 'max_step = 0.0'),
+            (['--start', '0', '0', '--to', *far], '--start: ur5e has 6 joints')]:
+        code, _, err = run(capsys, 'path', 'ur5e', *args)
+        assert code == 2 and match in err, (args, err)
