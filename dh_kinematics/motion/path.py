@@ -245,10 +245,25 @@ def _reason(reached, solved, cut):
         if reached else 'step 0: the joints jump from the start'
 
 
+#: Steps the numerical path solves per compiled call (it stops at a chunk with a failure).
+NUMERIC_CHUNK = 128
+
+
 def _numeric_path(robot, T, q_start, lo, hi, tol_p, tol_o):
-    """Return the steps (K, n) solved in order, each seeded by the previous, until one fails."""
-    r = solve_ik_batch(robot, T, seeds=q_start[None], path=True, position_tolerance=tol_p,
-                       orientation_tolerance=tol_o)
-    ok = r.success & (r.q >= lo).all(axis=1) & (r.q <= hi).all(axis=1)
-    bad = np.flatnonzero(~ok)
-    return r.q[:bad[0] if len(bad) else len(T)]
+    """Return the steps (K, n) solved in order, each seeded by the previous, until one fails.
+
+    One attempt per step, no random restart (a restart lands anywhere: a jump), as MoveIt's
+    computeCartesianPath asks its IK.
+    """
+    out, seed = [], q_start
+    for a in range(0, len(T), NUMERIC_CHUNK):
+        r = solve_ik_batch(robot, T[a:a + NUMERIC_CHUNK], seeds=seed[None], path=True,
+                           position_tolerance=tol_p, orientation_tolerance=tol_o, restarts=0,
+                           max_iterations=100)
+        ok = r.success & (r.q >= lo).all(axis=1) & (r.q <= hi).all(axis=1)
+        bad = np.flatnonzero(~ok)
+        out.append(r.q[:bad[0] if len(bad) else len(r.q)])
+        if len(bad):
+            break
+        seed = r.q[-1]
+    return np.concatenate(out) if out else np.zeros((0, robot.n))

@@ -1,0 +1,160 @@
+"""Cartesian paths: solve_ik_path against a loop of KDL's LMA solver seeded by the previous step.
+
+A 1 m straight line of the tool at 1 mm steps (1,001 steps, fixed orientation), from a start
+configuration:
+
+- UR5e (closed form): solve_ik_path, the whole call (interpolation, every step's solution
+  set, the continuous path, its checks);
+- Panda (7-DOF): solve_ik_path against KDL's ``ChainIkSolverPos_LMA`` (what MoveIt's default
+  KDL plugin uses is ChainIkSolverPos_NR_JL; LMA is KDL's robust one), each step seeded by the
+  previous answer as MoveIt's computeCartesianPath seeds it, on a KDL chain built from the same
+  DH table; success: every step solved to 1e-6 m / 1e-6 rad.
+
+KDL is Debian's ``python3-pykdl`` (``apt-get install python3-pykdl``; its module is found in
+/usr/lib/python3/dist-packages). Timings are the best of several runs in one process.
+
+Usage: python bench/bench_path.py [--repeat 5]
+"""
+
+import argparse
+import sys
+import time
+
+import numpy as np
+
+from dh_kinematics import kinematics as kin
+from dh_kinematics.motion import solve_ik_path
+from dh_kinematics.robot_yaml import load_robot
+
+DEBIAN = '/usr/lib/python3/dist-packages'
+#: Each robot's 1 m line: start and end position (m), the tool pointing down, and the seed of
+#: the start configuration (the IK solution nearest it).
+LINES = {'ur5e': ([0.5, -0.5, 0.3], [0.5, 0.5, 0.3], [-0.8, -1.6, 1.6, -1.6, -1.57, 0.0]),
+         'panda': ([0.5, -0.5, 0.35], [0.5, 0.5, 0.35], [-0.8, 0.4, 0.0, -1.6, 0.0, 2.0, 0.0])}
+
+
+def line(robot, name):
+    """Return (q_start, the end pose of the robot's 1 m line)."""
+    from dh_kinematics.ik import solve_ik
+    a, b, seed = LINES[name]
+    T0 = np.diag([1.0, -1.0, -1.0, 1.0])
+    T0[:3, 3] = a
+    T1 = T0.copy()
+    T1[:3, 3] = b
+    res = solve_ik(robot, T0, seed=seed)
+    assert res.success, res.message
+    return res.q, T1
+
+
+def kdl_chain(robot, PyKDL):
+    """Return the KDL chain of a DH robot (its tool a fixed last segment).
+
+    A KDL segment is its joint's rotation about z, then a fixed frame: the standard table's
+    A_i = Rot_z(theta_i) Trans_z(d_i) Trans_x(a_i) Rot_x(alpha_i) is one segment; in the
+    modified table, the x part of link i (a_{i-1}, alpha_{i-1}) comes before joint i, so
+    joint i's segment carries Rot_z(theta_i) Trans_z(d_i) and the next link's x part, and a
+    fixed first segment the first.
+    """
+    chain, J, F = PyKDL.Chain(), PyKDL.Joint, PyKDL.Frame
+    joints = robot.joints
+    if not robot.modified:
+        for j in joints:
+            chain.addSegment(PyKDL.Segment(J(J.RotZ), F.DH(j.a, j.alpha, j.d, j.theta)))
+    else:
+        chain.addSegment(PyKDL.Segment(J(J.Fixed), F.DH_Craig1989(joints[0].a, joints[0].alpha,
+                                                                  0.0, 0.0)))
+        for i, j in enumerate(joints):
+            tip = F.DH_Craig1989(0.0, 0.0, j.d, j.theta)
+            if i + 1 < len(joints):
+                tip = tip * F.DH_Craig1989(joints[i + 1].a, joints[i + 1].alpha, 0.0, 0.0)
+            chain.addSegment(PyKDL.Segment(J(J.RotZ), tip))
+    if robot.T_n_tool is not None:
+        chain.addSegment(PyKDL.Segment(J(J.Fixed), kdl_frame(robot.T_n_tool, PyKDL)))
+    return chain
+
+
+def check_chain(robot, chain, PyKDL):
+    """Assert that the KDL chain's FK is the robot's at a random configuration."""
+    q = np.random.default_rng(0).uniform(robot.lower, robot.upper)
+    jq, F = PyKDL.JntArray(robot.n), PyKDL.Frame()
+    for i in range(robot.n):
+        jq[i] = q[i]
+    PyKDL.ChainFkSolverPos_recursive(chain).JntToCart(jq, F)
+    T = kin.end_pose(robot, q)
+    M = np.array([[F.M[i, j] for j in range(3)] for i in range(3)])
+    assert np.abs(M - T[:3, :3]).max() < 1e-12 and \
+        np.abs(np.array([F.p[i] for i in range(3)]) - T[:3, 3]).max() < 1e-12
+
+
+def kdl_frame(T, PyKDL):
+    """Return a KDL Frame of a 4 x 4 transform."""
+    R = PyKDL.Rotation(*T[:3, :3].ravel())
+    return PyKDL.Frame(R, PyKDL.Vector(*T[:3, 3]))
+
+
+def kdl_loop(robot, q0, targets, PyKDL):
+    """Solve each target with LMA seeded by the previous answer; return (Q, all solved)."""
+    chain = kdl_chain(robot, PyKDL)
+    check_chain(robot, chain, PyKDL)
+    solver = PyKDL.ChainIkSolverPos_LMA(chain, 1e-9, 500, 1e-15)
+    n = robot.n
+    q, out = PyKDL.JntArray(n), PyKDL.JntArray(n)
+    for i in range(n):
+        q[i] = q0[i]
+    Q = np.zeros((len(targets), n))
+    frames = [kdl_frame(T, PyKDL) for T in targets]       # not timed apart: tiny
+    ok = True
+    for k, F in enumerate(frames):
+        if solver.CartToJnt(q, F, out) < 0:
+            ok = False
+            break
+        for i in range(n):
+            Q[k, i] = q[i] = out[i]
+    return Q, ok
+
+
+def best(fn, repeat):
+    """Return (best seconds, last result)."""
+    t_best, res = np.inf, None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        res = fn()
+        t_best = min(t_best, time.perf_counter() - t)
+    return t_best, res
+
+
+def main(argv=None):
+    """Print the path table (markdown)."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--repeat', type=int, default=5)
+    args = ap.parse_args(argv)
+    print('| robot (1 m line, 1 mm steps) | steps | dh_kinematics solve_ik_path | complete | '
+          'KDL LMA loop | KDL solved | KDL / ours |')
+    print('|---|---|---|---|---|---|---|')
+    sys.path.append(DEBIAN)
+    try:
+        import PyKDL
+    except ImportError:
+        PyKDL = None
+    for name in ('ur5e', 'panda'):
+        robot = load_robot(name)
+        q0, T1 = line(robot, name)
+        t, res = best(lambda: solve_ik_path(robot, T1, q0, max_step=0.001), args.repeat)
+        E = kin.end_pose(robot, res.q[1:])
+        assert np.abs(E - res.T[:len(E)]).max() < 1e-6
+        cells = [name, str(len(res.T)), f'{t * 1e3:.2f} ms ({res.solver})',
+                 f'{res.fraction:.3f}']
+        if PyKDL is None:
+            cells += ['n/a (no python3-pykdl)', '', '']
+        else:
+            tk, (Qk, ok) = best(lambda: kdl_loop(robot, q0, res.T, PyKDL),
+                                max(1, args.repeat // 2))
+            if ok:
+                err = np.abs(kin.end_pose(robot, Qk) - res.T).max()
+                ok = err < 1e-6
+            cells += [f'{tk * 1e3:.1f} ms', 'yes' if ok else 'no', f'{tk / t:.1f}x']
+        print('| ' + ' | '.join(cells) + ' |')
+
+
+if __name__ == '__main__':
+    main()
