@@ -1,9 +1,11 @@
 """MoveIt's GetPositionIK / GetPositionFK against the node, sent as MoveIt's plugin sends them.
 
-``srv_kinematics_plugin/SrvKinematicsPlugin`` (moveit_kinematics) sends: group_name = the
-planning group, robot_state.joint_state = the seed for the group's joints, pose_stamped in the
-group's base frame, ik_link_name = the tip, avoid_collisions = true, a timeout; it reads
-error_code.val and solution.joint_state. Every answer is checked with the core's FK.
+``srv_kinematics_plugin/SrvKinematicsPlugin`` (moveit_kinematics, its searchPositionIK) sends:
+group_name = the planning group, robot_state = the whole robot's state (robotStateToRobotStateMsg:
+every joint of the robot model, the group's set to the seed; a gripper's too), pose_stamped in
+the group's base frame, ik_link_name = the tip, avoid_collisions = true, and no timeout (the
+node's default applies); it reads error_code.val and solution. Every answer is checked with
+the core's FK.
 """
 
 import math
@@ -57,18 +59,20 @@ def _pose_stamped(T, frame):
     return p
 
 
-def plugin_request(robot, T, seed, group=None, timeout=0.05):
-    """A GetPositionIK request exactly as SrvKinematicsPlugin fills it."""
+def plugin_request(robot, T, seed, group=None, timeout=None):
+    """A GetPositionIK request exactly as SrvKinematicsPlugin fills it (no timeout)."""
     from moveit_msgs.srv import GetPositionIK
     req = GetPositionIK.Request()
     r = req.ik_request
     r.group_name = group or robot.name
-    r.robot_state.joint_state.name = list(robot.joint_names)
-    r.robot_state.joint_state.position = [float(v) for v in seed]
+    # the whole robot model's state: the group's joints at the seed, and a gripper's
+    r.robot_state.joint_state.name = list(robot.joint_names) + ['gripper_finger_joint']
+    r.robot_state.joint_state.position = [float(v) for v in seed] + [0.01]
     r.pose_stamped = _pose_stamped(T, robot.base_frame)
     r.ik_link_name = robot.frame_names[-1]
     r.avoid_collisions = True
-    r.timeout.sec, r.timeout.nanosec = divmod(int(timeout * 1e9), 1_000_000_000)
+    if timeout is not None:          # other clients' requests (the plugin never sets one)
+        r.timeout.sec, r.timeout.nanosec = divmod(int(timeout * 1e9), 1_000_000_000)
     return req
 
 
@@ -122,10 +126,10 @@ def test_error_codes_name_the_field(nodes):
          'pose_stamped.pose.orientation is not a unit quaternion'),
         (lambda r: setattr(r.pose_stamped.pose.position, 'z', math.nan), M.FAILURE,
          'pose_stamped.pose.position.z is nan'),
-        (lambda r: setattr(r.robot_state.joint_state, 'position', [0.0, math.nan] + [0.0] * 4),
+        (lambda r: setattr(r.robot_state.joint_state, 'position', [0.0, math.nan] + [0.0] * 5),
          M.INVALID_ROBOT_STATE, "position of joint 'shoulder_lift_joint' is nan"),
         (lambda r: setattr(r.robot_state.joint_state, 'position', [0.0]),
-         M.INVALID_ROBOT_STATE, 'name has 6 entries but position has 1'),
+         M.INVALID_ROBOT_STATE, 'name has 7 entries but position has 1'),
         (lambda r: setattr(r.timeout, 'sec', 60), M.FAILURE, 'exceeds max_ik_timeout'),
         (lambda r: r.constraints.position_constraints.append(PositionConstraint()),
          M.INVALID_GOAL_CONSTRAINTS, 'constraints.position_constraints: not supported'),

@@ -70,6 +70,10 @@ MOVEIT_HASHES = {
         'RIHS01_054ed6f6f71a09b01b5246c5d80beb4dacc6f444f58df039849c76292933e9e3',
     'moveit_msgs/srv/GetPositionFK':
         'RIHS01_2f16ec361a135d84b85a29385abeb9eeb025e39c09038bd6b2826645edc7edad',
+    'moveit_msgs/srv/GetCartesianPath':
+        'RIHS01_b19f501df5d378141d918199894c3ad24533e76021a880b15dc5d62fec8d7b1a',
+    'moveit_msgs/msg/RobotTrajectory':
+        'RIHS01_af1dc87fb94d13e5f233e9c210d2662fa06143a8b3c6aec47c57ad45074fcce8',
     'moveit_msgs/msg/PositionIKRequest':
         'RIHS01_200709be614f71f4d11d0bdd672785db28d27f7a10b516d9b961706a0c7f6d7d',
     'moveit_msgs/msg/RobotState':

@@ -90,7 +90,7 @@ def robot_state_q(state, robot_state, latest, what='robot_state'):
     return q, ignored
 
 
-def _bounded(robot, constraints):
+def bounded_robot(robot, constraints):
     """Return the robot with limits narrowed by joint constraints; RequestError for others."""
     for kind in ('position_constraints', 'orientation_constraints', 'visibility_constraints'):
         if getattr(constraints, kind):
@@ -148,7 +148,7 @@ def ik_problem(state, config, latest, request, latest_values=None):
     pose = poses[0] if poses else r.pose_stamped
     services.check_end_link(state, link, 'ik_link_names[0]' if tips else 'ik_link_name')
     seed, ignored = robot_state_q(state, r.robot_state, latest, 'ik_request.robot_state')
-    robot = _bounded(state.robot, r.constraints)
+    robot = bounded_robot(state.robot, r.constraints)
     T = services.ik_target(state, pose, seed, 'pose_stamped_vector[0]' if poses else
                            'pose_stamped', _without(r.robot_state.joint_state, ignored),
                            latest_values)

@@ -15,7 +15,7 @@ The parameter / topic / service contract is in the README.
 from dh_kinematics_interfaces.msg import KinematicsErrorCode
 from dh_kinematics_interfaces.srv import ComputeFK, SolveIK
 from geometry_msgs.msg import PoseArray, PoseStamped
-from moveit_msgs.srv import GetPositionFK, GetPositionIK
+from moveit_msgs.srv import GetCartesianPath, GetPositionFK, GetPositionIK
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.event_handler import SubscriptionEventCallbacks
@@ -28,7 +28,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from tf2_msgs.msg import TFMessage
 
-from . import moveit_services, params, services
+from . import cartesian_path, moveit_services, params, services
 from .conversions import transform_stamped
 from .ik_pool import IKPool, ShuttingDown, warm_up_timed_out, WorkerDied
 from .qos import overridden_qos
@@ -119,6 +119,9 @@ class DhKinematicsNode(Node):
         self.create_service(GetPositionIK, '~/moveit/compute_ik', self._on_moveit_ik,
                             callback_group=ReentrantCallbackGroup())
         self.create_service(GetPositionFK, '~/moveit/compute_fk', self._on_moveit_fk,
+                            callback_group=MutuallyExclusiveCallbackGroup())
+        self.create_service(GetCartesianPath, '~/moveit/compute_cartesian_path',
+                            self._on_cartesian_path,
                             callback_group=MutuallyExclusiveCallbackGroup())
         self._warned = set()
 
@@ -283,8 +286,8 @@ class DhKinematicsNode(Node):
                                                     self.streamer.latest_values(state))
             self._ignored(ignored)
             if request.ik_request.avoid_collisions:
-                self._warn_once('avoid_collisions', 'GetPositionIK avoid_collisions: this node '
-                                'has no collision model; solutions are not collision-checked')
+                self._warn_once('avoid_collisions', 'avoid_collisions: this node has no '
+                                'collision model; solutions are not collision-checked')
             return moveit_services.ik_response(response, state.robot, await self._solve(p))
         except Exception as exc:  # noqa: B902 -- the node must keep serving
             return self._failed(response, exc, moveit_services.set_error)
@@ -295,6 +298,22 @@ class DhKinematicsNode(Node):
             response, ignored = moveit_services.compute_fk(
                 state, self.streamer.latest_q(state), request, response,
                 self.get_clock().now().to_msg(), self.streamer.latest_values(state))
+            self._ignored(ignored)
+            return response
+        except Exception as exc:  # noqa: B902 -- the node must keep serving
+            return self._failed(response, exc, moveit_services.set_error)
+
+    def _on_cartesian_path(self, request, response):
+        state = self._state
+        try:
+            if request.avoid_collisions:
+                self._warn_once('avoid_collisions', 'avoid_collisions: this node has no '
+                                'collision model; solutions are not collision-checked')
+            if request.max_cartesian_speed > 0.0:
+                self._warn_once('max_cartesian_speed', 'GetCartesianPath max_cartesian_speed: '
+                                'not applied (the path is timed by the joint velocity limits)')
+            response, ignored = cartesian_path.compute_cartesian_path(
+                state, self.config, self.streamer.latest_q(state), request, response)
             self._ignored(ignored)
             return response
         except Exception as exc:  # noqa: B902 -- the node must keep serving

@@ -22,7 +22,9 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/PositionConstraint.msg"
   "msg/PositionIKRequest.msg"
   "msg/RobotState.msg"
+  "msg/RobotTrajectory.msg"
   "msg/VisibilityConstraint.msg"
+  "srv/GetCartesianPath.srv"
   "srv/GetPositionFK.srv"
   "srv/GetPositionIK.srv"
   DEPENDENCIES builtin_interfaces geometry_msgs object_recognition_msgs sensor_msgs shape_msgs

@@ -1,0 +1,113 @@
+"""MoveIt's GetCartesianPath over :func:`dh_kinematics.motion.solve_ik_path`.
+
+Semantics as move_group's ``compute_cartesian_path`` (its CartesianPathService capability and
+``CartesianInterpolator::computeCartesianPath``):
+
+* ``group_name`` must be the node's ``move_group`` (INVALID_GROUP_NAME);
+* ``start_state`` over the latest joint state (as compute_ik's seed); it is echoed in the
+  response's ``start_state``;
+* ``link_name``: empty or the end frame (INVALID_LINK_NAME for another);
+* ``waypoints`` in ``header.frame_id``: empty or the base frame as they are; the link's own
+  frame: each waypoint relative to the pose reached at the one before (MoveIt's local
+  reference frame); any other known frame taken at the start state (FRAME_TRANSFORM_FAILURE
+  for an unknown one);
+* ``max_step`` <= 0: FAILURE; no waypoints: SUCCESS with fraction 0 and no trajectory;
+* ``jump_threshold`` (relative), ``revolute_jump_threshold``, ``prismatic_jump_threshold``
+  (absolute) as MoveIt uses them; ``path_constraints``' joint constraints bound the joints
+  along the path (other constraints: INVALID_GOAL_CONSTRAINTS, never ignored);
+* ``fraction`` as MoveIt computes it, SUCCESS also when it is below 1 (the error message then
+  says at which step and why the path stops); the trajectory starts at the start state;
+* its timing: :func:`dh_kinematics.motion.path_timing` with ``max_velocity_scaling_factor``
+  (not MoveIt's time-optimal one); ``max_cartesian_speed`` is not applied (told once, in the
+  log, by the node); ``avoid_collisions``: no collision model (told once).
+"""
+
+from builtin_interfaces.msg import Duration
+from moveit_msgs.msg import MoveItErrorCodes as M
+import numpy as np
+from trajectory_msgs.msg import JointTrajectoryPoint
+
+from . import moveit_services, services
+from .conversions import matrix_from_pose
+from .services import Codes, RequestError
+from ..kinematics import end_pose, forward_kinematics
+from ..motion import MAX_PATH_STEPS, path_timing, solve_ik_path
+
+
+def _waypoints(state, request, q_start):
+    """Return the waypoints as T_base_end (W, 4, 4); RequestError names a bad one."""
+    poses = request.waypoints
+    T = np.empty((len(poses), 4, 4))
+    for k, pose in enumerate(poses):
+        try:
+            T[k] = matrix_from_pose(pose, f'waypoints[{k}]')
+        except ValueError as exc:
+            raise RequestError(Codes.INVALID_REQUEST, str(exc)) from None
+    frame = request.header.frame_id or state.layout.base
+    idx = services.frame_index(state, frame, Codes.FRAME_TRANSFORM_FAILURE)
+    end = len(state.robot.frame_names) - 1
+    if idx == end:                        # the link's frame: each relative to the one before
+        T_prev = end_pose(state.robot, q_start)
+        for k in range(len(T)):
+            T[k] = T_prev = T_prev @ T[k]
+        return T
+    if isinstance(idx, tuple):
+        raise RequestError(Codes.FRAME_TRANSFORM_FAILURE,
+                           f'header.frame_id {frame!r}: a link off the chain; waypoints are '
+                           "taken in the chain's frames")
+    T_ref = services.frame_in_base(state, forward_kinematics(state.robot, q_start), idx)
+    return T_ref @ T
+
+
+def _trajectory(response, state, robot, Q, scaling):
+    """Fill ``response.solution.joint_trajectory`` with Q (K, n), timed."""
+    traj = response.solution.joint_trajectory
+    traj.header.frame_id = state.layout.base
+    traj.joint_names = list(robot.joint_names)
+    timing = path_timing(robot, Q, scaling)
+    points = []
+    for q, t, v, a in zip(Q.tolist(), timing.t.tolist(), timing.qd.tolist(),
+                          timing.qdd.tolist()):
+        sec, ns = divmod(int(round(t * 1e9)), 10**9)
+        points.append(JointTrajectoryPoint(positions=q, velocities=v, accelerations=a,
+                                           time_from_start=Duration(sec=sec, nanosec=ns)))
+    traj.points = points
+
+
+def compute_cartesian_path(state, config, latest, request, response):
+    """Fill a GetCartesianPath response; return (response, joint names ignored)."""
+    services.require_chain(state, M.INVALID_GROUP_NAME)
+    group = moveit_services.group_name(config, state.robot)
+    if request.group_name != group:
+        raise RequestError(M.INVALID_GROUP_NAME,
+                           f'group_name {request.group_name!r}: this node solves group '
+                           f'{group!r} (parameter move_group)')
+    q_start, ignored = moveit_services.robot_state_q(state, request.start_state, latest,
+                                                     'start_state')
+    response.start_state.joint_state = services.joint_state(state.robot, q_start)
+    services.check_end_link(state, request.link_name, 'link_name')
+    if not request.max_step > np.finfo(float).eps:
+        raise RequestError(M.FAILURE, f'max_step = {request.max_step}: the longest step '
+                           'between consecutive points must be given (> 0, m)')
+    if len(request.waypoints) > MAX_PATH_STEPS:
+        raise RequestError(M.FAILURE, f'waypoints: {len(request.waypoints)} poses, more than '
+                           f'{MAX_PATH_STEPS}')
+    robot = moveit_services.bounded_robot(state.robot, request.path_constraints)
+    T = _waypoints(state, request, q_start)
+    if not len(T):
+        response.fraction = 0.0
+        return moveit_services.set_error(response, Codes.SUCCESS), ignored
+    try:
+        res = solve_ik_path(robot, T, q_start, max_step=request.max_step,
+                            jump_threshold=max(request.jump_threshold, 0.0),
+                            revolute_jump_threshold=max(request.revolute_jump_threshold, 0.0),
+                            prismatic_jump_threshold=max(request.prismatic_jump_threshold,
+                                                         0.0),
+                            lower=robot.lower, upper=robot.upper,
+                            position_tolerance=config.default_position_tolerance,
+                            orientation_tolerance=config.default_orientation_tolerance)
+    except ValueError as exc:
+        raise RequestError(M.FAILURE, str(exc)) from None
+    _trajectory(response, state, robot, res.q, request.max_velocity_scaling_factor)
+    response.fraction = res.fraction
+    return moveit_services.set_error(response, Codes.SUCCESS, res.reason), ignored
