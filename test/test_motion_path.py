@@ -172,3 +172,22 @@ def test_bad_input_is_refused_naming_the_field(kwargs, match):
     args.update(kwargs)
     with pytest.raises(ValueError, match=match):
         solve_ik_path(r, **args)
+
+
+def test_timing_by_hand():
+    """Limits 0.5 and 1.0 rad/s: steps (0.1, 0.05) and (0.2, 0) take max(0.2, 0.05) = 0.2 s and
+    0.4 s; the middle velocity is the central difference (0.3, 0.05) / 0.6; scaling 0.5 doubles
+    every time, scaling 0 (outside (0, 1]) is 1.
+    """
+    from dh_kinematics.motion import path_timing
+    base = load_robot('spong_planar_elbow')
+    joints = [dataclasses.replace(j, velocity=v) for j, v in zip(base.joints, (0.5, 1.0))]
+    r = Robot('timed', base.convention, tuple(joints))
+    Q = np.array([[0.0, 0.0], [0.1, 0.05], [0.3, 0.05]])
+    t, qd, qdd = path_timing(r, Q)
+    np.testing.assert_allclose(t, [0.0, 0.2, 0.6], atol=1e-15)
+    np.testing.assert_allclose(qd, [[0, 0], [0.5, 0.05 / 0.6], [0, 0]], atol=1e-15)
+    np.testing.assert_allclose(qdd[1:], [qd[1] / 0.2, -qd[1] / 0.4], atol=1e-12)
+    assert not qdd[0].any()
+    np.testing.assert_allclose(path_timing(r, Q, 0.5).t, [0.0, 0.4, 1.2], atol=1e-15)
+    np.testing.assert_array_equal(path_timing(r, Q, 0.0).t, t)
