@@ -13,7 +13,11 @@ configuration:
 KDL is Debian's ``python3-pykdl`` (``apt-get install python3-pykdl``; its module is found in
 /usr/lib/python3/dist-packages). Timings are the best of several runs in one process.
 
-Usage: python bench/bench_path.py [--repeat 5]
+Then, where rclpy imports (``./dev bench path`` or a sourced workspace), the round trip of
+``~/moveit/compute_cartesian_path`` for the UR5e line, as MoveGroupInterface sends it (one
+waypoint, max_step 0.001): client send to response received, median and worst of 20 calls.
+
+Usage: python bench/bench_path.py [--repeat 5] [--no-service]
 """
 
 import argparse
@@ -127,6 +131,7 @@ def main(argv=None):
     """Print the path table (markdown)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--repeat', type=int, default=5)
+    ap.add_argument('--no-service', action='store_true', help='skip the ROS round trip')
     args = ap.parse_args(argv)
     print('| robot (1 m line, 1 mm steps) | steps | dh_kinematics solve_ik_path | complete | '
           'KDL LMA loop | KDL solved | KDL / ours |')
@@ -154,6 +159,54 @@ def main(argv=None):
                 ok = err < 1e-6
             cells += [f'{tk * 1e3:.1f} ms', 'yes' if ok else 'no', f'{tk / t:.1f}x']
         print('| ' + ' | '.join(cells) + ' |')
+    if not args.no_service:
+        service_round_trip()
+
+
+def service_round_trip(calls=20):
+    """Print the GetCartesianPath round trip of the UR5e line (ms, median and worst)."""
+    try:
+        import rclpy
+        from moveit_msgs.srv import GetCartesianPath
+    except ImportError as exc:
+        print(f'\nservice round trip: not measured (no ROS: {exc})')
+        return
+    sys.path.insert(0, __file__.rsplit('/', 1)[0])
+    from common import NodeUnderTest
+    from dh_kinematics.ros.conversions import pose_from_matrix
+    robot = load_robot('ur5e')
+    q0, T1 = line(robot, 'ur5e')
+    rclpy.init()
+    under_test = NodeUnderTest('ur5e')
+    node = rclpy.create_node('bench_path_client')
+    client = node.create_client(GetCartesianPath, '/dh_kinematics/moveit/compute_cartesian_path')
+    try:
+        assert client.wait_for_service(timeout_sec=60)
+        req = GetCartesianPath.Request()
+        req.group_name, req.link_name = robot.name, robot.frame_names[-1]
+        req.header.frame_id = robot.base_frame
+        req.start_state.joint_state.name = list(robot.joint_names)
+        req.start_state.joint_state.position = [float(v) for v in q0]
+        req.waypoints = [pose_from_matrix(T1)]
+        req.max_step, req.avoid_collisions = 0.001, True
+        times, points = [], 0
+        for k in range(calls + 2):
+            t = time.perf_counter()
+            future = client.call_async(req)
+            rclpy.spin_until_future_complete(node, future, timeout_sec=10)
+            dt = time.perf_counter() - t
+            res = future.result()
+            assert res.fraction == 1.0, res.error_code.message
+            points = len(res.solution.joint_trajectory.points)
+            if k >= 2:                                  # the first two warm the caches
+                times.append(dt)
+        times = np.array(times) * 1e3
+        print(f'\nservice round trip (UR5e, 1 m line, {points} points): median '
+              f'{np.median(times):.1f} ms, worst {times.max():.1f} ms of {calls} calls')
+    finally:
+        node.destroy_node()
+        under_test.stop()
+        rclpy.shutdown()
 
 
 if __name__ == '__main__':

@@ -195,3 +195,16 @@ def test_an_unreachable_middle_and_bad_requests_keep_the_node_serving(path_nodes
     res = call(node, clients['ur5e'], req)
     assert res.error_code.val == M.SUCCESS and res.fraction == 0.0
     assert not res.solution.joint_trajectory.points
+
+
+def test_points_made_directly_equal_the_constructors():
+    """The trajectory's points skip the generated constructor: the same message, the same
+    bytes on the wire (and that fast path is the one taken with Jazzy's generated code).
+    """
+    from rclpy.serialization import serialize_message
+    from dh_kinematics.ros import cartesian_path as cp
+    assert cp._point is cp._point_fast
+    q, v, a = [0.1, -2.0, 3.5], [0.0, 1e-300, -0.5], [7.0, 8.0, -9.25]
+    fast = cp._point_fast(q, v, a, 3, 999_999_999)
+    made = cp._point_checked(q, v, a, 3, 999_999_999)
+    assert fast == made and serialize_message(fast) == serialize_message(made)

@@ -22,6 +22,8 @@ Semantics as move_group's ``compute_cartesian_path`` (its CartesianPathService c
   log, by the node); ``avoid_collisions``: no collision model (told once).
 """
 
+from array import array
+
 from builtin_interfaces.msg import Duration
 from moveit_msgs.msg import MoveItErrorCodes as M
 import numpy as np
@@ -65,13 +67,42 @@ def _trajectory(response, state, robot, Q, scaling):
     traj.header.frame_id = state.layout.base
     traj.joint_names = list(robot.joint_names)
     timing = path_timing(robot, Q, scaling)
-    points = []
-    for q, t, v, a in zip(Q.tolist(), timing.t.tolist(), timing.qd.tolist(),
-                          timing.qdd.tolist()):
-        sec, ns = divmod(int(round(t * 1e9)), 10**9)
-        points.append(JointTrajectoryPoint(positions=q, velocities=v, accelerations=a,
-                                           time_from_start=Duration(sec=sec, nanosec=ns)))
-    traj.points = points
+    sec, ns = np.divmod(np.round(timing.t * 1e9).astype(np.int64), 10**9)
+    traj.points = [_point(q, v, a, s, n) for q, v, a, s, n in zip(
+        Q.tolist(), timing.qd.tolist(), timing.qdd.tolist(), sec.tolist(), ns.tolist())]
+
+
+#: The fields of Jazzy's generated JointTrajectoryPoint and Duration (rosidl_generator_py).
+_POINT_SLOTS = ['_positions', '_velocities', '_accelerations', '_effort', '_time_from_start',
+                '_check_fields']
+_DURATION_SLOTS = ['_sec', '_nanosec', '_check_fields']
+
+
+def _point_fast(q, v, a, sec, ns):
+    """Return a JointTrajectoryPoint of our own float64 values, its fields set directly.
+
+    The generated constructor's keyword handling and per-field checks are most of the time
+    of a 1,000-point path (6.6 against 2.5 ms here); the values are exactly what the fields
+    hold (array('d') and int), so the message is the one the constructor would make.
+    """
+    d = Duration.__new__(Duration)
+    d._check_fields, d._sec, d._nanosec = False, sec, ns
+    p = JointTrajectoryPoint.__new__(JointTrajectoryPoint)
+    p._check_fields = False
+    p._positions, p._velocities = array('d', q), array('d', v)
+    p._accelerations, p._effort = array('d', a), array('d')
+    p._time_from_start = d
+    return p
+
+
+def _point_checked(q, v, a, sec, ns):
+    """Return a JointTrajectoryPoint made by its constructor (other generated code)."""
+    return JointTrajectoryPoint(positions=q, velocities=v, accelerations=a,
+                                time_from_start=Duration(sec=sec, nanosec=ns))
+
+
+_point = _point_fast if list(JointTrajectoryPoint.__slots__) == _POINT_SLOTS and \
+    list(Duration.__slots__) == _DURATION_SLOTS else _point_checked
 
 
 def compute_cartesian_path(state, config, latest, request, response):
