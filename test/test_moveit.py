@@ -101,7 +101,8 @@ def test_plugin_requests_for_random_reachable_targets(nodes, name):
 
 
 def test_error_codes_name_the_field(nodes):
-    from moveit_msgs.msg import JointConstraint, MoveItErrorCodes as M, PositionConstraint
+    from moveit_msgs.msg import (JointConstraint, MoveItErrorCodes as M, PositionConstraint,
+                                 VisibilityConstraint)
     node, clients = nodes
     robot = load_robot('ur5e')
     ik = clients['ur5e'][0]
@@ -132,7 +133,10 @@ def test_error_codes_name_the_field(nodes):
          M.INVALID_ROBOT_STATE, 'name has 7 entries but position has 1'),
         (lambda r: setattr(r.timeout, 'sec', 60), M.FAILURE, 'exceeds max_ik_timeout'),
         (lambda r: r.constraints.position_constraints.append(PositionConstraint()),
-         M.INVALID_GOAL_CONSTRAINTS, 'constraints.position_constraints: not supported'),
+         M.INVALID_GOAL_CONSTRAINTS,
+         'constraints.position_constraints[0].constraint_region: 0 primitives'),
+        (lambda r: r.constraints.visibility_constraints.append(VisibilityConstraint()),
+         M.INVALID_GOAL_CONSTRAINTS, 'constraints.visibility_constraints: not supported'),
         (lambda r: r.constraints.joint_constraints.append(JointConstraint(
             joint_name='nope', tolerance_above=0.1, tolerance_below=0.1)),
          M.INVALID_GOAL_CONSTRAINTS, "unknown joint 'nope'"),
@@ -243,3 +247,73 @@ def test_one_tip_in_the_vectors_and_a_deadline_in_the_lane(nodes):
     res = call(node, clients['panda'][0], req)
     assert res.error_code.val == M.TIMED_OUT, res.error_code.message
     assert 'timed out' in res.error_code.message
+
+
+def _sphere_at(link, frame, p, radius):
+    from moveit_msgs.msg import PositionConstraint
+    from shape_msgs.msg import SolidPrimitive
+    from geometry_msgs.msg import Pose
+    c = PositionConstraint()
+    c.header.frame_id, c.link_name = frame, link
+    c.constraint_region.primitives = [SolidPrimitive(type=SolidPrimitive.SPHERE,
+                                                     dimensions=[radius])]
+    pose = Pose()
+    pose.position.x, pose.position.y, pose.position.z = map(float, p)
+    c.constraint_region.primitive_poses = [pose]
+    return c
+
+
+def test_position_and_orientation_constraints_choose_the_solution(nodes):
+    """Of a pose's 8 UR5e solutions, a sphere of 1 mm around another solution's elbow (the
+    forearm link's origin) makes that solution the answer, though the seed is nearest the
+    first; an orientation constraint on the wrist_1 link does the same; a sphere that no
+    elbow reaches, or an end-frame orientation other than the target's, gives NO_IK_SOLUTION
+    naming the constraint.
+    """
+    from moveit_msgs.msg import MoveItErrorCodes as M, OrientationConstraint
+    from dh_kinematics.ik import solve_ik
+    from dh_kinematics.transforms import quaternion_from_matrix
+    node, clients = nodes
+    robot = load_robot('ur5e')
+    ik = clients['ur5e'][0]
+    q = np.array([0.4, -1.0, 1.3, -0.8, 1.2, 0.5])
+    T = kin.end_pose(robot, q)
+    S = solve_ik(robot, T, seed=q).solutions
+    other = S[5]
+    F = kin.forward_kinematics(robot, other)
+    F0 = kin.forward_kinematics(robot, S[0])           # the unconstrained answer's frames
+    assert np.linalg.norm(F0[3][:3, 3] - F[3][:3, 3]) > 0.1
+    assert np.arccos(np.clip((np.trace(F0[4][:3, :3].T @ F[4][:3, :3]) - 1) / 2, -1, 1)) > 0.1
+    req = plugin_request(robot, T, q)
+    req.ik_request.constraints.position_constraints = [_sphere_at('forearm_link', 'base_link',
+                                                                  F[3][:3, 3], 1e-3)]
+    res = call(node, ik, req)
+    assert res.error_code.val == M.SUCCESS, res.error_code.message
+    got = _q(robot, res.solution.joint_state)
+    assert np.linalg.norm(kin.forward_kinematics(robot, got)[3][:3, 3] - F[3][:3, 3]) <= 1e-3
+    assert np.abs(kin.end_pose(robot, got) - T).max() < 1e-6
+    oc = OrientationConstraint()
+    oc.header.frame_id, oc.link_name = 'base_link', 'wrist_1_link'
+    x, y, z, w = quaternion_from_matrix(F[4][:3, :3])
+    oc.orientation.x, oc.orientation.y, oc.orientation.z, oc.orientation.w = x, y, z, w
+    oc.absolute_x_axis_tolerance = oc.absolute_y_axis_tolerance = 1e-3
+    oc.absolute_z_axis_tolerance = 1e-3
+    req = plugin_request(robot, T, q)
+    req.ik_request.constraints.orientation_constraints = [oc]
+    res = call(node, ik, req)
+    assert res.error_code.val == M.SUCCESS, res.error_code.message
+    got = _q(robot, res.solution.joint_state)
+    R = kin.forward_kinematics(robot, got)[4][:3, :3]
+    assert np.arccos(np.clip((np.trace(R.T @ F[4][:3, :3]) - 1) / 2, -1, 1)) < 2e-3
+    req = plugin_request(robot, T, q)
+    req.ik_request.constraints.position_constraints = [_sphere_at('forearm_link', 'base_link',
+                                                                  [3.0, 0.0, 0.0], 0.1)]
+    e = call(node, ik, req).error_code
+    assert e.val == M.NO_IK_SOLUTION and \
+        "no solution meets constraints.position_constraints[0] (link 'forearm_link')" in \
+        e.message, e.message
+    oc.link_name = 'tool0'
+    req = plugin_request(robot, T, q)
+    req.ik_request.constraints.orientation_constraints = [oc]
+    e = call(node, ik, req).error_code
+    assert e.val == M.NO_IK_SOLUTION and 'orientation_constraints[0]' in e.message, e.message

@@ -281,14 +281,15 @@ class DhKinematicsNode(Node):
     async def _on_moveit_ik(self, request, response):
         state = self._state
         try:
-            p, ignored = moveit_services.ik_problem(state, self.config,
-                                                    self.streamer.latest_q(state), request,
-                                                    self.streamer.latest_values(state))
+            p, ignored, checks = moveit_services.ik_problem(
+                state, self.config, self.streamer.latest_q(state), request,
+                self.streamer.latest_values(state))
             self._ignored(ignored)
             if request.ik_request.avoid_collisions:
                 self._warn_once('avoid_collisions', 'avoid_collisions: this node has no '
                                 'collision model; solutions are not collision-checked')
-            return moveit_services.ik_response(response, state.robot, await self._solve(p))
+            return moveit_services.ik_response(response, state.robot, await self._solve(p),
+                                               checks)
         except Exception as exc:  # noqa: B902 -- the node must keep serving
             return self._failed(response, exc, moveit_services.set_error)
 
