@@ -30,8 +30,9 @@ EPS = np.finfo(float).eps
 
 @dataclass(frozen=True)
 class Region:
-    """A solid in the constraint's frame: ``kind`` 'box' (dims x, y, z), 'sphere' (radius)
-    or 'cylinder' (height, radius; axis z), centred at ``T`` (4, 4).
+    """A solid in the constraint's frame, centred at ``T`` (4, 4).
+
+    ``kind`` 'box' (dims x, y, z), 'sphere' (radius) or 'cylinder' (height, radius; axis z).
     """
 
     kind: str
@@ -107,7 +108,7 @@ def _pose(T_all, frame):
 
 
 def _abs_angle(a):
-    """|a| wrapped into [0, pi] (MoveIt's normalizeAbsoluteAngle)."""
+    """Return |a| wrapped into [0, pi] (MoveIt's normalizeAbsoluteAngle)."""
     r = math.fmod(abs(a), 2 * math.pi)
     return min(2 * math.pi - r, r)
 
