@@ -23,9 +23,9 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 from bench_fk import ikpy_chain, pinocchio_model, rtb_robot  # noqa: E402, I100
 from dh_kinematics import kinematics as kin  # noqa: E402, I201
-from dh_kinematics._native import wrap_into_limits  # noqa: E402
 from dh_kinematics.ik import solve_ik, solve_ik_batch, solve_ik_numeric, structure  # noqa: E402, E501
 from dh_kinematics.ik.route import free_joint_structure  # noqa: E402
+from dh_kinematics.kernels.ik import shift_into_limits  # noqa: E402
 from dh_kinematics.robot_yaml import load_robot  # noqa: E402
 from dh_kinematics.transforms import rotation_vector_from_matrix  # noqa: E402
 
@@ -42,7 +42,7 @@ def ok(robot, q, T):
         return any(ok(robot, row, T) for row in q)
     if q.shape != (robot.n,) or not np.isfinite(q).all():
         return False
-    wrap_into_limits(q, q.copy(), robot.lower, robot.upper, robot.kernel_pack)
+    q = shift_into_limits(q[None], q.copy(), robot.lower, robot.upper, robot.kernel_pack)[0][0]
     Ts = kin.end_pose(robot, q)
     ang = np.linalg.norm(rotation_vector_from_matrix(Ts[:3, :3].T @ T[:3, :3]))
     return (np.linalg.norm(Ts[:3, 3] - T[:3, 3]) < 1e-6 and ang < 1e-6

@@ -49,6 +49,40 @@ def test_compute_fk_of_every_frame_in_another_frame():
         np.testing.assert_allclose(_matrix(p.pose), np.linalg.inv(T[3]) @ T[k], atol=1e-12)
 
 
+def test_compute_fk_jacobian_against_finite_differences_of_fk():
+    """J q_dot is the end frame's twist: its linear rows against central differences of the
+    tool position, its angular rows against those of the rotation (R_dot R^T = [w]); with
+    header.frame_id another frame, both halves in that frame's axes.
+    """
+    from dh_kinematics_interfaces.srv import ComputeFK
+    from dh_kinematics.ros import services
+    state, _ = _state('ur5e')
+    robot = state.robot
+    q = np.array([0.3, -1.1, 1.4, -0.2, 0.9, -2.5])
+    qd = np.array([0.2, -0.5, 0.3, 0.8, -0.4, 1.1])
+    req = ComputeFK.Request()
+    req.robot_state.name = list(robot.joint_names)
+    req.robot_state.position = q.tolist()
+    req.jacobian = True
+    res = services.compute_fk(state, np.full(6, np.nan), req, ComputeFK.Response(), None)
+    assert list(res.jacobian_joint_names) == list(robot.joint_names)
+    J = np.array(res.jacobian).reshape(6, 6)
+    h = 1e-6
+    Ta, Tb = kin.end_pose(robot, q - h * qd), kin.end_pose(robot, q + h * qd)
+    v = (Tb[:3, 3] - Ta[:3, 3]) / (2 * h)
+    S = (Tb[:3, :3] - Ta[:3, :3]) / (2 * h) @ kin.end_pose(robot, q)[:3, :3].T
+    w = np.array([S[2, 1], S[0, 2], S[1, 0]])
+    np.testing.assert_allclose(J @ qd, np.concatenate([v, w]), atol=1e-8)
+    req.header.frame_id = 'forearm_link'
+    res = services.compute_fk(state, np.full(6, np.nan), req, ComputeFK.Response(), None)
+    R = kin.forward_kinematics(robot, q)[3][:3, :3]
+    np.testing.assert_allclose(np.array(res.jacobian).reshape(6, 6) @ qd,
+                               np.concatenate([R.T @ v, R.T @ w]), atol=1e-8)
+    req.jacobian = False
+    res = services.compute_fk(state, np.full(6, np.nan), req, ComputeFK.Response(), None)
+    assert not len(res.jacobian) and not res.jacobian_joint_names
+
+
 @pytest.mark.parametrize('field,value,code,text', [
     ('header.frame_id', 'odom', -21, "unknown frame 'odom'"),
     ('fk_link_names', ['nope'], -18, "unknown frame 'nope'"),

@@ -16,7 +16,7 @@ from sensor_msgs.msg import JointState
 
 from .conversions import matrix_from_pose, pose_from_matrix, seconds_from_duration
 from ..ik import IKStatus, Prefer
-from ..kinematics import forward_kinematics
+from ..kinematics import forward_kinematics, jacobian
 from ..outputs import frame_poses, output_values, urdf_link_poses
 from ..transforms.homogeneous import invert_transform
 
@@ -188,6 +188,26 @@ def joint_state(robot, q):
 
 
 # -- ComputeFK -----------------------------------------------------------------------------
+def reference_frame(state, T_all, ref, tree_links=None):
+    """T_base_ref of the frame ``ref`` (empty: the base) at the frames T_all.
+
+    RequestError FRAME_TRANSFORM_FAILURE for an unknown frame.
+    """
+    ref = ref or state.layout.base
+    return frame_in_base(state, T_all, frame_index(state, ref, Codes.FRAME_TRANSFORM_FAILURE),
+                         tree_links)
+
+
+def jacobian_in(state, q, ref, values=None):
+    """Return J(q) (6, n) of the end frame's origin in the axes of frame ``ref``."""
+    T_all = forward_kinematics(state.robot, q)
+    tree_links = TreeLinks(state, values) if state.layout.tree is not None and \
+        values is not None else None
+    R = reference_frame(state, T_all, ref, tree_links)[:3, :3]
+    J = jacobian(state.robot, q)
+    return np.concatenate([R.T @ J[:3], R.T @ J[3:]])
+
+
 def fk_poses(state, q, ref, names, stamp, values=None):
     """Return PoseStamped of the frames ``names`` (empty: all) in frame ``ref`` for q.
 
@@ -199,9 +219,7 @@ def fk_poses(state, q, ref, names, stamp, values=None):
     tree_links = TreeLinks(state, values) if state.layout.tree is not None and \
         values is not None else None
     ref = ref or state.layout.base
-    T_ref = frame_in_base(state, T_all, frame_index(state, ref, Codes.FRAME_TRANSFORM_FAILURE),
-                          tree_links)
-    T_ref_inv = invert_transform(T_ref, check=False)
+    T_ref_inv = invert_transform(reference_frame(state, T_all, ref, tree_links), check=False)
     prefix = state.layout.prefix
     out = []
     for name in names or state.layout.poses:
@@ -227,6 +245,9 @@ def compute_fk(state, latest, request, response, stamp, latest_values=None):
                             stamp, values):
         response.pose_stamped.append(p)
         response.fk_link_names.append(name)
+    if request.jacobian:
+        response.jacobian = jacobian_in(state, q, request.header.frame_id, values).ravel().tolist()
+        response.jacobian_joint_names = list(state.robot.joint_names)
     response.error_code.val = Codes.SUCCESS
     return response
 
