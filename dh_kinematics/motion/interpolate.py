@@ -11,6 +11,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..ik.pose_error import pose_error
 from ..transforms.homogeneous import position_quaternion_from_transform
 from ..transforms.quaternions import matrix_from_quaternion, quaternion_slerp
 
@@ -50,12 +51,12 @@ def cartesian_steps(T_start: np.ndarray, waypoints: np.ndarray, max_step: float,
     """
     if len(waypoints) > MAX_PATH_STEPS:
         raise ValueError(f'waypoints: {len(waypoints)} poses, more than {MAX_PATH_STEPS} steps')
-    p, q = position_quaternion_from_transform(np.concatenate([T_start[None], waypoints]),
-                                              check=False)
-    n = np.floor(np.linalg.norm(np.diff(p, axis=0), axis=1) / max_step)
+    ends = np.concatenate([T_start[None], waypoints])
+    p, q = position_quaternion_from_transform(ends, check=False)
+    _, length, angle = pose_error(ends[:-1], ends[1:])
+    n = np.floor(length / max_step)
     if max_rotation_step > 0.0:
-        dots = np.minimum(np.abs(np.einsum('ij,ij->i', q[:-1], q[1:])), 1.0)
-        n = np.maximum(n, np.floor(2.0 * np.arccos(dots) / max_rotation_step))
+        n = np.maximum(n, np.floor(angle / max_rotation_step))
     n = np.maximum(n + 1.0, float(min_steps))
     total = float(n.sum())
     if not total <= MAX_PATH_STEPS:

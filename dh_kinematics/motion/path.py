@@ -28,6 +28,7 @@ from numpy.typing import ArrayLike
 from .interpolate import cartesian_steps
 from ..ik.batch import solve_ik_batch
 from ..ik.numeric import check_positive
+from ..ik.pose_error import pose_error
 from ..ik.result import DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_POSITION_TOLERANCE
 from ..ik.route import plan_of
 from ..kernels import ik as _k
@@ -69,12 +70,6 @@ class PathResult:
         return self.break_step is None
 
 
-def _rotation_angle(R_a, R_b):
-    """Return the angle of R_a^T R_b, shape (...)."""
-    c = (np.einsum('...ij,...ij->...', R_a, R_b) - 1.0) / 2.0
-    return np.arccos(np.clip(c, -1.0, 1.0))
-
-
 def _first_off_line(robot, Q, T_all):
     """Return the first step k whose joint-space midpoint leaves the line, or None.
 
@@ -83,13 +78,11 @@ def _first_off_line(robot, Q, T_all):
     if len(Q) < 2:
         return None
     E = end_pose(robot, 0.5 * (Q[:-1] + Q[1:]))
-    p_a, p_b = T_all[:-1, :3, 3], T_all[1:, :3, 3]
-    step_p = np.linalg.norm(p_b - p_a, axis=1)
-    step_o = _rotation_angle(T_all[:-1, :3, :3], T_all[1:, :3, :3])
-    off_p = np.linalg.norm(E[:, :3, 3] - 0.5 * (p_a + p_b), axis=1)
+    T_a, T_b = T_all[:-1], T_all[1:]
+    _, step_p, step_o = pose_error(T_a, T_b)
+    off_p = np.linalg.norm(E[:, :3, 3] - 0.5 * (T_a[:, :3, 3] + T_b[:, :3, 3]), axis=1)
     # the midpoint's rotation is within half a step of both ends on the slerp arc
-    off_o = np.minimum(_rotation_angle(E[:, :3, :3], T_all[:-1, :3, :3]),
-                       _rotation_angle(E[:, :3, :3], T_all[1:, :3, :3]))
+    off_o = np.minimum(pose_error(E, T_a)[2], pose_error(E, T_b)[2])
     bad = (off_p > np.maximum(step_p, MIDPOINT_FLOOR[0])) | \
         (off_o > np.maximum(step_o, MIDPOINT_FLOOR[1]))
     k = np.flatnonzero(bad)
