@@ -166,6 +166,28 @@ class JointStateMerger:
         return MergeResult(True, updated=idx.tolist(), unknown=unknown, out_of_limits=out,
                            clock_reset=reset)
 
+    def chain_velocities(self, names: Sequence[str], velocities: Sequence[float]):
+        """Return the chain's joint velocities (n,) of a message, or None.
+
+        None unless ``velocities`` gives a finite value for every joint of the chain (a
+        message naming them all; its velocity list as long as its name list).
+        """
+        if len(velocities) != len(names):
+            return None
+        mapped = self._map_names(list(names))
+        if isinstance(mapped, MergeResult):
+            return None
+        idx, at, _ = mapped
+        on_chain = idx < self.n_chain
+        qd = np.full(self.n_chain, np.nan)
+        qd[idx[on_chain]] = np.asarray(velocities, dtype=np.float64)[at[on_chain]]
+        return qd if np.isfinite(qd).all() else None
+
+    def names_chain(self, names: Sequence[str]) -> bool:
+        """Whether a message (an accepted one's names) sets any joint of the chain."""
+        mapped = self._map_names(list(names))
+        return not isinstance(mapped, MergeResult) and bool((mapped[0] < self.n_chain).any())
+
     def off_chain(self, name: str) -> bool:
         """Whether an incoming name is a URDF tree's joint off the chain (or a mimic joint)."""
         i = self._index.get(name)

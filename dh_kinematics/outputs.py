@@ -206,29 +206,37 @@ def frame_poses(layout: OutputLayout, tf_values: np.ndarray, root: str) -> dict:
     return poses
 
 
-def output_values(layout: OutputLayout, q: ArrayLike) -> Tuple[np.ndarray, np.ndarray]:
+def output_values(layout: OutputLayout, q: ArrayLike, qd: Optional[ArrayLike] = None):
     """Return the values of the layout's outputs for q: (tf (k, 7), poses (m, 7)).
 
     ``q`` (:attr:`OutputLayout.n_values`,): the chain's joints, then (with a tree) its other
     variables. Rows are :data:`VALUE_COLUMNS`. ``q`` must be complete and finite (the caller
     knows which values are missing: a /tf row depends only on the value ``layout.tf_joint``
-    names, so the rows of known values are right for any value of the unknown ones).
+    names, so the rows of known values are right for any value of the unknown ones). With
+    the chain's joint velocities ``qd`` (n,), also the end frame's twist J(q) qd (6,): linear
+    then angular velocity in the base frame, at the end frame's origin, from the same FK.
     """
     q = np.ascontiguousarray(q, dtype=np.float64)
-    return _stream.stream_values(q, *layout.kernel_args)
+    if qd is None:
+        return _stream.stream_values(q, *layout.kernel_args)
+    return _stream.stream_values(q, *layout.kernel_args,
+                                 np.ascontiguousarray(qd, dtype=np.float64))
 
 
-def output_values_batch(layout: OutputLayout, Q: ArrayLike) -> Tuple[np.ndarray, np.ndarray]:
+def output_values_batch(layout: OutputLayout, Q: ArrayLike, QD: Optional[ArrayLike] = None):
     """Return :func:`output_values` of every row of Q (N, v): (tf (N, k, 7), poses (N, m, 7)).
 
     One compiled call over threads; each row's values are bit for bit those of
     :func:`output_values` (the same kernel), so an offline conversion publishes what the node
-    would.
+    would. With joint velocities QD (N, n), also the twists (N, 6).
     """
     Q = np.ascontiguousarray(Q, dtype=np.float64)
     if Q.ndim != 2:
         raise ValueError(f'Q: expected shape (N, {layout.n_values}), got {Q.shape}')
-    return _stream.stream_values(Q, *layout.kernel_args)
+    if QD is None:
+        return _stream.stream_values(Q, *layout.kernel_args)
+    return _stream.stream_values(Q, *layout.kernel_args,
+                                 np.ascontiguousarray(QD, dtype=np.float64))
 
 
 def home_values(layout: OutputLayout) -> np.ndarray:

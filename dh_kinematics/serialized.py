@@ -26,17 +26,20 @@ SENTINEL_STAMP = (0x5EC0DEAD, 0x7A5EBEEF)
 class Template:
     """A message serialized once with sentinels, and the byte offsets where they landed.
 
-    ``serialize(values (k, 7), stamp (sec, nanosec))`` returns the serialized message with
-    those values and stamps; :meth:`fill` returns the same bytes for other values, fast. A
-    layout that does not match the assumptions (one match per value sentinel, 7 contiguous
-    doubles per row, little-endian host and stream, ``stamps`` stamp slots) raises ValueError.
-    ``rows``: which row of the values given to :meth:`fill` goes to each of the k slots.
+    ``serialize(values (k, width), stamp (sec, nanosec))`` returns the serialized message
+    with those values and stamps; :meth:`fill` returns the same bytes for other values, fast.
+    A row is ``width`` contiguous doubles (7 for a pose, 6 for a twist). A layout that does not
+    match the assumptions (one match per value sentinel, contiguous doubles per row,
+    little-endian host and stream, ``stamps`` stamp slots) raises ValueError. ``rows``: which
+    row of the values given to :meth:`fill` goes to each of the k slots.
     """
 
-    def __init__(self, serialize, k, stamps, rows):
+    def __init__(self, serialize, k, stamps, rows, width=7):
         if sys.byteorder != 'little':
             raise ValueError('big-endian host')
-        values = np.array([[_sentinel(i, j) for j in range(7)] for i in range(k)]).reshape(k, 7)
+        self.width = width
+        values = np.array([[_sentinel(i, j) for j in range(width)]
+                           for i in range(k)]).reshape(k, width)
         raw = bytes(serialize(values, SENTINEL_STAMP))
         if raw[:2] != b'\x00\x01':            # encapsulation: plain CDR, little-endian
             raise ValueError(f'encapsulation {raw[:4]!r} is not CDR_LE')
@@ -45,7 +48,7 @@ class Template:
             pattern = values[i].tobytes()
             at = raw.find(pattern)
             if at < 0 or raw.find(pattern, at + 1) >= 0:
-                raise ValueError(f'row {i} is not 7 contiguous doubles found exactly once')
+                raise ValueError(f'row {i} is not {width} contiguous doubles found exactly once')
             row_at.append(at)
         pattern, stamp_at = struct.pack('<iI', *SENTINEL_STAMP), []
         at = raw.find(pattern)
@@ -72,7 +75,7 @@ class Template:
     def fill_rows(self, values, sec, nanosec, out=None):
         """Return (N, size) uint8: row j is ``fill(values[j], (sec[j], nanosec[j]))``.
 
-        values (N, k', 7) float64; sec, nanosec (N,) integers (stored as uint32, as ``fill``);
+        values (N, k', width) float64; sec, nanosec (N,) integers (stored as uint32, as ``fill``);
         out: an (N, size) uint8 array (a view into wider rows) to fill, else a new one.
         """
         values = np.asarray(values, dtype=np.float64)
@@ -80,7 +83,7 @@ class Template:
             out = np.empty((len(values), self.size), dtype=np.uint8)
         out[:] = self._bytes
         for at, row in zip(self._row_at.tolist(), self._rows.tolist()):
-            out[:, at:at + 56] = np.ascontiguousarray(values[:, row]).view(np.uint8)
+            out[:, at:at + 8 * self.width] = np.ascontiguousarray(values[:, row]).view(np.uint8)
         st = np.empty((len(values), 2), dtype='<u4')
         st[:, 0], st[:, 1] = sec, nanosec
         for at in self._stamp_at.tolist():

@@ -12,7 +12,6 @@
 namespace dhk {
 
 constexpr long VALUE_COLUMNS = 7;     // x, y, z, qx, qy, qz, qw
-constexpr long ROW_BYTES = VALUE_COLUMNS * 8;
 
 // x, y, z, qx, qy, qz, qw (REP 103, w >= 0) of the transform T into out (7).
 inline void pose_row(const double* T, double* out) {
@@ -59,10 +58,12 @@ inline void tree_row(const double* q, const TreeRows& t, long r, double* out) {
 // tf (k, 7), then the tree's rows into tf (k + t.k, 7), and the poses T_1^0 .. T_n^0 (and the
 // tool), eq. 3.3, into poses (m - 1, 7). tf_joint[r] must be in [0, n), t.var in [0, len q);
 // q's first n values are the chain's. A model with n = 0 (a tree without a chain) has no
-// chain rows and no poses.
+// chain rows and no poses. With joint velocities qd (n,), the end frame's twist J(q) qd
+// (v, omega in the base frame, at the end frame's origin) into twist (6), from the same FK.
 inline void stream_values(const double* q, const Model& M, const int64_t* tf_joint, long k,
                           const double* tf_left, const double* tf_right, const TreeRows& t,
-                          double* tf, double* poses) {
+                          double* tf, double* poses, const double* qd = nullptr,
+                          double* twist = nullptr) {
   long n = M.n;
   for (long r = 0; r < t.k; ++r) tree_row(q, t, r, tf + VALUE_COLUMNS * (k + r));
   if (n == 0) return;
@@ -77,17 +78,25 @@ inline void stream_values(const double* q, const Model& M, const int64_t* tf_joi
   }
   fk_into(q, M, frames.data());                     // the one FK product
   for (long f = 1; f < m; ++f) pose_row(frames.data() + 16 * f, poses + VALUE_COLUMNS * (f - 1));
+  if (!qd) return;
+  std::vector<double> J(6 * n);
+  jacobian_into(frames.data(), m, M, J.data());
+  for (int r = 0; r < 6; ++r) {
+    double v = 0.0;
+    for (long i = 0; i < n; ++i) v += J[r * n + i] * qd[i];
+    twist[r] = v;
+  }
 }
 
-// out = template with row rows[i] of values (7 doubles, little-endian host) at byte row_at[i]
-// and the stamp (int32 sec as two's complement, uint32 nanosec) at each stamp_at[j]. Offsets
-// are checked by the caller.
+// out = template with row rows[i] of values (width doubles each, little-endian host: 7 for a
+// pose row, 6 for a twist) at byte row_at[i] and the stamp (int32 sec as two's complement,
+// uint32 nanosec) at each stamp_at[j]. Offsets are checked by the caller.
 inline void patch(const uint8_t* tmpl, long size, const int64_t* row_at, const int64_t* rows,
-                  long n_rows, const double* values, const int64_t* stamp_at, long n_stamps,
-                  int64_t sec, int64_t nanosec, uint8_t* out) {
+                  long n_rows, const double* values, long width, const int64_t* stamp_at,
+                  long n_stamps, int64_t sec, int64_t nanosec, uint8_t* out) {
   std::memcpy(out, tmpl, size);
   for (long i = 0; i < n_rows; ++i)
-    std::memcpy(out + row_at[i], values + VALUE_COLUMNS * rows[i], ROW_BYTES);
+    std::memcpy(out + row_at[i], values + width * rows[i], 8 * width);
   uint32_t st[2] = {static_cast<uint32_t>(sec), static_cast<uint32_t>(nanosec)};
   for (long j = 0; j < n_stamps; ++j) std::memcpy(out + stamp_at[j], st, 8);
 }

@@ -36,19 +36,20 @@ class Client:
     def __init__(self, ns='/dh_kinematics'):
         import rclpy
         from dh_kinematics_interfaces.srv import ComputeFK, SolveIK
-        from geometry_msgs.msg import PoseArray, PoseStamped
+        from geometry_msgs.msg import PoseArray, PoseStamped, TwistStamped
         from rclpy.qos import DurabilityPolicy, QoSProfile
         from sensor_msgs.msg import JointState
         from std_msgs.msg import String
         from tf2_msgs.msg import TFMessage
         self.node = rclpy.create_node('node_test_client')
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.msgs = {k: [] for k in ('tf', 'static', 'poses', 'ee', 'description')}
+        self.msgs = {k: [] for k in ('tf', 'static', 'poses', 'ee', 'twist', 'description')}
         sub = self.node.create_subscription
         sub(TFMessage, '/tf', self.msgs['tf'].append, 100)
         sub(TFMessage, '/tf_static', self.msgs['static'].append, latched)
         sub(PoseArray, f'{ns}/poses', self.msgs['poses'].append, 10)
         sub(PoseStamped, f'{ns}/end_effector_pose', self.msgs['ee'].append, 10)
+        sub(TwistStamped, f'{ns}/end_effector_twist', self.msgs['twist'].append, 100)
         sub(String, 'robot_description', self.msgs['description'].append, latched)
         self.pub = self.node.create_publisher(JointState, 'joint_states', 10)
         self.ik = self.node.create_client(SolveIK, f'{ns}/solve_ik')
@@ -59,8 +60,9 @@ class Client:
         for v in self.msgs.values():
             v.clear()
 
-    def send(self, names, positions, stamp=(5, 250)):
-        js = self.JointState(name=list(names), position=[float(p) for p in positions])
+    def send(self, names, positions, stamp=(5, 250), velocities=()):
+        js = self.JointState(name=list(names), position=[float(p) for p in positions],
+                             velocity=[float(v) for v in velocities])
         js.header.stamp.sec, js.header.stamp.nanosec = stamp
         self.pub.publish(js)
 
@@ -137,6 +139,48 @@ def test_static_frames_and_robot_description(client):
     urdf = client.msgs['description'][-1].data
     assert urdf.startswith('<?xml') and '<robot name="ur5e">' in urdf
     assert all(f'<link name="{f}">' in urdf for f in ROBOT.frame_names)
+
+
+def test_end_effector_twist_against_finite_differences_of_fk(client):
+    """A recorded trajectory q(t) = q0 + a sin(w t) with its velocities: each published twist
+    is the central difference of the tool's FK along it (linear: of the position; angular:
+    R_dot R^T = [w]), in the base frame; a state without velocities publishes no twist.
+    """
+    q0 = np.array([0.3, -1.1, 1.4, -0.2, 0.9, -2.5])
+    a = np.array([0.4, 0.3, -0.5, 0.6, 0.2, -0.7])
+    w = 2.0
+
+    def q_of(t):
+        return q0 + a * np.sin(w * t)
+    client.clear()
+    times = np.linspace(0.0, 1.5, 12)
+    stamps = []
+    for t in times:
+        stamp = _next_stamp()
+        stamps.append(stamp)
+        client.send(ROBOT.joint_names, q_of(t), stamp, a * w * np.cos(w * t))
+        client.spin_until(lambda: any(m.header.stamp.sec == stamp[0]
+                                      for m in client.msgs['twist']), 5.0)
+    got = {m.header.stamp.sec: m for m in client.msgs['twist']}
+    assert len(got) >= 10                         # a burst may merge a few
+    h = 1e-6
+    for t, stamp in zip(times, stamps):
+        m = got.get(stamp[0])
+        if m is None:
+            continue
+        assert m.header.frame_id == 'base_link'
+        Ta, Tb = kin.end_pose(ROBOT, q_of(t - h)), kin.end_pose(ROBOT, q_of(t + h))
+        v = (Tb[:3, 3] - Ta[:3, 3]) / (2 * h)
+        S = (Tb[:3, :3] - Ta[:3, :3]) / (2 * h) @ kin.end_pose(ROBOT, q_of(t))[:3, :3].T
+        tw = m.twist
+        np.testing.assert_allclose([tw.linear.x, tw.linear.y, tw.linear.z], v, atol=1e-7)
+        np.testing.assert_allclose([tw.angular.x, tw.angular.y, tw.angular.z],
+                                   [S[2, 1], S[0, 2], S[1, 0]], atol=1e-7)
+    ok, stamp = _send_and_wait(client, q0)                  # no velocities
+    assert ok and client.spin_until(lambda: any(m.header.stamp.sec == stamp[0]
+                                                for m in client.msgs['ee']))
+    client.spin_until(lambda: False, 0.3)
+    assert not any(m.header.stamp.sec == stamp[0] for m in client.msgs['twist'])
 
 
 def test_partial_messages_are_merged(client):

@@ -40,9 +40,10 @@ def test_bytes_writer_equals_the_serialized_messages(name, prefix):
     for k in range(30):
         q = rng.uniform(np.maximum(r.lower, -4), np.minimum(r.upper, 4))
         stamp = STAMPS[k % len(STAMPS)]
-        tf_v, pose_v = output_values(layout, q)
+        tf_v, pose_v, twist = output_values(layout, q, rng.uniform(-2, 2, r.n))
         for m, b in zip(messages.write(tf_v, pose_v, stamp), raw.write(tf_v, pose_v, stamp)):
             _same_wire_message(m, b)
+        _same_wire_message(messages.twist(twist, stamp), raw.twist(twist, stamp))
         # a partial joint state: only the /tf rows of the known joints
         known = rng.random(r.n) < 0.5
         rows = tuple(np.flatnonzero(known[layout.tf_joint]).tolist())

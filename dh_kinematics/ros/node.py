@@ -14,7 +14,7 @@ The parameter / topic / service contract is in the README.
 
 from dh_kinematics_interfaces.msg import KinematicsErrorCode
 from dh_kinematics_interfaces.srv import ComputeFK, SolveIK
-from geometry_msgs.msg import PoseArray, PoseStamped
+from geometry_msgs.msg import PoseArray, PoseStamped, TwistStamped
 from moveit_msgs.srv import GetCartesianPath, GetPositionFK, GetPositionIK
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
@@ -89,7 +89,9 @@ class DhKinematicsNode(Node):
         outputs = (self.io.create_publisher(TFMessage, '/tf', TF_QOS),
                    self.io.create_publisher(PoseArray, self.resolve_topic_name('~/poses'), 10),
                    self.io.create_publisher(
-                       PoseStamped, self.resolve_topic_name('~/end_effector_pose'), 10))
+                       PoseStamped, self.resolve_topic_name('~/end_effector_pose'), 10),
+                   self.io.create_publisher(
+                       TwistStamped, self.resolve_topic_name('~/end_effector_twist'), 10))
         self._pub_static = self.create_publisher(TFMessage, '/tf_static', LATCHED)
         if not self.config.robot_description_from_topic:
             self._pub_description = self.create_publisher(String, 'robot_description', LATCHED)

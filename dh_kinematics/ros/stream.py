@@ -238,7 +238,9 @@ def _age_ns(info, newest_sent):
 class Streamer:
     """The stream's policy: joint states -> merged q -> output values -> writer -> publish.
 
-    ``publishers`` are the (``/tf``, ``~/poses``, ``~/end_effector_pose``) publishers; the
+    ``publishers`` are the (``/tf``, ``~/poses``, ``~/end_effector_pose``,
+    ``~/end_effector_twist``) publishers (the last gets the end frame's twist J(q) q_dot when
+    the newest joint state naming the chain's joints carries velocities for all of them); the
     node sets :attr:`state` (a :class:`~.robot_state.RobotState`) and :attr:`config` (a
     :class:`~.params.Config`) and reads :attr:`counts`. :meth:`on_batch` and :meth:`on_tick`
     are the :class:`StreamLoop`'s handlers. Exceptions are logged, never raised: the node
@@ -247,7 +249,10 @@ class Streamer:
 
     def __init__(self, state, config, publishers, logger, clock, context_ok):
         self.state, self.config = state, config
-        self._pub_tf, self._pub_poses, self._pub_ee = publishers
+        self._pub_tf, self._pub_poses, self._pub_ee, self._pub_twist = publishers
+        #: (state, the chain's joint velocities) of the newest joint state naming the chain
+        self._qd = (None, None)
+        self._warned_velocity = False
         self._log, self._clock, self._context_ok = logger, clock, context_ok
         #: guards the mergers' q against the services' copies
         self.lock = threading.Lock()
@@ -370,6 +375,15 @@ class Streamer:
         if res.out_of_limits:
             log.warning(f'joint position(s) outside the limits (published as received): '
                         f'{", ".join(res.out_of_limits)}', throttle_duration_sec=5.0)
+        velocity = msg.velocity
+        if state.merger.names_chain(msg.name):
+            qd = state.merger.chain_velocities(msg.name, velocity) if len(velocity) else None
+            self._qd = (state, qd)
+            if len(velocity) and qd is None and not self._warned_velocity:
+                self._warned_velocity = True
+                log.warning(f'JointState velocity: {len(velocity)} values for {len(msg.name)} '
+                            "names, or not finite / not all the chain's joints: no "
+                            'end_effector_twist for it')
         return (stamp.sec, stamp.nanosec)
 
     def _publish(self, state, stamp):
@@ -379,26 +393,35 @@ class Streamer:
         self.counts['outputs'] += 1
         publish_tf = self.config.publish_tf
         has_poses = bool(layout.poses)
+        owner, qd = self._qd
+        qd = qd if owner is state and has_poses else None
         if known.all():
-            tf, poses, ee = writer.write(*output_values(layout, q), stamp)
+            values = output_values(layout, q, qd)
+            tf, poses, ee = writer.write(values[0], values[1], stamp)
             if publish_tf:
                 self._pub_tf.publish(tf)
             if has_poses:
                 self._pub_poses.publish(poses)
                 self._pub_ee.publish(ee)
+            if qd is not None:
+                self._pub_twist.publish(writer.twist(values[2], stamp))
             return
         # a /tf transform depends on its own value only: publish those of the known joints (a
         # JointState naming some joints publishes those, as robot_state_publisher)
         rows = np.flatnonzero(known[layout.tf_joint])
         chain_known = has_poses and merger.chain_complete
         if (publish_tf and len(rows)) or chain_known:
-            tf_values, pose_values = output_values(layout, np.where(known, q, 0.0))
+            qd = qd if chain_known else None
+            values = output_values(layout, np.where(known, q, 0.0), qd)
+            tf_values, pose_values = values[:2]
             if publish_tf and len(rows):
                 self._pub_tf.publish(writer.write(tf_values, None, stamp, tuple(rows))[0])
             if chain_known:
                 poses, ee = writer.write_poses(pose_values, stamp)
                 self._pub_poses.publish(poses)
                 self._pub_ee.publish(ee)
+                if qd is not None:
+                    self._pub_twist.publish(writer.twist(values[2], stamp))
         if has_poses and not chain_known:
             self._log.warning(f'waiting for joint(s) {", ".join(merger.chain_missing)} before '
                               'publishing poses', throttle_duration_sec=5.0)

@@ -3,17 +3,18 @@
 Both writers take the rows of :func:`dh_kinematics.outputs.output_values` (x, y, z, qx, qy,
 qz, qw per transform) for one :class:`~dh_kinematics.outputs.OutputLayout` and return the
 three streamed outputs: ``/tf`` (TFMessage), ``~/poses`` (PoseArray) and
-``~/end_effector_pose`` (PoseStamped). :class:`MessageWriter` fills message objects;
-:class:`BytesWriter` patches bytes that the middleware's own serializer produced once, which
-is what the 1 kHz stream publishes (rclpy converts and serializes a message field by field on
-every publish, ~60 us for a TFMessage of 15 transforms). Both give the same bytes on the
-wire (a test asserts it).
+``~/end_effector_pose`` (PoseStamped); ``twist`` writes ``~/end_effector_twist``
+(TwistStamped) from the twist the same kernel call gives. :class:`MessageWriter` fills
+message objects; :class:`BytesWriter` patches bytes that the middleware's own serializer
+produced once, which is what the 1 kHz stream publishes (rclpy converts and serializes a
+message field by field on every publish, ~60 us for a TFMessage of 15 transforms). Both give
+the same bytes on the wire (a test asserts it).
 """
 
 from collections import OrderedDict
 
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Pose, PoseArray, PoseStamped, TransformStamped
+from geometry_msgs.msg import Pose, PoseArray, PoseStamped, TransformStamped, TwistStamped
 import numpy as np
 from rclpy.serialization import serialize_message
 from tf2_msgs.msg import TFMessage
@@ -50,6 +51,16 @@ class MessageWriter:
         self._poses.header.frame_id = layout.base
         self._ee = PoseStamped()
         self._ee.header.frame_id = layout.base
+        self._twist = TwistStamped()
+        self._twist.header.frame_id = layout.base
+
+    def twist(self, values, stamp):
+        """Return the TwistStamped of six values: linear then angular, in the base frame."""
+        _set_stamp(self._twist.header, stamp)
+        t = self._twist.twist
+        (t.linear.x, t.linear.y, t.linear.z, t.angular.x, t.angular.y,
+         t.angular.z) = np.ravel(values).tolist()
+        return self._twist
 
     def tf(self, values, stamp, rows=None):
         """Return the TFMessage of the ``rows`` (indices into layout.tf; None: all)."""
@@ -108,10 +119,12 @@ class BytesWriter:
         self._messages = MessageWriter(layout)
         k, m = len(layout.tf), len(layout.poses)
         self._tf = self._tf_template(tuple(range(k)))
-        self._poses = self._ee = None             # a tree without a chain has no poses
+        self._poses = self._ee = self._twist = None   # a tree without a chain has no poses
         if m:
             self._poses = _template(self._messages.poses, m, 1, range(m))
             self._ee = _template(self._messages.end_effector, 1, 1, [m - 1])
+            self._twist = Template(lambda values, stamp: serialize_message(
+                self._messages.twist(values, stamp)), 1, 1, [0], width=6)
         self._partial = OrderedDict()
         # every path once now, not on the first joint state
         zeros = np.zeros((max(k, m), 7))
@@ -150,6 +163,11 @@ class BytesWriter:
         """Return (poses, end effector) bytes."""
         pose_values = np.ascontiguousarray(pose_values, dtype=np.float64)
         return self._poses.fill(pose_values, stamp), self._ee.fill(pose_values, stamp)
+
+    def twist(self, values, stamp):
+        """Return the TwistStamped bytes of six values (linear, angular)."""
+        return self._twist.fill(np.ascontiguousarray(values, dtype=np.float64).reshape(1, 6),
+                                stamp)
 
 
 def make_writer(layout, log_warning):

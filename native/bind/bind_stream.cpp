@@ -12,9 +12,13 @@ namespace {
 // poses); then the tree's t rows (tree_var, tree_kind, tree_motion (t, 5), tree_origin).
 PyObject* py_stream_values(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   const char* fn = "stream_values";
-  Arr q, packed, joint, left, right, tf, poses, tvar, tkind, tmotion, torigin;
+  Arr q, packed, joint, left, right, tf, poses, tvar, tkind, tmotion, torigin, qd, twist;
   Model M{0, nullptr, false, nullptr, false};
-  if (!nargs_is(fn, nargs, 9) || !convert(args[0], NPY_DOUBLE, fn, "q", q)) return nullptr;
+  if ((nargs != 9 && nargs != 10) || !convert(args[0], NPY_DOUBLE, fn, "q", q)) {
+    if (nargs != 9 && nargs != 10)
+      PyErr_Format(PyExc_TypeError, "%s() takes 9 or 10 arguments (%zd given)", fn, nargs);
+    return nullptr;
+  }
   if (q.ndim() != 1 && q.ndim() != 2)
     return PyErr_Format(PyExc_ValueError, "%s: q: expected shape (v,) or (N, v), got %d "
                         "dimensions", fn, q.ndim());
@@ -51,6 +55,16 @@ PyObject* py_stream_values(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
       return PyErr_Format(PyExc_ValueError, "%s: tree_kind[%ld] = %lld is not 0 (revolute) "
                           "or 1 (prismatic)", fn, r, static_cast<long long>(tkind.i64()[r]));
   }
+  // the chain's joint velocities (N, n) or (n,): the end frame's twist, from the same FK
+  bool with_twist = nargs == 10 && args[9] != Py_None;
+  if (with_twist) {
+    if (M.n == 0) return PyErr_Format(PyExc_ValueError, "%s: qd: no chain to move", fn);
+    bool shaped = batch ? take_f64(args[9], {N, M.n}, fn, "qd", qd)
+                        : take_f64(args[9], {M.n}, fn, "qd", qd);
+    if (!shaped ||
+        !(batch ? new_array({N, 6}, NPY_DOUBLE, twist) : new_array({6}, NPY_DOUBLE, twist)))
+      return nullptr;
+  }
   TreeRows rows{t, tvar.i64(), tkind.i64(), tmotion.d(), torigin.d()};
   long m = M.n ? M.frames() - 1 : 0, kt = k + t;
   bool made = batch ? new_array({N, kt, VALUE_COLUMNS}, NPY_DOUBLE, tf) &&
@@ -66,10 +80,13 @@ PyObject* py_stream_values(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
     ok = parallel_for(N, CHAIN_MIN_PARALLEL, [&](long, long lo, long hi) {
       for (long j = lo; j < hi; ++j)
         stream_values(Q + v * j, M, joint.i64(), k, left.d(), right.d(), rows,
-                      T + VALUE_COLUMNS * kt * j, P + VALUE_COLUMNS * m * j);
+                      T + VALUE_COLUMNS * kt * j, P + VALUE_COLUMNS * m * j,
+                      with_twist ? qd.d() + M.n * j : nullptr,
+                      with_twist ? twist.d() + 6 * j : nullptr);
     });
   }
   if (!ok) return out_of_memory(fn);
+  if (with_twist) return tuple_of({tf.release(), poses.release(), twist.release()});
   return tuple_of({tf.release(), poses.release()});
 }
 
@@ -82,14 +99,14 @@ PyObject* py_patched(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   if (!nargs_is(fn, nargs, 7) || !take(args[0], NPY_UINT8, {-1}, fn, "template", tmpl) ||
       !take(args[1], NPY_INT64, {-1}, fn, "row_at", row_at) ||
       !take(args[2], NPY_INT64, {row_at.dim(0)}, fn, "rows", rows) ||
-      !take_f64(args[3], {-1, VALUE_COLUMNS}, fn, "values", values) ||
+      !take_f64(args[3], {-1, -1}, fn, "values", values) ||
       !take(args[4], NPY_INT64, {-1}, fn, "stamp_at", stamp_at) ||
       !take_int(args[5], fn, "sec", sec) || !take_int(args[6], fn, "nanosec", nanosec))
     return nullptr;
-  long size = tmpl.size();
+  long size = tmpl.size(), width = values.dim(1);
   for (long i = 0; i < row_at.dim(0); ++i) {
     int64_t at = row_at.i64()[i], r = rows.i64()[i];
-    if (at < 0 || at + ROW_BYTES > size || r < 0 || r >= values.dim(0))
+    if (at < 0 || at + 8 * width > size || r < 0 || r >= values.dim(0))
       return PyErr_Format(PyExc_ValueError, "%s: row %ld: value row %lld at byte %lld does not "
                           "fit (%ld value rows, %ld bytes)", fn, i, static_cast<long long>(r),
                           static_cast<long long>(at), values.dim(0), size);
@@ -102,8 +119,9 @@ PyObject* py_patched(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   }
   PyObject* out = PyBytes_FromStringAndSize(nullptr, size);
   if (!out) return nullptr;
-  patch(tmpl.u8(), size, row_at.i64(), rows.i64(), row_at.dim(0), values.d(), stamp_at.i64(),
-        stamp_at.dim(0), sec, nanosec, reinterpret_cast<uint8_t*>(PyBytes_AS_STRING(out)));
+  patch(tmpl.u8(), size, row_at.i64(), rows.i64(), row_at.dim(0), values.d(), width,
+        stamp_at.i64(), stamp_at.dim(0), sec, nanosec,
+        reinterpret_cast<uint8_t*>(PyBytes_AS_STRING(out)));
   return out;
 }
 
@@ -111,9 +129,11 @@ PyObject* py_patched(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
 
 PyMethodDef stream_methods[] = {
     FAST(stream_values, "(q (v,) or (N, v), packed or None, tf_joint, tf_left, tf_right, "
-                        "tree_var, tree_kind, tree_motion, tree_origin) -> (tf (k + t, 7), "
-                        "poses (m - 1, 7)), with a leading N for a batch"),
-    FAST(patched, "(template, row_at, rows, values, stamp_at, sec, nanosec) -> bytes"),
+                        "tree_var, tree_kind, tree_motion, tree_origin[, qd (n,) or (N, n)]) "
+                        "-> (tf (k + t, 7), poses (m - 1, 7)[, twist (6,)]), with a leading N "
+                        "for a batch"),
+    FAST(patched, "(template, row_at, rows, values (k, w), stamp_at, sec, nanosec) -> bytes: "
+                  "w doubles per row"),
     {nullptr, nullptr, 0, nullptr}};
 
 int add_stream_constants(PyObject* m) {
