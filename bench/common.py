@@ -174,12 +174,13 @@ def call_service(node, client, request, timeout=10.0):
     return future.result()
 
 
-def run_rate(pub, robot, rate, seconds, probe, names=None, values=None):
+def run_rate(pub, robot, rate, seconds, probe, names=None, values=None, velocities=None):
     """Publish JointState at ``rate`` for ``seconds`` (stamp = send time); return stats.
 
     Stats: sent, received (/tf messages), seconds the sending took, and the /tf latency
     (receive time - stamp) p50 / p99 / max in microseconds. ``names`` and ``values(t)``
-    (default: the robot's joints on its demo trajectory) give other joint states.
+    (default: the robot's joints on its demo trajectory) give other joint states;
+    ``velocities(t)``, their velocity fields.
     """
     from sensor_msgs.msg import JointState
     from dh_kinematics.demo_motion import demo_trajectory
@@ -194,6 +195,8 @@ def run_rate(pub, robot, rate, seconds, probe, names=None, values=None):
         if delay > 0:
             time.sleep(delay)  # no busy wait: the node needs the cores
         js = JointState(name=names, position=[float(v) for v in values(k * period)])
+        if velocities is not None:
+            js.velocity = [float(v) for v in velocities(k * period)]
         t = time.time_ns()
         js.header.stamp.sec, js.header.stamp.nanosec = divmod(t, 1_000_000_000)
         pub.publish(js)

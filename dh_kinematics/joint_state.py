@@ -32,6 +32,10 @@ class MergeResult:
     unknown: List[str] = field(default_factory=list)
     out_of_limits: List[str] = field(default_factory=list)
     clock_reset: bool = False
+    #: whether the message sets a joint of the chain; its velocities of the chain's joints
+    #: (n,), when it gives a finite one for each (update's ``velocities``), else None
+    names_chain: bool = False
+    chain_velocity: Optional[np.ndarray] = None
 
 
 class JointStateMerger:
@@ -74,8 +78,9 @@ class JointStateMerger:
         self.q = np.full(len(self.names), np.nan)
         self.stamps = np.full(len(self.names), -math.inf)
         # the name layout of the last valid message: publishers repeat theirs every time
-        self._layout = (None, None, None, None)   # (names, robot indices, message indices,
-        #                                            unknown names)
+        # (names, robot indices, message indices, unknown names, names a chain joint, the
+        # message index of each chain joint or None)
+        self._layout = (None, None, None, None, False, None)
 
     @property
     def complete(self):
@@ -122,7 +127,14 @@ class JointStateMerger:
         if not idx:
             return MergeResult(False, 'no joint of this robot in the message (names: '
                                       f'{", ".join(names[:8])})', unknown=unknown)
-        self._layout = (names, np.array(idx), np.array(at), unknown)
+        idx, at = np.array(idx), np.array(at)
+        on_chain = idx < self.n_chain
+        order = None                      # message index of each chain joint, all named
+        if len(set(idx[on_chain].tolist())) == self.n_chain:
+            order = np.empty(self.n_chain, dtype=np.int64)
+            order[idx[on_chain]] = at[on_chain]
+            order = tuple(order.tolist())
+        self._layout = (names, idx, at, unknown, bool(on_chain.any()), order)
         return self._layout[1:]
 
     def indices(self, names: Sequence[str]):
@@ -130,8 +142,23 @@ class JointStateMerger:
         mapped = self._map_names(list(names))
         return None if isinstance(mapped, MergeResult) else mapped[:2]
 
-    def update(self, names: Sequence[str], positions: Sequence[float], stamp: float):
-        """Merge one message (stamp in seconds); return a :class:`MergeResult`."""
+    def _chain_velocity(self, order, names, velocities):
+        """Return the chain's velocities (n,) of a message in chain order, or None."""
+        if order is None or len(velocities) != len(names):
+            return None
+        try:
+            v = [float(velocities[k]) for k in order]      # a few values: no array ops
+        except (TypeError, ValueError):
+            return None
+        s = math.fsum(v)
+        return np.array(v) if s - s == 0.0 else None       # NaN or inf: not finite
+
+    def update(self, names: Sequence[str], positions: Sequence[float], stamp: float,
+               velocities: Sequence[float] = ()):
+        """Merge one message (stamp in seconds); return a :class:`MergeResult`.
+
+        ``velocities``: the message's, for :attr:`MergeResult.chain_velocity`.
+        """
         names = list(names)
         if len(positions) != len(names):
             return MergeResult(False, f'name has {len(names)} entries but position has '
@@ -139,7 +166,7 @@ class JointStateMerger:
         mapped = self._map_names(names)
         if isinstance(mapped, MergeResult):
             return mapped
-        idx, at, unknown = mapped
+        idx, at, unknown, names_chain, order = mapped
         try:
             vals = np.asarray(positions, dtype=np.float64)[at]
         except (TypeError, ValueError):
@@ -163,30 +190,9 @@ class JointStateMerger:
         if ((vals < lo) | (vals > hi)).any():
             out = [f'{self.names[i]}={v:.6g}' for i, v in zip(idx, vals.tolist())
                    if not self.lower[i] <= v <= self.upper[i]]
+        qd = self._chain_velocity(order, names, velocities) if len(velocities) else None
         return MergeResult(True, updated=idx.tolist(), unknown=unknown, out_of_limits=out,
-                           clock_reset=reset)
-
-    def chain_velocities(self, names: Sequence[str], velocities: Sequence[float]):
-        """Return the chain's joint velocities (n,) of a message, or None.
-
-        None unless ``velocities`` gives a finite value for every joint of the chain (a
-        message naming them all; its velocity list as long as its name list).
-        """
-        if len(velocities) != len(names):
-            return None
-        mapped = self._map_names(list(names))
-        if isinstance(mapped, MergeResult):
-            return None
-        idx, at, _ = mapped
-        on_chain = idx < self.n_chain
-        qd = np.full(self.n_chain, np.nan)
-        qd[idx[on_chain]] = np.asarray(velocities, dtype=np.float64)[at[on_chain]]
-        return qd if np.isfinite(qd).all() else None
-
-    def names_chain(self, names: Sequence[str]) -> bool:
-        """Whether a message (an accepted one's names) sets any joint of the chain."""
-        mapped = self._map_names(list(names))
-        return not isinstance(mapped, MergeResult) and bool((mapped[0] < self.n_chain).any())
+                           clock_reset=reset, names_chain=names_chain, chain_velocity=qd)
 
     def off_chain(self, name: str) -> bool:
         """Whether an incoming name is a URDF tree's joint off the chain (or a mimic joint)."""

@@ -33,6 +33,9 @@ _IDLE_WAIT_NS = 1_000_000_000   # without a tick: wake once a second to notice s
 #: well inside it (largest backlog at 1 kHz: tens of messages, a few ms), and the age of /tf
 #: under overload stays near it.
 FRESHNESS = 0.020
+#: How often (ns) the stream asks whether ~/end_effector_twist has subscribers: without any,
+#: the twist is neither computed nor sent (its send costs as much as a pose message's).
+TWIST_RECHECK_NS = 200_000_000
 #: Name of the stream thread in the OS (``top -H``, ``/proc/<pid>/task/*/comm``).
 THREAD_NAME = 'dh_stream'
 #: The middleware threads that deliver received messages to subscriptions: Fast DDS (2.13+)
@@ -253,6 +256,8 @@ class Streamer:
         #: (state, the chain's joint velocities) of the newest joint state naming the chain
         self._qd = (None, None)
         self._warned_velocity = False
+        #: whether ~/end_effector_twist has subscribers, and when that was last asked (ns)
+        self._twist_wanted, self._twist_asked = False, -TWIST_RECHECK_NS
         self._log, self._clock, self._context_ok = logger, clock, context_ok
         #: guards the mergers' q against the services' copies
         self.lock = threading.Lock()
@@ -362,7 +367,8 @@ class Streamer:
                             '(set ignore_timestamp to silence this)')
         state = self.state
         with self.lock:
-            res = state.merger.update(msg.name, msg.position, seconds_from_time(stamp))
+            res = state.merger.update(msg.name, msg.position, seconds_from_time(stamp),
+                                      msg.velocity)
         for n in res.unknown:
             if n not in self._warned_unknown:
                 self._warned_unknown.add(n)
@@ -375,16 +381,24 @@ class Streamer:
         if res.out_of_limits:
             log.warning(f'joint position(s) outside the limits (published as received): '
                         f'{", ".join(res.out_of_limits)}', throttle_duration_sec=5.0)
-        velocity = msg.velocity
-        if state.merger.names_chain(msg.name):
-            qd = state.merger.chain_velocities(msg.name, velocity) if len(velocity) else None
+        if res.names_chain:
+            qd = res.chain_velocity
             self._qd = (state, qd)
+            velocity = msg.velocity
             if len(velocity) and qd is None and not self._warned_velocity:
                 self._warned_velocity = True
                 log.warning(f'JointState velocity: {len(velocity)} values for {len(msg.name)} '
                             "names, or not finite / not all the chain's joints: no "
                             'end_effector_twist for it')
         return (stamp.sec, stamp.nanosec)
+
+    def _twist_subscribed(self):
+        """Return whether ~/end_effector_twist has subscribers (asked every 0.2 s)."""
+        now = time.monotonic_ns()
+        if now - self._twist_asked >= TWIST_RECHECK_NS:
+            self._twist_asked = now
+            self._twist_wanted = self._pub_twist.get_subscription_count() > 0
+        return self._twist_wanted
 
     def _publish(self, state, stamp):
         merger, layout, writer = state.merger, state.layout, state.writer
@@ -394,7 +408,7 @@ class Streamer:
         publish_tf = self.config.publish_tf
         has_poses = bool(layout.poses)
         owner, qd = self._qd
-        qd = qd if owner is state and has_poses else None
+        qd = qd if owner is state and has_poses and self._twist_subscribed() else None
         if known.all():
             values = output_values(layout, q, qd)
             tf, poses, ee = writer.write(values[0], values[1], stamp)
