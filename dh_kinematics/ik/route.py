@@ -155,6 +155,10 @@ def plan_of(robot: Robot) -> Optional[Plan]:
         name, ClosedForm(family(name).code, SOURCE[_source(name, canon)], pack, robot.lower,
                          robot.upper), canon, free, robot.q_mid, 'analytic:' + name)
     robot.__dict__['_ik_plan'] = plan
+    # solve_closed_form's usual call reads these three in one lookup (a plain tuple: () for
+    # no closed form without a held joint)
+    robot.__dict__['_ik_call'] = () if plan is None or free >= 0 else (
+        plan.form, plan.q_mid, plan.solver)
     return plan
 
 

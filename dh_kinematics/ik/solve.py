@@ -50,6 +50,8 @@ def _positive(v):
 _NO_PLAN = (None, None, None, -1, None, None)
 _INF, _FAR, _MANIPULABILITY = math.inf, Prefer.FARTHEST_FROM_LIMITS, Prefer.MANIPULABILITY
 _TOL_P, _TOL_O = DEFAULT_POSITION_TOLERANCE, DEFAULT_ORIENTATION_TOLERANCE
+_CLOSEST = Prefer.CLOSEST_TO_SEED
+_DEFAULT_TOLERANCES = (_TOL_P, _TOL_O, False, False, ORTHONORMALITY_TOL)
 
 
 def solve_closed_form(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = None,
@@ -69,6 +71,17 @@ def solve_closed_form(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayL
     solution with FK, shifts and orders them; only when it refuses an argument are the checks
     with their messages run here.
     """
+    call = robot.__dict__.get('_ik_call')
+    if call is None:
+        plan_of(robot)
+        call = robot.__dict__.get('_ik_call', ())
+    if call and free_value is None and position_tolerance is _TOL_P and \
+            orientation_tolerance is _TOL_O and position_only is False and prefer is _CLOSEST:
+        # the usual call (a closed form, the default tolerances and order): nothing to check
+        res = _k.solve(call[0], T_0_target, call[1] if seed is None else seed,
+                       _DEFAULT_TOLERANCES, -1, 0.0, call[2])
+        if res is not False:
+            return res
     plan, free_index, v = plan_of(robot), -1, 0.0
     _, form, _, free, q_mid, solver = plan or _NO_PLAN
     if free_value is None:
@@ -83,13 +96,17 @@ def solve_closed_form(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayL
             name = robot.joints[free_index].name
             raise ValueError(f'free_value: {v} is outside the limits of {name} '
                              f'[{robot.lower[free_index]:g}, {robot.upper[free_index]:g}]')
-    if not ((position_tolerance is _TOL_P or _positive(position_tolerance)) and
-            (orientation_tolerance is _TOL_O or _positive(orientation_tolerance))):
-        check_positive(position_tolerance=position_tolerance,
-                       orientation_tolerance=orientation_tolerance)
-    # kernels.ik.Tolerances' fields, as a plain tuple (a NamedTuple costs more than the solve)
-    tolerances = (position_tolerance, orientation_tolerance, position_only, prefer is _FAR,
-                  ORTHONORMALITY_TOL)
+    if position_tolerance is _TOL_P and orientation_tolerance is _TOL_O and \
+            position_only is False and prefer is _CLOSEST:
+        tolerances = _DEFAULT_TOLERANCES           # the usual call: nothing to check or build
+    else:
+        if not ((position_tolerance is _TOL_P or _positive(position_tolerance)) and
+                (orientation_tolerance is _TOL_O or _positive(orientation_tolerance))):
+            check_positive(position_tolerance=position_tolerance,
+                           orientation_tolerance=orientation_tolerance)
+        # kernels.ik.Tolerances' fields as a plain tuple (a NamedTuple costs more)
+        tolerances = (position_tolerance, orientation_tolerance, position_only, prefer is _FAR,
+                      ORTHONORMALITY_TOL)
     res = _k.solve(form, T_0_target, q_mid if seed is None else seed, tolerances, free_index, v,
                    solver)
     if res is False:                     # refused: check here, with the field named
