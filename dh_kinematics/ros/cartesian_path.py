@@ -134,7 +134,6 @@ def compute_cartesian_path(state, config, latest, request, response):
                             revolute_jump_threshold=max(request.revolute_jump_threshold, 0.0),
                             prismatic_jump_threshold=max(request.prismatic_jump_threshold,
                                                          0.0),
-                            lower=robot.lower, upper=robot.upper,
                             position_tolerance=config.default_position_tolerance,
                             orientation_tolerance=config.default_orientation_tolerance)
     except ValueError as exc:

@@ -408,7 +408,8 @@ class Streamer:
         publish_tf = self.config.publish_tf
         has_poses = bool(layout.poses)
         owner, qd = self._qd
-        qd = qd if owner is state and has_poses and self._twist_subscribed() else None
+        qd = qd if qd is not None and owner is state and has_poses and \
+            self._twist_subscribed() else None
         if known.all():
             values = output_values(layout, q, qd)
             tf, poses, ee = writer.write(values[0], values[1], stamp)
