@@ -1,10 +1,11 @@
 """Throughput of ``dh-kinematics bag``: a recorded 1 kHz joint-state stream -> the node's outputs.
 
-Writes a synthetic bag (``--seconds`` of 1 kHz joint states of one robot, a random walk, the
-stamps the recording times; by default the 1 kHz hour itself, 3.6 M), converts it (the timed
-part: read, merge, batch FK, serialize, write) and reports the time, joint states per second
-and the output's size. For scale on the day, the same run also times rosbags' own reader
-reading the input through (nothing done with the messages). Both storages by default.
+Writes a synthetic bag (``--seconds`` of 1 kHz joint states of one robot, a random walk with
+its velocities, the stamps the recording times; by default the 1 kHz hour itself, 3.6 M),
+converts it (the timed part: read, merge, batch FK and twist, serialize, write) and reports
+the time, joint states per second and the output's size. For scale on the day, the same run
+also times rosbags' own reader reading the input through (nothing done with the messages). Both
+storages by default.
 """
 
 import argparse
@@ -26,10 +27,11 @@ HOUR = 3_600_000
 
 
 def write_input(path, robot, n, storage):
-    """Write n joint states at 1 kHz (a random walk), recording time = stamp.
+    """Write n joint states at 1 kHz (a random walk and its velocities), recording time = stamp.
 
-    One message is serialized by rosbags; the others are its bytes with other positions and
-    stamps (where the package's JointState reader finds them), written in bulk (not timed).
+    One message is serialized by rosbags; the others are its bytes with other positions,
+    velocities and stamps (where the package's JointState reader finds them), written in bulk
+    (not timed).
     """
     from rosbags.rosbag2 import StoragePlugin
     from rosbags.typesys import get_typestore, Stores
@@ -38,10 +40,11 @@ def write_input(path, robot, n, storage):
     msg = T['sensor_msgs/msg/JointState'](
         header=T['std_msgs/msg/Header'](stamp=T['builtin_interfaces/msg/Time'](sec=0, nanosec=0),
                                         frame_id=''),
-        name=robot.joint_names, position=np.arange(robot.n) + 1e300, velocity=np.zeros(robot.n),
-        effort=np.zeros(robot.n))
+        name=robot.joint_names, position=np.arange(robot.n) + 1e300,
+        velocity=np.arange(robot.n) + 2e300, effort=np.zeros(robot.n))
     raw = bytes(ts.serialize_cdr(msg, 'sensor_msgs/msg/JointState'))
     at = raw.find((np.arange(robot.n) + 1e300).tobytes())      # the positions
+    v_at = raw.find((np.arange(robot.n) + 2e300).tobytes())    # the velocities
     rng = np.random.default_rng(0)
     q = np.zeros(robot.n)
     t0 = 1_700_000_000 * 10**9
@@ -52,6 +55,7 @@ def write_input(path, robot, n, storage):
             m = min(50_000, n - start)
             walk = q + np.cumsum(rng.normal(0, 0.002, (m, robot.n)), axis=0)
             Q = np.clip(walk, robot.lower, robot.upper)
+            QD = np.diff(np.vstack([q, Q]), axis=0) * 1000.0       # rad/s at 1 kHz
             q = Q[-1]
             t = t0 + (start + np.arange(m, dtype=np.int64)) * 1_000_000
             stride, (col,) = w.row_layout([len(raw)])
@@ -60,6 +64,7 @@ def write_input(path, robot, n, storage):
             stamp = np.stack([t // 10**9, t % 10**9], axis=1).astype('<u4')
             rows[:, col + 4:col + 12] = stamp.view(np.uint8)
             rows[:, col + at:col + at + 8 * robot.n] = Q.astype('<f8').view(np.uint8)
+            rows[:, col + v_at:col + v_at + 8 * robot.n] = QD.astype('<f8').view(np.uint8)
             w.write_rows([c], t, rows, [len(raw)])
             w.end_block()
 
@@ -93,7 +98,9 @@ def main(argv=None):
             t0 = time.perf_counter()
             s = convert_bag(os.path.join(tmp, 'in'), os.path.join(tmp, 'out'), robot)
             dt = time.perf_counter() - t0
-            assert s.complete == n and s.messages_out - 4 * n in (0, 1), s.lines()   # + /tf_static
+            # + /tf, poses, end_effector_pose (and twist, where the build writes it), /tf_static
+            assert s.complete == n and s.messages_out - (4 + bool(getattr(s, 'twists', 0))) * n \
+                in (0, 1), s.lines()
             size = sum(os.path.getsize(os.path.join(tmp, 'out', f))
                        for f in os.listdir(os.path.join(tmp, 'out')))
             read = read_through(os.path.join(tmp, 'in'))

@@ -546,7 +546,8 @@ def build_parser():
     angles(pl)
     pl.set_defaults(func=cmd_plot)
     bg = sub.add_parser('bag', help='a rosbag2 of joint states -> the same bag plus /tf, '
-                        '/tf_static, poses and end_effector_pose, as the node would publish')
+                        '/tf_static, poses, end_effector_pose and end_effector_twist, as the '
+                        'node would publish')
     bg.add_argument('input', help='rosbag2 directory (sqlite3 or mcap)')
     bg.add_argument('output', help='new rosbag2 directory (must not exist)')
     bg.add_argument('--robot', required=True,

@@ -138,9 +138,13 @@ class JointStateMerger:
         return self._layout[1:]
 
     def indices(self, names: Sequence[str]):
-        """Return (robot indices, message indices) of a name list it accepts, else None."""
+        """Return (robot indices, message indices, chain order) of a name list, else None.
+
+        The chain order is the message index of each of the chain's joints when the list names
+        them all (where :attr:`MergeResult.chain_velocity` reads the velocities), else None.
+        """
         mapped = self._map_names(list(names))
-        return None if isinstance(mapped, MergeResult) else mapped[:2]
+        return None if isinstance(mapped, MergeResult) else (mapped[0], mapped[1], mapped[4])
 
     def _chain_velocity(self, order, names, velocities):
         """Return the chain's velocities (n,) of a message in chain order, or None."""

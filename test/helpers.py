@@ -54,3 +54,17 @@ def rot(axis, t):
         'y': np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]),
         'z': np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]),
     }[axis]
+
+
+def twist_by_differences(robot, q, qd, h=1e-6):
+    """Return the end frame's twist (v, w) (6,) for joint velocities qd at q, without J.
+
+    Central differences of FK along q + t qd: v from the position, w from R_dot R^T = [w]
+    (base frame, at the end frame's origin).
+    """
+    from dh_kinematics import kinematics as kin
+    q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
+    Ta, Tb = kin.end_pose(robot, q - h * qd), kin.end_pose(robot, q + h * qd)
+    v = (Tb[:3, 3] - Ta[:3, 3]) / (2 * h)
+    S = (Tb[:3, :3] - Ta[:3, :3]) / (2 * h) @ kin.end_pose(robot, q)[:3, :3].T
+    return np.concatenate([v, [S[2, 1], S[0, 2], S[1, 0]]])

@@ -19,6 +19,7 @@ from dh_kinematics.bag import BagError, convert_bag
 from dh_kinematics.outputs import output_layout
 from dh_kinematics.robot_yaml import load_robot
 from dh_kinematics.transforms import matrix_from_quaternion
+from helpers import twist_by_differences
 
 rosbags = pytest.importorskip('rosbags')
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer  # noqa: E402, I100
@@ -29,13 +30,13 @@ JS = 'sensor_msgs/msg/JointState'
 T0 = 1_700_000_000 * 10**9
 
 
-def joint_state(names, positions, stamp_ns):
+def joint_state(names, positions, stamp_ns, velocities=()):
     """CDR of a sensor_msgs/JointState."""
     T = TS.types
     msg = T[JS](header=T['std_msgs/msg/Header'](
         stamp=T['builtin_interfaces/msg/Time'](sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9),
         frame_id=''), name=list(names), position=np.asarray(positions, dtype=float),
-        velocity=np.zeros(0), effort=np.zeros(0))
+        velocity=np.asarray(velocities, dtype=float), effort=np.zeros(0))
     return bytes(TS.serialize_cdr(msg, JS))
 
 
@@ -55,7 +56,8 @@ def scenario(robot, n=300, names=None, seed=0):
     """Messages of a recorded run and, independently, what the node must publish for them.
 
     Returns (messages, expected): expected is a list of (t_ns, stamp (sec, nanosec), q with
-    NaN for unknown joints) per accepted joint state, in order.
+    NaN for unknown joints, the chain's velocities for the twist or None) per accepted joint
+    state, in order. Most full messages carry velocities; some none, one a NaN, one too few.
     """
     rng = np.random.default_rng(seed)
     names = list(names or robot.joint_names)
@@ -65,9 +67,9 @@ def scenario(robot, n=300, names=None, seed=0):
     known = np.full(robot.n, np.nan)
     half = robot.n // 2
 
-    def accept(t, stamp, idx, vals):
+    def accept(t, stamp, idx, vals, qd=None):
         known[idx] = vals
-        expected.append((t, (stamp // 10**9, stamp % 10**9), known.copy()))
+        expected.append((t, (stamp // 10**9, stamp % 10**9), known.copy(), qd))
 
     # two publishers start: the first half of the joints, then the rest
     t = T0
@@ -80,6 +82,14 @@ def scenario(robot, n=300, names=None, seed=0):
     for k in range(n):
         t = T0 + (k + 1) * 1_000_000
         q = np.clip(q + rng.normal(0, 0.02, robot.n), lo, hi)
+        qd = rng.normal(0, 0.5, robot.n)
+        velocity = qd
+        if k % 9 == 4:                      # no velocities: no twist
+            velocity, qd = (), None
+        elif k == 170:                      # one not finite: no twist
+            velocity, qd = np.where(np.arange(robot.n) == 2, math.nan, qd), None
+        elif k == 180:                      # fewer than the names: no twist
+            velocity, qd = qd[:-1], None
         if k % 50 == 7:
             msgs.append((t - 1, '/chatter', 'std_msgs/msg/String',
                          bytes(TS.serialize_cdr(TS.types['std_msgs/msg/String'](data=f'hi {k}'),
@@ -98,15 +108,15 @@ def scenario(robot, n=300, names=None, seed=0):
         elif kind == 'corrupt':
             msgs.append((t, '/joint_states', JS, b'\x00\x01\x00\x00\xff\xff\xff\x7f garbage'))
         elif k == 140:                      # a zero stamp: the recording time instead
-            msgs.append((t, '/joint_states', JS, joint_state(names, q, 0)))
-            accept(t, t, np.arange(robot.n), q)
+            msgs.append((t, '/joint_states', JS, joint_state(names, q, 0, velocity)))
+            accept(t, t, np.arange(robot.n), q, qd)
         elif k == 160:                      # a joint the robot does not have, beside its own
-            msgs.append((t, '/joint_states', JS,
-                         joint_state(names + ['gripper'], np.append(q, 0.01), t)))
-            accept(t, t, np.arange(robot.n), q)
+            msgs.append((t, '/joint_states', JS, joint_state(
+                names + ['gripper'], np.append(q, 0.01), t, np.append(velocity, 0.3))))
+            accept(t, t, np.arange(robot.n), q, qd)
         else:
-            msgs.append((t, '/joint_states', JS, joint_state(names, q, t)))
-            accept(t, t, np.arange(robot.n), q)
+            msgs.append((t, '/joint_states', JS, joint_state(names, q, t, velocity)))
+            accept(t, t, np.arange(robot.n), q, qd)
     return msgs, expected
 
 
@@ -132,9 +142,23 @@ def _T(position, orientation):
 
 
 def check_outputs(robot, got, expected, node='/dh_kinematics', prefix=''):
-    """Every output of ``got`` (read_bag) against FK of the expected merged q."""
+    """Every output of ``got`` (read_bag) against FK of the expected merged q.
+
+    The twists against central differences of FK along the expected velocities.
+    """
     layout = output_layout(robot, prefix)
-    complete = [(t, s, q) for t, s, q in expected if np.isfinite(q).all()]
+    complete = [(t, s, q) for t, s, q, _ in expected if np.isfinite(q).all()]
+    moving = [(t, s, q, qd) for t, s, q, qd in expected if np.isfinite(q).all() and
+              qd is not None]
+    twists = got.get(f'{node}/end_effector_twist', [])
+    assert len(twists) == len(moving) > 0
+    for (t, stamp, q, qd), (tt, m, _) in zip(moving, twists):
+        assert tt == t and (m.header.stamp.sec, m.header.stamp.nanosec) == stamp
+        assert m.header.frame_id == layout.base
+        x = m.twist
+        np.testing.assert_allclose([x.linear.x, x.linear.y, x.linear.z, x.angular.x,
+                                    x.angular.y, x.angular.z],
+                                   twist_by_differences(robot, q, qd), atol=1e-7)
     poses, ees, tfs = got[f'{node}/poses'], got[f'{node}/end_effector_pose'], got['/tf']
     assert len(poses) == len(ees) == len(complete) and len(tfs) == len(expected)
     for (t, stamp, q), (tp, p, _), (te, e, _) in zip(complete, poses, ees):
@@ -148,7 +172,7 @@ def check_outputs(robot, got, expected, node='/dh_kinematics', prefix=''):
             np.testing.assert_allclose(_T(pose.position, pose.orientation), T, atol=1e-12)
         np.testing.assert_allclose(_T(e.pose.position, e.pose.orientation), T_all[-1],
                                    atol=1e-12)
-    for (t, stamp, q), (tt, m, _) in zip(expected, tfs):
+    for (t, stamp, q, _), (tt, m, _) in zip(expected, tfs):
         assert tt == t
         known = np.isfinite(q)
         A = kin.link_transforms(robot, np.where(known, q, 0.0))
@@ -198,7 +222,10 @@ def test_every_output_is_the_fk_of_the_merged_joint_state(tmp_path, name, storag
                                        atol=1e-12)
     check_outputs(robot, got, expected)
     assert s.messages_in == len(msgs)
-    assert s.messages_out == len(msgs) + len(static) + len(expected) + 2 * (len(expected) - 1)
+    n_twists = sum(qd is not None for *_, qd in expected)
+    assert s.twists == n_twists > 100
+    assert s.messages_out == len(msgs) + len(static) + len(expected) + \
+        2 * (len(expected) - 1) + n_twists
 
 
 def test_mcap_output_read_with_the_mcap_library_and_its_own_decoder(tmp_path):
@@ -223,8 +250,9 @@ def test_mcap_output_read_with_the_mcap_library_and_its_own_decoder(tmp_path):
     assert {('/tf', 'tf2_msgs/msg/TFMessage'), ('/tf_static', 'tf2_msgs/msg/TFMessage'),
             ('/dh_kinematics/poses', 'geometry_msgs/msg/PoseArray'),
             ('/dh_kinematics/end_effector_pose', 'geometry_msgs/msg/PoseStamped'),
+            ('/dh_kinematics/end_effector_twist', 'geometry_msgs/msg/TwistStamped'),
             ('/joint_states', JS), ('/chatter', 'std_msgs/msg/String')} == topics
-    complete = [(t, s, q) for t, s, q in expected if np.isfinite(q).all()]
+    complete = [(t, s, q) for t, s, q, _ in expected if np.isfinite(q).all()]
     assert len(ee) == len(complete)
     for (t, stamp, q), (tl, m) in zip(complete, ee):
         assert tl == t and (m.header.stamp.sec, m.header.stamp.nanosec) == stamp
@@ -353,8 +381,9 @@ def test_the_fast_joint_state_reader_agrees_with_rosbags_or_refuses(tmp_path):
     rng = np.random.default_rng(17)
     parse = JointStateParser(TS)
     names = ['shoulder_pan_joint', 'elbow', 'w']
-    good = [joint_state(names[:k], rng.normal(size=k), int(rng.integers(0, 2**31)) * 10**9)
-            for k in range(4)]
+    good = [joint_state(names[:k], rng.normal(size=k), int(rng.integers(0, 2**31)) * 10**9,
+                        rng.normal(size=k * v))
+            for k in range(4) for v in (0, 1)]
     checked = agreed = 0
     for _ in range(3000):
         raw = bytearray(good[rng.integers(len(good))])
@@ -380,7 +409,8 @@ def test_the_fast_joint_state_reader_agrees_with_rosbags_or_refuses(tmp_path):
         if ref is not None:
             assert got[0] == list(ref.name)
             np.testing.assert_array_equal(got[1], ref.position)
-            assert got[2:] == (ref.header.stamp.sec, ref.header.stamp.nanosec)
+            np.testing.assert_array_equal(got[2], ref.velocity)
+            assert got[3:] == (ref.header.stamp.sec, ref.header.stamp.nanosec)
             agreed += 1
     assert agreed > 300 and checked > agreed
 

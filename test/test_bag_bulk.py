@@ -26,10 +26,12 @@ STRING = 'std_msgs/msg/String'
 T0 = 1_700_000_000 * 10**9
 
 
-def joint_state(names, q, stamp_ns, frame='', rng=None):
-    """CDR of a JointState with varying velocities and efforts."""
+def joint_state(names, q, stamp_ns, frame='', rng=None, nan_velocity=False):
+    """CDR of a JointState with varying velocities and efforts (none without rng)."""
     T = TS.types
     v = rng.normal(size=len(names)) if rng is not None else np.zeros(0)
+    if nan_velocity:
+        v[0] = math.nan
     msg = T[JS](header=T['std_msgs/msg/Header'](
         stamp=T['builtin_interfaces/msg/Time'](sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9),
         frame_id=frame), name=list(names), position=np.asarray(q, dtype=float), velocity=v,
@@ -42,8 +44,9 @@ def recording(robot, n, seed):
 
     A main publisher with varying velocities and efforts; a stretch where a second one
     (the last joint) alternates with it; a clock reset; zero stamps; a frame id change (a
-    new byte layout); a NaN, an older stamp and a length mismatch inside runs; another topic,
-    some of it at the very times of joint states.
+    new byte layout); a NaN, an older stamp and a length mismatch inside runs; a NaN velocity
+    inside a run and a stretch without velocities (no twist); another topic, some of it at
+    the very times of joint states.
     """
     rng = np.random.default_rng(seed)
     names = list(robot.joint_names)
@@ -78,7 +81,8 @@ def recording(robot, n, seed):
         if k == n // 3 + 90:
             stamp -= 1_500_000                       # 0.5 ms older than the one before
         msgs.append((t, '/joint_states', JS, joint_state(
-            names, v[:-1] if k == n // 3 + 70 else v, stamp, frame, rng)))
+            names, v[:-1] if k == n // 3 + 70 else v, stamp, frame,
+            None if n // 3 + 110 <= k < n // 3 + 116 else rng, k == n // 3 + 100)))
     return msgs
 
 
@@ -111,17 +115,20 @@ def test_columns_and_rows_give_what_message_by_message_gives(tmp_path, monkeypat
     slow = convert_bag(src, tmp_path / 'slow', robot, ignore_timestamp=ignore,
                        storage=storage_out)
     assert fast.lines()[1:] == slow.lines()[1:]
-    assert (fast.messages_out, fast.complete, fast.partial) == \
-        (slow.messages_out, slow.complete, slow.partial)
+    assert (fast.messages_out, fast.complete, fast.partial, fast.twists) == \
+        (slow.messages_out, slow.complete, slow.partial, slow.twists)
     # NaN, length mismatch, and (stamped by the message, not the recording) two older stamps
     assert fast.complete > 1000 and fast.partial == 3
+    # no twist: the 20 states of the second publisher (it names one joint of the chain, so no
+    # velocity of the others), the 6 without velocities and the NaN velocity
+    assert fast.complete - fast.twists == 20 + 6 + 1
     assert sum(fast.rejected.values()) == 4 - 2 * ignore
     got, want = read_all(tmp_path / 'fast'), read_all(tmp_path / 'slow')
     assert _by_topic(got) == _by_topic(want)
     # in time order; at one time, a joint state before its outputs, those in the node's order
     assert [t for _, t, _ in got] == sorted(t for _, t, _ in got)
     order = {'/joint_states': 0, '/tf': 1, '/dh_kinematics/poses': 2,
-             '/dh_kinematics/end_effector_pose': 3}
+             '/dh_kinematics/end_effector_pose': 3, '/dh_kinematics/end_effector_twist': 4}
     for (ta, a, _), (tb, b, _) in zip(got, got[1:]):
         if ta == tb and a in order and b in order:
             assert order[a] < order[b] or b == '/joint_states', (a, b)
@@ -187,7 +194,7 @@ def test_message_batches_yield_what_rosbags_reader_yields(tmp_path, monkeypatch)
     convert_bag(write_bag(tmp_path / 'js', 'mcap', recording(robot, 500, 1)),
                 tmp_path / 'converted', robot)
     want, ids = _rosbags_order(tmp_path / 'converted')
-    assert _batched(tmp_path / 'converted') == want and len(set(ids.values())) == 6
+    assert _batched(tmp_path / 'converted') == want and len(set(ids.values())) == 7
 
 
 def _full_disk(monkeypatch, storage):

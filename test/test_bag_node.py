@@ -2,7 +2,8 @@
 
 The recorded messages of test_bag's scenario (partial ones from two publishers, rejected ones,
 a joint the robot does not have) are published to a running node as the very bytes in the
-bag; /tf, poses and end_effector_pose are received raw. The offline conversion of the same
+bag; /tf, poses, end_effector_pose and end_effector_twist (most states carry velocities) are
+received raw. The offline conversion of the same
 bag must give identical messages (values to the bit, frames and stamps) for every joint
 state.
 """
@@ -21,8 +22,10 @@ pytest.importorskip('rosbags')
 from test_bag import read_bag, scenario, TS, write_bag  # noqa: E402, I100
 
 NS = '/bagcmp'
-TOPICS = ('/tf', f'{NS}/dh_kinematics/poses', f'{NS}/dh_kinematics/end_effector_pose')
-TYPES = ('tf2_msgs/msg/TFMessage', 'geometry_msgs/msg/PoseArray', 'geometry_msgs/msg/PoseStamped')
+TOPICS = ('/tf', f'{NS}/dh_kinematics/poses', f'{NS}/dh_kinematics/end_effector_pose',
+          f'{NS}/dh_kinematics/end_effector_twist')
+TYPES = ('tf2_msgs/msg/TFMessage', 'geometry_msgs/msg/PoseArray', 'geometry_msgs/msg/PoseStamped',
+         'geometry_msgs/msg/TwistStamped')
 
 
 def _comparable(m):
@@ -36,7 +39,7 @@ def _comparable(m):
 
 def test_the_node_and_the_bag_command_publish_the_same_outputs(rclpy_session, tmp_path):
     import rclpy
-    from geometry_msgs.msg import PoseArray, PoseStamped
+    from geometry_msgs.msg import PoseArray, PoseStamped, TwistStamped
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
     from tf2_msgs.msg import TFMessage
@@ -52,7 +55,7 @@ def test_the_node_and_the_bag_command_publish_the_same_outputs(rclpy_session, tm
     node = rclpy.create_node('bag_compare_client')
     try:
         got = {t: [] for t in TOPICS}
-        for topic, msgtype in zip(TOPICS, (TFMessage, PoseArray, PoseStamped)):
+        for topic, msgtype in zip(TOPICS, (TFMessage, PoseArray, PoseStamped, TwistStamped)):
             node.create_subscription(msgtype, topic, got[topic].append, 1000, raw=True)
         pub = node.create_publisher(JointState, f'{NS}/joint_states', QoSProfile(
             depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT))

@@ -13,6 +13,7 @@ from dh_kinematics import kinematics as kin
 from dh_kinematics.ik.route import structure
 from dh_kinematics.robot_yaml import load_robot
 from dh_kinematics.transforms import transform_from_position_quaternion
+from helpers import twist_by_differences
 from ros_helpers import call, numeric_panda, spin_until, start_node, stop
 
 pytestmark = pytest.mark.ros
@@ -163,19 +164,17 @@ def test_end_effector_twist_against_finite_differences_of_fk(client):
                                       for m in client.msgs['twist']), 5.0)
     got = {m.header.stamp.sec: m for m in client.msgs['twist']}
     assert len(got) >= 10                         # a burst may merge a few
-    h = 1e-6
     for t, stamp in zip(times, stamps):
         m = got.get(stamp[0])
         if m is None:
             continue
         assert m.header.frame_id == 'base_link'
-        Ta, Tb = kin.end_pose(ROBOT, q_of(t - h)), kin.end_pose(ROBOT, q_of(t + h))
-        v = (Tb[:3, 3] - Ta[:3, 3]) / (2 * h)
-        S = (Tb[:3, :3] - Ta[:3, :3]) / (2 * h) @ kin.end_pose(ROBOT, q_of(t))[:3, :3].T
         tw = m.twist
-        np.testing.assert_allclose([tw.linear.x, tw.linear.y, tw.linear.z], v, atol=1e-7)
-        np.testing.assert_allclose([tw.angular.x, tw.angular.y, tw.angular.z],
-                                   [S[2, 1], S[0, 2], S[1, 0]], atol=1e-7)
+        # d/dt FK(q(t)) along the trajectory is the difference along q_dot (the chain rule)
+        np.testing.assert_allclose([tw.linear.x, tw.linear.y, tw.linear.z, tw.angular.x,
+                                    tw.angular.y, tw.angular.z],
+                                   twist_by_differences(ROBOT, q_of(t), a * w * np.cos(w * t)),
+                                   atol=1e-7)
     ok, stamp = _send_and_wait(client, q0)                  # no velocities
     assert ok and client.spin_until(lambda: any(m.header.stamp.sec == stamp[0]
                                                 for m in client.msgs['ee']))

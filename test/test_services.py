@@ -9,6 +9,7 @@ from dh_kinematics import kinematics as kin
 from dh_kinematics.ik import solve_ik
 from dh_kinematics.robot_yaml import load_robot
 from dh_kinematics.transforms import transform_from_position_quaternion
+from helpers import twist_by_differences
 
 pytestmark = pytest.mark.ros
 
@@ -67,12 +68,9 @@ def test_compute_fk_jacobian_against_finite_differences_of_fk():
     res = services.compute_fk(state, np.full(6, np.nan), req, ComputeFK.Response(), None)
     assert list(res.jacobian_joint_names) == list(robot.joint_names)
     J = np.array(res.jacobian).reshape(6, 6)
-    h = 1e-6
-    Ta, Tb = kin.end_pose(robot, q - h * qd), kin.end_pose(robot, q + h * qd)
-    v = (Tb[:3, 3] - Ta[:3, 3]) / (2 * h)
-    S = (Tb[:3, :3] - Ta[:3, :3]) / (2 * h) @ kin.end_pose(robot, q)[:3, :3].T
-    w = np.array([S[2, 1], S[0, 2], S[1, 0]])
-    np.testing.assert_allclose(J @ qd, np.concatenate([v, w]), atol=1e-8)
+    twist = twist_by_differences(robot, q, qd)
+    v, w = twist[:3], twist[3:]
+    np.testing.assert_allclose(J @ qd, twist, atol=1e-8)
     req.header.frame_id = 'forearm_link'
     res = services.compute_fk(state, np.full(6, np.nan), req, ComputeFK.Response(), None)
     R = kin.forward_kinematics(robot, q)[3][:3, :3]

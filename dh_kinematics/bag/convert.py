@@ -1,4 +1,4 @@
-"""Recorded joint states -> /tf, /tf_static, poses and end_effector_pose, offline (no ROS).
+"""Recorded joint states -> /tf, /tf_static, poses, end_effector_pose and _twist, offline.
 
 :func:`convert_bag` reads a rosbag2 (sqlite3 or MCAP storage, with the ``rosbags`` library)
 and writes a new one with every original message plus, for each joint state, what the node
@@ -6,7 +6,9 @@ would have published for it: the same merging of partial messages (:class:`Joint
 remaps, rejection reasons), the same stamps (the JointState's; its recording time for a zero
 stamp or with ``ignore_timestamp``, where the node would take its clock), the same values
 (:func:`~dh_kinematics.outputs.output_values_batch`, bit for bit the node's kernel) and the
-same bytes (messages serialized once by rosbags and patched, :mod:`.serialized`). Outputs are
+same bytes (messages serialized once by rosbags and patched, :mod:`.serialized`); the twist
+where the node publishes one (the newest joint state naming the chain has velocities for all of
+its joints; the node sends it to subscribers only, a conversion always). No ROS. Outputs are
 logged at the recording time of their joint state, in time order with the original messages.
 The output appears only when complete: it is written beside OUT and renamed at the end.
 """
@@ -34,6 +36,7 @@ from ..transforms.homogeneous import position_quaternion_from_transform
 TF_MESSAGE = 'tf2_msgs/msg/TFMessage'
 POSE_ARRAY = 'geometry_msgs/msg/PoseArray'
 POSE_STAMPED = 'geometry_msgs/msg/PoseStamped'
+TWIST_STAMPED = 'geometry_msgs/msg/TwistStamped'
 #: Joint states merged, computed and written together (one compiled call, one MCAP chunk).
 CHUNK = 4096
 #: Other messages held before a block is written, at most (bytes).
@@ -53,6 +56,8 @@ class BagSummary:
     joint_states: int = 0
     #: joint states with every joint known: /tf, poses and end_effector_pose written
     complete: int = 0
+    #: end_effector_twist messages written (states whose chain velocities were known)
+    twists: int = 0
     #: accepted joint states before every joint was known: /tf of the known joints only
     partial: int = 0
     #: rejected joint states by reason (the node's log line without values)
@@ -64,7 +69,8 @@ class BagSummary:
         out = [f'{self.messages_in} messages in, {self.messages_out} out; '
                f'{self.joint_states} joint states: {self.complete} with all outputs, '
                f'{self.partial} partial (/tf of the known joints), '
-               f'{sum(self.rejected.values())} rejected; {self.seconds:.1f} s']
+               f'{sum(self.rejected.values())} rejected; {self.twists} end_effector_twist; '
+               f'{self.seconds:.1f} s']
         out += [f'  rejected {n}x: {reason}' for reason, n in self.rejected.most_common()]
         return out
 
@@ -79,7 +85,7 @@ def _typestore():
 
 
 class OutputSerializer:
-    """The node's three outputs for a layout as CDR bytes, from rosbags' serializer."""
+    """The node's outputs for a layout as CDR bytes, from rosbags' serializer."""
 
     def __init__(self, layout: OutputLayout, typestore):
         self.layout, self._ts = layout, typestore
@@ -91,14 +97,17 @@ class OutputSerializer:
         self._Transform = T['geometry_msgs/msg/Transform']
         self._TransformStamped = T['geometry_msgs/msg/TransformStamped']
         self._TFMessage, self._PoseArray = T[TF_MESSAGE], T[POSE_ARRAY]
-        self._PoseStamped = T[POSE_STAMPED]
+        self._PoseStamped, self._TwistStamped = T[POSE_STAMPED], T[TWIST_STAMPED]
+        self._Twist = T['geometry_msgs/msg/Twist']
         k, m = len(layout.tf), len(layout.poses)
         self._tf = self._tf_template(tuple(range(k)))
         self._partial: Dict[tuple, Template] = {}
-        self._poses = self._ee = None          # a URDF tree without a chain has no poses
+        # a URDF tree without a chain has no poses
+        self._poses = self._ee = self._twist = None
         if m:
             self._poses = Template(self._serialize_poses, m, 1, range(m))
             self._ee = Template(self._serialize_ee, 1, 1, [m - 1])
+            self._twist = Template(self._serialize_twist, 1, 1, [0], width=6)
 
     def _header(self, stamp, frame):
         return self._Header(stamp=self._Time(sec=int(stamp[0]), nanosec=int(stamp[1])),
@@ -135,6 +144,12 @@ class OutputSerializer:
                                 pose=self._pose(values[0]))
         return self._ts.serialize_cdr(msg, POSE_STAMPED)
 
+    def _serialize_twist(self, values, stamp):
+        vx, vy, vz, wx, wy, wz = (float(v) for v in values[0])
+        msg = self._TwistStamped(header=self._header(stamp, self.layout.base), twist=self._Twist(
+            linear=self._Vector3(x=vx, y=vy, z=vz), angular=self._Vector3(x=wx, y=wy, z=wz)))
+        return self._ts.serialize_cdr(msg, TWIST_STAMPED)
+
     def tf(self, values, stamp, rows=None):
         """CDR of /tf: every row, or the given ones (a tuple of layout.tf indices)."""
         if rows is None:
@@ -152,16 +167,28 @@ class OutputSerializer:
         """CDR of ~/end_effector_pose."""
         return self._ee.fill(values, stamp)
 
-    @property
-    def sizes(self):
-        """Bytes of /tf, ~/poses and ~/end_effector_pose of a complete state (or /tf alone)."""
-        return [t.size for t in (self._tf, self._poses, self._ee) if t is not None]
+    def twist(self, values, stamp):
+        """CDR of ~/end_effector_twist: six values (linear, angular)."""
+        return self._twist.fill(np.reshape(values, (1, 6)), stamp)
 
-    def fill_rows(self, columns, tf_values, pose_values, sec, nanosec):
-        """Fill columns [/tf, ~/poses, ~/end_effector_pose] ((N, size) each) for N states."""
-        for t, values, out in zip((self._tf, self._poses, self._ee),
-                                  (tf_values, pose_values, pose_values), columns):
-            t.fill_rows(values, sec, nanosec, out)
+    def sizes(self, twist=False):
+        """Bytes of /tf, ~/poses, ~/end_effector_pose (and _twist) of a complete state.
+
+        /tf alone for a tree without a chain.
+        """
+        return [t.size for t in self._row_templates(twist)]
+
+    def _row_templates(self, twist):
+        return [t for t in (self._tf, self._poses, self._ee) + ((self._twist,) if twist else ())
+                if t is not None]
+
+    def fill_rows(self, columns, tf_values, pose_values, sec, nanosec, twists=None):
+        """Fill columns [/tf, ~/poses, ~/end_effector_pose (, _twist)] ((N, size) each)."""
+        values = (tf_values, pose_values, pose_values)
+        if twists is not None:
+            values += (np.asarray(twists)[:, None, :],)
+        for t, v, out in zip(self._row_templates(twists is not None), values, columns):
+            t.fill_rows(v, sec, nanosec, out)
 
     def static(self, stamp):
         """CDR of the one /tf_static message (None when the robot has no fixed frames)."""
@@ -251,7 +278,7 @@ def convert_bag(src, dst, robot: Robot, joint_states: str = '/joint_states',
             raise BagError(f'{src}: {joint_states} is {conn.msgtype}, not {JOINT_STATE}')
         base = '/' + node_name.strip('/')
         topics = {'tf': '/tf', 'static': '/tf_static', 'poses': base + '/poses',
-                  'ee': base + '/end_effector_pose'}
+                  'ee': base + '/end_effector_pose', 'twist': base + '/end_effector_twist'}
         clash = sorted(t for t in topics.values() if t in by_topic)
         if clash:
             raise BagError(f'{src}: already has {", ".join(clash)} (convert the bag it was '
@@ -309,14 +336,19 @@ def _convert(reader, writer, js_conn, layout, merger, typestore, topics, ignore_
                                          offered_qos_profiles=_latched())
         outputs = (tf_c,)
         if layout.poses:                # a URDF tree without a chain has none
+            # the twist's topic is there, like the node's, also when no state has velocities
             outputs += (writer.add_connection(topics['poses'], POSE_ARRAY, typestore=typestore),
-                        writer.add_connection(topics['ee'], POSE_STAMPED, typestore=typestore))
+                        writer.add_connection(topics['ee'], POSE_STAMPED, typestore=typestore),
+                        writer.add_connection(topics['twist'], TWIST_STAMPED,
+                                              typestore=typestore))
         others, js_times, js_raws = ([], [], []), [], []
         held = 0                        # bytes of the block's other messages
 
         def flush():
+            acc = states.block(js_raws, js_times)
+            s.twists += int(acc.twist.sum())
             s.messages_out += _write_block(writer, out, others, copied[js_conn.id], outputs,
-                                           js_times, js_raws, states.block(js_raws, js_times))
+                                           js_times, js_raws, acc)
             writer.end_block()
             for x in (*others, js_times, js_raws):
                 x.clear()
@@ -376,9 +408,10 @@ def _write_block(writer, out, others, js_c, outputs, js_times, js_raws, acc):
     """Write a block's messages and outputs; return how many messages.
 
     Readers order messages by time, ties in the order written: at one time, a joint state
-    comes before its outputs, in the node's order (/tf, ~/poses, ~/end_effector_pose). The
-    common case, complete states from one publisher, is written as rows [joint state, /tf,
-    poses, end_effector_pose] of one size; everything else message by message, first.
+    comes before its outputs, in the node's order (/tf, ~/poses, ~/end_effector_pose,
+    ~/end_effector_twist). The common case, complete states from one publisher, is written as
+    rows [joint state, /tf, poses, end_effector_pose (, twist)] of one size; everything else
+    message by message, first.
     """
     js_sizes = np.fromiter(map(len, js_raws), dtype=np.int64, count=len(js_raws))
     rowed = np.flatnonzero(acc.complete)
@@ -396,7 +429,9 @@ def _write_block(writer, out, others, js_c, outputs, js_times, js_raws, acc):
     n = len(times) + len(single)
     if not len(acc.t):
         return n
-    tf_v, pose_v = output_values_batch(out.layout, acc.Q)
+    twists = bool(acc.twist.any())
+    values = output_values_batch(out.layout, acc.Q, acc.QD if twists else None)
+    tf_v, pose_v, twist_v = values[0], values[1], values[2] if twists else None
     # outputs of the states that are not in rows: partial (/tf of the known joints), or
     # complete from another publisher
     items = []
@@ -408,19 +443,25 @@ def _write_block(writer, out, others, js_c, outputs, js_times, js_raws, acc):
         else:
             items.append((outputs[0], t, out.tf(tf_v[i], stamp)))
         if acc.poses[i]:
-            items += zip(outputs[1:], [t] * 2, (out.poses(pose_v[i], stamp),
-                                                out.end_effector(pose_v[i], stamp)))
+            items += zip(outputs[1:3], [t] * 2, (out.poses(pose_v[i], stamp),
+                                                 out.end_effector(pose_v[i], stamp)))
+            if acc.twist[i]:
+                items.append((outputs[3], t, out.twist(twist_v[i], stamp)))
     if items:
         writer.write_many(*map(list, zip(*items)))
     n += len(items)
-    if len(rowed):
-        sizes = [size] + out.sizes
+    for group in (rowed[~acc.twist[rowed]], rowed[acc.twist[rowed]]):
+        if not len(group):
+            continue
+        with_twist = bool(acc.twist[group[0]])
+        sizes = [size] + out.sizes(with_twist)
         stride, at = writer.row_layout(sizes)
-        rows = np.empty((len(rowed), stride), dtype=np.uint8)
+        rows = np.empty((len(group), stride), dtype=np.uint8)
         js, *columns = [rows[:, a:a + b] for a, b in zip(at, sizes)]
-        js[:] = np.frombuffer(b''.join([js_raws[k] for k in acc.index[rowed].tolist()]),
-                              np.uint8).reshape(len(rowed), size)
-        out.fill_rows(columns, tf_v[rowed], pose_v[rowed], acc.sec[rowed], acc.nanosec[rowed])
-        writer.write_rows((js_c, *outputs), acc.t[rowed], rows, sizes)
-        n += (1 + len(outputs)) * len(rowed)
+        js[:] = np.frombuffer(b''.join([js_raws[k] for k in acc.index[group].tolist()]),
+                              np.uint8).reshape(len(group), size)
+        out.fill_rows(columns, tf_v[group], pose_v[group], acc.sec[group], acc.nanosec[group],
+                      twist_v[group] if with_twist else None)
+        writer.write_rows((js_c, *outputs[:len(sizes) - 1]), acc.t[group], rows, sizes)
+        n += len(sizes) * len(group)
     return n

@@ -1,9 +1,10 @@
-"""Recorded sensor_msgs/JointState bytes (CDR) -> names, positions and stamps, without ROS.
+"""Recorded sensor_msgs/JointState bytes (CDR) -> names, positions, velocities and stamps.
 
-:class:`JointStateParser` reads one message. :class:`JointStateLayout` reads many at once: a
-publisher serializes the same names, frame id and counts every time, so messages whose bytes
-up to the positions equal those of one message the parser read are that message with other
-stamps and positions, and are read as columns of an (N, size) byte array.
+Without ROS. :class:`JointStateParser` reads one message. :class:`JointStateLayout` reads many
+at once: a publisher serializes the same names, frame id and counts every time, so messages
+whose bytes up to the velocities equal those of one message the parser read (stamp and
+positions excepted) are that message with other stamps, positions and velocities, and are read
+as columns of an (N, size) byte array.
 """
 
 import struct
@@ -21,7 +22,7 @@ def _align(pos, n):
 
 
 class JointStateParser:
-    """sensor_msgs/JointState from CDR bytes: (names, positions (k,), sec, nanosec).
+    """sensor_msgs/JointState from CDR bytes: (names, positions (k,), velocities, sec, nanosec).
 
     Little-endian CDR is read directly, the name list reused while its bytes repeat (a
     publisher's layout never changes); anything else goes to rosbags' deserializer. Raises
@@ -33,19 +34,21 @@ class JointStateParser:
         self._names_raw, self._names = None, None
 
     def __call__(self, raw):
-        """Return (names, positions, sec, nanosec) of one message."""
+        """Return (names, positions, velocities, sec, nanosec) of one message."""
         raw = bytes(raw)
         if raw[:2] == _CDR_LE:
             try:
-                names, at, k, sec, nanosec = self._little_endian(raw)
-                return names, np.frombuffer(raw, '<f8', k, at), sec, nanosec
+                names, at, k, v_at, kv, sec, nanosec = self._little_endian(raw)
+                return (names, np.frombuffer(raw, '<f8', k, at),
+                        np.frombuffer(raw, '<f8', kv, v_at), sec, nanosec)
             except (struct.error, ValueError, IndexError, UnicodeDecodeError):
                 pass                       # let the full deserializer say what is wrong
         try:
             m = self._typestore.deserialize_cdr(raw, JOINT_STATE)
         except Exception as exc:  # noqa: B902 -- any failure of the bytes is a bad message
             raise ValueError(f'not a JointState ({type(exc).__name__}: {exc})') from None
-        return (list(m.name), np.asarray(m.position, dtype=np.float64), m.header.stamp.sec,
+        return (list(m.name), np.asarray(m.position, dtype=np.float64),
+                np.asarray(m.velocity, dtype=np.float64), m.header.stamp.sec,
                 m.header.stamp.nanosec)
 
     def layout(self, raw) -> Optional['JointStateLayout']:
@@ -54,13 +57,13 @@ class JointStateParser:
         if raw[:2] != _CDR_LE:
             return None
         try:
-            names, at, k, _, _ = self._little_endian(raw)
+            names, at, k, v_at, kv, _, _ = self._little_endian(raw)
         except (struct.error, ValueError, IndexError, UnicodeDecodeError):
             return None
-        return JointStateLayout(raw, names, at, k)
+        return JointStateLayout(raw, names, at, k, v_at, kv)
 
     def _little_endian(self, raw):
-        """Return (names, byte offset of the positions, their count, sec, nanosec)."""
+        """Return (names, positions' byte offset and count, velocities' ditto, sec, nanosec)."""
         sec, nanosec = struct.unpack_from('<iI', raw, 4)
         (n,) = struct.unpack_from('<I', raw, 12)
         start = _align(16 + n, 4)          # after header.frame_id
@@ -83,30 +86,41 @@ class JointStateParser:
         at = _align(pos + 4, 8) if k else pos + 4
         if at + 8 * k > len(raw):
             raise ValueError('position past the end')
-        return names, at, k, sec, nanosec
+        (kv,) = struct.unpack_from('<I', raw, at + 8 * k)
+        v_at = _align(at + 8 * k + 4, 8) if kv else at + 8 * k + 4
+        if v_at + 8 * kv > len(raw):
+            raise ValueError('velocity past the end')
+        return names, at, k, v_at, kv, sec, nanosec
 
 
 class JointStateLayout:
-    """Where one publisher's JointState keeps its stamp and positions, read over many messages.
+    """Where one publisher's JointState keeps its stamp, positions and velocities.
 
     A message of the same size whose bytes equal the reference's everywhere before the
-    positions, stamp excepted, is what :class:`JointStateParser` reads as the reference's names
-    with the positions and stamp found at the same offsets (the parser reads nothing after the
-    positions). Rows are (N, size) uint8 arrays of such candidate messages.
+    velocities, stamp and positions excepted, is what :class:`JointStateParser` reads as the
+    reference's names with the stamp, positions and velocities found at the same offsets (the
+    parser reads nothing after the velocities). Rows are (N, size) uint8 arrays of such
+    candidate messages.
     """
 
-    def __init__(self, raw: bytes, names, at: int, k: int):
-        self.size, self.names, self._at, self.k = len(raw), list(names), at, k
+    def __init__(self, raw: bytes, names, at: int, k: int, v_at: int, kv: int):
+        self.size, self.names, self.k, self.kv = len(raw), list(names), k, kv
+        self._at, self._v_at = at, v_at
         self._ref = np.frombuffer(raw, np.uint8)
 
     def matches(self, rows: np.ndarray) -> np.ndarray:
         """Return (N,) bool: which rows are the reference's layout."""
-        ref, at = self._ref, self._at
-        return (rows[:, :4] == ref[:4]).all(1) & (rows[:, 12:at] == ref[12:at]).all(1)
+        ref, at, end = self._ref, self._at, self._at + 8 * self.k
+        return (rows[:, :4] == ref[:4]).all(1) & (rows[:, 12:at] == ref[12:at]).all(1) & \
+            (rows[:, end:self._v_at] == ref[end:self._v_at]).all(1)
 
     def positions(self, rows: np.ndarray) -> np.ndarray:
         """Return (N, k) float64: each row's positions."""
         return np.ascontiguousarray(rows[:, self._at:self._at + 8 * self.k]).view('<f8')
+
+    def velocities(self, rows: np.ndarray) -> np.ndarray:
+        """Return (N, kv) float64: each row's velocities."""
+        return np.ascontiguousarray(rows[:, self._v_at:self._v_at + 8 * self.kv]).view('<f8')
 
     @staticmethod
     def stamps(rows: np.ndarray):

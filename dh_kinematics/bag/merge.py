@@ -2,11 +2,13 @@
 
 :class:`RecordedJointStates` gives, for a block of recorded JointState bytes, what the node's
 :class:`~dh_kinematics.joint_state.JointStateMerger` gives message by message: which messages
-are accepted, the merged q after each, its stamp, and the rejections by reason. Every message
+are accepted, the merged q after each, its stamp, the chain's joint velocities the node would
+take for its twist, and the rejections by reason. Every message
 may go through the merger one by one; runs of messages in one publisher's byte layout
 (:class:`~dh_kinematics.bag.joint_state_cdr.JointStateLayout`), each with finite positions and a
 stamp no older than the one before, are merged as arrays instead: the merger would accept each
-of them and change nothing but those joints' positions and stamps.
+of them and change nothing but those joints' positions and stamps (and, naming the chain, the
+velocities for the twist).
 """
 
 from collections import Counter
@@ -40,14 +42,24 @@ class Accepted:
     poses: np.ndarray
     #: per state: None when every joint is known (all outputs), else the layout.tf rows known
     rows: List[Optional[tuple]]
+    #: (a, n) the chain's joint velocities of the newest state naming the chain's joints (0
+    #: where ``twist`` is False)
+    QD: np.ndarray
+    #: (a,) bool: poses written and those velocities known (the node publishes the twist)
+    twist: np.ndarray
 
 
 class _Columns:
     """One layout's candidates among a block's messages from ``start`` on, as arrays."""
 
-    def __init__(self, layout, idx, at, raws, ts, start, ignore_timestamp):
+    def __init__(self, layout, idx, at, order, n_chain, raws, ts, start, ignore_timestamp):
         m = len(raws)
         self.idx = idx
+        #: whether the layout names a joint of the chain; then each candidate's chain
+        #: velocities (m, n) and whether it has them all, finite (as the merger decides)
+        self.names_chain = bool((idx < n_chain).any())
+        self.qd = np.zeros((m, n_chain))
+        self.has_qd = np.zeros(m, dtype=bool)
         self.ok = np.zeros(m, dtype=bool)
         self.vals = np.zeros((m, len(idx)))
         self.stamp = np.zeros(m)
@@ -66,6 +78,9 @@ class _Columns:
             self.ok[sel] = layout.matches(rows) & np.isfinite(vals).all(1)
             self.vals[sel], self.sec[sel], self.nanosec[sel] = vals, sec, nanosec
             self.stamp[sel] = sec + nanosec * 1e-9           # as the merger is given it
+            if order is not None and layout.kv == layout.k:
+                qd = layout.velocities(rows)[:, list(order)]
+                self.qd[sel], self.has_qd[sel] = qd, np.isfinite(qd).all(1)
         # a run goes on while its next message is a candidate no older than the one before
         goes_on = self.ok[1:] & (self.stamp[1:] >= self.stamp[:-1])
         self._breaks = 1 + np.flatnonzero(~goes_on)
@@ -98,13 +113,18 @@ class RecordedJointStates:
         self.merger, self.layout, self.parser = merger, layout, parser
         self.ignore_timestamp, self.rejected = ignore_timestamp, rejected
         self.complete = self.partial = 0
-        self._cdr = None                 # (JointStateLayout, robot indices, message indices)
+        #: (JointStateLayout, robot indices, message indices, chain order)
+        self._cdr = None
+        #: the chain's velocities of the newest accepted state naming the chain (node: _qd)
+        self._qd = None
 
     def block(self, raws, ts) -> Accepted:
         """Merge one block of messages: raw bytes and recording times, in order."""
         ts = np.asarray(ts, dtype=np.int64)
         m, n = len(raws), len(self.merger.names)
         Q = np.zeros((m, n))
+        self._QD = np.zeros((m, self.merger.n_chain))
+        self._has_qd = np.zeros(m, dtype=bool)
         self._chain = np.zeros(m, dtype=bool)
         sec, nanosec = np.zeros(m, dtype=np.int64), np.zeros(m, dtype=np.int64)
         keep = np.zeros(m, dtype=bool)
@@ -128,15 +148,19 @@ class RecordedJointStates:
         partial = np.zeros(m, dtype=bool)
         partial[list(rows)] = True
         has_poses = bool(self.layout.poses)
-        return Accepted(kept, ts[kept], sec[kept], nanosec[kept], Q[kept], ~partial[kept],
-                        has_poses & (~partial[kept] | self._chain[kept]),
-                        [rows.get(k) for k in kept.tolist()] if rows else [None] * len(kept))
+        poses = has_poses & (~partial[kept] | self._chain[kept])
+        twist = poses & self._has_qd[kept]
+        QD = np.where(twist[:, None], self._QD[kept], 0.0)
+        return Accepted(kept, ts[kept], sec[kept], nanosec[kept], Q[kept], ~partial[kept], poses,
+                        [rows.get(k) for k in kept.tolist()] if rows else [None] * len(kept),
+                        QD, twist)
 
     def _columns(self, raws, ts, start):
         if self._cdr is None or start >= len(raws):
             return None
-        layout, idx, at = self._cdr
-        return _Columns(layout, idx, at, raws, ts, start, self.ignore_timestamp)
+        layout, idx, at, order = self._cdr
+        return _Columns(layout, idx, at, order, self.merger.n_chain, raws, ts, start,
+                        self.ignore_timestamp)
 
     def _new_layout(self, raw):
         """After accepting raw: take its layout if it is not the current one; True if taken."""
@@ -158,6 +182,11 @@ class RecordedJointStates:
         merger.q[idx] = cols.vals[j - 1]
         merger.stamps[idx] = cols.stamp[j - 1]
         sec[i:j], nanosec[i:j] = cols.sec[i:j], cols.nanosec[i:j]
+        if cols.names_chain:
+            self._QD[i:j], self._has_qd[i:j] = cols.qd[i:j], cols.has_qd[i:j]
+            self._qd = cols.qd[j - 1] if cols.has_qd[j - 1] else None
+        elif self._qd is not None:
+            self._QD[i:j], self._has_qd[i:j] = self._qd, True
         known = np.isfinite(merger.q)
         if known.all():
             self.complete += j - i
@@ -178,17 +207,21 @@ class RecordedJointStates:
     def _one(self, raw, t, i, Q, sec, nanosec, keep, rows):
         """Merge one message through the merger; return True if it was accepted."""
         try:
-            names, positions, s, ns = self.parser(raw)
+            names, positions, velocities, s, ns = self.parser(raw)
         except ValueError as exc:
             # counted by kind: the numbers in the message (lengths, offsets) left out
             self.rejected[f'corrupt JointState: {re.sub("[0-9]+", "N", str(exc))}'] += 1
             return False
         if self.ignore_timestamp or (s == 0 and ns == 0):
             s, ns = t // _NS, t % _NS          # the node's clock, then
-        res = self.merger.update(names, positions, s + ns * 1e-9)
+        res = self.merger.update(names, positions, s + ns * 1e-9, velocities)
         if not res.accepted:
             self.rejected[_reason(res.reason)] += 1
             return False
+        if res.names_chain:
+            self._qd = res.chain_velocity
+        if self._qd is not None:
+            self._QD[i], self._has_qd[i] = self._qd, True
         q = self.merger.q
         known = np.isfinite(q)
         sec[i], nanosec[i] = s, ns
