@@ -140,7 +140,7 @@ def test_current_state_link_frame_and_remapped_name(path_nodes):
 
 
 def test_an_unreachable_middle_and_bad_requests_keep_the_node_serving(path_nodes):
-    from moveit_msgs.msg import JointConstraint, MoveItErrorCodes as M, PositionConstraint
+    from moveit_msgs.msg import JointConstraint, MoveItErrorCodes as M, VisibilityConstraint
     node, clients = path_nodes
     robot = load_robot('ur5e')
     T0 = kin.end_pose(robot, UR_START)
@@ -172,8 +172,8 @@ def test_an_unreachable_middle_and_bad_requests_keep_the_node_serving(path_nodes
          'waypoints[0].orientation is not a unit quaternion'),
         (lambda r: setattr(r, 'max_step', 1e-9), M.FAILURE, 'more than 200000'),
         (many, M.FAILURE, 'waypoints: 200001 poses, more than 200000'),
-        (lambda r: r.path_constraints.position_constraints.append(PositionConstraint()),
-         M.INVALID_GOAL_CONSTRAINTS, 'position_constraints: not supported'),
+        (lambda r: r.path_constraints.visibility_constraints.append(VisibilityConstraint()),
+         M.INVALID_GOAL_CONSTRAINTS, 'visibility_constraints: not supported'),
         (lambda r: r.path_constraints.joint_constraints.append(JointConstraint(
             joint_name='nope', tolerance_above=0.1, tolerance_below=0.1)),
          M.INVALID_GOAL_CONSTRAINTS, "unknown joint 'nope'"),
@@ -195,6 +195,55 @@ def test_an_unreachable_middle_and_bad_requests_keep_the_node_serving(path_nodes
     res = call(node, clients['ur5e'], req)
     assert res.error_code.val == M.SUCCESS and res.fraction == 0.0
     assert not res.solution.joint_trajectory.points
+
+
+def test_path_constraints_hold_at_every_point(path_nodes):
+    """move_group checks path_constraints at every IK solution of the path: a 0.2 m line at
+    max_step 2 mm along +y (MoveIt: floor(0.2 / 0.002) + 1 = 101 steps of 0.2 / 101 m) leaves
+    a box on the tool 0.1015 m along it: step k (0-based) is at (k + 1) 0.2 / 101, the first
+    outside k = 51, so 51 steps are solved (fraction 51 / 101, the constraint named); with an
+    orientation constraint the line keeps, the whole line; a mesh region is refused, naming
+    the field.
+    """
+    from moveit_msgs.msg import MoveItErrorCodes as M, OrientationConstraint, \
+        PositionConstraint
+    from shape_msgs.msg import Mesh, SolidPrimitive
+    from dh_kinematics.ros.conversions import pose_from_matrix
+    node, clients = path_nodes
+    robot = load_robot('ur5e')
+    T0 = kin.end_pose(robot, UR_START)
+    req = move_group_request(robot, [_moved(T0, [0.0, 0.2, 0.0])], UR_START, step=0.002)
+    box = PositionConstraint(link_name='tool0', weight=1.0)
+    box.header.frame_id = 'base_link'
+    box.constraint_region.primitives.append(SolidPrimitive(type=SolidPrimitive.BOX,
+                                                           dimensions=[1.0, 0.601, 1.0]))
+    centre = np.eye(4)                            # the box's axes: the base frame's
+    centre[:3, 3] = T0[:3, 3] + [0.0, -0.199, 0.0]
+    box.constraint_region.primitive_poses.append(pose_from_matrix(centre))
+    req.path_constraints.position_constraints.append(box)
+    res = call(node, clients['ur5e'], req)
+    k = math.ceil(0.1015 * 101 / 0.2) - 1
+    assert k == 51 and res.error_code.val == M.SUCCESS
+    assert res.fraction == pytest.approx(k / 101, abs=1e-12)
+    assert res.error_code.message == \
+        f"step {k}: no solution meets path_constraints.position_constraints[0] (link 'tool0')"
+    E = kin.end_pose(robot, _points(res))
+    assert len(E) == k + 1 and (E[:, 1, 3] - T0[1, 3] <= 0.1015).all()
+    level = OrientationConstraint(link_name='tool0', absolute_x_axis_tolerance=0.01,
+                                  absolute_y_axis_tolerance=0.01,
+                                  absolute_z_axis_tolerance=0.01, weight=1.0)
+    level.header.frame_id = 'base_link'
+    level.orientation = pose_from_matrix(T0).orientation
+    req.path_constraints.position_constraints.clear()
+    req.path_constraints.orientation_constraints.append(level)
+    res = call(node, clients['ur5e'], req)
+    assert res.error_code.val == M.SUCCESS and res.fraction == 1.0, res.error_code.message
+    box.constraint_region.meshes.append(Mesh())
+    req.path_constraints.position_constraints.append(box)
+    res = call(node, clients['ur5e'], req)
+    assert res.error_code.val == M.INVALID_GOAL_CONSTRAINTS
+    assert 'path_constraints.position_constraints[0].constraint_region.meshes' in \
+        res.error_code.message
 
 
 def test_points_made_directly_equal_the_constructors():

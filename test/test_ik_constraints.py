@@ -77,3 +77,39 @@ def test_the_first_solution_meeting_the_constraints_is_picked():
     if not near.satisfied(kin.forward_kinematics(r, S[0])):
         assert first_satisfying(r, S, within, [near, other]) == (
             None, 'no solution meets pc[0] and pc[2] together')
+
+
+def test_a_batch_of_configurations_is_decided_as_each_alone():
+    """Frames (M, F, 4, 4) at once: the same answers as each configuration's frames alone, for
+    a frame given by index, as a fixed pose and as a function, and the singular-pitch rule.
+    """
+    r = load_robot('ur5e')
+    rng = np.random.default_rng(4)
+    Q = rng.uniform(-math.pi, math.pi, (200, 6))
+    T_all = kin.forward_kinematics(r, Q)
+    T_ref = kin.forward_kinematics(r, Q[0])
+    checks = [
+        PositionConstraint('box', -1, np.array([0.0, 0.0, 0.1]),
+                           (Region('box', (0.8, 0.8, 0.8), _at([0.3, 0.0, 0.4])),
+                            Region('sphere', (0.3,), _at([-0.3, 0.2, 0.3])))),
+        PositionConstraint('can', 3, np.zeros(3), (Region('cylinder', (0.6, 0.4),
+                                                          transform_from_rot_x(0.5)),),
+                           frame=_at([0.1, 0.0, 0.0])),
+        OrientationConstraint('xyz', -1, T_ref[-1][:3, :3], (2.0, 1.0, 2.5), frame=2),
+        OrientationConstraint('rv', -1, np.eye(3), (1.5, 1.5, 2.0), rotation_vector=True,
+                              frame=lambda T: T[1]),
+    ]
+    for c in checks:
+        batch = np.asarray(c.satisfied(T_all))
+        alone = np.array([bool(c.satisfied(T)) for T in T_all])
+        assert batch.shape == (200,) and (batch == alone).all(), c.name
+        assert 10 < alone.sum() < 190, (c.name, alone.sum())     # both answers occur
+    # exactly singular pitch (R_y(pi/2) R_z(c)): roll and yaw merge; |c| above the z
+    # tolerance counts as yaw and fails it, below it as roll within the x tolerance
+    c = rng.uniform(-math.pi, math.pi, 200)
+    frames = np.stack([np.broadcast_to(np.eye(4), (200, 4, 4)),
+                       transform_from_rot_y(math.pi / 2) @ transform_from_rot_z(c)], axis=1)
+    pitch = OrientationConstraint('pitch', 1, np.eye(3), (2.0, 2.5, 0.3))
+    batch = np.asarray(pitch.satisfied(frames))
+    assert (batch == [bool(pitch.satisfied(T)) for T in frames]).all()
+    np.testing.assert_array_equal(batch, np.abs(c) <= 0.3)

@@ -2,6 +2,7 @@
 
 import dataclasses
 import math
+import re
 
 import numpy as np
 import pytest
@@ -9,6 +10,7 @@ from test_ik_general_6r import random_arm
 
 from dh_kinematics import kinematics as kin
 from dh_kinematics.ik import solve_ik, solve_ik_batch
+from dh_kinematics.ik.constraints import OrientationConstraint, PositionConstraint, Region
 from dh_kinematics.motion import cartesian_steps, MAX_PATH_STEPS, solve_ik_path
 from dh_kinematics.motion.path import _fraction, _relative_jump
 from dh_kinematics.robot import Robot
@@ -16,6 +18,7 @@ from dh_kinematics.robot_yaml import load_robot
 from dh_kinematics.transforms.homogeneous import transform_from_rot_z
 
 UR_START = np.array([0.0, -1.2, 1.4, -1.7, -1.57, 0.3])
+PANDA_START = np.array([0.0, -0.3, 0.0, -2.0, 0.0, 1.8, 0.7])
 
 
 def _moved(T, d):
@@ -154,6 +157,70 @@ def test_panda_path_holds_the_free_joint_or_solves_numerically():
     assert res.complete, res.reason
     _check_on_line(r, res, tol=1e-6)
     assert np.abs(np.diff(res.q, axis=0)).max() < 0.1
+
+
+def _box_up_to(T0, dy, name='box'):
+    """A position constraint on the end frame: its origin within dy (m) of T0's along +y."""
+    T_box = np.eye(4)
+    T_box[:3, 3] = T0[:3, 3] + [0.0, 0.5 * dy - 0.25, 0.0]
+    return PositionConstraint(name, -1, np.zeros(3), (Region('box', (1.0, dy + 0.5, 1.0),
+                                                             T_box),))
+
+
+@pytest.mark.parametrize('name', ['ur5e', 'panda', 'random_6r'])
+def test_a_path_stops_where_its_position_constraint_ends(name):
+    """A 0.19998 m line along +y at max_step 2 mm (floor(99.99) + 1 = 100 steps of 1.9998 mm)
+    and a box that ends 0.101 m along it: steps 0-49 (up to 99.99 mm) are inside, step 50
+    (101.99 mm) is not: the path stops there, with fraction 0.5 and the constraint named,
+    every point inside. Closed form (its sets filtered), 7-DOF (held free joint, then
+    numerical) and numerical (a tenth of the scale) alike.
+    """
+    if name == 'random_6r':
+        r, q0 = random_arm(np.random.default_rng(3)), np.array([0.3, -0.4, 0.5, 0.2, -0.3, 0.4])
+        dy, step, k = 0.0101, 0.0002, 50              # a short line the random arm reaches
+    else:
+        r, q0 = load_robot(name), UR_START if name == 'ur5e' else PANDA_START
+        dy, step, k = 0.101, 0.002, 50
+    T0 = kin.end_pose(r, q0)
+    box = _box_up_to(T0, dy)
+    res = solve_ik_path(r, _moved(T0, [0.0, 2 * dy * 0.99, 0.0]), q0, max_step=step,
+                        constraints=[box])
+    assert res.break_step == k and len(res.q) == k + 1, res.reason
+    assert res.fraction == pytest.approx(k / len(res.T), abs=1e-12)
+    assert res.reason.startswith(f'step {k}: no solution meets box'), res.reason
+    y = kin.end_pose(r, res.q[1:])[:, 1, 3] - T0[1, 3]
+    assert (y <= dy).all() and res.T[k, 1, 3] - T0[1, 3] > dy
+    _check_on_line(r, res, tol=1e-6)
+
+
+def test_a_met_constraint_leaves_the_path_as_it_is_and_an_unmet_one_names_itself():
+    """An orientation constraint the line keeps (a translation): the very same path. One the
+    tool never meets (a quarter turn away): no step. A sphere around another branch's elbow at
+    the first step: some solutions meet it, none continuous with the start.
+    """
+    r = load_robot('ur5e')
+    T0 = kin.end_pose(r, UR_START)
+    line = _moved(T0, [0.0, 0.2, -0.1])
+    free = solve_ik_path(r, line, UR_START, max_step=0.002)
+    keep = OrientationConstraint('level', -1, T0[:3, :3], (0.01, 0.01, 0.01))
+    res = solve_ik_path(r, line, UR_START, max_step=0.002, constraints=[keep])
+    assert res.complete and free.complete
+    np.testing.assert_array_equal(res.q, free.q)
+    turned = OrientationConstraint('turned', -1, T0[:3, :3] @ transform_from_rot_z(1.5)[:3, :3],
+                                   (0.1, 0.1, 0.1))
+    res = solve_ik_path(r, line, UR_START, max_step=0.002, constraints=[keep, turned])
+    assert res.break_step == 0 and res.fraction == 0.0
+    assert res.reason == 'step 0: no solution meets turned', res.reason
+    sols = solve_ik(r, free.T[0], seed=UR_START).solutions
+    other = max(sols, key=lambda s: abs(s[1] - UR_START[1]))     # the other elbow branch
+    elbow = kin.forward_kinematics(r, other)[3][:3, 3]
+    assert np.linalg.norm(elbow - kin.forward_kinematics(r, UR_START)[3][:3, 3]) > 0.1
+    sphere = PositionConstraint('elbow', 3, np.zeros(3),
+                                (Region('sphere', (1e-3,), _moved(np.eye(4), elbow)),))
+    res = solve_ik_path(r, line, UR_START, max_step=0.002, constraints=[sphere])
+    assert res.break_step == 0
+    assert re.fullmatch(r'step 0: [1-4] of its 8 solutions meet the constraints, none of them '
+                        r'continuous with the previous step within the bounds', res.reason)
 
 
 @pytest.mark.parametrize('kwargs, match', [

@@ -28,10 +28,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._native import (branch_path, candidates, end_error, FAMILIES, free_search, IKResultBase,
-                       LAMBDA_0, lm_batch, lm_solve, MAX_SOLUTIONS, pose_error_batch,
-                       set_ik_result, shift_into_limits, solution_score, solutions,
-                       solutions_batch, solve, SOURCES, trig_atan2, trig_sincos)
+from .._native import (candidates, continuous_path, end_error, FAMILIES, free_search,
+                       IKResultBase, LAMBDA_0, lm_batch, lm_solve, MAX_SOLUTIONS,
+                       path_solutions, pose_error_batch, set_ik_result, shift_into_limits,
+                       solution_score, solutions, solutions_batch, solve, SOURCES, trig_atan2,
+                       trig_sincos)
 
 #: A family's code by its name (the table's first two columns).
 CODE = {row[0]: row[1] for row in FAMILIES}
@@ -83,7 +84,8 @@ class LMOptions(NamedTuple):
 
 
 __all__ = ['CODE', 'ClosedForm', 'FAMILIES', 'IKResultBase', 'LAMBDA_0', 'LMOptions',
-           'MAX_SOLUTIONS', 'SOURCE', 'SOURCES', 'Tolerances', 'branch_path', 'candidates',
-           'end_error', 'free_search', 'lm_batch', 'lm_solve', 'pose_error_batch',
+           'MAX_SOLUTIONS', 'SOURCE', 'SOURCES', 'Tolerances', 'candidates', 'continuous_path',
+           'end_error', 'free_search', 'lm_batch', 'lm_solve', 'path_solutions',
+           'pose_error_batch',
            'set_ik_result', 'shift_into_limits', 'solution_score', 'solutions',
            'solutions_batch', 'solve', 'trig_atan2', 'trig_sincos']

@@ -12,6 +12,11 @@
 - **numerical** (also where a held free joint stops a 7-DOF arm's closed form): each step
   seeded by the previous answer.
 
+With ``constraints`` (:mod:`dh_kinematics.ik.constraints`, MoveIt's path constraints), a
+solution that does not meet them all is no solution: the closed forms' sets are filtered
+before the choice, the numerical path stops at the first step whose answer fails them (as
+MoveIt's IK, given the constraints as its validity callback, fails there).
+
 Either way the path then ends before the first step that is not continuous: a joint step
 above its bound, or a joint-space step whose midpoint's pose leaves the line by more than the
 step itself (a branch change between two close poses moves the tool far off the line). With
@@ -20,13 +25,14 @@ step itself (a branch change between two close poses moves the tool far off the 
 """
 
 from dataclasses import dataclass
-from typing import Optional
+from typing import Optional, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from .interpolate import cartesian_steps
 from ..ik.batch import solve_ik_batch
+from ..ik.constraints import first_satisfying, meeting
 from ..ik.numeric import check_positive
 from ..ik.pose_error import pose_error
 from ..ik.result import DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_POSITION_TOLERANCE
@@ -124,13 +130,33 @@ def _jump_bounds(robot, revolute, prismatic):
     return np.where(robot.is_prismatic, pri, rev)
 
 
-def _closed_form_path(plan, T, q_start, lower, upper, tolerances, jump):
-    """Return the continuous closed-form steps (K, n) from q_start (native/ik_path.hpp)."""
+def _closed_form_path(robot, plan, T, q_start, lower, upper, tolerances, jump, constraints):
+    """Return (the continuous closed-form steps (K, n) from q_start, why step K has none).
+
+    native/ik_path.hpp: every step's solution set, those that fail a constraint removed, then
+    the continuous path through them. ``why``: '' unless the constraints removed solutions of
+    step K.
+    """
     form = plan.form._replace(lo=lower, hi=upper)
     free = plan.free_index
-    Q, _ = _k.branch_path(form, T, q_start, tolerances, jump, free,
-                          float(q_start[free]) if free >= 0 else 0.0)
-    return Q
+    S, count = _k.path_solutions(form, T, q_start, tolerances, free,
+                                 float(q_start[free]) if free >= 0 else 0.0)
+    if not constraints:
+        return _k.continuous_path(form, S, count, q_start, jump), ''
+    valid = np.arange(S.shape[1]) < count[:, None]
+    keep = np.zeros_like(valid)
+    keep[valid] = meeting(robot, S[valid], constraints).all(axis=1)
+    # each set's kept solutions first, in their order
+    order = np.argsort(~keep, axis=1, kind='stable')
+    kept = np.ascontiguousarray(np.take_along_axis(S, order[:, :, None], axis=1))
+    Q = _k.continuous_path(form, kept, keep.sum(axis=1), q_start, jump)
+    k = len(Q)
+    if k == len(T) or keep[k].sum() == count[k]:
+        return Q, ''
+    within = [True] * int(count[k])
+    _, why = first_satisfying(robot, list(S[k, :count[k]]), within, constraints)
+    return Q, why or f'{int(keep[k].sum())} of its {int(count[k])} solutions meet the ' \
+        'constraints, none of them continuous with the previous step within the bounds'
 
 
 def solve_ik_path(robot: Robot, waypoints: ArrayLike, q_start: ArrayLike, max_step: float = 0.01,
@@ -138,7 +164,8 @@ def solve_ik_path(robot: Robot, waypoints: ArrayLike, q_start: ArrayLike, max_st
                   revolute_jump_threshold: float = 0.0, prismatic_jump_threshold: float = 0.0,
                   lower: Optional[ArrayLike] = None, upper: Optional[ArrayLike] = None,
                   position_tolerance: float = DEFAULT_POSITION_TOLERANCE,
-                  orientation_tolerance: float = DEFAULT_ORIENTATION_TOLERANCE) -> PathResult:
+                  orientation_tolerance: float = DEFAULT_ORIENTATION_TOLERANCE,
+                  constraints: Sequence = ()) -> PathResult:
     """Solve the straight-line path from FK(q_start) through ``waypoints`` (end frame poses).
 
     Parameters
@@ -162,6 +189,10 @@ def solve_ik_path(robot: Robot, waypoints: ArrayLike, q_start: ArrayLike, max_st
         the robot's limits; default the limits.
     position_tolerance, orientation_tolerance : float
         The FK check of each step's solution (m, rad).
+    constraints : sequence, optional
+        :class:`~dh_kinematics.ik.constraints.PositionConstraint` and
+        :class:`~dh_kinematics.ik.constraints.OrientationConstraint` every step's solution
+        must meet (the start configuration need not).
 
     Returns
     -------
@@ -198,26 +229,28 @@ def solve_ik_path(robot: Robot, waypoints: ArrayLike, q_start: ArrayLike, max_st
                         0.0)
     T_all = np.concatenate([T_start[None], T])
 
-    def continuous(Q):
-        """Return (Q from the start, steps continuous, the cuts found)."""
+    constraints = tuple(constraints)
+
+    def continuous(Q, why):
+        """Return (Q from the start, steps continuous, the cuts found, why the last has none)."""
         Q = np.concatenate([q_start[None], Q])
         cut = [k for k in (_first_jump(Q, jump), _first_off_line(robot, Q, T_all[:len(Q)]))
                if k is not None]
-        return Q, min(cut) if cut else len(Q) - 1, cut
+        return Q, min(cut) if cut else len(Q) - 1, cut, why
 
     plan = plan_of(robot)
     best = None
     if plan is not None:
-        best = continuous(_closed_form_path(plan, T, q_start, lo, hi, tol, jump)) + (
-            'closed_form:' + plan.family,)
+        best = continuous(*_closed_form_path(robot, plan, T, q_start, lo, hi, tol, jump,
+                                             constraints)) + ('closed_form:' + plan.family,)
     if best is None or (best[1] < len(T) and plan.free_index >= 0):
         # numerical, or where a 7-DOF arm's held free joint stops the closed form
-        numeric = continuous(_numeric_path(robot, T, q_start, lo, hi, position_tolerance,
-                                           orientation_tolerance)) + ('numeric',)
+        numeric = continuous(*_numeric_path(robot, T, q_start, lo, hi, position_tolerance,
+                                            orientation_tolerance, constraints)) + ('numeric',)
         if best is None or numeric[1] > best[1]:
             best = numeric
-    Q, reached, cut, solver = best
-    reason = '' if reached >= len(T) else _reason(reached, len(Q) - 1, cut)
+    Q, reached, cut, why, solver = best
+    reason = '' if reached >= len(T) else _reason(reached, len(Q) - 1, cut, why)
     Q = Q[:reached + 1]
     fraction = _fraction(reached, steps.steps)
     rel = _relative_jump(Q, float(jump_threshold))
@@ -230,10 +263,11 @@ def solve_ik_path(robot: Robot, waypoints: ArrayLike, q_start: ArrayLike, max_st
                       reason, solver)
 
 
-def _reason(reached, solved, cut):
+def _reason(reached, solved, cut, why=''):
     """Return why the path stopped at step ``reached`` (of the ``solved`` ones)."""
     if reached == solved:
-        return f'step {reached}: no solution continuous with the previous step within the bounds'
+        return f'step {reached}: ' + (
+            why or 'no solution continuous with the previous step within the bounds')
     return f'step {reached}: the joints jump between steps {reached - 1} and {reached}' \
         if reached else 'step 0: the joints jump from the start'
 
@@ -242,10 +276,11 @@ def _reason(reached, solved, cut):
 NUMERIC_CHUNK = 128
 
 
-def _numeric_path(robot, T, q_start, lo, hi, tol_p, tol_o):
-    """Return the steps (K, n) solved in order, each seeded by the previous, until one fails.
+def _numeric_path(robot, T, q_start, lo, hi, tol_p, tol_o, constraints=()):
+    """Return (steps (K, n), why step K's answer is none: '' unless it fails the constraints).
 
-    One attempt per step, no random restart (a restart lands anywhere: a jump), as MoveIt's
+    The steps are solved in order, each seeded by the previous, until one fails. One attempt
+    per step, no random restart (a restart lands anywhere: a jump), as MoveIt's
     computeCartesianPath asks its IK.
     """
     out, seed = [], q_start
@@ -254,9 +289,15 @@ def _numeric_path(robot, T, q_start, lo, hi, tol_p, tol_o):
                            position_tolerance=tol_p, orientation_tolerance=tol_o, restarts=0,
                            max_iterations=100)
         ok = r.success & (r.q >= lo).all(axis=1) & (r.q <= hi).all(axis=1)
+        if constraints and ok.any():
+            ok[ok] = meeting(robot, r.q[ok], constraints).all(axis=1)
         bad = np.flatnonzero(~ok)
         out.append(r.q[:bad[0] if len(bad) else len(r.q)])
         if len(bad):
+            if r.success[bad[0]] and constraints and \
+                    ((r.q[bad[0]] >= lo) & (r.q[bad[0]] <= hi)).all():
+                _, why = first_satisfying(robot, [r.q[bad[0]]], [True], constraints)
+                return np.concatenate(out), why
             break
         seed = r.q[-1]
-    return np.concatenate(out) if out else np.zeros((0, robot.n))
+    return (np.concatenate(out) if out else np.zeros((0, robot.n))), ''

@@ -13,8 +13,11 @@ Semantics as move_group's ``compute_cartesian_path`` (its CartesianPathService c
   for an unknown one);
 * ``max_step`` <= 0: FAILURE; no waypoints: SUCCESS with fraction 0 and no trajectory;
 * ``jump_threshold`` (relative), ``revolute_jump_threshold``, ``prismatic_jump_threshold``
-  (absolute) as MoveIt uses them; ``path_constraints``' joint constraints bound the joints
-  along the path (other constraints: INVALID_GOAL_CONSTRAINTS, never ignored);
+  (absolute) as MoveIt uses them; ``path_constraints``: its joint constraints bound the joints
+  along the path, its position and orientation constraints must hold at every step (as
+  move_group passes them to the IK's validity callback: the path ends before the first step
+  without a solution meeting them, the message naming them); visibility constraints:
+  INVALID_GOAL_CONSTRAINTS, never ignored;
 * ``fraction`` as MoveIt computes it, SUCCESS also when it is below 1 (the error message then
   says at which step and why the path stops); the trajectory starts at the start state;
 * its timing: :func:`dh_kinematics.motion.path_timing` with ``max_velocity_scaling_factor``
@@ -123,7 +126,10 @@ def compute_cartesian_path(state, config, latest, request, response):
     if len(request.waypoints) > MAX_PATH_STEPS:
         raise RequestError(M.FAILURE, f'waypoints: {len(request.waypoints)} poses, more than '
                            f'{MAX_PATH_STEPS}')
-    robot = moveit_services.bounded_robot(state.robot, request.path_constraints)
+    robot = moveit_services.bounded_robot(state.robot, request.path_constraints,
+                                          pose_constraints=True)
+    checks = moveit_services.pose_constraints(state, request.path_constraints,
+                                              'path_constraints')
     T = _waypoints(state, request, q_start)
     if not len(T):
         response.fraction = 0.0
@@ -135,7 +141,8 @@ def compute_cartesian_path(state, config, latest, request, response):
                             prismatic_jump_threshold=max(request.prismatic_jump_threshold,
                                                          0.0),
                             position_tolerance=config.default_position_tolerance,
-                            orientation_tolerance=config.default_orientation_tolerance)
+                            orientation_tolerance=config.default_orientation_tolerance,
+                            constraints=checks)
     except ValueError as exc:
         raise RequestError(M.FAILURE, str(exc)) from None
     _trajectory(response, state, robot, res.q, request.max_velocity_scaling_factor)

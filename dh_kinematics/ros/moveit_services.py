@@ -144,13 +144,19 @@ _SOLIDS = {1: ('box', 3), 2: ('sphere', 1), 3: ('cylinder', 2)}
 
 
 def _frame_of(state, name, field):
-    """Return a chain frame of the node as a function of the configuration's frames."""
+    """Return a chain frame of the node as constraints take it (:data:`constraints.Frame`).
+
+    A DH frame's index, the world frame's fixed pose, or a URDF link as a function of the
+    configuration's frames.
+    """
     idx = services.frame_index(state, name or state.layout.base, M.INVALID_GOAL_CONSTRAINTS)
     if isinstance(idx, tuple):
         raise RequestError(M.INVALID_GOAL_CONSTRAINTS,
                            f'{field} {name!r}: a link off the chain (constraints take the '
                            "chain's frames)")
-    return lambda T_all: services.frame_in_base(state, T_all, idx)
+    if isinstance(idx, str):
+        return lambda T_all: services.frame_in_base(state, T_all, idx)
+    return services.frame_in_base(state, None, idx) if idx == -1 else idx
 
 
 def _finite(values, field):

@@ -597,45 +597,75 @@ PyObject* py_solutions_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs)
                    PyLong_FromLong(bad.get())});
 }
 
-// branch_path(form, T (N, 4, 4), q_start (n,), tolerances, jump (n,), free_index,
-// free_value) -> (Q (reached, n), solutions per target (N,)): ik_path.hpp's continuous path
-// through every target's closed-form solutions from q_start, each joint step within jump
-// (inf: unbounded); a joint held at free_value where free_index >= 0.
-PyObject* py_branch_path(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
-  const char* fn = "branch_path";
+// path_solutions(form, T (N, 4, 4), q_start (n,), tolerances, free_index, free_value) ->
+// (S (N, MAX_SOLUTIONS, n), count (N,)): ik_path.hpp's solution sets of every target, a
+// joint held at free_value where free_index >= 0 (rows past count[k]: zeros).
+PyObject* py_path_solutions(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "path_solutions";
   Form F;
   Tolerances tol;
-  Arr T, q0, jump, Q, counts;
+  Arr T, q0, S, counts;
   long free;
   double v;
-  if (!nargs_is(fn, nargs, 7) || !F.take_limits(args[0], fn)) return nullptr;
+  if (!nargs_is(fn, nargs, 6) || !F.take_limits(args[0], fn)) return nullptr;
   long n = F.n();
-  if (!take_free_pair(args + 5, n, fn, free, v) || !F.take_rest(fn, free) ||
+  if (!take_free_pair(args + 4, n, fn, free, v) || !F.take_rest(fn, free) ||
       !take_f64(args[1], {-1, 4, 4}, fn, "T", T) || !take_f64(args[2], {n}, fn, "q_start", q0) ||
-      !tol.take(args[3], fn) || !take_f64(args[4], {n}, fn, "jump", jump))
+      !tol.take(args[3], fn))
     return nullptr;
   if (first_bad(q0.d(), n) >= 0)
     return PyErr_Format(PyExc_ValueError, "%s: q_start: not finite", fn);
   long N = T.dim(0);
-  std::vector<double> S(N * MAX_SOLUTIONS * n), out(N * n);
+  if (!new_array({N, MAX_SOLUTIONS, n}, NPY_DOUBLE, S) || !new_array({N}, NPY_INT64, counts))
+    return nullptr;
+  std::fill(S.d(), S.d() + N * MAX_SOLUTIONS * n, 0.0);
   std::vector<long> count(N);
-  long reached = 0;
   bool done;
   {
     NoGil nogil(N >= 16);
     done = path_solution_sets(F.K, F.M, T.d(), N, q0.d(), F.lo.d(), F.hi.d(), tol.tol_p,
-                              tol.tol_o, tol.position_only, free, v, CHAIN_MIN_PARALLEL, S.data(),
+                              tol.tol_o, tol.position_only, free, v, CHAIN_MIN_PARALLEL, S.d(),
                               count.data());
-    if (done)
-      reached = continuous_path(F.M, S.data(), count.data(), N, q0.d(), F.lo.d(), F.hi.d(),
-                                jump.d(), out.data());
   }
   if (!done) return out_of_memory(fn);
-  if (!new_array({reached, n}, NPY_DOUBLE, Q) || !new_array({N}, NPY_INT64, counts))
-    return nullptr;
-  std::copy(out.begin(), out.begin() + reached * n, Q.d());
   std::copy(count.begin(), count.end(), counts.i64());
-  return tuple_of({Q.release(), counts.release()});
+  return tuple_of({S.release(), counts.release()});
+}
+
+// continuous_path(form, S (N, MAX_SOLUTIONS, n), count (N,), q_start (n,), jump (n,)) ->
+// Q (reached, n): ik_path.hpp's continuous path through the solution sets (path_solutions',
+// or a subset of them) from q_start within the form's lo, hi, each joint step within jump
+// (inf: unbounded).
+PyObject* py_continuous_path(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "continuous_path";
+  Form F;
+  Arr S, counts, q0, jump, Q;
+  // the model and limits alone: no kernel runs here (a held free joint is in S already)
+  if (!nargs_is(fn, nargs, 5) || !F.take_limits(args[0], fn)) return nullptr;
+  long n = F.n();
+  if (!take_model(F.items[2], n, fn, F.packed, F.M) ||
+      !take_f64(args[1], {-1, MAX_SOLUTIONS, n}, fn, "S", S) ||
+      !take(args[2], NPY_INT64, {S.dim(0)}, fn, "count", counts) ||
+      !take_f64(args[3], {n}, fn, "q_start", q0) || !take_f64(args[4], {n}, fn, "jump", jump))
+    return nullptr;
+  if (first_bad(q0.d(), n) >= 0)
+    return PyErr_Format(PyExc_ValueError, "%s: q_start: not finite", fn);
+  long N = S.dim(0);
+  std::vector<long> count(counts.i64(), counts.i64() + N);
+  for (long k = 0; k < N; ++k)
+    if (count[k] < 0 || count[k] > MAX_SOLUTIONS)
+      return PyErr_Format(PyExc_ValueError, "%s: count[%ld] = %ld: expected 0 .. %ld", fn, k,
+                          count[k], long(MAX_SOLUTIONS));
+  std::vector<double> out(N * n);
+  long reached;
+  {
+    NoGil nogil(N >= 16);
+    reached = continuous_path(F.M, S.d(), count.data(), N, q0.d(), F.lo.d(), F.hi.d(),
+                              jump.d(), out.data());
+  }
+  if (!new_array({reached, n}, NPY_DOUBLE, Q)) return nullptr;
+  std::copy(out.begin(), out.begin() + reached * n, Q.d());
+  return Q.release();
 }
 
 }  // namespace
@@ -653,8 +683,10 @@ PyMethodDef ik_methods[] = {
                    "next, ok)"),
     FAST(lm_batch, "(Q0, packed, T, options (as lm_solve's), restarts, seed, path) -> (Q, "
                    "|e_p|, |e_o|, ok)"),
-    FAST(branch_path, "(form, T (N, 4, 4), q_start, tolerances, jump (n,), free_index, "
-                      "free_value) -> (Q (reached, n), solutions per target (N,))"),
+    FAST(path_solutions, "(form, T (N, 4, 4), q_start, tolerances, free_index, free_value) -> "
+                         "(S (N, MAX_SOLUTIONS, n), solutions per target (N,))"),
+    FAST(continuous_path, "(form, S (N, MAX_SOLUTIONS, n), count (N,), q_start, jump (n,)) -> "
+                          "Q (reached, n)"),
     FAST(candidates, "(kind, source, packed, T_0_end, seed[, free_index, free_value]) -> raw "
                      "closed-form joint vectors (k, n)"),
     FAST(solve, "(form (kind, source, packed, lo, hi), T_0_end, seed, tolerances (tol_p, tol_o, "
