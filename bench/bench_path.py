@@ -15,9 +15,12 @@ KDL is Debian's ``python3-pykdl`` (``apt-get install python3-pykdl``; its module
 
 Then, where rclpy imports (``./dev bench path`` or a sourced workspace), the round trip of
 ``~/moveit/compute_cartesian_path`` for the UR5e line, as MoveGroupInterface sends it (one
-waypoint, max_step 0.001): client send to response received, median and worst of 20 calls.
+waypoint, max_step 0.001): client send to response received, median and worst of 30 calls,
+in rounds alternating with the reference: a server that does no work and sends back that same
+response (computed once), so that the day's transport and client costs (a Python client's
+deserialization of 1,002 points is ~10 ms of it) are measured beside the node.
 
-Usage: python bench/bench_path.py [--repeat 5] [--no-service]
+Usage: python bench/bench_path.py [--repeat 5] [--no-service] [--rounds 3]
 """
 
 import argparse
@@ -132,7 +135,11 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--repeat', type=int, default=5)
     ap.add_argument('--no-service', action='store_true', help='skip the ROS round trip')
+    ap.add_argument('--rounds', type=int, default=3, help='of the round trip, node and reference')
+    ap.add_argument('--serve-reference', action='store_true', help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args.serve_reference:
+        return serve_reference()
     print('| robot (1 m line, 1 mm steps) | steps | dh_kinematics solve_ik_path | complete | '
           'KDL LMA loop | KDL solved | KDL / ours |')
     print('|---|---|---|---|---|---|---|')
@@ -160,52 +167,101 @@ def main(argv=None):
             cells += [f'{tk * 1e3:.1f} ms', 'yes' if ok else 'no', f'{tk / t:.1f}x']
         print('| ' + ' | '.join(cells) + ' |')
     if not args.no_service:
-        service_round_trip()
+        service_round_trip(args.rounds)
 
 
-def service_round_trip(calls=20):
-    """Print the GetCartesianPath round trip of the UR5e line (ms, median and worst)."""
-    try:
-        import rclpy
-        from moveit_msgs.srv import GetCartesianPath
-    except ImportError as exc:
-        print(f'\nservice round trip: not measured (no ROS: {exc})')
-        return
-    sys.path.insert(0, __file__.rsplit('/', 1)[0])
-    from common import NodeUnderTest
+REFERENCE = '/bench_path_reference/compute_cartesian_path'
+
+
+def path_request():
+    """Return the GetCartesianPath request of the UR5e line, as MoveGroupInterface fills it."""
+    from moveit_msgs.srv import GetCartesianPath
     from dh_kinematics.ros.conversions import pose_from_matrix
     robot = load_robot('ur5e')
     q0, T1 = line(robot, 'ur5e')
+    req = GetCartesianPath.Request()
+    req.group_name, req.link_name = robot.name, robot.frame_names[-1]
+    req.header.frame_id = robot.base_frame
+    req.start_state.joint_state.name = list(robot.joint_names)
+    req.start_state.joint_state.position = [float(v) for v in q0]
+    req.waypoints = [pose_from_matrix(T1)]
+    req.max_step, req.avoid_collisions = 0.001, True
+    return req
+
+
+def serve_reference():
+    """Serve REFERENCE: the node's response to path_request(), computed once, every time."""
+    import rclpy
+    from moveit_msgs.srv import GetCartesianPath
+    from dh_kinematics.ros import cartesian_path, params
+    from dh_kinematics.ros.robot_state import build_state
+    config = params.defaults(robot_config='ur5e')
+    state = build_state(config, lambda msg: None)
+    res, _ = cartesian_path.compute_cartesian_path(state, config, np.full(6, np.nan),
+                                                   path_request(), GetCartesianPath.Response())
     rclpy.init()
-    under_test = NodeUnderTest('ur5e')
-    node = rclpy.create_node('bench_path_client')
-    client = node.create_client(GetCartesianPath, '/dh_kinematics/moveit/compute_cartesian_path')
+    node = rclpy.create_node('bench_path_reference')
+    node.create_service(GetCartesianPath, REFERENCE, lambda request, response: res)
     try:
-        assert client.wait_for_service(timeout_sec=60)
-        req = GetCartesianPath.Request()
-        req.group_name, req.link_name = robot.name, robot.frame_names[-1]
-        req.header.frame_id = robot.base_frame
-        req.start_state.joint_state.name = list(robot.joint_names)
-        req.start_state.joint_state.position = [float(v) for v in q0]
-        req.waypoints = [pose_from_matrix(T1)]
-        req.max_step, req.avoid_collisions = 0.001, True
-        times, points = [], 0
-        for k in range(calls + 2):
-            t = time.perf_counter()
-            future = client.call_async(req)
-            rclpy.spin_until_future_complete(node, future, timeout_sec=10)
-            dt = time.perf_counter() - t
-            res = future.result()
-            assert res.fraction == 1.0, res.error_code.message
-            points = len(res.solution.joint_trajectory.points)
-            if k >= 2:                                  # the first two warm the caches
-                times.append(dt)
-        times = np.array(times) * 1e3
-        print(f'\nservice round trip (UR5e, 1 m line, {points} points): median '
-              f'{np.median(times):.1f} ms, worst {times.max():.1f} ms of {calls} calls')
+        rclpy.spin(node)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+
+
+def _round_trips(node, name, req, calls):
+    """Return the round trips (ms) of ``calls`` requests to service ``name`` (2 more first)."""
+    import rclpy
+    from moveit_msgs.srv import GetCartesianPath
+    client = node.create_client(GetCartesianPath, name)
+    assert client.wait_for_service(timeout_sec=60), name
+    times = []
+    for k in range(calls + 2):
+        t = time.perf_counter()
+        future = client.call_async(req)
+        rclpy.spin_until_future_complete(node, future, timeout_sec=10)
+        dt = time.perf_counter() - t
+        res = future.result()
+        assert res.fraction == 1.0, res.error_code.message
+        if k >= 2:                                  # the first two warm the caches
+            times.append(dt)
+    node.destroy_client(client)
+    return np.array(times) * 1e3, len(res.solution.joint_trajectory.points)
+
+
+def service_round_trip(rounds=3, calls=30):
+    """Print the GetCartesianPath round trips of the UR5e line: the node, the reference."""
+    try:
+        import rclpy
+    except ImportError as exc:
+        print(f'\nservice round trip: not measured (no ROS: {exc})')
+        return
+    import signal
+    import subprocess
+    sys.path.insert(0, __file__.rsplit('/', 1)[0])
+    from common import NodeUnderTest
+    req = path_request()
+    rclpy.init()
+    node = rclpy.create_node('bench_path_client')
+    print('\n| round trip (UR5e, 1 m line) | points | node median | node worst | reference '
+          'median | reference worst |\n|---|---|---|---|---|---|')
+    try:
+        for k in range(rounds):
+            under_test = NodeUnderTest('ur5e')
+            try:
+                ours, points = _round_trips(node, '/dh_kinematics/moveit/compute_cartesian_path',
+                                            req, calls)
+            finally:
+                under_test.stop()
+            ref = subprocess.Popen([sys.executable, __file__, '--serve-reference'])
+            try:
+                theirs, _ = _round_trips(node, REFERENCE, req, calls)
+            finally:
+                ref.send_signal(signal.SIGINT)
+                ref.wait(20)
+            print(f'| round {k + 1} | {points} | {np.median(ours):.1f} ms | {ours.max():.1f} ms '
+                  f'| {np.median(theirs):.1f} ms | {theirs.max():.1f} ms |', flush=True)
     finally:
         node.destroy_node()
-        under_test.stop()
         rclpy.shutdown()
 
 

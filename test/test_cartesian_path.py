@@ -247,13 +247,17 @@ def test_path_constraints_hold_at_every_point(path_nodes):
 
 
 def test_points_made_directly_equal_the_constructors():
-    """The trajectory's points skip the generated constructor: the same message, the same
+    """The trajectory's points skip the generated constructor: the same messages, the same
     bytes on the wire (and that fast path is the one taken with Jazzy's generated code).
     """
     from rclpy.serialization import serialize_message
     from dh_kinematics.ros import cartesian_path as cp
-    assert cp._point is cp._point_fast
-    q, v, a = [0.1, -2.0, 3.5], [0.0, 1e-300, -0.5], [7.0, 8.0, -9.25]
-    fast = cp._point_fast(q, v, a, 3, 999_999_999)
-    made = cp._point_checked(q, v, a, 3, 999_999_999)
-    assert fast == made and serialize_message(fast) == serialize_message(made)
+    assert cp._points is cp._points_fast
+    Q = np.array([[0.1, -2.0, 3.5], [1.0, 2.0, -0.0]])
+    QD = np.array([[0.0, 1e-300, -0.5], [np.pi, 0.25, 1e9]])
+    QDD = np.array([[7.0, 8.0, -9.25], [0.0, -1e-9, 5.0]])
+    sec, ns = np.array([3, 2**31 - 1]), np.array([999_999_999, 0])
+    fast = cp._points_fast(Q, QD, QDD, sec, ns)
+    made = cp._points_checked(Q, QD, QDD, sec, ns)
+    assert len(fast) == 2 and fast == made
+    assert [serialize_message(p) for p in fast] == [serialize_message(p) for p in made]

@@ -71,8 +71,7 @@ def _trajectory(response, state, robot, Q, scaling):
     traj.joint_names = list(robot.joint_names)
     timing = path_timing(robot, Q, scaling)
     sec, ns = np.divmod(np.round(timing.t * 1e9).astype(np.int64), 10**9)
-    traj.points = [_point(q, v, a, s, n) for q, v, a, s, n in zip(
-        Q.tolist(), timing.qd.tolist(), timing.qdd.tolist(), sec.tolist(), ns.tolist())]
+    traj.points = _points(Q, timing.qd, timing.qdd, sec, ns)
 
 
 #: The fields of Jazzy's generated JointTrajectoryPoint and Duration (rosidl_generator_py).
@@ -81,31 +80,40 @@ _POINT_SLOTS = ['_positions', '_velocities', '_accelerations', '_effort', '_time
 _DURATION_SLOTS = ['_sec', '_nanosec', '_check_fields']
 
 
-def _point_fast(q, v, a, sec, ns):
-    """Return a JointTrajectoryPoint of our own float64 values, its fields set directly.
+def _points_fast(Q, QD, QDD, sec, ns):
+    """Return JointTrajectoryPoints of our own float64 rows (K, n), their fields set directly.
 
     The generated constructor's keyword handling and per-field checks are most of the time
-    of a 1,000-point path (6.6 against 2.5 ms here); the values are exactly what the fields
-    hold (array('d') and int), so the message is the one the constructor would make.
+    of a 1,000-point path (6.6 against 1.7 ms here); the values are exactly what the fields
+    hold (array('d') slices and int), so each message is the one the constructor would make.
     """
-    d = Duration.__new__(Duration)
-    d._check_fields, d._sec, d._nanosec = False, sec, ns
-    p = JointTrajectoryPoint.__new__(JointTrajectoryPoint)
-    p._check_fields = False
-    p._positions, p._velocities = array('d', q), array('d', v)
-    p._accelerations, p._effort = array('d', a), array('d')
-    p._time_from_start = d
-    return p
+    n = Q.shape[1]
+    rows = [array('d', np.ascontiguousarray(X, dtype=np.float64).tobytes()) for X in (Q, QD, QDD)]
+    q, v, a = rows
+    new_point, new_duration = JointTrajectoryPoint.__new__, Duration.__new__
+    points = []
+    for k, (s, t) in enumerate(zip(sec.tolist(), ns.tolist())):
+        d = new_duration(Duration)
+        d._check_fields, d._sec, d._nanosec = False, s, t
+        p = new_point(JointTrajectoryPoint)
+        i, j = k * n, k * n + n
+        p._check_fields = False
+        p._positions, p._velocities, p._accelerations = q[i:j], v[i:j], a[i:j]
+        p._effort, p._time_from_start = array('d'), d
+        points.append(p)
+    return points
 
 
-def _point_checked(q, v, a, sec, ns):
-    """Return a JointTrajectoryPoint made by its constructor (other generated code)."""
-    return JointTrajectoryPoint(positions=q, velocities=v, accelerations=a,
-                                time_from_start=Duration(sec=sec, nanosec=ns))
+def _points_checked(Q, QD, QDD, sec, ns):
+    """Return JointTrajectoryPoints made by their constructor (other generated code)."""
+    return [JointTrajectoryPoint(positions=q, velocities=v, accelerations=a,
+                                 time_from_start=Duration(sec=s, nanosec=t))
+            for q, v, a, s, t in zip(Q.tolist(), QD.tolist(), QDD.tolist(), sec.tolist(),
+                                     ns.tolist())]
 
 
-_point = _point_fast if list(JointTrajectoryPoint.__slots__) == _POINT_SLOTS and \
-    list(Duration.__slots__) == _DURATION_SLOTS else _point_checked
+_points = _points_fast if list(JointTrajectoryPoint.__slots__) == _POINT_SLOTS and \
+    list(Duration.__slots__) == _DURATION_SLOTS else _points_checked
 
 
 def compute_cartesian_path(state, config, latest, request, response):
