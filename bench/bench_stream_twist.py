@@ -7,8 +7,12 @@ with positions only, and one with velocities too (which adds ``~/end_effector_tw
 Runs alternate in one process; the table gives the best of each and the ratio.
 
 Then the node itself (a process, started per run) at ``--rate`` JointStates a second from
-this process, positions only against positions and velocities, alternated: its CPU (user +
-system) per second, and so per message, with the middleware's sends included.
+this process, alternated: positions only; positions and velocities with no subscriber to the
+twist (the node reads the velocities, computes and sends no twist); the same with a
+subscriber (never spun: the node pays its sends all the same). Then both again with every
+pose output subscribed too (``~/poses``, ``~/end_effector_pose``: a stack that uses them).
+Its CPU (user + system) per second, and so per message, with the middleware's sends
+included: the rows apart give the cost of the velocities and of the twist's send.
 
 Usage: python bench/bench_stream_twist.py [--robot ur5e] [--runs 7] [--messages 5000]
        [--node-runs 3] [--rate 1000] [--seconds 10]
@@ -99,27 +103,34 @@ def main(argv=None):
 
 
 def node_cpu(args):
-    """Print the node's CPU at ``args.rate`` with and without velocities (alternated runs)."""
+    """Print the node's CPU at ``args.rate``: positions, velocities, velocities + subscriber."""
     import statistics
     import rclpy
+    from geometry_msgs.msg import PoseArray, PoseStamped, TwistStamped
     from sensor_msgs.msg import JointState
     from common import cpu_seconds, NodeUnderTest, run_rate, TfLatencyProbe
     from dh_kinematics.robot_yaml import load_robot
     robot = load_robot(args.robot)
     rclpy.init()
     node = rclpy.create_node('bench_stream_twist')
-    from geometry_msgs.msg import TwistStamped
-    cpu = {False: [], True: []}
-    # a subscriber to the twist (never spun: the node pays its sends all the same)
-    twist_sub = node.create_subscription(TwistStamped, '/dh_kinematics/end_effector_twist',
-                                         lambda m: None, 10)
+    kinds = ('positions only', 'velocities, no twist subscriber', 'velocities + twist subscriber',
+             'positions only, poses subscribed', 'velocities, poses + twist subscribed')
+    # the topics each kind subscribes to (never spun), besides the probe's /tf
+    topics = {kinds[2]: ('end_effector_twist',), kinds[3]: ('poses', 'end_effector_pose'),
+              kinds[4]: ('poses', 'end_effector_pose', 'end_effector_twist')}
+    types = {'poses': PoseArray, 'end_effector_pose': PoseStamped,
+             'end_effector_twist': TwistStamped}
+    cpu = {k: [] for k in kinds}
     try:
         for run in range(args.node_runs):
-            for with_twist in (False, True):
+            for kind in kinds:
                 under = NodeUnderTest(args.robot)
-                probe = TfLatencyProbe(f'bench_twist_probe_{run}_{int(with_twist)}')
+                probe = TfLatencyProbe(f'bench_twist_probe_{run}_{kinds.index(kind)}')
                 pub = node.create_publisher(JointState, 'joint_states', 1000)
-                vel = (lambda t: np.cos(t) * 0.3 * np.ones(robot.n)) if with_twist else None
+                subs = [node.create_subscription(types[t], f'/dh_kinematics/{t}', lambda m: None,
+                                                 10) for t in topics.get(kind, ())]
+                vel = (lambda t: np.cos(t) * 0.3 * np.ones(robot.n)) \
+                    if kind.startswith('velocities') else None
                 try:
                     deadline = time.monotonic() + 60
                     while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
@@ -127,25 +138,26 @@ def node_cpu(args):
                     run_rate(pub, robot, 200, 1.0, probe, velocities=vel)      # warm-up
                     c0, w0 = cpu_seconds(under.pid), time.monotonic()
                     s = run_rate(pub, robot, args.rate, args.seconds, probe, velocities=vel)
-                    cpu[with_twist].append((cpu_seconds(under.pid) - c0) /
-                                           (time.monotonic() - w0))
+                    cpu[kind].append((cpu_seconds(under.pid) - c0) / (time.monotonic() - w0))
                     assert s['received'] >= 0.95 * s['sent'], s
                 finally:
                     probe.close()
                     node.destroy_publisher(pub)
+                    for sub in subs:
+                        node.destroy_subscription(sub)
                     under.stop(timeout=20)
     finally:
-        node.destroy_subscription(twist_sub)
         node.destroy_node()
         rclpy.shutdown()
-    a, b = (statistics.median(cpu[k]) for k in (False, True))
     print(f'\n| the node at {args.rate:.0f} Hz ({args.robot}, {args.node_runs} alternated runs of '
-          f'{args.seconds:g} s) | positions only | with velocities (+ twist) | ratio |')
-    print('|---|---|---|---|')
-    print(f'| CPU (median) | {100 * a:.1f} % ({1e6 * a / args.rate:.0f} us a message) | '
-          f'{100 * b:.1f} % ({1e6 * b / args.rate:.0f} us) | {b / a:.3f}x |')
-    print(f'| runs | {", ".join(f"{100 * c:.1f} %" for c in cpu[False])} | '
-          f'{", ".join(f"{100 * c:.1f} %" for c in cpu[True])} | |')
+          f'{args.seconds:g} s) | CPU (median) | a message | x positions only (alike '
+          'subscribed) | runs |')
+    print('|---|---|---|---|---|')
+    for kind in kinds:
+        c = statistics.median(cpu[kind])
+        base = statistics.median(cpu[kinds[3] if 'poses' in kind else kinds[0]])
+        print(f'| {kind} | {100 * c:.1f} % | {1e6 * c / args.rate:.0f} us | {c / base:.3f}x | '
+              f'{", ".join(f"{100 * x:.1f} %" for x in cpu[kind])} |')
 
 
 if __name__ == '__main__':

@@ -151,11 +151,12 @@ class JointStateMerger:
         if order is None or len(velocities) != len(names):
             return None
         try:
-            v = [float(velocities[k]) for k in order]      # a few values: no array ops
+            v = [velocities[k] for k in order]          # a few values: no array ops
+            if not all(map(math.isfinite, v)):
+                return None
+            return np.array(v, dtype=np.float64)
         except (TypeError, ValueError):
             return None
-        s = math.fsum(v)
-        return np.array(v) if s - s == 0.0 else None       # NaN or inf: not finite
 
     def update(self, names: Sequence[str], positions: Sequence[float], stamp: float,
                velocities: Sequence[float] = ()):

@@ -71,3 +71,32 @@ def test_remapped_names():
     res = m.update(['arm_elbow', 'elbow_joint'], [0.5, 0.7], 1.0)
     assert res.accepted and res.updated == [2] and res.unknown == ['elbow_joint']
     assert m.q[2] == 0.5
+
+
+def test_chain_velocities_are_taken_in_chain_order_or_not_at_all():
+    """The chain's velocities, reordered as the chain's joints, when the message names them
+    all with one finite velocity each; none otherwise (the positions are merged all the same):
+    too few, NaN, inf, not numbers, not all of the chain named. Huge finite ones (their sum
+    past the largest double) are taken as they are.
+    """
+    from array import array
+    m = _merger()
+    names = list(m.robot.joint_names)
+    order = [3, 0, 5, 1, 4, 2]
+    shuffled = [names[k] for k in order] + ['gripper']
+    v = [0.1 * (k + 1) for k in range(7)]
+    res = m.update(shuffled, [0.0] * 7, 1.0, array('d', v))
+    assert res.accepted and res.names_chain
+    want = np.empty(6)
+    want[order] = v[:6]
+    np.testing.assert_array_equal(res.chain_velocity, want)
+    # (a non-finite velocity of the gripper, not on the chain, leaves the chain's as they are)
+    assert m.update(shuffled, [0.0] * 7, 1.5, v[:6] + [math.inf]).chain_velocity is not None
+    for t, bad in enumerate([v[:6], v[:5] + [math.nan, 0.0], [math.inf] + v[1:],
+                             ['a'] * 7, [None] * 7, [1j] * 7], start=2):
+        res = m.update(shuffled, [0.0] * 7, float(t), bad)
+        assert res.accepted and res.chain_velocity is None, bad
+    np.testing.assert_array_equal(m.update(shuffled, [0.0] * 7, 19.0, [1e308] * 7).chain_velocity,
+                                  np.full(6, 1e308))
+    res = m.update(names[:3], [0.0] * 3, 20.0, [1.0] * 3)
+    assert res.accepted and res.names_chain and res.chain_velocity is None
