@@ -6,16 +6,18 @@ the bytes (the middleware's send is the same for both and not measured here): a 
 with positions only, and one with velocities too (which adds ``~/end_effector_twist``).
 Runs alternate in one process; the table gives the best of each and the ratio.
 
-Then the node itself (a process, started per run) at ``--rate`` JointStates a second from
-this process, alternated: positions only; positions and velocities with no subscriber to the
-twist (the node reads the velocities, computes and sends no twist); the same with a
-subscriber (never spun: the node pays its sends all the same). Then both again with every
-pose output subscribed too (``~/poses``, ``~/end_effector_pose``: a stack that uses them).
-Its CPU (user + system) per second, and so per message, with the middleware's sends
-included: the rows apart give the cost of the velocities and of the twist's send.
+Then the node itself (a process) at ``--rate`` JointStates a second from this process, in
+paired blocks of ``--block`` seconds, ABBA: positions only (A) and positions with velocities
+(B), one node process per case, so that both halves of a pair see the same machine. /tf is
+subscribed in every case (a stack always reads it); besides it: nothing (B reads the
+velocities, computes and sends nothing more); the twist (never spun: the node pays its sends
+all the same); the twist, the poses and the end frame's pose (a stack that uses them). Each
+block's CPU (ns, from /proc schedstat) of the whole node and of its stream thread alone
+(``dh_stream``: take, merge, compute, serialize, the middleware's synchronous sends); the
+table gives the median of the pairs' ratios B / A and their interquartile range.
 
 Usage: python bench/bench_stream_twist.py [--robot ur5e] [--runs 7] [--messages 5000]
-       [--node-runs 3] [--rate 1000] [--seconds 10]
+       [--pairs 20] [--block 0.5] [--rate 1000]
 """
 
 import argparse
@@ -79,9 +81,10 @@ def main(argv=None):
     ap.add_argument('--robot', default='ur5e')
     ap.add_argument('--runs', type=int, default=7)
     ap.add_argument('--messages', type=int, default=5000)
-    ap.add_argument('--node-runs', type=int, default=3)
+    ap.add_argument('--pairs', type=int, default=20, help='ABBA pairs of blocks per case '
+                    '(0: no node runs)')
+    ap.add_argument('--block', type=float, default=0.5, help='seconds a block')
     ap.add_argument('--rate', type=float, default=1000.0)
-    ap.add_argument('--seconds', type=float, default=10.0)
     args = ap.parse_args(argv)
     best = {}
     for run in range(args.runs):
@@ -98,66 +101,98 @@ def main(argv=None):
           'positions only | with velocities (+ twist) | ratio |')
     print('|---|---|---|---|')
     print(f'| Streamer.on_batch | {a * 1e6:.1f} us | {b * 1e6:.1f} us | {b / a:.3f}x |')
-    if args.node_runs:
+    if args.pairs:
         node_cpu(args)
 
 
+def _blocks(pub, robot, rate, block, kinds, pid, thread):
+    """Return the (process, thread) CPU seconds of each block of JointStates published.
+
+    At ``rate``, one block of ``block`` s per entry of ``kinds`` (True: with velocities).
+    """
+    from sensor_msgs.msg import JointState
+    from common import thread_cpu_seconds
+    from dh_kinematics.demo_motion import demo_trajectory
+    period, per_block = 1.0 / rate, int(round(rate * block))
+    names = list(robot.joint_names)
+    out = []
+    t_start, k = time.perf_counter(), 0
+    for with_velocity in kinds:
+        c0, t0 = thread_cpu_seconds(pid), thread_cpu_seconds(pid, thread)
+        for _ in range(per_block):
+            delay = t_start + k * period - time.perf_counter()
+            if delay > 0:
+                time.sleep(delay)   # no busy wait: the node needs the cores
+            t = k * period
+            js = JointState(name=names, position=[float(v) for v in demo_trajectory(robot, t)])
+            if with_velocity:
+                js.velocity = [float(v) for v in np.cos(t) * 0.3 * np.ones(robot.n)]
+            js.header.stamp.sec, js.header.stamp.nanosec = divmod(time.time_ns(), 10**9)
+            pub.publish(js)
+            k += 1
+        out.append((thread_cpu_seconds(pid) - c0, thread_cpu_seconds(pid, thread) - t0))
+    return out
+
+
 def node_cpu(args):
-    """Print the node's CPU at ``args.rate``: positions, velocities, velocities + subscriber."""
-    import statistics
+    """Print the node's CPU ratio, velocities (the twist) over positions only, per case."""
     import rclpy
     from geometry_msgs.msg import PoseArray, PoseStamped, TwistStamped
     from sensor_msgs.msg import JointState
-    from common import cpu_seconds, NodeUnderTest, run_rate, TfLatencyProbe
+    from tf2_msgs.msg import TFMessage
+    from common import NodeUnderTest
     from dh_kinematics.robot_yaml import load_robot
+    from dh_kinematics.ros.stream import THREAD_NAME
     robot = load_robot(args.robot)
+    cases = (('/tf subscribed, no twist subscriber', ('/tf',)),
+             ('/tf and the twist subscribed', ('/tf', 'end_effector_twist')),
+             ('/tf, the twist, poses and end_effector_pose subscribed',
+              ('/tf', 'end_effector_twist', 'poses', 'end_effector_pose')))
+    types = {'poses': PoseArray, 'end_effector_pose': PoseStamped,
+             'end_effector_twist': TwistStamped, '/tf': TFMessage}
     rclpy.init()
     node = rclpy.create_node('bench_stream_twist')
-    kinds = ('positions only', 'velocities, no twist subscriber', 'velocities + twist subscriber',
-             'positions only, poses subscribed', 'velocities, poses + twist subscribed')
-    # the topics each kind subscribes to (never spun), besides the probe's /tf
-    topics = {kinds[2]: ('end_effector_twist',), kinds[3]: ('poses', 'end_effector_pose'),
-              kinds[4]: ('poses', 'end_effector_pose', 'end_effector_twist')}
-    types = {'poses': PoseArray, 'end_effector_pose': PoseStamped,
-             'end_effector_twist': TwistStamped}
-    cpu = {k: [] for k in kinds}
+    print(f'\n| the node at {args.rate:.0f} Hz ({args.robot}; {args.pairs} ABBA pairs of '
+          f'{args.block:g} s blocks), velocities / positions only | whole node: median ratio '
+          '(IQR) | per message, A -> B | stream thread: median ratio (IQR) | per message, '
+          'A -> B |')
+    print('|---|---|---|---|---|')
     try:
-        for run in range(args.node_runs):
-            for kind in kinds:
-                under = NodeUnderTest(args.robot)
-                probe = TfLatencyProbe(f'bench_twist_probe_{run}_{kinds.index(kind)}')
-                pub = node.create_publisher(JointState, 'joint_states', 1000)
-                subs = [node.create_subscription(types[t], f'/dh_kinematics/{t}', lambda m: None,
-                                                 10) for t in topics.get(kind, ())]
-                vel = (lambda t: np.cos(t) * 0.3 * np.ones(robot.n)) \
-                    if kind.startswith('velocities') else None
-                try:
-                    deadline = time.monotonic() + 60
-                    while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
-                        time.sleep(0.05)
-                    run_rate(pub, robot, 200, 1.0, probe, velocities=vel)      # warm-up
-                    c0, w0 = cpu_seconds(under.pid), time.monotonic()
-                    s = run_rate(pub, robot, args.rate, args.seconds, probe, velocities=vel)
-                    cpu[kind].append((cpu_seconds(under.pid) - c0) / (time.monotonic() - w0))
-                    assert s['received'] >= 0.95 * s['sent'], s
-                finally:
-                    probe.close()
-                    node.destroy_publisher(pub)
-                    for sub in subs:
-                        node.destroy_subscription(sub)
-                    under.stop(timeout=20)
+        for case, topics in cases:
+            under = NodeUnderTest(args.robot)
+            pub = node.create_publisher(JointState, 'joint_states', 1000)
+            subs = [node.create_subscription(
+                types[t], t if t.startswith('/') else f'/dh_kinematics/{t}', lambda m: None,
+                10) for t in topics]
+            try:
+                deadline = time.monotonic() + 60
+                while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+                    time.sleep(0.05)
+                _blocks(pub, robot, args.rate, 2.0, (True, False), under.pid, THREAD_NAME)
+                abba = (False, True, True, False)
+                kinds = [with_v for _ in range(args.pairs) for with_v in abba]
+                cpu = np.array(_blocks(pub, robot, args.rate, args.block, kinds, under.pid,
+                                       THREAD_NAME))     # (4 pairs, 2)
+                quads = cpu.reshape(args.pairs, 4, 2)
+                a = quads[:, [0, 3]].sum(axis=1)                       # (pairs, 2)
+                b = quads[:, [1, 2]].sum(axis=1)
+                ratio = b / a
+                per = 1e6 / (2 * args.block * args.rate)             # us a message
+                cells = [case]
+                for col in (0, 1):
+                    q1, med, q3 = np.percentile(ratio[:, col], [25, 50, 75])
+                    cells += [f'{med:.3f}x ({q1:.3f}-{q3:.3f})',
+                              f'{np.median(a[:, col]) * per:.0f} -> '
+                              f'{np.median(b[:, col]) * per:.0f} us']
+                print('| ' + ' | '.join(cells) + ' |', flush=True)
+            finally:
+                for sub in subs:
+                    node.destroy_subscription(sub)
+                node.destroy_publisher(pub)
+                under.stop(timeout=20)
     finally:
         node.destroy_node()
         rclpy.shutdown()
-    print(f'\n| the node at {args.rate:.0f} Hz ({args.robot}, {args.node_runs} alternated runs of '
-          f'{args.seconds:g} s) | CPU (median) | a message | x positions only (alike '
-          'subscribed) | runs |')
-    print('|---|---|---|---|---|')
-    for kind in kinds:
-        c = statistics.median(cpu[kind])
-        base = statistics.median(cpu[kinds[3] if 'poses' in kind else kinds[0]])
-        print(f'| {kind} | {100 * c:.1f} % | {1e6 * c / args.rate:.0f} us | {c / base:.3f}x | '
-              f'{", ".join(f"{100 * x:.1f} %" for x in cpu[kind])} |')
 
 
 if __name__ == '__main__':

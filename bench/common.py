@@ -156,6 +156,26 @@ def cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
+def thread_cpu_seconds(pid, name=None):
+    """CPU time (s, ns resolution: /proc schedstat) of a process's threads named ``name``.
+
+    ``name`` None: every thread of the process.
+    """
+    import os
+    total = 0
+    for tid in os.listdir(f'/proc/{pid}/task'):
+        try:
+            if name is not None:
+                with open(f'/proc/{pid}/task/{tid}/comm') as f:
+                    if f.read().strip() != name:
+                        continue
+            with open(f'/proc/{pid}/task/{tid}/schedstat') as f:
+                total += int(f.read().split()[0])
+        except OSError:                      # the thread ended meanwhile
+            continue
+    return total * 1e-9
+
+
 def spin_for(node, seconds):
     """Serve ``node``'s callbacks for ``seconds``."""
     import rclpy
