@@ -15,10 +15,12 @@ KDL is Debian's ``python3-pykdl`` (``apt-get install python3-pykdl``; its module
 
 Then, where rclpy imports (``./dev bench path`` or a sourced workspace), the round trip of
 ``~/moveit/compute_cartesian_path`` for the UR5e line, as MoveGroupInterface sends it (one
-waypoint, max_step 0.001): client send to response received, median and worst of 30 calls,
-in rounds alternating with the reference: a server that does no work and sends back that same
-response (computed once), so that the day's transport and client costs (a Python client's
-deserialization of 1,002 points is ~10 ms of it) are measured beside the node.
+waypoint, max_step 0.001): client send to response received, the node and a reference
+running side by side, calls alternating between them: the reference is a server that does no
+work and sends back that same response (computed once), so that the day's transport and
+client costs (a Python client's deserialization of 1,002 points is ~10 ms of it) are
+measured beside the node, call by call. Per round: median and worst of each, and the median
+of the node's extra time over the reference call next to it.
 
 Usage: python bench/bench_path.py [--repeat 5] [--no-service] [--rounds 3]
 """
@@ -208,24 +210,16 @@ def serve_reference():
         pass
 
 
-def _round_trips(node, name, req, calls):
-    """Return the round trips (ms) of ``calls`` requests to service ``name`` (2 more first)."""
+def _round_trip(node, client, req):
+    """Return (ms, points) of one call."""
     import rclpy
-    from moveit_msgs.srv import GetCartesianPath
-    client = node.create_client(GetCartesianPath, name)
-    assert client.wait_for_service(timeout_sec=60), name
-    times = []
-    for k in range(calls + 2):
-        t = time.perf_counter()
-        future = client.call_async(req)
-        rclpy.spin_until_future_complete(node, future, timeout_sec=10)
-        dt = time.perf_counter() - t
-        res = future.result()
-        assert res.fraction == 1.0, res.error_code.message
-        if k >= 2:                                  # the first two warm the caches
-            times.append(dt)
-    node.destroy_client(client)
-    return np.array(times) * 1e3, len(res.solution.joint_trajectory.points)
+    t = time.perf_counter()
+    future = client.call_async(req)
+    rclpy.spin_until_future_complete(node, future, timeout_sec=10)
+    dt = time.perf_counter() - t
+    res = future.result()
+    assert res.fraction == 1.0, res.error_code.message
+    return dt * 1e3, len(res.solution.joint_trajectory.points)
 
 
 def service_round_trip(rounds=3, calls=30):
@@ -237,30 +231,40 @@ def service_round_trip(rounds=3, calls=30):
         return
     import signal
     import subprocess
+    from moveit_msgs.srv import GetCartesianPath
     sys.path.insert(0, __file__.rsplit('/', 1)[0])
     from common import NodeUnderTest
     req = path_request()
     rclpy.init()
     node = rclpy.create_node('bench_path_client')
-    print('\n| round trip (UR5e, 1 m line) | points | node median | node worst | reference '
-          'median | reference worst |\n|---|---|---|---|---|---|')
+    print('\n| round trip (UR5e, 1 m line), calls alternating | points | node median | node '
+          'worst | reference median | reference worst | node - reference, median |\n'
+          '|---|---|---|---|---|---|---|')
+    under_test = NodeUnderTest('ur5e')
+    ref = subprocess.Popen([sys.executable, __file__, '--serve-reference'])
     try:
+        clients = [node.create_client(GetCartesianPath, name) for name in
+                   ('/dh_kinematics/moveit/compute_cartesian_path', REFERENCE)]
+        for c in clients:
+            assert c.wait_for_service(timeout_sec=60), c.srv_name
+        for c in clients:                           # the first two calls warm the caches
+            for _ in range(2):
+                _round_trip(node, c, req)
         for k in range(rounds):
-            under_test = NodeUnderTest('ur5e')
-            try:
-                ours, points = _round_trips(node, '/dh_kinematics/moveit/compute_cartesian_path',
-                                            req, calls)
-            finally:
-                under_test.stop()
-            ref = subprocess.Popen([sys.executable, __file__, '--serve-reference'])
-            try:
-                theirs, _ = _round_trips(node, REFERENCE, req, calls)
-            finally:
-                ref.send_signal(signal.SIGINT)
-                ref.wait(20)
+            pairs = []
+            for i in range(calls):                  # ABBA: neither side always goes first
+                first = clients[::-1] if i % 2 else clients
+                got = {id(c): _round_trip(node, c, req) for c in first}
+                pairs.append((got[id(clients[0])][0], got[id(clients[1])][0]))
+            points = got[id(clients[0])][1]
+            ours, theirs = np.array(pairs).T
             print(f'| round {k + 1} | {points} | {np.median(ours):.1f} ms | {ours.max():.1f} ms '
-                  f'| {np.median(theirs):.1f} ms | {theirs.max():.1f} ms |', flush=True)
+                  f'| {np.median(theirs):.1f} ms | {theirs.max():.1f} ms | '
+                  f'{np.median(ours - theirs):+.1f} ms |', flush=True)
     finally:
+        ref.send_signal(signal.SIGINT)
+        ref.wait(20)
+        under_test.stop()
         node.destroy_node()
         rclpy.shutdown()
 
