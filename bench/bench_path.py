@@ -211,13 +211,11 @@ def serve_reference():
 
 
 def _round_trip(node, client, req):
-    """Return (ms, points) of one call."""
-    import rclpy
+    """Return (ms, points) of one call (spun as common.call_service spins it)."""
+    from common import call_service
     t = time.perf_counter()
-    future = client.call_async(req)
-    rclpy.spin_until_future_complete(node, future, timeout_sec=10)
+    res = call_service(node, client, req)
     dt = time.perf_counter() - t
-    res = future.result()
     assert res.fraction == 1.0, res.error_code.message
     return dt * 1e3, len(res.solution.joint_trajectory.points)
 

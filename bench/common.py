@@ -185,12 +185,22 @@ def spin_for(node, seconds):
 
 
 def call_service(node, client, request, timeout=10.0):
-    """Call a service from a benchmark; return the response (AssertionError on no answer)."""
+    """Call a service from a benchmark; return the response (AssertionError on no answer).
+
+    The node is spun with spin_once until the answer: rclpy 7.1's spin_until_future_complete
+    leaves tasks in the executor at every call, each later call slower (a trivial service
+    here: 6 ms a call at first, 56 ms after 1,200 calls; this way 0.33 ms throughout).
+    """
     import rclpy
     assert client.wait_for_service(timeout_sec=timeout), f'{client.srv_name} not available'
     future = client.call_async(request)
-    rclpy.spin_until_future_complete(node, future, timeout_sec=timeout)
-    assert future.done(), f'{client.srv_name}: no response'
+    end = time.monotonic() + timeout
+    while not future.done():
+        left = end - time.monotonic()
+        if left <= 0:
+            client.remove_pending_request(future)
+            raise AssertionError(f'{client.srv_name}: no response in {timeout} s')
+        rclpy.spin_once(node, timeout_sec=min(left, 0.1))
     return future.result()
 
 
