@@ -210,16 +210,6 @@ def serve_reference():
         pass
 
 
-def _round_trip(node, client, req):
-    """Return (ms, points) of one call (spun as common.call_service spins it)."""
-    from common import call_service
-    t = time.perf_counter()
-    res = call_service(node, client, req)
-    dt = time.perf_counter() - t
-    assert res.fraction == 1.0, res.error_code.message
-    return dt * 1e3, len(res.solution.joint_trajectory.points)
-
-
 def service_round_trip(rounds=3, calls=30):
     """Print the GetCartesianPath round trips of the UR5e line: the node, the reference."""
     try:
@@ -227,11 +217,10 @@ def service_round_trip(rounds=3, calls=30):
     except ImportError as exc:
         print(f'\nservice round trip: not measured (no ROS: {exc})')
         return
-    import signal
     import subprocess
     from moveit_msgs.srv import GetCartesianPath
     sys.path.insert(0, __file__.rsplit('/', 1)[0])
-    from common import NodeUnderTest
+    from common import call_service, NodeUnderTest, paired_round_trips, stop_all
     req = path_request()
     rclpy.init()
     node = rclpy.create_node('bench_path_client')
@@ -247,24 +236,16 @@ def service_round_trip(rounds=3, calls=30):
             assert c.wait_for_service(timeout_sec=60), c.srv_name
         for c in clients:                           # the first two calls warm the caches
             for _ in range(2):
-                _round_trip(node, c, req)
+                call_service(node, c, req)
         for k in range(rounds):
-            pairs = []
-            for i in range(calls):                  # ABBA: neither side always goes first
-                first = clients[::-1] if i % 2 else clients
-                got = {id(c): _round_trip(node, c, req) for c in first}
-                pairs.append((got[id(clients[0])][0], got[id(clients[1])][0]))
-            points = got[id(clients[0])][1]
-            ours, theirs = np.array(pairs).T
+            ours, theirs, last = paired_round_trips(node, clients, req, calls)
+            assert all(res.fraction == 1.0 for res in last), last[0].error_code.message
+            points = len(last[0].solution.joint_trajectory.points)
             print(f'| round {k + 1} | {points} | {np.median(ours):.1f} ms | {ours.max():.1f} ms '
                   f'| {np.median(theirs):.1f} ms | {theirs.max():.1f} ms | '
                   f'{np.median(ours - theirs):+.1f} ms |', flush=True)
     finally:
-        ref.send_signal(signal.SIGINT)
-        ref.wait(20)
-        under_test.stop()
-        node.destroy_node()
-        rclpy.shutdown()
+        stop_all(node, under_test, ref)
 
 
 if __name__ == '__main__':

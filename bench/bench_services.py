@@ -22,7 +22,6 @@ Usage (a sourced workspace, as ``./dev bench services``): python bench/bench_ser
 
 import argparse
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -105,7 +104,7 @@ def main(argv=None):
     if args.serve_reference:
         return serve_reference()
     import rclpy
-    from common import NodeUnderTest
+    from common import NodeUnderTest, paired_round_trips, stop_all
     rclpy.init()
     node = rclpy.create_node('bench_services_client')
     under_test = NodeUnderTest('ur5e')
@@ -127,25 +126,15 @@ def main(argv=None):
                     _, res = _call(node, c, req)
             code = getattr(res, 'error_code', None)
             assert code is None or code.val == 1, code
-            pairs = []
-            for i in range(args.calls):
-                order = (0, 1) if i % 2 == 0 else (1, 0)
-                got = {k: _call(node, clients[k], req)[0] for k in order}
-                pairs.append((got[0], got[1]))
+            ours, theirs, _ = paired_round_trips(node, clients, req, args.calls)
             for c in clients:
                 node.destroy_client(c)
-            ours, theirs = np.array(pairs).T
             print(f'| `{name}` ({srv.__name__}) | {np.median(ours):.2f} ms | '
                   f'{np.percentile(ours, 95):.2f} ms | {np.median(theirs):.2f} ms | '
                   f'{np.percentile(theirs, 95):.2f} ms | {np.median(ours - theirs):+.2f} ms |',
                   flush=True)
     finally:
-        if ref is not None:
-            ref.send_signal(signal.SIGINT)
-            ref.wait(20)
-        under_test.stop()
-        node.destroy_node()
-        rclpy.shutdown()
+        stop_all(node, under_test, ref)
 
 
 if __name__ == '__main__':

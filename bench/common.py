@@ -204,6 +204,36 @@ def call_service(node, client, request, timeout=10.0):
     return future.result()
 
 
+def paired_round_trips(node, clients, request, pairs):
+    """Return (ms (pairs,), ms (pairs,), the last responses): calls alternating ABBA.
+
+    ``clients``: the service under test and its reference; each pair calls both, neither
+    always first, so both see the same moment of the machine.
+    """
+    times, last = [], [None, None]
+    for i in range(pairs):
+        pair = [0.0, 0.0]
+        for k in ((0, 1) if i % 2 == 0 else (1, 0)):
+            t = time.perf_counter()
+            last[k] = call_service(node, clients[k], request)
+            pair[k] = (time.perf_counter() - t) * 1e3
+        times.append(pair)
+    ours, theirs = np.array(times).T
+    return ours, theirs, last
+
+
+def stop_all(node, under_test, reference=None):
+    """SIGINT the reference server process (if any), stop the node under test, end rclpy."""
+    import signal
+    import rclpy
+    if reference is not None:
+        reference.send_signal(signal.SIGINT)
+        reference.wait(20)
+    under_test.stop()
+    node.destroy_node()
+    rclpy.shutdown()
+
+
 def run_rate(pub, robot, rate, seconds, probe, names=None, values=None, velocities=None):
     """Publish JointState at ``rate`` for ``seconds`` (stamp = send time); return stats.
 
