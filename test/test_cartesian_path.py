@@ -15,7 +15,7 @@ import pytest
 
 from dh_kinematics import kinematics as kin
 from dh_kinematics.robot_yaml import load_robot
-from ros_helpers import call, start_node, stop
+from ros_helpers import call, start_node, stop_nodes
 
 pytestmark = pytest.mark.ros
 
@@ -39,11 +39,7 @@ def path_nodes(rclpy_session):
         assert c.wait_for_service(timeout_sec=60), c.srv_name
     yield node, clients
     node.destroy_node()
-    for name, p in procs.items():
-        code, _, err = stop(p)
-        assert code == 0, err
-        if name == 'ur5e':            # MoveGroupInterface sets avoid_collisions: warned once
-            assert err.count('has no collision model') == 1, err
+    stop_nodes(procs, warned=['ur5e'])      # MoveGroupInterface sets avoid_collisions
 
 
 def move_group_request(robot, waypoints, q_start=None, step=0.001, group=None, frame=None):

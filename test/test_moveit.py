@@ -16,7 +16,7 @@ import pytest
 from dh_kinematics import kinematics as kin
 from dh_kinematics.robot_yaml import load_robot
 from dh_kinematics.transforms import transform_from_position_quaternion
-from ros_helpers import call, start_node, stop
+from ros_helpers import call, start_node, stop_nodes
 
 pytestmark = pytest.mark.ros
 
@@ -43,11 +43,7 @@ def nodes(rclpy_session):
         assert ik.wait_for_service(timeout_sec=60), ik.srv_name
     yield node, clients
     node.destroy_node()
-    for name, p in procs.items():
-        code, _, err = stop(p)
-        assert code == 0, err
-        if name in ROBOTS:   # every plugin request sets avoid_collisions: warned once
-            assert err.count('has no collision model') == 1, err
+    stop_nodes(procs, warned=ROBOTS)        # every plugin request sets avoid_collisions
 
 
 def _pose_stamped(T, frame):
