@@ -198,11 +198,16 @@ def reference_frame(state, T_all, ref, tree_links=None):
                          tree_links)
 
 
-def jacobian_in(state, q, ref, values=None):
-    """Return J(q) (6, n) of the end frame's origin in the axes of frame ``ref``."""
-    T_all = forward_kinematics(state.robot, q)
+def _frames(state, q, values):
+    """Return (the chain's frames T_all at q, the tree's links at ``values`` or None)."""
     tree_links = TreeLinks(state, values) if state.layout.tree is not None and \
         values is not None else None
+    return forward_kinematics(state.robot, q), tree_links
+
+
+def jacobian_in(state, q, ref, values=None):
+    """Return J(q) (6, n) of the end frame's origin in the axes of frame ``ref``."""
+    T_all, tree_links = _frames(state, q, values)
     R = reference_frame(state, T_all, ref, tree_links)[:3, :3]
     J = jacobian(state.robot, q)
     return np.concatenate([R.T @ J[:3], R.T @ J[3:]])
@@ -215,9 +220,7 @@ def fk_poses(state, q, ref, names, stamp, values=None):
     INVALID_LINK_NAME for an unknown name; frame names with or without the prefix. A URDF
     tree's links off the chain take their joints from ``values`` (:func:`tree_values`).
     """
-    T_all = forward_kinematics(state.robot, q)
-    tree_links = TreeLinks(state, values) if state.layout.tree is not None and \
-        values is not None else None
+    T_all, tree_links = _frames(state, q, values)
     ref = ref or state.layout.base
     T_ref_inv = invert_transform(reference_frame(state, T_all, ref, tree_links), check=False)
     prefix = state.layout.prefix
