@@ -288,14 +288,14 @@ def _numeric_path(robot, T, q_start, lo, hi, tol_p, tol_o, constraints=()):
         r = solve_ik_batch(robot, T[a:a + NUMERIC_CHUNK], seeds=seed[None], path=True,
                            position_tolerance=tol_p, orientation_tolerance=tol_o, restarts=0,
                            max_iterations=100)
-        ok = r.success & (r.q >= lo).all(axis=1) & (r.q <= hi).all(axis=1)
+        solved = r.success & (r.q >= lo).all(axis=1) & (r.q <= hi).all(axis=1)
+        ok = solved.copy()
         if constraints and ok.any():
             ok[ok] = meeting(robot, r.q[ok], constraints).all(axis=1)
         bad = np.flatnonzero(~ok)
         out.append(r.q[:bad[0] if len(bad) else len(r.q)])
         if len(bad):
-            if r.success[bad[0]] and constraints and \
-                    ((r.q[bad[0]] >= lo) & (r.q[bad[0]] <= hi)).all():
+            if solved[bad[0]]:                  # solved within the bounds: the constraints
                 _, why = first_satisfying(robot, [r.q[bad[0]]], [True], constraints)
                 return np.concatenate(out), why
             break
