@@ -83,3 +83,47 @@ def test_a_signal_between_two_waits_of_the_display_loop_stops_it_cleanly():
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.splitlines() == ['status 0']
     assert 'RCLError' not in proc.stderr, proc.stderr
+
+
+_STOP_SIGNAL_INSIDE_A_TAKE = """
+import signal
+import rclpy
+from dh_kinematics.ros import demo_launch
+rclpy.init()
+node = rclpy.create_node('demo_display_take')
+
+
+def interrupted_take(node, timeout_sec):
+    if {signalled}:                  # the handler runs; pybind11 swallows its interrupt
+        try:
+            demo_launch._on_stop_signal(signal.SIGINT, None)
+        except KeyboardInterrupt:
+            pass
+    raise RuntimeError('Unable to convert call argument 0 to Python object')
+
+
+class Running:
+    def poll(self):
+        return None
+
+
+rclpy.spin_once = interrupted_take
+try:
+    print('status', demo_launch._spin_until_stopped(node, [Running()]))
+except RuntimeError as exc:
+    print('raised', exc)
+"""
+
+
+@pytest.mark.parametrize('signalled, want', [(True, 'status 0'), (False, 'raised Unable')])
+def test_a_signal_inside_a_take_stops_the_display_loop_and_nothing_else_does(signalled, want):
+    """Ctrl-C while spin_once takes a message: the KeyboardInterrupt raised inside rclpy's C++
+    comes out as pybind11's RuntimeError ('Unable to convert call argument'), the context still
+    valid; seen once in ./dev run: a traceback and status 1. With the stop signal noted it is
+    a stop (status 0); the same error without a stop signal is still raised.
+    """
+    proc = subprocess.run([sys.executable, '-c',
+                           _STOP_SIGNAL_INSIDE_A_TAKE.format(signalled=signalled)],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines()[-1].startswith(want), proc.stdout

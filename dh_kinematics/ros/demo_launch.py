@@ -29,6 +29,17 @@ def format_pose(msg):
             f'q_xyzw = ({o.x:+.4f}, {o.y:+.4f}, {o.z:+.4f}, {o.w:+.4f})')
 
 
+#: The stop signal received (SIGINT / SIGTERM), once one is.
+_stopped_by = None
+
+
+def _on_stop_signal(signum, frame):
+    """Note the stop, then raise KeyboardInterrupt to end the display loop."""
+    global _stopped_by
+    _stopped_by = signum
+    raise KeyboardInterrupt
+
+
 def _spin_until_stopped(node, children):
     """Spin until Ctrl-C / SIGTERM (return 0) or until a child exits (return its status)."""
     try:
@@ -37,9 +48,12 @@ def _spin_until_stopped(node, children):
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0
     except Exception:  # noqa: B902 -- e.g. RCLError 'failed to create timer'
-        if rclpy.ok():
+        # the signal shut the context down between two waits of spin_once, or its
+        # KeyboardInterrupt was raised inside rclpy's C++ (pybind11 turns it into a
+        # RuntimeError 'Unable to convert call argument ...' while taking a message)
+        if rclpy.ok() and _stopped_by is None:
             raise
-        return 0     # the signal shut the context down between two waits of spin_once
+        return 0
     code = next(c.returncode for c in children if c.poll() is not None)
     print(f'\na child process exited with status {code}', file=sys.stderr)
     return code
@@ -78,7 +92,8 @@ def main(argv=None):
                          ['--ros-args', *robot_arg, '-p', f'rate:={args.rate}'],
                          start_new_session=True),
     ]
-    signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, _on_stop_signal)
     rclpy.init()
     node = rclpy.create_node('dh_kinematics_demo_display')
     tty = sys.stdout.isatty()
