@@ -320,7 +320,9 @@ def test_a_queued_ik_request_still_honours_its_timeout(rclpy_session, tmp_path):
         res = call(node, cli, short)
         elapsed = time.monotonic() - t0
         assert res.error_code.val in (E.SUCCESS, E.TIMED_OUT), res.message
-        assert elapsed < 0.1 + 0.25, elapsed          # its own budget plus a small margin
+        # its own budget plus a margin for a loaded machine (0.25 s was once exceeded in a
+        # full run), far below the 2 s it would take queued behind the long requests
+        assert elapsed < 0.1 + 1.0, elapsed
         assert spin_until(node, lambda: all(f.done() for f in longs), timeout=10)
     finally:
         node.destroy_node()

@@ -123,46 +123,86 @@ def _worker_main(conn, name, nice, threads):
 
 
 class _Lane:
-    """One worker process, its pipe, and the requests in it."""
+    """One worker process, its pipe, the requests in it, and the thread that reads answers.
+
+    The reader thread lives as long as the lane and restarts the worker when it dies: the
+    worker's PR_SET_PDEATHSIG fires when the *thread* that started it ends, so a worker
+    started by a short-lived thread would be killed with it.
+    """
+
+    #: Seconds a worker may take to import the core and run its solvers once.
+    START_TIMEOUT = 120.0
 
     def __init__(self, ctx, name, nice, threads):
         self.name, self._ctx, self._nice, self._threads = name, ctx, nice, threads
         self._lock = threading.Lock()
-        self._pending = {}          # id -> (deadline, on_done, robot, T, seed)
+        self._send_lock = threading.Lock()
+        self._pending = {}          # id -> (deadline, on_done, robot, T, seed, message)
         self._closed = False
-        self._spawn()
-
-    def _start(self):
-        self._spawn()
-        self.wait_ready()
+        self._failure = None        # why the lane cannot serve (its worker would not restart)
+        self._conn = None           # None while the worker (re)starts: requests are held
+        self._reader = None
+        self.proc, self._new_conn = self._spawn()
 
     def _spawn(self):
         parent, child = self._ctx.Pipe()
-        self._new_conn = parent
-        self.proc = self._ctx.Process(target=_worker_main, name=f'dh_ik_{self.name}',
-                                      args=(child, f'dh_ik_{self.name}', self._nice,
-                                            self._threads), daemon=True)
-        self.proc.start()
+        proc = self._ctx.Process(target=_worker_main, name=f'dh_ik_{self.name}',
+                                 args=(child, f'dh_ik_{self.name}', self._nice, self._threads),
+                                 daemon=True)
+        proc.start()
         child.close()
+        return proc, parent
+
+    def _await_ready(self, proc, conn):
+        """Wait for the worker's first message; held requests still expire meanwhile."""
+        give_up = time.monotonic() + self.START_TIMEOUT
+        try:
+            while not conn.poll(LATE_GRACE):
+                self._expire()
+                if self._closed:
+                    raise ShuttingDown('the node is shutting down')
+                if time.monotonic() > give_up:
+                    raise RuntimeError(f'IK {self.name} lane: the worker did not start in '
+                                       f'{self.START_TIMEOUT:g} s')
+            conn.recv()
+        except (EOFError, OSError):
+            proc.join(1)
+            raise RuntimeError(f'IK {self.name} lane: the worker process ended while starting '
+                               f'(exit status {proc.exitcode})') from None
+        except BaseException:
+            proc.terminate()
+            conn.close()
+            raise
 
     def wait_ready(self):
         """Wait until the spawned worker has imported the core and run its solvers, then use it.
 
         So the service is only advertised once a request can be served within its timeout.
         """
-        parent = self._new_conn
-        try:
-            if not parent.poll(120):
-                raise RuntimeError(f'IK {self.name} lane: the worker did not start in 120 s')
-            parent.recv()
-        except (EOFError, OSError):
-            raise RuntimeError(f'IK {self.name} lane: the worker process ended while starting '
-                               f'(exit status {self.proc.exitcode})') from None
-        self._conn = parent
-        self._send_lock = threading.Lock()
-        self._reader = threading.Thread(target=self._read, args=(parent, self.proc),
-                                        name=f'dh_ik_{self.name}_reader', daemon=True)
+        self._await_ready(self.proc, self._new_conn)
+        if not self._use(self.proc, self._new_conn):
+            raise ShuttingDown('the node is shutting down')
+        self._reader = threading.Thread(target=self._read, name=f'dh_ik_{self.name}_reader',
+                                        daemon=True)
         self._reader.start()
+
+    def _use(self, proc, conn):
+        """Send requests to this worker from now on, the held ones first; False: closing."""
+        with self._lock:
+            if self._closed:
+                return False
+            self.proc, self._conn = proc, conn
+            held = [e[5] for e in self._pending.values()]
+        for message in held:
+            self._send(conn, message)
+        return True
+
+    def _send(self, conn, message):
+        try:
+            with self._send_lock:
+                conn.send(message)
+        except (OSError, ValueError):         # the worker died meanwhile: _read reports it
+            pass
 
     @property
     def busy(self):
@@ -170,17 +210,17 @@ class _Lane:
         return len(self._pending)
 
     def submit(self, rid, problem, deadline, on_done):
+        message = (rid, problem.robot, problem.T_0_target, problem.kwargs(), deadline)
         with self._lock:
             if self._closed:
                 raise ShuttingDown('the node is shutting down')
+            if self._failure is not None:
+                raise self._failure
             self._pending[rid] = (deadline, on_done, problem.robot, problem.T_0_target,
-                                  problem.seed)
-            conn, send_lock = self._conn, self._send_lock
-        try:
-            with send_lock:
-                conn.send((rid, problem.robot, problem.T_0_target, problem.kwargs(), deadline))
-        except (OSError, ValueError):         # the worker died meanwhile: _read reports it
-            pass
+                                  problem.seed, message)
+            conn = self._conn
+        if conn is not None:
+            self._send(conn, message)
 
     def _finish(self, rid, outcome):
         with self._lock:
@@ -194,7 +234,7 @@ class _Lane:
             late = [(rid, e) for rid, e in self._pending.items() if now > e[0] + LATE_GRACE]
             for rid, _ in late:
                 del self._pending[rid]
-        for rid, (deadline, on_done, robot, T, seed) in late:
+        for rid, (deadline, on_done, robot, T, seed, _) in late:
             on_done(timed_out(robot, T, seed, 'the IK worker did not answer within the '
                               'timeout (machine overloaded)'))
 
@@ -206,7 +246,8 @@ class _Lane:
             return LATE_GRACE
         return min(LATE_GRACE, max(0.0, min(deadlines) + LATE_GRACE - time.monotonic()) + 1e-3)
 
-    def _read(self, conn, proc):
+    def _serve(self, conn):
+        """Deliver the worker's answers and expire late requests until its pipe closes."""
         while True:
             try:
                 if conn.poll(self._next_wake()):
@@ -214,33 +255,61 @@ class _Lane:
                     self._finish(rid, outcome)
                 self._expire()
             except (EOFError, OSError):
-                break
-        # the worker ended: fail what was in it, then restart it unless the pool is closing
-        with self._lock:
-            pending, self._pending = self._pending, {}
-            closed = self._closed
-        err = ShuttingDown('the node is shutting down') if closed else \
-            WorkerDied(f'the IK {self.name} lane worker (pid {proc.pid}) died; restarted')
-        for _, on_done, *_ in pending.values():
-            on_done(err)
-        if not closed:
+                return
+
+    def _read(self):
+        while True:
+            proc, conn = self.proc, self._conn
+            self._serve(conn)
+            # the reader owns its end of the pipe: closed here, never under a recv of this
+            # thread; the worker ended: fail what was in it, then restart it unless closing
+            with self._lock:
+                conn.close()
+                self._conn = None
+                pending, self._pending = self._pending, {}
+                closed = self._closed
+            err = ShuttingDown('the node is shutting down') if closed else \
+                WorkerDied(f'the IK {self.name} lane worker (pid {proc.pid}) died; restarted')
+            for _, on_done, *_ in pending.values():
+                on_done(err)
+            if closed:
+                return
             try:
-                self._start()
-            except RuntimeError:
-                pass
+                new_proc, new_conn = self._spawn()
+                self._await_ready(new_proc, new_conn)
+            except ShuttingDown as exc:
+                self._fail_held(exc)
+                return
+            except RuntimeError as exc:
+                failure = WorkerDied(f'the IK {self.name} lane worker could not be restarted: '
+                                     f'{exc}')
+                with self._lock:
+                    self._failure = failure
+                self._fail_held(failure)
+                return
+            if not self._use(new_proc, new_conn):
+                new_proc.terminate()
+                new_conn.close()
+                self._fail_held(ShuttingDown('the node is shutting down'))
+                return
+
+    def _fail_held(self, exc):
+        with self._lock:
+            held, self._pending = self._pending, {}
+        for _, on_done, *_ in held.values():
+            on_done(exc)
 
     def shutdown(self):
         with self._lock:
             self._closed = True
+            proc, reader = self.proc, self._reader
         # terminate: a request in the middle of a long search would otherwise end only at its
-        # deadline
-        self.proc.terminate()
-        self.proc.join(5)
-        try:
-            self._conn.close()
-        except OSError:
-            pass
-        self._reader.join(5)
+        # deadline. The worker's end closing wakes the reader with EOF, and the reader closes
+        # the pipe: closing it here could pull the handle from under the reader's recv.
+        proc.terminate()
+        proc.join(5)
+        if reader is not None:
+            reader.join(5)
 
 
 class IKPool:
