@@ -266,23 +266,14 @@ inline long answer_of(const bool* inside, long m) {
   return i < m ? i : 0;
 }
 
-// Every distinct closed-form solution meeting the tolerances, best first, into out (k, n),
-// ep, eo, inside (k each; room for MAX_SOLUTIONS). Each revolute joint is shifted by 2 pi into
-// the limits nearest the seed (or, when no shift fits, just nearest the seed), then checked
-// with FK (fk_check_end: the batch's check, so both report the same errors). Order: distance
-// to the seed, or the normalized margin to the nearest limit (largest first) when
-// farthest_from_limits. Returns the number of solutions, or -1 (candidates()'s).
-// With answer_only, |e_o| is computed only for the answer (answer_of), NaN for the others:
-// the atan2 of each check is mostly not needed.
-inline long solutions(Kernel K, const Model& M, const double* T_0_end, const double* seed,
-                      const double* lo, const double* hi, double tol_p, double tol_o,
-                      bool position_only, bool farthest_from_limits, double* out, double* ep,
-                      double* eo, bool* inside, long free = -1, double v = 0.0,
-                      bool answer_only = false) {
+// solutions() of the k candidates Q (MAX_SOLUTIONS, n) of T_0_end (candidates()', changed in
+// place).
+inline long solutions_of_candidates(double* Q, long k, const Model& M, const double* T_0_end,
+                                    const double* seed, const double* lo, const double* hi,
+                                    double tol_p, double tol_o, bool position_only,
+                                    bool farthest_from_limits, double* out, double* ep,
+                                    double* eo, bool* inside, bool answer_only) {
   long n = M.n;                          // <= MAX_AXES - 1 (family_joints, plus one held)
-  double Q[MAX_SOLUTIONS * MAX_AXES];
-  long k = candidates(K, M, T_0_end, seed, Q, free, v);
-  if (k < 0) return -1;
   bool shifted[MAX_SOLUTIONS];
   shift_rows_into_limits(Q, k, seed, lo, hi, M, shifted);
   double score[MAX_SOLUTIONS], rs[MAX_SOLUTIONS], rc[MAX_SOLUTIONS];   // rotation (sin, cos)
@@ -317,6 +308,26 @@ inline long solutions(Kernel K, const Model& M, const double* T_0_end, const dou
   for (long j = 0; j < m; ++j)
     eo[j] = !answer_only || j == answer ? std::fabs(std::atan2(rs[j], rc[j])) : NAN;
   return m;
+}
+
+// Every distinct closed-form solution meeting the tolerances, best first, into out (k, n),
+// ep, eo, inside (k each; room for MAX_SOLUTIONS). Each revolute joint is shifted by 2 pi into
+// the limits nearest the seed (or, when no shift fits, just nearest the seed), then checked
+// with FK (fk_check_end: the batch's check, so both report the same errors). Order: distance
+// to the seed, or the normalized margin to the nearest limit (largest first) when
+// farthest_from_limits. Returns the number of solutions, or -1 (candidates()'s).
+// With answer_only, |e_o| is computed only for the answer (answer_of), NaN for the others:
+// the atan2 of each check is mostly not needed.
+inline long solutions(Kernel K, const Model& M, const double* T_0_end, const double* seed,
+                      const double* lo, const double* hi, double tol_p, double tol_o,
+                      bool position_only, bool farthest_from_limits, double* out, double* ep,
+                      double* eo, bool* inside, long free = -1, double v = 0.0,
+                      bool answer_only = false) {
+  double Q[MAX_SOLUTIONS * MAX_AXES];
+  long k = candidates(K, M, T_0_end, seed, Q, free, v);
+  if (k < 0) return -1;
+  return solutions_of_candidates(Q, k, M, T_0_end, seed, lo, hi, tol_p, tol_o, position_only,
+                                 farthest_from_limits, out, ep, eo, inside, answer_only);
 }
 
 // The first of solutions()'s answers within the limits (closest to the seed), into q_out,

@@ -28,22 +28,18 @@ inline bool in_lanes(Kernel kernel, const Model& M) {
          (kernel.family == SPHERICAL_WRIST || (kernel.family == UR && ur_exact(T)));
 }
 
-// best_solution of four targets, for the families in_lanes: their
-// candidates four at a time, the rest of each as best_solution's (the same answers, bit for
-// bit). ok[t], q_out (4, n), ep[t], eo[t].
-inline void best_solutions(Kernel kernel, const Model& M, const double* const T_0_end[4],
-                           const double* const seed[4], const double* lo, const double* hi,
-                           double tol_p, double tol_o, bool position_only, bool* ok,
-                           double* const q_out[4], double* ep, double* eo) {
+// candidates() of four targets, for the families in_lanes: into Q[t] (MAX_SOLUTIONS, n) their
+// k[t] raw joint vectors, four at a time (the single call's, bit for bit).
+inline void candidates(Kernel kernel, const Model& M, const double* const T_0_end[4],
+                       const double* const seed[4], double* const Q[4], long* k) {
   long n = M.n;
   bool rebuilt = kernel.source == REBUILT_TABLE;
   const Model& K = rebuilt ? canonical_model(M) : M;
   Flange F(K, true);
-  double E[4][16], Q[4][MAX_SOLUTIONS * MAX_AXES], seed_c[4][MAX_AXES] = {};
+  double E[4][16], seed_c[4][MAX_AXES] = {};
   double th1[4], th4[4], th6[4];
   const double* ends[4];
   Table Th[4];
-  long k[4];
   for (int t = 0; t < 4; ++t) {
     const double* sd = seed[t];
     if (rebuilt) {                                          // as candidates()'s
@@ -67,9 +63,23 @@ inline void best_solutions(Kernel kernel, const Model& M, const double* const T_
   for (int t = 0; t < 4; ++t) {
     joint_values_of(Q[t], k[t], K, true);
     if (rebuilt) canonical_output(M, false, Q[t], k[t]);
+  }
+}
+
+// best_solution of four targets, for the families in_lanes: their candidates four at a time,
+// the rest of each as best_solution's (the same answers, bit for bit). ok[t], q_out (4, n),
+// ep[t], eo[t].
+inline void best_solutions(Kernel kernel, const Model& M, const double* const T_0_end[4],
+                           const double* const seed[4], const double* lo, const double* hi,
+                           double tol_p, double tol_o, bool position_only, bool* ok,
+                           double* const q_out[4], double* ep, double* eo) {
+  double Q[4][MAX_SOLUTIONS * MAX_AXES];
+  double* const rows[4] = {Q[0], Q[1], Q[2], Q[3]};
+  long k[4];
+  candidates(kernel, M, T_0_end, seed, rows, k);
+  for (int t = 0; t < 4; ++t)
     ok[t] = best_of_candidates(Q[t], k[t], M, T_0_end[t], seed[t], lo, hi, tol_p, tol_o,
                                position_only, q_out[t], ep[t], eo[t]);
-  }
 }
 
 }  // namespace lanes4

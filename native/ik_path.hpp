@@ -9,23 +9,43 @@
 #include <vector>
 
 #include "ik_analytic.hpp"
+#include "ik_lanes.hpp"
 #include "parallel.hpp"
 
 namespace dhk {
 
 // The solution sets of the N targets T (N, 4, 4): into S (N, MAX_SOLUTIONS, n) and count
 // (N,), each as solutions() gives it (seed: the start, its 2 pi shifts undone below), a joint
-// held at v where free >= 0; split over threads from min_parallel targets. False if the pool
-// could not run.
+// held at v where free >= 0; the candidates of four targets at a time where the family runs in
+// lanes (ik_lanes.hpp: the same candidates); split over threads from min_parallel targets.
+// False if the pool could not run.
 inline bool path_solution_sets(Kernel K, const Model& M, const double* T, long N,
                                const double* q_start, const double* lo, const double* hi,
                                double tol_p, double tol_o, bool position_only, long free,
                                double v, long min_parallel, double* S, long* count) {
   long n = M.n;
+  bool lanes = free < 0 && lanes4::in_lanes(K, M);
   return parallel_for(N, min_parallel, [&](long, long a, long b) {
     double ep[MAX_SOLUTIONS], eo[MAX_SOLUTIONS];
     bool inside[MAX_SOLUTIONS];
-    for (long k = a; k < b; ++k) {
+    long k = a;
+    if (lanes) {
+      double Q[4][MAX_SOLUTIONS * MAX_AXES];
+      double* const rows[4] = {Q[0], Q[1], Q[2], Q[3]};
+      const double* const seeds[4] = {q_start, q_start, q_start, q_start};
+      for (; k + 4 <= b; k += 4) {
+        const double* const ends[4] = {T + 16 * k, T + 16 * (k + 1), T + 16 * (k + 2),
+                                       T + 16 * (k + 3)};
+        long c[4];
+        lanes4::candidates(K, M, ends, seeds, rows, c);
+        for (int t = 0; t < 4; ++t)
+          count[k + t] = solutions_of_candidates(Q[t], c[t], M, ends[t], q_start, lo, hi, tol_p,
+                                                 tol_o, position_only, false,
+                                                 S + (k + t) * MAX_SOLUTIONS * n, ep, eo,
+                                                 inside, true);
+      }
+    }
+    for (; k < b; ++k) {
       long m = solutions(K, M, T + 16 * k, q_start, lo, hi, tol_p, tol_o, position_only, false,
                          S + k * MAX_SOLUTIONS * n, ep, eo, inside, free, v, true);
       count[k] = m < 0 ? 0 : m;
@@ -90,6 +110,35 @@ inline long continuous_path(const Model& M, const double* S, const long* count, 
     j = from[k * W + j];
   }
   return reached;
+}
+
+// The first step k of a path whose joint-space midpoint leaves the line (a branch change
+// between two close poses moves the tool far off it): Q (K + 1, n) from the start, T (K + 1,
+// 4, 4) the start's pose and the targets. The midpoint (q_k + q_{k+1}) / 2 is off when its
+// position is farther from the targets' midpoint than the step is long (floor_p at least), or
+// its rotation farther from both targets than the step's angle (floor_o at least): on the
+// slerp arc it is within half a step of each. -1: none.
+inline long first_off_line(const Model& M, const double* Q, const double* T, long K1,
+                           double floor_p, double floor_o) {
+  long n = M.n;
+  for (long k = 0; k + 1 < K1; ++k) {
+    const double *qa = Q + k * n, *qb = qa + n, *Ta = T + 16 * k, *Tb = Ta + 16;
+    double q[MAX_AXES], E[16], step_p, step_o, ea, eb, oa, ob;
+    for (long i = 0; i < n; ++i) q[i] = 0.5 * (qa[i] + qb[i]);
+    fk_check_end(q, M, E);
+    check_errors(Ta, Tb, step_p, step_o);
+    check_errors(E, Ta, ea, oa);
+    check_errors(E, Tb, eb, ob);
+    double off_p = 0.0;
+    for (int r = 0; r < 3; ++r) {
+      double d = E[4 * r + 3] - 0.5 * (Ta[4 * r + 3] + Tb[4 * r + 3]);
+      off_p += d * d;
+    }
+    if (std::sqrt(off_p) > std::max(step_p, floor_p) ||
+        std::min(oa, ob) > std::max(step_o, floor_o))
+      return k;
+  }
+  return -1;
 }
 
 }  // namespace dhk

@@ -103,6 +103,50 @@ inline void matrix_from_quaternion(const double* q, Mat R) {
   R(2, 2) = 1.0 - 2.0 * (x * x + y * y);
 }
 
+// q(t) from q0 (t = 0) to q1 (t = 1) on the shorter arc (slerp): sin((1 - t) W) / sin W q0 +
+// sin(t W) / sin W q1 with cos W = |q0 . q1|, q1 negated first when q0 . q1 < 0; linear
+// interpolation when sin W < 1e-9 (q0 and q1 one rotation); renormalized.
+inline void quaternion_slerp(const double* q0, const double* q1, double t, double* q) {
+  double dot = q0[0] * q1[0] + q0[1] * q1[1] + q0[2] * q1[2] + q0[3] * q1[3];
+  double sign = dot < 0.0 ? -1.0 : 1.0;
+  double omega = std::acos(std::min(std::fabs(dot), 1.0));
+  double so = std::sin(omega), a, b;
+  if (so < 1e-9) {
+    a = 1.0 - t;
+    b = t;
+  } else {
+    a = std::sin((1.0 - t) * omega) / so;
+    b = std::sin(t * omega) / so;
+  }
+  b *= sign;
+  double norm2 = 0.0;
+  for (int i = 0; i < 4; ++i) {
+    q[i] = a * q0[i] + b * q1[i];
+    norm2 += q[i] * q[i];
+  }
+  double inv = 1.0 / std::sqrt(norm2);
+  for (int i = 0; i < 4; ++i) q[i] *= inv;
+}
+
+// The steps of straight lines between poses (dh_kinematics.motion.interpolate): segment s from
+// (p[s], quat[s]) to (p[s + 1], quat[s + 1]) in steps[s] steps, step i of it at t = i / steps[s]
+// (i = 1 .. steps[s]): position (1 - t) p_a + t p_b, rotation slerp(quat_a, quat_b, t). Into T
+// (sum of steps, 4, 4).
+inline void transforms_along_segments(const double* p, const double* quat, const long* steps,
+                                      long W, double* T) {
+  for (long s = 0; s < W; ++s) {
+    const double *pa = p + 3 * s, *pb = pa + 3, *qa = quat + 4 * s, *qb = qa + 4;
+    for (long i = 1; i <= steps[s]; ++i, T += 16) {
+      double t = double(i) / double(steps[s]), q[4];
+      quaternion_slerp(qa, qb, t, q);
+      matrix_from_quaternion(q, w4(T));
+      for (int r = 0; r < 3; ++r) T[4 * r + 3] = (1.0 - t) * pa[r] + t * pb[r];
+      T[12] = T[13] = T[14] = 0.0;
+      T[15] = 1.0;
+    }
+  }
+}
+
 // out = kx, ky, kz, theta with theta = atan2(|v| / 2, (Tr R - 1) / 2); for theta > pi/2 the
 // axis comes from the symmetric part (R + R^T) / 2 - c I = (1 - c) k k^T, its sign from v.
 inline void axis_angle_from_matrix(CMat R, double* out) {

@@ -117,6 +117,40 @@ def test_a_line_past_the_folded_elbow_changes_branch_where_greedy_jumps():
     assert np.abs(np.diff(np.concatenate([q_start[None], greedy.q]), axis=0)).max() > 1.0
 
 
+def _off_line_by_numpy(robot, Q, T_all, floor_p=1e-3, floor_o=0.02):
+    """The midpoint test written with FK and pose errors (a second method)."""
+    from dh_kinematics.ik.pose_error import pose_error
+    E = kin.end_pose(robot, 0.5 * (Q[:-1] + Q[1:]))
+    T_a, T_b = T_all[:-1], T_all[1:]
+    _, step_p, step_o = pose_error(T_a, T_b)
+    off_p = np.linalg.norm(E[:, :3, 3] - 0.5 * (T_a[:, :3, 3] + T_b[:, :3, 3]), axis=1)
+    off_o = np.minimum(pose_error(E, T_a)[2], pose_error(E, T_b)[2])
+    bad = np.flatnonzero((off_p > np.maximum(step_p, floor_p)) |
+                         (off_o > np.maximum(step_o, floor_o)))
+    return int(bad[0]) if len(bad) else None
+
+
+@pytest.mark.parametrize('name', ['ur5e', 'puma560', 'panda'])
+def test_the_midpoint_test_finds_the_first_step_that_leaves_the_line(name):
+    """The native midpoint test against FK and pose errors in numpy, on joint paths whose
+    poses are the line's (FK of each row): none leaves it; then one row moved to another
+    configuration of nearly the same pose (a branch change) is found at that step."""
+    from dh_kinematics.motion.path import _first_off_line
+    robot = load_robot(name)
+    rng = np.random.default_rng(5)
+    for trial in range(20):
+        q0 = robot.q_middle + rng.uniform(-0.5, 0.5, robot.n)
+        Q = q0 + np.linspace(0.0, 1.0, 60)[:, None] * rng.uniform(-0.05, 0.05, robot.n)
+        T_all = kin.end_pose(robot, Q)
+        assert _first_off_line(robot, Q, T_all) is None
+        assert _off_line_by_numpy(robot, Q, T_all) is None
+        k = int(rng.integers(1, 59))
+        Q[k:] += rng.choice([-1.0, 1.0], robot.n) * 1.5     # the joints turn, the line does not
+        got = _first_off_line(robot, Q, T_all)
+        assert got == _off_line_by_numpy(robot, Q, T_all)
+        assert got == k - 1, (trial, got, k)
+
+
 def test_an_unreachable_middle_gives_movegroups_fraction():
     """Three waypoints, the second 3 m away: the first segment is solved, the second up to the
     edge of the reach; the fraction is 1/3 plus the part of the second over 3, the path's end

@@ -125,6 +125,32 @@ def test_slerp_endpoints_and_constant_speed():
     assert_same_rotation_quaternion(tf.quaternion_slerp(q0, q0, 0.3), q0)
 
 
+def test_slerp_about_one_axis_is_the_angle_interpolated_and_broadcasts():
+    """Rotations about z by a and b: slerp at t is the rotation by a + t (b - a) (hand formula).
+
+    On the shorter arc: with |b - a| > pi the other way round, through +-pi. Shapes broadcast
+    as numpy's: one q0 against a batch, a (2, 3) batch of t.
+    """
+    rng = np.random.default_rng(12)
+    a, b = rng.uniform(-3.0, 3.0, 200), rng.uniform(-3.0, 3.0, 200)
+    t = rng.uniform(0.0, 1.0, 200)
+
+    def about_z(theta):
+        return np.stack([np.zeros_like(theta), np.zeros_like(theta), np.sin(theta / 2),
+                         np.cos(theta / 2)], axis=-1)
+    d = np.remainder(b - a + np.pi, 2 * np.pi) - np.pi          # the shorter way from a to b
+    q = tf.quaternion_slerp(about_z(a), about_z(b), t)
+    assert_same_rotation_quaternion(q, about_z(a + t * d))
+    one = tf.quaternion_slerp(about_z(np.array(0.3)), about_z(b), 0.5)
+    assert one.shape == (200, 4)
+    assert_same_rotation_quaternion(one, about_z(0.3 + 0.5 * (np.remainder(
+        b - 0.3 + np.pi, 2 * np.pi) - np.pi)))
+    grid = tf.quaternion_slerp(about_z(np.array(0.0)), about_z(np.array(1.2)),
+                               np.linspace(0, 1, 6).reshape(2, 3))
+    assert grid.shape == (2, 3, 4)
+    assert_same_rotation_quaternion(grid.reshape(-1, 4), about_z(np.linspace(0, 1.2, 6)))
+
+
 def test_project_to_so3():
     rng = np.random.default_rng(2)
     R = random_rotations(rng, 1000)

@@ -4,7 +4,8 @@ The steps are MoveIt's (``CartesianInterpolator::computeCartesianPath``): a segm
 T_a to T_b of length d and rotation angle theta takes floor(d / max_step) + 1 steps (or
 floor(theta / max_rotation_step) + 1, whichever is more), at least ``min_steps``; step i of s
 is the pose with p = (1 - i/s) p_a + (i/s) p_b and the quaternion slerp(q_a, q_b, i/s) on the
-shorter arc.
+shorter arc (:func:`~dh_kinematics.transforms.quaternion_slerp`'s kernel,
+``native/transforms.hpp``).
 """
 
 from typing import NamedTuple
@@ -12,8 +13,8 @@ from typing import NamedTuple
 import numpy as np
 
 from ..ik.pose_error import pose_error
+from ..kernels import transforms as _k
 from ..transforms.homogeneous import position_quaternion_from_transform
-from ..transforms.quaternions import matrix_from_quaternion, quaternion_slerp
 
 #: The most interpolated steps one path may have (a clear error beyond: raise max_step).
 MAX_PATH_STEPS = 200_000
@@ -64,12 +65,5 @@ def cartesian_steps(T_start: np.ndarray, waypoints: np.ndarray, max_step: float,
                          f'than {MAX_PATH_STEPS}; take a larger max_step or fewer waypoints')
     steps = n.astype(np.int64)
     segment = np.repeat(np.arange(len(waypoints)), steps)
-    first = np.cumsum(steps) - steps                       # each segment's first step
-    t = (np.arange(len(segment)) - first[segment] + 1) / steps[segment]
-    T = np.zeros((len(t), 4, 4))
-    T[:, 3, 3] = 1.0
-    a, b = segment, segment + 1
-    T[:, :3, 3] = (1.0 - t)[:, None] * p[a] + t[:, None] * p[b]
-    if len(t):
-        T[:, :3, :3] = matrix_from_quaternion(quaternion_slerp(q[a], q[b], t))
+    T = _k.transforms_along_segments(np.ascontiguousarray(p), np.ascontiguousarray(q), steps)
     return CartesianSteps(T, segment, steps)

@@ -34,7 +34,6 @@ from .interpolate import cartesian_steps
 from ..ik.batch import solve_ik_batch
 from ..ik.constraints import first_satisfying, meeting
 from ..ik.numeric import check_positive
-from ..ik.pose_error import pose_error
 from ..ik.result import DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_POSITION_TOLERANCE
 from ..ik.route import plan_of
 from ..kernels import ik as _k
@@ -79,20 +78,12 @@ class PathResult:
 def _first_off_line(robot, Q, T_all):
     """Return the first step k whose joint-space midpoint leaves the line, or None.
 
-    ``Q`` (K + 1, n) from the start, ``T_all`` (K + 1, 4, 4) the start's pose and the targets.
+    ``Q`` (K + 1, n) from the start, ``T_all`` (K + 1, 4, 4) the start's pose and the targets
+    (``native/ik_path.hpp``, with the floors :data:`MIDPOINT_FLOOR`).
     """
-    if len(Q) < 2:
-        return None
-    E = end_pose(robot, 0.5 * (Q[:-1] + Q[1:]))
-    T_a, T_b = T_all[:-1], T_all[1:]
-    _, step_p, step_o = pose_error(T_a, T_b)
-    off_p = np.linalg.norm(E[:, :3, 3] - 0.5 * (T_a[:, :3, 3] + T_b[:, :3, 3]), axis=1)
-    # the midpoint's rotation is within half a step of both ends on the slerp arc
-    off_o = np.minimum(pose_error(E, T_a)[2], pose_error(E, T_b)[2])
-    bad = (off_p > np.maximum(step_p, MIDPOINT_FLOOR[0])) | \
-        (off_o > np.maximum(step_o, MIDPOINT_FLOOR[1]))
-    k = np.flatnonzero(bad)
-    return int(k[0]) if len(k) else None
+    k = _k.first_off_line(robot.kernel_pack, np.ascontiguousarray(Q, dtype=float),
+                          np.ascontiguousarray(T_all, dtype=float), *MIDPOINT_FLOOR)
+    return k if k >= 0 else None
 
 
 def _first_jump(Q, jump):

@@ -175,15 +175,9 @@ def quaternion_slerp(q0: ArrayLike, q1: ArrayLike, t: ArrayLike) -> np.ndarray:
     """
     q0 = check_unit_quaternion(q0, 'q0')
     q1 = check_unit_quaternion(q1, 'q1')
-    t = as_array(t, 't', ())[..., None]
-    dot = np.einsum('...i,...i->...', q0, q1)[..., None]
-    q1 = np.where(dot < 0.0, -q1, q1)
-    dot = np.abs(dot)
-    omega = np.arccos(np.clip(dot, -1.0, 1.0))
-    so = np.sin(omega)
-    near = so < 1e-9
-    son = np.where(near, 1.0, so)
-    a = np.where(near, 1.0 - t, np.sin((1.0 - t) * omega) / son)
-    b = np.where(near, t, np.sin(t * omega) / son)
-    q = a * q0 + b * q1
-    return q / np.linalg.norm(q, axis=-1)[..., None]
+    t = as_array(t, 't', ())
+    q0, q1, t = np.broadcast_arrays(q0, q1, t[..., None])
+    batch = q0.shape[:-1]
+    flat = [np.ascontiguousarray(x).reshape(-1, 4) for x in (q0, q1)]
+    return _k.quaternion_slerp(*flat, np.ascontiguousarray(t[..., 0]).reshape(-1)) \
+        .reshape(batch + (4,))

@@ -668,6 +668,27 @@ PyObject* py_continuous_path(PyObject*, PyObject* const* args, Py_ssize_t nargs)
   return Q.release();
 }
 
+// first_off_line(packed, Q (K + 1, n), T (K + 1, 4, 4), floor_p, floor_o) -> the first step
+// whose joint-space midpoint leaves the line (ik_path.hpp), or -1.
+PyObject* py_first_off_line(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "first_off_line";
+  Arr packed, Q, T;
+  Model M;
+  double floor_p, floor_o;
+  if (!nargs_is(fn, nargs, 5) || !take_f64(args[1], {-1, -1}, fn, "Q", Q) ||
+      !take_model(args[0], Q.dim(1), fn, packed, M) || !take_f64(args[2], {Q.dim(0), 4, 4}, fn, "T", T) ||
+      !take_double(args[3], fn, "floor_p", floor_p) ||
+      !take_double(args[4], fn, "floor_o", floor_o))
+    return nullptr;
+  if (M.n > MAX_AXES) return PyErr_Format(PyExc_ValueError, "%s: %ld joints", fn, M.n);
+  long k;
+  {
+    NoGil nogil(Q.dim(0) >= 16);
+    k = first_off_line(M, Q.d(), T.d(), Q.dim(0), floor_p, floor_o);
+  }
+  return PyLong_FromLong(k);
+}
+
 }  // namespace
 
 PyMethodDef ik_methods[] = {
@@ -687,6 +708,8 @@ PyMethodDef ik_methods[] = {
                          "(S (N, MAX_SOLUTIONS, n), solutions per target (N,))"),
     FAST(continuous_path, "(form, S (N, MAX_SOLUTIONS, n), count (N,), q_start, jump (n,)) -> "
                           "Q (reached, n)"),
+    FAST(first_off_line, "(packed, Q (K + 1, n), T (K + 1, 4, 4), floor_p, floor_o) -> the "
+                         "first step whose joint-space midpoint leaves the line, or -1"),
     FAST(candidates, "(kind, source, packed, T_0_end, seed[, free_index, free_value]) -> raw "
                      "closed-form joint vectors (k, n)"),
     FAST(solve, "(form (kind, source, packed, lo, hi), T_0_end, seed, tolerances (tol_p, tol_o, "

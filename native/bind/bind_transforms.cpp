@@ -75,6 +75,40 @@ PyObject* py_matrix_from_quaternion(PyObject*, PyObject* const* args, Py_ssize_t
   });
 }
 
+PyObject* py_quaternion_slerp(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "quaternion_slerp";
+  Arr q0, q1, t, out;
+  if (!nargs_is(fn, nargs, 3) || !take_f64(args[0], {-1, 4}, fn, "q0", q0) ||
+      !take_f64(args[1], {q0.dim(0), 4}, fn, "q1", q1) ||
+      !take_f64(args[2], {q0.dim(0)}, fn, "t", t))
+    return nullptr;
+  long N = q0.dim(0);
+  if (!new_array({N, 4}, NPY_DOUBLE, out)) return nullptr;
+  for (long k = 0; k < N; ++k) quaternion_slerp(q0.d() + 4 * k, q1.d() + 4 * k, t.d()[k],
+                                                out.d() + 4 * k);
+  return out.release();
+}
+
+PyObject* py_transforms_along_segments(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "transforms_along_segments";
+  Arr p, quat, steps, T;
+  if (!nargs_is(fn, nargs, 3) || !take_f64(args[0], {-1, 3}, fn, "p", p) ||
+      !take_f64(args[1], {p.dim(0), 4}, fn, "quat", quat) ||
+      !take(args[2], NPY_INT64, {p.dim(0) - 1}, fn, "steps", steps))
+    return nullptr;
+  if (p.dim(0) < 1) return PyErr_Format(PyExc_ValueError, "%s: p: no pose", fn);
+  long W = steps.dim(0), K = 0;
+  for (long s = 0; s < W; ++s) {
+    long m = steps.i64()[s];
+    if (m < 1 || m > (1L << 40))
+      return PyErr_Format(PyExc_ValueError, "%s: steps[%ld] = %ld: expected >= 1", fn, s, m);
+    K += m;
+  }
+  if (!new_array({K, 4, 4}, NPY_DOUBLE, T)) return nullptr;
+  transforms_along_segments(p.d(), quat.d(), steps.i64(), W, T.d());
+  return T.release();
+}
+
 PyObject* py_axis_angle_from_matrix(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   const char* fn = "axis_angle_from_matrix";
   bool check;
@@ -184,6 +218,9 @@ PyObject* py_first_bad_transform(PyObject*, PyObject* const* args, Py_ssize_t na
 PyMethodDef transforms_methods[] = {
     FAST(quaternion_from_matrix, "(R (N, 3, 3), check, tol) -> ((N, 4) x y z w, first bad)"),
     FAST(matrix_from_quaternion, "(q (N, 4), check, tol) -> ((N, 3, 3), first bad)"),
+    FAST(quaternion_slerp, "(q0 (N, 4), q1 (N, 4), t (N,)) -> (N, 4) on the shorter arc"),
+    FAST(transforms_along_segments, "(p (W + 1, 3), quat (W + 1, 4), steps (W,)) -> T (sum "
+                                    "steps, 4, 4) of the straight lines (lerp, slerp)"),
     FAST(axis_angle_from_matrix, "(R (N, 3, 3), check, tol) -> ((N, 4) kx ky kz theta, bad)"),
     FAST(matrix_from_axis_angle, "(k (N, 3), theta (N,)) -> ((N, 3, 3), first bad)"),
     FAST(euler_zyz_from_matrix, "(R (N, 3, 3), check, tol, singular_tol) -> ((N, 3), bad)"),
