@@ -210,6 +210,78 @@ def serve_reference():
         pass
 
 
+def build_c_client():
+    """Compile path_client.c against the ROS prefixes in use; return its path, or (None, why).
+
+    Include directories and libraries come from every prefix of AMENT_PREFIX_PATH and this
+    Python's (the PyPI wheels' ``include/`` and ``lib/``); the wheels' bundled libraries
+    (``site-packages/ros_*.libs``, on LD_LIBRARY_PATH of the venv's Python) resolve at run time.
+    """
+    import os
+    import shutil
+    import subprocess
+    import tempfile
+    cc = shutil.which('cc') or shutil.which('gcc')
+    if cc is None:
+        return None, 'no C compiler'
+    prefixes = [p for p in os.environ.get('AMENT_PREFIX_PATH', '').split(':') if p]
+    prefixes.append(sys.prefix)
+    flags = []
+    for p in dict.fromkeys(prefixes):
+        inc = os.path.join(p, 'include')
+        if os.path.isdir(inc):
+            flags += [f'-I{os.path.join(inc, d)}' for d in sorted(os.listdir(inc))]
+        lib = os.path.join(p, 'lib')
+        if os.path.isdir(lib):
+            flags += [f'-L{lib}', f'-Wl,-rpath,{lib}']
+    for d in os.environ.get('LD_LIBRARY_PATH', '').split(':'):
+        if d:
+            flags.append(f'-Wl,-rpath-link,{d}')
+    out = os.path.join(tempfile.mkdtemp(prefix='bench_path_'), 'path_client')
+    source = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'path_client.c')
+    libs = ['rcl', 'rcutils', 'rmw', 'rosidl_runtime_c', 'moveit_msgs__rosidl_generator_c',
+            'moveit_msgs__rosidl_typesupport_c', 'sensor_msgs__rosidl_generator_c',
+            'geometry_msgs__rosidl_generator_c']
+    run = subprocess.run([cc, '-O2', '-o', out, source, *flags,
+                          '-Wl,--allow-shlib-undefined', *[f'-l{x}' for x in libs]],
+                         capture_output=True, text=True)
+    if run.returncode != 0:
+        return None, 'path_client.c did not build: ' + run.stderr.strip()[-400:]
+    return out, ''
+
+
+def c_client_round_trips(req, rounds, calls):
+    """Print the round trips from path_client.c (the response taken into C structs)."""
+    import subprocess
+    exe, why = build_c_client()
+    if exe is None:
+        print(f'\ncompiled client: not measured ({why})')
+        return
+    p = req.waypoints[0]
+    argv = [exe, '/dh_kinematics/moveit/compute_cartesian_path', REFERENCE, str(calls),
+            req.header.frame_id, req.link_name, req.group_name, repr(req.max_step),
+            *[f'{n}={v!r}' for n, v in zip(req.start_state.joint_state.name,
+                                           req.start_state.joint_state.position)],
+            '--', *[repr(float(x)) for x in (p.position.x, p.position.y, p.position.z,
+                                             p.orientation.x, p.orientation.y,
+                                             p.orientation.z, p.orientation.w)]]
+    print('\n| round trip from a compiled client (rcl, C structs), calls alternating | points | '
+          'node median | node worst | reference median | reference worst | node - reference, '
+          'median |\n|---|---|---|---|---|---|---|')
+    for k in range(rounds):
+        run = subprocess.run(argv, capture_output=True, text=True, timeout=600)
+        if run.returncode != 0:
+            print(f'compiled client failed: {run.stderr.strip()}')
+            return
+        rows = [line.split()[1:] for line in run.stdout.splitlines() if line.startswith('pair')]
+        ours, theirs = (np.array([float(r[i]) for r in rows]) for i in (0, 1))
+        points, fraction = int(rows[-1][2]), float(rows[-1][3])
+        assert fraction == 1.0, fraction
+        print(f'| round {k + 1} | {points} | {np.median(ours):.1f} ms | {ours.max():.1f} ms | '
+              f'{np.median(theirs):.1f} ms | {theirs.max():.1f} ms | '
+              f'{np.median(ours - theirs):+.1f} ms |', flush=True)
+
+
 def service_round_trip(rounds=3, calls=30):
     """Print the GetCartesianPath round trips of the UR5e line: the node, the reference."""
     try:
@@ -244,6 +316,7 @@ def service_round_trip(rounds=3, calls=30):
             print(f'| round {k + 1} | {points} | {np.median(ours):.1f} ms | {ours.max():.1f} ms '
                   f'| {np.median(theirs):.1f} ms | {theirs.max():.1f} ms | '
                   f'{np.median(ours - theirs):+.1f} ms |', flush=True)
+        c_client_round_trips(req, rounds, calls)
     finally:
         stop_all(node, under_test, ref)
 

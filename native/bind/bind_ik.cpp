@@ -676,7 +676,8 @@ PyObject* py_first_off_line(PyObject*, PyObject* const* args, Py_ssize_t nargs) 
   Model M;
   double floor_p, floor_o;
   if (!nargs_is(fn, nargs, 5) || !take_f64(args[1], {-1, -1}, fn, "Q", Q) ||
-      !take_model(args[0], Q.dim(1), fn, packed, M) || !take_f64(args[2], {Q.dim(0), 4, 4}, fn, "T", T) ||
+      !take_model(args[0], Q.dim(1), fn, packed, M) ||
+      !take_f64(args[2], {Q.dim(0), 4, 4}, fn, "T", T) ||
       !take_double(args[3], fn, "floor_p", floor_p) ||
       !take_double(args[4], fn, "floor_o", floor_o))
     return nullptr;
