@@ -220,6 +220,7 @@ def build_c_client():
     import os
     import shutil
     import subprocess
+    import sysconfig
     import tempfile
     cc = shutil.which('cc') or shutil.which('gcc')
     if cc is None:
@@ -242,8 +243,14 @@ def build_c_client():
     libs = ['rcl', 'rcutils', 'rmw', 'rosidl_runtime_c', 'moveit_msgs__rosidl_generator_c',
             'moveit_msgs__rosidl_typesupport_c', 'sensor_msgs__rosidl_generator_c',
             'geometry_msgs__rosidl_generator_c']
+    # the PyPI wheels' librcl needs their Python message libraries, which need libpython
+    python = []
+    if sysconfig.get_config_var('Py_ENABLE_SHARED'):
+        libdir = sysconfig.get_config_var('LIBDIR')
+        python = [f'-L{libdir}', f'-Wl,-rpath,{libdir}', '-Wl,--no-as-needed',
+                  f'-lpython{sysconfig.get_config_var("LDVERSION")}']
     run = subprocess.run([cc, '-O2', '-o', out, source, *flags,
-                          '-Wl,--allow-shlib-undefined', *[f'-l{x}' for x in libs]],
+                          '-Wl,--allow-shlib-undefined', *[f'-l{x}' for x in libs], *python],
                          capture_output=True, text=True)
     if run.returncode != 0:
         return None, 'path_client.c did not build: ' + run.stderr.strip()[-400:]
@@ -275,8 +282,8 @@ def c_client_round_trips(req, rounds, calls):
             return
         rows = [line.split()[1:] for line in run.stdout.splitlines() if line.startswith('pair')]
         ours, theirs = (np.array([float(r[i]) for r in rows]) for i in (0, 1))
-        points, fraction = int(rows[-1][2]), float(rows[-1][3])
-        assert fraction == 1.0, fraction
+        points, fraction, code = int(rows[-1][2]), float(rows[-1][3]), int(rows[-1][4])
+        assert fraction == 1.0, (fraction, code, ' '.join(argv))
         print(f'| round {k + 1} | {points} | {np.median(ours):.1f} ms | {ours.max():.1f} ms | '
               f'{np.median(theirs):.1f} ms | {theirs.max():.1f} ms | '
               f'{np.median(ours - theirs):+.1f} ms |', flush=True)
