@@ -113,8 +113,9 @@ inline void affine_product(const double* __restrict P, const double* __restrict 
 // One row (p0, p1, p2, p3) of P times A_i, in place, theta given by (ct, st) and the link's
 // offset d (d + q if prismatic). Lane type as trig's: a double (link_product_cs, row by row)
 // or the three rows at once (fk_check_end), the same operations either way.
-template <class V>
-DHK_INLINE void link_step(V& p0, V& p1, V& p2, V& p3, double ct, double st, double d,
+// The link's (ct, st, d) are doubles, or lanes as p's (four candidates' own, fk_check_ends).
+template <class V, class S = double>
+DHK_INLINE void link_step(V& p0, V& p1, V& p2, V& p3, S ct, S st, S d,
                           const double* __restrict row, bool modified) {
   double a = row[0], ca = row[1], sa = row[2];
   if (modified) {      // A = [ct -st 0 a; st ca, ct ca, -sa, -sa d; st sa, ct sa, ca, ca d]

@@ -70,6 +70,55 @@ DHK_CLONES inline void fk_check_end(const double* q, const Model& M, double* E) 
     std::memcpy(E, F, sizeof F);
 }
 
+// fk_check_end of the k rows of Q (k, n), into E (k, 16), four rows at a time: each lane
+// of trig::V4 holds one row's running product (row by row of T_i^0) and runs fk_check_end's
+// operations on it, so every E is fk_check_end's bit for bit (sin and cos as sincos_n's:
+// sincos_core below SINCOS_LIMIT, libm beyond).
+DHK_CLONES inline void fk_check_ends(const double* Q, long k, const Model& M, double* E) {
+  using namespace trig;
+  long n = M.n;
+  for (long c0 = 0; c0 < k; c0 += 4) {
+    V4 ct[MAX_AXES], st[MAX_AXES], d[MAX_AXES];
+    for (long i = 0; i < n; ++i) {
+      V4 theta;
+      for (int l = 0; l < 4; ++l) {
+        double t, dv;
+        link_variables(Q[std::min(c0 + l, k - 1) * n + i], M.row(i), t, dv);
+        theta[l] = t;
+        d[i][l] = dv;
+      }
+      if (all_of(abs_of(theta) < SINCOS_LIMIT)) {
+        sincos_core(theta, st[i], ct[i]);
+      } else {
+        for (int l = 0; l < 4; ++l) {
+          double s1, c1;
+          sincos(theta[l], s1, c1);
+          st[i][l] = s1;
+          ct[i][l] = c1;
+        }
+      }
+    }
+    V4 P[3][4];                          // P[r][j]: row r, column j of T_i^0, one row per lane
+    for (int r = 0; r < 3; ++r)
+      for (int j = 0; j < 4; ++j) P[r][j] = splat<V4>(r == j ? 1.0 : 0.0);
+    for (long i = 0; i < n; ++i)
+      for (int r = 0; r < 3; ++r)
+        link_step(P[r][0], P[r][1], P[r][2], P[r][3], ct[i], st[i], d[i], M.row(i),
+                  M.modified);
+    for (int l = 0; l < 4 && c0 + l < k; ++l) {
+      double F[16];
+      for (int r = 0; r < 3; ++r)
+        for (int j = 0; j < 4; ++j) F[4 * r + j] = P[r][j][l];
+      F[12] = 0.0; F[13] = 0.0; F[14] = 0.0; F[15] = 1.0;
+      double* out = E + 16 * (c0 + l);
+      if (M.has_tool)
+        affine_product(F, M.T_tool, out);
+      else
+        std::memcpy(out, F, sizeof F);
+    }
+  }
+}
+
 // (|e_p|, |e_o|) of the pose E against Tt, as pose_error_into's (its angle by trig::atan2).
 inline void check_errors(const double* E, const double* Tt, double& ep, double& eo) {
   double s, c;
@@ -277,13 +326,14 @@ inline long solutions_of_candidates(double* Q, long k, const Model& M, const dou
   bool shifted[MAX_SOLUTIONS];
   shift_rows_into_limits(Q, k, seed, lo, hi, M, shifted);
   double score[MAX_SOLUTIONS], rs[MAX_SOLUTIONS], rc[MAX_SOLUTIONS];   // rotation (sin, cos)
+  double E[MAX_SOLUTIONS * 16];
+  fk_check_ends(Q, k, M, E);                      // the batch's check (best_solution)
   long m = 0;
   for (long c = 0; c < k; ++c) {
     const double* q = Q + c * n;
     bool ins = shifted[c];
-    double e_p, e_s, e_c, E[16];
-    fk_check_end(q, M, E);                        // the batch's check (best_solution)
-    error_parts(E, T_0_end, e_p, e_s, e_c);
+    double e_p, e_s, e_c;
+    error_parts(E + 16 * c, T_0_end, e_p, e_s, e_c);
     if (!(e_p <= tol_p && (position_only || within_angle(e_s, e_c, tol_o)))) continue;
     bool dup = false;                             // within SAME_SOLUTION of one kept
     for (long t = 0; t < m && !dup; ++t) {

@@ -121,11 +121,19 @@ inline long continuous_path(const Model& M, const double* S, const long* count, 
 inline long first_off_line(const Model& M, const double* Q, const double* T, long K1,
                            double floor_p, double floor_o) {
   long n = M.n;
+  constexpr long CHUNK = 32;                     // midpoints put through FK at once
+  double mid[CHUNK * MAX_AXES], Es[CHUNK * 16];
   for (long k = 0; k + 1 < K1; ++k) {
-    const double *qa = Q + k * n, *qb = qa + n, *Ta = T + 16 * k, *Tb = Ta + 16;
-    double q[MAX_AXES], E[16], step_p, step_o, ea, eb, oa, ob;
-    for (long i = 0; i < n; ++i) q[i] = 0.5 * (qa[i] + qb[i]);
-    fk_check_end(q, M, E);
+    const double *qa = Q + k * n, *Ta = T + 16 * k, *Tb = Ta + 16;
+    long c = k % CHUNK;
+    if (c == 0) {
+      long m = std::min(CHUNK, K1 - 1 - k);
+      for (long j = 0; j < m; ++j)
+        for (long i = 0; i < n; ++i) mid[j * n + i] = 0.5 * (qa[j * n + i] + qa[(j + 1) * n + i]);
+      fk_check_ends(mid, m, M, Es);
+    }
+    const double* E = Es + 16 * c;
+    double step_p, step_o, ea, eb, oa, ob;
     check_errors(Ta, Tb, step_p, step_o);
     check_errors(E, Ta, ea, oa);
     check_errors(E, Tb, eb, ob);
