@@ -11,7 +11,8 @@ configuration:
   DH table; success: every step solved to 1e-6 m / 1e-6 rad.
 
 KDL is Debian's ``python3-pykdl`` (``apt-get install python3-pykdl``; its module is found in
-/usr/lib/python3/dist-packages). Timings are the best of several runs in one process.
+/usr/lib/python3/dist-packages). Timings, in one process: ours the best and the median of
+``--repeat`` calls, KDL's the best of a tenth as many.
 
 Then, where rclpy imports (``./dev bench path`` or a sourced workspace), the round trip of
 ``~/moveit/compute_cartesian_path`` for the UR5e line, as MoveGroupInterface sends it (one
@@ -20,9 +21,11 @@ running side by side, calls alternating between them: the reference is a server 
 work and sends back that same response (computed once), so that the day's transport and
 client costs (a Python client's deserialization of 1,002 points is ~10 ms of it) are
 measured beside the node, call by call. Per round: median and worst of each, and the median
-of the node's extra time over the reference call next to it.
+of the node's extra time over the reference call next to it. Then the same from a compiled
+client on rcl (``path_client.c``, built here with the C compiler against the ROS prefixes in
+use), which takes the response into C structs as rclcpp's clients (MoveGroupInterface's) do.
 
-Usage: python bench/bench_path.py [--repeat 5] [--no-service] [--rounds 3]
+Usage: python bench/bench_path.py [--repeat 50] [--no-service] [--rounds 3]
 """
 
 import argparse
@@ -124,25 +127,31 @@ def kdl_loop(robot, q0, targets, PyKDL):
 
 def best(fn, repeat):
     """Return (best seconds, last result)."""
-    t_best, res = np.inf, None
+    return timed(fn, repeat)[1:]
+
+
+def timed(fn, repeat):
+    """Return (median seconds, best seconds, last result) of ``repeat`` calls."""
+    times, res = [], None
     for _ in range(repeat):
         t = time.perf_counter()
         res = fn()
-        t_best = min(t_best, time.perf_counter() - t)
-    return t_best, res
+        times.append(time.perf_counter() - t)
+    return float(np.median(times)), min(times), res
 
 
 def main(argv=None):
     """Print the path table (markdown)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument('--repeat', type=int, default=5)
+    ap.add_argument('--repeat', type=int, default=50, help='calls of ours (KDL: a tenth)')
     ap.add_argument('--no-service', action='store_true', help='skip the ROS round trip')
     ap.add_argument('--rounds', type=int, default=3, help='of the round trip, node and reference')
     ap.add_argument('--serve-reference', action='store_true', help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.serve_reference:
         return serve_reference()
-    print('| robot (1 m line, 1 mm steps) | steps | dh_kinematics solve_ik_path | complete | '
+    print('| robot (1 m line, 1 mm steps) | steps | dh_kinematics solve_ik_path: best, median '
+          '| complete | '
           'KDL LMA loop | KDL solved | KDL / ours |')
     print('|---|---|---|---|---|---|---|')
     sys.path.append(DEBIAN)
@@ -153,16 +162,17 @@ def main(argv=None):
     for name in ('ur5e', 'panda'):
         robot = load_robot(name)
         q0, T1 = line(robot, name)
-        t, res = best(lambda: solve_ik_path(robot, T1, q0, max_step=0.001), args.repeat)
+        med, t, res = timed(lambda: solve_ik_path(robot, T1, q0, max_step=0.001),
+                            args.repeat)
         E = kin.end_pose(robot, res.q[1:])
         assert np.abs(E - res.T[:len(E)]).max() < 1e-6
-        cells = [name, str(len(res.T)), f'{t * 1e3:.2f} ms ({res.solver})',
-                 f'{res.fraction:.3f}']
+        cells = [name, str(len(res.T)), f'{t * 1e3:.2f} ms, median {med * 1e3:.2f} ms '
+                 f'({res.solver})', f'{res.fraction:.3f}']
         if PyKDL is None:
             cells += ['n/a (no python3-pykdl)', '', '']
         else:
             tk, (Qk, ok) = best(lambda: kdl_loop(robot, q0, res.T, PyKDL),
-                                max(1, args.repeat // 2))
+                                max(1, args.repeat // 10))
             if ok:
                 err = np.abs(kin.end_pose(robot, Qk) - res.T).max()
                 ok = err < 1e-6

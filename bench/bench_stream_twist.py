@@ -85,7 +85,10 @@ def main(argv=None):
                     '(0: no node runs)')
     ap.add_argument('--block', type=float, default=0.5, help='seconds a block')
     ap.add_argument('--rate', type=float, default=1000.0)
-    args = ap.parse_args(argv)
+    ap.add_argument('--serve-reference', action='store_true', help=argparse.SUPPRESS)
+    args, _ = ap.parse_known_args(argv)        # NodeUnderTest appends --ros-args ...
+    if args.serve_reference:
+        return serve_reference(args.robot)
     best = {}
     for run in range(args.runs):
         for with_twist in (False, True):
@@ -134,6 +137,45 @@ def _blocks(pub, robot, rate, block, kinds, pid, thread):
     return out
 
 
+def serve_reference(robot_name):
+    """Answer each JointState as the node's stream does, without kinematics: the reference.
+
+    A process that takes each joint state and sends pre-serialized messages of the node's
+    sizes on the node's topics (QoS as the node's): /tf (the robot's moving frames), and
+    ``~/end_effector_twist`` when the state has velocities. Its CPU with and without the twist
+    is what the middleware's send of one more topic costs, whatever the node does.
+    """
+    import rclpy
+    from geometry_msgs.msg import TransformStamped, TwistStamped
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+    from tf2_msgs.msg import TFMessage
+    from dh_kinematics.robot_yaml import load_robot
+    from dh_kinematics.ros.node import JOINT_STATE_QOS, TF_QOS
+    robot = load_robot(robot_name)
+    frames = robot.frame_names
+    tf = TFMessage(transforms=[TransformStamped() for _ in frames[1:]])
+    for t, parent, child in zip(tf.transforms, frames[:-1], frames[1:]):
+        t.header.frame_id, t.child_frame_id = parent, child
+    twist = TwistStamped()
+    twist.header.frame_id = robot.base_frame
+    tf_bytes, twist_bytes = serialize_message(tf), serialize_message(twist)
+    rclpy.init()
+    node = rclpy.create_node('dh_kinematics')
+    pub_tf = node.create_publisher(TFMessage, '/tf', TF_QOS)
+    pub_twist = node.create_publisher(TwistStamped, '~/end_effector_twist', 10)
+
+    def on_state(msg):
+        pub_tf.publish(tf_bytes)
+        if len(msg.velocity):
+            pub_twist.publish(twist_bytes)
+    node.create_subscription(JointState, 'joint_states', on_state, JOINT_STATE_QOS)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+
+
 def node_cpu(args):
     """Print the node's CPU ratio, velocities (the twist) over positions only, per case."""
     import rclpy
@@ -157,9 +199,14 @@ def node_cpu(args):
           '(IQR) | per message, A -> B | stream thread: median ratio (IQR) | per message, '
           'A -> B |')
     print('|---|---|---|---|---|')
+    reference = [sys.executable, os.path.abspath(__file__), '--serve-reference', '--robot',
+                 args.robot]
+    runs = [(case, topics, None) for case, topics in cases] + \
+        [('reference (no kinematics: takes the state, sends /tf and the twist pre-serialized), '
+          '/tf and the twist subscribed', ('/tf', 'end_effector_twist'), reference)]
     try:
-        for case, topics in cases:
-            under = NodeUnderTest(args.robot)
+        for case, topics, cmd in runs:
+            under = NodeUnderTest(args.robot, cmd=cmd)
             pub = node.create_publisher(JointState, 'joint_states', 1000)
             subs = [node.create_subscription(
                 types[t], t if t.startswith('/') else f'/dh_kinematics/{t}', lambda m: None,
@@ -172,7 +219,7 @@ def node_cpu(args):
                 abba = (False, True, True, False)
                 kinds = [with_v for _ in range(args.pairs) for with_v in abba]
                 cpu = np.array(_blocks(pub, robot, args.rate, args.block, kinds, under.pid,
-                                       THREAD_NAME))     # (4 pairs, 2)
+                                       THREAD_NAME if cmd is None else 'python'))
                 quads = cpu.reshape(args.pairs, 4, 2)
                 a = quads[:, [0, 3]].sum(axis=1)                       # (pairs, 2)
                 b = quads[:, [1, 2]].sum(axis=1)
