@@ -5,6 +5,7 @@
 // choice of the solution nearest the previous one.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -53,6 +54,20 @@ inline bool path_solution_sets(Kernel K, const Model& M, const double* T, long N
   });
 }
 
+// A thread's scratch vector at least `size` long for one call, kept for the next calls unless
+// it grew past KEEP bytes (a path of some 10,000 steps): long paths do not pin their memory.
+template <class T>
+struct ScratchSize {
+  static constexpr size_t KEEP = size_t(8) << 20;
+  std::vector<T>& v;
+  ScratchSize(std::vector<T>& vec, long size) : v(vec) {
+    if (long(v.size()) < size) v.resize(size);
+  }
+  ~ScratchSize() {
+    if (v.size() * sizeof(T) > KEEP) std::vector<T>().swap(v);
+  }
+};
+
 // q's revolute joints shifted by the multiple of 2 pi nearest prev (the continuous
 // representation), into w; whether w is within [lo, hi] and each |w_i - prev_i| <= jump_i.
 inline bool continued(const double* q, const double* prev, const double* lo, const double* hi,
@@ -76,8 +91,13 @@ inline long continuous_path(const Model& M, const double* S, const long* count, 
                             const double* q_start, const double* lo, const double* hi,
                             const double* jump, double* Q) {
   long n = M.n, W = MAX_SOLUTIONS;
-  std::vector<double> value(N * W * n), cost(N * W, INF);
-  std::vector<long> from(N * W, -1);
+  // this thread's, kept between calls: no allocation, no page faults for each path (value and
+  // from are read only where cost says they were written)
+  thread_local std::vector<double> value, cost;
+  thread_local std::vector<long> from;
+  ScratchSize<double> keep_value(value, N * W * n), keep_cost(cost, N * W);
+  ScratchSize<long> keep_from(from, N * W);
+  std::fill(cost.begin(), cost.begin() + N * W, INF);
   long reached = 0;
   for (long k = 0; k < N; ++k) {
     bool any = false;
@@ -147,6 +167,23 @@ inline long first_off_line(const Model& M, const double* Q, const double* T, lon
       return k;
   }
   return -1;
+}
+
+// The continuous path through every target's closed-form solutions (path_solution_sets, then
+// continuous_path), the sets in this thread's scratch: into Q (N, n) its first `reached` rows,
+// the number returned; -1 if the thread pool could not run.
+inline long closed_form_path(Kernel K, const Model& M, const double* T, long N,
+                             const double* q_start, const double* lo, const double* hi,
+                             double tol_p, double tol_o, bool position_only, long free, double v,
+                             const double* jump, long min_parallel, double* Q) {
+  thread_local std::vector<double> S;
+  thread_local std::vector<long> count;
+  ScratchSize<double> keep_S(S, N * MAX_SOLUTIONS * M.n);
+  ScratchSize<long> keep_count(count, N);
+  if (!path_solution_sets(K, M, T, N, q_start, lo, hi, tol_p, tol_o, position_only, free, v,
+                          min_parallel, S.data(), count.data()))
+    return -1;
+  return continuous_path(M, S.data(), count.data(), N, q_start, lo, hi, jump, Q);
 }
 
 }  // namespace dhk

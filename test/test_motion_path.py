@@ -78,6 +78,31 @@ def test_a_ur5e_line_at_1_mm_is_solved_on_the_line():
     assert np.abs(np.diff(res.q, axis=0)).max() < 0.01      # 1 mm steps: small joint steps
 
 
+@pytest.mark.parametrize('name', ['ur5e', 'puma560', 'kuka_kr5', 'stanford_arm', 'scara'])
+def test_the_one_call_closed_form_path_is_the_sets_then_the_path(name):
+    """closed_form_path (the sets kept in C++) equals path_solutions then continuous_path,
+    bit for bit: on short lines, on one of 40,000 steps (past the scratch memory a thread
+    keeps), and on a short one again after it (the scratch released and grown again)."""
+    from dh_kinematics.ik.route import plan_of
+    from dh_kinematics.kernels import ik as _k
+    from dh_kinematics.motion.path import _jump_bounds
+    robot = load_robot(name)
+    plan = plan_of(robot)
+    form, jump = plan.form, _jump_bounds(robot, 0.0, 0.0)
+    tol = _k.Tolerances(1e-6, 1e-6, False, False, 0.0)
+    rng = np.random.default_rng(8)
+    for steps in (50, 300, 40_000, 20):
+        q0 = np.clip(robot.q_middle + rng.uniform(-0.5, 0.5, robot.n), robot.lower, robot.upper)
+        q1 = np.clip(q0 + rng.uniform(-0.4, 0.4, robot.n), robot.lower, robot.upper)
+        T = kin.end_pose(robot, q0[None] + np.linspace(0, 1, steps)[:, None] * (q1 - q0))
+        T = np.ascontiguousarray(T)
+        S, count = _k.path_solutions(form, T, q0, tol, -1, 0.0)
+        two = _k.continuous_path(form, S, count, q0, jump)
+        one = _k.closed_form_path(form, T, q0, tol, -1, 0.0, jump)
+        assert len(two) > 0.9 * steps
+        np.testing.assert_array_equal(one, two)
+
+
 def _folded_elbow_case():
     """A UR5e line tangent, at the folded elbow (theta_3 = pi), to the circle the elbow cannot
     reach inside (radius |a_2| - |a_3|).

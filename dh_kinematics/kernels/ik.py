@@ -28,11 +28,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._native import (candidates, continuous_path, end_error, FAMILIES, first_off_line,
-                       free_search, IKResultBase, LAMBDA_0, lm_batch, lm_solve, MAX_SOLUTIONS,
-                       path_solutions, pose_error_batch, set_ik_result, shift_into_limits,
-                       solution_score, solutions, solutions_batch, solve, SOURCES, trig_atan2,
-                       trig_sincos)
+from .._native import (candidates, closed_form_path, continuous_path, end_error, FAMILIES,
+                       first_off_line, free_search, IKResultBase, LAMBDA_0, lm_batch, lm_solve,
+                       MAX_SOLUTIONS, path_solutions, pose_error_batch, set_ik_result,
+                       shift_into_limits, solution_score, solutions, solutions_batch, solve,
+                       SOURCES, trig_atan2, trig_sincos)
 
 #: A family's code by its name (the table's first two columns).
 CODE = {row[0]: row[1] for row in FAMILIES}
@@ -84,7 +84,8 @@ class LMOptions(NamedTuple):
 
 
 __all__ = ['CODE', 'ClosedForm', 'FAMILIES', 'IKResultBase', 'LAMBDA_0', 'LMOptions',
-           'MAX_SOLUTIONS', 'SOURCE', 'SOURCES', 'Tolerances', 'candidates', 'continuous_path',
+           'MAX_SOLUTIONS', 'SOURCE', 'SOURCES', 'Tolerances', 'candidates', 'closed_form_path',
+           'continuous_path',
            'end_error', 'first_off_line', 'free_search', 'lm_batch', 'lm_solve', 'path_solutions',
            'pose_error_batch',
            'set_ik_result', 'shift_into_limits', 'solution_score', 'solutions',

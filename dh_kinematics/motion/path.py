@@ -130,10 +130,10 @@ def _closed_form_path(robot, plan, T, q_start, lower, upper, tolerances, jump, c
     """
     form = plan.form._replace(lo=lower, hi=upper)
     free = plan.free_index
-    S, count = _k.path_solutions(form, T, q_start, tolerances, free,
-                                 float(q_start[free]) if free >= 0 else 0.0)
+    held = float(q_start[free]) if free >= 0 else 0.0
     if not constraints:
-        return _k.continuous_path(form, S, count, q_start, jump), ''
+        return _k.closed_form_path(form, T, q_start, tolerances, free, held, jump), ''
+    S, count = _k.path_solutions(form, T, q_start, tolerances, free, held)
     valid = np.arange(S.shape[1]) < count[:, None]
     keep = np.zeros_like(valid)
     keep[valid] = meeting(robot, S[valid], constraints).all(axis=1)

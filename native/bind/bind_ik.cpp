@@ -632,6 +632,39 @@ PyObject* py_path_solutions(PyObject*, PyObject* const* args, Py_ssize_t nargs) 
   return tuple_of({S.release(), counts.release()});
 }
 
+// closed_form_path(form, T (N, 4, 4), q_start (n,), tolerances, free_index, free_value,
+// jump (n,)) -> Q (reached, n): continuous_path through path_solutions' sets, in one call (the
+// sets never leave C++: for paths whose solutions no constraint filters).
+PyObject* py_closed_form_path(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "closed_form_path";
+  Form F;
+  Tolerances tol;
+  Arr T, q0, jump, Q;
+  long free;
+  double v;
+  if (!nargs_is(fn, nargs, 7) || !F.take_limits(args[0], fn)) return nullptr;
+  long n = F.n();
+  if (!take_free_pair(args + 4, n, fn, free, v) || !F.take_rest(fn, free) ||
+      !take_f64(args[1], {-1, 4, 4}, fn, "T", T) || !take_f64(args[2], {n}, fn, "q_start", q0) ||
+      !tol.take(args[3], fn) || !take_f64(args[6], {n}, fn, "jump", jump))
+    return nullptr;
+  if (first_bad(q0.d(), n) >= 0)
+    return PyErr_Format(PyExc_ValueError, "%s: q_start: not finite", fn);
+  long N = T.dim(0);
+  std::vector<double> out(N * n);
+  long reached;
+  {
+    NoGil nogil(N >= 16);
+    reached = closed_form_path(F.K, F.M, T.d(), N, q0.d(), F.lo.d(), F.hi.d(), tol.tol_p,
+                               tol.tol_o, tol.position_only, free, v, jump.d(),
+                               CHAIN_MIN_PARALLEL, out.data());
+  }
+  if (reached < 0) return out_of_memory(fn);
+  if (!new_array({reached, n}, NPY_DOUBLE, Q)) return nullptr;
+  std::copy(out.begin(), out.begin() + reached * n, Q.d());
+  return Q.release();
+}
+
 // continuous_path(form, S (N, MAX_SOLUTIONS, n), count (N,), q_start (n,), jump (n,)) ->
 // Q (reached, n): ik_path.hpp's continuous path through the solution sets (path_solutions',
 // or a subset of them) from q_start within the form's lo, hi, each joint step within jump
@@ -707,6 +740,8 @@ PyMethodDef ik_methods[] = {
                    "|e_p|, |e_o|, ok)"),
     FAST(path_solutions, "(form, T (N, 4, 4), q_start, tolerances, free_index, free_value) -> "
                          "(S (N, MAX_SOLUTIONS, n), solutions per target (N,))"),
+    FAST(closed_form_path, "(form, T (N, 4, 4), q_start, tolerances, free_index, free_value, "
+                           "jump (n,)) -> Q (reached, n): continuous_path of path_solutions"),
     FAST(continuous_path, "(form, S (N, MAX_SOLUTIONS, n), count (N,), q_start, jump (n,)) -> "
                           "Q (reached, n)"),
     FAST(first_off_line, "(packed, Q (K + 1, n), T (K + 1, 4, 4), floor_p, floor_o) -> the "
