@@ -597,25 +597,38 @@ PyObject* py_solutions_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs)
                    PyLong_FromLong(bad.get())});
 }
 
+// The arguments path_solutions and closed_form_path share: (form, T (N, 4, 4), q_start (n,),
+// tolerances, free_index, free_value), checked.
+struct PathArgs {
+  Form F;
+  Tolerances tol;
+  Arr T, q0;
+  long free;
+  double v;
+  bool take(const char* fn, PyObject* const* args, Py_ssize_t nargs, Py_ssize_t want) {
+    if (!nargs_is(fn, nargs, want) || !F.take_limits(args[0], fn)) return false;
+    long n = F.n();
+    if (!take_free_pair(args + 4, n, fn, free, v) || !F.take_rest(fn, free) ||
+        !take_f64(args[1], {-1, 4, 4}, fn, "T", T) ||
+        !take_f64(args[2], {n}, fn, "q_start", q0) || !tol.take(args[3], fn))
+      return false;
+    if (first_bad(q0.d(), n) >= 0) {
+      PyErr_Format(PyExc_ValueError, "%s: q_start: not finite", fn);
+      return false;
+    }
+    return true;
+  }
+};
+
 // path_solutions(form, T (N, 4, 4), q_start (n,), tolerances, free_index, free_value) ->
 // (S (N, MAX_SOLUTIONS, n), count (N,)): ik_path.hpp's solution sets of every target, a
 // joint held at free_value where free_index >= 0 (rows past count[k]: zeros).
 PyObject* py_path_solutions(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   const char* fn = "path_solutions";
-  Form F;
-  Tolerances tol;
-  Arr T, q0, S, counts;
-  long free;
-  double v;
-  if (!nargs_is(fn, nargs, 6) || !F.take_limits(args[0], fn)) return nullptr;
-  long n = F.n();
-  if (!take_free_pair(args + 4, n, fn, free, v) || !F.take_rest(fn, free) ||
-      !take_f64(args[1], {-1, 4, 4}, fn, "T", T) || !take_f64(args[2], {n}, fn, "q_start", q0) ||
-      !tol.take(args[3], fn))
-    return nullptr;
-  if (first_bad(q0.d(), n) >= 0)
-    return PyErr_Format(PyExc_ValueError, "%s: q_start: not finite", fn);
-  long N = T.dim(0);
+  PathArgs a;
+  Arr S, counts;
+  if (!a.take(fn, args, nargs, 6)) return nullptr;
+  long n = a.F.n(), N = a.T.dim(0);
   if (!new_array({N, MAX_SOLUTIONS, n}, NPY_DOUBLE, S) || !new_array({N}, NPY_INT64, counts))
     return nullptr;
   std::fill(S.d(), S.d() + N * MAX_SOLUTIONS * n, 0.0);
@@ -623,9 +636,9 @@ PyObject* py_path_solutions(PyObject*, PyObject* const* args, Py_ssize_t nargs) 
   bool done;
   {
     NoGil nogil(N >= 16);
-    done = path_solution_sets(F.K, F.M, T.d(), N, q0.d(), F.lo.d(), F.hi.d(), tol.tol_p,
-                              tol.tol_o, tol.position_only, free, v, CHAIN_MIN_PARALLEL, S.d(),
-                              count.data());
+    done = path_solution_sets(a.F.K, a.F.M, a.T.d(), N, a.q0.d(), a.F.lo.d(), a.F.hi.d(),
+                              a.tol.tol_p, a.tol.tol_o, a.tol.position_only, a.free, a.v,
+                              CHAIN_MIN_PARALLEL, S.d(), count.data());
   }
   if (!done) return out_of_memory(fn);
   std::copy(count.begin(), count.end(), counts.i64());
@@ -637,27 +650,18 @@ PyObject* py_path_solutions(PyObject*, PyObject* const* args, Py_ssize_t nargs) 
 // sets never leave C++: for paths whose solutions no constraint filters).
 PyObject* py_closed_form_path(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   const char* fn = "closed_form_path";
-  Form F;
-  Tolerances tol;
-  Arr T, q0, jump, Q;
-  long free;
-  double v;
-  if (!nargs_is(fn, nargs, 7) || !F.take_limits(args[0], fn)) return nullptr;
-  long n = F.n();
-  if (!take_free_pair(args + 4, n, fn, free, v) || !F.take_rest(fn, free) ||
-      !take_f64(args[1], {-1, 4, 4}, fn, "T", T) || !take_f64(args[2], {n}, fn, "q_start", q0) ||
-      !tol.take(args[3], fn) || !take_f64(args[6], {n}, fn, "jump", jump))
+  PathArgs a;
+  Arr jump, Q;
+  if (!a.take(fn, args, nargs, 7) || !take_f64(args[6], {a.F.n()}, fn, "jump", jump))
     return nullptr;
-  if (first_bad(q0.d(), n) >= 0)
-    return PyErr_Format(PyExc_ValueError, "%s: q_start: not finite", fn);
-  long N = T.dim(0);
+  long n = a.F.n(), N = a.T.dim(0);
   std::vector<double> out(N * n);
   long reached;
   {
     NoGil nogil(N >= 16);
-    reached = closed_form_path(F.K, F.M, T.d(), N, q0.d(), F.lo.d(), F.hi.d(), tol.tol_p,
-                               tol.tol_o, tol.position_only, free, v, jump.d(),
-                               CHAIN_MIN_PARALLEL, out.data());
+    reached = closed_form_path(a.F.K, a.F.M, a.T.d(), N, a.q0.d(), a.F.lo.d(), a.F.hi.d(),
+                               a.tol.tol_p, a.tol.tol_o, a.tol.position_only, a.free, a.v,
+                               jump.d(), CHAIN_MIN_PARALLEL, out.data());
   }
   if (reached < 0) return out_of_memory(fn);
   if (!new_array({reached, n}, NPY_DOUBLE, Q)) return nullptr;
