@@ -330,6 +330,69 @@ def test_a_queued_ik_request_still_honours_its_timeout(rclpy_session, tmp_path):
         assert code == 0, err
 
 
+def _children_named(pid, name):
+    """Return the pids of the process's children whose command name is ``name``."""
+    out = []
+    for tid in os.listdir(f'/proc/{pid}/task'):
+        try:
+            with open(f'/proc/{pid}/task/{tid}/children') as f:
+                kids = [int(c) for c in f.read().split()]
+        except OSError:
+            continue
+        for c in kids:
+            try:
+                with open(f'/proc/{c}/comm') as f:
+                    if f.read().strip() == name:
+                        out.append(c)
+            except OSError:
+                continue
+    return out
+
+
+@pytest.mark.ros
+def test_a_killed_ik_worker_is_restarted_and_the_service_keeps_solving(rclpy_session, tmp_path):
+    """SIGKILL the long lane's worker in the middle of a search: that request is answered
+    FAILURE naming the worker, the lane restarts, and the next searches are solved (checked
+    by FK); the node exits 0 without a traceback."""
+    import rclpy
+    from dh_kinematics_interfaces.msg import KinematicsErrorCode as E
+    from dh_kinematics_interfaces.srv import SolveIK
+    from dh_kinematics.ros.conversions import pose_from_matrix
+    path = numeric_panda(tmp_path)
+    p = start_node('-r', '__ns:=/killed', '-p', f'robot_config:={path}')
+    node = rclpy.create_node('killed_worker_client')
+    try:
+        cli = node.create_client(SolveIK, '/killed/dh_kinematics/solve_ik')
+        assert cli.wait_for_service(timeout_sec=30)
+        panda = load_robot(path)
+        targets = [kin.end_pose(panda, panda.q_middle + d) for d in (0.0, 0.2, -0.2)]
+        req = SolveIK.Request(prefer=SolveIK.Request.PREFER_MANIPULABILITY)
+        req.target.pose = pose_from_matrix(targets[0])
+        req.timeout.sec = 5                                # the long lane
+        pending = cli.call_async(req)
+        assert spin_until(node, lambda: len(_children_named(p.pid, 'dh_ik_long')) == 1, 10)
+        spin_until(node, lambda: False, timeout=0.5)       # the search is under way
+        (worker,) = _children_named(p.pid, 'dh_ik_long')
+        os.kill(worker, signal.SIGKILL)
+        assert spin_until(node, pending.done, timeout=10)
+        res = pending.result()
+        assert res.error_code.val == E.FAILURE and str(worker) in res.message, res.message
+        for T in targets[1:]:
+            again = SolveIK.Request()
+            again.target.pose = pose_from_matrix(T)
+            again.timeout.sec = 3        # the first waits for the restart (held meanwhile)
+            res = call(node, cli, again, timeout=30, resend_after=20)
+            assert res.error_code.val == E.SUCCESS, res.message
+            q = np.array(res.solution.position)
+            np.testing.assert_allclose(kin.end_pose(panda, q), T, atol=1e-5)
+        assert _children_named(p.pid, 'dh_ik_long') != [worker]
+    finally:
+        node.destroy_node()
+        code, _, err = stop(p)
+    assert code == 0, err
+    assert 'Traceback' not in err, err
+
+
 def _shutdown_counts(err):
     """The node's shutdown line: taken, published, skipped, dropped, lost, largest backlog."""
     import re
