@@ -288,20 +288,33 @@ def test_signal_during_an_ik_call_exits_cleanly(rclpy_session, sig, tmp_path):
             p.kill()
 
 
+def _numeric_panda_node(tmp_path, ns):
+    """Start the node on a Panda with no closed form in /ns; return (Popen, node, client, robot).
+
+    Its searches take their whole budget (ros_helpers.numeric_panda); the client is a
+    SolveIK client of this process's own rclpy node, its service available.
+    """
+    import rclpy
+    from dh_kinematics_interfaces.srv import SolveIK
+    path = numeric_panda(tmp_path)
+    p = start_node('-r', f'__ns:=/{ns}', '-p', f'robot_config:={path}')
+    node = rclpy.create_node(f'{ns}_client')
+    cli = node.create_client(SolveIK, f'/{ns}/dh_kinematics/solve_ik')
+    if not cli.wait_for_service(timeout_sec=30):
+        node.destroy_node()
+        _, _, err = stop(p)
+        raise AssertionError(f'/{ns}/dh_kinematics/solve_ik not available: {err}')
+    return p, node, cli, load_robot(path)
+
+
 @pytest.mark.ros
 def test_a_queued_ik_request_still_honours_its_timeout(rclpy_session, tmp_path):
     """A short request behind a long one (all workers busy) answers within its own budget."""
-    import rclpy
     from dh_kinematics_interfaces.msg import KinematicsErrorCode as E
     from dh_kinematics_interfaces.srv import SolveIK
     from dh_kinematics.ros.conversions import pose_from_matrix
-    path = numeric_panda(tmp_path)                # no closed form: searches take their budget
-    p = start_node('-r', '__ns:=/queue', '-p', f'robot_config:={path}')
-    node = rclpy.create_node('queue_client')
+    p, node, cli, panda = _numeric_panda_node(tmp_path, 'queue')
     try:
-        cli = node.create_client(SolveIK, '/queue/dh_kinematics/solve_ik')
-        assert cli.wait_for_service(timeout_sec=20)
-        panda = load_robot(path)
         q = (panda.lower + panda.upper) / 2
         warm = SolveIK.Request()
         warm.target.pose = pose_from_matrix(kin.end_pose(panda, q))
@@ -354,17 +367,11 @@ def test_a_killed_ik_worker_is_restarted_and_the_service_keeps_solving(rclpy_ses
     """SIGKILL the long lane's worker in the middle of a search: that request is answered
     FAILURE naming the worker, the lane restarts, and the next searches are solved (checked
     by FK); the node exits 0 without a traceback."""
-    import rclpy
     from dh_kinematics_interfaces.msg import KinematicsErrorCode as E
     from dh_kinematics_interfaces.srv import SolveIK
     from dh_kinematics.ros.conversions import pose_from_matrix
-    path = numeric_panda(tmp_path)
-    p = start_node('-r', '__ns:=/killed', '-p', f'robot_config:={path}')
-    node = rclpy.create_node('killed_worker_client')
+    p, node, cli, panda = _numeric_panda_node(tmp_path, 'killed')
     try:
-        cli = node.create_client(SolveIK, '/killed/dh_kinematics/solve_ik')
-        assert cli.wait_for_service(timeout_sec=30)
-        panda = load_robot(path)
         targets = [kin.end_pose(panda, panda.q_middle + d) for d in (0.0, 0.2, -0.2)]
         req = SolveIK.Request(prefer=SolveIK.Request.PREFER_MANIPULABILITY)
         req.target.pose = pose_from_matrix(targets[0])
