@@ -121,3 +121,36 @@ def test_a_worker_that_dies_fails_its_requests_and_its_lane_restarts(thread_erro
     finally:
         pool.shutdown()
     assert thread_errors == []
+
+
+def test_a_stalled_worker_is_answered_timed_out_at_the_deadline(thread_errors, tmp_path):
+    """A worker stopped by the OS (SIGSTOP) does not answer: the node's side answers TIMED_OUT
+    once the deadline and LATE_GRACE have passed, the reader waking for that deadline alone
+    (an idle reader sleeps until an answer, a deadline or a new request); resumed, the worker
+    serves the next request."""
+    from dh_kinematics.ros.ik_pool import IKPool, LATE_GRACE
+    panda = load_robot(numeric_panda(tmp_path))
+    T = kin.end_pose(panda, panda.q_middle)
+    pool = IKPool(threads=1)
+    try:
+        time.sleep(0.3)                                # the readers idle
+        lane = pool.lanes[pool.lane_of(0.2)]
+        os.kill(lane.proc.pid, signal.SIGSTOP)
+        try:
+            on_done, wait = _answers(1)
+            t0 = time.monotonic()
+            pool.submit(_Problem(panda, T, 0.2), on_done)
+            (res,) = wait()
+            waited = time.monotonic() - t0
+        finally:
+            os.kill(lane.proc.pid, signal.SIGCONT)
+        assert res.status == IKStatus.TIMED_OUT and 'did not answer' in res.message, res
+        assert waited >= 0.2 + LATE_GRACE - 0.01
+        on_done, wait = _answers(1)
+        pool.submit(_Problem(panda, T, 0.2), on_done)
+        (res,) = wait()
+        assert res.status in (IKStatus.SUCCESS, IKStatus.TIMED_OUT), res
+        assert 'did not answer' not in res.message, res.message
+    finally:
+        pool.shutdown()
+    assert thread_errors == []

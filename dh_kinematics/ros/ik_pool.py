@@ -22,6 +22,7 @@ the core. Availability, whatever the clients ask:
 
 import itertools
 import multiprocessing
+from multiprocessing.connection import wait as mp_wait
 import os
 import signal
 import sys
@@ -142,6 +143,8 @@ class _Lane:
         self._failure = None        # why the lane cannot serve (its worker would not restart)
         self._conn = None           # None while the worker (re)starts: requests are held
         self._reader = None
+        self._wake_r, self._wake_w = os.pipe()
+        os.set_blocking(self._wake_w, False)
         self.proc, self._new_conn = self._spawn()
 
     def _spawn(self):
@@ -221,6 +224,12 @@ class _Lane:
             conn = self._conn
         if conn is not None:
             self._send(conn, message)
+        with self._lock:
+            if self._wake_w is not None:
+                try:
+                    os.write(self._wake_w, b'.')   # the reader recomputes its next deadline
+                except BlockingIOError:            # full: the reader is awake anyway
+                    pass
 
     def _finish(self, rid, outcome):
         with self._lock:
@@ -239,18 +248,25 @@ class _Lane:
                               'timeout (machine overloaded)'))
 
     def _next_wake(self):
+        """Seconds until the first request in the lane is late; None: no request in it."""
         with self._lock:
             deadlines = [e[0] for e in self._pending.values()]
-        # at most LATE_GRACE: a request submitted meanwhile cannot wake this thread
         if not deadlines:
-            return LATE_GRACE
-        return min(LATE_GRACE, max(0.0, min(deadlines) + LATE_GRACE - time.monotonic()) + 1e-3)
+            return None
+        return max(0.0, min(deadlines) + LATE_GRACE - time.monotonic()) + 1e-3
 
     def _serve(self, conn):
-        """Deliver the worker's answers and expire late requests until its pipe closes."""
+        """Deliver the worker's answers and expire late requests until its pipe closes.
+
+        The thread sleeps until an answer, the first deadline, or a new request (submit
+        writes a byte to the wake pipe): an idle lane takes no CPU.
+        """
         while True:
             try:
-                if conn.poll(self._next_wake()):
+                ready = mp_wait([conn, self._wake_r], self._next_wake())
+                if self._wake_r in ready:
+                    os.read(self._wake_r, 4096)
+                if conn in ready:
                     rid, outcome = conn.recv()
                     self._finish(rid, outcome)
                 self._expire()
@@ -310,6 +326,11 @@ class _Lane:
         proc.join(5)
         if reader is not None:
             reader.join(5)
+        if reader is None or not reader.is_alive():
+            with self._lock:
+                os.close(self._wake_r)
+                os.close(self._wake_w)
+                self._wake_w = None
 
 
 class IKPool:
