@@ -43,6 +43,16 @@ DHK_CLONES inline void joint_values_of(double* Q, long k, const Model& M, bool d
   }
 }
 
+// E = F T_tool (F's rows 0-2 filled, row 3 set here): the end frame of the product F of the
+// links, fk_check_end's and fk_check_ends' last step.
+inline void with_tool(double* F, const Model& M, double* E) {
+  F[12] = 0.0; F[13] = 0.0; F[14] = 0.0; F[15] = 1.0;
+  if (M.has_tool)
+    affine_product(F, M.T_tool, E);
+  else
+    std::memcpy(E, F, 16 * sizeof(double));
+}
+
 // The end frame E (4 x 4) of q, as fk_into's last frame but with the sines and cosines of
 // trig::sincos_n (within 1 ulp of libm's, all joints at once): the batch's FK check of the
 // answer it returns. The three rows of the running product T_i^0 are the lanes of its four
@@ -63,11 +73,7 @@ DHK_CLONES inline void fk_check_end(const double* q, const Model& M, double* E) 
     F[4 * r + 2] = c2[r];
     F[4 * r + 3] = c3[r];
   }
-  F[12] = 0.0; F[13] = 0.0; F[14] = 0.0; F[15] = 1.0;
-  if (M.has_tool)
-    affine_product(F, M.T_tool, E);
-  else
-    std::memcpy(E, F, sizeof F);
+  with_tool(F, M, E);
 }
 
 // fk_check_end of the k rows of Q (k, n), into E (k, 16), four rows at a time: each lane
@@ -109,12 +115,7 @@ DHK_CLONES inline void fk_check_ends(const double* Q, long k, const Model& M, do
       double F[16];
       for (int r = 0; r < 3; ++r)
         for (int j = 0; j < 4; ++j) F[4 * r + j] = P[r][j][l];
-      F[12] = 0.0; F[13] = 0.0; F[14] = 0.0; F[15] = 1.0;
-      double* out = E + 16 * (c0 + l);
-      if (M.has_tool)
-        affine_product(F, M.T_tool, out);
-      else
-        std::memcpy(out, F, sizeof F);
+      with_tool(F, M, E + 16 * (c0 + l));
     }
   }
 }

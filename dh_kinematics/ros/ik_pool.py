@@ -222,14 +222,12 @@ class _Lane:
             self._pending[rid] = (deadline, on_done, problem.robot, problem.T_0_target,
                                   problem.seed, message)
             conn = self._conn
+            try:            # open while not closed: shutdown closes it under this lock
+                os.write(self._wake_w, b'.')   # the reader recomputes its next deadline
+            except BlockingIOError:            # full: the reader is awake anyway
+                pass
         if conn is not None:
             self._send(conn, message)
-        with self._lock:
-            if self._wake_w is not None:
-                try:
-                    os.write(self._wake_w, b'.')   # the reader recomputes its next deadline
-                except BlockingIOError:            # full: the reader is awake anyway
-                    pass
 
     def _finish(self, rid, outcome):
         with self._lock:
@@ -330,7 +328,6 @@ class _Lane:
             with self._lock:
                 os.close(self._wake_r)
                 os.close(self._wake_w)
-                self._wake_w = None
 
 
 class IKPool:
