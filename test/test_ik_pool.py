@@ -154,3 +154,40 @@ def test_a_stalled_worker_is_answered_timed_out_at_the_deadline(thread_errors, t
     finally:
         pool.shutdown()
     assert thread_errors == []
+
+
+_EXIT_WITHOUT_SHUTDOWN = """
+import atexit, sys
+from dh_kinematics.ros import ik_pool
+
+def report():   # registered before the pool's own hook, so it runs after it
+    print('spawned', *sorted(spawned), flush=True)
+    for name, lane in pool.lanes.items():
+        print(name, lane._closed, lane.proc.exitcode is not None, flush=True)
+
+atexit.register(report)
+spawned = []
+spawn = ik_pool._Lane._spawn
+ik_pool._Lane._spawn = lambda self: spawned.append(self.name) or spawn(self)
+pool = ik_pool.IKPool()
+"""
+
+
+def test_a_process_that_exits_without_shutdown_stops_its_workers_once():
+    """A node interrupted while starting exits without shutdown: the pool then stops itself.
+
+    Otherwise multiprocessing's exit handler terminates the workers, an open lane restarts
+    its worker meanwhile, and the handler then waits forever for the new one (a node
+    SIGINT'ed while starting hung until SIGKILL in CI), or the new one dies with a traceback.
+    """
+    import subprocess
+    import sys
+    for _ in range(3):
+        done = subprocess.run([sys.executable, '-c', _EXIT_WITHOUT_SHUTDOWN], text=True,
+                              capture_output=True, timeout=60)
+        assert done.returncode == 0, done.stderr
+        assert 'Traceback' not in done.stderr, done.stderr
+        lines = done.stdout.splitlines()
+        # the pool's hook ran before multiprocessing's: both lanes closed, workers ended,
+        # none restarted
+        assert lines == ['spawned long short', 'short True True', 'long True True'], lines

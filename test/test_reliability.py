@@ -288,6 +288,36 @@ def test_signal_during_an_ik_call_exits_cleanly(rclpy_session, sig, tmp_path):
             p.kill()
 
 
+@pytest.mark.ros
+def test_sigint_while_the_node_is_still_starting_exits_cleanly(rclpy_session):
+    """Ctrl-C between the IK workers' start and the services' creation: exit 0, no traceback.
+
+    The window opens when the joint_states subscription appears (just after the workers are
+    ready) and lasts some 10 ms; a few sends just after it land in it. The node used to exit
+    from there without stopping its IK pool: a worker restarted at exit printed a traceback,
+    or the exit hung until SIGKILL (seen in CI).
+    """
+    import rclpy
+    node = rclpy.create_node('starting_probe')
+    try:
+        for i in range(6):
+            ns = f'/starting{i}'
+            p = start_node('-r', f'__ns:={ns}')
+            try:
+                assert spin_until(
+                    node, lambda: node.get_subscriptions_info_by_topic(f'{ns}/joint_states'),
+                    60)
+                time.sleep(0.004 * i)
+                code, _, err = stop(p, timeout=20)
+            finally:
+                if p.poll() is None:
+                    p.kill()
+            assert code == 0, err
+            assert 'Traceback' not in err and '[ERROR]' not in err, err
+    finally:
+        node.destroy_node()
+
+
 def _numeric_panda_node(tmp_path, ns):
     """Start the node on a Panda with no closed form in /ns; return (Popen, node, client, robot).
 

@@ -20,6 +20,7 @@ the core. Availability, whatever the clients ask:
   occupy a thread.
 """
 
+import atexit
 import itertools
 import multiprocessing
 from multiprocessing.connection import wait as mp_wait
@@ -315,6 +316,8 @@ class _Lane:
 
     def shutdown(self):
         with self._lock:
+            if self._closed:        # idempotent: the wake pipe's fds may be reused by now
+                return
             self._closed = True
             proc, reader = self.proc, self._reader
         # terminate: a request in the middle of a long search would otherwise end only at its
@@ -324,6 +327,8 @@ class _Lane:
         proc.join(5)
         if reader is not None:
             reader.join(5)
+        else:                       # stopped before wait_ready handed the pipe to a reader
+            self._new_conn.close()
         if reader is None or not reader.is_alive():
             with self._lock:
                 os.close(self._wake_r)
@@ -336,10 +341,21 @@ class IKPool:
     def __init__(self, threads=LANE_THREADS):
         ctx = multiprocessing.get_context('spawn')
         self._ids = itertools.count()
-        # both processes start at once, then both are waited for
-        self.lanes = {name: _Lane(ctx, name, nice, threads) for name, nice in LANE_NICE.items()}
-        for lane in self.lanes.values():
-            lane.wait_ready()
+        self.lanes = {}
+        try:
+            # both processes start at once, then both are waited for
+            for name, nice in LANE_NICE.items():
+                self.lanes[name] = _Lane(ctx, name, nice, threads)
+            for lane in self.lanes.values():
+                lane.wait_ready()
+        except BaseException:       # a Ctrl-C or a worker that would not start
+            self.shutdown()
+            raise
+        # A process that exits without shutdown (Ctrl-C while the node is still starting)
+        # must close the lanes before multiprocessing's exit handler (registered earlier,
+        # so run later) terminates the workers: a lane still open would restart its worker
+        # meanwhile, and that handler then waits forever for the new one.
+        atexit.register(self.shutdown)
 
     @staticmethod
     def lane_of(timeout):
@@ -357,6 +373,7 @@ class IKPool:
                                                          on_done)
 
     def shutdown(self):
-        """Stop the workers now, even in the middle of long IK calls."""
+        """Stop the workers now, even in the middle of long IK calls; idempotent."""
         for lane in self.lanes.values():
             lane.shutdown()
+        atexit.unregister(self.shutdown)    # last: a Ctrl-C in the loop leaves it to exit

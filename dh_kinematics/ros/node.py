@@ -82,6 +82,14 @@ class DhKinematicsNode(Node):
         joint_states = self.resolve_topic_name('joint_states')
         joint_state_qos = overridden_qos(self, joint_states, JOINT_STATE_QOS)
         self._pool = IKPool()
+        try:
+            self._start(log, joint_states, joint_state_qos)
+        except BaseException:   # Ctrl-C or an error while starting: no IK worker outlives it
+            self._pool.shutdown()
+            raise
+
+    def _start(self, log, joint_states, joint_state_qos):
+        """Create the stream, its outputs and the services (the constructor's second half)."""
         # The joint-state -> /tf path runs on its own node and thread (StreamNode, StreamLoop):
         # rclpy's MultiThreadedExecutor costs ~1 ms per callback, which alone would cap the
         # output below 1 kHz. Names are resolved here, so remaps apply.
