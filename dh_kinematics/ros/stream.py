@@ -366,9 +366,11 @@ class Streamer:
                 log.warning('JointState with a zero stamp: stamping with the node clock '
                             '(set ignore_timestamp to silence this)')
         state = self.state
+        # velocities are read only for a twist that someone reads (3-4 us a message)
+        velocity = msg.velocity if self._twist_subscribed() else ()
         with self.lock:
             res = state.merger.update(msg.name, msg.position, seconds_from_time(stamp),
-                                      msg.velocity)
+                                      velocity)
         for n in res.unknown:
             if n not in self._warned_unknown:
                 self._warned_unknown.add(n)
@@ -384,7 +386,6 @@ class Streamer:
         if res.names_chain:
             qd = res.chain_velocity
             self._qd = (state, qd)
-            velocity = msg.velocity
             if len(velocity) and qd is None and not self._warned_velocity:
                 self._warned_velocity = True
                 log.warning(f'JointState velocity: {len(velocity)} values for {len(msg.name)} '
