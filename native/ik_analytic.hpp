@@ -78,8 +78,8 @@ DHK_CLONES inline void fk_check_end(const double* q, const Model& M, double* E) 
 
 // fk_check_end of the k rows of Q (k, n), into E (k, 16), four rows at a time: each lane
 // of trig::V4 holds one row's running product (row by row of T_i^0) and runs fk_check_end's
-// operations on it, so every E is fk_check_end's bit for bit (sin and cos as sincos_n's:
-// sincos_core below SINCOS_LIMIT, libm beyond).
+// operations on it, so every E is fk_check_end's bit for bit (sin and cos as sincos_n's,
+// trig::sincos_lanes).
 DHK_CLONES inline void fk_check_ends(const double* Q, long k, const Model& M, double* E) {
   using namespace trig;
   long n = M.n;
@@ -93,16 +93,7 @@ DHK_CLONES inline void fk_check_ends(const double* Q, long k, const Model& M, do
         theta[l] = t;
         d[i][l] = dv;
       }
-      if (all_of(abs_of(theta) < SINCOS_LIMIT)) {
-        sincos_core(theta, st[i], ct[i]);
-      } else {
-        for (int l = 0; l < 4; ++l) {
-          double s1, c1;
-          sincos(theta[l], s1, c1);
-          st[i][l] = s1;
-          ct[i][l] = c1;
-        }
-      }
+      sincos_lanes(theta, st[i], ct[i]);
     }
     V4 P[3][4];                          // P[r][j]: row r, column j of T_i^0, one row per lane
     for (int r = 0; r < 3; ++r)

@@ -257,17 +257,28 @@ DHK_CLONES inline void atan2_n(const double* y, const double* x, double* out, lo
   }
 }
 
+// s, c = sin x, cos x of each lane, as sincos (bit for bit): sincos_core on all four where
+// they are within SINCOS_LIMIT, else lane by lane.
+DHK_INLINE void sincos_lanes(V4 x, V4& s, V4& c) {
+  if (all_of(abs_of(x) < SINCOS_LIMIT)) {
+    sincos_core(x, s, c);
+    return;
+  }
+  for (int l = 0; l < 4; ++l) {
+    double sl, cl;
+    sincos(x[l], sl, cl);
+    s[l] = sl;
+    c[l] = cl;
+  }
+}
+
 // s[i], c[i] = sin x[i], cos x[i] for i < n, as sincos (bit for bit).
 DHK_CLONES inline void sincos_n(const double* x, double* s, double* c, long n) {
   for (long i = 0; i < n; i += 4) {
-    V4 vx = lanes(x, i, n, 0.0), vs, vc;
-    if (all_of(abs_of(vx) < SINCOS_LIMIT)) {
-      sincos_core(vx, vs, vc);
-      put_lanes(s, i, n, vs);
-      put_lanes(c, i, n, vc);
-    } else {
-      for (long j = i; j < i + 4 && j < n; ++j) sincos(x[j], s[j], c[j]);
-    }
+    V4 vs, vc;
+    sincos_lanes(lanes(x, i, n, 0.0), vs, vc);
+    put_lanes(s, i, n, vs);
+    put_lanes(c, i, n, vc);
   }
 }
 

@@ -85,8 +85,7 @@ class LMOptions(NamedTuple):
 
 __all__ = ['CODE', 'ClosedForm', 'FAMILIES', 'IKResultBase', 'LAMBDA_0', 'LMOptions',
            'MAX_SOLUTIONS', 'SOURCE', 'SOURCES', 'Tolerances', 'candidates', 'closed_form_path',
-           'continuous_path',
-           'end_error', 'first_off_line', 'free_search', 'lm_batch', 'lm_solve', 'path_solutions',
-           'pose_error_batch',
-           'set_ik_result', 'shift_into_limits', 'solution_score', 'solutions',
-           'solutions_batch', 'solve', 'trig_atan2', 'trig_sincos']
+           'continuous_path', 'end_error', 'first_off_line', 'free_search', 'lm_batch',
+           'lm_solve', 'path_solutions', 'pose_error_batch', 'set_ik_result',
+           'shift_into_limits', 'solution_score', 'solutions', 'solutions_batch', 'solve',
+           'trig_atan2', 'trig_sincos']
