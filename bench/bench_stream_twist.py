@@ -16,8 +16,18 @@ block's CPU (ns, from /proc schedstat) of the whole node and of its stream threa
 (``dh_stream``: take, merge, compute, serialize, the middleware's synchronous sends); the
 table gives the median of the pairs' ratios B / A and their interquartile range.
 
+Last, where the twist's cost goes, in the node's own context: the node's four publishers
+(its QoS) in this process, a reader of /tf and the twist spinning in another, and three
+Streamers fed the same trajectory at ``--rate`` in interleaved blocks: positions only; with
+velocities, the twist's publisher a sink that reports one subscriber (the node's own work:
+the velocities read, J q_dot, the bytes); with velocities and the real publisher (the same
+plus the middleware's send). Thread CPU of each ``on_batch`` (which sends /tf too); the table
+gives the medians of the rounds' differences against positions only. A profiler attached to
+the stream thread is no substitute: ``perf record -g -t`` on it adds ~50 us a message and
+hid the twist's whole cost in one such run.
+
 Usage: python bench/bench_stream_twist.py [--robot ur5e] [--runs 7] [--messages 5000]
-       [--pairs 20] [--block 0.5] [--rate 1000]
+       [--pairs 20] [--block 0.5] [--rate 1000] [--rounds 20]
 """
 
 import argparse
@@ -50,15 +60,16 @@ class _Log:
     error = warning
 
 
-def _streamer(robot):
+def _streamer(robot, publishers=None):
+    """Return (a Streamer of ``robot``, its state); ``publishers`` None: four sinks."""
     from rclpy.clock import Clock
     from dh_kinematics.ros import params
     from dh_kinematics.ros.robot_state import build_state
     from dh_kinematics.ros.stream import Streamer
     config = params.defaults(robot_config=robot)
     state = build_state(config, lambda msg: None)
-    return Streamer(state, config, (_Sink(), _Sink(), _Sink(), _Sink()), _Log(), Clock(),
-                    lambda: True), state
+    publishers = publishers or (_Sink(), _Sink(), _Sink(), _Sink())
+    return Streamer(state, config, publishers, _Log(), Clock(), lambda: True), state
 
 
 def _messages(state, count, velocities):
@@ -85,10 +96,15 @@ def main(argv=None):
                     '(0: no node runs)')
     ap.add_argument('--block', type=float, default=0.5, help='seconds a block')
     ap.add_argument('--rate', type=float, default=1000.0)
+    ap.add_argument('--rounds', type=int, default=20, help='rounds of the in-context '
+                    'decomposition (0: none)')
     ap.add_argument('--serve-reference', action='store_true', help=argparse.SUPPRESS)
+    ap.add_argument('--serve-reader', action='store_true', help=argparse.SUPPRESS)
     args, _ = ap.parse_known_args(argv)        # NodeUnderTest appends --ros-args ...
     if args.serve_reference:
         return serve_reference(args.robot)
+    if args.serve_reader:
+        return serve_reader()
     best = {}
     for run in range(args.runs):
         for with_twist in (False, True):
@@ -104,8 +120,20 @@ def main(argv=None):
           'positions only | with velocities (+ twist) | ratio |')
     print('|---|---|---|---|')
     print(f'| Streamer.on_batch | {a * 1e6:.1f} us | {b * 1e6:.1f} us | {b / a:.3f}x |')
-    if args.pairs:
-        node_cpu(args)
+    per_message = node_cpu(args) if args.pairs else None
+    if args.rounds:
+        in_context(args, per_message)
+
+
+def _demo_state(robot, names, t, with_velocity):
+    """Return the JointState of the demo trajectory at ``t`` (s), stamped now."""
+    from sensor_msgs.msg import JointState
+    from dh_kinematics.demo_motion import demo_trajectory
+    js = JointState(name=names, position=[float(v) for v in demo_trajectory(robot, t)])
+    if with_velocity:
+        js.velocity = [float(v) for v in np.cos(t) * 0.3 * np.ones(robot.n)]
+    js.header.stamp.sec, js.header.stamp.nanosec = divmod(time.time_ns(), 10**9)
+    return js
 
 
 def _blocks(pub, robot, rate, block, kinds, pid, thread):
@@ -113,9 +141,7 @@ def _blocks(pub, robot, rate, block, kinds, pid, thread):
 
     At ``rate``, one block of ``block`` s per entry of ``kinds`` (True: with velocities).
     """
-    from sensor_msgs.msg import JointState
     from common import thread_cpu_seconds
-    from dh_kinematics.demo_motion import demo_trajectory
     period, per_block = 1.0 / rate, int(round(rate * block))
     names = list(robot.joint_names)
     out = []
@@ -126,12 +152,7 @@ def _blocks(pub, robot, rate, block, kinds, pid, thread):
             delay = t_start + k * period - time.perf_counter()
             if delay > 0:
                 time.sleep(delay)   # no busy wait: the node needs the cores
-            t = k * period
-            js = JointState(name=names, position=[float(v) for v in demo_trajectory(robot, t)])
-            if with_velocity:
-                js.velocity = [float(v) for v in np.cos(t) * 0.3 * np.ones(robot.n)]
-            js.header.stamp.sec, js.header.stamp.nanosec = divmod(time.time_ns(), 10**9)
-            pub.publish(js)
+            pub.publish(_demo_state(robot, names, k * period, with_velocity))
             k += 1
         out.append((thread_cpu_seconds(pid) - c0, thread_cpu_seconds(pid, thread) - t0))
     return out
@@ -176,8 +197,14 @@ def serve_reference(robot_name):
         pass
 
 
+TWIST_CASE = '/tf and the twist subscribed'
+
+
 def node_cpu(args):
-    """Print the node's CPU ratio, velocities (the twist) over positions only, per case."""
+    """Print the node's CPU ratio, velocities (the twist) over positions only, per case.
+
+    Return the whole node's CPU per message (us) with positions only in :data:`TWIST_CASE`.
+    """
     import rclpy
     from geometry_msgs.msg import PoseArray, PoseStamped, TwistStamped
     from sensor_msgs.msg import JointState
@@ -187,13 +214,14 @@ def node_cpu(args):
     from dh_kinematics.ros.stream import THREAD_NAME
     robot = load_robot(args.robot)
     cases = (('/tf subscribed, no twist subscriber', ('/tf',)),
-             ('/tf and the twist subscribed', ('/tf', 'end_effector_twist')),
+             (TWIST_CASE, ('/tf', 'end_effector_twist')),
              ('/tf, the twist, poses and end_effector_pose subscribed',
               ('/tf', 'end_effector_twist', 'poses', 'end_effector_pose')))
     types = {'poses': PoseArray, 'end_effector_pose': PoseStamped,
              'end_effector_twist': TwistStamped, '/tf': TFMessage}
     rclpy.init()
     node = rclpy.create_node('bench_stream_twist')
+    per_message = None
     print(f'\n| the node at {args.rate:.0f} Hz ({args.robot}; {args.pairs} ABBA pairs of '
           f'{args.block:g} s blocks), velocities / positions only | whole node: median ratio '
           '(IQR) | per message, A -> B | stream thread: median ratio (IQR) | per message, '
@@ -232,12 +260,112 @@ def node_cpu(args):
                               f'{np.median(a[:, col]) * per:.0f} -> '
                               f'{np.median(b[:, col]) * per:.0f} us']
                 print('| ' + ' | '.join(cells) + ' |', flush=True)
+                if case == TWIST_CASE:
+                    per_message = np.median(a[:, 0]) * per
             finally:
                 for sub in subs:
                     node.destroy_subscription(sub)
                 node.destroy_publisher(pub)
                 under.stop(timeout=20)
     finally:
+        node.destroy_node()
+        rclpy.shutdown()
+    return per_message
+
+
+def serve_reader():
+    """Read /tf and the in-context twist (spinning), as a stack reads both."""
+    import rclpy
+    from geometry_msgs.msg import TwistStamped
+    from tf2_msgs.msg import TFMessage
+    from dh_kinematics.ros.node import TF_QOS
+    rclpy.init()
+    node = rclpy.create_node('bench_stream_twist_reader')
+    node.create_subscription(TFMessage, '/tf', lambda m: None, TF_QOS)
+    node.create_subscription(TwistStamped, CONTEXT_TOPICS[3], lambda m: None, 10)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    except RuntimeError:      # a take cut short by the SIGINT that ends this process
+        if rclpy.ok():
+            raise
+
+
+#: The in-context publishers' topics: the node's, under a namespace of the bench's own.
+CONTEXT_TOPICS = ('/tf', '/bench_stream_twist/poses', '/bench_stream_twist/end_effector_pose',
+                  '/bench_stream_twist/end_effector_twist')
+
+
+def in_context(args, per_message=None):
+    """Print the twist's own work and its send, in the node's context (module docstring).
+
+    ``per_message``: the whole node's CPU per message (us), for the shares.
+    """
+    import signal
+    import subprocess
+    import rclpy
+    from geometry_msgs.msg import PoseArray, PoseStamped, TwistStamped
+    from tf2_msgs.msg import TFMessage
+    from dh_kinematics.ros.node import TF_QOS
+    rclpy.init()
+    node = rclpy.create_node('bench_stream_twist_context')
+    types = (TFMessage, PoseArray, PoseStamped, TwistStamped)
+    qos = (TF_QOS, 10, 10, 10)
+    pubs = [node.create_publisher(t, name, q) for t, name, q in zip(types, CONTEXT_TOPICS, qos)]
+    reader = subprocess.Popen([sys.executable, os.path.abspath(__file__), '--serve-reader'])
+    try:
+        deadline = time.monotonic() + 60
+        while min(pubs[0].get_subscription_count(), pubs[3].get_subscription_count()) == 0:
+            if time.monotonic() > deadline:
+                raise RuntimeError('the reader process did not subscribe within 60 s')
+            time.sleep(0.05)
+        # each Streamer has a state of its own: the same model, merger and writer per variant
+        variants = (('positions only', False, pubs),
+                    ("velocities, the twist's publisher a sink", True,
+                     pubs[:3] + [_Sink()]),
+                    ('velocities, the twist sent', True, pubs))
+        streamers = [_streamer(args.robot, p) for _, _, p in variants]
+        robot = streamers[0][1].robot
+        names, n = list(robot.joint_names), int(round(args.rate * args.block))
+        period, k = 1.0 / args.rate, 0
+        cpu = np.zeros((args.rounds + 1, len(variants)))
+        t_start = time.perf_counter()
+        for r in range(args.rounds + 1):                 # round 0: warm-up
+            for v, ((_, with_velocity, _), (streamer, _)) in enumerate(zip(variants, streamers)):
+                total = 0
+                for _ in range(n):
+                    delay = t_start + k * period - time.perf_counter()
+                    if delay > 0:
+                        time.sleep(delay)
+                    js = _demo_state(robot, names, k * period, with_velocity)
+                    c = time.thread_time_ns()
+                    streamer.on_batch([(js, {})])
+                    total += time.thread_time_ns() - c
+                    k += 1
+                cpu[r, v] = total / n * 1e-3                     # us a message
+        cpu = cpu[1:]
+        own, send = cpu[:, 1] - cpu[:, 0], cpu[:, 2] - cpu[:, 1]
+        print(f"\n| in the node's context at {args.rate:.0f} Hz ({args.robot}; {args.rounds} "
+              f'rounds of {args.block:g} s blocks; /tf and the twist read by another process) '
+              "| on_batch, us a message: median (IQR) | share of the node's CPU a message |")
+        print('|---|---|---|')
+        rows = (('positions only (merge, FK, /tf sent)', cpu[:, 0], False),
+                ("+ the twist's own work (velocities read, J q_dot, bytes)", own, True),
+                ("+ the twist's send (the middleware)", send, True),
+                ('the twist in all', own + send, True))
+        for label, x, share in rows:
+            q1, med, q3 = np.percentile(x, [25, 50, 75])
+            pct = f'{100 * med / per_message:.1f} % of {per_message:.0f} us' \
+                if share and per_message else ''
+            print(f'| {label} | {med:+.1f} ({q1:+.1f} to {q3:+.1f}) | {pct} |'
+                  if share else f'| {label} | {med:.1f} ({q1:.1f}-{q3:.1f}) | |', flush=True)
+    finally:
+        reader.send_signal(signal.SIGINT)
+        try:
+            reader.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            reader.kill()
         node.destroy_node()
         rclpy.shutdown()
 
