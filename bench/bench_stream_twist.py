@@ -302,18 +302,18 @@ def in_context(args, per_message=None):
 
     ``per_message``: the whole node's CPU per message (us), for the shares.
     """
-    import signal
-    import subprocess
     import rclpy
     from geometry_msgs.msg import PoseArray, PoseStamped, TwistStamped
     from tf2_msgs.msg import TFMessage
+    from common import NodeUnderTest
     from dh_kinematics.ros.node import TF_QOS
     rclpy.init()
     node = rclpy.create_node('bench_stream_twist_context')
     types = (TFMessage, PoseArray, PoseStamped, TwistStamped)
     qos = (TF_QOS, 10, 10, 10)
     pubs = [node.create_publisher(t, name, q) for t, name, q in zip(types, CONTEXT_TOPICS, qos)]
-    reader = subprocess.Popen([sys.executable, os.path.abspath(__file__), '--serve-reader'])
+    reader = NodeUnderTest(args.robot, cmd=[sys.executable, os.path.abspath(__file__),
+                                            '--serve-reader'])
     try:
         deadline = time.monotonic() + 60
         while min(pubs[0].get_subscription_count(), pubs[3].get_subscription_count()) == 0:
@@ -361,11 +361,7 @@ def in_context(args, per_message=None):
             print(f'| {label} | {med:+.1f} ({q1:+.1f} to {q3:+.1f}) | {pct} |'
                   if share else f'| {label} | {med:.1f} ({q1:.1f}-{q3:.1f}) | |', flush=True)
     finally:
-        reader.send_signal(signal.SIGINT)
-        try:
-            reader.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            reader.kill()
+        reader.stop(timeout=20)
         node.destroy_node()
         rclpy.shutdown()
 
