@@ -125,15 +125,30 @@ def main(argv=None):
         in_context(args, per_message)
 
 
-def _demo_state(robot, names, t, with_velocity):
-    """Return the JointState of the demo trajectory at ``t`` (s), stamped now."""
-    from sensor_msgs.msg import JointState
-    from dh_kinematics.demo_motion import demo_trajectory
-    js = JointState(name=names, position=[float(v) for v in demo_trajectory(robot, t)])
-    if with_velocity:
-        js.velocity = [float(v) for v in np.cos(t) * 0.3 * np.ones(robot.n)]
-    js.header.stamp.sec, js.header.stamp.nanosec = divmod(time.time_ns(), 10**9)
-    return js
+class _Paced:
+    """JointStates of the demo trajectory at ``rate`` a second, each handed out on its time."""
+
+    def __init__(self, robot, rate):
+        self.robot, self.names, self.period = robot, list(robot.joint_names), 1.0 / rate
+        self.k, self.t_start = 0, time.perf_counter()
+
+    def states(self, count, with_velocity):
+        """Yield the next ``count`` JointStates, with velocities or without, stamped now."""
+        from sensor_msgs.msg import JointState
+        from dh_kinematics.demo_motion import demo_trajectory
+        robot = self.robot
+        for _ in range(count):
+            t = self.k * self.period
+            delay = self.t_start + t - time.perf_counter()
+            if delay > 0:
+                time.sleep(delay)   # no busy wait: the node needs the cores
+            js = JointState(name=self.names,
+                            position=[float(v) for v in demo_trajectory(robot, t)])
+            if with_velocity:
+                js.velocity = [float(v) for v in np.cos(t) * 0.3 * np.ones(robot.n)]
+            js.header.stamp.sec, js.header.stamp.nanosec = divmod(time.time_ns(), 10**9)
+            yield js
+            self.k += 1
 
 
 def _blocks(pub, robot, rate, block, kinds, pid, thread):
@@ -142,18 +157,12 @@ def _blocks(pub, robot, rate, block, kinds, pid, thread):
     At ``rate``, one block of ``block`` s per entry of ``kinds`` (True: with velocities).
     """
     from common import thread_cpu_seconds
-    period, per_block = 1.0 / rate, int(round(rate * block))
-    names = list(robot.joint_names)
+    paced, per_block = _Paced(robot, rate), int(round(rate * block))
     out = []
-    t_start, k = time.perf_counter(), 0
     for with_velocity in kinds:
         c0, t0 = thread_cpu_seconds(pid), thread_cpu_seconds(pid, thread)
-        for _ in range(per_block):
-            delay = t_start + k * period - time.perf_counter()
-            if delay > 0:
-                time.sleep(delay)   # no busy wait: the node needs the cores
-            pub.publish(_demo_state(robot, names, k * period, with_velocity))
-            k += 1
+        for js in paced.states(per_block, with_velocity):
+            pub.publish(js)
         out.append((thread_cpu_seconds(pid) - c0, thread_cpu_seconds(pid, thread) - t0))
     return out
 
@@ -306,6 +315,7 @@ def in_context(args, per_message=None):
     from geometry_msgs.msg import PoseArray, PoseStamped, TwistStamped
     from tf2_msgs.msg import TFMessage
     from common import NodeUnderTest
+    from dh_kinematics.robot_yaml import load_robot
     from dh_kinematics.ros.node import TF_QOS
     rclpy.init()
     node = rclpy.create_node('bench_stream_twist_context')
@@ -320,29 +330,18 @@ def in_context(args, per_message=None):
             if time.monotonic() > deadline:
                 raise RuntimeError('the reader process did not subscribe within 60 s')
             time.sleep(0.05)
-        # each Streamer has a state of its own: the same model, merger and writer per variant
-        variants = (('positions only', False, pubs),
-                    ("velocities, the twist's publisher a sink", True,
-                     pubs[:3] + [_Sink()]),
-                    ('velocities, the twist sent', True, pubs))
-        streamers = [_streamer(args.robot, p) for _, _, p in variants]
-        robot = streamers[0][1].robot
-        names, n = list(robot.joint_names), int(round(args.rate * args.block))
-        period, k = 1.0 / args.rate, 0
+        # (with velocities, publishers) of each variant; each Streamer has a state of its own
+        variants = ((False, pubs), (True, pubs[:3] + [_Sink()]), (True, pubs))
+        streamers = [_streamer(args.robot, p)[0] for _, p in variants]
+        paced, n = _Paced(load_robot(args.robot), args.rate), int(round(args.rate * args.block))
         cpu = np.zeros((args.rounds + 1, len(variants)))
-        t_start = time.perf_counter()
         for r in range(args.rounds + 1):                 # round 0: warm-up
-            for v, ((_, with_velocity, _), (streamer, _)) in enumerate(zip(variants, streamers)):
+            for v, ((with_velocity, _), streamer) in enumerate(zip(variants, streamers)):
                 total = 0
-                for _ in range(n):
-                    delay = t_start + k * period - time.perf_counter()
-                    if delay > 0:
-                        time.sleep(delay)
-                    js = _demo_state(robot, names, k * period, with_velocity)
+                for js in paced.states(n, with_velocity):
                     c = time.thread_time_ns()
                     streamer.on_batch([(js, {})])
                     total += time.thread_time_ns() - c
-                    k += 1
                 cpu[r, v] = total / n * 1e-3                     # us a message
         cpu = cpu[1:]
         own, send = cpu[:, 1] - cpu[:, 0], cpu[:, 2] - cpu[:, 1]
@@ -350,16 +349,15 @@ def in_context(args, per_message=None):
               f'rounds of {args.block:g} s blocks; /tf and the twist read by another process) '
               "| on_batch, us a message: median (IQR) | share of the node's CPU a message |")
         print('|---|---|---|')
-        rows = (('positions only (merge, FK, /tf sent)', cpu[:, 0], False),
-                ("+ the twist's own work (velocities read, J q_dot, bytes)", own, True),
-                ("+ the twist's send (the middleware)", send, True),
-                ('the twist in all', own + send, True))
-        for label, x, share in rows:
+        q1, med, q3 = np.percentile(cpu[:, 0], [25, 50, 75])
+        print(f'| positions only (merge, FK, /tf sent) | {med:.1f} ({q1:.1f}-{q3:.1f}) | |')
+        for label, x in (("+ the twist's own work (velocities read, J q_dot, bytes)", own),
+                         ("+ the twist's send (the middleware)", send),
+                         ('the twist in all', own + send)):
             q1, med, q3 = np.percentile(x, [25, 50, 75])
             pct = f'{100 * med / per_message:.1f} % of {per_message:.0f} us' \
-                if share and per_message else ''
-            print(f'| {label} | {med:+.1f} ({q1:+.1f} to {q3:+.1f}) | {pct} |'
-                  if share else f'| {label} | {med:.1f} ({q1:.1f}-{q3:.1f}) | |', flush=True)
+                if per_message else ''
+            print(f'| {label} | {med:+.1f} ({q1:+.1f} to {q3:+.1f}) | {pct} |', flush=True)
     finally:
         reader.stop(timeout=20)
         node.destroy_node()
