@@ -42,6 +42,12 @@ SNAP_TOL = 1e-13
 DISTINCT_TOL = 1e-6
 #: How far (m / rad, times max(1, reach)) a table rounded to a family's pattern may move FK.
 SNAP_DEVIATION = 1e-8
+#: A robot whose axes are within this of a family's pattern (rad between directions made
+#: parallel; metres a line moves to meet a point) is near the family: its closed form solves
+#: the ideal arm and Newton's method polishes each answer on the robot's own (a calibrated
+#: arm: some 0.1 deg and 1 mm off).
+NEAR_ANGLE = math.radians(0.5)
+NEAR_OFFSET = 0.005
 #: any_normal makes a base axis perpendicular to u and keeps it if at least this long.
 NORMAL_MIN = 0.1
 
@@ -91,6 +97,24 @@ def closest_parameters(p1, u1, p2, u2, unit=False):
     d, e = np.dot(u1, w), np.dot(u2, w)
     den = a * c - b * b
     return (b * e - c * d) / den, (a * e - b * d) / den
+
+
+def foot(point, p, u):
+    """Return the point of the line through p along the unit u nearest ``point``."""
+    return p + np.dot(point - p, u) * u
+
+
+def nearest_to_lines(P, U):
+    """Return the point nearest the lines through P (k, 3) along the units U (k, 3).
+
+    Least squares: sum_i (I - u_i u_i^T) (x - p_i) = 0, for lines not all parallel.
+    """
+    A, b = np.zeros((3, 3)), np.zeros(3)
+    for p, u in zip(P, U):
+        N = np.eye(3) - np.outer(u, u)
+        A += N
+        b += N @ p
+    return np.linalg.solve(A, b)
 
 
 def meeting_point(p1, u1, p2, u2):

@@ -105,3 +105,30 @@ def mutate_urdf(rng, text):
             ET.SubElement(a, 'mimic', joint=b.get('name') or '',
                           multiplier=str(rng.normal()), offset=str(rng.normal()))
     return ET.tostring(root, encoding='unicode')
+
+
+def calibrated_urdf(rng, text, sigma_position=4e-4, sigma_angle=math.radians(0.04)):
+    """Return URDF ``text`` with every joint's origin moved as a real arm's differs from its own.
+
+    Each ``<origin>`` of a ``<joint>`` gets N(0, sigma_position) added to x, y, z (m) and is
+    turned by N(0, sigma_angle) about each of x, y, z (rad): an arm on the floor, as a
+    calibration finds it (Universal Robots ship one per robot: a few tenths of a millimetre,
+    some hundredths of a degree per link).
+    """
+    import xml.etree.ElementTree as ET
+    from .transforms.euler import matrix_from_rpy, rpy_from_matrix
+    from .transforms.rotations import matrix_from_rot_x, matrix_from_rot_y, matrix_from_rot_z
+    root = ET.fromstring(text)
+    for joint in root.iter('joint'):
+        origin = joint.find('origin')
+        if origin is None:
+            origin = ET.SubElement(joint, 'origin')
+        xyz = [float(v) for v in (origin.get('xyz') or '0 0 0').split()]
+        rpy = [float(v) for v in (origin.get('rpy') or '0 0 0').split()]
+        a = rng.normal(0.0, sigma_angle, 3)
+        R = matrix_from_rpy(rpy) @ matrix_from_rot_x(a[0]) @ matrix_from_rot_y(a[1]) @ \
+            matrix_from_rot_z(a[2])
+        xyz = [v + rng.normal(0.0, sigma_position) for v in xyz]
+        origin.set('xyz', ' '.join(repr(float(v)) for v in xyz))
+        origin.set('rpy', ' '.join(repr(float(v)) for v in rpy_from_matrix(R, check=False)))
+    return ET.tostring(root, encoding='unicode')

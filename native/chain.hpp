@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstring>
+#include <vector>
 
 #include "transforms.hpp"
 #include "trig.hpp"
@@ -159,12 +160,6 @@ inline void link_variables(double q, const double* row, double& theta, double& d
   else theta = theta + q;
 }
 
-inline void link_product(const double* __restrict P, double q, const double* __restrict row,
-                         bool modified, double* __restrict out) {
-  double theta, d;
-  link_variables(q, row, theta, d);
-  link_product_cs(P, std::cos(theta), std::sin(theta), d, row, modified, out);
-}
 
 // Index of the first non-finite entry of x, or -1.
 inline long first_bad(const double* x, long size) {
@@ -173,12 +168,35 @@ inline long first_bad(const double* x, long size) {
   return -1;
 }
 
-// frames (m, 4, 4) = T_0^0 = I, T_1^0 .. T_n^0 (eq. 3.3, 3.5), then the tool.
-inline void fk_into(const double* q, const Model& M, double* frames) {
+// fk_into's frames from each link's cos theta, sin theta and offset d (ct, st, d: n each),
+// for callers that take the sines their own way (the closed forms' polish: trig::sincos_n).
+inline void fk_into_cs(const double* ct, const double* st, const double* d, const Model& M,
+                       double* frames) {
   for (int k = 0; k < 16; ++k) frames[k] = (k % 5 == 0) ? 1.0 : 0.0;
   for (long i = 0; i < M.n; ++i)
-    link_product(frames + 16 * i, q[i], M.row(i), M.modified, frames + 16 * (i + 1));
+    link_product_cs(frames + 16 * i, ct[i], st[i], d[i], M.row(i), M.modified,
+                    frames + 16 * (i + 1));
   if (M.has_tool) affine_product(frames + 16 * M.n, M.T_tool, frames + 16 * (M.n + 1));
+}
+
+// frames (m, 4, 4) = T_0^0 = I, T_1^0 .. T_n^0 (eq. 3.3, 3.5), then the tool.
+inline void fk_into(const double* q, const Model& M, double* frames) {
+  constexpr long STACK = 16;
+  double local[3 * STACK];
+  std::vector<double> heap;
+  double* v = local;
+  if (M.n > STACK) {
+    heap.resize(3 * M.n);
+    v = heap.data();
+  }
+  double *ct = v, *st = v + M.n, *d = v + 2 * M.n;
+  for (long i = 0; i < M.n; ++i) {
+    double theta;
+    link_variables(q[i], M.row(i), theta, d[i]);
+    ct[i] = std::cos(theta);
+    st[i] = std::sin(theta);
+  }
+  fk_into_cs(ct, st, d, M, frames);
 }
 
 // Geometric Jacobian J (6, n) at the origin of the last frame, from all frames. Column i:

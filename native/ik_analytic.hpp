@@ -11,7 +11,9 @@
 #include "ik/common.hpp"
 #include "ik/families.hpp"
 #include "ik/lanes.hpp"
+#include "ik/plan.hpp"
 #include "ik/planar.hpp"
+#include "ik/polish.hpp"
 #include "ik/rrp_spherical_wrist.hpp"
 #include "ik/shoulder_wrist.hpp"
 #include "ik/spherical_wrist.hpp"
@@ -123,10 +125,14 @@ inline void check_errors(const double* E, const double* Tt, double& ep, double& 
 // into [-pi, pi); not yet checked, may repeat at singularities. M.n >= family_joints(kind).
 // Candidates of a geometric family, optionally with joint `free` held at `v` (the family then
 // describes the other n - 1 joints: a 7-DOF arm's free joint, as IKFast's and EAIK's).
+// With a plan (and no joint held), the plan's prepared arm; polished on M's own chain where
+// that is the ideal arm of a robot near the family (ik/polish.hpp).
 inline long geometric_candidates(long kind, const Model& M, const double* T_0_end,
-                                 const double* seed, double* Q, long free = -1, double v = 0.0) {
+                                 const double* seed, double* Q, long free = -1, double v = 0.0,
+                                 const IkPlan* plan = nullptr) {
   if (M.n > MAX_AXES - 1) return 0;          // the chain arrays' size (families have <= 7)
-  const Chain& C = cached_chain(M, free, v);
+  if (free >= 0) plan = nullptr;
+  const Chain& C = plan ? plan->C : cached_chain(M, free, v);
   Motion G = motion_of(C, T_0_end);
   long n = M.n, nr = C.n;
   double s[MAX_AXES], R[MAX_SOLUTIONS * MAX_AXES];
@@ -135,7 +141,7 @@ inline long geometric_candidates(long kind, const Model& M, const double* T_0_en
   double* out = free >= 0 ? R : Q;
   long k;
   if (kind == BASE_WRIST_4_5_PARALLEL || kind == BASE_WRIST_5_6_INTERSECTING) {
-    const Chain& Cr = cached_chain(M, free, v, true);
+    const Chain& Cr = plan ? plan->R : cached_chain(M, free, v, true);
     Motion Gr = reversed_motion(G);
     double sr[MAX_AXES];
     for (long i = 0; i < nr; ++i) sr[i] = -s[nr - 1 - i];
@@ -161,6 +167,7 @@ inline long geometric_candidates(long kind, const Model& M, const double* T_0_en
   if (free >= 0)
     for (long row = 0; row < k; ++row)
       for (long i = 0, j = 0; i < n; ++i) Q[row * n + i] = i == free ? v : R[row * nr + j++];
+  if (plan && plan->polish) polish_rows(M, T_0_end, Q, k);
   joint_values_of(Q, k, M, false);
   return k;
 }
@@ -286,7 +293,8 @@ inline long candidates(Kernel K, const Model& M, const double* T_0_end, const do
   if (n > family_joints(K.family))
     for (long i = 0; i < MAX_SOLUTIONS * n; ++i) Q[i] = 0.0;
   if (!solves_from(K.family, K.source)) return -1;
-  if (K.source == AXES) return geometric_candidates(K.family, M, T_0_end, seed, Q, free, v);
+  if (K.source == AXES)
+    return geometric_candidates(K.family, M, T_0_end, seed, Q, free, v, K.plan);
   if (free >= 0) return -1;
   if (K.source == OWN_TABLE) return dh_candidates(K.family, M, T_0_end, seed, Q);
   if (!M.canon) return -1;

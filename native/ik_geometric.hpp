@@ -104,6 +104,9 @@ struct Chain {
   // h_2 (zyz_matrix)
   bool parallel23;
   double sigma23;
+  // how far past +-1 a cosine of reach may be (cosine()): EPS for the robot's own axes,
+  // POLISH_REACH for an ideal arm's (plan.hpp)
+  double reach;
 };
 
 inline void mark_wrists(Chain& C);
@@ -129,6 +132,7 @@ inline void chain_of(const Model& model, Chain& C, long free = -1, double v = 0.
     ++C.n;
   }
   std::copy(frames + 16 * (m - 1), frames + 16 * m, C.M);
+  C.reach = EPS;
   mark_wrists(C);
   prepare_wrist_2_3(C);
 }
@@ -352,8 +356,16 @@ inline double sp1(const Vec& p, const Vec& q, const Vec& k, double fallback, CS*
 }
 
 // Clamp a cosine that rounding pushed just past +-1; false if it is really out of range.
-inline bool cosine(double& c) {
-  if (c > 1.0 + EPS || c < -1.0 - EPS || !std::isfinite(c)) return false;
+// With an ideal arm's `slack` (Chain::reach, plan.hpp), a cosine within it of +-1 is moved to
+// +-(1 - slack): the ideal arm's fold (an elbow straight, a wrist centre at the edge of reach)
+// is not the real arm's, and a start on each side of it lets Newton find the real arm's two
+// solutions there, or neither where it does not reach.
+inline bool cosine(double& c, double slack = EPS) {
+  if (c > 1.0 + slack || c < -1.0 - slack || !std::isfinite(c)) return false;
+  if (slack > EPS) {
+    if (std::fabs(c) > 1.0 - slack) c = std::copysign(1.0 - slack, c);
+    return true;
+  }
   c = std::min(1.0, std::max(-1.0, c));
   return true;
 }
@@ -429,12 +441,12 @@ inline int sp2_defer(const Vec& p, const Vec& q, const Vec& k1, const Vec& k2, d
 
 // SP3: t with |rot(k, t) p - q| = d; 0-2.
 inline int sp3_defer(const Vec& p, const Vec& q, const Vec& k, double d, Atan2Queue& A,
-                     Lazy t[2], CS cs[2]) {
+                     Lazy t[2], CS cs[2], double slack = EPS) {
   Vec pp = perp(p, k), qp = perp(q, k);
   double np = norm(pp), nq = norm(qp), dk = dot(k, p - q);
   if (np < 1e-12 || nq < 1e-12) return 0;
   double c = (np * np + nq * nq + dk * dk - d * d) / (2.0 * np * nq);
-  if (!cosine(c)) return 0;
+  if (!cosine(c, slack)) return 0;
   return pair_defer(dot(k, cross(pp, qp)), dot(pp, qp), c, A, t, cs);
 }
 
@@ -445,12 +457,12 @@ inline int sp3(const Vec& p, const Vec& q, const Vec& k, double d, double t[2]) 
 
 // SP4: t with h . rot(k, t) p = d; 0-2. rot(k, t) p = (k . p) k + cos t p_perp + sin t k x p.
 inline int sp4_defer(const Vec& h, const Vec& p, const Vec& k, double d, Atan2Queue& A,
-                     Lazy t[2], CS cs[2]) {
+                     Lazy t[2], CS cs[2], double slack = EPS) {
   double A_ = dot(h, perp(p, k)), B = dot(h, cross(k, p));
   double R = trig::norm2(A_, B);
   if (R < 1e-12) return 0;
   double c = (d - dot(k, p) * dot(h, k)) / R;
-  if (!cosine(c)) return 0;
+  if (!cosine(c, slack)) return 0;
   return pair_defer(B, A_, c, A, t, cs);
 }
 
@@ -625,6 +637,7 @@ inline Vec level(const Vec& r, const Vec& h, const Vec& x) { return r + dot(h, x
 // are the original ones negated, in reverse order.
 inline void reversed_chain(const Chain& C, Chain& R) {
   R.n = C.n;
+  R.reach = C.reach;
   for (long i = 0; i < C.n; ++i) {
     R.h[i] = C.h[C.n - 1 - i];
     R.r[i] = C.r[C.n - 1 - i];
@@ -754,7 +767,7 @@ inline long wrist_2_3_parallel(const Chain& C, const Motion& G, const double* se
   {                                    // SP4 (h_2 . g_1^-1 c_t = h_2 . c0), the chain's parts kept
     double a = dot(t, C.h2_across1), b = dot(t, C.h1_h2), R = trig::norm2(a, b);
     double c = R < 1e-12 ? 2.0 : (C.d4 - C.k12 * th1) / R;
-    if (cosine(c)) n1 = pair_defer(b, a, c, A, t1, c1);
+    if (cosine(c, C.reach)) n1 = pair_defer(b, a, c, A, t1, c1);
   }
   if (norm(t - th1 * h1) < 1e-9) {      // wrist centre on axis 1: q_1 is free
     t1[0] = known(seed[0]);
@@ -774,7 +787,7 @@ inline long wrist_2_3_parallel(const Chain& C, const Motion& G, const double* se
     int n3 = 0;
     if (C.np3 >= 1e-12 && nq >= 1e-12) {
       double c = (C.np3 * C.np3 + nq * nq + dk * dk - dist * dist) / (2.0 * C.np3 * nq);
-      if (cosine(c))
+      if (cosine(c, C.reach))
         n3 = pair_defer(dot(C.h3_pp3, q3_across), dot(C.pp3, q3_across), c, A, t3, c3);
     }
     for (int b = 0; b < n3; ++b) {
@@ -1007,7 +1020,7 @@ inline long wrist_1_2_intersecting(const Chain& C, const Motion& G, const double
   } else {                                   // SP3 with the chain's parts
     Vec e = ct - s;
     double c = C.sp3_den > 0.0 ? (C.sp3_sum - dot(e, e)) / C.sp3_den : 2.0;
-    n3 = cosine(c) ? pair_defer(C.sp3_y, C.sp3_x, c, A, t3, c3) : 0;
+    n3 = cosine(c, C.reach) ? pair_defer(C.sp3_y, C.sp3_x, c, A, t3, c3) : 0;
   }
   ArmsAndWrists arms;
   for (int b = 0; b < n3; ++b) {
@@ -1045,7 +1058,7 @@ inline long three_parallel(const Chain& C, const Motion& G, const double* seed, 
     Lazy q1, q2, q3, q5, tau6, phi;             // tau6 = -q_6
   } rows[MAX_SOLUTIONS];
   long k = 0;
-  int n1 = sp4_defer(wt - r1, h, h1, dot(h, w0 - r1), A, t1, c1);
+  int n1 = sp4_defer(wt - r1, h, h1, dot(h, w0 - r1), A, t1, c1, C.reach);
   Vec v = across(h);
   Vec hv = cross(h, v);
   for (int a = 0; a < n1; ++a) {
@@ -1054,7 +1067,7 @@ inline long three_parallel(const Chain& C, const Motion& G, const double* seed, 
     Vec rhs = G.R.t(rotate(h1, c1[a], h));
     // R_G^T R_1 of v and of h x v: the basis across h that R_234's angle is read in
     Vec Bv = G.R.t(rotate(h1, c1[a], v)), Bhv = G.R.t(rotate(h1, c1[a], hv));
-    int n5 = sp4_defer(h, h6, h5, dot(h, g6), A, t5, c5);
+    int n5 = sp4_defer(h, h6, h5, dot(h, g6), A, t5, c5, C.reach);
     for (int b = 0; b < n5; ++b) {
       // R_6^T R_5^T h = R_G^T R_1 h
       CS c6, cphi;                                            // c6: the angle -q_6
@@ -1068,7 +1081,7 @@ inline long three_parallel(const Chain& C, const Motion& G, const double* seed, 
       Vec v4 = u - rotate(h, cphi, w0 - C.r[3]);              // where the point r_4 must go
       Vec r2v = level(C.r[1], h, v4);
       int n3 = sp3_defer(C.r[3] - C.r[2], r2v - C.r[2], C.h[2], norm(perp(v4 - C.r[1], h)), A,
-                         t3, c3);
+                         t3, c3, C.reach);
       for (int c = 0; c < n3 && k < MAX_SOLUTIONS; ++c) {
         Vec x = C.r[2] + rotate(C.h[2], c3[c], C.r[3] - C.r[2]);   // g_3 r_4
         CS c2;

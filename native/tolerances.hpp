@@ -21,5 +21,20 @@ constexpr double FAR_WRIST = 1e-1;
 // Two solutions within this in every joint (rad or m) are one: a singular configuration's
 // repeats.
 constexpr double SAME_SOLUTION = 1e-9;
+// A polished candidate (ik/polish.hpp) stops here: its end frame this near the target (m, rad;
+// the step that reaches it mostly lands at round-off, and the FK of a table read from nearly
+// parallel axes, d of tens of metres, has some 1e-14).
+constexpr double POLISH_TOL = 5e-13;
+// The steps a candidate of the ideal arm may take (two or three reach POLISH_TOL from a
+// calibrated arm's; more near a singular configuration), and how many in a row may gain less
+// than a tenth before it stops (a branch the real arm does not have at that pose).
+constexpr long POLISH_ITERATIONS = 30;
+constexpr double POLISH_STALL = 4;
+// Where the error of Newton's next step, foretold from the last two (it squares), is below
+// this, the polish stops after that step without its FK: the FK check measures the result.
+constexpr double POLISH_LAST_STEP = 1e-15;
+// An ideal arm's cosine of reach within this of +-1 (ik_geometric.hpp's cosine()) gives a
+// start on each side of its fold: the real arm's fold is within a calibration's error of it.
+constexpr double POLISH_REACH = 1e-2;
 
 }  // namespace dhk

@@ -563,27 +563,29 @@ def test_a_shoulder_singular_target_over_axis_1():
 
 @pytest.mark.parametrize('miss', [1e-12, 1e-8, 1e-6])
 def test_near_miss_tables_are_solved_exactly_or_numerically_never_wrongly(miss):
-    """A wrist whose axes pass `miss` apart (a_5 = miss): recognised below GEOMETRY_TOL and
-    solved within the tolerance, or left to the numerical solver; never a wrong pose.
+    """A wrist whose axes pass `miss` apart (a_5 = miss): the family below GEOMETRY_TOL; above,
+    the arm is near it: its ideal arm's answers polished on the real one; never a wrong pose.
     """
     rows = [(0.18, -HP, 0.4, 0), (0.6, 0, 0, 0), (0.12, HP, 0, 0),
             (0, -HP, -0.62, 0), (miss, HP, 0, 0), (0, math.pi, -0.115, 0)]
     r = _robot('near', rows, [(-math.pi, math.pi)] * 6)
-    fam = structure(r)
-    assert (fam is not None) == (miss < GEOMETRY_TOL)
-    assert family('wrist_2_3_parallel').recognize(r) == (miss < GEOMETRY_TOL)
-    if fam is None:
+    exact = miss < GEOMETRY_TOL
+    assert structure(r) is not None
+    assert family('wrist_2_3_parallel').recognize(r) == exact
+    assert (plan_of(r).ideal is None) == exact
+    if not exact:
         assert 'passes' in dict(explain(r))['wrist_2_3_parallel']
+        assert plan_of(r).solver == 'analytic:wrist_2_3_parallel+polish'
     rng = np.random.default_rng(int(-math.log10(miss)))
     for _ in range(50):
         q = rng.uniform(-2.5, 2.5, 6)
         T = kin.end_pose(r, q)
         res = solve_ik(r, T, seed=q + rng.normal(0, 0.3, 6), timeout=0.5)
-        if res.success:
-            assert res.position_error <= 1e-6 and res.orientation_error <= 1e-6
-            assert _pose_error(r, res.q, T) < 1e-5
-            for s in res.solutions or [res.q]:
-                assert _pose_error(r, s, T) < 1e-5
+        assert res.success and res.solver == plan_of(r).solver
+        assert any(np.allclose(np.angle(np.exp(1j * (s - q))), 0.0, atol=1e-8)
+                   for s in res.solutions)
+        for s in res.solutions:
+            assert _pose_error(r, s, T) < 1e-11
 
 
 def test_cylindrical_and_cartesian_arms_place_the_end_point():

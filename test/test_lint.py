@@ -31,11 +31,18 @@ def test_pep257():
 
 @pytest.mark.linter
 def test_only_the_kernel_facades_import_the_extension():
-    """Each area of native/bind has one facade in dh_kinematics/kernels; no other imports it."""
-    facades = {os.path.join('dh_kinematics', 'kernels', f'{a}.py')
-               for a in ('transforms', 'chain', 'stream', 'stream_loop', 'ik')}
-    binds = {f[len('bind_'):-len('.cpp')] for f in os.listdir(os.path.join(ROOT, 'native', 'bind'))
-             if f.startswith('bind_')}
+    """Each area of native/bind has one facade in dh_kinematics/kernels; no other imports it.
+
+    An area's binding may be split by algorithm: ``bind_<area>_<part>.cpp`` (``bind_ik_plan``).
+    """
+    areas = ('transforms', 'chain', 'stream', 'stream_loop', 'ik')
+    facades = {os.path.join('dh_kinematics', 'kernels', f'{a}.py') for a in areas}
+
+    def area(name):                        # the longest area the file's name is, or starts
+        return max((a for a in areas if name == a or name.startswith(a + '_')), key=len,
+                   default=name)
+    binds = {area(f[len('bind_'):-len('.cpp')])
+             for f in os.listdir(os.path.join(ROOT, 'native', 'bind')) if f.startswith('bind_')}
     assert binds == {os.path.basename(f)[:-3] for f in facades}
     importers = set()
     for top, _, files in os.walk(os.path.join(ROOT, 'dh_kinematics')):

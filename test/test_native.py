@@ -306,12 +306,12 @@ def test_solve_refuses_what_it_does_not_check_itself_and_otherwise_equals_soluti
     """
     q = np.array([0.3, -1.1, 1.2, -0.4, 0.8, 0.2])
     T = kin.end_pose(ur5e, q)
-    form = (UR, TABLE, ur5e.kernel_pack, ur5e.lower, ur5e.upper)
+    form = (UR, TABLE, ur5e.kernel_pack, ur5e.lower, ur5e.upper, None)
     tolerances = (1e-6, 1e-6, False, False, ORTHONORMALITY_TOL)
     solver = 'analytic:ur'
 
     def solve(T, seed, lo=ur5e.lower, hi=ur5e.upper):
-        return _native.solve((UR, TABLE, ur5e.kernel_pack, lo, hi), T, seed, tolerances, -1,
+        return _native.solve((UR, TABLE, ur5e.kernel_pack, lo, hi, None), T, seed, tolerances, -1,
                              0.0, solver)
 
     bad_rotation = T.copy()
@@ -356,8 +356,23 @@ def test_solve_refuses_what_it_does_not_check_itself_and_otherwise_equals_soluti
         _native.solve(form, T, q)
     with pytest.raises(TypeError, match='solve: tolerances: expected a tuple of 5 fields'):
         _native.solve(form, T, q, tolerances[:4], -1, 0.0, solver)
-    with pytest.raises(TypeError, match='solve: form: expected a tuple of 5 fields'):
+    with pytest.raises(TypeError, match='solve: form: expected a tuple of 6 fields'):
         _native.solve(list(form), T, q, tolerances, -1, 0.0, solver)
+    with pytest.raises(TypeError, match='solve: plan: expected an ik_plan'):
+        _native.solve(form[:5] + ('plan',), T, q, tolerances, -1, 0.0, solver)
+    three = {row[0]: row[1] for row in _native.FAMILIES}['three_parallel']
+    plan = _native.ik_plan(three, ur5e.kernel_pack, 6, None)
+    with pytest.raises(ValueError, match='solve: plan: made for family code 8 of 6 joints'):
+        _native.solve(form[:5] + (plan,), T, q, tolerances, -1, 0.0, solver)
+    assert _native.solve((three, sources['axes']) + form[2:5] + (plan,), T, q, tolerances, -1,
+                         0.0, solver).success
+    with pytest.raises(ValueError, match='ik_plan: family code 8 does not solve 5 joints'):
+        _native.ik_plan(three, ur5e.kernel_pack, 5, None)
+    with pytest.raises(ValueError, match='ik_plan: axes: not finite'):
+        _native.ik_plan(three, ur5e.kernel_pack, 6, (np.full((6, 3), np.nan), np.zeros((6, 3)),
+                                                     np.eye(4)))
+    with pytest.raises(TypeError, match='ik_plan: axes: expected a tuple of 3 fields'):
+        _native.ik_plan(three, ur5e.kernel_pack, 6, (np.zeros((6, 3)),))
     with pytest.raises(TypeError, match='set_ik_result: cls: expected a subclass'):
         _native.set_ik_result(dict, IKStatus.SUCCESS, IKStatus.JOINT_LIMITS)
 
@@ -385,7 +400,7 @@ def test_ik_results_are_built_by_keyword_pickled_and_collected():
     # every reference taken is given back: the class's, the status's, the solver name's
     ur5e = load_robot('ur5e')
     T, solver = kin.end_pose(ur5e, np.full(6, 0.3)), 'analytic:ur'
-    args = ((UR, TABLE, ur5e.kernel_pack, ur5e.lower, ur5e.upper), T, np.zeros(6),
+    args = ((UR, TABLE, ur5e.kernel_pack, ur5e.lower, ur5e.upper, None), T, np.zeros(6),
             (1e-6, 1e-6, False, False, ORTHONORMALITY_TOL), -1, 0.0, solver)
     counts = [sys.getrefcount(o) for o in (IKResult, IKStatus.SUCCESS, solver)]
     for _ in range(1000):

@@ -13,14 +13,12 @@ from typing import Callable, List, Optional, Tuple
 
 import numpy as np
 
-from ..geometry import (distance_to_line, DISTINCT_TOL, EXACT_TOL, GEOMETRY_TOL, line_gap,
-                        meeting_point, sin_between)
+from ..geometry import (distance_to_line, DISTINCT_TOL, EXACT_TOL, foot, GEOMETRY_TOL,
+                        line_gap, meeting_point, NEAR_ANGLE, NEAR_OFFSET, nearest_to_lines,
+                        sin_between, unit)
 from ..kernels.ik import CODE as _CODE
 from ..kinematics import forward_kinematics
 from ..robot import Robot
-
-_HP = math.pi / 2
-
 
 _HP = math.pi / 2
 
@@ -261,15 +259,90 @@ def _meet3(ax, i, j, k):
                          f'point of {i + 1} and {j + 1}')]
 
 
+@dataclass(frozen=True)
+class Pattern:
+    """A geometric family's exact structure: groups of axes parallel, groups through a point.
+
+    Joint indices from 0; ``test`` of the family holds for an arm with this structure (and
+    its non-degeneracy conditions).
+    """
+
+    parallel: Tuple[Tuple[int, ...], ...] = ()
+    meeting: Tuple[Tuple[int, ...], ...] = ()
+
+
+@dataclass(frozen=True)
+class Ideal:
+    """An arm's axes projected onto a family's :class:`Pattern`, and how far they moved.
+
+    ``angle``: the largest angle (rad) a direction turned; ``offset``: the farthest (m) a
+    line moved to pass through its group's point.
+    """
+
+    axes: Axes
+    angle: float
+    offset: float
+
+
+def anchored(ax: Axes) -> Axes:
+    """Return the same lines with each point r_i the foot of r_{i-1}'s on axis i.
+
+    Frames of a table read from nearly parallel axes lie far along them (a calibrated UR's
+    d_2 = -58 m); the feet stay on the arm, so turning a line about its point moves it there
+    by the angle times the arm's size, not the far frame's distance.
+    """
+    r = ax.r.copy()
+    r[0] = foot(np.zeros(3), ax.r[0], ax.h[0])
+    for i in range(1, len(r)):
+        r[i] = foot(r[i - 1], ax.r[i], ax.h[i])
+    return Axes(ax.h, r, ax.kinds)
+
+
+def projected(ax: Axes, pattern: Pattern) -> Ideal:
+    """Return the ideal arm of ``ax`` on ``pattern`` (its axes :func:`anchored` first).
+
+    Each parallel group takes the sign-aligned mean direction, each line turning about its
+    point; then each meeting group's lines move across themselves to the point nearest them
+    all (least squares). The end frame at q = 0 is the arm's own.
+    """
+    ax = anchored(ax)
+    h, r = ax.h.copy(), ax.r.copy()
+    angle = offset = 0.0
+    for group in pattern.parallel:
+        signs = [1.0 if h[i] @ h[group[0]] >= 0.0 else -1.0 for i in group]
+        u = unit(sum(sg * h[i] for sg, i in zip(signs, group)))
+        for sg, i in zip(signs, group):
+            angle = max(angle, math.asin(min(1.0, sin_between(h[i], sg * u))))
+            h[i] = sg * u
+    for group in pattern.meeting:
+        c = nearest_to_lines(r[list(group)], h[list(group)])
+        for i in group:
+            move = (c - r[i]) - np.dot(c - r[i], h[i]) * h[i]
+            offset = max(offset, float(np.linalg.norm(move)))
+            r[i] = r[i] + move
+    return Ideal(Axes(h, r, ax.kinds), angle, offset)
+
+
 class _Geometric:
     """A geometric family's conditions: n joints of the given kinds, then ``test(axes)``.
 
     Called with a robot (its axes at q = 0), or through :meth:`on_axes` with the axes of a
-    chain with one joint held (:func:`free_joint_structure`).
+    chain with one joint held (:func:`free_joint_structure`). ``pattern``: the structure
+    :meth:`near` projects an arm onto (None: the family takes no arm near it).
     """
 
-    def __init__(self, n, kinds, test):
-        self.n, self.kinds, self.test = n, kinds, test
+    def __init__(self, n, kinds, test, pattern=None):
+        self.n, self.kinds, self.test, self.pattern = n, kinds, test, pattern
+
+    def near(self, robot) -> Optional[Ideal]:
+        """Return the robot's ideal arm on the family, if it is near it (NEAR_ANGLE/OFFSET)."""
+        if self.pattern is None or robot.n != self.n:
+            return None
+        ideal = projected(axes(robot), self.pattern)
+        if ideal.angle > NEAR_ANGLE or ideal.offset > NEAR_OFFSET or \
+                not all(ok for _, ok, _ in self.on_axes(ideal.axes)):
+            return None
+        return ideal
 
     def __call__(self, robot):
         if robot.n != self.n:
@@ -401,17 +474,23 @@ FAMILIES: Tuple[Family, ...] = (
            _rrr_spherical_zyz_wrist),
     Family('rrp_spherical_wrist', _rrp_spherical_wrist),
     # geometric: from the axes at q = 0, for any convention, signs and offsets
-    Family('wrist_2_3_parallel', _Geometric(6, 'RRRRRR', _wrist_2_3)),
-    Family('wrist_1_2_intersecting', _Geometric(6, 'RR?RRR', _wrist_1_2),
+    Family('wrist_2_3_parallel', _Geometric(6, 'RRRRRR', _wrist_2_3,
+                                            Pattern(((1, 2),), ((3, 4, 5),)))),
+    Family('wrist_1_2_intersecting', _Geometric(6, 'RR?RRR', _wrist_1_2,
+                                                Pattern((), ((0, 1), (3, 4, 5)))),
            table=TableForm(_shoulder_wrist, _shoulder_zyz_wrist)),
-    Family('three_parallel', _Geometric(6, 'RRRRRR', _three_parallel)),
+    Family('three_parallel', _Geometric(6, 'RRRRRR', _three_parallel,
+                                        Pattern(((1, 2, 3),), ((4, 5),)))),
     # read from the end: wrist_2_3_parallel's and wrist_1_2_intersecting's arms
-    Family('base_wrist_4_5_parallel', _Geometric(6, 'RRRRRR', _base_wrist_4_5),
+    Family('base_wrist_4_5_parallel', _Geometric(6, 'RRRRRR', _base_wrist_4_5,
+                                                 Pattern(((3, 4),), ((0, 1, 2),))),
            table=TableForm(_rrr_spherical_wrist, _rrr_spherical_zyz_wrist, reversed=True)),
-    Family('base_wrist_5_6_intersecting', _Geometric(6, 'RRR?RR', _base_wrist_5_6),
+    Family('base_wrist_5_6_intersecting', _Geometric(6, 'RRR?RR', _base_wrist_5_6,
+                                                     Pattern((), ((0, 1, 2), (4, 5)))),
            table=TableForm(_shoulder_wrist, _shoulder_zyz_wrist, reversed=True)),
     # Pieper's general case last among the 6R wrists: its root search costs more
-    Family('wrist_general', _Geometric(6, 'RRRRRR', _wrist_general)),
+    Family('wrist_general', _Geometric(6, 'RRRRRR', _wrist_general,
+                                       Pattern((), ((3, 4, 5),)))),
     Family('scara', _Geometric(4, 'RRPR', lambda ax: [_parallel(ax, 0, 1, 2, 3)])),
     Family('cylindrical', _Geometric(3, 'RPP', lambda ax: [
         _parallel(ax, 0, 1), _across(ax, 0, 2)])),

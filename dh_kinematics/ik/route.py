@@ -22,17 +22,21 @@ from typing import List, NamedTuple, Optional, Tuple
 import numpy as np
 
 from .canonical import Canonical, canonical_table, ik_pack
-from .families import _Geometric, axes_at_zero, FAMILIES, family
-from ..kernels.ik import ClosedForm, SOURCE
+from .families import _Geometric, axes_at_zero, FAMILIES, family, Ideal
+from ..kernels.ik import ClosedForm, ik_plan, SOURCE
+from ..kinematics import end_pose
 from ..robot import Robot
 
 
 class Plan(NamedTuple):
     """A robot's closed form: what every compiled call of it takes.
 
-    ``form``: the kernels' options object (family code, source, pack, the robot's limits).
-    ``free_index``: -1, or a 7-DOF arm's free joint (the family then solves the other six
-    with it held). ``table``: the rebuilt table the kernel solves (None: the robot's own).
+    ``form``: the kernels' options object (family code, source, pack, the robot's limits,
+    the compiled plan). ``free_index``: -1, or a 7-DOF arm's free joint (the family then
+    solves the other six with it held). ``table``: the rebuilt table the kernel solves (None:
+    the robot's own). ``ideal``: for a robot near the family (a calibrated arm), the ideal
+    arm the kernel solves, whose answers Newton's method polishes on the robot's own chain
+    (solver ``analytic:<family>+polish``); None where the family applies exactly.
     """
 
     family: str
@@ -41,6 +45,7 @@ class Plan(NamedTuple):
     free_index: int
     q_mid: np.ndarray
     solver: str
+    ideal: Optional[Ideal] = None
 
 
 #: Values a held joint is tried at: a chain that decomposes at all of them does so for any.
@@ -104,6 +109,21 @@ class _Route:
         return None
 
     @cached_property
+    def near(self) -> Optional[Tuple[str, Ideal]]:
+        """Return (family, ideal arm) of the first geometric family the arm is near, or None.
+
+        Only where no family applies exactly and no joint is free (:meth:`free_joint`).
+        """
+        if self.closed_form is not None or self.free_joint is not None:
+            return None
+        for f in FAMILIES:
+            if isinstance(f.conditions, _Geometric):
+                ideal = f.conditions.near(self.robot)
+                if ideal is not None:
+                    return f.name, ideal
+        return None
+
+    @cached_property
     def free_joint(self) -> Optional[Tuple[int, str]]:
         """Return (joint index, family) of a 7-DOF arm's free joint, or None."""
         robot = self.robot
@@ -146,14 +166,22 @@ def plan_of(robot: Robot) -> Optional[Plan]:
         return robot.__dict__['_ik_plan']
     except KeyError:
         pass
-    route, name = _route(robot), None
+    route, name, ideal, plan = _route(robot), None, None, None
     if route.closed_form is not None:
         (name, pack, canon), free = route.closed_form, -1
     elif route.free_joint is not None:
         (free, name), pack, canon = route.free_joint, robot.kernel_pack, None
-    plan = None if name is None else Plan(
-        name, ClosedForm(family(name).code, SOURCE[_source(name, canon)], pack, robot.lower,
-                         robot.upper), canon, free, robot.q_mid, 'analytic:' + name)
+    elif route.near is not None:
+        (name, ideal), pack, canon, free = route.near, robot.kernel_pack, None, -1
+    if name is not None:
+        source, code = _source(name, canon), family(name).code
+        compiled = None
+        if source == 'axes' and free < 0:
+            compiled = ik_plan(code, pack, robot.n, None if ideal is None else (
+                ideal.axes.h, ideal.axes.r, end_pose(robot, np.zeros(robot.n))))
+        plan = Plan(name, ClosedForm(code, SOURCE[source], pack, robot.lower, robot.upper,
+                                     compiled), canon, free, robot.q_mid,
+                    'analytic:' + name + ('' if ideal is None else '+polish'), ideal)
     robot.__dict__['_ik_plan'] = plan
     # solve_closed_form's usual call reads these three in one lookup (a plain tuple: () for
     # no closed form without a held joint)

@@ -29,7 +29,8 @@ from typing import NamedTuple
 import numpy as np
 
 from .._native import (candidates, closed_form_path, continuous_path, end_error, FAMILIES,
-                       first_off_line, free_search, IKResultBase, LAMBDA_0, lm_batch, lm_solve,
+                       first_off_line, free_search, ik_plan, IKResultBase, LAMBDA_0, lm_batch,
+                       lm_solve,
                        MAX_SOLUTIONS, path_solutions, pose_error_batch, set_ik_result,
                        shift_into_limits, solution_score, solutions, solutions_batch, solve,
                        SOURCES, trig_atan2, trig_sincos)
@@ -45,7 +46,12 @@ class ClosedForm(NamedTuple):
     """A robot's closed form as the kernels take it.
 
     The family code, the source it solves from (:data:`SOURCE`), the pack (with the rebuilt
-    table for a rebuilt source) and the joint limits.
+    table for a rebuilt source), the joint limits and the family's compiled plan
+    (:func:`ik_plan`: the arm the kernel solves, prepared once; None for a table source or a
+    held joint). ``ik_plan(kind, packed, n, None)`` prepares the model's own axes;
+    ``ik_plan(kind, packed, n, (h, r, E))`` an ideal arm's (axes h (n, 3) through r (n, 3),
+    end frame E at q = 0) whose candidates are polished on the model's chain by Newton's
+    method (``native/ik/polish.hpp``).
     """
 
     kind: int
@@ -53,6 +59,7 @@ class ClosedForm(NamedTuple):
     packed: np.ndarray
     lo: np.ndarray
     hi: np.ndarray
+    plan: object = None
 
 
 class Tolerances(NamedTuple):
@@ -85,7 +92,7 @@ class LMOptions(NamedTuple):
 
 __all__ = ['CODE', 'ClosedForm', 'FAMILIES', 'IKResultBase', 'LAMBDA_0', 'LMOptions',
            'MAX_SOLUTIONS', 'SOURCE', 'SOURCES', 'Tolerances', 'candidates', 'closed_form_path',
-           'continuous_path', 'end_error', 'first_off_line', 'free_search', 'lm_batch',
+           'continuous_path', 'end_error', 'first_off_line', 'free_search', 'ik_plan', 'lm_batch',
            'lm_solve', 'path_solutions', 'pose_error_batch', 'set_ik_result',
            'shift_into_limits', 'solution_score', 'solutions', 'solutions_batch', 'solve',
            'trig_atan2', 'trig_sincos']

@@ -198,6 +198,17 @@ inline bool take_model(PyObject* o, long n, const char* fn, Arr& packed, Model& 
   return true;
 }
 
+// The box of capsule o of kind `name`; TypeError "fn: expected" for anything else.
+template <class Box>
+Box* box_of(PyObject* o, const char* name, const char* fn, const char* expected) {
+  auto* box = static_cast<Box*>(PyCapsule_GetPointer(o, name));
+  if (!box) {
+    PyErr_Clear();
+    PyErr_Format(PyExc_TypeError, "%s: %s", fn, expected);
+  }
+  return box;
+}
+
 inline bool new_array(std::initializer_list<npy_intp> dims, int typenum, Arr& out) {
   out.a = reinterpret_cast<PyArrayObject*>(
       PyArray_SimpleNew(static_cast<int>(dims.size()), const_cast<npy_intp*>(dims.begin()),
@@ -244,7 +255,7 @@ inline PyObject* out_of_memory(const char* fn) {
 
 // Each area's functions (bind_<area>.cpp) and its constants, added to the module by module.cpp.
 extern PyMethodDef transforms_methods[], chain_methods[], stream_methods[], stream_loop_methods[],
-    ik_methods[];
+    ik_methods[], ik_plan_methods[];
 int add_chain_constants(PyObject* m);
 int add_stream_constants(PyObject* m);
 int add_stream_loop_constants(PyObject* m);

@@ -1,5 +1,6 @@
 // The IK area: the numerical solver (ik_numeric.hpp) and the closed forms (ik_analytic.hpp).
 #include "bind/args.hpp"
+#include "bind/ik_plan.hpp"
 #include "ik_analytic.hpp"
 #include "ik_lanes.hpp"
 #include "ik_path.hpp"
@@ -279,21 +280,34 @@ bool take_free(PyObject* const* args, Py_ssize_t nargs, Py_ssize_t fixed, long n
   return nargs == fixed || take_free_pair(args + fixed, n, fn, free, v);
 }
 
-// kernels.ik.ClosedForm (kind, source, packed, lo, hi): a robot's closed form, as its plan has
-// it. lo (n,) gives the joints; free is the joint held (or -1), checked against the kernel.
+// kernels.ik.ClosedForm (kind, source, packed, lo, hi, plan): a robot's closed form, as its
+// plan has it. lo (n,) gives the joints; free is the joint held (or -1), checked against the
+// kernel; plan: None or the ik_plan() capsule of the family's arm (bind_ik_plan.cpp).
 struct Form {
   Kernel K;
   Arr packed, lo, hi;
   Model M;
-  PyObject* items[5];
+  PyObject* items[6];
   bool take_limits(PyObject* o, const char* fn) {
-    return take_items(o, 5, fn, "form", items) && take_f64(items[3], {-1}, fn, "lo", lo) &&
+    return take_items(o, 6, fn, "form", items) && take_f64(items[3], {-1}, fn, "lo", lo) &&
            take_f64(items[4], {lo.dim(0)}, fn, "hi", hi);
   }
   long n() const { return lo.dim(0); }
+  bool take_plan(const char* fn) {
+    if (items[5] == Py_None) return true;
+    K.plan = ik_plan_of(items[5], fn);
+    if (!K.plan) return false;
+    if (K.plan->family != K.family || K.plan->C.n != n() || K.source != AXES) {
+      PyErr_Format(PyExc_ValueError, "%s: plan: made for family code %ld of %ld joints, the "
+                   "form has family code %ld of %ld joints from source %s", fn,
+                   K.plan->family, K.plan->C.n, K.family, n(), SOURCE_NAMES[K.source]);
+      return false;
+    }
+    return true;
+  }
   bool take_rest(const char* fn, long free) {
     return take_kernel(items[0], items[1], n(), fn, K, free) &&
-           take_model(items[2], n(), fn, packed, M) && has_source(K, M, fn);
+           take_model(items[2], n(), fn, packed, M) && has_source(K, M, fn) && take_plan(fn);
   }
   bool take(PyObject* o, const char* fn, long free) {
     return take_limits(o, fn) && take_rest(fn, free);

@@ -30,17 +30,6 @@ void merger_free(PyObject* capsule) {
   delete box;
 }
 
-// The box of capsule o of kind `name`; TypeError "fn: expected" for anything else.
-template <class Box>
-Box* box_of(PyObject* o, const char* name, const char* fn, const char* expected) {
-  auto* box = static_cast<Box*>(PyCapsule_GetPointer(o, name));
-  if (!box) {
-    PyErr_Clear();
-    PyErr_Format(PyExc_TypeError, "%s: %s", fn, expected);
-  }
-  return box;
-}
-
 MergerBox* merger_of(PyObject* o, const char* fn) {
   return box_of<MergerBox>(o, MERGER, fn, "merger: expected a merger");
 }

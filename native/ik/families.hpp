@@ -52,8 +52,10 @@ constexpr bool codes_are_rows() {   // row k - 1 has code k: family_joints index
 static_assert(codes_are_rows(), "FAMILY_TABLE: the codes are 1..FAMILY_COUNT in order");
 
 // A plan's kernel: its family and the source it solves from (FAMILY_TABLE's).
+struct IkPlan;
 struct Kernel {
   long family, source;
+  const IkPlan* plan = nullptr;   // the plan's prepared arm (ik/plan.hpp), or none: the model's
 };
 
 // The joints family `kind` solves, or -1 for an unknown code.
