@@ -414,9 +414,12 @@ template <class Defer> inline int pair_now(Defer defer, double t[2]) {
 
 // SP2: (t1, t2) with rot(k1, t1) rot(k2, t2) p = q, k1 and k2 not parallel; 0-2 pairs. The
 // middle vector c = rot(k2, t2) p = rot(k1, -t1) q has k1 . c = k1 . q, k2 . c = k2 . p and
-// |c| = |p|: c = a k1 + b k2 + g (k1 x k2). t1 = fallback1 where c lies along k1.
+// |c| = |p|: c = a k1 + b k2 + g (k1 x k2). t1 = fallback1 where c lies along k1. With an
+// ideal arm's `slack` (cosine()'s), g^2 within slack |p|^2 / |k1 x k2|^2 of 0 gives a start on
+// each side of the fold (g^2 = that bound).
 inline int sp2_defer(const Vec& p, const Vec& q, const Vec& k1, const Vec& k2, double fallback1,
-                     Atan2Queue& A, Lazy L1[2], Lazy L2[2], CS cs1[2], CS cs2[2]) {
+                     Atan2Queue& A, Lazy L1[2], Lazy L2[2], CS cs1[2], CS cs2[2],
+                     double slack = EPS) {
   double k12 = dot(k1, k2), k1q = dot(k1, q), k2p = dot(k2, p), pp = dot(p, p);
   Vec n = cross(k1, k2);
   double nn = dot(n, n);
@@ -425,6 +428,11 @@ inline int sp2_defer(const Vec& p, const Vec& q, const Vec& k1, const Vec& k2, d
   double a = (k1q - k12 * k2p) * inv;
   double b = (k2p - k12 * k1q) * inv;
   double g2 = (pp - a * a - b * b - 2.0 * a * b * k12) * inv;
+  if (slack > EPS) {
+    double fold = slack * pp * inv;
+    if (g2 < -fold) return 0;
+    g2 = std::max(g2, fold);
+  }
   if (g2 < -1e-9 * std::max(1.0, pp)) return 0;
   double g = std::sqrt(std::max(0.0, g2));
   int count = g > 0.0 ? 2 : 1;
@@ -1028,7 +1036,7 @@ inline long wrist_1_2_intersecting(const Chain& C, const Motion& G, const double
                            : C.r[2] + rotate(h3, c3[b], c0 - C.r[2]);   // g_3 c0
     Lazy L1[2], L2[2];
     CS cs1[2], cs2[2];
-    int n12 = sp2_defer(x - s, ct - s, C.h[0], C.h[1], seed[0], A, L1, L2, cs1, cs2);
+    int n12 = sp2_defer(x - s, ct - s, C.h[0], C.h[1], seed[0], A, L1, L2, cs1, cs2, C.reach);
     for (int a = 0; a < n12; ++a) {
       CS cs[3] = {cs1[a], cs2[a], C.prismatic[2] ? CS{1.0, 0.0} : c3[b]};
       arms.add(C, G, L1[a], L2[a], t3[b], cs, seed[3], A);

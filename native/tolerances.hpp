@@ -29,7 +29,13 @@ constexpr double POLISH_TOL = 5e-13;
 // calibrated arm's; more near a singular configuration), and how many in a row may gain less
 // than a tenth before it stops (a branch the real arm does not have at that pose).
 constexpr long POLISH_ITERATIONS = 30;
-constexpr double POLISH_STALL = 4;
+constexpr double POLISH_STALL = 6;
+// A candidate that found no solution of its own is searched for from POLISH_RESTARTS points
+// within POLISH_SPREAD (rad, m) of it in every joint, each taking at most
+// POLISH_SEARCH_ITERATIONS damped steps.
+constexpr long POLISH_RESTARTS = 4;
+constexpr double POLISH_SPREAD = 0.3;
+constexpr long POLISH_SEARCH_ITERATIONS = 15;
 // Where the error of Newton's next step, foretold from the last two (it squares), is below
 // this, the polish stops after that step without its FK: the FK check measures the result.
 constexpr double POLISH_LAST_STEP = 1e-15;

@@ -87,7 +87,7 @@ DHK_INLINE void newton_step(const Model& M, const double* Tt, const V* q, V* dq,
     J[i][2] = z[0] * ry - z[1] * rx;
     for (int r = 0; r < 3; ++r) J[i][3 + r] = z[r];
   }
-  V L[6][6], g[6];                                      // Cholesky of J^T J + damping I
+  V L[6][6], g[6], inv[6];                      // Cholesky of J^T J + damping I; 1 / L_ii
   for (int i = 0; i < 6; ++i) {
     g[i] = J[i][0] * e[0];
     for (int r = 1; r < 6; ++r) g[i] = g[i] + J[i][r] * e[r];
@@ -96,18 +96,23 @@ DHK_INLINE void newton_step(const Model& M, const double* Tt, const V* q, V* dq,
       for (int r = 1; r < 6; ++r) h = h + J[i][r] * J[j][r];
       if (i == j) h = h + damping;
       for (int k = 0; k < j; ++k) h = h - L[i][k] * L[j][k];
-      L[i][j] = i == j ? sqrt_of(max_of(h, splat<V>(ROUND_OFF))) : h / L[j][j];
+      if (i == j) {
+        L[i][i] = sqrt_of(max_of(h, splat<V>(ROUND_OFF)));
+        inv[i] = 1.0 / L[i][i];
+      } else {
+        L[i][j] = h * inv[j];
+      }
     }
   }
   for (int i = 0; i < 6; ++i) {                         // L y = g, L^T dq = y
     V s = g[i];
     for (int k = 0; k < i; ++k) s = s - L[i][k] * dq[k];
-    dq[i] = s / L[i][i];
+    dq[i] = s * inv[i];
   }
   for (int i = 5; i >= 0; --i) {
     V s = dq[i];
     for (int k = i + 1; k < 6; ++k) s = s - L[k][i] * dq[k];
-    dq[i] = s / L[i][i];
+    dq[i] = s * inv[i];
   }
 }
 
@@ -115,31 +120,89 @@ DHK_INLINE void newton_step(const Model& M, const double* Tt, const V* q, V* dq,
 // takes steps until its residual is within POLISH_TOL, at round-off, or foretold to be so
 // after the next step (the error squares from step to step: that step is taken, its FK left
 // to the check); or until POLISH_STALL steps in a row gained less than a tenth (a branch the
-// real arm does not have at that pose); at most POLISH_ITERATIONS steps.
-DHK_CLONES inline void polish_four(const Model& M, const double* Tt, double* Q, long k, long c) {
+// real arm does not have at that pose); at most POLISH_ITERATIONS steps. Returns a bit per
+// lane (bit l: candidate c + l) that converged.
+DHK_CLONES inline int polish_four(const Model& M, const double* Tt, double* Q, long k, long c) {
   using namespace trig;
   V4 q[6], dq[6], err, prev = splat<V4>(INF), slow = splat<V4>(0.0);
-  M4 done = V4{} != V4{};
+  M4 done = V4{} != V4{}, converged = done;
   for (int i = 0; i < 6; ++i) q[i] = lanes(Q + i, c, k, 0.0, 6);
   for (int l = 0; l < 4; ++l)
     if (c + l >= k) done[l] = -1;                      // padding lanes take no steps
   for (long it = 0; it < POLISH_ITERATIONS && !all_of(done); ++it) {
     newton_step<V4>(M, Tt, q, dq, err);
     slow = sel(err > 0.9 * prev, slow + 1.0, splat<V4>(0.0));
-    done = done | (err <= POLISH_TOL) | ((err > 0.5 * prev) & (prev < ROUND_OFF)) |
-           (slow >= POLISH_STALL);
+    M4 met = (err <= POLISH_TOL) | ((err > 0.5 * prev) & (prev < ROUND_OFF));
+    converged = converged | (met & ~done);
+    done = done | met | (slow >= POLISH_STALL);
     V4 ratio = err / prev;
     for (int i = 0; i < 6; ++i) q[i] = sel(done, q[i], q[i] + dq[i]);
-    done = done | ((err < ROUND_OFF) & (ratio * ratio * prev < POLISH_LAST_STEP));
+    M4 last = and_not((err < ROUND_OFF) & (ratio * ratio * prev < POLISH_LAST_STEP), done);
+    converged = converged | last;
+    done = done | last;
     prev = err;
   }
   for (int i = 0; i < 6; ++i) put_lanes(Q + i, c, k, q[i], 6);
+  int bits = 0;
+  for (int l = 0; l < 4 && c + l < k; ++l)
+    if (converged[l]) bits |= 1 << l;
+  return bits;
 }
 
-// Each of the k rows of Q (6 joint values) polished, four at a time (polish_four): the FK
-// check then keeps or drops each as it would any candidate.
+// Whether a and b (6 joint values) are one solution: within SAME_SOLUTION, revolute joints
+// modulo 2 pi.
+inline bool same_solution(const Model& M, const double* a, const double* b) {
+  for (long i = 0; i < 6; ++i) {
+    double d = a[i] - b[i];
+    if (!M.prismatic(i)) d = std::remainder(d, TWO_PI);
+    if (!(std::fabs(d) <= SAME_SOLUTION)) return false;
+  }
+  return true;
+}
+
+// Each of the k rows of Q (6 joint values) polished, four at a time (polish_four). A row that
+// found no solution of its own (its steps failed, or it joined another row's solution: near a
+// singular configuration of the ideal arm, where the real arm's branches move far from the
+// ideal one's) is searched for around its start: POLISH_RESTARTS damped solves (lm_attempt)
+// from points drawn within POLISH_SPREAD of it, the first to reach a solution no other row
+// has taking its place. The FK check then keeps or drops each row as it would any candidate.
 inline void polish_rows(const Model& M, const double* T_0_end, double* Q, long k) {
-  for (long c = 0; c < k; c += 4) polish_four(M, T_0_end, Q, k, c);
+  double start[MAX_SOLUTIONS * 6];
+  std::copy(Q, Q + 6 * k, start);
+  int ok = 0;
+  for (long c = 0; c < k; c += 4) ok |= polish_four(M, T_0_end, Q, k, c) << c;
+  auto distinct = [&](const double* q, long self) {
+    for (long j = 0; j < k; ++j)
+      if (j != self && ((ok >> j) & 1) && same_solution(M, q, Q + 6 * j)) return false;
+    return true;
+  };
+  for (long t = 0; t < k; ++t)                       // a later row joining an earlier one
+    if (((ok >> t) & 1) && !distinct(Q + 6 * t, t))
+      for (long j = 0; j < t; ++j)
+        if (((ok >> j) & 1) && same_solution(M, Q + 6 * t, Q + 6 * j)) ok &= ~(1 << t);
+  if (ok == (1 << k) - 1) return;
+  static constexpr double w[6] = {1.0, 1.0, 1.0, 1.0, 1.0, 1.0};
+  static constexpr double free_lo[6] = {-INF, -INF, -INF, -INF, -INF, -INF};
+  static constexpr double free_hi[6] = {INF, INF, INF, INF, INF, INF};
+  Scratch s(M);
+  for (long t = 0; t < k; ++t) {
+    if ((ok >> t) & 1) continue;
+    double lo[6], hi[6], q[6];
+    for (int i = 0; i < 6; ++i) {
+      lo[i] = start[6 * t + i] - POLISH_SPREAD;
+      hi[i] = start[6 * t + i] + POLISH_SPREAD;
+    }
+    for (long a = 0; a < POLISH_RESTARTS; ++a) {
+      random_start(lo, hi, 1 + t, a, q, 6);
+      Attempt r = lm_attempt(q, M, T_0_end, free_lo, free_hi, w, POLISH_TOL, POLISH_TOL,
+                             false, POLISH_SEARCH_ITERATIONS, s);
+      if (r.converged && distinct(q, t)) {
+        std::copy(q, q + 6, Q + 6 * t);
+        ok |= 1 << t;
+        break;
+      }
+    }
+  }
 }
 
 }  // namespace dhk
