@@ -157,6 +157,13 @@ class Robot:
             reach += float(np.linalg.norm(self.T_n_tool[:3, 3]))
         object.__setattr__(self, 'reach', reach)
 
+    #: What the solvers keep on a robot object, derived from the model (the closed forms' plan
+    #: holds a compiled object): left out of a pickle, derived again where it is unpickled.
+    _DERIVED = ('_ik_plan', '_ik_call', '_axes_at_zero')
+
+    def __getstate__(self):
+        return {k: v for k, v in self.__dict__.items() if k not in self._DERIVED}
+
     def __setstate__(self, state):
         # unpickled arrays come back writable: keep the model immutable in every process
         for v in state.values():

@@ -177,3 +177,16 @@ def test_the_batch_and_a_path_use_the_polished_closed_form():
     for k in range(len(T)):
         _assert_reaches(robot, urdf, batch.q[k], T[k])
         assert any(_same(batch.q[k], s, 1e-9) for s in solve_ik(robot, T[k]).solutions)
+
+
+def test_a_robot_with_its_compiled_plan_pickles_and_solves_the_same_elsewhere():
+    """The plan is derived, not pickled (the IK workers get robots by pickle)."""
+    import pickle
+    robot, urdf = _calibrated('ur5e', 2)
+    T = _pose(robot, urdf, np.array([0.4, -1.1, 1.2, -0.6, 1.0, 0.3]))
+    res = solve_ik(robot, T)
+    back = pickle.loads(pickle.dumps(robot))
+    assert '_ik_plan' not in back.__dict__ and back.name == robot.name
+    again = solve_ik(back, T)
+    assert again.solver == res.solver == 'analytic:three_parallel+polish'
+    np.testing.assert_allclose(again.solution_array, res.solution_array, atol=1e-12)

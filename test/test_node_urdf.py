@@ -161,3 +161,64 @@ def test_services_take_urdf_links_and_a_bad_urdf_keeps_the_old_robot(rclpy_sessi
         node.destroy_node()
         code, _, err = stop(p)
         assert code == 0, err
+
+
+def test_the_node_solves_a_calibrated_urdf_in_closed_form(rclpy_session, tmp_path):
+    """example-robot-data's UR5 with every joint origin moved as a calibration finds it: SolveIK
+    (all solutions) and MoveIt's GetPositionIK answer from the polished closed form, each
+    solution at yourdfpy's pose of the calibrated URDF (to the URDF import's 1e-7)."""
+    import rclpy
+    from dh_kinematics.testing import calibrated_urdf
+    from dh_kinematics_interfaces.srv import SolveIK
+    from moveit_msgs.srv import GetPositionIK
+    _, text = _ur5_urdf(tmp_path)
+    text = calibrated_urdf(np.random.default_rng(4), text)
+    path = tmp_path / 'ur5_calibrated.urdf'
+    path.write_text(text)
+    p = start_node('-r', '__ns:=/cal', '-p', f'robot_config:={path}', '-p', 'tip_link:=tool0')
+    node = rclpy.create_node('calibrated_ik_client')
+    ik = node.create_client(SolveIK, '/cal/dh_kinematics/solve_ik')
+    mv = node.create_client(GetPositionIK, '/cal/dh_kinematics/moveit/compute_ik')
+    names = ['shoulder_pan_joint', 'shoulder_lift_joint', 'elbow_joint', 'wrist_1_joint',
+             'wrist_2_joint', 'wrist_3_joint']
+    q = np.array([0.4, -1.1, 1.3, -0.7, 1.1, 0.2])
+    T = _urdf_at(text, names, q).get_transform('tool0', 'base_link')
+    position = [float(v) for v in T[:3, 3]]
+    o = _quaternion(T)
+    try:
+        assert ik.wait_for_service(timeout_sec=60) and mv.wait_for_service(timeout_sec=30)
+        req = SolveIK.Request(all_solutions=True)
+        req.target.header.frame_id = 'base_link'
+        (req.target.pose.position.x, req.target.pose.position.y,
+         req.target.pose.position.z) = position
+        (req.target.pose.orientation.x, req.target.pose.orientation.y,
+         req.target.pose.orientation.z, req.target.pose.orientation.w) = o
+        res = call(node, ik, req)
+        assert res.error_code.val == 1 and res.solver == 'analytic:three_parallel+polish', \
+            (res.message, res.solver)
+        assert len(res.solutions) == 8 and res.position_error < 1e-12
+        for js in res.solutions:
+            E = _urdf_at(text, list(js.name), np.array(js.position)).get_transform(
+                'tool0', 'base_link')
+            assert np.abs(E - T).max() < 1e-7
+        mreq = GetPositionIK.Request()
+        mreq.ik_request.group_name = 'ur5'
+        mreq.ik_request.pose_stamped = req.target
+        mreq.ik_request.ik_link_name = 'tool0'
+        mreq.ik_request.robot_state.joint_state.name = names
+        mreq.ik_request.robot_state.joint_state.position = (q + 0.05).tolist()
+        mres = call(node, mv, mreq)
+        assert mres.error_code.val == 1, mres.error_code.message
+        js = mres.solution.joint_state
+        got = np.array([dict(zip(js.name, js.position))[n] for n in names])
+        # q's own solution, to the URDF import's accuracy (the target is yourdfpy's pose)
+        np.testing.assert_allclose(np.angle(np.exp(1j * (got - q))), 0.0, atol=1e-7)
+    finally:
+        node.destroy_node()
+        code, _, err = stop(p)
+        assert code == 0, err
+
+
+def _quaternion(T):
+    from dh_kinematics.transforms import quaternion_from_matrix
+    return tuple(float(v) for v in quaternion_from_matrix(T[:3, :3]))
