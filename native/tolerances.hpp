@@ -36,6 +36,9 @@ constexpr double POLISH_STALL = 6;
 constexpr long POLISH_RESTARTS = 4;
 constexpr double POLISH_SPREAD = 0.3;
 constexpr long POLISH_SEARCH_ITERATIONS = 15;
+// A polished candidate that found no solution of its own is kept only this near its target
+// (m, rad): slow steps at a singular configuration, not a near miss of a fold.
+constexpr double POLISH_KEEP = 1e-10;
 // Where the error of Newton's next step, foretold from the last two (it squares), is below
 // this, the polish stops after that step without its FK: the FK check measures the result.
 constexpr double POLISH_LAST_STEP = 1e-15;

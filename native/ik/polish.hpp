@@ -163,9 +163,11 @@ inline bool same_solution(const Model& M, const double* a, const double* b) {
 // Each of the k rows of Q (6 joint values) polished, four at a time (polish_four). A row that
 // found no solution of its own (its steps failed, or it joined another row's solution: near a
 // singular configuration of the ideal arm, where the real arm's branches move far from the
-// ideal one's) is searched for around its start: POLISH_RESTARTS damped solves (lm_attempt)
-// from points drawn within POLISH_SPREAD of it, the first to reach a solution no other row
-// has taking its place. The FK check then keeps or drops each row as it would any candidate.
+// ideal one's) is searched for: damped solves (lm_attempt) from where its steps stopped, then
+// from POLISH_RESTARTS points drawn within POLISH_SPREAD of its start, the first to reach a
+// solution no other row has taking its place; one that finds none is dropped unless it is
+// within POLISH_KEEP of the target. The FK check then keeps or drops each row as it would any
+// candidate.
 inline void polish_rows(const Model& M, const double* T_0_end, double* Q, long k) {
   double start[MAX_SOLUTIONS * 6];
   std::copy(Q, Q + 6 * k, start);
@@ -192,8 +194,11 @@ inline void polish_rows(const Model& M, const double* T_0_end, double* Q, long k
       lo[i] = start[6 * t + i] - POLISH_SPREAD;
       hi[i] = start[6 * t + i] + POLISH_SPREAD;
     }
-    for (long a = 0; a < POLISH_RESTARTS; ++a) {
-      random_start(lo, hi, 1 + t, a, q, 6);
+    for (long a = 0; a <= POLISH_RESTARTS; ++a) {
+      if (a == 0)                                   // first on from where its steps stopped
+        std::copy(Q + 6 * t, Q + 6 * t + 6, q);
+      else
+        random_start(lo, hi, 1 + t, a, q, 6);
       Attempt r = lm_attempt(q, M, T_0_end, free_lo, free_hi, w, POLISH_TOL, POLISH_TOL,
                              false, POLISH_SEARCH_ITERATIONS, s);
       if (r.converged && distinct(q, t)) {
@@ -202,6 +207,13 @@ inline void polish_rows(const Model& M, const double* T_0_end, double* Q, long k
         break;
       }
     }
+    if ((ok >> t) & 1) continue;
+    // no solution of its own: a near miss (a fold the real arm just fails to reach) is not
+    // a solution of the closed form, a slowly converging one near a singularity is
+    double ep, eo;
+    end_error_into(Q + 6 * t, M, T_0_end, s, ep, eo);
+    if (!(ep <= POLISH_KEEP && eo <= POLISH_KEEP))
+      for (int i = 0; i < 6; ++i) Q[6 * t + i] = NAN;
   }
 }
 
