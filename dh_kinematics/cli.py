@@ -144,9 +144,14 @@ def cmd_check(args):
     print(f'frames: {" -> ".join(robot.frame_names)}')
     print(dh_table(robot))
     from .ik import structure
-    from .ik.route import closed_form_table, explain, free_joint_structure
+    from .ik.route import closed_form_table, explain, free_joint_structure, plan_of
     kind, free = structure(robot), free_joint_structure(robot)
-    if kind:
+    ideal = None if kind is None else plan_of(robot).ideal
+    if ideal is not None:
+        print(f'analytic IK: {kind}, near (closed form of the ideal arm, its axes '
+              f'{math.degrees(ideal.angle):.3g} deg and {ideal.offset * 1e3:.3g} mm from the '
+              "robot's; every solution polished by Newton's method on the robot's own chain)")
+    elif kind:
         canon, via = closed_form_table(robot), ''
         if canon is not None:
             via = '; on the standard DH table rebuilt from its axes'

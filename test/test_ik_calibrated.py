@@ -190,3 +190,17 @@ def test_a_robot_with_its_compiled_plan_pickles_and_solves_the_same_elsewhere():
     again = solve_ik(back, T)
     assert again.solver == res.solver == 'analytic:three_parallel+polish'
     np.testing.assert_allclose(again.solution_array, res.solution_array, atol=1e-12)
+
+
+def test_check_says_how_near_the_family_the_arm_is(tmp_path, capsys):
+    """`dh-kinematics check` on a calibrated URDF: the family, near, and by how much."""
+    from dh_kinematics.cli import main
+    text = calibrated_urdf(np.random.default_rng(1), robot_to_urdf(load_robot('ur5e')))
+    path = tmp_path / 'ur5e_calibrated.urdf'
+    path.write_text(text)
+    assert main(['check', str(path)]) == 0
+    ideal = plan_of(robot_from_urdf(text)).ideal
+    out = capsys.readouterr().out
+    assert (f'analytic IK: three_parallel, near (closed form of the ideal arm, its axes '
+            f'{math.degrees(ideal.angle):.3g} deg and {ideal.offset * 1e3:.3g} mm') in out
+    assert 'not three_parallel: needs axes 2, 3, 4 parallel' in out

@@ -154,7 +154,7 @@ DHK_CLONES inline int polish_four(const Model& M, const double* Tt, double* Q, l
 inline bool same_solution(const Model& M, const double* a, const double* b) {
   for (long i = 0; i < 6; ++i) {
     double d = a[i] - b[i];
-    if (!M.prismatic(i)) d = std::remainder(d, TWO_PI);
+    if (!M.prismatic(i)) d -= TWO_PI * std::nearbyint(d * INV_TWO_PI);
     if (!(std::fabs(d) <= SAME_SOLUTION)) return false;
   }
   return true;
