@@ -42,7 +42,7 @@ constexpr double POLISH_KEEP = 1e-10;
 // Where the error of Newton's next step, foretold from the last two (it squares), is below
 // this, the polish stops after that step without its FK: the FK check measures the result.
 constexpr double POLISH_LAST_STEP = 1e-15;
-// An ideal arm's cosine of reach within this of +-1 (ik_geometric.hpp's cosine()) gives a
+// An ideal arm's cosine of reach within this of +-1 (ik/subproblems.hpp's cosine()) gives a
 // start on each side of its fold: the real arm's fold is within a calibration's error of it.
 constexpr double POLISH_REACH = 1e-2;
 

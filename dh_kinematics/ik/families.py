@@ -177,7 +177,7 @@ def axes_at_zero(robot: Robot, held: Optional[int] = None, value: float = 0.0) -
     """Return the joint axes at q = 0: z_{i-1} through o_{i-1} (standard), z_i through o_i.
 
     With ``held``: the axes of the other joints where joint ``held`` has ``value`` (the chain
-    they form with that joint fixed, as in ``native/ik_geometric.hpp``'s ``chain_of``).
+    they form with that joint fixed, as in ``native/ik/axes.hpp``'s ``chain_of``).
     """
     q = np.zeros(robot.n)
     if held is not None:

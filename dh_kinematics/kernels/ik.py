@@ -1,8 +1,8 @@
-"""The IK area of the native extension (``native/bind/bind_ik.cpp``).
+"""The IK area of the native extension (``native/bind/bind_ik*.cpp``).
 
 The numerical solver (``native/ik_numeric.hpp``: damped least squares, the pose error, the
 shift into the limits) and the closed forms (``native/ik_analytic.hpp``,
-``native/ik_geometric.hpp``). :data:`FAMILIES` is the closed forms' table as the extension
+``native/ik/family/``). :data:`FAMILIES` is the closed forms' table as the extension
 exports it, one row per family: (name, code, joints the kernel reads, the sources it solves
 from, names of :data:`SOURCES`: the robot's own DH table, the table rebuilt from its axes,
 that table read from the end, the axes);

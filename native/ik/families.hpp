@@ -7,7 +7,7 @@ namespace dhk {
 // What a closed-form kernel reads the arm from, chosen by dh_kinematics.ik.route with the
 // family: the robot's own DH table, the standard table rebuilt from its axes (the pack's
 // canonical model), that table of the chain read from the end (T_0_end^-1; joint i is
-// -q_{n+1-i}), or the joint axes themselves (the geometric kernels of ik_geometric.hpp).
+// -q_{n+1-i}), or the joint axes themselves (the axis-form kernels of ik/family/).
 enum Source : long { OWN_TABLE = 0, REBUILT_TABLE = 1, REVERSED_TABLE = 2, AXES = 3 };
 constexpr const char* SOURCE_NAMES[] = {"table", "rebuilt", "reversed", "axes"};
 constexpr long SOURCE_COUNT = sizeof(SOURCE_NAMES) / sizeof(SOURCE_NAMES[0]);

@@ -1,5 +1,5 @@
 // A robot's closed form as dh_kinematics.ik.route builds it once: the arm its kernel solves,
-// as joint axes at q = 0 with every constant the kernels read prepared (ik_geometric.hpp's
+// as joint axes at q = 0 with every constant the kernels read prepared (ik/axes.hpp's
 // Chain: mark_wrists, prepare_wrist_2_3), and the same arm read from the end. The plan is
 // immutable once built: no kernel re-derives it per call.
 //

@@ -1,0 +1,366 @@
+// The closed forms in axis form: the chain as joint axes and points at q = 0 (the
+// product-of-exponentials form of the FK of eq. 3.3), prepared once per arm (Chain), the
+// chain read from the end, and the target as the motion G = T M^-1 the joints must produce.
+//
+// Independent of how the table is written (standard or modified DH, signs of alpha, theta
+// and d offsets, base and tool transforms): only where the axes are matters. The families
+// (which axes intersect or are parallel) are recognised in dh_kinematics.ik.families; a
+// kernel (ik/family/) assumes its family's structure and returns raw candidates, which
+// ik_analytic.hpp's solutions() checks with FK like every closed form.
+#pragma once
+
+#include <array>
+#include <utility>
+
+#include "ik_numeric.hpp"
+#include "tolerances.hpp"
+
+namespace dhk {
+
+using Vec = std::array<double, 3>;
+inline Vec operator+(const Vec& a, const Vec& b) {
+  return {a[0] + b[0], a[1] + b[1], a[2] + b[2]};
+}
+inline Vec operator-(const Vec& a, const Vec& b) {
+  return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+}
+inline Vec operator*(double s, const Vec& a) { return {s * a[0], s * a[1], s * a[2]}; }
+inline double dot(const Vec& a, const Vec& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+inline Vec cross(const Vec& a, const Vec& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+inline double norm(const Vec& a) { return std::sqrt(dot(a, a)); }
+inline Vec perp(const Vec& a, const Vec& k) { return a - dot(a, k) * k; }   // across unit k
+
+// An angle by its cosine and sine, so that a rotation by an angle just solved for (from the
+// atan2 arguments) or used several times costs no further trigonometric call.
+struct CS {
+  double c, s;
+  CS operator-() const { return {c, -s}; }
+};
+inline CS cs_of(double t) { return {std::cos(t), std::sin(t)}; }
+
+// Rodrigues (eq. 2.46): p rotated by the angle (c, s) about the unit axis k through the origin.
+inline Vec rotate(const Vec& k, CS a, const Vec& p) {
+  return a.c * p + a.s * cross(k, p) + ((1.0 - a.c) * dot(k, p)) * k;
+}
+inline Vec rotate(const Vec& k, double t, const Vec& p) { return rotate(k, cs_of(t), p); }
+
+// 3 x 3 row-major rotations
+struct Rot {
+  double m[9];
+  Vec operator*(const Vec& v) const {
+    return {m[0] * v[0] + m[1] * v[1] + m[2] * v[2], m[3] * v[0] + m[4] * v[1] + m[5] * v[2],
+            m[6] * v[0] + m[7] * v[1] + m[8] * v[2]};
+  }
+  Vec t(const Vec& v) const {          // R^T v
+    return {m[0] * v[0] + m[3] * v[1] + m[6] * v[2], m[1] * v[0] + m[4] * v[1] + m[7] * v[2],
+            m[2] * v[0] + m[5] * v[1] + m[8] * v[2]};
+  }
+};
+
+constexpr long MAX_AXES = 8;
+constexpr long MAX_SOLUTIONS = 8;   // rows of a candidate table
+
+// dst[0..n) = src[0..n), n <= MAX_AXES, in a loop of fixed length: a library memcpy per
+// candidate row otherwise.
+inline void copy_row(const double* src, long n, double* dst) {
+#pragma GCC unroll 8
+  for (long i = 0; i < MAX_AXES; ++i)
+    if (i < n) dst[i] = src[i];
+}
+
+// Joint axes at q = 0 in frame 0: direction h_i, a point r_i on it (the joint's frame origin),
+// and the end frame M (tool included).
+struct Chain {
+  long n;
+  Vec h[MAX_AXES], r[MAX_AXES];
+  bool prismatic[MAX_AXES];
+  double M[16];
+  // zyz[w]: axes w, w + 1, w + 2 are revolute, h_w and h_{w+2} parallel (sign sigma[w]) and
+  // both perpendicular to h_{w+1} (to rounding), so that wrist w is solved as ZYZ angles.
+  bool zyz[MAX_AXES];
+  double sigma[MAX_AXES];
+  // zyz_matrix's wrist bases at joint 4, wl = B_l and wb = B_r of L = B_l^T W B_r. For a ZYZ
+  // wrist both are (h_5 x h_4, h_5, h_4); for another (GeneralWrist) B_l = (x_4, y_4, h_4)
+  // and B_r = (x_6, y_6, h_6), y_i the unit h_5 across h_i and x_i = y_i x h_i.
+  Vec wl[3], wb[3];
+  // the constants of a wrist at joint 4 not in ZYZ form (general_wrist_defer), ok when its
+  // axes are revolute and h_5 is parallel to neither h_4 nor h_6
+  struct GeneralWrist {
+    bool ok;
+    double C0, rho, inv_rho, e1, e2, phi, cphi, sphi;
+    double P[3][2], K[3][2][3];
+  } gw;
+  // wrist_2_3_parallel's parts that depend on the chain alone (prepare_wrist_2_3): c0 (axes 4
+  // and 5 meeting), p3 = c0 - r_3 with h_3 x p3, h_3 . p3, its part across h_3 (pp3, its
+  // length, h_3 x pp3), and SP4's h_2 across h_1, h_1 x h_2, h_1 . h_2, h_2 . (c0 - r_1)
+  Vec c0, p3, h3_p3, pp3, h3_pp3, h2_across1, h1_h2;
+  double d3, np3, k12, d4;
+  // wrist_1_2_intersecting's: s12 (axes 1 and 2 meeting), and of its SP3 (|g_3 c0 - s12| =
+  // d) the parts that do not depend on d: c = (sp3_sum - d^2) / sp3_den, atan2 (y, x)
+  Vec s12;
+  double sp3_sum, sp3_den, sp3_y, sp3_x;
+  // revolute axes 2 and 3 exactly parallel, h_3 = sigma23 h_2: R_2 R_3 is one rotation about
+  // h_2 (zyz_matrix)
+  bool parallel23;
+  double sigma23;
+  // how far past +-1 a cosine of reach may be (cosine()): EPS for the robot's own axes,
+  // POLISH_REACH for an ideal arm's (plan.hpp)
+  double reach;
+};
+
+inline void mark_wrists(Chain& C);
+inline void prepare_general_wrist(Chain& C);
+inline void prepare_wrist_2_3(Chain& C);
+inline Vec meeting_point(const Vec& r1, const Vec& h1, const Vec& r2, const Vec& h2);
+
+// The chain's axes at the configuration where joint `free` (if >= 0) has the value v and every
+// other joint is 0, without joint `free`: the product of exponentials can start from any
+// configuration, so this is the chain of the other joints with joint `free` held at v.
+inline void chain_of(const Model& model, Chain& C, long free = -1, double v = 0.0) {
+  long m = model.frames();
+  double frames[16 * (MAX_AXES + 2)], q[MAX_AXES] = {0.0};   // model.n <= MAX_AXES
+  if (free >= 0) q[free] = v;
+  fk_into(q, model, frames);
+  C.n = 0;
+  for (long i = 0; i < model.n; ++i) {
+    if (i == free) continue;
+    const double* F = frames + 16 * (model.modified ? i + 1 : i);   // z_{i-1} or z_i
+    C.h[C.n] = {F[2], F[6], F[10]};
+    C.r[C.n] = {F[3], F[7], F[11]};
+    C.prismatic[C.n] = model.prismatic(i);
+    ++C.n;
+  }
+  std::copy(frames + 16 * (m - 1), frames + 16 * m, C.M);
+  C.reach = EPS;
+  mark_wrists(C);
+  prepare_wrist_2_3(C);
+}
+
+// C.zyz and C.sigma from its axes.
+inline void mark_wrists(Chain& C) {
+  for (long w = 0; w < C.n; ++w) {
+    C.zyz[w] = false;
+    if (w + 2 >= C.n || C.prismatic[w] || C.prismatic[w + 1] || C.prismatic[w + 2]) continue;
+    const Vec &a = C.h[w], &b = C.h[w + 1], &c = C.h[w + 2];
+    C.zyz[w] = std::fabs(dot(a, b)) < 1e-12 && std::fabs(dot(b, c)) < 1e-12 &&
+               norm(cross(a, c)) < 1e-12;
+    C.sigma[w] = dot(a, c) > 0.0 ? 1.0 : -1.0;
+  }
+  C.parallel23 = false;
+  if (C.n >= 3 && !C.prismatic[1] && !C.prismatic[2]) {
+    for (double sg : {1.0, -1.0})
+      if (C.h[2][0] == sg * C.h[1][0] && C.h[2][1] == sg * C.h[1][1] &&
+          C.h[2][2] == sg * C.h[1][2]) {
+        C.parallel23 = true;
+        C.sigma23 = sg;
+      }
+  }
+  C.gw.ok = false;
+  if (C.n >= 5) {
+    const Vec &z = C.h[3], &y = C.h[4];
+    C.wb[0] = cross(y, z);
+    C.wb[1] = y;
+    C.wb[2] = z;
+    for (int j = 0; j < 3; ++j) C.wl[j] = C.wb[j];
+    if (C.n >= 6 && !C.zyz[3]) prepare_general_wrist(C);
+  }
+}
+
+// C.gw, C.wl and C.wb for the wrist at joint 4 when it is not in ZYZ form: h_a . rot(h_b,
+// q_b) h_c = C0 + A cos q_b + B sin q_b = C0 + rho cos(q_b - phi), and the parts P_k, T_k
+// of rot(h_b, q_b) h_c = P_0 + c P_1 + s P_2 (in B_l) and rot(h_b, -q_b) h_a = T_0 + c T_1
+// - s T_2 (in B_r), their x and y components.
+inline void prepare_general_wrist(Chain& C) {
+  const Vec &ha = C.h[3], &hb = C.h[4], &hc = C.h[5];
+  Vec ya = perp(hb, ha), yc = perp(hb, hc);
+  if (C.prismatic[3] || C.prismatic[4] || C.prismatic[5] || norm(ya) < 1e-9 ||
+      norm(yc) < 1e-9)
+    return;
+  ya = (1.0 / norm(ya)) * ya;
+  yc = (1.0 / norm(yc)) * yc;
+  C.wl[0] = cross(ya, ha);
+  C.wl[1] = ya;
+  C.wl[2] = ha;
+  C.wb[0] = cross(yc, hc);
+  C.wb[1] = yc;
+  C.wb[2] = hc;
+  Chain::GeneralWrist& g = C.gw;
+  double kbc = dot(hb, hc), kab = dot(ha, hb);
+  Vec bc = cross(hb, hc), ba = cross(hb, ha);   // (ba only for the angle t_ab)
+  // h_a . rot(h_b, q_b) h_c spans [cos(t_ab + t_bc), cos(t_ab - t_bc)] (t: the angles
+  // between the axes), so that C0 = cos t_ab cos t_bc, rho = sin t_ab sin t_bc, and the
+  // margins e1 = C0 + rho - 1, e2 = rho - C0 - 1 that decide the roots near the wrist's
+  // singular directions come from the half angles, not from differences of numbers near 1
+  double t_ab = std::atan2(norm(ba), kab), t_bc = std::atan2(norm(bc), kbc);
+  double h1 = std::sin(0.5 * (t_ab - t_bc)), h2 = std::cos(0.5 * (t_ab + t_bc));
+  g.C0 = kab * kbc;
+  g.rho = std::sin(t_ab) * std::sin(t_bc);
+  g.inv_rho = 1.0 / g.rho;
+  g.e1 = -2.0 * h1 * h1;
+  g.e2 = -2.0 * h2 * h2;
+  double A = dot(ha, hc) - g.C0, B = dot(ha, bc);
+  g.phi = std::atan2(B, A);
+  g.cphi = std::cos(g.phi);
+  g.sphi = std::sin(g.phi);
+  Vec P[3] = {kbc * hb, hc - kbc * hb, bc};
+  for (int k = 0; k < 3; ++k)
+    for (int i = 0; i < 2; ++i) g.P[k][i] = dot(C.wl[i], P[k]);
+  // rot(h_b, -q_b) = h_b h_b^T + c (I - h_b h_b^T) - s [h_b]x (eq. 2.46), from B_l to B_r's
+  // x and y: K_k[i][j] = r_i . (term k) l_j
+  for (int j = 0; j < 3; ++j) {
+    const Vec& l = C.wl[j];
+    Vec t[3] = {dot(hb, l) * hb, l - dot(hb, l) * hb, cross(hb, l)};
+    for (int k = 0; k < 3; ++k)
+      for (int i = 0; i < 2; ++i) g.K[k][i][j] = dot(C.wb[i], t[k]);
+  }
+  g.ok = true;
+}
+
+// The chain's parts wrist_2_3_parallel reads (Chain: c0 ... d4), for chains of 6 axes.
+inline void prepare_wrist_2_3(Chain& C) {
+  if (C.n >= 6) {
+    C.c0 = meeting_point(C.r[3], C.h[3], C.r[4], C.h[4]);    // NaN where 4 || 5: unused
+    const Vec& h3 = C.h[2];
+    C.p3 = C.c0 - C.r[2];
+    C.h3_p3 = cross(h3, C.p3);
+    C.d3 = dot(h3, C.p3);
+    C.pp3 = perp(C.p3, h3);
+    C.np3 = norm(C.pp3);
+    C.h3_pp3 = cross(h3, C.pp3);
+    C.h2_across1 = perp(C.h[1], C.h[0]);
+    C.h1_h2 = cross(C.h[0], C.h[1]);
+    C.k12 = dot(C.h[0], C.h[1]);
+    C.d4 = dot(C.h[1], C.c0 - C.r[0]);
+    C.s12 = meeting_point(C.r[0], C.h[0], C.r[1], C.h[1]);  // NaN where 1 || 2: unused
+    Vec p = C.c0 - C.r[2], q = C.s12 - C.r[2], pp = perp(p, h3), qp = perp(q, h3);
+    double np = norm(pp), nq = norm(qp), dk = dot(h3, p - q);
+    C.sp3_sum = np * np + nq * nq + dk * dk;
+    C.sp3_den = np < 1e-12 || nq < 1e-12 ? 0.0 : 2.0 * np * nq;   // 0: no solution
+    C.sp3_y = dot(h3, cross(pp, qp));
+    C.sp3_x = dot(pp, qp);
+  }
+}
+
+// chain_of's chain, kept per thread for the last model (and held joint) it was built for:
+// a robot's calls reuse it, the key being the packed table's contents. With `reversed`, the
+// chain read from the end (reversed_chain), made once when first asked for.
+inline void reversed_chain(const Chain& C, Chain& R);
+inline const Chain& cached_chain(const Model& model, long free = -1, double v = 0.0,
+                                 bool reversed = false) {
+  struct Entry {
+    double key[ROW_SIZE * MAX_AXES + PACK_EXTRA];
+    long size = -1, free = -2;
+    double v = 0.0;
+    Chain C, R;
+    bool has_r = false;
+  };
+  thread_local Entry e;
+  long size = pack_size(model.n);
+  bool hit = size == e.size && free == e.free && (free < 0 || v == e.v) &&
+             std::memcmp(e.key, model.params, sizeof(double) * size) == 0;
+  if (!hit) {
+    chain_of(model, e.C, free, v);
+    std::copy(model.params, model.params + size, e.key);
+    e.size = size;
+    e.free = free;
+    e.v = v;
+    e.has_r = false;
+  }
+  if (!reversed) return e.C;
+  if (!e.has_r) {
+    reversed_chain(e.C, e.R);
+    e.has_r = true;
+  }
+  return e.R;
+}
+
+// The point x moved by joint i at value q, and the direction v turned by it.
+inline Vec move(const Chain& C, long i, double q, const Vec& x) {
+  return C.prismatic[i] ? x + q * C.h[i] : C.r[i] + rotate(C.h[i], q, x - C.r[i]);
+}
+inline Vec turn(const Chain& C, long i, double q, const Vec& v) {
+  return C.prismatic[i] ? v : rotate(C.h[i], q, v);
+}
+
+// The closest point of line (r1, h1) to line (r2, h2), midway between them (not parallel).
+inline Vec meeting_point(const Vec& r1, const Vec& h1, const Vec& r2, const Vec& h2) {
+  Vec w = r1 - r2;
+  double b = dot(h1, h2), d = dot(h1, w), e = dot(h2, w), den = 1.0 - b * b;
+  double s = (b * e - d) / den, t = (e - b * d) / den;
+  return 0.5 * ((r1 + s * h1) + (r2 + t * h2));
+}
+
+// -- the target --------------------------------------------------------------------------------
+
+// G = T_target M^-1, the motion the joints must produce: G x = R x + p.
+struct Motion {
+  Rot R;
+  Vec p;
+  Vec operator()(const Vec& x) const { return R * x + p; }
+  // R b_j of the wrist basis at joint 4 (zyz_matrix), made once per target when first needed,
+  // and R_1^T R b_j for the last theta_1 it was asked for (arm solutions come in pairs)
+  mutable bool rb_ready = false, n_ready = false;
+  mutable Vec RB[3], N[3];
+  mutable CS n_cs;
+};
+
+inline Motion motion_of(const Chain& C, const double* T) {
+  Motion G;
+  const double* M = C.M;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c)
+      G.R.m[3 * r + c] = T[4 * r] * M[4 * c] + T[4 * r + 1] * M[4 * c + 1]
+                         + T[4 * r + 2] * M[4 * c + 2];
+  Vec pM = {M[3], M[7], M[11]}, pT = {T[3], T[7], T[11]};
+  G.p = pT - G.R * pM;
+  return G;
+}
+
+// The rotation the joints from `first` on must still produce, after joints 0..first-1 at q.
+// cs: the cosines and sines of q[0..first) when the caller has them (else computed here).
+// R_first^T..R_1^T v: v turned back through joints 1..first, whose angles' (cos, sin) are cs.
+inline Vec turned_back(const Chain& C, const CS* cs, long first, Vec v) {
+  for (long i = 0; i < first; ++i)
+    if (!C.prismatic[i]) v = rotate(C.h[i], -cs[i], v);
+  return v;
+}
+
+
+// A unit vector across the unit vector k.
+inline Vec across(const Vec& k) {
+  Vec e = std::fabs(k[0]) < 0.9 ? Vec{1.0, 0.0, 0.0} : Vec{0.0, 1.0, 0.0};
+  Vec v = perp(e, k);
+  return (1.0 / norm(v)) * v;
+}
+
+// The point on the line (r, h) level with x along h.
+inline Vec level(const Vec& r, const Vec& h, const Vec& x) { return r + dot(h, x - r) * h; }
+
+// The chain read from the end: joints n..1 on the same axes, and the motion G^-1 (with
+// M = I), since G^-1 = g_n(-q_n) ... g_1(-q_1). A family of the reversed chain solves arms
+// whose first joints have the structure (first three axes meeting at a point); its angles
+// are the original ones negated, in reverse order.
+inline void reversed_chain(const Chain& C, Chain& R) {
+  R.n = C.n;
+  R.reach = C.reach;
+  for (long i = 0; i < C.n; ++i) {
+    R.h[i] = C.h[C.n - 1 - i];
+    R.r[i] = C.r[C.n - 1 - i];
+    R.prismatic[i] = C.prismatic[C.n - 1 - i];
+  }
+  mark_wrists(R);
+  prepare_wrist_2_3(R);
+  for (int k = 0; k < 16; ++k) R.M[k] = (k % 5 == 0) ? 1.0 : 0.0;
+}
+
+inline Motion reversed_motion(const Motion& G) {
+  Motion Gr;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) Gr.R.m[3 * r + c] = G.R.m[3 * c + r];
+  Gr.p = -1.0 * (Gr.R * G.p);
+  return Gr;
+}
+
+}  // namespace dhk
