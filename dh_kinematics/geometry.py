@@ -27,27 +27,26 @@ import math
 
 import numpy as np
 
+from .kernels.chain import TOLERANCES
+
+# The tolerances are defined once, in native/tolerances.hpp (which says what each means),
+# and read here by name.
 #: Axes closer than this (metres; radians for directions) count as meeting / parallel: the
 #: geometric families' test, the URDF import's, and how far a rounded table may be rounded.
-GEOMETRY_TOL = 1e-9
+GEOMETRY_TOL = TOLERANCES['GEOMETRY_TOL']
 #: A DH value this close to a family's pattern (twist, zero length) has it; directions and
 #: points this close count as parallel / on the line in a table rebuilt exactly; a rebuilt
 #: table's FK must reproduce the robot's to this (m / rad, times max(1, reach)).
-EXACT_TOL = 1e-12
-#: Angles within this of 0, +-pi/2, +-pi, lengths within it of 0 (and matrix entries of 0,
-#: +-1) are written exactly by the URDF import.
-SNAP_TOL = 1e-13
-#: Axes must be at least this far from parallel (sin of their angle), from meeting a point
-#: (metres), a twist at least this far from 0 or 180 deg, for a closed form to use them.
-DISTINCT_TOL = 1e-6
+EXACT_TOL = TOLERANCES['EXACT_TOL']
+#: Angles and lengths this close to 0, +-pi/2, +-pi are written exactly by the URDF import.
+SNAP_TOL = TOLERANCES['SNAP_TOL']
+#: Axes at least this far from parallel / from meeting, for a closed form to use them.
+DISTINCT_TOL = TOLERANCES['DISTINCT_TOL']
 #: How far (m / rad, times max(1, reach)) a table rounded to a family's pattern may move FK.
-SNAP_DEVIATION = 1e-8
-#: A robot whose axes are within this of a family's pattern (rad between directions made
-#: parallel; metres a line moves to meet a point) is near the family: its closed form solves
-#: the ideal arm and Newton's method polishes each answer on the robot's own (a calibrated
-#: arm: some 0.1 deg and 1 mm off).
-NEAR_ANGLE = math.radians(0.5)
-NEAR_OFFSET = 0.005
+SNAP_DEVIATION = TOLERANCES['SNAP_DEVIATION']
+#: A robot within these of a family's pattern (rad, m) is near it (a calibrated arm).
+NEAR_ANGLE = TOLERANCES['NEAR_ANGLE']
+NEAR_OFFSET = TOLERANCES['NEAR_OFFSET']
 #: any_normal makes a base axis perpendicular to u and keeps it if at least this long.
 NORMAL_MIN = 0.1
 

@@ -1,5 +1,6 @@
-// The closed forms' tolerances, one table (the Python side's is dh_kinematics.geometry: EPS is
-// its GEOMETRY_TOL, ROUND_OFF its EXACT_TOL). Each name says what a value below it means.
+// The tolerances, one table for both languages: the kernels use these names, and the
+// extension exports the table (TOLERANCES, by the names the Python side uses:
+// dh_kinematics.geometry reads it). Each name says what a value below it means.
 #pragma once
 
 namespace dhk {
@@ -45,5 +46,35 @@ constexpr double POLISH_LAST_STEP = 1e-15;
 // An ideal arm's cosine of reach within this of +-1 (ik/subproblems.hpp's cosine()) gives a
 // start on each side of its fold: the real arm's fold is within a calibration's error of it.
 constexpr double POLISH_REACH = 1e-2;
+
+// -- the recognizers' (dh_kinematics.geometry, .ik.families, .ik.canonical, the URDF import) --
+// Angles within this of 0, +-pi/2, +-pi, lengths within it of 0 (and matrix entries of 0,
+// +-1) are written exactly by the URDF import.
+constexpr double SNAP_TOL = 1e-13;
+// Axes must be at least this far from parallel (sin of their angle), from meeting a point
+// (metres), a twist at least this far from 0 or 180 deg, for a closed form to use them.
+constexpr double DISTINCT_TOL = 1e-6;
+// How far (m / rad, times max(1, reach)) a table rounded to a family's pattern may move FK.
+constexpr double SNAP_DEVIATION = 1e-8;
+// A robot whose axes are within these of a family's pattern (rad between directions made
+// parallel; metres a line moves to meet a point) is near the family: its closed form solves
+// the ideal arm and Newton's method polishes each answer on the robot's own (a calibrated
+// arm: some 0.1 deg and 1 mm off). 0.5 deg and 5 mm.
+constexpr double NEAR_ANGLE = 0.5 * 3.14159265358979323846 / 180.0;
+constexpr double NEAR_OFFSET = 5e-3;
+
+// The table the extension exports: (Python name, value).
+struct ToleranceRow {
+  const char* name;
+  double value;
+};
+constexpr ToleranceRow TOLERANCE_TABLE[] = {
+    {"GEOMETRY_TOL", EPS},         {"EXACT_TOL", ROUND_OFF},
+    {"SNAP_TOL", SNAP_TOL},        {"DISTINCT_TOL", DISTINCT_TOL},
+    {"SNAP_DEVIATION", SNAP_DEVIATION},
+    {"NEAR_ANGLE", NEAR_ANGLE},    {"NEAR_OFFSET", NEAR_OFFSET},
+    {"SINGULAR_SIN", SINGULAR_SIN}, {"SAME_SOLUTION", SAME_SOLUTION},
+    {"POLISH_TOL", POLISH_TOL},    {"POLISH_KEEP", POLISH_KEEP},
+};
 
 }  // namespace dhk

@@ -5,15 +5,18 @@
 model from one array, ``Robot.kernel_pack``: n rows of :data:`ROW_SIZE` DH values (a,
 cos alpha, sin alpha, d, theta offset, prismatic flag in column :data:`PRISMATIC_COLUMN`),
 the 4 x 4 tool transform, then the flags modified and has_tool. Only :func:`pack` and the
-helpers below (and ``Model`` in ``chain.hpp``) read its offsets.
+helpers below (and ``Model`` in ``chain.hpp``) read its offsets. :data:`TOLERANCES` is
+``native/tolerances.hpp``'s table, name -> value: the one definition of every tolerance
+(``dh_kinematics.geometry`` takes its names from it).
 """
 
 import numpy as np
 
 from .._native import (first_bad, forward_kinematics, jacobian, link_transforms, num_threads,
-                       PRISMATIC_COLUMN, ROW_SIZE, TOOL_SIZE)
+                       PRISMATIC_COLUMN, ROW_SIZE, TOLERANCES, TOOL_SIZE)
 
-__all__ = ['PRISMATIC_COLUMN', 'ROW_SIZE', 'TOOL_SIZE', 'first_bad', 'forward_kinematics',
+__all__ = ['PRISMATIC_COLUMN', 'ROW_SIZE', 'TOLERANCES', 'TOOL_SIZE', 'first_bad',
+           'forward_kinematics',
            'has_tool_at', 'is_prismatic_at', 'jacobian', 'link_transforms', 'n_frames',
            'num_threads', 'pack']
 

@@ -1,5 +1,6 @@
 // The chain area: A_i (eq. 3.10), the FK product and the Jacobian (chain.hpp).
 #include "bind/args.hpp"
+#include "tolerances.hpp"
 
 namespace dhk {
 namespace bind {
@@ -134,8 +135,28 @@ PyMethodDef chain_methods[] = {
     FAST(num_threads, "() -> threads a large batch is split over"),
     {nullptr, nullptr, 0, nullptr}};
 
+// TOLERANCES: tolerances.hpp's table as a dict, name -> value.
+int add_tolerances(PyObject* m) {
+  PyObject* d = PyDict_New();
+  if (!d) return -1;
+  for (const ToleranceRow& row : TOLERANCE_TABLE) {
+    PyObject* v = PyFloat_FromDouble(row.value);
+    if (!v || PyDict_SetItemString(d, row.name, v) < 0) {
+      Py_XDECREF(v);
+      Py_DECREF(d);
+      return -1;
+    }
+    Py_DECREF(v);
+  }
+  if (PyModule_AddObject(m, "TOLERANCES", d) < 0) {
+    Py_DECREF(d);
+    return -1;
+  }
+  return 0;
+}
+
 int add_chain_constants(PyObject* m) {
-  return PyModule_AddIntConstant(m, "ROW_SIZE", ROW_SIZE) < 0 ||
+  return add_tolerances(m) < 0 || PyModule_AddIntConstant(m, "ROW_SIZE", ROW_SIZE) < 0 ||
                  PyModule_AddIntConstant(m, "PRISMATIC_COLUMN", PRISMATIC_COLUMN) < 0 ||
                  PyModule_AddIntConstant(m, "TOOL_SIZE", TOOL_SIZE) < 0
              ? -1
