@@ -29,37 +29,18 @@ from test_ik_geometric import abb_irb140, shoulder_arm  # noqa: E402, I100
 
 from dh_kinematics.ik import solve_ik  # noqa: E402, I100
 from dh_kinematics.ik.route import plan_of  # noqa: E402
-from dh_kinematics.kernels import ik as _k  # noqa: E402
 from dh_kinematics.kinematics import end_pose  # noqa: E402
 from dh_kinematics.robot_yaml import load_robot  # noqa: E402
 from dh_kinematics.testing import calibrated_urdf  # noqa: E402
 from dh_kinematics.urdf import robot_to_urdf  # noqa: E402
 from dh_kinematics.urdf_import import robot_from_urdf  # noqa: E402
+from helpers import multistart_solutions, same_joints  # noqa: E402
 
 
 def _arms():
     return [('ur5e', load_robot('ur5e')), ('puma560', load_robot('puma560')),
             ('kuka_kr5', load_robot('kuka_kr5')), ('abb_irb140', abb_irb140()),
             ('shoulder_arm', shoulder_arm())]
-
-
-def _same(a, b, tol=1e-6):
-    return float(np.abs(np.angle(np.exp(1j * (np.asarray(a) - b)))).max()) < tol
-
-
-def _multistart(robot, T, rng, starts=300):
-    lo, hi = np.maximum(robot.lower, -math.pi), np.minimum(robot.upper, math.pi)
-    options = _k.LMOptions(robot.lower, robot.upper, np.ones(robot.n), 1e-12, 1e-12, False,
-                           200)
-    Q, _, _, ok = _k.lm_batch(rng.uniform(lo, hi, (starts, robot.n)), robot.kernel_pack,
-                              np.repeat(T[None], starts, 0), options, 0, 1, False)
-    found = []
-    for q in Q[ok]:
-        s, inside = _k.shift_into_limits(q[None], q.copy(), robot.lower, robot.upper,
-                                         robot.kernel_pack)
-        if inside[0] and not any(_same(s[0], f) for f in found):
-            found.append(s[0])
-    return found
 
 
 def main():
@@ -103,9 +84,9 @@ def main():
                 away = abs(math.sin(q[4])) > 0.2
                 res = solve_ik(robot, T)
                 ours = [s for s, ok in zip(res.solutions, res.within_limits) if ok]
-                for s in _multistart(robot, T, rng):
+                for s in multistart_solutions(robot, T, rng):
                     found[away] += 1
-                    missed[away] += not any(_same(s, o) for o in ours)
+                    missed[away] += not any(same_joints(s, o) for o in ours)
             dev = ('-' if plan is None or plan.ideal is None else
                    f'{math.degrees(plan.ideal.angle):.3f} deg, {plan.ideal.offset * 1e3:.2f} mm')
             mn, mc = np.median(tn) * 1e6, np.median(tc) * 1e6

@@ -68,3 +68,30 @@ def twist_by_differences(robot, q, qd, h=1e-6):
     v = (Tb[:3, 3] - Ta[:3, 3]) / (2 * h)
     S = (Tb[:3, :3] - Ta[:3, :3]) / (2 * h) @ kin.end_pose(robot, q)[:3, :3].T
     return np.concatenate([v, [S[2, 1], S[0, 2], S[1, 0]]])
+
+
+def same_joints(a, b, tol=1e-6):
+    """Whether joint vectors a and b are within tol in every joint, angles modulo 2 pi."""
+    return float(np.abs(np.angle(np.exp(1j * (np.asarray(a) - b)))).max()) < tol
+
+
+def multistart_solutions(robot, T, rng, starts=300):
+    """Return the distinct in-limit solutions of T a dense multi-start search finds.
+
+    The numerical solver from ``starts`` random configurations (within the limits, clipped to
+    +-pi), to 1e-12; each answer shifted by 2 pi into the limits; the oracle for the closed
+    forms' solution sets of arms near a family.
+    """
+    from dh_kinematics.kernels import ik as _k
+    lo, hi = np.maximum(robot.lower, -np.pi), np.minimum(robot.upper, np.pi)
+    options = _k.LMOptions(robot.lower, robot.upper, np.ones(robot.n), 1e-12, 1e-12, False,
+                           200)
+    Q, _, _, ok = _k.lm_batch(rng.uniform(lo, hi, (starts, robot.n)), robot.kernel_pack,
+                              np.repeat(T[None], starts, 0), options, 0, 1, False)
+    found = []
+    for q in Q[ok]:
+        s, inside = _k.shift_into_limits(q[None], q.copy(), robot.lower, robot.upper,
+                                         robot.kernel_pack)
+        if inside[0] and not any(same_joints(s[0], f) for f in found):
+            found.append(s[0])
+    return found

@@ -22,12 +22,12 @@ from dh_kinematics.geometry import line_gap, NEAR_ANGLE, NEAR_OFFSET
 from dh_kinematics.ik import solve_ik, solve_ik_batch
 from dh_kinematics.ik.families import anchored, axes
 from dh_kinematics.ik.route import explain, plan_of, structure
-from dh_kinematics.kernels import ik as _k
 from dh_kinematics.kinematics import end_pose
 from dh_kinematics.robot_yaml import load_robot
 from dh_kinematics.testing import calibrated_urdf
 from dh_kinematics.urdf import robot_to_urdf
 from dh_kinematics.urdf_import import robot_from_urdf
+from helpers import multistart_solutions, same_joints
 
 yourdfpy = pytest.importorskip('yourdfpy')
 
@@ -65,26 +65,6 @@ def _assert_reaches(robot, urdf, q, T, tol=1e-12):
     assert np.linalg.norm(E[:3, 3] - T[:3, 3]) < 1e-7 and np.abs(E - T).max() < 1e-7
 
 
-def _same(a, b, tol=1e-6):
-    return float(np.abs(np.angle(np.exp(1j * (np.asarray(a) - b)))).max()) < tol
-
-
-def _multistart(robot, T, rng, starts=300):
-    """Return the distinct in-limit solutions a dense multi-start search finds."""
-    lo, hi = np.maximum(robot.lower, -math.pi), np.minimum(robot.upper, math.pi)
-    Q0 = rng.uniform(lo, hi, (starts, robot.n))
-    options = _k.LMOptions(robot.lower, robot.upper, np.ones(6), 1e-12, 1e-12, False, 200)
-    Q, _, _, ok = _k.lm_batch(Q0, robot.kernel_pack, np.repeat(T[None], starts, 0), options, 0,
-                              1, False)
-    found = []
-    for q in Q[ok]:
-        shifted, inside = _k.shift_into_limits(q[None], q.copy(), robot.lower, robot.upper,
-                                               robot.kernel_pack)
-        if inside[0] and not any(_same(shifted[0], f) for f in found):
-            found.append(shifted[0])
-    return found
-
-
 def _away_from_the_wrist_singularity(rng, lo, hi, margin=0.2):
     """Return a random configuration with |sin q_5| > margin.
 
@@ -117,8 +97,8 @@ def test_a_calibrated_arm_gets_every_solution_in_closed_form_to_1e_12(name, fam)
             for q in res.solutions:
                 _assert_reaches(robot, urdf, q, T)
             ours = [q for q, ok in zip(res.solutions, res.within_limits) if ok]
-            for q in _multistart(robot, T, rng):
-                assert any(_same(q, s) for s in ours), f'{name}: missed {q}'
+            for q in multistart_solutions(robot, T, rng):
+                assert any(same_joints(q, s) for s in ours), f'{name}: missed {q}'
 
 
 @pytest.mark.parametrize('name', [name for name, _ in ARMS])
@@ -176,7 +156,7 @@ def test_the_batch_and_a_path_use_the_polished_closed_form():
     assert batch.success.all()
     for k in range(len(T)):
         _assert_reaches(robot, urdf, batch.q[k], T[k])
-        assert any(_same(batch.q[k], s, 1e-9) for s in solve_ik(robot, T[k]).solutions)
+        assert any(same_joints(batch.q[k], s, 1e-9) for s in solve_ik(robot, T[k]).solutions)
 
 
 def test_a_robot_with_its_compiled_plan_pickles_and_solves_the_same_elsewhere():
