@@ -31,14 +31,10 @@ constexpr double POLISH_TOL = 5e-13;
 // than a tenth before it stops (a branch the real arm does not have at that pose).
 constexpr long POLISH_ITERATIONS = 30;
 constexpr double POLISH_STALL = 6;
-// A candidate that found no solution of its own is searched for from POLISH_RESTARTS points
-// within POLISH_SPREAD (rad, m) of it in every joint, each taking at most
-// POLISH_SEARCH_ITERATIONS damped steps.
-constexpr long POLISH_RESTARTS = 4;
-constexpr double POLISH_SPREAD = 0.3;
+// A candidate whose Newton steps stalled takes at most this many more damped steps.
 constexpr long POLISH_SEARCH_ITERATIONS = 15;
-// A polished candidate that found no solution of its own is kept only this near its target
-// (m, rad): slow steps at a singular configuration, not a near miss of a fold.
+// A polished candidate that did not converge is kept only this near its target (m, rad): slow
+// steps at a singular configuration, not a near miss of a fold.
 constexpr double POLISH_KEEP = 1e-10;
 // Where the error of Newton's next step, foretold from the last two (it squares), is below
 // this, the polish stops after that step without its FK: the FK check measures the result.

@@ -149,71 +149,26 @@ DHK_CLONES inline int polish_four(const Model& M, const double* Tt, double* Q, l
   return bits;
 }
 
-// Whether a and b (6 joint values) are one solution: within SAME_SOLUTION, revolute joints
-// modulo 2 pi.
-inline bool same_solution(const Model& M, const double* a, const double* b) {
-  for (long i = 0; i < 6; ++i) {
-    double d = a[i] - b[i];
-    if (!M.prismatic(i)) d -= TWO_PI * std::nearbyint(d * INV_TWO_PI);
-    if (!(std::fabs(d) <= SAME_SOLUTION)) return false;
-  }
-  return true;
-}
-
-// Each of the k rows of Q (6 joint values) polished, four at a time (polish_four). A row that
-// found no solution of its own (its steps failed, or it joined another row's solution: near a
-// singular configuration of the ideal arm, where the real arm's branches move far from the
-// ideal one's) is searched for: damped solves (lm_attempt) from where its steps stopped, then
-// from POLISH_RESTARTS points drawn within POLISH_SPREAD of its start, the first to reach a
-// solution no other row has taking its place; one that finds none is dropped unless it is
-// within POLISH_KEEP of the target. The FK check then keeps or drops each row as it would any
-// candidate.
+// Each of the k rows of Q (6 joint values) polished, four at a time (polish_four). A row whose
+// steps stalled (near a singular configuration, or at a branch the real arm lacks there) takes
+// up to POLISH_SEARCH_ITERATIONS more damped steps (lm_attempt) from where it stopped, and is
+// dropped (NaN) unless it then is within POLISH_KEEP of the target: a near miss of a fold is
+// no solution. The FK check then keeps or drops each row as it would any candidate.
 inline void polish_rows(const Model& M, const double* T_0_end, double* Q, long k) {
-  double start[MAX_SOLUTIONS * 6];
-  std::copy(Q, Q + 6 * k, start);
   int ok = 0;
   for (long c = 0; c < k; c += 4) ok |= polish_four(M, T_0_end, Q, k, c) << c;
-  auto distinct = [&](const double* q, long self) {
-    for (long j = 0; j < k; ++j)
-      if (j != self && ((ok >> j) & 1) && same_solution(M, q, Q + 6 * j)) return false;
-    return true;
-  };
-  for (long t = 0; t < k; ++t)                       // a later row joining an earlier one
-    if (((ok >> t) & 1) && !distinct(Q + 6 * t, t))
-      for (long j = 0; j < t; ++j)
-        if (((ok >> j) & 1) && same_solution(M, Q + 6 * t, Q + 6 * j)) ok &= ~(1 << t);
   if (ok == (1 << k) - 1) return;
   static constexpr double w[6] = {1.0, 1.0, 1.0, 1.0, 1.0, 1.0};
-  static constexpr double free_lo[6] = {-INF, -INF, -INF, -INF, -INF, -INF};
-  static constexpr double free_hi[6] = {INF, INF, INF, INF, INF, INF};
+  static constexpr double lo[6] = {-INF, -INF, -INF, -INF, -INF, -INF};
+  static constexpr double hi[6] = {INF, INF, INF, INF, INF, INF};
   Scratch s(M);
   for (long t = 0; t < k; ++t) {
     if ((ok >> t) & 1) continue;
-    double lo[6], hi[6], q[6];
-    for (int i = 0; i < 6; ++i) {
-      lo[i] = start[6 * t + i] - POLISH_SPREAD;
-      hi[i] = start[6 * t + i] + POLISH_SPREAD;
-    }
-    for (long a = 0; a <= POLISH_RESTARTS; ++a) {
-      if (a == 0)                                   // first on from where its steps stopped
-        std::copy(Q + 6 * t, Q + 6 * t + 6, q);
-      else
-        random_start(lo, hi, 1 + t, a, q, 6);
-      Attempt r = lm_attempt(q, M, T_0_end, free_lo, free_hi, w, POLISH_TOL, POLISH_TOL,
-                             false, POLISH_SEARCH_ITERATIONS, s);
-      if (r.converged && distinct(q, t)) {
-        std::copy(q, q + 6, Q + 6 * t);
-        ok |= 1 << t;
-        break;
-      }
-    }
-    if ((ok >> t) & 1) continue;
-    // no solution of its own: a near miss (a fold the real arm just fails to reach) is not
-    // a solution of the closed form, a slowly converging one near a singularity is
-    double ep, eo;
-    end_error_into(Q + 6 * t, M, T_0_end, s, ep, eo);
-    if (!(ep <= POLISH_KEEP && eo <= POLISH_KEEP))
-      for (int i = 0; i < 6; ++i) Q[6 * t + i] = NAN;
+    double* q = Q + 6 * t;
+    Attempt r = lm_attempt(q, M, T_0_end, lo, hi, w, POLISH_TOL, POLISH_TOL, false,
+                           POLISH_SEARCH_ITERATIONS, s);
+    if (!r.converged && !(r.ep <= POLISH_KEEP && r.eo <= POLISH_KEEP))
+      for (int i = 0; i < 6; ++i) q[i] = NAN;
   }
 }
 
