@@ -159,7 +159,7 @@ class Robot:
 
     #: What the solvers keep on a robot object, derived from the model (the closed forms' plan
     #: holds a compiled object): left out of a pickle, derived again where it is unpickled.
-    _DERIVED = ('_ik_plan', '_ik_call', '_axes_at_zero')
+    _DERIVED = ('_ik_plan', '_ik_call', '_ik_free_call', '_axes_at_zero')
 
     def __getstate__(self):
         return {k: v for k, v in self.__dict__.items() if k not in self._DERIVED}

@@ -699,6 +699,31 @@ def test_the_panda_has_a_closed_form_with_joint_7_held():
             assert found.success and _pose_error(r, found.q, T) < 1e-9
 
 
+@pytest.mark.parametrize('name', ['panda', 'iiwa14'])
+def test_a_free_joint_arms_seeded_answer_is_the_search_s_first_value(name):
+    """The usual seeded request is answered in one call with the free joint at the seed's
+    value (clipped into its limits): every solution of ``free_value`` there, and the search's
+    answer; a NaN seed still gets the seed's error."""
+    from dh_kinematics.ik.route import free_joint_structure
+    from dh_kinematics.ik.solve import solve_closed_form
+    r = load_robot(name)
+    k = free_joint_structure(r)[0]
+    rng = np.random.default_rng(4)
+    for _ in range(100):
+        q = rng.uniform(r.lower, r.upper)
+        T = kin.end_pose(r, q)
+        seed = q + rng.normal(0, 0.1, r.n)
+        res = solve_ik(r, T, seed=seed)
+        held = solve_closed_form(r, T, seed, free_value=min(max(seed[k], r.lower[k]),
+                                                            r.upper[k]))
+        assert res.success and _pose_error(r, res.q, T) < 1e-9
+        if held is not None and held.success:
+            np.testing.assert_array_equal(res.solution_array, held.solution_array)
+    seed = np.full(r.n, np.nan)
+    with pytest.raises(ValueError, match='seed'):
+        solve_ik(r, T, seed=seed)
+
+
 @pytest.mark.parametrize('rows,family', [
     # axes 1, 2, 3 meet (a spherical shoulder), axes 4 || 5: wrist_2_3_parallel read from the end
     ([(0, -HP, 0.4, 0), (0, HP, 0, 0), (0, -HP, 0.3, 0), (0.5, 0, 0, 0), (0.4, HP, 0, 0),

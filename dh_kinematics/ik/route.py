@@ -185,6 +185,10 @@ def plan_of(robot: Robot) -> Optional[Plan]:
     robot.__dict__['_ik_plan'] = plan
     # solve_closed_form's usual call reads these three in one lookup (a plain tuple: () for
     # no closed form without a held joint)
+    # and the seeded answer of a free-joint arm (the free joint held at the seed's value)
+    robot.__dict__['_ik_free_call'] = () if plan is None or free < 0 else (
+        plan.form, plan.q_mid, plan.solver, free, float(robot.lower[free]),
+        float(robot.upper[free]))
     robot.__dict__['_ik_call'] = () if plan is None or free >= 0 else (
         plan.form, plan.q_mid, plan.solver)
     return plan

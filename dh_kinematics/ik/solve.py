@@ -179,6 +179,29 @@ def _search_free_joint(robot, T, seed, plan, deadline, args):
     return res if res is not None and res.success else None
 
 
+def _seeded_free_answer(robot, T, seed):
+    """Return a free-joint arm's answer with that joint at the seed's value, if it has one.
+
+    The first value :func:`_search_free_joint` tries, in one compiled call (the usual
+    request: default tolerances and order); None for any other arm or seed, or no answer.
+    """
+    call = robot.__dict__.get('_ik_free_call')
+    if call is None:
+        plan_of(robot)
+        call = robot.__dict__.get('_ik_free_call', ())
+    if not call:
+        return None
+    form, q_mid, solver, k, lo, hi = call
+    s = q_mid if seed is None else seed
+    if type(s) is not np.ndarray or s.shape != q_mid.shape:
+        return None
+    v = min(max(float(s[k]), lo), hi)
+    if v != v:                                                   # NaN: checked on the way
+        return None
+    res = _k.solve(form, T, s, _DEFAULT_TOLERANCES, k, v, solver)
+    return res if res is not False and res is not None and res.success else None
+
+
 def solve_ik(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = None,
              timeout: float = DEFAULT_TIMEOUT,
              position_tolerance: float = DEFAULT_POSITION_TOLERANCE,
@@ -205,6 +228,11 @@ def solve_ik(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = No
     t0 = time.perf_counter()
     if not (type(timeout) is float and 0.0 < timeout < _INF):
         check_positive(timeout=timeout)
+    if free_value is None and position_tolerance is _TOL_P and \
+            orientation_tolerance is _TOL_O and position_only is False and prefer is _CLOSEST:
+        res = _seeded_free_answer(robot, T_0_target, seed)
+        if res is not None:
+            return res
     res = solve_closed_form(robot, T_0_target, seed, position_tolerance, orientation_tolerance,
                             position_only, prefer, free_value)
     if res is not None:
