@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "chain.hpp"
+#include "tolerances.hpp"
 #include "trig.hpp"
 
 namespace dhk {
@@ -159,7 +160,7 @@ inline Attempt lm_attempt(double* q, const Model& M, const double* Tt, const dou
         H[i * n + j] = v;
         H[j * n + i] = v;
       }
-      H[i * n + i] += LAMBDA_0 * E + 1e-12;
+      H[i * n + i] += LAMBDA_0 * E + ROUND_OFF;
     }
     if (!solve_spd(H, s.g, s.L, s.dq, n)) return {ep, eo, it, false};
     for (long i = 0; i < n; ++i) {
@@ -255,7 +256,7 @@ inline double solution_score(const double* q, const double* seed, const double* 
   if (farthest_from_limits) {
     double sc = INF;
     for (long i = 0; i < n; ++i) {
-      double span = std::max(hi[i] - lo[i], 1e-12);
+      double span = std::max(hi[i] - lo[i], ROUND_OFF);
       sc = std::min(sc, std::min(q[i] - lo[i], hi[i] - q[i]) / span);
     }
     return -sc;

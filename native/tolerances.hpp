@@ -11,6 +11,18 @@ constexpr double EPS = 1e-9;
 // Round-off allowed where an exact test would reject a reachable pose: a cosine of the law of
 // cosines past +-1, a reach just short of an offset, a denominator that is really zero.
 constexpr double ROUND_OFF = 1e-12;
+// Squared lengths (and squared sines) this small are zero: ROUND_OFF squared, written out.
+constexpr double ROUND_OFF_SQ = 1e-24;
+// Squared norms of a cross product of unit axes (|sin|^2) below this: the axes are parallel
+// for a subproblem (SP2), a quadratic's leading coefficient is zero (SINGULAR_SIN squared).
+constexpr double SINGULAR_SIN_SQ = 1e-20;
+// The shoulder kernel reads the wrist centre as off axis 1 when its distance squared from it
+// is at least this share of its squared distance from the shoulder.
+constexpr double OFF_AXIS = 1e-4;
+// Pieper's quartic: its derivative's roots only bracket the quartic's, found to this
+// (relative); a 2 x 2 determinant below PIEPER_DET has no unique q_2.
+constexpr double ROOT_BRACKET = 1e-10;
+constexpr double PIEPER_DET = 1e-14;
 // A wrist's sin(theta_5) (or an axis pair's |sin|) below this is the singular configuration:
 // the free angle is taken from the seed.
 constexpr double SINGULAR_SIN = 1e-10;

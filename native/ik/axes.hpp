@@ -144,8 +144,8 @@ inline void mark_wrists(Chain& C) {
     C.zyz[w] = false;
     if (w + 2 >= C.n || C.prismatic[w] || C.prismatic[w + 1] || C.prismatic[w + 2]) continue;
     const Vec &a = C.h[w], &b = C.h[w + 1], &c = C.h[w + 2];
-    C.zyz[w] = std::fabs(dot(a, b)) < 1e-12 && std::fabs(dot(b, c)) < 1e-12 &&
-               norm(cross(a, c)) < 1e-12;
+    C.zyz[w] = std::fabs(dot(a, b)) < ROUND_OFF && std::fabs(dot(b, c)) < ROUND_OFF &&
+               norm(cross(a, c)) < ROUND_OFF;
     C.sigma[w] = dot(a, c) > 0.0 ? 1.0 : -1.0;
   }
   C.parallel23 = false;
@@ -175,8 +175,8 @@ inline void mark_wrists(Chain& C) {
 inline void prepare_general_wrist(Chain& C) {
   const Vec &ha = C.h[3], &hb = C.h[4], &hc = C.h[5];
   Vec ya = perp(hb, ha), yc = perp(hb, hc);
-  if (C.prismatic[3] || C.prismatic[4] || C.prismatic[5] || norm(ya) < 1e-9 ||
-      norm(yc) < 1e-9)
+  if (C.prismatic[3] || C.prismatic[4] || C.prismatic[5] || norm(ya) < EPS ||
+      norm(yc) < EPS)
     return;
   ya = (1.0 / norm(ya)) * ya;
   yc = (1.0 / norm(yc)) * yc;
@@ -237,7 +237,7 @@ inline void prepare_wrist_2_3(Chain& C) {
     Vec p = C.c0 - C.r[2], q = C.s12 - C.r[2], pp = perp(p, h3), qp = perp(q, h3);
     double np = norm(pp), nq = norm(qp), dk = dot(h3, p - q);
     C.sp3_sum = np * np + nq * nq + dk * dk;
-    C.sp3_den = np < 1e-12 || nq < 1e-12 ? 0.0 : 2.0 * np * nq;   // 0: no solution
+    C.sp3_den = np < ROUND_OFF || nq < ROUND_OFF ? 0.0 : 2.0 * np * nq;   // 0: no solution
     C.sp3_y = dot(h3, cross(pp, qp));
     C.sp3_x = dot(pp, qp);
   }

@@ -86,7 +86,7 @@ inline long shoulder_wrist(const Model& M, const double* T, const double* free, 
   ZyzRows zw[4];
   int m = 0;
   double r2 = px * px + py * py, inv_r2 = 1.0 / r2;
-  bool on_axis1 = r2 < EPS * EPS, far_from_axis1 = r2 > 1e-4 * (r2 + pz * pz);
+  bool on_axis1 = r2 < EPS * EPS, far_from_axis1 = r2 > OFF_AXIS * (r2 + pz * pz);
   for (int b = 0; b < n3; ++b) {
     CS f = c3[b];
     double ux = f.c * vx - f.s * vy, uy = f.s * vx + f.c * vy;

@@ -47,7 +47,7 @@ inline Lazy known(double v) { return lazy(-1, -1, 1.0, 1.0, v); }
 // (sp1_across: from p and q's parts across k, pp and qp)
 inline Lazy sp1_across(const Vec& pp, const Vec& qp, const Vec& k, double fallback,
                        Atan2Queue& A, CS& cs) {
-  if (dot(pp, pp) < 1e-24 || dot(qp, qp) < 1e-24) {
+  if (dot(pp, pp) < ROUND_OFF_SQ || dot(qp, qp) < ROUND_OFF_SQ) {
     cs = cs_of(fallback);
     return known(fallback);
   }
@@ -137,7 +137,7 @@ inline int sp2_defer(const Vec& p, const Vec& q, const Vec& k1, const Vec& k2, d
   double k12 = dot(k1, k2), k1q = dot(k1, q), k2p = dot(k2, p), pp = dot(p, p);
   Vec n = cross(k1, k2);
   double nn = dot(n, n);
-  if (nn < 1e-20) return 0;
+  if (nn < SINGULAR_SIN_SQ) return 0;
   double inv = 1.0 / nn;
   double a = (k1q - k12 * k2p) * inv;
   double b = (k2p - k12 * k1q) * inv;
@@ -147,7 +147,7 @@ inline int sp2_defer(const Vec& p, const Vec& q, const Vec& k1, const Vec& k2, d
     if (g2 < -fold) return 0;
     g2 = std::max(g2, fold);
   }
-  if (g2 < -1e-9 * std::max(1.0, pp)) return 0;
+  if (g2 < -EPS * std::max(1.0, pp)) return 0;
   double g = std::sqrt(std::max(0.0, g2));
   int count = g > 0.0 ? 2 : 1;
   // the parts across the axes: of p (k_2) and q (k_1) once; c's from k_2 . c = k_2 . p and
@@ -166,7 +166,7 @@ inline int sp3_defer(const Vec& p, const Vec& q, const Vec& k, double d, Atan2Qu
                      Lazy t[2], CS cs[2], double slack = EPS) {
   Vec pp = perp(p, k), qp = perp(q, k);
   double np = norm(pp), nq = norm(qp), dk = dot(k, p - q);
-  if (np < 1e-12 || nq < 1e-12) return 0;
+  if (np < ROUND_OFF || nq < ROUND_OFF) return 0;
   double c = (np * np + nq * nq + dk * dk - d * d) / (2.0 * np * nq);
   if (!cosine(c, slack)) return 0;
   return pair_defer(dot(k, cross(pp, qp)), dot(pp, qp), c, A, t, cs);
@@ -182,7 +182,7 @@ inline int sp4_defer(const Vec& h, const Vec& p, const Vec& k, double d, Atan2Qu
                      Lazy t[2], CS cs[2], double slack = EPS) {
   double A_ = dot(h, perp(p, k)), B = dot(h, cross(k, p));
   double R = trig::norm2(A_, B);
-  if (R < 1e-12) return 0;
+  if (R < ROUND_OFF) return 0;
   double c = (d - dot(k, p) * dot(h, k)) / R;
   if (!cosine(c, slack)) return 0;
   return pair_defer(B, A_, c, A, t, cs);

@@ -21,7 +21,7 @@ struct ZyzRows {
 
 inline void zyz_defer(const double* L, double free_a, Atan2Queue& A, ZyzRows& z) {
   double sb2 = L[2] * L[2] + L[5] * L[5], sb = std::sqrt(sb2), cb = L[8];
-  if (sb2 > 1e-24) {                                   // q_b away from 0 and pi
+  if (sb2 > ROUND_OFF_SQ) {                                   // q_b away from 0 and pi
     // q_c from R_y(-q_b) R_z(-q_a) L e_1 = R_z(sigma q_c) e_1, not from L's row 3 alone: the
     // errors of q_a and q_c near q_b = 0 then cancel in the pose
     double inv = 1.0 / sb, ca = L[2] * inv, sa = L[5] * inv, x = ca * L[0] + sa * L[3];
@@ -60,7 +60,7 @@ inline void general_wrist_defer(const Chain& C, const double* L, double free_a, 
   double ux = L[2], uy = L[5], uz = L[8], su2 = ux * ux + uy * uy;
   bool up = uz > 0.0;
   double big = up ? 1.0 + uz : 1.0 - uz, small = su2 / big;    // 1 +- u_z and 1 -+ u_z
-  double f1 = g.e1 + (up ? small : big), f2 = g.e2 + (up ? big : small), tol = 1e-9 * g.rho;
+  double f1 = g.e1 + (up ? small : big), f2 = g.e2 + (up ? big : small), tol = EPS * g.rho;
   z.m = 0;
   if (f1 < -tol || f2 < -tol) return;                   // out of the wrist's reach
   double sb = std::sqrt(std::max(0.0, f1) * std::max(0.0, f2)), cb = uz - g.C0;
@@ -74,7 +74,7 @@ inline void general_wrist_defer(const Chain& C, const double* L, double free_a, 
     double py = g.P[0][1] + c * g.P[1][1] + s * g.P[2][1];
     // (x, y) = r (cos q_a, sin q_a): w = r R_a^T (W x_c in B_l), whose direction q_c reads
     double y = px * uy - py * ux, x = px * ux + py * uy, r;
-    if (su2 < 1e-24 || px * px + py * py < 1e-24) {
+    if (su2 < ROUND_OFF_SQ || px * px + py * py < ROUND_OFF_SQ) {
       z.a[j] = known(free_a);
       CS a = cs_of(free_a);
       x = a.c;

@@ -11,7 +11,7 @@ inline long cartesian(const Chain& C, const Motion& G, double* Q) {
   Vec d = G(p0) - p0;
   const Vec &a = C.h[0], &b = C.h[1], &c = C.h[2];
   double det = dot(a, cross(b, c));
-  if (std::fabs(det) < 1e-12) return 0;
+  if (std::fabs(det) < ROUND_OFF) return 0;
   Q[0] = dot(d, cross(b, c)) / det;
   Q[1] = dot(a, cross(d, c)) / det;
   Q[2] = dot(a, cross(b, d)) / det;

@@ -18,7 +18,7 @@ inline long cylindrical(const Chain& C, const Motion& G, const double* seed, dou
   double D2 = dot(perp(pt - r1, h1), perp(pt - r1, h1));
   double A = dot(b, b), B = dot(a, b), Cc = dot(a, a) - D2;
   double disc = B * B - A * Cc;
-  if (A < 1e-20 || disc < -1e-12) return 0;
+  if (A < SINGULAR_SIN_SQ || disc < -ROUND_OFF) return 0;
   double root = std::sqrt(std::max(0.0, disc));
   for (double q3 : {(-B + root) / A, (-B - root) / A}) {
     if (k == 1 && root == 0.0) break;

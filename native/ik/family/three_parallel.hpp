@@ -44,8 +44,8 @@ inline long three_parallel(const Chain& C, const Motion& G, const double* seed, 
       // h x v being a basis across h), R_234 v . b = (R_6^T R_5^T v) . (R_G^T R_1 b)
       Vec z = rotate(h6, c6, rotate(h5, -c5[b], v));
       double px = dot(z, Bv), py = dot(z, Bhv), pr = std::sqrt(px * px + py * py);
-      Lazy phi = pr < 1e-12 ? known(0.0) : lazy(A.add(py, px));
-      cphi = pr < 1e-12 ? CS{1.0, 0.0} : CS{px / pr, py / pr};
+      Lazy phi = pr < ROUND_OFF ? known(0.0) : lazy(A.add(py, px));
+      cphi = pr < ROUND_OFF ? CS{1.0, 0.0} : CS{px / pr, py / pr};
       Vec v4 = u - rotate(h, cphi, w0 - C.r[3]);              // where the point r_4 must go
       Vec r2v = level(C.r[1], h, v4);
       int n3 = sp3_defer(C.r[3] - C.r[2], r2v - C.r[2], C.h[2], norm(perp(v4 - C.r[1], h)), A,

@@ -20,7 +20,7 @@ inline long wrist_1_2_intersecting(const Chain& C, const Motion& G, const double
   if (C.prismatic[2]) {                      // |c0 + q3 h3 - s| = |c_t - s|: a quadratic
     Vec a = c0 - s;
     double B = dot(a, h3), D = B * B - dot(a, a) + dot(ct - s, ct - s);
-    if (D < -1e-12) return 0;
+    if (D < -ROUND_OFF) return 0;
     double root = std::sqrt(std::max(0.0, D));
     t3[0] = known(-B + root);
     t3[1] = known(-B - root);

@@ -21,10 +21,10 @@ inline long wrist_2_3_parallel(const Chain& C, const Motion& G, const double* se
   int n1 = 0;
   {                                    // SP4 (h_2 . g_1^-1 c_t = h_2 . c0), the chain's parts kept
     double a = dot(t, C.h2_across1), b = dot(t, C.h1_h2), R = trig::norm2(a, b);
-    double c = R < 1e-12 ? 2.0 : (C.d4 - C.k12 * th1) / R;
+    double c = R < ROUND_OFF ? 2.0 : (C.d4 - C.k12 * th1) / R;
     if (cosine(c, C.reach)) n1 = pair_defer(b, a, c, A, t1, c1);
   }
-  if (norm(t - th1 * h1) < 1e-9) {      // wrist centre on axis 1: q_1 is free
+  if (norm(t - th1 * h1) < EPS) {      // wrist centre on axis 1: q_1 is free
     t1[0] = known(seed[0]);
     c1[0] = cs_of(seed[0]);
     n1 = 1;
@@ -40,7 +40,7 @@ inline long wrist_2_3_parallel(const Chain& C, const Motion& G, const double* se
     Vec q3 = (r2 - C.r[2]) + wh * h2, q3_across = q3 - dot(h3, q3) * h3;
     double nq = norm(q3_across), dk = C.d3 - dot(h3, q3), dist = norm(w_across);
     int n3 = 0;
-    if (C.np3 >= 1e-12 && nq >= 1e-12) {
+    if (C.np3 >= ROUND_OFF && nq >= ROUND_OFF) {
       double c = (C.np3 * C.np3 + nq * nq + dk * dk - dist * dist) / (2.0 * C.np3 * nq);
       if (cosine(c, C.reach))
         n3 = pair_defer(dot(C.h3_pp3, q3_across), dot(C.pp3, q3_across), c, A, t3, c3);

@@ -66,7 +66,7 @@ inline double pieper_quadratic(const Chain& C, const PieperConst& K, const Vec& 
 inline int real_roots(const double* c, int deg, double* roots, double tol = 4e-16) {
   if (deg == 2) {
     double disc = c[1] * c[1] - 4.0 * c[2] * c[0];
-    if (disc < -1e-9 * (c[1] * c[1] + std::fabs(4.0 * c[2] * c[0]))) return 0;
+    if (disc < -EPS * (c[1] * c[1] + std::fabs(4.0 * c[2] * c[0]))) return 0;
     double q = -0.5 * (c[1] + std::copysign(std::sqrt(std::max(0.0, disc)), c[1]));
     if (q == 0.0) {                                      // c[1] = c[0] = 0
       roots[0] = 0.0;
@@ -81,7 +81,7 @@ inline int real_roots(const double* c, int deg, double* roots, double tol = 4e-1
   for (int i = 1; i <= deg; ++i) dc[i - 1] = i * c[i];
   for (int i = 0; i < deg; ++i) bound = std::max(bound, std::fabs(c[i] / c[deg]));
   bound += 1.0;                                          // Cauchy's bound on |roots|
-  int nc = real_roots(dc, deg - 1, crit, 1e-10);
+  int nc = real_roots(dc, deg - 1, crit, ROOT_BRACKET);
   auto value = [&](double x, double& scale) {
     double v = c[deg];
     scale = std::fabs(c[deg]);
@@ -104,7 +104,7 @@ inline int real_roots(const double* c, int deg, double* roots, double tol = 4e-1
     if (crit[i] > -bound && crit[i] < bound) {
       pts[m] = crit[i];
       val[m] = value(crit[i], sc);
-      if (std::fabs(val[m]) <= 1e-9 * sc) val[m] = 0.0;    // touching zero: a double root
+      if (std::fabs(val[m]) <= EPS * sc) val[m] = 0.0;    // touching zero: a double root
       ++m;
     }
   pts[m] = bound;
@@ -191,7 +191,7 @@ inline long wrist_general(const Chain& C, const Motion& G, const double* seed, d
     PieperRow e1, e2;
     pieper_rows(C, c0, ct, cs[2], e1, e2);
     double det = e1.a * e2.b - e2.a * e1.b;
-    if (std::fabs(det) < 1e-14) continue;
+    if (std::fabs(det) < PIEPER_DET) continue;
     double x = (e1.g * e2.b - e2.g * e1.b) / det, y = (e1.a * e2.g - e2.a * e1.g) / det;
     double q2 = std::atan2(y, x), inv = 1.0 / std::sqrt(x * x + y * y);
     cs[1] = {x * inv, y * inv};
