@@ -3,7 +3,6 @@
 #pragma once
 
 #include <cstring>
-#include <vector>
 
 #include "transforms.hpp"
 #include "trig.hpp"
@@ -160,6 +159,12 @@ inline void link_variables(double q, const double* row, double& theta, double& d
   else theta = theta + q;
 }
 
+inline void link_product(const double* __restrict P, double q, const double* __restrict row,
+                         bool modified, double* __restrict out) {
+  double theta, d;
+  link_variables(q, row, theta, d);
+  link_product_cs(P, std::cos(theta), std::sin(theta), d, row, modified, out);
+}
 
 // Index of the first non-finite entry of x, or -1.
 inline long first_bad(const double* x, long size) {
@@ -168,58 +173,45 @@ inline long first_bad(const double* x, long size) {
   return -1;
 }
 
-// fk_into's frames from each link's cos theta, sin theta and offset d (ct, st, d: n each),
-// for callers that take the sines their own way (the closed forms' polish: trig::sincos_n).
-inline void fk_into_cs(const double* ct, const double* st, const double* d, const Model& M,
-                       double* frames) {
+// frames (m, 4, 4) = T_0^0 = I, T_1^0 .. T_n^0 (eq. 3.3, 3.5), then the tool.
+inline void fk_into(const double* q, const Model& M, double* frames) {
   for (int k = 0; k < 16; ++k) frames[k] = (k % 5 == 0) ? 1.0 : 0.0;
   for (long i = 0; i < M.n; ++i)
-    link_product_cs(frames + 16 * i, ct[i], st[i], d[i], M.row(i), M.modified,
-                    frames + 16 * (i + 1));
+    link_product(frames + 16 * i, q[i], M.row(i), M.modified, frames + 16 * (i + 1));
   if (M.has_tool) affine_product(frames + 16 * M.n, M.T_tool, frames + 16 * (M.n + 1));
 }
 
-// frames (m, 4, 4) = T_0^0 = I, T_1^0 .. T_n^0 (eq. 3.3, 3.5), then the tool.
-inline void fk_into(const double* q, const Model& M, double* frames) {
-  constexpr long STACK = 16;
-  double local[3 * STACK];
-  std::vector<double> heap;
-  double* v = local;
-  if (M.n > STACK) {
-    heap.resize(3 * M.n);
-    v = heap.data();
+// Column i of the geometric Jacobian for the end point p: (z x (p - o), z) for a revolute
+// joint and (z, 0) for a prismatic one, z and o the joint's axis and a point on it (Spong sec.
+// 4.6), into col (6). Lane type as link_step's: doubles, or four candidates (ik/polish.hpp).
+template <class V>
+DHK_INLINE void jacobian_column(const V* z, const V* o, const V* p, bool prismatic, V* col) {
+  if (prismatic) {
+    for (int r = 0; r < 3; ++r) {
+      col[r] = z[r];
+      col[3 + r] = trig::splat<V>(0.0);
+    }
+    return;
   }
-  double *ct = v, *st = v + M.n, *d = v + 2 * M.n;
-  for (long i = 0; i < M.n; ++i) {
-    double theta;
-    link_variables(q[i], M.row(i), theta, d[i]);
-    ct[i] = std::cos(theta);
-    st[i] = std::sin(theta);
-  }
-  fk_into_cs(ct, st, d, M, frames);
+  for (int r = 0; r < 3; ++r) col[3 + r] = z[r];
+  V rx = p[0] - o[0], ry = p[1] - o[1], rz = p[2] - o[2];
+  col[0] = z[1] * rz - z[2] * ry;
+  col[1] = z[2] * rx - z[0] * rz;
+  col[2] = z[0] * ry - z[1] * rx;
 }
 
-// Geometric Jacobian J (6, n) at the origin of the last frame, from all frames. Column i:
-// (z x (o_e - o), z) for a revolute joint and (z, 0) for a prismatic one, z and o the joint's
-// axis and a point on it: z_{i-1}, o_{i-1} (frame i - 1) under the standard convention (Spong
-// sec. 4.6), z_i, o_i (frame i) under the modified one.
+// Geometric Jacobian J (6, n) at the origin of the last frame, from all frames: each joint's
+// jacobian_column with z and o of z_{i-1}, o_{i-1} (frame i - 1) under the standard
+// convention, z_i, o_i (frame i) under the modified one.
 inline void jacobian_into(const double* frames, long m, const Model& M, double* J) {
   long n = M.n;
   const double* E = frames + 16 * (m - 1);
-  double ox = E[3], oy = E[7], oz = E[11];
+  double p[3] = {E[3], E[7], E[11]};
   for (long i = 0; i < n; ++i) {
     const double* F = frames + 16 * (M.modified ? i + 1 : i);
-    double zx = F[2], zy = F[6], zz = F[10];
-    if (M.prismatic(i)) {
-      J[i] = zx; J[n + i] = zy; J[2 * n + i] = zz;
-      J[3 * n + i] = 0.0; J[4 * n + i] = 0.0; J[5 * n + i] = 0.0;
-    } else {
-      double rx = ox - F[3], ry = oy - F[7], rz = oz - F[11];
-      J[i] = zy * rz - zz * ry;
-      J[n + i] = zz * rx - zx * rz;
-      J[2 * n + i] = zx * ry - zy * rx;
-      J[3 * n + i] = zx; J[4 * n + i] = zy; J[5 * n + i] = zz;
-    }
+    double z[3] = {F[2], F[6], F[10]}, o[3] = {F[3], F[7], F[11]}, col[6];
+    jacobian_column(z, o, p, M.prismatic(i), col);
+    for (int r = 0; r < 6; ++r) J[r * n + i] = col[r];
   }
 }
 

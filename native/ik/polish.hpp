@@ -69,23 +69,10 @@ DHK_INLINE void newton_step(const Model& M, const double* Tt, const V* q, V* dq,
     damping = damping + e[r] * e[r];
   }
   damping = (0.5 * LAMBDA_0) * damping + ROUND_OFF;
-  V J[6][6];                                            // J[i]: column i (Spong sec. 4.6)
+  V J[6][6], p[3] = {E[0][3], E[1][3], E[2][3]};       // J[i]: column i
   for (int i = 0; i < 6; ++i) {
-    const double* row = M.row(i);
     int f = M.modified ? i + 1 : i;
-    const V *z = Z[f], *o = O[f];
-    if (row[PRISMATIC_COLUMN] != 0.0) {
-      for (int r = 0; r < 3; ++r) {
-        J[i][r] = z[r];
-        J[i][3 + r] = splat<V>(0.0);
-      }
-      continue;
-    }
-    V rx = E[0][3] - o[0], ry = E[1][3] - o[1], rz = E[2][3] - o[2];
-    J[i][0] = z[1] * rz - z[2] * ry;
-    J[i][1] = z[2] * rx - z[0] * rz;
-    J[i][2] = z[0] * ry - z[1] * rx;
-    for (int r = 0; r < 3; ++r) J[i][3 + r] = z[r];
+    jacobian_column(Z[f], O[f], p, M.row(i)[PRISMATIC_COLUMN] != 0.0, J[i]);
   }
   V L[6][6], g[6], inv[6];                      // Cholesky of J^T J + damping I; 1 / L_ii
   for (int i = 0; i < 6; ++i) {
