@@ -13,51 +13,60 @@
 #include <utility>
 
 #include "ik_numeric.hpp"
+#include "ik/lanes.hpp"
 #include "tolerances.hpp"
 
 namespace dhk {
 
-using Vec = std::array<double, 3>;
-inline Vec operator+(const Vec& a, const Vec& b) {
+// 3-vectors of one value per lane: V = double for one target, trig::V4 for four (the
+// kernels of ik/family/ written once for both, as ik/lanes.hpp describes). The operations
+// take any two element types (a chain's constant double vectors with a target's lanes).
+template <class V> using Vec3 = std::array<V, 3>;
+using Vec = Vec3<double>;
+template <class A, class B> using Mul = decltype(A{} * B{});
+template <class A, class B> DHK_INLINE Vec3<Mul<A, B>> operator+(const Vec3<A>& a, const Vec3<B>& b) {
   return {a[0] + b[0], a[1] + b[1], a[2] + b[2]};
 }
-inline Vec operator-(const Vec& a, const Vec& b) {
+template <class A, class B> DHK_INLINE Vec3<Mul<A, B>> operator-(const Vec3<A>& a, const Vec3<B>& b) {
   return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
 }
-inline Vec operator*(double s, const Vec& a) { return {s * a[0], s * a[1], s * a[2]}; }
-inline double dot(const Vec& a, const Vec& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-inline Vec cross(const Vec& a, const Vec& b) {
+template <class S, class A> DHK_INLINE Vec3<Mul<S, A>> operator*(S s, const Vec3<A>& a) {
+  return {s * a[0], s * a[1], s * a[2]};
+}
+template <class A, class B> DHK_INLINE Mul<A, B> dot(const Vec3<A>& a, const Vec3<B>& b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+template <class A, class B> DHK_INLINE Vec3<Mul<A, B>> cross(const Vec3<A>& a, const Vec3<B>& b) {
   return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
 }
-inline double norm(const Vec& a) { return std::sqrt(dot(a, a)); }
-inline Vec perp(const Vec& a, const Vec& k) { return a - dot(a, k) * k; }   // across unit k
+template <class A> DHK_INLINE A norm(const Vec3<A>& a) { return sqrt_of(dot(a, a)); }
+template <class A, class B> DHK_INLINE Vec3<Mul<A, B>> perp(const Vec3<A>& a, const Vec3<B>& k) {
+  return a - dot(a, k) * k;                                    // across unit k
+}
 
-// An angle by its cosine and sine, so that a rotation by an angle just solved for (from the
-// atan2 arguments) or used several times costs no further trigonometric call.
-struct CS {
-  double c, s;
-  CS operator-() const { return {c, -s}; }
-};
+using CS = CosSin<double>;
 inline CS cs_of(double t) { return {std::cos(t), std::sin(t)}; }
 
 // Rodrigues (eq. 2.46): p rotated by the angle (c, s) about the unit axis k through the origin.
-inline Vec rotate(const Vec& k, CS a, const Vec& p) {
+template <class K, class C, class P>
+DHK_INLINE auto rotate(const Vec3<K>& k, CosSin<C> a, const Vec3<P>& p) {
   return a.c * p + a.s * cross(k, p) + ((1.0 - a.c) * dot(k, p)) * k;
 }
 inline Vec rotate(const Vec& k, double t, const Vec& p) { return rotate(k, cs_of(t), p); }
 
 // 3 x 3 row-major rotations
-struct Rot {
-  double m[9];
-  Vec operator*(const Vec& v) const {
+template <class V> struct RotOf {
+  V m[9];
+  template <class B> DHK_INLINE Vec3<Mul<V, B>> operator*(const Vec3<B>& v) const {
     return {m[0] * v[0] + m[1] * v[1] + m[2] * v[2], m[3] * v[0] + m[4] * v[1] + m[5] * v[2],
             m[6] * v[0] + m[7] * v[1] + m[8] * v[2]};
   }
-  Vec t(const Vec& v) const {          // R^T v
+  template <class B> DHK_INLINE Vec3<Mul<V, B>> t(const Vec3<B>& v) const {   // R^T v
     return {m[0] * v[0] + m[3] * v[1] + m[6] * v[2], m[1] * v[0] + m[4] * v[1] + m[7] * v[2],
             m[2] * v[0] + m[5] * v[1] + m[8] * v[2]};
   }
 };
+using Rot = RotOf<double>;
 
 constexpr long MAX_AXES = 8;
 constexpr long MAX_SOLUTIONS = 8;   // rows of a candidate table
@@ -294,13 +303,33 @@ inline Vec meeting_point(const Vec& r1, const Vec& h1, const Vec& r2, const Vec&
 
 // -- the target --------------------------------------------------------------------------------
 
-// G = T_target M^-1, the motion the joints must produce: G x = R x + p.
-struct Motion {
-  Rot R;
-  Vec p;
-  Vec operator()(const Vec& x) const { return R * x + p; }
-  // R b_j of the wrist basis at joint 4 (zyz_matrix), made once per target when first needed,
-  // and R_1^T R b_j for the last theta_1 it was asked for (arm solutions come in pairs)
+// G = T_target M^-1, the motion the joints must produce: G x = R x + p (per lane).
+template <class V> struct MotionOf {
+  RotOf<V> R;
+  Vec3<V> p;
+  template <class B> DHK_INLINE auto operator()(const Vec3<B>& x) const { return R * x + p; }
+};
+
+// The lanes' motions of the end frames T[0 .. lanes - 1] (4 x 4 each).
+template <class V> DHK_INLINE MotionOf<V> motion_of_lanes(const Chain& C, const double* const T[]) {
+  MotionOf<V> G;
+  const double* M = C.M;
+  V Te[12];
+  for (int e = 0; e < 12; ++e) Te[e] = element<V>(T, e);
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c)
+      G.R.m[3 * r + c] = Te[4 * r] * M[4 * c] + Te[4 * r + 1] * M[4 * c + 1]
+                         + Te[4 * r + 2] * M[4 * c + 2];
+  Vec pM = {M[3], M[7], M[11]};
+  Vec3<V> pT = {Te[3], Te[7], Te[11]};
+  G.p = pT - G.R * pM;
+  return G;
+}
+
+// One target's motion, with what the wrist kernels cache on it: R b_j of the wrist basis at
+// joint 4 (zyz_matrix), made once per target when first needed, and R_1^T R b_j for the last
+// theta_1 it was asked for (arm solutions come in pairs).
+struct Motion : MotionOf<double> {
   mutable bool rb_ready = false, n_ready = false;
   mutable Vec RB[3], N[3];
   mutable CS n_cs;
@@ -308,13 +337,8 @@ struct Motion {
 
 inline Motion motion_of(const Chain& C, const double* T) {
   Motion G;
-  const double* M = C.M;
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c)
-      G.R.m[3 * r + c] = T[4 * r] * M[4 * c] + T[4 * r + 1] * M[4 * c + 1]
-                         + T[4 * r + 2] * M[4 * c + 2];
-  Vec pM = {M[3], M[7], M[11]}, pT = {T[3], T[7], T[11]};
-  G.p = pT - G.R * pM;
+  const double* ends[1] = {T};
+  static_cast<MotionOf<double>&>(G) = motion_of_lanes<double>(C, ends);
   return G;
 }
 
@@ -336,7 +360,9 @@ inline Vec across(const Vec& k) {
 }
 
 // The point on the line (r, h) level with x along h.
-inline Vec level(const Vec& r, const Vec& h, const Vec& x) { return r + dot(h, x - r) * h; }
+template <class X> DHK_INLINE Vec3<X> level(const Vec& r, const Vec& h, const Vec3<X>& x) {
+  return r + dot(h, x - r) * h;
+}
 
 // The chain read from the end: joints n..1 on the same axes, and the motion G^-1 (with
 // M = I), since G^-1 = g_n(-q_n) ... g_1(-q_1). A family of the reversed chain solves arms

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cmath>
+#include <type_traits>
 
 #include "trig.hpp"
 
@@ -28,8 +29,20 @@ DHK_INLINE bool lane(bool m, int) { return m; }
 DHK_INLINE bool lane(trig::M4 m, int t) { return m[t] != 0; }
 DHK_INLINE bool not_of(bool m) { return !m; }
 DHK_INLINE trig::M4 not_of(trig::M4 m) { return ~m; }
+DHK_INLINE bool any_of(bool m) { return m; }
+DHK_INLINE bool any_of(trig::M4 m) { return (m[0] | m[1] | m[2] | m[3]) != 0; }
 DHK_INLINE double& at(double& v, int) { return v; }
 DHK_INLINE double& at(trig::V4& v, int t) { return v[t]; }
+DHK_INLINE double get(double v, int) { return v; }
+DHK_INLINE double get(trig::V4 v, int t) { return v[t]; }
+
+// x in every lane (x itself where it has the lanes' type already); -0.0 stays -0.0.
+template <class V, class X> DHK_INLINE V to_lanes(X x) {
+  if constexpr (std::is_same<V, X>::value)
+    return x;
+  else
+    return V{x, x, x, x};
+}
 
 // Element e of the lanes' 4 x 4 transforms T[0 .. lanes - 1].
 template <class V> DHK_INLINE V element(const double* const T[], int e);
@@ -38,9 +51,11 @@ template <> DHK_INLINE trig::V4 element<trig::V4>(const double* const T[], int e
   return trig::V4{T[0][e], T[1][e], T[2][e], T[3][e]};
 }
 
-// A (cos, sin) pair of each lane.
+// An angle by its cosine and sine, one pair per lane, so that a rotation by an angle just
+// solved for (from the atan2 arguments) or used several times costs no trigonometric call.
 template <class V> struct CosSin {
   V c, s;
+  CosSin operator-() const { return {c, -s}; }
 };
 
 }  // namespace dhk

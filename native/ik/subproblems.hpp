@@ -10,30 +10,36 @@ namespace dhk {
 // Deferred atan2: a kernel queues each angle's atan2 arguments, solves the whole queue in one
 // trig::atan2_n, then reads its angles as offset + si ang_i + sj ang_j (phi +- acos c, a + pi,
 // ...: the same roundings as adding the angles at once). Its cosines and sines come from the
-// same sides, so no angle is needed before the end.
+// same sides, so no angle is needed before the end. One queue per kernel call, its slots the
+// same in every lane (V = double: one target; trig::V4: four, ik/lanes.hpp).
 constexpr long MAX_DEFERRED = 48;
-struct Atan2Queue {
-  double Y[MAX_DEFERRED], X[MAX_DEFERRED], ang[MAX_DEFERRED];
+template <class V> struct Atan2Lanes {
+  static constexpr int L = Lanes<V>::n;
+  V Y[MAX_DEFERRED], X[MAX_DEFERRED];
+  double ang[MAX_DEFERRED * L];
   long m = 0;
-  long add(double y, double x) {
+  long add(V y, V x) {
     Y[m] = y;
     X[m] = x;
     return m++;
   }
   void run() {                          // padded to whole blocks of four
-    long w = (m + 3) / 4 * 4;
-    for (long i = m; i < w; ++i) Y[i] = X[i] = 1.0;
-    trig::atan2_n(Y, X, ang, w);
+    long w = L == 1 ? (m + 3) / 4 * 4 : m;
+    for (long i = m; i < w; ++i) Y[i] = X[i] = to_lanes<V>(1.0);
+    trig::atan2_n(reinterpret_cast<const double*>(Y), reinterpret_cast<const double*>(X), ang,
+                  w * L);
   }
+  double at(long i, int t) const { return ang[L * i + t]; }
 };
+using Atan2Queue = Atan2Lanes<double>;
 
 // (no member initializers: tables of them are built per target and filled as solved)
 struct Lazy {
   long i, j;                           // queue slots, or -1
   double si, sj, offset;
-  double of(const Atan2Queue& A) const {       // (offset 0: + 0.0 changes no bit but -0.0's)
-    double v = offset + si * (i >= 0 ? A.ang[i] : 0.0);
-    return j >= 0 ? v + sj * A.ang[j] : v;
+  template <class Q> double of(const Q& A, int t = 0) const {   // (+ 0.0 changes only -0.0)
+    double v = offset + si * (i >= 0 ? A.at(i, t) : 0.0);
+    return j >= 0 ? v + sj * A.at(j, t) : v;
   }
 };
 inline Lazy lazy(long i, long j = -1, double si = 1.0, double sj = 1.0, double offset = 0.0) {
@@ -41,19 +47,134 @@ inline Lazy lazy(long i, long j = -1, double si = 1.0, double sj = 1.0, double o
 }
 inline Lazy known(double v) { return lazy(-1, -1, 1.0, 1.0, v); }
 
-// SP1: the angle turning p about k onto q (their components along k ignored); `fallback`
-// when either has none across k (the angle is free there: a singular configuration); also
-// its cosine and sine (from the atan2 arguments).
-// (sp1_across: from p and q's parts across k, pp and qp)
+// A queued angle of each lane: its slot and (cos, sin), or, where `fixed`, `value` (a free
+// angle at a singular configuration).
+template <class V> struct AngleOf {
+  long slot;
+  CosSin<V> cs;
+  MaskOf<V> fixed;
+  V value;
+  double at(const Atan2Lanes<V>& A, int t) const {
+    return lane(fixed, t) ? get(value, t) : A.at(slot, t);
+  }
+};
+
+// The two angles phi +- acos c of each lane where ok[0] (the second where ok[1]: c != 1,
+// else they coincide), phi = atan2(y, x), with their (cos, sin).
+template <class V> struct PairOf {
+  long phi, acos;
+  CosSin<V> cs[2];
+  MaskOf<V> ok[2];
+  double at(const Atan2Lanes<V>& A, int j, int t) const {
+    double a = A.at(acos, t);
+    return A.at(phi, t) + (j == 0 ? a : -a);
+  }
+};
+
+// SP1 from the parts pp and qp of p and q across k: the angle turning p about k onto q;
+// `fallback` (fixed) where either is too short to turn (the angle is free there).
+template <class V>
+DHK_INLINE AngleOf<V> sp1_lanes(const Vec3<V>& pp, const Vec3<V>& qp, const Vec& k, V fallback,
+                                Atan2Lanes<V>& A) {
+  AngleOf<V> a;
+  a.fixed = (dot(pp, pp) < ROUND_OFF_SQ) | (dot(qp, qp) < ROUND_OFF_SQ);
+  a.value = fallback;
+  a.slot = -1;
+  if (Lanes<V>::n == 1 && lane(a.fixed, 0)) {        // one target: no slot for it
+    a.cs = {to_lanes<V>(std::cos(get(fallback, 0))), to_lanes<V>(std::sin(get(fallback, 0)))};
+    return a;
+  }
+  V one = to_lanes<V>(1.0);
+  V y = dot(k, cross(pp, qp)), x = dot(pp, qp), inv = 1.0 / sqrt_of(x * x + y * y);
+  a.slot = A.add(trig::sel(a.fixed, one, y), trig::sel(a.fixed, one, x));
+  a.cs = {x * inv, y * inv};
+  for (int t = 0; t < Lanes<V>::n; ++t)
+    if (lane(a.fixed, t)) {
+      CS e = cs_of(get(fallback, t));
+      at(a.cs.c, t) = e.c;
+      at(a.cs.s, t) = e.s;
+    }
+  return a;
+}
+
+// Clamp a cosine that rounding pushed just past +-1; false (the mask) where it is really out
+// of range. With an ideal arm's `slack` (Chain::reach, plan.hpp), a cosine within it of +-1
+// is moved to +-(1 - slack): the ideal arm's fold (an elbow straight, a wrist centre at the
+// edge of reach) is not the real arm's, and a start on each side of it lets Newton find the
+// real arm's two solutions there, or neither where it does not reach.
+template <class V> DHK_INLINE MaskOf<V> cosine_lanes(V& c, double slack) {
+  MaskOf<V> ok = (c <= 1.0 + slack) & (c >= -1.0 - slack);    // NaN: out of range
+  if (slack > EPS)
+    c = trig::sel(trig::abs_of(c) > 1.0 - slack, trig::copysign_of(to_lanes<V>(1.0 - slack), c),
+                  c);
+  else
+    c = trig::min_of(to_lanes<V>(1.0), trig::max_of(to_lanes<V>(-1.0), c));
+  return ok;
+}
+inline bool cosine(double& c, double slack = EPS) { return cosine_lanes(c, slack); }
+
+// Both angles phi +- acos(c), phi = atan2(y, x) and r = |(x, y)|, where ok.
+template <class V>
+DHK_INLINE PairOf<V> pair_lanes(V y, V x, V r, V c, MaskOf<V> ok, Atan2Lanes<V>& A) {
+  PairOf<V> P;
+  P.ok[0] = ok;
+  P.ok[1] = ok & (c != 1.0);                          // acos c = 0: one angle
+  if (Lanes<V>::n == 1 && !lane(ok, 0)) return P;     // one target: no slots for it
+  V one = to_lanes<V>(1.0), zero = to_lanes<V>(0.0);
+  MaskOf<V> some = r > 0.0;
+  V inv = 1.0 / r, cp = trig::sel(some, x * inv, one), sp = trig::sel(some, y * inv, zero);
+  V sa = sqrt_of((1 - c) * (1 + c));
+  P.phi = A.add(trig::sel(ok, y, one), trig::sel(ok, x, one));
+  P.acos = A.add(trig::sel(ok, sa, one), trig::sel(ok, c, one));     // acos c = atan2(sin, c)
+  P.cs[0] = {cp * c - sp * sa, sp * c + cp * sa};
+  P.cs[1] = {cp * c + sp * sa, sp * c - cp * sa};
+  return P;
+}
+
+// SP3: t with |rot(k, t) p - q| = d; 0-2 per lane.
+template <class V, class P, class Q>
+DHK_INLINE PairOf<V> sp3_lanes(const Vec3<P>& p, const Vec3<Q>& q, const Vec& k, V d,
+                               Atan2Lanes<V>& A, double slack = EPS) {
+  auto pp = perp(p, k);
+  auto qp = perp(q, k);
+  V np = to_lanes<V>(norm(pp)), nq = to_lanes<V>(norm(qp)), dk = to_lanes<V>(dot(k, p - q));
+  V c = (np * np + nq * nq + dk * dk - d * d) / (2.0 * np * nq);
+  MaskOf<V> ok = (np >= ROUND_OFF) & (nq >= ROUND_OFF);
+  ok = ok & cosine_lanes(c, slack);
+  V y = to_lanes<V>(dot(k, cross(pp, qp))), x = to_lanes<V>(dot(pp, qp));
+  return pair_lanes(y, x, sqrt_of(x * x + y * y), c, ok, A);
+}
+
+// SP4: t with h . rot(k, t) p = d; 0-2 per lane. rot(k, t) p = (k . p) k + cos t p_perp +
+// sin t k x p.
+template <class V, class H>
+DHK_INLINE PairOf<V> sp4_lanes(const Vec3<H>& h, const Vec& p, const Vec& k, V d,
+                               Atan2Lanes<V>& A, double slack = EPS) {
+  V a = to_lanes<V>(dot(h, perp(p, k))), b = to_lanes<V>(dot(h, cross(k, p)));
+  V R = sqrt_of(a * a + b * b);
+  V c = (d - dot(k, p) * dot(h, k)) / R;
+  MaskOf<V> ok = R >= ROUND_OFF;
+  ok = ok & cosine_lanes(c, slack);
+  return pair_lanes(b, a, R, c, ok, A);
+}
+
+// One target's angles of a pair as the scalar kernels keep them: Lazy t and cs, their number.
+inline int pair_rows(const PairOf<double>& P, Lazy t[2], CS cs[2]) {
+  int m = 0;
+  for (int j = 0; j < 2; ++j)
+    if (P.ok[j]) {
+      t[m] = lazy(P.phi, P.acos, 1.0, j == 0 ? 1.0 : -1.0);
+      cs[m++] = P.cs[j];
+    }
+  return m;
+}
+
+// SP1 of one target (sp1_lanes), from the parts across k or from p and q; eager: the angle.
 inline Lazy sp1_across(const Vec& pp, const Vec& qp, const Vec& k, double fallback,
                        Atan2Queue& A, CS& cs) {
-  if (dot(pp, pp) < ROUND_OFF_SQ || dot(qp, qp) < ROUND_OFF_SQ) {
-    cs = cs_of(fallback);
-    return known(fallback);
-  }
-  double y = dot(k, cross(pp, qp)), x = dot(pp, qp), inv = 1.0 / std::sqrt(x * x + y * y);
-  cs = {x * inv, y * inv};
-  return lazy(A.add(y, x));
+  AngleOf<double> a = sp1_lanes(pp, qp, k, fallback, A);
+  cs = a.cs;
+  return a.fixed ? known(fallback) : lazy(a.slot);
 }
 
 inline Lazy sp1_defer(const Vec& p, const Vec& q, const Vec& k, double fallback,
@@ -69,40 +190,25 @@ inline double sp1(const Vec& p, const Vec& q, const Vec& k, double fallback, CS*
   return t.of(A);
 }
 
-// Clamp a cosine that rounding pushed just past +-1; false if it is really out of range.
-// With an ideal arm's `slack` (Chain::reach, plan.hpp), a cosine within it of +-1 is moved to
-// +-(1 - slack): the ideal arm's fold (an elbow straight, a wrist centre at the edge of reach)
-// is not the real arm's, and a start on each side of it lets Newton find the real arm's two
-// solutions there, or neither where it does not reach.
-inline bool cosine(double& c, double slack = EPS) {
-  if (c > 1.0 + slack || c < -1.0 - slack || !std::isfinite(c)) return false;
-  if (slack > EPS) {
-    if (std::fabs(c) > 1.0 - slack) c = std::copysign(1.0 - slack, c);
-    return true;
-  }
-  c = std::min(1.0, std::max(-1.0, c));
-  return true;
-}
-
-// Both angles phi +- acos(c) into t, phi = atan2(y, x), with their (cos, sin) (one when they
-// coincide); returns their number. (pair_defer_r: with r = |(x, y)| known; pair_about: with
-// phi known, its (cos, sin) cp, sp.)
+// Both angles phi +- acos(c) of a known phi (its (cos, sin) cp, sp) into t, with their (cos,
+// sin); returns their number (the DH-table kernel ik/shoulder_wrist.hpp's).
 inline int pair_about(Lazy phi, double cp, double sp, double c, Atan2Queue& A, Lazy t[2],
                       CS cs[2]) {
   double sa = std::sqrt((1 - c) * (1 + c));
-  long a = A.add(sa, c);                              // acos c = atan2(sin, c)
+  long a = A.add(sa, c);
   t[0] = lazy(phi.i, a, 1.0, 1.0, phi.offset);
   cs[0] = {cp * c - sp * sa, sp * c + cp * sa};
-  if (c == 1.0) return 1;                             // acos c = 0
+  if (c == 1.0) return 1;
   t[1] = lazy(phi.i, a, 1.0, -1.0, phi.offset);
   cs[1] = {cp * c + sp * sa, sp * c - cp * sa};
   return 2;
 }
 
+// Both angles phi +- acos(c), phi = atan2(y, x), of one target into t with their (cos, sin)
+// (one when they coincide); returns their number. (pair_defer_r: with r = |(x, y)| known.)
 inline int pair_defer_r(double y, double x, double r, double c, Atan2Queue& A, Lazy t[2],
                         CS cs[2]) {
-  double inv = 1.0 / r, cp = r > 0 ? x * inv : 1.0, sp = r > 0 ? y * inv : 0.0;
-  return pair_about(lazy(A.add(y, x)), cp, sp, c, A, t, cs);
+  return pair_rows(pair_lanes(y, x, r, c, true, A), t, cs);
 }
 
 inline int pair_defer(double y, double x, double c, Atan2Queue& A, Lazy t[2], CS cs[2]) {
@@ -161,15 +267,10 @@ inline int sp2_defer(const Vec& p, const Vec& q, const Vec& k1, const Vec& k2, d
   return count;
 }
 
-// SP3: t with |rot(k, t) p - q| = d; 0-2.
+// SP3 and SP4 of one target (sp3_lanes, sp4_lanes): their angles' number.
 inline int sp3_defer(const Vec& p, const Vec& q, const Vec& k, double d, Atan2Queue& A,
                      Lazy t[2], CS cs[2], double slack = EPS) {
-  Vec pp = perp(p, k), qp = perp(q, k);
-  double np = norm(pp), nq = norm(qp), dk = dot(k, p - q);
-  if (np < ROUND_OFF || nq < ROUND_OFF) return 0;
-  double c = (np * np + nq * nq + dk * dk - d * d) / (2.0 * np * nq);
-  if (!cosine(c, slack)) return 0;
-  return pair_defer(dot(k, cross(pp, qp)), dot(pp, qp), c, A, t, cs);
+  return pair_rows(sp3_lanes(p, q, k, d, A, slack), t, cs);
 }
 
 inline int sp3(const Vec& p, const Vec& q, const Vec& k, double d, double t[2]) {
@@ -177,15 +278,9 @@ inline int sp3(const Vec& p, const Vec& q, const Vec& k, double d, double t[2]) 
                   t);
 }
 
-// SP4: t with h . rot(k, t) p = d; 0-2. rot(k, t) p = (k . p) k + cos t p_perp + sin t k x p.
 inline int sp4_defer(const Vec& h, const Vec& p, const Vec& k, double d, Atan2Queue& A,
                      Lazy t[2], CS cs[2], double slack = EPS) {
-  double A_ = dot(h, perp(p, k)), B = dot(h, cross(k, p));
-  double R = trig::norm2(A_, B);
-  if (R < ROUND_OFF) return 0;
-  double c = (d - dot(k, p) * dot(h, k)) / R;
-  if (!cosine(c, slack)) return 0;
-  return pair_defer(B, A_, c, A, t, cs);
+  return pair_rows(sp4_lanes(h, p, k, d, A, slack), t, cs);
 }
 
 }  // namespace dhk
