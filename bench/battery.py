@@ -6,6 +6,9 @@ Run it for two builds and compare, to show that a refactor changed no result bit
     PYTHONPATH=/tmp/base python bench/battery.py --save /tmp/before.npz
     python bench/battery.py --save /tmp/after.npz
     python bench/battery.py --compare /tmp/before.npz /tmp/after.npz
+    python bench/battery.py --compare /tmp/before.npz /tmp/after.npz --within 1e-9
+
+The last: the contract between two implementations, not bits (solution sets in any order).
 
 The package is the one first on ``sys.path``; the arms are the shipped robots, the arms of
 that tree's ``test/test_ik_geometric.py`` (one or more per family), example-robot-data's URDF
@@ -240,13 +243,176 @@ def compare(a, b):
     return bad
 
 
+def _angle_gap(x, y):
+    """Return |x - y| with differences of whole turns removed, elementwise."""
+    d = np.asarray(x, float) - np.asarray(y, float)
+    return np.abs(d - 2 * np.pi * np.round(d / (2 * np.pi)))
+
+
+def _same_rows(x, y, tol):
+    """Whether every row of x has one of y within tol (modulo 2 pi) and back, one to one."""
+    if x.shape != y.shape:
+        return False
+    free = list(range(len(y)))
+    for row in x:
+        hit = [j for j in free if np.all(_angle_gap(row, y[j]) <= tol)]
+        if not hit:
+            return False
+        free.remove(hit[0])
+    return True
+
+
+def _within(key, x, y, tol):
+    """Whether arrays x (before) and y (after) of key agree as the contract between builds.
+
+    Solution sets: the same rows modulo 2 pi within tol, in any order; answers (q): within
+    tol modulo 2 pi; pose errors: each within 1e-12 where before's was, else no worse than
+    10x before's; limit flags of a set: as many; the pack a kernel reads is not compared (an
+    implementation's own); everything else exactly.
+    """
+    if key.endswith('/closed_form_pack'):
+        return True                    # the table a kernel reads: the implementation's own
+    if key.endswith('/solutions'):
+        return _same_rows(x, y, tol)
+    if key.endswith('/within') and '/single/' in key or key.startswith('general_6r/') and \
+            key.endswith('/within'):
+        return x.shape == y.shape and int(np.sum(x)) == int(np.sum(y))
+    if key.endswith('/q'):
+        return x.shape == y.shape and bool(np.all(_angle_gap(x, y) <= tol))
+    if key.endswith('/errors'):
+        bound = np.maximum(1e-12, 10.0 * x)
+        return x.shape == y.shape and bool(np.all((y <= bound) | (np.isinf(x) & np.isinf(y))))
+    return x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes()
+
+
+def _renamed(x, names):
+    """Return string array x with the family names renamed (``analytic:OLD`` too)."""
+    if x.dtype.kind != 'U' or x.shape != ():
+        return x
+    text = str(x)
+    for old, new in names.items():
+        if text == old or text.startswith('analytic:' + old) and text[9 + len(old):] in (
+                '', '+polish'):
+            text = text.replace(old, new, 1)
+    return np.array(text)
+
+
+def _cases():
+    """Return {label: (robot, targets)} as :func:`run` builds them (its rng, its order)."""
+    rng = np.random.default_rng(2026)
+    arms = _arms()
+    out = {}
+    for label, robot in arms + [(label + '_halved', _halved(r)) for label, r in arms]:
+        out[label] = (robot, _targets(robot, _configurations(robot, rng)))
+    return out
+
+
+def _reaches(robot, T, rows, tol=1e-12):
+    """Whether every row reaches T: position within tol, orientation within 10 tol."""
+    from dh_kinematics.ik.pose_error import pose_error
+    from dh_kinematics.kinematics import end_pose
+    _, ep, eo = pose_error(end_pose(robot, np.atleast_2d(rows)), T)
+    return bool(np.all(ep <= tol) and np.all(eo <= 10 * tol))
+
+
+#: The first target index of _configurations' singular and near-singular configurations.
+_SINGULAR_FROM = 24
+
+
+def _conditioned(key, x, y, cases):
+    """Return why x and y (before, after) may differ as they do, or None if they may not.
+
+    'tie': an answer of MANIPULABILITY that is another solution with the same manipulability
+    (an elbow's mirror images tie), both reaching the pose. 'singular': a singular or
+    near-singular target (a wrist at q_5 ~ 0, an elbow at its fold), where a solution is
+    fixed only to about the square root of round-off, or not at all (q_4 and q_6 at q_5 =
+    1e-12): every row of both builds reaches the pose to 1e-12 (1e-11 rad), and after has no
+    fewer solutions, or the two sets' rows are within 1e-6 rad of each other.
+    """
+    parts = key.split('/')
+    label = parts[0]
+    if label not in cases or len(parts) < 4 or parts[1] not in ('single', 'batch'):
+        return None
+    robot, targets = cases[label]
+    singular_k = range(_SINGULAR_FROM, len(targets) - 4)          # the last 4: out of reach
+    if parts[1] == 'batch':
+        if not key.endswith('/q') or x.shape != y.shape:
+            return None
+        rows = np.flatnonzero(np.any(_angle_gap(x, y) > 1e-9, axis=1))
+        ok = all(k in singular_k and _reaches(robot, targets[k], [x[k], y[k]]) for k in rows)
+        return 'singular' if ok else None
+    k = int(parts[2])
+    T = targets[k]
+    if key.endswith('/q') and parts[3] == 'MANIPULABILITY':
+        from dh_kinematics.kinematics import manipulability
+        mx, my = manipulability(robot, x), manipulability(robot, y)
+        if _reaches(robot, T, [x, y]) and abs(mx - my) <= 1e-9 * max(1.0, abs(mx)):
+            return 'tie'
+    if k not in singular_k:
+        return None
+    if key.endswith('/solutions'):
+        near = (lambda X, Y: all(np.any(np.all(_angle_gap(r, Y) <= 1e-6, axis=1)) for r in X))
+        same = len(y) >= len(x) or (near(x, y) and near(y, x))
+        return 'singular' if same and _reaches(robot, T, np.concatenate([x, y])) else None
+    if key.endswith('/q'):
+        return 'singular' if _reaches(robot, T, [x, y]) else None
+    return None
+
+
+def compare_within(a, b, tol=1e-9, names=None):
+    """Print the keys whose arrays differ beyond the contract (:func:`_within`); return count.
+
+    ``names``: {old: new} family names (a family merged into another). Keys that differ only
+    as a singular target's may (:func:`_conditioned`) are counted apart, with the limit flags
+    of their solution sets (:func:`_conditioned`'s reasons).
+    """
+    A, B = np.load(a), np.load(b)
+    bad, apart, cases = 0, [], None
+    for key in sorted(set(A.files) | set(B.files)):
+        if key not in A.files or key not in B.files:
+            print(f'only in {"after" if key in B.files else "before"}: {key}')
+            bad += 1
+            continue
+        x, y = _renamed(A[key], names or {}), B[key]
+        if _within(key, x, y, tol):
+            continue
+        if cases is None:
+            cases = _cases()
+        why = _conditioned(key, x, y, cases)
+        if why:
+            apart.append((why, key))
+            continue
+        if key.endswith('/within') and ('singular', key[:-len('within')] + 'solutions') in apart:
+            continue
+        print(f'differs: {key}')
+        bad += 1
+    for why, key in apart:
+        print(f'{why}: {key}')
+    counts = {w: sum(1 for v, _ in apart if v == w) for w in ('tie', 'singular')}
+    print(f'{len(set(A.files) | set(B.files))} arrays, {bad} differ beyond the contract '
+          f'(solutions and answers within {tol:g} rad modulo 2 pi); apart: {counts["tie"]} '
+          f'answers tied in manipulability, {counts["singular"]} at singular targets (every row '
+          f'reaching the pose, no solution lost)')
+    return bad
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--save', help='write the results to this .npz')
     ap.add_argument('--compare', nargs=2, metavar=('BEFORE', 'AFTER'))
+    ap.add_argument('--within', type=float, metavar='TOL',
+                    help='with --compare: the contract between two implementations instead '
+                    'of bits (solution sets and answers within TOL rad modulo 2 pi, pose '
+                    'errors within 1e-12, the same statuses)')
+    ap.add_argument('--renamed', nargs='*', default=[], metavar='OLD=NEW',
+                    help='with --within: families merged into another (solver and structure '
+                    'names)')
     args = ap.parse_args(argv)
     if args.compare:
-        sys.exit(1 if compare(*args.compare) else 0)
+        names = dict(n.split('=', 1) for n in args.renamed)
+        bad = (compare_within(*args.compare, args.within, names) if args.within is not None
+               else compare(*args.compare))
+        sys.exit(1 if bad else 0)
     out = run()
     np.savez(args.save, **out)
     print(f'{len(out)} arrays written to {args.save}')

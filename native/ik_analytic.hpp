@@ -17,7 +17,6 @@
 #include "ik/rrp_spherical_wrist.hpp"
 #include "ik/shoulder_wrist.hpp"
 #include "ik/spherical_wrist.hpp"
-#include "ik/ur.hpp"
 #include "tolerances.hpp"
 
 namespace dhk {
@@ -175,20 +174,13 @@ inline long geometric_candidates(long kind, const Model& M, const double* T_0_en
 // A 6R table's last link with a fixed part (standard DH, a_6 != 0 or alpha_6 != 0): the
 // kernels solve the table with a_6 = alpha_6 = 0, A_6's fixed part Trans_{x,a_6}
 // Rot_{x,alpha_6} (eq. 3.10) then belonging to the tool, T_6^0 = T_{6'}^0 Trans_{x,a_6}
-// Rot_{x,alpha_6}: for a target T_0_end they solve T_0_end (Trans_x Rot_x T_tool)^-1. Only
-// the UR kernel reads A_6 itself (its row, `last`, then that of a_6 = alpha_6 = 0). Tables
+// Rot_{x,alpha_6}: for a target T_0_end they solve T_0_end (Trans_x Rot_x T_tool)^-1. Tables
 // that write the flange as alpha_6 = 180 deg (the KUKA KR5's) are then the same arm.
 struct Flange {
-  double last[ROW_SIZE];
   bool folded;
   Flange(const Model& M, bool six) {
     const double* row = M.row(M.n - 1);
     folded = six && !M.modified && (row[0] != 0.0 || row[1] != 1.0 || row[2] != 0.0);
-    std::copy(row, row + ROW_SIZE, last);
-    if (!folded) return;
-    last[0] = 0.0;
-    last[1] = 1.0;
-    last[2] = 0.0;
   }
 };
 
@@ -217,7 +209,7 @@ inline void kernel_end(const Model& M, const Flange& F, const double* T_0_end, d
 inline long dh_candidates(long kind, const Model& M, const double* T_0_end, const double* seed,
                           double* Q) {
   long n = M.n;
-  bool six = kind == UR || kind == SPHERICAL_WRIST || kind == RRP_SPHERICAL_WRIST ||
+  bool six = kind == SPHERICAL_WRIST || kind == RRP_SPHERICAL_WRIST ||
              kind == WRIST_1_2_INTERSECTING || kind == BASE_WRIST_5_6_INTERSECTING ||
              kind == BASE_WRIST_4_5_PARALLEL;
   Flange F(M, six);
@@ -227,11 +219,6 @@ inline long dh_candidates(long kind, const Model& M, const double* T_0_end, cons
   long k;
   switch (kind) {
     case PLANAR_2R: case PLANAR_3R: k = planar(M, T, kind == PLANAR_3R, Th); break;
-    case UR: {
-      double t6 = seed[5] + param(M, 5, 4);
-      k = ur_exact(M) ? ur(M, T, t6, Th, F.last) : ur_general(M, T, t6, Th, F.last);
-      break;
-    }
     case SPHERICAL_WRIST: case BASE_WRIST_4_5_PARALLEL:
       k = spherical_wrist(M, T, seed[0] + param(M, 0, 4), seed[3] + param(M, 3, 4), Th);
       break;
@@ -356,7 +343,7 @@ inline long solutions_of_candidates(double* Q, long k, const Model& M, const dou
   }
   long answer = m > 0 ? answer_of(inside, m) : 0;
   for (long j = 0; j < m; ++j)
-    eo[j] = !answer_only || j == answer ? std::fabs(std::atan2(rs[j], rc[j])) : NAN;
+    eo[j] = !answer_only || j == answer ? std::fabs(trig::atan2(rs[j], rc[j])) : NAN;
   return m;
 }
 

@@ -1,5 +1,6 @@
 // Four targets at once: the batch's best_solutions runs the closed-form kernels written once
-// for one target and four (spherical_wrist_kernel in ik_analytic.hpp, ur_kernel in ik/ur.hpp)
+// for one target and four (spherical_wrist_kernel in ik/spherical_wrist.hpp, the axis-form
+// three_parallel_lanes in ik/family/three_parallel.hpp)
 // with each target in a lane of trig::V4: every lane runs the one-target operations in their
 // order (the same IEEE operations, no FMA: -ffp-contract=off), so its candidates are the
 // single call's bit for bit (test_ik_batch.py's four-target test checks it).
@@ -19,13 +20,13 @@ DHK_CLONES inline void spherical_wrist(const Model& M, const double* const T[4],
   spherical_wrist_kernel<V4>(M, T, theta1_free, theta4_free, Th, k);
 }
 
-// Whether best_solutions serves the kernel on M: spherical_wrist, and ur on the UR table's
-// own pattern (ur_exact), from a 6-joint table (own or rebuilt).
+// Whether best_solutions serves the kernel on M: an axis-form family written for lanes with
+// its plan (three_parallel), and spherical_wrist from a 6-joint table (own or rebuilt).
 inline bool in_lanes(Kernel kernel, const Model& M) {
+  if (kernel.source == AXES) return kernel.plan && kernel.family == THREE_PARALLEL;
   bool rebuilt = kernel.source == REBUILT_TABLE && M.canon;
-  const Model& T = rebuilt ? canonical_model(M) : M;
   return M.n == 6 && (kernel.source == OWN_TABLE || rebuilt) &&
-         (kernel.family == SPHERICAL_WRIST || (kernel.family == UR && ur_exact(T)));
+         kernel.family == SPHERICAL_WRIST;
 }
 
 // candidates() of four targets, for the families in_lanes: into Q[t] (MAX_SOLUTIONS, n) their
@@ -33,11 +34,20 @@ inline bool in_lanes(Kernel kernel, const Model& M) {
 inline void candidates(Kernel kernel, const Model& M, const double* const T_0_end[4],
                        const double* const seed[4], double* const Q[4], long* k) {
   long n = M.n;
+  if (kernel.source == AXES) {                      // the plan's arm (geometric_candidates')
+    const IkPlan& P = *kernel.plan;
+    three_parallel_four(P.C, T_0_end, seed, Q, k);
+    for (int t = 0; t < 4; ++t) {
+      if (P.polish) polish_rows(M, T_0_end[t], Q[t], k[t]);
+      joint_values_of(Q[t], k[t], M, false);
+    }
+    return;
+  }
   bool rebuilt = kernel.source == REBUILT_TABLE;
   const Model& K = rebuilt ? canonical_model(M) : M;
   Flange F(K, true);
   double E[4][16], seed_c[4][MAX_AXES] = {};
-  double th1[4], th4[4], th6[4];
+  double th1[4], th4[4];
   const double* ends[4];
   Table Th[4];
   for (int t = 0; t < 4; ++t) {
@@ -53,13 +63,9 @@ inline void candidates(Kernel kernel, const Model& M, const double* const T_0_en
     ends[t] = E[t];
     th1[t] = sd[0] + param(K, 0, 4);
     th4[t] = sd[3] + param(K, 3, 4);
-    th6[t] = sd[5] + param(K, 5, 4);
     Th[t] = Table{Q[t], n};
   }
-  if (kernel.family == UR)
-    ur_lanes(K, ends, th6, Th, k, F.last);
-  else
-    spherical_wrist(K, ends, th1, th4, Th, k);
+  spherical_wrist(K, ends, th1, th4, Th, k);
   for (int t = 0; t < 4; ++t) {
     joint_values_of(Q[t], k[t], K, true);
     if (rebuilt) canonical_output(M, false, Q[t], k[t]);

@@ -256,7 +256,7 @@ def test_pip_install_puts_dh_kinematics_on_the_path(tmp_path):
     env['PYTHONPATH'] = str(target)
     r = subprocess.run([str(exe), 'check', 'ur5e'], capture_output=True, text=True, env=env,
                        timeout=120, cwd=str(tmp_path))
-    assert r.returncode == 0 and 'analytic IK: ur' in r.stdout, r.stderr
+    assert r.returncode == 0 and 'analytic IK: three_parallel' in r.stdout, r.stderr
     # the native extension was compiled by the install, and is the one imported
     r = subprocess.run([sys.executable, '-c', 'import dh_kinematics._native as n; '
                         'print(n.__file__)'], capture_output=True, text=True, env=env,
@@ -281,7 +281,7 @@ def test_path_json_ends_on_the_last_waypoint_and_csv_has_a_row_per_point(capsys,
     doc = json.loads(out)
     assert doc['complete'] and doc['fraction'] == 1.0 and doc['waypoints_reached'] == 2
     # 0.2 m and 0.1 m at 0.03 m: floor(6.7) + 1 = 7 and floor(3.3) + 1 = 4 steps
-    assert doc['solver'] == 'closed_form:ur' and len(doc['q']) == 1 + 7 + 4
+    assert doc['solver'] == 'closed_form:three_parallel' and len(doc['q']) == 1 + 7 + 4
     np.testing.assert_allclose(kin.end_pose(UR, doc['q'][-1]), T2, atol=1e-9)
     np.testing.assert_allclose(kin.end_pose(UR, doc['q'][7]), T1, atol=1e-9)
     f = tmp_path / 'w.csv'

@@ -18,8 +18,8 @@ def _angle_diff(a, b, prismatic=None):
 
 
 def test_structure_comes_from_the_table_not_the_name():
-    assert structure(load_robot('ur5e')) == 'ur'
-    assert structure(load_robot('ur10e')) == 'ur'
+    assert structure(load_robot('ur5e')) == 'three_parallel'
+    assert structure(load_robot('ur10e')) == 'three_parallel'
     assert structure(load_robot('spong_planar_elbow')) == 'planar_2r'
     assert structure(load_robot('puma560')) == 'spherical_wrist'
     assert structure(load_robot('stanford_arm')) == 'rrp_spherical_wrist'
@@ -28,25 +28,20 @@ def test_structure_comes_from_the_table_not_the_name():
     for name in ('panda', 'iiwa14'):
         assert structure(load_robot(name)) is None
     # a UR-shaped table under another name is recognised; a twist of the other sign is the
-    # same arm (its table rebuilt from the axes is UR's);
-    # one that tilts axis 3 out of parallel leaves no closed form
+    # same arm (the same axes); one that tilts axis 3 out of parallel leaves no closed form
     ur = load_robot('ur5e')
     renamed = Robot('my_arm', 'standard', ur.joints, T_n_tool=ur.T_n_tool, tool_frame='t')
-    assert structure(renamed) == 'ur'
+    assert structure(renamed) == 'three_parallel'
     j = ur.joints
     twisted = Robot('x', 'standard', (j[0], j[1], j[2], Joint(
         j[3].name, 'revolute', 0.0, -np.pi / 2, j[3].d, 0.0, -6, 6, j[3].frame)) + j[4:])
-    assert structure(twisted) == 'ur'
-    from dh_kinematics.ik.families import family
-    from dh_kinematics.ik.route import rebuilt_table
-    assert family('three_parallel').recognize(twisted)
-    assert family('ur').recognize(rebuilt_table(twisted).robot)
+    assert structure(twisted) == 'three_parallel'
     tilted = Robot('x', 'standard', (j[0], Joint(
         j[1].name, 'revolute', j[1].a, 0.3, 0.0, 0.0, -6, 6, j[1].frame)) + j[2:])
     assert structure(tilted) is None
 
 
-@pytest.mark.parametrize('name,kind', [('ur5e', 'ur'), ('ur10e', 'ur'),
+@pytest.mark.parametrize('name,kind', [('ur5e', 'three_parallel'), ('ur10e', 'three_parallel'),
                                        ('puma560', 'spherical_wrist'),
                                        ('stanford_arm', 'rrp_spherical_wrist')])
 def test_closed_form_contains_the_generating_joints(name, kind):
@@ -122,7 +117,7 @@ def test_solve_ik_uses_the_closed_form_and_orders_by_seed():
     q = np.array([0.5, -1.3, 1.6, -0.9, 1.2, -0.4])
     T = kin.end_pose(r, q)
     res = solve_ik(r, T, seed=q + 0.01)
-    assert res.success and res.solver == 'analytic:ur'
+    assert res.success and res.solver == 'analytic:three_parallel'
     assert np.abs(res.q - q).max() < 1e-7        # closest to the seed first
     assert len(res.solutions) == 8 and all(res.within_limits)
     d = [np.linalg.norm(s - q) for s in res.solutions]
@@ -227,7 +222,7 @@ def test_industrial_arms_with_a_shoulder_offset(signs):
 def test_explain_names_the_first_requirement_each_family_misses():
     from dh_kinematics.ik.route import explain
     why = dict(explain(load_robot('ur5e')))
-    assert why['ur'] is None
+    assert why['three_parallel'] is None
     assert why['planar_2r'] == 'needs 2 joints (has 6)'
     assert why['spherical_wrist'] == 'needs alpha_3 not 0 or 180 deg (has 0 deg)'   # UR
     # a UR with its wrist offset broken by 5 cm: which requirement, and by how much
@@ -236,5 +231,7 @@ def test_explain_names_the_first_requirement_each_family_misses():
     joints[4] = Joint(**{**joints[4].__dict__, 'a': 0.05})
     bent = Robot('bent', 'standard', tuple(joints))
     assert structure(bent) is None
-    assert dict(explain(bent))['ur'] == 'needs a_5 = 0 (has 0.05 m)'
-    assert dict(explain(load_robot('panda')))['ur'] == 'needs standard DH (has modified)'
+    assert dict(explain(bent))['three_parallel'] == 'needs axes 5 and 6 meet (has 0.05 m apart)'
+    assert dict(explain(load_robot('panda')))['three_parallel'] == 'needs 6 joints (has 7)'
+    assert dict(explain(load_robot('panda')))['spherical_wrist'] == 'needs standard DH (has ' \
+        'modified)'

@@ -132,14 +132,14 @@ def test_the_batch_takes_the_next_solution_where_the_closest_fails_its_check():
                                   lambda: load_robot('ur5e'), ur3_flange,
                                   lambda: modified(load_robot('ur5e'))])
 def test_four_targets_at_a_time_give_the_answers_one_by_one(make):
-    """The batch runs spherical_wrist and the UR kernel four targets at a time
+    """The batch runs spherical_wrist and three_parallel four targets at a time
     (native/ik_lanes.hpp); its answers and errors are solve_ik's bit for bit, with lanes of
     every kind side by side: random targets, a wrist singularity (q_5 = 0) and wrists near
     one (the general wrist's form there, lane by lane), the wrist centre on axis 1 (where the
     table allows: q_1 is the seed's), targets out of reach, in every position of a group.
     """
     r = make()
-    assert structure(r) in ('spherical_wrist', 'ur')
+    assert structure(r) in ('spherical_wrist', 'three_parallel')
     rng = np.random.default_rng(17)
     lo, hi = np.maximum(r.lower, -np.pi), np.minimum(r.upper, np.pi)
     Q = rng.uniform(lo, hi, (40, r.n))

@@ -132,7 +132,8 @@ def test_a_solution_where_the_first_offset_is_singular_is_found_with_the_next(mo
     assert np.abs(kin.end_pose(arm, Q) - T).max() < 1e-9
 
 
-@pytest.mark.parametrize('name,why', [('ur5e', 'is a ur arm'), ('puma560', 'spherical_wrist'),
+@pytest.mark.parametrize('name,why', [('ur5e', 'is a three_parallel arm'),
+                                      ('puma560', 'spherical_wrist'),
                                       ('stanford_arm', '1 prismatic'), ('iiwa14', '7 joints')])
 def test_arms_with_special_structure_or_not_6r_are_refused(name, why):
     robot = load_robot(name)
@@ -211,4 +212,4 @@ def test_the_cli_prints_every_solution_and_check_points_to_it(tmp_path, capsys):
     assert np.abs(kin.end_pose(arm, Q) - T).max() < 1e-8
     assert cli.main(['ik', 'ur5e', '--position', '0.3', '0.1', '0.4', '--quaternion', '0', '0',
                      '0', '1', '--general-6r']) == 2
-    assert 'is a ur arm' in capsys.readouterr().err
+    assert 'is a three_parallel arm' in capsys.readouterr().err

@@ -234,21 +234,21 @@ def ur3_modified():
 # (other twist signs, Craig's convention: dh_kinematics.ik.canonical)
 ARMS = [
     (kuka_kr5, 'spherical_wrist'),              # alpha_6 = 180 deg: taken with the tool
-    (ur3_flange, 'ur'),
+    (ur3_flange, 'three_parallel'),             # a flange (a_6, alpha_6) on the last link
     (kr5_flipped_wrist, 'spherical_wrist'),     # rebuilt table
     (kr5_elbow_reversed, 'spherical_wrist'),    # rebuilt table, joint 3's sign -1
     (abb_irb140, 'spherical_wrist'),
-    (ur3, 'ur'),
-    (ur3_shoulder_offset, 'ur'),
-    (ur3_slanted, 'ur'),                        # its general form
-    (ur3_mirrored, 'ur'),                       # rebuilt table
+    (ur3, 'three_parallel'),
+    (ur3_shoulder_offset, 'three_parallel'),
+    (ur3_slanted, 'three_parallel'),            # twisted axes 1, 4 and 5
+    (ur3_mirrored, 'three_parallel'),           # other twist signs
     (stanford_rtb, 'wrist_1_2_intersecting'),
     (kr5_slanted_wrist, 'spherical_wrist'),     # its general wrist
     (kr5_uneven_wrist, 'spherical_wrist'),      # the general wrist, alpha_5 != -alpha_4
     (kr5_skewed, 'spherical_wrist'),
     (cobra600, 'scara'),
     (kr5_modified, 'spherical_wrist'),          # rebuilt table
-    (ur3_modified, 'ur'),                       # rebuilt table
+    (ur3_modified, 'three_parallel'),           # Craig's convention
     # geometric families solved by a DH-table kernel on the rebuilt table (TableForm)
     (shoulder_arm, 'wrist_1_2_intersecting'),
     (shoulder_slanted, 'wrist_1_2_intersecting'),
@@ -331,13 +331,10 @@ def test_real_arms_are_recognised_and_every_solution_is_found(make, family):
 
 
 @pytest.mark.parametrize('make,geo', [
-    (kuka_kr5, 'wrist_2_3_parallel'), (ur3_flange, 'three_parallel'),      # flange folded
-    (kr5_flipped_wrist, 'wrist_2_3_parallel'), (ur3_mirrored, 'three_parallel'),   # rebuilt
-    (ur3_shoulder_offset, 'three_parallel'), (kr5_slanted_wrist, 'wrist_2_3_parallel'),
-    (ur3_slanted, 'three_parallel'), (kr5_skewed, 'wrist_2_3_parallel'),
-    (kr5_elbow_reversed, 'wrist_2_3_parallel'),
-    (kr5_modified, 'wrist_2_3_parallel'), (ur3_modified, 'three_parallel'),
-    (abb_irb140, 'wrist_2_3_parallel')])
+    (kuka_kr5, 'wrist_2_3_parallel'),                                        # flange folded
+    (kr5_flipped_wrist, 'wrist_2_3_parallel'), (kr5_slanted_wrist, 'wrist_2_3_parallel'),
+    (kr5_skewed, 'wrist_2_3_parallel'), (kr5_elbow_reversed, 'wrist_2_3_parallel'),
+    (kr5_modified, 'wrist_2_3_parallel'), (abb_irb140, 'wrist_2_3_parallel')])
 def test_the_dh_table_kernels_give_the_geometric_kernels_solutions(make, geo):
     """Two methods, one set: the DH-table kernel (on the robot's table with its A_6's fixed
     part moved into the tool, or on the table rebuilt from its axes, with its joint signs)
@@ -441,11 +438,11 @@ def test_the_shoulder_kernels_singular_configurations(make, q):
     (kr5_flipped_wrist, 'spherical_wrist', [0.3, -0.5, 0.8, 0.4, math.pi, -0.2]),
     (abb_irb140, 'spherical_wrist', [0.2, 0.3, -0.6, 1.0, 0.0, 0.5]),         # wrist
     (lambda: modified(abb_irb140()), 'spherical_wrist', [0.2, 0.0, -HP, 0.4, 0.7, 0.1]),
-    (ur3_mirrored, 'ur', [0.3, -1.0, 0.9, 0.2, 0.0, 0.4]),        # axes 4, 6 aligned
-    (ur3_mirrored, 'ur', [0.3, -1.0, 0.0, 0.2, 0.6, 0.4]),        # elbow stretched
-    (ur3_slanted, 'ur', [0.3, -1.0, 0.0, 0.2, 0.6, 0.4]),         # elbow stretched
-    (ur3_slanted, 'ur', [0.3, -1.0, 0.9, 0.2, 0.0, 0.4]),         # q_5 = 0
-    (lambda: ur3_offset_wrist(), 'ur', [0.3, -1.0, 0.9, 0.2, 0.0, 0.4]),   # theta_6 free
+    (ur3_mirrored, 'three_parallel', [0.3, -1.0, 0.9, 0.2, 0.0, 0.4]),        # axes 4, 6 aligned
+    (ur3_mirrored, 'three_parallel', [0.3, -1.0, 0.0, 0.2, 0.6, 0.4]),        # elbow stretched
+    (ur3_slanted, 'three_parallel', [0.3, -1.0, 0.0, 0.2, 0.6, 0.4]),         # elbow stretched
+    (ur3_slanted, 'three_parallel', [0.3, -1.0, 0.9, 0.2, 0.0, 0.4]),         # q_5 = 0
+    (lambda: ur3_offset_wrist(), 'three_parallel', [0.3, -1.0, 0.9, 0.2, 0.0, 0.4]),  # q_6 free
     (stanford_rtb, 'wrist_1_2_intersecting', [0.4, 0.5, 0.6, 0.3, 0.0, 0.2]),  # wrist
     (cobra600, 'scara', [0.3, 0.0, 0.1, 0.5]),                                # arm stretched
     (kr5_slanted_wrist, 'spherical_wrist', [0.3, -0.5, 0.8, 0.4, 0.0, -0.2]),      # wrist
@@ -519,12 +516,12 @@ def ur3_offset_wrist():
 @pytest.mark.parametrize('make', [lambda: load_robot('ur5e'), ur3_offset_wrist, ur3_slanted])
 @pytest.mark.parametrize('q5', [1e-9, 1e-7, 1e-5, math.pi - 1e-8])
 def test_the_ur_kernel_keeps_its_digits_near_its_wrist_singularity(make, q5):
-    """theta_5's sine from the parts of z_6 across z_1, not sqrt(1 - cos^2) (which moved
-    theta_5 by 1e-8 and the answers 1e-9 off their targets at q_5 = 1e-9): every solution
-    within 1e-13 of the target, on the UR table and on ur's general form.
+    """q_5's sine from the parts of R_G^T R_1 h across h_6, not sqrt(1 - cos^2) (which moved
+    q_5 by 1e-8 and the answers 1e-9 off their targets at q_5 = 1e-9): every solution within
+    1e-13 of the target, on the UR table and with other twists.
     """
     r = make()
-    assert structure(r) == 'ur'
+    assert structure(r) == 'three_parallel'
     q = np.array([0.3, -1.0, 0.9, 0.2, q5, 0.4])
     T = kin.end_pose(r, q)
     res = solve_ik(r, T, seed=q + 0.05)

@@ -72,7 +72,7 @@ def test_a_ur5e_line_at_1_mm_is_solved_on_the_line():
     T0 = kin.end_pose(r, UR_START)
     res = solve_ik_path(r, _moved(T0, [0.0, 0.6, -0.4]), UR_START, max_step=0.001)
     assert res.complete and res.fraction == 1.0 and res.waypoints_reached == 1
-    assert res.solver == 'closed_form:ur' and len(res.q) == len(res.T) + 1 == 722 + 1
+    assert res.solver == 'closed_form:three_parallel' and len(res.q) == len(res.T) + 1 == 722 + 1
     np.testing.assert_array_equal(res.q[0], UR_START)
     _check_on_line(r, res)
     assert np.abs(np.diff(res.q, axis=0)).max() < 0.01      # 1 mm steps: small joint steps

@@ -21,8 +21,18 @@ from dh_kinematics.transforms import matrix_from_axis_angle, quaternion_from_mat
 from dh_kinematics.transforms.validation import ORTHONORMALITY_TOL
 from helpers import random_q
 
-UR = {row[0]: row[1] for row in _native.FAMILIES}['ur']   # the UR kernel's code
+CODE = {row[0]: row[1] for row in _native.FAMILIES}
+THREE = CODE['three_parallel']                             # the UR arms' family
+SPHERICAL = CODE['spherical_wrist']                        # a DH-table kernel
 TABLE = _native.SOURCES.index('table')                     # its source: the robot's table
+AXES = _native.SOURCES.index('axes')
+
+
+def ur_form(robot):
+    """Return the kernels' form of a UR arm: three_parallel on its axes, with its plan."""
+    return (THREE, AXES, robot.kernel_pack, robot.lower, robot.upper,
+            _native.ik_plan(THREE, robot.kernel_pack, 6, None))
+
 
 #: stream_values' tree arguments for a layout without a URDF tree
 NO_TREE = (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 5)), np.zeros((0, 4, 4)))
@@ -100,10 +110,10 @@ def test_shapes_and_sizes_the_kernels_index_with_are_checked(ur5e):
     with pytest.raises(ValueError, match=r'tf_joint\[0\] = 6 is not a joint index 0\.\.5'):
         _native.stream_values(q, ur5e.kernel_pack, np.array([6]), np.eye(4)[None],
                               np.eye(4)[None], *NO_TREE)
-    with pytest.raises(ValueError, match='candidates: family code 3 solves 6 joints, the '
-                                         'model has 2'):
-        _native.candidates(UR, TABLE, load_robot('spong_planar_elbow').kernel_pack, np.eye(4),
-                           np.zeros(2))
+    with pytest.raises(ValueError, match=f'candidates: family code {SPHERICAL} solves 6 joints, '
+                                         'the model has 2'):
+        _native.candidates(SPHERICAL, TABLE, load_robot('spong_planar_elbow').kernel_pack,
+                           np.eye(4), np.zeros(2))
     with pytest.raises(ValueError, match='matrix_from_axis_angle: k has 2 rows, theta 3'):
         _native.matrix_from_axis_angle(np.ones((2, 3)), np.ones(3))
     template = np.zeros(100, dtype=np.uint8)
@@ -306,13 +316,12 @@ def test_solve_refuses_what_it_does_not_check_itself_and_otherwise_equals_soluti
     """
     q = np.array([0.3, -1.1, 1.2, -0.4, 0.8, 0.2])
     T = kin.end_pose(ur5e, q)
-    form = (UR, TABLE, ur5e.kernel_pack, ur5e.lower, ur5e.upper, None)
+    form = ur_form(ur5e)
     tolerances = (1e-6, 1e-6, False, False, ORTHONORMALITY_TOL)
-    solver = 'analytic:ur'
+    solver = 'analytic:three_parallel'
 
     def solve(T, seed, lo=ur5e.lower, hi=ur5e.upper):
-        return _native.solve((UR, TABLE, ur5e.kernel_pack, lo, hi, None), T, seed, tolerances, -1,
-                             0.0, solver)
+        return _native.solve(form[:3] + (lo, hi) + form[5:], T, seed, tolerances, -1, 0.0, solver)
 
     bad_rotation = T.copy()
     bad_rotation[0, 0] += 1e-3
@@ -344,12 +353,16 @@ def test_solve_refuses_what_it_does_not_check_itself_and_otherwise_equals_soluti
     with pytest.raises(ValueError, match='solve: unknown analytic family code 99'):
         _native.solve((99,) + form[1:], T, q, tolerances, -1, 0.0, solver)
     sources = {name: code for code, name in enumerate(_native.SOURCES)}
-    with pytest.raises(ValueError, match='solve: family ur does not solve from source 3'):
-        _native.solve((UR, sources['axes']) + form[2:], T, q, tolerances, -1, 0.0, solver)
+    table = (SPHERICAL, TABLE) + form[2:5] + (None,)
+    with pytest.raises(ValueError, match='solve: family spherical_wrist does not solve from '
+                                         'source 3'):
+        _native.solve((SPHERICAL, sources['axes']) + form[2:], T, q, tolerances, -1, 0.0, solver)
     with pytest.raises(ValueError, match='solve: source rebuilt: the pack has no rebuilt table'):
-        _native.solve((UR, sources['rebuilt']) + form[2:], T, q, tolerances, -1, 0.0, solver)
-    with pytest.raises(ValueError, match='family code 3 takes no free joint from source table'):
-        _native.candidates(UR, TABLE, ur5e.kernel_pack, T, q, 2, 0.0)
+        _native.solve((SPHERICAL, sources['rebuilt']) + table[2:], T, q, tolerances, -1, 0.0,
+                      solver)
+    with pytest.raises(ValueError, match=f'family code {SPHERICAL} takes no free joint from '
+                                         'source table'):
+        _native.candidates(SPHERICAL, TABLE, ur5e.kernel_pack, T, q, 2, 0.0)
     with pytest.raises(ValueError, match='solve: free joint 9'):
         _native.solve(form, T, q, tolerances, 9, 0.0, 'x')
     with pytest.raises(TypeError, match=r'solve\(\) takes 7 arguments'):
@@ -360,13 +373,12 @@ def test_solve_refuses_what_it_does_not_check_itself_and_otherwise_equals_soluti
         _native.solve(list(form), T, q, tolerances, -1, 0.0, solver)
     with pytest.raises(TypeError, match='solve: plan: expected an ik_plan'):
         _native.solve(form[:5] + ('plan',), T, q, tolerances, -1, 0.0, solver)
-    three = {row[0]: row[1] for row in _native.FAMILIES}['three_parallel']
-    plan = _native.ik_plan(three, ur5e.kernel_pack, 6, None)
-    with pytest.raises(ValueError, match='solve: plan: made for family code 8 of 6 joints'):
+    three, other = THREE, CODE['wrist_2_3_parallel']
+    plan = _native.ik_plan(other, ur5e.kernel_pack, 6, None)
+    with pytest.raises(ValueError, match=f'solve: plan: made for family code {other} of 6 '
+                                         'joints'):
         _native.solve(form[:5] + (plan,), T, q, tolerances, -1, 0.0, solver)
-    assert _native.solve((three, sources['axes']) + form[2:5] + (plan,), T, q, tolerances, -1,
-                         0.0, solver).success
-    with pytest.raises(ValueError, match='ik_plan: family code 8 does not solve 5 joints'):
+    with pytest.raises(ValueError, match=f'ik_plan: family code {three} does not solve 5 joints'):
         _native.ik_plan(three, ur5e.kernel_pack, 5, None)
     with pytest.raises(ValueError, match='ik_plan: axes: not finite'):
         _native.ik_plan(three, ur5e.kernel_pack, 6, (np.full((6, 3), np.nan), np.zeros((6, 3)),
@@ -399,8 +411,8 @@ def test_ik_results_are_built_by_keyword_pickled_and_collected():
 
     # every reference taken is given back: the class's, the status's, the solver name's
     ur5e = load_robot('ur5e')
-    T, solver = kin.end_pose(ur5e, np.full(6, 0.3)), 'analytic:ur'
-    args = ((UR, TABLE, ur5e.kernel_pack, ur5e.lower, ur5e.upper, None), T, np.zeros(6),
+    T, solver = kin.end_pose(ur5e, np.full(6, 0.3)), 'analytic:three_parallel'
+    args = (ur_form(ur5e), T, np.zeros(6),
             (1e-6, 1e-6, False, False, ORTHONORMALITY_TOL), -1, 0.0, solver)
     counts = [sys.getrefcount(o) for o in (IKResult, IKStatus.SUCCESS, solver)]
     for _ in range(1000):

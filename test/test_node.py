@@ -397,7 +397,7 @@ def test_solve_ik_unreachable_is_a_failure_within_the_timeout(client):
     req = _ik_request(kin.end_pose(ROBOT, q), seed=-q)
     req.timeout.nanosec = 100_000    # 0.1 ms
     res = call(client.node, client.ik, req)
-    assert res.error_code.val == E.SUCCESS and res.solver == 'analytic:ur', res.message
+    assert res.error_code.val == E.SUCCESS and res.solver == 'analytic:three_parallel', res.message
 
 
 @pytest.mark.parametrize('mutate,text', [

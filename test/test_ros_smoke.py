@@ -118,4 +118,4 @@ def test_dh_kinematics_is_on_the_path_of_the_sourced_workspace():
     assert exe is not None, 'dh-kinematics is not on PATH'
     assert exe.startswith(get_package_prefix('dh_kinematics')), exe
     r = subprocess.run([exe, 'check', 'ur5e'], capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0 and 'analytic IK: ur' in r.stdout, r.stderr
+    assert r.returncode == 0 and 'analytic IK: three_parallel' in r.stdout, r.stderr

@@ -161,7 +161,7 @@ def test_solve_ik_response_reports_the_core_result():
     p = services.ik_problem(state, config, np.zeros(6), req)
     result = solve_ik(p.robot, p.T_0_target, **p.kwargs())
     res = services.solve_ik_response(SolveIK.Response(), state.robot, result, True)
-    assert res.error_code.val == 1 and res.solver == 'analytic:ur'
+    assert res.error_code.val == 1 and res.solver == 'analytic:three_parallel'
     assert len(res.solutions) == len(res.within_limits) == len(result.solutions) >= 2
     got = np.array(res.solution.position)
     np.testing.assert_allclose(kin.end_pose(state.robot, got), p.T_0_target, atol=1e-9)

@@ -203,7 +203,7 @@ def _third_party(rel):
     ('panda_description/urdf/panda.urdf', None, 'panda_link8', 7, None),     # 7-DOF
     ('xarm_description/urdf/xarm7.urdf', None, None, 7, None),
     ('so_arm_description/urdf/so100.urdf', None, 'gripper', 5, None),       # 5-DOF
-    ('ur_description/urdf/ur5_robot.urdf', None, 'tool0', 6, 'ur'),
+    ('ur_description/urdf/ur5_robot.urdf', None, 'tool0', 6, 'three_parallel'),
     # Jaco 2, 6 DOF with a spherical wrist: its 10-digit angles leave the twists 5e-12 rad off
     # 90 deg, solved on the table rounded to the family's
     ('kinova_description/robots/kinova.urdf', None, 'j2s6s200_end_effector', 6,

@@ -61,7 +61,7 @@ def test_the_drawing_is_fk_and_the_target_is_solved(ur5e_view):
     res = view.solve_for_target()
     assert res.success and np.abs(kin.end_pose(r, view.q) - goal).max() < 1e-9
     assert len(view.solutions) == len(view.choice.options) >= 2
-    assert 'analytic:ur' in view.status.content
+    assert 'analytic:three_parallel' in view.status.content
     view._pick(view.choice.options[1])                        # another solution, same pose
     np.testing.assert_array_equal(view.q, view.solutions[1])
     assert np.abs(kin.end_pose(r, view.q) - goal).max() < 1e-9

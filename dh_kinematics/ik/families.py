@@ -92,30 +92,6 @@ def _planar(n):
     return conditions
 
 
-def _ur(robot, exact=False):
-    """Axes 2, 3, 4 parallel (alpha_2 = alpha_3 = 0) and axes 5, 6 meeting (a_5 = 0).
-
-    ``exact``: the UR table's own pattern (alpha_1 = alpha_4 = 90, alpha_5 = -90 deg, a_4 =
-    d_2 = d_3 = 0), the kernel's fastest form; otherwise any twists alpha_1, alpha_4, alpha_5
-    that keep axis 2 off axis 1 and axis 5 off axes 4 and 6, and any a_4, d_2, d_3.
-    """
-    head = _n(robot, 6)
-    if not all(ok for _, ok, _ in head):
-        return head
-    js = robot.joints
-    head = head + [_kinds(js, 'RRRRRR'), _alpha(js, 1, 0.0), _alpha(js, 2, 0.0),
-                   _length(js, 4, 'a')]
-    if exact:
-        return head + [_alpha(js, 0, _HP), _alpha(js, 3, _HP), _alpha(js, 4, -_HP),
-                       _length(js, 3, 'a')] + [_length(js, i, 'd') for i in (1, 2)]
-    return head + [_twisted(js, i) for i in (0, 3, 4)]
-
-
-def _ur_exact(robot):
-    """Return ur's conditions for the UR table's own pattern (its fastest form)."""
-    return _ur(robot, exact=True)
-
-
 def _rrr_spherical_wrist(robot, zyz=False):
     head = _n(robot, 6)
     if not all(ok for _, ok, _ in head):
@@ -469,7 +445,6 @@ class Family:
 FAMILIES: Tuple[Family, ...] = (
     Family('planar_2r', _planar(2)),
     Family('planar_3r', _planar(3)),
-    Family('ur', _ur, _ur_exact),
     Family('spherical_wrist', _rrr_spherical_wrist,
            _rrr_spherical_zyz_wrist),
     Family('rrp_spherical_wrist', _rrp_spherical_wrist),

@@ -110,6 +110,13 @@ struct Chain {
   // d) the parts that do not depend on d: c = (sp3_sum - d^2) / sp3_den, atan2 (y, x)
   Vec s12;
   double sp3_sum, sp3_den, sp3_y, sp3_x;
+  // three_parallel's (prepare_three_parallel in ik/family/three_parallel.hpp)
+  struct ThreeParallel {
+    Vec w0, P1, B1, Pe[2], Be[2], Z[3], f[2];
+    double k1, d1, ke[2], o[2], phi5, cp5, sp5, inv_R5, k5, al[2][3];
+    double L1[2], l1, l2, sum_l2, inv_2l1l2, alpha1, dalpha, W4[2], s3, s4;
+    bool across5;
+  } tp;
   // revolute axes 2 and 3 exactly parallel, h_3 = sigma23 h_2: R_2 R_3 is one rotation about
   // h_2 (zyz_matrix)
   bool parallel23;
@@ -122,7 +129,15 @@ struct Chain {
 inline void mark_wrists(Chain& C);
 inline void prepare_general_wrist(Chain& C);
 inline void prepare_wrist_2_3(Chain& C);
+inline void prepare_three_parallel(Chain& C);
 inline Vec meeting_point(const Vec& r1, const Vec& h1, const Vec& r2, const Vec& h2);
+
+// Every kernel's constants that depend on the chain alone.
+inline void prepare_chain(Chain& C) {
+  mark_wrists(C);
+  prepare_wrist_2_3(C);
+  prepare_three_parallel(C);
+}
 
 // The chain's axes at the configuration where joint `free` (if >= 0) has the value v and every
 // other joint is 0, without joint `free`: the product of exponentials can start from any
@@ -143,8 +158,7 @@ inline void chain_of(const Model& model, Chain& C, long free = -1, double v = 0.
   }
   std::copy(frames + 16 * (m - 1), frames + 16 * m, C.M);
   C.reach = EPS;
-  mark_wrists(C);
-  prepare_wrist_2_3(C);
+  prepare_chain(C);
 }
 
 // C.zyz and C.sigma from its axes.
@@ -376,8 +390,7 @@ inline void reversed_chain(const Chain& C, Chain& R) {
     R.r[i] = C.r[C.n - 1 - i];
     R.prismatic[i] = C.prismatic[C.n - 1 - i];
   }
-  mark_wrists(R);
-  prepare_wrist_2_3(R);
+  prepare_chain(R);
   for (int k = 0; k < 16; ++k) R.M[k] = (k % 5 == 0) ? 1.0 : 0.0;
 }
 

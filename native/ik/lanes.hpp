@@ -25,8 +25,12 @@ DHK_INLINE trig::V4 sqrt_of(trig::V4 x) {
 // sqrt(x^2 + y^2), as trig::norm2 (not hypot)
 template <class V> DHK_INLINE V norm2_of(V x, V y) { return sqrt_of(x * x + y * y); }
 
+// A mask's lanes as bits (lane t: bit t), and lane t of a mask: from the bits, not by
+// indexing the vector (which stores it to memory and reads one element back).
+DHK_INLINE int bits(bool m) { return m; }
+DHK_INLINE int bits(trig::M4 m) { return int((m[0] & 1) | (m[1] & 2) | (m[2] & 4) | (m[3] & 8)); }
 DHK_INLINE bool lane(bool m, int) { return m; }
-DHK_INLINE bool lane(trig::M4 m, int t) { return m[t] != 0; }
+DHK_INLINE bool lane(trig::M4 m, int t) { return (bits(m) >> t) & 1; }
 DHK_INLINE bool not_of(bool m) { return !m; }
 DHK_INLINE trig::M4 not_of(trig::M4 m) { return ~m; }
 DHK_INLINE bool any_of(bool m) { return m; }

@@ -33,8 +33,7 @@ inline void plan_of_axes(IkPlan& P, long n, const double* h, const double* r,
   }
   std::copy(E, E + 16, C.M);
   C.reach = POLISH_REACH;
-  mark_wrists(C);
-  prepare_wrist_2_3(C);
+  prepare_chain(C);
   reversed_chain(C, P.R);
   P.polish = true;
 }

@@ -3,6 +3,8 @@
 // on them (ik/family/).
 #pragma once
 
+#include <cstring>
+
 #include "ik/axes.hpp"
 
 namespace dhk {
@@ -30,6 +32,11 @@ template <class V> struct Atan2Lanes {
                   w * L);
   }
   double at(long i, int t) const { return ang[L * i + t]; }
+  V all(long i) const {                 // slot i's angle in every lane
+    V v;
+    std::memcpy(&v, ang + L * i, sizeof v);
+    return v;
+  }
 };
 using Atan2Queue = Atan2Lanes<double>;
 
@@ -57,19 +64,48 @@ template <class V> struct AngleOf {
   double at(const Atan2Lanes<V>& A, int t) const {
     return lane(fixed, t) ? get(value, t) : A.at(slot, t);
   }
+  V angle(const Atan2Lanes<V>& A) const {
+    return slot < 0 ? value : trig::sel(fixed, value, A.all(slot));
+  }
 };
 
 // The two angles phi +- acos c of each lane where ok[0] (the second where ok[1]: c != 1,
-// else they coincide), phi = atan2(y, x), with their (cos, sin).
+// else they coincide), phi = atan2(y, x) in slot `phi` (or the constant `offset` where phi <
+// 0), with their (cos, sin).
 template <class V> struct PairOf {
   long phi, acos;
+  double offset;
   CosSin<V> cs[2];
   MaskOf<V> ok[2];
   double at(const Atan2Lanes<V>& A, int j, int t) const {
-    double a = A.at(acos, t);
-    return A.at(phi, t) + (j == 0 ? a : -a);
+    double a = A.at(acos, t), p = phi >= 0 ? A.at(phi, t) : offset;
+    return p + (j == 0 ? a : -a);
+  }
+  V angle(const Atan2Lanes<V>& A, int j) const {
+    V a = A.all(acos), p = phi >= 0 ? A.all(phi) : to_lanes<V>(offset);
+    return p + (j == 0 ? a : -a);
   }
 };
+
+// The rows of R candidates of N joints, values V (R, N) where ok[r], into each lane's table
+// Q[t] (rows of n), their number into k[t]: rows in order, lanes apart.
+template <class V, int R, int N>
+DHK_INLINE void emit_rows(const MaskOf<V>* ok, const V (*values)[N], long n, double* const Q[],
+                          long* k) {
+  constexpr int L = Lanes<V>::n;
+  const double* x = reinterpret_cast<const double*>(values);   // (R, N, L)
+  int b[R];
+  for (int r = 0; r < R; ++r) b[r] = bits(ok[r]);
+  for (int t = 0; t < L; ++t) {
+    long kt = 0;
+    for (int r = 0; r < R; ++r) {
+      if (!((b[r] >> t) & 1)) continue;
+      double* q = Q[t] + n * kt++;
+      for (int i = 0; i < N; ++i) q[i] = x[(r * N + i) * L + t];
+    }
+    k[t] = kt;
+  }
+}
 
 // SP1 from the parts pp and qp of p and q across k: the angle turning p about k onto q;
 // `fallback` (fixed) where either is too short to turn (the angle is free there).
@@ -113,21 +149,31 @@ template <class V> DHK_INLINE MaskOf<V> cosine_lanes(V& c, double slack) {
 }
 inline bool cosine(double& c, double slack = EPS) { return cosine_lanes(c, slack); }
 
+// P's angles phi +- acos(c) where ok, phi's (cos, sin) being (cp, sp), sa = sin(acos c):
+// the acos slot and the angles' (cos, sin).
+template <class V>
+DHK_INLINE void pair_around(PairOf<V>& P, V cp, V sp, V c, V sa, MaskOf<V> ok,
+                            Atan2Lanes<V>& A) {
+  V one = to_lanes<V>(1.0);
+  P.acos = A.add(trig::sel(ok, sa, one), trig::sel(ok, c, one));     // acos c = atan2(sin, c)
+  P.cs[0] = {cp * c - sp * sa, sp * c + cp * sa};
+  P.cs[1] = {cp * c + sp * sa, sp * c - cp * sa};
+}
+
 // Both angles phi +- acos(c), phi = atan2(y, x) and r = |(x, y)|, where ok.
 template <class V>
 DHK_INLINE PairOf<V> pair_lanes(V y, V x, V r, V c, MaskOf<V> ok, Atan2Lanes<V>& A) {
   PairOf<V> P;
+  P.offset = 0.0;
   P.ok[0] = ok;
   P.ok[1] = ok & (c != 1.0);                          // acos c = 0: one angle
   if (Lanes<V>::n == 1 && !lane(ok, 0)) return P;     // one target: no slots for it
   V one = to_lanes<V>(1.0), zero = to_lanes<V>(0.0);
   MaskOf<V> some = r > 0.0;
-  V inv = 1.0 / r, cp = trig::sel(some, x * inv, one), sp = trig::sel(some, y * inv, zero);
-  V sa = sqrt_of((1 - c) * (1 + c));
+  V inv = 1.0 / r;
   P.phi = A.add(trig::sel(ok, y, one), trig::sel(ok, x, one));
-  P.acos = A.add(trig::sel(ok, sa, one), trig::sel(ok, c, one));     // acos c = atan2(sin, c)
-  P.cs[0] = {cp * c - sp * sa, sp * c + cp * sa};
-  P.cs[1] = {cp * c + sp * sa, sp * c - cp * sa};
+  pair_around(P, trig::sel(some, x * inv, one), trig::sel(some, y * inv, zero), c,
+              sqrt_of((1 - c) * (1 + c)), ok, A);
   return P;
 }
 
@@ -163,7 +209,7 @@ inline int pair_rows(const PairOf<double>& P, Lazy t[2], CS cs[2]) {
   int m = 0;
   for (int j = 0; j < 2; ++j)
     if (P.ok[j]) {
-      t[m] = lazy(P.phi, P.acos, 1.0, j == 0 ? 1.0 : -1.0);
+      t[m] = lazy(P.phi, P.acos, 1.0, j == 0 ? 1.0 : -1.0, P.offset);
       cs[m++] = P.cs[j];
     }
   return m;

@@ -1,5 +1,5 @@
 // The three_parallel family in axis form: axes 2, 3, 4 parallel, axes 5 and 6 meeting (UR and its
-// clones).
+// clones), written once for one target (V = double) and four (V = trig::V4: the batch).
 #pragma once
 
 #include "ik/subproblems.hpp"
@@ -9,67 +9,210 @@ namespace dhk {
 // Axes 2, 3, 4 parallel (direction h, signs s_i = h_i . h) and axes 5, 6 meeting at w0: UR
 // and its clones, any offsets. g_2..g_4 keep h components: h . g_1^-1(w_t) = h . w0 gives q_1
 // (SP4); h . R_1^T R_G h_6 = h . rot(h_5, q_5) h_6 gives q_5 (SP4); h^T R_1^T R_G =
-// h^T R_5 R_6 gives q_6 (SP1); R_234 (an angle about h) and the point of axis 4 leave a planar
-// 2R problem for q_2, q_3 (SP3, SP1), and q_4 = (angle - s_2 q_2 - s_3 q_3) / s_4.
-inline long three_parallel(const Chain& C, const Motion& G, const double* seed, double* Q) {
-  long n = C.n;
-  const Vec& h = C.h[1];
-  double s3 = dot(C.h[2], h) > 0 ? 1.0 : -1.0, s4 = dot(C.h[3], h) > 0 ? 1.0 : -1.0;
-  Vec w0 = meeting_point(C.r[4], C.h[4], C.r[5], C.h[5]);
-  Vec wt = G(w0), Rh6 = G.R * C.h[5];
-  const Vec &h1 = C.h[0], &r1 = C.r[0], &h5 = C.h[4], &h6 = C.h[5];
+// h^T R_5 R_6 gives q_6 (SP1); R_234 = rot(h, phi) and the point of axis 4 leave a planar
+// 2R problem across h for q_2, q_3 (Spong Example 3.1), and q_4 = (phi - q_2 - s_3 q_3) s_4.
+//
+// What depends on the chain alone is prepared once (Chain::ThreeParallel): rot(h_1, q_1) x =
+// (h_1 . x) h_1 + cos q_1 (x across h_1) + sin q_1 h_1 x x (eq. 2.46) for the vectors x the
+// kernel turns by q_1 (h; v and h x v, the basis across h; the plane's 2R links), and
+// rot(h_5, -q_5) of h and v in the same way.
+inline void prepare_three_parallel(Chain& C) {
+  if (C.n < 6) return;
+  Chain::ThreeParallel& T = C.tp;
+  const Vec &h = C.h[1], &h1 = C.h[0], &h5 = C.h[4], &h6 = C.h[5];
+  Vec v = across(h), e[2] = {v, cross(h, v)};
+  T.s3 = dot(C.h[2], h) > 0 ? 1.0 : -1.0;
+  T.s4 = dot(C.h[3], h) > 0 ? 1.0 : -1.0;
+  T.w0 = meeting_point(C.r[4], h5, C.r[5], h6);   // NaN where 5 || 6: unused
+  T.k1 = dot(h1, h);
+  T.P1 = perp(h, h1);
+  T.B1 = cross(h1, h);
+  T.d1 = dot(h, T.w0 - C.r[0]);
+  for (int i = 0; i < 2; ++i) {
+    T.ke[i] = dot(h1, e[i]);
+    T.Pe[i] = perp(e[i], h1);
+    T.Be[i] = cross(h1, e[i]);
+    T.o[i] = dot(e[i], C.r[0] - C.r[1]);
+  }
+  // SP4 of q_5: h . rot(h_5, q_5) h_6 = a5 cos + b5 sin + k5
+  double a5 = dot(h, perp(h6, h5)), b5 = dot(h, cross(h5, h6));
+  double R5 = std::sqrt(a5 * a5 + b5 * b5);
+  T.inv_R5 = 1.0 / R5;                             // inf where h_5 || h or h_6: no solution
+  T.phi5 = std::atan2(b5, a5);
+  T.cp5 = a5 / R5;
+  T.sp5 = b5 / R5;
+  T.k5 = dot(h5, h6) * dot(h, h5);
+  T.across5 = std::fabs(dot(h, h5)) < ROUND_OFF && std::fabs(dot(h6, h5)) < ROUND_OFF;
+  // rot(h_5, -q_5) h in a basis f across h_6, and rot(h_5, -q_5) v = Z0 + c Z1 + s Z2
+  T.f[0] = across(h6);
+  T.f[1] = cross(h6, T.f[0]);
+  for (int i = 0; i < 2; ++i) {
+    T.al[i][0] = dot(h5, h) * dot(h5, T.f[i]);
+    T.al[i][1] = dot(perp(h, h5), T.f[i]);
+    T.al[i][2] = -dot(cross(h5, h), T.f[i]);
+  }
+  T.Z[0] = dot(h5, v) * h5;
+  T.Z[1] = perp(v, h5);
+  T.Z[2] = -1.0 * cross(h5, v);
+  // the 2R links in the plane across h: r_3 - r_2 (L1) and r_4 - r_3, and w0 - r_4
+  Vec l1 = C.r[2] - C.r[1], l2 = C.r[3] - C.r[2], w4 = T.w0 - C.r[3];
+  double L2[2];
+  for (int i = 0; i < 2; ++i) {
+    T.L1[i] = dot(e[i], l1);
+    L2[i] = dot(e[i], l2);
+    T.W4[i] = dot(e[i], w4);
+  }
+  T.l1 = std::sqrt(T.L1[0] * T.L1[0] + T.L1[1] * T.L1[1]);
+  T.l2 = std::sqrt(L2[0] * L2[0] + L2[1] * L2[1]);
+  T.sum_l2 = T.l1 * T.l1 + T.l2 * T.l2;
+  T.inv_2l1l2 = 1.0 / (2.0 * T.l1 * T.l2);          // inf for a link of length 0: no solution
+  T.alpha1 = std::atan2(T.L1[1], T.L1[0]);
+  T.dalpha = std::atan2(L2[1], L2[0]) - T.alpha1;
+}
+
+// Each lane t: its candidates into Q[t] (up to 8 rows of n), their number into k[t]; seed[t]
+// gives q_6 at the wrist singularity and q_2 where the arm folds onto axis 2.
+template <class V>
+DHK_INLINE void three_parallel_lanes(const Chain& C, const MotionOf<V>& G,
+                                     const double* const seed[], double* const Q[], long* k) {
+  constexpr int L = Lanes<V>::n;
+  using Mask = MaskOf<V>;
+  using trig::sel;
+  const Chain::ThreeParallel& T = C.tp;
+  const Vec& h1 = C.h[0];
+  V one = to_lanes<V>(1.0), zero = to_lanes<V>(0.0), seed2, seed6;  // q_2, -q_6 (tau_6)
+  for (int t = 0; t < L; ++t) {
+    at(seed2, t) = seed[t][1];
+    at(seed6, t) = -seed[t][5];
+  }
+  // the target's parts the angle q_1 turns: wr = w_t - r_1 (SP4 of q_1, and u = g_1^-1 w_t
+  // in the plane), R_G h_6 (SP4 of q_5), R_G^T of h_1, P1, B1 (q_6's SP1) and of Pe, Be
+  // (R_234's basis)
+  Vec3<V> wr = G(T.w0) - C.r[0], Rh6 = G.R * C.h[5];
+  V wh1 = dot(wr, h1), r6[3] = {dot(Rh6, h1), dot(Rh6, T.P1), dot(Rh6, T.B1)};
+  V we[2][2] = {{dot(wr, T.Pe[0]), dot(wr, T.Be[0])}, {dot(wr, T.Pe[1]), dot(wr, T.Be[1])}};
+  Vec3<V> Rh1 = G.R.t(h1), RP1 = G.R.t(T.P1), RB1 = G.R.t(T.B1);
+  Vec3<V> RPe[2] = {G.R.t(T.Pe[0]), G.R.t(T.Pe[1])}, RBe[2] = {G.R.t(T.Be[0]), G.R.t(T.Be[1])};
   // every atan2 of the up to 8 solutions in one queue; each angle's (cos, sin) from its sides
-  Atan2Queue A;
-  Lazy t1[2], t5[2], t3[2];
-  CS c1[2], c5[2], c3[2];
-  struct Row {
-    Lazy q1, q2, q3, q5, tau6, phi;             // tau6 = -q_6
-  } rows[MAX_SOLUTIONS];
-  long k = 0;
-  int n1 = sp4_defer(wt - r1, h, h1, dot(h, w0 - r1), A, t1, c1, C.reach);
-  Vec v = across(h);
-  Vec hv = cross(h, v);
-  for (int a = 0; a < n1; ++a) {
-    Vec u = r1 + rotate(h1, -c1[a], wt - r1);                 // g_1^-1 w_t
-    Vec g6 = rotate(h1, -c1[a], Rh6);                         // R_1^T R_G h_6
-    Vec rhs = G.R.t(rotate(h1, c1[a], h));
-    // R_G^T R_1 of v and of h x v: the basis across h that R_234's angle is read in
-    Vec Bv = G.R.t(rotate(h1, c1[a], v)), Bhv = G.R.t(rotate(h1, c1[a], hv));
-    int n5 = sp4_defer(h, h6, h5, dot(h, g6), A, t5, c5, C.reach);
-    for (int b = 0; b < n5; ++b) {
-      // R_6^T R_5^T h = R_G^T R_1 h
-      CS c6, cphi;                                            // c6: the angle -q_6
-      Lazy tau6 = sp1_defer(rotate(h5, -c5[b], h), rhs, h6, -seed[5], A, c6);
-      // R_234 = R_1^T R_G R_6^T R_5^T: its angle about h turns v onto R_234 v (SP1, v and
-      // h x v being a basis across h), R_234 v . b = (R_6^T R_5^T v) . (R_G^T R_1 b)
-      Vec z = rotate(h6, c6, rotate(h5, -c5[b], v));
-      double px = dot(z, Bv), py = dot(z, Bhv), pr = std::sqrt(px * px + py * py);
-      Lazy phi = pr < ROUND_OFF ? known(0.0) : lazy(A.add(py, px));
-      cphi = pr < ROUND_OFF ? CS{1.0, 0.0} : CS{px / pr, py / pr};
-      Vec v4 = u - rotate(h, cphi, w0 - C.r[3]);              // where the point r_4 must go
-      Vec r2v = level(C.r[1], h, v4);
-      int n3 = sp3_defer(C.r[3] - C.r[2], r2v - C.r[2], C.h[2], norm(perp(v4 - C.r[1], h)), A,
-                         t3, c3, C.reach);
-      for (int c = 0; c < n3 && k < MAX_SOLUTIONS; ++c) {
-        Vec x = C.r[2] + rotate(C.h[2], c3[c], C.r[3] - C.r[2]);   // g_3 r_4
-        CS c2;
-        rows[k++] = {t1[a], sp1_defer(x - C.r[1], v4 - C.r[1], h, seed[1], A, c2), t3[c],
-                     t5[b], tau6, phi};
-      }
+  Atan2Lanes<V> A;
+  V a1 = dot(wr, T.P1), b1 = dot(wr, T.B1), R1 = sqrt_of(a1 * a1 + b1 * b1);
+  V c1 = (T.d1 - T.k1 * wh1) / R1;
+  Mask ok1 = (R1 >= ROUND_OFF) & cosine_lanes(c1, C.reach);
+  PairOf<V> t1 = pair_lanes(b1, a1, R1, c1, ok1, A);
+  PairOf<V> t5[2];
+  AngleOf<V> tau6[4], phi[4], psi[4];                 // tau6 = -q_6; phi: R_234's angle
+  PairOf<V> beta[4];                                  // the elbow: s_3 q_3 + dalpha
+  long lean[4];                                       // link 2's lean from link 1, beta's +
+  Mask row[8], far[4];                                // far: v4 off axis 2 (q_2 not free)
+  for (int m = 0; m < 8; ++m) row[m] = Mask{} != Mask{};
+  for (int a = 0; a < 2; ++a) {
+    if (!any_of(t1.ok[a])) continue;
+    V c = t1.cs[a].c, s = t1.cs[a].s;
+    V U[2] = {T.o[0] + T.ke[0] * wh1 + c * we[0][0] + s * we[0][1],     // u - r_2, across h
+              T.o[1] + T.ke[1] * wh1 + c * we[1][0] + s * we[1][1]};
+    // R_G^T R_1 of h (q_6's target, across h_6: N) and of the basis across h (R_234's)
+    Vec3<V> n1 = T.k1 * Rh1 + c * RP1 + s * RB1;
+    Vec3<V> Bb[2] = {T.ke[0] * Rh1 + c * RPe[0] + s * RBe[0],
+                     T.ke[1] * Rh1 + c * RPe[1] + s * RBe[1]};
+    V N[2] = {dot(n1, T.f[0]), dot(n1, T.f[1])}, nn = N[0] * N[0] + N[1] * N[1];
+    // q_5: h . rot(h_5, q_5) h_6 = n1 . h_6 (SP4). Where h and h_6 are both across h_5 (UR),
+    // the sine side is |N| (R_5 R_6 n1 = h): from the vector, not sqrt(1 - c^2), whose
+    // rounding near the wrist singularity (c = 1) would move q_5 by 1e-9 at q_5 = 1e-7
+    V c5 = (T.k1 * r6[0] + c * r6[1] + s * r6[2] - T.k5) * T.inv_R5;
+    PairOf<V>& P5 = t5[a];
+    P5.phi = -1;
+    P5.offset = T.phi5;
+    Mask ok5 = t1.ok[a] & cosine_lanes(c5, C.reach);
+    V sa5 = T.across5 ? sqrt_of(nn) : sqrt_of((1 - c5) * (1 + c5));
+    P5.ok[0] = ok5;
+    P5.ok[1] = ok5 & (sa5 != 0.0);                    // the wrist singular: one q_5
+    pair_around(P5, to_lanes<V>(T.cp5), to_lanes<V>(T.sp5), c5, sa5, ok5, A);
+    for (int b = 0; b < 2; ++b) {
+      int j = 2 * a + b;
+      Mask on = P5.ok[b];
+      if (!any_of(on)) continue;
+      V c5b = P5.cs[b].c, s5b = P5.cs[b].s;
+      // q_6 (SP1 across h_6): R_6^T R_5^T h = R_G^T R_1 h
+      V Pq[2] = {T.al[0][0] + c5b * T.al[0][1] + s5b * T.al[0][2],
+                 T.al[1][0] + c5b * T.al[1][1] + s5b * T.al[1][2]};
+      AngleOf<V>& g6 = tau6[j];
+      V y6 = Pq[0] * N[1] - Pq[1] * N[0], x6 = Pq[0] * N[0] + Pq[1] * N[1];
+      V pp = Pq[0] * Pq[0] + Pq[1] * Pq[1];
+      g6.fixed = (pp < ROUND_OFF_SQ) | (nn < ROUND_OFF_SQ);
+      g6.value = seed6;
+      g6.slot = A.add(sel(g6.fixed, one, y6), sel(g6.fixed, one, x6));
+      V inv6 = 1.0 / sqrt_of(x6 * x6 + y6 * y6);
+      g6.cs = {x6 * inv6, y6 * inv6};
+      for (int t = 0; t < L; ++t)
+        if (lane(g6.fixed, t)) {
+          CS e = cs_of(get(seed6, t));
+          at(g6.cs.c, t) = e.c;
+          at(g6.cs.s, t) = e.s;
+        }
+      // R_234 = R_1^T R_G R_6^T R_5^T: its angle about h turns v onto R_234 v, read in the
+      // basis across h: R_234 v . b = (R_6^T R_5^T v) . (R_G^T R_1 b)
+      Vec3<V> z = rotate(C.h[5], g6.cs, T.Z[0] + c5b * T.Z[1] + s5b * T.Z[2]);
+      V px = dot(z, Bb[0]), py = dot(z, Bb[1]), pr = sqrt_of(px * px + py * py);
+      AngleOf<V>& g = phi[j];
+      g.fixed = pr < ROUND_OFF;
+      g.value = zero;
+      g.slot = A.add(sel(g.fixed, one, py), sel(g.fixed, one, px));
+      V ipr = 1.0 / pr, cf = sel(g.fixed, one, px * ipr), sf = sel(g.fixed, zero, py * ipr);
+      // where the point r_4 must go, from r_2 across h: u - rot(h, phi) (w0 - r_4)
+      V X = U[0] - (cf * T.W4[0] - sf * T.W4[1]), Y = U[1] - (sf * T.W4[0] + cf * T.W4[1]);
+      V D2 = X * X + Y * Y;
+      // the 2R problem (Spong Example 3.1): the elbow by the law of cosines, then q_2 from
+      // the direction to the point less link 2's lean
+      V ce = (D2 - T.sum_l2) * T.inv_2l1l2;
+      Mask reach = on & cosine_lanes(ce, C.reach);
+      PairOf<V>& E = beta[j];
+      E.phi = -1;
+      E.offset = 0.0;
+      E.ok[0] = reach;
+      E.ok[1] = reach & (ce != 1.0);
+      pair_around(E, one, zero, ce, sqrt_of((1 - ce) * (1 + ce)), reach, A);
+      far[j] = D2 >= ROUND_OFF_SQ;
+      AngleOf<V>& d = psi[j];
+      d.fixed = not_of(far[j]);
+      d.value = seed2;
+      d.slot = A.add(sel(reach, Y, one), sel(reach, X, one));
+      V se = E.cs[0].s;
+      lean[j] = A.add(sel(reach, T.l2 * se, one), sel(reach, T.l1 + T.l2 * ce, one));
+      row[2 * j] = E.ok[0];
+      row[2 * j + 1] = E.ok[1];
     }
   }
   A.run();
-  for (long j = 0; j < k; ++j) {
-    const Row& r = rows[j];
-    double* row = Q + n * j;
-    double q2 = r.q2.of(A), q3 = r.q3.of(A);
-    row[0] = r.q1.of(A);
-    row[1] = q2;
-    row[2] = q3;
-    row[3] = (r.phi.of(A) - q2 - s3 * q3) * s4;
-    row[4] = r.q5.of(A);
-    row[5] = -r.tau6.of(A);
+  V rows[8][6];
+  for (int m = 0; m < 8; ++m) {
+    if (!any_of(row[m])) continue;
+    int j = m / 2, c = m % 2, a = j / 2, b = j % 2;
+    V l = A.all(lean[j]);
+    V q2 = sel(far[j], psi[j].angle(A) - T.alpha1 - (c == 0 ? l : -l), seed2);
+    V q3 = T.s3 * (beta[j].angle(A, c) - T.dalpha);
+    V* q = rows[m];
+    q[0] = t1.angle(A, a);
+    q[1] = q2;
+    q[2] = q3;
+    q[3] = (phi[j].angle(A) - q2 - T.s3 * q3) * T.s4;
+    q[4] = t5[a].angle(A, b);
+    q[5] = -tau6[j].angle(A);
   }
+  emit_rows<V, 8, 6>(row, rows, C.n, Q, k);
+}
+
+// Four targets' (the batch), with the instructions the CPU has.
+DHK_CLONES inline void three_parallel_four(const Chain& C, const double* const T[4],
+                                           const double* const seed[4], double* const Q[4],
+                                           long* k) {
+  three_parallel_lanes<trig::V4>(C, motion_of_lanes<trig::V4>(C, T), seed, Q, k);
+}
+
+inline long three_parallel(const Chain& C, const Motion& G, const double* seed, double* Q) {
+  long k;
+  const double* seeds[1] = {seed};
+  double* rows[1] = {Q};
+  three_parallel_lanes<double>(C, G, seeds, rows, &k);
   return k;
 }
 
