@@ -86,13 +86,10 @@ DHK_INLINE void three_parallel_lanes(const Chain& C, const MotionOf<V>& G,
     at(seed6, t) = -seed[t][5];
   }
   // the target's parts the angle q_1 turns: wr = w_t - r_1 (SP4 of q_1, and u = g_1^-1 w_t
-  // in the plane), R_G h_6 (SP4 of q_5), R_G^T of h_1, P1, B1 (q_6's SP1) and of Pe, Be
-  // (R_234's basis)
-  Vec3<V> wr = G(T.w0) - C.r[0], Rh6 = G.R * C.h[5];
-  V wh1 = dot(wr, h1), r6[3] = {dot(Rh6, h1), dot(Rh6, T.P1), dot(Rh6, T.B1)};
+  // in the plane across h)
+  Vec3<V> wr = G(T.w0) - C.r[0];
+  V wh1 = dot(wr, h1);
   V we[2][2] = {{dot(wr, T.Pe[0]), dot(wr, T.Be[0])}, {dot(wr, T.Pe[1]), dot(wr, T.Be[1])}};
-  Vec3<V> Rh1 = G.R.t(h1), RP1 = G.R.t(T.P1), RB1 = G.R.t(T.B1);
-  Vec3<V> RPe[2] = {G.R.t(T.Pe[0]), G.R.t(T.Pe[1])}, RBe[2] = {G.R.t(T.Be[0]), G.R.t(T.Be[1])};
   // every atan2 of the up to 8 solutions in one queue; each angle's (cos, sin) from its sides
   Atan2Lanes<V> A;
   V a1 = dot(wr, T.P1), b1 = dot(wr, T.B1), R1 = sqrt_of(a1 * a1 + b1 * b1);
@@ -111,14 +108,14 @@ DHK_INLINE void three_parallel_lanes(const Chain& C, const MotionOf<V>& G,
     V U[2] = {T.o[0] + T.ke[0] * wh1 + c * we[0][0] + s * we[0][1],     // u - r_2, across h
               T.o[1] + T.ke[1] * wh1 + c * we[1][0] + s * we[1][1]};
     // R_G^T R_1 of h (q_6's target, across h_6: N) and of the basis across h (R_234's)
-    Vec3<V> n1 = T.k1 * Rh1 + c * RP1 + s * RB1;
-    Vec3<V> Bb[2] = {T.ke[0] * Rh1 + c * RPe[0] + s * RBe[0],
-                     T.ke[1] * Rh1 + c * RPe[1] + s * RBe[1]};
+    Vec3<V> n1 = G.R.t(T.k1 * h1 + c * T.P1 + s * T.B1);
+    Vec3<V> Bb[2] = {G.R.t(T.ke[0] * h1 + c * T.Pe[0] + s * T.Be[0]),
+                     G.R.t(T.ke[1] * h1 + c * T.Pe[1] + s * T.Be[1])};
     V N[2] = {dot(n1, T.f[0]), dot(n1, T.f[1])}, nn = N[0] * N[0] + N[1] * N[1];
     // q_5: h . rot(h_5, q_5) h_6 = n1 . h_6 (SP4). Where h and h_6 are both across h_5 (UR),
     // the sine side is |N| (R_5 R_6 n1 = h): from the vector, not sqrt(1 - c^2), whose
     // rounding near the wrist singularity (c = 1) would move q_5 by 1e-9 at q_5 = 1e-7
-    V c5 = (T.k1 * r6[0] + c * r6[1] + s * r6[2] - T.k5) * T.inv_R5;
+    V c5 = (dot(n1, C.h[5]) - T.k5) * T.inv_R5;
     PairOf<V>& P5 = t5[a];
     P5.phi = -1;
     P5.offset = T.phi5;
@@ -150,14 +147,16 @@ DHK_INLINE void three_parallel_lanes(const Chain& C, const MotionOf<V>& G,
           at(g6.cs.s, t) = e.s;
         }
       // R_234 = R_1^T R_G R_6^T R_5^T: its angle about h turns v onto R_234 v, read in the
-      // basis across h: R_234 v . b = (R_6^T R_5^T v) . (R_G^T R_1 b)
+      // basis across h: R_234 v . b = (R_6^T R_5^T v) . (R_G^T R_1 b). R_234 v is a unit
+      // vector across h, (cos phi, sin phi): its length is 1 but for rounding (or, on an
+      // ideal arm's fold, for the slack of reach), taken out by one Newton step from 1
       Vec3<V> z = rotate(C.h[5], g6.cs, T.Z[0] + c5b * T.Z[1] + s5b * T.Z[2]);
-      V px = dot(z, Bb[0]), py = dot(z, Bb[1]), pr = sqrt_of(px * px + py * py);
+      V px = dot(z, Bb[0]), py = dot(z, Bb[1]), ipr = 1.5 - 0.5 * (px * px + py * py);
       AngleOf<V>& g = phi[j];
-      g.fixed = pr < ROUND_OFF;
+      g.fixed = Mask{} != Mask{};
       g.value = zero;
-      g.slot = A.add(sel(g.fixed, one, py), sel(g.fixed, one, px));
-      V ipr = 1.0 / pr, cf = sel(g.fixed, one, px * ipr), sf = sel(g.fixed, zero, py * ipr);
+      g.slot = A.add(py, px);
+      V cf = px * ipr, sf = py * ipr;
       // where the point r_4 must go, from r_2 across h: u - rot(h, phi) (w0 - r_4)
       V X = U[0] - (cf * T.W4[0] - sf * T.W4[1]), Y = U[1] - (sf * T.W4[0] + cf * T.W4[1]);
       V D2 = X * X + Y * Y;
