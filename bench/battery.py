@@ -319,15 +319,80 @@ def _reaches(robot, T, rows, tol=1e-12):
 _SINGULAR_FROM = 24
 
 
+def _tied(robot, prefer, x, y):
+    """Whether answers x and y score the same under prefer (within 1e-9 relative)."""
+    if prefer == 'MANIPULABILITY':
+        from dh_kinematics.kinematics import manipulability
+        a, b = manipulability(robot, x), manipulability(robot, y)
+    else:
+        from dh_kinematics.kernels.ik import solution_score
+        a, b = (solution_score(q, q, robot.lower, robot.upper, True) for q in (x, y))
+    return abs(a - b) <= 1e-9 * max(1.0, abs(a))
+
+
+def _at_limit(robot, rows, tol=1e-12):
+    """Whether each row has a joint on one of its limits (within tol)."""
+    rows = np.atleast_2d(rows)
+    return bool(np.all(np.any((np.abs(rows - robot.lower) <= tol) |
+                              (np.abs(rows - robot.upper) <= tol), axis=1)))
+
+
+def _limit_flip(key, A, B, cases):
+    """Whether key's case differs only by solutions on a joint limit now counted within it.
+
+    Before, a solution at a joint's end stop was within its limits or not by the rounding of
+    its kernel; now one within AT_LIMIT (1e-13) is put on the limit and counted within
+    (``native/ik_numeric.hpp`` shift_lane). Single: after's limit flags are before's but for
+    rows that turned True, each with a joint on a limit, every row reaching the pose; the
+    case's status, answer and errors follow from them. Batch: the targets whose success
+    turned True, or whose answer moved, answer with a joint on a limit, reaching the pose.
+    """
+    parts = key.split('/')
+    label = parts[0]
+    if label not in cases or len(parts) < 4:
+        return False
+    robot, targets = cases[label]
+    base = '/'.join(parts[:-1]) + '/'
+    if parts[1] == 'batch':
+        if base + 'success' not in A.files or base + 'success' not in B.files:
+            return False
+        sa, sb, qa, qb = A[base + 'success'], B[base + 'success'], A[base + 'q'], B[base + 'q']
+        moved = np.flatnonzero((sa != sb) | np.any(_angle_gap(qa, qb) > 1e-9, axis=1) & sb)
+        return bool(len(moved)) and not np.any(sa & ~sb) and all(
+            _at_limit(robot, qb[k]) and _reaches(robot, targets[k], qb[k]) for k in moved)
+    if parts[1] != 'single' or base + 'within' not in B.files:
+        return False
+    wb, sols = B[base + 'within'], B[base + 'solutions']
+    if base + 'within' in A.files:            # before's flag of the row nearest each of after's
+        wa_rows, sa = A[base + 'within'], A[base + 'solutions']
+        near = [np.argmin(_angle_gap(r, sa).max(axis=1)) for r in sols]
+        wa = np.array([bool(wa_rows[j]) and _angle_gap(r, sa[j]).max() <= 1e-6
+                       for j, r in zip(near, sols)])
+        if np.sum(wa_rows) > np.sum(wb):
+            return False
+    else:
+        wa = np.zeros_like(wb)
+    if not np.any(wb & ~wa):
+        return False
+    T = targets[int(parts[2])]
+    return _at_limit(robot, sols[wb & ~wa]) and _reaches(robot, T, sols)
+
+
+#: {batch key prefix: after's success flags}, set by compare_within: a target the batch
+#: solves in neither build has no answer to compare (its q is the search's best residual)
+_BATCH_SUCCESS = {}
+
+
 def _conditioned(key, x, y, cases):
     """Return why x and y (before, after) may differ as they do, or None if they may not.
 
-    'tie': an answer of MANIPULABILITY that is another solution with the same manipulability
-    (an elbow's mirror images tie), both reaching the pose. 'singular': a singular or
-    near-singular target (a wrist at q_5 ~ 0, an elbow at its fold), where a solution is
-    fixed only to about the square root of round-off, or not at all (q_4 and q_6 at q_5 =
-    1e-12): every row of both builds reaches the pose to 1e-12 (1e-11 rad), and after has no
-    fewer solutions, or the two sets' rows are within 1e-6 rad of each other.
+    'tie': an answer of MANIPULABILITY or FARTHEST_FROM_LIMITS that is another solution with
+    the same score (an elbow's mirror images tie; symmetric limits), both reaching the pose.
+    'singular': a singular or near-singular target (a wrist at q_5 ~ 0, an elbow at its
+    fold), where a solution is fixed only to about the square root of round-off, or not at
+    all (the wrist's q_4 and q_6 at q_5 = 1e-12, a continuum): every row of both builds
+    reaches the pose to 1e-12 (1e-11 rad), and after has as many solutions, or each arm
+    branch (the first three joints) of one set is within 1e-6 rad of one of the other's.
     """
     parts = key.split('/')
     label = parts[0]
@@ -336,23 +401,28 @@ def _conditioned(key, x, y, cases):
     robot, targets = cases[label]
     singular_k = range(_SINGULAR_FROM, len(targets) - 4)          # the last 4: out of reach
     if parts[1] == 'batch':
+        base = '/'.join(parts[:-1]) + '/'
+        if key.endswith('/errors') and x.shape == y.shape and base in _BATCH_SUCCESS:
+            s = _BATCH_SUCCESS[base]
+            return 'unsolved' if _within(key, x[:, s], y[:, s], 0.0) else None
         if not key.endswith('/q') or x.shape != y.shape:
             return None
-        rows = np.flatnonzero(np.any(_angle_gap(x, y) > 1e-9, axis=1))
-        ok = all(k in singular_k and _reaches(robot, targets[k], [x[k], y[k]]) for k in rows)
+        succeeded = _BATCH_SUCCESS.get(base, np.ones(len(x), bool))
+        rows = np.flatnonzero(np.any(_angle_gap(x, y) > 1e-9, axis=1) & succeeded)
+        ok = all(k in singular_k and _reaches(robot, targets[k], y[k]) for k in rows)
         return 'singular' if ok else None
     k = int(parts[2])
     T = targets[k]
-    if key.endswith('/q') and parts[3] == 'MANIPULABILITY':
-        from dh_kinematics.kinematics import manipulability
-        mx, my = manipulability(robot, x), manipulability(robot, y)
-        if _reaches(robot, T, [x, y]) and abs(mx - my) <= 1e-9 * max(1.0, abs(mx)):
+    if key.endswith('/q') and parts[3] in ('MANIPULABILITY', 'FARTHEST_FROM_LIMITS'):
+        if _reaches(robot, T, [x, y]) and _tied(robot, parts[3], x, y):
             return 'tie'
     if k not in singular_k:
         return None
     if key.endswith('/solutions'):
-        near = (lambda X, Y: all(np.any(np.all(_angle_gap(r, Y) <= 1e-6, axis=1)) for r in X))
-        same = len(y) >= len(x) or (near(x, y) and near(y, x))
+        # each arm branch (the first three joints) of before's set in after's, and back
+        near = (lambda X, Y: all(np.any(np.all(_angle_gap(r[:3], Y[:, :3]) <= 1e-6, axis=1))
+                                 for r in X))
+        same = len(y) >= len(x) or near(x, y) and near(y, x)
         return 'singular' if same and _reaches(robot, T, np.concatenate([x, y])) else None
     if key.endswith('/q'):
         return 'singular' if _reaches(robot, T, [x, y]) else None
@@ -368,8 +438,17 @@ def compare_within(a, b, tol=1e-9, names=None):
     """
     A, B = np.load(a), np.load(b)
     bad, apart, cases = 0, [], None
+    _BATCH_SUCCESS.clear()
+    for key in B.files:
+        if key.endswith('/success') and key in A.files:
+            _BATCH_SUCCESS[key[:-len('success')]] = A[key] | B[key]
     for key in sorted(set(A.files) | set(B.files)):
         if key not in A.files or key not in B.files:
+            if cases is None:
+                cases = _cases()
+            if key not in A.files and _limit_flip(key, A, B, cases):
+                apart.append(('limit', key))     # a case before left out (failed), now solved
+                continue
             print(f'only in {"after" if key in B.files else "before"}: {key}')
             bad += 1
             continue
@@ -379,6 +458,8 @@ def compare_within(a, b, tol=1e-9, names=None):
         if cases is None:
             cases = _cases()
         why = _conditioned(key, x, y, cases)
+        if not why and _limit_flip(key, A, B, cases):
+            why = 'limit'
         if why:
             apart.append((why, key))
             continue
@@ -388,11 +469,13 @@ def compare_within(a, b, tol=1e-9, names=None):
         bad += 1
     for why, key in apart:
         print(f'{why}: {key}')
-    counts = {w: sum(1 for v, _ in apart if v == w) for w in ('tie', 'singular')}
+    counts = {w: sum(1 for v, _ in apart if v == w)
+              for w in ('tie', 'singular', 'limit', 'unsolved')}
     print(f'{len(set(A.files) | set(B.files))} arrays, {bad} differ beyond the contract '
           f'(solutions and answers within {tol:g} rad modulo 2 pi); apart: {counts["tie"]} '
-          f'answers tied in manipulability, {counts["singular"]} at singular targets (every row '
-          f'reaching the pose, no solution lost)')
+          f'answers tied in their score, {counts["singular"]} at singular targets (every row '
+          f'reaching the pose, no solution lost), {counts["limit"]} with solutions on a joint '
+          f'limit now within it, {counts["unsolved"]} batch errors of targets neither solves')
     return bad
 
 

@@ -14,7 +14,6 @@
 #include "ik/plan.hpp"
 #include "ik/planar.hpp"
 #include "ik/polish.hpp"
-#include "ik/rrp_spherical_wrist.hpp"
 #include "ik/shoulder_wrist.hpp"
 #include "ik/spherical_wrist.hpp"
 #include "tolerances.hpp"
@@ -209,7 +208,7 @@ inline void kernel_end(const Model& M, const Flange& F, const double* T_0_end, d
 inline long dh_candidates(long kind, const Model& M, const double* T_0_end, const double* seed,
                           double* Q) {
   long n = M.n;
-  bool six = kind == SPHERICAL_WRIST || kind == RRP_SPHERICAL_WRIST ||
+  bool six = kind == SPHERICAL_WRIST ||
              kind == WRIST_1_2_INTERSECTING || kind == BASE_WRIST_5_6_INTERSECTING ||
              kind == BASE_WRIST_4_5_PARALLEL;
   Flange F(M, six);
@@ -228,7 +227,6 @@ inline long dh_candidates(long kind, const Model& M, const double* T_0_end, cons
       k = shoulder_wrist(M, T, free, Th);
       break;
     }
-    case RRP_SPHERICAL_WRIST: k = rrp_spherical_wrist(M, T, seed[3] + param(M, 3, 4), Th); break;
     default: return -1;
   }
   joint_values_of(Q, k, M, true);

@@ -173,17 +173,19 @@ inline Attempt lm_attempt(double* q, const Model& M, const double* Tt, const dou
 // One joint's 2 pi shift, lane by lane (double, or four candidates' values as trig::V4): into
 // w the value v + 2 pi k within [lo, hi] nearest the seed (prismatic: v itself), into near
 // just the one nearest the seed; the mask says where w is valid (v finite, some turn fits, a
-// prismatic v within its limits).
+// prismatic v within its limits). A value within AT_LIMIT past a limit is at the limit (w is
+// put on it): a solution at a joint's end stop is within its limits whatever the rounding of
+// the kernel that found it.
 template <class V, class Mask>
 DHK_INLINE Mask shift_lane(V v, V seed, V lo, V hi, Mask prismatic, V& w, V& near) {
   using namespace trig;
-  V zero = splat<V>(0.0);
+  V zero = splat<V>(0.0), lo_ = lo - AT_LIMIT, hi_ = hi + AT_LIMIT;
   V k0 = sel(prismatic, zero, round_even((seed - v) * INV_TWO_PI));
-  V k_lo = sel(prismatic, zero, ceil_of((lo - v) * INV_TWO_PI));
-  V k_hi = sel(prismatic, zero, floor_of((hi - v) * INV_TWO_PI));
+  V k_lo = sel(prismatic, zero, ceil_of((lo_ - v) * INV_TWO_PI));
+  V k_hi = sel(prismatic, zero, floor_of((hi_ - v) * INV_TWO_PI));
   near = v + k0 * TWO_PI;
   w = min_of(max_of(v + min_of(max_of(k0, k_lo), k_hi) * TWO_PI, lo), hi);  // a limit's rounding
-  auto fits = (lo <= v) & (v <= hi);
+  auto fits = (lo_ <= v) & (v <= hi_);
   return (v - v == 0.0) & (k_lo <= k_hi) & (fits | !prismatic);             // v - v: finite
 }
 

@@ -13,6 +13,9 @@ constexpr double EPS = 1e-9;
 constexpr double ROUND_OFF = 1e-12;
 // Squared lengths (and squared sines) this small are zero: ROUND_OFF squared, written out.
 constexpr double ROUND_OFF_SQ = 1e-24;
+// A joint value this far past a limit is at the limit (put on it): the rounding of the kernel
+// that found a solution at a joint's end stop (1e-13: some 500 ulp of 1 rad or 1 m).
+constexpr double AT_LIMIT = 1e-13;
 // Squared norms of a cross product of unit axes (|sin|^2) below this: the axes are parallel
 // for a subproblem (SP2), a quadratic's leading coefficient is zero (SINGULAR_SIN squared).
 constexpr double SINGULAR_SIN_SQ = 1e-20;
@@ -83,6 +86,7 @@ constexpr ToleranceRow TOLERANCE_TABLE[] = {
     {"NEAR_ANGLE", NEAR_ANGLE},    {"NEAR_OFFSET", NEAR_OFFSET},
     {"SINGULAR_SIN", SINGULAR_SIN}, {"SAME_SOLUTION", SAME_SOLUTION},
     {"POLISH_TOL", POLISH_TOL},    {"POLISH_KEEP", POLISH_KEEP},
+    {"AT_LIMIT", AT_LIMIT},
 };
 
 }  // namespace dhk

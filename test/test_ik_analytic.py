@@ -22,7 +22,7 @@ def test_structure_comes_from_the_table_not_the_name():
     assert structure(load_robot('ur10e')) == 'three_parallel'
     assert structure(load_robot('spong_planar_elbow')) == 'planar_2r'
     assert structure(load_robot('puma560')) == 'spherical_wrist'
-    assert structure(load_robot('stanford_arm')) == 'rrp_spherical_wrist'
+    assert structure(load_robot('stanford_arm')) == 'wrist_1_2_intersecting'
     assert structure(load_robot('scara')) == 'scara'
     assert structure(load_robot('spong_cylindrical')) == 'cylindrical'
     for name in ('panda', 'iiwa14'):
@@ -43,7 +43,7 @@ def test_structure_comes_from_the_table_not_the_name():
 
 @pytest.mark.parametrize('name,kind', [('ur5e', 'three_parallel'), ('ur10e', 'three_parallel'),
                                        ('puma560', 'spherical_wrist'),
-                                       ('stanford_arm', 'rrp_spherical_wrist')])
+                                       ('stanford_arm', 'wrist_1_2_intersecting')])
 def test_closed_form_contains_the_generating_joints(name, kind):
     r = load_robot(name)
     rng = np.random.default_rng(11)
@@ -74,7 +74,7 @@ def test_stanford_arm_closed_form_by_hand():
     np.testing.assert_allclose(oc, [-d2 * s1 + d3 * s2 * c1, d2 * c1 + d3 * s2 * s1,
                                     d1 + d3 * c2], atol=1e-15)
     res = solve_ik(r, T, seed=q + 0.01)
-    assert res.success and res.solver == 'analytic:rrp_spherical_wrist'
+    assert res.success and res.solver == 'analytic:wrist_1_2_intersecting'
     assert np.abs(res.q - q).max() < 1e-9
     # 8 solutions: d3 = +-|o_c - o_2| with two theta_1 each, times two wrist branches;
     # only those with d3 within the stroke are within the limits
@@ -235,3 +235,26 @@ def test_explain_names_the_first_requirement_each_family_misses():
     assert dict(explain(load_robot('panda')))['three_parallel'] == 'needs 6 joints (has 7)'
     assert dict(explain(load_robot('panda')))['spherical_wrist'] == 'needs standard DH (has ' \
         'modified)'
+
+
+def test_a_solution_on_a_joint_limit_is_within_the_limits():
+    """Targets whose configuration has a joint exactly on a limit (200 per arm, each joint in
+    turn at its lower or upper end; the Stanford arm's stroke d_3 included): the closed form's
+    solution is within the limits whatever its kernel's last bit (within AT_LIMIT past it,
+    put on the limit) and reaches the target. Without AT_LIMIT 16 of the Stanford arm's 200
+    came out a few ulp past the limit (JOINT_LIMITS_VIOLATED).
+    """
+    from dh_kinematics.geometry import TOLERANCES
+    assert TOLERANCES['AT_LIMIT'] == 1e-13
+    rng = np.random.default_rng(0)
+    for name in ('stanford_arm', 'puma560', 'kuka_kr5'):
+        r = load_robot(name)
+        for t in range(200):
+            q = rng.uniform(r.lower, r.upper)
+            i = t % r.n
+            q[i] = (r.lower if t % 2 else r.upper)[i]
+            T = kin.end_pose(r, q)
+            res = solve_ik(r, T, seed=q + 0.01)
+            assert res.success, (name, q, res.message)
+            assert np.all((r.lower <= res.q) & (res.q <= r.upper))
+            assert np.abs(kin.end_pose(r, res.q) - T).max() < 1e-12

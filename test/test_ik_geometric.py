@@ -132,7 +132,7 @@ def ur3_mirrored():
 
 def stanford_rtb():
     """Stanford arm as RTB models it (Stanford.py): prismatic joint 3 with a_3 = 0.0203 m and
-    theta_3 = -90 deg, which the DH-table family rrp_spherical_wrist does not accept.
+    theta_3 = -90 deg (an R R P arm with offsets: axes 1 and 2 meet, 4, 5, 6 meet).
     """
     return _robot('stanford_rtb', [(0, -HP, 0.412, 0), (0, HP, 0.154, 0), (0.0203, 0, 0, -HP),
                                    (0, -HP, 0, 0), (0, HP, 0, 0), (0, 0, 0, 0)],

@@ -128,16 +128,6 @@ def _shoulder_zyz_wrist(robot):
     return _shoulder_wrist(robot, zyz=True)
 
 
-def _rrp_spherical_wrist(robot):
-    head = _n(robot, 6)
-    if not all(ok for _, ok, _ in head):
-        return head
-    js = robot.joints
-    return head + [_kinds(js, 'RRP')] + [_length(js, i, 'a') for i in range(3)] + \
-        [_alpha(js, 0, _HP, signed=False), _alpha(js, 1, _HP, signed=False),
-         _alpha(js, 2, 0.0)] + _wrist(js)
-
-
 # -- geometric families: where the joint axes are at q = 0, whatever the table's convention ----
 
 @dataclass(frozen=True)
@@ -447,7 +437,6 @@ FAMILIES: Tuple[Family, ...] = (
     Family('planar_3r', _planar(3)),
     Family('spherical_wrist', _rrr_spherical_wrist,
            _rrr_spherical_zyz_wrist),
-    Family('rrp_spherical_wrist', _rrp_spherical_wrist),
     # geometric: from the axes at q = 0, for any convention, signs and offsets
     Family('wrist_2_3_parallel', _Geometric(6, 'RRRRRR', _wrist_2_3,
                                             Pattern(((1, 2),), ((3, 4, 5),)))),

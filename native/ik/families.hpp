@@ -17,10 +17,9 @@ constexpr long from(Source s) { return 1L << s; }
 // the code the plan carries, the joints the kernel reads and the sources it solves from.
 // The extension exports the table as FAMILIES, the sources by name.
 enum Family : long { PLANAR_2R = 1, PLANAR_3R = 2, SPHERICAL_WRIST = 3,
-                     RRP_SPHERICAL_WRIST = 4, WRIST_2_3_PARALLEL = 5,
-                     WRIST_1_2_INTERSECTING = 6, THREE_PARALLEL = 7, SCARA = 8,
-                     CYLINDRICAL = 9, CARTESIAN = 10, BASE_WRIST_4_5_PARALLEL = 11,
-                     BASE_WRIST_5_6_INTERSECTING = 12, WRIST_GENERAL = 13 };
+                     WRIST_2_3_PARALLEL = 4, WRIST_1_2_INTERSECTING = 5, THREE_PARALLEL = 6,
+                     SCARA = 7, CYLINDRICAL = 8, CARTESIAN = 9, BASE_WRIST_4_5_PARALLEL = 10,
+                     BASE_WRIST_5_6_INTERSECTING = 11, WRIST_GENERAL = 12 };
 struct FamilyRow {
   const char* name;
   long code, joints, sources;
@@ -30,7 +29,6 @@ constexpr FamilyRow FAMILY_TABLE[] = {
     {"planar_2r", PLANAR_2R, 2, TABLES},
     {"planar_3r", PLANAR_3R, 3, TABLES},
     {"spherical_wrist", SPHERICAL_WRIST, 6, TABLES},
-    {"rrp_spherical_wrist", RRP_SPHERICAL_WRIST, 6, TABLES},
     {"wrist_2_3_parallel", WRIST_2_3_PARALLEL, 6, from(AXES)},
     {"wrist_1_2_intersecting", WRIST_1_2_INTERSECTING, 6, from(AXES) | from(REBUILT_TABLE)},
     {"three_parallel", THREE_PARALLEL, 6, from(AXES)},
