@@ -31,6 +31,13 @@ template <class V> struct Atan2Lanes {
     trig::atan2_n(reinterpret_cast<const double*>(Y), reinterpret_cast<const double*>(X), ang,
                   w * L);
   }
+  // a slot of (y, x) where ok, else (1, 1) (in atan2_core's domain): a lane that does not use
+  // the angle; one target's slot is read only where ok, so its arguments go in as they are
+  long add_where(MaskOf<V> ok, V y, V x) {
+    if constexpr (L == 1) return add(y, x);
+    V one = to_lanes<V>(1.0);
+    return add(trig::sel(ok, y, one), trig::sel(ok, x, one));
+  }
   double at(long i, int t) const { return ang[L * i + t]; }
   V all(long i) const {                 // slot i's angle in every lane
     V v;
@@ -120,9 +127,8 @@ DHK_INLINE AngleOf<V> sp1_lanes(const Vec3<V>& pp, const Vec3<V>& qp, const Vec&
     a.cs = {to_lanes<V>(std::cos(get(fallback, 0))), to_lanes<V>(std::sin(get(fallback, 0)))};
     return a;
   }
-  V one = to_lanes<V>(1.0);
   V y = dot(k, cross(pp, qp)), x = dot(pp, qp), inv = 1.0 / sqrt_of(x * x + y * y);
-  a.slot = A.add(trig::sel(a.fixed, one, y), trig::sel(a.fixed, one, x));
+  a.slot = A.add_where(not_of(a.fixed), y, x);
   a.cs = {x * inv, y * inv};
   for (int t = 0; t < Lanes<V>::n; ++t)
     if (lane(a.fixed, t)) {
@@ -154,8 +160,7 @@ inline bool cosine(double& c, double slack = EPS) { return cosine_lanes(c, slack
 template <class V>
 DHK_INLINE void pair_around(PairOf<V>& P, V cp, V sp, V c, V sa, MaskOf<V> ok,
                             Atan2Lanes<V>& A) {
-  V one = to_lanes<V>(1.0);
-  P.acos = A.add(trig::sel(ok, sa, one), trig::sel(ok, c, one));     // acos c = atan2(sin, c)
+  P.acos = A.add_where(ok, sa, c);                                   // acos c = atan2(sin, c)
   P.cs[0] = {cp * c - sp * sa, sp * c + cp * sa};
   P.cs[1] = {cp * c + sp * sa, sp * c - cp * sa};
 }
@@ -171,7 +176,7 @@ DHK_INLINE PairOf<V> pair_lanes(V y, V x, V r, V c, MaskOf<V> ok, Atan2Lanes<V>&
   V one = to_lanes<V>(1.0), zero = to_lanes<V>(0.0);
   MaskOf<V> some = r > 0.0;
   V inv = 1.0 / r;
-  P.phi = A.add(trig::sel(ok, y, one), trig::sel(ok, x, one));
+  P.phi = A.add_where(ok, y, x);
   pair_around(P, trig::sel(some, x * inv, one), trig::sel(some, y * inv, zero), c,
               sqrt_of((1 - c) * (1 + c)), ok, A);
   return P;

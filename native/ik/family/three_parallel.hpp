@@ -137,7 +137,7 @@ DHK_INLINE void three_parallel_lanes(const Chain& C, const MotionOf<V>& G,
       V pp = Pq[0] * Pq[0] + Pq[1] * Pq[1];
       g6.fixed = (pp < ROUND_OFF_SQ) | (nn < ROUND_OFF_SQ);
       g6.value = seed6;
-      g6.slot = A.add(sel(g6.fixed, one, y6), sel(g6.fixed, one, x6));
+      g6.slot = A.add_where(not_of(g6.fixed), y6, x6);
       V inv6 = 1.0 / sqrt_of(x6 * x6 + y6 * y6);
       g6.cs = {x6 * inv6, y6 * inv6};
       for (int t = 0; t < L; ++t)
@@ -174,9 +174,9 @@ DHK_INLINE void three_parallel_lanes(const Chain& C, const MotionOf<V>& G,
       AngleOf<V>& d = psi[j];
       d.fixed = not_of(far[j]);
       d.value = seed2;
-      d.slot = A.add(sel(reach, Y, one), sel(reach, X, one));
+      d.slot = A.add_where(reach, Y, X);
       V se = E.cs[0].s;
-      lean[j] = A.add(sel(reach, T.l2 * se, one), sel(reach, T.l1 + T.l2 * ce, one));
+      lean[j] = A.add_where(reach, T.l2 * se, T.l1 + T.l2 * ce);
       row[2 * j] = E.ok[0];
       row[2 * j + 1] = E.ok[1];
     }
