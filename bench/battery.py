@@ -307,12 +307,25 @@ def _cases():
     return out
 
 
-def _reaches(robot, T, rows, tol=1e-12):
-    """Whether every row reaches T: position within tol, orientation within 10 tol."""
+def _worst(robot, T, rows):
+    """Return the largest (position, orientation) error of the rows' FK against T."""
     from dh_kinematics.ik.pose_error import pose_error
     from dh_kinematics.kinematics import end_pose
     _, ep, eo = pose_error(end_pose(robot, np.atleast_2d(rows)), T)
-    return bool(np.all(ep <= tol) and np.all(eo <= 10 * tol))
+    return float(np.max(ep)), float(np.max(eo))
+
+
+def _reaches(robot, T, rows, tol=1e-12):
+    """Whether every row reaches T: position within tol, orientation within 10 tol."""
+    ep, eo = _worst(robot, T, rows)
+    return ep <= tol and eo <= 10 * tol
+
+
+def _no_worse(robot, T, before, after):
+    """Whether after's rows reach T to 1e-12 (1e-11 rad), or at least as well as before's."""
+    pb, ob = _worst(robot, T, before)
+    pa, oa = _worst(robot, T, after)
+    return pa <= max(1e-12, 2 * pb) and oa <= max(1e-11, 2 * ob)
 
 
 #: The first target index of _configurations' singular and near-singular configurations.
@@ -390,9 +403,10 @@ def _conditioned(key, x, y, cases):
     the same score (an elbow's mirror images tie; symmetric limits), both reaching the pose.
     'singular': a singular or near-singular target (a wrist at q_5 ~ 0, an elbow at its
     fold), where a solution is fixed only to about the square root of round-off, or not at
-    all (the wrist's q_4 and q_6 at q_5 = 1e-12, a continuum): every row of both builds
-    reaches the pose to 1e-12 (1e-11 rad), and after has as many solutions, or each arm
-    branch (the first three joints) of one set is within 1e-6 rad of one of the other's.
+    all (the wrist's q_4 and q_6 at q_5 = 1e-12, a continuum): after's rows reach the pose
+    to 1e-12 (1e-11 rad) or no worse than before's (a planar arm's straight elbow fixes q_1 +
+    q_2 only to 2e-8 rad in both), and after has as many solutions, or each arm branch (the
+    first three joints) of one set is within 1e-6 rad of one of the other's.
     """
     parts = key.split('/')
     label = parts[0]
@@ -409,7 +423,7 @@ def _conditioned(key, x, y, cases):
             return None
         succeeded = _BATCH_SUCCESS.get(base, np.ones(len(x), bool))
         rows = np.flatnonzero(np.any(_angle_gap(x, y) > 1e-9, axis=1) & succeeded)
-        ok = all(k in singular_k and _reaches(robot, targets[k], y[k]) for k in rows)
+        ok = all(k in singular_k and _no_worse(robot, targets[k], x[k], y[k]) for k in rows)
         return 'singular' if ok else None
     k = int(parts[2])
     T = targets[k]
@@ -423,9 +437,9 @@ def _conditioned(key, x, y, cases):
         near = (lambda X, Y: all(np.any(np.all(_angle_gap(r[:3], Y[:, :3]) <= 1e-6, axis=1))
                                  for r in X))
         same = len(y) >= len(x) or near(x, y) and near(y, x)
-        return 'singular' if same and _reaches(robot, T, np.concatenate([x, y])) else None
+        return 'singular' if same and _no_worse(robot, T, x, y) else None
     if key.endswith('/q'):
-        return 'singular' if _reaches(robot, T, [x, y]) else None
+        return 'singular' if _no_worse(robot, T, x, y) else None
     return None
 
 
@@ -473,8 +487,8 @@ def compare_within(a, b, tol=1e-9, names=None):
               for w in ('tie', 'singular', 'limit', 'unsolved')}
     print(f'{len(set(A.files) | set(B.files))} arrays, {bad} differ beyond the contract '
           f'(solutions and answers within {tol:g} rad modulo 2 pi); apart: {counts["tie"]} '
-          f'answers tied in their score, {counts["singular"]} at singular targets (every row '
-          f'reaching the pose, no solution lost), {counts["limit"]} with solutions on a joint '
+          f'answers tied in their score, {counts["singular"]} at singular targets (reaching the '
+          f'pose as well, no solution lost), {counts["limit"]} with solutions on a joint '
           f'limit now within it, {counts["unsolved"]} batch errors of targets neither solves')
     return bad
 

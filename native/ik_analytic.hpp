@@ -12,7 +12,6 @@
 #include "ik/families.hpp"
 #include "ik/lanes.hpp"
 #include "ik/plan.hpp"
-#include "ik/planar.hpp"
 #include "ik/polish.hpp"
 #include "ik/shoulder_wrist.hpp"
 #include "ik/spherical_wrist.hpp"
@@ -156,6 +155,7 @@ inline long geometric_candidates(long kind, const Model& M, const double* T_0_en
     case WRIST_1_2_INTERSECTING: k = wrist_1_2_intersecting(C, G, s, out); break;
     case WRIST_GENERAL: k = wrist_general(C, G, s, out); break;
     case THREE_PARALLEL: k = three_parallel(C, G, s, out); break;
+    case PLANAR_2R: case PLANAR_3R: k = planar(C, G, s, out); break;
     case SCARA: k = scara(C, G, s, out); break;
     case CYLINDRICAL: k = cylindrical(C, G, s, out); break;
     case CARTESIAN: k = cartesian(C, G, out); break;
@@ -217,7 +217,6 @@ inline long dh_candidates(long kind, const Model& M, const double* T_0_end, cons
   Table Th{Q, n};
   long k;
   switch (kind) {
-    case PLANAR_2R: case PLANAR_3R: k = planar(M, T, kind == PLANAR_3R, Th); break;
     case SPHERICAL_WRIST: case BASE_WRIST_4_5_PARALLEL:
       k = spherical_wrist(M, T, seed[0] + param(M, 0, 4), seed[3] + param(M, 3, 4), Th);
       break;

@@ -6,6 +6,7 @@
 
 #include "ik/family/cartesian.hpp"
 #include "ik/family/cylindrical.hpp"
+#include "ik/family/planar.hpp"
 #include "ik/family/scara.hpp"
 #include "ik/family/three_parallel.hpp"
 #include "ik/family/wrist_1_2_intersecting.hpp"

@@ -21,9 +21,12 @@ DHK_CLONES inline void spherical_wrist(const Model& M, const double* const T[4],
 }
 
 // Whether best_solutions serves the kernel on M: an axis-form family written for lanes with
-// its plan (three_parallel), and spherical_wrist from a 6-joint table (own or rebuilt).
+// its plan (three_parallel, the planar arms), and spherical_wrist from a 6-joint table (own
+// or rebuilt).
 inline bool in_lanes(Kernel kernel, const Model& M) {
-  if (kernel.source == AXES) return kernel.plan && kernel.family == THREE_PARALLEL;
+  if (kernel.source == AXES)
+    return kernel.plan && (kernel.family == THREE_PARALLEL || kernel.family == PLANAR_2R ||
+                           kernel.family == PLANAR_3R);
   bool rebuilt = kernel.source == REBUILT_TABLE && M.canon;
   return M.n == 6 && (kernel.source == OWN_TABLE || rebuilt) &&
          kernel.family == SPHERICAL_WRIST;
@@ -36,7 +39,10 @@ inline void candidates(Kernel kernel, const Model& M, const double* const T_0_en
   long n = M.n;
   if (kernel.source == AXES) {                      // the plan's arm (geometric_candidates')
     const IkPlan& P = *kernel.plan;
-    three_parallel_four(P.C, T_0_end, seed, Q, k);
+    if (kernel.family == THREE_PARALLEL)
+      three_parallel_four(P.C, T_0_end, seed, Q, k);
+    else
+      planar_four(P.C, T_0_end, seed, Q, k);
     for (int t = 0; t < 4; ++t) {
       if (P.polish) polish_rows(M, T_0_end[t], Q[t], k[t]);
       joint_values_of(Q[t], k[t], M, false);

@@ -47,7 +47,7 @@ def test_check_says_when_the_closed_form_reads_the_rebuilt_table(capsys, tmp_pat
     assert code == 0
     assert 'analytic IK: spherical_wrist (closed form, all solutions; on the standard DH ' \
         'table rebuilt from its axes)' in out
-    assert 'not spherical_wrist' not in out and 'needs standard DH (has modified)' in out
+    assert 'not spherical_wrist' not in out
     code, out, _ = run(capsys, 'check', 'kuka_kr5')
     assert 'analytic IK: spherical_wrist (closed form, all solutions)' in out
     # 5e-12 rad off the family (a URDF's rounding): the rebuilt table rounded, and by how much

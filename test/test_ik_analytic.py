@@ -258,3 +258,37 @@ def test_a_solution_on_a_joint_limit_is_within_the_limits():
             assert res.success, (name, q, res.message)
             assert np.all((r.lower <= res.q) & (res.q <= r.upper))
             assert np.abs(kin.end_pose(r, res.q) - T).max() < 1e-12
+
+
+def test_a_planar_3r_arm_both_elbows_and_the_orientation_in_the_plane():
+    """Spong Example 3.1 with a third link: the wrist point o_2 = o_3 - a_3 (c_phi, s_phi)
+    (phi = theta_1 + theta_2 + theta_3, from the end frame's x axis) takes the two-link
+    solution, theta_3 = phi - theta_1 - theta_2; both elbows, in the table as written and in
+    Craig's convention, every answer FK-checked; the batch gives the single call's answers.
+    """
+    from dh_kinematics.ik import solve_ik_batch
+    from dh_kinematics.urdf import robot_to_urdf
+    from dh_kinematics.urdf_import import robot_from_urdf
+    js = tuple(Joint(f'j{i + 1}', 'revolute', a, 0.0, 0.0, 0.0, -np.pi, np.pi, f'link{i + 1}')
+               for i, a in enumerate((0.5, 0.4, 0.2)))
+    r = Robot('planar3', 'standard', js)
+    craig = robot_from_urdf(robot_to_urdf(r), convention='modified')
+    rng = np.random.default_rng(31)
+    for arm in (r, craig):
+        assert structure(arm) == 'planar_3r'
+        Q = rng.uniform(-2.5, 2.5, (200, 3))
+        T = kin.end_pose(arm, Q)
+        for q, t in zip(Q, T):
+            # the hand computation: the wrist point and phi from the table
+            phi = q.sum()
+            wrist = t[:2, 3] - 0.2 * np.array([np.cos(phi), np.sin(phi)])
+            c2 = (wrist @ wrist - 0.5 ** 2 - 0.4 ** 2) / (2 * 0.5 * 0.4)
+            res = solve_ik(arm, t, seed=q + 0.01)
+            assert res.success and res.solver == 'analytic:planar_3r'
+            assert len(res.solutions) == (1 if abs(abs(c2) - 1) < 1e-12 else 2)
+            assert np.abs(res.q - q).max() < 1e-9
+            for s in res.solutions:
+                assert np.abs(kin.end_pose(arm, s) - t).max() < 1e-12
+                assert np.cos(s[1]) == pytest.approx(c2, abs=1e-12)
+        b = solve_ik_batch(arm, T, seeds=Q + 0.01)
+        assert b.success.all() and np.abs(b.q - Q).max() < 1e-9

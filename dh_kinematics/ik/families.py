@@ -17,7 +17,7 @@ from ..geometry import (distance_to_line, DISTINCT_TOL, EXACT_TOL, foot, GEOMETR
                         line_gap, meeting_point, NEAR_ANGLE, NEAR_OFFSET, nearest_to_lines,
                         sin_between, unit)
 from ..kernels.ik import CODE as _CODE
-from ..kinematics import forward_kinematics
+from ..kinematics import end_pose, forward_kinematics
 from ..robot import Robot
 
 _HP = math.pi / 2
@@ -81,17 +81,6 @@ def _n(robot, n):
             _cond(f'{n} joints', robot.n == n, str(robot.n))]
 
 
-def _planar(n):
-    def conditions(robot):
-        head = _n(robot, n)
-        if not all(ok for _, ok, _ in head):
-            return head
-        js = robot.joints
-        return head + [_kinds(js, 'R' * n)] + [_alpha(js, i, 0.0) for i in range(n)] + \
-            [_length(js, i, 'a', zero=False) for i in range(2)]
-    return conditions
-
-
 def _rrr_spherical_wrist(robot, zyz=False):
     head = _n(robot, 6)
     if not all(ok for _, ok, _ in head):
@@ -132,11 +121,15 @@ def _shoulder_zyz_wrist(robot):
 
 @dataclass(frozen=True)
 class Axes:
-    """The joint axes at q = 0 in frame 0: unit directions h (n, 3), points r (n, 3) on them."""
+    """The joint axes at q = 0 in frame 0: unit directions h (n, 3), points r (n, 3) on them.
+
+    ``end``: the end frame's origin (tool included) at that configuration, (3,).
+    """
 
     h: np.ndarray
     r: np.ndarray
     kinds: str
+    end: Optional[np.ndarray] = None
 
 
 def axes_at_zero(robot: Robot, held: Optional[int] = None, value: float = 0.0) -> Axes:
@@ -153,7 +146,7 @@ def axes_at_zero(robot: Robot, held: Optional[int] = None, value: float = 0.0) -
     idx = [i + off for i in range(robot.n) if i != held]
     kinds = [j for i, j in enumerate(robot.joints) if i != held]
     return Axes(F[idx, :3, 2], F[idx, :3, 3],
-                ''.join('P' if j.is_prismatic else 'R' for j in kinds))
+                ''.join('P' if j.is_prismatic else 'R' for j in kinds), end_pose(robot, q)[:3, 3])
 
 
 def axes(robot: Robot) -> Axes:
@@ -331,6 +324,14 @@ def _off_axis(ax, k, point, what):
     return _cond(f'axis {k + 1} off the {what}', g > DISTINCT_TOL, f'{g:.3g} m from it')
 
 
+def _planar(ax):
+    """All axes parallel, each link across them of some length (Spong Example 3.1)."""
+    n = len(ax.kinds)
+    tip = ax.end if n == 2 else ax.r[2]
+    return [_parallel(ax, *range(n)), _off_axis(ax, 0, ax.r[1], 'axis 2'),
+            _off_axis(ax, 1, tip, 'wrist point' if n == 3 else 'end point')]
+
+
 def _wrist_2_3(ax):
     head = [_not_parallel(ax, 0, 1), _parallel(ax, 1, 2)] + _meet3(ax, 3, 4, 5)
     if not all(ok for _, ok, _ in head):
@@ -433,8 +434,8 @@ class Family:
 #: (``kernels.ik.FAMILIES``: its code and joint count). Adding a family: its kernel and table
 #: row in ``native/``, its recognizer and row here, a test.
 FAMILIES: Tuple[Family, ...] = (
-    Family('planar_2r', _planar(2)),
-    Family('planar_3r', _planar(3)),
+    Family('planar_2r', _Geometric(2, 'RR', _planar)),
+    Family('planar_3r', _Geometric(3, 'RRR', _planar)),
     Family('spherical_wrist', _rrr_spherical_wrist,
            _rrr_spherical_zyz_wrist),
     # geometric: from the axes at q = 0, for any convention, signs and offsets

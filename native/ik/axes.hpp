@@ -68,6 +68,30 @@ template <class V> struct RotOf {
 };
 using Rot = RotOf<double>;
 
+// Two links turning about parallel axes (direction h) through points r_a, r_b, the second
+// carrying the point r_c: Spong Example 3.1 in the plane across h (basis e_1, e_2), prepared
+// once per chain. The links' vectors r_b - r_a (L1: length l1, angle alpha1) and r_c - r_b
+// (length l2, angle alpha1 + dalpha) at q = 0.
+struct TwoLinks {
+  double L1[2], l1, l2, sum_l2, inv_2l1l2, alpha1, dalpha;
+};
+
+inline TwoLinks two_links_of(const Vec e[2], const Vec& ra, const Vec& rb, const Vec& rc) {
+  TwoLinks T;
+  double L2[2];
+  for (int i = 0; i < 2; ++i) {
+    T.L1[i] = dot(e[i], rb - ra);
+    L2[i] = dot(e[i], rc - rb);
+  }
+  T.l1 = std::sqrt(T.L1[0] * T.L1[0] + T.L1[1] * T.L1[1]);
+  T.l2 = std::sqrt(L2[0] * L2[0] + L2[1] * L2[1]);
+  T.sum_l2 = T.l1 * T.l1 + T.l2 * T.l2;
+  T.inv_2l1l2 = 1.0 / (2.0 * T.l1 * T.l2);          // inf for a link of length 0: no solution
+  T.alpha1 = std::atan2(T.L1[1], T.L1[0]);
+  T.dalpha = std::atan2(L2[1], L2[0]) - T.alpha1;
+  return T;
+}
+
 constexpr long MAX_AXES = 8;
 constexpr long MAX_SOLUTIONS = 8;   // rows of a candidate table
 
@@ -113,10 +137,15 @@ struct Chain {
   // three_parallel's (prepare_three_parallel in ik/family/three_parallel.hpp)
   struct ThreeParallel {
     Vec w0, P1, B1, Pe[2], Be[2], Z[3], f[2];
-    double k1, d1, ke[2], o[2], phi5, cp5, sp5, inv_R5, k5, al[2][3];
-    double L1[2], l1, l2, sum_l2, inv_2l1l2, alpha1, dalpha, W4[2], s3, s4;
+    double k1, d1, ke[2], o[2], phi5, cp5, sp5, inv_R5, k5, al[2][3], W4[2], s3, s4;
     bool across5;
   } tp;
+  TwoLinks links;               // three_parallel's links 2, 3; planar's 1, 2 (prepared)
+  // planar's (prepare_planar in ik/family/planar.hpp)
+  struct Planar {
+    Vec e[2], w;
+    double s[3];
+  } pl;
   // revolute axes 2 and 3 exactly parallel, h_3 = sigma23 h_2: R_2 R_3 is one rotation about
   // h_2 (zyz_matrix)
   bool parallel23;
@@ -130,6 +159,7 @@ inline void mark_wrists(Chain& C);
 inline void prepare_general_wrist(Chain& C);
 inline void prepare_wrist_2_3(Chain& C);
 inline void prepare_three_parallel(Chain& C);
+inline void prepare_planar(Chain& C);
 inline Vec meeting_point(const Vec& r1, const Vec& h1, const Vec& r2, const Vec& h2);
 
 // Every kernel's constants that depend on the chain alone.
@@ -137,6 +167,7 @@ inline void prepare_chain(Chain& C) {
   mark_wrists(C);
   prepare_wrist_2_3(C);
   prepare_three_parallel(C);
+  prepare_planar(C);
 }
 
 // The chain's axes at the configuration where joint `free` (if >= 0) has the value v and every

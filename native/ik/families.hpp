@@ -26,8 +26,8 @@ struct FamilyRow {
 };
 constexpr long TABLES = from(OWN_TABLE) | from(REBUILT_TABLE);
 constexpr FamilyRow FAMILY_TABLE[] = {
-    {"planar_2r", PLANAR_2R, 2, TABLES},
-    {"planar_3r", PLANAR_3R, 3, TABLES},
+    {"planar_2r", PLANAR_2R, 2, from(AXES)},
+    {"planar_3r", PLANAR_3R, 3, from(AXES)},
     {"spherical_wrist", SPHERICAL_WRIST, 6, TABLES},
     {"wrist_2_3_parallel", WRIST_2_3_PARALLEL, 6, from(AXES)},
     {"wrist_1_2_intersecting", WRIST_1_2_INTERSECTING, 6, from(AXES) | from(REBUILT_TABLE)},

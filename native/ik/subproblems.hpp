@@ -209,6 +209,46 @@ DHK_INLINE PairOf<V> sp4_lanes(const Vec3<H>& h, const Vec& p, const Vec& k, V d
   return pair_lanes(b, a, R, c, ok, A);
 }
 
+// The two links' angles (first, second about their axes' common direction) that put r_c at
+// (X, Y) from r_a across h, where `on`: the elbow beta = second + dalpha by the law of
+// cosines (both signs), the first from the direction to the point less the second link's
+// lean; the first is `free` (fixed) where the point is on the first axis.
+template <class V> struct TwoLinkAngles {
+  PairOf<V> beta;
+  AngleOf<V> psi;
+  long lean;
+  MaskOf<V> far;
+};
+
+template <class V>
+DHK_INLINE TwoLinkAngles<V> two_links_lanes(const TwoLinks& T, V X, V Y, V free, MaskOf<V> on,
+                                            double reach, Atan2Lanes<V>& A) {
+  TwoLinkAngles<V> R;
+  V D2 = X * X + Y * Y, ce = (D2 - T.sum_l2) * T.inv_2l1l2;
+  MaskOf<V> ok = on & cosine_lanes(ce, reach);
+  PairOf<V>& E = R.beta;
+  E.phi = -1;
+  E.offset = 0.0;
+  E.ok[0] = ok;
+  E.ok[1] = ok & (ce != 1.0);
+  pair_around(E, to_lanes<V>(1.0), to_lanes<V>(0.0), ce, sqrt_of((1 - ce) * (1 + ce)), ok, A);
+  R.far = D2 >= ROUND_OFF_SQ;
+  R.psi.fixed = not_of(R.far);
+  R.psi.value = free;
+  R.psi.slot = A.add_where(ok, Y, X);
+  R.lean = A.add_where(ok, T.l2 * E.cs[0].s, T.l1 + T.l2 * ce);
+  return R;
+}
+
+// The first and second angles of elbow branch c (0: beta >= 0) after the queue ran.
+template <class V>
+DHK_INLINE void two_links_angles(const TwoLinks& T, const TwoLinkAngles<V>& R,
+                                 const Atan2Lanes<V>& A, int c, V& first, V& second) {
+  V l = A.all(R.lean);
+  first = trig::sel(R.far, R.psi.angle(A) - T.alpha1 - (c == 0 ? l : -l), R.psi.value);
+  second = R.beta.angle(A, c) - T.dalpha;
+}
+
 // One target's angles of a pair as the scalar kernels keep them: Lazy t and cs, their number.
 inline int pair_rows(const PairOf<double>& P, Lazy t[2], CS cs[2]) {
   int m = 0;

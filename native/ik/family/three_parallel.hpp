@@ -54,20 +54,10 @@ inline void prepare_three_parallel(Chain& C) {
   T.Z[0] = dot(h5, v) * h5;
   T.Z[1] = perp(v, h5);
   T.Z[2] = -1.0 * cross(h5, v);
-  // the 2R links in the plane across h: r_3 - r_2 (L1) and r_4 - r_3, and w0 - r_4
-  Vec l1 = C.r[2] - C.r[1], l2 = C.r[3] - C.r[2], w4 = T.w0 - C.r[3];
-  double L2[2];
-  for (int i = 0; i < 2; ++i) {
-    T.L1[i] = dot(e[i], l1);
-    L2[i] = dot(e[i], l2);
-    T.W4[i] = dot(e[i], w4);
-  }
-  T.l1 = std::sqrt(T.L1[0] * T.L1[0] + T.L1[1] * T.L1[1]);
-  T.l2 = std::sqrt(L2[0] * L2[0] + L2[1] * L2[1]);
-  T.sum_l2 = T.l1 * T.l1 + T.l2 * T.l2;
-  T.inv_2l1l2 = 1.0 / (2.0 * T.l1 * T.l2);          // inf for a link of length 0: no solution
-  T.alpha1 = std::atan2(T.L1[1], T.L1[0]);
-  T.dalpha = std::atan2(L2[1], L2[0]) - T.alpha1;
+  // the 2R links in the plane across h: r_3 - r_2 and r_4 - r_3; and w0 - r_4
+  C.links = two_links_of(e, C.r[1], C.r[2], C.r[3]);
+  Vec w4 = T.w0 - C.r[3];
+  for (int i = 0; i < 2; ++i) T.W4[i] = dot(e[i], w4);
 }
 
 // Each lane t: its candidates into Q[t] (up to 8 rows of n), their number into k[t]; seed[t]
@@ -80,7 +70,7 @@ DHK_INLINE void three_parallel_lanes(const Chain& C, const MotionOf<V>& G,
   using trig::sel;
   const Chain::ThreeParallel& T = C.tp;
   const Vec& h1 = C.h[0];
-  V one = to_lanes<V>(1.0), zero = to_lanes<V>(0.0), seed2, seed6;  // q_2, -q_6 (tau_6)
+  V zero = to_lanes<V>(0.0), seed2, seed6;          // q_2, -q_6 (tau_6)
   for (int t = 0; t < L; ++t) {
     at(seed2, t) = seed[t][1];
     at(seed6, t) = -seed[t][5];
@@ -97,10 +87,9 @@ DHK_INLINE void three_parallel_lanes(const Chain& C, const MotionOf<V>& G,
   Mask ok1 = (R1 >= ROUND_OFF) & cosine_lanes(c1, C.reach);
   PairOf<V> t1 = pair_lanes(b1, a1, R1, c1, ok1, A);
   PairOf<V> t5[2];
-  AngleOf<V> tau6[4], phi[4], psi[4];                 // tau6 = -q_6; phi: R_234's angle
-  PairOf<V> beta[4];                                  // the elbow: s_3 q_3 + dalpha
-  long lean[4];                                       // link 2's lean from link 1, beta's +
-  Mask row[8], far[4];                                // far: v4 off axis 2 (q_2 not free)
+  AngleOf<V> tau6[4], phi[4];                         // tau6 = -q_6; phi: R_234's angle
+  TwoLinkAngles<V> arm[4];                            // q_2, s_3 q_3 of each (q_1, q_5)
+  Mask row[8];
   for (int m = 0; m < 8; ++m) row[m] = Mask{} != Mask{};
   for (int a = 0; a < 2; ++a) {
     if (!any_of(t1.ok[a])) continue;
@@ -159,24 +148,10 @@ DHK_INLINE void three_parallel_lanes(const Chain& C, const MotionOf<V>& G,
       V cf = px * ipr, sf = py * ipr;
       // where the point r_4 must go, from r_2 across h: u - rot(h, phi) (w0 - r_4)
       V X = U[0] - (cf * T.W4[0] - sf * T.W4[1]), Y = U[1] - (sf * T.W4[0] + cf * T.W4[1]);
-      V D2 = X * X + Y * Y;
       // the 2R problem (Spong Example 3.1): the elbow by the law of cosines, then q_2 from
-      // the direction to the point less link 2's lean
-      V ce = (D2 - T.sum_l2) * T.inv_2l1l2;
-      Mask reach = on & cosine_lanes(ce, C.reach);
-      PairOf<V>& E = beta[j];
-      E.phi = -1;
-      E.offset = 0.0;
-      E.ok[0] = reach;
-      E.ok[1] = reach & (ce != 1.0);
-      pair_around(E, one, zero, ce, sqrt_of((1 - ce) * (1 + ce)), reach, A);
-      far[j] = D2 >= ROUND_OFF_SQ;
-      AngleOf<V>& d = psi[j];
-      d.fixed = not_of(far[j]);
-      d.value = seed2;
-      d.slot = A.add_where(reach, Y, X);
-      V se = E.cs[0].s;
-      lean[j] = A.add_where(reach, T.l2 * se, T.l1 + T.l2 * ce);
+      // the direction to the point less link 3's lean
+      arm[j] = two_links_lanes(C.links, X, Y, seed2, on, C.reach, A);
+      const PairOf<V>& E = arm[j].beta;
       row[2 * j] = E.ok[0];
       row[2 * j + 1] = E.ok[1];
     }
@@ -186,9 +161,9 @@ DHK_INLINE void three_parallel_lanes(const Chain& C, const MotionOf<V>& G,
   for (int m = 0; m < 8; ++m) {
     if (!any_of(row[m])) continue;
     int j = m / 2, c = m % 2, a = j / 2, b = j % 2;
-    V l = A.all(lean[j]);
-    V q2 = sel(far[j], psi[j].angle(A) - T.alpha1 - (c == 0 ? l : -l), seed2);
-    V q3 = T.s3 * (beta[j].angle(A, c) - T.dalpha);
+    V q2, s3q3;
+    two_links_angles(C.links, arm[j], A, c, q2, s3q3);
+    V q3 = T.s3 * s3q3;
     V* q = rows[m];
     q[0] = t1.angle(A, a);
     q[1] = q2;

@@ -1,0 +1,73 @@
+// The planar families in axis form: two or three revolute axes, all parallel (Spong Example
+// 3.1's elbow manipulator, and with a third link the orientation in the plane), written once
+// for one target (V = double) and four (V = trig::V4: the batch).
+#pragma once
+
+#include "ik/subproblems.hpp"
+
+namespace dhk {
+
+// What depends on the chain alone: the basis across the axes' direction h = h_1, the signs
+// s_i = h_i . h, and the two links (ik/axes.hpp's TwoLinks) from axis 1 to axis 2 and on to
+// the point w the first two joints place: the end point (two joints) or axis 3's (three:
+// g_3 keeps it, so that it goes to G w).
+inline void prepare_planar(Chain& C) {
+  if (C.n != 2 && C.n != 3) return;
+  Chain::Planar& P = C.pl;
+  const Vec& h = C.h[0];
+  P.e[0] = across(h);
+  P.e[1] = cross(h, P.e[0]);
+  for (long i = 0; i < C.n; ++i) P.s[i] = dot(C.h[i], h) > 0 ? 1.0 : -1.0;
+  P.w = C.n == 3 ? C.r[2] : Vec{C.M[3], C.M[7], C.M[11]};
+  C.links = two_links_of(P.e, C.r[0], C.r[1], P.w);
+}
+
+// Each lane t: its candidates (up to 2 rows of n) into Q[t], their number into k[t]; seed[t]
+// gives q_1 where the point lies on axis 1 (both links folded onto it). With three joints,
+// q_3 = s_3 (phi - q_1 - s_2 q_2), phi R_G's angle about h.
+template <class V>
+DHK_INLINE void planar_lanes(const Chain& C, const MotionOf<V>& G, const double* const seed[],
+                             double* const Q[], long* k) {
+  constexpr int L = Lanes<V>::n;
+  const Chain::Planar& P = C.pl;
+  V seed1;
+  for (int t = 0; t < L; ++t) at(seed1, t) = seed[t][0];
+  Vec3<V> d = G(P.w) - C.r[0];
+  Atan2Lanes<V> A;
+  MaskOf<V> all = to_lanes<V>(0.0) == 0.0;
+  TwoLinkAngles<V> arm = two_links_lanes(C.links, dot(d, P.e[0]), dot(d, P.e[1]), seed1, all,
+                                         C.reach, A);
+  Vec3<V> Re = G.R * P.e[0];
+  long phi = C.n == 3 ? A.add(dot(Re, P.e[1]), dot(Re, P.e[0])) : -1;
+  A.run();
+  V rows[2][3];
+  for (int c = 0; c < 2; ++c) {
+    V q1, s2q2;
+    two_links_angles(C.links, arm, A, c, q1, s2q2);
+    rows[c][0] = q1;
+    rows[c][1] = P.s[1] * s2q2;
+    rows[c][2] = C.n == 3 ? P.s[2] * (A.all(phi) - q1 - s2q2) : q1;
+  }
+  if (C.n == 3) {
+    emit_rows<V, 2, 3>(arm.beta.ok, rows, C.n, Q, k);
+  } else {
+    V two[2][2] = {{rows[0][0], rows[0][1]}, {rows[1][0], rows[1][1]}};
+    emit_rows<V, 2, 2>(arm.beta.ok, two, C.n, Q, k);
+  }
+}
+
+// Four targets' (the batch), with the instructions the CPU has.
+DHK_CLONES inline void planar_four(const Chain& C, const double* const T[4],
+                                   const double* const seed[4], double* const Q[4], long* k) {
+  planar_lanes<trig::V4>(C, motion_of_lanes<trig::V4>(C, T), seed, Q, k);
+}
+
+inline long planar(const Chain& C, const Motion& G, const double* seed, double* Q) {
+  long k;
+  const double* seeds[1] = {seed};
+  double* rows[1] = {Q};
+  planar_lanes<double>(C, G, seeds, rows, &k);
+  return k;
+}
+
+}  // namespace dhk
