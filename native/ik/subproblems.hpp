@@ -249,6 +249,18 @@ DHK_INLINE void two_links_angles(const TwoLinks& T, const TwoLinkAngles<V>& R,
   second = R.beta.angle(A, c) - T.dalpha;
 }
 
+// A family kernel written for lanes, K<double>, called for one target: its candidates into Q
+// (rows of C.n), their number returned.
+template <void (*K)(const Chain&, const MotionOf<double>&, const double* const[], double* const[],
+                    long*)>
+inline long one_target(const Chain& C, const Motion& G, const double* seed, double* Q) {
+  long k;
+  const double* seeds[1] = {seed};
+  double* rows[1] = {Q};
+  K(C, G, seeds, rows, &k);
+  return k;
+}
+
 // One target's angles of a pair as the scalar kernels keep them: Lazy t and cs, their number.
 inline int pair_rows(const PairOf<double>& P, Lazy t[2], CS cs[2]) {
   int m = 0;

@@ -63,11 +63,7 @@ DHK_CLONES inline void planar_four(const Chain& C, const double* const T[4],
 }
 
 inline long planar(const Chain& C, const Motion& G, const double* seed, double* Q) {
-  long k;
-  const double* seeds[1] = {seed};
-  double* rows[1] = {Q};
-  planar_lanes<double>(C, G, seeds, rows, &k);
-  return k;
+  return one_target<planar_lanes<double>>(C, G, seed, Q);
 }
 
 }  // namespace dhk

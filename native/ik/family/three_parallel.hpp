@@ -183,11 +183,7 @@ DHK_CLONES inline void three_parallel_four(const Chain& C, const double* const T
 }
 
 inline long three_parallel(const Chain& C, const Motion& G, const double* seed, double* Q) {
-  long k;
-  const double* seeds[1] = {seed};
-  double* rows[1] = {Q};
-  three_parallel_lanes<double>(C, G, seeds, rows, &k);
-  return k;
+  return one_target<three_parallel_lanes<double>>(C, G, seed, Q);
 }
 
 }  // namespace dhk
