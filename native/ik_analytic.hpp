@@ -117,6 +117,14 @@ inline void check_errors(const double* E, const double* Tt, double& ep, double& 
   eo = std::fabs(trig::atan2(s, c));
 }
 
+// The k candidates Q of an axis-form kernel as the robot's joint values: polished on M's own
+// chain where the plan solved its ideal arm (ik/polish.hpp), revolute values wrapped.
+inline void plan_rows_done(const IkPlan* plan, const Model& M, const double* T_0_end, double* Q,
+                           long k) {
+  if (plan && plan->polish) polish_rows(M, T_0_end, Q, k);
+  joint_values_of(Q, k, M, false);
+}
+
 // Raw closed-form joint vectors into Q (MAX_SOLUTIONS, n) of the end pose T_0_end (tool
 // removed here); returns their number, or -1 for an unknown code. Revolute values are wrapped
 // into [-pi, pi); not yet checked, may repeat at singularities. M.n >= family_joints(kind).
@@ -165,8 +173,7 @@ inline long geometric_candidates(long kind, const Model& M, const double* T_0_en
   if (free >= 0)
     for (long row = 0; row < k; ++row)
       for (long i = 0, j = 0; i < n; ++i) Q[row * n + i] = i == free ? v : R[row * nr + j++];
-  if (plan && plan->polish) polish_rows(M, T_0_end, Q, k);
-  joint_values_of(Q, k, M, false);
+  plan_rows_done(plan, M, T_0_end, Q, k);
   return k;
 }
 

@@ -23,10 +23,19 @@ DHK_CLONES inline void spherical_wrist(const Model& M, const double* const T[4],
 // Whether best_solutions serves the kernel on M: an axis-form family written for lanes with
 // its plan (three_parallel, the planar arms), and spherical_wrist from a 6-joint table (own
 // or rebuilt).
+// The four-target kernel of an axis-form family written for lanes, or none.
+using FourTargets = void (*)(const Chain&, const double* const[4], const double* const[4],
+                             double* const[4], long*);
+inline FourTargets four_targets(long family) {
+  switch (family) {
+    case THREE_PARALLEL: return three_parallel_four;
+    case PLANAR_2R: case PLANAR_3R: return planar_four;
+    default: return nullptr;
+  }
+}
+
 inline bool in_lanes(Kernel kernel, const Model& M) {
-  if (kernel.source == AXES)
-    return kernel.plan && (kernel.family == THREE_PARALLEL || kernel.family == PLANAR_2R ||
-                           kernel.family == PLANAR_3R);
+  if (kernel.source == AXES) return kernel.plan && four_targets(kernel.family);
   bool rebuilt = kernel.source == REBUILT_TABLE && M.canon;
   return M.n == 6 && (kernel.source == OWN_TABLE || rebuilt) &&
          kernel.family == SPHERICAL_WRIST;
@@ -38,15 +47,8 @@ inline void candidates(Kernel kernel, const Model& M, const double* const T_0_en
                        const double* const seed[4], double* const Q[4], long* k) {
   long n = M.n;
   if (kernel.source == AXES) {                      // the plan's arm (geometric_candidates')
-    const IkPlan& P = *kernel.plan;
-    if (kernel.family == THREE_PARALLEL)
-      three_parallel_four(P.C, T_0_end, seed, Q, k);
-    else
-      planar_four(P.C, T_0_end, seed, Q, k);
-    for (int t = 0; t < 4; ++t) {
-      if (P.polish) polish_rows(M, T_0_end[t], Q[t], k[t]);
-      joint_values_of(Q[t], k[t], M, false);
-    }
+    four_targets(kernel.family)(kernel.plan->C, T_0_end, seed, Q, k);
+    for (int t = 0; t < 4; ++t) plan_rows_done(kernel.plan, M, T_0_end[t], Q[t], k[t]);
     return;
   }
   bool rebuilt = kernel.source == REBUILT_TABLE;

@@ -70,24 +70,24 @@ using Rot = RotOf<double>;
 
 // Two links turning about parallel axes (direction h) through points r_a, r_b, the second
 // carrying the point r_c: Spong Example 3.1 in the plane across h (basis e_1, e_2), prepared
-// once per chain. The links' vectors r_b - r_a (L1: length l1, angle alpha1) and r_c - r_b
+// once per chain. The links' vectors r_b - r_a (length l1, angle alpha1) and r_c - r_b
 // (length l2, angle alpha1 + dalpha) at q = 0.
 struct TwoLinks {
-  double L1[2], l1, l2, sum_l2, inv_2l1l2, alpha1, dalpha;
+  double l1, l2, sum_l2, inv_2l1l2, alpha1, dalpha;
 };
 
 inline TwoLinks two_links_of(const Vec e[2], const Vec& ra, const Vec& rb, const Vec& rc) {
   TwoLinks T;
-  double L2[2];
+  double L1[2], L2[2];
   for (int i = 0; i < 2; ++i) {
-    T.L1[i] = dot(e[i], rb - ra);
+    L1[i] = dot(e[i], rb - ra);
     L2[i] = dot(e[i], rc - rb);
   }
-  T.l1 = std::sqrt(T.L1[0] * T.L1[0] + T.L1[1] * T.L1[1]);
+  T.l1 = std::sqrt(L1[0] * L1[0] + L1[1] * L1[1]);
   T.l2 = std::sqrt(L2[0] * L2[0] + L2[1] * L2[1]);
   T.sum_l2 = T.l1 * T.l1 + T.l2 * T.l2;
   T.inv_2l1l2 = 1.0 / (2.0 * T.l1 * T.l2);          // inf for a link of length 0: no solution
-  T.alpha1 = std::atan2(T.L1[1], T.L1[0]);
+  T.alpha1 = std::atan2(L1[1], L1[0]);
   T.dalpha = std::atan2(L2[1], L2[0]) - T.alpha1;
   return T;
 }

@@ -94,8 +94,8 @@ template <class V> struct PairOf {
   }
 };
 
-// The rows of R candidates of N joints, values V (R, N) where ok[r], into each lane's table
-// Q[t] (rows of n), their number into k[t]: rows in order, lanes apart.
+// The rows of R candidates, values V (R, N) where ok[r], into each lane's table Q[t] (rows of
+// n <= N: the first n values), their number into k[t]: rows in order, lanes apart.
 template <class V, int R, int N>
 DHK_INLINE void emit_rows(const MaskOf<V>* ok, const V (*values)[N], long n, double* const Q[],
                           long* k) {
@@ -108,10 +108,35 @@ DHK_INLINE void emit_rows(const MaskOf<V>* ok, const V (*values)[N], long n, dou
     for (int r = 0; r < R; ++r) {
       if (!((b[r] >> t) & 1)) continue;
       double* q = Q[t] + n * kt++;
-      for (int i = 0; i < N; ++i) q[i] = x[(r * N + i) * L + t];
+      for (long i = 0; i < n; ++i) q[i] = x[(r * N + i) * L + t];
     }
     k[t] = kt;
   }
+}
+
+// The angle atan2(y, x) with its (cos, sin), or `fallback` where `fixed` (a free angle at a
+// singular configuration: the sides are too short to turn).
+template <class V>
+DHK_INLINE AngleOf<V> angle_of_sides(V y, V x, MaskOf<V> fixed, V fallback, Atan2Lanes<V>& A) {
+  AngleOf<V> a;
+  a.fixed = fixed;
+  a.value = fallback;
+  a.slot = -1;
+  if (Lanes<V>::n == 1 && lane(fixed, 0)) {          // one target: no slot for it
+    CS e = cs_of(get(fallback, 0));
+    a.cs = {to_lanes<V>(e.c), to_lanes<V>(e.s)};
+    return a;
+  }
+  V inv = 1.0 / sqrt_of(x * x + y * y);
+  a.slot = A.add_where(not_of(fixed), y, x);
+  a.cs = {x * inv, y * inv};
+  for (int t = 0; t < Lanes<V>::n; ++t)
+    if (lane(fixed, t)) {
+      CS e = cs_of(get(fallback, t));
+      at(a.cs.c, t) = e.c;
+      at(a.cs.s, t) = e.s;
+    }
+  return a;
 }
 
 // SP1 from the parts pp and qp of p and q across k: the angle turning p about k onto q;
@@ -119,24 +144,8 @@ DHK_INLINE void emit_rows(const MaskOf<V>* ok, const V (*values)[N], long n, dou
 template <class V>
 DHK_INLINE AngleOf<V> sp1_lanes(const Vec3<V>& pp, const Vec3<V>& qp, const Vec& k, V fallback,
                                 Atan2Lanes<V>& A) {
-  AngleOf<V> a;
-  a.fixed = (dot(pp, pp) < ROUND_OFF_SQ) | (dot(qp, qp) < ROUND_OFF_SQ);
-  a.value = fallback;
-  a.slot = -1;
-  if (Lanes<V>::n == 1 && lane(a.fixed, 0)) {        // one target: no slot for it
-    a.cs = {to_lanes<V>(std::cos(get(fallback, 0))), to_lanes<V>(std::sin(get(fallback, 0)))};
-    return a;
-  }
-  V y = dot(k, cross(pp, qp)), x = dot(pp, qp), inv = 1.0 / sqrt_of(x * x + y * y);
-  a.slot = A.add_where(not_of(a.fixed), y, x);
-  a.cs = {x * inv, y * inv};
-  for (int t = 0; t < Lanes<V>::n; ++t)
-    if (lane(a.fixed, t)) {
-      CS e = cs_of(get(fallback, t));
-      at(a.cs.c, t) = e.c;
-      at(a.cs.s, t) = e.s;
-    }
-  return a;
+  MaskOf<V> fixed = (dot(pp, pp) < ROUND_OFF_SQ) | (dot(qp, qp) < ROUND_OFF_SQ);
+  return angle_of_sides(dot(k, cross(pp, qp)), dot(pp, qp), fixed, fallback, A);
 }
 
 // Clamp a cosine that rounding pushed just past +-1; false (the mask) where it is really out
@@ -155,31 +164,37 @@ template <class V> DHK_INLINE MaskOf<V> cosine_lanes(V& c, double slack) {
 }
 inline bool cosine(double& c, double slack = EPS) { return cosine_lanes(c, slack); }
 
-// P's angles phi +- acos(c) where ok, phi's (cos, sin) being (cp, sp), sa = sin(acos c):
-// the acos slot and the angles' (cos, sin).
+// The angles phi +- acos(c) where ok (the second also where `two`), phi in slot `phi` or,
+// where phi < 0, the constant `offset`; its (cos, sin) (cp, sp), sa = sin(acos c).
 template <class V>
-DHK_INLINE void pair_around(PairOf<V>& P, V cp, V sp, V c, V sa, MaskOf<V> ok,
-                            Atan2Lanes<V>& A) {
+DHK_INLINE PairOf<V> pair_at(long phi, double offset, V cp, V sp, V c, V sa, MaskOf<V> ok,
+                             MaskOf<V> two, Atan2Lanes<V>& A) {
+  PairOf<V> P;
+  P.phi = phi;
+  P.offset = offset;
+  P.ok[0] = ok;
+  P.ok[1] = ok & two;
   P.acos = A.add_where(ok, sa, c);                                   // acos c = atan2(sin, c)
   P.cs[0] = {cp * c - sp * sa, sp * c + cp * sa};
   P.cs[1] = {cp * c + sp * sa, sp * c - cp * sa};
+  return P;
 }
 
-// Both angles phi +- acos(c), phi = atan2(y, x) and r = |(x, y)|, where ok.
+// Both angles phi +- acos(c), phi = atan2(y, x) and r = |(x, y)|, where ok (one where c = 1:
+// acos c = 0).
 template <class V>
 DHK_INLINE PairOf<V> pair_lanes(V y, V x, V r, V c, MaskOf<V> ok, Atan2Lanes<V>& A) {
-  PairOf<V> P;
-  P.offset = 0.0;
-  P.ok[0] = ok;
-  P.ok[1] = ok & (c != 1.0);                          // acos c = 0: one angle
-  if (Lanes<V>::n == 1 && !lane(ok, 0)) return P;     // one target: no slots for it
+  if (Lanes<V>::n == 1 && !lane(ok, 0)) {             // one target: no slots for it
+    PairOf<V> P;
+    P.ok[0] = P.ok[1] = ok;
+    return P;
+  }
   V one = to_lanes<V>(1.0), zero = to_lanes<V>(0.0);
   MaskOf<V> some = r > 0.0;
   V inv = 1.0 / r;
-  P.phi = A.add_where(ok, y, x);
-  pair_around(P, trig::sel(some, x * inv, one), trig::sel(some, y * inv, zero), c,
-              sqrt_of((1 - c) * (1 + c)), ok, A);
-  return P;
+  long phi = A.add_where(ok, y, x);
+  return pair_at(phi, 0.0, trig::sel(some, x * inv, one), trig::sel(some, y * inv, zero), c,
+                 sqrt_of((1 - c) * (1 + c)), ok, c != 1.0, A);
 }
 
 // SP3: t with |rot(k, t) p - q| = d; 0-2 per lane.
@@ -226,17 +241,13 @@ DHK_INLINE TwoLinkAngles<V> two_links_lanes(const TwoLinks& T, V X, V Y, V free,
   TwoLinkAngles<V> R;
   V D2 = X * X + Y * Y, ce = (D2 - T.sum_l2) * T.inv_2l1l2;
   MaskOf<V> ok = on & cosine_lanes(ce, reach);
-  PairOf<V>& E = R.beta;
-  E.phi = -1;
-  E.offset = 0.0;
-  E.ok[0] = ok;
-  E.ok[1] = ok & (ce != 1.0);
-  pair_around(E, to_lanes<V>(1.0), to_lanes<V>(0.0), ce, sqrt_of((1 - ce) * (1 + ce)), ok, A);
+  R.beta = pair_at(-1, 0.0, to_lanes<V>(1.0), to_lanes<V>(0.0), ce, sqrt_of((1 - ce) * (1 + ce)),
+                   ok, ce != 1.0, A);
   R.far = D2 >= ROUND_OFF_SQ;
   R.psi.fixed = not_of(R.far);
   R.psi.value = free;
   R.psi.slot = A.add_where(ok, Y, X);
-  R.lean = A.add_where(ok, T.l2 * E.cs[0].s, T.l1 + T.l2 * ce);
+  R.lean = A.add_where(ok, T.l2 * R.beta.cs[0].s, T.l1 + T.l2 * ce);
   return R;
 }
 
@@ -297,14 +308,8 @@ inline double sp1(const Vec& p, const Vec& q, const Vec& k, double fallback, CS*
 // sin); returns their number (the DH-table kernel ik/shoulder_wrist.hpp's).
 inline int pair_about(Lazy phi, double cp, double sp, double c, Atan2Queue& A, Lazy t[2],
                       CS cs[2]) {
-  double sa = std::sqrt((1 - c) * (1 + c));
-  long a = A.add(sa, c);
-  t[0] = lazy(phi.i, a, 1.0, 1.0, phi.offset);
-  cs[0] = {cp * c - sp * sa, sp * c + cp * sa};
-  if (c == 1.0) return 1;
-  t[1] = lazy(phi.i, a, 1.0, -1.0, phi.offset);
-  cs[1] = {cp * c + sp * sa, sp * c - cp * sa};
-  return 2;
+  return pair_rows(pair_at(phi.i, phi.offset, cp, sp, c, std::sqrt((1 - c) * (1 + c)), true,
+                           c != 1.0, A), t, cs);
 }
 
 // Both angles phi +- acos(c), phi = atan2(y, x), of one target into t with their (cos, sin)

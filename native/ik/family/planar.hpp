@@ -46,14 +46,9 @@ DHK_INLINE void planar_lanes(const Chain& C, const MotionOf<V>& G, const double*
     two_links_angles(C.links, arm, A, c, q1, s2q2);
     rows[c][0] = q1;
     rows[c][1] = P.s[1] * s2q2;
-    rows[c][2] = C.n == 3 ? P.s[2] * (A.all(phi) - q1 - s2q2) : q1;
+    if (C.n == 3) rows[c][2] = P.s[2] * (A.all(phi) - q1 - s2q2);
   }
-  if (C.n == 3) {
-    emit_rows<V, 2, 3>(arm.beta.ok, rows, C.n, Q, k);
-  } else {
-    V two[2][2] = {{rows[0][0], rows[0][1]}, {rows[1][0], rows[1][1]}};
-    emit_rows<V, 2, 2>(arm.beta.ok, two, C.n, Q, k);
-  }
+  emit_rows<V, 2, 3>(arm.beta.ok, rows, C.n, Q, k);
 }
 
 // Four targets' (the batch), with the instructions the CPU has.

@@ -67,10 +67,9 @@ DHK_INLINE void three_parallel_lanes(const Chain& C, const MotionOf<V>& G,
                                      const double* const seed[], double* const Q[], long* k) {
   constexpr int L = Lanes<V>::n;
   using Mask = MaskOf<V>;
-  using trig::sel;
   const Chain::ThreeParallel& T = C.tp;
   const Vec& h1 = C.h[0];
-  V zero = to_lanes<V>(0.0), seed2, seed6;          // q_2, -q_6 (tau_6)
+  V seed2, seed6;                                   // q_2, -q_6 (tau_6)
   for (int t = 0; t < L; ++t) {
     at(seed2, t) = seed[t][1];
     at(seed6, t) = -seed[t][5];
@@ -82,12 +81,9 @@ DHK_INLINE void three_parallel_lanes(const Chain& C, const MotionOf<V>& G,
   V we[2][2] = {{dot(wr, T.Pe[0]), dot(wr, T.Be[0])}, {dot(wr, T.Pe[1]), dot(wr, T.Be[1])}};
   // every atan2 of the up to 8 solutions in one queue; each angle's (cos, sin) from its sides
   Atan2Lanes<V> A;
-  V a1 = dot(wr, T.P1), b1 = dot(wr, T.B1), R1 = sqrt_of(a1 * a1 + b1 * b1);
-  V c1 = (T.d1 - T.k1 * wh1) / R1;
-  Mask ok1 = (R1 >= ROUND_OFF) & cosine_lanes(c1, C.reach);
-  PairOf<V> t1 = pair_lanes(b1, a1, R1, c1, ok1, A);
-  PairOf<V> t5[2];
-  AngleOf<V> tau6[4], phi[4];                         // tau6 = -q_6; phi: R_234's angle
+  PairOf<V> t1 = sp4_lanes(wr, C.h[1], h1, to_lanes<V>(T.d1), A, C.reach), t5[2];
+  AngleOf<V> tau6[4];                                 // -q_6
+  long phi[4];                                        // R_234's angle
   TwoLinkAngles<V> arm[4];                            // q_2, s_3 q_3 of each (q_1, q_5)
   Mask row[8];
   for (int m = 0; m < 8; ++m) row[m] = Mask{} != Mask{};
@@ -105,14 +101,10 @@ DHK_INLINE void three_parallel_lanes(const Chain& C, const MotionOf<V>& G,
     // the sine side is |N| (R_5 R_6 n1 = h): from the vector, not sqrt(1 - c^2), whose
     // rounding near the wrist singularity (c = 1) would move q_5 by 1e-9 at q_5 = 1e-7
     V c5 = (dot(n1, C.h[5]) - T.k5) * T.inv_R5;
-    PairOf<V>& P5 = t5[a];
-    P5.phi = -1;
-    P5.offset = T.phi5;
     Mask ok5 = t1.ok[a] & cosine_lanes(c5, C.reach);
     V sa5 = T.across5 ? sqrt_of(nn) : sqrt_of((1 - c5) * (1 + c5));
-    P5.ok[0] = ok5;
-    P5.ok[1] = ok5 & (sa5 != 0.0);                    // the wrist singular: one q_5
-    pair_around(P5, to_lanes<V>(T.cp5), to_lanes<V>(T.sp5), c5, sa5, ok5, A);
+    const PairOf<V>& P5 = t5[a] = pair_at(-1, T.phi5, to_lanes<V>(T.cp5), to_lanes<V>(T.sp5),
+                                          c5, sa5, ok5, sa5 != 0.0, A);   // singular: one q_5
     for (int b = 0; b < 2; ++b) {
       int j = 2 * a + b;
       Mask on = P5.ok[b];
@@ -121,30 +113,17 @@ DHK_INLINE void three_parallel_lanes(const Chain& C, const MotionOf<V>& G,
       // q_6 (SP1 across h_6): R_6^T R_5^T h = R_G^T R_1 h
       V Pq[2] = {T.al[0][0] + c5b * T.al[0][1] + s5b * T.al[0][2],
                  T.al[1][0] + c5b * T.al[1][1] + s5b * T.al[1][2]};
-      AngleOf<V>& g6 = tau6[j];
-      V y6 = Pq[0] * N[1] - Pq[1] * N[0], x6 = Pq[0] * N[0] + Pq[1] * N[1];
       V pp = Pq[0] * Pq[0] + Pq[1] * Pq[1];
-      g6.fixed = (pp < ROUND_OFF_SQ) | (nn < ROUND_OFF_SQ);
-      g6.value = seed6;
-      g6.slot = A.add_where(not_of(g6.fixed), y6, x6);
-      V inv6 = 1.0 / sqrt_of(x6 * x6 + y6 * y6);
-      g6.cs = {x6 * inv6, y6 * inv6};
-      for (int t = 0; t < L; ++t)
-        if (lane(g6.fixed, t)) {
-          CS e = cs_of(get(seed6, t));
-          at(g6.cs.c, t) = e.c;
-          at(g6.cs.s, t) = e.s;
-        }
+      const AngleOf<V>& g6 = tau6[j] = angle_of_sides(
+          Pq[0] * N[1] - Pq[1] * N[0], Pq[0] * N[0] + Pq[1] * N[1],
+          (pp < ROUND_OFF_SQ) | (nn < ROUND_OFF_SQ), seed6, A);
       // R_234 = R_1^T R_G R_6^T R_5^T: its angle about h turns v onto R_234 v, read in the
       // basis across h: R_234 v . b = (R_6^T R_5^T v) . (R_G^T R_1 b). R_234 v is a unit
       // vector across h, (cos phi, sin phi): its length is 1 but for rounding (or, on an
       // ideal arm's fold, for the slack of reach), taken out by one Newton step from 1
       Vec3<V> z = rotate(C.h[5], g6.cs, T.Z[0] + c5b * T.Z[1] + s5b * T.Z[2]);
       V px = dot(z, Bb[0]), py = dot(z, Bb[1]), ipr = 1.5 - 0.5 * (px * px + py * py);
-      AngleOf<V>& g = phi[j];
-      g.fixed = Mask{} != Mask{};
-      g.value = zero;
-      g.slot = A.add(py, px);
+      phi[j] = A.add(py, px);
       V cf = px * ipr, sf = py * ipr;
       // where the point r_4 must go, from r_2 across h: u - rot(h, phi) (w0 - r_4)
       V X = U[0] - (cf * T.W4[0] - sf * T.W4[1]), Y = U[1] - (sf * T.W4[0] + cf * T.W4[1]);
@@ -168,7 +147,7 @@ DHK_INLINE void three_parallel_lanes(const Chain& C, const MotionOf<V>& G,
     q[0] = t1.angle(A, a);
     q[1] = q2;
     q[2] = q3;
-    q[3] = (phi[j].angle(A) - q2 - T.s3 * q3) * T.s4;
+    q[3] = (A.all(phi[j]) - q2 - T.s3 * q3) * T.s4;
     q[4] = t5[a].angle(A, b);
     q[5] = -tau6[j].angle(A);
   }
