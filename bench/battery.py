@@ -391,12 +391,17 @@ def _limit_flip(key, A, B, cases):
     return _at_limit(robot, sols[wb & ~wa]) and _reaches(robot, T, sols)
 
 
-#: {batch key prefix: after's success flags}, set by compare_within: a target the batch
-#: solves in neither build has no answer to compare (its q is the search's best residual)
-_BATCH_SUCCESS = {}
+def _solved(A, B, base):
+    """Return the batch's targets (of key prefix base) either build solves, or None.
+
+    A target the batch solves in neither has no answer to compare (its q is the search's
+    best residual).
+    """
+    key = base + 'success'
+    return A[key] | B[key] if key in A.files and key in B.files else None
 
 
-def _conditioned(key, x, y, cases):
+def _conditioned(key, x, y, cases, A, B):
     """Return why x and y (before, after) may differ as they do, or None if they may not.
 
     'tie': an answer of MANIPULABILITY or FARTHEST_FROM_LIMITS that is another solution with
@@ -415,13 +420,12 @@ def _conditioned(key, x, y, cases):
     robot, targets = cases[label]
     singular_k = range(_SINGULAR_FROM, len(targets) - 4)          # the last 4: out of reach
     if parts[1] == 'batch':
-        base = '/'.join(parts[:-1]) + '/'
-        if key.endswith('/errors') and x.shape == y.shape and base in _BATCH_SUCCESS:
-            s = _BATCH_SUCCESS[base]
-            return 'unsolved' if _within(key, x[:, s], y[:, s], 0.0) else None
+        solved = _solved(A, B, '/'.join(parts[:-1]) + '/')
+        if key.endswith('/errors') and x.shape == y.shape and solved is not None:
+            return 'unsolved' if _within(key, x[:, solved], y[:, solved], 0.0) else None
         if not key.endswith('/q') or x.shape != y.shape:
             return None
-        succeeded = _BATCH_SUCCESS.get(base, np.ones(len(x), bool))
+        succeeded = np.ones(len(x), bool) if solved is None else solved
         rows = np.flatnonzero(np.any(_angle_gap(x, y) > 1e-9, axis=1) & succeeded)
         ok = all(k in singular_k and _no_worse(robot, targets[k], x[k], y[k]) for k in rows)
         return 'singular' if ok else None
@@ -452,10 +456,6 @@ def compare_within(a, b, tol=1e-9, names=None):
     """
     A, B = np.load(a), np.load(b)
     bad, apart, cases = 0, [], None
-    _BATCH_SUCCESS.clear()
-    for key in B.files:
-        if key.endswith('/success') and key in A.files:
-            _BATCH_SUCCESS[key[:-len('success')]] = A[key] | B[key]
     for key in sorted(set(A.files) | set(B.files)):
         if key not in A.files or key not in B.files:
             if cases is None:
@@ -471,7 +471,7 @@ def compare_within(a, b, tol=1e-9, names=None):
             continue
         if cases is None:
             cases = _cases()
-        why = _conditioned(key, x, y, cases)
+        why = _conditioned(key, x, y, cases, A, B)
         if not why and _limit_flip(key, A, B, cases):
             why = 'limit'
         if why:
