@@ -229,7 +229,8 @@ def solve_ik(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = No
     if not (type(timeout) is float and 0.0 < timeout < _INF):
         check_positive(timeout=timeout)
     if free_value is None and position_tolerance is _TOL_P and \
-            orientation_tolerance is _TOL_O and position_only is False and prefer is _CLOSEST:
+            orientation_tolerance is _TOL_O and position_only is False and prefer is _CLOSEST \
+            and robot.__dict__.get('_ik_free_call') != ():    # (): a plan without a free joint
         res = _seeded_free_answer(robot, T_0_target, seed)
         if res is not None:
             return res
