@@ -152,11 +152,7 @@ inline long geometric_candidates(long kind, const Model& M, const double* T_0_en
     for (long i = 0; i < nr; ++i) sr[i] = -s[nr - 1 - i];
     k = kind == BASE_WRIST_4_5_PARALLEL ? wrist_2_3_parallel(Cr, Gr, sr, out)
                                         : wrist_1_2_intersecting(Cr, Gr, sr, out);
-    for (long row = 0; row < k; ++row) {
-      double* x = out + row * nr;
-      std::reverse(x, x + nr);
-      for (long i = 0; i < nr; ++i) x[i] = -x[i];
-    }
+    reverse_rows(out, k, nr);
   } else {
   switch (kind) {
     case WRIST_2_3_PARALLEL: k = wrist_2_3_parallel(C, G, s, out); break;

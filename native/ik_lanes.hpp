@@ -20,25 +20,48 @@ DHK_CLONES inline void spherical_wrist(const Model& M, const double* const T[4],
   spherical_wrist_kernel<V4>(M, T, theta1_free, theta4_free, Th, k);
 }
 
-// Whether best_solutions serves the kernel on M: an axis-form family written for lanes with
-// its plan (three_parallel, the planar arms), and spherical_wrist from a 6-joint table (own
-// or rebuilt).
-// The four-target kernel of an axis-form family written for lanes, or none.
-using FourTargets = void (*)(const Chain&, const double* const[4], const double* const[4],
+// The four-target kernel of an axis-form family written for lanes (on the plan's chain, or
+// on the chain read from the end for the families so recognized: `reversed`), or none.
+using FourTargets = void (*)(const Chain&, const MotionOf<V4>&, const double* const[4],
                              double* const[4], long*);
-inline FourTargets four_targets(long family) {
+inline FourTargets four_targets(long family, bool& reversed) {
+  reversed = family == BASE_WRIST_4_5_PARALLEL;
   switch (family) {
     case THREE_PARALLEL: return three_parallel_four;
     case PLANAR_2R: case PLANAR_3R: return planar_four;
+    case WRIST_2_3_PARALLEL: case BASE_WRIST_4_5_PARALLEL: return wrist_2_3_parallel_four;
     default: return nullptr;
   }
 }
 
+// Whether best_solutions serves the kernel on M: an axis-form family written for lanes with
+// its plan, and spherical_wrist from a 6-joint table (own or rebuilt).
 inline bool in_lanes(Kernel kernel, const Model& M) {
-  if (kernel.source == AXES) return kernel.plan && four_targets(kernel.family);
+  bool reversed;
+  if (kernel.source == AXES) return kernel.plan && four_targets(kernel.family, reversed);
   bool rebuilt = kernel.source == REBUILT_TABLE && M.canon;
   return M.n == 6 && (kernel.source == OWN_TABLE || rebuilt) &&
          kernel.family == SPHERICAL_WRIST;
+}
+
+// The plan's candidates of four targets (geometric_candidates' four at a time).
+inline void plan_candidates(const IkPlan& P, const Model& M, const double* const T_0_end[4],
+                            const double* const seed[4], double* const Q[4], long* k) {
+  bool reversed;
+  FourTargets K = four_targets(P.family, reversed);
+  MotionOf<V4> G = motion_of_lanes<V4>(P.C, T_0_end);
+  if (!reversed) {
+    K(P.C, G, seed, Q, k);
+  } else {                                  // G^-1 on the chain read from the end
+    long n = P.C.n;
+    double sr[4][MAX_AXES];
+    const double* sp[4] = {sr[0], sr[1], sr[2], sr[3]};
+    for (int t = 0; t < 4; ++t)
+      for (long i = 0; i < n; ++i) sr[t][i] = -seed[t][n - 1 - i];
+    K(P.R, reversed_motion(G), sp, Q, k);
+    for (int t = 0; t < 4; ++t) reverse_rows(Q[t], k[t], n);
+  }
+  for (int t = 0; t < 4; ++t) plan_rows_done(&P, M, T_0_end[t], Q[t], k[t]);
 }
 
 // candidates() of four targets, for the families in_lanes: into Q[t] (MAX_SOLUTIONS, n) their
@@ -46,11 +69,7 @@ inline bool in_lanes(Kernel kernel, const Model& M) {
 inline void candidates(Kernel kernel, const Model& M, const double* const T_0_end[4],
                        const double* const seed[4], double* const Q[4], long* k) {
   long n = M.n;
-  if (kernel.source == AXES) {                      // the plan's arm (geometric_candidates')
-    four_targets(kernel.family)(kernel.plan->C, T_0_end, seed, Q, k);
-    for (int t = 0; t < 4; ++t) plan_rows_done(kernel.plan, M, T_0_end[t], Q[t], k[t]);
-    return;
-  }
+  if (kernel.source == AXES) return plan_candidates(*kernel.plan, M, T_0_end, seed, Q, k);
   bool rebuilt = kernel.source == REBUILT_TABLE;
   const Model& K = rebuilt ? canonical_model(M) : M;
   Flange F(K, true);

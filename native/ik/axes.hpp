@@ -371,20 +371,11 @@ template <class V> DHK_INLINE MotionOf<V> motion_of_lanes(const Chain& C, const 
   return G;
 }
 
-// One target's motion, with what the wrist kernels cache on it: R b_j of the wrist basis at
-// joint 4 (zyz_matrix), made once per target when first needed, and R_1^T R b_j for the last
-// theta_1 it was asked for (arm solutions come in pairs).
-struct Motion : MotionOf<double> {
-  mutable bool rb_ready = false, n_ready = false;
-  mutable Vec RB[3], N[3];
-  mutable CS n_cs;
-};
+using Motion = MotionOf<double>;
 
 inline Motion motion_of(const Chain& C, const double* T) {
-  Motion G;
   const double* ends[1] = {T};
-  static_cast<MotionOf<double>&>(G) = motion_of_lanes<double>(C, ends);
-  return G;
+  return motion_of_lanes<double>(C, ends);
 }
 
 // The rotation the joints from `first` on must still produce, after joints 0..first-1 at q.
@@ -425,12 +416,22 @@ inline void reversed_chain(const Chain& C, Chain& R) {
   for (int k = 0; k < 16; ++k) R.M[k] = (k % 5 == 0) ? 1.0 : 0.0;
 }
 
-inline Motion reversed_motion(const Motion& G) {
-  Motion Gr;
+template <class V> DHK_INLINE MotionOf<V> reversed_motion(const MotionOf<V>& G) {
+  MotionOf<V> Gr;
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c) Gr.R.m[3 * r + c] = G.R.m[3 * c + r];
   Gr.p = -1.0 * (Gr.R * G.p);
   return Gr;
+}
+
+// The k rows (of n) of a kernel on the chain read from the end as the chain's joint values:
+// in reverse order, negated.
+inline void reverse_rows(double* Q, long k, long n) {
+  for (long row = 0; row < k; ++row) {
+    double* x = Q + row * n;
+    std::reverse(x, x + n);
+    for (long i = 0; i < n; ++i) x[i] = -x[i];
+  }
 }
 
 }  // namespace dhk

@@ -10,6 +10,56 @@
 
 namespace dhk {
 
+// (the DH-table kernels' wrist rows, until they go)
+struct ZyzRows {
+  Lazy a[2], b[2], c[2];
+  int m;
+};
+
+inline void general_wrist_defer(const Chain& C, const double* L, double free_a, Atan2Queue& A,
+                                ZyzRows& z) {
+  const Chain::GeneralWrist& g = C.gw;
+  double ux = L[2], uy = L[5], uz = L[8], su2 = ux * ux + uy * uy;
+  bool up = uz > 0.0;
+  double big = up ? 1.0 + uz : 1.0 - uz, small = su2 / big;    // 1 +- u_z and 1 -+ u_z
+  double f1 = g.e1 + (up ? small : big), f2 = g.e2 + (up ? big : small), tol = EPS * g.rho;
+  z.m = 0;
+  if (f1 < -tol || f2 < -tol) return;                   // out of the wrist's reach
+  double sb = std::sqrt(std::max(0.0, f1) * std::max(0.0, f2)), cb = uz - g.C0;
+  double sbeta = sb * g.inv_rho, cbeta = cb * g.inv_rho;
+  long b = A.add(sb, cb);
+  z.m = sb > 0.0 ? 2 : 1;
+  for (int j = 0; j < z.m; ++j) {
+    double sg = j == 0 ? 1.0 : -1.0;                    // q_b = phi + sg beta
+    double c = g.cphi * cbeta - sg * g.sphi * sbeta, s = g.sphi * cbeta + sg * g.cphi * sbeta;
+    double px = g.P[0][0] + c * g.P[1][0] + s * g.P[2][0];
+    double py = g.P[0][1] + c * g.P[1][1] + s * g.P[2][1];
+    // (x, y) = r (cos q_a, sin q_a): w = r R_a^T (W x_c in B_l), whose direction q_c reads
+    double y = px * uy - py * ux, x = px * ux + py * uy, r;
+    if (su2 < ROUND_OFF_SQ || px * px + py * py < ROUND_OFF_SQ) {
+      z.a[j] = known(free_a);
+      CS a = cs_of(free_a);
+      x = a.c;
+      y = a.s;
+      r = 1.0;
+    } else {
+      z.a[j] = lazy(A.add(y, x));
+      r = std::sqrt(x * x + y * y);
+    }
+    z.b[j] = lazy(b, -1, sg, 1.0, g.phi);
+    double w[3] = {x * L[0] + y * L[3], x * L[3] - y * L[0], r * L[6]};
+    double t[2];
+    for (int i = 0; i < 2; ++i) {
+      const double *k0 = g.K[0][i], *k1 = g.K[1][i], *k2 = g.K[2][i];
+      t[i] = (k0[0] * w[0] + k0[1] * w[1] + k0[2] * w[2]) +
+             c * (k1[0] * w[0] + k1[1] * w[1] + k1[2] * w[2]) -
+             s * (k2[0] * w[0] + k2[1] * w[1] + k2[2] * w[2]);
+    }
+    z.c[j] = lazy(A.add(t[1], t[0]));
+  }
+}
+
+
 // The three atan2 arguments (Y, X) of the ZYZ angles (eq. 2.29-2.38) of R_6^3 = R_3^0^T
 // R_6^0 (phi = 0 where |(r13, r23)| < ZYZ_SINGULAR), as euler_zyz_from_matrix forms them.
 inline void zyz_args(const double* R, double* Y, double* X) {

@@ -52,9 +52,9 @@ DHK_INLINE void planar_lanes(const Chain& C, const MotionOf<V>& G, const double*
 }
 
 // Four targets' (the batch), with the instructions the CPU has.
-DHK_CLONES inline void planar_four(const Chain& C, const double* const T[4],
+DHK_CLONES inline void planar_four(const Chain& C, const MotionOf<trig::V4>& G,
                                    const double* const seed[4], double* const Q[4], long* k) {
-  planar_lanes<trig::V4>(C, motion_of_lanes<trig::V4>(C, T), seed, Q, k);
+  planar_lanes<trig::V4>(C, G, seed, Q, k);
 }
 
 inline long planar(const Chain& C, const Motion& G, const double* seed, double* Q) {

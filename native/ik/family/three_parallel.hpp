@@ -155,10 +155,10 @@ DHK_INLINE void three_parallel_lanes(const Chain& C, const MotionOf<V>& G,
 }
 
 // Four targets' (the batch), with the instructions the CPU has.
-DHK_CLONES inline void three_parallel_four(const Chain& C, const double* const T[4],
+DHK_CLONES inline void three_parallel_four(const Chain& C, const MotionOf<trig::V4>& G,
                                            const double* const seed[4], double* const Q[4],
                                            long* k) {
-  three_parallel_lanes<trig::V4>(C, motion_of_lanes<trig::V4>(C, T), seed, Q, k);
+  three_parallel_lanes<trig::V4>(C, G, seed, Q, k);
 }
 
 inline long three_parallel(const Chain& C, const Motion& G, const double* seed, double* Q) {
