@@ -411,7 +411,8 @@ def _conditioned(key, x, y, cases, A, B):
     all (the wrist's q_4 and q_6 at q_5 = 1e-12, a continuum): after's rows reach the pose
     to 1e-12 (1e-11 rad) or no worse than before's (a planar arm's straight elbow fixes q_1 +
     q_2 only to 2e-8 rad in both), and after has as many solutions, or each arm branch (the
-    first three joints) of one set is within 1e-6 rad of one of the other's.
+    first three joints, or the last three of a family read from the end) of one set is within
+    1e-6 rad of one of the other's.
     """
     parts = key.split('/')
     label = parts[0]
@@ -437,8 +438,11 @@ def _conditioned(key, x, y, cases, A, B):
     if k not in singular_k:
         return None
     if key.endswith('/solutions'):
-        # each arm branch (the first three joints) of before's set in after's, and back
-        near = (lambda X, Y: all(np.any(np.all(_angle_gap(r[:3], Y[:, :3]) <= 1e-6, axis=1))
+        # each arm branch (the first three joints; the last three of a family read from the
+        # end, whose wrist is joints 1-3) of before's set in after's, and back
+        from dh_kinematics.ik import structure
+        arm = slice(-3, None) if str(structure(robot)).startswith('base_wrist') else slice(3)
+        near = (lambda X, Y: all(np.any(np.all(_angle_gap(r[arm], Y[:, arm]) <= 1e-6, axis=1))
                                  for r in X))
         same = len(y) >= len(x) or near(x, y) and near(y, x)
         return 'singular' if same and _no_worse(robot, T, x, y) else None

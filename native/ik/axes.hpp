@@ -54,6 +54,13 @@ DHK_INLINE auto rotate(const Vec3<K>& k, CosSin<C> a, const Vec3<P>& p) {
 }
 inline Vec rotate(const Vec& k, double t, const Vec& p) { return rotate(k, cs_of(t), p); }
 
+// A unit vector across the unit vector k.
+inline Vec across(const Vec& k) {
+  Vec e = std::fabs(k[0]) < 0.9 ? Vec{1.0, 0.0, 0.0} : Vec{0.0, 1.0, 0.0};
+  Vec v = perp(e, k);
+  return (1.0 / norm(v)) * v;
+}
+
 // 3 x 3 row-major rotations
 template <class V> struct RotOf {
   V m[9];
@@ -92,6 +99,32 @@ inline TwoLinks two_links_of(const Vec e[2], const Vec& ra, const Vec& rb, const
   return T;
 }
 
+// A point x turned back by joint 1 and read in the plane across axes 2.. (direction h_2,
+// basis e_1, e_2), from r_2: (g_1^-1 x - r_2) . e_i = o_i + k_i (h_1 . w) + cos q_1 (w . P_i) +
+// sin q_1 (w . B_i), w = x - r_1 (eq. 2.46: rot(h_1, q_1) e_i = k_i h_1 + cos q_1 P_i + sin q_1
+// B_i, k_i = h_1 . e_i, P_i the part of e_i across h_1, B_i = h_1 x e_i), prepared once per
+// chain: the families whose axes 2 and 3 (and 4) are parallel (a planar 2R problem after q_1).
+struct AcrossAxis2 {
+  Vec e[2], P[2], B[2];
+  double k[2], o[2];
+};
+
+// w = x - r_1's parts that do not depend on q_1 (one target's or four lanes').
+template <class V> struct InPlane {
+  V k, c[2], s[2];
+};
+
+template <class V>
+DHK_INLINE InPlane<V> in_plane(const AcrossAxis2& P, const Vec& h1, const Vec3<V>& w) {
+  return {dot(w, h1), {dot(w, P.P[0]), dot(w, P.P[1])}, {dot(w, P.B[0]), dot(w, P.B[1])}};
+}
+
+// (g_1^-1 x - r_2) . e_i into U (q_1 at (cos, sin) c1).
+template <class V>
+DHK_INLINE void plane_point(const AcrossAxis2& P, const InPlane<V>& w, CosSin<V> c1, V* U) {
+  for (int i = 0; i < 2; ++i) U[i] = P.o[i] + P.k[i] * w.k + c1.c * w.c[i] + c1.s * w.s[i];
+}
+
 constexpr long MAX_AXES = 8;
 constexpr long MAX_SOLUTIONS = 8;   // rows of a candidate table
 
@@ -125,19 +158,23 @@ struct Chain {
     double C0, rho, inv_rho, e1, e2, phi, cphi, sphi;
     double P[3][2], K[3][2][3];
   } gw;
+  // the plane across axis 2 seen from joint 1 (AcrossAxis2; for chains of 3 axes or more)
+  AcrossAxis2 ax2;
   // wrist_2_3_parallel's parts that depend on the chain alone (prepare_wrist_2_3): c0 (axes 4
-  // and 5 meeting), p3 = c0 - r_3 with h_3 x p3, h_3 . p3, its part across h_3 (pp3, its
-  // length, h_3 x pp3), and SP4's h_2 across h_1, h_1 x h_2, h_1 . h_2, h_2 . (c0 - r_1)
-  Vec c0, p3, h3_p3, pp3, h3_pp3, h2_across1, h1_h2;
-  double d3, np3, k12, d4;
+  // and 5 meeting), h_2 . (c0 - r_1) (SP4 of q_1), the links from axis 2 to axis 3 and on to
+  // c0 across h_2, s3 = h_3 . h_2 and the (cos, sin) of minus link 3's angle at q = 0
+  Vec c0;
+  double d4, s3;
+  TwoLinks links23;
+  CS back3;
   // wrist_1_2_intersecting's: s12 (axes 1 and 2 meeting), and of its SP3 (|g_3 c0 - s12| =
   // d) the parts that do not depend on d: c = (sp3_sum - d^2) / sp3_den, atan2 (y, x)
   Vec s12;
   double sp3_sum, sp3_den, sp3_y, sp3_x;
   // three_parallel's (prepare_three_parallel in ik/family/three_parallel.hpp)
   struct ThreeParallel {
-    Vec w0, P1, B1, Pe[2], Be[2], Z[3], f[2];
-    double k1, d1, ke[2], o[2], phi5, cp5, sp5, inv_R5, k5, al[2][3], W4[2], s3, s4;
+    Vec w0, P1, B1, Z[3], f[2];
+    double k1, d1, phi5, cp5, sp5, inv_R5, k5, al[2][3], W4[2], s3, s4;
     bool across5;
   } tp;
   TwoLinks links;               // three_parallel's links 2, 3; planar's 1, 2 (prepared)
@@ -272,21 +309,28 @@ inline void prepare_general_wrist(Chain& C) {
   g.ok = true;
 }
 
-// The chain's parts wrist_2_3_parallel reads (Chain: c0 ... d4), for chains of 6 axes.
+// The chain's parts wrist_2_3_parallel and wrist_1_2_intersecting read, for chains of 6
+// axes; the plane across axis 2 (Chain::ax2) for chains of 3 or more.
 inline void prepare_wrist_2_3(Chain& C) {
+  if (C.n >= 3) {
+    AcrossAxis2& P = C.ax2;
+    const Vec &h1 = C.h[0], &h2 = C.h[1];
+    P.e[0] = across(h2);
+    P.e[1] = cross(h2, P.e[0]);
+    for (int i = 0; i < 2; ++i) {
+      P.k[i] = dot(h1, P.e[i]);
+      P.P[i] = perp(P.e[i], h1);
+      P.B[i] = cross(h1, P.e[i]);
+      P.o[i] = dot(P.e[i], C.r[0] - C.r[1]);
+    }
+  }
   if (C.n >= 6) {
     C.c0 = meeting_point(C.r[3], C.h[3], C.r[4], C.h[4]);    // NaN where 4 || 5: unused
     const Vec& h3 = C.h[2];
-    C.p3 = C.c0 - C.r[2];
-    C.h3_p3 = cross(h3, C.p3);
-    C.d3 = dot(h3, C.p3);
-    C.pp3 = perp(C.p3, h3);
-    C.np3 = norm(C.pp3);
-    C.h3_pp3 = cross(h3, C.pp3);
-    C.h2_across1 = perp(C.h[1], C.h[0]);
-    C.h1_h2 = cross(C.h[0], C.h[1]);
-    C.k12 = dot(C.h[0], C.h[1]);
     C.d4 = dot(C.h[1], C.c0 - C.r[0]);
+    C.s3 = dot(h3, C.h[1]) > 0 ? 1.0 : -1.0;
+    C.links23 = two_links_of(C.ax2.e, C.r[1], C.r[2], C.c0);
+    C.back3 = cs_of(-(C.links23.alpha1 + C.links23.dalpha));
     C.s12 = meeting_point(C.r[0], C.h[0], C.r[1], C.h[1]);  // NaN where 1 || 2: unused
     Vec p = C.c0 - C.r[2], q = C.s12 - C.r[2], pp = perp(p, h3), qp = perp(q, h3);
     double np = norm(pp), nq = norm(qp), dk = dot(h3, p - q);
@@ -388,12 +432,6 @@ inline Vec turned_back(const Chain& C, const CS* cs, long first, Vec v) {
 }
 
 
-// A unit vector across the unit vector k.
-inline Vec across(const Vec& k) {
-  Vec e = std::fabs(k[0]) < 0.9 ? Vec{1.0, 0.0, 0.0} : Vec{0.0, 1.0, 0.0};
-  Vec v = perp(e, k);
-  return (1.0 / norm(v)) * v;
-}
 
 // The point on the line (r, h) level with x along h.
 template <class X> DHK_INLINE Vec3<X> level(const Vec& r, const Vec& h, const Vec3<X>& x) {

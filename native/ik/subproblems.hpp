@@ -108,7 +108,9 @@ DHK_INLINE void emit_rows(const MaskOf<V>* ok, const V (*values)[N], long n, dou
     for (int r = 0; r < R; ++r) {
       if (!((b[r] >> t) & 1)) continue;
       double* q = Q[t] + n * kt++;
-      for (long i = 0; i < n; ++i) q[i] = x[(r * N + i) * L + t];
+#pragma GCC unroll 8
+      for (int i = 0; i < N; ++i)         // of fixed length: not a library memcpy per row
+        if (i < n) q[i] = x[(r * N + i) * L + t];
     }
     k[t] = kt;
   }

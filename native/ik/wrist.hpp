@@ -28,7 +28,9 @@ template <class V>
 DHK_INLINE void zyz_lanes(const V* L, V free_a, MaskOf<V> use, Atan2Lanes<V>& A, WristOf<V>& z) {
   using trig::sel;
   V sb2 = L[2] * L[2] + L[5] * L[5], sb = sqrt_of(sb2), cb = L[8];
-  MaskOf<V> far = sb2 > ROUND_OFF_SQ, up = cb > 0.0;     // q_b away from 0 and pi
+  // q_b away from 0 and pi: any sin q_b that is not round-off's (the rows below keep the pose
+  // where q_a is ill-conditioned), so that q_b = 0 or pi costs at most that sine in the pose
+  MaskOf<V> far = sb2 > ZYZ_SINGULAR * ZYZ_SINGULAR, up = cb > 0.0;
   // q_c from R_y(-q_b) R_z(-q_a) L e_1 = R_z(sigma q_c) e_1, not from L's row 3 alone: the
   // errors of q_a and q_c near q_b = 0 then cancel in the pose. Flat: R_z(q_a + sigma q_c)
   // (up) or R_z(q_a - sigma q_c) R_y(pi)
@@ -150,22 +152,27 @@ DHK_INLINE void wrist_targets(const Chain& C, const MotionOf<V>& G, CosSin<V> c1
 
 // wrist_matrix's L = B_l^T W B_r for the wrist at joint 4 without forming W = R_3^T R_2^T
 // R_1^T R_G: entry (i, j) is l_i . (R_3^T R_2^T N_j) (wrist_targets' N_j; joints 2 and 3 at
-// (cos, sin) c2, c3), R_2 R_3 being one rotation about h_2 by q_2 + sigma q_3 where the axes
-// are exactly parallel. Only its columns 1 and 3, which the wrists read, are formed.
+// (cos, sin) c2, c3), R_2 R_3 being one rotation about h_2 by q_2 + sigma q_3 (c23) where the
+// axes are parallel (wrist_matrix_23). Only its columns 1 and 3, which the wrists read, are
+// formed.
+template <class V>
+DHK_INLINE void wrist_matrix_23(const Chain& C, const Vec3<V>* N, CosSin<V> c23, V* L) {
+  for (int j : {0, 2}) {
+    Vec3<V> v = rotate(C.h[1], -c23, N[j]);
+    for (int i = 0; i < 3; ++i) L[3 * i + j] = dot(C.wl[i], v);
+  }
+}
+
 template <class V>
 DHK_INLINE void wrist_matrix(const Chain& C, const Vec3<V>* N, CosSin<V> c2, CosSin<V> c3,
                              V* L) {
-  CosSin<V> a{};                                 // q_2 + sigma q_3, where exactly parallel
   if (C.parallel23)
-    a = {c2.c * c3.c - C.sigma23 * c2.s * c3.s, c2.s * c3.c + C.sigma23 * c2.c * c3.s};
+    return wrist_matrix_23(C, N, {c2.c * c3.c - C.sigma23 * c2.s * c3.s,
+                                  c2.s * c3.c + C.sigma23 * c2.c * c3.s}, L);
   for (int j : {0, 2}) {
     Vec3<V> v = N[j];                            // R_3^T R_2^T v
-    if (C.parallel23) {
-      v = rotate(C.h[1], -a, v);
-    } else {
-      if (!C.prismatic[1]) v = rotate(C.h[1], -c2, v);
-      if (!C.prismatic[2]) v = rotate(C.h[2], -c3, v);
-    }
+    if (!C.prismatic[1]) v = rotate(C.h[1], -c2, v);
+    if (!C.prismatic[2]) v = rotate(C.h[2], -c3, v);
     for (int i = 0; i < 3; ++i) L[3 * i + j] = dot(C.wl[i], v);
   }
 }

@@ -20,7 +20,8 @@ inline void prepare_three_parallel(Chain& C) {
   if (C.n < 6) return;
   Chain::ThreeParallel& T = C.tp;
   const Vec &h = C.h[1], &h1 = C.h[0], &h5 = C.h[4], &h6 = C.h[5];
-  Vec v = across(h), e[2] = {v, cross(h, v)};
+  const Vec* e = C.ax2.e;                          // the basis across h (prepare_wrist_2_3)
+  const Vec& v = e[0];
   T.s3 = dot(C.h[2], h) > 0 ? 1.0 : -1.0;
   T.s4 = dot(C.h[3], h) > 0 ? 1.0 : -1.0;
   T.w0 = meeting_point(C.r[4], h5, C.r[5], h6);   // NaN where 5 || 6: unused
@@ -28,12 +29,6 @@ inline void prepare_three_parallel(Chain& C) {
   T.P1 = perp(h, h1);
   T.B1 = cross(h1, h);
   T.d1 = dot(h, T.w0 - C.r[0]);
-  for (int i = 0; i < 2; ++i) {
-    T.ke[i] = dot(h1, e[i]);
-    T.Pe[i] = perp(e[i], h1);
-    T.Be[i] = cross(h1, e[i]);
-    T.o[i] = dot(e[i], C.r[0] - C.r[1]);
-  }
   // SP4 of q_5: h . rot(h_5, q_5) h_6 = a5 cos + b5 sin + k5
   double a5 = dot(h, perp(h6, h5)), b5 = dot(h, cross(h5, h6));
   double R5 = std::sqrt(a5 * a5 + b5 * b5);
@@ -77,8 +72,7 @@ DHK_INLINE void three_parallel_lanes(const Chain& C, const MotionOf<V>& G,
   // the target's parts the angle q_1 turns: wr = w_t - r_1 (SP4 of q_1, and u = g_1^-1 w_t
   // in the plane across h)
   Vec3<V> wr = G(T.w0) - C.r[0];
-  V wh1 = dot(wr, h1);
-  V we[2][2] = {{dot(wr, T.Pe[0]), dot(wr, T.Be[0])}, {dot(wr, T.Pe[1]), dot(wr, T.Be[1])}};
+  InPlane<V> wp = in_plane(C.ax2, h1, wr);
   // every atan2 of the up to 8 solutions in one queue; each angle's (cos, sin) from its sides
   Atan2Lanes<V> A;
   PairOf<V> t1 = sp4_lanes(wr, C.h[1], h1, to_lanes<V>(T.d1), A, C.reach), t5[2];
@@ -90,12 +84,13 @@ DHK_INLINE void three_parallel_lanes(const Chain& C, const MotionOf<V>& G,
   for (int a = 0; a < 2; ++a) {
     if (!any_of(t1.ok[a])) continue;
     V c = t1.cs[a].c, s = t1.cs[a].s;
-    V U[2] = {T.o[0] + T.ke[0] * wh1 + c * we[0][0] + s * we[0][1],     // u - r_2, across h
-              T.o[1] + T.ke[1] * wh1 + c * we[1][0] + s * we[1][1]};
+    V U[2];                                                          // u - r_2, across h
+    plane_point(C.ax2, wp, t1.cs[a], U);
     // R_G^T R_1 of h (q_6's target, across h_6: N) and of the basis across h (R_234's)
     Vec3<V> n1 = G.R.t(T.k1 * h1 + c * T.P1 + s * T.B1);
-    Vec3<V> Bb[2] = {G.R.t(T.ke[0] * h1 + c * T.Pe[0] + s * T.Be[0]),
-                     G.R.t(T.ke[1] * h1 + c * T.Pe[1] + s * T.Be[1])};
+    const AcrossAxis2& P = C.ax2;
+    Vec3<V> Bb[2] = {G.R.t(P.k[0] * h1 + c * P.P[0] + s * P.B[0]),
+                     G.R.t(P.k[1] * h1 + c * P.P[1] + s * P.B[1])};
     V N[2] = {dot(n1, T.f[0]), dot(n1, T.f[1])}, nn = N[0] * N[0] + N[1] * N[1];
     // q_5: h . rot(h_5, q_5) h_6 = n1 . h_6 (SP4). Where h and h_6 are both across h_5 (UR),
     // the sine side is |N| (R_5 R_6 n1 = h): from the vector, not sqrt(1 - c^2), whose

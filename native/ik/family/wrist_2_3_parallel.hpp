@@ -7,32 +7,35 @@
 
 namespace dhk {
 
-// Axes 4, 5, 6 meet at c0 (spherical wrist) and axes 2 and 3 are parallel (axis 1 is not):
-// PUMA, KUKA, ABB, Fanuc, Staubli... with any offsets. Rotations about axes parallel to h_2
-// keep the h_2 component of a point, so h_2 . g_1^-1(c) = h_2 . c0 gives q_1 (SP4); the
-// distance of g_3 c0 from axis 2 gives q_3 (SP3), then q_2 (SP1) and the wrist (Spong sec.
-// 3.3's decoupling). Each lane t: its candidates (up to 8 rows of n) into Q[t], their number
-// into k[t]; seed[t] gives q_1 with the wrist centre on axis 1, q_2 where it is on axis 2 and
-// q_4 at the wrist singularity.
+// Axes 4, 5, 6 meet at c0 (spherical wrist) and axes 2 and 3 are parallel (direction h_2;
+// axis 1 is not): PUMA, KUKA, ABB, Fanuc, Staubli... with any offsets. Rotations about axes
+// parallel to h_2 keep the h_2 component of a point, so h_2 . g_1^-1(c_t) = h_2 . c0 gives q_1
+// (SP4); in the plane across h_2, links 2 and 3 must carry c0 to g_1^-1(c_t): a planar 2R
+// problem for q_2 and q_3 (Spong Example 3.1, the decoupling of sec. 3.3), then the wrist.
+// Each lane t: its candidates (up to 8 rows of n) into Q[t], their number into k[t]; seed[t]
+// gives q_1 with the wrist centre on axis 1, q_2 where it is on axis 2 and q_4 at the wrist
+// singularity.
 template <class V>
 DHK_INLINE void wrist_2_3_parallel_lanes(const Chain& C, const MotionOf<V>& G,
                                          const double* const seed[], double* const Q[],
                                          long* k) {
   constexpr int L = Lanes<V>::n;
   using Mask = MaskOf<V>;
-  const Vec &h1 = C.h[0], &h2 = C.h[1], &h3 = C.h[2], &r1 = C.r[0], &r2 = C.r[1];
+  const Vec& h1 = C.h[0];
+  const TwoLinks& K = C.links23;
   V seed1, seed2, seed4;
   for (int t = 0; t < L; ++t) {
     at(seed1, t) = seed[t][0];
     at(seed2, t) = seed[t][1];
     at(seed4, t) = seed[t][3];
   }
-  Vec3<V> t = G(C.c0) - r1;                                    // c_t - r_1
-  V th1 = dot(h1, t);
+  Vec3<V> t = G(C.c0) - C.r[0];                                // c_t - r_1
+  InPlane<V> tp = in_plane(C.ax2, h1, t);
   // every atan2 of the up to 4 arm solutions and their wrists, in one queue
   Atan2Lanes<V> A;
-  PairOf<V> t1 = sp4_lanes(t, h2, h1, to_lanes<V>(C.d4), A, C.reach);   // h_2 . g_1^-1 c_t
-  Mask on1 = norm(t - th1 * h1) < EPS;          // wrist centre on axis 1: q_1 is free
+  PairOf<V> t1 = sp4_lanes(t, C.h[1], h1, to_lanes<V>(C.d4), A, C.reach);   // h_2 . g_1^-1 c_t
+  Vec3<V> off1 = t - tp.k * h1;
+  Mask on1 = dot(off1, off1) < EPS * EPS;       // wrist centre on axis 1: q_1 is free
   t1.ok[0] = t1.ok[0] | on1;
   t1.ok[1] = t1.ok[1] & not_of(on1);
   for (int l = 0; l < L; ++l)
@@ -41,36 +44,38 @@ DHK_INLINE void wrist_2_3_parallel_lanes(const Chain& C, const MotionOf<V>& G,
       at(t1.cs[0].c, l) = e.c;
       at(t1.cs[0].s, l) = e.s;
     }
-  Vec3<V> h1_t = cross(h1, t);
-  PairOf<V> t3[2];
-  AngleOf<V> t2[4];
+  TwoLinkAngles<V> arm[2];
   WristOf<V> wrist[4];
   Mask row[8];
   for (int m = 0; m < 8; ++m) row[m] = on1 & not_of(on1);
   for (int a = 0; a < 2; ++a) {
-    if (!any_of(t1.ok[a]) || C.np3 < ROUND_OFF) continue;
-    const CosSin<V>& e = t1.cs[a];                              // u = g_1^-1 c_t (Rodrigues)
-    Vec3<V> w = (r1 - r2) + (e.c * t - e.s * h1_t + ((1.0 - e.c) * th1) * h1);   // u - r_2
-    V wh = dot(h2, w);
-    // SP3: |g_3 c0 - r_2u| = |u across axis 2|, r_2u = r_2 + wh h_2 (u's level on axis 2)
-    Vec3<V> q3 = (r2 - C.r[2]) + wh * h2, q3_across = q3 - dot(h3, q3) * h3;
-    Vec3<V> w_across = w - wh * h2;
-    V nq = norm(q3_across), dk = C.d3 - dot(h3, q3), dist2 = dot(w_across, w_across);
-    V c = (C.np3 * C.np3 + nq * nq + dk * dk - dist2) / (2.0 * C.np3 * nq);
-    Mask ok3 = t1.ok[a] & (nq >= ROUND_OFF) & cosine_lanes(c, C.reach);
-    V y = dot(C.h3_pp3, q3_across), x = dot(C.pp3, q3_across);
-    const PairOf<V>& P3 = t3[a] = pair_lanes(y, x, norm2_of(x, y), c, ok3, A);
+    if (!any_of(t1.ok[a])) continue;
+    V U[2];                                                     // g_1^-1 c_t - r_2, across h_2
+    plane_point(C.ax2, tp, t1.cs[a], U);
+    const TwoLinkAngles<V>& E = arm[a] = two_links_lanes(K, U[0], U[1], seed2, t1.ok[a],
+                                                         C.reach, A);
     Vec3<V> N[3];
-    wrist_targets(C, G, e, N);
+    wrist_targets(C, G, t1.cs[a], N);
+    // R_2 R_3 = rot(h_2, q_2 + s_3 q_3): the direction of link 3 in the plane, from c0's point
+    // less the elbow's, l_1 (cos, sin)(atan2(Y, X) -+ lean) = l_1 (X k_1 +- Y k_2, Y k_1 -+ X
+    // k_2) / D^2 with (k_1, k_2) = (l_1 + l_2 cos beta, l_2 sin beta), |(k_1, k_2)| = D
+    V D2 = U[0] * U[0] + U[1] * U[1], s1 = K.l1 / D2;
     for (int b = 0; b < 2; ++b) {
       int j = 2 * a + b;
-      if (!any_of(P3.ok[b])) continue;
-      const CosSin<V>& f = P3.cs[b];                            // g_3 c0 - r_2 (Rodrigues)
-      Vec3<V> g3 = (C.r[2] - r2) + (f.c * C.p3 + f.s * C.h3_p3 + ((1.0 - f.c) * C.d3) * h3);
-      t2[j] = sp1_lanes(perp(g3, h2), perp(w, h2), h2, seed2, A);
+      if (!any_of(E.beta.ok[b])) continue;
+      V k1 = K.l1 + K.l2 * E.beta.cs[b].c, k2 = K.l2 * E.beta.cs[b].s;
+      V ex = s1 * (U[0] * k1 + U[1] * k2), ey = s1 * (U[1] * k1 - U[0] * k2);
+      for (int l = 0; l < L; ++l)
+        if (!lane(E.far, l)) {                                  // q_2 = seed_2
+          CS f = cs_of(get(seed2, l) + K.alpha1);
+          at(ex, l) = K.l1 * f.c;
+          at(ey, l) = K.l1 * f.s;
+        }
+      V dx = (U[0] - ex) / K.l2, dy = (U[1] - ey) / K.l2;
+      CosSin<V> c23{dx * C.back3.c - dy * C.back3.s, dy * C.back3.c + dx * C.back3.s};
       V Lw[9];
-      wrist_matrix(C, N, t2[j].cs, f, Lw);
-      wrist4_lanes(C, Lw, seed4, P3.ok[b], A, wrist[j]);
+      wrist_matrix_23(C, N, c23, Lw);
+      wrist4_lanes(C, Lw, seed4, E.beta.ok[b], A, wrist[j]);
       row[2 * j] = wrist[j].ok[0];
       row[2 * j + 1] = wrist[j].ok[1];
     }
@@ -81,9 +86,10 @@ DHK_INLINE void wrist_2_3_parallel_lanes(const Chain& C, const MotionOf<V>& G,
     if (!any_of(row[m])) continue;
     int j = m / 2, a = j / 2, b = j % 2;
     V* q = rows[m];
+    V s3q3;
     q[0] = L == 1 && lane(on1, 0) ? seed1 : trig::sel(on1, seed1, t1.angle(A, a));
-    q[1] = t2[j].angle(A);
-    q[2] = t3[a].angle(A, b);
+    two_links_angles(K, arm[a], A, b, q[1], s3q3);
+    q[2] = C.s3 * s3q3;
     wrist_angles(wrist[j], A, m % 2, q + 3);
   }
   emit_rows<V, 8, 6>(row, rows, C.n, Q, k);
