@@ -144,7 +144,7 @@ def cmd_check(args):
     print(f'frames: {" -> ".join(robot.frame_names)}')
     print(dh_table(robot))
     from .ik import structure
-    from .ik.route import closed_form_table, explain, free_joint_structure, plan_of
+    from .ik.route import explain, free_joint_structure, plan_of
     kind, free = structure(robot), free_joint_structure(robot)
     ideal = None if kind is None else plan_of(robot).ideal
     if ideal is not None:
@@ -152,16 +152,7 @@ def cmd_check(args):
               f'{math.degrees(ideal.angle):.3g} deg and {ideal.offset * 1e3:.3g} mm from the '
               "robot's; every solution polished by Newton's method on the robot's own chain)")
     elif kind:
-        canon, via = closed_form_table(robot), ''
-        if canon is not None:
-            via = '; on the standard DH table rebuilt from its axes'
-            if canon.reversed:
-                via = ('; on the standard DH table of its chain read from the end (joints 6..1), '
-                       'rebuilt from its axes')
-            if canon.deviation > 0.0:
-                via += (f" and rounded to the family's: its FK within {canon.deviation:.2g} "
-                        "m / rad of the robot's, as its answers are of their targets")
-        print(f'analytic IK: {kind} (closed form, all solutions{via})')
+        print(f'analytic IK: {kind} (closed form, all solutions)')
     elif free:
         print(f'analytic IK: {free[1]} with {robot.joints[free[0]].name} held (free joint: all '
               'solutions for a given value; searched when none is given)')

@@ -1,9 +1,8 @@
 """Lines and frames: the joint axes' geometry and Spong's DH frame assignment (sec. 3.2.2).
 
 A joint axis is a line: a point p and a unit direction u. This module has what the URDF import
-(:mod:`dh_kinematics.urdf_import`), the closed forms' recognizers
-(:mod:`dh_kinematics.ik.families`) and the tables rebuilt from an arm's axes
-(:mod:`dh_kinematics.ik.canonical`) share: closest points of two lines, their distance, a
+(:mod:`dh_kinematics.urdf_import`) and the closed forms' recognizers
+(:mod:`dh_kinematics.ik.families`) share: closest points of two lines, their distance, a
 unit normal, the common normal of consecutive axes, a frame and the DH row between two
 frames (eq. 3.10, both conventions), and the two frame assignments of the book's procedure
 (standard, Spong; modified, Craig) at q = 0. Tolerances are the named constants below, the
@@ -34,16 +33,12 @@ from .kernels.chain import TOLERANCES
 #: Axes closer than this (metres; radians for directions) count as meeting / parallel: the
 #: geometric families' test, the URDF import's, and how far a rounded table may be rounded.
 GEOMETRY_TOL = TOLERANCES['GEOMETRY_TOL']
-#: A DH value this close to a family's pattern (twist, zero length) has it; directions and
-#: points this close count as parallel / on the line in a table rebuilt exactly; a rebuilt
-#: table's FK must reproduce the robot's to this (m / rad, times max(1, reach)).
+#: A DH value this close to a pattern (a twist of 0 or 90 deg, a zero length) has it.
 EXACT_TOL = TOLERANCES['EXACT_TOL']
 #: Angles and lengths this close to 0, +-pi/2, +-pi are written exactly by the URDF import.
 SNAP_TOL = TOLERANCES['SNAP_TOL']
 #: Axes at least this far from parallel / from meeting, for a closed form to use them.
 DISTINCT_TOL = TOLERANCES['DISTINCT_TOL']
-#: How far (m / rad, times max(1, reach)) a table rounded to a family's pattern may move FK.
-SNAP_DEVIATION = TOLERANCES['SNAP_DEVIATION']
 #: A robot within these of a family's pattern (rad, m) is near it (a calibrated arm).
 NEAR_ANGLE = TOLERANCES['NEAR_ANGLE']
 NEAR_OFFSET = TOLERANCES['NEAR_OFFSET']

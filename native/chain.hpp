@@ -19,37 +19,16 @@ constexpr long PACK_EXTRA = TOOL_SIZE + 2;
 inline long pack_size(long n) { return ROW_SIZE * n + PACK_EXTRA; }
 inline long n_frames(long n, bool has_tool) { return n + 1 + (has_tool ? 1 : 0); }
 
-// Optionally after a model (closed-form IK only; dh_kinematics.ik.canonical): the standard DH
-// table the DH-table kernels solve instead of the model's own, rebuilt from its axes: n rows,
-// the inverses (4 x 4) of its frame 0 in the model's base frame and of its tool (identities
-// for none), and the signs s_i of the joints in it (its variable theta_i - theta offset_i is
-// s_i q_i).
-inline long canon_size(long n) { return ROW_SIZE * n + 2 * TOOL_SIZE + n; }
-
 struct Model {
   long n;
   const double* params;   // (n, ROW_SIZE)
   bool modified;
   const double* T_tool;   // (4, 4)
   bool has_tool;
-  const double* canon = nullptr;   // the rebuilt table (canon_size(n) values), if given
   long frames() const { return n_frames(n, has_tool); }
   const double* row(long i) const { return params + ROW_SIZE * i; }
   bool prismatic(long i) const { return params[ROW_SIZE * i + PRISMATIC_COLUMN] != 0.0; }
 };
-
-// The rebuilt table of M (M.canon) as a model (its base frame and tool removed), the inverses
-// of those, and its joints' signs.
-inline Model canonical_model(const Model& M) {
-  return Model{M.n, M.canon, false, M.canon + ROW_SIZE * M.n, false};
-}
-inline const double* canonical_base_inverse(const Model& M) { return M.canon + ROW_SIZE * M.n; }
-inline const double* canonical_tool_inverse(const Model& M) {
-  return M.canon + ROW_SIZE * M.n + TOOL_SIZE;
-}
-inline const double* canonical_signs(const Model& M) {
-  return M.canon + ROW_SIZE * M.n + 2 * TOOL_SIZE;
-}
 
 inline Model unpack(long n, const double* packed) {
   long rows = ROW_SIZE * n;

@@ -2,19 +2,15 @@
 //
 // The derivations are in docs/closed_forms.md; dh_kinematics.ik.families recognises the
 // structures and dh_kinematics.ik.route chooses a robot's plan, whose code selects the kernel
-// here. Candidates are joint values q (not DH angles): q_i = theta_i - theta offset_i for a
-// revolute joint and q_i = d_i - d offset_i for a prismatic one. Th is a (MAX_SOLUTIONS, n)
-// row-major table of DH angles (or d_3 for a prismatic joint 3).
+// here (the axis-form kernels of ik/family/, on the plan's chain). Candidates are joint values
+// q: the motion of the joints from q = 0, whatever the table's offsets.
 #pragma once
 
 #include "ik_geometric.hpp"
-#include "ik/common.hpp"
 #include "ik/families.hpp"
 #include "ik/lanes.hpp"
 #include "ik/plan.hpp"
 #include "ik/polish.hpp"
-#include "ik/shoulder_wrist.hpp"
-#include "ik/spherical_wrist.hpp"
 #include "tolerances.hpp"
 
 namespace dhk {
@@ -25,20 +21,15 @@ template <class V> DHK_INLINE V wrap_angle(V t) {
   return trig::sel(inside, t, t - TWO_PI * floor_of((t + M_PI) / TWO_PI));
 }
 
-// Rows 0..k-1 of the candidate table Q (k, n) as joint values: less each joint's offset
-// (theta's for a revolute joint, d's for a prismatic one; none when !dh, the values being
-// joint values already), revolute ones wrapped as wrap_angle does. Each joint's column, four
-// rows at a time, the lanes as wrap_angle's formula.
-DHK_CLONES inline void joint_values_of(double* Q, long k, const Model& M, bool dh) {
+// Rows 0..k-1 of the candidate table Q (k, n) with their revolute values wrapped as
+// wrap_angle does: each joint's column, four rows at a time, the lanes as wrap_angle's formula.
+DHK_CLONES inline void joint_values_of(double* Q, long k, const Model& M) {
   using namespace trig;
   long n = M.n;
   for (long i = 0; i < n; ++i) {
-    bool prismatic = M.prismatic(i);
-    double off = dh ? param(M, i, prismatic ? 3 : 4) : 0.0;
-    for (long b = 0; b < k; b += 4) {
-      V4 t = lanes(Q + i, b, k, 0.0, n) - off;
-      put_lanes(Q + i, b, k, prismatic ? t : wrap_angle(t), n);
-    }
+    if (M.prismatic(i)) continue;
+    for (long b = 0; b < k; b += 4)
+      put_lanes(Q + i, b, k, wrap_angle(lanes(Q + i, b, k, 0.0, n)), n);
   }
 }
 
@@ -122,7 +113,7 @@ inline void check_errors(const double* E, const double* Tt, double& ep, double& 
 inline void plan_rows_done(const IkPlan* plan, const Model& M, const double* T_0_end, double* Q,
                            long k) {
   if (plan && plan->polish) polish_rows(M, T_0_end, Q, k);
-  joint_values_of(Q, k, M, false);
+  joint_values_of(Q, k, M);
 }
 
 // Raw closed-form joint vectors into Q (MAX_SOLUTIONS, n) of the end pose T_0_end (tool
@@ -173,105 +164,7 @@ inline long geometric_candidates(long kind, const Model& M, const double* T_0_en
   return k;
 }
 
-// A 6R table's last link with a fixed part (standard DH, a_6 != 0 or alpha_6 != 0): the
-// kernels solve the table with a_6 = alpha_6 = 0, A_6's fixed part Trans_{x,a_6}
-// Rot_{x,alpha_6} (eq. 3.10) then belonging to the tool, T_6^0 = T_{6'}^0 Trans_{x,a_6}
-// Rot_{x,alpha_6}: for a target T_0_end they solve T_0_end (Trans_x Rot_x T_tool)^-1. Tables
-// that write the flange as alpha_6 = 180 deg (the KUKA KR5's) are then the same arm.
-struct Flange {
-  bool folded;
-  Flange(const Model& M, bool six) {
-    const double* row = M.row(M.n - 1);
-    folded = six && !M.modified && (row[0] != 0.0 || row[1] != 1.0 || row[2] != 0.0);
-  }
-};
-
-// The end frame the DH-table kernels solve for, into T: T_0_end less the tool and the flange.
-inline void kernel_end(const Model& M, const Flange& F, const double* T_0_end, double* T) {
-  if (!F.folded && !M.has_tool) {
-    std::copy(T_0_end, T_0_end + 16, T);
-    return;
-  }
-  double E[16], inv[16];
-  if (F.folded) {
-    const double* row = M.row(M.n - 1);
-    double X[16] = {1, 0, 0, row[0], 0, row[1], -row[2], 0, 0, row[2], row[1], 0, 0, 0, 0, 1};
-    if (M.has_tool)
-      affine_product(X, M.T_tool, E);
-    else
-      std::copy(X, X + 16, E);
-  } else {
-    std::copy(M.T_tool, M.T_tool + 16, E);
-  }
-  invert_transform(m4(E), w4(inv));
-  affine_product(T_0_end, inv, T);
-}
-
-// candidates() of a DH-table kernel (a family solving from a table) on M's table.
-inline long dh_candidates(long kind, const Model& M, const double* T_0_end, const double* seed,
-                          double* Q) {
-  long n = M.n;
-  bool six = kind == SPHERICAL_WRIST ||
-             kind == WRIST_1_2_INTERSECTING || kind == BASE_WRIST_5_6_INTERSECTING ||
-             kind == BASE_WRIST_4_5_PARALLEL;
-  Flange F(M, six);
-  double T[16];
-  kernel_end(M, F, T_0_end, T);
-  Table Th{Q, n};
-  long k;
-  switch (kind) {
-    case SPHERICAL_WRIST: case BASE_WRIST_4_5_PARALLEL:
-      k = spherical_wrist(M, T, seed[0] + param(M, 0, 4), seed[3] + param(M, 3, 4), Th);
-      break;
-    case WRIST_1_2_INTERSECTING: case BASE_WRIST_5_6_INTERSECTING: {
-      double free[4];
-      for (int i = 0; i < 4; ++i) free[i] = seed[i] + param(M, i, 4);
-      k = shoulder_wrist(M, T, free, Th);
-      break;
-    }
-    default: return -1;
-  }
-  joint_values_of(Q, k, M, true);
-  return k;
-}
-
-// A rebuilt table's (M.canon) end frame T for T_0_end (in its frame 0, less its tool; with
-// `reversed`, of T_0_end^-1) and its variables' seed, s_i seed_i (reversed: s_i
-// (-seed_{n+1-i})).
-inline void canonical_input(const Model& M, bool reversed, const double* T_0_end,
-                            const double* seed, double* T, double* seed_c) {
-  long n = M.n;
-  const double* s = canonical_signs(M);
-  double B[16], inv[16];
-  for (long i = 0; i < n; ++i) seed_c[i] = s[i] * (reversed ? -seed[n - 1 - i] : seed[i]);
-  const double* end = T_0_end;
-  if (reversed) {
-    invert_transform(m4(T_0_end), w4(inv));
-    end = inv;
-  }
-  affine_product(canonical_base_inverse(M), end, B);
-  affine_product(B, canonical_tool_inverse(M), T);
-}
-
-// The k rows of Q, the rebuilt table's joint values, as the robot's: q_i = s_i theta_i
-// (reversed: joint i from the table's n + 1 - i, negated).
-inline void canonical_output(const Model& M, bool reversed, double* Q, long k) {
-  long n = M.n;
-  const double* s = canonical_signs(M);
-  for (long c = 0; c < k; ++c) {
-    double* row = Q + c * n;
-    for (long i = 0; i < n; ++i) row[i] *= s[i];
-    if (reversed)
-      for (long i = 0, j = n - 1; i <= j; ++i, --j) {
-        double t = row[i];
-        row[i] = -row[j];
-        row[j] = -t;
-      }
-  }
-}
-
-// The kernel's raw joint vectors (see geometric_candidates), or -1 where it does not solve
-// from that source (a table source needs no free joint; a rebuilt one, the pack's table).
+// The kernel's raw joint vectors (see geometric_candidates), or -1 for an unknown family.
 inline long candidates(Kernel K, const Model& M, const double* T_0_end, const double* seed,
                        double* Q, long free = -1, double v = 0.0) {
   long n = M.n;
@@ -279,20 +172,8 @@ inline long candidates(Kernel K, const Model& M, const double* T_0_end, const do
   // memset per target otherwise)
   if (n > family_joints(K.family))
     for (long i = 0; i < MAX_SOLUTIONS * n; ++i) Q[i] = 0.0;
-  if (!solves_from(K.family, K.source)) return -1;
-  if (K.source == AXES)
-    return geometric_candidates(K.family, M, T_0_end, seed, Q, free, v, K.plan);
-  if (free >= 0) return -1;
-  if (K.source == OWN_TABLE) return dh_candidates(K.family, M, T_0_end, seed, Q);
-  if (!M.canon) return -1;
-  // the rebuilt table (dh_kinematics.ik.canonical): its end frame (T_0_end in its frame 0,
-  // less its tool), its variables s_i q_i, the seed's too
-  bool reversed = K.source == REVERSED_TABLE;
-  double seed_c[MAX_AXES] = {}, T[16];
-  canonical_input(M, reversed, T_0_end, seed, T, seed_c);
-  long k = dh_candidates(K.family, canonical_model(M), T, seed_c, Q);
-  canonical_output(M, reversed, Q, k);
-  return k;
+  if (family_joints(K.family) < 0) return -1;
+  return geometric_candidates(K.family, M, T_0_end, seed, Q, free, v, K.plan);
 }
 
 // The answer among m ordered solutions: the first within the limits, else the first (m > 0).

@@ -25,7 +25,7 @@ inline bool path_solution_sets(Kernel K, const Model& M, const double* T, long N
                                double tol_p, double tol_o, bool position_only, long free,
                                double v, long min_parallel, double* S, long* count) {
   long n = M.n;
-  bool lanes = free < 0 && lanes4::in_lanes(K, M);
+  bool lanes = free < 0 && lanes4::in_lanes(K);
   return parallel_for(N, min_parallel, [&](long, long a, long b) {
     double ep[MAX_SOLUTIONS], eo[MAX_SOLUTIONS];
     bool inside[MAX_SOLUTIONS];

@@ -17,23 +17,15 @@ constexpr double ROUND_OFF_SQ = 1e-24;
 // that found a solution at a joint's end stop (1e-13: some 500 ulp of 1 rad or 1 m).
 constexpr double AT_LIMIT = 1e-13;
 // Squared norms of a cross product of unit axes (|sin|^2) below this: the axes are parallel
-// for a subproblem (SP2), a quadratic's leading coefficient is zero (SINGULAR_SIN squared).
+// for a subproblem (SP2), a quadratic's leading coefficient is zero (a sine of 1e-10, squared).
 constexpr double SINGULAR_SIN_SQ = 1e-20;
-// The shoulder kernel reads the wrist centre as off axis 1 when its distance squared from it
-// is at least this share of its squared distance from the shoulder.
-constexpr double OFF_AXIS = 1e-4;
 // Pieper's quartic: its derivative's roots only bracket the quartic's, found to this
 // (relative); a 2 x 2 determinant below PIEPER_DET has no unique q_2.
 constexpr double ROOT_BRACKET = 1e-10;
 constexpr double PIEPER_DET = 1e-14;
-// A wrist's sin(theta_5) (or an axis pair's |sin|) below this is the singular configuration:
-// the free angle is taken from the seed.
-constexpr double SINGULAR_SIN = 1e-10;
-// |(r13, r23)| below this is ZYZ's singular case (phi = 0), as euler_zyz_from_matrix has it.
+// |(r13, r23)| below this is ZYZ's singular case (phi = 0), as euler_zyz_from_matrix has it;
+// a wrist's sine of q_5 below it is the singular configuration (q_4 taken from the seed).
 constexpr double ZYZ_SINGULAR = 1e-15;
-// A general wrist's |(r13, r23)|^2 above this is away from its singular directions: read in
-// closed form (nearer them, one target at a time with the general method).
-constexpr double FAR_WRIST = 1e-1;
 // Two solutions within this in every joint (rad or m) are one: a singular configuration's
 // repeats.
 constexpr double SAME_SOLUTION = 1e-9;
@@ -58,15 +50,13 @@ constexpr double POLISH_LAST_STEP = 1e-15;
 // start on each side of its fold: the real arm's fold is within a calibration's error of it.
 constexpr double POLISH_REACH = 1e-2;
 
-// -- the recognizers' (dh_kinematics.geometry, .ik.families, .ik.canonical, the URDF import) --
+// -- the recognizers' (dh_kinematics.geometry, .ik.families, the URDF import) --
 // Angles within this of 0, +-pi/2, +-pi, lengths within it of 0 (and matrix entries of 0,
 // +-1) are written exactly by the URDF import.
 constexpr double SNAP_TOL = 1e-13;
 // Axes must be at least this far from parallel (sin of their angle), from meeting a point
 // (metres), a twist at least this far from 0 or 180 deg, for a closed form to use them.
 constexpr double DISTINCT_TOL = 1e-6;
-// How far (m / rad, times max(1, reach)) a table rounded to a family's pattern may move FK.
-constexpr double SNAP_DEVIATION = 1e-8;
 // A robot whose axes are within these of a family's pattern (rad between directions made
 // parallel; metres a line moves to meet a point) is near the family: its closed form solves
 // the ideal arm and Newton's method polishes each answer on the robot's own (a calibrated
@@ -82,9 +72,8 @@ struct ToleranceRow {
 constexpr ToleranceRow TOLERANCE_TABLE[] = {
     {"GEOMETRY_TOL", EPS},         {"EXACT_TOL", ROUND_OFF},
     {"SNAP_TOL", SNAP_TOL},        {"DISTINCT_TOL", DISTINCT_TOL},
-    {"SNAP_DEVIATION", SNAP_DEVIATION},
     {"NEAR_ANGLE", NEAR_ANGLE},    {"NEAR_OFFSET", NEAR_OFFSET},
-    {"SINGULAR_SIN", SINGULAR_SIN}, {"SAME_SOLUTION", SAME_SOLUTION},
+    {"SAME_SOLUTION", SAME_SOLUTION},
     {"POLISH_TOL", POLISH_TOL},    {"POLISH_KEEP", POLISH_KEEP},
     {"AT_LIMIT", AT_LIMIT},
 };

@@ -36,48 +36,21 @@ def test_check_prints_the_dh_table(capsys):
     assert code == 0 and 'modified DH (Craig)' in out and 'a_{i-1} (m)' in out
 
 
-def test_check_says_when_the_closed_form_reads_the_rebuilt_table(capsys, tmp_path):
-    """The KR5 in Craig's convention: spherical_wrist through the table rebuilt from its axes
-    (the DH-table family's own conditions are not met by a modified table)."""
+def test_check_names_the_family_whatever_the_convention(capsys, tmp_path):
+    """The family is read from the axes: the KR5 as shipped and in Craig's convention,
+    axes 1, 2, 3 meeting (the chain read from the end), axes 1 and 2 meeting."""
     from dh_kinematics.robot_yaml import robot_to_yaml_string
-    from test_ik_geometric import kr5_modified
-    path = tmp_path / 'kr5_modified.yaml'
-    path.write_text(robot_to_yaml_string(kr5_modified()))
-    code, out, _ = run(capsys, 'check', str(path))
-    assert code == 0
-    assert 'analytic IK: spherical_wrist (closed form, all solutions; on the standard DH ' \
-        'table rebuilt from its axes)' in out
-    assert 'not spherical_wrist' not in out
+    from test_ik_geometric import base_wrist_5_6, kr5_modified, shoulder_arm
     code, out, _ = run(capsys, 'check', 'kuka_kr5')
-    assert 'analytic IK: spherical_wrist (closed form, all solutions)' in out
-    # 5e-12 rad off the family (a URDF's rounding): the rebuilt table rounded, and by how much
-    from test_ik_canonical import _kr5_off_by
-    from dh_kinematics.ik.route import rounded_table
-    near = _kr5_off_by(5e-12)
-    path = tmp_path / 'near.yaml'
-    path.write_text(robot_to_yaml_string(near))
-    code, out, _ = run(capsys, 'check', str(path))
-    dev = rounded_table(load_robot(path)).deviation
-    assert code == 0 and 1e-13 < dev < 1e-11
-    assert 'analytic IK: spherical_wrist (closed form, all solutions; on the standard DH ' \
-        "table rebuilt from its axes and rounded to the family's: its FK within " \
-        f"{dev:.2g} m / rad of the robot's, as its answers are of their targets)" in out
-
-
-def test_check_says_when_a_geometric_family_reads_a_table(capsys, tmp_path):
-    """Axes 1, 2, 3 meeting: base_wrist_5_6_intersecting, solved on the table of the chain
-    read from the end; axes 1 and 2 meeting: wrist_1_2_intersecting on the rebuilt table."""
-    from dh_kinematics.robot_yaml import robot_to_yaml_string
-    from test_ik_geometric import base_wrist_5_6, shoulder_arm
-    for make, text in [(base_wrist_5_6, 'base_wrist_5_6_intersecting (closed form, all '
-                        'solutions; on the standard DH table of its chain read from the end '
-                        '(joints 6..1), rebuilt from its axes)'),
-                       (shoulder_arm, 'wrist_1_2_intersecting (closed form, all solutions; on '
-                        'the standard DH table rebuilt from its axes)')]:
+    assert code == 0 and 'analytic IK: wrist_2_3_parallel (closed form, all solutions)' in out
+    for make, name in [(kr5_modified, 'wrist_2_3_parallel'),
+                       (base_wrist_5_6, 'base_wrist_5_6_intersecting'),
+                       (shoulder_arm, 'wrist_1_2_intersecting')]:
         path = tmp_path / 'arm.yaml'
         path.write_text(robot_to_yaml_string(make()))
         code, out, _ = run(capsys, 'check', str(path))
-        assert code == 0 and 'analytic IK: ' + text in out, out
+        assert code == 0 and f'analytic IK: {name} (closed form, all solutions)' in out, out
+        assert f'not {name}' not in out
 
 
 def test_check_invalid_file_exit_1(capsys, tmp_path):

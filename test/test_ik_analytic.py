@@ -21,7 +21,7 @@ def test_structure_comes_from_the_table_not_the_name():
     assert structure(load_robot('ur5e')) == 'three_parallel'
     assert structure(load_robot('ur10e')) == 'three_parallel'
     assert structure(load_robot('spong_planar_elbow')) == 'planar_2r'
-    assert structure(load_robot('puma560')) == 'spherical_wrist'
+    assert structure(load_robot('puma560')) == 'wrist_2_3_parallel'
     assert structure(load_robot('stanford_arm')) == 'wrist_1_2_intersecting'
     assert structure(load_robot('scara')) == 'scara'
     assert structure(load_robot('spong_cylindrical')) == 'cylindrical'
@@ -42,7 +42,7 @@ def test_structure_comes_from_the_table_not_the_name():
 
 
 @pytest.mark.parametrize('name,kind', [('ur5e', 'three_parallel'), ('ur10e', 'three_parallel'),
-                                       ('puma560', 'spherical_wrist'),
+                                       ('puma560', 'wrist_2_3_parallel'),
                                        ('stanford_arm', 'wrist_1_2_intersecting')])
 def test_closed_form_contains_the_generating_joints(name, kind):
     r = load_robot(name)
@@ -89,7 +89,7 @@ def test_spherical_wrist_singularity_keeps_the_seed_wrist_angle():
     q = np.array([0.3, -0.4, 0.5, 0.7, 0.0, -0.2])      # theta_5 = 0: axes 4 and 6 aligned
     T = kin.end_pose(r, q)
     res = solve_ik(r, T, seed=q)
-    assert res.success and res.solver == 'analytic:spherical_wrist'
+    assert res.success and res.solver == 'analytic:wrist_2_3_parallel'
     assert np.abs(res.q - q).max() < 1e-7              # theta_4 taken from the seed
     assert np.abs(kin.end_pose(r, np.array(res.solutions)) - T).max() < 1e-9
 
@@ -168,24 +168,14 @@ def test_family_registry_is_consistent_and_an_unknown_code_raises():
     from dh_kinematics.ik.families import family, FAMILIES
     assert len({f.name for f in FAMILIES}) == len({f.code for f in FAMILIES}) == len(FAMILIES)
     assert sorted(f.code for f in FAMILIES) == sorted(row[1] for row in ak.FAMILIES)
-    # the sources each kernel solves from, as the recognizers describe the families: a DH
-    # pattern on the table (own or rebuilt), a geometric family from the axes, and from the
-    # rebuilt table (read from the end for the base_wrist families) where it has a table form
-    from dh_kinematics.ik.families import _Geometric
-    sources = {row[0]: set(row[3]) for row in ak.FAMILIES}
-    for f in FAMILIES:
-        if not isinstance(f.conditions, _Geometric):
-            want = {'table', 'rebuilt'}
-        elif f.table is None:
-            want = {'axes'}
-        else:
-            want = {'axes', 'reversed' if f.table.reversed else 'rebuilt'}
-        assert sources[f.name] == want, f.name
+    # each family's joints, as its recognizer counts them
+    joints = {row[0]: row[2] for row in ak.FAMILIES}
+    assert all(joints[f.name] == f.conditions.n for f in FAMILIES)
     with pytest.raises(ValueError, match="unknown analytic IK family 'nope'"):
         family('nope')
     r = load_robot('ur5e')
     with pytest.raises(ValueError, match='unknown analytic family code'):
-        ak.candidates(99, ak.SOURCE['table'], r.kernel_pack, np.eye(4), np.zeros(6))
+        ak.candidates(99, r.kernel_pack, np.eye(4), np.zeros(6))
 
 
 @pytest.mark.parametrize('signs', [(1, 1, 1), (-1, -1, 1), (-1, 1, -1), (1, -1, -1)])
@@ -204,19 +194,19 @@ def test_industrial_arms_with_a_shoulder_offset(signs):
     r = Robot('industrial', 'standard', tuple(
         Joint(f'j{i}', 'revolute', a, al, d, 0.0, -np.pi, np.pi, f'l{i}')
         for i, (a, al, d) in enumerate(rows, start=1)))
-    assert structure(r) == 'spherical_wrist'
+    assert structure(r) == 'wrist_2_3_parallel'
     rng = np.random.default_rng(3)
     counts = []
     for q in rng.uniform(-np.pi, np.pi, size=(2000, 6)):
         T = kin.end_pose(r, q)
         got, sols = solve_analytic(r, T)
-        assert got == 'spherical_wrist'
+        assert got == 'wrist_2_3_parallel'
         assert min(_angle_diff(s, q, r.is_prismatic) for s in sols) < 1e-7
         assert np.abs(kin.end_pose(r, np.array(sols)) - T).max() < 1e-9
         counts.append(len(sols))
     assert max(counts) == 8
     res = solve_ik(r, kin.end_pose(r, np.full(6, 0.4)), seed=np.zeros(6))
-    assert res.success and res.solver == 'analytic:spherical_wrist' and len(res.solutions) >= 4
+    assert res.success and res.solver == 'analytic:wrist_2_3_parallel' and len(res.solutions) >= 4
 
 
 def test_explain_names_the_first_requirement_each_family_misses():
@@ -224,7 +214,8 @@ def test_explain_names_the_first_requirement_each_family_misses():
     why = dict(explain(load_robot('ur5e')))
     assert why['three_parallel'] is None
     assert why['planar_2r'] == 'needs 2 joints (has 6)'
-    assert why['spherical_wrist'] == 'needs alpha_3 not 0 or 180 deg (has 0 deg)'   # UR
+    assert why['wrist_2_3_parallel'] == 'needs axes 4, 5, 6 meet at one point (spherical ' \
+        'wrist) (has axis 6 passes 0.0997 m from the meeting point of 4 and 5)'   # UR's d_5
     # a UR with its wrist offset broken by 5 cm: which requirement, and by how much
     r = load_robot('ur5e')
     joints = list(r.joints)
@@ -233,8 +224,7 @@ def test_explain_names_the_first_requirement_each_family_misses():
     assert structure(bent) is None
     assert dict(explain(bent))['three_parallel'] == 'needs axes 5 and 6 meet (has 0.05 m apart)'
     assert dict(explain(load_robot('panda')))['three_parallel'] == 'needs 6 joints (has 7)'
-    assert dict(explain(load_robot('panda')))['spherical_wrist'] == 'needs standard DH (has ' \
-        'modified)'
+    assert dict(explain(load_robot('panda')))['wrist_2_3_parallel'] == 'needs 6 joints (has 7)'
 
 
 def test_a_solution_on_a_joint_limit_is_within_the_limits():

@@ -2,7 +2,9 @@
 
 import numpy as np
 import pytest
-from test_ik_geometric import kr5_slanted_wrist, kr5_uneven_wrist, modified, no_offset, ur3_flange
+from test_ik_geometric import (base_wrist_4_5, base_wrist_5_6, base_wrist_slanted,
+                               kr5_slanted_wrist, kr5_uneven_wrist, modified, no_offset,
+                               shoulder_arm, shoulder_slanted, ur3_flange)
 
 from dh_kinematics import kinematics as kin
 from dh_kinematics.ik import solve_ik, solve_ik_batch, structure
@@ -130,16 +132,21 @@ def test_the_batch_takes_the_next_solution_where_the_closest_fails_its_check():
                                   lambda: modified(load_robot('kuka_kr5')), kr5_slanted_wrist,
                                   lambda: modified(kr5_slanted_wrist()), kr5_uneven_wrist,
                                   lambda: load_robot('ur5e'), ur3_flange,
-                                  lambda: modified(load_robot('ur5e'))])
+                                  lambda: modified(load_robot('ur5e')),
+                                  lambda: load_robot('stanford_arm'), shoulder_arm,
+                                  shoulder_slanted, base_wrist_4_5, base_wrist_5_6,
+                                  base_wrist_slanted])
 def test_four_targets_at_a_time_give_the_answers_one_by_one(make):
-    """The batch runs spherical_wrist and three_parallel four targets at a time
-    (native/ik_lanes.hpp); its answers and errors are solve_ik's bit for bit, with lanes of
+    """The batch runs its families four targets at a time (native/ik_lanes.hpp:
+    wrist_2_3_parallel, wrist_1_2_intersecting, three_parallel and the two read from the end);
+    its answers and errors are solve_ik's bit for bit, with lanes of
     every kind side by side: random targets, a wrist singularity (q_5 = 0) and wrists near
     one (the general wrist's form there, lane by lane), the wrist centre on axis 1 (where the
     table allows: q_1 is the seed's), targets out of reach, in every position of a group.
     """
     r = make()
-    assert structure(r) in ('spherical_wrist', 'three_parallel')
+    assert structure(r) in ('wrist_2_3_parallel', 'three_parallel', 'wrist_1_2_intersecting',
+                            'base_wrist_4_5_parallel', 'base_wrist_5_6_intersecting')
     rng = np.random.default_rng(17)
     lo, hi = np.maximum(r.lower, -np.pi), np.minimum(r.upper, np.pi)
     Q = rng.uniform(lo, hi, (40, r.n))

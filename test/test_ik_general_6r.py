@@ -133,7 +133,7 @@ def test_a_solution_where_the_first_offset_is_singular_is_found_with_the_next(mo
 
 
 @pytest.mark.parametrize('name,why', [('ur5e', 'is a three_parallel arm'),
-                                      ('puma560', 'spherical_wrist'),
+                                      ('puma560', 'wrist_2_3_parallel'),
                                       ('stanford_arm', '1 prismatic'), ('iiwa14', '7 joints')])
 def test_arms_with_special_structure_or_not_6r_are_refused(name, why):
     robot = load_robot(name)

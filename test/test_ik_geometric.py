@@ -17,8 +17,8 @@ import pytest
 from dh_kinematics import kinematics as kin
 from dh_kinematics.geometry import GEOMETRY_TOL
 from dh_kinematics.ik import solve_ik
-from dh_kinematics.ik.families import _Geometric, FAMILIES, family
-from dh_kinematics.ik.route import closed_form_table, explain, plan_of, structure
+from dh_kinematics.ik.families import FAMILIES
+from dh_kinematics.ik.route import explain, plan_of, structure
 from dh_kinematics.kernels import ik as _ak
 from dh_kinematics.robot import Joint, Robot
 from dh_kinematics.robot_yaml import load_robot
@@ -58,7 +58,7 @@ def kr5_flipped_wrist():
 
 def kr5_slanted_wrist():
     """KR5 whose wrist axes meet at 60 deg (alpha_4 = -60, alpha_5 = 60 deg; hand-made from
-    the KR5): a spherical wrist not in ZYZ form (spherical_wrist's general wrist), singular at
+    the KR5): a spherical wrist not in ZYZ form (the general wrist), singular at
     q_5 = 0 (axis 6 along axis 4).
     """
     r = kuka_kr5()
@@ -99,7 +99,7 @@ def ur3_slanted():
 
 def kr5_skewed():
     """KR5 with axis 2 at 60 deg to axis 1 and axis 4 at 75 deg to axis 3 (hand-made):
-    spherical_wrist with twists alpha_1, alpha_3 other than +-90 deg.
+    wrist_2_3_parallel with twists alpha_1, alpha_3 other than +-90 deg.
     """
     js = list(kuka_kr5().joints)
     js[0] = Joint(**{**js[0].__dict__, 'alpha': -60 * DEG})
@@ -144,7 +144,7 @@ def stanford_rtb():
 
 def kr5_elbow_reversed():
     """KR5 with alpha_2 = 180 deg: axis 3 points against axis 2, so joint 3 turns the other
-    way about the rebuilt table's z_2 (its sign -1 there).
+    way about z_2 (its axis h_3 = -h_2).
     """
     js = list(kuka_kr5().joints)
     j = js[1]
@@ -230,42 +230,33 @@ def ur3_modified():
     return modified(ur3())
 
 
-# DH-table families first: on the robot's own table, or on the table rebuilt from its axes
-# (other twist signs, Craig's convention: dh_kinematics.ik.canonical)
+# every family reads the joint axes at q = 0, whatever the table's convention, signs, offsets
 ARMS = [
-    (kuka_kr5, 'spherical_wrist'),              # alpha_6 = 180 deg: taken with the tool
+    (kuka_kr5, 'wrist_2_3_parallel'),           # alpha_6 = 180 deg: part of the end frame
     (ur3_flange, 'three_parallel'),             # a flange (a_6, alpha_6) on the last link
-    (kr5_flipped_wrist, 'spherical_wrist'),     # rebuilt table
-    (kr5_elbow_reversed, 'spherical_wrist'),    # rebuilt table, joint 3's sign -1
-    (abb_irb140, 'spherical_wrist'),
+    (kr5_flipped_wrist, 'wrist_2_3_parallel'),  # other twist signs
+    (kr5_elbow_reversed, 'wrist_2_3_parallel'),  # joint 3 turning about -z_2
+    (abb_irb140, 'wrist_2_3_parallel'),
     (ur3, 'three_parallel'),
     (ur3_shoulder_offset, 'three_parallel'),
     (ur3_slanted, 'three_parallel'),            # twisted axes 1, 4 and 5
     (ur3_mirrored, 'three_parallel'),           # other twist signs
     (stanford_rtb, 'wrist_1_2_intersecting'),
-    (kr5_slanted_wrist, 'spherical_wrist'),     # its general wrist
-    (kr5_uneven_wrist, 'spherical_wrist'),      # the general wrist, alpha_5 != -alpha_4
-    (kr5_skewed, 'spherical_wrist'),
+    (kr5_slanted_wrist, 'wrist_2_3_parallel'),  # its general wrist
+    (kr5_uneven_wrist, 'wrist_2_3_parallel'),   # the general wrist, alpha_5 != -alpha_4
+    (kr5_skewed, 'wrist_2_3_parallel'),
     (cobra600, 'scara'),
-    (kr5_modified, 'spherical_wrist'),          # rebuilt table
+    (kr5_modified, 'wrist_2_3_parallel'),       # Craig's convention
     (ur3_modified, 'three_parallel'),           # Craig's convention
-    # geometric families solved by a DH-table kernel on the rebuilt table (TableForm)
     (shoulder_arm, 'wrist_1_2_intersecting'),
     (shoulder_slanted, 'wrist_1_2_intersecting'),
-    (base_wrist_4_5, 'base_wrist_4_5_parallel'),   # the table of the chain read from the end
+    (base_wrist_4_5, 'base_wrist_4_5_parallel'),   # the chain read from the end
     (base_wrist_5_6, 'base_wrist_5_6_intersecting'),
     (base_wrist_slanted, 'base_wrist_5_6_intersecting'),
 ]
 
 
 FAMILY_CODE = {f.name: f.code for f in FAMILIES}
-AXES = _ak.SOURCE['axes']      # the geometric kernels: read from the joint axes
-
-
-def _geometric_family(r):
-    """The first geometric family (read from the axes alone) that applies to r, or None."""
-    return next((f.name for f in FAMILIES if isinstance(f.conditions, _Geometric) and
-                 f.recognize(r)), None)
 
 
 def _wrapped(robot, a, b):
@@ -330,60 +321,6 @@ def test_real_arms_are_recognised_and_every_solution_is_found(make, family):
         assert eaik_checked > 2000
 
 
-@pytest.mark.parametrize('make,geo', [
-    (kuka_kr5, 'wrist_2_3_parallel'),                                        # flange folded
-    (kr5_flipped_wrist, 'wrist_2_3_parallel'), (kr5_slanted_wrist, 'wrist_2_3_parallel'),
-    (kr5_skewed, 'wrist_2_3_parallel'), (kr5_elbow_reversed, 'wrist_2_3_parallel'),
-    (kr5_modified, 'wrist_2_3_parallel'), (abb_irb140, 'wrist_2_3_parallel')])
-def test_the_dh_table_kernels_give_the_geometric_kernels_solutions(make, geo):
-    """Two methods, one set: the DH-table kernel (on the robot's table with its A_6's fixed
-    part moved into the tool, or on the table rebuilt from its axes, with its joint signs)
-    and the geometric kernel, which reads only the axes and the subproblems.
-    """
-    r = make()
-    fam = structure(r)
-    assert not isinstance(family(fam).conditions, _Geometric) and _geometric_family(r) == geo
-    rng = np.random.default_rng(6)
-    for _ in range(300):
-        q = rng.uniform(np.maximum(r.lower, -np.pi), np.minimum(r.upper, np.pi))
-        T = kin.end_pose(r, q)
-        ours = _ak.candidates(*plan_of(r).form[:3], T, q)
-        theirs = _ak.candidates(family(geo).code, AXES, r.kernel_pack, T, q)
-        assert len(ours) == len(theirs)
-        assert min(_wrapped(r, a, q) for a in ours) < 1e-7
-        for a in ours:
-            assert _pose_error(r, a, T) < 1e-9
-            assert min(_wrapped(r, a, b) for b in theirs) < 1e-8
-
-
-@pytest.mark.parametrize('make,reversed', [
-    (shoulder_arm, False), (shoulder_slanted, False),
-    (lambda: modified(shoulder_slanted()), False),
-    (base_wrist_4_5, True), (base_wrist_5_6, True), (base_wrist_slanted, True),
-    (lambda: modified(base_wrist_slanted()), True)])
-def test_table_forms_give_the_geometric_kernels_solutions(make, reversed):
-    """A geometric family's arms solved by a DH-table kernel on their rebuilt table (or on
-    that of the chain read from the end): the same solution sets as the family's geometric
-    kernel on the robot's own axes, 300 poses.
-    """
-    r = make()
-    fam = family(structure(r))
-    canon = closed_form_table(r)
-    assert isinstance(fam.conditions, _Geometric) and fam.table is not None
-    assert canon is not None and canon.reversed == reversed and canon.deviation == 0.0
-    rng = np.random.default_rng(8)
-    for _ in range(300):
-        q = rng.uniform(-math.pi, math.pi, 6)
-        T = kin.end_pose(r, q)
-        ours = _ak.candidates(*plan_of(r).form[:3], T, q)
-        theirs = _ak.candidates(fam.code, AXES, r.kernel_pack, T, q)
-        assert len(ours) == len(theirs)
-        assert min(_wrapped(r, a, q) for a in ours) < 1e-7
-        for a in ours:
-            assert _pose_error(r, a, T) < 1e-9
-            assert min(_wrapped(r, a, b) for b in theirs) < 1e-8
-
-
 def _stretched(r, folded=False):
     """q_3 with the wrist centre farthest from (or nearest to) the shoulder point.
 
@@ -415,8 +352,8 @@ _OVER_AXIS_1 = math.asin(-0.15 / math.hypot(0.5, 0.4)) - math.atan2(-0.4, 0.5)
     (shoulder_slanted, [0.3, 0.5, 'folded', 0.4, 0.7, -0.2]),
 ])
 def test_the_shoulder_kernels_singular_configurations(make, q):
-    """Singular configurations of wrist_1_2_intersecting's DH-table kernel: every answer
-    passes FK, and so do the geometric kernel's.
+    """Singular configurations of wrist_1_2_intersecting (the wrist, the centre on axis 1 or
+    2): every answer and every candidate passes FK.
     """
     r = make()
     if isinstance(q[2], str):
@@ -427,17 +364,17 @@ def test_the_shoulder_kernels_singular_configurations(make, q):
     for s in res.solutions:
         assert _pose_error(r, s, T) < 1e-9
     assert _pose_error(r, res.q, T) < 1e-9
-    theirs = _ak.candidates(FAMILY_CODE['wrist_1_2_intersecting'], AXES, r.kernel_pack, T,
-                            np.asarray(q) + 0.05)
-    assert len(theirs) and all(_pose_error(r, s, T) < 1e-9 for s in theirs)
+    raw = _ak.candidates(FAMILY_CODE['wrist_1_2_intersecting'], r.kernel_pack, T,
+                         np.asarray(q) + 0.05)
+    assert len(raw) and all(_pose_error(r, s, T) < 1e-9 for s in raw)
 
 
 @pytest.mark.parametrize('make,family,q', [
-    (kuka_kr5, 'spherical_wrist', [0.3, -0.5, 0.8, 0.4, 0.0, -0.2]),          # wrist: q5 = 0
-    (kr5_flipped_wrist, 'spherical_wrist', [0.3, -0.5, 0.8, 0.4, 0.0, -0.2]),
-    (kr5_flipped_wrist, 'spherical_wrist', [0.3, -0.5, 0.8, 0.4, math.pi, -0.2]),
-    (abb_irb140, 'spherical_wrist', [0.2, 0.3, -0.6, 1.0, 0.0, 0.5]),         # wrist
-    (lambda: modified(abb_irb140()), 'spherical_wrist', [0.2, 0.0, -HP, 0.4, 0.7, 0.1]),
+    (kuka_kr5, 'wrist_2_3_parallel', [0.3, -0.5, 0.8, 0.4, 0.0, -0.2]),          # wrist: q5 = 0
+    (kr5_flipped_wrist, 'wrist_2_3_parallel', [0.3, -0.5, 0.8, 0.4, 0.0, -0.2]),
+    (kr5_flipped_wrist, 'wrist_2_3_parallel', [0.3, -0.5, 0.8, 0.4, math.pi, -0.2]),
+    (abb_irb140, 'wrist_2_3_parallel', [0.2, 0.3, -0.6, 1.0, 0.0, 0.5]),         # wrist
+    (lambda: modified(abb_irb140()), 'wrist_2_3_parallel', [0.2, 0.0, -HP, 0.4, 0.7, 0.1]),
     (ur3_mirrored, 'three_parallel', [0.3, -1.0, 0.9, 0.2, 0.0, 0.4]),        # axes 4, 6 aligned
     (ur3_mirrored, 'three_parallel', [0.3, -1.0, 0.0, 0.2, 0.6, 0.4]),        # elbow stretched
     (ur3_slanted, 'three_parallel', [0.3, -1.0, 0.0, 0.2, 0.6, 0.4]),         # elbow stretched
@@ -445,8 +382,8 @@ def test_the_shoulder_kernels_singular_configurations(make, q):
     (lambda: ur3_offset_wrist(), 'three_parallel', [0.3, -1.0, 0.9, 0.2, 0.0, 0.4]),  # q_6 free
     (stanford_rtb, 'wrist_1_2_intersecting', [0.4, 0.5, 0.6, 0.3, 0.0, 0.2]),  # wrist
     (cobra600, 'scara', [0.3, 0.0, 0.1, 0.5]),                                # arm stretched
-    (kr5_slanted_wrist, 'spherical_wrist', [0.3, -0.5, 0.8, 0.4, 0.0, -0.2]),      # wrist
-    (kr5_slanted_wrist, 'spherical_wrist', [0.3, -0.5, 0.8, 0.4, 1e-5, -0.2]),     # near it
+    (kr5_slanted_wrist, 'wrist_2_3_parallel', [0.3, -0.5, 0.8, 0.4, 0.0, -0.2]),      # wrist
+    (kr5_slanted_wrist, 'wrist_2_3_parallel', [0.3, -0.5, 0.8, 0.4, 1e-5, -0.2]),     # near it
 ])
 def test_singular_configurations_are_solved_with_fk_checked_answers(make, family, q):
     r = make()
@@ -458,10 +395,6 @@ def test_singular_configurations_are_solved_with_fk_checked_answers(make, family
         assert _pose_error(r, s, T) < 1e-9
     # at a wrist singularity q4 and q6 trade off; the seed's q4 is kept
     assert _pose_error(r, res.q, T) < 1e-9
-    geo = _geometric_family(r)              # the same configuration by the axes' kernel
-    if geo is not None and geo != family:
-        sols = _ak.candidates(FAMILY_CODE[geo], AXES, r.kernel_pack, T, np.asarray(q) + 0.05)
-        assert len(sols) and all(_pose_error(r, s, T) < 1e-9 for s in sols)
 
 
 @pytest.mark.parametrize('make', [kuka_kr5, kr5_slanted_wrist])
@@ -475,7 +408,7 @@ def test_the_geometric_wrist_keeps_its_digits_near_its_singularity(make, q5):
     r = make()
     q = np.array([0.3, -0.5, 0.8, 0.4, q5, -0.2])
     T = kin.end_pose(r, q)
-    sols = _ak.candidates(FAMILY_CODE['wrist_2_3_parallel'], AXES, r.kernel_pack, T, q + 0.05)
+    sols = _ak.candidates(FAMILY_CODE['wrist_2_3_parallel'], r.kernel_pack, T, q + 0.05)
     assert len(sols) >= 4
     assert max(_pose_error(r, s, T) for s in sols) < 1e-13
 
@@ -488,16 +421,16 @@ def test_the_geometric_wrist_keeps_its_digits_near_its_singularity(make, q5):
 
 @pytest.mark.parametrize('make', [kr5_slanted_wrist, shoulder_slanted, kr5_uneven_wrist])
 @pytest.mark.parametrize('q5', [1e-11, 1e-9, 1e-5, 0.3, 0.36, 0.45, 1.2, 2.5])
-def test_the_dh_kernels_general_wrist_keeps_its_digits(make, q5):
-    """The DH-table kernels' 60 deg wrist: from R_6^3's third column and row where
-    |(r13, r23)|^2 > 0.1 (here from q_5 = 0.4 on), else the geometric kernel's form, which keeps
-    the pose near the singularity. Every candidate within 1e-13 of the target, the generating
-    joints among them (where q_5 is not near 0, where only q_4 + q_6 is fixed).
+def test_the_general_wrist_keeps_its_digits(make, q5):
+    """A 60 deg wrist (and one whose twists differ), read by SP4 for q_5 with its sine from
+    1 -+ u_z (which keeps its digits near the singular directions) and q_6 taking up q_4's
+    error: every candidate within 1e-13 of the target, the generating joints among them
+    (where q_5 is not near 0, where only q_4 + q_6 is fixed).
     """
     r = make()
     q = np.array([0.3, -0.5, 0.8, 0.4, q5, -0.2])
     T = kin.end_pose(r, q)
-    sols = _ak.candidates(*plan_of(r).form[:3], T, q + 0.05)
+    sols = _ak.candidates(*plan_of(r).form[:2], T, q + 0.05)
     assert len(sols) >= 4
     assert max(_pose_error(r, s, T) for s in sols) < 1e-13
     if q5 > 0.1:
@@ -541,20 +474,19 @@ def no_offset():
 def test_a_shoulder_singular_target_over_axis_1():
     """Wrist centre on axis 1 (KR5 has a shoulder offset, IRB 140 too; a PUMA-like table
     without one puts the wrist centre on axis 1): q_1 is free (the seed's), the answers pass
-    FK; by the DH-table kernel (the table as written, and in Craig's form through the table
-    rebuilt from its axes) and by the geometric kernel.
+    FK; in the table as written and in Craig's form, and every candidate too.
     """
     q = np.array([0.0, -HP, HP, 0.3, 0.5, 0.1])       # upper arm up, forearm along axis 1
     table = no_offset()
     for r in (table, modified(table)):
-        assert structure(r) == 'spherical_wrist' and _geometric_family(r) == 'wrist_2_3_parallel'
+        assert structure(r) == 'wrist_2_3_parallel'
         T = kin.end_pose(r, q)
         res = solve_ik(r, T, seed=q + 0.1)
-        assert res.success and res.solver == 'analytic:spherical_wrist'
+        assert res.success and res.solver == 'analytic:wrist_2_3_parallel'
         assert abs(res.q[0] - (q[0] + 0.1)) < 1e-12             # q_1 kept from the seed
         for s in res.solutions:
             assert _pose_error(r, s, T) < 1e-9
-        sols = _ak.candidates(FAMILY_CODE['wrist_2_3_parallel'], AXES, r.kernel_pack, T, q + 0.1)
+        sols = _ak.candidates(FAMILY_CODE['wrist_2_3_parallel'], r.kernel_pack, T, q + 0.1)
         assert len(sols) and all(_pose_error(r, s, T) < 1e-9 for s in sols)
 
 
@@ -568,7 +500,7 @@ def test_near_miss_tables_are_solved_exactly_or_numerically_never_wrongly(miss):
     r = _robot('near', rows, [(-math.pi, math.pi)] * 6)
     exact = miss < GEOMETRY_TOL
     assert structure(r) is not None
-    assert family('wrist_2_3_parallel').recognize(r) == exact
+    assert (structure(r) == 'wrist_2_3_parallel' and plan_of(r).ideal is None) == exact
     assert (plan_of(r).ideal is None) == exact
     if not exact:
         assert 'passes' in dict(explain(r))['wrist_2_3_parallel']

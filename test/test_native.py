@@ -23,14 +23,12 @@ from helpers import random_q
 
 CODE = {row[0]: row[1] for row in _native.FAMILIES}
 THREE = CODE['three_parallel']                             # the UR arms' family
-SPHERICAL = CODE['spherical_wrist']                        # a DH-table kernel
-TABLE = _native.SOURCES.index('table')                     # its source: the robot's table
-AXES = _native.SOURCES.index('axes')
+WRIST = CODE['wrist_2_3_parallel']                         # the PUMA-type arms' family
 
 
 def ur_form(robot):
     """Return the kernels' form of a UR arm: three_parallel on its axes, with its plan."""
-    return (THREE, AXES, robot.kernel_pack, robot.lower, robot.upper,
+    return (THREE, robot.kernel_pack, robot.lower, robot.upper,
             _native.ik_plan(THREE, robot.kernel_pack, 6, None))
 
 
@@ -110,10 +108,10 @@ def test_shapes_and_sizes_the_kernels_index_with_are_checked(ur5e):
     with pytest.raises(ValueError, match=r'tf_joint\[0\] = 6 is not a joint index 0\.\.5'):
         _native.stream_values(q, ur5e.kernel_pack, np.array([6]), np.eye(4)[None],
                               np.eye(4)[None], *NO_TREE)
-    with pytest.raises(ValueError, match=f'candidates: family code {SPHERICAL} solves 6 joints, '
+    with pytest.raises(ValueError, match=f'candidates: family code {WRIST} solves 6 joints, '
                                          'the model has 2'):
-        _native.candidates(SPHERICAL, TABLE, load_robot('spong_planar_elbow').kernel_pack,
-                           np.eye(4), np.zeros(2))
+        _native.candidates(WRIST, load_robot('spong_planar_elbow').kernel_pack, np.eye(4),
+                           np.zeros(2))
     with pytest.raises(ValueError, match='matrix_from_axis_angle: k has 2 rows, theta 3'):
         _native.matrix_from_axis_angle(np.ones((2, 3)), np.ones(3))
     template = np.zeros(100, dtype=np.uint8)
@@ -321,7 +319,7 @@ def test_solve_refuses_what_it_does_not_check_itself_and_otherwise_equals_soluti
     solver = 'analytic:three_parallel'
 
     def solve(T, seed, lo=ur5e.lower, hi=ur5e.upper):
-        return _native.solve(form[:3] + (lo, hi) + form[5:], T, seed, tolerances, -1, 0.0, solver)
+        return _native.solve(form[:2] + (lo, hi) + form[4:], T, seed, tolerances, -1, 0.0, solver)
 
     bad_rotation = T.copy()
     bad_rotation[0, 0] += 1e-3
@@ -352,32 +350,24 @@ def test_solve_refuses_what_it_does_not_check_itself_and_otherwise_equals_soluti
     assert solve(far, q) is None
     with pytest.raises(ValueError, match='solve: unknown analytic family code 99'):
         _native.solve((99,) + form[1:], T, q, tolerances, -1, 0.0, solver)
-    sources = {name: code for code, name in enumerate(_native.SOURCES)}
-    table = (SPHERICAL, TABLE) + form[2:5] + (None,)
-    with pytest.raises(ValueError, match='solve: family spherical_wrist does not solve from '
-                                         'source 3'):
-        _native.solve((SPHERICAL, sources['axes']) + form[2:], T, q, tolerances, -1, 0.0, solver)
-    with pytest.raises(ValueError, match='solve: source rebuilt: the pack has no rebuilt table'):
-        _native.solve((SPHERICAL, sources['rebuilt']) + table[2:], T, q, tolerances, -1, 0.0,
-                      solver)
-    with pytest.raises(ValueError, match=f'family code {SPHERICAL} takes no free joint from '
-                                         'source table'):
-        _native.candidates(SPHERICAL, TABLE, ur5e.kernel_pack, T, q, 2, 0.0)
+    with pytest.raises(ValueError, match=f'family code {WRIST} solves 6 joints, the model has 6 '
+                                         r'\(one held\)'):
+        _native.candidates(WRIST, ur5e.kernel_pack, T, q, 2, 0.0)
     with pytest.raises(ValueError, match='solve: free joint 9'):
         _native.solve(form, T, q, tolerances, 9, 0.0, 'x')
     with pytest.raises(TypeError, match=r'solve\(\) takes 7 arguments'):
         _native.solve(form, T, q)
     with pytest.raises(TypeError, match='solve: tolerances: expected a tuple of 5 fields'):
         _native.solve(form, T, q, tolerances[:4], -1, 0.0, solver)
-    with pytest.raises(TypeError, match='solve: form: expected a tuple of 6 fields'):
+    with pytest.raises(TypeError, match='solve: form: expected a tuple of 5 fields'):
         _native.solve(list(form), T, q, tolerances, -1, 0.0, solver)
     with pytest.raises(TypeError, match='solve: plan: expected an ik_plan'):
-        _native.solve(form[:5] + ('plan',), T, q, tolerances, -1, 0.0, solver)
+        _native.solve(form[:4] + ('plan',), T, q, tolerances, -1, 0.0, solver)
     three, other = THREE, CODE['wrist_2_3_parallel']
     plan = _native.ik_plan(other, ur5e.kernel_pack, 6, None)
     with pytest.raises(ValueError, match=f'solve: plan: made for family code {other} of 6 '
                                          'joints'):
-        _native.solve(form[:5] + (plan,), T, q, tolerances, -1, 0.0, solver)
+        _native.solve(form[:4] + (plan,), T, q, tolerances, -1, 0.0, solver)
     with pytest.raises(ValueError, match=f'ik_plan: family code {three} does not solve 5 joints'):
         _native.ik_plan(three, ur5e.kernel_pack, 5, None)
     with pytest.raises(ValueError, match='ik_plan: axes: not finite'):

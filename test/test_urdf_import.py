@@ -187,7 +187,7 @@ def test_cli_writes_a_yaml_that_check_reports_with_its_family(tmp_path):
                        text=True, timeout=120)
     assert p.returncode == 0, p.stderr
     p = subprocess.run(run + ['check', str(out)], capture_output=True, text=True, timeout=120)
-    assert p.returncode == 0 and 'analytic IK: spherical_wrist' in p.stdout, p.stdout
+    assert p.returncode == 0 and 'analytic IK: wrist_2_3_parallel' in p.stdout, p.stdout
 
 
 def _third_party(rel):
@@ -205,9 +205,9 @@ def _third_party(rel):
     ('so_arm_description/urdf/so100.urdf', None, 'gripper', 5, None),       # 5-DOF
     ('ur_description/urdf/ur5_robot.urdf', None, 'tool0', 6, 'three_parallel'),
     # Jaco 2, 6 DOF with a spherical wrist: its 10-digit angles leave the twists 5e-12 rad off
-    # 90 deg, solved on the table rounded to the family's
+    # 90 deg, which moves none of the axes the family reads
     ('kinova_description/robots/kinova.urdf', None, 'j2s6s200_end_effector', 6,
-     'spherical_wrist'),
+     'wrist_2_3_parallel'),
     ('z1_description/urdf/z1.urdf', None, None, 7, None),
     # one arm of a two-arm robot: a chain inside a tree
     ('baxter_description/urdf/baxter.urdf', None, 'left_gripper', 7, None),

@@ -1,19 +1,19 @@
-"""The closed forms' recognizers: DH-table patterns and axis geometry, one row per family.
+"""The closed forms' recognizers: the joint axes' geometry, one row per family.
 
-What each family needs is a list of conditions on the DH table (the ``ur`` and
-``spherical_wrist`` patterns) or on the joint axes at q = 0 (the geometric families, for any
-convention, signs and offsets); :data:`FAMILIES` pairs each with its kernel's row in the
-extension's table (``kernels.ik.FAMILIES``). :mod:`.route` chooses a robot's family and table
-once. The derivations are in ``docs/closed_forms.md``.
+What each family needs is a list of conditions on the joint axes at q = 0 (which axes are
+parallel, which meet at a point: for any convention, signs and offsets of the table);
+:data:`FAMILIES` pairs each with its kernel's row in the extension's table
+(``kernels.ik.FAMILIES``). :mod:`.route` chooses a robot's family once. The derivations are in
+``docs/closed_forms.md``.
 """
 
 from dataclasses import dataclass
 import math
-from typing import Callable, List, Optional, Tuple
+from typing import Optional, Tuple
 
 import numpy as np
 
-from ..geometry import (distance_to_line, DISTINCT_TOL, EXACT_TOL, foot, GEOMETRY_TOL,
+from ..geometry import (distance_to_line, DISTINCT_TOL, foot, GEOMETRY_TOL,
                         line_gap, meeting_point, NEAR_ANGLE, NEAR_OFFSET, nearest_to_lines,
                         sin_between, unit)
 from ..kernels.ik import CODE as _CODE
@@ -23,101 +23,12 @@ from ..robot import Robot
 _HP = math.pi / 2
 
 
-def _is(x, v):
-    return abs(x - v) < EXACT_TOL
-
-
-def _deg(x):
-    return f'{math.degrees(x):.6g} deg'
-
-
 def _cond(text, ok, got):
-    """Return a requirement: (what it needs, whether the table meets it, what it has)."""
+    """Return a requirement: (what it needs, whether the arm meets it, what it has)."""
     return text, bool(ok), got
 
 
-def _alpha(js, i, v, signed=True):
-    a = js[i].alpha
-    ok = _is(a, v) if signed else _is(abs(a), abs(v))
-    return _cond(f'alpha_{i + 1} = {"" if signed else "+-"}{_deg(v)}', ok, _deg(a))
-
-
-def _twisted(js, i):
-    """Axis i + 2 off axis i + 1 (alpha_{i+1} not 0 or 180 deg), for the general forms."""
-    a = js[i].alpha
-    return _cond(f'alpha_{i + 1} not 0 or 180 deg', abs(math.sin(a)) > DISTINCT_TOL, _deg(a))
-
-
-def _length(js, i, field, zero=True):
-    v = getattr(js[i], field)
-    return _cond(f'{field}_{i + 1} {"=" if zero else "!="} 0', _is(v, 0.0) if zero else
-                 abs(v) > GEOMETRY_TOL, f'{v:.6g} m')
-
-
-def _kinds(js, pattern):
-    got = ''.join('P' if j.is_prismatic else 'R' for j in js)[:len(pattern)]
-    return _cond(f'joints {pattern}', got == pattern, got)
-
-
-def _wrist(js, any_twists=False):
-    """Spherical wrist: axes 4, 5, 6 through one point (a_4 = a_5 = 0, d_5 = 0, ...).
-
-    a_6 and alpha_6 are free: A_6's fixed part Trans_{x,a_6} Rot_{x,alpha_6} is taken with
-    the tool (a flange written as alpha_6 = 180 deg, as in the KUKA KR5's table). The twists
-    are alpha_4 = +-90 deg, alpha_5 = -alpha_4 (ZYZ angles), or with ``any_twists`` any that
-    keep axis 5 off axes 4 and 6 (the kernel's general wrist).
-    """
-    head = [_kinds(js[3:], 'RRR'), _length(js, 3, 'a'), _length(js, 4, 'a'),
-            _length(js, 4, 'd')]
-    if any_twists:
-        return head + [_twisted(js, i) for i in (3, 4)]
-    return head + [_alpha(js, 3, _HP, signed=False),
-                   _cond('alpha_5 = -alpha_4', _is(js[4].alpha, -js[3].alpha),
-                         _deg(js[4].alpha))]
-
-
-def _n(robot, n):
-    return [_cond('standard DH', not robot.modified, robot.convention),
-            _cond(f'{n} joints', robot.n == n, str(robot.n))]
-
-
-def _rrr_spherical_wrist(robot, zyz=False):
-    head = _n(robot, 6)
-    if not all(ok for _, ok, _ in head):
-        return head
-    js = robot.joints
-    head = head + [_kinds(js, 'RRR'), _alpha(js, 1, 0.0), _length(js, 1, 'a', zero=False)]
-    if zyz:
-        return head + [_alpha(js, 0, _HP, signed=False), _alpha(js, 2, _HP, signed=False)] + \
-            _wrist(js)
-    return head + [_twisted(js, i) for i in (0, 2)] + _wrist(js, any_twists=True)
-
-
-def _rrr_spherical_zyz_wrist(robot):
-    """Return spherical_wrist's conditions for its ZYZ wrist (alpha_5 = -alpha_4 = +-90 deg)."""
-    return _rrr_spherical_wrist(robot, zyz=True)
-
-
-def _shoulder_wrist(robot, zyz=False):
-    """Axes 1 and 2 meeting (a_1 = 0, alpha_1 not 0 or 180 deg) and a spherical wrist.
-
-    The table form of ``wrist_1_2_intersecting`` (``native/ik/shoulder_wrist.hpp``'s
-    ``shoulder_wrist``): links 2 and 3 with any offsets and twists; ``zyz``: its ZYZ wrist.
-    """
-    head = _n(robot, 6)
-    if not all(ok for _, ok, _ in head):
-        return head
-    js = robot.joints
-    return head + [_kinds(js, 'RRR'), _length(js, 0, 'a'), _twisted(js, 0)] + \
-        _wrist(js, any_twists=not zyz)
-
-
-def _shoulder_zyz_wrist(robot):
-    """Return the shoulder-point table form's conditions for its ZYZ wrist."""
-    return _shoulder_wrist(robot, zyz=True)
-
-
-# -- geometric families: where the joint axes are at q = 0, whatever the table's convention ----
+# -- where the joint axes are at q = 0, whatever the table's convention -----------------------
 
 @dataclass(frozen=True)
 class Axes:
@@ -384,46 +295,28 @@ def _det(ax):
 
 
 @dataclass(frozen=True)
-class TableForm:
-    """A geometric family's DH-table kernel, on the table rebuilt from the arm's axes.
-
-    ``conditions`` (and its ``fastest`` form's) are those the rebuilt table must meet; with
-    ``reversed``, the table of the chain read from the end (:mod:`.canonical`). The kernel is
-    the one ``native/ik_analytic.hpp``'s ``dh_candidates`` runs for the family's code.
-    """
-
-    conditions: Callable[[Robot], List[Tuple[str, bool, str]]]
-    fastest: Optional[Callable[[Robot], List[Tuple[str, bool, str]]]] = None
-    reversed: bool = False
-
-
-@dataclass(frozen=True)
 class Family:
-    """One closed form: its name (a row of the extension's family table), its test.
+    """One closed form: its name (a row of the extension's family table) and its conditions.
 
-    ``conditions(robot)`` lists what the family needs of the DH table, never of the name:
-    (requirement, met, what the table has) triples; the family applies when all are met.
+    ``conditions(robot)`` lists what the family needs of the arm's axes, never of its name:
+    (requirement, met, what the arm has) triples; the family applies when all are met.
     ``code`` is the kernel's, read from the table by name.
     """
 
     name: str
-    conditions: Callable[[Robot], List[Tuple[str, bool, str]]]
-    #: the conditions of the kernel's fastest form, tried on every table first (or None)
-    fastest: Optional[Callable[[Robot], List[Tuple[str, bool, str]]]] = None
-    #: a geometric family's arms whose rebuilt table has this form take its DH-table kernel
-    table: Optional[TableForm] = None
+    conditions: _Geometric
 
     @property
     def code(self) -> int:
         """Return the family's kernel number, from the extension's family table."""
         return _CODE[self.name]
 
-    def recognize(self, robot: Robot, fastest: bool = False) -> bool:
-        """Whether the family's closed form (with ``fastest``, its fastest form) applies."""
-        return all(ok for _, ok, _ in (self.fastest if fastest else self.conditions)(robot))
+    def recognize(self, robot: Robot) -> bool:
+        """Whether the family's closed form applies to ``robot``."""
+        return all(ok for _, ok, _ in self.conditions(robot))
 
     def why_not(self, robot: Robot) -> Optional[str]:
-        """Return the first requirement the table misses (``needs a_5 = 0 (has 0.05 m)``)."""
+        """Return the first requirement the arm misses (``needs axes 2, 3 parallel (has ...)``)."""
         for text, ok, got in self.conditions(robot):
             if not ok:
                 return f'needs {text} (has {got})'
@@ -436,23 +329,17 @@ class Family:
 FAMILIES: Tuple[Family, ...] = (
     Family('planar_2r', _Geometric(2, 'RR', _planar)),
     Family('planar_3r', _Geometric(3, 'RRR', _planar)),
-    Family('spherical_wrist', _rrr_spherical_wrist,
-           _rrr_spherical_zyz_wrist),
-    # geometric: from the axes at q = 0, for any convention, signs and offsets
     Family('wrist_2_3_parallel', _Geometric(6, 'RRRRRR', _wrist_2_3,
                                             Pattern(((1, 2),), ((3, 4, 5),)))),
     Family('wrist_1_2_intersecting', _Geometric(6, 'RR?RRR', _wrist_1_2,
-                                                Pattern((), ((0, 1), (3, 4, 5)))),
-           table=TableForm(_shoulder_wrist, _shoulder_zyz_wrist)),
+                                                Pattern((), ((0, 1), (3, 4, 5))))),
     Family('three_parallel', _Geometric(6, 'RRRRRR', _three_parallel,
                                         Pattern(((1, 2, 3),), ((4, 5),)))),
     # read from the end: wrist_2_3_parallel's and wrist_1_2_intersecting's arms
     Family('base_wrist_4_5_parallel', _Geometric(6, 'RRRRRR', _base_wrist_4_5,
-                                                 Pattern(((3, 4),), ((0, 1, 2),))),
-           table=TableForm(_rrr_spherical_wrist, _rrr_spherical_zyz_wrist, reversed=True)),
+                                                 Pattern(((3, 4),), ((0, 1, 2),)))),
     Family('base_wrist_5_6_intersecting', _Geometric(6, 'RRR?RR', _base_wrist_5_6,
-                                                     Pattern((), ((0, 1, 2), (4, 5)))),
-           table=TableForm(_shoulder_wrist, _shoulder_zyz_wrist, reversed=True)),
+                                                     Pattern((), ((0, 1, 2), (4, 5))))),
     # Pieper's general case last among the 6R wrists: its root search costs more
     Family('wrist_general', _Geometric(6, 'RRRRRR', _wrist_general,
                                        Pattern((), ((3, 4, 5),)))),

@@ -47,7 +47,7 @@ def _positive(v):
 
 
 #: The plan fields solve_closed_form reads where a robot has no plan (no free joint either).
-_NO_PLAN = (None, None, None, -1, None, None, None)
+_NO_PLAN = (None, None, -1, None, None, None)
 _INF, _FAR, _MANIPULABILITY = math.inf, Prefer.FARTHEST_FROM_LIMITS, Prefer.MANIPULABILITY
 _TOL_P, _TOL_O = DEFAULT_POSITION_TOLERANCE, DEFAULT_ORIENTATION_TOLERANCE
 _CLOSEST = Prefer.CLOSEST_TO_SEED
@@ -83,7 +83,7 @@ def solve_closed_form(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayL
         if res is not False:
             return res
     plan, free_index, v = plan_of(robot), -1, 0.0
-    _, form, _, free, q_mid, solver, _ = plan or _NO_PLAN
+    _, form, free, q_mid, solver, _ = plan or _NO_PLAN
     if free_value is None:
         if plan is None or free >= 0:            # none, or the free joint's value is needed
             return None
@@ -265,5 +265,5 @@ def solve_analytic(robot: Robot, T_0_end: np.ndarray,
     if plan is None or plan.free_index >= 0:
         return None, []
     seed = np.zeros(robot.n) if seed is None else np.asarray(seed, dtype=float)
-    Q = _k.candidates(*plan.form[:3], np.ascontiguousarray(T_0_end, dtype=float), seed)
+    Q = _k.candidates(*plan.form[:2], np.ascontiguousarray(T_0_end, dtype=float), seed)
     return plan.family, list(Q)

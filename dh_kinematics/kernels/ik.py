@@ -3,21 +3,19 @@
 The numerical solver (``native/ik_numeric.hpp``: damped least squares, the pose error, the
 shift into the limits) and the closed forms (``native/ik_analytic.hpp``,
 ``native/ik/family/``). :data:`FAMILIES` is the closed forms' table as the extension
-exports it, one row per family: (name, code, joints the kernel reads, the sources it solves
-from, names of :data:`SOURCES`: the robot's own DH table, the table rebuilt from its axes,
-that table read from the end, the axes);
+exports it, one row per family: (name, code, joints the kernel reads);
 :mod:`dh_kinematics.ik.families` gives each name its recognizer, :mod:`dh_kinematics.ik.route`
 chooses a robot's plan, and :mod:`dh_kinematics.ik.solve` / :mod:`dh_kinematics.ik.batch`
 call the entry points below with it.
 
-Candidates are joint values q (not DH angles): q_i = theta_i - theta offset_i for a revolute
-joint and q_i = d_i - d offset_i for a prismatic one. ``candidates(code, source, packed,
-T_0_end, seed)`` returns the raw joint vectors (k, n), revolute values wrapped into [-pi, pi),
-not yet checked. ``solutions(form, T_0_end, seed, tolerances)`` returns every distinct solution
-meeting the tolerances, shifted by 2 pi into the limits nearest the seed and checked with FK,
-best first: (Q (k, n), |e_p| (k,), |e_o| (k,), within limits (k,)). Both raise ValueError for
-an unknown code, a source the family does not solve from (or the pack lacks) or a model with
-another number of joints; each function's own docstring gives its arguments.
+Candidates are the robot's joint values q (the joints' motion from q = 0, where the kernels
+read the axes). ``candidates(code, packed, T_0_end, seed)`` returns the raw joint vectors (k,
+n) of the model's own axes, revolute values wrapped into [-pi, pi), not yet checked.
+``solutions(form, T_0_end, seed, tolerances)`` returns every distinct solution meeting the
+tolerances, shifted by 2 pi into the limits nearest the seed and checked with FK, best first:
+(Q (k, n), |e_p| (k,), |e_o| (k,), within limits (k,)). Both raise ValueError for an unknown
+code or a model with another number of joints; each function's own docstring gives its
+arguments.
 
 The entry points take their constant arguments as options objects, the NamedTuples below
 (any tuple of their fields in order will do: the hot path passes plain tuples):
@@ -33,29 +31,24 @@ from .._native import (candidates, closed_form_path, continuous_path, end_error,
                        lm_solve,
                        MAX_SOLUTIONS, path_solutions, pose_error_batch, set_ik_result,
                        shift_into_limits, solution_score, solutions, solutions_batch, solve,
-                       SOURCES, trig_atan2, trig_sincos)
+                       trig_atan2, trig_sincos)
 
 #: A family's code by its name (the table's first two columns).
 CODE = {row[0]: row[1] for row in FAMILIES}
-
-#: A source's code by its name: what a kernel reads the arm from.
-SOURCE = {name: code for code, name in enumerate(SOURCES)}
 
 
 class ClosedForm(NamedTuple):
     """A robot's closed form as the kernels take it.
 
-    The family code, the source it solves from (:data:`SOURCE`), the pack (with the rebuilt
-    table for a rebuilt source), the joint limits and the family's compiled plan
-    (:func:`ik_plan`: the arm the kernel solves, prepared once; None for a table source or a
-    held joint). ``ik_plan(kind, packed, n, None)`` prepares the model's own axes;
+    The family code, the robot's pack, the joint limits and the family's compiled plan
+    (:func:`ik_plan`: the arm the kernel solves, prepared once; None for a held joint, whose
+    chain is made per call). ``ik_plan(kind, packed, n, None)`` prepares the model's own axes;
     ``ik_plan(kind, packed, n, (h, r, E))`` an ideal arm's (axes h (n, 3) through r (n, 3),
     end frame E at q = 0) whose candidates are polished on the model's chain by Newton's
     method (``native/ik/polish.hpp``).
     """
 
     kind: int
-    source: int
     packed: np.ndarray
     lo: np.ndarray
     hi: np.ndarray
@@ -91,7 +84,7 @@ class LMOptions(NamedTuple):
 
 
 __all__ = ['CODE', 'ClosedForm', 'FAMILIES', 'IKResultBase', 'LAMBDA_0', 'LMOptions',
-           'MAX_SOLUTIONS', 'SOURCE', 'SOURCES', 'Tolerances', 'candidates', 'closed_form_path',
+           'MAX_SOLUTIONS', 'Tolerances', 'candidates', 'closed_form_path',
            'continuous_path', 'end_error', 'first_off_line', 'free_search', 'ik_plan', 'lm_batch',
            'lm_solve', 'path_solutions', 'pose_error_batch', 'set_ik_result',
            'shift_into_limits', 'solution_score', 'solutions', 'solutions_batch', 'solve',

@@ -185,16 +185,13 @@ inline bool nargs_is(const char* fn, Py_ssize_t nargs, Py_ssize_t want) {
 // The model of a packed table for n joints; ValueError if the pack does not have that size.
 inline bool take_model(PyObject* o, long n, const char* fn, Arr& packed, Model& M) {
   if (!take_f64(o, {-1}, fn, "packed", packed)) return false;
-  bool canon = packed.size() == pack_size(n) + canon_size(n);   // closed-form IK's pack
-  if (packed.size() != pack_size(n) && !canon) {
+  if (packed.size() != pack_size(n)) {
     PyErr_Format(PyExc_ValueError,
-                 "%s: packed: expected %ld values (6 n + 18) for n = %ld joints, or %ld with a "
-                 "rebuilt DH table, got %ld", fn, pack_size(n), n,
-                 pack_size(n) + canon_size(n), packed.size());
+                 "%s: packed: expected %ld values (6 n + 18) for n = %ld joints, got %ld", fn,
+                 pack_size(n), n, packed.size());
     return false;
   }
   M = unpack(n, packed.d());
-  if (canon) M.canon = packed.d() + pack_size(n);
   return true;
 }
 

@@ -13,26 +13,14 @@ namespace {
 
 // -- closed forms --------------------------------------------------------------------------
 
-// A plan's kernel (family code, source) for a model of n joints, free the joint held (or -1).
-bool take_kernel(PyObject* kind_obj, PyObject* source_obj, long n, const char* fn, Kernel& K,
-                 long free) {
-  int64_t kind, source;
-  if (!take_int(kind_obj, fn, "kind", kind) || !take_int(source_obj, fn, "source", source))
-    return false;
+// A plan's kernel (family code) for a model of n joints, free the joint held (or -1).
+bool take_kernel(PyObject* kind_obj, long n, const char* fn, Kernel& K, long free) {
+  int64_t kind;
+  if (!take_int(kind_obj, fn, "kind", kind)) return false;
   long need = family_joints(kind);
   if (need < 0) {
     PyErr_Format(PyExc_ValueError, "%s: unknown analytic family code %lld", fn,
                  static_cast<long long>(kind));
-    return false;
-  }
-  if (!solves_from(kind, source)) {
-    PyErr_Format(PyExc_ValueError, "%s: family %s does not solve from source %lld", fn,
-                 FAMILY_TABLE[kind - 1].name, static_cast<long long>(source));
-    return false;
-  }
-  if (free >= 0 && source != AXES) {
-    PyErr_Format(PyExc_ValueError, "%s: family code %lld takes no free joint from source %s",
-                 fn, static_cast<long long>(kind), SOURCE_NAMES[source]);
     return false;
   }
   if (n - (free >= 0 ? 1 : 0) != need) {
@@ -40,17 +28,7 @@ bool take_kernel(PyObject* kind_obj, PyObject* source_obj, long n, const char* f
                  fn, static_cast<long long>(kind), need, n, free >= 0 ? " (one held)" : "");
     return false;
   }
-  K = Kernel{static_cast<long>(kind), static_cast<long>(source)};
-  return true;
-}
-
-// Whether the pack has the table K solves from (a rebuilt source: its canonical model).
-bool has_source(const Kernel& K, const Model& M, const char* fn) {
-  if ((K.source == REBUILT_TABLE || K.source == REVERSED_TABLE) && !M.canon) {
-    PyErr_Format(PyExc_ValueError, "%s: source %s: the pack has no rebuilt table", fn,
-                 SOURCE_NAMES[K.source]);
-    return false;
-  }
+  K = Kernel{static_cast<long>(kind)};
   return true;
 }
 
@@ -82,34 +60,34 @@ bool take_free(PyObject* const* args, Py_ssize_t nargs, Py_ssize_t fixed, long n
   return nargs == fixed || take_free_pair(args + fixed, n, fn, free, v);
 }
 
-// kernels.ik.ClosedForm (kind, source, packed, lo, hi, plan): a robot's closed form, as its
-// plan has it. lo (n,) gives the joints; free is the joint held (or -1), checked against the
-// kernel; plan: None or the ik_plan() capsule of the family's arm (bind_ik_plan.cpp).
+// kernels.ik.ClosedForm (kind, packed, lo, hi, plan): a robot's closed form, as its plan has
+// it. lo (n,) gives the joints; free is the joint held (or -1), checked against the kernel;
+// plan: None or the ik_plan() capsule of the family's arm (bind_ik_plan.cpp).
 struct Form {
   Kernel K;
   Arr packed, lo, hi;
   Model M;
-  PyObject* items[6];
+  PyObject* items[5];
   bool take_limits(PyObject* o, const char* fn) {
-    return take_items(o, 6, fn, "form", items) && take_f64(items[3], {-1}, fn, "lo", lo) &&
-           take_f64(items[4], {lo.dim(0)}, fn, "hi", hi);
+    return take_items(o, 5, fn, "form", items) && take_f64(items[2], {-1}, fn, "lo", lo) &&
+           take_f64(items[3], {lo.dim(0)}, fn, "hi", hi);
   }
   long n() const { return lo.dim(0); }
   bool take_plan(const char* fn) {
-    if (items[5] == Py_None) return true;
-    K.plan = ik_plan_of(items[5], fn);
+    if (items[4] == Py_None) return true;
+    K.plan = ik_plan_of(items[4], fn);
     if (!K.plan) return false;
-    if (K.plan->family != K.family || K.plan->C.n != n() || K.source != AXES) {
+    if (K.plan->family != K.family || K.plan->C.n != n()) {
       PyErr_Format(PyExc_ValueError, "%s: plan: made for family code %ld of %ld joints, the "
-                   "form has family code %ld of %ld joints from source %s", fn,
-                   K.plan->family, K.plan->C.n, K.family, n(), SOURCE_NAMES[K.source]);
+                   "form has family code %ld of %ld joints", fn, K.plan->family, K.plan->C.n,
+                   K.family, n());
       return false;
     }
     return true;
   }
   bool take_rest(const char* fn, long free) {
-    return take_kernel(items[0], items[1], n(), fn, K, free) &&
-           take_model(items[2], n(), fn, packed, M) && has_source(K, M, fn) && take_plan(fn);
+    return take_kernel(items[0], n(), fn, K, free) && take_model(items[1], n(), fn, packed, M) &&
+           take_plan(fn);
   }
   bool take(PyObject* o, const char* fn, long free) {
     return take_limits(o, fn) && take_rest(fn, free);
@@ -138,12 +116,12 @@ PyObject* py_candidates(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   Kernel K;
   long free;
   double v;
-  if (nargs < 5) return PyErr_Format(PyExc_TypeError, "%s() takes 5 or 7 arguments", fn);
-  if (!take_f64(args[4], {-1}, fn, "seed", seed) ||
-      !take_free(args, nargs, 5, seed.dim(0), fn, free, v) ||
-      !take_kernel(args[0], args[1], seed.dim(0), fn, K, free) ||
-      !take_model(args[2], seed.dim(0), fn, packed, M) || !has_source(K, M, fn) ||
-      !take_f64(args[3], {4, 4}, fn, "T_0_end", T))
+  if (nargs < 4) return PyErr_Format(PyExc_TypeError, "%s() takes 4 or 6 arguments", fn);
+  if (!take_f64(args[3], {-1}, fn, "seed", seed) ||
+      !take_free(args, nargs, 4, seed.dim(0), fn, free, v) ||
+      !take_kernel(args[0], seed.dim(0), fn, K, free) ||
+      !take_model(args[1], seed.dim(0), fn, packed, M) ||
+      !take_f64(args[2], {4, 4}, fn, "T_0_end", T))
     return nullptr;
   std::vector<double> buf(MAX_SOLUTIONS * M.n);
   long k = candidates(K, M, T.d(), seed.d(), buf.data(), free, v);
@@ -375,7 +353,7 @@ PyObject* py_solutions_batch(PyObject*, PyObject* const* args, Py_ssize_t nargs)
       done = parallel_for(N, N + 1, [&](long c, long lo_, long hi_) {
         for (long k = lo_; k < hi_; ++k) one(c, k, k == 0 ? S : q + n * (k - 1));
       });
-    } else if (lanes4::in_lanes(K, M)) {
+    } else if (lanes4::in_lanes(K)) {
       // four targets at a time through the kernel (lanes4: the same answers, bit for bit)
       done = parallel_for(N, CHAIN_MIN_PARALLEL, [&](long c, long lo_, long hi_) {
         long k = lo_;
@@ -496,7 +474,7 @@ PyObject* py_continuous_path(PyObject*, PyObject* const* args, Py_ssize_t nargs)
   // the model and limits alone: no kernel runs here (a held free joint is in S already)
   if (!nargs_is(fn, nargs, 5) || !F.take_limits(args[0], fn)) return nullptr;
   long n = F.n();
-  if (!take_model(F.items[2], n, fn, F.packed, F.M) ||
+  if (!take_model(F.items[1], n, fn, F.packed, F.M) ||
       !take_f64(args[1], {-1, MAX_SOLUTIONS, n}, fn, "S", S) ||
       !take(args[2], NPY_INT64, {S.dim(0)}, fn, "count", counts) ||
       !take_f64(args[3], {n}, fn, "q_start", q0) || !take_f64(args[4], {n}, fn, "jump", jump))
@@ -554,9 +532,9 @@ PyMethodDef ik_methods[] = {
                           "Q (reached, n)"),
     FAST(first_off_line, "(packed, Q (K + 1, n), T (K + 1, 4, 4), floor_p, floor_o) -> the "
                          "first step whose joint-space midpoint leaves the line, or -1"),
-    FAST(candidates, "(kind, source, packed, T_0_end, seed[, free_index, free_value]) -> raw "
+    FAST(candidates, "(kind, packed, T_0_end, seed[, free_index, free_value]) -> raw "
                      "closed-form joint vectors (k, n)"),
-    FAST(solve, "(form (kind, source, packed, lo, hi), T_0_end, seed, tolerances (tol_p, tol_o, "
+    FAST(solve, "(form (kind, packed, lo, hi, plan), T_0_end, seed, tolerances (tol_p, tol_o, "
                 "position_only, farthest_from_limits, check_tol), free_index, free_value, "
                 "solver) -> IKResult, None (no solution) or False (an argument to check first)"),
     FAST(set_ik_result, "(cls, SUCCESS, JOINT_LIMITS): the IKResult class solve() returns"),
@@ -568,29 +546,12 @@ PyMethodDef ik_methods[] = {
                           "n), found (N,), |e_p|, |e_o|, first bad target or -1)"),
     {nullptr, nullptr, 0, nullptr}};
 
-// The names of the sources in the bit set `sources` (all of them: ~0), in code order.
-static PyObject* source_names(long sources) {
-  long count = 0;
-  for (long j = 0; j < SOURCE_COUNT; ++j) count += (sources >> j) & 1;
-  PyObject* names = PyTuple_New(count);
-  for (long j = 0, i = 0; names && j < SOURCE_COUNT; ++j) {
-    if (!((sources >> j) & 1)) continue;
-    PyObject* name = PyUnicode_FromString(SOURCE_NAMES[j]);
-    if (!name) {
-      Py_DECREF(names);
-      return nullptr;
-    }
-    PyTuple_SET_ITEM(names, i++, name);
-  }
-  return names;
-}
-
 int add_ik_constants(PyObject* m) {
   PyObject* rows = PyTuple_New(FAMILY_COUNT);
   if (!rows) return -1;
   for (long i = 0; i < FAMILY_COUNT; ++i) {
     const FamilyRow& f = FAMILY_TABLE[i];
-    PyObject* row = Py_BuildValue("(sllN)", f.name, f.code, f.joints, source_names(f.sources));
+    PyObject* row = Py_BuildValue("(sll)", f.name, f.code, f.joints);
     if (!row) {
       Py_DECREF(rows);
       return -1;
@@ -599,11 +560,6 @@ int add_ik_constants(PyObject* m) {
   }
   if (PyModule_AddObject(m, "FAMILIES", rows) < 0) {
     Py_DECREF(rows);
-    return -1;
-  }
-  PyObject* sources = source_names(~0L);
-  if (!sources || PyModule_AddObject(m, "SOURCES", sources) < 0) {
-    Py_XDECREF(sources);
     return -1;
   }
   Py_INCREF(&ik_result_base_type);

@@ -168,9 +168,11 @@ struct Chain {
   TwoLinks links23;
   CS back3;
   // wrist_1_2_intersecting's: s12 (axes 1 and 2 meeting), and of its SP3 (|g_3 c0 - s12| =
-  // d) the parts that do not depend on d: c = (sp3_sum - d^2) / sp3_den, atan2 (y, x)
+  // d) the parts that do not depend on d: c = (sp3_sum - d^2) / sp3_den, q_3 = sp3_phi +-
+  // acos c (sp3_cs: its cos and sin)
   Vec s12;
-  double sp3_sum, sp3_den, sp3_y, sp3_x;
+  double sp3_sum, sp3_den, sp3_phi;
+  CS sp3_cs;
   // three_parallel's (prepare_three_parallel in ik/family/three_parallel.hpp)
   struct ThreeParallel {
     Vec w0, P1, B1, Z[3], f[2];
@@ -336,8 +338,9 @@ inline void prepare_wrist_2_3(Chain& C) {
     double np = norm(pp), nq = norm(qp), dk = dot(h3, p - q);
     C.sp3_sum = np * np + nq * nq + dk * dk;
     C.sp3_den = np < ROUND_OFF || nq < ROUND_OFF ? 0.0 : 2.0 * np * nq;   // 0: no solution
-    C.sp3_y = dot(h3, cross(pp, qp));
-    C.sp3_x = dot(pp, qp);
+    double y = dot(h3, cross(pp, qp)), x = dot(pp, qp), r = std::sqrt(x * x + y * y);
+    C.sp3_phi = std::atan2(y, x);
+    C.sp3_cs = r > 0.0 ? CS{x / r, y / r} : CS{1.0, 0.0};
   }
 }
 

@@ -342,39 +342,51 @@ template <class Defer> inline int pair_now(Defer defer, double t[2]) {
   return pair_of(m, L, A, t);
 }
 
-// SP2: (t1, t2) with rot(k1, t1) rot(k2, t2) p = q, k1 and k2 not parallel; 0-2 pairs. The
-// middle vector c = rot(k2, t2) p = rot(k1, -t1) q has k1 . c = k1 . q, k2 . c = k2 . p and
-// |c| = |p|: c = a k1 + b k2 + g (k1 x k2). t1 = fallback1 where c lies along k1. With an
-// ideal arm's `slack` (cosine()'s), g^2 within slack |p|^2 / |k1 x k2|^2 of 0 gives a start on
-// each side of the fold (g^2 = that bound).
-inline int sp2_defer(const Vec& p, const Vec& q, const Vec& k1, const Vec& k2, double fallback1,
-                     Atan2Queue& A, Lazy L1[2], Lazy L2[2], CS cs1[2], CS cs2[2],
-                     double slack = EPS) {
-  double k12 = dot(k1, k2), k1q = dot(k1, q), k2p = dot(k2, p), pp = dot(p, p);
+// SP2: (t1, t2) with rot(k1, t1) rot(k2, t2) p = q, k1 and k2 not parallel; 0-2 pairs per
+// lane (ok[j]), where `use`. The middle vector c = rot(k2, t2) p = rot(k1, -t1) q has k1 . c =
+// k1 . q, k2 . c = k2 . p and |c| = |p|: c = a k1 + b k2 + g (k1 x k2). t1 = fallback1 where
+// c lies along k1. With an ideal arm's `slack` (cosine_lanes'), g^2 within slack |p|^2 / |k1 x
+// k2|^2 of 0 gives a start on each side of the fold (g^2 = that bound).
+template <class V> struct Sp2Of {
+  AngleOf<V> t1[2], t2[2];
+  MaskOf<V> ok[2];
+};
+
+template <class V>
+DHK_INLINE Sp2Of<V> sp2_lanes(const Vec3<V>& p, const Vec3<V>& q, const Vec& k1, const Vec& k2,
+                              V fallback1, MaskOf<V> use, Atan2Lanes<V>& A,
+                              double slack = EPS) {
+  using trig::max_of;
+  Sp2Of<V> S;
+  double k12 = dot(k1, k2);
   Vec n = cross(k1, k2);
   double nn = dot(n, n);
-  if (nn < SINGULAR_SIN_SQ) return 0;
+  S.ok[0] = S.ok[1] = use & not_of(use);
+  if (nn < SINGULAR_SIN_SQ) return S;
   double inv = 1.0 / nn;
-  double a = (k1q - k12 * k2p) * inv;
-  double b = (k2p - k12 * k1q) * inv;
-  double g2 = (pp - a * a - b * b - 2.0 * a * b * k12) * inv;
+  V k1q = dot(k1, q), k2p = dot(k2, p), pp = dot(p, p), zero = to_lanes<V>(0.0);
+  V a = (k1q - k12 * k2p) * inv, b = (k2p - k12 * k1q) * inv;
+  V g2 = (pp - a * a - b * b - 2.0 * a * b * k12) * inv;
+  MaskOf<V> ok = use;
   if (slack > EPS) {
-    double fold = slack * pp * inv;
-    if (g2 < -fold) return 0;
-    g2 = std::max(g2, fold);
+    V fold = slack * pp * inv;
+    ok = ok & (g2 >= -fold);
+    g2 = max_of(g2, fold);
   }
-  if (g2 < -EPS * std::max(1.0, pp)) return 0;
-  double g = std::sqrt(std::max(0.0, g2));
-  int count = g > 0.0 ? 2 : 1;
+  ok = ok & (g2 >= -EPS * max_of(to_lanes<V>(1.0), pp));
+  V g = sqrt_of(max_of(zero, g2));
+  S.ok[0] = ok;
+  S.ok[1] = ok & (g > 0.0);
   // the parts across the axes: of p (k_2) and q (k_1) once; c's from k_2 . c = k_2 . p and
   // k_1 . c = k_1 . q
-  Vec p2 = p - k2p * k2, q1 = q - k1q * k1;
-  for (int j = 0; j < count; ++j) {
-    Vec c = a * k1 + b * k2 + (j == 0 ? g : -g) * n;
-    L2[j] = sp1_across(p2, c - k2p * k2, k2, 0.0, A, cs2[j]);
-    L1[j] = sp1_across(c - k1q * k1, q1, k1, fallback1, A, cs1[j]);
+  Vec3<V> p2 = p - k2p * k2, q1 = q - k1q * k1;
+  for (int j = 0; j < 2; ++j) {
+    if (Lanes<V>::n == 1 && !lane(S.ok[j], 0)) continue;   // one target: no slots for it
+    Vec3<V> c = a * k1 + b * k2 + (j == 0 ? g : -g) * n;
+    S.t2[j] = sp1_lanes(p2, c - k2p * k2, k2, zero, A);
+    S.t1[j] = sp1_lanes(c - k1q * k1, q1, k1, fallback1, A);
   }
-  return count;
+  return S;
 }
 
 // SP3 and SP4 of one target (sp3_lanes, sp4_lanes): their angles' number.

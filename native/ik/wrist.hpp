@@ -79,10 +79,13 @@ DHK_INLINE void general_wrist_lanes(const Chain& C, const V* L, V free_a, MaskOf
     V c = g.cphi * cbeta - sg * g.sphi * sbeta, s = g.sphi * cbeta + sg * g.cphi * sbeta;
     V px = g.P[0][0] + c * g.P[1][0] + s * g.P[2][0];
     V py = g.P[0][1] + c * g.P[1][1] + s * g.P[2][1];
-    // (x, y) = r (cos q_a, sin q_a): w = R_a^T (W x_c in B_l) / r, whose direction q_c reads
+    // (x, y) = r (cos q_a, sin q_a): w = R_a^T (W x_c in B_l) / r, whose direction q_c reads;
+    // q_a = free_a only where a side is round-off's (as the ZYZ wrist's flat case): q_c then
+    // takes up q_a's error, which would otherwise cost the pose that side's length
+    double flat = ZYZ_SINGULAR * ZYZ_SINGULAR;
     const AngleOf<V>& a = z.a[j] = angle_of_sides(
-        px * uy - py * ux, px * ux + py * uy,
-        (su2 < ROUND_OFF_SQ) | (px * px + py * py < ROUND_OFF_SQ), free_a, A);
+        px * uy - py * ux, px * ux + py * uy, (su2 < flat) | (px * px + py * py < flat), free_a,
+        A);
     V w[3] = {a.cs.c * L[0] + a.cs.s * L[3], a.cs.c * L[3] - a.cs.s * L[0], L[6]};
     V t[2];
     for (int i = 0; i < 2; ++i) {

@@ -1,5 +1,6 @@
 // The wrist_1_2_intersecting family in axis form: axes 1 and 2 meeting, axes 4, 5, 6 meeting (the
-// Stanford arm and its kin).
+// Stanford arm and its kin), written once for one target (V = double) and four (V = trig::V4:
+// the batch).
 #pragma once
 
 #include "ik/wrist.hpp"
@@ -7,43 +8,95 @@
 namespace dhk {
 
 // Axes 4, 5, 6 meet at c0 and axes 1 and 2 meet at s: g_1, g_2 keep s, so |g_3 c0 - s| =
-// |c_t - s| gives q_3 (SP3), SP2 gives q_1 and q_2, then the wrist.
-inline long wrist_1_2_intersecting(const Chain& C, const Motion& G, const double* seed,
-                                   double* Q) {
+// |c_t - s| gives q_3 (SP3; for a prismatic joint 3, a quadratic), SP2 gives q_1 and q_2, then
+// the wrist. Each lane t: its candidates (up to 8 rows of n) into Q[t], their number into
+// k[t]; seed[t] gives q_1 where the wrist centre lies on axis 1 and q_4 at the wrist
+// singularity.
+template <class V>
+DHK_INLINE void wrist_1_2_intersecting_lanes(const Chain& C, const MotionOf<V>& G,
+                                             const double* const seed[], double* const Q[],
+                                             long* k) {
+  constexpr int L = Lanes<V>::n;
+  using Mask = MaskOf<V>;
   const Vec &c0 = C.c0, &s = C.s12, &h3 = C.h[2];
-  Vec ct = G(c0);
-  // every atan2 of the up to 4 arm solutions and their wrists, in one queue
-  Atan2Queue A;
-  Lazy t3[2];
-  CS c3[2];
-  int n3;
-  if (C.prismatic[2]) {                      // |c0 + q3 h3 - s| = |c_t - s|: a quadratic
-    Vec a = c0 - s;
-    double B = dot(a, h3), D = B * B - dot(a, a) + dot(ct - s, ct - s);
-    if (D < -ROUND_OFF) return 0;
-    double root = std::sqrt(std::max(0.0, D));
-    t3[0] = known(-B + root);
-    t3[1] = known(-B - root);
-    n3 = root > 0.0 ? 2 : 1;
-  } else {                                   // SP3 with the chain's parts
-    Vec e = ct - s;
-    double c = C.sp3_den > 0.0 ? (C.sp3_sum - dot(e, e)) / C.sp3_den : 2.0;
-    n3 = cosine(c, C.reach) ? pair_defer(C.sp3_y, C.sp3_x, c, A, t3, c3) : 0;
+  V seed1, seed4;
+  for (int t = 0; t < L; ++t) {
+    at(seed1, t) = seed[t][0];
+    at(seed4, t) = seed[t][3];
   }
-  ArmsAndWrists arms;
-  for (int b = 0; b < n3; ++b) {
-    Vec x = C.prismatic[2] ? c0 + t3[b].offset * h3
-                           : C.r[2] + rotate(h3, c3[b], c0 - C.r[2]);   // g_3 c0
-    Lazy L1[2], L2[2];
-    CS cs1[2], cs2[2];
-    int n12 = sp2_defer(x - s, ct - s, C.h[0], C.h[1], seed[0], A, L1, L2, cs1, cs2, C.reach);
-    for (int a = 0; a < n12; ++a) {
-      CS cs[3] = {cs1[a], cs2[a], C.prismatic[2] ? CS{1.0, 0.0} : c3[b]};
-      arms.add(C, G, L1[a], L2[a], t3[b], cs, seed[3], A);
+  Vec3<V> e = G(c0) - s;                                       // c_t - s
+  V ee = dot(e, e), one = to_lanes<V>(1.0);
+  // every atan2 of the up to 4 arm solutions and their wrists, in one queue
+  Atan2Lanes<V> A;
+  PairOf<V> t3;
+  V d3[2];                                      // a prismatic joint 3's values
+  Mask ok3[2];
+  CosSin<V> c3[2] = {{one, 0.0 * one}, {one, 0.0 * one}};
+  if (C.prismatic[2]) {                         // |c0 + q3 h3 - s| = |c_t - s|: a quadratic
+    Vec a = c0 - s;
+    double B = dot(a, h3);
+    V D = B * B - dot(a, a) + ee, root = sqrt_of(trig::max_of(0.0 * one, D));
+    d3[0] = -B + root;
+    d3[1] = -B - root;
+    ok3[0] = D >= -ROUND_OFF;
+    ok3[1] = ok3[0] & (root > 0.0);
+  } else {                                      // SP3 with the chain's parts
+    V c = (C.sp3_sum - ee) / C.sp3_den;
+    Mask ok = cosine_lanes(c, C.reach);
+    if (!(C.sp3_den > 0.0)) ok = ok & not_of(ok);            // c0 or s on axis 3: none
+    t3 = pair_at(-1, C.sp3_phi, to_lanes<V>(C.sp3_cs.c), to_lanes<V>(C.sp3_cs.s), c,
+                 sqrt_of((1 - c) * (1 + c)), ok, c != 1.0, A);
+    for (int b = 0; b < 2; ++b) {
+      ok3[b] = t3.ok[b];
+      c3[b] = t3.cs[b];
+    }
+  }
+  Sp2Of<V> arm[2];
+  WristOf<V> wrist[4];
+  Mask row[8];
+  for (int m = 0; m < 8; ++m) row[m] = ok3[0] & not_of(ok3[0]);
+  for (int b = 0; b < 2; ++b) {
+    if (!any_of(ok3[b])) continue;
+    Vec3<V> x = C.prismatic[2] ? c0 + d3[b] * h3
+                               : C.r[2] + rotate(h3, c3[b], c0 - C.r[2]);   // g_3 c0
+    const Sp2Of<V>& S = arm[b] = sp2_lanes(x - s, e, C.h[0], C.h[1], seed1, ok3[b], A,
+                                           C.reach);
+    for (int a = 0; a < 2; ++a) {
+      int j = 2 * b + a;
+      if (!any_of(S.ok[a])) continue;
+      Vec3<V> N[3];
+      wrist_targets(C, G, S.t1[a].cs, N);
+      V Lw[9];
+      wrist_matrix(C, N, S.t2[a].cs, c3[b], Lw);
+      wrist4_lanes(C, Lw, seed4, S.ok[a], A, wrist[j]);
+      row[2 * j] = wrist[j].ok[0];
+      row[2 * j + 1] = wrist[j].ok[1];
     }
   }
   A.run();
-  return arms.emit(A, seed, Q, C.n);
+  V rows[8][6];
+  for (int m = 0; m < 8; ++m) {
+    if (!any_of(row[m])) continue;
+    int j = m / 2, b = j / 2, a = j % 2;
+    V* q = rows[m];
+    q[0] = arm[b].t1[a].angle(A);
+    q[1] = arm[b].t2[a].angle(A);
+    q[2] = C.prismatic[2] ? d3[b] : t3.angle(A, b);
+    wrist_angles(wrist[j], A, m % 2, q + 3);
+  }
+  emit_rows<V, 8, 6>(row, rows, C.n, Q, k);
+}
+
+// Four targets' (the batch), with the instructions the CPU has.
+DHK_CLONES inline void wrist_1_2_intersecting_four(const Chain& C, const MotionOf<trig::V4>& G,
+                                                   const double* const seed[4],
+                                                   double* const Q[4], long* k) {
+  wrist_1_2_intersecting_lanes<trig::V4>(C, G, seed, Q, k);
+}
+
+inline long wrist_1_2_intersecting(const Chain& C, const Motion& G, const double* seed,
+                                   double* Q) {
+  return one_target<wrist_1_2_intersecting_lanes<double>>(C, G, seed, Q);
 }
 
 }  // namespace dhk
