@@ -274,6 +274,18 @@ inline long one_target(const Chain& C, const Motion& G, const double* seed, doub
   return k;
 }
 
+// A family kernel written for lanes (name##_lanes<V>): its entry points, name##_four for four
+// targets (the batch's, with the instructions the CPU has) and name for one.
+#define DHK_LANES_ENTRY_POINTS(name)                                                        \
+  DHK_CLONES inline void name##_four(const Chain& C, const MotionOf<trig::V4>& G,            \
+                                     const double* const seed[4], double* const Q[4],        \
+                                     long* k) {                                              \
+    name##_lanes<trig::V4>(C, G, seed, Q, k);                                                \
+  }                                                                                          \
+  inline long name(const Chain& C, const Motion& G, const double* seed, double* Q) {         \
+    return one_target<name##_lanes<double>>(C, G, seed, Q);                                  \
+  }
+
 // One target's angles of a pair as the scalar kernels keep them: Lazy t and cs, their number.
 inline int pair_rows(const PairOf<double>& P, Lazy t[2], CS cs[2]) {
   int m = 0;

@@ -51,14 +51,6 @@ DHK_INLINE void planar_lanes(const Chain& C, const MotionOf<V>& G, const double*
   emit_rows<V, 2, 3>(arm.beta.ok, rows, C.n, Q, k);
 }
 
-// Four targets' (the batch), with the instructions the CPU has.
-DHK_CLONES inline void planar_four(const Chain& C, const MotionOf<trig::V4>& G,
-                                   const double* const seed[4], double* const Q[4], long* k) {
-  planar_lanes<trig::V4>(C, G, seed, Q, k);
-}
-
-inline long planar(const Chain& C, const Motion& G, const double* seed, double* Q) {
-  return one_target<planar_lanes<double>>(C, G, seed, Q);
-}
+DHK_LANES_ENTRY_POINTS(planar)
 
 }  // namespace dhk

@@ -149,15 +149,6 @@ DHK_INLINE void three_parallel_lanes(const Chain& C, const MotionOf<V>& G,
   emit_rows<V, 8, 6>(row, rows, C.n, Q, k);
 }
 
-// Four targets' (the batch), with the instructions the CPU has.
-DHK_CLONES inline void three_parallel_four(const Chain& C, const MotionOf<trig::V4>& G,
-                                           const double* const seed[4], double* const Q[4],
-                                           long* k) {
-  three_parallel_lanes<trig::V4>(C, G, seed, Q, k);
-}
-
-inline long three_parallel(const Chain& C, const Motion& G, const double* seed, double* Q) {
-  return one_target<three_parallel_lanes<double>>(C, G, seed, Q);
-}
+DHK_LANES_ENTRY_POINTS(three_parallel)
 
 }  // namespace dhk

@@ -87,16 +87,6 @@ DHK_INLINE void wrist_1_2_intersecting_lanes(const Chain& C, const MotionOf<V>& 
   emit_rows<V, 8, 6>(row, rows, C.n, Q, k);
 }
 
-// Four targets' (the batch), with the instructions the CPU has.
-DHK_CLONES inline void wrist_1_2_intersecting_four(const Chain& C, const MotionOf<trig::V4>& G,
-                                                   const double* const seed[4],
-                                                   double* const Q[4], long* k) {
-  wrist_1_2_intersecting_lanes<trig::V4>(C, G, seed, Q, k);
-}
-
-inline long wrist_1_2_intersecting(const Chain& C, const Motion& G, const double* seed,
-                                   double* Q) {
-  return one_target<wrist_1_2_intersecting_lanes<double>>(C, G, seed, Q);
-}
+DHK_LANES_ENTRY_POINTS(wrist_1_2_intersecting)
 
 }  // namespace dhk
