@@ -15,8 +15,8 @@ using trig::V4;
 
 // The four-target kernel of an axis-form family written for lanes (on the plan's chain, or
 // on the chain read from the end for the families so recognized: `reversed`), or none.
-using FourTargets = void (*)(const Chain&, const MotionOf<V4>&, const double* const[4],
-                             double* const[4], long*);
+using FourTargets = void (*)(const Chain&, const Chain&, bool, const double* const[4],
+                             const double* const[4], double* const[4], long*);
 inline FourTargets four_targets(long family, bool& reversed) {
   reversed = family == BASE_WRIST_4_5_PARALLEL || family == BASE_WRIST_5_6_INTERSECTING;
   switch (family) {
@@ -42,16 +42,15 @@ inline void candidates(Kernel kernel, const Model& M, const double* const T_0_en
   const IkPlan& P = *kernel.plan;
   bool reversed;
   FourTargets K = four_targets(P.family, reversed);
-  MotionOf<V4> G = motion_of_lanes<V4>(P.C, T_0_end);
   if (!reversed) {
-    K(P.C, G, seed, Q, k);
+    K(P.C, P.C, false, T_0_end, seed, Q, k);
   } else {                                  // G^-1 on the chain read from the end
     long n = P.C.n;
     double sr[4][MAX_AXES];
     const double* sp[4] = {sr[0], sr[1], sr[2], sr[3]};
     for (int t = 0; t < 4; ++t)
       for (long i = 0; i < n; ++i) sr[t][i] = -seed[t][n - 1 - i];
-    K(P.R, reversed_motion(G), sp, Q, k);
+    K(P.R, P.C, true, T_0_end, sp, Q, k);
     for (int t = 0; t < 4; ++t) reverse_rows(Q[t], k[t], n);
   }
   for (int t = 0; t < 4; ++t) plan_rows_done(&P, M, T_0_end[t], Q[t], k[t]);

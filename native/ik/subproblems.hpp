@@ -275,12 +275,15 @@ inline long one_target(const Chain& C, const Motion& G, const double* seed, doub
 }
 
 // A family kernel written for lanes (name##_lanes<V>): its entry points, name##_four for four
-// targets (the batch's, with the instructions the CPU has) and name for one.
+// targets (the batch's, with the instructions the CPU has: the lanes' motion G = T M^-1 is
+// formed here, from the end frames T and the plan's chain Cm, and inverted for a kernel on
+// the chain read from the end) and name for one.
 #define DHK_LANES_ENTRY_POINTS(name)                                                        \
-  DHK_CLONES inline void name##_four(const Chain& C, const MotionOf<trig::V4>& G,            \
-                                     const double* const seed[4], double* const Q[4],        \
-                                     long* k) {                                              \
-    name##_lanes<trig::V4>(C, G, seed, Q, k);                                                \
+  DHK_CLONES inline void name##_four(const Chain& C, const Chain& Cm, bool reversed,         \
+                                     const double* const T[4], const double* const seed[4],  \
+                                     double* const Q[4], long* k) {                          \
+    MotionOf<trig::V4> G = motion_of_lanes<trig::V4>(Cm, T);                                 \
+    name##_lanes<trig::V4>(C, reversed ? reversed_motion(G) : G, seed, Q, k);                \
   }                                                                                          \
   inline long name(const Chain& C, const Motion& G, const double* seed, double* Q) {         \
     return one_target<name##_lanes<double>>(C, G, seed, Q);                                  \
