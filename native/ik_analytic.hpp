@@ -6,7 +6,6 @@
 // q: the motion of the joints from q = 0, whatever the table's offsets.
 #pragma once
 
-#include "ik_geometric.hpp"
 #include "ik/families.hpp"
 #include "ik/lanes.hpp"
 #include "ik/plan.hpp"
@@ -127,35 +126,29 @@ inline long geometric_candidates(long kind, const Model& M, const double* T_0_en
                                  const double* seed, double* Q, long free = -1, double v = 0.0,
                                  const IkPlan* plan = nullptr) {
   if (M.n > MAX_AXES - 1) return 0;          // the chain arrays' size (families have <= 7)
+  const FamilyKernel& F = family_kernel(kind);
   if (free >= 0) plan = nullptr;
-  const Chain& C = plan ? plan->C : cached_chain(M, free, v);
-  Motion G = motion_of(C, T_0_end);
-  long n = M.n, nr = C.n;
+  IkPlan own;                                // without a plan: the chain made here
+  if (!plan) {
+    own.family = kind;
+    chain_of(M, own.C, free, v);
+    prepare_plan(own);
+  }
+  const IkPlan& P = plan ? *plan : own;
+  Motion G = motion_of(P.C, T_0_end);
+  long n = M.n, nr = P.C.n;
   double s[MAX_AXES], R[MAX_SOLUTIONS * MAX_AXES];
   for (long i = 0, j = 0; i < n; ++i)
     if (i != free) s[j++] = seed[i];
   double* out = free >= 0 ? R : Q;
   long k;
-  if (kind == BASE_WRIST_4_5_PARALLEL || kind == BASE_WRIST_5_6_INTERSECTING) {
-    const Chain& Cr = plan ? plan->R : cached_chain(M, free, v, true);
-    Motion Gr = reversed_motion(G);
+  if (F.reversed) {                          // G^-1 on the chain read from the end
     double sr[MAX_AXES];
     for (long i = 0; i < nr; ++i) sr[i] = -s[nr - 1 - i];
-    k = kind == BASE_WRIST_4_5_PARALLEL ? wrist_2_3_parallel(Cr, Gr, sr, out)
-                                        : wrist_1_2_intersecting(Cr, Gr, sr, out);
+    k = F.one(P.R, reversed_motion(G), sr, out);
     reverse_rows(out, k, nr);
   } else {
-  switch (kind) {
-    case WRIST_2_3_PARALLEL: k = wrist_2_3_parallel(C, G, s, out); break;
-    case WRIST_1_2_INTERSECTING: k = wrist_1_2_intersecting(C, G, s, out); break;
-    case WRIST_GENERAL: k = wrist_general(C, G, s, out); break;
-    case THREE_PARALLEL: k = three_parallel(C, G, s, out); break;
-    case PLANAR_2R: case PLANAR_3R: k = planar(C, G, s, out); break;
-    case SCARA: k = scara(C, G, s, out); break;
-    case CYLINDRICAL: k = cylindrical(C, G, s, out); break;
-    case CARTESIAN: k = cartesian(C, G, out); break;
-    default: return -1;
-  }
+    k = F.one(P.C, G, s, out);
   }
   if (free >= 0)
     for (long row = 0; row < k; ++row)

@@ -13,26 +13,9 @@ namespace lanes4 {
 
 using trig::V4;
 
-// The four-target kernel of an axis-form family written for lanes (on the plan's chain, or
-// on the chain read from the end for the families so recognized: `reversed`), or none.
-using FourTargets = void (*)(const Chain&, const Chain&, bool, const double* const[4],
-                             const double* const[4], double* const[4], long*);
-inline FourTargets four_targets(long family, bool& reversed) {
-  reversed = family == BASE_WRIST_4_5_PARALLEL || family == BASE_WRIST_5_6_INTERSECTING;
-  switch (family) {
-    case THREE_PARALLEL: return three_parallel_four;
-    case PLANAR_2R: case PLANAR_3R: return planar_four;
-    case WRIST_2_3_PARALLEL: case BASE_WRIST_4_5_PARALLEL: return wrist_2_3_parallel_four;
-    case WRIST_1_2_INTERSECTING: case BASE_WRIST_5_6_INTERSECTING:
-      return wrist_1_2_intersecting_four;
-    default: return nullptr;
-  }
-}
-
 // Whether best_solutions serves the kernel: a family written for lanes, with its plan.
 inline bool in_lanes(Kernel kernel) {
-  bool reversed;
-  return kernel.plan && four_targets(kernel.family, reversed);
+  return kernel.plan && family_kernel(kernel.family).four;
 }
 
 // candidates() of four targets, for the kernels in_lanes: into Q[t] (MAX_SOLUTIONS, n) their
@@ -40,17 +23,16 @@ inline bool in_lanes(Kernel kernel) {
 inline void candidates(Kernel kernel, const Model& M, const double* const T_0_end[4],
                        const double* const seed[4], double* const Q[4], long* k) {
   const IkPlan& P = *kernel.plan;
-  bool reversed;
-  FourTargets K = four_targets(P.family, reversed);
-  if (!reversed) {
-    K(P.C, P.C, false, T_0_end, seed, Q, k);
+  const FamilyKernel& F = family_kernel(P.family);
+  if (!F.reversed) {
+    F.four(P.C, P.C, false, T_0_end, seed, Q, k);
   } else {                                  // G^-1 on the chain read from the end
     long n = P.C.n;
     double sr[4][MAX_AXES];
     const double* sp[4] = {sr[0], sr[1], sr[2], sr[3]};
     for (int t = 0; t < 4; ++t)
       for (long i = 0; i < n; ++i) sr[t][i] = -seed[t][n - 1 - i];
-    K(P.R, P.C, true, T_0_end, sp, Q, k);
+    F.four(P.R, P.C, true, T_0_end, sp, Q, k);
     for (int t = 0; t < 4; ++t) reverse_rows(Q[t], k[t], n);
   }
   for (int t = 0; t < 4; ++t) plan_rows_done(&P, M, T_0_end[t], Q[t], k[t]);

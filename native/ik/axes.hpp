@@ -160,16 +160,17 @@ struct Chain {
   } gw;
   // the plane across axis 2 seen from joint 1 (AcrossAxis2; for chains of 3 axes or more)
   AcrossAxis2 ax2;
-  // wrist_2_3_parallel's parts that depend on the chain alone (prepare_wrist_2_3): c0 (axes 4
-  // and 5 meeting), h_2 . (c0 - r_1) (SP4 of q_1), the links from axis 2 to axis 3 and on to
-  // c0 across h_2, s3 = h_3 . h_2 and the (cos, sin) of minus link 3's angle at q = 0
+  // the wrist centre c0 (axes 4 and 5 meeting: mark_wrists); wrist_2_3_parallel's parts that
+  // depend on the chain alone (prepare_wrist_2_3_parallel): h_2 . (c0 - r_1) (SP4 of q_1),
+  // the links from axis 2 to axis 3 and on to c0 across h_2, s3 = h_3 . h_2 and the (cos,
+  // sin) of minus link 3's angle at q = 0
   Vec c0;
   double d4, s3;
   TwoLinks links23;
   CS back3;
-  // wrist_1_2_intersecting's: s12 (axes 1 and 2 meeting), and of its SP3 (|g_3 c0 - s12| =
-  // d) the parts that do not depend on d: c = (sp3_sum - d^2) / sp3_den, q_3 = sp3_phi +-
-  // acos c (sp3_cs: its cos and sin)
+  // wrist_1_2_intersecting's (prepare_wrist_1_2_intersecting): s12 (axes 1 and 2 meeting),
+  // and of its SP3 (|g_3 c0 - s12| = d) the parts that do not depend on d: c = (sp3_sum -
+  // d^2) / sp3_den, q_3 = sp3_phi +- acos c (sp3_cs: its cos and sin)
   Vec s12;
   double sp3_sum, sp3_den, sp3_phi;
   CS sp3_cs;
@@ -194,24 +195,13 @@ struct Chain {
   double reach;
 };
 
-inline void mark_wrists(Chain& C);
 inline void prepare_general_wrist(Chain& C);
-inline void prepare_wrist_2_3(Chain& C);
-inline void prepare_three_parallel(Chain& C);
-inline void prepare_planar(Chain& C);
 inline Vec meeting_point(const Vec& r1, const Vec& h1, const Vec& r2, const Vec& h2);
-
-// Every kernel's constants that depend on the chain alone.
-inline void prepare_chain(Chain& C) {
-  mark_wrists(C);
-  prepare_wrist_2_3(C);
-  prepare_three_parallel(C);
-  prepare_planar(C);
-}
 
 // The chain's axes at the configuration where joint `free` (if >= 0) has the value v and every
 // other joint is 0, without joint `free`: the product of exponentials can start from any
-// configuration, so this is the chain of the other joints with joint `free` held at v.
+// configuration, so this is the chain of the other joints with joint `free` held at v. Its
+// family's constants are prepared apart (families.hpp: prepare_family).
 inline void chain_of(const Model& model, Chain& C, long free = -1, double v = 0.0) {
   long m = model.frames();
   double frames[16 * (MAX_AXES + 2)], q[MAX_AXES] = {0.0};   // model.n <= MAX_AXES
@@ -228,10 +218,10 @@ inline void chain_of(const Model& model, Chain& C, long free = -1, double v = 0.
   }
   std::copy(frames + 16 * (m - 1), frames + 16 * m, C.M);
   C.reach = EPS;
-  prepare_chain(C);
 }
 
-// C.zyz and C.sigma from its axes.
+// The wrist at joint 4 and the rotations before it: C.zyz, C.sigma, C.parallel23, the
+// wrist's bases and centre c0 (axes 4 and 5 meeting), and its general form's constants.
 inline void mark_wrists(Chain& C) {
   for (long w = 0; w < C.n; ++w) {
     C.zyz[w] = false;
@@ -259,6 +249,7 @@ inline void mark_wrists(Chain& C) {
     for (int j = 0; j < 3; ++j) C.wl[j] = C.wb[j];
     if (C.n >= 6 && !C.zyz[3]) prepare_general_wrist(C);
   }
+  if (C.n >= 6) C.c0 = meeting_point(C.r[3], C.h[3], C.r[4], C.h[4]);   // NaN where 4 || 5
 }
 
 // C.gw, C.wl and C.wb for the wrist at joint 4 when it is not in ZYZ form: h_a . rot(h_b,
@@ -311,71 +302,21 @@ inline void prepare_general_wrist(Chain& C) {
   g.ok = true;
 }
 
-// The chain's parts wrist_2_3_parallel and wrist_1_2_intersecting read, for chains of 6
-// axes; the plane across axis 2 (Chain::ax2) for chains of 3 or more.
-inline void prepare_wrist_2_3(Chain& C) {
-  if (C.n >= 3) {
-    AcrossAxis2& P = C.ax2;
-    const Vec &h1 = C.h[0], &h2 = C.h[1];
-    P.e[0] = across(h2);
-    P.e[1] = cross(h2, P.e[0]);
-    for (int i = 0; i < 2; ++i) {
-      P.k[i] = dot(h1, P.e[i]);
-      P.P[i] = perp(P.e[i], h1);
-      P.B[i] = cross(h1, P.e[i]);
-      P.o[i] = dot(P.e[i], C.r[0] - C.r[1]);
-    }
-  }
-  if (C.n >= 6) {
-    C.c0 = meeting_point(C.r[3], C.h[3], C.r[4], C.h[4]);    // NaN where 4 || 5: unused
-    const Vec& h3 = C.h[2];
-    C.d4 = dot(C.h[1], C.c0 - C.r[0]);
-    C.s3 = dot(h3, C.h[1]) > 0 ? 1.0 : -1.0;
-    C.links23 = two_links_of(C.ax2.e, C.r[1], C.r[2], C.c0);
-    C.back3 = cs_of(-(C.links23.alpha1 + C.links23.dalpha));
-    C.s12 = meeting_point(C.r[0], C.h[0], C.r[1], C.h[1]);  // NaN where 1 || 2: unused
-    Vec p = C.c0 - C.r[2], q = C.s12 - C.r[2], pp = perp(p, h3), qp = perp(q, h3);
-    double np = norm(pp), nq = norm(qp), dk = dot(h3, p - q);
-    C.sp3_sum = np * np + nq * nq + dk * dk;
-    C.sp3_den = np < ROUND_OFF || nq < ROUND_OFF ? 0.0 : 2.0 * np * nq;   // 0: no solution
-    double y = dot(h3, cross(pp, qp)), x = dot(pp, qp), r = std::sqrt(x * x + y * y);
-    C.sp3_phi = std::atan2(y, x);
-    C.sp3_cs = r > 0.0 ? CS{x / r, y / r} : CS{1.0, 0.0};
+// The plane across axis 2 seen from joint 1 (Chain::ax2), for chains of 3 axes or more.
+inline void prepare_across_axis2(Chain& C) {
+  if (C.n < 3) return;
+  AcrossAxis2& P = C.ax2;
+  const Vec &h1 = C.h[0], &h2 = C.h[1];
+  P.e[0] = across(h2);
+  P.e[1] = cross(h2, P.e[0]);
+  for (int i = 0; i < 2; ++i) {
+    P.k[i] = dot(h1, P.e[i]);
+    P.P[i] = perp(P.e[i], h1);
+    P.B[i] = cross(h1, P.e[i]);
+    P.o[i] = dot(P.e[i], C.r[0] - C.r[1]);
   }
 }
 
-// chain_of's chain, kept per thread for the last model (and held joint) it was built for:
-// a robot's calls reuse it, the key being the packed table's contents. With `reversed`, the
-// chain read from the end (reversed_chain), made once when first asked for.
-inline void reversed_chain(const Chain& C, Chain& R);
-inline const Chain& cached_chain(const Model& model, long free = -1, double v = 0.0,
-                                 bool reversed = false) {
-  struct Entry {
-    double key[ROW_SIZE * MAX_AXES + PACK_EXTRA];
-    long size = -1, free = -2;
-    double v = 0.0;
-    Chain C, R;
-    bool has_r = false;
-  };
-  thread_local Entry e;
-  long size = pack_size(model.n);
-  bool hit = size == e.size && free == e.free && (free < 0 || v == e.v) &&
-             std::memcmp(e.key, model.params, sizeof(double) * size) == 0;
-  if (!hit) {
-    chain_of(model, e.C, free, v);
-    std::copy(model.params, model.params + size, e.key);
-    e.size = size;
-    e.free = free;
-    e.v = v;
-    e.has_r = false;
-  }
-  if (!reversed) return e.C;
-  if (!e.has_r) {
-    reversed_chain(e.C, e.R);
-    e.has_r = true;
-  }
-  return e.R;
-}
 
 // The point x moved by joint i at value q, and the direction v turned by it.
 inline Vec move(const Chain& C, long i, double q, const Vec& x) {
@@ -444,7 +385,7 @@ template <class X> DHK_INLINE Vec3<X> level(const Vec& r, const Vec& h, const Ve
 // The chain read from the end: joints n..1 on the same axes, and the motion G^-1 (with
 // M = I), since G^-1 = g_n(-q_n) ... g_1(-q_1). A family of the reversed chain solves arms
 // whose first joints have the structure (first three axes meeting at a point); its angles
-// are the original ones negated, in reverse order.
+// are the original ones negated, in reverse order. (Its family's constants: prepared apart.)
 inline void reversed_chain(const Chain& C, Chain& R) {
   R.n = C.n;
   R.reach = C.reach;
@@ -453,7 +394,6 @@ inline void reversed_chain(const Chain& C, Chain& R) {
     R.r[i] = C.r[C.n - 1 - i];
     R.prismatic[i] = C.prismatic[C.n - 1 - i];
   }
-  prepare_chain(R);
   for (int k = 0; k < 16; ++k) R.M[k] = (k % 5 == 0) ? 1.0 : 0.0;
 }
 

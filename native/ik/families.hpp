@@ -1,6 +1,16 @@
-// The closed-form families, one row each: what a plan (dh_kinematics.ik.route) names and
-// the extension exports (FAMILIES).
+// The closed-form families, one row each: what a plan (dh_kinematics.ik.route) names, the
+// extension exports (FAMILIES), and each family's kernel (ik/family/, one file each): what it
+// prepares of a chain, its one-target and four-target entry points.
 #pragma once
+
+#include "ik/family/cartesian.hpp"
+#include "ik/family/cylindrical.hpp"
+#include "ik/family/planar.hpp"
+#include "ik/family/scara.hpp"
+#include "ik/family/three_parallel.hpp"
+#include "ik/family/wrist_1_2_intersecting.hpp"
+#include "ik/family/wrist_2_3_parallel.hpp"
+#include "ik/family/wrist_general.hpp"
 
 namespace dhk {
 
@@ -36,8 +46,39 @@ constexpr bool codes_are_rows() {   // row k - 1 has code k: family_joints index
 }
 static_assert(codes_are_rows(), "FAMILY_TABLE: the codes are 1..FAMILY_COUNT in order");
 
-// A plan's kernel: its family and the plan's prepared arm (ik/plan.hpp), or none (a 7-DOF
-// arm's chain with a joint held, made per call).
+// Each family's kernel, in FAMILY_TABLE's order: what it prepares of a chain (once per plan;
+// per call for a chain with a joint held), its one-target entry point, its four-target one
+// (a kernel written for lanes; else none) and whether it solves the chain read from the end.
+using OneTarget = long (*)(const Chain&, const Motion&, const double*, double*);
+using FourTargets = void (*)(const Chain&, const Chain&, bool, const double* const[4],
+                             const double* const[4], double* const[4], long*);
+struct FamilyKernel {
+  void (*prepare)(Chain&);
+  OneTarget one;
+  FourTargets four;
+  bool reversed;
+};
+inline void prepare_nothing(Chain&) {}
+inline const FamilyKernel FAMILY_KERNELS[] = {
+    {prepare_planar, planar, planar_four, false},                                    // planar_2r
+    {prepare_planar, planar, planar_four, false},                                    // planar_3r
+    {prepare_wrist_2_3_parallel, wrist_2_3_parallel, wrist_2_3_parallel_four, false},
+    {prepare_wrist_1_2_intersecting, wrist_1_2_intersecting, wrist_1_2_intersecting_four,
+     false},
+    {prepare_three_parallel, three_parallel, three_parallel_four, false},
+    {prepare_nothing, scara, nullptr, false},
+    {prepare_nothing, cylindrical, nullptr, false},
+    {prepare_nothing, cartesian, nullptr, false},
+    {prepare_wrist_2_3_parallel, wrist_2_3_parallel, wrist_2_3_parallel_four, true},   // 4 || 5
+    {prepare_wrist_1_2_intersecting, wrist_1_2_intersecting, wrist_1_2_intersecting_four,
+     true},                                                                          // 5, 6 meet
+    {mark_wrists, wrist_general, nullptr, false},
+};
+static_assert(sizeof(FAMILY_KERNELS) / sizeof(FAMILY_KERNELS[0]) == FAMILY_COUNT,
+              "FAMILY_KERNELS: one row per family of FAMILY_TABLE");
+
+// A plan's kernel: its family and the plan's prepared arm (ik/plan.hpp), or none (the
+// model's own chain, or with a joint held, made per call).
 struct IkPlan;
 struct Kernel {
   long family;
@@ -48,5 +89,8 @@ struct Kernel {
 inline long family_joints(long kind) {
   return kind >= 1 && kind <= FAMILY_COUNT ? FAMILY_TABLE[kind - 1].joints : -1;
 }
+
+// Family `kind`'s kernel (kind a known code: family_joints(kind) > 0).
+inline const FamilyKernel& family_kernel(long kind) { return FAMILY_KERNELS[kind - 1]; }
 
 }  // namespace dhk

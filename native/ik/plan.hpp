@@ -1,6 +1,7 @@
 // A robot's closed form as dh_kinematics.ik.route builds it once: the arm its kernel solves,
-// as joint axes at q = 0 with every constant the kernels read prepared (ik/axes.hpp's
-// Chain: mark_wrists, prepare_wrist_2_3), and the same arm read from the end. The plan is
+// as joint axes at q = 0 with every constant its family's kernel reads prepared (ik/axes.hpp's
+// Chain; the family's prepare, families.hpp), or the same arm read from the end for a family
+// that solves it so. The plan is
 // immutable once built: no kernel re-derives it per call.
 //
 // Where the robot is near a family but not on it (a calibrated arm: axes a fraction of a
@@ -10,18 +11,29 @@
 // (polish.hpp), which the FK check judges like every closed form's answer.
 #pragma once
 
-#include "ik_geometric.hpp"
+#include "ik/families.hpp"
 
 namespace dhk {
 
 struct IkPlan {
   long family;    // FAMILY_TABLE's code
-  Chain C, R;     // the arm the kernel solves; R: read from the end (reversed_chain)
+  Chain C, R;     // the arm; R: read from the end (reversed_chain), for a family that solves it
   bool polish;    // C is the ideal arm of a robot near the family: polish its candidates
 };
 
+// P.C (its end frame and axes set) and P.R prepared for P's family.
+inline void prepare_plan(IkPlan& P) {
+  const FamilyKernel& F = family_kernel(P.family);
+  if (!F.reversed) {
+    F.prepare(P.C);
+    return;
+  }
+  reversed_chain(P.C, P.R);
+  F.prepare(P.R);
+}
+
 // The plan of the model's own axes (chain_of), or, with `ideal`, of those n axes: directions
-// h (n, 3), points r (n, 3), the end frame E (4, 4) at q = 0.
+// h (n, 3), points r (n, 3), the end frame E (4, 4) at q = 0. P.family is set.
 inline void plan_of_axes(IkPlan& P, long n, const double* h, const double* r,
                          const bool* prismatic, const double* E) {
   Chain& C = P.C;
@@ -33,14 +45,13 @@ inline void plan_of_axes(IkPlan& P, long n, const double* h, const double* r,
   }
   std::copy(E, E + 16, C.M);
   C.reach = POLISH_REACH;
-  prepare_chain(C);
-  reversed_chain(C, P.R);
+  prepare_plan(P);
   P.polish = true;
 }
 
 inline void plan_of_model(IkPlan& P, const Model& M) {
   chain_of(M, P.C);
-  reversed_chain(P.C, P.R);
+  prepare_plan(P);
   P.polish = false;
 }
 

@@ -9,7 +9,7 @@
 #include <cmath>
 
 #include "ik/lanes.hpp"
-#include "ik_geometric.hpp"
+#include "ik/families.hpp"
 #include "tolerances.hpp"
 
 namespace dhk {

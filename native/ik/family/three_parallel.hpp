@@ -17,10 +17,11 @@ namespace dhk {
 // kernel turns by q_1 (h; v and h x v, the basis across h; the plane's 2R links), and
 // rot(h_5, -q_5) of h and v in the same way.
 inline void prepare_three_parallel(Chain& C) {
+  prepare_across_axis2(C);
   if (C.n < 6) return;
   Chain::ThreeParallel& T = C.tp;
   const Vec &h = C.h[1], &h1 = C.h[0], &h5 = C.h[4], &h6 = C.h[5];
-  const Vec* e = C.ax2.e;                          // the basis across h (prepare_wrist_2_3)
+  const Vec* e = C.ax2.e;                          // the basis across h
   const Vec& v = e[0];
   T.s3 = dot(C.h[2], h) > 0 ? 1.0 : -1.0;
   T.s4 = dot(C.h[3], h) > 0 ? 1.0 : -1.0;

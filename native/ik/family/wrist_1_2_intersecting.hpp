@@ -7,6 +7,22 @@
 
 namespace dhk {
 
+// What depends on the chain alone: its wrist (mark_wrists), the shoulder point s12 and the
+// parts of q_3's SP3 that do not depend on the target.
+inline void prepare_wrist_1_2_intersecting(Chain& C) {
+  mark_wrists(C);
+  if (C.n < 6) return;
+  const Vec& h3 = C.h[2];
+  C.s12 = meeting_point(C.r[0], C.h[0], C.r[1], C.h[1]);    // NaN where 1 || 2: unused
+  Vec p = C.c0 - C.r[2], q = C.s12 - C.r[2], pp = perp(p, h3), qp = perp(q, h3);
+  double np = norm(pp), nq = norm(qp), dk = dot(h3, p - q);
+  C.sp3_sum = np * np + nq * nq + dk * dk;
+  C.sp3_den = np < ROUND_OFF || nq < ROUND_OFF ? 0.0 : 2.0 * np * nq;     // 0: no solution
+  double y = dot(h3, cross(pp, qp)), x = dot(pp, qp), r = std::sqrt(x * x + y * y);
+  C.sp3_phi = std::atan2(y, x);
+  C.sp3_cs = r > 0.0 ? CS{x / r, y / r} : CS{1.0, 0.0};
+}
+
 // Axes 4, 5, 6 meet at c0 and axes 1 and 2 meet at s: g_1, g_2 keep s, so |g_3 c0 - s| =
 // |c_t - s| gives q_3 (SP3; for a prismatic joint 3, a quadratic), SP2 gives q_1 and q_2, then
 // the wrist. Each lane t: its candidates (up to 8 rows of n) into Q[t], their number into

@@ -7,6 +7,18 @@
 
 namespace dhk {
 
+// What depends on the chain alone: its wrist (mark_wrists), the plane across h_2 and, in it,
+// the links from axis 2 to axis 3 and on to c0.
+inline void prepare_wrist_2_3_parallel(Chain& C) {
+  mark_wrists(C);
+  prepare_across_axis2(C);
+  if (C.n < 6) return;
+  C.d4 = dot(C.h[1], C.c0 - C.r[0]);
+  C.s3 = dot(C.h[2], C.h[1]) > 0 ? 1.0 : -1.0;
+  C.links23 = two_links_of(C.ax2.e, C.r[1], C.r[2], C.c0);
+  C.back3 = cs_of(-(C.links23.alpha1 + C.links23.dalpha));
+}
+
 // Axes 4, 5, 6 meet at c0 (spherical wrist) and axes 2 and 3 are parallel (direction h_2;
 // axis 1 is not): PUMA, KUKA, ABB, Fanuc, Staubli... with any offsets. Rotations about axes
 // parallel to h_2 keep the h_2 component of a point, so h_2 . g_1^-1(c_t) = h_2 . c0 gives q_1
