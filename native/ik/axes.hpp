@@ -10,6 +10,8 @@
 #pragma once
 
 #include <array>
+#include <new>
+#include <type_traits>
 #include <utility>
 
 #include "ik_numeric.hpp"
@@ -160,32 +162,7 @@ struct Chain {
   } gw;
   // the plane across axis 2 seen from joint 1 (AcrossAxis2; for chains of 3 axes or more)
   AcrossAxis2 ax2;
-  // the wrist centre c0 (axes 4 and 5 meeting: mark_wrists); wrist_2_3_parallel's parts that
-  // depend on the chain alone (prepare_wrist_2_3_parallel): h_2 . (c0 - r_1) (SP4 of q_1),
-  // the links from axis 2 to axis 3 and on to c0 across h_2, s3 = h_3 . h_2 and the (cos,
-  // sin) of minus link 3's angle at q = 0
-  Vec c0;
-  double d4, s3;
-  TwoLinks links23;
-  CS back3;
-  // wrist_1_2_intersecting's (prepare_wrist_1_2_intersecting): s12 (axes 1 and 2 meeting),
-  // and of its SP3 (|g_3 c0 - s12| = d) the parts that do not depend on d: c = (sp3_sum -
-  // d^2) / sp3_den, q_3 = sp3_phi +- acos c (sp3_cs: its cos and sin)
-  Vec s12;
-  double sp3_sum, sp3_den, sp3_phi;
-  CS sp3_cs;
-  // three_parallel's (prepare_three_parallel in ik/family/three_parallel.hpp)
-  struct ThreeParallel {
-    Vec w0, P1, B1, Z[3], f[2];
-    double k1, d1, phi5, cp5, sp5, inv_R5, k5, al[2][3], W4[2], s3, s4;
-    bool across5;
-  } tp;
-  TwoLinks links;               // three_parallel's links 2, 3; planar's 1, 2 (prepared)
-  // planar's (prepare_planar in ik/family/planar.hpp)
-  struct Planar {
-    Vec e[2], w;
-    double s[3];
-  } pl;
+  Vec c0;                       // the wrist centre: axes 4 and 5 meeting (mark_wrists)
   // revolute axes 2 and 3 exactly parallel, h_3 = sigma23 h_2: R_2 R_3 is one rotation about
   // h_2 (zyz_matrix)
   bool parallel23;
@@ -193,6 +170,17 @@ struct Chain {
   // how far past +-1 a cosine of reach may be (cosine()): EPS for the robot's own axes,
   // POLISH_REACH for an ideal arm's (plan.hpp)
   double reach;
+  // the constants of the chain's family alone, a struct of the family's own file (its
+  // prepare function makes it: own_new<T>(), its kernel reads it: own<T>())
+  alignas(16) unsigned char family_data[512];
+  template <class T> T& own_new() {
+    static_assert(sizeof(T) <= sizeof(family_data) && std::is_trivially_destructible<T>::value,
+                  "a family's constants fit Chain::family_data");
+    return *new (family_data) T;
+  }
+  template <class T> const T& own() const {
+    return *std::launder(reinterpret_cast<const T*>(family_data));
+  }
 };
 
 inline void prepare_general_wrist(Chain& C);

@@ -12,14 +12,21 @@ namespace dhk {
 // h^T R_5 R_6 gives q_6 (SP1); R_234 = rot(h, phi) and the point of axis 4 leave a planar
 // 2R problem across h for q_2, q_3 (Spong Example 3.1), and q_4 = (phi - q_2 - s_3 q_3) s_4.
 //
-// What depends on the chain alone is prepared once (Chain::ThreeParallel): rot(h_1, q_1) x =
+// What depends on the chain alone is prepared once (ThreeParallel): rot(h_1, q_1) x =
 // (h_1 . x) h_1 + cos q_1 (x across h_1) + sin q_1 h_1 x x (eq. 2.46) for the vectors x the
 // kernel turns by q_1 (h; v and h x v, the basis across h; the plane's 2R links), and
 // rot(h_5, -q_5) of h and v in the same way.
+struct ThreeParallel {
+  Vec w0, P1, B1, Z[3], f[2];
+  double k1, d1, phi5, cp5, sp5, inv_R5, k5, al[2][3], W4[2], s3, s4;
+  bool across5;
+  TwoLinks links;                                  // links 2 and 3 in the plane across h
+};
+
 inline void prepare_three_parallel(Chain& C) {
   prepare_across_axis2(C);
   if (C.n < 6) return;
-  Chain::ThreeParallel& T = C.tp;
+  ThreeParallel& T = C.own_new<ThreeParallel>();
   const Vec &h = C.h[1], &h1 = C.h[0], &h5 = C.h[4], &h6 = C.h[5];
   const Vec* e = C.ax2.e;                          // the basis across h
   const Vec& v = e[0];
@@ -51,7 +58,7 @@ inline void prepare_three_parallel(Chain& C) {
   T.Z[1] = perp(v, h5);
   T.Z[2] = -1.0 * cross(h5, v);
   // the 2R links in the plane across h: r_3 - r_2 and r_4 - r_3; and w0 - r_4
-  C.links = two_links_of(e, C.r[1], C.r[2], C.r[3]);
+  T.links = two_links_of(e, C.r[1], C.r[2], C.r[3]);
   Vec w4 = T.w0 - C.r[3];
   for (int i = 0; i < 2; ++i) T.W4[i] = dot(e[i], w4);
 }
@@ -63,7 +70,7 @@ DHK_INLINE void three_parallel_lanes(const Chain& C, const MotionOf<V>& G,
                                      const double* const seed[], double* const Q[], long* k) {
   constexpr int L = Lanes<V>::n;
   using Mask = MaskOf<V>;
-  const Chain::ThreeParallel& T = C.tp;
+  const ThreeParallel& T = C.own<ThreeParallel>();
   const Vec& h1 = C.h[0];
   V seed2, seed6;                                   // q_2, -q_6 (tau_6)
   for (int t = 0; t < L; ++t) {
@@ -125,7 +132,7 @@ DHK_INLINE void three_parallel_lanes(const Chain& C, const MotionOf<V>& G,
       V X = U[0] - (cf * T.W4[0] - sf * T.W4[1]), Y = U[1] - (sf * T.W4[0] + cf * T.W4[1]);
       // the 2R problem (Spong Example 3.1): the elbow by the law of cosines, then q_2 from
       // the direction to the point less link 3's lean
-      arm[j] = two_links_lanes(C.links, X, Y, seed2, on, C.reach, A);
+      arm[j] = two_links_lanes(T.links, X, Y, seed2, on, C.reach, A);
       const PairOf<V>& E = arm[j].beta;
       row[2 * j] = E.ok[0];
       row[2 * j + 1] = E.ok[1];
@@ -137,7 +144,7 @@ DHK_INLINE void three_parallel_lanes(const Chain& C, const MotionOf<V>& G,
     if (!any_of(row[m])) continue;
     int j = m / 2, c = m % 2, a = j / 2, b = j % 2;
     V q2, s3q3;
-    two_links_angles(C.links, arm[j], A, c, q2, s3q3);
+    two_links_angles(T.links, arm[j], A, c, q2, s3q3);
     V q3 = T.s3 * s3q3;
     V* q = rows[m];
     q[0] = t1.angle(A, a);

@@ -9,18 +9,25 @@ namespace dhk {
 
 // What depends on the chain alone: its wrist (mark_wrists), the shoulder point s12 and the
 // parts of q_3's SP3 that do not depend on the target.
+struct Wrist12 {
+  Vec s12;
+  double sp3_sum, sp3_den, sp3_phi;        // c = (sp3_sum - d^2) / sp3_den, q_3 = phi +- acos c
+  CS sp3_cs;
+};
+
 inline void prepare_wrist_1_2_intersecting(Chain& C) {
   mark_wrists(C);
   if (C.n < 6) return;
+  Wrist12& W = C.own_new<Wrist12>();
   const Vec& h3 = C.h[2];
-  C.s12 = meeting_point(C.r[0], C.h[0], C.r[1], C.h[1]);    // NaN where 1 || 2: unused
-  Vec p = C.c0 - C.r[2], q = C.s12 - C.r[2], pp = perp(p, h3), qp = perp(q, h3);
+  W.s12 = meeting_point(C.r[0], C.h[0], C.r[1], C.h[1]);    // NaN where 1 || 2: unused
+  Vec p = C.c0 - C.r[2], q = W.s12 - C.r[2], pp = perp(p, h3), qp = perp(q, h3);
   double np = norm(pp), nq = norm(qp), dk = dot(h3, p - q);
-  C.sp3_sum = np * np + nq * nq + dk * dk;
-  C.sp3_den = np < ROUND_OFF || nq < ROUND_OFF ? 0.0 : 2.0 * np * nq;     // 0: no solution
+  W.sp3_sum = np * np + nq * nq + dk * dk;
+  W.sp3_den = np < ROUND_OFF || nq < ROUND_OFF ? 0.0 : 2.0 * np * nq;     // 0: no solution
   double y = dot(h3, cross(pp, qp)), x = dot(pp, qp), r = std::sqrt(x * x + y * y);
-  C.sp3_phi = std::atan2(y, x);
-  C.sp3_cs = r > 0.0 ? CS{x / r, y / r} : CS{1.0, 0.0};
+  W.sp3_phi = std::atan2(y, x);
+  W.sp3_cs = r > 0.0 ? CS{x / r, y / r} : CS{1.0, 0.0};
 }
 
 // Axes 4, 5, 6 meet at c0 and axes 1 and 2 meet at s: g_1, g_2 keep s, so |g_3 c0 - s| =
@@ -34,7 +41,8 @@ DHK_INLINE void wrist_1_2_intersecting_lanes(const Chain& C, const MotionOf<V>& 
                                              long* k) {
   constexpr int L = Lanes<V>::n;
   using Mask = MaskOf<V>;
-  const Vec &c0 = C.c0, &s = C.s12, &h3 = C.h[2];
+  const Wrist12& W = C.own<Wrist12>();
+  const Vec &c0 = C.c0, &s = W.s12, &h3 = C.h[2];
   V seed1, seed4;
   for (int t = 0; t < L; ++t) {
     at(seed1, t) = seed[t][0];
@@ -57,10 +65,10 @@ DHK_INLINE void wrist_1_2_intersecting_lanes(const Chain& C, const MotionOf<V>& 
     ok3[0] = D >= -ROUND_OFF;
     ok3[1] = ok3[0] & (root > 0.0);
   } else {                                      // SP3 with the chain's parts
-    V c = (C.sp3_sum - ee) / C.sp3_den;
+    V c = (W.sp3_sum - ee) / W.sp3_den;
     Mask ok = cosine_lanes(c, C.reach);
-    if (!(C.sp3_den > 0.0)) ok = ok & not_of(ok);            // c0 or s on axis 3: none
-    t3 = pair_at(-1, C.sp3_phi, to_lanes<V>(C.sp3_cs.c), to_lanes<V>(C.sp3_cs.s), c,
+    if (!(W.sp3_den > 0.0)) ok = ok & not_of(ok);            // c0 or s on axis 3: none
+    t3 = pair_at(-1, W.sp3_phi, to_lanes<V>(W.sp3_cs.c), to_lanes<V>(W.sp3_cs.s), c,
                  sqrt_of((1 - c) * (1 + c)), ok, c != 1.0, A);
     for (int b = 0; b < 2; ++b) {
       ok3[b] = t3.ok[b];

@@ -7,16 +7,24 @@
 
 namespace dhk {
 
-// What depends on the chain alone: its wrist (mark_wrists), the plane across h_2 and, in it,
-// the links from axis 2 to axis 3 and on to c0.
+// What depends on the chain alone: its wrist (mark_wrists), the plane across h_2 and
+// (Wrist23) h_2 . (c0 - r_1) for SP4 of q_1, s3 = h_3 . h_2, the links from axis 2 to axis 3
+// and on to c0 across h_2, and the (cos, sin) of minus link 3's angle there at q = 0.
+struct Wrist23 {
+  double d4, s3;
+  TwoLinks links;
+  CS back3;
+};
+
 inline void prepare_wrist_2_3_parallel(Chain& C) {
   mark_wrists(C);
   prepare_across_axis2(C);
   if (C.n < 6) return;
-  C.d4 = dot(C.h[1], C.c0 - C.r[0]);
-  C.s3 = dot(C.h[2], C.h[1]) > 0 ? 1.0 : -1.0;
-  C.links23 = two_links_of(C.ax2.e, C.r[1], C.r[2], C.c0);
-  C.back3 = cs_of(-(C.links23.alpha1 + C.links23.dalpha));
+  Wrist23& W = C.own_new<Wrist23>();
+  W.d4 = dot(C.h[1], C.c0 - C.r[0]);
+  W.s3 = dot(C.h[2], C.h[1]) > 0 ? 1.0 : -1.0;
+  W.links = two_links_of(C.ax2.e, C.r[1], C.r[2], C.c0);
+  W.back3 = cs_of(-(W.links.alpha1 + W.links.dalpha));
 }
 
 // Axes 4, 5, 6 meet at c0 (spherical wrist) and axes 2 and 3 are parallel (direction h_2;
@@ -34,7 +42,8 @@ DHK_INLINE void wrist_2_3_parallel_lanes(const Chain& C, const MotionOf<V>& G,
   constexpr int L = Lanes<V>::n;
   using Mask = MaskOf<V>;
   const Vec& h1 = C.h[0];
-  const TwoLinks& K = C.links23;
+  const Wrist23& W = C.own<Wrist23>();
+  const TwoLinks& K = W.links;
   V seed1, seed2, seed4;
   for (int t = 0; t < L; ++t) {
     at(seed1, t) = seed[t][0];
@@ -45,7 +54,7 @@ DHK_INLINE void wrist_2_3_parallel_lanes(const Chain& C, const MotionOf<V>& G,
   InPlane<V> tp = in_plane(C.ax2, h1, t);
   // every atan2 of the up to 4 arm solutions and their wrists, in one queue
   Atan2Lanes<V> A;
-  PairOf<V> t1 = sp4_lanes(t, C.h[1], h1, to_lanes<V>(C.d4), A, C.reach);   // h_2 . g_1^-1 c_t
+  PairOf<V> t1 = sp4_lanes(t, C.h[1], h1, to_lanes<V>(W.d4), A, C.reach);   // h_2 . g_1^-1 c_t
   Vec3<V> off1 = t - tp.k * h1;
   Mask on1 = dot(off1, off1) < EPS * EPS;       // wrist centre on axis 1: q_1 is free
   t1.ok[0] = t1.ok[0] | on1;
@@ -84,7 +93,7 @@ DHK_INLINE void wrist_2_3_parallel_lanes(const Chain& C, const MotionOf<V>& G,
           at(ey, l) = K.l1 * f.s;
         }
       V dx = (U[0] - ex) / K.l2, dy = (U[1] - ey) / K.l2;
-      CosSin<V> c23{dx * C.back3.c - dy * C.back3.s, dy * C.back3.c + dx * C.back3.s};
+      CosSin<V> c23{dx * W.back3.c - dy * W.back3.s, dy * W.back3.c + dx * W.back3.s};
       V Lw[9];
       wrist_matrix_23(C, N, c23, Lw);
       wrist4_lanes(C, Lw, seed4, E.beta.ok[b], A, wrist[j]);
@@ -101,7 +110,7 @@ DHK_INLINE void wrist_2_3_parallel_lanes(const Chain& C, const MotionOf<V>& G,
     V s3q3;
     q[0] = L == 1 && lane(on1, 0) ? seed1 : trig::sel(on1, seed1, t1.angle(A, a));
     two_links_angles(K, arm[a], A, b, q[1], s3q3);
-    q[2] = C.s3 * s3q3;
+    q[2] = W.s3 * s3q3;
     wrist_angles(wrist[j], A, m % 2, q + 3);
   }
   emit_rows<V, 8, 6>(row, rows, C.n, Q, k);
