@@ -143,14 +143,23 @@ DHK_INLINE void wrist_angles(const WristOf<V>& z, const Atan2Lanes<V>& A, int j,
   q[2] = z.sigma * qc;
 }
 
-// wrist_matrix's N_j = R_1^T R_G b_j of the wrist basis at joint 4 (joint 1 revolute at (cos,
-// sin) c1): what the wrist's L needs of the target and q_1.
+// R_G b_j of the wrist basis at joint 4 (j = 0, 2), once per target: what wrist_targets turns.
+template <class V> struct WristBasis {
+  Vec3<V> RB[3];
+};
 template <class V>
-DHK_INLINE void wrist_targets(const Chain& C, const MotionOf<V>& G, CosSin<V> c1, Vec3<V>* N) {
-  for (int j : {0, 2}) {
-    Vec3<V> v = G.R * C.wb[j];
-    N[j] = C.prismatic[0] ? v : rotate(C.h[0], -c1, v);
-  }
+DHK_INLINE WristBasis<V> wrist_basis(const Chain& C, const MotionOf<V>& G) {
+  WristBasis<V> B;
+  for (int j : {0, 2}) B.RB[j] = G.R * C.wb[j];
+  return B;
+}
+
+// wrist_matrix's N_j = R_1^T R_G b_j (joint 1 revolute at (cos, sin) c1): what the wrist's L
+// needs of the target and q_1.
+template <class V>
+DHK_INLINE void wrist_targets(const Chain& C, const WristBasis<V>& B, CosSin<V> c1,
+                              Vec3<V>* N) {
+  for (int j : {0, 2}) N[j] = C.prismatic[0] ? B.RB[j] : rotate(C.h[0], -c1, B.RB[j]);
 }
 
 // wrist_matrix's L = B_l^T W B_r for the wrist at joint 4 without forming W = R_3^T R_2^T
@@ -198,7 +207,7 @@ struct ArmsAndWrists {
     arm.q[1] = q2;
     arm.q[2] = q3;
     if (n_cs.c != cs[0].c || n_cs.s != cs[0].s) {
-      wrist_targets<double>(C, G, cs[0], N);
+      wrist_targets<double>(C, wrist_basis<double>(C, G), cs[0], N);
       n_cs = cs[0];
     }
     double L[9];

@@ -52,6 +52,7 @@ DHK_INLINE void wrist_1_2_intersecting_lanes(const Chain& C, const MotionOf<V>& 
   V ee = dot(e, e), one = to_lanes<V>(1.0);
   // every atan2 of the up to 4 arm solutions and their wrists, in one queue
   Atan2Lanes<V> A;
+  WristBasis<V> RB = wrist_basis(C, G);
   PairOf<V> t3;
   V d3[2];                                      // a prismatic joint 3's values
   Mask ok3[2];
@@ -89,7 +90,7 @@ DHK_INLINE void wrist_1_2_intersecting_lanes(const Chain& C, const MotionOf<V>& 
       int j = 2 * b + a;
       if (!any_of(S.ok[a])) continue;
       Vec3<V> N[3];
-      wrist_targets(C, G, S.t1[a].cs, N);
+      wrist_targets(C, RB, S.t1[a].cs, N);
       V Lw[9];
       wrist_matrix(C, N, S.t2[a].cs, c3[b], Lw);
       wrist4_lanes(C, Lw, seed4, S.ok[a], A, wrist[j]);

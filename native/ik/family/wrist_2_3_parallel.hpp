@@ -54,6 +54,7 @@ DHK_INLINE void wrist_2_3_parallel_lanes(const Chain& C, const MotionOf<V>& G,
   InPlane<V> tp = in_plane(C.ax2, h1, t);
   // every atan2 of the up to 4 arm solutions and their wrists, in one queue
   Atan2Lanes<V> A;
+  WristBasis<V> RB = wrist_basis(C, G);
   PairOf<V> t1 = sp4_lanes(t, C.h[1], h1, to_lanes<V>(W.d4), A, C.reach);   // h_2 . g_1^-1 c_t
   Vec3<V> off1 = t - tp.k * h1;
   Mask on1 = dot(off1, off1) < EPS * EPS;       // wrist centre on axis 1: q_1 is free
@@ -76,7 +77,7 @@ DHK_INLINE void wrist_2_3_parallel_lanes(const Chain& C, const MotionOf<V>& G,
     const TwoLinkAngles<V>& E = arm[a] = two_links_lanes(K, U[0], U[1], seed2, t1.ok[a],
                                                          C.reach, A);
     Vec3<V> N[3];
-    wrist_targets(C, G, t1.cs[a], N);
+    wrist_targets(C, RB, t1.cs[a], N);
     // R_2 R_3 = rot(h_2, q_2 + s_3 q_3): the direction of link 3 in the plane, from c0's point
     // less the elbow's, l_1 (cos, sin)(atan2(Y, X) -+ lean) = l_1 (X k_1 +- Y k_2, Y k_1 -+ X
     // k_2) / D^2 with (k_1, k_2) = (l_1 + l_2 cos beta, l_2 sin beta), |(k_1, k_2)| = D
