@@ -355,7 +355,7 @@ def _limit_flip(key, A, B, cases):
 
     Before, a solution at a joint's end stop was within its limits or not by the rounding of
     its kernel; now one within AT_LIMIT (1e-13) is put on the limit and counted within
-    (``native/ik_numeric.hpp`` shift_lane). Single: after's limit flags are before's but for
+    (``native/ik/numeric.hpp`` shift_lane). Single: after's limit flags are before's but for
     rows that turned True, each with a joint on a limit, every row reaching the pose; the
     case's status, answer and errors follow from them. Batch: the targets whose success
     turned True, or whose answer moved, answer with a joint on a limit, reaching the pose.

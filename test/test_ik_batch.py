@@ -137,7 +137,7 @@ def test_the_batch_takes_the_next_solution_where_the_closest_fails_its_check():
                                   shoulder_slanted, base_wrist_4_5, base_wrist_5_6,
                                   base_wrist_slanted])
 def test_four_targets_at_a_time_give_the_answers_one_by_one(make):
-    """The batch runs its families four targets at a time (native/ik_lanes.hpp:
+    """The batch runs its families four targets at a time (native/ik/batch.hpp:
     wrist_2_3_parallel, wrist_1_2_intersecting, three_parallel and the two read from the end);
     its answers and errors are solve_ik's bit for bit, with lanes of
     every kind side by side: random targets, a wrist singularity (q_5 = 0) and wrists near

@@ -9,7 +9,7 @@ iterations and shifted by 2 pi into the limits afterwards (nearest the seed); pr
 joints are clipped. An attempt that does not converge within ``max_iterations``, or lands
 outside the limits, is followed by one from a random configuration within the limits
 (reproducible: attempt k always starts from the same point). Everything per attempt is
-compiled (``native/ik_numeric.hpp``); Python only checks the arguments, the clock and the result.
+compiled (``native/ik/numeric.hpp``); Python only checks the arguments, the clock and the result.
 """
 
 import math

@@ -1,4 +1,4 @@
-"""The pose error between a reached and a target frame (one formula, ``native/ik_numeric.hpp``)."""
+"""The pose error between a reached and a target frame (one formula, ``native/ik/numeric.hpp``)."""
 
 import numpy as np
 

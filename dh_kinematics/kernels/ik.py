@@ -1,7 +1,7 @@
 """The IK area of the native extension (``native/bind/bind_ik*.cpp``).
 
-The numerical solver (``native/ik_numeric.hpp``: damped least squares, the pose error, the
-shift into the limits) and the closed forms (``native/ik_analytic.hpp``,
+The numerical solver (``native/ik/numeric.hpp``: damped least squares, the pose error, the
+shift into the limits) and the closed forms (``native/ik/analytic.hpp``,
 ``native/ik/family/``). :data:`FAMILIES` is the closed forms' table as the extension
 exports it, one row per family: (name, code, joints the kernel reads);
 :mod:`dh_kinematics.ik.families` gives each name its recognizer, :mod:`dh_kinematics.ik.route`

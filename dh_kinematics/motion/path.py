@@ -6,7 +6,7 @@
 - **closed form** (the arm's :class:`~dh_kinematics.ik.route.Plan`; a 7-DOF arm's free joint
   held at its start value): every step's solution set, and the sequence from ``q_start``
   through them that reaches the most steps with each joint step within its bound, the
-  smallest sum of squared joint steps among those (``native/ik_path.hpp``). A branch the greedy
+  smallest sum of squared joint steps among those (``native/ik/path.hpp``). A branch the greedy
   choice (the solution nearest the previous one) would take into a joint limit or a dead end
   is not taken if another reaches further.
 - **numerical** (also where a held free joint stops a 7-DOF arm's closed form): each step
@@ -79,7 +79,7 @@ def _first_off_line(robot, Q, T_all):
     """Return the first step k whose joint-space midpoint leaves the line, or None.
 
     ``Q`` (K + 1, n) from the start, ``T_all`` (K + 1, 4, 4) the start's pose and the targets
-    (``native/ik_path.hpp``, with the floors :data:`MIDPOINT_FLOOR`).
+    (``native/ik/path.hpp``, with the floors :data:`MIDPOINT_FLOOR`).
     """
     k = _k.first_off_line(robot.kernel_pack, np.ascontiguousarray(Q, dtype=float),
                           np.ascontiguousarray(T_all, dtype=float), *MIDPOINT_FLOOR)
@@ -124,7 +124,7 @@ def _jump_bounds(robot, revolute, prismatic):
 def _closed_form_path(robot, plan, T, q_start, lower, upper, tolerances, jump, constraints):
     """Return (the continuous closed-form steps (K, n) from q_start, why step K has none).
 
-    native/ik_path.hpp: every step's solution set, those that fail a constraint removed, then
+    native/ik/path.hpp: every step's solution set, those that fail a constraint removed, then
     the continuous path through them. ``why``: '' unless the constraints removed solutions of
     step K.
     """

@@ -1,10 +1,10 @@
-// The IK area, closed forms: their plans' kernels (ik_analytic.hpp), the batch and paths.
+// The IK area, closed forms: their plans' kernels (ik/analytic.hpp), the batch and paths.
 #include "bind/args.hpp"
 #include "bind/ik_plan.hpp"
-#include "ik_analytic.hpp"
-#include "ik_lanes.hpp"
-#include "ik_path.hpp"
-#include "ik_result.hpp"
+#include "ik/analytic.hpp"
+#include "ik/batch.hpp"
+#include "ik/path.hpp"
+#include "bind/ik_result.hpp"
 #include <chrono>
 
 namespace dhk {
@@ -415,7 +415,7 @@ struct PathArgs {
 };
 
 // path_solutions(form, T (N, 4, 4), q_start (n,), tolerances, free_index, free_value) ->
-// (S (N, MAX_SOLUTIONS, n), count (N,)): ik_path.hpp's solution sets of every target, a
+// (S (N, MAX_SOLUTIONS, n), count (N,)): ik/path.hpp's solution sets of every target, a
 // joint held at free_value where free_index >= 0 (rows past count[k]: zeros).
 PyObject* py_path_solutions(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   const char* fn = "path_solutions";
@@ -464,7 +464,7 @@ PyObject* py_closed_form_path(PyObject*, PyObject* const* args, Py_ssize_t nargs
 }
 
 // continuous_path(form, S (N, MAX_SOLUTIONS, n), count (N,), q_start (n,), jump (n,)) ->
-// Q (reached, n): ik_path.hpp's continuous path through the solution sets (path_solutions',
+// Q (reached, n): ik/path.hpp's continuous path through the solution sets (path_solutions',
 // or a subset of them) from q_start within the form's lo, hi, each joint step within jump
 // (inf: unbounded).
 PyObject* py_continuous_path(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
@@ -500,7 +500,7 @@ PyObject* py_continuous_path(PyObject*, PyObject* const* args, Py_ssize_t nargs)
 }
 
 // first_off_line(packed, Q (K + 1, n), T (K + 1, 4, 4), floor_p, floor_o) -> the first step
-// whose joint-space midpoint leaves the line (ik_path.hpp), or -1.
+// whose joint-space midpoint leaves the line (ik/path.hpp), or -1.
 PyObject* py_first_off_line(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   const char* fn = "first_off_line";
   Arr packed, Q, T;

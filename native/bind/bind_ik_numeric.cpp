@@ -1,7 +1,7 @@
-// The IK area, numerical: damped least squares (ik_numeric.hpp), the pose error, the 2 pi
+// The IK area, numerical: damped least squares (ik/numeric.hpp), the pose error, the 2 pi
 // shift and the closed forms' own atan2 / sincos for the tests.
 #include "bind/args.hpp"
-#include "ik_analytic.hpp"
+#include "ik/analytic.hpp"
 
 namespace dhk {
 namespace bind {
@@ -66,7 +66,7 @@ PyObject* py_solution_score(PyObject*, PyObject* const* args, Py_ssize_t nargs) 
 }
 
 // shift_into_limits(Q (k, n), seed, lo, hi, packed) -> (Q shifted, within limits (k,)): the
-// closed forms' 2 pi shift (ik_numeric.hpp) of each row, for solvers outside the kernels.
+// closed forms' 2 pi shift (ik/numeric.hpp) of each row, for solvers outside the kernels.
 PyObject* py_shift_into_limits(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   const char* fn = "shift_into_limits";
   Arr Q, v[3], packed, out, inside;

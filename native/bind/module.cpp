@@ -8,7 +8,7 @@
 // file creates the module and adds each area's functions and constants.
 #define DHK_MODULE_TU
 #include "bind/args.hpp"
-#include "ik_result.hpp"
+#include "bind/ik_result.hpp"
 
 namespace {
 

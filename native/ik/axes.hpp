@@ -6,7 +6,7 @@
 // and d offsets, base and tool transforms): only where the axes are matters. The families
 // (which axes intersect or are parallel) are recognised in dh_kinematics.ik.families; a
 // kernel (ik/family/) assumes its family's structure and returns raw candidates, which
-// ik_analytic.hpp's solutions() checks with FK like every closed form.
+// ik/analytic.hpp's solutions() checks with FK like every closed form.
 #pragma once
 
 #include <array>
@@ -14,7 +14,7 @@
 #include <type_traits>
 #include <utility>
 
-#include "ik_numeric.hpp"
+#include "ik/numeric.hpp"
 #include "ik/lanes.hpp"
 #include "tolerances.hpp"
 

@@ -6,7 +6,7 @@
 // bit for bit (test_ik_batch.py's four-target test checks it).
 #pragma once
 
-#include "ik_analytic.hpp"
+#include "ik/analytic.hpp"
 
 namespace dhk {
 namespace lanes4 {

@@ -9,8 +9,8 @@
 #include <cmath>
 #include <vector>
 
-#include "ik_analytic.hpp"
-#include "ik_lanes.hpp"
+#include "ik/analytic.hpp"
+#include "ik/batch.hpp"
 #include "parallel.hpp"
 
 namespace dhk {
@@ -18,7 +18,7 @@ namespace dhk {
 // The solution sets of the N targets T (N, 4, 4): into S (N, MAX_SOLUTIONS, n) and count
 // (N,), each as solutions() gives it (seed: the start, its 2 pi shifts undone below), a joint
 // held at v where free >= 0; the candidates of four targets at a time where the family runs in
-// lanes (ik_lanes.hpp: the same candidates); split over threads from min_parallel targets.
+// lanes (ik/batch.hpp: the same candidates); split over threads from min_parallel targets.
 // False if the pool could not run.
 inline bool path_solution_sets(Kernel K, const Model& M, const double* T, long N,
                                const double* q_start, const double* lo, const double* hi,
