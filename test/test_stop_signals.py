@@ -11,6 +11,9 @@ import pytest
 _LATE_SIGNAL = textwrap.dedent("""
     import ctypes, os, signal, sys, time
     from dh_kinematics.ros.stop_signals import ignore_stop_signals
+    # Python's own handler, whatever this process inherited (a job started in the background
+    # by a shell starts with SIGINT ignored, and Python then installs none)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     libc = ctypes.CDLL(None)
     libc.signal.restype = ctypes.c_void_p
     libc.signal.argtypes = [ctypes.c_int, ctypes.c_void_p]
