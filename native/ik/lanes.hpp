@@ -48,7 +48,7 @@ template <class V, class X> DHK_INLINE V to_lanes(X x) {
     return V{x, x, x, x};
 }
 
-// Element e of the lanes' 4 x 4 transforms T[0 .. lanes - 1].
+// Element e of the lanes' arrays T[0 .. lanes - 1] (4 x 4 transforms, seeds, ...).
 template <class V> DHK_INLINE V element(const double* const T[], int e);
 template <> DHK_INLINE double element<double>(const double* const T[], int e) { return T[0][e]; }
 template <> DHK_INLINE trig::V4 element<trig::V4>(const double* const T[], int e) {

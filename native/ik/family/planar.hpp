@@ -34,10 +34,8 @@ inline void prepare_planar(Chain& C) {
 template <class V>
 DHK_INLINE void planar_lanes(const Chain& C, const MotionOf<V>& G, const double* const seed[],
                              double* const Q[], long* k) {
-  constexpr int L = Lanes<V>::n;
   const Planar& P = C.own<Planar>();
-  V seed1;
-  for (int t = 0; t < L; ++t) at(seed1, t) = seed[t][0];
+  V seed1 = element<V>(seed, 0);                    // each lane's seed q_1
   Vec3<V> d = G(P.w) - C.r[0];
   Atan2Lanes<V> A;
   MaskOf<V> all = to_lanes<V>(0.0) == 0.0;

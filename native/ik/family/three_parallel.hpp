@@ -68,15 +68,10 @@ inline void prepare_three_parallel(Chain& C) {
 template <class V>
 DHK_INLINE void three_parallel_lanes(const Chain& C, const MotionOf<V>& G,
                                      const double* const seed[], double* const Q[], long* k) {
-  constexpr int L = Lanes<V>::n;
   using Mask = MaskOf<V>;
   const ThreeParallel& T = C.own<ThreeParallel>();
   const Vec& h1 = C.h[0];
-  V seed2, seed6;                                   // q_2, -q_6 (tau_6)
-  for (int t = 0; t < L; ++t) {
-    at(seed2, t) = seed[t][1];
-    at(seed6, t) = -seed[t][5];
-  }
+  V seed2 = element<V>(seed, 1), seed6 = -element<V>(seed, 5);   // q_2, -q_6 (tau_6)
   // the target's parts the angle q_1 turns: wr = w_t - r_1 (SP4 of q_1, and u = g_1^-1 w_t
   // in the plane across h)
   Vec3<V> wr = G(T.w0) - C.r[0];

@@ -39,15 +39,10 @@ template <class V>
 DHK_INLINE void wrist_1_2_intersecting_lanes(const Chain& C, const MotionOf<V>& G,
                                              const double* const seed[], double* const Q[],
                                              long* k) {
-  constexpr int L = Lanes<V>::n;
   using Mask = MaskOf<V>;
   const Wrist12& W = C.own<Wrist12>();
   const Vec &c0 = C.c0, &s = W.s12, &h3 = C.h[2];
-  V seed1, seed4;
-  for (int t = 0; t < L; ++t) {
-    at(seed1, t) = seed[t][0];
-    at(seed4, t) = seed[t][3];
-  }
+  V seed1 = element<V>(seed, 0), seed4 = element<V>(seed, 3);
   Vec3<V> e = G(c0) - s;                                       // c_t - s
   V ee = dot(e, e), one = to_lanes<V>(1.0);
   // every atan2 of the up to 4 arm solutions and their wrists, in one queue

@@ -44,12 +44,7 @@ DHK_INLINE void wrist_2_3_parallel_lanes(const Chain& C, const MotionOf<V>& G,
   const Vec& h1 = C.h[0];
   const Wrist23& W = C.own<Wrist23>();
   const TwoLinks& K = W.links;
-  V seed1, seed2, seed4;
-  for (int t = 0; t < L; ++t) {
-    at(seed1, t) = seed[t][0];
-    at(seed2, t) = seed[t][1];
-    at(seed4, t) = seed[t][3];
-  }
+  V seed1 = element<V>(seed, 0), seed2 = element<V>(seed, 1), seed4 = element<V>(seed, 3);
   Vec3<V> t = G(C.c0) - C.r[0];                                // c_t - r_1
   InPlane<V> tp = in_plane(C.ax2, h1, t);
   // every atan2 of the up to 4 arm solutions and their wrists, in one queue
