@@ -241,7 +241,7 @@ BATCH_EXTRA = ('kuka_kr5:craig', 'kuka_kr5:tilted', 'jaco2:urdf', 'kuka_kr5:slan
 
 HP = np.pi / 2
 #: One hand-made 6R table (a, alpha, d, theta offset) per other geometric family, as in
-#: test_ik_geometric.py (no vendor's arm is in these families once its table is rebuilt): a
+#: test_ik_geometric.py (no vendor's arm is in these families): a
 #: KR5 and a UR5e with axis 1 at 60 deg to axis 2, a spherical shoulder before a spherical
 #: wrist, the first three axes meeting with axes 4 || 5 or axes 5 and 6 meeting, and
 #: Pieper's general case (twists of 40, 70, -110 deg, no axes parallel or meeting before the

@@ -20,8 +20,6 @@ from ..kernels.ik import CODE as _CODE
 from ..kinematics import end_pose, forward_kinematics
 from ..robot import Robot
 
-_HP = math.pi / 2
-
 
 def _cond(text, ok, got):
     """Return a requirement: (what it needs, whether the arm meets it, what it has)."""

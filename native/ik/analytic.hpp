@@ -144,7 +144,7 @@ inline long geometric_candidates(long kind, const Model& M, const double* T_0_en
   long k;
   if (F.reversed) {                          // G^-1 on the chain read from the end
     double sr[MAX_AXES];
-    for (long i = 0; i < nr; ++i) sr[i] = -s[nr - 1 - i];
+    joints_from_the_end(s, nr, sr);
     k = F.one(P.R, reversed_motion(G), sr, out);
     reverse_rows(out, k, nr);
   } else {

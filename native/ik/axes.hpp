@@ -149,11 +149,11 @@ struct Chain {
   // both perpendicular to h_{w+1} (to rounding), so that wrist w is solved as ZYZ angles.
   bool zyz[MAX_AXES];
   double sigma[MAX_AXES];
-  // zyz_matrix's wrist bases at joint 4, wl = B_l and wb = B_r of L = B_l^T W B_r. For a ZYZ
+  // wrist_matrix's wrist bases at joint 4, wl = B_l and wb = B_r of L = B_l^T W B_r. For a ZYZ
   // wrist both are (h_5 x h_4, h_5, h_4); for another (GeneralWrist) B_l = (x_4, y_4, h_4)
   // and B_r = (x_6, y_6, h_6), y_i the unit h_5 across h_i and x_i = y_i x h_i.
   Vec wl[3], wb[3];
-  // the constants of a wrist at joint 4 not in ZYZ form (general_wrist_defer), ok when its
+  // the constants of a wrist at joint 4 not in ZYZ form (general_wrist_lanes), ok when its
   // axes are revolute and h_5 is parallel to neither h_4 nor h_6
   struct GeneralWrist {
     bool ok;
@@ -164,7 +164,7 @@ struct Chain {
   AcrossAxis2 ax2;
   Vec c0;                       // the wrist centre: axes 4 and 5 meeting (mark_wrists)
   // revolute axes 2 and 3 exactly parallel, h_3 = sigma23 h_2: R_2 R_3 is one rotation about
-  // h_2 (zyz_matrix)
+  // h_2 (wrist_matrix)
   bool parallel23;
   double sigma23;
   // how far past +-1 a cosine of reach may be (cosine()): EPS for the robot's own axes,
@@ -189,7 +189,7 @@ inline Vec meeting_point(const Vec& r1, const Vec& h1, const Vec& r2, const Vec&
 // The chain's axes at the configuration where joint `free` (if >= 0) has the value v and every
 // other joint is 0, without joint `free`: the product of exponentials can start from any
 // configuration, so this is the chain of the other joints with joint `free` held at v. Its
-// family's constants are prepared apart (families.hpp: prepare_family).
+// family's constants are prepared apart (families.hpp: FamilyKernel::prepare, prepare_plan).
 inline void chain_of(const Model& model, Chain& C, long free = -1, double v = 0.0) {
   long m = model.frames();
   double frames[16 * (MAX_AXES + 2)], q[MAX_AXES] = {0.0};   // model.n <= MAX_AXES
@@ -306,12 +306,9 @@ inline void prepare_across_axis2(Chain& C) {
 }
 
 
-// The point x moved by joint i at value q, and the direction v turned by it.
+// The point x moved by joint i at value q.
 inline Vec move(const Chain& C, long i, double q, const Vec& x) {
   return C.prismatic[i] ? x + q * C.h[i] : C.r[i] + rotate(C.h[i], q, x - C.r[i]);
-}
-inline Vec turn(const Chain& C, long i, double q, const Vec& v) {
-  return C.prismatic[i] ? v : rotate(C.h[i], q, v);
 }
 
 // The closest point of line (r1, h1) to line (r2, h2), midway between them (not parallel).
@@ -354,17 +351,6 @@ inline Motion motion_of(const Chain& C, const double* T) {
   return motion_of_lanes<double>(C, ends);
 }
 
-// The rotation the joints from `first` on must still produce, after joints 0..first-1 at q.
-// cs: the cosines and sines of q[0..first) when the caller has them (else computed here).
-// R_first^T..R_1^T v: v turned back through joints 1..first, whose angles' (cos, sin) are cs.
-inline Vec turned_back(const Chain& C, const CS* cs, long first, Vec v) {
-  for (long i = 0; i < first; ++i)
-    if (!C.prismatic[i]) v = rotate(C.h[i], -cs[i], v);
-  return v;
-}
-
-
-
 // The point on the line (r, h) level with x along h.
 template <class X> DHK_INLINE Vec3<X> level(const Vec& r, const Vec& h, const Vec3<X>& x) {
   return r + dot(h, x - r) * h;
@@ -393,8 +379,14 @@ template <class V> DHK_INLINE MotionOf<V> reversed_motion(const MotionOf<V>& G) 
   return Gr;
 }
 
-// The k rows (of n) of a kernel on the chain read from the end as the chain's joint values:
-// in reverse order, negated.
+// Joint values q (n) of a chain as those of the chain read from the end, into out, and
+// back: in reverse order, negated.
+inline void joints_from_the_end(const double* q, long n, double* out) {
+  for (long i = 0; i < n; ++i) out[i] = -q[n - 1 - i];
+}
+
+// The k rows (of n) of a kernel on the chain read from the end as the chain's joint values
+// (joints_from_the_end, in place).
 inline void reverse_rows(double* Q, long k, long n) {
   for (long row = 0; row < k; ++row) {
     double* x = Q + row * n;

@@ -30,8 +30,7 @@ inline void candidates(Kernel kernel, const Model& M, const double* const T_0_en
     long n = P.C.n;
     double sr[4][MAX_AXES];
     const double* sp[4] = {sr[0], sr[1], sr[2], sr[3]};
-    for (int t = 0; t < 4; ++t)
-      for (long i = 0; i < n; ++i) sr[t][i] = -seed[t][n - 1 - i];
+    for (int t = 0; t < 4; ++t) joints_from_the_end(seed[t], n, sr[t]);
     F.four(P.R, P.C, true, T_0_end, sp, Q, k);
     for (int t = 0; t < 4; ++t) reverse_rows(Q[t], k[t], n);
   }

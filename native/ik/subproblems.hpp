@@ -321,25 +321,6 @@ inline double sp1(const Vec& p, const Vec& q, const Vec& k, double fallback, CS*
   return t.of(A);
 }
 
-// Both angles phi +- acos(c) of a known phi (its (cos, sin) cp, sp) into t, with their (cos,
-// sin); returns their number (the DH-table kernel ik/shoulder_wrist.hpp's).
-inline int pair_about(Lazy phi, double cp, double sp, double c, Atan2Queue& A, Lazy t[2],
-                      CS cs[2]) {
-  return pair_rows(pair_at(phi.i, phi.offset, cp, sp, c, std::sqrt((1 - c) * (1 + c)), true,
-                           c != 1.0, A), t, cs);
-}
-
-// Both angles phi +- acos(c), phi = atan2(y, x), of one target into t with their (cos, sin)
-// (one when they coincide); returns their number. (pair_defer_r: with r = |(x, y)| known.)
-inline int pair_defer_r(double y, double x, double r, double c, Atan2Queue& A, Lazy t[2],
-                        CS cs[2]) {
-  return pair_rows(pair_lanes(y, x, r, c, true, A), t, cs);
-}
-
-inline int pair_defer(double y, double x, double c, Atan2Queue& A, Lazy t[2], CS cs[2]) {
-  return pair_defer_r(y, x, std::sqrt(x * x + y * y), c, A, t, cs);
-}
-
 // The angles of a deferred pair into t.
 inline int pair_of(int m, const Lazy L[2], const Atan2Queue& A, double t[2]) {
   for (int j = 0; j < m; ++j) t[j] = L[j].of(A);
@@ -404,7 +385,7 @@ DHK_INLINE Sp2Of<V> sp2_lanes(const Vec3<V>& p, const Vec3<V>& q, const Vec& k1,
   return S;
 }
 
-// SP3 and SP4 of one target (sp3_lanes, sp4_lanes): their angles' number.
+// SP3 of one target (sp3_lanes): its angles' number (scara's).
 inline int sp3_defer(const Vec& p, const Vec& q, const Vec& k, double d, Atan2Queue& A,
                      Lazy t[2], CS cs[2], double slack = EPS) {
   return pair_rows(sp3_lanes(p, q, k, d, A, slack), t, cs);
@@ -413,11 +394,6 @@ inline int sp3_defer(const Vec& p, const Vec& q, const Vec& k, double d, Atan2Qu
 inline int sp3(const Vec& p, const Vec& q, const Vec& k, double d, double t[2]) {
   return pair_now([&](Atan2Queue& A, Lazy* L, CS* cs) { return sp3_defer(p, q, k, d, A, L, cs); },
                   t);
-}
-
-inline int sp4_defer(const Vec& h, const Vec& p, const Vec& k, double d, Atan2Queue& A,
-                     Lazy t[2], CS cs[2], double slack = EPS) {
-  return pair_rows(sp4_lanes(h, p, k, d, A, slack), t, cs);
 }
 
 }  // namespace dhk

@@ -189,60 +189,27 @@ DHK_INLINE void wrist_matrix(const Chain& C, const Vec3<V>* N, CosSin<V> c2, Cos
   }
 }
 
-// Up to four arm solutions (q_1..q_3 deferred) and their wrists at joint 4, whose atan2s go
-// in the caller's queue: the one-target kernels of a positioning arm and a spherical wrist.
-struct ArmsAndWrists {
-  struct Arm {
-    Lazy q[3];
-    WristOf<double> wrist;
-  } arms[4];
-  long m = 0;
-  Vec N[3];
-  CS n_cs{NAN, NAN};                   // N's q_1 (arm solutions come in pairs)
-  // arm solution (q1, q2, q3), cs their (cos, sin); inlined (a call per arm costs 20 %)
-  DHK_INLINE void add(const Chain& C, const Motion& G, Lazy q1, Lazy q2, Lazy q3, const CS* cs,
-                      double free_a, Atan2Queue& A) {
-    Arm& arm = arms[m++];
-    arm.q[0] = q1;
-    arm.q[1] = q2;
-    arm.q[2] = q3;
-    if (n_cs.c != cs[0].c || n_cs.s != cs[0].s) {
-      wrist_targets<double>(C, wrist_basis<double>(C, G), cs[0], N);
-      n_cs = cs[0];
-    }
-    double L[9];
-    wrist_matrix<double>(C, N, cs[1], cs[2], L);
-    wrist4_lanes<double>(C, L, free_a, true, A, arm.wrist);
-  }
-  // their rows into Q from row k (after A.run()); returns the rows' count after them
-  long emit(const Atan2Queue& A, const double* seed, double* Q, long n, long k = 0) const {
-    for (long j = 0; j < m; ++j)
-      for (int r = 0; r < 2 && k < MAX_SOLUTIONS; ++r) {
-        const Arm& arm = arms[j];
-        if (!arm.wrist.ok[r]) continue;
-        double* row = Q + n * k++;
-        copy_row(seed, n, row);
-        for (int i = 0; i < 3; ++i) row[i] = arm.q[i].of(A);
-        wrist_angles(arm.wrist, A, r, row + 3);
-      }
-    return k;
-  }
-};
-
-// Rows k.. of Q: the seed with the arm's joints q1, q2, q3 and each of its wrist's rows.
+// Rows k.. of Q: the seed with the arm's joints q1, q2, q3 (their cos and sin in cs) and
+// each row of its wrist at joint 4 (one target: wrist_general's).
 inline void arm_then_wrist(const Chain& C, const Motion& G, const double* seed, double q1,
-                           double q2, double q3, double* Q, long& k, const CS* cs = nullptr) {
-  CS own[3];
-  if (!cs) {
-    double q[3] = {q1, q2, q3};
-    for (int a = 0; a < 3; ++a) own[a] = cs_of(q[a]);
-    cs = own;
-  }
+                           double q2, double q3, double* Q, long& k, const CS* cs) {
+  Vec N[3];
+  wrist_targets<double>(C, wrist_basis<double>(C, G), cs[0], N);
+  double L[9];
+  wrist_matrix<double>(C, N, cs[1], cs[2], L);
   Atan2Queue A;
-  ArmsAndWrists arm;
-  arm.add(C, G, known(q1), known(q2), known(q3), cs, seed[3], A);
+  WristOf<double> z;
+  wrist4_lanes<double>(C, L, seed[3], true, A, z);
   A.run();
-  k = arm.emit(A, seed, Q, C.n, k);
+  for (int r = 0; r < 2 && k < MAX_SOLUTIONS; ++r) {
+    if (!z.ok[r]) continue;
+    double* row = Q + C.n * k++;
+    copy_row(seed, C.n, row);
+    row[0] = q1;
+    row[1] = q2;
+    row[2] = q3;
+    wrist_angles(z, A, r, row + 3);
+  }
 }
 
 }  // namespace dhk
