@@ -48,6 +48,10 @@ template <class V, class X> DHK_INLINE V to_lanes(X x) {
     return V{x, x, x, x};
 }
 
+// A mask with every lane set, and one with none.
+template <class V> DHK_INLINE MaskOf<V> all_lanes() { return to_lanes<V>(0.0) == 0.0; }
+template <class V> DHK_INLINE MaskOf<V> no_lanes() { return to_lanes<V>(0.0) != 0.0; }
+
 // Element e of the lanes' arrays T[0 .. lanes - 1] (4 x 4 transforms, seeds, ...).
 template <class V> DHK_INLINE V element(const double* const T[], int e);
 template <> DHK_INLINE double element<double>(const double* const T[], int e) { return T[0][e]; }

@@ -116,6 +116,17 @@ DHK_INLINE void emit_rows(const MaskOf<V>* ok, const V (*values)[N], long n, dou
   }
 }
 
+// cs of each lane's angle where m, lane by lane (a free angle at a singular configuration:
+// rare).
+template <class V> DHK_INLINE void cs_where(MaskOf<V> m, V angle, CosSin<V>& cs) {
+  for (int t = 0; t < Lanes<V>::n; ++t)
+    if (lane(m, t)) {
+      CS e = cs_of(get(angle, t));
+      at(cs.c, t) = e.c;
+      at(cs.s, t) = e.s;
+    }
+}
+
 // The angle atan2(y, x) with its (cos, sin), or `fallback` where `fixed` (a free angle at a
 // singular configuration: the sides are too short to turn).
 template <class V>
@@ -132,12 +143,7 @@ DHK_INLINE AngleOf<V> angle_of_sides(V y, V x, MaskOf<V> fixed, V fallback, Atan
   V inv = 1.0 / sqrt_of(x * x + y * y);
   a.slot = A.add_where(not_of(fixed), y, x);
   a.cs = {x * inv, y * inv};
-  for (int t = 0; t < Lanes<V>::n; ++t)
-    if (lane(fixed, t)) {
-      CS e = cs_of(get(fallback, t));
-      at(a.cs.c, t) = e.c;
-      at(a.cs.s, t) = e.s;
-    }
+  cs_where(fixed, fallback, a.cs);
   return a;
 }
 
@@ -357,7 +363,7 @@ DHK_INLINE Sp2Of<V> sp2_lanes(const Vec3<V>& p, const Vec3<V>& q, const Vec& k1,
   double k12 = dot(k1, k2);
   Vec n = cross(k1, k2);
   double nn = dot(n, n);
-  S.ok[0] = S.ok[1] = use & not_of(use);
+  S.ok[0] = S.ok[1] = no_lanes<V>();
   if (nn < SINGULAR_SIN_SQ) return S;
   double inv = 1.0 / nn;
   V k1q = dot(k1, q), k2p = dot(k2, p), pp = dot(p, p), zero = to_lanes<V>(0.0);

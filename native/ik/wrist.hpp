@@ -114,7 +114,7 @@ DHK_INLINE void wrist4_lanes(const Chain& C, const V* L, V free_a, MaskOf<V> use
     return;
   }
   z.zyz = false;
-  z.ok[0] = z.ok[1] = use & not_of(use);
+  z.ok[0] = z.ok[1] = no_lanes<V>();
 }
 
 // Row j's joints 4, 5, 6 of a wrist after the queue ran.

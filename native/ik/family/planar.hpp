@@ -38,9 +38,8 @@ DHK_INLINE void planar_lanes(const Chain& C, const MotionOf<V>& G, const double*
   V seed1 = element<V>(seed, 0);                    // each lane's seed q_1
   Vec3<V> d = G(P.w) - C.r[0];
   Atan2Lanes<V> A;
-  MaskOf<V> all = to_lanes<V>(0.0) == 0.0;
-  TwoLinkAngles<V> arm = two_links_lanes(P.links, dot(d, P.e[0]), dot(d, P.e[1]), seed1, all,
-                                         C.reach, A);
+  TwoLinkAngles<V> arm = two_links_lanes(P.links, dot(d, P.e[0]), dot(d, P.e[1]), seed1,
+                                         all_lanes<V>(), C.reach, A);
   Vec3<V> Re = G.R * P.e[0];
   long phi = C.n == 3 ? A.add(dot(Re, P.e[1]), dot(Re, P.e[0])) : -1;
   A.run();

@@ -83,7 +83,7 @@ DHK_INLINE void three_parallel_lanes(const Chain& C, const MotionOf<V>& G,
   long phi[4];                                        // R_234's angle
   TwoLinkAngles<V> arm[4];                            // q_2, s_3 q_3 of each (q_1, q_5)
   Mask row[8];
-  for (int m = 0; m < 8; ++m) row[m] = Mask{} != Mask{};
+  for (int m = 0; m < 8; ++m) row[m] = no_lanes<V>();
   for (int a = 0; a < 2; ++a) {
     if (!any_of(t1.ok[a])) continue;
     V c = t1.cs[a].c, s = t1.cs[a].s;

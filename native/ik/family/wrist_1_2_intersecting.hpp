@@ -63,7 +63,7 @@ DHK_INLINE void wrist_1_2_intersecting_lanes(const Chain& C, const MotionOf<V>& 
   } else {                                      // SP3 with the chain's parts
     V c = (W.sp3_sum - ee) / W.sp3_den;
     Mask ok = cosine_lanes(c, C.reach);
-    if (!(W.sp3_den > 0.0)) ok = ok & not_of(ok);            // c0 or s on axis 3: none
+    if (!(W.sp3_den > 0.0)) ok = no_lanes<V>();              // c0 or s on axis 3: none
     t3 = pair_at(-1, W.sp3_phi, to_lanes<V>(W.sp3_cs.c), to_lanes<V>(W.sp3_cs.s), c,
                  sqrt_of((1 - c) * (1 + c)), ok, c != 1.0, A);
     for (int b = 0; b < 2; ++b) {
@@ -74,7 +74,7 @@ DHK_INLINE void wrist_1_2_intersecting_lanes(const Chain& C, const MotionOf<V>& 
   Sp2Of<V> arm[2];
   WristOf<V> wrist[4];
   Mask row[8];
-  for (int m = 0; m < 8; ++m) row[m] = ok3[0] & not_of(ok3[0]);
+  for (int m = 0; m < 8; ++m) row[m] = no_lanes<V>();
   for (int b = 0; b < 2; ++b) {
     if (!any_of(ok3[b])) continue;
     Vec3<V> x = C.prismatic[2] ? c0 + d3[b] * h3

@@ -55,16 +55,11 @@ DHK_INLINE void wrist_2_3_parallel_lanes(const Chain& C, const MotionOf<V>& G,
   Mask on1 = dot(off1, off1) < EPS * EPS;       // wrist centre on axis 1: q_1 is free
   t1.ok[0] = t1.ok[0] | on1;
   t1.ok[1] = t1.ok[1] & not_of(on1);
-  for (int l = 0; l < L; ++l)
-    if (lane(on1, l)) {
-      CS e = cs_of(get(seed1, l));
-      at(t1.cs[0].c, l) = e.c;
-      at(t1.cs[0].s, l) = e.s;
-    }
+  cs_where(on1, seed1, t1.cs[0]);
   TwoLinkAngles<V> arm[2];
   WristOf<V> wrist[4];
   Mask row[8];
-  for (int m = 0; m < 8; ++m) row[m] = on1 & not_of(on1);
+  for (int m = 0; m < 8; ++m) row[m] = no_lanes<V>();
   for (int a = 0; a < 2; ++a) {
     if (!any_of(t1.ok[a])) continue;
     V U[2];                                                     // g_1^-1 c_t - r_2, across h_2
