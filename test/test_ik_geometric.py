@@ -628,6 +628,88 @@ def test_the_panda_has_a_closed_form_with_joint_7_held():
             assert found.success and _pose_error(r, found.q, T) < 1e-9
 
 
+def _rot_x_z(alpha, theta):
+    """R = Rot_x(alpha) Rot_z(theta): a modified (Craig) DH row's rotation."""
+    ca, sa, ct, st = math.cos(alpha), math.sin(alpha), math.cos(theta), math.sin(theta)
+    return np.array([[ct, -st, 0.0], [ca * st, ca * ct, -sa], [sa * st, sa * ct, ca]])
+
+
+def _he_liu_panda(r, T, q7):
+    """The Panda's solutions with q_7 held by He & Liu's geometric steps (ICCMA 2021, Sec. III,
+    the flange as end frame), an oracle apart from the families: the points S (axes 1-3 meet),
+    W (axes 5, 6 meet), the elbow's triangle for q_4, the projection of S - W on axis 5 for
+    q_6, and the point P where axes 3 and 5 meet for q_1, q_2, q_3, q_5. Their four branches
+    (one q_4 of the triangle's two) within the limits; None near q_2 = 0 (axis 3 vertical)."""
+    j = r.joints
+    d1, d3, d5, a3, a4, a6 = j[0].d, j[2].d, j[4].d, j[3].a, abs(j[4].a), j[6].a
+    R_e, z_e = T[:3, :3], T[:3, 2]
+    p7 = T[:3, 3] - r.T_n_tool[2, 3] * z_e
+    x6 = R_e @ np.array([math.cos(q7), -math.sin(q7), 0.0])
+    W = p7 - a6 * x6
+    S = np.array([0.0, 0.0, d1])
+    v = W - S
+    L26, L24, L46 = np.linalg.norm(v), math.hypot(d3, a3), math.hypot(d5, a4)
+    t246 = math.acos((L24 ** 2 + L46 ** 2 - L26 ** 2) / (2 * L24 * L46))
+    t342, tH46, t46H = math.atan2(d3, a3), math.atan2(d5, a4), math.atan2(a4, d5)
+    q4 = t246 + tH46 + t342 - 2 * math.pi
+    t462 = math.acos((L26 ** 2 + L46 ** 2 - L24 ** 2) / (2 * L26 * L46))
+    t26H = t46H + t462
+    z6 = np.cross(z_e, x6)
+    R6 = np.column_stack([x6, np.cross(z6, x6), z6])
+    u = R6.T @ -v
+    phi = math.atan2(u[1], u[0])
+    big = math.asin(-L26 * math.cos(t26H) / math.hypot(u[0], u[1]))
+    tP26 = 1.5 * math.pi - t462 - t246 - t342
+    LP6 = L26 * math.sin(tP26) / math.sin(math.pi - tP26 - t26H)
+    out = []
+    for q6 in (math.pi - big - phi, big - phi):
+        q6 += 2 * math.pi * (int(q6 < r.lower[5]) - int(q6 > r.upper[5]))
+        z5 = R6 @ np.array([math.sin(q6), math.cos(q6), 0.0])
+        P = W - LP6 * z5
+        z3 = (P - S) / np.linalg.norm(P - S)
+        if abs(z3[2]) > 0.999:
+            return None
+        y3 = np.cross(P - S, v)
+        x3 = np.cross(y3 / np.linalg.norm(y3), z3)
+        q1 = math.atan2(z3[1], z3[0])
+        for q1, q2 in ((q1, math.acos(z3[2])), (q1 - math.copysign(math.pi, q1),
+                                                -math.acos(z3[2]))):
+            R_0_2 = _rot_x_z(0.0, q1) @ _rot_x_z(j[1].alpha, q2)
+            x = R_0_2.T @ x3
+            q3 = math.atan2(x[2], x[0])
+            R_0_5 = R6 @ _rot_x_z(j[5].alpha, q6).T
+            w = R_0_5.T @ (S + d3 * z3 + a3 * x3 - W + d5 * z5)
+            q = np.array([q1, q2, q3, q4, -math.atan2(w[1], w[0]), q6, q7])
+            if np.all((q > r.lower) & (q < r.upper)):
+                out.append(q)
+    return out
+
+
+def test_the_panda_with_joint_7_held_has_he_and_liu_s_solutions():
+    """Every solution of He & Liu's closed form (written out in the test from their paper) is
+    one of ours, and ours within the limits on their elbow branch (their q_4) are exactly
+    theirs: 1,000 random in-limit configurations, each solution checked by FK."""
+    r = load_robot('panda')
+    rng = np.random.default_rng(21)
+    checked = 0
+    for _ in range(1000):
+        q = rng.uniform(r.lower, r.upper)
+        T = kin.end_pose(r, q)
+        theirs = _he_liu_panda(r, T, q[6])
+        if theirs is None:
+            continue
+        res = solve_ik(r, T, free_value=q[6])
+        ours = [s for s, ok in zip(res.solutions, res.within_limits) if ok]
+        for s in theirs:
+            assert _pose_error(r, s, T) < 1e-9
+        same_elbow = [s for s in ours if theirs and abs(s[3] - theirs[0][3]) < 1e-9]
+        assert len(same_elbow) == len(theirs)
+        for s in theirs:
+            assert min(_wrapped(r, s, t) for t in same_elbow) < 1e-9
+        checked += len(theirs)
+    assert checked > 1000
+
+
 @pytest.mark.parametrize('name', ['panda', 'iiwa14'])
 def test_a_free_joint_arms_seeded_answer_is_the_search_s_first_value(name):
     """The usual seeded request is answered in one call with the free joint at the seed's
