@@ -21,6 +21,7 @@ class IKStatus(enum.Enum):
     NO_SOLUTION = 'no_solution'        # unreachable: no joint vector meets the tolerances
     TIMED_OUT = 'timed_out'            # the time budget ran out first
     JOINT_LIMITS = 'joint_limits'      # solutions exist, but none within the joint limits
+    COLLISION = 'collision'            # solutions exist, but every one collides (avoid.py)
     INVALID_REQUEST = 'invalid_request'
 
 

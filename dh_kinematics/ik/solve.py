@@ -208,7 +208,8 @@ def solve_ik(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = No
              orientation_tolerance: float = DEFAULT_ORIENTATION_TOLERANCE,
              position_only: bool = False, prefer: Prefer = Prefer.CLOSEST_TO_SEED,
              rng: Optional[np.random.Generator] = None,
-             free_value: Optional[float] = None) -> IKResult:
+             free_value: Optional[float] = None, collision=None,
+             rest: Optional[ArrayLike] = None) -> IKResult:
     """Solve IK for the end frame; every analytic solution where the structure allows.
 
     With a closed form (:mod:`.route`) all of its solutions are returned in
@@ -224,10 +225,21 @@ def solve_ik(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = No
     without, the free joint is searched from the seed's value outwards, coarse to fine
     (down to :data:`FREE_STEP`, within its limits, until the timeout), and the first value
     with a solution within the limits gives the answer and its solutions.
+
+    ``collision``: a :class:`~dh_kinematics.collision.CollisionScene`; the answer is then the
+    preferred collision-free solution (:mod:`.avoid`), status COLLISION when every one found
+    collides. ``rest``: the scene's values vector for the joints off the chain (a gripper's).
     """
     t0 = time.perf_counter()
     if not (type(timeout) is float and 0.0 < timeout < _INF):
         check_positive(timeout=timeout)
+    if collision is not None:
+        from .avoid import solve_ik_avoiding
+        kw = {} if free_value is None else {'free_value': free_value}
+        return solve_ik_avoiding(robot, T_0_target, collision, rest, seed, timeout, rng,
+                                 position_tolerance=position_tolerance,
+                                 orientation_tolerance=orientation_tolerance,
+                                 position_only=position_only, prefer=prefer, **kw)
     if free_value is None and position_tolerance is _TOL_P and \
             orientation_tolerance is _TOL_O and position_only is False and prefer is _CLOSEST \
             and robot.__dict__.get('_ik_free_call') != ():    # (): a plan without a free joint
