@@ -8,10 +8,11 @@
     dh-kinematics plot ROBOT --q .. -o arm.png
     dh-kinematics bag IN OUT --robot ROBOT [--joint-states TOPIC] [--storage mcap|sqlite3]
     dh-kinematics view ROBOT [--port 8080] [--follow [TOPIC]]
+    dh-kinematics collide ROBOT --q Q1 .. Qn [--srdf FILE] [--padding M] [--deg] [--json]
     dh-kinematics bench [--quick]
 
-ROBOT is a YAML path or a shipped robot name. Exit status: 0 success, 1 a failed check or IK
-without solution, 2 bad input (one line on stderr naming what is wrong).
+ROBOT is a YAML path or a shipped robot name. Exit status: 0 success, 1 a failed check, IK
+without solution or links in contact, 2 bad input (one line on stderr naming what is wrong).
 """
 
 import argparse
@@ -446,6 +447,58 @@ def cmd_view(args):
     return 0
 
 
+def cmd_collide(args):
+    from .collision import collision_scene, CollisionModelError
+    d = _description(args)
+    if d.tree is None:
+        raise UsageError(f'{args.robot}: a DH table from YAML has no collision geometry; give '
+                         'the robot as a .urdf or .xacro')
+    tree = d.tree
+    n = d.robot.n if d.robot is not None else 0
+    if args.q is None or len(args.q) not in (n, len(tree.variables)):
+        raise UsageError(f'--q: give the {n} chain joints or all {len(tree.variables)} '
+                         f'joints ({", ".join(tree.variables)}), got '
+                         f'{0 if args.q is None else len(args.q)} values')
+    q = np.array(args.q, dtype=float)
+    if not np.isfinite(q).all():
+        raise UsageError(f'--q: values must be finite, got {args.q}')
+    if args.deg:
+        prismatic = [j.type == 'prismatic' for j in _tree_joints(d)][:len(q)]
+        q = np.where(prismatic, q, q * DEG)
+    srdf = ''
+    if args.srdf:
+        try:
+            with open(args.srdf) as f:
+                srdf = f.read()
+        except OSError as exc:
+            raise UsageError(f'--srdf: cannot read {args.srdf!r} ({exc.strerror})') from None
+    urdf_path = args.robot if args.robot.endswith('.urdf') else None
+    try:
+        scene = collision_scene(d, srdf, args.padding, urdf_path,
+                                log=lambda m: print(m, file=sys.stderr))
+        values = scene.values_for(q)
+        contacts = scene.contacts(values)
+        nearest = scene.distances(values)
+    except (CollisionModelError, ValueError) as exc:
+        raise UsageError(str(exc)) from None
+    d_min = nearest[0] if nearest else (math.inf, '', '')
+    if args.json:
+        print(json.dumps({'contacts': [list(c) for c in contacts],
+                          'min_distance': d_min[0], 'nearest': list(d_min[1:])}))
+    else:
+        for a, b in contacts:
+            print(f'contact: {a} - {b}')
+        print(f'minimum distance: {d_min[0]:.6f} m ({d_min[1]} - {d_min[2]})' if nearest else
+              'minimum distance: no pairs checked')
+    return 1 if contacts else 0
+
+
+def _tree_joints(d):
+    from .urdf_import import parse_urdf
+    joints = {j.name: j for j in parse_urdf(d.urdf, d.source)[2]}
+    return [joints[name] for name in d.tree.variables]
+
+
 def build_parser():
     p = _Parser(prog='dh-kinematics', description='Denavit-Hartenberg kinematics tools. '
                 'Robots: a YAML path or one of ' + ', '.join(shipped_robots()))
@@ -569,6 +622,19 @@ def build_parser():
     v.add_argument('--follow', nargs='?', const='/joint_states', metavar='TOPIC',
                    help='draw the joint states of a running robot (needs ROS 2)')
     v.set_defaults(func=cmd_view)
+    co = sub.add_parser('collide', help='the link pairs in contact at joint values, and the '
+                        'minimum distance (URDF collision geometry, coal)')
+    co.add_argument('robot', help='a .urdf or a .xacro')
+    urdf_chain(co)
+    co.add_argument('--q', nargs='+', type=float, help="the chain's joint values, or every "
+                    "joint's (the tree's order)")
+    co.add_argument('--srdf', help='SRDF whose disable_collisions pairs are not checked '
+                    '(default: computed as MoveIt Setup Assistant does, cached)')
+    co.add_argument('--padding', type=float, default=0.0,
+                    help='closer than this counts as contact, m (default 0)')
+    co.add_argument('--json', action='store_true', help='one JSON object')
+    angles(co)
+    co.set_defaults(func=cmd_collide)
     b = sub.add_parser('bench', help='run the benchmarks in bench/')
     b.add_argument('--quick', action='store_true', help='small batches, short runs')
     b.set_defaults(func=cmd_bench)

@@ -7,6 +7,7 @@ IK's filtered-out branches are checked to collide by the same oracle.
 
 from importlib.metadata import distribution
 import itertools
+import json
 import math
 import os
 
@@ -294,3 +295,30 @@ def test_ik_avoids_the_table_and_the_dropped_branches_collide():
             collided += 1
             assert 'hits' in res.message and 'every solution collides' in res.message
     assert filtered > 50 and collided > 3
+
+
+def test_the_collide_command_prints_the_pairs_and_the_distance(capsys):
+    """A folded Panda (exit 1, the pairs the oracle finds), a clear one (exit 0, the nearest
+    pair at the distance coal gives on the oracle's placement), and bad input (exit 2)."""
+    from dh_kinematics.cli import main
+    srdf = os.path.join(ERD, 'panda_description', 'srdf', 'panda.srdf')
+    d = load_description(PANDA, tip_link='panda_hand')
+    s = collision_scene(d, open(srdf).read(), urdf_path=PANDA)
+    oracle = _oracle(PANDA, d, s)
+    folded, clear = [0, 1.5, 0, -3, 0, 0, 0], [0, 0, 0, -2, 0, 2, 0]
+    base = ['collide', PANDA, '--tip-link', 'panda_hand', '--srdf', srdf, '--json', '--q']
+    assert main(base + [str(v) for v in folded]) == 1
+    out = json.loads(capsys.readouterr().out)
+    assert _names(out['contacts']) == oracle(s.values_for(folded)) != set()
+    assert out['min_distance'] <= 0
+    assert main(base + [str(v) for v in clear]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out['contacts'] == [] and not oracle(s.values_for(clear))
+    assert out['min_distance'] == pytest.approx(s.distances(s.values_for(clear))[0][0])
+    assert 0 < out['min_distance'] < 0.5
+    assert main(['collide', 'ur5e', '--q', '0', '0', '0', '0', '0', '0']) == 2
+    assert 'no collision geometry' in capsys.readouterr().err
+    assert main(base + ['0', '1']) == 2
+    assert 'give the 7 chain joints or all 8 joints' in capsys.readouterr().err
+    assert main(base + ['0', '0', '0', 'nan', '0', '0', '0']) == 2
+    assert '--q: values must be finite' in capsys.readouterr().err

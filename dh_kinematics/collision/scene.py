@@ -24,7 +24,7 @@ from typing import Dict, Iterable, List, Optional, Sequence, Tuple
 import numpy as np
 
 from .links import LinkPoses
-from .shapes import coal_geometry, CollisionModelError, Shape
+from .shapes import coal_geometry, CollisionModelError, require_coal, Shape
 
 #: Most world objects a scene holds (each may have many shapes); more are refused.
 MAX_WORLD_OBJECTS = 1000
@@ -75,7 +75,7 @@ class CollisionScene:
 
     def __init__(self, link_poses: LinkPoses, link_shapes: Dict[str, List[Shape]],
                  disabled: Optional[Dict[frozenset, str]] = None, padding: float = 0.0):
-        import coal
+        coal = require_coal()
         if not (isinstance(padding, (int, float)) and math.isfinite(padding) and padding >= 0):
             raise CollisionModelError(f'collision_padding: {padding!r} must be a finite '
                                       'length >= 0 (metres)')

@@ -162,6 +162,16 @@ def link_shapes_from_urdf(text, urdf_path=None, source='<urdf>') -> Dict[str, Li
     return out
 
 
+def require_coal():
+    """Return the coal module; CollisionModelError saying how to install it when missing."""
+    try:
+        import coal
+    except ImportError as exc:
+        raise CollisionModelError(f'collision checking needs the coal package (pip install '
+                                  f'coal): {exc}') from None
+    return coal
+
+
 _meshes: Dict[tuple, object] = {}
 _meshes_lock = threading.Lock()
 
