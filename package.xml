@@ -20,6 +20,7 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>tf2_msgs</exec_depend>
   <exec_depend>moveit_msgs</exec_depend>
+  <exec_depend>shape_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>dh_kinematics_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

@@ -49,13 +49,14 @@ def stop_nodes(procs, warned=()):
     """Stop every node of ``procs`` ({name: Popen}); each must exit 0.
 
     Those named in ``warned`` were sent requests with ``avoid_collisions`` (as MoveIt sends
-    every request): each must have said once, in its log, that it has no collision model.
+    every request): each (a YAML robot) must have said once, in its log, that it has no
+    collision geometry.
     """
     for name, p in procs.items():
         code, _, err = stop(p)
         assert code == 0, err
         if name in warned:
-            assert err.count('has no collision model') == 1, err
+            assert err.count('has no collision geometry') == 1, err
 
 
 def spin_until(node, predicate, timeout=10.0):

@@ -267,16 +267,17 @@ def test_real_meshes_collide_as_coal_on_yourdfpy_poses_says(path, tip, srdf):
 
 
 def test_ik_avoids_the_table_and_the_dropped_branches_collide():
-    """UR5 (closed form, up to 8 branches) above a table top at z = 0.2: the answer is
-    collision-free by the oracle, and every in-limit branch it skipped collides by it."""
+    """UR5 (closed form, up to 8 branches) on a table, its top 5 mm below the base: the
+    answer is collision-free by the oracle, and every in-limit branch it skipped collides by
+    it."""
     d = load_description(UR5, tip_link='tool0')
     r = d.robot
     s = collision_scene(d, '', urdf_path=UR5, samples=500)
-    s.add(WorldObject('table', _at(0.0, 0.0, 0.15), (make_shape('box', [3.0, 3.0, 0.1]),)))
+    s.add(WorldObject('table', _at(0.0, 0.0, -0.055), (make_shape('box', [3.0, 3.0, 0.1]),)))
     oracle = _oracle(UR5, d, s)
-    world = [('table', coal.Box(3.0, 3.0, 0.1), _at(0.0, 0.0, 0.15))]
+    world = [('table', coal.Box(3.0, 3.0, 0.1), _at(0.0, 0.0, -0.055))]
     rng = np.random.default_rng(3)
-    filtered = collided = 0
+    filtered = collided = clear = 0
     for _ in range(150):
         q = rng.uniform(np.maximum(r.lower, -math.pi), np.minimum(r.upper, math.pi))
         T = kin.end_pose(r, q)
@@ -291,10 +292,11 @@ def test_ik_avoids_the_table_and_the_dropped_branches_collide():
         for p in dropped:
             assert oracle(s.values_for(p), world)
         filtered += len(dropped)
+        clear += bool(kept) and bool(dropped)
         if res.status is IKStatus.COLLISION:
             collided += 1
             assert 'hits' in res.message and 'every solution collides' in res.message
-    assert filtered > 50 and collided > 3
+    assert filtered > 50 and collided > 3 and clear > 20
 
 
 def test_the_collide_command_prints_the_pairs_and_the_distance(capsys):

@@ -30,6 +30,9 @@ from .shapes import coal_geometry, CollisionModelError, require_coal, Shape
 MAX_WORLD_OBJECTS = 1000
 #: Most shapes of all world and attached objects together.
 MAX_WORLD_SHAPES = 10000
+#: A scene's version (each commit takes one), and the scenes unpickled in this process by it.
+_versions = itertools.count()
+_built: Dict[tuple, 'CollisionScene'] = {}
 
 
 @dataclass(frozen=True)
@@ -103,6 +106,7 @@ class CollisionScene:
         self._objects: Dict[str, WorldObject] = {}
         self._attached: Dict[str, AttachedObject] = {}
         self._pairs = self._candidate_pairs()
+        self._key = (id(self), next(_versions))
 
     def _robot_pairs(self):
         pairs = []
@@ -111,6 +115,26 @@ class CollisionScene:
             if la != lb and frozenset((la, lb)) not in self.disabled:
                 pairs.append((a, b))
         return np.array(pairs, dtype=np.int64).reshape(-1, 2)
+
+    # -- pickling: to the IK worker processes, rebuilt there once per scene version ---------
+
+    def __getstate__(self):
+        return {'spec': (self.link_poses.description, self.link_shapes, self.disabled,
+                         self.padding), 'objects': self._objects, 'attached': self._attached,
+                'key': self._key}
+
+    def __setstate__(self, state):
+        key = state['key']
+        built = _built.get(key)
+        if built is None:
+            description, shapes, disabled, padding = state['spec']
+            built = CollisionScene(LinkPoses(description), shapes, disabled, padding)
+            built._commit(state['objects'], state['attached'])
+            built._key = key
+            if len(_built) >= 8:
+                _built.clear()
+            _built[key] = built
+        self.__dict__.update(built.__dict__)
 
     # -- the world ---------------------------------------------------------------------------
 
@@ -158,6 +182,7 @@ class CollisionScene:
             self._objects, self._attached = dict(objects), dict(attached)
             self._world, self._carried = tuple(world), tuple(placed)
             self._pairs = self._candidate_pairs()
+            self._key = (id(self), next(_versions))
 
     def add(self, obj: WorldObject):
         """ADD: the object, replacing one of the same id."""
@@ -203,11 +228,7 @@ class CollisionScene:
     def with_attached(self, objects: Sequence[AttachedObject]) -> 'CollisionScene':
         """Return a copy of the scene with ``objects`` attached too (for one request)."""
         other = object.__new__(CollisionScene)
-        other.__dict__.update(self.__dict__)
-        import coal
-        other._lock, other._result = threading.Lock(), coal.CollisionResult()
-        other._request = coal.CollisionRequest()
-        other._request.security_margin = self.padding
+        other.__dict__.update(self.__dict__)        # the robot's coal objects and their lock
         other._commit(self._objects, {**self._attached, **{o.id: o for o in objects}})
         return other
 

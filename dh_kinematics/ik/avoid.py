@@ -23,25 +23,58 @@ from .result import IKResult, IKStatus
 MAX_RESEEDS = 1000
 
 
+class CollisionConstraint:
+    """'Collision-free' as one of :mod:`.constraints`' constraints (MoveIt's avoid_collisions).
+
+    ``satisfied_q(Q)``: whether each joint vector of Q (..., n) is collision-free in
+    ``scene`` (the joints off the chain from ``rest``); ``name`` then names the first pair
+    that collided, for the caller's error message.
+    """
+
+    def __init__(self, scene, rest=None):
+        self.scene, self.rest, self.hit = scene, rest, None
+
+    @property
+    def name(self):
+        """'avoid_collisions', with the first pair found in contact."""
+        return 'avoid_collisions' + (f' ({self.hit})' if self.hit else '')
+
+    def satisfied_q(self, Q):
+        """Return (...) bool: each configuration of Q (..., n) collision-free."""
+        Q = np.asarray(Q, dtype=float)
+        flat = Q.reshape(-1, Q.shape[-1])
+        ok = np.ones(len(flat), dtype=bool)
+        for i, q in enumerate(flat):
+            hit = self.scene.in_collision(self.scene.values_for(q, self.rest))
+            if hit is not None:
+                ok[i] = False
+                self.hit = self.hit or hit
+        return ok.reshape(Q.shape[:-1])
+
+
 def _collision_free(robot, res, scene, rest):
-    """Return (collision-free in-limit solutions in order, the first collision message)."""
+    """Return (collision-free in-limit solutions in order, how many were checked, the first
+    collision message)."""
     if res is None:
-        return [], None
+        return [], 0, None
     sols = res.solutions if res.solutions else ([res.q] if res.success else [])
-    flags = res.within_limits if res.solutions else [True] * len(sols)
-    free, why = [], None
-    for q, ok in zip(sols, [True] * len(sols) if flags is None else flags):
+    flags = res.within_limits if res.solutions and res.within_limits is not None else \
+        [True] * len(sols)
+    free, checked, why = [], 0, None
+    for q, ok in zip(sols, flags):
         if not ok:
             continue
+        checked += 1
         hit = scene.in_collision(scene.values_for(q, rest))
         if hit is None:
             free.append(q)
         elif why is None:
             why = hit
-    return free, why
+    return free, checked, why
 
 
 def _answer(robot, T, res, free, tried, why):
+    """Return the IKResult of the collision-free solutions ``free`` of ``tried`` checked."""
     from .pose_error import pose_error
     from ..kinematics import end_pose
     solver = f'{res.solver}+collision'
@@ -58,6 +91,12 @@ def _answer(robot, T, res, free, tried, why):
     return res
 
 
+def filtered(robot, T, res, scene, rest=None) -> IKResult:
+    """Return the IKResult ``res`` with its colliding solutions left out (COLLISION if all)."""
+    free, tried, why = _collision_free(robot, res, scene, rest)
+    return _answer(robot, T, res, free, tried, why)
+
+
 def solve_ik_avoiding(robot, T, scene, rest=None, seed=None, timeout=0.05, rng=None,
                       **kwargs) -> IKResult:
     """Return :func:`.solve.solve_ik`'s answer among the collision-free solutions only.
@@ -69,15 +108,19 @@ def solve_ik_avoiding(robot, T, scene, rest=None, seed=None, timeout=0.05, rng=N
     from .numeric import solve_ik_numeric
     from .route import plan_of
     from .solve import _free_offsets, solve_closed_form, solve_ik
-    t0 = time.perf_counter()
-    deadline = t0 + timeout
+    deadline = time.perf_counter() + timeout
     res = solve_ik(robot, T, seed=seed, timeout=timeout, rng=rng, **kwargs)
-    free, why = _collision_free(robot, res, scene, rest)
-    tried = sum(1 for ok in (res.within_limits or [res.success]) if ok)
-    if free or not res.success and not res.solutions:
+    free, tried, why = _collision_free(robot, res, scene, rest)
+    if free or not tried:
         return _answer(robot, T, res, free, tried, why)
     plan = plan_of(robot)
     options = {k: v for k, v in kwargs.items() if k != 'free_value'}
+
+    def more(other):
+        nonlocal tried, why
+        found, n, w = _collision_free(robot, other, scene, rest)
+        tried, why = tried + n, why or w
+        return _answer(robot, T, other, found, tried, why) if found else None
     if plan is not None and plan.free_index >= 0 and 'free_value' not in kwargs:
         k = plan.free_index
         lo, hi = robot.lower[k], robot.upper[k]
@@ -86,12 +129,9 @@ def solve_ik_avoiding(robot, T, scene, rest=None, seed=None, timeout=0.05, rng=N
             if time.perf_counter() > deadline:
                 break
             if lo <= v <= hi:
-                other = solve_closed_form(robot, T, seed, free_value=float(v), **options)
-                more, w = _collision_free(robot, other, scene, rest)
-                tried += len(more) + (w is not None)
-                why = why or w
-                if more:
-                    return _answer(robot, T, other, more, tried, why)
+                answer = more(solve_closed_form(robot, T, seed, free_value=float(v), **options))
+                if answer is not None:
+                    return answer
     elif plan is None:
         rng = np.random.default_rng(0) if rng is None else rng
         for _ in range(MAX_RESEEDS):
@@ -100,11 +140,7 @@ def solve_ik_avoiding(robot, T, scene, rest=None, seed=None, timeout=0.05, rng=N
                 break
             other = solve_ik_numeric(robot, T, seed=rng.uniform(robot.lower, robot.upper),
                                      timeout=remaining, rng=rng, **options)
-            if not other.success:
-                continue
-            more, w = _collision_free(robot, other, scene, rest)
-            tried += 1
-            why = why or w
-            if more:
-                return _answer(robot, T, other, more, tried, why)
+            answer = more(other) if other.success else None
+            if answer is not None:
+                return answer
     return _answer(robot, T, res, [], tried, why)

@@ -156,7 +156,7 @@ def solve_ik_path(robot: Robot, waypoints: ArrayLike, q_start: ArrayLike, max_st
                   lower: Optional[ArrayLike] = None, upper: Optional[ArrayLike] = None,
                   position_tolerance: float = DEFAULT_POSITION_TOLERANCE,
                   orientation_tolerance: float = DEFAULT_ORIENTATION_TOLERANCE,
-                  constraints: Sequence = ()) -> PathResult:
+                  constraints: Sequence = (), collision=None, rest=None) -> PathResult:
     """Solve the straight-line path from FK(q_start) through ``waypoints`` (end frame poses).
 
     Parameters
@@ -184,6 +184,11 @@ def solve_ik_path(robot: Robot, waypoints: ArrayLike, q_start: ArrayLike, max_st
         :class:`~dh_kinematics.ik.constraints.PositionConstraint` and
         :class:`~dh_kinematics.ik.constraints.OrientationConstraint` every step's solution
         must meet (the start configuration need not).
+    collision : CollisionScene, optional
+        The path stops before the first step whose solution collides
+        (:class:`~dh_kinematics.collision.CollisionScene`; the joints off the chain from the
+        values vector ``rest``): the continuous path has no other solution there, as another
+        branch is a jump.
 
     Returns
     -------
@@ -241,6 +246,12 @@ def solve_ik_path(robot: Robot, waypoints: ArrayLike, q_start: ArrayLike, max_st
         if best is None or numeric[1] > best[1]:
             best = numeric
     Q, reached, cut, why, solver = best
+    if collision is not None:
+        for k in range(1, reached + 1):
+            hit = collision.in_collision(collision.values_for(Q[k], rest))
+            if hit is not None:
+                Q, reached, cut, why = Q[:k], k - 1, [], f'avoid_collisions ({hit})'
+                break
     reason = '' if reached >= len(T) else _reason(reached, len(Q) - 1, cut, why)
     Q = Q[:reached + 1]
     fraction = _fraction(reached, steps.steps)

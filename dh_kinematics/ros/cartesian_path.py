@@ -116,8 +116,13 @@ _points = _points_fast if list(JointTrajectoryPoint.__slots__) == _POINT_SLOTS a
     list(Duration.__slots__) == _DURATION_SLOTS else _points_checked
 
 
-def compute_cartesian_path(state, config, latest, request, response):
-    """Fill a GetCartesianPath response; return (response, joint names ignored)."""
+def compute_cartesian_path(state, config, latest, request, response, scene_for=None):
+    """Fill a GetCartesianPath response; return (response, joint names ignored).
+
+    ``scene_for(q_start)``: (the collision scene, its values vector) of the request's
+    ``avoid_collisions``, or (None, None); the path then stops before the first step in
+    collision.
+    """
     services.require_chain(state, M.INVALID_GROUP_NAME)
     group = moveit_services.group_name(config, state.robot)
     if request.group_name != group:
@@ -139,6 +144,7 @@ def compute_cartesian_path(state, config, latest, request, response):
     checks = moveit_services.pose_constraints(state, request.path_constraints,
                                               'path_constraints')
     T = _waypoints(state, request, q_start)
+    scene, rest = scene_for(q_start) if scene_for is not None else (None, None)
     if not len(T):
         response.fraction = 0.0
         return moveit_services.set_error(response, Codes.SUCCESS), ignored
@@ -150,7 +156,7 @@ def compute_cartesian_path(state, config, latest, request, response):
                                                          0.0),
                             position_tolerance=config.default_position_tolerance,
                             orientation_tolerance=config.default_orientation_tolerance,
-                            constraints=checks)
+                            constraints=checks, collision=scene, rest=rest)
     except ValueError as exc:
         raise RequestError(M.FAILURE, str(exc)) from None
     _trajectory(response, state, robot, res.q, request.max_velocity_scaling_factor)

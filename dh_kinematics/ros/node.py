@@ -12,9 +12,12 @@
 The parameter / topic / service contract is in the README.
 """
 
+from dataclasses import replace
+
 from dh_kinematics_interfaces.msg import KinematicsErrorCode
 from dh_kinematics_interfaces.srv import ComputeFK, SolveIK
 from geometry_msgs.msg import PoseArray, PoseStamped, TwistStamped
+from moveit_msgs.msg import CollisionObject, RobotState
 from moveit_msgs.srv import GetCartesianPath, GetPositionFK, GetPositionIK
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
@@ -34,11 +37,15 @@ from .ik_pool import IKPool, ShuttingDown, warm_up_timed_out, WorkerDied
 from .qos import overridden_qos
 from .rclpy_adapter import check_contract
 from .robot_state import build_state, waiting_state
+from .scene import SceneKeeper
 from .services import RequestError
 from .stream import NativeStream, POLL_PERIOD
+from ..collision import CollisionModelError
 from ..ik import solve_closed_form
+from ..ik.avoid import filtered
 from ..robot import RobotModelError
 
+_NO_ROBOT_STATE = RobotState()
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL,
                      history=HistoryPolicy.KEEP_LAST)
@@ -50,6 +57,10 @@ JOINT_STATE_QOS = QoSProfile(depth=1000, reliability=qos_profile_sensor_data.rel
                              history=HistoryPolicy.KEEP_LAST)
 TF_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                     durability=DurabilityPolicy.VOLATILE, history=HistoryPolicy.KEEP_LAST)
+# as MoveIt's planning scene monitor subscribes to collision_object
+COLLISION_OBJECT_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                                  durability=DurabilityPolicy.VOLATILE,
+                                  history=HistoryPolicy.KEEP_LAST)
 
 
 class StreamNode(Node):
@@ -79,6 +90,7 @@ class DhKinematicsNode(Node):
         self._description_text = ''            # the last robot_description topic message
         self._state = self._build(self.config)
         warm_up_timed_out(self._state.robot)   # the node's own TIMED_OUT answers
+        self.scene = SceneKeeper(log)
         joint_states = self.resolve_topic_name('joint_states')
         joint_state_qos = overridden_qos(self, joint_states, JOINT_STATE_QOS)
         self._pool = IKPool()
@@ -117,6 +129,9 @@ class DhKinematicsNode(Node):
         if self.config.robot_description_from_topic:
             self.create_subscription(String, 'robot_description', self._on_description,
                                      LATCHED, callback_group=MutuallyExclusiveCallbackGroup())
+        self.create_subscription(CollisionObject, 'collision_object', self._on_collision_object,
+                                 COLLISION_OBJECT_QOS,
+                                 callback_group=MutuallyExclusiveCallbackGroup())
         # last: a client that sees the services finds the node fully constructed. IK handlers
         # are coroutines: one waiting for a worker holds no executor thread.
         self.create_service(SolveIK, '~/solve_ik', self._on_solve_ik,
@@ -189,6 +204,18 @@ class DhKinematicsNode(Node):
         self._state = state
         self.stream.set(state, self.config)
         self._log_robot(state, 'robot now')
+        self.scene.rebuild(state, self.config)
+
+    def _on_collision_object(self, msg):
+        """Take a CollisionObject: the world changed, or refused whole (the world kept)."""
+        state = self._state
+        try:
+            self.scene.apply(state, msg, self.latest_q(state))
+        except (CollisionModelError, RequestError, ValueError) as exc:
+            self.get_logger().error(f'{exc} (the world is kept as it was)')
+        except Exception as exc:  # noqa: B902 -- the node must keep serving
+            self.get_logger().error(f'collision_object {msg.id!r}: internal error {exc!r} '
+                                    '(the world is kept as it was)')
 
     def _on_lost(self, info):
         self.stream.lost_event(info)
@@ -233,6 +260,8 @@ class DhKinematicsNode(Node):
             self._swap(state)
         else:
             self.stream.set(state, new)
+            if params.changed(old, new, params.COLLISION_FIELDS):
+                self.scene.rebuild(state, new)
         if params.changed(old, new, params.FIXED_FRAME_FIELDS):
             self._publish_fixed(state, new)
         return SetParametersResult(successful=True)
@@ -275,19 +304,38 @@ class DhKinematicsNode(Node):
             return self._failed(response, exc)
 
     async def _solve(self, p):
-        """Return the IKResult of an IKProblem: a closed form here, a search in the pool."""
+        """Return the IKResult of an IKProblem: a closed form here, a search in the pool.
+
+        With a collision scene the closed form's branches are filtered here; a 7-DOF arm's
+        free joint and the numerical solver search in the pool until one is collision-free.
+        """
         # a closed form answers in microseconds: here, without a worker
         result = solve_closed_form(p.robot, p.T_0_target, p.seed, p.position_tolerance,
                                    p.orientation_tolerance, p.position_only, p.prefer)
+        if result is not None and p.collision is not None:
+            result = filtered(p.robot, p.T_0_target, result, p.collision, p.rest)
         if result is None:
             result = await self._solve_in_pool(p)
         return result
+
+    def _with_scene(self, state, p, avoid, robot_state, values, what):
+        """Return the IKProblem with the collision scene when ``avoid`` (else unchanged)."""
+        if not avoid:
+            return p
+        scene, rest = self.scene.for_request(state, robot_state, p.seed, values, what)
+        if scene is None:
+            self._warn_once('avoid_collisions', f'avoid_collisions: {rest}')
+            return p
+        return replace(p, collision=scene, rest=rest)
 
     async def _on_solve_ik(self, request, response):
         state = self._state
         try:
             p = services.ik_problem(state, self.config, self.latest_q(state), request,
                                     self.latest_values(state))
+            p = self._with_scene(state, p, request.avoid_collisions, _NO_ROBOT_STATE,
+                                 services.tree_values(state, request.seed, p.seed,
+                                                      self.latest_values(state)), 'seed')
             return services.solve_ik_response(response, state.robot, await self._solve(p),
                                               request.all_solutions)
         except Exception as exc:  # noqa: B902 -- the node must keep serving
@@ -310,9 +358,11 @@ class DhKinematicsNode(Node):
                 state, self.config, self.latest_q(state), request,
                 self.latest_values(state))
             self._ignored(ignored)
-            if request.ik_request.avoid_collisions:
-                self._warn_once('avoid_collisions', 'avoid_collisions: this node has no '
-                                'collision model; solutions are not collision-checked')
+            r = request.ik_request
+            p = self._with_scene(state, p, r.avoid_collisions, r.robot_state,
+                                 services.tree_values(state, r.robot_state.joint_state, p.seed,
+                                                      self.latest_values(state)),
+                                 'ik_request.robot_state')
             return moveit_services.ik_response(response, state.robot, await self._solve(p),
                                                checks)
         except Exception as exc:  # noqa: B902 -- the node must keep serving
@@ -332,18 +382,26 @@ class DhKinematicsNode(Node):
     def _on_cartesian_path(self, request, response):
         state = self._state
         try:
-            if request.avoid_collisions:
-                self._warn_once('avoid_collisions', 'avoid_collisions: this node has no '
-                                'collision model; solutions are not collision-checked')
             if request.max_cartesian_speed > 0.0:
                 self._warn_once('max_cartesian_speed', 'GetCartesianPath max_cartesian_speed: '
                                 'not applied (the path is timed by the joint velocity limits)')
             response, ignored = cartesian_path.compute_cartesian_path(
-                state, self.config, self.latest_q(state), request, response)
+                state, self.config, self.latest_q(state), request, response,
+                lambda q: self._path_scene(state, request, q))
             self._ignored(ignored)
             return response
         except Exception as exc:  # noqa: B902 -- the node must keep serving
             return self._failed(response, exc, moveit_services.set_error)
+
+    def _path_scene(self, state, request, q_start):
+        """Return (scene, rest) for a GetCartesianPath request, (None, None) without."""
+        p = self._with_scene(state, services.IKProblem(None, None, q_start, 0.0, 0.0, 0.0,
+                                                       False, None),
+                             request.avoid_collisions, request.start_state,
+                             services.tree_values(state, request.start_state.joint_state,
+                                                  q_start, self.latest_values(state)),
+                             'start_state')
+        return p.collision, p.rest
 
     def _solve_in_pool(self, problem):
         """Return an rclpy Future of the pool's answer: awaiting it holds no executor thread."""

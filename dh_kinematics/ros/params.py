@@ -97,6 +97,13 @@ PARAMETERS: Tuple[Param, ...] = (
     Param('move_group', '',
           "Planning group name that MoveIt's GetPositionIK requests must give (group_name); "
           "empty: the robot's name."),
+    Param('robot_description_semantic', '',
+          "The robot's SRDF, as move_group takes it: its disable_collisions pairs are not "
+          'checked for self-collision. Empty: the pairs are computed at load as MoveIt Setup '
+          'Assistant computes them (adjacent, default, always, never), cached.'),
+    Param('collision_padding', 0.0,
+          "Shapes closer than this (m) count as colliding, as MoveIt's link padding.",
+          0.0, 1.0),
     Param('stream_priority', 0,
           'SCHED_FIFO priority (1-99) of the joint_states -> /tf thread and the '
           "middleware's receive threads, like the thread_priority of ros2_control (needs "
@@ -127,6 +134,8 @@ class Config:
     default_position_tolerance: float
     default_orientation_tolerance: float
     move_group: str
+    robot_description_semantic: str
+    collision_padding: float
     stream_priority: int
 
     def check(self):
@@ -140,6 +149,8 @@ class Config:
 #: Parameters whose change builds a new robot state (and republishes the fixed frames).
 ROBOT_FIELDS = ('robot_config', 'robot_description', 'xacro_args', 'base_link', 'tip_link',
                 'frame_prefix', 'tool_frame', 'joint_name_remap', 'publish_dh_frames')
+#: Parameters whose change builds a new collision scene (the world objects kept).
+COLLISION_FIELDS = ROBOT_FIELDS + ('robot_description_semantic', 'collision_padding')
 #: Parameters whose change republishes /tf_static and robot_description.
 FIXED_FRAME_FIELDS = ROBOT_FIELDS + ('publish_tf', 'publish_poses')
 

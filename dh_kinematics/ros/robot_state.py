@@ -30,6 +30,7 @@ class RobotState:
     urdf: str
     chain_error: str = ''
     source: str = ''
+    description: Optional[Description] = None
 
     @property
     def name(self) -> str:
@@ -77,7 +78,7 @@ def build_state(config, log_warning=print, description_text=''):
         warm_up_closed_form(robot)          # closed-form IK runs in the node (microseconds)
     writer = make_writer(layout, log_warning)
     return RobotState(robot, merger, layout, writer, d.urdf or robot_to_urdf(robot),
-                      d.chain_error, d.source)
+                      d.chain_error, d.source, d)
 
 
 def waiting_state(config, reason):

@@ -271,13 +271,18 @@ class IKProblem:
     orientation_tolerance: float
     position_only: bool
     prefer: Prefer
+    collision: object = None        # a CollisionScene (avoid_collisions), or None
+    rest: object = None             # its values vector for the joints off the chain
 
     def kwargs(self):
         """Keyword arguments of solve_ik (all but robot and target)."""
-        return dict(seed=self.seed, timeout=self.timeout,
-                    position_tolerance=self.position_tolerance,
-                    orientation_tolerance=self.orientation_tolerance,
-                    position_only=self.position_only, prefer=self.prefer)
+        kw = dict(seed=self.seed, timeout=self.timeout,
+                  position_tolerance=self.position_tolerance,
+                  orientation_tolerance=self.orientation_tolerance,
+                  position_only=self.position_only, prefer=self.prefer)
+        if self.collision is not None:
+            kw.update(collision=self.collision, rest=self.rest)
+        return kw
 
 
 def ik_timeout(config, duration, field='timeout'):

@@ -1,0 +1,202 @@
+"""The node's collision world: CollisionObject messages in, the scene the IK services read.
+
+Planning-scene semantics, as move_group's ``collision_object`` topic: ADD (replaces an
+object of the same id), REMOVE (the id, or every object for an empty id), APPEND (shapes added
+to an object, or ADD), MOVE (the object to its new ``pose``). Each object's ``pose`` is in
+``header.frame_id``, any frame the node publishes (the root link, a link of the tree at the
+latest joint state, the world frame), and its primitives, meshes and planes are posed
+relative to it; the world is kept in the URDF's root link. A message that is wrong in any
+part (an unknown frame, a NaN dimension, a bad mesh, too many objects) is refused whole with
+a log line naming the field and value, and the world stays as it was.
+
+The scene is rebuilt when the robot, ``robot_description_semantic`` or ``collision_padding``
+change; the world objects are carried over. A YAML robot has no collision geometry: the
+services then say so once and answer without collision checks.
+"""
+
+import threading
+
+from moveit_msgs.msg import CollisionObject
+import numpy as np
+from shape_msgs.msg import SolidPrimitive
+
+from . import services
+from .conversions import matrix_from_pose
+from .services import Codes, RequestError
+from ..collision import AttachedObject, collision_scene, CollisionModelError, make_shape
+from ..collision import WorldObject
+from ..description import is_urdf_path
+from ..kinematics import forward_kinematics
+from ..transforms.homogeneous import invert_transform
+
+#: SolidPrimitive types -> our shape kind and the order of its dimensions in the message.
+PRIMITIVES = {SolidPrimitive.BOX: ('box', (0, 1, 2)), SolidPrimitive.SPHERE: ('sphere', (0,)),
+              SolidPrimitive.CYLINDER: ('cylinder', (SolidPrimitive.CYLINDER_RADIUS,
+                                                     SolidPrimitive.CYLINDER_HEIGHT)),
+              SolidPrimitive.CONE: ('cone', (SolidPrimitive.CONE_RADIUS,
+                                             SolidPrimitive.CONE_HEIGHT))}
+OPERATIONS = {CollisionObject.ADD: 'ADD', CollisionObject.REMOVE: 'REMOVE',
+              CollisionObject.APPEND: 'APPEND', CollisionObject.MOVE: 'MOVE'}
+
+
+def pose_matrix(pose, field):
+    """The 4 x 4 of a Pose; an all-zero quaternion is the identity, as MoveIt takes it."""
+    o = pose.orientation
+    if o.x == 0.0 and o.y == 0.0 and o.z == 0.0 and o.w == 0.0:
+        o.w = 1.0
+    return matrix_from_pose(pose, field)
+
+
+def shapes_of(msg, what):
+    """Return the Shapes of a CollisionObject, posed in the object's frame."""
+    shapes = []
+    groups = (('primitives', msg.primitives, msg.primitive_poses),
+              ('meshes', msg.meshes, msg.mesh_poses), ('planes', msg.planes, msg.plane_poses))
+    for name, items, poses in groups:
+        if len(poses) != len(items):
+            raise CollisionModelError(f'{what}: {len(items)} {name} but {len(poses)} '
+                                      f'{name[:-1]}_poses')
+        for k, (item, pose) in enumerate(zip(items, poses)):
+            field = f'{what}.{name}[{k}]'
+            T = pose_matrix(pose, f'{what}.{name[:-1]}_poses[{k}]')
+            if name == 'primitives':
+                if item.type not in PRIMITIVES:
+                    raise CollisionModelError(f'{field}: type {item.type} is not a box, '
+                                              'sphere, cylinder or cone (a prism is not taken)')
+                kind, order = PRIMITIVES[item.type]
+                dims = list(item.dimensions)
+                if len(dims) < len(order):
+                    raise CollisionModelError(f'{field}: a {kind} needs {len(order)} '
+                                              f'dimensions, got {dims}')
+                shapes.append(make_shape(kind, [dims[i] for i in order], T, what=field))
+            elif name == 'meshes':
+                V = [(p.x, p.y, p.z) for p in item.vertices]
+                F = [tuple(t.vertex_indices) for t in item.triangles]
+                shapes.append(make_shape('mesh', (1.0, 1.0, 1.0), T, vertices=V,
+                                         triangles=F, what=field))
+            else:
+                shapes.append(make_shape('plane', list(item.coef), T, what=field))
+    return tuple(shapes)
+
+
+class SceneKeeper:
+    """The collision scene of the node's robot and its world; thread-safe."""
+
+    def __init__(self, log):
+        self.log, self.scene, self.reason = log, None, 'no robot yet'
+        self._lock = threading.Lock()
+
+    def rebuild(self, state, config):
+        """Build the scene of a new robot state (the world objects carried over)."""
+        d = state.description
+        old = self.scene
+        if d is None or d.tree is None:
+            scene, reason = None, (f'{state.name} has no collision geometry (a DH table from '
+                                   'YAML): avoid_collisions has nothing to check')
+        else:
+            path = config.robot_config if not config.robot_description and \
+                is_urdf_path(config.robot_config) else None
+            try:
+                scene = collision_scene(d, config.robot_description_semantic,
+                                        config.collision_padding, path, log=self.log.info)
+                reason = ''
+                self.log.info(f'collision model: {len(scene.geometry_links)} links with '
+                              f'geometry, {len(scene.checked_pairs())} self-collision pairs '
+                              'checked' + (' (SRDF)' if config.robot_description_semantic
+                                           else ''))
+            except (CollisionModelError, ValueError) as exc:
+                scene, reason = None, f'no collision model: {exc}'
+                self.log.error(reason)
+        if scene is not None and old is not None:
+            for obj in old.objects.values():
+                try:
+                    scene.add(obj)
+                except CollisionModelError as exc:
+                    self.log.error(f'collision object {obj.id!r} dropped: {exc}')
+        with self._lock:
+            self.scene, self.reason = scene, reason
+
+    def frame_in_root(self, state, frame, q, field):
+        """T_root_frame of a frame the node publishes, moving links at the joints ``q``."""
+        scene = self.scene
+        layout = state.layout
+        bare = frame.lstrip('/')
+        root = layout.tree.root
+        if bare in (root, layout.prefix + root):
+            return np.eye(4)
+        if state.robot is None:
+            raise RequestError(Codes.FRAME_TRANSFORM_FAILURE, f'{field} {frame!r}: without a '
+                               f'chain only the root link {root!r} is taken')
+        try:
+            idx = services.frame_index(state, bare, Codes.FRAME_TRANSFORM_FAILURE)
+        except RequestError as exc:
+            raise RequestError(exc.code, f'{field}: {exc}') from None
+
+        def at(q):
+            links = services.TreeLinks(state, scene.values_for(q))
+            return invert_transform(links(root), check=False) @ services.frame_in_base(
+                state, forward_kinematics(state.robot, q), idx, links)
+        q0 = np.nan_to_num(q)
+        T = at(q0)
+        if not np.isfinite(q).all() and not np.allclose(at(q0 + 0.5), T):
+            raise RequestError(Codes.FRAME_TRANSFORM_FAILURE, f'{field} {frame!r}: moves with '
+                               'joints that have no position yet')
+        return T
+
+    def apply(self, state, msg, q):
+        """Apply one CollisionObject message; CollisionModelError / RequestError if refused."""
+        scene = self.scene
+        if scene is None:
+            raise CollisionModelError(f'collision_object {msg.id!r}: refused, {self.reason}')
+        op = OPERATIONS.get(msg.operation)
+        what = f'collision_object {msg.id!r}'
+        if op is None:
+            raise CollisionModelError(f'{what}: operation {msg.operation!r} is not ADD (0), '
+                                      'REMOVE (1), APPEND (2) or MOVE (3)')
+        if op == 'REMOVE':
+            return scene.remove(msg.id)
+        if not msg.id:
+            raise CollisionModelError(f'collision_object: {op} needs an id')
+        try:
+            T_frame_object = pose_matrix(msg.pose, f'{what}.pose')
+        except ValueError as exc:
+            raise CollisionModelError(str(exc)) from None
+        T = self.frame_in_root(state, msg.header.frame_id, q, f'{what}.header.frame_id') @ \
+            T_frame_object
+        if op == 'MOVE':
+            return scene.move(msg.id, T)
+        obj = WorldObject(msg.id, T, shapes_of(msg, what))
+        return scene.append(obj) if op == 'APPEND' else scene.add(obj)
+
+    def for_request(self, state, robot_state, q, values, what):
+        """Return (scene with the request's attached objects, the values of the tree) or
+        (None, reason)."""
+        scene = self.scene
+        if scene is None:
+            return None, self.reason
+        rest = np.where(np.isfinite(values), values, scene.link_poses.home)
+        attached = []
+        for k, a in enumerate(robot_state.attached_collision_objects):
+            field = f'{what}.attached_collision_objects[{k}]'
+            o = a.object
+            if a.link_name not in scene.link_poses.index:
+                raise RequestError(Codes.INVALID_ROBOT_STATE, f'{field}.link_name '
+                                   f'{a.link_name!r} is not a link of the robot')
+            try:
+                T_root_object = self.frame_in_root(state, o.header.frame_id or a.link_name, q,
+                                                   f'{field}.object.header.frame_id') @ \
+                    pose_matrix(o.pose, f'{field}.object.pose')
+                shapes = shapes_of(o, f'{field}.object')
+            except (CollisionModelError, ValueError) as exc:
+                raise RequestError(Codes.INVALID_ROBOT_STATE, str(exc)) from None
+            T_root_link = scene.link_poses.poses(scene.values_for(q, rest))[
+                scene.link_poses.index[a.link_name]]
+            attached.append(AttachedObject(o.id or f'attached_{k}', a.link_name,
+                                           invert_transform(T_root_link, check=False) @
+                                           T_root_object, shapes, tuple(a.touch_links)))
+        if attached:
+            try:
+                scene = scene.with_attached(attached)
+            except CollisionModelError as exc:
+                raise RequestError(Codes.INVALID_ROBOT_STATE, str(exc)) from None
+        return scene, rest

@@ -1,0 +1,280 @@
+"""avoid_collisions through a real node (issue 39): CollisionObject messages, MoveIt requests.
+
+The node runs example-robot-data's UR5 URDF (its collision meshes by package://) with its
+SRDF as ``robot_description_semantic``; a table (a box) is added, moved and removed over the
+``collision_object`` topic as MoveIt's scripts publish it. The expected answers come from the
+library on the same URDF and the same objects (whose collision verdicts test_collision.py
+checks against coal on independently placed meshes).
+"""
+
+from importlib.metadata import distribution
+import math
+import os
+import time
+
+import numpy as np
+import pytest
+
+from dh_kinematics import kinematics as kin
+from dh_kinematics.collision import collision_scene, make_shape, WorldObject
+from dh_kinematics.description import load_description
+from dh_kinematics.ik import IKStatus, solve_ik
+from ros_helpers import call, start_node, stop
+
+pytestmark = pytest.mark.ros
+pytest.importorskip('coal')
+
+ERD = str(distribution('example-robot-data').locate_file(
+    'cmeel.prefix/share/example-robot-data/robots'))
+UR5 = os.path.join(ERD, 'ur_description', 'urdf', 'ur5_robot.urdf')
+SRDF = os.path.join(ERD, 'ur_description', 'srdf', 'ur5.srdf')
+NS = '/col'
+#: The SRDF above leaves out ee_link (its 1 cm box, fixed to wrist_3_link): that pair is
+#: always in contact, as MoveIt too would find it; the Setup Assistant marks it Adjacent.
+SRDF_TEXT = open(SRDF).read().replace(
+    '</robot>', '<disable_collisions link1="wrist_3_link" link2="ee_link" reason="Adjacent"/>'
+    '</robot>')
+TABLE = (0.0, 0.0, -0.055, 3.0, 3.0, 0.1)        # centre, size: a top 5 mm below the base
+
+
+def _T(x, y, z):
+    T = np.eye(4)
+    T[:3, 3] = x, y, z
+    return T
+
+
+@pytest.fixture(scope='module')
+def setup(rclpy_session, tmp_path_factory):
+    import rclpy
+    from moveit_msgs.msg import CollisionObject
+    from moveit_msgs.srv import GetCartesianPath, GetPositionIK
+    from dh_kinematics_interfaces.srv import SolveIK
+    import yaml
+    params = tmp_path_factory.mktemp('col') / 'params.yaml'
+    params.write_text(yaml.safe_dump({'/**': {'ros__parameters': {
+        'robot_config': UR5, 'tip_link': 'tool0',
+        'robot_description_semantic': SRDF_TEXT}}}))
+    proc = start_node('-r', f'__ns:={NS}', '--params-file', str(params))
+    node = rclpy.create_node('collision_client')
+    pub = node.create_publisher(CollisionObject, f'{NS}/collision_object', 10)
+    ik = node.create_client(GetPositionIK, f'{NS}/dh_kinematics/moveit/compute_ik')
+    solve = node.create_client(SolveIK, f'{NS}/dh_kinematics/solve_ik')
+    path = node.create_client(GetCartesianPath,
+                              f'{NS}/dh_kinematics/moveit/compute_cartesian_path')
+    assert ik.wait_for_service(timeout_sec=60)
+    d = load_description(UR5, tip_link='tool0')
+    scene = collision_scene(d, SRDF_TEXT, urdf_path=UR5)
+    yield node, proc, pub, (ik, solve, path), d, scene
+    node.destroy_node()
+    code, _, err = stop(proc)
+    assert code == 0, err
+    # the refused messages named what was wrong, and the node kept serving
+    assert "header.frame_id: unknown frame 'nowhere'" in err, err
+    assert 'box x = nan' in err, err
+
+
+def _object(op, oid, frame='world', box=None, pose=(0.0, 0.0, 0.0)):
+    from moveit_msgs.msg import CollisionObject
+    from shape_msgs.msg import SolidPrimitive
+    from geometry_msgs.msg import Pose
+    m = CollisionObject()
+    m.header.frame_id, m.id, m.operation = frame, oid, op
+    m.pose.position.x, m.pose.position.y, m.pose.position.z = pose
+    m.pose.orientation.w = 1.0
+    if box is not None:
+        prim = SolidPrimitive(type=SolidPrimitive.BOX, dimensions=list(box[3:]))
+        p = Pose()
+        p.position.x, p.position.y, p.position.z = box[:3]   # orientation left all zero
+        m.primitives, m.primitive_poses = [prim], [p]
+    return m
+
+
+def _ik_request(robot, T, seed, avoid, attached=()):
+    from moveit_msgs.srv import GetPositionIK
+    from geometry_msgs.msg import PoseStamped
+    from dh_kinematics.ros.conversions import pose_from_matrix
+    req = GetPositionIK.Request()
+    r = req.ik_request
+    r.group_name = robot.name
+    r.robot_state.joint_state.name = list(robot.joint_names)
+    r.robot_state.joint_state.position = [float(v) for v in seed]
+    r.robot_state.attached_collision_objects = list(attached)
+    r.pose_stamped = PoseStamped(pose=pose_from_matrix(T))
+    r.pose_stamped.header.frame_id = robot.base_frame
+    r.ik_link_name = robot.frame_names[-1]
+    r.avoid_collisions = avoid
+    return req
+
+
+def _q(robot, js):
+    return np.array([dict(zip(js.name, js.position))[n] for n in robot.joint_names])
+
+
+def _case(d, scene):
+    """A target whose preferred solution hits the table while another branch is clear."""
+    r = d.robot
+    rng = np.random.default_rng(5)
+    with_table = _with_table(scene)
+    for _ in range(500):
+        q = rng.uniform(np.maximum(r.lower, -math.pi), np.minimum(r.upper, math.pi))
+        T = kin.end_pose(r, q)
+        plain = solve_ik(r, T, seed=q)
+        if with_table.in_collision(with_table.values_for(q)) is None:
+            continue
+        avoided = solve_ik(r, T, seed=q, collision=with_table)
+        if plain.success and avoided.success and np.allclose(plain.q, q):
+            return q, T, plain.q, avoided.q
+    raise AssertionError('no case found')
+
+
+def _with_table(scene, box=TABLE):
+    s = scene.with_attached([])
+    s.add(WorldObject('table', np.eye(4), (make_shape('box', box[3:], _T(*box[:3])),)))
+    return s
+
+
+def _tool_in_root(scene, q):
+    return scene.link_poses.poses(scene.values_for(q))[scene.link_poses.index['tool0']][:3, 3]
+
+
+def _until(node, client, request, check, timeout=15.0):
+    """Call until ``check(response)`` holds (the node takes topic messages asynchronously)."""
+    deadline = time.monotonic() + timeout
+    while True:
+        res = call(node, client, request)
+        if check(res) or time.monotonic() > deadline:
+            return res
+        time.sleep(0.1)
+
+
+def test_compute_ik_avoids_the_table_then_the_moved_and_removed_table(setup):
+    from moveit_msgs.msg import CollisionObject as C, MoveItErrorCodes as M
+    node, proc, pub, (ik, _, _), d, scene = setup
+    r = d.robot
+    q, T, plain, avoided = _case(d, scene)
+    deadline = time.monotonic() + 20
+    while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    pub.publish(_object(C.ADD, 'table', box=TABLE))
+    res = _until(node, ik, _ik_request(r, T, q, True),
+                 lambda res: np.allclose(_q(r, res.solution.joint_state), avoided, atol=1e-9))
+    assert res.error_code.val == M.SUCCESS, res.error_code.message
+    np.testing.assert_allclose(_q(r, res.solution.joint_state), avoided, atol=1e-9)
+    # avoid_collisions false: the preferred solution, through the table
+    res = call(node, ik, _ik_request(r, T, q, False))
+    np.testing.assert_allclose(_q(r, res.solution.joint_state), plain, atol=1e-9)
+    # bad messages are refused whole: the table stays where it is
+    pub.publish(_object(C.MOVE, 'table', frame='nowhere'))
+    pub.publish(_object(C.ADD, 'table', box=(0, 0, 0, float('nan'), 1.0, 1.0)))
+    time.sleep(0.5)
+    res = call(node, ik, _ik_request(r, T, q, True))
+    np.testing.assert_allclose(_q(r, res.solution.joint_state), avoided, atol=1e-9)
+    # MOVE the table 5 m away (the pose of the object; its shapes follow): the plain answer
+    pub.publish(_object(C.MOVE, 'table', pose=(5.0, 0.0, 0.0)))
+    res = _until(node, ik, _ik_request(r, T, q, True),
+                 lambda res: np.allclose(_q(r, res.solution.joint_state), plain, atol=1e-9))
+    np.testing.assert_allclose(_q(r, res.solution.joint_state), plain, atol=1e-9)
+    pub.publish(_object(C.MOVE, 'table', pose=(0.0, 0.0, 0.0)))
+    res = _until(node, ik, _ik_request(r, T, q, True),
+                 lambda res: np.allclose(_q(r, res.solution.joint_state), avoided, atol=1e-9))
+    np.testing.assert_allclose(_q(r, res.solution.joint_state), avoided, atol=1e-9)
+    pub.publish(_object(C.REMOVE, 'table'))
+    res = _until(node, ik, _ik_request(r, T, q, True),
+                 lambda res: np.allclose(_q(r, res.solution.joint_state), plain, atol=1e-9))
+    np.testing.assert_allclose(_q(r, res.solution.joint_state), plain, atol=1e-9)
+
+
+def test_every_branch_colliding_answers_no_ik_solution_naming_a_pair(setup):
+    """A floor box around the whole arm's reach from z = 0.05: every branch hits it."""
+    from moveit_msgs.msg import CollisionObject as C, MoveItErrorCodes as M
+    node, proc, pub, (ik, solve, _), d, scene = setup
+    r = d.robot
+    q = np.array([0.3, -1.2, 1.4, -0.5, 1.1, 0.2])
+    T = kin.end_pose(r, q)
+    floor = (0.0, 0.0, 0.55, 3.0, 3.0, 1.0)
+    expected = solve_ik(r, T, seed=q, collision=_with_table(scene, floor))
+    assert expected.status is IKStatus.COLLISION
+    pub.publish(_object(C.ADD, 'floor', box=floor))
+    res = _until(node, ik, _ik_request(r, T, q, True),
+                 lambda res: res.error_code.val == M.NO_IK_SOLUTION)
+    assert res.error_code.val == M.NO_IK_SOLUTION
+    assert "hits object 'floor'" in res.error_code.message
+    from dh_kinematics_interfaces.srv import SolveIK
+    from geometry_msgs.msg import PoseStamped
+    from dh_kinematics.ros.conversions import pose_from_matrix
+    req = SolveIK.Request(target=PoseStamped(pose=pose_from_matrix(T)), avoid_collisions=True)
+    req.seed.name, req.seed.position = list(r.joint_names), [float(v) for v in q]
+    out = call(node, solve, req)
+    assert out.error_code.val == out.error_code.NO_IK_SOLUTION and 'floor' in out.message
+    req.avoid_collisions = False
+    out = call(node, solve, req)
+    assert out.error_code.val == out.error_code.SUCCESS
+    pub.publish(_object(C.REMOVE, 'floor'))
+    res = _until(node, ik, _ik_request(r, T, q, True),
+                 lambda res: res.error_code.val == M.SUCCESS)
+    assert res.error_code.val == M.SUCCESS
+
+
+def test_an_attached_object_in_robot_state_is_checked(setup):
+    """A 0.6 m box carried by tool0 reaches the table where the bare arm does not."""
+    from moveit_msgs.msg import (AttachedCollisionObject, CollisionObject as C,
+                                 MoveItErrorCodes as M)
+    node, proc, pub, (ik, _, _), d, scene = setup
+    r = d.robot
+    q = np.array([0.0, -1.4, 1.6, -1.8, -1.5, 0.0])      # the tool pointing down
+    T = kin.end_pose(r, q)
+    p = _tool_in_root(scene, q)
+    table = (p[0], p[1], p[2] - 0.3, 0.3, 0.3, 0.1)      # its top 25 cm below the tool
+    pub.publish(_object(C.ADD, 'table', box=table))
+    res = _until(node, ik, _ik_request(r, T, q, True),
+                 lambda res: res.error_code.val == M.SUCCESS)
+    assert res.error_code.val == M.SUCCESS
+    a = AttachedCollisionObject(link_name='tool0', touch_links=['wrist_3_link', 'ee_link'])
+    a.object = _object(C.ADD, 'stick', frame='tool0', box=(0.0, 0.0, 0.3, 0.05, 0.05, 0.6))
+    res = call(node, ik, _ik_request(r, T, q, True, [a]))
+    carried = _with_table(scene, table)
+    from dh_kinematics.collision import AttachedObject
+    stick = AttachedObject('stick', 'tool0', np.eye(4),
+                           (make_shape('box', [0.05, 0.05, 0.6], _T(0.0, 0.0, 0.3)),),
+                           ('wrist_3_link', 'ee_link'))
+    expected = solve_ik(r, T, seed=q, collision=carried.with_attached([stick]))
+    if expected.success:
+        np.testing.assert_allclose(_q(r, res.solution.joint_state), expected.q, atol=1e-9)
+        assert carried.in_collision(carried.values_for(q)) is None
+    else:
+        assert res.error_code.val == M.NO_IK_SOLUTION
+        assert "attached object 'stick'" in res.error_code.message
+    assert carried.with_attached([stick]).in_collision(carried.values_for(q)) is not None
+    pub.publish(_object(C.REMOVE, 'table'))
+
+
+def test_a_cartesian_path_stops_before_the_table(setup):
+    from moveit_msgs.msg import CollisionObject as C, MoveItErrorCodes as M
+    from moveit_msgs.srv import GetCartesianPath
+    from dh_kinematics.motion import solve_ik_path
+    from dh_kinematics.ros.conversions import pose_from_matrix
+    node, proc, pub, (ik, _, path), d, scene = setup
+    r = d.robot
+    q0 = np.array([0.0, -1.4, 1.6, -1.8, -1.5, 0.0])
+    T0 = kin.end_pose(r, q0)
+    p = _tool_in_root(scene, q0)
+    table = (p[0], p[1], p[2] - 0.3, 0.3, 0.3, 0.1)      # its top 25 cm below the tool
+    down = T0.copy()
+    down[:3, 3] += (r.T_world_base[:3, :3].T if r.T_world_base is not None else np.eye(3)) @ \
+        np.array([0.0, 0.0, -0.4])                       # 40 cm down the root's z
+    expected = solve_ik_path(r, down[None], q0, max_step=0.01,
+                             collision=_with_table(scene, table),
+                             rest=scene.values_for(q0))
+    assert 0 < expected.fraction < 1 and 'hits' in expected.reason
+    pub.publish(_object(C.ADD, 'table', box=table))
+    req = GetCartesianPath.Request(group_name=r.name, max_step=0.01, avoid_collisions=True,
+                                   link_name=r.frame_names[-1], waypoints=[pose_from_matrix(down)])
+    req.header.frame_id = r.base_frame
+    req.start_state.joint_state.name = list(r.joint_names)
+    req.start_state.joint_state.position = [float(v) for v in q0]
+    res = _until(node, path, req, lambda res: res.fraction < 1)
+    assert res.error_code.val == M.SUCCESS
+    assert res.fraction == pytest.approx(expected.fraction)
+    req.avoid_collisions = False
+    assert call(node, path, req).fraction == pytest.approx(1.0)
+    pub.publish(_object(C.REMOVE, 'table'))
