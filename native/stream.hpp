@@ -31,11 +31,10 @@ struct TreeRows {
   const double* origin = nullptr;     // (k, 4, 4)
 };
 
-inline void tree_row(const double* q, const TreeRows& t, long r, double* out) {
+inline void tree_matrix(const double* q, const TreeRows& t, long r, double* T) {
   const double* u = t.motion + 5 * r;
   const double* O = t.origin + 16 * r;
   double v = u[3] * q[t.var[r]] + u[4];
-  double T[16];
   if (t.kind[r] == 0) {
     double R[9];
     matrix_from_axis_angle(u, v, w3(R));
@@ -51,7 +50,41 @@ inline void tree_row(const double* q, const TreeRows& t, long r, double* out) {
                                      O[4 * i + 2] * u[2]) * v;
     }
   }
+  T[12] = T[13] = T[14] = 0.0;
+  T[15] = 1.0;
+}
+
+inline void tree_row(const double* q, const TreeRows& t, long r, double* out) {
+  double T[16];
+  tree_matrix(q, t, r, T);
   pose_row(T, out);
+}
+
+// The pose in the root of every link of a URDF tree (the collision model's links,
+// dh_kinematics.collision.links): links[0] is the root, links[i] = links[parent[i]] S_i for
+// i > 0 with parent[i] < i and S_i the /tf row row[i] (L A_j(q_j) R of the chain's k rows, then
+// the tree's) or, where row[i] < 0, the fixed transform fixed[i]; into out (L, 4, 4).
+inline void link_poses(const double* q, const Model& M, const int64_t* tf_joint, long k,
+                       const double* tf_left, const double* tf_right, const TreeRows& t,
+                       const int64_t* parent, const int64_t* row, const double* fixed, long L,
+                       double* out) {
+  std::vector<double> A(16 * M.n);
+  for (long i = 0; i < M.n; ++i) dh_matrix(q[i], M.row(i), M.modified, A.data() + 16 * i);
+  for (int e = 0; e < 16; ++e) out[e] = e % 5 == 0 ? 1.0 : 0.0;
+  double S[16], LA[16];
+  for (long i = 1; i < L; ++i) {
+    const double* step = S;
+    long r = row[i];
+    if (r < 0) {
+      step = fixed + 16 * i;
+    } else if (r < k) {
+      affine_product(tf_left + 16 * r, A.data() + 16 * tf_joint[r], LA);
+      affine_product(LA, tf_right + 16 * r, S);
+    } else {
+      tree_matrix(q, t, r - k, S);
+    }
+    affine_product(out + 16 * parent[i], step, out + 16 * i);
+  }
 }
 
 // /tf row r = L_r A_j(q_j) R_r with j = tf_joint[r] (A_j of eq. 3.10; L and R constant) into

@@ -282,8 +282,11 @@ def test_ik_avoids_the_table_and_the_dropped_branches_collide():
         q = rng.uniform(np.maximum(r.lower, -math.pi), np.minimum(r.upper, math.pi))
         T = kin.end_pose(r, q)
         plain = solve_ik(r, T, seed=q)
-        res = solve_ik(r, T, seed=q, collision=s)
-        assert res.solver.endswith('+collision')
+        res = solve_ik(r, T, seed=q, collision=s, all_free=True)
+        first = solve_ik(r, T, seed=q, collision=s)          # checked until one is free
+        assert res.solver.endswith('+collision') and first.status is res.status
+        if res.success:
+            np.testing.assert_array_equal(first.solution_array, res.solution_array[:1])
         in_limits = [p for p, ok in zip(plain.solutions, plain.within_limits) if ok]
         kept = res.solutions if res.success else []
         for p in kept:

@@ -1,16 +1,16 @@
 """The robot's links where its collision shapes hang: every URDF link's pose for joint values.
 
-Poses are in the URDF's root link (MoveIt's planning frame), from the same compiled /tf
-values the node publishes (:func:`~dh_kinematics.outputs.output_values`), chained from the
-root through every movable and fixed joint of the :class:`~dh_kinematics.tree.Tree`.
+Poses are in the URDF's root link (MoveIt's planning frame), chained from the root through
+every movable and fixed joint of the :class:`~dh_kinematics.tree.Tree` with the /tf rows the
+node publishes, in one compiled call (``native/stream.hpp`` link_poses).
 """
 
 from typing import Dict, Optional
 
 import numpy as np
 
-from ..outputs import home_values, output_layout, output_values
-from ..transforms.homogeneous import transform_from_position_quaternion
+from ..kernels import stream as _stream
+from ..outputs import home_values, output_layout
 
 
 class LinkPoses:
@@ -41,17 +41,23 @@ class LinkPoses:
             children.setdefault(parent, []).append((child, k, None))
         for parent, child, T in self.layout.static:
             children.setdefault(parent, []).append((child, -1, np.asarray(T, dtype=float)))
-        order, steps, todo = [self.root], [], [self.root]
+        order, todo = [self.root], [self.root]
         index = {self.root: 0}
+        parent, row, fixed = [0], [-1], [np.eye(4)]
         while todo:
-            parent = todo.pop(0)
-            for child, k, T in children.get(parent, ()):
+            up = todo.pop(0)
+            for child, k, T in children.get(up, ()):
                 if child not in index:
                     index[child] = len(order)
                     order.append(child)
-                    steps.append((index[child], index[parent], k, T))
+                    parent.append(index[up])
+                    row.append(k)
+                    fixed.append(np.eye(4) if T is None else T)
                     todo.append(child)
-        self.links, self.index, self._steps = tuple(order), index, steps
+        self.links, self.index = tuple(order), index
+        self.parent = np.array(parent, dtype=np.int64)
+        self._args = self.layout.kernel_args + (self.parent, np.array(row, dtype=np.int64),
+                                                np.ascontiguousarray(fixed, dtype=float))
         self.n_values = self.layout.n_values
         self.home = home_values(self.layout)
 
@@ -65,13 +71,7 @@ class LinkPoses:
     def poses(self, values) -> np.ndarray:
         """Return T_root_link (L, 4, 4) of every link of :attr:`links` for ``values``."""
         values = np.asarray(values, dtype=float)
-        if values.shape != (self.n_values,) or not np.all(np.isfinite(values)):
+        if values.shape != (self.n_values,) or not np.isfinite(values).all():
             raise ValueError(f'joint values: expected {self.n_values} finite values '
                              f'({", ".join(self.tree.values)}), got {values.tolist()}')
-        tf, _ = output_values(self.layout, values)
-        T_tf = transform_from_position_quaternion(tf[:, :3], tf[:, 3:], check=False)
-        out = np.empty((len(self.links), 4, 4))
-        out[0] = np.eye(4)
-        for child, parent, k, T in self._steps:
-            out[child] = out[parent] @ (T_tf[k] if k >= 0 else T)
-        return out
+        return _stream.link_poses(values, *self._args)

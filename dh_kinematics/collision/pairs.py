@@ -59,7 +59,8 @@ def disabled_from_srdf(text: str, links, source: str = 'robot_description_semant
 
 def adjacent_pairs(link_poses, geometry_links) -> Dict[frozenset, str]:
     """Return each geometry link's pair with the nearest geometry link above it: 'Adjacent'."""
-    parent = {link_poses.links[c]: link_poses.links[p] for c, p, *_ in link_poses._steps}
+    parent = {link_poses.links[c]: link_poses.links[p]
+              for c, p in enumerate(link_poses.parent.tolist()) if c}
     has = set(geometry_links)
     out = {}
     for link in geometry_links:

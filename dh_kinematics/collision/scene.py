@@ -25,6 +25,7 @@ import numpy as np
 
 from .links import LinkPoses
 from .shapes import coal_geometry, CollisionModelError, require_coal, Shape
+from ..kernels.collision import near_pairs as _near_pairs
 
 #: Most world objects a scene holds (each may have many shapes); more are refused.
 MAX_WORLD_OBJECTS = 1000
@@ -106,6 +107,7 @@ class CollisionScene:
         self._objects: Dict[str, WorldObject] = {}
         self._attached: Dict[str, AttachedObject] = {}
         self._pairs = self._candidate_pairs()
+        self._index()
         self._key = (id(self), next(_versions))
 
     def _robot_pairs(self):
@@ -182,6 +184,7 @@ class CollisionScene:
             self._objects, self._attached = dict(objects), dict(attached)
             self._world, self._carried = tuple(world), tuple(placed)
             self._pairs = self._candidate_pairs()
+            self._index()
             self._key = (id(self), next(_versions))
 
     def add(self, obj: WorldObject):
@@ -234,22 +237,23 @@ class CollisionScene:
 
     # -- checks ------------------------------------------------------------------------------
 
-    def _place(self, values):
-        """Set every robot and attached shape's transform; return the bounding spheres."""
-        import coal
-        T_links = self.link_poses.poses(values)
-        items = [(i, T, obj, c, r) for i, T, obj, c, r, _ in self._robot] + \
-            [(i, T, obj, c, r) for i, T, obj, c, r, _ in self._carried]
-        centres, radii = [], []
-        for i, T_local, obj, c, r in items:
-            M = T_links[i] @ T_local
-            obj.setTransform(coal.Transform3s(M[:3, :3], M[:3, 3]))
-            centres.append(M[:3, :3] @ c + M[:3, 3])
-            radii.append(r)
-        for _, _, c, r in self._world:
-            centres.append(c)
-            radii.append(r)
-        return np.array(centres).reshape(-1, 3), np.array(radii)
+    def _index(self):
+        """Arrays of every shape (robot, attached, world): the carriers' links, local poses,
+        bounding-sphere centres (the world's in the root) and radii, and the coal objects."""
+        movers = self._robot + list(self._carried)
+        self._objects_all = [m[2] for m in movers] + [w[1] for w in self._world]
+        self._link_of = np.array([m[0] for m in movers], dtype=np.int64)
+        self._local = np.array([m[1] for m in movers], dtype=float).reshape(-1, 4, 4)
+        self._centre = np.array([m[3] for m in movers], dtype=float).reshape(-1, 3)
+        self._world_centre = np.array([w[2] for w in self._world], dtype=float).reshape(-1, 3)
+        self._radius = np.array([m[4] for m in movers] + [w[3] for w in self._world], float)
+
+    def _place(self, values, pairs):
+        """Return (the carried shapes' poses (m, 4, 4), the pairs of ``pairs`` whose bounding
+        spheres come within the padding): one compiled call after the links' poses."""
+        return _near_pairs(self.link_poses.poses(values), self._link_of, self._local,
+                           self._centre, self._world_centre, self._radius, pairs,
+                           self.padding)
 
     def _candidate_pairs(self):
         """Every checked pair as (a, b) over robot, attached, world shapes (in that order)."""
@@ -273,24 +277,23 @@ class CollisionScene:
             return f'attached object {self._carried[k - nr][5].id!r}'
         return f'object {self._world[k - nr - na][0]!r}'
 
-    def _object(self, k):
-        nr, na = len(self._robot), len(self._carried)
-        if k < nr:
-            return self._robot[k][2]
-        if k < nr + na:
-            return self._carried[k - nr][2]
-        return self._world[k - nr - na][1]
+    def _placed_objects(self, pairs, M):
+        """Set the transforms of the carried shapes that ``pairs`` name; return every object."""
+        import coal
+        objs, m = self._objects_all, len(M)
+        for k in np.unique(pairs).tolist():
+            if k < m:
+                objs[k].setTransform(coal.Transform3s(M[k, :3, :3], M[k, :3, 3]))
+        return objs
 
     def _hits(self, values, first):
         import coal
-        centres, radii = self._place(values)
-        pairs = self._pairs
-        d = np.linalg.norm(centres[pairs[:, 0]] - centres[pairs[:, 1]], axis=1)
-        near = pairs[d <= radii[pairs[:, 0]] + radii[pairs[:, 1]] + self.padding]
-        out, res = [], self._result
+        M, near = self._place(values, self._pairs)
+        objs = self._placed_objects(near, M)
+        out, res, req = [], self._result, self._request
         for a, b in near.tolist():
             res.clear()
-            if coal.collide(self._object(a), self._object(b), self._request, res):
+            if coal.collide(objs[a], objs[b], req, res):
                 out.append((a, b))
                 if first:
                     break
@@ -325,12 +328,13 @@ class CollisionScene:
         """
         import coal
         with self._lock:
-            self._place(values)
+            M, _ = self._place(values, self._pairs[:0])
+            objs = self._placed_objects(self._pairs, M)
             out = []
             req, res = coal.DistanceRequest(), coal.DistanceResult()
             for a, b in self._pairs.tolist():
                 res.clear()
-                coal.distance(self._object(a), self._object(b), req, res)
+                coal.distance(objs[a], objs[b], req, res)
                 out.append((float(res.min_distance), self._name(a), self._name(b)))
         return sorted(out)
 

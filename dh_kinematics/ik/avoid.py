@@ -52,9 +52,9 @@ class CollisionConstraint:
         return ok.reshape(Q.shape[:-1])
 
 
-def _collision_free(robot, res, scene, rest):
+def _collision_free(robot, res, scene, rest, every=False):
     """Return (collision-free in-limit solutions in order, how many were checked, the first
-    collision message)."""
+    collision message); the check stops at the first free one unless ``every``."""
     if res is None:
         return [], 0, None
     sols = res.solutions if res.solutions else ([res.q] if res.success else [])
@@ -68,6 +68,8 @@ def _collision_free(robot, res, scene, rest):
         hit = scene.in_collision(scene.values_for(q, rest))
         if hit is None:
             free.append(q)
+            if not every:
+                break
         elif why is None:
             why = hit
     return free, checked, why
@@ -82,8 +84,9 @@ def _answer(robot, T, res, free, tried, why):
         Q = np.array(free, dtype=float).reshape(len(free), robot.n)
         _, ep, eo = pose_error(end_pose(robot, Q[0]), T)
         return IKResult(IKStatus.SUCCESS, Q[0].copy(), float(ep), float(eo),
-                        f'{tried - len(free)} of {tried} solution(s) collide' if tried >
-                        len(free) else '', Q, [True] * len(free), res.iterations, solver)
+                        f'{tried - len(free)} solution(s) checked before it collide' if
+                        tried > len(free) else '', Q, [True] * len(free), res.iterations,
+                        solver)
     if tried:
         return IKResult(IKStatus.COLLISION, res.q, res.position_error, res.orientation_error,
                         f'every solution collides ({tried} found); one: {why}',
@@ -91,26 +94,30 @@ def _answer(robot, T, res, free, tried, why):
     return res
 
 
-def filtered(robot, T, res, scene, rest=None) -> IKResult:
-    """Return the IKResult ``res`` with its colliding solutions left out (COLLISION if all)."""
-    free, tried, why = _collision_free(robot, res, scene, rest)
+def filtered(robot, T, res, scene, rest=None, every=False) -> IKResult:
+    """Return the IKResult ``res`` with its colliding solutions left out (COLLISION if all).
+
+    ``solutions``: the first collision-free one in ``res``'s order; ``every``: all of them.
+    """
+    free, tried, why = _collision_free(robot, res, scene, rest, every)
     return _answer(robot, T, res, free, tried, why)
 
 
 def solve_ik_avoiding(robot, T, scene, rest=None, seed=None, timeout=0.05, rng=None,
-                      **kwargs) -> IKResult:
+                      every=False, **kwargs) -> IKResult:
     """Return :func:`.solve.solve_ik`'s answer among the collision-free solutions only.
 
     ``scene``: a :class:`~dh_kinematics.collision.CollisionScene` of the robot; ``rest``: the
-    tree's values vector the joints off the chain are taken from (None: home). Other
-    arguments as :func:`.solve.solve_ik`.
+    tree's values vector the joints off the chain are taken from (None: home); ``every``:
+    ``solutions`` lists every collision-free one (else the answer alone, checked in order
+    until one is free). Other arguments as :func:`.solve.solve_ik`.
     """
     from .numeric import solve_ik_numeric
     from .route import plan_of
     from .solve import _free_offsets, solve_closed_form, solve_ik
     deadline = time.perf_counter() + timeout
     res = solve_ik(robot, T, seed=seed, timeout=timeout, rng=rng, **kwargs)
-    free, tried, why = _collision_free(robot, res, scene, rest)
+    free, tried, why = _collision_free(robot, res, scene, rest, every)
     if free or not tried:
         return _answer(robot, T, res, free, tried, why)
     plan = plan_of(robot)
@@ -118,7 +125,7 @@ def solve_ik_avoiding(robot, T, scene, rest=None, seed=None, timeout=0.05, rng=N
 
     def more(other):
         nonlocal tried, why
-        found, n, w = _collision_free(robot, other, scene, rest)
+        found, n, w = _collision_free(robot, other, scene, rest, every)
         tried, why = tried + n, why or w
         return _answer(robot, T, other, found, tried, why) if found else None
     if plan is not None and plan.free_index >= 0 and 'free_value' not in kwargs:

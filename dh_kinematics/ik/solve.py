@@ -209,7 +209,7 @@ def solve_ik(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = No
              position_only: bool = False, prefer: Prefer = Prefer.CLOSEST_TO_SEED,
              rng: Optional[np.random.Generator] = None,
              free_value: Optional[float] = None, collision=None,
-             rest: Optional[ArrayLike] = None) -> IKResult:
+             rest: Optional[ArrayLike] = None, all_free: bool = False) -> IKResult:
     """Solve IK for the end frame; every analytic solution where the structure allows.
 
     With a closed form (:mod:`.route`) all of its solutions are returned in
@@ -229,6 +229,8 @@ def solve_ik(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = No
     ``collision``: a :class:`~dh_kinematics.collision.CollisionScene`; the answer is then the
     preferred collision-free solution (:mod:`.avoid`), status COLLISION when every one found
     collides. ``rest``: the scene's values vector for the joints off the chain (a gripper's).
+    ``solutions`` then holds the answer alone (the solutions are checked in order until one is
+    free), or with ``all_free`` every collision-free one.
     """
     t0 = time.perf_counter()
     if not (type(timeout) is float and 0.0 < timeout < _INF):
@@ -237,7 +239,7 @@ def solve_ik(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = No
         from .avoid import solve_ik_avoiding
         kw = {} if free_value is None else {'free_value': free_value}
         return solve_ik_avoiding(robot, T_0_target, collision, rest, seed, timeout, rng,
-                                 position_tolerance=position_tolerance,
+                                 all_free, position_tolerance=position_tolerance,
                                  orientation_tolerance=orientation_tolerance,
                                  position_only=position_only, prefer=prefer, **kw)
     if free_value is None and position_tolerance is _TOL_P and \

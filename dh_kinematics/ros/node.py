@@ -313,7 +313,7 @@ class DhKinematicsNode(Node):
         result = solve_closed_form(p.robot, p.T_0_target, p.seed, p.position_tolerance,
                                    p.orientation_tolerance, p.position_only, p.prefer)
         if result is not None and p.collision is not None:
-            result = filtered(p.robot, p.T_0_target, result, p.collision, p.rest)
+            result = filtered(p.robot, p.T_0_target, result, p.collision, p.rest, p.all_free)
         if result is None:
             result = await self._solve_in_pool(p)
         return result
@@ -333,7 +333,8 @@ class DhKinematicsNode(Node):
         try:
             p = services.ik_problem(state, self.config, self.latest_q(state), request,
                                     self.latest_values(state))
-            p = self._with_scene(state, p, request.avoid_collisions, _NO_ROBOT_STATE,
+            p = self._with_scene(state, replace(p, all_free=request.all_solutions),
+                                 request.avoid_collisions, _NO_ROBOT_STATE,
                                  services.tree_values(state, request.seed, p.seed,
                                                       self.latest_values(state)), 'seed')
             return services.solve_ik_response(response, state.robot, await self._solve(p),

@@ -273,6 +273,7 @@ class IKProblem:
     prefer: Prefer
     collision: object = None        # a CollisionScene (avoid_collisions), or None
     rest: object = None             # its values vector for the joints off the chain
+    all_free: bool = False          # every collision-free solution (SolveIK all_solutions)
 
     def kwargs(self):
         """Keyword arguments of solve_ik (all but robot and target)."""
@@ -281,7 +282,7 @@ class IKProblem:
                   orientation_tolerance=self.orientation_tolerance,
                   position_only=self.position_only, prefer=self.prefer)
         if self.collision is not None:
-            kw.update(collision=self.collision, rest=self.rest)
+            kw.update(collision=self.collision, rest=self.rest, all_free=self.all_free)
         return kw
 
 

@@ -252,7 +252,7 @@ inline PyObject* out_of_memory(const char* fn) {
 
 // Each area's functions (bind_<area>.cpp) and its constants, added to the module by module.cpp.
 extern PyMethodDef transforms_methods[], chain_methods[], stream_methods[], stream_loop_methods[],
-    ik_methods[], ik_numeric_methods[], ik_plan_methods[];
+    ik_methods[], ik_numeric_methods[], ik_plan_methods[], collision_methods[];
 int add_chain_constants(PyObject* m);
 int add_stream_constants(PyObject* m);
 int add_stream_loop_constants(PyObject* m);

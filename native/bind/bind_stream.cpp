@@ -6,10 +6,57 @@ namespace dhk {
 namespace bind {
 namespace {
 
+// The output layout's arguments args[0..7] (dh_kinematics.outputs' kernel_args): the chain's
+// model from packed, or None for a tree without a chain; tf_joint (k,), tf_left, tf_right
+// (k, 4, 4); the tree's t rows (tree_var, tree_kind, tree_motion (t, 5), tree_origin). The
+// values vector has v entries (the chain's n first).
+bool take_layout(PyObject* const* args, const char* fn, long v, Arr& packed, Model& M, Arr& joint,
+                 Arr& left, Arr& right, Arr& tvar, Arr& tkind, Arr& tmotion, Arr& torigin) {
+  if (args[0] != Py_None) {
+    if (!take_f64(args[0], {-1}, fn, "packed", packed)) return false;
+    long n = (packed.size() - pack_size(0)) / ROW_SIZE;
+    if (n < 1 || n > v) {
+      PyErr_Format(PyExc_ValueError, "%s: packed: %ld values is not a model of 1..%ld joints "
+                   "(q has %ld values)", fn, packed.size(), v, v);
+      return false;
+    }
+    if (!take_model(args[0], n, fn, packed, M)) return false;
+  }
+  if (!take(args[1], NPY_INT64, {-1}, fn, "tf_joint", joint)) return false;
+  long k = joint.dim(0);
+  if (!take_f64(args[2], {k, 4, 4}, fn, "tf_left", left) ||
+      !take_f64(args[3], {k, 4, 4}, fn, "tf_right", right) ||
+      !take(args[4], NPY_INT64, {-1}, fn, "tree_var", tvar))
+    return false;
+  long t = tvar.dim(0);
+  if (!take(args[5], NPY_INT64, {t}, fn, "tree_kind", tkind) ||
+      !take_f64(args[6], {t, 5}, fn, "tree_motion", tmotion) ||
+      !take_f64(args[7], {t, 4, 4}, fn, "tree_origin", torigin))
+    return false;
+  for (long r = 0; r < k; ++r)
+    if (joint.i64()[r] < 0 || joint.i64()[r] >= M.n) {
+      PyErr_Format(PyExc_ValueError, "%s: tf_joint[%ld] = %lld is not a joint index 0..%ld",
+                   fn, r, static_cast<long long>(joint.i64()[r]), M.n - 1);
+      return false;
+    }
+  for (long r = 0; r < t; ++r) {
+    if (tvar.i64()[r] < 0 || tvar.i64()[r] >= v) {
+      PyErr_Format(PyExc_ValueError, "%s: tree_var[%ld] = %lld is not a value index 0..%ld",
+                   fn, r, static_cast<long long>(tvar.i64()[r]), v - 1);
+      return false;
+    }
+    if (tkind.i64()[r] != 0 && tkind.i64()[r] != 1) {
+      PyErr_Format(PyExc_ValueError, "%s: tree_kind[%ld] = %lld is not 0 (revolute) or 1 "
+                   "(prismatic)", fn, r, static_cast<long long>(tkind.i64()[r]));
+      return false;
+    }
+  }
+  return true;
+}
+
 // q (v,) or a batch Q (N, v): the values of one joint state, or of each of N (in parallel);
-// outputs (k + t, 7), (m - 1, 7) or (N, k + t, 7), (N, m - 1, 7). The chain's model (n joints:
-// q's first n values) from packed, or None for a tree without a chain (no chain rows, no
-// poses); then the tree's t rows (tree_var, tree_kind, tree_motion (t, 5), tree_origin).
+// outputs (k + t, 7), (m - 1, 7) or (N, k + t, 7), (N, m - 1, 7). The layout's arguments as
+// take_layout's.
 PyObject* py_stream_values(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   const char* fn = "stream_values";
   Arr q, packed, joint, left, right, tf, poses, tvar, tkind, tmotion, torigin, qd, twist;
@@ -24,37 +71,10 @@ PyObject* py_stream_values(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
                         "dimensions", fn, q.ndim());
   bool batch = q.ndim() == 2;
   long N = batch ? q.dim(0) : 1, v = q.dim(q.ndim() - 1);
-  if (args[1] != Py_None) {
-    if (!take_f64(args[1], {-1}, fn, "packed", packed)) return nullptr;
-    long n = (packed.size() - pack_size(0)) / ROW_SIZE;
-    if (n < 1 || n > v)
-      return PyErr_Format(PyExc_ValueError, "%s: packed: %ld values is not a model of 1..%ld "
-                          "joints (q has %ld values)", fn, packed.size(), v, v);
-    if (!take_model(args[1], n, fn, packed, M)) return nullptr;
-  }
-  if (!take(args[2], NPY_INT64, {-1}, fn, "tf_joint", joint)) return nullptr;
-  long k = joint.dim(0);
-  if (!take_f64(args[3], {k, 4, 4}, fn, "tf_left", left) ||
-      !take_f64(args[4], {k, 4, 4}, fn, "tf_right", right) ||
-      !take(args[5], NPY_INT64, {-1}, fn, "tree_var", tvar))
+  if (!take_layout(args + 1, fn, v, packed, M, joint, left, right, tvar, tkind, tmotion,
+                   torigin))
     return nullptr;
-  long t = tvar.dim(0);
-  if (!take(args[6], NPY_INT64, {t}, fn, "tree_kind", tkind) ||
-      !take_f64(args[7], {t, 5}, fn, "tree_motion", tmotion) ||
-      !take_f64(args[8], {t, 4, 4}, fn, "tree_origin", torigin))
-    return nullptr;
-  for (long r = 0; r < k; ++r)
-    if (joint.i64()[r] < 0 || joint.i64()[r] >= M.n)
-      return PyErr_Format(PyExc_ValueError, "%s: tf_joint[%ld] = %lld is not a joint index "
-                          "0..%ld", fn, r, static_cast<long long>(joint.i64()[r]), M.n - 1);
-  for (long r = 0; r < t; ++r) {
-    if (tvar.i64()[r] < 0 || tvar.i64()[r] >= v)
-      return PyErr_Format(PyExc_ValueError, "%s: tree_var[%ld] = %lld is not a value index "
-                          "0..%ld", fn, r, static_cast<long long>(tvar.i64()[r]), v - 1);
-    if (tkind.i64()[r] != 0 && tkind.i64()[r] != 1)
-      return PyErr_Format(PyExc_ValueError, "%s: tree_kind[%ld] = %lld is not 0 (revolute) "
-                          "or 1 (prismatic)", fn, r, static_cast<long long>(tkind.i64()[r]));
-  }
+  long k = joint.dim(0), t = tvar.dim(0);
   // the chain's joint velocities (N, n) or (n,): the end frame's twist, from the same FK
   bool with_twist = nargs == 10 && args[9] != Py_None;
   if (with_twist) {
@@ -88,6 +108,35 @@ PyObject* py_stream_values(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   if (!ok) return out_of_memory(fn);
   if (with_twist) return tuple_of({tf.release(), poses.release(), twist.release()});
   return tuple_of({tf.release(), poses.release()});
+}
+
+// (values (v,), the layout's arguments, parent (L,), row (L,), fixed (L, 4, 4)) -> (L, 4, 4):
+// every link's pose in the root (stream.hpp link_poses).
+PyObject* py_link_poses(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  const char* fn = "link_poses";
+  Arr q, packed, joint, left, right, tvar, tkind, tmotion, torigin, parent, row, fixed, out;
+  Model M{0, nullptr, false, nullptr, false};
+  if (!nargs_is(fn, nargs, 12) || !take_f64(args[0], {-1}, fn, "values", q)) return nullptr;
+  long v = q.dim(0);
+  if (!take_layout(args + 1, fn, v, packed, M, joint, left, right, tvar, tkind, tmotion,
+                   torigin) ||
+      !take(args[9], NPY_INT64, {-1}, fn, "parent", parent))
+    return nullptr;
+  long L = parent.dim(0), k = joint.dim(0), t = tvar.dim(0);
+  if (!take(args[10], NPY_INT64, {L}, fn, "row", row) ||
+      !take_f64(args[11], {L, 4, 4}, fn, "fixed", fixed))
+    return nullptr;
+  for (long i = 1; i < L; ++i)
+    if (parent.i64()[i] < 0 || parent.i64()[i] >= i || row.i64()[i] >= k + t)
+      return PyErr_Format(PyExc_ValueError, "%s: link %ld: parent %lld (must be 0..%ld) or "
+                          "row %lld (must be below %ld)", fn, i,
+                          static_cast<long long>(parent.i64()[i]), i - 1,
+                          static_cast<long long>(row.i64()[i]), k + t);
+  if (L < 1 || !new_array({L, 4, 4}, NPY_DOUBLE, out)) return nullptr;
+  TreeRows rows{t, tvar.i64(), tkind.i64(), tmotion.d(), torigin.d()};
+  link_poses(q.d(), M, joint.i64(), k, left.d(), right.d(), rows, parent.i64(), row.i64(),
+             fixed.d(), L, out.d());
+  return out.release();
 }
 
 // -- pre-serialized messages ---------------------------------------------------------------
@@ -132,6 +181,9 @@ PyMethodDef stream_methods[] = {
                         "tree_var, tree_kind, tree_motion, tree_origin[, qd (n,) or (N, n)]) "
                         "-> (tf (k + t, 7), poses (m - 1, 7)[, twist (6,)]), with a leading N "
                         "for a batch"),
+    FAST(link_poses, "(values (v,), packed or None, tf_joint, tf_left, tf_right, tree_var, "
+                     "tree_kind, tree_motion, tree_origin, parent (L,), row (L,), fixed "
+                     "(L, 4, 4)) -> every link's pose in the root (L, 4, 4)"),
     FAST(patched, "(template, row_at, rows, values (k, w), stamp_at, sec, nanosec) -> bytes: "
                   "w doubles per row"),
     {nullptr, nullptr, 0, nullptr}};

@@ -3,7 +3,8 @@
 // One file per area, each mirrored by one Python facade in dh_kinematics.kernels:
 // bind_transforms.cpp (kernels.transforms), bind_chain.cpp (kernels.chain), bind_stream.cpp
 // (kernels.stream), bind_stream_loop.cpp (kernels.stream_loop), bind_ik.cpp,
-// bind_ik_numeric.cpp and bind_ik_plan.cpp (kernels.ik);
+// bind_ik_numeric.cpp and bind_ik_plan.cpp (kernels.ik), bind_collision.cpp
+// (kernels.collision);
 // their shared argument parsing is args.hpp. This
 // file creates the module and adds each area's functions and constants.
 #define DHK_MODULE_TU
@@ -26,7 +27,7 @@ PyMODINIT_FUNC PyInit__native(void) {
   if (!m) return nullptr;
   for (PyMethodDef* methods :
        {transforms_methods, chain_methods, stream_methods, stream_loop_methods, ik_methods,
-        ik_numeric_methods, ik_plan_methods})
+        ik_numeric_methods, ik_plan_methods, collision_methods})
     if (PyModule_AddFunctions(m, methods) < 0) {
       Py_DECREF(m);
       return nullptr;
