@@ -34,7 +34,7 @@ ROBOTS = {'panda': ('panda_description/urdf/panda.urdf', 'panda_hand',
 
 
 def boxes(rng, k=10):
-    """k boxes 0.1-0.3 m, centred 0.5-0.9 m from the base, in any direction above z = 0."""
+    """Return k boxes 0.1-0.3 m, 0.5-0.9 m from the base, in any direction above z = 0."""
     out = []
     for _ in range(k):
         d = rng.normal(size=3)
@@ -63,7 +63,8 @@ def run(quick):
     import pinocchio as pin
     rng = np.random.default_rng(39)
     world = boxes(rng)
-    lines = ['| robot | check | dh_kinematics | pinocchio + coal | ratio |', '|---|---|---|---|---|']
+    lines = ['| robot | check | dh_kinematics | pinocchio + coal | ratio |',
+             '|---|---|---|---|---|']
     for name, (path, tip, srdf) in ROBOTS.items():
         urdf = os.path.join(ERD, path)
         d = load_description(urdf, tip_link=tip)
@@ -100,7 +101,8 @@ def run(quick):
             def theirs():
                 for q in Q:
                     pin.computeCollisions(model, data, geom, gdata, q, first)
-            t_ours, t_pin = best_time(ours, repeat=3) / len(V), best_time(theirs, repeat=3) / len(V)
+            t_ours = best_time(ours, repeat=3) / len(V)
+            t_pin = best_time(theirs, repeat=3) / len(V)
             lines.append(f'| {name} ({len(checked)} self pairs, 10 boxes) | '
                          f'{"first contact" if first else "all pairs"} | {fmt_time(t_ours)} | '
                          f'{fmt_time(t_pin)} | {t_pin / t_ours:.2f}x |')
@@ -134,7 +136,8 @@ def run(quick):
         def avoiding():
             for T, q in items:
                 solve_ik(r, T, seed=q, collision=scene)
-        t0, t1 = best_time(plain, repeat=3) / len(items), best_time(avoiding, repeat=3) / len(items)
+        t0 = best_time(plain, repeat=3) / len(items)
+        t1 = best_time(avoiding, repeat=3) / len(items)
         print(f'| {label} ({len(items)} targets) | {fmt_time(t0)} | {fmt_time(t1)} | '
               f'{t1 / t0:.1f}x |')
 

@@ -35,7 +35,7 @@ def test_only_the_kernel_facades_import_the_extension():
 
     An area's binding may be split by algorithm: ``bind_<area>_<part>.cpp`` (``bind_ik_plan``).
     """
-    areas = ('transforms', 'chain', 'stream', 'stream_loop', 'ik')
+    areas = ('transforms', 'chain', 'stream', 'stream_loop', 'ik', 'collision')
     facades = {os.path.join('dh_kinematics', 'kernels', f'{a}.py') for a in areas}
 
     def area(name):                        # the longest area the file's name is, or starts

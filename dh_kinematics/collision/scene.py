@@ -238,8 +238,11 @@ class CollisionScene:
     # -- checks ------------------------------------------------------------------------------
 
     def _index(self):
-        """Arrays of every shape (robot, attached, world): the carriers' links, local poses,
-        bounding-sphere centres (the world's in the root) and radii, and the coal objects."""
+        """Index every shape (robot, attached, world) in arrays for the compiled test.
+
+        The carriers' links, local poses, bounding-sphere centres (the world's in the root)
+        and radii, and the coal objects.
+        """
         movers = self._robot + list(self._carried)
         self._objects_all = [m[2] for m in movers] + [w[1] for w in self._world]
         self._link_of = np.array([m[0] for m in movers], dtype=np.int64)
@@ -249,8 +252,11 @@ class CollisionScene:
         self._radius = np.array([m[4] for m in movers] + [w[3] for w in self._world], float)
 
     def _place(self, values, pairs):
-        """Return (the carried shapes' poses (m, 4, 4), the pairs of ``pairs`` whose bounding
-        spheres come within the padding): one compiled call after the links' poses."""
+        """Return (the carried shapes' poses (m, 4, 4), the near pairs of ``pairs``).
+
+        Near: their bounding spheres come within the padding; one compiled call after the
+        links' poses.
+        """
         return _near_pairs(self.link_poses.poses(values), self._link_of, self._local,
                            self._centre, self._world_centre, self._radius, pairs,
                            self.padding)

@@ -53,8 +53,10 @@ class CollisionConstraint:
 
 
 def _collision_free(robot, res, scene, rest, every=False):
-    """Return (collision-free in-limit solutions in order, how many were checked, the first
-    collision message); the check stops at the first free one unless ``every``."""
+    """Return (collision-free in-limit solutions, how many were checked, the first hit).
+
+    In ``res``'s order; the check stops at the first free one unless ``every``.
+    """
     if res is None:
         return [], 0, None
     sols = res.solutions if res.solutions else ([res.q] if res.success else [])

@@ -40,7 +40,7 @@ OPERATIONS = {CollisionObject.ADD: 'ADD', CollisionObject.REMOVE: 'REMOVE',
 
 
 def pose_matrix(pose, field):
-    """The 4 x 4 of a Pose; an all-zero quaternion is the identity, as MoveIt takes it."""
+    """Return the 4 x 4 of a Pose; an all-zero quaternion is the identity, as in MoveIt."""
     o = pose.orientation
     if o.x == 0.0 and o.y == 0.0 and o.z == 0.0 and o.w == 0.0:
         o.w = 1.0
@@ -169,8 +169,10 @@ class SceneKeeper:
         return scene.append(obj) if op == 'APPEND' else scene.add(obj)
 
     def for_request(self, state, robot_state, q, values, what):
-        """Return (scene with the request's attached objects, the values of the tree) or
-        (None, reason)."""
+        """Return (the scene with the request's attached objects, the tree's values).
+
+        (None, the reason) where the robot has no collision model.
+        """
         scene = self.scene
         if scene is None:
             return None, self.reason
