@@ -84,6 +84,7 @@ def _shutdown(node, executor):
     # nodes only once no executor can touch them (destroying entities under a waiting
     # executor can crash).
     node.shutdown_ik()
+    node.objects.stop()
     node.stream.shutdown()
     # the stream node's logger: no rosout, whose publisher Ctrl-C has already invalidated
     node.io.get_logger().info(node.stream.summary(JOINT_STATE_QOS.depth))

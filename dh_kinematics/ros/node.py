@@ -37,7 +37,7 @@ from .ik_pool import IKPool, ShuttingDown, warm_up_timed_out, WorkerDied
 from .qos import overridden_qos
 from .rclpy_adapter import check_contract
 from .robot_state import build_state, waiting_state
-from .scene import SceneKeeper
+from .scene import MessageReader, SceneKeeper
 from .services import RequestError
 from .stream import NativeStream, POLL_PERIOD
 from ..collision import CollisionModelError
@@ -129,9 +129,10 @@ class DhKinematicsNode(Node):
         if self.config.robot_description_from_topic:
             self.create_subscription(String, 'robot_description', self._on_description,
                                      LATCHED, callback_group=MutuallyExclusiveCallbackGroup())
-        self.create_subscription(CollisionObject, 'collision_object', self._on_collision_object,
-                                 COLLISION_OBJECT_QOS,
-                                 callback_group=MutuallyExclusiveCallbackGroup())
+        # on the stream's node, served in order by a thread of its own (scene.MessageReader)
+        self.objects = MessageReader(self.io, self.io.create_subscription(
+            CollisionObject, self.resolve_topic_name('collision_object'), lambda msg: None,
+            COLLISION_OBJECT_QOS), self._on_collision_object)
         # last: a client that sees the services finds the node fully constructed. IK handlers
         # are coroutines: one waiting for a worker holds no executor thread.
         self.create_service(SolveIK, '~/solve_ik', self._on_solve_ik,
@@ -421,3 +422,9 @@ class DhKinematicsNode(Node):
     def shutdown_ik(self):
         """Stop the IK workers (requests in them are answered 'shutting down')."""
         self._pool.shutdown()
+
+    def destroy_node(self):
+        """Stop the collision_object thread, then destroy the node."""
+        if hasattr(self, 'objects'):
+            self.objects.stop()
+        return super().destroy_node()

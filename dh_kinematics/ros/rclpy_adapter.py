@@ -131,6 +131,9 @@ class SubscriptionWaiter:
         ws.wait(timeout_ns)
         return ws.is_ready('subscription', 0)
 
-    def take(self):
-        """Return (serialized bytes, info dict) of the next queued message, or None."""
-        return self._sub.handle.take_message(self._msg_type, True)
+    def take(self, raw=True):
+        """Return (serialized bytes, info dict) of the next queued message, or None.
+
+        ``raw`` False: the message deserialized instead of its bytes.
+        """
+        return self._sub.handle.take_message(self._msg_type, raw)

@@ -22,6 +22,7 @@ from shape_msgs.msg import SolidPrimitive
 
 from . import services
 from .conversions import matrix_from_pose
+from .rclpy_adapter import SubscriptionWaiter
 from .services import Codes, RequestError
 from ..collision import AttachedObject, collision_scene, CollisionModelError, make_shape
 from ..collision import WorldObject
@@ -202,3 +203,38 @@ class SceneKeeper:
             except CollisionModelError as exc:
                 raise RequestError(Codes.INVALID_ROBOT_STATE, str(exc)) from None
         return scene, rest
+
+
+class MessageReader:
+    """The collision_object subscription served in order by a thread of its own.
+
+    Not by the executor: rclpy's MultiThreadedExecutor spins on a ready subscription whose
+    callback group is busy, and at 100 messages a second that took a whole core. Here one
+    thread waits on the subscription (rclpy's rcl wait set, :mod:`.rclpy_adapter`), takes each
+    message deserialized and hands it to ``callback``, in arrival order.
+    """
+
+    def __init__(self, node, subscription, callback, name='dh_collision_objects'):
+        self._node, self._sub, self._callback = node, subscription, callback
+        self._guard = node.create_guard_condition(lambda: None)
+        self._waiter = SubscriptionWaiter(node, subscription, self._guard)
+        self._running = True
+        self._thread = threading.Thread(target=self._loop, name=name, daemon=True)
+        self._thread.start()
+
+    def _loop(self):
+        with self._waiter.held():
+            while self._running:
+                if not self._waiter.wait(100_000_000):
+                    continue
+                taken = self._waiter.take(raw=False)
+                while taken is not None and self._running:
+                    self._callback(taken[0])
+                    taken = self._waiter.take(raw=False)
+
+    def stop(self):
+        """End the thread (idempotent)."""
+        if self._running:
+            self._running = False
+            self._guard.trigger()
+            self._thread.join(5)
