@@ -7,7 +7,7 @@
     dh-kinematics from-urdf URDF [--base LINK] [--tip LINK] [--convention C] [-o FILE]
     dh-kinematics plot ROBOT --q .. -o arm.png
     dh-kinematics bag IN OUT --robot ROBOT [--joint-states TOPIC] [--storage mcap|sqlite3]
-    dh-kinematics view ROBOT [--port 8080] [--follow [TOPIC]]
+    dh-kinematics view ROBOT [--port 8080] [--follow [TOPIC]] [--collisions [--srdf FILE]]
     dh-kinematics collide ROBOT --q Q1 .. Qn [--srdf FILE] [--padding M] [--deg] [--json]
     dh-kinematics bench [--quick]
 
@@ -419,10 +419,11 @@ def cmd_view(args):
     if not 0 < args.port < 65536:
         raise UsageError(f'--port must be 1-65535, got {args.port}')
     from .view import serve, stop
+    urdf_path = args.robot if args.robot.endswith('.urdf') else None
+    scene = _scene(args, d, urdf_path) if args.collisions else None
     try:
-        server, view = serve(d.robot, args.host, args.port,
-                             urdf_path=args.robot if args.robot.endswith('.urdf') else None,
-                             description=d if d.tree is not None else None)
+        server, view = serve(d.robot, args.host, args.port, urdf_path=urdf_path,
+                             description=d if d.tree is not None else None, collision=scene)
     except RuntimeError as exc:
         raise UsageError(str(exc)) from None
     except OSError as exc:
@@ -447,12 +448,29 @@ def cmd_view(args):
     return 0
 
 
-def cmd_collide(args):
+def _scene(args, d, urdf_path):
+    """Return the CollisionScene of a description for --srdf / --padding; UsageError."""
     from .collision import collision_scene, CollisionModelError
-    d = _description(args)
     if d.tree is None:
         raise UsageError(f'{args.robot}: a DH table from YAML has no collision geometry; give '
                          'the robot as a .urdf or .xacro')
+    srdf = ''
+    if args.srdf:
+        try:
+            with open(args.srdf) as f:
+                srdf = f.read()
+        except OSError as exc:
+            raise UsageError(f'--srdf: cannot read {args.srdf!r} ({exc.strerror})') from None
+    try:
+        return collision_scene(d, srdf, args.padding, urdf_path,
+                               log=lambda m: print(m, file=sys.stderr))
+    except (CollisionModelError, ValueError) as exc:
+        raise UsageError(str(exc)) from None
+
+
+def cmd_collide(args):
+    d = _description(args)
+    scene = _scene(args, d, args.robot if args.robot.endswith('.urdf') else None)
     tree = d.tree
     n = d.robot.n if d.robot is not None else 0
     if args.q is None or len(args.q) not in (n, len(tree.variables)):
@@ -465,22 +483,9 @@ def cmd_collide(args):
     if args.deg:
         prismatic = [j.type == 'prismatic' for j in _tree_joints(d)][:len(q)]
         q = np.where(prismatic, q, q * DEG)
-    srdf = ''
-    if args.srdf:
-        try:
-            with open(args.srdf) as f:
-                srdf = f.read()
-        except OSError as exc:
-            raise UsageError(f'--srdf: cannot read {args.srdf!r} ({exc.strerror})') from None
-    urdf_path = args.robot if args.robot.endswith('.urdf') else None
-    try:
-        scene = collision_scene(d, srdf, args.padding, urdf_path,
-                                log=lambda m: print(m, file=sys.stderr))
-        values = scene.values_for(q)
-        contacts = scene.contacts(values)
-        nearest = scene.distances(values)
-    except (CollisionModelError, ValueError) as exc:
-        raise UsageError(str(exc)) from None
+    values = scene.values_for(q)
+    contacts = scene.contacts(values)
+    nearest = scene.distances(values)
     d_min = nearest[0] if nearest else (math.inf, '', '')
     if args.json:
         print(json.dumps({'contacts': [list(c) for c in contacts],
@@ -514,6 +519,12 @@ def build_parser():
     def xacro_args(sp):
         sp.add_argument('--xacro-arg', action='append', metavar='NAME:=VALUE',
                         help='an argument of a .xacro robot (repeat for several)')
+
+    def collision_pairs(sp):
+        sp.add_argument('--srdf', help='SRDF whose disable_collisions pairs are not checked '
+                        '(default: computed as MoveIt Setup Assistant does, cached)')
+        sp.add_argument('--padding', type=float, default=0.0,
+                        help='closer than this counts as contact, m (default 0)')
 
     def urdf_chain(sp):
         sp.add_argument('--base-link', help='first link of a URDF robot (default: the root)')
@@ -621,6 +632,9 @@ def build_parser():
     v.add_argument('--host', default='127.0.0.1', help='address to serve on (default: local)')
     v.add_argument('--follow', nargs='?', const='/joint_states', metavar='TOPIC',
                    help='draw the joint states of a running robot (needs ROS 2)')
+    v.add_argument('--collisions', action='store_true',
+                   help='draw the links in contact in red (URDF collision geometry)')
+    collision_pairs(v)
     v.set_defaults(func=cmd_view)
     co = sub.add_parser('collide', help='the link pairs in contact at joint values, and the '
                         'minimum distance (URDF collision geometry, coal)')
@@ -628,10 +642,7 @@ def build_parser():
     urdf_chain(co)
     co.add_argument('--q', nargs='+', type=float, help="the chain's joint values, or every "
                     "joint's (the tree's order)")
-    co.add_argument('--srdf', help='SRDF whose disable_collisions pairs are not checked '
-                    '(default: computed as MoveIt Setup Assistant does, cached)')
-    co.add_argument('--padding', type=float, default=0.0,
-                    help='closer than this counts as contact, m (default 0)')
+    collision_pairs(co)
     co.add_argument('--json', action='store_true', help='one JSON object')
     angles(co)
     co.set_defaults(func=cmd_collide)

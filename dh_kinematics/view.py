@@ -33,6 +33,8 @@ from .transforms.homogeneous import transform_from_position_quaternion
 LINK_COLOR = (230, 120, 20)
 #: The colour of the URDF tree's links (RGB).
 TREE_COLOR = (90, 90, 200)
+#: The colour of a link in contact (its collision shapes drawn over it, RGB).
+CONTACT_COLOR = (230, 30, 30)
 DEG = math.pi / 180
 
 
@@ -66,8 +68,9 @@ class ArmView:
     """
 
     def __init__(self, server, robot: Optional[Robot], q: Optional[np.ndarray] = None,
-                 meshes=None, layout=None):
+                 meshes=None, layout=None, collision=None):
         self.server, self.robot, self.meshes = server, robot, meshes
+        self.contacts = ContactOverlay(server, collision) if collision is not None else None
         #: what the view draws: the robot's outputs, a URDF's whole tree among them
         self.layout = layout if layout is not None else output_layout(robot)
         self.tree = self.layout.tree
@@ -115,6 +118,7 @@ class ArmView:
         self.status = gui.add_markdown('drag the gizmo at the tool to solve IK' if robot
                                        is not None else 'a URDF tree without a chain: no IK '
                                        '(give --tip-link)')
+        self.contact_status = gui.add_markdown('') if collision is not None else None
         self.choice = gui.add_dropdown('IK solution', ['-'], initial_value='-')
         self.choice.on_update(lambda _: self._pick(self.choice.value))
         if robot is not None:
@@ -207,6 +211,10 @@ class ArmView:
                 self.tree_links.points = segments
             if self.meshes is not None:
                 self.meshes.set_values(values, T_scene_root)
+            if self.contacts is not None:
+                pairs = self.contacts.update(values, T_scene_root)
+                self.contact_status.content = ('in contact: ' + '; '.join(
+                    f'{a} - {b}' for a, b in pairs)) if pairs else 'no contact'
             self._quiet = True
             try:
                 for s, scale, v in zip(self.sliders, self._scales, values):
@@ -280,6 +288,73 @@ class ArmView:
             self.set_q(self.solutions[k], move_target=False)
 
 
+def _trimesh_of(shape):
+    """Return a trimesh of a collision :class:`~dh_kinematics.collision.Shape` in its owner."""
+    import trimesh
+    k, size = shape.kind, shape.size
+    if k == 'box':
+        m = trimesh.creation.box(extents=size)
+    elif k == 'sphere':
+        m = trimesh.creation.icosphere(radius=size[0], subdivisions=2)
+    elif k in ('cylinder', 'capsule', 'cone'):
+        make = {'cylinder': trimesh.creation.cylinder, 'capsule': trimesh.creation.capsule,
+                'cone': trimesh.creation.cone}[k]
+        m = make(radius=size[0], height=size[1])
+    elif k == 'mesh' and shape.vertices is not None:
+        m = trimesh.Trimesh(shape.vertices * np.array(size), shape.triangles, process=False)
+    elif k == 'mesh':
+        m = trimesh.load(shape.mesh, force='mesh')
+        m.apply_scale(size)
+    else:
+        return None                                  # a plane: nothing finite to draw
+    m.apply_transform(shape.T)
+    return m
+
+
+class ContactOverlay:
+    """The links in contact, their collision shapes drawn over them in CONTACT_COLOR.
+
+    ``scene``: a :class:`~dh_kinematics.collision.CollisionScene`; :meth:`update` checks the
+    values and redraws. The drawn links are :attr:`in_contact`.
+    """
+
+    def __init__(self, server, scene):
+        self.server, self.scene = server, scene
+        self.root = server.scene.add_frame('/contacts', show_axes=False)
+        self.in_contact, self._handles, self._meshes = set(), {}, {}
+
+    def _mesh(self, link):
+        if link not in self._meshes:
+            import trimesh
+            parts = [m for m in map(_trimesh_of, self.scene.link_shapes.get(link, ())) if m]
+            self._meshes[link] = trimesh.util.concatenate(parts) if parts else None
+        return self._meshes[link]
+
+    def update(self, values, T_scene_root=None):
+        """Check ``values``; draw the links in contact; return the pairs (names) in contact."""
+        pairs = self.scene.contacts(values)
+        links = {n.split("'")[1] for pair in pairs for n in pair if n.startswith('link ')}
+        T = np.eye(4) if T_scene_root is None else T_scene_root
+        p, quat = position_quaternion_from_transform(T, check=False)
+        self.root.position, self.root.wxyz = p, _wxyz(quat)
+        for link in set(self._handles) - links:
+            self._handles.pop(link).remove()
+        poses = self.scene.link_poses.poses(values)
+        for link in links:
+            m = self._mesh(link)
+            if m is None:
+                continue
+            if link not in self._handles:
+                self._handles[link] = self.server.scene.add_mesh_simple(
+                    f'/contacts/{link}', np.asarray(m.vertices, np.float32),
+                    np.asarray(m.faces, np.uint32), color=CONTACT_COLOR, opacity=0.7)
+            pl, ql = position_quaternion_from_transform(
+                poses[self.scene.link_poses.index[link]], check=False)
+            self._handles[link].position, self._handles[link].wxyz = pl, _wxyz(ql)
+        self.in_contact = links
+        return pairs
+
+
 class URDFMeshes:
     """A URDF robot's visual meshes in the scene, posed by the view's joint values.
 
@@ -320,12 +395,14 @@ class URDFMeshes:
 
 
 def serve(robot: Optional[Robot], host='127.0.0.1', port=8080, q=None, urdf_path=None,
-          description=None):
+          description=None, collision=None):
     """Start a viser server with the robot's :class:`ArmView`; return (server, view).
 
     ``urdf_path``: the URDF a robot was imported from, whose meshes are then drawn too
     (:class:`URDFMeshes`). ``description``: a :class:`~dh_kinematics.description.Description`
-    (its chain, possibly None, its tree and URDF text), drawn whole. Raises RuntimeError
+    (its chain, possibly None, its tree and URDF text), drawn whole. ``collision``: a
+    :class:`~dh_kinematics.collision.CollisionScene` of it, whose links in contact are drawn
+    in CONTACT_COLOR (:class:`ContactOverlay`) and named in the status line. Raises RuntimeError
     naming the missing package when viser (or, for meshes, yourdfpy) is not installed.
     """
     try:
@@ -350,7 +427,7 @@ def serve(robot: Optional[Robot], host='127.0.0.1', port=8080, q=None, urdf_path
             stop(server)
             raise RuntimeError(f'the meshes need yourdfpy: pip install yourdfpy ({exc})') \
                 from None
-    view = ArmView(server, robot, q, meshes, layout)
+    view = ArmView(server, robot, q, meshes, layout, collision)
 
     @server.on_client_connect
     def _(client):                      # look at the arm from its front, a little above it

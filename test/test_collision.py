@@ -327,3 +327,27 @@ def test_the_collide_command_prints_the_pairs_and_the_distance(capsys):
     assert 'give the 7 chain joints or all 8 joints' in capsys.readouterr().err
     assert main(base + ['0', '0', '0', 'nan', '0', '0', '0']) == 2
     assert '--q: values must be finite' in capsys.readouterr().err
+
+
+def test_the_view_draws_the_links_in_contact():
+    """A folded Panda in the browser view: the links drawn in red are those in the pairs the
+    oracle finds; unfolded, none."""
+    pytest.importorskip('viser')
+    from test_view import free_port
+    from dh_kinematics.view import serve
+    srdf = os.path.join(ERD, 'panda_description', 'srdf', 'panda.srdf')
+    d = load_description(PANDA, tip_link='panda_hand')
+    s = collision_scene(d, open(srdf).read(), urdf_path=PANDA)
+    oracle = _oracle(PANDA, d, s)
+    server, view = serve(d.robot, port=free_port(), description=d, collision=s)
+    try:
+        view.set_q(np.array([0, 1.5, 0, -3, 0, 0, 0], dtype=float))
+        links = {n for pair in oracle(view.values) for n in pair}
+        assert view.contacts.in_contact == links != set()
+        assert set(view.contacts._handles) == links
+        assert 'in contact: ' in view.contact_status.content
+        view.set_q(np.array([0, 0, 0, -2, 0, 2, 0], dtype=float))
+        assert view.contacts.in_contact == set() and view.contacts._handles == {}
+        assert view.contact_status.content == 'no contact'
+    finally:
+        server.stop()
