@@ -69,7 +69,7 @@ def ik_targets(robot, scene, k):
 
 
 def ik_request(robot, T, seed, avoid):
-    """A GetPositionIK request as MoveIt's plugin fills it."""
+    """Return a GetPositionIK request as MoveIt's plugin fills it."""
     from geometry_msgs.msg import PoseStamped
     from moveit_msgs.srv import GetPositionIK
     from dh_kinematics.ros.conversions import pose_from_matrix
