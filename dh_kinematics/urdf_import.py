@@ -96,21 +96,30 @@ def _mimic(j, what):
             _float_attr(m, 'offset', 0.0, f'{what} mimic'))
 
 
-def parse_urdf(text, source='<urdf>'):
-    """Return (robot name, {link name}, [URDFJoint]) of URDF text; URDFError if malformed.
+def robot_xml(text, source='<urdf>', error=URDFError):
+    """Return the <robot> root element of URDF or SRDF text; ``error`` names what is wrong.
 
-    A document type declaration is refused: a URDF has none, and its entities are how an XML
-    entity bomb expands a few bytes into gigabytes.
+    A document type declaration is refused: a URDF or SRDF has none, and its entities are how
+    an XML entity bomb expands a few bytes into gigabytes.
     """
     if '<!DOCTYPE' in text or '<!ENTITY' in text:
-        raise URDFError(f'{source}: the XML has a document type declaration (<!DOCTYPE> / '
-                        '<!ENTITY>): refused, a URDF needs none')
+        raise error(f'{source}: the XML has a document type declaration (<!DOCTYPE> / '
+                    '<!ENTITY>): refused, a URDF or SRDF needs none')
     try:
         root = ET.fromstring(text)
     except ET.ParseError as exc:
-        raise URDFError(f'{source}: malformed XML ({exc})') from None
+        raise error(f'{source}: malformed XML ({exc})') from None
     if root.tag != 'robot':
-        raise URDFError(f'{source}: the root element is <{root.tag}>, not <robot>')
+        raise error(f'{source}: the root element is <{root.tag}>, not <robot>')
+    return root
+
+
+def parse_urdf(text, source='<urdf>'):
+    """Return (robot name, {link name}, [URDFJoint]) of URDF text; URDFError if malformed.
+
+    The XML as :func:`robot_xml` takes it (no document type declaration).
+    """
+    root = robot_xml(text, source)
     for el in root.iter():
         values = [v for v in el.attrib.values() if '${' in v or '$(' in v]
         if el.tag.startswith(XACRO_NS) or values:

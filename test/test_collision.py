@@ -154,6 +154,8 @@ def test_srdf_pairs_and_computed_pairs():
         frozenset(('base', 'arm')): 'Adjacent'}
     with pytest.raises(CollisionModelError, match='malformed XML'):
         disabled_from_srdf('<robot>', ['base'])
+    with pytest.raises(CollisionModelError, match='document type declaration'):
+        disabled_from_srdf('<!DOCTYPE r [<!ENTITY a "aaaa">]><robot>&a;</robot>', ['base'])
     with pytest.raises(CollisionModelError, match='needs link1 and link2'):
         disabled_from_srdf('<robot><disable_collisions link1="base"/></robot>', ['base'])
     # computed: base-arm and arm-tip adjacent; q2 near +-3 rad folds the tip's box back onto

@@ -20,11 +20,11 @@ import json
 import math
 import os
 from typing import Callable, Dict, Optional
-import xml.etree.ElementTree as ET
 
 import numpy as np
 
 from .shapes import CollisionModelError
+from ..urdf_import import robot_xml
 
 #: Random configurations the computed defaults sample (MoveIt's Setup Assistant: 10,000).
 DEFAULT_SAMPLES = 2000
@@ -35,12 +35,7 @@ _CACHE_VERSION = 1
 def disabled_from_srdf(text: str, links, source: str = 'robot_description_semantic'
                        ) -> Dict[frozenset, str]:
     """Return {frozenset((link1, link2)): reason} of an SRDF; CollisionModelError if malformed."""
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise CollisionModelError(f'{source}: malformed XML ({exc})') from None
-    if root.tag != 'robot':
-        raise CollisionModelError(f'{source}: the root element is <{root.tag}>, not <robot>')
+    root = robot_xml(text, source, CollisionModelError)
     links = set(links)
     out: Dict[frozenset, str] = {}
     for el in root.iter('disable_collisions'):

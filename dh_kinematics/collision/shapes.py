@@ -12,13 +12,12 @@ import math
 import os
 import threading
 from typing import Dict, List, Optional, Tuple
-import xml.etree.ElementTree as ET
 
 import numpy as np
 
 from ..meshes import resolve_mesh_path
 from ..transforms.euler import matrix_from_rpy
-from ..urdf_import import _floats, URDFError
+from ..urdf_import import _floats, robot_xml, URDFError
 
 #: Shape kinds and the dimensions each takes (URDF's and shape_msgs/SolidPrimitive's order).
 DIMENSIONS = {'box': ('x', 'y', 'z'), 'sphere': ('radius',), 'cylinder': ('radius', 'length'),
@@ -141,10 +140,7 @@ def link_shapes_from_urdf(text, urdf_path=None, source='<urdf>') -> Dict[str, Li
     (the working directory when None, as for a ``robot_description`` string). Links without
     ``<collision>`` are left out. CollisionModelError (or URDFError) names the link.
     """
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise URDFError(f'{source}: malformed XML ({exc})') from None
+    root = robot_xml(text, source)
     where = urdf_path or os.path.join(os.getcwd(), 'robot_description.urdf')
     out: Dict[str, List[Shape]] = {}
     for link in root.findall('link'):
