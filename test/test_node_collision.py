@@ -278,3 +278,58 @@ def test_a_cartesian_path_stops_before_the_table(setup):
     req.avoid_collisions = False
     assert call(node, path, req).fraction == pytest.approx(1.0)
     pub.publish(_object(C.REMOVE, 'table'))
+
+
+def test_a_message_of_too_many_shapes_is_refused_and_the_world_kept(setup):
+    """10^5 primitives in one message (the world holds 10,000 shapes): refused before any is
+    built, the table added before it still answers."""
+    from moveit_msgs.msg import CollisionObject as C, MoveItErrorCodes as M
+    from shape_msgs.msg import SolidPrimitive
+    from geometry_msgs.msg import Pose
+    node, proc, pub, (ik, _, _), d, scene = setup
+    r = d.robot
+    q, T, plain, avoided = _case(d, scene)
+    pub.publish(_object(C.ADD, 'table', box=TABLE))
+    res = _until(node, ik, _ik_request(r, T, q, True),
+                 lambda res: np.allclose(_q(r, res.solution.joint_state), avoided, atol=1e-9))
+    flood = _object(C.ADD, 'flood')
+    pose = Pose()
+    pose.orientation.w = 1.0
+    flood.primitives = [SolidPrimitive(type=SolidPrimitive.SPHERE, dimensions=[0.01])] * 100_000
+    flood.primitive_poses = [pose] * 100_000
+    pub.publish(flood)
+    time.sleep(1.0)
+    res = call(node, ik, _ik_request(r, T, q, True))
+    assert res.error_code.val == M.SUCCESS
+    np.testing.assert_allclose(_q(r, res.solution.joint_state), avoided, atol=1e-9)
+    pub.publish(_object(C.REMOVE, 'table'))
+
+
+def test_a_urdf_whose_mesh_is_missing_answers_avoid_collisions_with_the_cause(
+        rclpy_session, tmp_path):
+    """The UR5's URDF copied away from its meshes: the node runs (FK, IK), and a request with
+    avoid_collisions is answered FAILURE naming the missing mesh, never without the check."""
+    import rclpy
+    from moveit_msgs.msg import MoveItErrorCodes as M
+    from moveit_msgs.srv import GetPositionIK
+    path = tmp_path / 'ur5_moved.urdf'
+    path.write_text(open(UR5).read())
+    proc = start_node('-r', '__ns:=/col_broken', '-p', f'robot_config:={path}', '-p',
+                      'tip_link:=tool0')
+    node = rclpy.create_node('collision_broken_client')
+    try:
+        ik = node.create_client(GetPositionIK, '/col_broken/dh_kinematics/moveit/compute_ik')
+        assert ik.wait_for_service(timeout_sec=60)
+        d = load_description(str(path), tip_link='tool0')
+        q = np.array([0.3, -1.2, 1.4, -0.5, 1.1, 0.2])
+        T = kin.end_pose(d.robot, q)
+        res = call(node, ik, _ik_request(d.robot, T, q, True))
+        assert res.error_code.val == M.FAILURE
+        assert 'no collision model' in res.error_code.message
+        assert "mesh 'package://example-robot-data" in res.error_code.message
+        res = call(node, ik, _ik_request(d.robot, T, q, False))
+        assert res.error_code.val == M.SUCCESS
+    finally:
+        node.destroy_node()
+        code, _, err = stop(proc)
+    assert code == 0 and 'no collision model' in err, err

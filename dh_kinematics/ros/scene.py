@@ -25,7 +25,7 @@ from .conversions import matrix_from_pose
 from .rclpy_adapter import SubscriptionWaiter
 from .services import Codes, RequestError
 from ..collision import AttachedObject, collision_scene, CollisionModelError, make_shape
-from ..collision import WorldObject
+from ..collision import MAX_WORLD_SHAPES, WorldObject
 from ..description import is_urdf_path
 from ..kinematics import forward_kinematics
 from ..transforms.homogeneous import invert_transform
@@ -50,6 +50,10 @@ def pose_matrix(pose, field):
 
 def shapes_of(msg, what):
     """Return the Shapes of a CollisionObject, posed in the object's frame."""
+    count = len(msg.primitives) + len(msg.meshes) + len(msg.planes)
+    if count > MAX_WORLD_SHAPES:                   # refused before any is built
+        raise CollisionModelError(f'{what}: {count} shapes, more than the world holds '
+                                  f'({MAX_WORLD_SHAPES}, MAX_WORLD_SHAPES)')
     shapes = []
     groups = (('primitives', msg.primitives, msg.primitive_poses),
               ('meshes', msg.meshes, msg.mesh_poses), ('planes', msg.planes, msg.plane_poses))
@@ -85,12 +89,13 @@ class SceneKeeper:
 
     def __init__(self, log):
         self.log, self.scene, self.reason = log, None, 'no robot yet'
+        self.broken = False          # a URDF robot whose collision model failed to build
         self._lock = threading.Lock()
 
     def rebuild(self, state, config):
         """Build the scene of a new robot state (the world objects carried over)."""
         d = state.description
-        old = self.scene
+        old, broken = self.scene, False
         if d is None or d.tree is None:
             scene, reason = None, (f'{state.name} has no collision geometry (a DH table from '
                                    'YAML): avoid_collisions has nothing to check')
@@ -106,7 +111,7 @@ class SceneKeeper:
                               'checked' + (' (SRDF)' if config.robot_description_semantic
                                            else ''))
             except (CollisionModelError, ValueError) as exc:
-                scene, reason = None, f'no collision model: {exc}'
+                scene, reason, broken = None, f'no collision model: {exc}', True
                 self.log.error(reason)
         if scene is not None and old is not None:
             for obj in old.objects.values():
@@ -115,7 +120,7 @@ class SceneKeeper:
                 except CollisionModelError as exc:
                     self.log.error(f'collision object {obj.id!r} dropped: {exc}')
         with self._lock:
-            self.scene, self.reason = scene, reason
+            self.scene, self.reason, self.broken = scene, reason, broken
 
     def frame_in_root(self, state, frame, q, field):
         """T_root_frame of a frame the node publishes, moving links at the joints ``q``."""
@@ -172,9 +177,12 @@ class SceneKeeper:
     def for_request(self, state, robot_state, q, values, what):
         """Return (the scene with the request's attached objects, the tree's values).
 
-        (None, the reason) where the robot has no collision model.
+        (None, the reason) for a robot without geometry (a YAML robot); RequestError FAILURE
+        naming the cause where a URDF robot's collision model could not be built.
         """
         scene = self.scene
+        if scene is None and self.broken:
+            raise RequestError(Codes.FAILURE, f'avoid_collisions: {self.reason}')
         if scene is None:
             return None, self.reason
         rest = np.where(np.isfinite(values), values, scene.link_poses.home)
