@@ -10,12 +10,14 @@ from .shapes import link_shapes_from_urdf
 
 def collision_scene(description, srdf: str = '', padding: float = 0.0,
                     urdf_path: Optional[str] = None, samples: int = DEFAULT_SAMPLES,
-                    log: Optional[Callable[[str], None]] = None) -> CollisionScene:
+                    log: Optional[Callable[[str], None]] = None,
+                    cancelled: Optional[Callable[[], bool]] = None) -> CollisionScene:
     """Return the collision scene of a URDF :class:`~dh_kinematics.description.Description`.
 
     Every link's ``<collision>`` shapes (meshes found through ``urdf_path``, :mod:`.shapes`);
     the pairs left out from ``srdf`` (SRDF text) when given, else computed
-    (:mod:`.pairs`, cached); ``padding`` metres. A YAML robot has no URDF links: ValueError.
+    (:mod:`.pairs`, cached; ``cancelled()`` true stops the sampling: ``pairs.Cancelled``);
+    ``padding`` metres. A YAML robot has no URDF links: ValueError.
     Errors name the link, the field and the value (CollisionModelError, a ValueError).
     """
     poses = LinkPoses(description)
@@ -24,4 +26,5 @@ def collision_scene(description, srdf: str = '', padding: float = 0.0,
         return CollisionScene(poses, shapes, disabled_from_srdf(srdf, poses.links), padding)
     bare = CollisionScene(poses, shapes, {}, padding)
     return CollisionScene(poses, shapes, cached_computed_pairs(bare, description.urdf,
-                                                               samples, log), padding)
+                                                               samples, log, cancelled),
+                          padding)

@@ -32,6 +32,10 @@ DEFAULT_SAMPLES = 2000
 _CACHE_VERSION = 1
 
 
+class Cancelled(Exception):
+    """The computation was cancelled (its ``cancelled()`` became true)."""
+
+
 def disabled_from_srdf(text: str, links, source: str = 'robot_description_semantic'
                        ) -> Dict[frozenset, str]:
     """Return {frozenset((link1, link2)): reason} of an SRDF; CollisionModelError if malformed."""
@@ -79,17 +83,21 @@ def _samples(link_poses, n, seed):
         yield tree.derive_mimic(v, range(k))
 
 
-def computed_pairs(scene, samples: int = DEFAULT_SAMPLES, seed: int = 0) -> Dict[frozenset, str]:
+def computed_pairs(scene, samples: int = DEFAULT_SAMPLES, seed: int = 0,
+                   cancelled: Optional[Callable[[], bool]] = None) -> Dict[frozenset, str]:
     """Return the pairs MoveIt's Setup Assistant would disable for ``scene``'s robot.
 
-    ``scene``: a :class:`~.scene.CollisionScene` with no pairs disabled and no world.
+    ``scene``: a :class:`~.scene.CollisionScene` with no pairs disabled and no world;
+    ``cancelled()`` true (asked every 50 samples) raises :class:`Cancelled`.
     """
     links = scene.geometry_links
     out = adjacent_pairs(scene.link_poses, links)
     for pair in scene.link_contacts(scene.link_poses.home):
         out.setdefault(pair, 'Default')
     counts: Dict[frozenset, int] = {}
-    for values in _samples(scene.link_poses, samples, seed):
+    for k, values in enumerate(_samples(scene.link_poses, samples, seed)):
+        if cancelled is not None and k % 50 == 0 and cancelled():
+            raise Cancelled()
         for pair in scene.link_contacts(values):
             counts[pair] = counts.get(pair, 0) + 1
     for a, b in itertools.combinations(links, 2):
@@ -110,7 +118,9 @@ def _cache_file(key):
 
 
 def cached_computed_pairs(scene, text: str, samples: int = DEFAULT_SAMPLES,
-                          log: Optional[Callable[[str], None]] = None) -> Dict[frozenset, str]:
+                          log: Optional[Callable[[str], None]] = None,
+                          cancelled: Optional[Callable[[], bool]] = None
+                          ) -> Dict[frozenset, str]:
     """Return :func:`computed_pairs`, from the cache when it has them; log the counts."""
     h = hashlib.sha256()
     h.update(f'{_CACHE_VERSION} {samples} {scene.padding!r}\n'.encode())
@@ -125,7 +135,7 @@ def cached_computed_pairs(scene, text: str, samples: int = DEFAULT_SAMPLES,
             out = {frozenset(p): r for p, r in json.load(f)}
         cached = True
     except (OSError, ValueError, TypeError):
-        out = computed_pairs(scene, samples)
+        out = computed_pairs(scene, samples, cancelled=cancelled)
         try:
             os.makedirs(os.path.dirname(path), exist_ok=True)
             with open(path + '.tmp', 'w') as f:

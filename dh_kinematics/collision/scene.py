@@ -187,6 +187,10 @@ class CollisionScene:
             self._index()
             self._key = (id(self), next(_versions))
 
+    def set_objects(self, objects: Dict[str, WorldObject]):
+        """Replace the world's objects by ``objects`` ({id: WorldObject}) in one step."""
+        self._commit(dict(objects))
+
     def add(self, obj: WorldObject):
         """ADD: the object, replacing one of the same id."""
         self._commit({**self._objects, obj.id: obj})

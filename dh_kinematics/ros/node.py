@@ -37,7 +37,7 @@ from .ik_pool import IKPool, ShuttingDown, warm_up_timed_out, WorkerDied
 from .qos import overridden_qos
 from .rclpy_adapter import check_contract
 from .robot_state import build_state, waiting_state
-from .scene import MessageReader, SceneKeeper
+from .scene import MessageReader, SceneKeeper, ThreadLog
 from .services import RequestError
 from .stream import NativeStream, POLL_PERIOD
 from ..collision import CollisionModelError
@@ -90,7 +90,8 @@ class DhKinematicsNode(Node):
         self._description_text = ''            # the last robot_description topic message
         self._state = self._build(self.config)
         warm_up_timed_out(self._state.robot)   # the node's own TIMED_OUT answers
-        self.scene = SceneKeeper(log)
+        self.thread_log = ThreadLog()           # the scene's threads log through the timer
+        self.scene = SceneKeeper(self.thread_log)
         joint_states = self.resolve_topic_name('joint_states')
         joint_state_qos = overridden_qos(self, joint_states, JOINT_STATE_QOS)
         self._pool = IKPool()
@@ -124,6 +125,8 @@ class DhKinematicsNode(Node):
         self.apply(None, self.config)
         self.create_timer(POLL_PERIOD, self.stream.poll,
                           callback_group=MutuallyExclusiveCallbackGroup())
+        # the default group, as the parameter services: never logging beside a robot swap
+        self.create_timer(POLL_PERIOD, lambda: self.thread_log.drain(self.get_logger()))
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._log_robot(self._state, 'robot')
         if self.config.robot_description_from_topic:
@@ -213,10 +216,10 @@ class DhKinematicsNode(Node):
         try:
             self.scene.apply(state, msg, self.latest_q(state))
         except (CollisionModelError, RequestError, ValueError) as exc:
-            self.get_logger().error(f'{exc} (the world is kept as it was)')
+            self.thread_log.error(f'{exc} (the world is kept as it was)')
         except Exception as exc:  # noqa: B902 -- the node must keep serving
-            self.get_logger().error(f'collision_object {msg.id!r}: internal error {exc!r} '
-                                    '(the world is kept as it was)')
+            self.thread_log.error(f'collision_object {msg.id!r}: internal error {exc!r} '
+                                  '(the world is kept as it was)')
 
     def _on_lost(self, info):
         self.stream.lost_event(info)

@@ -14,6 +14,7 @@ change; the world objects are carried over. A YAML robot has no collision geomet
 services then say so once and answer without collision checks.
 """
 
+import collections
 import threading
 
 from moveit_msgs.msg import CollisionObject
@@ -26,6 +27,7 @@ from .rclpy_adapter import SubscriptionWaiter
 from .services import Codes, RequestError
 from ..collision import AttachedObject, collision_scene, CollisionModelError, make_shape
 from ..collision import MAX_WORLD_SHAPES, WorldObject
+from ..collision.pairs import Cancelled
 from ..description import is_urdf_path
 from ..kinematics import forward_kinematics
 from ..transforms.homogeneous import invert_transform
@@ -36,6 +38,10 @@ PRIMITIVES = {SolidPrimitive.BOX: ('box', (0, 1, 2)), SolidPrimitive.SPHERE: ('s
                                                      SolidPrimitive.CYLINDER_HEIGHT)),
               SolidPrimitive.CONE: ('cone', (SolidPrimitive.CONE_RADIUS,
                                              SolidPrimitive.CONE_HEIGHT))}
+#: Seconds a request with avoid_collisions waits for a collision model being built.
+BUILD_WAIT = 10.0
+#: Seconds a collision_object message waits for it (messages keep their order meanwhile).
+MESSAGE_WAIT = 120.0
 OPERATIONS = {CollisionObject.ADD: 'ADD', CollisionObject.REMOVE: 'REMOVE',
               CollisionObject.APPEND: 'APPEND', CollisionObject.MOVE: 'MOVE'}
 
@@ -84,6 +90,37 @@ def shapes_of(msg, what):
     return tuple(shapes)
 
 
+class ThreadLog:
+    """Log lines written on the scene's threads, logged by the node's timer (:meth:`drain`).
+
+    rclpy's logger is called from the node's default callback group only, never beside a
+    parameter callback: a log call on another thread while a parameter change swapped the
+    robot stalled the change until the node was stopped (seen in the test of every
+    example-robot-data URDF; rcutils' logging lock against Fast DDS's, as rclcpp #2147).
+    """
+
+    def __init__(self):
+        self._lines = collections.deque(maxlen=1000)
+
+    def info(self, text):
+        """Queue an INFO line."""
+        self._lines.append(('info', text))
+
+    def error(self, text):
+        """Queue an ERROR line."""
+        self._lines.append(('error', text))
+
+    def drain(self, logger):
+        """Log the queued lines on ``logger`` (an rclpy logger), in order."""
+        while self._lines:
+            level, text = self._lines.popleft()
+            # one call site per severity: rclpy refuses a call site that changes severity
+            if level == 'info':
+                logger.info(text)
+            else:
+                logger.error(text)
+
+
 class SceneKeeper:
     """The collision scene of the node's robot and its world; thread-safe."""
 
@@ -91,11 +128,42 @@ class SceneKeeper:
         self.log, self.scene, self.reason = log, None, 'no robot yet'
         self.broken = False          # a URDF robot whose collision model failed to build
         self._lock = threading.Lock()
+        self._ready = threading.Event()
+        self._generation = 0
+        self._source = None          # (state, config) of the robot to build
+        self._started = -1           # the generation whose build has started
+        self._wanted = False         # a message or a request has asked for collisions
 
     def rebuild(self, state, config):
-        """Build the scene of a new robot state (the world objects carried over)."""
+        """Take a new robot state: its scene is built (the world objects carried over).
+
+        Built on first use (the first collision_object message or request with
+        ``avoid_collisions``), then again at every robot change, on a thread: computing the
+        self-collision pairs can take seconds (many links, no SRDF, nothing cached), and a
+        node used as robot_state_publisher never pays for it. Messages and requests wait for
+        it (:data:`MESSAGE_WAIT`, :data:`BUILD_WAIT`).
+        """
+        with self._lock:
+            self._generation += 1
+            self._ready.clear()
+            self._source = (state, config)
+        if self._wanted:
+            self._ensure()
+
+    def _ensure(self):
+        """Start the current robot's build if it has not started."""
+        with self._lock:
+            self._wanted = True
+            if self._started == self._generation or self._source is None:
+                return
+            self._started = generation = self._generation
+            state, config = self._source
+        threading.Thread(target=self._build, args=(state, config, generation),
+                         name='dh_collision_model', daemon=True).start()
+
+    def _build(self, state, config, generation):
         d = state.description
-        old, broken = self.scene, False
+        broken = False
         if d is None or d.tree is None:
             scene, reason = None, (f'{state.name} has no collision geometry (a DH table from '
                                    'YAML): avoid_collisions has nothing to check')
@@ -104,23 +172,38 @@ class SceneKeeper:
                 is_urdf_path(config.robot_config) else None
             try:
                 scene = collision_scene(d, config.robot_description_semantic,
-                                        config.collision_padding, path, log=self.log.info)
+                                        config.collision_padding, path, log=self.log.info,
+                                        cancelled=lambda: generation != self._generation)
                 reason = ''
                 self.log.info(f'collision model: {len(scene.geometry_links)} links with '
                               f'geometry, {len(scene.checked_pairs())} self-collision pairs '
                               'checked' + (' (SRDF)' if config.robot_description_semantic
                                            else ''))
+            except Cancelled:
+                return                                 # a newer robot is being built
             except (CollisionModelError, ValueError) as exc:
                 scene, reason, broken = None, f'no collision model: {exc}', True
                 self.log.error(reason)
-        if scene is not None and old is not None:
-            for obj in old.objects.values():
-                try:
-                    scene.add(obj)
-                except CollisionModelError as exc:
-                    self.log.error(f'collision object {obj.id!r} dropped: {exc}')
+            except Exception as exc:  # noqa: B902 -- the node must keep serving
+                scene, reason, broken = None, f'no collision model: {exc!r}', True
+                self.log.error(reason)
         with self._lock:
+            if generation != self._generation:
+                return                                 # a newer robot is being built
+            old = self.scene
+            if scene is not None and old is not None and old.objects:
+                try:
+                    scene.set_objects(old.objects)
+                except CollisionModelError as exc:
+                    self.log.error(f"the world's objects dropped with the new robot: {exc}")
             self.scene, self.reason, self.broken = scene, reason, broken
+            self._ready.set()
+
+    def _wait(self, seconds, what):
+        self._ensure()
+        if not self._ready.wait(seconds):
+            raise CollisionModelError(f'{what}: the collision model is still being built '
+                                      f'(waited {seconds:g} s)')
 
     def frame_in_root(self, state, frame, q, field):
         """T_root_frame of a frame the node publishes, moving links at the joints ``q``."""
@@ -151,6 +234,7 @@ class SceneKeeper:
 
     def apply(self, state, msg, q):
         """Apply one CollisionObject message; CollisionModelError / RequestError if refused."""
+        self._wait(MESSAGE_WAIT, f'collision_object {msg.id!r}')
         scene = self.scene
         if scene is None:
             raise CollisionModelError(f'collision_object {msg.id!r}: refused, {self.reason}')
@@ -180,6 +264,10 @@ class SceneKeeper:
         (None, the reason) for a robot without geometry (a YAML robot); RequestError FAILURE
         naming the cause where a URDF robot's collision model could not be built.
         """
+        try:
+            self._wait(BUILD_WAIT, 'avoid_collisions')
+        except CollisionModelError as exc:
+            raise RequestError(Codes.FAILURE, str(exc)) from None
         scene = self.scene
         if scene is None and self.broken:
             raise RequestError(Codes.FAILURE, f'avoid_collisions: {self.reason}')
