@@ -192,15 +192,16 @@ def test_a_yaml_robot_has_no_links_to_collide():
 
 # -- real meshes, against coal on independently placed geometry ---------------------------
 
-def _oracle(path, description, scene):
+def _oracle(path, description, scene, mesh_base=None):
     """Return contacts(values, world): the link pairs (and link-object pairs) in collision by
     coal on trimesh's meshes and yourdfpy's boxes, placed by yourdfpy's FK."""
     trimesh = pytest.importorskip('trimesh')
     yourdfpy = pytest.importorskip('yourdfpy')
     from dh_kinematics.meshes import resolve_mesh_path
+    base = mesh_base or path
     model = yourdfpy.URDF.load(path, load_meshes=False, build_scene_graph=True,
                                load_collision_meshes=False,
-                               filename_handler=lambda f: resolve_mesh_path(f, path))
+                               filename_handler=lambda f: resolve_mesh_path(f, base))
     shapes = []
     for name, link in model.link_map.items():
         for c in link.collisions:
@@ -208,7 +209,7 @@ def _oracle(path, description, scene):
             if c.geometry.box is not None:
                 shapes.append((name, coal.Box(*c.geometry.box.size), T))
                 continue
-            m = trimesh.load(resolve_mesh_path(c.geometry.mesh.filename, path), force='mesh')
+            m = trimesh.load(resolve_mesh_path(c.geometry.mesh.filename, base), force='mesh')
             bvh = coal.BVHModelOBBRSS()
             bvh.beginModel(len(m.faces), len(m.vertices))
             bvh.addVertices(np.asarray(m.vertices, float))
@@ -353,3 +354,87 @@ def test_the_view_draws_the_links_in_contact():
         assert view.contact_status.content == 'no contact'
     finally:
         server.stop()
+
+
+def _pose_error(robot, q, T):
+    """The larger of the position error (m) and the rotation matrices' difference (Frobenius)."""
+    P = kin.end_pose(robot, q)
+    return max(float(np.linalg.norm(P[:3, 3] - T[:3, 3])),
+               float(np.linalg.norm(P[:3, :3] - T[:3, :3])))
+
+
+def _table_scene(path, tip, srdf=None, z=-0.055, mesh_base=None):
+    d = load_description(path, tip_link=tip)
+    text = open(os.path.join(ERD, srdf)).read() if srdf else ''
+    s = collision_scene(d, text, urdf_path=mesh_base or path, samples=500)
+    s.add(WorldObject('table', _at(0.0, 0.0, z), (make_shape('box', [3.0, 3.0, 0.1]),)))
+    return d, s, [('table', coal.Box(3.0, 3.0, 0.1), _at(0.0, 0.0, z))]
+
+
+def test_a_free_joint_arm_searches_its_free_joint_for_a_collision_free_answer():
+    """The Panda (joint 7 free) beside a low box: configurations that hit the box, seeded
+    with themselves (the plain answer hits it): the answer reaches the target and is
+    collision-free by the oracle, found at another value of joint 7, or COLLISION."""
+    d, s, world = _table_scene(PANDA, 'panda_hand', 'panda_description/srdf/panda.srdf')
+    s.set_objects({})
+    box = make_shape('box', [0.6, 0.6, 0.1])
+    s.add(WorldObject('table', _at(0.55, 0.0, 0.07), (box,)))
+    world = [('table', coal.Box(0.6, 0.6, 0.1), _at(0.55, 0.0, 0.07))]
+    oracle = _oracle(PANDA, d, s)
+    r = d.robot
+    rng = np.random.default_rng(7)
+    cases = answered = 0
+    while cases < 15:
+        q = rng.uniform(r.lower, r.upper)
+        hits = oracle(s.values_for(q), world)
+        hand = {'panda_link6', 'panda_link7', 'panda_hand', 'panda_leftfinger',
+                'panda_rightfinger'}
+        if not hits or oracle(s.values_for(q)) or any(hand & p for p in hits):
+            continue                         # the arm (not the hand at the target) on the box
+        cases += 1
+        T = kin.end_pose(r, q)
+        plain = solve_ik(r, T, seed=q)
+        assert plain.success and oracle(s.values_for(plain.q), world)    # the seed's own
+        res = solve_ik(r, T, seed=q, collision=s, timeout=0.5)
+        if res.success:
+            answered += 1
+            assert _pose_error(r, res.q, T) < 1e-9
+            assert not oracle(s.values_for(res.q), world)
+        else:
+            assert res.status is IKStatus.COLLISION and 'hits' in res.message
+    assert answered >= 5
+
+
+def test_the_numerical_solver_is_re_seeded_until_an_answer_is_collision_free(tmp_path):
+    """The UR5 with joint 3's origin turned 5 deg (no closed form: numeric:lm) on a table:
+    every answer reaches the target and is collision-free by the oracle."""
+    text = open(UR5).read().replace(
+        '<joint name="elbow_joint" type="revolute">\n    <parent link="upper_arm_link"/>\n'
+        '    <child link="forearm_link"/>\n    <origin rpy="0.0 0.0 0.0"',
+        '<joint name="elbow_joint" type="revolute">\n    <parent link="upper_arm_link"/>\n'
+        '    <child link="forearm_link"/>\n    <origin rpy="0.0873 0.0 0.0"')
+    assert text != open(UR5).read()
+    path = str(tmp_path / 'ur5_tilted.urdf')          # its meshes found beside UR5's
+    with open(path, 'w') as f:
+        f.write(text)
+    d, s, world = _table_scene(path, 'tool0', mesh_base=UR5)
+    oracle = _oracle(path, d, s, mesh_base=UR5)
+    r = d.robot
+    rng = np.random.default_rng(11)
+    cases = answered = reseeded = 0
+    while cases < 10:
+        q = rng.uniform(np.maximum(r.lower, -math.pi), np.minimum(r.upper, math.pi))
+        if oracle(s.values_for(q), world):
+            continue                                   # a collision-free solution exists
+        cases += 1
+        T = kin.end_pose(r, q)
+        seed = rng.uniform(np.maximum(r.lower, -math.pi), np.minimum(r.upper, math.pi))
+        plain = solve_ik(r, T, seed=seed)
+        assert plain.solver.startswith('numeric')
+        res = solve_ik(r, T, seed=seed, collision=s, timeout=1.0, rng=np.random.default_rng(0))
+        if res.success:
+            answered += 1
+            assert _pose_error(r, res.q, T) < 1e-6
+            assert not oracle(s.values_for(res.q), world)
+            reseeded += plain.success and bool(oracle(s.values_for(plain.q), world))
+    assert answered >= 9 and reseeded >= 2
