@@ -9,6 +9,7 @@
     dh-kinematics bag IN OUT --robot ROBOT [--joint-states TOPIC] [--storage mcap|sqlite3]
     dh-kinematics view ROBOT [--port 8080] [--follow [TOPIC]] [--collisions [--srdf FILE]]
     dh-kinematics collide ROBOT --q Q1 .. Qn [--srdf FILE] [--padding M] [--deg] [--json]
+    dh-kinematics calibrate NOMINAL MEASUREMENTS.csv --out CAL.yaml [--urdf F] [--report F]
     dh-kinematics bench [--quick]
 
 ROBOT is a YAML path or a shipped robot name. Exit status: 0 success, 1 a failed check, IK
@@ -498,6 +499,15 @@ def cmd_collide(args):
     return 1 if contacts else 0
 
 
+def cmd_calibrate(args):
+    from .calibration.command import run
+    try:
+        return run(_robot(args), args.measurements, args.out, args.urdf, args.report,
+                   args.sigma_position, args.sigma_angle)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
 def _tree_joints(d):
     from .urdf_import import parse_urdf
     joints = {j.name: j for j in parse_urdf(d.urdf, d.source)[2]}
@@ -646,6 +656,17 @@ def build_parser():
     co.add_argument('--json', action='store_true', help='one JSON object')
     angles(co)
     co.set_defaults(func=cmd_collide)
+    ca = sub.add_parser('calibrate', help="the arm's real geometry from measured marker "
+                        'positions or poses: a calibrated robot YAML (and URDF)')
+    ca.add_argument('robot', help='the nominal robot: YAML (name or path), .urdf or .xacro')
+    urdf_chain(ca)
+    ca.add_argument('measurements', help='CSV: a column per joint, x, y, z[, qx, qy, qz, qw]')
+    ca.add_argument('--out', required=True, help='the calibrated robot YAML')
+    ca.add_argument('--urdf', help='also the calibrated URDF')
+    ca.add_argument('--report', help='the fit report (JSON)')
+    ca.add_argument('--sigma-position', type=float, default=5e-5, help='m (default 5e-5)')
+    ca.add_argument('--sigma-angle', type=float, default=5e-4, help='rad (default 5e-4)')
+    ca.set_defaults(func=cmd_calibrate)
     b = sub.add_parser('bench', help='run the benchmarks in bench/')
     b.add_argument('--quick', action='store_true', help='small batches, short runs')
     b.set_defaults(func=cmd_bench)

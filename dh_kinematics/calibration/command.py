@@ -1,0 +1,52 @@
+"""``dh-kinematics calibrate``: measurements in, a calibrated robot (YAML, URDF) out.
+
+Nothing is written unless the whole fit succeeds; bad input raises ValueError naming the
+file, line and column (the command line answers it with exit status 2).
+"""
+
+import json
+import os
+import sys
+
+from .export import calibrated_robot, calibrated_urdf
+from .fit import calibrate
+from .measurements import read_measurements
+from ..robot_yaml import robot_to_yaml_string
+
+
+def run(nominal, measurements, out, urdf=None, report=None, sigma_position=5e-5,
+        sigma_angle=5e-4):
+    """Calibrate ``nominal`` (a Robot) from the CSV ``measurements``; write the outputs."""
+    for name, v in (('--sigma-position', sigma_position), ('--sigma-angle', sigma_angle)):
+        if not v > 0:
+            raise ValueError(f'{name}: must be positive, got {v}')
+    for path in (out, urdf, report):
+        if path and not os.path.isdir(os.path.dirname(os.path.abspath(path))):
+            raise ValueError(f'{path}: its folder does not exist')
+    m = read_measurements(measurements, nominal)
+    for w in m.warnings:
+        print(f'warning: {w}', file=sys.stderr)
+    cal = calibrate(nominal, m.Q, m.Y, m.R, sigma_position, sigma_angle)
+    robot = calibrated_robot(nominal, cal)
+    text = robot_to_yaml_string(robot)
+    urdf_text = calibrated_urdf(nominal, cal) if urdf else None
+    with open(out, 'w') as f:
+        f.write(text)
+    if urdf_text is not None:
+        with open(urdf, 'w') as f:
+            f.write(urdf_text)
+    if report:
+        with open(report, 'w') as f:
+            json.dump(cal.report, f, indent=1)
+    rep = cal.report
+    before, after = rep['rms_before'], rep['rms_after']
+    cv = rep.get('cross_validated_rms')
+    print(f'{rep["rows"]} measurements ({rep["mode"]}): RMS {before[0] * 1e3:.4f} mm before, '
+          f'{after[0] * 1e3:.4f} mm after' + (f', {cv[0] * 1e3:.4f} mm cross-validated'
+                                              if cv else '') +
+          (f'; angle {before[1]:.3g} -> {after[1]:.3g} rad' if after[1] is not None else ''))
+    print(f'{len(rep["parameters"])} parameters fitted, {len(rep["left_out"])} left out '
+          f'(not identifiable from these data), condition number '
+          f'{rep["condition_number"]:.3g}; outliers (rows): {rep["outliers"] or "none"}')
+    print(f'wrote {out}' + (f', {urdf}' if urdf else '') + (f', {report}' if report else ''))
+    return 0

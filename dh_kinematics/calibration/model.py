@@ -1,0 +1,164 @@
+"""The arm to calibrate in axis form: joint axes at q = 0, and the small errors on each.
+
+The product of exponentials (Spong eq. 3.10's chain, written at q = 0): with joint i's unit
+direction h_i through the point r_i (frame 0) and the end frame M at q = 0,
+
+    T_device_marker(q) = T_device_0 exp(xi_1 (q_1 + dq_1)) ... exp(xi_n (q_n + dq_n)) M T_marker
+
+where exp(xi theta) is the rotation R_{h,theta} (Rodrigues, eq. 2.46) about the line (h, r), or
+the translation theta h for a prismatic joint. Unlike DH parameters this form stays regular on
+parallel and nearly parallel consecutive axes (a UR arm's joints 2-4), where a DH d runs off
+to tens of metres.
+
+The parameters x are errors from the nominal arm, each named (:attr:`ErrorModel.names`):
+
+* per joint: its zero offset dq (rad or m), its direction turned by two small angles about
+  two unit vectors e1, e2 normal to h, and (revolute joints) its line moved along e1, e2 (m);
+* the end frame M: a small rotation vector and a translation, in M's frame;
+* the device -> frame 0 transform and the marker on the end frame (position, and with
+  orientations its rotation), taken as a whole (initial values from a registration).
+
+Lengths are metres and angles radians, as everywhere inside.
+"""
+
+from dataclasses import dataclass
+from typing import Tuple
+
+import numpy as np
+
+from ..geometry import any_normal
+from ..ik.families import axes_at_zero
+from ..kinematics import end_pose
+from ..robot import Robot
+from ..transforms.axis_angle import matrix_from_axis_angle
+
+
+def _rodrigues(k, theta):
+    """R (..., 3, 3) of unit axes k (..., 3) by theta (...): eq. 2.46 without the checks."""
+    k = np.broadcast_to(k, np.broadcast_shapes(np.shape(k)[:-1], np.shape(theta)) + (3,))
+    theta = np.broadcast_to(theta, k.shape[:-1])
+    c, s = np.cos(theta)[..., None, None], np.sin(theta)[..., None, None]
+    K = np.zeros(k.shape[:-1] + (3, 3))
+    K[..., 0, 1], K[..., 0, 2], K[..., 1, 2] = -k[..., 2], k[..., 1], -k[..., 0]
+    K[..., 1, 0], K[..., 2, 0], K[..., 2, 1] = k[..., 2], -k[..., 1], k[..., 0]
+    return np.eye(3) + s * K + (1 - c) * (K @ K)
+
+
+def rotation_from_vector(w):
+    """R (3, 3) of a rotation vector w (3,): angle |w| about w / |w| (the identity at 0)."""
+    angle = float(np.linalg.norm(w))
+    return np.eye(3) if angle == 0.0 else matrix_from_axis_angle(w / angle, angle)
+
+
+def transform_from_params(p):
+    """T (4, 4) of (rotation vector (3,), translation (3,))."""
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = rotation_from_vector(p[:3]), p[3:6]
+    return T
+
+
+@dataclass(frozen=True)
+class Arm:
+    """An arm in axis form: directions h (n, 3), points r (n, 3), kinds 'R'/'P', end M."""
+
+    h: np.ndarray
+    r: np.ndarray
+    kinds: str
+    M: np.ndarray
+
+    def forward(self, Q):
+        """T_0_end (N, 4, 4) for joint values Q (N, n): the product of exponentials.
+
+        A batch of arms (h, r (P, n, 3), M (P, 4, 4)) takes Q (P, N, n): (P, N, 4, 4).
+        """
+        Q = np.asarray(Q, dtype=float)
+        Q = Q[None] if Q.ndim == 1 else Q
+        shape = Q.shape[:-1]
+        R = np.broadcast_to(np.eye(3), shape + (3, 3)).copy()
+        p = np.zeros(shape + (3,))
+        h, r = np.asarray(self.h), np.asarray(self.r)
+        for i, kind in enumerate(self.kinds):
+            hi = h[..., i, :] if h.ndim == 3 else h[i]
+            ri = r[..., i, :] if r.ndim == 3 else r[i]
+            if h.ndim == 3:
+                hi, ri = hi[:, None, :], ri[:, None, :]
+            if kind == 'R':
+                Ri = _rodrigues(np.broadcast_to(hi, shape + (3,)), Q[..., i])
+                ti = ri - np.einsum('...ij,...j->...i', Ri, np.broadcast_to(ri, shape + (3,)))
+            else:
+                Ri, ti = np.broadcast_to(np.eye(3), shape + (3, 3)), Q[..., i:i + 1] * hi
+            p = p + np.einsum('...ij,...j->...i', R, ti)
+            R = R @ Ri
+        M = np.asarray(self.M)
+        Mb = M[:, None] if M.ndim == 3 else M
+        T = np.zeros(shape + (4, 4))
+        T[..., :3, :3] = R @ Mb[..., :3, :3]
+        T[..., :3, 3] = np.einsum('...ij,...j->...i', R, np.broadcast_to(
+            Mb[..., :3, 3], shape + (3,))) + p
+        T[..., 3, 3] = 1.0
+        return T
+
+
+def nominal_arm(robot: Robot) -> Arm:
+    """Return the robot's :class:`Arm` in frame 0 (its axes and end frame at q = 0)."""
+    ax = axes_at_zero(robot)
+    return Arm(np.array(ax.h), np.array(ax.r), ax.kinds, end_pose(robot, np.zeros(robot.n)))
+
+
+class ErrorModel:
+    """The error parameters of a nominal arm, the device frame and the marker.
+
+    ``pose``: measurements carry the marker's orientation (its rotation is a parameter).
+    """
+
+    def __init__(self, arm: Arm, joint_names: Tuple[str, ...], pose: bool):
+        self.arm, self.pose, self.n = arm, pose, len(arm.kinds)
+        self.e1 = np.array([any_normal(h) for h in arm.h])
+        self.e2 = np.cross(arm.h, self.e1)
+        names = []
+        for name, kind in zip(joint_names, arm.kinds):
+            names += [f'{name}.zero_offset', f'{name}.axis_tilt_1', f'{name}.axis_tilt_2']
+            if kind == 'R':
+                names += [f'{name}.axis_shift_1', f'{name}.axis_shift_2']
+        names += [f'end.{c}' for c in ('rx', 'ry', 'rz', 'x', 'y', 'z')]
+        names += [f'device.{c}' for c in ('rx', 'ry', 'rz', 'x', 'y', 'z')]
+        names += [f'marker.{c}' for c in (('rx', 'ry', 'rz') if pose else ()) + ('x', 'y', 'z')]
+        self.names = tuple(names)
+        self.size = len(names)
+
+    def split(self, x):
+        """Return (joint errors [(dq, tilt (2,), shift (2,))], end (6,), device (6,), marker)."""
+        k, joints = 0, []
+        for kind in self.arm.kinds:
+            m = 5 if kind == 'R' else 3
+            joints.append((x[k], x[k + 1:k + 3], x[k + 3:k + 5] if m == 5 else np.zeros(2)))
+            k += m
+        end, device, marker = x[k:k + 6], x[k + 6:k + 12], x[k + 12:]
+        return joints, end, device, marker
+
+    def arm_of(self, x) -> Tuple[Arm, np.ndarray]:
+        """Return (the arm with the errors x, the zero offsets (n,))."""
+        joints, end, _, _ = self.split(x)
+        h, r, dq = self.arm.h.copy(), self.arm.r.copy(), np.zeros(self.n)
+        for i, (d, tilt, shift) in enumerate(joints):
+            w = tilt[0] * self.e1[i] + tilt[1] * self.e2[i]
+            h[i] = rotation_from_vector(w) @ h[i]
+            r[i] = r[i] + shift[0] * self.e1[i] + shift[1] * self.e2[i]
+            dq[i] = d
+        return Arm(h, r, self.arm.kinds, self.arm.M @ transform_from_params(end)), dq
+
+    def marker_of(self, x):
+        """T_end_marker (4, 4) of the errors x."""
+        marker = self.split(x)[3]
+        T = np.eye(4)
+        if self.pose:
+            T[:3, :3], T[:3, 3] = rotation_from_vector(marker[:3]), marker[3:]
+        else:
+            T[:3, 3] = marker
+        return T
+
+    def predict(self, x, Q):
+        """T_device_marker (N, 4, 4) for joint values Q (N, n) under the errors x."""
+        arm, dq = self.arm_of(x)
+        device = transform_from_params(self.split(x)[2])
+        return device @ arm.forward(np.asarray(Q, dtype=float) + dq) @ self.marker_of(x)
