@@ -10,6 +10,7 @@
     dh-kinematics view ROBOT [--port 8080] [--follow [TOPIC]] [--collisions [--srdf FILE]]
     dh-kinematics collide ROBOT --q Q1 .. Qn [--srdf FILE] [--padding M] [--deg] [--json]
     dh-kinematics calibrate NOMINAL MEASUREMENTS.csv --out CAL.yaml [--urdf F] [--report F]
+    dh-kinematics calibrate NOMINAL --suggest N [--position-only] [--out CONFIGS.csv]
     dh-kinematics bench [--quick]
 
 ROBOT is a YAML path or a shipped robot name. Exit status: 0 success, 1 a failed check, IK
@@ -451,57 +452,31 @@ def cmd_view(args):
 
 def _scene(args, d, urdf_path):
     """Return the CollisionScene of a description for --srdf / --padding; UsageError."""
-    from .collision import collision_scene, CollisionModelError
-    if d.tree is None:
-        raise UsageError(f'{args.robot}: a DH table from YAML has no collision geometry; give '
-                         'the robot as a .urdf or .xacro')
-    srdf = ''
-    if args.srdf:
-        try:
-            with open(args.srdf) as f:
-                srdf = f.read()
-        except OSError as exc:
-            raise UsageError(f'--srdf: cannot read {args.srdf!r} ({exc.strerror})') from None
+    from .collision.command import scene_for
     try:
-        return collision_scene(d, srdf, args.padding, urdf_path,
-                               log=lambda m: print(m, file=sys.stderr))
-    except (CollisionModelError, ValueError) as exc:
+        return scene_for(d, args.robot, args.srdf, args.padding, urdf_path)
+    except ValueError as exc:
         raise UsageError(str(exc)) from None
 
 
 def cmd_collide(args):
+    from .collision.command import collide
     d = _description(args)
     scene = _scene(args, d, args.robot if args.robot.endswith('.urdf') else None)
-    tree = d.tree
-    n = d.robot.n if d.robot is not None else 0
-    if args.q is None or len(args.q) not in (n, len(tree.variables)):
-        raise UsageError(f'--q: give the {n} chain joints or all {len(tree.variables)} '
-                         f'joints ({", ".join(tree.variables)}), got '
-                         f'{0 if args.q is None else len(args.q)} values')
-    q = np.array(args.q, dtype=float)
-    if not np.isfinite(q).all():
-        raise UsageError(f'--q: values must be finite, got {args.q}')
-    if args.deg:
-        prismatic = [j.type == 'prismatic' for j in _tree_joints(d)][:len(q)]
-        q = np.where(prismatic, q, q * DEG)
-    values = scene.values_for(q)
-    contacts = scene.contacts(values)
-    nearest = scene.distances(values)
-    d_min = nearest[0] if nearest else (math.inf, '', '')
-    if args.json:
-        print(json.dumps({'contacts': [list(c) for c in contacts],
-                          'min_distance': d_min[0], 'nearest': list(d_min[1:])}))
-    else:
-        for a, b in contacts:
-            print(f'contact: {a} - {b}')
-        print(f'minimum distance: {d_min[0]:.6f} m ({d_min[1]} - {d_min[2]})' if nearest else
-              'minimum distance: no pairs checked')
-    return 1 if contacts else 0
+    try:
+        return collide(d, scene, args.q, args.deg, args.json)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
 
 
 def cmd_calibrate(args):
-    from .calibration.command import run
+    from .calibration.command import run, write_suggestion
     try:
+        if args.suggest is not None:
+            return write_suggestion(_robot(args), args.suggest, args.out,
+                                    not args.position_only)
+        if args.measurements is None or args.out is None:
+            raise ValueError('calibrate: give MEASUREMENTS.csv and --out (or --suggest N)')
         return run(_robot(args), args.measurements, args.out, args.urdf, args.report,
                    args.sigma_position, args.sigma_angle)
     except ValueError as exc:
@@ -660,8 +635,13 @@ def build_parser():
                         'positions or poses: a calibrated robot YAML (and URDF)')
     ca.add_argument('robot', help='the nominal robot: YAML (name or path), .urdf or .xacro')
     urdf_chain(ca)
-    ca.add_argument('measurements', help='CSV: a column per joint, x, y, z[, qx, qy, qz, qw]')
-    ca.add_argument('--out', required=True, help='the calibrated robot YAML')
+    ca.add_argument('measurements', nargs='?',
+                    help='CSV: a column per joint, x, y, z[, qx, qy, qz, qw]')
+    ca.add_argument('--out', help='the calibrated robot YAML (with --suggest: the CSV)')
+    ca.add_argument('--suggest', type=int, metavar='N',
+                    help='write N configurations to measure at (D-optimal), not a fit')
+    ca.add_argument('--position-only', action='store_true',
+                    help='with --suggest: for a device that measures positions only')
     ca.add_argument('--urdf', help='also the calibrated URDF')
     ca.add_argument('--report', help='the fit report (JSON)')
     ca.add_argument('--sigma-position', type=float, default=5e-5, help='m (default 5e-5)')

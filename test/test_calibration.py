@@ -278,3 +278,31 @@ def test_the_command_writes_the_robot_and_refuses_bad_input(tmp_path, capsys):
     _csv(warn, robot, Q2, Y2, R2)
     assert main(['calibrate', 'ur5e', str(warn), '--out', str(tmp_path / 'w.yaml')]) == 0
     assert 'outside its limits' in capsys.readouterr().err
+
+
+def test_suggested_configurations_calibrate_better_than_random_ones(tmp_path):
+    """20 D-optimal configurations (position-only) against 20 random ones, three truths: the
+    held-out error after calibration is lower on average; the command writes them as CSV."""
+    from dh_kinematics.calibration.suggest import suggest
+    from dh_kinematics.cli import main
+    robot = load_robot('ur5e')
+    chosen = suggest(robot, 20, pose=False)
+    assert chosen.shape == (20, 6) and len({tuple(q) for q in chosen}) == 20
+    assert np.all((chosen >= robot.lower) & (chosen <= robot.upper))
+    errors = {'random': [], 'suggested': []}
+    for trial in range(3):
+        rng = np.random.default_rng(100 + trial)
+        truth = _truth(robot, rng)
+        Qh = _configs(robot, rng, 60)
+        Yh, _ = _measure(robot, truth, Qh, rng)
+        for label, Q in (('random', _configs(robot, rng, 20)), ('suggested', chosen)):
+            Y, _ = _measure(robot, truth, Q, rng, noise=50e-6, pose=False)
+            errors[label].append(held_out_rms(calibrate(robot, Q, Y, folds=0), Qh, Yh))
+    assert np.mean(errors['suggested']) < np.mean(errors['random']), errors
+    out = tmp_path / 'configs.csv'
+    assert main(['calibrate', 'ur5e', '--suggest', '20', '--position-only', '--out',
+                 str(out)]) == 0
+    lines = out.read_text().splitlines()
+    assert lines[0].split(',') == list(robot.joint_names) and len(lines) == 21
+    np.testing.assert_allclose(np.array([[float(v) for v in ln.split(',')] for ln in lines[1:]]),
+                               chosen)

@@ -14,6 +14,21 @@ from .measurements import read_measurements
 from ..robot_yaml import robot_to_yaml_string
 
 
+def write_suggestion(nominal, count, out, pose=True):
+    """Write ``count`` configurations to measure at (:mod:`.suggest`) as a CSV of joints."""
+    from .suggest import suggest
+    Q = suggest(nominal, count, pose)
+    lines = [','.join(nominal.joint_names)] + [','.join(repr(float(v)) for v in q) for q in Q]
+    text = '\n'.join(lines) + '\n'
+    if out:
+        with open(out, 'w') as f:
+            f.write(text)
+        print(f'wrote {out}: {count} configurations')
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
 def run(nominal, measurements, out, urdf=None, report=None, sigma_position=5e-5,
         sigma_angle=5e-4):
     """Calibrate ``nominal`` (a Robot) from the CSV ``measurements``; write the outputs."""
