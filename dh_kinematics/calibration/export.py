@@ -12,8 +12,8 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from .fit import Calibration, transform_from_params
-from .model import Arm
+from .fit import Calibration
+from .model import Arm, transform_from_params
 from ..geometry import any_normal
 from ..robot import Robot
 from ..transforms.euler import rpy_from_matrix

@@ -22,7 +22,8 @@ from typing import Dict
 
 import numpy as np
 
-from .model import Arm, ErrorModel, nominal_arm, transform_from_params
+from .model import Arm, ErrorModel, nominal_arm
+from .model import transforms_from_params
 from ..robot import Robot
 from ..transforms.axis_angle import rotation_vector_from_matrix
 
@@ -54,16 +55,17 @@ class Calibration:
 def _predict(model, x, device_ref, marker_ref, Q):
     """T_device_marker (N, 4, 4) under the errors x; for a batch X (P, size): (P, N, 4, 4)."""
     X = np.atleast_2d(x)
-    arms = [model.arm_of(xk) for xk in X]
-    h = np.stack([a.h for a, _ in arms])
-    r = np.stack([a.r for a, _ in arms])
-    M = np.stack([a.M for a, _ in arms])
-    dq = np.stack([d for _, d in arms])
+    h, r, M, dq = model.arms_of(X)
     Qb = np.asarray(Q, float)[None] + dq[:, None, :]
     T = Arm(h, r, model.arm.kinds, M).forward(Qb)
-    device = np.stack([device_ref @ transform_from_params(model.split(xk)[2]) for xk in X])
-    marker = np.stack([marker_ref @ model.marker_of(xk) for xk in X])
-    T = device[:, None] @ T @ marker[:, None]
+    _, _, _, _, dev, mk = model.columns()
+    device = device_ref @ transforms_from_params(X[:, dev])
+    marker = np.broadcast_to(np.eye(4), (len(X), 4, 4)).copy()
+    if model.pose:
+        marker = transforms_from_params(X[:, mk])
+    else:
+        marker[:, :3, 3] = X[:, mk]
+    T = device[:, None] @ T @ (marker_ref @ marker)[:, None]
     return T if np.ndim(x) == 2 else T[0]
 
 
@@ -127,7 +129,7 @@ def _levenberg_marquardt(problem, x, active, robust, iterations=50):
         W = np.repeat(w, problem.width)
         A = J.T @ (W[:, None] * J)
         g = J.T @ (W * r.ravel())
-        step_taken = False
+        step_taken = converged = False
         while lam < 1e12:
             step = np.linalg.solve(A + lam * np.diag(np.diag(A) + 1e-12), -g)
             trial = x.copy()
@@ -136,10 +138,11 @@ def _levenberg_marquardt(problem, x, active, robust, iterations=50):
             wt = _weights(rt) if robust else np.ones(len(rt))
             ct = float(np.sum(wt[:, None] * rt ** 2))
             if ct < cost:
+                converged = cost - ct < 1e-10 * cost
                 x, r, w, cost, lam, step_taken = trial, rt, wt, ct, max(lam / 10, 1e-12), True
                 break
             lam *= 10
-        if not step_taken or np.max(np.abs(step)) < 1e-12:
+        if not step_taken or converged or np.max(np.abs(step)) < 1e-12:
             break
     J = problem.jacobian(x, active)
     return x, J, w

@@ -34,14 +34,39 @@ from ..transforms.axis_angle import matrix_from_axis_angle
 
 
 def _rodrigues(k, theta):
-    """R (..., 3, 3) of unit axes k (..., 3) by theta (...): eq. 2.46 without the checks."""
+    """R (..., 3, 3) of unit axes k (..., 3) by theta (...): eq. 2.46 as c I + s [k] +
+    (1 - c) k k^T, without the checks."""
     k = np.broadcast_to(k, np.broadcast_shapes(np.shape(k)[:-1], np.shape(theta)) + (3,))
     theta = np.broadcast_to(theta, k.shape[:-1])
     c, s = np.cos(theta)[..., None, None], np.sin(theta)[..., None, None]
-    K = np.zeros(k.shape[:-1] + (3, 3))
-    K[..., 0, 1], K[..., 0, 2], K[..., 1, 2] = -k[..., 2], k[..., 1], -k[..., 0]
-    K[..., 1, 0], K[..., 2, 0], K[..., 2, 1] = k[..., 2], -k[..., 1], k[..., 0]
-    return np.eye(3) + s * K + (1 - c) * (K @ K)
+    R = (1 - c) * (k[..., :, None] * k[..., None, :])
+    R[..., 0, 0] += c[..., 0, 0]
+    R[..., 1, 1] += c[..., 0, 0]
+    R[..., 2, 2] += c[..., 0, 0]
+    sk = s[..., 0, 0, None] * k
+    R[..., 0, 1] -= sk[..., 2]
+    R[..., 0, 2] += sk[..., 1]
+    R[..., 1, 2] -= sk[..., 0]
+    R[..., 1, 0] += sk[..., 2]
+    R[..., 2, 0] -= sk[..., 1]
+    R[..., 2, 1] += sk[..., 0]
+    return R
+
+
+def _rotations(W):
+    """R (..., 3, 3) of rotation vectors W (..., 3) (the identity where |w| = 0)."""
+    angle = np.linalg.norm(W, axis=-1)
+    safe = np.where(angle > 0, angle, 1.0)
+    return _rodrigues(W / safe[..., None], angle)
+
+
+def transforms_from_params(P):
+    """T (..., 4, 4) of parameter rows (rotation vector, translation) (..., 6)."""
+    T = np.zeros(P.shape[:-1] + (4, 4))
+    T[..., :3, :3] = _rotations(P[..., :3])
+    T[..., :3, 3] = P[..., 3:6]
+    T[..., 3, 3] = 1.0
+    return T
 
 
 def rotation_from_vector(w):
@@ -146,6 +171,33 @@ class ErrorModel:
             r[i] = r[i] + shift[0] * self.e1[i] + shift[1] * self.e2[i]
             dq[i] = d
         return Arm(h, r, self.arm.kinds, self.arm.M @ transform_from_params(end)), dq
+
+    def columns(self):
+        """Index arrays of x's parts: (zero offsets (n,), tilts (n, 2), shifts (n, 2) with -1
+        where a prismatic joint has none, end (6,), device (6,), marker)."""
+        if not hasattr(self, '_columns'):
+            k, dq, tilt, shift = 0, [], [], []
+            for kind in self.arm.kinds:
+                dq.append(k)
+                tilt.append([k + 1, k + 2])
+                shift.append([k + 3, k + 4] if kind == 'R' else [-1, -1])
+                k += 5 if kind == 'R' else 3
+            self._columns = (np.array(dq), np.array(tilt), np.array(shift),
+                             np.arange(k, k + 6), np.arange(k + 6, k + 12),
+                             np.arange(k + 12, self.size))
+        return self._columns
+
+    def arms_of(self, X):
+        """Return (h (P, n, 3), r (P, n, 3), M (P, 4, 4), dq (P, n)) of error rows X (P, size):
+        :meth:`arm_of` for every row at once."""
+        dq, tilt, shift, end, _, _ = self.columns()
+        T = X[:, tilt]                                           # (P, n, 2)
+        W = T[..., 0, None] * self.e1 + T[..., 1, None] * self.e2
+        h = np.einsum('pnij,nj->pni', _rotations(W), self.arm.h)
+        S = np.where(shift[None] >= 0, X[:, np.maximum(shift, 0)], 0.0)
+        r = self.arm.r + S[..., 0, None] * self.e1 + S[..., 1, None] * self.e2
+        M = self.arm.M @ transforms_from_params(X[:, end])
+        return h, r, M, X[:, dq]
 
     def marker_of(self, x):
         """T_end_marker (4, 4) of the errors x."""
