@@ -39,8 +39,11 @@ def _origin(T):
 
 
 def calibrated_urdf(nominal: Robot, cal: Calibration, world: str = 'device') -> str:
-    """Return the URDF of the fitted arm: root ``world`` (the device), joints named as
-    ``nominal``'s, then the end frame and the marker (``marker``) by fixed joints."""
+    """Return the URDF of the fitted arm.
+
+    Its root is ``world`` (the device), its joints are named as ``nominal``'s, then come the
+    end frame and the marker (``marker``) by fixed joints.
+    """
     arm, dq = cal.model.arm_of(cal.x)
     arm = folded(arm, dq)
     T_device_0 = cal.device_ref @ transform_from_params(cal.model.split(cal.x)[2])
@@ -77,8 +80,10 @@ def calibrated_urdf(nominal: Robot, cal: Calibration, world: str = 'device') -> 
 
 
 def calibrated_robot(nominal: Robot, cal: Calibration, world: str = 'device') -> Robot:
-    """Return the fitted arm as a DH robot: ``world_frame`` the device, ``base`` device ->
-    frame 0, ``tool`` frame n -> marker; the nominal's convention and joint names."""
+    """Return the fitted arm as a DH robot, in the nominal's convention, its joint names.
+
+    ``world_frame`` is the device, ``base`` device -> frame 0, ``tool`` frame n -> marker.
+    """
     text = calibrated_urdf(nominal, cal, world)
     return robot_from_urdf(text, base=world, tip='marker', convention=nominal.convention,
                            source='calibrated', name=nominal.name + '_calibrated')

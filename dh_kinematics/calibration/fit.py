@@ -90,8 +90,10 @@ class _Problem:
         self.width = 6 if R is not None else 3
 
     def residuals(self, x):
-        """(N, 3 or 6): position (then rotation-vector) errors, in sigmas; (P, N, w) for a
-        batch of x (P, size)."""
+        """Return the position (then rotation-vector) errors in sigmas, (N, 3 or 6).
+
+        A batch of x (P, size) gives (P, N, w).
+        """
         T = _predict(self.model, x, self.device_ref, self.marker_ref, self.Q)
         e = (self.Y - T[..., :3, 3]) / self.sigma_p
         if self.R is None:
@@ -101,8 +103,10 @@ class _Problem:
         return np.concatenate([e, rot / self.sigma_a], axis=-1)
 
     def jacobian(self, x, active):
-        """d residuals / d x[active]: (N * width, len(active)), central differences, every
-        perturbed x evaluated in one batch."""
+        """Return d residuals / d x[active], (N * width, len(active)).
+
+        Central differences, every perturbed x evaluated in one batch.
+        """
         active = list(active)
         X = np.repeat(x[None], 2 * len(active), axis=0)
         for c, k in enumerate(active):

@@ -29,8 +29,10 @@ class Measurements:
 
 
 def read_measurements(path, robot) -> Measurements:
-    """Return the :class:`Measurements` of a CSV file for ``robot``; ValueError names the
-    column, row and value that are wrong."""
+    """Return the :class:`Measurements` of a CSV file for ``robot``.
+
+    ValueError names the column, row and value that are wrong.
+    """
     try:
         with open(path, newline='') as f:
             rows = list(csv.reader(f))

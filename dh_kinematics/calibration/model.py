@@ -34,8 +34,10 @@ from ..transforms.axis_angle import matrix_from_axis_angle
 
 
 def _rodrigues(k, theta):
-    """R (..., 3, 3) of unit axes k (..., 3) by theta (...): eq. 2.46 as c I + s [k] +
-    (1 - c) k k^T, without the checks."""
+    """Return R (..., 3, 3) of unit axes k (..., 3) by theta (...), without the checks.
+
+    Eq. 2.46 written as c I + s [k] + (1 - c) k k^T.
+    """
     k = np.broadcast_to(k, np.broadcast_shapes(np.shape(k)[:-1], np.shape(theta)) + (3,))
     theta = np.broadcast_to(theta, k.shape[:-1])
     c, s = np.cos(theta)[..., None, None], np.sin(theta)[..., None, None]
@@ -173,8 +175,11 @@ class ErrorModel:
         return Arm(h, r, self.arm.kinds, self.arm.M @ transform_from_params(end)), dq
 
     def columns(self):
-        """Index arrays of x's parts: (zero offsets (n,), tilts (n, 2), shifts (n, 2) with -1
-        where a prismatic joint has none, end (6,), device (6,), marker)."""
+        """Return the index arrays of x's parts.
+
+        (zero offsets (n,), tilts (n, 2), shifts (n, 2) with -1 where a prismatic joint has
+        none, end (6,), device (6,), marker).
+        """
         if not hasattr(self, '_columns'):
             k, dq, tilt, shift = 0, [], [], []
             for kind in self.arm.kinds:
@@ -188,8 +193,10 @@ class ErrorModel:
         return self._columns
 
     def arms_of(self, X):
-        """Return (h (P, n, 3), r (P, n, 3), M (P, 4, 4), dq (P, n)) of error rows X (P, size):
-        :meth:`arm_of` for every row at once."""
+        """Return (h (P, n, 3), r (P, n, 3), M (P, 4, 4), dq (P, n)) of error rows X.
+
+        :meth:`arm_of` for every row of X (P, size) at once.
+        """
         dq, tilt, shift, end, _, _ = self.columns()
         T = X[:, tilt]                                           # (P, n, 2)
         W = T[..., 0, None] * self.e1 + T[..., 1, None] * self.e2

@@ -17,8 +17,10 @@ POOL = 2000
 
 
 def suggest(robot, count: int, pose: bool = True, seed: int = 0, pool: int = POOL):
-    """Return ``count`` joint vectors (count, n) to measure at, in limits (continuous and
-    wide joints within +-pi)."""
+    """Return ``count`` joint vectors (count, n) to measure at.
+
+    Within the limits (continuous and wide joints within +-pi).
+    """
     if count < 1:
         raise ValueError(f'--suggest: {count} configurations: give at least one')
     rng = np.random.default_rng(seed)
