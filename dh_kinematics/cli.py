@@ -9,7 +9,7 @@
     dh-kinematics bag IN OUT --robot ROBOT [--joint-states TOPIC] [--storage mcap|sqlite3]
     dh-kinematics view ROBOT [--port 8080] [--follow [TOPIC]] [--collisions [--srdf FILE]]
     dh-kinematics collide ROBOT --q Q1 .. Qn [--srdf FILE] [--padding M] [--deg] [--json]
-    dh-kinematics calibrate NOMINAL MEASUREMENTS.csv --out CAL.yaml [--urdf F] [--report F]
+    dh-kinematics calibrate NOMINAL MEAS.csv --out CAL.yaml [--urdf F] [--report F] [--plot F]
     dh-kinematics calibrate NOMINAL --suggest N [--position-only] [--out CONFIGS.csv]
     dh-kinematics bench [--quick]
 
@@ -478,7 +478,7 @@ def cmd_calibrate(args):
         if args.measurements is None or args.out is None:
             raise ValueError('calibrate: give MEASUREMENTS.csv and --out (or --suggest N)')
         return run(_robot(args), args.measurements, args.out, args.urdf, args.report,
-                   args.sigma_position, args.sigma_angle)
+                   args.sigma_position, args.sigma_angle, args.plot)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
 
@@ -644,6 +644,7 @@ def build_parser():
                     help='with --suggest: for a device that measures positions only')
     ca.add_argument('--urdf', help='also the calibrated URDF')
     ca.add_argument('--report', help='the fit report (JSON)')
+    ca.add_argument('--plot', help='the residuals before and after, per measurement (.png)')
     ca.add_argument('--sigma-position', type=float, default=5e-5, help='m (default 5e-5)')
     ca.add_argument('--sigma-angle', type=float, default=5e-4, help='rad (default 5e-4)')
     ca.set_defaults(func=cmd_calibrate)

@@ -180,12 +180,13 @@ def test_a_noisy_arm_is_recovered_to_the_noise(name, pose):
         assert ours <= 1.1 * ref + 2e-6, (ours, ref)
 
 
-def test_gross_outliers_are_named_and_do_not_pull_the_fit():
+@pytest.mark.parametrize('pose', [True, False])
+def test_gross_outliers_are_named_and_do_not_pull_the_fit(pose):
     robot = load_robot('ur5e')
     rng = np.random.default_rng(5)
     truth = _truth(robot, rng)
     Q = _configs(robot, rng, 80)
-    Y, R = _measure(robot, truth, Q, rng, noise=50e-6)
+    Y, R = _measure(robot, truth, Q, rng, noise=50e-6, pose=pose)
     bad = rng.choice(80, 4, replace=False)               # 5 % off by 2 cm
     Y[bad] += rng.normal(0, 0.02, (4, 3))
     cal = calibrate(robot, Q, Y, R, folds=0)
@@ -241,8 +242,10 @@ def test_the_command_writes_the_robot_and_refuses_bad_input(tmp_path, capsys):
     good = tmp_path / 'm.csv'
     _csv(good, robot, Q, Y, R)
     out, report = tmp_path / 'cal.yaml', tmp_path / 'r.json'
+    plot = tmp_path / 'residuals.png'
     assert main(['calibrate', 'ur5e', str(good), '--out', str(out), '--urdf',
-                 str(tmp_path / 'cal.urdf'), '--report', str(report)]) == 0
+                 str(tmp_path / 'cal.urdf'), '--report', str(report), '--plot', str(plot)]) == 0
+    assert plot.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n' and plot.stat().st_size > 10_000
     assert 'mm after' in capsys.readouterr().out
     rep = json.loads(report.read_text())
     assert rep['rms_after'][0] < 60e-6 and load_robot(str(out)).n == 6

@@ -8,6 +8,8 @@ import json
 import os
 import sys
 
+import numpy as np
+
 from .export import calibrated_robot, calibrated_urdf
 from .fit import calibrate
 from .measurements import read_measurements
@@ -29,13 +31,34 @@ def write_suggestion(nominal, count, out, pose=True):
     return 0
 
 
+def plot_residuals(cal, path):
+    """Save the per-measurement position errors before and after the fit (outliers marked)."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    k = np.arange(len(cal.errors_before))
+    fig, ax = plt.subplots(figsize=(9, 4))
+    ax.bar(k - 0.2, cal.errors_before * 1e3, 0.4, label='before (nominal arm)', color='0.6')
+    ax.bar(k + 0.2, cal.errors_after * 1e3, 0.4, label='after', color='tab:blue')
+    out = cal.report['outliers']
+    if out:
+        ax.plot(out, cal.errors_after[out] * 1e3, 'rv', label='outliers')
+    ax.set_yscale('log')
+    ax.set_xlabel('measurement (row, 0-based)')
+    ax.set_ylabel('position error (mm)')
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
 def run(nominal, measurements, out, urdf=None, report=None, sigma_position=5e-5,
-        sigma_angle=5e-4):
+        sigma_angle=5e-4, plot=None):
     """Calibrate ``nominal`` (a Robot) from the CSV ``measurements``; write the outputs."""
     for name, v in (('--sigma-position', sigma_position), ('--sigma-angle', sigma_angle)):
         if not v > 0:
             raise ValueError(f'{name}: must be positive, got {v}')
-    for path in (out, urdf, report):
+    for path in (out, urdf, report, plot):
         if path and not os.path.isdir(os.path.dirname(os.path.abspath(path))):
             raise ValueError(f'{path}: its folder does not exist')
     m = read_measurements(measurements, nominal)
@@ -53,6 +76,8 @@ def run(nominal, measurements, out, urdf=None, report=None, sigma_position=5e-5,
     if report:
         with open(report, 'w') as f:
             json.dump(cal.report, f, indent=1)
+    if plot:
+        plot_residuals(cal, plot)
     rep = cal.report
     before, after = rep['rms_before'], rep['rms_after']
     cv = rep.get('cross_validated_rms')
@@ -63,5 +88,5 @@ def run(nominal, measurements, out, urdf=None, report=None, sigma_position=5e-5,
     print(f'{len(rep["parameters"])} parameters fitted, {len(rep["left_out"])} left out '
           f'(not identifiable from these data), condition number '
           f'{rep["condition_number"]:.3g}; outliers (rows): {rep["outliers"] or "none"}')
-    print(f'wrote {out}' + (f', {urdf}' if urdf else '') + (f', {report}' if report else ''))
+    print(f'wrote {out}' + ''.join(f', {p}' for p in (urdf, report, plot) if p))
     return 0

@@ -46,6 +46,9 @@ class Calibration:
     device_ref: np.ndarray
     marker_ref: np.ndarray
     report: Dict = field(default_factory=dict)
+    #: per measurement, the position error (m) before (nominal arm) and after the fit
+    errors_before: np.ndarray = None
+    errors_after: np.ndarray = None
 
     def predict(self, Q):
         """T_device_marker (N, 4, 4) of the fitted arm for joint values Q (N, n)."""
@@ -239,7 +242,9 @@ def calibrate(robot: Robot, Q, Y, R=None, sigma_position: float = 5e-5,
         'left_out': left,
         'outliers': [int(k) for k in np.flatnonzero(norm_rows > OUTLIER)],
     }
-    cal = Calibration(model, x, device_ref, marker_ref, report)
+    cal = Calibration(model, x, device_ref, marker_ref, report,
+                      np.linalg.norm(before[:, :3], axis=1) * sigma_position,
+                      np.linalg.norm(after[:, :3], axis=1) * sigma_position)
     if _with_cv and folds > 1 and len(Q) >= 2 * folds:
         report['cross_validated_rms'] = _cross_validated(robot, Q, Y, R, sigma_position,
                                                          sigma_angle, robust, folds)
