@@ -299,10 +299,11 @@ def test_the_description_from_the_topic_another_node_publishes(listener, tmp_pat
             t.child_frame_id == 'tp/head' for m in lis.tf for t in m.transforms), 30)
         # this node does not publish robot_description itself: only our publisher is there
         assert len(node.get_publishers_info_by_topic(f'{ns}/robot_description')) == 1
-        # rejected, Baxter kept (one at a time: the node's reader keeps the last message only)
+        # rejected, Baxter kept (one at a time: the node's reader keeps the last message only,
+        # so each gets 2 s to be taken, a loaded machine's first run included)
         for bad in ('<robot name="broken">', ''):
             pub.publish(R.String(data=bad))
-            spin_until(node, lambda: False, 0.5)
+            spin_until(node, lambda: False, 2.0)
         lis.tf.clear()
         assert spin_until(node, lambda: lis.send(['head_pan'], [0.4], 6) or any(
             t.child_frame_id == 'tp/head' and t.header.stamp.sec == 6
