@@ -13,7 +13,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from .fit import Calibration
-from .model import Arm, transform_from_params
+from .model import Arm
 from ..geometry import any_normal
 from ..robot import Robot
 from ..transforms.euler import rpy_from_matrix
@@ -46,7 +46,7 @@ def calibrated_urdf(nominal: Robot, cal: Calibration, world: str = 'device') -> 
     """
     arm, dq = cal.model.arm_of(cal.x)
     arm = folded(arm, dq)
-    T_device_0 = cal.device_ref @ transform_from_params(cal.model.split(cal.x)[2])
+    T_device_0 = cal.device_ref @ cal.model.device_of(cal.x)
     T_end_marker = cal.marker_ref @ cal.model.marker_of(cal.x)
     base = nominal.base_frame
     lines = [f'<robot name={quoteattr(nominal.name + "_calibrated")}>',

@@ -61,13 +61,8 @@ def _predict(model, x, device_ref, marker_ref, Q):
     h, r, M, dq = model.arms_of(X)
     Qb = np.asarray(Q, float)[None] + dq[:, None, :]
     T = Arm(h, r, model.arm.kinds, M).forward(Qb)
-    _, _, _, _, dev, mk = model.columns()
-    device = device_ref @ transforms_from_params(X[:, dev])
-    marker = np.broadcast_to(np.eye(4), (len(X), 4, 4)).copy()
-    if model.pose:
-        marker = transforms_from_params(X[:, mk])
-    else:
-        marker[:, :3, 3] = X[:, mk]
+    device = device_ref @ transforms_from_params(X[:, model.columns()[4]])
+    marker = model.markers_of(X)
     T = device[:, None] @ T @ (marker_ref @ marker)[:, None]
     return T if np.ndim(x) == 2 else T[0]
 

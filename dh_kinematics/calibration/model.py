@@ -30,7 +30,6 @@ from ..geometry import any_normal
 from ..ik.families import axes_at_zero
 from ..kinematics import end_pose
 from ..robot import Robot
-from ..transforms.axis_angle import matrix_from_axis_angle
 
 
 def _rodrigues(k, theta):
@@ -71,17 +70,9 @@ def transforms_from_params(P):
     return T
 
 
-def rotation_from_vector(w):
-    """R (3, 3) of a rotation vector w (3,): angle |w| about w / |w| (the identity at 0)."""
-    angle = float(np.linalg.norm(w))
-    return np.eye(3) if angle == 0.0 else matrix_from_axis_angle(w / angle, angle)
-
-
 def transform_from_params(p):
-    """T (4, 4) of (rotation vector (3,), translation (3,))."""
-    T = np.eye(4)
-    T[:3, :3], T[:3, 3] = rotation_from_vector(p[:3]), p[3:6]
-    return T
+    """T (4, 4) of (rotation vector (3,), translation (3,)): one row of the batch form."""
+    return transforms_from_params(np.asarray(p, dtype=float)[None])[0]
 
 
 @dataclass(frozen=True)
@@ -153,26 +144,10 @@ class ErrorModel:
         self.names = tuple(names)
         self.size = len(names)
 
-    def split(self, x):
-        """Return (joint errors [(dq, tilt (2,), shift (2,))], end (6,), device (6,), marker)."""
-        k, joints = 0, []
-        for kind in self.arm.kinds:
-            m = 5 if kind == 'R' else 3
-            joints.append((x[k], x[k + 1:k + 3], x[k + 3:k + 5] if m == 5 else np.zeros(2)))
-            k += m
-        end, device, marker = x[k:k + 6], x[k + 6:k + 12], x[k + 12:]
-        return joints, end, device, marker
-
     def arm_of(self, x) -> Tuple[Arm, np.ndarray]:
-        """Return (the arm with the errors x, the zero offsets (n,))."""
-        joints, end, _, _ = self.split(x)
-        h, r, dq = self.arm.h.copy(), self.arm.r.copy(), np.zeros(self.n)
-        for i, (d, tilt, shift) in enumerate(joints):
-            w = tilt[0] * self.e1[i] + tilt[1] * self.e2[i]
-            h[i] = rotation_from_vector(w) @ h[i]
-            r[i] = r[i] + shift[0] * self.e1[i] + shift[1] * self.e2[i]
-            dq[i] = d
-        return Arm(h, r, self.arm.kinds, self.arm.M @ transform_from_params(end)), dq
+        """Return (the arm with the errors x, the zero offsets (n,)): :meth:`arms_of`'s row."""
+        h, r, M, dq = self.arms_of(np.asarray(x, dtype=float)[None])
+        return Arm(h[0], r[0], self.arm.kinds, M[0]), dq[0]
 
     def columns(self):
         """Return the index arrays of x's parts.
@@ -206,18 +181,19 @@ class ErrorModel:
         M = self.arm.M @ transforms_from_params(X[:, end])
         return h, r, M, X[:, dq]
 
-    def marker_of(self, x):
-        """T_end_marker (4, 4) of the errors x."""
-        marker = self.split(x)[3]
-        T = np.eye(4)
+    def markers_of(self, X):
+        """T_end_marker (P, 4, 4) of error rows X (P, size) (before the marker's reference)."""
+        mk = self.columns()[5]
         if self.pose:
-            T[:3, :3], T[:3, 3] = rotation_from_vector(marker[:3]), marker[3:]
-        else:
-            T[:3, 3] = marker
+            return transforms_from_params(X[:, mk])
+        T = np.broadcast_to(np.eye(4), (len(X), 4, 4)).copy()
+        T[:, :3, 3] = X[:, mk]
         return T
 
-    def predict(self, x, Q):
-        """T_device_marker (N, 4, 4) for joint values Q (N, n) under the errors x."""
-        arm, dq = self.arm_of(x)
-        device = transform_from_params(self.split(x)[2])
-        return device @ arm.forward(np.asarray(Q, dtype=float) + dq) @ self.marker_of(x)
+    def marker_of(self, x):
+        """T_end_marker (4, 4) of the errors x: :meth:`markers_of`'s row."""
+        return self.markers_of(np.asarray(x, dtype=float)[None])[0]
+
+    def device_of(self, x):
+        """Return the device -> frame 0 error transform (4, 4) of x (after the registration's)."""
+        return transform_from_params(np.asarray(x, dtype=float)[self.columns()[4]])
