@@ -10,7 +10,8 @@ padding; 0: touching or overlapping). Checked are
 * objects attached to a link against the robot (except that link and its ``touch_links``)
   and the world.
 
-A bounding-sphere test in numpy culls the pairs far apart; coal decides the rest. The world
+A compiled bounding-sphere test (``native/spheres.hpp``) culls the pairs far apart; coal
+decides the rest. The world
 and the attached objects are immutable snapshots: an operation that fails leaves the scene
 as it was, and a check never sees half an update.
 """
@@ -56,17 +57,16 @@ class AttachedObject:
     touch_links: Tuple[str, ...] = ()
 
 
-def _placed(shape, T, name):
-    """Return (coal object, local bounding-sphere centre, radius, name) of a shape at T."""
+def _placed(shape, M):
+    """Return (coal object at M, its bounding sphere's centre in its own frame, radius)."""
     import coal
     g = coal_geometry(shape)
-    M = T @ shape.T
     obj = coal.CollisionObject(g, coal.Transform3s(M[:3, :3], M[:3, 3]))
     c = np.asarray(g.aabb_center, dtype=float)
     r = float(g.aabb_radius)
     if not (math.isfinite(r) and np.all(np.isfinite(c))):
         c, r = np.zeros(3), math.inf                   # a plane: always checked
-    return obj, c, r, name
+    return obj, c, r
 
 
 class CollisionScene:
@@ -98,7 +98,7 @@ class CollisionScene:
         self._robot = []
         for link in link_poses.links:
             for shape in self.link_shapes.get(link, ()):
-                obj, c, r, _ = _placed(shape, np.eye(4), link)
+                obj, c, r = _placed(shape, shape.T)
                 self._robot.append((link_poses.index[link], shape.T, obj, c, r, link))
         self.geometry_links = tuple(dict.fromkeys(s[5] for s in self._robot))
         self._self_pairs = self._robot_pairs()
@@ -168,8 +168,8 @@ class CollisionScene:
         world = []
         for o in objects.values():
             for s in o.shapes:
-                obj, c, r, _ = _placed(s, o.T_root_object, o.id)
                 M = o.T_root_object @ s.T
+                obj, c, r = _placed(s, M)
                 world.append((o.id, obj, M[:3, :3] @ c + M[:3, 3], r))
         placed = []
         for o in attached.values():
@@ -177,9 +177,9 @@ class CollisionScene:
                 raise CollisionModelError(f'attached object {o.id!r}: link_name {o.link!r} is '
                                           'not a link of the robot')
             for s in o.shapes:
-                obj, c, r, _ = _placed(s, np.eye(4), o.id)
-                placed.append((self.link_poses.index[o.link], o.T_link_object @ s.T, obj, c,
-                               r, o))
+                T_link_shape = o.T_link_object @ s.T
+                obj, c, r = _placed(s, T_link_shape)
+                placed.append((self.link_poses.index[o.link], T_link_shape, obj, c, r, o))
         with self._lock:
             self._objects, self._attached = dict(objects), dict(attached)
             self._world, self._carried = tuple(world), tuple(placed)
@@ -222,15 +222,6 @@ class CollisionScene:
             raise CollisionModelError(f'collision_object: REMOVE of {object_id!r}, which the '
                                       'world does not have')
         self._commit({k: v for k, v in self._objects.items() if object_id and k != object_id})
-
-    def attach(self, obj: AttachedObject):
-        """Attach an object to a link (replacing one of the same id)."""
-        self._commit(self._objects, {**self._attached, obj.id: obj})
-
-    def detach(self, object_id: str = ''):
-        """Detach the object of that id; every attached object when ''."""
-        self._commit(self._objects, {k: v for k, v in self._attached.items()
-                                     if object_id and k != object_id})
 
     def with_attached(self, objects: Sequence[AttachedObject]) -> 'CollisionScene':
         """Return a copy of the scene with ``objects`` attached too (for one request)."""

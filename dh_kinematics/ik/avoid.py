@@ -23,35 +23,6 @@ from .result import IKResult, IKStatus
 MAX_RESEEDS = 1000
 
 
-class CollisionConstraint:
-    """'Collision-free' as one of :mod:`.constraints`' constraints (MoveIt's avoid_collisions).
-
-    ``satisfied_q(Q)``: whether each joint vector of Q (..., n) is collision-free in
-    ``scene`` (the joints off the chain from ``rest``); ``name`` then names the first pair
-    that collided, for the caller's error message.
-    """
-
-    def __init__(self, scene, rest=None):
-        self.scene, self.rest, self.hit = scene, rest, None
-
-    @property
-    def name(self):
-        """'avoid_collisions', with the first pair found in contact."""
-        return 'avoid_collisions' + (f' ({self.hit})' if self.hit else '')
-
-    def satisfied_q(self, Q):
-        """Return (...) bool: each configuration of Q (..., n) collision-free."""
-        Q = np.asarray(Q, dtype=float)
-        flat = Q.reshape(-1, Q.shape[-1])
-        ok = np.ones(len(flat), dtype=bool)
-        for i, q in enumerate(flat):
-            hit = self.scene.in_collision(self.scene.values_for(q, self.rest))
-            if hit is not None:
-                ok[i] = False
-                self.hit = self.hit or hit
-        return ok.reshape(Q.shape[:-1])
-
-
 def _collision_free(robot, res, scene, rest, every=False):
     """Return (collision-free in-limit solutions, how many were checked, the first hit).
 

@@ -149,14 +149,9 @@ def _rotation_vector(R):
 
 
 def meeting(robot: Robot, Q: np.ndarray, constraints: Sequence) -> np.ndarray:
-    """Return (..., C) bool: whether each configuration Q (..., n) meets each constraint.
-
-    A constraint with ``satisfied_q`` (:class:`~dh_kinematics.ik.avoid.CollisionConstraint`)
-    is given the joint vectors themselves, the others the frames.
-    """
+    """Return (..., C) bool: whether each configuration Q (..., n) meets each constraint."""
     T_all = forward_kinematics(robot, Q)
-    return np.stack([np.asarray(c.satisfied_q(Q) if hasattr(c, 'satisfied_q') else
-                                c.satisfied(T_all), dtype=bool) for c in constraints], axis=-1)
+    return np.stack([np.asarray(c.satisfied(T_all), dtype=bool) for c in constraints], axis=-1)
 
 
 def first_satisfying(robot: Robot, solutions: Sequence[np.ndarray], within: Sequence[bool],

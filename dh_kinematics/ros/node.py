@@ -37,7 +37,7 @@ from .ik_pool import IKPool, ShuttingDown, warm_up_timed_out, WorkerDied
 from .qos import overridden_qos
 from .rclpy_adapter import check_contract
 from .robot_state import build_state, waiting_state
-from .scene import MessageReader, SceneKeeper, ThreadLog
+from .scene import MessageReader, SceneKeeper
 from .services import RequestError
 from .stream import NativeStream, POLL_PERIOD
 from ..collision import CollisionModelError
@@ -90,8 +90,7 @@ class DhKinematicsNode(Node):
         self._description_text = ''            # the last robot_description topic message
         self._state = self._build(self.config)
         warm_up_timed_out(self._state.robot)   # the node's own TIMED_OUT answers
-        self.thread_log = ThreadLog()           # the scene's threads log through the timer
-        self.scene = SceneKeeper(self.thread_log)
+        self.scene = SceneKeeper(log)
         joint_states = self.resolve_topic_name('joint_states')
         joint_state_qos = overridden_qos(self, joint_states, JOINT_STATE_QOS)
         self._pool = IKPool()
@@ -125,8 +124,6 @@ class DhKinematicsNode(Node):
         self.apply(None, self.config)
         self.create_timer(POLL_PERIOD, self.stream.poll,
                           callback_group=MutuallyExclusiveCallbackGroup())
-        # the default group, as the parameter services: never logging beside a robot swap
-        self.create_timer(POLL_PERIOD, lambda: self.thread_log.drain(self.get_logger()))
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._log_robot(self._state, 'robot')
         if self.config.robot_description_from_topic:
@@ -216,10 +213,10 @@ class DhKinematicsNode(Node):
         try:
             self.scene.apply(state, msg, self.latest_q(state))
         except (CollisionModelError, RequestError, ValueError) as exc:
-            self.thread_log.error(f'{exc} (the world is kept as it was)')
+            self.get_logger().error(f'{exc} (the world is kept as it was)')
         except Exception as exc:  # noqa: B902 -- the node must keep serving
-            self.thread_log.error(f'collision_object {msg.id!r}: internal error {exc!r} '
-                                  '(the world is kept as it was)')
+            self.get_logger().error(f'collision_object {msg.id!r}: internal error {exc!r} '
+                                    '(the world is kept as it was)')
 
     def _on_lost(self, info):
         self.stream.lost_event(info)
@@ -322,25 +319,29 @@ class DhKinematicsNode(Node):
             result = await self._solve_in_pool(p)
         return result
 
-    def _with_scene(self, state, p, avoid, robot_state, values, what):
-        """Return the IKProblem with the collision scene when ``avoid`` (else unchanged)."""
+    def _scene_for(self, state, avoid, robot_state, q, values, what):
+        """Return (the collision scene, its values vector) when ``avoid``, else (None, None).
+
+        A robot without geometry is told once that ``avoid_collisions`` checks nothing.
+        """
         if not avoid:
-            return p
-        scene, rest = self.scene.for_request(state, robot_state, p.seed, values, what)
+            return None, None
+        scene, rest = self.scene.for_request(state, robot_state, q, values, what)
         if scene is None:
             self._warn_once('avoid_collisions', f'avoid_collisions: {rest}')
-            return p
-        return replace(p, collision=scene, rest=rest)
+            return None, None
+        return scene, rest
 
     async def _on_solve_ik(self, request, response):
         state = self._state
         try:
             p = services.ik_problem(state, self.config, self.latest_q(state), request,
                                     self.latest_values(state))
-            p = self._with_scene(state, replace(p, all_free=request.all_solutions),
-                                 request.avoid_collisions, _NO_ROBOT_STATE,
-                                 services.tree_values(state, request.seed, p.seed,
-                                                      self.latest_values(state)), 'seed')
+            scene, rest = self._scene_for(state, request.avoid_collisions, _NO_ROBOT_STATE,
+                                          p.seed, services.tree_values(
+                                              state, request.seed, p.seed,
+                                              self.latest_values(state)), 'seed')
+            p = replace(p, collision=scene, rest=rest, all_free=request.all_solutions)
             return services.solve_ik_response(response, state.robot, await self._solve(p),
                                               request.all_solutions)
         except Exception as exc:  # noqa: B902 -- the node must keep serving
@@ -364,10 +365,12 @@ class DhKinematicsNode(Node):
                 self.latest_values(state))
             self._ignored(ignored)
             r = request.ik_request
-            p = self._with_scene(state, p, r.avoid_collisions, r.robot_state,
-                                 services.tree_values(state, r.robot_state.joint_state, p.seed,
-                                                      self.latest_values(state)),
-                                 'ik_request.robot_state')
+            scene, rest = self._scene_for(state, r.avoid_collisions, r.robot_state, p.seed,
+                                          services.tree_values(state, r.robot_state.joint_state,
+                                                               p.seed,
+                                                               self.latest_values(state)),
+                                          'ik_request.robot_state')
+            p = replace(p, collision=scene, rest=rest)
             return moveit_services.ik_response(response, state.robot, await self._solve(p),
                                                checks)
         except Exception as exc:  # noqa: B902 -- the node must keep serving
@@ -399,14 +402,11 @@ class DhKinematicsNode(Node):
             return self._failed(response, exc, moveit_services.set_error)
 
     def _path_scene(self, state, request, q_start):
-        """Return (scene, rest) for a GetCartesianPath request, (None, None) without."""
-        p = self._with_scene(state, services.IKProblem(None, None, q_start, 0.0, 0.0, 0.0,
-                                                       False, None),
-                             request.avoid_collisions, request.start_state,
-                             services.tree_values(state, request.start_state.joint_state,
-                                                  q_start, self.latest_values(state)),
-                             'start_state')
-        return p.collision, p.rest
+        """Return (scene, rest) of a GetCartesianPath request (:meth:`_scene_for`)."""
+        return self._scene_for(state, request.avoid_collisions, request.start_state, q_start,
+                               services.tree_values(state, request.start_state.joint_state,
+                                                    q_start, self.latest_values(state)),
+                               'start_state')
 
     def _solve_in_pool(self, problem):
         """Return an rclpy Future of the pool's answer: awaiting it holds no executor thread."""

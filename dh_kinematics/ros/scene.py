@@ -14,9 +14,9 @@ change; the world objects are carried over. A YAML robot has no collision geomet
 services then say so once and answer without collision checks.
 """
 
-import collections
 import threading
 
+from geometry_msgs.msg import Pose
 from moveit_msgs.msg import CollisionObject
 import numpy as np
 from shape_msgs.msg import SolidPrimitive
@@ -50,7 +50,7 @@ def pose_matrix(pose, field):
     """Return the 4 x 4 of a Pose; an all-zero quaternion is the identity, as in MoveIt."""
     o = pose.orientation
     if o.x == 0.0 and o.y == 0.0 and o.z == 0.0 and o.w == 0.0:
-        o.w = 1.0
+        pose = Pose(position=pose.position)            # the message itself is left as sent
     return matrix_from_pose(pose, field)
 
 
@@ -88,37 +88,6 @@ def shapes_of(msg, what):
             else:
                 shapes.append(make_shape('plane', list(item.coef), T, what=field))
     return tuple(shapes)
-
-
-class ThreadLog:
-    """Log lines written on the scene's threads, logged by the node's timer (:meth:`drain`).
-
-    rclpy's logger is called from the node's default callback group only, never beside a
-    parameter callback: a log call on another thread while a parameter change swapped the
-    robot stalled the change until the node was stopped (seen in the test of every
-    example-robot-data URDF; rcutils' logging lock against Fast DDS's, as rclcpp #2147).
-    """
-
-    def __init__(self):
-        self._lines = collections.deque(maxlen=1000)
-
-    def info(self, text):
-        """Queue an INFO line."""
-        self._lines.append(('info', text))
-
-    def error(self, text):
-        """Queue an ERROR line."""
-        self._lines.append(('error', text))
-
-    def drain(self, logger):
-        """Log the queued lines on ``logger`` (an rclpy logger), in order."""
-        while self._lines:
-            level, text = self._lines.popleft()
-            # one call site per severity: rclpy refuses a call site that changes severity
-            if level == 'info':
-                logger.info(text)
-            else:
-                logger.error(text)
 
 
 class SceneKeeper:
@@ -311,7 +280,7 @@ class MessageReader:
     """
 
     def __init__(self, node, subscription, callback, name='dh_collision_objects'):
-        self._node, self._sub, self._callback = node, subscription, callback
+        self._callback = callback
         self._guard = node.create_guard_condition(lambda: None)
         self._waiter = SubscriptionWaiter(node, subscription, self._guard)
         self._running = True
