@@ -332,8 +332,7 @@ class ContactOverlay:
 
     def update(self, values, T_scene_root=None):
         """Check ``values``; draw the links in contact; return the pairs (names) in contact."""
-        pairs = self.scene.contacts(values)
-        links = {n.split("'")[1] for pair in pairs for n in pair if n.startswith('link ')}
+        pairs, links = self.scene.contacts_and_links(values)
         T = np.eye(4) if T_scene_root is None else T_scene_root
         p, quat = position_quaternion_from_transform(T, check=False)
         self.root.position, self.root.wxyz = p, _wxyz(quat)

@@ -309,6 +309,14 @@ class CollisionScene:
         with self._lock:
             return [(self._name(a), self._name(b)) for a, b in self._hits(values, first)]
 
+    def contacts_and_links(self, values) -> Tuple[List[Tuple[str, str]], set]:
+        """Return (:meth:`contacts`, the robot links in any of them) at ``values``."""
+        nr = len(self._robot)
+        with self._lock:
+            hits = self._hits(values, False)
+            return ([(self._name(a), self._name(b)) for a, b in hits],
+                    {self._robot[k][5] for pair in hits for k in pair if k < nr})
+
     def link_contacts(self, values) -> set:
         """Return {frozenset((link, link))} of the robot's own pairs in collision."""
         nr = len(self._robot)
