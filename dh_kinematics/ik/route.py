@@ -124,7 +124,7 @@ def plan_of(robot: Robot) -> Optional[Plan]:
                     robot.q_mid, 'analytic:' + name + ('' if ideal is None else '+polish'),
                     ideal)
     robot.__dict__['_ik_plan'] = plan
-    # solve_closed_form's usual call reads these three in one lookup (a plain tuple: () for
+    # solve_ik's usual call reads these three in one lookup (a plain tuple: () for
     # no closed form without a held joint)
     # and the seeded answer of a free-joint arm (the free joint held at the seed's value)
     robot.__dict__['_ik_free_call'] = () if plan is None or free < 0 else (

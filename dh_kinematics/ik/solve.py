@@ -71,17 +71,6 @@ def solve_closed_form(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayL
     solution with FK, shifts and orders them; only when it refuses an argument are the checks
     with their messages run here.
     """
-    call = robot.__dict__.get('_ik_call')
-    if call is None:
-        plan_of(robot)
-        call = robot.__dict__.get('_ik_call', ())
-    if call and free_value is None and position_tolerance is _TOL_P and \
-            orientation_tolerance is _TOL_O and position_only is False and prefer is _CLOSEST:
-        # the usual call (a closed form, the default tolerances and order): nothing to check
-        res = _k.solve(call[0], T_0_target, call[1] if seed is None else seed,
-                       _DEFAULT_TOLERANCES, -1, 0.0, call[2])
-        if res is not False:
-            return res
     plan, free_index, v = plan_of(robot), -1, 0.0
     _, form, free, q_mid, solver, _ = plan or _NO_PLAN
     if free_value is None:
@@ -235,6 +224,17 @@ def solve_ik(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = No
     t0 = time.perf_counter()
     if not (type(timeout) is float and 0.0 < timeout < _INF):
         check_positive(timeout=timeout)
+    usual = free_value is None and collision is None and position_tolerance is _TOL_P and \
+        orientation_tolerance is _TOL_O and position_only is False and prefer is _CLOSEST
+    if usual:
+        # the usual call (a closed form, the default tolerances and order): one compiled call
+        # that checks its arguments itself (False: one to check here, with its message)
+        call = robot.__dict__.get('_ik_call')           # (): no closed form without a held joint
+        if call:
+            res = _k.solve(call[0], T_0_target, call[1] if seed is None else seed,
+                           _DEFAULT_TOLERANCES, -1, 0.0, call[2])
+            if res:
+                return res
     if collision is not None:
         from .avoid import solve_ik_avoiding
         kw = {} if free_value is None else {'free_value': free_value}
@@ -242,9 +242,7 @@ def solve_ik(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = No
                                  all_free, position_tolerance=position_tolerance,
                                  orientation_tolerance=orientation_tolerance,
                                  position_only=position_only, prefer=prefer, **kw)
-    if free_value is None and position_tolerance is _TOL_P and \
-            orientation_tolerance is _TOL_O and position_only is False and prefer is _CLOSEST \
-            and robot.__dict__.get('_ik_free_call') != ():    # (): a plan without a free joint
+    if usual and robot.__dict__.get('_ik_free_call') != ():    # (): a plan without a free joint
         res = _seeded_free_answer(robot, T_0_target, seed)
         if res is not None:
             return res
