@@ -133,15 +133,15 @@ def ikgeo_robot(robot):
         from ik_geo import Robot as IkGeo
     except ImportError:
         return None
-    from dh_kinematics.ik.families import _meet
+    from dh_kinematics.ik.families import _meeting
     fam = _IKGEO_FAMILY.get(structure(robot) or '')
     if fam is None or robot.is_prismatic.any():
         return None
     ax, pts, M = axes_and_points(robot)
     if fam.startswith('spherical'):
-        pts[4] = pts[5] = pts[6] = _meet(ax, 3, 4)
+        pts[4] = pts[5] = pts[6] = _meeting(ax, 3, 4)
     else:
-        pts[5] = pts[6] = _meet(ax, 4, 5)
+        pts[5] = pts[6] = _meeting(ax, 4, 5)
     P = [list(map(float, pts[i + 1] - pts[i])) for i in range(7)]
     return getattr(IkGeo, fam)([list(map(float, h)) for h in ax.h], P), M[:3, :3]
 

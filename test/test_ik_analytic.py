@@ -178,6 +178,32 @@ def test_family_registry_is_consistent_and_an_unknown_code_raises():
         ak.candidates(99, r.kernel_pack, np.eye(4), np.zeros(6))
 
 
+def test_the_family_table_s_conditions_read_as_written():
+    """A row's conditions text (native/ik/families.hpp) on hand-placed axes: the triples, the
+    gate of an ``off`` condition, a prismatic joint's, the pattern and a malformed text."""
+    from dh_kinematics.ik.families import Axes, conditions_of, Pattern
+    test, pattern = conditions_of('parallel 1 2; meet 2 3; off 1 at 2 3: corner')
+    assert pattern == Pattern(((0, 1),), ((1, 2),))
+    # axes 1 and 2 along z through x = 0 and x = 1, axis 3 along x through (1, 0, 0.5): it
+    # meets axis 2 there, 1 m from axis 1
+    h = np.array([[0, 0, 1], [0, 0, 1], [1, 0, 0]], float)
+    r = np.array([[0, 0, 0], [1, 0, 0], [1, 0, 0.5]], float)
+    got = test(Axes(h, r, 'RRR'))
+    assert [(t, ok) for t, ok, _ in got] == [
+        ('axes 1, 2 parallel', True), ('axes 2 and 3 meet', True),
+        ('axis 1 off the corner', True)]
+    assert got[2][2] == '1 m from it'
+    r_on = r.copy()
+    r_on[0] = [1, 0, -2]                      # axis 1 on axis 2's line: through the corner
+    assert test(Axes(h, r_on, 'RRR'))[2][1] is False
+    assert len(test(Axes(h, r_on, 'PRR'))) == 2      # a prismatic joint 1 moves the point
+    tilted = h.copy()
+    tilted[0] = [0, 0.6, 0.8]                 # not parallel: the off condition is not reached
+    assert [ok for _, ok, _ in test(Axes(tilted, r, 'RRR'))] == [False, True]
+    with pytest.raises(ValueError, match="unknown condition 'parralel 1 2'"):
+        conditions_of('parralel 1 2')
+
+
 @pytest.mark.parametrize('signs', [(1, 1, 1), (-1, -1, 1), (-1, 1, -1), (1, -1, -1)])
 def test_industrial_arms_with_a_shoulder_offset(signs):
     """KUKA / ABB / Fanuc-type tables (a_1, a_3, d_4 != 0, spherical wrist), sign variants.

@@ -16,7 +16,7 @@ import numpy as np
 from ..geometry import (distance_to_line, DISTINCT_TOL, foot, GEOMETRY_TOL,
                         line_gap, meeting_point, NEAR_ANGLE, NEAR_OFFSET, nearest_to_lines,
                         sin_between, unit)
-from ..kernels.ik import CODE as _CODE
+from ..kernels.ik import CODE as _CODE, FAMILIES as _FAMILY_ROWS
 from ..kinematics import end_pose, forward_kinematics
 from ..robot import Robot
 
@@ -81,7 +81,7 @@ def _gap(ax, i, j):
     return line_gap(ax.r[i], ax.h[i], ax.r[j], ax.h[j])
 
 
-def _meet(ax, i, j):
+def _meeting(ax, i, j):
     """Return the point where axes i and j meet (their closest points' midpoint)."""
     return meeting_point(ax.r[i], ax.h[i], ax.r[j], ax.h[j])
 
@@ -120,7 +120,7 @@ def _meet3(ax, i, j, k):
     head = [_not_parallel(ax, i, j), _not_parallel(ax, j, k), _intersect(ax, i, j)]
     if not all(ok for _, ok, _ in head):
         return head
-    g = _to_axis(ax, k, _meet(ax, i, j))
+    g = _to_axis(ax, k, _meeting(ax, i, j))
     what = ' (spherical wrist)' if i == 3 else ''
     return head + [_cond(f'axes {i + 1}, {j + 1}, {k + 1} meet at one point{what}',
                          g < GEOMETRY_TOL, f'axis {k + 1} passes {g:.3g} m from the meeting '
@@ -233,63 +233,65 @@ def _off_axis(ax, k, point, what):
     return _cond(f'axis {k + 1} off the {what}', g > DISTINCT_TOL, f'{g:.3g} m from it')
 
 
-def _planar(ax):
-    """All axes parallel, each link across them of some length (Spong Example 3.1)."""
-    n = len(ax.kinds)
-    tip = ax.end if n == 2 else ax.r[2]
-    return [_parallel(ax, *range(n)), _off_axis(ax, 0, ax.r[1], 'axis 2'),
-            _off_axis(ax, 1, tip, 'wrist point' if n == 3 else 'end point')]
+def _independent(ax, *ids):
+    d = abs(float(np.linalg.det(ax.h[list(ids)])))
+    names = ', '.join(str(k + 1) for k in ids)
+    return _cond(f'axes {names} independent', d > DISTINCT_TOL, f'det {d:.3g}')
 
 
-def _wrist_2_3(ax):
-    head = [_not_parallel(ax, 0, 1), _parallel(ax, 1, 2)] + _meet3(ax, 3, 4, 5)
-    if not all(ok for _, ok, _ in head):
-        return head
-    return head + [_off_axis(ax, 2, _meet(ax, 3, 4), 'wrist centre')]
+def _meet(ax, *ids):
+    return _intersect(ax, *ids) if len(ids) == 2 else _meet3(ax, *ids)
 
 
-def _wrist_1_2(ax):
-    head = [_intersect(ax, 0, 1)] + _meet3(ax, 3, 4, 5)
-    if not all(ok for _, ok, _ in head) or ax.kinds[2] == 'P':
-        return head
-    return head + [_off_axis(ax, 2, _meet(ax, 0, 1), 'shoulder point (axes 1 and 2)')]
+#: The conditions of the family table's rows (``native/ik/families.hpp``), by their verb.
+_VERBS = {'parallel': _parallel, 'not_parallel': _not_parallel, 'meet': _meet,
+          'across': _across, 'independent': _independent}
 
 
-def _three_parallel(ax):
-    head = [_not_parallel(ax, 0, 1), _parallel(ax, 1, 2, 3), _not_parallel(ax, 1, 4),
-            _intersect(ax, 4, 5)]
-    if not all(ok for _, ok, _ in head):
-        return head
-    return head + [_off_axis(ax, 2, ax.r[3], 'axis 4')]
+def _point(ax, where):
+    """Return the point an ``off`` condition names: ``end``, axis A's point, or where A, B meet."""
+    if where == ('end',):
+        return ax.end
+    ids = [int(w) - 1 for w in where]
+    return ax.r[ids[0]] if len(ids) == 1 else _meeting(ax, *ids)
 
 
-def _base_wrist_4_5(ax):
-    """Return wrist_2_3_parallel's conditions read from the end: axes 1, 2, 3 meet, 4 || 5."""
-    head = _meet3(ax, 0, 1, 2) + [_parallel(ax, 3, 4), _not_parallel(ax, 4, 5)]
-    if not all(ok for _, ok, _ in head):
-        return head
-    return head + [_off_axis(ax, 3, _meet(ax, 0, 1), 'meeting point of axes 1, 2, 3')]
+def conditions_of(spec: str):
+    """Return ``test(axes)`` -> the condition triples of a table row's ``conditions`` text.
+
+    The grammar is the table's (``native/ik/families.hpp``): conditions apart by ``;``, each a
+    verb and axes from 1; ``off K at P: what`` is checked once the conditions before it hold,
+    and only of a revolute joint K. Also returns the row's :class:`Pattern` (its parallel and
+    meeting groups), for arms near it.
+    """
+    parsed, parallel, meeting = [], [], []
+    for part in spec.split(';'):
+        head, _, what = part.partition(':')
+        words = head.split()
+        if words[0] == 'off':
+            parsed.append(('off', int(words[1]) - 1, tuple(words[3:]), what.strip()))
+            continue
+        if words[0] not in _VERBS:
+            raise ValueError(f'family table: unknown condition {part.strip()!r}')
+        ids = tuple(int(w) - 1 for w in words[1:])
+        parsed.append((words[0], ids))
+        {'parallel': parallel, 'meet': meeting}.get(words[0], []).append(ids)
+
+    def test(ax):
+        out = []
+        for verb, *args in parsed:
+            if verb != 'off':
+                out += _as_list(_VERBS[verb](ax, *args[0]))
+            elif all(ok for _, ok, _ in out) and ax.kinds[args[0]] == 'R':
+                k, where, what = args
+                out.append(_off_axis(ax, k, _point(ax, where), what))
+        return out
+
+    return test, Pattern(tuple(parallel), tuple(meeting))
 
 
-def _base_wrist_5_6(ax):
-    """Return wrist_1_2_intersecting's conditions read from the end: 1, 2, 3 meet, 5 and 6 meet."""
-    head = _meet3(ax, 0, 1, 2) + [_intersect(ax, 4, 5)]
-    if not all(ok for _, ok, _ in head) or ax.kinds[3] == 'P':
-        return head
-    return head + [_off_axis(ax, 3, _meet(ax, 4, 5), 'meeting point of axes 5 and 6')]
-
-
-def _wrist_general(ax):
-    """Return Pieper's condition alone: axes 4, 5, 6 meet; axis 1 not parallel to axis 2."""
-    head = [_not_parallel(ax, 0, 1)] + _meet3(ax, 3, 4, 5)
-    if not all(ok for _, ok, _ in head):
-        return head
-    return head + [_off_axis(ax, 2, _meet(ax, 3, 4), 'wrist centre')]
-
-
-def _det(ax):
-    d = abs(float(np.linalg.det(ax.h[:3])))
-    return [_cond('axes 1, 2, 3 independent', d > DISTINCT_TOL, f'det {d:.3g}')]
+def _as_list(c):
+    return c if isinstance(c, list) else [c]
 
 
 @dataclass(frozen=True)
@@ -321,31 +323,15 @@ class Family:
         return None
 
 
-#: The closed forms, tried in this order; each name is a row of the extension's family table
-#: (``kernels.ik.FAMILIES``: its code and joint count). Adding a family: its kernel and table
-#: row in ``native/``, its recognizer and row here, a test.
-FAMILIES: Tuple[Family, ...] = (
-    Family('planar_2r', _Geometric(2, 'RR', _planar)),
-    Family('planar_3r', _Geometric(3, 'RRR', _planar)),
-    Family('wrist_2_3_parallel', _Geometric(6, 'RRRRRR', _wrist_2_3,
-                                            Pattern(((1, 2),), ((3, 4, 5),)))),
-    Family('wrist_1_2_intersecting', _Geometric(6, 'RR?RRR', _wrist_1_2,
-                                                Pattern((), ((0, 1), (3, 4, 5))))),
-    Family('three_parallel', _Geometric(6, 'RRRRRR', _three_parallel,
-                                        Pattern(((1, 2, 3),), ((4, 5),)))),
-    # read from the end: wrist_2_3_parallel's and wrist_1_2_intersecting's arms
-    Family('base_wrist_4_5_parallel', _Geometric(6, 'RRRRRR', _base_wrist_4_5,
-                                                 Pattern(((3, 4),), ((0, 1, 2),)))),
-    Family('base_wrist_5_6_intersecting', _Geometric(6, 'RRR?RR', _base_wrist_5_6,
-                                                     Pattern((), ((0, 1, 2), (4, 5))))),
-    # Pieper's general case last among the 6R wrists: its root search costs more
-    Family('wrist_general', _Geometric(6, 'RRRRRR', _wrist_general,
-                                       Pattern((), ((3, 4, 5),)))),
-    Family('scara', _Geometric(4, 'RRPR', lambda ax: [_parallel(ax, 0, 1, 2, 3)])),
-    Family('cylindrical', _Geometric(3, 'RPP', lambda ax: [
-        _parallel(ax, 0, 1), _across(ax, 0, 2)])),
-    Family('cartesian', _Geometric(3, 'PPP', _det)),
-)
+def _family(name, code, joints, kinds, conditions, near):
+    test, pattern = conditions_of(conditions)
+    return Family(name, _Geometric(joints, kinds, test, pattern if near else None))
+
+
+#: The closed forms, tried in this order: the rows of the extension's family table
+#: (``kernels.ik.FAMILIES``, ``native/ik/families.hpp``), each with its recognizer. Adding a
+#: family: its kernel's file and its row there, and a test.
+FAMILIES: Tuple[Family, ...] = tuple(_family(*row) for row in _FAMILY_ROWS)
 _BY_NAME = {f.name: f for f in FAMILIES}
 
 

@@ -3,8 +3,9 @@
 The numerical solver (``native/ik/numeric.hpp``: damped least squares, the pose error, the
 shift into the limits) and the closed forms (``native/ik/analytic.hpp``,
 ``native/ik/family/``). :data:`FAMILIES` is the closed forms' table as the extension
-exports it, one row per family: (name, code, joints the kernel reads);
-:mod:`dh_kinematics.ik.families` gives each name its recognizer, :mod:`dh_kinematics.ik.route`
+exports it, one row per family: (name, code, joints the kernel reads, their kinds, the
+conditions on the axes, whether it takes arms near them); :mod:`dh_kinematics.ik.families`
+makes each row's recognizer, :mod:`dh_kinematics.ik.route`
 chooses a robot's plan, and :mod:`dh_kinematics.ik.solve` / :mod:`dh_kinematics.ik.batch`
 call the entry points below with it.
 

@@ -551,7 +551,8 @@ int add_ik_constants(PyObject* m) {
   if (!rows) return -1;
   for (long i = 0; i < FAMILY_COUNT; ++i) {
     const FamilyRow& f = FAMILY_TABLE[i];
-    PyObject* row = Py_BuildValue("(sll)", f.name, f.code, f.joints);
+    PyObject* row = Py_BuildValue("(sllssO)", f.name, i + 1, family_joints(i + 1), f.kinds,
+                                  f.conditions, f.near ? Py_True : Py_False);
     if (!row) {
       Py_DECREF(rows);
       return -1;

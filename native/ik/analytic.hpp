@@ -126,7 +126,7 @@ inline long geometric_candidates(long kind, const Model& M, const double* T_0_en
                                  const double* seed, double* Q, long free = -1, double v = 0.0,
                                  const IkPlan* plan = nullptr) {
   if (M.n > MAX_AXES - 1) return 0;          // the chain arrays' size (families have <= 7)
-  const FamilyKernel& F = family_kernel(kind);
+  const FamilyRow& F = family_kernel(kind);
   if (free >= 0) plan = nullptr;
   IkPlan own;                                // without a plan: the chain made here
   if (!plan) {

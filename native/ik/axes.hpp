@@ -189,7 +189,7 @@ inline Vec meeting_point(const Vec& r1, const Vec& h1, const Vec& r2, const Vec&
 // The chain's axes at the configuration where joint `free` (if >= 0) has the value v and every
 // other joint is 0, without joint `free`: the product of exponentials can start from any
 // configuration, so this is the chain of the other joints with joint `free` held at v. Its
-// family's constants are prepared apart (families.hpp: FamilyKernel::prepare, prepare_plan).
+// family's constants are prepared apart (families.hpp: FamilyRow::prepare, prepare_plan).
 inline void chain_of(const Model& model, Chain& C, long free = -1, double v = 0.0) {
   long m = model.frames();
   double frames[16 * (MAX_AXES + 2)], q[MAX_AXES] = {0.0};   // model.n <= MAX_AXES

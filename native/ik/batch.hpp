@@ -23,7 +23,7 @@ inline bool in_lanes(Kernel kernel) {
 inline void candidates(Kernel kernel, const Model& M, const double* const T_0_end[4],
                        const double* const seed[4], double* const Q[4], long* k) {
   const IkPlan& P = *kernel.plan;
-  const FamilyKernel& F = family_kernel(P.family);
+  const FamilyRow& F = family_kernel(P.family);
   if (!F.reversed) {
     F.four(P.C, P.C, false, T_0_end, seed, Q, k);
   } else {                                  // G^-1 on the chain read from the end

@@ -23,7 +23,7 @@ struct IkPlan {
 
 // P.C (its end frame and axes set) and P.R prepared for P's family.
 inline void prepare_plan(IkPlan& P) {
-  const FamilyKernel& F = family_kernel(P.family);
+  const FamilyRow& F = family_kernel(P.family);
   if (!F.reversed) {
     F.prepare(P.C);
     return;
