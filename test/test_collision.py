@@ -132,6 +132,38 @@ def test_planning_scene_operations_and_bad_input_keep_the_old_scene():
     assert list(s.objects) == ['keep']
 
 
+def test_a_scene_changed_step_by_step_checks_as_one_built_at_once():
+    """A seeded run of ADD, MOVE, APPEND and REMOVE (each keeps the unchanged objects' placed
+    shapes, a MOVE places the moved one's alone) and an attached object: after every step
+    the distances of every pair equal those of a scene built afresh from the same objects."""
+    rng = np.random.default_rng(11)
+    _, s = _two()
+    carried = AttachedObject('cup', 'tip', _at(0.5, 0.0, 0.1), (make_shape('sphere', [0.04]),))
+    for step in range(60):
+        ids = list(s.objects)
+        op = rng.integers(4) if ids else 0
+        x, y, z = rng.uniform(-1.2, 1.2, 3)
+        if op == 0:
+            s.add(_sphere(f'o{step}', rng.uniform(0.02, 0.2), x, y, z))
+        elif op == 1:
+            s.move(ids[rng.integers(len(ids))], _at(x, y, z))
+        elif op == 2:
+            s.append(WorldObject(ids[rng.integers(len(ids))], _at(x, y, z),
+                                 (make_shape('box', rng.uniform(0.02, 0.3, 3)),)))
+        else:
+            s.remove(ids[rng.integers(len(ids))])
+        scene = s.with_attached([carried]) if step % 3 == 0 else s
+        _, fresh = _two()
+        fresh.set_objects(s.objects)
+        if scene is not s:
+            fresh = fresh.with_attached([carried])
+        v = s.values_for(rng.uniform(-3, 3, 2))
+        got, want = scene.distances(v), fresh.distances(v)
+        assert [(a, b) for _, a, b in got] == [(a, b) for _, a, b in want]
+        assert [d for d, _, _ in got] == pytest.approx([d for d, _, _ in want], abs=1e-12)
+        assert scene.contacts(v) == fresh.contacts(v)
+
+
 def test_an_attached_object_hits_the_world_and_touches_its_link():
     _, s = _two()
     v = s.values_for([0.0, 0.0])

@@ -69,6 +69,16 @@ def _placed(shape, M):
     return obj, c, r
 
 
+def _placed_world(o):
+    """Return the rows of ``_world`` of object ``o``: (id, coal object, centre in root, r)."""
+    rows = []
+    for s in o.shapes:
+        M = o.T_root_object @ s.T
+        obj, c, r = _placed(s, M)
+        rows.append((o.id, obj, M[:3, :3] @ c + M[:3, 3], r))
+    return tuple(rows)
+
+
 class CollisionScene:
     """The robot's collision model and its world; see the module docstring.
 
@@ -106,8 +116,10 @@ class CollisionScene:
         self._carried: Tuple[tuple, ...] = ()   # as _robot, the object last
         self._objects: Dict[str, WorldObject] = {}
         self._attached: Dict[str, AttachedObject] = {}
+        self._world_of: Dict[str, tuple] = {}   # id: (its WorldObject, its _world rows)
         self._pairs = self._candidate_pairs()
-        self._index()
+        self._index_movers()
+        self._index_world()
         self._key = (id(self), next(_versions))
 
     def _robot_pairs(self):
@@ -163,14 +175,32 @@ class CollisionScene:
                                       'refused')
 
     def _commit(self, objects, attached=None):
+        """Make ``objects`` and ``attached`` the scene's, in one step under the lock.
+
+        An object the scene already holds, the same instance, keeps its placed shapes (a MOVE
+        places the moved object's alone); the checked pairs are rebuilt only when the
+        number of world shapes or the attached objects change.
+        """
         attached = self._attached if attached is None else attached
         self._count(objects, attached)
-        world = []
+        kept, world_of = self._world_of, {}
         for o in objects.values():
-            for s in o.shapes:
-                M = o.T_root_object @ s.T
-                obj, c, r = _placed(s, M)
-                world.append((o.id, obj, M[:3, :3] @ c + M[:3, 3], r))
+            old = kept.get(o.id)
+            world_of[o.id] = old if old is not None and old[0] is o else (o, _placed_world(o))
+        world = tuple(e for _, entries in world_of.values() for e in entries)
+        carried = self._carried if attached is self._attached else self._placed_carried(attached)
+        same_layout = carried is self._carried and len(world) == len(self._world)
+        with self._lock:
+            self._objects, self._attached = dict(objects), dict(attached)
+            self._world_of, self._world, self._carried = world_of, world, carried
+            if not same_layout:
+                self._pairs = self._candidate_pairs()
+                self._index_movers()
+            self._index_world()
+            self._key = (id(self), next(_versions))
+
+    def _placed_carried(self, attached):
+        """Return the attached objects' shapes placed on their links (as ``_robot``'s rows)."""
         placed = []
         for o in attached.values():
             if o.link not in self.link_poses.index:
@@ -180,12 +210,7 @@ class CollisionScene:
                 T_link_shape = o.T_link_object @ s.T
                 obj, c, r = _placed(s, T_link_shape)
                 placed.append((self.link_poses.index[o.link], T_link_shape, obj, c, r, o))
-        with self._lock:
-            self._objects, self._attached = dict(objects), dict(attached)
-            self._world, self._carried = tuple(world), tuple(placed)
-            self._pairs = self._candidate_pairs()
-            self._index()
-            self._key = (id(self), next(_versions))
+        return tuple(placed)
 
     def set_objects(self, objects: Dict[str, WorldObject]):
         """Replace the world's objects by ``objects`` ({id: WorldObject}) in one step."""
@@ -232,19 +257,24 @@ class CollisionScene:
 
     # -- checks ------------------------------------------------------------------------------
 
-    def _index(self):
-        """Index every shape (robot, attached, world) in arrays for the compiled test.
+    def _index_movers(self):
+        """Index the shapes that move with the links (robot, attached) for the compiled test.
 
-        The carriers' links, local poses, bounding-sphere centres (the world's in the root)
-        and radii, and the coal objects.
+        Their links, local poses, bounding-sphere centres and radii.
         """
         movers = self._robot + list(self._carried)
-        self._objects_all = [m[2] for m in movers] + [w[1] for w in self._world]
+        self._movers = [m[2] for m in movers]
         self._link_of = np.array([m[0] for m in movers], dtype=np.int64)
         self._local = np.array([m[1] for m in movers], dtype=float).reshape(-1, 4, 4)
         self._centre = np.array([m[3] for m in movers], dtype=float).reshape(-1, 3)
+        self._mover_radius = np.array([m[4] for m in movers], dtype=float)
+
+    def _index_world(self):
+        """Index the world's shapes after the movers: coal objects, centres in root, radii."""
+        self._objects_all = self._movers + [w[1] for w in self._world]
         self._world_centre = np.array([w[2] for w in self._world], dtype=float).reshape(-1, 3)
-        self._radius = np.array([m[4] for m in movers] + [w[3] for w in self._world], float)
+        self._radius = np.concatenate([self._mover_radius,
+                                       np.array([w[3] for w in self._world], dtype=float)])
 
     def _place(self, values, pairs):
         """Return (the carried shapes' poses (m, 4, 4), the near pairs of ``pairs``).

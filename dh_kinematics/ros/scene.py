@@ -14,6 +14,7 @@ change; the world objects are carried over. A YAML robot has no collision geomet
 services then say so once and answer without collision checks.
 """
 
+import os
 import threading
 
 from geometry_msgs.msg import Pose
@@ -270,6 +271,10 @@ class SceneKeeper:
         return scene, rest
 
 
+#: nice value of the collision_object thread (the IK workers' short lane has 5, the long 15).
+READER_NICE = 10
+
+
 class MessageReader:
     """The collision_object subscription served in order by a thread of its own.
 
@@ -288,6 +293,10 @@ class MessageReader:
         self._thread.start()
 
     def _loop(self):
+        try:       # below the stream's thread: a burst of world updates waits for a core
+            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), READER_NICE)
+        except OSError:
+            pass                           # a system that refuses it: the default priority
         with self._waiter.held():
             while self._running:
                 if not self._waiter.wait(100_000_000):
