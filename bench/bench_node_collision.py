@@ -8,7 +8,8 @@ under its base in the world:
   collides (all checked);
 * the stream at ``--rate`` JointStates a second (the node's CPU a message, /tf received, its
   latency), in rounds alternating without and with a publisher sending ``--objects-hz``
-  CollisionObject MOVE messages (a box swept round the arm).
+  CollisionObject MOVE messages (a box swept round the arm). The sweeper is a process of its
+  own: a thread beside the /tf probe would hold the probe's GIL and delay its receive times.
 
     python bench/bench_node_collision.py [--seconds 5] [--rounds 3] [--pairs 200]
 """
@@ -16,9 +17,10 @@ under its base in the world:
 import argparse
 from importlib.metadata import distribution
 import os
+import signal
+import subprocess
 import sys
 import tempfile
-import threading
 import time
 
 import numpy as np
@@ -49,6 +51,28 @@ def box(op, oid, xyz, size):
         m.primitive_poses = [Pose()]
         m.primitive_poses[0].orientation.w = 1.0
     return m
+
+
+def sweeper(hz):
+    """Publish a box swept round the arm, ADD then MOVE at ``hz``, until interrupted."""
+    import rclpy
+    from moveit_msgs.msg import CollisionObject
+    rclpy.init()
+    node = rclpy.create_node('bench_node_collision_sweeper')
+    pub = node.create_publisher(CollisionObject, 'collision_object', 10)
+    while pub.get_subscription_count() == 0:
+        time.sleep(0.05)
+    k, t0 = 0, time.perf_counter()
+    try:
+        while True:
+            a = 2 * np.pi * k / 200
+            pub.publish(box(CollisionObject.ADD if k == 0 else CollisionObject.MOVE, 'sweeper',
+                            (0.6 * np.cos(a), 0.6 * np.sin(a), 0.4),
+                            (0.1, 0.1, 0.1) if k == 0 else None))
+            k += 1
+            time.sleep(max(0.0, t0 + k / hz - time.perf_counter()))
+    except KeyboardInterrupt:
+        pass
 
 
 def ik_targets(robot, scene, k):
@@ -92,7 +116,10 @@ def main(argv=None):
     ap.add_argument('--rate', type=float, default=1000.0)
     ap.add_argument('--objects-hz', type=float, default=100.0)
     ap.add_argument('--pairs', type=int, default=200)
+    ap.add_argument('--sweeper', type=float, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args.sweeper:
+        return sweeper(args.sweeper)
     import rclpy
     import yaml
     from moveit_msgs.msg import CollisionObject
@@ -141,30 +168,19 @@ def main(argv=None):
     pub = node.create_publisher(JointState, 'joint_states', 1000)
     while pub.get_subscription_count() == 0:
         time.sleep(0.05)
-    stop = threading.Event()
-
-    def sweep():
-        k = 0
-        while not stop.is_set():
-            a = 2 * np.pi * k / 200
-            objects.publish(box(CollisionObject.ADD if k == 0 else CollisionObject.MOVE,
-                                'sweeper', (0.6 * np.cos(a), 0.6 * np.sin(a), 0.4),
-                                (0.1, 0.1, 0.1) if k == 0 else None))
-            k += 1
-            time.sleep(1.0 / args.objects_hz)
     rows = {False: [], True: []}
     for r in range(args.rounds):
         for with_objects in ((False, True) if r % 2 == 0 else (True, False)):
-            stop.clear()
-            thread = threading.Thread(target=sweep, daemon=True) if with_objects else None
-            if thread:
-                thread.start()
+            sweep = subprocess.Popen([sys.executable, __file__, '--sweeper',
+                                      str(args.objects_hz)]) if with_objects else None
+            if sweep:
+                time.sleep(2.0)                     # its node found, the ADD taken
             c0 = cpu_seconds(under_test.pid)
             st = run_rate(pub, robot, args.rate, args.seconds, probe)
             cpu = cpu_seconds(under_test.pid) - c0
-            stop.set()
-            if thread:
-                thread.join()
+            if sweep:
+                sweep.send_signal(signal.SIGINT)
+                sweep.wait(20)
             rows[with_objects].append((cpu / st['sent'] * 1e6, st['received'] / st['sent'],
                                        st['p50_us'], st['p99_us']))
     print(f'\n| stream at {args.rate:g} Hz | CPU a message | /tf received | p50 | p99 |')
