@@ -221,7 +221,6 @@ def solve_ik(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = No
     ``solutions`` then holds the answer alone (the solutions are checked in order until one is
     free), or with ``all_free`` every collision-free one.
     """
-    t0 = time.perf_counter()
     if not (type(timeout) is float and 0.0 < timeout < _INF):
         check_positive(timeout=timeout)
     usual = free_value is None and collision is None and position_tolerance is _TOL_P and \
@@ -235,6 +234,7 @@ def solve_ik(robot: Robot, T_0_target: ArrayLike, seed: Optional[ArrayLike] = No
                            _DEFAULT_TOLERANCES, -1, 0.0, call[2])
             if res:
                 return res
+    t0 = time.perf_counter()          # (the compiled call above takes microseconds)
     if collision is not None:
         from .avoid import solve_ik_avoiding
         kw = {} if free_value is None else {'free_value': free_value}
