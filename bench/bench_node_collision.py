@@ -12,6 +12,7 @@ under its base in the world:
   own: a thread beside the /tf probe would hold the probe's GIL and delay its receive times.
 
     python bench/bench_node_collision.py [--seconds 5] [--rounds 3] [--pairs 200]
+        [--stream-priority 50]
 """
 
 import argparse
@@ -116,6 +117,8 @@ def main(argv=None):
     ap.add_argument('--rate', type=float, default=1000.0)
     ap.add_argument('--objects-hz', type=float, default=100.0)
     ap.add_argument('--pairs', type=int, default=200)
+    ap.add_argument('--stream-priority', type=int, default=0,
+                    help="the node's stream_priority (1-99: SCHED_FIFO)")
     ap.add_argument('--sweeper', type=float, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.sweeper:
@@ -133,7 +136,8 @@ def main(argv=None):
     params = os.path.join(tempfile.mkdtemp(), 'params.yaml')
     with open(params, 'w') as f:
         yaml.safe_dump({'/**': {'ros__parameters': {
-            'robot_config': UR5, 'tip_link': 'tool0', 'robot_description_semantic': srdf}}}, f)
+            'robot_config': UR5, 'tip_link': 'tool0', 'robot_description_semantic': srdf,
+            'stream_priority': args.stream_priority}}}, f)
     rclpy.init()
     node = rclpy.create_node('bench_node_collision')
     under_test = NodeUnderTest(None, args=['--ros-args', '--params-file', params])
