@@ -9,13 +9,25 @@ frame_{i-1} --joint i: Trans_{z,d} Rot_{z,theta}, motion about z--> <frame_i>_jo
 --fixed: Trans_{x,a} Rot_{x,alpha}--> frame_i. Link names equal the DH frame names.
 """
 
-from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
 from .kinematics import fixed_link_factors, link_transforms
 from .transforms.euler import rpy_from_matrix
 from .transforms.homogeneous import invert_transform
+
+#: XML's five special characters and the white space an attribute value must keep.
+_ATTRIBUTE_ESCAPES = str.maketrans({'&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;',
+                                    "'": '&apos;', '\n': '&#10;', '\r': '&#13;',
+                                    '\t': '&#9;'})
+
+
+def quoteattr(value: str) -> str:
+    """Return ``value`` as a quoted XML attribute value.
+
+    xml.sax.saxutils' job, without importing urllib and http.client at every start.
+    """
+    return '"' + str(value).translate(_ATTRIBUTE_ESCAPES) + '"'
 
 
 def joint_link_name(robot, i):

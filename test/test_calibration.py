@@ -196,6 +196,52 @@ def test_gross_outliers_are_named_and_do_not_pull_the_fit(pose):
     assert held_out_rms(cal, Qh, Yh) < 80e-6
 
 
+@pytest.mark.parametrize('name,pose', [('ur5e', True), ('iiwa14', False),
+                                       ('stanford_arm', True)])
+def test_the_identification_jacobian_is_the_residuals_derivative(name, pose):
+    """The analytic Jacobian (every parameter's twist) against central differences of the
+    residuals, away from the nominal (errors of 1e-2 in every parameter: the tilts' left
+    Jacobian matters), a device and a marker at random poses; a prismatic joint too."""
+    from dh_kinematics.calibration.fit import _Problem
+    from dh_kinematics.calibration.model import ErrorModel, nominal_arm, transforms_from_params
+    robot = load_robot(name)
+    rng = np.random.default_rng(7)
+    model = ErrorModel(nominal_arm(robot), robot.joint_names, pose)
+    Q = _configs(robot, rng, 15)
+    Rm = transforms_from_params(np.c_[rng.normal(0, 1, (15, 3)), np.zeros((15, 3))])[:, :3, :3]
+    problem = _Problem(model, _T(rng.normal(0, 1, 3), rng.normal(0, 1, 3)),
+                       _T(rng.normal(0, 0.3, 3), rng.normal(0, 0.1, 3)), Q,
+                       rng.normal(0, 1, (15, 3)), Rm if pose else None, 1e-3, 1e-2)
+    x = rng.normal(0, 1e-2, model.size)
+    step, cols = 1e-6, []
+    for k in range(model.size):
+        a, b = x.copy(), x.copy()
+        a[k] += step
+        b[k] -= step
+        cols.append(((problem.residuals(a) - problem.residuals(b)) / (2 * step)).ravel())
+    J_fd = np.array(cols).T
+    J = problem.jacobian(x, range(model.size))
+    assert J.shape == J_fd.shape
+    assert np.abs(J - J_fd).max() < 1e-8 * np.abs(J_fd).max()
+
+
+def test_the_cross_validated_residual_is_that_of_separate_fits():
+    """The report's k-fold residual (one Gauss-Newton step per fold from the whole fit)
+    against k calls of calibrate on the other rows, each predicting its held-out rows."""
+    robot = load_robot('ur5e')
+    rng = np.random.default_rng(12)
+    truth = _truth(robot, rng)
+    Q = _configs(robot, rng, 60)
+    Y, R = _measure(robot, truth, Q, rng, noise=50e-6, pose=False)
+    got = calibrate(robot, Q, Y, folds=5).report['cross_validated_rms'][0]
+    idx, sq = np.arange(60), []
+    for f in range(5):
+        test = idx[f::5]
+        cal = calibrate(robot, np.delete(Q, test, 0), np.delete(Y, test, 0), folds=0)
+        sq += list(np.sum((cal.predict(Q[test])[:, :3, 3] - Y[test]) ** 2, axis=1))
+    assert got == pytest.approx(math.sqrt(np.mean(sq)), rel=1e-4)
+
+
 def test_the_calibrated_robot_loads_and_its_fk_is_the_fit(tmp_path):
     """Noise-free pose data: the written YAML loads like any robot, its FK equals the fitted
     model to 1e-9 and the truth to 1e-8; IK on it is the calibrated closed form, exact."""

@@ -8,7 +8,6 @@ marker follow by fixed joints; the DH table is read from that URDF by Spong's fr
 assignment (:mod:`dh_kinematics.urdf_import`), whose FK equals the URDF's.
 """
 
-from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
@@ -17,6 +16,7 @@ from .model import Arm
 from ..geometry import any_normal
 from ..robot import Robot
 from ..transforms.euler import rpy_from_matrix
+from ..urdf import quoteattr
 from ..urdf_import import robot_from_urdf
 
 

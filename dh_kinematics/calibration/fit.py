@@ -33,8 +33,6 @@ IDENTIFIABLE = 1e-4
 HUBER = 3.0
 #: Residual (sigmas) beyond which a measurement is reported an outlier.
 OUTLIER = 6.0
-#: Finite-difference steps of the identification Jacobian: metres, radians.
-STEP = 1e-7
 
 
 @dataclass
@@ -101,17 +99,132 @@ class _Problem:
         return np.concatenate([e, rot / self.sigma_a], axis=-1)
 
     def jacobian(self, x, active):
-        """Return d residuals / d x[active], (N * width, len(active)).
+        """Return d residuals / d x[active], (N * width, len(active)), analytic.
 
-        Central differences, every perturbed x evaluated in one batch.
+        Each parameter moves T_device_marker by a twist xi = (omega, v) in the device frame,
+        delta T = [xi] T (:func:`_twists`); the marker's position p then moves by
+        omega x p + v and its rotation by omega, so the position residual's derivative is
+        -(omega x p + v) / sigma_p and the rotation residual phi's is
+        -J_l(phi)^-1 R^T omega / sigma_a (J_l the left Jacobian of SO(3)).
         """
         active = list(active)
-        X = np.repeat(x[None], 2 * len(active), axis=0)
-        for c, k in enumerate(active):
-            X[2 * c, k] += STEP
-            X[2 * c + 1, k] -= STEP
-        r = self.residuals(X).reshape(len(active), 2, -1)
-        return ((r[:, 0] - r[:, 1]) / (2 * STEP)).T
+        T, xi = _twists(self.model, x, self.device_ref, self.marker_ref, self.Q)
+        xi = xi[:, active]                                   # (N, k, 6)
+        p = T[:, None, :3, 3]
+        dp = _cross(xi[..., :3], p) + xi[..., 3:]
+        parts = [-dp / self.sigma_p]
+        if self.R is not None:
+            phi = rotation_vector_from_matrix(np.swapaxes(T[:, :3, :3], -1, -2) @ self.R,
+                                              check=False)
+            A = _left_jacobian_inverse(phi) @ np.swapaxes(T[:, :3, :3], -1, -2)
+            parts.append(-np.einsum('nij,nkj->nki', A, xi[..., :3]) / self.sigma_a)
+        J = np.concatenate(parts, axis=-1)                   # (N, k, width)
+        return np.swapaxes(J, 1, 2).reshape(-1, len(active))
+
+
+def _skew(w):
+    S = np.zeros(w.shape[:-1] + (3, 3))
+    S[..., 0, 1], S[..., 0, 2], S[..., 1, 2] = -w[..., 2], w[..., 1], -w[..., 0]
+    S[..., 1, 0], S[..., 2, 0], S[..., 2, 1] = w[..., 2], -w[..., 1], w[..., 0]
+    return S
+
+
+def _left_jacobian(w):
+    """J_l (..., 3, 3) of rotation vectors w (..., 3): d exp(w) = [J_l(w) dw] exp(w)."""
+    t = np.linalg.norm(w, axis=-1)[..., None, None]
+    small = t < 1e-4
+    ts = np.where(small, 1.0, t)
+    a = np.where(small, 0.5 - t ** 2 / 24, (1 - np.cos(ts)) / ts ** 2)
+    b = np.where(small, 1 / 6 - t ** 2 / 120, (ts - np.sin(ts)) / ts ** 3)
+    S = _skew(w)
+    return np.eye(3) + a * S + b * (S @ S)
+
+
+def _left_jacobian_inverse(w):
+    """J_l(w)^-1 (..., 3, 3): log(exp(d) exp(w)) = w + J_l(w)^-1 d to first order."""
+    t = np.linalg.norm(w, axis=-1)[..., None, None]
+    small = t < 1e-4
+    ts = np.where(small, 1.0, t)
+    c = np.where(small, 1 / 12 + t ** 2 / 720,
+                 1 / ts ** 2 - (1 + np.cos(ts)) / (2 * ts * np.sin(ts)))
+    S = _skew(w)
+    return np.eye(3) - 0.5 * S + c * (S @ S)
+
+
+def _cross(a, b):
+    """Return a x b over the last axis, broadcast (numpy's cross costs more at these sizes)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def _adjoint(R, p, xi):
+    """Ad_T xi = (R omega, R v + p x R omega) of twists xi (..., 6) by T = (R, p)."""
+    w = np.einsum('...ij,...j->...i', R, xi[..., :3])
+    v = np.einsum('...ij,...j->...i', R, xi[..., 3:]) + _cross(p, w)
+    return np.concatenate([w, v], axis=-1)
+
+
+def _params_twists(P):
+    """Return the twists (6, 6) of T(P) = [R(w) | t]'s six parameters, in the frame before it.
+
+    Rows: d/dw_k, the rotation J_l(w) e_k about t's point: (u, t x u); d/dt_k: (0, e_k).
+    """
+    U = _left_jacobian(P[:3]).T                               # rows u_k = J_l(w) e_k
+    rot = np.concatenate([U, _cross(P[3:6], U)], axis=1)
+    move = np.concatenate([np.zeros((3, 3)), np.eye(3)], axis=1)
+    return np.concatenate([rot, move])
+
+
+def _twists(model, x, device_ref, marker_ref, Q):
+    """Return (T_device_marker (N, 4, 4), each parameter's twist (N, size, 6)).
+
+    delta T = [xi_k] T dx_k, xi_k in the device frame. A joint's zero offset moves it by
+    its twist xi_i = (h_i, r_i x h_i) (revolute; (0, h_i) prismatic) carried by P_{i-1}; a
+    change of its line (h_i turned about r_i, or r_i moved) by conjugation, E_i ->
+    C E_i C^-1, whose twist is Ad_{P_{i-1}} eta - Ad_{P_i} eta with eta C's generator.
+    """
+    cols_dq, cols_tilt, cols_shift, cols_end, cols_dev, cols_mk = model.columns()
+    h, r, M, dq = (a[0] for a in model.arms_of(x[None]))
+    arm = Arm(h, r, model.arm.kinds, M)
+    Rs, ps = arm.frames(np.asarray(Q, float) + dq)           # (N, n + 1, 3, 3), (N, n + 1, 3)
+    N = len(Rs)
+    D = device_ref @ transforms_from_params(x[cols_dev][None])[0]
+    xi0 = np.zeros((N, model.size, 6))                       # in frame 0
+    n, revolute = model.n, np.array([k == 'R' for k in model.arm.kinds])
+    e = np.stack([model.e1, model.e2], axis=1)               # (n, 2, 3)
+    T_tilt = x[cols_tilt]
+    W = T_tilt[:, 0, None] * model.e1 + T_tilt[:, 1, None] * model.e2
+    U = np.einsum('nij,nkj->nki', _left_jacobian(W), e)     # (n, 2, 3): d h / d tilt_k
+    G = np.zeros((n, 5, 6))                    # per joint: its own twist, then each eta
+    G[:, 0, :3] = np.where(revolute[:, None], h, 0.0)
+    G[:, 0, 3:] = np.where(revolute[:, None], _cross(r, h), h)
+    G[:, 1:3, :3], G[:, 1:3, 3:] = U, _cross(r[:, None], U)
+    G[:, 3:5, 3:] = e                                         # a line moved along e_k
+    before = _adjoint(Rs[:, :n, None], ps[:, :n, None], G)   # (N, n, 5, 6)
+    after = _adjoint(Rs[:, 1:, None], ps[:, 1:, None], G[:, 1:])
+    xi0[:, cols_dq] = before[:, :, 0]
+    xi0[:, cols_tilt.ravel()] = (before[:, :, 1:3] - after[:, :, :2]).reshape(N, -1, 6)
+    rev = np.flatnonzero(revolute)
+    xi0[:, cols_shift[rev].ravel()] = (before[:, rev, 3:5] -
+                                       after[:, rev, 2:4]).reshape(N, -1, 6)
+    M_nom = model.arm.M
+    R_e = Rs[:, -1] @ M_nom[:3, :3]                          # the frame before T(end)
+    p_e = np.einsum('nij,j->ni', Rs[:, -1], M_nom[:3, 3]) + ps[:, -1]
+    xi0[:, cols_end] = _adjoint(R_e[:, None], p_e[:, None], _params_twists(x[cols_end]))
+    xi = _adjoint(D[:3, :3], D[:3, 3], xi0)                   # into the device frame
+    xi[:, cols_dev] = _adjoint(device_ref[:3, :3], device_ref[:3, 3],
+                               _params_twists(x[cols_dev]))
+    F = np.zeros((N, 4, 4))                                   # T_0_end = P_n M
+    F[:, :3, :3] = Rs[:, -1] @ M[:3, :3]
+    F[:, :3, 3] = np.einsum('nij,j->ni', Rs[:, -1], M[:3, 3]) + ps[:, -1]
+    F[:, 3, 3] = 1.0
+    T_ref = D @ F @ marker_ref                                # the frame before the marker
+    marker = _params_twists(x[cols_mk]) if model.pose else _params_twists(
+        np.concatenate([np.zeros(3), x[cols_mk]]))[3:]
+    xi[:, cols_mk] = _adjoint(T_ref[:, None, :3, :3], T_ref[:, None, :3, 3], marker)
+    T = T_ref @ model.markers_of(x[None])[0]
+    return T, xi
 
 
 def _weights(r):
@@ -120,8 +233,13 @@ def _weights(r):
     return np.where(norm <= HUBER, 1.0, HUBER / np.maximum(norm, 1e-300))
 
 
-def _levenberg_marquardt(problem, x, active, robust, iterations=50):
-    """Return x with x[active] fitted (robust: Huber-weighted), and the last J and weights."""
+def _levenberg_marquardt(problem, x, active, robust, iterations=50, tol=1e-10,
+                         jacobian=True):
+    """Return x with x[active] fitted (robust: Huber-weighted), and J there and the weights.
+
+    Stops when a step lowers the cost by less than ``tol`` of it. ``jacobian`` False: J is
+    not computed at the end (None).
+    """
     lam = 1e-3
     r = problem.residuals(x)
     w = _weights(r) if robust else np.ones(len(r))
@@ -140,14 +258,13 @@ def _levenberg_marquardt(problem, x, active, robust, iterations=50):
             wt = _weights(rt) if robust else np.ones(len(rt))
             ct = float(np.sum(wt[:, None] * rt ** 2))
             if ct < cost:
-                converged = cost - ct < 1e-10 * cost
+                converged = cost - ct < tol * cost
                 x, r, w, cost, lam, step_taken = trial, rt, wt, ct, max(lam / 10, 1e-12), True
                 break
             lam *= 10
         if not step_taken or converged or np.max(np.abs(step)) < 1e-12:
             break
-    J = problem.jacobian(x, active)
-    return x, J, w
+    return x, problem.jacobian(x, active) if jacobian else None, w
 
 
 def identifiable(J, names, tol=IDENTIFIABLE):
@@ -180,13 +297,14 @@ def _rms(r, width):
 
 
 def calibrate(robot: Robot, Q, Y, R=None, sigma_position: float = 5e-5,
-              sigma_angle: float = 5e-4, robust: bool = True, folds: int = 5,
-              _with_cv: bool = True) -> Calibration:
+              sigma_angle: float = 5e-4, robust: bool = True,
+              folds: int = 5) -> Calibration:
     """Fit the arm's errors to measurements; return the :class:`Calibration`.
 
     ``Q`` (N, n): joint values (rad, m); ``Y`` (N, 3): the marker's positions in the device
     frame (m); ``R`` (N, 3, 3) or None: its orientations (pose mode). ``sigma_position`` (m)
-    and ``sigma_angle`` (rad) weight the two. ValueError names bad input.
+    and ``sigma_angle`` (rad) weight the two. ``folds``: the k of the report's k-fold
+    cross-validated residual (below 2: none). ValueError names bad input.
     """
     Q, Y = np.asarray(Q, float), np.asarray(Y, float)
     if Q.ndim != 2 or Q.shape[1] != robot.n or Y.shape != (len(Q), 3):
@@ -209,7 +327,10 @@ def calibrate(robot: Robot, Q, Y, R=None, sigma_position: float = 5e-5,
     problem = _Problem(model, device_ref, marker_ref, Q, Y, R, sigma_position, sigma_angle)
     x = np.zeros(model.size)
     outer = [k for k, n in enumerate(model.names) if n.startswith(('device.', 'marker.'))]
-    x, _, _ = _levenberg_marquardt(problem, x, outer, robust)
+    # the start of the fit, and the nominal arm's residuals, by plain least squares: on an
+    # arm millimetres off every row is past Huber's threshold, where its weights converge
+    # slowly (the robust fit below refits the device and the marker with the arm)
+    x, _, _ = _levenberg_marquardt(problem, x, outer, False, tol=1e-6, jacobian=False)
     before = problem.residuals(x)
     kept, left = identifiable(problem.jacobian(x, range(model.size)), model.names)
     if not pose:                      # positions cannot see the marker's orientation
@@ -240,9 +361,8 @@ def calibrate(robot: Robot, Q, Y, R=None, sigma_position: float = 5e-5,
     cal = Calibration(model, x, device_ref, marker_ref, report,
                       np.linalg.norm(before[:, :3], axis=1) * sigma_position,
                       np.linalg.norm(after[:, :3], axis=1) * sigma_position)
-    if _with_cv and folds > 1 and len(Q) >= 2 * folds:
-        report['cross_validated_rms'] = _cross_validated(robot, Q, Y, R, sigma_position,
-                                                         sigma_angle, robust, folds)
+    if folds > 1 and len(Q) >= 2 * folds:
+        report['cross_validated_rms'] = _cross_validated(problem, x, kept, w, J, folds)
     return cal
 
 
@@ -252,22 +372,29 @@ def _units(problem):
     return np.array(u)
 
 
-def _cross_validated(robot, Q, Y, R, sigma_p, sigma_a, robust, folds):
-    """(position RMS, angle RMS) of each fold's held-out rows under the others' fit."""
-    idx = np.arange(len(Q))
+def _cross_validated(problem, x, kept, w, J, folds):
+    """(position RMS, angle RMS) of each fold's held-out rows under the others' fit.
+
+    Each fold's fit is one Gauss-Newton step from the whole data's fit ``x`` on the other
+    rows (their Jacobian J and robust weights w at x): the whole fit is that close to each
+    fold's optimum that the step lands on it to second order.
+    """
+    p = problem
+    idx = np.arange(len(p.Q))
+    r = p.residuals(x).ravel()
     errs = []
     for f in range(folds):
         test = idx[f::folds]
-        train = np.setdiff1d(idx, test)
-        cal = calibrate(robot, Q[train], Y[train], None if R is None else R[train], sigma_p,
-                        sigma_a, robust, _with_cv=False)
-        T = cal.predict(Q[test])
-        e = Y[test] - T[:, :3, 3]
-        if R is not None:
-            rot = rotation_vector_from_matrix(np.swapaxes(T[:, :3, :3], -1, -2) @ R[test],
-                                              check=False)
-            e = np.concatenate([e, rot], axis=1)
-        errs.append(e)
+        rows = idx[idx % folds != f]
+        sel = (rows[:, None] * p.width + np.arange(p.width)).ravel()
+        Jt, Wt = J[sel], np.repeat(w[rows], p.width)
+        step = np.linalg.lstsq(np.sqrt(Wt)[:, None] * Jt, -np.sqrt(Wt) * r[sel],
+                               rcond=None)[0]
+        x_f = x.copy()
+        x_f[kept] += step
+        held = _Problem(p.model, p.device_ref, p.marker_ref, p.Q[test], p.Y[test],
+                        None if p.R is None else p.R[test], p.sigma_p, p.sigma_a)
+        errs.append(held.residuals(x_f) * _units(p))
     e = np.concatenate(errs)
     return _rms(e, e.shape[1])
 

@@ -26,8 +26,8 @@ from typing import Tuple
 
 import numpy as np
 
+from ..axes import axes_at_zero
 from ..geometry import any_normal
-from ..ik.families import axes_at_zero
 from ..kinematics import end_pose
 from ..robot import Robot
 
@@ -89,32 +89,45 @@ class Arm:
 
         A batch of arms (h, r (P, n, 3), M (P, 4, 4)) takes Q (P, N, n): (P, N, 4, 4).
         """
+        R, p = self.frames(Q)
+        R, p = R[..., -1, :, :], p[..., -1, :]
+        M = np.asarray(self.M)
+        Mb = M[:, None] if M.ndim == 3 else M
+        T = np.zeros(R.shape[:-2] + (4, 4))
+        T[..., :3, :3] = R @ Mb[..., :3, :3]
+        T[..., :3, 3] = np.einsum('...ij,...j->...i', R, np.broadcast_to(
+            Mb[..., :3, 3], p.shape)) + p
+        T[..., 3, 3] = 1.0
+        return T
+
+    def frames(self, Q):
+        """Return the partial products P_i = exp(xi_1 q_1) ... exp(xi_i q_i), i = 0..n.
+
+        As rotations (..., n + 1, 3, 3) and translations (..., n + 1, 3), P_0 the identity
+        (the batch shapes of :meth:`forward`).
+        """
         Q = np.asarray(Q, dtype=float)
         Q = Q[None] if Q.ndim == 1 else Q
         shape = Q.shape[:-1]
         R = np.broadcast_to(np.eye(3), shape + (3, 3)).copy()
         p = np.zeros(shape + (3,))
+        Rs, ps = [R], [p]
         h, r = np.asarray(self.h), np.asarray(self.r)
-        for i, kind in enumerate(self.kinds):
-            hi = h[..., i, :] if h.ndim == 3 else h[i]
-            ri = r[..., i, :] if r.ndim == 3 else r[i]
-            if h.ndim == 3:
-                hi, ri = hi[:, None, :], ri[:, None, :]
-            if kind == 'R':
-                Ri = _rodrigues(np.broadcast_to(hi, shape + (3,)), Q[..., i])
-                ti = ri - np.einsum('...ij,...j->...i', Ri, np.broadcast_to(ri, shape + (3,)))
-            else:
-                Ri, ti = np.broadcast_to(np.eye(3), shape + (3, 3)), Q[..., i:i + 1] * hi
-            p = p + np.einsum('...ij,...j->...i', R, ti)
-            R = R @ Ri
-        M = np.asarray(self.M)
-        Mb = M[:, None] if M.ndim == 3 else M
-        T = np.zeros(shape + (4, 4))
-        T[..., :3, :3] = R @ Mb[..., :3, :3]
-        T[..., :3, 3] = np.einsum('...ij,...j->...i', R, np.broadcast_to(
-            Mb[..., :3, 3], shape + (3,))) + p
-        T[..., 3, 3] = 1.0
-        return T
+        if h.ndim == 3:                                # one row of arms per batch of Q
+            h, r = h[:, None], r[:, None]
+        h = np.broadcast_to(h, shape + h.shape[-2:])
+        r = np.broadcast_to(r, shape + r.shape[-2:])
+        revolute = np.array([k == 'R' for k in self.kinds])
+        # every joint's exp(xi_i q_i) at once: a rotation about (h_i, r_i), or q_i h_i
+        Rj = np.where(revolute[:, None, None], _rodrigues(h, Q), np.eye(3))
+        tj = np.where(revolute[:, None], r - np.einsum('...ij,...j->...i', Rj, r),
+                      Q[..., None] * h)
+        for i in range(len(self.kinds)):
+            p = p + np.einsum('...ij,...j->...i', R, tj[..., i, :])
+            R = R @ Rj[..., i, :, :]
+            Rs.append(R)
+            ps.append(p)
+        return np.stack(Rs, axis=-3), np.stack(ps, axis=-2)
 
 
 def nominal_arm(robot: Robot) -> Arm:
