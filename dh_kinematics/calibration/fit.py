@@ -22,7 +22,7 @@ from typing import Dict
 
 import numpy as np
 
-from .model import Arm, ErrorModel, nominal_arm
+from .model import apply, Arm, ErrorModel, nominal_arm
 from .model import transforms_from_params
 from ..robot import Robot
 from ..transforms.axis_angle import rotation_vector_from_matrix
@@ -117,7 +117,7 @@ class _Problem:
             phi = rotation_vector_from_matrix(np.swapaxes(T[:, :3, :3], -1, -2) @ self.R,
                                               check=False)
             A = _left_jacobian_inverse(phi) @ np.swapaxes(T[:, :3, :3], -1, -2)
-            parts.append(-np.einsum('nij,nkj->nki', A, xi[..., :3]) / self.sigma_a)
+            parts.append(-apply(A[:, None], xi[..., :3]) / self.sigma_a)
         J = np.concatenate(parts, axis=-1)                   # (N, k, width)
         return np.swapaxes(J, 1, 2).reshape(-1, len(active))
 
@@ -160,8 +160,8 @@ def _cross(a, b):
 
 def _adjoint(R, p, xi):
     """Ad_T xi = (R omega, R v + p x R omega) of twists xi (..., 6) by T = (R, p)."""
-    w = np.einsum('...ij,...j->...i', R, xi[..., :3])
-    v = np.einsum('...ij,...j->...i', R, xi[..., 3:]) + _cross(p, w)
+    w = apply(R, xi[..., :3])
+    v = apply(R, xi[..., 3:]) + _cross(p, w)
     return np.concatenate([w, v], axis=-1)
 
 
@@ -195,7 +195,7 @@ def _twists(model, x, device_ref, marker_ref, Q):
     e = np.stack([model.e1, model.e2], axis=1)               # (n, 2, 3)
     T_tilt = x[cols_tilt]
     W = T_tilt[:, 0, None] * model.e1 + T_tilt[:, 1, None] * model.e2
-    U = np.einsum('nij,nkj->nki', _left_jacobian(W), e)     # (n, 2, 3): d h / d tilt_k
+    U = apply(_left_jacobian(W)[:, None], e)                 # (n, 2, 3): d h / d tilt_k
     G = np.zeros((n, 5, 6))                    # per joint: its own twist, then each eta
     G[:, 0, :3] = np.where(revolute[:, None], h, 0.0)
     G[:, 0, 3:] = np.where(revolute[:, None], _cross(r, h), h)
@@ -210,14 +210,14 @@ def _twists(model, x, device_ref, marker_ref, Q):
                                        after[:, rev, 2:4]).reshape(N, -1, 6)
     M_nom = model.arm.M
     R_e = Rs[:, -1] @ M_nom[:3, :3]                          # the frame before T(end)
-    p_e = np.einsum('nij,j->ni', Rs[:, -1], M_nom[:3, 3]) + ps[:, -1]
+    p_e = apply(Rs[:, -1], M_nom[:3, 3]) + ps[:, -1]
     xi0[:, cols_end] = _adjoint(R_e[:, None], p_e[:, None], _params_twists(x[cols_end]))
     xi = _adjoint(D[:3, :3], D[:3, 3], xi0)                   # into the device frame
     xi[:, cols_dev] = _adjoint(device_ref[:3, :3], device_ref[:3, 3],
                                _params_twists(x[cols_dev]))
     F = np.zeros((N, 4, 4))                                   # T_0_end = P_n M
     F[:, :3, :3] = Rs[:, -1] @ M[:3, :3]
-    F[:, :3, 3] = np.einsum('nij,j->ni', Rs[:, -1], M[:3, 3]) + ps[:, -1]
+    F[:, :3, 3] = apply(Rs[:, -1], M[:3, 3]) + ps[:, -1]
     F[:, 3, 3] = 1.0
     T_ref = D @ F @ marker_ref                                # the frame before the marker
     marker = _params_twists(x[cols_mk]) if model.pose else _params_twists(

@@ -54,6 +54,11 @@ def _rodrigues(k, theta):
     return R
 
 
+def apply(R, v):
+    """Return R v (..., 3) of matrices R (..., 3, 3) and vectors v (..., 3), broadcast."""
+    return (R @ v[..., None])[..., 0]
+
+
 def _rotations(W):
     """R (..., 3, 3) of rotation vectors W (..., 3) (the identity where |w| = 0)."""
     angle = np.linalg.norm(W, axis=-1)
@@ -95,8 +100,7 @@ class Arm:
         Mb = M[:, None] if M.ndim == 3 else M
         T = np.zeros(R.shape[:-2] + (4, 4))
         T[..., :3, :3] = R @ Mb[..., :3, :3]
-        T[..., :3, 3] = np.einsum('...ij,...j->...i', R, np.broadcast_to(
-            Mb[..., :3, 3], p.shape)) + p
+        T[..., :3, 3] = apply(R, Mb[..., :3, 3]) + p
         T[..., 3, 3] = 1.0
         return T
 
@@ -120,10 +124,10 @@ class Arm:
         revolute = np.array([k == 'R' for k in self.kinds])
         # every joint's exp(xi_i q_i) at once: a rotation about (h_i, r_i), or q_i h_i
         Rj = np.where(revolute[:, None, None], _rodrigues(h, Q), np.eye(3))
-        tj = np.where(revolute[:, None], r - np.einsum('...ij,...j->...i', Rj, r),
+        tj = np.where(revolute[:, None], r - apply(Rj, r),
                       Q[..., None] * h)
         for i in range(len(self.kinds)):
-            p = p + np.einsum('...ij,...j->...i', R, tj[..., i, :])
+            p = p + apply(R, tj[..., i, :])
             R = R @ Rj[..., i, :, :]
             Rs.append(R)
             ps.append(p)
@@ -188,7 +192,7 @@ class ErrorModel:
         dq, tilt, shift, end, _, _ = self.columns()
         T = X[:, tilt]                                           # (P, n, 2)
         W = T[..., 0, None] * self.e1 + T[..., 1, None] * self.e2
-        h = np.einsum('pnij,nj->pni', _rotations(W), self.arm.h)
+        h = apply(_rotations(W), self.arm.h)
         S = np.where(shift[None] >= 0, X[:, np.maximum(shift, 0)], 0.0)
         r = self.arm.r + S[..., 0, None] * self.e1 + S[..., 1, None] * self.e2
         M = self.arm.M @ transforms_from_params(X[:, end])
