@@ -12,7 +12,8 @@ configurations (noise-free).
 * **The command**: ``dh-kinematics calibrate`` on a 60-row CSV (pose, writing the YAML, the
   URDF and the report), against ``dh-kinematics --help`` (the interpreter, numpy and the
   CLI's imports) in the same run.
-* **--suggest** against random configurations of the same number: held-out RMS.
+* **--suggest** against random configurations of the same number: held-out RMS, medians
+  over five truths.
 
     python bench/bench_calibration.py [--rounds 7]
 """
@@ -142,23 +143,27 @@ def command_table(rounds):
             f'{(c - h) * 1e3:.0f} ms |')
 
 
-def suggest_table():
-    """Return the markdown rows of --suggest against random configurations."""
-    robot = load_robot('ur5e')
-    lines = ['| UR5e, position, 50 um noise | suggested | random (median of 5 draws) |',
-             '|---|---|---|']
-    for count in (20, 30, 60):
-        rng = np.random.default_rng(41)
-        truth = _truth(robot, rng)
-        Qh = _configs(robot, rng, 40)
-        Yh, _ = _measure(robot, truth, Qh, rng)
+def suggest_table(truths=5):
+    """Return the markdown rows of --suggest against random configurations.
 
-        def held_out(Q):
-            Y, _ = _measure(robot, truth, Q, rng, noise=50e-6, pose=False)
-            return held_out_rms(calibrate(robot, Q, Y, folds=0), Qh, Yh)
-        ours = held_out(suggest(robot, count, pose=False))
-        random = np.median([held_out(_configs(robot, rng, count)) for _ in range(5)])
-        lines.append(f'| {count} configurations | {ours * 1e6:.1f} um | {random * 1e6:.1f} um |')
+    Medians over ``truths`` random truths (for random configurations, a new draw each).
+    """
+    robot = load_robot('ur5e')
+    lines = [f'| UR5e, position, 50 um noise, median of {truths} truths | suggested | random |',
+             '|---|---|---|']
+    for count in (12, 20, 30, 60):
+        chosen = suggest(robot, count, pose=False)
+        ours, random = [], []
+        for t in range(truths):
+            rng = np.random.default_rng(100 + t)
+            truth = _truth(robot, rng)
+            Qh = _configs(robot, rng, 40)
+            Yh, _ = _measure(robot, truth, Qh, rng)
+            for Q, out in ((chosen, ours), (_configs(robot, rng, count), random)):
+                Y, _ = _measure(robot, truth, Q, rng, noise=50e-6, pose=False)
+                out.append(held_out_rms(calibrate(robot, Q, Y, folds=0), Qh, Yh))
+        lines.append(f'| {count} configurations | {np.median(ours) * 1e6:.1f} um | '
+                     f'{np.median(random) * 1e6:.1f} um |')
     return '\n'.join(lines)
 
 
