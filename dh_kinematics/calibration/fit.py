@@ -90,7 +90,10 @@ class _Problem:
 
         A batch of x (P, size) gives (P, N, w).
         """
-        T = _predict(self.model, x, self.device_ref, self.marker_ref, self.Q)
+        return self._residuals_of(_predict(self.model, x, self.device_ref, self.marker_ref,
+                                           self.Q))
+
+    def _residuals_of(self, T):
         e = (self.Y - T[..., :3, 3]) / self.sigma_p
         if self.R is None:
             return e
@@ -99,7 +102,11 @@ class _Problem:
         return np.concatenate([e, rot / self.sigma_a], axis=-1)
 
     def jacobian(self, x, active):
-        """Return d residuals / d x[active], (N * width, len(active)), analytic.
+        """Return d residuals / d x[active], (N * width, len(active)), analytic."""
+        return self.evaluate(x, active)[1]
+
+    def evaluate(self, x, active):
+        """Return (the residuals (N, width), their Jacobian in x[active]) from one pass.
 
         Each parameter moves T_device_marker by a twist xi = (omega, v) in the device frame,
         delta T = [xi] T (:func:`_twists`); the marker's position p then moves by
@@ -109,17 +116,17 @@ class _Problem:
         """
         active = list(active)
         T, xi = _twists(self.model, x, self.device_ref, self.marker_ref, self.Q)
+        r = self._residuals_of(T)
         xi = xi[:, active]                                   # (N, k, 6)
         p = T[:, None, :3, 3]
         dp = _cross(xi[..., :3], p) + xi[..., 3:]
         parts = [-dp / self.sigma_p]
         if self.R is not None:
-            phi = rotation_vector_from_matrix(np.swapaxes(T[:, :3, :3], -1, -2) @ self.R,
-                                              check=False)
+            phi = r[:, 3:] * self.sigma_a
             A = _left_jacobian_inverse(phi) @ np.swapaxes(T[:, :3, :3], -1, -2)
             parts.append(-apply(A[:, None], xi[..., :3]) / self.sigma_a)
         J = np.concatenate(parts, axis=-1)                   # (N, k, width)
-        return np.swapaxes(J, 1, 2).reshape(-1, len(active))
+        return r, np.swapaxes(J, 1, 2).reshape(-1, len(active))
 
 
 def _skew(w):
@@ -233,19 +240,17 @@ def _weights(r):
     return np.where(norm <= HUBER, 1.0, HUBER / np.maximum(norm, 1e-300))
 
 
-def _levenberg_marquardt(problem, x, active, robust, iterations=50, tol=1e-10,
-                         jacobian=True):
+def _levenberg_marquardt(problem, x, active, robust, iterations=50, tol=1e-10):
     """Return x with x[active] fitted (robust: Huber-weighted), and J there and the weights.
 
-    Stops when a step lowers the cost by less than ``tol`` of it. ``jacobian`` False: J is
-    not computed at the end (None).
+    Stops when a step lowers the cost by less than ``tol`` of it. Every trial is evaluated
+    with its Jacobian (:meth:`_Problem.evaluate`): most are taken.
     """
     lam = 1e-3
-    r = problem.residuals(x)
+    r, J = problem.evaluate(x, active)
     w = _weights(r) if robust else np.ones(len(r))
     cost = float(np.sum(w[:, None] * r ** 2))
     for _ in range(iterations):
-        J = problem.jacobian(x, active)
         W = np.repeat(w, problem.width)
         A = J.T @ (W[:, None] * J)
         g = J.T @ (W * r.ravel())
@@ -254,17 +259,21 @@ def _levenberg_marquardt(problem, x, active, robust, iterations=50, tol=1e-10,
             step = np.linalg.solve(A + lam * np.diag(np.diag(A) + 1e-12), -g)
             trial = x.copy()
             trial[active] += step
-            rt = problem.residuals(trial)
+            rt, Jt = problem.evaluate(trial, active)
             wt = _weights(rt) if robust else np.ones(len(rt))
             ct = float(np.sum(wt[:, None] * rt ** 2))
             if ct < cost:
                 converged = cost - ct < tol * cost
-                x, r, w, cost, lam, step_taken = trial, rt, wt, ct, max(lam / 10, 1e-12), True
+                x, r, J, w, cost = trial, rt, Jt, wt, ct
+                lam, step_taken = max(lam / 10, 1e-12), True
+                break
+            if ct - cost <= tol * cost:      # no lower at round-off: the optimum
+                converged = True
                 break
             lam *= 10
         if not step_taken or converged or np.max(np.abs(step)) < 1e-12:
             break
-    return x, problem.jacobian(x, active) if jacobian else None, w
+    return x, J, w
 
 
 def identifiable(J, names, tol=IDENTIFIABLE):
@@ -330,7 +339,7 @@ def calibrate(robot: Robot, Q, Y, R=None, sigma_position: float = 5e-5,
     # the start of the fit, and the nominal arm's residuals, by plain least squares: on an
     # arm millimetres off every row is past Huber's threshold, where its weights converge
     # slowly (the robust fit below refits the device and the marker with the arm)
-    x, _, _ = _levenberg_marquardt(problem, x, outer, False, tol=1e-6, jacobian=False)
+    x, _, _ = _levenberg_marquardt(problem, x, outer, False, tol=1e-6)
     before = problem.residuals(x)
     kept, left = identifiable(problem.jacobian(x, range(model.size)), model.names)
     if not pose:                      # positions cannot see the marker's orientation
