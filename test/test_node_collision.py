@@ -231,13 +231,19 @@ def test_an_attached_object_in_robot_state_is_checked(setup):
     assert res.error_code.val == M.SUCCESS
     a = AttachedCollisionObject(link_name='tool0', touch_links=['wrist_3_link', 'ee_link'])
     a.object = _object(C.ADD, 'stick', frame='tool0', box=(0.0, 0.0, 0.3, 0.05, 0.05, 0.6))
-    res = call(node, ik, _ik_request(r, T, q, True, [a]))
     carried = _with_table(scene, table)
     from dh_kinematics.collision import AttachedObject
     stick = AttachedObject('stick', 'tool0', np.eye(4),
                            (make_shape('box', [0.05, 0.05, 0.6], _T(0.0, 0.0, 0.3)),),
                            ('wrist_3_link', 'ee_link'))
     expected = solve_ik(r, T, seed=q, collision=carried.with_attached([stick]))
+
+    def as_expected(res):          # once the node has the table (taken asynchronously)
+        if not expected.success:
+            return res.error_code.val == M.NO_IK_SOLUTION
+        return res.error_code.val == M.SUCCESS and np.allclose(
+            _q(r, res.solution.joint_state), expected.q, atol=1e-9)
+    res = _until(node, ik, _ik_request(r, T, q, True, [a]), as_expected)
     if expected.success:
         np.testing.assert_allclose(_q(r, res.solution.joint_state), expected.q, atol=1e-9)
         assert carried.in_collision(carried.values_for(q)) is None
@@ -333,3 +339,36 @@ def test_a_urdf_whose_mesh_is_missing_answers_avoid_collisions_with_the_cause(
         node.destroy_node()
         code, _, err = stop(proc)
     assert code == 0 and 'no collision model' in err, err
+
+
+def test_moves_made_moot_by_a_later_one_are_merged():
+    """coalesced (the collision_object thread's merge of one take): hand-made sequences."""
+    from moveit_msgs.msg import CollisionObject
+    from dh_kinematics.ros.scene import coalesced
+    A, R, M = CollisionObject.ADD, CollisionObject.REMOVE, CollisionObject.MOVE
+
+    def msg(op, oid, x=0.0, frame='world'):
+        m = CollisionObject(id=oid, operation=op)
+        m.header.frame_id = frame
+        m.pose.position.x, m.pose.orientation.w = x, 1.0
+        return m
+
+    def run(*ms):
+        kept, dropped = coalesced(list(ms))
+        return [(m.operation, m.id, m.pose.position.x) for m in kept], dropped
+
+    # three MOVEs of one box, interleaved with another's: the last of each is kept
+    assert run(msg(M, 'a', 1), msg(M, 'b', 2), msg(M, 'a', 3), msg(M, 'b', 4),
+               msg(M, 'a', 5)) == ([(M, 'b', 4), (M, 'a', 5)], 3)
+    # an ADD between two MOVEs of the object keeps both (the first MOVE is of the old one)
+    assert run(msg(M, 'a', 1), msg(A, 'a', 2), msg(M, 'a', 3)) == (
+        [(M, 'a', 1), (A, 'a', 2), (M, 'a', 3)], 0)
+    # a REMOVE of everything between them too
+    assert run(msg(M, 'a', 1), msg(R, ''), msg(M, 'a', 3))[1] == 0
+    # another frame: kept (each is resolved when applied)
+    assert run(msg(M, 'a', 1, 'tool0'), msg(M, 'a', 3))[1] == 0
+    # a MOVE whose pose is not one is kept, to be refused with its message
+    bad = msg(M, 'a', 1)
+    bad.pose.position.x = float('nan')
+    kept, dropped = coalesced([bad, msg(M, 'a', 3)])
+    assert dropped == 0 and kept[0] is bad

@@ -88,6 +88,7 @@ def _shutdown(node, executor):
     node.stream.shutdown()
     # the stream node's logger: no rosout, whose publisher Ctrl-C has already invalidated
     node.io.get_logger().info(node.stream.summary(JOINT_STATE_QOS.depth))
+    node.io.get_logger().info(node.objects.summary())
     executor.shutdown(timeout_sec=10)
     node.io.destroy_node()  # destroy_node is idempotent
     node.destroy_node()

@@ -273,6 +273,42 @@ class SceneKeeper:
 
 #: nice value of the collision_object thread (the IK workers' short lane has 5, the long 15).
 READER_NICE = 10
+#: Messages the collision_object thread takes at most before applying them (its queue's
+#: depth is 1000).
+BATCH = 1000
+
+
+def _valid_pose(pose):
+    try:
+        pose_matrix(pose, 'pose')
+    except ValueError:
+        return False
+    return True
+
+
+def coalesced(messages):
+    """Return ``messages`` (CollisionObject, in arrival order) less the MOVEs made moot.
+
+    A MOVE of an object is dropped when a later MOVE of the same object in the same frame
+    follows with no other message of that object (or a REMOVE of everything) between: the
+    later pose is the one the world ends with. A MOVE whose pose is not a valid pose is
+    kept, to be refused with its message. Returns (kept, number dropped).
+    """
+    kept, moved_later = [], set()
+    for m in reversed(messages):
+        op = m.operation
+        if op == CollisionObject.MOVE:
+            key = (m.id, m.header.frame_id)
+            if key in moved_later and _valid_pose(m.pose):
+                continue
+            moved_later = {k for k in moved_later if k[0] != m.id} | {key}
+        elif op == CollisionObject.REMOVE and not m.id:
+            moved_later.clear()
+        else:
+            moved_later = {k for k in moved_later if k[0] != m.id}
+        kept.append(m)
+    kept.reverse()
+    return kept, len(messages) - len(kept)
 
 
 class MessageReader:
@@ -280,8 +316,16 @@ class MessageReader:
 
     Not by the executor: rclpy's MultiThreadedExecutor spins on a ready subscription whose
     callback group is busy, and at 100 messages a second that took a whole core. Here one
-    thread waits on the subscription (rclpy's rcl wait set, :mod:`.rclpy_adapter`), takes each
-    message deserialized and hands it to ``callback``, in arrival order.
+    thread waits on the subscription (rclpy's rcl wait set, :mod:`.rclpy_adapter`), takes
+    every queued message deserialized and hands each to ``callback``, in arrival order; a
+    MOVE made moot by a later one in the same take is counted (``merged``), not applied
+    (:func:`coalesced`).
+
+    The thread runs at nice :data:`READER_NICE`, below the stream's thread, and under load
+    the MOVEs queued meanwhile are merged, so the world it applies stays the latest. Not
+    SCHED_IDLE: that kept the stream's p99 nearer its own (0.44-0.67 against 0.33-0.38 ms
+    at 1 kHz with 100 MOVEs a second), but beside one busy core it held world updates back
+    for seconds (bench/README.md).
     """
 
     def __init__(self, node, subscription, callback, name='dh_collision_objects'):
@@ -289,6 +333,7 @@ class MessageReader:
         self._guard = node.create_guard_condition(lambda: None)
         self._waiter = SubscriptionWaiter(node, subscription, self._guard)
         self._running = True
+        self.taken = self.merged = 0
         self._thread = threading.Thread(target=self._loop, name=name, daemon=True)
         self._thread.start()
 
@@ -301,10 +346,24 @@ class MessageReader:
             while self._running:
                 if not self._waiter.wait(100_000_000):
                     continue
+                batch = []
                 taken = self._waiter.take(raw=False)
-                while taken is not None and self._running:
-                    self._callback(taken[0])
-                    taken = self._waiter.take(raw=False)
+                while taken is not None and len(batch) < BATCH:
+                    batch.append(taken[0])
+                    if len(batch) < BATCH:
+                        taken = self._waiter.take(raw=False)
+                kept, merged = coalesced(batch)
+                self.taken += len(batch)
+                self.merged += merged
+                for msg in kept:
+                    if not self._running:
+                        break
+                    self._callback(msg)
+
+    def summary(self):
+        """Return the accounting line logged at shutdown."""
+        return (f'{self.taken} collision_object messages taken, {self.merged} MOVEs merged '
+                'into a later one')
 
     def stop(self):
         """End the thread (idempotent)."""
