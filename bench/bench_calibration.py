@@ -40,6 +40,16 @@ from dh_kinematics.transforms import quaternion_from_matrix  # noqa: E402
 CASES = (('ur5e', True), ('ur5e', False), ('puma560', False), ('iiwa14', True))
 
 
+def _case(name, pose, rows=60, seed=40):
+    """Return (robot, truth, rng, Q, Y, R): a truth and ``rows`` noisy measurements of it."""
+    robot = load_robot(name)
+    rng = np.random.default_rng(seed)
+    truth = _truth(robot, rng)
+    Q = _configs(robot, rng, rows)
+    Y, R = _measure(robot, truth, Q, rng, noise=50e-6, pose=pose)
+    return robot, truth, rng, Q, Y, R
+
+
 def _median_time(fn, rounds):
     times = []
     for _ in range(rounds):
@@ -71,11 +81,7 @@ def fit_table(rounds):
     lines = ['| arm, mode (60 rows) | calibrate | its fit | scipy least_squares | scipy / '
              'ours | held out: ours | scipy | nominal |', '|---|---|---|---|---|---|---|---|']
     for name, pose in CASES:
-        robot = load_robot(name)
-        rng = np.random.default_rng(40)
-        truth = _truth(robot, rng)
-        Q = _configs(robot, rng, 60)
-        Y, R = _measure(robot, truth, Q, rng, noise=50e-6, pose=pose)
+        robot, truth, rng, Q, Y, R = _case(name, pose)
         Qh = _configs(robot, rng, 40)
         Yh, _ = _measure(robot, truth, Qh, rng)
         whole, cal = _median_time(lambda: calibrate(robot, Q, Y, R, folds=0), rounds)
@@ -116,11 +122,7 @@ def _write_csv(path, robot, Q, Y, R):
 
 def command_table(rounds):
     """Return the markdown rows of the whole command against --help, same run."""
-    robot = load_robot('ur5e')
-    rng = np.random.default_rng(40)
-    truth = _truth(robot, rng)
-    Q = _configs(robot, rng, 60)
-    Y, R = _measure(robot, truth, Q, rng, noise=50e-6, pose=True)
+    robot, _, _, Q, Y, R = _case('ur5e', True)
     d = tempfile.mkdtemp()
     meas = os.path.join(d, 'meas.csv')
     _write_csv(meas, robot, Q, Y, R)
