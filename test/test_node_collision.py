@@ -10,6 +10,7 @@ checks against coal on independently placed meshes).
 from importlib.metadata import distribution
 import math
 import os
+import re
 import time
 
 import numpy as np
@@ -71,6 +72,9 @@ def setup(rclpy_session, tmp_path_factory):
     # the refused messages named what was wrong, and the node kept serving
     assert "header.frame_id: unknown frame 'nowhere'" in err, err
     assert 'box x = nan' in err, err
+    # the burst's MOVEs queued while the thread waited out its period, and merged
+    merged = re.search(r'(\d+) collision_object messages taken, (\d+) MOVEs merged', err)
+    assert merged and int(merged.group(2)) > 0, err
 
 
 def _object(op, oid, frame='world', box=None, pose=(0.0, 0.0, 0.0)):
@@ -210,6 +214,32 @@ def test_every_branch_colliding_answers_no_ik_solution_naming_a_pair(setup):
     out = call(node, solve, req)
     assert out.error_code.val == out.error_code.SUCCESS
     pub.publish(_object(C.REMOVE, 'floor'))
+    res = _until(node, ik, _ik_request(r, T, q, True),
+                 lambda res: res.error_code.val == M.SUCCESS)
+    assert res.error_code.val == M.SUCCESS
+
+
+def test_a_burst_of_moves_ends_where_the_last_one_put_the_object(setup):
+    """ADD far away, eight MOVEs far away published at once, then a MOVE onto the arm (the
+    floor box of the test above, by its pose): the node ends with the last pose (every
+    branch hits it), and the earlier MOVEs are merged (counted in the shutdown line)."""
+    from moveit_msgs.msg import CollisionObject as C, MoveItErrorCodes as M
+    node, proc, pub, (ik, _, _), d, scene = setup
+    r = d.robot
+    q = np.array([0.3, -1.2, 1.4, -0.5, 1.1, 0.2])
+    T = kin.end_pose(r, q)
+    box = (0.0, 0.0, 0.0, 3.0, 3.0, 1.0)                 # posed by the object's pose
+    pub.publish(_object(C.ADD, 'burst', box=box, pose=(0.0, 0.0, 30.0)))
+    res = _until(node, ik, _ik_request(r, T, q, True),
+                 lambda res: res.error_code.val == M.SUCCESS)
+    for k in range(8):
+        pub.publish(_object(C.MOVE, 'burst', pose=(0.0, 0.0, 20.0 + k)))
+    pub.publish(_object(C.MOVE, 'burst', pose=(0.0, 0.0, 0.55)))
+    res = _until(node, ik, _ik_request(r, T, q, True),
+                 lambda res: res.error_code.val == M.NO_IK_SOLUTION)
+    assert res.error_code.val == M.NO_IK_SOLUTION
+    assert "hits object 'burst'" in res.error_code.message
+    pub.publish(_object(C.REMOVE, 'burst'))
     res = _until(node, ik, _ik_request(r, T, q, True),
                  lambda res: res.error_code.val == M.SUCCESS)
     assert res.error_code.val == M.SUCCESS

@@ -16,6 +16,7 @@ services then say so once and answer without collision checks.
 
 import os
 import threading
+import time
 
 from geometry_msgs.msg import Pose
 from moveit_msgs.msg import CollisionObject
@@ -276,6 +277,11 @@ READER_NICE = 10
 #: Messages the collision_object thread takes at most before applying them (its queue's
 #: depth is 1000).
 BATCH = 1000
+#: Under sustained traffic the thread applies what has queued at most this often (s); a
+#: message after a quiet spell is applied at once. Each wake of the thread costs ~0.5-1 ms
+#: of CPU here, the messages after the first in a wake a tenth of that, and MOVEs of one
+#: object merge: 100 MOVEs a second cost the stream's p99 less as 10 wakes than as 100.
+APPLY_PERIOD = 0.1
 
 
 def _valid_pose(pose):
@@ -319,7 +325,8 @@ class MessageReader:
     thread waits on the subscription (rclpy's rcl wait set, :mod:`.rclpy_adapter`), takes
     every queued message deserialized and hands each to ``callback``, in arrival order; a
     MOVE made moot by a later one in the same take is counted (``merged``), not applied
-    (:func:`coalesced`).
+    (:func:`coalesced`). Under sustained traffic it takes them at most every
+    :data:`APPLY_PERIOD`.
 
     The thread runs at nice :data:`READER_NICE`, below the stream's thread, and under load
     the MOVEs queued meanwhile are merged, so the world it applies stays the latest. Not
@@ -334,6 +341,7 @@ class MessageReader:
         self._waiter = SubscriptionWaiter(node, subscription, self._guard)
         self._running = True
         self.taken = self.merged = 0
+        self._stopping = threading.Event()
         self._thread = threading.Thread(target=self._loop, name=name, daemon=True)
         self._thread.start()
 
@@ -342,10 +350,15 @@ class MessageReader:
             os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), READER_NICE)
         except OSError:
             pass                           # a system that refuses it: the default priority
+        last = -APPLY_PERIOD
         with self._waiter.held():
             while self._running:
                 if not self._waiter.wait(100_000_000):
                     continue
+                # sustained traffic: let it queue until a period since the last batch
+                if self._stopping.wait(max(0.0, last + APPLY_PERIOD - time.monotonic())):
+                    break
+                last = time.monotonic()
                 batch = []
                 taken = self._waiter.take(raw=False)
                 while taken is not None and len(batch) < BATCH:
@@ -369,5 +382,6 @@ class MessageReader:
         """End the thread (idempotent)."""
         if self._running:
             self._running = False
+            self._stopping.set()
             self._guard.trigger()
             self._thread.join(5)
