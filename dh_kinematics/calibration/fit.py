@@ -26,6 +26,7 @@ from .model import apply, Arm, ErrorModel, nominal_arm
 from .model import transforms_from_params
 from ..robot import Robot
 from ..transforms.axis_angle import rotation_vector_from_matrix
+from ..transforms.rotations import skew
 
 #: Relative size below which a pivoted column is not identifiable.
 IDENTIFIABLE = 1e-4
@@ -77,7 +78,7 @@ def kabsch(P, Y):
 
 
 class _Problem:
-    """Residuals and their Jacobian for one data set (rows ``rows`` of it)."""
+    """Residuals and their Jacobian for one data set."""
 
     def __init__(self, model, device_ref, marker_ref, Q, Y, R, sigma_p, sigma_a):
         self.model, self.device_ref, self.marker_ref = model, device_ref, marker_ref
@@ -129,13 +130,6 @@ class _Problem:
         return r, np.swapaxes(J, 1, 2).reshape(-1, len(active))
 
 
-def _skew(w):
-    S = np.zeros(w.shape[:-1] + (3, 3))
-    S[..., 0, 1], S[..., 0, 2], S[..., 1, 2] = -w[..., 2], w[..., 1], -w[..., 0]
-    S[..., 1, 0], S[..., 2, 0], S[..., 2, 1] = w[..., 2], -w[..., 1], w[..., 0]
-    return S
-
-
 def _left_jacobian(w):
     """J_l (..., 3, 3) of rotation vectors w (..., 3): d exp(w) = [J_l(w) dw] exp(w)."""
     t = np.linalg.norm(w, axis=-1)[..., None, None]
@@ -143,7 +137,7 @@ def _left_jacobian(w):
     ts = np.where(small, 1.0, t)
     a = np.where(small, 0.5 - t ** 2 / 24, (1 - np.cos(ts)) / ts ** 2)
     b = np.where(small, 1 / 6 - t ** 2 / 120, (ts - np.sin(ts)) / ts ** 3)
-    S = _skew(w)
+    S = skew(w)
     return np.eye(3) + a * S + b * (S @ S)
 
 
@@ -154,7 +148,7 @@ def _left_jacobian_inverse(w):
     ts = np.where(small, 1.0, t)
     c = np.where(small, 1 / 12 + t ** 2 / 720,
                  1 / ts ** 2 - (1 + np.cos(ts)) / (2 * ts * np.sin(ts)))
-    S = _skew(w)
+    S = skew(w)
     return np.eye(3) - 0.5 * S + c * (S @ S)
 
 
@@ -196,7 +190,7 @@ def _twists(model, x, device_ref, marker_ref, Q):
     arm = Arm(h, r, model.arm.kinds, M)
     Rs, ps = arm.frames(np.asarray(Q, float) + dq)           # (N, n + 1, 3, 3), (N, n + 1, 3)
     N = len(Rs)
-    D = device_ref @ transforms_from_params(x[cols_dev][None])[0]
+    D = device_ref @ model.device_of(x)
     xi0 = np.zeros((N, model.size, 6))                       # in frame 0
     n, revolute = model.n, np.array([k == 'R' for k in model.arm.kinds])
     e = np.stack([model.e1, model.e2], axis=1)               # (n, 2, 3)
@@ -222,11 +216,7 @@ def _twists(model, x, device_ref, marker_ref, Q):
     xi = _adjoint(D[:3, :3], D[:3, 3], xi0)                   # into the device frame
     xi[:, cols_dev] = _adjoint(device_ref[:3, :3], device_ref[:3, 3],
                                _params_twists(x[cols_dev]))
-    F = np.zeros((N, 4, 4))                                   # T_0_end = P_n M
-    F[:, :3, :3] = Rs[:, -1] @ M[:3, :3]
-    F[:, :3, 3] = apply(Rs[:, -1], M[:3, 3]) + ps[:, -1]
-    F[:, 3, 3] = 1.0
-    T_ref = D @ F @ marker_ref                                # the frame before the marker
+    T_ref = D @ arm.end_of(Rs[:, -1], ps[:, -1]) @ marker_ref   # the frame before the marker
     marker = _params_twists(x[cols_mk]) if model.pose else _params_twists(
         np.concatenate([np.zeros(3), x[cols_mk]]))[3:]
     xi[:, cols_mk] = _adjoint(T_ref[:, None, :3, :3], T_ref[:, None, :3, 3], marker)
@@ -323,7 +313,7 @@ def calibrate(robot: Robot, Q, Y, R=None, sigma_position: float = 5e-5,
         raise ValueError('measurements: NaN or infinite values')
     pose = R is not None
     model = ErrorModel(nominal_arm(robot), robot.joint_names, pose)
-    flange = nominal_arm(robot).forward(Q)
+    flange = model.arm.forward(Q)
     device_ref = kabsch(flange[:, :3, 3], Y)
     marker_ref = np.eye(4)
     if pose:

@@ -30,28 +30,7 @@ from ..axes import axes_at_zero
 from ..geometry import any_normal
 from ..kinematics import end_pose
 from ..robot import Robot
-
-
-def _rodrigues(k, theta):
-    """Return R (..., 3, 3) of unit axes k (..., 3) by theta (...), without the checks.
-
-    Eq. 2.46 written as c I + s [k] + (1 - c) k k^T.
-    """
-    k = np.broadcast_to(k, np.broadcast_shapes(np.shape(k)[:-1], np.shape(theta)) + (3,))
-    theta = np.broadcast_to(theta, k.shape[:-1])
-    c, s = np.cos(theta)[..., None, None], np.sin(theta)[..., None, None]
-    R = (1 - c) * (k[..., :, None] * k[..., None, :])
-    R[..., 0, 0] += c[..., 0, 0]
-    R[..., 1, 1] += c[..., 0, 0]
-    R[..., 2, 2] += c[..., 0, 0]
-    sk = s[..., 0, 0, None] * k
-    R[..., 0, 1] -= sk[..., 2]
-    R[..., 0, 2] += sk[..., 1]
-    R[..., 1, 2] -= sk[..., 0]
-    R[..., 1, 0] += sk[..., 2]
-    R[..., 2, 0] -= sk[..., 1]
-    R[..., 2, 1] += sk[..., 0]
-    return R
+from ..transforms.axis_angle import matrix_from_axis_angle, matrix_from_rotation_vector
 
 
 def apply(R, v):
@@ -59,17 +38,10 @@ def apply(R, v):
     return (R @ v[..., None])[..., 0]
 
 
-def _rotations(W):
-    """R (..., 3, 3) of rotation vectors W (..., 3) (the identity where |w| = 0)."""
-    angle = np.linalg.norm(W, axis=-1)
-    safe = np.where(angle > 0, angle, 1.0)
-    return _rodrigues(W / safe[..., None], angle)
-
-
 def transforms_from_params(P):
     """T (..., 4, 4) of parameter rows (rotation vector, translation) (..., 6)."""
     T = np.zeros(P.shape[:-1] + (4, 4))
-    T[..., :3, :3] = _rotations(P[..., :3])
+    T[..., :3, :3] = matrix_from_rotation_vector(P[..., :3])
     T[..., :3, 3] = P[..., 3:6]
     T[..., 3, 3] = 1.0
     return T
@@ -95,7 +67,10 @@ class Arm:
         A batch of arms (h, r (P, n, 3), M (P, 4, 4)) takes Q (P, N, n): (P, N, 4, 4).
         """
         R, p = self.frames(Q)
-        R, p = R[..., -1, :, :], p[..., -1, :]
+        return self.end_of(R[..., -1, :, :], p[..., -1, :])
+
+    def end_of(self, R, p):
+        """T_0_end = P_n M (..., 4, 4) of the last product P_n of :meth:`frames`."""
         M = np.asarray(self.M)
         Mb = M[:, None] if M.ndim == 3 else M
         T = np.zeros(R.shape[:-2] + (4, 4))
@@ -123,7 +98,7 @@ class Arm:
         r = np.broadcast_to(r, shape + r.shape[-2:])
         revolute = np.array([k == 'R' for k in self.kinds])
         # every joint's exp(xi_i q_i) at once: a rotation about (h_i, r_i), or q_i h_i
-        Rj = np.where(revolute[:, None, None], _rodrigues(h, Q), np.eye(3))
+        Rj = np.where(revolute[:, None, None], matrix_from_axis_angle(h, Q), np.eye(3))
         tj = np.where(revolute[:, None], r - apply(Rj, r),
                       Q[..., None] * h)
         for i in range(len(self.kinds)):
@@ -192,7 +167,7 @@ class ErrorModel:
         dq, tilt, shift, end, _, _ = self.columns()
         T = X[:, tilt]                                           # (P, n, 2)
         W = T[..., 0, None] * self.e1 + T[..., 1, None] * self.e2
-        h = apply(_rotations(W), self.arm.h)
+        h = apply(matrix_from_rotation_vector(W), self.arm.h)
         S = np.where(shift[None] >= 0, X[:, np.maximum(shift, 0)], 0.0)
         r = self.arm.r + S[..., 0, None] * self.e1 + S[..., 1, None] * self.e2
         M = self.arm.M @ transforms_from_params(X[:, end])
