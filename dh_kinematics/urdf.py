@@ -9,7 +9,6 @@ frame_{i-1} --joint i: Trans_{z,d} Rot_{z,theta}, motion about z--> <frame_i>_jo
 --fixed: Trans_{x,a} Rot_{x,alpha}--> frame_i. Link names equal the DH frame names.
 """
 
-
 import numpy as np
 
 from .kinematics import fixed_link_factors, link_transforms

@@ -8,7 +8,6 @@ marker follow by fixed joints; the DH table is read from that URDF by Spong's fr
 assignment (:mod:`dh_kinematics.urdf_import`), whose FK equals the URDF's.
 """
 
-
 import numpy as np
 
 from .fit import Calibration

@@ -339,7 +339,6 @@ class MessageReader:
         self._callback = callback
         self._guard = node.create_guard_condition(lambda: None)
         self._waiter = SubscriptionWaiter(node, subscription, self._guard)
-        self._running = True
         self.taken = self.merged = 0
         self._stopping = threading.Event()
         self._thread = threading.Thread(target=self._loop, name=name, daemon=True)
@@ -351,25 +350,26 @@ class MessageReader:
         except OSError:
             pass                           # a system that refuses it: the default priority
         last = -APPLY_PERIOD
+        stopping = self._stopping
         with self._waiter.held():
-            while self._running:
+            while not stopping.is_set():
                 if not self._waiter.wait(100_000_000):
                     continue
                 # sustained traffic: let it queue until a period since the last batch
-                if self._stopping.wait(max(0.0, last + APPLY_PERIOD - time.monotonic())):
+                if stopping.wait(max(0.0, last + APPLY_PERIOD - time.monotonic())):
                     break
                 last = time.monotonic()
                 batch = []
-                taken = self._waiter.take(raw=False)
-                while taken is not None and len(batch) < BATCH:
+                while len(batch) < BATCH:
+                    taken = self._waiter.take(raw=False)
+                    if taken is None:
+                        break
                     batch.append(taken[0])
-                    if len(batch) < BATCH:
-                        taken = self._waiter.take(raw=False)
                 kept, merged = coalesced(batch)
                 self.taken += len(batch)
                 self.merged += merged
                 for msg in kept:
-                    if not self._running:
+                    if stopping.is_set():
                         break
                     self._callback(msg)
 
@@ -380,8 +380,7 @@ class MessageReader:
 
     def stop(self):
         """End the thread (idempotent)."""
-        if self._running:
-            self._running = False
+        if not self._stopping.is_set():
             self._stopping.set()
             self._guard.trigger()
             self._thread.join(5)
