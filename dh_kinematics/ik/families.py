@@ -17,7 +17,7 @@ from ..axes import Axes, axes, axes_at_zero  # noqa: F401 -- the families' input
 from ..geometry import (distance_to_line, DISTINCT_TOL, foot, GEOMETRY_TOL,
                         line_gap, meeting_point, NEAR_ANGLE, NEAR_OFFSET, nearest_to_lines,
                         sin_between, unit)
-from ..kernels.ik import CODE as _CODE, FAMILIES as _FAMILY_ROWS
+from ..kernels.ik import FAMILIES as _FAMILY_ROWS
 from ..robot import Robot
 
 
@@ -259,16 +259,12 @@ class Family:
 
     ``conditions(robot)`` lists what the family needs of the arm's axes, never of its name:
     (requirement, met, what the arm has) triples; the family applies when all are met.
-    ``code`` is the kernel's, read from the table by name.
+    ``code`` is its kernel's, the table row's.
     """
 
     name: str
+    code: int
     conditions: _Geometric
-
-    @property
-    def code(self) -> int:
-        """Return the family's kernel number, from the extension's family table."""
-        return _CODE[self.name]
 
     def recognize(self, robot: Robot) -> bool:
         """Whether the family's closed form applies to ``robot``."""
@@ -284,7 +280,7 @@ class Family:
 
 def _family(name, code, joints, kinds, conditions, near):
     test, pattern = conditions_of(conditions)
-    return Family(name, _Geometric(joints, kinds, test, pattern if near else None))
+    return Family(name, code, _Geometric(joints, kinds, test, pattern if near else None))
 
 
 #: The closed forms, tried in this order: the rows of the extension's family table
