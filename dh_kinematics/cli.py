@@ -483,12 +483,6 @@ def cmd_calibrate(args):
         raise UsageError(str(exc)) from None
 
 
-def _tree_joints(d):
-    from .urdf_import import parse_urdf
-    joints = {j.name: j for j in parse_urdf(d.urdf, d.source)[2]}
-    return [joints[name] for name in d.tree.variables]
-
-
 def build_parser():
     p = _Parser(prog='dh-kinematics', description='Denavit-Hartenberg kinematics tools. '
                 'Robots: a YAML path or one of ' + ', '.join(shipped_robots()))
